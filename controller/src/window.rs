@@ -1,0 +1,155 @@
+//! Window actions: which of the M = 5 rings around the firing ring contract.
+
+use crate::bus::{ActuatorWord, SensorWord, MAX_RINGS};
+
+/// Rings in a window, M in the paper: i-2 .. i+2 around the firing ring i.
+pub const WINDOW_LEN: u32 = 5;
+
+/// One of the 2^M window actions, in the paper's notation
+/// `[a_{i-2} a_{i-1} a_i a_{i+1} a_{i+2}]`.
+///
+/// Bit `d` (0 = least significant) is `a_{i-2+d}`, so the human policy
+/// `[1 1 0 0 0]` is `0b00011`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Window(u8);
+
+/// A window string that is not M characters of `0`/`1`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct WindowParseError;
+
+impl core::fmt::Display for WindowParseError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "a window is {WINDOW_LEN} characters of 0 and 1, written a(i-2)..a(i+2), e.g. 11000")
+    }
+}
+
+impl Window {
+    /// Number of distinct windows, 2^M.
+    pub const COUNT: usize = 1 << WINDOW_LEN;
+    /// The paper's human policy `[1 1 0 0 0]`: contract the two rings behind the bolus.
+    pub const HUMAN: Window = Window(0b00011);
+
+    /// The window with action index `index` (its bits), `None` if `index >= 2^M`.
+    pub const fn from_index(index: usize) -> Option<Window> {
+        if index < Self::COUNT {
+            Some(Window(index as u8))
+        } else {
+            None
+        }
+    }
+
+    /// The action index, `0 .. 2^M`.
+    pub const fn index(self) -> usize {
+        self.0 as usize
+    }
+
+    /// Parses the paper's notation, e.g. `"11000"`; spaces and brackets are ignored.
+    pub fn parse(text: &str) -> Result<Window, WindowParseError> {
+        let mut bits = 0u8;
+        let mut count = 0u32;
+        for c in text.chars().filter(|c| !matches!(c, ' ' | '[' | ']')) {
+            let bit = match c {
+                '0' => 0,
+                '1' => 1,
+                _ => return Err(WindowParseError),
+            };
+            if count >= WINDOW_LEN {
+                return Err(WindowParseError);
+            }
+            bits |= bit << count;
+            count += 1;
+        }
+        if count == WINDOW_LEN {
+            Ok(Window(bits))
+        } else {
+            Err(WindowParseError)
+        }
+    }
+
+    /// Whether `a_{i-2+d}` is set, for `d` in `0..M`.
+    pub const fn bit(self, d: u32) -> bool {
+        d < WINDOW_LEN && (self.0 >> d) & 1 == 1
+    }
+
+    /// The paper's notation as ASCII bytes, `a_{i-2}` first.
+    pub fn notation(self) -> [u8; WINDOW_LEN as usize] {
+        let mut out = [b'0'; WINDOW_LEN as usize];
+        for (d, c) in (0u32..).zip(out.iter_mut()) {
+            if self.bit(d) {
+                *c = b'1';
+            }
+        }
+        out
+    }
+
+    /// The rings this window contracts around the firing ring of `sensor`, on
+    /// a periodic tube of `rings` rings (wrapping round). No firing ring, or a
+    /// ring count the bus cannot carry, contracts nothing.
+    pub fn actuate(self, sensor: SensorWord, rings: u32) -> ActuatorWord {
+        let Some(centre) = sensor.ring() else {
+            return ActuatorWord::RELAXED;
+        };
+        if rings == 0 || rings > MAX_RINGS || centre >= rings {
+            return ActuatorWord::RELAXED;
+        }
+        let mut word = ActuatorWord::RELAXED;
+        for d in 0..WINDOW_LEN {
+            if self.bit(d) {
+                // ring = centre + d - 2 (mod rings), without going negative.
+                let ring = (centre + d + 2 * rings - 2) % rings;
+                word = word.with(ring);
+            }
+        }
+        word
+    }
+}
+
+impl core::fmt::Display for Window {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        for d in 0..WINDOW_LEN {
+            f.write_str(if self.bit(d) { "1" } else { "0" })?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn human_window_contracts_the_two_rings_behind() {
+        let w = Window::parse("11000").unwrap();
+        assert_eq!(w, Window::HUMAN);
+        let word = w.actuate(SensorWord::firing(10).unwrap(), 20);
+        assert_eq!(word.bits(), (1 << 8) | (1 << 9));
+    }
+
+    #[test]
+    fn window_wraps_round_the_periodic_tube() {
+        let w = Window::parse("[1 0 0 0 1]").unwrap();
+        let word = w.actuate(SensorWord::firing(0).unwrap(), 20);
+        assert_eq!(word.bits(), (1 << 18) | (1 << 2));
+        let word = w.actuate(SensorWord::firing(19).unwrap(), 20);
+        assert_eq!(word.bits(), (1 << 17) | (1 << 1));
+    }
+
+    #[test]
+    fn no_firing_ring_contracts_nothing() {
+        assert!(Window::from_index(31).unwrap().actuate(SensorWord::NONE, 20).is_relaxed());
+    }
+
+    #[test]
+    fn notation_round_trips_every_window() {
+        for i in 0..Window::COUNT {
+            let w = Window::from_index(i).unwrap();
+            let text = w.notation();
+            assert_eq!(Window::parse(core::str::from_utf8(&text).unwrap()), Ok(w));
+        }
+        assert!(Window::parse("1100").is_err());
+        assert!(Window::parse("110001").is_err());
+        assert!(Window::parse("11a00").is_err());
+    }
+}
