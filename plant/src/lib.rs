@@ -1,0 +1,18 @@
+//! The plant: a discrete-multiphysics model of the oesophagus (MODEL.md).
+//!
+//! Lattice springs tether each membrane particle to its place on a ring; the
+//! bolus is one sphere touching them through Hertzian contact; a contracting
+//! ring pulls its particles towards the axis. Each control step the plant
+//! takes an [`ActuatorWord`](controller::ActuatorWord) and reports a
+//! [`SensorWord`](controller::SensorWord) and the bolus's axial step.
+
+mod contact;
+pub mod lammps;
+mod equilibrium;
+mod neurons;
+mod oesophagus;
+mod scene;
+
+pub use neurons::firing_ring;
+pub use oesophagus::{Energy, Oesophagus, PlantError, StepOutcome};
+pub use scene::{Scene, SceneError, SCENE_KEYS};

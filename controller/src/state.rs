@@ -1,0 +1,231 @@
+//! States: which table row a sensor word selects.
+//!
+//! The paper's state is the firing ring, plus "none". Beyond the paper, the
+//! row can also carry how long the same ring has kept firing (its dwell
+//! time, bucketed), which tells a resting bolus from a moving one using the
+//! sensor words alone. Rows are numbered `ring * buckets + bucket`, and
+//! "none" is the last row, `rings * buckets`.
+
+use crate::bus::{SensorWord, MAX_RINGS};
+
+/// The most dwell buckets a state space may have.
+pub const MAX_DWELL_BUCKETS: usize = 8;
+/// The most rows any state space needs: 32 rings x 8 buckets + "none".
+pub const MAX_STATES: usize = MAX_RINGS as usize * MAX_DWELL_BUCKETS + 1;
+
+/// How sensor words map to table rows: the ring count and the dwell buckets.
+///
+/// Dwell d counts the consecutive steps the current ring has fired (1 on the
+/// step it starts firing). Its bucket is the number of `edges` <= d, so
+/// edges `[4, 16]` give buckets d = 1..3, 4..15 and 16 or more.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct StateSpace {
+    rings: u8,
+    edge_count: u8,
+    edges: [u16; MAX_DWELL_BUCKETS - 1],
+}
+
+/// One decoded state, for names and for looking rows up.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum State {
+    /// No neuron fires.
+    None,
+    /// Ring `ring` fires (paper state space).
+    Ring(u8),
+    /// Ring `ring` fires and its dwell time is in bucket `bucket`.
+    RingDwell {
+        /// The firing ring.
+        ring: u8,
+        /// The dwell bucket, 0 = just started firing.
+        bucket: u8,
+    },
+}
+
+impl core::fmt::Display for State {
+    /// "none", "ring 3" or "ring 3 dwell 1": stable names for JSON keys.
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            State::None => f.write_str("none"),
+            State::Ring(ring) => write!(f, "ring {ring}"),
+            State::RingDwell { ring, bucket } => write!(f, "ring {ring} dwell {bucket}"),
+        }
+    }
+}
+
+impl StateSpace {
+    /// The paper's states: the firing ring (`rings` of them, 1..=32) plus "none".
+    pub const fn paper(rings: u32) -> Option<StateSpace> {
+        StateSpace::dwell(rings, &[])
+    }
+
+    /// Firing ring x dwell bucket, plus "none". `edges` must be strictly
+    /// increasing, each at least 2, at most `MAX_DWELL_BUCKETS - 1` of them.
+    pub const fn dwell(rings: u32, edges: &[u16]) -> Option<StateSpace> {
+        if rings == 0 || rings > MAX_RINGS || edges.len() >= MAX_DWELL_BUCKETS {
+            return None;
+        }
+        let mut stored = [0u16; MAX_DWELL_BUCKETS - 1];
+        let mut rest = edges;
+        let mut out: &mut [u16] = &mut stored;
+        let mut previous = 1u16;
+        while let ([edge, rest_in @ ..], [slot, rest_out @ ..]) = (rest, out) {
+            if *edge <= previous {
+                return None;
+            }
+            *slot = *edge;
+            previous = *edge;
+            rest = rest_in;
+            out = rest_out;
+        }
+        Some(StateSpace { rings: rings as u8, edge_count: edges.len() as u8, edges: stored })
+    }
+
+    /// Rings on the tube.
+    pub const fn rings(&self) -> u32 {
+        self.rings as u32
+    }
+
+    /// Dwell buckets per ring (1 for the paper's state space).
+    pub const fn buckets(&self) -> usize {
+        self.edge_count as usize + 1
+    }
+
+    /// The dwell edges (empty for the paper's state space).
+    pub fn edges(&self) -> &[u16] {
+        self.edges.get(..self.edge_count as usize).unwrap_or(&[])
+    }
+
+    /// Table rows this space uses: `rings * buckets + 1`.
+    pub const fn count(&self) -> usize {
+        self.rings as usize * self.buckets() + 1
+    }
+
+    /// The row of "none", the last one.
+    pub const fn none_index(&self) -> usize {
+        self.count() - 1
+    }
+
+    /// The state in row `index`, `None` past the last row.
+    pub const fn decode(&self, index: usize) -> Option<State> {
+        let buckets = self.buckets();
+        if index == self.none_index() {
+            Some(State::None)
+        } else if index > self.none_index() {
+            None
+        } else if self.edge_count == 0 {
+            Some(State::Ring(index as u8))
+        } else {
+            Some(State::RingDwell { ring: (index / buckets) as u8, bucket: (index % buckets) as u8 })
+        }
+    }
+
+    /// The row of `state`, `None` if the state is not in this space.
+    pub const fn index(&self, state: State) -> Option<usize> {
+        match state {
+            State::None => Some(self.none_index()),
+            State::Ring(ring) if self.edge_count == 0 && (ring as u32) < self.rings() => Some(ring as usize),
+            State::RingDwell { ring, bucket }
+                if self.edge_count > 0 && (ring as u32) < self.rings() && (bucket as usize) < self.buckets() =>
+            {
+                Some(ring as usize * self.buckets() + bucket as usize)
+            }
+            _ => None,
+        }
+    }
+
+    /// The dwell bucket of dwell time `dwell`.
+    fn bucket(&self, dwell: u16) -> usize {
+        self.edges().iter().take_while(|&&edge| edge <= dwell).count()
+    }
+}
+
+/// Turns the stream of sensor words into rows, remembering the dwell time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub(crate) struct Tracker {
+    space: StateSpace,
+    ring: Option<u32>,
+    dwell: u16,
+}
+
+impl Tracker {
+    pub(crate) const fn new(space: StateSpace) -> Tracker {
+        Tracker { space, ring: None, dwell: 0 }
+    }
+
+    pub(crate) const fn space(&self) -> &StateSpace {
+        &self.space
+    }
+
+    /// Forgets the history (start of an episode).
+    pub(crate) fn reset(&mut self) {
+        self.ring = None;
+        self.dwell = 0;
+    }
+
+    /// The row for this step's sensor word. A ring beyond the tube (a bus
+    /// fault) reads as "none", whose windows contract nothing.
+    pub(crate) fn observe(&mut self, sensor: SensorWord) -> usize {
+        let ring = sensor.ring().filter(|&ring| ring < self.space.rings());
+        if ring.is_some() && ring == self.ring {
+            self.dwell = self.dwell.saturating_add(1);
+        } else {
+            self.dwell = u16::from(ring.is_some());
+        }
+        self.ring = ring;
+        match ring {
+            None => self.space.none_index(),
+            Some(ring) if self.space.edge_count == 0 => ring as usize,
+            Some(ring) => ring as usize * self.space.buckets() + self.space.bucket(self.dwell),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    extern crate std;
+    use std::string::ToString;
+
+    fn ring(k: u32) -> SensorWord {
+        SensorWord::firing(k).unwrap()
+    }
+
+    #[test]
+    fn paper_space_is_one_row_per_ring_plus_none() {
+        let space = StateSpace::paper(20).unwrap();
+        assert_eq!(space.count(), 21);
+        let mut t = Tracker::new(space);
+        assert_eq!(t.observe(ring(3)), 3);
+        assert_eq!(t.observe(ring(3)), 3);
+        assert_eq!(t.observe(SensorWord::NONE), 20);
+        assert_eq!(t.observe(ring(25)), 20, "ring beyond the tube reads as none");
+        assert_eq!(space.decode(3).unwrap().to_string(), "ring 3");
+        assert_eq!(space.decode(20).unwrap().to_string(), "none");
+        assert_eq!(space.decode(21), None);
+        assert!(StateSpace::paper(0).is_none() && StateSpace::paper(33).is_none());
+        assert_eq!(StateSpace::paper(32).unwrap().count(), 33);
+    }
+
+    #[test]
+    fn dwell_space_counts_consecutive_steps_of_one_ring() {
+        let space = StateSpace::dwell(20, &[2, 4]).unwrap();
+        assert_eq!((space.buckets(), space.count()), (3, 61));
+        let mut t = Tracker::new(space);
+        let rows: std::vec::Vec<usize> = [5, 5, 5, 5, 5, 6, 6].iter().map(|&k| t.observe(ring(k))).collect();
+        assert_eq!(rows, [15, 16, 16, 17, 17, 18, 19]);
+        assert_eq!(t.observe(SensorWord::NONE), 60);
+        assert_eq!(t.observe(ring(6)), 18, "none breaks the dwell");
+        assert_eq!(space.decode(17).unwrap().to_string(), "ring 5 dwell 2");
+        for i in 0..space.count() {
+            assert_eq!(space.index(space.decode(i).unwrap()), Some(i));
+        }
+        assert_eq!(space.index(State::Ring(1)), None);
+        assert!(StateSpace::dwell(20, &[3, 3]).is_none());
+        assert!(StateSpace::dwell(20, &[1]).is_none());
+        assert!(StateSpace::dwell(20, &[2, 3, 4, 5, 6, 7, 8, 9]).is_none());
+        assert_eq!(StateSpace::dwell(32, &[2, 3, 4, 5, 6, 7, 8]).unwrap().count(), MAX_STATES);
+    }
+}

@@ -1,0 +1,304 @@
+//! The scene: every physical and numerical parameter of one oesophagus model.
+//!
+//! Loaded from TOML (keys exactly as the field names), with the paper's
+//! Table 1 as the default. Every way in goes through [`Scene::validate`], so a
+//! `Scene` a caller holds is always one the plant can run.
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// All parameters of MODEL.md's table, in the paper's reduced units.
+///
+/// `dt` is the control period: one sensor word in, one actuator word out.
+/// The physics advances `substeps` velocity-Verlet steps of `dt / substeps`
+/// inside it. An episode is `steps` control periods.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Rings along the tube, N (each ring is one neuron and one muscle).
+    pub rings: u32,
+    /// Membrane particles per ring, n.
+    pub particles_per_ring: u32,
+    /// Tube length L; the tube is periodic in z with this period.
+    pub length: f64,
+    /// Ring radius R of the particle centres at rest.
+    pub radius: f64,
+    /// Membrane thickness h = membrane particle diameter.
+    pub thickness: f64,
+    /// Mass m of one membrane particle.
+    pub particle_mass: f64,
+    /// Tether spring stiffness k_s.
+    pub k_s: f64,
+    /// Bolus diameter D.
+    pub bolus_diameter: f64,
+    /// Bolus mass M.
+    pub bolus_mass: f64,
+    /// Initial axial position of the bolus centre, in [0, L).
+    pub bolus_z0: f64,
+    /// Hertz contact stiffness k_n.
+    pub k_n: f64,
+    /// Hertz contact damping gamma_n.
+    pub gamma_n: f64,
+    /// Contraction force of one ring f_c, spread equally over its particles.
+    pub f_c: f64,
+    /// Control period dt.
+    pub dt: f64,
+    /// Velocity-Verlet substeps per control period.
+    pub substeps: u32,
+    /// Control steps per episode, N_t.
+    pub steps: u32,
+    /// Mean outward radial displacement above which a ring's neuron may fire.
+    pub sensor_threshold: f64,
+}
+
+/// The keys a scene file may hold, in file order.
+pub const SCENE_KEYS: [&str; 17] = [
+    "rings",
+    "particles_per_ring",
+    "length",
+    "radius",
+    "thickness",
+    "particle_mass",
+    "k_s",
+    "bolus_diameter",
+    "bolus_mass",
+    "bolus_z0",
+    "k_n",
+    "gamma_n",
+    "f_c",
+    "dt",
+    "substeps",
+    "steps",
+    "sensor_threshold",
+];
+
+/// Why a scene was refused. Every variant names the key at fault.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    #[error("scene key `{key}` = {value}: must be {allowed}")]
+    OutOfRange { key: &'static str, value: String, allowed: String },
+    #[error("unknown scene key `{0}`; the keys are: {keys}", keys = SCENE_KEYS.join(", "))]
+    UnknownKey(String),
+    #[error("--set expects key=value, got `{0}`")]
+    BadOverride(String),
+    #[error("scene key `{key}`: cannot read `{value}`: {reason}")]
+    BadValue { key: String, value: String, reason: String },
+    #[error("scene file {path}: {reason}")]
+    File { path: String, reason: String },
+    #[error("scene: {0}")]
+    Toml(String),
+}
+
+impl Default for Scene {
+    /// The paper's Table 1, with the bolus at rest on the centre of ring N/2.
+    fn default() -> Self {
+        let rings = 20;
+        let length = 8.0;
+        Scene {
+            rings,
+            particles_per_ring: 24,
+            length,
+            radius: 1.0,
+            thickness: 0.4,
+            particle_mass: 1.0,
+            k_s: 100.0,
+            bolus_diameter: 2.5,
+            bolus_mass: 12.0,
+            bolus_z0: (f64::from(rings / 2) + 0.5) * length / f64::from(rings),
+            k_n: 1000.0,
+            gamma_n: 1.0,
+            f_c: 20.0,
+            dt: 0.025,
+            substeps: 1,
+            steps: 400,
+            sensor_threshold: 0.05,
+        }
+    }
+}
+
+impl Scene {
+    /// Parses and validates a scene from TOML text. Missing keys take the
+    /// default scene's value, so a file only needs what it changes.
+    pub fn from_toml_str(text: &str) -> Result<Scene, SceneError> {
+        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| SceneError::Toml(e.message().to_string()))?;
+        Scene::default().with_table(table)
+    }
+
+    /// Reads a scene file (see [`Scene::from_toml_str`]).
+    pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| SceneError::File { path: path.display().to_string(), reason: e.to_string() })?;
+        Scene::from_toml_str(&text).map_err(|e| SceneError::File { path: path.display().to_string(), reason: e.to_string() })
+    }
+
+    /// Applies one `key=value` override (the CLI's `--set`).
+    pub fn with_override(&self, assignment: &str) -> Result<Scene, SceneError> {
+        let (key, value) = assignment
+            .split_once('=')
+            .map(|(k, v)| (k.trim(), v.trim()))
+            .ok_or_else(|| SceneError::BadOverride(assignment.to_string()))?;
+        if !SCENE_KEYS.contains(&key) {
+            return Err(SceneError::UnknownKey(key.to_string()));
+        }
+        let parsed: toml::Table = format!("{key} = {value}").parse().map_err(|_| SceneError::BadValue {
+            key: key.to_string(),
+            value: value.to_string(),
+            reason: "not a number".to_string(),
+        })?;
+        self.with_table(parsed)
+    }
+
+    /// This scene with the keys of `table` replaced, then validated.
+    fn with_table(&self, table: toml::Table) -> Result<Scene, SceneError> {
+        if let Some(bad) = table.keys().find(|k| !SCENE_KEYS.contains(&k.as_str())) {
+            return Err(SceneError::UnknownKey(bad.clone()));
+        }
+        let mut merged = toml::Table::try_from(self).map_err(|e| SceneError::Toml(e.to_string()))?;
+        for (key, value) in table {
+            // Integers are fine where a float is expected (`k_s = 100`).
+            let value = match (merged.get(&key), value) {
+                (Some(toml::Value::Float(_)), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
+                (_, v) => v,
+            };
+            let check = value.clone();
+            merged.insert(key.clone(), value);
+            if let Err(e) = toml::Value::Table(merged.clone()).try_into::<Scene>() {
+                return Err(SceneError::BadValue { key, value: check.to_string(), reason: e.message().to_string() });
+            }
+        }
+        let scene: Scene = toml::Value::Table(merged).try_into().map_err(|e: toml::de::Error| SceneError::Toml(e.message().to_string()))?;
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    /// The scene as TOML, every key, in file order (what `peristalsis scene` prints).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_default()
+    }
+
+    /// Checks every key against its allowed range, and the keys against each other.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        fn out(key: &'static str, value: impl ToString, allowed: impl ToString) -> SceneError {
+            SceneError::OutOfRange { key, value: value.to_string(), allowed: allowed.to_string() }
+        }
+        let positive = [
+            ("length", self.length),
+            ("radius", self.radius),
+            ("thickness", self.thickness),
+            ("particle_mass", self.particle_mass),
+            ("k_s", self.k_s),
+            ("bolus_diameter", self.bolus_diameter),
+            ("bolus_mass", self.bolus_mass),
+            ("dt", self.dt),
+        ];
+        for (key, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(out(key, v, "a finite number > 0"));
+            }
+        }
+        let non_negative =
+            [("k_n", self.k_n), ("gamma_n", self.gamma_n), ("f_c", self.f_c), ("sensor_threshold", self.sensor_threshold)];
+        for (key, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(out(key, v, "a finite number >= 0"));
+            }
+        }
+        let max_rings = controller::MAX_RINGS;
+        let min_rings = controller::WINDOW_LEN;
+        if !(min_rings..=max_rings).contains(&self.rings) {
+            return Err(out(
+                "rings",
+                self.rings,
+                format!("{min_rings} to {max_rings} (a window spans {min_rings} rings; the sensor word has {max_rings} bits)"),
+            ));
+        }
+        if !(3..=4096).contains(&self.particles_per_ring) {
+            return Err(out("particles_per_ring", self.particles_per_ring, "3 to 4096"));
+        }
+        if !(1..=100_000).contains(&self.substeps) {
+            return Err(out("substeps", self.substeps, "1 to 100000"));
+        }
+        if !(1..=100_000_000).contains(&self.steps) {
+            return Err(out("steps", self.steps, "1 to 100000000"));
+        }
+        if self.thickness >= self.radius {
+            return Err(out("thickness", self.thickness, format!("< radius ({}), so the membrane has an inside", self.radius)));
+        }
+        let reach = self.bolus_diameter + self.thickness;
+        if reach >= self.length {
+            return Err(out(
+                "bolus_diameter",
+                self.bolus_diameter,
+                format!(
+                    "< length - thickness ({}), so the bolus cannot touch a ring and its periodic image at once",
+                    self.length - self.thickness
+                ),
+            ));
+        }
+        if !(self.bolus_z0.is_finite() && (0.0..self.length).contains(&self.bolus_z0)) {
+            return Err(out("bolus_z0", self.bolus_z0, format!("in [0, length) = [0, {})", self.length)));
+        }
+        Ok(())
+    }
+
+    /// Axial distance between neighbouring rings, L / N.
+    pub fn ring_spacing(&self) -> f64 {
+        self.length / f64::from(self.rings)
+    }
+
+    /// Axial position of ring `k`'s centre, (k + 1/2) L / N.
+    pub fn ring_z(&self, k: u32) -> f64 {
+        (f64::from(k) + 0.5) * self.ring_spacing()
+    }
+
+    /// Physics time step, dt / substeps.
+    pub fn physics_dt(&self) -> f64 {
+        self.dt / f64::from(self.substeps)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_is_the_papers_table_and_valid() {
+        let s = Scene::default();
+        s.validate().unwrap();
+        assert_eq!((s.rings, s.particles_per_ring, s.steps), (20, 24, 400));
+        assert!((s.bolus_z0 - 4.2).abs() < 1e-12);
+        assert!((s.ring_z(10) - s.bolus_z0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn toml_round_trips_and_partial_files_fill_defaults() {
+        let s = Scene::default();
+        assert_eq!(Scene::from_toml_str(&s.to_toml()).unwrap(), s);
+        let t = Scene::from_toml_str("k_s = 200\nsubsteps = 4").unwrap();
+        assert_eq!((t.k_s, t.substeps, t.rings), (200.0, 4, 20));
+    }
+
+    fn err(r: Result<Scene, SceneError>) -> String {
+        r.unwrap_err().to_string()
+    }
+
+    #[test]
+    fn bad_scenes_name_the_key_and_range() {
+        let s = Scene::default();
+        assert!(err(s.with_override("particle_mass=-1")).contains("`particle_mass`"));
+        assert!(err(s.with_override("rings=40")).contains("5 to 32"));
+        assert!(err(s.with_override("bolus_diameter=7.8")).contains("`bolus_diameter`"));
+        assert!(err(s.with_override("bolus_z0=8")).contains("[0, length)"));
+        assert!(err(s.with_override("k_n=nan")).contains("`k_n`"));
+        assert!(err(s.with_override("dt=inf")).contains("`dt`"));
+        assert!(err(s.with_override("thickness=1.5")).contains("`thickness`"));
+        assert!(err(s.with_override("rings=2.5")).contains("`rings`"));
+        assert!(err(s.with_override("rings=-3")).contains("`rings`"));
+        assert!(err(s.with_override("springs=3")).contains("unknown scene key `springs`"));
+        assert!(err(s.with_override("k_s")).contains("key=value"));
+        assert!(err(s.with_override("k_s=abc")).contains("`k_s`"));
+        assert!(err(Scene::from_toml_str("k_s = [")).starts_with("scene:"));
+        assert!(err(Scene::from_toml_str("mass = 3")).contains("unknown scene key `mass`"));
+        assert!(err(Scene::from_toml_str("k_s = \"stiff\"")).contains("`k_s`"));
+    }
+}
