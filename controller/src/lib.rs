@@ -5,11 +5,47 @@
 //! while learning, the reward; it answers with an [`ActuatorWord`] (which
 //! rings contract). Those two words are the whole bus between plant and
 //! controller.
+//!
+//! - [`QValue`]: the number a [`QTable`] holds; [`DefaultFixed`] (I8F24) on
+//!   target, `f32`/`f64` as float references, all through one update rule.
+//! - [`StateSpace`]: sensor word to table row (the paper's firing ring, or
+//!   firing ring x dwell bucket), with a name per row.
+//! - [`Controller`]: one step = sensor word (+ reward) in, actuator word out.
+//!
+//! Features: `learning` (default) compiles the update, exploration and the
+//! `rand_core` dependency; without it only the greedy lookup remains.
+//! `defmt` derives `defmt::Format` for the public types.
 #![no_std]
 #![forbid(unsafe_code)]
+#![deny(clippy::indexing_slicing, clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![cfg_attr(test, allow(clippy::indexing_slicing, clippy::unwrap_used, clippy::expect_used, clippy::panic))]
 
 mod bus;
+mod controller;
+#[cfg(feature = "learning")]
+mod explore;
+#[cfg(feature = "learning")]
+mod rule;
+mod state;
+mod table;
+mod value;
 mod window;
 
 pub use bus::{ActuatorWord, SensorWord, MAX_RINGS};
+pub use controller::{Controller, Step};
+#[cfg(feature = "learning")]
+pub use explore::Epsilon;
+#[cfg(feature = "learning")]
+pub use rand_core;
+#[cfg(feature = "learning")]
+pub use rule::Params;
+pub use state::{State, StateSpace, MAX_DWELL_BUCKETS, MAX_STATES};
+pub use table::{QTable, ACTIONS};
+pub use value::{DefaultFixed, QValue, I16F16, I4F12, I8F24};
 pub use window::{Window, WindowParseError, WINDOW_LEN};
+
+/// Rows of the paper's state space on a tube of `rings` rings: one per ring
+/// plus "none" (21 for the default 20 rings), for sizing a table type.
+pub const fn paper_states(rings: usize) -> usize {
+    rings.saturating_add(1)
+}

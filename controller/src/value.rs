@@ -1,7 +1,7 @@
 //! The number type a Q-table holds: one trait, so one learning rule serves
 //! the fixed-point learner (target) and the float reference learners (host).
 
-use fixed::types::extra::{LeEqU16, LeEqU32, Unsigned};
+use fixed::types::extra::{LeEqU16, LeEqU32};
 use fixed::{FixedI16, FixedI32};
 
 /// The default fixed-point format of the controller: signed, 8 integer bits

@@ -1,1 +1,184 @@
-fn main() {}
+//! `peristalsis`: run, train and check the self-learning oesophagus.
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand};
+use hil::picture::{draw_tube, Snapshot};
+use hil::policy::POLICY_SYNTAX;
+use hil::trajectory::XyzWriter;
+use hil::{run_episode, FixedPolicy};
+use plant::{Oesophagus, Scene};
+use std::io::BufWriter;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(name = "peristalsis", version, about = "A self-learning in-silico oesophagus (discrete multiphysics + Q-learning)")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print the scene (the built-in paper scene unless --scene/--set change it) as TOML.
+    Scene(SceneArgs),
+    /// Run one episode under a fixed policy and print a summary.
+    Simulate(SimulateArgs),
+}
+
+/// Where the scene comes from: the built-in paper scene, a file, overrides.
+#[derive(Args)]
+struct SceneArgs {
+    /// Scene file (TOML); keys it leaves out keep the built-in default.
+    #[arg(long, value_name = "FILE")]
+    scene: Option<PathBuf>,
+    /// Override one scene key, e.g. --set k_s=200 (repeatable; applied in order).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+}
+
+impl SceneArgs {
+    fn load(&self) -> Result<Scene> {
+        let mut scene = match &self.scene {
+            Some(path) => Scene::from_file(path)?,
+            None => Scene::default(),
+        };
+        for assignment in &self.set {
+            scene = scene.with_override(assignment)?;
+        }
+        Ok(scene)
+    }
+}
+
+#[derive(Args)]
+struct SimulateArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// The fixed policy.
+    #[arg(long, default_value = "human", value_name = "POLICY", help = format!("The fixed policy: {POLICY_SYNTAX}"))]
+    policy: String,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+    /// Write the trajectory, one frame per control step, as extended XYZ (OVITO opens it).
+    #[arg(long, value_name = "FILE")]
+    dump: Option<PathBuf>,
+    /// Draw the tube and bolus at a few moments as SVG.
+    #[arg(long, value_name = "FILE.svg")]
+    picture: Option<PathBuf>,
+    /// Moments in the picture (evenly spaced from start to end).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=20))]
+    snapshots: u32,
+    /// Run the episode this many times from the same start and report the mean time (for timing).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    repeat: u32,
+}
+
+fn main() {
+    if let Err(e) = run(Cli::parse()) {
+        eprintln!("error: {e:#}");
+        std::process::exit(2);
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Scene(args) => {
+            print!("{}", args.load()?.to_toml());
+            Ok(())
+        }
+        Command::Simulate(args) => simulate(args),
+    }
+}
+
+fn simulate(args: SimulateArgs) -> Result<()> {
+    let scene = args.scene.load()?;
+    let policy: FixedPolicy = args.policy.parse().map_err(anyhow::Error::msg)?;
+    if let FixedPolicy::Rings(word) = policy {
+        if let Some(ring) = (scene.rings..controller::MAX_RINGS).find(|&k| word.contracts(k)) {
+            bail!("--policy {policy}: ring {ring} does not exist; the scene has rings 0..{}", scene.rings - 1);
+        }
+    }
+    let setup = Instant::now();
+    let start = Oesophagus::new(&scene)?;
+    let setup_seconds = setup.elapsed().as_secs_f64();
+    let (residual_membrane, residual_bolus) = start.residual_forces();
+
+    // Only what was asked for is watched: no frames are copied otherwise.
+    let mut dump = match &args.dump {
+        Some(path) => Some(XyzWriter::new(BufWriter::new(
+            std::fs::File::create(path).with_context(|| format!("--dump {}", path.display()))?,
+        ))),
+        None => None,
+    };
+    let moments: Vec<u64> = match args.picture {
+        Some(_) => {
+            let last = u64::from(scene.steps);
+            let k = u64::from(args.snapshots);
+            (0..k).map(|i| if k == 1 { last } else { i * last / (k - 1) }).collect()
+        }
+        None => Vec::new(),
+    };
+    let mut snapshots = Vec::new();
+    let mut dump_error = None;
+
+    let clock = Instant::now();
+    let mut plant = start.clone();
+    let mut summary = run_episode(&mut plant, &mut policy.on(scene.rings), |p, word| {
+        if let Some(writer) = dump.as_mut() {
+            if let Err(e) = writer.write_frame(p, word) {
+                dump_error.get_or_insert(e);
+            }
+        }
+        if moments.contains(&p.steps_done()) {
+            snapshots.push(Snapshot::of(p, word));
+        }
+    });
+    for _ in 1..args.repeat {
+        plant = start.clone();
+        summary = run_episode(&mut plant, &mut policy.on(scene.rings), |_, _| {});
+    }
+    let wall_seconds = clock.elapsed().as_secs_f64();
+    if let Some(e) = dump_error {
+        bail!("--dump: {e}");
+    }
+    if let Some(writer) = dump {
+        writer.finish().context("--dump")?;
+    }
+    if let Some(path) = &args.picture {
+        draw_tube(path, &snapshots, &plant).map_err(anyhow::Error::msg)?;
+    }
+
+    let episode_seconds = wall_seconds / f64::from(args.repeat);
+    if args.json {
+        let report = serde_json::json!({
+            "policy": policy.to_string(),
+            "final_dz": summary.final_dz,
+            "steps": summary.steps,
+            "steps_without_firing": summary.steps_without_firing,
+            "mean_reward": summary.mean_reward,
+            "final_bolus_z": plant.bolus_position().z,
+            "wall_seconds": wall_seconds,
+            "episode_seconds": episode_seconds,
+            "repeat": args.repeat,
+            "setup_seconds": setup_seconds,
+            "start_residual_force": { "membrane_max": residual_membrane, "bolus": residual_bolus },
+            "scene": scene,
+        });
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!("policy            {policy}");
+        println!("final_dz          {:.9}  (bolus z {:.6} -> {:.6})", summary.final_dz, scene.bolus_z0, plant.bolus_position().z);
+        println!("steps             {} x dt {} ({} substeps)", summary.steps, scene.dt, scene.substeps);
+        println!("no neuron fired   {} steps", summary.steps_without_firing);
+        println!("start residual    {residual_membrane:.2e} (membrane, max) {residual_bolus:.2e} (bolus)");
+        println!("wall time         {:.3} ms per episode ({} run(s)), setup {:.3} ms", episode_seconds * 1e3, args.repeat, setup_seconds * 1e3);
+        if let Some(path) = &args.dump {
+            println!("trajectory        {}", path.display());
+        }
+        if let Some(path) = &args.picture {
+            println!("picture           {}", path.display());
+        }
+    }
+    Ok(())
+}

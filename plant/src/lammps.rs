@@ -1,1 +1,501 @@
 //! LAMMPS export of a scene (data file + input deck) for the independent check of the physics.
+//!
+//! [`export`] writes, into one directory:
+//!
+//! - `data.lammps`: every atom at its tether point (the spring rest position) and the bolus,
+//!   all coordinates at full (round-trip) precision; `atom_style sphere`, type 1 = membrane
+//!   (diameter `thickness`), type 2 = bolus (diameter `bolus_diameter`), masses set with
+//!   `set type T mass` (not through a density).
+//! - `start.lammps`: `set atom ID x .. y .. z .. vx .. vy .. vz ..` for every atom, moving
+//!   them from the anchors to the plant's start state. `fix spring/self` takes its rest
+//!   positions from the atoms when it is defined, so the deck reads the data file, defines the
+//!   fix, and only then includes this file.
+//! - `in.lammps`: the deck. `units lj`, box `f f p` (periodic in z with period `length`),
+//!   `pair_style gran/hertz/history k_n 0 gamma_n 0 0 0` (Hertz normal force, no tangential
+//!   part), membrane-membrane pairs excluded, `fix spring/self k_s xyz` on the membrane,
+//!   `fix nve` (velocity Verlet), timestep = `scene.physics_dt()`, and the contraction as
+//!   `fix addforce` on the group `contract`: F = -(f_c/n) (x, y, 0)/sqrt(x^2+y^2).
+//!   - [`Actuation::Fixed`]: the group holds the word's rings all episode, one
+//!     `run steps*substeps`, and `fix print` writes the bolus's unwrapped z every control
+//!     period to `trajectory.txt`. The word acts from the first half-kick (the run's setup
+//!     computes the forces), which is the plant's zero-order hold.
+//!   - [`Actuation::Window`]: the deck stops before any run; `driver.py` (Debian's
+//!     `python3-lammps`) reads it, then each control step reads the positions, finds the
+//!     firing ring as the plant does, redefines `contract` from the window and runs one
+//!     control period with `run substeps post no`: `pre yes` when the word changed (forces
+//!     recomputed before the first half-kick: zero-order hold), `pre no` when it did not (the
+//!     forces of the last step are kept, as the plant keeps them; see [`Options`]).
+//!
+//! Run it with [`run`] (or by hand: `cd DIR && lmp -in in.lammps`, or
+//! `/usr/bin/python3 DIR/driver.py`), read the trajectory back with [`read_trajectory`].
+//! LAMMPS comes from `scripts/install-lammps.sh`.
+//!
+//! The exported start is the plant's state (positions and velocities); it reproduces the plant
+//! exactly when `start` is fresh from [`Oesophagus::new`] (the plant's force state at a later
+//! step also depends on the velocities its last force call saw, which a deck cannot carry).
+
+use crate::oesophagus::Oesophagus;
+use crate::scene::Scene;
+use controller::{ActuatorWord, Window, WINDOW_LEN};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+/// The Python driver for window policies; [`export`] fills in its parameters.
+const DRIVER_TEMPLATE: &str = include_str!("../lammps/driver.py");
+/// The line of [`DRIVER_TEMPLATE`] replaced by the parameters.
+const DRIVER_PARAMS: &str = "# @PARAMS@";
+
+/// What to tell someone whose machine lacks LAMMPS.
+pub const INSTALL_HINT: &str = "LAMMPS is not installed: run `bash scripts/install-lammps.sh` (Debian packages lammps and python3-lammps)";
+
+/// Where scripts/install-lammps.sh puts the `liblammps.so` symlink python3-lammps needs.
+pub const DEFAULT_LIBDIR: &str = "/usr/local/lib/peristalsis-lammps";
+
+/// Which muscles contract during the exported episode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Actuation {
+    /// One absolute word held all episode (no coupling: one `run`).
+    Fixed(ActuatorWord),
+    /// A window around the firing ring, decided each control step (coupled through Python).
+    Window(Window),
+}
+
+/// Knobs of the export that are not part of the model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct Options {
+    /// Window driver only: start every control period with `run substeps pre yes post no`
+    /// (forces recomputed at the current velocity each period) instead of only when the word
+    /// changes. The plant recomputes only on a change, so this departs from it through the
+    /// contact damping (a diagnostic of that convention; off by default).
+    pub setup_every_step: bool,
+}
+
+/// The files an export wrote.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Export {
+    /// The directory holding everything; decks and driver use paths relative to it.
+    pub dir: PathBuf,
+    /// The LAMMPS input deck (for a window policy: the setup the driver reads).
+    pub input: PathBuf,
+    /// The Python driver, for [`Actuation::Window`].
+    pub driver: Option<PathBuf>,
+    /// Where the run writes the bolus trajectory (see [`read_trajectory`]).
+    pub trajectory: PathBuf,
+    /// Where LAMMPS writes its log.
+    pub log: PathBuf,
+    /// Control steps in the episode (the trajectory has `steps + 1` entries).
+    pub steps: u32,
+}
+
+/// What one LAMMPS run gave.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Run {
+    /// The bolus's unwrapped z at the start and after every control step (`steps + 1` values).
+    pub trajectory: Vec<f64>,
+    /// Wall time of the whole process (LAMMPS start-up, reading, runs; Python too for a driver).
+    pub wall_seconds: f64,
+    /// Sum of LAMMPS's own "Loop time" over the runs in the log (the time stepping alone).
+    pub loop_seconds: Option<f64>,
+}
+
+/// Why an export or a run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum LammpsError {
+    #[error("{path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("export: {0}")]
+    Invalid(String),
+    #[error("{INSTALL_HINT} (cannot start `{program}`: {reason})")]
+    NotInstalled { program: String, reason: String },
+    #[error("`{command}` failed ({status}): {message}")]
+    Failed { command: String, status: String, message: String },
+    #[error("trajectory {path}, line {line}: {reason}")]
+    Trajectory { path: PathBuf, line: usize, reason: String },
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> LammpsError + '_ {
+    move |source| LammpsError::Io { path: path.to_path_buf(), source }
+}
+
+/// A number LAMMPS (strtod) and Python read back as exactly this double (shortest round trip).
+fn num(v: f64) -> String {
+    format!("{v:?}")
+}
+
+/// Atom IDs of ring `k`'s particles, as a LAMMPS range `a:b`.
+fn ring_ids(scene: &Scene, k: u32) -> String {
+    let n = scene.particles_per_ring;
+    format!("{}:{}", k * n + 1, (k + 1) * n)
+}
+
+/// Writes the LAMMPS export of `scene` started from `start` into `dir` (created if needed).
+pub fn export(scene: &Scene, start: &Oesophagus, actuation: &Actuation, dir: &Path) -> Result<Export, LammpsError> {
+    export_with(scene, start, actuation, dir, &Options::default())
+}
+
+/// [`export`] with non-default [`Options`].
+pub fn export_with(
+    scene: &Scene,
+    start: &Oesophagus,
+    actuation: &Actuation,
+    dir: &Path,
+    options: &Options,
+) -> Result<Export, LammpsError> {
+    scene.validate().map_err(|e| LammpsError::Invalid(e.to_string()))?;
+    if start.scene() != scene {
+        return Err(LammpsError::Invalid("the start state belongs to another scene".into()));
+    }
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let write = |name: &str, text: &str| -> Result<PathBuf, LammpsError> {
+        let path = dir.join(name);
+        std::fs::write(&path, text).map_err(io(&path))?;
+        Ok(path)
+    };
+    write("data.lammps", &data_file(scene, start))?;
+    write("start.lammps", &start_file(scene, start))?;
+    let input = write("in.lammps", &deck(scene, actuation))?;
+    let driver = match actuation {
+        Actuation::Fixed(_) => None,
+        Actuation::Window(window) => {
+            let path = write("driver.py", &driver(scene, *window, options))?;
+            #[cfg(unix)]
+            {
+                use std::os::unix::fs::PermissionsExt;
+                let _ = std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755));
+            }
+            Some(path)
+        }
+    };
+    Ok(Export {
+        dir: dir.to_path_buf(),
+        input,
+        driver,
+        trajectory: dir.join("trajectory.txt"),
+        log: dir.join("log.lammps"),
+        steps: scene.steps,
+    })
+}
+
+/// Half-width of the box in x and y: the tube, bulged by the bolus, with room to spare.
+fn half_width(scene: &Scene) -> f64 {
+    2.0 * (scene.radius + scene.bolus_diameter + scene.thickness)
+}
+
+fn data_file(scene: &Scene, start: &Oesophagus) -> String {
+    let anchors = start.anchors();
+    let bolus = start.bolus_position();
+    let b = half_width(scene);
+    let mut s = String::new();
+    let _ = writeln!(s, "LAMMPS data file: peristalsis scene (membrane at its anchors), written by plant::lammps\n");
+    let _ = writeln!(s, "{} atoms\n2 atom types\n", anchors.len() + 1);
+    let _ = writeln!(s, "{} {} xlo xhi\n{} {} ylo yhi\n0 {} zlo zhi\n", num(-b), num(b), num(-b), num(b), num(scene.length));
+    let _ = writeln!(s, "Atoms # sphere\n");
+    // Density 1: the masses are set exactly with `set type T mass` in the deck.
+    for (i, a) in anchors.iter().enumerate() {
+        let _ = writeln!(s, "{} 1 {} 1 {} {} {}", i + 1, num(scene.thickness), num(a.x), num(a.y), num(a.z));
+    }
+    let zb = bolus.z.rem_euclid(scene.length);
+    let _ = writeln!(s, "{} 2 {} 1 {} {} {}", anchors.len() + 1, num(scene.bolus_diameter), num(bolus.x), num(bolus.y), num(zb));
+    s
+}
+
+fn start_file(scene: &Scene, start: &Oesophagus) -> String {
+    let mut s = String::from("# the plant's start state (written by plant::lammps); include after fix spring/self\n");
+    let length = scene.length;
+    let mut line = |id: usize, x: nalgebra::Vector3<f64>, v: nalgebra::Vector3<f64>| {
+        // Wrap z into the box and keep the period count in the image flag, so that the
+        // unwrapped coordinate (what fix spring/self and zu see) is the plant's.
+        let wraps = (x.z / length).floor();
+        let z = if wraps == 0.0 { x.z } else { x.z - wraps * length };
+        let _ = write!(s, "set atom {id} x {} y {} z {} vx {} vy {} vz {}", num(x.x), num(x.y), num(z), num(v.x), num(v.y), num(v.z));
+        if wraps != 0.0 {
+            let _ = write!(s, " image NULL NULL {}", wraps as i64);
+        }
+        s.push('\n');
+    };
+    for (i, (x, v)) in start.membrane_positions().iter().zip(start.membrane_velocities()).enumerate() {
+        line(i + 1, *x, *v);
+    }
+    line(start.membrane_positions().len() + 1, start.bolus_position(), start.bolus_velocity());
+    s
+}
+
+fn deck(scene: &Scene, actuation: &Actuation) -> String {
+    let n = scene.particles_per_ring;
+    let membrane = scene.rings * n;
+    let bolus_id = membrane + 1;
+    let per_particle = scene.f_c / f64::from(n);
+    // Skin: membrane particles move a small fraction of the ring spacing per step; the lists are
+    // rebuilt whenever anything moved half of it (`check yes`), so this only affects speed.
+    let skin = 0.5 * scene.thickness;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "# peristalsis scene for LAMMPS, written by plant::lammps (see the plant crate's docs)\n\
+         # rings {} x {} particles, L {}, R {}, dt {} / {} substeps, {} control steps\n",
+        scene.rings,
+        n,
+        num(scene.length),
+        num(scene.radius),
+        num(scene.dt),
+        scene.substeps,
+        scene.steps
+    );
+    let _ = writeln!(
+        s,
+        "units lj\n\
+         dimension 3\n\
+         boundary f f p\n\
+         atom_style sphere\n\
+         atom_modify map array\n\
+         comm_modify vel yes\n\
+         newton on\n\
+         read_data data.lammps\n\
+         set type 1 mass {m}\n\
+         set type 2 mass {mb}\n\
+         group membrane type 1\n\
+         group bolus type 2\n\
+         \n\
+         # Hertz normal contact only: kt = 0, gammat = 0, xmu = 0, dampflag 0\n\
+         pair_style gran/hertz/history {kn} 0.0 {gn} 0.0 0.0 0\n\
+         pair_coeff * *\n\
+         neighbor {skin} bin\n\
+         neigh_modify every 1 delay 0 check yes exclude type 1 1\n\
+         \n\
+         # tethers: rest positions = the atoms' positions now (the anchors), then the start state\n\
+         fix tether membrane spring/self {ks} xyz\n\
+         include start.lammps\n\
+         \n\
+         fix integrate all nve\n\
+         timestep {h}\n\
+         \n\
+         # contraction: f_c/n per particle of a contracting ring, towards the axis\n\
+         variable cfx atom -{c}/sqrt(x*x+y*y)*x\n\
+         variable cfy atom -{c}/sqrt(x*x+y*y)*y\n",
+        m = num(scene.particle_mass),
+        mb = num(scene.bolus_mass),
+        kn = num(scene.k_n),
+        gn = num(scene.gamma_n),
+        skin = num(skin),
+        ks = num(scene.k_s),
+        h = num(scene.physics_dt()),
+        c = num(per_particle),
+    );
+    match actuation {
+        Actuation::Fixed(word) => {
+            let rings: Vec<String> = (0..scene.rings).filter(|&k| word.contracts(k)).map(|k| ring_ids(scene, k)).collect();
+            if rings.is_empty() {
+                let _ = writeln!(s, "group contract empty   # word {:#x}: nothing contracts", word.bits());
+            } else {
+                let _ = writeln!(s, "group contract id {}   # word {:#x}", rings.join(" "), word.bits());
+            }
+        }
+        Actuation::Window(_) => {
+            let _ = writeln!(s, "group contract empty   # redefined by driver.py every control step");
+        }
+    }
+    let _ = writeln!(
+        s,
+        "fix contraction contract addforce v_cfx v_cfy 0.0\n\
+         \n\
+         thermo 0\n\
+         thermo_style custom step pe ke\n\
+         # bolus centre, unwrapped\n\
+         compute bzu bolus property/atom zu\n\
+         compute bz bolus reduce sum c_bzu\n\
+         variable bz equal c_bz\n\
+         variable bzs format bz %.17g\n\
+         variable st equal step"
+    );
+    match actuation {
+        Actuation::Fixed(_) => {
+            let _ = writeln!(
+                s,
+                "\n# one control period = {sub} steps; the bolus z every period, step 0 first\n\
+                 fix trajectory all print {sub} \"${{st}} ${{bzs}}\" file trajectory.txt screen no title \"# step zu (bolus, unwrapped)\"\n\
+                 run {total}",
+                sub = scene.substeps,
+                total = u64::from(scene.steps) * u64::from(scene.substeps),
+            );
+        }
+        Actuation::Window(_) => {
+            let _ = writeln!(s, "\n# no run here: driver.py runs one control period at a time");
+        }
+    }
+    s
+}
+
+fn driver(scene: &Scene, window: Window, options: &Options) -> String {
+    let bits: Vec<String> = (0..WINDOW_LEN).filter(|&d| window.bit(d)).map(|d| d.to_string()).collect();
+    let py_bool = |b: bool| if b { "True" } else { "False" };
+    let params = format!(
+        "# scene parameters (written by plant::lammps::export)\n\
+         RINGS = {}\nPER_RING = {}\nRADIUS = {}\nLENGTH = {}\nTHRESHOLD = {}\n\
+         STEPS = {}\nSUBSTEPS = {}\nWINDOW = \"{}\"\nWINDOW_BITS = ({}{})  # d of the set a_(i-2+d)\n\
+         SETUP_EVERY_STEP = {}\nINPUT = \"in.lammps\"\nTRAJECTORY = \"trajectory.txt\"\nLOG = \"log.lammps\"",
+        scene.rings,
+        scene.particles_per_ring,
+        num(scene.radius),
+        num(scene.length),
+        num(scene.sensor_threshold),
+        scene.steps,
+        scene.substeps,
+        window,
+        bits.join(", "),
+        if bits.len() == 1 { "," } else { "" },
+        py_bool(options.setup_every_step),
+    );
+    DRIVER_TEMPLATE.replacen(DRIVER_PARAMS, &params, 1)
+}
+
+/// Reads a trajectory file ("step z" lines, `#` comments): the bolus z per control step.
+pub fn read_trajectory(path: &Path) -> Result<Vec<f64>, LammpsError> {
+    let text = std::fs::read_to_string(path).map_err(io(path))?;
+    let bad = |line: usize, reason: String| LammpsError::Trajectory { path: path.to_path_buf(), line, reason };
+    let mut out = Vec::new();
+    let mut last_step: Option<u64> = None;
+    for (i, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let mut fields = line.split_whitespace();
+        let (Some(step), Some(z), None) = (fields.next(), fields.next(), fields.next()) else {
+            return Err(bad(i + 1, format!("expected `step z`, got `{line}`")));
+        };
+        let step: u64 = step.parse().map_err(|e| bad(i + 1, format!("step `{step}`: {e}")))?;
+        let z: f64 = z.parse().map_err(|e| bad(i + 1, format!("z `{z}`: {e}")))?;
+        if last_step.is_some_and(|s| step <= s) {
+            return Err(bad(i + 1, format!("step {step} does not follow step {}", last_step.unwrap_or(0))));
+        }
+        if !z.is_finite() {
+            return Err(bad(i + 1, format!("z = {z}: the run blew up")));
+        }
+        last_step = Some(step);
+        out.push(z);
+    }
+    Ok(out)
+}
+
+/// Whether `lmp` can be started (`lmp -h`).
+pub fn lmp_available() -> bool {
+    Command::new(lmp_program()).arg("-h").output().map(|o| o.status.success()).unwrap_or(false)
+}
+
+/// The LAMMPS binary: `$PERISTALSIS_LMP`, else `lmp`.
+fn lmp_program() -> String {
+    std::env::var("PERISTALSIS_LMP").unwrap_or_else(|_| "lmp".into())
+}
+
+/// The Python for the driver: `$PERISTALSIS_PYTHON`, else Debian's `/usr/bin/python3`, which
+/// sees python3-lammps (a pyenv or venv `python3` first on PATH may not).
+fn python_program() -> String {
+    std::env::var("PERISTALSIS_PYTHON").unwrap_or_else(|_| {
+        if Path::new("/usr/bin/python3").exists() {
+            "/usr/bin/python3".into()
+        } else {
+            "python3".into()
+        }
+    })
+}
+
+/// Runs an export (LAMMPS alone, or the Python driver) in its directory and reads the result.
+pub fn run(export: &Export) -> Result<Run, LammpsError> {
+    let _ = std::fs::remove_file(&export.trajectory);
+    let mut command = match &export.driver {
+        None => {
+            let mut c = Command::new(lmp_program());
+            c.args(["-in", "in.lammps", "-log", "log.lammps", "-screen", "none", "-nocite"]);
+            c
+        }
+        Some(driver) => {
+            let mut c = Command::new(python_program());
+            c.arg(driver.file_name().unwrap_or(driver.as_os_str()));
+            let libdir = std::env::var("PERISTALSIS_LAMMPS_LIBDIR").unwrap_or_else(|_| DEFAULT_LIBDIR.into());
+            if Path::new(&libdir).join("liblammps.so").exists() {
+                let path = match std::env::var("LD_LIBRARY_PATH") {
+                    Ok(p) if !p.is_empty() => format!("{libdir}:{p}"),
+                    _ => libdir,
+                };
+                c.env("LD_LIBRARY_PATH", path);
+            }
+            c
+        }
+    };
+    command.current_dir(&export.dir);
+    let shown = format!("{:?}", command);
+    let started = Instant::now();
+    let output = command.output().map_err(|e| {
+        let program = command.get_program().to_string_lossy().into_owned();
+        if e.kind() == std::io::ErrorKind::NotFound {
+            LammpsError::NotInstalled { program, reason: e.to_string() }
+        } else {
+            LammpsError::Io { path: PathBuf::from(program), source: e }
+        }
+    })?;
+    let wall_seconds = started.elapsed().as_secs_f64();
+    let log = std::fs::read_to_string(&export.log).unwrap_or_default();
+    if !output.status.success() || !export.trajectory.exists() {
+        let mut message: Vec<&str> = log.lines().filter(|l| l.contains("ERROR")).collect();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        if message.is_empty() {
+            message = stderr.lines().rev().take(12).collect::<Vec<_>>().into_iter().rev().collect();
+        }
+        if stderr.contains("No module named 'lammps'") || stderr.contains("liblammps") {
+            return Err(LammpsError::NotInstalled { program: shown, reason: message.join(" | ") });
+        }
+        return Err(LammpsError::Failed { command: shown, status: output.status.to_string(), message: message.join(" | ") });
+    }
+    let trajectory = read_trajectory(&export.trajectory)?;
+    if trajectory.len() != export.steps as usize + 1 {
+        return Err(LammpsError::Trajectory {
+            path: export.trajectory.clone(),
+            line: 0,
+            reason: format!("{} entries, expected steps + 1 = {}", trajectory.len(), export.steps + 1),
+        });
+    }
+    Ok(Run { trajectory, wall_seconds, loop_seconds: loop_seconds(&log) })
+}
+
+/// Sum of "Loop time of T on P procs for N steps" over a LAMMPS log.
+fn loop_seconds(log: &str) -> Option<f64> {
+    let times: Vec<f64> = log
+        .lines()
+        .filter_map(|l| l.strip_prefix("Loop time of "))
+        .filter_map(|rest| rest.split_whitespace().next()?.parse().ok())
+        .collect();
+    (!times.is_empty()).then(|| times.iter().sum())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn export_writes_exact_numbers_and_the_fix_before_the_start() {
+        let scene = Scene::default();
+        let plant = Oesophagus::new(&scene).unwrap();
+        let dir = std::env::temp_dir().join(format!("plant-lammps-unit-{}", std::process::id()));
+        let e = export(&scene, &plant, &Actuation::Fixed(ActuatorWord::from_bits(0b11 << 8)), &dir).unwrap();
+        let deck = std::fs::read_to_string(&e.input).unwrap();
+        assert!(deck.find("spring/self").unwrap() < deck.find("include start.lammps").unwrap());
+        assert!(deck.contains("group contract id 193:216 217:240"));
+        assert!(deck.contains("pair_style gran/hertz/history 1000.0 0.0 1.0 0.0 0.0 0"));
+        let start = std::fs::read_to_string(dir.join("start.lammps")).unwrap();
+        let first = start.lines().nth(1).unwrap();
+        let x: f64 = first.split_whitespace().nth(4).unwrap().parse().unwrap();
+        assert_eq!(x, plant.membrane_positions()[0].x);
+        assert!(e.driver.is_none());
+        let w = export(&scene, &plant, &Actuation::Window(Window::HUMAN), &dir).unwrap();
+        let py = std::fs::read_to_string(w.driver.unwrap()).unwrap();
+        assert!(py.contains("WINDOW_BITS = (0, 1)") && !py.contains(DRIVER_PARAMS));
+        std::fs::write(&e.trajectory, "# step zu\n0 4.2\n1 4.25\n").unwrap();
+        assert_eq!(read_trajectory(&e.trajectory).unwrap(), vec![4.2, 4.25]);
+        std::fs::write(&e.trajectory, "0 4.2\n0 4.3\n").unwrap();
+        assert!(read_trajectory(&e.trajectory).is_err());
+        assert_eq!(loop_seconds("x\nLoop time of 0.5 on 1 procs for 4 steps\nLoop time of 0.25 on 1 procs"), Some(0.75));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

@@ -68,6 +68,9 @@ pub struct Oesophagus {
     /// Largest |z - z_anchor| of any membrane particle at the current
     /// positions: widens the contact search just enough to stay exact.
     max_axial_offset: f64,
+    /// Per ring, the largest squared distance of a particle from its tether
+    /// point at the current positions (kept by the spring loop for sensing).
+    ring_offset_sq: Vec<f64>,
     steps_done: u64,
 }
 
@@ -106,6 +109,7 @@ impl Oesophagus {
             bolus: Body { x: bolus_x, v: Vector3::zeros(), f: Vector3::zeros() },
             actuator: ActuatorWord::RELAXED,
             max_axial_offset: 0.0,
+            ring_offset_sq: vec![0.0; scene.rings as usize],
             steps_done: 0,
         };
         plant.update_axial_offset();
@@ -118,17 +122,36 @@ impl Oesophagus {
     }
 
     /// The firing ring at the current state (what the neuron layer reports).
+    ///
+    /// A particle's outward radial displacement is at most its distance from
+    /// its tether point, so a ring whose particles all sit within the
+    /// threshold of their tether points cannot fire and is not measured.
     pub fn sense(&self) -> SensorWord {
-        neurons::firing_ring(&self.ring_displacements(), self.scene.sensor_threshold)
+        let threshold = self.scene.sensor_threshold;
+        let displacements = self.ring_offset_sq.iter().zip(self.rings()).map(|(&offset_sq, ring)| {
+            if offset_sq > threshold * threshold {
+                self.mean_radial_displacement(ring)
+            } else {
+                0.0
+            }
+        });
+        neurons::firing_ring(displacements, threshold)
     }
 
     /// Mean outward radial displacement of each ring's particles.
     pub fn ring_displacements(&self) -> Vec<f64> {
+        self.rings().map(|ring| self.mean_radial_displacement(ring)).collect()
+    }
+
+    fn mean_radial_displacement(&self, ring: std::ops::Range<usize>) -> f64 {
+        let n = ring.len() as f64;
+        self.x[ring].iter().map(|p| p.xy().norm() - self.scene.radius).sum::<f64>() / n
+    }
+
+    /// Index ranges of the rings' particles, ring 0 first.
+    fn rings(&self) -> impl Iterator<Item = std::ops::Range<usize>> {
         let n = self.scene.particles_per_ring as usize;
-        self.x
-            .chunks_exact(n)
-            .map(|ring| ring.iter().map(|p| p.xy().norm() - self.scene.radius).sum::<f64>() / n as f64)
-            .collect()
+        (0..self.scene.rings as usize).map(move |k| k * n..(k + 1) * n)
     }
 
     /// Advances one control period with `actuator` held throughout (zero-order
@@ -147,21 +170,46 @@ impl Oesophagus {
         StepOutcome { sensor: self.sense(), dz: self.bolus.x.z - z0 }
     }
 
-    /// One velocity-Verlet step of length `h`.
+    /// One velocity-Verlet step of length `h`. The first half-kick, the
+    /// drift and the tether forces at the new positions share one pass over
+    /// the membrane; contraction and contact then add to those forces.
     fn verlet(&mut self, h: f64) {
         let half_over_m = 0.5 * h / self.scene.particle_mass;
+        let k_s = self.scene.k_s;
+        let n = self.scene.particles_per_ring as usize;
         let mut max_offset: f64 = 0.0;
-        for ((x, v), (f, a)) in self.x.iter_mut().zip(self.v.iter_mut()).zip(self.f.iter().zip(&self.anchor)) {
-            *v += f * half_over_m;
-            *x += *v * h;
-            max_offset = max_offset.max((x.z - a.z).abs());
+        for ((((x, v), f), a), ring_offset_sq) in self
+            .x
+            .chunks_exact_mut(n)
+            .zip(self.v.chunks_exact_mut(n))
+            .zip(self.f.chunks_exact_mut(n))
+            .zip(self.anchor.chunks_exact(n))
+            .zip(self.ring_offset_sq.iter_mut())
+        {
+            let mut largest_sq: f64 = 0.0;
+            for (((x, v), f), a) in x.iter_mut().zip(v.iter_mut()).zip(f.iter_mut()).zip(a) {
+                *v += *f * half_over_m;
+                *x += *v * h;
+                let stretch = a - *x;
+                *f = stretch * k_s;
+                // Plain comparisons, not f64::max: no NaN handling on the hot path.
+                let offset_sq = stretch.norm_squared();
+                if offset_sq > largest_sq {
+                    largest_sq = offset_sq;
+                }
+                let axial = stretch.z.abs();
+                if axial > max_offset {
+                    max_offset = axial;
+                }
+            }
+            *ring_offset_sq = largest_sq;
         }
         self.max_axial_offset = max_offset;
         let half_over_mb = 0.5 * h / self.scene.bolus_mass;
         self.bolus.v += self.bolus.f * half_over_mb;
         self.bolus.x += self.bolus.v * h;
 
-        self.compute_forces();
+        self.add_active_forces();
 
         for (v, f) in self.v.iter_mut().zip(&self.f) {
             *v += f * half_over_m;
@@ -174,12 +222,30 @@ impl Oesophagus {
             self.x.iter().zip(&self.anchor).map(|(x, a)| (x.z - a.z).abs()).fold(0.0, f64::max);
     }
 
-    /// Tether springs, contraction of the rings in the actuator word, contact.
+    /// All forces from scratch at the current positions.
     fn compute_forces(&mut self) {
         let k_s = self.scene.k_s;
-        for ((f, x), a) in self.f.iter_mut().zip(&self.x).zip(&self.anchor) {
-            *f = (a - x) * k_s;
+        let n = self.scene.particles_per_ring as usize;
+        for (((f, x), a), offset_sq) in self
+            .f
+            .chunks_exact_mut(n)
+            .zip(self.x.chunks_exact(n))
+            .zip(self.anchor.chunks_exact(n))
+            .zip(self.ring_offset_sq.iter_mut())
+        {
+            *offset_sq = 0.0;
+            for ((f, x), a) in f.iter_mut().zip(x).zip(a) {
+                let stretch = a - x;
+                *offset_sq = offset_sq.max(stretch.norm_squared());
+                *f = stretch * k_s;
+            }
         }
+        self.add_active_forces();
+    }
+
+    /// Contraction of the rings in the actuator word and contact, added to
+    /// the tether forces; each term only where the scene has it.
+    fn add_active_forces(&mut self) {
         self.bolus.f = Vector3::zeros();
         if self.scene.f_c > 0.0 && !self.actuator.is_relaxed() {
             self.add_contraction();
@@ -213,30 +279,42 @@ impl Oesophagus {
         }
     }
 
-    /// Rings whose particles the bolus can reach now, each once.
-    fn rings_in_reach(&self) -> impl Iterator<Item = usize> {
-        let rings = self.scene.rings as i64;
+    /// The rings the bolus can reach now, each once, as unwrapped ring
+    /// indices: ring `k` of the tube seen through periodic image
+    /// `k.div_euclid(N)`. Only these enter the contact loop.
+    fn rings_in_reach(&self) -> std::ops::RangeInclusive<i64> {
+        let rings = i64::from(self.scene.rings);
         let spacing = self.scene.ring_spacing();
         let reach = self.hertz.r_sum + self.max_axial_offset;
         let zb = self.bolus.x.z;
         let lo = ((zb - reach) / spacing - 0.5).ceil() as i64;
         let hi = ((zb + reach) / spacing - 0.5).floor() as i64;
-        let (lo, hi) = if hi - lo + 1 >= rings { (0, rings - 1) } else { (lo, hi) };
-        (lo..=hi).map(move |k| k.rem_euclid(rings) as usize)
+        if hi - lo + 1 >= rings {
+            // Reach spans the whole period: every ring once, each through its nearest image.
+            let first = ((zb - 0.5 * self.scene.length) / spacing - 0.5).ceil() as i64;
+            first..=first + rings - 1
+        } else {
+            lo..=hi
+        }
     }
 
     fn add_contact<const DAMPED: bool>(&mut self) {
         let n = self.scene.particles_per_ring as usize;
+        let rings = i64::from(self.scene.rings);
         let length = self.scene.length;
         let hertz = self.hertz;
         let (xb, vb) = (self.bolus.x, self.bolus.v);
         let mut fb = Vector3::zeros();
-        let rings: Vec<usize> = self.rings_in_reach().collect();
-        for k in rings {
+        for unwrapped in self.rings_in_reach() {
+            let k = unwrapped.rem_euclid(rings) as usize;
+            let image = unwrapped.div_euclid(rings) as f64 * length;
             let ring = k * n..(k + 1) * n;
             for ((f, x), v) in self.f[ring.clone()].iter_mut().zip(&self.x[ring.clone()]).zip(&self.v[ring]) {
-                let mut d = x - xb;
-                d.z -= length * (d.z / length).round();
+                let dz = (x.z + image) - xb.z;
+                if dz.abs() >= hertz.r_sum {
+                    continue;
+                }
+                let d = Vector3::new(x.x - xb.x, x.y - xb.y, dz);
                 if let Some(fc) = hertz.force::<DAMPED>(d, v - vb) {
                     *f += fc;
                     fb -= fc;

@@ -1,0 +1,139 @@
+//! The control loop: sensor word (and reward) in, actuator word out.
+
+use crate::bus::{ActuatorWord, SensorWord};
+use crate::state::{StateSpace, Tracker};
+use crate::table::QTable;
+use crate::value::QValue;
+use crate::window::Window;
+
+#[cfg(feature = "learning")]
+use crate::{explore, explore::Epsilon, rule::Params};
+#[cfg(feature = "learning")]
+use rand_core::RngCore;
+
+/// What one control step decided.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Step {
+    /// The table row of this step's sensor word.
+    pub state: usize,
+    /// The window acted on.
+    pub window: Window,
+    /// The rings that contract during the next plant step.
+    pub actuator: ActuatorWord,
+    /// Whether the window was a random (exploring) draw.
+    pub explored: bool,
+}
+
+/// A Q-table controller with `S` rows, of which its [`StateSpace`] uses
+/// `space.count() <= S`.
+///
+/// Each step maps the sensor word to a row, picks a window and turns it
+/// into the actuator word. While learning, it remembers the previous row
+/// and window, so the reward that arrives with the next sensor word updates
+/// them (one decision and one update per step, as in the paper).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Controller<V, const S: usize> {
+    table: QTable<V, S>,
+    tracker: Tracker,
+    #[cfg(feature = "learning")]
+    previous: Option<(usize, Window)>,
+}
+
+impl<V: QValue, const S: usize> Controller<V, S> {
+    /// A controller over `space` acting on `table`; `None` if the space has
+    /// more rows than the table.
+    pub fn new(space: StateSpace, table: QTable<V, S>) -> Option<Self> {
+        (space.count() <= S).then_some(Controller {
+            table,
+            tracker: Tracker::new(space),
+            #[cfg(feature = "learning")]
+            previous: None,
+        })
+    }
+
+    /// The Q-table (greedy windows, values, raw bits for export).
+    pub fn table(&self) -> &QTable<V, S> {
+        &self.table
+    }
+
+    /// The state space (row count, names of rows).
+    pub fn space(&self) -> &StateSpace {
+        self.tracker.space()
+    }
+
+    /// Starts an episode: forgets the dwell history and the pending update.
+    pub fn reset(&mut self) {
+        self.tracker.reset();
+        #[cfg(feature = "learning")]
+        {
+            self.previous = None;
+        }
+    }
+
+    /// Acts greedily on `sensor` (O(1): the cached best window of the row).
+    /// Learns nothing; while learning is compiled in, the step is still
+    /// remembered, so a following [`Controller::learn_step`] credits it.
+    pub fn greedy_step(&mut self, sensor: SensorWord) -> Step {
+        let state = self.tracker.observe(sensor);
+        let window = self.table.greedy(state).unwrap_or_default();
+        self.act(sensor, state, window, false)
+    }
+
+    fn act(&mut self, sensor: SensorWord, state: usize, window: Window, explored: bool) -> Step {
+        #[cfg(feature = "learning")]
+        {
+            self.previous = Some((state, window));
+        }
+        let actuator = window.actuate(sensor, self.tracker.space().rings());
+        Step { state, window, actuator, explored }
+    }
+}
+
+#[cfg(feature = "learning")]
+impl<V: QValue, const S: usize> Controller<V, S> {
+    /// One learning step. `reward` is the bolus's axial step over the plant
+    /// step since the previous call (ignored on an episode's first step): it
+    /// updates the previous row and window, then an epsilon-greedy window
+    /// is chosen for this sensor word. Draws exactly one `u32` from `rng`.
+    pub fn learn_step<R: RngCore + ?Sized>(
+        &mut self,
+        sensor: SensorWord,
+        reward: V,
+        params: &Params<V>,
+        epsilon: Epsilon,
+        rng: &mut R,
+    ) -> Step {
+        let state = self.learn(sensor, reward, params);
+        let greedy = self.table.greedy(state).unwrap_or_default();
+        let (window, explored) = explore::choose(greedy, epsilon, rng);
+        self.act(sensor, state, window, explored)
+    }
+
+    /// A learning step that takes `window` instead of choosing one: a shadow
+    /// learner (e.g. the f64 reference beside the fixed-point one) fed the
+    /// very transitions the acting learner produced. Draws no random number.
+    pub fn follow_step(&mut self, sensor: SensorWord, reward: V, params: &Params<V>, window: Window) -> Step {
+        let state = self.learn(sensor, reward, params);
+        self.act(sensor, state, window, false)
+    }
+
+    /// Ends an episode: the last reward updates the last decision (the time
+    /// limit is not a terminal state, so it bootstraps from `sensor`'s row),
+    /// then resets as [`Controller::reset`] does.
+    pub fn end_episode(&mut self, sensor: SensorWord, reward: V, params: &Params<V>) {
+        self.learn(sensor, reward, params);
+        self.reset();
+    }
+
+    /// Maps `sensor` to its row and applies the pending update into it.
+    fn learn(&mut self, sensor: SensorWord, reward: V, params: &Params<V>) -> usize {
+        let state = self.tracker.observe(sensor);
+        if let Some((previous, window)) = self.previous.take() {
+            // Rows come from the tracker, which stays below count() <= S.
+            let _ = self.table.update(previous, window, reward, state, params);
+        }
+        state
+    }
+}

@@ -1,0 +1,212 @@
+//! The Q-table and its greedy cache.
+//!
+//! Besides the `S x 32` values, the table keeps the greedy action of every
+//! row, so a greedy step and the `max_a' Q(s', a')` of an update are one
+//! lookup instead of an argmax over 32 values. The cache is kept exact: it
+//! always equals the full argmax, ties going to the lowest action index.
+
+use crate::value::QValue;
+use crate::window::Window;
+use fixed::types::extra::{LeEqU16, LeEqU32};
+use fixed::{FixedI16, FixedI32};
+
+/// Actions per row: the 2^M windows.
+pub const ACTIONS: usize = Window::COUNT;
+
+/// Q-values for `S` rows (states) of 32 actions each, plus the greedy
+/// action of every row.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct QTable<V, const S: usize> {
+    q: [[V; ACTIONS]; S],
+    best: [u8; S],
+}
+
+impl<V: QValue, const S: usize> QTable<V, S> {
+    /// All values zero (so every row's greedy window is index 0, "00000").
+    pub const fn new() -> Self {
+        QTable { q: [[V::ZERO; ACTIONS]; S], best: [0; S] }
+    }
+
+    /// A table holding `values`, with its greedy cache computed.
+    pub fn from_values(values: [[V; ACTIONS]; S]) -> Self {
+        let mut table = QTable { q: values, best: [0; S] };
+        for state in 0..S {
+            table.rescan(state);
+        }
+        table
+    }
+
+    /// The greedy window of row `state` (lowest index among equal maxima).
+    pub fn greedy(&self, state: usize) -> Option<Window> {
+        self.best.get(state).and_then(|&a| Window::from_index(usize::from(a)))
+    }
+
+    /// `max_a Q(state, a)`, read through the cache.
+    pub fn max_value(&self, state: usize) -> Option<V> {
+        let best = usize::from(*self.best.get(state)?);
+        self.q.get(state)?.get(best).copied()
+    }
+
+    /// `Q(state, action)`.
+    pub fn value(&self, state: usize, action: Window) -> Option<V> {
+        self.q.get(state)?.get(action.index()).copied()
+    }
+
+    /// All 32 values of row `state`, by action index.
+    pub fn row(&self, state: usize) -> Option<&[V; ACTIONS]> {
+        self.q.get(state)
+    }
+
+    /// The raw bits of `Q(state, action)`, as an exported table stores them.
+    pub fn bits(&self, state: usize, action: Window) -> Option<V::Bits> {
+        self.value(state, action).map(QValue::to_bits)
+    }
+
+    /// `Q(state, action)` as `f64`, for JSON export and comparisons.
+    pub fn value_f64(&self, state: usize, action: Window) -> Option<f64> {
+        self.value(state, action).map(QValue::to_f64)
+    }
+
+    /// Stores `Q(state, action) = value` and keeps the greedy cache exact.
+    /// Only a drop of the current best's value costs a rescan of the row.
+    #[cfg(any(feature = "learning", test))]
+    pub(crate) fn set(&mut self, state: usize, action: Window, value: V) -> Option<()> {
+        let row = self.q.get_mut(state)?;
+        let best = self.best.get_mut(state)?;
+        let a = action.index();
+        let slot = row.get_mut(a)?;
+        let old = *slot;
+        *slot = value;
+        let b = usize::from(*best);
+        if a == b {
+            if value < old {
+                self.rescan(state);
+            }
+        } else {
+            let best_value = *row.get(b)?;
+            if value > best_value || (value == best_value && a < b) {
+                // `a` < 32, so it fits the cache byte.
+                *best = action.index() as u8;
+            }
+        }
+        Some(())
+    }
+
+    /// Recomputes the greedy action of `state` by a full argmax.
+    fn rescan(&mut self, state: usize) {
+        if let (Some(row), Some(best)) = (self.q.get(state), self.best.get_mut(state)) {
+            *best = argmax(row);
+        }
+    }
+}
+
+impl<V: QValue, const S: usize> Default for QTable<V, S> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// The lowest index of the largest value.
+fn argmax<V: QValue>(row: &[V; ACTIONS]) -> u8 {
+    let mut best = 0u8;
+    let mut best_value = row[0];
+    for (a, &v) in (0u8..).zip(row.iter()) {
+        if v > best_value {
+            best = a;
+            best_value = v;
+        }
+    }
+    best
+}
+
+/// `const` constructors from raw bits, for an exported `q_table.rs`
+/// (`pub const Q_BITS: [[i32; 32]; 21]`) compiled into firmware.
+macro_rules! impl_from_bits {
+    ($Fixed:ident, $Le:ident, $bits:ty, $name:ident) => {
+        impl<Frac: $Le, const S: usize> QTable<$Fixed<Frac>, S> {
+            /// The table with these raw values, greedy cache included,
+            /// evaluable at compile time: `const T: QTable<I8F24, 21> =
+            /// QTable::from_bits(&Q_BITS);` (`from_bits_i16` for the
+            /// 16-bit formats, e.g. I4F12).
+            pub const fn $name(bits: &[[$bits; ACTIONS]; S]) -> Self {
+                let mut q = [[$Fixed::<Frac>::ZERO; ACTIONS]; S];
+                let mut best = [0u8; S];
+                let mut rows_in: &[[$bits; ACTIONS]] = bits;
+                let mut rows_out: &mut [[$Fixed<Frac>; ACTIONS]] = &mut q;
+                let mut best_out: &mut [u8] = &mut best;
+                while let ([row_in, rest_in @ ..], [row_out, rest_out @ ..], [b, rest_b @ ..]) =
+                    (rows_in, rows_out, best_out)
+                {
+                    let mut vals_in: &[$bits] = row_in;
+                    let mut vals_out: &mut [$Fixed<Frac>] = row_out;
+                    let mut a = 0u8;
+                    let mut best_bits = <$bits>::MIN;
+                    while let ([v, more_in @ ..], [slot, more_out @ ..]) = (vals_in, vals_out) {
+                        *slot = $Fixed::from_bits(*v);
+                        if a == 0 || *v > best_bits {
+                            *b = a;
+                            best_bits = *v;
+                        }
+                        a += 1;
+                        vals_in = more_in;
+                        vals_out = more_out;
+                    }
+                    rows_in = rest_in;
+                    rows_out = rest_out;
+                    best_out = rest_b;
+                }
+                QTable { q, best }
+            }
+        }
+    };
+}
+
+impl_from_bits!(FixedI32, LeEqU32, i32, from_bits);
+impl_from_bits!(FixedI16, LeEqU16, i16, from_bits_i16);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::value::I8F24;
+
+    fn w(i: usize) -> Window {
+        Window::from_index(i).unwrap()
+    }
+
+    #[test]
+    fn const_table_from_bits_finds_greedy_windows() {
+        const BITS: [[i32; ACTIONS]; 3] = {
+            let mut bits = [[0i32; ACTIONS]; 3];
+            bits[0][3] = 100; // HUMAN "11000"
+            bits[1][7] = 5;
+            bits[1][9] = 5; // tie: lowest index wins
+            bits[2] = [-1; ACTIONS];
+            bits
+        };
+        const T: QTable<I8F24, 3> = QTable::from_bits(&BITS);
+        assert_eq!(T.greedy(0), Some(Window::HUMAN));
+        assert_eq!(T.greedy(1), Some(w(7)));
+        assert_eq!(T.greedy(2), Some(w(0)));
+        assert_eq!(T.greedy(3), None);
+        assert_eq!(T.bits(1, w(9)), Some(5));
+        assert_eq!(T.value_f64(0, Window::HUMAN), Some(100.0 / 16_777_216.0));
+        assert_eq!(T, QTable::from_values(T.q));
+    }
+
+    #[test]
+    fn cache_follows_rises_and_drops() {
+        let mut t = QTable::<f64, 2>::new();
+        t.set(0, w(5), 1.0).unwrap();
+        assert_eq!(t.greedy(0), Some(w(5)));
+        t.set(0, w(2), 1.0).unwrap();
+        assert_eq!(t.greedy(0), Some(w(2)), "equal value at lower index takes over");
+        t.set(0, w(9), 1.0).unwrap();
+        assert_eq!(t.greedy(0), Some(w(2)), "equal value at higher index does not");
+        t.set(0, w(2), -1.0).unwrap();
+        assert_eq!(t.greedy(0), Some(w(5)), "drop of the best rescans");
+        assert_eq!(t.max_value(0), Some(1.0));
+        assert_eq!(t.set(2, w(0), 1.0), None);
+        assert_eq!(t.greedy(1), Some(w(0)));
+    }
+}

@@ -1,0 +1,215 @@
+//! The learner: cache exactness, exploration, determinism, fixed vs float.
+#![cfg(feature = "learning")]
+
+use controller::rand_core::{RngCore, SeedableRng};
+use controller::{Controller, Epsilon, Params, QTable, QValue, SensorWord, StateSpace, Window, I4F12, I8F24};
+use proptest::prelude::*;
+use rand_pcg::Pcg32;
+
+fn ring(k: u32) -> SensorWord {
+    SensorWord::firing(k).unwrap()
+}
+
+/// The lowest index of the largest value: what the greedy cache must equal.
+fn argmax<V: QValue>(row: &[V; 32]) -> usize {
+    (0..32).fold(0, |best, a| if row[a] > row[best] { a } else { best })
+}
+
+fn assert_cache_exact<V: QValue, const S: usize>(t: &QTable<V, S>) {
+    for s in 0..S {
+        let row = t.row(s).unwrap();
+        assert_eq!(t.greedy(s).unwrap().index(), argmax(row), "row {s}");
+        assert!(t.max_value(s).unwrap() == row[argmax(row)]);
+    }
+}
+
+/// One random update: state, action, reward (from a small set, so ties and
+/// saturation both happen), next state, and (alpha, gamma) choice.
+fn update_strategy() -> impl Strategy<Value = (usize, usize, usize, usize, usize)> {
+    (0..4usize, 0..32usize, 0..7usize, 0..4usize, 0..3usize)
+}
+
+const REWARDS: [f64; 7] = [-1000.0, -0.5, 0.0, 0.0, 0.25, 1.0, 1000.0];
+const PARAMS: [(f64, f64); 3] = [(1.0, 0.0), (0.5, 0.9), (0.8, 0.99)];
+
+fn run_updates<V: QValue>(updates: &[(usize, usize, usize, usize, usize)]) {
+    let mut t = QTable::<V, 4>::new();
+    for &(s, a, r, next, p) in updates {
+        let (alpha, gamma) = PARAMS[p];
+        let params = Params::<V>::from_f64(alpha, gamma);
+        t.update(s, Window::from_index(a).unwrap(), V::from_f64(REWARDS[r]), next, &params).unwrap();
+        assert_cache_exact(&t);
+    }
+}
+
+proptest! {
+    // No regression file: integration tests have no lib.rs to put it beside.
+    #![proptest_config(ProptestConfig { failure_persistence: None, ..ProptestConfig::default() })]
+    #[test]
+    fn greedy_cache_equals_full_argmax(updates in proptest::collection::vec(update_strategy(), 1..400)) {
+        run_updates::<I8F24>(&updates);
+        run_updates::<I4F12>(&updates);
+        run_updates::<f64>(&updates);
+        run_updates::<f32>(&updates);
+    }
+}
+
+/// A stand-in plant for tests: the firing ring drifts forward, sometimes
+/// stays, sometimes no ring fires; the reward is random in -0.05 .. 0.05.
+struct Walk {
+    rng: Pcg32,
+    ring: u32,
+}
+
+impl Walk {
+    fn new(seed: u64) -> Walk {
+        Walk { rng: Pcg32::seed_from_u64(seed), ring: 10 }
+    }
+    fn next(&mut self) -> (SensorWord, f64) {
+        let x = self.rng.next_u32();
+        self.ring = (self.ring + u32::from(x.is_multiple_of(3))) % 20;
+        let sensor = if x.is_multiple_of(17) { SensorWord::NONE } else { ring(self.ring) };
+        let reward = (f64::from(x >> 8) / f64::from(1u32 << 24) - 0.5) * 0.1;
+        (sensor, reward)
+    }
+}
+
+fn actions(seed: u64, epsilon: Epsilon, steps: usize) -> Vec<Window> {
+    let space = StateSpace::paper(20).unwrap();
+    let mut ctl = Controller::<I8F24, 21>::new(space, QTable::new()).unwrap();
+    let params = Params::from_f64(0.8, 0.9);
+    let mut rng = Pcg32::seed_from_u64(seed);
+    let mut walk = Walk::new(99);
+    (0..steps)
+        .map(|_| {
+            let (sensor, reward) = walk.next();
+            ctl.learn_step(sensor, I8F24::from_f64(reward), &params, epsilon, &mut rng).window
+        })
+        .collect()
+}
+
+#[test]
+fn same_seed_same_actions_different_seed_different() {
+    let eps = Epsilon::from_f64(0.5);
+    let a = actions(1, eps, 2000);
+    assert_eq!(a, actions(1, eps, 2000));
+    let b = actions(2, eps, 2000);
+    let differing = a.iter().zip(&b).filter(|(x, y)| x != y).count();
+    assert!(differing > 200, "only {differing} of 2000 actions differ");
+}
+
+#[test]
+fn epsilon_zero_is_always_greedy() {
+    let space = StateSpace::paper(20).unwrap();
+    let mut ctl = Controller::<I8F24, 21>::new(space, QTable::new()).unwrap();
+    let params = Params::from_f64(0.8, 0.9);
+    let mut rng = Pcg32::seed_from_u64(7);
+    let mut walk = Walk::new(3);
+    // Learn something first, so greedy windows are not all index 0.
+    for _ in 0..3000 {
+        let (sensor, reward) = walk.next();
+        ctl.learn_step(sensor, I8F24::from_f64(reward), &params, Epsilon::ONE, &mut rng);
+    }
+    let mut non_zero = 0;
+    for _ in 0..3000 {
+        let (sensor, reward) = walk.next();
+        let step = ctl.learn_step(sensor, I8F24::from_f64(reward), &params, Epsilon::ZERO, &mut rng);
+        assert!(!step.explored);
+        assert_eq!(Some(step.window), ctl.table().greedy(step.state));
+        non_zero += usize::from(step.window.index() != 0);
+    }
+    assert!(non_zero > 100, "greedy windows should vary after learning");
+}
+
+#[test]
+fn epsilon_one_is_uniform_over_the_32_windows() {
+    let space = StateSpace::paper(20).unwrap();
+    let mut ctl = Controller::<f64, 21>::new(space, QTable::new()).unwrap();
+    let params = Params::from_f64(0.8, 0.9);
+    let mut rng = Pcg32::seed_from_u64(11);
+    let draws = 32_000;
+    let mut counts = [0u32; 32];
+    for _ in 0..draws {
+        let step = ctl.learn_step(ring(4), 0.01, &params, Epsilon::ONE, &mut rng);
+        assert!(step.explored);
+        counts[step.window.index()] += 1;
+    }
+    let expected = f64::from(draws) / 32.0;
+    let chi2: f64 = counts.iter().map(|&c| (f64::from(c) - expected).powi(2) / expected).sum();
+    // 31 degrees of freedom: mean 31, P(chi2 > 70) ~ 1e-4.
+    assert!(chi2 < 70.0, "chi-square {chi2}, counts {counts:?}");
+}
+
+#[test]
+fn reward_updates_the_previous_decision() {
+    let space = StateSpace::paper(20).unwrap();
+    let mut ctl = Controller::<f64, 21>::new(space, QTable::new()).unwrap();
+    let params = Params::from_f64(0.5, 0.9);
+    let mut rng = Pcg32::seed_from_u64(0);
+    let first = ctl.learn_step(ring(3), 123.0, &params, Epsilon::ZERO, &mut rng);
+    assert_eq!(ctl.table(), &QTable::new(), "first reward of an episode is ignored");
+    let second = ctl.follow_step(ring(4), 0.02, &params, Window::HUMAN);
+    assert_eq!((second.window, second.state), (Window::HUMAN, 4));
+    assert_eq!(ctl.table().value(3, first.window), Some(0.5 * 0.02));
+    ctl.end_episode(ring(5), -0.04, &params);
+    assert_eq!(ctl.table().value(4, Window::HUMAN), Some(0.5 * -0.04));
+    // After the episode ends the next reward is again ignored.
+    let before = *ctl.table();
+    ctl.learn_step(ring(6), 1.0, &params, Epsilon::ZERO, &mut rng);
+    assert_eq!(ctl.table(), &before);
+    // A greedy step is remembered and credited by the next learning step.
+    let g = ctl.greedy_step(ring(7));
+    ctl.follow_step(ring(8), 0.1, &params, Window::HUMAN);
+    assert_eq!(ctl.table().value(7, g.window), Some(0.5 * 0.1));
+}
+
+/// Runs a fixed-point learner (acting) and an f64 learner (shadow) on the
+/// same transitions; returns the largest |Q_fixed - Q_f64| over the table.
+fn lockstep<V: QValue>(alpha: f64, gamma: f64, steps: usize) -> f64 {
+    let space = StateSpace::paper(20).unwrap();
+    let mut fixed = Controller::<V, 21>::new(space, QTable::new()).unwrap();
+    let mut float = Controller::<f64, 21>::new(space, QTable::new()).unwrap();
+    let (pf, pd) = (Params::<V>::from_f64(alpha, gamma), Params::<f64>::from_f64(alpha, gamma));
+    let mut rng = Pcg32::seed_from_u64(5);
+    let mut walk = Walk::new(8);
+    for step in 0..steps {
+        let (sensor, reward) = walk.next();
+        let eps = Epsilon::linear(step as u32, steps as u32);
+        let acted = fixed.learn_step(sensor, V::from_f64(reward), &pf, eps, &mut rng);
+        let shadow = float.follow_step(sensor, reward, &pd, acted.window);
+        assert_eq!((shadow.state, shadow.actuator), (acted.state, acted.actuator));
+    }
+    let mut worst = 0.0f64;
+    for s in 0..21 {
+        for a in 0..32 {
+            let w = Window::from_index(a).unwrap();
+            let d = fixed.table().value_f64(s, w).unwrap() - float.table().value_f64(s, w).unwrap();
+            worst = worst.max(d.abs());
+        }
+    }
+    worst
+}
+
+/// The stated bound: each fixed update errs by at most ~3 LSB (rounding of
+/// two products, of the reward, of alpha and gamma), and an error shrinks
+/// by the factor 1 - alpha (1 - gamma) per update of its entry, so
+/// |Q_fixed - Q_f64| <= 3 LSB / (alpha (1 - gamma)).
+fn bound(lsb: f64, alpha: f64, gamma: f64) -> f64 {
+    3.0 * lsb / (alpha * (1.0 - gamma))
+}
+
+#[test]
+fn fixed_learner_tracks_the_f64_learner() {
+    let lsb32 = I8F24::DELTA.to_num::<f64>();
+    let lsb16 = I4F12::DELTA.to_num::<f64>();
+    for (alpha, gamma) in [(0.8, 0.9), (0.1, 0.99)] {
+        let d32 = lockstep::<I8F24>(alpha, gamma, 40_000);
+        assert!(d32 <= bound(lsb32, alpha, gamma), "I8F24 alpha {alpha} gamma {gamma}: {d32:e}");
+        let d16 = lockstep::<I4F12>(alpha, gamma, 40_000);
+        assert!(d16 <= bound(lsb16, alpha, gamma), "I4F12 alpha {alpha} gamma {gamma}: {d16:e}");
+        let df = lockstep::<f32>(alpha, gamma, 40_000);
+        assert!(df <= 1e-5, "f32 alpha {alpha} gamma {gamma}: {df:e}");
+        println!("alpha {alpha} gamma {gamma}: I8F24 {d32:.2e} (bound {:.2e}), I4F12 {d16:.2e} (bound {:.2e}), f32 {df:.2e}",
+            bound(lsb32, alpha, gamma), bound(lsb16, alpha, gamma));
+    }
+}

@@ -1,0 +1,74 @@
+//! Trajectories as extended XYZ: one frame per control step, which OVITO
+//! (and ASE, ParaView through its readers) opens as an animation.
+
+use controller::ActuatorWord;
+use plant::Oesophagus;
+use std::io::{self, Write};
+
+/// Writes frames of the plant to an extended-XYZ stream.
+pub struct XyzWriter<W: Write> {
+    out: W,
+}
+
+impl<W: Write> XyzWriter<W> {
+    pub fn new(out: W) -> Self {
+        XyzWriter { out }
+    }
+
+    /// One frame: every membrane particle (species `M`) then the bolus
+    /// (`B`), with velocity, radius, ring index (-1 for the bolus) and
+    /// whether the ring contracts. Positions are wrapped into the periodic
+    /// cell along z, as a viewer expects.
+    pub fn write_frame(&mut self, plant: &Oesophagus, word: ActuatorWord) -> io::Result<()> {
+        let scene = plant.scene();
+        let n = scene.particles_per_ring as usize;
+        let x = plant.membrane_positions();
+        let v = plant.membrane_velocities();
+        let half = scene.radius + scene.bolus_diameter + scene.thickness;
+        let side = 2.0 * half;
+        writeln!(self.out, "{}", x.len() + 1)?;
+        writeln!(
+            self.out,
+            "Lattice=\"{side} 0 0 0 {side} 0 0 0 {l}\" Origin=\"{o} {o} 0\" pbc=\"F F T\" \
+             Properties=species:S:1:pos:R:3:velo:R:3:radius:R:1:ring:I:1:contracting:I:1 Time={t}",
+            l = scene.length,
+            o = -half,
+            t = plant.time()
+        )?;
+        let wrap = |z: f64| z.rem_euclid(scene.length);
+        for (i, (p, u)) in x.iter().zip(v).enumerate() {
+            let ring = (i / n) as u32;
+            writeln!(
+                self.out,
+                "M {:.10} {:.10} {:.10} {:.8e} {:.8e} {:.8e} {} {} {}",
+                p.x,
+                p.y,
+                wrap(p.z),
+                u.x,
+                u.y,
+                u.z,
+                0.5 * scene.thickness,
+                ring,
+                u8::from(word.contracts(ring))
+            )?;
+        }
+        let b = plant.bolus_position();
+        let u = plant.bolus_velocity();
+        writeln!(
+            self.out,
+            "B {:.10} {:.10} {:.10} {:.8e} {:.8e} {:.8e} {} -1 0",
+            b.x,
+            b.y,
+            wrap(b.z),
+            u.x,
+            u.y,
+            u.z,
+            0.5 * scene.bolus_diameter
+        )
+    }
+
+    pub fn finish(mut self) -> io::Result<W> {
+        self.out.flush()?;
+        Ok(self.out)
+    }
+}
