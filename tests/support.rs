@@ -1,1 +1,96 @@
 //! Shared helpers for the cross-crate tests.
+
+use controller::ActuatorWord;
+use plant::lammps::{self, Actuation};
+use plant::{Oesophagus, Scene};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// One plant episode: the bolus's z at the start and after every control step.
+pub struct PlantRun {
+    pub trajectory: Vec<f64>,
+    /// Wall time of the stepping alone (not the start-up relaxation).
+    pub seconds: f64,
+}
+
+/// Runs the plant for `scene.steps` control steps under `actuation`, from `start`.
+pub fn plant_episode(start: &Oesophagus, actuation: &Actuation) -> PlantRun {
+    let mut plant = start.clone();
+    let rings = plant.scene().rings;
+    let steps = plant.scene().steps as usize;
+    let mut trajectory = Vec::with_capacity(steps + 1);
+    trajectory.push(plant.bolus_position().z);
+    let started = Instant::now();
+    let mut sensor = plant.sense();
+    for _ in 0..steps {
+        let word: ActuatorWord = match actuation {
+            Actuation::Fixed(word) => *word,
+            Actuation::Window(window) => window.actuate(sensor, rings),
+        };
+        sensor = plant.step(word).sensor;
+        trajectory.push(plant.bolus_position().z);
+    }
+    PlantRun { trajectory, seconds: started.elapsed().as_secs_f64() }
+}
+
+/// How two bolus trajectories agree.
+#[derive(Clone, Copy, Debug)]
+pub struct Agreement {
+    pub final_dz_plant: f64,
+    pub final_dz_lammps: f64,
+    /// |final_dz_lammps - final_dz_plant| / |final_dz_plant|.
+    pub final_dz_rel: f64,
+    /// Largest |z_lammps - z_plant| over the control steps.
+    pub max_step_abs: f64,
+}
+
+pub fn compare(plant: &[f64], lammps: &[f64]) -> Agreement {
+    assert_eq!(plant.len(), lammps.len(), "trajectory lengths differ");
+    let final_dz_plant = plant[plant.len() - 1] - plant[0];
+    let final_dz_lammps = lammps[lammps.len() - 1] - lammps[0];
+    let final_dz_rel = (final_dz_lammps - final_dz_plant).abs() / final_dz_plant.abs();
+    let max_step_abs = plant.iter().zip(lammps).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    Agreement { final_dz_plant, final_dz_lammps, final_dz_rel, max_step_abs }
+}
+
+/// Fails (never skips) when LAMMPS is missing.
+pub fn require_lammps() {
+    assert!(lammps::lmp_available(), "`lmp` not found or not runnable. {}", lammps::INSTALL_HINT);
+}
+
+/// A fresh scratch directory for one case under the system temp dir.
+pub fn scratch_dir(case: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("peristalsis-lammps-{}-{case}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// One case: the plant and LAMMPS on the same scene and actuation.
+pub struct Case {
+    pub agreement: Agreement,
+    pub plant: PlantRun,
+    pub lammps: lammps::Run,
+}
+
+pub fn crosscheck(name: &str, scene: &Scene, actuation: Actuation, options: lammps::Options) -> Case {
+    require_lammps();
+    let start = Oesophagus::new(scene).expect("plant start");
+    let plant = plant_episode(&start, &actuation);
+    let dir = scratch_dir(name);
+    let export = lammps::export_with(scene, &start, &actuation, &dir, &options).expect("export");
+    let run = lammps::run(&export).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let agreement = compare(&plant.trajectory, &run.trajectory);
+    println!(
+        "{name:<28} final_dz plant {:+.12} lammps {:+.12}  rel {:.2e}  max|dz_step| {:.2e}  \
+         | LAMMPS wall {:.3} s (loop {:.3} s)  plant {:.4} s",
+        agreement.final_dz_plant,
+        agreement.final_dz_lammps,
+        agreement.final_dz_rel,
+        agreement.max_step_abs,
+        run.wall_seconds,
+        run.loop_seconds.unwrap_or(f64::NAN),
+        plant.seconds,
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    Case { agreement, plant, lammps: run }
+}

@@ -97,6 +97,34 @@ impl<V: QValue, const S: usize> Controller<V, S> {
     /// step since the previous call (ignored on an episode's first step): it
     /// updates the previous row and window, then an epsilon-greedy window
     /// is chosen for this sensor word. Draws exactly one `u32` from `rng`.
+    ///
+    /// A training episode, with an f64 shadow learner in lockstep:
+    /// ```
+    /// use controller::{Controller, Epsilon, Params, QTable, QValue, SensorWord, StateSpace, I8F24};
+    /// # struct Lcg(u64);
+    /// # impl controller::rand_core::RngCore for Lcg {
+    /// #     fn next_u32(&mut self) -> u32 { self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1); (self.0 >> 32) as u32 }
+    /// #     fn next_u64(&mut self) -> u64 { u64::from(self.next_u32()) << 32 | u64::from(self.next_u32()) }
+    /// #     fn fill_bytes(&mut self, d: &mut [u8]) { d.iter_mut().for_each(|b| *b = self.next_u32() as u8) }
+    /// # }
+    /// # let mut rng = Lcg(1);
+    /// let space = StateSpace::paper(20).unwrap();
+    /// let mut fixed = Controller::<I8F24, 21>::new(space, QTable::new()).unwrap();
+    /// let mut float = Controller::<f64, 21>::new(space, QTable::new()).unwrap();
+    /// let (pf, pd) = (Params::from_f64(0.8, 0.9), Params::from_f64(0.8, 0.9));
+    /// let epsilon = Epsilon::linear(0, 5000); // episode 0 of a 5000-episode decay
+    /// let (mut sensor, mut dz) = (SensorWord::firing(10).unwrap(), 0.0);
+    /// for _ in 0..400 {
+    ///     let step = fixed.learn_step(sensor, I8F24::from_f64(dz), &pf, epsilon, &mut rng);
+    ///     float.follow_step(sensor, dz, &pd, step.window);
+    ///     // ... plant.step(step.actuator) gives the next sensor word and dz
+    ///     # (sensor, dz) = (SensorWord::firing(10).unwrap(), 1e-3);
+    /// }
+    /// fixed.end_episode(sensor, I8F24::from_f64(dz), &pf);
+    /// float.end_episode(sensor, dz, &pd);
+    /// let greedy = fixed.table().greedy(10).unwrap(); // export: also bits(), value_f64()
+    /// assert!(fixed.table().value_f64(10, greedy).unwrap() > 0.0);
+    /// ```
     pub fn learn_step<R: RngCore + ?Sized>(
         &mut self,
         sensor: SensorWord,

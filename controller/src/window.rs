@@ -94,6 +94,23 @@ impl Window {
         if rings == 0 || rings > MAX_RINGS || centre >= rings {
             return ActuatorWord::RELAXED;
         }
+        if rings < WINDOW_LEN {
+            return self.actuate_by_ring(centre, rings);
+        }
+        // O(1), no division (Cortex-M0 has none): shift the 5 window bits so
+        // a_{i-2} lands on ring centre - 2 (mod rings), then fold the bits
+        // that ran past the last ring back to ring 0. With rings >= 5 the
+        // shift is below rings and one fold suffices.
+        let start = if centre >= 2 { centre - 2 } else { centre + rings - 2 };
+        let wide = u64::from(self.0) << start;
+        let mask = (1u64 << rings) - 1;
+        // Both halves are below 2^rings <= 2^32, so the narrowing is exact.
+        ActuatorWord::from_bits(((wide & mask) | (wide >> rings)) as u32)
+    }
+
+    /// The reference definition, ring by ring; used for tubes shorter than
+    /// a window, where the window wraps onto itself.
+    fn actuate_by_ring(self, centre: u32, rings: u32) -> ActuatorWord {
         let mut word = ActuatorWord::RELAXED;
         for d in 0..WINDOW_LEN {
             if self.bit(d) {
@@ -134,6 +151,21 @@ mod tests {
         assert_eq!(word.bits(), (1 << 18) | (1 << 2));
         let word = w.actuate(SensorWord::firing(19).unwrap(), 20);
         assert_eq!(word.bits(), (1 << 17) | (1 << 1));
+    }
+
+    #[test]
+    fn shift_and_fold_equals_the_ring_by_ring_definition() {
+        for rings in 1..=MAX_RINGS {
+            for centre in 0..rings {
+                let sensor = SensorWord::firing(centre).unwrap();
+                for i in 0..Window::COUNT {
+                    let w = Window::from_index(i).unwrap();
+                    assert_eq!(w.actuate(sensor, rings), w.actuate_by_ring(centre, rings), "{rings} {centre} {w}");
+                }
+            }
+        }
+        assert!(Window::HUMAN.actuate(SensorWord::firing(20).unwrap(), 20).is_relaxed());
+        assert!(Window::HUMAN.actuate(SensorWord::firing(1).unwrap(), 33).is_relaxed());
     }
 
     #[test]

@@ -6,12 +6,16 @@ the plant does (largest mean outward radial displacement sqrt(x^2+y^2) - R of a 
 above the sensor threshold, ties to the lowest ring; none above it: nothing contracts), applies the
 window around it, and runs one control period with `run SUBSTEPS post no`.
 
-Actuator convention: zero-order hold, as the plant (MODEL.md). When the word changes the group
-`contract` is redefined and the run starts with `pre yes`, so the forces are recomputed (new
-contraction, contact damping at the current velocity) before the period's first half-kick. When
-the word is unchanged the run uses `pre no` and keeps the forces of the last step, exactly as
-the plant keeps them (recomputing would re-evaluate the contact damping at v(t) instead of the
-half-step velocity the last force call saw). SETUP_EVERY_STEP = True runs `pre yes` always.
+Actuator convention: zero-order hold, as the plant (MODEL.md): when the word changes, only the
+contraction forces change, before the period's first half-kick. The driver adds the new rings'
+contraction to LAMMPS's force array (and takes the released rings' off), with the plant's
+formula at the current positions, redefines the group `contract` (so fix addforce applies the
+new word from the next force evaluation on), and runs with `pre no`, which keeps the force
+array as it is. Tethers and contact thus keep the values of the last force evaluation, with
+the contact damping seen at the half-step velocity, exactly as in the plant. Only the first run
+sets up from scratch (`pre yes`, all at rest). SETUP_EVERY_STEP = True instead recomputes every
+force before every period (`pre yes`), which re-evaluates the damping at v(t): a different
+convention, kept as a diagnostic.
 
 It writes one line per control step, "step z", z the bolus's unwrapped axial position at
 %.17g-equivalent precision (Python repr), step 0 first. Run it from anywhere: it works in its
@@ -76,6 +80,19 @@ def actuate(centre):
     return tuple(sorted({(centre + d + 2 * RINGS - 2) % RINGS for d in WINDOW_BITS}))
 
 
+def add_contraction(f, x, rings, sign):
+    """plant::Oesophagus::add_contraction: f_c/n towards the axis for each particle of `rings`."""
+    per_particle = sign * F_C / PER_RING
+    for k in rings:
+        for j in range(PER_RING):
+            i = 3 * (k * PER_RING + j)
+            px, py = x[i], x[i + 1]
+            rho = math.sqrt(px * px + py * py)
+            s = per_particle / rho if rho > 0.0 else 0.0
+            f[i] -= s * px
+            f[i + 1] -= s * py
+
+
 def group_command(rings):
     ids = " ".join("%d:%d" % (k * PER_RING + 1, (k + 1) * PER_RING) for k in rings)
     return "group contract id " + ids if rings else None
@@ -103,14 +120,18 @@ def main():
     held = None
     for step in range(1, STEPS + 1):
         rings = actuate(firing_ring(x))
+        first = held is None
         if rings != held:
+            if not first and not SETUP_EVERY_STEP and F_C > 0.0:
+                f = lmp.gather_atoms("f", 1, 3)
+                add_contraction(f, x, sorted(set(rings) - set(held)), 1.0)
+                add_contraction(f, x, sorted(set(held) - set(rings)), -1.0)
+                lmp.scatter_atoms("f", 1, 3, f)
             lmp.command("group contract clear")
             cmd = group_command(rings)
             if cmd:
                 lmp.command(cmd)
-            pre = "yes"
-        else:
-            pre = "yes" if SETUP_EVERY_STEP else "no"
+        pre = "yes" if first or SETUP_EVERY_STEP else "no"
         held = rings
         lmp.command("run %d pre %s post no" % (SUBSTEPS, pre))
         x, z = bolus_z()

@@ -6,8 +6,6 @@
 //! LAMMPS (without `limit_damping`), the damping term may make the force
 //! slightly attractive while a pair separates fast.
 
-use nalgebra::Vector3;
-
 /// The constants of one contact pair type (bolus against membrane particle).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Hertz {
@@ -15,8 +13,8 @@ pub(crate) struct Hertz {
     pub r_sum: f64,
     /// k_n sqrt(R_eff): the elastic prefactor.
     pub elastic: f64,
-    /// sqrt(R_eff).
-    pub sqrt_r_eff: f64,
+    /// R_eff = r_i r_j / (r_i + r_j).
+    pub r_eff: f64,
     /// k_n.
     pub k_n: f64,
     /// m_eff gamma_n: the damping prefactor (0 leaves damping out).
@@ -30,30 +28,31 @@ impl Hertz {
         Hertz {
             r_sum: r_bolus + r_particle,
             elastic: k_n * r_eff.sqrt(),
-            sqrt_r_eff: r_eff.sqrt(),
+            r_eff,
             k_n,
             damping: m_eff * gamma_n,
         }
     }
 
-    /// Force on the particle at `d = x_particle - x_bolus`, moving at
-    /// `dv = v_particle - v_bolus` relative to it; `None` when they do not touch.
-    /// The bolus feels the opposite force.
+    /// The force on the particle is `scale * d`, with `d = x_particle -
+    /// x_bolus`, `r2 = |d|^2` and `dv_dot_d = (v_particle - v_bolus) . d`;
+    /// the bolus feels the opposite. Zero, exactly, for a pair out of
+    /// contact. Written without branches so the contact loop vectorizes.
     #[inline(always)]
-    pub fn force<const DAMPED: bool>(&self, d: Vector3<f64>, dv: Vector3<f64>) -> Option<Vector3<f64>> {
-        let r2 = d.norm_squared();
-        if r2 >= self.r_sum * self.r_sum || r2 == 0.0 {
-            return None;
-        }
-        let r = r2.sqrt();
+    pub fn scale<const DAMPED: bool>(&self, r2: f64, dv_dot_d: f64) -> f64 {
+        let touching = r2 < self.r_sum * self.r_sum && r2 > 0.0;
+        let r = if touching { r2.sqrt() } else { self.r_sum };
         let delta = self.r_sum - r;
-        let sqrt_delta_r_eff = (delta).sqrt() * self.sqrt_r_eff;
         let mut normal = self.k_n * delta;
         if DAMPED {
-            let v_n = dv.dot(&d) / r;
-            normal -= self.damping * v_n;
+            // v_n = dv . d / r, positive when the pair separates.
+            normal -= self.damping * (dv_dot_d / r);
         }
-        Some(d * (sqrt_delta_r_eff * normal / r))
+        if touching {
+            (delta * self.r_eff).sqrt() * normal / r
+        } else {
+            0.0
+        }
     }
 
     /// Elastic energy stored in a contact of overlap `delta`: (2/5) k_n sqrt(R_eff) delta^(5/2).
@@ -78,6 +77,7 @@ impl Hertz {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Vector3;
 
     #[test]
     fn force_matches_the_hertz_formula() {
@@ -90,12 +90,16 @@ mod tests {
         let dv = Vector3::new(approach, 0.0, 0.0);
         let delta: f64 = 0.15;
         let expected = delta.sqrt() * r_eff.sqrt() * (1000.0 * delta - m_eff * 1.0 * approach);
-        let f = h.force::<true>(d, dv).unwrap();
+        let f = d * h.scale::<true>(d.norm_squared(), dv.dot(&d));
         assert!((f.x - expected).abs() < 1e-12 * expected, "{} vs {}", f.x, expected);
         assert_eq!((f.y, f.z), (0.0, 0.0));
-        let f0 = h.force::<false>(d, dv).unwrap();
+        let f0 = d * h.scale::<false>(d.norm_squared(), 0.0);
         assert!((f0.x - h.elastic_force(delta)).abs() < 1e-12);
-        assert!(h.force::<true>(Vector3::new(1.45, 0.0, 0.0), dv).is_none());
+        // Separating fast, the damping term makes the force attractive, as in LAMMPS.
+        assert!(h.scale::<true>(d.norm_squared(), 1000.0 * r) < 0.0);
+        // Out of contact, and at the contact distance itself, exactly zero.
+        assert_eq!(h.scale::<true>(h.r_sum * h.r_sum, -1.0), 0.0);
+        assert_eq!(h.scale::<true>(4.0, -1.0), 0.0);
     }
 
     #[test]

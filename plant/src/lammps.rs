@@ -215,7 +215,7 @@ fn start_file(scene: &Scene, start: &Oesophagus) -> String {
         }
         s.push('\n');
     };
-    for (i, (x, v)) in start.membrane_positions().iter().zip(start.membrane_velocities()).enumerate() {
+    for (i, (x, v)) in start.membrane_positions().iter().zip(start.membrane_velocities().iter()).enumerate() {
         line(i + 1, *x, *v);
     }
     line(start.membrane_positions().len() + 1, start.bolus_position(), start.bolus_velocity());
@@ -224,8 +224,6 @@ fn start_file(scene: &Scene, start: &Oesophagus) -> String {
 
 fn deck(scene: &Scene, actuation: &Actuation) -> String {
     let n = scene.particles_per_ring;
-    let membrane = scene.rings * n;
-    let bolus_id = membrane + 1;
     let per_particle = scene.f_c / f64::from(n);
     // Skin: membrane particles move a small fraction of the ring spacing per step; the lists are
     // rebuilt whenever anything moved half of it (`check yes`), so this only affects speed.
@@ -332,7 +330,7 @@ fn driver(scene: &Scene, window: Window, options: &Options) -> String {
     let py_bool = |b: bool| if b { "True" } else { "False" };
     let params = format!(
         "# scene parameters (written by plant::lammps::export)\n\
-         RINGS = {}\nPER_RING = {}\nRADIUS = {}\nLENGTH = {}\nTHRESHOLD = {}\n\
+         RINGS = {}\nPER_RING = {}\nRADIUS = {}\nLENGTH = {}\nTHRESHOLD = {}\nF_C = {}\n\
          STEPS = {}\nSUBSTEPS = {}\nWINDOW = \"{}\"\nWINDOW_BITS = ({}{})  # d of the set a_(i-2+d)\n\
          SETUP_EVERY_STEP = {}\nINPUT = \"in.lammps\"\nTRAJECTORY = \"trajectory.txt\"\nLOG = \"log.lammps\"",
         scene.rings,
@@ -340,6 +338,7 @@ fn driver(scene: &Scene, window: Window, options: &Options) -> String {
         num(scene.radius),
         num(scene.length),
         num(scene.sensor_threshold),
+        num(scene.f_c),
         scene.steps,
         scene.substeps,
         window,
@@ -425,6 +424,11 @@ pub fn run(export: &Export) -> Result<Run, LammpsError> {
         }
     };
     command.current_dir(&export.dir);
+    // Debian's LAMMPS links Open MPI, whose default transport probing costs ~0.25 s per start;
+    // one process needs only ob1. (Ignored by other MPIs; an explicit setting wins.)
+    if std::env::var_os("OMPI_MCA_pml").is_none() {
+        command.env("OMPI_MCA_pml", "ob1");
+    }
     let shown = format!("{:?}", command);
     let started = Instant::now();
     let output = command.output().map_err(|e| {

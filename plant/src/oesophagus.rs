@@ -24,6 +24,97 @@ struct Body {
     f: Vector3<f64>,
 }
 
+/// Accumulator lanes for the vectorized maxima.
+const LANES: usize = 4;
+
+/// v += c f, then x += h v, one component: the first half-kick and the drift.
+#[inline(always)]
+fn kick_drift(x: &mut [f64], v: &mut [f64], f: &[f64], c: f64, h: f64) {
+    for ((x, v), f) in x.iter_mut().zip(v.iter_mut()).zip(f) {
+        *v += f * c;
+        *x += *v * h;
+    }
+}
+
+/// Tether forces of one ring, f = k_s (anchor - x); returns the largest
+/// |f|^2. A free function: slices passed as arguments are known not to
+/// alias, which lets the loops vectorize.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn tether_ring(
+    fx: &mut [f64],
+    fy: &mut [f64],
+    fz: &mut [f64],
+    x: &[f64],
+    y: &[f64],
+    z: &[f64],
+    ax: &[f64],
+    ay: &[f64],
+    az: &[f64],
+    k_s: f64,
+) -> f64 {
+    let n = fx.len();
+    let (fy, fz, x, y, z, ax, ay, az) = (&mut fy[..n], &mut fz[..n], &x[..n], &y[..n], &z[..n], &ax[..n], &ay[..n], &az[..n]);
+    for i in 0..n {
+        fx[i] = (ax[i] - x[i]) * k_s;
+        fy[i] = (ay[i] - y[i]) * k_s;
+        fz[i] = (az[i] - z[i]) * k_s;
+    }
+    // In lanes: a single running maximum is a reduction kept scalar.
+    let mut lanes = [0.0f64; LANES];
+    for i in 0..n {
+        let d2 = fx[i] * fx[i] + fy[i] * fy[i] + fz[i] * fz[i];
+        let lane = &mut lanes[i % LANES];
+        *lane = if d2 > *lane { d2 } else { *lane };
+    }
+    lanes.iter().fold(0.0, |a, &b| if b > a { b } else { a })
+}
+
+/// Contact forces of the bolus on one ring's particles, seen through the
+/// periodic image shifted by `image` along z; returns the force on the bolus.
+#[allow(clippy::too_many_arguments)]
+fn contact_ring<const DAMPED: bool>(
+    hertz: &Hertz,
+    fx: &mut [f64],
+    fy: &mut [f64],
+    fz: &mut [f64],
+    x: &[f64],
+    y: &[f64],
+    z: &[f64],
+    vx: &[f64],
+    vy: &[f64],
+    vz: &[f64],
+    xb: Vector3<f64>,
+    vb: Vector3<f64>,
+    image: f64,
+) -> Vector3<f64> {
+    let n = fx.len();
+    let (fy, fz, x, y, z, vx, vy, vz) = (&mut fy[..n], &mut fz[..n], &x[..n], &y[..n], &z[..n], &vx[..n], &vy[..n], &vz[..n]);
+    let (mut sx, mut sy, mut sz) = ([0.0f64; LANES], [0.0f64; LANES], [0.0f64; LANES]);
+    for i in 0..n {
+        let (dx, dy, dz) = (x[i] - xb.x, y[i] - xb.y, (z[i] + image) - xb.z);
+        let r2 = dx * dx + dy * dy + dz * dz;
+        let dv_dot_d = if DAMPED { (vx[i] - vb.x) * dx + (vy[i] - vb.y) * dy + (vz[i] - vb.z) * dz } else { 0.0 };
+        let s = hertz.scale::<DAMPED>(r2, dv_dot_d);
+        fx[i] += s * dx;
+        fy[i] += s * dy;
+        fz[i] += s * dz;
+        sx[i % LANES] -= s * dx;
+        sy[i % LANES] -= s * dy;
+        sz[i % LANES] -= s * dz;
+    }
+    let sum = |l: [f64; LANES]| l.iter().sum::<f64>();
+    Vector3::new(sum(sx), sum(sy), sum(sz))
+}
+
+/// v += c f, one component.
+#[inline(always)]
+fn kick(v: &mut [f64], f: &[f64], c: f64) {
+    for (v, f) in v.iter_mut().zip(f) {
+        *v += f * c;
+    }
+}
+
 /// What one control step returns: exactly what crosses the bus from the plant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepOutcome {
@@ -47,29 +138,57 @@ impl Energy {
     }
 }
 
+/// Three components of a per-particle vector quantity, stored as separate
+/// arrays so the per-particle loops vectorize.
+#[derive(Clone, Debug, Default)]
+struct Columns {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+}
+
+impl Columns {
+    fn from_vectors(v: &[Vector3<f64>]) -> Columns {
+        Columns { x: v.iter().map(|p| p.x).collect(), y: v.iter().map(|p| p.y).collect(), z: v.iter().map(|p| p.z).collect() }
+    }
+
+    fn zeros(count: usize) -> Columns {
+        Columns { x: vec![0.0; count], y: vec![0.0; count], z: vec![0.0; count] }
+    }
+
+    fn to_vectors(&self) -> Vec<Vector3<f64>> {
+        self.x.iter().zip(&self.y).zip(&self.z).map(|((&x, &y), &z)| Vector3::new(x, y, z)).collect()
+    }
+
+    fn get(&self, i: usize) -> Vector3<f64> {
+        Vector3::new(self.x[i], self.y[i], self.z[i])
+    }
+}
+
 /// The discrete-multiphysics oesophagus: tethered membrane particles, one
 /// bolus, Hertzian contact between them, contracting rings.
 ///
 /// Membrane particles stay near their tether points and are stored
 /// unwrapped; the bolus's z is stored unwrapped too (so its displacement is
-/// plain subtraction) and every bolus-particle distance takes the minimum
-/// periodic image.
+/// plain subtraction) and every bolus-particle distance takes the periodic
+/// image of the particle's ring nearest the bolus. Particle j of ring k is
+/// index `k * n + j` in every array.
 #[derive(Clone, Debug)]
 pub struct Oesophagus {
     scene: Scene,
     hertz: Hertz,
-    /// Tether points, ring-major: particle j of ring k is `k * n + j`.
-    anchor: Vec<Vector3<f64>>,
-    x: Vec<Vector3<f64>>,
-    v: Vec<Vector3<f64>>,
-    f: Vec<Vector3<f64>>,
+    /// Tether points.
+    anchor: Columns,
+    x: Columns,
+    v: Columns,
+    f: Columns,
     bolus: Body,
     actuator: ActuatorWord,
-    /// Largest |z - z_anchor| of any membrane particle at the current
+    /// A bound on |z - z_anchor| of every membrane particle at the current
     /// positions: widens the contact search just enough to stay exact.
     max_axial_offset: f64,
     /// Per ring, the largest squared distance of a particle from its tether
-    /// point at the current positions (kept by the spring loop for sensing).
+    /// point at the current positions (kept by the tether loop, for sensing).
     ring_offset_sq: Vec<f64>,
     steps_done: u64,
 }
@@ -102,17 +221,16 @@ impl Oesophagus {
         let mut plant = Oesophagus {
             scene: scene.clone(),
             hertz,
-            anchor,
-            x,
-            v: vec![Vector3::zeros(); count],
-            f: vec![Vector3::zeros(); count],
+            anchor: Columns::from_vectors(&anchor),
+            x: Columns::from_vectors(&x),
+            v: Columns::zeros(count),
+            f: Columns::zeros(count),
             bolus: Body { x: bolus_x, v: Vector3::zeros(), f: Vector3::zeros() },
             actuator: ActuatorWord::RELAXED,
             max_axial_offset: 0.0,
             ring_offset_sq: vec![0.0; scene.rings as usize],
             steps_done: 0,
         };
-        plant.update_axial_offset();
         plant.compute_forces();
         Ok(plant)
     }
@@ -144,8 +262,9 @@ impl Oesophagus {
     }
 
     fn mean_radial_displacement(&self, ring: std::ops::Range<usize>) -> f64 {
-        let n = ring.len() as f64;
-        self.x[ring].iter().map(|p| p.xy().norm() - self.scene.radius).sum::<f64>() / n
+        let radius = self.scene.radius;
+        let (x, y) = (&self.x.x[ring.clone()], &self.x.y[ring.clone()]);
+        x.iter().zip(y).map(|(x, y)| (x * x + y * y).sqrt() - radius).sum::<f64>() / ring.len() as f64
     }
 
     /// Index ranges of the rings' particles, ring 0 first.
@@ -158,8 +277,16 @@ impl Oesophagus {
     /// hold: a new word acts from the period's first half-kick on).
     pub fn step(&mut self, actuator: ActuatorWord) -> StepOutcome {
         if actuator != self.actuator {
+            // Zero-order hold: only the contraction forces change, at the
+            // current positions; tethers and contact keep the values of the
+            // last force evaluation, as in any other Verlet step.
+            let turned_on = ActuatorWord::from_bits(actuator.bits() & !self.actuator.bits());
+            let turned_off = ActuatorWord::from_bits(self.actuator.bits() & !actuator.bits());
             self.actuator = actuator;
-            self.compute_forces();
+            if self.scene.f_c > 0.0 {
+                self.add_contraction(turned_on, 1.0);
+                self.add_contraction(turned_off, -1.0);
+            }
         }
         let z0 = self.bolus.x.z;
         let h = self.scene.physics_dt();
@@ -170,85 +297,34 @@ impl Oesophagus {
         StepOutcome { sensor: self.sense(), dz: self.bolus.x.z - z0 }
     }
 
-    /// One velocity-Verlet step of length `h`. The first half-kick, the
-    /// drift and the tether forces at the new positions share one pass over
-    /// the membrane; contraction and contact then add to those forces.
+    /// One velocity-Verlet step of length `h`.
     fn verlet(&mut self, h: f64) {
         let half_over_m = 0.5 * h / self.scene.particle_mass;
-        let k_s = self.scene.k_s;
-        let n = self.scene.particles_per_ring as usize;
-        let mut max_offset: f64 = 0.0;
-        for ((((x, v), f), a), ring_offset_sq) in self
-            .x
-            .chunks_exact_mut(n)
-            .zip(self.v.chunks_exact_mut(n))
-            .zip(self.f.chunks_exact_mut(n))
-            .zip(self.anchor.chunks_exact(n))
-            .zip(self.ring_offset_sq.iter_mut())
-        {
-            let mut largest_sq: f64 = 0.0;
-            for (((x, v), f), a) in x.iter_mut().zip(v.iter_mut()).zip(f.iter_mut()).zip(a) {
-                *v += *f * half_over_m;
-                *x += *v * h;
-                let stretch = a - *x;
-                *f = stretch * k_s;
-                // Plain comparisons, not f64::max: no NaN handling on the hot path.
-                let offset_sq = stretch.norm_squared();
-                if offset_sq > largest_sq {
-                    largest_sq = offset_sq;
-                }
-                let axial = stretch.z.abs();
-                if axial > max_offset {
-                    max_offset = axial;
-                }
-            }
-            *ring_offset_sq = largest_sq;
-        }
-        self.max_axial_offset = max_offset;
+        let (x, v, f) = (&mut self.x, &mut self.v, &self.f);
+        kick_drift(&mut x.x, &mut v.x, &f.x, half_over_m, h);
+        kick_drift(&mut x.y, &mut v.y, &f.y, half_over_m, h);
+        kick_drift(&mut x.z, &mut v.z, &f.z, half_over_m, h);
         let half_over_mb = 0.5 * h / self.scene.bolus_mass;
         self.bolus.v += self.bolus.f * half_over_mb;
         self.bolus.x += self.bolus.v * h;
 
-        self.add_active_forces();
+        self.compute_forces();
 
-        for (v, f) in self.v.iter_mut().zip(&self.f) {
-            *v += f * half_over_m;
-        }
+        let (v, f) = (&mut self.v, &self.f);
+        kick(&mut v.x, &f.x, half_over_m);
+        kick(&mut v.y, &f.y, half_over_m);
+        kick(&mut v.z, &f.z, half_over_m);
         self.bolus.v += self.bolus.f * half_over_mb;
     }
 
-    fn update_axial_offset(&mut self) {
-        self.max_axial_offset =
-            self.x.iter().zip(&self.anchor).map(|(x, a)| (x.z - a.z).abs()).fold(0.0, f64::max);
-    }
-
-    /// All forces from scratch at the current positions.
+    /// All forces at the current positions: tether springs, then
+    /// contraction of the rings in the actuator word, then contact; each
+    /// term only where the scene has it.
     fn compute_forces(&mut self) {
-        let k_s = self.scene.k_s;
-        let n = self.scene.particles_per_ring as usize;
-        for (((f, x), a), offset_sq) in self
-            .f
-            .chunks_exact_mut(n)
-            .zip(self.x.chunks_exact(n))
-            .zip(self.anchor.chunks_exact(n))
-            .zip(self.ring_offset_sq.iter_mut())
-        {
-            *offset_sq = 0.0;
-            for ((f, x), a) in f.iter_mut().zip(x).zip(a) {
-                let stretch = a - x;
-                *offset_sq = offset_sq.max(stretch.norm_squared());
-                *f = stretch * k_s;
-            }
-        }
-        self.add_active_forces();
-    }
-
-    /// Contraction of the rings in the actuator word and contact, added to
-    /// the tether forces; each term only where the scene has it.
-    fn add_active_forces(&mut self) {
+        self.tether_forces();
         self.bolus.f = Vector3::zeros();
         if self.scene.f_c > 0.0 && !self.actuator.is_relaxed() {
-            self.add_contraction();
+            self.add_contraction(self.actuator, 1.0);
         }
         if self.scene.k_n > 0.0 {
             if self.hertz.damping > 0.0 {
@@ -259,22 +335,45 @@ impl Oesophagus {
         }
     }
 
-    /// f_c spread over the ring, pointing at the axis from each particle.
-    fn add_contraction(&mut self) {
+    /// F = -k_s (x - anchor), ring by ring, noting how far each ring's
+    /// particles are from their tether points (for sensing and contact reach).
+    fn tether_forces(&mut self) {
+        let k_s = self.scene.k_s;
+        // Rounded up a little: the offsets are bounds, never underestimates.
+        let inverse_k_s_sq = (1.0 + 1e-12) / (k_s * k_s);
         let n = self.scene.particles_per_ring as usize;
-        let per_particle = self.scene.f_c / n as f64;
+        let mut largest_sq: f64 = 0.0;
+        for (k, offset_sq) in self.ring_offset_sq.iter_mut().enumerate() {
+            let ring = k * n..(k + 1) * n;
+            let (x, y, z) = (&self.x.x[ring.start..][..n], &self.x.y[ring.start..][..n], &self.x.z[ring.start..][..n]);
+            let (ax, ay, az) = (&self.anchor.x[ring.start..][..n], &self.anchor.y[ring.start..][..n], &self.anchor.z[ring.start..][..n]);
+            let (fx, fy, fz) = (&mut self.f.x[ring.start..][..n], &mut self.f.y[ring.start..][..n], &mut self.f.z[ring.start..][..n]);
+            let largest_f_sq = tether_ring(fx, fy, fz, x, y, z, ax, ay, az, k_s);
+            *offset_sq = largest_f_sq * inverse_k_s_sq;
+            largest_sq = if *offset_sq > largest_sq { *offset_sq } else { largest_sq };
+        }
+        // An axial offset is at most the whole offset: a bound, which is all
+        // the contact search needs to stay exact.
+        self.max_axial_offset = largest_sq.sqrt();
+    }
+
+    /// f_c spread over each ring of `rings`, pointing at the axis from each
+    /// particle; `sign` -1 takes a contraction off again.
+    fn add_contraction(&mut self, rings: ActuatorWord, sign: f64) {
+        let n = self.scene.particles_per_ring as usize;
+        let per_particle = sign * self.scene.f_c / n as f64;
         for k in 0..self.scene.rings {
-            if !self.actuator.contracts(k) {
+            if !rings.contracts(k) {
                 continue;
             }
             let ring = k as usize * n..(k as usize + 1) * n;
-            for (f, x) in self.f[ring.clone()].iter_mut().zip(&self.x[ring]) {
-                let rho = x.xy().norm();
-                if rho > 0.0 {
-                    let s = per_particle / rho;
-                    f.x -= s * x.x;
-                    f.y -= s * x.y;
-                }
+            let (x, y) = (&self.x.x[ring.start..][..n], &self.x.y[ring.start..][..n]);
+            let (fx, fy) = (&mut self.f.x[ring.start..][..n], &mut self.f.y[ring.start..][..n]);
+            for i in 0..n {
+                let rho = (x[i] * x[i] + y[i] * y[i]).sqrt();
+                let s = if rho > 0.0 { per_particle / rho } else { 0.0 };
+                fx[i] -= s * x[i];
+                fy[i] -= s * y[i];
             }
         }
     }
@@ -298,6 +397,7 @@ impl Oesophagus {
         }
     }
 
+    /// Hertz contact of the bolus with the particles of the rings in reach.
     fn add_contact<const DAMPED: bool>(&mut self) {
         let n = self.scene.particles_per_ring as usize;
         let rings = i64::from(self.scene.rings);
@@ -309,17 +409,10 @@ impl Oesophagus {
             let k = unwrapped.rem_euclid(rings) as usize;
             let image = unwrapped.div_euclid(rings) as f64 * length;
             let ring = k * n..(k + 1) * n;
-            for ((f, x), v) in self.f[ring.clone()].iter_mut().zip(&self.x[ring.clone()]).zip(&self.v[ring]) {
-                let dz = (x.z + image) - xb.z;
-                if dz.abs() >= hertz.r_sum {
-                    continue;
-                }
-                let d = Vector3::new(x.x - xb.x, x.y - xb.y, dz);
-                if let Some(fc) = hertz.force::<DAMPED>(d, v - vb) {
-                    *f += fc;
-                    fb -= fc;
-                }
-            }
+            let (x, y, z) = (&self.x.x[ring.start..][..n], &self.x.y[ring.start..][..n], &self.x.z[ring.start..][..n]);
+            let (vx, vy, vz) = (&self.v.x[ring.start..][..n], &self.v.y[ring.start..][..n], &self.v.z[ring.start..][..n]);
+            let (fx, fy, fz) = (&mut self.f.x[ring.start..][..n], &mut self.f.y[ring.start..][..n], &mut self.f.z[ring.start..][..n]);
+            fb += contact_ring::<DAMPED>(&hertz, fx, fy, fz, x, y, z, vx, vy, vz, xb, vb, image);
         }
         self.bolus.f += fb;
     }
@@ -334,17 +427,17 @@ impl Oesophagus {
     }
 
     /// Membrane particle positions, ring-major (`ring * particles_per_ring + j`).
-    pub fn membrane_positions(&self) -> &[Vector3<f64>] {
-        &self.x
+    pub fn membrane_positions(&self) -> Vec<Vector3<f64>> {
+        self.x.to_vectors()
     }
 
-    pub fn membrane_velocities(&self) -> &[Vector3<f64>] {
-        &self.v
+    pub fn membrane_velocities(&self) -> Vec<Vector3<f64>> {
+        self.v.to_vectors()
     }
 
     /// Tether points (the particles' rest positions without a bolus).
-    pub fn anchors(&self) -> &[Vector3<f64>] {
-        &self.anchor
+    pub fn anchors(&self) -> Vec<Vector3<f64>> {
+        self.anchor.to_vectors()
     }
 
     /// The word held during the last step.
@@ -364,23 +457,22 @@ impl Oesophagus {
 
     /// Largest force on any membrane particle and the force on the bolus, now.
     pub fn residual_forces(&self) -> (f64, f64) {
-        let membrane = self.f.iter().map(|f| f.norm()).fold(0.0, f64::max);
+        let membrane = (0..self.f.x.len()).map(|i| self.f.get(i).norm()).fold(0.0, f64::max);
         (membrane, self.bolus.f.norm())
     }
 
     /// Kinetic, spring and contact energy (contraction work is not counted).
     pub fn energy(&self) -> Energy {
         let m = self.scene.particle_mass;
-        let kinetic = 0.5 * m * self.v.iter().map(|v| v.norm_squared()).sum::<f64>()
+        let count = self.x.x.len();
+        let kinetic = 0.5 * m * (0..count).map(|i| self.v.get(i).norm_squared()).sum::<f64>()
             + 0.5 * self.scene.bolus_mass * self.bolus.v.norm_squared();
         let springs =
-            0.5 * self.scene.k_s * self.x.iter().zip(&self.anchor).map(|(x, a)| (x - a).norm_squared()).sum::<f64>();
+            0.5 * self.scene.k_s * (0..count).map(|i| (self.x.get(i) - self.anchor.get(i)).norm_squared()).sum::<f64>();
         let length = self.scene.length;
-        let contact = self
-            .x
-            .iter()
-            .map(|x| {
-                let mut d = x - self.bolus.x;
+        let contact = (0..count)
+            .map(|i| {
+                let mut d = self.x.get(i) - self.bolus.x;
                 d.z -= length * (d.z / length).round();
                 self.hertz.energy(self.hertz.r_sum - d.norm())
             })

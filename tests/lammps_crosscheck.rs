@@ -1,0 +1,106 @@
+//! The plant against LAMMPS (pair gran/hertz/history + fix spring/self + fix addforce), step by
+//! step over full episodes. Needs `lmp` and python3-lammps: scripts/install-lammps.sh. A machine
+//! without them FAILS these tests; they never pass silently.
+//!
+//! Run: cargo test --release -p peristalsis-tests --test lammps_crosscheck -- --nocapture
+
+use controller::{ActuatorWord, Window};
+use peristalsis_tests::{crosscheck, Case};
+use plant::lammps::{Actuation, Options};
+use plant::Scene;
+
+/// final_dz of the two implementations, relative.
+const FINAL_DZ_REL: f64 = 1e-6;
+/// Largest |z_lammps - z_plant| at any control step (measured: below 3e-13).
+const MAX_STEP_ABS: f64 = 1e-9;
+/// A bolus held at a symmetric rest point (nothing contracting, or only its own ring): an
+/// unstable equilibrium, so what moves it is round-off (the two codes sum the same forces in a
+/// different order, ~1e-16) growing exponentially; final_dz is noise of order 1e-8 in both
+/// codes and a relative comparison is meaningless. Both must stay at rest and agree to this.
+const AT_REST_ABS: f64 = 1e-6;
+
+fn rings(list: &[u32]) -> Actuation {
+    Actuation::Fixed(list.iter().fold(ActuatorWord::RELAXED, |w, &k| w.with(k)))
+}
+
+fn window(text: &str) -> Actuation {
+    Actuation::Window(Window::parse(text).unwrap())
+}
+
+fn assert_agrees(name: &str, case: &Case) {
+    let a = case.agreement;
+    assert!(
+        a.final_dz_rel <= FINAL_DZ_REL,
+        "{name}: final_dz plant {} vs LAMMPS {}: rel {:e} > {FINAL_DZ_REL:e}",
+        a.final_dz_plant,
+        a.final_dz_lammps,
+        a.final_dz_rel
+    );
+    assert!(a.max_step_abs <= MAX_STEP_ABS, "{name}: largest per-step |z diff| {:e} > {MAX_STEP_ABS:e}", a.max_step_abs);
+}
+
+fn check(name: &str, scene: &Scene, actuation: Actuation) -> Case {
+    let case = crosscheck(name, scene, actuation, Options::default());
+    assert_agrees(name, &case);
+    case
+}
+
+#[test]
+fn fixed_rings_8_9_behind_the_bolus() {
+    let case = check("fixed rings 8,9", &Scene::default(), rings(&[8, 9]));
+    assert!(case.agreement.final_dz_plant > 0.1, "the bolus should move forward");
+}
+
+#[test]
+fn fixed_central_ring_10_holds_the_bolus() {
+    let case = check("fixed rings 8,9,10", &Scene::default(), rings(&[8, 9, 10]));
+    assert!(case.agreement.final_dz_plant > 0.1);
+    // Ring 10 alone squeezes the bolus symmetrically: it stays put (see AT_REST_ABS).
+    assert_at_rest(crosscheck("fixed ring 10 (symmetric)", &Scene::default(), rings(&[10]), Options::default()));
+}
+
+fn assert_at_rest(case: Case) {
+    let a = case.agreement;
+    assert!(a.max_step_abs <= AT_REST_ABS, "largest per-step |z diff| {:e} > {AT_REST_ABS:e}", a.max_step_abs);
+    assert!(a.final_dz_plant.abs() < AT_REST_ABS && a.final_dz_lammps.abs() < AT_REST_ABS, "{a:?}");
+}
+
+#[test]
+fn fixed_rings_ahead_push_backwards() {
+    let case = check("fixed rings 11,12", &Scene::default(), rings(&[11, 12]));
+    assert!(case.agreement.final_dz_plant < 0.0);
+}
+
+#[test]
+fn nothing_contracting_stays_at_rest() {
+    assert_at_rest(crosscheck("fixed: nothing contracts", &Scene::default(), rings(&[]), Options::default()));
+}
+
+#[test]
+fn window_human_11000_coupled() {
+    let case = check("window 11000 (human)", &Scene::default(), window("11000"));
+    assert!(case.agreement.final_dz_plant > 1.0);
+}
+
+#[test]
+fn window_11100_coupled() {
+    check("window 11100", &Scene::default(), window("11100"));
+}
+
+#[test]
+fn substeps_4() {
+    let scene = Scene::default().with_override("substeps=4").unwrap();
+    check("fixed rings 8,9, substeps 4", &scene, rings(&[8, 9]));
+    check("window 11000, substeps 4", &scene, window("11000"));
+}
+
+/// The driver keeps the forces of the last step (`run N pre no`) while the word is unchanged,
+/// as the plant does. Recomputing them every period (`pre yes`) re-evaluates the contact damping
+/// at v(t) instead of the half-step velocity: a different integrator, visibly so. This pins down
+/// why the exact convention matters (and that the option does what it says).
+#[test]
+fn window_setup_every_step_is_a_different_convention() {
+    let options = Options { setup_every_step: true };
+    let case = crosscheck("window 11000, pre yes always", &Scene::default(), window("11000"), options);
+    assert!(case.agreement.final_dz_rel > 10.0 * FINAL_DZ_REL && case.agreement.max_step_abs > 1e3 * MAX_STEP_ABS, "{:?}", case.agreement);
+}
