@@ -24,6 +24,27 @@ enum Command {
     Scene(SceneArgs),
     /// Run one episode under a fixed policy and print a summary.
     Simulate(SimulateArgs),
+    /// Export the scene and a fixed policy to LAMMPS (data file, input deck, coupling driver);
+    /// with --run, run LAMMPS and the plant on it and compare the bolus trajectories.
+    Lammps(LammpsArgs),
+}
+
+#[derive(Args)]
+struct LammpsArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Directory to write into (created if missing).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// The fixed policy; `rings:LIST` needs no coupling, a window is driven step by step from Python.
+    #[arg(long, default_value = "human", value_name = "POLICY", help = format!("The fixed policy: {POLICY_SYNTAX}"))]
+    policy: String,
+    /// Also run LAMMPS (Debian's `lammps`, see scripts/install-lammps.sh) and compare with the plant.
+    #[arg(long)]
+    run: bool,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
 }
 
 /// Where the scene comes from: the built-in paper scene, a file, overrides.
@@ -88,17 +109,86 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Simulate(args) => simulate(args),
+        Command::Lammps(args) => lammps(args),
     }
 }
 
-fn simulate(args: SimulateArgs) -> Result<()> {
-    let scene = args.scene.load()?;
-    let policy: FixedPolicy = args.policy.parse().map_err(anyhow::Error::msg)?;
+/// Parses a fixed policy and checks its absolute rings exist in the scene.
+fn fixed_policy(text: &str, scene: &Scene) -> Result<FixedPolicy> {
+    let policy: FixedPolicy = text.parse().map_err(anyhow::Error::msg)?;
     if let FixedPolicy::Rings(word) = policy {
         if let Some(ring) = (scene.rings..controller::MAX_RINGS).find(|&k| word.contracts(k)) {
             bail!("--policy {policy}: ring {ring} does not exist; the scene has rings 0..{}", scene.rings - 1);
         }
     }
+    Ok(policy)
+}
+
+fn lammps(args: LammpsArgs) -> Result<()> {
+    use plant::lammps::{export, run, Actuation};
+    let scene = args.scene.load()?;
+    let policy = fixed_policy(&args.policy, &scene)?;
+    let actuation = match policy {
+        FixedPolicy::Rings(word) => Actuation::Fixed(word),
+        FixedPolicy::Window(window) => Actuation::Window(window),
+    };
+    let start = Oesophagus::new(&scene)?;
+    std::fs::create_dir_all(&args.out).with_context(|| format!("--out {}", args.out.display()))?;
+    let files = export(&scene, &start, &actuation, &args.out)?;
+    let mut report = serde_json::json!({
+        "policy": policy.to_string(),
+        "dir": files.dir,
+        "input": files.input,
+        "driver": files.driver,
+        "trajectory": files.trajectory,
+    });
+    if args.run {
+        let lmp = run(&files)?;
+        let clock = Instant::now();
+        let mut plant = start.clone();
+        let mut trajectory = vec![plant.bolus_position().z];
+        run_episode(&mut plant, &mut policy.on(scene.rings), |p, _| {
+            if p.steps_done() > 0 {
+                trajectory.push(p.bolus_position().z);
+            }
+        });
+        let plant_seconds = clock.elapsed().as_secs_f64();
+        let dz = |t: &[f64]| t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0);
+        let (plant_dz, lammps_dz) = (dz(&trajectory), dz(&lmp.trajectory));
+        let max_diff = trajectory.iter().zip(&lmp.trajectory).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        report["plant_final_dz"] = plant_dz.into();
+        report["lammps_final_dz"] = lammps_dz.into();
+        report["relative_difference"] = ((plant_dz - lammps_dz).abs() / plant_dz.abs().max(f64::MIN_POSITIVE)).into();
+        report["max_z_difference"] = max_diff.into();
+        report["plant_seconds"] = plant_seconds.into();
+        report["lammps_wall_seconds"] = lmp.wall_seconds.into();
+        report["lammps_loop_seconds"] = lmp.loop_seconds.into();
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+        return Ok(());
+    }
+    println!("LAMMPS export of policy {policy} in {}", files.dir.display());
+    println!("  input deck   {}", files.input.display());
+    match &files.driver {
+        Some(d) => println!("  driver       {} (run: /usr/bin/python3 {})", d.display(), d.display()),
+        None => println!("  run with     cd {} && lmp -in in.lammps", files.dir.display()),
+    }
+    if args.run {
+        println!("  final_dz     plant {:.12}  LAMMPS {:.12}  (relative difference {:.2e}, largest |z| difference {:.2e})",
+            report["plant_final_dz"], report["lammps_final_dz"], report["relative_difference"].as_f64().unwrap_or(f64::NAN),
+            report["max_z_difference"].as_f64().unwrap_or(f64::NAN));
+        println!("  time         plant {:.2} ms, LAMMPS {:.1} ms loop / {:.0} ms process",
+            report["plant_seconds"].as_f64().unwrap_or(0.0) * 1e3,
+            report["lammps_loop_seconds"].as_f64().unwrap_or(f64::NAN) * 1e3,
+            report["lammps_wall_seconds"].as_f64().unwrap_or(0.0) * 1e3);
+    }
+    Ok(())
+}
+
+fn simulate(args: SimulateArgs) -> Result<()> {
+    let scene = args.scene.load()?;
+    let policy = fixed_policy(&args.policy, &scene)?;
     let setup = Instant::now();
     let start = Oesophagus::new(&scene)?;
     let setup_seconds = setup.elapsed().as_secs_f64();
