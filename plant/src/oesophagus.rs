@@ -24,6 +24,18 @@ struct Body {
     f: Vector3<f64>,
 }
 
+/// One control period of physics: `substeps` velocity-Verlet steps. Compiled
+/// for AVX2 as well as for baseline x86-64 and picked at run time; the
+/// arithmetic is the same (no fused multiply-add), only the vector width
+/// differs, so results are bit-identical on every machine.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn advance(plant: &mut Oesophagus) {
+    let h = plant.scene.physics_dt();
+    for _ in 0..plant.scene.substeps {
+        plant.verlet(h);
+    }
+}
+
 /// Accumulator lanes for the vectorized maxima.
 const LANES: usize = 4;
 
@@ -40,7 +52,7 @@ fn kick_drift(x: &mut [f64], v: &mut [f64], f: &[f64], c: f64, h: f64) {
 /// |f|^2. A free function: slices passed as arguments are known not to
 /// alias, which lets the loops vectorize.
 #[allow(clippy::too_many_arguments)]
-#[inline(never)]
+#[inline(always)]
 fn tether_ring(
     fx: &mut [f64],
     fy: &mut [f64],
@@ -60,12 +72,20 @@ fn tether_ring(
         fy[i] = (ay[i] - y[i]) * k_s;
         fz[i] = (az[i] - z[i]) * k_s;
     }
-    // In lanes: a single running maximum is a reduction kept scalar.
+    // In lanes over whole chunks: a single running maximum is a reduction
+    // the compiler keeps scalar, lane-wise maxima vectorize.
     let mut lanes = [0.0f64; LANES];
-    for i in 0..n {
+    let chunks = fx.chunks_exact(LANES).zip(fy.chunks_exact(LANES)).zip(fz.chunks_exact(LANES));
+    for ((cx, cy), cz) in chunks {
+        for l in 0..LANES {
+            let d2 = cx[l] * cx[l] + cy[l] * cy[l] + cz[l] * cz[l];
+            lanes[l] = if d2 > lanes[l] { d2 } else { lanes[l] };
+        }
+    }
+    let whole = n - n % LANES;
+    for i in whole..n {
         let d2 = fx[i] * fx[i] + fy[i] * fy[i] + fz[i] * fz[i];
-        let lane = &mut lanes[i % LANES];
-        *lane = if d2 > *lane { d2 } else { *lane };
+        lanes[0] = if d2 > lanes[0] { d2 } else { lanes[0] };
     }
     lanes.iter().fold(0.0, |a, &b| if b > a { b } else { a })
 }
@@ -73,6 +93,7 @@ fn tether_ring(
 /// Contact forces of the bolus on one ring's particles, seen through the
 /// periodic image shifted by `image` along z; returns the force on the bolus.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn contact_ring<const DAMPED: bool>(
     hertz: &Hertz,
     fx: &mut [f64],
@@ -87,21 +108,37 @@ fn contact_ring<const DAMPED: bool>(
     xb: Vector3<f64>,
     vb: Vector3<f64>,
     image: f64,
+    scale: &mut [f64],
 ) -> Vector3<f64> {
     let n = fx.len();
     let (fy, fz, x, y, z, vx, vy, vz) = (&mut fy[..n], &mut fz[..n], &x[..n], &y[..n], &z[..n], &vx[..n], &vy[..n], &vz[..n]);
-    let (mut sx, mut sy, mut sz) = ([0.0f64; LANES], [0.0f64; LANES], [0.0f64; LANES]);
+    let scale = &mut scale[..n];
     for i in 0..n {
         let (dx, dy, dz) = (x[i] - xb.x, y[i] - xb.y, (z[i] + image) - xb.z);
         let r2 = dx * dx + dy * dy + dz * dz;
         let dv_dot_d = if DAMPED { (vx[i] - vb.x) * dx + (vy[i] - vb.y) * dy + (vz[i] - vb.z) * dz } else { 0.0 };
         let s = hertz.scale::<DAMPED>(r2, dv_dot_d);
+        scale[i] = s;
         fx[i] += s * dx;
         fy[i] += s * dy;
         fz[i] += s * dz;
-        sx[i % LANES] -= s * dx;
-        sy[i % LANES] -= s * dy;
-        sz[i % LANES] -= s * dz;
+    }
+    // The bolus feels the sum of the opposite forces: summed in lanes, so
+    // that this loop vectorizes too.
+    let (mut sx, mut sy, mut sz) = ([0.0f64; LANES], [0.0f64; LANES], [0.0f64; LANES]);
+    let chunks = scale.chunks_exact(LANES).zip(x.chunks_exact(LANES)).zip(y.chunks_exact(LANES)).zip(z.chunks_exact(LANES));
+    for (((cs, cx), cy), cz) in chunks {
+        for l in 0..LANES {
+            sx[l] -= cs[l] * (cx[l] - xb.x);
+            sy[l] -= cs[l] * (cy[l] - xb.y);
+            sz[l] -= cs[l] * ((cz[l] + image) - xb.z);
+        }
+    }
+    let whole = n - n % LANES;
+    for i in whole..n {
+        sx[0] -= scale[i] * (x[i] - xb.x);
+        sy[0] -= scale[i] * (y[i] - xb.y);
+        sz[0] -= scale[i] * ((z[i] + image) - xb.z);
     }
     let sum = |l: [f64; LANES]| l.iter().sum::<f64>();
     Vector3::new(sum(sx), sum(sy), sum(sz))
@@ -190,6 +227,8 @@ pub struct Oesophagus {
     /// Per ring, the largest squared distance of a particle from its tether
     /// point at the current positions (kept by the tether loop, for sensing).
     ring_offset_sq: Vec<f64>,
+    /// Scratch for one ring's contact force scales (no allocation per step).
+    scale: Vec<f64>,
     steps_done: u64,
 }
 
@@ -229,6 +268,7 @@ impl Oesophagus {
             actuator: ActuatorWord::RELAXED,
             max_axial_offset: 0.0,
             ring_offset_sq: vec![0.0; scene.rings as usize],
+            scale: vec![0.0; n],
             steps_done: 0,
         };
         plant.compute_forces();
@@ -289,15 +329,13 @@ impl Oesophagus {
             }
         }
         let z0 = self.bolus.x.z;
-        let h = self.scene.physics_dt();
-        for _ in 0..self.scene.substeps {
-            self.verlet(h);
-        }
+        advance(self);
         self.steps_done += 1;
         StepOutcome { sensor: self.sense(), dz: self.bolus.x.z - z0 }
     }
 
     /// One velocity-Verlet step of length `h`.
+    #[inline(always)]
     fn verlet(&mut self, h: f64) {
         let half_over_m = 0.5 * h / self.scene.particle_mass;
         let (x, v, f) = (&mut self.x, &mut self.v, &self.f);
@@ -320,6 +358,7 @@ impl Oesophagus {
     /// All forces at the current positions: tether springs, then
     /// contraction of the rings in the actuator word, then contact; each
     /// term only where the scene has it.
+    #[inline(always)]
     fn compute_forces(&mut self) {
         self.tether_forces();
         self.bolus.f = Vector3::zeros();
@@ -337,6 +376,7 @@ impl Oesophagus {
 
     /// F = -k_s (x - anchor), ring by ring, noting how far each ring's
     /// particles are from their tether points (for sensing and contact reach).
+    #[inline(always)]
     fn tether_forces(&mut self) {
         let k_s = self.scene.k_s;
         // Rounded up a little: the offsets are bounds, never underestimates.
@@ -359,6 +399,7 @@ impl Oesophagus {
 
     /// f_c spread over each ring of `rings`, pointing at the axis from each
     /// particle; `sign` -1 takes a contraction off again.
+    #[inline(always)]
     fn add_contraction(&mut self, rings: ActuatorWord, sign: f64) {
         let n = self.scene.particles_per_ring as usize;
         let per_particle = sign * self.scene.f_c / n as f64;
@@ -381,6 +422,7 @@ impl Oesophagus {
     /// The rings the bolus can reach now, each once, as unwrapped ring
     /// indices: ring `k` of the tube seen through periodic image
     /// `k.div_euclid(N)`. Only these enter the contact loop.
+    #[inline(always)]
     fn rings_in_reach(&self) -> std::ops::RangeInclusive<i64> {
         let rings = i64::from(self.scene.rings);
         let spacing = self.scene.ring_spacing();
@@ -398,6 +440,7 @@ impl Oesophagus {
     }
 
     /// Hertz contact of the bolus with the particles of the rings in reach.
+    #[inline(always)]
     fn add_contact<const DAMPED: bool>(&mut self) {
         let n = self.scene.particles_per_ring as usize;
         let rings = i64::from(self.scene.rings);
@@ -412,7 +455,7 @@ impl Oesophagus {
             let (x, y, z) = (&self.x.x[ring.start..][..n], &self.x.y[ring.start..][..n], &self.x.z[ring.start..][..n]);
             let (vx, vy, vz) = (&self.v.x[ring.start..][..n], &self.v.y[ring.start..][..n], &self.v.z[ring.start..][..n]);
             let (fx, fy, fz) = (&mut self.f.x[ring.start..][..n], &mut self.f.y[ring.start..][..n], &mut self.f.z[ring.start..][..n]);
-            fb += contact_ring::<DAMPED>(&hertz, fx, fy, fz, x, y, z, vx, vy, vz, xb, vb, image);
+            fb += contact_ring::<DAMPED>(&hertz, fx, fy, fz, x, y, z, vx, vy, vz, xb, vb, image, &mut self.scale);
         }
         self.bolus.f += fb;
     }
