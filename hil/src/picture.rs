@@ -25,7 +25,7 @@ impl Snapshot {
             .membrane_positions()
             .iter()
             .enumerate()
-            .filter(|(i, _)| i % n == 0 || (n % 2 == 0 && i % n == n / 2))
+            .filter(|(i, _)| i % n == 0 || (n.is_multiple_of(2) && i % n == n / 2))
             .map(|(i, p)| (p.z.rem_euclid(length), p.x, word.contracts((i / n) as u32)))
             .collect();
         Snapshot { time: plant.time(), wall, bolus_z: plant.bolus_position().z.rem_euclid(length) }

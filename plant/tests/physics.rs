@@ -65,6 +65,7 @@ fn a_free_tethered_ring_oscillates_at_sqrt_ks_over_m() {
             worst_discrete = worst_discrete.max((r + amplitude * (1.0 - (n * theta).cos())).abs());
             worst_continuous = worst_continuous.max((r + amplitude * (1.0 - (omega * plant.time()).cos())).abs());
         }
+        eprintln!("substeps {substeps}: worst error against the discrete solution {worst_discrete:e}, against cos(omega t) {worst_continuous:e} (amplitude {amplitude:e})");
         assert!(worst_discrete < 1e-12 * amplitude.max(1.0), "substeps {substeps}: discrete error {worst_discrete:e}");
         // Phase error after t = 5: omega^3 h^2 t / 24 relative.
         let bound = 2.0 * amplitude * omega.powi(3) * h * h * 5.0 / 24.0;
@@ -97,6 +98,7 @@ fn energy_is_conserved_with_contact_and_no_damping() {
         hi = hi.max(e);
     }
     let spread = (hi - lo) / e0.total();
+    eprintln!("energy spread {spread:e} of {} over 300 released steps", e0.total());
     // Verlet's energy error oscillates with amplitude O(h^2); it does not grow.
     assert!(spread < 2e-4, "energy spread {spread:e} of {}", e0.total());
 }
@@ -109,6 +111,7 @@ fn energy_is_conserved_with_contact_and_no_damping() {
 #[test]
 fn without_contraction_the_bolus_stays_at_rest() {
     let dz: f64 = window_episode(&Scene::default(), Window::from_index(0).unwrap()).iter().sum();
+    eprintln!("bolus drift without contraction: {dz:e}");
     assert!(dz.abs() < 1e-6, "bolus drifted {dz:e}");
 }
 
