@@ -42,14 +42,16 @@ impl Hertz {
     pub fn scale<const DAMPED: bool>(&self, r2: f64, dv_dot_d: f64) -> f64 {
         let touching = r2 < self.r_sum * self.r_sum && r2 > 0.0;
         let r = if touching { r2.sqrt() } else { self.r_sum };
+        // One division per pair, as LAMMPS's gran/hertz/history does.
+        let inv_r = 1.0 / r;
         let delta = self.r_sum - r;
-        let mut normal = self.k_n * delta;
+        let mut normal = self.k_n * delta * inv_r;
         if DAMPED {
-            // v_n = dv . d / r, positive when the pair separates.
-            normal -= self.damping * (dv_dot_d / r);
+            // m_eff gamma_n v_n / r, with v_n = dv . d / r positive when the pair separates.
+            normal -= self.damping * dv_dot_d * (inv_r * inv_r);
         }
         if touching {
-            (delta * self.r_eff).sqrt() * normal / r
+            (delta * self.r_eff).sqrt() * normal
         } else {
             0.0
         }

@@ -39,55 +39,62 @@ fn advance(plant: &mut Oesophagus) {
 /// Accumulator lanes for the vectorized maxima.
 const LANES: usize = 4;
 
-/// v += c f, then x += h v, one component: the first half-kick and the drift.
+/// One component of a velocity-Verlet step's first pass over the membrane:
+/// the previous step's second half-kick if it is still pending, this step's
+/// first half-kick, the drift, and the tether force at the new position.
+/// `(v + c f) + c f` rounds exactly as two separate half-kicks do, so fusing
+/// them changes no result.
 #[inline(always)]
-fn kick_drift(x: &mut [f64], v: &mut [f64], f: &[f64], c: f64, h: f64) {
-    for ((x, v), f) in x.iter_mut().zip(v.iter_mut()).zip(f) {
-        *v += f * c;
-        *x += *v * h;
+#[allow(clippy::too_many_arguments)]
+fn kick_drift_tether<const PENDING: bool>(x: &mut [f64], v: &mut [f64], f: &mut [f64], anchor: &[f64], c: f64, h: f64, k_s: f64) {
+    let n = x.len();
+    let (v, f, anchor) = (&mut v[..n], &mut f[..n], &anchor[..n]);
+    for i in 0..n {
+        let mut vi = v[i];
+        if PENDING {
+            vi += f[i] * c;
+        }
+        vi += f[i] * c;
+        v[i] = vi;
+        let xi = x[i] + vi * h;
+        x[i] = xi;
+        f[i] = (anchor[i] - xi) * k_s;
     }
 }
 
-/// Tether forces of one ring, f = k_s (anchor - x); returns the largest
-/// |f|^2. A free function: slices passed as arguments are known not to
-/// alias, which lets the loops vectorize.
-#[allow(clippy::too_many_arguments)]
+/// f = k_s (anchor - x), one component.
 #[inline(always)]
-fn tether_ring(
-    fx: &mut [f64],
-    fy: &mut [f64],
-    fz: &mut [f64],
-    x: &[f64],
-    y: &[f64],
-    z: &[f64],
-    ax: &[f64],
-    ay: &[f64],
-    az: &[f64],
-    k_s: f64,
-) -> f64 {
-    let n = fx.len();
-    let (fy, fz, x, y, z, ax, ay, az) = (&mut fy[..n], &mut fz[..n], &x[..n], &y[..n], &z[..n], &ax[..n], &ay[..n], &az[..n]);
-    for i in 0..n {
-        fx[i] = (ax[i] - x[i]) * k_s;
-        fy[i] = (ay[i] - y[i]) * k_s;
-        fz[i] = (az[i] - z[i]) * k_s;
+fn tether(f: &mut [f64], x: &[f64], anchor: &[f64], k_s: f64) {
+    for ((f, x), a) in f.iter_mut().zip(x).zip(anchor) {
+        *f = (a - x) * k_s;
     }
-    // In lanes over whole chunks: a single running maximum is a reduction
-    // the compiler keeps scalar, lane-wise maxima vectorize.
-    let mut lanes = [0.0f64; LANES];
+}
+
+/// The largest |f|^2 and the largest f_z^2 over one ring's tether forces.
+/// In lanes over whole chunks: a single running maximum is a reduction the
+/// compiler keeps scalar, lane-wise maxima vectorize.
+#[inline(always)]
+fn largest_offsets(fx: &[f64], fy: &[f64], fz: &[f64]) -> (f64, f64) {
+    let n = fx.len();
+    let (fy, fz) = (&fy[..n], &fz[..n]);
+    let (mut all, mut axial) = ([0.0f64; LANES], [0.0f64; LANES]);
     let chunks = fx.chunks_exact(LANES).zip(fy.chunks_exact(LANES)).zip(fz.chunks_exact(LANES));
     for ((cx, cy), cz) in chunks {
         for l in 0..LANES {
-            let d2 = cx[l] * cx[l] + cy[l] * cy[l] + cz[l] * cz[l];
-            lanes[l] = if d2 > lanes[l] { d2 } else { lanes[l] };
+            let z2 = cz[l] * cz[l];
+            let d2 = cx[l] * cx[l] + cy[l] * cy[l] + z2;
+            all[l] = if d2 > all[l] { d2 } else { all[l] };
+            axial[l] = if z2 > axial[l] { z2 } else { axial[l] };
         }
     }
-    let whole = n - n % LANES;
-    for i in whole..n {
-        let d2 = fx[i] * fx[i] + fy[i] * fy[i] + fz[i] * fz[i];
-        lanes[0] = if d2 > lanes[0] { d2 } else { lanes[0] };
+    for i in n - n % LANES..n {
+        let z2 = fz[i] * fz[i];
+        let d2 = fx[i] * fx[i] + fy[i] * fy[i] + z2;
+        all[0] = if d2 > all[0] { d2 } else { all[0] };
+        axial[0] = if z2 > axial[0] { z2 } else { axial[0] };
     }
-    lanes.iter().fold(0.0, |a, &b| if b > a { b } else { a })
+    let largest = |l: [f64; LANES]| l.iter().fold(0.0, |a, &b| if b > a { b } else { a });
+    (largest(all), largest(axial))
 }
 
 /// Contact forces of the bolus on one ring's particles, seen through the
@@ -229,6 +236,8 @@ pub struct Oesophagus {
     ring_offset_sq: Vec<f64>,
     /// Scratch for one ring's contact force scales (no allocation per step).
     scale: Vec<f64>,
+    /// The last step's second half-kick is not yet applied to `v`.
+    kick_pending: bool,
     steps_done: u64,
 }
 
@@ -269,6 +278,7 @@ impl Oesophagus {
             max_axial_offset: 0.0,
             ring_offset_sq: vec![0.0; scene.rings as usize],
             scale: vec![0.0; n],
+            kick_pending: false,
             steps_done: 0,
         };
         plant.compute_forces();
@@ -317,6 +327,7 @@ impl Oesophagus {
     /// hold: a new word acts from the period's first half-kick on).
     pub fn step(&mut self, actuator: ActuatorWord) -> StepOutcome {
         if actuator != self.actuator {
+            self.finish_kick();
             // Zero-order hold: only the contraction forces change, at the
             // current positions; tethers and contact keep the values of the
             // last force evaluation, as in any other Verlet step.
@@ -334,33 +345,61 @@ impl Oesophagus {
         StepOutcome { sensor: self.sense(), dz: self.bolus.x.z - z0 }
     }
 
-    /// One velocity-Verlet step of length `h`.
+    /// One velocity-Verlet step of length `h`. The second half-kick is left
+    /// pending and done in the next step's first pass over the membrane
+    /// (or by [`Self::finish_kick`] when something needs the velocities).
     #[inline(always)]
     fn verlet(&mut self, h: f64) {
-        let half_over_m = 0.5 * h / self.scene.particle_mass;
-        let (x, v, f) = (&mut self.x, &mut self.v, &self.f);
-        kick_drift(&mut x.x, &mut v.x, &f.x, half_over_m, h);
-        kick_drift(&mut x.y, &mut v.y, &f.y, half_over_m, h);
-        kick_drift(&mut x.z, &mut v.z, &f.z, half_over_m, h);
-        let half_over_mb = 0.5 * h / self.scene.bolus_mass;
-        self.bolus.v += self.bolus.f * half_over_mb;
+        let c = 0.5 * h / self.scene.particle_mass;
+        let k_s = self.scene.k_s;
+        let (x, v, f, a) = (&mut self.x, &mut self.v, &mut self.f, &self.anchor);
+        if self.kick_pending {
+            kick_drift_tether::<true>(&mut x.x, &mut v.x, &mut f.x, &a.x, c, h, k_s);
+            kick_drift_tether::<true>(&mut x.y, &mut v.y, &mut f.y, &a.y, c, h, k_s);
+            kick_drift_tether::<true>(&mut x.z, &mut v.z, &mut f.z, &a.z, c, h, k_s);
+        } else {
+            kick_drift_tether::<false>(&mut x.x, &mut v.x, &mut f.x, &a.x, c, h, k_s);
+            kick_drift_tether::<false>(&mut x.y, &mut v.y, &mut f.y, &a.y, c, h, k_s);
+            kick_drift_tether::<false>(&mut x.z, &mut v.z, &mut f.z, &a.z, c, h, k_s);
+        }
+        let cb = 0.5 * h / self.scene.bolus_mass;
+        if self.kick_pending {
+            self.bolus.v += self.bolus.f * cb;
+        }
+        self.bolus.v += self.bolus.f * cb;
         self.bolus.x += self.bolus.v * h;
-
-        self.compute_forces();
-
-        let (v, f) = (&mut self.v, &self.f);
-        kick(&mut v.x, &f.x, half_over_m);
-        kick(&mut v.y, &f.y, half_over_m);
-        kick(&mut v.z, &f.z, half_over_m);
-        self.bolus.v += self.bolus.f * half_over_mb;
+        self.kick_pending = true;
+        self.measure_offsets();
+        self.add_active_forces();
     }
 
-    /// All forces at the current positions: tether springs, then
-    /// contraction of the rings in the actuator word, then contact; each
-    /// term only where the scene has it.
-    #[inline(always)]
+    /// The pending second half-kick, now (before forces change under it).
+    fn finish_kick(&mut self) {
+        if self.kick_pending {
+            let h = self.scene.physics_dt();
+            let c = 0.5 * h / self.scene.particle_mass;
+            kick(&mut self.v.x, &self.f.x, c);
+            kick(&mut self.v.y, &self.f.y, c);
+            kick(&mut self.v.z, &self.f.z, c);
+            self.bolus.v += self.bolus.f * (0.5 * h / self.scene.bolus_mass);
+            self.kick_pending = false;
+        }
+    }
+
+    /// All forces from scratch at the current positions (the start).
     fn compute_forces(&mut self) {
-        self.tether_forces();
+        let k_s = self.scene.k_s;
+        tether(&mut self.f.x, &self.x.x, &self.anchor.x, k_s);
+        tether(&mut self.f.y, &self.x.y, &self.anchor.y, k_s);
+        tether(&mut self.f.z, &self.x.z, &self.anchor.z, k_s);
+        self.measure_offsets();
+        self.add_active_forces();
+    }
+
+    /// Contraction of the rings in the actuator word and contact, added to
+    /// the tether forces; each term only where the scene has it.
+    #[inline(always)]
+    fn add_active_forces(&mut self) {
         self.bolus.f = Vector3::zeros();
         if self.scene.f_c > 0.0 && !self.actuator.is_relaxed() {
             self.add_contraction(self.actuator, 1.0);
@@ -374,27 +413,24 @@ impl Oesophagus {
         }
     }
 
-    /// F = -k_s (x - anchor), ring by ring, noting how far each ring's
-    /// particles are from their tether points (for sensing and contact reach).
+    /// From the tether forces alone (f = k_s x offset): how far each ring's
+    /// particles are from their tether points, for sensing, and a bound on
+    /// the axial offset, for the contact search.
     #[inline(always)]
-    fn tether_forces(&mut self) {
+    fn measure_offsets(&mut self) {
         let k_s = self.scene.k_s;
-        // Rounded up a little: the offsets are bounds, never underestimates.
+        // Rounded up a little: these are bounds, never underestimates.
         let inverse_k_s_sq = (1.0 + 1e-12) / (k_s * k_s);
         let n = self.scene.particles_per_ring as usize;
-        let mut largest_sq: f64 = 0.0;
+        let mut axial_sq: f64 = 0.0;
         for (k, offset_sq) in self.ring_offset_sq.iter_mut().enumerate() {
-            let ring = k * n..(k + 1) * n;
-            let (x, y, z) = (&self.x.x[ring.start..][..n], &self.x.y[ring.start..][..n], &self.x.z[ring.start..][..n]);
-            let (ax, ay, az) = (&self.anchor.x[ring.start..][..n], &self.anchor.y[ring.start..][..n], &self.anchor.z[ring.start..][..n]);
-            let (fx, fy, fz) = (&mut self.f.x[ring.start..][..n], &mut self.f.y[ring.start..][..n], &mut self.f.z[ring.start..][..n]);
-            let largest_f_sq = tether_ring(fx, fy, fz, x, y, z, ax, ay, az, k_s);
-            *offset_sq = largest_f_sq * inverse_k_s_sq;
-            largest_sq = if *offset_sq > largest_sq { *offset_sq } else { largest_sq };
+            let start = k * n;
+            let (all, axial) =
+                largest_offsets(&self.f.x[start..][..n], &self.f.y[start..][..n], &self.f.z[start..][..n]);
+            *offset_sq = all * inverse_k_s_sq;
+            axial_sq = if axial > axial_sq { axial } else { axial_sq };
         }
-        // An axial offset is at most the whole offset: a bound, which is all
-        // the contact search needs to stay exact.
-        self.max_axial_offset = largest_sq.sqrt();
+        self.max_axial_offset = (axial_sq * inverse_k_s_sq).sqrt() * (1.0 + 1e-12);
     }
 
     /// f_c spread over each ring of `rings`, pointing at the axis from each
@@ -466,7 +502,22 @@ impl Oesophagus {
     }
 
     pub fn bolus_velocity(&self) -> Vector3<f64> {
-        self.bolus.v
+        self.bolus.v + self.bolus.f * self.pending_kick(self.scene.bolus_mass)
+    }
+
+    /// The factor of the pending half-kick, v(t) = v + c f, for mass `m`
+    /// (0 when no kick is pending).
+    fn pending_kick(&self, m: f64) -> f64 {
+        if self.kick_pending {
+            0.5 * self.scene.physics_dt() / m
+        } else {
+            0.0
+        }
+    }
+
+    /// Velocity of membrane particle `i` at the current time.
+    fn membrane_velocity(&self, i: usize) -> Vector3<f64> {
+        self.v.get(i) + self.f.get(i) * self.pending_kick(self.scene.particle_mass)
     }
 
     /// Membrane particle positions, ring-major (`ring * particles_per_ring + j`).
@@ -475,7 +526,7 @@ impl Oesophagus {
     }
 
     pub fn membrane_velocities(&self) -> Vec<Vector3<f64>> {
-        self.v.to_vectors()
+        (0..self.v.x.len()).map(|i| self.membrane_velocity(i)).collect()
     }
 
     /// Tether points (the particles' rest positions without a bolus).
@@ -508,8 +559,8 @@ impl Oesophagus {
     pub fn energy(&self) -> Energy {
         let m = self.scene.particle_mass;
         let count = self.x.x.len();
-        let kinetic = 0.5 * m * (0..count).map(|i| self.v.get(i).norm_squared()).sum::<f64>()
-            + 0.5 * self.scene.bolus_mass * self.bolus.v.norm_squared();
+        let kinetic = 0.5 * m * (0..count).map(|i| self.membrane_velocity(i).norm_squared()).sum::<f64>()
+            + 0.5 * self.scene.bolus_mass * self.bolus_velocity().norm_squared();
         let springs =
             0.5 * self.scene.k_s * (0..count).map(|i| (self.x.get(i) - self.anchor.get(i)).norm_squared()).sum::<f64>();
         let length = self.scene.length;
