@@ -7,7 +7,7 @@ use crate::value::QValue;
 use crate::window::Window;
 
 #[cfg(feature = "learning")]
-use crate::{explore, explore::Epsilon, rule::Params};
+use crate::{explore, explore::Epsilon, explore::Exploration, rule::Params};
 #[cfg(feature = "learning")]
 use rand_core::RngCore;
 
@@ -39,6 +39,10 @@ pub struct Controller<V, const S: usize> {
     tracker: Tracker,
     #[cfg(feature = "learning")]
     previous: Option<(usize, Window)>,
+    /// The random window being held and the decisions it has left
+    /// (`Exploration::HoldWhileRingFires` / `HoldFor`).
+    #[cfg(feature = "learning")]
+    held: Option<(Window, u16)>,
 }
 
 impl<V: QValue, const S: usize> Controller<V, S> {
@@ -50,6 +54,8 @@ impl<V: QValue, const S: usize> Controller<V, S> {
             tracker: Tracker::new(space),
             #[cfg(feature = "learning")]
             previous: None,
+            #[cfg(feature = "learning")]
+            held: None,
         })
     }
 
@@ -69,6 +75,7 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         #[cfg(feature = "learning")]
         {
             self.previous = None;
+            self.held = None;
         }
     }
 
@@ -78,6 +85,10 @@ impl<V: QValue, const S: usize> Controller<V, S> {
     pub fn greedy_step(&mut self, sensor: SensorWord) -> Step {
         let state = self.tracker.observe(sensor);
         let window = self.table.greedy(state).unwrap_or_default();
+        #[cfg(feature = "learning")]
+        {
+            self.held = None;
+        }
         self.act(sensor, state, window, false)
     }
 
@@ -133,9 +144,40 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         epsilon: Epsilon,
         rng: &mut R,
     ) -> Step {
+        self.learn_step_with(sensor, reward, params, epsilon, Exploration::PerStep, rng)
+    }
+
+    /// [`Controller::learn_step`] with a choice of [`Exploration`]. With
+    /// `HoldWhileRingFires`, a random window drawn on some ring is repeated
+    /// (and reported as explored) until another ring, or none, fires. Draws
+    /// exactly one `u32` from `rng` either way.
+    pub fn learn_step_with<R: RngCore + ?Sized>(
+        &mut self,
+        sensor: SensorWord,
+        reward: V,
+        params: &Params<V>,
+        epsilon: Epsilon,
+        exploration: Exploration,
+        rng: &mut R,
+    ) -> Step {
         let state = self.learn(sensor, reward, params);
         let greedy = self.table.greedy(state).unwrap_or_default();
-        let (window, explored) = explore::choose(greedy, epsilon, rng);
+        let (drawn, explored) = explore::choose(greedy, epsilon, rng);
+        let held = match (exploration, self.held) {
+            (Exploration::HoldWhileRingFires, Some(h)) if self.tracker.same_ring() => Some(h),
+            (Exploration::HoldFor(_), Some((w, left))) if left > 0 => Some((w, left)),
+            _ => None,
+        };
+        let (window, explored, left) = match held {
+            Some((w, left)) => (w, true, left.saturating_sub(1)),
+            None => (drawn, explored, 0),
+        };
+        self.held = match exploration {
+            Exploration::HoldWhileRingFires if explored && sensor.ring().is_some() => Some((window, 0)),
+            Exploration::HoldFor(n) if explored && held.is_none() && n > 1 => Some((window, n - 1)),
+            Exploration::HoldFor(_) if held.is_some() && left > 0 => Some((window, left)),
+            _ => None,
+        };
         self.act(sensor, state, window, explored)
     }
 

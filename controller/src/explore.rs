@@ -60,6 +60,25 @@ impl Epsilon {
     }
 }
 
+/// How long an exploring (random) window lasts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Exploration {
+    /// Textbook epsilon-greedy: every decision is greedy or random on its own.
+    #[default]
+    PerStep,
+    /// Temporally extended: a random window, once drawn, is held for as long
+    /// as the same ring keeps firing (every decision still draws one `u32`,
+    /// which is ignored while the window is held). The membrane answers a
+    /// contraction only after several steps, so a one-step random window
+    /// barely changes any reward; a held one does.
+    HoldWhileRingFires,
+    /// Temporally extended, by count: a random window, once drawn, is held
+    /// for this many decisions in all (whatever fires), then a new draw
+    /// decides. `HoldFor(1)` is `PerStep`.
+    HoldFor(u16),
+}
+
 /// Epsilon-greedy: one draw; its high 16 bits decide whether to explore and
 /// its low 5 bits pick the random window. One draw per decision, explore or
 /// not, keeps two learners on one seed in step.

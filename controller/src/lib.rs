@@ -22,6 +22,9 @@
 
 mod bus;
 mod controller;
+/// The bus over a byte stream: framed sensor/actuator messages (see docs/firmware.md).
+pub mod frame;
+mod greedy;
 #[cfg(feature = "learning")]
 mod explore;
 #[cfg(feature = "learning")]
@@ -33,8 +36,9 @@ mod window;
 
 pub use bus::{ActuatorWord, SensorWord, MAX_RINGS};
 pub use controller::{Controller, Step};
+pub use greedy::{greedy_windows, GreedyPolicy};
 #[cfg(feature = "learning")]
-pub use explore::Epsilon;
+pub use explore::{Epsilon, Exploration};
 #[cfg(feature = "learning")]
 pub use rand_core;
 #[cfg(feature = "learning")]

@@ -5,6 +5,11 @@
 //! time, bucketed), which tells a resting bolus from a moving one using the
 //! sensor words alone. Rows are numbered `ring * buckets + bucket`, and
 //! "none" is the last row, `rings * buckets`.
+//!
+//! The tube is periodic and uniform, so every ring is equivalent: a
+//! *shared* (ring-invariant) space keeps one row per dwell bucket for all
+//! rings (rows `0 .. buckets`, then "none"), so what is learnt on one ring
+//! holds on every ring, including rings the bolus has never reached.
 
 use crate::bus::{SensorWord, MAX_RINGS};
 
@@ -24,6 +29,7 @@ pub struct StateSpace {
     rings: u8,
     edge_count: u8,
     edges: [u16; MAX_DWELL_BUCKETS - 1],
+    shared: bool,
 }
 
 /// One decoded state, for names and for looking rows up.
@@ -41,15 +47,25 @@ pub enum State {
         /// The dwell bucket, 0 = just started firing.
         bucket: u8,
     },
+    /// Some ring fires (shared space without dwell buckets).
+    AnyRing,
+    /// Some ring fires and its dwell time is in bucket `bucket` (shared space).
+    Dwell {
+        /// The dwell bucket, 0 = just started firing.
+        bucket: u8,
+    },
 }
 
 impl core::fmt::Display for State {
-    /// "none", "ring 3" or "ring 3 dwell 1": stable names for JSON keys.
+    /// "none", "ring 3", "ring 3 dwell 1", "any ring" or "dwell 1": stable
+    /// names for JSON keys.
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match *self {
             State::None => f.write_str("none"),
             State::Ring(ring) => write!(f, "ring {ring}"),
             State::RingDwell { ring, bucket } => write!(f, "ring {ring} dwell {bucket}"),
+            State::AnyRing => f.write_str("any ring"),
+            State::Dwell { bucket } => write!(f, "dwell {bucket}"),
         }
     }
 }
@@ -63,6 +79,17 @@ impl StateSpace {
     /// Firing ring x dwell bucket, plus "none". `edges` must be strictly
     /// increasing, each at least 2, at most `MAX_DWELL_BUCKETS - 1` of them.
     pub const fn dwell(rings: u32, edges: &[u16]) -> Option<StateSpace> {
+        StateSpace::with_edges(rings, edges, false)
+    }
+
+    /// Ring-invariant states: one row per dwell bucket shared by all rings,
+    /// plus "none" (`edges` empty: one row for "any ring" plus "none"). Same
+    /// rules for `edges` as [`StateSpace::dwell`].
+    pub const fn shared(rings: u32, edges: &[u16]) -> Option<StateSpace> {
+        StateSpace::with_edges(rings, edges, true)
+    }
+
+    const fn with_edges(rings: u32, edges: &[u16], shared: bool) -> Option<StateSpace> {
         if rings == 0 || rings > MAX_RINGS || edges.len() >= MAX_DWELL_BUCKETS {
             return None;
         }
@@ -79,7 +106,7 @@ impl StateSpace {
             rest = rest_in;
             out = rest_out;
         }
-        Some(StateSpace { rings: rings as u8, edge_count: edges.len() as u8, edges: stored })
+        Some(StateSpace { rings: rings as u8, edge_count: edges.len() as u8, edges: stored, shared })
     }
 
     /// Rings on the tube.
@@ -97,9 +124,19 @@ impl StateSpace {
         self.edges.get(..self.edge_count as usize).unwrap_or(&[])
     }
 
-    /// Table rows this space uses: `rings * buckets + 1`.
+    /// Whether all rings share their rows (ring-invariant space).
+    pub const fn is_shared(&self) -> bool {
+        self.shared
+    }
+
+    /// Table rows this space uses: `rings * buckets + 1`, or `buckets + 1`
+    /// when shared.
     pub const fn count(&self) -> usize {
-        self.rings as usize * self.buckets() + 1
+        if self.shared {
+            self.buckets() + 1
+        } else {
+            self.rings as usize * self.buckets() + 1
+        }
     }
 
     /// The row of "none", the last one.
@@ -114,6 +151,10 @@ impl StateSpace {
             Some(State::None)
         } else if index > self.none_index() {
             None
+        } else if self.shared && self.edge_count == 0 {
+            Some(State::AnyRing)
+        } else if self.shared {
+            Some(State::Dwell { bucket: index as u8 })
         } else if self.edge_count == 0 {
             Some(State::Ring(index as u8))
         } else {
@@ -125,9 +166,15 @@ impl StateSpace {
     pub const fn index(&self, state: State) -> Option<usize> {
         match state {
             State::None => Some(self.none_index()),
-            State::Ring(ring) if self.edge_count == 0 && (ring as u32) < self.rings() => Some(ring as usize),
+            State::AnyRing if self.shared && self.edge_count == 0 => Some(0),
+            State::Dwell { bucket } if self.shared && self.edge_count > 0 && (bucket as usize) < self.buckets() => {
+                Some(bucket as usize)
+            }
+            State::Ring(ring) if !self.shared && self.edge_count == 0 && (ring as u32) < self.rings() => {
+                Some(ring as usize)
+            }
             State::RingDwell { ring, bucket }
-                if self.edge_count > 0 && (ring as u32) < self.rings() && (bucket as usize) < self.buckets() =>
+                if !self.shared && self.edge_count > 0 && (ring as u32) < self.rings() && (bucket as usize) < self.buckets() =>
             {
                 Some(ring as usize * self.buckets() + bucket as usize)
             }
@@ -159,6 +206,12 @@ impl Tracker {
         &self.space
     }
 
+    /// Whether the last observed ring also fired the step before.
+    #[cfg(feature = "learning")]
+    pub(crate) const fn same_ring(&self) -> bool {
+        self.dwell > 1
+    }
+
     /// Forgets the history (start of an episode).
     pub(crate) fn reset(&mut self) {
         self.ring = None;
@@ -177,6 +230,7 @@ impl Tracker {
         self.ring = ring;
         match ring {
             None => self.space.none_index(),
+            Some(_) if self.space.shared => self.space.bucket(self.dwell),
             Some(ring) if self.space.edge_count == 0 => ring as usize,
             Some(ring) => ring as usize * self.space.buckets() + self.space.bucket(self.dwell),
         }
@@ -227,5 +281,35 @@ mod tests {
         assert!(StateSpace::dwell(20, &[1]).is_none());
         assert!(StateSpace::dwell(20, &[2, 3, 4, 5, 6, 7, 8, 9]).is_none());
         assert_eq!(StateSpace::dwell(32, &[2, 3, 4, 5, 6, 7, 8]).unwrap().count(), MAX_STATES);
+    }
+
+    #[test]
+    fn shared_space_is_one_row_per_dwell_bucket_for_all_rings() {
+        let space = StateSpace::shared(20, &[2, 4]).unwrap();
+        assert!(space.is_shared());
+        assert_eq!((space.buckets(), space.count(), space.none_index()), (3, 4, 3));
+        let mut t = Tracker::new(space);
+        let rows: std::vec::Vec<usize> = [5, 5, 5, 5, 6, 7, 7, 19].iter().map(|&k| t.observe(ring(k))).collect();
+        assert_eq!(rows, [0, 1, 1, 2, 0, 0, 1, 0]);
+        assert_eq!(t.observe(SensorWord::NONE), 3);
+        assert_eq!(t.observe(ring(20)), 3, "ring beyond the tube reads as none");
+        let names: std::vec::Vec<std::string::String> = (0..4).map(|i| space.decode(i).unwrap().to_string()).collect();
+        assert_eq!(names, ["dwell 0", "dwell 1", "dwell 2", "none"]);
+        for i in 0..space.count() {
+            assert_eq!(space.index(space.decode(i).unwrap()), Some(i));
+        }
+        assert_eq!(space.decode(4), None);
+        assert_eq!(space.index(State::RingDwell { ring: 0, bucket: 0 }), None);
+        assert_eq!(space.index(State::AnyRing), None);
+        let one = StateSpace::shared(20, &[]).unwrap();
+        assert_eq!(one.count(), 2);
+        assert_eq!(one.decode(0).unwrap().to_string(), "any ring");
+        assert_eq!(one.index(State::AnyRing), Some(0));
+        assert_eq!(one.index(State::Ring(0)), None);
+        assert_eq!(StateSpace::paper(20).unwrap().index(State::AnyRing), None);
+        let mut t = Tracker::new(one);
+        assert_eq!((t.observe(ring(0)), t.observe(ring(13)), t.observe(SensorWord::NONE)), (0, 0, 1));
+        assert!(StateSpace::shared(20, &[3, 3]).is_none() && StateSpace::shared(0, &[]).is_none());
+        assert_ne!(StateSpace::shared(20, &[]), StateSpace::paper(20));
     }
 }

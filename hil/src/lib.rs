@@ -1,10 +1,20 @@
 //! Software-in-the-loop harness: the plant and a controller, coupled only
 //! through the bus words.
 
+pub mod export;
 pub mod harness;
+pub mod learner;
 pub mod picture;
+pub mod pil;
+pub mod pil_cli;
+pub mod plots;
 pub mod policy;
+pub mod report;
+pub mod stdio_controller;
+pub mod study;
+pub mod train;
 pub mod trajectory;
+pub mod verify;
 
 pub use harness::{run_episode, BusController, EpisodeSummary};
 pub use policy::FixedPolicy;

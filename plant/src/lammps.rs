@@ -144,6 +144,11 @@ pub fn export_with(
     options: &Options,
 ) -> Result<Export, LammpsError> {
     scene.validate().map_err(|e| LammpsError::Invalid(e.to_string()))?;
+    if scene.integrator != crate::Integrator::Verlet {
+        return Err(LammpsError::Invalid(
+            "LAMMPS integrates with velocity Verlet (fix nve); set integrator = \"verlet\" to export".into(),
+        ));
+    }
     if start.scene() != scene {
         return Err(LammpsError::Invalid("the start state belongs to another scene".into()));
     }

@@ -12,7 +12,9 @@ mod equilibrium;
 mod neurons;
 mod oesophagus;
 mod scene;
+pub mod stability;
 
 pub use neurons::firing_ring;
-pub use oesophagus::{Energy, Oesophagus, PlantError, StepOutcome};
-pub use scene::{Scene, SceneError, SCENE_KEYS};
+pub use oesophagus::{BlowUp, Cause, Energy, Oesophagus, PlantError, StepOutcome, ENERGY_CHECK_EVERY};
+pub use scene::{Integrator, Scene, SceneError, UnsafeStep, SCENE_KEYS};
+pub use stability::{StepCheck, StepEstimate};

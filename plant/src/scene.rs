@@ -49,10 +49,54 @@ pub struct Scene {
     pub steps: u32,
     /// Mean outward radial displacement above which a ring's neuron may fire.
     pub sensor_threshold: f64,
+    /// The time integrator of the physics substeps (see [`Integrator`]).
+    pub integrator: Integrator,
+    /// What to do when the physics step is above the scene's safe step (see [`UnsafeStep`]).
+    pub unsafe_step: UnsafeStep,
+}
+
+/// How the physics advances one substep.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Integrator {
+    /// Velocity Verlet (the paper's and LAMMPS's `fix nve`): second order,
+    /// stable for omega h < 2 with omega the highest frequency of tethers
+    /// plus contact. The default.
+    #[default]
+    Verlet,
+    /// Strang splitting: the linear tether spring of each particle is solved
+    /// exactly (a rotation in phase space), contact and contraction are
+    /// half-kicks around it. Second order; the tether stiffness k_s no
+    /// longer limits the step, only the contact does.
+    TetherExact,
+}
+
+/// What [`crate::Oesophagus::new`] does when the scene's physics step
+/// `dt / substeps` is above the safe step estimated from the scene.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum UnsafeStep {
+    /// Refuse the scene with an error naming the limit (the default).
+    #[default]
+    Refuse,
+    /// Raise `substeps` to the fewest that make the step safe, and say so.
+    Substep,
+    /// Run it anyway (to study instability); blow-up is still detected.
+    Allow,
+}
+
+impl Integrator {
+    /// The spellings a scene file accepts.
+    pub const NAMES: &'static str = "\"verlet\" | \"tether_exact\"";
+}
+
+impl UnsafeStep {
+    /// The spellings a scene file accepts.
+    pub const NAMES: &'static str = "\"refuse\" | \"substep\" | \"allow\"";
 }
 
 /// The keys a scene file may hold, in file order.
-pub const SCENE_KEYS: [&str; 17] = [
+pub const SCENE_KEYS: [&str; 19] = [
     "rings",
     "particles_per_ring",
     "length",
@@ -70,7 +114,12 @@ pub const SCENE_KEYS: [&str; 17] = [
     "substeps",
     "steps",
     "sensor_threshold",
+    "integrator",
+    "unsafe_step",
 ];
+
+/// The keys whose values are words (TOML strings), not numbers.
+const WORD_KEYS: [&str; 2] = ["integrator", "unsafe_step"];
 
 /// Why a scene was refused. Every variant names the key at fault.
 #[derive(Debug, thiserror::Error)]
@@ -112,6 +161,8 @@ impl Default for Scene {
             substeps: 1,
             steps: 400,
             sensor_threshold: 0.05,
+            integrator: Integrator::Verlet,
+            unsafe_step: UnsafeStep::Refuse,
         }
     }
 }
@@ -140,10 +191,12 @@ impl Scene {
         if !SCENE_KEYS.contains(&key) {
             return Err(SceneError::UnknownKey(key.to_string()));
         }
-        let parsed: toml::Table = format!("{key} = {value}").parse().map_err(|_| SceneError::BadValue {
+        // Word keys may be given bare on a command line: `--set integrator=verlet`.
+        let quoted = if WORD_KEYS.contains(&key) && !value.starts_with('"') { format!("{value:?}") } else { value.to_string() };
+        let parsed: toml::Table = format!("{key} = {quoted}").parse().map_err(|_| SceneError::BadValue {
             key: key.to_string(),
             value: value.to_string(),
-            reason: "not a number".to_string(),
+            reason: if WORD_KEYS.contains(&key) { "not a word".to_string() } else { "not a number".to_string() },
         })?;
         self.with_table(parsed)
     }

@@ -1,0 +1,266 @@
+//! The inference-only controller: one greedy window per table row, no
+//! Q-values. What a flashed firmware needs to run a trained policy.
+
+use crate::bus::{ActuatorWord, SensorWord, MAX_RINGS};
+use crate::controller::Step;
+use crate::state::{StateSpace, MAX_DWELL_BUCKETS};
+use crate::table::{QTable, ACTIONS};
+use crate::value::QValue;
+use crate::window::{Window, WINDOW_LEN};
+
+/// No ring fired on the previous step.
+const NO_RING: u32 = u32::MAX;
+
+/// A greedy policy over `S` rows: acts exactly as
+/// [`crate::Controller::greedy_step`] on the table it was made from,
+/// holding `S` bytes instead of `S x 32` values.
+///
+/// The step is cut to a few dozen instructions: the dwell bucket is kept
+/// up to date by a countdown to the next edge (dwell grows by one per step
+/// on the same ring, and edges are strictly increasing from 2, so every
+/// edge is met exactly once, before the dwell could saturate), the row is
+/// one multiply-add and the window is placed with 32-bit shifts.
+/// Equivalence with the controller is tested on every state space shape.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct GreedyPolicy<const S: usize> {
+    space: StateSpace,
+    windows: [Window; S],
+    rings: u32,
+    mask: u32,
+    /// Rows per ring: buckets, or 0 when all rings share their rows.
+    stride: u32,
+    /// Steps from one edge to the next: `gaps[0] = e0 - 1`, `gaps[k] =
+    /// e_k - e_(k-1)`, then 0 (no further edge).
+    gaps: [u16; MAX_DWELL_BUCKETS],
+    none_state: u32,
+    // Tracking: the ring that fired last step, its bucket, steps to the next edge.
+    ring: u32,
+    bucket: u32,
+    countdown: u32,
+}
+
+/// The greedy window of every row of a table of raw I8F24 bits (e.g. an
+/// exported `Q_BITS`), at compile time: the lowest index of each row's
+/// largest value, as [`QTable::greedy`] picks it. A `const` of the result
+/// keeps none of the bits in flash.
+pub const fn greedy_windows<const S: usize>(bits: &[[i32; ACTIONS]; S]) -> [Window; S] {
+    let mut windows = [Window::HUMAN; S];
+    let mut rows: &[[i32; ACTIONS]] = bits;
+    let mut out: &mut [Window] = &mut windows;
+    while let ([row, rest_rows @ ..], [slot, rest_out @ ..]) = (rows, out) {
+        let mut best = 0usize;
+        let mut values: &[i32] = row;
+        let mut a = 0usize;
+        let mut best_bits = i32::MIN;
+        while let [v, more @ ..] = values {
+            if a == 0 || *v > best_bits {
+                best = a;
+                best_bits = *v;
+            }
+            a += 1;
+            values = more;
+        }
+        *slot = match Window::from_index(best) {
+            Some(w) => w,
+            None => Window::HUMAN,
+        };
+        rows = rest_rows;
+        out = rest_out;
+    }
+    windows
+}
+
+impl<const S: usize> GreedyPolicy<S> {
+    /// The policy with these greedy windows (row order); `None` if the
+    /// space has more rows than `S`.
+    pub fn from_windows(space: StateSpace, windows: [Window; S]) -> Option<Self> {
+        if space.count() > S {
+            return None;
+        }
+        let mut gaps = [0u16; MAX_DWELL_BUCKETS];
+        let mut previous = 1u16;
+        for (gap, &edge) in gaps.iter_mut().zip(space.edges()) {
+            // Edges are strictly increasing from 2 (StateSpace checks).
+            *gap = edge.saturating_sub(previous);
+            previous = edge;
+        }
+        let rings = space.rings();
+        Some(GreedyPolicy {
+            space,
+            windows,
+            rings,
+            mask: u32::MAX >> (MAX_RINGS - rings),
+            stride: if space.is_shared() { 0 } else { space.buckets() as u32 },
+            gaps,
+            none_state: space.none_index() as u32,
+            ring: NO_RING,
+            bucket: 0,
+            countdown: 0,
+        })
+    }
+
+    /// The greedy policy of a table of raw I8F24 bits ([`greedy_windows`]).
+    pub fn from_bits(space: StateSpace, bits: &[[i32; ACTIONS]; S]) -> Option<Self> {
+        GreedyPolicy::from_windows(space, greedy_windows(bits))
+    }
+
+    /// The greedy policy of `table` (rows beyond `S` are ignored).
+    pub fn from_table<V: QValue, const T: usize>(space: StateSpace, table: &QTable<V, T>) -> Option<Self> {
+        let mut windows = [Window::default(); S];
+        for (s, w) in windows.iter_mut().enumerate() {
+            *w = table.greedy(s).unwrap_or_default();
+        }
+        GreedyPolicy::from_windows(space, windows)
+    }
+
+    /// The state space.
+    pub const fn space(&self) -> &StateSpace {
+        &self.space
+    }
+
+    /// The greedy window of row `state`.
+    pub fn window(&self, state: usize) -> Option<Window> {
+        self.windows.get(state).copied()
+    }
+
+    /// The windows of the space's rows, in row order.
+    pub fn windows(&self) -> &[Window] {
+        self.windows.get(..self.space.count()).unwrap_or(&self.windows)
+    }
+
+    /// Starts an episode: forgets the dwell history.
+    pub fn reset(&mut self) {
+        self.ring = NO_RING;
+    }
+
+    /// One greedy step.
+    pub fn step(&mut self, sensor: SensorWord) -> Step {
+        // 32 when no ring fires, so the bound check below also catches "none".
+        let ring = sensor.bits().trailing_zeros();
+        if ring >= self.rings {
+            // No ring, or one beyond the tube (a bus fault): "none".
+            self.ring = NO_RING;
+            let state = self.none_state as usize;
+            let window = self.windows.get(state).copied().unwrap_or_default();
+            return Step { state, window, actuator: ActuatorWord::RELAXED, explored: false };
+        }
+        if ring != self.ring {
+            // Dwell 1: bucket 0 (every edge is at least 2).
+            self.ring = ring;
+            self.bucket = 0;
+            self.countdown = u32::from(self.gaps[0]);
+        } else if self.countdown != 0 {
+            self.countdown -= 1;
+            if self.countdown == 0 {
+                self.bucket += 1;
+                // At most 7 edges, so bucket <= 7 indexes the 8 gaps.
+                self.countdown = self.gaps.get(self.bucket as usize & 7).map_or(0, |&g| u32::from(g));
+            }
+        }
+        let state = (ring * self.stride + self.bucket) as usize;
+        let window = self.windows.get(state).copied().unwrap_or_default();
+        let actuator = if self.rings < WINDOW_LEN {
+            window.actuate(sensor, self.rings)
+        } else {
+            // a_{i-2} on ring i - 2 (mod rings); the bits past the last ring
+            // wrap to ring 0 (`Window::actuate` in 32-bit shifts). The wrap
+            // shift is 32 only for rings = 32 and start = 0, where it wraps
+            // to a shift of 0 and ORs the word onto itself: still exact.
+            let start = if ring >= 2 { ring - 2 } else { ring + self.rings - 2 };
+            let w = window.index() as u32;
+            ActuatorWord::from_bits(((w << start) | w.wrapping_shr(self.rings - start)) & self.mask)
+        };
+        Step { state, window, actuator, explored: false }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bus::SensorWord;
+    use crate::controller::Controller;
+    use crate::value::I8F24;
+
+    #[test]
+    fn acts_as_the_controller_on_the_same_table() {
+        const BITS: [[i32; ACTIONS]; 4] = {
+            let mut b = [[0i32; ACTIONS]; 4];
+            b[0][3] = 7;
+            b[1][17] = 9;
+            b[1][18] = 9;
+            b[2] = [-4; ACTIONS];
+            b[3][30] = 1;
+            b
+        };
+        let space = StateSpace::shared(20, &[2, 8]).unwrap();
+        const W: [Window; 4] = greedy_windows(&BITS);
+        let mut p = GreedyPolicy::from_windows(space, W).unwrap();
+        let mut c = Controller::<I8F24, 4>::new(space, QTable::from_bits(&BITS)).unwrap();
+        assert_eq!(GreedyPolicy::from_table(space, c.table()), Some(p));
+        let mut x = 12345u32;
+        for _ in 0..2000 {
+            x = x.wrapping_mul(1_103_515_245).wrapping_add(12345);
+            let r = (x >> 16) % 23;
+            let sensor = SensorWord::firing(r).unwrap_or(SensorWord::NONE);
+            assert_eq!(p.step(sensor), c.greedy_step(sensor));
+        }
+        assert_eq!(p.windows().len(), 4);
+        assert!(GreedyPolicy::<3>::from_bits(space, &[[0; ACTIONS]; 3]).is_none());
+    }
+
+    /// Every shape of state space, many ring counts, random tables and
+    /// sensor streams with long dwells: the step equals the controller's.
+    #[test]
+    fn equals_the_controller_on_every_space_shape() {
+        let mut x = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let edge_sets: [&[u16]; 5] = [&[], &[2], &[2, 8], &[3, 4, 9], &[2, 3, 4, 5, 6, 7, 65535]];
+        for rings in [1, 2, 4, 5, 6, 19, 20, 27, 28, 31, 32] {
+            for edges in edge_sets {
+                for shared in [false, true] {
+                    let space = if shared { StateSpace::shared(rings, edges) } else { StateSpace::dwell(rings, edges) }
+                        .unwrap();
+                    const ROWS: usize = crate::MAX_STATES;
+                    let mut bits = [[0i32; ACTIONS]; ROWS];
+                    for row in bits.iter_mut() {
+                        for v in row.iter_mut() {
+                            *v = (next() % 7) as i32 - 3;
+                        }
+                    }
+                    let table = QTable::<I8F24, ROWS>::from_bits(&bits);
+                    let mut c = Controller::new(space, table).unwrap();
+                    let mut p = GreedyPolicy::<ROWS>::from_bits(space, &bits).unwrap();
+                    let mut ring = 0u32;
+                    for _ in 0..3000 {
+                        let r = next();
+                        if r % 5 == 0 {
+                            ring = (r >> 8) as u32 % 34; // 32, 33: none
+                        }
+                        let sensor = SensorWord::firing(ring).unwrap_or(SensorWord::NONE);
+                        assert_eq!(
+                            p.step(sensor),
+                            c.greedy_step(sensor),
+                            "rings {rings} edges {edges:?} shared {shared}"
+                        );
+                    }
+                    if edges.last() != Some(&65535) {
+                        continue;
+                    }
+                    // Saturated dwell at and past the last edge.
+                    p.reset();
+                    c.reset();
+                    let sensor = SensorWord::firing(0).unwrap();
+                    for _ in 0..70_000 {
+                        assert_eq!(p.step(sensor), c.greedy_step(sensor));
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,73 @@
+//! Inference-only firmware: the greedy window of every row of the exported
+//! table, computed at compile time (no Q-values in flash, no learning code).
+#![no_std]
+#![no_main]
+
+use controller::frame::{fingerprint, Build, ErrorCode};
+use controller::{greedy_windows, GreedyPolicy, SensorWord, StateSpace, Step, Window};
+use cortex_m_rt::entry;
+use peristalsis_firmware::{measured, serve, Brain};
+
+/// The table exported by `peristalsis train` (`q_table.rs`, chosen by build.rs).
+#[allow(dead_code)]
+mod table {
+    include!(concat!(env!("OUT_DIR"), "/q_table.rs"));
+}
+
+const SPACE: StateSpace = match table::space() {
+    Some(space) => space,
+    None => panic!("q_table.rs: not a valid state space"),
+};
+/// The greedy window of every row, computed at compile time: the Q-values stay out of flash.
+const WINDOWS: [Window; table::STATES] = greedy_windows(&table::Q_BITS);
+
+/// The controller step, kept out of line so its registers are its own
+/// (inlined into the frame loop it spills to the stack).
+#[inline(never)]
+fn step(policy: &mut GreedyPolicy<{ table::STATES }>, sensor: SensorWord) -> Step {
+    policy.step(sensor)
+}
+
+struct Greedy {
+    policy: GreedyPolicy<{ table::STATES }>,
+}
+
+impl Brain for Greedy {
+    const BUILD: Build = Build::Greedy;
+    const CAPACITY: u16 = table::STATES as u16;
+
+    fn setup(&mut self, space: StateSpace, _seed: u64) -> Result<u16, ErrorCode> {
+        if space != SPACE {
+            defmt::warn!("setup: the scene's state space {} is not the compiled table's {}", space, SPACE);
+            return Err(ErrorCode::DoesNotFit);
+        }
+        self.policy.reset();
+        Ok(fingerprint(&SPACE, self.policy.windows().iter().copied()))
+    }
+
+    fn start(&mut self, _epsilon: u32, _alpha: i32, _gamma: i32, _hold: u16) -> Result<(), ErrorCode> {
+        self.policy.reset();
+        Ok(())
+    }
+
+    fn sense(&mut self, sensor: SensorWord) -> Result<Step, ErrorCode> {
+        let policy = &mut self.policy;
+        Ok(measured(|| step(policy, sensor)))
+    }
+
+    fn learn(&mut self, _sensor: SensorWord, _reward: i32) -> Result<Step, ErrorCode> {
+        Err(ErrorCode::Unexpected)
+    }
+
+    fn end(&mut self, _sensor: SensorWord, _reward: i32) -> Result<(), ErrorCode> {
+        self.policy.reset();
+        Ok(())
+    }
+}
+
+#[entry]
+fn main() -> ! {
+    let Some(policy) = GreedyPolicy::from_windows(SPACE, WINDOWS) else { panic!("q_table.rs: more states than rows") };
+    let mut brain = Greedy { policy };
+    serve(&mut brain)
+}

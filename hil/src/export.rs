@@ -1,0 +1,230 @@
+//! The trained table on disk: `q_table.json` (for tools and `simulate
+//! --policy table:FILE`) and `q_table.rs` (a `const` array of the fixed-point
+//! bits, for firmware built on the controller crate).
+
+use crate::learner::{Config, FixedTable, FloatTable, StateKind};
+use controller::{DefaultFixed, QTable, StateSpace, Window, MAX_STATES, WINDOW_LEN};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// The value format every exported table is in.
+pub const FORMAT: &str = "I8F24";
+/// Fractional bits of [`FORMAT`].
+pub const FRAC_BITS: u32 = 24;
+
+/// The greedy window ("11000") per state name.
+pub fn policy_map(space: StateSpace, table: &FixedTable) -> BTreeMap<String, String> {
+    (0..space.count())
+        .filter_map(|s| Some((space.decode(s)?.to_string(), table.greedy(s)?.to_string())))
+        .collect()
+}
+
+/// The names of a space's rows, in row order.
+pub fn state_names(space: StateSpace) -> Vec<String> {
+    (0..space.count()).filter_map(|s| space.decode(s).map(|d| d.to_string())).collect()
+}
+
+/// `q_table.json`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct TableFile {
+    /// Value format of `bits` (`I8F24`).
+    pub format: String,
+    /// Fractional bits of the format (value = bits / 2^frac_bits).
+    pub frac_bits: u32,
+    /// Rings on the tube the table was trained on.
+    pub rings: u32,
+    /// Rings in a window action (M).
+    pub window_len: u32,
+    /// Window notation: a(i-2) .. a(i+2), "1" = contract; the human window is "11000".
+    pub window_notation: String,
+    /// The state encoding.
+    pub state: StateKind,
+    /// Row names, in row order.
+    pub states: Vec<String>,
+    /// Action (column) names in the window notation, in column order.
+    pub actions: Vec<String>,
+    /// The fixed-point table, raw bits, one row per state.
+    pub bits: Vec<Vec<i32>>,
+    /// The same values as float (bits / 2^frac_bits).
+    pub values: Vec<Vec<Option<f64>>>,
+    /// The f64 reference learner trained in lockstep on the same transitions.
+    pub float_values: Vec<Vec<Option<f64>>>,
+    /// The greedy window of the fixed table per state name.
+    pub policy: BTreeMap<String, String>,
+    /// The configuration trained.
+    pub config: Config,
+    /// The seed.
+    pub seed: u64,
+}
+
+impl TableFile {
+    /// The file for a trained pair of tables.
+    pub fn new(config: &Config, seed: u64, rings: u32, space: StateSpace, fixed: &FixedTable, float: &FloatTable) -> TableFile {
+        let rows = 0..space.count();
+        let windows = || (0..Window::COUNT).filter_map(Window::from_index);
+        TableFile {
+            format: FORMAT.into(),
+            frac_bits: FRAC_BITS,
+            rings,
+            window_len: WINDOW_LEN,
+            window_notation: "a(i-2) a(i-1) a(i) a(i+1) a(i+2) around the firing ring i; 1 = contract".into(),
+            state: config.state.clone(),
+            states: state_names(space),
+            actions: windows().map(|w| w.to_string()).collect(),
+            bits: rows.clone().map(|s| windows().map(|w| fixed.bits(s, w).unwrap_or(0)).collect()).collect(),
+            values: rows.clone().map(|s| windows().map(|w| fixed.value_f64(s, w)).collect()).collect(),
+            float_values: rows.map(|s| windows().map(|w| float.value_f64(s, w)).collect()).collect(),
+            policy: policy_map(space, fixed),
+            config: config.clone(),
+            seed,
+        }
+    }
+
+    /// Reads a `q_table.json`.
+    pub fn read(path: &Path) -> Result<TableFile, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        serde_json::from_str(&text).map_err(|e| format!("{}: not a q_table.json: {e}", path.display()))
+    }
+
+    /// Checks the file against a scene of `rings` rings and rebuilds the
+    /// space, the fixed table and the float reference table. Every mismatch
+    /// is an error naming what is wrong.
+    pub fn load(&self, rings: u32) -> Result<(StateSpace, Box<FixedTable>, Box<FloatTable>), String> {
+        if self.format != FORMAT || self.frac_bits != FRAC_BITS {
+            return Err(format!(
+                "value format {} with {} fractional bits; this controller runs {FORMAT} ({FRAC_BITS} fractional bits)",
+                self.format, self.frac_bits
+            ));
+        }
+        if self.window_len != WINDOW_LEN {
+            return Err(format!("window of {} rings; the controller's window has {WINDOW_LEN}", self.window_len));
+        }
+        if self.rings != rings {
+            return Err(format!("table trained on {} rings, the scene has {rings}", self.rings));
+        }
+        let space = self.state.space(rings).ok_or_else(|| format!("state {} is not a valid state space", self.state))?;
+        let names = state_names(space);
+        if self.states != names {
+            return Err(format!(
+                "states: {} names listed, state {} on {rings} rings has {} ({})",
+                self.states.len(),
+                self.state,
+                names.len(),
+                names.iter().take(3).cloned().collect::<Vec<_>>().join(", ") + ", ..."
+            ));
+        }
+        let actions: Vec<String> = (0..Window::COUNT).filter_map(Window::from_index).map(|w| w.to_string()).collect();
+        if self.actions != actions {
+            return Err(format!("actions: expected the {} windows 00000, 10000, 01000, .. in index order", Window::COUNT));
+        }
+        if space.count() > MAX_STATES {
+            return Err(format!("{} states, more than the controller's {MAX_STATES}", space.count()));
+        }
+        let shape = |name: &str, rows: usize, cols: &mut dyn Iterator<Item = usize>| -> Result<(), String> {
+            if rows != space.count() {
+                return Err(format!("{name}: {rows} rows, expected {} (one per state)", space.count()));
+            }
+            if let Some((s, n)) = cols.enumerate().find(|&(_, n)| n != Window::COUNT) {
+                return Err(format!("{name}: row {s} has {n} values, expected {}", Window::COUNT));
+            }
+            Ok(())
+        };
+        shape("bits", self.bits.len(), &mut self.bits.iter().map(Vec::len))?;
+        shape("values", self.values.len(), &mut self.values.iter().map(Vec::len))?;
+        shape("float_values", self.float_values.len(), &mut self.float_values.iter().map(Vec::len))?;
+        let mut fixed = [[DefaultFixed::ZERO; Window::COUNT]; MAX_STATES];
+        let mut float = [[0.0f64; Window::COUNT]; MAX_STATES];
+        for (s, ((bits, values), floats)) in self.bits.iter().zip(&self.values).zip(&self.float_values).enumerate() {
+            for (a, ((&b, v), f)) in bits.iter().zip(values).zip(floats).enumerate() {
+                let here = || format!("state {} ({}), action {}", s, names.get(s).map_or("?", String::as_str), actions.get(a).map_or("?", String::as_str));
+                let exact = f64::from(b) / f64::from(1u32 << FRAC_BITS);
+                match v {
+                    Some(v) if v.is_finite() && (v - exact).abs() <= 1e-12 => {}
+                    Some(v) => return Err(format!("values at {}: {v} is not bits {b} / 2^{FRAC_BITS} = {exact}", here())),
+                    None => return Err(format!("values at {}: null/NaN", here())),
+                }
+                let f = f.filter(|f| f.is_finite()).ok_or_else(|| format!("float_values at {}: null/NaN", here()))?;
+                if let (Some(row), Some(frow)) = (fixed.get_mut(s), float.get_mut(s)) {
+                    if let (Some(slot), Some(fslot)) = (row.get_mut(a), frow.get_mut(a)) {
+                        *slot = DefaultFixed::from_bits(b);
+                        *fslot = f;
+                    }
+                }
+            }
+        }
+        Ok((space, Box::new(QTable::from_values(fixed)), Box::new(QTable::from_values(float))))
+    }
+
+    /// `q_table.rs`: the bits as a `const` array plus what rebuilds the controller.
+    pub fn rust_source(&self) -> String {
+        let (ctor, edges) = match &self.state {
+            StateKind::Paper => ("paper", Vec::new()),
+            StateKind::Dwell { edges } => ("dwell", edges.clone()),
+            StateKind::Shared { edges } => ("shared", edges.clone()),
+        };
+        let n = self.bits.len();
+        let mut out = String::new();
+        let _ = writeln!(out, "// Q-table exported by `peristalsis train`: configuration `{}`, seed {}.", self.config.name, self.seed);
+        let _ = writeln!(out, "// State {} on {} rings; values are {} bits (value = bits / 2^{}).", self.state, self.rings, self.format, self.frac_bits);
+        let _ = writeln!(out, "// Include it in a crate that depends on `controller`:");
+        let _ = writeln!(out, "//     include!(\"q_table.rs\");");
+        let _ = writeln!(out, "//     let ctl = controller::Controller::new(space().unwrap(), TABLE);");
+        let _ = writeln!(out, "\n/// Rings on the tube.\npub const RINGS: u32 = {};", self.rings);
+        let _ = writeln!(out, "/// Dwell bucket edges of the state space (steps).\npub const DWELL_EDGES: [u16; {}] = {:?};", edges.len(), edges);
+        let _ = writeln!(out, "/// Table rows: one per state.\npub const STATES: usize = {n};");
+        let _ = writeln!(out, "/// Row names, in row order.\npub const STATE_NAMES: [&str; STATES] = [");
+        for name in &self.states {
+            let _ = writeln!(out, "    {name:?},");
+        }
+        let _ = writeln!(out, "];");
+        let _ = writeln!(out, "/// The greedy window of each row in the paper's notation (a(i-2)..a(i+2)).");
+        let _ = writeln!(out, "pub const POLICY: [&str; STATES] = [");
+        for name in &self.states {
+            let _ = writeln!(out, "    {:?},", self.policy.get(name).map_or("", String::as_str));
+        }
+        let _ = writeln!(out, "];");
+        let _ = writeln!(out, "/// The fixed-point values, raw {} bits, `Q_BITS[state][window index]`.", self.format);
+        let _ = writeln!(out, "pub const Q_BITS: [[i32; {}]; STATES] = [", Window::COUNT);
+        for (row, name) in self.bits.iter().zip(&self.states) {
+            let cells: Vec<String> = row.iter().map(i32::to_string).collect();
+            let _ = writeln!(out, "    [{}], // {name}", cells.join(", "));
+        }
+        let _ = writeln!(out, "];");
+        let _ = writeln!(out, "/// The table, greedy cache computed at compile time.");
+        let _ = writeln!(out, "pub const TABLE: controller::QTable<controller::I8F24, STATES> = controller::QTable::from_bits(&Q_BITS);");
+        let _ = writeln!(out, "/// The state space the table was trained on.");
+        let _ = writeln!(out, "pub const fn space() -> Option<controller::StateSpace> {{\n    controller::StateSpace::{ctor}(RINGS{})\n}}",
+            if ctor == "paper" { String::new() } else { ", &DWELL_EDGES".to_string() });
+        out
+    }
+}
+
+/// Parses the `Q_BITS` rows of a `q_table.rs` (for `verify` on a results dir).
+pub fn parse_rust_bits(source: &str) -> Result<Vec<Vec<i32>>, String> {
+    let body = source
+        .split_once("pub const Q_BITS")
+        .and_then(|(_, rest)| rest.split_once("= [").map(|(_, b)| b))
+        .and_then(|b| b.split_once("\n];").map(|(rows, _)| rows))
+        .ok_or("q_table.rs: no `pub const Q_BITS: [[i32; 32]; STATES] = [ .. ];`")?;
+    body.lines()
+        .filter_map(|line| {
+            let line = line.trim();
+            let inner = line.strip_prefix('[')?.split_once(']')?.0;
+            Some(inner.split(',').map(|x| x.trim().parse::<i32>().map_err(|_| format!("q_table.rs: `{x}` is not an i32"))).collect())
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rust_bits_parse_back() {
+        let src = "pub const Q_BITS: [[i32; 2]; STATES] = [\n    [1, -2], // ring 0\n    [3, 4], // none\n];\n";
+        assert_eq!(parse_rust_bits(src).unwrap(), vec![vec![1, -2], vec![3, 4]]);
+        assert!(parse_rust_bits("nothing").is_err());
+    }
+}

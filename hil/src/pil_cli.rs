@@ -1,0 +1,217 @@
+//! The command-line side of `peristalsis pil` and `peristalsis controller --stdio`.
+
+use crate::export::TableFile;
+use crate::learner::{Config, CONFIG_NAMES};
+use crate::pil::{self, Fault, Mode, Options, Via, TARGET_NAMES};
+use anyhow::{anyhow, bail, Context, Result};
+use clap::{Args, ValueEnum};
+use plant::{Oesophagus, Scene};
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// `--mode`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ModeArg {
+    /// The inference build: the table's greedy windows compiled into the firmware.
+    Greedy,
+    /// Learning on target (fixed-point learner + RNG), then one greedy episode.
+    Learn,
+}
+
+/// `peristalsis pil`.
+#[derive(Args, Debug)]
+pub struct PilArgs {
+    /// Greedy steps on the exported table, or learning on target.
+    #[arg(long, value_enum, default_value = "greedy")]
+    pub mode: ModeArg,
+    /// Episodes (learn: training episodes; one greedy episode follows).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub episodes: u32,
+    /// Greedy: the table (q_table.json from `peristalsis train`); the firmware must have been
+    /// built with it (scripts/firmware-build.sh --table FILE). Default: the reference table
+    /// hil/firmware/table/q_table.json.
+    #[arg(long, value_name = "FILE")]
+    pub table: Option<PathBuf>,
+    /// Learn: the learner configuration (its episodes are replaced by --episodes).
+    #[arg(long, default_value = CONFIG_NAMES[0], value_parser = clap::builder::PossibleValuesParser::new(CONFIG_NAMES))]
+    pub config: String,
+    /// Learn: the exploration seed (the SIL learner gets the same).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Cortex-M target (picks the QEMU board and the default firmware).
+    #[arg(long, default_value = TARGET_NAMES[0], value_parser = clap::builder::PossibleValuesParser::new(TARGET_NAMES))]
+    pub target: String,
+    /// Firmware ELF (default: target/embedded/TARGET/release/fw-greedy or fw-learn).
+    #[arg(long, value_name = "ELF")]
+    pub firmware: Option<PathBuf>,
+    /// The QEMU executable.
+    #[arg(long, default_value = "qemu-system-arm")]
+    pub qemu: String,
+    /// The instruction-count plugin (default: target/embedded/qemu-plugins/insncount.so,
+    /// built by scripts/firmware-setup.sh; or $PERISTALSIS_QEMU_PLUGIN).
+    #[arg(long, value_name = "SO")]
+    pub plugin: Option<PathBuf>,
+    /// Run without the instruction-count plugin (no instruction counts).
+    #[arg(long)]
+    pub no_cost: bool,
+    /// Instead of QEMU, run this command (split at spaces), which speaks the frames on
+    /// stdin/stdout, e.g. "peristalsis controller --stdio --table FILE".
+    #[arg(long, value_name = "COMMAND")]
+    pub process: Option<String>,
+    /// Decode the firmware's defmt log with defmt-print and show it on stderr.
+    #[arg(long)]
+    pub log: bool,
+    /// Keep the firmware's raw defmt log (decode: defmt-print -e ELF < FILE).
+    #[arg(long, value_name = "FILE")]
+    pub defmt_log: Option<PathBuf>,
+    /// Seconds to wait for one reply.
+    #[arg(long, default_value_t = 20.0)]
+    pub timeout: f64,
+    /// Inject a fault into one step's request: corrupt@STEP | repeat@STEP | skip@STEP.
+    #[arg(long, value_name = "KIND@STEP", hide = true)]
+    pub fault: Option<Fault>,
+    /// Scene file (TOML); keys it leaves out keep the built-in default.
+    #[arg(long, value_name = "FILE")]
+    pub scene: Option<PathBuf>,
+    /// Override one scene key, e.g. --set steps=100 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `peristalsis controller`.
+#[derive(Args, Debug)]
+pub struct ControllerArgs {
+    /// Speak the frames (docs/firmware.md) on stdin/stdout.
+    #[arg(long, required = true)]
+    pub stdio: bool,
+    /// The trained table to act on (q_table.json); without it, a zero table (learning from scratch).
+    #[arg(long, value_name = "FILE")]
+    pub table: Option<PathBuf>,
+}
+
+fn scene(file: &Option<PathBuf>, set: &[String]) -> Result<Scene> {
+    let mut scene = match file {
+        Some(path) => Scene::from_file(path)?,
+        None => Scene::default(),
+    };
+    for assignment in set {
+        scene = scene.with_override(assignment)?;
+    }
+    Ok(scene)
+}
+
+/// `peristalsis controller --stdio`.
+pub fn controller(args: ControllerArgs) -> Result<()> {
+    let table = match &args.table {
+        Some(path) => {
+            let file = TableFile::read(path).map_err(|e| anyhow!("--table {e}"))?;
+            let (space, fixed, _) = file.load(file.rings).map_err(|e| anyhow!("--table {}: {e}", path.display()))?;
+            Some((space, fixed))
+        }
+        None => None,
+    };
+    let served = crate::stdio_controller::serve(table, std::io::stdin().lock(), std::io::stdout().lock())
+        .context("controller --stdio")?;
+    eprintln!("controller: {} steps answered, {} requests rejected", served.steps, served.errors);
+    Ok(())
+}
+
+/// `peristalsis pil`.
+pub fn pil(args: PilArgs) -> Result<()> {
+    let scene = scene(&args.scene, &args.set)?;
+    let start = Oesophagus::new(&scene)?;
+    let mode = match args.mode {
+        ModeArg::Greedy => Mode::Greedy,
+        ModeArg::Learn => Mode::Learn,
+    };
+    let mut config = Config::named(&args.config).ok_or_else(|| anyhow!("unknown --config {}", args.config))?;
+    config.episodes = args.episodes;
+    let mut defmt_temp = None;
+    let via = match &args.process {
+        Some(cmd) => Via::Process(cmd.split_whitespace().map(String::from).collect()),
+        None => {
+            let defmt_log = match (&args.defmt_log, args.log) {
+                (Some(p), _) => Some(p.clone()),
+                (None, true) => {
+                    let p = std::env::temp_dir().join(format!("peristalsis-defmt-{}.bin", std::process::id()));
+                    defmt_temp = Some(p.clone());
+                    Some(p)
+                }
+                (None, false) => None,
+            };
+            Via::Qemu {
+                qemu: args.qemu.clone(),
+                firmware: args.firmware.clone().unwrap_or_else(|| pil::default_firmware(mode, &args.target)),
+                target: args.target.clone(),
+                plugin: if args.no_cost { None } else { Some(args.plugin.clone().unwrap_or_else(pil::default_plugin)) },
+                defmt_log,
+            }
+        }
+    };
+    if !(args.timeout.is_finite() && args.timeout > 0.0) {
+        bail!("--timeout must be a positive number of seconds");
+    }
+    let options = Options {
+        mode,
+        episodes: args.episodes,
+        table: args.table.clone().unwrap_or_else(pil::default_table),
+        config,
+        seed: args.seed,
+        via: via.clone(),
+        timeout: Duration::from_secs_f64(args.timeout),
+        fault: args.fault,
+    };
+    let result = pil::run(&start, &options);
+    if let (Via::Qemu { firmware, defmt_log: Some(log), .. }, true) = (&via, args.log) {
+        decode_defmt(firmware, log);
+    }
+    if let Some(p) = defmt_temp {
+        let _ = std::fs::remove_file(p);
+    }
+    let report = result.map_err(anyhow::Error::msg)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!("PIL {:?} via {}", report.mode, report.controller);
+        for e in &report.episodes {
+            println!(
+                "  episode {:>3} {:<6} final_dz {:.9} (SIL {:.9}), {} explored steps",
+                e.episode, e.kind, e.final_dz, e.sil_final_dz, e.explored_steps
+            );
+        }
+        println!("  identical_to_sil {}", report.identical_to_sil);
+        if let Some(d) = &report.first_difference {
+            println!("  first difference: episode {} step {}: {}", d.episode, d.step, d.what);
+        }
+        println!(
+            "  round trip {:.1} us/step over {} steps, {:.2} s",
+            report.round_trip_us_per_step, report.steps, report.wall_seconds
+        );
+        println!("  cost {}", serde_json::to_string(&report.cost)?);
+    }
+    if !report.identical_to_sil {
+        bail!("the controller on target differs from SIL (see first_difference)");
+    }
+    Ok(())
+}
+
+/// Shows the firmware's defmt log on stderr (defmt-print), or says why not.
+fn decode_defmt(firmware: &std::path::Path, log: &std::path::Path) {
+    let input = match std::fs::File::open(log) {
+        Ok(f) => f,
+        Err(e) => return eprintln!("defmt log {}: {e}", log.display()),
+    };
+    match std::process::Command::new("defmt-print").arg("-e").arg(firmware).stdin(input).output() {
+        Ok(out) => {
+            eprint!("{}", String::from_utf8_lossy(&out.stdout));
+            eprint!("{}", String::from_utf8_lossy(&out.stderr));
+        }
+        Err(e) => eprintln!(
+            "defmt-print not available ({e}): install it with `cargo install defmt-print`; raw log: {}",
+            log.display()
+        ),
+    }
+}

@@ -1,0 +1,94 @@
+//! Log-log charts for the report.
+
+use plotters::prelude::*;
+use std::path::Path;
+
+/// One series: points joined by a line (or markers only).
+pub struct Series {
+    pub label: String,
+    pub color: RGBColor,
+    pub points: Vec<(f64, f64)>,
+    /// Join the points with a line.
+    pub line: bool,
+    /// Dashed-looking (thin, lighter) line: a secondary measure.
+    pub secondary: bool,
+}
+
+/// The palette, by series index.
+pub fn color(i: usize) -> RGBColor {
+    const C: [RGBColor; 6] =
+        [RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44), RGBColor(148, 103, 189), RGBColor(255, 127, 14), RGBColor(23, 190, 207)];
+    C[i % C.len()]
+}
+
+fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values.filter(|v| v.is_finite() && *v > 0.0).fold((f64::INFINITY, 0.0f64), |(l, h), v| (l.min(v), h.max(v)));
+    if !lo.is_finite() {
+        return (1e-3, 1.0);
+    }
+    let (lo, hi) = if hi <= lo { (lo / 2.0, hi * 2.0) } else { (lo, hi) };
+    (lo / 1.6, hi * 1.6)
+}
+
+/// Draws `series` on log-log axes; `diagonal` adds the line y = x.
+pub fn loglog(path: &Path, title: &str, x_desc: &str, y_desc: &str, series: &[Series], diagonal: bool) -> Result<(), String> {
+    let err = |e: &dyn std::fmt::Display| format!("drawing {}: {e}", path.display());
+    let root = SVGBackend::new(path, (760, 480)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let (mut x0, mut x1) = range(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));
+    let (mut y0, mut y1) = range(series.iter().flat_map(|s| s.points.iter().map(|p| p.1)));
+    if diagonal {
+        (x0, x1) = (x0.min(y0), x1.max(y1));
+        (y0, y1) = (x0, x1);
+    }
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 17))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .x_label_formatter(&|x| format!("{x:.1e}"))
+        .y_label_formatter(&|y| format!("{y:.0e}"))
+        .light_line_style(WHITE.mix(0.0))
+        .draw()
+        .map_err(|e| err(&e))?;
+    if diagonal {
+        chart
+            .draw_series(LineSeries::new([(x0, x0), (x1, x1)], BLACK.mix(0.4)))
+            .map_err(|e| err(&e))?
+            .label("y = x")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLACK.mix(0.4)));
+    }
+    for s in series {
+        let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(|(x, y)| x.is_finite() && y.is_finite() && *x > 0.0 && *y > 0.0).collect();
+        let color = s.color;
+        let style = if s.secondary { color.mix(0.55).stroke_width(1) } else { color.stroke_width(2) };
+        if s.line {
+            chart.draw_series(LineSeries::new(pts.clone(), style)).map_err(|e| err(&e))?;
+        }
+        let marker = if s.secondary { 3 } else { 4 };
+        let drawn = if s.secondary {
+            chart.draw_series(pts.iter().map(|&p| Cross::new(p, marker, color.stroke_width(1))))
+        } else {
+            chart.draw_series(pts.iter().map(|&p| Circle::new(p, marker, color.filled())))
+        };
+        drawn
+            .map_err(|e| err(&e))?
+            .label(s.label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], style));
+    }
+    chart
+        .configure_series_labels()
+        .position(if diagonal { SeriesLabelPosition::LowerRight } else { SeriesLabelPosition::UpperRight })
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}

@@ -1,0 +1,207 @@
+//! Work-precision of the plant: bolus trajectory error against wall time per
+//! episode, for a sweep of substeps, per integrator, against a fine reference.
+
+use super::chart::{color, loglog, Series};
+use super::{bar, cell, sci, time_per_call, write, Options};
+use controller::Window;
+use plant::{Integrator, Oesophagus, Scene};
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+/// The bolus z after every control step under the human window, or the
+/// blow-up / refusal that stopped it.
+pub fn trajectory(scene: &Scene) -> Result<Vec<f64>, String> {
+    let start = Oesophagus::new(scene).map_err(|e| e.to_string())?;
+    run_from(&start)
+}
+
+/// [`trajectory`] from a built start state.
+pub fn run_from(start: &Oesophagus) -> Result<Vec<f64>, String> {
+    let mut plant = start.clone();
+    let rings = plant.scene().rings;
+    let mut sensor = plant.sense();
+    let mut z = Vec::with_capacity(plant.scene().steps as usize);
+    for _ in 0..plant.scene().steps {
+        let outcome = plant.try_step(Window::HUMAN.actuate(sensor, rings)).map_err(|e| e.to_string())?;
+        sensor = outcome.sensor;
+        z.push(plant.bolus_position().z);
+    }
+    Ok(z)
+}
+
+/// RMS of the difference and the final difference of two trajectories.
+pub fn errors(run: &[f64], reference: &[f64]) -> (f64, f64) {
+    let n = run.len().min(reference.len()).max(1);
+    let rms = (run.iter().zip(reference).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() / n as f64).sqrt();
+    let last = match (run.last(), reference.last()) {
+        (Some(a), Some(b)) => (a - b).abs(),
+        _ => f64::NAN,
+    };
+    (rms, last)
+}
+
+/// One point of the diagram.
+#[derive(Clone, Debug)]
+pub struct Point {
+    pub integrator: Integrator,
+    pub substeps: u32,
+    pub seconds: f64,
+    pub rms: f64,
+    pub last: f64,
+    pub status: String,
+}
+
+fn name(i: Integrator) -> &'static str {
+    match i {
+        Integrator::Verlet => "verlet",
+        Integrator::TetherExact => "tether_exact",
+    }
+}
+
+/// The sweep of one scene.
+pub fn sweep(options: &Options, label: &str, scene: &Scene, substeps: &[u32], reference_substeps: u32) -> Result<(Vec<Point>, f64), String> {
+    let with = |integrator: Integrator, n: u32| Scene { integrator, substeps: n, unsafe_step: plant::UnsafeStep::Allow, ..scene.clone() };
+    let integrators = [Integrator::Verlet, Integrator::TetherExact];
+    let progress = bar(options, (integrators.len() * substeps.len() + 2) as u64, &format!("work-precision {label}"));
+    let reference = trajectory(&with(Integrator::Verlet, reference_substeps))?;
+    progress.inc(1);
+    // The reference's own error: against half its substeps.
+    let half = trajectory(&with(Integrator::Verlet, reference_substeps / 2))?;
+    let reference_error = errors(&half, &reference).0;
+    progress.inc(1);
+    let mut points = Vec::new();
+    for integrator in integrators {
+        for &n in substeps {
+            let s = with(integrator, n);
+            let start = Oesophagus::new(&s).map_err(|e| e.to_string())?;
+            let point = match run_from(&start) {
+                Ok(z) => {
+                    let (rms, last) = errors(&z, &reference);
+                    let min = if options.quick { 0.02 } else { 0.2 };
+                    let seconds = time_per_call(min, 1000, || {
+                        let _ = std::hint::black_box(run_from(&start));
+                    });
+                    Point { integrator, substeps: n, seconds, rms, last, status: "ok".into() }
+                }
+                Err(e) => Point { integrator, substeps: n, seconds: f64::NAN, rms: f64::NAN, last: f64::NAN, status: e },
+            };
+            points.push(point);
+            progress.inc(1);
+        }
+    }
+    progress.finish_and_clear();
+    Ok((points, reference_error))
+}
+
+/// The section: the default scene and a stiff-tether scene.
+pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, String> {
+    let (substeps, reference): (Vec<u32>, u32) =
+        if options.quick { (vec![1, 2, 4, 8], 256) } else { (vec![1, 2, 4, 8, 16, 32, 64, 128], 4096) };
+    let mut md = String::new();
+    let _ = writeln!(md, "## Error against run time: the plant's integrators\n");
+    let _ = writeln!(
+        md,
+        "The bolus trajectory (z after every control step) under the fixed human window [1 1 0 0 0], \
+         for a sweep of physics substeps per control period, against velocity Verlet at {reference} substeps. \
+         Error: RMS over the episode of the bolus position difference (filled dots, solid), and the final-position \
+         difference (crosses, thin). Run time: wall time per episode (best of three batches). \
+         Runs use `unsafe_step = \"allow\"`, so steps beyond the safe step are shown too; a run stopped by \
+         blow-up detection has no point and is listed.\n"
+    );
+    let mut csv = String::from("scene,integrator,substeps,physics_dt,ms_per_episode,rms_error,final_error,status\n");
+    let cases = [
+        ("default", "default", Scene::default()),
+        ("stiff tethers (k_s = 2e3)", "stiff-tethers", Scene { k_s: 2e3, ..Scene::default() }),
+        ("stiff contact (k_n = 1e5)", "stiff-contact", Scene { k_n: 1e5, ..Scene::default() }),
+    ];
+    for (label, short, scene) in &cases {
+        let (points, reference_error) = sweep(options, label, scene, &substeps, reference)?;
+        let _ = writeln!(md, "### Scene: {label}\n");
+        let file = format!("numerics-work-precision-{short}.svg");
+        let mut series = Vec::new();
+        for (j, integrator) in [Integrator::Verlet, Integrator::TetherExact].into_iter().enumerate() {
+            let mine: Vec<&Point> = points.iter().filter(|p| p.integrator == integrator && p.status == "ok").collect();
+            series.push(Series {
+                label: format!("{} RMS", name(integrator)),
+                color: color(j),
+                points: mine.iter().map(|p| (p.seconds * 1e3, p.rms)).collect(),
+                line: true,
+                secondary: false,
+            });
+            series.push(Series {
+                label: format!("{} final", name(integrator)),
+                color: color(j),
+                points: mine.iter().map(|p| (p.seconds * 1e3, p.last)).collect(),
+                line: true,
+                secondary: true,
+            });
+        }
+        loglog(&options.out.join(&file), &format!("Work-precision, {label}"), "wall time per episode (ms)", "bolus z error", &series, false)?;
+        files.push(options.out.join(&file));
+        let _ = writeln!(md, "![work-precision {label}]({file})\n");
+        let _ = writeln!(md, "| integrator | substeps | h | ms/episode | RMS error | final error | status |\n|---|---|---|---|---|---|---|");
+        for p in &points {
+            let h = scene.dt / f64::from(p.substeps);
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} | {} | {} |",
+                name(p.integrator),
+                p.substeps,
+                sci(h),
+                sci(p.seconds * 1e3),
+                sci(p.rms),
+                sci(p.last),
+                p.status
+            );
+            let _ = writeln!(
+                csv,
+                "{label},{},{},{},{},{},{},\"{}\"",
+                name(p.integrator),
+                p.substeps,
+                cell(h),
+                cell(p.seconds * 1e3),
+                cell(p.rms),
+                cell(p.last),
+                p.status.replace('"', "'")
+            );
+        }
+        let _ = writeln!(md, "\nReference check: Verlet at {} vs {reference} substeps differs by {} RMS.\n", reference / 2, sci(reference_error));
+        // Observed order from the two finest stable Verlet points.
+        let order = |integrator: Integrator| -> Option<f64> {
+            let ok: Vec<&Point> = points.iter().filter(|p| p.integrator == integrator && p.status == "ok" && p.rms > 10.0 * reference_error).collect();
+            let (a, b) = (ok.get(ok.len().checked_sub(2)?)?, ok.last()?);
+            Some((a.rms / b.rms).ln() / (f64::from(b.substeps) / f64::from(a.substeps)).ln())
+        };
+        for integrator in [Integrator::Verlet, Integrator::TetherExact] {
+            let cheapest = points
+                .iter()
+                .filter(|p| p.integrator == integrator && p.status == "ok" && p.rms <= 1e-3)
+                .min_by(|a, b| a.seconds.total_cmp(&b.seconds));
+            if let Some(p) = cheapest {
+                let _ = writeln!(md, "- {}: RMS error <= 1e-3 costs {} ms per episode at the least ({} substeps).", name(integrator), sci(p.seconds * 1e3), p.substeps);
+            }
+            if let Some(o) = order(integrator) {
+                let _ = writeln!(md, "- {}: observed order {:.2} (from the two finest points above the reference's own error).", name(integrator), o);
+            }
+        }
+        md.push('\n');
+    }
+    write(&options.out, "numerics-work-precision.csv", &csv, files)?;
+    let _ = writeln!(
+        md,
+        "**Default: velocity Verlet.** On the paper scene the two methods lie on the same curve (one force evaluation \
+         per substep each; the exact tether rotation costs a few percent more per particle), so the tether is not what \
+         limits accuracy there. Both converge at about first order, not second: the contact damping sees the half-step \
+         velocity (as LAMMPS's `fix nve` with `gran/hertz/history` does) and the contraction switches with the sensor \
+         words. On stiff tethers the split method is far worse at every affordable step (its kicks resonate with the \
+         fast tether rotation), while Verlet only needs the substeps the step check asks for. Verlet is also exactly \
+         what LAMMPS integrates, so the plant stays cross-checked step for step against LAMMPS (to ~1e-15). \
+         `tether_exact` stays available (`integrator = \"tether_exact\"`): it is stable at steps where Verlet is not \
+         on stiff tethers (see the step check below), which is worth having for exploratory runs, not for accuracy. \
+         A symplectic Euler is not offered: with the second half-kick fused into the next step it is the same position \
+         sequence as Verlet shifted by half a kick, and no cheaper. Where the reference itself is not converged (the \
+         stiff-contact scene: the closed-loop trajectory under the sensor-driven window is sensitive to where a \
+         neuron fires first), the error measures that sensitivity, not the integrator.\n\nData: `numerics-work-precision.csv`.\n"
+    );
+    Ok(md)
+}

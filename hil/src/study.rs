@@ -1,0 +1,163 @@
+//! The seed study: one configuration trained from several seeds in parallel,
+//! judged by the greedy ratio to the human window.
+
+use crate::learner::{train, Config, Run};
+use plant::Oesophagus;
+use serde::Serialize;
+use std::sync::atomic::{AtomicU32, AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+/// Trains `config` once per seed, on `threads` threads (each run on one
+/// core). `progress` gets the total number of episodes done so far.
+pub fn run_seeds(
+    start: &Oesophagus,
+    config: &Config,
+    seeds: &[u64],
+    threads: usize,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<Run>, String> {
+    let next = AtomicUsize::new(0);
+    let done = AtomicU32::new(0);
+    let results: Mutex<Vec<Option<Result<Run, String>>>> = Mutex::new(seeds.iter().map(|_| None).collect());
+    std::thread::scope(|scope| {
+        for _ in 0..threads.clamp(1, seeds.len().max(1)) {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(&seed) = seeds.get(i) else { break };
+                let run = train(start, config, seed, |_| {
+                    let total = done.fetch_add(1, Ordering::Relaxed) + 1;
+                    progress(u64::from(total));
+                });
+                if let Ok(mut r) = results.lock() {
+                    if let Some(slot) = r.get_mut(i) {
+                        *slot = Some(run);
+                    }
+                }
+            });
+        }
+    });
+    let results = results.into_inner().map_err(|_| "a training thread panicked".to_string())?;
+    results.into_iter().map(|r| r.unwrap_or_else(|| Err("a seed was not trained".into()))).collect()
+}
+
+/// One seed's outcome.
+#[derive(Clone, Debug, Serialize)]
+pub struct SeedRow {
+    /// The seed.
+    pub seed: u64,
+    /// Greedy final dz of the trained table.
+    pub machine_dz: f64,
+    /// machine_dz / human_dz.
+    pub ratio: f64,
+    /// The final table's ratio (differs from `ratio` when an earlier greedy evaluation was kept).
+    pub final_ratio: f64,
+    /// Episodes done when the kept table was taken.
+    pub kept_episode: u32,
+    /// Seconds of training.
+    pub seconds: f64,
+    /// The greedy window per state name.
+    pub policy: std::collections::BTreeMap<String, String>,
+}
+
+/// The study's statistics.
+#[derive(Clone, Debug, Serialize)]
+pub struct Study {
+    /// The configuration.
+    pub config: Config,
+    /// Greedy final dz of the human window.
+    pub human_dz: f64,
+    /// One row per seed.
+    pub seeds: Vec<SeedRow>,
+    /// Median ratio.
+    pub median: f64,
+    /// Smallest ratio.
+    pub min: f64,
+    /// Largest ratio.
+    pub max: f64,
+    /// Interquartile range of the ratios.
+    pub iqr: f64,
+    /// Seeds with ratio >= 0.95.
+    pub at_least_95: usize,
+    /// Seeds with ratio >= 1.
+    pub at_least_100: usize,
+    /// Episodes per second per core (mean over seeds).
+    pub episodes_per_second: f64,
+    /// Wall time of the whole study.
+    pub wall_seconds: f64,
+    /// Threads used.
+    pub threads: usize,
+}
+
+/// The `q`-quantile of sorted `x` (linear interpolation).
+pub fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let pos = q.clamp(0.0, 1.0) * (sorted.len() - 1) as f64;
+    let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
+    let (a, b) = (sorted.get(lo).copied().unwrap_or(f64::NAN), sorted.get(hi).copied().unwrap_or(f64::NAN));
+    a + (b - a) * (pos - lo as f64)
+}
+
+impl Study {
+    /// The statistics of `runs` (all of one configuration).
+    pub fn of(runs: &[Run], wall_seconds: f64, threads: usize) -> Study {
+        let mut ratios: Vec<f64> = runs.iter().map(Run::ratio).collect();
+        ratios.sort_by(f64::total_cmp);
+        let episodes: f64 = runs.iter().map(|r| f64::from(r.config.episodes)).sum();
+        let seconds: f64 = runs.iter().map(|r| r.seconds).sum();
+        Study {
+            config: runs.first().map(|r| r.config.clone()).unwrap_or_else(Config::default_config),
+            human_dz: runs.first().map(|r| r.human_dz).unwrap_or(f64::NAN),
+            seeds: runs
+                .iter()
+                .map(|r| SeedRow {
+                    seed: r.seed,
+                    machine_dz: r.machine_dz,
+                    ratio: r.ratio(),
+                    final_ratio: r.final_dz / r.human_dz,
+                    kept_episode: r.kept_episode,
+                    seconds: r.seconds,
+                    policy: crate::export::policy_map(r.space, &r.fixed),
+                })
+                .collect(),
+            median: quantile(&ratios, 0.5),
+            min: ratios.first().copied().unwrap_or(f64::NAN),
+            max: ratios.last().copied().unwrap_or(f64::NAN),
+            iqr: quantile(&ratios, 0.75) - quantile(&ratios, 0.25),
+            at_least_95: ratios.iter().filter(|&&r| r >= 0.95).count(),
+            at_least_100: ratios.iter().filter(|&&r| r >= 1.0).count(),
+            episodes_per_second: if seconds > 0.0 { episodes / seconds } else { f64::NAN },
+            wall_seconds,
+            threads,
+        }
+    }
+
+    /// The study as a Markdown table with its statistics.
+    pub fn markdown(&self) -> String {
+        let c = &self.config;
+        let mut out = format!(
+            "Seed study of `{}` (state {}, alpha {} -> {}, gamma {}, {} episodes, epsilon {} -> 0 over {:.0}%)\n\n\
+             human_dz = {:.6}\n\n| seed | machine_dz | ratio | kept at episode | final table's ratio |\n|---:|---:|---:|---:|---:|\n",
+            c.name, c.state, c.alpha, c.alpha_end, c.gamma, c.episodes, c.epsilon_start, c.decay * 100.0, self.human_dz
+        );
+        for s in &self.seeds {
+            out += &format!("| {} | {:.6} | {:.4} | {} | {:.4} |\n", s.seed, s.machine_dz, s.ratio, s.kept_episode, s.final_ratio);
+        }
+        out += &format!(
+            "\nmedian {:.4}, min {:.4}, max {:.4}, IQR {:.4}; {} of {} seeds >= 0.95, {} >= 1.00\n\n\
+             {:.0} episodes/s per core, {:.1} s wall on {} threads\n",
+            self.median,
+            self.min,
+            self.max,
+            self.iqr,
+            self.at_least_95,
+            self.seeds.len(),
+            self.at_least_100,
+            self.episodes_per_second,
+            self.wall_seconds,
+            self.threads
+        );
+        out
+    }
+}

@@ -1,0 +1,129 @@
+//! What `peristalsis train` writes: one run's files, or a seed study's.
+
+use crate::export::{policy_map, TableFile};
+use crate::learner::Run;
+use crate::plots::{bin_size, binned, curve_csv, draw_curve, Band};
+use crate::study::Study;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// `summary.json` of one training run.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    /// Greedy final dz of the trained (fixed-point) table.
+    pub machine_dz: f64,
+    /// Greedy final dz of the human window [1 1 0 0 0].
+    pub human_dz: f64,
+    /// machine_dz / human_dz.
+    pub ratio: f64,
+    /// Greedy final dz of the table at the end of training (the kept one
+    /// may be an earlier greedy evaluation's, see `settings.evaluations`).
+    pub final_dz: f64,
+    /// final_dz / human_dz.
+    pub final_ratio: f64,
+    /// Episodes done when the kept table was taken.
+    pub kept_episode: u32,
+    /// The configuration's name.
+    pub config: String,
+    /// The configuration in full.
+    pub settings: crate::learner::Config,
+    /// The exploration seed.
+    pub seed: u64,
+    /// The greedy window per state name.
+    pub policy: BTreeMap<String, String>,
+    /// States whose greedy window is not the human one (visited states only).
+    pub differs_from_human: BTreeMap<String, String>,
+    /// Visits per state over training.
+    pub visits: BTreeMap<String, u64>,
+    /// Greedy ratio at checkpoints over training.
+    pub checkpoints: Vec<crate::learner::Checkpoint>,
+    /// Fixed vs f64 lockstep learner at the end of training.
+    pub lockstep: Option<crate::learner::Lockstep>,
+    /// Seconds of training.
+    pub train_seconds: f64,
+    /// Training episodes per second (one core).
+    pub episodes_per_second: f64,
+    /// Files written.
+    pub files: Vec<String>,
+}
+
+fn write(dir: &Path, name: &str, text: &str, files: &mut Vec<String>) -> Result<(), String> {
+    let path = dir.join(name);
+    std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+    files.push(path.display().to_string());
+    Ok(())
+}
+
+/// Writes a run's learning curve, table and summary into `dir`.
+pub fn write_run(dir: &Path, run: &Run, rings: u32) -> Result<Summary, String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
+    let mut files = Vec::new();
+    write(dir, "learning_curve.csv", &curve_csv(&run.curve), &mut files)?;
+    let bin = bin_size(run.curve.len(), 200);
+    let svg = dir.join("learning_curve.svg");
+    let title = format!("Learning curve: {} seed {} ({} episodes, {}-episode means)", run.config.name, run.seed, run.config.episodes, bin);
+    let human = run.human_dz / crate::learner::steps_of(run);
+    draw_curve(&svg, &title, bin, &binned(&run.curve, bin), None, Some(human))?;
+    files.push(svg.display().to_string());
+    let table = TableFile::new(&run.config, run.seed, rings, run.space, &run.fixed, &run.float);
+    write(dir, "q_table.json", &serde_json::to_string_pretty(&table).map_err(|e| e.to_string())?, &mut files)?;
+    write(dir, "q_table.rs", &table.rust_source(), &mut files)?;
+    let policy = policy_map(run.space, &run.fixed);
+    let names = crate::export::state_names(run.space);
+    let visits: BTreeMap<String, u64> = names.iter().cloned().zip(run.visits.iter().copied()).collect();
+    let human_window = controller::Window::HUMAN.to_string();
+    let differs_from_human = policy
+        .iter()
+        .filter(|(s, w)| **w != human_window && s.as_str() != "none" && visits.get(*s).copied().unwrap_or(0) > 0)
+        .map(|(s, w)| (s.clone(), w.clone()))
+        .collect();
+    let mut summary = Summary {
+        machine_dz: run.machine_dz,
+        human_dz: run.human_dz,
+        ratio: run.ratio(),
+        final_dz: run.final_dz,
+        final_ratio: run.final_dz / run.human_dz,
+        kept_episode: run.kept_episode,
+        config: run.config.name.clone(),
+        settings: run.config.clone(),
+        seed: run.seed,
+        policy,
+        differs_from_human,
+        visits,
+        checkpoints: run.checkpoints.clone(),
+        lockstep: run.lockstep.last().copied(),
+        train_seconds: run.seconds,
+        episodes_per_second: f64::from(run.config.episodes) / run.seconds.max(1e-12),
+        files,
+    };
+    summary.files.push(dir.join("summary.json").display().to_string());
+    write(dir, "summary.json", &serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?, &mut Vec::new())?;
+    Ok(summary)
+}
+
+/// Writes the seed study: `seed_study.json`, `seed_study.md`, the curve band
+/// (`learning_curve_seeds.csv`, `.svg`) and each seed's run under `seed-N/`.
+pub fn write_study(dir: &Path, runs: &[Run], rings: u32, study: &Study) -> Result<Vec<String>, String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
+    let mut files = Vec::new();
+    for run in runs {
+        write_run(&dir.join(format!("seed-{}", run.seed)), run, rings)?;
+    }
+    let curves: Vec<&[f64]> = runs.iter().map(|r| r.curve.as_slice()).collect();
+    let episodes = curves.iter().map(|c| c.len()).min().unwrap_or(0);
+    let bin = bin_size(episodes, 200);
+    let band = Band::of(&curves, bin);
+    write(dir, "learning_curve_seeds.csv", &band.csv(), &mut files)?;
+    let svg = dir.join("learning_curve_seeds.svg");
+    let title = format!("{}: {} seeds, {}-episode means; median {:.3} of human", study.config.name, runs.len(), bin, study.median);
+    let human = runs.first().map(|r| r.human_dz / crate::learner::steps_of(r));
+    draw_curve(&svg, &title, bin, &band.median, Some(&band), human)?;
+    files.push(svg.display().to_string());
+    let mut json = serde_json::to_value(study).map_err(|e| e.to_string())?;
+    json["ratios"] = runs.iter().map(Run::ratio).collect::<Vec<_>>().into();
+    json["checkpoints"] = runs.iter().map(|r| r.checkpoints.iter().map(|c| [f64::from(c.episode), c.ratio]).collect::<Vec<_>>()).collect::<Vec<_>>().into();
+    write(dir, "seed_study.json", &serde_json::to_string_pretty(&json).map_err(|e| e.to_string())?, &mut files)?;
+    write(dir, "seed_study.md", &study.markdown(), &mut files)?;
+    Ok(files)
+}

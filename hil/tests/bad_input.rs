@@ -1,0 +1,149 @@
+//! Bad input through the CLI: every scene key out of range, malformed TOML,
+//! unknown keys, bad `--set` values, an unsafe step; each a clear error and a
+//! non-zero exit. Table files: the classes are in `training.rs`
+//! (`a_table_that_does_not_fit_is_a_clear_error`); here the table parser is
+//! fuzzed (proptest): mutated files are errors, never panics.
+
+use assert_cmd::Command;
+use plant::SCENE_KEYS;
+use proptest::prelude::*;
+
+fn peristalsis() -> Command {
+    Command::cargo_bin("peristalsis").unwrap()
+}
+
+/// Runs `peristalsis ARGS`; returns (exit code, stderr).
+fn fails(args: &[&str]) -> (i32, String) {
+    let out = peristalsis().args(args).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+fn assert_error(args: &[&str], want: &[&str]) {
+    let (code, err) = fails(args);
+    assert_ne!(code, 0, "accepted: {args:?}");
+    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+    for w in want {
+        assert!(err.contains(w), "{args:?}: error should say `{w}`, said: {err}");
+    }
+}
+
+/// A value out of range for each key (and the range the message must give).
+fn out_of_range(key: &str) -> (&'static str, &'static str) {
+    match key {
+        "rings" => ("40", "5 to 32"),
+        "particles_per_ring" => ("2", "3 to 4096"),
+        "length" => ("-8", "> 0"),
+        "radius" => ("0", "> 0"),
+        "thickness" => ("1.5", "< radius"),
+        "particle_mass" => ("-1", "> 0"),
+        "k_s" => ("0", "> 0"),
+        "bolus_diameter" => ("7.8", "< length - thickness"),
+        "bolus_mass" => ("nan", "> 0"),
+        "bolus_z0" => ("8", "[0, length)"),
+        "k_n" => ("-1", ">= 0"),
+        "gamma_n" => ("inf", ">= 0"),
+        "f_c" => ("-20", ">= 0"),
+        "dt" => ("0", "> 0"),
+        "substeps" => ("0", "1 to 100000"),
+        "steps" => ("0", "1 to 100000000"),
+        "sensor_threshold" => ("-0.1", ">= 0"),
+        "integrator" => ("rk4", "tether_exact"),
+        "unsafe_step" => ("never", "substep"),
+        other => panic!("no bad value for new key `{other}`: add one"),
+    }
+}
+
+#[test]
+fn every_scene_key_out_of_range_is_refused_naming_key_and_range() {
+    for key in SCENE_KEYS {
+        let (value, range) = out_of_range(key);
+        let set = format!("{key}={value}");
+        assert_error(&["scene", "--set", &set], &[&format!("`{key}`"), range]);
+        // The same from a file.
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("bad.toml");
+        let quoted = if matches!(key, "integrator" | "unsafe_step") { format!("\"{value}\"") } else { value.to_string() };
+        std::fs::write(&file, format!("{key} = {quoted}\n")).unwrap();
+        assert_error(&["scene", "--scene", file.to_str().unwrap()], &[&format!("`{key}`"), "bad.toml"]);
+    }
+}
+
+#[test]
+fn malformed_toml_unknown_keys_and_bad_set_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let malformed = write("malformed.toml", "k_s = [\n");
+    assert_error(&["scene", "--scene", &malformed], &["malformed.toml"]);
+    let binary = write("binary.toml", "\u{0}\u{1}\u{2}k_s");
+    assert_error(&["simulate", "--scene", &binary], &["binary.toml"]);
+    let unknown = write("unknown.toml", "k_s = 100\nspring = 3\n");
+    assert_error(&["scene", "--scene", &unknown], &["unknown scene key `spring`"]);
+    let section = write("section.toml", "[plant]\nk_s = 100\n");
+    assert_error(&["scene", "--scene", &section], &["unknown scene key `plant`"]);
+    assert_error(&["scene", "--scene", "/nonexistent/scene.toml"], &["/nonexistent/scene.toml"]);
+    assert_error(&["scene", "--set", "mass=3"], &["unknown scene key `mass`"]);
+    assert_error(&["scene", "--set", "k_s"], &["key=value"]);
+    assert_error(&["scene", "--set", "k_s=abc"], &["`k_s`"]);
+    assert_error(&["scene", "--set", "k_s=\"stiff\""], &["`k_s`"]);
+    assert_error(&["scene", "--set", "rings=2.5"], &["`rings`"]);
+    assert_error(&["scene", "--set", "substeps=1e9"], &["`substeps`"]);
+    assert_error(&["scene", "--set", "integrator=7"], &["`integrator`"]);
+    assert_error(&["scene", "--set", "="], &["unknown scene key ``"]);
+    assert_error(&["simulate", "--set", "k_s=-5"], &["`k_s`"]);
+}
+
+#[test]
+fn an_unsafe_step_is_refused_or_substepped_as_the_scene_says() {
+    assert_error(&["simulate", "--set", "k_s=1e6"], &["unsafe time step", "sqrt(k_s/m)", "at least 18"]);
+    let out = peristalsis().args(["simulate", "--json", "--set", "k_s=1e6", "--set", "unsafe_step=substep", "--set", "steps=20"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let scene = peristalsis().args(["scene", "--set", "unsafe_step=substep", "--set", "integrator=tether_exact"]).output().unwrap();
+    let text = String::from_utf8_lossy(&scene.stdout);
+    assert!(text.contains("unsafe_step = \"substep\"") && text.contains("integrator = \"tether_exact\""), "{text}");
+}
+
+/// A valid `q_table.json` to mutate.
+fn good_table() -> String {
+    let config = hil::learner::Config::named("paper").unwrap();
+    let space = controller::StateSpace::paper(20).unwrap();
+    let fixed = hil::learner::FixedTable::new();
+    let float = hil::learner::FloatTable::new();
+    serde_json::to_string(&hil::export::TableFile::new(&config, 1, 20, space, &fixed, &float)).unwrap()
+}
+
+fn parse_and_load(text: &str) -> Result<(), String> {
+    let file: hil::export::TableFile = serde_json::from_str(text).map_err(|e| e.to_string())?;
+    file.load(20).map(|_| ())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    /// Byte edits, truncations and number swaps of a valid table: parsed and
+    /// checked, an error or (for a harmless edit) a table; never a panic.
+    #[test]
+    fn mutated_table_files_never_panic(edits in proptest::collection::vec((any::<prop::sample::Index>(), 0u8..4, any::<u8>()), 1..6)) {
+        let mut bytes = good_table().into_bytes();
+        for (at, kind, byte) in edits {
+            if bytes.is_empty() { break; }
+            let i = at.index(bytes.len());
+            match kind {
+                0 => bytes[i] = byte,
+                1 => bytes.truncate(i),
+                2 => { bytes.remove(i); }
+                _ => bytes.splice(i..i, b"1e999,".iter().copied()).for_each(drop),
+            }
+        }
+        let text = String::from_utf8_lossy(&bytes);
+        let _ = parse_and_load(&text);
+    }
+}
+
+#[test]
+fn the_unmutated_table_loads() {
+    parse_and_load(&good_table()).unwrap();
+}

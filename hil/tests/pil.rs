@@ -1,0 +1,95 @@
+//! Processor-in-the-loop: the controller firmware in QEMU against SIL.
+//!
+//! Needs QEMU and the firmware (`bash scripts/firmware-setup.sh && bash scripts/firmware-build.sh`).
+//! These tests fail, never skip, when either is missing: CI installs both.
+
+use assert_cmd::Command;
+use serde_json::Value;
+use std::path::PathBuf;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
+}
+
+fn pil(args: &[&str]) -> std::process::Output {
+    Command::cargo_bin("peristalsis").unwrap().arg("pil").args(args).output().unwrap()
+}
+
+fn json(out: &std::process::Output) -> Value {
+    assert!(out.status.success(), "pil failed: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn firmware(name: &str) -> PathBuf {
+    let elf = root().join("target/embedded/thumbv7m-none-eabi/release").join(name);
+    assert!(elf.exists(), "{} missing: run bash scripts/firmware-build.sh", elf.display());
+    elf
+}
+
+#[test]
+fn greedy_episodes_on_target_equal_sil() {
+    firmware("fw-greedy");
+    let r = json(&pil(&["--episodes", "2", "--json"]));
+    assert_eq!(r["identical_to_sil"], true);
+    let dz = r["final_dz"].as_array().unwrap();
+    assert_eq!(dz.len(), 2);
+    assert!(dz[0].as_f64().unwrap() > 1.0, "the reference table moves the bolus: {dz:?}");
+    let cost = &r["cost"];
+    let mean = cost["greedy_instructions_mean"].as_f64().unwrap();
+    eprintln!(
+        "greedy step on the M3: mean {mean} max {} instructions, flash {} RAM {} bytes, {} us/step",
+        cost["greedy_instructions_max"], cost["flash_bytes"], cost["ram_bytes"], r["round_trip_us_per_step"]
+    );
+    assert!(mean <= 50.0, "greedy step {mean} instructions > 50");
+    assert!(cost["flash_bytes"].as_u64().unwrap() > 1000 && cost["ram_bytes"].as_u64().unwrap() > 100);
+}
+
+#[test]
+fn learning_on_target_equals_sil() {
+    firmware("fw-learn");
+    let r = json(&pil(&["--mode", "learn", "--episodes", "3", "--seed", "7", "--json"]));
+    assert_eq!(r["identical_to_sil"], true, "{}", r["first_difference"]);
+    assert_eq!(r["final_dz"].as_array().unwrap().len(), 4, "3 learning episodes + 1 greedy");
+    let explored: u64 = r["episodes"].as_array().unwrap().iter().map(|e| e["explored_steps"].as_u64().unwrap()).sum();
+    assert!(explored > 100, "epsilon starts at 1: most early steps explore");
+    let mean = r["cost"]["learn_instructions_mean"].as_f64().unwrap();
+    eprintln!("learning step on the M3: mean {mean} max {} instructions", r["cost"]["learn_instructions_max"]);
+    assert!(mean <= 300.0, "learning step {mean} instructions > 300 on average");
+}
+
+#[test]
+fn stdio_controller_equals_sil() {
+    let exe = assert_cmd::cargo::cargo_bin("peristalsis");
+    let table = root().join("hil/firmware/table/q_table.json");
+    let process = format!("{} controller --stdio --table {}", exe.display(), table.display());
+    let r = json(&pil(&["--process", &process, "--episodes", "1", "--json"]));
+    assert_eq!(r["identical_to_sil"], true);
+    let process = format!("{} controller --stdio", exe.display());
+    let r = json(&pil(&["--process", &process, "--mode", "learn", "--episodes", "2", "--json"]));
+    assert_eq!(r["identical_to_sil"], true);
+}
+
+#[test]
+fn frame_errors_are_reported_not_applied() {
+    firmware("fw-greedy");
+    for (fault, what) in [("corrupt@3", "checksum"), ("repeat@3", "repeated"), ("skip@3", "lost")] {
+        let out = pil(&["--fault", fault, "--episodes", "1"]);
+        assert!(!out.status.success(), "{fault}: must fail");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("frame error") && err.contains(what) && err.contains("not applied"), "{fault}: {err}");
+    }
+}
+
+#[test]
+fn bad_input_is_a_clear_error() {
+    let missing = pil(&["--firmware", "/nonexistent/fw-greedy"]);
+    assert!(!missing.status.success());
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("not found: build it with"));
+    let no_qemu = pil(&["--qemu", "/nonexistent/qemu-system-arm"]);
+    assert!(!no_qemu.status.success());
+    assert!(String::from_utf8_lossy(&no_qemu.stderr).contains("QEMU"));
+    // The reference table is for 20 rings.
+    let wrong_scene = pil(&["--set", "rings=16", "--no-cost"]);
+    assert!(!wrong_scene.status.success());
+    assert!(String::from_utf8_lossy(&wrong_scene.stderr).contains("does not fit the scene"));
+}

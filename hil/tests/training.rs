@@ -1,0 +1,195 @@
+//! Training, export and verify: determinism, bad table files, the CLI.
+
+use assert_cmd::Command;
+use hil::export::TableFile;
+use hil::learner::{train, Config, StateKind};
+use plant::{Oesophagus, Scene};
+use serde_json::Value;
+use std::path::Path;
+
+/// A short training run (few episodes: these tests check plumbing, not learning).
+fn short(name: &str, episodes: u32) -> Config {
+    let mut c = Config::named(name).unwrap();
+    c.episodes = episodes;
+    c
+}
+
+fn start() -> Oesophagus {
+    Oesophagus::new(&Scene::default()).unwrap()
+}
+
+fn peristalsis() -> Command {
+    Command::cargo_bin("peristalsis").unwrap()
+}
+
+fn json(out: &[u8]) -> Value {
+    serde_json::from_slice(out).unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(out)))
+}
+
+#[test]
+fn a_seed_fully_determines_a_training_run() {
+    let start = start();
+    for config in [short("invariant", 12), short("invariant-dwell", 12), short("paper", 12)] {
+        let a = train(&start, &config, 7, |_| {}).unwrap();
+        let b = train(&start, &config, 7, |_| {}).unwrap();
+        let c = train(&start, &config, 8, |_| {}).unwrap();
+        assert_eq!(a.curve, b.curve, "{}: same seed, same curve", config.name);
+        assert_eq!(a.fixed, b.fixed, "{}: same seed, same fixed table", config.name);
+        assert_eq!(a.float, b.float);
+        assert_eq!(a.machine_dz.to_bits(), b.machine_dz.to_bits());
+        assert_ne!(a.curve, c.curve, "{}: another seed explores differently", config.name);
+        assert_ne!(a.fixed, c.fixed);
+        assert_eq!(a.curve.len(), 12);
+        assert!(a.human_dz > 9.0, "human window moves the bolus over a period: {}", a.human_dz);
+    }
+}
+
+#[test]
+fn schedules_and_state_spellings() {
+    let c = short("paper", 100);
+    assert_eq!(c.epsilon(0), controller::Epsilon::ONE);
+    assert_eq!(c.epsilon(40).to_f64(), 0.5);
+    assert_eq!(c.epsilon(80), controller::Epsilon::ZERO);
+    assert_eq!((c.alpha_at(0), c.alpha_at(99)), (0.8, 0.8));
+    let s = short("invariant-dwell", 101);
+    assert!((s.alpha_at(50) - 0.5 * (s.alpha + s.alpha_end)).abs() < 1e-12);
+    for text in ["paper", "dwell:2,8", "shared", "shared:4,12"] {
+        assert_eq!(StateKind::parse(text).unwrap().to_string(), text);
+    }
+    assert!(StateKind::parse("ring").is_err() && StateKind::parse("dwell:2,x").is_err());
+    let mut bad = short("invariant-dwell", 10);
+    bad.state = StateKind::Shared { edges: vec![8, 2] };
+    assert!(bad.validate(20).unwrap_err().contains("not a valid state space"));
+    bad.state = StateKind::Paper;
+    bad.alpha = 0.0;
+    assert!(bad.validate(20).unwrap_err().contains("alpha"));
+    assert_eq!(Config::default_config().name, hil::learner::CONFIG_NAMES[0]);
+    assert!(CONFIG_NAMES_KNOWN());
+}
+
+#[allow(non_snake_case)]
+fn CONFIG_NAMES_KNOWN() -> bool {
+    hil::learner::CONFIG_NAMES.iter().all(|n| Config::named(n).is_some_and(|c| c.validate(20).is_ok()))
+}
+
+/// Trains through the CLI into `dir` and returns the summary.
+fn cli_train(dir: &Path, extra: &[&str]) -> Value {
+    let out = peristalsis()
+        .args(["train", "--episodes", "16", "--seed", "3", "--json", "--out"])
+        .arg(dir)
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    json(&out.stdout)
+}
+
+#[test]
+fn train_simulate_and_verify_through_the_cli() {
+    let dir = tempfile::tempdir().unwrap();
+    let summary = cli_train(dir.path(), &["--config", "invariant-dwell"]);
+    for file in ["learning_curve.csv", "learning_curve.svg", "q_table.json", "q_table.rs", "summary.json"] {
+        assert!(dir.path().join(file).is_file(), "{file} written");
+    }
+    assert_eq!(summary["config"], "invariant-dwell");
+    assert_eq!(summary["seed"], 3);
+    let (machine, human) = (summary["machine_dz"].as_f64().unwrap(), summary["human_dz"].as_f64().unwrap());
+    assert!((summary["ratio"].as_f64().unwrap() - machine / human).abs() < 1e-12);
+    let policy = summary["policy"].as_object().unwrap();
+    assert!(policy.contains_key("none") && policy.contains_key("dwell 0"));
+    assert!(policy.values().all(|w| controller::Window::parse(w.as_str().unwrap()).is_ok()));
+    let csv = std::fs::read_to_string(dir.path().join("learning_curve.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 17, "header + one line per episode");
+    assert!(std::fs::read_to_string(dir.path().join("learning_curve.svg")).unwrap().contains("<svg"));
+
+    // The exported table, run greedily by `simulate`, moves the bolus exactly as far.
+    let table = dir.path().join("q_table.json");
+    let out = peristalsis().args(["simulate", "--json", "--policy"]).arg(format!("table:{}", table.display())).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(json(&out.stdout)["final_dz"].as_f64().unwrap().to_bits(), machine.to_bits());
+
+    // verify on the results dir: retrains identically, and both checks report.
+    let out = peristalsis().args(["verify", "--json", "--results"]).arg(dir.path()).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v = json(&out.stdout);
+    assert_eq!(v["retrained_table_identical"], true);
+    let check = &v["table_check"];
+    assert_eq!(check["states"].as_array().unwrap().len(), policy.len());
+    assert!(check["agreeing"].as_u64().unwrap() >= 1);
+    let lockstep = v["lockstep"].as_array().unwrap();
+    assert_eq!(lockstep.last().unwrap()["episode"], 16);
+    assert!(lockstep.iter().all(|l| l["max_q_difference"].as_f64().unwrap() < 1e-3));
+    let out = peristalsis().args(["verify", "--results"]).arg(dir.path()).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("(1) exported const table") && text.contains("(2) lockstep"), "{text}");
+}
+
+#[test]
+fn seed_study_through_the_cli() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = peristalsis()
+        .args(["train", "--config", "paper", "--episodes", "6", "--seeds", "3", "--threads", "2", "--json", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let study = json(&out.stdout);
+    let seeds = study["seeds"].as_array().unwrap();
+    assert_eq!(seeds.iter().map(|s| s["seed"].as_u64().unwrap()).collect::<Vec<_>>(), [1, 2, 3]);
+    let mut ratios: Vec<f64> = seeds.iter().map(|s| s["ratio"].as_f64().unwrap()).collect();
+    ratios.sort_by(f64::total_cmp);
+    assert_eq!(study["median"].as_f64().unwrap(), ratios[1]);
+    assert_eq!(study["config"]["name"], "paper");
+    for file in ["seed_study.json", "seed_study.md", "learning_curve_seeds.csv", "learning_curve_seeds.svg", "seed-2/q_table.json"] {
+        assert!(dir.path().join(file).is_file(), "{file} written");
+    }
+    let md = std::fs::read_to_string(dir.path().join("seed_study.md")).unwrap();
+    assert!(md.contains("| seed | machine_dz | ratio |") && md.contains("median"));
+    // A study's seed is the same run as training that seed alone.
+    let one = tempfile::tempdir().unwrap();
+    let out = peristalsis().args(["train", "--config", "paper", "--episodes", "6", "--seed", "2", "--json", "--out"]).arg(one.path()).output().unwrap();
+    assert_eq!(json(&out.stdout)["ratio"], seeds[1]["ratio"]);
+}
+
+/// Writes a variant of a trained `q_table.json` and runs `simulate` on it.
+fn simulate_table(dir: &Path, table: &Value, extra: &[&str]) -> (bool, String) {
+    let path = dir.join("bad.json");
+    std::fs::write(&path, serde_json::to_string(table).unwrap()).unwrap();
+    let out = peristalsis().args(["simulate", "--policy"]).arg(format!("table:{}", path.display())).args(extra).output().unwrap();
+    (out.status.success(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+fn a_table_that_does_not_fit_is_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = train(&start(), &short("paper", 3), 1, |_| {}).unwrap();
+    let file = TableFile::new(&run.config, run.seed, 20, run.space, &run.fixed, &run.float);
+    let good = serde_json::to_value(&file).unwrap();
+    assert!(simulate_table(dir.path(), &good, &[]).0);
+    type Edit = Box<dyn Fn(&mut Value)>;
+    let cases: Vec<(Edit, &[&str], &str)> = vec![
+        (Box::new(|_| {}), &["--set", "rings=16"], "trained on 20 rings, the scene has 16"),
+        (Box::new(|t| t["window_len"] = 4.into()), &[], "window of 4 rings"),
+        (Box::new(|t| t["format"] = "I16F16".into()), &[], "value format I16F16"),
+        (Box::new(|t| t["frac_bits"] = 16.into()), &[], "16 fractional bits"),
+        (Box::new(|t| { t["bits"].as_array_mut().unwrap().pop(); }), &[], "bits: 20 rows, expected 21"),
+        (Box::new(|t| { t["bits"][4].as_array_mut().unwrap().pop(); }), &[], "bits: row 4 has 31 values"),
+        (Box::new(|t| t["float_values"][2][3] = Value::Null), &[], "float_values at state 2 (ring 2), action 11000: null/NaN"),
+        (Box::new(|t| t["values"][0][0] = 0.5.into()), &[], "is not bits"),
+        (Box::new(|t| t["states"][0] = "ring zero".into()), &[], "states:"),
+        (Box::new(|t| t["state"] = serde_json::json!({"kind": "shared", "edges": [2]})), &[], "states: 21 names listed"),
+        (Box::new(|t| { t.as_object_mut().unwrap().remove("bits"); }), &[], "missing field `bits`"),
+    ];
+    for (edit, extra, want) in cases {
+        let mut t = good.clone();
+        edit(&mut t);
+        let (ok, err) = simulate_table(dir.path(), &t, extra);
+        assert!(!ok, "accepted a bad table (want: {want})");
+        assert!(err.contains(want), "error should say `{want}`, said: {err}");
+    }
+    let out = peristalsis().args(["simulate", "--policy", "table:/nonexistent/q_table.json"]).output().unwrap();
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("/nonexistent/q_table.json"));
+    std::fs::write(dir.path().join("nan.json"), "{\"format\": NaN}").unwrap();
+    let out = peristalsis().args(["simulate", "--policy"]).arg(format!("table:{}", dir.path().join("nan.json").display())).output().unwrap();
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("not a q_table.json"));
+}

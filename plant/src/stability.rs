@@ -1,0 +1,252 @@
+//! The automatic step check: the critical time step estimated from the scene.
+//!
+//! An explicit integrator is stable while omega h stays below a bound
+//! (2 for velocity Verlet on an undamped oscillator), where omega is the
+//! highest frequency the scene can reach. Three things set it:
+//!
+//! - tether springs: omega_t = sqrt(k_s / m);
+//! - Hertz contact: its stiffness dF/d delta = 1.5 k_n sqrt(R_eff) sqrt(delta)
+//!   grows with the overlap, so it is taken at the largest overlap the scene
+//!   can reach: each ring's static balance with the bolus centred on it, the
+//!   contraction's push doubled (a step force overshoots its balance by its
+//!   own size). A membrane particle feels k_s + k_c; the bolus feels the
+//!   contacts of all rings in reach, (n/2) sum k_c per transverse direction,
+//!   and the highest mode of the pair is bounded by the sum of the two;
+//! - contact damping shrinks the bound to 2 (sqrt(1 + zeta^2) - zeta);
+//! - the Hertz contact duration t_c = 3.21 (m_eff / K)^(2/5) v^(-1/5) for an
+//!   approach speed v (the contraction's, 2 F / sqrt(k_s m)) must span
+//!   [`STEPS_PER_CONTACT`] steps, or the contact is not resolved.
+//!
+//! The safe step is [`SAFETY`] times the stability bound, and at most
+//! t_c / [`STEPS_PER_CONTACT`]. With [`Integrator::TetherExact`] the tether
+//! is integrated exactly and drops out of the frequency bound, but a split
+//! (impulse) step resonates at omega_t h = pi, which bounds its step instead.
+
+use crate::contact::Hertz;
+use crate::scene::{Integrator, Scene};
+
+/// The safe step is this share of the estimated stability limit: the limit
+/// is a linear estimate and Hertz contact stiffens past it.
+pub const SAFETY: f64 = 0.7;
+/// A contact must last at least this many physics steps.
+pub const STEPS_PER_CONTACT: f64 = 10.0;
+
+/// Which term sets the safe step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Limit {
+    /// Nothing limits the step (no contact, exact tethers).
+    None,
+    /// The membrane particles: tether springs (plus the contact on them).
+    Membrane,
+    /// The bolus against all the contacts it can have at once.
+    Bolus,
+    /// The Hertz contact duration.
+    ContactDuration,
+    /// Exact tethers with split kicks resonate at omega_t h = pi.
+    TetherResonance,
+}
+
+impl std::fmt::Display for Limit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Limit::None => "nothing",
+            Limit::Membrane => "membrane particle frequency sqrt((k_s + k_c) / m)",
+            Limit::Bolus => "bolus frequency against its contacts",
+            Limit::ContactDuration => "Hertz contact duration",
+            Limit::TetherResonance => "tether resonance of the split step, omega_t h < pi",
+        })
+    }
+}
+
+/// The step estimate of one scene (all in the scene's reduced units).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct StepEstimate {
+    /// sqrt(k_s / m).
+    pub omega_tether: f64,
+    /// The largest overlap a membrane particle can reach (0: no contact).
+    pub max_overlap: f64,
+    /// Hertz stiffness dF/d delta at that overlap.
+    pub contact_stiffness: f64,
+    /// Highest frequency of a membrane particle (tether and contact; contact only with exact tethers).
+    pub omega_membrane: f64,
+    /// Highest frequency of the bolus against the membrane.
+    pub omega_bolus: f64,
+    /// Damping ratio of the fastest mode.
+    pub damping_ratio: f64,
+    /// The stability limit of the physics step.
+    pub critical_step: f64,
+    /// The Hertz contact duration (infinite without contact or contraction).
+    pub contact_duration: f64,
+    /// min(SAFETY * critical_step, contact_duration / STEPS_PER_CONTACT).
+    pub safe_step: f64,
+    /// What sets `safe_step`.
+    pub limit: Limit,
+}
+
+impl StepEstimate {
+    /// The estimate for `scene` (assumed valid).
+    pub fn of(scene: &Scene) -> StepEstimate {
+        let m = scene.particle_mass;
+        let n = f64::from(scene.particles_per_ring);
+        let k_s = scene.k_s;
+        let hertz = Hertz::new(
+            0.5 * scene.bolus_diameter,
+            0.5 * scene.thickness,
+            scene.bolus_mass,
+            m,
+            scene.k_n,
+            scene.gamma_n,
+        );
+        let force = scene.f_c / n;
+        let push = 2.0 * force / k_s;
+        // Overlap of a particle whose tether point is r0 from the bolus centre.
+        let overlap = |r0: f64| -> f64 {
+            let free = hertz.r_sum - r0 + push;
+            if scene.k_n == 0.0 || free <= 0.0 {
+                return 0.0;
+            }
+            // F_hertz(d) = k_s (free - d): left rising, right falling, one root in (0, free).
+            let (mut lo, mut hi) = (0.0, free);
+            for _ in 0..100 {
+                let mid = 0.5 * (lo + hi);
+                if hertz.elastic_force(mid) > k_s * (free - mid) {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            hi
+        };
+        let stiffness = |d: f64| if d > 0.0 { 1.5 * hertz.elastic * d.sqrt() } else { 0.0 };
+        let damping = |d: f64| if d > 0.0 { hertz.damping * (hertz.r_eff * d).sqrt() } else { 0.0 };
+        let radius = scene.radius;
+        let max_overlap = overlap(radius);
+        let k_c = stiffness(max_overlap);
+        // The bolus centred on a ring, and halfway between two: the larger sum.
+        let spacing = scene.ring_spacing();
+        let reach = hertz.r_sum + push;
+        let rings = i64::from(scene.rings);
+        let (mut k_bolus, mut c_bolus) = (0.0f64, 0.0f64);
+        for shift in [0.0, 0.5] {
+            let (mut k, mut c) = (0.0, 0.0);
+            let half = (reach / spacing).ceil() as i64 + 1;
+            let mut counted = 0;
+            for i in -half..=half {
+                if counted >= rings {
+                    break;
+                }
+                let dz = (i as f64 + shift) * spacing;
+                if dz.abs() > reach {
+                    continue;
+                }
+                counted += 1;
+                let d = overlap((radius * radius + dz * dz).sqrt());
+                k += 0.5 * n * stiffness(d);
+                c += 0.5 * n * damping(d);
+            }
+            k_bolus = k_bolus.max(k);
+            c_bolus = c_bolus.max(c);
+        }
+        let tether = match scene.integrator {
+            Integrator::Verlet => k_s,
+            Integrator::TetherExact => 0.0,
+        };
+        let omega_membrane = ((tether + k_c) / m).sqrt();
+        let omega_bolus = (k_bolus / scene.bolus_mass).sqrt();
+        let omega = (omega_membrane * omega_membrane + omega_bolus * omega_bolus).sqrt();
+        let rate = (damping(max_overlap) / m).max(c_bolus / scene.bolus_mass);
+        let damping_ratio = if omega > 0.0 { rate / (2.0 * omega) } else { 0.0 };
+        let critical_step = if omega > 0.0 {
+            2.0 / omega * ((1.0 + damping_ratio * damping_ratio).sqrt() - damping_ratio)
+        } else if rate > 0.0 {
+            2.0 / rate
+        } else {
+            f64::INFINITY
+        };
+        let speed = 2.0 * force / (k_s * m).sqrt();
+        let m_eff = scene.bolus_mass * m / (scene.bolus_mass + m);
+        let contact_duration = if scene.k_n > 0.0 && speed > 0.0 && max_overlap > 0.0 {
+            3.21 * (m_eff / hertz.elastic).powf(0.4) * speed.powf(-0.2)
+        } else {
+            f64::INFINITY
+        };
+        // Impulse (split) methods resonate where omega_t h is a multiple of pi.
+        let resonance = match scene.integrator {
+            Integrator::Verlet => f64::INFINITY,
+            Integrator::TetherExact => std::f64::consts::PI / (k_s / m).sqrt(),
+        };
+        let critical_step = critical_step.min(resonance);
+        let stable = SAFETY * critical_step;
+        let resolved = contact_duration / STEPS_PER_CONTACT;
+        let (safe_step, limit) = if !stable.is_finite() && !resolved.is_finite() {
+            (f64::INFINITY, Limit::None)
+        } else if resolved < stable {
+            (resolved, Limit::ContactDuration)
+        } else if critical_step == resonance {
+            (stable, Limit::TetherResonance)
+        } else if omega_bolus > omega_membrane {
+            (stable, Limit::Bolus)
+        } else {
+            (stable, Limit::Membrane)
+        };
+        StepEstimate {
+            omega_tether: (k_s / m).sqrt(),
+            max_overlap,
+            contact_stiffness: k_c,
+            omega_membrane,
+            omega_bolus,
+            damping_ratio,
+            critical_step,
+            contact_duration,
+            safe_step,
+            limit,
+        }
+    }
+
+    /// The fewest substeps per control period that make the step safe.
+    pub fn substeps_needed(&self, dt: f64) -> u64 {
+        if self.safe_step.is_finite() {
+            (dt / self.safe_step).ceil().max(1.0) as u64
+        } else {
+            1
+        }
+    }
+}
+
+/// What the step check decided for a plant.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct StepCheck {
+    /// The estimate.
+    pub estimate: StepEstimate,
+    /// Substeps the scene asked for.
+    pub requested_substeps: u32,
+    /// Substeps the plant runs (more than requested with `unsafe_step = "substep"`).
+    pub substeps: u32,
+    /// The physics step the plant runs.
+    pub step: f64,
+    /// Whether that step is at most the safe step.
+    pub safe: bool,
+}
+
+impl std::fmt::Display for StepCheck {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let e = &self.estimate;
+        write!(
+            f,
+            "physics step {:.4e} ({} substeps{}), safe step {:.4e} (set by the {}; stability limit {:.4e}, contact duration {:.4e}), {}",
+            self.step,
+            self.substeps,
+            if self.substeps != self.requested_substeps {
+                format!(", raised from {} by unsafe_step = \"substep\"", self.requested_substeps)
+            } else {
+                String::new()
+            },
+            e.safe_step,
+            e.limit,
+            e.critical_step,
+            e.contact_duration,
+            if self.safe { "safe" } else { "UNSAFE (unsafe_step = \"allow\")" }
+        )
+    }
+}
