@@ -27,7 +27,7 @@ pub fn plant_episode(start: &Oesophagus, actuation: &Actuation) -> PlantRun {
             Actuation::Fixed(word) => *word,
             Actuation::Window(window) => window.actuate(sensor, rings),
         };
-        sensor = plant.step(word).sensor;
+        sensor = plant.step(word).expect("the cross-check scenes are stable").sensor;
         trajectory.push(plant.bolus_position().z);
     }
     PlantRun { trajectory, seconds: started.elapsed().as_secs_f64() }

@@ -12,7 +12,7 @@ fn episode(c: &mut Criterion, name: &str, scene: &Scene, policy: &str) {
     c.bench_function(name, |b| {
         b.iter(|| {
             let mut plant = start.clone();
-            black_box(run_episode(&mut plant, &mut policy.on(scene.rings), |_, _| {}).final_dz)
+            black_box(run_episode(&mut plant, &mut policy.on(scene.rings), |_, _| {}).unwrap().final_dz)
         })
     });
 }
@@ -29,7 +29,7 @@ fn benches(c: &mut Criterion) {
             if plant.steps_done() == 40 {
                 plant = start.clone();
             }
-            black_box(plant.step(word))
+            black_box(plant.step(word).unwrap())
         })
     });
     episode(c, "episode/default_human", &scene, "human");

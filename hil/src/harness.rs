@@ -2,7 +2,7 @@
 //! actuator word -> plant. Nothing else crosses between the two.
 
 use controller::{ActuatorWord, SensorWord};
-use plant::Oesophagus;
+use plant::{BlowUp, Oesophagus};
 
 /// Anything that can sit on the controller side of the bus.
 pub trait BusController {
@@ -28,11 +28,12 @@ pub struct EpisodeSummary {
 /// Runs one episode of `plant.scene().steps` control steps. `observe` sees
 /// the plant at the start and after every step, with the word just applied
 /// (for dumps and pictures; pass `|_, _| {}` when nothing is watched).
+/// A blow-up of the plant ends the episode with that error.
 pub fn run_episode(
     plant: &mut Oesophagus,
     controller: &mut impl BusController,
     mut observe: impl FnMut(&Oesophagus, ActuatorWord),
-) -> EpisodeSummary {
+) -> Result<EpisodeSummary, BlowUp> {
     let steps = plant.scene().steps;
     let z0 = plant.bolus_position().z;
     let mut sensor = plant.sense();
@@ -44,11 +45,11 @@ pub fn run_episode(
             steps_without_firing += 1;
         }
         let word = controller.act(sensor, reward);
-        let outcome = plant.step(word);
+        let outcome = plant.step(word)?;
         observe(plant, word);
         sensor = outcome.sensor;
         reward = outcome.dz;
     }
     let final_dz = plant.bolus_position().z - z0;
-    EpisodeSummary { final_dz, steps, steps_without_firing, mean_reward: final_dz / f64::from(steps) }
+    Ok(EpisodeSummary { final_dz, steps, steps_without_firing, mean_reward: final_dz / f64::from(steps) })
 }

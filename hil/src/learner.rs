@@ -228,19 +228,19 @@ impl<V: QValue> BusController for Greedy<V> {
 }
 
 /// Final dz of one greedy episode of `table` from `start`.
-pub fn greedy_dz<V: QValue>(start: &Oesophagus, space: StateSpace, table: &QTable<V, MAX_STATES>) -> f64 {
+pub fn greedy_dz<V: QValue>(start: &Oesophagus, space: StateSpace, table: &QTable<V, MAX_STATES>) -> Result<f64, String> {
     let mut plant = start.clone();
-    match Greedy::new(space, table) {
-        Some(mut g) => run_episode(&mut plant, &mut g, |_, _| {}).final_dz,
-        None => f64::NAN,
-    }
+    let mut greedy = Greedy::new(space, table).ok_or("the state space does not fit the table")?;
+    run_episode(&mut plant, &mut greedy, |_, _| {}).map(|s| s.final_dz).map_err(|e| e.to_string())
 }
 
 /// Final dz of the human window from `start`.
-pub fn human_dz(start: &Oesophagus) -> f64 {
+pub fn human_dz(start: &Oesophagus) -> Result<f64, String> {
     let mut plant = start.clone();
     let rings = plant.scene().rings;
-    run_episode(&mut plant, &mut FixedPolicy::Window(Window::HUMAN).on(rings), |_, _| {}).final_dz
+    run_episode(&mut plant, &mut FixedPolicy::Window(Window::HUMAN).on(rings), |_, _| {})
+        .map(|s| s.final_dz)
+        .map_err(|e| e.to_string())
 }
 
 /// Fixed vs float learner at one moment of training.
@@ -322,7 +322,7 @@ pub const CHECKPOINTS: u32 = 20;
 pub fn train(start: &Oesophagus, config: &Config, seed: u64, mut progress: impl FnMut(u32)) -> Result<Run, String> {
     let rings = start.scene().rings;
     let space = config.validate(rings)?;
-    let human = human_dz(start);
+    let human = human_dz(start)?;
     let mut rng = Pcg32::seed_from_u64(seed);
     let mut fixed = Box::new(Controller::<DefaultFixed, MAX_STATES>::new(space, QTable::new()).ok_or("state space too large")?);
     let mut float = Box::new(Controller::<f64, MAX_STATES>::new(space, QTable::new()).ok_or("state space too large")?);
@@ -351,7 +351,7 @@ pub fn train(start: &Oesophagus, config: &Config, seed: u64, mut progress: impl 
             if let Some(v) = visits.get_mut(step.state) {
                 *v += 1;
             }
-            let outcome = plant.step(step.actuator);
+            let outcome = plant.step(step.actuator).map_err(|e| e.to_string())?;
             sensor = outcome.sensor;
             reward = outcome.dz;
             total += reward;
@@ -362,11 +362,11 @@ pub fn train(start: &Oesophagus, config: &Config, seed: u64, mut progress: impl 
         let done = episode + 1;
         if done % every == 0 || done == config.episodes {
             lockstep.push(compare(done, space, fixed.table(), float.table(), &visits));
-            let ratio = greedy_dz(start, space, fixed.table()) / human;
+            let ratio = greedy_dz(start, space, fixed.table())? / human;
             checkpoints.push(Checkpoint { episode: done, ratio });
         }
         if evaluate_every.is_some_and(|e| done % e == 0) && done < config.episodes {
-            let dz = greedy_dz(start, space, fixed.table());
+            let dz = greedy_dz(start, space, fixed.table())?;
             if kept.as_ref().is_none_or(|(best, ..)| dz > *best) {
                 kept = Some((dz, done, Box::new(*fixed.table()), Box::new(*float.table())));
             }
@@ -374,7 +374,7 @@ pub fn train(start: &Oesophagus, config: &Config, seed: u64, mut progress: impl 
         progress(done);
     }
     let seconds = clock.elapsed().as_secs_f64();
-    let final_dz = greedy_dz(start, space, fixed.table());
+    let final_dz = greedy_dz(start, space, fixed.table())?;
     let (machine_dz, kept_episode, kept_fixed, kept_float) = match kept {
         Some((dz, episode, f, d)) if dz > final_dz => (dz, episode, f, d),
         _ => (final_dz, config.episodes, Box::new(*fixed.table()), Box::new(*float.table())),

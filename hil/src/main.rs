@@ -329,6 +329,8 @@ fn lammps(args: LammpsArgs) -> Result<()> {
         FixedPolicy::Window(window) => Actuation::Window(window),
     };
     let start = Oesophagus::new(&scene)?;
+    // The plant's own scene: with unsafe_step = "substep" it runs more substeps than asked.
+    let scene = start.scene().clone();
     std::fs::create_dir_all(&args.out).with_context(|| format!("--out {}", args.out.display()))?;
     let files = export(&scene, &start, &actuation, &args.out)?;
     let mut report = serde_json::json!({
@@ -347,7 +349,7 @@ fn lammps(args: LammpsArgs) -> Result<()> {
             if p.steps_done() > 0 {
                 trajectory.push(p.bolus_position().z);
             }
-        });
+        })?;
         let plant_seconds = clock.elapsed().as_secs_f64();
         let dz = |t: &[f64]| t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0);
         let (plant_dz, lammps_dz) = (dz(&trajectory), dz(&lmp.trajectory));
@@ -389,6 +391,8 @@ fn simulate(args: SimulateArgs) -> Result<()> {
     let start = Oesophagus::new(&scene)?;
     let setup_seconds = setup.elapsed().as_secs_f64();
     let (residual_membrane, residual_bolus) = start.residual_forces();
+    // The plant's own scene: with unsafe_step = "substep" it runs more substeps than asked.
+    let scene = start.scene().clone();
 
     // Only what was asked for is watched: no frames are copied otherwise.
     let mut dump = match &args.dump {
@@ -419,10 +423,10 @@ fn simulate(args: SimulateArgs) -> Result<()> {
         if moments.contains(&p.steps_done()) {
             snapshots.push(Snapshot::of(p, word));
         }
-    });
+    })?;
     for _ in 1..args.repeat {
         plant = start.clone();
-        summary = run_episode(&mut plant, &mut policy.controller(), |_, _| {});
+        summary = run_episode(&mut plant, &mut policy.controller(), |_, _| {})?;
     }
     let wall_seconds = clock.elapsed().as_secs_f64();
     if let Some(e) = dump_error {
@@ -449,6 +453,7 @@ fn simulate(args: SimulateArgs) -> Result<()> {
             "repeat": args.repeat,
             "setup_seconds": setup_seconds,
             "start_residual_force": { "membrane_max": residual_membrane, "bolus": residual_bolus },
+            "step_check": start.step_check().to_string(),
             "scene": scene,
         });
         println!("{}", serde_json::to_string_pretty(&report)?);
@@ -458,6 +463,7 @@ fn simulate(args: SimulateArgs) -> Result<()> {
         println!("steps             {} x dt {} ({} substeps)", summary.steps, scene.dt, scene.substeps);
         println!("no neuron fired   {} steps", summary.steps_without_firing);
         println!("start residual    {residual_membrane:.2e} (membrane, max) {residual_bolus:.2e} (bolus)");
+        println!("step check        {}", start.step_check());
         println!("wall time         {:.3} ms per episode ({} run(s)), setup {:.3} ms", episode_seconds * 1e3, args.repeat, setup_seconds * 1e3);
         if let Some(path) = &args.dump {
             println!("trajectory        {}", path.display());

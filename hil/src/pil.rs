@@ -779,8 +779,8 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, String> {
                 differ(episode, step, format!("target {pil_step:?}, SIL {sil_step:?}"), &mut first_difference);
             }
             explored_steps += u32::from(explored);
-            let outcome = plant.step(actuator);
-            let sil_outcome = sil_plant.step(sil_step.actuator);
+            let outcome = plant.step(actuator).map_err(|e| e.to_string())?;
+            let sil_outcome = sil_plant.step(sil_step.actuator).map_err(|e| e.to_string())?;
             if plant.bolus_position().z.to_bits() != sil_plant.bolus_position().z.to_bits() {
                 differ(episode, step, "bolus position".into(), &mut first_difference);
             }

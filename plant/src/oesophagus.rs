@@ -592,19 +592,10 @@ impl Oesophagus {
     /// Advances one control period with `actuator` held throughout (zero-order
     /// hold: a new word acts from the period's first half-kick on).
     ///
-    /// # Panics
-    /// On a detected blow-up, with the message of [`BlowUp`]: a run never
-    /// goes on with non-finite or exploded values. [`Self::try_step`] returns
-    /// it as an error instead.
-    pub fn step(&mut self, actuator: ActuatorWord) -> StepOutcome {
-        match self.try_step(actuator) {
-            Ok(outcome) => outcome,
-            Err(e) => panic!("{e}"),
-        }
-    }
-
-    /// [`Self::step`], reporting a blow-up (here or at an earlier step) as an error.
-    pub fn try_step(&mut self, actuator: ActuatorWord) -> Result<StepOutcome, BlowUp> {
+    /// A detected blow-up (here or at an earlier step) is an error naming the
+    /// step and the cause: a run never goes on with non-finite or exploded
+    /// values, and a plant that blew up stays stopped.
+    pub fn step(&mut self, actuator: ActuatorWord) -> Result<StepOutcome, BlowUp> {
         if let Some(fault) = self.fault {
             return Err(fault);
         }
@@ -624,7 +615,7 @@ impl Oesophagus {
         let z0 = self.bolus.x.z;
         advance(self);
         self.steps_done += 1;
-        if self.steps_done % ENERGY_CHECK_EVERY == 0 && self.fault.is_none() {
+        if self.steps_done.is_multiple_of(ENERGY_CHECK_EVERY) && self.fault.is_none() {
             self.check_energy();
         }
         if let Some(fault) = self.fault {
@@ -1030,7 +1021,7 @@ mod tests {
         let mut plant = Oesophagus::new(&scene).unwrap();
         let mut sensor = plant.sense();
         for _ in 0..50 {
-            sensor = plant.step(Window::HUMAN.actuate(sensor, scene.rings)).sensor;
+            sensor = plant.step(Window::HUMAN.actuate(sensor, scene.rings)).unwrap().sensor;
         }
         let after = counters::read();
         (after.0 - before.0, after.1 - before.1, after.2 - before.2)
@@ -1069,7 +1060,7 @@ mod tests {
             let mut plant = Oesophagus::new(&scene).unwrap();
             let mut sensor = plant.sense();
             for _ in 0..scene.steps {
-                sensor = plant.step(Window::HUMAN.actuate(sensor, scene.rings)).sensor;
+                sensor = plant.step(Window::HUMAN.actuate(sensor, scene.rings)).unwrap().sensor;
             }
             plant.bolus_position().z
         };

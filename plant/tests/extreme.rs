@@ -32,7 +32,7 @@ fn run(scene: &Scene) -> (Kind, String) {
     };
     let mut sensor = plant.sense();
     for _ in 0..scene.steps {
-        match plant.try_step(Window::HUMAN.actuate(sensor, scene.rings)) {
+        match plant.step(Window::HUMAN.actuate(sensor, scene.rings)) {
             Ok(o) => {
                 assert!(o.dz.is_finite());
                 sensor = o.sensor;
@@ -41,7 +41,7 @@ fn run(scene: &Scene) -> (Kind, String) {
                 let message = e.to_string();
                 assert!(message.starts_with("blow-up at control step"), "{message}");
                 // Stopped for good: the next step says the same, and nothing is NaN-valued on the way out.
-                assert_eq!(plant.try_step(ActuatorWord::RELAXED).unwrap_err(), e);
+                assert_eq!(plant.step(ActuatorWord::RELAXED).unwrap_err(), e);
                 return (Kind::Stopped, message);
             }
         }
@@ -88,7 +88,7 @@ fn an_unsafe_step_that_is_allowed_blows_up_with_step_and_cause() {
     let mut sensor = plant.sense();
     let mut stopped = None;
     for _ in 0..s.steps {
-        match plant.try_step(Window::HUMAN.actuate(sensor, s.rings)) {
+        match plant.step(Window::HUMAN.actuate(sensor, s.rings)) {
             Ok(o) => sensor = o.sensor,
             Err(e) => {
                 stopped = Some(e);
@@ -103,14 +103,23 @@ fn an_unsafe_step_that_is_allowed_blows_up_with_step_and_cause() {
 }
 
 #[test]
-#[should_panic(expected = "blow-up at control step")]
-fn step_panics_with_the_cause_instead_of_returning_nan() {
+fn step_reports_the_cause_instead_of_returning_nan() {
     let s = scene(&["bolus_mass=0.1", "unsafe_step=allow"]);
     let mut plant = Oesophagus::new(&s).unwrap();
     let mut sensor = plant.sense();
+    let mut error = None;
     for _ in 0..s.steps {
-        sensor = plant.step(Window::HUMAN.actuate(sensor, s.rings)).sensor;
+        match plant.step(Window::HUMAN.actuate(sensor, s.rings)) {
+            Ok(o) => sensor = o.sensor,
+            Err(e) => {
+                error = Some(e.to_string());
+                break;
+            }
+        }
     }
+    let error = error.expect("a bolus of mass 0.1 at the default step blows up");
+    assert!(error.contains("blow-up at control step"), "{error}");
+    assert!(plant.bolus_position().z.is_finite() || plant.fault().is_some());
 }
 
 #[test]
@@ -137,7 +146,7 @@ fn bolus_diameter_sweep() {
         let s = scene(&[&format!("bolus_diameter={d}")]);
         let mut plant = Oesophagus::new(&s).unwrap();
         for _ in 0..s.steps {
-            let o = plant.step(Window::HUMAN.actuate(plant.sense(), s.rings));
+            let o = plant.step(Window::HUMAN.actuate(plant.sense(), s.rings)).unwrap();
             assert_eq!(o.sensor, SensorWord::NONE, "bolus_diameter={d}");
             assert_eq!(o.dz, 0.0);
         }

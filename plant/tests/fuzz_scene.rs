@@ -46,7 +46,7 @@ fn exercise(scene: &Scene) {
     let scene = Scene { steps: scene.steps.min(5), ..scene.clone() };
     if let Ok(mut plant) = Oesophagus::new(&scene) {
         for _ in 0..scene.steps {
-            match plant.try_step(controller::ActuatorWord::RELAXED.with(0).with(1)) {
+            match plant.step(controller::ActuatorWord::RELAXED.with(0).with(1)) {
                 Ok(o) => assert!(o.dz.is_finite()),
                 Err(e) => {
                     assert!(e.to_string().starts_with("blow-up at control step"));

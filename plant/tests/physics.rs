@@ -14,7 +14,7 @@ fn window_episode(scene: &Scene, window: Window) -> Vec<f64> {
     let mut sensor = plant.sense();
     (0..scene.steps)
         .map(|_| {
-            let o = plant.step(window.actuate(sensor, scene.rings));
+            let o = plant.step(window.actuate(sensor, scene.rings)).unwrap();
             sensor = o.sensor;
             o.dz
         })
@@ -59,7 +59,7 @@ fn a_free_tethered_ring_oscillates_at_sqrt_ks_over_m() {
         let mut worst_discrete: f64 = 0.0;
         let mut worst_continuous: f64 = 0.0;
         for step in 1..=200u32 {
-            plant.step(word);
+            plant.step(word).unwrap();
             let r = plant.ring_displacements()[ring];
             let n = f64::from(step * substeps);
             worst_discrete = worst_discrete.max((r + amplitude * (1.0 - (n * theta).cos())).abs());
@@ -86,13 +86,13 @@ fn energy_is_conserved_with_contact_and_no_damping() {
     let mut plant = Oesophagus::new(&s).unwrap();
     let mut sensor = plant.sense();
     for _ in 0..100 {
-        sensor = plant.step(Window::HUMAN.actuate(sensor, s.rings)).sensor;
+        sensor = plant.step(Window::HUMAN.actuate(sensor, s.rings)).unwrap().sensor;
     }
     let e0 = plant.energy();
     assert!(e0.kinetic > 1.0, "nothing moves: {e0:?}");
     let (mut lo, mut hi) = (f64::MAX, f64::MIN);
     for _ in 0..300 {
-        plant.step(ActuatorWord::RELAXED);
+        plant.step(ActuatorWord::RELAXED).unwrap();
         let e = plant.energy().total();
         lo = lo.min(e);
         hi = hi.max(e);
@@ -133,7 +133,7 @@ fn translating_the_start_by_one_ring_shifts_the_trajectory() {
     assert!(max_abs_diff(&a, &b) < 1e-10, "per-step dz differs by {:e}", max_abs_diff(&a, &b));
     let mut p = Oesophagus::new(&shifted).unwrap();
     assert_eq!(p.sense(), SensorWord::firing(11).unwrap());
-    p.step(ActuatorWord::RELAXED);
+    p.step(ActuatorWord::RELAXED).unwrap();
 }
 
 #[test]
@@ -156,5 +156,5 @@ fn a_bolus_narrower_than_the_lumen_fires_no_neuron() {
     let s = scene(&["bolus_diameter=1.2"]);
     let mut plant = Oesophagus::new(&s).unwrap();
     assert_eq!(plant.sense(), SensorWord::NONE);
-    assert_eq!(plant.step(ActuatorWord::RELAXED).sensor, SensorWord::NONE);
+    assert_eq!(plant.step(ActuatorWord::RELAXED).unwrap().sensor, SensorWord::NONE);
 }

@@ -51,6 +51,7 @@ pub struct FormatResult {
     pub lsb: f64,
 }
 
+#[allow(clippy::too_many_arguments)]
 fn measure<V: QValue>(
     name: &'static str,
     lsb: f64,
@@ -116,7 +117,7 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, St
                 *v = true;
             }
             transitions.push(Transition { sensor, reward, window: step.window, end: false, alpha });
-            let outcome = plant.try_step(step.actuator).map_err(|e| e.to_string())?;
+            let outcome = plant.step(step.actuator).map_err(|e| e.to_string())?;
             sensor = outcome.sensor;
             reward = outcome.dz;
         }

@@ -91,7 +91,7 @@ pub fn outcome(scene: &Scene) -> Outcome {
             silent += 1;
         }
         let word = if k < steps / 2 { Window::HUMAN.actuate(sensor, scene.rings) } else { ActuatorWord::RELAXED };
-        match plant.try_step(word) {
+        match plant.step(word) {
             Ok(o) => sensor = o.sensor,
             Err(e) => return Outcome::Stopped(e.to_string()),
         }
@@ -271,7 +271,7 @@ pub fn cost_section(options: &Options, files: &mut Vec<PathBuf>) -> Result<Strin
                 let _ = std::hint::black_box(run_from(&start));
             } else {
                 let mut p = start.clone();
-                std::hint::black_box(crate::run_episode(&mut p, &mut fixed.on(scene.rings), |_, _| {}));
+                let _ = std::hint::black_box(crate::run_episode(&mut p, &mut fixed.on(scene.rings), |_, _| {}));
             }
         });
         if base.is_nan() {

@@ -22,7 +22,7 @@ pub fn run_from(start: &Oesophagus) -> Result<Vec<f64>, String> {
     let mut sensor = plant.sense();
     let mut z = Vec::with_capacity(plant.scene().steps as usize);
     for _ in 0..plant.scene().steps {
-        let outcome = plant.try_step(Window::HUMAN.actuate(sensor, rings)).map_err(|e| e.to_string())?;
+        let outcome = plant.step(Window::HUMAN.actuate(sensor, rings)).map_err(|e| e.to_string())?;
         sensor = outcome.sensor;
         z.push(plant.bolus_position().z);
     }
