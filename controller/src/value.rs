@@ -53,51 +53,37 @@ pub trait QValue: Copy + PartialOrd {
     fn to_bits(self) -> Self::Bits;
 }
 
-impl QValue for f64 {
-    const ZERO: Self = 0.0;
-    type Bits = u64;
-    fn add(self, rhs: Self) -> Self {
-        self + rhs
-    }
-    fn sub(self, rhs: Self) -> Self {
-        self - rhs
-    }
-    fn mul(self, rhs: Self) -> Self {
-        self * rhs
-    }
-    fn from_f64(x: f64) -> Self {
-        x
-    }
-    fn to_f64(self) -> f64 {
-        self
-    }
-    fn to_bits(self) -> u64 {
-        f64::to_bits(self)
-    }
+/// The float types: plain IEEE arithmetic (the reference learners).
+macro_rules! float_value {
+    ($t:ty, $bits:ty) => {
+        impl QValue for $t {
+            const ZERO: Self = 0.0;
+            type Bits = $bits;
+            fn add(self, rhs: Self) -> Self {
+                self + rhs
+            }
+            fn sub(self, rhs: Self) -> Self {
+                self - rhs
+            }
+            fn mul(self, rhs: Self) -> Self {
+                self * rhs
+            }
+            #[allow(clippy::cast_possible_truncation)]
+            fn from_f64(x: f64) -> Self {
+                x as $t
+            }
+            fn to_f64(self) -> f64 {
+                f64::from(self)
+            }
+            fn to_bits(self) -> $bits {
+                <$t>::to_bits(self)
+            }
+        }
+    };
 }
 
-impl QValue for f32 {
-    const ZERO: Self = 0.0;
-    type Bits = u32;
-    fn add(self, rhs: Self) -> Self {
-        self + rhs
-    }
-    fn sub(self, rhs: Self) -> Self {
-        self - rhs
-    }
-    fn mul(self, rhs: Self) -> Self {
-        self * rhs
-    }
-    fn from_f64(x: f64) -> Self {
-        x as f32
-    }
-    fn to_f64(self) -> f64 {
-        f64::from(self)
-    }
-    fn to_bits(self) -> u32 {
-        f32::to_bits(self)
-    }
-}
+float_value!(f64, u64);
+float_value!(f32, u32);
 
 /// Implements [`QValue`] for a signed fixed family on `$bits`, multiplying
 /// in `$wide` (which holds any product of two `$bits` plus the rounding half).

@@ -117,7 +117,7 @@ pub struct Config {
 }
 
 /// The configurations by name; the first is the default.
-pub const CONFIG_NAMES: &[&str] = &["invariant", "invariant-final", "paper", "paper-slow", "dwell", "invariant-step", "invariant-dwell"];
+pub const CONFIG_NAMES: &[&str] = &["invariant", "invariant-final", "paper", "paper-slow", "dwell", "invariant-step", "invariant-dwell", "invariant-dwell-hold"];
 
 impl Config {
     /// The named configuration (docs/learning.md has the seed study of each).
@@ -151,6 +151,10 @@ impl Config {
             "dwell" => base(StateKind::Dwell { edges: vec![2, 8] }, 0.8, 0.8, 0.9, 5000, 0.8, 0, 0),
             // Ring-invariant, textbook per-step exploration.
             "invariant-step" => base(shared(&[]), 0.1, 0.01, 0.99, 5000, 0.8, 0, 0),
+            // Ring-invariant x dwell (3 buckets shared by all rings), a random window
+            // held while its ring fires, the best of 100 greedy evaluations kept: the
+            // configuration that learns to beat the human window (docs/learning.md).
+            "invariant-dwell-hold" => base(shared(&[2, 8]), 0.1, 0.01, 0.99, 3000, 0.8, 1, 100),
             // Ring-invariant x dwell (3 buckets shared by all rings).
             "invariant-dwell" => base(shared(&[2, 8]), 0.1, 0.01, 0.99, 5000, 0.8, 0, 0),
             _ => return None,

@@ -743,16 +743,7 @@ impl Oesophagus {
             kick_drift_tether::<false>(&mut x.y, &mut v.y, &mut f.y, &a.y, c, h, k_s);
             kick_drift_tether::<false>(&mut x.z, &mut v.z, &mut f.z, &a.z, c, h, k_s);
         }
-        let cb = 0.5 * h / self.scene.bolus_mass;
-        if self.kick_pending {
-            self.bolus.v += self.bolus.f * cb;
-        }
-        self.bolus.v += self.bolus.f * cb;
-        self.bolus.x += self.bolus.v * h;
-        self.kick_pending = true;
-        let worst = self.measure_offsets();
-        self.add_active_forces();
-        self.fast_checks(worst)
+        self.finish_step(h)
     }
 
     /// One exact-tether split step of length `h`: half-kick with the
@@ -772,6 +763,15 @@ impl Oesophagus {
             kick_rotate::<false>(&mut x.y, &mut v.y, &mut f.y, &a.y, &mut d.y, c, rotation);
             kick_rotate::<false>(&mut x.z, &mut v.z, &mut f.z, &a.z, &mut d.z, c, rotation);
         }
+        self.finish_step(h)
+    }
+
+    /// What both integrators do after their pass over the membrane: the
+    /// bolus's (pending and first) half-kicks and drift, then the forces at
+    /// the new positions, their second half-kick left pending. Returns
+    /// whether the cheap blow-up checks passed.
+    #[inline(always)]
+    fn finish_step(&mut self, h: f64) -> bool {
         let cb = 0.5 * h / self.scene.bolus_mass;
         if self.kick_pending {
             self.bolus.v += self.bolus.f * cb;
