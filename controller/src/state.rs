@@ -183,6 +183,8 @@ impl StateSpace {
     }
 
     /// The dwell bucket of dwell time `dwell`.
+    /// The bucket of a dwell time, by definition (the tracker keeps it incrementally).
+    #[cfg(test)]
     fn bucket(&self, dwell: u16) -> usize {
         self.edges().iter().take_while(|&&edge| edge <= dwell).count()
     }
@@ -195,11 +197,15 @@ pub(crate) struct Tracker {
     space: StateSpace,
     ring: Option<u32>,
     dwell: u16,
+    /// `space.bucket(dwell)`, kept up to date one step at a time (the dwell
+    /// only ever grows by one or restarts at one), so a step costs one
+    /// comparison instead of a walk over the edges.
+    bucket: u8,
 }
 
 impl Tracker {
     pub(crate) const fn new(space: StateSpace) -> Tracker {
-        Tracker { space, ring: None, dwell: 0 }
+        Tracker { space, ring: None, dwell: 0, bucket: 0 }
     }
 
     pub(crate) const fn space(&self) -> &StateSpace {
@@ -216,6 +222,7 @@ impl Tracker {
     pub(crate) fn reset(&mut self) {
         self.ring = None;
         self.dwell = 0;
+        self.bucket = 0;
     }
 
     /// The row for this step's sensor word. A ring beyond the tube (a bus
@@ -224,15 +231,23 @@ impl Tracker {
         let ring = sensor.ring().filter(|&ring| ring < self.space.rings());
         if ring.is_some() && ring == self.ring {
             self.dwell = self.dwell.saturating_add(1);
+            // Edges are >= 2 and strictly increasing: at most one is crossed.
+            if let Some(&edge) = self.space.edges().get(usize::from(self.bucket)) {
+                if edge <= self.dwell {
+                    self.bucket += 1;
+                }
+            }
         } else {
             self.dwell = u16::from(ring.is_some());
+            self.bucket = 0;
         }
         self.ring = ring;
+        let bucket = usize::from(self.bucket);
         match ring {
             None => self.space.none_index(),
-            Some(_) if self.space.shared => self.space.bucket(self.dwell),
+            Some(_) if self.space.shared => bucket,
             Some(ring) if self.space.edge_count == 0 => ring as usize,
-            Some(ring) => ring as usize * self.space.buckets() + self.space.bucket(self.dwell),
+            Some(ring) => ring as usize * self.space.buckets() + bucket,
         }
     }
 }
@@ -311,5 +326,24 @@ mod tests {
         assert_eq!((t.observe(ring(0)), t.observe(ring(13)), t.observe(SensorWord::NONE)), (0, 0, 1));
         assert!(StateSpace::shared(20, &[3, 3]).is_none() && StateSpace::shared(0, &[]).is_none());
         assert_ne!(StateSpace::shared(20, &[]), StateSpace::paper(20));
+    }
+
+    #[test]
+    fn incremental_bucket_equals_the_definition() {
+        // A deterministic pseudo-random walk of firing rings with long and short dwells.
+        for edges in [&[2u16][..], &[2, 8], &[3, 4, 5, 40], &[2, 3, 4, 5, 6, 7, 300]] {
+            let space = StateSpace::dwell(6, edges).unwrap();
+            let mut t = Tracker::new(space);
+            let (mut x, mut ring, mut dwell) = (12345u32, 0u32, 0u16);
+            for _ in 0..5000 {
+                x = x.wrapping_mul(1_103_515_245).wrapping_add(12_345);
+                let next = if (x >> 16) % 23 == 0 { (x >> 8) % 7 } else { ring }; // 6 = none
+                let sensor = if next == 6 { SensorWord::NONE } else { SensorWord::firing(next).unwrap() };
+                dwell = if next != 6 && next == ring && dwell > 0 { dwell.saturating_add(1) } else { u16::from(next != 6) };
+                ring = next;
+                let want = if next == 6 { space.none_index() } else { next as usize * space.buckets() + space.bucket(dwell) };
+                assert_eq!(t.observe(sensor), want, "edges {edges:?}, ring {next}, dwell {dwell}");
+            }
+        }
     }
 }

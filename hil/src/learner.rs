@@ -117,7 +117,8 @@ pub struct Config {
 }
 
 /// The configurations by name; the first is the default.
-pub const CONFIG_NAMES: &[&str] = &["invariant", "invariant-final", "paper", "paper-slow", "dwell", "invariant-step", "invariant-dwell", "invariant-dwell-hold"];
+pub const CONFIG_NAMES: &[&str] =
+    &["invariant-dwell-hold", "invariant", "invariant-final", "paper", "paper-slow", "dwell", "invariant-step", "invariant-dwell"];
 
 impl Config {
     /// The named configuration (docs/learning.md has the seed study of each).
@@ -136,9 +137,9 @@ impl Config {
         };
         let shared = |edges: &[u16]| StateKind::Shared { edges: edges.to_vec() };
         Some(match name {
-            // The default: ring-invariant state (one row for whichever ring fires, plus
-            // "none"), alpha 0.1 -> 0.01, gamma 0.99, a random window held while its ring
-            // fires, and the best of 100 greedy evaluations kept.
+            // Ring-invariant state (one row for whichever ring fires, plus "none"),
+            // alpha 0.1 -> 0.01, gamma 0.99, a random window held while its ring fires,
+            // and the best of 100 greedy evaluations kept: learns the human window.
             "invariant" => base(shared(&[]), 0.1, 0.01, 0.99, 3000, 0.8, 1, 100),
             // The same without keeping the best evaluation: the final table.
             "invariant-final" => base(shared(&[]), 0.1, 0.01, 0.99, 3000, 0.8, 1, 0),
@@ -151,10 +152,11 @@ impl Config {
             "dwell" => base(StateKind::Dwell { edges: vec![2, 8] }, 0.8, 0.8, 0.9, 5000, 0.8, 0, 0),
             // Ring-invariant, textbook per-step exploration.
             "invariant-step" => base(shared(&[]), 0.1, 0.01, 0.99, 5000, 0.8, 0, 0),
-            // Ring-invariant x dwell (3 buckets shared by all rings), a random window
-            // held while its ring fires, the best of 100 greedy evaluations kept: the
-            // configuration that learns to beat the human window (docs/learning.md).
-            "invariant-dwell-hold" => base(shared(&[2, 8]), 0.1, 0.01, 0.99, 3000, 0.8, 1, 100),
+            // The default: how long the same ring has fired (1, 2-7, 8+ steps), one row
+            // per bucket shared by all rings, alpha 0.1 -> 0.01, gamma 0.99, a random
+            // window held while its ring fires, 10000 episodes, the best of 100 greedy
+            // evaluations kept. It learns to beat the human window (docs/learning.md).
+            "invariant-dwell-hold" => base(shared(&[2, 8]), 0.1, 0.01, 0.99, 10000, 0.8, 1, 100),
             // Ring-invariant x dwell (3 buckets shared by all rings).
             "invariant-dwell" => base(shared(&[2, 8]), 0.1, 0.01, 0.99, 5000, 0.8, 0, 0),
             _ => return None,
