@@ -603,8 +603,8 @@ impl Frame {
 /// calls (header, then the rest) instead of byte by byte.
 #[derive(Clone, Debug)]
 pub struct Decoder {
-    buf: [u8; MAX_FRAME],
-    len: usize,
+    /// The current candidate frame, from its `SYNC` on.
+    buf: heapless::Vec<u8, MAX_FRAME>,
     hunting: bool,
 }
 
@@ -617,17 +617,18 @@ impl Default for Decoder {
 impl Decoder {
     /// An empty decoder.
     pub const fn new() -> Decoder {
-        Decoder { buf: [0; MAX_FRAME], len: 0, hunting: false }
+        Decoder { buf: heapless::Vec::new(), hunting: false }
     }
 
     /// Bytes to read before the current frame can be complete (at least 1).
     pub fn wanted(&self) -> usize {
-        if self.len < HEADER_LEN {
-            return HEADER_LEN - self.len;
+        let len = self.buf.len();
+        if len < HEADER_LEN {
+            return HEADER_LEN - len;
         }
         let kind = self.buf.get(1).copied().unwrap_or(0);
         let total = HEADER_LEN + payload_len(kind).unwrap_or(0) + CRC_LEN;
-        total.saturating_sub(self.len).max(1)
+        total.saturating_sub(len).max(1)
     }
 
     /// Feeds `bytes`; returns how many were consumed and the frame or error
@@ -643,7 +644,7 @@ impl Decoder {
 
     /// Feeds one byte.
     pub fn push_byte(&mut self, b: u8) -> Option<Result<Frame, FrameError>> {
-        if self.len == 0 {
+        if self.buf.is_empty() {
             if b != SYNC {
                 if self.hunting {
                     return None;
@@ -653,27 +654,27 @@ impl Decoder {
             }
             self.hunting = false;
         }
-        if let Some(slot) = self.buf.get_mut(self.len) {
-            *slot = b;
-            self.len += 1;
-        }
-        if self.len < HEADER_LEN {
+        // A full buffer cannot happen (the length check below ends every
+        // candidate by MAX_FRAME bytes); a byte that did not fit is dropped.
+        let _ = self.buf.push(b);
+        let len = self.buf.len();
+        if len < HEADER_LEN {
             return None;
         }
         let kind = self.buf.get(1).copied().unwrap_or(0);
-        let len = self.buf.get(3).copied().unwrap_or(0);
+        let stated = self.buf.get(3).copied().unwrap_or(0);
         let error = match payload_len(kind) {
             None => Some(FrameError::Kind(kind)),
-            Some(n) if n != usize::from(len) => Some(FrameError::Length(len)),
-            Some(n) if self.len < HEADER_LEN + n + CRC_LEN => return None,
+            Some(n) if n != usize::from(stated) => Some(FrameError::Length(stated)),
+            Some(n) if len < HEADER_LEN + n + CRC_LEN => return None,
             Some(_) => None,
         };
         let result = match error {
             Some(e) => Err(e),
-            None => Frame::decode(self.buf.get(..self.len).unwrap_or(&[])),
+            None => Frame::decode(&self.buf),
         };
         if result.is_ok() {
-            self.len = 0;
+            self.buf.clear();
         } else {
             self.resync();
         }
@@ -683,18 +684,17 @@ impl Decoder {
     /// Drops the first byte of a bad candidate and re-reads the rest from
     /// the next `SYNC` on (they may hold the start of a good frame).
     fn resync(&mut self) {
-        let old = self.buf;
-        let old_len = self.len;
-        self.len = 0;
+        let old = self.buf.clone();
+        self.buf.clear();
         self.hunting = true;
-        let rest = old.get(1..old_len).unwrap_or(&[]);
+        let rest = old.get(1..).unwrap_or(&[]);
         let start = rest.iter().position(|&b| b == SYNC).unwrap_or(rest.len());
         for &b in rest.get(start..).unwrap_or(&[]) {
             // A complete frame can't be inside fewer bytes than the bad one
             // had, except a short kind; if one completes, it is dropped
             // with the bad candidate (never applied twice or half).
             if self.push_byte(b).is_some() {
-                self.len = 0;
+                self.buf.clear();
                 self.hunting = true;
             }
         }
