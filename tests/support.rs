@@ -77,7 +77,7 @@ pub fn crosscheck(name: &str, scene: &Scene, actuation: Actuation, options: lamm
     let start = Oesophagus::new(scene).expect("plant start");
     let plant = plant_episode(&start, &actuation);
     let dir = scratch_dir(name);
-    let export = lammps::export_with(scene, &start, &actuation, &dir, &options).expect("export");
+    let export = lammps::export_with(&start, &actuation, &dir, &options).expect("export");
     let run = lammps::run(&export).unwrap_or_else(|e| panic!("{name}: {e}"));
     let agreement = compare(&plant.trajectory, &run.trajectory);
     println!(

@@ -329,10 +329,8 @@ fn lammps(args: LammpsArgs) -> Result<()> {
         FixedPolicy::Window(window) => Actuation::Window(window),
     };
     let start = Oesophagus::new(&scene)?;
-    // The plant's own scene: with unsafe_step = "substep" it runs more substeps than asked.
-    let scene = start.scene().clone();
     std::fs::create_dir_all(&args.out).with_context(|| format!("--out {}", args.out.display()))?;
-    let files = export(&scene, &start, &actuation, &args.out)?;
+    let files = export(&start, &actuation, &args.out)?;
     let mut report = serde_json::json!({
         "policy": policy.to_string(),
         "dir": files.dir,

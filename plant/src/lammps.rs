@@ -130,27 +130,22 @@ fn ring_ids(scene: &Scene, k: u32) -> String {
     format!("{}:{}", k * n + 1, (k + 1) * n)
 }
 
-/// Writes the LAMMPS export of `scene` started from `start` into `dir` (created if needed).
-pub fn export(scene: &Scene, start: &Oesophagus, actuation: &Actuation, dir: &Path) -> Result<Export, LammpsError> {
-    export_with(scene, start, actuation, dir, &Options::default())
+/// Writes the LAMMPS export of the plant `start` (its scene and its start
+/// state) into `dir` (created if needed). Only exact from a fresh
+/// `Oesophagus::new`.
+pub fn export(start: &Oesophagus, actuation: &Actuation, dir: &Path) -> Result<Export, LammpsError> {
+    export_with(start, actuation, dir, &Options::default())
 }
 
 /// [`export`] with non-default [`Options`].
-pub fn export_with(
-    scene: &Scene,
-    start: &Oesophagus,
-    actuation: &Actuation,
-    dir: &Path,
-    options: &Options,
-) -> Result<Export, LammpsError> {
-    scene.validate().map_err(|e| LammpsError::Invalid(e.to_string()))?;
+pub fn export_with(start: &Oesophagus, actuation: &Actuation, dir: &Path, options: &Options) -> Result<Export, LammpsError> {
+    // The plant's own scene: validated when it was built, and with the
+    // substeps it really runs (unsafe_step = "substep" may have raised them).
+    let scene = start.scene();
     if scene.integrator != crate::Integrator::Verlet {
         return Err(LammpsError::Invalid(
             "LAMMPS integrates with velocity Verlet (fix nve); set integrator = \"verlet\" to export".into(),
         ));
-    }
-    if start.scene() != scene {
-        return Err(LammpsError::Invalid("the start state belongs to another scene".into()));
     }
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let write = |name: &str, text: &str| -> Result<PathBuf, LammpsError> {
@@ -487,7 +482,7 @@ mod tests {
         let scene = Scene::default();
         let plant = Oesophagus::new(&scene).unwrap();
         let dir = std::env::temp_dir().join(format!("plant-lammps-unit-{}", std::process::id()));
-        let e = export(&scene, &plant, &Actuation::Fixed(ActuatorWord::from_bits(0b11 << 8)), &dir).unwrap();
+        let e = export(&plant, &Actuation::Fixed(ActuatorWord::from_bits(0b11 << 8)), &dir).unwrap();
         let deck = std::fs::read_to_string(&e.input).unwrap();
         assert!(deck.find("spring/self").unwrap() < deck.find("include start.lammps").unwrap());
         assert!(deck.contains("group contract id 193:216 217:240"));
@@ -497,7 +492,7 @@ mod tests {
         let x: f64 = first.split_whitespace().nth(4).unwrap().parse().unwrap();
         assert_eq!(x, plant.membrane_positions()[0].x);
         assert!(e.driver.is_none());
-        let w = export(&scene, &plant, &Actuation::Window(Window::HUMAN), &dir).unwrap();
+        let w = export(&plant, &Actuation::Window(Window::HUMAN), &dir).unwrap();
         let py = std::fs::read_to_string(w.driver.unwrap()).unwrap();
         assert!(py.contains("WINDOW_BITS = (0, 1)") && !py.contains(DRIVER_PARAMS));
         std::fs::write(&e.trajectory, "# step zu\n0 4.2\n1 4.25\n").unwrap();
