@@ -892,14 +892,19 @@ impl Oesophagus {
         let spacing = self.scene.ring_spacing();
         let reach = self.hertz.r_sum + self.max_axial_offset;
         let zb = self.bolus.x.z;
-        let lo = ((zb - reach) / spacing - 0.5).ceil() as i64;
-        let hi = ((zb + reach) / spacing - 0.5).floor() as i64;
-        if hi - lo + 1 >= rings {
+        if !(zb.is_finite() && reach.is_finite()) {
+            // A state that is blowing up (the step's checks report it): no
+            // ring is in reach, rather than a range of 2^64 rings.
+            return std::ops::RangeInclusive::new(1, 0);
+        }
+        let (lo, hi) = (((zb - reach) / spacing - 0.5).ceil(), ((zb + reach) / spacing - 0.5).floor());
+        // The span is decided in floating point, where it cannot wrap.
+        if hi - lo + 1.0 >= rings as f64 {
             // Reach spans the whole period: every ring once, each through its nearest image.
             let first = ((zb - 0.5 * self.scene.length) / spacing - 0.5).ceil() as i64;
-            first..=first + rings - 1
+            first..=first.saturating_add(rings - 1)
         } else {
-            lo..=hi
+            lo as i64..=hi as i64
         }
     }
 
@@ -1025,6 +1030,28 @@ mod tests {
         }
         let after = counters::read();
         (after.0 - before.0, after.1 - before.1, after.2 - before.2)
+    }
+
+    /// The contact search stays bounded on a state that is blowing up
+    /// (found by fuzzing: an infinite offset once made the ring range wrap
+    /// to 2^64 rings), and is the whole period, once, for a huge reach.
+    #[test]
+    fn contact_search_is_bounded_for_any_state() {
+        // Rings in a range, counted without walking it (i128: cannot wrap).
+        let len = |r: std::ops::RangeInclusive<i64>| (i128::from(*r.end()) - i128::from(*r.start()) + 1).max(0);
+        let mut plant = Oesophagus::new(&Scene::default()).unwrap();
+        let rings = i128::from(plant.scene.rings);
+        let normal = len(plant.rings_in_reach());
+        assert!((5..20).contains(&normal), "{normal} rings in reach");
+        plant.max_axial_offset = f64::INFINITY;
+        assert_eq!(len(plant.rings_in_reach()), 0);
+        plant.max_axial_offset = 1e300;
+        assert_eq!(len(plant.rings_in_reach()), rings);
+        plant.max_axial_offset = 0.0;
+        plant.bolus.x.z = f64::NAN;
+        assert_eq!(len(plant.rings_in_reach()), 0);
+        plant.bolus.x.z = 1e17;
+        assert!(len(plant.rings_in_reach()) <= rings);
     }
 
     /// A scene without contraction, damping or contact never evaluates that

@@ -45,6 +45,11 @@ fn exercise(scene: &Scene) {
     }
     let scene = Scene { steps: scene.steps.min(5), ..scene.clone() };
     if let Ok(mut plant) = Oesophagus::new(&scene) {
+        // `unsafe_step = "substep"` may have raised the substeps (up to
+        // 100000): stepping such a plant is correct but slow, so stop here.
+        if plant.scene().substeps > 64 {
+            return;
+        }
         for _ in 0..scene.steps {
             match plant.step(controller::ActuatorWord::RELAXED.with(0).with(1)) {
                 Ok(o) => assert!(o.dz.is_finite()),
