@@ -36,7 +36,11 @@ fn assert_agrees(name: &str, case: &Case) {
         a.final_dz_lammps,
         a.final_dz_rel
     );
-    assert!(a.max_step_abs <= MAX_STEP_ABS, "{name}: largest per-step |z diff| {:e} > {MAX_STEP_ABS:e}", a.max_step_abs);
+    assert!(
+        a.max_step_abs <= MAX_STEP_ABS,
+        "{name}: largest per-step |z diff| {:e} > {MAX_STEP_ABS:e}",
+        a.max_step_abs
+    );
 }
 
 fn check(name: &str, scene: &Scene, actuation: Actuation) -> Case {
@@ -56,12 +60,21 @@ fn fixed_central_ring_10_holds_the_bolus() {
     let case = check("fixed rings 8,9,10", &Scene::default(), rings(&[8, 9, 10]));
     assert!(case.agreement.final_dz_plant > 0.1);
     // Ring 10 alone squeezes the bolus symmetrically: it stays put (see AT_REST_ABS).
-    assert_at_rest(crosscheck("fixed ring 10 (symmetric)", &Scene::default(), rings(&[10]), Options::default()));
+    assert_at_rest(crosscheck(
+        "fixed ring 10 (symmetric)",
+        &Scene::default(),
+        rings(&[10]),
+        Options::default(),
+    ));
 }
 
 fn assert_at_rest(case: Case) {
     let a = case.agreement;
-    assert!(a.max_step_abs <= AT_REST_ABS, "largest per-step |z diff| {:e} > {AT_REST_ABS:e}", a.max_step_abs);
+    assert!(
+        a.max_step_abs <= AT_REST_ABS,
+        "largest per-step |z diff| {:e} > {AT_REST_ABS:e}",
+        a.max_step_abs
+    );
     assert!(a.final_dz_plant.abs() < AT_REST_ABS && a.final_dz_lammps.abs() < AT_REST_ABS, "{a:?}");
 }
 
@@ -102,5 +115,9 @@ fn substeps_4() {
 fn window_setup_every_step_is_a_different_convention() {
     let options = Options { setup_every_step: true };
     let case = crosscheck("window 11000, pre yes always", &Scene::default(), window("11000"), options);
-    assert!(case.agreement.final_dz_rel > 10.0 * FINAL_DZ_REL && case.agreement.max_step_abs > 1e3 * MAX_STEP_ABS, "{:?}", case.agreement);
+    assert!(
+        case.agreement.final_dz_rel > 10.0 * FINAL_DZ_REL && case.agreement.max_step_abs > 1e3 * MAX_STEP_ABS,
+        "{:?}",
+        case.agreement
+    );
 }

@@ -587,7 +587,10 @@ impl Frame {
             }
             0x83 => Message::Ack,
             0x84 => Message::Report { stack_bytes: r.u32(), steps: r.u32() },
-            0x85 => Message::Error { code: ErrorCode::from_u8(r.u8()).ok_or(FrameError::Payload)?, expected: r.u8() },
+            0x85 => Message::Error {
+                code: ErrorCode::from_u8(r.u8()).ok_or(FrameError::Payload)?,
+                expected: r.u8(),
+            },
             _ => return Err(FrameError::Kind(kind)),
         };
         Ok(Frame { seq, msg })

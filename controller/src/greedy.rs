@@ -224,8 +224,12 @@ mod tests {
         for rings in [1, 2, 4, 5, 6, 19, 20, 27, 28, 31, 32] {
             for edges in edge_sets {
                 for shared in [false, true] {
-                    let space = if shared { StateSpace::shared(rings, edges) } else { StateSpace::dwell(rings, edges) }
-                        .unwrap();
+                    let space = if shared {
+                        StateSpace::shared(rings, edges)
+                    } else {
+                        StateSpace::dwell(rings, edges)
+                    }
+                    .unwrap();
                     const ROWS: usize = crate::MAX_STATES;
                     let mut bits = [[0i32; ACTIONS]; ROWS];
                     for row in bits.iter_mut() {

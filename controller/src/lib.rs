@@ -22,11 +22,11 @@
 
 mod bus;
 mod controller;
+#[cfg(feature = "learning")]
+mod explore;
 /// The bus over a byte stream: framed sensor/actuator messages (see docs/firmware.md).
 pub mod frame;
 mod greedy;
-#[cfg(feature = "learning")]
-mod explore;
 #[cfg(feature = "learning")]
 mod rule;
 mod state;
@@ -36,9 +36,9 @@ mod window;
 
 pub use bus::{ActuatorWord, SensorWord, MAX_RINGS};
 pub use controller::{Controller, Step};
-pub use greedy::{greedy_windows, GreedyPolicy};
 #[cfg(feature = "learning")]
 pub use explore::{Epsilon, Exploration};
+pub use greedy::{greedy_windows, GreedyPolicy};
 #[cfg(feature = "learning")]
 pub use rand_core;
 #[cfg(feature = "learning")]

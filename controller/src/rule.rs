@@ -30,7 +30,14 @@ impl<V: QValue, const S: usize> QTable<V, S> {
     /// operation and round each product to nearest, so the result is within
     /// one LSB of the exact rule applied to the stored numbers. Returns the
     /// new value, `None` (table unchanged) if a row is out of range.
-    pub fn update(&mut self, state: usize, action: Window, reward: V, next: usize, params: &Params<V>) -> Option<V> {
+    pub fn update(
+        &mut self,
+        state: usize,
+        action: Window,
+        reward: V,
+        next: usize,
+        params: &Params<V>,
+    ) -> Option<V> {
         let next_max = self.max_value(next)?;
         let old = self.value(state, action)?;
         let target = reward.add(params.gamma.mul(next_max));

@@ -167,14 +167,19 @@ impl StateSpace {
         match state {
             State::None => Some(self.none_index()),
             State::AnyRing if self.shared && self.edge_count == 0 => Some(0),
-            State::Dwell { bucket } if self.shared && self.edge_count > 0 && (bucket as usize) < self.buckets() => {
+            State::Dwell { bucket }
+                if self.shared && self.edge_count > 0 && (bucket as usize) < self.buckets() =>
+            {
                 Some(bucket as usize)
             }
             State::Ring(ring) if !self.shared && self.edge_count == 0 && (ring as u32) < self.rings() => {
                 Some(ring as usize)
             }
             State::RingDwell { ring, bucket }
-                if !self.shared && self.edge_count > 0 && (ring as u32) < self.rings() && (bucket as usize) < self.buckets() =>
+                if !self.shared
+                    && self.edge_count > 0
+                    && (ring as u32) < self.rings()
+                    && (bucket as usize) < self.buckets() =>
             {
                 Some(ring as usize * self.buckets() + bucket as usize)
             }
@@ -304,11 +309,13 @@ mod tests {
         assert!(space.is_shared());
         assert_eq!((space.buckets(), space.count(), space.none_index()), (3, 4, 3));
         let mut t = Tracker::new(space);
-        let rows: std::vec::Vec<usize> = [5, 5, 5, 5, 6, 7, 7, 19].iter().map(|&k| t.observe(ring(k))).collect();
+        let rows: std::vec::Vec<usize> =
+            [5, 5, 5, 5, 6, 7, 7, 19].iter().map(|&k| t.observe(ring(k))).collect();
         assert_eq!(rows, [0, 1, 1, 2, 0, 0, 1, 0]);
         assert_eq!(t.observe(SensorWord::NONE), 3);
         assert_eq!(t.observe(ring(20)), 3, "ring beyond the tube reads as none");
-        let names: std::vec::Vec<std::string::String> = (0..4).map(|i| space.decode(i).unwrap().to_string()).collect();
+        let names: std::vec::Vec<std::string::String> =
+            (0..4).map(|i| space.decode(i).unwrap().to_string()).collect();
         assert_eq!(names, ["dwell 0", "dwell 1", "dwell 2", "none"]);
         for i in 0..space.count() {
             assert_eq!(space.index(space.decode(i).unwrap()), Some(i));
@@ -339,9 +346,17 @@ mod tests {
                 x = x.wrapping_mul(1_103_515_245).wrapping_add(12_345);
                 let next = if (x >> 16) % 23 == 0 { (x >> 8) % 7 } else { ring }; // 6 = none
                 let sensor = if next == 6 { SensorWord::NONE } else { SensorWord::firing(next).unwrap() };
-                dwell = if next != 6 && next == ring && dwell > 0 { dwell.saturating_add(1) } else { u16::from(next != 6) };
+                dwell = if next != 6 && next == ring && dwell > 0 {
+                    dwell.saturating_add(1)
+                } else {
+                    u16::from(next != 6)
+                };
                 ring = next;
-                let want = if next == 6 { space.none_index() } else { next as usize * space.buckets() + space.bucket(dwell) };
+                let want = if next == 6 {
+                    space.none_index()
+                } else {
+                    next as usize * space.buckets() + space.bucket(dwell)
+                };
                 assert_eq!(t.observe(sensor), want, "edges {edges:?}, ring {next}, dwell {dwell}");
             }
         }

@@ -160,7 +160,11 @@ mod tests {
                 let sensor = SensorWord::firing(centre).unwrap();
                 for i in 0..Window::COUNT {
                     let w = Window::from_index(i).unwrap();
-                    assert_eq!(w.actuate(sensor, rings), w.actuate_by_ring(centre, rings), "{rings} {centre} {w}");
+                    assert_eq!(
+                        w.actuate(sensor, rings),
+                        w.actuate_by_ring(centre, rings),
+                        "{rings} {centre} {w}"
+                    );
                 }
             }
         }

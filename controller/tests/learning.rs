@@ -2,7 +2,9 @@
 #![cfg(feature = "learning")]
 
 use controller::rand_core::{RngCore, SeedableRng};
-use controller::{Controller, Epsilon, Exploration, Params, QTable, QValue, SensorWord, StateSpace, Window, I4F12, I8F24};
+use controller::{
+    Controller, Epsilon, Exploration, Params, QTable, QValue, SensorWord, StateSpace, Window, I4F12, I8F24,
+};
 use proptest::prelude::*;
 use rand_pcg::Pcg32;
 
@@ -238,10 +240,15 @@ fn held_exploration_repeats_a_random_window_while_the_ring_fires() {
     // Runs of one ring: one window each; a new ring (or none) draws again.
     for run in [0..4, 4..7, 8..14] {
         assert!(held[run.clone()].iter().all(|s| s.window == held[run.start].window), "{run:?}");
-        assert_eq!(held[run.start].window, per_step[run.start].window, "the held window is the draw of the run's first step");
+        assert_eq!(
+            held[run.start].window, per_step[run.start].window,
+            "the held window is the draw of the run's first step"
+        );
     }
     assert_eq!(held[14].window, per_step[14].window);
-    let distinct = |r: std::ops::Range<usize>| per_step[r].iter().map(|s| s.window).collect::<std::collections::HashSet<_>>().len();
+    let distinct = |r: std::ops::Range<usize>| {
+        per_step[r].iter().map(|s| s.window).collect::<std::collections::HashSet<_>>().len()
+    };
     assert!(distinct(8..14) > 1, "per-step exploration draws anew each step");
     // Never exploring, both are greedy.
     let (a, _) = run(Exploration::HoldWhileRingFires, Epsilon::ZERO);
@@ -251,9 +258,23 @@ fn held_exploration_repeats_a_random_window_while_the_ring_fires() {
     // A greedy step (no learning) ends a held window.
     let mut ctl = Controller::<f64, 21>::new(space, QTable::new()).unwrap();
     let mut rng = Pcg32::seed_from_u64(1);
-    ctl.learn_step_with(ring(2), 0.0, &Params::from_f64(0.5, 0.9), Epsilon::ONE, Exploration::HoldWhileRingFires, &mut rng);
+    ctl.learn_step_with(
+        ring(2),
+        0.0,
+        &Params::from_f64(0.5, 0.9),
+        Epsilon::ONE,
+        Exploration::HoldWhileRingFires,
+        &mut rng,
+    );
     assert!(!ctl.greedy_step(ring(2)).explored);
-    let next = ctl.learn_step_with(ring(2), 0.0, &Params::from_f64(0.5, 0.9), Epsilon::ZERO, Exploration::HoldWhileRingFires, &mut rng);
+    let next = ctl.learn_step_with(
+        ring(2),
+        0.0,
+        &Params::from_f64(0.5, 0.9),
+        Epsilon::ZERO,
+        Exploration::HoldWhileRingFires,
+        &mut rng,
+    );
     assert!(!next.explored);
 }
 
@@ -265,13 +286,25 @@ fn hold_for_n_repeats_a_random_window_for_n_decisions() {
         let mut ctl = Controller::<I8F24, 21>::new(space, QTable::new()).unwrap();
         let mut rng = Pcg32::seed_from_u64(4);
         (0..12u32)
-            .map(|t| ctl.learn_step_with(ring(3 + t / 5), I8F24::from_f64(0.01), &params, epsilon, exploration, &mut rng))
+            .map(|t| {
+                ctl.learn_step_with(
+                    ring(3 + t / 5),
+                    I8F24::from_f64(0.01),
+                    &params,
+                    epsilon,
+                    exploration,
+                    &mut rng,
+                )
+            })
             .collect::<Vec<_>>()
     };
     let held = run(Exploration::HoldFor(4), Epsilon::ONE);
     let per_step = run(Exploration::PerStep, Epsilon::ONE);
     for block in [0..4, 4..8, 8..12] {
-        assert!(held[block.clone()].iter().all(|s| s.window == per_step[block.start].window && s.explored), "{block:?}");
+        assert!(
+            held[block.clone()].iter().all(|s| s.window == per_step[block.start].window && s.explored),
+            "{block:?}"
+        );
     }
     assert!((1..4).any(|t| per_step[t].window != per_step[0].window), "per step draws anew");
     assert_eq!(run(Exploration::HoldFor(1), Epsilon::ONE), per_step);

@@ -5,7 +5,9 @@
 //! walk: the firing ring advances every 17 steps, as under the human window.
 
 use controller::rand_core::SeedableRng;
-use controller::{Controller, Epsilon, Exploration, Params, QTable, QValue, SensorWord, StateSpace, I8F24, MAX_STATES};
+use controller::{
+    Controller, Epsilon, Exploration, Params, QTable, QValue, SensorWord, StateSpace, I8F24, MAX_STATES,
+};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use rand_pcg::Pcg32;
 
@@ -20,7 +22,14 @@ fn bench_space<V: QValue>(c: &mut Criterion, name: &str, space: StateSpace) {
     // A table with something in it: one exploring episode first.
     let mut learner = Box::new(Controller::<V, MAX_STATES>::new(space, QTable::new()).unwrap());
     for (t, &s) in sensors.iter().enumerate() {
-        learner.learn_step_with(s, V::from_f64(1e-3 * (t % 7) as f64 - 2e-3), &params, Epsilon::ONE, Exploration::PerStep, &mut rng);
+        learner.learn_step_with(
+            s,
+            V::from_f64(1e-3 * (t % 7) as f64 - 2e-3),
+            &params,
+            Epsilon::ONE,
+            Exploration::PerStep,
+            &mut rng,
+        );
     }
     let mut greedy = learner.clone();
     let mut i = 0usize;
@@ -36,7 +45,14 @@ fn bench_space<V: QValue>(c: &mut Criterion, name: &str, space: StateSpace) {
         b.iter(|| {
             j = (j + 1) % sensors.len();
             let reward = V::from_f64(2e-2);
-            black_box(learner.learn_step_with(black_box(sensors[j]), reward, &params, epsilon, Exploration::HoldWhileRingFires, &mut rng))
+            black_box(learner.learn_step_with(
+                black_box(sensors[j]),
+                reward,
+                &params,
+                epsilon,
+                Exploration::HoldWhileRingFires,
+                &mut rng,
+            ))
         })
     });
 }

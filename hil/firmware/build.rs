@@ -24,8 +24,9 @@ fn main() {
     }
 
     println!("cargo:rerun-if-env-changed=PERISTALSIS_Q_TABLE");
-    let mut table =
-        env::var("PERISTALSIS_Q_TABLE").map(PathBuf::from).unwrap_or_else(|_| PathBuf::from("table/q_table.rs"));
+    let mut table = env::var("PERISTALSIS_Q_TABLE")
+        .map(PathBuf::from)
+        .unwrap_or_else(|_| PathBuf::from("table/q_table.rs"));
     if table.is_dir() {
         table = table.join("q_table.rs");
     }

@@ -61,7 +61,14 @@ pub struct TableFile {
 
 impl TableFile {
     /// The file for a trained pair of tables.
-    pub fn new(config: &Config, seed: u64, rings: u32, space: StateSpace, fixed: &FixedTable, float: &FloatTable) -> TableFile {
+    pub fn new(
+        config: &Config,
+        seed: u64,
+        rings: u32,
+        space: StateSpace,
+        fixed: &FixedTable,
+        float: &FloatTable,
+    ) -> TableFile {
         let rows = 0..space.count();
         let windows = || (0..Window::COUNT).filter_map(Window::from_index);
         TableFile {
@@ -99,12 +106,18 @@ impl TableFile {
             ));
         }
         if self.window_len != WINDOW_LEN {
-            return Err(format!("window of {} rings; the controller's window has {WINDOW_LEN}", self.window_len));
+            return Err(format!(
+                "window of {} rings; the controller's window has {WINDOW_LEN}",
+                self.window_len
+            ));
         }
         if self.rings != rings {
             return Err(format!("table trained on {} rings, the scene has {rings}", self.rings));
         }
-        let space = self.state.space(rings).ok_or_else(|| format!("state {} is not a valid state space", self.state))?;
+        let space = self
+            .state
+            .space(rings)
+            .ok_or_else(|| format!("state {} is not a valid state space", self.state))?;
         let names = state_names(space);
         if self.states != names {
             return Err(format!(
@@ -115,9 +128,13 @@ impl TableFile {
                 names.iter().take(3).cloned().collect::<Vec<_>>().join(", ") + ", ..."
             ));
         }
-        let actions: Vec<String> = (0..Window::COUNT).filter_map(Window::from_index).map(|w| w.to_string()).collect();
+        let actions: Vec<String> =
+            (0..Window::COUNT).filter_map(Window::from_index).map(|w| w.to_string()).collect();
         if self.actions != actions {
-            return Err(format!("actions: expected the {} windows 00000, 10000, 01000, .. in index order", Window::COUNT));
+            return Err(format!(
+                "actions: expected the {} windows 00000, 10000, 01000, .. in index order",
+                Window::COUNT
+            ));
         }
         if space.count() > MAX_STATES {
             return Err(format!("{} states, more than the controller's {MAX_STATES}", space.count()));
@@ -136,16 +153,32 @@ impl TableFile {
         shape("float_values", self.float_values.len(), &mut self.float_values.iter().map(Vec::len))?;
         let mut fixed = [[DefaultFixed::ZERO; Window::COUNT]; MAX_STATES];
         let mut float = [[0.0f64; Window::COUNT]; MAX_STATES];
-        for (s, ((bits, values), floats)) in self.bits.iter().zip(&self.values).zip(&self.float_values).enumerate() {
+        for (s, ((bits, values), floats)) in
+            self.bits.iter().zip(&self.values).zip(&self.float_values).enumerate()
+        {
             for (a, ((&b, v), f)) in bits.iter().zip(values).zip(floats).enumerate() {
-                let here = || format!("state {} ({}), action {}", s, names.get(s).map_or("?", String::as_str), actions.get(a).map_or("?", String::as_str));
+                let here = || {
+                    format!(
+                        "state {} ({}), action {}",
+                        s,
+                        names.get(s).map_or("?", String::as_str),
+                        actions.get(a).map_or("?", String::as_str)
+                    )
+                };
                 let exact = f64::from(b) / f64::from(1u32 << FRAC_BITS);
                 match v {
                     Some(v) if v.is_finite() && (v - exact).abs() <= 1e-12 => {}
-                    Some(v) => return Err(format!("values at {}: {v} is not bits {b} / 2^{FRAC_BITS} = {exact}", here())),
+                    Some(v) => {
+                        return Err(format!(
+                            "values at {}: {v} is not bits {b} / 2^{FRAC_BITS} = {exact}",
+                            here()
+                        ))
+                    }
                     None => return Err(format!("values at {}: null/NaN", here())),
                 }
-                let f = f.filter(|f| f.is_finite()).ok_or_else(|| format!("float_values at {}: null/NaN", here()))?;
+                let f = f
+                    .filter(|f| f.is_finite())
+                    .ok_or_else(|| format!("float_values at {}: null/NaN", here()))?;
                 if let (Some(row), Some(frow)) = (fixed.get_mut(s), float.get_mut(s)) {
                     if let (Some(slot), Some(fslot)) = (row.get_mut(a), frow.get_mut(a)) {
                         *slot = DefaultFixed::from_bits(b);
@@ -166,13 +199,26 @@ impl TableFile {
         };
         let n = self.bits.len();
         let mut out = String::new();
-        let _ = writeln!(out, "// Q-table exported by `peristalsis train`: configuration `{}`, seed {}.", self.config.name, self.seed);
-        let _ = writeln!(out, "// State {} on {} rings; values are {} bits (value = bits / 2^{}).", self.state, self.rings, self.format, self.frac_bits);
+        let _ = writeln!(
+            out,
+            "// Q-table exported by `peristalsis train`: configuration `{}`, seed {}.",
+            self.config.name, self.seed
+        );
+        let _ = writeln!(
+            out,
+            "// State {} on {} rings; values are {} bits (value = bits / 2^{}).",
+            self.state, self.rings, self.format, self.frac_bits
+        );
         let _ = writeln!(out, "// Include it in a crate that depends on `controller`:");
         let _ = writeln!(out, "//     include!(\"q_table.rs\");");
         let _ = writeln!(out, "//     let ctl = controller::Controller::new(space().unwrap(), TABLE);");
         let _ = writeln!(out, "\n/// Rings on the tube.\npub const RINGS: u32 = {};", self.rings);
-        let _ = writeln!(out, "/// Dwell bucket edges of the state space (steps).\npub const DWELL_EDGES: [u16; {}] = {:?};", edges.len(), edges);
+        let _ = writeln!(
+            out,
+            "/// Dwell bucket edges of the state space (steps).\npub const DWELL_EDGES: [u16; {}] = {:?};",
+            edges.len(),
+            edges
+        );
         let _ = writeln!(out, "/// Table rows: one per state.\npub const STATES: usize = {n};");
         let _ = writeln!(out, "/// Row names, in row order.\npub const STATE_NAMES: [&str; STATES] = [");
         for name in &self.states {
@@ -185,7 +231,11 @@ impl TableFile {
             let _ = writeln!(out, "    {:?},", self.policy.get(name).map_or("", String::as_str));
         }
         let _ = writeln!(out, "];");
-        let _ = writeln!(out, "/// The fixed-point values, raw {} bits, `Q_BITS[state][window index]`.", self.format);
+        let _ = writeln!(
+            out,
+            "/// The fixed-point values, raw {} bits, `Q_BITS[state][window index]`.",
+            self.format
+        );
         let _ = writeln!(out, "pub const Q_BITS: [[i32; {}]; STATES] = [", Window::COUNT);
         for (row, name) in self.bits.iter().zip(&self.states) {
             let cells: Vec<String> = row.iter().map(i32::to_string).collect();
@@ -212,7 +262,12 @@ pub fn parse_rust_bits(source: &str) -> Result<Vec<Vec<i32>>, String> {
         .filter_map(|line| {
             let line = line.trim();
             let inner = line.strip_prefix('[')?.split_once(']')?.0;
-            Some(inner.split(',').map(|x| x.trim().parse::<i32>().map_err(|_| format!("q_table.rs: `{x}` is not an i32"))).collect())
+            Some(
+                inner
+                    .split(',')
+                    .map(|x| x.trim().parse::<i32>().map_err(|_| format!("q_table.rs: `{x}` is not an i32")))
+                    .collect(),
+            )
         })
         .collect()
 }
@@ -223,7 +278,8 @@ mod tests {
 
     #[test]
     fn rust_bits_parse_back() {
-        let src = "pub const Q_BITS: [[i32; 2]; STATES] = [\n    [1, -2], // ring 0\n    [3, 4], // none\n];\n";
+        let src =
+            "pub const Q_BITS: [[i32; 2]; STATES] = [\n    [1, -2], // ring 0\n    [3, 4], // none\n];\n";
         assert_eq!(parse_rust_bits(src).unwrap(), vec![vec![1, -2], vec![3, 4]]);
         assert!(parse_rust_bits("nothing").is_err());
     }

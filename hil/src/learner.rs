@@ -9,7 +9,8 @@ use crate::harness::{run_episode, BusController};
 use crate::policy::FixedPolicy;
 use controller::rand_core::SeedableRng;
 use controller::{
-    ActuatorWord, Controller, DefaultFixed, Epsilon, Exploration, Params, QTable, QValue, SensorWord, StateSpace, Window, MAX_STATES,
+    ActuatorWord, Controller, DefaultFixed, Epsilon, Exploration, Params, QTable, QValue, SensorWord,
+    StateSpace, Window, MAX_STATES,
 };
 use plant::Oesophagus;
 use rand_pcg::Pcg32;
@@ -53,7 +54,11 @@ impl StateKind {
         let edges = |list: &str| -> Result<Vec<u16>, String> {
             list.split(',')
                 .filter(|s| !s.trim().is_empty())
-                .map(|s| s.trim().parse::<u16>().map_err(|_| format!("state `{text}`: `{s}` is not a dwell edge (steps)")))
+                .map(|s| {
+                    s.trim()
+                        .parse::<u16>()
+                        .map_err(|_| format!("state `{text}`: `{s}` is not a dwell edge (steps)"))
+                })
                 .collect()
         };
         if text == "paper" {
@@ -117,8 +122,16 @@ pub struct Config {
 }
 
 /// The configurations by name; the first is the default.
-pub const CONFIG_NAMES: &[&str] =
-    &["invariant-dwell-hold", "invariant", "invariant-final", "paper", "paper-slow", "dwell", "invariant-step", "invariant-dwell"];
+pub const CONFIG_NAMES: &[&str] = &[
+    "invariant-dwell-hold",
+    "invariant",
+    "invariant-final",
+    "paper",
+    "paper-slow",
+    "dwell",
+    "invariant-step",
+    "invariant-dwell",
+];
 
 impl Config {
     /// The named configuration (docs/learning.md has the seed study of each).
@@ -234,7 +247,11 @@ impl<V: QValue> BusController for Greedy<V> {
 }
 
 /// Final dz of one greedy episode of `table` from `start`.
-pub fn greedy_dz<V: QValue>(start: &Oesophagus, space: StateSpace, table: &QTable<V, MAX_STATES>) -> Result<f64, String> {
+pub fn greedy_dz<V: QValue>(
+    start: &Oesophagus,
+    space: StateSpace,
+    table: &QTable<V, MAX_STATES>,
+) -> Result<f64, String> {
     let mut plant = start.clone();
     let mut greedy = Greedy::new(space, table).ok_or("the state space does not fit the table")?;
     run_episode(&mut plant, &mut greedy, |_, _| {}).map(|s| s.final_dz).map_err(|e| e.to_string())
@@ -325,13 +342,21 @@ pub const CHECKPOINTS: u32 = 20;
 
 /// Trains `config` with `seed` from `start`. `progress` is called after
 /// every episode with the number done.
-pub fn train(start: &Oesophagus, config: &Config, seed: u64, mut progress: impl FnMut(u32)) -> Result<Run, String> {
+pub fn train(
+    start: &Oesophagus,
+    config: &Config,
+    seed: u64,
+    mut progress: impl FnMut(u32),
+) -> Result<Run, String> {
     let rings = start.scene().rings;
     let space = config.validate(rings)?;
     let human = human_dz(start)?;
     let mut rng = Pcg32::seed_from_u64(seed);
-    let mut fixed = Box::new(Controller::<DefaultFixed, MAX_STATES>::new(space, QTable::new()).ok_or("state space too large")?);
-    let mut float = Box::new(Controller::<f64, MAX_STATES>::new(space, QTable::new()).ok_or("state space too large")?);
+    let mut fixed = Box::new(
+        Controller::<DefaultFixed, MAX_STATES>::new(space, QTable::new()).ok_or("state space too large")?,
+    );
+    let mut float =
+        Box::new(Controller::<f64, MAX_STATES>::new(space, QTable::new()).ok_or("state space too large")?);
     let steps = start.scene().steps;
     let mut curve = Vec::with_capacity(config.episodes as usize);
     let mut lockstep = Vec::new();
@@ -352,7 +377,14 @@ pub fn train(start: &Oesophagus, config: &Config, seed: u64, mut progress: impl 
         let mut reward = 0.0;
         let mut total = 0.0;
         for _ in 0..steps {
-            let step = fixed.learn_step_with(sensor, DefaultFixed::from_f64(reward), &pf, epsilon, exploration, &mut rng);
+            let step = fixed.learn_step_with(
+                sensor,
+                DefaultFixed::from_f64(reward),
+                &pf,
+                epsilon,
+                exploration,
+                &mut rng,
+            );
             float.follow_step(sensor, reward, &pd, step.window);
             if let Some(v) = visits.get_mut(step.state) {
                 *v += 1;
@@ -405,7 +437,13 @@ pub fn train(start: &Oesophagus, config: &Config, seed: u64, mut progress: impl 
 }
 
 /// Largest Q difference and greedy agreement of two tables over `space`.
-pub fn compare(episode: u32, space: StateSpace, fixed: &FixedTable, float: &FloatTable, visits: &[u64]) -> Lockstep {
+pub fn compare(
+    episode: u32,
+    space: StateSpace,
+    fixed: &FixedTable,
+    float: &FloatTable,
+    visits: &[u64],
+) -> Lockstep {
     let mut max_q_difference = 0.0f64;
     let (mut agree, mut visited, mut visited_agree) = (0usize, 0usize, 0usize);
     for s in 0..space.count() {

@@ -12,7 +12,11 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 #[derive(Parser)]
-#[command(name = "peristalsis", version, about = "A self-learning in-silico oesophagus (discrete multiphysics + Q-learning)")]
+#[command(
+    name = "peristalsis",
+    version,
+    about = "A self-learning in-silico oesophagus (discrete multiphysics + Q-learning)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -279,10 +283,11 @@ impl SimPolicy {
         match text.strip_prefix("table:") {
             Some(file) => {
                 let path = std::path::Path::new(file);
-                let table = hil::export::TableFile::read(path).map_err(|e| anyhow::anyhow!("--policy table:{e}"))?;
-                let (space, fixed, _) = table
-                    .load(scene.rings)
-                    .map_err(|e| anyhow::anyhow!("--policy table:{}: does not fit the scene: {e}", path.display()))?;
+                let table =
+                    hil::export::TableFile::read(path).map_err(|e| anyhow::anyhow!("--policy table:{e}"))?;
+                let (space, fixed, _) = table.load(scene.rings).map_err(|e| {
+                    anyhow::anyhow!("--policy table:{}: does not fit the scene: {e}", path.display())
+                })?;
                 Ok(SimPolicy::Table(text.to_string(), space, fixed))
             }
             None => Ok(SimPolicy::Fixed(fixed_policy(text, scene)?, scene.rings)),
@@ -294,7 +299,9 @@ impl SimPolicy {
             SimPolicy::Fixed(p, rings) => SimController::Fixed(p.on(*rings)),
             SimPolicy::Table(_, space, table) => match hil::learner::Greedy::new(*space, table) {
                 Some(g) => SimController::Table(g),
-                None => SimController::Fixed(FixedPolicy::Rings(controller::ActuatorWord::RELAXED).on(space.rings())),
+                None => SimController::Fixed(
+                    FixedPolicy::Rings(controller::ActuatorWord::RELAXED).on(space.rings()),
+                ),
             },
         }
     }
@@ -314,7 +321,10 @@ fn fixed_policy(text: &str, scene: &Scene) -> Result<FixedPolicy> {
     let policy: FixedPolicy = text.parse().map_err(anyhow::Error::msg)?;
     if let FixedPolicy::Rings(word) = policy {
         if let Some(ring) = (scene.rings..controller::MAX_RINGS).find(|&k| word.contracts(k)) {
-            bail!("--policy {policy}: ring {ring} does not exist; the scene has rings 0..{}", scene.rings - 1);
+            bail!(
+                "--policy {policy}: ring {ring} does not exist; the scene has rings 0..{}",
+                scene.rings - 1
+            );
         }
     }
     Ok(policy)
@@ -354,7 +364,8 @@ fn lammps(args: LammpsArgs) -> Result<()> {
         let max_diff = trajectory.iter().zip(&lmp.trajectory).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         report["plant_final_dz"] = plant_dz.into();
         report["lammps_final_dz"] = lammps_dz.into();
-        report["relative_difference"] = ((plant_dz - lammps_dz).abs() / plant_dz.abs().max(f64::MIN_POSITIVE)).into();
+        report["relative_difference"] =
+            ((plant_dz - lammps_dz).abs() / plant_dz.abs().max(f64::MIN_POSITIVE)).into();
         report["max_z_difference"] = max_diff.into();
         report["plant_seconds"] = plant_seconds.into();
         report["lammps_wall_seconds"] = lmp.wall_seconds.into();
@@ -374,10 +385,12 @@ fn lammps(args: LammpsArgs) -> Result<()> {
         println!("  final_dz     plant {:.12}  LAMMPS {:.12}  (relative difference {:.2e}, largest |z| difference {:.2e})",
             report["plant_final_dz"], report["lammps_final_dz"], report["relative_difference"].as_f64().unwrap_or(f64::NAN),
             report["max_z_difference"].as_f64().unwrap_or(f64::NAN));
-        println!("  time         plant {:.2} ms, LAMMPS {:.1} ms loop / {:.0} ms process",
+        println!(
+            "  time         plant {:.2} ms, LAMMPS {:.1} ms loop / {:.0} ms process",
             report["plant_seconds"].as_f64().unwrap_or(0.0) * 1e3,
             report["lammps_loop_seconds"].as_f64().unwrap_or(f64::NAN) * 1e3,
-            report["lammps_wall_seconds"].as_f64().unwrap_or(0.0) * 1e3);
+            report["lammps_wall_seconds"].as_f64().unwrap_or(0.0) * 1e3
+        );
     }
     Ok(())
 }
@@ -457,12 +470,22 @@ fn simulate(args: SimulateArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         println!("policy            {policy}");
-        println!("final_dz          {:.9}  (bolus z {:.6} -> {:.6})", summary.final_dz, scene.bolus_z0, plant.bolus_position().z);
+        println!(
+            "final_dz          {:.9}  (bolus z {:.6} -> {:.6})",
+            summary.final_dz,
+            scene.bolus_z0,
+            plant.bolus_position().z
+        );
         println!("steps             {} x dt {} ({} substeps)", summary.steps, scene.dt, scene.substeps);
         println!("no neuron fired   {} steps", summary.steps_without_firing);
         println!("start residual    {residual_membrane:.2e} (membrane, max) {residual_bolus:.2e} (bolus)");
         println!("step check        {}", start.step_check());
-        println!("wall time         {:.3} ms per episode ({} run(s)), setup {:.3} ms", episode_seconds * 1e3, args.repeat, setup_seconds * 1e3);
+        println!(
+            "wall time         {:.3} ms per episode ({} run(s)), setup {:.3} ms",
+            episode_seconds * 1e3,
+            args.repeat,
+            setup_seconds * 1e3
+        );
         if let Some(path) = &args.dump {
             println!("trajectory        {}", path.display());
         }
@@ -479,7 +502,9 @@ fn progress_bar(total: u64, hidden: bool) -> indicatif::ProgressBar {
         return indicatif::ProgressBar::hidden();
     }
     let bar = indicatif::ProgressBar::new(total);
-    if let Ok(style) = indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} episodes, {per_sec}, eta {eta}") {
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} episodes, {per_sec}, eta {eta}")
+    {
         bar.set_style(style.progress_chars("=> "));
     }
     bar
@@ -495,8 +520,11 @@ fn train(args: TrainArgs) -> Result<()> {
             let bar = progress_bar(u64::from(config.episodes), args.json);
             bar.set_message(format!("train {} seed {}", config.name, args.learner.seed));
             let run = hil::learner::train(&start, &config, args.learner.seed, |done| {
-                if done % 16 == 0 { bar.set_position(u64::from(done)); }
-            }).map_err(anyhow::Error::msg)?;
+                if done % 16 == 0 {
+                    bar.set_position(u64::from(done));
+                }
+            })
+            .map_err(anyhow::Error::msg)?;
             bar.finish_and_clear();
             let summary = hil::train::write_run(&args.out, &run, scene.rings).map_err(anyhow::Error::msg)?;
             if args.json {
@@ -509,7 +537,10 @@ fn train(args: TrainArgs) -> Result<()> {
             println!("machine_dz        {:.6}", summary.machine_dz);
             println!("human_dz          {:.6}", summary.human_dz);
             println!("ratio             {:.4}", summary.ratio);
-            println!("training          {:.2} s, {:.0} episodes/s (one core)", summary.train_seconds, summary.episodes_per_second);
+            println!(
+                "training          {:.2} s, {:.0} episodes/s (one core)",
+                summary.train_seconds, summary.episodes_per_second
+            );
             if summary.differs_from_human.is_empty() {
                 println!("policy            {} in every visited state", controller::Window::HUMAN);
             } else {
@@ -523,13 +554,17 @@ fn train(args: TrainArgs) -> Result<()> {
         }
         Some(n) => {
             let seeds: Vec<u64> = (0..u64::from(n)).map(|i| args.learner.seed + i).collect();
-            let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            let threads =
+                args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             let bar = progress_bar(u64::from(config.episodes) * u64::from(n), args.json);
             bar.set_message(format!("{} seeds of {}", n, config.name));
             let clock = Instant::now();
             let runs = hil::study::run_seeds(&start, &config, &seeds, threads, &|done| {
-                if done % 64 == 0 { bar.set_position(done); }
-            }).map_err(anyhow::Error::msg)?;
+                if done % 64 == 0 {
+                    bar.set_position(done);
+                }
+            })
+            .map_err(anyhow::Error::msg)?;
             bar.finish_and_clear();
             let study = hil::study::Study::of(&runs, clock.elapsed().as_secs_f64(), threads);
             hil::train::write_study(&args.out, &runs, scene.rings, &study).map_err(anyhow::Error::msg)?;
@@ -552,12 +587,14 @@ fn verify(args: VerifyArgs) -> Result<()> {
             let json_path = dir.join("q_table.json");
             let table = hil::export::TableFile::read(&json_path).map_err(anyhow::Error::msg)?;
             let rs_path = dir.join("q_table.rs");
-            let source = std::fs::read_to_string(&rs_path).with_context(|| format!("{}", rs_path.display()))?;
+            let source =
+                std::fs::read_to_string(&rs_path).with_context(|| format!("{}", rs_path.display()))?;
             let rs_bits = hil::export::parse_rust_bits(&source).map_err(anyhow::Error::msg)?;
             if rs_bits != table.bits {
                 bail!("{} and {} hold different bits", rs_path.display(), json_path.display());
             }
-            let (space, fixed, float) = table.load(scene.rings).map_err(|e| anyhow::anyhow!("{}: {e}", json_path.display()))?;
+            let (space, fixed, float) =
+                table.load(scene.rings).map_err(|e| anyhow::anyhow!("{}: {e}", json_path.display()))?;
             (table.config.clone(), table.seed, Some((space, fixed, float)))
         }
         None => (args.learner.config()?, args.learner.seed, None),
@@ -565,8 +602,11 @@ fn verify(args: VerifyArgs) -> Result<()> {
     let bar = progress_bar(u64::from(config.episodes), args.json);
     bar.set_message(format!("lockstep {} seed {seed}", config.name));
     let run = hil::learner::train(&start, &config, seed, |done| {
-        if done % 16 == 0 { bar.set_position(u64::from(done)); }
-    }).map_err(anyhow::Error::msg)?;
+        if done % 16 == 0 {
+            bar.set_position(u64::from(done));
+        }
+    })
+    .map_err(anyhow::Error::msg)?;
     bar.finish_and_clear();
     let reproduced = exported.as_ref().map(|(_, fixed, _)| **fixed == *run.fixed);
     let (space, fixed, float) = match &exported {
@@ -585,10 +625,20 @@ fn verify(args: VerifyArgs) -> Result<()> {
         });
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        println!("verify {} seed {seed} ({} episodes){}", config.name, config.episodes,
-            args.results.as_ref().map(|d| format!(", exported table from {}", d.display())).unwrap_or_default());
+        println!(
+            "verify {} seed {seed} ({} episodes){}",
+            config.name,
+            config.episodes,
+            args.results
+                .as_ref()
+                .map(|d| format!(", exported table from {}", d.display()))
+                .unwrap_or_default()
+        );
         if let Some(same) = reproduced {
-            println!("retraining with the same config and seed gives {} table", if same { "the identical" } else { "a DIFFERENT" });
+            println!(
+                "retraining with the same config and seed gives {} table",
+                if same { "the identical" } else { "a DIFFERENT" }
+            );
         }
         print!("{}", hil::verify::report(&check, &run.lockstep));
     }

@@ -48,10 +48,7 @@ pub fn draw_tube(path: &Path, snapshots: &[Snapshot], plant: &Oesophagus) -> Res
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let (title, body) = root.split_vertically(40);
     title
-        .titled(
-            "Bolus in the tube (x-z section; red = contracting ring)",
-            ("sans-serif", 20).into_font(),
-        )
+        .titled("Bolus in the tube (x-z section; red = contracting ring)", ("sans-serif", 20).into_font())
         .map_err(|e| err(&e))?;
     for (area, snap) in body.split_evenly((rows, 1)).iter().zip(snapshots) {
         let mut chart = ChartBuilder::on(area)

@@ -328,7 +328,8 @@ fn reader_thread(mut input: impl Read + Send + 'static) -> Receiver<std::io::Res
         loop {
             match input.read(&mut buf) {
                 Ok(0) => {
-                    let _ = tx.send(Err(std::io::Error::new(std::io::ErrorKind::UnexpectedEof, "end of stream")));
+                    let _ =
+                        tx.send(Err(std::io::Error::new(std::io::ErrorKind::UnexpectedEof, "end of stream")));
                     break;
                 }
                 Ok(n) => {
@@ -351,8 +352,10 @@ fn reader_thread(mut input: impl Read + Send + 'static) -> Receiver<std::io::Res
 fn run_dir() -> Result<PathBuf, String> {
     static COUNTER: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
     let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let nanos =
-        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.subsec_nanos()).unwrap_or(0);
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.subsec_nanos())
+        .unwrap_or(0);
     let dir = std::env::temp_dir().join(format!("peristalsis-pil-{}-{n}-{nanos}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     Ok(dir)
@@ -406,9 +409,11 @@ impl Wire {
         mkfifo(&h2f)?;
         mkfifo(&f2h)?;
         let stdout_path = defmt_log.map(Path::to_path_buf).unwrap_or_else(|| dir.join("defmt.bin"));
-        let stdout = std::fs::File::create(&stdout_path).map_err(|e| format!("{}: {e}", stdout_path.display()))?;
+        let stdout =
+            std::fs::File::create(&stdout_path).map_err(|e| format!("{}: {e}", stdout_path.display()))?;
         let stderr_path = dir.join("qemu.stderr");
-        let stderr = std::fs::File::create(&stderr_path).map_err(|e| format!("{}: {e}", stderr_path.display()))?;
+        let stderr =
+            std::fs::File::create(&stderr_path).map_err(|e| format!("{}: {e}", stderr_path.display()))?;
         let mut cmd = Command::new(qemu);
         cmd.args(board)
             .args(["-display", "none", "-monitor", "none", "-serial", "none"])
@@ -422,7 +427,12 @@ impl Wire {
         }
         let firmware_abs =
             std::fs::canonicalize(firmware).map_err(|e| format!("firmware {}: {e}", firmware.display()))?;
-        cmd.arg("-kernel").arg(&firmware_abs).current_dir(&dir).stdin(Stdio::null()).stdout(stdout).stderr(stderr);
+        cmd.arg("-kernel")
+            .arg(&firmware_abs)
+            .current_dir(&dir)
+            .stdin(Stdio::null())
+            .stdout(stdout)
+            .stderr(stderr);
         let mut child = cmd.spawn().map_err(|e| format!("starting QEMU `{qemu}`: {e}"))?;
         // The firmware opens h2f for reading, then f2h for writing. Opening
         // h2f without blocking until QEMU has it open tells a dead QEMU from
@@ -442,15 +452,24 @@ impl Wire {
             }
             if let Ok(Some(status)) = child.try_wait() {
                 let err = std::fs::read_to_string(&stderr_path).unwrap_or_default();
-                return Err(format!("QEMU exited ({status}) before the firmware opened its link: {}", err.trim()));
+                return Err(format!(
+                    "QEMU exited ({status}) before the firmware opened its link: {}",
+                    err.trim()
+                ));
             }
             if Instant::now() > deadline {
                 let _ = child.kill();
-                return Err(format!("the firmware {} did not open its link within {timeout:?}", firmware.display()));
+                return Err(format!(
+                    "the firmware {} did not open its link within {timeout:?}",
+                    firmware.display()
+                ));
             }
             std::thread::sleep(Duration::from_millis(2));
         }
-        let tx = std::fs::OpenOptions::new().write(true).open(&h2f).map_err(|e| format!("{}: {e}", h2f.display()))?;
+        let tx = std::fs::OpenOptions::new()
+            .write(true)
+            .open(&h2f)
+            .map_err(|e| format!("{}: {e}", h2f.display()))?;
         let rx_file = match open_rx.recv_timeout(timeout) {
             Ok(Ok(f)) => f,
             Ok(Err(e)) => return Err(format!("{}: {e}", f2h.display())),
@@ -504,7 +523,8 @@ impl Wire {
             _ => "is still running".into(),
         };
         let err = self.stderr_file.as_ref().and_then(|p| std::fs::read_to_string(p).ok()).unwrap_or_default();
-        let err = err.lines().filter(|l| !l.contains("Timer with period zero")).collect::<Vec<_>>().join("; ");
+        let err =
+            err.lines().filter(|l| !l.contains("Timer with period zero")).collect::<Vec<_>>().join("; ");
         if err.is_empty() {
             format!("{} {status}", self.what)
         } else {
@@ -536,7 +556,9 @@ impl Wire {
                 self.backlog.drain(..used);
                 match out {
                     Some(Ok(f)) => break f,
-                    Some(Err(e)) => return Err(format!("frame error in a reply from the {}: {e}", self.what)),
+                    Some(Err(e)) => {
+                        return Err(format!("frame error in a reply from the {}: {e}", self.what))
+                    }
                     None => continue,
                 }
             }
@@ -639,11 +661,19 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, String> {
             (space, Sil::Greedy(Box::new(controller)), Some(options.table.display().to_string()), Some(fixed))
         }
         Mode::Learn => {
-            let space = options.config.validate(rings).map_err(|e| format!("--config {}: {e}", options.config.name))?;
+            let space = options
+                .config
+                .validate(rings)
+                .map_err(|e| format!("--config {}: {e}", options.config.name))?;
             let controller = Controller::new(space, QTable::new()).ok_or("state space too large")?;
             let (params, epsilon, exploration) = learning_start(&options.config, 0);
             let rng = Pcg32::seed_from_u64(options.seed);
-            (space, Sil::Learn { controller: Box::new(controller), rng, params, epsilon, exploration }, None, None)
+            (
+                space,
+                Sil::Learn { controller: Box::new(controller), rng, params, epsilon, exploration },
+                None,
+                None,
+            )
         }
     };
     let mut sil = sil;
@@ -692,7 +722,8 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, String> {
                 return Err(format!("the {} is a {build:?} build; --mode learn needs fw-learn", wire.what));
             }
             if let Some(fixed) = &fixed {
-                let want = fingerprint(&space, (0..space.count()).map(|s| fixed.greedy(s).unwrap_or_default()));
+                let want =
+                    fingerprint(&space, (0..space.count()).map(|s| fixed.greedy(s).unwrap_or_default()));
                 if got != want {
                     return Err(format!(
                         "the {} holds a different table than {} (policy fingerprint {got:#06x}, the table's {want:#06x}): \
@@ -704,12 +735,18 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, String> {
                 }
             }
             if usize::from(capacity) < space.count() {
-                return Err(format!("the {} holds {capacity} rows, the state space has {}", wire.what, space.count()));
+                return Err(format!(
+                    "the {} holds {capacity} rows, the state space has {}",
+                    wire.what,
+                    space.count()
+                ));
             }
         }
         Ok(other) => return Err(format!("frame error: the {} answered Setup with {other:?}", wire.what)),
         Err(e) if e.contains("does not fit") => {
-            return Err(format!("{e}: the scene's state space {space:?} is not the one this controller was built for"))
+            return Err(format!(
+                "{e}: the scene's state space {space:?} is not the one this controller was built for"
+            ))
         }
         Err(e) => return Err(e),
     }
@@ -735,7 +772,12 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, String> {
             if let Sil::Learn { params: p, epsilon: e, exploration: x, .. } = &mut sil {
                 (*p, *e, *x) = (params, epsilon, exploration);
             }
-            (epsilon.bits(), params.alpha.to_bits(), params.gamma.to_bits(), controller::frame::hold_of(exploration))
+            (
+                epsilon.bits(),
+                params.alpha.to_bits(),
+                params.gamma.to_bits(),
+                controller::frame::hold_of(exploration),
+            )
         } else {
             (0, 0, 0, 0)
         };
@@ -751,7 +793,11 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, String> {
         let mut explored_steps = 0;
         for step in 0..steps {
             let reward_bits = DefaultFixed::from_f64(reward).to_bits();
-            let msg = if learning { Message::Learn { sensor, reward: reward_bits } } else { Message::Sense { sensor } };
+            let msg = if learning {
+                Message::Learn { sensor, reward: reward_bits }
+            } else {
+                Message::Sense { sensor }
+            };
             let fault = options.fault.filter(|f| match *f {
                 Fault::Corrupt(k) | Fault::Repeat(k) | Fault::Skip(k) => k == step_index,
             });
@@ -764,19 +810,25 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, String> {
                 return Err(format!("frame error: a step answered with {reply:?}"));
             };
             let sil_step: Step = match &mut sil {
-                Sil::Learn { controller, rng, params, epsilon, exploration } if learning => controller.learn_step_with(
-                    sil_sensor,
-                    DefaultFixed::from_f64(sil_reward),
-                    params,
-                    *epsilon,
-                    *exploration,
-                    rng,
-                ),
+                Sil::Learn { controller, rng, params, epsilon, exploration } if learning => controller
+                    .learn_step_with(
+                        sil_sensor,
+                        DefaultFixed::from_f64(sil_reward),
+                        params,
+                        *epsilon,
+                        *exploration,
+                        rng,
+                    ),
                 other => other.controller().greedy_step(sil_sensor),
             };
             let pil_step = Step { state: usize::from(state), window, actuator, explored };
             if pil_step != sil_step {
-                differ(episode, step, format!("target {pil_step:?}, SIL {sil_step:?}"), &mut first_difference);
+                differ(
+                    episode,
+                    step,
+                    format!("target {pil_step:?}, SIL {sil_step:?}"),
+                    &mut first_difference,
+                );
             }
             explored_steps += u32::from(explored);
             let outcome = plant.step(actuator).map_err(|e| e.to_string())?;
@@ -822,7 +874,8 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, String> {
         cost.ram_bytes = Some(e.data + e.bss + u64::from(stack_bytes));
     }
     if let Some(log) = qemu_run.as_ref().and_then(|q| q.insn_log.as_ref()) {
-        let text = std::fs::read_to_string(log).map_err(|e| format!("instruction counts {}: {e}", log.display()))?;
+        let text =
+            std::fs::read_to_string(log).map_err(|e| format!("instruction counts {}: {e}", log.display()))?;
         let mut windows = Vec::new();
         for line in text.lines() {
             let mut words = line.split_whitespace();

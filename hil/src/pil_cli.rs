@@ -108,7 +108,8 @@ pub fn controller(args: ControllerArgs) -> Result<()> {
     let table = match &args.table {
         Some(path) => {
             let file = TableFile::read(path).map_err(|e| anyhow!("--table {e}"))?;
-            let (space, fixed, _) = file.load(file.rings).map_err(|e| anyhow!("--table {}: {e}", path.display()))?;
+            let (space, fixed, _) =
+                file.load(file.rings).map_err(|e| anyhow!("--table {}: {e}", path.display()))?;
             Some((space, fixed))
         }
         None => None,
@@ -127,7 +128,8 @@ pub fn pil(args: PilArgs) -> Result<()> {
         ModeArg::Greedy => Mode::Greedy,
         ModeArg::Learn => Mode::Learn,
     };
-    let mut config = Config::named(&args.config).ok_or_else(|| anyhow!("unknown --config {}", args.config))?;
+    let mut config =
+        Config::named(&args.config).ok_or_else(|| anyhow!("unknown --config {}", args.config))?;
     config.episodes = args.episodes;
     let mut defmt_temp = None;
     let via = match &args.process {
@@ -136,7 +138,8 @@ pub fn pil(args: PilArgs) -> Result<()> {
             let defmt_log = match (&args.defmt_log, args.log) {
                 (Some(p), _) => Some(p.clone()),
                 (None, true) => {
-                    let p = std::env::temp_dir().join(format!("peristalsis-defmt-{}.bin", std::process::id()));
+                    let p =
+                        std::env::temp_dir().join(format!("peristalsis-defmt-{}.bin", std::process::id()));
                     defmt_temp = Some(p.clone());
                     Some(p)
                 }
@@ -146,7 +149,11 @@ pub fn pil(args: PilArgs) -> Result<()> {
                 qemu: args.qemu.clone(),
                 firmware: args.firmware.clone().unwrap_or_else(|| pil::default_firmware(mode, &args.target)),
                 target: args.target.clone(),
-                plugin: if args.no_cost { None } else { Some(args.plugin.clone().unwrap_or_else(pil::default_plugin)) },
+                plugin: if args.no_cost {
+                    None
+                } else {
+                    Some(args.plugin.clone().unwrap_or_else(pil::default_plugin))
+                },
                 defmt_log,
             }
         }

@@ -64,7 +64,16 @@ impl Band {
         let mut out = String::from("episode,median,min,q1,q3,max\n");
         for i in 0..self.median.len() {
             let g = |v: &Vec<f64>| v.get(i).copied().unwrap_or(f64::NAN);
-            let _ = writeln!(out, "{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}", (i + 1) * self.bin, g(&self.median), g(&self.min), g(&self.q1), g(&self.q3), g(&self.max));
+            let _ = writeln!(
+                out,
+                "{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
+                (i + 1) * self.bin,
+                g(&self.median),
+                g(&self.min),
+                g(&self.q1),
+                g(&self.q3),
+                g(&self.max)
+            );
         }
         out
     }
@@ -72,7 +81,14 @@ impl Band {
 
 /// Draws mean reward per episode (binned) with an optional band and a
 /// horizontal reference line (the human window's mean reward).
-pub fn draw_curve(path: &Path, title: &str, bin: usize, line: &[f64], band: Option<&Band>, human: Option<f64>) -> Result<(), String> {
+pub fn draw_curve(
+    path: &Path,
+    title: &str,
+    bin: usize,
+    line: &[f64],
+    band: Option<&Band>,
+    human: Option<f64>,
+) -> Result<(), String> {
     let err = |e: &dyn std::fmt::Display| format!("drawing {}: {e}", path.display());
     let root = SVGBackend::new(path, (720, 420)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
@@ -104,10 +120,24 @@ pub fn draw_curve(path: &Path, title: &str, bin: usize, line: &[f64], band: Opti
         .map_err(|e| err(&e))?;
     let x = |i: usize| ((i + 1) * bin) as f64;
     if let Some(b) = band {
-        let outer: Vec<(f64, f64)> = (0..b.max.len()).map(|i| (x(i), b.max[i])).chain((0..b.min.len()).rev().map(|i| (x(i), b.min[i]))).collect();
-        chart.draw_series(std::iter::once(Polygon::new(outer, BLUE.mix(0.12)))).map_err(|e| err(&e))?.label("min-max over seeds").legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 16, y + 5)], BLUE.mix(0.12).filled()));
-        let inner: Vec<(f64, f64)> = (0..b.q3.len()).map(|i| (x(i), b.q3[i])).chain((0..b.q1.len()).rev().map(|i| (x(i), b.q1[i]))).collect();
-        chart.draw_series(std::iter::once(Polygon::new(inner, BLUE.mix(0.3)))).map_err(|e| err(&e))?.label("quartiles").legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 16, y + 5)], BLUE.mix(0.3).filled()));
+        let outer: Vec<(f64, f64)> = (0..b.max.len())
+            .map(|i| (x(i), b.max[i]))
+            .chain((0..b.min.len()).rev().map(|i| (x(i), b.min[i])))
+            .collect();
+        chart
+            .draw_series(std::iter::once(Polygon::new(outer, BLUE.mix(0.12))))
+            .map_err(|e| err(&e))?
+            .label("min-max over seeds")
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 16, y + 5)], BLUE.mix(0.12).filled()));
+        let inner: Vec<(f64, f64)> = (0..b.q3.len())
+            .map(|i| (x(i), b.q3[i]))
+            .chain((0..b.q1.len()).rev().map(|i| (x(i), b.q1[i])))
+            .collect();
+        chart
+            .draw_series(std::iter::once(Polygon::new(inner, BLUE.mix(0.3))))
+            .map_err(|e| err(&e))?
+            .label("quartiles")
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 16, y + 5)], BLUE.mix(0.3).filled()));
     }
     chart
         .draw_series(LineSeries::new(line.iter().enumerate().map(|(i, &y)| (x(i), y)), BLUE.stroke_width(2)))
@@ -121,7 +151,13 @@ pub fn draw_curve(path: &Path, title: &str, bin: usize, line: &[f64], band: Opti
             .label("human window [1 1 0 0 0], greedy")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], RED));
     }
-    chart.configure_series_labels().position(SeriesLabelPosition::LowerRight).background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(|e| err(&e))?;
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| err(&e))?;
     root.present().map_err(|e| err(&e))?;
     Ok(())
 }

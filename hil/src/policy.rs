@@ -40,7 +40,10 @@ impl FromStr for FixedPolicy {
                     for item in list.split(',').filter(|s| !s.trim().is_empty()) {
                         let ring: u32 = item.trim().parse().map_err(|_| bad("a ring is a whole number"))?;
                         if ring >= controller::MAX_RINGS {
-                            return Err(bad(&format!("ring {ring} is beyond the bus (0..{})", controller::MAX_RINGS)));
+                            return Err(bad(&format!(
+                                "ring {ring} is beyond the bus (0..{})",
+                                controller::MAX_RINGS
+                            )));
                         }
                         word = word.with(ring);
                     }
@@ -60,7 +63,10 @@ impl std::fmt::Display for FixedPolicy {
             FixedPolicy::Window(w) => write!(f, "window:{w}"),
             FixedPolicy::Rings(word) if word.is_relaxed() => write!(f, "none"),
             FixedPolicy::Rings(word) => {
-                let rings: Vec<String> = (0..controller::MAX_RINGS).filter(|&k| word.contracts(k)).map(|k| k.to_string()).collect();
+                let rings: Vec<String> = (0..controller::MAX_RINGS)
+                    .filter(|&k| word.contracts(k))
+                    .map(|k| k.to_string())
+                    .collect();
                 write!(f, "rings:{}", rings.join(","))
             }
         }

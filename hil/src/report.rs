@@ -38,7 +38,9 @@ pub fn bar(options: &Options, total: u64, message: &str) -> indicatif::ProgressB
         return indicatif::ProgressBar::hidden();
     }
     let bar = indicatif::ProgressBar::new(total);
-    if let Ok(style) = indicatif::ProgressStyle::with_template("{msg:28} [{bar:40}] {pos}/{len} {elapsed_precise} eta {eta}") {
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{msg:28} [{bar:40}] {pos}/{len} {elapsed_precise} eta {eta}")
+    {
         bar.set_style(style.progress_chars("=> "));
     }
     bar.set_message(message.to_string());
@@ -132,7 +134,8 @@ pub struct ReportArgs {
 /// Runs `peristalsis report` and prints where it is.
 pub fn cli(args: &ReportArgs) -> anyhow::Result<()> {
     let clock = std::time::Instant::now();
-    let written = run(&Options { out: args.out.clone(), quick: args.quick, progress: true }).map_err(anyhow::Error::msg)?;
+    let written = run(&Options { out: args.out.clone(), quick: args.quick, progress: true })
+        .map_err(anyhow::Error::msg)?;
     println!("report            {}", written.markdown.display());
     println!("plots and data    {} files in {}", written.files.len() - 1, args.out.display());
     println!("took              {:.1} s", clock.elapsed().as_secs_f64());

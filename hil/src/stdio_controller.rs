@@ -9,7 +9,9 @@ use crate::learner::FixedTable;
 use crate::pil::table_fingerprint;
 use controller::frame::{Build, Decoder, ErrorCode, Frame, Message, SeqCheck, MAX_FRAME};
 use controller::rand_core::SeedableRng;
-use controller::{Controller, DefaultFixed, Epsilon, Exploration, Params, QTable, StateSpace, Step, MAX_STATES};
+use controller::{
+    Controller, DefaultFixed, Epsilon, Exploration, Params, QTable, StateSpace, Step, MAX_STATES,
+};
 use rand_pcg::Pcg32;
 use std::io::{Read, Write};
 
@@ -126,7 +128,10 @@ fn apply(
                 Message::Start { epsilon, alpha, gamma, hold } => {
                     st.controller.reset();
                     st.epsilon = Epsilon::from_ratio(epsilon, 1 << 16);
-                    st.params = Params { alpha: DefaultFixed::from_bits(alpha), gamma: DefaultFixed::from_bits(gamma) };
+                    st.params = Params {
+                        alpha: DefaultFixed::from_bits(alpha),
+                        gamma: DefaultFixed::from_bits(gamma),
+                    };
                     st.exploration = controller::frame::exploration(hold);
                     Ok(Message::Ack)
                 }

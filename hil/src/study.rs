@@ -142,7 +142,10 @@ impl Study {
             c.name, c.state, c.alpha, c.alpha_end, c.gamma, c.episodes, c.epsilon_start, c.decay * 100.0, self.human_dz
         );
         for s in &self.seeds {
-            out += &format!("| {} | {:.6} | {:.4} | {} | {:.4} |\n", s.seed, s.machine_dz, s.ratio, s.kept_episode, s.final_ratio);
+            out += &format!(
+                "| {} | {:.6} | {:.4} | {} | {:.4} |\n",
+                s.seed, s.machine_dz, s.ratio, s.kept_episode, s.final_ratio
+            );
         }
         out += &format!(
             "\nmedian {:.4}, min {:.4}, max {:.4}, IQR {:.4}; {} of {} seeds >= 0.95, {} >= 1.00\n\n\

@@ -62,12 +62,20 @@ pub fn write_run(dir: &Path, run: &Run, rings: u32) -> Result<Summary, String> {
     write(dir, "learning_curve.csv", &curve_csv(&run.curve), &mut files)?;
     let bin = bin_size(run.curve.len(), 200);
     let svg = dir.join("learning_curve.svg");
-    let title = format!("Learning curve: {} seed {} ({} episodes, {}-episode means)", run.config.name, run.seed, run.config.episodes, bin);
+    let title = format!(
+        "Learning curve: {} seed {} ({} episodes, {}-episode means)",
+        run.config.name, run.seed, run.config.episodes, bin
+    );
     let human = run.human_dz / crate::learner::steps_of(run);
     draw_curve(&svg, &title, bin, &binned(&run.curve, bin), None, Some(human))?;
     files.push(svg.display().to_string());
     let table = TableFile::new(&run.config, run.seed, rings, run.space, &run.fixed, &run.float);
-    write(dir, "q_table.json", &serde_json::to_string_pretty(&table).map_err(|e| e.to_string())?, &mut files)?;
+    write(
+        dir,
+        "q_table.json",
+        &serde_json::to_string_pretty(&table).map_err(|e| e.to_string())?,
+        &mut files,
+    )?;
     write(dir, "q_table.rs", &table.rust_source(), &mut files)?;
     let policy = policy_map(run.space, &run.fixed);
     let names = crate::export::state_names(run.space);
@@ -75,7 +83,9 @@ pub fn write_run(dir: &Path, run: &Run, rings: u32) -> Result<Summary, String> {
     let human_window = controller::Window::HUMAN.to_string();
     let differs_from_human = policy
         .iter()
-        .filter(|(s, w)| **w != human_window && s.as_str() != "none" && visits.get(*s).copied().unwrap_or(0) > 0)
+        .filter(|(s, w)| {
+            **w != human_window && s.as_str() != "none" && visits.get(*s).copied().unwrap_or(0) > 0
+        })
         .map(|(s, w)| (s.clone(), w.clone()))
         .collect();
     let mut summary = Summary {
@@ -98,7 +108,12 @@ pub fn write_run(dir: &Path, run: &Run, rings: u32) -> Result<Summary, String> {
         files,
     };
     summary.files.push(dir.join("summary.json").display().to_string());
-    write(dir, "summary.json", &serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?, &mut Vec::new())?;
+    write(
+        dir,
+        "summary.json",
+        &serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?,
+        &mut Vec::new(),
+    )?;
     Ok(summary)
 }
 
@@ -116,14 +131,29 @@ pub fn write_study(dir: &Path, runs: &[Run], rings: u32, study: &Study) -> Resul
     let band = Band::of(&curves, bin);
     write(dir, "learning_curve_seeds.csv", &band.csv(), &mut files)?;
     let svg = dir.join("learning_curve_seeds.svg");
-    let title = format!("{}: {} seeds, {}-episode means; median {:.3} of human", study.config.name, runs.len(), bin, study.median);
+    let title = format!(
+        "{}: {} seeds, {}-episode means; median {:.3} of human",
+        study.config.name,
+        runs.len(),
+        bin,
+        study.median
+    );
     let human = runs.first().map(|r| r.human_dz / crate::learner::steps_of(r));
     draw_curve(&svg, &title, bin, &band.median, Some(&band), human)?;
     files.push(svg.display().to_string());
     let mut json = serde_json::to_value(study).map_err(|e| e.to_string())?;
     json["ratios"] = runs.iter().map(Run::ratio).collect::<Vec<_>>().into();
-    json["checkpoints"] = runs.iter().map(|r| r.checkpoints.iter().map(|c| [f64::from(c.episode), c.ratio]).collect::<Vec<_>>()).collect::<Vec<_>>().into();
-    write(dir, "seed_study.json", &serde_json::to_string_pretty(&json).map_err(|e| e.to_string())?, &mut files)?;
+    json["checkpoints"] = runs
+        .iter()
+        .map(|r| r.checkpoints.iter().map(|c| [f64::from(c.episode), c.ratio]).collect::<Vec<_>>())
+        .collect::<Vec<_>>()
+        .into();
+    write(
+        dir,
+        "seed_study.json",
+        &serde_json::to_string_pretty(&json).map_err(|e| e.to_string())?,
+        &mut files,
+    )?;
     write(dir, "seed_study.md", &study.markdown(), &mut files)?;
     Ok(files)
 }

@@ -54,7 +54,8 @@ pub fn check_tables(space: StateSpace, fixed: &FixedTable, float: &FloatTable) -
     let mut states = Vec::new();
     let mut max_q_difference = 0.0f64;
     for (s, name) in names.iter().enumerate() {
-        let mut values: Vec<f64> = (0..Window::COUNT).filter_map(|a| float.value_f64(s, Window::from_index(a)?)).collect();
+        let mut values: Vec<f64> =
+            (0..Window::COUNT).filter_map(|a| float.value_f64(s, Window::from_index(a)?)).collect();
         for a in 0..Window::COUNT {
             if let Some(w) = Window::from_index(a) {
                 let d = (fixed.value_f64(s, w).unwrap_or(0.0) - float.value_f64(s, w).unwrap_or(0.0)).abs();
@@ -102,7 +103,13 @@ pub fn report(check: &TableCheck, lockstep: &[Lockstep]) -> String {
             s.fixed,
             s.float,
             s.float_gap,
-            if !s.agree { "  DIFFERENT" } else if s.float_gap < LSB { "  < 1 LSB" } else { "" }
+            if !s.agree {
+                "  DIFFERENT"
+            } else if s.float_gap < LSB {
+                "  < 1 LSB"
+            } else {
+                ""
+            }
         );
     }
     out += &format!(
@@ -111,7 +118,8 @@ pub fn report(check: &TableCheck, lockstep: &[Lockstep]) -> String {
         if check.near_ties.is_empty() {
             "no state".to_string()
         } else {
-            check.near_ties.iter().map(|s| format!("\"{s}\"")).collect::<Vec<_>>().join(", ") + " (an unvisited row is all zeros: an exact tie)"
+            check.near_ties.iter().map(|s| format!("\"{s}\"")).collect::<Vec<_>>().join(", ")
+                + " (an unvisited row is all zeros: an exact tie)"
         }
     );
     out += "(2) lockstep (fixed learner decides, f64 learner follows the same transitions)\n";

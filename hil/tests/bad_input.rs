@@ -62,7 +62,11 @@ fn every_scene_key_out_of_range_is_refused_naming_key_and_range() {
         // The same from a file.
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("bad.toml");
-        let quoted = if matches!(key, "integrator" | "unsafe_step") { format!("\"{value}\"") } else { value.to_string() };
+        let quoted = if matches!(key, "integrator" | "unsafe_step") {
+            format!("\"{value}\"")
+        } else {
+            value.to_string()
+        };
         std::fs::write(&file, format!("{key} = {quoted}\n")).unwrap();
         assert_error(&["scene", "--scene", file.to_str().unwrap()], &[&format!("`{key}`"), "bad.toml"]);
     }
@@ -99,11 +103,20 @@ fn malformed_toml_unknown_keys_and_bad_set_values() {
 #[test]
 fn an_unsafe_step_is_refused_or_substepped_as_the_scene_says() {
     assert_error(&["simulate", "--set", "k_s=1e6"], &["unsafe time step", "sqrt(k_s/m)", "at least 18"]);
-    let out = peristalsis().args(["simulate", "--json", "--set", "k_s=1e6", "--set", "unsafe_step=substep", "--set", "steps=20"]).output().unwrap();
+    let out = peristalsis()
+        .args(["simulate", "--json", "--set", "k_s=1e6", "--set", "unsafe_step=substep", "--set", "steps=20"])
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let scene = peristalsis().args(["scene", "--set", "unsafe_step=substep", "--set", "integrator=tether_exact"]).output().unwrap();
+    let scene = peristalsis()
+        .args(["scene", "--set", "unsafe_step=substep", "--set", "integrator=tether_exact"])
+        .output()
+        .unwrap();
     let text = String::from_utf8_lossy(&scene.stdout);
-    assert!(text.contains("unsafe_step = \"substep\"") && text.contains("integrator = \"tether_exact\""), "{text}");
+    assert!(
+        text.contains("unsafe_step = \"substep\"") && text.contains("integrator = \"tether_exact\""),
+        "{text}"
+    );
 }
 
 /// A valid `q_table.json` to mutate.

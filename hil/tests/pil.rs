@@ -50,10 +50,14 @@ fn learning_on_target_equals_sil() {
     let r = json(&pil(&["--mode", "learn", "--episodes", "3", "--seed", "7", "--json"]));
     assert_eq!(r["identical_to_sil"], true, "{}", r["first_difference"]);
     assert_eq!(r["final_dz"].as_array().unwrap().len(), 4, "3 learning episodes + 1 greedy");
-    let explored: u64 = r["episodes"].as_array().unwrap().iter().map(|e| e["explored_steps"].as_u64().unwrap()).sum();
+    let explored: u64 =
+        r["episodes"].as_array().unwrap().iter().map(|e| e["explored_steps"].as_u64().unwrap()).sum();
     assert!(explored > 100, "epsilon starts at 1: most early steps explore");
     let mean = r["cost"]["learn_instructions_mean"].as_f64().unwrap();
-    eprintln!("learning step on the M3: mean {mean} max {} instructions", r["cost"]["learn_instructions_max"]);
+    eprintln!(
+        "learning step on the M3: mean {mean} max {} instructions",
+        r["cost"]["learn_instructions_max"]
+    );
     assert!(mean <= 300.0, "learning step {mean} instructions > 300 on average");
 }
 
@@ -76,7 +80,10 @@ fn frame_errors_are_reported_not_applied() {
         let out = pil(&["--fault", fault, "--episodes", "1"]);
         assert!(!out.status.success(), "{fault}: must fail");
         let err = String::from_utf8_lossy(&out.stderr);
-        assert!(err.contains("frame error") && err.contains(what) && err.contains("not applied"), "{fault}: {err}");
+        assert!(
+            err.contains("frame error") && err.contains(what) && err.contains("not applied"),
+            "{fault}: {err}"
+        );
     }
 }
 

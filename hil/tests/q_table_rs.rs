@@ -83,7 +83,11 @@ fn exported_q_table_rs_compiles_into_the_controller_and_round_trips() {
         .env("CARGO_TARGET_DIR", &target)
         .output()
         .unwrap();
-    assert!(out.status.success(), "building the exported table failed:\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "building the exported table failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let stdout = String::from_utf8(out.stdout).unwrap();
     let rows: Vec<Vec<&str>> = stdout.lines().map(|l| l.split('\t').collect()).collect();
     let states: Vec<&Vec<&str>> = rows.iter().filter(|r| r[0] == "state").collect();
@@ -99,7 +103,8 @@ fn exported_q_table_rs_compiles_into_the_controller_and_round_trips() {
     let host_words: Vec<String> = SENSORS
         .iter()
         .map(|&k| {
-            let sensor = controller::SensorWord::firing(k).filter(|_| k < 20).unwrap_or(controller::SensorWord::NONE);
+            let sensor =
+                controller::SensorWord::firing(k).filter(|_| k < 20).unwrap_or(controller::SensorWord::NONE);
             hil::BusController::act(&mut host, sensor, 0.0).bits().to_string()
         })
         .collect();

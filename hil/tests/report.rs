@@ -5,12 +5,23 @@ use assert_cmd::Command;
 #[test]
 fn the_quick_report_writes_markdown_svg_and_csv() {
     let dir = tempfile::tempdir().unwrap();
-    let out = Command::cargo_bin("peristalsis").unwrap().args(["report", "--quick", "--out"]).arg(dir.path()).output().unwrap();
+    let out = Command::cargo_bin("peristalsis")
+        .unwrap()
+        .args(["report", "--quick", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("report.md"), "{stdout}");
     let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
-    for section in ["## Error against run time: the plant's integrators", "## Error against run time: the controller's number formats", "## Stability: the step check", "### Stiff and extreme scenes", "## Terms a scene does not need"] {
+    for section in [
+        "## Error against run time: the plant's integrators",
+        "## Error against run time: the controller's number formats",
+        "## Stability: the step check",
+        "### Stiff and extreme scenes",
+        "## Terms a scene does not need",
+    ] {
         assert!(md.contains(section), "missing {section}");
     }
     for file in [

@@ -104,7 +104,11 @@ fn train_simulate_and_verify_through_the_cli() {
 
     // The exported table, run greedily by `simulate`, moves the bolus exactly as far.
     let table = dir.path().join("q_table.json");
-    let out = peristalsis().args(["simulate", "--json", "--policy"]).arg(format!("table:{}", table.display())).output().unwrap();
+    let out = peristalsis()
+        .args(["simulate", "--json", "--policy"])
+        .arg(format!("table:{}", table.display()))
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert_eq!(json(&out.stdout)["final_dz"].as_f64().unwrap().to_bits(), machine.to_bits());
 
@@ -128,7 +132,19 @@ fn train_simulate_and_verify_through_the_cli() {
 fn seed_study_through_the_cli() {
     let dir = tempfile::tempdir().unwrap();
     let out = peristalsis()
-        .args(["train", "--config", "paper", "--episodes", "6", "--seeds", "3", "--threads", "2", "--json", "--out"])
+        .args([
+            "train",
+            "--config",
+            "paper",
+            "--episodes",
+            "6",
+            "--seeds",
+            "3",
+            "--threads",
+            "2",
+            "--json",
+            "--out",
+        ])
         .arg(dir.path())
         .output()
         .unwrap();
@@ -140,14 +156,24 @@ fn seed_study_through_the_cli() {
     ratios.sort_by(f64::total_cmp);
     assert_eq!(study["median"].as_f64().unwrap(), ratios[1]);
     assert_eq!(study["config"]["name"], "paper");
-    for file in ["seed_study.json", "seed_study.md", "learning_curve_seeds.csv", "learning_curve_seeds.svg", "seed-2/q_table.json"] {
+    for file in [
+        "seed_study.json",
+        "seed_study.md",
+        "learning_curve_seeds.csv",
+        "learning_curve_seeds.svg",
+        "seed-2/q_table.json",
+    ] {
         assert!(dir.path().join(file).is_file(), "{file} written");
     }
     let md = std::fs::read_to_string(dir.path().join("seed_study.md")).unwrap();
     assert!(md.contains("| seed | machine_dz | ratio |") && md.contains("median"));
     // A study's seed is the same run as training that seed alone.
     let one = tempfile::tempdir().unwrap();
-    let out = peristalsis().args(["train", "--config", "paper", "--episodes", "6", "--seed", "2", "--json", "--out"]).arg(one.path()).output().unwrap();
+    let out = peristalsis()
+        .args(["train", "--config", "paper", "--episodes", "6", "--seed", "2", "--json", "--out"])
+        .arg(one.path())
+        .output()
+        .unwrap();
     assert_eq!(json(&out.stdout)["ratio"], seeds[1]["ratio"]);
 }
 
@@ -155,7 +181,12 @@ fn seed_study_through_the_cli() {
 fn simulate_table(dir: &Path, table: &Value, extra: &[&str]) -> (bool, String) {
     let path = dir.join("bad.json");
     std::fs::write(&path, serde_json::to_string(table).unwrap()).unwrap();
-    let out = peristalsis().args(["simulate", "--policy"]).arg(format!("table:{}", path.display())).args(extra).output().unwrap();
+    let out = peristalsis()
+        .args(["simulate", "--policy"])
+        .arg(format!("table:{}", path.display()))
+        .args(extra)
+        .output()
+        .unwrap();
     (out.status.success(), String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
@@ -172,13 +203,39 @@ fn a_table_that_does_not_fit_is_a_clear_error() {
         (Box::new(|t| t["window_len"] = 4.into()), &[], "window of 4 rings"),
         (Box::new(|t| t["format"] = "I16F16".into()), &[], "value format I16F16"),
         (Box::new(|t| t["frac_bits"] = 16.into()), &[], "16 fractional bits"),
-        (Box::new(|t| { t["bits"].as_array_mut().unwrap().pop(); }), &[], "bits: 20 rows, expected 21"),
-        (Box::new(|t| { t["bits"][4].as_array_mut().unwrap().pop(); }), &[], "bits: row 4 has 31 values"),
-        (Box::new(|t| t["float_values"][2][3] = Value::Null), &[], "float_values at state 2 (ring 2), action 11000: null/NaN"),
+        (
+            Box::new(|t| {
+                t["bits"].as_array_mut().unwrap().pop();
+            }),
+            &[],
+            "bits: 20 rows, expected 21",
+        ),
+        (
+            Box::new(|t| {
+                t["bits"][4].as_array_mut().unwrap().pop();
+            }),
+            &[],
+            "bits: row 4 has 31 values",
+        ),
+        (
+            Box::new(|t| t["float_values"][2][3] = Value::Null),
+            &[],
+            "float_values at state 2 (ring 2), action 11000: null/NaN",
+        ),
         (Box::new(|t| t["values"][0][0] = 0.5.into()), &[], "is not bits"),
         (Box::new(|t| t["states"][0] = "ring zero".into()), &[], "states:"),
-        (Box::new(|t| t["state"] = serde_json::json!({"kind": "shared", "edges": [2]})), &[], "states: 21 names listed"),
-        (Box::new(|t| { t.as_object_mut().unwrap().remove("bits"); }), &[], "missing field `bits`"),
+        (
+            Box::new(|t| t["state"] = serde_json::json!({"kind": "shared", "edges": [2]})),
+            &[],
+            "states: 21 names listed",
+        ),
+        (
+            Box::new(|t| {
+                t.as_object_mut().unwrap().remove("bits");
+            }),
+            &[],
+            "missing field `bits`",
+        ),
     ];
     for (edit, extra, want) in cases {
         let mut t = good.clone();
@@ -187,9 +244,16 @@ fn a_table_that_does_not_fit_is_a_clear_error() {
         assert!(!ok, "accepted a bad table (want: {want})");
         assert!(err.contains(want), "error should say `{want}`, said: {err}");
     }
-    let out = peristalsis().args(["simulate", "--policy", "table:/nonexistent/q_table.json"]).output().unwrap();
-    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("/nonexistent/q_table.json"));
+    let out =
+        peristalsis().args(["simulate", "--policy", "table:/nonexistent/q_table.json"]).output().unwrap();
+    assert!(
+        !out.status.success() && String::from_utf8_lossy(&out.stderr).contains("/nonexistent/q_table.json")
+    );
     std::fs::write(dir.path().join("nan.json"), "{\"format\": NaN}").unwrap();
-    let out = peristalsis().args(["simulate", "--policy"]).arg(format!("table:{}", dir.path().join("nan.json").display())).output().unwrap();
+    let out = peristalsis()
+        .args(["simulate", "--policy"])
+        .arg(format!("table:{}", dir.path().join("nan.json").display()))
+        .output()
+        .unwrap();
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("not a q_table.json"));
 }

@@ -22,7 +22,14 @@ pub(crate) struct Hertz {
 }
 
 impl Hertz {
-    pub fn new(r_bolus: f64, r_particle: f64, m_bolus: f64, m_particle: f64, k_n: f64, gamma_n: f64) -> Hertz {
+    pub fn new(
+        r_bolus: f64,
+        r_particle: f64,
+        m_bolus: f64,
+        m_particle: f64,
+        k_n: f64,
+        gamma_n: f64,
+    ) -> Hertz {
         let r_eff = r_bolus * r_particle / (r_bolus + r_particle);
         let m_eff = m_bolus * m_particle / (m_bolus + m_particle);
         Hertz {

@@ -138,7 +138,12 @@ pub fn export(start: &Oesophagus, actuation: &Actuation, dir: &Path) -> Result<E
 }
 
 /// [`export`] with non-default [`Options`].
-pub fn export_with(start: &Oesophagus, actuation: &Actuation, dir: &Path, options: &Options) -> Result<Export, LammpsError> {
+pub fn export_with(
+    start: &Oesophagus,
+    actuation: &Actuation,
+    dir: &Path,
+    options: &Options,
+) -> Result<Export, LammpsError> {
     // The plant's own scene: validated when it was built, and with the
     // substeps it really runs (unsafe_step = "substep" may have raised them).
     let scene = start.scene();
@@ -188,28 +193,57 @@ fn data_file(scene: &Scene, start: &Oesophagus) -> String {
     let bolus = start.bolus_position();
     let b = half_width(scene);
     let mut s = String::new();
-    let _ = writeln!(s, "LAMMPS data file: peristalsis scene (membrane at its anchors), written by plant::lammps\n");
+    let _ = writeln!(
+        s,
+        "LAMMPS data file: peristalsis scene (membrane at its anchors), written by plant::lammps\n"
+    );
     let _ = writeln!(s, "{} atoms\n2 atom types\n", anchors.len() + 1);
-    let _ = writeln!(s, "{} {} xlo xhi\n{} {} ylo yhi\n0 {} zlo zhi\n", num(-b), num(b), num(-b), num(b), num(scene.length));
+    let _ = writeln!(
+        s,
+        "{} {} xlo xhi\n{} {} ylo yhi\n0 {} zlo zhi\n",
+        num(-b),
+        num(b),
+        num(-b),
+        num(b),
+        num(scene.length)
+    );
     let _ = writeln!(s, "Atoms # sphere\n");
     // Density 1: the masses are set exactly with `set type T mass` in the deck.
     for (i, a) in anchors.iter().enumerate() {
         let _ = writeln!(s, "{} 1 {} 1 {} {} {}", i + 1, num(scene.thickness), num(a.x), num(a.y), num(a.z));
     }
     let zb = bolus.z.rem_euclid(scene.length);
-    let _ = writeln!(s, "{} 2 {} 1 {} {} {}", anchors.len() + 1, num(scene.bolus_diameter), num(bolus.x), num(bolus.y), num(zb));
+    let _ = writeln!(
+        s,
+        "{} 2 {} 1 {} {} {}",
+        anchors.len() + 1,
+        num(scene.bolus_diameter),
+        num(bolus.x),
+        num(bolus.y),
+        num(zb)
+    );
     s
 }
 
 fn start_file(scene: &Scene, start: &Oesophagus) -> String {
-    let mut s = String::from("# the plant's start state (written by plant::lammps); include after fix spring/self\n");
+    let mut s =
+        String::from("# the plant's start state (written by plant::lammps); include after fix spring/self\n");
     let length = scene.length;
     let mut line = |id: usize, x: nalgebra::Vector3<f64>, v: nalgebra::Vector3<f64>| {
         // Wrap z into the box and keep the period count in the image flag, so that the
         // unwrapped coordinate (what fix spring/self and zu see) is the plant's.
         let wraps = (x.z / length).floor();
         let z = if wraps == 0.0 { x.z } else { x.z - wraps * length };
-        let _ = write!(s, "set atom {id} x {} y {} z {} vx {} vy {} vz {}", num(x.x), num(x.y), num(z), num(v.x), num(v.y), num(v.z));
+        let _ = write!(
+            s,
+            "set atom {id} x {} y {} z {} vx {} vy {} vz {}",
+            num(x.x),
+            num(x.y),
+            num(z),
+            num(v.x),
+            num(v.y),
+            num(v.z)
+        );
         if wraps != 0.0 {
             let _ = write!(s, " image NULL NULL {}", wraps as i64);
         }
@@ -283,7 +317,8 @@ fn deck(scene: &Scene, actuation: &Actuation) -> String {
     );
     match actuation {
         Actuation::Fixed(word) => {
-            let rings: Vec<String> = (0..scene.rings).filter(|&k| word.contracts(k)).map(|k| ring_ids(scene, k)).collect();
+            let rings: Vec<String> =
+                (0..scene.rings).filter(|&k| word.contracts(k)).map(|k| ring_ids(scene, k)).collect();
             if rings.is_empty() {
                 let _ = writeln!(s, "group contract empty   # word {:#x}: nothing contracts", word.bits());
             } else {
@@ -352,7 +387,8 @@ fn driver(scene: &Scene, window: Window, options: &Options) -> String {
 /// Reads a trajectory file ("step z" lines, `#` comments): the bolus z per control step.
 pub fn read_trajectory(path: &Path) -> Result<Vec<f64>, LammpsError> {
     let text = std::fs::read_to_string(path).map_err(io(path))?;
-    let bad = |line: usize, reason: String| LammpsError::Trajectory { path: path.to_path_buf(), line, reason };
+    let bad =
+        |line: usize, reason: String| LammpsError::Trajectory { path: path.to_path_buf(), line, reason };
     let mut out = Vec::new();
     let mut last_step: Option<u64> = None;
     for (i, line) in text.lines().enumerate() {
@@ -450,7 +486,11 @@ pub fn run(export: &Export) -> Result<Run, LammpsError> {
         if stderr.contains("No module named 'lammps'") || stderr.contains("liblammps") {
             return Err(LammpsError::NotInstalled { program: shown, reason: message.join(" | ") });
         }
-        return Err(LammpsError::Failed { command: shown, status: output.status.to_string(), message: message.join(" | ") });
+        return Err(LammpsError::Failed {
+            command: shown,
+            status: output.status.to_string(),
+            message: message.join(" | "),
+        });
     }
     let trajectory = read_trajectory(&export.trajectory)?;
     if trajectory.len() != export.steps as usize + 1 {
@@ -499,7 +539,10 @@ mod tests {
         assert_eq!(read_trajectory(&e.trajectory).unwrap(), vec![4.2, 4.25]);
         std::fs::write(&e.trajectory, "0 4.2\n0 4.3\n").unwrap();
         assert!(read_trajectory(&e.trajectory).is_err());
-        assert_eq!(loop_seconds("x\nLoop time of 0.5 on 1 procs for 4 steps\nLoop time of 0.25 on 1 procs"), Some(0.75));
+        assert_eq!(
+            loop_seconds("x\nLoop time of 0.5 on 1 procs for 4 steps\nLoop time of 0.25 on 1 procs"),
+            Some(0.75)
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -7,8 +7,8 @@
 //! [`SensorWord`](controller::SensorWord) and the bolus's axial step.
 
 mod contact;
-pub mod lammps;
 mod equilibrium;
+pub mod lammps;
 mod neurons;
 mod oesophagus;
 mod scene;

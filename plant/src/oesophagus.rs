@@ -178,7 +178,15 @@ impl Rotation {
 /// tether flow of the displacement from the anchor; `f` is cleared for the
 /// next evaluation and `disp` keeps the new displacement.
 #[inline(always)]
-fn kick_rotate<const PENDING: bool>(x: &mut [f64], v: &mut [f64], f: &mut [f64], anchor: &[f64], disp: &mut [f64], c: f64, r: &Rotation) {
+fn kick_rotate<const PENDING: bool>(
+    x: &mut [f64],
+    v: &mut [f64],
+    f: &mut [f64],
+    anchor: &[f64],
+    disp: &mut [f64],
+    c: f64,
+    r: &Rotation,
+) {
     let n = x.len();
     let (v, f, anchor, disp) = (&mut v[..n], &mut f[..n], &anchor[..n], &mut disp[..n]);
     for i in 0..n {
@@ -239,7 +247,15 @@ const LANES: usize = 4;
 /// them changes no result.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn kick_drift_tether<const PENDING: bool>(x: &mut [f64], v: &mut [f64], f: &mut [f64], anchor: &[f64], c: f64, h: f64, k_s: f64) {
+fn kick_drift_tether<const PENDING: bool>(
+    x: &mut [f64],
+    v: &mut [f64],
+    f: &mut [f64],
+    anchor: &[f64],
+    c: f64,
+    h: f64,
+    k_s: f64,
+) {
     let n = x.len();
     let (v, f, anchor) = (&mut v[..n], &mut f[..n], &anchor[..n]);
     for i in 0..n {
@@ -311,12 +327,14 @@ fn contact_ring<const DAMPED: bool>(
     scale: &mut [f64],
 ) -> Vector3<f64> {
     let n = fx.len();
-    let (fy, fz, x, y, z, vx, vy, vz) = (&mut fy[..n], &mut fz[..n], &x[..n], &y[..n], &z[..n], &vx[..n], &vy[..n], &vz[..n]);
+    let (fy, fz, x, y, z, vx, vy, vz) =
+        (&mut fy[..n], &mut fz[..n], &x[..n], &y[..n], &z[..n], &vx[..n], &vy[..n], &vz[..n]);
     let scale = &mut scale[..n];
     for i in 0..n {
         let (dx, dy, dz) = (x[i] - xb.x, y[i] - xb.y, (z[i] + image) - xb.z);
         let r2 = dx * dx + dy * dy + dz * dz;
-        let dv_dot_d = if DAMPED { (vx[i] - vb.x) * dx + (vy[i] - vb.y) * dy + (vz[i] - vb.z) * dz } else { 0.0 };
+        let dv_dot_d =
+            if DAMPED { (vx[i] - vb.x) * dx + (vy[i] - vb.y) * dy + (vz[i] - vb.z) * dz } else { 0.0 };
         let s = hertz.scale::<DAMPED>(r2, dv_dot_d);
         scale[i] = s;
         fx[i] += s * dx;
@@ -326,7 +344,11 @@ fn contact_ring<const DAMPED: bool>(
     // The bolus feels the sum of the opposite forces: summed in lanes, so
     // that this loop vectorizes too.
     let (mut sx, mut sy, mut sz) = ([0.0f64; LANES], [0.0f64; LANES], [0.0f64; LANES]);
-    let chunks = scale.chunks_exact(LANES).zip(x.chunks_exact(LANES)).zip(y.chunks_exact(LANES)).zip(z.chunks_exact(LANES));
+    let chunks = scale
+        .chunks_exact(LANES)
+        .zip(x.chunks_exact(LANES))
+        .zip(y.chunks_exact(LANES))
+        .zip(z.chunks_exact(LANES));
     for (((cs, cx), cy), cz) in chunks {
         for l in 0..LANES {
             sx[l] -= cs[l] * (cx[l] - xb.x);
@@ -386,7 +408,11 @@ struct Columns {
 
 impl Columns {
     fn from_vectors(v: &[Vector3<f64>]) -> Columns {
-        Columns { x: v.iter().map(|p| p.x).collect(), y: v.iter().map(|p| p.y).collect(), z: v.iter().map(|p| p.z).collect() }
+        Columns {
+            x: v.iter().map(|p| p.x).collect(),
+            y: v.iter().map(|p| p.y).collect(),
+            z: v.iter().map(|p| p.z).collect(),
+        }
     }
 
     fn zeros(count: usize) -> Columns {
@@ -536,7 +562,8 @@ impl Oesophagus {
         };
         plant.compute_forces();
         let e0 = plant.energy().total();
-        let per_particle = 0.5 * scene.k_s * scene.radius * scene.radius + scene.f_c / n as f64 * scene.radius;
+        let per_particle =
+            0.5 * scene.k_s * scene.radius * scene.radius + scene.f_c / n as f64 * scene.radius;
         plant.energy_bound = ENERGY_MARGIN * (e0 + count as f64 * per_particle);
         Ok(plant)
     }
@@ -629,7 +656,9 @@ impl Oesophagus {
     #[inline(always)]
     fn fast_checks(&self, worst: f64) -> bool {
         let b = self.bolus.x;
-        worst <= self.offset_trigger_sq && b.x * b.x + b.y * b.y < self.bolus_radial_limit_sq && b.z.abs() < f64::MAX
+        worst <= self.offset_trigger_sq
+            && b.x * b.x + b.y * b.y < self.bolus_radial_limit_sq
+            && b.z.abs() < f64::MAX
     }
 
     /// A fast check failed during `substep` (0-based): looks at the state
@@ -696,7 +725,11 @@ impl Oesophagus {
         ] {
             let mut k = [0.0f64; LANES];
             let mut s = [0.0f64; LANES];
-            let chunks = x.chunks_exact(LANES).zip(v.chunks_exact(LANES)).zip(f.chunks_exact(LANES)).zip(a.chunks_exact(LANES));
+            let chunks = x
+                .chunks_exact(LANES)
+                .zip(v.chunks_exact(LANES))
+                .zip(f.chunks_exact(LANES))
+                .zip(a.chunks_exact(LANES));
             for (((x, v), f), a) in chunks {
                 for l in 0..LANES {
                     let vi = v[l] + f[l] * c;
@@ -923,10 +956,31 @@ impl Oesophagus {
             let k = unwrapped.rem_euclid(rings) as usize;
             let image = unwrapped.div_euclid(rings) as f64 * length;
             let ring = k * n..(k + 1) * n;
-            let (x, y, z) = (&self.x.x[ring.start..][..n], &self.x.y[ring.start..][..n], &self.x.z[ring.start..][..n]);
-            let (vx, vy, vz) = (&self.v.x[ring.start..][..n], &self.v.y[ring.start..][..n], &self.v.z[ring.start..][..n]);
-            let (fx, fy, fz) = (&mut self.f.x[ring.start..][..n], &mut self.f.y[ring.start..][..n], &mut self.f.z[ring.start..][..n]);
-            fb += contact_ring::<DAMPED>(&hertz, fx, fy, fz, x, y, z, vx, vy, vz, xb, vb, image, &mut self.scale);
+            let (x, y, z) =
+                (&self.x.x[ring.start..][..n], &self.x.y[ring.start..][..n], &self.x.z[ring.start..][..n]);
+            let (vx, vy, vz) =
+                (&self.v.x[ring.start..][..n], &self.v.y[ring.start..][..n], &self.v.z[ring.start..][..n]);
+            let (fx, fy, fz) = (
+                &mut self.f.x[ring.start..][..n],
+                &mut self.f.y[ring.start..][..n],
+                &mut self.f.z[ring.start..][..n],
+            );
+            fb += contact_ring::<DAMPED>(
+                &hertz,
+                fx,
+                fy,
+                fz,
+                x,
+                y,
+                z,
+                vx,
+                vy,
+                vz,
+                xb,
+                vb,
+                image,
+                &mut self.scale,
+            );
         }
         self.bolus.f += fb;
     }
@@ -1000,8 +1054,9 @@ impl Oesophagus {
         let count = self.x.x.len();
         let kinetic = 0.5 * m * (0..count).map(|i| self.membrane_velocity(i).norm_squared()).sum::<f64>()
             + 0.5 * self.scene.bolus_mass * self.bolus_velocity().norm_squared();
-        let springs =
-            0.5 * self.scene.k_s * (0..count).map(|i| (self.x.get(i) - self.anchor.get(i)).norm_squared()).sum::<f64>();
+        let springs = 0.5
+            * self.scene.k_s
+            * (0..count).map(|i| (self.x.get(i) - self.anchor.get(i)).norm_squared()).sum::<f64>();
         let length = self.scene.length;
         let contact = (0..count)
             .map(|i| {
@@ -1038,7 +1093,8 @@ mod tests {
     #[test]
     fn contact_search_is_bounded_for_any_state() {
         // Rings in a range, counted without walking it (i128: cannot wrap).
-        let len = |r: std::ops::RangeInclusive<i64>| (i128::from(*r.end()) - i128::from(*r.start()) + 1).max(0);
+        let len =
+            |r: std::ops::RangeInclusive<i64>| (i128::from(*r.end()) - i128::from(*r.start()) + 1).max(0);
         let mut plant = Oesophagus::new(&Scene::default()).unwrap();
         let rings = i128::from(plant.scene.rings);
         let normal = len(plant.rings_in_reach());

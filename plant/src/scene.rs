@@ -171,7 +171,8 @@ impl Scene {
     /// Parses and validates a scene from TOML text. Missing keys take the
     /// default scene's value, so a file only needs what it changes.
     pub fn from_toml_str(text: &str) -> Result<Scene, SceneError> {
-        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| SceneError::Toml(e.message().to_string()))?;
+        let table: toml::Table =
+            text.parse().map_err(|e: toml::de::Error| SceneError::Toml(e.message().to_string()))?;
         Scene::default().with_table(table)
     }
 
@@ -179,7 +180,8 @@ impl Scene {
     pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| SceneError::File { path: path.display().to_string(), reason: e.to_string() })?;
-        Scene::from_toml_str(&text).map_err(|e| SceneError::File { path: path.display().to_string(), reason: e.to_string() })
+        Scene::from_toml_str(&text)
+            .map_err(|e| SceneError::File { path: path.display().to_string(), reason: e.to_string() })
     }
 
     /// Applies one `key=value` override (the CLI's `--set`).
@@ -192,11 +194,19 @@ impl Scene {
             return Err(SceneError::UnknownKey(key.to_string()));
         }
         // Word keys may be given bare on a command line: `--set integrator=verlet`.
-        let quoted = if WORD_KEYS.contains(&key) && !value.starts_with('"') { format!("{value:?}") } else { value.to_string() };
+        let quoted = if WORD_KEYS.contains(&key) && !value.starts_with('"') {
+            format!("{value:?}")
+        } else {
+            value.to_string()
+        };
         let parsed: toml::Table = format!("{key} = {quoted}").parse().map_err(|_| SceneError::BadValue {
             key: key.to_string(),
             value: value.to_string(),
-            reason: if WORD_KEYS.contains(&key) { "not a word".to_string() } else { "not a number".to_string() },
+            reason: if WORD_KEYS.contains(&key) {
+                "not a word".to_string()
+            } else {
+                "not a number".to_string()
+            },
         })?;
         self.with_table(parsed)
     }
@@ -216,10 +226,16 @@ impl Scene {
             let check = value.clone();
             merged.insert(key.clone(), value);
             if let Err(e) = toml::Value::Table(merged.clone()).try_into::<Scene>() {
-                return Err(SceneError::BadValue { key, value: check.to_string(), reason: e.message().to_string() });
+                return Err(SceneError::BadValue {
+                    key,
+                    value: check.to_string(),
+                    reason: e.message().to_string(),
+                });
             }
         }
-        let scene: Scene = toml::Value::Table(merged).try_into().map_err(|e: toml::de::Error| SceneError::Toml(e.message().to_string()))?;
+        let scene: Scene = toml::Value::Table(merged)
+            .try_into()
+            .map_err(|e: toml::de::Error| SceneError::Toml(e.message().to_string()))?;
         scene.validate()?;
         Ok(scene)
     }
@@ -249,8 +265,12 @@ impl Scene {
                 return Err(out(key, v, "a finite number > 0"));
             }
         }
-        let non_negative =
-            [("k_n", self.k_n), ("gamma_n", self.gamma_n), ("f_c", self.f_c), ("sensor_threshold", self.sensor_threshold)];
+        let non_negative = [
+            ("k_n", self.k_n),
+            ("gamma_n", self.gamma_n),
+            ("f_c", self.f_c),
+            ("sensor_threshold", self.sensor_threshold),
+        ];
         for (key, v) in non_negative {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(out(key, v, "a finite number >= 0"));
@@ -275,7 +295,11 @@ impl Scene {
             return Err(out("steps", self.steps, "1 to 100000000"));
         }
         if self.thickness >= self.radius {
-            return Err(out("thickness", self.thickness, format!("< radius ({}), so the membrane has an inside", self.radius)));
+            return Err(out(
+                "thickness",
+                self.thickness,
+                format!("< radius ({}), so the membrane has an inside", self.radius),
+            ));
         }
         let reach = self.bolus_diameter + self.thickness;
         if reach >= self.length {

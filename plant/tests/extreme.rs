@@ -25,7 +25,10 @@ fn run(scene: &Scene) -> (Kind, String) {
         Ok(p) => p,
         Err(e @ PlantError::UnsafeStep { .. }) => {
             let message = e.to_string();
-            assert!(message.contains("safe step") && message.contains("set `substeps` to at least"), "{message}");
+            assert!(
+                message.contains("safe step") && message.contains("set `substeps` to at least"),
+                "{message}"
+            );
             return (Kind::Refused, message);
         }
         Err(e) => panic!("{e}"),
@@ -98,7 +101,13 @@ fn an_unsafe_step_that_is_allowed_blows_up_with_step_and_cause() {
     }
     let e = stopped.expect("k_s = 1e6 at one substep must blow up");
     assert!(e.step >= 1 && e.step <= 10 && e.substep == 1, "{e}");
-    assert!(matches!(e.cause, Cause::Runaway { .. } | Cause::AxisCrossing { .. } | Cause::MembraneNotFinite { .. }), "{e}");
+    assert!(
+        matches!(
+            e.cause,
+            Cause::Runaway { .. } | Cause::AxisCrossing { .. } | Cause::MembraneNotFinite { .. }
+        ),
+        "{e}"
+    );
     assert_eq!(plant.fault(), Some(&e));
 }
 
@@ -153,7 +162,10 @@ fn bolus_diameter_sweep() {
     }
     for d in ["2.5", "4", "6", "7.5"] {
         let (kind, message) = substep(&[&format!("bolus_diameter={d}")]);
-        assert!(matches!(kind, Kind::Stable { .. } | Kind::Stopped), "bolus_diameter={d}: {kind:?} {message}");
+        assert!(
+            matches!(kind, Kind::Stable { .. } | Kind::Stopped),
+            "bolus_diameter={d}: {kind:?} {message}"
+        );
     }
     // Beyond length - thickness a scene is invalid, naming the key.
     let e = Scene::default().with_override("bolus_diameter=7.7").unwrap_err().to_string();
@@ -206,7 +218,8 @@ fn scene_prints_and_reads_the_new_keys() {
     let s = Scene::default();
     let text = s.to_toml();
     assert!(text.contains("integrator = \"verlet\"") && text.contains("unsafe_step = \"refuse\""), "{text}");
-    let t = s.with_override("integrator=tether_exact").unwrap().with_override("unsafe_step=\"substep\"").unwrap();
+    let t =
+        s.with_override("integrator=tether_exact").unwrap().with_override("unsafe_step=\"substep\"").unwrap();
     assert_eq!(Scene::from_toml_str(&t.to_toml()).unwrap(), t);
     let e = s.with_override("integrator=rk4").unwrap_err().to_string();
     assert!(e.contains("`integrator`") && e.contains("verlet") && e.contains("tether_exact"), "{e}");
@@ -215,7 +228,9 @@ fn scene_prints_and_reads_the_new_keys() {
     let e = s.with_override("integrator=3").unwrap_err().to_string();
     assert!(e.contains("`integrator`"), "{e}");
     // The substepped plant says what it chose.
-    let plant = Oesophagus::new(&s.with_override("k_s=1e5").unwrap().with_override("unsafe_step=substep").unwrap()).unwrap();
+    let plant =
+        Oesophagus::new(&s.with_override("k_s=1e5").unwrap().with_override("unsafe_step=substep").unwrap())
+            .unwrap();
     let check = plant.step_check();
     assert_eq!((check.requested_substeps, check.substeps, check.safe), (1, 6, true));
     assert!(check.to_string().contains("raised from 1"), "{check}");

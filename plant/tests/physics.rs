@@ -48,7 +48,8 @@ fn start_is_a_converged_static_equilibrium() {
 #[test]
 fn a_free_tethered_ring_oscillates_at_sqrt_ks_over_m() {
     for substeps in [1u32, 20] {
-        let s = scene(&["bolus_diameter=0.5", "k_s=150", "particle_mass=1.5", &format!("substeps={substeps}")]);
+        let s =
+            scene(&["bolus_diameter=0.5", "k_s=150", "particle_mass=1.5", &format!("substeps={substeps}")]);
         let mut plant = Oesophagus::new(&s).unwrap();
         let ring = 3usize;
         let word = ActuatorWord::RELAXED.with(ring as u32);
@@ -63,10 +64,14 @@ fn a_free_tethered_ring_oscillates_at_sqrt_ks_over_m() {
             let r = plant.ring_displacements()[ring];
             let n = f64::from(step * substeps);
             worst_discrete = worst_discrete.max((r + amplitude * (1.0 - (n * theta).cos())).abs());
-            worst_continuous = worst_continuous.max((r + amplitude * (1.0 - (omega * plant.time()).cos())).abs());
+            worst_continuous =
+                worst_continuous.max((r + amplitude * (1.0 - (omega * plant.time()).cos())).abs());
         }
         eprintln!("substeps {substeps}: worst error against the discrete solution {worst_discrete:e}, against cos(omega t) {worst_continuous:e} (amplitude {amplitude:e})");
-        assert!(worst_discrete < 1e-12 * amplitude.max(1.0), "substeps {substeps}: discrete error {worst_discrete:e}");
+        assert!(
+            worst_discrete < 1e-12 * amplitude.max(1.0),
+            "substeps {substeps}: discrete error {worst_discrete:e}"
+        );
         // Phase error after t = 5: omega^3 h^2 t / 24 relative.
         let bound = 2.0 * amplitude * omega.powi(3) * h * h * 5.0 / 24.0;
         assert!(worst_continuous < bound, "substeps {substeps}: {worst_continuous:e} >= {bound:e}");

@@ -211,7 +211,11 @@ pub fn serve<B: Brain>(brain: &mut B) -> ! {
                 None => continue,
                 Some(Err(e)) => {
                     defmt::warn!("frame error {}", e);
-                    send(seq.expected(), Message::Error { code: e.code(), expected: seq.expected() }, &mut out);
+                    send(
+                        seq.expected(),
+                        Message::Error { code: e.code(), expected: seq.expected() },
+                        &mut out,
+                    );
                     continue;
                 }
                 Some(Ok(frame)) => frame,
@@ -225,7 +229,12 @@ pub fn serve<B: Brain>(brain: &mut B) -> ! {
                 r.map(|s| {
                     *steps += 1;
                     // Rows are below MAX_STATES = 257 and windows below 32.
-                    Message::Act { actuator: s.actuator, state: s.state as u16, window: s.window, explored: s.explored }
+                    Message::Act {
+                        actuator: s.actuator,
+                        state: s.state as u16,
+                        window: s.window,
+                        explored: s.explored,
+                    }
                 })
             };
             let reply = match frame.msg {

@@ -5,7 +5,10 @@
 use super::chart::{color, loglog, Series};
 use super::{bar, sci, time_per_call, write, Options};
 use controller::rand_core::SeedableRng;
-use controller::{Controller, Epsilon, Params, QTable, QValue, SensorWord, StateSpace, Window, I16F16, I4F12, I8F24, MAX_STATES};
+use controller::{
+    Controller, Epsilon, Params, QTable, QValue, SensorWord, StateSpace, Window, I16F16, I4F12, I8F24,
+    MAX_STATES,
+};
 use plant::{Oesophagus, Scene};
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -21,8 +24,13 @@ struct Transition {
 }
 
 /// A learner fed the recorded transitions (boxed: tables are large).
-fn replay<V: QValue>(space: StateSpace, transitions: &[Transition], gamma: f64) -> Box<Controller<V, MAX_STATES>> {
-    let mut c = Box::new(Controller::<V, MAX_STATES>::new(space, QTable::new()).unwrap_or_else(|| unreachable!()));
+fn replay<V: QValue>(
+    space: StateSpace,
+    transitions: &[Transition],
+    gamma: f64,
+) -> Box<Controller<V, MAX_STATES>> {
+    let mut c =
+        Box::new(Controller::<V, MAX_STATES>::new(space, QTable::new()).unwrap_or_else(|| unreachable!()));
     let mut alpha = f64::NAN;
     let mut params = Params::<V>::from_f64(0.5, gamma);
     for t in transitions {
@@ -99,7 +107,8 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, St
     let space = config.validate(scene.rings)?;
     let start = Oesophagus::new(&scene).map_err(|e| e.to_string())?;
     // The f64 learner acts (epsilon-greedy); every format follows its transitions.
-    let mut acting = Box::new(Controller::<f64, MAX_STATES>::new(space, QTable::new()).ok_or("space too large")?);
+    let mut acting =
+        Box::new(Controller::<f64, MAX_STATES>::new(space, QTable::new()).ok_or("space too large")?);
     let mut rng = rand_pcg::Pcg32::seed_from_u64(1);
     let mut transitions = Vec::new();
     let mut visited = vec![false; space.count()];
@@ -158,7 +167,9 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, St
         space.count()
     );
     let _ = writeln!(md, "| format | LSB | bytes/value | table bytes | ns/step | max Q error | RMS Q error | greedy agreement |\n|---|---|---|---|---|---|---|---|");
-    let mut csv = String::from("format,lsb,bytes_per_value,table_bytes,ns_per_step,max_q_error,rms_q_error,greedy_agreement\n");
+    let mut csv = String::from(
+        "format,lsb,bytes_per_value,table_bytes,ns_per_step,max_q_error,rms_q_error,greedy_agreement\n",
+    );
     for r in &results {
         let _ = writeln!(
             md,
@@ -172,7 +183,18 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, St
             sci(r.rms_q_error),
             100.0 * r.agreement
         );
-        let _ = writeln!(csv, "{},{:e},{},{},{:e},{:e},{:e},{}", r.name, r.lsb, r.bytes_per_value, r.table_bytes, r.ns_per_step, r.max_q_error, r.rms_q_error, r.agreement);
+        let _ = writeln!(
+            csv,
+            "{},{:e},{},{},{:e},{:e},{:e},{}",
+            r.name,
+            r.lsb,
+            r.bytes_per_value,
+            r.table_bytes,
+            r.ns_per_step,
+            r.max_q_error,
+            r.rms_q_error,
+            r.agreement
+        );
     }
     write(&options.out, "numerics-formats.csv", &csv, files)?;
     let series: Vec<Series> = results
@@ -188,7 +210,14 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, St
         })
         .collect();
     let file = "numerics-formats.svg";
-    loglog(&options.out.join(file), "Q error against time per step, lockstep with f64", "ns per learning step (host)", "max |Q - Q_f64| over visited states", &series, false)?;
+    loglog(
+        &options.out.join(file),
+        "Q error against time per step, lockstep with f64",
+        "ns per learning step (host)",
+        "max |Q - Q_f64| over visited states",
+        &series,
+        false,
+    )?;
     files.push(options.out.join(file));
     let _ = writeln!(md, "\n![formats]({file})\n");
     let _ = writeln!(

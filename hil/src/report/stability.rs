@@ -18,7 +18,8 @@ pub fn scene_with(overrides: &[&str]) -> Result<Scene, String> {
 /// window runs with no blow-up detected (`unsafe_step = "allow"`); `None`
 /// if even `cap` blows up. Doubling, then bisection.
 pub fn observed_substeps(scene: &Scene, cap: u32) -> Option<u32> {
-    let ok = |n: u32| trajectory(&Scene { substeps: n, unsafe_step: UnsafeStep::Allow, ..scene.clone() }).is_ok();
+    let ok =
+        |n: u32| trajectory(&Scene { substeps: n, unsafe_step: UnsafeStep::Allow, ..scene.clone() }).is_ok();
     let mut hi = 1;
     while !ok(hi) {
         if hi >= cap {
@@ -85,12 +86,14 @@ pub fn outcome(scene: &Scene) -> Outcome {
     let steps = scene.steps;
     let z0 = plant.bolus_position().z;
     let mut sensor = plant.sense();
-    let (mut lo, mut hi, mut sum, mut count, mut silent) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0u32, 0u32);
+    let (mut lo, mut hi, mut sum, mut count, mut silent) =
+        (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0u32, 0u32);
     for k in 0..steps {
         if sensor == controller::SensorWord::NONE {
             silent += 1;
         }
-        let word = if k < steps / 2 { Window::HUMAN.actuate(sensor, scene.rings) } else { ActuatorWord::RELAXED };
+        let word =
+            if k < steps / 2 { Window::HUMAN.actuate(sensor, scene.rings) } else { ActuatorWord::RELAXED };
         match plant.step(word) {
             Ok(o) => sensor = o.sensor,
             Err(e) => return Outcome::Stopped(e.to_string()),
@@ -107,7 +110,12 @@ pub fn outcome(scene: &Scene) -> Outcome {
     let final_dz = plant.bolus_position().z - z0;
     let spread = if mean > 0.0 { (hi - lo) / mean } else { 0.0 };
     assert!(final_dz.is_finite() && spread.is_finite(), "a finite result is guaranteed by blow-up detection");
-    Outcome::Stable { substeps: plant.scene().substeps, energy_spread: spread, final_dz, silent_steps: silent }
+    Outcome::Stable {
+        substeps: plant.scene().substeps,
+        energy_spread: spread,
+        final_dz,
+        silent_steps: silent,
+    }
 }
 
 /// The extreme cases: (group, overrides).
@@ -157,7 +165,19 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, St
     let list: &[&str] = if options.quick {
         &["k_s=1e5", "k_n=1e5", "bolus_mass=0.1"]
     } else {
-        &["k_s=1e4", "k_s=1e5", "k_s=1e6", "k_n=1e4", "k_n=1e5", "k_n=1e6", "bolus_mass=0.1", "bolus_mass=1", "gamma_n=100", "k_s=1e5 integrator=tether_exact", "k_n=1e5 integrator=tether_exact"]
+        &[
+            "k_s=1e4",
+            "k_s=1e5",
+            "k_s=1e6",
+            "k_n=1e4",
+            "k_n=1e5",
+            "k_n=1e6",
+            "bolus_mass=0.1",
+            "bolus_mass=1",
+            "gamma_n=100",
+            "k_s=1e5 integrator=tether_exact",
+            "k_n=1e5 integrator=tether_exact",
+        ]
     };
     for o in list {
         let parts: Vec<&str> = o.split(' ').collect();
@@ -174,7 +194,8 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, St
         let observed = observed_substeps(&scene, 4096);
         let observed_step = observed.map_or(f64::NAN, |n| scene.dt / f64::from(n));
         // The largest step that ran lies in (dt / observed, dt / (observed - 1)).
-        let observed_limit = observed.map_or(f64::NAN, |n| if n > 1 { scene.dt / f64::from(n - 1) } else { f64::INFINITY });
+        let observed_limit =
+            observed.map_or(f64::NAN, |n| if n > 1 { scene.dt / f64::from(n - 1) } else { f64::INFINITY });
         let _ = writeln!(
             md,
             "| {label} | {} | {} | {} | {} | {} | {} | {} |",
@@ -183,10 +204,23 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, St
             sci(e.safe_step),
             e.substeps_needed(scene.dt),
             observed.map_or("> 4096".into(), |n| n.to_string()),
-            if observed == Some(1) { format!("> {}", sci(scene.dt)) } else { format!("{} .. {}", sci(observed_step), sci(observed_limit)) },
+            if observed == Some(1) {
+                format!("> {}", sci(scene.dt))
+            } else {
+                format!("{} .. {}", sci(observed_step), sci(observed_limit))
+            },
             if observed == Some(1) { "-".into() } else { sci(e.critical_step / observed_limit) }
         );
-        let _ = writeln!(csv, "{label},{},{},{},{},{},{}", e.limit, cell(e.critical_step), cell(e.safe_step), e.substeps_needed(scene.dt), observed.unwrap_or(0), cell(observed_limit));
+        let _ = writeln!(
+            csv,
+            "{label},{},{},{},{},{},{}",
+            e.limit,
+            cell(e.critical_step),
+            cell(e.safe_step),
+            e.substeps_needed(scene.dt),
+            observed.unwrap_or(0),
+            cell(observed_limit)
+        );
         if observed.is_some_and(|n| n > 1) {
             points.push((label.clone(), e.critical_step, observed_limit));
         }
@@ -197,10 +231,23 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, St
     let series: Vec<Series> = points
         .iter()
         .enumerate()
-        .map(|(i, (label, est, obs))| Series { label: label.clone(), color: color(i), points: vec![(*obs, *est)], line: false, secondary: false })
+        .map(|(i, (label, est, obs))| Series {
+            label: label.clone(),
+            color: color(i),
+            points: vec![(*obs, *est)],
+            line: false,
+            secondary: false,
+        })
         .collect();
     let file = "numerics-critical-step.svg";
-    loglog(&options.out.join(file), "Critical step: estimate against observed (below y = x: conservative)", "observed critical step (smallest step seen to blow up)", "estimated critical step", &series, true)?;
+    loglog(
+        &options.out.join(file),
+        "Critical step: estimate against observed (below y = x: conservative)",
+        "observed critical step (smallest step seen to blow up)",
+        "estimated critical step",
+        &series,
+        true,
+    )?;
     files.push(options.out.join(file));
     let _ = writeln!(md, "\n![critical step]({file})\n\nData: `numerics-critical-step.csv`.\n");
 
@@ -214,7 +261,10 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, St
          default) and with `unsafe_step = \"substep\"`. The same cases are tests (`plant/tests/extreme.rs`). \
          No case gives a non-finite number: each is stable, refused or stopped with the step and cause.\n"
     );
-    let _ = writeln!(md, "| key | scene | as given (refuse) | with unsafe_step = \"substep\" |\n|---|---|---|---|");
+    let _ = writeln!(
+        md,
+        "| key | scene | as given (refuse) | with unsafe_step = \"substep\" |\n|---|---|---|---|"
+    );
     let mut csv = String::from("key,overrides,refuse_kind,refuse,substep_kind,substep\n");
     let cases = extreme_cases();
     let progress = bar(options, cases.len() as u64, "extreme scenes");
@@ -227,7 +277,15 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, St
             Err(e) => (Outcome::Invalid(e.clone()), Outcome::Invalid(e)),
         };
         let _ = writeln!(md, "| {group} | {} | {} | {} |", overrides.join(" "), a.label(), b.label());
-        let _ = writeln!(csv, "{group},{},{},\"{}\",{},\"{}\"", overrides.join(" "), a.kind(), a.label().replace('"', "'"), b.kind(), b.label().replace('"', "'"));
+        let _ = writeln!(
+            csv,
+            "{group},{},{},\"{}\",{},\"{}\"",
+            overrides.join(" "),
+            a.kind(),
+            a.label().replace('"', "'"),
+            b.kind(),
+            b.label().replace('"', "'")
+        );
         progress.inc(1);
     }
     progress.finish_and_clear();
@@ -271,7 +329,8 @@ pub fn cost_section(options: &Options, files: &mut Vec<PathBuf>) -> Result<Strin
                 let _ = std::hint::black_box(run_from(&start));
             } else {
                 let mut p = start.clone();
-                let _ = std::hint::black_box(crate::run_episode(&mut p, &mut fixed.on(scene.rings), |_, _| {}));
+                let _ =
+                    std::hint::black_box(crate::run_episode(&mut p, &mut fixed.on(scene.rings), |_, _| {}));
             }
         });
         if base.is_nan() {

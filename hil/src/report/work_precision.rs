@@ -59,10 +59,22 @@ fn name(i: Integrator) -> &'static str {
 }
 
 /// The sweep of one scene.
-pub fn sweep(options: &Options, label: &str, scene: &Scene, substeps: &[u32], reference_substeps: u32) -> Result<(Vec<Point>, f64), String> {
-    let with = |integrator: Integrator, n: u32| Scene { integrator, substeps: n, unsafe_step: plant::UnsafeStep::Allow, ..scene.clone() };
+pub fn sweep(
+    options: &Options,
+    label: &str,
+    scene: &Scene,
+    substeps: &[u32],
+    reference_substeps: u32,
+) -> Result<(Vec<Point>, f64), String> {
+    let with = |integrator: Integrator, n: u32| Scene {
+        integrator,
+        substeps: n,
+        unsafe_step: plant::UnsafeStep::Allow,
+        ..scene.clone()
+    };
     let integrators = [Integrator::Verlet, Integrator::TetherExact];
-    let progress = bar(options, (integrators.len() * substeps.len() + 2) as u64, &format!("work-precision {label}"));
+    let progress =
+        bar(options, (integrators.len() * substeps.len() + 2) as u64, &format!("work-precision {label}"));
     let reference = trajectory(&with(Integrator::Verlet, reference_substeps))?;
     progress.inc(1);
     // The reference's own error: against half its substeps.
@@ -83,7 +95,14 @@ pub fn sweep(options: &Options, label: &str, scene: &Scene, substeps: &[u32], re
                     });
                     Point { integrator, substeps: n, seconds, rms, last, status: "ok".into() }
                 }
-                Err(e) => Point { integrator, substeps: n, seconds: f64::NAN, rms: f64::NAN, last: f64::NAN, status: e },
+                Err(e) => Point {
+                    integrator,
+                    substeps: n,
+                    seconds: f64::NAN,
+                    rms: f64::NAN,
+                    last: f64::NAN,
+                    status: e,
+                },
             };
             points.push(point);
             progress.inc(1);
@@ -108,7 +127,8 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, St
          Runs use `unsafe_step = \"allow\"`, so steps beyond the safe step are shown too; a run stopped by \
          blow-up detection has no point and is listed.\n"
     );
-    let mut csv = String::from("scene,integrator,substeps,physics_dt,ms_per_episode,rms_error,final_error,status\n");
+    let mut csv =
+        String::from("scene,integrator,substeps,physics_dt,ms_per_episode,rms_error,final_error,status\n");
     let cases = [
         ("default", "default", Scene::default()),
         ("stiff tethers (k_s = 2e3)", "stiff-tethers", Scene { k_s: 2e3, ..Scene::default() }),
@@ -120,7 +140,8 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, St
         let file = format!("numerics-work-precision-{short}.svg");
         let mut series = Vec::new();
         for (j, integrator) in [Integrator::Verlet, Integrator::TetherExact].into_iter().enumerate() {
-            let mine: Vec<&Point> = points.iter().filter(|p| p.integrator == integrator && p.status == "ok").collect();
+            let mine: Vec<&Point> =
+                points.iter().filter(|p| p.integrator == integrator && p.status == "ok").collect();
             series.push(Series {
                 label: format!("{} RMS", name(integrator)),
                 color: color(j),
@@ -136,7 +157,14 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, St
                 secondary: true,
             });
         }
-        loglog(&options.out.join(&file), &format!("Work-precision, {label}"), "wall time per episode (ms)", "bolus z error", &series, false)?;
+        loglog(
+            &options.out.join(&file),
+            &format!("Work-precision, {label}"),
+            "wall time per episode (ms)",
+            "bolus z error",
+            &series,
+            false,
+        )?;
         files.push(options.out.join(&file));
         let _ = writeln!(md, "![work-precision {label}]({file})\n");
         let _ = writeln!(md, "| integrator | substeps | h | ms/episode | RMS error | final error | status |\n|---|---|---|---|---|---|---|");
@@ -165,10 +193,18 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, St
                 p.status.replace('"', "'")
             );
         }
-        let _ = writeln!(md, "\nReference check: Verlet at {} vs {reference} substeps differs by {} RMS.\n", reference / 2, sci(reference_error));
+        let _ = writeln!(
+            md,
+            "\nReference check: Verlet at {} vs {reference} substeps differs by {} RMS.\n",
+            reference / 2,
+            sci(reference_error)
+        );
         // Observed order from the two finest stable Verlet points.
         let order = |integrator: Integrator| -> Option<f64> {
-            let ok: Vec<&Point> = points.iter().filter(|p| p.integrator == integrator && p.status == "ok" && p.rms > 10.0 * reference_error).collect();
+            let ok: Vec<&Point> = points
+                .iter()
+                .filter(|p| p.integrator == integrator && p.status == "ok" && p.rms > 10.0 * reference_error)
+                .collect();
             let (a, b) = (ok.get(ok.len().checked_sub(2)?)?, ok.last()?);
             Some((a.rms / b.rms).ln() / (f64::from(b.substeps) / f64::from(a.substeps)).ln())
         };
@@ -178,7 +214,13 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, St
                 .filter(|p| p.integrator == integrator && p.status == "ok" && p.rms <= 1e-3)
                 .min_by(|a, b| a.seconds.total_cmp(&b.seconds));
             if let Some(p) = cheapest {
-                let _ = writeln!(md, "- {}: RMS error <= 1e-3 costs {} ms per episode at the least ({} substeps).", name(integrator), sci(p.seconds * 1e3), p.substeps);
+                let _ = writeln!(
+                    md,
+                    "- {}: RMS error <= 1e-3 costs {} ms per episode at the least ({} substeps).",
+                    name(integrator),
+                    sci(p.seconds * 1e3),
+                    p.substeps
+                );
             }
             if let Some(o) = order(integrator) {
                 let _ = writeln!(md, "- {}: observed order {:.2} (from the two finest points above the reference's own error).", name(integrator), o);

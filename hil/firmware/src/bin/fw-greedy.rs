@@ -67,7 +67,9 @@ impl Brain for Greedy {
 
 #[entry]
 fn main() -> ! {
-    let Some(policy) = GreedyPolicy::from_windows(SPACE, WINDOWS) else { panic!("q_table.rs: more states than rows") };
+    let Some(policy) = GreedyPolicy::from_windows(SPACE, WINDOWS) else {
+        panic!("q_table.rs: more states than rows")
+    };
     let mut brain = Greedy { policy };
     serve(&mut brain)
 }

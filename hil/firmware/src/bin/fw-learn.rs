@@ -63,7 +63,8 @@ impl Brain for Learner {
     fn learn(&mut self, sensor: SensorWord, reward: i32) -> Result<Step, ErrorCode> {
         let controller = self.controller.as_mut().ok_or(ErrorCode::Unexpected)?;
         let reward = I8F24::from_bits(reward);
-        let (params, epsilon, exploration, rng) = (&self.params, self.epsilon, self.exploration, &mut self.rng);
+        let (params, epsilon, exploration, rng) =
+            (&self.params, self.epsilon, self.exploration, &mut self.rng);
         Ok(measured(|| controller.learn_step_with(sensor, reward, params, epsilon, exploration, rng)))
     }
 
