@@ -5,7 +5,7 @@ use crate::bus::{ActuatorWord, SensorWord, MAX_RINGS};
 use crate::controller::Step;
 use crate::state::{StateSpace, MAX_DWELL_BUCKETS};
 use crate::table::{QTable, ACTIONS};
-use crate::value::QValue;
+use crate::value::{QValue, I8F24};
 use crate::window::{Window, WINDOW_LEN};
 
 /// No ring fired on the previous step.
@@ -45,27 +45,18 @@ pub struct GreedyPolicy<const S: usize> {
 /// largest value, as [`QTable::greedy`] picks it. A `const` of the result
 /// keeps none of the bits in flash.
 pub const fn greedy_windows<const S: usize>(bits: &[[i32; ACTIONS]; S]) -> [Window; S] {
+    // The table's own const constructor finds the greedy actions (one argmax
+    // for every table); only the windows survive into the result.
+    let table = QTable::<I8F24, S>::from_bits(bits);
     let mut windows = [Window::HUMAN; S];
-    let mut rows: &[[i32; ACTIONS]] = bits;
+    let mut best: &[u8] = table.greedy_indices();
     let mut out: &mut [Window] = &mut windows;
-    while let ([row, rest_rows @ ..], [slot, rest_out @ ..]) = (rows, out) {
-        let mut best = 0usize;
-        let mut values: &[i32] = row;
-        let mut a = 0usize;
-        let mut best_bits = i32::MIN;
-        while let [v, more @ ..] = values {
-            if a == 0 || *v > best_bits {
-                best = a;
-                best_bits = *v;
-            }
-            a += 1;
-            values = more;
-        }
-        *slot = match Window::from_index(best) {
+    while let ([a, rest_best @ ..], [slot, rest_out @ ..]) = (best, out) {
+        *slot = match Window::from_index(*a as usize) {
             Some(w) => w,
             None => Window::HUMAN,
         };
-        rows = rest_rows;
+        best = rest_best;
         out = rest_out;
     }
     windows

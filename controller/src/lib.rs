@@ -11,9 +11,16 @@
 //! - [`StateSpace`]: sensor word to table row (the paper's firing ring, or
 //!   firing ring x dwell bucket), with a name per row.
 //! - [`Controller`]: one step = sensor word (+ reward) in, actuator word out.
+//! - `Session` (`learning`): a controller with its RNG and episode settings,
+//!   start / step / end; what every learner (host, stdio, firmware) runs.
+//! - [`frame`]: the bus over a byte stream, and the server both the
+//!   firmware and `peristalsis controller --stdio` run.
 //!
-//! Features: `learning` (default) compiles the update, exploration and the
-//! `rand_core` dependency; without it only the greedy lookup remains.
+//! Features: `learning` (default) compiles whole modules: the update rule,
+//! exploration, the controller's learning steps, `Session` and the
+//! `rand_core` dependency; without it only the greedy lookup remains. The
+//! learning settings ([`Epsilon`], [`Exploration`], [`Params`]) are plain
+//! data every build can carry over the bus.
 //! `defmt` derives `defmt::Format` for the public types.
 #![no_std]
 #![forbid(unsafe_code)]
@@ -24,11 +31,15 @@ mod bus;
 mod controller;
 #[cfg(feature = "learning")]
 mod explore;
-/// The bus over a byte stream: framed sensor/actuator messages (see docs/firmware.md).
 pub mod frame;
 mod greedy;
 #[cfg(feature = "learning")]
+mod learn;
+#[cfg(feature = "learning")]
 mod rule;
+#[cfg(feature = "learning")]
+mod session;
+mod settings;
 mod state;
 mod table;
 mod value;
@@ -36,13 +47,12 @@ mod window;
 
 pub use bus::{ActuatorWord, SensorWord, MAX_RINGS};
 pub use controller::{Controller, Step};
-#[cfg(feature = "learning")]
-pub use explore::{Epsilon, Exploration};
 pub use greedy::{greedy_windows, GreedyPolicy};
 #[cfg(feature = "learning")]
 pub use rand_core;
 #[cfg(feature = "learning")]
-pub use rule::Params;
+pub use session::Session;
+pub use settings::{Epsilon, Exploration, Params};
 pub use state::{State, StateSpace, MAX_DWELL_BUCKETS, MAX_STATES};
 pub use table::{QTable, ACTIONS};
 pub use value::{DefaultFixed, QValue, I16F16, I4F12, I8F24};

@@ -1,27 +1,10 @@
 //! The one Q-learning rule, for every value type:
 //! `Q(s,a) += alpha [r + gamma max_a' Q(s',a') - Q(s,a)]`.
 
+use crate::settings::Params;
 use crate::table::QTable;
 use crate::value::QValue;
 use crate::window::Window;
-
-/// Learning rate and discount, stored in the table's value type so the
-/// target's update needs no float.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub struct Params<V> {
-    /// Learning rate alpha (the paper: 0.8).
-    pub alpha: V,
-    /// Discount gamma (the paper: 0.9).
-    pub gamma: V,
-}
-
-impl<V: QValue> Params<V> {
-    /// From float settings (host side), saturated into `V`.
-    pub fn from_f64(alpha: f64, gamma: f64) -> Self {
-        Params { alpha: V::from_f64(alpha), gamma: V::from_f64(gamma) }
-    }
-}
 
 impl<V: QValue, const S: usize> QTable<V, S> {
     /// One Bellman update of `Q(state, action)` after reward `reward` led to

@@ -42,6 +42,12 @@ impl<V: QValue, const S: usize> QTable<V, S> {
         self.best.get(state).and_then(|&a| Window::from_index(usize::from(a)))
     }
 
+    /// The greedy action index of every row (for const code that cannot
+    /// call [`QTable::greedy`]).
+    pub(crate) const fn greedy_indices(&self) -> &[u8; S] {
+        &self.best
+    }
+
     /// `max_a Q(state, a)`, read through the cache.
     pub fn max_value(&self, state: usize) -> Option<V> {
         let best = usize::from(*self.best.get(state)?);
@@ -107,7 +113,8 @@ impl<V: QValue, const S: usize> Default for QTable<V, S> {
     }
 }
 
-/// The lowest index of the largest value.
+/// The lowest index of the largest value: the runtime argmax of every
+/// table (the `const` constructors below apply the same rule to raw bits).
 fn argmax<V: QValue>(row: &[V; ACTIONS]) -> u8 {
     let mut best = 0u8;
     let mut best_value = row[0];

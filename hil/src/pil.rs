@@ -767,22 +767,21 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, String> {
     };
     for episode in 0..total_episodes {
         let learning = options.mode == Mode::Learn && episode < options.episodes;
-        let (epsilon_bits, alpha, gamma, hold) = if learning {
+        let (epsilon, params, exploration) = if learning {
             let (params, epsilon, exploration) = learning_start(&options.config, episode);
             if let Sil::Learn { params: p, epsilon: e, exploration: x, .. } = &mut sil {
                 (*p, *e, *x) = (params, epsilon, exploration);
             }
-            (
-                epsilon.bits(),
-                params.alpha.to_bits(),
-                params.gamma.to_bits(),
-                controller::frame::hold_of(exploration),
-            )
+            (epsilon, params, exploration)
         } else {
-            (0, 0, 0, 0)
+            (
+                Epsilon::ZERO,
+                Params { alpha: DefaultFixed::ZERO, gamma: DefaultFixed::ZERO },
+                Exploration::PerStep,
+            )
         };
         sil.controller().reset();
-        match wire.request(Message::Start { epsilon: epsilon_bits, alpha, gamma, hold }, None)? {
+        match wire.request(Message::Start { epsilon, params, exploration }, None)? {
             Message::Ack => {}
             other => return Err(format!("frame error: Start answered with {other:?}")),
         }
@@ -792,9 +791,8 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, String> {
         let (mut sil_sensor, mut sil_reward) = (sensor, 0.0f64);
         let mut explored_steps = 0;
         for step in 0..steps {
-            let reward_bits = DefaultFixed::from_f64(reward).to_bits();
             let msg = if learning {
-                Message::Learn { sensor, reward: reward_bits }
+                Message::Learn { sensor, reward: DefaultFixed::from_f64(reward) }
             } else {
                 Message::Sense { sensor }
             };
@@ -839,7 +837,7 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, String> {
             (sensor, reward) = (outcome.sensor, outcome.dz);
             (sil_sensor, sil_reward) = (sil_outcome.sensor, sil_outcome.dz);
         }
-        match wire.request(Message::End { sensor, reward: DefaultFixed::from_f64(reward).to_bits() }, None)? {
+        match wire.request(Message::End { sensor, reward: DefaultFixed::from_f64(reward) }, None)? {
             Message::Ack => {}
             other => return Err(format!("frame error: End answered with {other:?}")),
         }

@@ -1,6 +1,7 @@
-//! The peristalsis controller as Cortex-M firmware: the frame loop shared by
-//! the two builds (`fw-greedy`, `fw-learn`), the semihosting transport, the
-//! instruction-count markers and the stack high-water mark.
+//! The peristalsis controller as Cortex-M firmware: what the two builds
+//! (`fw-greedy`, `fw-learn`) share beyond the controller crate's
+//! [`Server`]: the semihosting transport, the instruction-count markers and
+//! the stack high-water mark.
 //!
 //! Transport: two host FIFOs opened with semihosting SYS_OPEN, `h2f`
 //! (requests, read) and `f2h` (replies, written), relative to QEMU's
@@ -8,31 +9,12 @@
 //! console (QEMU's stdout) carries the defmt log.
 #![no_std]
 
-use controller::frame::{Build, Decoder, ErrorCode, Frame, Message, SeqCheck, MAX_FRAME};
-use controller::{SensorWord, StateSpace, Step};
+pub use controller::frame::Brain;
+use controller::frame::{Decoder, Message, Server, MAX_FRAME};
 use core::hint::black_box;
 use core::sync::atomic::{compiler_fence, Ordering};
 use cortex_m_semihosting::debug;
 use defmt_semihosting as _;
-
-/// What a build does with each request.
-pub trait Brain {
-    /// Which build this is.
-    const BUILD: Build;
-    /// Table rows the build holds.
-    const CAPACITY: u16;
-    /// `Setup`: the scene's state space and seed. Returns the fingerprint
-    /// of the compiled-in policy (0 for a learner).
-    fn setup(&mut self, space: StateSpace, seed: u64) -> Result<u16, ErrorCode>;
-    /// `Start`: a new episode with these learning settings.
-    fn start(&mut self, epsilon: u32, alpha: i32, gamma: i32, hold: u16) -> Result<(), ErrorCode>;
-    /// `Sense`: one greedy step. Call the controller between [`mark_start`] and [`mark_stop`].
-    fn sense(&mut self, sensor: SensorWord) -> Result<Step, ErrorCode>;
-    /// `Learn`: one learning step, likewise between the markers.
-    fn learn(&mut self, sensor: SensorWord, reward: i32) -> Result<Step, ErrorCode>;
-    /// `End`: the episode's last reward.
-    fn end(&mut self, sensor: SensorWord, reward: i32) -> Result<(), ErrorCode>;
-}
 
 static mut MARK: u32 = 0;
 
@@ -171,10 +153,15 @@ fn defmt_panic() -> ! {
     exit(false)
 }
 
+/// Bytes of stack used at most so far (for a [`Brain::stack_bytes`]).
+pub fn stack_bytes() -> u32 {
+    stack::high_water()
+}
+
 /// The firmware: paints the stack, opens the FIFOs, measures one empty
-/// window (the marker overhead), then answers frames until `Finish` or the
-/// host closes the pipe.
-pub fn serve<B: Brain>(brain: &mut B) -> ! {
+/// window (the marker overhead), then hands every decoded frame to the
+/// [`Server`] and sends its reply, until `Finish` or the host closes the pipe.
+pub fn serve<B: Brain>(brain: B) -> ! {
     use link::Link;
     stack::paint();
     let Some(link) = Link::open() else {
@@ -184,92 +171,33 @@ pub fn serve<B: Brain>(brain: &mut B) -> ! {
     defmt::info!("peristalsis firmware {} up, {} table rows", B::BUILD, B::CAPACITY);
     // Window 0: the empty window, subtracted from every step's count by the host.
     measured(|| ());
+    let mut server = Server::new(brain);
     let mut decoder = Decoder::new();
-    let mut seq = SeqCheck::new();
-    let mut ready = false;
-    let mut steps = 0u32;
     let mut buf = [0u8; MAX_FRAME];
     let mut out = [0u8; MAX_FRAME];
-    let send = |seq: u8, msg: Message, out: &mut [u8; MAX_FRAME]| {
-        let n = Frame::new(seq, msg).encode(out);
-        if !link.write(out.get(..n).unwrap_or(&[])) {
-            exit(false);
-        }
-    };
     loop {
         let want = decoder.wanted().min(MAX_FRAME);
         let Some(chunk) = buf.get_mut(..want) else { exit(false) };
         if !link.read(chunk) {
-            defmt::info!("host closed the link after {} steps", steps);
+            defmt::info!("host closed the link after {} steps", server.steps());
             exit(true);
         }
         let mut rest: &[u8] = chunk;
         while !rest.is_empty() {
             let (used, result) = decoder.push(rest);
             rest = rest.get(used..).unwrap_or(&[]);
-            let frame = match result {
-                None => continue,
-                Some(Err(e)) => {
-                    defmt::warn!("frame error {}", e);
-                    send(
-                        seq.expected(),
-                        Message::Error { code: e.code(), expected: seq.expected() },
-                        &mut out,
-                    );
-                    continue;
-                }
-                Some(Ok(frame)) => frame,
-            };
-            if let Err(code) = seq.check(frame.seq) {
-                defmt::warn!("frame seq {} rejected: {}, expected {}", frame.seq, code, seq.expected());
-                send(frame.seq, Message::Error { code, expected: seq.expected() }, &mut out);
-                continue;
+            let Some(result) = result else { continue };
+            let reply = server.handle(result);
+            if let Message::Error { code, expected } = reply.msg {
+                defmt::warn!("request seq {} not applied: {}, expected seq {}", reply.seq, code, expected);
             }
-            let act = |r: Result<Step, ErrorCode>, steps: &mut u32| {
-                r.map(|s| {
-                    *steps += 1;
-                    // Rows are below MAX_STATES = 257 and windows below 32.
-                    Message::Act {
-                        actuator: s.actuator,
-                        state: s.state as u16,
-                        window: s.window,
-                        explored: s.explored,
-                    }
-                })
-            };
-            let reply = match frame.msg {
-                Message::Setup { space, seed } => brain.setup(space, seed).map(|fingerprint| {
-                    ready = true;
-                    defmt::info!(
-                        "setup: {} rows on {} rings, fingerprint {=u16:#06x}",
-                        space.count(),
-                        space.rings(),
-                        fingerprint
-                    );
-                    Message::Ready { build: B::BUILD, capacity: B::CAPACITY, fingerprint }
-                }),
-                _ if !ready => Err(ErrorCode::Unexpected),
-                Message::Start { epsilon, alpha, gamma, hold } => {
-                    brain.start(epsilon, alpha, gamma, hold).map(|()| Message::Ack)
-                }
-                Message::Sense { sensor } => act(brain.sense(sensor), &mut steps),
-                Message::Learn { sensor, reward } => act(brain.learn(sensor, reward), &mut steps),
-                Message::End { sensor, reward } => brain.end(sensor, reward).map(|()| Message::Ack),
-                Message::Finish => Ok(Message::Report { stack_bytes: stack::high_water(), steps }),
-                _ => Err(ErrorCode::Unexpected),
-            };
-            match reply {
-                Ok(msg) => {
-                    send(frame.seq, msg, &mut out);
-                    if let Message::Report { stack_bytes, steps } = msg {
-                        defmt::info!("finish: {} steps, stack high-water {} bytes", steps, stack_bytes);
-                        exit(true);
-                    }
-                }
-                Err(code) => {
-                    defmt::warn!("request {} not applied: {}", frame.msg.kind(), code);
-                    send(frame.seq, Message::Error { code, expected: seq.expected() }, &mut out);
-                }
+            let n = reply.encode(&mut out);
+            if !link.write(out.get(..n).unwrap_or(&[])) {
+                exit(false);
+            }
+            if let Message::Report { stack_bytes, steps } = reply.msg {
+                defmt::info!("finish: {} steps, stack high-water {} bytes", steps, stack_bytes);
+                exit(true);
             }
         }
     }

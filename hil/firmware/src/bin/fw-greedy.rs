@@ -4,9 +4,12 @@
 #![no_main]
 
 use controller::frame::{fingerprint, Build, ErrorCode};
-use controller::{greedy_windows, GreedyPolicy, SensorWord, StateSpace, Step, Window};
+use controller::{
+    greedy_windows, DefaultFixed, Epsilon, Exploration, GreedyPolicy, Params, SensorWord, StateSpace, Step,
+    Window,
+};
 use cortex_m_rt::entry;
-use peristalsis_firmware::{measured, serve, Brain};
+use peristalsis_firmware::{measured, serve, stack_bytes, Brain};
 
 /// The table exported by `peristalsis train` (`q_table.rs`, chosen by build.rs).
 #[allow(dead_code)]
@@ -45,7 +48,12 @@ impl Brain for Greedy {
         Ok(fingerprint(&SPACE, self.policy.windows().iter().copied()))
     }
 
-    fn start(&mut self, _epsilon: u32, _alpha: i32, _gamma: i32, _hold: u16) -> Result<(), ErrorCode> {
+    fn start(
+        &mut self,
+        _epsilon: Epsilon,
+        _params: Params<DefaultFixed>,
+        _exploration: Exploration,
+    ) -> Result<(), ErrorCode> {
         self.policy.reset();
         Ok(())
     }
@@ -55,13 +63,17 @@ impl Brain for Greedy {
         Ok(measured(|| step(policy, sensor)))
     }
 
-    fn learn(&mut self, _sensor: SensorWord, _reward: i32) -> Result<Step, ErrorCode> {
+    fn learn(&mut self, _sensor: SensorWord, _reward: DefaultFixed) -> Result<Step, ErrorCode> {
         Err(ErrorCode::Unexpected)
     }
 
-    fn end(&mut self, _sensor: SensorWord, _reward: i32) -> Result<(), ErrorCode> {
+    fn end(&mut self, _sensor: SensorWord, _reward: DefaultFixed) -> Result<(), ErrorCode> {
         self.policy.reset();
         Ok(())
+    }
+
+    fn stack_bytes(&self) -> u32 {
+        stack_bytes()
     }
 }
 
@@ -70,6 +82,5 @@ fn main() -> ! {
     let Some(policy) = GreedyPolicy::from_windows(SPACE, WINDOWS) else {
         panic!("q_table.rs: more states than rows")
     };
-    let mut brain = Greedy { policy };
-    serve(&mut brain)
+    serve(Greedy { policy })
 }

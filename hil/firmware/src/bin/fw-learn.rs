@@ -1,13 +1,16 @@
-//! Learning firmware: the fixed-point (I8F24) Q-learner with its Pcg32
-//! exploration RNG, seeded and configured by frames from the host.
+//! Learning firmware: a [`Session`] of the fixed-point (I8F24) Q-learner
+//! with its Pcg32 exploration RNG, seeded and configured by frames from the
+//! host.
 #![no_std]
 #![no_main]
 
 use controller::frame::{Build, ErrorCode};
 use controller::rand_core::SeedableRng;
-use controller::{Controller, Epsilon, Exploration, Params, QTable, SensorWord, StateSpace, Step, I8F24};
+use controller::{
+    Controller, DefaultFixed, Epsilon, Exploration, Params, QTable, SensorWord, Session, StateSpace, Step,
+};
 use cortex_m_rt::entry;
-use peristalsis_firmware::{measured, serve, Brain};
+use peristalsis_firmware::{measured, serve, stack_bytes, Brain};
 use rand_pcg::Pcg32;
 
 /// Table rows this build holds: every named configuration on 20 rings
@@ -17,20 +20,25 @@ const ROWS: usize = 64;
 #[cfg(small_ram)]
 const ROWS: usize = 24;
 
-/// A zero table over `space` in `slot`, written in place (a temporary
-/// table would cost its size again in stack). False if it does not fit.
+type Learning = Session<DefaultFixed, Pcg32, ROWS>;
+
+/// A session with a zero table over `space` in `slot`, written in place (a
+/// temporary table would cost its size again in stack). False if it does not fit.
 #[inline(never)]
-fn fresh(slot: &mut Option<Controller<I8F24, ROWS>>, space: StateSpace) -> bool {
-    *slot = Controller::new(space, QTable::new());
+fn fresh(slot: &mut Option<Learning>, space: StateSpace, seed: u64) -> bool {
+    *slot = Controller::new(space, QTable::new())
+        .map(|c| Session::new(c, Pcg32::seed_from_u64(seed), Exploration::PerStep));
     slot.is_some()
 }
 
 struct Learner {
-    controller: Option<Controller<I8F24, ROWS>>,
-    rng: Pcg32,
-    params: Params<I8F24>,
-    epsilon: Epsilon,
-    exploration: Exploration,
+    session: Option<Learning>,
+}
+
+impl Learner {
+    fn session(&mut self) -> Result<&mut Learning, ErrorCode> {
+        self.session.as_mut().ok_or(ErrorCode::Unexpected)
+    }
 }
 
 impl Brain for Learner {
@@ -38,51 +46,45 @@ impl Brain for Learner {
     const CAPACITY: u16 = ROWS as u16;
 
     fn setup(&mut self, space: StateSpace, seed: u64) -> Result<u16, ErrorCode> {
-        if !fresh(&mut self.controller, space) {
+        if !fresh(&mut self.session, space, seed) {
             return Err(ErrorCode::DoesNotFit);
         }
-        self.rng = Pcg32::seed_from_u64(seed);
         Ok(0)
     }
 
-    fn start(&mut self, epsilon: u32, alpha: i32, gamma: i32, hold: u16) -> Result<(), ErrorCode> {
-        let controller = self.controller.as_mut().ok_or(ErrorCode::Unexpected)?;
-        controller.reset();
-        // Units of 2^-16 back into an Epsilon (exact for 0 ..= 65536).
-        self.epsilon = Epsilon::from_ratio(epsilon, 1 << 16);
-        self.exploration = controller::frame::exploration(hold);
-        self.params = Params { alpha: I8F24::from_bits(alpha), gamma: I8F24::from_bits(gamma) };
+    fn start(
+        &mut self,
+        epsilon: Epsilon,
+        params: Params<DefaultFixed>,
+        exploration: Exploration,
+    ) -> Result<(), ErrorCode> {
+        let session = self.session()?;
+        session.set_exploration(exploration);
+        session.start(params, epsilon);
         Ok(())
     }
 
     fn sense(&mut self, sensor: SensorWord) -> Result<Step, ErrorCode> {
-        let controller = self.controller.as_mut().ok_or(ErrorCode::Unexpected)?;
-        Ok(measured(|| controller.greedy_step(sensor)))
+        let session = self.session()?;
+        Ok(measured(|| session.greedy_step(sensor)))
     }
 
-    fn learn(&mut self, sensor: SensorWord, reward: i32) -> Result<Step, ErrorCode> {
-        let controller = self.controller.as_mut().ok_or(ErrorCode::Unexpected)?;
-        let reward = I8F24::from_bits(reward);
-        let (params, epsilon, exploration, rng) =
-            (&self.params, self.epsilon, self.exploration, &mut self.rng);
-        Ok(measured(|| controller.learn_step_with(sensor, reward, params, epsilon, exploration, rng)))
+    fn learn(&mut self, sensor: SensorWord, reward: DefaultFixed) -> Result<Step, ErrorCode> {
+        let session = self.session()?;
+        Ok(measured(|| session.step(sensor, reward)))
     }
 
-    fn end(&mut self, sensor: SensorWord, reward: i32) -> Result<(), ErrorCode> {
-        let controller = self.controller.as_mut().ok_or(ErrorCode::Unexpected)?;
-        controller.end_episode(sensor, I8F24::from_bits(reward), &self.params);
+    fn end(&mut self, sensor: SensorWord, reward: DefaultFixed) -> Result<(), ErrorCode> {
+        self.session()?.end(sensor, reward);
         Ok(())
+    }
+
+    fn stack_bytes(&self) -> u32 {
+        stack_bytes()
     }
 }
 
 #[entry]
 fn main() -> ! {
-    let mut brain = Learner {
-        controller: None,
-        rng: Pcg32::new(0, 0),
-        params: Params { alpha: I8F24::ZERO, gamma: I8F24::ZERO },
-        epsilon: Epsilon::ZERO,
-        exploration: Exploration::PerStep,
-    };
-    serve(&mut brain)
+    serve(Learner { session: None })
 }

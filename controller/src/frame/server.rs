@@ -1,0 +1,149 @@
+//! The controller side of the bus: one [`Server::handle`] that turns each
+//! decoded request into exactly one reply, over a [`Brain`] that does the
+//! controlling. The firmware and `peristalsis controller --stdio` both run
+//! it; they keep only their transport.
+
+use super::schema::{Build, ErrorCode, Frame, FrameError, Message};
+use super::seq::SeqCheck;
+use crate::bus::SensorWord;
+use crate::controller::Step;
+use crate::settings::{Epsilon, Exploration, Params};
+use crate::state::StateSpace;
+use crate::value::DefaultFixed;
+
+/// What a build does with each applied request. The [`Server`] has already
+/// checked the sequence number, that `Setup` came first and that sensor
+/// words name a ring of the tube.
+pub trait Brain {
+    /// Which build this is (in [`Message::Ready`]).
+    const BUILD: Build;
+    /// Table rows the build holds.
+    const CAPACITY: u16;
+    /// `Setup`: the scene's state space and seed. Returns the fingerprint
+    /// of the compiled-in policy (0 for a learner).
+    fn setup(&mut self, space: StateSpace, seed: u64) -> Result<u16, ErrorCode>;
+    /// `Start`: a new episode with these learning settings.
+    fn start(
+        &mut self,
+        epsilon: Epsilon,
+        params: Params<DefaultFixed>,
+        exploration: Exploration,
+    ) -> Result<(), ErrorCode>;
+    /// `Sense`: one greedy step.
+    fn sense(&mut self, sensor: SensorWord) -> Result<Step, ErrorCode>;
+    /// `Learn`: one learning step.
+    fn learn(&mut self, sensor: SensorWord, reward: DefaultFixed) -> Result<Step, ErrorCode>;
+    /// `End`: the episode's last reward.
+    fn end(&mut self, sensor: SensorWord, reward: DefaultFixed) -> Result<(), ErrorCode>;
+    /// Deepest stack use so far, for the `Report` (0 where not measured).
+    fn stack_bytes(&self) -> u32 {
+        0
+    }
+}
+
+/// Request handling: sequence check, `Setup` first, sensor words checked
+/// against the tube, dispatch to the [`Brain`], the reply.
+#[derive(Clone, Debug)]
+pub struct Server<B> {
+    brain: B,
+    seq: SeqCheck,
+    /// Rings of the tube `Setup` named; `None` before a successful `Setup`.
+    rings: Option<u32>,
+    steps: u32,
+    errors: u32,
+    finished: bool,
+}
+
+impl<B: Brain> Server<B> {
+    /// A server that has seen no request yet.
+    pub const fn new(brain: B) -> Self {
+        Server { brain, seq: SeqCheck::new(), rings: None, steps: 0, errors: 0, finished: false }
+    }
+
+    /// The one reply to what the decoder made of the next bytes: the
+    /// request's reply, or an [`Message::Error`] (nothing applied) for a
+    /// frame error, a sequence fault or a request the brain refused.
+    pub fn handle(&mut self, input: Result<Frame, FrameError>) -> Frame {
+        let frame = match input {
+            Ok(frame) => frame,
+            Err(e) => return self.refuse(self.seq.expected(), e.code()),
+        };
+        if let Err(code) = self.seq.check(frame.seq) {
+            return self.refuse(frame.seq, code);
+        }
+        match self.apply(frame.msg) {
+            Ok(msg) => {
+                self.finished = matches!(msg, Message::Report { .. });
+                Frame::new(frame.seq, msg)
+            }
+            Err(code) => self.refuse(frame.seq, code),
+        }
+    }
+
+    fn refuse(&mut self, seq: u8, code: ErrorCode) -> Frame {
+        self.errors = self.errors.saturating_add(1);
+        Frame::new(seq, Message::Error { code, expected: self.seq.expected() })
+    }
+
+    fn apply(&mut self, msg: Message) -> Result<Message, ErrorCode> {
+        if let Message::Setup { space, seed } = msg {
+            self.rings = None;
+            let fingerprint = self.brain.setup(space, seed)?;
+            self.rings = Some(space.rings());
+            return Ok(Message::Ready { build: B::BUILD, capacity: B::CAPACITY, fingerprint });
+        }
+        if let Message::Finish = msg {
+            return Ok(Message::Report { stack_bytes: self.brain.stack_bytes(), steps: self.steps });
+        }
+        let rings = self.rings.ok_or(ErrorCode::Unexpected)?;
+        // A ring beyond the tube is a corrupt payload, not "none".
+        let on_tube = |sensor: SensorWord| match sensor.ring() {
+            Some(ring) if ring >= rings => Err(ErrorCode::Payload),
+            _ => Ok(sensor),
+        };
+        match msg {
+            Message::Start { epsilon, params, exploration } => {
+                self.brain.start(epsilon, params, exploration).map(|()| Message::Ack)
+            }
+            Message::Sense { sensor } => self.brain.sense(on_tube(sensor)?).map(|s| self.act(s)),
+            Message::Learn { sensor, reward } => {
+                self.brain.learn(on_tube(sensor)?, reward).map(|s| self.act(s))
+            }
+            Message::End { sensor, reward } => {
+                self.brain.end(on_tube(sensor)?, reward).map(|()| Message::Ack)
+            }
+            _ => Err(ErrorCode::Unexpected),
+        }
+    }
+
+    fn act(&mut self, step: Step) -> Message {
+        self.steps = self.steps.saturating_add(1);
+        // Rows are below MAX_STATES = 257, so they fit a u16.
+        Message::Act {
+            actuator: step.actuator,
+            state: step.state as u16,
+            window: step.window,
+            explored: step.explored,
+        }
+    }
+
+    /// Whether `Finish` has been answered (the transport may stop).
+    pub const fn finished(&self) -> bool {
+        self.finished
+    }
+
+    /// Control steps answered.
+    pub const fn steps(&self) -> u32 {
+        self.steps
+    }
+
+    /// Requests answered with an error (not applied).
+    pub const fn errors(&self) -> u32 {
+        self.errors
+    }
+
+    /// The brain.
+    pub fn brain(&self) -> &B {
+        &self.brain
+    }
+}

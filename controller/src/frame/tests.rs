@@ -1,0 +1,198 @@
+//! Codec, decoder and sequence check against each other.
+
+use super::*;
+use crate::bus::{ActuatorWord, SensorWord};
+use crate::settings::{Epsilon, Exploration, Params};
+use crate::state::StateSpace;
+use crate::value::DefaultFixed;
+use crate::window::Window;
+extern crate std;
+use proptest::prelude::*;
+use std::vec::Vec;
+
+fn samples() -> Vec<Frame> {
+    let space = StateSpace::shared(20, &[2, 8]).unwrap();
+    let msgs = [
+        Message::Setup { space, seed: 0x0123_4567_89AB_CDEF },
+        Message::Setup { space: StateSpace::paper(32).unwrap(), seed: 1 },
+        Message::Setup { space: StateSpace::dwell(5, &[2, 3, 4, 5, 6, 7, 8]).unwrap(), seed: u64::MAX },
+        Message::Start {
+            epsilon: Epsilon::ONE,
+            params: Params { alpha: DefaultFixed::from_bits(-5), gamma: DefaultFixed::MAX },
+            exploration: Exploration::HoldFor(7),
+        },
+        Message::Start {
+            epsilon: Epsilon::ZERO,
+            params: Params::from_f64(0.1, 0.99),
+            exploration: Exploration::HoldWhileRingFires,
+        },
+        Message::Sense { sensor: SensorWord::firing(31).unwrap() },
+        Message::Sense { sensor: SensorWord::NONE },
+        Message::Learn { sensor: SensorWord::firing(3).unwrap(), reward: DefaultFixed::from_bits(-123_456) },
+        Message::End { sensor: SensorWord::NONE, reward: DefaultFixed::MIN },
+        Message::Finish,
+        Message::Ready { build: Build::Learn, capacity: 64, fingerprint: 0xBEEF },
+        Message::Act {
+            actuator: ActuatorWord::from_bits(0xFFFF_FFFF),
+            state: 60,
+            window: Window::HUMAN,
+            explored: true,
+        },
+        Message::Ack,
+        Message::Report { stack_bytes: 1234, steps: 400 },
+        Message::Error { code: ErrorCode::DoesNotFit, expected: 255 },
+    ];
+    msgs.iter().enumerate().map(|(i, &m)| Frame::new((i as u8).wrapping_mul(37), m)).collect()
+}
+
+fn bytes(f: &Frame) -> Vec<u8> {
+    let mut buf = [0u8; MAX_FRAME];
+    let n = f.encode(&mut buf);
+    buf[..n].to_vec()
+}
+
+#[test]
+fn crc_check_value() {
+    assert_eq!(crc16(b"123456789"), 0x29B1);
+    assert_eq!(crc16(b""), 0xFFFF);
+}
+
+#[test]
+fn every_kind_round_trips() {
+    for f in samples() {
+        let b = bytes(&f);
+        assert_eq!(b.len(), HEADER_LEN + f.msg.kind().payload_len() + CRC_LEN);
+        assert!(b.len() <= MAX_FRAME);
+        assert_eq!(Frame::decode(&b), Ok(f));
+        assert_eq!(f.msg.is_reply(), f.msg.kind().byte() >= 0x80);
+        assert_eq!(Kind::from_u8(f.msg.kind().byte()), Some(f.msg.kind()));
+    }
+}
+
+#[test]
+fn every_single_bit_flip_is_detected() {
+    for f in samples() {
+        let b = bytes(&f);
+        for bit in 0..b.len() * 8 {
+            let mut c = b.clone();
+            c[bit / 8] ^= 1 << (bit % 8);
+            assert!(Frame::decode(&c).is_err(), "{f:?} bit {bit}");
+            let mut d = Decoder::new();
+            let mut rest = &c[..];
+            while !rest.is_empty() {
+                let (used, out) = d.push(rest);
+                assert!(!matches!(out, Some(Ok(_))), "stream applied a corrupt frame {f:?} bit {bit}");
+                rest = &rest[used..];
+            }
+        }
+    }
+}
+
+#[test]
+fn stream_resyncs_after_garbage_and_corruption() {
+    let frames = samples();
+    let mut stream = std::vec![0x00, 0x13, SYNC, 0x99];
+    let mut good = Vec::new();
+    for (i, f) in frames.iter().enumerate() {
+        let mut b = bytes(f);
+        if i % 3 == 1 {
+            let last = b.len() - 1;
+            b[last] ^= 0x40; // corrupt: must be dropped
+        } else {
+            good.push(*f);
+        }
+        stream.extend(b);
+    }
+    let mut d = Decoder::new();
+    let (mut got, mut errors) = (Vec::new(), 0);
+    let mut rest = &stream[..];
+    while !rest.is_empty() {
+        let want = d.wanted().min(rest.len());
+        let (used, out) = d.push(&rest[..want]);
+        match out {
+            Some(Ok(f)) => got.push(f),
+            Some(Err(_)) => errors += 1,
+            None => {}
+        }
+        rest = &rest[used..];
+    }
+    assert_eq!(got, good);
+    assert!(errors >= frames.len() / 3);
+}
+
+#[test]
+fn sequence_check_reports_lost_and_repeated() {
+    let mut s = SeqCheck::new();
+    assert_eq!(s.expected(), 0);
+    assert_eq!(s.check(254), Ok(()));
+    assert_eq!(s.check(255), Ok(()));
+    assert_eq!(s.check(255), Err(ErrorCode::Repeated));
+    assert_eq!(s.check(1), Err(ErrorCode::Lost));
+    assert_eq!(s.expected(), 0, "errors leave the expectation");
+    assert_eq!(s.check(0), Ok(()));
+}
+
+#[test]
+fn bad_payloads_are_rejected() {
+    // Sensor word with two bits set, with a valid checksum.
+    let mut b = bytes(&Frame::new(1, Message::Sense { sensor: SensorWord::NONE }));
+    b[4] = 0b11;
+    let crc = crc16(&b[1..8]);
+    b[8..10].copy_from_slice(&crc.to_le_bytes());
+    assert_eq!(Frame::decode(&b), Err(FrameError::Payload));
+    assert_eq!(Frame::decode(&[]), Err(FrameError::Length(0)));
+    assert_eq!(Frame::decode(&[SYNC, 0x7F, 0, 0, 0, 0]), Err(FrameError::Kind(0x7F)));
+    for code in 1..=9 {
+        assert_eq!(ErrorCode::from_u8(code).map(|c| c as u8), Some(code));
+    }
+    assert_eq!(ErrorCode::from_u8(0), None);
+}
+
+#[test]
+fn fingerprint_tells_policies_apart() {
+    let space = StateSpace::paper(20).unwrap();
+    let a = fingerprint(&space, (0..21).map(|_| Window::HUMAN));
+    let b = fingerprint(&space, (0..21).map(|i| if i == 7 { Window::default() } else { Window::HUMAN }));
+    let c = fingerprint(&StateSpace::paper(19).unwrap(), (0..21).map(|_| Window::HUMAN));
+    assert!(a != b && a != c);
+}
+
+proptest! {
+    #[test]
+    fn random_bytes_never_panic(data in proptest::collection::vec(any::<u8>(), 0..200)) {
+        let _ = Frame::decode(&data);
+        let mut d = Decoder::new();
+        let mut rest = &data[..];
+        while !rest.is_empty() {
+            let (used, _) = d.push(rest);
+            prop_assert!(used >= 1 && used <= rest.len());
+            rest = &rest[used..];
+        }
+        prop_assert!(d.wanted() >= 1);
+    }
+
+    #[test]
+    fn valid_frames_in_noise_are_found(seq in any::<u8>(), bits in any::<u32>(), reward in any::<i32>(),
+                                        noise in proptest::collection::vec(any::<u8>(), 0..40)) {
+        let f = Frame::new(seq, Message::Learn { sensor: SensorWord::from_bits(bits & 0x8000_0000).unwrap(), reward: DefaultFixed::from_bits(reward) });
+        let mut stream: Vec<u8> = noise.iter().map(|&b| if b == SYNC { 0 } else { b }).collect();
+        stream.extend(bytes(&f));
+        let mut d = Decoder::new();
+        let mut found = Vec::new();
+        let mut rest = &stream[..];
+        while !rest.is_empty() {
+            let (used, out) = d.push(rest);
+            if let Some(Ok(g)) = out { found.push(g); }
+            rest = &rest[used..];
+        }
+        prop_assert_eq!(found, std::vec![f]);
+    }
+
+    #[test]
+    fn random_single_bit_flips_of_random_frames(seq in any::<u8>(), bits in 0u32..32, reward in any::<i32>(), flip in 0usize..(14 * 8)) {
+        let f = Frame::new(seq, Message::Learn { sensor: SensorWord::firing(bits).unwrap(), reward: DefaultFixed::from_bits(reward) });
+        let mut b = bytes(&f);
+        b[flip / 8] ^= 1 << (flip % 8);
+        prop_assert!(Frame::decode(&b).is_err());
+    }
+}

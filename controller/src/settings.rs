@@ -1,0 +1,161 @@
+//! What an episode learns with: the exploration probability, how long a
+//! random window lasts, and the rule's learning rate and discount. Plain
+//! data, so every build (greedy ones too) can carry them over the bus; the
+//! code that uses them (`explore`, `rule`) is behind the `learning` feature.
+
+use crate::value::QValue;
+
+/// The probability of a random action, in units of 2^-16 (0 ..= 65536), so
+/// the target compares integers. Resolution 1.5e-5 is finer than any decay
+/// schedule step that matters.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Epsilon(u32);
+
+pub(crate) const ONE_BITS: u32 = 1 << 16;
+
+impl Epsilon {
+    /// Never explore: the greedy policy.
+    pub const ZERO: Epsilon = Epsilon(0);
+    /// Always explore: uniform over the 32 windows.
+    pub const ONE: Epsilon = Epsilon(ONE_BITS);
+
+    /// `num / den`, clamped to 1; zero when `den` is zero.
+    pub const fn from_ratio(num: u32, den: u32) -> Epsilon {
+        if den == 0 {
+            return Epsilon::ZERO;
+        }
+        let bits = (num as u64 * ONE_BITS as u64) / den as u64;
+        Epsilon(if bits > ONE_BITS as u64 { ONE_BITS } else { bits as u32 })
+    }
+
+    /// From a probability, clamped to 0 ..= 1 (NaN gives 0).
+    pub fn from_f64(p: f64) -> Epsilon {
+        if p.is_nan() || p <= 0.0 {
+            Epsilon::ZERO
+        } else if p >= 1.0 {
+            Epsilon::ONE
+        } else {
+            // 0 < p < 1, so the product is in 0 .. 65536.
+            Epsilon((p * f64::from(ONE_BITS)) as u32)
+        }
+    }
+
+    /// The linear schedule of the learning trials: 1 at episode 0, falling to
+    /// 0 at `decay_episodes` and 0 from then on (integer-only, target-safe).
+    pub const fn linear(episode: u32, decay_episodes: u32) -> Epsilon {
+        if episode >= decay_episodes {
+            Epsilon::ZERO
+        } else {
+            Epsilon::from_ratio(decay_episodes - episode, decay_episodes)
+        }
+    }
+
+    /// From units of 2^-16 as [`Epsilon::bits`] gives them; `None` above 1
+    /// (65536), so a bad wire value is refused instead of clamped.
+    pub const fn from_bits(bits: u32) -> Option<Epsilon> {
+        if bits > ONE_BITS {
+            None
+        } else {
+            Some(Epsilon(bits))
+        }
+    }
+
+    /// The probability in units of 2^-16.
+    pub const fn bits(self) -> u32 {
+        self.0
+    }
+
+    /// The probability as `f64` (host side).
+    pub fn to_f64(self) -> f64 {
+        f64::from(self.0) / f64::from(ONE_BITS)
+    }
+}
+
+/// How long an exploring (random) window lasts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Exploration {
+    /// Textbook epsilon-greedy: every decision is greedy or random on its own.
+    #[default]
+    PerStep,
+    /// Temporally extended: a random window, once drawn, is held for as long
+    /// as the same ring keeps firing (every decision still draws one `u32`,
+    /// which is ignored while the window is held). The membrane answers a
+    /// contraction only after several steps, so a one-step random window
+    /// barely changes any reward; a held one does.
+    HoldWhileRingFires,
+    /// Temporally extended, by count: a random window, once drawn, is held
+    /// for this many decisions in all (whatever fires), then a new draw
+    /// decides. `HoldFor(1)` is `PerStep`.
+    HoldFor(u16),
+}
+
+impl Exploration {
+    /// From the one encoding of "hold" used by the CLI, the training
+    /// configuration and the bus: 0 = per step, 1 = hold while the ring
+    /// fires, n > 1 = hold for n decisions.
+    pub const fn from_hold(hold: u16) -> Exploration {
+        match hold {
+            0 => Exploration::PerStep,
+            1 => Exploration::HoldWhileRingFires,
+            n => Exploration::HoldFor(n),
+        }
+    }
+
+    /// The "hold" number of this exploration ([`Exploration::from_hold`]'s
+    /// inverse). `HoldFor(0)` and `HoldFor(1)` act as `PerStep` and give 0.
+    pub const fn hold(self) -> u16 {
+        match self {
+            Exploration::PerStep | Exploration::HoldFor(0 | 1) => 0,
+            Exploration::HoldWhileRingFires => 1,
+            Exploration::HoldFor(n) => n,
+        }
+    }
+}
+
+/// Learning rate and discount, stored in the table's value type so the
+/// target's update needs no float.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Params<V> {
+    /// Learning rate alpha (the paper: 0.8).
+    pub alpha: V,
+    /// Discount gamma (the paper: 0.9).
+    pub gamma: V,
+}
+
+impl<V: QValue> Params<V> {
+    /// From float settings (host side), saturated into `V`.
+    pub fn from_f64(alpha: f64, gamma: f64) -> Self {
+        Params { alpha: V::from_f64(alpha), gamma: V::from_f64(gamma) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn schedule_and_conversions() {
+        assert_eq!(Epsilon::linear(0, 100), Epsilon::ONE);
+        assert_eq!(Epsilon::linear(50, 100).to_f64(), 0.5);
+        assert_eq!(Epsilon::linear(100, 100), Epsilon::ZERO);
+        assert_eq!(Epsilon::linear(7, 0), Epsilon::ZERO);
+        assert_eq!(Epsilon::from_ratio(3, 2), Epsilon::ONE);
+        assert_eq!(Epsilon::from_f64(0.25).bits(), 16384);
+        assert_eq!(Epsilon::from_f64(f64::NAN), Epsilon::ZERO);
+        assert_eq!(Epsilon::from_f64(2.0), Epsilon::ONE);
+        assert_eq!(Epsilon::from_bits(65536), Some(Epsilon::ONE));
+        assert_eq!(Epsilon::from_bits(65537), None);
+    }
+
+    #[test]
+    fn hold_round_trips() {
+        for hold in [0u16, 1, 2, 7, u16::MAX] {
+            assert_eq!(Exploration::from_hold(hold).hold(), hold);
+        }
+        assert_eq!(Exploration::from_hold(1), Exploration::HoldWhileRingFires);
+        assert_eq!(Exploration::HoldFor(1).hold(), 0);
+    }
+}
