@@ -48,12 +48,16 @@ use rand_core::RngCore;
 /// assert_eq!(session.controller().table().greedy(2), Some(controller::Window::HUMAN));
 /// ```
 #[derive(Clone, Debug)]
+// Small fields first, at short offsets from the session's address: the
+// learning step reads them all, and on Thumb-2 an offset past the 8 KiB
+// table costs extra instructions per access.
+#[repr(C)]
 pub struct Session<V, R, const S: usize> {
-    controller: Controller<V, S>,
-    rng: R,
-    exploration: Exploration,
     params: Params<V>,
     epsilon: Epsilon,
+    exploration: Exploration,
+    rng: R,
+    controller: Controller<V, S>,
 }
 
 impl<V: QValue, R: RngCore, const S: usize> Session<V, R, S> {
