@@ -196,3 +196,57 @@ proptest! {
         prop_assert!(Frame::decode(&b).is_err());
     }
 }
+
+/// A brain that records what reached it.
+struct Echo {
+    applied: u32,
+}
+
+impl server::Brain for Echo {
+    const BUILD: Build = Build::Learn;
+    const CAPACITY: u16 = 21;
+    fn setup(&mut self, _: StateSpace, _: u64) -> Result<u16, ErrorCode> {
+        Ok(0)
+    }
+    fn start(&mut self, _: Epsilon, _: Params<DefaultFixed>, _: Exploration) -> Result<(), ErrorCode> {
+        Ok(())
+    }
+    fn sense(&mut self, sensor: SensorWord) -> Result<crate::Step, ErrorCode> {
+        self.applied += 1;
+        let window = Window::HUMAN;
+        Ok(crate::Step { state: 0, window, actuator: window.actuate(sensor, 20), explored: false })
+    }
+    fn learn(&mut self, sensor: SensorWord, _: DefaultFixed) -> Result<crate::Step, ErrorCode> {
+        self.sense(sensor)
+    }
+    fn end(&mut self, _: SensorWord, _: DefaultFixed) -> Result<(), ErrorCode> {
+        Ok(())
+    }
+}
+
+#[test]
+fn server_answers_every_request_once_and_rejects_rings_beyond_the_tube() {
+    let mut s = Server::new(Echo { applied: 0 });
+    let sense = |seq, ring| Ok(Frame::new(seq, Message::Sense { sensor: SensorWord::firing(ring).unwrap() }));
+    let r = s.handle(sense(0, 3));
+    assert_eq!(r.msg, Message::Error { code: ErrorCode::Unexpected, expected: 1 }, "step before Setup");
+    let setup = Frame::new(1, Message::Setup { space: StateSpace::paper(20).unwrap(), seed: 1 });
+    assert!(matches!(s.handle(Ok(setup)).msg, Message::Ready { .. }));
+    assert!(matches!(s.handle(sense(2, 19)).msg, Message::Act { .. }));
+    let r = s.handle(sense(3, 20));
+    assert_eq!((r.seq, r.msg), (3, Message::Error { code: ErrorCode::Payload, expected: 4 }));
+    assert_eq!(s.handle(sense(3, 5)).msg, Message::Error { code: ErrorCode::Repeated, expected: 4 });
+    assert_eq!(
+        s.handle(Err(FrameError::Payload)).msg,
+        Message::Error { code: ErrorCode::Payload, expected: 4 }
+    );
+    assert!(matches!(s.handle(sense(4, 0)).msg, Message::Act { .. }));
+    assert_eq!(s.brain().applied, 2, "only intact, in-sequence, on-tube steps reach the brain");
+    assert_eq!((s.steps(), s.errors()), (2, 4));
+    assert!(!s.finished());
+    assert_eq!(
+        s.handle(Ok(Frame::new(5, Message::Finish))).msg,
+        Message::Report { stack_bytes: 0, steps: 2 }
+    );
+    assert!(s.finished());
+}
