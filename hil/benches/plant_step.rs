@@ -12,7 +12,7 @@ fn episode(c: &mut Criterion, name: &str, scene: &Scene, policy: &str) {
     c.bench_function(name, |b| {
         b.iter(|| {
             let mut plant = start.clone();
-            black_box(run_episode(&mut plant, &mut policy.on(scene.rings), |_, _| {}).unwrap().final_dz)
+            black_box(run_episode(&mut plant, &mut policy.on(scene.rings), |_| {}).unwrap().final_dz)
         })
     });
 }

@@ -1,15 +1,28 @@
 //! One episode in the loop: plant -> sensor word (+ reward) -> controller ->
-//! actuator word -> plant. Nothing else crosses between the two.
+//! actuator word -> plant. Nothing else crosses between the two. This is the
+//! only closed loop in hil: simulation, training, the SIL twin of `pil`, and
+//! the reports all run their episodes through [`run_episode`].
 
-use controller::{ActuatorWord, SensorWord};
+use controller::{ActuatorWord, SensorWord, Step};
 use plant::{BlowUp, Oesophagus};
 
 /// Anything that can sit on the controller side of the bus.
 pub trait BusController {
-    /// The actuator word for the next control step, given the sensor word
-    /// now and the reward (the bolus's axial step) earned by the last word.
-    /// At the first step of an episode the reward is 0.
-    fn act(&mut self, sensor: SensorWord, reward: f64) -> ActuatorWord;
+    /// What can stop an episode: at least a blow-up of the plant.
+    type Error: From<BlowUp>;
+
+    /// The step decided for the next control step (its actuator word is
+    /// what the plant gets), given the sensor word now and the reward (the
+    /// bolus's axial step) earned by the last word. At the first step of an
+    /// episode the reward is 0.
+    fn step(&mut self, sensor: SensorWord, reward: f64) -> Result<Step, Self::Error>;
+
+    /// The episode is over: `sensor` and `reward` are what the last word
+    /// led to (a learner credits its last decision with them). Default: nothing.
+    fn end(&mut self, sensor: SensorWord, reward: f64) -> Result<(), Self::Error> {
+        let _ = (sensor, reward);
+        Ok(())
+    }
 }
 
 /// What an episode did.
@@ -25,31 +38,50 @@ pub struct EpisodeSummary {
     pub mean_reward: f64,
 }
 
-/// Runs one episode of `plant.scene().steps` control steps. `observe` sees
-/// the plant at the start and after every step, with the word just applied
-/// (for dumps and pictures; pass `|_, _| {}` when nothing is watched).
-/// A blow-up of the plant ends the episode with that error.
-pub fn run_episode(
+/// What the observer of an episode sees: the plant at the start (no step
+/// yet) and after every control step.
+pub struct Moment<'a> {
+    /// The plant now.
+    pub plant: &'a Oesophagus,
+    /// The step just applied; `None` at the start.
+    pub step: Option<&'a Step>,
+    /// The reward that step earned (the bolus's axial step); 0 at the start.
+    pub reward: f64,
+}
+
+impl Moment<'_> {
+    /// The actuator word just applied (relaxed at the start).
+    pub fn actuator(&self) -> ActuatorWord {
+        self.step.map_or(ActuatorWord::RELAXED, |s| s.actuator)
+    }
+}
+
+/// Runs one episode of `plant.scene().steps` control steps and ends it
+/// ([`BusController::end`]). `observe` sees every [`Moment`] (for dumps,
+/// pictures, statistics; pass `|_| {}` when nothing is watched). A blow-up
+/// of the plant, or an error of the controller, ends the episode with it.
+pub fn run_episode<C: BusController>(
     plant: &mut Oesophagus,
-    controller: &mut impl BusController,
-    mut observe: impl FnMut(&Oesophagus, ActuatorWord),
-) -> Result<EpisodeSummary, BlowUp> {
+    controller: &mut C,
+    mut observe: impl FnMut(Moment<'_>),
+) -> Result<EpisodeSummary, C::Error> {
     let steps = plant.scene().steps;
     let z0 = plant.bolus_position().z;
     let mut sensor = plant.sense();
     let mut reward = 0.0;
     let mut steps_without_firing = 0;
-    observe(plant, ActuatorWord::RELAXED);
+    observe(Moment { plant, step: None, reward });
     for _ in 0..steps {
         if sensor == SensorWord::NONE {
             steps_without_firing += 1;
         }
-        let word = controller.act(sensor, reward);
-        let outcome = plant.step(word)?;
-        observe(plant, word);
+        let step = controller.step(sensor, reward)?;
+        let outcome = plant.step(step.actuator)?;
         sensor = outcome.sensor;
         reward = outcome.dz;
+        observe(Moment { plant, step: Some(&step), reward });
     }
+    controller.end(sensor, reward)?;
     let final_dz = plant.bolus_position().z - z0;
     Ok(EpisodeSummary { final_dz, steps, steps_without_firing, mean_reward: final_dz / f64::from(steps) })
 }

@@ -6,9 +6,9 @@ pub mod harness;
 pub mod learner;
 pub mod picture;
 pub mod pil;
-pub mod pil_cli;
 pub mod plots;
 pub mod policy;
+pub mod progress;
 pub mod report;
 pub mod stdio_controller;
 pub mod study;
@@ -16,5 +16,5 @@ pub mod train;
 pub mod trajectory;
 pub mod verify;
 
-pub use harness::{run_episode, BusController, EpisodeSummary};
+pub use harness::{run_episode, BusController, EpisodeSummary, Moment};
 pub use policy::FixedPolicy;

@@ -1,7 +1,8 @@
 //! Fixed (non-learning) policies: the baselines a learned policy is judged by.
 
 use crate::harness::BusController;
-use controller::{ActuatorWord, SensorWord, Window};
+use controller::{ActuatorWord, SensorWord, Step, Window};
+use plant::BlowUp;
 use std::str::FromStr;
 
 /// A policy that never changes its rule.
@@ -81,11 +82,18 @@ pub struct FixedController {
 }
 
 impl BusController for FixedController {
-    fn act(&mut self, sensor: SensorWord, _reward: f64) -> ActuatorWord {
-        match self.policy {
-            FixedPolicy::Window(w) => w.actuate(sensor, self.rings),
-            FixedPolicy::Rings(word) => word,
-        }
+    type Error = BlowUp;
+
+    /// A fixed policy has no table: its step's `state` is the paper's (the
+    /// firing ring, `rings` when none fires), its `window` the rule's own
+    /// (the empty window for absolute rings), and it never explores.
+    fn step(&mut self, sensor: SensorWord, _reward: f64) -> Result<Step, BlowUp> {
+        let (window, actuator) = match self.policy {
+            FixedPolicy::Window(w) => (w, w.actuate(sensor, self.rings)),
+            FixedPolicy::Rings(word) => (Window::default(), word),
+        };
+        let state = sensor.ring().unwrap_or(self.rings) as usize;
+        Ok(Step { state, window, actuator, explored: false })
     }
 }
 

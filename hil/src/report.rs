@@ -33,16 +33,7 @@ pub struct Written {
 
 /// A progress bar for `total` units, hidden unless asked for and on a terminal.
 pub fn bar(options: &Options, total: u64, message: &str) -> indicatif::ProgressBar {
-    use std::io::IsTerminal;
-    if !options.progress || !std::io::stderr().is_terminal() {
-        return indicatif::ProgressBar::hidden();
-    }
-    let bar = indicatif::ProgressBar::new(total);
-    if let Ok(style) =
-        indicatif::ProgressStyle::with_template("{msg:28} [{bar:40}] {pos}/{len} {elapsed_precise} eta {eta}")
-    {
-        bar.set_style(style.progress_chars("=> "));
-    }
+    let bar = crate::progress::bar(total, crate::progress::Style::Sweep, options.progress);
     bar.set_message(message.to_string());
     bar
 }
@@ -118,26 +109,4 @@ pub(crate) fn time_per_call(min_seconds: f64, max_calls: u32, mut f: impl FnMut(
         best = best.min(clock.elapsed().as_secs_f64() / f64::from(calls));
     }
     best
-}
-
-/// `peristalsis report` arguments.
-#[derive(clap::Args, Clone, Debug)]
-pub struct ReportArgs {
-    /// Directory to write the report into (created if missing).
-    #[arg(long, default_value = "report", value_name = "DIR")]
-    pub out: PathBuf,
-    /// Small sweeps (seconds; for tests and CI) instead of the full ones (minutes).
-    #[arg(long)]
-    pub quick: bool,
-}
-
-/// Runs `peristalsis report` and prints where it is.
-pub fn cli(args: &ReportArgs) -> anyhow::Result<()> {
-    let clock = std::time::Instant::now();
-    let written = run(&Options { out: args.out.clone(), quick: args.quick, progress: true })
-        .map_err(anyhow::Error::msg)?;
-    println!("report            {}", written.markdown.display());
-    println!("plots and data    {} files in {}", written.files.len() - 1, args.out.display());
-    println!("took              {:.1} s", clock.elapsed().as_secs_f64());
-    Ok(())
 }

@@ -1,7 +1,7 @@
 //! The seed study: one configuration trained from several seeds in parallel,
 //! judged by the greedy ratio to the human window.
 
-use crate::learner::{train, Config, Run};
+use crate::learner::{train, Config, Run, TrainError};
 use plant::Oesophagus;
 use serde::Serialize;
 use std::sync::atomic::{AtomicU32, AtomicUsize, Ordering};
@@ -15,10 +15,10 @@ pub fn run_seeds(
     seeds: &[u64],
     threads: usize,
     progress: &(dyn Fn(u64) + Sync),
-) -> Result<Vec<Run>, String> {
+) -> Result<Vec<Run>, StudyError> {
     let next = AtomicUsize::new(0);
     let done = AtomicU32::new(0);
-    let results: Mutex<Vec<Option<Result<Run, String>>>> = Mutex::new(seeds.iter().map(|_| None).collect());
+    let results: Mutex<Vec<Option<Result<Run, TrainError>>>> = Mutex::new(seeds.iter().map(|_| None).collect());
     std::thread::scope(|scope| {
         for _ in 0..threads.clamp(1, seeds.len().max(1)) {
             scope.spawn(|| loop {
@@ -36,8 +36,32 @@ pub fn run_seeds(
             });
         }
     });
-    let results = results.into_inner().map_err(|_| "a training thread panicked".to_string())?;
-    results.into_iter().map(|r| r.unwrap_or_else(|| Err("a seed was not trained".into()))).collect()
+    let results = results.into_inner().map_err(|_| StudyError::Panicked)?;
+    seeds
+        .iter()
+        .zip(results)
+        .map(|(&seed, r)| match r {
+            Some(run) => Ok(run?),
+            None => Err(StudyError::NotTrained { seed }),
+        })
+        .collect()
+}
+
+/// Why a seed study stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    /// One seed's training failed.
+    #[error(transparent)]
+    Train(#[from] TrainError),
+    /// A training thread panicked (a bug).
+    #[error("a training thread panicked")]
+    Panicked,
+    /// A seed no thread trained (a bug).
+    #[error("seed {seed} was not trained")]
+    NotTrained {
+        /// The seed.
+        seed: u64,
+    },
 }
 
 /// One seed's outcome.

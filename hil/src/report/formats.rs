@@ -5,11 +5,13 @@
 use super::chart::{color, loglog, Series};
 use super::{bar, sci, time_per_call, write, Options};
 use controller::rand_core::SeedableRng;
+use crate::harness::{run_episode, BusController};
+use crate::learner::EpisodePlan;
 use controller::{
-    Controller, Epsilon, Params, QTable, QValue, SensorWord, StateSpace, Window, I16F16, I4F12, I8F24,
+    Controller, Epsilon, Params, QTable, QValue, SensorWord, StateSpace, Step, Window, I16F16, I4F12, I8F24,
     MAX_STATES,
 };
-use plant::{Oesophagus, Scene};
+use plant::{BlowUp, Oesophagus, Scene};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -21,6 +23,66 @@ struct Transition {
     window: Window,
     end: bool,
     alpha: f64,
+}
+
+/// The acting f64 learner on the bus, recording every transition it goes
+/// through and the rows it visits.
+struct Recorder {
+    controller: Box<Controller<f64, MAX_STATES>>,
+    rng: rand_pcg::Pcg32,
+    plan: EpisodePlan,
+    transitions: Vec<Transition>,
+    visited: Vec<bool>,
+}
+
+impl Recorder {
+    fn new(space: StateSpace) -> Option<Recorder> {
+        Some(Recorder {
+            controller: Box::new(Controller::new(space, QTable::new())?),
+            rng: rand_pcg::Pcg32::seed_from_u64(1),
+            plan: EpisodePlan {
+                alpha: 0.0,
+                gamma: 0.0,
+                epsilon: Epsilon::ZERO,
+                exploration: controller::Exploration::PerStep,
+            },
+            transitions: Vec::new(),
+            visited: vec![false; space.count()],
+        })
+    }
+
+    fn begin(&mut self, plan: EpisodePlan) {
+        self.plan = plan;
+    }
+}
+
+impl BusController for Recorder {
+    type Error = BlowUp;
+
+    fn step(&mut self, sensor: SensorWord, reward: f64) -> Result<Step, BlowUp> {
+        let params = self.plan.params::<f64>();
+        let step = self.controller.learn_step_with(
+            sensor,
+            reward,
+            &params,
+            self.plan.epsilon,
+            self.plan.exploration,
+            &mut self.rng,
+        );
+        if let Some(v) = self.visited.get_mut(step.state) {
+            *v = true;
+        }
+        let alpha = self.plan.alpha;
+        self.transitions.push(Transition { sensor, reward, window: step.window, end: false, alpha });
+        Ok(step)
+    }
+
+    fn end(&mut self, sensor: SensorWord, reward: f64) -> Result<(), BlowUp> {
+        self.controller.end_episode(sensor, reward, &self.plan.params());
+        let alpha = self.plan.alpha;
+        self.transitions.push(Transition { sensor, reward, window: Window::default(), end: true, alpha });
+        Ok(())
+    }
 }
 
 /// A learner fed the recorded transitions (boxed: tables are large).
@@ -104,37 +166,19 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, St
     let mut config = crate::learner::Config::named("paper").ok_or("no paper config")?;
     config.episodes = if options.quick { 40 } else { 1000 };
     let scene = Scene::default();
-    let space = config.validate(scene.rings)?;
+    let space = config.validate(scene.rings).map_err(|e| e.to_string())?;
     let start = Oesophagus::new(&scene).map_err(|e| e.to_string())?;
     // The f64 learner acts (epsilon-greedy); every format follows its transitions.
-    let mut acting =
-        Box::new(Controller::<f64, MAX_STATES>::new(space, QTable::new()).ok_or("space too large")?);
-    let mut rng = rand_pcg::Pcg32::seed_from_u64(1);
-    let mut transitions = Vec::new();
-    let mut visited = vec![false; space.count()];
+    let mut acting = Recorder::new(space).ok_or("space too large")?;
     let progress = bar(options, u64::from(config.episodes), "formats: training (f64 acts)");
     for episode in 0..config.episodes {
-        let alpha = config.alpha_at(episode);
-        let params = Params::<f64>::from_f64(alpha, config.gamma);
-        let epsilon: Epsilon = config.epsilon(episode);
+        acting.begin(config.episode(episode));
         let mut plant = start.clone();
-        let mut sensor = plant.sense();
-        let mut reward = 0.0;
-        for _ in 0..scene.steps {
-            let step = acting.learn_step(sensor, reward, &params, epsilon, &mut rng);
-            if let Some(v) = visited.get_mut(step.state) {
-                *v = true;
-            }
-            transitions.push(Transition { sensor, reward, window: step.window, end: false, alpha });
-            let outcome = plant.step(step.actuator).map_err(|e| e.to_string())?;
-            sensor = outcome.sensor;
-            reward = outcome.dz;
-        }
-        acting.end_episode(sensor, reward, &params);
-        transitions.push(Transition { sensor, reward, window: Window::default(), end: true, alpha });
+        run_episode(&mut plant, &mut acting, |_| {}).map_err(|e| e.to_string())?;
         progress.inc(1);
     }
     progress.finish_and_clear();
+    let Recorder { controller: acting, transitions, visited, .. } = acting;
     let reference = replay::<f64>(space, &transitions, config.gamma);
     if reference.table() != acting.table() {
         return Err("replaying the recorded transitions does not reproduce the acting f64 table".into());

@@ -3,6 +3,7 @@
 
 use super::chart::{color, loglog, Series};
 use super::{bar, cell, sci, time_per_call, write, Options};
+use crate::{run_episode, FixedPolicy};
 use controller::Window;
 use plant::{Integrator, Oesophagus, Scene};
 use std::fmt::Write as _;
@@ -18,14 +19,14 @@ pub fn trajectory(scene: &Scene) -> Result<Vec<f64>, String> {
 /// [`trajectory`] from a built start state.
 pub fn run_from(start: &Oesophagus) -> Result<Vec<f64>, String> {
     let mut plant = start.clone();
-    let rings = plant.scene().rings;
-    let mut sensor = plant.sense();
+    let mut human = FixedPolicy::Window(Window::HUMAN).on(plant.scene().rings);
     let mut z = Vec::with_capacity(plant.scene().steps as usize);
-    for _ in 0..plant.scene().steps {
-        let outcome = plant.step(Window::HUMAN.actuate(sensor, rings)).map_err(|e| e.to_string())?;
-        sensor = outcome.sensor;
-        z.push(plant.bolus_position().z);
-    }
+    run_episode(&mut plant, &mut human, |moment| {
+        if moment.step.is_some() {
+            z.push(moment.plant.bolus_position().z);
+        }
+    })
+    .map_err(|e| e.to_string())?;
     Ok(z)
 }
 

@@ -1,11 +1,11 @@
 //! The command-line side of `peristalsis pil` and `peristalsis controller --stdio`.
 
-use crate::export::TableFile;
-use crate::learner::{Config, CONFIG_NAMES};
-use crate::pil::{self, Fault, Mode, Options, Via, TARGET_NAMES};
+use hil::export::TableFile;
+use hil::learner::{Config, CONFIG_NAMES};
+use hil::pil::{self, Fault, Mode, Options, Via, TARGET_NAMES};
 use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, ValueEnum};
-use plant::{Oesophagus, Scene};
+use plant::Oesophagus;
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -92,17 +92,6 @@ pub struct ControllerArgs {
     pub table: Option<PathBuf>,
 }
 
-fn scene(file: &Option<PathBuf>, set: &[String]) -> Result<Scene> {
-    let mut scene = match file {
-        Some(path) => Scene::from_file(path)?,
-        None => Scene::default(),
-    };
-    for assignment in set {
-        scene = scene.with_override(assignment)?;
-    }
-    Ok(scene)
-}
-
 /// `peristalsis controller --stdio`.
 pub fn controller(args: ControllerArgs) -> Result<()> {
     let table = match &args.table {
@@ -114,7 +103,7 @@ pub fn controller(args: ControllerArgs) -> Result<()> {
         }
         None => None,
     };
-    let served = crate::stdio_controller::serve(table, std::io::stdin().lock(), std::io::stdout().lock())
+    let served = hil::stdio_controller::serve(table, std::io::stdin().lock(), std::io::stdout().lock())
         .context("controller --stdio")?;
     eprintln!("controller: {} steps answered, {} requests rejected", served.steps, served.errors);
     Ok(())
@@ -122,7 +111,7 @@ pub fn controller(args: ControllerArgs) -> Result<()> {
 
 /// `peristalsis pil`.
 pub fn pil(args: PilArgs) -> Result<()> {
-    let scene = scene(&args.scene, &args.set)?;
+    let scene = crate::scene::load(args.scene.as_deref(), &args.set)?;
     let start = Oesophagus::new(&scene)?;
     let mode = match args.mode {
         ModeArg::Greedy => Mode::Greedy,
@@ -178,7 +167,7 @@ pub fn pil(args: PilArgs) -> Result<()> {
     if let Some(p) = defmt_temp {
         let _ = std::fs::remove_file(p);
     }
-    let report = result.map_err(anyhow::Error::msg)?;
+    let report = result?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {

@@ -1,0 +1,93 @@
+//! Which learner configuration, by name, with overrides.
+
+use anyhow::{Context, Result};
+use clap::Args;
+
+
+/// Which learner configuration, with optional overrides.
+#[derive(Args, Clone)]
+pub struct LearnerArgs {
+    /// Named learner configuration (the first is the default).
+    #[arg(long, default_value = hil::learner::CONFIG_NAMES[0], value_parser = clap::builder::PossibleValuesParser::new(hil::learner::CONFIG_NAMES))]
+    pub config: String,
+    /// Override: training episodes.
+    #[arg(long)]
+    pub episodes: Option<u32>,
+    /// Override: learning rate (at the first episode; also the last unless --alpha-end).
+    #[arg(long)]
+    pub alpha: Option<f64>,
+    /// Override: learning rate at the last episode.
+    #[arg(long)]
+    pub alpha_end: Option<f64>,
+    /// Override: discount.
+    #[arg(long)]
+    pub gamma: Option<f64>,
+    /// Override: share of the episodes over which epsilon falls to 0.
+    #[arg(long)]
+    pub decay: Option<f64>,
+    /// Override: epsilon at episode 0.
+    #[arg(long)]
+    pub epsilon_start: Option<f64>,
+    /// Override: state encoding, paper | dwell:E1,E2.. | shared[:E1,E2..] (dwell edges in steps).
+    #[arg(long)]
+    pub state: Option<String>,
+    /// Override: exploration hold, 0 = per step, 1 = hold a random window while the same ring
+    /// fires, N > 1 = hold it for N decisions.
+    #[arg(long)]
+    pub hold: Option<u16>,
+    /// Override: greedy evaluations during training, the best one kept (0 = keep the final table).
+    #[arg(long)]
+    pub evaluations: Option<u32>,
+    /// Exploration seed (a seed fully determines a run).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+impl LearnerArgs {
+    /// The configuration: the named one with the overrides applied.
+    pub fn config(&self) -> Result<hil::learner::Config> {
+        let mut c = hil::learner::Config::named(&self.config).context("unknown --config")?;
+        // A different number of episodes keeps the name; any other override makes it custom.
+        let custom = self.alpha.is_some()
+            || self.alpha_end.is_some()
+            || self.gamma.is_some()
+            || self.decay.is_some()
+            || self.epsilon_start.is_some()
+            || self.state.is_some()
+            || self.hold.is_some()
+            || self.evaluations.is_some();
+        if let Some(e) = self.episodes {
+            c.episodes = e;
+        }
+        if let Some(a) = self.alpha {
+            c.alpha = a;
+            c.alpha_end = self.alpha_end.unwrap_or(a);
+        }
+        if let Some(a) = self.alpha_end {
+            c.alpha_end = a;
+        }
+        if let Some(g) = self.gamma {
+            c.gamma = g;
+        }
+        if let Some(d) = self.decay {
+            c.decay = d;
+        }
+        if let Some(e) = self.epsilon_start {
+            c.epsilon_start = e;
+        }
+        if let Some(h) = self.hold {
+            c.hold = h;
+        }
+        if let Some(n) = self.evaluations {
+            c.evaluations = n;
+        }
+        if let Some(s) = &self.state {
+            c.state = hil::learner::StateKind::parse(s).map_err(anyhow::Error::msg)?;
+        }
+        if custom {
+            c.name = format!("{}+custom", c.name);
+        }
+        Ok(c)
+    }
+}
+

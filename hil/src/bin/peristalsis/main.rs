@@ -1,0 +1,79 @@
+//! `peristalsis`: run, train and check the self-learning oesophagus.
+//!
+//! The command line lives here, in the binary; the `hil` library it calls
+//! knows nothing of clap.
+
+mod learner_args;
+mod pil;
+mod report;
+mod scene;
+mod simulate;
+mod train;
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+use scene::SceneArgs;
+use simulate::{LammpsArgs, SimulateArgs};
+use train::{TrainArgs, VerifyArgs};
+
+#[derive(Parser)]
+#[command(
+    name = "peristalsis",
+    version,
+    about = "A self-learning in-silico oesophagus (discrete multiphysics + Q-learning)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print the scene (the built-in paper scene unless --scene/--set change it) as TOML.
+    Scene(SceneArgs),
+    /// Run one episode under a fixed policy and print a summary.
+    Simulate(SimulateArgs),
+    /// Export the scene and a fixed policy to LAMMPS (data file, input deck, coupling driver);
+    /// with --run, run LAMMPS and the plant on it and compare the bolus trajectories.
+    Lammps(LammpsArgs),
+    /// Train the Q-learning controller in the loop (fixed-point learner, f64 reference in
+    /// lockstep) and write the learning curve, the table (JSON and Rust) and a summary;
+    /// with --seeds N, run a seed study on all cores.
+    Train(TrainArgs),
+    /// Show that the fixed-point controller reproduces the f64 learner's policy: the exported
+    /// table against the f64 table, and the two learners in lockstep over training.
+    Verify(VerifyArgs),
+    /// Run the controller as a process speaking the bus frames on stdin/stdout (docs/firmware.md),
+    /// for any plant to drive, e.g. a LAMMPS Python script.
+    Controller(pil::ControllerArgs),
+    /// Processor-in-the-loop: the plant here, the controller as Cortex-M firmware in QEMU; checks it
+    /// against SIL bit for bit and measures its cost (instructions per step, flash, RAM).
+    Pil(pil::PilArgs),
+    /// Write the numerics report (Markdown, SVG plots, CSV): error against run time for the
+    /// integrators and the number formats, the step check, stiff and extreme scenes.
+    Report(report::ReportArgs),
+}
+
+fn main() {
+    if let Err(e) = run(Cli::parse()) {
+        eprintln!("error: {e:#}");
+        std::process::exit(2);
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Scene(args) => {
+            print!("{}", args.load()?.to_toml());
+            Ok(())
+        }
+        Command::Simulate(args) => simulate::simulate(args),
+        Command::Lammps(args) => simulate::lammps(args),
+        Command::Train(args) => train::train(args),
+        Command::Verify(args) => train::verify(args),
+        Command::Controller(args) => pil::controller(args),
+        Command::Pil(args) => pil::pil(args),
+        Command::Report(args) => report::cli(&args),
+    }
+}
+

@@ -1,0 +1,307 @@
+//! `peristalsis simulate` and `peristalsis lammps`: one episode under a
+//! fixed policy or a trained table.
+
+use crate::scene::SceneArgs;
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use hil::picture::{draw_tube, Snapshot};
+use hil::policy::POLICY_SYNTAX;
+use hil::trajectory::XyzWriter;
+use hil::{run_episode, FixedPolicy};
+use plant::{BlowUp, Oesophagus, Scene};
+use std::io::BufWriter;
+use std::path::PathBuf;
+use std::time::Instant;
+
+
+#[derive(Args)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// The policy: a fixed one or a trained table (greedy).
+    #[arg(long, default_value = "human", value_name = "POLICY", help = format!("The policy: {POLICY_SYNTAX} | table:FILE (a q_table.json from `train`, greedy)"))]
+    pub policy: String,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the trajectory, one frame per control step, as extended XYZ (OVITO opens it).
+    #[arg(long, value_name = "FILE")]
+    pub dump: Option<PathBuf>,
+    /// Draw the tube and bolus at a few moments as SVG.
+    #[arg(long, value_name = "FILE.svg")]
+    pub picture: Option<PathBuf>,
+    /// Moments in the picture (evenly spaced from start to end).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=20))]
+    pub snapshots: u32,
+    /// Run the episode this many times from the same start and report the mean time (for timing).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    pub repeat: u32,
+}
+
+
+#[derive(Args)]
+pub struct LammpsArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Directory to write into (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// The fixed policy; `rings:LIST` needs no coupling, a window is driven step by step from Python.
+    #[arg(long, default_value = "human", value_name = "POLICY", help = format!("The fixed policy: {POLICY_SYNTAX}"))]
+    pub policy: String,
+    /// Also run LAMMPS (Debian's `lammps`, see scripts/install-lammps.sh) and compare with the plant.
+    #[arg(long)]
+    pub run: bool,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// What `simulate` runs: a fixed policy or a trained table acting greedily.
+enum SimPolicy {
+    Fixed(FixedPolicy, u32),
+    Table(String, controller::StateSpace, Box<hil::learner::FixedTable>),
+}
+
+enum SimController {
+    Fixed(hil::policy::FixedController),
+    Table(hil::learner::Greedy<controller::DefaultFixed>),
+}
+
+impl hil::BusController for SimController {
+    type Error = BlowUp;
+
+    fn step(&mut self, sensor: controller::SensorWord, reward: f64) -> Result<controller::Step, BlowUp> {
+        match self {
+            SimController::Fixed(c) => c.step(sensor, reward),
+            SimController::Table(c) => c.step(sensor, reward),
+        }
+    }
+
+    fn end(&mut self, sensor: controller::SensorWord, reward: f64) -> Result<(), BlowUp> {
+        match self {
+            SimController::Fixed(c) => c.end(sensor, reward),
+            SimController::Table(c) => c.end(sensor, reward),
+        }
+    }
+}
+
+impl SimPolicy {
+    fn parse(text: &str, scene: &Scene) -> Result<SimPolicy> {
+        match text.strip_prefix("table:") {
+            Some(file) => {
+                let path = std::path::Path::new(file);
+                let table =
+                    hil::export::TableFile::read(path).map_err(|e| anyhow::anyhow!("--policy table:{e}"))?;
+                let (space, fixed, _) = table.load(scene.rings).map_err(|e| {
+                    anyhow::anyhow!("--policy table:{}: does not fit the scene: {e}", path.display())
+                })?;
+                Ok(SimPolicy::Table(text.to_string(), space, fixed))
+            }
+            None => Ok(SimPolicy::Fixed(fixed_policy(text, scene)?, scene.rings)),
+        }
+    }
+
+    fn controller(&self) -> SimController {
+        match self {
+            SimPolicy::Fixed(p, rings) => SimController::Fixed(p.on(*rings)),
+            SimPolicy::Table(_, space, table) => match hil::learner::Greedy::new(*space, table) {
+                Some(g) => SimController::Table(g),
+                None => SimController::Fixed(
+                    FixedPolicy::Rings(controller::ActuatorWord::RELAXED).on(space.rings()),
+                ),
+            },
+        }
+    }
+}
+
+impl std::fmt::Display for SimPolicy {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SimPolicy::Fixed(p, _) => write!(f, "{p}"),
+            SimPolicy::Table(text, _, _) => f.write_str(text),
+        }
+    }
+}
+
+/// Parses a fixed policy and checks its absolute rings exist in the scene.
+fn fixed_policy(text: &str, scene: &Scene) -> Result<FixedPolicy> {
+    let policy: FixedPolicy = text.parse().map_err(anyhow::Error::msg)?;
+    if let FixedPolicy::Rings(word) = policy {
+        if let Some(ring) = (scene.rings..controller::MAX_RINGS).find(|&k| word.contracts(k)) {
+            bail!(
+                "--policy {policy}: ring {ring} does not exist; the scene has rings 0..{}",
+                scene.rings - 1
+            );
+        }
+    }
+    Ok(policy)
+}
+
+pub fn lammps(args: LammpsArgs) -> Result<()> {
+    use plant::lammps::{export, run, Actuation};
+    let scene = args.scene.load()?;
+    let policy = fixed_policy(&args.policy, &scene)?;
+    let actuation = match policy {
+        FixedPolicy::Rings(word) => Actuation::Fixed(word),
+        FixedPolicy::Window(window) => Actuation::Window(window),
+    };
+    let start = Oesophagus::new(&scene)?;
+    std::fs::create_dir_all(&args.out).with_context(|| format!("--out {}", args.out.display()))?;
+    let files = export(&start, &actuation, &args.out)?;
+    let mut report = serde_json::json!({
+        "policy": policy.to_string(),
+        "dir": files.dir,
+        "input": files.input,
+        "driver": files.driver,
+        "trajectory": files.trajectory,
+    });
+    if args.run {
+        let lmp = run(&files)?;
+        let clock = Instant::now();
+        let mut plant = start.clone();
+        let mut trajectory = vec![plant.bolus_position().z];
+        run_episode(&mut plant, &mut policy.on(scene.rings), |moment| {
+            if moment.plant.steps_done() > 0 {
+                trajectory.push(moment.plant.bolus_position().z);
+            }
+        })?;
+        let plant_seconds = clock.elapsed().as_secs_f64();
+        let dz = |t: &[f64]| t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0);
+        let (plant_dz, lammps_dz) = (dz(&trajectory), dz(&lmp.trajectory));
+        let max_diff = trajectory.iter().zip(&lmp.trajectory).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        report["plant_final_dz"] = plant_dz.into();
+        report["lammps_final_dz"] = lammps_dz.into();
+        report["relative_difference"] =
+            ((plant_dz - lammps_dz).abs() / plant_dz.abs().max(f64::MIN_POSITIVE)).into();
+        report["max_z_difference"] = max_diff.into();
+        report["plant_seconds"] = plant_seconds.into();
+        report["lammps_wall_seconds"] = lmp.wall_seconds.into();
+        report["lammps_loop_seconds"] = lmp.loop_seconds.into();
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+        return Ok(());
+    }
+    println!("LAMMPS export of policy {policy} in {}", files.dir.display());
+    println!("  input deck   {}", files.input.display());
+    match &files.driver {
+        Some(d) => println!("  driver       {} (run: /usr/bin/python3 {})", d.display(), d.display()),
+        None => println!("  run with     cd {} && lmp -in in.lammps", files.dir.display()),
+    }
+    if args.run {
+        println!("  final_dz     plant {:.12}  LAMMPS {:.12}  (relative difference {:.2e}, largest |z| difference {:.2e})",
+            report["plant_final_dz"], report["lammps_final_dz"], report["relative_difference"].as_f64().unwrap_or(f64::NAN),
+            report["max_z_difference"].as_f64().unwrap_or(f64::NAN));
+        println!(
+            "  time         plant {:.2} ms, LAMMPS {:.1} ms loop / {:.0} ms process",
+            report["plant_seconds"].as_f64().unwrap_or(0.0) * 1e3,
+            report["lammps_loop_seconds"].as_f64().unwrap_or(f64::NAN) * 1e3,
+            report["lammps_wall_seconds"].as_f64().unwrap_or(0.0) * 1e3
+        );
+    }
+    Ok(())
+}
+
+pub fn simulate(args: SimulateArgs) -> Result<()> {
+    let scene = args.scene.load()?;
+    let policy = SimPolicy::parse(&args.policy, &scene)?;
+    let setup = Instant::now();
+    let start = Oesophagus::new(&scene)?;
+    let setup_seconds = setup.elapsed().as_secs_f64();
+    let (residual_membrane, residual_bolus) = start.residual_forces();
+    // The plant's own scene: with unsafe_step = "substep" it runs more substeps than asked.
+    let scene = start.scene().clone();
+
+    // Only what was asked for is watched: no frames are copied otherwise.
+    let mut dump = match &args.dump {
+        Some(path) => Some(XyzWriter::new(BufWriter::new(
+            std::fs::File::create(path).with_context(|| format!("--dump {}", path.display()))?,
+        ))),
+        None => None,
+    };
+    let moments: Vec<u64> = match args.picture {
+        Some(_) => {
+            let last = u64::from(scene.steps);
+            let k = u64::from(args.snapshots);
+            (0..k).map(|i| if k == 1 { last } else { i * last / (k - 1) }).collect()
+        }
+        None => Vec::new(),
+    };
+    let mut snapshots = Vec::new();
+    let mut dump_error = None;
+
+    let clock = Instant::now();
+    let mut plant = start.clone();
+    let mut summary = run_episode(&mut plant, &mut policy.controller(), |moment| {
+        let (p, word) = (moment.plant, moment.actuator());
+        if let Some(writer) = dump.as_mut() {
+            if let Err(e) = writer.write_frame(p, word) {
+                dump_error.get_or_insert(e);
+            }
+        }
+        if moments.contains(&p.steps_done()) {
+            snapshots.push(Snapshot::of(p, word));
+        }
+    })?;
+    for _ in 1..args.repeat {
+        plant = start.clone();
+        summary = run_episode(&mut plant, &mut policy.controller(), |_| {})?;
+    }
+    let wall_seconds = clock.elapsed().as_secs_f64();
+    if let Some(e) = dump_error {
+        bail!("--dump: {e}");
+    }
+    if let Some(writer) = dump {
+        writer.finish().context("--dump")?;
+    }
+    if let Some(path) = &args.picture {
+        draw_tube(path, &snapshots, &plant).map_err(anyhow::Error::msg)?;
+    }
+
+    let episode_seconds = wall_seconds / f64::from(args.repeat);
+    if args.json {
+        let report = serde_json::json!({
+            "policy": policy.to_string(),
+            "final_dz": summary.final_dz,
+            "steps": summary.steps,
+            "steps_without_firing": summary.steps_without_firing,
+            "mean_reward": summary.mean_reward,
+            "final_bolus_z": plant.bolus_position().z,
+            "wall_seconds": wall_seconds,
+            "episode_seconds": episode_seconds,
+            "repeat": args.repeat,
+            "setup_seconds": setup_seconds,
+            "start_residual_force": { "membrane_max": residual_membrane, "bolus": residual_bolus },
+            "step_check": start.step_check().to_string(),
+            "scene": scene,
+        });
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!("policy            {policy}");
+        println!(
+            "final_dz          {:.9}  (bolus z {:.6} -> {:.6})",
+            summary.final_dz,
+            scene.bolus_z0,
+            plant.bolus_position().z
+        );
+        println!("steps             {} x dt {} ({} substeps)", summary.steps, scene.dt, scene.substeps);
+        println!("no neuron fired   {} steps", summary.steps_without_firing);
+        println!("start residual    {residual_membrane:.2e} (membrane, max) {residual_bolus:.2e} (bolus)");
+        println!("step check        {}", start.step_check());
+        println!(
+            "wall time         {:.3} ms per episode ({} run(s)), setup {:.3} ms",
+            episode_seconds * 1e3,
+            args.repeat,
+            setup_seconds * 1e3
+        );
+        if let Some(path) = &args.dump {
+            println!("trajectory        {}", path.display());
+        }
+        if let Some(path) = &args.picture {
+            println!("picture           {}", path.display());
+        }
+    }
+    Ok(())
+}
+

@@ -1,0 +1,286 @@
+//! Learner configurations: state encoding, Bellman parameters and the
+//! per-episode schedules (alpha and epsilon), written once.
+
+use controller::{Epsilon, Exploration, Params, QValue, StateSpace};
+use serde::{Deserialize, Serialize};
+
+/// How sensor words become table rows.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum StateKind {
+    /// The paper's: the firing ring, plus "none".
+    Paper,
+    /// Firing ring x dwell bucket (how long the same ring has fired), plus "none".
+    Dwell {
+        /// Dwell bucket edges in steps (strictly increasing, each >= 2).
+        edges: Vec<u16>,
+    },
+    /// Ring-invariant: one row per dwell bucket shared by all rings, plus "none".
+    Shared {
+        /// Dwell bucket edges in steps (empty: one row for any ring).
+        edges: Vec<u16>,
+    },
+}
+
+impl StateKind {
+    /// The controller's state space on a tube of `rings` rings.
+    pub fn space(&self, rings: u32) -> Option<StateSpace> {
+        match self {
+            StateKind::Paper => StateSpace::paper(rings),
+            StateKind::Dwell { edges } => StateSpace::dwell(rings, edges),
+            StateKind::Shared { edges } => StateSpace::shared(rings, edges),
+        }
+    }
+
+    /// Short spelling: `paper`, `dwell:2,8`, `shared:2,8`, `shared:`.
+    pub fn parse(text: &str) -> Result<StateKind, ConfigError> {
+        let edges = |list: &str| -> Result<Vec<u16>, ConfigError> {
+            list.split(',')
+                .filter(|s| !s.trim().is_empty())
+                .map(|s| {
+                    s.trim().parse::<u16>().map_err(|_| ConfigError::DwellEdge { text: text.into(), item: s.into() })
+                })
+                .collect()
+        };
+        if text == "paper" {
+            Ok(StateKind::Paper)
+        } else if let Some(list) = text.strip_prefix("dwell:") {
+            Ok(StateKind::Dwell { edges: edges(list)? })
+        } else if let Some(list) = text.strip_prefix("shared") {
+            Ok(StateKind::Shared { edges: edges(list.trim_start_matches(':'))? })
+        } else {
+            Err(ConfigError::StateSyntax(text.into()))
+        }
+    }
+}
+
+impl std::fmt::Display for StateKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let list = |e: &[u16]| e.iter().map(u16::to_string).collect::<Vec<_>>().join(",");
+        match self {
+            StateKind::Paper => write!(f, "paper"),
+            StateKind::Dwell { edges } => write!(f, "dwell:{}", list(edges)),
+            StateKind::Shared { edges } if edges.is_empty() => write!(f, "shared"),
+            StateKind::Shared { edges } => write!(f, "shared:{}", list(edges)),
+        }
+    }
+}
+
+/// A named learner configuration: state, Bellman parameters and schedules.
+///
+/// Exploration: epsilon falls linearly from `epsilon_start` at episode 0 to
+/// 0 at `decay * episodes`, and stays 0 (greedy, still learning) after.
+/// Learning rate: linear from `alpha` at episode 0 to `alpha_end` at the
+/// last episode (constant when they are equal).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Config {
+    /// The configuration's name (`paper`, `shared`, ...; `custom` after overrides).
+    pub name: String,
+    /// State encoding.
+    pub state: StateKind,
+    /// Learning rate at the first episode.
+    pub alpha: f64,
+    /// Learning rate at the last episode.
+    pub alpha_end: f64,
+    /// Discount.
+    pub gamma: f64,
+    /// Training episodes.
+    pub episodes: u32,
+    /// Exploration at episode 0.
+    pub epsilon_start: f64,
+    /// Share of the episodes over which epsilon decays to 0.
+    pub decay: f64,
+    /// Temporally extended exploration: 0 = per step; 1 = hold a random
+    /// window while the same ring fires; n > 1 = hold it for n decisions.
+    #[serde(default)]
+    pub hold: u16,
+    /// Greedy evaluation episodes spread evenly over training. The table
+    /// kept is the one whose greedy episode earned the most reward (the
+    /// final table is always a candidate); 0 keeps the final table. Only the
+    /// reward is used to choose, never the plant's state.
+    #[serde(default)]
+    pub evaluations: u32,
+}
+
+/// The configurations by name; the first is the default.
+pub const CONFIG_NAMES: &[&str] = &[
+    "invariant-dwell-hold",
+    "invariant",
+    "invariant-final",
+    "paper",
+    "paper-slow",
+    "dwell",
+    "invariant-step",
+    "invariant-dwell",
+];
+
+impl Config {
+    /// The named configuration (docs/learning.md has the seed study of each).
+    pub fn named(name: &str) -> Option<Config> {
+        let base = |state, alpha: f64, alpha_end: f64, gamma, episodes, decay, hold, evaluations| Config {
+            name: name.to_string(),
+            state,
+            alpha,
+            alpha_end,
+            gamma,
+            episodes,
+            epsilon_start: 1.0,
+            decay,
+            hold,
+            evaluations,
+        };
+        let shared = |edges: &[u16]| StateKind::Shared { edges: edges.to_vec() };
+        Some(match name {
+            // Ring-invariant state (one row for whichever ring fires, plus "none"),
+            // alpha 0.1 -> 0.01, gamma 0.99, a random window held while its ring fires,
+            // and the best of 100 greedy evaluations kept: learns the human window.
+            "invariant" => base(shared(&[]), 0.1, 0.01, 0.99, 3000, 0.8, 1, 100),
+            // The same without keeping the best evaluation: the final table.
+            "invariant-final" => base(shared(&[]), 0.1, 0.01, 0.99, 3000, 0.8, 1, 0),
+            // The paper's formulation: firing-ring state, alpha 0.8, gamma 0.9,
+            // epsilon 1 -> 0 linearly (over 80% of the episodes; the paper gives no schedule).
+            "paper" => base(StateKind::Paper, 0.8, 0.8, 0.9, 5000, 0.8, 0, 0),
+            // Paper state with the best schedule of MODEL.md's trials, and alpha decaying.
+            "paper-slow" => base(StateKind::Paper, 0.1, 0.01, 0.99, 20000, 0.9, 0, 0),
+            // Ring x dwell (3 buckets), the trial of MODEL.md.
+            "dwell" => base(StateKind::Dwell { edges: vec![2, 8] }, 0.8, 0.8, 0.9, 5000, 0.8, 0, 0),
+            // Ring-invariant, textbook per-step exploration.
+            "invariant-step" => base(shared(&[]), 0.1, 0.01, 0.99, 5000, 0.8, 0, 0),
+            // The default: how long the same ring has fired (1, 2-7, 8+ steps), one row
+            // per bucket shared by all rings, alpha 0.1 -> 0.01, gamma 0.99, a random
+            // window held while its ring fires, 10000 episodes, the best of 100 greedy
+            // evaluations kept. It learns to beat the human window (docs/learning.md).
+            "invariant-dwell-hold" => base(shared(&[2, 8]), 0.1, 0.01, 0.99, 10000, 0.8, 1, 100),
+            // Ring-invariant x dwell (3 buckets shared by all rings).
+            "invariant-dwell" => base(shared(&[2, 8]), 0.1, 0.01, 0.99, 5000, 0.8, 0, 0),
+            _ => return None,
+        })
+    }
+
+    /// The default configuration (the one that works best).
+    pub fn default_config() -> Config {
+        // CONFIG_NAMES[0] is always a known name.
+        Config::named(CONFIG_NAMES[0]).unwrap_or_else(|| unreachable!())
+    }
+
+    /// Checks ranges; `rings` is the scene's.
+    pub fn validate(&self, rings: u32) -> Result<StateSpace, ConfigError> {
+        let space =
+            self.state.space(rings).ok_or_else(|| ConfigError::StateSpace { state: self.state.clone(), rings })?;
+        let unit = |x: f64| x.is_finite() && (0.0..=1.0).contains(&x);
+        if !unit(self.alpha) || !unit(self.alpha_end) || self.alpha <= 0.0 {
+            return Err(ConfigError::Alpha { alpha: self.alpha, alpha_end: self.alpha_end });
+        }
+        for (field, value) in [("gamma", self.gamma), ("epsilon_start", self.epsilon_start), ("decay", self.decay)] {
+            if !unit(value) {
+                return Err(ConfigError::Unit { field, value });
+            }
+        }
+        if self.episodes == 0 {
+            return Err(ConfigError::NoEpisodes);
+        }
+        Ok(space)
+    }
+
+    /// The exploration rule.
+    pub fn exploration(&self) -> Exploration {
+        match self.hold {
+            0 => Exploration::PerStep,
+            1 => Exploration::HoldWhileRingFires,
+            n => Exploration::HoldFor(n),
+        }
+    }
+
+    /// Epsilon in `episode` (0-based).
+    pub fn epsilon(&self, episode: u32) -> Epsilon {
+        let end = self.decay * f64::from(self.episodes);
+        let e = f64::from(episode);
+        if e >= end {
+            Epsilon::ZERO
+        } else {
+            Epsilon::from_f64(self.epsilon_start * (1.0 - e / end))
+        }
+    }
+
+    /// Learning rate in `episode` (0-based).
+    pub fn alpha_at(&self, episode: u32) -> f64 {
+        let span = f64::from(self.episodes.saturating_sub(1).max(1));
+        let t = (f64::from(episode) / span).min(1.0);
+        self.alpha + (self.alpha_end - self.alpha) * t
+    }
+
+    /// The settings of training episode `episode` (0-based): the one place
+    /// the schedules are read, by training, the SIL twin of `pil` and the
+    /// formats report alike.
+    pub fn episode(&self, episode: u32) -> EpisodePlan {
+        EpisodePlan {
+            alpha: self.alpha_at(episode),
+            gamma: self.gamma,
+            epsilon: self.epsilon(episode),
+            exploration: self.exploration(),
+        }
+    }
+}
+
+/// What one training episode runs with (see [`Config::episode`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EpisodePlan {
+    /// Learning rate.
+    pub alpha: f64,
+    /// Discount.
+    pub gamma: f64,
+    /// Exploration probability.
+    pub epsilon: Epsilon,
+    /// Exploration rule.
+    pub exploration: Exploration,
+}
+
+impl EpisodePlan {
+    /// The Bellman parameters in the number format `V`.
+    pub fn params<V: QValue>(&self) -> Params<V> {
+        Params::from_f64(self.alpha, self.gamma)
+    }
+}
+
+/// A learner configuration that cannot run.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    /// A dwell edge that is not a whole number of steps.
+    #[error("state `{text}`: `{item}` is not a dwell edge (steps)")]
+    DwellEdge {
+        /// The whole state spelling.
+        text: String,
+        /// The edge that does not parse.
+        item: String,
+    },
+    /// A state spelling of no known kind.
+    #[error("state `{0}`: expected paper | dwell:E1,E2.. | shared[:E1,E2..]")]
+    StateSyntax(String),
+    /// A state encoding the scene's tube cannot have.
+    #[error("state {state}: not a valid state space on {rings} rings (edges strictly increasing, >= 2, at most 7)")]
+    StateSpace {
+        /// The encoding.
+        state: StateKind,
+        /// The scene's rings.
+        rings: u32,
+    },
+    /// A learning rate outside (0, 1].
+    #[error("alpha {alpha} .. {alpha_end}: must be in (0, 1]")]
+    Alpha {
+        /// At the first episode.
+        alpha: f64,
+        /// At the last episode.
+        alpha_end: f64,
+    },
+    /// A share or probability outside [0, 1].
+    #[error("{field} {value}: must be in [0, 1]")]
+    Unit {
+        /// `gamma`, `epsilon_start` or `decay`.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// No training episodes.
+    #[error("episodes must be at least 1")]
+    NoEpisodes,
+}

@@ -1,0 +1,266 @@
+//! Learner configurations and one training run in the loop.
+//!
+//! The fixed-point (I8F24) controller is the learner that trains: it decides
+//! every window (epsilon-greedy) and its table is what gets exported. An f64
+//! controller follows it in lockstep on the very same transitions (the
+//! reference learner of `verify`); the two are one [`Pair`] on the bus. Both
+//! only see sensor words and rewards.
+
+pub mod config;
+pub mod pair;
+
+pub use config::{ConfigError, EpisodePlan, StateKind, CONFIG_NAMES};
+pub use config::Config;
+pub use pair::Pair;
+
+use crate::harness::{run_episode, BusController};
+use crate::policy::FixedPolicy;
+use controller::{Controller, DefaultFixed, QTable, QValue, SensorWord, StateSpace, Step, Window, MAX_STATES};
+use plant::{BlowUp, Oesophagus};
+use serde::Serialize;
+
+/// The fixed-point table that trains (and runs on target).
+pub type FixedTable = QTable<DefaultFixed, MAX_STATES>;
+/// The f64 reference table.
+pub type FloatTable = QTable<f64, MAX_STATES>;
+
+/// Why a training run or a greedy episode could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum TrainError {
+    /// The configuration does not fit the scene or is out of range.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The state space has more rows than a table holds.
+    #[error("the state space ({rows} rows) does not fit the table ({MAX_STATES} rows)")]
+    SpaceTooLarge {
+        /// Rows of the state space.
+        rows: usize,
+    },
+    /// The plant blew up.
+    #[error(transparent)]
+    BlowUp(#[from] BlowUp),
+}
+
+/// A fixed table on the controller side of the bus, acting greedily.
+pub struct Greedy<V: QValue> {
+    controller: Box<Controller<V, MAX_STATES>>,
+}
+
+impl<V: QValue> Greedy<V> {
+    /// A greedy controller over `space` with `table`.
+    pub fn new(space: StateSpace, table: &QTable<V, MAX_STATES>) -> Option<Greedy<V>> {
+        Controller::new(space, *table).map(|c| Greedy { controller: Box::new(c) })
+    }
+}
+
+impl<V: QValue> BusController for Greedy<V> {
+    type Error = BlowUp;
+
+    fn step(&mut self, sensor: SensorWord, _reward: f64) -> Result<Step, BlowUp> {
+        Ok(self.controller.greedy_step(sensor))
+    }
+
+    fn end(&mut self, _sensor: SensorWord, _reward: f64) -> Result<(), BlowUp> {
+        self.controller.reset();
+        Ok(())
+    }
+}
+
+/// Final dz of one greedy episode of `table` from `start`.
+pub fn greedy_dz<V: QValue>(
+    start: &Oesophagus,
+    space: StateSpace,
+    table: &QTable<V, MAX_STATES>,
+) -> Result<f64, TrainError> {
+    let mut plant = start.clone();
+    let mut greedy = Greedy::new(space, table).ok_or(TrainError::SpaceTooLarge { rows: space.count() })?;
+    Ok(run_episode(&mut plant, &mut greedy, |_| {})?.final_dz)
+}
+
+/// Final dz of the human window from `start`.
+pub fn human_dz(start: &Oesophagus) -> Result<f64, BlowUp> {
+    let mut plant = start.clone();
+    let rings = plant.scene().rings;
+    Ok(run_episode(&mut plant, &mut FixedPolicy::Window(Window::HUMAN).on(rings), |_| {})?.final_dz)
+}
+
+/// Fixed vs float learner at one moment of training.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Lockstep {
+    /// Episodes done.
+    pub episode: u32,
+    /// Largest |Q_fixed - Q_float| over the space's rows.
+    pub max_q_difference: f64,
+    /// Share of the space's rows whose greedy windows agree.
+    pub greedy_agreement: f64,
+    /// Rows visited so far.
+    pub visited_states: usize,
+    /// Share of visited rows whose greedy windows agree.
+    pub visited_agreement: f64,
+}
+
+/// A greedy evaluation during training.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Checkpoint {
+    /// Episodes done.
+    pub episode: u32,
+    /// Greedy final dz of the fixed table over the human one.
+    pub ratio: f64,
+}
+
+/// What one training run produced.
+#[derive(Clone, Debug)]
+pub struct Run {
+    /// The configuration trained.
+    pub config: Config,
+    /// The seed of the exploration RNG.
+    pub seed: u64,
+    /// The state space.
+    pub space: StateSpace,
+    /// Mean reward per step of each training episode (the learning curve).
+    pub curve: Vec<f64>,
+    /// The trained fixed-point table.
+    pub fixed: Box<FixedTable>,
+    /// The f64 table trained in lockstep on the same transitions.
+    pub float: Box<FloatTable>,
+    /// Fixed vs float over training.
+    pub lockstep: Vec<Lockstep>,
+    /// Greedy ratio over training.
+    pub checkpoints: Vec<Checkpoint>,
+    /// Visits per row.
+    pub visits: Vec<u64>,
+    /// Greedy final dz of the kept fixed table.
+    pub machine_dz: f64,
+    /// Greedy final dz of the table at the end of training.
+    pub final_dz: f64,
+    /// Episodes done when the kept table was taken.
+    pub kept_episode: u32,
+    /// Greedy final dz of the human window.
+    pub human_dz: f64,
+    /// Wall time of the training episodes (without the final evaluation).
+    pub seconds: f64,
+    /// Control steps per episode.
+    pub steps: u32,
+}
+
+/// Steps per episode of `run` as f64 (at least 1), to turn dz into mean reward.
+pub fn steps_of(run: &Run) -> f64 {
+    f64::from(run.steps.max(1))
+}
+
+impl Run {
+    /// machine_dz / human_dz.
+    pub fn ratio(&self) -> f64 {
+        self.machine_dz / self.human_dz
+    }
+}
+
+/// How many lockstep/greedy checkpoints a run records.
+pub const CHECKPOINTS: u32 = 20;
+
+/// Trains `config` with `seed` from `start`. `progress` is called after
+/// every episode with the number done.
+pub fn train(
+    start: &Oesophagus,
+    config: &Config,
+    seed: u64,
+    mut progress: impl FnMut(u32),
+) -> Result<Run, TrainError> {
+    let rings = start.scene().rings;
+    let space = config.validate(rings)?;
+    let human = human_dz(start)?;
+    let mut pair = Pair::new(space, seed, config.episode(0)).ok_or(TrainError::SpaceTooLarge { rows: space.count() })?;
+    let steps = start.scene().steps;
+    let mut curve = Vec::with_capacity(config.episodes as usize);
+    let mut lockstep = Vec::new();
+    let mut checkpoints = Vec::new();
+    let mut visits = vec![0u64; space.count()];
+    let every = (config.episodes / CHECKPOINTS).max(1);
+    let evaluate_every = config.episodes.checked_div(config.evaluations).map(|e| e.max(1));
+    let mut kept: Option<(f64, u32, Box<FixedTable>, Box<FloatTable>)> = None;
+    let clock = std::time::Instant::now();
+    for episode in 0..config.episodes {
+        pair.begin(config.episode(episode));
+        let mut plant = start.clone();
+        let mut total = 0.0;
+        run_episode(&mut plant, &mut pair, |moment| {
+            if let Some(step) = moment.step {
+                if let Some(v) = visits.get_mut(step.state) {
+                    *v += 1;
+                }
+                total += moment.reward;
+            }
+        })?;
+        curve.push(total / f64::from(steps.max(1)));
+        let done = episode + 1;
+        if done % every == 0 || done == config.episodes {
+            lockstep.push(compare(done, space, pair.fixed(), pair.float(), &visits));
+            let ratio = greedy_dz(start, space, pair.fixed())? / human;
+            checkpoints.push(Checkpoint { episode: done, ratio });
+        }
+        if evaluate_every.is_some_and(|e| done % e == 0) && done < config.episodes {
+            let dz = greedy_dz(start, space, pair.fixed())?;
+            if kept.as_ref().is_none_or(|(best, ..)| dz > *best) {
+                kept = Some((dz, done, Box::new(*pair.fixed()), Box::new(*pair.float())));
+            }
+        }
+        progress(done);
+    }
+    let seconds = clock.elapsed().as_secs_f64();
+    let final_dz = greedy_dz(start, space, pair.fixed())?;
+    let (machine_dz, kept_episode, kept_fixed, kept_float) = match kept {
+        Some((dz, episode, f, d)) if dz > final_dz => (dz, episode, f, d),
+        _ => (final_dz, config.episodes, Box::new(*pair.fixed()), Box::new(*pair.float())),
+    };
+    Ok(Run {
+        config: config.clone(),
+        seed,
+        space,
+        curve,
+        fixed: kept_fixed,
+        float: kept_float,
+        lockstep,
+        checkpoints,
+        visits,
+        machine_dz,
+        final_dz,
+        kept_episode,
+        human_dz: human,
+        seconds,
+        steps,
+    })
+}
+
+/// Largest Q difference and greedy agreement of two tables over `space`.
+pub fn compare(
+    episode: u32,
+    space: StateSpace,
+    fixed: &FixedTable,
+    float: &FloatTable,
+    visits: &[u64],
+) -> Lockstep {
+    let mut max_q_difference = 0.0f64;
+    let (mut agree, mut visited, mut visited_agree) = (0usize, 0usize, 0usize);
+    for s in 0..space.count() {
+        for a in 0..Window::COUNT {
+            if let Some(w) = Window::from_index(a) {
+                let d = (fixed.value_f64(s, w).unwrap_or(0.0) - float.value_f64(s, w).unwrap_or(0.0)).abs();
+                max_q_difference = max_q_difference.max(d);
+            }
+        }
+        let same = fixed.greedy(s) == float.greedy(s);
+        agree += usize::from(same);
+        if visits.get(s).copied().unwrap_or(0) > 0 {
+            visited += 1;
+            visited_agree += usize::from(same);
+        }
+    }
+    let share = |n: usize, d: usize| if d == 0 { 1.0 } else { n as f64 / d as f64 };
+    Lockstep {
+        episode,
+        max_q_difference,
+        greedy_agreement: share(agree, space.count()),
+        visited_states: visited,
+        visited_agreement: share(visited_agree, visited),
+    }
+}

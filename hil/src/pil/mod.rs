@@ -1,0 +1,501 @@
+//! Processor-in-the-loop: the plant on the host, the controller in QEMU (a
+//! Cortex-M firmware from `hil/firmware`) or in any process that speaks the
+//! frames of [`controller::frame`] on stdin/stdout; one frame each way per
+//! control step. The same episodes run beside it in software-in-the-loop
+//! (`controller::Controller` on the host, same table, same seed), and every
+//! actuator word and bolus position must be bit-identical.
+
+//!
+//! Modules: [`wire`] (the frames, the only host code that speaks them),
+//! [`qemu`] (launching the firmware), [`elf`] (its symbols and sizes),
+//! [`cost`] (instructions, flash, RAM) and [`twin`] (the SIL controller).
+
+pub mod cost;
+pub mod elf;
+pub mod qemu;
+pub mod twin;
+pub mod wire;
+
+pub use cost::{Cost, CostError};
+pub use qemu::{check_qemu, QemuError};
+pub use wire::{table_fingerprint, Wire, WireError};
+
+use crate::export::TableFile;
+use crate::harness::run_episode;
+use crate::learner::{Config, ConfigError};
+use controller::MAX_STATES;
+use elf::{read_elf, ElfError};
+use plant::{BlowUp, Oesophagus};
+use qemu::QemuRun;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+use twin::Twin;
+use wire::OnTarget;
+
+/// The workspace root (for default paths).
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().map(Path::to_path_buf).unwrap_or_default()
+}
+
+/// The Cortex-M targets and their QEMU boards.
+pub const TARGETS: [(&str, &[&str]); 3] = [
+    ("thumbv7m-none-eabi", &["-cpu", "cortex-m3", "-machine", "lm3s6965evb"]),
+    ("thumbv6m-none-eabi", &["-machine", "microbit"]),
+    ("thumbv7em-none-eabihf", &["-machine", "mps2-an386"]),
+];
+
+/// The target names, for the command line.
+pub const TARGET_NAMES: [&str; 3] = [TARGETS[0].0, TARGETS[1].0, TARGETS[2].0];
+
+/// Greedy (inference build) or learning on target.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    /// The exported table, greedy steps (firmware `fw-greedy`).
+    Greedy,
+    /// Q-learning from a zero table (firmware `fw-learn`), then one greedy episode.
+    Learn,
+}
+
+impl Mode {
+    /// The firmware binary of this mode.
+    pub fn firmware_name(self) -> &'static str {
+        match self {
+            Mode::Greedy => "fw-greedy",
+            Mode::Learn => "fw-learn",
+        }
+    }
+}
+
+/// The default firmware ELF for a mode and target (where scripts/firmware-build.sh puts it).
+pub fn default_firmware(mode: Mode, target: &str) -> PathBuf {
+    workspace_root().join("target/embedded").join(target).join("release").join(mode.firmware_name())
+}
+
+/// The default greedy table: the project's reference table the firmware is built with.
+pub fn default_table() -> PathBuf {
+    workspace_root().join("hil/firmware/table/q_table.json")
+}
+
+/// Where scripts/firmware-setup.sh builds the instruction-count plugin.
+pub fn default_plugin() -> PathBuf {
+    match std::env::var_os("PERISTALSIS_QEMU_PLUGIN") {
+        Some(p) => PathBuf::from(p),
+        None => workspace_root().join("target/embedded/qemu-plugins/insncount.so"),
+    }
+}
+
+/// A deliberate fault on one step's request frame (for testing the error path).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Fault {
+    /// Flip one payload bit (checksum error).
+    Corrupt(u32),
+    /// Reuse the previous sequence number (a repeated frame).
+    Repeat(u32),
+    /// Skip a sequence number (a lost frame).
+    Skip(u32),
+}
+
+impl std::str::FromStr for Fault {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Fault, String> {
+        let (kind, step) = s.split_once('@').ok_or("fault: KIND@STEP, KIND = corrupt | repeat | skip")?;
+        let step: u32 = step.parse().map_err(|_| format!("fault: `{step}` is not a step number"))?;
+        match kind {
+            "corrupt" => Ok(Fault::Corrupt(step)),
+            "repeat" => Ok(Fault::Repeat(step)),
+            "skip" => Ok(Fault::Skip(step)),
+            _ => Err(format!("fault: `{kind}` is not corrupt | repeat | skip")),
+        }
+    }
+}
+
+/// What runs the controller.
+#[derive(Clone, Debug)]
+pub enum Via {
+    /// QEMU with a firmware ELF.
+    Qemu {
+        /// `qemu-system-arm` (or a path to it).
+        qemu: String,
+        /// The firmware ELF.
+        firmware: PathBuf,
+        /// The target triple (picks the board).
+        target: String,
+        /// The instruction-count plugin; `None`: no instruction counts.
+        plugin: Option<PathBuf>,
+        /// Keep QEMU's defmt output (raw frames) in this file.
+        defmt_log: Option<PathBuf>,
+    },
+    /// A process speaking frames on stdin/stdout (e.g. `peristalsis controller --stdio`).
+    Process(Vec<String>),
+}
+
+/// One PIL run.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// Greedy or learning.
+    pub mode: Mode,
+    /// Episodes (learning: training episodes, plus one greedy episode after).
+    pub episodes: u32,
+    /// Greedy: the table (a `q_table.json`); learning: not used.
+    pub table: PathBuf,
+    /// Learning: the configuration (its `episodes` is replaced by `episodes`).
+    pub config: Config,
+    /// Learning: the RNG seed.
+    pub seed: u64,
+    /// The controller side.
+    pub via: Via,
+    /// How long to wait for one reply.
+    pub timeout: Duration,
+    /// A fault to inject.
+    pub fault: Option<Fault>,
+}
+
+/// One episode in the loop.
+#[derive(Clone, Debug, Serialize)]
+pub struct EpisodeReport {
+    /// 0-based; in learn mode the last one is the greedy evaluation.
+    pub episode: u32,
+    /// `learn` or `greedy`.
+    pub kind: &'static str,
+    /// Bolus displacement over the episode, controller on target.
+    pub final_dz: f64,
+    /// The same in SIL.
+    pub sil_final_dz: f64,
+    /// Steps whose window was an exploring draw.
+    pub explored_steps: u32,
+}
+
+/// The first place PIL and SIL differ.
+#[derive(Clone, Debug, Serialize)]
+pub struct Difference {
+    /// Episode.
+    pub episode: u32,
+    /// Step in the episode.
+    pub step: u32,
+    /// What differs.
+    pub what: String,
+}
+
+/// `peristalsis pil --json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    /// Greedy or learn.
+    pub mode: Mode,
+    /// What ran the controller.
+    pub controller: String,
+    /// Target triple (QEMU) or null (process).
+    pub target: Option<String>,
+    /// The table (greedy).
+    pub table: Option<String>,
+    /// Learner configuration name (learn).
+    pub config: Option<String>,
+    /// Seed (learn).
+    pub seed: Option<u64>,
+    /// Final dz of every episode, in order.
+    pub final_dz: Vec<f64>,
+    /// Per episode.
+    pub episodes: Vec<EpisodeReport>,
+    /// Actuator words, windows, rows and bolus trajectory bit-identical to SIL.
+    pub identical_to_sil: bool,
+    /// The first difference, if any.
+    pub first_difference: Option<Difference>,
+    /// Control steps in the loop.
+    pub steps: u64,
+    /// Host-side wall time of one request/reply round trip (mean, µs).
+    pub round_trip_us_per_step: f64,
+    /// Wall time of the whole run (s).
+    pub wall_seconds: f64,
+    /// Cost on target.
+    pub cost: Cost,
+}
+
+/// Why a PIL run could not run to its end.
+#[derive(Debug, thiserror::Error)]
+pub enum PilError {
+    /// The greedy table cannot be read.
+    #[error("--table {0}")]
+    TableRead(String),
+    /// The greedy table is not for this scene.
+    #[error("--table {}: does not fit the scene: {why}", path.display())]
+    TableFit {
+        /// The table file.
+        path: PathBuf,
+        /// Why.
+        why: String,
+    },
+    /// The learner configuration does not fit the scene.
+    #[error("--config {name}: {source}")]
+    Config {
+        /// The configuration's name.
+        name: String,
+        /// Why.
+        source: ConfigError,
+    },
+    /// The state space has more rows than a table holds.
+    #[error("the state space ({rows} rows) does not fit a table ({MAX_STATES} rows)")]
+    SpaceTooLarge {
+        /// Rows of the state space.
+        rows: usize,
+    },
+    /// The firmware ELF is not there.
+    #[error("firmware {} not found: build it with `bash scripts/firmware-build.sh{build_args}` (after `bash scripts/firmware-setup.sh`)", firmware.display())]
+    FirmwareMissing {
+        /// The ELF.
+        firmware: PathBuf,
+        /// Arguments of the build script for this target.
+        build_args: String,
+    },
+    /// The instruction-count plugin is not there.
+    #[error("instruction-count plugin {} not found: build it with `bash scripts/firmware-setup.sh` (or pass --no-cost)", .0.display())]
+    PluginMissing(PathBuf),
+    /// The firmware lacks a marker symbol of the instruction counts.
+    #[error("firmware has no {0} symbol")]
+    NoSymbol(&'static str),
+    /// QEMU could not run.
+    #[error(transparent)]
+    Qemu(#[from] QemuError),
+    /// The firmware ELF cannot be read.
+    #[error(transparent)]
+    Elf(#[from] ElfError),
+    /// The link to the controller failed.
+    #[error(transparent)]
+    Wire(#[from] WireError),
+    /// A greedy build where a learning one is needed.
+    #[error("the {what} is a {build} build; --mode learn needs fw-learn")]
+    WrongBuild {
+        /// The controller side.
+        what: String,
+        /// Its build.
+        build: String,
+    },
+    /// The controller holds another table than the one SIL runs.
+    #[error("the {what} holds a different table than {} (policy fingerprint {got:#06x}, the table's {want:#06x}): rebuild it with `bash scripts/firmware-build.sh --table {}`", table.display(), table.display())]
+    Fingerprint {
+        /// The controller side.
+        what: String,
+        /// The table SIL runs.
+        table: PathBuf,
+        /// The controller's fingerprint.
+        got: u16,
+        /// The table's.
+        want: u16,
+    },
+    /// The controller's table has fewer rows than the state space.
+    #[error("the {what} holds {capacity} rows, the state space has {rows}")]
+    Capacity {
+        /// The controller side.
+        what: String,
+        /// Its rows.
+        capacity: usize,
+        /// The state space's.
+        rows: usize,
+    },
+    /// The controller refused `Setup`: the scene's state space is not its own.
+    #[error("{source}: the scene's state space {space} is not the one this controller was built for")]
+    SceneDoesNotFit {
+        /// The refusal.
+        source: WireError,
+        /// The scene's state space, debug-printed.
+        space: String,
+    },
+    /// The controller counted other steps than the host sent.
+    #[error("the controller answered {answered} steps, the host sent {sent}")]
+    StepCount {
+        /// Steps the controller answered.
+        answered: u32,
+        /// Steps the host sent.
+        sent: u32,
+    },
+    /// The instruction counts cannot be read.
+    #[error(transparent)]
+    Cost(#[from] CostError),
+    /// The SIL plant blew up.
+    #[error(transparent)]
+    BlowUp(#[from] BlowUp),
+}
+
+/// The controller side, started.
+struct Started {
+    wire: Wire,
+    qemu: Option<QemuRun>,
+    elf: Option<elf::Elf>,
+    name: String,
+    target: Option<String>,
+}
+
+fn start_controller(via: &Via, timeout: Duration) -> Result<Started, PilError> {
+    match via {
+        Via::Qemu { qemu, firmware, target, plugin, defmt_log } => {
+            check_qemu(qemu)?;
+            if !firmware.exists() {
+                let build_args = if target == TARGETS[0].0 { String::new() } else { format!(" {target}") };
+                return Err(PilError::FirmwareMissing { firmware: firmware.clone(), build_args });
+            }
+            let e = read_elf(firmware)?;
+            let marks = match plugin {
+                Some(p) => {
+                    if !p.exists() {
+                        return Err(PilError::PluginMissing(p.clone()));
+                    }
+                    let s = e.symbol("insn_mark_start").ok_or(PilError::NoSymbol("insn_mark_start"))?;
+                    let t = e.symbol("insn_mark_stop").ok_or(PilError::NoSymbol("insn_mark_stop"))?;
+                    Some((p.as_path(), s, t))
+                }
+                None => None,
+            };
+            let (wire, run) = QemuRun::launch(qemu, firmware, target, marks, defmt_log.as_deref(), timeout)?;
+            Ok(Started {
+                wire,
+                qemu: Some(run),
+                elf: Some(e),
+                name: format!("qemu {}", firmware.display()),
+                target: Some(target.clone()),
+            })
+        }
+        Via::Process(argv) => Ok(Started {
+            wire: Wire::process(argv, timeout)?,
+            qemu: None,
+            elf: None,
+            name: argv.join(" "),
+            target: None,
+        }),
+    }
+}
+
+/// One PIL run against `start` (the scene's episode start): every episode
+/// runs on target, then in SIL (the [`Twin`]), both through the one closed
+/// loop, and every step and bolus position is compared bit for bit.
+pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
+    let clock = Instant::now();
+    let rings = start.scene().rings;
+    // What the controller must hold: the table (greedy) or the configuration's space (learn).
+    let (space, mut twin, table_name, fixed) = match options.mode {
+        Mode::Greedy => {
+            let file = TableFile::read(&options.table).map_err(PilError::TableRead)?;
+            let (space, fixed, _) = file
+                .load(rings)
+                .map_err(|why| PilError::TableFit { path: options.table.clone(), why })?;
+            let twin = Twin::greedy(space, &fixed).ok_or(PilError::SpaceTooLarge { rows: space.count() })?;
+            (space, twin, Some(options.table.display().to_string()), Some(fixed))
+        }
+        Mode::Learn => {
+            let space = options
+                .config
+                .validate(rings)
+                .map_err(|source| PilError::Config { name: options.config.name.clone(), source })?;
+            let twin = Twin::learner(space, options.seed).ok_or(PilError::SpaceTooLarge { rows: space.count() })?;
+            (space, twin, None, None)
+        }
+    };
+
+    let Started { mut wire, qemu: qemu_run, elf, name: controller_name, target } =
+        start_controller(&options.via, options.timeout)?;
+    let ready = wire.setup(space, options.seed).map_err(|e| {
+        if e.is_does_not_fit() {
+            PilError::SceneDoesNotFit { source: e, space: format!("{space:?}") }
+        } else {
+            PilError::Wire(e)
+        }
+    })?;
+    if options.mode == Mode::Learn && !ready.learns {
+        return Err(PilError::WrongBuild { what: wire.what().into(), build: ready.build });
+    }
+    if let Some(fixed) = &fixed {
+        let want = table_fingerprint(space, fixed);
+        if ready.fingerprint != want {
+            return Err(PilError::Fingerprint {
+                what: wire.what().into(),
+                table: options.table.clone(),
+                got: ready.fingerprint,
+                want,
+            });
+        }
+    }
+    if ready.capacity < space.count() {
+        return Err(PilError::Capacity { what: wire.what().into(), capacity: ready.capacity, rows: space.count() });
+    }
+
+    let total_episodes = match options.mode {
+        Mode::Greedy => options.episodes,
+        Mode::Learn => options.episodes + 1,
+    };
+    let mut on_target = OnTarget {
+        wire,
+        learning: false,
+        fault: options.fault,
+        steps: 0,
+        kinds: Vec::new(),
+        round_trip: Duration::ZERO,
+    };
+    let mut episodes = Vec::new();
+    let mut first_difference: Option<Difference> = None;
+    for episode in 0..total_episodes {
+        let learning = options.mode == Mode::Learn && episode < options.episodes;
+        let plan = learning.then(|| options.config.episode(episode));
+        twin.begin(plan);
+        on_target.wire.start(plan.as_ref())?;
+        on_target.learning = learning;
+        // On target first, recording every step and bolus position ...
+        let mut trace = Vec::with_capacity(start.scene().steps as usize);
+        let mut explored_steps = 0;
+        let pil = run_episode(&mut start.clone(), &mut on_target, |moment| {
+            if let Some(step) = moment.step {
+                trace.push((*step, moment.plant.bolus_position().z.to_bits()));
+                explored_steps += u32::from(step.explored);
+            }
+        })?;
+        // ... then the twin, compared with the record step by step.
+        let mut step_index = 0u32;
+        let sil = run_episode(&mut start.clone(), &mut twin, |moment| {
+            let Some(sil_step) = moment.step else { return };
+            if let Some((pil_step, z_bits)) = trace.get(step_index as usize) {
+                let mut differ = |what: String| {
+                    first_difference.get_or_insert(Difference { episode, step: step_index, what });
+                };
+                if pil_step != sil_step {
+                    differ(format!("target {pil_step:?}, SIL {sil_step:?}"));
+                }
+                if *z_bits != moment.plant.bolus_position().z.to_bits() {
+                    differ("bolus position".into());
+                }
+            }
+            step_index += 1;
+        })?;
+        episodes.push(EpisodeReport {
+            episode,
+            kind: if learning { "learn" } else { "greedy" },
+            final_dz: pil.final_dz,
+            sil_final_dz: sil.final_dz,
+            explored_steps,
+        });
+    }
+    let OnTarget { mut wire, steps, kinds, round_trip, .. } = on_target;
+    let (stack_bytes, answered) = wire.finish_run()?;
+    if answered != steps {
+        return Err(PilError::StepCount { answered, sent: steps });
+    }
+    wire.close()?;
+    let insn_log = qemu_run.as_ref().and_then(|q| q.insn_log.as_deref());
+    let cost = Cost::measure(elf.as_ref(), stack_bytes, insn_log, &kinds)?;
+    drop(qemu_run);
+
+    let identical_to_sil = first_difference.is_none();
+    Ok(Report {
+        mode: options.mode,
+        controller: controller_name,
+        target,
+        table: table_name,
+        config: (options.mode == Mode::Learn).then(|| options.config.name.clone()),
+        seed: (options.mode == Mode::Learn).then_some(options.seed),
+        final_dz: episodes.iter().map(|e| e.final_dz).collect(),
+        episodes,
+        identical_to_sil,
+        first_difference,
+        steps: u64::from(steps),
+        round_trip_us_per_step: round_trip.as_secs_f64() * 1e6 / f64::from(steps.max(1)),
+        wall_seconds: clock.elapsed().as_secs_f64(),
+        cost,
+    })
+}

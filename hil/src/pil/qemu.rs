@@ -1,0 +1,220 @@
+//! Launching QEMU on a firmware ELF and opening the FIFO pair it talks on
+//! (the firmware opens `h2f` for reading, then `f2h` for writing).
+
+use super::wire::Wire;
+use super::{TARGETS, TARGET_NAMES};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+/// Why QEMU could not run the firmware.
+#[derive(Debug, thiserror::Error)]
+pub enum QemuError {
+    /// QEMU is not installed (or not at the path given).
+    #[error("QEMU `{qemu}` not found ({source}): install it with `bash scripts/firmware-setup.sh` (Debian: apt-get install qemu-system-arm)")]
+    NotFound {
+        /// The executable.
+        qemu: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// `qemu --version` failed.
+    #[error("QEMU `{qemu} --version` failed ({status})")]
+    Version {
+        /// The executable.
+        qemu: String,
+        /// Its exit status.
+        status: String,
+    },
+    /// A target with no known board.
+    #[error("target {0}: expected one of {names}", names = TARGET_NAMES.join(", "))]
+    Target(String),
+    /// A file or FIFO of the run.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// No `mkfifo`.
+    #[error("mkfifo (coreutils) to make the QEMU link: {0}")]
+    NoMkfifo(std::io::Error),
+    /// `mkfifo` failed.
+    #[error("mkfifo {} failed", .0.display())]
+    Mkfifo(PathBuf),
+    /// QEMU did not start.
+    #[error("starting QEMU `{qemu}`: {source}")]
+    Start {
+        /// The executable.
+        qemu: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// QEMU exited before the firmware opened its link.
+    #[error("QEMU exited ({status}) before the firmware opened its link: {stderr}")]
+    Exited {
+        /// QEMU's exit status.
+        status: String,
+        /// What it said on stderr.
+        stderr: String,
+    },
+    /// The firmware did not open its request FIFO in time.
+    #[error("the firmware {} did not open its link within {timeout:?}", firmware.display())]
+    NoLink {
+        /// The firmware.
+        firmware: PathBuf,
+        /// How long was waited.
+        timeout: Duration,
+    },
+    /// The firmware did not open its reply FIFO.
+    #[error("the firmware did not open its reply FIFO")]
+    NoReplyFifo,
+}
+
+impl QemuError {
+    fn io(path: &Path, source: std::io::Error) -> QemuError {
+        QemuError::Io { path: path.to_path_buf(), source }
+    }
+}
+
+/// `firmware PATH`, as messages name the ELF.
+fn firmware_name(firmware: &Path) -> PathBuf {
+    PathBuf::from(format!("firmware {}", firmware.display()))
+}
+
+/// A fresh private directory for one run's FIFOs and logs.
+fn run_dir() -> Result<PathBuf, QemuError> {
+    static COUNTER: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.subsec_nanos())
+        .unwrap_or(0);
+    let dir = std::env::temp_dir().join(format!("peristalsis-pil-{}-{n}-{nanos}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| QemuError::io(&dir, e))?;
+    Ok(dir)
+}
+
+fn mkfifo(path: &Path) -> Result<(), QemuError> {
+    let status = Command::new("mkfifo").arg(path).status().map_err(QemuError::NoMkfifo)?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(QemuError::Mkfifo(path.to_path_buf()))
+    }
+}
+
+/// QEMU found and runnable, else a message that says how to get it.
+pub fn check_qemu(qemu: &str) -> Result<(), QemuError> {
+    match Command::new(qemu).arg("--version").stdout(Stdio::null()).stderr(Stdio::null()).status() {
+        Ok(s) if s.success() => Ok(()),
+        Ok(s) => Err(QemuError::Version { qemu: qemu.into(), status: s.to_string() }),
+        Err(source) => Err(QemuError::NotFound { qemu: qemu.into(), source }),
+    }
+}
+
+/// A QEMU run's private directory (removed when dropped) and its
+/// instruction-count log, if the plugin ran.
+pub struct QemuRun {
+    dir: PathBuf,
+    /// The plugin's log.
+    pub insn_log: Option<PathBuf>,
+}
+
+impl QemuRun {
+    /// Starts QEMU on `firmware` and opens the FIFO pair.
+    /// `plugin`: the instruction-count plugin and the marker addresses.
+    pub fn launch(
+        qemu: &str,
+        firmware: &Path,
+        target: &str,
+        plugin: Option<(&Path, u32, u32)>,
+        defmt_log: Option<&Path>,
+        timeout: Duration,
+    ) -> Result<(Wire, QemuRun), QemuError> {
+        let board = TARGETS
+            .iter()
+            .find(|(t, _)| *t == target)
+            .map(|(_, b)| *b)
+            .ok_or_else(|| QemuError::Target(target.into()))?;
+        let dir = run_dir()?;
+        let (h2f, f2h) = (dir.join("h2f"), dir.join("f2h"));
+        mkfifo(&h2f)?;
+        mkfifo(&f2h)?;
+        let stdout_path = defmt_log.map(Path::to_path_buf).unwrap_or_else(|| dir.join("defmt.bin"));
+        let stdout =
+            std::fs::File::create(&stdout_path).map_err(|e| QemuError::io(&stdout_path, e))?;
+        let stderr_path = dir.join("qemu.stderr");
+        let stderr =
+            std::fs::File::create(&stderr_path).map_err(|e| QemuError::io(&stderr_path, e))?;
+        let mut cmd = Command::new(qemu);
+        cmd.args(board)
+            .args(["-display", "none", "-monitor", "none", "-serial", "none"])
+            .args(["-semihosting-config", "enable=on,target=native"]);
+        let mut insn_log = None;
+        if let Some((so, start, stop)) = plugin {
+            let log = dir.join("insncount.log");
+            cmd.arg("-plugin").arg(format!("{},start={start:#x},stop={stop:#x},verbose=on", so.display()));
+            cmd.args(["-d", "plugin", "-D"]).arg(&log);
+            insn_log = Some(log);
+        }
+        let firmware_abs =
+            std::fs::canonicalize(firmware).map_err(|e| QemuError::io(&firmware_name(firmware), e))?;
+        cmd.arg("-kernel")
+            .arg(&firmware_abs)
+            .current_dir(&dir)
+            .stdin(Stdio::null())
+            .stdout(stdout)
+            .stderr(stderr);
+        let mut child = cmd.spawn().map_err(|source| QemuError::Start { qemu: qemu.into(), source })?;
+        // The firmware opens h2f for reading, then f2h for writing. Opening
+        // h2f without blocking until QEMU has it open tells a dead QEMU from
+        // a slow one; then it is reopened blocking.
+        let rx_path = f2h.clone();
+        let (open_tx, open_rx) = mpsc::channel();
+        std::thread::spawn(move || {
+            let r = std::fs::File::open(&rx_path);
+            let _ = open_tx.send(r);
+        });
+        let deadline = Instant::now() + timeout;
+        loop {
+            use std::os::unix::fs::OpenOptionsExt;
+            const O_NONBLOCK: i32 = 0o4000;
+            if std::fs::OpenOptions::new().write(true).custom_flags(O_NONBLOCK).open(&h2f).is_ok() {
+                break;
+            }
+            if let Ok(Some(status)) = child.try_wait() {
+                let err = std::fs::read_to_string(&stderr_path).unwrap_or_default();
+                return Err(QemuError::Exited { status: status.to_string(), stderr: err.trim().into() });
+            }
+            if Instant::now() > deadline {
+                let _ = child.kill();
+                return Err(QemuError::NoLink { firmware: firmware.to_path_buf(), timeout });
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        let tx = std::fs::OpenOptions::new()
+            .write(true)
+            .open(&h2f)
+            .map_err(|e| QemuError::io(&h2f, e))?;
+        let rx_file = match open_rx.recv_timeout(timeout) {
+            Ok(Ok(f)) => f,
+            Ok(Err(e)) => return Err(QemuError::io(&f2h, e)),
+            Err(_) => {
+                let _ = child.kill();
+                return Err(QemuError::NoReplyFifo);
+            }
+        };
+        let what = format!("firmware {}", firmware.display());
+        let wire = Wire::new(Box::new(tx), rx_file, child, timeout, what, Some(stderr_path));
+        Ok((wire, QemuRun { dir, insn_log }))
+    }
+}
+
+impl Drop for QemuRun {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
