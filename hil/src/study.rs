@@ -18,7 +18,8 @@ pub fn run_seeds(
 ) -> Result<Vec<Run>, StudyError> {
     let next = AtomicUsize::new(0);
     let done = AtomicU32::new(0);
-    let results: Mutex<Vec<Option<Result<Run, TrainError>>>> = Mutex::new(seeds.iter().map(|_| None).collect());
+    let results: Mutex<Vec<Option<Result<Run, TrainError>>>> =
+        Mutex::new(seeds.iter().map(|_| None).collect());
     std::thread::scope(|scope| {
         for _ in 0..threads.clamp(1, seeds.len().max(1)) {
             scope.spawn(|| loop {

@@ -2,7 +2,7 @@
 
 use assert_cmd::Command;
 use hil::export::TableFile;
-use hil::learner::{train, Config, StateKind};
+use hil::learner::{train, Config, ConfigError, StateKind};
 use plant::{Oesophagus, Scene};
 use serde_json::Value;
 use std::path::Path;
@@ -59,10 +59,17 @@ fn schedules_and_state_spellings() {
     assert!(StateKind::parse("ring").is_err() && StateKind::parse("dwell:2,x").is_err());
     let mut bad = short("invariant-dwell", 10);
     bad.state = StateKind::Shared { edges: vec![8, 2] };
-    assert!(bad.validate(20).unwrap_err().contains("not a valid state space"));
+    let err = bad.validate(20).unwrap_err();
+    assert!(matches!(err, ConfigError::StateSpace { rings: 20, .. }), "{err:?}");
+    assert!(err.to_string().contains("not a valid state space"));
     bad.state = StateKind::Paper;
     bad.alpha = 0.0;
-    assert!(bad.validate(20).unwrap_err().contains("alpha"));
+    assert!(matches!(bad.validate(20), Err(ConfigError::Alpha { .. })));
+    bad.alpha = 0.5;
+    bad.decay = 1.5;
+    let err = bad.validate(20).unwrap_err();
+    assert!(matches!(err, ConfigError::Unit { field: "decay", .. }), "{err:?}");
+    assert!(err.to_string().contains("decay 1.5: must be in [0, 1]"), "{err}");
     assert_eq!(Config::default_config().name, hil::learner::CONFIG_NAMES[0]);
     assert!(CONFIG_NAMES_KNOWN());
 }

@@ -38,7 +38,9 @@ impl StateKind {
             list.split(',')
                 .filter(|s| !s.trim().is_empty())
                 .map(|s| {
-                    s.trim().parse::<u16>().map_err(|_| ConfigError::DwellEdge { text: text.into(), item: s.into() })
+                    s.trim()
+                        .parse::<u16>()
+                        .map_err(|_| ConfigError::DwellEdge { text: text.into(), item: s.into() })
                 })
                 .collect()
         };
@@ -165,13 +167,17 @@ impl Config {
 
     /// Checks ranges; `rings` is the scene's.
     pub fn validate(&self, rings: u32) -> Result<StateSpace, ConfigError> {
-        let space =
-            self.state.space(rings).ok_or_else(|| ConfigError::StateSpace { state: self.state.clone(), rings })?;
+        let space = self
+            .state
+            .space(rings)
+            .ok_or_else(|| ConfigError::StateSpace { state: self.state.clone(), rings })?;
         let unit = |x: f64| x.is_finite() && (0.0..=1.0).contains(&x);
         if !unit(self.alpha) || !unit(self.alpha_end) || self.alpha <= 0.0 {
             return Err(ConfigError::Alpha { alpha: self.alpha, alpha_end: self.alpha_end });
         }
-        for (field, value) in [("gamma", self.gamma), ("epsilon_start", self.epsilon_start), ("decay", self.decay)] {
+        for (field, value) in
+            [("gamma", self.gamma), ("epsilon_start", self.epsilon_start), ("decay", self.decay)]
+        {
             if !unit(value) {
                 return Err(ConfigError::Unit { field, value });
             }

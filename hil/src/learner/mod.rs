@@ -9,13 +9,15 @@
 pub mod config;
 pub mod pair;
 
-pub use config::{ConfigError, EpisodePlan, StateKind, CONFIG_NAMES};
 pub use config::Config;
+pub use config::{ConfigError, EpisodePlan, StateKind, CONFIG_NAMES};
 pub use pair::Pair;
 
 use crate::harness::{run_episode, BusController};
 use crate::policy::FixedPolicy;
-use controller::{Controller, DefaultFixed, QTable, QValue, SensorWord, StateSpace, Step, Window, MAX_STATES};
+use controller::{
+    Controller, DefaultFixed, QTable, QValue, SensorWord, StateSpace, Step, Window, MAX_STATES,
+};
 use plant::{BlowUp, Oesophagus};
 use serde::Serialize;
 
@@ -169,7 +171,8 @@ pub fn train(
     let rings = start.scene().rings;
     let space = config.validate(rings)?;
     let human = human_dz(start)?;
-    let mut pair = Pair::new(space, seed, config.episode(0)).ok_or(TrainError::SpaceTooLarge { rows: space.count() })?;
+    let mut pair =
+        Pair::new(space, seed, config.episode(0)).ok_or(TrainError::SpaceTooLarge { rows: space.count() })?;
     let steps = start.scene().steps;
     let mut curve = Vec::with_capacity(config.episodes as usize);
     let mut lockstep = Vec::new();

@@ -7,7 +7,9 @@ use super::config::EpisodePlan;
 use super::{FixedTable, FloatTable};
 use crate::harness::BusController;
 use controller::rand_core::SeedableRng;
-use controller::{Controller, DefaultFixed, Params, QTable, QValue, SensorWord, StateSpace, Step, MAX_STATES};
+use controller::{
+    Controller, DefaultFixed, Params, QTable, QValue, SensorWord, StateSpace, Step, MAX_STATES,
+};
 use plant::BlowUp;
 use rand_pcg::Pcg32;
 

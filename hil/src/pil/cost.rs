@@ -96,7 +96,11 @@ impl Cost {
             }
         }
         if windows.len() != kinds.len() + 1 {
-            return Err(CostError::Windows { windows: windows.len(), steps: kinds.len(), log: log.to_path_buf() });
+            return Err(CostError::Windows {
+                windows: windows.len(),
+                steps: kinds.len(),
+                log: log.to_path_buf(),
+            });
         }
         let Some(&empty) = windows.first() else { return Ok(cost) };
         cost.empty_window_instructions = Some(empty);

@@ -374,9 +374,8 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
     let (space, mut twin, table_name, fixed) = match options.mode {
         Mode::Greedy => {
             let file = TableFile::read(&options.table).map_err(PilError::TableRead)?;
-            let (space, fixed, _) = file
-                .load(rings)
-                .map_err(|why| PilError::TableFit { path: options.table.clone(), why })?;
+            let (space, fixed, _) =
+                file.load(rings).map_err(|why| PilError::TableFit { path: options.table.clone(), why })?;
             let twin = Twin::greedy(space, &fixed).ok_or(PilError::SpaceTooLarge { rows: space.count() })?;
             (space, twin, Some(options.table.display().to_string()), Some(fixed))
         }
@@ -385,7 +384,8 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
                 .config
                 .validate(rings)
                 .map_err(|source| PilError::Config { name: options.config.name.clone(), source })?;
-            let twin = Twin::learner(space, options.seed).ok_or(PilError::SpaceTooLarge { rows: space.count() })?;
+            let twin =
+                Twin::learner(space, options.seed).ok_or(PilError::SpaceTooLarge { rows: space.count() })?;
             (space, twin, None, None)
         }
     };
@@ -414,7 +414,11 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
         }
     }
     if ready.capacity < space.count() {
-        return Err(PilError::Capacity { what: wire.what().into(), capacity: ready.capacity, rows: space.count() });
+        return Err(PilError::Capacity {
+            what: wire.what().into(),
+            capacity: ready.capacity,
+            rows: space.count(),
+        });
     }
 
     let total_episodes = match options.mode {

@@ -144,11 +144,9 @@ impl QemuRun {
         mkfifo(&h2f)?;
         mkfifo(&f2h)?;
         let stdout_path = defmt_log.map(Path::to_path_buf).unwrap_or_else(|| dir.join("defmt.bin"));
-        let stdout =
-            std::fs::File::create(&stdout_path).map_err(|e| QemuError::io(&stdout_path, e))?;
+        let stdout = std::fs::File::create(&stdout_path).map_err(|e| QemuError::io(&stdout_path, e))?;
         let stderr_path = dir.join("qemu.stderr");
-        let stderr =
-            std::fs::File::create(&stderr_path).map_err(|e| QemuError::io(&stderr_path, e))?;
+        let stderr = std::fs::File::create(&stderr_path).map_err(|e| QemuError::io(&stderr_path, e))?;
         let mut cmd = Command::new(qemu);
         cmd.args(board)
             .args(["-display", "none", "-monitor", "none", "-serial", "none"])
@@ -195,10 +193,7 @@ impl QemuRun {
             }
             std::thread::sleep(Duration::from_millis(2));
         }
-        let tx = std::fs::OpenOptions::new()
-            .write(true)
-            .open(&h2f)
-            .map_err(|e| QemuError::io(&h2f, e))?;
+        let tx = std::fs::OpenOptions::new().write(true).open(&h2f).map_err(|e| QemuError::io(&h2f, e))?;
         let rx_file = match open_rx.recv_timeout(timeout) {
             Ok(Ok(f)) => f,
             Ok(Err(e)) => return Err(QemuError::io(&f2h, e)),

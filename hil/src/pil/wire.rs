@@ -5,7 +5,9 @@
 use super::Fault;
 use crate::harness::BusController;
 use crate::learner::{EpisodePlan, FixedTable};
-use controller::frame::{fingerprint, hold_of, Build, Decoder, ErrorCode, Frame, FrameError, Message, MAX_FRAME};
+use controller::frame::{
+    fingerprint, hold_of, Build, Decoder, ErrorCode, Frame, FrameError, Message, MAX_FRAME,
+};
 use controller::{DefaultFixed, QValue, SensorWord, StateSpace, Step};
 use plant::BlowUp;
 use std::io::{Read, Write};
@@ -285,14 +287,12 @@ impl Wire {
     /// `Setup`: the state space and the seed; the controller says what it is.
     pub fn setup(&mut self, space: StateSpace, seed: u64) -> Result<Ready, WireError> {
         match self.request(Message::Setup { space, seed }, None)? {
-            Message::Ready { build, capacity, fingerprint } => {
-                Ok(Ready {
-                    learns: build == Build::Learn,
-                    build: format!("{build:?}"),
-                    capacity: usize::from(capacity),
-                    fingerprint,
-                })
-            }
+            Message::Ready { build, capacity, fingerprint } => Ok(Ready {
+                learns: build == Build::Learn,
+                build: format!("{build:?}"),
+                capacity: usize::from(capacity),
+                fingerprint,
+            }),
             other => Err(WireError::Unexpected { request: "Setup", reply: format!("{other:?}") }),
         }
     }
@@ -352,7 +352,7 @@ impl Wire {
     /// `Finish`: the controller's stack high-water mark and steps answered.
     pub fn finish_run(&mut self) -> Result<(u32, u32), WireError> {
         match self.request(Message::Finish, None)? {
-            Message::Report { stack_bytes, steps } => Ok((u32::from(stack_bytes), steps)),
+            Message::Report { stack_bytes, steps } => Ok((stack_bytes, steps)),
             other => Err(WireError::Unexpected { request: "Finish", reply: format!("{other:?}") }),
         }
     }
@@ -373,7 +373,6 @@ impl Wire {
             }
         }
     }
-
 }
 
 /// The controller on target as a [`BusController`]: each step is one

@@ -4,9 +4,9 @@
 
 use super::chart::{color, loglog, Series};
 use super::{bar, sci, time_per_call, write, Options};
-use controller::rand_core::SeedableRng;
 use crate::harness::{run_episode, BusController};
 use crate::learner::EpisodePlan;
+use controller::rand_core::SeedableRng;
 use controller::{
     Controller, Epsilon, Params, QTable, QValue, SensorWord, StateSpace, Step, Window, I16F16, I4F12, I8F24,
     MAX_STATES,

@@ -329,8 +329,7 @@ pub fn cost_section(options: &Options, files: &mut Vec<PathBuf>) -> Result<Strin
                 let _ = std::hint::black_box(run_from(&start));
             } else {
                 let mut p = start.clone();
-                let _ =
-                    std::hint::black_box(crate::run_episode(&mut p, &mut fixed.on(scene.rings), |_| {}));
+                let _ = std::hint::black_box(crate::run_episode(&mut p, &mut fixed.on(scene.rings), |_| {}));
             }
         });
         if base.is_nan() {

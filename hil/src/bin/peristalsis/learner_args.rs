@@ -3,7 +3,6 @@
 use anyhow::{Context, Result};
 use clap::Args;
 
-
 /// Which learner configuration, with optional overrides.
 #[derive(Args, Clone)]
 pub struct LearnerArgs {
@@ -90,4 +89,3 @@ impl LearnerArgs {
         Ok(c)
     }
 }
-

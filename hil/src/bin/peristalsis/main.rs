@@ -76,4 +76,3 @@ fn run(cli: Cli) -> Result<()> {
         Command::Report(args) => report::cli(&args),
     }
 }
-

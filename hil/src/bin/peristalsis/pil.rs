@@ -1,10 +1,10 @@
 //! The command-line side of `peristalsis pil` and `peristalsis controller --stdio`.
 
+use anyhow::{anyhow, bail, Context, Result};
+use clap::{Args, ValueEnum};
 use hil::export::TableFile;
 use hil::learner::{Config, CONFIG_NAMES};
 use hil::pil::{self, Fault, Mode, Options, Via, TARGET_NAMES};
-use anyhow::{anyhow, bail, Context, Result};
-use clap::{Args, ValueEnum};
 use plant::Oesophagus;
 use std::path::PathBuf;
 use std::time::Duration;

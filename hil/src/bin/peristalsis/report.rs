@@ -16,8 +16,9 @@ pub struct ReportArgs {
 /// Runs `peristalsis report` and prints where it is.
 pub fn cli(args: &ReportArgs) -> anyhow::Result<()> {
     let clock = std::time::Instant::now();
-    let written = hil::report::run(&hil::report::Options { out: args.out.clone(), quick: args.quick, progress: true })
-        .map_err(anyhow::Error::msg)?;
+    let written =
+        hil::report::run(&hil::report::Options { out: args.out.clone(), quick: args.quick, progress: true })
+            .map_err(anyhow::Error::msg)?;
     println!("report            {}", written.markdown.display());
     println!("plots and data    {} files in {}", written.files.len() - 1, args.out.display());
     println!("took              {:.1} s", clock.elapsed().as_secs_f64());

@@ -5,7 +5,6 @@ use clap::Args;
 use plant::Scene;
 use std::path::{Path, PathBuf};
 
-
 /// Where the scene comes from: the built-in paper scene, a file, overrides.
 #[derive(Args)]
 pub struct SceneArgs {
@@ -23,7 +22,6 @@ impl SceneArgs {
         load(self.scene.as_deref(), &self.set)
     }
 }
-
 
 /// The scene of `file` (or the built-in one) with `set` applied in order.
 pub fn load(file: Option<&Path>, set: &[String]) -> Result<Scene> {

@@ -13,7 +13,6 @@ use std::io::BufWriter;
 use std::path::PathBuf;
 use std::time::Instant;
 
-
 #[derive(Args)]
 pub struct SimulateArgs {
     #[command(flatten)]
@@ -37,7 +36,6 @@ pub struct SimulateArgs {
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
     pub repeat: u32,
 }
-
 
 #[derive(Args)]
 pub struct LammpsArgs {
@@ -304,4 +302,3 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
     }
     Ok(())
 }
-

@@ -9,7 +9,6 @@ use plant::Oesophagus;
 use std::path::PathBuf;
 use std::time::Instant;
 
-
 #[derive(Args)]
 pub struct TrainArgs {
     #[command(flatten)]
