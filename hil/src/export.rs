@@ -7,7 +7,7 @@ use controller::{DefaultFixed, QTable, StateSpace, Window, MAX_STATES, WINDOW_LE
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The value format every exported table is in.
 pub const FORMAT: &str = "I8F24";
@@ -90,61 +90,50 @@ impl TableFile {
     }
 
     /// Reads a `q_table.json`.
-    pub fn read(path: &Path) -> Result<TableFile, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        serde_json::from_str(&text).map_err(|e| format!("{}: not a q_table.json: {e}", path.display()))
+    pub fn read(path: &Path) -> Result<TableFile, TableError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| TableError::Read { path: path.to_path_buf(), source })?;
+        serde_json::from_str(&text).map_err(|source| TableError::Json { path: path.to_path_buf(), source })
     }
 
     /// Checks the file against a scene of `rings` rings and rebuilds the
     /// space, the fixed table and the float reference table. Every mismatch
     /// is an error naming what is wrong.
-    pub fn load(&self, rings: u32) -> Result<(StateSpace, Box<FixedTable>, Box<FloatTable>), String> {
+    pub fn load(&self, rings: u32) -> Result<(StateSpace, Box<FixedTable>, Box<FloatTable>), TableError> {
         if self.format != FORMAT || self.frac_bits != FRAC_BITS {
-            return Err(format!(
-                "value format {} with {} fractional bits; this controller runs {FORMAT} ({FRAC_BITS} fractional bits)",
-                self.format, self.frac_bits
-            ));
+            return Err(TableError::Format { format: self.format.clone(), frac_bits: self.frac_bits });
         }
         if self.window_len != WINDOW_LEN {
-            return Err(format!(
-                "window of {} rings; the controller's window has {WINDOW_LEN}",
-                self.window_len
-            ));
+            return Err(TableError::WindowLen(self.window_len));
         }
         if self.rings != rings {
-            return Err(format!("table trained on {} rings, the scene has {rings}", self.rings));
+            return Err(TableError::Rings { table: self.rings, scene: rings });
         }
-        let space = self
-            .state
-            .space(rings)
-            .ok_or_else(|| format!("state {} is not a valid state space", self.state))?;
+        let space = self.state.space(rings).ok_or_else(|| TableError::State(self.state.clone()))?;
         let names = state_names(space);
         if self.states != names {
-            return Err(format!(
-                "states: {} names listed, state {} on {rings} rings has {} ({})",
-                self.states.len(),
-                self.state,
-                names.len(),
-                names.iter().take(3).cloned().collect::<Vec<_>>().join(", ") + ", ..."
-            ));
+            return Err(TableError::States {
+                listed: self.states.len(),
+                state: self.state.clone(),
+                rings,
+                expected: names.len(),
+                first: names.iter().take(3).cloned().collect::<Vec<_>>().join(", ") + ", ...",
+            });
         }
         let actions: Vec<String> =
             (0..Window::COUNT).filter_map(Window::from_index).map(|w| w.to_string()).collect();
         if self.actions != actions {
-            return Err(format!(
-                "actions: expected the {} windows 00000, 10000, 01000, .. in index order",
-                Window::COUNT
-            ));
+            return Err(TableError::Actions);
         }
         if space.count() > MAX_STATES {
-            return Err(format!("{} states, more than the controller's {MAX_STATES}", space.count()));
+            return Err(TableError::TooManyStates(space.count()));
         }
-        let shape = |name: &str, rows: usize, cols: &mut dyn Iterator<Item = usize>| -> Result<(), String> {
+        let shape = |name: &'static str, rows: usize, cols: &mut dyn Iterator<Item = usize>| {
             if rows != space.count() {
-                return Err(format!("{name}: {rows} rows, expected {} (one per state)", space.count()));
+                return Err(TableError::Rows { name, rows, expected: space.count() });
             }
-            if let Some((s, n)) = cols.enumerate().find(|&(_, n)| n != Window::COUNT) {
-                return Err(format!("{name}: row {s} has {n} values, expected {}", Window::COUNT));
+            if let Some((row, values)) = cols.enumerate().find(|&(_, n)| n != Window::COUNT) {
+                return Err(TableError::Columns { name, row, values });
             }
             Ok(())
         };
@@ -168,17 +157,12 @@ impl TableFile {
                 let exact = f64::from(b) / f64::from(1u32 << FRAC_BITS);
                 match v {
                     Some(v) if v.is_finite() && (v - exact).abs() <= 1e-12 => {}
-                    Some(v) => {
-                        return Err(format!(
-                            "values at {}: {v} is not bits {b} / 2^{FRAC_BITS} = {exact}",
-                            here()
-                        ))
-                    }
-                    None => return Err(format!("values at {}: null/NaN", here())),
+                    Some(v) => return Err(TableError::Value { at: here(), value: *v, bits: b, exact }),
+                    None => return Err(TableError::Missing { name: "values", at: here() }),
                 }
                 let f = f
                     .filter(|f| f.is_finite())
-                    .ok_or_else(|| format!("float_values at {}: null/NaN", here()))?;
+                    .ok_or_else(|| TableError::Missing { name: "float_values", at: here() })?;
                 if let (Some(row), Some(frow)) = (fixed.get_mut(s), float.get_mut(s)) {
                     if let (Some(slot), Some(fslot)) = (row.get_mut(a), frow.get_mut(a)) {
                         *slot = DefaultFixed::from_bits(b);
@@ -252,12 +236,12 @@ impl TableFile {
 }
 
 /// Parses the `Q_BITS` rows of a `q_table.rs` (for `verify` on a results dir).
-pub fn parse_rust_bits(source: &str) -> Result<Vec<Vec<i32>>, String> {
+pub fn parse_rust_bits(source: &str) -> Result<Vec<Vec<i32>>, TableError> {
     let body = source
         .split_once("pub const Q_BITS")
         .and_then(|(_, rest)| rest.split_once("= [").map(|(_, b)| b))
         .and_then(|b| b.split_once("\n];").map(|(rows, _)| rows))
-        .ok_or("q_table.rs: no `pub const Q_BITS: [[i32; 32]; STATES] = [ .. ];`")?;
+        .ok_or(TableError::NoRustBits)?;
     body.lines()
         .filter_map(|line| {
             let line = line.trim();
@@ -265,11 +249,120 @@ pub fn parse_rust_bits(source: &str) -> Result<Vec<Vec<i32>>, String> {
             Some(
                 inner
                     .split(',')
-                    .map(|x| x.trim().parse::<i32>().map_err(|_| format!("q_table.rs: `{x}` is not an i32")))
+                    .map(|x| x.trim().parse::<i32>().map_err(|_| TableError::RustBit(x.trim().into())))
                     .collect(),
             )
         })
         .collect()
+}
+
+/// A `q_table.json` (or `q_table.rs`) that cannot be used, and why.
+#[derive(Debug, thiserror::Error)]
+pub enum TableError {
+    /// The file cannot be read.
+    #[error("{}: {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// Not the JSON of a table file.
+    #[error("{}: not a q_table.json: {source}", path.display())]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: serde_json::Error,
+    },
+    /// Another value format than the controller's.
+    #[error("value format {format} with {frac_bits} fractional bits; this controller runs {FORMAT} ({FRAC_BITS} fractional bits)")]
+    Format {
+        /// The file's format.
+        format: String,
+        /// Its fractional bits.
+        frac_bits: u32,
+    },
+    /// Another window length than the controller's.
+    #[error("window of {0} rings; the controller's window has {WINDOW_LEN}")]
+    WindowLen(u32),
+    /// Trained on another tube.
+    #[error("table trained on {table} rings, the scene has {scene}")]
+    Rings {
+        /// The table's rings.
+        table: u32,
+        /// The scene's.
+        scene: u32,
+    },
+    /// A state encoding the scene cannot have.
+    #[error("state {0} is not a valid state space")]
+    State(StateKind),
+    /// State names that are not the encoding's.
+    #[error("states: {listed} names listed, state {state} on {rings} rings has {expected} ({first})")]
+    States {
+        /// Names in the file.
+        listed: usize,
+        /// The encoding.
+        state: StateKind,
+        /// The scene's rings.
+        rings: u32,
+        /// Names the encoding has.
+        expected: usize,
+        /// Its first names.
+        first: String,
+    },
+    /// Actions not the 32 windows in index order.
+    #[error("actions: expected the {} windows 00000, 10000, 01000, .. in index order", Window::COUNT)]
+    Actions,
+    /// More states than a table holds.
+    #[error("{0} states, more than the controller's {MAX_STATES}")]
+    TooManyStates(usize),
+    /// A matrix with another number of rows than states.
+    #[error("{name}: {rows} rows, expected {expected} (one per state)")]
+    Rows {
+        /// `bits`, `values` or `float_values`.
+        name: &'static str,
+        /// Rows in the file.
+        rows: usize,
+        /// States.
+        expected: usize,
+    },
+    /// A row with another number of values than windows.
+    #[error("{name}: row {row} has {values} values, expected {}", Window::COUNT)]
+    Columns {
+        /// `bits`, `values` or `float_values`.
+        name: &'static str,
+        /// The row.
+        row: usize,
+        /// Its values.
+        values: usize,
+    },
+    /// A value that is not its bits.
+    #[error("values at {at}: {value} is not bits {bits} / 2^{FRAC_BITS} = {exact}")]
+    Value {
+        /// State and action.
+        at: String,
+        /// The value in the file.
+        value: f64,
+        /// Its bits.
+        bits: i32,
+        /// The value of the bits.
+        exact: f64,
+    },
+    /// A value that is null or NaN.
+    #[error("{name} at {at}: null/NaN")]
+    Missing {
+        /// `values` or `float_values`.
+        name: &'static str,
+        /// State and action.
+        at: String,
+    },
+    /// A `q_table.rs` without the table.
+    #[error("q_table.rs: no `pub const Q_BITS: [[i32; 32]; STATES] = [ .. ];`")]
+    NoRustBits,
+    /// A `q_table.rs` cell that is not an i32.
+    #[error("q_table.rs: `{0}` is not an i32")]
+    RustBit(String),
 }
 
 #[cfg(test)]
