@@ -4,6 +4,7 @@
 pub mod export;
 pub mod harness;
 pub mod learner;
+pub mod output;
 pub mod picture;
 pub mod pil;
 pub mod plots;

@@ -1,6 +1,7 @@
 //! The tube as a picture (like the paper's Fig. 9): longitudinal sections of
 //! the tube and bolus at a few moments of an episode, stacked top to bottom.
 
+use crate::output::OutputError;
 use controller::ActuatorWord;
 use plant::Oesophagus;
 use plotters::prelude::*;
@@ -33,7 +34,7 @@ impl Snapshot {
 }
 
 /// Draws `snapshots` of a tube of length `length` as an SVG file.
-pub fn draw_tube(path: &Path, snapshots: &[Snapshot], plant: &Oesophagus) -> Result<(), String> {
+pub fn draw_tube(path: &Path, snapshots: &[Snapshot], plant: &Oesophagus) -> Result<(), OutputError> {
     let scene = plant.scene();
     let rows = snapshots.len().max(1);
     let half = (scene.radius + scene.thickness).max(0.5 * scene.bolus_diameter) + 0.2;
@@ -44,7 +45,7 @@ pub fn draw_tube(path: &Path, snapshots: &[Snapshot], plant: &Oesophagus) -> Res
     let px_per_unit = f64::from(plot_width) / scene.length;
     let row_height = (2.0 * half * px_per_unit).ceil() as u32 + 2 * margin + x_labels + caption;
     let root = SVGBackend::new(path, (width, row_height * rows as u32 + 40)).into_drawing_area();
-    let err = |e: &dyn std::fmt::Display| format!("drawing {}: {e}", path.display());
+    let err = |e: &dyn std::fmt::Display| OutputError::plot(path, e);
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let (title, body) = root.split_vertically(40);
     title

@@ -1,5 +1,6 @@
 //! Learning curves as CSV and SVG (like the paper's Fig. 8).
 
+use crate::output::OutputError;
 use plotters::prelude::*;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -88,8 +89,8 @@ pub fn draw_curve(
     line: &[f64],
     band: Option<&Band>,
     human: Option<f64>,
-) -> Result<(), String> {
-    let err = |e: &dyn std::fmt::Display| format!("drawing {}: {e}", path.display());
+) -> Result<(), OutputError> {
+    let err = |e: &dyn std::fmt::Display| OutputError::plot(path, e);
     let root = SVGBackend::new(path, (720, 420)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let mut all: Vec<f64> = line.to_vec();

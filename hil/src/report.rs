@@ -8,6 +8,7 @@ pub mod formats;
 pub mod stability;
 pub mod work_precision;
 
+use crate::output::{write_atomic, OutputError};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -39,17 +40,46 @@ pub fn bar(options: &Options, total: u64, message: &str) -> indicatif::ProgressB
 }
 
 /// Writes `text` to `dir/name` and records it.
-pub(crate) fn write(dir: &Path, name: &str, text: &str, files: &mut Vec<PathBuf>) -> Result<(), String> {
+pub(crate) fn write(dir: &Path, name: &str, text: &str, files: &mut Vec<PathBuf>) -> Result<(), OutputError> {
     let path = dir.join(name);
-    std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+    write_atomic(&path, text.as_bytes())?;
     files.push(path);
     Ok(())
 }
 
+/// Why the report could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// A file or plot of the report.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// A scene of a sweep that is not valid.
+    #[error(transparent)]
+    Scene(#[from] plant::SceneError),
+    /// A plant that cannot be built.
+    #[error(transparent)]
+    Plant(#[from] plant::PlantError),
+    /// A plant that blew up where it must not.
+    #[error(transparent)]
+    BlowUp(#[from] plant::BlowUp),
+    /// A learner configuration that does not fit.
+    #[error(transparent)]
+    Config(#[from] crate::learner::ConfigError),
+    /// A state space larger than a table.
+    #[error("the state space ({rows} rows) does not fit a table")]
+    SpaceTooLarge {
+        /// Rows of the state space.
+        rows: usize,
+    },
+    /// The formats section's replay check failed (a bug).
+    #[error("replaying the recorded transitions does not reproduce the acting f64 table")]
+    Replay,
+}
+
 /// Runs every section and writes `report.md` into `options.out`.
-pub fn run(options: &Options) -> Result<Written, String> {
+pub fn run(options: &Options) -> Result<Written, ReportError> {
     let dir = &options.out;
-    std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
+    std::fs::create_dir_all(dir).map_err(|e| OutputError::io(dir, e))?;
     let mut files = Vec::new();
     let mut md = String::new();
     let _ = writeln!(md, "# Numerics report\n");

@@ -2,6 +2,7 @@
 
 use crate::export::{policy_map, TableFile};
 use crate::learner::Run;
+use crate::output::{json, write_atomic, OutputError};
 use crate::plots::{bin_size, binned, curve_csv, draw_curve, Band};
 use crate::study::Study;
 use serde::Serialize;
@@ -48,16 +49,20 @@ pub struct Summary {
     pub files: Vec<String>,
 }
 
-fn write(dir: &Path, name: &str, text: &str, files: &mut Vec<String>) -> Result<(), String> {
+fn write(dir: &Path, name: &str, text: &str, files: &mut Vec<String>) -> Result<(), OutputError> {
     let path = dir.join(name);
-    std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+    write_atomic(&path, text.as_bytes())?;
     files.push(path.display().to_string());
     Ok(())
 }
 
+fn create_dir(dir: &Path) -> Result<(), OutputError> {
+    std::fs::create_dir_all(dir).map_err(|source| OutputError::Io { path: dir.to_path_buf(), source })
+}
+
 /// Writes a run's learning curve, table and summary into `dir`.
-pub fn write_run(dir: &Path, run: &Run, rings: u32) -> Result<Summary, String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
+pub fn write_run(dir: &Path, run: &Run, rings: u32) -> Result<Summary, OutputError> {
+    create_dir(dir)?;
     let mut files = Vec::new();
     write(dir, "learning_curve.csv", &curve_csv(&run.curve), &mut files)?;
     let bin = bin_size(run.curve.len(), 200);
@@ -70,12 +75,7 @@ pub fn write_run(dir: &Path, run: &Run, rings: u32) -> Result<Summary, String> {
     draw_curve(&svg, &title, bin, &binned(&run.curve, bin), None, Some(human))?;
     files.push(svg.display().to_string());
     let table = TableFile::new(&run.config, run.seed, rings, run.space, &run.fixed, &run.float);
-    write(
-        dir,
-        "q_table.json",
-        &serde_json::to_string_pretty(&table).map_err(|e| e.to_string())?,
-        &mut files,
-    )?;
+    write(dir, "q_table.json", &json(&dir.join("q_table.json"), &table)?, &mut files)?;
     write(dir, "q_table.rs", &table.rust_source(), &mut files)?;
     let policy = policy_map(run.space, &run.fixed);
     let names = crate::export::state_names(run.space);
@@ -108,19 +108,14 @@ pub fn write_run(dir: &Path, run: &Run, rings: u32) -> Result<Summary, String> {
         files,
     };
     summary.files.push(dir.join("summary.json").display().to_string());
-    write(
-        dir,
-        "summary.json",
-        &serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?,
-        &mut Vec::new(),
-    )?;
+    write(dir, "summary.json", &json(&dir.join("summary.json"), &summary)?, &mut Vec::new())?;
     Ok(summary)
 }
 
 /// Writes the seed study: `seed_study.json`, `seed_study.md`, the curve band
 /// (`learning_curve_seeds.csv`, `.svg`) and each seed's run under `seed-N/`.
-pub fn write_study(dir: &Path, runs: &[Run], rings: u32, study: &Study) -> Result<Vec<String>, String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
+pub fn write_study(dir: &Path, runs: &[Run], rings: u32, study: &Study) -> Result<Vec<String>, OutputError> {
+    create_dir(dir)?;
     let mut files = Vec::new();
     for run in runs {
         write_run(&dir.join(format!("seed-{}", run.seed)), run, rings)?;
@@ -141,19 +136,16 @@ pub fn write_study(dir: &Path, runs: &[Run], rings: u32, study: &Study) -> Resul
     let human = runs.first().map(|r| r.human_dz / crate::learner::steps_of(r));
     draw_curve(&svg, &title, bin, &band.median, Some(&band), human)?;
     files.push(svg.display().to_string());
-    let mut json = serde_json::to_value(study).map_err(|e| e.to_string())?;
-    json["ratios"] = runs.iter().map(Run::ratio).collect::<Vec<_>>().into();
-    json["checkpoints"] = runs
+    let json_path = dir.join("seed_study.json");
+    let json_error = |source| OutputError::Json { path: json_path.clone(), source };
+    let mut value = serde_json::to_value(study).map_err(json_error)?;
+    value["ratios"] = runs.iter().map(Run::ratio).collect::<Vec<_>>().into();
+    value["checkpoints"] = runs
         .iter()
         .map(|r| r.checkpoints.iter().map(|c| [f64::from(c.episode), c.ratio]).collect::<Vec<_>>())
         .collect::<Vec<_>>()
         .into();
-    write(
-        dir,
-        "seed_study.json",
-        &serde_json::to_string_pretty(&json).map_err(|e| e.to_string())?,
-        &mut files,
-    )?;
+    write(dir, "seed_study.json", &json(&json_path, &value)?, &mut files)?;
     write(dir, "seed_study.md", &study.markdown(), &mut files)?;
     Ok(files)
 }

@@ -130,7 +130,7 @@ fn good_table() -> String {
 
 fn parse_and_load(text: &str) -> Result<(), String> {
     let file: hil::export::TableFile = serde_json::from_str(text).map_err(|e| e.to_string())?;
-    file.load(20).map(|_| ())
+    file.load(20).map(|_| ()).map_err(|e| e.to_string())
 }
 
 proptest! {
@@ -159,4 +159,12 @@ proptest! {
 #[test]
 fn the_unmutated_table_loads() {
     parse_and_load(&good_table()).unwrap();
+}
+
+#[test]
+fn a_table_for_another_tube_is_a_typed_error() {
+    let file: hil::export::TableFile = serde_json::from_str(&good_table()).unwrap();
+    let err = file.load(16).map(|_| ()).unwrap_err();
+    assert!(matches!(err, hil::export::TableError::Rings { table: 20, scene: 16 }), "{err:?}");
+    assert_eq!(err.to_string(), "table trained on 20 rings, the scene has 16");
 }

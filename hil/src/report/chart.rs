@@ -1,5 +1,6 @@
 //! Log-log charts for the report.
 
+use crate::output::OutputError;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -46,8 +47,8 @@ pub fn loglog(
     y_desc: &str,
     series: &[Series],
     diagonal: bool,
-) -> Result<(), String> {
-    let err = |e: &dyn std::fmt::Display| format!("drawing {}: {e}", path.display());
+) -> Result<(), OutputError> {
+    let err = |e: &dyn std::fmt::Display| OutputError::plot(path, e);
     let root = SVGBackend::new(path, (760, 480)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let (mut x0, mut x1) = range(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));

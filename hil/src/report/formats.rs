@@ -3,6 +3,7 @@
 //! and bytes of table.
 
 use super::chart::{color, loglog, Series};
+use super::ReportError;
 use super::{bar, sci, time_per_call, write, Options};
 use crate::harness::{run_episode, BusController};
 use crate::learner::EpisodePlan;
@@ -162,26 +163,27 @@ fn measure<V: QValue>(
 }
 
 /// The section.
-pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, String> {
-    let mut config = crate::learner::Config::named("paper").ok_or("no paper config")?;
+pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, ReportError> {
+    let mut config =
+        crate::learner::Config::named("paper").unwrap_or_else(crate::learner::Config::default_config);
     config.episodes = if options.quick { 40 } else { 1000 };
     let scene = Scene::default();
-    let space = config.validate(scene.rings).map_err(|e| e.to_string())?;
-    let start = Oesophagus::new(&scene).map_err(|e| e.to_string())?;
+    let space = config.validate(scene.rings)?;
+    let start = Oesophagus::new(&scene)?;
     // The f64 learner acts (epsilon-greedy); every format follows its transitions.
-    let mut acting = Recorder::new(space).ok_or("space too large")?;
+    let mut acting = Recorder::new(space).ok_or(ReportError::SpaceTooLarge { rows: space.count() })?;
     let progress = bar(options, u64::from(config.episodes), "formats: training (f64 acts)");
     for episode in 0..config.episodes {
         acting.begin(config.episode(episode));
         let mut plant = start.clone();
-        run_episode(&mut plant, &mut acting, |_| {}).map_err(|e| e.to_string())?;
+        run_episode(&mut plant, &mut acting, |_| {})?;
         progress.inc(1);
     }
     progress.finish_and_clear();
     let Recorder { controller: acting, transitions, visited, .. } = acting;
     let reference = replay::<f64>(space, &transitions, config.gamma);
     if reference.table() != acting.table() {
-        return Err("replaying the recorded transitions does not reproduce the acting f64 table".into());
+        return Err(ReportError::Replay);
     }
     let reference = *reference.table();
     let q = options.quick;

@@ -3,6 +3,7 @@
 
 use super::chart::{color, loglog, Series};
 use super::work_precision::{run_from, trajectory};
+use super::ReportError;
 use super::{bar, cell, sci, time_per_call, write, Options};
 use controller::{ActuatorWord, Window};
 use plant::{Oesophagus, Scene, StepEstimate, UnsafeStep};
@@ -10,8 +11,8 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 /// `scene` with `key=value` overrides applied.
-pub fn scene_with(overrides: &[&str]) -> Result<Scene, String> {
-    overrides.iter().try_fold(Scene::default(), |s, o| s.with_override(o).map_err(|e| e.to_string()))
+pub fn scene_with(overrides: &[&str]) -> Result<Scene, plant::SceneError> {
+    overrides.iter().try_fold(Scene::default(), |s, o| s.with_override(o))
 }
 
 /// The fewest substeps (up to `cap`) with which an episode under the human
@@ -146,7 +147,7 @@ pub fn extreme_cases() -> Vec<(&'static str, Vec<String>)> {
 }
 
 /// The section.
-pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, String> {
+pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, ReportError> {
     let mut md = String::new();
     let _ = writeln!(md, "## Stability: the step check\n");
     let _ = writeln!(
@@ -274,7 +275,7 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, St
         o.push(&steps_key);
         let (a, b) = match scene_with(&o) {
             Ok(scene) => (outcome(&scene), outcome(&Scene { unsafe_step: UnsafeStep::Substep, ..scene })),
-            Err(e) => (Outcome::Invalid(e.clone()), Outcome::Invalid(e)),
+            Err(e) => (Outcome::Invalid(e.to_string()), Outcome::Invalid(e.to_string())),
         };
         let _ = writeln!(md, "| {group} | {} | {} | {} |", overrides.join(" "), a.label(), b.label());
         let _ = writeln!(
@@ -301,7 +302,7 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, St
 }
 
 /// What a scene without a term saves.
-pub fn cost_section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, String> {
+pub fn cost_section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, ReportError> {
     let mut md = String::new();
     let _ = writeln!(md, "## Terms a scene does not need are not computed\n");
     let _ = writeln!(
@@ -322,8 +323,8 @@ pub fn cost_section(options: &Options, files: &mut Vec<PathBuf>) -> Result<Strin
     let mut base = f64::NAN;
     for (label, o, window) in cases {
         let scene = scene_with(o)?;
-        let start = Oesophagus::new(&scene).map_err(|e| e.to_string())?;
-        let fixed: crate::FixedPolicy = "rings:8,9".parse().map_err(|e: String| e)?;
+        let start = Oesophagus::new(&scene)?;
+        let fixed = crate::FixedPolicy::Rings(controller::ActuatorWord::RELAXED.with(8).with(9));
         let seconds = time_per_call(if options.quick { 0.02 } else { 0.3 }, 2000, || {
             if window {
                 let _ = std::hint::black_box(run_from(&start));

@@ -2,6 +2,7 @@
 //! episode, for a sweep of substeps, per integrator, against a fine reference.
 
 use super::chart::{color, loglog, Series};
+use super::ReportError;
 use super::{bar, cell, sci, time_per_call, write, Options};
 use crate::{run_episode, FixedPolicy};
 use controller::Window;
@@ -11,13 +12,13 @@ use std::path::PathBuf;
 
 /// The bolus z after every control step under the human window, or the
 /// blow-up / refusal that stopped it.
-pub fn trajectory(scene: &Scene) -> Result<Vec<f64>, String> {
-    let start = Oesophagus::new(scene).map_err(|e| e.to_string())?;
-    run_from(&start)
+pub fn trajectory(scene: &Scene) -> Result<Vec<f64>, ReportError> {
+    let start = Oesophagus::new(scene)?;
+    Ok(run_from(&start)?)
 }
 
 /// [`trajectory`] from a built start state.
-pub fn run_from(start: &Oesophagus) -> Result<Vec<f64>, String> {
+pub fn run_from(start: &Oesophagus) -> Result<Vec<f64>, plant::BlowUp> {
     let mut plant = start.clone();
     let mut human = FixedPolicy::Window(Window::HUMAN).on(plant.scene().rings);
     let mut z = Vec::with_capacity(plant.scene().steps as usize);
@@ -25,8 +26,7 @@ pub fn run_from(start: &Oesophagus) -> Result<Vec<f64>, String> {
         if moment.step.is_some() {
             z.push(moment.plant.bolus_position().z);
         }
-    })
-    .map_err(|e| e.to_string())?;
+    })?;
     Ok(z)
 }
 
@@ -66,7 +66,7 @@ pub fn sweep(
     scene: &Scene,
     substeps: &[u32],
     reference_substeps: u32,
-) -> Result<(Vec<Point>, f64), String> {
+) -> Result<(Vec<Point>, f64), ReportError> {
     let with = |integrator: Integrator, n: u32| Scene {
         integrator,
         substeps: n,
@@ -86,7 +86,7 @@ pub fn sweep(
     for integrator in integrators {
         for &n in substeps {
             let s = with(integrator, n);
-            let start = Oesophagus::new(&s).map_err(|e| e.to_string())?;
+            let start = Oesophagus::new(&s)?;
             let point = match run_from(&start) {
                 Ok(z) => {
                     let (rms, last) = errors(&z, &reference);
@@ -102,7 +102,7 @@ pub fn sweep(
                     seconds: f64::NAN,
                     rms: f64::NAN,
                     last: f64::NAN,
-                    status: e,
+                    status: e.to_string(),
                 },
             };
             points.push(point);
@@ -114,7 +114,7 @@ pub fn sweep(
 }
 
 /// The section: the default scene and a stiff-tether scene.
-pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, String> {
+pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, ReportError> {
     let (substeps, reference): (Vec<u32>, u32) =
         if options.quick { (vec![1, 2, 4, 8], 256) } else { (vec![1, 2, 4, 8, 16, 32, 64, 128], 4096) };
     let mut md = String::new();

@@ -81,7 +81,7 @@ impl LearnerArgs {
             c.evaluations = n;
         }
         if let Some(s) = &self.state {
-            c.state = hil::learner::StateKind::parse(s).map_err(anyhow::Error::msg)?;
+            c.state = hil::learner::StateKind::parse(s)?;
         }
         if custom {
             c.name = format!("{}+custom", c.name);

@@ -17,8 +17,7 @@ pub struct ReportArgs {
 pub fn cli(args: &ReportArgs) -> anyhow::Result<()> {
     let clock = std::time::Instant::now();
     let written =
-        hil::report::run(&hil::report::Options { out: args.out.clone(), quick: args.quick, progress: true })
-            .map_err(anyhow::Error::msg)?;
+        hil::report::run(&hil::report::Options { out: args.out.clone(), quick: args.quick, progress: true })?;
     println!("report            {}", written.markdown.display());
     println!("plots and data    {} files in {}", written.files.len() - 1, args.out.display());
     println!("took              {:.1} s", clock.elapsed().as_secs_f64());

@@ -254,7 +254,7 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
         writer.finish().context("--dump")?;
     }
     if let Some(path) = &args.picture {
-        draw_tube(path, &snapshots, &plant).map_err(anyhow::Error::msg)?;
+        draw_tube(path, &snapshots, &plant)?;
     }
 
     let episode_seconds = wall_seconds / f64::from(args.repeat);

@@ -46,7 +46,7 @@ pub struct VerifyArgs {
 pub fn train(args: TrainArgs) -> Result<()> {
     let scene = args.scene.load()?;
     let config = args.learner.config()?;
-    config.validate(scene.rings).map_err(anyhow::Error::msg)?;
+    config.validate(scene.rings)?;
     let start = Oesophagus::new(&scene)?;
     match args.seeds {
         None => {
@@ -56,10 +56,9 @@ pub fn train(args: TrainArgs) -> Result<()> {
                 if done % 16 == 0 {
                     bar.set_position(u64::from(done));
                 }
-            })
-            .map_err(anyhow::Error::msg)?;
+            })?;
             bar.finish_and_clear();
-            let summary = hil::train::write_run(&args.out, &run, scene.rings).map_err(anyhow::Error::msg)?;
+            let summary = hil::train::write_run(&args.out, &run, scene.rings)?;
             if args.json {
                 println!("{}", serde_json::to_string_pretty(&summary)?);
                 return Ok(());
@@ -96,11 +95,10 @@ pub fn train(args: TrainArgs) -> Result<()> {
                 if done % 64 == 0 {
                     bar.set_position(done);
                 }
-            })
-            .map_err(anyhow::Error::msg)?;
+            })?;
             bar.finish_and_clear();
             let study = hil::study::Study::of(&runs, clock.elapsed().as_secs_f64(), threads);
-            hil::train::write_study(&args.out, &runs, scene.rings, &study).map_err(anyhow::Error::msg)?;
+            hil::train::write_study(&args.out, &runs, scene.rings, &study)?;
             if args.json {
                 println!("{}", serde_json::to_string_pretty(&study)?);
             } else {
@@ -118,11 +116,11 @@ pub fn verify(args: VerifyArgs) -> Result<()> {
     let (config, seed, exported) = match &args.results {
         Some(dir) => {
             let json_path = dir.join("q_table.json");
-            let table = hil::export::TableFile::read(&json_path).map_err(anyhow::Error::msg)?;
+            let table = hil::export::TableFile::read(&json_path)?;
             let rs_path = dir.join("q_table.rs");
             let source =
                 std::fs::read_to_string(&rs_path).with_context(|| format!("{}", rs_path.display()))?;
-            let rs_bits = hil::export::parse_rust_bits(&source).map_err(anyhow::Error::msg)?;
+            let rs_bits = hil::export::parse_rust_bits(&source)?;
             if rs_bits != table.bits {
                 bail!("{} and {} hold different bits", rs_path.display(), json_path.display());
             }
@@ -138,8 +136,7 @@ pub fn verify(args: VerifyArgs) -> Result<()> {
         if done % 16 == 0 {
             bar.set_position(u64::from(done));
         }
-    })
-    .map_err(anyhow::Error::msg)?;
+    })?;
     bar.finish_and_clear();
     let reproduced = exported.as_ref().map(|(_, fixed, _)| **fixed == *run.fixed);
     let (space, fixed, float) = match &exported {

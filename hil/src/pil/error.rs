@@ -1,0 +1,117 @@
+//! Why a PIL run stops: one variant per cause, so callers branch on the
+//! kind, never on message text.
+
+use super::cost::CostError;
+use super::elf::ElfError;
+use super::qemu::QemuError;
+use super::wire::WireError;
+use crate::export::TableError;
+use crate::learner::ConfigError;
+use controller::MAX_STATES;
+use plant::BlowUp;
+use std::path::PathBuf;
+
+/// Why a PIL run could not run to its end.
+#[derive(Debug, thiserror::Error)]
+pub enum PilError {
+    /// The greedy table cannot be read.
+    #[error("--table {0}")]
+    TableRead(TableError),
+    /// The greedy table is not for this scene.
+    #[error("--table {}: does not fit the scene: {why}", path.display())]
+    TableFit {
+        /// The table file.
+        path: PathBuf,
+        /// Why.
+        why: TableError,
+    },
+    /// The learner configuration does not fit the scene.
+    #[error("--config {name}: {source}")]
+    Config {
+        /// The configuration's name.
+        name: String,
+        /// Why.
+        source: ConfigError,
+    },
+    /// The state space has more rows than a table holds.
+    #[error("the state space ({rows} rows) does not fit a table ({MAX_STATES} rows)")]
+    SpaceTooLarge {
+        /// Rows of the state space.
+        rows: usize,
+    },
+    /// The firmware ELF is not there.
+    #[error("firmware {} not found: build it with `bash scripts/firmware-build.sh{build_args}` (after `bash scripts/firmware-setup.sh`)", firmware.display())]
+    FirmwareMissing {
+        /// The ELF.
+        firmware: PathBuf,
+        /// Arguments of the build script for this target.
+        build_args: String,
+    },
+    /// The instruction-count plugin is not there.
+    #[error("instruction-count plugin {} not found: build it with `bash scripts/firmware-setup.sh` (or pass --no-cost)", .0.display())]
+    PluginMissing(PathBuf),
+    /// The firmware lacks a marker symbol of the instruction counts.
+    #[error("firmware has no {0} symbol")]
+    NoSymbol(&'static str),
+    /// QEMU could not run.
+    #[error(transparent)]
+    Qemu(#[from] QemuError),
+    /// The firmware ELF cannot be read.
+    #[error(transparent)]
+    Elf(#[from] ElfError),
+    /// The link to the controller failed.
+    #[error(transparent)]
+    Wire(#[from] WireError),
+    /// A greedy build where a learning one is needed.
+    #[error("the {what} is a {build} build; --mode learn needs fw-learn")]
+    WrongBuild {
+        /// The controller side.
+        what: String,
+        /// Its build.
+        build: String,
+    },
+    /// The controller holds another table than the one SIL runs.
+    #[error("the {what} holds a different table than {} (policy fingerprint {got:#06x}, the table's {want:#06x}): rebuild it with `bash scripts/firmware-build.sh --table {}`", table.display(), table.display())]
+    Fingerprint {
+        /// The controller side.
+        what: String,
+        /// The table SIL runs.
+        table: PathBuf,
+        /// The controller's fingerprint.
+        got: u16,
+        /// The table's.
+        want: u16,
+    },
+    /// The controller's table has fewer rows than the state space.
+    #[error("the {what} holds {capacity} rows, the state space has {rows}")]
+    Capacity {
+        /// The controller side.
+        what: String,
+        /// Its rows.
+        capacity: usize,
+        /// The state space's.
+        rows: usize,
+    },
+    /// The controller refused `Setup`: the scene's state space is not its own.
+    #[error("{source}: the scene's state space {space} is not the one this controller was built for")]
+    SceneDoesNotFit {
+        /// The refusal.
+        source: WireError,
+        /// The scene's state space, debug-printed.
+        space: String,
+    },
+    /// The controller counted other steps than the host sent.
+    #[error("the controller answered {answered} steps, the host sent {sent}")]
+    StepCount {
+        /// Steps the controller answered.
+        answered: u32,
+        /// Steps the host sent.
+        sent: u32,
+    },
+    /// The instruction counts cannot be read.
+    #[error(transparent)]
+    Cost(#[from] CostError),
+    /// The SIL plant blew up.
+    #[error(transparent)]
+    BlowUp(#[from] BlowUp),
+}
