@@ -2,7 +2,7 @@
 
 use crate::export::{policy_map, TableFile};
 use crate::learner::Run;
-use crate::output::{json, write_atomic, OutputError};
+use crate::output::{json, OutputError, Results};
 use crate::plots::{bin_size, binned, curve_csv, draw_curve, Band};
 use crate::study::Study;
 use serde::Serialize;
@@ -49,34 +49,35 @@ pub struct Summary {
     pub files: Vec<String>,
 }
 
-fn write(dir: &Path, name: &str, text: &str, files: &mut Vec<String>) -> Result<(), OutputError> {
-    let path = dir.join(name);
-    write_atomic(&path, text.as_bytes())?;
+fn write(
+    results: &mut Results,
+    dir: &Path,
+    name: &str,
+    text: &str,
+    files: &mut Vec<String>,
+) -> Result<(), OutputError> {
+    let path = results.write(&dir.join(name), text.as_bytes())?;
     files.push(path.display().to_string());
     Ok(())
 }
 
-fn create_dir(dir: &Path) -> Result<(), OutputError> {
-    std::fs::create_dir_all(dir).map_err(|source| OutputError::Io { path: dir.to_path_buf(), source })
-}
-
-/// Writes a run's learning curve, table and summary into `dir`.
-pub fn write_run(dir: &Path, run: &Run, rings: u32) -> Result<Summary, OutputError> {
-    create_dir(dir)?;
+/// Stages a run's learning curve, table and summary in `results`, under
+/// `dir` (relative to it; empty: at its top).
+pub fn write_run(results: &mut Results, dir: &Path, run: &Run, rings: u32) -> Result<Summary, OutputError> {
     let mut files = Vec::new();
-    write(dir, "learning_curve.csv", &curve_csv(&run.curve), &mut files)?;
+    write(results, dir, "learning_curve.csv", &curve_csv(&run.curve), &mut files)?;
     let bin = bin_size(run.curve.len(), 200);
-    let svg = dir.join("learning_curve.svg");
+    let svg = results.stage(&dir.join("learning_curve.svg"))?;
     let title = format!(
         "Learning curve: {} seed {} ({} episodes, {}-episode means)",
         run.config.name, run.seed, run.config.episodes, bin
     );
     let human = run.human_dz / crate::learner::steps_of(run);
     draw_curve(&svg, &title, bin, &binned(&run.curve, bin), None, Some(human))?;
-    files.push(svg.display().to_string());
+    files.push(results.dir().join(dir).join("learning_curve.svg").display().to_string());
     let table = TableFile::new(&run.config, run.seed, rings, run.space, &run.fixed, &run.float);
-    write(dir, "q_table.json", &json(&dir.join("q_table.json"), &table)?, &mut files)?;
-    write(dir, "q_table.rs", &table.rust_source(), &mut files)?;
+    write(results, dir, "q_table.json", &json(&dir.join("q_table.json"), &table)?, &mut files)?;
+    write(results, dir, "q_table.rs", &table.rust_source(), &mut files)?;
     let policy = policy_map(run.space, &run.fixed);
     let names = crate::export::state_names(run.space);
     let visits: BTreeMap<String, u64> = names.iter().cloned().zip(run.visits.iter().copied()).collect();
@@ -107,25 +108,31 @@ pub fn write_run(dir: &Path, run: &Run, rings: u32) -> Result<Summary, OutputErr
         episodes_per_second: f64::from(run.config.episodes) / run.seconds.max(1e-12),
         files,
     };
-    summary.files.push(dir.join("summary.json").display().to_string());
-    write(dir, "summary.json", &json(&dir.join("summary.json"), &summary)?, &mut Vec::new())?;
+    summary.files.push(results.dir().join(dir).join("summary.json").display().to_string());
+    write(results, dir, "summary.json", &json(&dir.join("summary.json"), &summary)?, &mut Vec::new())?;
     Ok(summary)
 }
 
-/// Writes the seed study: `seed_study.json`, `seed_study.md`, the curve band
-/// (`learning_curve_seeds.csv`, `.svg`) and each seed's run under `seed-N/`.
-pub fn write_study(dir: &Path, runs: &[Run], rings: u32, study: &Study) -> Result<Vec<String>, OutputError> {
-    create_dir(dir)?;
+/// Stages the seed study in `results`: `seed_study.json`, `seed_study.md`,
+/// the curve band (`learning_curve_seeds.csv`, `.svg`) and each seed's run
+/// under `seed-N/`.
+pub fn write_study(
+    results: &mut Results,
+    runs: &[Run],
+    rings: u32,
+    study: &Study,
+) -> Result<Vec<String>, OutputError> {
+    let dir = Path::new("");
     let mut files = Vec::new();
     for run in runs {
-        write_run(&dir.join(format!("seed-{}", run.seed)), run, rings)?;
+        write_run(results, Path::new(&format!("seed-{}", run.seed)), run, rings)?;
     }
     let curves: Vec<&[f64]> = runs.iter().map(|r| r.curve.as_slice()).collect();
     let episodes = curves.iter().map(|c| c.len()).min().unwrap_or(0);
     let bin = bin_size(episodes, 200);
     let band = Band::of(&curves, bin);
-    write(dir, "learning_curve_seeds.csv", &band.csv(), &mut files)?;
-    let svg = dir.join("learning_curve_seeds.svg");
+    write(results, dir, "learning_curve_seeds.csv", &band.csv(), &mut files)?;
+    let svg = results.stage(Path::new("learning_curve_seeds.svg"))?;
     let title = format!(
         "{}: {} seeds, {}-episode means; median {:.3} of human",
         study.config.name,
@@ -135,8 +142,8 @@ pub fn write_study(dir: &Path, runs: &[Run], rings: u32, study: &Study) -> Resul
     );
     let human = runs.first().map(|r| r.human_dz / crate::learner::steps_of(r));
     draw_curve(&svg, &title, bin, &band.median, Some(&band), human)?;
-    files.push(svg.display().to_string());
-    let json_path = dir.join("seed_study.json");
+    files.push(results.dir().join("learning_curve_seeds.svg").display().to_string());
+    let json_path = results.dir().join("seed_study.json");
     let json_error = |source| OutputError::Json { path: json_path.clone(), source };
     let mut value = serde_json::to_value(study).map_err(json_error)?;
     value["ratios"] = runs.iter().map(Run::ratio).collect::<Vec<_>>().into();
@@ -145,7 +152,7 @@ pub fn write_study(dir: &Path, runs: &[Run], rings: u32, study: &Study) -> Resul
         .map(|r| r.checkpoints.iter().map(|c| [f64::from(c.episode), c.ratio]).collect::<Vec<_>>())
         .collect::<Vec<_>>()
         .into();
-    write(dir, "seed_study.json", &json(&json_path, &value)?, &mut files)?;
-    write(dir, "seed_study.md", &study.markdown(), &mut files)?;
+    write(results, dir, "seed_study.json", &json(&json_path, &value)?, &mut files)?;
+    write(results, dir, "seed_study.md", &study.markdown(), &mut files)?;
     Ok(files)
 }

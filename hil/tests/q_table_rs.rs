@@ -71,7 +71,9 @@ fn exported_q_table_rs_compiles_into_the_controller_and_round_trips() {
     config.episodes = 20;
     let run = train(&start, &config, 5, |_| {}).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    hil::train::write_run(dir.path(), &run, 20).unwrap();
+    let mut results = hil::output::Results::open(dir.path()).unwrap();
+    hil::train::write_run(&mut results, std::path::Path::new(""), &run, 20).unwrap();
+    results.commit().unwrap();
     write_crate(dir.path());
     let json = TableFile::read(&dir.path().join("q_table.json")).unwrap();
     // A dedicated target dir under target/: the running `cargo test` holds the lock on its own.

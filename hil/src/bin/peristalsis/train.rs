@@ -48,6 +48,8 @@ pub fn train(args: TrainArgs) -> Result<()> {
     let config = args.learner.config()?;
     config.validate(scene.rings)?;
     let start = Oesophagus::new(&scene)?;
+    // --out is created and locked before any training: a bad or busy directory fails at once.
+    let mut results = hil::output::Results::open(&args.out)?;
     match args.seeds {
         None => {
             let bar = bar(u64::from(config.episodes), Style::Episodes, !args.json);
@@ -58,7 +60,8 @@ pub fn train(args: TrainArgs) -> Result<()> {
                 }
             })?;
             bar.finish_and_clear();
-            let summary = hil::train::write_run(&args.out, &run, scene.rings)?;
+            let summary = hil::train::write_run(&mut results, std::path::Path::new(""), &run, scene.rings)?;
+            results.commit()?;
             if args.json {
                 println!("{}", serde_json::to_string_pretty(&summary)?);
                 return Ok(());
@@ -98,7 +101,8 @@ pub fn train(args: TrainArgs) -> Result<()> {
             })?;
             bar.finish_and_clear();
             let study = hil::study::Study::of(&runs, clock.elapsed().as_secs_f64(), threads);
-            hil::train::write_study(&args.out, &runs, scene.rings, &study)?;
+            hil::train::write_study(&mut results, &runs, scene.rings, &study)?;
+            results.commit()?;
             if args.json {
                 println!("{}", serde_json::to_string_pretty(&study)?);
             } else {

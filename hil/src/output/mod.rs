@@ -3,6 +3,10 @@
 //! that is killed midway never leaves a half-written file; and the errors
 //! of writing them.
 
+pub mod results;
+
+pub use results::Results;
+
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -24,6 +28,14 @@ pub enum OutputError {
         path: PathBuf,
         /// Why.
         source: serde_json::Error,
+    },
+    /// Another run holds the results directory.
+    #[error("--out {}: in use by another run ({holder}); if no such process is running, remove {}/.peristalsis.lock", dir.display(), dir.display())]
+    Locked {
+        /// The directory.
+        dir: PathBuf,
+        /// What the lock says of its holder.
+        holder: String,
     },
     /// A plot that could not be drawn.
     #[error("drawing {}: {why}", path.display())]
