@@ -92,8 +92,8 @@ impl TableFile {
     /// Reads a `q_table.json`.
     pub fn read(path: &Path) -> Result<TableFile, TableError> {
         let text = std::fs::read_to_string(path)
-            .map_err(|source| TableError::Read { path: path.to_path_buf(), source })?;
-        serde_json::from_str(&text).map_err(|source| TableError::Json { path: path.to_path_buf(), source })
+            .map_err(|cause| TableError::Read { path: path.to_path_buf(), cause })?;
+        serde_json::from_str(&text).map_err(|cause| TableError::Json { path: path.to_path_buf(), cause })
     }
 
     /// Checks the file against a scene of `rings` rings and rebuilds the
@@ -260,20 +260,20 @@ pub fn parse_rust_bits(source: &str) -> Result<Vec<Vec<i32>>, TableError> {
 #[derive(Debug, thiserror::Error)]
 pub enum TableError {
     /// The file cannot be read.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {cause}", path.display())]
     Read {
         /// The file.
         path: PathBuf,
         /// Why.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// Not the JSON of a table file.
-    #[error("{}: not a q_table.json: {source}", path.display())]
+    #[error("{}: not a q_table.json: {cause}", path.display())]
     Json {
         /// The file.
         path: PathBuf,
         /// Why.
-        source: serde_json::Error,
+        cause: serde_json::Error,
     },
     /// Another value format than the controller's.
     #[error("value format {format} with {frac_bits} fractional bits; this controller runs {FORMAT} ({FRAC_BITS} fractional bits)")]

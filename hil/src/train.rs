@@ -144,7 +144,7 @@ pub fn write_study(
     draw_curve(&svg, &title, bin, &band.median, Some(&band), human)?;
     files.push(results.dir().join("learning_curve_seeds.svg").display().to_string());
     let json_path = results.dir().join("seed_study.json");
-    let json_error = |source| OutputError::Json { path: json_path.clone(), source };
+    let json_error = |cause| OutputError::Json { path: json_path.clone(), cause };
     let mut value = serde_json::to_value(study).map_err(json_error)?;
     value["ratios"] = runs.iter().map(Run::ratio).collect::<Vec<_>>().into();
     value["checkpoints"] = runs

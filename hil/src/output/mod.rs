@@ -14,20 +14,20 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
     /// The file system refused.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {cause}", path.display())]
     Io {
         /// The file or directory.
         path: PathBuf,
         /// Why.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// A value that does not serialise.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {cause}", path.display())]
     Json {
         /// The file it was for.
         path: PathBuf,
         /// Why.
-        source: serde_json::Error,
+        cause: serde_json::Error,
     },
     /// Another run holds the results directory.
     #[error("--out {}: in use by another run ({holder}); if no such process is running, remove {}/.peristalsis.lock", dir.display(), dir.display())]
@@ -49,8 +49,8 @@ pub enum OutputError {
 
 impl OutputError {
     /// An I/O error on `path`.
-    pub fn io(path: &Path, source: std::io::Error) -> OutputError {
-        OutputError::Io { path: path.to_path_buf(), source }
+    pub fn io(path: &Path, cause: std::io::Error) -> OutputError {
+        OutputError::Io { path: path.to_path_buf(), cause }
     }
 
     /// A drawing error on `path` (plotters' errors are generic, so kept as text).
@@ -91,8 +91,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
 
 /// Pretty JSON of `value` for the file `path`.
 pub fn json(path: &Path, value: &impl serde::Serialize) -> Result<String, OutputError> {
-    serde_json::to_string_pretty(value)
-        .map_err(|source| OutputError::Json { path: path.to_path_buf(), source })
+    serde_json::to_string_pretty(value).map_err(|cause| OutputError::Json { path: path.to_path_buf(), cause })
 }
 
 #[cfg(test)]

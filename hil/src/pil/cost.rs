@@ -38,12 +38,12 @@ pub struct Cost {
 #[derive(Debug, thiserror::Error)]
 pub enum CostError {
     /// The plugin's log cannot be read.
-    #[error("instruction counts {}: {source}", log.display())]
+    #[error("instruction counts {}: {cause}", log.display())]
     Read {
         /// The log.
         log: PathBuf,
         /// Why.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// The log does not have one window per step (+1 empty window).
     #[error("instruction counts: {windows} windows for {steps} steps (+1 empty window) in {}", log.display())]
@@ -79,7 +79,7 @@ impl Cost {
         }
         let Some(log) = insn_log else { return Ok(cost) };
         let text = std::fs::read_to_string(log)
-            .map_err(|source| CostError::Read { log: log.to_path_buf(), source })?;
+            .map_err(|cause| CostError::Read { log: log.to_path_buf(), cause })?;
         let mut windows = Vec::new();
         for line in text.lines() {
             let mut words = line.split_whitespace();

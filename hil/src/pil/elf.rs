@@ -7,12 +7,12 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 pub enum ElfError {
     /// The file cannot be read.
-    #[error("firmware {}: {source}", path.display())]
+    #[error("firmware {}: {cause}", path.display())]
     Read {
         /// The ELF.
         path: PathBuf,
         /// Why.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// Not a 32-bit little-endian ELF, or truncated.
     #[error("firmware {}: not a 32-bit little-endian ELF (a Cortex-M firmware)", .0.display())]
@@ -32,7 +32,7 @@ pub struct Elf {
 
 /// Reads the section sizes and the symbols of the ELF at `path`.
 pub fn read_elf(path: &Path) -> Result<Elf, ElfError> {
-    let b = std::fs::read(path).map_err(|source| ElfError::Read { path: path.to_path_buf(), source })?;
+    let b = std::fs::read(path).map_err(|cause| ElfError::Read { path: path.to_path_buf(), cause })?;
     let bad = || ElfError::NotElf(path.to_path_buf());
     if b.get(..6) != Some(&[0x7F, b'E', b'L', b'F', 1, 1][..]) {
         return Err(bad());

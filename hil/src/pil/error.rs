@@ -26,12 +26,12 @@ pub enum PilError {
         why: TableError,
     },
     /// The learner configuration does not fit the scene.
-    #[error("--config {name}: {source}")]
+    #[error("--config {name}: {cause}")]
     Config {
         /// The configuration's name.
         name: String,
         /// Why.
-        source: ConfigError,
+        cause: ConfigError,
     },
     /// The state space has more rows than a table holds.
     #[error("the state space ({rows} rows) does not fit a table ({MAX_STATES} rows)")]
@@ -93,10 +93,10 @@ pub enum PilError {
         rows: usize,
     },
     /// The controller refused `Setup`: the scene's state space is not its own.
-    #[error("{source}: the scene's state space {space} is not the one this controller was built for")]
+    #[error("{cause}: the scene's state space {space} is not the one this controller was built for")]
     SceneDoesNotFit {
         /// The refusal.
-        source: WireError,
+        cause: WireError,
         /// The scene's state space, debug-printed.
         space: String,
     },

@@ -279,7 +279,7 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
             let space = options
                 .config
                 .validate(rings)
-                .map_err(|source| PilError::Config { name: options.config.name.clone(), source })?;
+                .map_err(|cause| PilError::Config { name: options.config.name.clone(), cause })?;
             let twin =
                 Twin::learner(space, options.seed).ok_or(PilError::SpaceTooLarge { rows: space.count() })?;
             (space, twin, None, None)
@@ -290,7 +290,7 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
         start_controller(&options.via, options.timeout)?;
     let ready = wire.setup(space, options.seed).map_err(|e| {
         if e.is_does_not_fit() {
-            PilError::SceneDoesNotFit { source: e, space: format!("{space:?}") }
+            PilError::SceneDoesNotFit { cause: e, space: format!("{space:?}") }
         } else {
             PilError::Wire(e)
         }

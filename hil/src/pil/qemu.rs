@@ -12,12 +12,12 @@ use std::time::{Duration, Instant};
 #[derive(Debug, thiserror::Error)]
 pub enum QemuError {
     /// QEMU is not installed (or not at the path given).
-    #[error("QEMU `{qemu}` not found ({source}): install it with `bash scripts/firmware-setup.sh` (Debian: apt-get install qemu-system-arm)")]
+    #[error("QEMU `{qemu}` not found ({cause}): install it with `bash scripts/firmware-setup.sh` (Debian: apt-get install qemu-system-arm)")]
     NotFound {
         /// The executable.
         qemu: String,
         /// Why.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// `qemu --version` failed.
     #[error("QEMU `{qemu} --version` failed ({status})")]
@@ -31,12 +31,12 @@ pub enum QemuError {
     #[error("target {0}: expected one of {names}", names = TARGET_NAMES.join(", "))]
     Target(String),
     /// A file or FIFO of the run.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {cause}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
         /// Why.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// No `mkfifo`.
     #[error("mkfifo (coreutils) to make the QEMU link: {0}")]
@@ -45,12 +45,12 @@ pub enum QemuError {
     #[error("mkfifo {} failed", .0.display())]
     Mkfifo(PathBuf),
     /// QEMU did not start.
-    #[error("starting QEMU `{qemu}`: {source}")]
+    #[error("starting QEMU `{qemu}`: {cause}")]
     Start {
         /// The executable.
         qemu: String,
         /// Why.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// QEMU exited before the firmware opened its link.
     #[error("QEMU exited ({status}) before the firmware opened its link: {stderr}")]
@@ -74,8 +74,8 @@ pub enum QemuError {
 }
 
 impl QemuError {
-    fn io(path: &Path, source: std::io::Error) -> QemuError {
-        QemuError::Io { path: path.to_path_buf(), source }
+    fn io(path: &Path, cause: std::io::Error) -> QemuError {
+        QemuError::Io { path: path.to_path_buf(), cause }
     }
 }
 
@@ -111,7 +111,7 @@ pub fn check_qemu(qemu: &str) -> Result<(), QemuError> {
     match Command::new(qemu).arg("--version").stdout(Stdio::null()).stderr(Stdio::null()).status() {
         Ok(s) if s.success() => Ok(()),
         Ok(s) => Err(QemuError::Version { qemu: qemu.into(), status: s.to_string() }),
-        Err(source) => Err(QemuError::NotFound { qemu: qemu.into(), source }),
+        Err(cause) => Err(QemuError::NotFound { qemu: qemu.into(), cause }),
     }
 }
 
@@ -166,7 +166,7 @@ impl QemuRun {
             .stdin(Stdio::null())
             .stdout(stdout)
             .stderr(stderr);
-        let mut child = cmd.spawn().map_err(|source| QemuError::Start { qemu: qemu.into(), source })?;
+        let mut child = cmd.spawn().map_err(|cause| QemuError::Start { qemu: qemu.into(), cause })?;
         // The firmware opens h2f for reading, then f2h for writing. Opening
         // h2f without blocking until QEMU has it open tells a dead QEMU from
         // a slow one; then it is reopened blocking.

@@ -80,12 +80,12 @@ pub enum WireError {
         reply: String,
     },
     /// The controller process did not start.
-    #[error("starting controller `{program}`: {source}")]
+    #[error("starting controller `{program}`: {cause}")]
     Spawn {
         /// The program.
         program: String,
         /// Why.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// An empty `--process` command.
     #[error("no controller command")]
@@ -198,7 +198,7 @@ impl Wire {
     /// Starts a process that speaks frames on stdin/stdout.
     pub fn process(argv: &[String], timeout: Duration) -> Result<Wire, WireError> {
         let (program, args) = argv.split_first().ok_or(WireError::NoCommand)?;
-        let spawn_error = |source| WireError::Spawn { program: program.clone(), source };
+        let spawn_error = |cause| WireError::Spawn { program: program.clone(), cause };
         let mut child = Command::new(program)
             .args(args)
             .stdin(Stdio::piped())
