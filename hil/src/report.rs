@@ -8,6 +8,7 @@ pub mod formats;
 pub mod stability;
 pub mod work_precision;
 
+use crate::output::{write_atomic, OutputError};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -33,32 +34,52 @@ pub struct Written {
 
 /// A progress bar for `total` units, hidden unless asked for and on a terminal.
 pub fn bar(options: &Options, total: u64, message: &str) -> indicatif::ProgressBar {
-    use std::io::IsTerminal;
-    if !options.progress || !std::io::stderr().is_terminal() {
-        return indicatif::ProgressBar::hidden();
-    }
-    let bar = indicatif::ProgressBar::new(total);
-    if let Ok(style) =
-        indicatif::ProgressStyle::with_template("{msg:28} [{bar:40}] {pos}/{len} {elapsed_precise} eta {eta}")
-    {
-        bar.set_style(style.progress_chars("=> "));
-    }
+    let bar = crate::progress::bar(total, crate::progress::Style::Sweep, options.progress);
     bar.set_message(message.to_string());
     bar
 }
 
 /// Writes `text` to `dir/name` and records it.
-pub(crate) fn write(dir: &Path, name: &str, text: &str, files: &mut Vec<PathBuf>) -> Result<(), String> {
+pub(crate) fn write(dir: &Path, name: &str, text: &str, files: &mut Vec<PathBuf>) -> Result<(), OutputError> {
     let path = dir.join(name);
-    std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+    write_atomic(&path, text.as_bytes())?;
     files.push(path);
     Ok(())
 }
 
+/// Why the report could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// A file or plot of the report.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// A scene of a sweep that is not valid.
+    #[error(transparent)]
+    Scene(#[from] plant::SceneError),
+    /// A plant that cannot be built.
+    #[error(transparent)]
+    Plant(#[from] plant::PlantError),
+    /// A plant that blew up where it must not.
+    #[error(transparent)]
+    BlowUp(#[from] plant::BlowUp),
+    /// A learner configuration that does not fit.
+    #[error(transparent)]
+    Config(#[from] crate::learner::ConfigError),
+    /// A state space larger than a table.
+    #[error("the state space ({rows} rows) does not fit a table")]
+    SpaceTooLarge {
+        /// Rows of the state space.
+        rows: usize,
+    },
+    /// The formats section's replay check failed (a bug).
+    #[error("replaying the recorded transitions does not reproduce the acting f64 table")]
+    Replay,
+}
+
 /// Runs every section and writes `report.md` into `options.out`.
-pub fn run(options: &Options) -> Result<Written, String> {
+pub fn run(options: &Options) -> Result<Written, ReportError> {
     let dir = &options.out;
-    std::fs::create_dir_all(dir).map_err(|e| format!("--out {}: {e}", dir.display()))?;
+    std::fs::create_dir_all(dir).map_err(|e| OutputError::io(dir, e))?;
     let mut files = Vec::new();
     let mut md = String::new();
     let _ = writeln!(md, "# Numerics report\n");
@@ -118,26 +139,4 @@ pub(crate) fn time_per_call(min_seconds: f64, max_calls: u32, mut f: impl FnMut(
         best = best.min(clock.elapsed().as_secs_f64() / f64::from(calls));
     }
     best
-}
-
-/// `peristalsis report` arguments.
-#[derive(clap::Args, Clone, Debug)]
-pub struct ReportArgs {
-    /// Directory to write the report into (created if missing).
-    #[arg(long, default_value = "report", value_name = "DIR")]
-    pub out: PathBuf,
-    /// Small sweeps (seconds; for tests and CI) instead of the full ones (minutes).
-    #[arg(long)]
-    pub quick: bool,
-}
-
-/// Runs `peristalsis report` and prints where it is.
-pub fn cli(args: &ReportArgs) -> anyhow::Result<()> {
-    let clock = std::time::Instant::now();
-    let written = run(&Options { out: args.out.clone(), quick: args.quick, progress: true })
-        .map_err(anyhow::Error::msg)?;
-    println!("report            {}", written.markdown.display());
-    println!("plots and data    {} files in {}", written.files.len() - 1, args.out.display());
-    println!("took              {:.1} s", clock.elapsed().as_secs_f64());
-    Ok(())
 }
