@@ -16,5 +16,5 @@ pub mod stability;
 
 pub use neurons::firing_ring;
 pub use oesophagus::{BlowUp, Cause, Energy, Oesophagus, PlantError, StepOutcome, ENERGY_CHECK_EVERY};
-pub use scene::{Integrator, Scene, SceneError, UnsafeStep, SCENE_KEYS};
+pub use scene::{Family, Integrator, KeyRange, Scene, SceneError, UnsafeStep, FAMILY_KEYS, SCENE_KEYS};
 pub use stability::{StepCheck, StepEstimate};
