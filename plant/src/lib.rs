@@ -8,13 +8,15 @@
 
 mod contact;
 mod equilibrium;
+mod family;
 pub mod lammps;
 mod neurons;
 mod oesophagus;
 mod scene;
 pub mod stability;
 
+pub use family::{Family, KeyRange, FAMILY_KEYS};
 pub use neurons::firing_ring;
 pub use oesophagus::{BlowUp, Cause, Energy, Oesophagus, PlantError, StepOutcome, ENERGY_CHECK_EVERY};
-pub use scene::{Family, Integrator, KeyRange, Scene, SceneError, UnsafeStep, FAMILY_KEYS, SCENE_KEYS};
+pub use scene::{Integrator, Scene, SceneError, UnsafeStep, SCENE_KEYS};
 pub use stability::{StepCheck, StepEstimate};

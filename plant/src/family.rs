@@ -1,0 +1,293 @@
+//! Scene families: a base [`Scene`] plus uniform ranges for some of its
+//! keys, so training and test episodes can be drawn from a distribution
+//! (random starts, a range of tissues) instead of one fixed scene.
+
+use crate::scene::{Scene, SceneError, UnsafeStep, SCENE_KEYS};
+use controller::rand_core::RngCore;
+use std::path::Path;
+
+/// The name of the table of ranges in a scene file.
+pub const FAMILY_TABLE: &str = "family";
+
+/// The keys a family may vary: the real-valued ones (counts and words stay fixed).
+pub const FAMILY_KEYS: [&str; 13] = [
+    "length",
+    "radius",
+    "thickness",
+    "particle_mass",
+    "k_s",
+    "bolus_diameter",
+    "bolus_mass",
+    "bolus_z0",
+    "k_n",
+    "gamma_n",
+    "f_c",
+    "dt",
+    "sensor_threshold",
+];
+
+/// The most ranges a family holds (one per key), so checking every corner stays cheap.
+const MAX_RANGES: usize = FAMILY_KEYS.len();
+
+impl Scene {
+    /// The real-valued field named `key` (one of [`FAMILY_KEYS`]).
+    pub(crate) fn float_mut(&mut self, key: &str) -> Option<&mut f64> {
+        Some(match key {
+            "length" => &mut self.length,
+            "radius" => &mut self.radius,
+            "thickness" => &mut self.thickness,
+            "particle_mass" => &mut self.particle_mass,
+            "k_s" => &mut self.k_s,
+            "bolus_diameter" => &mut self.bolus_diameter,
+            "bolus_mass" => &mut self.bolus_mass,
+            "bolus_z0" => &mut self.bolus_z0,
+            "k_n" => &mut self.k_n,
+            "gamma_n" => &mut self.gamma_n,
+            "f_c" => &mut self.f_c,
+            "dt" => &mut self.dt,
+            "sensor_threshold" => &mut self.sensor_threshold,
+            _ => return None,
+        })
+    }
+}
+
+/// One key of a [`Family`], drawn uniformly from `lo ..= hi`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KeyRange {
+    /// The scene key (one of [`FAMILY_KEYS`]).
+    pub key: &'static str,
+    /// Lower end.
+    pub lo: f64,
+    /// Upper end (`lo == hi` fixes the key).
+    pub hi: f64,
+}
+
+/// A distribution of scenes: a base scene and uniform ranges for some of its keys.
+///
+/// Training draws one scene per episode; a test set draws its own from
+/// another seed. The scene file spells it as the base keys plus a table:
+///
+/// ```toml
+/// k_n = 1000
+/// [family]
+/// bolus_z0 = [0.0, 8.0]
+/// k_s = [60.0, 150.0]
+/// ```
+///
+/// The tube is periodic, so `bolus_z0` may range up to `length` itself: a
+/// draw at `length` is the start at 0. Every range is checked at all its
+/// corners (each key at either end, the others at theirs), and every scene
+/// constraint is monotone in each key, so every draw is a valid scene; with
+/// `unsafe_step = "refuse"` each corner must also pass the step check.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Family {
+    base: Scene,
+    ranges: Vec<KeyRange>,
+}
+
+impl Family {
+    /// A family of one scene (no ranges).
+    pub fn fixed(base: Scene) -> Family {
+        Family { base, ranges: Vec::new() }
+    }
+
+    /// `base` with the bolus starting anywhere on the tube: `bolus_z0` over `[0, length]`.
+    pub fn random_start(base: Scene) -> Family {
+        let length = base.length;
+        let ranges = vec![KeyRange { key: "bolus_z0", lo: 0.0, hi: length }];
+        Family { base, ranges }
+    }
+
+    /// `base` with `ranges` (key, lo, hi), checked as the file's are. A key
+    /// given twice keeps its last range.
+    pub fn new(base: Scene, ranges: &[(&str, f64, f64)]) -> Result<Family, SceneError> {
+        base.validate()?;
+        let mut kept: Vec<KeyRange> = Vec::new();
+        for &(name, lo, hi) in ranges {
+            let range = KeyRange::checked(name, lo, hi)?;
+            kept.retain(|r| r.key != range.key);
+            kept.push(range);
+        }
+        // File order, so a family's draws do not depend on how its ranges were listed.
+        kept.sort_by_key(|r| FAMILY_KEYS.iter().position(|k| *k == r.key));
+        let family = Family { base, ranges: kept };
+        family.check_corners()?;
+        Ok(family)
+    }
+
+    /// Parses a scene file with an optional `[family]` table (without one,
+    /// the family of that single scene).
+    pub fn from_toml_str(text: &str) -> Result<Family, SceneError> {
+        let mut table: toml::Table =
+            text.parse().map_err(|e: toml::de::Error| SceneError::Toml(e.message().to_string()))?;
+        let ranges = match table.remove(FAMILY_TABLE) {
+            None => toml::Table::new(),
+            Some(toml::Value::Table(t)) => t,
+            Some(other) => {
+                return Err(SceneError::Family {
+                    key: FAMILY_TABLE.to_string(),
+                    reason: format!("must be a table of key = [lo, hi], got {other}"),
+                })
+            }
+        };
+        let base = Scene::default().with_table(table)?;
+        let mut parsed = Vec::with_capacity(ranges.len());
+        for (key, value) in &ranges {
+            let bad = |reason: String| SceneError::Family { key: key.clone(), reason };
+            let ends = match value {
+                toml::Value::Array(a) if a.len() == 2 => {
+                    a.iter().map(number).collect::<Option<Vec<f64>>>().ok_or_else(|| {
+                        bad(format!("`{value}`: both ends must be numbers, as in {key} = [lo, hi]"))
+                    })?
+                }
+                _ => return Err(bad(format!("`{value}`: must be a range [lo, hi]"))),
+            };
+            if let [lo, hi] = ends[..] {
+                parsed.push((key.as_str(), lo, hi));
+            }
+        }
+        Family::new(base, &parsed)
+    }
+
+    /// Reads a scene file with an optional `[family]` table.
+    pub fn from_file(path: &Path) -> Result<Family, SceneError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| SceneError::File { path: path.display().to_string(), reason: e.to_string() })?;
+        Family::from_toml_str(&text)
+            .map_err(|e| SceneError::File { path: path.display().to_string(), reason: e.to_string() })
+    }
+
+    /// The scene every draw starts from (its keys outside the ranges are every draw's).
+    pub fn base(&self) -> &Scene {
+        &self.base
+    }
+
+    /// The ranges, in file order.
+    pub fn ranges(&self) -> &[KeyRange] {
+        &self.ranges
+    }
+
+    /// Whether every draw is the base scene.
+    pub fn is_fixed(&self) -> bool {
+        self.ranges.iter().all(|r| r.lo == r.hi)
+    }
+
+    /// One scene: each range in file order takes one `u64` from `rng`, so
+    /// the draws are determined by the RNG's seed.
+    pub fn draw<R: RngCore + ?Sized>(&self, rng: &mut R) -> Scene {
+        let mut scene = self.base.clone();
+        for range in &self.ranges {
+            // 53 random bits: u uniform in [0, 1).
+            let u = (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+            let v = (range.lo + u * (range.hi - range.lo)).clamp(range.lo, range.hi);
+            if let Some(field) = scene.float_mut(range.key) {
+                *field = v;
+            }
+        }
+        scene.bolus_z0 = wrap_start(scene.bolus_z0, scene.length);
+        scene
+    }
+
+    /// The family as a scene file: every base key, then the `[family]` table.
+    pub fn to_toml(&self) -> String {
+        let mut text = self.base.to_toml();
+        if !self.ranges.is_empty() {
+            text.push_str(&format!("\n[{FAMILY_TABLE}]\n"));
+            for r in &self.ranges {
+                text.push_str(&format!("{} = [{:?}, {:?}]\n", r.key, r.lo, r.hi));
+            }
+        }
+        text
+    }
+
+    /// Every corner of the ranges is a valid scene (see the type's doc).
+    fn check_corners(&self) -> Result<(), SceneError> {
+        let n = self.ranges.len().min(MAX_RANGES);
+        for corner in 0u32..(1 << n) {
+            let mut scene = self.base.clone();
+            for (i, r) in self.ranges.iter().enumerate() {
+                if let Some(field) = scene.float_mut(r.key) {
+                    *field = if corner >> i & 1 == 1 { r.hi } else { r.lo };
+                }
+            }
+            let at = || {
+                self.ranges
+                    .iter()
+                    .enumerate()
+                    .map(|(i, r)| format!("{} = {}", r.key, if corner >> i & 1 == 1 { r.hi } else { r.lo }))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            if scene.bolus_z0 > scene.length {
+                return Err(SceneError::Family {
+                    key: "bolus_z0".to_string(),
+                    reason: format!("must stay in [0, length] (the tube is periodic); at {}", at()),
+                });
+            }
+            let mut check = scene.clone();
+            check.bolus_z0 = wrap_start(check.bolus_z0, check.length);
+            if let Err(e) = check.validate() {
+                let key = match &e {
+                    SceneError::OutOfRange { key, .. } => key.to_string(),
+                    _ => "family".to_string(),
+                };
+                return Err(SceneError::Family { key, reason: format!("{e}, at the range ends {}", at()) });
+            }
+            if check.unsafe_step == UnsafeStep::Refuse {
+                let estimate = crate::stability::StepEstimate::of(&check);
+                if estimate.substeps_needed(check.dt) > u64::from(check.substeps) {
+                    return Err(SceneError::Family {
+                        key: "family".to_string(),
+                        reason: format!(
+                            "at the range ends {} the physics step {} is above the safe step {} \
+                             (raise substeps, or set unsafe_step = \"substep\")",
+                            at(),
+                            check.physics_dt(),
+                            estimate.safe_step
+                        ),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl KeyRange {
+    /// A range of a known key with finite ends, `lo <= hi`.
+    fn checked(name: &str, lo: f64, hi: f64) -> Result<KeyRange, SceneError> {
+        let bad = |reason: String| SceneError::Family { key: name.to_string(), reason };
+        let key = FAMILY_KEYS.iter().find(|k| **k == name).copied().ok_or_else(|| {
+            if SCENE_KEYS.contains(&name) {
+                bad(format!("cannot vary in a family; the keys that can: {}", FAMILY_KEYS.join(", ")))
+            } else {
+                bad(format!("unknown; the keys that can vary: {}", FAMILY_KEYS.join(", ")))
+            }
+        })?;
+        if !(lo.is_finite() && hi.is_finite()) {
+            return Err(bad(format!("[{lo}, {hi}]: both ends must be finite")));
+        }
+        if lo > hi {
+            return Err(bad(format!("[{lo}, {hi}]: needs lo <= hi")));
+        }
+        Ok(KeyRange { key, lo, hi })
+    }
+}
+
+/// A start on the periodic tube: `length` itself is 0.
+fn wrap_start(z: f64, length: f64) -> f64 {
+    if z >= length {
+        z - length
+    } else {
+        z
+    }
+}
+
+/// A TOML number as f64 (integers too: `k_s = [60, 150]`).
+fn number(value: &toml::Value) -> Option<f64> {
+    match value {
+        toml::Value::Float(f) => Some(*f),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
