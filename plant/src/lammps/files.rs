@@ -1,0 +1,216 @@
+//! The four files of a LAMMPS export: the data file (atoms at their tether
+//! points), the start state, the input deck, and the window driver's
+//! parameters. They must agree atom by atom, so they are written here together.
+
+use super::{num, Actuation, Options, DRIVER_PARAMS, DRIVER_TEMPLATE};
+use crate::oesophagus::Oesophagus;
+use crate::scene::Scene;
+use controller::{Window, WINDOW_LEN};
+use std::fmt::Write as _;
+
+/// Atom IDs of ring `k`'s particles, as a LAMMPS range `a:b`.
+fn ring_ids(scene: &Scene, k: u32) -> String {
+    let n = scene.particles_per_ring;
+    format!("{}:{}", k * n + 1, (k + 1) * n)
+}
+
+/// Half-width of the box in x and y: the tube, bulged by the bolus, with room to spare.
+fn half_width(scene: &Scene) -> f64 {
+    2.0 * (scene.radius + scene.bolus_diameter + scene.thickness)
+}
+
+pub(super) fn data_file(scene: &Scene, start: &Oesophagus) -> String {
+    let anchors = start.anchors();
+    let bolus = start.bolus_position();
+    let b = half_width(scene);
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "LAMMPS data file: peristalsis scene (membrane at its anchors), written by plant::lammps\n"
+    );
+    let _ = writeln!(s, "{} atoms\n2 atom types\n", anchors.len() + 1);
+    let _ = writeln!(
+        s,
+        "{} {} xlo xhi\n{} {} ylo yhi\n0 {} zlo zhi\n",
+        num(-b),
+        num(b),
+        num(-b),
+        num(b),
+        num(scene.length)
+    );
+    let _ = writeln!(s, "Atoms # sphere\n");
+    // Density 1: the masses are set exactly with `set type T mass` in the deck.
+    for (i, a) in anchors.iter().enumerate() {
+        let _ = writeln!(s, "{} 1 {} 1 {} {} {}", i + 1, num(scene.thickness), num(a.x), num(a.y), num(a.z));
+    }
+    let zb = bolus.z.rem_euclid(scene.length);
+    let _ = writeln!(
+        s,
+        "{} 2 {} 1 {} {} {}",
+        anchors.len() + 1,
+        num(scene.bolus_diameter),
+        num(bolus.x),
+        num(bolus.y),
+        num(zb)
+    );
+    s
+}
+
+pub(super) fn start_file(scene: &Scene, start: &Oesophagus) -> String {
+    let mut s =
+        String::from("# the plant's start state (written by plant::lammps); include after fix spring/self\n");
+    let length = scene.length;
+    let mut line = |id: usize, x: nalgebra::Vector3<f64>, v: nalgebra::Vector3<f64>| {
+        // Wrap z into the box and keep the period count in the image flag, so that the
+        // unwrapped coordinate (what fix spring/self and zu see) is the plant's.
+        let wraps = (x.z / length).floor();
+        let z = if wraps == 0.0 { x.z } else { x.z - wraps * length };
+        let _ = write!(
+            s,
+            "set atom {id} x {} y {} z {} vx {} vy {} vz {}",
+            num(x.x),
+            num(x.y),
+            num(z),
+            num(v.x),
+            num(v.y),
+            num(v.z)
+        );
+        if wraps != 0.0 {
+            let _ = write!(s, " image NULL NULL {}", wraps as i64);
+        }
+        s.push('\n');
+    };
+    for (i, (x, v)) in start.membrane_positions().iter().zip(start.membrane_velocities().iter()).enumerate() {
+        line(i + 1, *x, *v);
+    }
+    line(start.membrane_positions().len() + 1, start.bolus_position(), start.bolus_velocity());
+    s
+}
+
+pub(super) fn deck(scene: &Scene, actuation: &Actuation) -> String {
+    let n = scene.particles_per_ring;
+    let per_particle = scene.f_c / f64::from(n);
+    // Skin: membrane particles move a small fraction of the ring spacing per step; the lists are
+    // rebuilt whenever anything moved half of it (`check yes`), so this only affects speed.
+    let skin = 0.5 * scene.thickness;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "# peristalsis scene for LAMMPS, written by plant::lammps (see the plant crate's docs)\n\
+         # rings {} x {} particles, L {}, R {}, dt {} / {} substeps, {} control steps\n",
+        scene.rings,
+        n,
+        num(scene.length),
+        num(scene.radius),
+        num(scene.dt),
+        scene.substeps,
+        scene.steps
+    );
+    let _ = writeln!(
+        s,
+        "units lj\n\
+         dimension 3\n\
+         boundary f f p\n\
+         atom_style sphere\n\
+         atom_modify map array\n\
+         comm_modify vel yes\n\
+         newton on\n\
+         read_data data.lammps\n\
+         set type 1 mass {m}\n\
+         set type 2 mass {mb}\n\
+         group membrane type 1\n\
+         group bolus type 2\n\
+         \n\
+         # Hertz normal contact only: kt = 0, gammat = 0, xmu = 0, dampflag 0\n\
+         pair_style gran/hertz/history {kn} 0.0 {gn} 0.0 0.0 0\n\
+         pair_coeff * *\n\
+         neighbor {skin} bin\n\
+         neigh_modify every 1 delay 0 check yes exclude type 1 1\n\
+         \n\
+         # tethers: rest positions = the atoms' positions now (the anchors), then the start state\n\
+         fix tether membrane spring/self {ks} xyz\n\
+         include start.lammps\n\
+         \n\
+         fix integrate all nve\n\
+         timestep {h}\n\
+         \n\
+         # contraction: f_c/n per particle of a contracting ring, towards the axis\n\
+         variable cfx atom -{c}/sqrt(x*x+y*y)*x\n\
+         variable cfy atom -{c}/sqrt(x*x+y*y)*y\n",
+        m = num(scene.particle_mass),
+        mb = num(scene.bolus_mass),
+        kn = num(scene.k_n),
+        gn = num(scene.gamma_n),
+        skin = num(skin),
+        ks = num(scene.k_s),
+        h = num(scene.physics_dt()),
+        c = num(per_particle),
+    );
+    match actuation {
+        Actuation::Fixed(word) => {
+            let rings: Vec<String> =
+                (0..scene.rings).filter(|&k| word.contracts(k)).map(|k| ring_ids(scene, k)).collect();
+            if rings.is_empty() {
+                let _ = writeln!(s, "group contract empty   # word {:#x}: nothing contracts", word.bits());
+            } else {
+                let _ = writeln!(s, "group contract id {}   # word {:#x}", rings.join(" "), word.bits());
+            }
+        }
+        Actuation::Window(_) => {
+            let _ = writeln!(s, "group contract empty   # redefined by driver.py every control step");
+        }
+    }
+    let _ = writeln!(
+        s,
+        "fix contraction contract addforce v_cfx v_cfy 0.0\n\
+         \n\
+         thermo 0\n\
+         thermo_style custom step pe ke\n\
+         # bolus centre, unwrapped\n\
+         compute bzu bolus property/atom zu\n\
+         compute bz bolus reduce sum c_bzu\n\
+         variable bz equal c_bz\n\
+         variable bzs format bz %.17g\n\
+         variable st equal step"
+    );
+    match actuation {
+        Actuation::Fixed(_) => {
+            let _ = writeln!(
+                s,
+                "\n# one control period = {sub} steps; the bolus z every period, step 0 first\n\
+                 fix trajectory all print {sub} \"${{st}} ${{bzs}}\" file trajectory.txt screen no title \"# step zu (bolus, unwrapped)\"\n\
+                 run {total}",
+                sub = scene.substeps,
+                total = u64::from(scene.steps) * u64::from(scene.substeps),
+            );
+        }
+        Actuation::Window(_) => {
+            let _ = writeln!(s, "\n# no run here: driver.py runs one control period at a time");
+        }
+    }
+    s
+}
+
+pub(super) fn driver(scene: &Scene, window: Window, options: &Options) -> String {
+    let bits: Vec<String> = (0..WINDOW_LEN).filter(|&d| window.bit(d)).map(|d| d.to_string()).collect();
+    let py_bool = |b: bool| if b { "True" } else { "False" };
+    let params = format!(
+        "# scene parameters (written by plant::lammps::export)\n\
+         RINGS = {}\nPER_RING = {}\nRADIUS = {}\nLENGTH = {}\nTHRESHOLD = {}\nF_C = {}\n\
+         STEPS = {}\nSUBSTEPS = {}\nWINDOW = \"{}\"\nWINDOW_BITS = ({}{})  # d of the set a_(i-2+d)\n\
+         SETUP_EVERY_STEP = {}\nINPUT = \"in.lammps\"\nTRAJECTORY = \"trajectory.txt\"\nLOG = \"log.lammps\"",
+        scene.rings,
+        scene.particles_per_ring,
+        num(scene.radius),
+        num(scene.length),
+        num(scene.sensor_threshold),
+        num(scene.f_c),
+        scene.steps,
+        scene.substeps,
+        window,
+        bits.join(", "),
+        if bits.len() == 1 { "," } else { "" },
+        py_bool(options.setup_every_step),
+    );
+    DRIVER_TEMPLATE.replacen(DRIVER_PARAMS, &params, 1)
+}
