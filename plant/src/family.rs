@@ -151,8 +151,7 @@ impl Family {
 
     /// Reads a scene file with an optional `[family]` table.
     pub fn from_file(path: &Path) -> Result<Family, SceneError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| SceneError::File { path: path.display().to_string(), reason: e.to_string() })?;
+        let text = crate::scene::read_capped(path)?;
         Family::from_toml_str(&text)
             .map_err(|e| SceneError::File { path: path.display().to_string(), reason: e.to_string() })
     }

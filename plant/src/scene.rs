@@ -119,6 +119,18 @@ pub const SCENE_KEYS: [&str; 19] = [
     "unsafe_step",
 ];
 
+/// The range of every positive real key (and the top of the non-negative
+/// ones), in the paper's reduced units, where its scenes live near 1: far
+/// outside it the sums of the step lose every digit of the physics.
+const MAGNITUDE: (f64, f64) = (1e-9, 1e9);
+
+/// The thinnest membrane, as a share of the radius: thinner particles make a
+/// Hertz contact too soft to stop the bolus (R_eff -> 0).
+const MIN_THICKNESS: f64 = 0.01;
+
+/// The largest scene file read (a scene is a few hundred bytes).
+const MAX_FILE_BYTES: u64 = 1 << 20;
+
 /// The keys whose values are words (TOML strings), not numbers.
 const WORD_KEYS: [&str; 2] = ["integrator", "unsafe_step"];
 
@@ -186,37 +198,27 @@ impl Scene {
 
     /// Reads a scene file (see [`Scene::from_toml_str`]).
     pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| SceneError::File { path: path.display().to_string(), reason: e.to_string() })?;
+        let text = read_capped(path)?;
         Scene::from_toml_str(&text)
             .map_err(|e| SceneError::File { path: path.display().to_string(), reason: e.to_string() })
     }
 
     /// Applies one `key=value` override (the CLI's `--set`).
     pub fn with_override(&self, assignment: &str) -> Result<Scene, SceneError> {
-        let (key, value) = assignment
-            .split_once('=')
-            .map(|(k, v)| (k.trim(), v.trim()))
-            .ok_or_else(|| SceneError::BadOverride(assignment.to_string()))?;
-        if !SCENE_KEYS.contains(&key) {
-            return Err(SceneError::UnknownKey(key.to_string()));
+        self.with_overrides(&[assignment])
+    }
+
+    /// Applies `key=value` overrides (the CLI's `--set`, in order; a later
+    /// one of the same key wins), then validates the result once, so the
+    /// order of keys that constrain each other does not matter. Each value
+    /// is exactly one TOML value: a line break cannot smuggle in other keys.
+    pub fn with_overrides<S: AsRef<str>>(&self, assignments: &[S]) -> Result<Scene, SceneError> {
+        let mut table = toml::Table::new();
+        for assignment in assignments {
+            let (key, value) = override_value(assignment.as_ref())?;
+            table.insert(key, value);
         }
-        // Word keys may be given bare on a command line: `--set integrator=verlet`.
-        let quoted = if WORD_KEYS.contains(&key) && !value.starts_with('"') {
-            format!("{value:?}")
-        } else {
-            value.to_string()
-        };
-        let parsed: toml::Table = format!("{key} = {quoted}").parse().map_err(|_| SceneError::BadValue {
-            key: key.to_string(),
-            value: value.to_string(),
-            reason: if WORD_KEYS.contains(&key) {
-                "not a word".to_string()
-            } else {
-                "not a number".to_string()
-            },
-        })?;
-        self.with_table(parsed)
+        self.with_table(table)
     }
 
     /// This scene with the keys of `table` replaced, then validated.
@@ -269,8 +271,8 @@ impl Scene {
             ("dt", self.dt),
         ];
         for (key, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(out(key, v, "a finite number > 0"));
+            if !(v.is_finite() && (MAGNITUDE.0..=MAGNITUDE.1).contains(&v)) {
+                return Err(out(key, v, format!("{:e} to {:e} (reduced units)", MAGNITUDE.0, MAGNITUDE.1)));
             }
         }
         let non_negative = [
@@ -280,8 +282,8 @@ impl Scene {
             ("sensor_threshold", self.sensor_threshold),
         ];
         for (key, v) in non_negative {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(out(key, v, "a finite number >= 0"));
+            if !(v.is_finite() && (0.0..=MAGNITUDE.1).contains(&v)) {
+                return Err(out(key, v, format!("0 to {:e} (reduced units)", MAGNITUDE.1)));
             }
         }
         let max_rings = controller::MAX_RINGS;
@@ -301,6 +303,16 @@ impl Scene {
         }
         if !(1..=100_000_000).contains(&self.steps) {
             return Err(out("steps", self.steps, "1 to 100000000"));
+        }
+        if self.thickness < MIN_THICKNESS * self.radius {
+            return Err(out(
+                "thickness",
+                self.thickness,
+                format!(
+                    ">= {MIN_THICKNESS} x radius ({}), so the contact can hold the bolus",
+                    MIN_THICKNESS * self.radius
+                ),
+            ));
         }
         if self.thickness >= self.radius {
             return Err(out(
@@ -340,6 +352,48 @@ impl Scene {
     pub fn physics_dt(&self) -> f64 {
         self.dt / f64::from(self.substeps)
     }
+}
+
+/// One `--set key=value`: a known key and one TOML value of one line.
+fn override_value(assignment: &str) -> Result<(String, toml::Value), SceneError> {
+    let (key, value) = assignment
+        .split_once('=')
+        .map(|(k, v)| (k.trim(), v.trim()))
+        .ok_or_else(|| SceneError::BadOverride(assignment.to_string()))?;
+    if !SCENE_KEYS.contains(&key) {
+        return Err(SceneError::UnknownKey(key.to_string()));
+    }
+    let is_word = WORD_KEYS.contains(&key);
+    let bad = |reason: &str| SceneError::BadValue {
+        key: key.to_string(),
+        value: value.to_string(),
+        reason: reason.to_string(),
+    };
+    if value.contains(['\n', '\r']) {
+        return Err(bad("must be one value on one line"));
+    }
+    // Word keys may be given bare on a command line: `--set integrator=verlet`.
+    let quoted = if is_word && !value.starts_with('"') { format!("{value:?}") } else { value.to_string() };
+    let kind = if is_word { "not a word" } else { "not a number" };
+    let mut parsed: toml::Table = format!("{key} = {quoted}").parse().map_err(|_| bad(kind))?;
+    match (parsed.len(), parsed.remove(key)) {
+        (1, Some(v)) => Ok((key.to_string(), v)),
+        _ => Err(bad(kind)),
+    }
+}
+
+/// A scene (or family) file's text, refusing files over [`MAX_FILE_BYTES`]
+/// (`--scene /dev/zero` must not read forever).
+pub(crate) fn read_capped(path: &Path) -> Result<String, SceneError> {
+    use std::io::Read;
+    let fail = |reason: String| SceneError::File { path: path.display().to_string(), reason };
+    let file = std::fs::File::open(path).map_err(|e| fail(e.to_string()))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_FILE_BYTES + 1).read_to_end(&mut bytes).map_err(|e| fail(e.to_string()))?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(fail(format!("larger than {MAX_FILE_BYTES} bytes: not a scene file")));
+    }
+    String::from_utf8(bytes).map_err(|_| fail("not UTF-8 text".to_string()))
 }
 
 #[cfg(test)]
@@ -385,5 +439,30 @@ mod tests {
         assert!(err(Scene::from_toml_str("k_s = [")).starts_with("scene:"));
         assert!(err(Scene::from_toml_str("mass = 3")).contains("unknown scene key `mass`"));
         assert!(err(Scene::from_toml_str("k_s = \"stiff\"")).contains("`k_s`"));
+        assert!(err(s.with_override("k_s=200\nunsafe_step=\"allow\"")).contains("one line"));
+        assert!(err(s.with_override("k_s=200 unsafe_step=3")).contains("`k_s`"));
+        assert!(err(s.with_override("length=1e308")).contains("`length`"));
+        assert!(err(s.with_override("radius=1e308")).contains("`radius`"));
+        assert!(err(s.with_override("thickness=1e-300")).contains("`thickness`"));
+        assert!(err(s.with_override("particle_mass=1e308")).contains("`particle_mass`"));
+    }
+
+    #[test]
+    fn overrides_are_validated_together_in_any_order() {
+        let s = Scene::default();
+        // length 4 alone is too short for the default start (4.2); with the start moved it is fine.
+        assert!(s.with_overrides(&["length=4"]).is_err());
+        let a = s.with_overrides(&["length=4", "bolus_z0=2"]).unwrap();
+        let b = s.with_overrides(&["bolus_z0=2", "length=4"]).unwrap();
+        assert_eq!(a, b);
+        assert_eq!((a.length, a.bolus_z0), (4.0, 2.0));
+        // A later value of the same key wins.
+        assert_eq!(s.with_overrides(&["k_s=50", "k_s=60"]).unwrap().k_s, 60.0);
+    }
+
+    #[test]
+    fn scene_files_are_read_with_a_size_cap() {
+        let e = Scene::from_file(Path::new("/dev/zero")).unwrap_err().to_string();
+        assert!(e.contains("larger than"), "{e}");
     }
 }

@@ -101,7 +101,7 @@ fn bad_ranges_name_the_key() {
         ("[family]\nk_s = [150.0, 60.0]", "`k_s`", "lo <= hi"),
         ("[family]\nf_c = [nan, 20.0]", "`f_c`", "finite"),
         ("[family]\nk_n = [500.0, inf]", "`k_n`", "finite"),
-        ("[family]\nk_s = [-10.0, 100.0]", "`k_s`", "> 0"),
+        ("[family]\nk_s = [-10.0, 100.0]", "`k_s`", "1e-9 to 1e9"),
         ("[family]\nbolus_diameter = [2.0, 7.8]", "`bolus_diameter`", "length - thickness"),
         ("[family]\nbolus_z0 = [0.0, 9.0]", "`bolus_z0`", "[0, length]"),
         ("[family]\nbolus_z0 = [-1.0, 1.0]", "`bolus_z0`", "[0, length)"),
@@ -111,7 +111,7 @@ fn bad_ranges_name_the_key() {
         ("[family]\nk_s = [\"soft\", 2.0]", "`k_s`", "numbers"),
         ("family = 3", "`family`", "table"),
         ("[family]\nk_n = [1000.0, 1e9]", "family", "safe step"),
-        ("k_s = -1\n[family]\nf_c = [15.0, 40.0]", "`k_s`", "> 0"),
+        ("k_s = -1\n[family]\nf_c = [15.0, 40.0]", "`k_s`", "1e-9 to 1e9"),
     ];
     for (text, key, why) in cases {
         let e = err(text);

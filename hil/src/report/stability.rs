@@ -12,7 +12,7 @@ use std::path::PathBuf;
 
 /// `scene` with `key=value` overrides applied.
 pub fn scene_with(overrides: &[&str]) -> Result<Scene, plant::SceneError> {
-    overrides.iter().try_fold(Scene::default(), |s, o| s.with_override(o))
+    Scene::default().with_overrides(overrides)
 }
 
 /// The fewest substeps (up to `cap`) with which an episode under the human

@@ -11,7 +11,7 @@ pub struct SceneArgs {
     /// Scene file (TOML); keys it leaves out keep the built-in default.
     #[arg(long, value_name = "FILE")]
     pub scene: Option<PathBuf>,
-    /// Override one scene key, e.g. --set k_s=200 (repeatable; applied in order).
+    /// Override one scene key, e.g. --set k_s=200 (repeatable; all applied, then checked together).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
 }
@@ -23,14 +23,11 @@ impl SceneArgs {
     }
 }
 
-/// The scene of `file` (or the built-in one) with `set` applied in order.
+/// The scene of `file` (or the built-in one) with `set` applied, then validated once.
 pub fn load(file: Option<&Path>, set: &[String]) -> Result<Scene> {
-    let mut scene = match file {
+    let scene = match file {
         Some(path) => Scene::from_file(path)?,
         None => Scene::default(),
     };
-    for assignment in set {
-        scene = scene.with_override(assignment)?;
-    }
-    Ok(scene)
+    Ok(scene.with_overrides(set)?)
 }
