@@ -22,6 +22,18 @@ pub(crate) struct Hertz {
 }
 
 impl Hertz {
+    /// The bolus-membrane pair of `scene`.
+    pub fn of(scene: &crate::Scene) -> Hertz {
+        Hertz::new(
+            0.5 * scene.bolus_diameter,
+            0.5 * scene.thickness,
+            scene.bolus_mass,
+            scene.particle_mass,
+            scene.k_n,
+            scene.gamma_n,
+        )
+    }
+
     pub fn new(
         r_bolus: f64,
         r_particle: f64,

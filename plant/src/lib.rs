@@ -9,12 +9,12 @@
 mod contact;
 mod equilibrium;
 pub mod lammps;
-mod neurons;
 mod oesophagus;
 mod scene;
 pub mod stability;
 
-pub use neurons::firing_ring;
-pub use oesophagus::{BlowUp, Cause, Energy, Oesophagus, PlantError, StepOutcome, ENERGY_CHECK_EVERY};
+pub use oesophagus::{
+    firing_ring, BlowUp, Cause, Energy, Oesophagus, PlantError, StepOutcome, ENERGY_CHECK_EVERY,
+};
 pub use scene::{Integrator, Scene, SceneError, UnsafeStep, SCENE_KEYS};
 pub use stability::{StepCheck, StepEstimate};

@@ -90,14 +90,7 @@ impl StepEstimate {
         let m = scene.particle_mass;
         let n = f64::from(scene.particles_per_ring);
         let k_s = scene.k_s;
-        let hertz = Hertz::new(
-            0.5 * scene.bolus_diameter,
-            0.5 * scene.thickness,
-            scene.bolus_mass,
-            m,
-            scene.k_n,
-            scene.gamma_n,
-        );
+        let hertz = Hertz::of(scene);
         let force = scene.f_c / n;
         let push = 2.0 * force / k_s;
         // Overlap of a particle whose tether point is r0 from the bolus centre.

@@ -1,0 +1,62 @@
+//! Mechanical energy: the one computation, for callers and for the blow-up
+//! guard's energy bound.
+
+use super::state::{per_axis, LaneSum, LANES};
+use super::Oesophagus;
+
+/// Mechanical energy, split by term.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Energy {
+    pub kinetic: f64,
+    pub springs: f64,
+    pub contact: f64,
+}
+
+impl Energy {
+    pub fn total(&self) -> f64 {
+        self.kinetic + self.springs + self.contact
+    }
+}
+
+impl Oesophagus {
+    /// Kinetic, spring and contact energy at the current time (contraction
+    /// work is not counted). The membrane's sums run in lanes (one
+    /// vectorized pass); contact takes each ring's periodic image nearest
+    /// the bolus, as the contact force does.
+    pub fn energy(&self) -> Energy {
+        let c = self.pending_kick(self.scene.particle_mass);
+        let (mut kinetic, mut springs) = (0.0, 0.0);
+        per_axis(|axis| {
+            let (x, v, f, a) = (&self.x[axis], &self.v[axis], &self.f[axis], &self.anchor[axis]);
+            let (mut k, mut s) = (LaneSum::new(), LaneSum::new());
+            let chunks = x
+                .chunks_exact(LANES)
+                .zip(v.chunks_exact(LANES))
+                .zip(f.chunks_exact(LANES))
+                .zip(a.chunks_exact(LANES));
+            for (((x, v), f), a) in chunks {
+                for l in 0..LANES {
+                    let vi = v[l] + f[l] * c;
+                    let u = x[l] - a[l];
+                    k.add(l, vi * vi);
+                    s.add(l, u * u);
+                }
+            }
+            for i in x.len() - x.len() % LANES..x.len() {
+                let vi = v[i] + f[i] * c;
+                let u = x[i] - a[i];
+                k.add(0, vi * vi);
+                s.add(0, u * u);
+            }
+            kinetic += k.value();
+            springs += s.value();
+        });
+        let vb = self.bolus_velocity();
+        Energy {
+            kinetic: 0.5 * self.scene.particle_mass * kinetic
+                + 0.5 * self.scene.bolus_mass * vb.norm_squared(),
+            springs: 0.5 * self.scene.k_s * springs,
+            contact: self.contact_energy(),
+        }
+    }
+}

@@ -1,0 +1,154 @@
+//! Hertz contact of the bolus with the membrane particles in its reach
+//! (the pair law itself is [`crate::contact::Hertz`]).
+//!
+//! Only the rings the bolus can reach are visited: those within
+//! `r_bolus + r_particle` plus a bound on the membrane's current axial
+//! offset (kept by the tether pass), so the search stays exact. Each ring is
+//! seen through its periodic image nearest the bolus: the one convention of
+//! the contact force and the contact energy.
+
+use super::super::state::{LaneSum, LANES};
+use super::super::Oesophagus;
+use crate::contact::Hertz;
+use nalgebra::Vector3;
+
+/// One ring in reach of the bolus: its particles' index range and the shift
+/// along z of the periodic image the bolus sees.
+pub(in crate::oesophagus) struct RingImage {
+    pub start: usize,
+    pub image: f64,
+}
+
+impl Oesophagus {
+    /// The rings the bolus can reach now, each once, as unwrapped ring
+    /// indices: ring `k` of the tube seen through periodic image
+    /// `k.div_euclid(N)`. Only these enter the contact loop.
+    #[inline(always)]
+    pub(in crate::oesophagus) fn rings_in_reach(&self) -> std::ops::RangeInclusive<i64> {
+        let rings = i64::from(self.scene.rings);
+        let spacing = self.scene.ring_spacing();
+        let reach = self.hertz.r_sum + self.max_axial_offset;
+        let zb = self.bolus.x.z;
+        if !(zb.is_finite() && reach.is_finite()) {
+            // A state that is blowing up (the step's checks report it): no
+            // ring is in reach, rather than a range of 2^64 rings.
+            return std::ops::RangeInclusive::new(1, 0);
+        }
+        let (lo, hi) = (((zb - reach) / spacing - 0.5).ceil(), ((zb + reach) / spacing - 0.5).floor());
+        // The span is decided in floating point, where it cannot wrap.
+        if hi - lo + 1.0 >= rings as f64 {
+            // Reach spans the whole period: every ring once, each through its nearest image.
+            let first = ((zb - 0.5 * self.scene.length) / spacing - 0.5).ceil() as i64;
+            first..=first.saturating_add(rings - 1)
+        } else {
+            lo as i64..=hi as i64
+        }
+    }
+
+    /// The rings in reach with the image each is seen through.
+    #[inline(always)]
+    pub(in crate::oesophagus) fn ring_images(&self) -> impl Iterator<Item = RingImage> + use<> {
+        let n = self.scene.particles_per_ring as usize;
+        let rings = i64::from(self.scene.rings);
+        let length = self.scene.length;
+        self.rings_in_reach().map(move |unwrapped| RingImage {
+            start: unwrapped.rem_euclid(rings) as usize * n,
+            image: unwrapped.div_euclid(rings) as f64 * length,
+        })
+    }
+
+    /// Hertz contact of the bolus with the particles of the rings in reach.
+    #[inline(always)]
+    pub(in crate::oesophagus) fn add_contact<const DAMPED: bool>(&mut self) {
+        #[cfg(test)]
+        super::counters::bump(if DAMPED {
+            &super::counters::CONTACT_DAMPED
+        } else {
+            &super::counters::CONTACT_UNDAMPED
+        });
+        let n = self.scene.particles_per_ring as usize;
+        let hertz = self.hertz;
+        let (xb, vb) = (self.bolus.x, self.bolus.v);
+        let mut fb = Vector3::zeros();
+        for RingImage { start, image } in self.ring_images() {
+            let (x, v, f) = (&self.x, &self.v, &mut self.f);
+            fb += contact_ring::<DAMPED>(
+                &hertz,
+                (&mut f.x[start..][..n], &mut f.y[start..][..n], &mut f.z[start..][..n]),
+                (&x.x[start..][..n], &x.y[start..][..n], &x.z[start..][..n]),
+                (&v.x[start..][..n], &v.y[start..][..n], &v.z[start..][..n]),
+                xb,
+                vb,
+                image,
+                &mut self.scale,
+            );
+        }
+        self.bolus.f += fb;
+    }
+
+    /// Elastic energy of the contacts now.
+    pub(in crate::oesophagus) fn contact_energy(&self) -> f64 {
+        let n = self.scene.particles_per_ring as usize;
+        let xb = self.bolus.x;
+        let mut energy = 0.0;
+        for RingImage { start, image } in self.ring_images() {
+            for i in start..start + n {
+                let d = Vector3::new(self.x.x[i] - xb.x, self.x.y[i] - xb.y, (self.x.z[i] + image) - xb.z);
+                energy += self.hertz.energy(self.hertz.r_sum - d.norm());
+            }
+        }
+        energy
+    }
+}
+
+/// Contact forces of the bolus on one ring's particles `f` (x, y, z),
+/// at positions `x` and velocities `v`, seen through the periodic image
+/// shifted by `image` along z; returns the force on the bolus.
+#[inline(always)]
+fn contact_ring<const DAMPED: bool>(
+    hertz: &Hertz,
+    (fx, fy, fz): (&mut [f64], &mut [f64], &mut [f64]),
+    (x, y, z): (&[f64], &[f64], &[f64]),
+    (vx, vy, vz): (&[f64], &[f64], &[f64]),
+    xb: Vector3<f64>,
+    vb: Vector3<f64>,
+    image: f64,
+    scale: &mut [f64],
+) -> Vector3<f64> {
+    let n = fx.len();
+    let (fy, fz, x, y, z, vx, vy, vz) =
+        (&mut fy[..n], &mut fz[..n], &x[..n], &y[..n], &z[..n], &vx[..n], &vy[..n], &vz[..n]);
+    let scale = &mut scale[..n];
+    for i in 0..n {
+        let (dx, dy, dz) = (x[i] - xb.x, y[i] - xb.y, (z[i] + image) - xb.z);
+        let r2 = dx * dx + dy * dy + dz * dz;
+        let dv_dot_d =
+            if DAMPED { (vx[i] - vb.x) * dx + (vy[i] - vb.y) * dy + (vz[i] - vb.z) * dz } else { 0.0 };
+        let s = hertz.scale::<DAMPED>(r2, dv_dot_d);
+        scale[i] = s;
+        fx[i] += s * dx;
+        fy[i] += s * dy;
+        fz[i] += s * dz;
+    }
+    // The bolus feels the sum of the opposite forces: summed in lanes, so
+    // that this loop vectorizes too.
+    let (mut sx, mut sy, mut sz) = (LaneSum::new(), LaneSum::new(), LaneSum::new());
+    let chunks = scale
+        .chunks_exact(LANES)
+        .zip(x.chunks_exact(LANES))
+        .zip(y.chunks_exact(LANES))
+        .zip(z.chunks_exact(LANES));
+    for (((cs, cx), cy), cz) in chunks {
+        for l in 0..LANES {
+            sx.sub(l, cs[l] * (cx[l] - xb.x));
+            sy.sub(l, cs[l] * (cy[l] - xb.y));
+            sz.sub(l, cs[l] * ((cz[l] + image) - xb.z));
+        }
+    }
+    for i in n - n % LANES..n {
+        sx.sub(0, scale[i] * (x[i] - xb.x));
+        sy.sub(0, scale[i] * (y[i] - xb.y));
+        sz.sub(0, scale[i] * ((z[i] + image) - xb.z));
+    }
+    Vector3::new(sx.value(), sy.value(), sz.value())
+}

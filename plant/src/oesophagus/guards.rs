@@ -1,0 +1,129 @@
+//! Blow-up detection: cheap checks folded into the passes the step makes
+//! anyway, a full look at the state only when one of them fails, and an
+//! energy bound checked every [`ENERGY_CHECK_EVERY`] control steps.
+
+use super::error::{BlowUp, Cause};
+use super::Oesophagus;
+use crate::scene::Scene;
+use nalgebra::Vector3;
+
+/// Control steps between two energy checks (a pass over the particles, so
+/// not every step).
+pub const ENERGY_CHECK_EVERY: u64 = 128;
+/// The energy bound: this times (the start energy plus every particle moved a
+/// ring radius against its tether and the contraction).
+pub const ENERGY_MARGIN: f64 = 10.0;
+
+/// The limits a sane state stays within, and the blow-up that stopped the run.
+#[derive(Clone, Debug)]
+pub(super) struct Guards {
+    /// Beyond this squared offset from its tether point (R^2) a particle may
+    /// have crossed the axis, and the particles are examined.
+    offset_trigger_sq: f64,
+    /// (R + D/2)^2: a bolus centre farther from the axis has left the tube.
+    bolus_radial_limit_sq: f64,
+    /// No particle may be farther than this from its tether point.
+    runaway: f64,
+    /// Kinetic + spring energy bound (set once the start energy is known).
+    energy_bound: f64,
+    /// The blow-up that stopped the run, if any.
+    pub fault: Option<BlowUp>,
+}
+
+impl Guards {
+    pub fn new(scene: &Scene) -> Guards {
+        let n = f64::from(scene.particles_per_ring);
+        Guards {
+            offset_trigger_sq: scene.radius * scene.radius,
+            bolus_radial_limit_sq: (scene.radius + 0.5 * scene.bolus_diameter).powi(2),
+            runaway: 2.0 * (scene.radius + scene.bolus_diameter) + 4.0 * scene.f_c / n / scene.k_s,
+            energy_bound: f64::INFINITY,
+            fault: None,
+        }
+    }
+
+    /// The energy bound from the start's energy `e0` for `count` particles.
+    pub fn bound_energy(&mut self, scene: &Scene, e0: f64, count: usize) {
+        let n = f64::from(scene.particles_per_ring);
+        let per_particle = 0.5 * scene.k_s * scene.radius * scene.radius + scene.f_c / n * scene.radius;
+        self.energy_bound = ENERGY_MARGIN * (e0 + count as f64 * per_particle);
+    }
+
+    /// Whether the fast checks pass: the largest measured offset `worst`
+    /// below the trigger (NaN fails) and the bolus at `bolus` finite and inside the tube.
+    #[inline(always)]
+    pub fn pass(&self, worst: f64, bolus: Vector3<f64>) -> bool {
+        worst <= self.offset_trigger_sq
+            && bolus.x * bolus.x + bolus.y * bolus.y < self.bolus_radial_limit_sq
+            && bolus.z.abs() < f64::MAX
+    }
+}
+
+impl Oesophagus {
+    /// A fast check failed during `substep` (0-based): looks at the state
+    /// and records a blow-up if there is one. Returns whether there was.
+    #[cold]
+    #[inline(never)]
+    pub(super) fn diagnose(&mut self, substep: u32) -> bool {
+        match self.find_fault() {
+            Some(cause) => {
+                self.record(substep + 1, cause);
+                true
+            }
+            None => false,
+        }
+    }
+
+    fn record(&mut self, substep: u32, cause: Cause) {
+        let step = self.steps_done + u64::from(substep > 0);
+        self.guards.fault = Some(BlowUp {
+            step,
+            substep,
+            substeps: self.scene.substeps,
+            time: step as f64 * self.scene.dt,
+            cause,
+        });
+    }
+
+    /// The first thing wrong with the state, if anything.
+    fn find_fault(&self) -> Option<Cause> {
+        let limits = &self.guards;
+        let (b, vb) = (self.bolus.x, self.bolus.v);
+        if !(b.iter().chain(vb.iter()).all(|c| c.is_finite())) {
+            return Some(Cause::BolusNotFinite);
+        }
+        let radial = (b.x * b.x + b.y * b.y).sqrt();
+        if radial * radial >= limits.bolus_radial_limit_sq {
+            return Some(Cause::BolusLeftTube { radial, limit: limits.bolus_radial_limit_sq.sqrt() });
+        }
+        let n = self.scene.particles_per_ring as usize;
+        for i in 0..self.x.len() {
+            let (ring, particle) = (i / n, i % n);
+            let (x, a) = (self.x.get(i), self.anchor.get(i));
+            if !(x.iter().chain(self.v.get(i).iter()).all(|c| c.is_finite())) {
+                return Some(Cause::MembraneNotFinite { ring, particle });
+            }
+            let offset = (x - a).norm();
+            if offset > limits.runaway {
+                return Some(Cause::Runaway { ring, particle, offset, bound: limits.runaway });
+            }
+            if x.x * a.x + x.y * a.y <= 0.0 {
+                return Some(Cause::AxisCrossing { ring, particle });
+            }
+        }
+        None
+    }
+
+    /// Kinetic plus spring energy against the bound.
+    pub(super) fn check_energy(&mut self) {
+        let e = self.energy();
+        let energy = e.kinetic + e.springs;
+        let bound = self.guards.energy_bound;
+        if !energy.is_finite() {
+            let cause = self.find_fault().unwrap_or(Cause::EnergyGrowth { energy, bound });
+            self.record(0, cause);
+        } else if energy > bound {
+            self.record(0, Cause::EnergyGrowth { energy, bound });
+        }
+    }
+}

@@ -1,0 +1,250 @@
+//! The oesophagus: its state, and the control step that advances it.
+//!
+//! The pieces, each in its own file: the membrane and bolus state
+//! ([`state`]), the time integrators ([`integrator`]), the force terms
+//! ([`forces`], one file a term), the neuron layer ([`sensing`]), blow-up
+//! detection ([`guards`]), the mechanical energy ([`energy`]) and the error
+//! types ([`error`]).
+
+mod energy;
+mod error;
+mod forces;
+mod guards;
+mod integrator;
+mod sensing;
+mod state;
+
+pub use energy::Energy;
+pub use error::{BlowUp, Cause, PlantError};
+pub use guards::ENERGY_CHECK_EVERY;
+pub use sensing::firing_ring;
+
+use crate::contact::Hertz;
+use crate::equilibrium;
+use crate::scene::{Scene, UnsafeStep};
+use crate::stability::{StepCheck, StepEstimate};
+use controller::{ActuatorWord, SensorWord};
+use forces::Tethers;
+use guards::Guards;
+use nalgebra::Vector3;
+use state::{Body, Columns};
+
+/// What one control step returns: exactly what crosses the bus from the plant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepOutcome {
+    /// Which ring fires after the step.
+    pub sensor: SensorWord,
+    /// The bolus's axial displacement over the step (the reward while learning).
+    pub dz: f64,
+}
+
+/// The discrete-multiphysics oesophagus: tethered membrane particles, one
+/// bolus, Hertzian contact between them, contracting rings.
+///
+/// Membrane particles stay near their tether points and are stored
+/// unwrapped; the bolus's z is stored unwrapped too (so its displacement is
+/// plain subtraction) and every bolus-particle distance takes the periodic
+/// image of the particle's ring nearest the bolus. Particle j of ring k is
+/// index `k * n + j` in every array.
+#[derive(Clone, Debug)]
+pub struct Oesophagus {
+    scene: Scene,
+    hertz: Hertz,
+    /// Tether points.
+    anchor: Columns,
+    x: Columns,
+    v: Columns,
+    /// Forces on the membrane particles at the current positions; whether
+    /// they include the tether forces is what `tethers` says.
+    f: Columns,
+    /// Where the tether forces are, which depends on the integrator.
+    tethers: Tethers,
+    bolus: Body,
+    actuator: ActuatorWord,
+    /// A bound on |z - z_anchor| of every membrane particle at the current
+    /// positions: widens the contact search just enough to stay exact.
+    max_axial_offset: f64,
+    /// Per ring, the largest squared distance of a particle from its tether
+    /// point at the current positions (kept by the tether loop, for sensing).
+    ring_offset_sq: Vec<f64>,
+    /// Scratch for one ring's contact force scales (no allocation per step).
+    scale: Vec<f64>,
+    /// The last step's second half-kick is not yet applied to `v`.
+    kick_pending: bool,
+    steps_done: u64,
+    /// What the step check decided.
+    step_check: StepCheck,
+    /// Blow-up detection's limits, and the blow-up that stopped the run.
+    guards: Guards,
+}
+
+impl Oesophagus {
+    /// The tube relaxed around the bolus at rest at `bolus_z0` on the axis.
+    pub fn new(scene: &Scene) -> Result<Oesophagus, PlantError> {
+        scene.validate()?;
+        let step_check = Self::check_step(scene)?;
+        let scene = &Scene { substeps: step_check.substeps, ..scene.clone() };
+        let n = scene.particles_per_ring as usize;
+        let mut anchor = Vec::with_capacity(scene.rings as usize * n);
+        for k in 0..scene.rings {
+            let z = scene.ring_z(k);
+            for j in 0..n {
+                let phi = 2.0 * std::f64::consts::PI * j as f64 / n as f64;
+                anchor.push(Vector3::new(scene.radius * phi.cos(), scene.radius * phi.sin(), z));
+            }
+        }
+        let hertz = Hertz::of(scene);
+        let bolus_x = Vector3::new(0.0, 0.0, scene.bolus_z0);
+        let x = equilibrium::relax(&anchor, bolus_x, scene.length, scene.k_s, &hertz)
+            .map_err(PlantError::Equilibrium)?;
+        let (anchor, x) = (Columns::from_vectors(&anchor), Columns::from_vectors(&x));
+        let (tethers, f) = Tethers::start(scene, &x, &anchor);
+        let count = x.len();
+        let mut plant = Oesophagus {
+            scene: scene.clone(),
+            hertz,
+            anchor,
+            x,
+            v: Columns::zeros(count),
+            f,
+            tethers,
+            bolus: Body { x: bolus_x, v: Vector3::zeros(), f: Vector3::zeros() },
+            actuator: ActuatorWord::RELAXED,
+            max_axial_offset: 0.0,
+            ring_offset_sq: vec![0.0; scene.rings as usize],
+            scale: vec![0.0; n],
+            kick_pending: false,
+            steps_done: 0,
+            step_check,
+            guards: Guards::new(scene),
+        };
+        plant.measure_offsets();
+        plant.add_active_forces();
+        let e0 = plant.energy().total();
+        plant.guards.bound_energy(scene, e0, count);
+        Ok(plant)
+    }
+
+    /// The step check: the substeps the plant runs, or the refusal.
+    fn check_step(scene: &Scene) -> Result<StepCheck, PlantError> {
+        let estimate = StepEstimate::of(scene);
+        let needed = estimate.substeps_needed(scene.dt);
+        let safe = needed <= u64::from(scene.substeps);
+        let refuse = || PlantError::UnsafeStep { step: scene.physics_dt(), estimate, needed };
+        let substeps = match scene.unsafe_step {
+            UnsafeStep::Refuse if !safe => return Err(refuse()),
+            UnsafeStep::Substep if !safe => {
+                if needed > 100_000 {
+                    return Err(refuse());
+                }
+                needed as u32
+            }
+            _ => scene.substeps,
+        };
+        Ok(StepCheck {
+            estimate,
+            requested_substeps: scene.substeps,
+            substeps,
+            step: scene.dt / f64::from(substeps),
+            safe: u64::from(substeps) >= needed,
+        })
+    }
+
+    /// Advances one control period with `actuator` held throughout (zero-order
+    /// hold: a new word acts from the period's first half-kick on).
+    ///
+    /// A detected blow-up (here or at an earlier step) is an error naming the
+    /// step and the cause: a run never goes on with non-finite or exploded
+    /// values, and a plant that blew up stays stopped.
+    pub fn step(&mut self, actuator: ActuatorWord) -> Result<StepOutcome, BlowUp> {
+        if let Some(fault) = self.guards.fault {
+            return Err(fault);
+        }
+        if actuator != self.actuator {
+            self.finish_kick();
+            // Zero-order hold: only the contraction forces change, at the
+            // current positions; tethers and contact keep the values of the
+            // last force evaluation, as in any other Verlet step.
+            let turned_on = ActuatorWord::from_bits(actuator.bits() & !self.actuator.bits());
+            let turned_off = ActuatorWord::from_bits(self.actuator.bits() & !actuator.bits());
+            self.actuator = actuator;
+            if self.scene.f_c > 0.0 {
+                self.add_contraction(turned_on, 1.0);
+                self.add_contraction(turned_off, -1.0);
+            }
+        }
+        let z0 = self.bolus.x.z;
+        integrator::advance(self);
+        self.steps_done += 1;
+        if self.steps_done.is_multiple_of(ENERGY_CHECK_EVERY) && self.guards.fault.is_none() {
+            self.check_energy();
+        }
+        if let Some(fault) = self.guards.fault {
+            return Err(fault);
+        }
+        Ok(StepOutcome { sensor: self.sense(), dz: self.bolus.x.z - z0 })
+    }
+
+    /// What the step check estimated and decided (substeps may have been raised).
+    pub fn step_check(&self) -> &StepCheck {
+        &self.step_check
+    }
+
+    /// The blow-up that stopped the run, if one was detected.
+    pub fn fault(&self) -> Option<&BlowUp> {
+        self.guards.fault.as_ref()
+    }
+
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// The bolus centre; z unwrapped (it keeps counting past the period).
+    pub fn bolus_position(&self) -> Vector3<f64> {
+        self.bolus.x
+    }
+
+    pub fn bolus_velocity(&self) -> Vector3<f64> {
+        self.bolus.v + self.bolus.f * self.pending_kick(self.scene.bolus_mass)
+    }
+
+    /// Velocity of membrane particle `i` at the current time.
+    fn membrane_velocity(&self, i: usize) -> Vector3<f64> {
+        self.v.get(i) + self.f.get(i) * self.pending_kick(self.scene.particle_mass)
+    }
+
+    /// Membrane particle positions, ring-major (`ring * particles_per_ring + j`).
+    pub fn membrane_positions(&self) -> Vec<Vector3<f64>> {
+        self.x.to_vectors()
+    }
+
+    pub fn membrane_velocities(&self) -> Vec<Vector3<f64>> {
+        (0..self.v.len()).map(|i| self.membrane_velocity(i)).collect()
+    }
+
+    /// Tether points (the particles' rest positions without a bolus).
+    pub fn anchors(&self) -> Vec<Vector3<f64>> {
+        self.anchor.to_vectors()
+    }
+
+    /// The word held during the last step.
+    pub fn actuator(&self) -> ActuatorWord {
+        self.actuator
+    }
+
+    /// Control steps taken since the start.
+    pub fn steps_done(&self) -> u64 {
+        self.steps_done
+    }
+
+    /// Time since the start of the episode.
+    pub fn time(&self) -> f64 {
+        self.steps_done as f64 * self.scene.dt
+    }
+
+    /// Largest force on any membrane particle and the force on the bolus, now.
+    pub fn residual_forces(&self) -> (f64, f64) {
+        let membrane = (0..self.f.len()).map(|i| self.total_force(i).norm()).fold(0.0, f64::max);
+        (membrane, self.bolus.f.norm())
+    }
+}

@@ -1,0 +1,67 @@
+//! The neuron layer on the plant side: each ring's mean outward radial
+//! displacement, and the sensor word of the ring that fires.
+
+use super::Oesophagus;
+use controller::SensorWord;
+
+/// The ring with the largest mean outward displacement fires, if that
+/// displacement is above `threshold`; otherwise no neuron fires. Ties go to
+/// the lowest ring index.
+pub fn firing_ring(displacements: impl IntoIterator<Item = f64>, threshold: f64) -> SensorWord {
+    let mut best: Option<(usize, f64)> = None;
+    for (k, d) in displacements.into_iter().enumerate() {
+        if d > threshold && best.is_none_or(|(_, b)| d > b) {
+            best = Some((k, d));
+        }
+    }
+    best.and_then(|(k, _)| SensorWord::firing(k as u32)).unwrap_or(SensorWord::NONE)
+}
+
+impl Oesophagus {
+    /// The firing ring at the current state (what the neuron layer reports).
+    ///
+    /// A particle's outward radial displacement is at most its distance from
+    /// its tether point, so a ring whose particles all sit within the
+    /// threshold of their tether points cannot fire and is not measured.
+    pub fn sense(&self) -> SensorWord {
+        let threshold = self.scene.sensor_threshold;
+        let displacements = self.ring_offset_sq.iter().zip(self.rings()).map(|(&offset_sq, ring)| {
+            if offset_sq > threshold * threshold {
+                self.mean_radial_displacement(ring)
+            } else {
+                0.0
+            }
+        });
+        firing_ring(displacements, threshold)
+    }
+
+    /// Mean outward radial displacement of each ring's particles.
+    pub fn ring_displacements(&self) -> Vec<f64> {
+        self.rings().map(|ring| self.mean_radial_displacement(ring)).collect()
+    }
+
+    fn mean_radial_displacement(&self, ring: std::ops::Range<usize>) -> f64 {
+        let radius = self.scene.radius;
+        let (x, y) = (&self.x.x[ring.clone()], &self.x.y[ring.clone()]);
+        x.iter().zip(y).map(|(x, y)| (x * x + y * y).sqrt() - radius).sum::<f64>() / ring.len() as f64
+    }
+
+    /// Index ranges of the rings' particles, ring 0 first.
+    fn rings(&self) -> impl Iterator<Item = std::ops::Range<usize>> + use<> {
+        let n = self.scene.particles_per_ring as usize;
+        (0..self.scene.rings as usize).map(move |k| k * n..(k + 1) * n)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_largest_displacement_above_threshold_fires() {
+        assert_eq!(firing_ring([0.0, 0.2, 0.3, 0.1], 0.05).ring(), Some(2));
+        assert_eq!(firing_ring([0.0, 0.04, 0.01], 0.05), SensorWord::NONE);
+        assert_eq!(firing_ring([0.2, 0.2], 0.05).ring(), Some(0));
+        assert_eq!(firing_ring([], 0.0), SensorWord::NONE);
+    }
+}
