@@ -105,6 +105,7 @@ impl Oesophagus {
 /// at positions `x` and velocities `v`, seen through the periodic image
 /// shifted by `image` along z; returns the force on the bolus.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn contact_ring<const DAMPED: bool>(
     hertz: &Hertz,
     (fx, fy, fz): (&mut [f64], &mut [f64], &mut [f64]),
