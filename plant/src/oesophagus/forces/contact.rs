@@ -74,9 +74,15 @@ impl Oesophagus {
             let (x, v, f) = (&self.x, &self.v, &mut self.f);
             fb += contact_ring::<DAMPED>(
                 &hertz,
-                (&mut f.x[start..][..n], &mut f.y[start..][..n], &mut f.z[start..][..n]),
-                (&x.x[start..][..n], &x.y[start..][..n], &x.z[start..][..n]),
-                (&v.x[start..][..n], &v.y[start..][..n], &v.z[start..][..n]),
+                &mut f.x[start..][..n],
+                &mut f.y[start..][..n],
+                &mut f.z[start..][..n],
+                &x.x[start..][..n],
+                &x.y[start..][..n],
+                &x.z[start..][..n],
+                &v.x[start..][..n],
+                &v.y[start..][..n],
+                &v.z[start..][..n],
                 xb,
                 vb,
                 image,
@@ -104,13 +110,24 @@ impl Oesophagus {
 /// Contact forces of the bolus on one ring's particles `f` (x, y, z),
 /// at positions `x` and velocities `v`, seen through the periodic image
 /// shifted by `image` along z; returns the force on the bolus.
+///
+/// Every column is its own argument: only a reference passed as a function
+/// argument carries the no-alias guarantee into the inlined loop. Grouped in
+/// tuples they lose it, and the loop pays a run-time overlap check of all
+/// ten columns per ring (about 190 instructions, +0.7 M per episode).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn contact_ring<const DAMPED: bool>(
     hertz: &Hertz,
-    (fx, fy, fz): (&mut [f64], &mut [f64], &mut [f64]),
-    (x, y, z): (&[f64], &[f64], &[f64]),
-    (vx, vy, vz): (&[f64], &[f64], &[f64]),
+    fx: &mut [f64],
+    fy: &mut [f64],
+    fz: &mut [f64],
+    x: &[f64],
+    y: &[f64],
+    z: &[f64],
+    vx: &[f64],
+    vy: &[f64],
+    vz: &[f64],
     xb: Vector3<f64>,
     vb: Vector3<f64>,
     image: f64,

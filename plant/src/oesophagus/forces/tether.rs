@@ -6,7 +6,7 @@
 //! rotation). [`Tethers`] says which, so no code has to know it from the
 //! scene's integrator.
 
-use super::super::state::{per_axis, Columns, LaneMax, LANES};
+use super::super::state::{per_axis, Columns};
 use super::super::Oesophagus;
 use crate::scene::Scene;
 use nalgebra::Vector3;
@@ -119,23 +119,17 @@ fn measure(ring_offset_sq: &mut [f64], src: &Columns, n: usize, inverse_sq: f64)
 }
 
 /// The largest |f|^2 and the largest f_z^2 over one ring's columns.
+/// `f64::max` (maxnum) reductions vectorize without reordering concerns:
+/// the maximum of squares does not depend on the order it is taken in.
 #[inline(always)]
 fn largest_offsets(fx: &[f64], fy: &[f64], fz: &[f64]) -> (f64, f64) {
     let n = fx.len();
     let (fy, fz) = (&fy[..n], &fz[..n]);
-    let (mut all, mut axial) = (LaneMax::new(), LaneMax::new());
-    let chunks = fx.chunks_exact(LANES).zip(fy.chunks_exact(LANES)).zip(fz.chunks_exact(LANES));
-    for ((cx, cy), cz) in chunks {
-        for l in 0..LANES {
-            let z2 = cz[l] * cz[l];
-            all.put(l, cx[l] * cx[l] + cy[l] * cy[l] + z2);
-            axial.put(l, z2);
-        }
-    }
-    for i in n - n % LANES..n {
+    let (mut all, mut axial) = (0.0f64, 0.0f64);
+    for i in 0..n {
         let z2 = fz[i] * fz[i];
-        all.put(0, fx[i] * fx[i] + fy[i] * fy[i] + z2);
-        axial.put(0, z2);
+        all = all.max(fx[i] * fx[i] + fy[i] * fy[i] + z2);
+        axial = axial.max(z2);
     }
-    (all.value(), axial.value())
+    (all, axial)
 }
