@@ -40,10 +40,29 @@ impl Oesophagus {
         self.rings().map(|ring| self.mean_radial_displacement(ring)).collect()
     }
 
+    /// The mean of the particles' radial displacements, summed one after
+    /// the other in particle order, exactly as `Iterator::sum` does (from
+    /// -0.0): lanes would change the round-off. Only the displacements
+    /// themselves are computed a block at a time, where the square roots
+    /// vectorize.
     fn mean_radial_displacement(&self, ring: std::ops::Range<usize>) -> f64 {
+        const BLOCK: usize = 8;
         let radius = self.scene.radius;
         let (x, y) = (&self.x.x[ring.clone()], &self.x.y[ring.clone()]);
-        x.iter().zip(y).map(|(x, y)| (x * x + y * y).sqrt() - radius).sum::<f64>() / ring.len() as f64
+        let radial = |x: f64, y: f64| (x * x + y * y).sqrt() - radius;
+        let (blocks_x, blocks_y) = (x.chunks_exact(BLOCK), y.chunks_exact(BLOCK));
+        let (rest_x, rest_y) = (blocks_x.remainder(), blocks_y.remainder());
+        let mut sum = -0.0;
+        for (bx, by) in blocks_x.zip(blocks_y) {
+            let d: [f64; BLOCK] = std::array::from_fn(|i| radial(bx[i], by[i]));
+            for d in d {
+                sum += d;
+            }
+        }
+        for (&x, &y) in rest_x.iter().zip(rest_y) {
+            sum += radial(x, y);
+        }
+        sum / ring.len() as f64
     }
 
     /// Index ranges of the rings' particles, ring 0 first.
@@ -63,5 +82,28 @@ mod tests {
         assert_eq!(firing_ring([0.0, 0.04, 0.01], 0.05), SensorWord::NONE);
         assert_eq!(firing_ring([0.2, 0.2], 0.05).ring(), Some(0));
         assert_eq!(firing_ring([], 0.0), SensorWord::NONE);
+    }
+
+    /// The blocked displacement sum rounds exactly as the plain sequential
+    /// sum (bit for bit), for ring sizes below, at and above the block.
+    #[test]
+    fn ring_displacements_are_the_sequential_mean() {
+        for n in [3, 8, 24, 27] {
+            let scene = crate::Scene::default().with_override(&format!("particles_per_ring={n}")).unwrap();
+            let mut plant = Oesophagus::new(&scene).unwrap();
+            let mut sensor = plant.sense();
+            for _ in 0..30 {
+                sensor = plant.step(controller::Window::HUMAN.actuate(sensor, scene.rings)).unwrap().sensor;
+            }
+            let x = plant.membrane_positions();
+            let plain: Vec<f64> = x
+                .chunks(n as usize)
+                .map(|ring| {
+                    ring.iter().map(|p| (p.x * p.x + p.y * p.y).sqrt() - scene.radius).sum::<f64>() / n as f64
+                })
+                .collect();
+            let blocked = plant.ring_displacements();
+            assert!(plain.iter().zip(&blocked).all(|(a, b)| a.to_bits() == b.to_bits()), "n = {n}");
+        }
     }
 }
