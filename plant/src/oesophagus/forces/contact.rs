@@ -12,11 +12,14 @@ use super::super::Oesophagus;
 use crate::contact::Hertz;
 use nalgebra::Vector3;
 
-/// One ring in reach of the bolus: its particles' index range and the shift
-/// along z of the periodic image the bolus sees.
+/// One ring in reach of the bolus: its index, its particles' first index,
+/// the shift along z of the periodic image the bolus sees and the z of that
+/// image's tether circle.
 pub(in crate::oesophagus) struct RingImage {
+    pub ring: usize,
     pub start: usize,
     pub image: f64,
+    pub centre: f64,
 }
 
 impl Oesophagus {
@@ -51,10 +54,35 @@ impl Oesophagus {
         let n = self.scene.particles_per_ring as usize;
         let rings = i64::from(self.scene.rings);
         let length = self.scene.length;
-        self.rings_in_reach().map(move |unwrapped| RingImage {
-            start: unwrapped.rem_euclid(rings) as usize * n,
-            image: unwrapped.div_euclid(rings) as f64 * length,
+        let spacing = self.scene.ring_spacing();
+        self.rings_in_reach().map(move |unwrapped| {
+            let ring = unwrapped.rem_euclid(rings) as usize;
+            RingImage {
+                ring,
+                start: ring * n,
+                image: unwrapped.div_euclid(rings) as f64 * length,
+                centre: (unwrapped as f64 + 0.5) * spacing,
+            }
         })
+    }
+
+    /// Whether no particle of ring `ring`, seen through the image whose
+    /// tether circle is at z = `centre`, can touch the bolus now: a lower
+    /// bound on every such distance, from the ring's largest offset from its
+    /// tether points (radially) and the membrane's axial bound, is beyond
+    /// contact by a margin far above round-off. Such a ring's contact force
+    /// is exactly zero, so skipping it changes no result.
+    #[inline(always)]
+    fn out_of_reach(&self, ring: usize, centre: f64) -> bool {
+        let Some(&offset_sq) = self.ring_offset_sq.get(ring) else {
+            return false;
+        };
+        let b = self.bolus.x;
+        let radial_gap = self.scene.radius - offset_sq.sqrt() - (b.x * b.x + b.y * b.y).sqrt();
+        let axial_gap = (centre - b.z).abs() - self.max_axial_offset;
+        let (radial_gap, axial_gap) = (radial_gap.max(0.0), axial_gap.max(0.0));
+        let r_sum = self.hertz.r_sum;
+        radial_gap * radial_gap + axial_gap * axial_gap > r_sum * r_sum * (1.0 + 1e-9)
     }
 
     /// Hertz contact of the bolus with the particles of the rings in reach.
@@ -70,7 +98,10 @@ impl Oesophagus {
         let hertz = self.hertz;
         let (xb, vb) = (self.bolus.x, self.bolus.v);
         let mut fb = Vector3::zeros();
-        for RingImage { start, image } in self.ring_images() {
+        for RingImage { ring, start, image, centre } in self.ring_images() {
+            if self.out_of_reach(ring, centre) {
+                continue;
+            }
             let (x, v, f) = (&self.x, &self.v, &mut self.f);
             fb += contact_ring::<DAMPED>(
                 &hertz,
@@ -97,7 +128,7 @@ impl Oesophagus {
         let n = self.scene.particles_per_ring as usize;
         let xb = self.bolus.x;
         let mut energy = 0.0;
-        for RingImage { start, image } in self.ring_images() {
+        for RingImage { start, image, .. } in self.ring_images() {
             for i in start..start + n {
                 let d = Vector3::new(self.x.x[i] - xb.x, self.x.y[i] - xb.y, (self.x.z[i] + image) - xb.z);
                 energy += self.hertz.energy(self.hertz.r_sum - d.norm());
@@ -169,4 +200,44 @@ fn contact_ring<const DAMPED: bool>(
         sz.sub(0, scale[i] * ((z[i] + image) - xb.z));
     }
     Vector3::new(sx.value(), sy.value(), sz.value())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::super::Oesophagus;
+    use super::RingImage;
+    use crate::Scene;
+    use controller::Window;
+
+    /// A ring the contact loop skips has no particle in contact, over whole
+    /// episodes; and the skip does happen (the test is not vacuous).
+    #[test]
+    fn skipped_rings_are_out_of_contact() {
+        for overrides in [&[][..], &["gamma_n=0", "f_c=40"][..], &["integrator=tether_exact"][..]] {
+            let scene = overrides.iter().fold(Scene::default(), |s, o| s.with_override(o).unwrap());
+            let mut plant = Oesophagus::new(&scene).unwrap();
+            let n = scene.particles_per_ring as usize;
+            let (mut skipped, mut visited) = (0, 0);
+            let mut sensor = plant.sense();
+            for _ in 0..scene.steps {
+                for RingImage { ring, start, image, centre } in plant.ring_images() {
+                    if !plant.out_of_reach(ring, centre) {
+                        visited += 1;
+                        continue;
+                    }
+                    skipped += 1;
+                    for i in start..start + n {
+                        let mut d = plant.x.get(i) - plant.bolus.x;
+                        d.z += image;
+                        assert!(
+                            d.norm() >= plant.hertz.r_sum,
+                            "{overrides:?}: ring {ring} skipped in contact"
+                        );
+                    }
+                }
+                sensor = plant.step(Window::HUMAN.actuate(sensor, scene.rings)).unwrap().sensor;
+            }
+            assert!(skipped > 0 && visited > 0, "{overrides:?}: {skipped} skipped, {visited} visited");
+        }
+    }
 }
