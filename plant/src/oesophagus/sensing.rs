@@ -21,13 +21,35 @@ impl Oesophagus {
     /// The firing ring at the current state (what the neuron layer reports).
     ///
     /// A particle's outward radial displacement is at most its distance from
-    /// its tether point, so a ring whose particles all sit within the
-    /// threshold of their tether points cannot fire and is not measured.
+    /// its tether point, so a ring's mean displacement is at most the square
+    /// root of its largest squared offset (kept by the tether pass; rounded
+    /// up). A ring whose bound is within the threshold cannot fire, and once
+    /// the ring with the largest bound is measured, a ring whose bound
+    /// (plus a margin far above round-off) is below that displacement can
+    /// neither win nor tie: neither is measured, and the firing ring is the
+    /// one measuring every ring would find.
     pub fn sense(&self) -> SensorWord {
         let threshold = self.scene.sensor_threshold;
-        let displacements = self.ring_offset_sq.iter().zip(self.rings()).map(|(&offset_sq, ring)| {
-            if offset_sq > threshold * threshold {
-                self.mean_radial_displacement(ring)
+        let may_fire = |offset_sq: f64| offset_sq > threshold * threshold;
+        let bound = |offset_sq: f64| offset_sq.sqrt() + 1e-9;
+        let widest = self.ring_offset_sq.iter().enumerate().filter(|&(_, &o)| may_fire(o)).fold(
+            None,
+            |best: Option<(usize, f64)>, (k, &o)| match best {
+                Some((_, b)) if b >= o => best,
+                _ => Some((k, o)),
+            },
+        );
+        let Some((widest, _)) = widest else {
+            return SensorWord::NONE;
+        };
+        let n = self.scene.particles_per_ring as usize;
+        let ring = |k: usize| k * n..(k + 1) * n;
+        let to_beat = self.mean_radial_displacement(ring(widest));
+        let displacements = self.ring_offset_sq.iter().enumerate().map(|(k, &offset_sq)| {
+            if k == widest {
+                to_beat
+            } else if may_fire(offset_sq) && bound(offset_sq) >= to_beat {
+                self.mean_radial_displacement(ring(k))
             } else {
                 0.0
             }
@@ -82,6 +104,26 @@ mod tests {
         assert_eq!(firing_ring([0.0, 0.04, 0.01], 0.05), SensorWord::NONE);
         assert_eq!(firing_ring([0.2, 0.2], 0.05).ring(), Some(0));
         assert_eq!(firing_ring([], 0.0), SensorWord::NONE);
+    }
+
+    /// Sensing with pruned rings fires the ring that measuring every ring
+    /// would (the largest mean displacement above the threshold, ties to the
+    /// lowest ring), at every step of episodes with and without contraction.
+    #[test]
+    fn pruned_sensing_fires_as_measuring_every_ring() {
+        for overrides in [&[][..], &["f_c=0"][..], &["sensor_threshold=0.001"][..]] {
+            let scene = overrides.iter().fold(crate::Scene::default(), |s, o| s.with_override(o).unwrap());
+            let mut plant = Oesophagus::new(&scene).unwrap();
+            let mut fired = 0;
+            for _ in 0..scene.steps {
+                let sensor = plant.sense();
+                let every = firing_ring(plant.ring_displacements(), scene.sensor_threshold);
+                assert_eq!(sensor, every, "{overrides:?} at step {}", plant.steps_done());
+                fired += usize::from(sensor != SensorWord::NONE);
+                plant.step(controller::Window::HUMAN.actuate(sensor, scene.rings)).unwrap();
+            }
+            assert!(fired > 0, "{overrides:?}: no ring ever fired");
+        }
     }
 
     /// The blocked displacement sum rounds exactly as the plain sequential
