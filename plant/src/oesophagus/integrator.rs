@@ -10,9 +10,40 @@ use super::Oesophagus;
 /// One control period of physics: `substeps` steps. Compiled for AVX2 as
 /// well as for baseline x86-64 and picked at run time; the arithmetic is the
 /// same (no fused multiply-add), only the vector width differs, so results
-/// are bit-identical on every machine.
-#[multiversion::multiversion(targets("x86_64+avx2"))]
+/// are bit-identical on every machine (tested: the unit tests can force the
+/// baseline build).
 pub(super) fn advance(plant: &mut Oesophagus) {
+    #[cfg(test)]
+    if baseline::FORCED.with(std::cell::Cell::get) {
+        return baseline::advance(plant);
+    }
+    advance_dispatched(plant)
+}
+
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn advance_dispatched(plant: &mut Oesophagus) {
+    advance_kernel(plant)
+}
+
+/// The unit tests' way to run the baseline x86-64 build of [`advance`] on a
+/// machine that would pick AVX2.
+#[cfg(test)]
+pub(super) mod baseline {
+    use super::Oesophagus;
+    thread_local! {
+        pub static FORCED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+    }
+
+    /// Compiled without any target feature beyond the crate's (baseline x86-64).
+    #[inline(never)]
+    pub fn advance(plant: &mut Oesophagus) {
+        super::advance_kernel(plant)
+    }
+}
+
+/// The body of [`advance`], inlined into each build of it.
+#[inline(always)]
+fn advance_kernel(plant: &mut Oesophagus) {
     let h = plant.scene.physics_dt();
     match plant.tethers {
         Tethers::InForces => {
@@ -187,6 +218,40 @@ mod tests {
     use super::super::Oesophagus;
     use crate::Scene;
     use controller::Window;
+
+    /// The AVX2 and the baseline build of the step give the same state, bit
+    /// for bit, over an episode (on a machine without AVX2 both runs are the
+    /// baseline build and the test shows nothing more).
+    #[test]
+    fn avx2_and_baseline_builds_are_bit_identical() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            eprintln!("no AVX2 on this machine: both runs use the baseline build");
+        }
+        for integrator in ["verlet", "tether_exact"] {
+            let scene = Scene::default().with_override(&format!("integrator={integrator}")).unwrap();
+            let run = |forced: bool| {
+                super::baseline::FORCED.with(|f| f.set(forced));
+                let mut plant = Oesophagus::new(&scene).unwrap();
+                let mut sensor = plant.sense();
+                for _ in 0..scene.steps {
+                    sensor = plant.step(Window::HUMAN.actuate(sensor, scene.rings)).unwrap().sensor;
+                }
+                super::baseline::FORCED.with(|f| f.set(false));
+                let bits = |v: Vec<nalgebra::Vector3<f64>>| {
+                    v.iter()
+                        .flat_map(|p| p.iter().map(|c| c.to_bits()).collect::<Vec<_>>())
+                        .collect::<Vec<_>>()
+                };
+                let b = plant.bolus_position();
+                (
+                    bits(plant.membrane_positions()),
+                    bits(plant.membrane_velocities()),
+                    [b.x, b.y, b.z].map(f64::to_bits),
+                )
+            };
+            assert!(run(false) == run(true), "{integrator}: AVX2 and baseline results differ");
+        }
+    }
 
     #[test]
     fn the_exact_tether_split_matches_verlet_as_the_step_shrinks() {
