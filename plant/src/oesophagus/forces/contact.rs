@@ -3,9 +3,11 @@
 //!
 //! Only the rings the bolus can reach are visited: those within
 //! `r_bolus + r_particle` plus a bound on the membrane's current axial
-//! offset (kept by the tether pass), so the search stays exact. Each ring is
-//! seen through its periodic image nearest the bolus: the one convention of
-//! the contact force and the contact energy.
+//! offset (kept by the tether pass), so the search stays exact; of those,
+//! a ring that provably cannot touch the bolus (radially too far, from its
+//! largest offset) is skipped. Each ring is seen through its periodic image
+//! nearest the bolus: the one convention of the contact force and the
+//! contact energy.
 
 use super::super::state::{LaneSum, LANES};
 use super::super::Oesophagus;

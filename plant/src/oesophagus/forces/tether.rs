@@ -119,8 +119,10 @@ fn measure(ring_offset_sq: &mut [f64], src: &Columns, n: usize, inverse_sq: f64)
 }
 
 /// The largest |f|^2 and the largest f_z^2 over one ring's columns.
-/// `f64::max` (maxnum) reductions vectorize without reordering concerns:
-/// the maximum of squares does not depend on the order it is taken in.
+/// As plain `f64::max` reductions, which the compiler vectorizes (lane-wise
+/// maxima by hand it did not); a maximum does not depend on the order it is
+/// taken in, and like the `>` comparison it skips NaN, so the result is the
+/// same.
 #[inline(always)]
 fn largest_offsets(fx: &[f64], fy: &[f64], fz: &[f64]) -> (f64, f64) {
     let n = fx.len();
