@@ -1,0 +1,151 @@
+//! The neuron layer on the plant side: each ring's mean outward radial
+//! displacement, and the sensor word of the ring that fires.
+
+use super::Oesophagus;
+use controller::SensorWord;
+
+/// The ring with the largest mean outward displacement fires, if that
+/// displacement is above `threshold`; otherwise no neuron fires. Ties go to
+/// the lowest ring index.
+pub fn firing_ring(displacements: impl IntoIterator<Item = f64>, threshold: f64) -> SensorWord {
+    let mut best: Option<(usize, f64)> = None;
+    for (k, d) in displacements.into_iter().enumerate() {
+        if d > threshold && best.is_none_or(|(_, b)| d > b) {
+            best = Some((k, d));
+        }
+    }
+    best.and_then(|(k, _)| SensorWord::firing(k as u32)).unwrap_or(SensorWord::NONE)
+}
+
+impl Oesophagus {
+    /// The firing ring at the current state (what the neuron layer reports).
+    ///
+    /// A particle's outward radial displacement is at most its distance from
+    /// its tether point, so a ring's mean displacement is at most the square
+    /// root of its largest squared offset (kept by the tether pass; rounded
+    /// up). A ring whose bound is within the threshold cannot fire, and once
+    /// the ring with the largest bound is measured, a ring whose bound
+    /// (plus a margin far above round-off) is below that displacement can
+    /// neither win nor tie: neither is measured, and the firing ring is the
+    /// one measuring every ring would find.
+    pub fn sense(&self) -> SensorWord {
+        let threshold = self.scene.sensor_threshold;
+        let may_fire = |offset_sq: f64| offset_sq > threshold * threshold;
+        let bound = |offset_sq: f64| offset_sq.sqrt() + 1e-9;
+        let widest = self.ring_offset_sq.iter().enumerate().filter(|&(_, &o)| may_fire(o)).fold(
+            None,
+            |best: Option<(usize, f64)>, (k, &o)| match best {
+                Some((_, b)) if b >= o => best,
+                _ => Some((k, o)),
+            },
+        );
+        let Some((widest, _)) = widest else {
+            return SensorWord::NONE;
+        };
+        let n = self.scene.particles_per_ring as usize;
+        let ring = |k: usize| k * n..(k + 1) * n;
+        let to_beat = self.mean_radial_displacement(ring(widest));
+        let displacements = self.ring_offset_sq.iter().enumerate().map(|(k, &offset_sq)| {
+            if k == widest {
+                to_beat
+            } else if may_fire(offset_sq) && bound(offset_sq) >= to_beat {
+                self.mean_radial_displacement(ring(k))
+            } else {
+                0.0
+            }
+        });
+        firing_ring(displacements, threshold)
+    }
+
+    /// Mean outward radial displacement of each ring's particles.
+    pub fn ring_displacements(&self) -> Vec<f64> {
+        self.rings().map(|ring| self.mean_radial_displacement(ring)).collect()
+    }
+
+    /// The mean of the particles' radial displacements, summed one after
+    /// the other in particle order, exactly as `Iterator::sum` does (from
+    /// -0.0): lanes would change the round-off. Only the displacements
+    /// themselves are computed a block at a time, where the square roots
+    /// vectorize.
+    fn mean_radial_displacement(&self, ring: std::ops::Range<usize>) -> f64 {
+        const BLOCK: usize = 8;
+        let radius = self.scene.radius;
+        let (x, y) = (&self.x.x[ring.clone()], &self.x.y[ring.clone()]);
+        let radial = |x: f64, y: f64| (x * x + y * y).sqrt() - radius;
+        let (blocks_x, blocks_y) = (x.chunks_exact(BLOCK), y.chunks_exact(BLOCK));
+        let (rest_x, rest_y) = (blocks_x.remainder(), blocks_y.remainder());
+        let mut sum = -0.0;
+        for (bx, by) in blocks_x.zip(blocks_y) {
+            let d: [f64; BLOCK] = std::array::from_fn(|i| radial(bx[i], by[i]));
+            for d in d {
+                sum += d;
+            }
+        }
+        for (&x, &y) in rest_x.iter().zip(rest_y) {
+            sum += radial(x, y);
+        }
+        sum / ring.len() as f64
+    }
+
+    /// Index ranges of the rings' particles, ring 0 first.
+    fn rings(&self) -> impl Iterator<Item = std::ops::Range<usize>> + use<> {
+        let n = self.scene.particles_per_ring as usize;
+        (0..self.scene.rings as usize).map(move |k| k * n..(k + 1) * n)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_largest_displacement_above_threshold_fires() {
+        assert_eq!(firing_ring([0.0, 0.2, 0.3, 0.1], 0.05).ring(), Some(2));
+        assert_eq!(firing_ring([0.0, 0.04, 0.01], 0.05), SensorWord::NONE);
+        assert_eq!(firing_ring([0.2, 0.2], 0.05).ring(), Some(0));
+        assert_eq!(firing_ring([], 0.0), SensorWord::NONE);
+    }
+
+    /// Sensing with pruned rings fires the ring that measuring every ring
+    /// would (the largest mean displacement above the threshold, ties to the
+    /// lowest ring), at every step of episodes with and without contraction.
+    #[test]
+    fn pruned_sensing_fires_as_measuring_every_ring() {
+        for overrides in [&[][..], &["f_c=0"][..], &["sensor_threshold=0.001"][..]] {
+            let scene = overrides.iter().fold(crate::Scene::default(), |s, o| s.with_override(o).unwrap());
+            let mut plant = Oesophagus::new(&scene).unwrap();
+            let mut fired = 0;
+            for _ in 0..scene.steps {
+                let sensor = plant.sense();
+                let every = firing_ring(plant.ring_displacements(), scene.sensor_threshold);
+                assert_eq!(sensor, every, "{overrides:?} at step {}", plant.steps_done());
+                fired += usize::from(sensor != SensorWord::NONE);
+                plant.step(controller::Window::HUMAN.actuate(sensor, scene.rings)).unwrap();
+            }
+            assert!(fired > 0, "{overrides:?}: no ring ever fired");
+        }
+    }
+
+    /// The blocked displacement sum rounds exactly as the plain sequential
+    /// sum (bit for bit), for ring sizes below, at and above the block.
+    #[test]
+    fn ring_displacements_are_the_sequential_mean() {
+        for n in [3, 8, 24, 27] {
+            let scene = crate::Scene::default().with_override(&format!("particles_per_ring={n}")).unwrap();
+            let mut plant = Oesophagus::new(&scene).unwrap();
+            let mut sensor = plant.sense();
+            for _ in 0..30 {
+                sensor = plant.step(controller::Window::HUMAN.actuate(sensor, scene.rings)).unwrap().sensor;
+            }
+            let x = plant.membrane_positions();
+            let plain: Vec<f64> = x
+                .chunks(n as usize)
+                .map(|ring| {
+                    ring.iter().map(|p| (p.x * p.x + p.y * p.y).sqrt() - scene.radius).sum::<f64>() / n as f64
+                })
+                .collect();
+            let blocked = plant.ring_displacements();
+            assert!(plain.iter().zip(&blocked).all(|(a, b)| a.to_bits() == b.to_bits()), "n = {n}");
+        }
+    }
+}
