@@ -52,6 +52,21 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         })
     }
 
+    /// Starts over in place on `space` with a zero table: what
+    /// [`Controller::new`] with [`QTable::new`] makes, without building (and
+    /// moving) a second table. False, and nothing changed, if the space has
+    /// more rows than the table.
+    pub fn renew(&mut self, space: StateSpace) -> bool {
+        if space.count() > S {
+            return false;
+        }
+        self.table.clear();
+        self.tracker = Tracker::new(space);
+        self.previous = None;
+        self.held = None;
+        true
+    }
+
     /// The Q-table (greedy windows, values, raw bits for export).
     pub fn table(&self) -> &QTable<V, S> {
         &self.table

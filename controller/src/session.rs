@@ -5,6 +5,7 @@
 use crate::bus::SensorWord;
 use crate::controller::{Controller, Step};
 use crate::settings::{Epsilon, Exploration, Params};
+use crate::state::StateSpace;
 use crate::value::QValue;
 use rand_core::RngCore;
 
@@ -74,6 +75,22 @@ impl<V: QValue, R: RngCore, const S: usize> Session<V, R, S> {
         }
     }
 
+    /// Starts over in place: a zero table on `space`, a new `rng` and
+    /// `exploration`, no episode yet (as [`Session::new`]). Builds nothing
+    /// on the stack, so a firmware can keep one session in a static and
+    /// renew it per `Setup`. False, and nothing changed, if `space` has more
+    /// rows than the table.
+    pub fn renew(&mut self, space: StateSpace, rng: R, exploration: Exploration) -> bool {
+        if !self.controller.renew(space) {
+            return false;
+        }
+        self.rng = rng;
+        self.exploration = exploration;
+        self.params = Params { alpha: V::ZERO, gamma: V::ZERO };
+        self.epsilon = Epsilon::ZERO;
+        true
+    }
+
     /// Starts an episode with these settings: forgets the dwell history, the
     /// held window and the pending update (the table stays).
     pub fn start(&mut self, params: Params<V>, epsilon: Epsilon) {
@@ -136,5 +153,53 @@ impl<V: QValue, R: RngCore, const S: usize> Session<V, R, S> {
     /// Gives the controller and the RNG back.
     pub fn into_parts(self) -> (Controller<V, S>, R) {
         (self.controller, self.rng)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::table::QTable;
+    use crate::value::I8F24;
+    use rand_core::SeedableRng;
+    use rand_pcg::Pcg32;
+
+    fn fresh(space: StateSpace, seed: u64) -> Session<I8F24, Pcg32, 8> {
+        let controller = Controller::new(space, QTable::new()).unwrap();
+        Session::new(controller, Pcg32::seed_from_u64(seed), Exploration::HoldFor(3))
+    }
+
+    #[test]
+    fn renew_is_new_in_place() {
+        let shared = StateSpace::shared(20, &[2, 8, 32]).unwrap();
+        let mut session = fresh(StateSpace::paper(1).unwrap(), 9);
+        session.start(Params::from_f64(0.5, 0.9), Epsilon::ONE);
+        for ring in 0..40u32 {
+            session.step(SensorWord::firing(ring % 2).unwrap(), I8F24::from_num(0.25));
+        }
+        assert_ne!(session.controller().table(), &QTable::new(), "it learnt something");
+        assert!(session.renew(shared, Pcg32::seed_from_u64(5), Exploration::HoldFor(3)));
+        let mut reference = fresh(shared, 5);
+        assert_eq!(session.controller(), reference.controller());
+        assert_eq!((session.params(), session.epsilon()), (reference.params(), reference.epsilon()));
+        // Same RNG and settings: both go on step for step.
+        for s in [&mut session, &mut reference] {
+            s.start(Params::from_f64(0.1, 0.99), Epsilon::ONE);
+        }
+        for k in 0..50u32 {
+            let sensor = SensorWord::firing(k % 20).unwrap();
+            assert_eq!(
+                session.step(sensor, I8F24::from_num(0.01)),
+                reference.step(sensor, I8F24::from_num(0.01))
+            );
+        }
+        // 21 rows do not fit 8: refused, nothing changed.
+        let before = session.controller().clone();
+        assert!(!session.renew(
+            StateSpace::paper(20).unwrap(),
+            Pcg32::seed_from_u64(1),
+            Exploration::PerStep
+        ));
+        assert_eq!(session.controller(), &before);
     }
 }

@@ -37,6 +37,15 @@ impl<V: QValue, const S: usize> QTable<V, S> {
         table
     }
 
+    /// Sets every value to zero in place (as [`QTable::new`], without a
+    /// temporary table: on a microcontroller the table is most of its RAM).
+    pub fn clear(&mut self) {
+        for row in self.q.iter_mut() {
+            row.fill(V::ZERO);
+        }
+        self.best.fill(0);
+    }
+
     /// The greedy window of row `state` (lowest index among equal maxima).
     pub fn greedy(&self, state: usize) -> Option<Window> {
         self.best.get(state).and_then(|&a| Window::from_index(usize::from(a)))

@@ -17,11 +17,6 @@ fn main() {
     fs::copy(&memory, out.join("memory.x")).expect("memory.x");
     println!("cargo:rustc-link-search={}", out.display());
     println!("cargo:rerun-if-changed={memory}");
-    // Cortex-M0 boards have 16K of RAM: the learning build holds fewer table rows there.
-    println!("cargo::rustc-check-cfg=cfg(small_ram)");
-    if board == "microbit" {
-        println!("cargo:rustc-cfg=small_ram");
-    }
 
     println!("cargo:rerun-if-env-changed=PERISTALSIS_Q_TABLE");
     let mut table = env::var("PERISTALSIS_Q_TABLE")

@@ -41,6 +41,36 @@ pub trait Brain {
     }
 }
 
+/// A brain held elsewhere (a firmware's static or a `main` local): the
+/// [`Server`] borrows it instead of moving a table-sized value around.
+impl<B: Brain> Brain for &mut B {
+    const BUILD: Build = B::BUILD;
+    const CAPACITY: u16 = B::CAPACITY;
+    fn setup(&mut self, space: StateSpace, seed: u64) -> Result<u16, ErrorCode> {
+        (**self).setup(space, seed)
+    }
+    fn start(
+        &mut self,
+        epsilon: Epsilon,
+        params: Params<DefaultFixed>,
+        exploration: Exploration,
+    ) -> Result<(), ErrorCode> {
+        (**self).start(epsilon, params, exploration)
+    }
+    fn sense(&mut self, sensor: SensorWord) -> Result<Step, ErrorCode> {
+        (**self).sense(sensor)
+    }
+    fn learn(&mut self, sensor: SensorWord, reward: DefaultFixed) -> Result<Step, ErrorCode> {
+        (**self).learn(sensor, reward)
+    }
+    fn end(&mut self, sensor: SensorWord, reward: DefaultFixed) -> Result<(), ErrorCode> {
+        (**self).end(sensor, reward)
+    }
+    fn stack_bytes(&self) -> u32 {
+        (**self).stack_bytes()
+    }
+}
+
 /// Request handling: sequence check, `Setup` first, sensor words checked
 /// against the tube, dispatch to the [`Brain`], the reply.
 #[derive(Clone, Debug)]

@@ -161,7 +161,8 @@ pub fn stack_bytes() -> u32 {
 /// The firmware: paints the stack, opens the FIFOs, measures one empty
 /// window (the marker overhead), then hands every decoded frame to the
 /// [`Server`] and sends its reply, until `Finish` or the host closes the pipe.
-pub fn serve<B: Brain>(brain: B) -> ! {
+/// The brain is borrowed, not moved: it holds the table, most of the RAM.
+pub fn serve<B: Brain>(brain: &mut B) -> ! {
     use link::Link;
     stack::paint();
     let Some(link) = Link::open() else {

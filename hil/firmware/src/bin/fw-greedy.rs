@@ -82,5 +82,5 @@ fn main() -> ! {
     let Some(policy) = GreedyPolicy::from_windows(SPACE, WINDOWS) else {
         panic!("q_table.rs: more states than rows")
     };
-    serve(Greedy { policy })
+    serve(&mut Greedy { policy })
 }

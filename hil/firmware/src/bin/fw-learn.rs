@@ -13,31 +13,42 @@ use cortex_m_rt::entry;
 use peristalsis_firmware::{measured, serve, stack_bytes, Brain};
 use rand_pcg::Pcg32;
 
-/// Table rows this build holds: every named configuration on 20 rings
-/// (`dwell` has 61); 24 on the 16K-RAM Cortex-M0 (paper: 21, shared: 4).
-#[cfg(not(small_ram))]
-const ROWS: usize = 64;
-#[cfg(small_ram)]
-const ROWS: usize = 24;
+/// Table rows this build holds: a shared-dwell state space of up to 7
+/// buckets + "none" (the default scene has 4 rows; dwell edges 2, 8, 32
+/// give 5 + 1). 8 x 32 x 4 = 1 KiB of Q-values; the paper's 21 rows and the
+/// per-ring dwell spaces answer `DoesNotFit`.
+const ROWS: usize = 8;
 
 type Learning = Session<DefaultFixed, Pcg32, ROWS>;
 
-/// A session with a zero table over `space` in `slot`, written in place (a
-/// temporary table would cost its size again in stack). False if it does not fit.
-#[inline(never)]
-fn fresh(slot: &mut Option<Learning>, space: StateSpace, seed: u64) -> bool {
-    *slot = Controller::new(space, QTable::new())
-        .map(|c| Session::new(c, Pcg32::seed_from_u64(seed), Exploration::PerStep));
-    slot.is_some()
-}
+/// What the session holds before the first `Setup`: the smallest space.
+const IDLE: StateSpace = match StateSpace::paper(1) {
+    Some(space) => space,
+    None => panic!("the one-ring paper space has 2 rows"),
+};
 
+/// The session, renewed in place by each `Setup` (never moved: the table is
+/// most of the RAM); `ready` once a `Setup` fitted.
 struct Learner {
-    session: Option<Learning>,
+    session: Learning,
+    ready: bool,
 }
 
 impl Learner {
+    /// Built out of line into the caller's slot, once at boot.
+    #[inline(never)]
+    fn new() -> Option<Learner> {
+        let controller = Controller::new(IDLE, QTable::new())?;
+        let session = Session::new(controller, Pcg32::seed_from_u64(0), Exploration::PerStep);
+        Some(Learner { session, ready: false })
+    }
+
     fn session(&mut self) -> Result<&mut Learning, ErrorCode> {
-        self.session.as_mut().ok_or(ErrorCode::Unexpected)
+        if self.ready {
+            Ok(&mut self.session)
+        } else {
+            Err(ErrorCode::Unexpected)
+        }
     }
 }
 
@@ -46,9 +57,12 @@ impl Brain for Learner {
     const CAPACITY: u16 = ROWS as u16;
 
     fn setup(&mut self, space: StateSpace, seed: u64) -> Result<u16, ErrorCode> {
-        if !fresh(&mut self.session, space, seed) {
+        self.ready = false;
+        if !self.session.renew(space, Pcg32::seed_from_u64(seed), Exploration::PerStep) {
+            defmt::warn!("setup: {} rows do not fit this build's {}", space.count(), ROWS);
             return Err(ErrorCode::DoesNotFit);
         }
+        self.ready = true;
         Ok(0)
     }
 
@@ -86,5 +100,8 @@ impl Brain for Learner {
 
 #[entry]
 fn main() -> ! {
-    serve(Learner { session: None })
+    let Some(mut learner) = Learner::new() else {
+        panic!("the idle space fits the table")
+    };
+    serve(&mut learner)
 }
