@@ -194,7 +194,7 @@ mod tests {
             );
         }
         // 21 rows do not fit 8: refused, nothing changed.
-        let before = session.controller().clone();
+        let before = *session.controller();
         assert!(!session.renew(
             StateSpace::paper(20).unwrap(),
             Pcg32::seed_from_u64(1),

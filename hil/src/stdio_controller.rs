@@ -109,7 +109,7 @@ pub fn serve(
             let (used, result) = decoder.push(rest);
             rest = &rest[used..];
             let Some(result) = result else { continue };
-            let reply = server.handle(result);
+            let Some(reply) = server.handle(result) else { continue };
             if let Message::Error { code, expected } = reply.msg {
                 eprintln!(
                     "controller: request seq {} not applied: {} (expected seq {expected})",

@@ -1,18 +1,25 @@
 //! The codec: a [`Frame`] to and from its bytes, and the CRC that guards
-//! them. Layout (little-endian integers):
+//! them. A frame is its raw bytes (little-endian integers), COBS-encoded,
+//! between two `0x00` delimiters:
 //!
-//! | bytes | field | |
+//! | raw bytes | field | |
 //! | --- | --- | --- |
-//! | 1 | `SYNC` = `0xA5` | start of a frame, for resynchronising a stream |
 //! | 1 | kind | which [`Message`] ([`Kind`]) |
 //! | 1 | seq | sequence number, +1 (mod 256) per request; a reply echoes its request's |
 //! | 1 | len | payload bytes (each kind has one fixed length, [`KINDS`]) |
 //! | len | payload | layout per kind in [`Message`] |
-//! | 2 | CRC | CRC-16/CCITT-FALSE of kind, seq, len and payload |
+//! | 2 | CRC | CRC-16/CCITT-FALSE (`crc::CRC_16_IBM_3740`) of kind, seq, len and payload |
+//!
+//! On the wire: `0x00`, COBS(raw) (raw + 1 bytes: COBS replaces every zero
+//! and adds one byte per 254), `0x00`. Zero never occurs inside a frame, so
+//! a receiver resynchronises structurally: whatever a fault did, the next
+//! `0x00` ends the damaged frame and the bytes after it are a frame of
+//! their own. The leading `0x00` ends a frame whose trailing delimiter was
+//! lost, so a lost delimiter costs one frame, not two.
 //!
 //! Why CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF): frames are at most
-//! 33 bytes, where it has Hamming distance 4 (every 1-, 2- and 3-bit error
-//! is caught), catches every burst of up to 16 bits and lets a random
+//! 32 raw bytes, where it has Hamming distance 4 (every 1-, 2- and 3-bit
+//! error is caught), catches every burst of up to 16 bits and lets a random
 //! corruption through with probability 2^-16.
 
 #[allow(unused_imports)]
@@ -24,48 +31,26 @@ use crate::state::{StateSpace, MAX_DWELL_BUCKETS};
 use crate::value::DefaultFixed;
 use crate::window::Window;
 
-/// First byte of every frame.
-pub const SYNC: u8 = 0xA5;
-/// Bytes before the payload: sync, kind, seq, len.
-pub const HEADER_LEN: usize = 4;
-/// Bytes of the checksum after the payload.
+/// The frame delimiter: the one byte value COBS keeps out of every frame.
+pub const DELIMITER: u8 = 0x00;
+/// Raw bytes before the payload: kind, seq, len.
+pub const HEADER_LEN: usize = 3;
+/// Raw bytes of the checksum after the payload.
 pub const CRC_LEN: usize = 2;
-/// The longest frame.
-pub const MAX_FRAME: usize = HEADER_LEN + MAX_PAYLOAD + CRC_LEN;
-// Compile-time only; `i < 16` indexes a 16-entry array.
-#[allow(clippy::indexing_slicing)]
-const fn crc_table() -> [u16; 16] {
-    let mut t = [0u16; 16];
-    let mut i = 0;
-    while i < 16 {
-        let mut c = (i as u16) << 12;
-        let mut k = 0;
-        while k < 4 {
-            c = if c & 0x8000 != 0 { (c << 1) ^ 0x1021 } else { c << 1 };
-            k += 1;
-        }
-        t[i] = c;
-        i += 1;
-    }
-    t
-}
-const CRC_TABLE: [u16; 16] = crc_table();
+/// The longest raw (un-encoded) frame.
+pub const MAX_RAW: usize = HEADER_LEN + MAX_PAYLOAD + CRC_LEN;
+/// The longest COBS encoding of a raw frame, without delimiters.
+pub const MAX_ENCODED: usize = MAX_RAW + MAX_RAW.div_ceil(254);
+/// The longest frame on the wire, both delimiters included.
+pub const MAX_FRAME: usize = MAX_ENCODED + 2;
 
-/// CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF, no reflection, no final
-/// xor) continued from `crc`; start with `0xFFFF`.
-pub fn crc16_update(mut crc: u16, data: &[u8]) -> u16 {
-    for &b in data {
-        for nibble in [b >> 4, b & 0x0F] {
-            let i = usize::from(((crc >> 12) as u8 ^ nibble) & 0x0F);
-            crc = (crc << 4) ^ CRC_TABLE.get(i).copied().unwrap_or(0);
-        }
-    }
-    crc
-}
+/// The CRC (bitwise, no lookup table: a frame is at most 32 bytes, and
+/// flash is scarcer than the few instructions per byte).
+const CRC: crc::Crc<u16, crc::NoTable> = crc::Crc::<u16, crc::NoTable>::new(&crc::CRC_16_IBM_3740);
 
 /// CRC-16/CCITT-FALSE of `data` ("123456789" gives 0x29B1).
 pub fn crc16(data: &[u8]) -> u16 {
-    crc16_update(0xFFFF, data)
+    CRC.checksum(data)
 }
 
 /// The bytes of a state space on the wire (and in a fingerprint):
@@ -87,11 +72,13 @@ fn space_bytes(space: &StateSpace) -> [u8; 17] {
 /// the greedy window index of every row in order. A host compares it with
 /// a firmware's [`Message::Ready`] to know the firmware holds its table.
 pub fn fingerprint(space: &StateSpace, windows: impl Iterator<Item = Window>) -> u16 {
-    let mut crc = crc16_update(0xFFFF, &space_bytes(space));
+    let mut digest = CRC.digest();
+    digest.update(&space_bytes(space));
     for w in windows {
-        crc = crc16_update(crc, &[w.index() as u8]);
+        // Window indices are below 32.
+        digest.update(&[w.index() as u8]);
     }
-    crc
+    digest.finalize()
 }
 
 struct Writer<'a> {
@@ -163,14 +150,29 @@ impl Frame {
         Frame { seq, msg }
     }
 
-    /// Writes the frame into `out` and returns its length (at most [`MAX_FRAME`]).
+    /// Writes the frame into `out`, delimiters included, and returns its
+    /// length (at most [`MAX_FRAME`]).
     pub fn encode(&self, out: &mut [u8; MAX_FRAME]) -> usize {
+        let mut raw = [0u8; MAX_RAW];
+        let n = self.encode_raw(&mut raw);
+        let (first, rest) = out.split_at_mut(1);
+        first.fill(DELIMITER);
+        // MAX_ENCODED bytes fit any raw frame: the encoder cannot run short.
+        let encoded = cobs::try_encode(raw.get(..n).unwrap_or(&[]), rest).unwrap_or(0);
+        if let Some(last) = rest.get_mut(encoded) {
+            *last = DELIMITER;
+        }
+        encoded + 2
+    }
+
+    /// Writes the raw (un-encoded) frame into `out` and returns its length.
+    pub fn encode_raw(&self, out: &mut [u8; MAX_RAW]) -> usize {
         let kind = self.msg.kind();
         let len = kind.payload_len();
         let mut w = Writer { buf: out, at: 0 };
-        w.u8(SYNC);
         w.u8(kind.byte());
         w.u8(self.seq);
+        // Payloads are at most MAX_PAYLOAD = 27 bytes.
         w.u8(len as u8);
         match self.msg {
             Message::Setup { space, seed } => {
@@ -211,33 +213,52 @@ impl Frame {
             }
         }
         let end = HEADER_LEN + len;
-        let crc = crc16(w.buf.get(1..end).unwrap_or(&[]));
+        let crc = crc16(w.buf.get(..end).unwrap_or(&[]));
         w.u16(crc);
         end + CRC_LEN
     }
 
-    /// Decodes exactly one whole frame from `bytes` (no bytes more or less).
+    /// Decodes exactly one frame as it is on the wire: COBS bytes, with or
+    /// without its two delimiters (no bytes more or less).
     pub fn decode(bytes: &[u8]) -> Result<Frame, FrameError> {
-        let (&sync, rest) = bytes.split_first().ok_or(FrameError::Length(0))?;
-        if sync != SYNC {
-            return Err(FrameError::Sync(sync));
+        let bytes = bytes.strip_prefix(&[DELIMITER]).unwrap_or(bytes);
+        let bytes = bytes.strip_suffix(&[DELIMITER]).unwrap_or(bytes);
+        let mut raw = [0u8; MAX_ENCODED];
+        let chunk = raw.get_mut(..bytes.len()).ok_or(FrameError::Framing)?;
+        chunk.copy_from_slice(bytes);
+        Frame::decode_cobs_in_place(chunk)
+    }
+
+    /// Decodes the COBS bytes between two delimiters, overwriting them.
+    pub(crate) fn decode_cobs_in_place(chunk: &mut [u8]) -> Result<Frame, FrameError> {
+        if chunk.is_empty() || chunk.contains(&DELIMITER) {
+            return Err(FrameError::Framing);
         }
-        let &[kind, seq, len, ..] = rest else {
-            return Err(FrameError::Length(bytes.len().min(255) as u8));
-        };
-        let want = Kind::from_u8(kind).ok_or(FrameError::Kind(kind))?.payload_len();
-        if usize::from(len) != want {
-            return Err(FrameError::Length(len));
+        let report = cobs::decode_in_place_report(chunk).map_err(|_| FrameError::Framing)?;
+        if report.parsed_size() != chunk.len() {
+            return Err(FrameError::Framing);
         }
-        if bytes.len() != HEADER_LEN + want + CRC_LEN {
-            return Err(FrameError::Length(len));
-        }
-        let end = HEADER_LEN + want;
-        let body = bytes.get(1..end).ok_or(FrameError::Length(len))?;
-        let computed = crc16(body);
+        Frame::decode_raw(chunk.get(..report.frame_size()).ok_or(FrameError::Framing)?)
+    }
+
+    /// Decodes one raw (un-encoded) frame. The CRC is checked first, so
+    /// any damage is reported as a checksum mismatch; a kind, length or
+    /// payload error means an intact frame from a sender that is wrong.
+    pub fn decode_raw(bytes: &[u8]) -> Result<Frame, FrameError> {
+        // Too short for a header and a CRC: a piece of a frame.
+        let end = bytes.len().checked_sub(CRC_LEN).filter(|&end| end >= HEADER_LEN);
+        let end = end.ok_or(FrameError::Framing)?;
+        let computed = crc16(bytes.get(..end).unwrap_or(&[]));
         let carried = Reader { buf: bytes, at: end }.u16();
         if carried != computed {
             return Err(FrameError::Crc { carried, computed });
+        }
+        let &[kind, seq, len, ..] = bytes else {
+            return Err(FrameError::Length(bytes.len().min(255) as u8));
+        };
+        let want = Kind::from_u8(kind).ok_or(FrameError::Kind(kind))?.payload_len();
+        if usize::from(len) != want || end != HEADER_LEN + want {
+            return Err(FrameError::Length(len));
         }
         let mut r = Reader { buf: bytes, at: HEADER_LEN };
         let sensor = |bits: u32| SensorWord::from_bits(bits).ok_or(FrameError::Payload);

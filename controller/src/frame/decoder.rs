@@ -1,44 +1,53 @@
 //! The stream decoder: bytes in as they arrive, frames (or the reason
 //! bytes were not one) out.
 
-use super::codec::{CRC_LEN, HEADER_LEN, MAX_FRAME, SYNC};
+use super::codec::{DELIMITER, MAX_ENCODED};
 use super::schema::{payload_len, Frame, FrameError};
 
 /// A stream decoder: push bytes as they arrive, get frames and errors out.
 ///
-/// After an error it drops the first byte of the bad candidate and hunts
-/// for the next `SYNC`, reporting one [`FrameError::Sync`] per run of
-/// garbage bytes, so a stream recovers from noise. [`Decoder::wanted`]
-/// says how many bytes to read next, so a firmware can read a frame in two
-/// calls (header, then the rest) instead of byte by byte.
-#[derive(Clone, Debug)]
+/// Resynchronisation is structural: the bytes between two `0x00`
+/// delimiters are one candidate, decoded on its closing delimiter into
+/// exactly one result (a frame, or why it is not one). Empty candidates
+/// (two delimiters in a row) are skipped, and a candidate longer than any
+/// frame is dropped as a whole at its delimiter. So no fault inside one
+/// candidate can reach the bytes of the next.
+#[derive(Clone, Debug, Default)]
 pub struct Decoder {
-    /// The current candidate frame, from its `SYNC` on.
-    buf: heapless::Vec<u8, MAX_FRAME>,
-    hunting: bool,
-}
-
-impl Default for Decoder {
-    fn default() -> Self {
-        Self::new()
-    }
+    /// The COBS bytes of the current candidate (after its opening delimiter).
+    buf: heapless::Vec<u8, MAX_ENCODED>,
+    /// The current candidate outgrew `buf`: it cannot be a frame.
+    overlong: bool,
 }
 
 impl Decoder {
     /// An empty decoder.
     pub const fn new() -> Decoder {
-        Decoder { buf: heapless::Vec::new(), hunting: false }
+        Decoder { buf: heapless::Vec::new(), overlong: false }
     }
 
-    /// Bytes to read before the current frame can be complete (at least 1).
+    /// Forgets a partial candidate (e.g. after a reply timed out, so a late
+    /// tail cannot join the next frame).
+    pub fn clear(&mut self) {
+        self.buf.clear();
+        self.overlong = false;
+    }
+
+    /// Bytes to read next that cannot run past the end of a well-formed
+    /// frame (at least 1), so a firmware reads a frame in two calls: the
+    /// opening delimiter, COBS code and kind, then the rest with the closing
+    /// delimiter. Every frame is at least 8 bytes on the wire.
     pub fn wanted(&self) -> usize {
-        let len = self.buf.len();
-        if len < HEADER_LEN {
-            return HEADER_LEN - len;
-        }
-        let kind = self.buf.get(1).copied().unwrap_or(0);
-        let total = HEADER_LEN + payload_len(kind).unwrap_or(0) + CRC_LEN;
-        total.saturating_sub(len).max(1)
+        // COBS: the first byte is a code; the kind is the next one unless
+        // the code says the kind byte is a zero (code 1, never a valid kind).
+        let (Some(&code), Some(&kind)) = (self.buf.first(), self.buf.get(1)) else {
+            return 3 - self.buf.len().min(2);
+        };
+        let kind = if code == 1 { 0 } else { kind };
+        // Raw = 3 header + payload + 2 CRC (at most 32 bytes, so COBS adds
+        // one code byte); then the closing delimiter.
+        let total = payload_len(kind).map_or(0, |n| n + 5 + 1 + 1);
+        total.saturating_sub(self.buf.len()).max(1)
     }
 
     /// Feeds `bytes`; returns how many were consumed and the frame or error
@@ -52,61 +61,20 @@ impl Decoder {
         (bytes.len(), None)
     }
 
-    /// Feeds one byte.
+    /// Feeds one byte: a delimiter completes the candidate before it.
     pub fn push_byte(&mut self, b: u8) -> Option<Result<Frame, FrameError>> {
-        if self.buf.is_empty() {
-            if b != SYNC {
-                if self.hunting {
-                    return None;
-                }
-                self.hunting = true;
-                return Some(Err(FrameError::Sync(b)));
+        if b != DELIMITER {
+            if self.buf.push(b).is_err() {
+                self.overlong = true;
             }
-            self.hunting = false;
-        }
-        // A full buffer cannot happen (the length check below ends every
-        // candidate by MAX_FRAME bytes); a byte that did not fit is dropped.
-        let _ = self.buf.push(b);
-        let len = self.buf.len();
-        if len < HEADER_LEN {
             return None;
         }
-        let kind = self.buf.get(1).copied().unwrap_or(0);
-        let stated = self.buf.get(3).copied().unwrap_or(0);
-        let error = match payload_len(kind) {
-            None => Some(FrameError::Kind(kind)),
-            Some(n) if n != usize::from(stated) => Some(FrameError::Length(stated)),
-            Some(n) if len < HEADER_LEN + n + CRC_LEN => return None,
-            Some(_) => None,
-        };
-        let result = match error {
-            Some(e) => Err(e),
-            None => Frame::decode(&self.buf),
-        };
-        if result.is_ok() {
-            self.buf.clear();
-        } else {
-            self.resync();
+        if self.buf.is_empty() && !self.overlong {
+            return None;
         }
+        let result =
+            if self.overlong { Err(FrameError::Framing) } else { Frame::decode_cobs_in_place(&mut self.buf) };
+        self.clear();
         Some(result)
-    }
-
-    /// Drops the first byte of a bad candidate and re-reads the rest from
-    /// the next `SYNC` on (they may hold the start of a good frame).
-    fn resync(&mut self) {
-        let old = self.buf.clone();
-        self.buf.clear();
-        self.hunting = true;
-        let rest = old.get(1..).unwrap_or(&[]);
-        let start = rest.iter().position(|&b| b == SYNC).unwrap_or(rest.len());
-        for &b in rest.get(start..).unwrap_or(&[]) {
-            // A complete frame can't be inside fewer bytes than the bad one
-            // had, except a short kind; if one completes, it is dropped
-            // with the bad candidate (never applied twice or half).
-            if self.push_byte(b).is_some() {
-                self.buf.clear();
-                self.hunting = true;
-            }
-        }
     }
 }

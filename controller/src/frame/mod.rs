@@ -19,13 +19,15 @@
 
 pub mod codec;
 pub mod decoder;
+#[cfg(test)]
+mod faults;
 pub mod schema;
 pub mod seq;
 pub mod server;
 #[cfg(test)]
 mod tests;
 
-pub use codec::{crc16, crc16_update, fingerprint, CRC_LEN, HEADER_LEN, MAX_FRAME, SYNC};
+pub use codec::{crc16, fingerprint, CRC_LEN, DELIMITER, HEADER_LEN, MAX_ENCODED, MAX_FRAME, MAX_RAW};
 pub use decoder::Decoder;
 pub use schema::{payload_len, Build, ErrorCode, Frame, FrameError, Kind, Message, KINDS, MAX_PAYLOAD};
 pub use seq::SeqCheck;

@@ -133,9 +133,8 @@ pub enum Build {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[repr(u8)]
 pub enum ErrorCode {
-    /// Bytes that are not the start of a frame.
-    Sync = 1,
-    /// The checksum does not match.
+    /// The frame did not arrive intact: its checksum does not match, or
+    /// its bytes are not a COBS encoding.
     Crc = 2,
     /// The length byte is not the kind's length (or exceeds [`MAX_PAYLOAD`]).
     Length = 3,
@@ -159,7 +158,6 @@ impl ErrorCode {
     /// From the wire byte.
     pub const fn from_u8(b: u8) -> Option<ErrorCode> {
         Some(match b {
-            1 => ErrorCode::Sync,
             2 => ErrorCode::Crc,
             3 => ErrorCode::Length,
             4 => ErrorCode::Kind,
@@ -175,8 +173,7 @@ impl ErrorCode {
     /// A short description, for host-side messages.
     pub const fn describe(self) -> &'static str {
         match self {
-            ErrorCode::Sync => "bad sync byte",
-            ErrorCode::Crc => "checksum mismatch (corrupt frame)",
+            ErrorCode::Crc => "checksum or COBS framing mismatch (corrupt frame)",
             ErrorCode::Length => "wrong payload length",
             ErrorCode::Kind => "unknown frame kind",
             ErrorCode::Payload => "payload does not decode",
@@ -317,8 +314,9 @@ pub struct Frame {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum FrameError {
-    /// Bytes that are not the start of a frame (the first one is given).
-    Sync(u8),
+    /// The bytes between two delimiters are not a COBS encoding of a
+    /// frame (or are longer than any frame).
+    Framing,
     /// Unknown kind byte.
     Kind(u8),
     /// Length byte is not the kind's, or the buffer is not one whole frame.
@@ -338,10 +336,9 @@ impl FrameError {
     /// The code to report in a [`Message::Error`] reply.
     pub const fn code(self) -> ErrorCode {
         match self {
-            FrameError::Sync(_) => ErrorCode::Sync,
+            FrameError::Framing | FrameError::Crc { .. } => ErrorCode::Crc,
             FrameError::Kind(_) => ErrorCode::Kind,
             FrameError::Length(_) => ErrorCode::Length,
-            FrameError::Crc { .. } => ErrorCode::Crc,
             FrameError::Payload => ErrorCode::Payload,
         }
     }
@@ -350,7 +347,9 @@ impl FrameError {
 impl core::fmt::Display for FrameError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match *self {
-            FrameError::Sync(b) => write!(f, "byte {b:#04x} where a frame should start"),
+            FrameError::Framing => {
+                f.write_str("bytes between two delimiters that are not a COBS-encoded frame")
+            }
             FrameError::Kind(k) => write!(f, "unknown frame kind {k:#04x}"),
             FrameError::Length(n) => write!(f, "wrong frame length {n}"),
             FrameError::Crc { carried, computed } => {

@@ -73,10 +73,24 @@ impl<B: Brain> Brain for &mut B {
 
 /// Request handling: sequence check, `Setup` first, sensor words checked
 /// against the tube, dispatch to the [`Brain`], the reply.
+///
+/// The fault contract (docs/firmware.md), for a sender that waits for each
+/// reply and on a timeout sends the same request again:
+/// - only an intact frame (COBS and CRC) with the next seq is applied, once;
+/// - the same request again (same seq and content: a retransmission after
+///   a lost reply) gets the same reply again and is not applied again;
+/// - a frame that did not arrive intact is answered by at most one
+///   [`ErrorCode::Crc`] error until the next intact frame (one damaged frame
+///   may arrive as two candidates; its seq cannot be trusted), otherwise
+///   the sender times out.
 #[derive(Clone, Debug)]
 pub struct Server<B> {
     brain: B,
     seq: SeqCheck,
+    /// The last request whose seq was accepted, and its reply.
+    last: Option<(Frame, Frame)>,
+    /// A damaged frame was answered since the last intact one.
+    refused_damage: bool,
     /// Rings of the tube `Setup` named; `None` before a successful `Setup`.
     rings: Option<u32>,
     steps: u32,
@@ -87,27 +101,50 @@ pub struct Server<B> {
 impl<B: Brain> Server<B> {
     /// A server that has seen no request yet.
     pub const fn new(brain: B) -> Self {
-        Server { brain, seq: SeqCheck::new(), rings: None, steps: 0, errors: 0, finished: false }
+        Server {
+            brain,
+            seq: SeqCheck::new(),
+            last: None,
+            refused_damage: false,
+            rings: None,
+            steps: 0,
+            errors: 0,
+            finished: false,
+        }
     }
 
-    /// The one reply to what the decoder made of the next bytes: the
-    /// request's reply, or an [`Message::Error`] (nothing applied) for a
-    /// frame error, a sequence fault or a request the brain refused.
-    pub fn handle(&mut self, input: Result<Frame, FrameError>) -> Frame {
+    /// The reply, if any, to what the decoder made of the next bytes: the
+    /// request's reply; the same reply again for a retransmission; an
+    /// [`Message::Error`] (nothing applied) for a sequence fault, a request
+    /// the brain refused or the first damaged frame; `None` for a further
+    /// damaged frame.
+    pub fn handle(&mut self, input: Result<Frame, FrameError>) -> Option<Frame> {
         let frame = match input {
             Ok(frame) => frame,
-            Err(e) => return self.refuse(self.seq.expected(), e.code()),
+            Err(_) if self.refused_damage => return None,
+            Err(e) => {
+                self.refused_damage = true;
+                return Some(self.refuse(self.seq.expected(), e.code()));
+            }
         };
-        if let Err(code) = self.seq.check(frame.seq) {
-            return self.refuse(frame.seq, code);
+        self.refused_damage = false;
+        if let Some((request, reply)) = self.last {
+            if request == frame {
+                return Some(reply);
+            }
         }
-        match self.apply(frame.msg) {
+        if let Err(code) = self.seq.check(frame.seq) {
+            return Some(self.refuse(frame.seq, code));
+        }
+        let reply = match self.apply(frame.msg) {
             Ok(msg) => {
                 self.finished = matches!(msg, Message::Report { .. });
                 Frame::new(frame.seq, msg)
             }
             Err(code) => self.refuse(frame.seq, code),
-        }
+        };
+        self.last = Some((frame, reply));
+        Some(reply)
     }
 
     fn refuse(&mut self, seq: u8, code: ErrorCode) -> Frame {

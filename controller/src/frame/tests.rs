@@ -61,8 +61,11 @@ fn crc_check_value() {
 fn every_kind_round_trips() {
     for f in samples() {
         let b = bytes(&f);
-        assert_eq!(b.len(), HEADER_LEN + f.msg.kind().payload_len() + CRC_LEN);
+        // Raw frame + one COBS code byte + the two delimiters.
+        assert_eq!(b.len(), HEADER_LEN + f.msg.kind().payload_len() + CRC_LEN + 3);
         assert!(b.len() <= MAX_FRAME);
+        assert_eq!((b[0], b[b.len() - 1]), (DELIMITER, DELIMITER));
+        assert!(!b[1..b.len() - 1].contains(&DELIMITER), "no delimiter inside a frame");
         assert_eq!(Frame::decode(&b), Ok(f));
         assert_eq!(f.msg.is_reply(), f.msg.kind().byte() >= 0x80);
         assert_eq!(Kind::from_u8(f.msg.kind().byte()), Some(f.msg.kind()));
@@ -91,13 +94,15 @@ fn every_single_bit_flip_is_detected() {
 #[test]
 fn stream_resyncs_after_garbage_and_corruption() {
     let frames = samples();
-    let mut stream = std::vec![0x00, 0x13, SYNC, 0x99];
+    let mut stream = std::vec![0x00, 0x13, 0xA5, 0x99];
     let mut good = Vec::new();
     for (i, f) in frames.iter().enumerate() {
         let mut b = bytes(f);
         if i % 3 == 1 {
             let last = b.len() - 1;
-            b[last] ^= 0x40; // corrupt: must be dropped
+            // The closing delimiter lost: the next frame's opening one
+            // still ends this one, which is dropped, and only it.
+            b[last] ^= 0x40;
         } else {
             good.push(*f);
         }
@@ -132,20 +137,51 @@ fn sequence_check_reports_lost_and_repeated() {
     assert_eq!(s.check(0), Ok(()));
 }
 
+/// The wire bytes of `raw` with its CRC recomputed: an intact frame.
+fn wire_of_raw(raw: &mut [u8]) -> Vec<u8> {
+    let end = raw.len() - CRC_LEN;
+    let crc = crc16(&raw[..end]);
+    raw[end..].copy_from_slice(&crc.to_le_bytes());
+    let mut out = std::vec![0u8; MAX_FRAME + 8];
+    let n = cobs::encode(raw, &mut out[1..]);
+    out.truncate(n + 2);
+    out[n + 1] = DELIMITER;
+    out
+}
+
 #[test]
 fn bad_payloads_are_rejected() {
     // Sensor word with two bits set, with a valid checksum.
-    let mut b = bytes(&Frame::new(1, Message::Sense { sensor: SensorWord::NONE }));
-    b[4] = 0b11;
-    let crc = crc16(&b[1..8]);
-    b[8..10].copy_from_slice(&crc.to_le_bytes());
-    assert_eq!(Frame::decode(&b), Err(FrameError::Payload));
-    assert_eq!(Frame::decode(&[]), Err(FrameError::Length(0)));
-    assert_eq!(Frame::decode(&[SYNC, 0x7F, 0, 0, 0, 0]), Err(FrameError::Kind(0x7F)));
-    for code in 1..=9 {
+    let mut raw = [0u8; MAX_RAW];
+    let n = Frame::new(1, Message::Sense { sensor: SensorWord::NONE }).encode_raw(&mut raw);
+    let mut raw = raw[..n].to_vec();
+    raw[HEADER_LEN] = 0b11;
+    let wire = wire_of_raw(&mut raw);
+    assert_eq!(Frame::decode_raw(&raw), Err(FrameError::Payload));
+    assert_eq!(Frame::decode(&wire), Err(FrameError::Payload));
+    assert_eq!(Frame::decode(&[]), Err(FrameError::Framing));
+    assert_eq!(Frame::decode(&[0, 0, 0]), Err(FrameError::Framing));
+    let mut unknown = std::vec![0x7F, 0, 0, 0, 0];
+    assert_eq!(Frame::decode(&wire_of_raw(&mut unknown)), Err(FrameError::Kind(0x7F)));
+    let mut short = std::vec![0x06, 0, 1, 0, 0, 0]; // Finish with a stated length of 1
+    assert_eq!(Frame::decode(&wire_of_raw(&mut short)), Err(FrameError::Length(1)));
+    for code in 2..=9 {
         assert_eq!(ErrorCode::from_u8(code).map(|c| c as u8), Some(code));
     }
     assert_eq!(ErrorCode::from_u8(0), None);
+    assert_eq!(ErrorCode::from_u8(1), None);
+}
+
+#[test]
+fn overlong_garbage_is_one_error() {
+    let mut d = Decoder::new();
+    let garbage = std::vec![0x55u8; 3 * MAX_FRAME];
+    assert_eq!(d.push(&garbage), (garbage.len(), None));
+    assert_eq!(d.push_byte(DELIMITER), Some(Err(FrameError::Framing)));
+    let f = Frame::new(9, Message::Finish);
+    let b = bytes(&f);
+    let (used, out) = d.push(&b);
+    assert_eq!((used, out), (b.len(), Some(Ok(f))));
 }
 
 #[test]
@@ -175,7 +211,7 @@ proptest! {
     fn valid_frames_in_noise_are_found(seq in any::<u8>(), bits in any::<u32>(), reward in any::<i32>(),
                                         noise in proptest::collection::vec(any::<u8>(), 0..40)) {
         let f = Frame::new(seq, Message::Learn { sensor: SensorWord::from_bits(bits & 0x8000_0000).unwrap(), reward: DefaultFixed::from_bits(reward) });
-        let mut stream: Vec<u8> = noise.iter().map(|&b| if b == SYNC { 0 } else { b }).collect();
+        let mut stream = noise.clone();
         stream.extend(bytes(&f));
         let mut d = Decoder::new();
         let mut found = Vec::new();
@@ -189,7 +225,7 @@ proptest! {
     }
 
     #[test]
-    fn random_single_bit_flips_of_random_frames(seq in any::<u8>(), bits in 0u32..32, reward in any::<i32>(), flip in 0usize..(14 * 8)) {
+    fn random_single_bit_flips_of_random_frames(seq in any::<u8>(), bits in 0u32..32, reward in any::<i32>(), flip in 0usize..(16 * 8)) {
         let f = Frame::new(seq, Message::Learn { sensor: SensorWord::firing(bits).unwrap(), reward: DefaultFixed::from_bits(reward) });
         let mut b = bytes(&f);
         b[flip / 8] ^= 1 << (flip % 8);
@@ -228,24 +264,27 @@ impl server::Brain for Echo {
 fn server_answers_every_request_once_and_rejects_rings_beyond_the_tube() {
     let mut s = Server::new(Echo { applied: 0 });
     let sense = |seq, ring| Ok(Frame::new(seq, Message::Sense { sensor: SensorWord::firing(ring).unwrap() }));
-    let r = s.handle(sense(0, 3));
+    let msg = |r: Option<Frame>| r.unwrap().msg;
+    let r = s.handle(sense(0, 3)).unwrap();
     assert_eq!(r.msg, Message::Error { code: ErrorCode::Unexpected, expected: 1 }, "step before Setup");
     let setup = Frame::new(1, Message::Setup { space: StateSpace::paper(20).unwrap(), seed: 1 });
-    assert!(matches!(s.handle(Ok(setup)).msg, Message::Ready { .. }));
-    assert!(matches!(s.handle(sense(2, 19)).msg, Message::Act { .. }));
-    let r = s.handle(sense(3, 20));
+    assert!(matches!(msg(s.handle(Ok(setup))), Message::Ready { .. }));
+    let act = s.handle(sense(2, 19));
+    assert!(matches!(msg(act), Message::Act { .. }));
+    assert_eq!(s.handle(sense(2, 19)), act, "a retransmission gets the same reply");
+    assert_eq!(s.brain().applied, 1, "and is not applied again");
+    let r = s.handle(sense(3, 20)).unwrap();
     assert_eq!((r.seq, r.msg), (3, Message::Error { code: ErrorCode::Payload, expected: 4 }));
-    assert_eq!(s.handle(sense(3, 5)).msg, Message::Error { code: ErrorCode::Repeated, expected: 4 });
-    assert_eq!(
-        s.handle(Err(FrameError::Payload)).msg,
-        Message::Error { code: ErrorCode::Payload, expected: 4 }
-    );
-    assert!(matches!(s.handle(sense(4, 0)).msg, Message::Act { .. }));
+    assert_eq!(msg(s.handle(sense(3, 5))), Message::Error { code: ErrorCode::Repeated, expected: 4 });
+    assert_eq!(msg(s.handle(Err(FrameError::Framing))), Message::Error { code: ErrorCode::Crc, expected: 4 });
+    assert_eq!(s.handle(Err(FrameError::Framing)), None, "one damage report until an intact frame");
+    assert!(matches!(msg(s.handle(sense(4, 0))), Message::Act { .. }));
+    assert!(s.handle(Err(FrameError::Framing)).is_some(), "reported again after an intact frame");
     assert_eq!(s.brain().applied, 2, "only intact, in-sequence, on-tube steps reach the brain");
-    assert_eq!((s.steps(), s.errors()), (2, 4));
+    assert_eq!((s.steps(), s.errors()), (2, 5));
     assert!(!s.finished());
     assert_eq!(
-        s.handle(Ok(Frame::new(5, Message::Finish))).msg,
+        msg(s.handle(Ok(Frame::new(5, Message::Finish)))),
         Message::Report { stack_bytes: 0, steps: 2 }
     );
     assert!(s.finished());

@@ -93,6 +93,9 @@ mod link {
     //! Semihosting FIFOs `h2f` (read) and `f2h` (write).
     use cortex_m_semihosting::syscall;
 
+    /// Empty reads in a row that mean the host has closed the link.
+    pub const EMPTY_READS_AT_EOF: u32 = 1000;
+
     pub struct Link {
         input: usize,
         output: usize,
@@ -112,17 +115,30 @@ mod link {
             Some(Link { input, output })
         }
 
-        /// Fills `buf`; false at end of input (the host closed its end) or on error.
+        /// Fills `buf`; false only at a real end of input (the host closed
+        /// its end) or on an error. A FIFO may return fewer bytes than asked,
+        /// or none while the host is between writes: a short read goes on
+        /// reading, and only [`EMPTY_READS_AT_EOF`] empty reads in a row are
+        /// taken as the end (at end of file each returns at once).
         pub fn read(&self, buf: &mut [u8]) -> bool {
             let mut done = 0;
+            let mut empty = 0;
             while done < buf.len() {
                 let want = buf.len() - done;
                 let Some(rest) = buf.get_mut(done..) else { return false };
                 // SAFETY: SYS_READ writes at most `want` bytes into `rest`; returns bytes NOT read.
                 let left = unsafe { syscall!(READ, self.input, rest.as_mut_ptr(), want) };
-                if left >= want {
-                    return false;
+                if left > want {
+                    return false; // an error (negative)
                 }
+                if left == want {
+                    empty += 1;
+                    if empty >= EMPTY_READS_AT_EOF {
+                        return false;
+                    }
+                    continue;
+                }
+                empty = 0;
                 done += want - left;
             }
             true
@@ -188,7 +204,10 @@ pub fn serve<B: Brain>(brain: &mut B) -> ! {
             let (used, result) = decoder.push(rest);
             rest = rest.get(used..).unwrap_or(&[]);
             let Some(result) = result else { continue };
-            let reply = server.handle(result);
+            let Some(reply) = server.handle(result) else {
+                defmt::warn!("damaged frame dropped without a reply (one was answered already)");
+                continue;
+            };
             if let Message::Error { code, expected } = reply.msg {
                 defmt::warn!("request seq {} not applied: {}, expected seq {}", reply.seq, code, expected);
             }
