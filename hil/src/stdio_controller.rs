@@ -6,7 +6,7 @@
 
 use crate::learner::FixedTable;
 use crate::pil::table_fingerprint;
-use controller::frame::{Brain, Build, Decoder, ErrorCode, Message, Server, MAX_FRAME};
+use controller::frame::{Brain, Build, ErrorCode, Message, Server, MAX_FRAME};
 use controller::rand_core::SeedableRng;
 use controller::{
     Controller, DefaultFixed, Epsilon, Exploration, Params, QTable, SensorWord, Session, StateSpace, Step,
@@ -93,7 +93,6 @@ pub fn serve(
 ) -> std::io::Result<Served> {
     let fingerprint = table.as_ref().map_or(0, |(space, t)| table_fingerprint(*space, t));
     let mut server = Server::new(HostBrain { table, fingerprint, session: None });
-    let mut decoder = Decoder::new();
     let mut buf = [0u8; 4096];
     let mut out = [0u8; MAX_FRAME];
     let served = |server: &Server<HostBrain>| Served { steps: server.steps(), errors: server.errors() };
@@ -106,10 +105,9 @@ pub fn serve(
         };
         let mut rest = &buf[..n];
         while !rest.is_empty() {
-            let (used, result) = decoder.push(rest);
+            let (used, reply) = server.receive(rest);
             rest = &rest[used..];
-            let Some(result) = result else { continue };
-            let Some(reply) = server.handle(result) else { continue };
+            let Some(reply) = reply else { continue };
             if let Message::Error { code, expected } = reply.msg {
                 eprintln!(
                     "controller: request seq {} not applied: {} (expected seq {expected})",

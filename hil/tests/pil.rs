@@ -76,7 +76,9 @@ fn stdio_controller_equals_sil() {
 #[test]
 fn frame_errors_are_reported_not_applied() {
     firmware("fw-greedy");
-    for (fault, what) in [("corrupt@3", "checksum"), ("repeat@3", "repeated"), ("skip@3", "lost")] {
+    // repeat@0: the first step with Start's seq. (A repeat of identical bytes, e.g. two steps on the
+    // same ring, is a resend: answered with the cached reply, not applied again.)
+    for (fault, what) in [("corrupt@3", "checksum"), ("repeat@0", "repeated"), ("skip@3", "lost")] {
         let out = pil(&["--fault", fault, "--episodes", "1"]);
         assert!(!out.status.success(), "{fault}: must fail");
         let err = String::from_utf8_lossy(&out.stderr);

@@ -22,6 +22,7 @@
 //! error is caught), catches every burst of up to 16 bits and lets a random
 //! corruption through with probability 2^-16.
 
+use super::decoder::Decoder;
 #[allow(unused_imports)]
 use super::schema::KINDS;
 use super::schema::{Build, ErrorCode, Frame, FrameError, Kind, Message, MAX_PAYLOAD};
@@ -166,6 +167,8 @@ impl Frame {
     }
 
     /// Writes the raw (un-encoded) frame into `out` and returns its length.
+    /// Out of line: inlined into `encode` it costs 100 bytes more flash.
+    #[inline(never)]
     pub fn encode_raw(&self, out: &mut [u8; MAX_RAW]) -> usize {
         let kind = self.msg.kind();
         let len = kind.payload_len();
@@ -219,26 +222,20 @@ impl Frame {
     }
 
     /// Decodes exactly one frame as it is on the wire: COBS bytes, with or
-    /// without its two delimiters (no bytes more or less).
+    /// without its two delimiters (no bytes more or less), through the one
+    /// stream [`Decoder`].
     pub fn decode(bytes: &[u8]) -> Result<Frame, FrameError> {
-        let bytes = bytes.strip_prefix(&[DELIMITER]).unwrap_or(bytes);
-        let bytes = bytes.strip_suffix(&[DELIMITER]).unwrap_or(bytes);
-        let mut raw = [0u8; MAX_ENCODED];
-        let chunk = raw.get_mut(..bytes.len()).ok_or(FrameError::Framing)?;
-        chunk.copy_from_slice(bytes);
-        Frame::decode_cobs_in_place(chunk)
-    }
-
-    /// Decodes the COBS bytes between two delimiters, overwriting them.
-    pub(crate) fn decode_cobs_in_place(chunk: &mut [u8]) -> Result<Frame, FrameError> {
-        if chunk.is_empty() || chunk.contains(&DELIMITER) {
+        let body = bytes.strip_prefix(&[DELIMITER]).unwrap_or(bytes);
+        let body = body.strip_suffix(&[DELIMITER]).unwrap_or(body);
+        if body.contains(&DELIMITER) {
             return Err(FrameError::Framing);
         }
-        let report = cobs::decode_in_place_report(chunk).map_err(|_| FrameError::Framing)?;
-        if report.parsed_size() != chunk.len() {
-            return Err(FrameError::Framing);
+        let mut decoder = Decoder::new();
+        for &b in body {
+            // No delimiter inside: nothing completes before the last one.
+            let _ = decoder.push_byte(b);
         }
-        Frame::decode_raw(chunk.get(..report.frame_size()).ok_or(FrameError::Framing)?)
+        decoder.push_byte(DELIMITER).unwrap_or(Err(FrameError::Framing))
     }
 
     /// Decodes one raw (un-encoded) frame. The CRC is checked first, so

@@ -1,8 +1,9 @@
 //! The stream decoder: bytes in as they arrive, frames (or the reason
 //! bytes were not one) out.
 
-use super::codec::{DELIMITER, MAX_ENCODED};
+use super::codec::{CRC_LEN, DELIMITER, HEADER_LEN, MAX_RAW};
 use super::schema::{payload_len, Frame, FrameError};
+use cobs::DecodeResult;
 
 /// A stream decoder: push bytes as they arrive, get frames and errors out.
 ///
@@ -12,25 +13,33 @@ use super::schema::{payload_len, Frame, FrameError};
 /// (two delimiters in a row) are skipped, and a candidate longer than any
 /// frame is dropped as a whole at its delimiter. So no fault inside one
 /// candidate can reach the bytes of the next.
-#[derive(Clone, Debug, Default)]
+#[derive(Debug, Default)]
 pub struct Decoder {
-    /// The COBS bytes of the current candidate (after its opening delimiter).
-    buf: heapless::Vec<u8, MAX_ENCODED>,
-    /// The current candidate outgrew `buf`: it cannot be a frame.
-    overlong: bool,
+    /// The raw bytes decoded so far of the current candidate.
+    raw: heapless::Vec<u8, MAX_RAW>,
+    /// The COBS state machine (the `cobs` crate's).
+    cobs: cobs::DecoderState,
+    /// COBS bytes of the current candidate so far.
+    encoded: usize,
+    /// The current candidate is not a COBS encoding or outgrew `raw`.
+    bad: bool,
+    /// The CRC carried by the last frame decoded.
+    crc: u16,
 }
 
 impl Decoder {
     /// An empty decoder.
     pub const fn new() -> Decoder {
-        Decoder { buf: heapless::Vec::new(), overlong: false }
+        Decoder { raw: heapless::Vec::new(), cobs: cobs::DecoderState::Idle, encoded: 0, bad: false, crc: 0 }
     }
 
     /// Forgets a partial candidate (e.g. after a reply timed out, so a late
     /// tail cannot join the next frame).
     pub fn clear(&mut self) {
-        self.buf.clear();
-        self.overlong = false;
+        self.raw.clear();
+        self.cobs = cobs::DecoderState::Idle;
+        self.encoded = 0;
+        self.bad = false;
     }
 
     /// Bytes to read next that cannot run past the end of a well-formed
@@ -38,16 +47,13 @@ impl Decoder {
     /// opening delimiter, COBS code and kind, then the rest with the closing
     /// delimiter. Every frame is at least 8 bytes on the wire.
     pub fn wanted(&self) -> usize {
-        // COBS: the first byte is a code; the kind is the next one unless
-        // the code says the kind byte is a zero (code 1, never a valid kind).
-        let (Some(&code), Some(&kind)) = (self.buf.first(), self.buf.get(1)) else {
-            return 3 - self.buf.len().min(2);
+        let Some(&kind) = self.raw.first() else {
+            return 3 - self.encoded.min(2);
         };
-        let kind = if code == 1 { 0 } else { kind };
         // Raw = 3 header + payload + 2 CRC (at most 32 bytes, so COBS adds
         // one code byte); then the closing delimiter.
-        let total = payload_len(kind).map_or(0, |n| n + 5 + 1 + 1);
-        total.saturating_sub(self.buf.len()).max(1)
+        let total = payload_len(kind).map_or(0, |n| n + HEADER_LEN + CRC_LEN + 1 + 1);
+        total.saturating_sub(self.encoded).max(1)
     }
 
     /// Feeds `bytes`; returns how many were consumed and the frame or error
@@ -64,17 +70,35 @@ impl Decoder {
     /// Feeds one byte: a delimiter completes the candidate before it.
     pub fn push_byte(&mut self, b: u8) -> Option<Result<Frame, FrameError>> {
         if b != DELIMITER {
-            if self.buf.push(b).is_err() {
-                self.overlong = true;
+            self.encoded = self.encoded.saturating_add(1);
+            match self.cobs.feed(b) {
+                Ok(DecodeResult::DataContinue(x)) => self.bad |= self.raw.push(x).is_err(),
+                Ok(_) => {}
+                Err(_) => self.bad = true,
             }
             return None;
         }
-        if self.buf.is_empty() && !self.overlong {
+        if self.encoded == 0 {
             return None;
         }
-        let result =
-            if self.overlong { Err(FrameError::Framing) } else { Frame::decode_cobs_in_place(&mut self.buf) };
+        let complete = matches!(self.cobs.feed(DELIMITER), Ok(DecodeResult::DataComplete));
+        let result = if self.bad || !complete {
+            Err(FrameError::Framing)
+        } else {
+            Frame::decode_raw(&self.raw).inspect(|_| {
+                let end = self.raw.len().saturating_sub(CRC_LEN);
+                if let [lo, hi] = self.raw.get(end..).unwrap_or(&[]) {
+                    self.crc = u16::from_le_bytes([*lo, *hi]);
+                }
+            })
+        };
         self.clear();
         Some(result)
+    }
+
+    /// The CRC the last decoded frame carried: with its seq, what tells a
+    /// resent frame (same bytes) from a new one.
+    pub const fn crc(&self) -> u16 {
+        self.crc
     }
 }

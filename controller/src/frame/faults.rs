@@ -142,7 +142,7 @@ struct Outcome {
 /// Runs the conversation through `faults` with a lock-step sender.
 fn run(requests: &[Frame], faults: &[Fault]) -> Outcome {
     let mut server = Server::new(Recorder::default());
-    let (mut to_server, mut to_host) = (Decoder::new(), Decoder::new());
+    let mut to_host = Decoder::new();
     let mut replies = Vec::new();
     let mut transmissions = 0;
     // The server's every reply with a seq, to check that copies agree.
@@ -164,8 +164,7 @@ fn run(requests: &[Frame], faults: &[Fault]) -> Outcome {
             let mut back = Vec::new();
             let mut damage_reports = 0;
             for &b in &bytes {
-                let Some(result) = to_server.push_byte(b) else { continue };
-                let Some(reply) = server.handle(result) else { continue };
+                let (_, Some(reply)) = server.receive(&[b]) else { continue };
                 for earlier in sent.iter().filter(|e| e.seq == reply.seq && !is_damage_report(e)) {
                     assert!(
                         is_damage_report(&reply) || *earlier == reply,

@@ -144,7 +144,8 @@ pub enum ErrorCode {
     Payload = 5,
     /// A sequence number was skipped: a frame was lost.
     Lost = 6,
-    /// The same sequence number again: a repeated frame.
+    /// The same sequence number again with other content (the same bytes
+    /// again are a resend, answered with the same reply).
     Repeated = 7,
     /// A valid frame that this controller cannot take now (e.g. a step
     /// before `Setup`, a learning step on a greedy-only build).
@@ -178,7 +179,7 @@ impl ErrorCode {
             ErrorCode::Kind => "unknown frame kind",
             ErrorCode::Payload => "payload does not decode",
             ErrorCode::Lost => "sequence number skipped (lost frame)",
-            ErrorCode::Repeated => "sequence number repeated (repeated frame)",
+            ErrorCode::Repeated => "sequence number repeated with other content (repeated frame)",
             ErrorCode::Unexpected => "frame not valid in this state or build",
             ErrorCode::DoesNotFit => "the scene does not fit this controller (state space / table size)",
         }

@@ -3,6 +3,7 @@
 //! controlling. The firmware and `peristalsis controller --stdio` both run
 //! it; they keep only their transport.
 
+use super::decoder::Decoder;
 use super::schema::{Build, ErrorCode, Frame, FrameError, Message};
 use super::seq::SeqCheck;
 use crate::bus::SensorWord;
@@ -71,24 +72,28 @@ impl<B: Brain> Brain for &mut B {
     }
 }
 
-/// Request handling: sequence check, `Setup` first, sensor words checked
-/// against the tube, dispatch to the [`Brain`], the reply.
+/// The controller side of the bus: the [`Decoder`] of requests and their
+/// handling (sequence check, `Setup` first, sensor words checked against
+/// the tube, dispatch to the [`Brain`], the reply).
 ///
 /// The fault contract (docs/firmware.md), for a sender that waits for each
 /// reply and on a timeout sends the same request again:
 /// - only an intact frame (COBS and CRC) with the next seq is applied, once;
-/// - the same request again (same seq and content: a retransmission after
-///   a lost reply) gets the same reply again and is not applied again;
+/// - the same request again (same seq and CRC: a retransmission after a
+///   lost reply) gets the same reply again and is not applied again;
 /// - a frame that did not arrive intact is answered by at most one
 ///   [`ErrorCode::Crc`] error until the next intact frame (one damaged frame
 ///   may arrive as two candidates; its seq cannot be trusted), otherwise
 ///   the sender times out.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Server<B> {
     brain: B,
+    decoder: Decoder,
     seq: SeqCheck,
-    /// The last request whose seq was accepted, and its reply.
-    last: Option<(Frame, Frame)>,
+    /// The seq and CRC of the last request whose seq was accepted, and its
+    /// reply. (Seq and CRC, not the message: comparing two messages field
+    /// by field costs 440 bytes of flash.)
+    last: Option<(u8, u16, Frame)>,
     /// A damaged frame was answered since the last intact one.
     refused_damage: bool,
     /// Rings of the tube `Setup` named; `None` before a successful `Setup`.
@@ -103,6 +108,7 @@ impl<B: Brain> Server<B> {
     pub const fn new(brain: B) -> Self {
         Server {
             brain,
+            decoder: Decoder::new(),
             seq: SeqCheck::new(),
             last: None,
             refused_damage: false,
@@ -113,12 +119,31 @@ impl<B: Brain> Server<B> {
         }
     }
 
-    /// The reply, if any, to what the decoder made of the next bytes: the
-    /// request's reply; the same reply again for a retransmission; an
-    /// [`Message::Error`] (nothing applied) for a sequence fault, a request
-    /// the brain refused or the first damaged frame; `None` for a further
-    /// damaged frame.
-    pub fn handle(&mut self, input: Result<Frame, FrameError>) -> Option<Frame> {
+    /// Bytes to read next that cannot run past the end of a well-formed
+    /// frame ([`Decoder::wanted`]).
+    pub fn wanted(&self) -> usize {
+        self.decoder.wanted()
+    }
+
+    /// Feeds request bytes as they arrive; returns how many were consumed
+    /// and the reply, if one is due. Call again with the rest until all are
+    /// consumed. The reply: the request's; the same again for a resent
+    /// request; an [`Message::Error`] (nothing applied) for a sequence
+    /// fault, a request the brain refused or the first damaged frame; none
+    /// for a further damaged frame.
+    pub fn receive(&mut self, bytes: &[u8]) -> (usize, Option<Frame>) {
+        let mut used = 0;
+        for &b in bytes {
+            used += 1;
+            let Some(input) = self.decoder.push_byte(b) else { continue };
+            if let Some(reply) = self.handle(input) {
+                return (used, Some(reply));
+            }
+        }
+        (used, None)
+    }
+
+    fn handle(&mut self, input: Result<Frame, FrameError>) -> Option<Frame> {
         let frame = match input {
             Ok(frame) => frame,
             Err(_) if self.refused_damage => return None,
@@ -128,8 +153,9 @@ impl<B: Brain> Server<B> {
             }
         };
         self.refused_damage = false;
-        if let Some((request, reply)) = self.last {
-            if request == frame {
+        let crc = self.decoder.crc();
+        if let Some((seq, request_crc, reply)) = self.last {
+            if (seq, request_crc) == (frame.seq, crc) {
                 return Some(reply);
             }
         }
@@ -143,7 +169,7 @@ impl<B: Brain> Server<B> {
             }
             Err(code) => self.refuse(frame.seq, code),
         };
-        self.last = Some((frame, reply));
+        self.last = Some((frame.seq, crc, reply));
         Some(reply)
     }
 

@@ -263,29 +263,35 @@ impl server::Brain for Echo {
 #[test]
 fn server_answers_every_request_once_and_rejects_rings_beyond_the_tube() {
     let mut s = Server::new(Echo { applied: 0 });
-    let sense = |seq, ring| Ok(Frame::new(seq, Message::Sense { sensor: SensorWord::firing(ring).unwrap() }));
+    // Whole byte strings in; the one reply due, if any, out.
+    let send = |s: &mut Server<Echo>, b: &[u8]| {
+        let (used, reply) = s.receive(b);
+        assert_eq!(used, b.len(), "one reply per frame");
+        reply
+    };
+    let sense =
+        |seq, ring| bytes(&Frame::new(seq, Message::Sense { sensor: SensorWord::firing(ring).unwrap() }));
     let msg = |r: Option<Frame>| r.unwrap().msg;
-    let r = s.handle(sense(0, 3)).unwrap();
+    let r = send(&mut s, &sense(0, 3)).unwrap();
     assert_eq!(r.msg, Message::Error { code: ErrorCode::Unexpected, expected: 1 }, "step before Setup");
     let setup = Frame::new(1, Message::Setup { space: StateSpace::paper(20).unwrap(), seed: 1 });
-    assert!(matches!(msg(s.handle(Ok(setup))), Message::Ready { .. }));
-    let act = s.handle(sense(2, 19));
+    assert!(matches!(msg(send(&mut s, &bytes(&setup))), Message::Ready { .. }));
+    let act = send(&mut s, &sense(2, 19));
     assert!(matches!(msg(act), Message::Act { .. }));
-    assert_eq!(s.handle(sense(2, 19)), act, "a retransmission gets the same reply");
+    assert_eq!(send(&mut s, &sense(2, 19)), act, "a resent request gets the same reply");
     assert_eq!(s.brain().applied, 1, "and is not applied again");
-    let r = s.handle(sense(3, 20)).unwrap();
+    let r = send(&mut s, &sense(3, 20)).unwrap();
     assert_eq!((r.seq, r.msg), (3, Message::Error { code: ErrorCode::Payload, expected: 4 }));
-    assert_eq!(msg(s.handle(sense(3, 5))), Message::Error { code: ErrorCode::Repeated, expected: 4 });
-    assert_eq!(msg(s.handle(Err(FrameError::Framing))), Message::Error { code: ErrorCode::Crc, expected: 4 });
-    assert_eq!(s.handle(Err(FrameError::Framing)), None, "one damage report until an intact frame");
-    assert!(matches!(msg(s.handle(sense(4, 0))), Message::Act { .. }));
-    assert!(s.handle(Err(FrameError::Framing)).is_some(), "reported again after an intact frame");
+    assert_eq!(msg(send(&mut s, &sense(3, 5))), Message::Error { code: ErrorCode::Repeated, expected: 4 });
+    let damaged = [0x00, 0x55, 0x00];
+    assert_eq!(msg(send(&mut s, &damaged)), Message::Error { code: ErrorCode::Crc, expected: 4 });
+    assert_eq!(send(&mut s, &damaged), None, "one damage report until an intact frame");
+    assert!(matches!(msg(send(&mut s, &sense(4, 0))), Message::Act { .. }));
+    assert!(send(&mut s, &damaged).is_some(), "reported again after an intact frame");
     assert_eq!(s.brain().applied, 2, "only intact, in-sequence, on-tube steps reach the brain");
     assert_eq!((s.steps(), s.errors()), (2, 5));
     assert!(!s.finished());
-    assert_eq!(
-        msg(s.handle(Ok(Frame::new(5, Message::Finish)))),
-        Message::Report { stack_bytes: 0, steps: 2 }
-    );
+    let finish = bytes(&Frame::new(5, Message::Finish));
+    assert_eq!(msg(send(&mut s, &finish)), Message::Report { stack_bytes: 0, steps: 2 });
     assert!(s.finished());
 }

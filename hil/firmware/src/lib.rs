@@ -10,7 +10,7 @@
 #![no_std]
 
 pub use controller::frame::Brain;
-use controller::frame::{Decoder, Message, Server, MAX_FRAME};
+use controller::frame::{Message, Server, MAX_FRAME};
 use core::hint::black_box;
 use core::sync::atomic::{compiler_fence, Ordering};
 use cortex_m_semihosting::debug;
@@ -123,23 +123,17 @@ mod link {
         pub fn read(&self, buf: &mut [u8]) -> bool {
             let mut done = 0;
             let mut empty = 0;
-            while done < buf.len() {
-                let want = buf.len() - done;
-                let Some(rest) = buf.get_mut(done..) else { return false };
+            while let Some(rest) = buf.get_mut(done..).filter(|rest| !rest.is_empty()) {
+                let want = rest.len();
                 // SAFETY: SYS_READ writes at most `want` bytes into `rest`; returns bytes NOT read.
                 let left = unsafe { syscall!(READ, self.input, rest.as_mut_ptr(), want) };
-                if left > want {
-                    return false; // an error (negative)
+                // More than asked for is an error (a negative return).
+                let got = want.wrapping_sub(left);
+                empty = if got == 0 { empty + 1 } else { 0 };
+                if got > want || empty >= EMPTY_READS_AT_EOF {
+                    return false;
                 }
-                if left == want {
-                    empty += 1;
-                    if empty >= EMPTY_READS_AT_EOF {
-                        return false;
-                    }
-                    continue;
-                }
-                empty = 0;
-                done += want - left;
+                done += got;
             }
             true
         }
@@ -189,11 +183,10 @@ pub fn serve<B: Brain>(brain: &mut B) -> ! {
     // Window 0: the empty window, subtracted from every step's count by the host.
     measured(|| ());
     let mut server = Server::new(brain);
-    let mut decoder = Decoder::new();
     let mut buf = [0u8; MAX_FRAME];
     let mut out = [0u8; MAX_FRAME];
     loop {
-        let want = decoder.wanted().min(MAX_FRAME);
+        let want = server.wanted().min(MAX_FRAME);
         let Some(chunk) = buf.get_mut(..want) else { exit(false) };
         if !link.read(chunk) {
             defmt::info!("host closed the link after {} steps", server.steps());
@@ -201,13 +194,9 @@ pub fn serve<B: Brain>(brain: &mut B) -> ! {
         }
         let mut rest: &[u8] = chunk;
         while !rest.is_empty() {
-            let (used, result) = decoder.push(rest);
+            let (used, reply) = server.receive(rest);
             rest = rest.get(used..).unwrap_or(&[]);
-            let Some(result) = result else { continue };
-            let Some(reply) = server.handle(result) else {
-                defmt::warn!("damaged frame dropped without a reply (one was answered already)");
-                continue;
-            };
+            let Some(reply) = reply else { continue };
             if let Message::Error { code, expected } = reply.msg {
                 defmt::warn!("request seq {} not applied: {}, expected seq {}", reply.seq, code, expected);
             }

@@ -31,6 +31,14 @@ fn step(policy: &mut GreedyPolicy<{ table::STATES }>, sensor: SensorWord) -> Ste
     policy.step(sensor)
 }
 
+/// The measured window around [`step`], out of line too: what the window
+/// holds (argument moves, the call) then does not depend on how the frame
+/// loop around it happens to allocate registers.
+#[inline(never)]
+fn measured_step(policy: &mut GreedyPolicy<{ table::STATES }>, sensor: SensorWord) -> Step {
+    measured(|| step(policy, sensor))
+}
+
 struct Greedy {
     policy: GreedyPolicy<{ table::STATES }>,
 }
@@ -59,8 +67,7 @@ impl Brain for Greedy {
     }
 
     fn sense(&mut self, sensor: SensorWord) -> Result<Step, ErrorCode> {
-        let policy = &mut self.policy;
-        Ok(measured(|| step(policy, sensor)))
+        Ok(measured_step(&mut self.policy, sensor))
     }
 
     fn learn(&mut self, _sensor: SensorWord, _reward: DefaultFixed) -> Result<Step, ErrorCode> {
