@@ -8,6 +8,7 @@ use controller::{
     greedy_windows, DefaultFixed, Epsilon, Exploration, GreedyPolicy, Params, SensorWord, StateSpace, Step,
     Window,
 };
+use core::sync::atomic::{compiler_fence, Ordering};
 use cortex_m_rt::entry;
 use peristalsis_firmware::{measured, serve, stack_bytes, Brain};
 
@@ -36,7 +37,11 @@ fn step(policy: &mut GreedyPolicy<{ table::STATES }>, sensor: SensorWord) -> Ste
 /// loop around it happens to allocate registers.
 #[inline(never)]
 fn measured_step(policy: &mut GreedyPolicy<{ table::STATES }>, sensor: SensorWord) -> Step {
-    measured(|| step(policy, sensor))
+    let step = measured(|| step(policy, sensor));
+    // Keeps the stop marker from becoming a tail call, which would pull
+    // this function's epilogue into the window.
+    compiler_fence(Ordering::SeqCst);
+    step
 }
 
 struct Greedy {
