@@ -100,8 +100,6 @@ impl Brain for Learner {
 
 #[entry]
 fn main() -> ! {
-    let Some(mut learner) = Learner::new() else {
-        panic!("the idle space fits the table")
-    };
+    let Some(mut learner) = Learner::new() else { panic!("the idle space fits the table") };
     serve(&mut learner)
 }
