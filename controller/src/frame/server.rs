@@ -3,6 +3,7 @@
 //! controlling. The firmware and `peristalsis controller --stdio` both run
 //! it; they keep only their transport.
 
+use super::decoder::Decoder;
 use super::schema::{Build, ErrorCode, Frame, FrameError, Message};
 use super::seq::SeqCheck;
 use crate::bus::SensorWord;
@@ -41,12 +42,60 @@ pub trait Brain {
     }
 }
 
-/// Request handling: sequence check, `Setup` first, sensor words checked
-/// against the tube, dispatch to the [`Brain`], the reply.
-#[derive(Clone, Debug)]
+/// A brain held elsewhere (a firmware's static or a `main` local): the
+/// [`Server`] borrows it instead of moving a table-sized value around.
+impl<B: Brain> Brain for &mut B {
+    const BUILD: Build = B::BUILD;
+    const CAPACITY: u16 = B::CAPACITY;
+    fn setup(&mut self, space: StateSpace, seed: u64) -> Result<u16, ErrorCode> {
+        (**self).setup(space, seed)
+    }
+    fn start(
+        &mut self,
+        epsilon: Epsilon,
+        params: Params<DefaultFixed>,
+        exploration: Exploration,
+    ) -> Result<(), ErrorCode> {
+        (**self).start(epsilon, params, exploration)
+    }
+    fn sense(&mut self, sensor: SensorWord) -> Result<Step, ErrorCode> {
+        (**self).sense(sensor)
+    }
+    fn learn(&mut self, sensor: SensorWord, reward: DefaultFixed) -> Result<Step, ErrorCode> {
+        (**self).learn(sensor, reward)
+    }
+    fn end(&mut self, sensor: SensorWord, reward: DefaultFixed) -> Result<(), ErrorCode> {
+        (**self).end(sensor, reward)
+    }
+    fn stack_bytes(&self) -> u32 {
+        (**self).stack_bytes()
+    }
+}
+
+/// The controller side of the bus: the [`Decoder`] of requests and their
+/// handling (sequence check, `Setup` first, sensor words checked against
+/// the tube, dispatch to the [`Brain`], the reply).
+///
+/// The fault contract (docs/firmware.md), for a sender that waits for each
+/// reply and on a timeout sends the same request again:
+/// - only an intact frame (COBS and CRC) with the next seq is applied, once;
+/// - the same request again (same seq and CRC: a retransmission after a
+///   lost reply) gets the same reply again and is not applied again;
+/// - a frame that did not arrive intact is answered by at most one
+///   [`ErrorCode::Crc`] error until the next intact frame (one damaged frame
+///   may arrive as two candidates; its seq cannot be trusted), otherwise
+///   the sender times out.
+#[derive(Debug)]
 pub struct Server<B> {
     brain: B,
+    decoder: Decoder,
     seq: SeqCheck,
+    /// The seq and CRC of the last request whose seq was accepted, and its
+    /// reply. (Seq and CRC, not the message: comparing two messages field
+    /// by field costs 440 bytes of flash.)
+    last: Option<(u8, u16, Frame)>,
+    /// A damaged frame was answered since the last intact one.
+    refused_damage: bool,
     /// Rings of the tube `Setup` named; `None` before a successful `Setup`.
     rings: Option<u32>,
     steps: u32,
@@ -57,27 +106,71 @@ pub struct Server<B> {
 impl<B: Brain> Server<B> {
     /// A server that has seen no request yet.
     pub const fn new(brain: B) -> Self {
-        Server { brain, seq: SeqCheck::new(), rings: None, steps: 0, errors: 0, finished: false }
+        Server {
+            brain,
+            decoder: Decoder::new(),
+            seq: SeqCheck::new(),
+            last: None,
+            refused_damage: false,
+            rings: None,
+            steps: 0,
+            errors: 0,
+            finished: false,
+        }
     }
 
-    /// The one reply to what the decoder made of the next bytes: the
-    /// request's reply, or an [`Message::Error`] (nothing applied) for a
-    /// frame error, a sequence fault or a request the brain refused.
-    pub fn handle(&mut self, input: Result<Frame, FrameError>) -> Frame {
+    /// Bytes to read next that cannot run past the end of a well-formed
+    /// frame ([`Decoder::wanted`]).
+    pub fn wanted(&self) -> usize {
+        self.decoder.wanted()
+    }
+
+    /// Feeds request bytes as they arrive; returns how many were consumed
+    /// and the reply, if one is due. Call again with the rest until all are
+    /// consumed. The reply: the request's; the same again for a resent
+    /// request; an [`Message::Error`] (nothing applied) for a sequence
+    /// fault, a request the brain refused or the first damaged frame; none
+    /// for a further damaged frame.
+    pub fn receive(&mut self, bytes: &[u8]) -> (usize, Option<Frame>) {
+        let mut used = 0;
+        for &b in bytes {
+            used += 1;
+            let Some(input) = self.decoder.push_byte(b) else { continue };
+            if let Some(reply) = self.handle(input) {
+                return (used, Some(reply));
+            }
+        }
+        (used, None)
+    }
+
+    fn handle(&mut self, input: Result<Frame, FrameError>) -> Option<Frame> {
         let frame = match input {
             Ok(frame) => frame,
-            Err(e) => return self.refuse(self.seq.expected(), e.code()),
+            Err(_) if self.refused_damage => return None,
+            Err(e) => {
+                self.refused_damage = true;
+                return Some(self.refuse(self.seq.expected(), e.code()));
+            }
         };
-        if let Err(code) = self.seq.check(frame.seq) {
-            return self.refuse(frame.seq, code);
+        self.refused_damage = false;
+        let crc = self.decoder.crc();
+        if let Some((seq, request_crc, reply)) = self.last {
+            if (seq, request_crc) == (frame.seq, crc) {
+                return Some(reply);
+            }
         }
-        match self.apply(frame.msg) {
+        if let Err(code) = self.seq.check(frame.seq) {
+            return Some(self.refuse(frame.seq, code));
+        }
+        let reply = match self.apply(frame.msg) {
             Ok(msg) => {
                 self.finished = matches!(msg, Message::Report { .. });
                 Frame::new(frame.seq, msg)
             }
             Err(code) => self.refuse(frame.seq, code),
-        }
+        };
+        self.last = Some((frame.seq, crc, reply));
+        Some(reply)
     }
 
     fn refuse(&mut self, seq: u8, code: ErrorCode) -> Frame {

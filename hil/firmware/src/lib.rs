@@ -10,7 +10,7 @@
 #![no_std]
 
 pub use controller::frame::Brain;
-use controller::frame::{Decoder, Message, Server, MAX_FRAME};
+use controller::frame::{Message, Server, MAX_FRAME};
 use core::hint::black_box;
 use core::sync::atomic::{compiler_fence, Ordering};
 use cortex_m_semihosting::debug;
@@ -93,6 +93,9 @@ mod link {
     //! Semihosting FIFOs `h2f` (read) and `f2h` (write).
     use cortex_m_semihosting::syscall;
 
+    /// Empty reads in a row that mean the host has closed the link.
+    pub const EMPTY_READS_AT_EOF: u32 = 1000;
+
     pub struct Link {
         input: usize,
         output: usize,
@@ -112,18 +115,25 @@ mod link {
             Some(Link { input, output })
         }
 
-        /// Fills `buf`; false at end of input (the host closed its end) or on error.
+        /// Fills `buf`; false only at a real end of input (the host closed
+        /// its end) or on an error. A FIFO may return fewer bytes than asked,
+        /// or none while the host is between writes: a short read goes on
+        /// reading, and only [`EMPTY_READS_AT_EOF`] empty reads in a row are
+        /// taken as the end (at end of file each returns at once).
         pub fn read(&self, buf: &mut [u8]) -> bool {
             let mut done = 0;
-            while done < buf.len() {
-                let want = buf.len() - done;
-                let Some(rest) = buf.get_mut(done..) else { return false };
+            let mut empty = 0;
+            while let Some(rest) = buf.get_mut(done..).filter(|rest| !rest.is_empty()) {
+                let want = rest.len();
                 // SAFETY: SYS_READ writes at most `want` bytes into `rest`; returns bytes NOT read.
                 let left = unsafe { syscall!(READ, self.input, rest.as_mut_ptr(), want) };
-                if left >= want {
+                // More than asked for is an error (a negative return).
+                let got = want.wrapping_sub(left);
+                empty = if got == 0 { empty + 1 } else { 0 };
+                if got > want || empty >= EMPTY_READS_AT_EOF {
                     return false;
                 }
-                done += want - left;
+                done += got;
             }
             true
         }
@@ -161,7 +171,8 @@ pub fn stack_bytes() -> u32 {
 /// The firmware: paints the stack, opens the FIFOs, measures one empty
 /// window (the marker overhead), then hands every decoded frame to the
 /// [`Server`] and sends its reply, until `Finish` or the host closes the pipe.
-pub fn serve<B: Brain>(brain: B) -> ! {
+/// The brain is borrowed, not moved: it holds the table, most of the RAM.
+pub fn serve<B: Brain>(brain: &mut B) -> ! {
     use link::Link;
     stack::paint();
     let Some(link) = Link::open() else {
@@ -172,11 +183,10 @@ pub fn serve<B: Brain>(brain: B) -> ! {
     // Window 0: the empty window, subtracted from every step's count by the host.
     measured(|| ());
     let mut server = Server::new(brain);
-    let mut decoder = Decoder::new();
     let mut buf = [0u8; MAX_FRAME];
     let mut out = [0u8; MAX_FRAME];
     loop {
-        let want = decoder.wanted().min(MAX_FRAME);
+        let want = server.wanted().min(MAX_FRAME);
         let Some(chunk) = buf.get_mut(..want) else { exit(false) };
         if !link.read(chunk) {
             defmt::info!("host closed the link after {} steps", server.steps());
@@ -184,10 +194,9 @@ pub fn serve<B: Brain>(brain: B) -> ! {
         }
         let mut rest: &[u8] = chunk;
         while !rest.is_empty() {
-            let (used, result) = decoder.push(rest);
+            let (used, reply) = server.receive(rest);
             rest = rest.get(used..).unwrap_or(&[]);
-            let Some(result) = result else { continue };
-            let reply = server.handle(result);
+            let Some(reply) = reply else { continue };
             if let Message::Error { code, expected } = reply.msg {
                 defmt::warn!("request seq {} not applied: {}, expected seq {}", reply.seq, code, expected);
             }

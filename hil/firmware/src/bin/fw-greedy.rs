@@ -8,6 +8,7 @@ use controller::{
     greedy_windows, DefaultFixed, Epsilon, Exploration, GreedyPolicy, Params, SensorWord, StateSpace, Step,
     Window,
 };
+use core::sync::atomic::{compiler_fence, Ordering};
 use cortex_m_rt::entry;
 use peristalsis_firmware::{measured, serve, stack_bytes, Brain};
 
@@ -29,6 +30,18 @@ const WINDOWS: [Window; table::STATES] = greedy_windows(&table::Q_BITS);
 #[inline(never)]
 fn step(policy: &mut GreedyPolicy<{ table::STATES }>, sensor: SensorWord) -> Step {
     policy.step(sensor)
+}
+
+/// The measured window around [`step`], out of line too: what the window
+/// holds (argument moves, the call) then does not depend on how the frame
+/// loop around it happens to allocate registers.
+#[inline(never)]
+fn measured_step(policy: &mut GreedyPolicy<{ table::STATES }>, sensor: SensorWord) -> Step {
+    let step = measured(|| step(policy, sensor));
+    // Keeps the stop marker from becoming a tail call, which would pull
+    // this function's epilogue into the window.
+    compiler_fence(Ordering::SeqCst);
+    step
 }
 
 struct Greedy {
@@ -59,8 +72,7 @@ impl Brain for Greedy {
     }
 
     fn sense(&mut self, sensor: SensorWord) -> Result<Step, ErrorCode> {
-        let policy = &mut self.policy;
-        Ok(measured(|| step(policy, sensor)))
+        Ok(measured_step(&mut self.policy, sensor))
     }
 
     fn learn(&mut self, _sensor: SensorWord, _reward: DefaultFixed) -> Result<Step, ErrorCode> {
@@ -82,5 +94,5 @@ fn main() -> ! {
     let Some(policy) = GreedyPolicy::from_windows(SPACE, WINDOWS) else {
         panic!("q_table.rs: more states than rows")
     };
-    serve(Greedy { policy })
+    serve(&mut Greedy { policy })
 }
