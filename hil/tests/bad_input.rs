@@ -168,3 +168,27 @@ fn a_table_for_another_tube_is_a_typed_error() {
     assert!(matches!(err, hil::export::TableError::Rings { table: 20, scene: 16 }), "{err:?}");
     assert_eq!(err.to_string(), "table trained on 20 rings, the scene has 16");
 }
+
+/// Blow-ups under `unsafe_step = "allow"` that once ended with exit 0 and
+/// absurd numbers (final_dz -80785, -405.8): the bolus's speed is now checked
+/// against the energy bound every substep.
+#[test]
+fn a_non_physical_bolus_under_allow_is_a_blow_up() {
+    let cases: [&[&str]; 2] = [
+        &["unsafe_step=allow", "steps=3", "bolus_mass=0.001", "k_n=1e5"],
+        &[
+            "bolus_mass=0.3723",
+            "bolus_diameter=7.083",
+            "particles_per_ring=4",
+            "unsafe_step=allow",
+            "steps=20",
+        ],
+    ];
+    for (sets, policy) in cases.iter().zip(["human", "none"]) {
+        let mut args = vec!["simulate", "--json", "--policy", policy];
+        for s in *sets {
+            args.extend(["--set", s]);
+        }
+        assert_error(&args, &["blow-up"]);
+    }
+}

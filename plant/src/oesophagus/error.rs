@@ -53,6 +53,9 @@ pub enum Cause {
     Runaway { ring: usize, particle: usize, offset: f64, bound: f64 },
     /// Kinetic plus spring energy above the scene's bound.
     EnergyGrowth { energy: f64, bound: f64 },
+    /// The bolus moves faster than the energy bound allows (its kinetic
+    /// energy alone above it): checked every substep, since the bolus is one particle.
+    BolusTooFast { speed: f64, bound: f64 },
 }
 
 impl std::fmt::Display for Cause {
@@ -74,6 +77,10 @@ impl std::fmt::Display for Cause {
             Cause::EnergyGrowth { energy, bound } => {
                 write!(f, "kinetic + spring energy {energy:.4e} grew beyond the bound {bound:.4e}")
             }
+            Cause::BolusTooFast { speed, bound } => write!(
+                f,
+                "the bolus moves at {speed:.4e}, faster than the energy bound allows ({bound:.4e})"
+            ),
         }
     }
 }

@@ -26,6 +26,9 @@ pub(super) struct Guards {
     runaway: f64,
     /// Kinetic + spring energy bound (set once the start energy is known).
     energy_bound: f64,
+    /// The bolus's squared speed at which its kinetic energy alone reaches
+    /// the energy bound: the oracle for a non-physical bolus, checked every substep.
+    bolus_speed_sq_limit: f64,
     /// The blow-up that stopped the run, if any.
     pub fault: Option<BlowUp>,
 }
@@ -38,6 +41,7 @@ impl Guards {
             bolus_radial_limit_sq: (scene.radius + 0.5 * scene.bolus_diameter).powi(2),
             runaway: 2.0 * (scene.radius + scene.bolus_diameter) + 4.0 * scene.f_c / n / scene.k_s,
             energy_bound: f64::INFINITY,
+            bolus_speed_sq_limit: f64::INFINITY,
             fault: None,
         }
     }
@@ -47,15 +51,18 @@ impl Guards {
         let n = f64::from(scene.particles_per_ring);
         let per_particle = 0.5 * scene.k_s * scene.radius * scene.radius + scene.f_c / n * scene.radius;
         self.energy_bound = ENERGY_MARGIN * (e0 + count as f64 * per_particle);
+        self.bolus_speed_sq_limit = 2.0 * self.energy_bound / scene.bolus_mass;
     }
 
     /// Whether the fast checks pass: the largest measured offset `worst`
-    /// below the trigger (NaN fails) and the bolus at `bolus` finite and inside the tube.
+    /// below the trigger (NaN fails), the bolus at `bolus` finite and inside
+    /// the tube, and its velocity `speed` within the energy bound.
     #[inline(always)]
-    pub fn pass(&self, worst: f64, bolus: Vector3<f64>) -> bool {
+    pub fn pass(&self, worst: f64, bolus: Vector3<f64>, speed: Vector3<f64>) -> bool {
         worst <= self.offset_trigger_sq
             && bolus.x * bolus.x + bolus.y * bolus.y < self.bolus_radial_limit_sq
             && bolus.z.abs() < f64::MAX
+            && speed.norm_squared() <= self.bolus_speed_sq_limit
     }
 }
 
@@ -91,6 +98,10 @@ impl Oesophagus {
         let (b, vb) = (self.bolus.x, self.bolus.v);
         if !(b.iter().chain(vb.iter()).all(|c| c.is_finite())) {
             return Some(Cause::BolusNotFinite);
+        }
+        if vb.norm_squared() > limits.bolus_speed_sq_limit {
+            let bound = limits.bolus_speed_sq_limit.sqrt();
+            return Some(Cause::BolusTooFast { speed: vb.norm(), bound });
         }
         let radial = (b.x * b.x + b.y * b.y).sqrt();
         if radial * radial >= limits.bolus_radial_limit_sq {

@@ -187,7 +187,7 @@ impl Oesophagus {
         self.kick_pending = true;
         let worst = self.measure_offsets();
         self.add_active_forces();
-        self.guards.pass(worst, self.bolus.x)
+        self.guards.pass(worst, self.bolus.x, self.bolus.v)
     }
 
     /// The pending second half-kick, now (before forces change under it).
