@@ -192,3 +192,22 @@ fn a_non_physical_bolus_under_allow_is_a_blow_up() {
         assert_error(&args, &["blow-up"]);
     }
 }
+
+/// `peristalsis simulate | head`: a reader that closed the pipe ends the run
+/// quietly (SIGPIPE, as any Unix filter), never with a panic.
+#[cfg(unix)]
+#[test]
+fn a_closed_pipe_ends_quietly() {
+    use std::os::unix::process::ExitStatusExt;
+    let mut child = peristalsis()
+        .args(["simulate", "--json"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(out.status.success() || out.status.signal() == Some(13), "{:?}: {err}", out.status);
+}

@@ -55,9 +55,21 @@ enum Command {
 }
 
 fn main() {
+    quiet_on_closed_pipe();
     if let Err(e) = run(Cli::parse()) {
         eprintln!("error: {e:#}");
         std::process::exit(2);
+    }
+}
+
+/// `peristalsis simulate | head`: when the reader closes the pipe, end as
+/// any Unix filter does (killed by SIGPIPE, nothing printed) instead of a
+/// panic in `println!`. Rust ignores SIGPIPE by default; this restores it.
+fn quiet_on_closed_pipe() {
+    #[cfg(unix)]
+    // SAFETY: called first in main, before any thread exists; SIG_DFL is a valid disposition.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
 
