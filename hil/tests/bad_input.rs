@@ -199,7 +199,8 @@ fn a_non_physical_bolus_under_allow_is_a_blow_up() {
 #[test]
 fn a_closed_pipe_ends_quietly() {
     use std::os::unix::process::ExitStatusExt;
-    let mut child = peristalsis()
+    let bin = assert_cmd::cargo::cargo_bin("peristalsis");
+    let mut child = std::process::Command::new(bin)
         .args(["simulate", "--json"])
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
