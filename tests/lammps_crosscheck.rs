@@ -5,7 +5,7 @@
 //! Run: cargo test --release -p peristalsis-tests --test lammps_crosscheck -- --nocapture
 
 use controller::{ActuatorWord, Window};
-use peristalsis_tests::{crosscheck, Case};
+use peristalsis_tests::{crosscheck, lammps_or_skip, Case};
 use plant::lammps::{Actuation, Options};
 use plant::Scene;
 
@@ -51,12 +51,18 @@ fn check(name: &str, scene: &Scene, actuation: Actuation) -> Case {
 
 #[test]
 fn fixed_rings_8_9_behind_the_bolus() {
+    if !lammps_or_skip() {
+        return;
+    }
     let case = check("fixed rings 8,9", &Scene::default(), rings(&[8, 9]));
     assert!(case.agreement.final_dz_plant > 0.1, "the bolus should move forward");
 }
 
 #[test]
 fn fixed_central_ring_10_holds_the_bolus() {
+    if !lammps_or_skip() {
+        return;
+    }
     let case = check("fixed rings 8,9,10", &Scene::default(), rings(&[8, 9, 10]));
     assert!(case.agreement.final_dz_plant > 0.1);
     // Ring 10 alone squeezes the bolus symmetrically: it stays put (see AT_REST_ABS).
@@ -80,28 +86,43 @@ fn assert_at_rest(case: Case) {
 
 #[test]
 fn fixed_rings_ahead_push_backwards() {
+    if !lammps_or_skip() {
+        return;
+    }
     let case = check("fixed rings 11,12", &Scene::default(), rings(&[11, 12]));
     assert!(case.agreement.final_dz_plant < 0.0);
 }
 
 #[test]
 fn nothing_contracting_stays_at_rest() {
+    if !lammps_or_skip() {
+        return;
+    }
     assert_at_rest(crosscheck("fixed: nothing contracts", &Scene::default(), rings(&[]), Options::default()));
 }
 
 #[test]
 fn window_human_11000_coupled() {
+    if !lammps_or_skip() {
+        return;
+    }
     let case = check("window 11000 (human)", &Scene::default(), window("11000"));
     assert!(case.agreement.final_dz_plant > 1.0);
 }
 
 #[test]
 fn window_11100_coupled() {
+    if !lammps_or_skip() {
+        return;
+    }
     check("window 11100", &Scene::default(), window("11100"));
 }
 
 #[test]
 fn substeps_4() {
+    if !lammps_or_skip() {
+        return;
+    }
     let scene = Scene::default().with_override("substeps=4").unwrap();
     check("fixed rings 8,9, substeps 4", &scene, rings(&[8, 9]));
     check("window 11000, substeps 4", &scene, window("11000"));
@@ -113,6 +134,9 @@ fn substeps_4() {
 /// why the exact convention matters (and that the option does what it says).
 #[test]
 fn window_setup_every_step_is_a_different_convention() {
+    if !lammps_or_skip() {
+        return;
+    }
     let options = Options { setup_every_step: true };
     let case = crosscheck("window 11000, pre yes always", &Scene::default(), window("11000"), options);
     assert!(

@@ -53,8 +53,23 @@ pub fn compare(plant: &[f64], lammps: &[f64]) -> Agreement {
     Agreement { final_dz_plant, final_dz_lammps, final_dz_rel, max_step_abs }
 }
 
-/// Fails (never skips) when LAMMPS is missing.
-pub fn require_lammps() {
+/// Set (to 1) where the external tools must be present: CI sets it, so a
+/// missing LAMMPS or QEMU fails there instead of skipping.
+pub const REQUIRE_TOOLS: &str = "PERISTALSIS_REQUIRE_TOOLS";
+
+/// Whether LAMMPS is here. Without it the test says what is missing and is
+/// skipped, unless `PERISTALSIS_REQUIRE_TOOLS=1` (CI), where it fails.
+pub fn lammps_or_skip() -> bool {
+    if lammps::lmp_available() {
+        return true;
+    }
+    let required = std::env::var(REQUIRE_TOOLS).is_ok_and(|v| v == "1");
+    assert!(!required, "`lmp` not found or not runnable ({REQUIRE_TOOLS}=1). {}", lammps::INSTALL_HINT);
+    eprintln!("SKIPPED: `lmp` not found or not runnable. {}", lammps::INSTALL_HINT);
+    false
+}
+
+fn require_lammps() {
     assert!(lammps::lmp_available(), "`lmp` not found or not runnable. {}", lammps::INSTALL_HINT);
 }
 
