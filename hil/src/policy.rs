@@ -37,6 +37,9 @@ impl FromStr for FixedPolicy {
                 if let Some(bits) = text.strip_prefix("window:") {
                     Window::parse(bits).map(FixedPolicy::Window).map_err(|e| bad(&e.to_string()))
                 } else if let Some(list) = text.strip_prefix("rings:") {
+                    if list.trim().is_empty() {
+                        return Err(bad("name at least one ring (for no contraction use `none`)"));
+                    }
                     let mut word = ActuatorWord::RELAXED;
                     for item in list.split(',').filter(|s| !s.trim().is_empty()) {
                         let ring: u32 = item.trim().parse().map_err(|_| bad("a ring is a whole number"))?;
@@ -108,6 +111,7 @@ mod tests {
         }
         assert!("window:1100".parse::<FixedPolicy>().unwrap_err().contains("window:BBBBB"));
         assert!("rings:8,x".parse::<FixedPolicy>().is_err());
+        assert!("rings:".parse::<FixedPolicy>().unwrap_err().contains("at least one ring"));
         assert!("rings:40".parse::<FixedPolicy>().unwrap_err().contains("beyond the bus"));
         assert!("greedy".parse::<FixedPolicy>().unwrap_err().contains("unknown policy"));
     }

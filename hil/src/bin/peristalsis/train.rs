@@ -22,8 +22,8 @@ pub struct TrainArgs {
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub seeds: Option<u32>,
     /// Threads for --seeds (default: all cores).
-    #[arg(long)]
-    pub threads: Option<usize>,
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    pub threads: Option<u64>,
     /// Print the summary as JSON (no progress bar).
     #[arg(long)]
     pub json: bool,
@@ -89,8 +89,9 @@ pub fn train(args: TrainArgs) -> Result<()> {
         }
         Some(n) => {
             let seeds: Vec<u64> = (0..u64::from(n)).map(|i| args.learner.seed + i).collect();
-            let threads =
-                args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            let threads = args
+                .threads
+                .map_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()), |t| t as usize);
             let bar = bar(u64::from(config.episodes) * u64::from(n), Style::Episodes, !args.json);
             bar.set_message(format!("{} seeds of {}", n, config.name));
             let clock = Instant::now();
