@@ -38,6 +38,25 @@ pub struct Controller<V, const S: usize> {
     /// The random window being held and the decisions it has left
     /// (`Exploration::HoldWhileRingFires` / `HoldFor`).
     pub(crate) held: Option<(Window, u16)>,
+    /// The open segment of the segment rules (`Exploration::Segments`).
+    pub(crate) segment: Option<Segment<V>>,
+}
+
+/// A decision held while its table row stays the same, with the discounted
+/// sum of the rewards it has earned so far.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub(crate) struct Segment<V> {
+    /// The row the decision was taken in.
+    pub(crate) row: usize,
+    /// The window decided.
+    pub(crate) window: Window,
+    /// Whether it was a random draw.
+    pub(crate) explored: bool,
+    /// Sum of gamma^k r_k over the segment's steps so far.
+    pub(crate) sum: V,
+    /// gamma^k for the next reward.
+    pub(crate) discount: V,
 }
 
 impl<V: QValue, const S: usize> Controller<V, S> {
@@ -49,6 +68,7 @@ impl<V: QValue, const S: usize> Controller<V, S> {
             tracker: Tracker::new(space),
             previous: None,
             held: None,
+            segment: None,
         })
     }
 
@@ -67,6 +87,7 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         self.tracker.reset();
         self.previous = None;
         self.held = None;
+        self.segment = None;
     }
 
     /// Acts greedily on `sensor` (O(1): the cached best window of the row).
@@ -76,6 +97,7 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         let state = self.tracker.observe(sensor);
         let window = self.table.greedy(state).unwrap_or_default();
         self.held = None;
+        self.segment = None;
         self.act(sensor, state, window, false)
     }
 

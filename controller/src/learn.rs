@@ -3,9 +3,9 @@
 //! is chosen. [`crate::Session`] wraps these with the RNG and settings.
 
 use crate::bus::SensorWord;
-use crate::controller::{Controller, Step};
+use crate::controller::{Controller, Segment, Step};
 use crate::explore;
-use crate::settings::{Epsilon, Exploration, Params};
+use crate::settings::{Bootstrap, Epsilon, Exploration, Params};
 use crate::value::QValue;
 use crate::window::Window;
 use rand_core::RngCore;
@@ -56,7 +56,9 @@ impl<V: QValue, const S: usize> Controller<V, S> {
 
     /// [`Controller::learn_step`] with a choice of [`Exploration`]. With
     /// `HoldWhileRingFires`, a random window drawn on some ring is repeated
-    /// (and reported as explored) until another ring, or none, fires. Draws
+    /// (and reported as explored) until another ring, or none, fires. With
+    /// `Segments`, the decision is held while the row stays the same and
+    /// updated once when it changes (see [`Exploration::Segments`]). Draws
     /// exactly one `u32` from `rng` either way.
     pub fn learn_step_with<R: RngCore + ?Sized>(
         &mut self,
@@ -67,6 +69,12 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         exploration: Exploration,
         rng: &mut R,
     ) -> Step {
+        if let Exploration::Segments(bootstrap) = exploration {
+            let state = self.tracker.observe(sensor);
+            let greedy = self.table.greedy(state).unwrap_or_default();
+            let choice = explore::choose(greedy, epsilon, rng);
+            return self.segment_step(sensor, state, reward, params, bootstrap, choice);
+        }
         let state = self.learn(sensor, reward, params);
         let greedy = self.table.greedy(state).unwrap_or_default();
         let (drawn, explored) = explore::choose(greedy, epsilon, rng);
@@ -96,12 +104,84 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         self.act(sensor, state, window, false)
     }
 
+    /// [`Controller::follow_step`] under the update rule of `exploration`:
+    /// with `Segments`, `window` starts a segment where the row changes and
+    /// is ignored while it holds (the acting learner holds it too, its rows
+    /// being the same). Any other exploration is the one-step rule.
+    pub fn follow_step_with(
+        &mut self,
+        sensor: SensorWord,
+        reward: V,
+        params: &Params<V>,
+        window: Window,
+        exploration: Exploration,
+    ) -> Step {
+        match exploration {
+            Exploration::Segments(bootstrap) => {
+                let state = self.tracker.observe(sensor);
+                self.segment_step(sensor, state, reward, params, bootstrap, (window, false))
+            }
+            _ => self.follow_step(sensor, reward, params, window),
+        }
+    }
+
     /// Ends an episode: the last reward updates the last decision (the time
     /// limit is not a terminal state, so it bootstraps from `sensor`'s row),
     /// then resets as [`Controller::reset`] does.
+    /// An open segment is closed with the last reward, bootstrapping from
+    /// the best value of `sensor`'s row.
     pub fn end_episode(&mut self, sensor: SensorWord, reward: V, params: &Params<V>) {
-        self.learn(sensor, reward, params);
+        match self.segment.take() {
+            Some(segment) => {
+                let state = self.tracker.observe(sensor);
+                let sum = segment.sum.add(segment.discount.mul(reward));
+                let discount = segment.discount.mul(params.gamma);
+                if let Some(next) = self.table.max_value(state) {
+                    let target = sum.add(discount.mul(next));
+                    let _ = self.table.update_toward(segment.row, segment.window, target, params.alpha);
+                }
+            }
+            None => {
+                self.learn(sensor, reward, params);
+            }
+        }
         self.reset();
+    }
+
+    /// One step of the segment rules in row `state`: `reward` joins the open
+    /// segment's discounted sum; while the row holds, its window is repeated
+    /// (no table access); when it changes, the segment is updated toward
+    /// `sum + gamma^k Q(state, next)` and `choice` opens the next one.
+    fn segment_step(
+        &mut self,
+        sensor: SensorWord,
+        state: usize,
+        reward: V,
+        params: &Params<V>,
+        bootstrap: Bootstrap,
+        (window, explored): (Window, bool),
+    ) -> Step {
+        if let Some(segment) = self.segment.as_mut() {
+            segment.sum = segment.sum.add(segment.discount.mul(reward));
+            segment.discount = segment.discount.mul(params.gamma);
+            if segment.row == state {
+                let (held, was_explored) = (segment.window, segment.explored);
+                return self.act(sensor, state, held, was_explored);
+            }
+        }
+        if let Some(segment) = self.segment.take() {
+            let next = match bootstrap {
+                Bootstrap::Sarsa => self.table.value(state, window),
+                Bootstrap::Max => self.table.max_value(state),
+            };
+            if let Some(next) = next {
+                let target = segment.sum.add(segment.discount.mul(next));
+                // Rows come from the tracker, which stays below count() <= S.
+                let _ = self.table.update_toward(segment.row, segment.window, target, params.alpha);
+            }
+        }
+        self.segment = Some(Segment { row: state, window, explored, sum: V::ZERO, discount: V::ONE });
+        self.act(sensor, state, window, explored)
     }
 
     /// Maps `sensor` to its row and applies the pending update into it.
@@ -112,5 +192,89 @@ impl<V: QValue, const S: usize> Controller<V, S> {
             let _ = self.table.update(previous, window, reward, state, params);
         }
         state
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::state::StateSpace;
+    use crate::table::QTable;
+    use crate::value::I8F24;
+
+    fn w0() -> Window {
+        Window::from_index(0).unwrap()
+    }
+
+    /// An RNG whose every draw is greedy at epsilon 0.
+    struct Zero;
+    impl RngCore for Zero {
+        fn next_u32(&mut self) -> u32 {
+            0x8000_0000
+        }
+        fn next_u64(&mut self) -> u64 {
+            0x8000_0000
+        }
+        fn fill_bytes(&mut self, dest: &mut [u8]) {
+            dest.fill(0);
+        }
+    }
+
+    /// Ring 10 fires for three steps (one row of the ring-invariant space),
+    /// then none: one segment, one update, by hand:
+    /// Q = alpha (r1 + g r2 + g^2 r3 + g^3 Q(none, 00000)).
+    fn one_segment<V: QValue>(bootstrap: Bootstrap) -> (Controller<V, 2>, [Step; 4]) {
+        let space = StateSpace::shared(20, &[]).unwrap();
+        let mut c = Controller::<V, 2>::new(space, QTable::new()).unwrap();
+        let p = Params::<V>::from_f64(0.5, 0.9);
+        let e = Exploration::Segments(bootstrap);
+        let ring = SensorWord::firing(10).unwrap();
+        let mut rng = Zero;
+        let r = |x: f64| V::from_f64(x);
+        let s0 = c.learn_step_with(ring, r(0.0), &p, Epsilon::ZERO, e, &mut rng);
+        let s1 = c.learn_step_with(ring, r(0.1), &p, Epsilon::ZERO, e, &mut rng);
+        let s2 = c.learn_step_with(ring, r(0.2), &p, Epsilon::ZERO, e, &mut rng);
+        assert!(c.table().row(0).unwrap().iter().all(|&q| q == V::ZERO), "no update while the row holds");
+        let s3 = c.learn_step_with(SensorWord::NONE, r(0.4), &p, Epsilon::ZERO, e, &mut rng);
+        (c, [s0, s1, s2, s3])
+    }
+
+    #[test]
+    fn a_segment_is_updated_once_with_its_discounted_return() {
+        let (mut c, steps) = one_segment::<f64>(Bootstrap::Sarsa);
+        assert_eq!(steps.map(|s| s.state), [0, 0, 0, 1]);
+        let want = 0.5 * (0.1 + 0.9 * 0.2 + 0.81 * 0.4);
+        let got = c.table().value(0, w0()).unwrap();
+        assert!((got - want).abs() < 1e-15, "{got} vs {want}");
+        // The episode ends in "none" with reward 0.8: that segment bootstraps from its own row.
+        c.end_episode(SensorWord::NONE, 0.8, &Params::from_f64(0.5, 0.9));
+        assert!((c.table().value(1, w0()).unwrap() - 0.4).abs() < 1e-15);
+        assert_eq!(c.segment, None);
+
+        let (fixed, _) = one_segment::<I8F24>(Bootstrap::Max);
+        let got = fixed.table().value(0, w0()).unwrap().to_f64();
+        assert!((got - want).abs() < 8.0 * I8F24::DELTA.to_num::<f64>(), "fixed {got} vs {want}");
+    }
+
+    #[test]
+    fn sarsa_and_max_bootstrap_from_different_values() {
+        // Q(none, 10000) = 1 beforehand, the best there. The segment closes into "none" with
+        // 00000 chosen: SARSA bootstraps from Q(none, 00000) = 0, Max from 1.
+        let space = StateSpace::shared(20, &[]).unwrap();
+        let mut values = [[0.0f64; 32]; 2];
+        values[1][1] = 1.0;
+        let mut c = Controller::<f64, 2>::new(space, QTable::from_values(values)).unwrap();
+        let p = Params::from_f64(1.0, 0.5);
+        let ring = SensorWord::firing(3).unwrap();
+        let e = Exploration::Segments(Bootstrap::Sarsa);
+        c.follow_step_with(ring, 0.0, &p, w0(), e);
+        // The follower is told to pick 00000 in "none" (Q = 0): SARSA bootstraps from 0.
+        c.follow_step_with(SensorWord::NONE, 0.25, &p, w0(), e);
+        assert_eq!(c.table().value(0, w0()), Some(0.25));
+        let mut m = Controller::<f64, 2>::new(space, QTable::from_values(values)).unwrap();
+        let e = Exploration::Segments(Bootstrap::Max);
+        m.follow_step_with(ring, 0.0, &p, w0(), e);
+        m.follow_step_with(SensorWord::NONE, 0.25, &p, w0(), e);
+        assert_eq!(m.table().value(0, w0()), Some(0.25 + 0.5 * 1.0));
     }
 }

@@ -22,9 +22,17 @@ impl<V: QValue, const S: usize> QTable<V, S> {
         params: &Params<V>,
     ) -> Option<V> {
         let next_max = self.max_value(next)?;
+        self.update_toward(state, action, reward.add(params.gamma.mul(next_max)), params.alpha)
+    }
+
+    /// Moves `Q(state, action)` a share `alpha` of the way to `target`:
+    /// `Q += alpha (target - Q)`, the step every rule ends with (the one-step
+    /// rule's target is `r + gamma max Q(next)`, a segment's its discounted
+    /// sum plus the discounted next value). Returns the new value, `None`
+    /// (table unchanged) if the row is out of range.
+    pub fn update_toward(&mut self, state: usize, action: Window, target: V, alpha: V) -> Option<V> {
         let old = self.value(state, action)?;
-        let target = reward.add(params.gamma.mul(next_max));
-        let new = old.add(params.alpha.mul(target.sub(old)));
+        let new = old.add(alpha.mul(target.sub(old)));
         self.set(state, action, new)?;
         Some(new)
     }

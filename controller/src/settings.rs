@@ -72,7 +72,7 @@ impl Epsilon {
     }
 }
 
-/// How long an exploring (random) window lasts.
+/// How long a decision lasts, and which update it gets.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Exploration {
@@ -89,27 +89,57 @@ pub enum Exploration {
     /// for this many decisions in all (whatever fires), then a new draw
     /// decides. `HoldFor(1)` is `PerStep`.
     HoldFor(u16),
+    /// Segment (semi-Markov) learning: a decision, greedy or random, is held
+    /// while the table row stays the same (a segment); its rewards are
+    /// summed, discounted, over the segment, and the decision is updated once,
+    /// when the row changes, bootstrapping from the next row. The greedy
+    /// policy is one window per row, so a held decision is exactly what the
+    /// table can express; the one-step rule instead bootstraps a row's many
+    /// self-transitions from itself. Still one `u32` drawn per step.
+    Segments(Bootstrap),
 }
+
+/// What a segment update bootstraps from (see [`Exploration::Segments`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Bootstrap {
+    /// SARSA: the value of the window actually chosen in the next row.
+    Sarsa,
+    /// Q-learning: the best value of the next row.
+    Max,
+}
+
+/// The hold codes of the segment rules (the top of the `u16` range, which
+/// no count hold uses).
+const SEGMENT_SARSA_CODE: u16 = u16::MAX;
+const SEGMENT_MAX_CODE: u16 = u16::MAX - 1;
 
 impl Exploration {
     /// From the one encoding of "hold" used by the CLI, the training
     /// configuration and the bus: 0 = per step, 1 = hold while the ring
-    /// fires, n > 1 = hold for n decisions.
+    /// fires, n > 1 = hold for n decisions; 65535 = segment SARSA, 65534 =
+    /// segment Q-learning.
     pub const fn from_hold(hold: u16) -> Exploration {
         match hold {
             0 => Exploration::PerStep,
             1 => Exploration::HoldWhileRingFires,
+            SEGMENT_SARSA_CODE => Exploration::Segments(Bootstrap::Sarsa),
+            SEGMENT_MAX_CODE => Exploration::Segments(Bootstrap::Max),
             n => Exploration::HoldFor(n),
         }
     }
 
     /// The "hold" number of this exploration ([`Exploration::from_hold`]'s
-    /// inverse). `HoldFor(0)` and `HoldFor(1)` act as `PerStep` and give 0.
+    /// inverse). `HoldFor(0)` and `HoldFor(1)` act as `PerStep` and give 0;
+    /// counts past 65533 are held for 65533 decisions.
     pub const fn hold(self) -> u16 {
         match self {
             Exploration::PerStep | Exploration::HoldFor(0 | 1) => 0,
             Exploration::HoldWhileRingFires => 1,
+            Exploration::HoldFor(n) if n >= SEGMENT_MAX_CODE => SEGMENT_MAX_CODE - 1,
             Exploration::HoldFor(n) => n,
+            Exploration::Segments(Bootstrap::Sarsa) => SEGMENT_SARSA_CODE,
+            Exploration::Segments(Bootstrap::Max) => SEGMENT_MAX_CODE,
         }
     }
 }
@@ -152,10 +182,17 @@ mod tests {
 
     #[test]
     fn hold_round_trips() {
-        for hold in [0u16, 1, 2, 7, u16::MAX] {
+        for hold in [0u16, 1, 2, 7, u16::MAX - 2, u16::MAX - 1, u16::MAX] {
             assert_eq!(Exploration::from_hold(hold).hold(), hold);
         }
         assert_eq!(Exploration::from_hold(1), Exploration::HoldWhileRingFires);
         assert_eq!(Exploration::HoldFor(1).hold(), 0);
+        assert_eq!(Exploration::from_hold(u16::MAX), Exploration::Segments(Bootstrap::Sarsa));
+        assert_eq!(Exploration::from_hold(u16::MAX - 1), Exploration::Segments(Bootstrap::Max));
+        assert_eq!(
+            Exploration::HoldFor(u16::MAX).hold(),
+            u16::MAX - 2,
+            "a count never reads as a segment rule"
+        );
     }
 }

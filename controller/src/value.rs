@@ -34,6 +34,8 @@ pub use fixed::types::{I16F16, I4F12, I8F24};
 pub trait QValue: Copy + PartialOrd {
     /// Zero: the value of an untried action.
     const ZERO: Self;
+    /// One: the discount of an empty segment (gamma^0).
+    const ONE: Self;
     /// The raw representation (two's-complement bits for fixed types, IEEE
     /// bits for floats), as written into an exported `q_table.rs`.
     type Bits: Copy;
@@ -58,6 +60,7 @@ macro_rules! float_value {
     ($t:ty, $bits:ty) => {
         impl QValue for $t {
             const ZERO: Self = 0.0;
+            const ONE: Self = 1.0;
             type Bits = $bits;
             fn add(self, rhs: Self) -> Self {
                 self + rhs
@@ -91,6 +94,11 @@ macro_rules! impl_fixed {
     ($Fixed:ident, $Le:ident, $bits:ty, $wide:ty) => {
         impl<Frac: $Le> QValue for $Fixed<Frac> {
             const ZERO: Self = $Fixed::ZERO;
+            // Saturated to MAX in formats without an integer bit (never used by the controller).
+            const ONE: Self = match <$Fixed<Frac> as fixed::traits::Fixed>::TRY_ONE {
+                Some(one) => one,
+                None => $Fixed::MAX,
+            };
             type Bits = $bits;
             fn add(self, rhs: Self) -> Self {
                 self.saturating_add(rhs)

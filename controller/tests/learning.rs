@@ -310,3 +310,58 @@ fn hold_for_n_repeats_a_random_window_for_n_decisions() {
     assert_eq!(run(Exploration::HoldFor(1), Epsilon::ONE), per_step);
     assert_eq!(run(Exploration::HoldFor(4), Epsilon::ZERO), run(Exploration::PerStep, Epsilon::ZERO));
 }
+
+/// The segment rules, fixed learner acting and f64 learner following on the same
+/// transitions: the tables stay within a few LSB, so the greedy windows agree
+/// wherever the values are apart.
+#[test]
+fn segment_rules_fixed_and_f64_agree_in_lockstep() {
+    use controller::Bootstrap;
+    for bootstrap in [Bootstrap::Sarsa, Bootstrap::Max] {
+        let exploration = Exploration::Segments(bootstrap);
+        let space = StateSpace::shared(20, &[2, 8, 32]).unwrap();
+        let mut fixed = Controller::<I8F24, 5>::new(space, QTable::new()).unwrap();
+        let mut float = Controller::<f64, 5>::new(space, QTable::new()).unwrap();
+        let mut rng = Pcg32::seed_from_u64(11);
+        let mut world = Pcg32::seed_from_u64(12);
+        let (pf, pd) = (Params::<I8F24>::from_f64(0.1, 0.99), Params::<f64>::from_f64(0.1, 0.99));
+        let mut updates_seen = false;
+        for episode in 0..200 {
+            let epsilon = Epsilon::linear(episode, 150);
+            let (mut at, mut dz) = (world.next_u32() % 20, 0.0f64);
+            for _ in 0..100 {
+                let sensor = if at == 20 { SensorWord::NONE } else { ring(at) };
+                let step =
+                    fixed.learn_step_with(sensor, I8F24::from_f64(dz), &pf, epsilon, exploration, &mut rng);
+                let follow = float.follow_step_with(sensor, dz, &pd, step.window, exploration);
+                assert_eq!(
+                    (step.state, step.window),
+                    (follow.state, follow.window),
+                    "rows and windows in step"
+                );
+                // The toy plant: the human window moves on, others sometimes stall.
+                dz = if step.window == Window::HUMAN {
+                    0.02
+                } else {
+                    f64::from(world.next_u32() % 5) * 0.004 - 0.004
+                };
+                if world.next_u32() % 8 < if step.window == Window::HUMAN { 3 } else { 1 } {
+                    at = (at + 1) % 21;
+                }
+            }
+            let sensor = if at == 20 { SensorWord::NONE } else { ring(at) };
+            fixed.end_episode(sensor, I8F24::from_f64(dz), &pf);
+            float.end_episode(sensor, dz, &pd);
+        }
+        for s in 0..space.count() {
+            for a in 0..32 {
+                let w = Window::from_index(a).unwrap();
+                let (q, d) = (fixed.table().value_f64(s, w).unwrap(), float.table().value_f64(s, w).unwrap());
+                updates_seen |= d != 0.0;
+                assert!((q - d).abs() < 1e-5, "{bootstrap:?} row {s} window {w}: fixed {q} f64 {d}");
+            }
+        }
+        assert!(updates_seen, "{bootstrap:?}: the rule learnt something");
+        assert_eq!(fixed.table().greedy(1), float.table().greedy(1), "{bootstrap:?}: dwell 2-7 row");
+    }
+}
