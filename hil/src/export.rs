@@ -4,6 +4,7 @@
 
 use crate::learner::{Config, FixedTable, FloatTable, StateKind};
 use controller::{DefaultFixed, QTable, StateSpace, Window, MAX_STATES, WINDOW_LEN};
+use plant::{Family, Scene};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -24,6 +25,62 @@ pub fn policy_map(space: StateSpace, table: &FixedTable) -> BTreeMap<String, Str
 /// The names of a space's rows, in row order.
 pub fn state_names(space: StateSpace) -> Vec<String> {
     (0..space.count()).filter_map(|s| space.decode(s).map(|d| d.to_string())).collect()
+}
+
+/// Where a table comes from: the scenes it was trained on and the build.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Provenance {
+    /// The base scene, every key (the whole scene when `family` is empty).
+    pub scene: Scene,
+    /// The family's uniform ranges, key -> [lo, hi] (empty: the one scene).
+    pub family: BTreeMap<String, [f64; 2]>,
+    /// The `hil` crate version that trained it.
+    pub crate_version: String,
+    /// The git commit it was built from (`-dirty` with uncommitted changes; "unknown" outside git).
+    pub git_commit: String,
+}
+
+impl Provenance {
+    /// The provenance of a table trained on `family` by this build.
+    pub fn of(family: &Family) -> Provenance {
+        Provenance {
+            scene: family.base().clone(),
+            family: family.ranges().iter().map(|r| (r.key.to_string(), [r.lo, r.hi])).collect(),
+            crate_version: env!("CARGO_PKG_VERSION").to_string(),
+            git_commit: env!("PERISTALSIS_GIT_COMMIT").to_string(),
+        }
+    }
+
+    /// The family trained on, rebuilt.
+    pub fn family(&self) -> Result<Family, plant::SceneError> {
+        let ranges: Vec<(&str, f64, f64)> =
+            self.family.iter().map(|(k, [lo, hi])| (k.as_str(), *lo, *hi)).collect();
+        Family::new(self.scene.clone(), &ranges)
+    }
+
+    /// Whether `scene` lies in the trained family: every key equal to the
+    /// base scene's or inside its range. Returns the keys that do not.
+    pub fn untrained_keys(&self, scene: &Scene) -> Vec<String> {
+        let (ours, theirs) = (scene_keys(&self.scene), scene_keys(scene));
+        theirs
+            .iter()
+            .filter(|(key, value)| {
+                let inside = self
+                    .family
+                    .get(key.as_str())
+                    .is_some_and(|[lo, hi]| value.as_f64().is_some_and(|v| (*lo..=*hi).contains(&v)));
+                ours.get(key.as_str()) != Some(value) && !inside
+            })
+            .map(|(key, _)| key.clone())
+            .collect()
+    }
+}
+
+fn scene_keys(scene: &Scene) -> BTreeMap<String, serde_json::Value> {
+    serde_json::to_value(scene)
+        .ok()
+        .and_then(|v| v.as_object().map(|o| o.iter().map(|(k, v)| (k.clone(), v.clone())).collect()))
+        .unwrap_or_default()
 }
 
 /// `q_table.json`.
@@ -57,6 +114,9 @@ pub struct TableFile {
     pub config: Config,
     /// The seed.
     pub seed: u64,
+    /// The scenes and build it was trained with (absent in files from before it existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<Provenance>,
 }
 
 impl TableFile {
@@ -64,6 +124,7 @@ impl TableFile {
     pub fn new(
         config: &Config,
         seed: u64,
+        family: &Family,
         rings: u32,
         space: StateSpace,
         fixed: &FixedTable,
@@ -86,6 +147,7 @@ impl TableFile {
             policy: policy_map(space, fixed),
             config: config.clone(),
             seed,
+            provenance: Some(Provenance::of(family)),
         }
     }
 

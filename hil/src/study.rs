@@ -1,8 +1,8 @@
 //! The seed study: one configuration trained from several seeds in parallel,
-//! judged by the greedy ratio to the human window.
+//! judged on the test set by the mean ratio to the human window.
 
-use crate::learner::{train, Config, Run, TrainError};
-use plant::Oesophagus;
+use crate::learner::{train, Config, Evaluation, Run, TrainError};
+use plant::Family;
 use serde::Serialize;
 use std::sync::atomic::{AtomicU32, AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -10,7 +10,8 @@ use std::sync::Mutex;
 /// Trains `config` once per seed, on `threads` threads (each run on one
 /// core). `progress` gets the total number of episodes done so far.
 pub fn run_seeds(
-    start: &Oesophagus,
+    family: &Family,
+    evaluation: &Evaluation,
     config: &Config,
     seeds: &[u64],
     threads: usize,
@@ -25,7 +26,7 @@ pub fn run_seeds(
             scope.spawn(|| loop {
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let Some(&seed) = seeds.get(i) else { break };
-                let run = train(start, config, seed, |_| {
+                let run = train(family, evaluation, config, seed, |_| {
                     let total = done.fetch_add(1, Ordering::Relaxed) + 1;
                     progress(u64::from(total));
                 });
@@ -70,12 +71,18 @@ pub enum StudyError {
 pub struct SeedRow {
     /// The seed.
     pub seed: u64,
-    /// Greedy final dz of the trained table.
+    /// Mean greedy dz of the shipped table on the test set.
     pub machine_dz: f64,
-    /// machine_dz / human_dz.
+    /// Its ratio to the human window's mean on the same episodes.
     pub ratio: f64,
-    /// The final table's ratio (differs from `ratio` when an earlier greedy evaluation was kept).
+    /// The smallest dz of the shipped table on the test set.
+    pub worst_dz: f64,
+    /// Share of test episodes the shipped table propels (dz >= 4.7).
+    pub propelled_share: f64,
+    /// The final table's test ratio (differs from `ratio` when a snapshot was kept).
     pub final_ratio: f64,
+    /// The last validation checkpoint's ratio over the best one's (1: the final table is the best seen).
+    pub final_over_best_validation: f64,
     /// Episodes done when the kept table was taken.
     pub kept_episode: u32,
     /// Seconds of training.
@@ -89,8 +96,12 @@ pub struct SeedRow {
 pub struct Study {
     /// The configuration.
     pub config: Config,
-    /// Greedy final dz of the human window.
+    /// Mean dz of the human window on the test set.
     pub human_dz: f64,
+    /// Share of test episodes the human window propels.
+    pub human_propelled_share: f64,
+    /// Test episodes.
+    pub test_episodes: usize,
     /// One row per seed.
     pub seeds: Vec<SeedRow>,
     /// Median ratio.
@@ -105,6 +116,8 @@ pub struct Study {
     pub at_least_95: usize,
     /// Seeds with ratio >= 1.
     pub at_least_100: usize,
+    /// Seeds whose shipped table propels the bolus from every test episode.
+    pub propelled_everywhere: usize,
     /// Episodes per second per core (mean over seeds).
     pub episodes_per_second: f64,
     /// Wall time of the whole study.
@@ -133,14 +146,25 @@ impl Study {
         let seconds: f64 = runs.iter().map(|r| r.seconds).sum();
         Study {
             config: runs.first().map(|r| r.config.clone()).unwrap_or_else(Config::default_config),
-            human_dz: runs.first().map(|r| r.human_dz).unwrap_or(f64::NAN),
+            human_dz: runs.first().map(|r| r.test.shipped.human_mean_dz).unwrap_or(f64::NAN),
+            human_propelled_share: runs
+                .first()
+                .map(|r| r.test.shipped.human_propelled_share)
+                .unwrap_or(f64::NAN),
+            test_episodes: runs.first().map(|r| r.test.shipped.episodes).unwrap_or(0),
             seeds: runs
                 .iter()
                 .map(|r| SeedRow {
                     seed: r.seed,
-                    machine_dz: r.machine_dz,
+                    machine_dz: r.test.shipped.mean_dz,
                     ratio: r.ratio(),
-                    final_ratio: r.final_dz / r.human_dz,
+                    worst_dz: r.test.shipped.worst_dz,
+                    propelled_share: r.test.shipped.propelled_share,
+                    final_ratio: r.test.final_table.ratio,
+                    final_over_best_validation: {
+                        let best = r.checkpoints.iter().map(|c| c.mean_dz).fold(f64::MIN, f64::max);
+                        r.checkpoints.last().map_or(f64::NAN, |c| c.mean_dz / best)
+                    },
                     kept_episode: r.kept_episode,
                     seconds: r.seconds,
                     policy: crate::export::policy_map(r.space, &r.fixed),
@@ -152,6 +176,7 @@ impl Study {
             iqr: quantile(&ratios, 0.75) - quantile(&ratios, 0.25),
             at_least_95: ratios.iter().filter(|&&r| r >= 0.95).count(),
             at_least_100: ratios.iter().filter(|&&r| r >= 1.0).count(),
+            propelled_everywhere: runs.iter().filter(|r| r.test.shipped.propelled_share >= 1.0).count(),
             episodes_per_second: if seconds > 0.0 { episodes / seconds } else { f64::NAN },
             wall_seconds,
             threads,
@@ -162,18 +187,31 @@ impl Study {
     pub fn markdown(&self) -> String {
         let c = &self.config;
         let mut out = format!(
-            "Seed study of `{}` (state {}, alpha {} -> {}, gamma {}, {} episodes, epsilon {} -> 0 over {:.0}%)\n\n\
-             human_dz = {:.6}\n\n| seed | machine_dz | ratio | kept at episode | final table's ratio |\n|---:|---:|---:|---:|---:|\n",
-            c.name, c.state, c.alpha, c.alpha_end, c.gamma, c.episodes, c.epsilon_start, c.decay * 100.0, self.human_dz
+            "Seed study of `{}` (state {}, update {}, alpha {} -> {}, gamma {}, {} episodes, epsilon {} -> 0 over {:.0}%)\n\n\
+             test set: {} episodes; human window: mean dz {:.4}, propelled from {:.1}%\n\n\
+             | seed | test ratio | mean dz | worst dz | propelled | kept at episode | final table's ratio | validation final / best | policy |\n\
+             |---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
+            c.name, c.state, c.update, c.alpha, c.alpha_end, c.gamma, c.episodes, c.epsilon_start, c.decay * 100.0,
+            self.test_episodes, self.human_dz, 100.0 * self.human_propelled_share
         );
         for s in &self.seeds {
+            let policy: Vec<&str> = s.policy.values().map(String::as_str).collect();
             out += &format!(
-                "| {} | {:.6} | {:.4} | {} | {:.4} |\n",
-                s.seed, s.machine_dz, s.ratio, s.kept_episode, s.final_ratio
+                "| {} | {:.4} | {:.4} | {:.2} | {:.3} | {} | {:.4} | {:.4} | {} |\n",
+                s.seed,
+                s.ratio,
+                s.machine_dz,
+                s.worst_dz,
+                s.propelled_share,
+                s.kept_episode,
+                s.final_ratio,
+                s.final_over_best_validation,
+                policy.join(" ")
             );
         }
         out += &format!(
-            "\nmedian {:.4}, min {:.4}, max {:.4}, IQR {:.4}; {} of {} seeds >= 0.95, {} >= 1.00\n\n\
+            "\nmedian {:.4}, min {:.4}, max {:.4}, IQR {:.4}; {} of {} seeds >= 0.95, {} >= 1.00; \
+             {} propel from every test episode\n\n\
              {:.0} episodes/s per core, {:.1} s wall on {} threads\n",
             self.median,
             self.min,
@@ -182,6 +220,7 @@ impl Study {
             self.at_least_95,
             self.seeds.len(),
             self.at_least_100,
+            self.propelled_everywhere,
             self.episodes_per_second,
             self.wall_seconds,
             self.threads

@@ -3,7 +3,7 @@
 use crate::export::{policy_map, TableFile};
 use crate::learner::Run;
 use crate::output::{json, OutputError, Results};
-use crate::plots::{bin_size, binned, curve_csv, draw_curve, Band};
+use crate::plots::{bin_size, binned, curve_csv, draw_learning, Band, GreedyCurves};
 use crate::study::Study;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -12,19 +12,31 @@ use std::path::Path;
 /// `summary.json` of one training run.
 #[derive(Clone, Debug, Serialize)]
 pub struct Summary {
-    /// Greedy final dz of the trained (fixed-point) table.
+    /// The shipped and the final table on the test set (mean ratio to the
+    /// human window, worst episode, propelled share).
+    pub test: crate::learner::TestReport,
+    /// The test set: episodes and the seed they are drawn from.
+    pub test_set: SetInfo,
+    /// The validation set (learning curve; snapshot choice if any).
+    pub validation_set: SetInfo,
+    /// How the shipped table was chosen (never with the test set).
+    pub selection: String,
+    /// Greedy final dz of the shipped (fixed-point) table from the base
+    /// scene (the paper's start unless the scene says otherwise).
     pub machine_dz: f64,
-    /// Greedy final dz of the human window [1 1 0 0 0].
+    /// Greedy final dz of the human window [1 1 0 0 0] from the base scene.
     pub human_dz: f64,
-    /// machine_dz / human_dz.
+    /// machine_dz / human_dz (one episode: the test set's ratio is the figure to trust).
     pub ratio: f64,
-    /// Greedy final dz of the table at the end of training (the kept one
-    /// may be an earlier greedy evaluation's, see `settings.evaluations`).
+    /// Greedy final dz of the table at the end of training from the base
+    /// scene (the shipped one may be an earlier snapshot, see `settings.evaluations`).
     pub final_dz: f64,
     /// final_dz / human_dz.
     pub final_ratio: f64,
     /// Episodes done when the kept table was taken.
     pub kept_episode: u32,
+    /// The scenes trained on and the build (as in q_table.json).
+    pub provenance: crate::export::Provenance,
     /// The configuration's name.
     pub config: String,
     /// The configuration in full.
@@ -47,6 +59,15 @@ pub struct Summary {
     pub episodes_per_second: f64,
     /// Files written.
     pub files: Vec<String>,
+}
+
+/// An evaluation set: how many episodes, drawn from which seed.
+#[derive(Clone, Debug, Serialize)]
+pub struct SetInfo {
+    /// Episodes (1 for a fixed scene).
+    pub episodes: usize,
+    /// The seed of its draws (unused by training and by the other set).
+    pub seed: String,
 }
 
 fn write(
@@ -72,10 +93,10 @@ pub fn write_run(results: &mut Results, dir: &Path, run: &Run, rings: u32) -> Re
         "Learning curve: {} seed {} ({} episodes, {}-episode means)",
         run.config.name, run.seed, run.config.episodes, bin
     );
-    let human = run.human_dz / crate::learner::steps_of(run);
-    draw_curve(&svg, &title, bin, &binned(&run.curve, bin), None, Some(human))?;
+    let greedy = GreedyCurves::of(std::slice::from_ref(run));
+    draw_learning(&svg, &title, &greedy, bin, &binned(&run.curve, bin), None)?;
     files.push(results.dir().join(dir).join("learning_curve.svg").display().to_string());
-    let table = TableFile::new(&run.config, run.seed, rings, run.space, &run.fixed, &run.float);
+    let table = TableFile::new(&run.config, run.seed, &run.family, rings, run.space, &run.fixed, &run.float);
     write(results, dir, "q_table.json", &json(&dir.join("q_table.json"), &table)?, &mut files)?;
     write(results, dir, "q_table.rs", &table.rust_source(), &mut files)?;
     let policy = policy_map(run.space, &run.fixed);
@@ -89,7 +110,13 @@ pub fn write_run(results: &mut Results, dir: &Path, run: &Run, rings: u32) -> Re
         })
         .map(|(s, w)| (s.clone(), w.clone()))
         .collect();
+    let set = |episodes, seed| SetInfo { episodes, seed: format!("{seed:#x}") };
     let mut summary = Summary {
+        test: run.test,
+        test_set: set(run.test.shipped.episodes, crate::learner::eval::TEST_SEED),
+        validation_set: set(run.validation_episodes, crate::learner::eval::VALIDATION_SEED),
+        selection: run.selection.clone(),
+        provenance: crate::export::Provenance::of(&run.family),
         machine_dz: run.machine_dz,
         human_dz: run.human_dz,
         ratio: run.ratio(),
@@ -140,8 +167,9 @@ pub fn write_study(
         bin,
         study.median
     );
-    let human = runs.first().map(|r| r.human_dz / crate::learner::steps_of(r));
-    draw_curve(&svg, &title, bin, &band.median, Some(&band), human)?;
+    let greedy = GreedyCurves::of(runs);
+    draw_learning(&svg, &title, &greedy, bin, &band.median, Some(&band))?;
+    write(results, dir, "greedy_curve_seeds.csv", &greedy.csv(), &mut files)?;
     files.push(results.dir().join("learning_curve_seeds.svg").display().to_string());
     let json_path = results.dir().join("seed_study.json");
     let json_error = |cause| OutputError::Json { path: json_path.clone(), cause };

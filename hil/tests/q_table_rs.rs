@@ -4,7 +4,7 @@
 
 use hil::export::TableFile;
 use hil::learner::{train, Config};
-use plant::{Oesophagus, Scene};
+use plant::Scene;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -66,10 +66,11 @@ const SENSORS: &[u32] = &[3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 4, 4, 99, 0, 19, 19];
 
 #[test]
 fn exported_q_table_rs_compiles_into_the_controller_and_round_trips() {
-    let start = Oesophagus::new(&Scene::default()).unwrap();
+    let family = plant::Family::fixed(Scene::default());
+    let evaluation = hil::learner::Evaluation::new(&family, hil::learner::Protocol::default()).unwrap();
     let mut config = Config::named("invariant-dwell").unwrap();
     config.episodes = 20;
-    let run = train(&start, &config, 5, |_| {}).unwrap();
+    let run = train(&family, &evaluation, &config, 5, |_| {}).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let mut results = hil::output::Results::open(dir.path()).unwrap();
     hil::train::write_run(&mut results, std::path::Path::new(""), &run, 20).unwrap();

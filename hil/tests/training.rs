@@ -2,8 +2,8 @@
 
 use assert_cmd::Command;
 use hil::export::TableFile;
-use hil::learner::{train, Config, ConfigError, StateKind};
-use plant::{Oesophagus, Scene};
+use hil::learner::{train, Config, ConfigError, Evaluation, Protocol, StateKind};
+use plant::{Family, Scene};
 use serde_json::Value;
 use std::path::Path;
 
@@ -14,8 +14,11 @@ fn short(name: &str, episodes: u32) -> Config {
     c
 }
 
-fn start() -> Oesophagus {
-    Oesophagus::new(&Scene::default()).unwrap()
+/// The paper's one scene (fixed start), its evaluation sets (one episode each).
+fn paper() -> (Family, Evaluation) {
+    let family = Family::fixed(Scene::default());
+    let evaluation = Evaluation::new(&family, Protocol::default()).unwrap();
+    (family, evaluation)
 }
 
 fn peristalsis() -> Command {
@@ -28,11 +31,11 @@ fn json(out: &[u8]) -> Value {
 
 #[test]
 fn a_seed_fully_determines_a_training_run() {
-    let start = start();
+    let (family, evaluation) = paper();
     for config in [short("invariant", 12), short("invariant-dwell", 12), short("paper", 12)] {
-        let a = train(&start, &config, 7, |_| {}).unwrap();
-        let b = train(&start, &config, 7, |_| {}).unwrap();
-        let c = train(&start, &config, 8, |_| {}).unwrap();
+        let a = train(&family, &evaluation, &config, 7, |_| {}).unwrap();
+        let b = train(&family, &evaluation, &config, 7, |_| {}).unwrap();
+        let c = train(&family, &evaluation, &config, 8, |_| {}).unwrap();
         assert_eq!(a.curve, b.curve, "{}: same seed, same curve", config.name);
         assert_eq!(a.fixed, b.fixed, "{}: same seed, same fixed table", config.name);
         assert_eq!(a.float, b.float);
@@ -173,7 +176,7 @@ fn seed_study_through_the_cli() {
         assert!(dir.path().join(file).is_file(), "{file} written");
     }
     let md = std::fs::read_to_string(dir.path().join("seed_study.md")).unwrap();
-    assert!(md.contains("| seed | machine_dz | ratio |") && md.contains("median"));
+    assert!(md.contains("| seed | test ratio | mean dz | worst dz | propelled |") && md.contains("median"));
     // A study's seed is the same run as training that seed alone.
     let one = tempfile::tempdir().unwrap();
     let out = peristalsis()
@@ -200,8 +203,9 @@ fn simulate_table(dir: &Path, table: &Value, extra: &[&str]) -> (bool, String) {
 #[test]
 fn a_table_that_does_not_fit_is_a_clear_error() {
     let dir = tempfile::tempdir().unwrap();
-    let run = train(&start(), &short("paper", 3), 1, |_| {}).unwrap();
-    let file = TableFile::new(&run.config, run.seed, 20, run.space, &run.fixed, &run.float);
+    let (family, evaluation) = paper();
+    let run = train(&family, &evaluation, &short("paper", 3), 1, |_| {}).unwrap();
+    let file = TableFile::new(&run.config, run.seed, &family, 20, run.space, &run.fixed, &run.float);
     let good = serde_json::to_value(&file).unwrap();
     assert!(simulate_table(dir.path(), &good, &[]).0);
     type Edit = Box<dyn Fn(&mut Value)>;

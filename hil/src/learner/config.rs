@@ -1,7 +1,7 @@
 //! Learner configurations: state encoding, Bellman parameters and the
 //! per-episode schedules (alpha and epsilon), written once.
 
-use controller::{Epsilon, Exploration, Params, QValue, StateSpace};
+use controller::{Bootstrap, Epsilon, Exploration, Params, QValue, StateSpace};
 use serde::{Deserialize, Serialize};
 
 /// How sensor words become table rows.
@@ -68,6 +68,42 @@ impl std::fmt::Display for StateKind {
     }
 }
 
+/// Which update a decision gets.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Update {
+    /// The paper's: one decision and one Bellman update every step (exploration per `hold`).
+    #[default]
+    OneStep,
+    /// Segment Q-learning: a decision held while the table row stays the same, its
+    /// discounted reward summed over the segment, one update toward the next row's best value.
+    Segment,
+    /// Segment SARSA: the same, bootstrapping from the window chosen in the next row.
+    SegmentSarsa,
+}
+
+impl Update {
+    /// Short spelling: `one_step`, `segment`, `segment_sarsa`.
+    pub fn parse(text: &str) -> Result<Update, ConfigError> {
+        match text.replace('-', "_").as_str() {
+            "one_step" => Ok(Update::OneStep),
+            "segment" => Ok(Update::Segment),
+            "segment_sarsa" => Ok(Update::SegmentSarsa),
+            _ => Err(ConfigError::UpdateSyntax(text.into())),
+        }
+    }
+}
+
+impl std::fmt::Display for Update {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Update::OneStep => "one_step",
+            Update::Segment => "segment",
+            Update::SegmentSarsa => "segment_sarsa",
+        })
+    }
+}
+
 /// A named learner configuration: state, Bellman parameters and schedules.
 ///
 /// Exploration: epsilon falls linearly from `epsilon_start` at episode 0 to
@@ -92,20 +128,26 @@ pub struct Config {
     pub epsilon_start: f64,
     /// Share of the episodes over which epsilon decays to 0.
     pub decay: f64,
-    /// Temporally extended exploration: 0 = per step; 1 = hold a random
-    /// window while the same ring fires; n > 1 = hold it for n decisions.
+    /// Temporally extended exploration of the one-step update: 0 = per step;
+    /// 1 = hold a random window while the same ring fires; n > 1 = hold it
+    /// for n decisions. The segment updates hold every decision for its segment.
     #[serde(default)]
     pub hold: u16,
-    /// Greedy evaluation episodes spread evenly over training. The table
-    /// kept is the one whose greedy episode earned the most reward (the
-    /// final table is always a candidate); 0 keeps the final table. Only the
-    /// reward is used to choose, never the plant's state.
+    /// The update rule (configurations written before it existed are one-step).
+    #[serde(default)]
+    pub update: Update,
+    /// Greedy evaluations on the validation set spread evenly over training.
+    /// The table kept is the one whose greedy episodes moved the bolus
+    /// furthest on average (the final table is always a candidate); 0 ships
+    /// the final table. The test set is never used to choose.
     #[serde(default)]
     pub evaluations: u32,
 }
 
 /// The configurations by name; the first is the default.
 pub const CONFIG_NAMES: &[&str] = &[
+    "segment-sarsa",
+    "segment",
     "invariant-dwell-hold",
     "invariant",
     "invariant-final",
@@ -120,6 +162,7 @@ impl Config {
     /// The named configuration (docs/learning.md has the seed study of each).
     pub fn named(name: &str) -> Option<Config> {
         let base = |state, alpha: f64, alpha_end: f64, gamma, episodes, decay, hold, evaluations| Config {
+            update: Update::OneStep,
             name: name.to_string(),
             state,
             alpha,
@@ -132,7 +175,16 @@ impl Config {
             evaluations,
         };
         let shared = |edges: &[u16]| StateKind::Shared { edges: edges.to_vec() };
+        let segment =
+            |update| Config { update, ..base(shared(&[2, 8, 32]), 0.1, 0.001, 0.99, 10000, 0.6, 0, 0) };
         Some(match name {
+            // The default (docs/learning.md, the research of issue 9): one row per dwell bucket
+            // (1, 2-7, 8-31, 32+ steps of the same ring firing, shared by all rings; the 32+ row
+            // sees a stall), segment SARSA, gamma 0.99, alpha 0.1 -> 0.001, epsilon 1 -> 0 over
+            // 60% of 10000 episodes, the final table shipped.
+            "segment-sarsa" => segment(Update::SegmentSarsa),
+            // The same with segment Q-learning (bootstrap from the next row's best value).
+            "segment" => segment(Update::Segment),
             // Ring-invariant state (one row for whichever ring fires, plus "none"),
             // alpha 0.1 -> 0.01, gamma 0.99, a random window held while its ring fires,
             // and the best of 100 greedy evaluations kept: learns the human window.
@@ -148,10 +200,10 @@ impl Config {
             "dwell" => base(StateKind::Dwell { edges: vec![2, 8] }, 0.8, 0.8, 0.9, 5000, 0.8, 0, 0),
             // Ring-invariant, textbook per-step exploration.
             "invariant-step" => base(shared(&[]), 0.1, 0.01, 0.99, 5000, 0.8, 0, 0),
-            // The default: how long the same ring has fired (1, 2-7, 8+ steps), one row
-            // per bucket shared by all rings, alpha 0.1 -> 0.01, gamma 0.99, a random
+            // The default before issue 9: how long the same ring has fired (1, 2-7, 8+ steps),
+            // one row per bucket shared by all rings, alpha 0.1 -> 0.01, gamma 0.99, a random
             // window held while its ring fires, 10000 episodes, the best of 100 greedy
-            // evaluations kept. It learns to beat the human window (docs/learning.md).
+            // evaluations kept.
             "invariant-dwell-hold" => base(shared(&[2, 8]), 0.1, 0.01, 0.99, 10000, 0.8, 1, 100),
             // Ring-invariant x dwell (3 buckets shared by all rings).
             "invariant-dwell" => base(shared(&[2, 8]), 0.1, 0.01, 0.99, 5000, 0.8, 0, 0),
@@ -185,12 +237,19 @@ impl Config {
         if self.episodes == 0 {
             return Err(ConfigError::NoEpisodes);
         }
+        if self.update == Update::OneStep && matches!(self.exploration(), Exploration::Segments(_)) {
+            return Err(ConfigError::Hold(self.hold));
+        }
         Ok(space)
     }
 
-    /// The exploration rule.
+    /// The exploration and update rule, as the controller takes it.
     pub fn exploration(&self) -> Exploration {
-        Exploration::from_hold(self.hold)
+        match self.update {
+            Update::OneStep => Exploration::from_hold(self.hold),
+            Update::Segment => Exploration::Segments(Bootstrap::Max),
+            Update::SegmentSarsa => Exploration::Segments(Bootstrap::Sarsa),
+        }
     }
 
     /// Epsilon in `episode` (0-based).
@@ -255,6 +314,12 @@ pub enum ConfigError {
         /// The edge that does not parse.
         item: String,
     },
+    /// An update spelling of no known kind.
+    #[error("update `{0}`: expected one_step | segment | segment_sarsa")]
+    UpdateSyntax(String),
+    /// A hold code the bus reserves for the segment updates.
+    #[error("hold {0}: must be below 65534 (the codes above are the segment updates; use --update)")]
+    Hold(u16),
     /// A state spelling of no known kind.
     #[error("state `{0}`: expected paper | dwell:E1,E2.. | shared[:E1,E2..]")]
     StateSyntax(String),

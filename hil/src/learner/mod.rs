@@ -7,18 +7,22 @@
 //! only see sensor words and rewards.
 
 pub mod config;
+pub mod eval;
 pub mod pair;
 
 pub use config::Config;
-pub use config::{ConfigError, EpisodePlan, StateKind, CONFIG_NAMES};
+pub use config::{ConfigError, EpisodePlan, StateKind, Update, CONFIG_NAMES};
+pub use eval::{EpisodeSet, Evaluation, Protocol, Score};
 pub use pair::Pair;
 
 use crate::harness::{run_episode, BusController};
 use crate::policy::FixedPolicy;
+use controller::rand_core::SeedableRng;
 use controller::{
     Controller, DefaultFixed, QTable, QValue, SensorWord, StateSpace, Step, Window, MAX_STATES,
 };
-use plant::{BlowUp, Oesophagus};
+use plant::{BlowUp, Family, Oesophagus, PlantError};
+use rand_pcg::Pcg32;
 use serde::Serialize;
 
 /// The fixed-point table that trains (and runs on target).
@@ -41,6 +45,9 @@ pub enum TrainError {
     /// The plant blew up.
     #[error(transparent)]
     BlowUp(#[from] BlowUp),
+    /// A scene of the family has no valid start.
+    #[error(transparent)]
+    Plant(#[from] PlantError),
 }
 
 /// A fixed table on the controller side of the bus, acting greedily.
@@ -101,13 +108,24 @@ pub struct Lockstep {
     pub visited_agreement: f64,
 }
 
-/// A greedy evaluation during training.
+/// A greedy evaluation on the validation set during training.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Checkpoint {
     /// Episodes done.
     pub episode: u32,
-    /// Greedy final dz of the fixed table over the human one.
+    /// Mean greedy dz of the fixed table over the human window's, on the validation set.
     pub ratio: f64,
+    /// Mean greedy dz of the fixed table on the validation set.
+    pub mean_dz: f64,
+}
+
+/// The shipped and the final table on the test set.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct TestReport {
+    /// The table shipped (exported).
+    pub shipped: Score,
+    /// The table at the end of training (the shipped one unless a snapshot was chosen).
+    pub final_table: Score,
 }
 
 /// What one training run produced.
@@ -131,14 +149,22 @@ pub struct Run {
     pub checkpoints: Vec<Checkpoint>,
     /// Visits per row.
     pub visits: Vec<u64>,
-    /// Greedy final dz of the kept fixed table.
+    /// The scenes trained on (a fixed family: one scene).
+    pub family: Family,
+    /// Greedy final dz of the kept fixed table from the family's base scene.
     pub machine_dz: f64,
-    /// Greedy final dz of the table at the end of training.
+    /// Greedy final dz of the table at the end of training, same scene.
     pub final_dz: f64,
     /// Episodes done when the kept table was taken.
     pub kept_episode: u32,
-    /// Greedy final dz of the human window.
+    /// Greedy final dz of the human window, same scene.
     pub human_dz: f64,
+    /// How the shipped table was chosen (never with the test set).
+    pub selection: String,
+    /// The shipped and the final table on the test set.
+    pub test: TestReport,
+    /// Episodes of the validation set.
+    pub validation_episodes: usize,
     /// Wall time of the training episodes (without the final evaluation).
     pub seconds: f64,
     /// Control steps per episode.
@@ -151,26 +177,34 @@ pub fn steps_of(run: &Run) -> f64 {
 }
 
 impl Run {
-    /// machine_dz / human_dz.
+    /// The shipped table's mean ratio to the human window on the test set.
     pub fn ratio(&self) -> f64 {
-        self.machine_dz / self.human_dz
+        self.test.shipped.ratio
     }
 }
 
 /// How many lockstep/greedy checkpoints a run records.
 pub const CHECKPOINTS: u32 = 20;
 
-/// Trains `config` with `seed` from `start`. `progress` is called after
-/// every episode with the number done.
+/// Trains `config` with `seed` on scenes drawn from `family` (one per
+/// episode, from an RNG seeded by `seed ^ TRAIN_SCENE_SALT`, so the draws do
+/// not depend on the exploration), evaluated on `evaluation`'s sets.
+/// `progress` is called after every episode with the number done.
 pub fn train(
-    start: &Oesophagus,
+    family: &Family,
+    evaluation: &Evaluation,
     config: &Config,
     seed: u64,
     mut progress: impl FnMut(u32),
 ) -> Result<Run, TrainError> {
+    let base = Oesophagus::new(family.base())?;
+    let start = &base;
     let rings = start.scene().rings;
     let space = config.validate(rings)?;
     let human = human_dz(start)?;
+    let validation = &evaluation.validation;
+    let validation_human = validation.human_mean();
+    let mut scene_rng = Pcg32::seed_from_u64(seed ^ eval::TRAIN_SCENE_SALT);
     let mut pair =
         Pair::new(space, seed, config.episode(0)).ok_or(TrainError::SpaceTooLarge { rows: space.count() })?;
     let steps = start.scene().steps;
@@ -184,7 +218,8 @@ pub fn train(
     let clock = std::time::Instant::now();
     for episode in 0..config.episodes {
         pair.begin(config.episode(episode));
-        let mut plant = start.clone();
+        let mut plant =
+            if family.is_fixed() { start.clone() } else { Oesophagus::new(&family.draw(&mut scene_rng))? };
         let mut total = 0.0;
         run_episode(&mut plant, &mut pair, |moment| {
             if let Some(step) = moment.step {
@@ -198,11 +233,11 @@ pub fn train(
         let done = episode + 1;
         if done % every == 0 || done == config.episodes {
             lockstep.push(compare(done, space, pair.fixed(), pair.float(), &visits));
-            let ratio = greedy_dz(start, space, pair.fixed())? / human;
-            checkpoints.push(Checkpoint { episode: done, ratio });
+            let mean_dz = validation.score(space, pair.fixed())?.mean_dz;
+            checkpoints.push(Checkpoint { episode: done, ratio: mean_dz / validation_human, mean_dz });
         }
         if evaluate_every.is_some_and(|e| done % e == 0) && done < config.episodes {
-            let dz = greedy_dz(start, space, pair.fixed())?;
+            let dz = validation.score(space, pair.fixed())?.mean_dz;
             if kept.as_ref().is_none_or(|(best, ..)| dz > *best) {
                 kept = Some((dz, done, Box::new(*pair.fixed()), Box::new(*pair.float())));
             }
@@ -211,10 +246,26 @@ pub fn train(
     }
     let seconds = clock.elapsed().as_secs_f64();
     let final_dz = greedy_dz(start, space, pair.fixed())?;
-    let (machine_dz, kept_episode, kept_fixed, kept_float) = match kept {
-        Some((dz, episode, f, d)) if dz > final_dz => (dz, episode, f, d),
-        _ => (final_dz, config.episodes, Box::new(*pair.fixed()), Box::new(*pair.float())),
+    let final_validation = if kept.is_some() { validation.score(space, pair.fixed())?.mean_dz } else { 0.0 };
+    let (kept_episode, kept_fixed, kept_float) = match kept {
+        Some((dz, episode, f, d)) if dz > final_validation => (episode, f, d),
+        _ => (config.episodes, Box::new(*pair.fixed()), Box::new(*pair.float())),
     };
+    let machine_dz = greedy_dz(start, space, &kept_fixed)?;
+    let selection = if config.evaluations == 0 {
+        "the final table (no snapshot chosen)".to_string()
+    } else {
+        format!(
+            "the best of {} greedy evaluations on the validation set ({} episodes, seed {:#x}) and the \
+             final table, by mean dz: episode {kept_episode}",
+            config.evaluations,
+            validation.starts.len(),
+            eval::VALIDATION_SEED
+        )
+    };
+    let shipped = evaluation.test.score(space, &kept_fixed)?;
+    let final_table =
+        if kept_episode == config.episodes { shipped } else { evaluation.test.score(space, pair.fixed())? };
     Ok(Run {
         config: config.clone(),
         seed,
@@ -225,10 +276,14 @@ pub fn train(
         lockstep,
         checkpoints,
         visits,
+        family: family.clone(),
         machine_dz,
         final_dz,
         kept_episode,
         human_dz: human,
+        selection,
+        test: TestReport { shipped, final_table },
+        validation_episodes: validation.starts.len(),
         seconds,
         steps,
     })

@@ -68,7 +68,7 @@ impl BusController for Pair {
             self.plan.exploration,
             &mut self.rng,
         );
-        self.float.follow_step(sensor, reward, &self.float_params, step.window);
+        self.float.follow_step_with(sensor, reward, &self.float_params, step.window, self.plan.exploration);
         Ok(step)
     }
 

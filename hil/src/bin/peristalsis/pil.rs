@@ -111,7 +111,18 @@ pub fn controller(args: ControllerArgs) -> Result<()> {
 
 /// `peristalsis pil`.
 pub fn pil(args: PilArgs) -> Result<()> {
-    let scene = crate::scene::load(args.scene.as_deref(), &args.set)?;
+    // Greedy runs on the table's own scene unless --scene says otherwise; --set applies on top.
+    let provenance = match (&args.mode, &args.table) {
+        (ModeArg::Greedy, table) => {
+            let path = table.clone().unwrap_or_else(pil::default_table);
+            TableFile::read(&path).ok().and_then(|t| t.provenance)
+        }
+        (ModeArg::Learn, _) => None,
+    };
+    let scene = match &provenance {
+        Some(p) => crate::scene::for_table(args.scene.as_deref(), &args.set, Some(p))?,
+        None => crate::scene::load(args.scene.as_deref(), &args.set)?,
+    };
     let start = Oesophagus::new(&scene)?;
     let mode = match args.mode {
         ModeArg::Greedy => Mode::Greedy,

@@ -2,7 +2,8 @@
 
 use anyhow::Result;
 use clap::Args;
-use plant::Scene;
+use hil::export::Provenance;
+use plant::{Family, Scene};
 use std::path::{Path, PathBuf};
 
 /// Where the scene comes from: the built-in paper scene, a file, overrides.
@@ -33,4 +34,64 @@ pub fn load(file: Option<&Path>, set: &[String]) -> Result<Scene> {
         scene = scene.with_override(assignment)?;
     }
     Ok(scene)
+}
+
+/// What to train on: the scene (a file with a `[family]` table is a family)
+/// with `set` applied; without a `[family]` the bolus starts anywhere on the
+/// tube unless `fixed_start` (the paper's own setting). A `--set` of a key
+/// that has a range fixes that key; `fixed_start` fixes the start.
+pub fn family(file: Option<&Path>, set: &[String], fixed_start: bool) -> Result<Family> {
+    let family = match file {
+        Some(path) => Family::from_file(path)?,
+        None => Family::random_start(Scene::default()),
+    };
+    let has_ranges = !family.ranges().is_empty();
+    let mut base = family.base().clone();
+    let mut ranges: Vec<(&str, f64, f64)> = family.ranges().iter().map(|r| (r.key, r.lo, r.hi)).collect();
+    for assignment in set {
+        base = base.with_override(assignment)?;
+        let key = assignment.split('=').next().unwrap_or("").trim();
+        ranges.retain(|r| r.0 != key);
+    }
+    if fixed_start {
+        ranges.retain(|r| r.0 != "bolus_z0");
+    } else if !has_ranges {
+        ranges = vec![("bolus_z0", 0.0, base.length)];
+    }
+    Ok(Family::new(base, &ranges)?)
+}
+
+/// The scene a command on a trained table runs on: `file` if given, else the
+/// table's own base scene (from its provenance; the built-in scene for a
+/// table without one), then `set` applied. Each `--set` is printed on
+/// stderr, with a warning when it leaves the scenes the table was trained on.
+pub fn for_table(file: Option<&Path>, set: &[String], provenance: Option<&Provenance>) -> Result<Scene> {
+    let mut scene = match (file, provenance) {
+        (Some(path), _) => Scene::from_file(path)?,
+        (None, Some(p)) => p.scene.clone(),
+        (None, None) => Scene::default(),
+    };
+    for assignment in set {
+        let before = scene.clone();
+        scene = scene.with_override(assignment)?;
+        eprintln!("scene: --set {assignment} applied on the table's scene");
+        if let Some(p) = provenance {
+            let new = p.untrained_keys(&scene);
+            let old = p.untrained_keys(&before);
+            for key in new.iter().filter(|k| !old.contains(k)) {
+                eprintln!(
+                    "warning: --set {assignment}: the table was not trained on this {key} (trained: {})",
+                    p.family.get(key).map_or_else(
+                        || format!("{key} = {}", scene_value(&p.scene, key)),
+                        |[lo, hi]| format!("{key} in [{lo}, {hi}]")
+                    )
+                );
+            }
+        }
+    }
+    Ok(scene)
+}
+
+fn scene_value(scene: &Scene, key: &str) -> String {
+    serde_json::to_value(scene).ok().and_then(|v| v.get(key).map(|x| x.to_string())).unwrap_or_default()
 }

@@ -202,7 +202,15 @@ pub fn lammps(args: LammpsArgs) -> Result<()> {
 }
 
 pub fn simulate(args: SimulateArgs) -> Result<()> {
-    let scene = args.scene.load()?;
+    // A trained table runs on its own scene unless --scene says otherwise; --set applies on top.
+    let scene = match args.policy.strip_prefix("table:") {
+        Some(file) => {
+            let table = hil::export::TableFile::read(std::path::Path::new(file))
+                .map_err(|e| anyhow::anyhow!("--policy table:{e}"))?;
+            crate::scene::for_table(args.scene.scene.as_deref(), &args.scene.set, table.provenance.as_ref())?
+        }
+        None => args.scene.load()?,
+    };
     let policy = SimPolicy::parse(&args.policy, &scene)?;
     let setup = Instant::now();
     let start = Oesophagus::new(&scene)?;

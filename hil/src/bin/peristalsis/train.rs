@@ -4,8 +4,8 @@ use crate::learner_args::LearnerArgs;
 use crate::scene::SceneArgs;
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use hil::learner::{Evaluation, Protocol, Run, Score};
 use hil::progress::{bar, Style};
-use plant::Oesophagus;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -15,6 +15,15 @@ pub struct TrainArgs {
     pub scene: SceneArgs,
     #[command(flatten)]
     pub learner: LearnerArgs,
+    /// Train from the scene's own start only (the paper's setting) instead of starts drawn over the tube.
+    #[arg(long)]
+    pub fixed_start: bool,
+    /// Test episodes (drawn from a seed nothing else uses; reported, never used to choose).
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..=10000))]
+    pub test_episodes: u32,
+    /// Validation episodes (the learning curve; choosing a snapshot with --evaluations).
+    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..=10000))]
+    pub validation_episodes: u32,
     /// Directory to write into (created if missing).
     #[arg(long, default_value = "results", value_name = "DIR")]
     pub out: PathBuf,
@@ -35,7 +44,11 @@ pub struct VerifyArgs {
     pub scene: SceneArgs,
     #[command(flatten)]
     pub learner: LearnerArgs,
-    /// A `train` results directory (q_table.json, q_table.rs, summary.json); without it, verify trains.
+    /// Without --results: train from the scene's own start only.
+    #[arg(long)]
+    pub fixed_start: bool,
+    /// A `train` results directory (q_table.json, q_table.rs, summary.json); without it, verify
+    /// trains. Retrains on the table's own scenes (its provenance); --set on top is applied.
     #[arg(long, value_name = "DIR")]
     pub results: Option<PathBuf>,
     /// Print one JSON object instead of text.
@@ -43,18 +56,46 @@ pub struct VerifyArgs {
     pub json: bool,
 }
 
+fn score_line(name: &str, s: &Score) -> String {
+    format!(
+        "{name:<17} ratio {:.4} (mean dz {:.4} / human {:.4}), worst {:.3}, propelled {:.1}% (human {:.1}%)",
+        s.ratio,
+        s.mean_dz,
+        s.human_mean_dz,
+        s.worst_dz,
+        100.0 * s.propelled_share,
+        100.0 * s.human_propelled_share
+    )
+}
+
+fn print_test(run: &Run) {
+    println!(
+        "test set          {} episodes (seed {:#x})",
+        run.test.shipped.episodes,
+        hil::learner::eval::TEST_SEED
+    );
+    println!("{}", score_line("  shipped table", &run.test.shipped));
+    if run.kept_episode != run.config.episodes {
+        println!("{}", score_line("  final table", &run.test.final_table));
+    }
+    println!("shipped           {}", run.selection);
+}
+
 pub fn train(args: TrainArgs) -> Result<()> {
-    let scene = args.scene.load()?;
+    let family = crate::scene::family(args.scene.scene.as_deref(), &args.scene.set, args.fixed_start)?;
+    let scene = family.base().clone();
     let config = args.learner.config()?;
     config.validate(scene.rings)?;
-    let start = Oesophagus::new(&scene)?;
+    let protocol =
+        Protocol { test: args.test_episodes as usize, validation: args.validation_episodes as usize };
+    let evaluation = Evaluation::new(&family, protocol)?;
     // --out is created and locked before any training: a bad or busy directory fails at once.
     let mut results = hil::output::Results::open(&args.out)?;
     match args.seeds {
         None => {
             let bar = bar(u64::from(config.episodes), Style::Episodes, !args.json);
             bar.set_message(format!("train {} seed {}", config.name, args.learner.seed));
-            let run = hil::learner::train(&start, &config, args.learner.seed, |done| {
+            let run = hil::learner::train(&family, &evaluation, &config, args.learner.seed, |done| {
                 if done % 16 == 0 {
                     bar.set_position(u64::from(done));
                 }
@@ -66,12 +107,15 @@ pub fn train(args: TrainArgs) -> Result<()> {
                 println!("{}", serde_json::to_string_pretty(&summary)?);
                 return Ok(());
             }
-            println!("config            {} (state {}, alpha {} -> {}, gamma {}, {} episodes, epsilon {} -> 0 over {:.0}%)",
-                config.name, config.state, config.alpha, config.alpha_end, config.gamma, config.episodes, config.epsilon_start, 100.0 * config.decay);
+            println!("config            {} (state {}, update {}, alpha {} -> {}, gamma {}, {} episodes, epsilon {} -> 0 over {:.0}%)",
+                config.name, config.state, config.update, config.alpha, config.alpha_end, config.gamma, config.episodes, config.epsilon_start, 100.0 * config.decay);
+            println!("scenes            {}", describe(&family));
             println!("seed              {}", run.seed);
-            println!("machine_dz        {:.6}", summary.machine_dz);
-            println!("human_dz          {:.6}", summary.human_dz);
-            println!("ratio             {:.4}", summary.ratio);
+            print_test(&run);
+            println!(
+                "base scene start  z0 = {}: machine_dz {:.6}, human_dz {:.6}, ratio {:.4}",
+                scene.bolus_z0, summary.machine_dz, summary.human_dz, summary.ratio
+            );
             println!(
                 "training          {:.2} s, {:.0} episodes/s (one core)",
                 summary.train_seconds, summary.episodes_per_second
@@ -94,7 +138,7 @@ pub fn train(args: TrainArgs) -> Result<()> {
             let bar = bar(u64::from(config.episodes) * u64::from(n), Style::Episodes, !args.json);
             bar.set_message(format!("{} seeds of {}", n, config.name));
             let clock = Instant::now();
-            let runs = hil::study::run_seeds(&start, &config, &seeds, threads, &|done| {
+            let runs = hil::study::run_seeds(&family, &evaluation, &config, &seeds, threads, &|done| {
                 if done % 64 == 0 {
                     bar.set_position(done);
                 }
@@ -102,6 +146,9 @@ pub fn train(args: TrainArgs) -> Result<()> {
             bar.finish_and_clear();
             let study = hil::study::Study::of(&runs, clock.elapsed().as_secs_f64(), threads);
             hil::train::write_study(&mut results, &runs, scene.rings, &study)?;
+            if !args.json {
+                println!("scenes: {}", describe(&family));
+            }
             results.commit()?;
             if args.json {
                 println!("{}", serde_json::to_string_pretty(&study)?);
@@ -114,10 +161,18 @@ pub fn train(args: TrainArgs) -> Result<()> {
     }
 }
 
+/// The scenes of a family in one line.
+fn describe(family: &plant::Family) -> String {
+    if family.ranges().is_empty() {
+        return format!("one scene (bolus_z0 = {})", family.base().bolus_z0);
+    }
+    let ranges: Vec<String> =
+        family.ranges().iter().map(|r| format!("{} in [{}, {}]", r.key, r.lo, r.hi)).collect();
+    format!("drawn per episode: {}", ranges.join(", "))
+}
+
 pub fn verify(args: VerifyArgs) -> Result<()> {
-    let scene = args.scene.load()?;
-    let start = Oesophagus::new(&scene)?;
-    let (config, seed, exported) = match &args.results {
+    let (config, seed, family, exported) = match &args.results {
         Some(dir) => {
             let json_path = dir.join("q_table.json");
             let table = hil::export::TableFile::read(&json_path)?;
@@ -128,15 +183,40 @@ pub fn verify(args: VerifyArgs) -> Result<()> {
             if rs_bits != table.bits {
                 bail!("{} and {} hold different bits", rs_path.display(), json_path.display());
             }
-            let (space, fixed, float) =
-                table.load(scene.rings).map_err(|e| anyhow::anyhow!("{}: {e}", json_path.display()))?;
-            (table.config.clone(), table.seed, Some((space, fixed, float)))
+            let family = match &table.provenance {
+                Some(p) if args.scene.scene.is_none() => {
+                    let trained = p
+                        .family()
+                        .map_err(|e| anyhow::anyhow!("{}: provenance: {e}", json_path.display()))?;
+                    let base = crate::scene::for_table(None, &args.scene.set, Some(p))?;
+                    let ranges: Vec<(&str, f64, f64)> = trained
+                        .ranges()
+                        .iter()
+                        .filter(|r| {
+                            !args.scene.set.iter().any(|a| a.split('=').next().map(str::trim) == Some(r.key))
+                        })
+                        .map(|r| (r.key, r.lo, r.hi))
+                        .collect();
+                    plant::Family::new(base, &ranges)?
+                }
+                _ => crate::scene::family(args.scene.scene.as_deref(), &args.scene.set, true)?,
+            };
+            let (space, fixed, float) = table
+                .load(family.base().rings)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", json_path.display()))?;
+            (table.config.clone(), table.seed, family, Some((space, fixed, float)))
         }
-        None => (args.learner.config()?, args.learner.seed, None),
+        None => (
+            args.learner.config()?,
+            args.learner.seed,
+            crate::scene::family(args.scene.scene.as_deref(), &args.scene.set, args.fixed_start)?,
+            None,
+        ),
     };
+    let evaluation = Evaluation::new(&family, Protocol::default())?;
     let bar = bar(u64::from(config.episodes), Style::Episodes, !args.json);
     bar.set_message(format!("lockstep {} seed {seed}", config.name));
-    let run = hil::learner::train(&start, &config, seed, |done| {
+    let run = hil::learner::train(&family, &evaluation, &config, seed, |done| {
         if done % 16 == 0 {
             bar.set_position(u64::from(done));
         }
@@ -148,6 +228,26 @@ pub fn verify(args: VerifyArgs) -> Result<()> {
         None => (run.space, run.fixed.as_ref(), run.float.as_ref()),
     };
     let check = hil::verify::check_tables(space, fixed, float);
+    let names = hil::export::state_names(space);
+    let visited_disagreeing: Vec<String> = check
+        .disagreeing
+        .iter()
+        .filter(|s| {
+            names.iter().position(|n| n == *s).is_some_and(|i| run.visits.get(i).is_some_and(|&v| v > 0))
+        })
+        .cloned()
+        .collect();
+    let mut failures = Vec::new();
+    if reproduced == Some(false) {
+        failures
+            .push("retraining with the table's config, seed and scenes gives a different table".to_string());
+    }
+    if !visited_disagreeing.is_empty() {
+        failures.push(format!(
+            "fixed and f64 greedy windows disagree in visited states: {}",
+            visited_disagreeing.join(", ")
+        ));
+    }
     if args.json {
         let report = serde_json::json!({
             "config": config,
@@ -155,7 +255,10 @@ pub fn verify(args: VerifyArgs) -> Result<()> {
             "results": args.results,
             "retrained_table_identical": reproduced,
             "table_check": check,
+            "visited_disagreeing": visited_disagreeing,
             "lockstep": run.lockstep,
+            "passed": failures.is_empty(),
+            "failures": failures,
         });
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
@@ -175,6 +278,10 @@ pub fn verify(args: VerifyArgs) -> Result<()> {
             );
         }
         print!("{}", hil::verify::report(&check, &run.lockstep));
+        println!("{}", if failures.is_empty() { "PASSED" } else { "FAILED" });
+    }
+    if !failures.is_empty() {
+        bail!("verify failed: {}", failures.join("; "));
     }
     Ok(())
 }
