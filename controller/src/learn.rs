@@ -58,8 +58,10 @@ impl<V: QValue, const S: usize> Controller<V, S> {
     /// `HoldWhileRingFires`, a random window drawn on some ring is repeated
     /// (and reported as explored) until another ring, or none, fires. With
     /// `Segments`, the decision is held while the row stays the same and
-    /// updated once when it changes (see [`Exploration::Segments`]). Draws
-    /// exactly one `u32` from `rng` either way.
+    /// updated once when it changes (see [`Exploration::Segments`]); it draws
+    /// one `u32` per segment, where the row changes, and none while it holds
+    /// (two learners fed the same sensor words change rows together, so they
+    /// stay in step). Otherwise exactly one `u32` per step.
     pub fn learn_step_with<R: RngCore + ?Sized>(
         &mut self,
         sensor: SensorWord,
@@ -71,9 +73,12 @@ impl<V: QValue, const S: usize> Controller<V, S> {
     ) -> Step {
         if let Exploration::Segments(bootstrap) = exploration {
             let state = self.tracker.observe(sensor);
+            if let Some(held) = self.hold_segment(sensor, state, reward, params) {
+                return held;
+            }
             let greedy = self.table.greedy(state).unwrap_or_default();
             let choice = explore::choose(greedy, epsilon, rng);
-            return self.segment_step(sensor, state, reward, params, bootstrap, choice);
+            return self.segment_step(sensor, state, params, bootstrap, choice);
         }
         let state = self.learn(sensor, reward, params);
         let greedy = self.table.greedy(state).unwrap_or_default();
@@ -119,7 +124,10 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         match exploration {
             Exploration::Segments(bootstrap) => {
                 let state = self.tracker.observe(sensor);
-                self.segment_step(sensor, state, reward, params, bootstrap, (window, false))
+                match self.hold_segment(sensor, state, reward, params) {
+                    Some(held) => held,
+                    None => self.segment_step(sensor, state, params, bootstrap, (window, false)),
+                }
             }
             _ => self.follow_step(sensor, reward, params, window),
         }
@@ -148,27 +156,34 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         self.reset();
     }
 
-    /// One step of the segment rules in row `state`: `reward` joins the open
-    /// segment's discounted sum; while the row holds, its window is repeated
-    /// (no table access); when it changes, the segment is updated toward
-    /// `sum + gamma^k Q(state, next)` and `choice` opens the next one.
-    fn segment_step(
+    /// The segment rules' step while the row holds: `reward` joins the open
+    /// segment's discounted sum; if `state` is still its row, its window is
+    /// repeated (no table access, no draw). `None` when a new segment starts.
+    fn hold_segment(
         &mut self,
         sensor: SensorWord,
         state: usize,
         reward: V,
         params: &Params<V>,
+    ) -> Option<Step> {
+        let segment = self.segment.as_mut()?;
+        segment.sum = segment.sum.add(segment.discount.mul(reward));
+        segment.discount = segment.discount.mul(params.gamma);
+        let (row, window, explored) = (segment.row, segment.window, segment.explored);
+        (row == state).then(|| self.act(sensor, state, window, explored))
+    }
+
+    /// The row changed (or the episode began): the open segment, its reward
+    /// already summed by [`Self::hold_segment`], is updated toward
+    /// `sum + gamma^k Q(state, next)` and `choice` opens the next one.
+    fn segment_step(
+        &mut self,
+        sensor: SensorWord,
+        state: usize,
+        params: &Params<V>,
         bootstrap: Bootstrap,
         (window, explored): (Window, bool),
     ) -> Step {
-        if let Some(segment) = self.segment.as_mut() {
-            segment.sum = segment.sum.add(segment.discount.mul(reward));
-            segment.discount = segment.discount.mul(params.gamma);
-            if segment.row == state {
-                let (held, was_explored) = (segment.window, segment.explored);
-                return self.act(sensor, state, held, was_explored);
-            }
-        }
         if let Some(segment) = self.segment.take() {
             let next = match bootstrap {
                 Bootstrap::Sarsa => self.table.value(state, window),

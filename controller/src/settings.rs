@@ -95,7 +95,7 @@ pub enum Exploration {
     /// when the row changes, bootstrapping from the next row. The greedy
     /// policy is one window per row, so a held decision is exactly what the
     /// table can express; the one-step rule instead bootstraps a row's many
-    /// self-transitions from itself. Still one `u32` drawn per step.
+    /// self-transitions from itself. One `u32` drawn per segment, at its start.
     Segments(Bootstrap),
 }
 

@@ -119,7 +119,7 @@ pub fn write_run(results: &mut Results, dir: &Path, run: &Run, rings: u32) -> Re
         provenance: crate::export::Provenance::of(&run.family),
         machine_dz: run.machine_dz,
         human_dz: run.human_dz,
-        ratio: run.ratio(),
+        ratio: run.machine_dz / run.human_dz,
         final_dz: run.final_dz,
         final_ratio: run.final_dz / run.human_dz,
         kept_episode: run.kept_episode,
