@@ -184,7 +184,7 @@ fn seed_study_through_the_cli() {
         .arg(one.path())
         .output()
         .unwrap();
-    assert_eq!(json(&out.stdout)["ratio"], seeds[1]["ratio"]);
+    assert_eq!(json(&out.stdout)["test"]["shipped"]["ratio"], seeds[1]["ratio"]);
 }
 
 /// Writes a variant of a trained `q_table.json` and runs `simulate` on it.

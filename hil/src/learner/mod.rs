@@ -204,7 +204,7 @@ pub fn train(
     let human = human_dz(start)?;
     let validation = &evaluation.validation;
     let validation_human = validation.human_mean();
-    let mut scene_rng = Pcg32::seed_from_u64(seed ^ eval::TRAIN_SCENE_SALT);
+    let mut scenes = training_scenes(family, seed);
     let mut pair =
         Pair::new(space, seed, config.episode(0)).ok_or(TrainError::SpaceTooLarge { rows: space.count() })?;
     let steps = start.scene().steps;
@@ -218,8 +218,10 @@ pub fn train(
     let clock = std::time::Instant::now();
     for episode in 0..config.episodes {
         pair.begin(config.episode(episode));
-        let mut plant =
-            if family.is_fixed() { start.clone() } else { Oesophagus::new(&family.draw(&mut scene_rng))? };
+        let mut plant = match scenes.as_mut() {
+            Some(draws) => Oesophagus::new(&draws.next().unwrap_or_else(|| family.base().clone()))?,
+            None => start.clone(),
+        };
         let mut total = 0.0;
         run_episode(&mut plant, &mut pair, |moment| {
             if let Some(step) = moment.step {
@@ -287,6 +289,14 @@ pub fn train(
         seconds,
         steps,
     })
+}
+
+/// The scenes of run `seed`'s training episodes, one per episode, drawn from
+/// an RNG seeded with `seed ^ TRAIN_SCENE_SALT` (so they do not depend on
+/// the exploration); `None` for a fixed family (every episode is its scene).
+pub fn training_scenes(family: &Family, seed: u64) -> Option<impl Iterator<Item = plant::Scene> + '_> {
+    let mut rng = Pcg32::seed_from_u64(seed ^ eval::TRAIN_SCENE_SALT);
+    (!family.is_fixed()).then(move || std::iter::repeat_with(move || family.draw(&mut rng)))
 }
 
 /// Largest Q difference and greedy agreement of two tables over `space`.

@@ -43,7 +43,7 @@ pub fn load(file: Option<&Path>, set: &[String]) -> Result<Scene> {
 pub fn family(file: Option<&Path>, set: &[String], fixed_start: bool) -> Result<Family> {
     let family = match file {
         Some(path) => Family::from_file(path)?,
-        None => Family::random_start(Scene::default()),
+        None => Family::fixed(Scene::default()),
     };
     let has_ranges = !family.ranges().is_empty();
     let mut base = family.base().clone();

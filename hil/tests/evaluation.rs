@@ -1,0 +1,189 @@
+//! Issue 9: training over a scene family, the evaluation protocol, verify's
+//! exit codes and the provenance of a table.
+
+use assert_cmd::Command;
+use hil::learner::eval::{TEST_SEED, VALIDATION_SEED};
+use hil::learner::{train, training_scenes, Config, EpisodeSet, Evaluation, Protocol};
+use plant::{Family, Scene};
+use serde_json::Value;
+use std::path::Path;
+
+fn peristalsis() -> Command {
+    Command::cargo_bin("peristalsis").unwrap()
+}
+
+fn json(out: &[u8]) -> Value {
+    serde_json::from_slice(out).unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(out)))
+}
+
+fn random_start() -> Family {
+    Family::random_start(Scene::default())
+}
+
+fn starts(set: &EpisodeSet) -> Vec<u64> {
+    set.starts.iter().map(|s| s.scene().bolus_z0.to_bits()).collect()
+}
+
+#[test]
+fn the_draws_are_determined_by_the_seed() {
+    let family = random_start();
+    let a = EpisodeSet::draw(&family, 5, 6).unwrap();
+    let b = EpisodeSet::draw(&family, 5, 6).unwrap();
+    let c = EpisodeSet::draw(&family, 6, 6).unwrap();
+    assert_eq!(starts(&a), starts(&b));
+    assert_eq!(a.human_dz, b.human_dz);
+    assert_ne!(starts(&a), starts(&c));
+    let train_a: Vec<Scene> = training_scenes(&family, 3).unwrap().take(50).collect();
+    let train_b: Vec<Scene> = training_scenes(&family, 3).unwrap().take(50).collect();
+    let train_c: Vec<Scene> = training_scenes(&family, 4).unwrap().take(50).collect();
+    assert_eq!(train_a, train_b);
+    assert_ne!(train_a, train_c);
+    assert!(training_scenes(&Family::fixed(Scene::default()), 3).is_none(), "a fixed scene draws nothing");
+    // A whole run, and the same run again: same tables, curves and test scores.
+    let evaluation = Evaluation::new(&family, Protocol { test: 4, validation: 2 }).unwrap();
+    let mut config = Config::default_config();
+    config.episodes = 30;
+    let r1 = train(&family, &evaluation, &config, 9, |_| {}).unwrap();
+    let r2 = train(&family, &evaluation, &config, 9, |_| {}).unwrap();
+    assert_eq!((r1.fixed, r1.float, &r1.curve), (r2.fixed, r2.float, &r2.curve));
+    assert_eq!(r1.test, r2.test);
+}
+
+#[test]
+fn the_test_set_is_disjoint_from_training_and_validation() {
+    let family =
+        Family::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../plant/scenes/family.toml"))
+            .unwrap();
+    let protocol = Protocol::default();
+    let mut rng = <rand_pcg::Pcg32 as controller::rand_core::SeedableRng>::seed_from_u64(TEST_SEED);
+    let test: Vec<Scene> = (0..protocol.test).map(|_| family.draw(&mut rng)).collect();
+    let mut rng = <rand_pcg::Pcg32 as controller::rand_core::SeedableRng>::seed_from_u64(VALIDATION_SEED);
+    let validation: Vec<Scene> = (0..protocol.validation).map(|_| family.draw(&mut rng)).collect();
+    assert!(validation.iter().all(|v| !test.contains(v)), "validation and test share a scene");
+    for seed in 0..20 {
+        for scene in training_scenes(&family, seed).unwrap().take(2000) {
+            assert!(!test.contains(&scene), "seed {seed} trains on a test scene");
+            assert!(test.iter().all(|t| t.bolus_z0 != scene.bolus_z0), "seed {seed}: a test start");
+        }
+    }
+    // The sets the evaluation builds are these draws.
+    let random = random_start();
+    let evaluation = Evaluation::new(&random, Protocol { test: 5, validation: 3 }).unwrap();
+    let mut rng = <rand_pcg::Pcg32 as controller::rand_core::SeedableRng>::seed_from_u64(TEST_SEED);
+    let want: Vec<u64> = (0..5).map(|_| random.draw(&mut rng).bolus_z0.to_bits()).collect();
+    assert_eq!(starts(&evaluation.test), want);
+    assert_eq!(evaluation.validation.starts.len(), 3);
+}
+
+#[test]
+fn a_short_training_beats_the_untrained_table_on_the_test_set() {
+    let family = random_start();
+    let evaluation = Evaluation::new(&family, Protocol { test: 16, validation: 4 }).unwrap();
+    let mut config = Config::default_config();
+    config.episodes = 300;
+    let run = train(&family, &evaluation, &config, 1, |_| {}).unwrap();
+    let untrained = evaluation.test.score(run.space, &hil::learner::FixedTable::new()).unwrap();
+    let trained = run.test.shipped;
+    assert_eq!(trained.episodes, 16);
+    assert!(
+        trained.mean_dz > untrained.mean_dz + 1.0,
+        "300 episodes: mean dz {} vs untrained {}",
+        trained.mean_dz,
+        untrained.mean_dz
+    );
+    assert!(trained.ratio > 0.5, "trained ratio {}", trained.ratio);
+    assert!(untrained.propelled_share < trained.propelled_share);
+    assert_eq!(run.selection, "the final table (no snapshot chosen)");
+    assert_eq!(run.test.final_table, run.test.shipped, "the final table is shipped");
+}
+
+fn cli_train(dir: &Path, extra: &[&str]) -> Value {
+    let out = peristalsis()
+        .args(["train", "--episodes", "40", "--test-episodes", "4", "--validation-episodes", "2", "--json"])
+        .arg("--out")
+        .arg(dir)
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    json(&out.stdout)
+}
+
+fn verify(dir: &Path) -> (bool, Value) {
+    let out = peristalsis().args(["verify", "--json", "--results"]).arg(dir).output().unwrap();
+    (out.status.success(), json(&out.stdout))
+}
+
+#[test]
+fn verify_passes_a_good_table_and_fails_a_tampered_one() {
+    let dir = tempfile::tempdir().unwrap();
+    cli_train(dir.path(), &[]);
+    let (ok, report) = verify(dir.path());
+    assert!(ok, "{report}");
+    assert_eq!(report["retrained_table_identical"], true);
+    assert_eq!(report["passed"], true);
+
+    let table_path = dir.path().join("q_table.json");
+    let good: Value = serde_json::from_str(&std::fs::read_to_string(&table_path).unwrap()).unwrap();
+    // Another seed recorded: retraining gives another table.
+    let mut t = good.clone();
+    t["seed"] = 2.into();
+    std::fs::write(&table_path, serde_json::to_string(&t).unwrap()).unwrap();
+    let (ok, report) = verify(dir.path());
+    assert!(!ok, "a table that retraining does not reproduce passed");
+    assert_eq!(report["retrained_table_identical"], false);
+    // The f64 reference prefers another window in a visited row (dwell 1: every episode visits it).
+    let mut t = good.clone();
+    let greedy = t["policy"]["dwell 1"].as_str().unwrap().to_string();
+    let other = if greedy == "00000" { 1 } else { 0 };
+    let row = t["float_values"][1].as_array_mut().unwrap();
+    let best = row.iter().map(|v| v.as_f64().unwrap()).fold(f64::MIN, f64::max);
+    row[other] = (best.abs() + 1.0).into();
+    std::fs::write(&table_path, serde_json::to_string(&t).unwrap()).unwrap();
+    let (ok, report) = verify(dir.path());
+    assert!(!ok, "fixed and f64 disagreeing in a visited state passed");
+    assert!(report["visited_disagreeing"].as_array().unwrap().iter().any(|s| s == "dwell 1"), "{report}");
+}
+
+#[test]
+fn a_table_trained_on_k_s_150_simulates_on_k_s_150() {
+    let dir = tempfile::tempdir().unwrap();
+    let summary = cli_train(dir.path(), &["--set", "k_s=150", "--fixed-start"]);
+    let provenance = &summary["provenance"];
+    assert_eq!(provenance["scene"]["k_s"], 150.0);
+    assert!(provenance["family"].as_object().unwrap().is_empty(), "--fixed-start: one scene");
+    assert_eq!(provenance["crate_version"], env!("CARGO_PKG_VERSION"));
+    assert!(!provenance["git_commit"].as_str().unwrap().is_empty());
+    let table: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("q_table.json")).unwrap()).unwrap();
+    assert_eq!(&table["provenance"], provenance);
+    let policy = format!("table:{}", dir.path().join("q_table.json").display());
+    let out = peristalsis().args(["simulate", "--json", "--policy", &policy]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let sim = json(&out.stdout);
+    assert_eq!(sim["scene"]["k_s"], 150.0, "no flag: the table's scene");
+    assert_eq!(
+        sim["final_dz"].as_f64().unwrap().to_bits(),
+        summary["machine_dz"].as_f64().unwrap().to_bits()
+    );
+    assert!(out.stderr.is_empty(), "no warning without --set: {}", String::from_utf8_lossy(&out.stderr));
+    // A --set on top is applied and printed, with a warning: the table never saw k_s = 100.
+    let out =
+        peristalsis().args(["simulate", "--json", "--policy", &policy, "--set", "k_s=100"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert_eq!(json(&out.stdout)["scene"]["k_s"], 100.0);
+    assert!(
+        err.contains("--set k_s=100 applied") && err.contains("warning") && err.contains("k_s = 150"),
+        "{err}"
+    );
+    // A start inside the trained family is no warning: train over random starts, simulate at 4.05.
+    let random = tempfile::tempdir().unwrap();
+    let summary = cli_train(random.path(), &[]);
+    assert_eq!(summary["provenance"]["family"]["bolus_z0"], serde_json::json!([0.0, 8.0]));
+    let policy = format!("table:{}", random.path().join("q_table.json").display());
+    let out =
+        peristalsis().args(["simulate", "--policy", &policy, "--set", "bolus_z0=4.05"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success() && !err.contains("warning"), "{err}");
+}
