@@ -125,7 +125,16 @@ fn good_table() -> String {
     let space = controller::StateSpace::paper(20).unwrap();
     let fixed = hil::learner::FixedTable::new();
     let float = hil::learner::FloatTable::new();
-    serde_json::to_string(&hil::export::TableFile::new(&config, 1, 20, space, &fixed, &float)).unwrap()
+    serde_json::to_string(&hil::export::TableFile::new(
+        &config,
+        1,
+        &plant::Family::fixed(plant::Scene::default()),
+        20,
+        space,
+        &fixed,
+        &float,
+    ))
+    .unwrap()
 }
 
 fn parse_and_load(text: &str) -> Result<(), String> {

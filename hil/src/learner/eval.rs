@@ -13,7 +13,7 @@ use rand_pcg::Pcg32;
 use serde::Serialize;
 
 /// The seed of the test set's draws (no run seed is salted to it).
-pub const TEST_SEED: u64 = 0x7E57_5E7;
+pub const TEST_SEED: u64 = 0x07E5_75E7;
 /// The seed of the validation set's draws.
 pub const VALIDATION_SEED: u64 = TEST_SEED ^ 0xBAD;
 /// XORed into the run seed for the training scenes' RNG, so the scene
