@@ -2,7 +2,7 @@
 
 use crate::bus::{ActuatorWord, SensorWord};
 use crate::state::{StateSpace, Tracker};
-use crate::table::QTable;
+use crate::table::{QTable, ACTIONS};
 use crate::value::QValue;
 use crate::window::Window;
 
@@ -40,6 +40,9 @@ pub struct Controller<V, const S: usize> {
     pub(crate) held: Option<(Window, u16)>,
     /// The open segment of the segment rules (`Exploration::Segments`).
     pub(crate) segment: Option<Segment<V>>,
+    /// Updates so far of each (row, window), for `Rate::Visits` (saturating;
+    /// kept across episodes, cleared with the table).
+    pub(crate) visits: [[u16; ACTIONS]; S],
 }
 
 /// A decision held while its table row stays the same, with the discounted
@@ -57,6 +60,8 @@ pub(crate) struct Segment<V> {
     pub(crate) sum: V,
     /// gamma^k for the next reward.
     pub(crate) discount: V,
+    /// The learning rate its update will take.
+    pub(crate) rate: crate::settings::Rate,
 }
 
 impl<V: QValue, const S: usize> Controller<V, S> {
@@ -69,6 +74,7 @@ impl<V: QValue, const S: usize> Controller<V, S> {
             previous: None,
             held: None,
             segment: None,
+            visits: [[0; ACTIONS]; S],
         })
     }
 
@@ -84,6 +90,8 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         self.tracker = Tracker::new(space);
         self.previous = None;
         self.held = None;
+        self.segment = None;
+        self.visits = [[0; ACTIONS]; S];
         true
     }
 

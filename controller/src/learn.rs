@@ -5,7 +5,7 @@
 use crate::bus::SensorWord;
 use crate::controller::{Controller, Segment, Step};
 use crate::explore;
-use crate::settings::{Bootstrap, Epsilon, Exploration, Params};
+use crate::settings::{Bootstrap, Epsilon, Exploration, Params, Rate, VISIT_HALF_LIFE};
 use crate::value::QValue;
 use crate::window::Window;
 use rand_core::RngCore;
@@ -71,14 +71,14 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         exploration: Exploration,
         rng: &mut R,
     ) -> Step {
-        if let Exploration::Segments(bootstrap) = exploration {
+        if let Exploration::Segments(bootstrap, rate) = exploration {
             let state = self.tracker.observe(sensor);
             if let Some(held) = self.hold_segment(sensor, state, reward, params) {
                 return held;
             }
             let greedy = self.table.greedy(state).unwrap_or_default();
             let choice = explore::choose(greedy, epsilon, rng);
-            return self.segment_step(sensor, state, params, bootstrap, choice);
+            return self.segment_step(sensor, state, params, (bootstrap, rate), choice);
         }
         let state = self.learn(sensor, reward, params);
         let greedy = self.table.greedy(state).unwrap_or_default();
@@ -122,11 +122,11 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         exploration: Exploration,
     ) -> Step {
         match exploration {
-            Exploration::Segments(bootstrap) => {
+            Exploration::Segments(bootstrap, rate) => {
                 let state = self.tracker.observe(sensor);
                 match self.hold_segment(sensor, state, reward, params) {
                     Some(held) => held,
-                    None => self.segment_step(sensor, state, params, bootstrap, (window, false)),
+                    None => self.segment_step(sensor, state, params, (bootstrap, rate), (window, false)),
                 }
             }
             _ => self.follow_step(sensor, reward, params, window),
@@ -146,7 +146,8 @@ impl<V: QValue, const S: usize> Controller<V, S> {
                 let discount = segment.discount.mul(params.gamma);
                 if let Some(next) = self.table.max_value(state) {
                     let target = sum.add(discount.mul(next));
-                    let _ = self.table.update_toward(segment.row, segment.window, target, params.alpha);
+                    let alpha = self.entry_rate(segment.row, segment.window, params, segment.rate);
+                    let _ = self.table.update_toward(segment.row, segment.window, target, alpha);
                 }
             }
             None => {
@@ -154,6 +155,26 @@ impl<V: QValue, const S: usize> Controller<V, S> {
             }
         }
         self.reset();
+    }
+
+    /// The learning rate of this update of (`row`, `window`), counting it:
+    /// the episode's alpha, or under [`Rate::Visits`] `max(alpha, C/(C+n))`
+    /// (one 32-bit division on target).
+    fn entry_rate(&mut self, row: usize, window: Window, params: &Params<V>, rate: Rate) -> V {
+        let Rate::Visits = rate else {
+            return params.alpha;
+        };
+        let Some(n) = self.visits.get_mut(row).and_then(|r| r.get_mut(window.index())) else {
+            return params.alpha;
+        };
+        let visited = *n;
+        *n = n.saturating_add(1);
+        let own = V::ratio(VISIT_HALF_LIFE, u32::from(VISIT_HALF_LIFE) + u32::from(visited));
+        if own > params.alpha {
+            own
+        } else {
+            params.alpha
+        }
     }
 
     /// The segment rules' step while the row holds: `reward` joins the open
@@ -181,7 +202,7 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         sensor: SensorWord,
         state: usize,
         params: &Params<V>,
-        bootstrap: Bootstrap,
+        (bootstrap, rate): (Bootstrap, Rate),
         (window, explored): (Window, bool),
     ) -> Step {
         if let Some(segment) = self.segment.take() {
@@ -191,11 +212,12 @@ impl<V: QValue, const S: usize> Controller<V, S> {
             };
             if let Some(next) = next {
                 let target = segment.sum.add(segment.discount.mul(next));
+                let alpha = self.entry_rate(segment.row, segment.window, params, rate);
                 // Rows come from the tracker, which stays below count() <= S.
-                let _ = self.table.update_toward(segment.row, segment.window, target, params.alpha);
+                let _ = self.table.update_toward(segment.row, segment.window, target, alpha);
             }
         }
-        self.segment = Some(Segment { row: state, window, explored, sum: V::ZERO, discount: V::ONE });
+        self.segment = Some(Segment { row: state, window, explored, sum: V::ZERO, discount: V::ONE, rate });
         self.act(sensor, state, window, explored)
     }
 
@@ -242,7 +264,7 @@ mod tests {
         let space = StateSpace::shared(20, &[]).unwrap();
         let mut c = Controller::<V, 2>::new(space, QTable::new()).unwrap();
         let p = Params::<V>::from_f64(0.5, 0.9);
-        let e = Exploration::Segments(bootstrap);
+        let e = Exploration::Segments(bootstrap, Rate::Schedule);
         let ring = SensorWord::firing(10).unwrap();
         let mut rng = Zero;
         let r = |x: f64| V::from_f64(x);
@@ -281,13 +303,13 @@ mod tests {
         let mut c = Controller::<f64, 2>::new(space, QTable::from_values(values)).unwrap();
         let p = Params::from_f64(1.0, 0.5);
         let ring = SensorWord::firing(3).unwrap();
-        let e = Exploration::Segments(Bootstrap::Sarsa);
+        let e = Exploration::Segments(Bootstrap::Sarsa, Rate::Schedule);
         c.follow_step_with(ring, 0.0, &p, w0(), e);
         // The follower is told to pick 00000 in "none" (Q = 0): SARSA bootstraps from 0.
         c.follow_step_with(SensorWord::NONE, 0.25, &p, w0(), e);
         assert_eq!(c.table().value(0, w0()), Some(0.25));
         let mut m = Controller::<f64, 2>::new(space, QTable::from_values(values)).unwrap();
-        let e = Exploration::Segments(Bootstrap::Max);
+        let e = Exploration::Segments(Bootstrap::Max, Rate::Schedule);
         m.follow_step_with(ring, 0.0, &p, w0(), e);
         m.follow_step_with(SensorWord::NONE, 0.25, &p, w0(), e);
         assert_eq!(m.table().value(0, w0()), Some(0.25 + 0.5 * 1.0));

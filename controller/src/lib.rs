@@ -52,7 +52,7 @@ pub use greedy::{greedy_windows, GreedyPolicy};
 pub use rand_core;
 #[cfg(feature = "learning")]
 pub use session::Session;
-pub use settings::{Bootstrap, Epsilon, Exploration, Params};
+pub use settings::{Bootstrap, Epsilon, Exploration, Params, Rate, VISIT_HALF_LIFE};
 pub use state::{State, StateSpace, MAX_DWELL_BUCKETS, MAX_STATES};
 pub use table::{QTable, ACTIONS};
 pub use value::{DefaultFixed, QValue, I16F16, I4F12, I8F24};

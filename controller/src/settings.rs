@@ -96,7 +96,7 @@ pub enum Exploration {
     /// policy is one window per row, so a held decision is exactly what the
     /// table can express; the one-step rule instead bootstraps a row's many
     /// self-transitions from itself. One `u32` drawn per segment, at its start.
-    Segments(Bootstrap),
+    Segments(Bootstrap, Rate),
 }
 
 /// What a segment update bootstraps from (see [`Exploration::Segments`]).
@@ -109,37 +109,61 @@ pub enum Bootstrap {
     Max,
 }
 
+/// The learning rate of a segment update (see [`Exploration::Segments`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Rate {
+    /// The episode's [`Params::alpha`] for every entry.
+    Schedule,
+    /// Per entry: `max(alpha, C / (C + n))` with `n` the entry's earlier
+    /// updates and `C` = [`VISIT_HALF_LIFE`]: the first update of an entry
+    /// takes its return as it is, later ones average over more and more
+    /// returns, down to the episode's alpha as a floor. A row reached only in
+    /// stalls (dwell 32+) learns as fast as a busy one, which a per-episode
+    /// schedule starves.
+    Visits,
+}
+
+/// `C` of [`Rate::Visits`]: after `C` updates an entry's rate is 1/2.
+pub const VISIT_HALF_LIFE: u16 = 100;
+
 /// The hold codes of the segment rules (the top of the `u16` range, which
 /// no count hold uses).
 const SEGMENT_SARSA_CODE: u16 = u16::MAX;
 const SEGMENT_MAX_CODE: u16 = u16::MAX - 1;
+const SEGMENT_SARSA_VISITS_CODE: u16 = u16::MAX - 2;
+const SEGMENT_MAX_VISITS_CODE: u16 = u16::MAX - 3;
 
 impl Exploration {
     /// From the one encoding of "hold" used by the CLI, the training
     /// configuration and the bus: 0 = per step, 1 = hold while the ring
     /// fires, n > 1 = hold for n decisions; 65535 = segment SARSA, 65534 =
-    /// segment Q-learning.
+    /// segment Q-learning, 65533 and 65532 the same with [`Rate::Visits`].
     pub const fn from_hold(hold: u16) -> Exploration {
         match hold {
             0 => Exploration::PerStep,
             1 => Exploration::HoldWhileRingFires,
-            SEGMENT_SARSA_CODE => Exploration::Segments(Bootstrap::Sarsa),
-            SEGMENT_MAX_CODE => Exploration::Segments(Bootstrap::Max),
+            SEGMENT_SARSA_CODE => Exploration::Segments(Bootstrap::Sarsa, Rate::Schedule),
+            SEGMENT_MAX_CODE => Exploration::Segments(Bootstrap::Max, Rate::Schedule),
+            SEGMENT_SARSA_VISITS_CODE => Exploration::Segments(Bootstrap::Sarsa, Rate::Visits),
+            SEGMENT_MAX_VISITS_CODE => Exploration::Segments(Bootstrap::Max, Rate::Visits),
             n => Exploration::HoldFor(n),
         }
     }
 
     /// The "hold" number of this exploration ([`Exploration::from_hold`]'s
     /// inverse). `HoldFor(0)` and `HoldFor(1)` act as `PerStep` and give 0;
-    /// counts past 65533 are held for 65533 decisions.
+    /// counts past 65531 are held for 65531 decisions.
     pub const fn hold(self) -> u16 {
         match self {
             Exploration::PerStep | Exploration::HoldFor(0 | 1) => 0,
             Exploration::HoldWhileRingFires => 1,
-            Exploration::HoldFor(n) if n >= SEGMENT_MAX_CODE => SEGMENT_MAX_CODE - 1,
+            Exploration::HoldFor(n) if n >= SEGMENT_MAX_VISITS_CODE => SEGMENT_MAX_VISITS_CODE - 1,
             Exploration::HoldFor(n) => n,
-            Exploration::Segments(Bootstrap::Sarsa) => SEGMENT_SARSA_CODE,
-            Exploration::Segments(Bootstrap::Max) => SEGMENT_MAX_CODE,
+            Exploration::Segments(Bootstrap::Sarsa, Rate::Schedule) => SEGMENT_SARSA_CODE,
+            Exploration::Segments(Bootstrap::Max, Rate::Schedule) => SEGMENT_MAX_CODE,
+            Exploration::Segments(Bootstrap::Sarsa, Rate::Visits) => SEGMENT_SARSA_VISITS_CODE,
+            Exploration::Segments(Bootstrap::Max, Rate::Visits) => SEGMENT_MAX_VISITS_CODE,
         }
     }
 }
@@ -187,11 +211,20 @@ mod tests {
         }
         assert_eq!(Exploration::from_hold(1), Exploration::HoldWhileRingFires);
         assert_eq!(Exploration::HoldFor(1).hold(), 0);
-        assert_eq!(Exploration::from_hold(u16::MAX), Exploration::Segments(Bootstrap::Sarsa));
-        assert_eq!(Exploration::from_hold(u16::MAX - 1), Exploration::Segments(Bootstrap::Max));
+        assert_eq!(Exploration::from_hold(u16::MAX), Exploration::Segments(Bootstrap::Sarsa, Rate::Schedule));
+        assert_eq!(
+            Exploration::from_hold(u16::MAX - 1),
+            Exploration::Segments(Bootstrap::Max, Rate::Schedule)
+        );
+        for b in [Bootstrap::Sarsa, Bootstrap::Max] {
+            for r in [Rate::Schedule, Rate::Visits] {
+                let e = Exploration::Segments(b, r);
+                assert_eq!(Exploration::from_hold(e.hold()), e);
+            }
+        }
         assert_eq!(
             Exploration::HoldFor(u16::MAX).hold(),
-            u16::MAX - 2,
+            u16::MAX - 4,
             "a count never reads as a segment rule"
         );
     }

@@ -53,6 +53,10 @@ pub trait QValue: Copy + PartialOrd {
     fn to_f64(self) -> f64;
     /// The raw representation.
     fn to_bits(self) -> Self::Bits;
+    /// `num / den` (`den` 0 counts as 1), truncated towards zero and
+    /// saturating for fixed types: integer division only, so a learning rate
+    /// needs no float on target.
+    fn ratio(num: u16, den: u32) -> Self;
 }
 
 /// The float types: plain IEEE arithmetic (the reference learners).
@@ -80,6 +84,10 @@ macro_rules! float_value {
             }
             fn to_bits(self) -> $bits {
                 <$t>::to_bits(self)
+            }
+            #[allow(clippy::cast_possible_truncation)]
+            fn ratio(num: u16, den: u32) -> Self {
+                (f64::from(num) / f64::from(den.max(1))) as $t
             }
         }
     };
@@ -128,6 +136,17 @@ macro_rules! impl_fixed {
             fn to_bits(self) -> $bits {
                 $Fixed::to_bits(self)
             }
+            fn ratio(num: u16, den: u32) -> Self {
+                let (frac, den) = (Frac::U32, den.max(1));
+                // num < 2^16, so `num << frac` fits 32 bits for frac <= 16 and for
+                // num < 2^(32-frac): a hardware 32-bit division (I8F24: num < 256).
+                let bits = if u64::from(num) < 1u64 << 32u32.saturating_sub(frac) {
+                    u64::from((u32::from(num) << frac) / den)
+                } else {
+                    (u64::from(num) << frac) / u64::from(den)
+                };
+                Self::from_bits(<$bits>::try_from(bits).unwrap_or(<$bits>::MAX))
+            }
         }
     };
 }
@@ -138,6 +157,20 @@ impl_fixed!(FixedI16, LeEqU16, i16, i32);
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn ratio_is_the_truncated_quotient() {
+        assert_eq!(I8F24::ratio(100, 100), I8F24::ONE);
+        assert_eq!(I8F24::ratio(100, 300).to_bits(), (100u32 << 24) as i32 / 300);
+        assert_eq!(I8F24::ratio(100, 0), I8F24::from_num(100));
+        assert_eq!(I16F16::ratio(60000, 3).to_bits(), 20000 << 16);
+        assert_eq!(I4F12::ratio(1000, 1), I4F12::MAX, "saturates");
+        assert_eq!(f64::ratio(1, 3), 1.0 / 3.0);
+        for n in [0u32, 1, 7, 99, 1000, 65535] {
+            let (fixed, float) = (I8F24::ratio(100, 100 + n).to_f64(), 100.0 / f64::from(100 + n));
+            assert!((0.0..2f64.powi(-24)).contains(&(float - fixed)), "{n}: {fixed} vs {float}");
+        }
+    }
 
     #[test]
     fn fixed_multiply_rounds_to_nearest() {

@@ -316,15 +316,22 @@ fn hold_for_n_repeats_a_random_window_for_n_decisions() {
 /// wherever the values are apart.
 #[test]
 fn segment_rules_fixed_and_f64_agree_in_lockstep() {
-    use controller::Bootstrap;
-    for bootstrap in [Bootstrap::Sarsa, Bootstrap::Max] {
-        let exploration = Exploration::Segments(bootstrap);
+    use controller::{Bootstrap, Rate};
+    let rules = [
+        (Bootstrap::Sarsa, Rate::Schedule),
+        (Bootstrap::Max, Rate::Schedule),
+        (Bootstrap::Sarsa, Rate::Visits),
+    ];
+    for (bootstrap, rate) in rules {
+        let exploration = Exploration::Segments(bootstrap, rate);
         let space = StateSpace::shared(20, &[2, 8, 32]).unwrap();
         let mut fixed = Controller::<I8F24, 5>::new(space, QTable::new()).unwrap();
         let mut float = Controller::<f64, 5>::new(space, QTable::new()).unwrap();
         let mut rng = Pcg32::seed_from_u64(11);
         let mut world = Pcg32::seed_from_u64(12);
-        let (pf, pd) = (Params::<I8F24>::from_f64(0.1, 0.99), Params::<f64>::from_f64(0.1, 0.99));
+        // Under Rate::Visits alpha is only the floor.
+        let alpha = if rate == Rate::Visits { 0.005 } else { 0.1 };
+        let (pf, pd) = (Params::<I8F24>::from_f64(alpha, 0.99), Params::<f64>::from_f64(alpha, 0.99));
         let mut updates_seen = false;
         for episode in 0..200 {
             let epsilon = Epsilon::linear(episode, 150);
@@ -364,4 +371,33 @@ fn segment_rules_fixed_and_f64_agree_in_lockstep() {
         assert!(updates_seen, "{bootstrap:?}: the rule learnt something");
         assert_eq!(fixed.table().greedy(1), float.table().greedy(1), "{bootstrap:?}: dwell 2-7 row");
     }
+}
+
+/// `Rate::Visits` by hand: an entry's first update takes the target whole
+/// (rate 100/100), its second moves halfway at 100/101 of the gap, and the
+/// episode's alpha is only a floor.
+#[test]
+fn visit_rate_by_hand() {
+    use controller::{Bootstrap, Rate};
+    let exploration = Exploration::Segments(Bootstrap::Sarsa, Rate::Visits);
+    let space = StateSpace::shared(20, &[]).unwrap();
+    let mut c = Controller::<f64, 2>::new(space, QTable::new()).unwrap();
+    let params = Params::<f64>::from_f64(0.005, 0.5);
+    let mut rng = Pcg32::seed_from_u64(1);
+    // One segment on ring 3 (greedy, epsilon 0: window 00000 as all values tie at 0), reward 1,
+    // then the episode ends on no ring (max over a zero row): target = 1.
+    for target_round in 0..2 {
+        c.learn_step_with(ring(3), 0.0, &params, Epsilon::ZERO, exploration, &mut rng);
+        c.end_episode(SensorWord::NONE, 1.0, &params);
+        let w = c.table().greedy(0).unwrap();
+        let q = c.table().value_f64(0, w).unwrap();
+        let want = if target_round == 0 { 1.0 } else { 1.0 };
+        assert!((q - want).abs() < 1e-12, "round {target_round}: {q}");
+    }
+    // A third update toward 0 (reward 0) moves by 100/102 of the gap.
+    c.learn_step_with(ring(3), 0.0, &params, Epsilon::ZERO, exploration, &mut rng);
+    let w = c.table().greedy(0).unwrap();
+    c.end_episode(SensorWord::NONE, 0.0, &params);
+    let q = c.table().value_f64(0, w).unwrap();
+    assert!((q - (1.0 - 100.0 / 102.0)).abs() < 1e-12, "{q}");
 }

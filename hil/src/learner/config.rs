@@ -1,7 +1,7 @@
 //! Learner configurations: state encoding, Bellman parameters and the
 //! per-episode schedules (alpha and epsilon), written once.
 
-use controller::{Bootstrap, Epsilon, Exploration, Params, QValue, StateSpace};
+use controller::{Bootstrap, Epsilon, Exploration, Params, QValue, Rate, StateSpace};
 use serde::{Deserialize, Serialize};
 
 /// How sensor words become table rows.
@@ -80,6 +80,9 @@ pub enum Update {
     Segment,
     /// Segment SARSA: the same, bootstrapping from the window chosen in the next row.
     SegmentSarsa,
+    /// Segment SARSA with a learning rate per (row, window): max(alpha, 100/(100 + n)) after n
+    /// updates of that entry, the episode's alpha only as the floor (`controller::Rate::Visits`).
+    SegmentSarsaVisits,
 }
 
 impl Update {
@@ -89,6 +92,7 @@ impl Update {
             "one_step" => Ok(Update::OneStep),
             "segment" => Ok(Update::Segment),
             "segment_sarsa" => Ok(Update::SegmentSarsa),
+            "segment_sarsa_visits" => Ok(Update::SegmentSarsaVisits),
             _ => Err(ConfigError::UpdateSyntax(text.into())),
         }
     }
@@ -100,6 +104,7 @@ impl std::fmt::Display for Update {
             Update::OneStep => "one_step",
             Update::Segment => "segment",
             Update::SegmentSarsa => "segment_sarsa",
+            Update::SegmentSarsaVisits => "segment_sarsa_visits",
         })
     }
 }
@@ -146,6 +151,7 @@ pub struct Config {
 
 /// The configurations by name; the first is the default.
 pub const CONFIG_NAMES: &[&str] = &[
+    "segment-sarsa-visits",
     "segment-sarsa",
     "segment",
     "invariant-dwell-hold",
@@ -178,7 +184,14 @@ impl Config {
         let segment =
             |update| Config { update, ..base(shared(&[2, 8, 32]), 0.1, 0.001, 0.99, 10000, 0.6, 0, 0) };
         Some(match name {
-            // The default (docs/learning.md, the research of issue 9): one row per dwell bucket
+            // The default (docs/learning.md, the research of issue 9): segment SARSA as below, with
+            // a learning rate per (row, window) of max(0.005, 100/(100 + n)) after n updates, and
+            // epsilon 1 -> 0 over 80% of 10000 episodes; the final table shipped.
+            "segment-sarsa-visits" => Config {
+                update: Update::SegmentSarsaVisits,
+                ..base(shared(&[2, 8, 32]), 0.005, 0.005, 0.99, 10000, 0.8, 0, 0)
+            },
+            // The first segment rule of issue 9's research: one row per dwell bucket
             // (1, 2-7, 8-31, 32+ steps of the same ring firing, shared by all rings; the 32+ row
             // sees a stall), segment SARSA, gamma 0.99, alpha 0.1 -> 0.001, epsilon 1 -> 0 over
             // 60% of 10000 episodes, the final table shipped.
@@ -237,7 +250,7 @@ impl Config {
         if self.episodes == 0 {
             return Err(ConfigError::NoEpisodes);
         }
-        if self.update == Update::OneStep && matches!(self.exploration(), Exploration::Segments(_)) {
+        if self.update == Update::OneStep && matches!(self.exploration(), Exploration::Segments(..)) {
             return Err(ConfigError::Hold(self.hold));
         }
         Ok(space)
@@ -247,8 +260,9 @@ impl Config {
     pub fn exploration(&self) -> Exploration {
         match self.update {
             Update::OneStep => Exploration::from_hold(self.hold),
-            Update::Segment => Exploration::Segments(Bootstrap::Max),
-            Update::SegmentSarsa => Exploration::Segments(Bootstrap::Sarsa),
+            Update::Segment => Exploration::Segments(Bootstrap::Max, Rate::Schedule),
+            Update::SegmentSarsa => Exploration::Segments(Bootstrap::Sarsa, Rate::Schedule),
+            Update::SegmentSarsaVisits => Exploration::Segments(Bootstrap::Sarsa, Rate::Visits),
         }
     }
 
@@ -315,7 +329,7 @@ pub enum ConfigError {
         item: String,
     },
     /// An update spelling of no known kind.
-    #[error("update `{0}`: expected one_step | segment | segment_sarsa")]
+    #[error("update `{0}`: expected one_step | segment | segment_sarsa | segment_sarsa_visits")]
     UpdateSyntax(String),
     /// A hold code the bus reserves for the segment updates.
     #[error("hold {0}: must be below 65534 (the codes above are the segment updates; use --update)")]
