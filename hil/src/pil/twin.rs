@@ -5,41 +5,49 @@
 use crate::harness::BusController;
 use crate::learner::{EpisodePlan, FixedTable};
 use controller::rand_core::SeedableRng;
-use controller::{Controller, DefaultFixed, QTable, QValue, SensorWord, StateSpace, Step, MAX_STATES};
+use controller::{
+    Controller, DefaultFixed, Exploration, QTable, QValue, SensorWord, Session, StateSpace, Step, MAX_STATES,
+};
 use plant::BlowUp;
 use rand_pcg::Pcg32;
 
-/// The SIL controller: greedy on a table, or learning from a zero table.
+/// The SIL controller: greedy on a table, or learning from a zero table, in
+/// the same [`Session`] as the firmware's learner.
 pub struct Twin {
-    controller: Box<Controller<DefaultFixed, MAX_STATES>>,
-    rng: Pcg32,
-    /// This episode's plan; `None`: a greedy episode.
-    plan: Option<EpisodePlan>,
+    session: Box<Session<DefaultFixed, Pcg32, MAX_STATES>>,
+    /// Whether this episode learns (`false`: a greedy episode).
+    learning: bool,
 }
 
 impl Twin {
     /// Greedy on `table` over `space`; `None` if the space is too large.
     pub fn greedy(space: StateSpace, table: &FixedTable) -> Option<Twin> {
-        Some(Twin {
-            controller: Box::new(Controller::new(space, *table)?),
-            rng: Pcg32::seed_from_u64(0),
-            plan: None,
-        })
+        Twin::over(Controller::new(space, *table)?, 0)
     }
 
     /// Learning over `space` from a zero table with the RNG seeded `seed`.
     pub fn learner(space: StateSpace, seed: u64) -> Option<Twin> {
-        Some(Twin {
-            controller: Box::new(Controller::new(space, QTable::new())?),
-            rng: Pcg32::seed_from_u64(seed),
-            plan: None,
-        })
+        Twin::over(Controller::new(space, QTable::new())?, seed)
+    }
+
+    fn over(controller: Controller<DefaultFixed, MAX_STATES>, seed: u64) -> Option<Twin> {
+        let session = Session::new(controller, Pcg32::seed_from_u64(seed), Exploration::PerStep);
+        Some(Twin { session: Box::new(session), learning: false })
     }
 
     /// The next episode: learning with `plan`, or greedy (`None`).
     pub fn begin(&mut self, plan: Option<EpisodePlan>) {
-        self.controller.reset();
-        self.plan = plan;
+        self.learning = plan.is_some();
+        match plan {
+            Some(plan) => {
+                self.session.set_exploration(plan.exploration);
+                self.session.start(plan.params(), plan.epsilon);
+            }
+            None => self.session.start(
+                controller::Params { alpha: QValue::ZERO, gamma: QValue::ZERO },
+                controller::Epsilon::ZERO,
+            ),
+        }
     }
 }
 
@@ -47,22 +55,16 @@ impl BusController for Twin {
     type Error = BlowUp;
 
     fn step(&mut self, sensor: SensorWord, reward: f64) -> Result<Step, BlowUp> {
-        Ok(match &self.plan {
-            Some(plan) => self.controller.learn_step_with(
-                sensor,
-                DefaultFixed::from_f64(reward),
-                &plan.params(),
-                plan.epsilon,
-                plan.exploration,
-                &mut self.rng,
-            ),
-            None => self.controller.greedy_step(sensor),
+        Ok(if self.learning {
+            self.session.step(sensor, DefaultFixed::from_f64(reward))
+        } else {
+            self.session.greedy_step(sensor)
         })
     }
 
     fn end(&mut self, sensor: SensorWord, reward: f64) -> Result<(), BlowUp> {
-        if let Some(plan) = &self.plan {
-            self.controller.end_episode(sensor, DefaultFixed::from_f64(reward), &plan.params());
+        if self.learning {
+            self.session.end(sensor, DefaultFixed::from_f64(reward));
         }
         Ok(())
     }
