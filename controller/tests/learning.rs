@@ -391,8 +391,8 @@ fn visit_rate_by_hand() {
         c.end_episode(SensorWord::NONE, 1.0, &params);
         let w = c.table().greedy(0).unwrap();
         let q = c.table().value_f64(0, w).unwrap();
-        let want = if target_round == 0 { 1.0 } else { 1.0 };
-        assert!((q - want).abs() < 1e-12, "round {target_round}: {q}");
+        // Round 0: rate 100/100 takes the target whole; round 1: already at it.
+        assert!((q - 1.0).abs() < 1e-12, "round {target_round}: {q}");
     }
     // A third update toward 0 (reward 0) moves by 100/102 of the gap.
     c.learn_step_with(ring(3), 0.0, &params, Epsilon::ZERO, exploration, &mut rng);
