@@ -221,3 +221,28 @@ fn a_closed_pipe_ends_quietly() {
     assert!(!err.contains("panicked"), "{err}");
     assert!(out.status.success() || out.status.signal() == Some(13), "{:?}: {err}", out.status);
 }
+
+/// The command line's other bad inputs: each a clear error naming what is
+/// wrong, and a non-zero exit (docs/reliability.md counts these cases).
+#[test]
+fn bad_flags_and_values_are_clear_errors() {
+    let cases: &[(&[&str], &[&str])] = &[
+        (&["scene", "--set", "k_s=200\nunsafe_step=\"allow\""], &["`k_s`", "one line"]),
+        (&["scene", "--set", "length=1e308"], &["`length`", "1e9"]),
+        (&["scene", "--set", "radius=1e308"], &["`radius`"]),
+        (&["scene", "--set", "thickness=1e-300"], &["`thickness`"]),
+        (&["scene", "--set", "particle_mass=1e308"], &["`particle_mass`"]),
+        (&["scene", "--scene", "/dev/zero"], &["larger than"]),
+        (&["simulate", "--policy", "rings:"], &["at least one ring"]),
+        (&["simulate", "--policy", "rings:40"], &["beyond the bus"]),
+        (&["simulate", "--policy", "window:1100"], &["--policy"]),
+        (&["simulate", "--policy", "table:/nonexistent/q_table.json"], &["/nonexistent/q_table.json"]),
+        (&["train", "--seeds", "2", "--threads", "0"], &["--threads"]),
+        (&["train", "--config", "nonsense"], &["nonsense"]),
+        (&["train", "--state", "shared:1"], &["state"]),
+        (&["train", "--out", "/proc/peristalsis-x"], &["/proc/peristalsis-x"]),
+    ];
+    for (args, want) in cases {
+        assert_error(args, want);
+    }
+}
