@@ -1,6 +1,7 @@
 //! Software-in-the-loop harness: the plant and a controller, coupled only
 //! through the bus words.
 
+pub mod budget;
 pub mod export;
 pub mod harness;
 pub mod learner;

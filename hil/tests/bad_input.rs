@@ -241,6 +241,10 @@ fn bad_flags_and_values_are_clear_errors() {
         (&["train", "--config", "nonsense"], &["nonsense"]),
         (&["train", "--state", "shared:1"], &["state"]),
         (&["train", "--out", "/proc/peristalsis-x"], &["/proc/peristalsis-x"]),
+        (&["simulate", "--set", "steps=100000000", "--set", "substeps=100000"], &["budget", "--force"]),
+        (&["train", "--episodes", "100000000"], &["budget", "--force"]),
+        (&["simulate", "--dump", "/dev/full"], &["--dump", "No space left"]),
+        (&["simulate", "--dump", "/tmp/x.xyz", "--dump-every", "0"], &["--dump-every"]),
     ];
     for (args, want) in cases {
         assert_error(args, want);

@@ -26,6 +26,12 @@ pub struct SimulateArgs {
     /// Write the trajectory, one frame per control step, as extended XYZ (OVITO opens it).
     #[arg(long, value_name = "FILE")]
     pub dump: Option<PathBuf>,
+    /// With --dump: write every Nth control step only (the start is always written).
+    #[arg(long, default_value_t = 1, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub dump_every: u64,
+    /// Run even above the work budget (steps x substeps x particles x repeat).
+    #[arg(long)]
+    pub force: bool,
     /// Draw the tube and bolus at a few moments as SVG.
     #[arg(long, value_name = "FILE.svg")]
     pub picture: Option<PathBuf>,
@@ -218,6 +224,9 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
     let (residual_membrane, residual_bolus) = start.residual_forces();
     // The plant's own scene: with unsafe_step = "substep" it runs more substeps than asked.
     let scene = start.scene().clone();
+    if let Some(seconds) = hil::budget::check("simulate", &scene, f64::from(args.repeat), args.force)? {
+        eprintln!("simulate: about {seconds:.0} s of plant on one core");
+    }
 
     // Only what was asked for is watched: no frames are copied otherwise.
     let mut dump = match &args.dump {
@@ -242,8 +251,11 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
     let mut summary = run_episode(&mut plant, &mut policy.controller(), |moment| {
         let (p, word) = (moment.plant, moment.actuator());
         if let Some(writer) = dump.as_mut() {
-            if let Err(e) = writer.write_frame(p, word) {
-                dump_error.get_or_insert(e);
+            // After a failed write no more frames are tried; the run fails at its end.
+            if dump_error.is_none() && p.steps_done() % args.dump_every == 0 {
+                if let Err(e) = writer.write_frame(p, word) {
+                    dump_error = Some(e);
+                }
             }
         }
         if moments.contains(&p.steps_done()) {

@@ -36,6 +36,9 @@ pub struct TrainArgs {
     /// Print the summary as JSON (no progress bar).
     #[arg(long)]
     pub json: bool,
+    /// Run even above the work budget (episodes x seeds x steps x substeps x particles).
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Args)]
@@ -89,6 +92,10 @@ pub fn train(args: TrainArgs) -> Result<()> {
     let protocol =
         Protocol { test: args.test_episodes as usize, validation: args.validation_episodes as usize };
     let evaluation = Evaluation::new(&family, protocol)?;
+    let runs = f64::from(config.episodes) * f64::from(args.seeds.unwrap_or(1));
+    if let Some(seconds) = hil::budget::check("train", &scene, runs, args.force)? {
+        eprintln!("train: about {seconds:.0} s of plant on one core");
+    }
     // --out is created and locked before any training: a bad or busy directory fails at once.
     let mut results = hil::output::Results::open(&args.out)?;
     match args.seeds {
