@@ -12,10 +12,14 @@ use plant::{Family, Oesophagus};
 use rand_pcg::Pcg32;
 use serde::Serialize;
 
-/// The seed of the test set's draws (no run seed is salted to it).
-pub const TEST_SEED: u64 = 0x07E5_75E7;
-/// The seed of the validation set's draws.
-pub const VALIDATION_SEED: u64 = TEST_SEED ^ 0xBAD;
+/// The seed of the test set's draws (no run seed is salted to it). Drawn
+/// after the learner's settings were chosen, and used by nothing else.
+pub const TEST_SEED: u64 = 0x3C6E_F372;
+/// The seed of the validation set's draws. The learner's settings were
+/// screened on episodes of this seed (issue 9's research), which is what a
+/// validation set is for; it never picks a table unless a configuration
+/// asks for `evaluations`.
+pub const VALIDATION_SEED: u64 = 0x07E5_75E7;
 /// XORed into the run seed for the training scenes' RNG, so the scene
 /// draws are independent of the exploration RNG seeded with the run seed.
 pub const TRAIN_SCENE_SALT: u64 = 0x5CE7E;
