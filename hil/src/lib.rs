@@ -14,6 +14,7 @@ pub mod progress;
 pub mod report;
 pub mod stdio_controller;
 pub mod study;
+pub mod sweep;
 pub mod train;
 pub mod trajectory;
 pub mod verify;

@@ -8,6 +8,7 @@ mod pil;
 mod report;
 mod scene;
 mod simulate;
+mod sweep;
 mod train;
 
 use anyhow::Result;
@@ -52,6 +53,9 @@ enum Command {
     /// Write the numerics report (Markdown, SVG plots, CSV): error against run time for the
     /// integrators and the number formats, the step check, stiff and extreme scenes.
     Report(report::ReportArgs),
+    /// Train every cell of a grid of scenes x seeds (resumable; --shard I/N for a Slurm array
+    /// task); `sweep merge DIR` gathers the cells into one CSV and a plot.
+    Sweep(sweep::SweepArgs),
 }
 
 fn main() {
@@ -86,5 +90,6 @@ fn run(cli: Cli) -> Result<()> {
         Command::Controller(args) => pil::controller(args),
         Command::Pil(args) => pil::pil(args),
         Command::Report(args) => report::cli(&args),
+        Command::Sweep(args) => sweep::sweep(args),
     }
 }

@@ -1,0 +1,390 @@
+//! The grid file of a sweep: a base scene (any scene keys, optionally a
+//! `[family]` table, as in a scene file), a `[grid]` of scene keys and the
+//! values each takes, and optional `[learner]` settings.
+//!
+//! ```toml
+//! k_n = 1000            # base scene (optional)
+//! [grid]                # required: the cells are every combination, in file order
+//! k_s = [60, 100, 150]
+//! f_c = [15, 30]
+//! [learner]             # optional: as `peristalsis train`'s flags
+//! episodes = 2000
+//! test_episodes = 64
+//! ```
+//!
+//! Every cell's scene is checked when the file is read (by the scene's own
+//! validation), so a bad value fails before anything trains.
+
+use super::SweepError;
+use crate::learner::{Config, Protocol, StateKind};
+use plant::{Family, Scene, SCENE_KEYS};
+use serde::Deserialize;
+use std::path::Path;
+
+/// The table of the grid in a grid file.
+pub const GRID_TABLE: &str = "grid";
+/// The table of learner settings in a grid file.
+pub const LEARNER_TABLE: &str = "learner";
+/// The most cells (grid points x seeds) a sweep may hold.
+pub const MAX_CELLS: usize = 1_000_000;
+/// The largest grid file read.
+const MAX_FILE_BYTES: u64 = 1 << 20;
+/// The range of test and validation episodes (as `train` allows).
+const SET_EPISODES: std::ops::RangeInclusive<u32> = 1..=10_000;
+
+/// Learner settings of a sweep: a named configuration with overrides (as
+/// `train`'s flags), and the evaluation sets. Unset fields keep the
+/// configuration's or `train`'s defaults.
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LearnerSettings {
+    /// Named configuration (`train --config`).
+    pub config: Option<String>,
+    /// Training episodes.
+    pub episodes: Option<u32>,
+    /// Learning rate at the first episode (also the last unless `alpha_end`).
+    pub alpha: Option<f64>,
+    /// Learning rate at the last episode.
+    pub alpha_end: Option<f64>,
+    /// Discount.
+    pub gamma: Option<f64>,
+    /// Share of the episodes over which epsilon falls to 0.
+    pub decay: Option<f64>,
+    /// Epsilon at episode 0.
+    pub epsilon_start: Option<f64>,
+    /// State encoding (`paper | dwell:E1,E2.. | shared[:E1,E2..]`).
+    pub state: Option<String>,
+    /// Exploration hold.
+    pub hold: Option<u16>,
+    /// Greedy evaluations during training, the best one kept.
+    pub evaluations: Option<u32>,
+    /// Test episodes (default 64).
+    pub test_episodes: Option<u32>,
+    /// Validation episodes (default 16).
+    pub validation_episodes: Option<u32>,
+    /// Train from each scene's own start only (default: starts drawn over the tube).
+    pub fixed_start: Option<bool>,
+}
+
+impl LearnerSettings {
+    /// These settings, with `under`'s wherever these leave a field unset
+    /// (the command line over the file).
+    pub fn over(self, under: LearnerSettings) -> LearnerSettings {
+        LearnerSettings {
+            config: self.config.or(under.config),
+            episodes: self.episodes.or(under.episodes),
+            alpha: self.alpha.or(under.alpha),
+            alpha_end: self.alpha_end.or(under.alpha_end),
+            gamma: self.gamma.or(under.gamma),
+            decay: self.decay.or(under.decay),
+            epsilon_start: self.epsilon_start.or(under.epsilon_start),
+            state: self.state.or(under.state),
+            hold: self.hold.or(under.hold),
+            evaluations: self.evaluations.or(under.evaluations),
+            test_episodes: self.test_episodes.or(under.test_episodes),
+            validation_episodes: self.validation_episodes.or(under.validation_episodes),
+            fixed_start: self.fixed_start.or(under.fixed_start),
+        }
+    }
+
+    /// The configuration: the named one (default: the default configuration)
+    /// with the overrides applied; named `NAME+custom` when anything but the
+    /// episodes changed, as `train` names it.
+    pub fn config(&self) -> Result<Config, SweepError> {
+        let name = self.config.as_deref().unwrap_or(crate::learner::CONFIG_NAMES[0]);
+        let mut c = Config::named(name).ok_or_else(|| SweepError::Learner {
+            key: "config",
+            reason: format!(
+                "unknown configuration `{name}`; one of {}",
+                crate::learner::CONFIG_NAMES.join(", ")
+            ),
+        })?;
+        let custom = self.alpha.is_some()
+            || self.alpha_end.is_some()
+            || self.gamma.is_some()
+            || self.decay.is_some()
+            || self.epsilon_start.is_some()
+            || self.state.is_some()
+            || self.hold.is_some()
+            || self.evaluations.is_some();
+        if let Some(e) = self.episodes {
+            c.episodes = e;
+        }
+        if let Some(a) = self.alpha {
+            c.alpha = a;
+            c.alpha_end = self.alpha_end.unwrap_or(a);
+        }
+        if let Some(a) = self.alpha_end {
+            c.alpha_end = a;
+        }
+        if let Some(g) = self.gamma {
+            c.gamma = g;
+        }
+        if let Some(d) = self.decay {
+            c.decay = d;
+        }
+        if let Some(e) = self.epsilon_start {
+            c.epsilon_start = e;
+        }
+        if let Some(h) = self.hold {
+            c.hold = h;
+        }
+        if let Some(n) = self.evaluations {
+            c.evaluations = n;
+        }
+        if let Some(s) = &self.state {
+            c.state = StateKind::parse(s)
+                .map_err(|e| SweepError::Learner { key: "state", reason: e.to_string() })?;
+        }
+        if custom {
+            c.name = format!("{}+custom", c.name);
+        }
+        Ok(c)
+    }
+
+    /// The evaluation sets' sizes, checked.
+    pub fn protocol(&self) -> Result<Protocol, SweepError> {
+        let count = |key: &'static str, value: Option<u32>, default: u32| {
+            let v = value.unwrap_or(default);
+            if SET_EPISODES.contains(&v) {
+                Ok(v as usize)
+            } else {
+                Err(SweepError::Learner {
+                    key,
+                    reason: format!("{v}: must be {} to {}", SET_EPISODES.start(), SET_EPISODES.end()),
+                })
+            }
+        };
+        Ok(Protocol {
+            test: count("test_episodes", self.test_episodes, 64)?,
+            validation: count("validation_episodes", self.validation_episodes, 16)?,
+        })
+    }
+}
+
+/// One grid point: a value per grid key, and the scenes it trains on.
+#[derive(Clone, Debug)]
+pub struct Point {
+    /// The value of each grid key as TOML (`60`, `1.5`, `"verlet"`).
+    pub values: Vec<String>,
+    /// The scenes of the point: the base with the values set; the start
+    /// drawn over the tube unless the learner says `fixed_start`.
+    pub family: Family,
+}
+
+/// One unit of work: a grid point and a seed.
+#[derive(Clone, Copy, Debug)]
+pub struct Cell<'a> {
+    /// Position in the sweep's order (points in file order, the last key
+    /// fastest; seeds fastest of all).
+    pub index: usize,
+    /// The grid point.
+    pub point: &'a Point,
+    /// The exploration seed.
+    pub seed: u64,
+}
+
+/// A sweep: grid points x seeds, all trained with one configuration.
+#[derive(Clone, Debug)]
+pub struct Sweep {
+    /// The grid's keys, in file order.
+    pub keys: Vec<String>,
+    /// Every combination of the keys' values.
+    pub points: Vec<Point>,
+    /// The seeds each point trains with.
+    pub seeds: Vec<u64>,
+    /// The learner configuration.
+    pub config: Config,
+    /// The evaluation sets' sizes.
+    pub protocol: Protocol,
+}
+
+/// The part of a grid file read for its order (the rest is read as a table).
+#[derive(Deserialize)]
+struct GridOnly {
+    grid: Option<indexmap::IndexMap<String, toml::Value>>,
+}
+
+/// A value as a label: TOML text without a string's quotes.
+pub fn label(value: &str) -> &str {
+    value.strip_prefix('"').and_then(|v| v.strip_suffix('"')).unwrap_or(value)
+}
+
+/// A label usable in a file name: anything but `A-Z a-z 0-9 . + -` becomes `_`.
+fn file_safe(text: &str) -> String {
+    text.chars().map(|c| if c.is_ascii_alphanumeric() || ".+-".contains(c) { c } else { '_' }).collect()
+}
+
+impl Sweep {
+    /// Reads a grid file; `cli` learner settings win over the file's.
+    pub fn from_file(path: &Path, cli: LearnerSettings, seeds: Vec<u64>) -> Result<Sweep, SweepError> {
+        let file = |reason: String| SweepError::File { path: path.display().to_string(), reason };
+        let size = std::fs::metadata(path).map_err(|e| file(e.to_string()))?.len();
+        if size > MAX_FILE_BYTES {
+            return Err(file(format!("{size} bytes: a grid file is at most {MAX_FILE_BYTES} bytes")));
+        }
+        let text = std::fs::read_to_string(path).map_err(|e| file(e.to_string()))?;
+        Sweep::from_toml_str(&text, cli, seeds).map_err(|e| match e {
+            SweepError::File { .. } => e,
+            other => file(other.to_string()),
+        })
+    }
+
+    /// Parses a grid file's text (see the module's doc).
+    pub fn from_toml_str(text: &str, cli: LearnerSettings, seeds: Vec<u64>) -> Result<Sweep, SweepError> {
+        let toml_error = |e: toml::de::Error| SweepError::Toml(e.message().to_string());
+        let mut table: toml::Table = text.parse().map_err(toml_error)?;
+        let learner: LearnerSettings = match table.remove(LEARNER_TABLE) {
+            None => LearnerSettings::default(),
+            Some(v @ toml::Value::Table(_)) => v.try_into().map_err(|e: toml::de::Error| {
+                SweepError::Learner { key: "[learner]", reason: e.message().trim().to_string() }
+            })?,
+            Some(other) => {
+                return Err(SweepError::Learner {
+                    key: "[learner]",
+                    reason: format!("must be a table of settings, got {other}"),
+                })
+            }
+        };
+        table.remove(GRID_TABLE);
+        let grid = toml::from_str::<GridOnly>(text).map_err(toml_error)?.grid.unwrap_or_default();
+        if grid.is_empty() {
+            return Err(SweepError::Grid {
+                key: GRID_TABLE.into(),
+                reason: "the file needs a [grid] table of scene keys and their values, e.g. k_s = [60, 100]"
+                    .into(),
+            });
+        }
+        let base =
+            Family::from_toml_str(&toml::to_string(&table).map_err(|e| SweepError::Toml(e.to_string()))?)
+                .map_err(|e| SweepError::Base(e.to_string()))?;
+        let settings = cli.over(learner);
+        let config = settings.config()?;
+        config
+            .validate(base.base().rings)
+            .map_err(|e| SweepError::Learner { key: "config", reason: e.to_string() })?;
+        let protocol = settings.protocol()?;
+        let fixed_start = settings.fixed_start.unwrap_or(false);
+        if seeds.is_empty() {
+            return Err(SweepError::Seeds("no seeds: give --seeds N or --seed-list S1,S2,..".into()));
+        }
+        let mut sorted = seeds.clone();
+        sorted.sort_unstable();
+        if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
+            return Err(SweepError::Seeds(format!("seed {} is listed twice", w[0])));
+        }
+
+        let mut keys = Vec::new();
+        let mut columns: Vec<Vec<String>> = Vec::new();
+        let mut points_total: usize = 1;
+        for (key, values) in &grid {
+            let bad = |reason: String| SweepError::Grid { key: key.clone(), reason };
+            if !SCENE_KEYS.contains(&key.as_str()) {
+                return Err(bad(format!("not a scene key; the keys are: {}", SCENE_KEYS.join(", "))));
+            }
+            let toml::Value::Array(values) = values else {
+                return Err(bad(format!("`{values}`: must be a list of values, as in {key} = [v1, v2]")));
+            };
+            if values.is_empty() {
+                return Err(bad("the list of values is empty".into()));
+            }
+            let mut texts: Vec<String> = Vec::new();
+            for v in values {
+                if matches!(v, toml::Value::Array(_) | toml::Value::Table(_) | toml::Value::Datetime(_)) {
+                    return Err(bad(format!("`{v}`: each value must be a number or a word")));
+                }
+                let text = v.to_string();
+                if let Some(same) = texts.iter().find(|t| file_safe(label(t)) == file_safe(label(&text))) {
+                    return Err(bad(format!("values {same} and {text} name the same cell")));
+                }
+                texts.push(text);
+            }
+            points_total = points_total.saturating_mul(texts.len());
+            keys.push(key.clone());
+            columns.push(texts);
+        }
+        let cells = points_total.saturating_mul(seeds.len());
+        if cells > MAX_CELLS {
+            return Err(SweepError::Grid {
+                key: GRID_TABLE.into(),
+                reason: format!("{cells} cells (points x seeds): at most {MAX_CELLS}"),
+            });
+        }
+        let mut points = Vec::with_capacity(points_total);
+        for i in 0..points_total {
+            // Mixed radix, the last key fastest.
+            let mut rest = i;
+            let mut values = vec![String::new(); keys.len()];
+            for (k, column) in columns.iter().enumerate().rev() {
+                let n = column.len().max(1);
+                if let (Some(slot), Some(v)) = (values.get_mut(k), column.get(rest % n)) {
+                    slot.clone_from(v);
+                }
+                rest /= n;
+            }
+            let family = point_family(&base, &keys, &values, fixed_start)?;
+            points.push(Point { values, family });
+        }
+        Ok(Sweep { keys, points, seeds, config, protocol })
+    }
+
+    /// Every cell, in order.
+    pub fn cells(&self) -> impl Iterator<Item = Cell<'_>> + '_ {
+        let per = self.seeds.len();
+        self.points.iter().enumerate().flat_map(move |(p, point)| {
+            self.seeds.iter().enumerate().map(move |(s, &seed)| Cell { index: p * per + s, point, seed })
+        })
+    }
+
+    /// How many cells.
+    pub fn len(&self) -> usize {
+        self.points.len() * self.seeds.len()
+    }
+
+    /// Whether the sweep has no cells (never, for a sweep read from a file).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The name of a cell's directory: `key=value,..,seed=S`.
+    pub fn cell_name(&self, cell: &Cell<'_>) -> String {
+        let mut parts: Vec<String> = self
+            .keys
+            .iter()
+            .zip(&cell.point.values)
+            .map(|(k, v)| format!("{k}={}", file_safe(label(v))))
+            .collect();
+        parts.push(format!("seed={}", cell.seed));
+        parts.join(",")
+    }
+}
+
+/// The scenes of one grid point: `base` with the values set (fixing any
+/// range of those keys), the start over the tube unless `fixed_start` or
+/// the base file has its own ranges.
+fn point_family(
+    base: &Family,
+    keys: &[String],
+    values: &[String],
+    fixed_start: bool,
+) -> Result<Family, SweepError> {
+    let assignments: Vec<String> = keys.iter().zip(values).map(|(k, v)| format!("{k}={v}")).collect();
+    let cell = || assignments.join(", ");
+    let scene: Scene = base
+        .base()
+        .with_overrides(&assignments)
+        .map_err(|e| SweepError::Cell { cell: cell(), reason: e.to_string() })?;
+    let has_ranges = !base.ranges().is_empty();
+    let mut ranges: Vec<(&str, f64, f64)> = base
+        .ranges()
+        .iter()
+        .filter(|r| !keys.iter().any(|k| k == r.key))
+        .map(|r| (r.key, r.lo, r.hi))
+        .collect();
+    if fixed_start {
+        ranges.retain(|r| r.0 != "bolus_z0");
+    } else if !has_ranges && !keys.iter().any(|k| k == "bolus_z0") {
+        ranges = vec![("bolus_z0", 0.0, scene.length)];
+    }
+    Family::new(scene, &ranges).map_err(|e| SweepError::Cell { cell: cell(), reason: e.to_string() })
+}

@@ -1,0 +1,376 @@
+//! `peristalsis sweep`: a grid of scenes times seeds, each cell trained by
+//! the ordinary training run and written as its own results directory.
+//!
+//! The cells have a fixed order, so `--shard I/N` (cells with index % N ==
+//! I) splits a sweep over the tasks of a Slurm array without any of them
+//! talking to another. Each cell commits as a whole (the results directory
+//! of [`crate::output`]); a cell whose committed result is there is skipped,
+//! so a killed sweep resumes where it stopped. [`merge`] gathers the cells
+//! into one CSV and a plot.
+
+pub mod grid;
+pub mod merge;
+
+pub use grid::{Cell, LearnerSettings, Point, Sweep};
+pub use merge::{merge, Merged};
+
+use crate::learner::{train, Evaluation};
+use crate::output::{json, write_atomic, OutputError, Results};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+/// The plan of a sweep in its directory (the cells in order), shared by all its shards.
+pub const PLAN_FILE: &str = "sweep.json";
+/// The directory of the cells inside a sweep's directory.
+pub const CELLS_DIR: &str = "cells";
+/// What a cell's directory records of the cell (written in the cell's commit).
+pub const CELL_FILE: &str = "cell.json";
+
+/// Why a sweep could not be read, run or merged. Each names the file, key or cell at fault.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// The grid file could not be read, or is wrong.
+    #[error("grid file {path}: {reason}")]
+    File {
+        /// The file.
+        path: String,
+        /// Why.
+        reason: String,
+    },
+    /// Not TOML.
+    #[error("{0}")]
+    Toml(String),
+    /// A key of the `[grid]` table.
+    #[error("[grid] {key}: {reason}")]
+    Grid {
+        /// The key.
+        key: String,
+        /// Why.
+        reason: String,
+    },
+    /// The base scene (the file's keys outside `[grid]` and `[learner]`).
+    #[error("base scene: {0}")]
+    Base(String),
+    /// A grid point whose scene is not valid.
+    #[error("grid cell {cell}: {reason}")]
+    Cell {
+        /// The point's values.
+        cell: String,
+        /// Why (the scene's error, naming the key and its range).
+        reason: String,
+    },
+    /// A learner setting.
+    #[error("[learner] {key}: {reason}")]
+    Learner {
+        /// The setting.
+        key: &'static str,
+        /// Why.
+        reason: String,
+    },
+    /// The seeds.
+    #[error("seeds: {0}")]
+    Seeds(String),
+    /// `--shard`.
+    #[error("--shard {0}: must be I/N with 0 <= I < N, e.g. 0/4 (Slurm: $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT)")]
+    Shard(String),
+    /// The directory holds another sweep or a cell trained otherwise.
+    #[error("{}: {reason}", path.display())]
+    Mismatch {
+        /// The file that differs.
+        path: PathBuf,
+        /// How.
+        reason: String,
+    },
+    /// A file of the sweep directory could not be read.
+    #[error("{}: {reason}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// Writing results failed.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// Cells of the plan without a committed result.
+    #[error("{missing} of {cells} cells have no committed result yet (the first: cells/{first}); run the sweep again, it resumes")]
+    Missing {
+        /// How many.
+        missing: usize,
+        /// Cells in the plan.
+        cells: usize,
+        /// The first one missing.
+        first: String,
+    },
+    /// A cell's training or evaluation failed.
+    #[error("training: {0}")]
+    Train(String),
+    /// Cells whose training failed (the others were written).
+    #[error("{} cell(s) failed: {}", failures.len(), failures.join("; "))]
+    Failed {
+        /// `name: why` per failed cell.
+        failures: Vec<String>,
+    },
+}
+
+/// Which part of the cells a process runs: index % count == index_of_shard.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// This shard, 0-based.
+    pub index: usize,
+    /// How many shards.
+    pub count: usize,
+}
+
+impl Shard {
+    /// The whole sweep.
+    pub const ALL: Shard = Shard { index: 0, count: 1 };
+
+    /// Parses `I/N`.
+    pub fn parse(text: &str) -> Result<Shard, SweepError> {
+        let bad = || SweepError::Shard(text.to_string());
+        let (i, n) = text.split_once('/').ok_or_else(bad)?;
+        let (index, count) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+        if count == 0 || index >= count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// Whether this shard runs cell `index`.
+    pub fn takes(&self, index: usize) -> bool {
+        index % self.count == self.index
+    }
+}
+
+/// The plan file: the sweep's keys, and its cells in order.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    /// The grid's keys, in file order.
+    pub keys: Vec<String>,
+    /// The cells, in order.
+    pub cells: Vec<PlannedCell>,
+    /// What every cell is trained with (the learner and the evaluation sets).
+    pub setup: String,
+}
+
+/// One cell of the plan.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlannedCell {
+    /// Its directory under `cells/`.
+    pub name: String,
+    /// The value of each key (TOML text).
+    pub values: Vec<String>,
+    /// The seed.
+    pub seed: u64,
+}
+
+/// What a cell's directory records (`cell.json`): enough to tell that a
+/// result there is this cell's.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CellRecord {
+    /// The directory name.
+    pub name: String,
+    /// The value of each key (TOML text).
+    pub values: Vec<String>,
+    /// The seed.
+    pub seed: u64,
+    /// The scenes trained on (a scene file with a `[family]` table).
+    pub scenes: String,
+    /// The learner and evaluation sets (the plan's `setup`).
+    pub setup: String,
+}
+
+impl Sweep {
+    /// The learner configuration and the evaluation sets, as one canonical text.
+    pub fn setup(&self) -> String {
+        let value = serde_json::json!({ "config": self.config, "protocol": self.protocol });
+        value.to_string()
+    }
+
+    /// The plan of the whole sweep.
+    pub fn plan(&self) -> Plan {
+        Plan {
+            keys: self.keys.clone(),
+            cells: self
+                .cells()
+                .map(|c| PlannedCell {
+                    name: self.cell_name(&c),
+                    values: c.point.values.clone(),
+                    seed: c.seed,
+                })
+                .collect(),
+            setup: self.setup(),
+        }
+    }
+
+    fn record(&self, cell: &Cell<'_>) -> CellRecord {
+        CellRecord {
+            name: self.cell_name(cell),
+            values: cell.point.values.clone(),
+            seed: cell.seed,
+            scenes: cell.point.family.to_toml(),
+            setup: self.setup(),
+        }
+    }
+}
+
+/// What happened to the cells of a shard.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Outcome {
+    /// Cells trained now.
+    pub trained: Vec<String>,
+    /// Cells whose committed result was already there.
+    pub skipped: Vec<String>,
+    /// Cells another live process holds (it is training them).
+    pub busy: Vec<String>,
+}
+
+/// What a running sweep reports.
+#[derive(Clone, Copy, Debug)]
+pub enum Event<'a> {
+    /// One training episode done (in any cell).
+    Episode,
+    /// A cell finished: trained, skipped or busy.
+    Cell {
+        /// Its name.
+        name: &'a str,
+        /// `trained`, `skipped` or `busy`.
+        what: &'a str,
+    },
+}
+
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, SweepError> {
+    let read = |reason: String| SweepError::Read { path: path.to_path_buf(), reason };
+    let text = std::fs::read_to_string(path).map_err(|e| read(e.to_string()))?;
+    serde_json::from_str(&text).map_err(|e| read(e.to_string()))
+}
+
+/// Writes the plan into `out` (or checks that the one there is the same
+/// sweep), so every shard and the merge agree on the cells.
+fn write_plan(sweep: &Sweep, out: &Path) -> Result<(), SweepError> {
+    std::fs::create_dir_all(out.join(CELLS_DIR)).map_err(|e| OutputError::io(out, e))?;
+    let path = out.join(PLAN_FILE);
+    let plan = sweep.plan();
+    if path.exists() {
+        let there: Plan = read_json(&path)?;
+        if there != plan {
+            return Err(SweepError::Mismatch {
+                path,
+                reason: "holds another sweep (other grid, seeds or learner settings); use another --out"
+                    .into(),
+            });
+        }
+        return Ok(());
+    }
+    write_atomic(&path, json(&path, &plan)?.as_bytes())?;
+    Ok(())
+}
+
+/// Runs `shard`'s cells of `sweep` into `out` on `threads` threads (each
+/// cell on one), skipping the cells already committed there.
+pub fn run(
+    sweep: &Sweep,
+    out: &Path,
+    shard: Shard,
+    threads: usize,
+    report: &(dyn Fn(Event<'_>) + Sync),
+) -> Result<Outcome, SweepError> {
+    write_plan(sweep, out)?;
+    let cells: Vec<Cell<'_>> = sweep.cells().filter(|c| shard.takes(c.index)).collect();
+    let next = AtomicUsize::new(0);
+    let outcome = Mutex::new(Outcome::default());
+    let failures: Mutex<Vec<(usize, String)>> = Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..threads.clamp(1, cells.len().max(1)) {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(cell) = cells.get(i) else { break };
+                let name = sweep.cell_name(cell);
+                match run_cell(sweep, cell, &out.join(CELLS_DIR).join(&name), report) {
+                    Ok(what) => {
+                        report(Event::Cell { name: &name, what: what.word() });
+                        if let Ok(mut o) = outcome.lock() {
+                            match what {
+                                Done::Trained => o.trained.push(name),
+                                Done::Skipped => o.skipped.push(name),
+                                Done::Busy => o.busy.push(name),
+                            }
+                        }
+                    }
+                    Err(e) => {
+                        if let Ok(mut f) = failures.lock() {
+                            f.push((cell.index, format!("{name}: {e}")));
+                        }
+                    }
+                }
+            });
+        }
+    });
+    let mut failures = failures.into_inner().unwrap_or_default();
+    if !failures.is_empty() {
+        failures.sort();
+        return Err(SweepError::Failed { failures: failures.into_iter().map(|(_, f)| f).collect() });
+    }
+    let mut outcome = outcome.into_inner().unwrap_or_default();
+    for list in [&mut outcome.trained, &mut outcome.skipped, &mut outcome.busy] {
+        list.sort();
+    }
+    Ok(outcome)
+}
+
+enum Done {
+    Trained,
+    Skipped,
+    Busy,
+}
+
+impl Done {
+    fn word(&self) -> &'static str {
+        match self {
+            Done::Trained => "trained",
+            Done::Skipped => "skipped",
+            Done::Busy => "busy",
+        }
+    }
+}
+
+/// Trains one cell into `dir` unless its committed result is there.
+fn run_cell(
+    sweep: &Sweep,
+    cell: &Cell<'_>,
+    dir: &Path,
+    report: &(dyn Fn(Event<'_>) + Sync),
+) -> Result<Done, SweepError> {
+    // Opening recovers what a killed run left: a committed cell is rolled forward, a half-written one discarded.
+    let mut results = match Results::open(dir) {
+        Ok(r) => r,
+        Err(OutputError::Locked { .. }) => return Ok(Done::Busy),
+        Err(e) => return Err(e.into()),
+    };
+    let record = sweep.record(cell);
+    let record_path = dir.join(CELL_FILE);
+    if record_path.exists() {
+        let there: CellRecord = read_json(&record_path)?;
+        if there != record {
+            return Err(SweepError::Mismatch {
+                path: record_path,
+                reason: "this cell was trained with other scenes or learner settings; use another --out"
+                    .into(),
+            });
+        }
+        return Ok(Done::Skipped);
+    }
+    let family = &cell.point.family;
+    let evaluation = Evaluation::new(family, sweep.protocol)
+        .map_err(|e| SweepError::Train(format!("drawing the evaluation sets: {e}")))?;
+    let run = train(family, &evaluation, &sweep.config, cell.seed, |_| report(Event::Episode))
+        .map_err(|e| SweepError::Train(e.to_string()))?;
+    crate::train::write_run(&mut results, Path::new(""), &run, family.base().rings)?;
+    // The record goes last: a cell with its record has every file of its run.
+    results.write(Path::new(CELL_FILE), json(&record_path, &record)?.as_bytes())?;
+    results.commit()?;
+    Ok(Done::Trained)
+}
