@@ -225,7 +225,7 @@ impl Sweep {
         }
         let text = std::fs::read_to_string(path).map_err(|e| file(e.to_string()))?;
         Sweep::from_toml_str(&text, cli, seeds).map_err(|e| match e {
-            SweepError::File { .. } => e,
+            SweepError::File { .. } | SweepError::Seeds(_) => e,
             other => file(other.to_string()),
         })
     }
@@ -236,24 +236,19 @@ impl Sweep {
         let mut table: toml::Table = text.parse().map_err(toml_error)?;
         let learner: LearnerSettings = match table.remove(LEARNER_TABLE) {
             None => LearnerSettings::default(),
-            Some(v @ toml::Value::Table(_)) => v.try_into().map_err(|e: toml::de::Error| {
-                SweepError::Learner { key: "[learner]", reason: e.message().trim().to_string() }
-            })?,
+            Some(v @ toml::Value::Table(_)) => v
+                .try_into()
+                .map_err(|e: toml::de::Error| SweepError::LearnerTable(e.message().trim().to_string()))?,
             Some(other) => {
-                return Err(SweepError::Learner {
-                    key: "[learner]",
-                    reason: format!("must be a table of settings, got {other}"),
-                })
+                return Err(SweepError::LearnerTable(format!("must be a table of settings, got {other}")))
             }
         };
         table.remove(GRID_TABLE);
         let grid = toml::from_str::<GridOnly>(text).map_err(toml_error)?.grid.unwrap_or_default();
         if grid.is_empty() {
-            return Err(SweepError::Grid {
-                key: GRID_TABLE.into(),
-                reason: "the file needs a [grid] table of scene keys and their values, e.g. k_s = [60, 100]"
-                    .into(),
-            });
+            return Err(SweepError::Toml(
+                "the file needs a [grid] table of scene keys and their values, e.g. k_s = [60, 100]".into(),
+            ));
         }
         let base =
             Family::from_toml_str(&toml::to_string(&table).map_err(|e| SweepError::Toml(e.to_string()))?)
@@ -294,7 +289,13 @@ impl Sweep {
                     return Err(bad(format!("`{v}`: each value must be a number or a word")));
                 }
                 let text = v.to_string();
-                if let Some(same) = texts.iter().find(|t| file_safe(label(t)) == file_safe(label(&text))) {
+                let same_number = |t: &String| match (t.parse::<f64>(), text.parse::<f64>()) {
+                    (Ok(a), Ok(b)) => a == b,
+                    _ => false,
+                };
+                if let Some(same) =
+                    texts.iter().find(|t| same_number(t) || file_safe(label(t)) == file_safe(label(&text)))
+                {
                     return Err(bad(format!("values {same} and {text} name the same cell")));
                 }
                 texts.push(text);

@@ -69,6 +69,9 @@ pub enum SweepError {
         /// Why.
         reason: String,
     },
+    /// The `[learner]` table itself (an unknown setting, not a table).
+    #[error("[learner]: {0}")]
+    LearnerTable(String),
     /// The seeds.
     #[error("seeds: {0}")]
     Seeds(String),
