@@ -232,7 +232,10 @@ impl Sweep {
 
     /// Parses a grid file's text (see the module's doc).
     pub fn from_toml_str(text: &str, cli: LearnerSettings, seeds: Vec<u64>) -> Result<Sweep, SweepError> {
-        let toml_error = |e: toml::de::Error| SweepError::Toml(e.message().to_string());
+        let toml_error = |e: toml::de::Error| {
+            let line = e.span().and_then(|s| text.get(..s.start)).map_or(1, |t| t.matches('\n').count() + 1);
+            SweepError::Toml(format!("line {line}: {}", e.message().trim().replace('\n', "; ")))
+        };
         let mut table: toml::Table = text.parse().map_err(toml_error)?;
         let learner: LearnerSettings = match table.remove(LEARNER_TABLE) {
             None => LearnerSettings::default(),

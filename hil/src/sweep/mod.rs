@@ -364,6 +364,8 @@ fn run_cell(
                     .into(),
             });
         }
+        // Nothing staged: the commit only clears the stage that opening made.
+        results.commit()?;
         return Ok(Done::Skipped);
     }
     let family = &cell.point.family;
