@@ -162,6 +162,11 @@ fn a_sweep_killed_while_writing_a_cell_resumes_with_the_same_results() {
             "kill at {kill_at}: {line}"
         );
         peristalsis().args(["sweep", "merge", out.to_str().unwrap()]).assert().success();
+        let list = peristalsis()
+            .args(["sweep", grid.to_str().unwrap(), "--out", out.to_str().unwrap(), "--seeds", "2", "--list"])
+            .output()
+            .unwrap();
+        assert_eq!(stdout(&list).matches("(done)").count(), 4, "{}", stdout(&list));
         assert_eq!(
             std::fs::read(out.join("sweep.csv")).unwrap(),
             std::fs::read(whole.join("sweep.csv")).unwrap(),

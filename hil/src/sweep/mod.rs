@@ -251,24 +251,31 @@ fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, SweepErro
     serde_json::from_str(&text).map_err(|e| read(e.to_string()))
 }
 
+/// Whether `out` has this sweep's plan (`Ok(true)`), none yet (`Ok(false)`),
+/// or another sweep's (an error naming it).
+pub fn check_plan(sweep: &Sweep, out: &Path) -> Result<bool, SweepError> {
+    let path = out.join(PLAN_FILE);
+    if !path.exists() {
+        return Ok(false);
+    }
+    let there: Plan = read_json(&path)?;
+    if there != sweep.plan() {
+        return Err(SweepError::Mismatch {
+            path,
+            reason: "holds another sweep (other grid, seeds or learner settings); use another --out".into(),
+        });
+    }
+    Ok(true)
+}
+
 /// Writes the plan into `out` (or checks that the one there is the same
 /// sweep), so every shard and the merge agree on the cells.
 fn write_plan(sweep: &Sweep, out: &Path) -> Result<(), SweepError> {
     std::fs::create_dir_all(out.join(CELLS_DIR)).map_err(|e| OutputError::io(out, e))?;
-    let path = out.join(PLAN_FILE);
-    let plan = sweep.plan();
-    if path.exists() {
-        let there: Plan = read_json(&path)?;
-        if there != plan {
-            return Err(SweepError::Mismatch {
-                path,
-                reason: "holds another sweep (other grid, seeds or learner settings); use another --out"
-                    .into(),
-            });
-        }
-        return Ok(());
+    if !check_plan(sweep, out)? {
+        let path = out.join(PLAN_FILE);
+        write_atomic(&path, json(&path, &sweep.plan())?.as_bytes())?;
     }
-    write_atomic(&path, json(&path, &plan)?.as_bytes())?;
     Ok(())
 }
 

@@ -36,6 +36,9 @@ pub struct SweepArgs {
     /// Merge after the sweep (as `sweep merge DIR`; fails while cells are missing).
     #[arg(long)]
     pub merge: bool,
+    /// Print this shard's cells (index and directory under cells/) and whether each is done; train nothing.
+    #[arg(long)]
+    pub list: bool,
     /// Run even above the work budget.
     #[arg(long)]
     pub force: bool,
@@ -139,6 +142,16 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
     let sweep = Sweep::from_file(grid, args.learner.settings(), seeds)?;
     let shard = args.shard.as_deref().map(Shard::parse).transpose()?.unwrap_or(Shard::ALL);
     let cells: Vec<_> = sweep.cells().filter(|c| shard.takes(c.index)).collect();
+    if args.list {
+        hil::sweep::check_plan(&sweep, out)?;
+        for c in &cells {
+            let name = sweep.cell_name(c);
+            let done = out.join(hil::sweep::CELLS_DIR).join(&name).join(hil::sweep::CELL_FILE).exists();
+            println!("{:>6} {name}{}", c.index, if done { "  (done)" } else { "" });
+        }
+        println!("{} of {} cells in shard {}/{}", cells.len(), sweep.len(), shard.index, shard.count);
+        return Ok(());
+    }
     let work: f64 = cells
         .iter()
         .map(|c| hil::budget::work(c.point.family.base(), f64::from(sweep.config.episodes)))
