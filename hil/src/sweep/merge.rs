@@ -116,7 +116,14 @@ pub fn csv_text(keys: &[String], rows: &[MergedRow]) -> Result<Vec<u8>, csv::Err
 
 /// Merges the sweep in `dir`: every planned cell must have its committed result.
 pub fn merge(dir: &Path) -> Result<Merged, SweepError> {
-    let plan: Plan = read_json(&dir.join(PLAN_FILE))?;
+    let plan_path = dir.join(PLAN_FILE);
+    if !plan_path.exists() {
+        return Err(SweepError::Read {
+            path: plan_path,
+            reason: "no sweep plan: not a sweep directory (the --out of `peristalsis sweep`)".into(),
+        });
+    }
+    let plan: Plan = read_json(&plan_path)?;
     let mut rows = Vec::with_capacity(plan.cells.len());
     let mut missing = Vec::new();
     for cell in &plan.cells {

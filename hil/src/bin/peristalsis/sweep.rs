@@ -30,7 +30,7 @@ pub struct SweepArgs {
     /// Run only the cells with index % N == I (a Slurm array task: $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT).
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
-    /// Threads, one cell on each (default: all cores; in a Slurm task, its --cpus-per-task).
+    /// Threads, one cell on each (default: $SLURM_CPUS_PER_TASK in a Slurm task, else all cores).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
     pub threads: Option<u64>,
     /// Merge after the sweep (as `sweep merge DIR`; fails while cells are missing).
@@ -166,9 +166,12 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
             hil::budget::BUDGET
         );
     }
+    let slurm_cpus = std::env::var("SLURM_CPUS_PER_TASK").ok().and_then(|v| v.parse::<usize>().ok());
     let threads = args
         .threads
-        .map_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()), |t| t as usize);
+        .map(|t| t as usize)
+        .or(slurm_cpus.filter(|&n| n > 0))
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let episodes = u64::from(sweep.config.episodes);
     let progress = bar(episodes * cells.len() as u64, Style::Episodes, !args.quiet);
     progress.set_message(format!("sweep shard {}/{}: {} cells", shard.index, shard.count, cells.len()));
