@@ -42,6 +42,12 @@ sbatch --wait --output="$work/merge-%j.out" scripts/slurm/merge.sbatch >/dev/nul
 }
 slurm_ms=$(($(ms) - before))
 grep -h "ran .* cells" "$work"/task-*.out
+tasks=$(grep -l "ran 2 of 8 cells" "$work"/task-*.out | wc -l)
+if [[ $tasks -ne 4 ]]; then
+    echo "slurm-sweep-check: $tasks of 4 array tasks ran their 2 cells" >&2
+    cat "$work"/task-*.out >&2
+    exit 1
+fi
 
 "$PERISTALSIS" sweep "$GRID" --out "$work/local" $SWEEP_ARGS --threads 2 --quiet --merge
 

@@ -23,6 +23,10 @@ GRID=${GRID:-scripts/slurm/sweep.toml}      # the grid file (scene keys x values
 OUT=${OUT:-sweep-results}                   # the sweep directory
 SWEEP_ARGS=${SWEEP_ARGS:---seeds 10}        # seeds and any learner flags, e.g. --episodes 5000
 
+if [[ -z ${SLURM_ARRAY_TASK_ID:-} ]]; then
+    echo "sweep.sbatch: submit it as an array job: sbatch scripts/slurm/sweep.sbatch" >&2
+    exit 2
+fi
 shard=$((SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN))/$SLURM_ARRAY_TASK_COUNT
 echo "peristalsis sweep: task $SLURM_ARRAY_JOB_ID.$SLURM_ARRAY_TASK_ID on $(hostname), shard $shard"
 # shellcheck disable=SC2086 # SWEEP_ARGS is a list of flags
