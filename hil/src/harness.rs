@@ -4,7 +4,7 @@
 //! the reports all run their episodes through [`run_episode`].
 
 use controller::{ActuatorWord, SensorWord, Step};
-use plant::{BlowUp, Oesophagus};
+use plant::{BlowUp, Oesophagus, Plant};
 
 /// Anything that can sit on the controller side of the bus.
 pub trait BusController {
@@ -39,34 +39,35 @@ pub struct EpisodeSummary {
 }
 
 /// What the observer of an episode sees: the plant at the start (no step
-/// yet) and after every control step.
-pub struct Moment<'a> {
+/// yet) and after every control step. Observers that draw or dump read the
+/// native plant (`P = Oesophagus`); any [`Plant`] can be watched for words and rewards.
+pub struct Moment<'a, P = Oesophagus> {
     /// The plant now.
-    pub plant: &'a Oesophagus,
+    pub plant: &'a P,
     /// The step just applied; `None` at the start.
     pub step: Option<&'a Step>,
     /// The reward that step earned (the bolus's axial step); 0 at the start.
     pub reward: f64,
 }
 
-impl Moment<'_> {
+impl<P> Moment<'_, P> {
     /// The actuator word just applied (relaxed at the start).
     pub fn actuator(&self) -> ActuatorWord {
         self.step.map_or(ActuatorWord::RELAXED, |s| s.actuator)
     }
 }
 
-/// Runs one episode of `plant.scene().steps` control steps and ends it
+/// Runs one episode of `plant.steps()` control steps and ends it
 /// ([`BusController::end`]). `observe` sees every [`Moment`] (for dumps,
 /// pictures, statistics; pass `|_| {}` when nothing is watched). A blow-up
 /// of the plant, or an error of the controller, ends the episode with it.
-pub fn run_episode<C: BusController>(
-    plant: &mut Oesophagus,
+pub fn run_episode<P: Plant, C: BusController>(
+    plant: &mut P,
     controller: &mut C,
-    mut observe: impl FnMut(Moment<'_>),
+    mut observe: impl FnMut(Moment<'_, P>),
 ) -> Result<EpisodeSummary, C::Error> {
-    let steps = plant.scene().steps;
-    let z0 = plant.bolus_position().z;
+    let steps = plant.steps();
+    let z0 = plant.bolus_z();
     let mut sensor = plant.sense();
     let mut reward = 0.0;
     let mut steps_without_firing = 0;
@@ -82,6 +83,6 @@ pub fn run_episode<C: BusController>(
         observe(Moment { plant, step: Some(&step), reward });
     }
     controller.end(sensor, reward)?;
-    let final_dz = plant.bolus_position().z - z0;
+    let final_dz = plant.bolus_z() - z0;
     Ok(EpisodeSummary { final_dz, steps, steps_without_firing, mean_reward: final_dz / f64::from(steps) })
 }

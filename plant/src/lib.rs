@@ -11,6 +11,7 @@ mod equilibrium;
 mod family;
 pub mod lammps;
 mod oesophagus;
+mod plant;
 mod scene;
 pub mod stability;
 
@@ -18,5 +19,6 @@ pub use family::{Family, KeyRange, FAMILY_KEYS};
 pub use oesophagus::{
     firing_ring, BlowUp, Cause, Energy, Oesophagus, PlantError, StepOutcome, ENERGY_CHECK_EVERY,
 };
+pub use plant::Plant;
 pub use scene::{Integrator, Scene, SceneError, UnsafeStep, SCENE_KEYS};
 pub use stability::{StepCheck, StepEstimate};

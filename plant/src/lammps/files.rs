@@ -9,7 +9,7 @@ use controller::{Window, WINDOW_LEN};
 use std::fmt::Write as _;
 
 /// Atom IDs of ring `k`'s particles, as a LAMMPS range `a:b`.
-fn ring_ids(scene: &Scene, k: u32) -> String {
+pub(super) fn ring_ids(scene: &Scene, k: u32) -> String {
     let n = scene.particles_per_ring;
     format!("{}:{}", k * n + 1, (k + 1) * n)
 }

@@ -40,8 +40,14 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
+mod coupling;
 mod files;
+mod in_process;
+mod library;
+pub use coupling::{Coupling, RingGroups};
 use files::{data_file, deck, driver, start_file};
+pub use in_process::{launcher_rank, LammpsPlant, Timing};
+pub use library::{finalize_mpi, library_available};
 
 /// The Python driver for window policies; [`export`] fills in its parameters.
 const DRIVER_TEMPLATE: &str = include_str!("../../lammps/driver.py");
@@ -176,6 +182,36 @@ pub fn export_with(
         log: dir.join("log.lammps"),
         steps: scene.steps,
     })
+}
+
+/// Writes the project's own deck of the plant `start` (as for a window policy: no `run`) and its
+/// generated coupling into `dir`; returns the coupling file's path, for [`LammpsPlant::open`]
+/// through [`Coupling::read`]. Only exact from a fresh `Oesophagus::new`.
+pub fn export_coupled(start: &Oesophagus, dir: &Path) -> Result<PathBuf, LammpsError> {
+    let scene = start.scene();
+    if scene.integrator != crate::Integrator::Verlet {
+        return Err(LammpsError::Invalid(
+            "LAMMPS integrates with velocity Verlet (fix nve); set integrator = \"verlet\" to run it".into(),
+        ));
+    }
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let write = |name: &str, text: &str| -> Result<PathBuf, LammpsError> {
+        let path = dir.join(name);
+        std::fs::write(&path, text).map_err(io(&path))?;
+        Ok(path)
+    };
+    write("data.lammps", &data_file(scene, start))?;
+    write("start.lammps", &start_file(scene, start))?;
+    write("in.lammps", &deck(scene, &Actuation::Window(Window::HUMAN)))?;
+    write("coupling.toml", &Coupling::for_export(scene).to_toml())
+}
+
+/// The LAMMPS plant of `start` (the project's own deck and coupling, written into `dir`; its
+/// log there too).
+pub fn open_export(start: &Oesophagus, dir: &Path) -> Result<LammpsPlant, LammpsError> {
+    let path = export_coupled(start, dir)?;
+    let coupling = Coupling::read(&path).map_err(LammpsError::Invalid)?;
+    LammpsPlant::open(&coupling, Some(&dir.join("log.lammps")))
 }
 
 /// Reads a trajectory file ("step z" lines, `#` comments): the bolus z per control step.

@@ -1,0 +1,171 @@
+//! The coupling file: which LAMMPS groups are the neurons and muscles of a deck.
+//!
+//! Any deck can be a plant once a coupling file (TOML) says, per ring, the group whose mean
+//! radial displacement is its neuron and the group its contraction acts on, which group is the
+//! bolus (its axial step is the reward), the sensor threshold, and how the deck contracts: the
+//! group `contract` that a `fix addforce` with the atom variables `force` acts on. The project's
+//! own export comes with a generated one ([`Coupling::for_export`]), so every scene runs
+//! without a hand-written file.
+//!
+//! ```toml
+//! deck = "in.lammps"            # relative to the coupling file; must not `run`
+//! commands = ["group ring_0 id 1:24"]   # run after the deck (optional)
+//! steps = 400                   # control steps per episode
+//! substeps = 1                  # LAMMPS steps per control step
+//! threshold = 0.05              # a neuron fires above this mean displacement
+//! radius = 1.0                  # displacement = sqrt(x^2 + y^2) - radius (axis x = y = 0)
+//! bolus = "bolus"
+//! contract = "contract"         # the group fix addforce acts on
+//! force = ["cfx", "cfy", ""]    # atom variables of its force per atom ("" = no component)
+//! [[ring]]
+//! sense = "ring_0"
+//! contract = "ring_0"
+//! ```
+
+use super::files::ring_ids;
+use crate::scene::Scene;
+use controller::MAX_RINGS;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// One ring: its neuron and its muscle.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RingGroups {
+    /// The group whose mean outward radial displacement is the ring's neuron.
+    pub sense: String,
+    /// The group the ring's contraction acts on.
+    pub contract: String,
+}
+
+/// A coupling file (see the module docs).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Coupling {
+    /// The input deck, relative to the coupling file's folder (where LAMMPS runs it).
+    pub deck: PathBuf,
+    /// Commands run after the deck.
+    #[serde(default)]
+    pub commands: Vec<String>,
+    /// Control steps per episode.
+    pub steps: u32,
+    /// LAMMPS steps per control step.
+    pub substeps: u32,
+    /// A ring fires when its mean displacement is above this (and the largest).
+    pub threshold: f64,
+    /// Radius the displacement is measured from.
+    pub radius: f64,
+    /// The bolus group (its centre of mass's unwrapped z is the bolus position).
+    pub bolus: String,
+    /// The group the deck's contraction `fix addforce` acts on.
+    pub contract: String,
+    /// The atom variables of that fix's force (x, y, z; "" for none).
+    pub force: [String; 3],
+    /// The rings, ring 0 first.
+    pub ring: Vec<RingGroups>,
+}
+
+/// A LAMMPS group or variable name: letters, digits and underscores (LAMMPS's own rule).
+fn valid_id(id: &str) -> bool {
+    !id.is_empty() && id.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
+impl Coupling {
+    /// Reads and checks a coupling file; `deck` becomes absolute (beside the file).
+    pub fn read(path: &Path) -> Result<Coupling, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut coupling: Coupling = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        let dir = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+        coupling.deck = dir.join(&coupling.deck);
+        coupling.validate().map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(coupling)
+    }
+
+    /// The field that is out of range, named with its allowed range.
+    pub fn validate(&self) -> Result<(), String> {
+        let rings = self.ring.len();
+        if rings == 0 || rings > MAX_RINGS as usize {
+            return Err(format!("ring: {rings} rings, allowed 1..={MAX_RINGS} (the sensor word's width)"));
+        }
+        if self.steps == 0 {
+            return Err("steps = 0, allowed 1..".into());
+        }
+        if self.substeps == 0 {
+            return Err("substeps = 0, allowed 1..".into());
+        }
+        if !self.threshold.is_finite() {
+            return Err(format!("threshold = {}, allowed: a finite number", self.threshold));
+        }
+        if !(self.radius.is_finite() && self.radius >= 0.0) {
+            return Err(format!("radius = {}, allowed: finite and >= 0", self.radius));
+        }
+        for (k, r) in self.ring.iter().enumerate() {
+            for (field, id) in [("sense", &r.sense), ("contract", &r.contract)] {
+                if !valid_id(id) {
+                    return Err(format!("ring {k}: {field} = {id:?}, allowed: a LAMMPS group name ([A-Za-z0-9_]+)"));
+                }
+            }
+        }
+        for (field, id) in [("bolus", &self.bolus), ("contract", &self.contract)] {
+            if !valid_id(id) {
+                return Err(format!("{field} = {id:?}, allowed: a LAMMPS group name ([A-Za-z0-9_]+)"));
+            }
+        }
+        for (axis, v) in ["x", "y", "z"].iter().zip(&self.force) {
+            if !v.is_empty() && !valid_id(v) {
+                return Err(format!("force ({axis}) = {v:?}, allowed: an atom variable name or \"\""));
+            }
+        }
+        Ok(())
+    }
+
+    /// The coupling of the project's own export of `scene` (deck `in.lammps` of an
+    /// [`Actuation::Window`](super::Actuation::Window) export): one group per ring, by atom IDs.
+    pub fn for_export(scene: &Scene) -> Coupling {
+        let ring = (0..scene.rings)
+            .map(|k| RingGroups { sense: format!("ring_{k}"), contract: format!("ring_{k}") })
+            .collect();
+        let commands = (0..scene.rings).map(|k| format!("group ring_{k} id {}", ring_ids(scene, k))).collect();
+        Coupling {
+            deck: PathBuf::from("in.lammps"),
+            commands,
+            steps: scene.steps,
+            substeps: scene.substeps,
+            threshold: scene.sensor_threshold,
+            radius: scene.radius,
+            bolus: "bolus".into(),
+            contract: "contract".into(),
+            force: ["cfx".into(), "cfy".into(), String::new()],
+            ring,
+        }
+    }
+
+    /// The file's text (TOML).
+    pub fn to_toml(&self) -> String {
+        let head = "# peristalsis coupling: the deck's neurons and muscles (plant::lammps::Coupling)\n";
+        format!("{head}{}", toml::to_string(self).unwrap_or_default())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_export_coupling_round_trips_and_bad_fields_are_named() {
+        let scene = Scene::default();
+        let c = Coupling::for_export(&scene);
+        assert_eq!(c.ring.len(), 20);
+        assert_eq!(c.commands[8], "group ring_8 id 193:216");
+        let back: Coupling = toml::from_str(&c.to_toml()).unwrap();
+        assert_eq!(back, c);
+        assert!(c.validate().is_ok());
+        let bad = Coupling { ring: Vec::new(), ..c.clone() };
+        assert!(bad.validate().unwrap_err().contains("allowed 1..=32"));
+        let mut bad = c.clone();
+        bad.ring[3].sense = "ring 3".into();
+        assert!(bad.validate().unwrap_err().starts_with("ring 3: sense"));
+        let bad = Coupling { threshold: f64::NAN, ..c };
+        assert!(bad.validate().unwrap_err().starts_with("threshold"));
+    }
+}

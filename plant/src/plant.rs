@@ -1,0 +1,55 @@
+//! What the closed loop needs from a plant: a sensor word now, one control
+//! step under an actuator word, and the bolus's axial position for the
+//! episode's distance. The native [`Oesophagus`] and the in-process LAMMPS
+//! plant ([`crate::lammps::LammpsPlant`]) both sit behind it.
+
+use crate::oesophagus::{BlowUp, Oesophagus, StepOutcome};
+use controller::{ActuatorWord, SensorWord};
+
+/// A plant on the bus: only words and the bolus's axial step cross it.
+pub trait Plant {
+    /// Rings of the tube (one sensor bit and one muscle bit each).
+    fn rings(&self) -> u32;
+
+    /// Control steps in one episode.
+    fn steps(&self) -> u32;
+
+    /// Control steps taken since the start of the episode.
+    fn steps_done(&self) -> u64;
+
+    /// The firing ring at the current state.
+    fn sense(&self) -> SensorWord;
+
+    /// Advances one control period with `actuator` held throughout (zero-order
+    /// hold: a new word acts from the period's first half-kick on).
+    fn step(&mut self, actuator: ActuatorWord) -> Result<StepOutcome, BlowUp>;
+
+    /// The bolus centre's axial position, unwrapped (it keeps counting past the period).
+    fn bolus_z(&self) -> f64;
+}
+
+impl Plant for Oesophagus {
+    fn rings(&self) -> u32 {
+        self.scene().rings
+    }
+
+    fn steps(&self) -> u32 {
+        self.scene().steps
+    }
+
+    fn steps_done(&self) -> u64 {
+        Oesophagus::steps_done(self)
+    }
+
+    fn sense(&self) -> SensorWord {
+        Oesophagus::sense(self)
+    }
+
+    fn step(&mut self, actuator: ActuatorWord) -> Result<StepOutcome, BlowUp> {
+        Oesophagus::step(self, actuator)
+    }
+
+    fn bolus_z(&self) -> f64 {
+        self.bolus_position().z
+    }
+}
