@@ -21,7 +21,7 @@ use controller::rand_core::SeedableRng;
 use controller::{
     Controller, DefaultFixed, QTable, QValue, SensorWord, StateSpace, Step, Window, MAX_STATES,
 };
-use plant::{BlowUp, Family, Oesophagus, PlantError};
+use plant::{BlowUp, Family, Oesophagus, Plant, PlantError};
 use rand_pcg::Pcg32;
 use serde::Serialize;
 
@@ -48,6 +48,9 @@ pub enum TrainError {
     /// A scene of the family has no valid start.
     #[error(transparent)]
     Plant(#[from] PlantError),
+    /// The LAMMPS plant could not be set up.
+    #[error(transparent)]
+    Lammps(#[from] plant::lammps::LammpsError),
 }
 
 /// A fixed table on the controller side of the bus, acting greedily.
@@ -195,7 +198,21 @@ pub fn train(
     evaluation: &Evaluation,
     config: &Config,
     seed: u64,
+    progress: impl FnMut(u32),
+) -> Result<Run, TrainError> {
+    train_on(family, evaluation, config, seed, progress, Ok)
+}
+
+/// [`train`] with the training episodes run on the plant `episode_plant` makes from each
+/// episode's start (the native plant itself in [`train`]; e.g. LAMMPS on the start's export).
+/// The greedy evaluations (validation, test, the base scene) run on the native plant.
+pub fn train_on<P: Plant>(
+    family: &Family,
+    evaluation: &Evaluation,
+    config: &Config,
+    seed: u64,
     mut progress: impl FnMut(u32),
+    mut episode_plant: impl FnMut(Oesophagus) -> Result<P, TrainError>,
 ) -> Result<Run, TrainError> {
     let base = Oesophagus::new(family.base())?;
     let start = &base;
@@ -218,10 +235,10 @@ pub fn train(
     let clock = std::time::Instant::now();
     for episode in 0..config.episodes {
         pair.begin(config.episode(episode));
-        let mut plant = match scenes.as_mut() {
+        let mut plant = episode_plant(match scenes.as_mut() {
             Some(draws) => Oesophagus::new(&draws.next().unwrap_or_else(|| family.base().clone()))?,
             None => start.clone(),
-        };
+        })?;
         let mut total = 0.0;
         run_episode(&mut plant, &mut pair, |moment| {
             if let Some(step) = moment.step {

@@ -102,7 +102,9 @@ impl Coupling {
         for (k, r) in self.ring.iter().enumerate() {
             for (field, id) in [("sense", &r.sense), ("contract", &r.contract)] {
                 if !valid_id(id) {
-                    return Err(format!("ring {k}: {field} = {id:?}, allowed: a LAMMPS group name ([A-Za-z0-9_]+)"));
+                    return Err(format!(
+                        "ring {k}: {field} = {id:?}, allowed: a LAMMPS group name ([A-Za-z0-9_]+)"
+                    ));
                 }
             }
         }
@@ -125,7 +127,10 @@ impl Coupling {
         let ring = (0..scene.rings)
             .map(|k| RingGroups { sense: format!("ring_{k}"), contract: format!("ring_{k}") })
             .collect();
-        let commands = (0..scene.rings).map(|k| format!("group ring_{k} id {}", ring_ids(scene, k))).collect();
+        // The deck's thermo line (pe, ke) would be computed at every control step's `run`.
+        let quiet = std::iter::once("thermo_style custom step".to_string());
+        let groups = (0..scene.rings).map(|k| format!("group ring_{k} id {}", ring_ids(scene, k)));
+        let commands = quiet.chain(groups).collect();
         Coupling {
             deck: PathBuf::from("in.lammps"),
             commands,
@@ -156,7 +161,7 @@ mod tests {
         let scene = Scene::default();
         let c = Coupling::for_export(&scene);
         assert_eq!(c.ring.len(), 20);
-        assert_eq!(c.commands[8], "group ring_8 id 193:216");
+        assert_eq!(c.commands[9], "group ring_8 id 193:216");
         let back: Coupling = toml::from_str(&c.to_toml()).unwrap();
         assert_eq!(back, c);
         assert!(c.validate().is_ok());

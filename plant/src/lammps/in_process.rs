@@ -102,11 +102,12 @@ impl LammpsPlant {
     /// first, so a wrong name is an error here instead.
     pub fn open(coupling: &Coupling, log: Option<&Path>) -> Result<LammpsPlant, LammpsError> {
         coupling.validate().map_err(invalid)?;
-        let api = api().map_err(|reason| LammpsError::NotInstalled { program: "liblammps".into(), reason })?;
-        let deck = coupling.deck.canonicalize().map_err(|source| LammpsError::Io {
-            path: coupling.deck.clone(),
-            source,
-        })?;
+        let api =
+            api().map_err(|reason| LammpsError::NotInstalled { program: "liblammps".into(), reason })?;
+        let deck = coupling
+            .deck
+            .canonicalize()
+            .map_err(|source| LammpsError::Io { path: coupling.deck.clone(), source })?;
         let log = log.map_or_else(|| "none".to_string(), |p| p.display().to_string());
         let args: Vec<std::ffi::CString> = ["peristalsis", "-log", &log, "-screen", "none", "-nocite"]
             .iter()
@@ -115,7 +116,8 @@ impl LammpsPlant {
             .map_err(invalid)?;
         let mut argv: Vec<*mut c_char> = args.iter().map(|a| a.as_ptr().cast_mut()).collect();
         // SAFETY: argv holds argc valid C strings that outlive the call; LAMMPS copies them.
-        let handle = unsafe { (api.open_no_mpi)(argv.len() as c_int, argv.as_mut_ptr(), std::ptr::null_mut()) };
+        let handle =
+            unsafe { (api.open_no_mpi)(argv.len() as c_int, argv.as_mut_ptr(), std::ptr::null_mut()) };
         if handle.is_null() {
             return Err(invalid("lammps_open_no_mpi returned no instance"));
         }
@@ -147,7 +149,8 @@ impl LammpsPlant {
         let path = c_string(&deck.display().to_string()).map_err(invalid)?;
         let _guard = CWD.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
         let back = std::env::current_dir().map_err(|source| LammpsError::Io { path: ".".into(), source })?;
-        std::env::set_current_dir(dir).map_err(|source| LammpsError::Io { path: dir.to_path_buf(), source })?;
+        std::env::set_current_dir(dir)
+            .map_err(|source| LammpsError::Io { path: dir.to_path_buf(), source })?;
         // SAFETY: a live handle and a valid C string.
         unsafe { (self.api.file)(self.handle, path.as_ptr()) };
         let restored = std::env::set_current_dir(&back);
@@ -162,7 +165,11 @@ impl LammpsPlant {
         }
         let rings = &coupling.ring;
         let mut groups = vec![("bolus", coupling.bolus.as_str()), ("contract", coupling.contract.as_str())];
-        groups.extend(rings.iter().flat_map(|r| [("ring sense", r.sense.as_str()), ("ring contract", r.contract.as_str())]));
+        groups.extend(
+            rings
+                .iter()
+                .flat_map(|r| [("ring sense", r.sense.as_str()), ("ring contract", r.contract.as_str())]),
+        );
         for (field, group) in groups {
             if !self.has_id("group", group)? {
                 return Err(invalid(format!("coupling {field} = {group:?}: no such group in the deck")));
@@ -203,7 +210,10 @@ impl LammpsPlant {
             .map(|k| self.equal_variable(&format!("{PREFIX}_n{k}")))
             .collect::<Result<_, _>>()?;
         if let Some(k) = self.counts.iter().position(|&n| n < 1.0) {
-            return Err(invalid(format!("coupling ring {k}: sense group {:?} holds no atoms", rings[k].sense)));
+            return Err(invalid(format!(
+                "coupling ring {k}: sense group {:?} holds no atoms",
+                rings[k].sense
+            )));
         }
         let size = self.compute_ptr(&format!("{PREFIX}_sense"), SIZE_VECTOR)?.cast::<c_int>();
         // SAFETY: LAMMPS returns a pointer to the compute's vector length (an int) or null.

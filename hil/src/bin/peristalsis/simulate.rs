@@ -8,7 +8,8 @@ use hil::picture::{draw_tube, Snapshot};
 use hil::policy::POLICY_SYNTAX;
 use hil::trajectory::XyzWriter;
 use hil::{run_episode, FixedPolicy};
-use plant::{BlowUp, Oesophagus, Scene};
+use plant::lammps::{Coupling, LammpsPlant};
+use plant::{BlowUp, Oesophagus, Plant, Scene};
 use std::io::BufWriter;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -41,6 +42,56 @@ pub struct SimulateArgs {
     /// Run the episode this many times from the same start and report the mean time (for timing).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
     pub repeat: u32,
+    #[command(flatten)]
+    pub plant: PlantArgs,
+}
+
+/// Which plant the controller is coupled to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum PlantKind {
+    /// The built-in plant (this crate's Rust model).
+    Native,
+    /// LAMMPS in this process through its C library (loaded at run time); under `mpirun -np N`
+    /// LAMMPS decomposes the domain and every rank runs the same controller.
+    Lammps,
+}
+
+#[derive(Args, Clone)]
+pub struct PlantArgs {
+    /// The plant: native, or LAMMPS through its C library (Debian's liblammps0, see
+    /// scripts/install-lammps.sh); `mpirun -np N peristalsis ...` runs LAMMPS on N ranks.
+    #[arg(long = "plant", value_enum, default_value_t = PlantKind::Native)]
+    pub kind: PlantKind,
+    /// With --plant lammps: a coupling file (TOML, plant::lammps::Coupling) naming the deck and its
+    /// ring, bolus and contraction groups; default: the scene's own export and its coupling.
+    #[arg(long, value_name = "FILE.toml")]
+    pub coupling: Option<PathBuf>,
+}
+
+impl PlantArgs {
+    /// The LAMMPS plant of `start` (its export, in a scratch folder of this process), or of the
+    /// coupling file; the folder to remove afterwards.
+    pub fn open_lammps(&self, start: &Oesophagus) -> Result<(LammpsPlant, PathBuf)> {
+        let dir = std::env::temp_dir().join(format!("peristalsis-lammps-{}", std::process::id()));
+        let plant = match &self.coupling {
+            Some(path) => {
+                let coupling = Coupling::read(path).map_err(|e| anyhow::anyhow!("--coupling {e}"))?;
+                let rings = start.scene().rings as usize;
+                if coupling.ring.len() != rings {
+                    bail!(
+                        "--coupling {}: {} rings, but the scene (and the controller) has {rings}; set --set rings={}",
+                        path.display(),
+                        coupling.ring.len(),
+                        coupling.ring.len()
+                    );
+                }
+                std::fs::create_dir_all(&dir).with_context(|| format!("{}", dir.display()))?;
+                LammpsPlant::open(&coupling, Some(&dir.join("log.lammps")))?
+            }
+            None => plant::lammps::open_export(start, &dir)?,
+        };
+        Ok((plant, dir))
+    }
 }
 
 #[derive(Args)]
@@ -228,6 +279,10 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
         eprintln!("simulate: about {seconds:.0} s of plant on one core");
     }
 
+    if args.plant.kind == PlantKind::Lammps {
+        return simulate_lammps(&args, &policy, &start);
+    }
+
     // Only what was asked for is watched: no frames are copied otherwise.
     let mut dump = match &args.dump {
         Some(path) => Some(XyzWriter::new(BufWriter::new(
@@ -319,6 +374,67 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
         if let Some(path) = &args.picture {
             println!("picture           {}", path.display());
         }
+    }
+    Ok(())
+}
+
+/// `simulate --plant lammps`: one episode on LAMMPS; under MPI every rank runs it, rank 0 reports.
+fn simulate_lammps(args: &SimulateArgs, policy: &SimPolicy, start: &Oesophagus) -> Result<()> {
+    if args.dump.is_some() || args.picture.is_some() || args.repeat != 1 {
+        bail!(
+            "--dump, --picture and --repeat need --plant native (LAMMPS writes its own dumps from the deck)"
+        );
+    }
+    let setup = Instant::now();
+    let (mut plant, dir) = args.plant.open_lammps(start)?;
+    let setup_seconds = setup.elapsed().as_secs_f64();
+    let clock = Instant::now();
+    let summary = run_episode(&mut plant, &mut policy.controller(), |_| {})?;
+    let wall_seconds = clock.elapsed().as_secs_f64();
+    let (timing, rank, ranks, version) = (plant.timing(), plant.rank(), plant.ranks(), plant.version());
+    let final_bolus_z = plant.bolus_z();
+    drop(plant);
+    let _ = std::fs::remove_dir_all(&dir);
+    plant::lammps::finalize_mpi();
+    if rank != 0 {
+        return Ok(());
+    }
+    let per_step = |s: f64| s / timing.steps.max(1) as f64;
+    let outside = timing.step_seconds - timing.run_seconds;
+    if args.json {
+        let report = serde_json::json!({
+            "policy": policy.to_string(),
+            "plant": "lammps",
+            "lammps_version": version,
+            "ranks": ranks,
+            "coupling": args.plant.coupling,
+            "final_dz": summary.final_dz,
+            "steps": summary.steps,
+            "steps_without_firing": summary.steps_without_firing,
+            "mean_reward": summary.mean_reward,
+            "final_bolus_z": final_bolus_z,
+            "wall_seconds": wall_seconds,
+            "setup_seconds": setup_seconds,
+            "step_seconds": per_step(timing.step_seconds),
+            "run_seconds_per_step": per_step(timing.run_seconds),
+            "coupling_seconds_per_step": per_step(outside),
+            "coupling_share": outside / timing.step_seconds.max(f64::MIN_POSITIVE),
+        });
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!("policy            {policy}");
+        println!("plant             LAMMPS {version} in process, {ranks} rank(s)");
+        println!("final_dz          {:.9}  (bolus z -> {:.6})", summary.final_dz, final_bolus_z);
+        println!("steps             {}", summary.steps);
+        println!("no neuron fired   {} steps", summary.steps_without_firing);
+        println!(
+            "time              {:.1} us per control step: {:.1} us in LAMMPS `run`, {:.1} us coupling ({:.1}%); set-up {:.1} ms",
+            1e6 * per_step(timing.step_seconds),
+            1e6 * per_step(timing.run_seconds),
+            1e6 * per_step(outside),
+            100.0 * outside / timing.step_seconds.max(f64::MIN_POSITIVE),
+            1e3 * setup_seconds
+        );
     }
     Ok(())
 }

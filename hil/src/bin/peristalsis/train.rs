@@ -39,6 +39,9 @@ pub struct TrainArgs {
     /// Run even above the work budget (episodes x seeds x steps x substeps x particles).
     #[arg(long)]
     pub force: bool,
+    /// The plant of the training episodes (the greedy evaluations run on the native plant).
+    #[command(flatten)]
+    pub plant: crate::simulate::PlantArgs,
 }
 
 #[derive(Args)]
@@ -96,18 +99,50 @@ pub fn train(args: TrainArgs) -> Result<()> {
     if let Some(seconds) = hil::budget::check("train", &scene, runs, args.force)? {
         eprintln!("train: about {seconds:.0} s of plant on one core");
     }
+    let lammps = args.plant.kind == crate::simulate::PlantKind::Lammps;
+    if lammps && args.seeds.is_some() {
+        bail!("--plant lammps trains one seed (run seeds as separate jobs, e.g. a Slurm array)");
+    }
+    if lammps && args.plant.coupling.is_some() && !family.is_fixed() {
+        bail!("--plant lammps --coupling FILE starts every episode from the deck's own start: add --fixed-start");
+    }
+    // Under MPI every rank trains the same controller; only rank 0 writes and prints.
+    let rank = if lammps { plant::lammps::launcher_rank() } else { 0 };
     // --out is created and locked before any training: a bad or busy directory fails at once.
-    let mut results = hil::output::Results::open(&args.out)?;
+    let mut results = if rank == 0 { Some(hil::output::Results::open(&args.out)?) } else { None };
     match args.seeds {
         None => {
-            let bar = bar(u64::from(config.episodes), Style::Episodes, !args.json);
+            let bar = bar(u64::from(config.episodes), Style::Episodes, !args.json && rank == 0);
             bar.set_message(format!("train {} seed {}", config.name, args.learner.seed));
-            let run = hil::learner::train(&family, &evaluation, &config, args.learner.seed, |done| {
+            let progress = |done| {
                 if done % 16 == 0 {
                     bar.set_position(u64::from(done));
                 }
-            })?;
+            };
+            let run = if lammps {
+                let run = hil::learner::train_on(
+                    &family,
+                    &evaluation,
+                    &config,
+                    args.learner.seed,
+                    progress,
+                    |start| {
+                        let (plant, dir) = args.plant.open_lammps(&start).map_err(|e| {
+                            hil::learner::TrainError::Lammps(plant::lammps::LammpsError::Invalid(format!(
+                                "{e:#}"
+                            )))
+                        })?;
+                        let _ = std::fs::remove_dir_all(&dir);
+                        Ok(plant)
+                    },
+                );
+                plant::lammps::finalize_mpi();
+                run?
+            } else {
+                hil::learner::train(&family, &evaluation, &config, args.learner.seed, progress)?
+            };
             bar.finish_and_clear();
+            let Some(mut results) = results.take() else { return Ok(()) };
             let summary = hil::train::write_run(&mut results, std::path::Path::new(""), &run, scene.rings)?;
             results.commit()?;
             if args.json {
@@ -139,6 +174,7 @@ pub fn train(args: TrainArgs) -> Result<()> {
             Ok(())
         }
         Some(n) => {
+            let Some(mut results) = results.take() else { return Ok(()) };
             let seeds: Vec<u64> = (0..u64::from(n)).map(|i| args.learner.seed + i).collect();
             let threads = args
                 .threads
