@@ -1,0 +1,116 @@
+//! `peristalsis simulate|train --plant lammps`: the in-process LAMMPS plant in the closed loop,
+//! on one rank and under `mpirun -np 2`, against the native plant.
+
+use assert_cmd::Command;
+use serde_json::Value;
+use std::path::Path;
+
+const REQUIRE_TOOLS: &str = "PERISTALSIS_REQUIRE_TOOLS";
+
+/// Whether LAMMPS's library loads and `mpirun` runs; without them the test says what is missing
+/// and is skipped, unless `PERISTALSIS_REQUIRE_TOOLS=1` (CI), where it fails.
+fn lammps_and_mpi_or_skip() -> bool {
+    let library = plant::lammps::library_available();
+    let mpirun =
+        std::process::Command::new("mpirun").arg("--version").output().is_ok_and(|o| o.status.success());
+    if library && mpirun {
+        return true;
+    }
+    let what = if library { "`mpirun` not found" } else { "liblammps cannot be loaded" };
+    let required = std::env::var(REQUIRE_TOOLS).is_ok_and(|v| v == "1");
+    assert!(!required, "{what} ({REQUIRE_TOOLS}=1). {}", plant::lammps::INSTALL_HINT);
+    eprintln!("SKIPPED: {what}. {}", plant::lammps::INSTALL_HINT);
+    false
+}
+
+fn json(out: &[u8]) -> Value {
+    serde_json::from_slice(out).unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(out)))
+}
+
+fn binary() -> &'static str {
+    env!("CARGO_BIN_EXE_peristalsis")
+}
+
+/// `peristalsis ARGS` on `ranks` MPI ranks (0: without mpirun); its stdout as JSON.
+fn run(ranks: u32, args: &[&str]) -> Value {
+    let mut command = if ranks == 0 {
+        Command::new(binary())
+    } else {
+        let mut c = Command::new("mpirun");
+        c.args(["--allow-run-as-root", "--oversubscribe", "-np", &ranks.to_string(), binary()]);
+        c
+    };
+    let out = command.args(args).output().unwrap();
+    assert!(out.status.success(), "{args:?} on {ranks} ranks: {}", String::from_utf8_lossy(&out.stderr));
+    json(&out.stdout)
+}
+
+fn final_dz(v: &Value) -> f64 {
+    v["final_dz"].as_f64().unwrap_or(f64::NAN)
+}
+
+#[test]
+fn simulate_on_lammps_at_one_and_two_ranks_matches_the_native_plant() {
+    if !lammps_and_mpi_or_skip() {
+        return;
+    }
+    for policy in ["human", "window:11100"] {
+        let args = ["simulate", "--policy", policy, "--json"];
+        let native = final_dz(&run(0, &args));
+        let lammps_args = [&args[..], &["--plant", "lammps"]].concat();
+        let one = run(0, &lammps_args);
+        let two = run(2, &lammps_args);
+        assert_eq!(one["ranks"], 1);
+        assert_eq!(two["ranks"], 2, "mpirun -np 2: LAMMPS should run on two ranks");
+        let (one, two) = (final_dz(&one), final_dz(&two));
+        println!("{policy}: final_dz native {native:.15} lammps 1 rank {one:.15} 2 ranks {two:.15}");
+        assert!((one - native).abs() <= 1e-9 * native.abs(), "{policy}: 1 rank {one} vs native {native}");
+        assert!((two - one).abs() <= 1e-9 * one.abs(), "{policy}: 2 ranks {two} vs 1 rank {one}");
+    }
+}
+
+/// The Q table's bits, row after row.
+fn bits(dir: &Path) -> (Vec<i64>, Value) {
+    let table: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("q_table.json")).unwrap()).unwrap();
+    let rows = table["bits"].as_array().unwrap();
+    let flat = rows.iter().flat_map(|r| r.as_array().unwrap().iter().map(|b| b.as_i64().unwrap())).collect();
+    (flat, table["policy"].clone())
+}
+
+#[test]
+fn training_on_lammps_learns_the_native_table() {
+    if !lammps_and_mpi_or_skip() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let args = |out: &Path| -> Vec<String> {
+        [
+            "train",
+            "--episodes",
+            "100",
+            "--test-episodes",
+            "4",
+            "--validation-episodes",
+            "2",
+            "--json",
+            "--out",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([out.display().to_string()])
+        .collect()
+    };
+    let (native_dir, lammps_dir) = (tmp.path().join("native"), tmp.path().join("lammps"));
+    let native_args = args(&native_dir);
+    run(0, &native_args.iter().map(String::as_str).collect::<Vec<_>>());
+    let lammps_args: Vec<String> =
+        args(&lammps_dir).into_iter().chain(["--plant".into(), "lammps".into()]).collect();
+    run(0, &lammps_args.iter().map(String::as_str).collect::<Vec<_>>());
+    let ((native, native_policy), (lammps, lammps_policy)) = (bits(&native_dir), bits(&lammps_dir));
+    assert_eq!(native.len(), lammps.len());
+    let lsb = native.iter().zip(&lammps).map(|(a, b)| (a - b).abs()).max().unwrap_or(0);
+    println!("100 episodes, seed 1: largest |Q difference| {lsb} LSB of I8F24; policy {lammps_policy}");
+    assert_eq!(native_policy, lammps_policy, "the greedy policies differ");
+    assert!(lsb <= 16, "Q tables differ by {lsb} LSB");
+}
