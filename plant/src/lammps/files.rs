@@ -146,6 +146,12 @@ pub(super) fn deck(scene: &Scene, actuation: &Actuation) -> String {
         h = num(scene.physics_dt()),
         c = num(per_particle),
     );
+    // The bolus neighbours every membrane particle in reach: above LAMMPS's default of 2000
+    // neighbours per atom (a finer tube) the lists must be allowed to hold them all.
+    let atoms = u64::from(scene.rings) * u64::from(n) + 1;
+    if atoms > 2000 {
+        let _ = writeln!(s, "neigh_modify one {atoms} page {}", (20 * atoms).max(100_000));
+    }
     match actuation {
         Actuation::Fixed(word) => {
             let rings: Vec<String> =
