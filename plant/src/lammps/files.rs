@@ -9,7 +9,7 @@ use controller::{Window, WINDOW_LEN};
 use std::fmt::Write as _;
 
 /// Atom IDs of ring `k`'s particles, as a LAMMPS range `a:b`.
-fn ring_ids(scene: &Scene, k: u32) -> String {
+pub(super) fn ring_ids(scene: &Scene, k: u32) -> String {
     let n = scene.particles_per_ring;
     format!("{}:{}", k * n + 1, (k + 1) * n)
 }
@@ -146,6 +146,12 @@ pub(super) fn deck(scene: &Scene, actuation: &Actuation) -> String {
         h = num(scene.physics_dt()),
         c = num(per_particle),
     );
+    // The bolus neighbours every membrane particle in reach: above LAMMPS's default of 2000
+    // neighbours per atom (a finer tube) the lists must be allowed to hold them all.
+    let atoms = u64::from(scene.rings) * u64::from(n) + 1;
+    if atoms > 2000 {
+        let _ = writeln!(s, "neigh_modify one {atoms} page {}", (20 * atoms).max(100_000));
+    }
     match actuation {
         Actuation::Fixed(word) => {
             let rings: Vec<String> =
