@@ -7,10 +7,15 @@
 //! (requests, read) and `f2h` (replies, written), relative to QEMU's
 //! working directory, so every run gets its own pair. The semihosting
 //! console (QEMU's stdout) carries the defmt log.
+//!
+//! Without the FIFOs (`cargo run` in `hil/firmware`, no `peristalsis pil`
+//! around it) the firmware runs [`self_test`] instead and exits with its
+//! result, so QEMU's exit status says whether the build works.
 #![no_std]
 
 pub use controller::frame::Brain;
 use controller::frame::{Message, Server, MAX_FRAME};
+use controller::{DefaultFixed, Epsilon, Exploration, Params, SensorWord, StateSpace, Window};
 use core::hint::black_box;
 use core::sync::atomic::{compiler_fence, Ordering};
 use cortex_m_semihosting::debug;
@@ -163,6 +168,79 @@ fn defmt_panic() -> ! {
     exit(false)
 }
 
+/// The row a dwell-time state space gives ring `ring` firing for the
+/// `dwell`-th step in a row: written out from the definition (bucket = edges
+/// <= dwell), independent of the controller's incremental tracker.
+fn expected_row(space: &StateSpace, ring: u32, dwell: u16) -> usize {
+    let bucket = space.edges().iter().filter(|&&edge| edge <= dwell).count();
+    if space.is_shared() {
+        bucket
+    } else {
+        ring as usize * space.buckets() + bucket
+    }
+}
+
+/// The standalone check: `Setup` with `space`, `Start` greedy, then one
+/// synthetic episode of greedy steps (ring r fires for `r % 9 + 1` steps in
+/// turn, up the whole tube, then nothing fires). Every step's row must be the
+/// dwell-state definition's, its window `window_of(row)` where the build
+/// knows it (the compiled table), and its actuator word that window placed
+/// around the firing ring. Returns the steps checked, or the first failing one.
+pub fn self_test<B: Brain>(
+    brain: &mut B,
+    space: StateSpace,
+    window_of: impl Fn(usize) -> Option<Window>,
+) -> Result<u32, u32> {
+    if brain.setup(space, 1).is_err() {
+        return Err(0);
+    }
+    let params = Params { alpha: DefaultFixed::ZERO, gamma: DefaultFixed::ZERO };
+    if brain.start(Epsilon::ZERO, params, Exploration::PerStep).is_err() {
+        return Err(0);
+    }
+    let mut steps = 0u32;
+    let mut check = |sensor: SensorWord, row: usize| {
+        steps += 1;
+        let Ok(step) = brain.sense(sensor) else { return Err(steps) };
+        let window_ok = window_of(row).is_none_or(|w| w == step.window);
+        let actuator_ok = step.actuator == step.window.actuate(sensor, space.rings());
+        if step.state == row && window_ok && actuator_ok {
+            Ok(())
+        } else {
+            defmt::error!("self-test step {}: row {}, expected {}", steps, step.state, row);
+            Err(steps)
+        }
+    };
+    for ring in 0..space.rings() {
+        let Some(sensor) = SensorWord::firing(ring) else { return Err(steps) };
+        for dwell in 1..=(ring % 9 + 1) as u16 {
+            check(sensor, expected_row(&space, ring, dwell))?;
+        }
+    }
+    let Some(none) = SensorWord::from_bits(0) else { return Err(steps) };
+    check(none, space.none_index())?;
+    Ok(steps)
+}
+
+/// [`self_test`], logged, then exit with its result.
+fn run_self_test<B: Brain>(
+    brain: &mut B,
+    space: StateSpace,
+    window_of: impl Fn(usize) -> Option<Window>,
+) -> ! {
+    defmt::info!("no host link (FIFOs h2f/f2h): self-test of {} rows", space.count());
+    match self_test(brain, space, window_of) {
+        Ok(steps) => {
+            defmt::info!("self-test passed: {} steps", steps);
+            exit(true)
+        }
+        Err(step) => {
+            defmt::error!("self-test FAILED at step {}", step);
+            exit(false)
+        }
+    }
+}
+
 /// Bytes of stack used at most so far (for a [`Brain::stack_bytes`]).
 pub fn stack_bytes() -> u32 {
     stack::high_water()
@@ -172,13 +250,11 @@ pub fn stack_bytes() -> u32 {
 /// window (the marker overhead), then hands every decoded frame to the
 /// [`Server`] and sends its reply, until `Finish` or the host closes the pipe.
 /// The brain is borrowed, not moved: it holds the table, most of the RAM.
-pub fn serve<B: Brain>(brain: &mut B) -> ! {
+/// Without the FIFOs it runs [`self_test`] on `space` (see the crate doc).
+pub fn serve<B: Brain>(brain: &mut B, space: StateSpace, window_of: impl Fn(usize) -> Option<Window>) -> ! {
     use link::Link;
     stack::paint();
-    let Some(link) = Link::open() else {
-        defmt::error!("cannot open the FIFOs h2f/f2h in QEMU's working directory");
-        exit(false)
-    };
+    let Some(link) = Link::open() else { run_self_test(brain, space, window_of) };
     defmt::info!("peristalsis firmware {} up, {} table rows", B::BUILD, B::CAPACITY);
     // Window 0: the empty window, subtracted from every step's count by the host.
     measured(|| ());

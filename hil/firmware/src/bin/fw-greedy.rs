@@ -94,5 +94,6 @@ fn main() -> ! {
     let Some(policy) = GreedyPolicy::from_windows(SPACE, WINDOWS) else {
         panic!("q_table.rs: more states than rows")
     };
-    serve(&mut Greedy { policy })
+    // The self-test (no host link) checks every step against the compiled windows.
+    serve(&mut Greedy { policy }, SPACE, |row| WINDOWS.get(row).copied())
 }

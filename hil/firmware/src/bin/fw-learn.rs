@@ -27,6 +27,12 @@ const IDLE: StateSpace = match StateSpace::paper(1) {
     None => panic!("the one-ring paper space has 2 rows"),
 };
 
+/// The space of the self-test: the default scene's (20 rings, shared, dwell edges 2 and 8).
+const SELF_TEST_SPACE: StateSpace = match StateSpace::shared(20, &[2, 8]) {
+    Some(space) => space,
+    None => panic!("20 rings with dwell edges 2, 8 is a valid space"),
+};
+
 /// The session, renewed in place by each `Setup` (never moved: the table is
 /// most of the RAM); `ready` once a `Setup` fitted.
 struct Learner {
@@ -101,5 +107,7 @@ impl Brain for Learner {
 #[entry]
 fn main() -> ! {
     let Some(mut learner) = Learner::new() else { panic!("the idle space fits the table") };
-    serve(&mut learner)
+    // The self-test (no host link) runs the zero table of the default scene's space
+    // (20 rings, dwell edges 2, 8): every window ties, so only rows and actuator words are checked.
+    serve(&mut learner, SELF_TEST_SPACE, |_| None)
 }
