@@ -2,38 +2,85 @@
 # firmware-build.sh - build the controller firmware (hil/firmware) for Cortex-M.
 #
 # Two builds per target: fw-greedy (inference only: the greedy windows of an exported table,
-# compiled in) and fw-learn (the fixed-point learner with its RNG). Debian's toolchain is used
-# (scripts/firmware-setup.sh installs it): /usr/bin/cargo, RUSTC=/usr/bin/rustc, RUSTC_BOOTSTRAP=1,
-# build-std=core (hil/firmware/.cargo/config.toml). Output: target/embedded/<target>/release/fw-*.
+# compiled in) and fw-learn (the fixed-point learner with its RNG). Output:
+# target/embedded/<target>/release/fw-*. Toolchain (FIRMWARE_TOOLCHAIN=auto|rustup|debian):
+#   rustup  rustup's cargo/rustc with the target's prebuilt `core` (`rustup target add TARGET`,
+#           tried here when missing) and rustc's own rust-lld: the usual embedded Rust path.
+#   debian  Debian's /usr/bin/cargo + /usr/bin/rustc, RUSTC_BOOTSTRAP=1, build-std=core, ld.lld-16
+#           (hil/firmware/.cargo/debian.toml; scripts/firmware-setup.sh installs it): works offline.
+#   auto    (default) rustup when it has, or can add, every target asked for; else debian.
 #
-#   usage: bash scripts/firmware-build.sh [--table FILE|DIR] [TARGET...]
+#   usage: bash scripts/firmware-build.sh [--table FILE|DIR] [--run] [TARGET...]
+#     --run      then `cargo run` each build: QEMU, no host link, so the firmware's self-test
+#                (exit status 0 = passed; docs/firmware.md)
 #     --table    q_table.json / q_table.rs / results dir of `peristalsis train` for fw-greedy
 #                (default: hil/firmware/table/q_table.rs, the project's reference table)
 #     TARGET     thumbv7m-none-eabi (default), thumbv6m-none-eabi, thumbv7em-none-eabihf, or "all"
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 targets=()
+run=0
 while (($#)); do
   case "$1" in
     --table) export PERISTALSIS_Q_TABLE; PERISTALSIS_Q_TABLE=$(realpath "${2:?--table needs a file}"); shift 2 ;;
+    --run) run=1; shift ;;
     all) targets+=(thumbv7m-none-eabi thumbv6m-none-eabi thumbv7em-none-eabihf); shift ;;
-    -h|--help) sed -n 2,13p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,19p "$0"; exit 0 ;;
     *) targets+=("$1"); shift ;;
   esac
 done
 ((${#targets[@]})) || targets=(thumbv7m-none-eabi)
-if [ ! -x /usr/bin/cargo ] || [ ! -x /usr/bin/rustc ] || ! command -v ld.lld-16 >/dev/null; then
-  echo "firmware-build: Debian's cargo/rustc or ld.lld-16 missing: run 'bash scripts/firmware-setup.sh' first" >&2
-  exit 1
+
+# The rustup toolchain, if it has every target in "$@" (adding the missing ones).
+rustup_ready() {
+  command -v rustup >/dev/null || return 1
+  local installed t
+  installed=$(rustup target list --installed 2>/dev/null) || return 1
+  for t in "$@"; do
+    grep -qx "$t" <<<"$installed" && continue
+    echo "firmware-build: rustup target add $t" >&2
+    timeout 300 rustup target add "$t" >&2 || return 1
+  done
+}
+debian_ready() {
+  [ -x /usr/bin/cargo ] && [ -x /usr/bin/rustc ] && command -v ld.lld-16 >/dev/null \
+    && [ -f /usr/lib/rustlib/src/rust/library/core/src/lib.rs ]
+}
+toolchain=${FIRMWARE_TOOLCHAIN:-auto}
+if [ "$toolchain" = auto ]; then
+  if rustup_ready "${targets[@]}"; then toolchain=rustup; else toolchain=debian; fi
 fi
-export RUSTC=/usr/bin/rustc RUSTC_BOOTSTRAP=1
+case "$toolchain" in
+  rustup)
+    rustup_ready "${targets[@]}" || { echo "firmware-build: FIRMWARE_TOOLCHAIN=rustup, but rustup cannot add ${targets[*]}" >&2; exit 1; }
+    CARGO=$(rustup which cargo); RUSTC=$(rustup which rustc); export RUSTC; unset RUSTC_BOOTSTRAP
+    cargo_args=() ;;
+  debian)
+    debian_ready || { echo "firmware-build: Debian's cargo/rustc, rust-web-src or ld.lld-16 missing: run 'bash scripts/firmware-setup.sh' first" >&2; exit 1; }
+    CARGO=/usr/bin/cargo; export RUSTC=/usr/bin/rustc RUSTC_BOOTSTRAP=1
+    cargo_args=(--config .cargo/debian.toml) ;;
+  *) echo "firmware-build: FIRMWARE_TOOLCHAIN=$toolchain: expected auto, rustup or debian" >&2; exit 1 ;;
+esac
+echo "firmware-build: toolchain $toolchain ($("$RUSTC" --version))"
 export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$ROOT/target/embedded}
 cd "$ROOT/hil/firmware"
 for t in "${targets[@]}"; do
-  /usr/bin/cargo build --quiet --release --target "$t" --bin fw-greedy
-  /usr/bin/cargo build --quiet --release --target "$t" --bin fw-learn --features learn
+  "$CARGO" "${cargo_args[@]}" build --quiet --release --target "$t" --bin fw-greedy
+  "$CARGO" "${cargo_args[@]}" build --quiet --release --target "$t" --bin fw-learn --features learn
   for b in fw-greedy fw-learn; do
     elf=$CARGO_TARGET_DIR/$t/release/$b
     echo "firmware-build: $elf ($(llvm-size-16 "$elf" | awk 'NR==2{print "text " $1 ", data " $2 ", bss " $3}'))"
   done
+  if ((run)); then
+    for b in fw-greedy fw-learn; do
+      features=(); [ "$b" = fw-learn ] && features=(--features learn)
+      # The runner (.cargo/config.toml) is QEMU; stdout is the binary defmt log, not kept here.
+      if timeout 60 "$CARGO" "${cargo_args[@]}" run --quiet --release --target "$t" --bin "$b" "${features[@]}" \
+           >/dev/null 2>&1; then
+        echo "firmware-build: self-test ok   $t $b (cargo run)"
+      else
+        echo "firmware-build: self-test FAIL $t $b (cargo run; exit status $?)" >&2; exit 1
+      fi
+    done
+  fi
 done

@@ -3,14 +3,17 @@
 # and fw-learn for the three Cortex-M targets, and run in QEMU on each a few greedy episodes and
 # one short learning run, each checked bit for bit against SIL (`peristalsis pil` exits non-zero
 # otherwise). Prints the cost table (instructions per step, flash, RAM) as markdown rows.
+# CI builds with Debian's toolchain (FIRMWARE_TOOLCHAIN=debian: offline, and the toolchain the cost
+# table in docs/firmware.md is measured with); FIRMWARE_TOOLCHAIN=rustup or auto to check the other.
 #   usage: bash scripts/firmware-check.sh        TARGETS="thumbv7m-none-eabi" to pick targets
 set -euo pipefail
+export FIRMWARE_TOOLCHAIN=${FIRMWARE_TOOLCHAIN:-debian}
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$ROOT"
 TARGETS=${TARGETS:-thumbv7m-none-eabi thumbv6m-none-eabi thumbv7em-none-eabihf}
 bash scripts/firmware-setup.sh >/dev/null
 # shellcheck disable=SC2086
-bash scripts/firmware-build.sh $TARGETS
+bash scripts/firmware-build.sh --run $TARGETS
 cargo build --release --quiet -p hil
 PER="$ROOT/target/release/peristalsis"
 OUT="$ROOT/target/embedded/check"

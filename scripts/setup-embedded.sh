@@ -6,8 +6,15 @@
 # from source with -Zbuild-std=core; rust-web-src provides that source. No rustup target or nightly
 # is needed (RUSTC_BOOTSTRAP=1 unlocks -Z on the stable Debian compiler, see check-no-std.sh).
 #
+# Two toolchains build the firmware (scripts/firmware-build.sh picks one, FIRMWARE_TOOLCHAIN=auto):
+# rustup first, where it is installed: the thumb targets are added here (`rustup target add`,
+# prebuilt `core`, rustc's rust-lld); that needs the network, so failing to add them is not an
+# error. Debian's Rust above is the offline fallback, always installed (QEMU, ld.lld-16 and
+# llvm-size-16 are needed either way). CI uses the Debian path (scripts/firmware-check.sh).
+#
 # Idempotent: apt runs only when a package is missing; running it again is a no-op check.
 #   usage: bash scripts/setup-embedded.sh        (as root, or with sudo available)
+#          SKIP_RUSTUP=1 to leave rustup alone
 set -euo pipefail
 SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO=sudo
 PKGS=(rustc-web cargo-web rust-web-src lld-16 llvm-16 qemu-system-arm)
@@ -34,6 +41,23 @@ llvm-size-16 --version | head -2 | tail -1
 qemu-system-arm --version | head -1
 if [ "$(command -v cargo)" != /usr/bin/cargo ]; then
   echo "setup-embedded: NOTE 'cargo' in PATH is $(command -v cargo || echo none), not Debian's;" \
-       "embedded builds must use /usr/bin/cargo with RUSTC=/usr/bin/rustc (scripts/check-no-std.sh does)"
+       "Debian-path builds use /usr/bin/cargo with RUSTC=/usr/bin/rustc RUSTC_BOOTSTRAP=1" \
+       "(in hil/firmware also --config .cargo/debian.toml; scripts/firmware-build.sh does this)"
+fi
+THUMB_TARGETS=(thumbv7m-none-eabi thumbv6m-none-eabi thumbv7em-none-eabihf)
+if [ "${SKIP_RUSTUP:-0}" != 1 ] && command -v rustup >/dev/null; then
+  installed=$(rustup target list --installed 2>/dev/null || true)
+  for t in "${THUMB_TARGETS[@]}"; do
+    grep -qx "$t" <<<"$installed" || timeout 300 rustup target add "$t" >/dev/null 2>&1 || true
+  done
+  installed=$(rustup target list --installed 2>/dev/null || true)
+  have=$(grep -c '^thumbv' <<<"$installed" || true)
+  if [ "$have" -ge ${#THUMB_TARGETS[@]} ]; then
+    echo "setup-embedded: rustup $(rustc --version | cut -d' ' -f2) has the thumb targets: firmware-build.sh (auto) uses rustup"
+  else
+    echo "setup-embedded: rustup could not add all thumb targets (offline?): firmware-build.sh (auto) uses Debian's toolchain"
+  fi
+else
+  echo "setup-embedded: no rustup: firmware-build.sh uses Debian's toolchain"
 fi
 echo "setup-embedded: ok"

@@ -1,9 +1,11 @@
 //! The trained table on disk: `q_table.json` (for tools and `simulate
-//! --policy table:FILE`) and `q_table.rs` (a `const` array of the fixed-point
-//! bits, for firmware built on the controller crate).
+//! --policy table:FILE`), `q_table.rs` (a `const` array of the fixed-point
+//! bits, for firmware built on the controller crate) and `q_policy.rs` (the
+//! greedy window per row and a lookup function, no dependencies: for firmware
+//! that does not use the controller crate).
 
 use crate::learner::{Config, FixedTable, FloatTable, StateKind};
-use controller::{DefaultFixed, QTable, StateSpace, Window, MAX_STATES, WINDOW_LEN};
+use controller::{DefaultFixed, QTable, State, StateSpace, Window, MAX_STATES, WINDOW_LEN};
 use plant::{Family, Scene};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -25,6 +27,36 @@ pub fn policy_map(space: StateSpace, table: &FixedTable) -> BTreeMap<String, Str
 /// The names of a space's rows, in row order.
 pub fn state_names(space: StateSpace) -> Vec<String> {
     (0..space.count()).filter_map(|s| space.decode(s).map(|d| d.to_string())).collect()
+}
+
+/// The dwell times (consecutive steps the ring has fired, 1 on the first)
+/// of `bucket` under `edges`: "1", "2-7", "32+"; empty when there are no edges.
+fn dwell_range(edges: &[u16], bucket: u8) -> String {
+    let bucket = usize::from(bucket);
+    let lo = if bucket == 0 { 1 } else { edges.get(bucket - 1).copied().unwrap_or(1) };
+    match edges.get(bucket) {
+        None if edges.is_empty() => String::new(),
+        None => format!("{lo}+"),
+        Some(&next) if next - 1 == lo => format!("{lo}"),
+        Some(&next) => format!("{lo}-{}", next - 1),
+    }
+}
+
+/// The name of row `s` with the dwell range it covers: "dwell 1", "dwell 2-7",
+/// "ring 3 dwell 32+", "ring 3", "any ring", "none".
+pub fn state_label(space: StateSpace, s: usize) -> Option<String> {
+    Some(match space.decode(s)? {
+        State::Dwell { bucket } => format!("dwell {}", dwell_range(space.edges(), bucket)),
+        State::RingDwell { ring, bucket } => {
+            format!("ring {ring} dwell {}", dwell_range(space.edges(), bucket))
+        }
+        other => other.to_string(),
+    })
+}
+
+/// [`state_label`] of every row, in row order.
+pub fn state_labels(space: StateSpace) -> Vec<String> {
+    (0..space.count()).filter_map(|s| state_label(space, s)).collect()
 }
 
 /// Where a table comes from: the scenes it was trained on and the build.
@@ -98,8 +130,11 @@ pub struct TableFile {
     pub window_notation: String,
     /// The state encoding.
     pub state: StateKind,
-    /// Row names, in row order.
+    /// Row names, in row order (stable keys: "dwell 0" is dwell bucket 0).
     pub states: Vec<String>,
+    /// The same rows named by the dwell range they cover ("dwell 1", "dwell 2-7", "dwell 8+", "none").
+    #[serde(default)]
+    pub state_labels: Vec<String>,
     /// Action (column) names in the window notation, in column order.
     pub actions: Vec<String>,
     /// The fixed-point table, raw bits, one row per state.
@@ -140,6 +175,7 @@ impl TableFile {
             window_notation: "a(i-2) a(i-1) a(i) a(i+1) a(i+2) around the firing ring i; 1 = contract".into(),
             state: config.state.clone(),
             states: state_names(space),
+            state_labels: state_labels(space),
             actions: windows().map(|w| w.to_string()).collect(),
             bits: rows.clone().map(|s| windows().map(|w| fixed.bits(s, w).unwrap_or(0)).collect()).collect(),
             values: rows.clone().map(|s| windows().map(|w| fixed.value_f64(s, w)).collect()).collect(),
@@ -271,10 +307,20 @@ impl TableFile {
             let _ = writeln!(out, "    {name:?},");
         }
         let _ = writeln!(out, "];");
+        let labels = self.labels();
+        let _ = writeln!(
+            out,
+            "/// The rows by the dwell range they cover (consecutive steps the ring has fired, 1 on the first)."
+        );
+        let _ = writeln!(out, "pub const STATE_LABELS: [&str; STATES] = [");
+        for label in &labels {
+            let _ = writeln!(out, "    {label:?},");
+        }
+        let _ = writeln!(out, "];");
         let _ = writeln!(out, "/// The greedy window of each row in the paper's notation (a(i-2)..a(i+2)).");
         let _ = writeln!(out, "pub const POLICY: [&str; STATES] = [");
-        for name in &self.states {
-            let _ = writeln!(out, "    {:?},", self.policy.get(name).map_or("", String::as_str));
+        for (name, label) in self.states.iter().zip(&labels) {
+            let _ = writeln!(out, "    {:?}, // {label}", self.policy.get(name).map_or("", String::as_str));
         }
         let _ = writeln!(out, "];");
         let _ = writeln!(
@@ -283,9 +329,9 @@ impl TableFile {
             self.format
         );
         let _ = writeln!(out, "pub const Q_BITS: [[i32; {}]; STATES] = [", Window::COUNT);
-        for (row, name) in self.bits.iter().zip(&self.states) {
+        for (row, label) in self.bits.iter().zip(&labels) {
             let cells: Vec<String> = row.iter().map(i32::to_string).collect();
-            let _ = writeln!(out, "    [{}], // {name}", cells.join(", "));
+            let _ = writeln!(out, "    [{}], // {label}", cells.join(", "));
         }
         let _ = writeln!(out, "];");
         let _ = writeln!(out, "/// The table, greedy cache computed at compile time.");
@@ -296,6 +342,100 @@ impl TableFile {
         out
     }
 }
+
+impl TableFile {
+    /// The rows' dwell-range labels: the file's, or (older files) rebuilt from its state encoding.
+    fn labels(&self) -> Vec<String> {
+        if self.state_labels.len() == self.states.len() {
+            return self.state_labels.clone();
+        }
+        match self.state.space(self.rings) {
+            Some(space) if space.count() == self.states.len() => state_labels(space),
+            _ => self.states.clone(),
+        }
+    }
+
+    /// `q_policy.rs`: the greedy window of every row as a `const` array, the
+    /// dwell edges and a lookup function, with no dependencies (not even the
+    /// controller crate), for a firmware developer to paste. Checks the file
+    /// first ([`TableFile::load`]); the windows are the fixed table's greedy ones.
+    pub fn policy_source(&self) -> Result<String, TableError> {
+        let (space, fixed, _) = self.load(self.rings)?;
+        Ok(self.policy_source_of(space, &fixed))
+    }
+
+    /// [`TableFile::policy_source`] of the table this file was made from (no check).
+    pub fn policy_source_of(&self, space: StateSpace, fixed: &FixedTable) -> String {
+        let labels = state_labels(space);
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            "// Greedy policy exported by `peristalsis train`: configuration `{}`, seed {}.",
+            self.config.name, self.seed
+        );
+        let _ = writeln!(
+            out,
+            "// State {} on {} rings. No dependencies (no_std as is): paste it, then per control step",
+            self.state, self.rings
+        );
+        let _ = writeln!(
+            out,
+            "// `actuator(ring, window(Some(ring), dwell))`, dwell = consecutive steps `ring` has fired"
+        );
+        let _ = writeln!(out, "// (1 on the first); with no ring firing, nothing contracts.");
+        let _ = writeln!(out, "\n/// Rings on the tube (periodic: ring RINGS - 1 neighbours ring 0).");
+        let _ = writeln!(out, "pub const RINGS: u32 = {};", self.rings);
+        let _ = writeln!(
+            out,
+            "/// Dwell edges (steps): a firing ring's dwell bucket is the number of edges <= its dwell."
+        );
+        let _ = writeln!(out, "pub const DWELL_EDGES: [u16; {}] = {:?};", space.edges().len(), space.edges());
+        let _ = writeln!(
+            out,
+            "/// One row per dwell bucket for all rings (true), or per ring and bucket (false)."
+        );
+        let _ = writeln!(out, "pub const SHARED: bool = {};", space.is_shared());
+        let _ = writeln!(
+            out,
+            "/// The greedy window per row, bit d = a(i-2+d) around the firing ring i (\"11000\" = 0b00011);"
+        );
+        let _ = writeln!(
+            out,
+            "/// rows `ring * (DWELL_EDGES.len() + 1) + bucket` (or `bucket` if SHARED), then \"none\"."
+        );
+        let _ = writeln!(out, "pub const WINDOWS: [u8; {}] = [", space.count());
+        for (s, label) in labels.iter().enumerate() {
+            let w = fixed.greedy(s).unwrap_or_default();
+            let _ = writeln!(out, "    0b{:05b}, // {label}: {w}", w.index());
+        }
+        let _ = writeln!(out, "];");
+        out.push_str(POLICY_LOOKUP);
+        out
+    }
+}
+
+/// The lookup functions of `q_policy.rs` (the same for every table).
+const POLICY_LOOKUP: &str = "
+/// The window for `ring` firing for the `dwell`-th step in a row (`None`: no ring fires).
+pub fn window(ring: Option<u32>, dwell: u16) -> u8 {
+    let last = WINDOWS.len() - 1; // the \"none\" row
+    let row = match ring {
+        None => last,
+        Some(ring) if ring >= RINGS => return 0,
+        Some(ring) => {
+            let bucket = DWELL_EDGES.iter().filter(|&&edge| edge <= dwell).count();
+            if SHARED { bucket } else { ring as usize * (DWELL_EDGES.len() + 1) + bucket }
+        }
+    };
+    WINDOWS.get(row).copied().unwrap_or(0)
+}
+
+/// The rings to contract (bit r = ring r): `window` placed on rings ring-2 .. ring+2, wrapping round.
+pub fn actuator(ring: u32, window: u8) -> u32 {
+    let rings = (0..5u32).filter(|d| (window >> d) & 1 == 1).map(|d| (ring + d + 2 * RINGS - 2) % RINGS);
+    if ring < RINGS { rings.fold(0, |word, r| word | (1 << r)) } else { 0 }
+}
+";
 
 /// Parses the `Q_BITS` rows of a `q_table.rs` (for `verify` on a results dir).
 pub fn parse_rust_bits(source: &str) -> Result<Vec<Vec<i32>>, TableError> {

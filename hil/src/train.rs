@@ -99,6 +99,7 @@ pub fn write_run(results: &mut Results, dir: &Path, run: &Run, rings: u32) -> Re
     let table = TableFile::new(&run.config, run.seed, &run.family, rings, run.space, &run.fixed, &run.float);
     write(results, dir, "q_table.json", &json(&dir.join("q_table.json"), &table)?, &mut files)?;
     write(results, dir, "q_table.rs", &table.rust_source(), &mut files)?;
+    write(results, dir, "q_policy.rs", &table.policy_source_of(run.space, &run.fixed), &mut files)?;
     let policy = policy_map(run.space, &run.fixed);
     let names = crate::export::state_names(run.space);
     let visits: BTreeMap<String, u64> = names.iter().cloned().zip(run.visits.iter().copied()).collect();

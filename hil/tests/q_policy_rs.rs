@@ -1,0 +1,145 @@
+//! The dependency-free `q_policy.rs` compiles on its own (plain `rustc`, no
+//! crates, warnings denied) and its `window`/`actuator` lookup gives, for
+//! every ring and dwell time, the window and actuator word of the controller
+//! on the same table: for the reference table and for each kind of state space.
+
+use controller::{Controller, SensorWord};
+use hil::export::{state_labels, TableFile, FRAC_BITS};
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// Dwell times tried per ring: past the largest edge used below (32).
+const MAX_DWELL: u16 = 40;
+
+fn reference() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("firmware/table/q_table.json")
+}
+
+/// The reference table's file with another state encoding and made-up bits
+/// (a fixed LCG, so rows differ and some windows tie).
+fn with_state(state: Value, rows: usize) -> TableFile {
+    let mut file: Value = serde_json::from_str(&std::fs::read_to_string(reference()).unwrap()).unwrap();
+    let mut x: u32 = 12345;
+    let bits: Vec<Vec<i32>> = (0..rows)
+        .map(|_| {
+            (0..32)
+                .map(|_| {
+                    x = x.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                    ((x >> 16) % 64) as i32 * (1 << 18) - (1 << 22)
+                })
+                .collect()
+        })
+        .collect();
+    let values: Vec<Vec<f64>> = bits
+        .iter()
+        .map(|r| r.iter().map(|&b| f64::from(b) / f64::from(1u32 << FRAC_BITS)).collect())
+        .collect();
+    file["state"] = state;
+    file["bits"] = json!(bits);
+    file["values"] = json!(values);
+    file["float_values"] = json!(values);
+    let mut table: TableFile = serde_json::from_value(file).unwrap();
+    let space = table.state.space(table.rings).unwrap();
+    table.states = hil::export::state_names(space);
+    table.state_labels = state_labels(space);
+    table
+}
+
+/// Compiles `source` with a `main` that prints `ring dwell window actuator`
+/// per ring and dwell, then `none window`; returns its output lines.
+fn run_standalone(source: &str, dir: &Path) -> Vec<String> {
+    std::fs::write(dir.join("q_policy.rs"), source).unwrap();
+    std::fs::write(
+        dir.join("main.rs"),
+        format!(
+            "include!(\"q_policy.rs\");\nfn main() {{\n    for ring in 0..RINGS {{\n        for dwell in 1..={MAX_DWELL}u16 {{\n            \
+             let w = window(Some(ring), dwell);\n            println!(\"{{ring}} {{dwell}} {{w}} {{}}\", actuator(ring, w));\n        \
+             }}\n    }}\n    println!(\"none {{}}\", window(None, 1));\n}}\n"
+        ),
+    )
+    .unwrap();
+    let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
+    let bin = dir.join("policy");
+    let out = Command::new(&rustc)
+        .args(["--edition", "2021", "-D", "warnings", "-o"])
+        .arg(&bin)
+        .arg(dir.join("main.rs"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "q_policy.rs does not compile alone:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let run = Command::new(&bin).output().unwrap();
+    assert!(run.status.success());
+    String::from_utf8(run.stdout).unwrap().lines().map(str::to_string).collect()
+}
+
+/// The same lines from the controller: ring r fires `MAX_DWELL` steps in a
+/// row (dwell 1, 2, ..), every ring in turn, then nothing fires. Also checks
+/// that every row of the space was reached.
+fn controller_lines(table: &TableFile) -> Vec<String> {
+    let (space, fixed, _) = table.load(table.rings).unwrap();
+    let mut ctl = Controller::new(space, *fixed).unwrap();
+    let mut lines = Vec::new();
+    let mut seen = vec![false; space.count()];
+    for ring in 0..table.rings {
+        ctl.reset();
+        let sensor = SensorWord::firing(ring).unwrap();
+        for dwell in 1..=MAX_DWELL {
+            let step = ctl.greedy_step(sensor);
+            seen[step.state] = true;
+            lines.push(format!("{ring} {dwell} {} {}", step.window.index(), step.actuator.bits()));
+        }
+    }
+    let step = ctl.greedy_step(SensorWord::from_bits(0).unwrap());
+    seen[step.state] = true;
+    lines.push(format!("none {}", step.window.index()));
+    assert!(seen.iter().all(|&s| s), "the stream reaches every row");
+    lines
+}
+
+fn check(table: &TableFile) {
+    let dir = tempfile::tempdir().unwrap();
+    let source = table.policy_source().unwrap();
+    assert!(!source.contains("controller"), "q_policy.rs names no crate");
+    let ours = run_standalone(&source, dir.path());
+    let theirs = controller_lines(table);
+    assert_eq!(ours.len(), theirs.len());
+    for (a, b) in ours.iter().zip(&theirs) {
+        assert_eq!(a, b, "q_policy.rs (left) against the controller (right), state {}", table.state);
+    }
+}
+
+#[test]
+fn reference_table_lookup_equals_controller() {
+    let table = TableFile::read(&reference()).unwrap();
+    check(&table);
+    let source = table.policy_source().unwrap();
+    for label in ["// dwell 1: ", "// dwell 2-7: ", "// dwell 8+: ", "// none: "] {
+        assert!(source.contains(label), "q_policy.rs labels its rows: {label}");
+    }
+}
+
+#[test]
+fn every_kind_of_state_space_lookup_equals_controller() {
+    check(&with_state(json!({"kind": "shared", "edges": [2, 8, 32]}), 5));
+    check(&with_state(json!({"kind": "shared", "edges": []}), 2));
+    check(&with_state(json!({"kind": "dwell", "edges": [2, 8]}), 61));
+    check(&with_state(json!({"kind": "paper"}), 21));
+}
+
+#[test]
+fn state_labels_say_the_dwell_ranges() {
+    let table = with_state(json!({"kind": "shared", "edges": [2, 8, 32]}), 5);
+    assert_eq!(table.state_labels, ["dwell 1", "dwell 2-7", "dwell 8-31", "dwell 32+", "none"]);
+    let rs = table.rust_source();
+    assert!(rs.contains("pub const STATE_LABELS: [&str; STATES] = [\n    \"dwell 1\",\n    \"dwell 2-7\","));
+    assert!(rs.contains("], // dwell 32+\n"), "Q_BITS rows carry the labels");
+    let space = with_state(json!({"kind": "dwell", "edges": [3]}), 41).state.space(20).unwrap();
+    let labels = state_labels(space);
+    assert_eq!(labels[..3], ["ring 0 dwell 1-2", "ring 0 dwell 3+", "ring 1 dwell 1-2"]);
+    assert_eq!(labels.last().unwrap(), "none");
+}
