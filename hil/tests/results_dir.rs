@@ -36,7 +36,7 @@ fn episodes_of(set: &BTreeMap<String, Vec<u8>>) -> u64 {
 fn assert_same_run(set: &BTreeMap<String, Vec<u8>>, expected: &BTreeMap<String, Vec<u8>>, what: &str) {
     assert_eq!(set.keys().collect::<Vec<_>>(), expected.keys().collect::<Vec<_>>(), "{what}");
     assert_eq!(episodes_of(set), episodes_of(expected), "{what}: summary.json of another run");
-    for name in ["learning_curve.csv", "learning_curve.svg", "q_table.json", "q_table.rs"] {
+    for name in ["learning_curve.csv", "learning_curve.svg", "q_table.json", "q_table.rs", "q_policy.rs"] {
         assert_eq!(set[name], expected[name], "{what}: {name} is from another run");
     }
 }
@@ -50,18 +50,18 @@ fn a_run_killed_at_any_write_leaves_one_whole_set() {
     let old_dir = root.path().join("old");
     assert!(train(&old_dir, "20", None).status.success());
     let old = files(&old_dir);
-    assert_eq!(old.len(), 5);
-    // 5 staged files, the commit point, 5 renames.
-    for k in 1..=11 {
+    assert_eq!(old.len(), 6);
+    // 6 staged files, the commit point, 6 renames.
+    for k in 1..=13 {
         let out = root.path().join(format!("killed-{k}"));
         assert!(train(&out, "20", None).status.success());
         let killed = train(&out, "30", Some(k));
         assert!(!killed.status.success(), "write {k}: the run must have been killed");
-        if k <= 6 {
+        if k <= 7 {
             assert_same_run(&files(&out), &old, &format!("killed at write {k}, before the commit point"));
         }
         hil::output::results::recover(&out).unwrap();
-        let expected = if k <= 6 { &old } else { &new };
+        let expected = if k <= 7 { &old } else { &new };
         assert_same_run(&files(&out), expected, &format!("killed at write {k}, recovered"));
         assert!(!out.join(".staging").exists(), "write {k}: recovery leaves no stage");
         // The next run takes over the dead run's lock and writes normally.
