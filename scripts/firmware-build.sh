@@ -39,7 +39,7 @@ rustup_ready() {
   for t in "$@"; do
     grep -qx "$t" <<<"$installed" && continue
     echo "firmware-build: rustup target add $t" >&2
-    timeout 300 rustup target add "$t" >&2 || return 1
+    timeout 120 rustup target add "$t" >&2 || return 1
   done
 }
 debian_ready() {

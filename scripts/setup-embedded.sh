@@ -48,7 +48,7 @@ THUMB_TARGETS=(thumbv7m-none-eabi thumbv6m-none-eabi thumbv7em-none-eabihf)
 if [ "${SKIP_RUSTUP:-0}" != 1 ] && command -v rustup >/dev/null; then
   installed=$(rustup target list --installed 2>/dev/null || true)
   for t in "${THUMB_TARGETS[@]}"; do
-    grep -qx "$t" <<<"$installed" || timeout 300 rustup target add "$t" >/dev/null 2>&1 || true
+    grep -qx "$t" <<<"$installed" || timeout 120 rustup target add "$t" >/dev/null 2>&1 || true
   done
   installed=$(rustup target list --installed 2>/dev/null || true)
   have=$(grep -c '^thumbv' <<<"$installed" || true)
