@@ -186,10 +186,11 @@ impl Config {
         Some(match name {
             // The default (docs/learning.md, the research of issue 9): segment SARSA as below, with
             // a learning rate per (row, window) of max(0.005, 100/(100 + n)) after n updates, and
-            // epsilon 1 -> 0 over 80% of 10000 episodes; the final table shipped.
+            // epsilon 1 -> 0 over 90% of 10000 episodes (screened on the validation seed against
+            // 60%, 80%, 100% and 16000 episodes: docs/learning.md); the final table shipped.
             "segment-sarsa-visits" => Config {
                 update: Update::SegmentSarsaVisits,
-                ..base(shared(&[2, 8, 32]), 0.005, 0.005, 0.99, 10000, 0.8, 0, 0)
+                ..base(shared(&[2, 8, 32]), 0.005, 0.005, 0.99, 10000, 0.9, 0, 0)
             },
             // The first segment rule of issue 9's research: one row per dwell bucket
             // (1, 2-7, 8-31, 32+ steps of the same ring firing, shared by all rings; the 32+ row
