@@ -1,9 +1,22 @@
-//! Trajectories as extended XYZ: one frame per control step, which OVITO
-//! (and ASE, ParaView through its readers) opens as an animation.
+//! Trajectories as extended XYZ: one frame per control step, which OVITO and
+//! ASE (`ase.io.read(path, index=":")`) open as an animation.
+//!
+//! ASE accepts only element symbols as species, so the membrane particles are
+//! written as carbon ([`MEMBRANE_SPECIES`]) and the bolus as oxygen
+//! ([`BOLUS_SPECIES`]); what each atom is stays in the `kind` column
+//! (`membrane` or `bolus`) beside `ring` (-1 for the bolus) and `contracting`.
 
 use controller::ActuatorWord;
 use plant::Oesophagus;
 use std::io::{self, Write};
+
+/// The element symbol the membrane particles are written as (a stand-in ASE knows).
+pub const MEMBRANE_SPECIES: &str = "C";
+/// The element symbol the bolus is written as.
+pub const BOLUS_SPECIES: &str = "O";
+/// The per-atom columns of every frame, in the `Properties` syntax of extended XYZ.
+pub const PROPERTIES: &str =
+    "species:S:1:pos:R:3:velo:R:3:radius:R:1:kind:S:1:ring:I:1:contracting:I:1";
 
 /// Writes frames of the plant to an extended-XYZ stream.
 pub struct XyzWriter<W: Write> {
@@ -15,8 +28,8 @@ impl<W: Write> XyzWriter<W> {
         XyzWriter { out }
     }
 
-    /// One frame: every membrane particle (species `M`) then the bolus
-    /// (`B`), with velocity, radius, ring index (-1 for the bolus) and
+    /// One frame: every membrane particle ([`MEMBRANE_SPECIES`], kind
+    /// `membrane`) then the bolus ([`BOLUS_SPECIES`], kind `bolus`), with velocity, radius, ring index (-1 for the bolus) and
     /// whether the ring contracts. Positions are wrapped into the periodic
     /// cell along z, as a viewer expects.
     pub fn write_frame(&mut self, plant: &Oesophagus, word: ActuatorWord) -> io::Result<()> {
@@ -30,7 +43,7 @@ impl<W: Write> XyzWriter<W> {
         writeln!(
             self.out,
             "Lattice=\"{side} 0 0 0 {side} 0 0 0 {l}\" Origin=\"{o} {o} 0\" pbc=\"F F T\" \
-             Properties=species:S:1:pos:R:3:velo:R:3:radius:R:1:ring:I:1:contracting:I:1 Time={t}",
+             Properties={PROPERTIES} Time={t}",
             l = scene.length,
             o = -half,
             t = plant.time()
@@ -40,7 +53,7 @@ impl<W: Write> XyzWriter<W> {
             let ring = (i / n) as u32;
             writeln!(
                 self.out,
-                "M {:.10} {:.10} {:.10} {:.8e} {:.8e} {:.8e} {} {} {}",
+                "{MEMBRANE_SPECIES} {:.10} {:.10} {:.10} {:.8e} {:.8e} {:.8e} {} membrane {} {}",
                 p.x,
                 p.y,
                 wrap(p.z),
@@ -56,7 +69,7 @@ impl<W: Write> XyzWriter<W> {
         let u = plant.bolus_velocity();
         writeln!(
             self.out,
-            "B {:.10} {:.10} {:.10} {:.8e} {:.8e} {:.8e} {} -1 0",
+            "{BOLUS_SPECIES} {:.10} {:.10} {:.10} {:.8e} {:.8e} {:.8e} {} bolus -1 0",
             b.x,
             b.y,
             wrap(b.z),
