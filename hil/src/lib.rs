@@ -17,6 +17,7 @@ pub mod study;
 pub mod train;
 pub mod trajectory;
 pub mod verify;
+pub mod vtk;
 
 pub use harness::{run_episode, BusController, EpisodeSummary, Moment};
 pub use policy::FixedPolicy;

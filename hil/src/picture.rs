@@ -82,3 +82,96 @@ pub fn draw_tube(path: &Path, snapshots: &[Snapshot], plant: &Oesophagus) -> Res
     }
     root.present().map_err(|e| err(&e))
 }
+
+/// Seconds of animation per frame.
+pub const FRAME_SECONDS: f64 = 0.1;
+
+/// Writes `frames` as one animated SVG (SMIL `<animate>`, which browsers
+/// play): the x-z section of the tube with every wall particle's position
+/// and colour and the bolus's position changing frame by frame, looping.
+pub fn animate_tube(path: &Path, frames: &[Snapshot], plant: &Oesophagus) -> Result<(), OutputError> {
+    let svg = animation_svg(frames, plant);
+    crate::output::write_atomic(path, svg.as_bytes())
+}
+
+/// The text of [`animate_tube`]'s file.
+pub fn animation_svg(frames: &[Snapshot], plant: &Oesophagus) -> String {
+    use std::fmt::Write as _;
+    let scene = plant.scene();
+    let half = (scene.radius + scene.thickness).max(0.5 * scene.bolus_diameter) + 0.2;
+    let (width, margin, top) = (900.0, 20.0, 50.0);
+    let scale = (width - 2.0 * margin) / scene.length;
+    let height = top + 2.0 * half * scale + 2.0 * margin;
+    let px = |z: f64| margin + z * scale;
+    let py = |x: f64| top + margin + (half - x) * scale;
+    let dur = FRAME_SECONDS * frames.len().max(1) as f64;
+    // One value per frame, the attribute stepping from one to the next.
+    let animate = |out: &mut String, attribute: &str, values: &mut dyn Iterator<Item = String>| {
+        let values: Vec<String> = values.collect();
+        let _ = write!(
+            out,
+            "<animate attributeName=\"{attribute}\" dur=\"{dur:.3}s\" repeatCount=\"indefinite\" \
+             calcMode=\"discrete\" values=\"{}\"/>",
+            values.join(";")
+        );
+    };
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width:.0}\" height=\"{height:.0}\" \
+         viewBox=\"0 0 {width:.0} {height:.0}\" data-frames=\"{}\">",
+        frames.len()
+    );
+    let _ = writeln!(out, "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>");
+    let (t0, t1) = match (frames.first(), frames.last()) {
+        (Some(a), Some(b)) => (a.time, b.time),
+        _ => (0.0, 0.0),
+    };
+    let _ = writeln!(
+        out,
+        "<text x=\"{margin}\" y=\"24\" font-family=\"sans-serif\" font-size=\"18\">Bolus in the tube, \
+         t = {t0:.2} .. {t1:.2} in {} frames (x-z section; red = contracting ring)</text>",
+        frames.len()
+    );
+    // The time as a bar under the title.
+    let _ = write!(out, "<rect x=\"{margin}\" y=\"32\" height=\"4\" fill=\"rgb(70,130,180)\" width=\"0\">");
+    let span = (t1 - t0).max(f64::MIN_POSITIVE);
+    animate(
+        &mut out,
+        "width",
+        &mut frames.iter().map(|f| format!("{:.1}", (f.time - t0) / span * (width - 2.0 * margin))),
+    );
+    let _ = writeln!(out, "</rect>");
+    let _ = writeln!(
+        out,
+        "<rect x=\"{:.1}\" y=\"{:.1}\" width=\"{:.1}\" height=\"{:.1}\" fill=\"none\" stroke=\"black\"/>",
+        px(0.0),
+        py(half),
+        scene.length * scale,
+        2.0 * half * scale
+    );
+    let bolus_r = 0.5 * scene.bolus_diameter * scale;
+    let _ = write!(
+        out,
+        "<circle cy=\"{:.1}\" r=\"{bolus_r:.1}\" fill=\"rgb(70,130,180)\" fill-opacity=\"0.6\" id=\"bolus\">",
+        py(0.0)
+    );
+    animate(&mut out, "cx", &mut frames.iter().map(|f| format!("{:.1}", px(f.bolus_z))));
+    let _ = writeln!(out, "</circle>");
+    let particles = frames.iter().map(|f| f.wall.len()).min().unwrap_or(0);
+    let wall_r = (0.5 * scene.thickness * scale).max(1.0);
+    for i in 0..particles {
+        let at = |f: &Snapshot| f.wall.get(i).copied().unwrap_or((0.0, 0.0, false));
+        let _ = write!(out, "<circle r=\"{wall_r:.1}\">");
+        animate(&mut out, "cx", &mut frames.iter().map(|f| format!("{:.1}", px(at(f).0))));
+        animate(&mut out, "cy", &mut frames.iter().map(|f| format!("{:.1}", py(at(f).1))));
+        animate(
+            &mut out,
+            "fill",
+            &mut frames.iter().map(|f| if at(f).2 { "red".to_string() } else { "rgb(90,90,90)".to_string() }),
+        );
+        let _ = writeln!(out, "</circle>");
+    }
+    out.push_str("</svg>\n");
+    out
+}

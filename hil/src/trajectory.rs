@@ -15,8 +15,7 @@ pub const MEMBRANE_SPECIES: &str = "C";
 /// The element symbol the bolus is written as.
 pub const BOLUS_SPECIES: &str = "O";
 /// The per-atom columns of every frame, in the `Properties` syntax of extended XYZ.
-pub const PROPERTIES: &str =
-    "species:S:1:pos:R:3:velo:R:3:radius:R:1:kind:S:1:ring:I:1:contracting:I:1";
+pub const PROPERTIES: &str = "species:S:1:pos:R:3:velo:R:3:radius:R:1:kind:S:1:ring:I:1:contracting:I:1";
 
 /// Writes frames of the plant to an extended-XYZ stream.
 pub struct XyzWriter<W: Write> {

@@ -4,7 +4,7 @@
 use crate::scene::SceneArgs;
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use hil::picture::{draw_tube, Snapshot};
+use hil::picture::{animate_tube, draw_tube, Snapshot};
 use hil::policy::POLICY_SYNTAX;
 use hil::trajectory::XyzWriter;
 use hil::{run_episode, FixedPolicy};
@@ -26,9 +26,16 @@ pub struct SimulateArgs {
     /// Write the trajectory, one frame per control step, as extended XYZ (OVITO opens it).
     #[arg(long, value_name = "FILE")]
     pub dump: Option<PathBuf>,
-    /// With --dump: write every Nth control step only (the start is always written).
+    /// With --dump, --vtk or --animate: every Nth control step only (the start is always written).
     #[arg(long, default_value_t = 1, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub dump_every: u64,
+    /// Write the episode for ParaView: DIR/episode.pvd, a time series of DIR/frame_NNNNNN.vtu
+    /// (membrane as a surface mesh with ring, contracting, displacement; the bolus as a vertex).
+    #[arg(long, value_name = "DIR")]
+    pub vtk: Option<PathBuf>,
+    /// Write the episode as an animated SVG (a browser plays it; one frame per --dump-every steps).
+    #[arg(long, value_name = "FILE.svg")]
+    pub animate: Option<PathBuf>,
     /// Run even above the work budget (steps x substeps x particles x repeat).
     #[arg(long)]
     pub force: bool,
@@ -245,6 +252,12 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
     };
     let mut snapshots = Vec::new();
     let mut dump_error = None;
+    let mut vtk = match &args.vtk {
+        Some(dir) => Some(hil::vtk::VtkSeries::create(dir).map_err(|e| anyhow::anyhow!("--vtk: {e}"))?),
+        None => None,
+    };
+    let mut vtk_error = None;
+    let mut frames = Vec::new();
 
     let clock = Instant::now();
     let mut plant = start.clone();
@@ -261,6 +274,14 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
         if moments.contains(&p.steps_done()) {
             snapshots.push(Snapshot::of(p, word));
         }
+        if p.steps_done() % args.dump_every == 0 {
+            if let Some(series) = vtk.as_mut().filter(|_| vtk_error.is_none()) {
+                vtk_error = series.write_frame(p, word).err();
+            }
+            if args.animate.is_some() {
+                frames.push(Snapshot::of(p, word));
+            }
+        }
     })?;
     for _ in 1..args.repeat {
         plant = start.clone();
@@ -275,6 +296,14 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
     }
     if let Some(path) = &args.picture {
         draw_tube(path, &snapshots, &plant)?;
+    }
+    if let Some(e) = vtk_error {
+        bail!("--vtk: {e}");
+    }
+    let vtk_series =
+        vtk.map(|series| series.finish().map_err(|e| anyhow::anyhow!("--vtk: {e}"))).transpose()?;
+    if let Some(path) = &args.animate {
+        animate_tube(path, &frames, &plant).map_err(|e| anyhow::anyhow!("--animate: {e}"))?;
     }
 
     let episode_seconds = wall_seconds / f64::from(args.repeat);
@@ -318,6 +347,12 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
         }
         if let Some(path) = &args.picture {
             println!("picture           {}", path.display());
+        }
+        if let Some(path) = &vtk_series {
+            println!("ParaView series   {}", path.display());
+        }
+        if let Some(path) = &args.animate {
+            println!("animation         {} ({} frames)", path.display(), frames.len());
         }
     }
     Ok(())

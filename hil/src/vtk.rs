@@ -1,0 +1,177 @@
+//! ParaView output: an episode as a `.pvd` time series of VTK XML
+//! unstructured grids (`.vtu`, written by `vtkio`), one per written step.
+//!
+//! Each grid holds the membrane as a surface mesh and the bolus as one vertex
+//! cell. The quads join neighbouring particles of neighbouring rings; around
+//! the circumference the mesh is closed (particle `n-1` joins particle 0),
+//! along z it is open: the tube is periodic in z, but the band between the
+//! last ring and the first would span the whole tube in the unwrapped
+//! coordinates, so it is left out. The bolus's z is wrapped into the period.
+
+use crate::output::{write_atomic, OutputError};
+use controller::ActuatorWord;
+use plant::Oesophagus;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use vtkio::model::{
+    Attribute, Attributes, ByteOrder, CellType, Cells, DataArrayBase, DataSet, ElementType, IOBuffer,
+    UnstructuredGridPiece, Version, VertexNumbers, Vtk,
+};
+
+/// The name of the collection file in the output directory.
+pub const SERIES_FILE: &str = "episode.pvd";
+
+/// The per-point arrays of every grid.
+pub const POINT_ARRAYS: [&str; 5] = ["ring", "contracting", "displacement", "radius", "velocity"];
+
+/// A `.pvd` series being written into one directory.
+pub struct VtkSeries {
+    dir: PathBuf,
+    /// (time, file name) of each grid written so far.
+    frames: Vec<(f64, String)>,
+}
+
+impl VtkSeries {
+    /// Creates `dir` if missing; nothing is written until the first frame.
+    pub fn create(dir: &Path) -> Result<VtkSeries, OutputError> {
+        std::fs::create_dir_all(dir).map_err(|e| OutputError::io(dir, e))?;
+        Ok(VtkSeries { dir: dir.to_path_buf(), frames: Vec::new() })
+    }
+
+    /// Writes the plant now as the next `.vtu` file of the series.
+    pub fn write_frame(&mut self, plant: &Oesophagus, word: ActuatorWord) -> Result<(), OutputError> {
+        let name = format!("frame_{:06}.vtu", plant.steps_done());
+        let path = self.dir.join(&name);
+        let mut bytes = Vec::new();
+        grid(plant, word)
+            .write_xml(&mut bytes)
+            .map_err(|e| OutputError::io(&path, std::io::Error::other(e.to_string())))?;
+        write_atomic(&path, &bytes)?;
+        self.frames.push((plant.time(), name));
+        Ok(())
+    }
+
+    /// Writes the collection file that lists the grids with their times; returns its path.
+    pub fn finish(self) -> Result<PathBuf, OutputError> {
+        let mut xml = String::from(
+            "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n",
+        );
+        for (time, file) in &self.frames {
+            let _ = writeln!(xml, "    <DataSet timestep=\"{time}\" part=\"0\" file=\"{file}\"/>");
+        }
+        xml.push_str("  </Collection>\n</VTKFile>\n");
+        let path = self.dir.join(SERIES_FILE);
+        write_atomic(&path, xml.as_bytes())?;
+        Ok(path)
+    }
+}
+
+/// Indices of the membrane quads: particle `j` and `j+1` (mod n) of ring `k` and `k+1`.
+pub fn membrane_quads(rings: usize, per_ring: usize) -> Vec<[u64; 4]> {
+    let at = |k: usize, j: usize| (k * per_ring + j % per_ring) as u64;
+    (0..rings.saturating_sub(1))
+        .flat_map(|k| (0..per_ring).map(move |j| [at(k, j), at(k, j + 1), at(k + 1, j + 1), at(k + 1, j)]))
+        .collect()
+}
+
+/// The plant now as one unstructured grid: the membrane's points then the bolus.
+pub fn grid(plant: &Oesophagus, word: ActuatorWord) -> Vtk {
+    let scene = plant.scene();
+    let n = scene.particles_per_ring as usize;
+    let x = plant.membrane_positions();
+    let v = plant.membrane_velocities();
+    let rest = plant.anchors();
+    let bolus = plant.bolus_position();
+    let bolus_v = plant.bolus_velocity();
+    let bolus_start = Vector::new(bolus.x, bolus.y, scene.bolus_z0);
+    let count = x.len() + 1;
+
+    let mut points = Vec::with_capacity(3 * count);
+    let (mut ring, mut contracting) = (Vec::with_capacity(count), Vec::with_capacity(count));
+    let (mut displacement, mut radius, mut velocity) =
+        (Vec::with_capacity(3 * count), Vec::with_capacity(count), Vec::with_capacity(3 * count));
+    for (i, (p, u)) in x.iter().zip(&v).enumerate() {
+        let k = (i / n.max(1)) as u32;
+        points.extend([p.x, p.y, p.z]);
+        ring.push(k as i32);
+        contracting.push(i32::from(word.contracts(k)));
+        let d = rest.get(i).map_or(Vector::zeros(), |r| p - r);
+        displacement.extend([d.x, d.y, d.z]);
+        radius.push(0.5 * scene.thickness);
+        velocity.extend([u.x, u.y, u.z]);
+    }
+    points.extend([bolus.x, bolus.y, bolus.z.rem_euclid(scene.length)]);
+    ring.push(-1);
+    contracting.push(0);
+    let d = bolus - bolus_start;
+    displacement.extend([d.x, d.y, d.z]);
+    radius.push(0.5 * scene.bolus_diameter);
+    velocity.extend([bolus_v.x, bolus_v.y, bolus_v.z]);
+
+    let quads = membrane_quads(scene.rings as usize, n);
+    let mut connectivity: Vec<u64> = quads.iter().flatten().copied().collect();
+    connectivity.push(x.len() as u64);
+    let offsets: Vec<u64> =
+        (1..=quads.len() as u64).map(|c| 4 * c).chain([connectivity.len() as u64]).collect();
+    let mut types = vec![CellType::Quad; quads.len()];
+    types.push(CellType::Vertex);
+    // 0 = membrane quad, 1 = the bolus, so a threshold filter shows either.
+    let mut kind = vec![0i32; quads.len()];
+    kind.push(1);
+
+    let scalars = |name: &str, data: IOBuffer| {
+        Attribute::DataArray(DataArrayBase {
+            name: name.to_string(),
+            elem: ElementType::Scalars { num_comp: 1, lookup_table: None },
+            data,
+        })
+    };
+    let vectors = |name: &str, data: Vec<f64>| {
+        Attribute::DataArray(DataArrayBase {
+            name: name.to_string(),
+            elem: ElementType::Vectors,
+            data: IOBuffer::F64(data),
+        })
+    };
+    Vtk {
+        version: Version::new((1, 0)),
+        title: format!("oesophagus t = {}", plant.time()),
+        byte_order: ByteOrder::LittleEndian,
+        file_path: None,
+        data: DataSet::inline(UnstructuredGridPiece {
+            points: IOBuffer::F64(points),
+            cells: Cells { cell_verts: VertexNumbers::XML { connectivity, offsets }, types },
+            data: Attributes {
+                point: vec![
+                    scalars(POINT_ARRAYS[0], IOBuffer::I32(ring)),
+                    scalars(POINT_ARRAYS[1], IOBuffer::I32(contracting)),
+                    vectors(POINT_ARRAYS[2], displacement),
+                    scalars(POINT_ARRAYS[3], IOBuffer::F64(radius)),
+                    vectors(POINT_ARRAYS[4], velocity),
+                ],
+                cell: vec![scalars("kind", IOBuffer::I32(kind))],
+            },
+        }),
+    }
+}
+
+type Vector = nalgebra::Vector3<f64>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quads_close_the_circumference_and_leave_the_z_seam_open() {
+        let quads = membrane_quads(3, 4);
+        assert_eq!(quads.len(), 2 * 4);
+        assert_eq!(quads[0], [0, 1, 5, 4]);
+        assert_eq!(quads[3], [3, 0, 4, 7], "particle n-1 joins particle 0");
+        assert!(quads.iter().flatten().all(|&i| i < 12));
+        assert!(
+            !quads.iter().any(|q| q.contains(&0) && q.contains(&8)),
+            "no band from the last ring to the first"
+        );
+        assert!(membrane_quads(1, 4).is_empty());
+    }
+}
