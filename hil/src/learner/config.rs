@@ -297,6 +297,144 @@ impl Config {
     }
 }
 
+/// A learner settings file that cannot be read.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigFileError {
+    /// The file system refused.
+    #[error("--config-file {}: {cause}", path.display())]
+    Read {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Why.
+        cause: std::io::Error,
+    },
+    /// Not TOML, or not JSON for a `.json` file.
+    #[error("--config-file {}: {why}", path.display())]
+    Syntax {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The parser's message.
+        why: String,
+    },
+    /// A key that is no learner setting.
+    #[error("--config-file {}: unknown setting `{key}`; the settings are {}", path.display(), setting_keys())]
+    UnknownKey {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The key.
+        key: String,
+    },
+    /// A setting of the wrong type or spelling.
+    #[error("--config-file {}: `{key}`: {why} ({expected})", path.display())]
+    Value {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The key.
+        key: String,
+        /// The parser's message.
+        why: String,
+        /// What the key takes.
+        expected: &'static str,
+    },
+    /// `name` names no configuration and the file does not give every setting.
+    #[error("--config-file {}: `name` = {name:?} is no named configuration ({}), so every setting must be given", path.display(), CONFIG_NAMES.join(" | "))]
+    UnknownBase {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The name given.
+        name: String,
+    },
+}
+
+/// The keys of a learner settings file, with what each takes.
+pub const SETTINGS: &[(&str, &str)] = &[
+    ("name", "a named configuration to start from, or any name when every setting is given"),
+    ("state", "{ kind = \"paper\" } | { kind = \"dwell\" | \"shared\", edges = [2, 8, ..] }"),
+    ("alpha", "learning rate at the first episode, in (0, 1]"),
+    ("alpha_end", "learning rate at the last episode, in [0, 1]"),
+    ("gamma", "discount, in [0, 1]"),
+    ("episodes", "training episodes, 1 ..= 4294967295"),
+    ("epsilon_start", "exploration at episode 0, in [0, 1]"),
+    ("decay", "share of the episodes over which epsilon falls to 0, in [0, 1]"),
+    ("hold", "exploration hold, 0 ..= 65533"),
+    ("update", "one_step | segment | segment_sarsa | segment_sarsa_visits"),
+    ("evaluations", "greedy evaluations, the best kept, 0 ..= 4294967295"),
+];
+
+fn setting_keys() -> String {
+    SETTINGS.iter().map(|s| s.0).collect::<Vec<_>>().join(", ")
+}
+
+impl Config {
+    /// Reads learner settings from a TOML file (the keys of [`SETTINGS`]; the
+    /// ones left out come from the configuration `name`, by default the
+    /// default one) or from a `summary.json` of `train` (its `settings`
+    /// object; any other `.json` is read as the settings themselves). The
+    /// ranges are checked by [`Config::validate`].
+    pub fn from_file(path: &std::path::Path) -> Result<Config, ConfigFileError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|cause| ConfigFileError::Read { path: path.to_path_buf(), cause })?;
+        let syntax = |why: String| ConfigFileError::Syntax { path: path.to_path_buf(), why };
+        let given: serde_json::Value = if path.extension().is_some_and(|e| e == "json") {
+            let mut value: serde_json::Value =
+                serde_json::from_str(&text).map_err(|e| syntax(e.to_string()))?;
+            match value.get_mut("settings") {
+                Some(settings) => settings.take(),
+                None => value,
+            }
+        } else {
+            let value: toml::Table = toml::from_str(&text).map_err(|e| syntax(e.to_string()))?;
+            serde_json::to_value(value).map_err(|e| syntax(e.to_string()))?
+        };
+        let serde_json::Value::Object(given) = given else {
+            return Err(syntax("expected a table of settings".into()));
+        };
+        if let Some(key) = given.keys().find(|k| !SETTINGS.iter().any(|s| s.0 == k.as_str())) {
+            return Err(ConfigFileError::UnknownKey { path: path.to_path_buf(), key: key.clone() });
+        }
+        // The last three have defaults (configurations written before they existed).
+        let every = SETTINGS
+            .iter()
+            .all(|(k, _)| given.contains_key(*k) || matches!(*k, "hold" | "update" | "evaluations"));
+        let name = given.get("name").and_then(serde_json::Value::as_str).map(str::to_string);
+        let base = match name.as_deref().map(Config::named) {
+            None => Config::default_config(),
+            Some(Some(base)) => base,
+            Some(None) if every => Config::default_config(),
+            Some(None) => {
+                return Err(ConfigFileError::UnknownBase {
+                    path: path.to_path_buf(),
+                    name: name.unwrap_or_default(),
+                })
+            }
+        };
+        let mut merged = serde_json::to_value(&base).map_err(|e| syntax(e.to_string()))?;
+        // One key at a time, so a bad value is reported by its key.
+        for (key, value) in &given {
+            let mut trial = merged.clone();
+            trial[key] = value.clone();
+            if let Err(e) = serde_json::from_value::<Config>(trial.clone()) {
+                let expected = SETTINGS.iter().find(|(k, _)| k == key).map_or("", |s| s.1);
+                return Err(ConfigFileError::Value {
+                    path: path.to_path_buf(),
+                    key: key.clone(),
+                    why: e.to_string(),
+                    expected,
+                });
+            }
+            merged = trial;
+        }
+        let mut config: Config = serde_json::from_value(merged).map_err(|e| syntax(e.to_string()))?;
+        // As with the flags: a named configuration with other settings than its own (episodes
+        // aside) is marked custom.
+        let differs = Config { name: base.name.clone(), episodes: base.episodes, ..config.clone() } != base;
+        if Config::named(&config.name).is_some() && differs {
+            config.name = format!("{}+custom", config.name);
+        }
+        Ok(config)
+    }
+}
+
 /// What one training episode runs with (see [`Config::episode`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EpisodePlan {

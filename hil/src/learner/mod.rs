@@ -11,7 +11,7 @@ pub mod eval;
 pub mod pair;
 
 pub use config::Config;
-pub use config::{ConfigError, EpisodePlan, StateKind, Update, CONFIG_NAMES};
+pub use config::{ConfigError, ConfigFileError, EpisodePlan, StateKind, Update, CONFIG_NAMES};
 pub use eval::{EpisodeSet, Evaluation, Protocol, Score};
 pub use pair::Pair;
 
@@ -195,6 +195,19 @@ pub fn train(
     evaluation: &Evaluation,
     config: &Config,
     seed: u64,
+    progress: impl FnMut(u32),
+) -> Result<Run, TrainError> {
+    train_from(family, evaluation, config, seed, None, progress)
+}
+
+/// As [`train`], the learners starting from `init` (fixed-point and f64
+/// tables over the config's space, e.g. a `q_table.json`) instead of zeros.
+pub fn train_from(
+    family: &Family,
+    evaluation: &Evaluation,
+    config: &Config,
+    seed: u64,
+    init: Option<(&FixedTable, &FloatTable)>,
     mut progress: impl FnMut(u32),
 ) -> Result<Run, TrainError> {
     let base = Oesophagus::new(family.base())?;
@@ -205,8 +218,11 @@ pub fn train(
     let validation = &evaluation.validation;
     let validation_human = validation.human_mean();
     let mut scenes = training_scenes(family, seed);
-    let mut pair =
-        Pair::new(space, seed, config.episode(0)).ok_or(TrainError::SpaceTooLarge { rows: space.count() })?;
+    let pair = match init {
+        Some((fixed, float)) => Pair::warm(space, seed, config.episode(0), fixed, float),
+        None => Pair::new(space, seed, config.episode(0)),
+    };
+    let mut pair = pair.ok_or(TrainError::SpaceTooLarge { rows: space.count() })?;
     let steps = start.scene().steps;
     let mut curve = Vec::with_capacity(config.episodes as usize);
     let mut lockstep = Vec::new();

@@ -37,6 +37,26 @@ impl Pair {
         Some(pair)
     }
 
+    /// As [`Pair::new`], both learners starting from the given tables
+    /// (warm start) instead of zeros.
+    pub fn warm(
+        space: StateSpace,
+        seed: u64,
+        plan: EpisodePlan,
+        fixed: &FixedTable,
+        float: &FloatTable,
+    ) -> Option<Pair> {
+        let controller = Controller::new(space, *fixed)?;
+        let mut pair = Pair {
+            fixed: Box::new(Session::new(controller, Pcg32::seed_from_u64(seed), plan.exploration)),
+            float: Box::new(Controller::new(space, *float)?),
+            plan,
+            float_params: plan.params(),
+        };
+        pair.begin(plan);
+        Some(pair)
+    }
+
     /// The next episode runs with `plan`.
     pub fn begin(&mut self, plan: EpisodePlan) {
         self.plan = plan;

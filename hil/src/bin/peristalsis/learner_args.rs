@@ -9,6 +9,11 @@ pub struct LearnerArgs {
     /// Named learner configuration (the first is the default).
     #[arg(long, default_value = hil::learner::CONFIG_NAMES[0], value_parser = clap::builder::PossibleValuesParser::new(hil::learner::CONFIG_NAMES))]
     pub config: String,
+    /// Learner settings from a file instead of --config: TOML (name, state, alpha, alpha_end,
+    /// gamma, episodes, epsilon_start, decay, hold, update, evaluations; the ones left out come
+    /// from the configuration `name`) or a `train` summary.json (its `settings`). Flags apply on top.
+    #[arg(long, value_name = "FILE", conflicts_with = "config")]
+    pub config_file: Option<std::path::PathBuf>,
     /// Override: training episodes.
     #[arg(long)]
     pub episodes: Option<u32>,
@@ -45,7 +50,10 @@ pub struct LearnerArgs {
 impl LearnerArgs {
     /// The configuration: the named one with the overrides applied.
     pub fn config(&self) -> Result<hil::learner::Config> {
-        let mut c = hil::learner::Config::named(&self.config).context("unknown --config")?;
+        let mut c = match &self.config_file {
+            Some(path) => hil::learner::Config::from_file(path)?,
+            None => hil::learner::Config::named(&self.config).context("unknown --config")?,
+        };
         // A different number of episodes keeps the name; any other override makes it custom.
         let custom = self.alpha.is_some()
             || self.alpha_end.is_some()

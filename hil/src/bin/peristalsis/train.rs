@@ -39,6 +39,10 @@ pub struct TrainArgs {
     /// Run even above the work budget (episodes x seeds x steps x substeps x particles).
     #[arg(long)]
     pub force: bool,
+    /// Warm start: both learners start from this q_table.json (its state encoding and rings
+    /// must be the config's and the scene's) instead of zeros. One seed only.
+    #[arg(long, value_name = "FILE", conflicts_with = "seeds")]
+    pub init_table: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -88,7 +92,14 @@ pub fn train(args: TrainArgs) -> Result<()> {
     let family = crate::scene::family(args.scene.scene.as_deref(), &args.scene.set, args.fixed_start)?;
     let scene = family.base().clone();
     let config = args.learner.config()?;
-    config.validate(scene.rings)?;
+    let space = config.validate(scene.rings).map_err(|e| match &args.learner.config_file {
+        Some(path) => anyhow::anyhow!("--config-file {}: {e}", path.display()),
+        None => e.into(),
+    })?;
+    let init = match &args.init_table {
+        Some(path) => Some(warm_start(path, &config, space, scene.rings)?),
+        None => None,
+    };
     let protocol =
         Protocol { test: args.test_episodes as usize, validation: args.validation_episodes as usize };
     let evaluation = Evaluation::new(&family, protocol)?;
@@ -102,11 +113,13 @@ pub fn train(args: TrainArgs) -> Result<()> {
         None => {
             let bar = bar(u64::from(config.episodes), Style::Episodes, !args.json);
             bar.set_message(format!("train {} seed {}", config.name, args.learner.seed));
-            let run = hil::learner::train(&family, &evaluation, &config, args.learner.seed, |done| {
-                if done % 16 == 0 {
-                    bar.set_position(u64::from(done));
-                }
-            })?;
+            let init = init.as_ref().map(|(fixed, float)| (fixed.as_ref(), float.as_ref()));
+            let run =
+                hil::learner::train_from(&family, &evaluation, &config, args.learner.seed, init, |done| {
+                    if done % 16 == 0 {
+                        bar.set_position(u64::from(done));
+                    }
+                })?;
             bar.finish_and_clear();
             let summary = hil::train::write_run(&mut results, std::path::Path::new(""), &run, scene.rings)?;
             results.commit()?;
@@ -167,6 +180,31 @@ pub fn train(args: TrainArgs) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// The tables of `--init-table FILE`, checked against the config's state space.
+fn warm_start(
+    path: &std::path::Path,
+    config: &hil::learner::Config,
+    space: controller::StateSpace,
+    rings: u32,
+) -> Result<(Box<hil::learner::FixedTable>, Box<hil::learner::FloatTable>)> {
+    let table = hil::export::TableFile::read(path).map_err(|e| anyhow::anyhow!("--init-table {e}"))?;
+    if table.state != config.state {
+        bail!(
+            "--init-table {}: state {} differs from the config's state {} (give --state {} or a table of that state)",
+            path.display(),
+            table.state,
+            config.state,
+            table.state
+        );
+    }
+    let (table_space, fixed, float) =
+        table.load(rings).map_err(|e| anyhow::anyhow!("--init-table {}: {e}", path.display()))?;
+    if table_space != space {
+        bail!("--init-table {}: its state space does not match the config's", path.display());
+    }
+    Ok((fixed, float))
 }
 
 /// The scenes of a family in one line.
