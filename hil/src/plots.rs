@@ -134,6 +134,24 @@ impl GreedyCurves {
         }
     }
 
+    /// Median over seeds of the shipped table's greedy mean dz on the
+    /// validation set (the plotted curve at the marked triangles) over the
+    /// human window's on the same episodes.
+    pub fn shipped_ratio(&self) -> f64 {
+        let mut ratios: Vec<f64> = self
+            .seeds
+            .iter()
+            .zip(&self.shipped_episode)
+            .filter_map(|(c, &e)| {
+                let i = self.episodes.iter().position(|&x| x == f64::from(e))?;
+                Some(c.get(i)? / self.human)
+            })
+            .filter(|r| r.is_finite())
+            .collect();
+        ratios.sort_by(f64::total_cmp);
+        crate::study::quantile(&ratios, 0.5)
+    }
+
     /// `episode,median,min,max,human` per checkpoint.
     pub fn csv(&self) -> String {
         let mut out = String::from("episode,median_mean_dz,min,max,human_mean_dz\n");
@@ -167,12 +185,19 @@ pub fn draw_learning(
     let root = SVGBackend::new(path, (720, 760)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let (top, bottom) = root.split_vertically(400);
-    let title_area = top.titled(title, ("sans-serif", 18)).map_err(|e| err(&e))?;
+    let title_area = top.titled(title, ("sans-serif", 15)).map_err(|e| err(&e))?;
     draw_greedy(&title_area, greedy).map_err(|e| err(&e))?;
-    draw_reward(&bottom, "exploring (training) episodes", bin, line, band, None).map_err(|e| err(&e))?;
+    let caption = format!("exploring (training) episodes, {bin}-episode means");
+    draw_reward(&bottom, &caption, bin, line, band, None).map_err(|e| err(&e))?;
     root.present().map_err(|e| err(&e))?;
     Ok(())
 }
+
+/// Room above the data, as a share of its range, that the legend fills (upper
+/// left), so the legend covers no part of a curve whatever its shape.
+const LEGEND_HEADROOM: f64 = 0.55;
+/// Pixels right of the plot, so the last x tick label is not cut.
+const RIGHT_MARGIN: u32 = 30;
 
 type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
 type DrawResult = Result<(), DrawingAreaErrorKind<std::io::Error>>;
@@ -185,9 +210,10 @@ fn draw_greedy(area: &Area<'_>, g: &GreedyCurves) -> DrawResult {
     let last = g.episodes.last().copied().unwrap_or(1.0).max(1.0);
     let mut chart = ChartBuilder::on(area)
         .margin(10)
+        .margin_right(RIGHT_MARGIN)
         .x_label_area_size(36)
         .y_label_area_size(64)
-        .build_cartesian_2d(0.0..last, (lo - pad)..(hi + pad))?;
+        .build_cartesian_2d(0.0..last * 1.02, (lo - pad)..(hi + LEGEND_HEADROOM * (hi - lo)))?;
     chart
         .configure_mesh()
         .x_desc("episode")
@@ -217,7 +243,7 @@ fn draw_greedy(area: &Area<'_>, g: &GreedyCurves) -> DrawResult {
         .label(if g.seeds.len() > 1 { "median over seeds" } else { "greedy table" })
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLUE.stroke_width(2)));
     chart
-        .draw_series(LineSeries::new([(0.0, g.human), (last, g.human)], RED.stroke_width(1)))?
+        .draw_series(LineSeries::new([(0.0, g.human), (last * 1.02, g.human)], RED.stroke_width(1)))?
         .label("human window [1 1 0 0 0], same episodes")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], RED));
     // The shipped tables: each seed's value at the checkpoint it was taken.
@@ -236,7 +262,7 @@ fn draw_greedy(area: &Area<'_>, g: &GreedyCurves) -> DrawResult {
         .legend(|(x, y)| TriangleMarker::new((x + 8, y), 5, BLACK.filled()));
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
+        .position(SeriesLabelPosition::UpperLeft)
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .draw()?;
@@ -282,9 +308,10 @@ fn draw_reward(
     let mut chart = ChartBuilder::on(area)
         .caption(title, ("sans-serif", 18))
         .margin(10)
+        .margin_right(RIGHT_MARGIN)
         .x_label_area_size(36)
         .y_label_area_size(64)
-        .build_cartesian_2d(0.0..episodes.max(1.0), (lo - pad)..(hi + pad))?;
+        .build_cartesian_2d(0.0..episodes.max(1.0), (lo - pad)..(hi + LEGEND_HEADROOM * (hi - lo)))?;
     chart
         .configure_mesh()
         .x_desc("episode")
@@ -324,7 +351,7 @@ fn draw_reward(
     }
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
+        .position(SeriesLabelPosition::UpperLeft)
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .draw()?;

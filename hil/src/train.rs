@@ -89,11 +89,14 @@ pub fn write_run(results: &mut Results, dir: &Path, run: &Run, rings: u32) -> Re
     write(results, dir, "learning_curve.csv", &curve_csv(&run.curve), &mut files)?;
     let bin = bin_size(run.curve.len(), 200);
     let svg = results.stage(&dir.join("learning_curve.svg"))?;
-    let title = format!(
-        "Learning curve: {} seed {} ({} episodes, {}-episode means)",
-        run.config.name, run.seed, run.config.episodes, bin
-    );
     let greedy = GreedyCurves::of(std::slice::from_ref(run));
+    let title = format!(
+        "{} seed {}: shipped table {:.3} of human on validation (plotted), {:.3} on test",
+        run.config.name,
+        run.seed,
+        greedy.shipped_ratio(),
+        run.ratio()
+    );
     draw_learning(&svg, &title, &greedy, bin, &binned(&run.curve, bin), None)?;
     files.push(results.dir().join(dir).join("learning_curve.svg").display().to_string());
     let table = TableFile::new(&run.config, run.seed, &run.family, rings, run.space, &run.fixed, &run.float);
@@ -160,14 +163,15 @@ pub fn write_study(
     let band = Band::of(&curves, bin);
     write(results, dir, "learning_curve_seeds.csv", &band.csv(), &mut files)?;
     let svg = results.stage(Path::new("learning_curve_seeds.svg"))?;
+    let greedy = GreedyCurves::of(runs);
+    // The plotted curve is on the validation set; the study's figure is on the test set.
     let title = format!(
-        "{}: {} seeds, {}-episode means; median {:.3} of human",
+        "{}, {} seeds: shipped tables median {:.3} of human on validation (plotted), {:.3} on test",
         study.config.name,
         runs.len(),
-        bin,
+        greedy.shipped_ratio(),
         study.median
     );
-    let greedy = GreedyCurves::of(runs);
     draw_learning(&svg, &title, &greedy, bin, &band.median, Some(&band))?;
     write(results, dir, "greedy_curve_seeds.csv", &greedy.csv(), &mut files)?;
     files.push(results.dir().join("learning_curve_seeds.svg").display().to_string());
