@@ -15,17 +15,32 @@ pub struct Series {
     pub secondary: bool,
 }
 
-/// The palette, by series index.
+/// The palette (Tableau's ten), by series index: up to ten series get a colour each.
 pub fn color(i: usize) -> RGBColor {
-    const C: [RGBColor; 6] = [
+    const C: [RGBColor; 10] = [
         RGBColor(31, 119, 180),
         RGBColor(214, 39, 40),
         RGBColor(44, 160, 44),
         RGBColor(148, 103, 189),
         RGBColor(255, 127, 14),
         RGBColor(23, 190, 207),
+        RGBColor(140, 86, 75),
+        RGBColor(227, 119, 194),
+        RGBColor(127, 127, 127),
+        RGBColor(188, 189, 34),
     ];
     C[i % C.len()]
+}
+
+/// Widens a log axis to span at least `decades`, about its middle, so that
+/// it has tick labels (one within a decade has none).
+fn at_least_decades((lo, hi): (f64, f64), decades: f64) -> (f64, f64) {
+    let span = (hi / lo).log10();
+    if span >= decades {
+        return (lo, hi);
+    }
+    let grow = 10f64.powf(0.5 * (decades - span));
+    (lo / grow, hi * grow)
 }
 
 fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -51,15 +66,22 @@ pub fn loglog(
     let err = |e: &dyn std::fmt::Display| OutputError::plot(path, e);
     let root = SVGBackend::new(path, (760, 480)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
-    let (mut x0, mut x1) = range(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));
-    let (mut y0, mut y1) = range(series.iter().flat_map(|s| s.points.iter().map(|p| p.1)));
+    let (mut x0, mut x1) =
+        at_least_decades(range(series.iter().flat_map(|s| s.points.iter().map(|p| p.0))), 1.3);
+    let (mut y0, mut y1) =
+        at_least_decades(range(series.iter().flat_map(|s| s.points.iter().map(|p| p.1))), 1.3);
     if diagonal {
         (x0, x1) = (x0.min(y0), x1.max(y1));
         (y0, y1) = (x0, x1);
+    } else {
+        // Headroom for the legend (upper right), above every point.
+        y1 *= (y1 / y0).powf(0.4);
     }
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 17))
         .margin(12)
+        // Room for the half of the last x tick label that lies past the axis.
+        .margin_right(36)
         .x_label_area_size(40)
         .y_label_area_size(70)
         .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
@@ -68,7 +90,8 @@ pub fn loglog(
         .configure_mesh()
         .x_desc(x_desc)
         .y_desc(y_desc)
-        .x_label_formatter(&|x| format!("{x:.1e}"))
+        // Short labels: a log axis ticks at 1..9 x 10^k, which crowd near 10^(k+1).
+        .x_label_formatter(&|x| format!("{x:.0e}"))
         .y_label_formatter(&|y| format!("{y:.0e}"))
         .light_line_style(WHITE.mix(0.0))
         .draw()
@@ -98,10 +121,17 @@ pub fn loglog(
         } else {
             chart.draw_series(pts.iter().map(|&p| Circle::new(p, marker, color.filled())))
         };
-        drawn
-            .map_err(|e| err(&e))?
-            .label(s.label.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], style));
+        // The legend shows what the plot shows: the marker, on a line only where the points are joined.
+        let (line, secondary) = (s.line, s.secondary);
+        drawn.map_err(|e| err(&e))?.label(s.label.clone()).legend(move |(x, y)| {
+            let path = PathElement::new(if line { vec![(x, y), (x + 16, y)] } else { vec![] }, style);
+            let mark: DynElement<'static, _, _> = if secondary {
+                Cross::new((x + 8, y), marker, color.stroke_width(1)).into_dyn()
+            } else {
+                Circle::new((x + 8, y), marker, color.filled()).into_dyn()
+            };
+            EmptyElement::at((0, 0)) + path + mark
+        });
     }
     chart
         .configure_series_labels()
