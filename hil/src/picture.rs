@@ -40,7 +40,8 @@ pub fn draw_tube(path: &Path, snapshots: &[Snapshot], plant: &Oesophagus) -> Res
     let half = (scene.radius + scene.thickness).max(0.5 * scene.bolus_diameter) + 0.2;
     // Rows as tall as it takes for one length unit to span the same pixels
     // along z and x, so that circles are drawn to scale.
-    let (width, margin, y_labels, x_labels, caption) = (900u32, 8u32, 40u32, 22u32, 24u32);
+    // The x label area holds the tick labels and, below them, the axis name "z".
+    let (width, margin, y_labels, x_labels, caption) = (900u32, 8u32, 40u32, 40u32, 24u32);
     let plot_width = width - 2 * margin - y_labels;
     let px_per_unit = f64::from(plot_width) / scene.length;
     let row_height = (2.0 * half * px_per_unit).ceil() as u32 + 2 * margin + x_labels + caption;
@@ -153,7 +154,9 @@ pub fn animation_svg(frames: &[Snapshot], plant: &Oesophagus) -> String {
     let bolus_r = 0.5 * scene.bolus_diameter * scale;
     let _ = write!(
         out,
-        "<circle cy=\"{:.1}\" r=\"{bolus_r:.1}\" fill=\"rgb(70,130,180)\" fill-opacity=\"0.6\" id=\"bolus\">",
+        "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"{bolus_r:.1}\" fill=\"rgb(70,130,180)\" fill-opacity=\"0.6\" \
+         id=\"bolus\">",
+        px(frames.first().map_or(0.0, |f| f.bolus_z)),
         py(0.0)
     );
     animate(&mut out, "cx", &mut frames.iter().map(|f| format!("{:.1}", px(f.bolus_z))));
@@ -162,7 +165,11 @@ pub fn animation_svg(frames: &[Snapshot], plant: &Oesophagus) -> String {
     let wall_r = (0.5 * scene.thickness * scale).max(1.0);
     for i in 0..particles {
         let at = |f: &Snapshot| f.wall.get(i).copied().unwrap_or((0.0, 0.0, false));
-        let _ = write!(out, "<circle r=\"{wall_r:.1}\">");
+        // The first frame as plain attributes too, for viewers that do not play SMIL.
+        let (z, x, contracting) = frames.first().map_or((0.0, 0.0, false), at);
+        let fill = if contracting { "red" } else { "rgb(90,90,90)" };
+        let _ =
+            write!(out, "<circle r=\"{wall_r:.1}\" cx=\"{:.1}\" cy=\"{:.1}\" fill=\"{fill}\">", px(z), py(x));
         animate(&mut out, "cx", &mut frames.iter().map(|f| format!("{:.1}", px(at(f).0))));
         animate(&mut out, "cy", &mut frames.iter().map(|f| format!("{:.1}", py(at(f).1))));
         animate(
