@@ -23,7 +23,7 @@ pub struct SimulateArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
-    /// Write the trajectory, one frame per control step, as extended XYZ (OVITO opens it).
+    /// Write the trajectory, one frame per control step, as extended XYZ (OVITO and ASE open it).
     #[arg(long, value_name = "FILE")]
     pub dump: Option<PathBuf>,
     /// With --dump, --vtk or --animate: every Nth control step only (the start is always written).
