@@ -18,6 +18,7 @@ pub mod sweep;
 pub mod train;
 pub mod trajectory;
 pub mod verify;
+pub mod vtk;
 
 pub use harness::{run_episode, BusController, EpisodeSummary, Moment};
 pub use policy::FixedPolicy;

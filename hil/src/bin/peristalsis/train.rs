@@ -42,6 +42,10 @@ pub struct TrainArgs {
     /// The plant of the training episodes (the greedy evaluations run on the native plant).
     #[command(flatten)]
     pub plant: crate::simulate::PlantArgs,
+    /// Warm start: both learners start from this q_table.json (its state encoding and rings
+    /// must be the config's and the scene's) instead of zeros. One seed only.
+    #[arg(long, value_name = "FILE", conflicts_with = "seeds")]
+    pub init_table: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -91,7 +95,14 @@ pub fn train(args: TrainArgs) -> Result<()> {
     let family = crate::scene::family(args.scene.scene.as_deref(), &args.scene.set, args.fixed_start)?;
     let scene = family.base().clone();
     let config = args.learner.config()?;
-    config.validate(scene.rings)?;
+    let space = config.validate(scene.rings).map_err(|e| match &args.learner.config_file {
+        Some(path) => anyhow::anyhow!("--config-file {}: {e}", path.display()),
+        None => e.into(),
+    })?;
+    let init = match &args.init_table {
+        Some(path) => Some(warm_start(path, &config, space, scene.rings)?),
+        None => None,
+    };
     let protocol =
         Protocol { test: args.test_episodes as usize, validation: args.validation_episodes as usize };
     let evaluation = Evaluation::new(&family, protocol)?;
@@ -119,12 +130,14 @@ pub fn train(args: TrainArgs) -> Result<()> {
                     bar.set_position(u64::from(done));
                 }
             };
+            let init = init.as_ref().map(|(fixed, float)| (fixed.as_ref(), float.as_ref()));
             let run = if lammps {
                 let run = hil::learner::train_on(
                     &family,
                     &evaluation,
                     &config,
                     args.learner.seed,
+                    init,
                     progress,
                     |start| {
                         let (plant, dir) = args.plant.open_lammps(&start).map_err(|e| {
@@ -139,7 +152,7 @@ pub fn train(args: TrainArgs) -> Result<()> {
                 plant::lammps::finalize_mpi();
                 run?
             } else {
-                hil::learner::train(&family, &evaluation, &config, args.learner.seed, progress)?
+                hil::learner::train_on(&family, &evaluation, &config, args.learner.seed, init, progress, Ok)?
             };
             bar.finish_and_clear();
             let Some(mut results) = results.take() else { return Ok(()) };
@@ -203,6 +216,31 @@ pub fn train(args: TrainArgs) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// The tables of `--init-table FILE`, checked against the config's state space.
+fn warm_start(
+    path: &std::path::Path,
+    config: &hil::learner::Config,
+    space: controller::StateSpace,
+    rings: u32,
+) -> Result<(Box<hil::learner::FixedTable>, Box<hil::learner::FloatTable>)> {
+    let table = hil::export::TableFile::read(path).map_err(|e| anyhow::anyhow!("--init-table {e}"))?;
+    if table.state != config.state {
+        bail!(
+            "--init-table {}: state {} differs from the config's state {} (give --state {} or a table of that state)",
+            path.display(),
+            table.state,
+            config.state,
+            table.state
+        );
+    }
+    let (table_space, fixed, float) =
+        table.load(rings).map_err(|e| anyhow::anyhow!("--init-table {}: {e}", path.display()))?;
+    if table_space != space {
+        bail!("--init-table {}: its state space does not match the config's", path.display());
+    }
+    Ok((fixed, float))
 }
 
 /// The scenes of a family in one line.
