@@ -27,6 +27,7 @@ fn the_quick_report_writes_markdown_svg_and_csv() {
     for file in [
         "numerics-work-precision-default.svg",
         "numerics-work-precision-stiff-tethers.svg",
+        "numerics-work-precision-stiff-contact-3e3.svg",
         "numerics-work-precision-stiff-contact.svg",
         "numerics-work-precision.csv",
         "numerics-formats.svg",

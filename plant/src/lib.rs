@@ -16,7 +16,7 @@ pub mod stability;
 
 pub use family::{Family, KeyRange, FAMILY_KEYS};
 pub use oesophagus::{
-    firing_ring, BlowUp, Cause, Energy, Oesophagus, PlantError, StepOutcome, ENERGY_CHECK_EVERY,
+    firing_ring, BlowUp, Cause, Energy, Oesophagus, PlantError, RingSet, StepOutcome, ENERGY_CHECK_EVERY,
 };
-pub use scene::{Integrator, Scene, SceneError, UnsafeStep, SCENE_KEYS};
+pub use scene::{Integrator, Scene, SceneError, UnsafeStep, MAX_OPEN_LOOP_RINGS, SCENE_KEYS};
 pub use stability::{StepCheck, StepEstimate};

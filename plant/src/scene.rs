@@ -122,6 +122,10 @@ pub const SCENE_KEYS: [&str; 19] = [
 /// The range of every positive real key (and the top of the non-negative
 /// ones), in the paper's reduced units, where its scenes live near 1: far
 /// outside it the sums of the step lose every digit of the physics.
+/// The most rings of a plant driven open loop (without the bus): a tube
+/// far longer than any bench, small enough that a mistaken value is caught.
+pub const MAX_OPEN_LOOP_RINGS: u32 = 65_536;
+
 const MAGNITUDE: (f64, f64) = (1e-9, 1e9);
 
 /// The thinnest membrane, as a share of the radius: thinner particles make a
@@ -257,6 +261,17 @@ impl Scene {
 
     /// Checks every key against its allowed range, and the keys against each other.
     pub fn validate(&self) -> Result<(), SceneError> {
+        self.validate_up_to(controller::MAX_RINGS, "the sensor word has 32 bits")
+    }
+
+    /// [`Self::validate`] for a plant driven open loop (no bus, see
+    /// [`crate::Oesophagus::open_loop`]): rings up to [`MAX_OPEN_LOOP_RINGS`].
+    pub fn validate_open_loop(&self) -> Result<(), SceneError> {
+        self.validate_up_to(MAX_OPEN_LOOP_RINGS, "the open-loop plant takes up to 65536")
+    }
+
+    /// The checks, with the largest ring count allowed and why (for the message).
+    fn validate_up_to(&self, max_rings: u32, why_max: &str) -> Result<(), SceneError> {
         fn out(key: &'static str, value: impl ToString, allowed: impl ToString) -> SceneError {
             SceneError::OutOfRange { key, value: value.to_string(), allowed: allowed.to_string() }
         }
@@ -286,13 +301,12 @@ impl Scene {
                 return Err(out(key, v, format!("0 to {:e} (reduced units)", MAGNITUDE.1)));
             }
         }
-        let max_rings = controller::MAX_RINGS;
         let min_rings = controller::WINDOW_LEN;
         if !(min_rings..=max_rings).contains(&self.rings) {
             return Err(out(
                 "rings",
                 self.rings,
-                format!("{min_rings} to {max_rings} (a window spans {min_rings} rings; the sensor word has {max_rings} bits)"),
+                format!("{min_rings} to {max_rings} (a window spans {min_rings} rings; {why_max})"),
             ));
         }
         if !(3..=4096).contains(&self.particles_per_ring) {
@@ -426,6 +440,10 @@ mod tests {
         let s = Scene::default();
         assert!(err(s.with_override("particle_mass=-1")).contains("`particle_mass`"));
         assert!(err(s.with_override("rings=40")).contains("5 to 32"));
+        let long = Scene { rings: 40, ..s.clone() };
+        assert!(long.validate_open_loop().is_ok());
+        let too_long = Scene { rings: MAX_OPEN_LOOP_RINGS + 1, ..s.clone() };
+        assert!(too_long.validate_open_loop().unwrap_err().to_string().contains("5 to 65536"));
         assert!(err(s.with_override("bolus_diameter=7.8")).contains("`bolus_diameter`"));
         assert!(err(s.with_override("bolus_z0=8")).contains("[0, length)"));
         assert!(err(s.with_override("k_n=nan")).contains("`k_n`"));

@@ -1,11 +1,17 @@
 //! Work-precision of the plant: bolus trajectory error against wall time per
 //! episode, for a sweep of substeps, per integrator, against a fine reference.
+//!
+//! The diagram drives the plant open loop: the rings the human window
+//! contracts at the start (the two behind the bolus) are held all episode.
+//! Under a sensor-driven policy which neuron fires first changes with the
+//! step, so the error of a closed-loop episode does not converge (it did
+//! not: 0.36 RMS between the two finest references on stiff contact).
 
 use super::chart::{color, loglog, Series};
 use super::ReportError;
 use super::{bar, cell, sci, time_per_call, write, Options};
 use crate::{run_episode, FixedPolicy};
-use controller::Window;
+use controller::{ActuatorWord, Window};
 use plant::{Integrator, Oesophagus, Scene};
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -28,6 +34,30 @@ pub fn run_from(start: &Oesophagus) -> Result<Vec<f64>, plant::BlowUp> {
         }
     })?;
     Ok(z)
+}
+
+/// The open-loop word of `start`: the rings the human window contracts at
+/// the first step, held all episode.
+pub fn open_loop_word(start: &Oesophagus) -> ActuatorWord {
+    Window::HUMAN.actuate(start.sense(), start.scene().rings)
+}
+
+/// The bolus z after every control step with `word` held all episode.
+pub fn run_open_loop(start: &Oesophagus, word: ActuatorWord) -> Result<Vec<f64>, plant::BlowUp> {
+    let mut plant = start.clone();
+    let steps = plant.scene().steps;
+    let mut z = Vec::with_capacity(steps as usize);
+    for _ in 0..steps {
+        plant.step(word)?;
+        z.push(plant.bolus_position().z);
+    }
+    Ok(z)
+}
+
+/// [`run_open_loop`] of `scene` with its [`open_loop_word`].
+pub fn open_loop_trajectory(scene: &Scene) -> Result<Vec<f64>, ReportError> {
+    let start = Oesophagus::new(scene)?;
+    Ok(run_open_loop(&start, open_loop_word(&start))?)
 }
 
 /// RMS of the difference and the final difference of two trajectories.
@@ -76,10 +106,10 @@ pub fn sweep(
     let integrators = [Integrator::Verlet, Integrator::TetherExact];
     let progress =
         bar(options, (integrators.len() * substeps.len() + 2) as u64, &format!("work-precision {label}"));
-    let reference = trajectory(&with(Integrator::Verlet, reference_substeps))?;
+    let reference = open_loop_trajectory(&with(Integrator::Verlet, reference_substeps))?;
     progress.inc(1);
     // The reference's own error: against half its substeps.
-    let half = trajectory(&with(Integrator::Verlet, reference_substeps / 2))?;
+    let half = open_loop_trajectory(&with(Integrator::Verlet, reference_substeps / 2))?;
     let reference_error = errors(&half, &reference).0;
     progress.inc(1);
     let mut points = Vec::new();
@@ -87,12 +117,13 @@ pub fn sweep(
         for &n in substeps {
             let s = with(integrator, n);
             let start = Oesophagus::new(&s)?;
-            let point = match run_from(&start) {
+            let word = open_loop_word(&start);
+            let point = match run_open_loop(&start, word) {
                 Ok(z) => {
                     let (rms, last) = errors(&z, &reference);
                     let min = if options.quick { 0.02 } else { 0.2 };
                     let seconds = time_per_call(min, 1000, || {
-                        let _ = std::hint::black_box(run_from(&start));
+                        let _ = std::hint::black_box(run_open_loop(&start, word));
                     });
                     Point { integrator, substeps: n, seconds, rms, last, status: "ok".into() }
                 }
@@ -113,7 +144,37 @@ pub fn sweep(
     Ok((points, reference_error))
 }
 
-/// The section: the default scene and a stiff-tether scene.
+/// Rows of the "which method wins where" table for one scene: per RMS
+/// error level, the cheapest point of each integrator at or below it.
+fn who_wins(label: &str, points: &[Point], reference_error: f64) -> String {
+    let mut rows = String::new();
+    for level in [1e-2, 1e-3, 1e-4, 1e-5] {
+        if level < 10.0 * reference_error {
+            continue;
+        }
+        let cheapest = |integrator: Integrator| {
+            points
+                .iter()
+                .filter(|p| p.integrator == integrator && p.status == "ok" && p.rms <= level)
+                .min_by(|a, b| a.seconds.total_cmp(&b.seconds))
+        };
+        let (v, t) = (cheapest(Integrator::Verlet), cheapest(Integrator::TetherExact));
+        let (win, other) = match (v, t) {
+            (Some(a), Some(b)) if b.seconds < a.seconds => (Some(b), Some(a)),
+            (Some(a), b) => (Some(a), b),
+            (None, b) => (b, None),
+        };
+        let show = |p: Option<&Point>| match p {
+            Some(p) => (format!("{} ({})", name(p.integrator), p.substeps), sci(p.seconds * 1e3)),
+            None => ("none reaches it".to_string(), "-".to_string()),
+        };
+        let ((w, wt), (o, ot)) = (show(win), show(other));
+        let _ = writeln!(rows, "| {label} | {} | {w} | {wt} | {o} | {ot} |", sci(level));
+    }
+    rows
+}
+
+/// The section: the default scene, stiff tethers and two stiff contacts.
 pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, ReportError> {
     let (substeps, reference): (Vec<u32>, u32) =
         if options.quick { (vec![1, 2, 4, 8], 256) } else { (vec![1, 2, 4, 8, 16, 32, 64, 128], 4096) };
@@ -121,8 +182,10 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, Re
     let _ = writeln!(md, "## Error against run time: the plant's integrators\n");
     let _ = writeln!(
         md,
-        "The bolus trajectory (z after every control step) under the fixed human window [1 1 0 0 0], \
-         for a sweep of physics substeps per control period, against velocity Verlet at {reference} substeps. \
+        "The bolus trajectory (z after every control step) open loop: the rings the human window [1 1 0 0 0] \
+         contracts at the start (the two behind the bolus) held all episode, so the error converges with the step \
+         (a sensor-driven window changes which neuron fires first with the step, and its error did not). \
+         A sweep of physics substeps per control period, against velocity Verlet at {reference} substeps. \
          Error: RMS over the episode of the bolus position difference (filled dots, solid), and the final-position \
          difference (crosses, thin). Run time: wall time per episode (best of three batches). \
          Runs use `unsafe_step = \"allow\"`, so steps beyond the safe step are shown too; a run stopped by \
@@ -133,8 +196,13 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, Re
     let cases = [
         ("default", "default", Scene::default()),
         ("stiff tethers (k_s = 2e3)", "stiff-tethers", Scene { k_s: 2e3, ..Scene::default() }),
+        ("stiff contact (k_n = 3e3)", "stiff-contact-3e3", Scene { k_n: 3e3, ..Scene::default() }),
         ("stiff contact (k_n = 1e5)", "stiff-contact", Scene { k_n: 1e5, ..Scene::default() }),
     ];
+    let mut winners = String::from(
+        "| scene | RMS error at most | cheapest method (substeps) | ms/episode | the other method (substeps) | ms/episode |\n\
+         |---|---|---|---|---|---|\n",
+    );
     for (label, short, scene) in &cases {
         let (points, reference_error) = sweep(options, label, scene, &substeps, reference)?;
         let _ = writeln!(md, "### Scene: {label}\n");
@@ -228,7 +296,13 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, Re
             }
         }
         md.push('\n');
+        winners += &who_wins(label, &points, reference_error);
     }
+    let _ = writeln!(
+        md,
+        "### Which method wins where\n\nFor each error level, the cheapest run (by wall time) of each method that \
+         reaches it (levels below 10 x the reference's own error are left out):\n\n{winners}"
+    );
     write(&options.out, "numerics-work-precision.csv", &csv, files)?;
     let _ = writeln!(
         md,

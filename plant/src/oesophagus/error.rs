@@ -35,6 +35,9 @@ pub enum PlantError {
     },
     #[error(transparent)]
     BlowUp(#[from] BlowUp),
+    /// An open-loop step was given a ring set of another tube.
+    #[error("contracting rings: a set of {given} rings given, the tube has {rings} rings")]
+    RingCount { given: u32, rings: u32 },
 }
 
 /// What went wrong in a blow-up.

@@ -11,12 +11,14 @@ mod error;
 mod forces;
 mod guards;
 mod integrator;
+mod rings;
 mod sensing;
 mod state;
 
 pub use energy::Energy;
 pub use error::{BlowUp, Cause, PlantError};
 pub use guards::ENERGY_CHECK_EVERY;
+pub use rings::RingSet;
 pub use sensing::firing_ring;
 
 use crate::contact::Hertz;
@@ -60,7 +62,10 @@ pub struct Oesophagus {
     /// Where the tether forces are, which depends on the integrator.
     tethers: Tethers,
     bolus: Body,
+    /// The word held during the last bus step (relaxed in open loop).
     actuator: ActuatorWord,
+    /// The rings contracting now: the held word's rings, or the open-loop set.
+    contracting: RingSet,
     /// A bound on |z - z_anchor| of every membrane particle at the current
     /// positions: widens the contact search just enough to stay exact.
     max_axial_offset: f64,
@@ -82,6 +87,21 @@ impl Oesophagus {
     /// The tube relaxed around the bolus at rest at `bolus_z0` on the axis.
     pub fn new(scene: &Scene) -> Result<Oesophagus, PlantError> {
         scene.validate()?;
+        Self::build(scene)
+    }
+
+    /// A plant driven open loop, without the bus: the same physics, stepped
+    /// by [`Self::step_rings`] with the contracting rings as a [`RingSet`],
+    /// so the tube may have more rings than the 32 a bus word holds (up to
+    /// [`crate::scene::MAX_OPEN_LOOP_RINGS`]). Sensing is still available
+    /// ([`Self::ring_displacements`]); the sensor word only for 32 rings or fewer.
+    pub fn open_loop(scene: &Scene) -> Result<Oesophagus, PlantError> {
+        scene.validate_open_loop()?;
+        Self::build(scene)
+    }
+
+    /// The plant of a validated scene.
+    fn build(scene: &Scene) -> Result<Oesophagus, PlantError> {
         let step_check = Self::check_step(scene)?;
         let scene = &Scene { substeps: step_check.substeps, ..scene.clone() };
         let n = scene.particles_per_ring as usize;
@@ -110,6 +130,7 @@ impl Oesophagus {
             tethers,
             bolus: Body { x: bolus_x, v: Vector3::zeros(), f: Vector3::zeros() },
             actuator: ActuatorWord::RELAXED,
+            contracting: RingSet::new(scene.rings),
             max_axial_offset: 0.0,
             ring_offset_sq: vec![0.0; scene.rings as usize],
             scale: vec![0.0; n],
@@ -160,19 +181,61 @@ impl Oesophagus {
         if let Some(fault) = self.guards.fault {
             return Err(fault);
         }
-        if actuator != self.actuator {
-            self.finish_kick();
-            // Zero-order hold: only the contraction forces change, at the
-            // current positions; tethers and contact keep the values of the
-            // last force evaluation, as in any other Verlet step.
-            let turned_on = ActuatorWord::from_bits(actuator.bits() & !self.actuator.bits());
-            let turned_off = ActuatorWord::from_bits(self.actuator.bits() & !actuator.bits());
-            self.actuator = actuator;
+        // Bits beyond the tube contract nothing.
+        let bits = u64::from(actuator.bits()) & rings::low_bits(self.scene.rings);
+        self.actuator = actuator;
+        self.hold(|word| if word == 0 { bits } else { 0 });
+        let dz = self.advance()?;
+        Ok(StepOutcome { sensor: self.sense(), dz })
+    }
+
+    /// Advances one control period with the rings of `contracting` held
+    /// throughout (zero-order hold, as [`Self::step`]), without the bus:
+    /// returns the bolus's axial displacement over the step. For plants of
+    /// any length ([`Self::open_loop`]); `contracting` must be a set of this
+    /// tube's rings.
+    pub fn step_rings(&mut self, contracting: &RingSet) -> Result<f64, PlantError> {
+        if contracting.rings() != self.scene.rings {
+            return Err(PlantError::RingCount { given: contracting.rings(), rings: self.scene.rings });
+        }
+        if let Some(fault) = self.guards.fault {
+            return Err(fault.into());
+        }
+        self.actuator = ActuatorWord::RELAXED;
+        let words = contracting.words();
+        self.hold(|word| words.get(word).copied().unwrap_or(0));
+        Ok(self.advance()?)
+    }
+
+    /// Zero-order hold of the rings whose 64-ring words `word_of` gives: if
+    /// they differ from the rings held, the pending half-kick is done and
+    /// only the contraction forces change, at the current positions;
+    /// tethers and contact keep the values of the last force evaluation, as
+    /// in any other Verlet step.
+    #[inline(always)]
+    fn hold(&mut self, word_of: impl Fn(usize) -> u64) {
+        let words = self.contracting.words().len();
+        if (0..words).all(|w| self.contracting.words()[w] == word_of(w)) {
+            return;
+        }
+        self.finish_kick();
+        for word in 0..words {
+            let (new, old) = (word_of(word), self.contracting.words()[word]);
+            let (turned_on, turned_off) = (new & !old, old & !new);
+            self.contracting.words_mut()[word] = new;
             if self.scene.f_c > 0.0 {
-                self.add_contraction(turned_on, 1.0);
-                self.add_contraction(turned_off, -1.0);
+                if turned_on != 0 {
+                    self.add_contraction(word, turned_on, 1.0);
+                }
+                if turned_off != 0 {
+                    self.add_contraction(word, turned_off, -1.0);
+                }
             }
         }
+    }
+
+    /// The physics of one control period and its checks; the bolus's axial step.
+    fn advance(&mut self) -> Result<f64, BlowUp> {
         let z0 = self.bolus.x.z;
         integrator::advance(self);
         self.steps_done += 1;
@@ -182,7 +245,7 @@ impl Oesophagus {
         if let Some(fault) = self.guards.fault {
             return Err(fault);
         }
-        Ok(StepOutcome { sensor: self.sense(), dz: self.bolus.x.z - z0 })
+        Ok(self.bolus.x.z - z0)
     }
 
     /// What the step check estimated and decided (substeps may have been raised).
@@ -227,9 +290,14 @@ impl Oesophagus {
         self.anchor.to_vectors()
     }
 
-    /// The word held during the last step.
+    /// The word held during the last step (relaxed after an open-loop step).
     pub fn actuator(&self) -> ActuatorWord {
         self.actuator
+    }
+
+    /// The rings contracting during the last step.
+    pub fn contracting(&self) -> &RingSet {
+        &self.contracting
     }
 
     /// Control steps taken since the start.

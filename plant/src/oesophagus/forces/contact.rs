@@ -87,6 +87,22 @@ impl Oesophagus {
         radial_gap * radial_gap + axial_gap * axial_gap > r_sum * r_sum * (1.0 + 1e-9)
     }
 
+    /// How many rings the contact loop visits at the current state (those in
+    /// reach and not provably out of contact), and how many it skips of
+    /// those in reach: what the force evaluation that ended the last step
+    /// paid for. A diagnostic for benchmarks; the loop itself keeps no count.
+    pub fn contact_rings(&self) -> (usize, usize) {
+        let (mut visited, mut skipped) = (0, 0);
+        for RingImage { ring, centre, .. } in self.ring_images() {
+            if self.out_of_reach(ring, centre) {
+                skipped += 1;
+            } else {
+                visited += 1;
+            }
+        }
+        (visited, skipped)
+    }
+
     /// Hertz contact of the bolus with the particles of the rings in reach.
     #[inline(always)]
     pub(in crate::oesophagus) fn add_contact<const DAMPED: bool>(&mut self) {

@@ -18,8 +18,8 @@ impl Oesophagus {
     #[inline(always)]
     pub(super) fn add_active_forces(&mut self) {
         self.bolus.f = Vector3::zeros();
-        if self.scene.f_c > 0.0 && !self.actuator.is_relaxed() {
-            self.add_contraction(self.actuator, 1.0);
+        if self.scene.f_c > 0.0 {
+            self.add_held_contraction();
         }
         if self.scene.k_n > 0.0 {
             if self.hertz.damping > 0.0 {

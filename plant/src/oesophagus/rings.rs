@@ -1,0 +1,116 @@
+//! The set of contracting rings, for any tube length: what the actuator
+//! word says on the bus (up to 32 rings), and what an open-loop driver
+//! hands the plant directly for longer tubes.
+
+use controller::ActuatorWord;
+
+/// Rings of one tube, as a bitset of 64-ring words (ring k is bit k % 64 of
+/// word k / 64). Bits beyond the tube are always clear.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RingSet {
+    rings: u32,
+    words: Vec<u64>,
+}
+
+impl RingSet {
+    /// No ring of a tube of `rings` rings.
+    pub fn new(rings: u32) -> RingSet {
+        RingSet { rings, words: vec![0; (rings as usize).div_ceil(64)] }
+    }
+
+    /// The rings of `word` on a tube of `rings` rings (bits beyond the tube dropped).
+    pub fn from_word(word: ActuatorWord, rings: u32) -> RingSet {
+        let mut set = RingSet::new(rings);
+        if let Some(first) = set.words.first_mut() {
+            *first = u64::from(word.bits()) & low_bits(rings);
+        }
+        set
+    }
+
+    /// Number of rings of the tube this set belongs to.
+    pub fn rings(&self) -> u32 {
+        self.rings
+    }
+
+    /// Adds ring `ring`; returns false (and changes nothing) for a ring beyond the tube.
+    pub fn insert(&mut self, ring: u32) -> bool {
+        let Some(word) = self.words.get_mut(ring as usize / 64) else {
+            return false;
+        };
+        if ring >= self.rings {
+            return false;
+        }
+        *word |= 1 << (ring % 64);
+        true
+    }
+
+    /// Whether ring `ring` is in the set (false beyond the tube).
+    pub fn contains(&self, ring: u32) -> bool {
+        self.words.get(ring as usize / 64).is_some_and(|w| (w >> (ring % 64)) & 1 == 1)
+    }
+
+    /// Empties the set.
+    pub fn clear(&mut self) {
+        self.words.iter_mut().for_each(|w| *w = 0);
+    }
+
+    /// Whether no ring is in the set.
+    pub fn is_empty(&self) -> bool {
+        self.words.iter().all(|&w| w == 0)
+    }
+
+    /// The rings in the set, ascending.
+    pub fn iter(&self) -> impl Iterator<Item = u32> + '_ {
+        self.words.iter().enumerate().flat_map(|(i, &w)| set_bits(w).map(move |b| i as u32 * 64 + b))
+    }
+
+    /// The 64-ring words.
+    pub(super) fn words(&self) -> &[u64] {
+        &self.words
+    }
+
+    pub(super) fn words_mut(&mut self) -> &mut [u64] {
+        &mut self.words
+    }
+}
+
+/// The `rings` lowest bits set (all 64 for 64 or more).
+pub(super) fn low_bits(rings: u32) -> u64 {
+    if rings >= 64 {
+        u64::MAX
+    } else {
+        (1u64 << rings) - 1
+    }
+}
+
+/// The set bits of `w`, lowest first.
+pub(super) fn set_bits(mut w: u64) -> impl Iterator<Item = u32> {
+    std::iter::from_fn(move || {
+        if w == 0 {
+            return None;
+        }
+        let bit = w.trailing_zeros();
+        w &= w - 1;
+        Some(bit)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_ring_set_holds_rings_of_its_tube_only() {
+        let mut set = RingSet::new(130);
+        assert!(set.is_empty());
+        assert!(set.insert(0) && set.insert(64) && set.insert(129));
+        assert!(!set.insert(130) && !set.insert(u32::MAX));
+        assert_eq!(set.iter().collect::<Vec<_>>(), vec![0, 64, 129]);
+        assert!(set.contains(64) && !set.contains(65) && !set.contains(130));
+        set.clear();
+        assert!(set.is_empty());
+        let word = ActuatorWord::from_bits((1 << 3) | (1 << 19) | (1 << 25));
+        assert_eq!(RingSet::from_word(word, 20).iter().collect::<Vec<_>>(), vec![3, 19]);
+        assert_eq!(RingSet::from_word(word, 32).iter().collect::<Vec<_>>(), vec![3, 19, 25]);
+    }
+}
