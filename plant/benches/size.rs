@@ -17,9 +17,10 @@ use std::time::Instant;
 /// The paper's tube: 20 rings over a length of 8.
 const PAPER_RINGS: u32 = 20;
 const RING_SPACING: f64 = 0.4;
-/// Control steps the wave takes to advance one ring (about the human
-/// window's bolus speed at the paper's dt).
-const STEPS_PER_RING: u32 = 17;
+/// Control steps the wave takes to advance one ring: slow enough that the
+/// bolus rides the wave (dz 5.8 over the 400 steps of the paper's tube; at
+/// 17 steps a ring, about the human window's speed, the wave overtakes it).
+const STEPS_PER_RING: u32 = 30;
 
 /// The scene of a tube of `rings` rings and `per_ring` particles a ring:
 /// the paper's, longer; the bolus at rest on the centre of ring 10, as in

@@ -25,11 +25,11 @@ fn ring_sets_step_as_bus_words() {
     assert!(bus.bolus_position().z - scene.bolus_z0 > 1.0, "the bolus moved");
 }
 
-/// The rings behind a front that starts at ring 10 and advances every 17
+/// The rings behind a front that starts at ring 10 and advances every 30
 /// steps, repeated every 20 rings.
 fn wave(rings: u32, step: u32) -> RingSet {
     let mut set = RingSet::new(rings);
-    let front = 10 + step / 17;
+    let front = 10 + step / 30;
     for block in (0..rings).step_by(20) {
         for behind in [1, 2] {
             set.insert(block + (front + 20 - behind) % 20);
