@@ -38,11 +38,11 @@ for size in $SIZES; do
   full=$(instructions "$size" "$STEPS")
   substeps=$(awk -F'|' 'NR == 3 { gsub(/ /, "", $5); print $5 }' "$dir/table")
   none=$(instructions "$size" 0)
-  awk -v size="$size" -v full="$full" -v none="$none" -v steps="$STEPS" -v sub="$substeps" 'BEGIN {
+  awk -v size="$size" -v full="$full" -v none="$none" -v steps="$STEPS" -v nsub="$substeps" 'BEGIN {
     split(size, s, ",")
     particles = s[1] * s[2]
     per = (full - none)
-    printf "| %d | %d | %d | %d | %.0f | %.2f |\n", s[1], s[2], particles, sub, per, per / (particles * sub * steps)
+    printf "| %d | %d | %d | %d | %.0f | %.2f |\n", s[1], s[2], particles, nsub, per, per / (particles * nsub * steps)
   }'
 done
 

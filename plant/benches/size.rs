@@ -125,7 +125,7 @@ fn main() {
     );
     println!("|---|---|---|---|---|---|---|---|");
     for (rings, per_ring) in sizes {
-        let start = match Oesophagus::open_loop(&scene(rings, per_ring, steps)) {
+        let start = match Oesophagus::open_loop(&scene(rings, per_ring, steps.max(1))) {
             Ok(p) => p,
             Err(e) => {
                 eprintln!("rings {rings}, {per_ring} a ring: {e}");

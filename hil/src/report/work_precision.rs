@@ -1,11 +1,12 @@
 //! Work-precision of the plant: bolus trajectory error against wall time per
 //! episode, for a sweep of substeps, per integrator, against a fine reference.
 //!
-//! The diagram drives the plant open loop: the rings the human window
-//! contracts at the start (the two behind the bolus) are held all episode.
-//! Under a sensor-driven policy which neuron fires first changes with the
-//! step, so the error of a closed-loop episode does not converge (it did
-//! not: 0.36 RMS between the two finest references on stiff contact).
+//! The diagram drives the plant open loop, by a travelling contraction wave
+//! scheduled in time ([`Wave`]). Under a sensor-driven policy which neuron
+//! fires first changes with the step, so the error of a closed-loop episode
+//! does not converge (it did not: 0.36 RMS between the two finest
+//! references on stiff contact); nor does it with fixed rings held (0.77 RMS
+//! on stiff contact: the bolus coasts round the tube).
 
 use super::chart::{color, loglog, Series};
 use super::ReportError;
@@ -36,28 +37,53 @@ pub fn run_from(start: &Oesophagus) -> Result<Vec<f64>, plant::BlowUp> {
     Ok(z)
 }
 
-/// The open-loop word of `start`: the rings the human window contracts at
-/// the first step, held all episode.
-pub fn open_loop_word(start: &Oesophagus) -> ActuatorWord {
-    Window::HUMAN.actuate(start.sense(), start.scene().rings)
+/// Control steps the open-loop wave takes to advance one ring: slow enough
+/// that the bolus rides it (locked to the wave, a stable motion, so the
+/// error converges; rings held fixed leave the bolus coasting round the
+/// periodic tube, where where it stops changes with the step).
+pub const WAVE_STEPS_PER_RING: u32 = 30;
+
+/// The open-loop driver: a travelling wave, the two rings behind a front
+/// that starts at the ring firing at the start (where the human window
+/// contracts first) and advances one ring every [`WAVE_STEPS_PER_RING`]
+/// control steps. A schedule in time, never the sensors.
+#[derive(Clone, Copy, Debug)]
+pub struct Wave {
+    first: u32,
+    rings: u32,
 }
 
-/// The bolus z after every control step with `word` held all episode.
-pub fn run_open_loop(start: &Oesophagus, word: ActuatorWord) -> Result<Vec<f64>, plant::BlowUp> {
+impl Wave {
+    /// The wave of `start` (front at its firing ring, ring 0 if none fires).
+    pub fn of(start: &Oesophagus) -> Wave {
+        Wave { first: start.sense().ring().unwrap_or(0), rings: start.scene().rings }
+    }
+
+    /// The rings contracting during control step `step`.
+    pub fn word(self, step: u32) -> ActuatorWord {
+        let front = self.first + step / WAVE_STEPS_PER_RING;
+        [1, 2].into_iter().fold(ActuatorWord::RELAXED, |w, behind| {
+            w.with((front + self.rings - behind) % self.rings)
+        })
+    }
+}
+
+/// The bolus z after every control step under `wave`.
+pub fn run_open_loop(start: &Oesophagus, wave: Wave) -> Result<Vec<f64>, plant::BlowUp> {
     let mut plant = start.clone();
     let steps = plant.scene().steps;
     let mut z = Vec::with_capacity(steps as usize);
-    for _ in 0..steps {
-        plant.step(word)?;
+    for t in 0..steps {
+        plant.step(wave.word(t))?;
         z.push(plant.bolus_position().z);
     }
     Ok(z)
 }
 
-/// [`run_open_loop`] of `scene` with its [`open_loop_word`].
+/// [`run_open_loop`] of `scene` with its [`Wave`].
 pub fn open_loop_trajectory(scene: &Scene) -> Result<Vec<f64>, ReportError> {
     let start = Oesophagus::new(scene)?;
-    Ok(run_open_loop(&start, open_loop_word(&start))?)
+    Ok(run_open_loop(&start, Wave::of(&start))?)
 }
 
 /// RMS of the difference and the final difference of two trajectories.
@@ -117,13 +143,13 @@ pub fn sweep(
         for &n in substeps {
             let s = with(integrator, n);
             let start = Oesophagus::new(&s)?;
-            let word = open_loop_word(&start);
-            let point = match run_open_loop(&start, word) {
+            let wave = Wave::of(&start);
+            let point = match run_open_loop(&start, wave) {
                 Ok(z) => {
                     let (rms, last) = errors(&z, &reference);
                     let min = if options.quick { 0.02 } else { 0.2 };
                     let seconds = time_per_call(min, 1000, || {
-                        let _ = std::hint::black_box(run_open_loop(&start, word));
+                        let _ = std::hint::black_box(run_open_loop(&start, wave));
                     });
                     Point { integrator, substeps: n, seconds, rms, last, status: "ok".into() }
                 }
@@ -182,9 +208,11 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, Re
     let _ = writeln!(md, "## Error against run time: the plant's integrators\n");
     let _ = writeln!(
         md,
-        "The bolus trajectory (z after every control step) open loop: the rings the human window [1 1 0 0 0] \
-         contracts at the start (the two behind the bolus) held all episode, so the error converges with the step \
-         (a sensor-driven window changes which neuron fires first with the step, and its error did not). \
+        "The bolus trajectory (z after every control step) open loop: a travelling wave, the two rings behind a \
+         front that starts at the firing ring (where the human window [1 1 0 0 0] contracts first) and advances one \
+         ring every {WAVE_STEPS_PER_RING} control steps; the bolus rides it. A schedule in time, so the error \
+         converges with the step (a sensor-driven window changes which neuron fires first with the step, and its \
+         error did not; rings held fixed leave the bolus coasting round the tube, and neither did that). \
          A sweep of physics substeps per control period, against velocity Verlet at {reference} substeps. \
          Error: RMS over the episode of the bolus position difference (filled dots, solid), and the final-position \
          difference (crosses, thin). Run time: wall time per episode (best of three batches). \
