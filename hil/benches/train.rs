@@ -14,10 +14,10 @@
 //! Episodes per second = 1 / time per iteration; the plant's share =
 //! plant_only / episode.
 
+use controller::ActuatorWord;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use hil::learner::{training_scenes, Config, Pair};
 use hil::run_episode;
-use controller::ActuatorWord;
 use plant::{Family, Oesophagus, Scene};
 
 /// Training episodes measured (one draw of the default family each).

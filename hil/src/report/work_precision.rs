@@ -62,9 +62,9 @@ impl Wave {
     /// The rings contracting during control step `step`.
     pub fn word(self, step: u32) -> ActuatorWord {
         let front = self.first + step / WAVE_STEPS_PER_RING;
-        [1, 2].into_iter().fold(ActuatorWord::RELAXED, |w, behind| {
-            w.with((front + self.rings - behind) % self.rings)
-        })
+        [1, 2]
+            .into_iter()
+            .fold(ActuatorWord::RELAXED, |w, behind| w.with((front + self.rings - behind) % self.rings))
     }
 }
 
