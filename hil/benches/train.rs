@@ -12,11 +12,13 @@
 //! - `train/plant_only_no_start`: the same without building the static start.
 //!
 //! Episodes per second = 1 / time per iteration; the plant's share =
-//! plant_only / episode.
+//! plant_only / episode. Wall time on a shared machine is noisy:
+//! `scripts/bench-train.sh` counts the instructions of each variant with
+//! callgrind (`--once VARIANT`).
 
-use controller::ActuatorWord;
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use hil::learner::{training_scenes, Config, Pair};
+use controller::{ActuatorWord, SensorWord, StateSpace};
+use criterion::{black_box, Criterion};
+use hil::learner::{training_scenes, Config, EpisodePlan, Pair};
 use hil::run_episode;
 use plant::{Family, Oesophagus, Scene};
 
@@ -31,7 +33,15 @@ struct Recorded {
     words: Vec<ActuatorWord>,
 }
 
-fn benches(c: &mut Criterion) {
+/// The measured episodes and what each variant needs.
+struct Setup {
+    scenes: Vec<Scene>,
+    plans: Vec<EpisodePlan>,
+    space: StateSpace,
+    recorded: Vec<Recorded>,
+}
+
+fn setup() -> Setup {
     let family = Family::random_start(Scene::default());
     let config = Config::default_config();
     let space = config.validate(family.base().rings).unwrap();
@@ -39,10 +49,9 @@ fn benches(c: &mut Criterion) {
     // Episode i runs with the schedule of episode i * episodes / EPISODES:
     // every phase of exploration is in the sample.
     let plans: Vec<_> = (0..EPISODES).map(|i| config.episode(i * config.episodes / EPISODES)).collect();
-
     // The learner's words, recorded once, for the plant-only replays.
     let mut pair = Pair::new(space, SEED, plans[0]).unwrap();
-    let recorded: Vec<Recorded> = scenes
+    let recorded = scenes
         .iter()
         .zip(&plans)
         .map(|(scene, plan)| {
@@ -59,30 +68,39 @@ fn benches(c: &mut Criterion) {
             Recorded { scene: scene.clone(), start, words }
         })
         .collect();
+    Setup { scenes, plans, space, recorded }
+}
 
+/// The plant alone, stepping `words` from `plant`.
+fn replay(plant: &mut Oesophagus, words: &[ActuatorWord]) -> SensorWord {
+    let mut sensor = plant.sense();
+    for &w in words {
+        sensor = plant.step(w).unwrap().sensor;
+    }
+    sensor
+}
+
+/// One training episode `k` of `setup` with the learner `pair` in the loop.
+fn train_episode(setup: &Setup, pair: &mut Pair, k: usize) -> f64 {
+    pair.begin(setup.plans[k]);
+    let mut plant = Oesophagus::new(&setup.scenes[k]).unwrap();
+    run_episode(&mut plant, pair, |_| {}).unwrap().final_dz
+}
+
+fn benches(c: &mut Criterion, setup: &Setup) {
     let mut group = c.benchmark_group("train");
-    let mut pair = Pair::new(space, SEED, plans[0]).unwrap();
+    let mut pair = Pair::new(setup.space, SEED, setup.plans[0]).unwrap();
     let mut i = 0;
     group.bench_function("episode", |b| {
         b.iter(|| {
-            let k = i % scenes.len();
             i += 1;
-            pair.begin(plans[k]);
-            let mut plant = Oesophagus::new(&scenes[k]).unwrap();
-            black_box(run_episode(&mut plant, &mut pair, |_| {}).unwrap().final_dz)
+            black_box(train_episode(setup, &mut pair, i % setup.scenes.len()))
         })
     });
-    let replay = |plant: &mut Oesophagus, words: &[ActuatorWord]| {
-        let mut sensor = plant.sense();
-        for &w in words {
-            sensor = plant.step(w).unwrap().sensor;
-        }
-        sensor
-    };
     let mut i = 0;
     group.bench_function("plant_only", |b| {
         b.iter(|| {
-            let r = &recorded[i % recorded.len()];
+            let r = &setup.recorded[i % setup.recorded.len()];
             i += 1;
             let mut plant = Oesophagus::new(&r.scene).unwrap();
             black_box(replay(&mut plant, &r.words))
@@ -91,7 +109,7 @@ fn benches(c: &mut Criterion) {
     let mut i = 0;
     group.bench_function("plant_only_no_start", |b| {
         b.iter(|| {
-            let r = &recorded[i % recorded.len()];
+            let r = &setup.recorded[i % setup.recorded.len()];
             i += 1;
             let mut plant = r.start.clone();
             black_box(replay(&mut plant, &r.words))
@@ -100,5 +118,37 @@ fn benches(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(train_benches, benches);
-criterion_main!(train_benches);
+/// `--once VARIANT` (episode, plant_only, plant_only_no_start or setup):
+/// the variant once over the measured episodes and nothing else, for
+/// callgrind (`scripts/bench-train.sh`); otherwise the criterion benchmarks.
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let setup = setup();
+    if let Some(i) = args.iter().position(|a| a == "--once") {
+        let variant = args.get(i + 1).map(String::as_str).unwrap_or("");
+        let mut pair = Pair::new(setup.space, SEED, setup.plans[0]).unwrap();
+        for (k, r) in setup.recorded.iter().enumerate() {
+            match variant {
+                "episode" => {
+                    black_box(train_episode(&setup, &mut pair, k));
+                }
+                "plant_only" => {
+                    black_box(replay(&mut Oesophagus::new(&r.scene).unwrap(), &r.words));
+                }
+                "plant_only_no_start" => {
+                    black_box(replay(&mut r.start.clone(), &r.words));
+                }
+                "setup" => {}
+                _ => {
+                    eprintln!("--once: episode, plant_only, plant_only_no_start or setup");
+                    std::process::exit(2);
+                }
+            }
+        }
+        println!("{EPISODES}");
+        return;
+    }
+    let mut c = Criterion::default().configure_from_args();
+    benches(&mut c, &setup);
+    c.final_summary();
+}

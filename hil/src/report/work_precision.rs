@@ -334,19 +334,29 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, Re
     write(&options.out, "numerics-work-precision.csv", &csv, files)?;
     let _ = writeln!(
         md,
-        "**Default: velocity Verlet.** On the paper scene the two methods lie on the same curve (one force evaluation \
-         per substep each; the exact tether rotation costs a few percent more per particle), so the tether is not what \
-         limits accuracy there. Both converge at about first order, not second: the contact damping sees the half-step \
-         velocity (as LAMMPS's `fix nve` with `gran/hertz/history` does) and the contraction switches with the sensor \
-         words. On stiff tethers the split method is far worse at every affordable step (its kicks resonate with the \
-         fast tether rotation), while Verlet only needs the substeps the step check asks for. Verlet is also exactly \
-         what LAMMPS integrates, so the plant stays cross-checked step for step against LAMMPS (to ~1e-15). \
-         `tether_exact` stays available (`integrator = \"tether_exact\"`): it is stable at steps where Verlet is not \
-         on stiff tethers (see the step check below), which is worth having for exploratory runs, not for accuracy. \
-         A symplectic Euler is not offered: with the second half-kick fused into the next step it is the same position \
-         sequence as Verlet shifted by half a kick, and no cheaper. Where the reference itself is not converged (the \
-         stiff-contact scene: the closed-loop trajectory under the sensor-driven window is sensitive to where a \
-         neuron fires first), the error measures that sensitivity, not the integrator.\n\nData: `numerics-work-precision.csv`.\n"
+        "**Default: velocity Verlet; it wins at every error level on every scene whose reference converges.** \
+         Open loop, the references converge (the finest two differ by ~1e-6 RMS on the default, stiff-tether and \
+         k_n = 3e3 scenes in the full sweep), so the errors mean something. On the paper scene and on k_n = 3e3 \
+         the two methods have the same error at the same substeps (the tether is not what limits accuracy) and \
+         Verlet is cheaper per substep (the exact tether rotation costs more per particle). Both converge at \
+         about first order, not second: the contact damping sees the half-step velocity (as LAMMPS's `fix nve` \
+         with `gran/hertz/history` does). On stiff tethers the split method is far worse at every affordable \
+         step (its kicks resonate with the fast tether rotation). Verlet is also exactly what LAMMPS integrates, \
+         so the plant stays cross-checked step for step against LAMMPS (to ~1e-15). `tether_exact` stays \
+         available (`integrator = \"tether_exact\"`): it is stable at steps where Verlet is not on stiff \
+         tethers (see the step check below), for exploratory runs, not for accuracy.\n\n\
+         **Stiff contact.** At k_n = 3e3 the step check refuses 1 substep at the paper's dt and asks for 2; run \
+         anyway (`unsafe_step = \"allow\"`) Verlet is stable at 1 substep, with an error (RMS ~0.12) close to \
+         2 substeps' (~0.09), and both are more than ten times the default scene's error at 1 substep: RMS 1e-2 takes 8 \
+         substeps with either method. A stiff-contact integrator that pays off is therefore not offered: \
+         sub-cycling only the bolus contact (contact at h/2, tethers and contraction at h) still evaluates the \
+         contact, 44% of the default step's instructions (callgrind, k_n = 0 against the default, in the \
+         cost table below), twice, so it costs at least 1.44 substeps rather than 2 (28% saved, not half), for \
+         an error that stays at the 2-substep level, far above 1e-2; an implicit contact step costs more than \
+         one contact evaluation per pair. At k_n = 1e5 even the open-loop reference does not converge (the two \
+         finest differ by ~0.2 RMS): the motion itself is sensitive there, so no method's error means anything; \
+         the scene stays to show it. A symplectic Euler is not offered: with the second half-kick fused into \
+         the next step it is the same position sequence as Verlet shifted by half a kick, and no cheaper.\n\nData: `numerics-work-precision.csv`.\n"
     );
     Ok(md)
 }
