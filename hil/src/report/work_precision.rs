@@ -170,10 +170,24 @@ pub fn sweep(
     Ok((points, reference_error))
 }
 
+/// Median wall time per substep of `integrator`'s runs in `points`: a cost
+/// per force evaluation less noisy than any one run's time.
+fn per_substep(points: &[Point], integrator: Integrator) -> f64 {
+    let mut t: Vec<f64> = points
+        .iter()
+        .filter(|p| p.integrator == integrator && p.status == "ok")
+        .map(|p| p.seconds / f64::from(p.substeps))
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t.get(t.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
 /// Rows of the "which method wins where" table for one scene: per RMS
-/// error level, the cheapest point of each integrator at or below it.
+/// error level, the fewest substeps of each integrator that reach it, and
+/// its cost as substeps x the method's median time per substep.
 fn who_wins(label: &str, points: &[Point], reference_error: f64) -> String {
     let mut rows = String::new();
+    let cost = |p: &Point| f64::from(p.substeps) * per_substep(points, p.integrator);
     for level in [1e-2, 1e-3, 1e-4, 1e-5] {
         if level < 10.0 * reference_error {
             continue;
@@ -182,16 +196,16 @@ fn who_wins(label: &str, points: &[Point], reference_error: f64) -> String {
             points
                 .iter()
                 .filter(|p| p.integrator == integrator && p.status == "ok" && p.rms <= level)
-                .min_by(|a, b| a.seconds.total_cmp(&b.seconds))
+                .min_by_key(|p| p.substeps)
         };
         let (v, t) = (cheapest(Integrator::Verlet), cheapest(Integrator::TetherExact));
         let (win, other) = match (v, t) {
-            (Some(a), Some(b)) if b.seconds < a.seconds => (Some(b), Some(a)),
+            (Some(a), Some(b)) if cost(b) < cost(a) => (Some(b), Some(a)),
             (Some(a), b) => (Some(a), b),
             (None, b) => (b, None),
         };
         let show = |p: Option<&Point>| match p {
-            Some(p) => (format!("{} ({})", name(p.integrator), p.substeps), sci(p.seconds * 1e3)),
+            Some(p) => (format!("{} ({})", name(p.integrator), p.substeps), sci(cost(p) * 1e3)),
             None => ("none reaches it".to_string(), "-".to_string()),
         };
         let ((w, wt), (o, ot)) = (show(win), show(other));
@@ -228,7 +242,7 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, Re
         ("stiff contact (k_n = 1e5)", "stiff-contact", Scene { k_n: 1e5, ..Scene::default() }),
     ];
     let mut winners = String::from(
-        "| scene | RMS error at most | cheapest method (substeps) | ms/episode | the other method (substeps) | ms/episode |\n\
+        "| scene | RMS error at most | cheaper method (substeps) | ms/episode | the other method (substeps) | ms/episode |\n\
          |---|---|---|---|---|---|\n",
     );
     for (label, short, scene) in &cases {
@@ -328,17 +342,21 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, Re
     }
     let _ = writeln!(
         md,
-        "### Which method wins where\n\nFor each error level, the cheapest run (by wall time) of each method that \
-         reaches it (levels below 10 x the reference's own error are left out):\n\n{winners}"
+        "### Which method wins where\n\nFor each error level, the fewest substeps of each method that reach it, \
+         costed as substeps x the method's median wall time per substep over its sweep (one run's time is too \
+         noisy on a shared machine to rank by); levels below 10 x the reference's own error are left out:\n\n{winners}"
     );
     write(&options.out, "numerics-work-precision.csv", &csv, files)?;
     let _ = writeln!(
         md,
-        "**Default: velocity Verlet; it wins at every error level on every scene whose reference converges.** \
-         Open loop, the references converge (the finest two differ by ~1e-6 RMS on the default, stiff-tether and \
-         k_n = 3e3 scenes in the full sweep), so the errors mean something. On the paper scene and on k_n = 3e3 \
-         the two methods have the same error at the same substeps (the tether is not what limits accuracy) and \
-         Verlet is cheaper per substep (the exact tether rotation costs more per particle). Both converge at \
+        "**Default: velocity Verlet; it wins wherever both methods need the same substeps, which is nearly \
+         everywhere.** Open loop, the references converge (the finest two differ by ~1e-6 RMS on the default, \
+         stiff-tether and k_n = 3e3 scenes in the full sweep), so the errors mean something. On the paper scene \
+         and on k_n = 3e3 the two methods have about the same error at the same substeps (the tether is not what \
+         limits accuracy) and a Verlet substep is cheaper (6.4 M against 11.4 M instructions per default \
+         episode, `scripts/bench-instructions.sh [--set integrator=tether_exact]`); `tether_exact` wins only \
+         where its slightly smaller error lets it halve the substeps (the paper scene at RMS 1e-4 in the full \
+         sweep: 32 substeps against 64). Both converge at \
          about first order, not second: the contact damping sees the half-step velocity (as LAMMPS's `fix nve` \
          with `gran/hertz/history` does). On stiff tethers the split method is far worse at every affordable \
          step (its kicks resonate with the fast tether rotation). Verlet is also exactly what LAMMPS integrates, \
