@@ -170,46 +170,40 @@ pub fn sweep(
     Ok((points, reference_error))
 }
 
-/// Median wall time per substep of `integrator`'s runs in `points`: a cost
-/// per force evaluation less noisy than any one run's time.
-fn per_substep(points: &[Point], integrator: Integrator) -> f64 {
-    let mut t: Vec<f64> = points
-        .iter()
-        .filter(|p| p.integrator == integrator && p.status == "ok")
-        .map(|p| p.seconds / f64::from(p.substeps))
-        .collect();
-    t.sort_by(f64::total_cmp);
-    t.get(t.len() / 2).copied().unwrap_or(f64::NAN)
-}
-
 /// Rows of the "which method wins where" table for one scene: per RMS
-/// error level, the fewest substeps of each integrator that reach it, and
-/// its cost as substeps x the method's median time per substep.
+/// error level, the fewest substeps of each integrator that reach it (each
+/// does one force evaluation a substep), with the wall time measured there.
 fn who_wins(label: &str, points: &[Point], reference_error: f64) -> String {
     let mut rows = String::new();
-    let cost = |p: &Point| f64::from(p.substeps) * per_substep(points, p.integrator);
     for level in [1e-2, 1e-3, 1e-4, 1e-5] {
         if level < 10.0 * reference_error {
             continue;
         }
-        let cheapest = |integrator: Integrator| {
+        let fewest = |integrator: Integrator| {
             points
                 .iter()
                 .filter(|p| p.integrator == integrator && p.status == "ok" && p.rms <= level)
                 .min_by_key(|p| p.substeps)
         };
-        let (v, t) = (cheapest(Integrator::Verlet), cheapest(Integrator::TetherExact));
-        let (win, other) = match (v, t) {
-            (Some(a), Some(b)) if cost(b) < cost(a) => (Some(b), Some(a)),
-            (Some(a), b) => (Some(a), b),
-            (None, b) => (b, None),
+        let (v, t) = (fewest(Integrator::Verlet), fewest(Integrator::TetherExact));
+        let substeps = |p: Option<&Point>| p.map_or("-".to_string(), |p| p.substeps.to_string());
+        let ms = |p: Option<&Point>| p.map_or("-".to_string(), |p| sci(p.seconds * 1e3));
+        let verdict = match (v, t) {
+            (Some(a), Some(b)) if a.substeps == b.substeps => "tie in substeps: Verlet (cheaper substep)",
+            (Some(a), Some(b)) if a.substeps < b.substeps => "verlet",
+            (Some(_), Some(_)) | (None, Some(_)) => "tether_exact",
+            (Some(_), None) => "verlet",
+            (None, None) => "neither reaches it",
         };
-        let show = |p: Option<&Point>| match p {
-            Some(p) => (format!("{} ({})", name(p.integrator), p.substeps), sci(cost(p) * 1e3)),
-            None => ("none reaches it".to_string(), "-".to_string()),
-        };
-        let ((w, wt), (o, ot)) = (show(win), show(other));
-        let _ = writeln!(rows, "| {label} | {} | {w} | {wt} | {o} | {ot} |", sci(level));
+        let _ = writeln!(
+            rows,
+            "| {label} | {} | {} ({} ms) | {} ({} ms) | {verdict} |",
+            sci(level),
+            substeps(v),
+            ms(v),
+            substeps(t),
+            ms(t)
+        );
     }
     rows
 }
@@ -242,8 +236,8 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, Re
         ("stiff contact (k_n = 1e5)", "stiff-contact", Scene { k_n: 1e5, ..Scene::default() }),
     ];
     let mut winners = String::from(
-        "| scene | RMS error at most | cheaper method (substeps) | ms/episode | the other method (substeps) | ms/episode |\n\
-         |---|---|---|---|---|---|\n",
+        "| scene | RMS error at most | verlet: substeps (ms/episode) | tether_exact: substeps (ms/episode) | \
+         wins |\n|---|---|---|---|---|\n",
     );
     for (label, short, scene) in &cases {
         let (points, reference_error) = sweep(options, label, scene, &substeps, reference)?;
@@ -342,9 +336,10 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, Re
     }
     let _ = writeln!(
         md,
-        "### Which method wins where\n\nFor each error level, the fewest substeps of each method that reach it, \
-         costed as substeps x the method's median wall time per substep over its sweep (one run's time is too \
-         noisy on a shared machine to rank by); levels below 10 x the reference's own error are left out:\n\n{winners}"
+        "### Which method wins where\n\nFor each error level, the fewest substeps of each method that reach it \
+         (one force evaluation a substep each; a Verlet substep costs fewer instructions, see below), with the \
+         wall time of that run (noisy on a shared machine, so not what decides); levels below 10 x the \
+         reference's own error are left out:\n\n{winners}"
     );
     write(&options.out, "numerics-work-precision.csv", &csv, files)?;
     let _ = writeln!(
