@@ -8,7 +8,7 @@ pub mod formats;
 pub mod stability;
 pub mod work_precision;
 
-use crate::output::{write_atomic, OutputError};
+use crate::output::{write_atomic, OutputError, Results};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -76,10 +76,29 @@ pub enum ReportError {
     Replay,
 }
 
-/// Runs every section and writes `report.md` into `options.out`.
+/// Runs every section and writes `report.md` into `options.out`. The
+/// directory is locked and committed as a whole, as `train --out` is
+/// ([`Results`]): a report that fails or is killed midway leaves the
+/// previous one whole, and a busy or bad `--out` fails before any sweep.
 pub fn run(options: &Options) -> Result<Written, ReportError> {
+    let mut results = Results::open(&options.out)?;
+    let staging = results.staging();
+    let written = write_sections(&Options { out: staging.clone(), ..options.clone() })?;
+    let mut files = Vec::with_capacity(written.files.len());
+    for file in &written.files {
+        let name = file.strip_prefix(&staging).map_err(|_| {
+            let outside = std::io::Error::new(std::io::ErrorKind::InvalidInput, "written outside the report");
+            OutputError::io(file, outside)
+        })?;
+        files.push(results.adopt(name)?);
+    }
+    results.commit()?;
+    Ok(Written { markdown: options.out.join("report.md"), files })
+}
+
+/// Runs every section and writes `report.md`, straight into `options.out`.
+fn write_sections(options: &Options) -> Result<Written, ReportError> {
     let dir = &options.out;
-    std::fs::create_dir_all(dir).map_err(|e| OutputError::io(dir, e))?;
     let mut files = Vec::new();
     let mut md = String::new();
     let _ = writeln!(md, "# Numerics report\n");

@@ -47,3 +47,30 @@ fn the_quick_report_writes_markdown_svg_and_csv() {
         assert!(["stable", "refused", "stopped"].iter().any(|k| line.contains(&format!(",{k},"))), "{line}");
     }
 }
+
+#[test]
+fn a_busy_or_bad_out_fails_before_any_sweep() {
+    let dir = tempfile::tempdir().unwrap();
+    // This test process is alive: its pid holds the lock.
+    std::fs::write(dir.path().join(".peristalsis.lock"), format!("pid {}\n", std::process::id())).unwrap();
+    let report = |out: &std::path::Path| {
+        let clock = std::time::Instant::now();
+        let out =
+            Command::cargo_bin("peristalsis").unwrap().args(["report", "--out"]).arg(out).output().unwrap();
+        (out, clock.elapsed().as_secs())
+    };
+    // The full report takes minutes: the error must come first.
+    let (busy, seconds) = report(dir.path());
+    let err = String::from_utf8_lossy(&busy.stderr);
+    assert!(!busy.status.success() && seconds < 20, "{seconds} s: {err}");
+    assert!(
+        err.contains("in use by another run") && err.contains(&format!("pid {}", std::process::id())),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "nothing written while locked");
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let (bad, seconds) = report(&file.join("sub"));
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success() && seconds < 20 && err.contains("a-file"), "{seconds} s: {err}");
+}

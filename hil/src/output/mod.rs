@@ -3,8 +3,11 @@
 //! that is killed midway never leaves a half-written file; and the errors
 //! of writing them.
 
+pub mod dump;
 pub mod results;
+mod seam;
 
+pub use dump::Dump;
 pub use results::Results;
 
 use std::io::Write as _;
@@ -14,7 +17,7 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
     /// The file system refused.
-    #[error("{}: {cause}", path.display())]
+    #[error("{}", io_message(path, cause))]
     Io {
         /// The file or directory.
         path: PathBuf,
@@ -37,14 +40,41 @@ pub enum OutputError {
         /// What the lock says of its holder.
         holder: String,
     },
+    /// The new results are committed, but moving them in place failed.
+    #[error("--out {}: the new results are committed but not all in place ({cause}); the next run into this directory finishes moving them", dir.display())]
+    Unfinished {
+        /// The directory.
+        dir: PathBuf,
+        /// What failed.
+        cause: Box<OutputError>,
+    },
     /// A plot that could not be drawn.
-    #[error("drawing {}: {why}", path.display())]
+    #[error("drawing {}: {why}{}", path.display(), staged_note(path).unwrap_or_default())]
     Plot {
         /// The SVG.
         path: PathBuf,
         /// The plotting library's message.
         why: String,
     },
+}
+
+/// For a file in a results directory's stage (or its lock): that nothing was committed.
+fn staged_note(path: &Path) -> Option<String> {
+    let mut dir = PathBuf::new();
+    for part in path.components() {
+        if part.as_os_str() == ".staging" || part.as_os_str() == results::LOCK {
+            return Some(format!(
+                " (nothing committed: the previous results in {} are untouched)",
+                if dir.as_os_str().is_empty() { Path::new(".") } else { &dir }.display()
+            ));
+        }
+        dir.push(part);
+    }
+    None
+}
+
+fn io_message(path: &Path, cause: &std::io::Error) -> String {
+    format!("{}: {cause}{}", path.display(), staged_note(path).unwrap_or_default())
 }
 
 impl OutputError {
@@ -59,16 +89,34 @@ impl OutputError {
     }
 }
 
+/// The directory `path` is in (`.` for a bare name).
+fn parent_of(path: &Path) -> &Path {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    }
+}
+
+/// A temporary name beside `path`: `.NAME.tmp-PID` in the same directory
+/// (so a rename over `path` stays on one file system).
+pub(crate) fn temp_beside(path: &Path) -> PathBuf {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    parent_of(path).join(format!(".{name}.tmp-{}", std::process::id()))
+}
+
+/// Syncs the directory of `path`, which makes a rename into it durable
+/// (best effort: not every platform can).
+pub(crate) fn sync_parent(path: &Path) {
+    if let Ok(d) = std::fs::File::open(parent_of(path)) {
+        let _ = d.sync_all();
+    }
+}
+
 /// Writes `bytes` to `path` atomically: into `.NAME.tmp-PID` beside it,
 /// synced to disk, then renamed over `path` (and the directory synced), so
 /// `path` holds either its old content or all of the new.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let temp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let temp = temp_beside(path);
     let written = (|| {
         let mut file = std::fs::File::create(&temp)?;
         file.write_all(bytes)?;
@@ -82,10 +130,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
         let _ = std::fs::remove_file(&temp);
         OutputError::io(path, e)
     })?;
-    // The rename is durable once the directory is synced (best effort: not every platform can).
-    if let Ok(d) = std::fs::File::open(dir) {
-        let _ = d.sync_all();
-    }
+    sync_parent(path);
     Ok(())
 }
 

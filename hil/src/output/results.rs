@@ -7,16 +7,16 @@
 //! a mix of two runs. The directory is locked for the run
 //! (`DIR/.peristalsis.lock`, holding the owner's pid); a second run gets an
 //! error naming the holder, and a lock whose process is gone is taken over.
+//! A run that fails before the commit point (a full disk, a plot that cannot
+//! be drawn) discards its stage and leaves the previous results as they were.
 
-use super::{write_atomic, OutputError};
+use super::{seam, write_atomic, OutputError};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 const STAGING: &str = ".staging";
 const COMMIT: &str = "COMMIT";
-const LOCK: &str = ".peristalsis.lock";
-/// Test seam: abort the process at this (1-based) step of writing results.
-const KILL_AT: &str = "PERISTALSIS_TEST_KILL_AT_WRITE";
+pub(crate) const LOCK: &str = ".peristalsis.lock";
 
 /// An open, locked results directory with a stage of new files.
 pub struct Results {
@@ -29,16 +29,6 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
     move |cause| OutputError::Io { path: path.to_path_buf(), cause }
 }
 
-/// Counts the steps of writing; aborts at the one the test seam names.
-fn step() {
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    static STEPS: AtomicUsize = AtomicUsize::new(0);
-    let n = STEPS.fetch_add(1, Ordering::SeqCst) + 1;
-    if std::env::var(KILL_AT).ok().and_then(|v| v.parse::<usize>().ok()) == Some(n) {
-        std::process::abort();
-    }
-}
-
 fn process_alive(pid: u32) -> bool {
     Path::new("/proc").join(pid.to_string()).exists() || !Path::new("/proc/self").exists()
 }
@@ -48,7 +38,11 @@ fn take_lock(dir: &Path) -> Result<PathBuf, OutputError> {
     for _ in 0..2 {
         match std::fs::OpenOptions::new().write(true).create_new(true).open(&path) {
             Ok(mut f) => {
-                writeln!(f, "pid {}", std::process::id()).map_err(io(&path))?;
+                if let Err(e) = writeln!(f, "pid {}", std::process::id()) {
+                    // A lock without its holder (a full disk) would block every later run.
+                    let _ = std::fs::remove_file(&path);
+                    return Err(io(&path)(e));
+                }
                 return Ok(path);
             }
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
@@ -84,7 +78,7 @@ pub fn recover(dir: &Path) -> Result<(), OutputError> {
                 if let Some(parent) = to.parent() {
                     std::fs::create_dir_all(parent).map_err(io(parent))?;
                 }
-                step();
+                seam::step(&to)?;
                 std::fs::rename(&from, &to).map_err(io(&to))?;
             }
         }
@@ -116,8 +110,8 @@ impl Results {
     /// Stages the file `name` (relative to the directory): returns where to
     /// write it now. Its final path is `dir().join(name)`.
     pub fn stage(&mut self, name: &Path) -> Result<PathBuf, OutputError> {
-        step();
         let path = self.dir.join(STAGING).join(name);
+        seam::step(&path)?;
         if let Some(parent) = path.parent() {
             std::fs::create_dir_all(parent).map_err(io(parent))?;
         }
@@ -132,6 +126,24 @@ impl Results {
         Ok(self.dir.join(name))
     }
 
+    /// Where staged files go: for a writer that names its own files in it
+    /// (each then recorded with [`Results::adopt`]).
+    pub fn staging(&self) -> PathBuf {
+        self.dir.join(STAGING)
+    }
+
+    /// Records `name`, already written into [`Results::staging`], as part of
+    /// the commit; returns its final path.
+    pub fn adopt(&mut self, name: &Path) -> Result<PathBuf, OutputError> {
+        let path = self.staging().join(name);
+        seam::step(&path)?;
+        if !path.is_file() {
+            return Err(io(&path)(std::io::Error::new(std::io::ErrorKind::NotFound, "not in the stage")));
+        }
+        self.staged.push(name.to_path_buf());
+        Ok(self.dir.join(name))
+    }
+
     /// Syncs the staged files, records them (the commit point) and moves
     /// them into place.
     pub fn commit(self) -> Result<(), OutputError> {
@@ -142,14 +154,19 @@ impl Results {
             std::fs::File::open(&path).and_then(|f| f.sync_all()).map_err(io(&path))?;
             list += &format!("{}\n", name.display());
         }
-        step();
-        write_atomic(&staging.join(COMMIT), list.as_bytes())?;
+        let commit = staging.join(COMMIT);
+        seam::step(&commit)?;
+        write_atomic(&commit, list.as_bytes())?;
         recover(&self.dir)
+            .map_err(|cause| OutputError::Unfinished { dir: self.dir.clone(), cause: Box::new(cause) })
     }
 }
 
 impl Drop for Results {
+    /// Unlocks; a run that failed before its commit point discards its stage
+    /// here (one past it is moved in place, if the disk lets it now).
     fn drop(&mut self) {
+        let _ = recover(&self.dir);
         let _ = std::fs::remove_file(&self.lock);
     }
 }

@@ -4,12 +4,11 @@
 use crate::scene::SceneArgs;
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use hil::output::dump::{Dump, Failure, StopOnFailure, Stopped};
 use hil::picture::{draw_tube, Snapshot};
 use hil::policy::POLICY_SYNTAX;
-use hil::trajectory::XyzWriter;
 use hil::{run_episode, FixedPolicy};
 use plant::{BlowUp, Oesophagus, Scene};
-use std::io::BufWriter;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -230,9 +229,7 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
 
     // Only what was asked for is watched: no frames are copied otherwise.
     let mut dump = match &args.dump {
-        Some(path) => Some(XyzWriter::new(BufWriter::new(
-            std::fs::File::create(path).with_context(|| format!("--dump {}", path.display()))?,
-        ))),
+        Some(path) => Some(Dump::create(path, args.dump_every).context("--dump")?),
         None => None,
     };
     let moments: Vec<u64> = match args.picture {
@@ -244,34 +241,32 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
         None => Vec::new(),
     };
     let mut snapshots = Vec::new();
-    let mut dump_error = None;
+    // A failed dump write stops the episode at the next control step.
+    let failure = Failure::default();
 
     let clock = Instant::now();
     let mut plant = start.clone();
-    let mut summary = run_episode(&mut plant, &mut policy.controller(), |moment| {
+    let mut controller = StopOnFailure::new(policy.controller(), &failure);
+    let mut summary = run_episode(&mut plant, &mut controller, |moment| {
         let (p, word) = (moment.plant, moment.actuator());
-        if let Some(writer) = dump.as_mut() {
-            // After a failed write no more frames are tried; the run fails at its end.
-            if dump_error.is_none() && p.steps_done() % args.dump_every == 0 {
-                if let Err(e) = writer.write_frame(p, word) {
-                    dump_error = Some(e);
-                }
-            }
+        if let Some(dump) = dump.as_mut().filter(|_| !failure.failed()) {
+            failure.record(dump.frame(p, word));
         }
         if moments.contains(&p.steps_done()) {
             snapshots.push(Snapshot::of(p, word));
         }
+    })
+    .map_err(|e| match e {
+        Stopped::Controller(blow_up) => anyhow::Error::from(blow_up),
+        output => anyhow::Error::from(output).context("--dump"),
     })?;
     for _ in 1..args.repeat {
         plant = start.clone();
         summary = run_episode(&mut plant, &mut policy.controller(), |_| {})?;
     }
     let wall_seconds = clock.elapsed().as_secs_f64();
-    if let Some(e) = dump_error {
-        bail!("--dump: {e}");
-    }
-    if let Some(writer) = dump {
-        writer.finish().context("--dump")?;
+    if let Some(dump) = dump {
+        dump.finish().context("--dump")?;
     }
     if let Some(path) = &args.picture {
         draw_tube(path, &snapshots, &plant)?;
