@@ -3,6 +3,7 @@
 
 pub mod budget;
 pub mod export;
+pub mod fuzz;
 pub mod harness;
 pub mod learner;
 pub mod output;

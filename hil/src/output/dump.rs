@@ -48,7 +48,7 @@ impl Dump {
 
     /// Writes the frame of `plant` now, if its step is one of the dumped ones.
     pub fn frame(&mut self, plant: &Oesophagus, word: ActuatorWord) -> Result<(), OutputError> {
-        if plant.steps_done() % self.every != 0 {
+        if !plant.steps_done().is_multiple_of(self.every) {
             return Ok(());
         }
         seam::step(&self.path)?;
