@@ -1,6 +1,7 @@
 //! Blow-up detection: cheap checks folded into the passes the step makes
 //! anyway, a full look at the state only when one of them fails, and an
-//! energy bound checked every [`ENERGY_CHECK_EVERY`] control steps.
+//! energy bound checked every [`ENERGY_CHECK_EVERY`] control steps, at the
+//! episode's last step, and every step when an unsafe step is allowed.
 
 use super::error::{BlowUp, Cause};
 use super::Oesophagus;

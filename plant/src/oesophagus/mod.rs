@@ -176,7 +176,12 @@ impl Oesophagus {
         let z0 = self.bolus.x.z;
         integrator::advance(self);
         self.steps_done += 1;
-        if self.steps_done.is_multiple_of(ENERGY_CHECK_EVERY) && self.guards.fault.is_none() {
+        // Also at the episode's last step (a short run must not end unchecked),
+        // and every step when an unsafe step is allowed to run.
+        let energy_due = self.steps_done.is_multiple_of(ENERGY_CHECK_EVERY)
+            || self.steps_done == u64::from(self.scene.steps)
+            || !self.step_check.safe;
+        if energy_due && self.guards.fault.is_none() {
             self.check_energy();
         }
         if let Some(fault) = self.guards.fault {
