@@ -237,7 +237,10 @@ fn train_onto_a_real_full_tmpfs_keeps_the_previous_results() {
         assert!(free < 4 << 20, "never fitted");
     }
     eprintln!("tmpfs: failed on {failed_on:?} before fitting with {free} bytes free");
-    assert!(failed_on.len() >= 3, "the sweep hit too few writes: {failed_on:?}");
+    // Each file takes at least a page, so a page at a time hits every staged write and the commit point.
+    let every =
+        ["learning_curve.csv", "learning_curve.svg", "q_table.json", "q_table.rs", "summary.json", "COMMIT"];
+    assert_eq!(failed_on, every, "the sweep missed a write");
 }
 
 #[test]
