@@ -16,11 +16,11 @@ mod scene;
 pub mod stability;
 
 pub use family::{Family, KeyRange, FAMILY_KEYS};
+/// The vector type of the plant's API (positions, velocities), so callers need no nalgebra.
+pub use nalgebra::Vector3;
 pub use oesophagus::{
     firing_ring, BlowUp, Cause, Energy, Oesophagus, PlantError, RingSet, StepOutcome, ENERGY_CHECK_EVERY,
 };
 pub use plant::Plant;
-/// The vector type of the plant's API (positions, velocities), so callers need no nalgebra.
-pub use nalgebra::Vector3;
 pub use scene::{Integrator, Scene, SceneError, UnsafeStep, MAX_OPEN_LOOP_RINGS, SCENE_KEYS};
 pub use stability::{StepCheck, StepEstimate};
