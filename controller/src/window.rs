@@ -87,6 +87,7 @@ impl Window {
     /// The rings this window contracts around the firing ring of `sensor`, on
     /// a periodic tube of `rings` rings (wrapping round). No firing ring, or a
     /// ring count the bus cannot carry, contracts nothing.
+    #[inline(always)]
     pub fn actuate(self, sensor: SensorWord, rings: u32) -> ActuatorWord {
         let Some(centre) = sensor.ring() else {
             return ActuatorWord::RELAXED;

@@ -1,0 +1,64 @@
+//! The screening study that chose the default learner's settings: trains a
+//! configuration for seeds 1..=N and scores the FINAL tables on 64 episodes
+//! drawn from the VALIDATION seed (never the test seed, which only reports).
+//!
+//! usage: cargo run --release -p hil --example screen -- [FAMILY.toml|-] [SEEDS] [KEY=VALUE ...]
+//! keys: episodes, decay, gamma, alpha, epsilon_start, state (e.g. shared:2,8,32), update.
+//! `-` is the paper scene with random starts (the default `train`).
+use anyhow::{bail, Context, Result};
+use hil::learner::{eval, Config, EpisodeSet, Evaluation, Protocol, StateKind, Update};
+use plant::{Family, Scene};
+
+fn main() -> Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let family = match args.first().map(String::as_str) {
+        Some("-") | None => Family::random_start(Scene::default()),
+        Some(path) => Family::from_file(std::path::Path::new(path))?,
+    };
+    let seeds: u64 = args.get(1).map_or(Ok(10), |s| s.parse()).context("SEEDS: a whole number")?;
+    let mut config = Config::default_config();
+    for kv in args.iter().skip(2) {
+        let Some((k, v)) = kv.split_once('=') else { bail!("`{kv}`: expected KEY=VALUE") };
+        let number = || v.parse::<f64>().with_context(|| format!("{k} = {v}: a number"));
+        match k {
+            "episodes" => config.episodes = v.parse().with_context(|| format!("episodes = {v}"))?,
+            "decay" => config.decay = number()?,
+            "gamma" => config.gamma = number()?,
+            "alpha" => (config.alpha, config.alpha_end) = (number()?, number()?),
+            "epsilon_start" => config.epsilon_start = number()?,
+            "state" => config.state = StateKind::parse(v)?,
+            "update" => config.update = Update::parse(v)?,
+            _ => bail!("unknown key `{k}` (episodes, decay, gamma, alpha, epsilon_start, state, update)"),
+        }
+    }
+    config.validate(family.base().rings)?;
+    // The screening set takes the test set's slot in the evaluation, so a run's
+    // `test` score below is a score on validation-seed episodes.
+    let screen = EpisodeSet::draw(&family, eval::VALIDATION_SEED, 64)?;
+    let curve = EpisodeSet::draw(&family, eval::VALIDATION_SEED ^ 0xFEED, 4)?;
+    let evaluation =
+        Evaluation { protocol: Protocol { test: 64, validation: 4 }, validation: curve, test: screen };
+    let list: Vec<u64> = (1..=seeds).collect();
+    let runs = hil::study::run_seeds(&family, &evaluation, &config, &list, 2, &|_| {})?;
+    let mut ratios = Vec::new();
+    let (mut above, mut everywhere) = (0, 0);
+    for run in &runs {
+        let s = run.test.final_table;
+        println!(
+            "seed {:2} ratio {:.4} worst {:6.2} propelled {:.3}",
+            run.seed, s.ratio, s.worst_dz, s.propelled_share
+        );
+        ratios.push(s.ratio);
+        above += usize::from(s.ratio >= 1.0);
+        everywhere += usize::from(s.propelled_share >= 1.0);
+    }
+    ratios.sort_by(f64::total_cmp);
+    let Some(&min) = ratios.first() else { bail!("no seeds") };
+    let median = (ratios[ratios.len() / 2] + ratios[(ratios.len() - 1) / 2]) / 2.0;
+    let n = runs.len();
+    println!(
+        "SUMMARY {} median {median:.4} min {min:.4} >=1: {above}/{n} propelled-all: {everywhere}/{n}",
+        args.get(2..).unwrap_or_default().join(" ")
+    );
+    Ok(())
+}
