@@ -45,7 +45,7 @@ pub struct Summary {
     pub seed: u64,
     /// The greedy window per state name.
     pub policy: BTreeMap<String, String>,
-    /// States whose greedy window is not the human one (visited states only).
+    /// States whose greedy window is not the human one (visited states only), by row label ("dwell 8-31").
     pub differs_from_human: BTreeMap<String, String>,
     /// Visits per state over training.
     pub visits: BTreeMap<String, u64>,
@@ -107,12 +107,15 @@ pub fn write_run(results: &mut Results, dir: &Path, run: &Run, rings: u32) -> Re
     let names = crate::export::state_names(run.space);
     let visits: BTreeMap<String, u64> = names.iter().cloned().zip(run.visits.iter().copied()).collect();
     let human_window = controller::Window::HUMAN.to_string();
+    // Keyed by the row's label with its dwell range ("dwell 8-31"), for people to read.
+    let labels: BTreeMap<String, String> =
+        names.iter().cloned().zip(crate::export::state_labels(run.space)).collect();
     let differs_from_human = policy
         .iter()
         .filter(|(s, w)| {
             **w != human_window && s.as_str() != "none" && visits.get(*s).copied().unwrap_or(0) > 0
         })
-        .map(|(s, w)| (s.clone(), w.clone()))
+        .map(|(s, w)| (labels.get(s).unwrap_or(s).clone(), w.clone()))
         .collect();
     let set = |episodes, seed| SetInfo { episodes, seed: format!("{seed:#x}") };
     let mut summary = Summary {
