@@ -10,26 +10,33 @@
 #           (hil/firmware/.cargo/debian.toml; scripts/firmware-setup.sh installs it): works offline.
 #   auto    (default) rustup when it has, or can add, every target asked for; else debian.
 #
-#   usage: bash scripts/firmware-build.sh [--table FILE|DIR] [--run] [TARGET...]
+#   usage: bash scripts/firmware-build.sh [--table FILE|DIR] [--features F] [--run] [TARGET...]
 #     --run      then `cargo run` each build: QEMU, no host link, so the firmware's self-test
 #                (exit status 0 = passed; docs/firmware.md)
 #     --table    q_table.json / q_table.rs / results dir of `peristalsis train` for fw-greedy
 #                (default: hil/firmware/table/q_table.rs, the project's reference table)
+#     --features extra cargo features for both builds, e.g. board-stm32f4 (give it its own
+#                CARGO_TARGET_DIR: the ELF paths are the same; scripts/firmware-board.sh does); not with --run
 #     TARGET     thumbv7m-none-eabi (default), thumbv6m-none-eabi, thumbv7em-none-eabihf, or "all"
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 targets=()
 run=0
+extra=""
 while (($#)); do
   case "$1" in
     --table) export PERISTALSIS_Q_TABLE; PERISTALSIS_Q_TABLE=$(realpath "${2:?--table needs a file}"); shift 2 ;;
     --run) run=1; shift ;;
+    --features) extra="${2:?--features needs a list}"; shift 2 ;;
     all) targets+=(thumbv7m-none-eabi thumbv6m-none-eabi thumbv7em-none-eabihf); shift ;;
-    -h|--help) sed -n 2,19p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,21p "$0"; exit 0 ;;
     *) targets+=("$1"); shift ;;
   esac
 done
 ((${#targets[@]})) || targets=(thumbv7m-none-eabi)
+if ((run)) && [ -n "$extra" ]; then
+  echo "firmware-build: --run runs QEMU, so not with --features $extra (a board image does not start there)" >&2; exit 1
+fi
 
 # The rustup toolchain, if it has every target in "$@" (adding the missing ones).
 rustup_ready() {
@@ -65,8 +72,9 @@ echo "firmware-build: toolchain $toolchain ($("$RUSTC" --version))"
 export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$ROOT/target/embedded}
 cd "$ROOT/hil/firmware"
 for t in "${targets[@]}"; do
-  "$CARGO" "${cargo_args[@]}" build --quiet --release --target "$t" --bin fw-greedy
-  "$CARGO" "${cargo_args[@]}" build --quiet --release --target "$t" --bin fw-learn --features learn
+  greedy_features=(); [ -n "$extra" ] && greedy_features=(--features "$extra")
+  "$CARGO" "${cargo_args[@]}" build --quiet --release --target "$t" --bin fw-greedy "${greedy_features[@]}"
+  "$CARGO" "${cargo_args[@]}" build --quiet --release --target "$t" --bin fw-learn --features "learn${extra:+,$extra}"
   for b in fw-greedy fw-learn; do
     elf=$CARGO_TARGET_DIR/$t/release/$b
     echo "firmware-build: $elf ($(llvm-size-16 "$elf" | awk 'NR==2{print "text " $1 ", data " $2 ", bss " $3}'))"

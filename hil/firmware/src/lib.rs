@@ -11,6 +11,10 @@
 //! Without the FIFOs (`cargo run` in `hil/firmware`, no `peristalsis pil`
 //! around it) the firmware runs [`self_test`] instead and exits with its
 //! result, so QEMU's exit status says whether the build works.
+//!
+//! With the feature `rtt` (a real board, e.g. `board-stm32f4`) the same
+//! frames go over RTT channels through the debug probe instead (`rtt`
+//! module): the log too, and panics go to `panic-probe`.
 #![no_std]
 
 pub use controller::frame::Brain;
@@ -18,8 +22,15 @@ use controller::frame::{Message, Server, MAX_FRAME};
 use controller::{DefaultFixed, Epsilon, Exploration, Params, SensorWord, StateSpace, Window};
 use core::hint::black_box;
 use core::sync::atomic::{compiler_fence, Ordering};
+#[cfg(not(feature = "rtt"))]
 use cortex_m_semihosting::debug;
+#[cfg(not(feature = "rtt"))]
 use defmt_semihosting as _;
+
+#[cfg(feature = "rtt")]
+mod rtt;
+#[cfg(feature = "rtt")]
+pub use rtt::serve;
 
 static mut MARK: u32 = 0;
 
@@ -94,6 +105,61 @@ mod stack {
     }
 }
 
+/// A byte link to the host that frames cross: the semihosting FIFOs in QEMU, RTT on a board.
+trait Transport {
+    /// Fills `buf`; false when the host has closed the link (or on an error).
+    fn read(&mut self, buf: &mut [u8]) -> bool;
+    /// Writes all of `buf`; false on an error.
+    fn write(&mut self, buf: &[u8]) -> bool;
+}
+
+/// How a frame session ended.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Ended {
+    /// `Finish` answered with its `Report`.
+    Finished,
+    /// The host closed the link.
+    Closed,
+    /// A reply could not be sent.
+    Failed,
+}
+
+/// Hands every frame from `link` to a [`Server`] over `brain` and sends its
+/// reply, until `Finish`, the end of the link, or a failed write.
+fn serve_frames<B: Brain>(brain: &mut B, link: &mut impl Transport) -> Ended {
+    // Window 0: the empty window, subtracted from every step's count by the host.
+    measured(|| ());
+    let mut server = Server::new(brain);
+    let mut buf = [0u8; MAX_FRAME];
+    let mut out = [0u8; MAX_FRAME];
+    loop {
+        let want = server.wanted().min(MAX_FRAME);
+        let Some(chunk) = buf.get_mut(..want) else { return Ended::Failed };
+        if !link.read(chunk) {
+            defmt::info!("host closed the link after {} steps", server.steps());
+            return Ended::Closed;
+        }
+        let mut rest: &[u8] = chunk;
+        while !rest.is_empty() {
+            let (used, reply) = server.receive(rest);
+            rest = rest.get(used..).unwrap_or(&[]);
+            let Some(reply) = reply else { continue };
+            if let Message::Error { code, expected } = reply.msg {
+                defmt::warn!("request seq {} not applied: {}, expected seq {}", reply.seq, code, expected);
+            }
+            let n = reply.encode(&mut out);
+            if !link.write(out.get(..n).unwrap_or(&[])) {
+                return Ended::Failed;
+            }
+            if let Message::Report { stack_bytes, steps } = reply.msg {
+                defmt::info!("finish: {} steps, stack high-water {} bytes", steps, stack_bytes);
+                return Ended::Finished;
+            }
+        }
+    }
+}
+
+#[cfg(not(feature = "rtt"))]
 mod link {
     //! Semihosting FIFOs `h2f` (read) and `f2h` (write).
     use cortex_m_semihosting::syscall;
@@ -120,12 +186,15 @@ mod link {
             Some(Link { input, output })
         }
 
+    }
+
+    impl super::Transport for Link {
         /// Fills `buf`; false only at a real end of input (the host closed
         /// its end) or on an error. A FIFO may return fewer bytes than asked,
         /// or none while the host is between writes: a short read goes on
         /// reading, and only [`EMPTY_READS_AT_EOF`] empty reads in a row are
         /// taken as the end (at end of file each returns at once).
-        pub fn read(&self, buf: &mut [u8]) -> bool {
+        fn read(&mut self, buf: &mut [u8]) -> bool {
             let mut done = 0;
             let mut empty = 0;
             while let Some(rest) = buf.get_mut(done..).filter(|rest| !rest.is_empty()) {
@@ -144,25 +213,28 @@ mod link {
         }
 
         /// Writes all of `buf`.
-        pub fn write(&self, buf: &[u8]) -> bool {
+        fn write(&mut self, buf: &[u8]) -> bool {
             // SAFETY: SYS_WRITE reads `buf`; returns bytes NOT written.
             unsafe { syscall!(WRITE, self.output, buf.as_ptr(), buf.len()) == 0 }
         }
     }
 }
 
+#[cfg(not(feature = "rtt"))]
 fn exit(ok: bool) -> ! {
     debug::exit(if ok { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
     #[allow(clippy::empty_loop)]
     loop {}
 }
 
+#[cfg(not(feature = "rtt"))]
 #[panic_handler]
 fn panic(_info: &core::panic::PanicInfo) -> ! {
     defmt::error!("panic");
     exit(false)
 }
 
+#[cfg(not(feature = "rtt"))]
 #[defmt::panic_handler]
 fn defmt_panic() -> ! {
     exit(false)
@@ -223,6 +295,7 @@ pub fn self_test<B: Brain>(
 }
 
 /// [`self_test`], logged, then exit with its result.
+#[cfg(not(feature = "rtt"))]
 fn run_self_test<B: Brain>(
     brain: &mut B,
     space: StateSpace,
@@ -251,39 +324,10 @@ pub fn stack_bytes() -> u32 {
 /// [`Server`] and sends its reply, until `Finish` or the host closes the pipe.
 /// The brain is borrowed, not moved: it holds the table, most of the RAM.
 /// Without the FIFOs it runs [`self_test`] on `space` (see the crate doc).
+#[cfg(not(feature = "rtt"))]
 pub fn serve<B: Brain>(brain: &mut B, space: StateSpace, window_of: impl Fn(usize) -> Option<Window>) -> ! {
-    use link::Link;
     stack::paint();
-    let Some(link) = Link::open() else { run_self_test(brain, space, window_of) };
+    let Some(mut link) = link::Link::open() else { run_self_test(brain, space, window_of) };
     defmt::info!("peristalsis firmware {} up, {} table rows", B::BUILD, B::CAPACITY);
-    // Window 0: the empty window, subtracted from every step's count by the host.
-    measured(|| ());
-    let mut server = Server::new(brain);
-    let mut buf = [0u8; MAX_FRAME];
-    let mut out = [0u8; MAX_FRAME];
-    loop {
-        let want = server.wanted().min(MAX_FRAME);
-        let Some(chunk) = buf.get_mut(..want) else { exit(false) };
-        if !link.read(chunk) {
-            defmt::info!("host closed the link after {} steps", server.steps());
-            exit(true);
-        }
-        let mut rest: &[u8] = chunk;
-        while !rest.is_empty() {
-            let (used, reply) = server.receive(rest);
-            rest = rest.get(used..).unwrap_or(&[]);
-            let Some(reply) = reply else { continue };
-            if let Message::Error { code, expected } = reply.msg {
-                defmt::warn!("request seq {} not applied: {}, expected seq {}", reply.seq, code, expected);
-            }
-            let n = reply.encode(&mut out);
-            if !link.write(out.get(..n).unwrap_or(&[])) {
-                exit(false);
-            }
-            if let Message::Report { stack_bytes, steps } = reply.msg {
-                defmt::info!("finish: {} steps, stack high-water {} bytes", steps, stack_bytes);
-                exit(true);
-            }
-        }
-    }
+    exit(serve_frames(brain, &mut link) != Ended::Failed)
 }

@@ -1,0 +1,72 @@
+//! The real-board transport (feature `rtt`): frames and the defmt log over
+//! RTT, the debug probe's view into RAM, so a board needs no UART, no HAL
+//! and no semihosting. Channels:
+//!
+//! | channel | name | what |
+//! | --- | --- | --- |
+//! | up 0 | `defmt` | the defmt log (`probe-rs run` decodes it with the ELF) |
+//! | up 1 | `frames` | replies, blocking while full (lock-step: the host reads each) |
+//! | down 0 | `frames` | requests |
+//!
+//! At boot the firmware runs [`self_test`] (a failure panics, and
+//! `panic-probe` makes `probe-rs run` exit non-zero), then serves frame
+//! sessions for as long as it runs: after `Finish` the next `Setup` starts
+//! a new one.
+use crate::{self_test, serve_frames, stack, Brain, Ended, Transport};
+use controller::{StateSpace, Window};
+use panic_probe as _;
+use rtt_target::{rtt_init, set_defmt_channel, ChannelMode, DownChannel, UpChannel};
+
+/// Bytes of the log's up channel: a few lines of defmt frames, dropped (not blocking) when no probe reads.
+const LOG_BYTES: usize = 1024;
+
+/// The frame channels: requests down, replies up.
+struct Rtt {
+    requests: DownChannel,
+    replies: UpChannel,
+}
+
+impl Transport for Rtt {
+    /// Waits for all of `buf`: RTT has no end of stream, the host is just slow or absent.
+    fn read(&mut self, buf: &mut [u8]) -> bool {
+        let mut done = 0;
+        while let Some(rest) = buf.get_mut(done..).filter(|rest| !rest.is_empty()) {
+            done += self.requests.read(rest);
+        }
+        true
+    }
+
+    fn write(&mut self, buf: &[u8]) -> bool {
+        // BlockIfFull: returns once every byte is in the channel's buffer.
+        self.replies.write(buf) == buf.len()
+    }
+}
+
+/// The firmware on a board: sets up RTT, paints the stack, runs
+/// [`self_test`] on `space` (panics if it fails), then serves frames over
+/// RTT forever. The brain is borrowed, not moved (see `serve` for QEMU).
+pub fn serve<B: Brain>(brain: &mut B, space: StateSpace, window_of: impl Fn(usize) -> Option<Window>) -> ! {
+    let channels = rtt_init! {
+        up: {
+            0: { size: LOG_BYTES, mode: ChannelMode::NoBlockSkip, name: "defmt" }
+            1: { size: 64, mode: ChannelMode::BlockIfFull, name: "frames" }
+        }
+        down: {
+            0: { size: 64, name: "frames" }
+        }
+    };
+    set_defmt_channel(channels.up.0);
+    stack::paint();
+    defmt::info!("peristalsis firmware {} on RTT, {} table rows", B::BUILD, B::CAPACITY);
+    match self_test(brain, space, window_of) {
+        Ok(steps) => defmt::info!("self-test passed: {} steps", steps),
+        Err(step) => panic!("self-test FAILED at step {}", step),
+    }
+    let mut link = Rtt { requests: channels.down.0, replies: channels.up.1 };
+    loop {
+        if serve_frames(brain, &mut link) == Ended::Failed {
+            panic!("a reply could not be written to RTT up channel 1");
+        }
+        defmt::info!("waiting for the next Setup");
+    }
+}
