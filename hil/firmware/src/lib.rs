@@ -185,7 +185,6 @@ mod link {
             let output = open(b"f2h\0", 5)?;
             Some(Link { input, output })
         }
-
     }
 
     impl super::Transport for Link {
