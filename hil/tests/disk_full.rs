@@ -71,7 +71,7 @@ fn assert_clear_failure(out: &Output, what: &str) {
 /// number of episodes; its timings and paths differ between runs).
 fn assert_same_training(set: &BTreeMap<String, Vec<u8>>, expected: &BTreeMap<String, Vec<u8>>, what: &str) {
     assert_eq!(set.keys().collect::<Vec<_>>(), expected.keys().collect::<Vec<_>>(), "{what}");
-    for name in ["learning_curve.csv", "learning_curve.svg", "q_table.json", "q_table.rs"] {
+    for name in ["learning_curve.csv", "learning_curve.svg", "q_table.json", "q_table.rs", "q_policy.rs"] {
         assert!(set[name] == expected[name], "{what}: {name} is from another run");
     }
     let episodes = |s: &BTreeMap<String, Vec<u8>>| {
@@ -87,8 +87,8 @@ fn train_with_the_disk_full_at_each_write_keeps_the_previous_results() {
     let new_dir = root.path().join("new");
     assert!(train(&new_dir, "30", None).status.success());
     let new = all_files(&new_dir);
-    // 5 staged files, the commit point, 5 renames into place.
-    for k in 1..=11 {
+    // 6 staged files, the commit point, 6 renames into place.
+    for k in 1..=13 {
         let out = root.path().join(format!("full-{k}"));
         assert!(train(&out, "20", None).status.success());
         let old = all_files(&out);
@@ -96,7 +96,7 @@ fn train_with_the_disk_full_at_each_write_keeps_the_previous_results() {
         let what = format!("disk full from write {k}");
         assert_clear_failure(&failed, &what);
         let err = stderr(&failed);
-        if k <= 6 {
+        if k <= 7 {
             assert!(err.contains("nothing committed: the previous results"), "{what}: {err}");
             assert_untouched(&out, &old, &what);
         } else {
@@ -238,8 +238,15 @@ fn train_onto_a_real_full_tmpfs_keeps_the_previous_results() {
     }
     eprintln!("tmpfs: failed on {failed_on:?} before fitting with {free} bytes free");
     // Each file takes at least a page, so a page at a time hits every staged write and the commit point.
-    let every =
-        ["learning_curve.csv", "learning_curve.svg", "q_table.json", "q_table.rs", "summary.json", "COMMIT"];
+    let every = [
+        "learning_curve.csv",
+        "learning_curve.svg",
+        "q_table.json",
+        "q_table.rs",
+        "q_policy.rs",
+        "summary.json",
+        "COMMIT",
+    ];
     assert_eq!(failed_on, every, "the sweep missed a write");
 }
 
