@@ -149,6 +149,62 @@ pub struct Config {
     pub evaluations: u32,
 }
 
+/// Overrides of a configuration's settings: `train`'s flags, a sweep's `[learner]` table.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// Training episodes.
+    pub episodes: Option<u32>,
+    /// Learning rate at the first episode (also the last unless `alpha_end`).
+    pub alpha: Option<f64>,
+    /// Learning rate at the last episode.
+    pub alpha_end: Option<f64>,
+    /// Discount.
+    pub gamma: Option<f64>,
+    /// Share of the episodes over which epsilon falls to 0.
+    pub decay: Option<f64>,
+    /// Epsilon at episode 0.
+    pub epsilon_start: Option<f64>,
+    /// State encoding.
+    pub state: Option<StateKind>,
+    /// Exploration hold.
+    pub hold: Option<u16>,
+    /// Greedy evaluations during training.
+    pub evaluations: Option<u32>,
+}
+
+impl Overrides {
+    /// `config` with these applied. A different number of episodes keeps the
+    /// name; any other override makes it `NAME+custom`. Ranges are checked
+    /// later, by [`Config::validate`].
+    pub fn apply(&self, mut c: Config) -> Config {
+        let custom = self.alpha.is_some()
+            || self.alpha_end.is_some()
+            || self.gamma.is_some()
+            || self.decay.is_some()
+            || self.epsilon_start.is_some()
+            || self.state.is_some()
+            || self.hold.is_some()
+            || self.evaluations.is_some();
+        c.episodes = self.episodes.unwrap_or(c.episodes);
+        if let Some(a) = self.alpha {
+            (c.alpha, c.alpha_end) = (a, a);
+        }
+        c.alpha_end = self.alpha_end.unwrap_or(c.alpha_end);
+        c.gamma = self.gamma.unwrap_or(c.gamma);
+        c.decay = self.decay.unwrap_or(c.decay);
+        c.epsilon_start = self.epsilon_start.unwrap_or(c.epsilon_start);
+        c.hold = self.hold.unwrap_or(c.hold);
+        c.evaluations = self.evaluations.unwrap_or(c.evaluations);
+        if let Some(state) = &self.state {
+            c.state = state.clone();
+        }
+        if custom {
+            c.name = format!("{}+custom", c.name);
+        }
+        c
+    }
+}
+
 /// The configurations by name; the first is the default.
 pub const CONFIG_NAMES: &[&str] = &[
     "segment-sarsa-visits",

@@ -16,7 +16,7 @@
 //! validation), so a bad value fails before anything trains.
 
 use super::SweepError;
-use crate::learner::{Config, Protocol, StateKind};
+use crate::learner::{Config, Overrides, Protocol, StateKind};
 use plant::{Family, Scene, SCENE_KEYS};
 use serde::Deserialize;
 use std::path::Path;
@@ -92,54 +92,32 @@ impl LearnerSettings {
     /// episodes changed, as `train` names it.
     pub fn config(&self) -> Result<Config, SweepError> {
         let name = self.config.as_deref().unwrap_or(crate::learner::CONFIG_NAMES[0]);
-        let mut c = Config::named(name).ok_or_else(|| SweepError::Learner {
+        let c = Config::named(name).ok_or_else(|| SweepError::Learner {
             key: "config",
             reason: format!(
                 "unknown configuration `{name}`; one of {}",
                 crate::learner::CONFIG_NAMES.join(", ")
             ),
         })?;
-        let custom = self.alpha.is_some()
-            || self.alpha_end.is_some()
-            || self.gamma.is_some()
-            || self.decay.is_some()
-            || self.epsilon_start.is_some()
-            || self.state.is_some()
-            || self.hold.is_some()
-            || self.evaluations.is_some();
-        if let Some(e) = self.episodes {
-            c.episodes = e;
-        }
-        if let Some(a) = self.alpha {
-            c.alpha = a;
-            c.alpha_end = self.alpha_end.unwrap_or(a);
-        }
-        if let Some(a) = self.alpha_end {
-            c.alpha_end = a;
-        }
-        if let Some(g) = self.gamma {
-            c.gamma = g;
-        }
-        if let Some(d) = self.decay {
-            c.decay = d;
-        }
-        if let Some(e) = self.epsilon_start {
-            c.epsilon_start = e;
-        }
-        if let Some(h) = self.hold {
-            c.hold = h;
-        }
-        if let Some(n) = self.evaluations {
-            c.evaluations = n;
-        }
-        if let Some(s) = &self.state {
-            c.state = StateKind::parse(s)
-                .map_err(|e| SweepError::Learner { key: "state", reason: e.to_string() })?;
-        }
-        if custom {
-            c.name = format!("{}+custom", c.name);
-        }
-        Ok(c)
+        let state = match &self.state {
+            Some(text) => Some(
+                StateKind::parse(text)
+                    .map_err(|e| SweepError::Learner { key: "state", reason: e.to_string() })?,
+            ),
+            None => None,
+        };
+        let overrides = Overrides {
+            episodes: self.episodes,
+            alpha: self.alpha,
+            alpha_end: self.alpha_end,
+            gamma: self.gamma,
+            decay: self.decay,
+            epsilon_start: self.epsilon_start,
+            state,
+            hold: self.hold,
+            evaluations: self.evaluations,
+        };
+        Ok(overrides.apply(c))
     }
 
     /// The evaluation sets' sizes, checked.

@@ -50,50 +50,22 @@ pub struct LearnerArgs {
 impl LearnerArgs {
     /// The configuration: the named one with the overrides applied.
     pub fn config(&self) -> Result<hil::learner::Config> {
-        let mut c = match &self.config_file {
+        let c = match &self.config_file {
             Some(path) => hil::learner::Config::from_file(path)?,
             None => hil::learner::Config::named(&self.config).context("unknown --config")?,
         };
-        // A different number of episodes keeps the name; any other override makes it custom.
-        let custom = self.alpha.is_some()
-            || self.alpha_end.is_some()
-            || self.gamma.is_some()
-            || self.decay.is_some()
-            || self.epsilon_start.is_some()
-            || self.state.is_some()
-            || self.hold.is_some()
-            || self.evaluations.is_some();
-        if let Some(e) = self.episodes {
-            c.episodes = e;
+        let state = self.state.as_deref().map(hil::learner::StateKind::parse).transpose()?;
+        Ok(hil::learner::Overrides {
+            episodes: self.episodes,
+            alpha: self.alpha,
+            alpha_end: self.alpha_end,
+            gamma: self.gamma,
+            decay: self.decay,
+            epsilon_start: self.epsilon_start,
+            state,
+            hold: self.hold,
+            evaluations: self.evaluations,
         }
-        if let Some(a) = self.alpha {
-            c.alpha = a;
-            c.alpha_end = self.alpha_end.unwrap_or(a);
-        }
-        if let Some(a) = self.alpha_end {
-            c.alpha_end = a;
-        }
-        if let Some(g) = self.gamma {
-            c.gamma = g;
-        }
-        if let Some(d) = self.decay {
-            c.decay = d;
-        }
-        if let Some(e) = self.epsilon_start {
-            c.epsilon_start = e;
-        }
-        if let Some(h) = self.hold {
-            c.hold = h;
-        }
-        if let Some(n) = self.evaluations {
-            c.evaluations = n;
-        }
-        if let Some(s) = &self.state {
-            c.state = hil::learner::StateKind::parse(s)?;
-        }
-        if custom {
-            c.name = format!("{}+custom", c.name);
-        }
-        Ok(c)
+        .apply(c))
     }
 }
