@@ -138,6 +138,32 @@ pub fn export(start: &Oesophagus, actuation: &Actuation, dir: &Path) -> Result<E
     export_with(start, actuation, dir, &Options::default())
 }
 
+/// Checks that `start` can be run by LAMMPS, writes its data and start files
+/// into `dir`, and returns the writer of the deck's other files. The plant's
+/// own scene is used: validated when it was built, and with the substeps it
+/// really runs (unsafe_step = "substep" may have raised them).
+fn deck_writer<'a>(
+    start: &Oesophagus,
+    dir: &'a Path,
+) -> Result<impl Fn(&str, &str) -> Result<PathBuf, LammpsError> + 'a, LammpsError> {
+    let scene = start.scene();
+    if scene.integrator != crate::Integrator::Verlet {
+        return Err(LammpsError::Invalid(
+            "LAMMPS integrates with velocity Verlet (fix nve); set integrator = \"verlet\" to export or run it"
+                .into(),
+        ));
+    }
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let write = move |name: &str, text: &str| -> Result<PathBuf, LammpsError> {
+        let path = dir.join(name);
+        std::fs::write(&path, text).map_err(io(&path))?;
+        Ok(path)
+    };
+    write("data.lammps", &data_file(scene, start))?;
+    write("start.lammps", &start_file(scene, start))?;
+    Ok(write)
+}
+
 /// [`export`] with non-default [`Options`].
 pub fn export_with(
     start: &Oesophagus,
@@ -145,22 +171,8 @@ pub fn export_with(
     dir: &Path,
     options: &Options,
 ) -> Result<Export, LammpsError> {
-    // The plant's own scene: validated when it was built, and with the
-    // substeps it really runs (unsafe_step = "substep" may have raised them).
     let scene = start.scene();
-    if scene.integrator != crate::Integrator::Verlet {
-        return Err(LammpsError::Invalid(
-            "LAMMPS integrates with velocity Verlet (fix nve); set integrator = \"verlet\" to export".into(),
-        ));
-    }
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let write = |name: &str, text: &str| -> Result<PathBuf, LammpsError> {
-        let path = dir.join(name);
-        std::fs::write(&path, text).map_err(io(&path))?;
-        Ok(path)
-    };
-    write("data.lammps", &data_file(scene, start))?;
-    write("start.lammps", &start_file(scene, start))?;
+    let write = deck_writer(start, dir)?;
     let input = write("in.lammps", &deck(scene, actuation))?;
     let driver = match actuation {
         Actuation::Fixed(_) => None,
@@ -189,19 +201,7 @@ pub fn export_with(
 /// through [`Coupling::read`]. Only exact from a fresh `Oesophagus::new`.
 pub fn export_coupled(start: &Oesophagus, dir: &Path) -> Result<PathBuf, LammpsError> {
     let scene = start.scene();
-    if scene.integrator != crate::Integrator::Verlet {
-        return Err(LammpsError::Invalid(
-            "LAMMPS integrates with velocity Verlet (fix nve); set integrator = \"verlet\" to run it".into(),
-        ));
-    }
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let write = |name: &str, text: &str| -> Result<PathBuf, LammpsError> {
-        let path = dir.join(name);
-        std::fs::write(&path, text).map_err(io(&path))?;
-        Ok(path)
-    };
-    write("data.lammps", &data_file(scene, start))?;
-    write("start.lammps", &start_file(scene, start))?;
+    let write = deck_writer(start, dir)?;
     write("in.lammps", &deck(scene, &Actuation::Window(Window::HUMAN)))?;
     write("coupling.toml", &Coupling::for_export(scene).to_toml())
 }
