@@ -3,12 +3,14 @@
 
 use crate::learner::{train, Config, Evaluation, Run, TrainError};
 use plant::Family;
+use rayon::prelude::*;
 use serde::Serialize;
-use std::sync::atomic::{AtomicU32, AtomicUsize, Ordering};
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicU32, Ordering};
 
-/// Trains `config` once per seed, on `threads` threads (each run on one
-/// core). `progress` gets the total number of episodes done so far.
+/// Trains `config` once per seed, on a pool of `threads` threads (each run on
+/// one core). `progress` gets the total number of episodes done so far. The
+/// runs are independent, so the result (in seed order) does not depend on
+/// `threads`.
 pub fn run_seeds(
     family: &Family,
     evaluation: &Evaluation,
@@ -17,36 +19,22 @@ pub fn run_seeds(
     threads: usize,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Vec<Run>, StudyError> {
-    let next = AtomicUsize::new(0);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.clamp(1, seeds.len().max(1))).build()?;
     let done = AtomicU32::new(0);
-    let results: Mutex<Vec<Option<Result<Run, TrainError>>>> =
-        Mutex::new(seeds.iter().map(|_| None).collect());
-    std::thread::scope(|scope| {
-        for _ in 0..threads.clamp(1, seeds.len().max(1)) {
-            scope.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                let Some(&seed) = seeds.get(i) else { break };
-                let run = train(family, evaluation, config, seed, |_| {
+    let runs: Vec<Result<Run, TrainError>> = pool.install(|| {
+        seeds
+            .par_iter()
+            .with_max_len(1)
+            .map(|&seed| {
+                train(family, evaluation, config, seed, |_| {
                     let total = done.fetch_add(1, Ordering::Relaxed) + 1;
                     progress(u64::from(total));
-                });
-                if let Ok(mut r) = results.lock() {
-                    if let Some(slot) = r.get_mut(i) {
-                        *slot = Some(run);
-                    }
-                }
-            });
-        }
+                })
+            })
+            .collect()
     });
-    let results = results.into_inner().map_err(|_| StudyError::Panicked)?;
-    seeds
-        .iter()
-        .zip(results)
-        .map(|(&seed, r)| match r {
-            Some(run) => Ok(run?),
-            None => Err(StudyError::NotTrained { seed }),
-        })
-        .collect()
+    // The first failure in seed order, whichever thread met it first.
+    Ok(runs.into_iter().collect::<Result<_, _>>()?)
 }
 
 /// Why a seed study stopped.
@@ -55,15 +43,9 @@ pub enum StudyError {
     /// One seed's training failed.
     #[error(transparent)]
     Train(#[from] TrainError),
-    /// A training thread panicked (a bug).
-    #[error("a training thread panicked")]
-    Panicked,
-    /// A seed no thread trained (a bug).
-    #[error("seed {seed} was not trained")]
-    NotTrained {
-        /// The seed.
-        seed: u64,
-    },
+    /// The training threads could not be started.
+    #[error("cannot start the training threads: {0}")]
+    Threads(#[from] rayon::ThreadPoolBuildError),
 }
 
 /// One seed's outcome.

@@ -16,10 +16,9 @@ pub use merge::{merge, Merged};
 
 use crate::learner::{train, Evaluation};
 use crate::output::{json, write_atomic, OutputError, Results};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 
 /// The plan of a sweep in its directory (the cells in order), shared by all its shards.
 pub const PLAN_FILE: &str = "sweep.json";
@@ -110,6 +109,9 @@ pub enum SweepError {
     /// A cell's training or evaluation failed.
     #[error("training: {0}")]
     Train(String),
+    /// The worker threads could not be started.
+    #[error("cannot start the worker threads: {0}")]
+    Threads(String),
     /// Cells whose training failed (the others were written).
     #[error("{} cell(s) failed: {}", failures.len(), failures.join("; "))]
     Failed {
@@ -290,41 +292,38 @@ pub fn run(
 ) -> Result<Outcome, SweepError> {
     write_plan(sweep, out)?;
     let cells: Vec<Cell<'_>> = sweep.cells().filter(|c| shard.takes(c.index)).collect();
-    let next = AtomicUsize::new(0);
-    let outcome = Mutex::new(Outcome::default());
-    let failures: Mutex<Vec<(usize, String)>> = Mutex::new(Vec::new());
-    std::thread::scope(|scope| {
-        for _ in 0..threads.clamp(1, cells.len().max(1)) {
-            scope.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                let Some(cell) = cells.get(i) else { break };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.clamp(1, cells.len().max(1)))
+        .build()
+        .map_err(|e| SweepError::Threads(e.to_string()))?;
+    let done: Vec<(String, Result<Done, SweepError>)> = pool.install(|| {
+        cells
+            .par_iter()
+            .with_max_len(1)
+            .map(|cell| {
                 let name = sweep.cell_name(cell);
-                match run_cell(sweep, cell, &out.join(CELLS_DIR).join(&name), report) {
-                    Ok(what) => {
-                        report(Event::Cell { name: &name, what: what.word() });
-                        if let Ok(mut o) = outcome.lock() {
-                            match what {
-                                Done::Trained => o.trained.push(name),
-                                Done::Skipped => o.skipped.push(name),
-                                Done::Busy => o.busy.push(name),
-                            }
-                        }
-                    }
-                    Err(e) => {
-                        if let Ok(mut f) = failures.lock() {
-                            f.push((cell.index, format!("{name}: {e}")));
-                        }
-                    }
+                let what = run_cell(sweep, cell, &out.join(CELLS_DIR).join(&name), report);
+                if let Ok(what) = &what {
+                    report(Event::Cell { name: &name, what: what.word() });
                 }
-            });
-        }
+                (name, what)
+            })
+            .collect()
     });
-    let mut failures = failures.into_inner().unwrap_or_default();
-    if !failures.is_empty() {
-        failures.sort();
-        return Err(SweepError::Failed { failures: failures.into_iter().map(|(_, f)| f).collect() });
+    let mut outcome = Outcome::default();
+    // In cell order, so the message lists the failures the same way on every run.
+    let mut failures = Vec::new();
+    for (name, what) in done {
+        match what {
+            Ok(Done::Trained) => outcome.trained.push(name),
+            Ok(Done::Skipped) => outcome.skipped.push(name),
+            Ok(Done::Busy) => outcome.busy.push(name),
+            Err(e) => failures.push(format!("{name}: {e}")),
+        }
     }
-    let mut outcome = outcome.into_inner().unwrap_or_default();
+    if !failures.is_empty() {
+        return Err(SweepError::Failed { failures });
+    }
     for list in [&mut outcome.trained, &mut outcome.skipped, &mut outcome.busy] {
         list.sort();
     }
