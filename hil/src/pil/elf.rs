@@ -1,6 +1,9 @@
-//! The firmware ELF: marker symbol addresses and section sizes (a minimal
-//! reader: 32-bit little-endian, section headers and the symbol table).
+//! The firmware ELF: marker symbol addresses and section sizes, read with
+//! the `object` crate (32-bit little-endian ELF, as Cortex-M firmware is).
 
+use object::elf::{SHF_ALLOC, SHF_WRITE, SHT_NOBITS};
+use object::read::elf::{ElfFile32, SectionHeader};
+use object::{LittleEndian, Object, ObjectSymbol};
 use std::path::{Path, PathBuf};
 
 /// Why an ELF could not be read.
@@ -32,69 +35,125 @@ pub struct Elf {
 
 /// Reads the section sizes and the symbols of the ELF at `path`.
 pub fn read_elf(path: &Path) -> Result<Elf, ElfError> {
-    let b = std::fs::read(path).map_err(|cause| ElfError::Read { path: path.to_path_buf(), cause })?;
-    let bad = || ElfError::NotElf(path.to_path_buf());
-    if b.get(..6) != Some(&[0x7F, b'E', b'L', b'F', 1, 1][..]) {
-        return Err(bad());
-    }
-    let u16_at = |o: usize| b.get(o..o + 2).map(|s| u16::from_le_bytes([s[0], s[1]]));
-    let u32_at = |o: usize| b.get(o..o + 4).map(|s| u32::from_le_bytes([s[0], s[1], s[2], s[3]]));
-    let shoff = u32_at(0x20).ok_or_else(bad)? as usize;
-    let shentsize = usize::from(u16_at(0x2E).ok_or_else(bad)?);
-    let shnum = usize::from(u16_at(0x30).ok_or_else(bad)?);
-    struct Sh {
-        kind: u32,
-        flags: u32,
-        offset: usize,
-        size: usize,
-        link: usize,
-    }
-    let mut sections = Vec::with_capacity(shnum);
-    for i in 0..shnum {
-        let o = shoff + i * shentsize;
-        sections.push(Sh {
-            kind: u32_at(o + 4).ok_or_else(bad)?,
-            flags: u32_at(o + 8).ok_or_else(bad)?,
-            offset: u32_at(o + 16).ok_or_else(bad)? as usize,
-            size: u32_at(o + 20).ok_or_else(bad)? as usize,
-            link: u32_at(o + 24).ok_or_else(bad)? as usize,
-        });
-    }
-    const SHT_SYMTAB: u32 = 2;
-    const SHT_NOBITS: u32 = 8;
-    const SHF_WRITE: u32 = 1;
-    const SHF_ALLOC: u32 = 2;
+    let bytes = std::fs::read(path).map_err(|cause| ElfError::Read { path: path.to_path_buf(), cause })?;
+    parse(&bytes).ok_or_else(|| ElfError::NotElf(path.to_path_buf()))
+}
+
+/// The sizes and symbols of the ELF in `bytes`; `None` if it is not a
+/// (whole) 32-bit little-endian ELF.
+fn parse(bytes: &[u8]) -> Option<Elf> {
+    let file = ElfFile32::<LittleEndian>::parse(bytes).ok()?;
+    let endian = file.endian();
     let (mut text, mut data, mut bss) = (0u64, 0u64, 0u64);
-    let mut symbols = Vec::new();
-    for s in &sections {
-        if s.flags & SHF_ALLOC != 0 {
-            let size = s.size as u64;
-            match (s.kind == SHT_NOBITS, s.flags & SHF_WRITE != 0) {
-                (true, _) => bss += size,
-                (false, true) => data += size,
-                (false, false) => text += size,
-            }
+    for header in file.elf_section_table().iter() {
+        let flags = header.sh_flags(endian);
+        if !flags.contains(SHF_ALLOC) {
+            continue;
         }
-        if s.kind == SHT_SYMTAB {
-            let strtab = sections.get(s.link).ok_or_else(bad)?;
-            let strings = b.get(strtab.offset..strtab.offset + strtab.size).ok_or_else(bad)?;
-            for k in 0..s.size / 16 {
-                let o = s.offset + k * 16;
-                let name_at = u32_at(o).ok_or_else(bad)? as usize;
-                let value = u32_at(o + 4).ok_or_else(bad)?;
-                let name = strings.get(name_at..).and_then(|t| t.split(|&c| c == 0).next()).unwrap_or(&[]);
-                if !name.is_empty() {
-                    symbols.push((String::from_utf8_lossy(name).into_owned(), value));
-                }
-            }
+        let size = u64::from(header.sh_size(endian));
+        match (header.sh_type(endian) == SHT_NOBITS, flags.contains(SHF_WRITE)) {
+            (true, _) => bss += size,
+            (false, true) => data += size,
+            (false, false) => text += size,
         }
     }
-    Ok(Elf { symbols, text, data, bss })
+    let mut symbols = Vec::new();
+    for symbol in file.symbols() {
+        let name = symbol.name().ok()?;
+        if !name.is_empty() {
+            symbols.push((name.to_owned(), u32::try_from(symbol.address()).ok()?));
+        }
+    }
+    Some(Elf { symbols, text, data, bss })
 }
 
 impl Elf {
     /// The address of symbol `name` (Thumb bit cleared).
     pub fn symbol(&self, name: &str) -> Option<u32> {
         self.symbols.iter().find(|(n, _)| n == name).map(|&(_, v)| v & !1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The firmware ELFs built here (by `scripts/firmware-build.sh`), if any.
+    fn firmware() -> Vec<PathBuf> {
+        let embedded = Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/embedded");
+        let mut found = Vec::new();
+        for target in std::fs::read_dir(&embedded).into_iter().flatten().flatten() {
+            for name in ["fw-greedy", "fw-learn"] {
+                let elf = target.path().join("release").join(name);
+                if elf.is_file() {
+                    found.push(elf);
+                }
+            }
+        }
+        if found.is_empty() {
+            eprintln!("SKIPPED: no firmware under {} (bash scripts/firmware-build.sh)", embedded.display());
+        }
+        found
+    }
+
+    /// The stdout of `tool args`, or `None` if the tool is not installed.
+    fn run(tool: &str, args: &[&Path]) -> Option<String> {
+        let out = std::process::Command::new(tool).args(args).output().ok()?;
+        assert!(out.status.success(), "{tool} failed: {}", String::from_utf8_lossy(&out.stderr));
+        Some(String::from_utf8_lossy(&out.stdout).into_owned())
+    }
+
+    #[test]
+    fn firmware_sizes_and_markers_agree_with_binutils() {
+        for elf in firmware() {
+            let read = read_elf(&elf).unwrap();
+            // Berkeley `size`: text, data, bss on the second line.
+            if let Some(size) = run("size", &[&elf]) {
+                let row: Vec<u64> = size
+                    .lines()
+                    .nth(1)
+                    .unwrap()
+                    .split_whitespace()
+                    .take(3)
+                    .map(|v| v.parse().unwrap())
+                    .collect();
+                assert_eq!(row, [read.text, read.data, read.bss], "{}", elf.display());
+            }
+            if let Some(nm) = run("nm", &[&elf]) {
+                for marker in ["insn_mark_start", "insn_mark_stop"] {
+                    let line = nm.lines().find(|l| l.ends_with(&format!(" {marker}"))).unwrap();
+                    let address = u32::from_str_radix(line.split(' ').next().unwrap(), 16).unwrap();
+                    assert_eq!(read.symbol(marker), Some(address & !1), "{marker} in {}", elf.display());
+                }
+            }
+            assert!(read.text > 1000, "{}: text {}", elf.display(), read.text);
+            assert_eq!(read.symbol("no_such_symbol"), None);
+        }
+    }
+
+    #[test]
+    fn truncated_firmware_is_not_an_elf() {
+        for elf in firmware() {
+            let bytes = std::fs::read(&elf).unwrap();
+            for len in [0, 4, 52, bytes.len() / 2] {
+                assert!(parse(&bytes[..len]).is_none(), "{} cut at {len}", elf.display());
+            }
+        }
+    }
+
+    #[test]
+    fn other_files_are_clear_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let missing = dir.path().join("fw-missing");
+        assert!(matches!(read_elf(&missing), Err(ElfError::Read { .. })));
+        let text = dir.path().join("fw-text");
+        std::fs::write(&text, "not an ELF").unwrap();
+        let e = read_elf(&text).err().unwrap();
+        assert!(matches!(e, ElfError::NotElf(_)) && e.to_string().contains("32-bit little-endian"), "{e}");
+        // This test binary: an ELF, but 64-bit on the usual hosts.
+        let host = std::env::current_exe().unwrap();
+        if cfg!(all(target_os = "linux", target_pointer_width = "64")) {
+            assert!(matches!(read_elf(&host), Err(ElfError::NotElf(_))));
+        }
     }
 }
