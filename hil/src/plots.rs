@@ -2,7 +2,6 @@
 
 use crate::output::OutputError;
 use plotters::prelude::*;
-use std::fmt::Write as _;
 use std::path::Path;
 
 /// Episodes per point of a plotted curve, so a curve has at most ~`points` points.
@@ -15,13 +14,18 @@ pub fn binned(curve: &[f64], bin: usize) -> Vec<f64> {
     curve.chunks(bin.max(1)).map(|c| c.iter().sum::<f64>() / c.len() as f64).collect()
 }
 
+/// A row of `learning_curve.csv`.
+#[derive(serde::Serialize)]
+pub struct CurveRow {
+    /// Episode, from 1.
+    pub episode: usize,
+    /// Mean reward of the episode's steps.
+    pub mean_reward: f64,
+}
+
 /// `episode,mean_reward` per episode.
-pub fn curve_csv(curve: &[f64]) -> String {
-    let mut out = String::from("episode,mean_reward\n");
-    for (i, r) in curve.iter().enumerate() {
-        let _ = writeln!(out, "{},{:.9e}", i + 1, r);
-    }
-    out
+pub fn curve_rows(curve: &[f64]) -> impl Iterator<Item = CurveRow> + '_ {
+    curve.iter().enumerate().map(|(i, &mean_reward)| CurveRow { episode: i + 1, mean_reward })
 }
 
 /// A band across seeds: per bin, the median and the min/max and quartiles.
@@ -61,23 +65,36 @@ impl Band {
     }
 
     /// `episode,median,min,q1,q3,max` per bin (episode = the bin's last).
-    pub fn csv(&self) -> String {
-        let mut out = String::from("episode,median,min,q1,q3,max\n");
-        for i in 0..self.median.len() {
+    pub fn rows(&self) -> impl Iterator<Item = BandRow> + '_ {
+        (0..self.median.len()).map(|i| {
             let g = |v: &Vec<f64>| v.get(i).copied().unwrap_or(f64::NAN);
-            let _ = writeln!(
-                out,
-                "{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
-                (i + 1) * self.bin,
-                g(&self.median),
-                g(&self.min),
-                g(&self.q1),
-                g(&self.q3),
-                g(&self.max)
-            );
-        }
-        out
+            BandRow {
+                episode: (i + 1) * self.bin,
+                median: g(&self.median),
+                min: g(&self.min),
+                q1: g(&self.q1),
+                q3: g(&self.q3),
+                max: g(&self.max),
+            }
+        })
     }
+}
+
+/// A row of `learning_curve_seeds.csv`: one bin's exploring reward across seeds.
+#[derive(serde::Serialize)]
+pub struct BandRow {
+    /// The bin's last episode.
+    pub episode: usize,
+    /// Median across seeds of the bin means.
+    pub median: f64,
+    /// Smallest across seeds.
+    pub min: f64,
+    /// First quartile.
+    pub q1: f64,
+    /// Third quartile.
+    pub q3: f64,
+    /// Largest across seeds.
+    pub max: f64,
 }
 
 /// Greedy evaluations on the validation set over training, across seeds.
@@ -152,22 +169,35 @@ impl GreedyCurves {
         crate::study::quantile(&ratios, 0.5)
     }
 
-    /// `episode,median,min,max,human` per checkpoint.
-    pub fn csv(&self) -> String {
-        let mut out = String::from("episode,median_mean_dz,min,max,human_mean_dz\n");
-        for (i, e) in self.episodes.iter().enumerate() {
+    /// `episode,median_mean_dz,min,max,human_mean_dz` per checkpoint.
+    pub fn rows(&self) -> impl Iterator<Item = GreedyRow> + '_ {
+        self.episodes.iter().enumerate().map(|(i, &episode)| {
             let g = |v: &Vec<f64>| v.get(i).copied().unwrap_or(f64::NAN);
-            let _ = writeln!(
-                out,
-                "{e},{:.6},{:.6},{:.6},{:.6}",
-                g(&self.median),
-                g(&self.min),
-                g(&self.max),
-                self.human
-            );
-        }
-        out
+            GreedyRow {
+                // Episode counts (u32) held as f64 for plotting.
+                episode: episode as u64,
+                median_mean_dz: g(&self.median),
+                min: g(&self.min),
+                max: g(&self.max),
+                human_mean_dz: self.human,
+            }
+        })
     }
+}
+
+/// A row of `greedy_curve_seeds.csv`: one validation checkpoint across seeds.
+#[derive(serde::Serialize)]
+pub struct GreedyRow {
+    /// Episodes done.
+    pub episode: u64,
+    /// Median across seeds of the greedy mean dz.
+    pub median_mean_dz: f64,
+    /// Smallest across seeds.
+    pub min: f64,
+    /// Largest across seeds.
+    pub max: f64,
+    /// The human window's mean dz on the same episodes.
+    pub human_mean_dz: f64,
 }
 
 /// The learning figure: greedy evaluation on the validation set against

@@ -39,6 +39,16 @@ pub fn bar(options: &Options, total: u64, message: &str) -> indicatif::ProgressB
     bar
 }
 
+/// Writes `rows` as the CSV file `dir/name` and records it.
+pub(crate) fn write_csv<R: serde::Serialize>(
+    dir: &Path,
+    name: &str,
+    rows: impl IntoIterator<Item = R>,
+    files: &mut Vec<PathBuf>,
+) -> Result<(), OutputError> {
+    write(dir, name, &crate::output::csv(&dir.join(name), rows)?, files)
+}
+
 /// Writes `text` to `dir/name` and records it.
 pub(crate) fn write(dir: &Path, name: &str, text: &str, files: &mut Vec<PathBuf>) -> Result<(), OutputError> {
     let path = dir.join(name);
@@ -134,14 +144,8 @@ pub(crate) fn sci(x: f64) -> String {
 }
 
 /// A number for a CSV cell: empty when not finite (no `NaN` in the data).
-pub(crate) fn cell(x: f64) -> String {
-    if x.is_finite() {
-        format!("{x:e}")
-    } else if x.is_nan() {
-        String::new()
-    } else {
-        "inf".into()
-    }
+pub(crate) fn cell(x: f64) -> Option<f64> {
+    (!x.is_nan()).then_some(x)
 }
 
 /// Wall time of `f` per call: repeated until `min_seconds` have passed (at

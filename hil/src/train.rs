@@ -3,7 +3,7 @@
 use crate::export::{policy_map, TableFile};
 use crate::learner::Run;
 use crate::output::{json, OutputError, Results};
-use crate::plots::{bin_size, binned, curve_csv, draw_learning, Band, GreedyCurves};
+use crate::plots::{bin_size, binned, curve_rows, draw_learning, Band, GreedyCurves};
 use crate::study::Study;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -82,11 +82,23 @@ fn write(
     Ok(())
 }
 
+/// Stages `rows` as the CSV file `dir/name` in `results`.
+fn write_csv<R: serde::Serialize>(
+    results: &mut Results,
+    dir: &Path,
+    name: &str,
+    rows: impl IntoIterator<Item = R>,
+    files: &mut Vec<String>,
+) -> Result<(), OutputError> {
+    let text = crate::output::csv(&results.dir().join(dir).join(name), rows)?;
+    write(results, dir, name, &text, files)
+}
+
 /// Stages a run's learning curve, table and summary in `results`, under
 /// `dir` (relative to it; empty: at its top).
 pub fn write_run(results: &mut Results, dir: &Path, run: &Run, rings: u32) -> Result<Summary, OutputError> {
     let mut files = Vec::new();
-    write(results, dir, "learning_curve.csv", &curve_csv(&run.curve), &mut files)?;
+    write_csv(results, dir, "learning_curve.csv", curve_rows(&run.curve), &mut files)?;
     let bin = bin_size(run.curve.len(), 200);
     let svg = results.stage(&dir.join("learning_curve.svg"))?;
     let greedy = GreedyCurves::of(std::slice::from_ref(run));
@@ -162,7 +174,7 @@ pub fn write_study(
     let episodes = curves.iter().map(|c| c.len()).min().unwrap_or(0);
     let bin = bin_size(episodes, 200);
     let band = Band::of(&curves, bin);
-    write(results, dir, "learning_curve_seeds.csv", &band.csv(), &mut files)?;
+    write_csv(results, dir, "learning_curve_seeds.csv", band.rows(), &mut files)?;
     let svg = results.stage(Path::new("learning_curve_seeds.svg"))?;
     let greedy = GreedyCurves::of(runs);
     // The plotted curve is on the validation set; the study's figure is on the test set.
@@ -174,7 +186,7 @@ pub fn write_study(
         study.median
     );
     draw_learning(&svg, &title, &greedy, bin, &band.median, Some(&band))?;
-    write(results, dir, "greedy_curve_seeds.csv", &greedy.csv(), &mut files)?;
+    write_csv(results, dir, "greedy_curve_seeds.csv", greedy.rows(), &mut files)?;
     files.push(results.dir().join("learning_curve_seeds.svg").display().to_string());
     let json_path = results.dir().join("seed_study.json");
     let json_error = |cause| OutputError::Json { path: json_path.clone(), cause };

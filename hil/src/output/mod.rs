@@ -139,9 +139,43 @@ pub fn json(path: &Path, value: &impl serde::Serialize) -> Result<String, Output
     serde_json::to_string_pretty(value).map_err(|cause| OutputError::Json { path: path.to_path_buf(), cause })
 }
 
+/// `rows` as CSV (header from the row type's field names, quoting by the
+/// `csv` crate), for the file at `path`; `None` fields are empty cells.
+pub fn csv<R: serde::Serialize>(
+    path: &Path,
+    rows: impl IntoIterator<Item = R>,
+) -> Result<String, OutputError> {
+    let error = |e: csv::Error| OutputError::io(path, e.into());
+    let mut writer = csv::Writer::from_writer(Vec::new());
+    for row in rows {
+        writer.serialize(row).map_err(error)?;
+    }
+    let bytes = writer.into_inner().map_err(|e| OutputError::io(path, e.into_error()))?;
+    String::from_utf8(bytes).map_err(|e| OutputError::io(path, std::io::Error::other(e)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn csv_quotes_text_and_leaves_missing_values_empty() {
+        #[derive(serde::Serialize)]
+        struct Row {
+            scene: &'static str,
+            error: Option<f64>,
+            steps: u32,
+        }
+        let rows = [
+            Row { scene: "stiff, \"k_n = 1e5\"", error: Some(2.5e-7), steps: 4 },
+            Row { scene: "default", error: None, steps: 1 },
+        ];
+        let text = csv(Path::new("rows.csv"), rows).unwrap();
+        assert_eq!(text, "scene,error,steps\n\"stiff, \"\"k_n = 1e5\"\"\",2.5e-7,4\ndefault,,1\n");
+        let mut reader = ::csv::Reader::from_reader(text.as_bytes());
+        let first = reader.records().next().unwrap().unwrap();
+        assert_eq!(&first[0], "stiff, \"k_n = 1e5\"");
+    }
 
     #[test]
     fn atomic_write_replaces_whole_and_leaves_no_temp() {

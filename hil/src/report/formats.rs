@@ -4,7 +4,7 @@
 
 use super::chart::{color, loglog, Series};
 use super::ReportError;
-use super::{bar, sci, time_per_call, write, Options};
+use super::{bar, sci, time_per_call, write_csv, Options};
 use crate::harness::{run_episode, BusController};
 use crate::learner::EpisodePlan;
 use controller::rand_core::SeedableRng;
@@ -110,6 +110,19 @@ fn replay<V: QValue>(
     c
 }
 
+/// A row of `numerics-formats.csv`.
+#[derive(serde::Serialize)]
+struct FormatRow {
+    format: &'static str,
+    lsb: f64,
+    bytes_per_value: usize,
+    table_bytes: usize,
+    ns_per_step: f64,
+    max_q_error: f64,
+    rms_q_error: f64,
+    greedy_agreement: f64,
+}
+
 /// One format's result.
 pub struct FormatResult {
     pub name: &'static str,
@@ -213,9 +226,6 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, Re
         space.count()
     );
     let _ = writeln!(md, "| format | LSB | bytes/value | table bytes | ns/step | max Q error | RMS Q error | greedy agreement |\n|---|---|---|---|---|---|---|---|");
-    let mut csv = String::from(
-        "format,lsb,bytes_per_value,table_bytes,ns_per_step,max_q_error,rms_q_error,greedy_agreement\n",
-    );
     for r in &results {
         let _ = writeln!(
             md,
@@ -229,20 +239,18 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, Re
             sci(r.rms_q_error),
             100.0 * r.agreement
         );
-        let _ = writeln!(
-            csv,
-            "{},{:e},{},{},{:e},{:e},{:e},{}",
-            r.name,
-            r.lsb,
-            r.bytes_per_value,
-            r.table_bytes,
-            r.ns_per_step,
-            r.max_q_error,
-            r.rms_q_error,
-            r.agreement
-        );
     }
-    write(&options.out, "numerics-formats.csv", &csv, files)?;
+    let rows = results.iter().map(|r| FormatRow {
+        format: r.name,
+        lsb: r.lsb,
+        bytes_per_value: r.bytes_per_value,
+        table_bytes: r.table_bytes,
+        ns_per_step: r.ns_per_step,
+        max_q_error: r.max_q_error,
+        rms_q_error: r.rms_q_error,
+        greedy_agreement: r.agreement,
+    });
+    write_csv(&options.out, "numerics-formats.csv", rows, files)?;
     let series: Vec<Series> = results
         .iter()
         .skip(1)

@@ -4,7 +4,7 @@
 use super::chart::{color, loglog, Series};
 use super::work_precision::{run_from, trajectory};
 use super::ReportError;
-use super::{bar, cell, sci, time_per_call, write, Options};
+use super::{bar, cell, sci, time_per_call, write_csv, Options};
 use controller::{ActuatorWord, Window};
 use plant::{Oesophagus, Scene, StepEstimate, UnsafeStep};
 use std::fmt::Write as _;
@@ -187,7 +187,7 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, Re
     let steps = if options.quick { 100 } else { 400 };
     let progress = bar(options, cases.len() as u64, "critical step: observed");
     let _ = writeln!(md, "| scene | limit | critical step (estimate) | safe step | substeps needed | observed fewest substeps | observed critical step | estimate / observed |\n|---|---|---|---|---|---|---|---|");
-    let mut csv = String::from("scene,limit,critical_step_estimate,safe_step,substeps_needed,observed_substeps,observed_critical_step\n");
+    let mut csv = Vec::new();
     let mut points = Vec::new();
     for (label, scene) in &cases {
         let scene = Scene { steps, ..scene.clone() };
@@ -212,23 +212,22 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, Re
             },
             if observed == Some(1) { "-".into() } else { sci(e.critical_step / observed_limit) }
         );
-        let _ = writeln!(
-            csv,
-            "{label},{},{},{},{},{},{}",
-            e.limit,
-            cell(e.critical_step),
-            cell(e.safe_step),
-            e.substeps_needed(scene.dt),
-            observed.unwrap_or(0),
-            cell(observed_limit)
-        );
+        csv.push(CriticalStepRow {
+            scene: label.clone(),
+            limit: e.limit.to_string(),
+            critical_step_estimate: cell(e.critical_step),
+            safe_step: cell(e.safe_step),
+            substeps_needed: e.substeps_needed(scene.dt),
+            observed_substeps: observed.unwrap_or(0),
+            observed_critical_step: cell(observed_limit),
+        });
         if observed.is_some_and(|n| n > 1) {
             points.push((label.clone(), e.critical_step, observed_limit));
         }
         progress.inc(1);
     }
     progress.finish_and_clear();
-    write(&options.out, "numerics-critical-step.csv", &csv, files)?;
+    write_csv(&options.out, "numerics-critical-step.csv", csv, files)?;
     let series: Vec<Series> = points
         .iter()
         .enumerate()
@@ -266,7 +265,7 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, Re
         md,
         "| key | scene | as given (refuse) | with unsafe_step = \"substep\" |\n|---|---|---|---|"
     );
-    let mut csv = String::from("key,overrides,refuse_kind,refuse,substep_kind,substep\n");
+    let mut csv = Vec::new();
     let cases = extreme_cases();
     let progress = bar(options, cases.len() as u64, "extreme scenes");
     for (group, overrides) in &cases {
@@ -278,19 +277,18 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, Re
             Err(e) => (Outcome::Invalid(e.to_string()), Outcome::Invalid(e.to_string())),
         };
         let _ = writeln!(md, "| {group} | {} | {} | {} |", overrides.join(" "), a.label(), b.label());
-        let _ = writeln!(
-            csv,
-            "{group},{},{},\"{}\",{},\"{}\"",
-            overrides.join(" "),
-            a.kind(),
-            a.label().replace('"', "'"),
-            b.kind(),
-            b.label().replace('"', "'")
-        );
+        csv.push(ExtremeRow {
+            key: group.to_string(),
+            overrides: overrides.join(" "),
+            refuse_kind: a.kind(),
+            refuse: a.label(),
+            substep_kind: b.kind(),
+            substep: b.label(),
+        });
         progress.inc(1);
     }
     progress.finish_and_clear();
-    write(&options.out, "numerics-extreme.csv", &csv, files)?;
+    write_csv(&options.out, "numerics-extreme.csv", csv, files)?;
     let _ = writeln!(
         md,
         "\nA stop that happens at the same step whatever the substeps (the large boluses, f_c = 1000) is the model's \
@@ -319,7 +317,7 @@ pub fn cost_section(options: &Options, files: &mut Vec<PathBuf>) -> Result<Strin
         ("no contact (k_n = 0)", &["k_n=0"], false),
     ];
     let _ = writeln!(md, "| scene | ms per episode | vs default |\n|---|---|---|");
-    let mut csv = String::from("scene,ms_per_episode\n");
+    let mut csv = Vec::new();
     let mut base = f64::NAN;
     for (label, o, window) in cases {
         let scene = scene_with(o)?;
@@ -337,9 +335,40 @@ pub fn cost_section(options: &Options, files: &mut Vec<PathBuf>) -> Result<Strin
             base = seconds;
         }
         let _ = writeln!(md, "| {label} | {:.3} | {:.2} |", seconds * 1e3, seconds / base);
-        let _ = writeln!(csv, "{label},{:e}", seconds * 1e3);
+        csv.push(CostRow { scene: label, ms_per_episode: seconds * 1e3 });
     }
-    write(&options.out, "numerics-cost.csv", &csv, files)?;
+    write_csv(&options.out, "numerics-cost.csv", csv, files)?;
     let _ = writeln!(md, "\nData: `numerics-cost.csv`. Instruction counts (callgrind, noise-free) are in `docs/numerics.md`.\n");
     Ok(md)
+}
+
+/// A row of `numerics-critical-step.csv` (empty cells: no value).
+#[derive(serde::Serialize)]
+struct CriticalStepRow {
+    scene: String,
+    limit: String,
+    critical_step_estimate: Option<f64>,
+    safe_step: Option<f64>,
+    substeps_needed: u64,
+    /// 0: none up to 4096 ran.
+    observed_substeps: u32,
+    observed_critical_step: Option<f64>,
+}
+
+/// A row of `numerics-extreme.csv`.
+#[derive(serde::Serialize)]
+struct ExtremeRow {
+    key: String,
+    overrides: String,
+    refuse_kind: &'static str,
+    refuse: String,
+    substep_kind: &'static str,
+    substep: String,
+}
+
+/// A row of `numerics-cost.csv`.
+#[derive(serde::Serialize)]
+struct CostRow {
+    scene: &'static str,
+    ms_per_episode: f64,
 }

@@ -10,7 +10,7 @@
 
 use super::chart::{color, loglog, Series};
 use super::ReportError;
-use super::{bar, cell, sci, time_per_call, write, Options};
+use super::{bar, cell, sci, time_per_call, write_csv, Options};
 use crate::{run_episode, FixedPolicy};
 use controller::{ActuatorWord, Window};
 use plant::{Integrator, Oesophagus, Scene};
@@ -106,6 +106,19 @@ pub struct Point {
     pub rms: f64,
     pub last: f64,
     pub status: String,
+}
+
+/// A row of `numerics-work-precision.csv` (empty cells: no value).
+#[derive(serde::Serialize)]
+struct WorkPrecisionRow {
+    scene: &'static str,
+    integrator: &'static str,
+    substeps: u32,
+    physics_dt: Option<f64>,
+    ms_per_episode: Option<f64>,
+    rms_error: Option<f64>,
+    final_error: Option<f64>,
+    status: String,
 }
 
 fn name(i: Integrator) -> &'static str {
@@ -227,8 +240,7 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, Re
          Runs use `unsafe_step = \"allow\"`, so steps beyond the safe step are shown too; a run stopped by \
          blow-up detection has no point and is listed.\n"
     );
-    let mut csv =
-        String::from("scene,integrator,substeps,physics_dt,ms_per_episode,rms_error,final_error,status\n");
+    let mut csv = Vec::new();
     let cases = [
         ("default", "default", Scene::default()),
         ("stiff tethers (k_s = 2e3)", "stiff-tethers", Scene { k_s: 2e3, ..Scene::default() }),
@@ -286,17 +298,16 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, Re
                 sci(p.last),
                 p.status
             );
-            let _ = writeln!(
-                csv,
-                "{label},{},{},{},{},{},{},\"{}\"",
-                name(p.integrator),
-                p.substeps,
-                cell(h),
-                cell(p.seconds * 1e3),
-                cell(p.rms),
-                cell(p.last),
-                p.status.replace('"', "'")
-            );
+            csv.push(WorkPrecisionRow {
+                scene: label,
+                integrator: name(p.integrator),
+                substeps: p.substeps,
+                physics_dt: cell(h),
+                ms_per_episode: cell(p.seconds * 1e3),
+                rms_error: cell(p.rms),
+                final_error: cell(p.last),
+                status: p.status.clone(),
+            });
         }
         let _ = writeln!(
             md,
@@ -341,7 +352,7 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, Re
          wall time of that run (noisy on a shared machine, so not what decides); levels below 10 x the \
          reference's own error are left out:\n\n{winners}"
     );
-    write(&options.out, "numerics-work-precision.csv", &csv, files)?;
+    write_csv(&options.out, "numerics-work-precision.csv", csv, files)?;
     let _ = writeln!(
         md,
         "**Default: velocity Verlet; it wins wherever both methods need the same substeps, which is nearly \
