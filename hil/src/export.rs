@@ -437,25 +437,43 @@ pub fn actuator(ring: u32, window: u8) -> u32 {
 }
 ";
 
-/// Parses the `Q_BITS` rows of a `q_table.rs` (for `verify` on a results dir).
+/// Parses the `Q_BITS` rows of a `q_table.rs` (for `verify` on a results
+/// dir), as Rust source: layout and comments do not matter.
 pub fn parse_rust_bits(source: &str) -> Result<Vec<Vec<i32>>, TableError> {
-    let body = source
-        .split_once("pub const Q_BITS")
-        .and_then(|(_, rest)| rest.split_once("= [").map(|(_, b)| b))
-        .and_then(|b| b.split_once("\n];").map(|(rows, _)| rows))
+    let file = syn::parse_file(source).map_err(|e| TableError::RustSyntax(e.to_string()))?;
+    let table = file
+        .items
+        .iter()
+        .find_map(|item| match item {
+            syn::Item::Const(c) if c.ident == "Q_BITS" => Some(&*c.expr),
+            _ => None,
+        })
         .ok_or(TableError::NoRustBits)?;
-    body.lines()
-        .filter_map(|line| {
-            let line = line.trim();
-            let inner = line.strip_prefix('[')?.split_once(']')?.0;
-            Some(
-                inner
-                    .split(',')
-                    .map(|x| x.trim().parse::<i32>().map_err(|_| TableError::RustBit(x.trim().into())))
-                    .collect(),
-            )
+    let syn::Expr::Array(rows) = table else { return Err(TableError::NoRustBits) };
+    rows.elems
+        .iter()
+        .map(|row| match row {
+            syn::Expr::Array(cells) => cells.elems.iter().map(rust_i32).collect(),
+            other => Err(rust_bit(other)),
         })
         .collect()
+}
+
+/// An `i32` literal of a `q_table.rs` cell (`7`, `-7`, `7i32`).
+fn rust_i32(cell: &syn::Expr) -> Result<i32, TableError> {
+    let int = |e: &syn::Expr| match e {
+        syn::Expr::Lit(syn::ExprLit { lit: syn::Lit::Int(i), .. }) => i.base10_parse::<i64>().ok(),
+        _ => None,
+    };
+    let value = match cell {
+        syn::Expr::Unary(syn::ExprUnary { op: syn::UnOp::Neg(_), expr, .. }) => int(expr).map(|v| -v),
+        other => int(other),
+    };
+    value.and_then(|v| i32::try_from(v).ok()).ok_or_else(|| rust_bit(cell))
+}
+
+fn rust_bit(cell: &syn::Expr) -> TableError {
+    TableError::RustBit(quote::ToTokens::to_token_stream(cell).to_string())
 }
 
 /// A `q_table.json` (or `q_table.rs`) that cannot be used, and why.
@@ -562,6 +580,9 @@ pub enum TableError {
     /// A `q_table.rs` without the table.
     #[error("q_table.rs: no `pub const Q_BITS: [[i32; 32]; STATES] = [ .. ];`")]
     NoRustBits,
+    /// A `q_table.rs` that is not Rust.
+    #[error("q_table.rs: not Rust source: {0}")]
+    RustSyntax(String),
     /// A `q_table.rs` cell that is not an i32.
     #[error("q_table.rs: `{0}` is not an i32")]
     RustBit(String),
@@ -576,6 +597,18 @@ mod tests {
         let src =
             "pub const Q_BITS: [[i32; 2]; STATES] = [\n    [1, -2], // ring 0\n    [3, 4], // none\n];\n";
         assert_eq!(parse_rust_bits(src).unwrap(), vec![vec![1, -2], vec![3, 4]]);
-        assert!(parse_rust_bits("nothing").is_err());
+        // Any layout of the same Rust, with the extremes of i32.
+        let src =
+            "/// doc\npub const Q_BITS: [[i32; 2]; 2] = [[-2147483648, 2147483647i32], /* x */\n [0,\n 5]];";
+        assert_eq!(parse_rust_bits(src).unwrap(), vec![vec![i32::MIN, i32::MAX], vec![0, 5]]);
+        assert!(matches!(parse_rust_bits("nothing"), Err(TableError::RustSyntax(_))));
+        assert!(matches!(parse_rust_bits("pub const RINGS: u32 = 3;"), Err(TableError::NoRustBits)));
+        for (cell, shown) in [("2147483648", "2147483648"), ("1.5", "1.5"), ("x", "x"), ("--1", "- - 1")] {
+            let src = format!("pub const Q_BITS: [[i32; 1]; 1] = [[{cell}]];");
+            match parse_rust_bits(&src) {
+                Err(TableError::RustBit(s)) => assert_eq!(s, shown),
+                other => panic!("{cell}: {other:?}"),
+            }
+        }
     }
 }
