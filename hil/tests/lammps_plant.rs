@@ -107,10 +107,22 @@ fn training_on_lammps_learns_the_native_table() {
     let lammps_args: Vec<String> =
         args(&lammps_dir).into_iter().chain(["--plant".into(), "lammps".into()]).collect();
     run(0, &lammps_args.iter().map(String::as_str).collect::<Vec<_>>());
-    let ((native, native_policy), (lammps, lammps_policy)) = (bits(&native_dir), bits(&lammps_dir));
-    assert_eq!(native.len(), lammps.len());
-    let lsb = native.iter().zip(&lammps).map(|(a, b)| (a - b).abs()).max().unwrap_or(0);
-    println!("100 episodes, seed 1: largest |Q difference| {lsb} LSB of I8F24; policy {lammps_policy}");
-    assert_eq!(native_policy, lammps_policy, "the greedy policies differ");
-    assert!(lsb <= 16, "Q tables differ by {lsb} LSB");
+    // Under mpirun every rank trains the same controller; only rank 0 prints (one JSON document
+    // on stdout, or `run` fails to parse it) and writes.
+    let mpi_dir = tmp.path().join("lammps-2-ranks");
+    let mpi_args: Vec<String> =
+        args(&mpi_dir).into_iter().chain(["--plant".into(), "lammps".into()]).collect();
+    run(2, &mpi_args.iter().map(String::as_str).collect::<Vec<_>>());
+    let (native, native_policy) = bits(&native_dir);
+    for (ranks, dir) in [(1, &lammps_dir), (2, &mpi_dir)] {
+        let (lammps, lammps_policy) = bits(dir);
+        assert_eq!(native.len(), lammps.len());
+        let lsb = native.iter().zip(&lammps).map(|(a, b)| (a - b).abs()).max().unwrap_or(0);
+        println!(
+            "100 episodes, seed 1, {ranks} rank(s): largest |Q difference| {lsb} LSB of I8F24; policy \
+             {lammps_policy}"
+        );
+        assert_eq!(native_policy, lammps_policy, "{ranks} rank(s): the greedy policies differ");
+        assert!(lsb <= 16, "{ranks} rank(s): Q tables differ by {lsb} LSB");
+    }
 }
