@@ -54,7 +54,9 @@ fn simulate_on_lammps_at_one_and_two_ranks_matches_the_native_plant() {
     if !lammps_and_mpi_or_skip() {
         return;
     }
-    for policy in ["human", "window:11100"] {
+    // Two fixed windows and a trained table (the firmware's reference table).
+    let table = format!("table:{}/firmware/table/q_table.json", env!("CARGO_MANIFEST_DIR"));
+    for policy in ["human", "window:11100", table.as_str()] {
         let args = ["simulate", "--policy", policy, "--json"];
         let native = final_dz(&run(0, &args));
         let lammps_args = [&args[..], &["--plant", "lammps"]].concat();
