@@ -14,6 +14,16 @@ pub struct LearnerArgs {
     /// from the configuration `name`) or a `train` summary.json (its `settings`). Flags apply on top.
     #[arg(long, value_name = "FILE", conflicts_with = "config")]
     pub config_file: Option<std::path::PathBuf>,
+    #[command(flatten)]
+    pub overrides: OverrideFlags,
+    /// Exploration seed (a seed fully determines a run).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// The overrides of a configuration's settings, the same flags for `train` and `sweep`.
+#[derive(Args, Clone, Default)]
+pub struct OverrideFlags {
     /// Override: training episodes.
     #[arg(long)]
     pub episodes: Option<u32>,
@@ -42,9 +52,23 @@ pub struct LearnerArgs {
     /// Override: greedy evaluations during training, the best one kept (0 = keep the final table).
     #[arg(long)]
     pub evaluations: Option<u32>,
-    /// Exploration seed (a seed fully determines a run).
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
+}
+
+impl OverrideFlags {
+    /// As the library takes them (the state encoding parsed).
+    pub fn overrides(&self) -> Result<hil::learner::Overrides> {
+        Ok(hil::learner::Overrides {
+            episodes: self.episodes,
+            alpha: self.alpha,
+            alpha_end: self.alpha_end,
+            gamma: self.gamma,
+            decay: self.decay,
+            epsilon_start: self.epsilon_start,
+            state: self.state.as_deref().map(hil::learner::StateKind::parse).transpose()?,
+            hold: self.hold,
+            evaluations: self.evaluations,
+        })
+    }
 }
 
 impl LearnerArgs {
@@ -54,18 +78,6 @@ impl LearnerArgs {
             Some(path) => hil::learner::Config::from_file(path)?,
             None => hil::learner::Config::named(&self.config).context("unknown --config")?,
         };
-        let state = self.state.as_deref().map(hil::learner::StateKind::parse).transpose()?;
-        Ok(hil::learner::Overrides {
-            episodes: self.episodes,
-            alpha: self.alpha,
-            alpha_end: self.alpha_end,
-            gamma: self.gamma,
-            decay: self.decay,
-            epsilon_start: self.epsilon_start,
-            state,
-            hold: self.hold,
-            evaluations: self.evaluations,
-        }
-        .apply(c))
+        Ok(self.overrides.overrides()?.apply(c))
     }
 }

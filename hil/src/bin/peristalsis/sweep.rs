@@ -55,33 +55,8 @@ pub struct LearnerFlags {
     /// Named learner configuration (default: the default configuration).
     #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(hil::learner::CONFIG_NAMES))]
     pub config: Option<String>,
-    /// Training episodes per cell.
-    #[arg(long)]
-    pub episodes: Option<u32>,
-    /// Learning rate at the first episode.
-    #[arg(long)]
-    pub alpha: Option<f64>,
-    /// Learning rate at the last episode.
-    #[arg(long)]
-    pub alpha_end: Option<f64>,
-    /// Discount.
-    #[arg(long)]
-    pub gamma: Option<f64>,
-    /// Share of the episodes over which epsilon falls to 0.
-    #[arg(long)]
-    pub decay: Option<f64>,
-    /// Epsilon at episode 0.
-    #[arg(long)]
-    pub epsilon_start: Option<f64>,
-    /// State encoding, paper | dwell:E1,E2.. | shared[:E1,E2..].
-    #[arg(long)]
-    pub state: Option<String>,
-    /// Exploration hold.
-    #[arg(long)]
-    pub hold: Option<u16>,
-    /// Greedy evaluations during training, the best one kept.
-    #[arg(long)]
-    pub evaluations: Option<u32>,
+    #[command(flatten)]
+    pub overrides: crate::learner_args::OverrideFlags,
     /// Test episodes per cell (default 64).
     #[arg(long)]
     pub test_episodes: Option<u32>,
@@ -106,15 +81,15 @@ impl LearnerFlags {
     fn settings(&self) -> LearnerSettings {
         LearnerSettings {
             config: self.config.clone(),
-            episodes: self.episodes,
-            alpha: self.alpha,
-            alpha_end: self.alpha_end,
-            gamma: self.gamma,
-            decay: self.decay,
-            epsilon_start: self.epsilon_start,
-            state: self.state.clone(),
-            hold: self.hold,
-            evaluations: self.evaluations,
+            episodes: self.overrides.episodes,
+            alpha: self.overrides.alpha,
+            alpha_end: self.overrides.alpha_end,
+            gamma: self.overrides.gamma,
+            decay: self.overrides.decay,
+            epsilon_start: self.overrides.epsilon_start,
+            state: self.overrides.state.clone(),
+            hold: self.overrides.hold,
+            evaluations: self.overrides.evaluations,
             test_episodes: self.test_episodes,
             validation_episodes: self.validation_episodes,
             fixed_start: self.fixed_start.then_some(true),
