@@ -33,8 +33,21 @@ impl Snapshot {
     }
 }
 
-/// Draws `snapshots` of a tube of length `length` as an SVG file.
+/// Draws `snapshots` of a tube of length `length` as an SVG file, written
+/// atomically: a picture that fails half way leaves the previous one.
 pub fn draw_tube(path: &Path, snapshots: &[Snapshot], plant: &Oesophagus) -> Result<(), OutputError> {
+    let mut svg = String::new();
+    draw_tube_into(&mut svg, path, snapshots, plant)?;
+    crate::output::write_atomic(path, svg.as_bytes())
+}
+
+/// [`draw_tube`]'s drawing, into `svg` (`path` only names it in errors).
+fn draw_tube_into(
+    svg: &mut String,
+    path: &Path,
+    snapshots: &[Snapshot],
+    plant: &Oesophagus,
+) -> Result<(), OutputError> {
     let scene = plant.scene();
     let rows = snapshots.len().max(1);
     let half = (scene.radius + scene.thickness).max(0.5 * scene.bolus_diameter) + 0.2;
@@ -45,7 +58,7 @@ pub fn draw_tube(path: &Path, snapshots: &[Snapshot], plant: &Oesophagus) -> Res
     let plot_width = width - 2 * margin - y_labels;
     let px_per_unit = f64::from(plot_width) / scene.length;
     let row_height = (2.0 * half * px_per_unit).ceil() as u32 + 2 * margin + x_labels + caption;
-    let root = SVGBackend::new(path, (width, row_height * rows as u32 + 40)).into_drawing_area();
+    let root = SVGBackend::with_string(svg, (width, row_height * rows as u32 + 40)).into_drawing_area();
     let err = |e: &dyn std::fmt::Display| OutputError::plot(path, e);
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let (title, body) = root.split_vertically(40);

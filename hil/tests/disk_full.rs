@@ -1,5 +1,5 @@
-//! A full disk (ENOSPC) at every write of `train --out`, `simulate --dump`
-//! and `report --out`: the failed run exits non-zero with a message naming
+//! A full disk (ENOSPC) at every write of `train --out`, `simulate --dump`,
+//! `simulate --picture`, `lammps --out` and `report --out`: the failed run exits non-zero with a message naming
 //! the file and the full disk, and the previous results are left whole.
 //!
 //! Two ways in: the write-failure seam (`PERISTALSIS_TEST_ENOSPC_AT_WRITE=N`
@@ -136,6 +136,51 @@ fn a_dump_with_the_disk_full_at_each_frame_stops_at_once_and_keeps_the_previous_
     assert!(stderr(&failed).contains("the run stopped at control step 2"), "{}", stderr(&failed));
     assert!(clock.elapsed().as_secs() < 20, "the dump error ended the run only at its end");
     assert_untouched(root.path(), &old, "long run");
+}
+
+#[test]
+fn a_picture_with_the_disk_full_keeps_the_previous_picture() {
+    let root = tempfile::tempdir().unwrap();
+    let picture = root.path().join("tube.svg");
+    let simulate = |steps: &str, full_at| {
+        peristalsis(&["simulate", "--set", steps, "--json", "--picture"], &picture, full_at)
+    };
+    assert!(simulate("steps=2", None).status.success());
+    let old = all_files(root.path());
+    let failed = simulate("steps=20", Some(1));
+    assert_clear_failure(&failed, "picture");
+    assert!(stderr(&failed).contains("tube.svg"), "{}", stderr(&failed));
+    assert_untouched(root.path(), &old, "picture");
+    assert!(simulate("steps=20", None).status.success());
+    assert!(all_files(root.path()) != old, "the picture of 20 steps is the one of 2");
+}
+
+#[test]
+fn a_lammps_export_with_the_disk_full_at_each_write_keeps_the_previous_deck() {
+    let root = tempfile::tempdir().unwrap();
+    let export = |out: &Path, steps: &str, full_at| {
+        peristalsis(&["lammps", "--set", steps, "--json", "--out"], out, full_at)
+    };
+    let new_dir = root.path().join("new");
+    assert!(export(&new_dir, "steps=30", None).status.success());
+    let new = all_files(&new_dir);
+    let n = new.len();
+    assert!(n >= 4, "{n} files in the deck");
+    // n files adopted into the commit, the commit point, n renames into place.
+    for k in 1..=2 * n + 1 {
+        let out = root.path().join(format!("full-{k}"));
+        assert!(export(&out, "steps=20", None).status.success());
+        let old = all_files(&out);
+        let failed = export(&out, "steps=30", Some(k));
+        let what = format!("lammps --out: disk full from write {k}");
+        assert_clear_failure(&failed, &what);
+        if k <= n + 1 {
+            assert_untouched(&out, &old, &what);
+        } else {
+            hil::output::results::recover(&out).unwrap();
+            assert!(all_files(&out) == new, "{what}: the committed deck is not the new one");
+        }
+    }
 }
 
 #[test]

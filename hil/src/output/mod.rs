@@ -114,8 +114,10 @@ pub(crate) fn sync_parent(path: &Path) {
 
 /// Writes `bytes` to `path` atomically: into `.NAME.tmp-PID` beside it,
 /// synced to disk, then renamed over `path` (and the directory synced), so
-/// `path` holds either its old content or all of the new.
+/// `path` holds either its old content or all of the new. One write step
+/// of the fault seams.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    seam::step(path)?;
     let temp = temp_beside(path);
     let written = (|| {
         let mut file = std::fs::File::create(&temp)?;

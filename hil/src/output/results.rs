@@ -155,8 +155,7 @@ impl Results {
             list += &format!("{}\n", name.display());
         }
         let commit = staging.join(COMMIT);
-        seam::step(&commit)?;
-        write_atomic(&commit, list.as_bytes())?;
+        write_atomic(&commit, list.as_bytes())?; // a write step of the seams
         recover(&self.dir)
             .map_err(|cause| OutputError::Unfinished { dir: self.dir.clone(), cause: Box::new(cause) })
     }

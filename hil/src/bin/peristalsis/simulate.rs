@@ -199,8 +199,40 @@ fn fixed_policy(text: &str, scene: &Scene) -> Result<FixedPolicy> {
     Ok(policy)
 }
 
+/// Exports the deck into `out` as a whole: into `out`'s stage, then
+/// committed (`hil::output::Results`), so a kill or a full disk leaves the
+/// previous deck, never a data file of one scene with the input of another.
+fn export_committed(
+    start: &Oesophagus,
+    actuation: &plant::lammps::Actuation,
+    out: &std::path::Path,
+) -> Result<plant::lammps::Export> {
+    let mut results = hil::output::Results::open(out).with_context(|| format!("--out {}", out.display()))?;
+    let staged = plant::lammps::export(start, actuation, &results.staging())?;
+    let stage = results.staging();
+    let mut names: Vec<PathBuf> = std::fs::read_dir(&stage)
+        .with_context(|| format!("--out {}", out.display()))?
+        .map(|entry| entry.map(|e| PathBuf::from(e.file_name())))
+        .collect::<std::io::Result<_>>()
+        .with_context(|| format!("--out {}", out.display()))?;
+    names.sort();
+    for name in &names {
+        results.adopt(name)?;
+    }
+    results.commit()?;
+    let moved = |p: &std::path::Path| out.join(p.strip_prefix(&stage).unwrap_or(p));
+    Ok(plant::lammps::Export {
+        dir: out.to_path_buf(),
+        input: moved(&staged.input),
+        driver: staged.driver.as_deref().map(moved),
+        trajectory: moved(&staged.trajectory),
+        log: moved(&staged.log),
+        steps: staged.steps,
+    })
+}
+
 pub fn lammps(args: LammpsArgs) -> Result<()> {
-    use plant::lammps::{export, run, Actuation};
+    use plant::lammps::{run, Actuation};
     let scene = args.scene.load()?;
     let policy = fixed_policy(&args.policy, &scene)?;
     let actuation = match policy {
@@ -208,8 +240,7 @@ pub fn lammps(args: LammpsArgs) -> Result<()> {
         FixedPolicy::Window(window) => Actuation::Window(window),
     };
     let start = Oesophagus::new(&scene)?;
-    std::fs::create_dir_all(&args.out).with_context(|| format!("--out {}", args.out.display()))?;
-    let files = export(&start, &actuation, &args.out)?;
+    let files = export_committed(&start, &actuation, &args.out)?;
     let mut report = serde_json::json!({
         "policy": policy.to_string(),
         "dir": files.dir,
