@@ -100,6 +100,82 @@ impl BusController for FixedController {
     }
 }
 
+/// A recorded episode played back: one window per control step, each
+/// applied around whichever ring fires at that step (as [`FixedPolicy::Window`]
+/// does with one window). This is how the CLI replays the actions of an agent
+/// outside the loop, such as a Python one on the Gymnasium environment.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct WindowReplay {
+    windows: Vec<Window>,
+}
+
+/// The replay file's format, for error messages.
+pub const REPLAY_SYNTAX: &str =
+    "one window per control step and line, a(i-2)..a(i+2) (e.g. 11000); blank lines and # comments are skipped";
+
+impl WindowReplay {
+    /// Parses a replay: one window per line in the paper's notation. A bad
+    /// line is an error naming its number (from 1).
+    pub fn parse(text: &str) -> Result<WindowReplay, String> {
+        let mut windows = Vec::new();
+        for (number, line) in (1u64..).zip(text.lines()) {
+            let content = line.split('#').next().unwrap_or("").trim();
+            if content.is_empty() {
+                continue;
+            }
+            let window = Window::parse(content).map_err(|e| format!("line {number}: `{content}`: {e}"))?;
+            windows.push(window);
+        }
+        Ok(WindowReplay { windows })
+    }
+
+    /// Reads a replay file (see [`Self::parse`]); errors name the file.
+    pub fn read(path: &std::path::Path) -> Result<WindowReplay, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        WindowReplay::parse(&text).map_err(|e| format!("{}: {e}; expected {REPLAY_SYNTAX}", path.display()))
+    }
+
+    /// Windows in the replay, one per control step.
+    pub fn len(&self) -> usize {
+        self.windows.len()
+    }
+
+    /// Whether the replay holds no window.
+    pub fn is_empty(&self) -> bool {
+        self.windows.is_empty()
+    }
+
+    /// The replay from its first step, bound to a tube of `rings` rings.
+    pub fn on(&self, rings: u32) -> ReplayController {
+        ReplayController { windows: self.windows.clone(), next: 0, rings }
+    }
+}
+
+/// A [`WindowReplay`] being played.
+#[derive(Clone, Debug)]
+pub struct ReplayController {
+    windows: Vec<Window>,
+    next: usize,
+    rings: u32,
+}
+
+impl BusController for ReplayController {
+    type Error = BlowUp;
+
+    /// The next recorded window around the firing ring (the state is the
+    /// paper's, as for a fixed policy). Past the end of the recording the
+    /// tube relaxes: callers check the length against the episode first.
+    fn step(&mut self, sensor: SensorWord, _reward: f64) -> Result<Step, BlowUp> {
+        let (window, actuator) = match self.windows.get(self.next) {
+            Some(&w) => (w, w.actuate(sensor, self.rings)),
+            None => (Window::default(), ActuatorWord::RELAXED),
+        };
+        self.next = self.next.saturating_add(1);
+        let state = sensor.ring().unwrap_or(self.rings) as usize;
+        Ok(Step { state, window, actuator, explored: false })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -114,5 +190,20 @@ mod tests {
         assert!("rings:".parse::<FixedPolicy>().unwrap_err().contains("at least one ring"));
         assert!("rings:40".parse::<FixedPolicy>().unwrap_err().contains("beyond the bus"));
         assert!("greedy".parse::<FixedPolicy>().unwrap_err().contains("unknown policy"));
+    }
+
+    #[test]
+    fn replays_parse_windows_per_line_and_name_a_bad_line() {
+        let replay = WindowReplay::parse("# agent\n11000\n\n[1 1 1 0 0]  # moving\n00000\n").unwrap();
+        assert_eq!(replay.len(), 3);
+        let mut c = replay.on(20);
+        let fire = |ring| SensorWord::firing(ring).unwrap();
+        assert_eq!(c.step(fire(10), 0.0).unwrap().actuator, Window::HUMAN.actuate(fire(10), 20));
+        assert_eq!(c.step(fire(0), 0.0).unwrap().actuator, ActuatorWord::from_bits((0b11 << 18) | 1));
+        assert_eq!(c.step(fire(5), 0.0).unwrap().actuator, ActuatorWord::RELAXED);
+        assert_eq!(c.step(fire(5), 0.0).unwrap().actuator, ActuatorWord::RELAXED);
+        let e = WindowReplay::parse("11000\n1100\n").unwrap_err();
+        assert!(e.starts_with("line 2: `1100`"), "{e}");
+        assert!(WindowReplay::parse("11000\n11002").unwrap_err().contains("line 2"));
     }
 }

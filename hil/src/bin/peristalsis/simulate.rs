@@ -6,7 +6,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use hil::output::dump::{Dump, Failure, StopOnFailure, Stopped};
 use hil::picture::{animate_tube, draw_tube, Snapshot};
-use hil::policy::POLICY_SYNTAX;
+use hil::policy::{WindowReplay, POLICY_SYNTAX};
 use hil::{run_episode, FixedPolicy};
 use plant::lammps::{Coupling, LammpsPlant};
 use plant::{BlowUp, Oesophagus, Plant, Scene};
@@ -18,7 +18,7 @@ pub struct SimulateArgs {
     #[command(flatten)]
     pub scene: SceneArgs,
     /// The policy: a fixed one or a trained table (greedy).
-    #[arg(long, default_value = "human", value_name = "POLICY", help = format!("The policy: {POLICY_SYNTAX} | table:FILE (a q_table.json from `train`, greedy)"))]
+    #[arg(long, default_value = "human", value_name = "POLICY", help = format!("The policy: {POLICY_SYNTAX} | table:FILE (a q_table.json from `train`, greedy) | windows:FILE (a replay: one window per step and line, e.g. 11000)"))]
     pub policy: String,
     /// Print one JSON object instead of text.
     #[arg(long)]
@@ -122,11 +122,13 @@ pub struct LammpsArgs {
 enum SimPolicy {
     Fixed(FixedPolicy, u32),
     Table(String, controller::StateSpace, Box<hil::learner::FixedTable>),
+    Replay(String, WindowReplay, u32),
 }
 
 enum SimController {
     Fixed(hil::policy::FixedController),
     Table(hil::learner::Greedy<controller::DefaultFixed>),
+    Replay(hil::policy::ReplayController),
 }
 
 impl hil::BusController for SimController {
@@ -136,6 +138,7 @@ impl hil::BusController for SimController {
         match self {
             SimController::Fixed(c) => c.step(sensor, reward),
             SimController::Table(c) => c.step(sensor, reward),
+            SimController::Replay(c) => c.step(sensor, reward),
         }
     }
 
@@ -143,12 +146,25 @@ impl hil::BusController for SimController {
         match self {
             SimController::Fixed(c) => c.end(sensor, reward),
             SimController::Table(c) => c.end(sensor, reward),
+            SimController::Replay(c) => c.end(sensor, reward),
         }
     }
 }
 
 impl SimPolicy {
     fn parse(text: &str, scene: &Scene) -> Result<SimPolicy> {
+        if let Some(file) = text.strip_prefix("windows:") {
+            let replay = WindowReplay::read(std::path::Path::new(file))
+                .map_err(|e| anyhow::anyhow!("--policy windows:{e}"))?;
+            if replay.len() != scene.steps as usize {
+                bail!(
+                    "--policy windows:{file}: {} windows, but the episode has steps = {} (one window per control step)",
+                    replay.len(),
+                    scene.steps
+                );
+            }
+            return Ok(SimPolicy::Replay(text.to_string(), replay, scene.rings));
+        }
         match text.strip_prefix("table:") {
             Some(file) => {
                 let path = std::path::Path::new(file);
@@ -166,6 +182,7 @@ impl SimPolicy {
     fn controller(&self) -> SimController {
         match self {
             SimPolicy::Fixed(p, rings) => SimController::Fixed(p.on(*rings)),
+            SimPolicy::Replay(_, replay, rings) => SimController::Replay(replay.on(*rings)),
             SimPolicy::Table(_, space, table) => match hil::learner::Greedy::new(*space, table) {
                 Some(g) => SimController::Table(g),
                 None => SimController::Fixed(
@@ -180,7 +197,7 @@ impl std::fmt::Display for SimPolicy {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             SimPolicy::Fixed(p, _) => write!(f, "{p}"),
-            SimPolicy::Table(text, _, _) => f.write_str(text),
+            SimPolicy::Table(text, _, _) | SimPolicy::Replay(text, _, _) => f.write_str(text),
         }
     }
 }
