@@ -1,0 +1,37 @@
+"""The peristalsis plant as a Gymnasium environment.
+
+``OesophagusEnv`` is a ``gymnasium.Env``: observation = the sensor word (which ring fires),
+action = a 5-bit window around the firing ring, reward = the bolus's axial step dz. ``Plant`` is
+the thin Rust door under it (the ``plant`` crate's oesophagus), for agents that want the bus itself.
+"""
+
+from ._plant import (
+    HUMAN_WINDOW,
+    SCENE_KEYS,
+    WINDOW_LEN,
+    WINDOWS,
+    BlowUpError,
+    Plant,
+    window_index,
+    window_notation,
+)
+from .env import OesophagusEnv
+
+__all__ = [
+    "HUMAN_WINDOW",
+    "SCENE_KEYS",
+    "WINDOW_LEN",
+    "WINDOWS",
+    "BlowUpError",
+    "OesophagusEnv",
+    "Plant",
+    "window_index",
+    "window_notation",
+]
+
+try:
+    from gymnasium.envs.registration import register
+
+    register(id="peristalsis_gym/Oesophagus-v0", entry_point="peristalsis_gym.env:OesophagusEnv")
+except Exception:  # registered already (a reload), or an old gymnasium: the class still works
+    pass

@@ -1,0 +1,162 @@
+"""``OesophagusEnv``: the Gymnasium API over the Rust ``Plant``.
+
+One step is one control period of the plant: the agent's window (an action index, bit d is
+a(i-2+d), so the paper's human window [1 1 0 0 0] is action 3) contracts the rings around the ring
+that fires now, held for the period; the reward is the bolus's axial step dz. An episode is the
+scene's ``steps`` control periods and ends *truncated* (a time limit), never terminated.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections import OrderedDict
+from typing import Any, Mapping
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from ._plant import WINDOWS, Plant, window_notation
+
+#: How many plants of distinct scenes (starts) a reset keeps: each is a converged equilibrium
+#: (milliseconds to compute); a start distribution of a few dozen points stays cached.
+PLANT_CACHE = 64
+
+OBSERVATIONS = ("ring", "word")
+
+
+def _override_value(key: str, value: Any) -> str:
+    """One scene override as the CLI's ``--set key=value`` text."""
+    if isinstance(value, bool):
+        raise ValueError(f"scene key `{key}` = {value!r}: must be a number or a word, not a bool")
+    if isinstance(value, float):
+        return f"{key}={value!r}" if math.isfinite(value) else f"{key}={value}"
+    if isinstance(value, (int, str, np.integer, np.floating)):
+        return f"{key}={value}"
+    raise ValueError(f"scene key `{key}` = {value!r}: must be a number or a word")
+
+
+def _scene_source(scene: Any) -> tuple[str | None, tuple[str, ...]]:
+    """A scene option (None, a TOML path, or a dict of overrides) as (path, overrides)."""
+    if scene is None:
+        return None, ()
+    if isinstance(scene, (str, os.PathLike)):
+        return os.fspath(scene), ()
+    if isinstance(scene, Mapping):
+        return None, tuple(_override_value(str(k), v) for k, v in scene.items())
+    raise ValueError(
+        f"scene = {scene!r}: must be a path to a TOML scene file or a dict of scene keys to values"
+    )
+
+
+class OesophagusEnv(gym.Env):
+    """The particle oesophagus of the ``plant`` crate as a Gymnasium environment.
+
+    - observation: with ``observation="ring"`` (default) the paper's state, ``Discrete(rings + 1)``:
+      the firing ring, ``rings`` when no neuron fires; with ``observation="word"`` the sensor word
+      as ``MultiBinary(rings)`` (at most one bit set).
+    - action: ``Discrete(32)``, the 5-bit window a(i-2)..a(i+2) around the firing ring, bit d =
+      a(i-2+d) (``window_notation(3) == "11000"``, the human window). No ring firing: nothing contracts.
+    - reward: the bolus's axial displacement over the step, dz (positive is forward).
+    - episode: the scene's ``steps`` control periods; ``truncated`` at the end, never ``terminated``.
+    - info: ``firing_ring`` (``None`` when none fires), ``dwell`` (consecutive steps the ring has fired,
+      1 on the first; 0 when none fires), ``sensor_word``, ``actuator_word`` (the rings held, after a
+      step), ``window`` (its notation), ``bolus_z``, ``distance`` (the displacement since the start, the
+      CLI's ``final_dz`` at the end), ``steps_done``.
+
+    ``scene`` (constructor, or ``reset(options={"scene": ...})``) is a TOML scene file or a dict of
+    scene keys to values (the CLI's ``--set``); ``options={"bolus_z0": z}`` moves the start. Options
+    apply to that episode only; a reset without them goes back to the constructor's scene. The ring
+    count fixes the spaces, so a reset cannot change ``rings``.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, scene: Any = None, observation: str = "ring", render_mode: str | None = None):
+        if observation not in OBSERVATIONS:
+            raise ValueError(f"observation = {observation!r}: must be one of {', '.join(OBSERVATIONS)}")
+        if render_mode is not None:
+            raise ValueError(f"render_mode = {render_mode!r}: this environment does not render (None)")
+        self.render_mode = render_mode
+        self._observation = observation
+        self._base = _scene_source(scene)
+        self._plants: OrderedDict[tuple, Plant] = OrderedDict()
+        self._plant = self._plant_of(self._base)
+        self.rings = self._plant.rings
+        if observation == "ring":
+            self.observation_space = spaces.Discrete(self.rings + 1)
+        else:
+            self.observation_space = spaces.MultiBinary(self.rings)
+        self.action_space = spaces.Discrete(WINDOWS)
+        self._ring: int | None = None
+        self._dwell = 0
+
+    @property
+    def plant(self) -> Plant:
+        """The Rust plant of the current episode."""
+        return self._plant
+
+    def _plant_of(self, source: tuple[str | None, tuple[str, ...]]) -> Plant:
+        plant = self._plants.get(source)
+        if plant is None:
+            path, overrides = source
+            plant = Plant(path, list(overrides))
+            self._plants[source] = plant
+            while len(self._plants) > PLANT_CACHE:
+                self._plants.popitem(last=False)
+        else:
+            self._plants.move_to_end(source)
+        return plant
+
+    def _observe(self, word: int) -> Any:
+        ring = word.bit_length() - 1 if word else None
+        self._dwell = 0 if ring is None else (self._dwell + 1 if ring == self._ring else 1)
+        self._ring = ring
+        if self._observation == "ring":
+            return self.rings if ring is None else ring
+        return np.array([(word >> k) & 1 for k in range(self.rings)], dtype=np.int8)
+
+    def _info(self, word: int) -> dict[str, Any]:
+        return {
+            "firing_ring": self._ring,
+            "dwell": self._dwell,
+            "sensor_word": word,
+            "bolus_z": self._plant.bolus_z,
+            "distance": self._plant.distance,
+            "steps_done": self._plant.steps_done,
+        }
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - {"scene", "bolus_z0"}
+        if unknown:
+            raise ValueError(f"reset options {sorted(unknown)}: the options are scene, bolus_z0")
+        path, overrides = self._base
+        if "scene" in options:
+            path, overrides = _scene_source(options["scene"])
+        if options.get("bolus_z0") is not None:
+            overrides = overrides + (_override_value("bolus_z0", options["bolus_z0"]),)
+        plant = self._plant_of((path, overrides))
+        if plant.rings != self.rings:
+            raise ValueError(
+                f"scene key `rings` = {plant.rings}: must stay {self.rings}, the spaces were made for it"
+            )
+        self._plant = plant
+        word = plant.reset()
+        self._ring, self._dwell = None, 0
+        return self._observe(word), self._info(word)
+
+    def step(self, action: Any):
+        if self._plant.steps_done >= self._plant.steps:
+            raise RuntimeError("the episode is over (truncated): call reset() first")
+        if not self.action_space.contains(action):
+            raise ValueError(f"action = {action!r}: must be a window index 0 to {WINDOWS - 1}")
+        word, dz, actuator = self._plant.step(int(action))
+        observation = self._observe(word)
+        info = self._info(word)
+        info["actuator_word"] = actuator
+        info["window"] = window_notation(int(action))
+        truncated = self._plant.steps_done >= self._plant.steps
+        return observation, float(dz), False, truncated, info

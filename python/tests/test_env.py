@@ -1,0 +1,191 @@
+"""The Gymnasium environment against the Gymnasium API and against the CLI.
+
+The CLI (``peristalsis simulate``) is found at $PERISTALSIS_BIN, else target/release/peristalsis;
+without it the CLI comparisons skip, unless PERISTALSIS_REQUIRE_TOOLS=1 (scripts/python-check.sh).
+"""
+
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import peristalsis_gym
+from peristalsis_gym import HUMAN_WINDOW, BlowUpError, OesophagusEnv, Plant, window_index, window_notation
+
+REPO = Path(__file__).resolve().parents[2]
+#: `peristalsis simulate --json` with the human window on the default scene (README, MODEL.md).
+HUMAN_FINAL_DZ = 9.404182018623072
+
+
+def cli() -> Path:
+    path = Path(os.environ.get("PERISTALSIS_BIN", REPO / "target" / "release" / "peristalsis"))
+    if not path.is_file():
+        if os.environ.get("PERISTALSIS_REQUIRE_TOOLS") == "1":
+            pytest.fail(f"the CLI is missing at {path}: cargo build --release -p hil --bin peristalsis")
+        pytest.skip(f"no CLI at {path} (set PERISTALSIS_BIN)")
+    return path
+
+
+def simulate(*args: str) -> dict:
+    out = subprocess.run([str(cli()), "simulate", "--json", *args], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout)
+
+
+def run_episode(env, actions):
+    """Steps `actions` (an iterable, or a function of the step) from a reset; returns rewards, info."""
+    env.reset(seed=0)
+    rewards, info, truncated = [], {}, False
+    for action in actions:
+        assert not truncated
+        _, reward, terminated, truncated, info = env.step(action)
+        assert not terminated
+        rewards.append(reward)
+    assert truncated
+    return rewards, info
+
+
+def test_the_gymnasium_checker_passes_for_both_observations():
+    check_env(OesophagusEnv(), skip_render_check=True)
+    check_env(OesophagusEnv(observation="word"), skip_render_check=True)
+    env = gym.make("peristalsis_gym/Oesophagus-v0")
+    check_env(env.unwrapped, skip_render_check=True)
+
+
+def test_window_bit_order_is_the_controllers():
+    # Bit d is a(i-2+d): the paper's [1 1 0 0 0] is 0b00011, and 0b11000 is [0 0 0 1 1].
+    assert window_index("11000") == HUMAN_WINDOW == 0b00011
+    assert window_notation(0b11000) == "00011"
+    assert window_notation(0b00100) == "00100"
+    with pytest.raises(ValueError, match="window = 32: must be 0 to 31"):
+        Plant().step(32)
+
+
+def test_the_human_window_reproduces_simulate():
+    env = OesophagusEnv()
+    rewards, info = run_episode(env, [HUMAN_WINDOW] * env.plant.steps)
+    assert len(rewards) == 400
+    assert abs(info["distance"] - HUMAN_FINAL_DZ) <= 1e-12
+    assert abs(sum(rewards) - HUMAN_FINAL_DZ) <= 1e-12
+    assert abs(simulate("--policy", "human")["final_dz"] - info["distance"]) <= 1e-12
+    # The wrong bit order, [0 0 0 1 1], does not propel the bolus like the human window.
+    rewards, info = run_episode(env, [0b11000] * env.plant.steps)
+    assert abs(info["distance"] - HUMAN_FINAL_DZ) > 1.0
+
+
+def test_a_seeded_random_agent_matches_the_cli_replay(tmp_path):
+    env = OesophagusEnv()
+    env.action_space.seed(2026)
+    actions = [int(env.action_space.sample()) for _ in range(env.plant.steps)]
+    rewards, info = run_episode(env, actions)
+    replay = tmp_path / "actions.txt"
+    replay.write_text("# a seeded random agent\n" + "".join(window_notation(a) + "\n" for a in actions))
+    report = simulate("--policy", f"windows:{replay}")
+    assert report["steps"] == len(actions)
+    assert abs(report["final_dz"] - info["distance"]) <= 1e-12, (report["final_dz"], info["distance"])
+    assert abs(report["final_dz"] - sum(rewards)) <= 1e-12
+    # The check can fail: one changed action moves the bolus differently.
+    actions[0] ^= 0b00100
+    changed, _ = run_episode(env, actions)
+    assert sum(changed) != sum(rewards)
+
+
+def test_bad_replays_are_refused_naming_the_line(tmp_path):
+    replay = tmp_path / "bad.txt"
+    replay.write_text("11000\n1102\n")
+    out = subprocess.run([str(cli()), "simulate", "--policy", f"windows:{replay}"], capture_output=True, text=True)
+    assert out.returncode != 0 and "line 2: `1102`" in out.stderr, out.stderr
+    replay.write_text("11000\n" * 399)
+    out = subprocess.run([str(cli()), "simulate", "--policy", f"windows:{replay}"], capture_output=True, text=True)
+    assert out.returncode != 0 and "399 windows" in out.stderr and "steps = 400" in out.stderr, out.stderr
+
+
+def test_info_says_the_firing_ring_and_its_dwell():
+    env = OesophagusEnv()
+    obs, info = env.reset()
+    assert obs == 10 and info["firing_ring"] == 10 and info["dwell"] == 1
+    assert info["distance"] == 0.0
+    dwells = [(info["firing_ring"], info["dwell"])]
+    for _ in range(20):
+        ring = info["firing_ring"]
+        obs, _, _, _, info = env.step(HUMAN_WINDOW)
+        assert obs == (env.rings if info["firing_ring"] is None else info["firing_ring"])
+        # [1 1 0 0 0] contracts the two rings behind the ring that fired, wrapping round.
+        behind = 0 if ring is None else (1 << ((ring - 2) % 20)) | (1 << ((ring - 1) % 20))
+        assert info["actuator_word"] == behind and info["window"] == "11000"
+        dwells.append((info["firing_ring"], info["dwell"]))
+    for (ring_a, dwell_a), (ring_b, dwell_b) in zip(dwells, dwells[1:]):
+        if ring_b is None:
+            assert dwell_b == 0
+        else:
+            assert dwell_b == (dwell_a + 1 if ring_b == ring_a else 1)
+    assert max(d for _, d in dwells) > 1
+    word_env = OesophagusEnv(observation="word")
+    obs, _ = word_env.reset()
+    assert obs.dtype == np.int8 and list(np.flatnonzero(obs)) == [10]
+
+
+def test_reset_options_move_the_start_and_change_the_scene(tmp_path):
+    env = OesophagusEnv()
+    _, info = env.reset(options={"bolus_z0": 4.05})
+    assert info["bolus_z"] == pytest.approx(4.05)
+    rewards, _ = run_episode_from_reset(env, {"bolus_z0": 4.05})
+    # MODEL.md: from z0 = 4.05 the human window stalls (dz about -0.02).
+    assert abs(sum(rewards)) < 0.1
+    # Options apply to one episode: a plain reset is the constructor's scene again.
+    _, info = env.reset()
+    assert info["bolus_z"] == pytest.approx(4.2)
+    rewards, info = run_episode_from_reset(env, {"scene": {"steps": 10, "f_c": 30}})
+    assert len(rewards) == 10
+    scene = tmp_path / "short.toml"
+    scene.write_text("steps = 7\n")
+    rewards, _ = run_episode_from_reset(env, {"scene": str(scene)})
+    assert len(rewards) == 7
+    assert OesophagusEnv(scene={"steps": 5}).plant.steps == 5
+
+
+def run_episode_from_reset(env, options):
+    env.reset(options=options)
+    rewards, truncated = [], False
+    while not truncated:
+        _, reward, terminated, truncated, _ = env.step(HUMAN_WINDOW)
+        assert not terminated
+        rewards.append(reward)
+    with pytest.raises(RuntimeError, match="call reset"):
+        env.step(HUMAN_WINDOW)
+    return rewards, None
+
+
+def test_bad_input_is_a_clear_error():
+    env = OesophagusEnv()
+    with pytest.raises(ValueError, match="`bolus_z0`.*\\[0, length\\)"):
+        env.reset(options={"bolus_z0": 9.0})
+    with pytest.raises(ValueError, match="unknown scene key `springs`"):
+        env.reset(options={"scene": {"springs": 3}})
+    with pytest.raises(ValueError, match="`rings` = 10: must stay 20"):
+        env.reset(options={"scene": {"rings": 10}})
+    with pytest.raises(ValueError, match="the options are scene, bolus_z0"):
+        env.reset(options={"z0": 1.0})
+    with pytest.raises(ValueError, match="scene file"):
+        OesophagusEnv(scene="/nonexistent/scene.toml")
+    with pytest.raises(ValueError, match="observation"):
+        OesophagusEnv(observation="pixels")
+    env.reset()
+    with pytest.raises(ValueError, match="action = 40"):
+        env.step(40)
+    with pytest.raises(ValueError, match="actuator = .*: must be 0 to 1048575"):
+        env.plant.step_actuator(1 << 20)
+
+
+def test_a_blow_up_is_an_exception_not_a_crash():
+    plant = Plant(None, ["unsafe_step=allow", "dt=2.0", "steps=50"])
+    with pytest.raises(BlowUpError):
+        for _ in range(50):
+            plant.step_actuator(0xFFFFF)
+    assert issubclass(BlowUpError, RuntimeError)
+    assert peristalsis_gym.SCENE_KEYS[0] == "rings"

@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# python-check.sh - the Python door, as a new user gets it: a fresh venv, `pip install ./python
+# gymnasium pytest` (maturin builds the pyo3 extension from source), then python/tests: the
+# Gymnasium env checker, the human window's final_dz, and a seeded random agent's episode replayed
+# by `peristalsis simulate --policy windows:FILE`, final_dz equal to 1e-12. Then one episode timed
+# in Python and in the CLI.
+#   usage: bash scripts/python-check.sh         PYTHON=python3.12 to pick the interpreter
+set -euo pipefail
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+cd "$ROOT"
+
+# The extension's Rust is formatted like the workspace (it is outside it, so `cargo fmt --all` skips it).
+(cd python && cargo fmt --check)
+
+PYTHON=${PYTHON:-python3}
+VENV=$ROOT/target/python-venv
+# The extension's Rust build is cached here between runs (the workspace's own target is untouched).
+export CARGO_TARGET_DIR=$ROOT/target/python
+
+# Debian's python3 needs python3-venv for `-m venv` (ensurepip); a pyenv or python.org build has it.
+if ! "$PYTHON" -c 'import venv, ensurepip' 2>/dev/null; then
+  apt-get update -q && apt-get install -y -q --no-install-recommends python3-venv
+fi
+rm -rf "$VENV"
+"$PYTHON" -m venv "$VENV"
+"$VENV/bin/python" -m pip install -q --upgrade pip
+"$VENV/bin/python" -m pip install -q ./python gymnasium pytest
+
+# The CLI the tests compare with (a no-op after `cargo test --workspace --release`).
+cargo build -q --release -p hil --bin peristalsis
+export PERISTALSIS_BIN=$ROOT/target/release/peristalsis PERISTALSIS_REQUIRE_TOOLS=1
+
+# From the repository root, so `import peristalsis_gym` is the installed package, not python/'s source.
+"$VENV/bin/python" -m pytest -q -p no:cacheprovider python/tests
+
+# One episode of the human window: the Python loop over the extension against the CLI's own loop.
+"$VENV/bin/python" - <<'PY'
+import json, subprocess, time, os
+from peristalsis_gym import HUMAN_WINDOW, OesophagusEnv
+env = OesophagusEnv()
+runs = 20
+env.reset()
+clock = time.perf_counter()
+for _ in range(runs):
+    env.reset()
+    truncated = False
+    while not truncated:
+        _, _, _, truncated, info = env.step(HUMAN_WINDOW)
+python_ms = (time.perf_counter() - clock) / runs * 1e3
+cli = json.loads(subprocess.run([os.environ["PERISTALSIS_BIN"], "simulate", "--json", "--repeat", str(runs)],
+                                check=True, capture_output=True, text=True).stdout)
+print(f"python-check: one episode (400 steps): Python env {python_ms:.2f} ms, "
+      f"CLI simulate {cli['episode_seconds'] * 1e3:.2f} ms; final_dz {info['distance']!r} vs {cli['final_dz']!r}")
+PY
