@@ -47,8 +47,8 @@ for _ in range(runs):
     while not truncated:
         _, _, _, truncated, info = env.step(HUMAN_WINDOW)
 python_ms = (time.perf_counter() - clock) / runs * 1e3
-cli = json.loads(subprocess.run([os.environ["PERISTALSIS_BIN"], "simulate", "--json", "--repeat", str(runs)],
-                                check=True, capture_output=True, text=True).stdout)
+command = [os.environ["PERISTALSIS_BIN"], "simulate", "--json", "--repeat", str(runs)]
+cli = json.loads(subprocess.run(command, check=True, capture_output=True, text=True).stdout)
 print(f"python-check: one episode (400 steps): Python env {python_ms:.2f} ms, "
       f"CLI simulate {cli['episode_seconds'] * 1e3:.2f} ms; final_dz {info['distance']!r} vs {cli['final_dz']!r}")
 PY

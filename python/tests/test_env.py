@@ -95,14 +95,20 @@ def test_a_seeded_random_agent_matches_the_cli_replay(tmp_path):
     assert sum(changed) != sum(rewards)
 
 
+def replay_fails(path):
+    out = subprocess.run([str(cli()), "simulate", "--policy", f"windows:{path}"], capture_output=True, text=True)
+    assert out.returncode != 0 and "panicked" not in out.stderr, out.stderr
+    return out
+
+
 def test_bad_replays_are_refused_naming_the_line(tmp_path):
     replay = tmp_path / "bad.txt"
     replay.write_text("11000\n1102\n")
-    out = subprocess.run([str(cli()), "simulate", "--policy", f"windows:{replay}"], capture_output=True, text=True)
-    assert out.returncode != 0 and "line 2: `1102`" in out.stderr, out.stderr
+    out = replay_fails(replay)
+    assert "line 2: `1102`" in out.stderr, out.stderr
     replay.write_text("11000\n" * 399)
-    out = subprocess.run([str(cli()), "simulate", "--policy", f"windows:{replay}"], capture_output=True, text=True)
-    assert out.returncode != 0 and "399 windows" in out.stderr and "steps = 400" in out.stderr, out.stderr
+    out = replay_fails(replay)
+    assert "399 windows" in out.stderr and "steps = 400" in out.stderr, out.stderr
 
 
 def test_info_says_the_firing_ring_and_its_dwell():
@@ -134,17 +140,17 @@ def test_reset_options_move_the_start_and_change_the_scene(tmp_path):
     env = OesophagusEnv()
     _, info = env.reset(options={"bolus_z0": 4.05})
     assert info["bolus_z"] == pytest.approx(4.05)
-    rewards, _ = run_episode_from_reset(env, {"bolus_z0": 4.05})
+    rewards = run_episode_from_reset(env, {"bolus_z0": 4.05})
     # MODEL.md: from z0 = 4.05 the human window stalls (dz about -0.02).
     assert abs(sum(rewards)) < 0.1
     # Options apply to one episode: a plain reset is the constructor's scene again.
     _, info = env.reset()
     assert info["bolus_z"] == pytest.approx(4.2)
-    rewards, info = run_episode_from_reset(env, {"scene": {"steps": 10, "f_c": 30}})
+    rewards = run_episode_from_reset(env, {"scene": {"steps": 10, "f_c": 30}})
     assert len(rewards) == 10
     scene = tmp_path / "short.toml"
     scene.write_text("steps = 7\n")
-    rewards, _ = run_episode_from_reset(env, {"scene": str(scene)})
+    rewards = run_episode_from_reset(env, {"scene": str(scene)})
     assert len(rewards) == 7
     assert OesophagusEnv(scene={"steps": 5}).plant.steps == 5
 
@@ -158,7 +164,7 @@ def run_episode_from_reset(env, options):
         rewards.append(reward)
     with pytest.raises(RuntimeError, match="call reset"):
         env.step(HUMAN_WINDOW)
-    return rewards, None
+    return rewards
 
 
 def test_bad_input_is_a_clear_error():
