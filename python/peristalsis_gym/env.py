@@ -25,6 +25,9 @@ PLANT_CACHE = 64
 
 OBSERVATIONS = ("ring", "word")
 
+#: Each action's window in the paper's notation, a(i-2) first.
+_NOTATIONS = tuple(window_notation(a) for a in range(WINDOWS))
+
 
 def _override_value(key: str, value: Any) -> str:
     """One scene override as the CLI's ``--set key=value`` text."""
@@ -91,6 +94,7 @@ class OesophagusEnv(gym.Env):
         self.action_space = spaces.Discrete(WINDOWS)
         self._ring: int | None = None
         self._dwell = 0
+        self._z0, self._steps, self._steps_done = self._plant.bolus_z, self._plant.steps, 0
 
     @property
     def plant(self) -> Plant:
@@ -118,13 +122,15 @@ class OesophagusEnv(gym.Env):
         return np.array([(word >> k) & 1 for k in range(self.rings)], dtype=np.int8)
 
     def _info(self, word: int) -> dict[str, Any]:
+        bolus_z = self._plant.bolus_z
         return {
             "firing_ring": self._ring,
             "dwell": self._dwell,
             "sensor_word": word,
-            "bolus_z": self._plant.bolus_z,
-            "distance": self._plant.distance,
-            "steps_done": self._plant.steps_done,
+            "bolus_z": bolus_z,
+            # As the CLI's final_dz: the position now less the start's (not a sum of steps).
+            "distance": bolus_z - self._z0,
+            "steps_done": self._steps_done,
         }
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -145,18 +151,22 @@ class OesophagusEnv(gym.Env):
             )
         self._plant = plant
         word = plant.reset()
+        self._z0, self._steps, self._steps_done = plant.bolus_z, plant.steps, 0
         self._ring, self._dwell = None, 0
         return self._observe(word), self._info(word)
 
     def step(self, action: Any):
-        if self._plant.steps_done >= self._plant.steps:
+        if self._steps_done >= self._steps:
             raise RuntimeError("the episode is over (truncated): call reset() first")
-        if not self.action_space.contains(action):
-            raise ValueError(f"action = {action!r}: must be a window index 0 to {WINDOWS - 1}")
-        word, dz, actuator = self._plant.step(int(action))
+        if not (isinstance(action, (int, np.integer)) and 0 <= action < WINDOWS):
+            if not self.action_space.contains(action):  # e.g. a 0-d integer array
+                raise ValueError(f"action = {action!r}: must be a window index 0 to {WINDOWS - 1}")
+        action = int(action)
+        word, dz, actuator = self._plant.step(action)
+        self._steps_done += 1
         observation = self._observe(word)
         info = self._info(word)
         info["actuator_word"] = actuator
-        info["window"] = window_notation(int(action))
-        truncated = self._plant.steps_done >= self._plant.steps
-        return observation, float(dz), False, truncated, info
+        info["window"] = _NOTATIONS[action]
+        truncated = self._steps_done >= self._steps
+        return observation, dz, False, truncated, info

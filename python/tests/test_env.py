@@ -71,6 +71,7 @@ def test_the_human_window_reproduces_simulate():
     rewards, info = run_episode(env, [HUMAN_WINDOW] * env.plant.steps)
     assert len(rewards) == 400
     assert abs(info["distance"] - HUMAN_FINAL_DZ) <= 1e-12
+    assert env.plant.distance == info["distance"] and env.plant.steps_done == 400
     assert abs(sum(rewards) - HUMAN_FINAL_DZ) <= 1e-12
     assert abs(simulate("--policy", "human")["final_dz"] - info["distance"]) <= 1e-12
     # The wrong bit order, [0 0 0 1 1], does not propel the bolus like the human window.
