@@ -14,8 +14,6 @@ cd "$ROOT"
 
 PYTHON=${PYTHON:-python3}
 VENV=$ROOT/target/python-venv
-# The extension's Rust build is cached here between runs (the workspace's own target is untouched).
-export CARGO_TARGET_DIR=$ROOT/target/python
 
 # Debian's python3 needs python3-venv for `-m venv` (ensurepip); a pyenv or python.org build has it.
 if ! "$PYTHON" -c 'import venv, ensurepip' 2>/dev/null; then
@@ -24,7 +22,9 @@ fi
 rm -rf "$VENV"
 "$PYTHON" -m venv "$VENV"
 "$VENV/bin/python" -m pip install -q --upgrade pip
-"$VENV/bin/python" -m pip install -q ./python gymnasium pytest
+# The extension's Rust build is cached in target/python between runs (only for this build: the CLI
+# below is the workspace's own).
+CARGO_TARGET_DIR=$ROOT/target/python "$VENV/bin/python" -m pip install -q ./python gymnasium pytest
 
 # The CLI the tests compare with (a no-op after `cargo test --workspace --release`).
 cargo build -q --release -p hil --bin peristalsis
