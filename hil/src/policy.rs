@@ -113,6 +113,9 @@ pub struct WindowReplay {
 pub const REPLAY_SYNTAX: &str =
     "one window per control step and line, a(i-2)..a(i+2) (e.g. 11000); blank lines and # comments are skipped";
 
+/// The largest replay file read: 64 MiB, about ten million windows.
+pub const MAX_REPLAY_BYTES: u64 = 64 << 20;
+
 impl WindowReplay {
     /// Parses a replay: one window per line in the paper's notation. A bad
     /// line is an error naming its number (from 1).
@@ -129,9 +132,18 @@ impl WindowReplay {
         Ok(WindowReplay { windows })
     }
 
-    /// Reads a replay file (see [`Self::parse`]); errors name the file.
+    /// Reads a replay file (see [`Self::parse`]); errors name the file. Files
+    /// over [`MAX_REPLAY_BYTES`] are refused (`/dev/zero` must not read forever).
     pub fn read(path: &std::path::Path) -> Result<WindowReplay, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        use std::io::Read;
+        let fail = |why: String| format!("{}: {why}", path.display());
+        let file = std::fs::File::open(path).map_err(|e| fail(e.to_string()))?;
+        let mut bytes = Vec::new();
+        file.take(MAX_REPLAY_BYTES + 1).read_to_end(&mut bytes).map_err(|e| fail(e.to_string()))?;
+        if bytes.len() as u64 > MAX_REPLAY_BYTES {
+            return Err(fail(format!("larger than {MAX_REPLAY_BYTES} bytes: not a replay")));
+        }
+        let text = String::from_utf8(bytes).map_err(|_| fail("not UTF-8 text".to_string()))?;
         WindowReplay::parse(&text).map_err(|e| format!("{}: {e}; expected {REPLAY_SYNTAX}", path.display()))
     }
 

@@ -110,6 +110,8 @@ def test_bad_replays_are_refused_naming_the_line(tmp_path):
     replay.write_text("11000\n" * 399)
     out = replay_fails(replay)
     assert "399 windows" in out.stderr and "steps = 400" in out.stderr, out.stderr
+    assert "larger than" in replay_fails("/dev/zero").stderr
+    assert "No such file" in replay_fails(tmp_path / "missing.txt").stderr
 
 
 def test_info_says_the_firing_ring_and_its_dwell():
