@@ -1,6 +1,7 @@
 //! The number type a Q-table holds: one trait, so one learning rule serves
 //! the fixed-point learner (target) and the float reference learners (host).
 
+use crate::settings::VISIT_HALF_LIFE;
 use fixed::types::extra::{LeEqU16, LeEqU32};
 use fixed::{FixedI16, FixedI32};
 
@@ -96,10 +97,137 @@ macro_rules! float_value {
 float_value!(f64, u64);
 float_value!(f32, u32);
 
+/// The halves of an `i32`: `a = high 2^16 + low`, `high` in [-2^15, 2^15)
+/// and `low` in [0, 2^16).
+#[inline(always)]
+#[allow(clippy::cast_sign_loss)]
+const fn halves(a: i32) -> (i32, u32) {
+    (a >> 16, (a & 0xFFFF) as u32)
+}
+
+/// `a * b`, exact, from four 16 x 16-bit partial products that each fit 32
+/// bits: the Cortex-M0 has no 32 x 32 -> 64 multiply, so an `i64` product
+/// there is a library call (`__aeabi_lmul`, a 64 x 64 multiply) while these
+/// are four `muls`. Bit for bit the `i64` product.
+#[inline(always)]
+#[allow(clippy::cast_possible_wrap)]
+const fn split_mul(a: i32, b: i32) -> i64 {
+    let ((ah, al), (bh, bl)) = (halves(a), halves(b));
+    // |ah bh| <= 2^30; ah bl and al bh lie in [-2^15 (2^16 - 1), (2^15 - 1)(2^16 - 1)],
+    // inside i32; al bl < 2^32 fits u32. Their sum is the product, inside i64.
+    let high = (ah * bh) as i64;
+    let cross = (ah * bl as i32) as i64 + (al as i32 * bh) as i64;
+    let low = (al * bl) as i64;
+    (high << 32) + (cross << 16) + low
+}
+
+/// `(a b + 2^(frac-1)) >> frac` (the product rounded to nearest, ties up,
+/// before saturation; frac <= 32) with a 64-bit multiply.
+#[inline(always)]
+fn rounded_product_wide(a: i32, b: i32, frac: u32) -> i64 {
+    let half = if frac == 0 { 0 } else { 1i64 << (frac - 1) };
+    (i64::from(a) * i64::from(b) + half) >> frac
+}
+
+/// [`rounded_product_wide`] from the four partial products of [`split_mul`],
+/// bit for bit. For frac >= 17 (I8F24: 24) it skips the low 16 bits of the
+/// product: with `p = 2^16 q + r`, `0 <= r < 2^16`, the rounding half
+/// `2^(frac-1)` is a multiple of 2^16, so `(p + half) >> frac` is
+/// `(q + 2^(frac-17)) >> (frac - 16)`, and `q = ah bh 2^16 + cross + (al bl >> 16)`
+/// needs fewer 64-bit additions than `p`.
+#[inline(always)]
+#[allow(clippy::cast_possible_wrap)]
+const fn rounded_product_split(a: i32, b: i32, frac: u32) -> i64 {
+    if frac < 17 {
+        let half = if frac == 0 { 0 } else { 1i64 << (frac - 1) };
+        return (split_mul(a, b) + half) >> frac;
+    }
+    let ((ah, al), (bh, bl)) = (halves(a), halves(b));
+    let high = (ah * bh) as i64;
+    let cross = (ah * bl as i32) as i64 + (al as i32 * bh) as i64;
+    // (al bl >> 16) < 2^16 and 2^(frac-17) <= 2^15: the sum fits u32.
+    let low = ((al * bl) >> 16) + (1 << (frac - 17));
+    ((high << 16) + cross + low as i64) >> (frac - 16)
+}
+
+/// The rounded product of two `i32` values: one `smull` where the core has a
+/// long multiply, [`rounded_product_split`] on the Cortex-M0 (and any other
+/// Arm core without Thumb-2).
+#[inline(always)]
+fn rounded_product_i32(a: i32, b: i32, frac: u32) -> i64 {
+    if NO_LONG_ARITHMETIC {
+        rounded_product_split(a, b, frac)
+    } else {
+        rounded_product_wide(a, b, frac)
+    }
+}
+
+/// The rounded product of two `i16` values (32-bit `muls` on every core;
+/// frac <= 16).
+#[inline(always)]
+fn rounded_product_i16(a: i16, b: i16, frac: u32) -> i32 {
+    let half = if frac == 0 { 0 } else { 1i32 << (frac - 1) };
+    (i32::from(a) * i32::from(b) + half) >> frac
+}
+
+/// Whether the core has no hardware divide and no long multiply (Cortex-M0,
+/// thumbv6m; any Arm core without Thumb-2): there a 64-bit product and a
+/// 32-bit division are library calls, so the fixed learner takes the paths
+/// below instead. They give the same bits, so nothing else changes.
+const NO_LONG_ARITHMETIC: bool = cfg!(all(target_arch = "arm", not(target_feature = "thumb2")));
+
+/// Visit counts `n` whose learning rate `C / (C + n)` ([`VISIT_HALF_LIFE`] =
+/// C, the one ratio the learner divides for) is tabulated for cores without
+/// a divide: a division there is a shift-subtract loop of ~120 instructions,
+/// a table entry one load. 256 entries, 1 KiB of flash, only in such builds.
+const VISIT_RATE_TABLE_LEN: usize = 256;
+
+/// `ratio(C, C + n)` as I8F24-family bits (`frac` fractional bits), for
+/// `n < VISIT_RATE_TABLE_LEN`: the division done at compile time.
+const fn visit_rate_bits(frac: u32) -> [i32; VISIT_RATE_TABLE_LEN] {
+    let mut table = [0i32; VISIT_RATE_TABLE_LEN];
+    let mut rest: &mut [i32] = &mut table;
+    let mut n = 0u64;
+    while let [slot, more @ ..] = rest {
+        let q = ((VISIT_HALF_LIFE as u64) << frac) / (VISIT_HALF_LIFE as u64 + n);
+        *slot = if q > i32::MAX as u64 { i32::MAX } else { q as i32 };
+        n += 1;
+        rest = more;
+    }
+    table
+}
+
+/// The table of [`visit_rate_bits`] per fixed format.
+struct VisitRates<F>(core::marker::PhantomData<F>);
+
+impl<Frac: LeEqU32> VisitRates<FixedI32<Frac>> {
+    const BITS: [i32; VISIT_RATE_TABLE_LEN] = visit_rate_bits(Frac::U32);
+}
+
+/// `num / den` from the table when it is a tabulated visit rate (`num` = C,
+/// `den - C` below the table's length), else `None`.
+#[inline(always)]
+fn tabulated_ratio_i32<Frac: LeEqU32>(num: u16, den: u32) -> Option<i32> {
+    if num != VISIT_HALF_LIFE {
+        return None;
+    }
+    let n = usize::try_from(den.checked_sub(u32::from(num))?).ok()?;
+    VisitRates::<FixedI32<Frac>>::BITS.get(n).copied()
+}
+
+/// The 16-bit formats (host-side references only) always divide. (Generic
+/// like the 32-bit one, so the macro calls both alike.)
+#[inline(always)]
+#[allow(clippy::extra_unused_type_parameters)]
+fn tabulated_ratio_i16<Frac: LeEqU16>(_num: u16, _den: u32) -> Option<i16> {
+    None
+}
+
 /// Implements [`QValue`] for a signed fixed family on `$bits`, multiplying
-/// in `$wide` (which holds any product of two `$bits` plus the rounding half).
+/// with `$rounded_product` into `$wide` (which holds any product of two
+/// `$bits` plus the rounding half).
 macro_rules! impl_fixed {
-    ($Fixed:ident, $Le:ident, $bits:ty, $wide:ty) => {
+    ($Fixed:ident, $Le:ident, $bits:ty, $wide:ty, $rounded_product:ident, $tabulated_ratio:ident) => {
         impl<Frac: $Le> QValue for $Fixed<Frac> {
             const ZERO: Self = $Fixed::ZERO;
             // Saturated to MAX in formats without an integer bit (never used by the controller).
@@ -114,14 +242,22 @@ macro_rules! impl_fixed {
             fn sub(self, rhs: Self) -> Self {
                 self.saturating_sub(rhs)
             }
+            // Inlined on the Cortex-M0, where the call's prologue and epilogue were a
+            // fifth of the multiply (2 multiplies a learning step: 10 instructions).
+            #[cfg_attr(all(target_arch = "arm", not(target_feature = "thumb2")), inline(always))]
             fn mul(self, rhs: Self) -> Self {
-                let frac = Frac::U32;
-                let product = <$wide>::from(self.to_bits()) * <$wide>::from(rhs.to_bits());
-                let half = if frac == 0 { 0 } else { 1 << (frac - 1) };
-                let rounded = (product + half) >> frac;
-                let clamped = rounded.clamp(<$wide>::from(<$bits>::MIN), <$wide>::from(<$bits>::MAX));
-                // In range after the clamp, so the narrowing is exact.
-                Self::from_bits(clamped as $bits)
+                let rounded = $rounded_product(self.to_bits(), rhs.to_bits(), Frac::U32);
+                // In range iff narrowing keeps the value (on a 32-bit core: the high
+                // word is the low word's sign), else saturated by sign.
+                #[allow(clippy::cast_possible_truncation)]
+                let narrow = rounded as $bits;
+                Self::from_bits(if <$wide>::from(narrow) == rounded {
+                    narrow
+                } else if rounded < 0 {
+                    <$bits>::MIN
+                } else {
+                    <$bits>::MAX
+                })
             }
             fn from_f64(x: f64) -> Self {
                 if x.is_nan() {
@@ -137,6 +273,11 @@ macro_rules! impl_fixed {
                 $Fixed::to_bits(self)
             }
             fn ratio(num: u16, den: u32) -> Self {
+                if NO_LONG_ARITHMETIC {
+                    if let Some(bits) = $tabulated_ratio::<Frac>(num, den) {
+                        return Self::from_bits(bits);
+                    }
+                }
                 let (frac, den) = (Frac::U32, den.max(1));
                 // num < 2^16, so `num << frac` fits 32 bits for frac <= 16 and for
                 // num < 2^(32-frac): a hardware 32-bit division (I8F24: num < 256).
@@ -151,8 +292,8 @@ macro_rules! impl_fixed {
     };
 }
 
-impl_fixed!(FixedI32, LeEqU32, i32, i64);
-impl_fixed!(FixedI16, LeEqU16, i16, i32);
+impl_fixed!(FixedI32, LeEqU32, i32, i64, rounded_product_i32, tabulated_ratio_i32);
+impl_fixed!(FixedI16, LeEqU16, i16, i32, rounded_product_i16, tabulated_ratio_i16);
 
 #[cfg(test)]
 mod tests {
@@ -170,6 +311,78 @@ mod tests {
             let (fixed, float) = (I8F24::ratio(100, 100 + n).to_f64(), 100.0 / f64::from(100 + n));
             assert!((0.0..2f64.powi(-24)).contains(&(float - fixed)), "{n}: {fixed} vs {float}");
         }
+    }
+
+    /// Operands at every carry edge of the 16-bit halves.
+    const EDGES: [i32; 16] = [
+        0,
+        1,
+        -1,
+        0xFFFF,
+        0x1_0000,
+        0x1_0001,
+        -0xFFFF,
+        -0x1_0000,
+        -0x1_0001,
+        0x7FFF_FFFF,
+        -0x7FFF_FFFF,
+        i32::MIN,
+        0x00FF_FFFF,
+        0x0100_0000,
+        -0x0100_0000,
+        0x5A5A_A5A5,
+    ];
+
+    #[test]
+    fn split_multiply_is_the_wide_product_at_the_edges() {
+        for a in EDGES {
+            for b in EDGES {
+                assert_eq!(split_mul(a, b), i64::from(a) * i64::from(b), "{a:#x} * {b:#x}");
+                for frac in 0..=32 {
+                    let (split, wide) = (rounded_product_split(a, b, frac), rounded_product_wide(a, b, frac));
+                    assert_eq!(split, wide, "{a:#x} * {b:#x} >> {frac}");
+                }
+            }
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn split_multiply_is_the_wide_product(a in proptest::num::i32::ANY, b in proptest::num::i32::ANY) {
+            proptest::prop_assert_eq!(split_mul(a, b), i64::from(a) * i64::from(b));
+        }
+
+        /// The I8F24 case on operands of the controller's magnitudes (|x| < 2^26) and any.
+        #[test]
+        fn split_rounded_product_is_the_wide_one(
+            a in -(1i32 << 26)..(1 << 26),
+            b in proptest::num::i32::ANY,
+            frac in 0u32..=32,
+        ) {
+            proptest::prop_assert_eq!(rounded_product_split(a, b, 24), rounded_product_wide(a, b, 24));
+            proptest::prop_assert_eq!(rounded_product_split(b, a, frac), rounded_product_wide(b, a, frac));
+        }
+    }
+
+    /// The table path is the division path, entry for entry, and ends where the table does.
+    #[test]
+    fn tabulated_visit_rates_are_the_quotients() {
+        use fixed::types::extra::{U16, U24, U30};
+        let c = VISIT_HALF_LIFE;
+        for den in 0..u32::from(c) + VISIT_RATE_TABLE_LEN as u32 + 3 {
+            let n = den.checked_sub(u32::from(c)).map(|n| n as usize);
+            let tabulated = n.is_some_and(|n| n < VISIT_RATE_TABLE_LEN);
+            for (got, want) in [
+                (tabulated_ratio_i32::<U24>(c, den), I8F24::ratio(c, den).to_bits()),
+                (tabulated_ratio_i32::<U16>(c, den), I16F16::ratio(c, den).to_bits()),
+                (tabulated_ratio_i32::<U30>(c, den), FixedI32::<U30>::ratio(c, den).to_bits()),
+            ] {
+                assert_eq!(got, tabulated.then_some(want), "{c} / {den}");
+            }
+            assert_eq!(tabulated_ratio_i32::<U24>(c + 1, den), None);
+        }
+        assert_eq!(VisitRates::<I8F24>::BITS[0], 1 << 24);
+        assert_eq!(VisitRates::<I8F24>::BITS[1], (100 << 24) / 101);
     }
 
     #[test]

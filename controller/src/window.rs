@@ -101,12 +101,18 @@ impl Window {
         // O(1), no division (Cortex-M0 has none): shift the 5 window bits so
         // a_{i-2} lands on ring centre - 2 (mod rings), then fold the bits
         // that ran past the last ring back to ring 0. With rings >= 5 the
-        // shift is below rings and one fold suffices.
+        // shift is below rings and one fold suffices. 32-bit shifts only (a
+        // variable 64-bit shift is a library call on a Cortex-M): the bits
+        // below ring `rings` are `window << start` masked, the folded ones
+        // `window >> (rings - start)`, taken as `(window >> 1) >> (rings -
+        // start - 1)` since rings - start can be 32.
         let start = if centre >= 2 { centre - 2 } else { centre + rings - 2 };
-        let wide = u64::from(self.0) << start;
-        let mask = (1u64 << rings) - 1;
-        // Both halves are below 2^rings <= 2^32, so the narrowing is exact.
-        ActuatorWord::from_bits(((wide & mask) | (wide >> rings)) as u32)
+        // 5 <= rings <= 32 and start < rings: every shift below is in 0..32.
+        let mask = u32::MAX >> (u32::BITS - rings);
+        let bits = u32::from(self.0);
+        let below = bits.wrapping_shl(start) & mask;
+        let folded = (bits >> 1).wrapping_shr(rings - start - 1);
+        ActuatorWord::from_bits(below | folded)
     }
 
     /// The reference definition, ring by ring; used for tubes shorter than
