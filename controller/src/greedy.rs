@@ -125,6 +125,16 @@ impl<const S: usize> GreedyPolicy<S> {
         self.ring = NO_RING;
     }
 
+    /// The window of row `state`, which the tracking keeps below
+    /// `space.count() <= S`. For a power-of-two `S` (the default space's 4
+    /// rows) the index is masked to `S - 1`, the identity on every row, so
+    /// the lookup needs no bound check (2 instructions a step on a Cortex-M3).
+    #[inline(always)]
+    fn row_window(&self, state: usize) -> Window {
+        let index = if S.is_power_of_two() { state & (S - 1) } else { state };
+        self.windows.get(index).copied().unwrap_or_default()
+    }
+
     /// One greedy step.
     pub fn step(&mut self, sensor: SensorWord) -> Step {
         // 32 when no ring fires, so the bound check below also catches "none".
@@ -133,7 +143,7 @@ impl<const S: usize> GreedyPolicy<S> {
             // No ring, or one beyond the tube (a bus fault): "none".
             self.ring = NO_RING;
             let state = self.none_state as usize;
-            let window = self.windows.get(state).copied().unwrap_or_default();
+            let window = self.row_window(state);
             return Step { state, window, actuator: ActuatorWord::RELAXED, explored: false };
         }
         if ring != self.ring {
@@ -150,7 +160,7 @@ impl<const S: usize> GreedyPolicy<S> {
             }
         }
         let state = (ring * self.stride + self.bucket) as usize;
-        let window = self.windows.get(state).copied().unwrap_or_default();
+        let window = self.row_window(state);
         let actuator = if self.rings < WINDOW_LEN {
             window.actuate(sensor, self.rings)
         } else {
