@@ -150,6 +150,44 @@ const fn rounded_product_split(a: i32, b: i32, frac: u32) -> i64 {
     ((high << 16) + cross + low as i64) >> (frac - 16)
 }
 
+/// [`rounded_product_wide`] in 32-bit arithmetic for operands of magnitude
+/// at most 2^frac (at most 1 in the fixed format: a discount, gamma, alpha,
+/// a step's reward), frac even and at most 28; `None` for other operands.
+/// With halves of `s = frac / 2` bits (`a = a1 2^s + a0`), every partial
+/// product and the cross sum stay below 2^(frac+1), `(p + 2^(frac-1)) >>
+/// frac` is `a1 b1 + ((a1 b0 + a0 b1 + ((a0 b0 + 2^(frac-1)) >> s)) >> s)`,
+/// and the result, at most 2^frac + 1, needs no saturation.
+#[inline(always)]
+#[allow(clippy::cast_sign_loss)]
+const fn rounded_product_small(a: i32, b: i32, frac: u32) -> Option<i32> {
+    if !frac.is_multiple_of(2) || frac > 28 {
+        return None;
+    }
+    let bound = 1u32 << frac;
+    // x in [-2^frac, 2^frac] iff x + 2^frac in [0, 2^(frac+1)], as unsigned.
+    if (a as u32).wrapping_add(bound) > 2 * bound || (b as u32).wrapping_add(bound) > 2 * bound {
+        return None;
+    }
+    let s = frac / 2;
+    let low = (1 << s) - 1;
+    let (a1, a0, b1, b0) = (a >> s, a & low, b >> s, b & low);
+    let half = if frac == 0 { 0 } else { 1 << (frac - 1) };
+    let cross = a1 * b0 + a0 * b1;
+    Some(a1 * b1 + ((cross + ((a0 * b0 + half) >> s)) >> s))
+}
+
+/// The product of two `i32` values in 32-bit arithmetic where that is
+/// cheaper and the operands allow ([`rounded_product_small`] on the
+/// Cortex-M0), else `None`.
+#[inline(always)]
+fn small_product_i32(a: i32, b: i32, frac: u32) -> Option<i32> {
+    if NO_LONG_ARITHMETIC {
+        rounded_product_small(a, b, frac)
+    } else {
+        None
+    }
+}
+
 /// The rounded product of two `i32` values: one `smull` where the core has a
 /// long multiply, [`rounded_product_split`] on the Cortex-M0 (and any other
 /// Arm core without Thumb-2).
@@ -160,6 +198,12 @@ fn rounded_product_i32(a: i32, b: i32, frac: u32) -> i64 {
     } else {
         rounded_product_wide(a, b, frac)
     }
+}
+
+/// 16-bit products always fit 32 bits: no separate small path.
+#[inline(always)]
+fn small_product_i16(_a: i16, _b: i16, _frac: u32) -> Option<i16> {
+    None
 }
 
 /// The rounded product of two `i16` values (32-bit `muls` on every core;
@@ -227,7 +271,7 @@ fn tabulated_ratio_i16<Frac: LeEqU16>(_num: u16, _den: u32) -> Option<i16> {
 /// with `$rounded_product` into `$wide` (which holds any product of two
 /// `$bits` plus the rounding half).
 macro_rules! impl_fixed {
-    ($Fixed:ident, $Le:ident, $bits:ty, $wide:ty, $rounded_product:ident, $tabulated_ratio:ident) => {
+    ($Fixed:ident, $Le:ident, $bits:ty, $wide:ty, $small_product:ident, $rounded_product:ident, $tabulated_ratio:ident) => {
         impl<Frac: $Le> QValue for $Fixed<Frac> {
             const ZERO: Self = $Fixed::ZERO;
             // Saturated to MAX in formats without an integer bit (never used by the controller).
@@ -246,7 +290,11 @@ macro_rules! impl_fixed {
             // fifth of the multiply (2 multiplies a learning step: 10 instructions).
             #[cfg_attr(all(target_arch = "arm", not(target_feature = "thumb2")), inline(always))]
             fn mul(self, rhs: Self) -> Self {
-                let rounded = $rounded_product(self.to_bits(), rhs.to_bits(), Frac::U32);
+                let (a, b) = (self.to_bits(), rhs.to_bits());
+                if let Some(bits) = $small_product(a, b, Frac::U32) {
+                    return Self::from_bits(bits);
+                }
+                let rounded = $rounded_product(a, b, Frac::U32);
                 // In range iff narrowing keeps the value (on a 32-bit core: the high
                 // word is the low word's sign), else saturated by sign.
                 #[allow(clippy::cast_possible_truncation)]
@@ -292,8 +340,8 @@ macro_rules! impl_fixed {
     };
 }
 
-impl_fixed!(FixedI32, LeEqU32, i32, i64, rounded_product_i32, tabulated_ratio_i32);
-impl_fixed!(FixedI16, LeEqU16, i16, i32, rounded_product_i16, tabulated_ratio_i16);
+impl_fixed!(FixedI32, LeEqU32, i32, i64, small_product_i32, rounded_product_i32, tabulated_ratio_i32);
+impl_fixed!(FixedI16, LeEqU16, i16, i32, small_product_i16, rounded_product_i16, tabulated_ratio_i16);
 
 #[cfg(test)]
 mod tests {
@@ -341,15 +389,63 @@ mod tests {
                 for frac in 0..=32 {
                     let (split, wide) = (rounded_product_split(a, b, frac), rounded_product_wide(a, b, frac));
                     assert_eq!(split, wide, "{a:#x} * {b:#x} >> {frac}");
+                    if let Some(small) = rounded_product_small(a, b, frac) {
+                        assert_eq!(i64::from(small), wide, "{a:#x} * {b:#x} >> {frac} (small)");
+                    }
                 }
             }
         }
+    }
+
+    #[test]
+    fn small_rounded_product_at_its_bounds() {
+        for frac in (0..=28).step_by(2) {
+            let one = 1i32 << frac;
+            let edges =
+                [0, 1, -1, one, -one, one - 1, 1 - one, one / 2, -one / 2, one / 3, (one / 3) * 2 + 1];
+            for a in edges {
+                for b in edges {
+                    let want = rounded_product_wide(a, b, frac);
+                    assert_eq!(
+                        rounded_product_small(a, b, frac).map(i64::from),
+                        Some(want),
+                        "{a} * {b} >> {frac}"
+                    );
+                }
+                assert_eq!(rounded_product_small(a, one + 1, frac), None, "{frac}");
+                assert_eq!(rounded_product_small(-one - 1, a, frac), None, "{frac}");
+            }
+        }
+        assert_eq!(rounded_product_small(1, 1, 23), None, "odd frac");
+        assert_eq!(rounded_product_small(1, 1, 30), None, "frac > 28");
     }
 
     proptest::proptest! {
         #[test]
         fn split_multiply_is_the_wide_product(a in proptest::num::i32::ANY, b in proptest::num::i32::ANY) {
             proptest::prop_assert_eq!(split_mul(a, b), i64::from(a) * i64::from(b));
+        }
+
+        /// Operands of magnitude up to 2^frac (and a little beyond, where it must decline).
+        #[test]
+        fn small_rounded_product_is_the_wide_one(
+            a in -(1i32 << 24) - 2..=(1 << 24) + 2,
+            b in -(1i32 << 24) - 2..=(1 << 24) + 2,
+            half_frac in 0u32..=14,
+        ) {
+            for frac in [24, 2 * half_frac] {
+                let (fa, fb) = (a >> (24 - frac.min(24)), b >> (24 - frac.min(24)));
+                for (x, y) in [(a, b), (fa, fb), (fa.saturating_mul(2), fb)] {
+                    let bound = 1i64 << frac;
+                    let inside = i64::from(x).abs() <= bound && i64::from(y).abs() <= bound;
+                    let got = rounded_product_small(x, y, frac);
+                    if frac <= 28 && inside {
+                        proptest::prop_assert_eq!(got.map(i64::from), Some(rounded_product_wide(x, y, frac)));
+                    } else {
+                        proptest::prop_assert_eq!(got, None);
+                    }
+                }
+            }
         }
 
         /// The I8F24 case on operands of the controller's magnitudes (|x| < 2^26) and any.
