@@ -267,9 +267,10 @@ fn tabulated_ratio_i16<Frac: LeEqU16>(_num: u16, _den: u32) -> Option<i16> {
     None
 }
 
-/// Implements [`QValue`] for a signed fixed family on `$bits`, multiplying
-/// with `$rounded_product` into `$wide` (which holds any product of two
-/// `$bits` plus the rounding half).
+/// Implements [`QValue`] for a signed fixed family on `$bits`: a product is
+/// `$small_product` where that applies, else `$rounded_product` into `$wide`
+/// (which holds any product of two `$bits` plus the rounding half), then
+/// saturated; a ratio is `$tabulated_ratio` where that applies, else divided.
 macro_rules! impl_fixed {
     ($Fixed:ident, $Le:ident, $bits:ty, $wide:ty, $small_product:ident, $rounded_product:ident, $tabulated_ratio:ident) => {
         impl<Frac: $Le> QValue for $Fixed<Frac> {
@@ -287,7 +288,7 @@ macro_rules! impl_fixed {
                 self.saturating_sub(rhs)
             }
             // Inlined on the Cortex-M0, where the call's prologue and epilogue were a
-            // fifth of the multiply (2 multiplies a learning step: 10 instructions).
+            // fifth of the multiply (~10 instructions a learning step).
             #[cfg_attr(all(target_arch = "arm", not(target_feature = "thumb2")), inline(always))]
             fn mul(self, rhs: Self) -> Self {
                 let (a, b) = (self.to_bits(), rhs.to_bits());
