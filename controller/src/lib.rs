@@ -13,6 +13,9 @@
 //! - [`Controller`]: one step = sensor word (+ reward) in, actuator word out.
 //! - `Session` (`learning`): a controller with its RNG and episode settings,
 //!   start / step / end; what every learner (host, stdio, firmware) runs.
+//! - [`Schedule`]: a learning run's epsilon and alpha per episode, computed
+//!   on target in f32 (`micromath`'s `exp`), so a device needs no host to
+//!   schedule it.
 //! - [`frame`]: the bus over a byte stream, and the server both the
 //!   firmware and `peristalsis controller --stdio` run.
 //!
@@ -37,6 +40,7 @@ mod greedy;
 mod learn;
 #[cfg(feature = "learning")]
 mod rule;
+mod schedule;
 #[cfg(feature = "learning")]
 mod session;
 mod settings;
@@ -50,6 +54,7 @@ pub use controller::{Controller, Step};
 pub use greedy::{greedy_windows, GreedyPolicy};
 #[cfg(feature = "learning")]
 pub use rand_core;
+pub use schedule::{Decay, Schedule, ScheduleError};
 #[cfg(feature = "learning")]
 pub use session::Session;
 pub use settings::{Bootstrap, Epsilon, Exploration, Params, Rate, VISIT_HALF_LIFE};
