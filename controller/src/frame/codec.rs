@@ -27,6 +27,7 @@ use super::decoder::Decoder;
 use super::schema::KINDS;
 use super::schema::{Build, ErrorCode, Frame, FrameError, Kind, Message, MAX_PAYLOAD};
 use crate::bus::{ActuatorWord, SensorWord};
+use crate::schedule::{Decay, Schedule};
 use crate::settings::{Epsilon, Exploration, Params};
 use crate::state::{StateSpace, MAX_DWELL_BUCKETS};
 use crate::value::DefaultFixed;
@@ -189,6 +190,22 @@ impl Frame {
                 w.i32(params.gamma.to_bits());
                 w.u16(exploration.hold());
             }
+            Message::Schedule { schedule } => {
+                let (kind, start, shape) = match schedule.decay() {
+                    Decay::Linear { start, share } => (1, start, share),
+                    Decay::Exponential { start, tau } => (2, start, tau),
+                };
+                let (alpha, alpha_end) = schedule.alpha_range();
+                w.u32(schedule.episodes());
+                w.u8(kind);
+                w.u32(start.bits());
+                w.u32(shape.to_bits());
+                w.i32(alpha.to_bits());
+                w.i32(alpha_end.to_bits());
+                w.i32(schedule.gamma().to_bits());
+                w.u16(schedule.exploration().hold());
+            }
+            Message::Begin { episode } => w.u32(episode),
             Message::Sense { sensor } => w.u32(sensor.bits()),
             Message::Learn { sensor, reward } | Message::End { sensor, reward } => {
                 w.u32(sensor.bits());
@@ -287,6 +304,23 @@ impl Frame {
                 params: Params { alpha: r.fixed(), gamma: r.fixed() },
                 exploration: Exploration::from_hold(r.u16()),
             },
+            0x07 => {
+                let episodes = r.u32();
+                let kind = r.u8();
+                let start = Epsilon::from_bits(r.u32()).ok_or(FrameError::Payload)?;
+                let shape = f32::from_bits(r.u32());
+                let decay = match kind {
+                    1 => Decay::Linear { start, share: shape },
+                    2 => Decay::Exponential { start, tau: shape },
+                    _ => return Err(FrameError::Payload),
+                };
+                let (alpha, alpha_end, gamma) = (r.fixed(), r.fixed(), r.fixed());
+                let exploration = Exploration::from_hold(r.u16());
+                let schedule = Schedule::new(episodes, decay, alpha, alpha_end, gamma, exploration)
+                    .map_err(|_| FrameError::Payload)?;
+                Message::Schedule { schedule }
+            }
+            0x08 => Message::Begin { episode: r.u32() },
             0x03 => Message::Sense { sensor: sensor(r.u32())? },
             0x04 => Message::Learn { sensor: sensor(r.u32())?, reward: r.fixed() },
             0x05 => Message::End { sensor: sensor(r.u32())?, reward: r.fixed() },

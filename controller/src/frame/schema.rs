@@ -3,6 +3,7 @@
 //! out in bytes is `codec`'s business.
 
 use crate::bus::{ActuatorWord, SensorWord};
+use crate::schedule::Schedule;
 use crate::settings::{Epsilon, Exploration, Params};
 use crate::state::StateSpace;
 use crate::value::DefaultFixed;
@@ -26,6 +27,10 @@ pub enum Kind {
     End = 0x05,
     /// [`Message::Finish`].
     Finish = 0x06,
+    /// [`Message::Schedule`].
+    Schedule = 0x07,
+    /// [`Message::Begin`].
+    Begin = 0x08,
     /// [`Message::Ready`].
     Ready = 0x81,
     /// [`Message::Act`].
@@ -40,13 +45,15 @@ pub enum Kind {
 
 /// Every kind with its payload length in bytes: the one table the codec,
 /// the decoder and docs/firmware.md follow.
-pub const KINDS: [(Kind, usize); 11] = [
+pub const KINDS: [(Kind, usize); 13] = [
     (Kind::Setup, 27),
     (Kind::Start, 14),
     (Kind::Sense, 4),
     (Kind::Learn, 8),
     (Kind::End, 8),
     (Kind::Finish, 0),
+    (Kind::Schedule, 27),
+    (Kind::Begin, 4),
     (Kind::Ready, 5),
     (Kind::Act, 8),
     (Kind::Ack, 0),
@@ -234,6 +241,24 @@ pub enum Message {
     },
     /// Request (0x06, 0 bytes): send the cost report and stop.
     Finish,
+    /// Request (0x07, 27 bytes): a self-scheduled learning run; each
+    /// [`Message::Begin`] then starts an episode whose epsilon and alpha the
+    /// controller computes itself ([`Schedule`]). Payload: episodes u32,
+    /// decay u8 (1 linear, 2 exponential), epsilon at episode 0 u32 (units
+    /// of 2^-16), shape f32 bits (linear: share of the episodes, in [0, 1];
+    /// exponential: tau in episodes, > 0), alpha i32, alpha_end i32, gamma
+    /// i32 (I8F24 bits, alphas in [0, 1]), hold u16 (as in `Start`).
+    Schedule {
+        /// The run's schedule.
+        schedule: Schedule,
+    },
+    /// Request (0x08, 4 bytes): episode `episode` (0-based) of the run the
+    /// last [`Message::Schedule`] set up starts, as a `Start` with the
+    /// schedule's settings for it. Payload: episode u32.
+    Begin {
+        /// The episode's index in the run.
+        episode: u32,
+    },
     /// Reply to `Setup` (0x81, 5 bytes): build u8, capacity u16 (table rows
     /// the build holds), fingerprint u16 ([`fingerprint`] of the compiled
     /// table; 0 for a learning build).
@@ -287,6 +312,8 @@ impl Message {
             Message::Learn { .. } => Kind::Learn,
             Message::End { .. } => Kind::End,
             Message::Finish => Kind::Finish,
+            Message::Schedule { .. } => Kind::Schedule,
+            Message::Begin { .. } => Kind::Begin,
             Message::Ready { .. } => Kind::Ready,
             Message::Act { .. } => Kind::Act,
             Message::Ack => Kind::Ack,

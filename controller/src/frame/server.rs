@@ -8,6 +8,7 @@ use super::schema::{Build, ErrorCode, Frame, FrameError, Message};
 use super::seq::SeqCheck;
 use crate::bus::SensorWord;
 use crate::controller::Step;
+use crate::schedule::Schedule;
 use crate::settings::{Epsilon, Exploration, Params};
 use crate::state::StateSpace;
 use crate::value::DefaultFixed;
@@ -98,6 +99,8 @@ pub struct Server<B> {
     refused_damage: bool,
     /// Rings of the tube `Setup` named; `None` before a successful `Setup`.
     rings: Option<u32>,
+    /// The self-scheduled run `Schedule` set up (learning builds), until the next `Setup`.
+    schedule: Option<Schedule>,
     steps: u32,
     errors: u32,
     finished: bool,
@@ -113,6 +116,7 @@ impl<B: Brain> Server<B> {
             last: None,
             refused_damage: false,
             rings: None,
+            schedule: None,
             steps: 0,
             errors: 0,
             finished: false,
@@ -181,6 +185,7 @@ impl<B: Brain> Server<B> {
     fn apply(&mut self, msg: Message) -> Result<Message, ErrorCode> {
         if let Message::Setup { space, seed } = msg {
             self.rings = None;
+            self.schedule = None;
             let fingerprint = self.brain.setup(space, seed)?;
             self.rings = Some(space.rings());
             return Ok(Message::Ready { build: B::BUILD, capacity: B::CAPACITY, fingerprint });
@@ -197,6 +202,16 @@ impl<B: Brain> Server<B> {
         match msg {
             Message::Start { epsilon, params, exploration } => {
                 self.brain.start(epsilon, params, exploration).map(|()| Message::Ack)
+            }
+            Message::Schedule { schedule } if B::BUILD == Build::Learn => {
+                self.schedule = Some(schedule);
+                Ok(Message::Ack)
+            }
+            #[cfg(feature = "learning")]
+            Message::Begin { episode } => {
+                let schedule = self.schedule.ok_or(ErrorCode::Unexpected)?;
+                let (epsilon, params) = (schedule.epsilon(episode), schedule.params(episode));
+                self.brain.start(epsilon, params, schedule.exploration()).map(|()| Message::Ack)
             }
             Message::Sense { sensor } => self.brain.sense(on_tube(sensor)?).map(|s| self.act(s)),
             Message::Learn { sensor, reward } => {

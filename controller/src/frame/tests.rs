@@ -2,7 +2,8 @@
 
 use super::*;
 use crate::bus::{ActuatorWord, SensorWord};
-use crate::settings::{Epsilon, Exploration, Params};
+use crate::schedule::{Decay, Schedule};
+use crate::settings::{Bootstrap, Epsilon, Exploration, Params, Rate};
 use crate::state::StateSpace;
 use crate::value::DefaultFixed;
 use crate::window::Window;
@@ -26,6 +27,30 @@ fn samples() -> Vec<Frame> {
             params: Params::from_f64(0.1, 0.99),
             exploration: Exploration::HoldWhileRingFires,
         },
+        Message::Schedule {
+            schedule: Schedule::new(
+                10_000,
+                Decay::Linear { start: Epsilon::ONE, share: 0.9 },
+                DefaultFixed::from_num(0.005),
+                DefaultFixed::from_num(0.005),
+                DefaultFixed::from_num(0.99),
+                Exploration::Segments(Bootstrap::Sarsa, Rate::Visits),
+            )
+            .unwrap(),
+        },
+        Message::Schedule {
+            schedule: Schedule::new(
+                u32::MAX,
+                Decay::Exponential { start: Epsilon::from_bits(1).unwrap(), tau: 2000.5 },
+                DefaultFixed::ONE,
+                DefaultFixed::ZERO,
+                DefaultFixed::from_bits(-1),
+                Exploration::HoldFor(9),
+            )
+            .unwrap(),
+        },
+        Message::Begin { episode: 0 },
+        Message::Begin { episode: u32::MAX },
         Message::Sense { sensor: SensorWord::firing(31).unwrap() },
         Message::Sense { sensor: SensorWord::NONE },
         Message::Learn { sensor: SensorWord::firing(3).unwrap(), reward: DefaultFixed::from_bits(-123_456) },
@@ -294,4 +319,146 @@ fn server_answers_every_request_once_and_rejects_rings_beyond_the_tube() {
     let finish = bytes(&Frame::new(5, Message::Finish));
     assert_eq!(msg(send(&mut s, &finish)), Message::Report { stack_bytes: 0, steps: 2 });
     assert!(s.finished());
+}
+
+/// A brain that keeps the settings of the last `Start`.
+#[derive(Default)]
+struct Starts {
+    last: Option<(Epsilon, Params<DefaultFixed>, Exploration)>,
+}
+
+impl server::Brain for Starts {
+    const BUILD: Build = Build::Learn;
+    const CAPACITY: u16 = 8;
+    fn setup(&mut self, _: StateSpace, _: u64) -> Result<u16, ErrorCode> {
+        Ok(0)
+    }
+    fn start(&mut self, e: Epsilon, p: Params<DefaultFixed>, x: Exploration) -> Result<(), ErrorCode> {
+        self.last = Some((e, p, x));
+        Ok(())
+    }
+    fn sense(&mut self, _: SensorWord) -> Result<crate::Step, ErrorCode> {
+        Err(ErrorCode::Unexpected)
+    }
+    fn learn(&mut self, _: SensorWord, _: DefaultFixed) -> Result<crate::Step, ErrorCode> {
+        Err(ErrorCode::Unexpected)
+    }
+    fn end(&mut self, _: SensorWord, _: DefaultFixed) -> Result<(), ErrorCode> {
+        Ok(())
+    }
+}
+
+#[test]
+fn begin_starts_the_episode_the_schedule_computes() {
+    let schedule = Schedule::new(
+        100,
+        Decay::Exponential { start: Epsilon::ONE, tau: 20.0 },
+        DefaultFixed::from_num(0.1),
+        DefaultFixed::from_num(0.01),
+        DefaultFixed::from_num(0.99),
+        Exploration::HoldFor(3),
+    )
+    .unwrap();
+    let mut s = Server::new(Starts::default());
+    let mut seq = 0u8;
+    let mut ask = |s: &mut Server<Starts>, msg| {
+        let reply = s.receive(&bytes(&Frame::new(seq, msg))).1.unwrap().msg;
+        seq += 1;
+        reply
+    };
+    let setup = Message::Setup { space: StateSpace::shared(20, &[2, 8]).unwrap(), seed: 3 };
+    assert!(matches!(ask(&mut s, setup), Message::Ready { .. }));
+    let unexpected = Message::Error { code: ErrorCode::Unexpected, expected: 2 };
+    assert_eq!(ask(&mut s, Message::Begin { episode: 0 }), unexpected, "Begin before Schedule");
+    assert_eq!(ask(&mut s, Message::Schedule { schedule }), Message::Ack);
+    for episode in [0, 1, 37, 99, 1000] {
+        assert_eq!(ask(&mut s, Message::Begin { episode }), Message::Ack);
+        let want = (schedule.epsilon(episode), schedule.params(episode), Exploration::HoldFor(3));
+        assert_eq!(s.brain().last, Some(want), "episode {episode}");
+    }
+    assert_eq!(s.brain().last.unwrap().0, Epsilon::ZERO, "exp(-50) is below 2^-16");
+    // A new Setup forgets the schedule.
+    assert!(matches!(ask(&mut s, setup), Message::Ready { .. }));
+    assert!(matches!(
+        ask(&mut s, Message::Begin { episode: 0 }),
+        Message::Error { code: ErrorCode::Unexpected, .. }
+    ));
+}
+
+#[test]
+fn schedule_payloads_out_of_range_are_refused() {
+    let good = Schedule::new(
+        10,
+        Decay::Linear { start: Epsilon::ONE, share: 0.5 },
+        DefaultFixed::from_num(0.1),
+        DefaultFixed::from_num(0.1),
+        DefaultFixed::from_num(0.9),
+        Exploration::PerStep,
+    )
+    .unwrap();
+    let raw = |patch: &dyn Fn(&mut [u8])| {
+        let mut buf = [0u8; MAX_RAW];
+        let n = Frame::new(4, Message::Schedule { schedule: good }).encode_raw(&mut buf);
+        let mut raw = buf[..n].to_vec();
+        patch(&mut raw[HEADER_LEN..n - CRC_LEN]);
+        let crc = crc16(&raw[..n - CRC_LEN]);
+        raw[n - CRC_LEN..].copy_from_slice(&crc.to_le_bytes());
+        Frame::decode_raw(&raw)
+    };
+    assert_eq!(raw(&|_| {}).map(|f| f.msg), Ok(Message::Schedule { schedule: good }));
+    // Payload offsets: episodes 0, decay 4, start 5, shape 9, alpha 13, alpha_end 17, gamma 21, hold 25.
+    let cases: [(&str, &dyn Fn(&mut [u8])); 6] = [
+        ("no episodes", &|p| p[0..4].fill(0)),
+        ("decay kind 3", &|p| p[4] = 3),
+        ("epsilon above 1", &|p| p[5..9].copy_from_slice(&65537u32.to_le_bytes())),
+        ("share NaN", &|p| p[9..13].copy_from_slice(&f32::NAN.to_bits().to_le_bytes())),
+        ("share 2", &|p| p[9..13].copy_from_slice(&2.0f32.to_bits().to_le_bytes())),
+        ("alpha 2", &|p| p[13..17].copy_from_slice(&DefaultFixed::from_num(2).to_bits().to_le_bytes())),
+    ];
+    for (what, patch) in cases {
+        assert_eq!(raw(patch), Err(FrameError::Payload), "{what}");
+    }
+    let tau_zero = |p: &mut [u8]| {
+        p[4] = 2;
+        p[9..13].copy_from_slice(&0.0f32.to_bits().to_le_bytes());
+    };
+    assert_eq!(raw(&tau_zero), Err(FrameError::Payload), "tau 0");
+}
+
+#[test]
+fn a_greedy_build_refuses_a_schedule() {
+    struct Greedy;
+    impl server::Brain for Greedy {
+        const BUILD: Build = Build::Greedy;
+        const CAPACITY: u16 = 4;
+        fn setup(&mut self, _: StateSpace, _: u64) -> Result<u16, ErrorCode> {
+            Ok(0)
+        }
+        fn start(&mut self, _: Epsilon, _: Params<DefaultFixed>, _: Exploration) -> Result<(), ErrorCode> {
+            Ok(())
+        }
+        fn sense(&mut self, _: SensorWord) -> Result<crate::Step, ErrorCode> {
+            Err(ErrorCode::Unexpected)
+        }
+        fn learn(&mut self, _: SensorWord, _: DefaultFixed) -> Result<crate::Step, ErrorCode> {
+            Err(ErrorCode::Unexpected)
+        }
+        fn end(&mut self, _: SensorWord, _: DefaultFixed) -> Result<(), ErrorCode> {
+            Ok(())
+        }
+    }
+    let mut s = Server::new(Greedy);
+    let setup = Message::Setup { space: StateSpace::shared(20, &[2, 8]).unwrap(), seed: 3 };
+    assert!(matches!(s.receive(&bytes(&Frame::new(0, setup))).1.unwrap().msg, Message::Ready { .. }));
+    let schedule = Schedule::new(
+        1,
+        Decay::Linear { start: Epsilon::ONE, share: 1.0 },
+        DefaultFixed::ONE,
+        DefaultFixed::ONE,
+        DefaultFixed::ZERO,
+        Exploration::PerStep,
+    )
+    .unwrap();
+    let reply = s.receive(&bytes(&Frame::new(1, Message::Schedule { schedule }))).1.unwrap().msg;
+    assert_eq!(reply, Message::Error { code: ErrorCode::Unexpected, expected: 2 });
 }

@@ -1,7 +1,10 @@
 //! Learner configurations: state encoding, Bellman parameters and the
 //! per-episode schedules (alpha and epsilon), written once.
 
-use controller::{Bootstrap, Epsilon, Exploration, Params, QValue, Rate, StateSpace};
+use controller::{
+    Bootstrap, Decay, DefaultFixed, Epsilon, Exploration, Params, QValue, Rate, Schedule, ScheduleError,
+    StateSpace,
+};
 use serde::{Deserialize, Serialize};
 
 /// How sensor words become table rows.
@@ -109,6 +112,47 @@ impl std::fmt::Display for Update {
     }
 }
 
+/// Where each episode's epsilon and alpha are computed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ScheduleKind {
+    /// By the host in f64 ([`Config::epsilon`], [`Config::alpha_at`]), sent as bits per episode:
+    /// the schedule every result so far was trained with.
+    #[default]
+    Host,
+    /// By the controller's [`Schedule`] in f32, as the target computes it (linear decay of
+    /// `epsilon_start` over `decay` of the episodes, alpha linear): SIL and target bit-identical.
+    OnTarget,
+    /// The same, epsilon `epsilon_start * exp(-episode / tau)` (`micromath`'s `exp`).
+    OnTargetExp,
+}
+
+impl ScheduleKind {
+    /// Short spelling: `host`, `on_target`, `on_target_exp`.
+    pub fn parse(text: &str) -> Result<ScheduleKind, ConfigError> {
+        match text.replace('-', "_").as_str() {
+            "host" => Ok(ScheduleKind::Host),
+            "on_target" => Ok(ScheduleKind::OnTarget),
+            "on_target_exp" => Ok(ScheduleKind::OnTargetExp),
+            _ => Err(ConfigError::ScheduleSyntax(text.into())),
+        }
+    }
+
+    fn is_host(&self) -> bool {
+        *self == ScheduleKind::Host
+    }
+}
+
+impl std::fmt::Display for ScheduleKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            ScheduleKind::Host => "host",
+            ScheduleKind::OnTarget => "on_target",
+            ScheduleKind::OnTargetExp => "on_target_exp",
+        })
+    }
+}
+
 /// A named learner configuration: state, Bellman parameters and schedules.
 ///
 /// Exploration: epsilon falls linearly from `epsilon_start` at episode 0 to
@@ -147,6 +191,13 @@ pub struct Config {
     /// the final table. The test set is never used to choose.
     #[serde(default)]
     pub evaluations: u32,
+    /// Where epsilon and alpha are scheduled (left out of files and summaries when `host`, so
+    /// results written before it existed read, and are written, unchanged).
+    #[serde(default, skip_serializing_if = "ScheduleKind::is_host")]
+    pub schedule: ScheduleKind,
+    /// Decay constant of `on_target_exp`, in episodes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tau: Option<f64>,
 }
 
 /// Overrides of a configuration's settings: `train`'s flags, a sweep's `[learner]` table.
@@ -170,6 +221,10 @@ pub struct Overrides {
     pub hold: Option<u16>,
     /// Greedy evaluations during training.
     pub evaluations: Option<u32>,
+    /// Where epsilon and alpha are scheduled.
+    pub schedule: Option<ScheduleKind>,
+    /// Decay constant of `on_target_exp`, in episodes.
+    pub tau: Option<f64>,
 }
 
 impl Overrides {
@@ -184,7 +239,9 @@ impl Overrides {
             || self.epsilon_start.is_some()
             || self.state.is_some()
             || self.hold.is_some()
-            || self.evaluations.is_some();
+            || self.evaluations.is_some()
+            || self.schedule.is_some()
+            || self.tau.is_some();
         c.episodes = self.episodes.unwrap_or(c.episodes);
         if let Some(a) = self.alpha {
             (c.alpha, c.alpha_end) = (a, a);
@@ -195,6 +252,8 @@ impl Overrides {
         c.epsilon_start = self.epsilon_start.unwrap_or(c.epsilon_start);
         c.hold = self.hold.unwrap_or(c.hold);
         c.evaluations = self.evaluations.unwrap_or(c.evaluations);
+        c.schedule = self.schedule.unwrap_or(c.schedule);
+        c.tau = self.tau.or(c.tau);
         if let Some(state) = &self.state {
             c.state = state.clone();
         }
@@ -235,6 +294,8 @@ impl Config {
             decay,
             hold,
             evaluations,
+            schedule: ScheduleKind::Host,
+            tau: None,
         };
         let shared = |edges: &[u16]| StateKind::Shared { edges: edges.to_vec() };
         let segment =
@@ -310,6 +371,7 @@ impl Config {
         if self.update == Update::OneStep && matches!(self.exploration(), Exploration::Segments(..)) {
             return Err(ConfigError::Hold(self.hold));
         }
+        self.schedule()?;
         Ok(space)
     }
 
@@ -323,7 +385,35 @@ impl Config {
         }
     }
 
-    /// Epsilon in `episode` (0-based).
+    /// The controller's schedule of this configuration (`None` for the host's own,
+    /// [`ScheduleKind::Host`]): the one a self-scheduled target runs.
+    pub fn schedule(&self) -> Result<Option<Schedule>, ConfigError> {
+        let start = Epsilon::from_f64(self.epsilon_start);
+        let decay = match self.schedule {
+            ScheduleKind::Host => return Ok(None),
+            ScheduleKind::OnTarget => Decay::Linear { start, share: self.decay as f32 },
+            ScheduleKind::OnTargetExp => match self.tau {
+                Some(tau) => Decay::Exponential { start, tau: tau as f32 },
+                None => return Err(ConfigError::Tau(None)),
+            },
+        };
+        let fixed = <DefaultFixed as QValue>::from_f64;
+        Schedule::new(
+            self.episodes,
+            decay,
+            fixed(self.alpha),
+            fixed(self.alpha_end),
+            fixed(self.gamma),
+            self.exploration(),
+        )
+        .map(Some)
+        .map_err(|e| match e {
+            ScheduleError::Tau => ConfigError::Tau(self.tau),
+            other => ConfigError::Schedule(other),
+        })
+    }
+
+    /// Epsilon in `episode` (0-based) of the host's f64 schedule ([`ScheduleKind::Host`]).
     pub fn epsilon(&self, episode: u32) -> Epsilon {
         let end = self.decay * f64::from(self.episodes);
         let e = f64::from(episode);
@@ -334,7 +424,7 @@ impl Config {
         }
     }
 
-    /// Learning rate in `episode` (0-based).
+    /// Learning rate in `episode` (0-based) of the host's f64 schedule.
     pub fn alpha_at(&self, episode: u32) -> f64 {
         let span = f64::from(self.episodes.saturating_sub(1).max(1));
         let t = (f64::from(episode) / span).min(1.0);
@@ -345,6 +435,16 @@ impl Config {
     /// the schedules are read, by training, the SIL twin of `pil` and the
     /// formats report alike.
     pub fn episode(&self, episode: u32) -> EpisodePlan {
+        // A configuration that fails here fails `validate` first, before any episode runs.
+        if let Ok(Some(schedule)) = self.schedule() {
+            return EpisodePlan {
+                // I8F24 to f64 is exact, so `params()` gives these bits back.
+                alpha: schedule.alpha(episode).to_f64(),
+                gamma: self.gamma,
+                epsilon: schedule.epsilon(episode),
+                exploration: schedule.exploration(),
+            };
+        }
         EpisodePlan {
             alpha: self.alpha_at(episode),
             gamma: self.gamma,
@@ -416,6 +516,8 @@ pub const SETTINGS: &[(&str, &str)] = &[
     ("hold", "exploration hold, 0 ..= 65533"),
     ("update", "one_step | segment | segment_sarsa | segment_sarsa_visits"),
     ("evaluations", "greedy evaluations, the best kept, 0 ..= 4294967295"),
+    ("schedule", "host | on_target | on_target_exp (where epsilon and alpha are computed)"),
+    ("tau", "epsilon decay constant of on_target_exp, in episodes, > 0"),
 ];
 
 fn setting_keys() -> String {
@@ -449,10 +551,10 @@ impl Config {
         if let Some(key) = given.keys().find(|k| !SETTINGS.iter().any(|s| s.0 == k.as_str())) {
             return Err(ConfigFileError::UnknownKey { path: path.to_path_buf(), key: key.clone() });
         }
-        // The last three have defaults (configurations written before they existed).
-        let every = SETTINGS
-            .iter()
-            .all(|(k, _)| given.contains_key(*k) || matches!(*k, "hold" | "update" | "evaluations"));
+        // The last five have defaults (configurations written before they existed).
+        let every = SETTINGS.iter().all(|(k, _)| {
+            given.contains_key(*k) || matches!(*k, "hold" | "update" | "evaluations" | "schedule" | "tau")
+        });
         let name = given.get("name").and_then(serde_json::Value::as_str).map(str::to_string);
         let base = match name.as_deref().map(Config::named) {
             None => Config::default_config(),
@@ -559,4 +661,13 @@ pub enum ConfigError {
     /// No training episodes.
     #[error("episodes must be at least 1")]
     NoEpisodes,
+    /// A schedule spelling of no known kind.
+    #[error("schedule `{0}`: expected host | on_target | on_target_exp")]
+    ScheduleSyntax(String),
+    /// `on_target_exp` without a usable decay constant.
+    #[error("tau {}: schedule on_target_exp needs tau, finite and > 0 (episodes)", .0.map_or("missing".to_string(), |t| t.to_string()))]
+    Tau(Option<f64>),
+    /// Settings the controller's schedule refuses.
+    #[error("schedule: {0}")]
+    Schedule(ScheduleError),
 }

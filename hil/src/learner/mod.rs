@@ -11,7 +11,9 @@ pub mod eval;
 pub mod pair;
 
 pub use config::Config;
-pub use config::{ConfigError, ConfigFileError, EpisodePlan, Overrides, StateKind, Update, CONFIG_NAMES};
+pub use config::{
+    ConfigError, ConfigFileError, EpisodePlan, Overrides, ScheduleKind, StateKind, Update, CONFIG_NAMES,
+};
 pub use eval::{EpisodeSet, Evaluation, Protocol, Score};
 pub use pair::Pair;
 

@@ -116,6 +116,7 @@ impl LearnerSettings {
             state,
             hold: self.hold,
             evaluations: self.evaluations,
+            ..Overrides::default()
         };
         Ok(overrides.apply(c))
     }

@@ -10,7 +10,7 @@ pub struct LearnerArgs {
     #[arg(long, default_value = hil::learner::CONFIG_NAMES[0], value_parser = clap::builder::PossibleValuesParser::new(hil::learner::CONFIG_NAMES))]
     pub config: String,
     /// Learner settings from a file instead of --config: TOML (name, state, alpha, alpha_end,
-    /// gamma, episodes, epsilon_start, decay, hold, update, evaluations; the ones left out come
+    /// gamma, episodes, epsilon_start, decay, hold, update, evaluations, schedule, tau; the ones left out come
     /// from the configuration `name`) or a `train` summary.json (its `settings`). Flags apply on top.
     #[arg(long, value_name = "FILE", conflicts_with = "config")]
     pub config_file: Option<std::path::PathBuf>,
@@ -52,6 +52,14 @@ pub struct OverrideFlags {
     /// Override: greedy evaluations during training, the best one kept (0 = keep the final table).
     #[arg(long)]
     pub evaluations: Option<u32>,
+    /// Override: where epsilon and alpha are computed: host (f64, the default's) | on_target (the
+    /// controller's f32 schedule, as a self-scheduled device runs it) | on_target_exp (epsilon
+    /// epsilon_start * exp(-episode / tau)).
+    #[arg(long)]
+    pub schedule: Option<String>,
+    /// Override: the decay constant of --schedule on_target_exp, in episodes.
+    #[arg(long)]
+    pub tau: Option<f64>,
 }
 
 impl OverrideFlags {
@@ -67,6 +75,8 @@ impl OverrideFlags {
             state: self.state.as_deref().map(hil::learner::StateKind::parse).transpose()?,
             hold: self.hold,
             evaluations: self.evaluations,
+            schedule: self.schedule.as_deref().map(hil::learner::ScheduleKind::parse).transpose()?,
+            tau: self.tau,
         })
     }
 }
