@@ -194,6 +194,9 @@ pub struct Report {
     pub config: Option<String>,
     /// Seed (learn).
     pub seed: Option<u64>,
+    /// Learn: where epsilon and alpha were computed (`host`: sent per episode; `on_target*`: by
+    /// the controller from one `Schedule` frame).
+    pub schedule: Option<String>,
     /// Final dz of every episode, in order.
     pub final_dz: Vec<f64>,
     /// Per episode.
@@ -317,6 +320,19 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
         });
     }
 
+    // A self-scheduled run (`schedule = on_target*`): the controller gets the schedule once and
+    // computes every learning episode's epsilon and alpha itself; the twin computes them with the
+    // same code on the host (`Config::episode`).
+    let schedule = match options.mode {
+        Mode::Learn => options
+            .config
+            .schedule()
+            .map_err(|cause| PilError::Config { name: options.config.name.clone(), cause })?,
+        Mode::Greedy => None,
+    };
+    if let Some(schedule) = schedule {
+        wire.schedule(schedule)?;
+    }
     let total_episodes = match options.mode {
         Mode::Greedy => options.episodes,
         Mode::Learn => options.episodes + 1,
@@ -335,7 +351,10 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
         let learning = options.mode == Mode::Learn && episode < options.episodes;
         let plan = learning.then(|| options.config.episode(episode));
         twin.begin(plan);
-        on_target.wire.start(plan.as_ref())?;
+        match schedule {
+            Some(_) if learning => on_target.wire.begin(episode)?,
+            _ => on_target.wire.start(plan.as_ref())?,
+        }
         on_target.learning = learning;
         // On target first, recording every step and bolus position ...
         let mut trace = Vec::with_capacity(start.scene().steps as usize);
@@ -388,6 +407,7 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
         target,
         table: table_name,
         config: (options.mode == Mode::Learn).then(|| options.config.name.clone()),
+        schedule: (options.mode == Mode::Learn).then(|| options.config.schedule.to_string()),
         seed: (options.mode == Mode::Learn).then_some(options.seed),
         final_dz: episodes.iter().map(|e| e.final_dz).collect(),
         episodes,

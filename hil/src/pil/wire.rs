@@ -313,6 +313,17 @@ impl Wire {
         self.expect_ack(msg, "Start")
     }
 
+    /// `Schedule`: a self-scheduled learning run; each [`Wire::begin`] then
+    /// starts an episode whose settings the controller computes itself.
+    pub fn schedule(&mut self, schedule: controller::Schedule) -> Result<(), WireError> {
+        self.expect_ack(Message::Schedule { schedule }, "Schedule")
+    }
+
+    /// `Begin` of episode `episode` of the run `Schedule` set up.
+    pub fn begin(&mut self, episode: u32) -> Result<(), WireError> {
+        self.expect_ack(Message::Begin { episode }, "Begin")
+    }
+
     /// `End` of an episode: the last sensor word and reward.
     pub fn end(&mut self, sensor: SensorWord, reward: f64) -> Result<(), WireError> {
         self.expect_ack(Message::End { sensor, reward: DefaultFixed::from_f64(reward) }, "End")

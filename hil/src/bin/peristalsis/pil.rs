@@ -35,6 +35,14 @@ pub struct PilArgs {
     /// Learn: the learner configuration (its episodes are replaced by --episodes).
     #[arg(long, default_value = CONFIG_NAMES[0], value_parser = clap::builder::PossibleValuesParser::new(CONFIG_NAMES))]
     pub config: String,
+    /// Learn: where each episode's epsilon and alpha are computed: host (f64, sent as bits in
+    /// each Start) | on_target (a Schedule frame once, then the controller computes them itself,
+    /// linear) | on_target_exp (the same, epsilon exponential with --tau).
+    #[arg(long, default_value = "host")]
+    pub schedule: String,
+    /// Learn: the decay constant of --schedule on_target_exp, in episodes.
+    #[arg(long)]
+    pub tau: Option<f64>,
     /// Learn: the exploration seed (the SIL learner gets the same).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -131,6 +139,8 @@ pub fn pil(args: PilArgs) -> Result<()> {
     let mut config =
         Config::named(&args.config).ok_or_else(|| anyhow!("unknown --config {}", args.config))?;
     config.episodes = args.episodes;
+    config.schedule = hil::learner::ScheduleKind::parse(&args.schedule)?;
+    config.tau = args.tau.or(config.tau);
     let mut defmt_temp = None;
     let via = match &args.process {
         Some(cmd) => Via::Process(cmd.split_whitespace().map(String::from).collect()),
