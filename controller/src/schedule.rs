@@ -88,11 +88,16 @@ impl Schedule {
         if episodes == 0 {
             return Err(ScheduleError::NoEpisodes);
         }
+        // On the IEEE bits, not with float compares: a greedy build decodes (and refuses) this
+        // frame too, and should not link soft-float routines for it. Positive floats order as
+        // their bits; the sign bit, NaN and infinity are all above these bounds.
         match decay {
-            Decay::Linear { share, .. } if !(share.is_finite() && (0.0..=1.0).contains(&share)) => {
+            Decay::Linear { share, .. } if share.to_bits() > 1.0f32.to_bits() => {
                 return Err(ScheduleError::Share)
             }
-            Decay::Exponential { tau, .. } if !(tau.is_finite() && tau > 0.0) => {
+            Decay::Exponential { tau, .. }
+                if tau.to_bits() == 0 || tau.to_bits() >= f32::INFINITY.to_bits() =>
+            {
                 return Err(ScheduleError::Tau)
             }
             _ => {}
