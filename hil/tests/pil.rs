@@ -76,6 +76,29 @@ fn learning_on_target_equals_sil() {
 }
 
 #[test]
+fn self_scheduled_learning_on_target_equals_sil() {
+    if !firmware_or_skip("fw-learn") {
+        return;
+    }
+    // One Schedule frame, then only Begin { episode }: the M3 computes epsilon (exp with micromath,
+    // soft float) and alpha (0.1 -> 0.001) itself, bit for bit as the host's SIL twin does.
+    for (schedule, tau) in [("on_target_exp", "1.5"), ("on_target", "1")] {
+        let args = ["--mode", "learn", "--config", "segment-sarsa", "--episodes", "3", "--seed", "7"];
+        let r = json(&pil(&[&args[..], &["--schedule", schedule, "--tau", tau, "--json"]].concat()));
+        assert_eq!(r["identical_to_sil"], true, "{schedule}: {}", r["first_difference"]);
+        assert_eq!(r["schedule"], schedule);
+        let explored: Vec<u64> =
+            r["episodes"].as_array().unwrap().iter().map(|e| e["explored_steps"].as_u64().unwrap()).collect();
+        assert_eq!(explored.len(), 4, "3 learning episodes + 1 greedy");
+        assert!(
+            explored[0] > 300 && explored[3] == 0,
+            "{schedule}: epsilon 1 first, greedy last: {explored:?}"
+        );
+        assert!(explored[2] < explored[0], "{schedule}: epsilon decays: {explored:?}");
+    }
+}
+
+#[test]
 fn stdio_controller_equals_sil() {
     let exe = assert_cmd::cargo::cargo_bin("peristalsis");
     let table = root().join("hil/firmware/table/q_table.json");
@@ -85,6 +108,10 @@ fn stdio_controller_equals_sil() {
     let process = format!("{} controller --stdio", exe.display());
     let r = json(&pil(&["--process", &process, "--mode", "learn", "--episodes", "2", "--json"]));
     assert_eq!(r["identical_to_sil"], true);
+    // Self-scheduled: Schedule once, then Begin per episode.
+    let learn = ["--process", &process, "--mode", "learn", "--episodes", "2", "--json"];
+    let r = json(&pil(&[&learn[..], &["--schedule", "on_target_exp", "--tau", "0.7"]].concat()));
+    assert_eq!((&r["identical_to_sil"], &r["schedule"]), (&Value::Bool(true), &Value::from("on_target_exp")));
 }
 
 #[test]

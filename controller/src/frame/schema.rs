@@ -282,7 +282,7 @@ pub enum Message {
         /// Whether the window was an exploring draw.
         explored: bool,
     },
-    /// Reply to `Start` and `End` (0x83, 0 bytes).
+    /// Reply to `Start`, `Schedule`, `Begin` and `End` (0x83, 0 bytes).
     Ack,
     /// Reply to `Finish` (0x84, 8 bytes): stack high-water mark u32 (bytes),
     /// steps answered u32.

@@ -31,6 +31,14 @@ pub trait Brain {
         params: Params<DefaultFixed>,
         exploration: Exploration,
     ) -> Result<(), ErrorCode>;
+    /// `Begin`: episode `episode` of the run `schedule` (the last `Schedule`
+    /// frame's) starts, as a `start` with the settings the schedule computes
+    /// for it. A build overrides it only to measure that computation.
+    #[cfg(feature = "learning")]
+    fn begin(&mut self, schedule: &Schedule, episode: u32) -> Result<(), ErrorCode> {
+        let (epsilon, params) = (schedule.epsilon(episode), schedule.params(episode));
+        self.start(epsilon, params, schedule.exploration())
+    }
     /// `Sense`: one greedy step.
     fn sense(&mut self, sensor: SensorWord) -> Result<Step, ErrorCode>;
     /// `Learn`: one learning step.
@@ -58,6 +66,10 @@ impl<B: Brain> Brain for &mut B {
         exploration: Exploration,
     ) -> Result<(), ErrorCode> {
         (**self).start(epsilon, params, exploration)
+    }
+    #[cfg(feature = "learning")]
+    fn begin(&mut self, schedule: &Schedule, episode: u32) -> Result<(), ErrorCode> {
+        (**self).begin(schedule, episode)
     }
     fn sense(&mut self, sensor: SensorWord) -> Result<Step, ErrorCode> {
         (**self).sense(sensor)
@@ -210,8 +222,7 @@ impl<B: Brain> Server<B> {
             #[cfg(feature = "learning")]
             Message::Begin { episode } => {
                 let schedule = self.schedule.ok_or(ErrorCode::Unexpected)?;
-                let (epsilon, params) = (schedule.epsilon(episode), schedule.params(episode));
-                self.brain.start(epsilon, params, schedule.exploration()).map(|()| Message::Ack)
+                self.brain.begin(&schedule, episode).map(|()| Message::Ack)
             }
             Message::Sense { sensor } => self.brain.sense(on_tube(sensor)?).map(|s| self.act(s)),
             Message::Learn { sensor, reward } => {

@@ -16,6 +16,11 @@ pub struct Cost {
     pub learn_instructions_mean: Option<f64>,
     /// Largest learning step.
     pub learn_instructions_max: Option<u64>,
+    /// Instructions of a self-scheduled episode's schedule (epsilon and alpha computed on
+    /// target at its `Begin`), per episode.
+    pub schedule_instructions_mean: Option<f64>,
+    /// Largest of them.
+    pub schedule_instructions_max: Option<u64>,
     /// The empty window (marker overhead) subtracted from each step.
     pub empty_window_instructions: Option<u64>,
     /// Instructions QEMU executed in all (boot, frames, semihosting, steps).
@@ -32,6 +37,17 @@ pub struct Cost {
     pub bss_bytes: Option<u64>,
     /// Deepest stack use (stack painting).
     pub stack_bytes: Option<u64>,
+}
+
+/// What one instruction-count window measured.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Measured {
+    /// A greedy step.
+    Greedy,
+    /// A learning step.
+    Learn,
+    /// A self-scheduled episode's schedule (`Begin`).
+    Schedule,
 }
 
 /// Why the instruction counts could not be read.
@@ -60,13 +76,12 @@ pub enum CostError {
 impl Cost {
     /// The cost of a run: sizes from `elf` and the firmware's `stack_bytes`
     /// (QEMU runs only), instructions per step from `insn_log` (one window
-    /// per step, the first an empty window), split by `kinds` (true: a
-    /// learning step).
+    /// per step or schedule, the first an empty window), split by `kinds`.
     pub fn measure(
         elf: Option<&Elf>,
         stack_bytes: u32,
         insn_log: Option<&Path>,
-        kinds: &[bool],
+        kinds: &[Measured],
     ) -> Result<Cost, CostError> {
         let mut cost = Cost::default();
         if let Some(e) = elf {
@@ -104,13 +119,13 @@ impl Cost {
         }
         let Some(&empty) = windows.first() else { return Ok(cost) };
         cost.empty_window_instructions = Some(empty);
-        let stats = |learn: bool| {
+        let stats = |kind: Measured| {
             let v: Vec<u64> = windows
                 .get(1..)
                 .unwrap_or_default()
                 .iter()
                 .zip(kinds)
-                .filter(|(_, &k)| k == learn)
+                .filter(|(_, &k)| k == kind)
                 .map(|(&w, _)| w.saturating_sub(empty))
                 .collect();
             if v.is_empty() {
@@ -119,8 +134,9 @@ impl Cost {
                 (Some(v.iter().sum::<u64>() as f64 / v.len() as f64), v.iter().max().copied())
             }
         };
-        (cost.greedy_instructions_mean, cost.greedy_instructions_max) = stats(false);
-        (cost.learn_instructions_mean, cost.learn_instructions_max) = stats(true);
+        (cost.greedy_instructions_mean, cost.greedy_instructions_max) = stats(Measured::Greedy);
+        (cost.learn_instructions_mean, cost.learn_instructions_max) = stats(Measured::Learn);
+        (cost.schedule_instructions_mean, cost.schedule_instructions_max) = stats(Measured::Schedule);
         Ok(cost)
     }
 }

@@ -352,7 +352,10 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
         let plan = learning.then(|| options.config.episode(episode));
         twin.begin(plan);
         match schedule {
-            Some(_) if learning => on_target.wire.begin(episode)?,
+            Some(_) if learning => {
+                on_target.wire.begin(episode)?;
+                on_target.kinds.push(cost::Measured::Schedule);
+            }
             _ => on_target.wire.start(plan.as_ref())?,
         }
         on_target.learning = learning;

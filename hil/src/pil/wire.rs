@@ -395,8 +395,8 @@ pub struct OnTarget {
     pub fault: Option<Fault>,
     /// Steps sent so far over the run.
     pub steps: u32,
-    /// Per step sent: whether it was a learning step.
-    pub kinds: Vec<bool>,
+    /// Per instruction-count window on target (each step, each self-scheduled `Begin`): what it measured.
+    pub kinds: Vec<super::cost::Measured>,
     /// Summed round-trip time of the steps.
     pub round_trip: Duration,
 }
@@ -413,7 +413,11 @@ impl BusController for OnTarget {
         let step = self.wire.step(sensor, reward, self.learning, fault);
         self.round_trip += t.elapsed();
         self.steps += 1;
-        self.kinds.push(self.learning);
+        self.kinds.push(if self.learning {
+            super::cost::Measured::Learn
+        } else {
+            super::cost::Measured::Greedy
+        });
         step
     }
 

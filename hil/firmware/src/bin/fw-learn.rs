@@ -7,7 +7,8 @@
 use controller::frame::{Build, ErrorCode};
 use controller::rand_core::SeedableRng;
 use controller::{
-    Controller, DefaultFixed, Epsilon, Exploration, Params, QTable, SensorWord, Session, StateSpace, Step,
+    Controller, DefaultFixed, Epsilon, Exploration, Params, QTable, Schedule, SensorWord, Session, StateSpace,
+    Step,
 };
 use cortex_m_rt::entry;
 use peristalsis_firmware::{measured, serve, stack_bytes, Brain};
@@ -82,6 +83,14 @@ impl Brain for Learner {
         session.set_exploration(exploration);
         session.start(params, epsilon);
         Ok(())
+    }
+
+    /// A self-scheduled episode: epsilon (f32, `micromath`'s exp) and alpha computed here,
+    /// between the instruction-count markers (`peristalsis pil` reports it as
+    /// `schedule_instructions`).
+    fn begin(&mut self, schedule: &Schedule, episode: u32) -> Result<(), ErrorCode> {
+        let (epsilon, params) = measured(|| (schedule.epsilon(episode), schedule.params(episode)));
+        self.start(epsilon, params, schedule.exploration())
     }
 
     fn sense(&mut self, sensor: SensorWord) -> Result<Step, ErrorCode> {
