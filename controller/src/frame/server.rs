@@ -8,6 +8,7 @@ use super::schema::{Build, ErrorCode, Frame, FrameError, Message};
 use super::seq::SeqCheck;
 use crate::bus::SensorWord;
 use crate::controller::Step;
+#[cfg(feature = "learning")]
 use crate::schedule::Schedule;
 use crate::settings::{Epsilon, Exploration, Params};
 use crate::state::StateSpace;
@@ -111,7 +112,9 @@ pub struct Server<B> {
     refused_damage: bool,
     /// Rings of the tube `Setup` named; `None` before a successful `Setup`.
     rings: Option<u32>,
-    /// The self-scheduled run `Schedule` set up (learning builds), until the next `Setup`.
+    /// The self-scheduled run `Schedule` set up, until the next `Setup` (learning builds only:
+    /// a greedy one refuses `Schedule`).
+    #[cfg(feature = "learning")]
     schedule: Option<Schedule>,
     steps: u32,
     errors: u32,
@@ -128,6 +131,7 @@ impl<B: Brain> Server<B> {
             last: None,
             refused_damage: false,
             rings: None,
+            #[cfg(feature = "learning")]
             schedule: None,
             steps: 0,
             errors: 0,
@@ -197,7 +201,10 @@ impl<B: Brain> Server<B> {
     fn apply(&mut self, msg: Message) -> Result<Message, ErrorCode> {
         if let Message::Setup { space, seed } = msg {
             self.rings = None;
-            self.schedule = None;
+            #[cfg(feature = "learning")]
+            {
+                self.schedule = None;
+            }
             let fingerprint = self.brain.setup(space, seed)?;
             self.rings = Some(space.rings());
             return Ok(Message::Ready { build: B::BUILD, capacity: B::CAPACITY, fingerprint });
@@ -215,6 +222,7 @@ impl<B: Brain> Server<B> {
             Message::Start { epsilon, params, exploration } => {
                 self.brain.start(epsilon, params, exploration).map(|()| Message::Ack)
             }
+            #[cfg(feature = "learning")]
             Message::Schedule { schedule } if B::BUILD == Build::Learn => {
                 self.schedule = Some(schedule);
                 Ok(Message::Ack)
