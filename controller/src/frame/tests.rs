@@ -407,7 +407,8 @@ fn schedule_payloads_out_of_range_are_refused() {
     };
     assert_eq!(raw(&|_| {}).map(|f| f.msg), Ok(Message::Schedule { schedule: good }));
     // Payload offsets: episodes 0, decay 4, start 5, shape 9, alpha 13, alpha_end 17, gamma 21, hold 25.
-    let cases: [(&str, &dyn Fn(&mut [u8])); 6] = [
+    type Patch<'a> = &'a dyn Fn(&mut [u8]);
+    let cases: [(&str, Patch); 6] = [
         ("no episodes", &|p| p[0..4].fill(0)),
         ("decay kind 3", &|p| p[4] = 3),
         ("epsilon above 1", &|p| p[5..9].copy_from_slice(&65537u32.to_le_bytes())),
