@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # firmware-check.sh - the CI check of the controller firmware: set up (idempotent), build fw-greedy
-# and fw-learn for the three Cortex-M targets, and run in QEMU on each a few greedy episodes and
-# one short learning run, each checked bit for bit against SIL (`peristalsis pil` exits non-zero
-# otherwise). Prints the cost table (instructions per step, flash, RAM) as markdown rows. Also builds
+# and fw-learn for the three Cortex-M targets, and run in QEMU on each a few greedy episodes, one
+# short learning run and one self-scheduled one (Schedule + Begin frames), each checked bit for bit
+# against SIL (`peristalsis pil` exits non-zero otherwise). Prints the cost table (instructions per step, flash, RAM) as markdown rows. Also builds
 # and size-checks the real-board firmware (scripts/firmware-board.sh: STM32F411, RTT; not flashed).
 # CI builds with Debian's toolchain (FIRMWARE_TOOLCHAIN=debian: offline, and the toolchain the cost
 # table in docs/firmware.md is measured with); FIRMWARE_TOOLCHAIN=rustup or auto to check the other.
@@ -22,31 +22,36 @@ OUT="$ROOT/target/embedded/check"
 mkdir -p "$OUT"
 fail=0
 for t in $TARGETS; do
-  for run in "greedy --episodes 3" "learn --episodes 2 --seed 3"; do
-    mode=${run%% *}
+  # name:arguments; sched = a self-scheduled run (the firmware computes epsilon with micromath's
+  # exp, and alpha 0.1 -> 0.001, itself from one Schedule frame).
+  for run in "greedy:greedy --episodes 3" "learn:learn --episodes 2 --seed 3" \
+             "sched:learn --config segment-sarsa --episodes 3 --seed 7 --schedule on_target_exp --tau 1.5"; do
+    name=${run%%:*}
     # shellcheck disable=SC2086
-    if "$PER" pil --target "$t" --mode $run --json > "$OUT/$t-$mode.json"; then
-      echo "firmware-check: ok   $t $mode"
+    if "$PER" pil --target "$t" --mode ${run#*:} --json > "$OUT/$t-$name.json"; then
+      echo "firmware-check: ok   $t $name"
     else
-      echo "firmware-check: FAIL $t $mode"; fail=$((fail + 1))
+      echo "firmware-check: FAIL $t $name"; fail=$((fail + 1))
     fi
   done
 done
 python3 - "$OUT" $TARGETS <<'PY'
 import json, sys
 out, targets = sys.argv[1], sys.argv[2:]
-print("| target | greedy step (mean / max) | learning step (mean / max) | fw-greedy flash / RAM | fw-learn flash / RAM | round trip |")
-print("| --- | --- | --- | --- | --- | --- |")
+print("| target | greedy step (mean / max) | learning step (mean / max) | schedule per episode (mean / max) | fw-greedy flash / RAM | fw-learn flash / RAM | round trip |")
+print("| --- | --- | --- | --- | --- | --- | --- |")
 for t in targets:
     try:
         g = json.load(open(f"{out}/{t}-greedy.json")); l = json.load(open(f"{out}/{t}-learn.json"))
+        s = json.load(open(f"{out}/{t}-sched.json"))
     except Exception as e:
-        print(f"| {t} | {e} | | | | |"); continue
-    gc, lc = g["cost"], l["cost"]
+        print(f"| {t} | {e} | | | | | |"); continue
+    gc, lc, sc = g["cost"], l["cost"], s["cost"]
     print(f"| {t} | {gc['greedy_instructions_mean']:.1f} / {gc['greedy_instructions_max']} "
           f"| {lc['learn_instructions_mean']:.1f} / {lc['learn_instructions_max']} "
+          f"| {sc['schedule_instructions_mean']:.0f} / {sc['schedule_instructions_max']} "
           f"| {gc['flash_bytes']} / {gc['ram_bytes']} B | {lc['flash_bytes']} / {lc['ram_bytes']} B "
           f"| {g['round_trip_us_per_step']:.0f} us/step |")
 PY
-echo "firmware-check: $((${#TARGETS} > 0 ? $(echo $TARGETS | wc -w) * 2 - fail : 0)) passed, $fail failed"
+echo "firmware-check: $((${#TARGETS} > 0 ? $(echo $TARGETS | wc -w) * 3 - fail : 0)) passed, $fail failed"
 [ "$fail" -eq 0 ]
