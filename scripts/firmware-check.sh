@@ -2,8 +2,9 @@
 # firmware-check.sh - the CI check of the controller firmware: set up (idempotent), build fw-greedy
 # and fw-learn for the three Cortex-M targets, and run in QEMU on each a few greedy episodes, one
 # short learning run and one self-scheduled one (Schedule + Begin frames), each checked bit for bit
-# against SIL (`peristalsis pil` exits non-zero otherwise). Prints the cost table (instructions per step, flash, RAM) as markdown rows. Also builds
-# and size-checks the real-board firmware (scripts/firmware-board.sh: STM32F411, RTT; not flashed).
+# against SIL (`peristalsis pil` exits non-zero otherwise). Prints the cost table (instructions per
+# step and per self-scheduled episode, flash, RAM) as markdown rows. Also builds and size-checks
+# the real-board firmware (scripts/firmware-board.sh: STM32F411, RTT; not flashed).
 # CI builds with Debian's toolchain (FIRMWARE_TOOLCHAIN=debian: offline, and the toolchain the cost
 # table in docs/firmware.md is measured with); FIRMWARE_TOOLCHAIN=rustup or auto to check the other.
 #   usage: bash scripts/firmware-check.sh        TARGETS="thumbv7m-none-eabi" to pick targets
