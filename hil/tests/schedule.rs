@@ -109,3 +109,22 @@ fn bad_schedule_settings_are_clear_errors() {
     assert!(syntax.to_string().contains("host | on_target | on_target_exp"), "{syntax}");
     assert_eq!(ScheduleKind::parse("on-target"), Ok(ScheduleKind::OnTarget));
 }
+
+#[test]
+fn a_settings_file_selects_the_on_target_schedule() {
+    let dir = std::env::temp_dir().join(format!("peristalsis-schedule-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("exp.toml");
+    std::fs::write(&file, "schedule = \"on_target_exp\"\ntau = 2000\n").unwrap();
+    let c = Config::from_file(&file).unwrap();
+    assert_eq!((c.schedule, c.tau), (ScheduleKind::OnTargetExp, Some(2000.0)));
+    assert_eq!(c.name, "segment-sarsa-visits+custom", "not the default any more");
+    assert!(c.schedule().unwrap().is_some());
+    std::fs::write(&file, "schedule = \"device\"\n").unwrap();
+    let e = Config::from_file(&file).unwrap_err().to_string();
+    assert!(e.contains("`schedule`") && e.contains("host | on_target | on_target_exp"), "{e}");
+    // The default configuration serializes as before: no schedule keys.
+    let json = serde_json::to_string(&Config::default_config()).unwrap();
+    assert!(!json.contains("schedule") && !json.contains("tau"), "{json}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
