@@ -8,6 +8,8 @@ use super::schema::{Build, ErrorCode, Frame, FrameError, Message};
 use super::seq::SeqCheck;
 use crate::bus::SensorWord;
 use crate::controller::Step;
+#[cfg(feature = "learning")]
+use crate::schedule::Schedule;
 use crate::settings::{Epsilon, Exploration, Params};
 use crate::state::StateSpace;
 use crate::value::DefaultFixed;
@@ -30,6 +32,14 @@ pub trait Brain {
         params: Params<DefaultFixed>,
         exploration: Exploration,
     ) -> Result<(), ErrorCode>;
+    /// `Begin`: episode `episode` of the run `schedule` (the last `Schedule`
+    /// frame's) starts, as a `start` with the settings the schedule computes
+    /// for it. A build overrides it only to measure that computation.
+    #[cfg(feature = "learning")]
+    fn begin(&mut self, schedule: &Schedule, episode: u32) -> Result<(), ErrorCode> {
+        let (epsilon, params) = (schedule.epsilon(episode), schedule.params(episode));
+        self.start(epsilon, params, schedule.exploration())
+    }
     /// `Sense`: one greedy step.
     fn sense(&mut self, sensor: SensorWord) -> Result<Step, ErrorCode>;
     /// `Learn`: one learning step.
@@ -57,6 +67,10 @@ impl<B: Brain> Brain for &mut B {
         exploration: Exploration,
     ) -> Result<(), ErrorCode> {
         (**self).start(epsilon, params, exploration)
+    }
+    #[cfg(feature = "learning")]
+    fn begin(&mut self, schedule: &Schedule, episode: u32) -> Result<(), ErrorCode> {
+        (**self).begin(schedule, episode)
     }
     fn sense(&mut self, sensor: SensorWord) -> Result<Step, ErrorCode> {
         (**self).sense(sensor)
@@ -98,6 +112,10 @@ pub struct Server<B> {
     refused_damage: bool,
     /// Rings of the tube `Setup` named; `None` before a successful `Setup`.
     rings: Option<u32>,
+    /// The self-scheduled run `Schedule` set up, until the next `Setup` (learning builds only:
+    /// a greedy one refuses `Schedule`).
+    #[cfg(feature = "learning")]
+    schedule: Option<Schedule>,
     steps: u32,
     errors: u32,
     finished: bool,
@@ -113,6 +131,8 @@ impl<B: Brain> Server<B> {
             last: None,
             refused_damage: false,
             rings: None,
+            #[cfg(feature = "learning")]
+            schedule: None,
             steps: 0,
             errors: 0,
             finished: false,
@@ -181,6 +201,10 @@ impl<B: Brain> Server<B> {
     fn apply(&mut self, msg: Message) -> Result<Message, ErrorCode> {
         if let Message::Setup { space, seed } = msg {
             self.rings = None;
+            #[cfg(feature = "learning")]
+            {
+                self.schedule = None;
+            }
             let fingerprint = self.brain.setup(space, seed)?;
             self.rings = Some(space.rings());
             return Ok(Message::Ready { build: B::BUILD, capacity: B::CAPACITY, fingerprint });
@@ -197,6 +221,16 @@ impl<B: Brain> Server<B> {
         match msg {
             Message::Start { epsilon, params, exploration } => {
                 self.brain.start(epsilon, params, exploration).map(|()| Message::Ack)
+            }
+            #[cfg(feature = "learning")]
+            Message::Schedule { schedule } if B::BUILD == Build::Learn => {
+                self.schedule = Some(schedule);
+                Ok(Message::Ack)
+            }
+            #[cfg(feature = "learning")]
+            Message::Begin { episode } => {
+                let schedule = self.schedule.ok_or(ErrorCode::Unexpected)?;
+                self.brain.begin(&schedule, episode).map(|()| Message::Ack)
             }
             Message::Sense { sensor } => self.brain.sense(on_tube(sensor)?).map(|s| self.act(s)),
             Message::Learn { sensor, reward } => {

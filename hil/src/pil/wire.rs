@@ -313,6 +313,17 @@ impl Wire {
         self.expect_ack(msg, "Start")
     }
 
+    /// `Schedule`: a self-scheduled learning run; each [`Wire::begin`] then
+    /// starts an episode whose settings the controller computes itself.
+    pub fn schedule(&mut self, schedule: controller::Schedule) -> Result<(), WireError> {
+        self.expect_ack(Message::Schedule { schedule }, "Schedule")
+    }
+
+    /// `Begin` of episode `episode` of the run `Schedule` set up.
+    pub fn begin(&mut self, episode: u32) -> Result<(), WireError> {
+        self.expect_ack(Message::Begin { episode }, "Begin")
+    }
+
     /// `End` of an episode: the last sensor word and reward.
     pub fn end(&mut self, sensor: SensorWord, reward: f64) -> Result<(), WireError> {
         self.expect_ack(Message::End { sensor, reward: DefaultFixed::from_f64(reward) }, "End")
@@ -384,8 +395,8 @@ pub struct OnTarget {
     pub fault: Option<Fault>,
     /// Steps sent so far over the run.
     pub steps: u32,
-    /// Per step sent: whether it was a learning step.
-    pub kinds: Vec<bool>,
+    /// Per instruction-count window on target (each step, each self-scheduled `Begin`): what it measured.
+    pub kinds: Vec<super::cost::Measured>,
     /// Summed round-trip time of the steps.
     pub round_trip: Duration,
 }
@@ -402,7 +413,11 @@ impl BusController for OnTarget {
         let step = self.wire.step(sensor, reward, self.learning, fault);
         self.round_trip += t.elapsed();
         self.steps += 1;
-        self.kinds.push(self.learning);
+        self.kinds.push(if self.learning {
+            super::cost::Measured::Learn
+        } else {
+            super::cost::Measured::Greedy
+        });
         step
     }
 
