@@ -4,7 +4,7 @@
 //! fuse it into the next substep's first pass over the membrane.
 
 use super::forces::{Rotation, Tethers};
-use super::state::{per_axis, Columns};
+use super::state::per_axis;
 use super::Oesophagus;
 
 /// One control period of physics: `substeps` steps. Compiled for AVX2 as
@@ -63,64 +63,111 @@ fn advance_kernel(plant: &mut Oesophagus) {
     }
 }
 
-/// One component of a velocity-Verlet step's first pass over the membrane:
-/// the previous step's second half-kick if it is still pending, this step's
-/// first half-kick, the drift, and the tether force at the new position.
-/// `(v + c f) + c f` rounds exactly as two separate half-kicks do, so fusing
-/// them changes no result.
+/// A velocity-Verlet step's first pass over the membrane, all three axes in
+/// one loop: the previous step's second half-kick if it is still pending,
+/// this step's first half-kick, the drift, the tether force at the new
+/// position, and its squared length in `sq` (for the offsets the step
+/// measures, without a second pass over the force columns). `(v + c f) + c f`
+/// rounds exactly as two separate half-kicks do, so fusing them changes no
+/// result; each axis's arithmetic is what a pass of its own would do.
+///
+/// Every column is its own argument, for the no-alias guarantee (see
+/// `contact_ring`).
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn kick_drift_tether<const PENDING: bool>(
     x: &mut [f64],
-    v: &mut [f64],
-    f: &mut [f64],
-    anchor: &[f64],
+    y: &mut [f64],
+    z: &mut [f64],
+    vx: &mut [f64],
+    vy: &mut [f64],
+    vz: &mut [f64],
+    fx: &mut [f64],
+    fy: &mut [f64],
+    fz: &mut [f64],
+    ax: &[f64],
+    ay: &[f64],
+    az: &[f64],
+    sq: &mut [f64],
     c: f64,
     h: f64,
     k_s: f64,
 ) {
     let n = x.len();
-    let (v, f, anchor) = (&mut v[..n], &mut f[..n], &anchor[..n]);
-    for i in 0..n {
-        let mut vi = v[i];
+    let (y, z, vx, vy, vz) = (&mut y[..n], &mut z[..n], &mut vx[..n], &mut vy[..n], &mut vz[..n]);
+    let (fx, fy, fz, ax, ay, az) = (&mut fx[..n], &mut fy[..n], &mut fz[..n], &ax[..n], &ay[..n], &az[..n]);
+    let sq = &mut sq[..n];
+    let axis = |x: &mut f64, v: &mut f64, f: &mut f64, anchor: f64| {
+        let mut vi = *v;
         if PENDING {
-            vi += f[i] * c;
+            vi += *f * c;
         }
-        vi += f[i] * c;
-        v[i] = vi;
-        let xi = x[i] + vi * h;
-        x[i] = xi;
-        f[i] = (anchor[i] - xi) * k_s;
+        vi += *f * c;
+        *v = vi;
+        let xi = *x + vi * h;
+        *x = xi;
+        let fi = (anchor - xi) * k_s;
+        *f = fi;
+        fi
+    };
+    for i in 0..n {
+        let gx = axis(&mut x[i], &mut vx[i], &mut fx[i], ax[i]);
+        let gy = axis(&mut y[i], &mut vy[i], &mut fy[i], ay[i]);
+        let gz = axis(&mut z[i], &mut vz[i], &mut fz[i], az[i]);
+        sq[i] = gx * gx + gy * gy + gz * gz;
     }
 }
 
-/// One component of the split step's pass over the membrane: the pending
-/// and the first half-kick of the non-tether forces `f`, then the exact
-/// tether flow of the displacement from the anchor; `f` is cleared for the
-/// next evaluation and `disp` keeps the new displacement.
+/// The split step's pass over the membrane, all three axes in one loop: the
+/// pending and the first half-kick of the non-tether forces `f`, then the
+/// exact tether flow of the displacement from the anchor; `f` is cleared for
+/// the next evaluation, `disp` keeps the new displacement and `sq` its
+/// squared length. Columns as separate arguments, as [`kick_drift_tether`].
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn kick_rotate<const PENDING: bool>(
     x: &mut [f64],
-    v: &mut [f64],
-    f: &mut [f64],
-    anchor: &[f64],
-    disp: &mut [f64],
+    y: &mut [f64],
+    z: &mut [f64],
+    vx: &mut [f64],
+    vy: &mut [f64],
+    vz: &mut [f64],
+    fx: &mut [f64],
+    fy: &mut [f64],
+    fz: &mut [f64],
+    ax: &[f64],
+    ay: &[f64],
+    az: &[f64],
+    dx: &mut [f64],
+    dy: &mut [f64],
+    dz: &mut [f64],
+    sq: &mut [f64],
     c: f64,
     r: &Rotation,
 ) {
     let n = x.len();
-    let (v, f, anchor, disp) = (&mut v[..n], &mut f[..n], &anchor[..n], &mut disp[..n]);
-    for i in 0..n {
-        let mut vi = v[i];
+    let (y, z, vx, vy, vz) = (&mut y[..n], &mut z[..n], &mut vx[..n], &mut vy[..n], &mut vz[..n]);
+    let (fx, fy, fz, ax, ay, az) = (&mut fx[..n], &mut fy[..n], &mut fz[..n], &ax[..n], &ay[..n], &az[..n]);
+    let (dx, dy, dz, sq) = (&mut dx[..n], &mut dy[..n], &mut dz[..n], &mut sq[..n]);
+    let axis = |x: &mut f64, v: &mut f64, f: &mut f64, anchor: f64, disp: &mut f64| {
+        let mut vi = *v;
         if PENDING {
-            vi += f[i] * c;
+            vi += *f * c;
         }
-        vi += f[i] * c;
-        let u = x[i] - anchor[i];
+        vi += *f * c;
+        let u = *x - anchor;
         let u_new = u * r.cos + vi * r.sin_over_omega;
-        v[i] = vi * r.cos - u * r.omega_sin;
-        x[i] = anchor[i] + u_new;
-        disp[i] = u_new;
-        f[i] = 0.0;
+        *v = vi * r.cos - u * r.omega_sin;
+        *x = anchor + u_new;
+        *disp = u_new;
+        *f = 0.0;
+        u_new
+    };
+    for i in 0..n {
+        let ux = axis(&mut x[i], &mut vx[i], &mut fx[i], ax[i], &mut dx[i]);
+        let uy = axis(&mut y[i], &mut vy[i], &mut fy[i], ay[i], &mut dy[i]);
+        let uz = axis(&mut z[i], &mut vz[i], &mut fz[i], az[i], &mut dz[i]);
+        sq[i] = ux * ux + uy * uy + uz * uz;
     }
 }
 
@@ -140,11 +187,20 @@ impl Oesophagus {
     fn verlet(&mut self, h: f64) -> bool {
         let c = 0.5 * h / self.scene.particle_mass;
         let k_s = self.scene.k_s;
-        let (x, v, f, a) = (&mut self.x, &mut self.v, &mut self.f, &self.anchor);
+        let (x, v, f, a, sq) = (&mut self.x, &mut self.v, &mut self.f, &self.anchor, &mut self.offset_sq);
+        // One call a variant, each with its own loop (no branch inside it).
+        macro_rules! pass {
+            ($pending:literal) => {
+                kick_drift_tether::<$pending>(
+                    &mut x.x, &mut x.y, &mut x.z, &mut v.x, &mut v.y, &mut v.z, &mut f.x, &mut f.y, &mut f.z,
+                    &a.x, &a.y, &a.z, sq, c, h, k_s,
+                )
+            };
+        }
         if self.kick_pending {
-            per_axis(|i| kick_drift_tether::<true>(&mut x[i], &mut v[i], &mut f[i], &a[i], c, h, k_s));
+            pass!(true);
         } else {
-            per_axis(|i| kick_drift_tether::<false>(&mut x[i], &mut v[i], &mut f[i], &a[i], c, h, k_s));
+            pass!(false);
         }
         self.finish_step(h)
     }
@@ -156,17 +212,20 @@ impl Oesophagus {
     #[inline(always)]
     fn split(&mut self, h: f64, rotation: &Rotation) -> bool {
         let c = 0.5 * h / self.scene.particle_mass;
-        let (x, v, f, a) = (&mut self.x, &mut self.v, &mut self.f, &self.anchor);
-        if let Tethers::Exact { disp, .. } = &mut self.tethers {
-            let d: &mut Columns = disp;
+        let (x, v, f, a, sq) = (&mut self.x, &mut self.v, &mut self.f, &self.anchor, &mut self.offset_sq);
+        if let Tethers::Exact { disp: d, .. } = &mut self.tethers {
+            macro_rules! pass {
+                ($pending:literal) => {
+                    kick_rotate::<$pending>(
+                        &mut x.x, &mut x.y, &mut x.z, &mut v.x, &mut v.y, &mut v.z, &mut f.x, &mut f.y,
+                        &mut f.z, &a.x, &a.y, &a.z, &mut d.x, &mut d.y, &mut d.z, sq, c, rotation,
+                    )
+                };
+            }
             if self.kick_pending {
-                per_axis(|i| {
-                    kick_rotate::<true>(&mut x[i], &mut v[i], &mut f[i], &a[i], &mut d[i], c, rotation)
-                });
+                pass!(true);
             } else {
-                per_axis(|i| {
-                    kick_rotate::<false>(&mut x[i], &mut v[i], &mut f[i], &a[i], &mut d[i], c, rotation)
-                });
+                pass!(false);
             }
         }
         self.finish_step(h)

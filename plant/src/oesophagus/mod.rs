@@ -72,6 +72,10 @@ pub struct Oesophagus {
     /// Per ring, the largest squared distance of a particle from its tether
     /// point at the current positions (kept by the tether loop, for sensing).
     ring_offset_sq: Vec<f64>,
+    /// Per particle, its squared offset from its tether point, unscaled
+    /// (|f|^2 of the tether force, or |displacement|^2): written by the
+    /// membrane pass, measured per ring by [`Self::measure_offsets`].
+    offset_sq: Vec<f64>,
     /// Scratch for one ring's contact force scales (no allocation per step).
     scale: Vec<f64>,
     /// The last step's second half-kick is not yet applied to `v`.
@@ -133,12 +137,14 @@ impl Oesophagus {
             contracting: RingSet::new(scene.rings),
             max_axial_offset: 0.0,
             ring_offset_sq: vec![0.0; scene.rings as usize],
+            offset_sq: vec![0.0; count],
             scale: vec![0.0; n],
             kick_pending: false,
             steps_done: 0,
             step_check,
             guards: Guards::new(scene),
         };
+        plant.square_offsets();
         plant.measure_offsets();
         plant.add_active_forces();
         let e0 = plant.energy().total();

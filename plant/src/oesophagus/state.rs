@@ -157,3 +157,19 @@ pub(super) fn largest(values: &[f64]) -> f64 {
     }
     lanes.value()
 }
+
+/// The largest square of `values` (0 if there is none), in lanes.
+#[inline(always)]
+pub(super) fn largest_square(values: &[f64]) -> f64 {
+    let mut lanes = LaneMax::new();
+    let (chunks, rest) = values.as_chunks::<LANES>();
+    for c in chunks {
+        for (l, &v) in c.iter().enumerate() {
+            lanes.put(l, v * v);
+        }
+    }
+    for &v in rest {
+        lanes.put(0, v * v);
+    }
+    lanes.value()
+}

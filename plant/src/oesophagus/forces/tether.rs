@@ -6,7 +6,7 @@
 //! rotation). [`Tethers`] says which, so no code has to know it from the
 //! scene's integrator.
 
-use super::super::state::{per_axis, Columns};
+use super::super::state::{largest, largest_square, per_axis, Columns};
 use super::super::Oesophagus;
 use crate::scene::Scene;
 use nalgebra::Vector3;
@@ -77,21 +77,33 @@ impl Rotation {
 impl Oesophagus {
     /// How far each ring's particles are from their tether points, for
     /// sensing, and a bound on the axial offset, for the contact search:
-    /// from the tether forces alone (Verlet, right after the drift) or the
-    /// displacements (exact tethers). Returns the largest squared value
-    /// measured (blow-up detection).
+    /// from the particles' squared offsets in `offset_sq` (kept by the
+    /// membrane pass) and the axial column of the tether forces (Verlet,
+    /// right after the drift) or of the displacements (exact tethers).
+    /// Returns the largest squared value measured (blow-up detection).
     #[inline(always)]
     pub(in crate::oesophagus) fn measure_offsets(&mut self) -> f64 {
         let n = self.scene.particles_per_ring as usize;
         // Rounded up a little: these are bounds, never underestimates.
-        self.max_axial_offset = match &self.tethers {
-            Tethers::InForces => {
-                let k_s = self.scene.k_s;
-                measure(&mut self.ring_offset_sq, &self.f, n, (1.0 + 1e-12) / (k_s * k_s))
-            }
-            Tethers::Exact { disp, .. } => measure(&mut self.ring_offset_sq, disp, n, 1.0 + 1e-12),
+        let (axial, inverse_sq) = match &self.tethers {
+            Tethers::InForces => (&self.f.z, (1.0 + 1e-12) / (self.scene.k_s * self.scene.k_s)),
+            Tethers::Exact { disp, .. } => (&disp.z, 1.0 + 1e-12),
         };
-        super::super::state::largest(&self.ring_offset_sq)
+        self.max_axial_offset = measure(&mut self.ring_offset_sq, &self.offset_sq, axial, n, inverse_sq);
+        largest(&self.ring_offset_sq)
+    }
+
+    /// The particles' squared offsets in `offset_sq` as the membrane pass
+    /// leaves them, from the columns alone (at the start, before any pass).
+    pub(in crate::oesophagus) fn square_offsets(&mut self) {
+        let src = match &self.tethers {
+            Tethers::InForces => &self.f,
+            Tethers::Exact { disp, .. } => disp,
+        };
+        let particles = src.x.iter().zip(&src.y).zip(&src.z);
+        for (sq, ((x, y), z)) in self.offset_sq.iter_mut().zip(particles) {
+            *sq = x * x + y * y + z * z;
+        }
     }
 
     /// The total force on membrane particle `i` now, tether included.
@@ -103,35 +115,16 @@ impl Oesophagus {
     }
 }
 
-/// Per ring, the largest squared offset from the tether point, from the
-/// per-particle columns `src` (tether forces, or displacements) scaled by
-/// `inverse_sq`. Returns a bound on the axial offset.
+/// Per ring, the largest of the particles' squared offsets `sq` (tether
+/// forces, or displacements) scaled by `inverse_sq`; returns a bound on the
+/// axial offset from the axial column `axial`. Lane-wise maxima
+/// ([`largest`]): a maximum does not depend on the order it is taken in and
+/// the lanes skip NaN as the `>` comparison does, so these are the values a
+/// particle-by-particle maximum gives.
 #[inline(always)]
-fn measure(ring_offset_sq: &mut [f64], src: &Columns, n: usize, inverse_sq: f64) -> f64 {
-    let mut axial_sq: f64 = 0.0;
-    for (k, offset_sq) in ring_offset_sq.iter_mut().enumerate() {
-        let start = k * n;
-        let (all, axial) = largest_offsets(&src.x[start..][..n], &src.y[start..][..n], &src.z[start..][..n]);
-        *offset_sq = all * inverse_sq;
-        axial_sq = if axial > axial_sq { axial } else { axial_sq };
+fn measure(ring_offset_sq: &mut [f64], sq: &[f64], axial: &[f64], n: usize, inverse_sq: f64) -> f64 {
+    for (offset_sq, ring) in ring_offset_sq.iter_mut().zip(sq.chunks_exact(n)) {
+        *offset_sq = largest(ring) * inverse_sq;
     }
-    (axial_sq * inverse_sq).sqrt() * (1.0 + 1e-12)
-}
-
-/// The largest |f|^2 and the largest f_z^2 over one ring's columns.
-/// As plain `f64::max` reductions, which the compiler vectorizes (lane-wise
-/// maxima by hand it did not); a maximum does not depend on the order it is
-/// taken in, and like the `>` comparison it skips NaN, so the result is the
-/// same.
-#[inline(always)]
-fn largest_offsets(fx: &[f64], fy: &[f64], fz: &[f64]) -> (f64, f64) {
-    let n = fx.len();
-    let (fy, fz) = (&fy[..n], &fz[..n]);
-    let (mut all, mut axial) = (0.0f64, 0.0f64);
-    for i in 0..n {
-        let z2 = fz[i] * fz[i];
-        all = all.max(fx[i] * fx[i] + fy[i] * fy[i] + z2);
-        axial = axial.max(z2);
-    }
-    (all, axial)
+    (largest_square(axial) * inverse_sq).sqrt() * (1.0 + 1e-12)
 }
