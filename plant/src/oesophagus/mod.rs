@@ -76,8 +76,9 @@ pub struct Oesophagus {
     /// (|f|^2 of the tether force, or |displacement|^2): written by the
     /// membrane pass, measured per ring by [`Self::measure_offsets`].
     offset_sq: Vec<f64>,
-    /// Scratch for one ring's contact force scales (no allocation per step).
-    scale: Vec<f64>,
+    /// Scratch for the contact pair forces on the particles of one run of
+    /// rings, for the bolus's sum (no allocation per step).
+    pair_force: Columns,
     /// The last step's second half-kick is not yet applied to `v`.
     kick_pending: bool,
     steps_done: u64,
@@ -138,7 +139,7 @@ impl Oesophagus {
             max_axial_offset: 0.0,
             ring_offset_sq: vec![0.0; scene.rings as usize],
             offset_sq: vec![0.0; count],
-            scale: vec![0.0; n],
+            pair_force: Columns::zeros(count),
             kick_pending: false,
             steps_done: 0,
             step_check,

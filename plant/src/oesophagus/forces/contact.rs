@@ -24,6 +24,14 @@ pub(in crate::oesophagus) struct RingImage {
     pub centre: f64,
 }
 
+/// Particles `start..end` (whole rings, neighbours in the arrays), all
+/// seen through the image shifted by `image` along z.
+struct Run {
+    start: usize,
+    end: usize,
+    image: f64,
+}
+
 impl Oesophagus {
     /// The rings the bolus can reach now, each once, as unwrapped ring
     /// indices: ring `k` of the tube seen through periodic image
@@ -104,6 +112,12 @@ impl Oesophagus {
     }
 
     /// Hertz contact of the bolus with the particles of the rings in reach.
+    ///
+    /// Neighbouring rings visited through the same image are one run of
+    /// particles, and each run is one pass of the pair loop (the rings'
+    /// set-up paid once a run, not once a ring); the bolus's force is still
+    /// summed ring by ring, in ring order, so its rounding is that of a
+    /// loop over the rings.
     #[inline(always)]
     pub(in crate::oesophagus) fn add_contact<const DAMPED: bool>(&mut self) {
         #[cfg(test)]
@@ -113,32 +127,64 @@ impl Oesophagus {
             &super::counters::CONTACT_UNDAMPED
         });
         let n = self.scene.particles_per_ring as usize;
-        let hertz = self.hertz;
-        let (xb, vb) = (self.bolus.x, self.bolus.v);
         let mut fb = Vector3::zeros();
+        let mut run: Option<Run> = None;
         for RingImage { ring, start, image, centre } in self.ring_images() {
             if self.out_of_reach(ring, centre) {
                 continue;
             }
-            let (x, v, f) = (&self.x, &self.v, &mut self.f);
-            fb += contact_ring::<DAMPED>(
-                &hertz,
-                &mut f.x[start..][..n],
-                &mut f.y[start..][..n],
-                &mut f.z[start..][..n],
-                &x.x[start..][..n],
-                &x.y[start..][..n],
-                &x.z[start..][..n],
-                &v.x[start..][..n],
-                &v.y[start..][..n],
-                &v.z[start..][..n],
-                xb,
-                vb,
-                image,
-                &mut self.scale,
-            );
+            match &mut run {
+                Some(r) if r.end == start && r.image == image => r.end += n,
+                _ => {
+                    if let Some(done) = run.take() {
+                        fb += self.contact_run::<DAMPED>(done);
+                    }
+                    run = Some(Run { start, end: start + n, image });
+                }
+            }
+        }
+        if let Some(done) = run {
+            fb += self.contact_run::<DAMPED>(done);
         }
         self.bolus.f += fb;
+    }
+
+    /// The contact forces on the particles of `run`, added to the force
+    /// columns; returns the force on the bolus, summed ring by ring.
+    #[inline(always)]
+    fn contact_run<const DAMPED: bool>(&mut self, Run { start, end, image }: Run) -> Vector3<f64> {
+        let n = self.scene.particles_per_ring as usize;
+        let (x, v, f, p) = (&self.x, &self.v, &mut self.f, &mut self.pair_force);
+        let (Some(px), Some(py), Some(pz)) =
+            (p.x.get_mut(..end - start), p.y.get_mut(..end - start), p.z.get_mut(..end - start))
+        else {
+            return Vector3::zeros();
+        };
+        contact_pairs::<DAMPED>(
+            &self.hertz,
+            &mut f.x[start..end],
+            &mut f.y[start..end],
+            &mut f.z[start..end],
+            &x.x[start..end],
+            &x.y[start..end],
+            &x.z[start..end],
+            &v.x[start..end],
+            &v.y[start..end],
+            &v.z[start..end],
+            self.bolus.x,
+            self.bolus.v,
+            image,
+            px,
+            py,
+            pz,
+        );
+        // The bolus feels the sum of the opposite forces, a ring at a time.
+        let mut fb = Vector3::zeros();
+        let rings = px.chunks_exact(n).zip(py.chunks_exact(n)).zip(pz.chunks_exact(n));
+        for ((rx, ry), rz) in rings {
+            fb += Vector3::new(lane_negated_sum(rx), lane_negated_sum(ry), lane_negated_sum(rz));
+        }
+        fb
     }
 
     /// Elastic energy of the contacts now.
@@ -156,17 +202,18 @@ impl Oesophagus {
     }
 }
 
-/// Contact forces of the bolus on one ring's particles `f` (x, y, z),
-/// at positions `x` and velocities `v`, seen through the periodic image
-/// shifted by `image` along z; returns the force on the bolus.
+/// Contact forces of the bolus on a run of particles `f` (x, y, z), at
+/// positions `x` and velocities `v`, seen through the periodic image
+/// shifted by `image` along z; the forces on the particles are kept in `p`
+/// too (for the bolus's sum).
 ///
 /// Every column is its own argument: only a reference passed as a function
 /// argument carries the no-alias guarantee into the inlined loop. Grouped in
 /// tuples they lose it, and the loop pays a run-time overlap check of all
-/// ten columns per ring (about 190 instructions, +0.7 M per episode).
+/// the columns per call (about 190 instructions).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn contact_ring<const DAMPED: bool>(
+fn contact_pairs<const DAMPED: bool>(
     hertz: &Hertz,
     fx: &mut [f64],
     fy: &mut [f64],
@@ -180,44 +227,42 @@ fn contact_ring<const DAMPED: bool>(
     xb: Vector3<f64>,
     vb: Vector3<f64>,
     image: f64,
-    scale: &mut [f64],
-) -> Vector3<f64> {
+    px: &mut [f64],
+    py: &mut [f64],
+    pz: &mut [f64],
+) {
     let n = fx.len();
     let (fy, fz, x, y, z, vx, vy, vz) =
         (&mut fy[..n], &mut fz[..n], &x[..n], &y[..n], &z[..n], &vx[..n], &vy[..n], &vz[..n]);
-    let scale = &mut scale[..n];
+    let (px, py, pz) = (&mut px[..n], &mut py[..n], &mut pz[..n]);
     for i in 0..n {
         let (dx, dy, dz) = (x[i] - xb.x, y[i] - xb.y, (z[i] + image) - xb.z);
         let r2 = dx * dx + dy * dy + dz * dz;
         let dv_dot_d =
             if DAMPED { (vx[i] - vb.x) * dx + (vy[i] - vb.y) * dy + (vz[i] - vb.z) * dz } else { 0.0 };
         let s = hertz.scale::<DAMPED>(r2, dv_dot_d);
-        scale[i] = s;
-        fx[i] += s * dx;
-        fy[i] += s * dy;
-        fz[i] += s * dz;
+        let (gx, gy, gz) = (s * dx, s * dy, s * dz);
+        fx[i] += gx;
+        fy[i] += gy;
+        fz[i] += gz;
+        (px[i], py[i], pz[i]) = (gx, gy, gz);
     }
-    // The bolus feels the sum of the opposite forces: summed in lanes, so
-    // that this loop vectorizes too.
-    let (mut sx, mut sy, mut sz) = (LaneSum::new(), LaneSum::new(), LaneSum::new());
-    let chunks = scale
-        .chunks_exact(LANES)
-        .zip(x.chunks_exact(LANES))
-        .zip(y.chunks_exact(LANES))
-        .zip(z.chunks_exact(LANES));
-    for (((cs, cx), cy), cz) in chunks {
-        for l in 0..LANES {
-            sx.sub(l, cs[l] * (cx[l] - xb.x));
-            sy.sub(l, cs[l] * (cy[l] - xb.y));
-            sz.sub(l, cs[l] * ((cz[l] + image) - xb.z));
+}
+
+/// -(sum of `values`), subtracted from 0 in [`LaneSum`] lanes.
+#[inline(always)]
+fn lane_negated_sum(values: &[f64]) -> f64 {
+    let mut sum = LaneSum::new();
+    let (chunks, rest) = values.as_chunks::<LANES>();
+    for c in chunks {
+        for (l, &v) in c.iter().enumerate() {
+            sum.sub(l, v);
         }
     }
-    for i in n - n % LANES..n {
-        sx.sub(0, scale[i] * (x[i] - xb.x));
-        sy.sub(0, scale[i] * (y[i] - xb.y));
-        sz.sub(0, scale[i] * ((z[i] + image) - xb.z));
+    for &v in rest {
+        sum.sub(0, v);
     }
-    Vector3::new(sx.value(), sy.value(), sz.value())
+    sum.value()
 }
 
 #[cfg(test)]
