@@ -137,28 +137,29 @@ impl Oesophagus {
                 Some(r) if r.end == start && r.image == image => r.end += n,
                 _ => {
                     if let Some(done) = run.take() {
-                        fb += self.contact_run::<DAMPED>(done);
+                        self.contact_run::<DAMPED>(done, &mut fb);
                     }
                     run = Some(Run { start, end: start + n, image });
                 }
             }
         }
         if let Some(done) = run {
-            fb += self.contact_run::<DAMPED>(done);
+            self.contact_run::<DAMPED>(done, &mut fb);
         }
         self.bolus.f += fb;
     }
 
     /// The contact forces on the particles of `run`, added to the force
-    /// columns; returns the force on the bolus, summed ring by ring.
+    /// columns; the force on the bolus is added to `fb` ring by ring (not
+    /// summed over the run first: that would round differently).
     #[inline(always)]
-    fn contact_run<const DAMPED: bool>(&mut self, Run { start, end, image }: Run) -> Vector3<f64> {
+    fn contact_run<const DAMPED: bool>(&mut self, Run { start, end, image }: Run, fb: &mut Vector3<f64>) {
         let n = self.scene.particles_per_ring as usize;
         let (x, v, f, p) = (&self.x, &self.v, &mut self.f, &mut self.pair_force);
         let (Some(px), Some(py), Some(pz)) =
             (p.x.get_mut(..end - start), p.y.get_mut(..end - start), p.z.get_mut(..end - start))
         else {
-            return Vector3::zeros();
+            return;
         };
         contact_pairs::<DAMPED>(
             &self.hertz,
@@ -179,12 +180,10 @@ impl Oesophagus {
             pz,
         );
         // The bolus feels the sum of the opposite forces, a ring at a time.
-        let mut fb = Vector3::zeros();
         let rings = px.chunks_exact(n).zip(py.chunks_exact(n)).zip(pz.chunks_exact(n));
         for ((rx, ry), rz) in rings {
-            fb += Vector3::new(lane_negated_sum(rx), lane_negated_sum(ry), lane_negated_sum(rz));
+            *fb += Vector3::new(lane_negated_sum(rx), lane_negated_sum(ry), lane_negated_sum(rz));
         }
-        fb
     }
 
     /// Elastic energy of the contacts now.
