@@ -266,10 +266,61 @@ fn lane_negated_sum(values: &[f64]) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    use super::super::super::state::LANES;
     use super::super::super::Oesophagus;
     use super::RingImage;
     use crate::Scene;
     use controller::Window;
+
+    /// The contact force on the bolus, as a plain loop over the rings in
+    /// reach computes it: each ring's pair forces summed in lanes, the rings
+    /// added one after the other.
+    fn bolus_force_ring_by_ring(plant: &Oesophagus) -> nalgebra::Vector3<f64> {
+        let n = plant.scene.particles_per_ring as usize;
+        let (xb, vb) = (plant.bolus.x, plant.bolus.v);
+        let mut fb = nalgebra::Vector3::zeros();
+        for RingImage { ring, start, image, centre } in plant.ring_images() {
+            if plant.out_of_reach(ring, centre) {
+                continue;
+            }
+            let mut lanes = [nalgebra::Vector3::zeros(); LANES];
+            for j in 0..n {
+                let i = start + j;
+                let mut d = plant.x.get(i) - xb;
+                d.z = (plant.x.z[i] + image) - xb.z;
+                let s = plant.hertz.scale::<true>(d.norm_squared(), (plant.v.get(i) - vb).dot(&d));
+                let lane = if j < n - n % LANES { j % LANES } else { 0 };
+                lanes[lane] -= d * s;
+            }
+            let ring_sum = lanes.iter().fold(nalgebra::Vector3::zeros(), |a, l| a + l);
+            fb += ring_sum;
+        }
+        fb
+    }
+
+    /// Contact over runs of rings rounds the bolus's force exactly as the
+    /// ring-by-ring loop, also where the rings in reach wrap round the
+    /// period (two runs) and for a ring size that is not a multiple of the lanes.
+    #[test]
+    fn contact_runs_round_as_a_loop_over_the_rings() {
+        let mut compared = 0;
+        for (n, z0) in [(24, 0.2), (24, 7.9), (27, 0.05), (24, 4.2)] {
+            let scene = Scene::default()
+                .with_override(&format!("particles_per_ring={n}"))
+                .unwrap()
+                .with_override(&format!("bolus_z0={z0}"))
+                .unwrap();
+            let mut plant = Oesophagus::new(&scene).unwrap();
+            let mut sensor = plant.sense();
+            for _ in 0..100 {
+                sensor = plant.step(Window::HUMAN.actuate(sensor, scene.rings)).unwrap().sensor;
+                let (got, want) = (plant.bolus.f, bolus_force_ring_by_ring(&plant));
+                assert!(got.iter().zip(want.iter()).all(|(a, b)| a.to_bits() == b.to_bits()), "{got} {want}");
+                compared += usize::from(want.norm() > 0.0);
+            }
+        }
+        assert!(compared > 300, "the bolus was in contact at only {compared} steps");
+    }
 
     /// A ring the contact loop skips has no particle in contact, over whole
     /// episodes; and the skip does happen (the test is not vacuous).
