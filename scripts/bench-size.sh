@@ -16,7 +16,7 @@ SIZES=${SIZES:-"20,24 20,48 20,96 80,24 80,48 80,96 320,24 320,48 320,96"}
 STEPS=400
 
 bin=$(cargo bench -q -p plant --bench size --no-run --message-format=json 2>/dev/null |
-  sed -n 's/.*"executable":"\([^"]*\)".*/\1/p' | tail -n 1)
+  grep '"kind":\["bench"\]' | sed -n 's/.*"executable":"\([^"]*\)".*/\1/p' | tail -n 1)
 [ -x "$bin" ] || { echo "bench-size: could not build plant/benches/size.rs" >&2; exit 1; }
 
 dir=$(mktemp -d /tmp/peristalsis-bench-size.XXXXXX)

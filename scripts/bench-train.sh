@@ -12,7 +12,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 command -v valgrind >/dev/null || { echo "bench-train: valgrind not found (apt-get install valgrind)" >&2; exit 1; }
 bin=$(cargo bench -q -p hil --bench train --no-run --message-format=json 2>/dev/null |
-  sed -n 's/.*"executable":"\([^"]*\)".*/\1/p' | tail -n 1)
+  grep '"kind":\["bench"\]' | sed -n 's/.*"executable":"\([^"]*\)".*/\1/p' | tail -n 1)
 [ -x "$bin" ] || { echo "bench-train: could not build hil/benches/train.rs" >&2; exit 1; }
 dir=$(mktemp -d /tmp/peristalsis-bench-train.XXXXXX)
 trap 'rm -rf "$dir"' EXIT
