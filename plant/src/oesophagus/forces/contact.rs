@@ -24,6 +24,14 @@ pub(in crate::oesophagus) struct RingImage {
     pub centre: f64,
 }
 
+/// Particles `start..end` (whole rings, neighbours in the arrays), all
+/// seen through the image shifted by `image` along z.
+struct Run {
+    start: usize,
+    end: usize,
+    image: f64,
+}
+
 impl Oesophagus {
     /// The rings the bolus can reach now, each once, as unwrapped ring
     /// indices: ring `k` of the tube seen through periodic image
@@ -104,6 +112,12 @@ impl Oesophagus {
     }
 
     /// Hertz contact of the bolus with the particles of the rings in reach.
+    ///
+    /// Neighbouring rings visited through the same image are one run of
+    /// particles, and each run is one pass of the pair loop (the rings'
+    /// set-up paid once a run, not once a ring); the bolus's force is still
+    /// summed ring by ring, in ring order, so its rounding is that of a
+    /// loop over the rings.
     #[inline(always)]
     pub(in crate::oesophagus) fn add_contact<const DAMPED: bool>(&mut self) {
         #[cfg(test)]
@@ -113,32 +127,63 @@ impl Oesophagus {
             &super::counters::CONTACT_UNDAMPED
         });
         let n = self.scene.particles_per_ring as usize;
-        let hertz = self.hertz;
-        let (xb, vb) = (self.bolus.x, self.bolus.v);
         let mut fb = Vector3::zeros();
+        let mut run: Option<Run> = None;
         for RingImage { ring, start, image, centre } in self.ring_images() {
             if self.out_of_reach(ring, centre) {
                 continue;
             }
-            let (x, v, f) = (&self.x, &self.v, &mut self.f);
-            fb += contact_ring::<DAMPED>(
-                &hertz,
-                &mut f.x[start..][..n],
-                &mut f.y[start..][..n],
-                &mut f.z[start..][..n],
-                &x.x[start..][..n],
-                &x.y[start..][..n],
-                &x.z[start..][..n],
-                &v.x[start..][..n],
-                &v.y[start..][..n],
-                &v.z[start..][..n],
-                xb,
-                vb,
-                image,
-                &mut self.scale,
-            );
+            match &mut run {
+                Some(r) if r.end == start && r.image == image => r.end += n,
+                _ => {
+                    if let Some(done) = run.take() {
+                        self.contact_run::<DAMPED>(done, &mut fb);
+                    }
+                    run = Some(Run { start, end: start + n, image });
+                }
+            }
+        }
+        if let Some(done) = run {
+            self.contact_run::<DAMPED>(done, &mut fb);
         }
         self.bolus.f += fb;
+    }
+
+    /// The contact forces on the particles of `run`, added to the force
+    /// columns; the force on the bolus is added to `fb` ring by ring (not
+    /// summed over the run first: that would round differently).
+    #[inline(always)]
+    fn contact_run<const DAMPED: bool>(&mut self, Run { start, end, image }: Run, fb: &mut Vector3<f64>) {
+        let n = self.scene.particles_per_ring as usize;
+        let (x, v, f, p) = (&self.x, &self.v, &mut self.f, &mut self.pair_force);
+        let (Some(px), Some(py), Some(pz)) =
+            (p.x.get_mut(..end - start), p.y.get_mut(..end - start), p.z.get_mut(..end - start))
+        else {
+            return;
+        };
+        contact_pairs::<DAMPED>(
+            &self.hertz,
+            &mut f.x[start..end],
+            &mut f.y[start..end],
+            &mut f.z[start..end],
+            &x.x[start..end],
+            &x.y[start..end],
+            &x.z[start..end],
+            &v.x[start..end],
+            &v.y[start..end],
+            &v.z[start..end],
+            self.bolus.x,
+            self.bolus.v,
+            image,
+            px,
+            py,
+            pz,
+        );
+        // The bolus feels the sum of the opposite forces, a ring at a time.
+        let rings = px.chunks_exact(n).zip(py.chunks_exact(n)).zip(pz.chunks_exact(n));
+        for ((rx, ry), rz) in rings {
+            *fb += Vector3::new(lane_negated_sum(rx), lane_negated_sum(ry), lane_negated_sum(rz));
+        }
     }
 
     /// Elastic energy of the contacts now.
@@ -156,17 +201,18 @@ impl Oesophagus {
     }
 }
 
-/// Contact forces of the bolus on one ring's particles `f` (x, y, z),
-/// at positions `x` and velocities `v`, seen through the periodic image
-/// shifted by `image` along z; returns the force on the bolus.
+/// Contact forces of the bolus on a run of particles `f` (x, y, z), at
+/// positions `x` and velocities `v`, seen through the periodic image
+/// shifted by `image` along z; the forces on the particles are kept in `p`
+/// too (for the bolus's sum).
 ///
 /// Every column is its own argument: only a reference passed as a function
 /// argument carries the no-alias guarantee into the inlined loop. Grouped in
 /// tuples they lose it, and the loop pays a run-time overlap check of all
-/// ten columns per ring (about 190 instructions, +0.7 M per episode).
+/// the columns per call (about 190 instructions).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn contact_ring<const DAMPED: bool>(
+fn contact_pairs<const DAMPED: bool>(
     hertz: &Hertz,
     fx: &mut [f64],
     fy: &mut [f64],
@@ -180,52 +226,101 @@ fn contact_ring<const DAMPED: bool>(
     xb: Vector3<f64>,
     vb: Vector3<f64>,
     image: f64,
-    scale: &mut [f64],
-) -> Vector3<f64> {
+    px: &mut [f64],
+    py: &mut [f64],
+    pz: &mut [f64],
+) {
     let n = fx.len();
     let (fy, fz, x, y, z, vx, vy, vz) =
         (&mut fy[..n], &mut fz[..n], &x[..n], &y[..n], &z[..n], &vx[..n], &vy[..n], &vz[..n]);
-    let scale = &mut scale[..n];
+    let (px, py, pz) = (&mut px[..n], &mut py[..n], &mut pz[..n]);
     for i in 0..n {
         let (dx, dy, dz) = (x[i] - xb.x, y[i] - xb.y, (z[i] + image) - xb.z);
         let r2 = dx * dx + dy * dy + dz * dz;
         let dv_dot_d =
             if DAMPED { (vx[i] - vb.x) * dx + (vy[i] - vb.y) * dy + (vz[i] - vb.z) * dz } else { 0.0 };
         let s = hertz.scale::<DAMPED>(r2, dv_dot_d);
-        scale[i] = s;
-        fx[i] += s * dx;
-        fy[i] += s * dy;
-        fz[i] += s * dz;
+        let (gx, gy, gz) = (s * dx, s * dy, s * dz);
+        fx[i] += gx;
+        fy[i] += gy;
+        fz[i] += gz;
+        (px[i], py[i], pz[i]) = (gx, gy, gz);
     }
-    // The bolus feels the sum of the opposite forces: summed in lanes, so
-    // that this loop vectorizes too.
-    let (mut sx, mut sy, mut sz) = (LaneSum::new(), LaneSum::new(), LaneSum::new());
-    let chunks = scale
-        .chunks_exact(LANES)
-        .zip(x.chunks_exact(LANES))
-        .zip(y.chunks_exact(LANES))
-        .zip(z.chunks_exact(LANES));
-    for (((cs, cx), cy), cz) in chunks {
-        for l in 0..LANES {
-            sx.sub(l, cs[l] * (cx[l] - xb.x));
-            sy.sub(l, cs[l] * (cy[l] - xb.y));
-            sz.sub(l, cs[l] * ((cz[l] + image) - xb.z));
+}
+
+/// -(sum of `values`), subtracted from 0 in [`LaneSum`] lanes.
+#[inline(always)]
+fn lane_negated_sum(values: &[f64]) -> f64 {
+    let mut sum = LaneSum::new();
+    let (chunks, rest) = values.as_chunks::<LANES>();
+    for c in chunks {
+        for (l, &v) in c.iter().enumerate() {
+            sum.sub(l, v);
         }
     }
-    for i in n - n % LANES..n {
-        sx.sub(0, scale[i] * (x[i] - xb.x));
-        sy.sub(0, scale[i] * (y[i] - xb.y));
-        sz.sub(0, scale[i] * ((z[i] + image) - xb.z));
+    for &v in rest {
+        sum.sub(0, v);
     }
-    Vector3::new(sx.value(), sy.value(), sz.value())
+    sum.value()
 }
 
 #[cfg(test)]
 mod tests {
+    use super::super::super::state::LANES;
     use super::super::super::Oesophagus;
     use super::RingImage;
     use crate::Scene;
     use controller::Window;
+
+    /// The contact force on the bolus, as a plain loop over the rings in
+    /// reach computes it: each ring's pair forces summed in lanes, the rings
+    /// added one after the other.
+    fn bolus_force_ring_by_ring(plant: &Oesophagus) -> nalgebra::Vector3<f64> {
+        let n = plant.scene.particles_per_ring as usize;
+        let (xb, vb) = (plant.bolus.x, plant.bolus.v);
+        let mut fb = nalgebra::Vector3::zeros();
+        for RingImage { ring, start, image, centre } in plant.ring_images() {
+            if plant.out_of_reach(ring, centre) {
+                continue;
+            }
+            let mut lanes = [nalgebra::Vector3::zeros(); LANES];
+            for j in 0..n {
+                let i = start + j;
+                let mut d = plant.x.get(i) - xb;
+                d.z = (plant.x.z[i] + image) - xb.z;
+                let s = plant.hertz.scale::<true>(d.norm_squared(), (plant.v.get(i) - vb).dot(&d));
+                let lane = if j < n - n % LANES { j % LANES } else { 0 };
+                lanes[lane] -= d * s;
+            }
+            let ring_sum = lanes.iter().fold(nalgebra::Vector3::zeros(), |a, l| a + l);
+            fb += ring_sum;
+        }
+        fb
+    }
+
+    /// Contact over runs of rings rounds the bolus's force exactly as the
+    /// ring-by-ring loop, also where the rings in reach wrap round the
+    /// period (two runs) and for a ring size that is not a multiple of the lanes.
+    #[test]
+    fn contact_runs_round_as_a_loop_over_the_rings() {
+        let mut compared = 0;
+        for (n, z0) in [(24, 0.2), (24, 7.9), (27, 0.05), (24, 4.2)] {
+            let scene = Scene::default()
+                .with_override(&format!("particles_per_ring={n}"))
+                .unwrap()
+                .with_override(&format!("bolus_z0={z0}"))
+                .unwrap();
+            let mut plant = Oesophagus::new(&scene).unwrap();
+            let mut sensor = plant.sense();
+            for _ in 0..100 {
+                sensor = plant.step(Window::HUMAN.actuate(sensor, scene.rings)).unwrap().sensor;
+                let (got, want) = (plant.bolus.f, bolus_force_ring_by_ring(&plant));
+                assert!(got.iter().zip(want.iter()).all(|(a, b)| a.to_bits() == b.to_bits()), "{got} {want}");
+                compared += usize::from(want.norm() > 0.0);
+            }
+        }
+        assert!(compared > 300, "the bolus was in contact at only {compared} steps");
+    }
 
     /// A ring the contact loop skips has no particle in contact, over whole
     /// episodes; and the skip does happen (the test is not vacuous).
