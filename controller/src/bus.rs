@@ -3,15 +3,32 @@
 /// The most rings a bus word can address: one bit per ring in a `u32`.
 pub const MAX_RINGS: u32 = 32;
 
-/// What the neuron layer reports each control step: at most one firing ring.
+/// What the neuron layer reports each control step: at most one firing ring,
+/// and, from a side-aware sensor, which of its neighbours bulges more.
 ///
-/// Bit `k` set means ring `k` fires; no bit set means no neuron fires (no
+/// Bit `k` alone means ring `k` fires; no bit set means no neuron fires (no
 /// bolus, or one too small to press on the membrane), which is a state in
-/// its own right. The invariant "at most one bit" is enforced by every
-/// constructor, so a controller can trust it.
+/// its own right. A side-aware sensor ([`SensorWord::firing_side`]) also
+/// sets the next ring's bit, `k + 1` (mod the ring count), when ring `k + 1`
+/// bulges more than ring `k - 1`: the bolus is ahead of the firing ring's
+/// centre. One firing ring never sets two bits, so the two-bit word is
+/// decodable on a tube of at least 3 rings. Every constructor keeps the word
+/// one of these shapes: no bit, one bit, two neighbouring bits `k, k + 1`,
+/// or bits `0` and `k >= 2` (ring `k` is the last ring and ring 0 is ahead).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct SensorWord(u32);
+
+/// Which neighbour of the firing ring bulges more (a side-aware sensor).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Side {
+    /// Ring `k - 1` bulges at least as much as ring `k + 1`: the bolus is
+    /// at or behind the firing ring's centre (also any one-bit word).
+    Behind,
+    /// Ring `k + 1` bulges more: the bolus is ahead of the centre.
+    Ahead,
+}
 
 impl SensorWord {
     /// No neuron fires.
@@ -26,9 +43,26 @@ impl SensorWord {
         }
     }
 
-    /// Reads a word off the bus; `None` if more than one bit is set.
+    /// Ring `ring` of a tube of `rings` fires, with the bolus on `side` of
+    /// its centre; `None` unless `3 <= rings <= 32` and `ring < rings`.
+    pub const fn firing_side(ring: u32, side: Side, rings: u32) -> Option<SensorWord> {
+        if rings < 3 || rings > MAX_RINGS || ring >= rings {
+            return None;
+        }
+        let next = if ring + 1 == rings { 0 } else { ring + 1 };
+        match side {
+            Side::Behind => Some(SensorWord(1 << ring)),
+            Side::Ahead => Some(SensorWord((1 << ring) | (1 << next))),
+        }
+    }
+
+    /// Reads a word off the bus; `None` unless it is one of the shapes above
+    /// (no bit, one bit, or a firing ring's bit with its next ring's bit).
     pub const fn from_bits(bits: u32) -> Option<SensorWord> {
-        if bits.count_ones() <= 1 {
+        let pair = bits.count_ones() == 2;
+        let neighbours = pair && (bits >> bits.trailing_zeros()) == 0b11;
+        let wrapped = pair && bits & 0b11 == 0b01;
+        if bits.count_ones() <= 1 || neighbours || wrapped {
             Some(SensorWord(bits))
         } else {
             None
@@ -40,12 +74,45 @@ impl SensorWord {
         self.0
     }
 
-    /// The firing ring, or `None` when no neuron fires.
+    /// The firing ring, or `None` when no neuron fires. No popcount (the
+    /// Cortex-M has none): a valid word with bit 0 set, bit 1 clear and
+    /// another bit set is the wrapped two-bit word.
     pub const fn ring(self) -> Option<u32> {
         if self.0 == 0 {
             None
+        } else if self.0 & 0b11 == 0b01 && self.0 != 1 {
+            // Bits 0 and k >= 2: ring k fires, ring 0 (next after the last) is ahead.
+            Some(31 - self.0.leading_zeros())
         } else {
             Some(self.0.trailing_zeros())
+        }
+    }
+
+    /// Which neighbour of the firing ring bulges more: `Ahead` for a two-bit
+    /// word, `Behind` for one bit, `None` when no neuron fires.
+    pub const fn side(self) -> Option<Side> {
+        if self.0 == 0 {
+            None
+        } else if self.0 & (self.0 - 1) == 0 {
+            Some(Side::Behind)
+        } else {
+            Some(Side::Ahead)
+        }
+    }
+
+    /// Whether the word fits a tube of `rings` rings: its firing ring is on
+    /// the tube and, for a two-bit word, its second bit is the next ring
+    /// (mod `rings`, so a wrapped word needs ring `rings - 1` to fire).
+    pub const fn fits(self, rings: u32) -> bool {
+        match (self.ring(), self.side()) {
+            (None, _) => true,
+            (Some(ring), Some(Side::Ahead)) => {
+                rings >= 3 && ring < rings && {
+                    let next = if ring + 1 == rings { 0 } else { ring + 1 };
+                    self.0 == (1 << ring) | (1 << next)
+                }
+            }
+            (Some(ring), _) => ring < rings,
         }
     }
 }
@@ -100,6 +167,39 @@ mod tests {
         assert_eq!(SensorWord::firing(32), None);
         assert_eq!(SensorWord::from_bits(0b1010), None);
         assert_eq!(SensorWord::from_bits(1 << 31).and_then(SensorWord::ring), Some(31));
+        assert_eq!(SensorWord::firing(7).and_then(SensorWord::side), Some(Side::Behind));
+        assert_eq!(SensorWord::NONE.side(), None);
+    }
+
+    /// Every (ring, side) of every tube of 3..=32 rings round-trips through
+    /// the bus bits, and fits its own tube; no other two-bit word is read.
+    #[test]
+    fn side_words_decode_to_their_ring_and_side() {
+        for rings in 3..=MAX_RINGS {
+            for ring in 0..rings {
+                for side in [Side::Behind, Side::Ahead] {
+                    let word = SensorWord::firing_side(ring, side, rings).unwrap();
+                    let read = SensorWord::from_bits(word.bits()).unwrap();
+                    assert_eq!((read.ring(), read.side()), (Some(ring), Some(side)), "{rings} {ring}");
+                    assert!(read.fits(rings), "{rings} {ring} {side:?}");
+                }
+            }
+        }
+        assert_eq!(SensorWord::firing_side(19, Side::Ahead, 20).map(SensorWord::bits), Some(1 | 1 << 19));
+        assert_eq!(SensorWord::firing_side(0, Side::Ahead, 2), None);
+        assert_eq!(SensorWord::firing_side(20, Side::Behind, 20), None);
+        assert_eq!(SensorWord::firing_side(3, Side::Behind, 33), None);
+        for bits in [0b1010u32, 0b1001_0000, 0b111, u32::MAX, 1 << 31 | 1 << 1] {
+            assert_eq!(SensorWord::from_bits(bits), None, "{bits:#b}");
+        }
+        // A wrapped word fits only the tube whose last ring is its firing ring.
+        let wrapped = SensorWord::from_bits(1 | 1 << 19).unwrap();
+        assert!(wrapped.fits(20) && !wrapped.fits(21) && !wrapped.fits(19));
+        let pair = SensorWord::from_bits(0b1100).unwrap();
+        assert_eq!((pair.ring(), pair.fits(4), pair.fits(3), pair.fits(20)), (Some(2), true, false, true));
+        assert!(!SensorWord::firing(5).unwrap().fits(5) && SensorWord::NONE.fits(0));
+        let ring_two_of_three = SensorWord::from_bits(0b101).unwrap();
+        assert_eq!((ring_two_of_three.ring(), ring_two_of_three.fits(3)), (Some(2), true));
     }
 
     #[test]

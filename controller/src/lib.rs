@@ -45,7 +45,7 @@ mod table;
 mod value;
 mod window;
 
-pub use bus::{ActuatorWord, SensorWord, MAX_RINGS};
+pub use bus::{ActuatorWord, SensorWord, Side, MAX_RINGS};
 pub use controller::{Controller, Step};
 pub use greedy::{greedy_windows, GreedyPolicy};
 #[cfg(feature = "learning")]

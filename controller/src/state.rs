@@ -10,8 +10,15 @@
 //! *shared* (ring-invariant) space keeps one row per dwell bucket for all
 //! rings (rows `0 .. buckets`, then "none"), so what is learnt on one ring
 //! holds on every ring, including rings the bolus has never reached.
+//!
+//! A shared space may also split each dwell bucket by the side the sensor
+//! word reports ([`crate::bus::Side`]: which neighbour of the firing ring
+//! bulges more, i.e. whether the bolus is behind or ahead of the ring's
+//! centre): rows `0 .. buckets` behind, `buckets .. 2 buckets` ahead, then
+//! "none". It needs a side-aware sensor; with a one-bit sensor the ahead
+//! rows are never reached.
 
-use crate::bus::{SensorWord, MAX_RINGS};
+use crate::bus::{SensorWord, Side, MAX_RINGS};
 
 /// The most dwell buckets a state space may have.
 pub const MAX_DWELL_BUCKETS: usize = 8;
@@ -30,6 +37,8 @@ pub struct StateSpace {
     edge_count: u8,
     edges: [u16; MAX_DWELL_BUCKETS - 1],
     shared: bool,
+    /// Rows split by the sensor word's side (shared spaces only).
+    side: bool,
 }
 
 /// One decoded state, for names and for looking rows up.
@@ -54,11 +63,19 @@ pub enum State {
         /// The dwell bucket, 0 = just started firing.
         bucket: u8,
     },
+    /// Some ring fires, its dwell time is in bucket `bucket`, and the bolus
+    /// is on `side` of its centre (shared side space).
+    DwellSide {
+        /// The dwell bucket, 0 = just started firing.
+        bucket: u8,
+        /// Which neighbour of the firing ring bulges more.
+        side: Side,
+    },
 }
 
 impl core::fmt::Display for State {
-    /// "none", "ring 3", "ring 3 dwell 1", "any ring" or "dwell 1": stable
-    /// names for JSON keys.
+    /// "none", "ring 3", "ring 3 dwell 1", "any ring", "dwell 1", "dwell 1
+    /// behind" or "dwell 1 ahead": stable names for JSON keys.
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match *self {
             State::None => f.write_str("none"),
@@ -66,6 +83,17 @@ impl core::fmt::Display for State {
             State::RingDwell { ring, bucket } => write!(f, "ring {ring} dwell {bucket}"),
             State::AnyRing => f.write_str("any ring"),
             State::Dwell { bucket } => write!(f, "dwell {bucket}"),
+            State::DwellSide { bucket, side } => write!(f, "dwell {bucket} {}", side.name()),
+        }
+    }
+}
+
+impl Side {
+    /// "behind" or "ahead".
+    pub const fn name(self) -> &'static str {
+        match self {
+            Side::Behind => "behind",
+            Side::Ahead => "ahead",
         }
     }
 }
@@ -89,6 +117,16 @@ impl StateSpace {
         StateSpace::with_edges(rings, edges, true)
     }
 
+    /// [`StateSpace::shared`] with every dwell bucket split by side (behind
+    /// or ahead of the firing ring's centre): `2 (edges + 1) + 1` rows. A
+    /// side word needs a tube of at least 3 rings.
+    pub const fn shared_side(rings: u32, edges: &[u16]) -> Option<StateSpace> {
+        match StateSpace::with_edges(rings, edges, true) {
+            Some(space) if rings >= 3 => Some(StateSpace { side: true, ..space }),
+            _ => None,
+        }
+    }
+
     const fn with_edges(rings: u32, edges: &[u16], shared: bool) -> Option<StateSpace> {
         if rings == 0 || rings > MAX_RINGS || edges.len() >= MAX_DWELL_BUCKETS {
             return None;
@@ -106,7 +144,7 @@ impl StateSpace {
             rest = rest_in;
             out = rest_out;
         }
-        Some(StateSpace { rings: rings as u8, edge_count: edges.len() as u8, edges: stored, shared })
+        Some(StateSpace { rings: rings as u8, edge_count: edges.len() as u8, edges: stored, shared, side: false })
     }
 
     /// Rings on the tube.
@@ -129,10 +167,17 @@ impl StateSpace {
         self.shared
     }
 
-    /// Table rows this space uses: `rings * buckets + 1`, or `buckets + 1`
-    /// when shared.
+    /// Whether the rows are split by the sensor word's side.
+    pub const fn has_side(&self) -> bool {
+        self.side
+    }
+
+    /// Table rows this space uses: `rings * buckets + 1`, `buckets + 1`
+    /// when shared, `2 buckets + 1` when shared by side.
     pub const fn count(&self) -> usize {
-        if self.shared {
+        if self.side {
+            2 * self.buckets() + 1
+        } else if self.shared {
             self.buckets() + 1
         } else {
             self.rings as usize * self.buckets() + 1
@@ -151,6 +196,9 @@ impl StateSpace {
             Some(State::None)
         } else if index > self.none_index() {
             None
+        } else if self.side {
+            let side = if index < buckets { Side::Behind } else { Side::Ahead };
+            Some(State::DwellSide { bucket: (index % buckets) as u8, side })
         } else if self.shared && self.edge_count == 0 {
             Some(State::AnyRing)
         } else if self.shared {
@@ -166,9 +214,12 @@ impl StateSpace {
     pub const fn index(&self, state: State) -> Option<usize> {
         match state {
             State::None => Some(self.none_index()),
-            State::AnyRing if self.shared && self.edge_count == 0 => Some(0),
+            State::AnyRing if self.shared && !self.side && self.edge_count == 0 => Some(0),
+            State::DwellSide { bucket, side } if self.side && (bucket as usize) < self.buckets() => {
+                Some(bucket as usize + if let Side::Ahead = side { self.buckets() } else { 0 })
+            }
             State::Dwell { bucket }
-                if self.shared && self.edge_count > 0 && (bucket as usize) < self.buckets() =>
+                if self.shared && !self.side && self.edge_count > 0 && (bucket as usize) < self.buckets() =>
             {
                 Some(bucket as usize)
             }
@@ -230,10 +281,13 @@ impl Tracker {
         self.bucket = 0;
     }
 
-    /// The row for this step's sensor word. A ring beyond the tube (a bus
-    /// fault) reads as "none", whose windows contract nothing.
+    /// The row for this step's sensor word. A word that does not fit the
+    /// tube (a ring beyond it, or a second bit that is not the next ring: a
+    /// bus fault) reads as "none", whose windows contract nothing. Spaces
+    /// without side rows ignore the side; the dwell counts steps of the same
+    /// ring, whichever its side.
     pub(crate) fn observe(&mut self, sensor: SensorWord) -> usize {
-        let ring = sensor.ring().filter(|&ring| ring < self.space.rings());
+        let ring = sensor.ring().filter(|_| sensor.fits(self.space.rings()));
         if ring.is_some() && ring == self.ring {
             self.dwell = self.dwell.saturating_add(1);
             // Edges are >= 2 and strictly increasing: at most one is crossed.
@@ -250,6 +304,10 @@ impl Tracker {
         let bucket = usize::from(self.bucket);
         match ring {
             None => self.space.none_index(),
+            Some(_) if self.space.side => match sensor.side() {
+                Some(Side::Ahead) => self.space.buckets() + bucket,
+                _ => bucket,
+            },
             Some(_) if self.space.shared => bucket,
             Some(ring) if self.space.edge_count == 0 => ring as usize,
             Some(ring) => ring as usize * self.space.buckets() + bucket,
@@ -333,6 +391,41 @@ mod tests {
         assert_eq!((t.observe(ring(0)), t.observe(ring(13)), t.observe(SensorWord::NONE)), (0, 0, 1));
         assert!(StateSpace::shared(20, &[3, 3]).is_none() && StateSpace::shared(0, &[]).is_none());
         assert_ne!(StateSpace::shared(20, &[]), StateSpace::paper(20));
+    }
+
+    #[test]
+    fn side_space_splits_every_dwell_bucket_by_side() {
+        let space = StateSpace::shared_side(20, &[2, 8, 32]).unwrap();
+        assert!(space.is_shared() && space.has_side());
+        assert_eq!((space.buckets(), space.count(), space.none_index()), (4, 9, 8));
+        let side = |k: u32, ahead: bool| {
+            SensorWord::firing_side(k, if ahead { Side::Ahead } else { Side::Behind }, 20).unwrap()
+        };
+        let mut t = Tracker::new(space);
+        // The dwell runs on through a change of side; a new ring restarts it.
+        let stream = [(5, false), (5, true), (5, true), (5, false), (6, true), (19, true), (19, false)];
+        let rows: std::vec::Vec<usize> = stream.iter().map(|&(k, a)| t.observe(side(k, a))).collect();
+        assert_eq!(rows, [0, 5, 5, 1, 4, 4, 1]);
+        assert_eq!(t.observe(SensorWord::NONE), 8);
+        // A wrapped word of a longer tube, or a second bit that is not the next ring: a fault, "none".
+        assert_eq!(t.observe(SensorWord::firing_side(20, Side::Ahead, 21).unwrap()), 8);
+        assert_eq!(t.observe(SensorWord::from_bits(1 | 1 << 5).unwrap()), 8);
+        let names: std::vec::Vec<std::string::String> =
+            (0..9).map(|i| space.decode(i).unwrap().to_string()).collect();
+        assert_eq!(names[..2], ["dwell 0 behind", "dwell 1 behind"]);
+        assert_eq!(names[4..], ["dwell 0 ahead", "dwell 1 ahead", "dwell 2 ahead", "dwell 3 ahead", "none"]);
+        for i in 0..space.count() {
+            assert_eq!(space.index(space.decode(i).unwrap()), Some(i));
+        }
+        assert_eq!(space.index(State::Dwell { bucket: 0 }), None);
+        assert_eq!(StateSpace::shared(20, &[2]).unwrap().index(State::DwellSide { bucket: 0, side: Side::Behind }), None);
+        assert_ne!(space, StateSpace::shared(20, &[2, 8, 32]).unwrap());
+        assert!(StateSpace::shared_side(2, &[]).is_none() && StateSpace::shared_side(20, &[1]).is_none());
+        assert_eq!(StateSpace::shared_side(3, &[]).unwrap().count(), 3);
+        // A space without side rows reads a side word by its ring alone.
+        let mut plain = Tracker::new(StateSpace::shared(20, &[2, 8, 32]).unwrap());
+        let rows: std::vec::Vec<usize> = stream.iter().map(|&(k, a)| plain.observe(side(k, a))).collect();
+        assert_eq!(rows, [0, 1, 1, 1, 0, 0, 1]);
     }
 
     #[test]

@@ -22,5 +22,5 @@ pub use oesophagus::{
     firing_ring, BlowUp, Cause, Energy, Oesophagus, PlantError, RingSet, StepOutcome, ENERGY_CHECK_EVERY,
 };
 pub use plant::Plant;
-pub use scene::{Integrator, Scene, SceneError, UnsafeStep, MAX_OPEN_LOOP_RINGS, SCENE_KEYS};
+pub use scene::{Integrator, Scene, SceneError, Sensor, UnsafeStep, MAX_OPEN_LOOP_RINGS, SCENE_KEYS};
 pub use stability::{StepCheck, StepEstimate};

@@ -54,6 +54,24 @@ pub struct Scene {
     pub integrator: Integrator,
     /// What to do when the physics step is above the scene's safe step (see [`UnsafeStep`]).
     pub unsafe_step: UnsafeStep,
+    /// What the sensor word tells (see [`Sensor`]). Left out of a scene's
+    /// TOML when it is the paper's `firing`, so older files and outputs read
+    /// and print as before.
+    #[serde(default, skip_serializing_if = "Sensor::is_firing")]
+    pub sensor: Sensor,
+}
+
+/// What the neuron layer puts in the sensor word.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Sensor {
+    /// The paper's: the firing ring's bit alone (the default).
+    #[default]
+    Firing,
+    /// The firing ring's bit, plus the next ring's bit when that ring bulges
+    /// more than the previous one (the bolus is ahead of the firing ring's
+    /// centre): [`controller::SensorWord::firing_side`].
+    Side,
 }
 
 /// How the physics advances one substep.
@@ -96,8 +114,18 @@ impl UnsafeStep {
     pub const NAMES: &'static str = "\"refuse\" | \"substep\" | \"allow\"";
 }
 
+impl Sensor {
+    /// The spellings a scene file accepts.
+    pub const NAMES: &'static str = "\"firing\" | \"side\"";
+
+    /// Whether this is the paper's one-bit sensor.
+    pub fn is_firing(&self) -> bool {
+        *self == Sensor::Firing
+    }
+}
+
 /// The keys a scene file may hold, in file order.
-pub const SCENE_KEYS: [&str; 19] = [
+pub const SCENE_KEYS: [&str; 20] = [
     "rings",
     "particles_per_ring",
     "length",
@@ -117,6 +145,7 @@ pub const SCENE_KEYS: [&str; 19] = [
     "sensor_threshold",
     "integrator",
     "unsafe_step",
+    "sensor",
 ];
 
 /// The range of every positive real key (and the top of the non-negative
@@ -136,7 +165,7 @@ const MIN_THICKNESS: f64 = 0.01;
 const MAX_FILE_BYTES: u64 = 1 << 20;
 
 /// The keys whose values are words (TOML strings), not numbers.
-const WORD_KEYS: [&str; 2] = ["integrator", "unsafe_step"];
+const WORD_KEYS: [&str; 3] = ["integrator", "unsafe_step", "sensor"];
 
 /// Why a scene was refused. Every variant names the key at fault.
 #[derive(Debug, thiserror::Error)]
@@ -182,6 +211,7 @@ impl Default for Scene {
             sensor_threshold: 0.05,
             integrator: Integrator::Verlet,
             unsafe_step: UnsafeStep::Refuse,
+            sensor: Sensor::Firing,
         }
     }
 }
@@ -476,6 +506,18 @@ mod tests {
         assert_eq!((a.length, a.bolus_z0), (4.0, 2.0));
         // A later value of the same key wins.
         assert_eq!(s.with_overrides(&["k_s=50", "k_s=60"]).unwrap().k_s, 60.0);
+    }
+
+    #[test]
+    fn the_sensor_key_is_optional_and_named_when_bad() {
+        let s = Scene::default();
+        assert!(!s.to_toml().contains("sensor ="), "the default scene prints as before");
+        let side = s.with_override("sensor=side").unwrap();
+        assert_eq!(side.sensor, Sensor::Side);
+        assert!(side.to_toml().contains("sensor = \"side\""));
+        assert_eq!(Scene::from_toml_str(&side.to_toml()).unwrap(), side);
+        assert_eq!(Scene::from_toml_str("sensor = \"firing\"").unwrap(), s);
+        assert!(err(s.with_override("sensor=mask")).contains("`sensor`"));
     }
 
     #[test]

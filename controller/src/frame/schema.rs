@@ -140,7 +140,7 @@ pub enum ErrorCode {
     Length = 3,
     /// Unknown kind.
     Kind = 4,
-    /// The payload does not decode (e.g. a sensor word with two bits set).
+    /// The payload does not decode (e.g. a sensor word with two bits set that are not neighbours).
     Payload = 5,
     /// A sequence number was skipped: a frame was lost.
     Lost = 6,

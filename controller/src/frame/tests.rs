@@ -151,11 +151,11 @@ fn wire_of_raw(raw: &mut [u8]) -> Vec<u8> {
 
 #[test]
 fn bad_payloads_are_rejected() {
-    // Sensor word with two bits set, with a valid checksum.
+    // Sensor word with two bits set that are not a ring and its next ring, with a valid checksum.
     let mut raw = [0u8; MAX_RAW];
     let n = Frame::new(1, Message::Sense { sensor: SensorWord::NONE }).encode_raw(&mut raw);
     let mut raw = raw[..n].to_vec();
-    raw[HEADER_LEN] = 0b11;
+    raw[HEADER_LEN] = 0b1010;
     let wire = wire_of_raw(&mut raw);
     assert_eq!(Frame::decode_raw(&raw), Err(FrameError::Payload));
     assert_eq!(Frame::decode(&wire), Err(FrameError::Payload));

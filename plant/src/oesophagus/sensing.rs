@@ -1,8 +1,10 @@
 //! The neuron layer on the plant side: each ring's mean outward radial
-//! displacement, and the sensor word of the ring that fires.
+//! displacement, and the sensor word of the ring that fires (with the side
+//! of its bulging neighbour, for a scene with `sensor = "side"`).
 
 use super::Oesophagus;
-use controller::SensorWord;
+use crate::scene::Sensor;
+use controller::{SensorWord, Side};
 
 /// The ring with the largest mean outward displacement fires, if that
 /// displacement is above `threshold`; otherwise no neuron fires. Ties go to
@@ -54,7 +56,24 @@ impl Oesophagus {
                 0.0
             }
         });
-        firing_ring(displacements, threshold)
+        let word = firing_ring(displacements, threshold);
+        match (self.scene.sensor, word.ring()) {
+            (Sensor::Side, Some(ring)) => self.with_side(ring as usize),
+            _ => word,
+        }
+    }
+
+    /// The side-aware word of firing ring `ring`: ahead when ring `ring + 1`
+    /// bulges more than ring `ring - 1` (mod the ring count), behind when it
+    /// bulges at most as much (so the word is one-bit on a tie, as when
+    /// measured exactly symmetric).
+    fn with_side(&self, ring: usize) -> SensorWord {
+        let rings = self.scene.rings as usize;
+        let n = self.scene.particles_per_ring as usize;
+        let displacement = |k: usize| self.mean_radial_displacement(k * n..(k + 1) * n);
+        let (behind, ahead) = (displacement((ring + rings - 1) % rings), displacement((ring + 1) % rings));
+        let side = if ahead > behind { Side::Ahead } else { Side::Behind };
+        SensorWord::firing_side(ring as u32, side, self.scene.rings).unwrap_or(SensorWord::NONE)
     }
 
     /// Mean outward radial displacement of each ring's particles.
@@ -124,6 +143,33 @@ mod tests {
             }
             assert!(fired > 0, "{overrides:?}: no ring ever fired");
         }
+    }
+
+    /// A side sensor reports the firing ring of the one-bit sensor, with the
+    /// next ring's bit exactly when that ring bulges more than the previous
+    /// one; over an episode both sides occur and the bolus travels as with
+    /// the one-bit sensor (the window is placed by the firing ring alone).
+    #[test]
+    fn side_sensing_adds_the_bulging_neighbour() {
+        let firing = crate::Scene::default();
+        let side = firing.with_override("sensor=side").unwrap();
+        let (mut a, mut b) = (Oesophagus::new(&firing).unwrap(), Oesophagus::new(&side).unwrap());
+        let mut ahead = 0;
+        for _ in 0..firing.steps {
+            let (one, two) = (a.sense(), b.sense());
+            assert_eq!(one.ring(), two.ring(), "at step {}", a.steps_done());
+            let d = b.ring_displacements();
+            let ring = two.ring().unwrap() as usize;
+            let rings = d.len();
+            let want_ahead = d[(ring + 1) % rings] > d[(ring + rings - 1) % rings];
+            assert_eq!(two.side() == Some(Side::Ahead), want_ahead, "at step {}", a.steps_done());
+            assert!(two.fits(side.rings));
+            ahead += usize::from(want_ahead);
+            let za = a.step(controller::Window::HUMAN.actuate(one, firing.rings)).unwrap().dz;
+            let zb = b.step(controller::Window::HUMAN.actuate(two, side.rings)).unwrap().dz;
+            assert_eq!(za.to_bits(), zb.to_bits());
+        }
+        assert!(ahead > 20 && ahead < firing.steps as usize - 20, "ahead in {ahead} steps");
     }
 
     /// The blocked displacement sum rounds exactly as the plain sequential
