@@ -1,7 +1,7 @@
 //! The inference-only controller: one greedy window per table row, no
 //! Q-values. What a flashed firmware needs to run a trained policy.
 
-use crate::bus::{ActuatorWord, SensorWord, MAX_RINGS};
+use crate::bus::{ActuatorWord, SensorWord, Side, MAX_RINGS};
 use crate::controller::Step;
 use crate::state::{StateSpace, MAX_DWELL_BUCKETS};
 use crate::table::{QTable, ACTIONS};
@@ -30,6 +30,8 @@ pub struct GreedyPolicy<const S: usize> {
     mask: u32,
     /// Rows per ring: buckets, or 0 when all rings share their rows.
     stride: u32,
+    /// Row offset of the "ahead" rows: buckets in a side space, else 0.
+    ahead: u32,
     /// Steps from one edge to the next: `gaps[0] = e0 - 1`, `gaps[k] =
     /// e_k - e_(k-1)`, then 0 (no further edge).
     gaps: [u16; MAX_DWELL_BUCKETS],
@@ -83,6 +85,7 @@ impl<const S: usize> GreedyPolicy<S> {
             rings,
             mask: u32::MAX >> (MAX_RINGS - rings),
             stride: if space.is_shared() { 0 } else { space.buckets() as u32 },
+            ahead: if space.has_side() { space.buckets() as u32 } else { 0 },
             gaps,
             none_state: space.none_index() as u32,
             ring: NO_RING,
@@ -128,9 +131,9 @@ impl<const S: usize> GreedyPolicy<S> {
     /// One greedy step.
     pub fn step(&mut self, sensor: SensorWord) -> Step {
         // 32 when no ring fires, so the bound check below also catches "none".
-        let ring = sensor.bits().trailing_zeros();
-        if ring >= self.rings {
-            // No ring, or one beyond the tube (a bus fault): "none".
+        let ring = sensor.ring().unwrap_or(MAX_RINGS);
+        if ring >= self.rings || !sensor.fits(self.rings) {
+            // No ring, or a word that does not fit the tube (a bus fault): "none".
             self.ring = NO_RING;
             let state = self.none_state as usize;
             let window = self.windows.get(state).copied().unwrap_or_default();
@@ -149,7 +152,8 @@ impl<const S: usize> GreedyPolicy<S> {
                 self.countdown = self.gaps.get(self.bucket as usize & 7).map_or(0, |&g| u32::from(g));
             }
         }
-        let state = (ring * self.stride + self.bucket) as usize;
+        let side = if sensor.side() == Some(Side::Ahead) { self.ahead } else { 0 };
+        let state = (ring * self.stride + self.bucket + side) as usize;
         let window = self.windows.get(state).copied().unwrap_or_default();
         let actuator = if self.rings < WINDOW_LEN {
             window.actuate(sensor, self.rings)
@@ -214,11 +218,12 @@ mod tests {
         let edge_sets: [&[u16]; 5] = [&[], &[2], &[2, 8], &[3, 4, 9], &[2, 3, 4, 5, 6, 7, 65535]];
         for rings in [1, 2, 4, 5, 6, 19, 20, 27, 28, 31, 32] {
             for edges in edge_sets {
-                for shared in [false, true] {
-                    let space = if shared {
-                        StateSpace::shared(rings, edges)
-                    } else {
-                        StateSpace::dwell(rings, edges)
+                for kind in ["dwell", "shared", "side"] {
+                    let space = match kind {
+                        "dwell" => StateSpace::dwell(rings, edges),
+                        "shared" => StateSpace::shared(rings, edges),
+                        _ if rings < 3 => continue,
+                        _ => StateSpace::shared_side(rings, edges),
                     }
                     .unwrap();
                     const ROWS: usize = crate::MAX_STATES;
@@ -237,11 +242,19 @@ mod tests {
                         if r % 5 == 0 {
                             ring = (r >> 8) as u32 % 34; // 32, 33: none
                         }
-                        let sensor = SensorWord::firing(ring).unwrap_or(SensorWord::NONE);
+                        // Either side of the ring's centre, and now and then a two-bit
+                        // word of another tube (a wrapped word, or a ring past this one).
+                        let side = if r & 0x100 == 0 { Side::Behind } else { Side::Ahead };
+                        let sensor = match r % 11 {
+                            0 => SensorWord::firing_side(ring, Side::Ahead, 32),
+                            _ => SensorWord::firing_side(ring, side, rings.max(3)),
+                        }
+                        .or(SensorWord::firing(ring))
+                        .unwrap_or(SensorWord::NONE);
                         assert_eq!(
                             p.step(sensor),
                             c.greedy_step(sensor),
-                            "rings {rings} edges {edges:?} shared {shared}"
+                            "rings {rings} edges {edges:?} {kind} {sensor:?}"
                         );
                     }
                     if edges.last() != Some(&65535) {

@@ -85,14 +85,15 @@ impl Window {
     }
 
     /// The rings this window contracts around the firing ring of `sensor`, on
-    /// a periodic tube of `rings` rings (wrapping round). No firing ring, or a
-    /// ring count the bus cannot carry, contracts nothing.
+    /// a periodic tube of `rings` rings (wrapping round). No firing ring, a
+    /// word that does not fit the tube ([`SensorWord::fits`]), or a ring
+    /// count the bus cannot carry, contracts nothing.
     #[inline(always)]
     pub fn actuate(self, sensor: SensorWord, rings: u32) -> ActuatorWord {
         let Some(centre) = sensor.ring() else {
             return ActuatorWord::RELAXED;
         };
-        if rings == 0 || rings > MAX_RINGS || centre >= rings {
+        if rings == 0 || rings > MAX_RINGS || !sensor.fits(rings) {
             return ActuatorWord::RELAXED;
         }
         if rings < WINDOW_LEN {

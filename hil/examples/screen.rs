@@ -3,8 +3,9 @@
 //! drawn from the VALIDATION seed (never the test seed, which only reports).
 //!
 //! usage: cargo run --release -p hil --example screen -- [FAMILY.toml|-] [SEEDS] [KEY=VALUE ...]
-//! keys: episodes, decay, gamma, alpha, epsilon_start, state (e.g. shared:2,8,32), update.
-//! `-` is the paper scene with random starts (the default `train`).
+//! keys: episodes, decay, gamma, alpha, epsilon_start, state (e.g. shared:2,8,32 or side:2,8,32),
+//! update. `-` is the paper scene with random starts (the default `train`). The scenes get the
+//! sensor the state reads (`sensor = "side"` for `side:..`).
 use anyhow::{bail, Context, Result};
 use hil::learner::{eval, Config, EpisodeSet, Evaluation, Protocol, StateKind, Update};
 use plant::{Family, Scene};
@@ -32,6 +33,7 @@ fn main() -> Result<()> {
         }
     }
     config.validate(family.base().rings)?;
+    let family = with_sensor(family, config.state.sensor())?;
     // The screening set takes the test set's slot in the evaluation, so a run's
     // `test` score below is a score on validation-seed episodes.
     let screen = EpisodeSet::draw(&family, eval::VALIDATION_SEED, 64)?;
@@ -61,4 +63,11 @@ fn main() -> Result<()> {
         args.get(2..).unwrap_or_default().join(" ")
     );
     Ok(())
+}
+
+/// `family` with its base scene's sensor set to `sensor` (the ranges kept).
+fn with_sensor(family: Family, sensor: plant::Sensor) -> Result<Family> {
+    let base = Scene { sensor, ..family.base().clone() };
+    let ranges: Vec<(&str, f64, f64)> = family.ranges().iter().map(|r| (r.key, r.lo, r.hi)).collect();
+    Ok(if family.is_fixed() { Family::fixed(base) } else { Family::new(base, &ranges)? })
 }

@@ -278,6 +278,7 @@ impl TableFile {
             StateKind::Paper => ("paper", Vec::new()),
             StateKind::Dwell { edges } => ("dwell", edges.clone()),
             StateKind::Shared { edges } => ("shared", edges.clone()),
+            StateKind::SharedSide { edges } => ("shared_side", edges.clone()),
         };
         let n = self.bits.len();
         let mut out = String::new();

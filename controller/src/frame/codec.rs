@@ -55,13 +55,13 @@ pub fn crc16(data: &[u8]) -> u16 {
 }
 
 /// The bytes of a state space on the wire (and in a fingerprint):
-/// rings, shared, edge count, 7 edges u16.
+/// rings, shared (0 per ring, 1 shared, 2 shared by side), edge count, 7 edges u16.
 fn space_bytes(space: &StateSpace) -> [u8; 17] {
     let mut out = [0u8; 17];
     let mut w = Writer { buf: &mut out, at: 0 };
     // rings <= 32 and at most 7 edges: both fit a byte.
     w.u8(space.rings() as u8);
-    w.u8(u8::from(space.is_shared()));
+    w.u8(u8::from(space.is_shared()) + u8::from(space.has_side()));
     w.u8(space.edges().len() as u8);
     for k in 0..MAX_DWELL_BUCKETS - 1 {
         w.u16(space.edges().get(k).copied().unwrap_or(0));
@@ -277,6 +277,7 @@ impl Frame {
                 let space = match shared {
                     0 => StateSpace::dwell(rings, used),
                     1 => StateSpace::shared(rings, used),
+                    2 => StateSpace::shared_side(rings, used),
                     _ => None,
                 }
                 .ok_or(FrameError::Payload)?;

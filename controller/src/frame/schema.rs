@@ -191,7 +191,7 @@ impl ErrorCode {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Message {
     /// Request (kind 0x01, 27 bytes): the state space and the RNG seed.
-    /// Payload: rings u8, shared u8 (0/1), edge count u8, 7 dwell edges
+    /// Payload: rings u8, shared u8 (0/1, 2 = shared by side), edge count u8, 7 dwell edges
     /// u16 (unused ones 0), seed u64, capacity hint u16 (0).
     Setup {
         /// The state space of the scene.

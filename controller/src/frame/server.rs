@@ -189,11 +189,8 @@ impl<B: Brain> Server<B> {
             return Ok(Message::Report { stack_bytes: self.brain.stack_bytes(), steps: self.steps });
         }
         let rings = self.rings.ok_or(ErrorCode::Unexpected)?;
-        // A ring beyond the tube is a corrupt payload, not "none".
-        let on_tube = |sensor: SensorWord| match sensor.ring() {
-            Some(ring) if ring >= rings => Err(ErrorCode::Payload),
-            _ => Ok(sensor),
-        };
+        // A ring beyond the tube (or a second bit that is not its next ring) is a corrupt payload, not "none".
+        let on_tube = |sensor: SensorWord| if sensor.fits(rings) { Ok(sensor) } else { Err(ErrorCode::Payload) };
         match msg {
             Message::Start { epsilon, params, exploration } => {
                 self.brain.start(epsilon, params, exploration).map(|()| Message::Ack)

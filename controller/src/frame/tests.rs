@@ -16,6 +16,7 @@ fn samples() -> Vec<Frame> {
         Message::Setup { space, seed: 0x0123_4567_89AB_CDEF },
         Message::Setup { space: StateSpace::paper(32).unwrap(), seed: 1 },
         Message::Setup { space: StateSpace::dwell(5, &[2, 3, 4, 5, 6, 7, 8]).unwrap(), seed: u64::MAX },
+        Message::Setup { space: StateSpace::shared_side(20, &[2, 8, 32]).unwrap(), seed: 7 },
         Message::Start {
             epsilon: Epsilon::ONE,
             params: Params { alpha: DefaultFixed::from_bits(-5), gamma: DefaultFixed::MAX },
@@ -27,6 +28,7 @@ fn samples() -> Vec<Frame> {
             exploration: Exploration::HoldWhileRingFires,
         },
         Message::Sense { sensor: SensorWord::firing(31).unwrap() },
+        Message::Sense { sensor: SensorWord::firing_side(19, crate::bus::Side::Ahead, 20).unwrap() },
         Message::Sense { sensor: SensorWord::NONE },
         Message::Learn { sensor: SensorWord::firing(3).unwrap(), reward: DefaultFixed::from_bits(-123_456) },
         Message::End { sensor: SensorWord::NONE, reward: DefaultFixed::MIN },

@@ -20,6 +20,13 @@ pub enum StateKind {
         /// Dwell bucket edges in steps (empty: one row for any ring).
         edges: Vec<u16>,
     },
+    /// Ring-invariant dwell buckets, each split by the side the sensor word
+    /// reports (behind / ahead of the firing ring's centre), plus "none".
+    /// Needs the scene's side sensor (`sensor = "side"`).
+    SharedSide {
+        /// Dwell bucket edges in steps (empty: one row per side).
+        edges: Vec<u16>,
+    },
 }
 
 impl StateKind {
@@ -29,10 +36,20 @@ impl StateKind {
             StateKind::Paper => StateSpace::paper(rings),
             StateKind::Dwell { edges } => StateSpace::dwell(rings, edges),
             StateKind::Shared { edges } => StateSpace::shared(rings, edges),
+            StateKind::SharedSide { edges } => StateSpace::shared_side(rings, edges),
         }
     }
 
-    /// Short spelling: `paper`, `dwell:2,8`, `shared:2,8`, `shared:`.
+    /// The sensor the state space reads: the side sensor for [`StateKind::SharedSide`]
+    /// (the ahead rows are never reached with the paper's one-bit word).
+    pub fn sensor(&self) -> plant::Sensor {
+        match self {
+            StateKind::SharedSide { .. } => plant::Sensor::Side,
+            _ => plant::Sensor::Firing,
+        }
+    }
+
+    /// Short spelling: `paper`, `dwell:2,8`, `shared:2,8`, `shared:`, `side:2,8,32`.
     pub fn parse(text: &str) -> Result<StateKind, ConfigError> {
         let edges = |list: &str| -> Result<Vec<u16>, ConfigError> {
             list.split(',')
@@ -50,6 +67,8 @@ impl StateKind {
             Ok(StateKind::Dwell { edges: edges(list)? })
         } else if let Some(list) = text.strip_prefix("shared") {
             Ok(StateKind::Shared { edges: edges(list.trim_start_matches(':'))? })
+        } else if let Some(list) = text.strip_prefix("side") {
+            Ok(StateKind::SharedSide { edges: edges(list.trim_start_matches(':'))? })
         } else {
             Err(ConfigError::StateSyntax(text.into()))
         }
@@ -64,6 +83,8 @@ impl std::fmt::Display for StateKind {
             StateKind::Dwell { edges } => write!(f, "dwell:{}", list(edges)),
             StateKind::Shared { edges } if edges.is_empty() => write!(f, "shared"),
             StateKind::Shared { edges } => write!(f, "shared:{}", list(edges)),
+            StateKind::SharedSide { edges } if edges.is_empty() => write!(f, "side"),
+            StateKind::SharedSide { edges } => write!(f, "side:{}", list(edges)),
         }
     }
 }
@@ -530,7 +551,7 @@ pub enum ConfigError {
     #[error("hold {0}: must be below 65534 (the codes above are the segment updates; use --update)")]
     Hold(u16),
     /// A state spelling of no known kind.
-    #[error("state `{0}`: expected paper | dwell:E1,E2.. | shared[:E1,E2..]")]
+    #[error("state `{0}`: expected paper | dwell:E1,E2.. | shared[:E1,E2..] | side[:E1,E2..]")]
     StateSyntax(String),
     /// A state encoding the scene's tube cannot have.
     #[error("state {state}: not a valid state space on {rings} rings (edges strictly increasing, >= 2, at most 7)")]
