@@ -33,7 +33,7 @@ fn main() -> Result<()> {
         }
     }
     config.validate(family.base().rings)?;
-    let family = with_sensor(family, config.state.sensor())?;
+    let family = config.sensing(&family)?;
     // The screening set takes the test set's slot in the evaluation, so a run's
     // `test` score below is a score on validation-seed episodes.
     let screen = EpisodeSet::draw(&family, eval::VALIDATION_SEED, 64)?;
@@ -63,11 +63,4 @@ fn main() -> Result<()> {
         args.get(2..).unwrap_or_default().join(" ")
     );
     Ok(())
-}
-
-/// `family` with its base scene's sensor set to `sensor` (the ranges kept).
-fn with_sensor(family: Family, sensor: plant::Sensor) -> Result<Family> {
-    let base = Scene { sensor, ..family.base().clone() };
-    let ranges: Vec<(&str, f64, f64)> = family.ranges().iter().map(|r| (r.key, r.lo, r.hi)).collect();
-    Ok(if family.is_fixed() { Family::fixed(base) } else { Family::new(base, &ranges)? })
 }

@@ -43,10 +43,14 @@ fn dwell_range(edges: &[u16], bucket: u8) -> String {
 }
 
 /// The name of row `s` with the dwell range it covers: "dwell 1", "dwell 2-7",
-/// "ring 3 dwell 32+", "ring 3", "any ring", "none".
+/// "ring 3 dwell 32+", "ring 3", "any ring", "dwell 8-31 ahead", "none".
 pub fn state_label(space: StateSpace, s: usize) -> Option<String> {
     Some(match space.decode(s)? {
         State::Dwell { bucket } => format!("dwell {}", dwell_range(space.edges(), bucket)),
+        State::DwellSide { side, .. } if space.edges().is_empty() => side.name().to_string(),
+        State::DwellSide { bucket, side } => {
+            format!("dwell {} {}", dwell_range(space.edges(), bucket), side.name())
+        }
         State::RingDwell { ring, bucket } => {
             format!("ring {ring} dwell {}", dwell_range(space.edges(), bucket))
         }
@@ -379,11 +383,23 @@ impl TableFile {
             "// State {} on {} rings. No dependencies (no_std as is): paste it, then per control step",
             self.state, self.rings
         );
-        let _ = writeln!(
-            out,
-            "// `actuator(ring, window(Some(ring), dwell))`, dwell = consecutive steps `ring` has fired"
-        );
-        let _ = writeln!(out, "// (1 on the first); with no ring firing, nothing contracts.");
+        if space.has_side() {
+            let _ = writeln!(
+                out,
+                "// `actuator(ring, window(Some(ring), dwell, ahead))`, dwell = consecutive steps `ring` has fired"
+            );
+            let _ = writeln!(
+                out,
+                "// (1 on the first), ahead = the sensor word also has bit (ring + 1) % RINGS (ring + 1 bulges"
+            );
+            let _ = writeln!(out, "// more than ring - 1); with no ring firing, nothing contracts.");
+        } else {
+            let _ = writeln!(
+                out,
+                "// `actuator(ring, window(Some(ring), dwell))`, dwell = consecutive steps `ring` has fired"
+            );
+            let _ = writeln!(out, "// (1 on the first); with no ring firing, nothing contracts.");
+        }
         let _ = writeln!(out, "\n/// Rings on the tube (periodic: ring RINGS - 1 neighbours ring 0).");
         let _ = writeln!(out, "pub const RINGS: u32 = {};", self.rings);
         let _ = writeln!(
@@ -402,7 +418,8 @@ impl TableFile {
         );
         let _ = writeln!(
             out,
-            "/// rows `ring * (DWELL_EDGES.len() + 1) + bucket` (or `bucket` if SHARED), then \"none\"."
+            "/// rows `ring * (DWELL_EDGES.len() + 1) + bucket` (or `bucket` if SHARED{}), then \"none\".",
+            if space.has_side() { "; `+ DWELL_EDGES.len() + 1` when ahead" } else { "" }
         );
         let _ = writeln!(out, "pub const WINDOWS: [u8; {}] = [", space.count());
         for (s, label) in labels.iter().enumerate() {
@@ -410,7 +427,8 @@ impl TableFile {
             let _ = writeln!(out, "    0b{:05b}, // {label}: {w}", w.index());
         }
         let _ = writeln!(out, "];");
-        out.push_str(POLICY_LOOKUP);
+        out.push_str(if space.has_side() { POLICY_LOOKUP_SIDE } else { POLICY_LOOKUP });
+        out.push_str(ACTUATOR_LOOKUP);
         out
     }
 }
@@ -430,7 +448,28 @@ pub fn window(ring: Option<u32>, dwell: u16) -> u8 {
     };
     WINDOWS.get(row).copied().unwrap_or(0)
 }
+";
 
+/// `window` of a side state space's `q_policy.rs` (rows split by side).
+const POLICY_LOOKUP_SIDE: &str = "
+/// The window for `ring` firing for the `dwell`-th step in a row, with the bolus ahead of its
+/// centre or not (`None`: no ring fires).
+pub fn window(ring: Option<u32>, dwell: u16, ahead: bool) -> u8 {
+    let last = WINDOWS.len() - 1; // the \"none\" row
+    let row = match ring {
+        None => last,
+        Some(ring) if ring >= RINGS => return 0,
+        Some(_) => {
+            let bucket = DWELL_EDGES.iter().filter(|&&edge| edge <= dwell).count();
+            if ahead { DWELL_EDGES.len() + 1 + bucket } else { bucket }
+        }
+    };
+    WINDOWS.get(row).copied().unwrap_or(0)
+}
+";
+
+/// The `actuator` function of `q_policy.rs` (the same for every table).
+const ACTUATOR_LOOKUP: &str = "
 /// The rings to contract (bit r = ring r): `window` placed on rings ring-2 .. ring+2, wrapping round.
 pub fn actuator(ring: u32, window: u8) -> u32 {
     let rings = (0..5u32).filter(|d| (window >> d) & 1 == 1).map(|d| (ring + d + 2 * RINGS - 2) % RINGS);

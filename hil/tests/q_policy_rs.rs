@@ -3,7 +3,7 @@
 //! every ring and dwell time, the window and actuator word of the controller
 //! on the same table: for the reference table and for each kind of state space.
 
-use controller::{Controller, SensorWord};
+use controller::{Controller, SensorWord, Side};
 use hil::export::{state_labels, TableFile, FRAC_BITS};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
@@ -46,16 +46,24 @@ fn with_state(state: Value, rows: usize) -> TableFile {
     table
 }
 
+/// Whether the bolus is ahead of the firing ring's centre at this dwell, in
+/// the streams of a side state space (both sides in every dwell bucket).
+fn ahead(dwell: u16) -> bool {
+    dwell % 3 == 0
+}
+
 /// Compiles `source` with a `main` that prints `ring dwell window actuator`
-/// per ring and dwell, then `none window`; returns its output lines.
-fn run_standalone(source: &str, dir: &Path) -> Vec<String> {
+/// per ring and dwell, then `none window`; returns its output lines. A side
+/// space's `window` also takes whether the bolus is ahead ([`ahead`]).
+fn run_standalone(source: &str, dir: &Path, side: bool) -> Vec<String> {
     std::fs::write(dir.join("q_policy.rs"), source).unwrap();
+    let (ahead, none) = if side { (", dwell % 3 == 0", ", false") } else { ("", "") };
     std::fs::write(
         dir.join("main.rs"),
         format!(
             "include!(\"q_policy.rs\");\nfn main() {{\n    for ring in 0..RINGS {{\n        for dwell in 1..={MAX_DWELL}u16 {{\n            \
-             let w = window(Some(ring), dwell);\n            println!(\"{{ring}} {{dwell}} {{w}} {{}}\", actuator(ring, w));\n        \
-             }}\n    }}\n    println!(\"none {{}}\", window(None, 1));\n}}\n"
+             let w = window(Some(ring), dwell{ahead});\n            println!(\"{{ring}} {{dwell}} {{w}} {{}}\", actuator(ring, w));\n        \
+             }}\n    }}\n    println!(\"none {{}}\", window(None, 1{none}));\n}}\n"
         ),
     )
     .unwrap();
@@ -87,8 +95,9 @@ fn controller_lines(table: &TableFile) -> Vec<String> {
     let mut seen = vec![false; space.count()];
     for ring in 0..table.rings {
         ctl.reset();
-        let sensor = SensorWord::firing(ring).unwrap();
         for dwell in 1..=MAX_DWELL {
+            let side = if space.has_side() && ahead(dwell) { Side::Ahead } else { Side::Behind };
+            let sensor = SensorWord::firing_side(ring, side, table.rings).unwrap();
             let step = ctl.greedy_step(sensor);
             seen[step.state] = true;
             lines.push(format!("{ring} {dwell} {} {}", step.window.index(), step.actuator.bits()));
@@ -105,7 +114,8 @@ fn check(table: &TableFile) {
     let dir = tempfile::tempdir().unwrap();
     let source = table.policy_source().unwrap();
     assert!(!source.contains("controller"), "q_policy.rs names no crate");
-    let ours = run_standalone(&source, dir.path());
+    let side = table.state.space(table.rings).unwrap().has_side();
+    let ours = run_standalone(&source, dir.path(), side);
     let theirs = controller_lines(table);
     assert_eq!(ours.len(), theirs.len());
     for (a, b) in ours.iter().zip(&theirs) {
@@ -129,6 +139,8 @@ fn every_kind_of_state_space_lookup_equals_controller() {
     check(&with_state(json!({"kind": "shared", "edges": []}), 2));
     check(&with_state(json!({"kind": "dwell", "edges": [2, 8]}), 61));
     check(&with_state(json!({"kind": "paper"}), 21));
+    check(&with_state(json!({"kind": "shared_side", "edges": [2, 8, 32]}), 9));
+    check(&with_state(json!({"kind": "shared_side", "edges": []}), 3));
 }
 
 #[test]

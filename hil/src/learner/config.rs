@@ -229,6 +229,7 @@ impl Overrides {
 /// The configurations by name; the first is the default.
 pub const CONFIG_NAMES: &[&str] = &[
     "segment-sarsa-visits",
+    "segment-sarsa-visits-side",
     "segment-sarsa",
     "segment",
     "invariant-dwell-hold",
@@ -269,6 +270,12 @@ impl Config {
                 update: Update::SegmentSarsaVisits,
                 ..base(shared(&[2, 8, 32]), 0.005, 0.005, 0.99, 10000, 0.9, 0, 0)
             },
+            // The same with every dwell row split by the side the sensor word reports (behind or
+            // ahead of the firing ring's centre: the scenes get `sensor = "side"`): 9 rows.
+            "segment-sarsa-visits-side" => Config {
+                update: Update::SegmentSarsaVisits,
+                ..base(StateKind::SharedSide { edges: vec![2, 8, 32] }, 0.005, 0.005, 0.99, 10000, 0.9, 0, 0)
+            },
             // The first segment rule of issue 9's research: one row per dwell bucket
             // (1, 2-7, 8-31, 32+ steps of the same ring firing, shared by all rings; the 32+ row
             // sees a stall), segment SARSA, gamma 0.99, alpha 0.1 -> 0.001, epsilon 1 -> 0 over
@@ -300,6 +307,19 @@ impl Config {
             "invariant-dwell" => base(shared(&[2, 8]), 0.1, 0.01, 0.99, 5000, 0.8, 0, 0),
             _ => return None,
         })
+    }
+
+    /// `family` with the sensor this configuration's state reads ([`StateKind::sensor`]) in its
+    /// base scene, so in every scene drawn from it (training, validation, test, provenance); the
+    /// ranges kept. A family that already has it is returned as it is.
+    pub fn sensing(&self, family: &plant::Family) -> Result<plant::Family, plant::SceneError> {
+        let sensor = self.state.sensor();
+        if sensor.is_firing() || family.base().sensor == sensor {
+            return Ok(family.clone());
+        }
+        let base = plant::Scene { sensor, ..family.base().clone() };
+        let ranges: Vec<(&str, f64, f64)> = family.ranges().iter().map(|r| (r.key, r.lo, r.hi)).collect();
+        Ok(if family.is_fixed() { plant::Family::fixed(base) } else { plant::Family::new(base, &ranges)? })
     }
 
     /// The default configuration (the one that works best).

@@ -42,6 +42,12 @@ pub enum TrainError {
         /// Rows of the state space.
         rows: usize,
     },
+    /// The state space reads a sensor the scenes do not send.
+    #[error("state {state} reads the sensor word's side: the scenes need sensor = \"side\" (Config::sensing)")]
+    Sensor {
+        /// The state encoding.
+        state: StateKind,
+    },
     /// The plant blew up.
     #[error(transparent)]
     BlowUp(#[from] BlowUp),
@@ -217,6 +223,9 @@ pub fn train_on<P: Plant>(
     mut progress: impl FnMut(u32),
     mut episode_plant: impl FnMut(Oesophagus) -> Result<P, TrainError>,
 ) -> Result<Run, TrainError> {
+    if config.state.sensor() != family.base().sensor && !config.state.sensor().is_firing() {
+        return Err(TrainError::Sensor { state: config.state.clone() });
+    }
     let base = Oesophagus::new(family.base())?;
     let start = &base;
     let rings = start.scene().rings;

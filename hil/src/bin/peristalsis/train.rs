@@ -93,8 +93,10 @@ fn print_test(run: &Run) {
 
 pub fn train(args: TrainArgs) -> Result<()> {
     let family = crate::scene::family(args.scene.scene.as_deref(), &args.scene.set, args.fixed_start)?;
-    let scene = family.base().clone();
     let config = args.learner.config()?;
+    // A side state space reads the side sensor: every scene gets it (and the provenance says so).
+    let family = config.sensing(&family)?;
+    let scene = family.base().clone();
     let space = config.validate(scene.rings).map_err(|e| match &args.learner.config_file {
         Some(path) => anyhow::anyhow!("--config-file {}: {e}", path.display()),
         None => e.into(),
@@ -295,6 +297,7 @@ pub fn verify(args: VerifyArgs) -> Result<()> {
             None,
         ),
     };
+    let family = config.sensing(&family)?;
     let evaluation = Evaluation::new(&family, Protocol::default())?;
     let bar = bar(u64::from(config.episodes), Style::Episodes, !args.json);
     bar.set_message(format!("lockstep {} seed {seed}", config.name));
