@@ -144,7 +144,13 @@ impl StateSpace {
             rest = rest_in;
             out = rest_out;
         }
-        Some(StateSpace { rings: rings as u8, edge_count: edges.len() as u8, edges: stored, shared, side: false })
+        Some(StateSpace {
+            rings: rings as u8,
+            edge_count: edges.len() as u8,
+            edges: stored,
+            shared,
+            side: false,
+        })
     }
 
     /// Rings on the tube.
@@ -418,7 +424,10 @@ mod tests {
             assert_eq!(space.index(space.decode(i).unwrap()), Some(i));
         }
         assert_eq!(space.index(State::Dwell { bucket: 0 }), None);
-        assert_eq!(StateSpace::shared(20, &[2]).unwrap().index(State::DwellSide { bucket: 0, side: Side::Behind }), None);
+        assert_eq!(
+            StateSpace::shared(20, &[2]).unwrap().index(State::DwellSide { bucket: 0, side: Side::Behind }),
+            None
+        );
         assert_ne!(space, StateSpace::shared(20, &[2, 8, 32]).unwrap());
         assert!(StateSpace::shared_side(2, &[]).is_none() && StateSpace::shared_side(20, &[1]).is_none());
         assert_eq!(StateSpace::shared_side(3, &[]).unwrap().count(), 3);

@@ -48,8 +48,8 @@ fn with_state(state: Value, rows: usize) -> TableFile {
 
 /// Whether the bolus is ahead of the firing ring's centre at this dwell, in
 /// the streams of a side state space (both sides in every dwell bucket).
-fn ahead(dwell: u16) -> bool {
-    dwell % 3 == 0
+fn ahead(ring: u32, dwell: u16) -> bool {
+    (ring + u32::from(dwell)) % 3 == 0
 }
 
 /// Compiles `source` with a `main` that prints `ring dwell window actuator`
@@ -57,7 +57,7 @@ fn ahead(dwell: u16) -> bool {
 /// space's `window` also takes whether the bolus is ahead ([`ahead`]).
 fn run_standalone(source: &str, dir: &Path, side: bool) -> Vec<String> {
     std::fs::write(dir.join("q_policy.rs"), source).unwrap();
-    let (ahead, none) = if side { (", dwell % 3 == 0", ", false") } else { ("", "") };
+    let (ahead, none) = if side { (", (ring + u32::from(dwell)) % 3 == 0", ", false") } else { ("", "") };
     std::fs::write(
         dir.join("main.rs"),
         format!(
@@ -96,7 +96,7 @@ fn controller_lines(table: &TableFile) -> Vec<String> {
     for ring in 0..table.rings {
         ctl.reset();
         for dwell in 1..=MAX_DWELL {
-            let side = if space.has_side() && ahead(dwell) { Side::Ahead } else { Side::Behind };
+            let side = if space.has_side() && ahead(ring, dwell) { Side::Ahead } else { Side::Behind };
             let sensor = SensorWord::firing_side(ring, side, table.rings).unwrap();
             let step = ctl.greedy_step(sensor);
             seen[step.state] = true;

@@ -190,7 +190,8 @@ impl<B: Brain> Server<B> {
         }
         let rings = self.rings.ok_or(ErrorCode::Unexpected)?;
         // A ring beyond the tube (or a second bit that is not its next ring) is a corrupt payload, not "none".
-        let on_tube = |sensor: SensorWord| if sensor.fits(rings) { Ok(sensor) } else { Err(ErrorCode::Payload) };
+        let on_tube =
+            |sensor: SensorWord| if sensor.fits(rings) { Ok(sensor) } else { Err(ErrorCode::Payload) };
         match msg {
             Message::Start { epsilon, params, exploration } => {
                 self.brain.start(epsilon, params, exploration).map(|()| Message::Ack)

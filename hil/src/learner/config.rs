@@ -270,11 +270,14 @@ impl Config {
                 update: Update::SegmentSarsaVisits,
                 ..base(shared(&[2, 8, 32]), 0.005, 0.005, 0.99, 10000, 0.9, 0, 0)
             },
-            // The same with every dwell row split by the side the sensor word reports (behind or
-            // ahead of the firing ring's centre: the scenes get `sensor = "side"`): 9 rows.
+            // The same learner on rows shared by all rings that see which side of the firing
+            // ring's centre the bolus is on (the sensor word's side bit: the scenes get
+            // `sensor = "side"`) and a stall (dwell 32+): behind / ahead x dwell 1-31 / 32+, plus
+            // "none" (5 rows, as the default). The side replaces the dwell edges 2 and 8, which
+            // only guessed it (screened on the validation seed: docs/learning.md).
             "segment-sarsa-visits-side" => Config {
                 update: Update::SegmentSarsaVisits,
-                ..base(StateKind::SharedSide { edges: vec![2, 8, 32] }, 0.005, 0.005, 0.99, 10000, 0.9, 0, 0)
+                ..base(StateKind::SharedSide { edges: vec![32] }, 0.005, 0.005, 0.99, 10000, 0.9, 0, 0)
             },
             // The first segment rule of issue 9's research: one row per dwell bucket
             // (1, 2-7, 8-31, 32+ steps of the same ring firing, shared by all rings; the 32+ row

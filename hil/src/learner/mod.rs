@@ -43,7 +43,9 @@ pub enum TrainError {
         rows: usize,
     },
     /// The state space reads a sensor the scenes do not send.
-    #[error("state {state} reads the sensor word's side: the scenes need sensor = \"side\" (Config::sensing)")]
+    #[error(
+        "state {state} reads the sensor word's side: the scenes need sensor = \"side\" (Config::sensing)"
+    )]
     Sensor {
         /// The state encoding.
         state: StateKind,
