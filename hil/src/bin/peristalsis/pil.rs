@@ -123,7 +123,6 @@ pub fn pil(args: PilArgs) -> Result<()> {
         Some(p) => crate::scene::for_table(args.scene.as_deref(), &args.set, Some(p))?,
         None => crate::scene::load(args.scene.as_deref(), &args.set)?,
     };
-    let start = Oesophagus::new(&scene)?;
     let mode = match args.mode {
         ModeArg::Greedy => Mode::Greedy,
         ModeArg::Learn => Mode::Learn,
@@ -131,6 +130,12 @@ pub fn pil(args: PilArgs) -> Result<()> {
     let mut config =
         Config::named(&args.config).ok_or_else(|| anyhow!("unknown --config {}", args.config))?;
     config.episodes = args.episodes;
+    // Learning with a side state space reads the side sensor (a greedy table's scene has it already).
+    let scene = match mode {
+        Mode::Learn => config.sensing(&plant::Family::fixed(scene))?.base().clone(),
+        Mode::Greedy => scene,
+    };
+    let start = Oesophagus::new(&scene)?;
     let mut defmt_temp = None;
     let via = match &args.process {
         Some(cmd) => Via::Process(cmd.split_whitespace().map(String::from).collect()),
