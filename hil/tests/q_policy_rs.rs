@@ -49,7 +49,7 @@ fn with_state(state: Value, rows: usize) -> TableFile {
 /// Whether the bolus is ahead of the firing ring's centre at this dwell, in
 /// the streams of a side state space (both sides in every dwell bucket).
 fn ahead(ring: u32, dwell: u16) -> bool {
-    (ring + u32::from(dwell)) % 3 == 0
+    (ring + u32::from(dwell)).is_multiple_of(3)
 }
 
 /// Compiles `source` with a `main` that prints `ring dwell window actuator`
