@@ -604,3 +604,52 @@ pub enum ConfigError {
     #[error("episodes must be at least 1")]
     NoEpisodes,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use plant::{Family, Scene, Sensor};
+
+    #[test]
+    fn side_state_spells_round_trip_and_reads_the_side_sensor() {
+        let side = StateKind::parse("side:32").unwrap();
+        assert_eq!(side, StateKind::SharedSide { edges: vec![32] });
+        assert_eq!(
+            (side.to_string(), StateKind::parse("side").unwrap().to_string()),
+            ("side:32".into(), "side".into())
+        );
+        assert_eq!(side.space(20).map(|s| (s.count(), s.has_side())), Some((5, true)));
+        assert_eq!(side.space(2), None);
+        assert_eq!(
+            (side.sensor(), StateKind::parse("shared:2,8").unwrap().sensor()),
+            (Sensor::Side, Sensor::Firing)
+        );
+        assert!(StateKind::parse("side:3,3").unwrap().space(20).is_none());
+    }
+
+    #[test]
+    fn sensing_gives_the_scenes_the_state_s_sensor_and_keeps_the_ranges() {
+        let family = Family::random_start(Scene::default());
+        let side = Config::named("segment-sarsa-visits-side").unwrap();
+        let sensed = side.sensing(&family).unwrap();
+        assert_eq!(sensed.base().sensor, Sensor::Side);
+        assert_eq!(sensed.ranges(), family.ranges());
+        assert_eq!(Scene { sensor: Sensor::Firing, ..sensed.base().clone() }, *family.base());
+        assert_eq!(side.sensing(&sensed).unwrap(), sensed, "idempotent");
+        assert_eq!(Config::default_config().sensing(&family).unwrap(), family, "the default is untouched");
+        let fixed = side.sensing(&Family::fixed(Scene::default())).unwrap();
+        assert!(fixed.is_fixed() && fixed.base().sensor == Sensor::Side);
+        assert_eq!(side.validate(20).unwrap().count(), 5);
+    }
+
+    /// Training a side state space on scenes that send the one-bit word is refused, by name.
+    #[test]
+    fn training_refuses_a_side_state_without_the_side_sensor() {
+        let family = Family::fixed(Scene::default());
+        let protocol = crate::learner::Protocol { test: 1, validation: 1 };
+        let evaluation = crate::learner::Evaluation::new(&family, protocol).unwrap();
+        let side = Config::named("segment-sarsa-visits-side").unwrap();
+        let err = crate::learner::train(&family, &evaluation, &side, 1, |_| {}).err().unwrap().to_string();
+        assert!(err.contains("sensor = \"side\""), "{err}");
+    }
+}
