@@ -104,15 +104,17 @@ impl SensorWord {
     /// the tube and, for a two-bit word, its second bit is the next ring
     /// (mod `rings`, so a wrapped word needs ring `rings - 1` to fire).
     pub const fn fits(self, rings: u32) -> bool {
-        match (self.ring(), self.side()) {
-            (None, _) => true,
-            (Some(ring), Some(Side::Ahead)) => {
-                rings >= 3 && ring < rings && {
-                    let next = if ring + 1 == rings { 0 } else { ring + 1 };
-                    self.0 == (1 << ring) | (1 << next)
-                }
+        let bits = self.0;
+        // No bit or one bit (the paper's word) first: two instructions and a compare.
+        if bits & bits.wrapping_sub(1) == 0 {
+            return bits == 0 || bits.trailing_zeros() < rings;
+        }
+        match self.ring() {
+            Some(ring) if rings >= 3 && ring < rings => {
+                let next = if ring + 1 == rings { 0 } else { ring + 1 };
+                bits == (1 << ring) | (1 << next)
             }
-            (Some(ring), _) => ring < rings,
+            _ => false,
         }
     }
 }
