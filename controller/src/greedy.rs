@@ -1,7 +1,7 @@
 //! The inference-only controller: one greedy window per table row, no
 //! Q-values. What a flashed firmware needs to run a trained policy.
 
-use crate::bus::{ActuatorWord, SensorWord, Side, MAX_RINGS};
+use crate::bus::{ActuatorWord, SensorWord, MAX_RINGS};
 use crate::controller::Step;
 use crate::state::{StateSpace, MAX_DWELL_BUCKETS};
 use crate::table::{QTable, ACTIONS};
@@ -131,8 +131,15 @@ impl<const S: usize> GreedyPolicy<S> {
     /// One greedy step.
     pub fn step(&mut self, sensor: SensorWord) -> Step {
         // 32 when no ring fires, so the bound check below also catches "none".
-        let ring = sensor.ring().unwrap_or(MAX_RINGS);
-        if ring >= self.rings || !sensor.fits(self.rings) {
+        // The one-bit word (the paper's) takes the short path: its lowest bit is the ring.
+        let bits = sensor.bits();
+        let one_bit = bits & bits.wrapping_sub(1) == 0;
+        let ring = match sensor.ring() {
+            _ if one_bit => bits.trailing_zeros(),
+            Some(ring) if sensor.fits(self.rings) => ring,
+            _ => MAX_RINGS,
+        };
+        if ring >= self.rings {
             // No ring, or a word that does not fit the tube (a bus fault): "none".
             self.ring = NO_RING;
             let state = self.none_state as usize;
@@ -152,7 +159,8 @@ impl<const S: usize> GreedyPolicy<S> {
                 self.countdown = self.gaps.get(self.bucket as usize & 7).map_or(0, |&g| u32::from(g));
             }
         }
-        let side = if sensor.side() == Some(Side::Ahead) { self.ahead } else { 0 };
+        // A two-bit word that fits is "ahead" (Side::Ahead).
+        let side = if one_bit { 0 } else { self.ahead };
         let state = (ring * self.stride + self.bucket + side) as usize;
         let window = self.windows.get(state).copied().unwrap_or_default();
         let actuator = if self.rings < WINDOW_LEN {
@@ -173,7 +181,7 @@ impl<const S: usize> GreedyPolicy<S> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bus::SensorWord;
+    use crate::bus::{SensorWord, Side};
     use crate::controller::Controller;
     use crate::value::I8F24;
 
