@@ -30,6 +30,8 @@ pub struct GreedyPolicy<const S: usize> {
     mask: u32,
     /// Rows per ring: buckets, or 0 when all rings share their rows.
     stride: u32,
+    /// Row offset of the "ahead" rows: buckets in a side space, else 0.
+    ahead: u32,
     /// Steps from one edge to the next: `gaps[0] = e0 - 1`, `gaps[k] =
     /// e_k - e_(k-1)`, then 0 (no further edge).
     gaps: [u16; MAX_DWELL_BUCKETS],
@@ -83,6 +85,7 @@ impl<const S: usize> GreedyPolicy<S> {
             rings,
             mask: u32::MAX >> (MAX_RINGS - rings),
             stride: if space.is_shared() { 0 } else { space.buckets() as u32 },
+            ahead: if space.has_side() { space.buckets() as u32 } else { 0 },
             gaps,
             none_state: space.none_index() as u32,
             ring: NO_RING,
@@ -138,9 +141,19 @@ impl<const S: usize> GreedyPolicy<S> {
     /// One greedy step.
     pub fn step(&mut self, sensor: SensorWord) -> Step {
         // 32 when no ring fires, so the bound check below also catches "none".
-        let ring = sensor.bits().trailing_zeros();
+        // The one-bit word (the paper's) takes the short path: its lowest bit is the ring.
+        let bits = sensor.bits();
+        let one_bit = bits & bits.wrapping_sub(1) == 0;
+        let ring = if one_bit {
+            bits.trailing_zeros()
+        } else {
+            match sensor.ring() {
+                Some(ring) if sensor.fits(self.rings) => ring,
+                _ => MAX_RINGS,
+            }
+        };
         if ring >= self.rings {
-            // No ring, or one beyond the tube (a bus fault): "none".
+            // No ring, or a word that does not fit the tube (a bus fault): "none".
             self.ring = NO_RING;
             let state = self.none_state as usize;
             let window = self.row_window(state);
@@ -159,7 +172,9 @@ impl<const S: usize> GreedyPolicy<S> {
                 self.countdown = self.gaps.get(self.bucket as usize & 7).map_or(0, |&g| u32::from(g));
             }
         }
-        let state = (ring * self.stride + self.bucket) as usize;
+        // A two-bit word that fits is "ahead" (Side::Ahead).
+        let side = if one_bit { 0 } else { self.ahead };
+        let state = (ring * self.stride + self.bucket + side) as usize;
         let window = self.row_window(state);
         let actuator = if self.rings < WINDOW_LEN {
             window.actuate(sensor, self.rings)
@@ -179,7 +194,7 @@ impl<const S: usize> GreedyPolicy<S> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bus::SensorWord;
+    use crate::bus::{SensorWord, Side};
     use crate::controller::Controller;
     use crate::value::I8F24;
 
@@ -224,11 +239,12 @@ mod tests {
         let edge_sets: [&[u16]; 5] = [&[], &[2], &[2, 8], &[3, 4, 9], &[2, 3, 4, 5, 6, 7, 65535]];
         for rings in [1, 2, 4, 5, 6, 19, 20, 27, 28, 31, 32] {
             for edges in edge_sets {
-                for shared in [false, true] {
-                    let space = if shared {
-                        StateSpace::shared(rings, edges)
-                    } else {
-                        StateSpace::dwell(rings, edges)
+                for kind in ["dwell", "shared", "side"] {
+                    let space = match kind {
+                        "dwell" => StateSpace::dwell(rings, edges),
+                        "shared" => StateSpace::shared(rings, edges),
+                        _ if rings < 3 => continue,
+                        _ => StateSpace::shared_side(rings, edges),
                     }
                     .unwrap();
                     const ROWS: usize = crate::MAX_STATES;
@@ -247,11 +263,19 @@ mod tests {
                         if r % 5 == 0 {
                             ring = (r >> 8) as u32 % 34; // 32, 33: none
                         }
-                        let sensor = SensorWord::firing(ring).unwrap_or(SensorWord::NONE);
+                        // Either side of the ring's centre, and now and then a two-bit
+                        // word of another tube (a wrapped word, or a ring past this one).
+                        let side = if r & 0x100 == 0 { Side::Behind } else { Side::Ahead };
+                        let sensor = match r % 11 {
+                            0 => SensorWord::firing_side(ring, Side::Ahead, 32),
+                            _ => SensorWord::firing_side(ring, side, rings.max(3)),
+                        }
+                        .or(SensorWord::firing(ring))
+                        .unwrap_or(SensorWord::NONE);
                         assert_eq!(
                             p.step(sensor),
                             c.greedy_step(sensor),
-                            "rings {rings} edges {edges:?} shared {shared}"
+                            "rings {rings} edges {edges:?} {kind} {sensor:?}"
                         );
                     }
                     if edges.last() != Some(&65535) {

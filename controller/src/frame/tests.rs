@@ -17,6 +17,7 @@ fn samples() -> Vec<Frame> {
         Message::Setup { space, seed: 0x0123_4567_89AB_CDEF },
         Message::Setup { space: StateSpace::paper(32).unwrap(), seed: 1 },
         Message::Setup { space: StateSpace::dwell(5, &[2, 3, 4, 5, 6, 7, 8]).unwrap(), seed: u64::MAX },
+        Message::Setup { space: StateSpace::shared_side(20, &[2, 8, 32]).unwrap(), seed: 7 },
         Message::Start {
             epsilon: Epsilon::ONE,
             params: Params { alpha: DefaultFixed::from_bits(-5), gamma: DefaultFixed::MAX },
@@ -52,6 +53,7 @@ fn samples() -> Vec<Frame> {
         Message::Begin { episode: 0 },
         Message::Begin { episode: u32::MAX },
         Message::Sense { sensor: SensorWord::firing(31).unwrap() },
+        Message::Sense { sensor: SensorWord::firing_side(19, crate::bus::Side::Ahead, 20).unwrap() },
         Message::Sense { sensor: SensorWord::NONE },
         Message::Learn { sensor: SensorWord::firing(3).unwrap(), reward: DefaultFixed::from_bits(-123_456) },
         Message::End { sensor: SensorWord::NONE, reward: DefaultFixed::MIN },
@@ -176,11 +178,11 @@ fn wire_of_raw(raw: &mut [u8]) -> Vec<u8> {
 
 #[test]
 fn bad_payloads_are_rejected() {
-    // Sensor word with two bits set, with a valid checksum.
+    // Sensor word with two bits set that are not a ring and its next ring, with a valid checksum.
     let mut raw = [0u8; MAX_RAW];
     let n = Frame::new(1, Message::Sense { sensor: SensorWord::NONE }).encode_raw(&mut raw);
     let mut raw = raw[..n].to_vec();
-    raw[HEADER_LEN] = 0b11;
+    raw[HEADER_LEN] = 0b1010;
     let wire = wire_of_raw(&mut raw);
     assert_eq!(Frame::decode_raw(&raw), Err(FrameError::Payload));
     assert_eq!(Frame::decode(&wire), Err(FrameError::Payload));

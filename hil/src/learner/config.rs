@@ -23,6 +23,13 @@ pub enum StateKind {
         /// Dwell bucket edges in steps (empty: one row for any ring).
         edges: Vec<u16>,
     },
+    /// Ring-invariant dwell buckets, each split by the side the sensor word
+    /// reports (behind / ahead of the firing ring's centre), plus "none".
+    /// Needs the scene's side sensor (`sensor = "side"`).
+    SharedSide {
+        /// Dwell bucket edges in steps (empty: one row per side).
+        edges: Vec<u16>,
+    },
 }
 
 impl StateKind {
@@ -32,10 +39,20 @@ impl StateKind {
             StateKind::Paper => StateSpace::paper(rings),
             StateKind::Dwell { edges } => StateSpace::dwell(rings, edges),
             StateKind::Shared { edges } => StateSpace::shared(rings, edges),
+            StateKind::SharedSide { edges } => StateSpace::shared_side(rings, edges),
         }
     }
 
-    /// Short spelling: `paper`, `dwell:2,8`, `shared:2,8`, `shared:`.
+    /// The sensor the state space reads: the side sensor for [`StateKind::SharedSide`]
+    /// (the ahead rows are never reached with the paper's one-bit word).
+    pub fn sensor(&self) -> plant::Sensor {
+        match self {
+            StateKind::SharedSide { .. } => plant::Sensor::Side,
+            _ => plant::Sensor::Firing,
+        }
+    }
+
+    /// Short spelling: `paper`, `dwell:2,8`, `shared:2,8`, `shared:`, `side:2,8,32`.
     pub fn parse(text: &str) -> Result<StateKind, ConfigError> {
         let edges = |list: &str| -> Result<Vec<u16>, ConfigError> {
             list.split(',')
@@ -53,6 +70,8 @@ impl StateKind {
             Ok(StateKind::Dwell { edges: edges(list)? })
         } else if let Some(list) = text.strip_prefix("shared") {
             Ok(StateKind::Shared { edges: edges(list.trim_start_matches(':'))? })
+        } else if let Some(list) = text.strip_prefix("side") {
+            Ok(StateKind::SharedSide { edges: edges(list.trim_start_matches(':'))? })
         } else {
             Err(ConfigError::StateSyntax(text.into()))
         }
@@ -67,6 +86,8 @@ impl std::fmt::Display for StateKind {
             StateKind::Dwell { edges } => write!(f, "dwell:{}", list(edges)),
             StateKind::Shared { edges } if edges.is_empty() => write!(f, "shared"),
             StateKind::Shared { edges } => write!(f, "shared:{}", list(edges)),
+            StateKind::SharedSide { edges } if edges.is_empty() => write!(f, "side"),
+            StateKind::SharedSide { edges } => write!(f, "side:{}", list(edges)),
         }
     }
 }
@@ -267,6 +288,7 @@ impl Overrides {
 /// The configurations by name; the first is the default.
 pub const CONFIG_NAMES: &[&str] = &[
     "segment-sarsa-visits",
+    "segment-sarsa-visits-side",
     "segment-sarsa",
     "segment",
     "invariant-dwell-hold",
@@ -309,6 +331,15 @@ impl Config {
                 update: Update::SegmentSarsaVisits,
                 ..base(shared(&[2, 8, 32]), 0.005, 0.005, 0.99, 10000, 0.9, 0, 0)
             },
+            // The same learner on rows shared by all rings that see which side of the firing
+            // ring's centre the bolus is on (the sensor word's side bit: the scenes get
+            // `sensor = "side"`) and a stall (dwell 32+): behind / ahead x dwell 1-31 / 32+, plus
+            // "none" (5 rows, as the default). The side replaces the dwell edges 2 and 8, which
+            // only guessed it (screened on the validation seed: docs/learning.md).
+            "segment-sarsa-visits-side" => Config {
+                update: Update::SegmentSarsaVisits,
+                ..base(StateKind::SharedSide { edges: vec![32] }, 0.005, 0.005, 0.99, 10000, 0.9, 0, 0)
+            },
             // The first segment rule of issue 9's research: one row per dwell bucket
             // (1, 2-7, 8-31, 32+ steps of the same ring firing, shared by all rings; the 32+ row
             // sees a stall), segment SARSA, gamma 0.99, alpha 0.1 -> 0.001, epsilon 1 -> 0 over
@@ -340,6 +371,19 @@ impl Config {
             "invariant-dwell" => base(shared(&[2, 8]), 0.1, 0.01, 0.99, 5000, 0.8, 0, 0),
             _ => return None,
         })
+    }
+
+    /// `family` with the sensor this configuration's state reads ([`StateKind::sensor`]) in its
+    /// base scene, so in every scene drawn from it (training, validation, test, provenance); the
+    /// ranges kept. A family that already has it is returned as it is.
+    pub fn sensing(&self, family: &plant::Family) -> Result<plant::Family, plant::SceneError> {
+        let sensor = self.state.sensor();
+        if sensor.is_firing() || family.base().sensor == sensor {
+            return Ok(family.clone());
+        }
+        let base = plant::Scene { sensor, ..family.base().clone() };
+        let ranges: Vec<(&str, f64, f64)> = family.ranges().iter().map(|r| (r.key, r.lo, r.hi)).collect();
+        Ok(if family.is_fixed() { plant::Family::fixed(base) } else { plant::Family::new(base, &ranges)? })
     }
 
     /// The default configuration (the one that works best).
@@ -632,7 +676,7 @@ pub enum ConfigError {
     #[error("hold {0}: must be below 65534 (the codes above are the segment updates; use --update)")]
     Hold(u16),
     /// A state spelling of no known kind.
-    #[error("state `{0}`: expected paper | dwell:E1,E2.. | shared[:E1,E2..]")]
+    #[error("state `{0}`: expected paper | dwell:E1,E2.. | shared[:E1,E2..] | side[:E1,E2..]")]
     StateSyntax(String),
     /// A state encoding the scene's tube cannot have.
     #[error("state {state}: not a valid state space on {rings} rings (edges strictly increasing, >= 2, at most 7)")]
@@ -670,4 +714,53 @@ pub enum ConfigError {
     /// Settings the controller's schedule refuses.
     #[error("schedule: {0}")]
     Schedule(ScheduleError),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use plant::{Family, Scene, Sensor};
+
+    #[test]
+    fn side_state_spells_round_trip_and_reads_the_side_sensor() {
+        let side = StateKind::parse("side:32").unwrap();
+        assert_eq!(side, StateKind::SharedSide { edges: vec![32] });
+        assert_eq!(
+            (side.to_string(), StateKind::parse("side").unwrap().to_string()),
+            ("side:32".into(), "side".into())
+        );
+        assert_eq!(side.space(20).map(|s| (s.count(), s.has_side())), Some((5, true)));
+        assert_eq!(side.space(2), None);
+        assert_eq!(
+            (side.sensor(), StateKind::parse("shared:2,8").unwrap().sensor()),
+            (Sensor::Side, Sensor::Firing)
+        );
+        assert!(StateKind::parse("side:3,3").unwrap().space(20).is_none());
+    }
+
+    #[test]
+    fn sensing_gives_the_scenes_the_state_s_sensor_and_keeps_the_ranges() {
+        let family = Family::random_start(Scene::default());
+        let side = Config::named("segment-sarsa-visits-side").unwrap();
+        let sensed = side.sensing(&family).unwrap();
+        assert_eq!(sensed.base().sensor, Sensor::Side);
+        assert_eq!(sensed.ranges(), family.ranges());
+        assert_eq!(Scene { sensor: Sensor::Firing, ..sensed.base().clone() }, *family.base());
+        assert_eq!(side.sensing(&sensed).unwrap(), sensed, "idempotent");
+        assert_eq!(Config::default_config().sensing(&family).unwrap(), family, "the default is untouched");
+        let fixed = side.sensing(&Family::fixed(Scene::default())).unwrap();
+        assert!(fixed.is_fixed() && fixed.base().sensor == Sensor::Side);
+        assert_eq!(side.validate(20).unwrap().count(), 5);
+    }
+
+    /// Training a side state space on scenes that send the one-bit word is refused, by name.
+    #[test]
+    fn training_refuses_a_side_state_without_the_side_sensor() {
+        let family = Family::fixed(Scene::default());
+        let protocol = crate::learner::Protocol { test: 1, validation: 1 };
+        let evaluation = crate::learner::Evaluation::new(&family, protocol).unwrap();
+        let side = Config::named("segment-sarsa-visits-side").unwrap();
+        let err = crate::learner::train(&family, &evaluation, &side, 1, |_| {}).err().unwrap().to_string();
+        assert!(err.contains("sensor = \"side\""), "{err}");
+    }
 }
