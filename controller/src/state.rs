@@ -293,7 +293,13 @@ impl Tracker {
     /// without side rows ignore the side; the dwell counts steps of the same
     /// ring, whichever its side.
     pub(crate) fn observe(&mut self, sensor: SensorWord) -> usize {
-        let ring = sensor.ring().filter(|_| sensor.fits(self.space.rings()));
+        let (bits, rings) = (sensor.bits(), self.space.rings());
+        // No bit or one bit (the paper's word) first: its lowest bit is the ring, if on the tube.
+        let ring = if bits & bits.wrapping_sub(1) == 0 {
+            Some(bits.trailing_zeros()).filter(|&r| r < rings)
+        } else {
+            sensor.ring().filter(|_| sensor.fits(rings))
+        };
         if ring.is_some() && ring == self.ring {
             self.dwell = self.dwell.saturating_add(1);
             // Edges are >= 2 and strictly increasing: at most one is crossed.

@@ -90,10 +90,17 @@ impl Window {
     /// count the bus cannot carry, contracts nothing.
     #[inline(always)]
     pub fn actuate(self, sensor: SensorWord, rings: u32) -> ActuatorWord {
-        let Some(centre) = sensor.ring() else {
-            return ActuatorWord::RELAXED;
+        let bits = sensor.bits();
+        // No bit or one bit (the paper's word) first: its lowest bit is the ring.
+        let centre = if bits & bits.wrapping_sub(1) == 0 {
+            bits.trailing_zeros() // 32 for "none", refused below
+        } else {
+            match sensor.ring() {
+                Some(centre) if sensor.fits(rings) => centre,
+                _ => return ActuatorWord::RELAXED,
+            }
         };
-        if rings == 0 || rings > MAX_RINGS || !sensor.fits(rings) {
+        if rings == 0 || rings > MAX_RINGS || centre >= rings {
             return ActuatorWord::RELAXED;
         }
         if rings < WINDOW_LEN {

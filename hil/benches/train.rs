@@ -42,8 +42,8 @@ struct Setup {
 }
 
 fn setup() -> Setup {
-    let family = Family::random_start(Scene::default());
     let config = Config::default_config();
+    let family = config.sensing(&Family::random_start(Scene::default())).expect("the default's sensor");
     let space = config.validate(family.base().rings).unwrap();
     let scenes: Vec<Scene> = training_scenes(&family, SEED).unwrap().take(EPISODES as usize).collect();
     // Episode i runs with the schedule of episode i * episodes / EPISODES:

@@ -49,6 +49,7 @@ fn out_of_range(key: &str) -> (&'static str, &'static str) {
         "sensor_threshold" => ("-0.1", "0 to 1e9"),
         "integrator" => ("rk4", "tether_exact"),
         "unsafe_step" => ("never", "substep"),
+        "sensor" => ("eyes", "`firing` or `side`"),
         other => panic!("no bad value for new key `{other}`: add one"),
     }
 }
@@ -62,7 +63,7 @@ fn every_scene_key_out_of_range_is_refused_naming_key_and_range() {
         // The same from a file.
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("bad.toml");
-        let quoted = if matches!(key, "integrator" | "unsafe_step") {
+        let quoted = if matches!(key, "integrator" | "unsafe_step" | "sensor") {
             format!("\"{value}\"")
         } else {
             value.to_string()

@@ -40,9 +40,10 @@ fn the_draws_are_determined_by_the_seed() {
     assert_ne!(train_a, train_c);
     assert!(training_scenes(&Family::fixed(Scene::default()), 3).is_none(), "a fixed scene draws nothing");
     // A whole run, and the same run again: same tables, curves and test scores.
-    let evaluation = Evaluation::new(&family, Protocol { test: 4, validation: 2 }).unwrap();
     let mut config = Config::default_config();
     config.episodes = 30;
+    let family = config.sensing(&family).unwrap(); // the default's side sensor
+    let evaluation = Evaluation::new(&family, Protocol { test: 4, validation: 2 }).unwrap();
     let r1 = train(&family, &evaluation, &config, 9, |_| {}).unwrap();
     let r2 = train(&family, &evaluation, &config, 9, |_| {}).unwrap();
     assert_eq!((r1.fixed, r1.float, &r1.curve), (r2.fixed, r2.float, &r2.curve));
@@ -77,10 +78,10 @@ fn the_test_set_is_disjoint_from_training_and_validation() {
 
 #[test]
 fn a_short_training_beats_the_untrained_table_on_the_test_set() {
-    let family = random_start();
-    let evaluation = Evaluation::new(&family, Protocol { test: 16, validation: 4 }).unwrap();
     let mut config = Config::default_config();
     config.episodes = 300;
+    let family = config.sensing(&random_start()).unwrap(); // the default's side sensor
+    let evaluation = Evaluation::new(&family, Protocol { test: 16, validation: 4 }).unwrap();
     let run = train(&family, &evaluation, &config, 1, |_| {}).unwrap();
     let untrained = evaluation.test.score(run.space, &hil::learner::FixedTable::new()).unwrap();
     let trained = run.test.shipped;
@@ -132,17 +133,21 @@ fn verify_passes_a_good_table_and_fails_a_tampered_one() {
     let (ok, report) = verify(dir.path());
     assert!(!ok, "a table that retraining does not reproduce passed");
     assert_eq!(report["retrained_table_identical"], false);
-    // The f64 reference prefers another window in a visited row (dwell 1: every episode visits it).
+    // The f64 reference prefers another window in a visited row (row 0, dwell 1-31 behind: every
+    // episode visits it).
     let mut t = good.clone();
-    let greedy = t["policy"]["dwell 1"].as_str().unwrap().to_string();
+    let greedy = t["policy"]["dwell 0 behind"].as_str().unwrap().to_string();
     let other = if greedy == "00000" { 1 } else { 0 };
-    let row = t["float_values"][1].as_array_mut().unwrap();
+    let row = t["float_values"][0].as_array_mut().unwrap();
     let best = row.iter().map(|v| v.as_f64().unwrap()).fold(f64::MIN, f64::max);
     row[other] = (best.abs() + 1.0).into();
     std::fs::write(&table_path, serde_json::to_string(&t).unwrap()).unwrap();
     let (ok, report) = verify(dir.path());
     assert!(!ok, "fixed and f64 disagreeing in a visited state passed");
-    assert!(report["visited_disagreeing"].as_array().unwrap().iter().any(|s| s == "dwell 1"), "{report}");
+    assert!(
+        report["visited_disagreeing"].as_array().unwrap().iter().any(|s| s == "dwell 0 behind"),
+        "{report}"
+    );
 }
 
 #[test]

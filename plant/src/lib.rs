@@ -19,7 +19,8 @@ pub use family::{Family, KeyRange, FAMILY_KEYS};
 /// The vector type of the plant's API (positions, velocities), so callers need no nalgebra.
 pub use nalgebra::Vector3;
 pub use oesophagus::{
-    firing_ring, BlowUp, Cause, Energy, Oesophagus, PlantError, RingSet, StepOutcome, ENERGY_CHECK_EVERY,
+    firing_ring, sensor_word, BlowUp, Cause, Energy, Oesophagus, PlantError, RingSet, StepOutcome,
+    ENERGY_CHECK_EVERY,
 };
 pub use plant::Plant;
 pub use scene::{Integrator, Scene, SceneError, Sensor, UnsafeStep, MAX_OPEN_LOOP_RINGS, SCENE_KEYS};

@@ -287,8 +287,8 @@ impl Overrides {
 
 /// The configurations by name; the first is the default.
 pub const CONFIG_NAMES: &[&str] = &[
-    "segment-sarsa-visits",
     "segment-sarsa-visits-side",
+    "segment-sarsa-visits",
     "segment-sarsa",
     "segment",
     "invariant-dwell-hold",
@@ -323,15 +323,15 @@ impl Config {
         let segment =
             |update| Config { update, ..base(shared(&[2, 8, 32]), 0.1, 0.001, 0.99, 10000, 0.6, 0, 0) };
         Some(match name {
-            // The default (docs/learning.md, the research of issue 9): segment SARSA as below, with
-            // a learning rate per (row, window) of max(0.005, 100/(100 + n)) after n updates, and
-            // epsilon 1 -> 0 over 90% of 10000 episodes (screened on the validation seed against
-            // 60%, 80%, 100% and 16000 episodes: docs/learning.md); the final table shipped.
+            // Issue 9's first default (docs/learning.md): segment SARSA as below, with a learning
+            // rate per (row, window) of max(0.005, 100/(100 + n)) after n updates, and epsilon
+            // 1 -> 0 over 90% of 10000 episodes (screened on the validation seed against 60%, 80%,
+            // 100% and 16000 episodes: docs/learning.md); the final table shipped.
             "segment-sarsa-visits" => Config {
                 update: Update::SegmentSarsaVisits,
                 ..base(shared(&[2, 8, 32]), 0.005, 0.005, 0.99, 10000, 0.9, 0, 0)
             },
-            // The same learner on rows shared by all rings that see which side of the firing
+            // The default: the same learner on rows shared by all rings that see which side of the firing
             // ring's centre the bolus is on (the sensor word's side bit: the scenes get
             // `sensor = "side"`) and a stall (dwell 32+): behind / ahead x dwell 1-31 / 32+, plus
             // "none" (5 rows, as the default). The side replaces the dwell edges 2 and 8, which
@@ -747,7 +747,8 @@ mod tests {
         assert_eq!(sensed.ranges(), family.ranges());
         assert_eq!(Scene { sensor: Sensor::Firing, ..sensed.base().clone() }, *family.base());
         assert_eq!(side.sensing(&sensed).unwrap(), sensed, "idempotent");
-        assert_eq!(Config::default_config().sensing(&family).unwrap(), family, "the default is untouched");
+        let dwell = Config::named("segment-sarsa-visits").unwrap();
+        assert_eq!(dwell.sensing(&family).unwrap(), family, "a dwell space is untouched");
         let fixed = side.sensing(&Family::fixed(Scene::default())).unwrap();
         assert!(fixed.is_fixed() && fixed.base().sensor == Sensor::Side);
         assert_eq!(side.validate(20).unwrap().count(), 5);

@@ -13,6 +13,7 @@
 //! steps = 400                   # control steps per episode
 //! substeps = 1                  # LAMMPS steps per control step
 //! threshold = 0.05              # a neuron fires above this mean displacement
+//! sensor = "firing"             # or "side": the word also tells the bulging neighbour (optional)
 //! radius = 1.0                  # displacement = sqrt(x^2 + y^2) - radius (axis x = y = 0)
 //! bolus = "bolus"
 //! contract = "contract"         # the group fix addforce acts on
@@ -53,6 +54,9 @@ pub struct Coupling {
     pub substeps: u32,
     /// A ring fires when its mean displacement is above this (and the largest).
     pub threshold: f64,
+    /// The sensor word's kind (the scene's `sensor`): the firing ring alone, or with its side.
+    #[serde(default)]
+    pub sensor: crate::Sensor,
     /// Radius the displacement is measured from.
     pub radius: f64,
     /// The bolus group (its centre of mass's unwrapped z is the bolus position).
@@ -137,6 +141,7 @@ impl Coupling {
             steps: scene.steps,
             substeps: scene.substeps,
             threshold: scene.sensor_threshold,
+            sensor: scene.sensor,
             radius: scene.radius,
             bolus: "bolus".into(),
             contract: "contract".into(),

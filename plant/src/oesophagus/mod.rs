@@ -19,7 +19,7 @@ pub use energy::Energy;
 pub use error::{BlowUp, Cause, PlantError};
 pub use guards::ENERGY_CHECK_EVERY;
 pub use rings::RingSet;
-pub use sensing::firing_ring;
+pub use sensing::{firing_ring, sensor_word};
 
 use crate::contact::Hertz;
 use crate::equilibrium;

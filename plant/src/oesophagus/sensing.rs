@@ -19,6 +19,29 @@ pub fn firing_ring(displacements: impl IntoIterator<Item = f64>, threshold: f64)
     best.and_then(|(k, _)| SensorWord::firing(k as u32)).unwrap_or(SensorWord::NONE)
 }
 
+/// The side-aware word of firing ring `ring` on a tube of `rings` rings,
+/// from the mean displacement of ring `k` (`displacement(k)`): ahead when ring
+/// `ring + 1` bulges more than ring `ring - 1` (mod `rings`), behind when it
+/// bulges at most as much. The one rule of every plant's side sensor.
+pub fn side_word(ring: usize, rings: u32, displacement: impl Fn(usize) -> f64) -> SensorWord {
+    let n = rings as usize;
+    let (behind, ahead) = (displacement((ring + n - 1) % n.max(1)), displacement((ring + 1) % n.max(1)));
+    let side = if ahead > behind { Side::Ahead } else { Side::Behind };
+    SensorWord::firing_side(ring as u32, side, rings).unwrap_or(SensorWord::NONE)
+}
+
+/// The sensor word of `sensor` kind from every ring's mean displacement
+/// (a plant that measures them all, as the LAMMPS plant does).
+pub fn sensor_word(displacements: &[f64], threshold: f64, sensor: crate::Sensor) -> SensorWord {
+    let word = firing_ring(displacements.iter().copied(), threshold);
+    match (sensor, word.ring()) {
+        (crate::Sensor::Side, Some(ring)) => side_word(ring as usize, displacements.len() as u32, |k| {
+            displacements.get(k).copied().unwrap_or(0.0)
+        }),
+        _ => word,
+    }
+}
+
 impl Oesophagus {
     /// The firing ring at the current state (what the neuron layer reports).
     ///
@@ -68,12 +91,8 @@ impl Oesophagus {
     /// bulges at most as much (so the word is one-bit on a tie, as when
     /// measured exactly symmetric).
     fn with_side(&self, ring: usize) -> SensorWord {
-        let rings = self.scene.rings as usize;
         let n = self.scene.particles_per_ring as usize;
-        let displacement = |k: usize| self.mean_radial_displacement(k * n..(k + 1) * n);
-        let (behind, ahead) = (displacement((ring + rings - 1) % rings), displacement((ring + 1) % rings));
-        let side = if ahead > behind { Side::Ahead } else { Side::Behind };
-        SensorWord::firing_side(ring as u32, side, self.scene.rings).unwrap_or(SensorWord::NONE)
+        side_word(ring, self.scene.rings, |k| self.mean_radial_displacement(k * n..(k + 1) * n))
     }
 
     /// Mean outward radial displacement of each ring's particles.
