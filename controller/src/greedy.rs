@@ -139,19 +139,32 @@ impl<const S: usize> GreedyPolicy<S> {
     }
 
     /// One greedy step.
+    #[inline(always)]
     pub fn step(&mut self, sensor: SensorWord) -> Step {
-        // 32 when no ring fires, so the bound check below also catches "none".
-        // The one-bit word (the paper's) takes the short path: its lowest bit is the ring.
         let bits = sensor.bits();
-        let one_bit = bits & bits.wrapping_sub(1) == 0;
-        let ring = if one_bit {
-            bits.trailing_zeros()
+        if bits & bits.wrapping_sub(1) == 0 {
+            // No bit or one bit (the paper's word): its lowest bit is the ring,
+            // 32 when no ring fires, which the bound check catches as "none".
+            self.step_ring(bits.trailing_zeros(), 0)
         } else {
-            match sensor.ring() {
-                Some(ring) if sensor.fits(self.rings) => ring,
-                _ => MAX_RINGS,
-            }
-        };
+            self.step_two_bits(sensor)
+        }
+    }
+
+    /// A two-bit word: a side word that fits is its ring, "ahead"; any
+    /// other is "none". Out of line, so the one-bit path keeps its registers.
+    #[inline(never)]
+    fn step_two_bits(&mut self, sensor: SensorWord) -> Step {
+        match sensor.ring() {
+            Some(ring) if sensor.fits(self.rings) => self.step_ring(ring, self.ahead),
+            _ => self.step_ring(MAX_RINGS, 0),
+        }
+    }
+
+    /// The step for firing ring `ring` (>= `rings`: none), `side` rows on
+    /// from its dwell row (`ahead` for an ahead word, else 0).
+    #[inline(always)]
+    fn step_ring(&mut self, ring: u32, side: u32) -> Step {
         if ring >= self.rings {
             // No ring, or a word that does not fit the tube (a bus fault): "none".
             self.ring = NO_RING;
@@ -172,12 +185,10 @@ impl<const S: usize> GreedyPolicy<S> {
                 self.countdown = self.gaps.get(self.bucket as usize & 7).map_or(0, |&g| u32::from(g));
             }
         }
-        // A two-bit word that fits is "ahead" (Side::Ahead).
-        let side = if one_bit { 0 } else { self.ahead };
         let state = (ring * self.stride + self.bucket + side) as usize;
         let window = self.row_window(state);
         let actuator = if self.rings < WINDOW_LEN {
-            window.actuate(sensor, self.rings)
+            window.actuate_by_ring(ring, self.rings)
         } else {
             // a_{i-2} on ring i - 2 (mod rings); the bits past the last ring
             // wrap to ring 0 (`Window::actuate` in 32-bit shifts). The wrap

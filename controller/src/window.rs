@@ -125,7 +125,7 @@ impl Window {
 
     /// The reference definition, ring by ring; used for tubes shorter than
     /// a window, where the window wraps onto itself.
-    fn actuate_by_ring(self, centre: u32, rings: u32) -> ActuatorWord {
+    pub(crate) fn actuate_by_ring(self, centre: u32, rings: u32) -> ActuatorWord {
         let mut word = ActuatorWord::RELAXED;
         for d in 0..WINDOW_LEN {
             if self.bit(d) {
