@@ -100,6 +100,9 @@ pub enum PilError {
         /// The scene's state space, debug-printed.
         space: String,
     },
+    /// The fault sweep's fault-free reference run is unusable.
+    #[error("fault sweep: {0}")]
+    Sweep(String),
     /// The controller counted other steps than the host sent.
     #[error("the controller answered {answered} steps, the host sent {sent}")]
     StepCount {

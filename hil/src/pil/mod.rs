@@ -8,17 +8,20 @@
 //!
 //! Modules: [`wire`] (the frames, the only host code that speaks them),
 //! [`qemu`] (launching the firmware), [`elf`] (its symbols and sizes),
-//! [`cost`] (instructions, flash, RAM) and [`twin`] (the SIL controller).
+//! [`cost`] (instructions, flash, RAM), [`twin`] (the SIL controller) and
+//! [`faults`] (the byte-fault sweep over the real link).
 
 pub mod cost;
 pub mod elf;
 pub mod error;
+pub mod faults;
 pub mod qemu;
 pub mod twin;
 pub mod wire;
 
 pub use cost::{Cost, CostError};
 pub use error::PilError;
+pub use faults::{sweep, SweepOptions, SweepReport};
 pub use qemu::{check_qemu, QemuError};
 pub use wire::{table_fingerprint, Wire, WireError};
 

@@ -282,6 +282,31 @@ impl Wire {
         }
     }
 
+    /// Sends `bytes` as they are (a frame the fault sweep may have damaged).
+    pub(super) fn send_raw(&mut self, bytes: &[u8]) -> Result<(), WireError> {
+        if self.tx.write_all(bytes).and_then(|()| self.tx.flush()).is_err() {
+            return Err(WireError::Send(self.died()));
+        }
+        Ok(())
+    }
+
+    /// The next bytes from the controller, as they arrive (not decoded);
+    /// `None` if none came before `deadline`.
+    pub(super) fn recv_raw(&mut self, deadline: Instant) -> Result<Option<Vec<u8>>, WireError> {
+        if !self.backlog.is_empty() {
+            return Ok(Some(std::mem::take(&mut self.backlog)));
+        }
+        let left = deadline.saturating_duration_since(Instant::now());
+        match self.rx.recv_timeout(left) {
+            Ok(Ok(bytes)) => Ok(Some(bytes)),
+            Ok(Err(_)) | Err(RecvTimeoutError::Disconnected) => {
+                std::thread::sleep(Duration::from_millis(50));
+                Err(WireError::Closed(self.died()))
+            }
+            Err(RecvTimeoutError::Timeout) => Ok(None),
+        }
+    }
+
     /// `Setup`: the state space and the seed; the controller says what it is.
     pub fn setup(&mut self, space: StateSpace, seed: u64) -> Result<Ready, WireError> {
         match self.request(Message::Setup { space, seed }, None)? {

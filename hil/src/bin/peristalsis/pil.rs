@@ -64,9 +64,17 @@ pub struct PilArgs {
     /// Keep the firmware's raw defmt log (decode: defmt-print -e ELF < FILE).
     #[arg(long, value_name = "FILE")]
     pub defmt_log: Option<PathBuf>,
-    /// Seconds to wait for one reply.
-    #[arg(long, default_value_t = 20.0)]
-    pub timeout: f64,
+    /// Seconds to wait for one reply (default 20; with --fault-sweep 0.15, the sender then resends).
+    #[arg(long)]
+    pub timeout: Option<f64>,
+    /// Instead of episodes, the byte-fault sweep: every single-byte drop, duplicate, flip and
+    /// insert at every position of a short conversation, both directions, against the
+    /// fault-free replies (docs/reliability.md). Exits non-zero on any violation.
+    #[arg(long)]
+    pub fault_sweep: bool,
+    /// --fault-sweep: control steps of a case (after Setup and Start).
+    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u16).range(2..=64))]
+    pub sweep_steps: u16,
     /// Inject a fault into one step's request: corrupt@STEP | repeat@STEP | skip@STEP.
     #[arg(long, value_name = "KIND@STEP", hide = true)]
     pub fault: Option<Fault>,
@@ -149,7 +157,7 @@ pub fn pil(args: PilArgs) -> Result<()> {
                 qemu: args.qemu.clone(),
                 firmware: args.firmware.clone().unwrap_or_else(|| pil::default_firmware(mode, &args.target)),
                 target: args.target.clone(),
-                plugin: if args.no_cost {
+                plugin: if args.no_cost || args.fault_sweep {
                     None
                 } else {
                     Some(args.plugin.clone().unwrap_or_else(pil::default_plugin))
@@ -158,8 +166,12 @@ pub fn pil(args: PilArgs) -> Result<()> {
             }
         }
     };
-    if !(args.timeout.is_finite() && args.timeout > 0.0) {
-        bail!("--timeout must be a positive number of seconds");
+    let timeout = args.timeout.unwrap_or(if args.fault_sweep { 0.15 } else { 20.0 });
+    if !(timeout.is_finite() && timeout > 0.0 && timeout <= 3600.0) {
+        bail!("--timeout must be a number of seconds in (0, 3600], got {timeout}");
+    }
+    if args.fault_sweep {
+        return fault_sweep(&args, mode, config, start.scene().rings, via, Duration::from_secs_f64(timeout));
     }
     let options = Options {
         mode,
@@ -168,7 +180,7 @@ pub fn pil(args: PilArgs) -> Result<()> {
         config,
         seed: args.seed,
         via: via.clone(),
-        timeout: Duration::from_secs_f64(args.timeout),
+        timeout: Duration::from_secs_f64(timeout),
         fault: args.fault,
     };
     let result = pil::run(&start, &options);
@@ -201,6 +213,59 @@ pub fn pil(args: PilArgs) -> Result<()> {
     }
     if !report.identical_to_sil {
         bail!("the controller on target differs from SIL (see first_difference)");
+    }
+    Ok(())
+}
+
+/// `peristalsis pil --fault-sweep`: the table, or the JSON report; an error on any violation.
+fn fault_sweep(
+    args: &PilArgs,
+    mode: Mode,
+    config: Config,
+    rings: u32,
+    via: Via,
+    timeout: Duration,
+) -> Result<()> {
+    let options = pil::SweepOptions {
+        mode,
+        via,
+        table: args.table.clone().unwrap_or_else(pil::default_table),
+        config,
+        seed: args.seed,
+        rings,
+        steps: usize::from(args.sweep_steps),
+        timeout,
+    };
+    let report = pil::sweep(&options)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!(
+            "fault sweep {:?} via {}: {} cases of one single-byte fault, {} frames a case, timeout {} ms",
+            report.mode, report.controller, report.cases, report.frames_per_case, report.timeout_ms
+        );
+        println!(
+            "  {:<17} {:<10} {:>6} {:>8} {:>11} {:>10} {:>15}",
+            "direction", "fault", "cases", "resends", "mismatches", ">1 resend", "lock-step lost"
+        );
+        for r in &report.rows {
+            println!(
+                "  {:<17} {:<10} {:>6} {:>8} {:>11} {:>10} {:>15}",
+                r.direction, r.fault, r.cases, r.resends, r.mismatches, r.over_one_resend, r.lock_step_lost
+            );
+        }
+        let c = &report.negative_control;
+        println!(
+            "  negative control: a step applied twice changes a later reply at {} of {} steps, left out at {}",
+            c.doubled_detected, c.positions, c.skipped_detected
+        );
+        println!("  {} violations, {:.1} s", report.violation_count, report.wall_seconds);
+        for v in &report.violations {
+            println!("  violation: {v}");
+        }
+    }
+    if !report.passed() {
+        bail!("fault sweep: {} violations of the bus contract", report.violation_count);
     }
     Ok(())
 }
