@@ -118,3 +118,40 @@ fn bad_input_is_a_clear_error() {
     assert!(!wrong_scene.status.success());
     assert!(String::from_utf8_lossy(&wrong_scene.stderr).contains("does not fit the scene"));
 }
+
+#[test]
+fn every_single_byte_fault_on_the_firmware_is_applied_once() {
+    if !firmware_or_skip("fw-greedy") {
+        return;
+    }
+    let t = std::time::Instant::now();
+    let r = json(&pil(&["--fault-sweep", "--json"]));
+    eprintln!(
+        "fault sweep on fw-greedy: {} cases in {:.1} s, negative control {}",
+        r["cases"],
+        t.elapsed().as_secs_f64(),
+        r["negative_control"]
+    );
+    assert_eq!(r["violation_count"], 0, "{}", r["violations"]);
+    let rows = r["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 8, "2 directions x 4 kinds of damage");
+    let mut cases = 0;
+    for row in rows {
+        let n = row["cases"].as_u64().unwrap();
+        cases += n;
+        assert!(n > 100, "every byte of every frame: {row}");
+        assert_eq!(row["mismatches"], 0, "{row}");
+        assert_eq!(row["over_one_resend"], 0, "{row}");
+        assert_eq!(row["lock_step_lost"], 0, "{row}");
+        // A flipped byte always fails the CRC: every one of them costs its one resend.
+        if row["fault"] == "flip" {
+            assert_eq!(row["resends"], row["cases"], "{row}");
+        }
+    }
+    assert_eq!(r["cases"].as_u64().unwrap(), cases);
+    let control = &r["negative_control"];
+    assert!(
+        control["doubled_detected"].as_u64().unwrap() >= 1
+            && control["skipped_detected"].as_u64().unwrap() >= 1
+    );
+}

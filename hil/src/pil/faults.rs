@@ -79,7 +79,7 @@ impl Damage {
             Damage::Drop => {}
             Damage::Duplicate => out.extend([b, b]),
             Damage::Flip => out.push(b ^ (1 << (at % 8))),
-            Damage::Insert => out.extend([if at % 2 == 0 { 0x00 } else { 0xA5 }, b]),
+            Damage::Insert => out.extend([if at.is_multiple_of(2) { 0x00 } else { 0xA5 }, b]),
         }
     }
 }
@@ -347,7 +347,7 @@ impl SweepReport {
     }
 }
 
-/// Runs `msgs` as one case; `None` replies where a request went unanswered.
+/// Runs `msgs` as one case: one exchange per request (`reply: None` where it went unanswered).
 fn run_case(
     sender: &mut Sender,
     msgs: &[Message],
