@@ -117,6 +117,13 @@ fn bad_input_is_a_clear_error() {
     let wrong_scene = pil(&["--set", "rings=16", "--no-cost"]);
     assert!(!wrong_scene.status.success());
     assert!(String::from_utf8_lossy(&wrong_scene.stderr).contains("does not fit the scene"));
+    let zero_timeout = pil(&["--fault-sweep", "--timeout", "0"]);
+    assert!(!zero_timeout.status.success());
+    assert!(String::from_utf8_lossy(&zero_timeout.stderr)
+        .contains("--timeout must be a number of seconds in (0, 3600]"));
+    let one_step = pil(&["--fault-sweep", "--sweep-steps", "1"]);
+    assert!(!one_step.status.success());
+    assert!(String::from_utf8_lossy(&one_step.stderr).contains("--sweep-steps"));
 }
 
 #[test]

@@ -70,7 +70,7 @@ pub struct PilArgs {
     /// Instead of episodes, the byte-fault sweep: every single-byte drop, duplicate, flip and
     /// insert at every position of a short conversation, both directions, against the
     /// fault-free replies (docs/reliability.md). Exits non-zero on any violation.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "fault")]
     pub fault_sweep: bool,
     /// --fault-sweep: control steps of a case (after Setup and Start).
     #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u16).range(2..=64))]
