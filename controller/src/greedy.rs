@@ -153,6 +153,7 @@ impl<const S: usize> GreedyPolicy<S> {
 
     /// A two-bit word: a side word that fits is its ring, "ahead"; any
     /// other is "none". Out of line, so the one-bit path keeps its registers.
+    #[cold]
     #[inline(never)]
     fn step_two_bits(&mut self, sensor: SensorWord) -> Step {
         match sensor.ring() {
