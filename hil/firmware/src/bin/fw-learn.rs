@@ -7,8 +7,8 @@
 use controller::frame::{Build, ErrorCode};
 use controller::rand_core::SeedableRng;
 use controller::{
-    Controller, DefaultFixed, Epsilon, Exploration, Params, QTable, Schedule, SensorWord, Session, StateSpace,
-    Step,
+    Controller, DefaultFixed, Epsilon, Exploration, Params, QTable, Schedule, SensorWord, Session,
+    StateSpace, Step,
 };
 use cortex_m_rt::entry;
 use peristalsis_firmware::{measured, serve, stack_bytes, Brain};
