@@ -52,7 +52,7 @@ pub struct LearnerSettings {
     pub decay: Option<f64>,
     /// Epsilon at episode 0.
     pub epsilon_start: Option<f64>,
-    /// State encoding (`paper | dwell:E1,E2.. | shared[:E1,E2..]`).
+    /// State encoding (`paper | dwell:E1,E2.. | shared[:E1,E2..] | side[:E1,E2..]`).
     pub state: Option<String>,
     /// Exploration hold.
     pub hold: Option<u16>,

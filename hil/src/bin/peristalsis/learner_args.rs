@@ -42,7 +42,7 @@ pub struct OverrideFlags {
     /// Override: epsilon at episode 0.
     #[arg(long)]
     pub epsilon_start: Option<f64>,
-    /// Override: state encoding, paper | dwell:E1,E2.. | shared[:E1,E2..] (dwell edges in steps).
+    /// Override: state encoding, paper | dwell:E1,E2.. | shared[:E1,E2..] | side[:E1,E2..] (dwell edges in steps; side: rows by the side word, behind / ahead).
     #[arg(long)]
     pub state: Option<String>,
     /// Override: exploration hold, 0 = per step, 1 = hold a random window while the same ring
