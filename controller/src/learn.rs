@@ -159,7 +159,7 @@ impl<V: QValue, const S: usize> Controller<V, S> {
 
     /// The learning rate of this update of (`row`, `window`), counting it:
     /// the episode's alpha, or under [`Rate::Visits`] `max(alpha, C/(C+n))`
-    /// (one 32-bit division on target).
+    /// (one 32-bit division on target; on the M0, a table for n < 256).
     fn entry_rate(&mut self, row: usize, window: Window, params: &Params<V>, rate: Rate) -> V {
         let Rate::Visits = rate else {
             return params.alpha;
