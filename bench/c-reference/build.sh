@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# build.sh - builds the C reference plant in two variants into OUT (default bench/c-reference/build):
+#   OUT/cref-baseline  -O2, baseline x86-64 (SSE2): what the Rust workspace's default build targets
+#   OUT/cref-native    -O3 -march=native: every vector unit of this machine
+# Both without fused multiply-add (-ffp-contract=off) and without errno from sqrt (-fno-math-errno,
+# so sqrt vectorizes): the arithmetic is the Rust plant's, so both agree with it bit for bit.
+#   usage: [CC=cc] bash bench/c-reference/build.sh [OUT]
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+out="${1:-$here/build}"
+cc="${CC:-cc}"
+command -v "$cc" >/dev/null || { echo "c-reference: no C compiler \`$cc\` (apt-get install gcc, or set CC)" >&2; exit 1; }
+mkdir -p "$out"
+common=(-std=c99 -D_POSIX_C_SOURCE=199309L -Wall -Wextra -Wpedantic -Werror -ffp-contract=off -fno-math-errno)
+"$cc" "${common[@]}" -O2 -march=x86-64 -o "$out/cref-baseline" "$here/main.c" "$here/plant.c" -lm
+"$cc" "${common[@]}" -O3 -march=native -o "$out/cref-native" "$here/main.c" "$here/plant.c" -lm

@@ -1,0 +1,460 @@
+/* plant.c - the physics of one control step, the static start and the neuron layer (see plant.h). */
+#include "plant.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#if defined(__GNUC__)
+#define CREF_INLINE static inline __attribute__((always_inline))
+#else
+#define CREF_INLINE static inline
+#endif
+
+/* Accumulator lanes of the per-ring maxima and sums: the Rust plant's `LANES`, so sums round alike. */
+#define LANES 4
+
+cref_scene cref_default_scene(void) {
+    cref_scene s;
+    s.rings = 20;
+    s.particles_per_ring = 24;
+    s.length = 8.0;
+    s.radius = 1.0;
+    s.thickness = 0.4;
+    s.particle_mass = 1.0;
+    s.k_s = 100.0;
+    s.bolus_diameter = 2.5;
+    s.bolus_mass = 12.0;
+    s.bolus_z0 = ((double)(s.rings / 2) + 0.5) * s.length / (double)s.rings;
+    s.k_n = 1000.0;
+    s.gamma_n = 1.0;
+    s.f_c = 20.0;
+    s.dt = 0.025;
+    s.steps = 400;
+    s.sensor_threshold = 0.05;
+    return s;
+}
+
+/* Magnitude of the elastic Hertz force at overlap `delta`. */
+static double elastic_force(const cref_plant *p, double delta) {
+    return delta <= 0.0 ? 0.0 : p->elastic * delta * sqrt(delta);
+}
+
+/* The balance point x = b + s (a - b) of one particle on the ray from the bolus centre through its
+ * tether point: the root of F_hertz(r_sum - s r0) = k_s (s - 1) r0, by bracketed Newton. */
+static double solve_ray(const cref_plant *p, double r0) {
+    const double k_s = p->scene.k_s;
+    double lo = 1.0, hi = p->r_sum / r0;
+    double s = 0.5 * (lo + hi);
+    for (int iteration = 0; iteration < 200; iteration++) {
+        double gs = elastic_force(p, p->r_sum - s * r0) - k_s * (s - 1.0) * r0;
+        if (gs > 0.0) {
+            lo = s;
+        } else {
+            hi = s;
+        }
+        double delta = p->r_sum - s * r0;
+        if (!(delta > 0.0)) {
+            delta = 0.0;
+        }
+        double slope = -1.5 * p->elastic * sqrt(delta) * r0 - k_s * r0;
+        double newton = s - gs / slope;
+        double next = (newton > lo && newton < hi) ? newton : 0.5 * (lo + hi);
+        if (next == s || hi - lo <= 4.0 * DBL_EPSILON * hi) {
+            return next;
+        }
+        s = next;
+    }
+    return s;
+}
+
+/* Per ring the largest squared tether offset, and the axial bound, from the tether forces now
+ * (used once, at the start; the step's pass keeps them itself). */
+static void measure_offsets(const cref_plant *p, cref_state *st) {
+    const int n = p->scene.particles_per_ring;
+    const double inverse_sq = (1.0 + 1e-12) / (p->scene.k_s * p->scene.k_s);
+    double axial = 0.0;
+    for (int k = 0; k < p->scene.rings; k++) {
+        double widest = 0.0;
+        for (int i = k * n; i < (k + 1) * n; i++) {
+            double sq = st->fx[i] * st->fx[i] + st->fy[i] * st->fy[i] + st->fz[i] * st->fz[i];
+            widest = sq > widest ? sq : widest;
+            double zz = st->fz[i] * st->fz[i];
+            axial = zz > axial ? zz : axial;
+        }
+        st->ring_offset_sq[k] = widest * inverse_sq;
+    }
+    st->max_axial_offset = sqrt(axial * inverse_sq) * (1.0 + 1e-12);
+}
+
+/* f_c spread over each ring of `bits`, towards the axis from each particle; `sign` -1 takes it off. */
+static void add_contraction(const cref_plant *p, cref_state *st, uint32_t bits, double sign) {
+    const int n = p->scene.particles_per_ring;
+    const double per_particle = sign * p->scene.f_c / (double)n;
+    for (int k = 0; k < p->scene.rings; k++) {
+        if (!((bits >> k) & 1u)) {
+            continue;
+        }
+        double *restrict fx = st->fx + k * n, *restrict fy = st->fy + k * n;
+        const double *restrict x = st->x + k * n, *restrict y = st->y + k * n;
+        for (int j = 0; j < n; j++) {
+            double rho = sqrt(x[j] * x[j] + y[j] * y[j]);
+            double s = rho > 0.0 ? per_particle / rho : 0.0;
+            fx[j] -= s * x[j];
+            fy[j] -= s * y[j];
+        }
+    }
+}
+
+/* The contact force of the bolus on particle j (its z seen shifted by `image`), added to the
+ * particle's force and subtracted from lane l of the bolus's sums. Branch-free, so the loops vectorize. */
+CREF_INLINE void contact_pair(const cref_plant *p, cref_state *restrict st, int i, int l, double image,
+                              double sx[LANES], double sy[LANES], double sz[LANES]) {
+    const double r_sum = p->r_sum;
+    const double dx = st->x[i] - st->bolus_x[0], dy = st->y[i] - st->bolus_x[1];
+    const double dz = (st->z[i] + image) - st->bolus_x[2];
+    const double r2 = dx * dx + dy * dy + dz * dz;
+    const double dv_dot_d = (st->vx[i] - st->bolus_v[0]) * dx + (st->vy[i] - st->bolus_v[1]) * dy +
+                            (st->vz[i] - st->bolus_v[2]) * dz;
+    const int touching = r2 < r_sum * r_sum && r2 > 0.0;
+    const double r = touching ? sqrt(r2) : r_sum;
+    /* One division per pair, as LAMMPS's gran/hertz/history does. */
+    const double inv_r = 1.0 / r;
+    const double delta = r_sum - r;
+    double normal = p->scene.k_n * delta * inv_r;
+    normal -= p->damping * dv_dot_d * (inv_r * inv_r);
+    const double s = touching ? sqrt(delta * p->r_eff) * normal : 0.0;
+    const double gx = s * dx, gy = s * dy, gz = s * dz;
+    st->fx[i] += gx;
+    st->fy[i] += gy;
+    st->fz[i] += gz;
+    sx[l] -= gx;
+    sy[l] -= gy;
+    sz[l] -= gz;
+}
+
+/* Hertz contact of the bolus with the particles of ring `ring` (seen shifted by `image` along z):
+ * added to the membrane's forces; the opposite, summed in lanes (the remainder of a ring size that is
+ * not a multiple of the lanes in lane 0), added to `fb`, so it rounds as the Rust plant's ring sums. */
+CREF_INLINE void contact_ring(const cref_plant *p, cref_state *restrict st, int ring, double image,
+                              double fb[3]) {
+    const int n = p->scene.particles_per_ring;
+    const int start = ring * n, blocked = start + n - n % LANES, end = start + n;
+    double sx[LANES] = {0.0, 0.0, 0.0, 0.0}, sy[LANES] = {0.0, 0.0, 0.0, 0.0};
+    double sz[LANES] = {0.0, 0.0, 0.0, 0.0};
+    for (int i0 = start; i0 < blocked; i0 += LANES) {
+        for (int l = 0; l < LANES; l++) {
+            contact_pair(p, st, i0 + l, l, image, sx, sy, sz);
+        }
+    }
+    for (int i = blocked; i < end; i++) {
+        contact_pair(p, st, i, 0, image, sx, sy, sz);
+    }
+    fb[0] += ((sx[0] + sx[1]) + sx[2]) + sx[3];
+    fb[1] += ((sy[0] + sy[1]) + sy[2]) + sy[3];
+    fb[2] += ((sz[0] + sz[1]) + sz[2]) + sz[3];
+}
+
+/* Euclidean quotient of a by b (b > 0). */
+static long floor_div(long a, long b) {
+    long q = a / b;
+    return (a % b < 0) ? q - 1 : q;
+}
+
+/* Contact over the rings the bolus can reach, each through its periodic image nearest the bolus, in
+ * axial order; a ring that provably cannot touch the bolus (its offset bound) is skipped. */
+static void add_contact(const cref_plant *p, cref_state *st) {
+    const int rings = p->scene.rings;
+    const double spacing = p->spacing, length = p->scene.length;
+    const double reach = p->r_sum + st->max_axial_offset;
+    const double bz = st->bolus_x[2];
+    double fb[3] = {0.0, 0.0, 0.0};
+    if (isfinite(bz) && isfinite(reach)) {
+        double lo = ceil((bz - reach) / spacing - 0.5), hi = floor((bz + reach) / spacing - 0.5);
+        long first = (long)lo, last = (long)hi;
+        if (hi - lo + 1.0 >= (double)rings) {
+            first = (long)ceil((bz - 0.5 * length) / spacing - 0.5);
+            last = first + rings - 1;
+        }
+        const double bolus_radial = sqrt(st->bolus_x[0] * st->bolus_x[0] + st->bolus_x[1] * st->bolus_x[1]);
+        const double limit = p->r_sum * p->r_sum * (1.0 + 1e-9);
+        for (long unwrapped = first; unwrapped <= last; unwrapped++) {
+            long q = floor_div(unwrapped, rings);
+            int ring = (int)(unwrapped - q * rings);
+            double centre = ((double)unwrapped + 0.5) * spacing;
+            double radial_gap = p->scene.radius - sqrt(st->ring_offset_sq[ring]) - bolus_radial;
+            double axial_gap = fabs(centre - bz) - st->max_axial_offset;
+            radial_gap = radial_gap > 0.0 ? radial_gap : 0.0;
+            axial_gap = axial_gap > 0.0 ? axial_gap : 0.0;
+            if (radial_gap * radial_gap + axial_gap * axial_gap > limit) {
+                continue;
+            }
+            contact_ring(p, st, ring, (double)q * length, fb);
+        }
+    }
+    for (int a = 0; a < 3; a++) {
+        st->bolus_f[a] = 0.0 + fb[a];
+    }
+}
+
+int cref_init(cref_plant *p, cref_state *st, const cref_scene *scene, char *error, size_t error_len) {
+    const int rings = scene->rings, n = scene->particles_per_ring;
+    if (rings < 5 || rings > CREF_MAX_RINGS || n < 1 || n > CREF_MAX_PER_RING) {
+        snprintf(error, error_len, "rings must be in 5..=%d and particles_per_ring in 1..=%d", CREF_MAX_RINGS,
+                 CREF_MAX_PER_RING);
+        return -1;
+    }
+    if (!(scene->k_n > 0.0 && scene->gamma_n > 0.0 && scene->f_c > 0.0)) {
+        snprintf(error, error_len, "k_n, gamma_n and f_c must be > 0 (the default episode's terms)");
+        return -1;
+    }
+    memset(p, 0, sizeof *p);
+    memset(st, 0, sizeof *st);
+    p->scene = *scene;
+    p->particles = rings * n;
+    p->spacing = scene->length / (double)rings;
+    const double r_bolus = 0.5 * scene->bolus_diameter, r_particle = 0.5 * scene->thickness;
+    p->r_eff = r_bolus * r_particle / (r_bolus + r_particle);
+    p->r_sum = r_bolus + r_particle;
+    p->elastic = scene->k_n * sqrt(p->r_eff);
+    p->damping = scene->bolus_mass * scene->particle_mass / (scene->bolus_mass + scene->particle_mass) *
+                 scene->gamma_n;
+    const double pi = 3.14159265358979323846;
+    for (int k = 0; k < rings; k++) {
+        const double z = ((double)k + 0.5) * p->spacing;
+        for (int j = 0; j < n; j++) {
+            const double phi = 2.0 * pi * (double)j / (double)n;
+            p->ax[k * n + j] = scene->radius * cos(phi);
+            p->ay[k * n + j] = scene->radius * sin(phi);
+            p->az[k * n + j] = z;
+        }
+    }
+    /* The static start: each particle balances spring against contact on its own ray. */
+    st->bolus_x[2] = scene->bolus_z0;
+    for (int i = 0; i < p->particles; i++) {
+        double dx = p->ax[i] - st->bolus_x[0], dy = p->ay[i] - st->bolus_x[1], dz = p->az[i] - st->bolus_x[2];
+        dz -= scene->length * round(dz / scene->length);
+        const double r0 = sqrt(dx * dx + dy * dy + dz * dz);
+        st->x[i] = p->ax[i];
+        st->y[i] = p->ay[i];
+        st->z[i] = p->az[i];
+        if (r0 >= p->r_sum) {
+            continue;
+        }
+        if (r0 == 0.0) {
+            snprintf(error, error_len, "a tether point sits at the bolus centre; move bolus_z0");
+            return -1;
+        }
+        const double s = solve_ray(p, r0);
+        st->x[i] = p->ax[i] + dx * (s - 1.0);
+        st->y[i] = p->ay[i] + dy * (s - 1.0);
+        st->z[i] = p->az[i] + dz * (s - 1.0);
+    }
+    for (int i = 0; i < p->particles; i++) {
+        st->fx[i] = (p->ax[i] - st->x[i]) * scene->k_s;
+        st->fy[i] = (p->ay[i] - st->y[i]) * scene->k_s;
+        st->fz[i] = (p->az[i] - st->z[i]) * scene->k_s;
+    }
+    measure_offsets(p, st);
+    add_contact(p, st);
+    return 0;
+}
+
+/* The fused pass over particle i: pending and first half-kick, drift, tether force at the new
+ * position (its square into the ring's lane maxima, its axial square into the axial ones), then the
+ * ring's contraction if it contracts. `pending` and `contracting` are constants at every call. */
+CREF_INLINE void membrane_particle(const cref_plant *restrict p, cref_state *restrict st, int i, int l,
+                                   const int pending, const int contracting, double c, double h,
+                                   double widest[LANES], double axial[LANES]) {
+    const double k_s = p->scene.k_s;
+    double vxi = st->vx[i], vyi = st->vy[i], vzi = st->vz[i];
+    if (pending) {
+        vxi += st->fx[i] * c;
+        vyi += st->fy[i] * c;
+        vzi += st->fz[i] * c;
+    }
+    vxi += st->fx[i] * c;
+    vyi += st->fy[i] * c;
+    vzi += st->fz[i] * c;
+    st->vx[i] = vxi;
+    st->vy[i] = vyi;
+    st->vz[i] = vzi;
+    const double xi = st->x[i] + vxi * h, yi = st->y[i] + vyi * h, zi = st->z[i] + vzi * h;
+    st->x[i] = xi;
+    st->y[i] = yi;
+    st->z[i] = zi;
+    double gx = (p->ax[i] - xi) * k_s, gy = (p->ay[i] - yi) * k_s;
+    const double gz = (p->az[i] - zi) * k_s;
+    const double sq = gx * gx + gy * gy + gz * gz, zz = gz * gz;
+    widest[l] = sq > widest[l] ? sq : widest[l];
+    axial[l] = zz > axial[l] ? zz : axial[l];
+    if (contracting) {
+        const double rho = sqrt(xi * xi + yi * yi);
+        const double s = rho > 0.0 ? (p->scene.f_c / (double)p->scene.particles_per_ring) / rho : 0.0;
+        gx -= s * xi;
+        gy -= s * yi;
+    }
+    st->fx[i] = gx;
+    st->fy[i] = gy;
+    st->fz[i] = gz;
+}
+
+/* The fused pass over ring `k`, and the ring's largest squared tether offset (a bound, rounded up). */
+CREF_INLINE void ring_pass(const cref_plant *restrict p, cref_state *restrict st, int k, const int pending,
+                           const int contracting, double c, double h, double axial[LANES]) {
+    const int n = p->scene.particles_per_ring;
+    const int start = k * n, blocked = start + n - n % LANES, end = start + n;
+    double widest[LANES] = {0.0, 0.0, 0.0, 0.0};
+    for (int i0 = start; i0 < blocked; i0 += LANES) {
+        for (int l = 0; l < LANES; l++) {
+            membrane_particle(p, st, i0 + l, l, pending, contracting, c, h, widest, axial);
+        }
+    }
+    for (int i = blocked; i < end; i++) {
+        membrane_particle(p, st, i, 0, pending, contracting, c, h, widest, axial);
+    }
+    double m = 0.0;
+    for (int l = 0; l < LANES; l++) {
+        m = widest[l] > m ? widest[l] : m;
+    }
+    st->ring_offset_sq[k] = m * ((1.0 + 1e-12) / (p->scene.k_s * p->scene.k_s));
+}
+
+/* The pending second half-kick, now (before the contraction changes under it). */
+static void finish_kick(const cref_plant *p, cref_state *st) {
+    if (!st->kick_pending) {
+        return;
+    }
+    const double h = p->scene.dt;
+    const double c = 0.5 * h / p->scene.particle_mass;
+    for (int i = 0; i < p->particles; i++) {
+        st->vx[i] += st->fx[i] * c;
+    }
+    for (int i = 0; i < p->particles; i++) {
+        st->vy[i] += st->fy[i] * c;
+    }
+    for (int i = 0; i < p->particles; i++) {
+        st->vz[i] += st->fz[i] * c;
+    }
+    const double cb = 0.5 * h / p->scene.bolus_mass;
+    for (int a = 0; a < 3; a++) {
+        st->bolus_v[a] += st->bolus_f[a] * cb;
+    }
+    st->kick_pending = 0;
+}
+
+void cref_step(const cref_plant *p, cref_state *st, uint32_t word) {
+    const int rings = p->scene.rings;
+    word &= rings >= 32 ? 0xffffffffu : ((1u << rings) - 1u);
+    /* Zero-order hold: at a change only the contraction forces change, at the current positions. */
+    if (word != st->contracting) {
+        finish_kick(p, st);
+        const uint32_t on = word & ~st->contracting, off = st->contracting & ~word;
+        st->contracting = word;
+        if (on) {
+            add_contraction(p, st, on, 1.0);
+        }
+        if (off) {
+            add_contraction(p, st, off, -1.0);
+        }
+    }
+    /* Velocity Verlet, one substep of dt: the fused membrane pass, then the bolus. */
+    const double h = p->scene.dt;
+    const double c = 0.5 * h / p->scene.particle_mass;
+    double axial[LANES] = {0.0, 0.0, 0.0, 0.0};
+    for (int k = 0; k < rings; k++) {
+        const int contracting = (int)((word >> k) & 1u);
+        if (st->kick_pending) {
+            if (contracting) {
+                ring_pass(p, st, k, 1, 1, c, h, axial);
+            } else {
+                ring_pass(p, st, k, 1, 0, c, h, axial);
+            }
+        } else if (contracting) {
+            ring_pass(p, st, k, 0, 1, c, h, axial);
+        } else {
+            ring_pass(p, st, k, 0, 0, c, h, axial);
+        }
+    }
+    double widest_axial = 0.0;
+    for (int l = 0; l < LANES; l++) {
+        widest_axial = axial[l] > widest_axial ? axial[l] : widest_axial;
+    }
+    const double inverse_sq = (1.0 + 1e-12) / (p->scene.k_s * p->scene.k_s);
+    st->max_axial_offset = sqrt(widest_axial * inverse_sq) * (1.0 + 1e-12);
+    const double cb = 0.5 * h / p->scene.bolus_mass;
+    for (int a = 0; a < 3; a++) {
+        if (st->kick_pending) {
+            st->bolus_v[a] += st->bolus_f[a] * cb;
+        }
+        st->bolus_v[a] += st->bolus_f[a] * cb;
+        st->bolus_x[a] += st->bolus_v[a] * h;
+    }
+    st->kick_pending = 1;
+    add_contact(p, st);
+}
+
+/* Mean outward radial displacement of ring `k`, summed in particle order (from -0.0). */
+static double mean_radial_displacement(const cref_plant *p, const cref_state *st, int k) {
+    const int n = p->scene.particles_per_ring;
+    const double *x = st->x + k * n, *y = st->y + k * n;
+    double radial[CREF_MAX_PER_RING];
+    for (int j = 0; j < n; j++) {
+        radial[j] = sqrt(x[j] * x[j] + y[j] * y[j]) - p->scene.radius;
+    }
+    double sum = -0.0;
+    for (int j = 0; j < n; j++) {
+        sum += radial[j];
+    }
+    return sum / (double)n;
+}
+
+int cref_sense(const cref_plant *p, const cref_state *st) {
+    const double threshold = p->scene.sensor_threshold;
+    const double may_fire = threshold * threshold;
+    /* A ring's mean displacement is at most its largest tether offset: measure only rings that can
+     * fire, and of those only the ones that can beat the ring with the widest bound. */
+    int widest = -1;
+    double widest_sq = 0.0;
+    for (int k = 0; k < p->scene.rings; k++) {
+        const double o = st->ring_offset_sq[k];
+        if (o > may_fire && (widest < 0 || !(widest_sq >= o))) {
+            widest = k;
+            widest_sq = o;
+        }
+    }
+    if (widest < 0) {
+        return -1;
+    }
+    const double to_beat = mean_radial_displacement(p, st, widest);
+    int best = -1;
+    double best_d = 0.0;
+    for (int k = 0; k < p->scene.rings; k++) {
+        const double o = st->ring_offset_sq[k];
+        double d = 0.0;
+        if (k == widest) {
+            d = to_beat;
+        } else if (o > may_fire && sqrt(o) + 1e-9 >= to_beat) {
+            d = mean_radial_displacement(p, st, k);
+        }
+        if (d > threshold && (best < 0 || d > best_d)) {
+            best = k;
+            best_d = d;
+        }
+    }
+    return best;
+}
+
+uint32_t cref_actuate(uint32_t window, int ring, int rings) {
+    uint32_t word = 0;
+    if (ring < 0 || ring >= rings) {
+        return 0;
+    }
+    for (int d = 0; d < 5; d++) {
+        if ((window >> d) & 1u) {
+            word |= 1u << ((ring + d + 2 * rings - 2) % rings);
+        }
+    }
+    return word;
+}
