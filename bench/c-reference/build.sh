@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # build.sh - builds the C reference plant in two variants into OUT (default bench/c-reference/build):
 #   OUT/cref-baseline  -O2, baseline x86-64 (SSE2): what the Rust workspace's default build targets
-#   OUT/cref-native    -O3 -march=native: every vector unit of this machine
+#   OUT/cref-avx2      -O3 -march=x86-64-v3 (AVX2): the kernels the Rust plant picks at run time here
+#   OUT/cref-native    -O3 -march=native: every vector unit of this machine (AVX-512 where there is;
+#                      valgrind cannot run that one)
 # Both without fused multiply-add (-ffp-contract=off) and without errno from sqrt (-fno-math-errno,
 # so sqrt vectorizes): the arithmetic is the Rust plant's, so both agree with it bit for bit.
 #   usage: [CC=cc] bash bench/c-reference/build.sh [OUT]
@@ -11,6 +13,7 @@ out="${1:-$here/build}"
 cc="${CC:-cc}"
 command -v "$cc" >/dev/null || { echo "c-reference: no C compiler \`$cc\` (apt-get install gcc, or set CC)" >&2; exit 1; }
 mkdir -p "$out"
-common=(-std=c99 -D_POSIX_C_SOURCE=199309L -Wall -Wextra -Wpedantic -Werror -ffp-contract=off -fno-math-errno)
+common=(-std=c99 -D_POSIX_C_SOURCE=199309L -Wall -Wextra -Wpedantic -Werror -ffp-contract=off -fno-math-errno -fno-trapping-math)
 "$cc" "${common[@]}" -O2 -march=x86-64 -o "$out/cref-baseline" "$here/main.c" "$here/plant.c" -lm
+"$cc" "${common[@]}" -O3 -march=x86-64-v3 -o "$out/cref-avx2" "$here/main.c" "$here/plant.c" -lm
 "$cc" "${common[@]}" -O3 -march=native -o "$out/cref-native" "$here/main.c" "$here/plant.c" -lm

@@ -48,7 +48,7 @@ static double now_seconds(void) {
 /* One episode from `start` in `state`; returns the bolus's unwrapped axial displacement. */
 static double episode(const cref_plant *plant, const cref_state *start, cref_state *state, uint32_t window,
                       int trace) {
-    memcpy(state, start, sizeof *state);
+    cref_copy(plant, state, start);
     const double z0 = state->bolus_x[2];
     int ring = cref_sense(plant, state);
     for (int t = 0; t < plant->scene.steps; t++) {

@@ -6,12 +6,6 @@
 #include <stdio.h>
 #include <string.h>
 
-#if defined(__GNUC__)
-#define CREF_INLINE static inline __attribute__((always_inline))
-#else
-#define CREF_INLINE static inline
-#endif
-
 /* Accumulator lanes of the per-ring maxima and sums: the Rust plant's `LANES`, so sums round alike. */
 #define LANES 4
 
@@ -99,61 +93,70 @@ static void add_contraction(const cref_plant *p, cref_state *st, uint32_t bits, 
         double *restrict fx = st->fx + k * n, *restrict fy = st->fy + k * n;
         const double *restrict x = st->x + k * n, *restrict y = st->y + k * n;
         for (int j = 0; j < n; j++) {
-            double rho = sqrt(x[j] * x[j] + y[j] * y[j]);
-            double s = rho > 0.0 ? per_particle / rho : 0.0;
+            /* Computed unconditionally, then selected: a select vectorizes, a guarded division not. */
+            const double rho = sqrt(x[j] * x[j] + y[j] * y[j]);
+            const double ratio = per_particle / rho;
+            const double s = rho > 0.0 ? ratio : 0.0;
             fx[j] -= s * x[j];
             fy[j] -= s * y[j];
         }
     }
 }
 
-/* The contact force of the bolus on particle j (its z seen shifted by `image`), added to the
- * particle's force and subtracted from lane l of the bolus's sums. Branch-free, so the loops vectorize. */
-CREF_INLINE void contact_pair(const cref_plant *p, cref_state *restrict st, int i, int l, double image,
-                              double sx[LANES], double sy[LANES], double sz[LANES]) {
-    const double r_sum = p->r_sum;
-    const double dx = st->x[i] - st->bolus_x[0], dy = st->y[i] - st->bolus_x[1];
-    const double dz = (st->z[i] + image) - st->bolus_x[2];
-    const double r2 = dx * dx + dy * dy + dz * dz;
-    const double dv_dot_d = (st->vx[i] - st->bolus_v[0]) * dx + (st->vy[i] - st->bolus_v[1]) * dy +
-                            (st->vz[i] - st->bolus_v[2]) * dz;
-    const int touching = r2 < r_sum * r_sum && r2 > 0.0;
-    const double r = touching ? sqrt(r2) : r_sum;
-    /* One division per pair, as LAMMPS's gran/hertz/history does. */
-    const double inv_r = 1.0 / r;
-    const double delta = r_sum - r;
-    double normal = p->scene.k_n * delta * inv_r;
-    normal -= p->damping * dv_dot_d * (inv_r * inv_r);
-    const double s = touching ? sqrt(delta * p->r_eff) * normal : 0.0;
-    const double gx = s * dx, gy = s * dy, gz = s * dz;
-    st->fx[i] += gx;
-    st->fy[i] += gy;
-    st->fz[i] += gz;
-    sx[l] -= gx;
-    sy[l] -= gy;
-    sz[l] -= gz;
-}
-
-/* Hertz contact of the bolus with the particles of ring `ring` (seen shifted by `image` along z):
- * added to the membrane's forces; the opposite, summed in lanes (the remainder of a ring size that is
- * not a multiple of the lanes in lane 0), added to `fb`, so it rounds as the Rust plant's ring sums. */
-CREF_INLINE void contact_ring(const cref_plant *p, cref_state *restrict st, int ring, double image,
-                              double fb[3]) {
-    const int n = p->scene.particles_per_ring;
-    const int start = ring * n, blocked = start + n - n % LANES, end = start + n;
-    double sx[LANES] = {0.0, 0.0, 0.0, 0.0}, sy[LANES] = {0.0, 0.0, 0.0, 0.0};
-    double sz[LANES] = {0.0, 0.0, 0.0, 0.0};
-    for (int i0 = start; i0 < blocked; i0 += LANES) {
+/* -(sum of `values`) over n elements in LANES lanes (the remainder in lane 0), lane 0 added first:
+ * the rounding of the Rust plant's ring sums. */
+static inline double lane_negated_sum(const double *values, int n) {
+    double lanes[LANES] = {0.0, 0.0, 0.0, 0.0};
+    const int blocked = n - n % LANES;
+    for (int j0 = 0; j0 < blocked; j0 += LANES) {
         for (int l = 0; l < LANES; l++) {
-            contact_pair(p, st, i0 + l, l, image, sx, sy, sz);
+            lanes[l] -= values[j0 + l];
         }
     }
-    for (int i = blocked; i < end; i++) {
-        contact_pair(p, st, i, 0, image, sx, sy, sz);
+    for (int j = blocked; j < n; j++) {
+        lanes[0] -= values[j];
     }
-    fb[0] += ((sx[0] + sx[1]) + sx[2]) + sx[3];
-    fb[1] += ((sy[0] + sy[1]) + sy[2]) + sy[3];
-    fb[2] += ((sz[0] + sz[1]) + sz[2]) + sz[3];
+    return ((lanes[0] + lanes[1]) + lanes[2]) + lanes[3];
+}
+
+/* Hertz contact of the bolus with the particles of ring `ring` (seen shifted by `image` along z),
+ * added to the membrane's forces; the opposite, summed ring by ring, added to `fb`. One branch-free
+ * loop (it vectorizes, square root and division included), then the bolus's lane sums. */
+static inline void contact_ring(const cref_plant *p, cref_state *restrict st, int ring, double image,
+                                double fb[3]) {
+    const int n = p->scene.particles_per_ring;
+    const int start = ring * n;
+    const double r_sum = p->r_sum, r_sum_sq = p->r_sum * p->r_sum, r_eff = p->r_eff;
+    const double k_n = p->scene.k_n, damping = p->damping;
+    const double bx = st->bolus_x[0], by = st->bolus_x[1], bz = st->bolus_x[2];
+    const double bvx = st->bolus_v[0], bvy = st->bolus_v[1], bvz = st->bolus_v[2];
+    for (int j = 0; j < n; j++) {
+        const int i = start + j;
+        const double dx = st->x[i] - bx, dy = st->y[i] - by, dz = (st->z[i] + image) - bz;
+        const double r2 = dx * dx + dy * dy + dz * dz;
+        const double dv_dot_d = (st->vx[i] - bvx) * dx + (st->vy[i] - bvy) * dy + (st->vz[i] - bvz) * dz;
+        /* Both sides computed, then selected (no branch: the loop vectorizes). */
+        const int touching = (r2 < r_sum_sq) & (r2 > 0.0);
+        const double root = sqrt(r2);
+        const double r = touching ? root : r_sum;
+        /* One division per pair, as LAMMPS's gran/hertz/history does. */
+        const double inv_r = 1.0 / r;
+        const double delta = r_sum - r;
+        double normal = k_n * delta * inv_r;
+        normal -= damping * dv_dot_d * (inv_r * inv_r);
+        const double force = sqrt(delta * r_eff) * normal;
+        const double s = touching ? force : 0.0;
+        const double gx = s * dx, gy = s * dy, gz = s * dz;
+        st->fx[i] += gx;
+        st->fy[i] += gy;
+        st->fz[i] += gz;
+        st->pair_x[j] = gx;
+        st->pair_y[j] = gy;
+        st->pair_z[j] = gz;
+    }
+    fb[0] += lane_negated_sum(st->pair_x, n);
+    fb[1] += lane_negated_sum(st->pair_y, n);
+    fb[2] += lane_negated_sum(st->pair_z, n);
 }
 
 /* Euclidean quotient of a by b (b > 0). */
@@ -261,64 +264,51 @@ int cref_init(cref_plant *p, cref_state *st, const cref_scene *scene, char *erro
     return 0;
 }
 
-/* The fused pass over particle i: pending and first half-kick, drift, tether force at the new
- * position (its square into the ring's lane maxima, its axial square into the axial ones), then the
- * ring's contraction if it contracts. `pending` and `contracting` are constants at every call. */
-CREF_INLINE void membrane_particle(const cref_plant *restrict p, cref_state *restrict st, int i, int l,
-                                   const int pending, const int contracting, double c, double h,
-                                   double widest[LANES], double axial[LANES]) {
+/* The largest of n values that are all >= +0 (squares): their bit patterns as signed 64-bit integers
+ * order as the values do, and an integer maximum vectorizes (a floating-point one, with its NaN and
+ * signed-zero rules, does not without -ffast-math). Exact: the maximum is one of the values. */
+static inline double largest_square(const double *values, int n) {
+    int64_t widest = 0; /* the bits of +0.0 */
+    for (int j = 0; j < n; j++) {
+        int64_t bits;
+        memcpy(&bits, values + j, sizeof bits);
+        widest = bits > widest ? bits : widest;
+    }
+    double value;
+    memcpy(&value, &widest, sizeof value);
+    return value;
+}
+
+/* The fused pass over the membrane: the pending and the first half-kick, the drift, the tether force
+ * at the new position and its squared length (for the offset bounds). `pending` is a constant at
+ * each call, so each variant is one loop without branches. */
+static inline void membrane_pass(const cref_plant *restrict p, cref_state *restrict st, const int pending,
+                                 double c, double h) {
     const double k_s = p->scene.k_s;
-    double vxi = st->vx[i], vyi = st->vy[i], vzi = st->vz[i];
-    if (pending) {
+    for (int i = 0; i < p->particles; i++) {
+        double vxi = st->vx[i], vyi = st->vy[i], vzi = st->vz[i];
+        if (pending) {
+            vxi += st->fx[i] * c;
+            vyi += st->fy[i] * c;
+            vzi += st->fz[i] * c;
+        }
         vxi += st->fx[i] * c;
         vyi += st->fy[i] * c;
         vzi += st->fz[i] * c;
+        st->vx[i] = vxi;
+        st->vy[i] = vyi;
+        st->vz[i] = vzi;
+        const double xi = st->x[i] + vxi * h, yi = st->y[i] + vyi * h, zi = st->z[i] + vzi * h;
+        st->x[i] = xi;
+        st->y[i] = yi;
+        st->z[i] = zi;
+        const double gx = (p->ax[i] - xi) * k_s, gy = (p->ay[i] - yi) * k_s, gz = (p->az[i] - zi) * k_s;
+        st->fx[i] = gx;
+        st->fy[i] = gy;
+        st->fz[i] = gz;
+        st->offset_sq[i] = gx * gx + gy * gy + gz * gz;
+        st->axial_sq[i] = gz * gz;
     }
-    vxi += st->fx[i] * c;
-    vyi += st->fy[i] * c;
-    vzi += st->fz[i] * c;
-    st->vx[i] = vxi;
-    st->vy[i] = vyi;
-    st->vz[i] = vzi;
-    const double xi = st->x[i] + vxi * h, yi = st->y[i] + vyi * h, zi = st->z[i] + vzi * h;
-    st->x[i] = xi;
-    st->y[i] = yi;
-    st->z[i] = zi;
-    double gx = (p->ax[i] - xi) * k_s, gy = (p->ay[i] - yi) * k_s;
-    const double gz = (p->az[i] - zi) * k_s;
-    const double sq = gx * gx + gy * gy + gz * gz, zz = gz * gz;
-    widest[l] = sq > widest[l] ? sq : widest[l];
-    axial[l] = zz > axial[l] ? zz : axial[l];
-    if (contracting) {
-        const double rho = sqrt(xi * xi + yi * yi);
-        const double s = rho > 0.0 ? (p->scene.f_c / (double)p->scene.particles_per_ring) / rho : 0.0;
-        gx -= s * xi;
-        gy -= s * yi;
-    }
-    st->fx[i] = gx;
-    st->fy[i] = gy;
-    st->fz[i] = gz;
-}
-
-/* The fused pass over ring `k`, and the ring's largest squared tether offset (a bound, rounded up). */
-CREF_INLINE void ring_pass(const cref_plant *restrict p, cref_state *restrict st, int k, const int pending,
-                           const int contracting, double c, double h, double axial[LANES]) {
-    const int n = p->scene.particles_per_ring;
-    const int start = k * n, blocked = start + n - n % LANES, end = start + n;
-    double widest[LANES] = {0.0, 0.0, 0.0, 0.0};
-    for (int i0 = start; i0 < blocked; i0 += LANES) {
-        for (int l = 0; l < LANES; l++) {
-            membrane_particle(p, st, i0 + l, l, pending, contracting, c, h, widest, axial);
-        }
-    }
-    for (int i = blocked; i < end; i++) {
-        membrane_particle(p, st, i, 0, pending, contracting, c, h, widest, axial);
-    }
-    double m = 0.0;
-    for (int l = 0; l < LANES; l++) {
-        m = widest[l] > m ? widest[l] : m;
-    }
-    st->ring_offset_sq[k] = m * ((1.0 + 1e-12) / (p->scene.k_s * p->scene.k_s));
 }
 
 /* The pending second half-kick, now (before the contraction changes under it). */
@@ -359,30 +349,21 @@ void cref_step(const cref_plant *p, cref_state *st, uint32_t word) {
             add_contraction(p, st, off, -1.0);
         }
     }
-    /* Velocity Verlet, one substep of dt: the fused membrane pass, then the bolus. */
+    /* Velocity Verlet, one substep of dt: the fused membrane pass, the offset bounds, the bolus, then
+     * the forces at the new positions (contraction of the held rings, contact). */
     const double h = p->scene.dt;
     const double c = 0.5 * h / p->scene.particle_mass;
-    double axial[LANES] = {0.0, 0.0, 0.0, 0.0};
-    for (int k = 0; k < rings; k++) {
-        const int contracting = (int)((word >> k) & 1u);
-        if (st->kick_pending) {
-            if (contracting) {
-                ring_pass(p, st, k, 1, 1, c, h, axial);
-            } else {
-                ring_pass(p, st, k, 1, 0, c, h, axial);
-            }
-        } else if (contracting) {
-            ring_pass(p, st, k, 0, 1, c, h, axial);
-        } else {
-            ring_pass(p, st, k, 0, 0, c, h, axial);
-        }
+    if (st->kick_pending) {
+        membrane_pass(p, st, 1, c, h);
+    } else {
+        membrane_pass(p, st, 0, c, h);
     }
-    double widest_axial = 0.0;
-    for (int l = 0; l < LANES; l++) {
-        widest_axial = axial[l] > widest_axial ? axial[l] : widest_axial;
-    }
+    const int n = p->scene.particles_per_ring;
     const double inverse_sq = (1.0 + 1e-12) / (p->scene.k_s * p->scene.k_s);
-    st->max_axial_offset = sqrt(widest_axial * inverse_sq) * (1.0 + 1e-12);
+    for (int k = 0; k < rings; k++) {
+        st->ring_offset_sq[k] = largest_square(st->offset_sq + k * n, n) * inverse_sq;
+    }
+    st->max_axial_offset = sqrt(largest_square(st->axial_sq, p->particles) * inverse_sq) * (1.0 + 1e-12);
     const double cb = 0.5 * h / p->scene.bolus_mass;
     for (int a = 0; a < 3; a++) {
         if (st->kick_pending) {
@@ -392,6 +373,9 @@ void cref_step(const cref_plant *p, cref_state *st, uint32_t word) {
         st->bolus_x[a] += st->bolus_v[a] * h;
     }
     st->kick_pending = 1;
+    if (word) {
+        add_contraction(p, st, word, 1.0);
+    }
     add_contact(p, st);
 }
 
@@ -457,4 +441,24 @@ uint32_t cref_actuate(uint32_t window, int ring, int rings) {
         }
     }
     return word;
+}
+
+void cref_copy(const cref_plant *p, cref_state *to, const cref_state *from) {
+    const size_t bytes = (size_t)p->particles * sizeof(double);
+    memcpy(to->x, from->x, bytes);
+    memcpy(to->y, from->y, bytes);
+    memcpy(to->z, from->z, bytes);
+    memcpy(to->vx, from->vx, bytes);
+    memcpy(to->vy, from->vy, bytes);
+    memcpy(to->vz, from->vz, bytes);
+    memcpy(to->fx, from->fx, bytes);
+    memcpy(to->fy, from->fy, bytes);
+    memcpy(to->fz, from->fz, bytes);
+    memcpy(to->bolus_x, from->bolus_x, sizeof to->bolus_x);
+    memcpy(to->bolus_v, from->bolus_v, sizeof to->bolus_v);
+    memcpy(to->bolus_f, from->bolus_f, sizeof to->bolus_f);
+    memcpy(to->ring_offset_sq, from->ring_offset_sq, sizeof to->ring_offset_sq);
+    to->max_axial_offset = from->max_axial_offset;
+    to->contracting = from->contracting;
+    to->kick_pending = from->kick_pending;
 }

@@ -45,6 +45,10 @@ typedef struct {
     uint32_t contracting;
     /* The last step's second half-kick is not yet applied to the velocities. */
     int kick_pending;
+    /* Scratch, not part of the state (cref_copy leaves it out): per particle its squared tether
+     * force and squared axial tether force; one ring's contact pair forces. */
+    double offset_sq[CREF_MAX_PARTICLES], axial_sq[CREF_MAX_PARTICLES];
+    double pair_x[CREF_MAX_PER_RING], pair_y[CREF_MAX_PER_RING], pair_z[CREF_MAX_PER_RING];
 } cref_state;
 
 /* The fixed parts: scene, tether points, derived constants. */
@@ -60,6 +64,9 @@ typedef struct {
 /* Sets up `plant` for `scene` and writes the static start (the tube relaxed round the bolus held at
  * rest) to `start`. Returns 0, or -1 with a message in `error` for a scene this program cannot run. */
 int cref_init(cref_plant *plant, cref_state *start, const cref_scene *scene, char *error, size_t error_len);
+
+/* Copies the state of `from`'s particles (not the scratch) to `to`. */
+void cref_copy(const cref_plant *plant, cref_state *to, const cref_state *from);
 
 /* The firing ring now (the largest mean outward radial displacement above the threshold), or -1. */
 int cref_sense(const cref_plant *plant, const cref_state *state);
