@@ -264,51 +264,61 @@ int cref_init(cref_plant *p, cref_state *st, const cref_scene *scene, char *erro
     return 0;
 }
 
-/* The largest of n values that are all >= +0 (squares): their bit patterns as signed 64-bit integers
- * order as the values do, and an integer maximum vectorizes (a floating-point one, with its NaN and
- * signed-zero rules, does not without -ffast-math). Exact: the maximum is one of the values. */
-static inline double largest_square(const double *values, int n) {
-    int64_t widest = 0; /* the bits of +0.0 */
-    for (int j = 0; j < n; j++) {
-        int64_t bits;
-        memcpy(&bits, values + j, sizeof bits);
-        widest = bits > widest ? bits : widest;
-    }
+/* The bits of a value >= +0 as a signed 64-bit integer: they order as the values do, and an integer
+ * maximum vectorizes (a floating-point one, with its NaN and signed-zero rules, does not without
+ * -ffast-math). Exact: the maximum found is one of the values. */
+static inline int64_t order_bits(double value) {
+    int64_t bits;
+    memcpy(&bits, &value, sizeof bits);
+    return bits;
+}
+
+static inline double from_bits(int64_t bits) {
     double value;
-    memcpy(&value, &widest, sizeof value);
+    memcpy(&value, &bits, sizeof value);
     return value;
 }
 
-/* The fused pass over the membrane: the pending and the first half-kick, the drift, the tether force
- * at the new position and its squared length (for the offset bounds). `pending` is a constant at
- * each call, so each variant is one loop without branches. */
-static inline void membrane_pass(const cref_plant *restrict p, cref_state *restrict st, const int pending,
-                                 double c, double h) {
+/* The fused pass over the membrane, ring by ring: the pending and the first half-kick, the drift, the
+ * tether force at the new position, and the ring's largest squared tether force and axial force (the
+ * offset bounds of sensing and contact). `pending` is a constant at each call, so each variant is one
+ * loop without branches. Returns the largest squared axial tether force. */
+static inline double membrane_pass(const cref_plant *restrict p, cref_state *restrict st, const int pending,
+                                   double c, double h) {
     const double k_s = p->scene.k_s;
-    for (int i = 0; i < p->particles; i++) {
-        double vxi = st->vx[i], vyi = st->vy[i], vzi = st->vz[i];
-        if (pending) {
+    const double inverse_sq = (1.0 + 1e-12) / (k_s * k_s);
+    const int n = p->scene.particles_per_ring;
+    int64_t axial = 0;
+    for (int k = 0; k < p->scene.rings; k++) {
+        int64_t widest = 0;
+        for (int i = k * n; i < (k + 1) * n; i++) {
+            double vxi = st->vx[i], vyi = st->vy[i], vzi = st->vz[i];
+            if (pending) {
+                vxi += st->fx[i] * c;
+                vyi += st->fy[i] * c;
+                vzi += st->fz[i] * c;
+            }
             vxi += st->fx[i] * c;
             vyi += st->fy[i] * c;
             vzi += st->fz[i] * c;
+            st->vx[i] = vxi;
+            st->vy[i] = vyi;
+            st->vz[i] = vzi;
+            const double xi = st->x[i] + vxi * h, yi = st->y[i] + vyi * h, zi = st->z[i] + vzi * h;
+            st->x[i] = xi;
+            st->y[i] = yi;
+            st->z[i] = zi;
+            const double gx = (p->ax[i] - xi) * k_s, gy = (p->ay[i] - yi) * k_s, gz = (p->az[i] - zi) * k_s;
+            st->fx[i] = gx;
+            st->fy[i] = gy;
+            st->fz[i] = gz;
+            const int64_t sq = order_bits(gx * gx + gy * gy + gz * gz), zz = order_bits(gz * gz);
+            widest = sq > widest ? sq : widest;
+            axial = zz > axial ? zz : axial;
         }
-        vxi += st->fx[i] * c;
-        vyi += st->fy[i] * c;
-        vzi += st->fz[i] * c;
-        st->vx[i] = vxi;
-        st->vy[i] = vyi;
-        st->vz[i] = vzi;
-        const double xi = st->x[i] + vxi * h, yi = st->y[i] + vyi * h, zi = st->z[i] + vzi * h;
-        st->x[i] = xi;
-        st->y[i] = yi;
-        st->z[i] = zi;
-        const double gx = (p->ax[i] - xi) * k_s, gy = (p->ay[i] - yi) * k_s, gz = (p->az[i] - zi) * k_s;
-        st->fx[i] = gx;
-        st->fy[i] = gy;
-        st->fz[i] = gz;
-        st->offset_sq[i] = gx * gx + gy * gy + gz * gz;
-        st->axial_sq[i] = gz * gz;
+        st->ring_offset_sq[k] = from_bits(widest) * inverse_sq;
     }
+    return from_bits(axial);
 }
 
 /* The pending second half-kick, now (before the contraction changes under it). */
@@ -353,17 +363,9 @@ void cref_step(const cref_plant *p, cref_state *st, uint32_t word) {
      * the forces at the new positions (contraction of the held rings, contact). */
     const double h = p->scene.dt;
     const double c = 0.5 * h / p->scene.particle_mass;
-    if (st->kick_pending) {
-        membrane_pass(p, st, 1, c, h);
-    } else {
-        membrane_pass(p, st, 0, c, h);
-    }
-    const int n = p->scene.particles_per_ring;
+    const double axial = st->kick_pending ? membrane_pass(p, st, 1, c, h) : membrane_pass(p, st, 0, c, h);
     const double inverse_sq = (1.0 + 1e-12) / (p->scene.k_s * p->scene.k_s);
-    for (int k = 0; k < rings; k++) {
-        st->ring_offset_sq[k] = largest_square(st->offset_sq + k * n, n) * inverse_sq;
-    }
-    st->max_axial_offset = sqrt(largest_square(st->axial_sq, p->particles) * inverse_sq) * (1.0 + 1e-12);
+    st->max_axial_offset = sqrt(axial * inverse_sq) * (1.0 + 1e-12);
     const double cb = 0.5 * h / p->scene.bolus_mass;
     for (int a = 0; a < 3; a++) {
         if (st->kick_pending) {

@@ -45,9 +45,7 @@ typedef struct {
     uint32_t contracting;
     /* The last step's second half-kick is not yet applied to the velocities. */
     int kick_pending;
-    /* Scratch, not part of the state (cref_copy leaves it out): per particle its squared tether
-     * force and squared axial tether force; one ring's contact pair forces. */
-    double offset_sq[CREF_MAX_PARTICLES], axial_sq[CREF_MAX_PARTICLES];
+    /* Scratch, not part of the state (cref_copy leaves it out): one ring's contact pair forces. */
     double pair_x[CREF_MAX_PER_RING], pair_y[CREF_MAX_PER_RING], pair_z[CREF_MAX_PER_RING];
 } cref_state;
 
