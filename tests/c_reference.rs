@@ -84,12 +84,11 @@ fn c_episode(binary: &Path, window: &str) -> Episode {
     Episode { words, dz, final_dz: final_dz.expect("the C plant prints final_dz") }
 }
 
-/// The C builds this machine can run, built into a fresh directory by the script the benchmark uses.
-fn build_variants() -> Vec<PathBuf> {
-    let out = std::env::temp_dir().join(format!("peristalsis-c-reference-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
+/// The C builds this machine can run, built into `out` by the script the benchmark uses.
+fn build_variants(out: &Path) -> Vec<PathBuf> {
+    let _ = std::fs::remove_dir_all(out);
     let script = repo_root().join("bench/c-reference/build.sh");
-    let status = Command::new("bash").arg(&script).arg(&out).status().expect("bash runs");
+    let status = Command::new("bash").arg(&script).arg(out).status().expect("bash runs");
     assert!(status.success(), "{} failed", script.display());
     let mut variants = vec![out.join("cref-baseline"), out.join("cref-native")];
     if std::arch::is_x86_feature_detected!("avx2") {
@@ -103,7 +102,8 @@ fn the_c_reference_plant_agrees_with_the_rust_plant() {
     if !compiler_or_skip() {
         return;
     }
-    let variants = build_variants();
+    let out = std::env::temp_dir().join(format!("peristalsis-c-reference-{}", std::process::id()));
+    let variants = build_variants(&out);
     for bits in WINDOWS {
         let window = Window::parse(bits).expect("a window");
         let rust = rust_episode(window);
@@ -130,4 +130,5 @@ fn the_c_reference_plant_agrees_with_the_rust_plant() {
             assert!(rel <= FINAL_DZ_REL, "{name}, window {bits}: final dz differs by {rel:e} relative");
         }
     }
+    let _ = std::fs::remove_dir_all(&out);
 }
