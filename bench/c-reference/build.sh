@@ -15,7 +15,7 @@ out="${1:-$here/../../target/c-reference}"
 cc="${CC:-cc}"
 command -v "$cc" >/dev/null || { echo "c-reference: no C compiler \`$cc\` (apt-get install gcc, or set CC)" >&2; exit 1; }
 mkdir -p "$out"
-common=(-std=c99 -D_POSIX_C_SOURCE=199309L -Wall -Wextra -Wpedantic -ffp-contract=off -fno-math-errno -fno-trapping-math)
+common=(-std=c99 -Wall -Wextra -Wpedantic -ffp-contract=off -fno-math-errno -fno-trapping-math)
 "$cc" "${common[@]}" -O2 -march=x86-64 -o "$out/cref-baseline" "$here/main.c" "$here/plant.c" -lm
 "$cc" "${common[@]}" -O3 -march=x86-64-v3 -o "$out/cref-avx2" "$here/main.c" "$here/plant.c" -lm
 "$cc" "${common[@]}" -O3 -march=native -o "$out/cref-native" "$here/main.c" "$here/plant.c" -lm

@@ -5,6 +5,8 @@
  *   usage: cref [--repeat N] [--window BBBBB] [--trace]
  *   --trace prints, for the first episode, one line a control step: `step T word W dz DZ` (W the
  *   actuator word held during step T, in decimal; DZ the bolus's axial step, %.17g). */
+#define _POSIX_C_SOURCE 199309L /* clock_gettime */
+
 #include "plant.h"
 
 #include <stdio.h>

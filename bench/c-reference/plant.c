@@ -6,7 +6,7 @@
 #include <stdio.h>
 #include <string.h>
 
-/* Accumulator lanes of the per-ring maxima and sums: the Rust plant's `LANES`, so sums round alike. */
+/* Accumulator lanes of the bolus's per-ring force sums: the Rust plant's `LANES`, so they round alike. */
 #define LANES 4
 
 cref_scene cref_default_scene(void) {
