@@ -3,11 +3,12 @@
 //! drawn from the VALIDATION seed (never the test seed, which only reports).
 //!
 //! usage: cargo run --release -p hil --example screen -- [FAMILY.toml|-] [SEEDS] [KEY=VALUE ...]
-//! keys: episodes, decay, gamma, alpha, epsilon_start, state (e.g. shared:2,8,32 or side:2,8,32),
-//! update. `-` is the paper scene with random starts (the default `train`). The scenes get the
+//! keys: those of `train`'s overrides (`peristalsis train --help`): episodes, alpha, alpha_end,
+//! gamma, decay, epsilon_start, state (e.g. shared:2,8,32 or side:2,8,32), hold, update,
+//! evaluations, schedule, tau. `-` is the paper scene with random starts (the default `train`). The scenes get the
 //! sensor the state reads (`sensor = "side"` for `side:..`).
 use anyhow::{bail, Context, Result};
-use hil::learner::{eval, Config, EpisodeSet, Evaluation, Protocol, StateKind, Update};
+use hil::learner::{eval, Config, EpisodeSet, Evaluation, Overrides, Protocol};
 use plant::{Family, Scene};
 
 fn main() -> Result<()> {
@@ -17,21 +18,9 @@ fn main() -> Result<()> {
         Some(path) => Family::from_file(std::path::Path::new(path))?,
     };
     let seeds: u64 = args.get(1).map_or(Ok(10), |s| s.parse()).context("SEEDS: a whole number")?;
-    let mut config = Config::default_config();
-    for kv in args.iter().skip(2) {
-        let Some((k, v)) = kv.split_once('=') else { bail!("`{kv}`: expected KEY=VALUE") };
-        let number = || v.parse::<f64>().with_context(|| format!("{k} = {v}: a number"));
-        match k {
-            "episodes" => config.episodes = v.parse().with_context(|| format!("episodes = {v}"))?,
-            "decay" => config.decay = number()?,
-            "gamma" => config.gamma = number()?,
-            "alpha" => (config.alpha, config.alpha_end) = (number()?, number()?),
-            "epsilon_start" => config.epsilon_start = number()?,
-            "state" => config.state = StateKind::parse(v)?,
-            "update" => config.update = Update::parse(v)?,
-            _ => bail!("unknown key `{k}` (episodes, decay, gamma, alpha, epsilon_start, state, update)"),
-        }
-    }
+    // The same settings as `train`'s flags and a sweep's [learner] (bare words allowed: state=side:32).
+    let config =
+        Overrides::from_assignments(args.get(2..).unwrap_or_default())?.apply(Config::default_config());
     config.validate(family.base().rings)?;
     let family = config.sensing(&family)?;
     // The screening set takes the test set's slot in the evaluation, so a run's

@@ -242,7 +242,8 @@ fn bad_grid_files_are_refused_naming_the_key_and_range() {
 
 #[test]
 fn command_line_learner_flags_win_over_the_grid_file() {
-    let cli = LearnerSettings { episodes: Some(7), ..LearnerSettings::default() };
+    let overrides = hil::learner::Overrides { episodes: Some(7), ..Default::default() };
+    let cli = LearnerSettings { overrides, ..LearnerSettings::default() };
     let s = Sweep::from_toml_str(GRID, cli, vec![1]).unwrap();
     assert_eq!(s.config.episodes, 7);
     assert_eq!(s.protocol.test, 3);

@@ -221,31 +221,93 @@ pub struct Config {
     pub tau: Option<f64>,
 }
 
-/// Overrides of a configuration's settings: `train`'s flags, a sweep's `[learner]` table.
-#[derive(Clone, Debug, Default, PartialEq)]
+/// Overrides of a configuration's settings, one type for every place they are given: `train`'s
+/// and `sweep`'s flags, a sweep's `[learner]` table, `screen`'s KEY=VALUE. Read from TOML with
+/// [`Overrides::from_table`] (the state, update and schedule in their short spellings, e.g.
+/// `state = "side:32"`); unset fields keep the configuration's.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize, clap::Args)]
+#[serde(deny_unknown_fields)]
 pub struct Overrides {
-    /// Training episodes.
+    /// Override: training episodes.
+    #[arg(long)]
     pub episodes: Option<u32>,
-    /// Learning rate at the first episode (also the last unless `alpha_end`).
+    /// Override: learning rate (at the first episode; also the last unless --alpha-end).
+    #[arg(long)]
     pub alpha: Option<f64>,
-    /// Learning rate at the last episode.
+    /// Override: learning rate at the last episode.
+    #[arg(long)]
     pub alpha_end: Option<f64>,
-    /// Discount.
+    /// Override: discount.
+    #[arg(long)]
     pub gamma: Option<f64>,
-    /// Share of the episodes over which epsilon falls to 0.
+    /// Override: share of the episodes over which epsilon falls to 0.
+    #[arg(long)]
     pub decay: Option<f64>,
-    /// Epsilon at episode 0.
+    /// Override: epsilon at episode 0.
+    #[arg(long)]
     pub epsilon_start: Option<f64>,
-    /// State encoding.
+    /// Override: state encoding, paper | dwell:E1,E2.. | shared[:E1,E2..] | side[:E1,E2..] (dwell edges in steps; side: rows by the side word, behind / ahead).
+    #[arg(long, value_parser = StateKind::parse)]
+    #[serde(default, deserialize_with = "spelled")]
     pub state: Option<StateKind>,
-    /// Exploration hold.
+    /// Override: exploration hold, 0 = per step, 1 = hold a random window while the same ring
+    /// fires, N > 1 = hold it for N decisions.
+    #[arg(long)]
     pub hold: Option<u16>,
-    /// Greedy evaluations during training.
+    /// Override: the update rule, one_step | segment | segment_sarsa | segment_sarsa_visits.
+    #[arg(long, value_parser = Update::parse)]
+    #[serde(default, deserialize_with = "spelled")]
+    pub update: Option<Update>,
+    /// Override: greedy evaluations during training, the best one kept (0 = keep the final table).
+    #[arg(long)]
     pub evaluations: Option<u32>,
-    /// Where epsilon and alpha are scheduled.
+    /// Override: where epsilon and alpha are computed: host (f64, the default's) | on_target (the
+    /// controller's f32 schedule, as a self-scheduled device runs it) | on_target_exp (epsilon
+    /// epsilon_start * exp(-episode / tau)).
+    #[arg(long, value_parser = ScheduleKind::parse)]
+    #[serde(default, deserialize_with = "spelled")]
     pub schedule: Option<ScheduleKind>,
-    /// Decay constant of `on_target_exp`, in episodes.
+    /// Override: the decay constant of --schedule on_target_exp, in episodes.
+    #[arg(long)]
     pub tau: Option<f64>,
+}
+
+/// A setting given in its short spelling ([`StateKind::parse`], [`Update::parse`],
+/// [`ScheduleKind::parse`]); a bad one fails with the parser's message (the field and what it takes).
+fn spelled<'de, D, T>(deserializer: D) -> Result<Option<T>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: std::str::FromStr<Err = ConfigError>,
+{
+    Option::<String>::deserialize(deserializer)?
+        .map(|text| text.parse().map_err(serde::de::Error::custom))
+        .transpose()
+}
+
+impl std::str::FromStr for StateKind {
+    type Err = ConfigError;
+    fn from_str(text: &str) -> Result<Self, ConfigError> {
+        StateKind::parse(text)
+    }
+}
+
+impl std::str::FromStr for Update {
+    type Err = ConfigError;
+    fn from_str(text: &str) -> Result<Self, ConfigError> {
+        Update::parse(text)
+    }
+}
+
+impl std::str::FromStr for ScheduleKind {
+    type Err = ConfigError;
+    fn from_str(text: &str) -> Result<Self, ConfigError> {
+        ScheduleKind::parse(text)
+    }
+}
+
+/// The keys an [`Overrides`] table takes: every setting of a settings file but `name`.
+pub fn override_keys() -> impl Iterator<Item = &'static str> {
+    SETTINGS.iter().map(|s| s.0).filter(|k| *k != "name")
 }
 
 impl Overrides {
@@ -253,16 +315,7 @@ impl Overrides {
     /// name; any other override makes it `NAME+custom`. Ranges are checked
     /// later, by [`Config::validate`].
     pub fn apply(&self, mut c: Config) -> Config {
-        let custom = self.alpha.is_some()
-            || self.alpha_end.is_some()
-            || self.gamma.is_some()
-            || self.decay.is_some()
-            || self.epsilon_start.is_some()
-            || self.state.is_some()
-            || self.hold.is_some()
-            || self.evaluations.is_some()
-            || self.schedule.is_some()
-            || self.tau.is_some();
+        let custom = Overrides { episodes: None, ..self.clone() } != Overrides::default();
         c.episodes = self.episodes.unwrap_or(c.episodes);
         if let Some(a) = self.alpha {
             (c.alpha, c.alpha_end) = (a, a);
@@ -272,6 +325,7 @@ impl Overrides {
         c.decay = self.decay.unwrap_or(c.decay);
         c.epsilon_start = self.epsilon_start.unwrap_or(c.epsilon_start);
         c.hold = self.hold.unwrap_or(c.hold);
+        c.update = self.update.unwrap_or(c.update);
         c.evaluations = self.evaluations.unwrap_or(c.evaluations);
         c.schedule = self.schedule.unwrap_or(c.schedule);
         c.tau = self.tau.or(c.tau);
@@ -283,7 +337,73 @@ impl Overrides {
         }
         c
     }
+
+    /// These overrides, with `under`'s wherever these leave a field unset (the command line
+    /// over a file).
+    pub fn over(self, under: Overrides) -> Overrides {
+        Overrides {
+            episodes: self.episodes.or(under.episodes),
+            alpha: self.alpha.or(under.alpha),
+            alpha_end: self.alpha_end.or(under.alpha_end),
+            gamma: self.gamma.or(under.gamma),
+            decay: self.decay.or(under.decay),
+            epsilon_start: self.epsilon_start.or(under.epsilon_start),
+            state: self.state.or(under.state),
+            hold: self.hold.or(under.hold),
+            update: self.update.or(under.update),
+            evaluations: self.evaluations.or(under.evaluations),
+            schedule: self.schedule.or(under.schedule),
+            tau: self.tau.or(under.tau),
+        }
+    }
+
+    /// Reads overrides from a TOML table (the keys of [`override_keys`]), one key at a time, so
+    /// a bad value is reported by its key with what the key takes.
+    pub fn from_table(table: &toml::Table) -> Result<Overrides, ConfigError> {
+        table.iter().try_fold(Overrides::default(), |read, (key, value)| {
+            let one = toml::Table::from_iter([(key.clone(), value.clone())]);
+            let given = toml::Value::Table(one).try_into::<Overrides>().map_err(|e| {
+                let Some((_, expected)) = SETTINGS.iter().find(|(k, _)| k == key && *k != "name") else {
+                    let keys = override_keys().collect::<Vec<_>>().join(", ");
+                    return ConfigError::UnknownSetting { key: key.clone(), keys };
+                };
+                // A spelling's own error already lists what the key takes.
+                let spelled = matches!(key.as_str(), "state" | "update" | "schedule") && value.is_str();
+                let expected = if key == "state" { STATE_SPELLINGS } else { expected };
+                let why = e.message().trim().to_string();
+                ConfigError::Setting {
+                    key: key.clone(),
+                    why: if spelled { why } else { format!("{why} ({expected})") },
+                }
+            })?;
+            Ok(given.over(read))
+        })
+    }
+
+    /// Reads `key=value` assignments (`screen`'s arguments, as a scene's `--set`): each value
+    /// one TOML value, or a bare word (`state=side:32`) where it is none.
+    pub fn from_assignments<S: AsRef<str>>(assignments: &[S]) -> Result<Overrides, ConfigError> {
+        let mut table = toml::Table::new();
+        for assignment in assignments {
+            let text = assignment.as_ref();
+            let (key, value) = text
+                .split_once('=')
+                .map(|(k, v)| (k.trim(), v.trim()))
+                .filter(|(_, v)| !v.contains(['\n', '\r']))
+                .ok_or_else(|| ConfigError::Assignment(text.into()))?;
+            let value = format!("value = {value}")
+                .parse::<toml::Table>()
+                .ok()
+                .and_then(|mut t| t.remove("value"))
+                .unwrap_or_else(|| toml::Value::String(value.into()));
+            table.insert(key.into(), value);
+        }
+        Overrides::from_table(&table)
+    }
 }
+
+/// The short spellings of a state encoding (an override's `state`).
+const STATE_SPELLINGS: &str = "paper | dwell:E1,E2.. | shared[:E1,E2..] | side[:E1,E2..]";
 
 /// The configurations by name; the first is the default.
 pub const CONFIG_NAMES: &[&str] = &[
@@ -714,6 +834,25 @@ pub enum ConfigError {
     /// Settings the controller's schedule refuses.
     #[error("schedule: {0}")]
     Schedule(ScheduleError),
+    /// An override of no known setting.
+    #[error("unknown setting `{key}`; the settings are {keys}")]
+    UnknownSetting {
+        /// The key given.
+        key: String,
+        /// The keys there are.
+        keys: String,
+    },
+    /// An override of the wrong type or spelling.
+    #[error("{key}: {why}")]
+    Setting {
+        /// The key.
+        key: String,
+        /// The parser's message, with what the key takes.
+        why: String,
+    },
+    /// An override that is no `key=value`.
+    #[error("`{0}`: expected KEY=VALUE, one value on one line")]
+    Assignment(String),
 }
 
 #[cfg(test)]
@@ -736,6 +875,68 @@ mod tests {
             (Sensor::Side, Sensor::Firing)
         );
         assert!(StateKind::parse("side:3,3").unwrap().space(20).is_none());
+    }
+
+    #[test]
+    fn overrides_read_from_toml_name_the_bad_key_and_what_it_takes() {
+        let table: toml::Table =
+            "episodes = 30\nalpha = 1\nstate = \"side:32\"\nupdate = \"segment\"\nschedule = \"on_target\""
+                .parse()
+                .unwrap();
+        let read = Overrides::from_table(&table).unwrap();
+        assert_eq!(
+            read,
+            Overrides {
+                episodes: Some(30),
+                alpha: Some(1.0),
+                state: Some(StateKind::SharedSide { edges: vec![32] }),
+                update: Some(Update::Segment),
+                schedule: Some(ScheduleKind::OnTarget),
+                ..Overrides::default()
+            }
+        );
+        let bad = |text: &str| Overrides::from_table(&text.parse().unwrap()).unwrap_err().to_string();
+        let unknown = bad("episods = 3");
+        assert!(unknown.contains("`episods`") && unknown.contains("episodes, epsilon_start"), "{unknown}");
+        assert!(!unknown.contains("name"), "`name` is a settings file's, no override: {unknown}");
+        let typed = bad("episodes = \"x\"");
+        assert!(typed.starts_with("episodes: ") && typed.contains("1 ..= 4294967295"), "{typed}");
+        let spelled = bad("state = \"ring\"");
+        assert_eq!(
+            spelled,
+            "state: state `ring`: expected paper | dwell:E1,E2.. | shared[:E1,E2..] | side[:E1,E2..]"
+        );
+        assert!(bad("state = 3").contains("side[:E1,E2..]"));
+        assert!(bad("update = \"sarsa\"").contains("segment_sarsa_visits"));
+        assert!(bad("schedule = \"target\"").contains("on_target_exp"));
+        // Every override key of a settings file is one serde reads (a bad type, not unknown).
+        for key in override_keys() {
+            let e = bad(&format!("{key} = [[]]"));
+            assert!(e.starts_with(&format!("{key}: ")), "{key}: {e}");
+        }
+    }
+
+    #[test]
+    fn assignments_read_as_the_table_bare_words_too_and_the_command_line_wins() {
+        let read =
+            Overrides::from_assignments(&["state=side:32", "alpha = 0.5", "update=\"segment\""]).unwrap();
+        let table: toml::Table = "state = \"side:32\"\nalpha = 0.5\nupdate = \"segment\"".parse().unwrap();
+        assert_eq!(read, Overrides::from_table(&table).unwrap());
+        for bad in ["alpha", "episodes=1\nstate=paper"] {
+            let e = Overrides::from_assignments(&[bad]).unwrap_err();
+            assert_eq!(e, ConfigError::Assignment(bad.into()));
+        }
+        let file = Overrides { episodes: Some(5), gamma: Some(0.5), ..Overrides::default() };
+        let cli = Overrides { episodes: Some(7), ..Overrides::default() };
+        assert_eq!(cli.over(file), Overrides { episodes: Some(7), gamma: Some(0.5), ..Overrides::default() });
+        // Episodes keep the name; anything else makes it custom, the update included.
+        let base = Config::named("segment").unwrap();
+        assert_eq!(
+            Overrides { episodes: Some(7), ..Overrides::default() }.apply(base.clone()).name,
+            "segment"
+        );
+        let sarsa = Overrides { update: Some(Update::SegmentSarsa), ..Overrides::default() }.apply(base);
+        assert_eq!((sarsa.name.as_str(), sarsa.update), ("segment+custom", Update::SegmentSarsa));
     }
 
     #[test]

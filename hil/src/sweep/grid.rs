@@ -16,7 +16,8 @@
 //! validation), so a bad value fails before anything trains.
 
 use super::SweepError;
-use crate::learner::{Config, Overrides, Protocol, StateKind};
+use crate::learner::config::override_keys;
+use crate::learner::{Config, ConfigError, Overrides, Protocol, CONFIG_NAMES};
 use plant::{Family, Scene, SCENE_KEYS};
 use serde::Deserialize;
 use std::path::Path;
@@ -32,55 +33,75 @@ const MAX_FILE_BYTES: u64 = 1 << 20;
 /// The range of test and validation episodes (as `train` allows).
 const SET_EPISODES: std::ops::RangeInclusive<u32> = 1..=10_000;
 
-/// Learner settings of a sweep: a named configuration with overrides (as
-/// `train`'s flags), and the evaluation sets. Unset fields keep the
-/// configuration's or `train`'s defaults.
-#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
+/// The keys of a `[learner]` table that are the sweep's own (the rest are [`Overrides`]).
+const SWEEP_KEYS: [&str; 4] = ["config", "test_episodes", "validation_episodes", "fixed_start"];
+
+/// Learner settings of a sweep: a named configuration with overrides (as `train`'s flags), and
+/// the evaluation sets. Unset fields keep the configuration's or `train`'s defaults.
+#[derive(Clone, Debug, Default, PartialEq, clap::Args)]
 pub struct LearnerSettings {
-    /// Named configuration (`train --config`).
+    /// Named learner configuration (default: the default configuration).
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(CONFIG_NAMES))]
     pub config: Option<String>,
-    /// Training episodes.
-    pub episodes: Option<u32>,
-    /// Learning rate at the first episode (also the last unless `alpha_end`).
-    pub alpha: Option<f64>,
-    /// Learning rate at the last episode.
-    pub alpha_end: Option<f64>,
-    /// Discount.
-    pub gamma: Option<f64>,
-    /// Share of the episodes over which epsilon falls to 0.
-    pub decay: Option<f64>,
-    /// Epsilon at episode 0.
-    pub epsilon_start: Option<f64>,
-    /// State encoding (`paper | dwell:E1,E2.. | shared[:E1,E2..] | side[:E1,E2..]`).
-    pub state: Option<String>,
-    /// Exploration hold.
-    pub hold: Option<u16>,
-    /// Greedy evaluations during training, the best one kept.
-    pub evaluations: Option<u32>,
-    /// Test episodes (default 64).
+    /// The configuration's settings changed.
+    #[command(flatten)]
+    pub overrides: Overrides,
+    /// Test episodes per cell (default 64).
+    #[arg(long)]
     pub test_episodes: Option<u32>,
-    /// Validation episodes (default 16).
+    /// Validation episodes per cell (default 16).
+    #[arg(long)]
     pub validation_episodes: Option<u32>,
     /// Train from each scene's own start only (default: starts drawn over the tube).
+    #[arg(skip)]
     pub fixed_start: Option<bool>,
 }
 
+/// The sweep's own keys of a `[learner]` table.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SweepKeys {
+    config: Option<String>,
+    test_episodes: Option<u32>,
+    validation_episodes: Option<u32>,
+    fixed_start: Option<bool>,
+}
+
 impl LearnerSettings {
+    /// Reads a `[learner]` table: the sweep's own keys, and [`Overrides`] for the rest.
+    pub fn from_table(mut table: toml::Table) -> Result<LearnerSettings, SweepError> {
+        if let Some(key) = table.keys().find(|k| !SWEEP_KEYS.contains(&k.as_str()) && !is_override(k)) {
+            let keys: Vec<String> =
+                SWEEP_KEYS.into_iter().chain(override_keys()).map(|k| format!("`{k}`")).collect();
+            return Err(SweepError::LearnerTable(format!(
+                "unknown field `{key}`, expected one of {}",
+                keys.join(", ")
+            )));
+        }
+        let own: toml::Table =
+            SWEEP_KEYS.iter().filter_map(|k| table.remove(*k).map(|v| (k.to_string(), v))).collect();
+        let own: SweepKeys = toml::Value::Table(own)
+            .try_into()
+            .map_err(|e: toml::de::Error| SweepError::LearnerTable(e.message().trim().to_string()))?;
+        let overrides = Overrides::from_table(&table).map_err(|e| match e {
+            ConfigError::Setting { key, why } => SweepError::Learner { key, reason: why },
+            other => SweepError::LearnerTable(other.to_string()),
+        })?;
+        Ok(LearnerSettings {
+            config: own.config,
+            overrides,
+            test_episodes: own.test_episodes,
+            validation_episodes: own.validation_episodes,
+            fixed_start: own.fixed_start,
+        })
+    }
+
     /// These settings, with `under`'s wherever these leave a field unset
     /// (the command line over the file).
     pub fn over(self, under: LearnerSettings) -> LearnerSettings {
         LearnerSettings {
             config: self.config.or(under.config),
-            episodes: self.episodes.or(under.episodes),
-            alpha: self.alpha.or(under.alpha),
-            alpha_end: self.alpha_end.or(under.alpha_end),
-            gamma: self.gamma.or(under.gamma),
-            decay: self.decay.or(under.decay),
-            epsilon_start: self.epsilon_start.or(under.epsilon_start),
-            state: self.state.or(under.state),
-            hold: self.hold.or(under.hold),
-            evaluations: self.evaluations.or(under.evaluations),
+            overrides: self.overrides.over(under.overrides),
             test_episodes: self.test_episodes.or(under.test_episodes),
             validation_episodes: self.validation_episodes.or(under.validation_episodes),
             fixed_start: self.fixed_start.or(under.fixed_start),
@@ -91,34 +112,12 @@ impl LearnerSettings {
     /// with the overrides applied; named `NAME+custom` when anything but the
     /// episodes changed, as `train` names it.
     pub fn config(&self) -> Result<Config, SweepError> {
-        let name = self.config.as_deref().unwrap_or(crate::learner::CONFIG_NAMES[0]);
+        let name = self.config.as_deref().unwrap_or(CONFIG_NAMES[0]);
         let c = Config::named(name).ok_or_else(|| SweepError::Learner {
-            key: "config",
-            reason: format!(
-                "unknown configuration `{name}`; one of {}",
-                crate::learner::CONFIG_NAMES.join(", ")
-            ),
+            key: "config".into(),
+            reason: format!("unknown configuration `{name}`; one of {}", CONFIG_NAMES.join(", ")),
         })?;
-        let state = match &self.state {
-            Some(text) => Some(
-                StateKind::parse(text)
-                    .map_err(|e| SweepError::Learner { key: "state", reason: e.to_string() })?,
-            ),
-            None => None,
-        };
-        let overrides = Overrides {
-            episodes: self.episodes,
-            alpha: self.alpha,
-            alpha_end: self.alpha_end,
-            gamma: self.gamma,
-            decay: self.decay,
-            epsilon_start: self.epsilon_start,
-            state,
-            hold: self.hold,
-            evaluations: self.evaluations,
-            ..Overrides::default()
-        };
-        Ok(overrides.apply(c))
+        Ok(self.overrides.apply(c))
     }
 
     /// The evaluation sets' sizes, checked.
@@ -129,7 +128,7 @@ impl LearnerSettings {
                 Ok(v as usize)
             } else {
                 Err(SweepError::Learner {
-                    key,
+                    key: key.into(),
                     reason: format!("{v}: must be {} to {}", SET_EPISODES.start(), SET_EPISODES.end()),
                 })
             }
@@ -189,6 +188,11 @@ pub fn label(value: &str) -> &str {
     value.strip_prefix('"').and_then(|v| v.strip_suffix('"')).unwrap_or(value)
 }
 
+/// Whether `key` is a setting of [`Overrides`].
+fn is_override(key: &str) -> bool {
+    override_keys().any(|k| k == key)
+}
+
 /// A label usable in a file name: anything but `A-Z a-z 0-9 . + -` becomes `_`.
 fn file_safe(text: &str) -> String {
     text.chars().map(|c| if c.is_ascii_alphanumeric() || ".+-".contains(c) { c } else { '_' }).collect()
@@ -216,11 +220,9 @@ impl Sweep {
             SweepError::Toml(format!("line {line}: {}", e.message().trim().replace('\n', "; ")))
         };
         let mut table: toml::Table = text.parse().map_err(toml_error)?;
-        let learner: LearnerSettings = match table.remove(LEARNER_TABLE) {
+        let learner = match table.remove(LEARNER_TABLE) {
             None => LearnerSettings::default(),
-            Some(v @ toml::Value::Table(_)) => v
-                .try_into()
-                .map_err(|e: toml::de::Error| SweepError::LearnerTable(e.message().trim().to_string()))?,
+            Some(toml::Value::Table(learner)) => LearnerSettings::from_table(learner)?,
             Some(other) => {
                 return Err(SweepError::LearnerTable(format!("must be a table of settings, got {other}")))
             }
@@ -239,7 +241,7 @@ impl Sweep {
         let config = settings.config()?;
         config
             .validate(base.base().rings)
-            .map_err(|e| SweepError::Learner { key: "config", reason: e.to_string() })?;
+            .map_err(|e| SweepError::Learner { key: "config".into(), reason: e.to_string() })?;
         let base = config.sensing(&base).map_err(|e| SweepError::Base(e.to_string()))?;
         let protocol = settings.protocol()?;
         let fixed_start = settings.fixed_start.unwrap_or(false);

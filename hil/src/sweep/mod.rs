@@ -64,7 +64,7 @@ pub enum SweepError {
     #[error("[learner] {key}: {reason}")]
     Learner {
         /// The setting.
-        key: &'static str,
+        key: String,
         /// Why.
         reason: String,
     },

@@ -52,17 +52,8 @@ pub struct SweepArgs {
 /// The learner settings on the command line (each wins over the grid file's [learner]).
 #[derive(Args)]
 pub struct LearnerFlags {
-    /// Named learner configuration (default: the default configuration).
-    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(hil::learner::CONFIG_NAMES))]
-    pub config: Option<String>,
     #[command(flatten)]
-    pub overrides: crate::learner_args::OverrideFlags,
-    /// Test episodes per cell (default 64).
-    #[arg(long)]
-    pub test_episodes: Option<u32>,
-    /// Validation episodes per cell (default 16).
-    #[arg(long)]
-    pub validation_episodes: Option<u32>,
+    pub settings: LearnerSettings,
     /// Train from each scene's own start only.
     #[arg(long)]
     pub fixed_start: bool,
@@ -79,21 +70,7 @@ pub enum SweepCommand {
 
 impl LearnerFlags {
     fn settings(&self) -> LearnerSettings {
-        LearnerSettings {
-            config: self.config.clone(),
-            episodes: self.overrides.episodes,
-            alpha: self.overrides.alpha,
-            alpha_end: self.overrides.alpha_end,
-            gamma: self.overrides.gamma,
-            decay: self.overrides.decay,
-            epsilon_start: self.overrides.epsilon_start,
-            state: self.overrides.state.clone(),
-            hold: self.overrides.hold,
-            evaluations: self.overrides.evaluations,
-            test_episodes: self.test_episodes,
-            validation_episodes: self.validation_episodes,
-            fixed_start: self.fixed_start.then_some(true),
-        }
+        LearnerSettings { fixed_start: self.fixed_start.then_some(true), ..self.settings.clone() }
     }
 }
 
