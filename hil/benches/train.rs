@@ -43,6 +43,7 @@ struct Setup {
 
 fn setup() -> Setup {
     let config = Config::default_config();
+    // The episodes `train` runs: `train_on` gives the scenes the configuration's sensor, then draws them.
     let family = config.sensing(&Family::random_start(Scene::default())).expect("the default's sensor");
     let space = config.validate(family.base().rings).unwrap();
     let scenes: Vec<Scene> = training_scenes(&family, SEED).unwrap().take(EPISODES as usize).collect();

@@ -8,7 +8,7 @@
 //! evaluations, schedule, tau. `-` is the paper scene with random starts (the default `train`). The scenes get the
 //! sensor the state reads (`sensor = "side"` for `side:..`).
 use anyhow::{bail, Context, Result};
-use hil::learner::{eval, Config, EpisodeSet, Evaluation, Overrides, Protocol};
+use hil::learner::{eval, Config, Evaluation, Overrides, Protocol};
 use plant::{Family, Scene};
 
 fn main() -> Result<()> {
@@ -22,11 +22,10 @@ fn main() -> Result<()> {
     let config =
         Overrides::from_assignments(args.get(2..).unwrap_or_default())?.apply(Config::default_config());
     config.validate(family.base().rings)?;
-    let family = config.sensing(&family)?;
     // The screening set takes the test set's slot in the evaluation, so a run's
     // `test` score below is a score on validation-seed episodes.
-    let screen = EpisodeSet::draw(&family, eval::VALIDATION_SEED, 64)?;
-    let curve = EpisodeSet::draw(&family, eval::VALIDATION_SEED ^ 0xFEED, 4)?;
+    let screen = config.episode_set(&family, eval::VALIDATION_SEED, 64)?;
+    let curve = config.episode_set(&family, eval::VALIDATION_SEED ^ 0xFEED, 4)?;
     let evaluation =
         Evaluation { protocol: Protocol { test: 64, validation: 4 }, validation: curve, test: screen };
     let list: Vec<u64> = (1..=seeds).collect();

@@ -494,16 +494,46 @@ impl Config {
     }
 
     /// `family` with the sensor this configuration's state reads ([`StateKind::sensor`]) in its
-    /// base scene, so in every scene drawn from it (training, validation, test, provenance); the
-    /// ranges kept. A family that already has it is returned as it is.
+    /// base scene, so in every scene drawn from it; the ranges kept. A family that already has it
+    /// is returned as it is. Training applies it itself ([`crate::learner::train_on`]), and so do
+    /// [`Config::evaluation`] and [`Config::episode_set`]: callers pass the scenes as they are.
     pub fn sensing(&self, family: &plant::Family) -> Result<plant::Family, plant::SceneError> {
-        let sensor = self.state.sensor();
-        if sensor.is_firing() || family.base().sensor == sensor {
+        let base = self.sensed(family.base().clone());
+        if base == *family.base() {
             return Ok(family.clone());
         }
-        let base = plant::Scene { sensor, ..family.base().clone() };
         let ranges: Vec<(&str, f64, f64)> = family.ranges().iter().map(|r| (r.key, r.lo, r.hi)).collect();
         Ok(if family.is_fixed() { plant::Family::fixed(base) } else { plant::Family::new(base, &ranges)? })
+    }
+
+    /// `scene` with the sensor this configuration's state reads (a state of the one-bit word leaves
+    /// the scene's own): the one scene of `simulate` or `pil` on a table of this configuration.
+    pub fn sensed(&self, scene: plant::Scene) -> plant::Scene {
+        match self.state.sensor() {
+            sensor if sensor.is_firing() => scene,
+            sensor => plant::Scene { sensor, ..scene },
+        }
+    }
+
+    /// The validation and test sets this configuration is judged on: [`Evaluation::new`] on `family`
+    /// with the sensor the configuration's state reads, as [`crate::learner::train`] gives its scenes.
+    pub fn evaluation(
+        &self,
+        family: &plant::Family,
+        protocol: crate::learner::Protocol,
+    ) -> Result<crate::learner::Evaluation, crate::learner::TrainError> {
+        crate::learner::Evaluation::new(&self.sensing(family)?, protocol)
+    }
+
+    /// [`EpisodeSet::draw`](crate::learner::EpisodeSet::draw) on `family` with this configuration's
+    /// sensor: a set of other seeds or size than [`Config::evaluation`]'s.
+    pub fn episode_set(
+        &self,
+        family: &plant::Family,
+        seed: u64,
+        count: usize,
+    ) -> Result<crate::learner::EpisodeSet, crate::learner::TrainError> {
+        crate::learner::EpisodeSet::draw(&self.sensing(family)?, seed, count)
     }
 
     /// The default configuration (the one that works best).
@@ -955,14 +985,22 @@ mod tests {
         assert_eq!(side.validate(20).unwrap().count(), 5);
     }
 
-    /// Training a side state space on scenes that send the one-bit word is refused, by name.
+    /// Training gives the scenes the side sensor itself; evaluation sets drawn without it are
+    /// refused, by name.
     #[test]
-    fn training_refuses_a_side_state_without_the_side_sensor() {
+    fn training_senses_the_scenes_and_refuses_sets_without_the_sensor() {
         let family = Family::fixed(Scene::default());
         let protocol = crate::learner::Protocol { test: 1, validation: 1 };
-        let evaluation = crate::learner::Evaluation::new(&family, protocol).unwrap();
-        let side = Config::named("segment-sarsa-visits-side").unwrap();
-        let err = crate::learner::train(&family, &evaluation, &side, 1, |_| {}).err().unwrap().to_string();
-        assert!(err.contains("sensor = \"side\""), "{err}");
+        let mut side = Config::named("segment-sarsa-visits-side").unwrap();
+        side.episodes = 2;
+        let unsensed = crate::learner::Evaluation::new(&family, protocol).unwrap();
+        let err = crate::learner::train(&family, &unsensed, &side, 1, |_| {}).err().unwrap().to_string();
+        assert!(err.contains("sensor = \"side\"") && err.contains("Config::evaluation"), "{err}");
+        let evaluation = side.evaluation(&family, protocol).unwrap();
+        assert_eq!(evaluation.test.starts[0].scene().sensor, Sensor::Side);
+        let run = crate::learner::train(&family, &evaluation, &side, 1, |_| {}).unwrap();
+        assert_eq!(run.family.base().sensor, Sensor::Side, "the provenance has the sensor");
+        let set = side.episode_set(&family, 5, 1).unwrap();
+        assert_eq!(set.starts[0].scene().sensor, Sensor::Side);
     }
 }

@@ -44,14 +44,17 @@ pub enum TrainError {
         /// Rows of the state space.
         rows: usize,
     },
-    /// The state space reads a sensor the scenes do not send.
+    /// The evaluation sets were drawn with another sensor than the one the state reads.
     #[error(
-        "state {state} reads the sensor word's side: the scenes need sensor = \"side\" (Config::sensing)"
+        "state {state}: the evaluation sets were drawn without the sensor it reads (sensor = \"side\" for a side state); draw them with Config::evaluation"
     )]
     Sensor {
         /// The state encoding.
         state: StateKind,
     },
+    /// The scenes cannot take the configuration's sensor.
+    #[error(transparent)]
+    Scene(#[from] plant::SceneError),
     /// The plant blew up.
     #[error(transparent)]
     BlowUp(#[from] BlowUp),
@@ -227,7 +230,11 @@ pub fn train_on<P: Plant>(
     mut progress: impl FnMut(u32),
     mut episode_plant: impl FnMut(Oesophagus) -> Result<P, TrainError>,
 ) -> Result<Run, TrainError> {
-    if config.state.sensor() != family.base().sensor && !config.state.sensor().is_firing() {
+    // The one place the scenes get the sensor the state reads (training, and so the provenance).
+    let family = &config.sensing(family)?;
+    let sensor = family.base().sensor;
+    let sets = [&evaluation.validation, &evaluation.test];
+    if sets.iter().flat_map(|set| set.starts.first()).any(|start| start.scene().sensor != sensor) {
         return Err(TrainError::Sensor { state: config.state.clone() });
     }
     let base = Oesophagus::new(family.base())?;

@@ -242,7 +242,6 @@ impl Sweep {
         config
             .validate(base.base().rings)
             .map_err(|e| SweepError::Learner { key: "config".into(), reason: e.to_string() })?;
-        let base = config.sensing(&base).map_err(|e| SweepError::Base(e.to_string()))?;
         let protocol = settings.protocol()?;
         let fixed_start = settings.fixed_start.unwrap_or(false);
         if seeds.is_empty() {

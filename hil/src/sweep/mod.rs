@@ -14,7 +14,7 @@ pub mod merge;
 pub use grid::{Cell, LearnerSettings, Point, Sweep};
 pub use merge::{merge, Merged};
 
-use crate::learner::{train, Evaluation};
+use crate::learner::train;
 use crate::output::{json, write_atomic, OutputError, Results};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -182,7 +182,8 @@ pub struct CellRecord {
     pub values: Vec<String>,
     /// The seed.
     pub seed: u64,
-    /// The scenes trained on (a scene file with a `[family]` table).
+    /// The grid point's scenes (a scene file with a `[family]` table); training gives them the
+    /// sensor the configuration in `setup` reads.
     pub scenes: String,
     /// The learner and evaluation sets (the plan's `setup`).
     pub setup: String,
@@ -375,7 +376,9 @@ fn run_cell(
         return Ok(Done::Skipped);
     }
     let family = &cell.point.family;
-    let evaluation = Evaluation::new(family, sweep.protocol)
+    let evaluation = sweep
+        .config
+        .evaluation(family, sweep.protocol)
         .map_err(|e| SweepError::Train(format!("drawing the evaluation sets: {e}")))?;
     let run = train(family, &evaluation, &sweep.config, cell.seed, |_| report(Event::Episode))
         .map_err(|e| SweepError::Train(e.to_string()))?;

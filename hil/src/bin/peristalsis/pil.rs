@@ -128,13 +128,11 @@ pub fn controller(args: ControllerArgs) -> Result<()> {
 /// `peristalsis pil`.
 pub fn pil(args: PilArgs) -> Result<()> {
     // Greedy runs on the table's own scene unless --scene says otherwise; --set applies on top.
-    let provenance = match (&args.mode, &args.table) {
-        (ModeArg::Greedy, table) => {
-            let path = table.clone().unwrap_or_else(pil::default_table);
-            TableFile::read(&path).ok().and_then(|t| t.provenance)
-        }
+    let trained = match (&args.mode, &args.table) {
+        (ModeArg::Greedy, table) => TableFile::read(&table.clone().unwrap_or_else(pil::default_table)).ok(),
         (ModeArg::Learn, _) => None,
     };
+    let provenance = trained.as_ref().and_then(|t| t.provenance.clone());
     let scene = match &provenance {
         Some(p) => crate::scene::for_table(args.scene.as_deref(), &args.set, Some(p))?,
         None => crate::scene::load(args.scene.as_deref(), &args.set)?,
@@ -148,10 +146,12 @@ pub fn pil(args: PilArgs) -> Result<()> {
     config.episodes = args.episodes;
     config.schedule = hil::learner::ScheduleKind::parse(&args.schedule)?;
     config.tau = args.tau.or(config.tau);
-    // Learning with a side state space reads the side sensor (a greedy table's scene has it already).
-    let scene = match mode {
-        Mode::Learn => config.sensing(&plant::Family::fixed(scene))?.base().clone(),
-        Mode::Greedy => scene,
+    // The scene sends the sensor word the running state reads: --config's (learning) or the
+    // table's (greedy; its own scene has it, a --scene file may not).
+    let scene = match (mode, &trained) {
+        (Mode::Learn, _) => config.sensed(scene),
+        (Mode::Greedy, Some(table)) => table.config.sensed(scene),
+        (Mode::Greedy, None) => scene,
     };
     let start = Oesophagus::new(&scene)?;
     let mut defmt_temp = None;

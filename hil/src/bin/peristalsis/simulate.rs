@@ -318,7 +318,13 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
         Some(file) => {
             let table = hil::export::TableFile::read(std::path::Path::new(file))
                 .map_err(|e| anyhow::anyhow!("--policy table:{e}"))?;
-            crate::scene::for_table(args.scene.scene.as_deref(), &args.scene.set, table.provenance.as_ref())?
+            let scene = crate::scene::for_table(
+                args.scene.scene.as_deref(),
+                &args.scene.set,
+                table.provenance.as_ref(),
+            )?;
+            // The sensor word the table's state reads, on a --scene file too.
+            table.config.sensed(scene)
         }
         None => args.scene.load()?,
     };

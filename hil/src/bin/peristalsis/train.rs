@@ -4,7 +4,7 @@ use crate::learner_args::LearnerArgs;
 use crate::scene::SceneArgs;
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use hil::learner::{Evaluation, Protocol, Run, Score};
+use hil::learner::{Protocol, Run, Score};
 use hil::progress::{bar, Style};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -94,8 +94,6 @@ fn print_test(run: &Run) {
 pub fn train(args: TrainArgs) -> Result<()> {
     let family = crate::scene::family(args.scene.scene.as_deref(), &args.scene.set, args.fixed_start)?;
     let config = args.learner.config()?;
-    // A side state space reads the side sensor: every scene gets it (and the provenance says so).
-    let family = config.sensing(&family)?;
     let scene = family.base().clone();
     let space = config.validate(scene.rings).map_err(|e| match &args.learner.config_file {
         Some(path) => anyhow::anyhow!("--config-file {}: {e}", path.display()),
@@ -107,7 +105,7 @@ pub fn train(args: TrainArgs) -> Result<()> {
     };
     let protocol =
         Protocol { test: args.test_episodes as usize, validation: args.validation_episodes as usize };
-    let evaluation = Evaluation::new(&family, protocol)?;
+    let evaluation = config.evaluation(&family, protocol)?;
     let runs = f64::from(config.episodes) * f64::from(args.seeds.unwrap_or(1));
     if let Some(seconds) = hil::budget::check("train", &scene, runs, args.force)? {
         eprintln!("train: about {seconds:.0} s of plant on one core");
@@ -297,8 +295,7 @@ pub fn verify(args: VerifyArgs) -> Result<()> {
             None,
         ),
     };
-    let family = config.sensing(&family)?;
-    let evaluation = Evaluation::new(&family, Protocol::default())?;
+    let evaluation = config.evaluation(&family, Protocol::default())?;
     let bar = bar(u64::from(config.episodes), Style::Episodes, !args.json);
     bar.set_message(format!("lockstep {} seed {seed}", config.name));
     let run = hil::learner::train(&family, &evaluation, &config, seed, |done| {
