@@ -2,6 +2,7 @@
 //! resumes without redoing finished cells, bad grid files are refused.
 
 use assert_cmd::Command;
+use hil::learner::{Overrides, ScheduleKind, StateKind, Update};
 use hil::sweep::{merge, run, LearnerSettings, Outcome, Shard, Sweep, SweepError};
 use std::path::Path;
 
@@ -213,6 +214,9 @@ fn bad_grid_files_are_refused_naming_the_key_and_range() {
     bad("[grid]\nk_s = [60]\n[learner]\ntest_episodes = 0", &["test_episodes", "1 to 10000"]);
     bad("[grid]\nk_s = [60]\n[learner]\nconfig = \"nope\"", &["config", "nope", "paper"]);
     bad("[grid]\nk_s = [60]\n[learner]\ngamma = 2.0", &["gamma"]);
+    bad("[grid]\nk_s = [60]\n[learner]\nstate = \"ring\"", &["[learner] state", "ring", "side[:E1,E2..]"]);
+    bad("[grid]\nk_s = [60]\n[learner]\nepisodes = \"x\"", &["[learner] episodes", "1 ..= 4294967295"]);
+    bad("[grid]\nk_s = [60]\n[learner]\nupdate = 3", &["[learner] update", "segment_sarsa_visits"]);
     bad("[grid]\nk_s = [60", &["line 2", "expected `]`"]);
     let e = Sweep::from_toml_str("[grid]\nk_s = [60]", LearnerSettings::default(), vec![3, 3]).unwrap_err();
     assert!(e.to_string().contains("seed 3 is listed twice"), "{e}");
@@ -242,7 +246,7 @@ fn bad_grid_files_are_refused_naming_the_key_and_range() {
 
 #[test]
 fn command_line_learner_flags_win_over_the_grid_file() {
-    let overrides = hil::learner::Overrides { episodes: Some(7), ..Default::default() };
+    let overrides = Overrides { episodes: Some(7), ..Default::default() };
     let cli = LearnerSettings { overrides, ..LearnerSettings::default() };
     let s = Sweep::from_toml_str(GRID, cli, vec![1]).unwrap();
     assert_eq!(s.config.episodes, 7);
@@ -253,6 +257,15 @@ fn command_line_learner_flags_win_over_the_grid_file() {
     assert_eq!(point.family.base().k_s, 150.0);
     assert_eq!(point.family.base().f_c, 15.0);
     assert_eq!(point.family.ranges().iter().map(|r| r.key).collect::<Vec<_>>(), ["bolus_z0"]);
+    // The file's settings are train's overrides, by their spellings; the command line wins.
+    let file = format!("{GRID}update = \"segment\"\nschedule = \"on_target\"\nstate = \"shared:2,8\"\n");
+    let s = Sweep::from_toml_str(&file, LearnerSettings::default(), vec![1]).unwrap();
+    assert_eq!((s.config.update, s.config.schedule), (Update::Segment, ScheduleKind::OnTarget));
+    assert_eq!((s.config.state.to_string(), s.config.episodes), ("shared:2,8".to_string(), 30));
+    let cli = Overrides { state: Some(StateKind::Paper), ..Overrides::default() };
+    let s = Sweep::from_toml_str(&file, LearnerSettings { overrides: cli, ..Default::default() }, vec![1])
+        .unwrap();
+    assert_eq!((s.config.state, s.config.update), (StateKind::Paper, Update::Segment));
     let fixed = LearnerSettings { fixed_start: Some(true), ..LearnerSettings::default() };
     assert!(Sweep::from_toml_str(GRID, fixed, vec![1]).unwrap().points[0].family.is_fixed());
 }

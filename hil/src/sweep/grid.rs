@@ -38,13 +38,15 @@ const SWEEP_KEYS: [&str; 4] = ["config", "test_episodes", "validation_episodes",
 
 /// Learner settings of a sweep: a named configuration with overrides (as `train`'s flags), and
 /// the evaluation sets. Unset fields keep the configuration's or `train`'s defaults.
-#[derive(Clone, Debug, Default, PartialEq, clap::Args)]
+#[derive(Clone, Debug, Default, PartialEq, Deserialize, clap::Args)]
+#[serde(deny_unknown_fields)]
 pub struct LearnerSettings {
     /// Named learner configuration (default: the default configuration).
     #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(CONFIG_NAMES))]
     pub config: Option<String>,
-    /// The configuration's settings changed.
+    /// The configuration's settings changed (read from the table by [`Overrides::from_table`]).
     #[command(flatten)]
+    #[serde(skip)]
     pub overrides: Overrides,
     /// Test episodes per cell (default 64).
     #[arg(long)]
@@ -55,16 +57,6 @@ pub struct LearnerSettings {
     /// Train from each scene's own start only (default: starts drawn over the tube).
     #[arg(skip)]
     pub fixed_start: Option<bool>,
-}
-
-/// The sweep's own keys of a `[learner]` table.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct SweepKeys {
-    config: Option<String>,
-    test_episodes: Option<u32>,
-    validation_episodes: Option<u32>,
-    fixed_start: Option<bool>,
 }
 
 impl LearnerSettings {
@@ -80,20 +72,14 @@ impl LearnerSettings {
         }
         let own: toml::Table =
             SWEEP_KEYS.iter().filter_map(|k| table.remove(*k).map(|v| (k.to_string(), v))).collect();
-        let own: SweepKeys = toml::Value::Table(own)
+        let own: LearnerSettings = toml::Value::Table(own)
             .try_into()
             .map_err(|e: toml::de::Error| SweepError::LearnerTable(e.message().trim().to_string()))?;
         let overrides = Overrides::from_table(&table).map_err(|e| match e {
             ConfigError::Setting { key, why } => SweepError::Learner { key, reason: why },
             other => SweepError::LearnerTable(other.to_string()),
         })?;
-        Ok(LearnerSettings {
-            config: own.config,
-            overrides,
-            test_episodes: own.test_episodes,
-            validation_episodes: own.validation_episodes,
-            fixed_start: own.fixed_start,
-        })
+        Ok(LearnerSettings { overrides, ..own })
     }
 
     /// These settings, with `under`'s wherever these leave a field unset
