@@ -228,6 +228,9 @@ impl Sweep {
         config
             .validate(base.base().rings)
             .map_err(|e| SweepError::Learner { key: "config".into(), reason: e.to_string() })?;
+        // Training gives the scenes the configuration's sensor itself; the points hold them with it
+        // too, so the plan and each cell.json record the scenes trained on.
+        let base = config.sensing(&base).map_err(|e| SweepError::Base(e.to_string()))?;
         let protocol = settings.protocol()?;
         let fixed_start = settings.fixed_start.unwrap_or(false);
         if seeds.is_empty() {

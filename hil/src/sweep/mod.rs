@@ -182,8 +182,7 @@ pub struct CellRecord {
     pub values: Vec<String>,
     /// The seed.
     pub seed: u64,
-    /// The grid point's scenes (a scene file with a `[family]` table); training gives them the
-    /// sensor the configuration in `setup` reads.
+    /// The scenes trained on (a scene file with a `[family]` table).
     pub scenes: String,
     /// The learner and evaluation sets (the plan's `setup`).
     pub setup: String,
