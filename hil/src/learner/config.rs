@@ -983,6 +983,10 @@ mod tests {
         let fixed = side.sensing(&Family::fixed(Scene::default())).unwrap();
         assert!(fixed.is_fixed() && fixed.base().sensor == Sensor::Side);
         assert_eq!(side.validate(20).unwrap().count(), 5);
+        // One scene (simulate and pil on a table): the state's sensor; a one-bit state keeps the scene's.
+        let side_scene = side.sensed(Scene::default());
+        assert_eq!(side_scene, *sensed.base());
+        assert_eq!(dwell.sensed(side_scene.clone()), side_scene);
     }
 
     /// Training gives the scenes the side sensor itself; evaluation sets drawn without it are
