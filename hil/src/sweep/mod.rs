@@ -14,7 +14,7 @@ pub mod merge;
 pub use grid::{Cell, LearnerSettings, Point, Sweep};
 pub use merge::{merge, Merged};
 
-use crate::learner::{train, Evaluation};
+use crate::learner::train;
 use crate::output::{json, write_atomic, OutputError, Results};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -64,7 +64,7 @@ pub enum SweepError {
     #[error("[learner] {key}: {reason}")]
     Learner {
         /// The setting.
-        key: &'static str,
+        key: String,
         /// Why.
         reason: String,
     },
@@ -375,7 +375,9 @@ fn run_cell(
         return Ok(Done::Skipped);
     }
     let family = &cell.point.family;
-    let evaluation = Evaluation::new(family, sweep.protocol)
+    let evaluation = sweep
+        .config
+        .evaluation(family, sweep.protocol)
         .map_err(|e| SweepError::Train(format!("drawing the evaluation sets: {e}")))?;
     let run = train(family, &evaluation, &sweep.config, cell.seed, |_| report(Event::Episode))
         .map_err(|e| SweepError::Train(e.to_string()))?;
