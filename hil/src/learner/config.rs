@@ -287,6 +287,7 @@ impl Overrides {
 
 /// The configurations by name; the first is the default.
 pub const CONFIG_NAMES: &[&str] = &[
+    "segment-sarsa-visits-side-08",
     "segment-sarsa-visits-side",
     "segment-sarsa-visits",
     "segment-sarsa",
@@ -331,8 +332,15 @@ impl Config {
                 update: Update::SegmentSarsaVisits,
                 ..base(shared(&[2, 8, 32]), 0.005, 0.005, 0.99, 10000, 0.9, 0, 0)
             },
-            // The default: the same learner on rows shared by all rings that see which side of the firing
-            // ring's centre the bolus is on (the sensor word's side bit: the scenes get
+            // The default: `segment-sarsa-visits-side` below with epsilon 1 -> 0 over 80% of the
+            // episodes (screened on the validation seed against 90%, 15000 episodes and side:24: the
+            // only one whose every seed propelled from every screening start; docs/learning.md).
+            "segment-sarsa-visits-side-08" => Config {
+                update: Update::SegmentSarsaVisits,
+                ..base(StateKind::SharedSide { edges: vec![32] }, 0.005, 0.005, 0.99, 10000, 0.8, 0, 0)
+            },
+            // The default before it: the same learner on rows shared by all rings that see which
+            // side of the firing ring's centre the bolus is on (the sensor word's side bit: the scenes get
             // `sensor = "side"`) and a stall (dwell 32+): behind / ahead x dwell 1-31 / 32+, plus
             // "none" (5 rows, as the default). The side replaces the dwell edges 2 and 8, which
             // only guessed it (screened on the validation seed: docs/learning.md).

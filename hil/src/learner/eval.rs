@@ -12,9 +12,11 @@ use plant::{Family, Oesophagus};
 use rand_pcg::Pcg32;
 use serde::Serialize;
 
-/// The seed of the test set's draws (no run seed is salted to it). Drawn
-/// after the learner's settings were chosen, and used by nothing else.
-pub const TEST_SEED: u64 = 0x3C6E_F372;
+/// The seed of the test set's draws (no run seed is salted to it), used by
+/// nothing else. Picked by a rule, not by results: the next of SHA-256's
+/// initial hash words (H3, sqrt(7)'s fraction). H2 = 0x3C6EF372 before it was
+/// retired, having reported two defaults (docs/learning.md).
+pub const TEST_SEED: u64 = 0xA54F_F53A;
 /// The seed of the validation set's draws. The learner's settings were
 /// screened on episodes of this seed (issue 9's research), which is what a
 /// validation set is for; it never picks a table unless a configuration
