@@ -10,13 +10,37 @@ use controller::{SensorWord, Side};
 /// displacement is above `threshold`; otherwise no neuron fires. Ties go to
 /// the lowest ring index.
 pub fn firing_ring(displacements: impl IntoIterator<Item = f64>, threshold: f64) -> SensorWord {
-    let mut best: Option<(usize, f64)> = None;
+    let mut firing = Firing::new(threshold);
     for (k, d) in displacements.into_iter().enumerate() {
-        if d > threshold && best.is_none_or(|(_, b)| d > b) {
-            best = Some((k, d));
+        firing.offer(k, d);
+    }
+    firing.word()
+}
+
+/// The rule of [`firing_ring`] as a running choice, for a caller that
+/// offers only some rings (in increasing ring order).
+#[derive(Clone, Copy, Debug)]
+struct Firing {
+    threshold: f64,
+    best: Option<(usize, f64)>,
+}
+
+impl Firing {
+    fn new(threshold: f64) -> Firing {
+        Firing { threshold, best: None }
+    }
+
+    /// Ring `k` has mean displacement `d`.
+    #[inline(always)]
+    fn offer(&mut self, k: usize, d: f64) {
+        if d > self.threshold && self.best.is_none_or(|(_, b)| d > b) {
+            self.best = Some((k, d));
         }
     }
-    best.and_then(|(k, _)| SensorWord::firing(k as u32)).unwrap_or(SensorWord::NONE)
+
+    fn word(self) -> SensorWord {
+        self.best.and_then(|(k, _)| SensorWord::firing(k as u32)).unwrap_or(SensorWord::NONE)
+    }
 }
 
 /// The side-aware word of firing ring `ring` on a tube of `rings` rings,
@@ -55,31 +79,34 @@ impl Oesophagus {
     /// one measuring every ring would find.
     pub fn sense(&self) -> SensorWord {
         let threshold = self.scene.sensor_threshold;
-        let may_fire = |offset_sq: f64| offset_sq > threshold * threshold;
-        let bound = |offset_sq: f64| offset_sq.sqrt() + 1e-9;
-        let widest = self.ring_offset_sq.iter().enumerate().filter(|&(_, &o)| may_fire(o)).fold(
-            None,
-            |best: Option<(usize, f64)>, (k, &o)| match best {
-                Some((_, b)) if b >= o => best,
-                _ => Some((k, o)),
-            },
-        );
+        let floor = threshold * threshold;
+        // One plain pass a question, over the rings' bounds (no iterator
+        // chain: this runs every control step).
+        let mut widest: Option<(usize, f64)> = None;
+        for (k, &offset_sq) in self.ring_offset_sq.iter().enumerate() {
+            if offset_sq > floor && widest.is_none_or(|(_, b)| offset_sq > b) {
+                widest = Some((k, offset_sq));
+            }
+        }
         let Some((widest, _)) = widest else {
             return SensorWord::NONE;
         };
         let n = self.scene.particles_per_ring as usize;
         let ring = |k: usize| k * n..(k + 1) * n;
         let to_beat = self.mean_radial_displacement(ring(widest));
-        let displacements = self.ring_offset_sq.iter().enumerate().map(|(k, &offset_sq)| {
+        // A ring not measured counts as displacement 0, which never fires
+        // (the threshold is not negative), exactly as measuring it would not.
+        let mut firing = Firing::new(threshold);
+        for (k, &offset_sq) in self.ring_offset_sq.iter().enumerate() {
             if k == widest {
-                to_beat
-            } else if may_fire(offset_sq) && bound(offset_sq) >= to_beat {
-                self.mean_radial_displacement(ring(k))
+                firing.offer(k, to_beat);
+            } else if offset_sq > floor && offset_sq.sqrt() + 1e-9 >= to_beat {
+                firing.offer(k, self.mean_radial_displacement(ring(k)));
             } else {
-                0.0
+                firing.offer(k, 0.0);
             }
-        });
-        let word = firing_ring(displacements, threshold);
+        }
+        let word = firing.word();
         match (self.scene.sensor, word.ring()) {
             (Sensor::Side, Some(ring)) => self.with_side(ring as usize),
             _ => word,
