@@ -58,21 +58,32 @@ impl Oesophagus {
         }
     }
 
-    /// The rings in reach with the image each is seen through.
+    /// The rings in reach with the image each is seen through. The ring
+    /// index and the image are stepped along the range (one division for
+    /// the first ring, not two a ring: this runs every substep).
     #[inline(always)]
     pub(in crate::oesophagus) fn ring_images(&self) -> impl Iterator<Item = RingImage> + use<> {
         let n = self.scene.particles_per_ring as usize;
         let rings = i64::from(self.scene.rings);
         let length = self.scene.length;
         let spacing = self.scene.ring_spacing();
-        self.rings_in_reach().map(move |unwrapped| {
-            let ring = unwrapped.rem_euclid(rings) as usize;
-            RingImage {
-                ring,
-                start: ring * n,
-                image: unwrapped.div_euclid(rings) as f64 * length,
-                centre: (unwrapped as f64 + 0.5) * spacing,
+        let reach = self.rings_in_reach();
+        let first = *reach.start();
+        // At most one period (rings_in_reach's bound); i128 cannot wrap.
+        let count = (i128::from(*reach.end()) - i128::from(first) + 1).clamp(0, i128::from(rings)) as i64;
+        let (mut ring, mut wraps) = (first.rem_euclid(rings), first.div_euclid(rings));
+        (0..count).map(move |i| {
+            let image = RingImage {
+                ring: ring as usize,
+                start: ring as usize * n,
+                image: wraps as f64 * length,
+                centre: (first.saturating_add(i) as f64 + 0.5) * spacing,
+            };
+            ring += 1;
+            if ring == rings {
+                (ring, wraps) = (0, wraps + 1);
             }
+            image
         })
     }
 
