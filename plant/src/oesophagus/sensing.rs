@@ -94,8 +94,8 @@ impl Oesophagus {
         let n = self.scene.particles_per_ring as usize;
         let ring = |k: usize| k * n..(k + 1) * n;
         let to_beat = self.mean_radial_displacement(ring(widest));
-        // A ring not measured counts as displacement 0, which never fires
-        // (the threshold is not negative), exactly as measuring it would not.
+        // A ring not measured is offered as displacement 0: its bound says it
+        // can neither pass the threshold nor beat the widest ring.
         let mut firing = Firing::new(threshold);
         for (k, &offset_sq) in self.ring_offset_sq.iter().enumerate() {
             if k == widest {
