@@ -27,6 +27,7 @@ use super::decoder::Decoder;
 use super::schema::KINDS;
 use super::schema::{Build, ErrorCode, Frame, FrameError, Kind, Message, MAX_PAYLOAD};
 use crate::bus::{ActuatorWord, SensorWord};
+#[cfg(feature = "learning")]
 use crate::schedule::{Decay, Schedule};
 use crate::settings::{Epsilon, Exploration, Params};
 use crate::state::{StateSpace, MAX_DWELL_BUCKETS};
@@ -190,6 +191,7 @@ impl Frame {
                 w.i32(params.gamma.to_bits());
                 w.u16(exploration.hold());
             }
+            #[cfg(feature = "learning")]
             Message::Schedule { schedule } => {
                 let (kind, start, shape) = match schedule.decay() {
                     Decay::Linear { start, share } => (1, start, share),
@@ -205,7 +207,10 @@ impl Frame {
                 w.i32(schedule.gamma().to_bits());
                 w.u16(schedule.exploration().hold());
             }
+            #[cfg(feature = "learning")]
             Message::Begin { episode } => w.u32(episode),
+            #[cfg(not(feature = "learning"))]
+            Message::Unserved(_) => (0..len).for_each(|_| w.u8(0)),
             Message::Sense { sensor } => w.u32(sensor.bits()),
             Message::Learn { sensor, reward } | Message::End { sensor, reward } => {
                 w.u32(sensor.bits());
@@ -305,6 +310,7 @@ impl Frame {
                 params: Params { alpha: r.fixed(), gamma: r.fixed() },
                 exploration: Exploration::from_hold(r.u16()),
             },
+            #[cfg(feature = "learning")]
             0x07 => {
                 let episodes = r.u32();
                 let kind = r.u8();
@@ -321,7 +327,12 @@ impl Frame {
                     .map_err(|_| FrameError::Payload)?;
                 Message::Schedule { schedule }
             }
+            #[cfg(feature = "learning")]
             0x08 => Message::Begin { episode: r.u32() },
+            #[cfg(not(feature = "learning"))]
+            0x07 => Message::Unserved(Kind::Schedule),
+            #[cfg(not(feature = "learning"))]
+            0x08 => Message::Unserved(Kind::Begin),
             0x03 => Message::Sense { sensor: sensor(r.u32())? },
             0x04 => Message::Learn { sensor: sensor(r.u32())?, reward: r.fixed() },
             0x05 => Message::End { sensor: sensor(r.u32())?, reward: r.fixed() },

@@ -3,6 +3,7 @@
 //! out in bytes is `codec`'s business.
 
 use crate::bus::{ActuatorWord, SensorWord};
+#[cfg(feature = "learning")]
 use crate::schedule::Schedule;
 use crate::settings::{Epsilon, Exploration, Params};
 use crate::state::StateSpace;
@@ -248,6 +249,7 @@ pub enum Message {
     /// of 2^-16), shape f32 bits (linear: share of the episodes, in [0, 1];
     /// exponential: tau in episodes, > 0), alpha i32, alpha_end i32, gamma
     /// i32 (I8F24 bits, alphas in [0, 1]), hold u16 (as in `Start`).
+    #[cfg(feature = "learning")]
     Schedule {
         /// The run's schedule.
         schedule: Schedule,
@@ -255,10 +257,17 @@ pub enum Message {
     /// Request (0x08, 4 bytes): episode `episode` (0-based) of the run the
     /// last [`Message::Schedule`] set up starts, as a `Start` with the
     /// schedule's settings for it. Payload: episode u32.
+    #[cfg(feature = "learning")]
     Begin {
         /// The episode's index in the run.
         episode: u32,
     },
+    /// A request that only a learning build serves (`Schedule`, `Begin`)
+    /// as a build without `learning` reads it: the kind alone, its payload
+    /// not decoded (a greedy build needs no schedule code), answered with
+    /// [`ErrorCode::Unexpected`]. Encoded with a zero payload of the kind's length.
+    #[cfg(not(feature = "learning"))]
+    Unserved(Kind),
     /// Reply to `Setup` (0x81, 5 bytes): build u8, capacity u16 (table rows
     /// the build holds), fingerprint u16 ([`fingerprint`] of the compiled
     /// table; 0 for a learning build).
@@ -312,8 +321,12 @@ impl Message {
             Message::Learn { .. } => Kind::Learn,
             Message::End { .. } => Kind::End,
             Message::Finish => Kind::Finish,
+            #[cfg(feature = "learning")]
             Message::Schedule { .. } => Kind::Schedule,
+            #[cfg(feature = "learning")]
             Message::Begin { .. } => Kind::Begin,
+            #[cfg(not(feature = "learning"))]
+            Message::Unserved(kind) => *kind,
             Message::Ready { .. } => Kind::Ready,
             Message::Act { .. } => Kind::Act,
             Message::Ack => Kind::Ack,
