@@ -42,12 +42,17 @@ struct Learner {
 }
 
 impl Learner {
-    /// Built out of line into the caller's slot, once at boot.
+    /// Built out of line into the caller's slot, once at boot (before the
+    /// stack is painted, so its temporaries do not count). A `Learner`, not
+    /// an `Option`: matching an `Option` in `main` kept a second copy of the
+    /// session (1.6 KB) in `main`'s frame for as long as it ran.
     #[inline(never)]
-    fn new() -> Option<Learner> {
-        let controller = Controller::new(IDLE, QTable::new())?;
+    fn new() -> Learner {
+        let Some(controller) = Controller::new(IDLE, QTable::new()) else {
+            panic!("the idle space's 2 rows fit the table")
+        };
         let session = Session::new(controller, Pcg32::seed_from_u64(0), Exploration::PerStep);
-        Some(Learner { session, ready: false })
+        Learner { session, ready: false }
     }
 
     fn session(&mut self) -> Result<&mut Learning, ErrorCode> {
@@ -115,7 +120,7 @@ impl Brain for Learner {
 
 #[entry]
 fn main() -> ! {
-    let Some(mut learner) = Learner::new() else { panic!("the idle space fits the table") };
+    let mut learner = Learner::new();
     // The self-test (no host link) runs the zero table of the default scene's space
     // (20 rings, dwell edges 2, 8): every window ties, so only rows and actuator words are checked.
     serve(&mut learner, SELF_TEST_SPACE, |_| None)
