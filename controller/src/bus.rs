@@ -100,6 +100,41 @@ impl SensorWord {
         }
     }
 
+    /// The firing ring if the word fits a tube of `rings` rings
+    /// ([`SensorWord::fits`]), else `None` (no ring fires, or a bus fault):
+    /// [`SensorWord::ring`] and `fits` in one pass, the decode of every
+    /// control step. One trailing-zero count (a few instructions on a
+    /// Cortex-M0, which has no CLZ), and no rebuilt word to compare with.
+    #[inline(always)]
+    pub const fn ring_on(self, rings: u32) -> Option<u32> {
+        let bits = self.0;
+        if bits == 0 {
+            return None;
+        }
+        let low = bits.trailing_zeros();
+        // The bits from the lowest one on: 1 for a one-bit word, 0b11 for neighbours.
+        let from_low = bits >> low;
+        if from_low == 1 {
+            return if low < rings { Some(low) } else { None };
+        }
+        if rings < 3 || rings > MAX_RINGS {
+            return None;
+        }
+        if from_low == 0b11 {
+            // Ring `low` with ring `low + 1` ahead: both on the tube.
+            if low + 1 < rings {
+                Some(low)
+            } else {
+                None
+            }
+        } else if bits == 1 | 1 << (rings - 1) {
+            // The last ring, with ring 0 ahead (wrapped).
+            Some(rings - 1)
+        } else {
+            None
+        }
+    }
+
     /// Whether the word fits a tube of `rings` rings: its firing ring is on
     /// the tube and, for a two-bit word, its second bit is the next ring
     /// (mod `rings`, so a wrapped word needs ring `rings - 1` to fire).
@@ -161,6 +196,7 @@ impl ActuatorWord {
 #[cfg(test)]
 mod tests {
     use super::*;
+    extern crate std;
 
     #[test]
     fn sensor_word_holds_at_most_one_ring() {
@@ -202,6 +238,25 @@ mod tests {
         assert!(!SensorWord::firing(5).unwrap().fits(5) && SensorWord::NONE.fits(0));
         let ring_two_of_three = SensorWord::from_bits(0b101).unwrap();
         assert_eq!((ring_two_of_three.ring(), ring_two_of_three.fits(3)), (Some(2), true));
+    }
+
+    /// `ring_on` is `ring` where the word `fits`, else `None`, for every
+    /// word of up to two bits (and a few more) on every tube of 0..=32 rings.
+    #[test]
+    fn ring_on_is_ring_where_the_word_fits() {
+        let mut words = std::vec![0u32, u32::MAX, 0b111, 0b1011];
+        for a in 0..32 {
+            for b in a..32 {
+                words.push(1 << a | 1 << b);
+            }
+        }
+        for rings in 0..=MAX_RINGS {
+            for &bits in &words {
+                let word = SensorWord(bits);
+                let want = if word.fits(rings) { word.ring() } else { None };
+                assert_eq!(word.ring_on(rings), want, "{bits:#b} on {rings} rings");
+            }
+        }
     }
 
     #[test]

@@ -121,12 +121,15 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         let window = self.table.greedy(state).unwrap_or_default();
         self.held = None;
         self.segment = None;
-        self.act(sensor, state, window, false)
+        self.act(state, window, false)
     }
 
-    pub(crate) fn act(&mut self, sensor: SensorWord, state: usize, window: Window, explored: bool) -> Step {
+    /// The step that acts on `window` in row `state`, for the sensor word the
+    /// tracker has just observed: the window placed around its ring (the
+    /// tracker's decode, so the word is not decoded twice).
+    pub(crate) fn act(&mut self, state: usize, window: Window, explored: bool) -> Step {
         self.previous = Some((state, window));
-        let actuator = window.actuate(sensor, self.tracker.space().rings());
+        let actuator = window.around(self.tracker.ring(), self.tracker.space().rings());
         Step { state, window, actuator, explored }
     }
 }

@@ -19,8 +19,9 @@ const NO_RING: u32 = u32::MAX;
 /// up to date by a countdown to the next edge (dwell grows by one per step
 /// on the same ring, and edges are strictly increasing from 2, so every
 /// edge is met exactly once, before the dwell could saturate), the row is
-/// one multiply-add and the window is placed with 32-bit shifts.
-/// Equivalence with the controller is tested on every state space shape.
+/// one multiply-add and the window is placed with 32-bit shifts, and while
+/// the same ring fires in the same bucket (most steps) the step is the last
+/// one again, remembered. Equivalence with the controller is tested on every state space shape.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct GreedyPolicy<const S: usize> {
@@ -35,11 +36,17 @@ pub struct GreedyPolicy<const S: usize> {
     /// Steps from one edge to the next: `gaps[0] = e0 - 1`, `gaps[k] =
     /// e_k - e_(k-1)`, then 0 (no further edge).
     gaps: [u16; MAX_DWELL_BUCKETS],
-    none_state: u32,
     // Tracking: the ring that fired last step, its bucket, steps to the next edge.
     ring: u32,
     bucket: u32,
     countdown: u32,
+    /// The last step while `ring` fires, and the side rows it was offset by:
+    /// while ring, bucket and side stay, so do its row, window and actuator
+    /// word, and the step is this one again.
+    last: Step,
+    last_side: u32,
+    /// The step of "none" (no ring, or a word that does not fit).
+    none: Step,
 }
 
 /// The greedy window of every row of a table of raw I8F24 bits (e.g. an
@@ -79,6 +86,13 @@ impl<const S: usize> GreedyPolicy<S> {
             previous = edge;
         }
         let rings = space.rings();
+        let none_state = space.none_index();
+        let none = Step {
+            state: none_state,
+            window: windows.get(none_state).copied().unwrap_or_default(),
+            actuator: ActuatorWord::RELAXED,
+            explored: false,
+        };
         Some(GreedyPolicy {
             space,
             windows,
@@ -87,10 +101,12 @@ impl<const S: usize> GreedyPolicy<S> {
             stride: if space.is_shared() { 0 } else { space.buckets() as u32 },
             ahead: if space.has_side() { space.buckets() as u32 } else { 0 },
             gaps,
-            none_state: space.none_index() as u32,
             ring: NO_RING,
             bucket: 0,
             countdown: 0,
+            last: none,
+            last_side: 0,
+            none,
         })
     }
 
@@ -156,36 +172,54 @@ impl<const S: usize> GreedyPolicy<S> {
     #[cold]
     #[inline(never)]
     fn step_two_bits(&mut self, sensor: SensorWord) -> Step {
-        match sensor.ring() {
-            Some(ring) if sensor.fits(self.rings) => self.step_ring(ring, self.ahead),
-            _ => self.step_ring(MAX_RINGS, 0),
+        match sensor.ring_on(self.rings) {
+            Some(ring) => self.step_ring(ring, self.ahead),
+            None => self.step_ring(MAX_RINGS, 0),
         }
     }
 
     /// The step for firing ring `ring` (>= `rings`: none), `side` rows on
-    /// from its dwell row (`ahead` for an ahead word, else 0).
+    /// from its dwell row (`ahead` for an ahead word, else 0). While the
+    /// same ring fires in the same bucket and on the same side, the step is
+    /// the last one (no row, window or actuator word to compute).
     #[inline(always)]
     fn step_ring(&mut self, ring: u32, side: u32) -> Step {
         if ring >= self.rings {
             // No ring, or a word that does not fit the tube (a bus fault): "none".
             self.ring = NO_RING;
-            let state = self.none_state as usize;
-            let window = self.row_window(state);
-            return Step { state, window, actuator: ActuatorWord::RELAXED, explored: false };
+            return self.none;
         }
         if ring != self.ring {
             // Dwell 1: bucket 0 (every edge is at least 2).
             self.ring = ring;
             self.bucket = 0;
             self.countdown = u32::from(self.gaps[0]);
-        } else if self.countdown != 0 {
-            self.countdown -= 1;
-            if self.countdown == 0 {
-                self.bucket += 1;
-                // At most 7 edges, so bucket <= 7 indexes the 8 gaps.
-                self.countdown = self.gaps.get(self.bucket as usize & 7).map_or(0, |&g| u32::from(g));
+        } else if self.countdown == 0 || self.count_down() {
+            // Same ring, same bucket: the same step, unless the side changed.
+            if side == self.last_side {
+                return self.last;
             }
+        } else {
+            self.bucket += 1;
+            // At most 7 edges, so bucket <= 7 indexes the 8 gaps.
+            self.countdown = self.gaps.get(self.bucket as usize & 7).map_or(0, |&g| u32::from(g));
         }
+        self.last_side = side;
+        self.last = self.place(ring, side);
+        self.last
+    }
+
+    /// One step nearer the next edge; false when it is reached.
+    #[inline(always)]
+    fn count_down(&mut self) -> bool {
+        self.countdown -= 1;
+        self.countdown != 0
+    }
+
+    /// The step of ring `ring` firing in the current bucket: its row, the
+    /// row's window and that window placed around the ring.
+    #[inline(always)]
+    fn place(&self, ring: u32, side: u32) -> Step {
         let state = (ring * self.stride + self.bucket + side) as usize;
         let window = self.row_window(state);
         let actuator = if self.rings < WINDOW_LEN {
@@ -274,6 +308,11 @@ mod tests {
                         let r = next();
                         if r % 5 == 0 {
                             ring = (r >> 8) as u32 % 34; // 32, 33: none
+                        }
+                        if r % 401 == 0 {
+                            // A new episode now and then: the remembered step is forgotten too.
+                            p.reset();
+                            c.reset();
                         }
                         // Either side of the ring's centre, and now and then a two-bit
                         // word of another tube (a wrapped word, or a ring past this one).

@@ -73,12 +73,12 @@ impl<V: QValue, const S: usize> Controller<V, S> {
     ) -> Step {
         if let Exploration::Segments(bootstrap, rate) = exploration {
             let state = self.tracker.observe(sensor);
-            if let Some(held) = self.hold_segment(sensor, state, reward, params) {
+            if let Some(held) = self.hold_segment(state, reward, params) {
                 return held;
             }
             let greedy = self.table.greedy(state).unwrap_or_default();
             let choice = explore::choose(greedy, epsilon, rng);
-            return self.segment_step(sensor, state, params, (bootstrap, rate), choice);
+            return self.segment_step(state, params, (bootstrap, rate), choice);
         }
         let state = self.learn(sensor, reward, params);
         let greedy = self.table.greedy(state).unwrap_or_default();
@@ -98,7 +98,7 @@ impl<V: QValue, const S: usize> Controller<V, S> {
             Exploration::HoldFor(_) if held.is_some() && left > 0 => Some((window, left)),
             _ => None,
         };
-        self.act(sensor, state, window, explored)
+        self.act(state, window, explored)
     }
 
     /// A learning step that takes `window` instead of choosing one: a shadow
@@ -106,7 +106,7 @@ impl<V: QValue, const S: usize> Controller<V, S> {
     /// very transitions the acting learner produced. Draws no random number.
     pub fn follow_step(&mut self, sensor: SensorWord, reward: V, params: &Params<V>, window: Window) -> Step {
         let state = self.learn(sensor, reward, params);
-        self.act(sensor, state, window, false)
+        self.act(state, window, false)
     }
 
     /// [`Controller::follow_step`] under the update rule of `exploration`:
@@ -124,9 +124,9 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         match exploration {
             Exploration::Segments(bootstrap, rate) => {
                 let state = self.tracker.observe(sensor);
-                match self.hold_segment(sensor, state, reward, params) {
+                match self.hold_segment(state, reward, params) {
                     Some(held) => held,
-                    None => self.segment_step(sensor, state, params, (bootstrap, rate), (window, false)),
+                    None => self.segment_step(state, params, (bootstrap, rate), (window, false)),
                 }
             }
             _ => self.follow_step(sensor, reward, params, window),
@@ -180,18 +180,12 @@ impl<V: QValue, const S: usize> Controller<V, S> {
     /// The segment rules' step while the row holds: `reward` joins the open
     /// segment's discounted sum; if `state` is still its row, its window is
     /// repeated (no table access, no draw). `None` when a new segment starts.
-    fn hold_segment(
-        &mut self,
-        sensor: SensorWord,
-        state: usize,
-        reward: V,
-        params: &Params<V>,
-    ) -> Option<Step> {
+    fn hold_segment(&mut self, state: usize, reward: V, params: &Params<V>) -> Option<Step> {
         let segment = self.segment.as_mut()?;
         segment.sum = segment.sum.add(segment.discount.mul(reward));
         segment.discount = segment.discount.mul(params.gamma);
         let (row, window, explored) = (segment.row, segment.window, segment.explored);
-        (row == state).then(|| self.act(sensor, state, window, explored))
+        (row == state).then(|| self.act(state, window, explored))
     }
 
     /// The row changed (or the episode began): the open segment, its reward
@@ -199,7 +193,6 @@ impl<V: QValue, const S: usize> Controller<V, S> {
     /// `sum + gamma^k Q(state, next)` and `choice` opens the next one.
     fn segment_step(
         &mut self,
-        sensor: SensorWord,
         state: usize,
         params: &Params<V>,
         (bootstrap, rate): (Bootstrap, Rate),
@@ -218,7 +211,7 @@ impl<V: QValue, const S: usize> Controller<V, S> {
             }
         }
         self.segment = Some(Segment { row: state, window, explored, sum: V::ZERO, discount: V::ONE, rate });
-        self.act(sensor, state, window, explored)
+        self.act(state, window, explored)
     }
 
     /// Maps `sensor` to its row and applies the pending update into it.

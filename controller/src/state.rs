@@ -244,6 +244,22 @@ impl StateSpace {
         }
     }
 
+    /// Edge `k` (`NO_EDGE` past the last one), in a `const fn`.
+    const fn edge_or_none(&self, k: usize) -> u32 {
+        if k >= self.edge_count as usize {
+            return NO_EDGE;
+        }
+        let (mut rest, mut k): (&[u16], usize) = (&self.edges, k);
+        while let [edge, tail @ ..] = rest {
+            if k == 0 {
+                return *edge as u32;
+            }
+            k -= 1;
+            rest = tail;
+        }
+        NO_EDGE
+    }
+
     /// The dwell bucket of dwell time `dwell`.
     /// The bucket of a dwell time, by definition (the tracker keeps it incrementally).
     #[cfg(test)]
@@ -251,6 +267,9 @@ impl StateSpace {
         self.edges().iter().take_while(|&&edge| edge <= dwell).count()
     }
 }
+
+/// No further dwell edge (above every dwell a `u16` can count).
+const NO_EDGE: u32 = u32::MAX;
 
 /// Turns the stream of sensor words into rows, remembering the dwell time.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -261,17 +280,38 @@ pub(crate) struct Tracker {
     dwell: u16,
     /// `space.bucket(dwell)`, kept up to date one step at a time (the dwell
     /// only ever grows by one or restarts at one), so a step costs one
-    /// comparison instead of a walk over the edges.
+    /// comparison with `next_edge` instead of a walk over the edges.
     bucket: u8,
+    /// The edge that ends `bucket` (`NO_EDGE` past the last one).
+    next_edge: u32,
+    /// The row of ring r, bucket b is `r * stride + b` (+ `ahead` for an
+    /// ahead word): stride 0 when all rings share their rows, else `buckets`.
+    stride: u32,
+    /// Row offset of the ahead rows: `buckets` in a side space, else 0.
+    ahead: u32,
 }
 
 impl Tracker {
     pub(crate) const fn new(space: StateSpace) -> Tracker {
-        Tracker { space, ring: None, dwell: 0, bucket: 0 }
+        let buckets = space.buckets() as u32;
+        Tracker {
+            space,
+            ring: None,
+            dwell: 0,
+            bucket: 0,
+            next_edge: space.edge_or_none(0),
+            stride: if space.shared { 0 } else { buckets },
+            ahead: if space.side { buckets } else { 0 },
+        }
     }
 
     pub(crate) const fn space(&self) -> &StateSpace {
         &self.space
+    }
+
+    /// The ring of the last observed word, if it fitted the tube.
+    pub(crate) const fn ring(&self) -> Option<u32> {
+        self.ring
     }
 
     /// Whether the last observed ring also fired the step before.
@@ -293,37 +333,29 @@ impl Tracker {
     /// without side rows ignore the side; the dwell counts steps of the same
     /// ring, whichever its side.
     pub(crate) fn observe(&mut self, sensor: SensorWord) -> usize {
-        let (bits, rings) = (sensor.bits(), self.space.rings());
-        // No bit or one bit (the paper's word) first: its lowest bit is the ring, if on the tube.
-        let ring = if bits & bits.wrapping_sub(1) == 0 {
-            Some(bits.trailing_zeros()).filter(|&r| r < rings)
-        } else {
-            sensor.ring().filter(|_| sensor.fits(rings))
+        let Some(ring) = sensor.ring_on(self.space.rings()) else {
+            self.ring = None;
+            self.dwell = 0;
+            self.bucket = 0;
+            return self.space.none_index();
         };
-        if ring.is_some() && ring == self.ring {
+        if self.ring == Some(ring) {
             self.dwell = self.dwell.saturating_add(1);
             // Edges are >= 2 and strictly increasing: at most one is crossed.
-            if let Some(&edge) = self.space.edges().get(usize::from(self.bucket)) {
-                if edge <= self.dwell {
-                    self.bucket += 1;
-                }
+            if u32::from(self.dwell) >= self.next_edge {
+                self.bucket += 1;
+                self.next_edge = self.space.edge_or_none(usize::from(self.bucket));
             }
         } else {
-            self.dwell = u16::from(ring.is_some());
+            self.ring = Some(ring);
+            self.dwell = 1;
             self.bucket = 0;
+            self.next_edge = self.space.edge_or_none(0);
         }
-        self.ring = ring;
-        let bucket = usize::from(self.bucket);
-        match ring {
-            None => self.space.none_index(),
-            Some(_) if self.space.side => match sensor.side() {
-                Some(Side::Ahead) => self.space.buckets() + bucket,
-                _ => bucket,
-            },
-            Some(_) if self.space.shared => bucket,
-            Some(ring) if self.space.edge_count == 0 => ring as usize,
-            Some(ring) => ring as usize * self.space.buckets() + bucket,
-        }
+        let bits = sensor.bits();
+        // A fitting word of two bits is an ahead word (`Side::Ahead`).
+        let side = if bits & bits.wrapping_sub(1) != 0 { self.ahead } else { 0 };
+        (ring * self.stride + u32::from(self.bucket) + side) as usize
     }
 }
 

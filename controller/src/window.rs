@@ -90,16 +90,14 @@ impl Window {
     /// count the bus cannot carry, contracts nothing.
     #[inline(always)]
     pub fn actuate(self, sensor: SensorWord, rings: u32) -> ActuatorWord {
-        let bits = sensor.bits();
-        // No bit or one bit (the paper's word) first: its lowest bit is the ring.
-        let centre = if bits & bits.wrapping_sub(1) == 0 {
-            bits.trailing_zeros() // 32 for "none", refused below
-        } else {
-            match sensor.ring() {
-                Some(centre) if sensor.fits(rings) => centre,
-                _ => return ActuatorWord::RELAXED,
-            }
-        };
+        self.around(sensor.ring_on(rings), rings)
+    }
+
+    /// [`Window::actuate`] for a word already decoded to its ring
+    /// ([`SensorWord::ring_on`]; `None`: contracts nothing).
+    #[inline(always)]
+    pub(crate) fn around(self, centre: Option<u32>, rings: u32) -> ActuatorWord {
+        let Some(centre) = centre else { return ActuatorWord::RELAXED };
         if rings == 0 || rings > MAX_RINGS || centre >= rings {
             return ActuatorWord::RELAXED;
         }
