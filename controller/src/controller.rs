@@ -43,6 +43,24 @@ pub struct Controller<V, const S: usize> {
     /// Updates so far of each (row, window), for `Rate::Visits` (saturating;
     /// kept across episodes, cleared with the table).
     pub(crate) visits: [[u16; ACTIONS]; S],
+    /// The last actuator word and what it was placed from, the tracker's
+    /// ring and the window: a decision held on the same ring (most steps)
+    /// places the same word again.
+    placed: Placed,
+}
+
+/// An actuator word with the ring and window it was placed from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+struct Placed {
+    ring: Option<u32>,
+    window: Window,
+    actuator: ActuatorWord,
+}
+
+impl Placed {
+    /// What [`Window::around`] gives for no ring: nothing contracts.
+    const NONE: Placed = Placed { ring: None, window: Window::HUMAN, actuator: ActuatorWord::RELAXED };
 }
 
 /// A decision held while its table row stays the same, with the discounted
@@ -75,6 +93,7 @@ impl<V: QValue, const S: usize> Controller<V, S> {
             held: None,
             segment: None,
             visits: [[0; ACTIONS]; S],
+            placed: Placed::NONE,
         })
     }
 
@@ -92,6 +111,7 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         self.held = None;
         self.segment = None;
         self.visits = [[0; ACTIONS]; S];
+        self.placed = Placed::NONE;
         true
     }
 
@@ -126,10 +146,16 @@ impl<V: QValue, const S: usize> Controller<V, S> {
 
     /// The step that acts on `window` in row `state`, for the sensor word the
     /// tracker has just observed: the window placed around its ring (the
-    /// tracker's decode, so the word is not decoded twice).
+    /// tracker's decode, so the word is not decoded twice), or the last
+    /// word again when ring and window are the last ones (the tube, and so
+    /// the placing, changes only with `renew`, which forgets it).
     pub(crate) fn act(&mut self, state: usize, window: Window, explored: bool) -> Step {
         self.previous = Some((state, window));
-        let actuator = window.around(self.tracker.ring(), self.tracker.space().rings());
-        Step { state, window, actuator, explored }
+        let ring = self.tracker.ring();
+        if self.placed.ring != ring || self.placed.window != window {
+            let actuator = window.around(ring, self.tracker.space().rings());
+            self.placed = Placed { ring, window, actuator };
+        }
+        Step { state, window, actuator: self.placed.actuator, explored }
     }
 }

@@ -286,6 +286,60 @@ mod tests {
         assert!((got - want).abs() < 8.0 * I8F24::DELTA.to_num::<f64>(), "fixed {got} vs {want}");
     }
 
+    /// Every step's actuator word is its window placed around its sensor
+    /// word's ring, whether `act` placed it or repeated the last one: held
+    /// segments, explored draws, side words, none, words of another tube,
+    /// and a renewed controller on a tube of another length.
+    #[test]
+    fn every_actuator_word_is_the_window_around_the_ring() {
+        use crate::bus::Side;
+        use crate::settings::Rate;
+        struct Lcg(u64);
+        impl RngCore for Lcg {
+            fn next_u32(&mut self) -> u32 {
+                self.0 =
+                    self.0.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+                (self.0 >> 32) as u32
+            }
+            fn next_u64(&mut self) -> u64 {
+                u64::from(self.next_u32()) << 32 | u64::from(self.next_u32())
+            }
+            fn fill_bytes(&mut self, dest: &mut [u8]) {
+                dest.iter_mut().for_each(|b| *b = self.next_u32() as u8);
+            }
+        }
+        let mut rng = Lcg(7);
+        let mut c =
+            Controller::<I8F24, 9>::new(StateSpace::shared_side(20, &[2, 8, 32]).unwrap(), QTable::new())
+                .unwrap();
+        let p = Params::<I8F24>::from_f64(0.1, 0.9);
+        let explorations = [Exploration::Segments(Bootstrap::Sarsa, Rate::Visits), Exploration::PerStep];
+        for (rings, exploration) in [(20, explorations[0]), (20, explorations[1]), (7, explorations[0])] {
+            assert!(c.renew(StateSpace::shared_side(rings, &[2, 8]).unwrap()));
+            let mut ring = 0u32;
+            for k in 0..4000u32 {
+                let r = rng.next_u32();
+                if r % 4 == 0 {
+                    ring = (r >> 8) % (rings + 2); // rings, rings + 1: none
+                }
+                let side = if r & 0x1000 == 0 { Side::Behind } else { Side::Ahead };
+                let sensor = match r % 13 {
+                    0 => SensorWord::from_bits(0b1010), // not a sensor word: none
+                    1 => SensorWord::firing_side(ring, Side::Ahead, 32), // another tube's word
+                    _ => SensorWord::firing_side(ring, side, rings),
+                }
+                .unwrap_or(SensorWord::NONE);
+                let epsilon = Epsilon::from_f64(0.3);
+                let step = if k % 97 == 0 {
+                    c.greedy_step(sensor)
+                } else {
+                    c.learn_step_with(sensor, I8F24::from_f64(0.01), &p, epsilon, exploration, &mut rng)
+                };
+                assert_eq!(step.actuator, step.window.actuate(sensor, rings), "{rings} rings, step {k}");
+            }
+        }
+    }
+
     #[test]
     fn sarsa_and_max_bootstrap_from_different_values() {
         // Q(none, 10000) = 1 beforehand, the best there. The segment closes into "none" with
