@@ -319,7 +319,7 @@ mod tests {
             let mut ring = 0u32;
             for k in 0..4000u32 {
                 let r = rng.next_u32();
-                if r % 4 == 0 {
+                if r.is_multiple_of(4) {
                     ring = (r >> 8) % (rings + 2); // rings, rings + 1: none
                 }
                 let side = if r & 0x1000 == 0 { Side::Behind } else { Side::Ahead };
@@ -330,7 +330,7 @@ mod tests {
                 }
                 .unwrap_or(SensorWord::NONE);
                 let epsilon = Epsilon::from_f64(0.3);
-                let step = if k % 97 == 0 {
+                let step = if k.is_multiple_of(97) {
                     c.greedy_step(sensor)
                 } else {
                     c.learn_step_with(sensor, I8F24::from_f64(0.01), &p, epsilon, exploration, &mut rng)
