@@ -73,12 +73,12 @@ impl<V: QValue, const S: usize> Controller<V, S> {
     ) -> Step {
         if let Exploration::Segments(bootstrap, rate) = exploration {
             let state = self.tracker.observe(sensor);
-            if let Some(held) = self.hold_segment(sensor, state, reward, params) {
+            if let Some(held) = self.hold_segment(state, reward, params) {
                 return held;
             }
             let greedy = self.table.greedy(state).unwrap_or_default();
             let choice = explore::choose(greedy, epsilon, rng);
-            return self.segment_step(sensor, state, params, (bootstrap, rate), choice);
+            return self.segment_step(state, params, (bootstrap, rate), choice);
         }
         let state = self.learn(sensor, reward, params);
         let greedy = self.table.greedy(state).unwrap_or_default();
@@ -98,7 +98,7 @@ impl<V: QValue, const S: usize> Controller<V, S> {
             Exploration::HoldFor(_) if held.is_some() && left > 0 => Some((window, left)),
             _ => None,
         };
-        self.act(sensor, state, window, explored)
+        self.act(state, window, explored)
     }
 
     /// A learning step that takes `window` instead of choosing one: a shadow
@@ -106,7 +106,7 @@ impl<V: QValue, const S: usize> Controller<V, S> {
     /// very transitions the acting learner produced. Draws no random number.
     pub fn follow_step(&mut self, sensor: SensorWord, reward: V, params: &Params<V>, window: Window) -> Step {
         let state = self.learn(sensor, reward, params);
-        self.act(sensor, state, window, false)
+        self.act(state, window, false)
     }
 
     /// [`Controller::follow_step`] under the update rule of `exploration`:
@@ -124,9 +124,9 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         match exploration {
             Exploration::Segments(bootstrap, rate) => {
                 let state = self.tracker.observe(sensor);
-                match self.hold_segment(sensor, state, reward, params) {
+                match self.hold_segment(state, reward, params) {
                     Some(held) => held,
-                    None => self.segment_step(sensor, state, params, (bootstrap, rate), (window, false)),
+                    None => self.segment_step(state, params, (bootstrap, rate), (window, false)),
                 }
             }
             _ => self.follow_step(sensor, reward, params, window),
@@ -180,18 +180,12 @@ impl<V: QValue, const S: usize> Controller<V, S> {
     /// The segment rules' step while the row holds: `reward` joins the open
     /// segment's discounted sum; if `state` is still its row, its window is
     /// repeated (no table access, no draw). `None` when a new segment starts.
-    fn hold_segment(
-        &mut self,
-        sensor: SensorWord,
-        state: usize,
-        reward: V,
-        params: &Params<V>,
-    ) -> Option<Step> {
+    fn hold_segment(&mut self, state: usize, reward: V, params: &Params<V>) -> Option<Step> {
         let segment = self.segment.as_mut()?;
         segment.sum = segment.sum.add(segment.discount.mul(reward));
         segment.discount = segment.discount.mul(params.gamma);
         let (row, window, explored) = (segment.row, segment.window, segment.explored);
-        (row == state).then(|| self.act(sensor, state, window, explored))
+        (row == state).then(|| self.act(state, window, explored))
     }
 
     /// The row changed (or the episode began): the open segment, its reward
@@ -199,7 +193,6 @@ impl<V: QValue, const S: usize> Controller<V, S> {
     /// `sum + gamma^k Q(state, next)` and `choice` opens the next one.
     fn segment_step(
         &mut self,
-        sensor: SensorWord,
         state: usize,
         params: &Params<V>,
         (bootstrap, rate): (Bootstrap, Rate),
@@ -218,7 +211,7 @@ impl<V: QValue, const S: usize> Controller<V, S> {
             }
         }
         self.segment = Some(Segment { row: state, window, explored, sum: V::ZERO, discount: V::ONE, rate });
-        self.act(sensor, state, window, explored)
+        self.act(state, window, explored)
     }
 
     /// Maps `sensor` to its row and applies the pending update into it.
@@ -291,6 +284,60 @@ mod tests {
         let (fixed, _) = one_segment::<I8F24>(Bootstrap::Max);
         let got = fixed.table().value(0, w0()).unwrap().to_f64();
         assert!((got - want).abs() < 8.0 * I8F24::DELTA.to_num::<f64>(), "fixed {got} vs {want}");
+    }
+
+    /// Every step's actuator word is its window placed around its sensor
+    /// word's ring, whether `act` placed it or repeated the last one: held
+    /// segments, explored draws, side words, none, words of another tube,
+    /// and a renewed controller on a tube of another length.
+    #[test]
+    fn every_actuator_word_is_the_window_around_the_ring() {
+        use crate::bus::Side;
+        use crate::settings::Rate;
+        struct Lcg(u64);
+        impl RngCore for Lcg {
+            fn next_u32(&mut self) -> u32 {
+                self.0 =
+                    self.0.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+                (self.0 >> 32) as u32
+            }
+            fn next_u64(&mut self) -> u64 {
+                u64::from(self.next_u32()) << 32 | u64::from(self.next_u32())
+            }
+            fn fill_bytes(&mut self, dest: &mut [u8]) {
+                dest.iter_mut().for_each(|b| *b = self.next_u32() as u8);
+            }
+        }
+        let mut rng = Lcg(7);
+        let mut c =
+            Controller::<I8F24, 9>::new(StateSpace::shared_side(20, &[2, 8, 32]).unwrap(), QTable::new())
+                .unwrap();
+        let p = Params::<I8F24>::from_f64(0.1, 0.9);
+        let explorations = [Exploration::Segments(Bootstrap::Sarsa, Rate::Visits), Exploration::PerStep];
+        for (rings, exploration) in [(20, explorations[0]), (20, explorations[1]), (7, explorations[0])] {
+            assert!(c.renew(StateSpace::shared_side(rings, &[2, 8]).unwrap()));
+            let mut ring = 0u32;
+            for k in 0..4000u32 {
+                let r = rng.next_u32();
+                if r.is_multiple_of(4) {
+                    ring = (r >> 8) % (rings + 2); // rings, rings + 1: none
+                }
+                let side = if r & 0x1000 == 0 { Side::Behind } else { Side::Ahead };
+                let sensor = match r % 13 {
+                    0 => SensorWord::from_bits(0b1010), // not a sensor word: none
+                    1 => SensorWord::firing_side(ring, Side::Ahead, 32), // another tube's word
+                    _ => SensorWord::firing_side(ring, side, rings),
+                }
+                .unwrap_or(SensorWord::NONE);
+                let epsilon = Epsilon::from_f64(0.3);
+                let step = if k.is_multiple_of(97) {
+                    c.greedy_step(sensor)
+                } else {
+                    c.learn_step_with(sensor, I8F24::from_f64(0.01), &p, epsilon, exploration, &mut rng)
+                };
+                assert_eq!(step.actuator, step.window.actuate(sensor, rings), "{rings} rings, step {k}");
+            }
+        }
     }
 
     #[test]
