@@ -21,7 +21,7 @@ for name in insncount insnprofile; do
   src=$ROOT/scripts/qemu-plugin/$name.c
   out=$ROOT/target/embedded/qemu-plugins/$name.so
   mkdir -p "$(dirname "$out")"
-  if [ ! -f "$out" ] || [ "$src" -nt "$out" ]; then
+  if [ ! -f "$out" ] || [ "$src" -nt "$out" ] || [ "$ROOT/scripts/qemu-plugin/plugin.h" -nt "$out" ]; then
     gcc -O2 -shared -fPIC -Wall -Wextra -o "$out" "$src"
   fi
   echo "firmware-setup: plugin $out"

@@ -7,32 +7,7 @@
  * and sums the counts by function (llvm-symbolizer-16). Slower than insncount.c: a callback per
  * instruction. Built by scripts/firmware-setup.sh next to insncount.so.
  */
-#include <inttypes.h>
-#include <stdint.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-
-/* From QEMU 7.2 include/qemu/qemu-plugin.h (QEMU_PLUGIN_VERSION 1). */
-typedef uint64_t qemu_plugin_id_t;
-typedef struct qemu_info_t qemu_info_t;
-struct qemu_plugin_tb;
-struct qemu_plugin_insn;
-enum qemu_plugin_cb_flags { QEMU_PLUGIN_CB_NO_REGS, QEMU_PLUGIN_CB_R_REGS, QEMU_PLUGIN_CB_RW_REGS };
-enum qemu_plugin_op { QEMU_PLUGIN_INLINE_ADD_U64 };
-typedef void (*qemu_plugin_udata_cb_t)(qemu_plugin_id_t id, void *userdata);
-typedef void (*qemu_plugin_vcpu_udata_cb_t)(unsigned int vcpu_index, void *userdata);
-typedef void (*qemu_plugin_vcpu_tb_trans_cb_t)(qemu_plugin_id_t id, struct qemu_plugin_tb *tb);
-extern void qemu_plugin_register_vcpu_tb_trans_cb(qemu_plugin_id_t, qemu_plugin_vcpu_tb_trans_cb_t);
-extern void qemu_plugin_register_atexit_cb(qemu_plugin_id_t, qemu_plugin_udata_cb_t, void *);
-extern size_t qemu_plugin_tb_n_insns(const struct qemu_plugin_tb *);
-extern struct qemu_plugin_insn *qemu_plugin_tb_get_insn(const struct qemu_plugin_tb *, size_t);
-extern uint64_t qemu_plugin_insn_vaddr(const struct qemu_plugin_insn *);
-extern void qemu_plugin_register_vcpu_tb_exec_inline(struct qemu_plugin_tb *, enum qemu_plugin_op, void *, uint64_t);
-extern void qemu_plugin_register_vcpu_insn_exec_inline(struct qemu_plugin_insn *, enum qemu_plugin_op, void *, uint64_t);
-extern void qemu_plugin_register_vcpu_insn_exec_cb(struct qemu_plugin_insn *, qemu_plugin_vcpu_udata_cb_t,
-                                                   enum qemu_plugin_cb_flags, void *);
-extern void qemu_plugin_outs(const char *);
+#include "plugin.h"
 
 __attribute__((visibility("default"))) int qemu_plugin_version = 1;
 
@@ -115,19 +90,12 @@ __attribute__((visibility("default")))
 int qemu_plugin_install(qemu_plugin_id_t id, const qemu_info_t *info, int argc, char **argv)
 {
     (void)info;
-    for (int i = 0; i < argc; i++) {
-        const char *a = argv[i];
-        if (strncmp(a, "start=", 6) == 0)
-            st.mark_start = strtoull(a + 6, NULL, 0) & ~(uint64_t)1;
-        else if (strncmp(a, "stop=", 5) == 0)
-            st.mark_stop = strtoull(a + 5, NULL, 0) & ~(uint64_t)1;
-        else if (strcmp(a, "verbose=on") == 0)
-            st.verbose = 1;
-        else {
-            fprintf(stderr, "insnprofile: unknown argument '%s' (start=ADDR stop=ADDR verbose=on)\n", a);
-            return -1;
-        }
-    }
+    struct marker_args m = { .start = UINT64_MAX, .stop = UINT64_MAX, .verbose = 0 };
+    if (parse_marker_args("insnprofile", argc, argv, &m) != 0)
+        return -1;
+    st.mark_start = m.start;
+    st.mark_stop = m.stop;
+    st.verbose = m.verbose;
     qemu_plugin_register_vcpu_tb_trans_cb(id, on_translate);
     qemu_plugin_register_atexit_cb(id, at_exit_report, NULL);
     return 0;
