@@ -2,8 +2,11 @@
 
 use super::*;
 use crate::bus::{ActuatorWord, SensorWord};
+#[cfg(feature = "learning")]
 use crate::schedule::{Decay, Schedule};
-use crate::settings::{Bootstrap, Epsilon, Exploration, Params, Rate};
+#[cfg(feature = "learning")]
+use crate::settings::{Bootstrap, Rate};
+use crate::settings::{Epsilon, Exploration, Params};
 use crate::state::StateSpace;
 use crate::value::DefaultFixed;
 use crate::window::Window;
@@ -28,6 +31,32 @@ fn samples() -> Vec<Frame> {
             params: Params::from_f64(0.1, 0.99),
             exploration: Exploration::HoldWhileRingFires,
         },
+        Message::Sense { sensor: SensorWord::firing(31).unwrap() },
+        Message::Sense { sensor: SensorWord::firing_side(19, crate::bus::Side::Ahead, 20).unwrap() },
+        Message::Sense { sensor: SensorWord::NONE },
+        Message::Learn { sensor: SensorWord::firing(3).unwrap(), reward: DefaultFixed::from_bits(-123_456) },
+        Message::End { sensor: SensorWord::NONE, reward: DefaultFixed::MIN },
+        Message::Finish,
+        Message::Ready { build: Build::Learn, capacity: 64, fingerprint: 0xBEEF },
+        Message::Act {
+            actuator: ActuatorWord::from_bits(0xFFFF_FFFF),
+            state: 60,
+            window: Window::HUMAN,
+            explored: true,
+        },
+        Message::Ack,
+        Message::Report { stack_bytes: 1234, steps: 400 },
+        Message::Error { code: ErrorCode::DoesNotFit, expected: 255 },
+    ];
+    #[cfg(feature = "learning")]
+    let msgs = [&msgs[..], &learning_samples()[..]].concat();
+    msgs.iter().enumerate().map(|(i, &m)| Frame::new((i as u8).wrapping_mul(37), m)).collect()
+}
+
+/// The frames only a learning build decodes.
+#[cfg(feature = "learning")]
+fn learning_samples() -> [Message; 4] {
+    [
         Message::Schedule {
             schedule: Schedule::new(
                 10_000,
@@ -52,24 +81,7 @@ fn samples() -> Vec<Frame> {
         },
         Message::Begin { episode: 0 },
         Message::Begin { episode: u32::MAX },
-        Message::Sense { sensor: SensorWord::firing(31).unwrap() },
-        Message::Sense { sensor: SensorWord::firing_side(19, crate::bus::Side::Ahead, 20).unwrap() },
-        Message::Sense { sensor: SensorWord::NONE },
-        Message::Learn { sensor: SensorWord::firing(3).unwrap(), reward: DefaultFixed::from_bits(-123_456) },
-        Message::End { sensor: SensorWord::NONE, reward: DefaultFixed::MIN },
-        Message::Finish,
-        Message::Ready { build: Build::Learn, capacity: 64, fingerprint: 0xBEEF },
-        Message::Act {
-            actuator: ActuatorWord::from_bits(0xFFFF_FFFF),
-            state: 60,
-            window: Window::HUMAN,
-            explored: true,
-        },
-        Message::Ack,
-        Message::Report { stack_bytes: 1234, steps: 400 },
-        Message::Error { code: ErrorCode::DoesNotFit, expected: 255 },
-    ];
-    msgs.iter().enumerate().map(|(i, &m)| Frame::new((i as u8).wrapping_mul(37), m)).collect()
+    ]
 }
 
 fn bytes(f: &Frame) -> Vec<u8> {
@@ -324,11 +336,13 @@ fn server_answers_every_request_once_and_rejects_rings_beyond_the_tube() {
 }
 
 /// A brain that keeps the settings of the last `Start`.
+#[cfg(feature = "learning")]
 #[derive(Default)]
 struct Starts {
     last: Option<(Epsilon, Params<DefaultFixed>, Exploration)>,
 }
 
+#[cfg(feature = "learning")]
 impl server::Brain for Starts {
     const BUILD: Build = Build::Learn;
     const CAPACITY: u16 = 8;
@@ -350,6 +364,7 @@ impl server::Brain for Starts {
     }
 }
 
+#[cfg(feature = "learning")]
 #[test]
 fn begin_starts_the_episode_the_schedule_computes() {
     let schedule = Schedule::new(
@@ -387,6 +402,7 @@ fn begin_starts_the_episode_the_schedule_computes() {
     ));
 }
 
+#[cfg(feature = "learning")]
 #[test]
 fn schedule_payloads_out_of_range_are_refused() {
     let good = Schedule::new(
@@ -428,6 +444,7 @@ fn schedule_payloads_out_of_range_are_refused() {
     assert_eq!(raw(&tau_zero), Err(FrameError::Payload), "tau 0");
 }
 
+#[cfg(feature = "learning")]
 #[test]
 fn a_greedy_build_refuses_a_schedule() {
     struct Greedy;
@@ -464,4 +481,33 @@ fn a_greedy_build_refuses_a_schedule() {
     .unwrap();
     let reply = s.receive(&bytes(&Frame::new(1, Message::Schedule { schedule }))).1.unwrap().msg;
     assert_eq!(reply, Message::Error { code: ErrorCode::Unexpected, expected: 2 });
+}
+
+/// A greedy build (no `learning`) does not decode `Schedule` or `Begin`: they
+/// arrive as [`Message::Unserved`], are answered with `Unexpected` and still
+/// use their sequence number, so the link stays in step.
+#[cfg(not(feature = "learning"))]
+#[test]
+fn a_greedy_build_answers_schedule_and_begin_unexpected() {
+    use crate::frame::schema::Kind;
+    let mut s = Server::new(Echo { applied: 0 });
+    let setup = Frame::new(0, Message::Setup { space: StateSpace::paper(20).unwrap(), seed: 1 });
+    assert!(matches!(s.receive(&bytes(&setup)).1.unwrap().msg, Message::Ready { .. }));
+    // Kind, seq, length, the payload (zeros: never read), the CRC.
+    for (seq, unserved) in [(1u8, Kind::Schedule), (2, Kind::Begin)] {
+        let len = unserved.payload_len();
+        let mut raw = std::vec![unserved as u8, seq, len as u8];
+        raw.resize(HEADER_LEN + len + CRC_LEN, 0);
+        let wire = wire_of_raw(&mut raw);
+        assert_eq!(Frame::decode(&wire).map(|f| f.msg), Ok(Message::Unserved(unserved)));
+        let reply = s.receive(&wire).1.unwrap();
+        assert_eq!(
+            (reply.seq, reply.msg),
+            (seq, Message::Error { code: ErrorCode::Unexpected, expected: seq + 1 }),
+            "{unserved:?}"
+        );
+    }
+    let sense = Frame::new(3, Message::Sense { sensor: SensorWord::firing(5).unwrap() });
+    assert!(matches!(s.receive(&bytes(&sense)).1.unwrap().msg, Message::Act { .. }), "in step after them");
+    assert_eq!(s.brain().applied, 1);
 }
