@@ -42,8 +42,7 @@ fn the_draws_are_determined_by_the_seed() {
     // A whole run, and the same run again: same tables, curves and test scores.
     let mut config = Config::default_config();
     config.episodes = 30;
-    let family = config.sensing(&family).unwrap(); // the default's side sensor
-    let evaluation = Evaluation::new(&family, Protocol { test: 4, validation: 2 }).unwrap();
+    let evaluation = config.evaluation(&family, Protocol { test: 4, validation: 2 }).unwrap();
     let r1 = train(&family, &evaluation, &config, 9, |_| {}).unwrap();
     let r2 = train(&family, &evaluation, &config, 9, |_| {}).unwrap();
     assert_eq!((r1.fixed, r1.float, &r1.curve), (r2.fixed, r2.float, &r2.curve));
@@ -80,8 +79,8 @@ fn the_test_set_is_disjoint_from_training_and_validation() {
 fn a_short_training_beats_the_untrained_table_on_the_test_set() {
     let mut config = Config::default_config();
     config.episodes = 300;
-    let family = config.sensing(&random_start()).unwrap(); // the default's side sensor
-    let evaluation = Evaluation::new(&family, Protocol { test: 16, validation: 4 }).unwrap();
+    let family = random_start();
+    let evaluation = config.evaluation(&family, Protocol { test: 16, validation: 4 }).unwrap();
     let run = train(&family, &evaluation, &config, 1, |_| {}).unwrap();
     let untrained = evaluation.test.score(run.space, &hil::learner::FixedTable::new()).unwrap();
     let trained = run.test.shipped;
