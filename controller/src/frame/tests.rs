@@ -335,16 +335,17 @@ fn server_answers_every_request_once_and_rejects_rings_beyond_the_tube() {
     assert!(s.finished());
 }
 
-/// A brain that keeps the settings of the last `Start`.
+/// A brain that keeps the settings of the last `Start`; a learning build, or
+/// with `GREEDY` a greedy one.
 #[cfg(feature = "learning")]
 #[derive(Default)]
-struct Starts {
+struct Starts<const GREEDY: bool = false> {
     last: Option<(Epsilon, Params<DefaultFixed>, Exploration)>,
 }
 
 #[cfg(feature = "learning")]
-impl server::Brain for Starts {
-    const BUILD: Build = Build::Learn;
+impl<const GREEDY: bool> server::Brain for Starts<GREEDY> {
+    const BUILD: Build = if GREEDY { Build::Greedy } else { Build::Learn };
     const CAPACITY: u16 = 8;
     fn setup(&mut self, _: StateSpace, _: u64) -> Result<u16, ErrorCode> {
         Ok(0)
@@ -376,7 +377,7 @@ fn begin_starts_the_episode_the_schedule_computes() {
         Exploration::HoldFor(3),
     )
     .unwrap();
-    let mut s = Server::new(Starts::default());
+    let mut s = Server::new(Starts::<false>::default());
     let mut seq = 0u8;
     let mut ask = |s: &mut Server<Starts>, msg| {
         let reply = s.receive(&bytes(&Frame::new(seq, msg))).1.unwrap().msg;
@@ -447,27 +448,7 @@ fn schedule_payloads_out_of_range_are_refused() {
 #[cfg(feature = "learning")]
 #[test]
 fn a_greedy_build_refuses_a_schedule() {
-    struct Greedy;
-    impl server::Brain for Greedy {
-        const BUILD: Build = Build::Greedy;
-        const CAPACITY: u16 = 4;
-        fn setup(&mut self, _: StateSpace, _: u64) -> Result<u16, ErrorCode> {
-            Ok(0)
-        }
-        fn start(&mut self, _: Epsilon, _: Params<DefaultFixed>, _: Exploration) -> Result<(), ErrorCode> {
-            Ok(())
-        }
-        fn sense(&mut self, _: SensorWord) -> Result<crate::Step, ErrorCode> {
-            Err(ErrorCode::Unexpected)
-        }
-        fn learn(&mut self, _: SensorWord, _: DefaultFixed) -> Result<crate::Step, ErrorCode> {
-            Err(ErrorCode::Unexpected)
-        }
-        fn end(&mut self, _: SensorWord, _: DefaultFixed) -> Result<(), ErrorCode> {
-            Ok(())
-        }
-    }
-    let mut s = Server::new(Greedy);
+    let mut s = Server::new(Starts::<true>::default());
     let setup = Message::Setup { space: StateSpace::shared(20, &[2, 8]).unwrap(), seed: 3 };
     assert!(matches!(s.receive(&bytes(&Frame::new(0, setup))).1.unwrap().msg, Message::Ready { .. }));
     let schedule = Schedule::new(
