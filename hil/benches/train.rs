@@ -1,6 +1,7 @@
 //! Training throughput: episodes per second of the default `train` (the
 //! default configuration on the default family, random starts over one
-//! period, a fresh static start per episode, the learner pair in the loop),
+//! period, the static start of every episode set by restarting one plant as
+//! `train` does, the learner pair in the loop),
 //! and the share of that time the plant takes.
 //!
 //! Three benchmarks over the same 64 training episodes, spread over the
@@ -8,8 +9,9 @@
 //! - `train/episode`: what `train` does per episode (static start, episode,
 //!   the fixed-point learner deciding and the f64 learner following);
 //! - `train/plant_only`: the plant alone on the same episodes, replaying the
-//!   actuator words the learner chose (static start and the same steps);
-//! - `train/plant_only_no_start`: the same without building the static start.
+//!   actuator words the learner chose (the restart and the same steps);
+//! - `train/plant_only_no_start`: the same from a copy of each episode's
+//!   start, without setting the static start.
 //!
 //! Episodes per second = 1 / time per iteration; the plant's share =
 //! plant_only / episode. Wall time on a shared machine is noisy:
@@ -81,21 +83,29 @@ fn replay(plant: &mut Oesophagus, words: &[ActuatorWord]) -> SensorWord {
     sensor
 }
 
-/// One training episode `k` of `setup` with the learner `pair` in the loop.
-fn train_episode(setup: &Setup, pair: &mut Pair, k: usize) -> f64 {
+/// One training episode `k` of `setup` with the learner `pair` in the loop,
+/// on `plant` restarted for the episode's scene (what `train` does).
+fn train_episode(setup: &Setup, pair: &mut Pair, plant: &mut Oesophagus, k: usize) -> f64 {
     pair.begin(setup.plans[k]);
-    let mut plant = Oesophagus::new(&setup.scenes[k]).unwrap();
-    run_episode(&mut plant, pair, |_| {}).unwrap().final_dz
+    plant.restart(&setup.scenes[k]).unwrap();
+    run_episode(plant, pair, |_| {}).unwrap().final_dz
+}
+
+/// The plant alone on recorded episode `r`: `plant` restarted for its scene, then its words.
+fn replay_restarted(plant: &mut Oesophagus, r: &Recorded) -> SensorWord {
+    plant.restart(&r.scene).unwrap();
+    replay(plant, &r.words)
 }
 
 fn benches(c: &mut Criterion, setup: &Setup) {
     let mut group = c.benchmark_group("train");
     let mut pair = Pair::new(setup.space, SEED, setup.plans[0]).unwrap();
+    let mut plant = setup.recorded[0].start.clone();
     let mut i = 0;
     group.bench_function("episode", |b| {
         b.iter(|| {
             i += 1;
-            black_box(train_episode(setup, &mut pair, i % setup.scenes.len()))
+            black_box(train_episode(setup, &mut pair, &mut plant, i % setup.scenes.len()))
         })
     });
     let mut i = 0;
@@ -103,8 +113,7 @@ fn benches(c: &mut Criterion, setup: &Setup) {
         b.iter(|| {
             let r = &setup.recorded[i % setup.recorded.len()];
             i += 1;
-            let mut plant = Oesophagus::new(&r.scene).unwrap();
-            black_box(replay(&mut plant, &r.words))
+            black_box(replay_restarted(&mut plant, r))
         })
     });
     let mut i = 0;
@@ -128,13 +137,15 @@ fn main() {
     if let Some(i) = args.iter().position(|a| a == "--once") {
         let variant = args.get(i + 1).map(String::as_str).unwrap_or("");
         let mut pair = Pair::new(setup.space, SEED, setup.plans[0]).unwrap();
+        // One plant for the run, as `train` keeps (built once, as the base scene's start is).
+        let mut plant = setup.recorded[0].start.clone();
         for (k, r) in setup.recorded.iter().enumerate() {
             match variant {
                 "episode" => {
-                    black_box(train_episode(&setup, &mut pair, k));
+                    black_box(train_episode(&setup, &mut pair, &mut plant, k));
                 }
                 "plant_only" => {
-                    black_box(replay(&mut Oesophagus::new(&r.scene).unwrap(), &r.words));
+                    black_box(replay_restarted(&mut plant, r));
                 }
                 "plant_only_no_start" => {
                     black_box(replay(&mut r.start.clone(), &r.words));

@@ -13,29 +13,63 @@
 use crate::contact::Hertz;
 use nalgebra::Vector3;
 
-pub(crate) fn relax(
-    anchor: &[Vector3<f64>],
+/// The membrane's balance around the bolus held at one position: where
+/// each particle rests, one particle at a time (so a caller can write the
+/// start into buffers it already has).
+///
+/// The root depends on a particle's distance r0 from the bolus alone, and
+/// the particles of a ring are at the same distance up to round-off, most
+/// often exactly: a particle whose r0 is, bit for bit, one of the last
+/// [`REMEMBERED`] solved takes that root (the root the solver would find
+/// again), so a ring costs one or two solves instead of one a particle.
+pub(crate) struct Balance<'a> {
     bolus: Vector3<f64>,
     length: f64,
     k_s: f64,
-    hertz: &Hertz,
-) -> Result<Vec<Vector3<f64>>, String> {
-    anchor
-        .iter()
-        .map(|a| {
-            let mut d = a - bolus;
-            d.z -= length * (d.z / length).round();
-            let r0 = d.norm();
-            if r0 >= hertz.r_sum || hertz.k_n == 0.0 {
-                return Ok(*a);
+    hertz: &'a Hertz,
+    /// The last rays solved: (r0's bits, root), oldest overwritten first.
+    solved: [(u64, f64); REMEMBERED],
+    next: usize,
+}
+
+/// Rays a [`Balance`] remembers.
+const REMEMBERED: usize = 4;
+
+impl<'a> Balance<'a> {
+    /// The balance around the bolus at `bolus` on a tube of period `length`.
+    pub fn new(bolus: Vector3<f64>, length: f64, k_s: f64, hertz: &'a Hertz) -> Balance<'a> {
+        // NaN bits: no r0 (a finite distance) matches an empty slot.
+        Balance { bolus, length, k_s, hertz, solved: [(f64::NAN.to_bits(), 0.0); REMEMBERED], next: 0 }
+    }
+
+    /// Where the particle tethered at `anchor` rests (the anchor's periodic
+    /// image nearest the bolus): on the ray from the bolus through the
+    /// anchor, or the anchor itself out of contact.
+    #[inline]
+    pub fn rest_position(&mut self, anchor: Vector3<f64>) -> Result<Vector3<f64>, String> {
+        let hertz = self.hertz;
+        let mut d = anchor - self.bolus;
+        d.z -= self.length * (d.z / self.length).round();
+        let r0 = d.norm();
+        if r0 >= hertz.r_sum || hertz.k_n == 0.0 {
+            return Ok(anchor);
+        }
+        if r0 == 0.0 {
+            return Err("a tether point sits at the bolus centre; move bolus_z0".to_string());
+        }
+        let s = match self.solved.iter().find(|(bits, _)| *bits == r0.to_bits()) {
+            Some(&(_, s)) => s,
+            None => {
+                let s = solve_ray(r0, self.k_s, hertz)?;
+                if let Some(slot) = self.solved.get_mut(self.next) {
+                    *slot = (r0.to_bits(), s);
+                }
+                self.next = (self.next + 1) % REMEMBERED;
+                s
             }
-            if r0 == 0.0 {
-                return Err("a tether point sits at the bolus centre; move bolus_z0".to_string());
-            }
-            let s = solve_ray(r0, k_s, hertz)?;
-            Ok(a + d * (s - 1.0))
-        })
-        .collect()
+        };
+        Ok(anchor + d * (s - 1.0))
+    }
 }
 
 /// The root in s of g(s) = F_hertz(r_sum - s r0) - k_s (s - 1) r0 on [1, r_sum / r0].

@@ -23,7 +23,7 @@ use controller::rand_core::SeedableRng;
 use controller::{
     Controller, DefaultFixed, QTable, QValue, SensorWord, StateSpace, Step, Window, MAX_STATES,
 };
-use plant::{BlowUp, Family, Oesophagus, Plant, PlantError};
+use plant::{BlowUp, Family, Oesophagus, Plant, PlantError, Scene};
 use rand_pcg::Pcg32;
 use serde::Serialize;
 
@@ -213,22 +213,100 @@ pub fn train(
     seed: u64,
     progress: impl FnMut(u32),
 ) -> Result<Run, TrainError> {
-    train_on(family, evaluation, config, seed, None, progress, Ok)
+    train_from(family, evaluation, config, seed, None, progress)
 }
 
 /// [`train`] with the learners starting from `init` (fixed-point and f64 tables over the
-/// config's space, e.g. a `q_table.json`) instead of zeros, and the training episodes run on the
-/// plant `episode_plant` makes from each episode's start (the native plant itself in [`train`];
-/// e.g. LAMMPS on the start's export). The greedy evaluations (validation, test, the base scene)
-/// run on the native plant.
+/// config's space, e.g. a `q_table.json`) instead of zeros, when given. One native plant runs
+/// every training episode, restarted for each episode's scene ([`Oesophagus::restart`]: the
+/// plant `Oesophagus::new` builds, without building it).
+pub fn train_from(
+    family: &Family,
+    evaluation: &Evaluation,
+    config: &Config,
+    seed: u64,
+    init: Option<(&FixedTable, &FloatTable)>,
+    progress: impl FnMut(u32),
+) -> Result<Run, TrainError> {
+    train_with(family, evaluation, config, seed, init, progress, Restarted(None))
+}
+
+/// [`train_from`] with the training episodes run on the plant `episode_plant` makes from each
+/// episode's native start (e.g. LAMMPS on the start's export; `Ok` runs the native start itself,
+/// built anew each episode, which [`train_from`] avoids). The greedy evaluations (validation,
+/// test, the base scene) run on the native plant.
 pub fn train_on<P: Plant>(
     family: &Family,
     evaluation: &Evaluation,
     config: &Config,
     seed: u64,
     init: Option<(&FixedTable, &FloatTable)>,
+    progress: impl FnMut(u32),
+    episode_plant: impl FnMut(Oesophagus) -> Result<P, TrainError>,
+) -> Result<Run, TrainError> {
+    let plants = Mapped { make: episode_plant, plant: None };
+    train_with(family, evaluation, config, seed, init, progress, plants)
+}
+
+/// Where the training episodes' plants come from.
+trait EpisodePlants {
+    type Plant: Plant;
+
+    /// The plant of the next episode, at the start of `scene` (`None`: a
+    /// fixed family's episode, whose start is `base`).
+    fn start(&mut self, scene: Option<&Scene>, base: &Oesophagus) -> Result<&mut Self::Plant, TrainError>;
+}
+
+/// One native plant for the whole run, restarted for every episode.
+struct Restarted(Option<Oesophagus>);
+
+impl EpisodePlants for Restarted {
+    type Plant = Oesophagus;
+
+    fn start(&mut self, scene: Option<&Scene>, base: &Oesophagus) -> Result<&mut Oesophagus, TrainError> {
+        let Some(scene) = scene else {
+            return Ok(self.0.insert(base.clone()));
+        };
+        let plant = match self.0.take() {
+            Some(mut plant) => {
+                plant.restart(scene)?;
+                plant
+            }
+            None => Oesophagus::new(scene)?,
+        };
+        Ok(self.0.insert(plant))
+    }
+}
+
+/// The plant `make` maps each episode's native start into.
+struct Mapped<F, P> {
+    make: F,
+    plant: Option<P>,
+}
+
+impl<P: Plant, F: FnMut(Oesophagus) -> Result<P, TrainError>> EpisodePlants for Mapped<F, P> {
+    type Plant = P;
+
+    fn start(&mut self, scene: Option<&Scene>, base: &Oesophagus) -> Result<&mut P, TrainError> {
+        let start = match scene {
+            Some(scene) => Oesophagus::new(scene)?,
+            None => base.clone(),
+        };
+        // The previous episode's plant goes first (a LAMMPS plant holds a process).
+        self.plant = None;
+        Ok(self.plant.insert((self.make)(start)?))
+    }
+}
+
+/// The training run of [`train_on`], on the episode plants `plants`.
+fn train_with<E: EpisodePlants>(
+    family: &Family,
+    evaluation: &Evaluation,
+    config: &Config,
+    seed: u64,
+    init: Option<(&FixedTable, &FloatTable)>,
     mut progress: impl FnMut(u32),
-    mut episode_plant: impl FnMut(Oesophagus) -> Result<P, TrainError>,
+    mut plants: E,
 ) -> Result<Run, TrainError> {
     // The one place the scenes get the sensor the state reads (training, and so the provenance).
     let family = &config.sensing(family)?;
@@ -261,12 +339,10 @@ pub fn train_on<P: Plant>(
     let clock = std::time::Instant::now();
     for episode in 0..config.episodes {
         pair.begin(config.episode(episode));
-        let mut plant = episode_plant(match scenes.as_mut() {
-            Some(draws) => Oesophagus::new(&draws.next().unwrap_or_else(|| family.base().clone()))?,
-            None => start.clone(),
-        })?;
+        let scene = scenes.as_mut().map(|draws| draws.next().unwrap_or_else(|| family.base().clone()));
+        let plant = plants.start(scene.as_ref(), start)?;
         let mut total = 0.0;
-        run_episode(&mut plant, &mut pair, |moment| {
+        run_episode(plant, &mut pair, |moment| {
             if let Some(step) = moment.step {
                 if let Some(v) = visits.get_mut(step.state) {
                     *v += 1;

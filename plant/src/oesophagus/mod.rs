@@ -13,6 +13,7 @@ mod guards;
 mod integrator;
 mod rings;
 mod sensing;
+mod start;
 mod state;
 
 pub use energy::Energy;
@@ -22,7 +23,6 @@ pub use rings::RingSet;
 pub use sensing::{firing_ring, sensor_word};
 
 use crate::contact::Hertz;
-use crate::equilibrium;
 use crate::scene::{Scene, UnsafeStep};
 use crate::stability::{StepCheck, StepEstimate};
 use controller::{ActuatorWord, SensorWord};
@@ -77,7 +77,8 @@ pub struct Oesophagus {
     /// membrane pass, measured per ring by [`Self::measure_offsets`].
     offset_sq: Vec<f64>,
     /// Scratch for the contact pair forces on the particles of one run of
-    /// rings, for the bolus's sum (no allocation per step).
+    /// rings, for the bolus's sum (no allocation per step), and for the
+    /// start's relaxed positions.
     pair_force: Columns,
     /// The last step's second half-kick is not yet applied to `v`.
     kick_pending: bool,
@@ -86,13 +87,16 @@ pub struct Oesophagus {
     step_check: StepCheck,
     /// Blow-up detection's limits, and the blow-up that stopped the run.
     guards: Guards,
+    /// Built by [`Self::open_loop`] (validated for any ring count, not only a
+    /// bus word's): [`Self::restart`] validates as the plant's constructor did.
+    open_loop: bool,
 }
 
 impl Oesophagus {
     /// The tube relaxed around the bolus at rest at `bolus_z0` on the axis.
     pub fn new(scene: &Scene) -> Result<Oesophagus, PlantError> {
         scene.validate()?;
-        Self::build(scene)
+        Self::build(scene, false)
     }
 
     /// A plant driven open loop, without the bus: the same physics, stepped
@@ -102,38 +106,26 @@ impl Oesophagus {
     /// ([`Self::ring_displacements`]); the sensor word only for 32 rings or fewer.
     pub fn open_loop(scene: &Scene) -> Result<Oesophagus, PlantError> {
         scene.validate_open_loop()?;
-        Self::build(scene)
+        Self::build(scene, true)
     }
 
-    /// The plant of a validated scene.
-    fn build(scene: &Scene) -> Result<Oesophagus, PlantError> {
+    /// The plant of a validated scene (`open_loop`: validated as [`Self::open_loop`]
+    /// does): the set-up every episode of the scene shares, then the episode's start.
+    fn build(scene: &Scene, open_loop: bool) -> Result<Oesophagus, PlantError> {
         let step_check = Self::check_step(scene)?;
-        let scene = &Scene { substeps: step_check.substeps, ..scene.clone() };
-        let n = scene.particles_per_ring as usize;
-        let mut anchor = Vec::with_capacity(scene.rings as usize * n);
-        for k in 0..scene.rings {
-            let z = scene.ring_z(k);
-            for j in 0..n {
-                let phi = 2.0 * std::f64::consts::PI * j as f64 / n as f64;
-                anchor.push(Vector3::new(scene.radius * phi.cos(), scene.radius * phi.sin(), z));
-            }
-        }
-        let hertz = Hertz::of(scene);
-        let bolus_x = Vector3::new(0.0, 0.0, scene.bolus_z0);
-        let x = equilibrium::relax(&anchor, bolus_x, scene.length, scene.k_s, &hertz)
-            .map_err(PlantError::Equilibrium)?;
-        let (anchor, x) = (Columns::from_vectors(&anchor), Columns::from_vectors(&x));
-        let (tethers, f) = Tethers::start(scene, &x, &anchor);
-        let count = x.len();
+        let scene = Scene { substeps: step_check.substeps, ..scene.clone() };
+        let anchor = tether_points(&scene);
+        let count = anchor.len();
+        // The tethers at rest; the start puts them where the relaxed tube is.
+        let (tethers, f) = Tethers::start(&scene, &anchor, &anchor);
         let mut plant = Oesophagus {
-            scene: scene.clone(),
-            hertz,
+            hertz: Hertz::of(&scene),
             anchor,
-            x,
+            x: Columns::zeros(count),
             v: Columns::zeros(count),
             f,
             tethers,
-            bolus: Body { x: bolus_x, v: Vector3::zeros(), f: Vector3::zeros() },
+            bolus: Body { x: Vector3::zeros(), v: Vector3::zeros(), f: Vector3::zeros() },
             actuator: ActuatorWord::RELAXED,
             contracting: RingSet::new(scene.rings),
             max_axial_offset: 0.0,
@@ -143,13 +135,11 @@ impl Oesophagus {
             kick_pending: false,
             steps_done: 0,
             step_check,
-            guards: Guards::new(scene),
+            guards: Guards::new(&scene),
+            open_loop,
+            scene,
         };
-        plant.square_offsets();
-        plant.measure_offsets();
-        plant.add_active_forces();
-        let e0 = plant.energy().total();
-        plant.guards.bound_energy(scene, e0, count);
+        plant.start_episode()?;
         Ok(plant)
     }
 
@@ -327,4 +317,19 @@ impl Oesophagus {
         let membrane = (0..self.f.len()).map(|i| self.total_force(i).norm()).fold(0.0, f64::max);
         (membrane, self.bolus.f.norm())
     }
+}
+
+/// The tether points of `scene`'s rings: ring k at z_k, particle j at angle
+/// 2 pi j / n on the circle of radius R.
+fn tether_points(scene: &Scene) -> Columns {
+    let n = scene.particles_per_ring as usize;
+    let mut anchor = Vec::with_capacity(scene.rings as usize * n);
+    for k in 0..scene.rings {
+        let z = scene.ring_z(k);
+        for j in 0..n {
+            let phi = 2.0 * std::f64::consts::PI * j as f64 / n as f64;
+            anchor.push(Vector3::new(scene.radius * phi.cos(), scene.radius * phi.sin(), z));
+        }
+    }
+    Columns::from_vectors(&anchor)
 }

@@ -152,7 +152,7 @@ pub fn train(args: TrainArgs) -> Result<()> {
                 plant::lammps::finalize_mpi();
                 run?
             } else {
-                hil::learner::train_on(&family, &evaluation, &config, args.learner.seed, init, progress, Ok)?
+                hil::learner::train_from(&family, &evaluation, &config, args.learner.seed, init, progress)?
             };
             bar.finish_and_clear();
             let Some(mut results) = results.take() else { return Ok(()) };
