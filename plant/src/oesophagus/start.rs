@@ -135,3 +135,170 @@ fn same_set_up(a: &Scene, b: &Scene) -> bool {
         && *unsafe_step == b.unsafe_step
         && reals.iter().all(|(x, y)| x.to_bits() == y.to_bits())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::state::Columns;
+    use super::Oesophagus;
+    use crate::{PlantError, RingSet, Scene};
+    use controller::Window;
+
+    fn scene(overrides: &[&str]) -> Scene {
+        Scene::default().with_overrides(overrides).unwrap()
+    }
+
+    /// Every field of the plant, reals exactly (Debug prints the shortest
+    /// digits that read back to the same bits, and -0.0 as such); the
+    /// contact scratch columns left out (written before every read).
+    fn state(plant: &Oesophagus) -> String {
+        let mut plant = plant.clone();
+        plant.pair_force = Columns::default();
+        format!("{plant:?}")
+    }
+
+    /// A whole episode of the human window (or, open loop, rings 0 and 1
+    /// held): what every step returned, as text, bits exactly.
+    fn episode(plant: &mut Oesophagus) -> Vec<String> {
+        let rings = plant.scene().rings;
+        let mut sensor = plant.sense();
+        let mut held = RingSet::new(rings);
+        held.insert(0);
+        held.insert(1);
+        (0..plant.scene().steps)
+            .map(|_| {
+                if rings > 32 {
+                    format!("{:?}", plant.step_rings(&held).map(f64::to_bits))
+                } else {
+                    let outcome = plant.step(Window::HUMAN.actuate(sensor, rings));
+                    if let Ok(o) = outcome {
+                        sensor = o.sensor;
+                    }
+                    format!("{:?}", outcome.map(|o| (o.sensor, o.dz.to_bits())))
+                }
+            })
+            .collect()
+    }
+
+    /// `plant`, after an episode, restarted for `next` is the plant built
+    /// for `next`, field by field, and stays so over a whole episode.
+    fn restarted_is_built(plant: &mut Oesophagus, next: &Scene, build: fn(&Scene) -> Oesophagus) {
+        episode(plant);
+        plant.restart(next).unwrap();
+        let mut built = build(next);
+        assert_eq!(state(plant), state(&built), "at the start of {next:?}");
+        assert_eq!(episode(plant), episode(&mut built), "over the episode of {next:?}");
+        assert_eq!(state(plant), state(&built), "at the end of {next:?}");
+    }
+
+    fn new(scene: &Scene) -> Oesophagus {
+        Oesophagus::new(scene).unwrap()
+    }
+
+    /// New starts on one plant (the training family's draws): each restart is
+    /// the plant `new` builds, through a whole episode; a scene that differs
+    /// in a key the set-up reads (k_s, the integrator, the substeps) is built
+    /// anew, and so is equal too; keys read live (steps, the threshold) keep
+    /// the set-up and are the new scene's.
+    #[test]
+    fn a_restarted_plant_is_the_plant_new_builds() {
+        let mut plant = new(&Scene::default());
+        for z0 in ["4.05", "0", "1.2345678", "7.99", "4.2", "0.2"] {
+            restarted_is_built(&mut plant, &scene(&[&format!("bolus_z0={z0}")]), new);
+        }
+        for other in [
+            &["k_s=120", "bolus_z0=3.3"][..],
+            &["k_s=120", "bolus_z0=1.1"],
+            &["integrator=tether_exact", "bolus_z0=2.7"],
+            &["integrator=tether_exact", "bolus_z0=5.05"],
+            &["substeps=2", "bolus_z0=5.05"],
+            &["f_c=0", "bolus_z0=4.4"],
+            &["gamma_n=0", "k_n=600", "bolus_z0=4.4"],
+            &["steps=37", "sensor_threshold=0.001", "bolus_z0=6.1"],
+            &["unsafe_step=substep", "k_n=3000", "bolus_z0=6.1"],
+            &["unsafe_step=substep", "k_n=3000", "bolus_z0=0.7"],
+        ] {
+            restarted_is_built(&mut plant, &scene(other), new);
+        }
+    }
+
+    /// A plant that blew up (an unsafe step allowed) restarts as a new one:
+    /// the fault is cleared, and the next episode blows up as the new plant's does.
+    #[test]
+    fn a_blown_up_plant_restarts_as_new() {
+        let unsafe_step = ["unsafe_step=allow", "dt=0.2", "steps=60"];
+        let mut plant = new(&scene(&unsafe_step));
+        episode(&mut plant);
+        assert!(plant.fault().is_some(), "the unsafe step blows up");
+        restarted_is_built(&mut plant, &scene(&[&unsafe_step[..], &["bolus_z0=1.3"]].concat()), new);
+        assert!(plant.fault().is_some());
+        restarted_is_built(&mut plant, &Scene::default(), new);
+        assert!(plant.fault().is_none());
+    }
+
+    /// The fast path is taken exactly when only episode keys differ: the
+    /// tether points stay in the same buffer then, and are rebuilt otherwise
+    /// (-0.0 is another f_c than 0.0, though the two compare equal).
+    #[test]
+    fn only_episode_keys_keep_the_set_up() {
+        let mut plant = new(&scene(&["f_c=0"]));
+        let buffer = |p: &Oesophagus| p.anchor.x.as_ptr();
+        let first = buffer(&plant);
+        plant.restart(&scene(&["f_c=0", "bolus_z0=1.5", "steps=10", "sensor_threshold=0.02"])).unwrap();
+        assert_eq!(buffer(&plant), first, "only episode keys differ: set-up kept");
+        plant.restart(&scene(&["f_c=-0.0", "bolus_z0=1.5"])).unwrap();
+        assert_ne!(buffer(&plant), first, "f_c = -0.0: built anew");
+        assert_eq!(plant.scene().f_c.to_bits(), (-0.0f64).to_bits());
+        assert_eq!(state(&plant), state(&new(&scene(&["f_c=-0.0", "bolus_z0=1.5"]))));
+    }
+
+    /// A plant built open loop (more rings than a bus word) restarts as
+    /// `open_loop` builds, and validates as it does; a bus plant refuses
+    /// the open-loop scene as `new` does.
+    #[test]
+    fn an_open_loop_plant_restarts_as_open_loop_builds() {
+        let open = |s: &Scene| Oesophagus::open_loop(s).unwrap();
+        // By hand: `with_override` validates for the bus.
+        let long = Scene { rings: 40, length: 16.0, steps: 60, ..Scene::default() };
+        let mut plant = open(&long);
+        for bolus_z0 in [3.1, 15.9] {
+            restarted_is_built(&mut plant, &Scene { bolus_z0, ..long.clone() }, open);
+        }
+        let mut bus = new(&Scene::default());
+        let before = state(&bus);
+        let err = bus.restart(&long).unwrap_err().to_string();
+        assert_eq!(err, Oesophagus::new(&long).unwrap_err().to_string());
+        assert_eq!(state(&bus), before, "a refused restart leaves the plant as it was");
+    }
+
+    /// A bad scene is refused with the error `new` gives (out of range; an
+    /// unsafe step, found only when building), and the plant is unchanged,
+    /// mid-episode as it was.
+    #[test]
+    fn a_bad_scene_gives_the_error_new_gives() {
+        let mut plant = new(&Scene::default());
+        for _ in 0..17 {
+            plant.step(Window::HUMAN.actuate(plant.sense(), 20)).unwrap();
+        }
+        let before = state(&plant);
+        // Built by hand: `with_override` would refuse them itself.
+        let (mut start_out, mut thick) = (Scene::default(), Scene::default());
+        start_out.bolus_z0 = 8.0;
+        thick.thickness = 1.5;
+        for bad in [start_out, thick, scene(&["k_n=3000"])] {
+            let expected = Oesophagus::new(&bad).unwrap_err();
+            let got = plant.restart(&bad).unwrap_err();
+            assert_eq!(got.to_string(), expected.to_string());
+            assert!(
+                matches!(
+                    (&got, &expected),
+                    (PlantError::Scene(_), PlantError::Scene(_))
+                        | (PlantError::UnsafeStep { .. }, PlantError::UnsafeStep { .. })
+                ),
+                "{got:?}"
+            );
+            assert_eq!(state(&plant), before, "refused {bad:?}");
+        }
+        // And it goes on from where it was.
+        assert!(plant.step(Window::HUMAN.actuate(plant.sense(), 20)).is_ok());
+    }
+}
