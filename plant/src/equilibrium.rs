@@ -100,3 +100,44 @@ fn solve_ray(r0: f64, k_s: f64, hertz: &Hertz) -> Result<f64, String> {
         Err(format!("no balance point found for a particle at distance {r0} from the bolus"))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Scene;
+
+    /// A remembered ray gives the root solving it again gives, bit for bit,
+    /// for every particle of the default tube from several starts; and it
+    /// is remembered: a ring's particles share one or two distances.
+    #[test]
+    fn a_remembered_ray_is_the_root_solved_again() {
+        let scene = Scene::default();
+        let hertz = Hertz::of(&scene);
+        let n = scene.particles_per_ring;
+        for z0 in [4.2, 4.05, 0.0, 1.2345, 7.99] {
+            let bolus = Vector3::new(0.0, 0.0, z0);
+            let mut balance = Balance::new(bolus, scene.length, scene.k_s, &hertz);
+            let (mut touching, mut distances) = (0, std::collections::BTreeSet::new());
+            for k in 0..scene.rings {
+                for j in 0..n {
+                    let phi = 2.0 * std::f64::consts::PI * f64::from(j) / f64::from(n);
+                    let a = Vector3::new(scene.radius * phi.cos(), scene.radius * phi.sin(), scene.ring_z(k));
+                    let once = Balance::new(bolus, scene.length, scene.k_s, &hertz).rest_position(a).unwrap();
+                    let kept = balance.rest_position(a).unwrap();
+                    assert_eq!(
+                        once.map(f64::to_bits),
+                        kept.map(f64::to_bits),
+                        "z0 {z0}, ring {k}, particle {j}"
+                    );
+                    if once != a {
+                        touching += 1;
+                        let mut d = a - bolus;
+                        d.z -= scene.length * (d.z / scene.length).round();
+                        distances.insert(d.norm().to_bits());
+                    }
+                }
+            }
+            assert!(touching >= 96 && distances.len() * 8 <= touching, "{touching} touching, {distances:?}");
+        }
+    }
+}

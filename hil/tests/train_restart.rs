@@ -1,0 +1,45 @@
+//! Training on one restarted plant (`train`, `train_from`) learns exactly what training on a plant
+//! built anew for every episode (`train_on` with the native start itself) learns, bit for bit.
+
+use hil::learner::{train_from, train_on, Config, Protocol, Run};
+use plant::{Family, Scene};
+
+/// The parts of a run the training episodes decide, reals as bits.
+fn learned(run: &Run) -> String {
+    let curve: Vec<u64> = run.curve.iter().map(|r| r.to_bits()).collect();
+    format!(
+        "{curve:?} {:?} {:?} {:?} {} {}",
+        run.fixed,
+        run.float,
+        run.visits,
+        run.machine_dz.to_bits(),
+        run.final_dz.to_bits()
+    )
+}
+
+/// Random starts (the default family: only the start changes, the restart keeps the set-up), a
+/// family that varies the tether stiffness too (every restart builds anew) and one that varies
+/// the sensor threshold (read live, set-up kept); from zeros and from a warm table.
+#[test]
+fn a_restarted_plant_trains_as_a_plant_built_every_episode() {
+    let mut config = Config::default_config();
+    config.episodes = 24;
+    let base = Scene::default();
+    let families = [
+        Family::random_start(base.clone()),
+        Family::new(base.clone(), &[("bolus_z0", 0.0, 8.0), ("k_s", 80.0, 120.0)]).unwrap(),
+        Family::new(base.clone(), &[("bolus_z0", 0.0, 8.0), ("sensor_threshold", 0.01, 0.05)]).unwrap(),
+    ];
+    let protocol = Protocol { test: 2, validation: 2 };
+    for family in &families {
+        let evaluation = config.evaluation(family, protocol).unwrap();
+        let restarted = train_from(family, &evaluation, &config, 3, None, |_| {}).unwrap();
+        let built = train_on(family, &evaluation, &config, 3, None, |_| {}, Ok).unwrap();
+        assert_eq!(learned(&restarted), learned(&built), "{:?}", family.ranges());
+        assert!(restarted.curve.iter().any(|&r| r != restarted.curve[0]), "the episodes differ");
+        let init = Some((restarted.fixed.as_ref(), restarted.float.as_ref()));
+        let warm = train_from(family, &evaluation, &config, 4, init, |_| {}).unwrap();
+        let warm_built = train_on(family, &evaluation, &config, 4, init, |_| {}, Ok).unwrap();
+        assert_eq!(learned(&warm), learned(&warm_built), "warm, {:?}", family.ranges());
+    }
+}
