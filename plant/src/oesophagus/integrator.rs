@@ -187,20 +187,39 @@ impl Oesophagus {
     fn verlet(&mut self, h: f64) -> bool {
         let c = 0.5 * h / self.scene.particle_mass;
         let k_s = self.scene.k_s;
+        let n = self.scene.particles_per_ring as usize;
         let (x, v, f, a, sq) = (&mut self.x, &mut self.v, &mut self.f, &self.anchor, &mut self.offset_sq);
-        // One call a variant, each with its own loop (no branch inside it).
-        macro_rules! pass {
-            ($pending:literal) => {
-                kick_drift_tether::<$pending>(
-                    &mut x.x, &mut x.y, &mut x.z, &mut v.x, &mut v.y, &mut v.z, &mut f.x, &mut f.y, &mut f.z,
-                    &a.x, &a.y, &a.z, sq, c, h, k_s,
-                )
-            };
-        }
-        if self.kick_pending {
-            pass!(true);
-        } else {
-            pass!(false);
+        // The awake rings only (rest.rs), one pass a run of them; one call a
+        // variant, each with its own loop (no branch inside it).
+        for run in self.awake.runs() {
+            let p = run.start as usize * n..run.end as usize * n;
+            macro_rules! pass {
+                ($pending:literal) => {
+                    kick_drift_tether::<$pending>(
+                        &mut x.x[p.clone()],
+                        &mut x.y[p.clone()],
+                        &mut x.z[p.clone()],
+                        &mut v.x[p.clone()],
+                        &mut v.y[p.clone()],
+                        &mut v.z[p.clone()],
+                        &mut f.x[p.clone()],
+                        &mut f.y[p.clone()],
+                        &mut f.z[p.clone()],
+                        &a.x[p.clone()],
+                        &a.y[p.clone()],
+                        &a.z[p.clone()],
+                        &mut sq[p.clone()],
+                        c,
+                        h,
+                        k_s,
+                    )
+                };
+            }
+            if self.kick_pending {
+                pass!(true);
+            } else {
+                pass!(false);
+            }
         }
         self.finish_step(h)
     }

@@ -11,6 +11,7 @@ mod error;
 mod forces;
 mod guards;
 mod integrator;
+mod rest;
 mod rings;
 mod sensing;
 mod state;
@@ -66,6 +67,12 @@ pub struct Oesophagus {
     actuator: ActuatorWord,
     /// The rings contracting now: the held word's rings, or the open-loop set.
     contracting: RingSet,
+    /// The rings the membrane pass moves. The others are at rest, exactly:
+    /// every particle on its tether point with velocity and force +0.0, a
+    /// state the Verlet pass leaves bit for bit as it is, so skipping them
+    /// changes no result. A ring wakes when it contracts or the contact
+    /// loop visits it, and never rests again (the tethers are undamped).
+    awake: RingSet,
     /// A bound on |z - z_anchor| of every membrane particle at the current
     /// positions: widens the contact search just enough to stay exact.
     max_axial_offset: f64,
@@ -136,6 +143,7 @@ impl Oesophagus {
             bolus: Body { x: bolus_x, v: Vector3::zeros(), f: Vector3::zeros() },
             actuator: ActuatorWord::RELAXED,
             contracting: RingSet::new(scene.rings),
+            awake: RingSet::all(scene.rings),
             max_axial_offset: 0.0,
             ring_offset_sq: vec![0.0; scene.rings as usize],
             offset_sq: vec![0.0; count],
@@ -148,6 +156,7 @@ impl Oesophagus {
         plant.square_offsets();
         plant.measure_offsets();
         plant.add_active_forces();
+        plant.find_resting_rings();
         let e0 = plant.energy().total();
         plant.guards.bound_energy(scene, e0, count);
         Ok(plant)
@@ -230,6 +239,7 @@ impl Oesophagus {
             let (new, old) = (word_of(word), self.contracting.words()[word]);
             let (turned_on, turned_off) = (new & !old, old & !new);
             self.contracting.words_mut()[word] = new;
+            self.awake.words_mut()[word] |= turned_on;
             if self.scene.f_c > 0.0 {
                 if turned_on != 0 {
                     self.add_contraction(word, turned_on, 1.0);

@@ -18,6 +18,15 @@ impl RingSet {
         RingSet { rings, words: vec![0; (rings as usize).div_ceil(64)] }
     }
 
+    /// Every ring of a tube of `rings` rings.
+    pub fn all(rings: u32) -> RingSet {
+        let mut set = RingSet::new(rings);
+        for (i, word) in set.words.iter_mut().enumerate() {
+            *word = low_bits(rings.saturating_sub(i as u32 * 64));
+        }
+        set
+    }
+
     /// The rings of `word` on a tube of `rings` rings (bits beyond the tube dropped).
     pub fn from_word(word: ActuatorWord, rings: u32) -> RingSet {
         let mut set = RingSet::new(rings);
@@ -62,6 +71,37 @@ impl RingSet {
     /// The rings in the set, ascending.
     pub fn iter(&self) -> impl Iterator<Item = u32> + '_ {
         self.words.iter().enumerate().flat_map(|(i, &w)| set_bits(w).map(move |b| i as u32 * 64 + b))
+    }
+
+    /// The maximal runs of consecutive rings in the set, ascending, as
+    /// `first..end` ranges (a run may cross a 64-ring word).
+    #[inline(always)]
+    pub(super) fn runs(&self) -> impl Iterator<Item = std::ops::Range<u32>> + '_ {
+        let mut from = 0;
+        std::iter::from_fn(move || {
+            let first = self.next_from(from, false)?;
+            let end = self.next_from(first, true).unwrap_or(self.rings);
+            from = end;
+            Some(first..end)
+        })
+    }
+
+    /// The first ring at or after `from` that is in the set (`absent`:
+    /// that is not, below the tube's end).
+    #[inline(always)]
+    fn next_from(&self, from: u32, absent: bool) -> Option<u32> {
+        let mut word = from as usize / 64;
+        let mut bits = self.words.get(word)?;
+        let mut w = if absent { !bits } else { *bits } & (u64::MAX << (from % 64));
+        loop {
+            if w != 0 {
+                let ring = word as u32 * 64 + w.trailing_zeros();
+                return (ring < self.rings).then_some(ring);
+            }
+            word += 1;
+            bits = self.words.get(word)?;
+            w = if absent { !bits } else { *bits };
+        }
     }
 
     /// The 64-ring words.
@@ -112,5 +152,42 @@ mod tests {
         let word = ActuatorWord::from_bits((1 << 3) | (1 << 19) | (1 << 25));
         assert_eq!(RingSet::from_word(word, 20).iter().collect::<Vec<_>>(), vec![3, 19]);
         assert_eq!(RingSet::from_word(word, 32).iter().collect::<Vec<_>>(), vec![3, 19, 25]);
+    }
+
+    /// Runs are the maximal stretches of the set, across word boundaries
+    /// and up to the tube's end, against a ring-by-ring scan.
+    #[test]
+    fn runs_are_the_maximal_stretches_of_the_set() {
+        let by_scan = |set: &RingSet| {
+            let mut runs: Vec<std::ops::Range<u32>> = Vec::new();
+            for ring in set.iter() {
+                match runs.last_mut() {
+                    Some(run) if run.end == ring => run.end += 1,
+                    _ => runs.push(ring..ring + 1),
+                }
+            }
+            runs
+        };
+        let mut seed = 0x9E37_79B9_7F4A_7C15_u64;
+        for rings in [1, 5, 20, 63, 64, 65, 130, 200] {
+            for density in [0, 1, 2, 3, 4] {
+                let mut set = RingSet::new(rings);
+                for ring in 0..rings {
+                    seed ^= seed << 13;
+                    seed ^= seed >> 7;
+                    seed ^= seed << 17;
+                    if seed % 4 < density {
+                        set.insert(ring);
+                    }
+                }
+                assert_eq!(set.runs().collect::<Vec<_>>(), by_scan(&set), "{rings} rings, density {density}");
+            }
+        }
+        let mut all = RingSet::new(130);
+        (0..130).for_each(|r| assert!(all.insert(r)));
+        assert_eq!(all.runs().collect::<Vec<_>>(), vec![0..130]);
+        assert_eq!(all, RingSet::all(130));
+        assert_eq!(RingSet::all(64).iter().count(), 64);
+        assert_eq!(RingSet::new(130).runs().count(), 0);
     }
 }

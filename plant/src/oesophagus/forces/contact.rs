@@ -144,6 +144,8 @@ impl Oesophagus {
             if self.out_of_reach(ring, centre) {
                 continue;
             }
+            // A ring the contact may push is moved by the next membrane pass (rest.rs).
+            self.awake.insert(ring as u32);
             match &mut run {
                 Some(r) if r.end == start && r.image == image => r.end += n,
                 _ => {

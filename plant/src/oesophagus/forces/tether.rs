@@ -89,7 +89,22 @@ impl Oesophagus {
             Tethers::InForces => (&self.f.z, (1.0 + 1e-12) / (self.scene.k_s * self.scene.k_s)),
             Tethers::Exact { disp, .. } => (&disp.z, 1.0 + 1e-12),
         };
-        self.max_axial_offset = measure(&mut self.ring_offset_sq, &self.offset_sq, axial, n, inverse_sq);
+        // Only the awake rings: a resting ring's offsets are +0.0 and stay so (rest.rs).
+        let mut axial_sq = 0.0f64;
+        for run in self.awake.runs() {
+            let (rings, particles) =
+                (run.start as usize..run.end as usize, run.start as usize * n..run.end as usize * n);
+            let (Some(ring_offset_sq), Some(sq), Some(axial)) = (
+                self.ring_offset_sq.get_mut(rings),
+                self.offset_sq.get(particles.clone()),
+                axial.get(particles),
+            ) else {
+                continue;
+            };
+            let run_axial = measure(ring_offset_sq, sq, axial, n, inverse_sq);
+            axial_sq = if run_axial > axial_sq { run_axial } else { axial_sq };
+        }
+        self.max_axial_offset = (axial_sq * inverse_sq).sqrt() * (1.0 + 1e-12);
         largest(&self.ring_offset_sq)
     }
 
@@ -115,16 +130,16 @@ impl Oesophagus {
     }
 }
 
-/// Per ring, the largest of the particles' squared offsets `sq` (tether
-/// forces, or displacements) scaled by `inverse_sq`; returns a bound on the
-/// axial offset from the axial column `axial`. Lane-wise maxima
+/// Per ring of a run, the largest of the particles' squared offsets `sq`
+/// (tether forces, or displacements) scaled by `inverse_sq`; returns the
+/// largest square of the axial column `axial` (unscaled). Lane-wise maxima
 /// ([`largest`]): a maximum does not depend on the order it is taken in and
 /// the lanes skip NaN as the `>` comparison does, so these are the values a
-/// particle-by-particle maximum gives.
+/// particle-by-particle maximum gives, whatever the runs.
 #[inline(always)]
 fn measure(ring_offset_sq: &mut [f64], sq: &[f64], axial: &[f64], n: usize, inverse_sq: f64) -> f64 {
     for (offset_sq, ring) in ring_offset_sq.iter_mut().zip(sq.chunks_exact(n)) {
         *offset_sq = largest(ring) * inverse_sq;
     }
-    (largest_square(axial) * inverse_sq).sqrt() * (1.0 + 1e-12)
+    largest_square(axial)
 }
