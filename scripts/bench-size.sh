@@ -5,7 +5,8 @@
 # runs plant/benches/size.rs open loop (a travelling contraction wave, no bus) under
 # valgrind --tool=callgrind for 400 and for 0 control steps and prints
 # (Ir(400) - Ir(0)) / (particles x substeps x 400): the plant's instructions per particle and
-# physics substep, without process start-up and the static start. Then the wall-time table of the
+# physics substep, without process start-up and the static start, and the same per particle of the rings
+# the membrane pass moved (the rest sit exactly still and are skipped). Then the wall-time table of the
 # same bench (best of 5 episodes; noisy on a shared machine, the instruction counts are not).
 #   usage: bash scripts/bench-size.sh [SIZES="20,24 320,96"] [WALL=0 to skip the wall-time table]
 # Needs valgrind (Debian package `valgrind`).
@@ -32,17 +33,21 @@ instructions() {
   sed -n 's/^summary: *\([0-9]*\).*/\1/p' "$dir/out"
 }
 
-echo "| rings | particles/ring | particles | substeps | instructions per episode | instructions per particle-substep |"
-echo "|---|---|---|---|---|---|"
+echo "| rings | particles/ring | particles | substeps | instructions per episode | instructions per particle-substep | rings awake per step | instructions per awake particle-substep |"
+echo "|---|---|---|---|---|---|---|---|"
 for size in $SIZES; do
   full=$(instructions "$size" "$STEPS")
   substeps=$(awk -F'|' 'NR == 3 { gsub(/ /, "", $5); print $5 }' "$dir/table")
   none=$(instructions "$size" 0)
-  awk -v size="$size" -v full="$full" -v none="$none" -v steps="$STEPS" -v nsub="$substeps" 'BEGIN {
+  # Rings the membrane pass moved (the others rest exactly), from a native counted run.
+  "$bin" --only "$size" --steps "$STEPS" --reps 1 >"$dir/counted"
+  awake=$(awk -F'|' 'NR == 3 { gsub(/ /, "", $7); print $7 }' "$dir/counted")
+  awk -v size="$size" -v full="$full" -v none="$none" -v steps="$STEPS" -v nsub="$substeps" -v awake="$awake" 'BEGIN {
     split(size, s, ",")
     particles = s[1] * s[2]
     per = (full - none)
-    printf "| %d | %d | %d | %d | %.0f | %.2f |\n", s[1], s[2], particles, nsub, per, per / (particles * nsub * steps)
+    printf "| %d | %d | %d | %d | %.0f | %.2f | %.1f | %.2f |\n", s[1], s[2], particles, nsub, per,
+      per / (particles * nsub * steps), awake, per / (awake * s[2] * nsub * steps)
   }'
 done
 

@@ -58,6 +58,8 @@ struct Run {
     substeps: u32,
     visited: f64,
     skipped: f64,
+    /// Rings the membrane pass moved, per step (the others rest exactly).
+    awake: f64,
     dz: f64,
 }
 
@@ -89,8 +91,9 @@ fn measure(start: &Oesophagus, reps: u32, count: bool) -> Run {
     }
     // The contact rings, counted in a separate (untimed) run.
     let mut plant = start.clone();
-    let (mut visited, mut skipped) = (0, 0);
+    let (mut visited, mut skipped, mut awake) = (0, 0, 0);
     for set in words.iter().filter(|_| count) {
+        awake += plant.awake_rings().iter().count();
         plant.step_rings(set).expect("the open-loop episode runs");
         let (v, s) = plant.contact_rings();
         visited += v;
@@ -102,6 +105,7 @@ fn measure(start: &Oesophagus, reps: u32, count: bool) -> Run {
         substeps: start.step_check().substeps,
         visited: per_step(visited),
         skipped: per_step(skipped),
+        awake: per_step(awake),
         dz,
     }
 }
@@ -121,9 +125,9 @@ fn main() {
     };
     println!(
         "| rings | particles/ring | particles | substeps | contact rings visited / skipped per step | \
-         ms/episode | ns per particle-substep | final dz |"
+         rings awake per step | ms/episode | ns per particle-substep | final dz |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|");
     for (rings, per_ring) in sizes {
         let start = match Oesophagus::open_loop(&scene(rings, per_ring, steps.max(1))) {
             Ok(p) => p,
@@ -139,10 +143,11 @@ fn main() {
         let particles = u64::from(rings) * u64::from(per_ring);
         let particle_steps = particles as f64 * f64::from(steps) * f64::from(run.substeps);
         println!(
-            "| {rings} | {per_ring} | {particles} | {} | {:.2} / {:.2} | {:.3} | {:.2} | {:.6} |",
+            "| {rings} | {per_ring} | {particles} | {} | {:.2} / {:.2} | {:.1} | {:.3} | {:.2} | {:.6} |",
             run.substeps,
             run.visited,
             run.skipped,
+            run.awake,
             run.seconds * 1e3,
             run.seconds * 1e9 / particle_steps,
             run.dz
