@@ -273,8 +273,13 @@ impl Oesophagus {
         if self.kick_pending {
             let h = self.scene.physics_dt();
             let c = 0.5 * h / self.scene.particle_mass;
+            let n = self.scene.particles_per_ring as usize;
             let (v, f) = (&mut self.v, &self.f);
-            per_axis(|i| kick(&mut v[i], &f[i], c));
+            // A resting ring's v and f are +0.0: its kick would change no bit (rest.rs).
+            for run in self.awake.runs() {
+                let p = run.start as usize * n..run.end as usize * n;
+                per_axis(|i| kick(&mut v[i][p.clone()], &f[i][p.clone()], c));
+            }
             self.bolus.v += self.bolus.f * (0.5 * h / self.scene.bolus_mass);
             self.kick_pending = false;
         }
