@@ -12,7 +12,7 @@
 
 use super::forces::Tethers;
 use super::state::{per_axis, Body};
-use super::Oesophagus;
+use super::{Oesophagus, RingSet};
 use crate::equilibrium::Balance;
 use crate::scene::Scene;
 use crate::PlantError;
@@ -46,7 +46,8 @@ impl Oesophagus {
     /// Sets the episode's start state from the set-up and the scene's
     /// `bolus_z0`: the membrane relaxed around the bolus at rest there (the
     /// static start), at rest, nothing contracting, no step taken; the
-    /// forces, offsets and start energy (the guards' bound) at that state.
+    /// forces, offsets, resting rings and start energy (the guards' bound)
+    /// at that state.
     /// The one place a plant's start is set, for built and restarted plants.
     /// Fails, changing nothing, only when a particle has no balance point.
     pub(super) fn start_episode(&mut self) -> Result<(), PlantError> {
@@ -57,6 +58,8 @@ impl Oesophagus {
         self.bolus = Body { x: bolus, v: Vector3::zeros(), f: Vector3::zeros() };
         self.actuator = ActuatorWord::RELAXED;
         self.contracting.clear();
+        // Every ring measured and offered to contact; then those exactly at rest are found.
+        self.awake = RingSet::all(self.scene.rings);
         self.max_axial_offset = 0.0;
         self.kick_pending = false;
         self.steps_done = 0;
@@ -64,6 +67,7 @@ impl Oesophagus {
         self.square_offsets();
         self.measure_offsets();
         self.add_active_forces();
+        self.find_resting_rings();
         let e0 = self.energy().total();
         self.guards.bound_energy(&self.scene, e0, self.x.len());
         Ok(())
