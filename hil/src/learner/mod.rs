@@ -298,7 +298,7 @@ impl<P: Plant, F: FnMut(Oesophagus) -> Result<P, TrainError>> EpisodePlants for 
     }
 }
 
-/// The training run of [`train_on`], on the episode plants `plants`.
+/// The training run of [`train_from`] and [`train_on`], on the episode plants `plants`.
 fn train_with<E: EpisodePlants>(
     family: &Family,
     evaluation: &Evaluation,
@@ -366,6 +366,8 @@ fn train_with<E: EpisodePlants>(
         progress(done);
     }
     let seconds = clock.elapsed().as_secs_f64();
+    // The last episode's plant goes before the evaluations (a LAMMPS plant holds a process).
+    drop(plants);
     let final_dz = greedy_dz(start, space, pair.fixed())?;
     let final_validation = if kept.is_some() { validation.score(space, pair.fixed())?.mean_dz } else { 0.0 };
     let (kept_episode, kept_fixed, kept_float) = match kept {
