@@ -380,6 +380,10 @@ pub fn sweep(options: &SweepOptions) -> Result<SweepReport, PilError> {
         steps: 0,
     };
 
+    // A warm-up case first, its resends allowed: QEMU translates the firmware's
+    // code on first use, which on a loaded machine can outlast the short reply
+    // timeout once. The reference that follows must be clean.
+    run_case(&mut sender, &msgs, None)?;
     let reference = run_case(&mut sender, &msgs, None)?;
     if let Some((i, e)) = reference.iter().enumerate().find(|(_, e)| !e.clean()) {
         return Err(PilError::Sweep(format!("the fault-free case is not clean at frame {i}: {e:?}")));

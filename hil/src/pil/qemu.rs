@@ -8,6 +8,10 @@ use std::process::{Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
+/// The least time QEMU is given to start the firmware and open its link,
+/// whatever the reply timeout.
+const LINK_OPEN_TIMEOUT: Duration = Duration::from_secs(20);
+
 /// Why QEMU could not run the firmware.
 #[derive(Debug, thiserror::Error)]
 pub enum QemuError {
@@ -176,7 +180,11 @@ impl QemuRun {
             let r = std::fs::File::open(&rx_path);
             let _ = open_tx.send(r);
         });
-        let deadline = Instant::now() + timeout;
+        // QEMU's start-up is not a reply: a sweep's short reply timeout
+        // (0.15 s) would fail a loaded machine's slow start. A dead QEMU is
+        // still seen at once (try_wait below).
+        let open_timeout = timeout.max(LINK_OPEN_TIMEOUT);
+        let deadline = Instant::now() + open_timeout;
         loop {
             use std::os::unix::fs::OpenOptionsExt;
             const O_NONBLOCK: i32 = 0o4000;
@@ -189,12 +197,12 @@ impl QemuRun {
             }
             if Instant::now() > deadline {
                 let _ = child.kill();
-                return Err(QemuError::NoLink { firmware: firmware.to_path_buf(), timeout });
+                return Err(QemuError::NoLink { firmware: firmware.to_path_buf(), timeout: open_timeout });
             }
             std::thread::sleep(Duration::from_millis(2));
         }
         let tx = std::fs::OpenOptions::new().write(true).open(&h2f).map_err(|e| QemuError::io(&h2f, e))?;
-        let rx_file = match open_rx.recv_timeout(timeout) {
+        let rx_file = match open_rx.recv_timeout(open_timeout) {
             Ok(Ok(f)) => f,
             Ok(Err(e)) => return Err(QemuError::io(&f2h, e)),
             Err(_) => {
