@@ -3,7 +3,8 @@
 # episode (400 control steps, human window): agreement first, then paired wall time, then callgrind
 # instructions per episode.
 #
-#   1. builds the C plant (bench/c-reference/build.sh: baseline -O2 x86-64, AVX2 -O3, -march=native)
+#   1. builds the C plant (bench/c-reference/build.sh: baseline -O2 x86-64, AVX2 -O3, AVX2 -O3 skipping
+#      the rings at rest as the Rust plant does, -march=native)
 #      and `peristalsis`; checks that the C's final dz equals `simulate --json`'s (<= 1e-12 relative)
 #      for three windows, and runs tests/c_reference.rs (the per-step actuator words identical);
 #   2. times PAIRS pairs of whole processes, `peristalsis simulate --repeat REPEAT` then
@@ -18,7 +19,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 PAIRS=${PAIRS:-5}
 REPEAT=${REPEAT:-2000}
-VARIANTS=${VARIANTS:-avx2 baseline native}
+VARIANTS=${VARIANTS:-avx2 avx2-rest baseline native}
 command -v valgrind >/dev/null || { echo "bench-c: valgrind not found (apt-get install valgrind)" >&2; exit 1; }
 
 out=target/c-reference
@@ -73,7 +74,7 @@ for variant in $VARIANTS; do
   ratio=$(awk '{ print $1 / $2 }' "$dir/pairs.$variant" | median)
   ms_rust=$(awk -v r="$REPEAT" '{ print 1e3 * $1 / r }' "$dir/pairs.$variant" | median)
   ms_c=$(awk -v r="$REPEAT" '{ print 1e3 * $2 / r }' "$dir/pairs.$variant" | median)
-  printf "  Rust / cref-%-9s median ratio %.3f  (median per episode: Rust %.3f ms, C %.3f ms)\n" \
+  printf "  Rust / cref-%-10s median ratio %.3f  (median per episode: Rust %.3f ms, C %.3f ms)\n" \
     "$variant" "$ratio" "$ms_rust" "$ms_c"
 done
 echo "  (load average after: $(cut -d' ' -f1-3 /proc/loadavg))"

@@ -93,6 +93,7 @@ fn build_variants(out: &Path) -> Vec<PathBuf> {
     let mut variants = vec![out.join("cref-baseline"), out.join("cref-native")];
     if std::arch::is_x86_feature_detected!("avx2") {
         variants.push(out.join("cref-avx2"));
+        variants.push(out.join("cref-avx2-rest"));
     }
     variants
 }

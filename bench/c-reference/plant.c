@@ -30,6 +30,8 @@ cref_scene cref_default_scene(void) {
     return s;
 }
 
+static inline int64_t order_bits(double value);
+
 /* Magnitude of the elastic Hertz force at overlap `delta`. */
 static double elastic_force(const cref_plant *p, double delta) {
     return delta <= 0.0 ? 0.0 : p->elastic * delta * sqrt(delta);
@@ -193,6 +195,7 @@ static void add_contact(const cref_plant *p, cref_state *st) {
             if (radial_gap * radial_gap + axial_gap * axial_gap > limit) {
                 continue;
             }
+            st->awake |= 1u << ring;
             contact_ring(p, st, ring, (double)q * length, fb);
         }
     }
@@ -259,8 +262,27 @@ int cref_init(cref_plant *p, cref_state *st, const cref_scene *scene, char *erro
         st->fy[i] = (p->ay[i] - st->y[i]) * scene->k_s;
         st->fz[i] = (p->az[i] - st->z[i]) * scene->k_s;
     }
+    st->awake = rings >= 32 ? 0xffffffffu : ((1u << rings) - 1u);
     measure_offsets(p, st);
     add_contact(p, st);
+#ifdef CREF_SKIP_RESTING
+    /* The rings exactly at rest: every particle on its tether point (and not -0.0, which the drift
+     * would turn into +0.0), velocity and force +0.0. */
+    for (int k = 0; k < rings; k++) {
+        int rest = 1;
+        for (int i = k * n; i < (k + 1) * n && rest; i++) {
+            const double c[3] = {st->x[i], st->y[i], st->z[i]}, a[3] = {p->ax[i], p->ay[i], p->az[i]};
+            const double v[3] = {st->vx[i], st->vy[i], st->vz[i]}, f[3] = {st->fx[i], st->fy[i], st->fz[i]};
+            for (int d = 0; d < 3; d++) {
+                rest &= order_bits(c[d]) == order_bits(a[d]) && order_bits(c[d] + 0.0) == order_bits(c[d]) &&
+                        order_bits(v[d]) == 0 && order_bits(f[d]) == 0;
+            }
+        }
+        if (rest) {
+            st->awake &= ~(1u << k);
+        }
+    }
+#endif
     return 0;
 }
 
@@ -290,6 +312,11 @@ static inline double membrane_pass(const cref_plant *restrict p, cref_state *res
     const int n = p->scene.particles_per_ring;
     int64_t axial = 0;
     for (int k = 0; k < p->scene.rings; k++) {
+#ifdef CREF_SKIP_RESTING
+        if (!((st->awake >> k) & 1u)) {
+            continue;
+        }
+#endif
         int64_t widest = 0;
         for (int i = k * n; i < (k + 1) * n; i++) {
             double vxi = st->vx[i], vyi = st->vy[i], vzi = st->vz[i];
@@ -352,6 +379,7 @@ void cref_step(const cref_plant *p, cref_state *st, uint32_t word) {
         finish_kick(p, st);
         const uint32_t on = word & ~st->contracting, off = st->contracting & ~word;
         st->contracting = word;
+        st->awake |= on;
         if (on) {
             add_contraction(p, st, on, 1.0);
         }
@@ -463,4 +491,5 @@ void cref_copy(const cref_plant *p, cref_state *to, const cref_state *from) {
     to->max_axial_offset = from->max_axial_offset;
     to->contracting = from->contracting;
     to->kick_pending = from->kick_pending;
+    to->awake = from->awake;
 }

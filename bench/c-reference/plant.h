@@ -45,6 +45,10 @@ typedef struct {
     uint32_t contracting;
     /* The last step's second half-kick is not yet applied to the velocities. */
     int kick_pending;
+    /* Bit k: ring k is moved by the membrane pass. Built with CREF_SKIP_RESTING, the rings exactly at
+     * rest (tether point, velocity and force +0.0: a fixed point of the step, bit for bit) are left
+     * out until they contract or contact reaches them, as the Rust plant does; otherwise every ring. */
+    uint32_t awake;
     /* Scratch, not part of the state (cref_copy leaves it out): one ring's contact pair forces. */
     double pair_x[CREF_MAX_PER_RING], pair_y[CREF_MAX_PER_RING], pair_z[CREF_MAX_PER_RING];
 } cref_state;
