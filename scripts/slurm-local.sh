@@ -81,7 +81,14 @@ if [[ ! -f $conf ]] || [[ "$(cat "$conf")" != "$wanted" ]]; then
     changed=1
 fi
 
-alive() { [[ -f $1 ]] && kill -0 "$(cat "$1")" 2>/dev/null; }
+# Whether the daemon of pid file $1 runs: the pid alive AND still that daemon (a pid left by an
+# earlier boot's daemon may since belong to another process, even a kernel thread).
+alive() {
+    [[ -f $1 ]] || return 1
+    local pid
+    pid=$(cat "$1")
+    kill -0 "$pid" 2>/dev/null && [[ $(cat "/proc/$pid/comm" 2>/dev/null) == "$(basename "$1" .pid)" ]]
+}
 stop() {
     if alive "$1"; then
         kill "$(cat "$1")"
