@@ -19,11 +19,11 @@ __attribute__((visibility("default"))) int qemu_plugin_version = 1;
 
 static struct {
     uint64_t executed;             /* instructions executed so far */
-    uint64_t mark_start, mark_stop;
+    struct marker_args marks;      /* the window's start/stop addresses, verbose */
     uint64_t opened_at;            /* `executed` when the open window started */
-    int open, verbose;
+    int open;
     uint64_t n, sum, min, max;     /* closed windows */
-} st = { .mark_start = UINT64_MAX, .mark_stop = UINT64_MAX, .min = UINT64_MAX };
+} st = { .marks = { .start = UINT64_MAX, .stop = UINT64_MAX }, .min = UINT64_MAX };
 
 static void window_open(unsigned int vcpu, void *udata)
 {
@@ -39,7 +39,7 @@ static void window_close(unsigned int vcpu, void *udata)
         return;
     uint64_t count = st.executed - st.opened_at;
     st.open = 0;
-    if (st.verbose) {
+    if (st.marks.verbose) {
         char line[80];
         snprintf(line, sizeof line, "insncount: window %" PRIu64 " %" PRIu64 "\n", st.n, count);
         qemu_plugin_outs(line);
@@ -60,7 +60,7 @@ static void on_translate(qemu_plugin_id_t id, struct qemu_plugin_tb *tb)
     int marked = 0;
     for (size_t i = 0; i < n && !marked; i++) {
         uint64_t pc = qemu_plugin_insn_vaddr(qemu_plugin_tb_get_insn(tb, i));
-        marked = pc == st.mark_start || pc == st.mark_stop;
+        marked = pc == st.marks.start || pc == st.marks.stop;
     }
     if (!marked) {
         qemu_plugin_register_vcpu_tb_exec_inline(tb, QEMU_PLUGIN_INLINE_ADD_U64, &st.executed, n);
@@ -69,9 +69,9 @@ static void on_translate(qemu_plugin_id_t id, struct qemu_plugin_tb *tb)
     for (size_t i = 0; i < n; i++) {
         struct qemu_plugin_insn *insn = qemu_plugin_tb_get_insn(tb, i);
         uint64_t pc = qemu_plugin_insn_vaddr(insn);
-        if (pc == st.mark_start)
+        if (pc == st.marks.start)
             qemu_plugin_register_vcpu_insn_exec_cb(insn, window_open, QEMU_PLUGIN_CB_NO_REGS, NULL);
-        else if (pc == st.mark_stop)
+        else if (pc == st.marks.stop)
             qemu_plugin_register_vcpu_insn_exec_cb(insn, window_close, QEMU_PLUGIN_CB_NO_REGS, NULL);
         qemu_plugin_register_vcpu_insn_exec_inline(insn, QEMU_PLUGIN_INLINE_ADD_U64, &st.executed, 1);
     }
@@ -83,7 +83,7 @@ static void at_exit_report(qemu_plugin_id_t id, void *udata)
     char line[160];
     snprintf(line, sizeof line, "insncount: total %" PRIu64 "\n", st.executed);
     qemu_plugin_outs(line);
-    if (st.mark_start != UINT64_MAX) {
+    if (st.marks.start != UINT64_MAX) {
         snprintf(line, sizeof line, "insncount: windows %" PRIu64 " sum %" PRIu64 " min %" PRIu64 " max %" PRIu64 "\n",
                  st.n, st.sum, st.n ? st.min : 0, st.max);
         qemu_plugin_outs(line);
@@ -94,13 +94,5 @@ __attribute__((visibility("default")))
 int qemu_plugin_install(qemu_plugin_id_t id, const qemu_info_t *info, int argc, char **argv)
 {
     (void)info;
-    struct marker_args m = { .start = UINT64_MAX, .stop = UINT64_MAX, .verbose = 0 };
-    if (parse_marker_args("insncount", argc, argv, &m) != 0)
-        return -1;
-    st.mark_start = m.start;
-    st.mark_stop = m.stop;
-    st.verbose = m.verbose;
-    qemu_plugin_register_vcpu_tb_trans_cb(id, on_translate);
-    qemu_plugin_register_atexit_cb(id, at_exit_report, NULL);
-    return 0;
+    return install_marker_plugin("insncount", id, argc, argv, &st.marks, on_translate, at_exit_report);
 }

@@ -16,11 +16,11 @@ __attribute__((visibility("default"))) int qemu_plugin_version = 1;
 static struct slot { uint64_t pc, count; int used; } slots[SLOTS];
 
 static struct {
-    uint64_t mark_start, mark_stop;
+    struct marker_args marks;      /* the window's start/stop addresses, verbose */
     uint64_t in_window;            /* instructions executed in the open window */
-    int open, verbose;
+    int open;
     uint64_t n, sum, min, max, total;
-} st = { .mark_start = UINT64_MAX, .mark_stop = UINT64_MAX, .min = UINT64_MAX };
+} st = { .marks = { .start = UINT64_MAX, .stop = UINT64_MAX }, .min = UINT64_MAX };
 
 static struct slot *slot_of(uint64_t pc)
 {
@@ -38,10 +38,10 @@ static void on_exec(unsigned int vcpu, void *udata)
     (void)vcpu;
     struct slot *s = udata;
     st.total++;
-    if (s->pc == st.mark_start) { st.open = 1; st.in_window = 0; }
-    if (s->pc == st.mark_stop && st.open) {
+    if (s->pc == st.marks.start) { st.open = 1; st.in_window = 0; }
+    if (s->pc == st.marks.stop && st.open) {
         st.open = 0;
-        if (st.verbose) {
+        if (st.marks.verbose) {
             char line[80];
             snprintf(line, sizeof line, "insncount: window %" PRIu64 " %" PRIu64 "\n", st.n, st.in_window);
             qemu_plugin_outs(line);
@@ -90,13 +90,5 @@ __attribute__((visibility("default")))
 int qemu_plugin_install(qemu_plugin_id_t id, const qemu_info_t *info, int argc, char **argv)
 {
     (void)info;
-    struct marker_args m = { .start = UINT64_MAX, .stop = UINT64_MAX, .verbose = 0 };
-    if (parse_marker_args("insnprofile", argc, argv, &m) != 0)
-        return -1;
-    st.mark_start = m.start;
-    st.mark_stop = m.stop;
-    st.verbose = m.verbose;
-    qemu_plugin_register_vcpu_tb_trans_cb(id, on_translate);
-    qemu_plugin_register_atexit_cb(id, at_exit_report, NULL);
-    return 0;
+    return install_marker_plugin("insnprofile", id, argc, argv, &st.marks, on_translate, at_exit_report);
 }

@@ -55,4 +55,18 @@ static inline int parse_marker_args(const char *plugin, int argc, char **argv, s
     }
     return 0;
 }
+/* What both plugins' qemu_plugin_install does: `m` set from argv (no window without start=,
+ * and nothing verbose by default), then the translation and at-exit callbacks registered;
+ * -1 on a bad argument. */
+static inline int install_marker_plugin(const char *plugin, qemu_plugin_id_t id, int argc, char **argv,
+                                        struct marker_args *m, qemu_plugin_vcpu_tb_trans_cb_t on_translate,
+                                        qemu_plugin_udata_cb_t at_exit)
+{
+    *m = (struct marker_args){ .start = UINT64_MAX, .stop = UINT64_MAX, .verbose = 0 };
+    if (parse_marker_args(plugin, argc, argv, m) != 0)
+        return -1;
+    qemu_plugin_register_vcpu_tb_trans_cb(id, on_translate);
+    qemu_plugin_register_atexit_cb(id, at_exit, NULL);
+    return 0;
+}
 #endif
