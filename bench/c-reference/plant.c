@@ -195,7 +195,9 @@ static void add_contact(const cref_plant *p, cref_state *st) {
             if (radial_gap * radial_gap + axial_gap * axial_gap > limit) {
                 continue;
             }
+#ifdef CREF_SKIP_RESTING
             st->awake |= 1u << ring;
+#endif
             contact_ring(p, st, ring, (double)q * length, fb);
         }
     }
@@ -379,7 +381,9 @@ void cref_step(const cref_plant *p, cref_state *st, uint32_t word) {
         finish_kick(p, st);
         const uint32_t on = word & ~st->contracting, off = st->contracting & ~word;
         st->contracting = word;
+#ifdef CREF_SKIP_RESTING
         st->awake |= on;
+#endif
         if (on) {
             add_contraction(p, st, on, 1.0);
         }

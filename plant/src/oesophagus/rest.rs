@@ -18,7 +18,8 @@ use super::Oesophagus;
 
 impl Oesophagus {
     /// Marks as resting every ring whose particles are exactly at rest (see
-    /// the module doc); the others stay awake. Called once, on the start.
+    /// the module doc); the others stay awake. Called once, on the start
+    /// (where nothing contracts).
     pub(super) fn find_resting_rings(&mut self) {
         if !matches!(self.tethers, Tethers::InForces) {
             return;
@@ -37,7 +38,7 @@ impl Oesophagus {
         let mut awake = super::RingSet::new(self.scene.rings);
         for ring in 0..self.scene.rings {
             let first = ring as usize * n;
-            if self.contracting.contains(ring) || !(first..first + n).all(at_rest) {
+            if !(first..first + n).all(at_rest) {
                 awake.insert(ring);
             }
         }
