@@ -20,7 +20,7 @@
 
 use controller::{ActuatorWord, SensorWord, StateSpace};
 use criterion::{black_box, Criterion};
-use hil::learner::{training_scenes, Config, EpisodePlan, Pair};
+use hil::learn::{training_scenes, Config, EpisodePlan, Pair};
 use hil::run_episode;
 use plant::{Family, Oesophagus, Scene};
 

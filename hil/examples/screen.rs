@@ -8,7 +8,7 @@
 //! evaluations, schedule, tau. `-` is the paper scene with random starts (the default `train`). The scenes get the
 //! sensor the state reads (`sensor = "side"` for `side:..`).
 use anyhow::{bail, Context, Result};
-use hil::learner::{eval, Config, Evaluation, Overrides, Protocol};
+use hil::learn::{eval, Config, Evaluation, Overrides, Protocol};
 use plant::{Family, Scene};
 
 fn main() -> Result<()> {
@@ -29,7 +29,7 @@ fn main() -> Result<()> {
     let evaluation =
         Evaluation { protocol: Protocol { test: 64, validation: 4 }, validation: curve, test: screen };
     let list: Vec<u64> = (1..=seeds).collect();
-    let runs = hil::study::run_seeds(&family, &evaluation, &config, &list, 2, &|_| {})?;
+    let runs = hil::learn::study::run_seeds(&family, &evaluation, &config, &list, 2, &|_| {})?;
     let mut ratios = Vec::new();
     let (mut above, mut everywhere) = (0, 0);
     for run in &runs {

@@ -4,7 +4,7 @@
 //! greedy window per row and a lookup function, no dependencies: for firmware
 //! that does not use the controller crate).
 
-use crate::learner::{Config, FixedTable, FloatTable, StateKind};
+use crate::learn::{Config, FixedTable, FloatTable, StateKind};
 use controller::{DefaultFixed, QTable, State, StateSpace, Window, MAX_STATES, WINDOW_LEN};
 use plant::{Family, Scene};
 use serde::{Deserialize, Serialize};

@@ -9,7 +9,7 @@
 //! `cargo run --release -p hil --example fuzz_scenes` runs the long fuzz;
 //! the test suite runs a small one.
 
-use crate::policy::FixedPolicy;
+use crate::sil::policy::FixedPolicy;
 use controller::rand_core::{RngCore as _, SeedableRng as _};
 use controller::Window;
 use plant::{Oesophagus, PlantError, Scene};

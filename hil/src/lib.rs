@@ -1,25 +1,21 @@
 //! Software-in-the-loop harness: the plant and a controller, coupled only
-//! through the bus words.
+//! through the bus words. One module a stage: `sil` (the closed loop and what
+//! runs in it), `learn` (training, seed studies, verify), `export` (table
+//! files), `pil` (the firmware in QEMU), `report`, `sweep`, `output`.
 
-pub mod budget;
 pub mod export;
 pub mod fuzz;
-pub mod harness;
-pub mod learner;
+pub mod learn;
 pub mod output;
 pub mod picture;
 pub mod pil;
 pub mod plots;
-pub mod policy;
-pub mod progress;
 pub mod report;
+pub mod sil;
 pub mod stdio_controller;
-pub mod study;
 pub mod sweep;
-pub mod train;
 pub mod trajectory;
-pub mod verify;
 pub mod vtk;
 
-pub use harness::{run_episode, BusController, EpisodeSummary, Moment};
-pub use policy::FixedPolicy;
+pub use sil::policy::FixedPolicy;
+pub use sil::{run_episode, BusController, EpisodeSummary, Moment};

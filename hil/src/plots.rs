@@ -54,7 +54,7 @@ impl Band {
         for i in 0..n {
             let mut col: Vec<f64> = binned.iter().filter_map(|c| c.get(i).copied()).collect();
             col.sort_by(f64::total_cmp);
-            let q = |p| crate::study::quantile(&col, p);
+            let q = |p| crate::learn::study::quantile(&col, p);
             band.median.push(q(0.5));
             band.min.push(q(0.0));
             band.max.push(q(1.0));
@@ -118,7 +118,7 @@ pub struct GreedyCurves {
 
 impl GreedyCurves {
     /// The curves of `runs` (one configuration).
-    pub fn of(runs: &[crate::learner::Run]) -> GreedyCurves {
+    pub fn of(runs: &[crate::learn::Run]) -> GreedyCurves {
         let episodes: Vec<f64> = runs
             .first()
             .map(|r| r.checkpoints.iter().map(|c| f64::from(c.episode)).collect())
@@ -136,9 +136,9 @@ impl GreedyCurves {
         for i in 0..episodes.len() {
             let mut col: Vec<f64> = seeds.iter().filter_map(|c| c.get(i).copied()).collect();
             col.sort_by(f64::total_cmp);
-            median.push(crate::study::quantile(&col, 0.5));
-            min.push(crate::study::quantile(&col, 0.0));
-            max.push(crate::study::quantile(&col, 1.0));
+            median.push(crate::learn::study::quantile(&col, 0.5));
+            min.push(crate::learn::study::quantile(&col, 0.0));
+            max.push(crate::learn::study::quantile(&col, 1.0));
         }
         GreedyCurves {
             episodes,
@@ -166,7 +166,7 @@ impl GreedyCurves {
             .filter(|r| r.is_finite())
             .collect();
         ratios.sort_by(f64::total_cmp);
-        crate::study::quantile(&ratios, 0.5)
+        crate::learn::study::quantile(&ratios, 0.5)
     }
 
     /// `episode,median_mean_dz,min,max,human_mean_dz` per checkpoint.

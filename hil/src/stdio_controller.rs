@@ -4,7 +4,7 @@
 //! same [`Server`] and [`Session`] as the learning firmware (see
 //! docs/firmware.md); only the transport and the table size differ.
 
-use crate::learner::FixedTable;
+use crate::learn::FixedTable;
 use crate::pil::table_fingerprint;
 use controller::frame::{Brain, Build, ErrorCode, Message, Server, MAX_FRAME};
 use controller::rand_core::SeedableRng;

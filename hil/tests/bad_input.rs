@@ -122,10 +122,10 @@ fn an_unsafe_step_is_refused_or_substepped_as_the_scene_says() {
 
 /// A valid `q_table.json` to mutate.
 fn good_table() -> String {
-    let config = hil::learner::Config::named("paper").unwrap();
+    let config = hil::learn::Config::named("paper").unwrap();
     let space = controller::StateSpace::paper(20).unwrap();
-    let fixed = hil::learner::FixedTable::new();
-    let float = hil::learner::FloatTable::new();
+    let fixed = hil::learn::FixedTable::new();
+    let float = hil::learn::FloatTable::new();
     serde_json::to_string(&hil::export::TableFile::new(
         &config,
         1,

@@ -2,8 +2,8 @@
 //! exit codes and the provenance of a table.
 
 use assert_cmd::Command;
-use hil::learner::eval::{TEST_SEED, VALIDATION_SEED};
-use hil::learner::{train, training_scenes, Config, EpisodeSet, Evaluation, Protocol};
+use hil::learn::eval::{TEST_SEED, VALIDATION_SEED};
+use hil::learn::{train, training_scenes, Config, EpisodeSet, Evaluation, Protocol};
 use plant::{Family, Scene};
 use serde_json::Value;
 use std::path::Path;
@@ -82,7 +82,7 @@ fn a_short_training_beats_the_untrained_table_on_the_test_set() {
     let family = random_start();
     let evaluation = config.evaluation(&family, Protocol { test: 16, validation: 4 }).unwrap();
     let run = train(&family, &evaluation, &config, 1, |_| {}).unwrap();
-    let untrained = evaluation.test.score(run.space, &hil::learner::FixedTable::new()).unwrap();
+    let untrained = evaluation.test.score(run.space, &hil::learn::FixedTable::new()).unwrap();
     let trained = run.test.shipped;
     assert_eq!(trained.episodes, 16);
     assert!(

@@ -3,7 +3,7 @@
 //! round-trips against `q_table.json`.
 
 use hil::export::TableFile;
-use hil::learner::{train, Config};
+use hil::learn::{train, Config};
 use plant::Scene;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -67,13 +67,13 @@ const SENSORS: &[u32] = &[3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 4, 4, 99, 0, 19, 19];
 #[test]
 fn exported_q_table_rs_compiles_into_the_controller_and_round_trips() {
     let family = plant::Family::fixed(Scene::default());
-    let evaluation = hil::learner::Evaluation::new(&family, hil::learner::Protocol::default()).unwrap();
+    let evaluation = hil::learn::Evaluation::new(&family, hil::learn::Protocol::default()).unwrap();
     let mut config = Config::named("invariant-dwell").unwrap();
     config.episodes = 20;
     let run = train(&family, &evaluation, &config, 5, |_| {}).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let mut results = hil::output::Results::open(dir.path()).unwrap();
-    hil::train::write_run(&mut results, std::path::Path::new(""), &run, 20).unwrap();
+    hil::learn::files::write_run(&mut results, std::path::Path::new(""), &run, 20).unwrap();
     results.commit().unwrap();
     write_crate(dir.path());
     let json = TableFile::read(&dir.path().join("q_table.json")).unwrap();
@@ -102,7 +102,7 @@ fn exported_q_table_rs_compiles_into_the_controller_and_round_trips() {
     // The compiled controller steps as the host's greedy controller on the JSON table does.
     let (space, fixed, _) = json.load(20).unwrap();
     assert_eq!(*fixed, *run.fixed);
-    let mut host = hil::learner::Greedy::new(space, &fixed).unwrap();
+    let mut host = hil::learn::Greedy::new(space, &fixed).unwrap();
     let host_words: Vec<String> = SENSORS
         .iter()
         .map(|&k| {

@@ -3,7 +3,7 @@
 //! The numbers are the ones docs/firmware.md states; run with `--nocapture` to see them.
 
 use controller::{DefaultFixed, Epsilon, QValue};
-use hil::learner::{Config, ConfigError, ScheduleKind};
+use hil::learn::{Config, ConfigError, ScheduleKind};
 
 /// Largest |difference| in LSB over `episodes`, the episode where it is, and how many differ.
 fn compare(episodes: u32, a: impl Fn(u32) -> i64, b: impl Fn(u32) -> i64) -> (u64, u32, u32) {

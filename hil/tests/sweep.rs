@@ -2,7 +2,7 @@
 //! resumes without redoing finished cells, bad grid files are refused.
 
 use assert_cmd::Command;
-use hil::learner::{Overrides, ScheduleKind, StateKind, Update};
+use hil::learn::{Overrides, ScheduleKind, StateKind, Update};
 use hil::sweep::{merge, run, LearnerSettings, Outcome, Shard, Sweep, SweepError};
 use std::path::Path;
 

@@ -1,7 +1,7 @@
 //! Training on one restarted plant (`train`, `train_from`) learns exactly what training on a plant
 //! built anew for every episode (`train_on` with the native start itself) learns, bit for bit.
 
-use hil::learner::{train_from, train_on, Config, Protocol, Run};
+use hil::learn::{train_from, train_on, Config, Protocol, Run};
 use plant::{Family, Scene};
 
 /// The parts of a run the training episodes decide, reals as bits.

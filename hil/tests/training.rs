@@ -2,7 +2,7 @@
 
 use assert_cmd::Command;
 use hil::export::TableFile;
-use hil::learner::{train, Config, ConfigError, Evaluation, Protocol, StateKind};
+use hil::learn::{train, Config, ConfigError, Evaluation, Protocol, StateKind};
 use plant::{Family, Scene};
 use serde_json::Value;
 use std::path::Path;
@@ -73,13 +73,13 @@ fn schedules_and_state_spellings() {
     let err = bad.validate(20).unwrap_err();
     assert!(matches!(err, ConfigError::Unit { field: "decay", .. }), "{err:?}");
     assert!(err.to_string().contains("decay 1.5: must be in [0, 1]"), "{err}");
-    assert_eq!(Config::default_config().name, hil::learner::CONFIG_NAMES[0]);
+    assert_eq!(Config::default_config().name, hil::learn::CONFIG_NAMES[0]);
     assert!(CONFIG_NAMES_KNOWN());
 }
 
 #[allow(non_snake_case)]
 fn CONFIG_NAMES_KNOWN() -> bool {
-    hil::learner::CONFIG_NAMES.iter().all(|n| Config::named(n).is_some_and(|c| c.validate(20).is_ok()))
+    hil::learn::CONFIG_NAMES.iter().all(|n| Config::named(n).is_some_and(|c| c.validate(20).is_ok()))
 }
 
 /// Trains through the CLI into `dir` and returns the summary.

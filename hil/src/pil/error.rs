@@ -6,7 +6,7 @@ use super::elf::ElfError;
 use super::qemu::QemuError;
 use super::wire::WireError;
 use crate::export::TableError;
-use crate::learner::ConfigError;
+use crate::learn::ConfigError;
 use controller::MAX_STATES;
 use plant::BlowUp;
 use std::path::PathBuf;

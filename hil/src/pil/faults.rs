@@ -19,7 +19,7 @@
 
 use super::{start_controller, Mode, PilError, Via};
 use crate::export::TableFile;
-use crate::learner::Config;
+use crate::learn::Config;
 use crate::pil::wire::{Wire, WireError};
 use controller::frame::{ErrorCode, Frame, Message, DELIMITER, MAX_FRAME};
 use controller::{DefaultFixed, Epsilon, Exploration, Params, QValue, SensorWord, StateSpace};

@@ -26,8 +26,8 @@ pub use qemu::{check_qemu, QemuError};
 pub use wire::{table_fingerprint, Wire, WireError};
 
 use crate::export::TableFile;
-use crate::harness::run_episode;
-use crate::learner::Config;
+use crate::learn::Config;
+use crate::sil::run_episode;
 use elf::read_elf;
 use plant::Oesophagus;
 use qemu::QemuRun;

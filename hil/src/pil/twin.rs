@@ -2,8 +2,8 @@
 //! SIL (same table, or the same learner and seed), on the bus of the one
 //! closed loop, so PIL can be checked against it bit for bit.
 
-use crate::harness::BusController;
-use crate::learner::{EpisodePlan, FixedTable};
+use crate::learn::{EpisodePlan, FixedTable};
+use crate::sil::BusController;
 use controller::rand_core::SeedableRng;
 use controller::{
     Controller, DefaultFixed, Exploration, QTable, QValue, SensorWord, Session, StateSpace, Step, MAX_STATES,

@@ -3,8 +3,8 @@
 //! speaks [`controller::frame`] on the host side of `pil` lives here.
 
 use super::Fault;
-use crate::harness::BusController;
-use crate::learner::{EpisodePlan, FixedTable};
+use crate::learn::{EpisodePlan, FixedTable};
+use crate::sil::BusController;
 use controller::frame::{fingerprint, Build, Decoder, ErrorCode, Frame, FrameError, Message, MAX_FRAME};
 use controller::{DefaultFixed, Epsilon, Exploration, Params, QValue, SensorWord, StateSpace, Step};
 use plant::BlowUp;

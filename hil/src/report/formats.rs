@@ -5,8 +5,8 @@
 use super::chart::{color, loglog, Series};
 use super::ReportError;
 use super::{bar, sci, time_per_call, write_csv, Options};
-use crate::harness::{run_episode, BusController};
-use crate::learner::EpisodePlan;
+use crate::learn::EpisodePlan;
+use crate::sil::{run_episode, BusController};
 use controller::rand_core::SeedableRng;
 use controller::{
     Controller, Epsilon, Params, QTable, QValue, SensorWord, StateSpace, Step, Window, I16F16, I4F12, I8F24,
@@ -178,7 +178,7 @@ fn measure<V: QValue>(
 /// The section.
 pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, ReportError> {
     let mut config =
-        crate::learner::Config::named("paper").unwrap_or_else(crate::learner::Config::default_config);
+        crate::learn::Config::named("paper").unwrap_or_else(crate::learn::Config::default_config);
     config.episodes = if options.quick { 40 } else { 1000 };
     let scene = Scene::default();
     let space = config.validate(scene.rings)?;

@@ -16,8 +16,8 @@
 //! validation), so a bad value fails before anything trains.
 
 use super::SweepError;
-use crate::learner::config::override_keys;
-use crate::learner::{Config, ConfigError, Overrides, Protocol, CONFIG_NAMES};
+use crate::learn::config::override_keys;
+use crate::learn::{Config, ConfigError, Overrides, Protocol, CONFIG_NAMES};
 use plant::{Family, Scene, SCENE_KEYS};
 use serde::Deserialize;
 use std::path::Path;

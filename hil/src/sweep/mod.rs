@@ -14,7 +14,7 @@ pub mod merge;
 pub use grid::{Cell, LearnerSettings, Point, Sweep};
 pub use merge::{merge, Merged};
 
-use crate::learner::train;
+use crate::learn::train;
 use crate::output::{json, write_atomic, OutputError, Results};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -381,7 +381,7 @@ fn run_cell(
         .map_err(|e| SweepError::Train(format!("drawing the evaluation sets: {e}")))?;
     let run = train(family, &evaluation, &sweep.config, cell.seed, |_| report(Event::Episode))
         .map_err(|e| SweepError::Train(e.to_string()))?;
-    crate::train::write_run(&mut results, Path::new(""), &run, family.base().rings)?;
+    crate::learn::files::write_run(&mut results, Path::new(""), &run, family.base().rings)?;
     // The record goes last: a cell with its record has every file of its run.
     results.write(Path::new(CELL_FILE), json(&record_path, &record)?.as_bytes())?;
     results.commit()?;

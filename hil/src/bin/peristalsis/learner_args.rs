@@ -7,7 +7,7 @@ use clap::Args;
 #[derive(Args, Clone)]
 pub struct LearnerArgs {
     /// Named learner configuration (the first is the default).
-    #[arg(long, default_value = hil::learner::CONFIG_NAMES[0], value_parser = clap::builder::PossibleValuesParser::new(hil::learner::CONFIG_NAMES))]
+    #[arg(long, default_value = hil::learn::CONFIG_NAMES[0], value_parser = clap::builder::PossibleValuesParser::new(hil::learn::CONFIG_NAMES))]
     pub config: String,
     /// Learner settings from a file instead of --config: TOML (name, state, alpha, alpha_end,
     /// gamma, episodes, epsilon_start, decay, hold, update, evaluations, schedule, tau; the ones left out come
@@ -15,7 +15,7 @@ pub struct LearnerArgs {
     #[arg(long, value_name = "FILE", conflicts_with = "config")]
     pub config_file: Option<std::path::PathBuf>,
     #[command(flatten)]
-    pub overrides: hil::learner::Overrides,
+    pub overrides: hil::learn::Overrides,
     /// Exploration seed (a seed fully determines a run).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -23,10 +23,10 @@ pub struct LearnerArgs {
 
 impl LearnerArgs {
     /// The configuration: the named one with the overrides applied.
-    pub fn config(&self) -> Result<hil::learner::Config> {
+    pub fn config(&self) -> Result<hil::learn::Config> {
         let c = match &self.config_file {
-            Some(path) => hil::learner::Config::from_file(path)?,
-            None => hil::learner::Config::named(&self.config).context("unknown --config")?,
+            Some(path) => hil::learn::Config::from_file(path)?,
+            None => hil::learn::Config::named(&self.config).context("unknown --config")?,
         };
         Ok(self.overrides.apply(c))
     }

@@ -3,7 +3,7 @@
 use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, ValueEnum};
 use hil::export::TableFile;
-use hil::learner::{Config, CONFIG_NAMES};
+use hil::learn::{Config, CONFIG_NAMES};
 use hil::pil::{self, Fault, Mode, Options, Via, TARGET_NAMES};
 use plant::Oesophagus;
 use std::path::PathBuf;
@@ -144,7 +144,7 @@ pub fn pil(args: PilArgs) -> Result<()> {
     let mut config =
         Config::named(&args.config).ok_or_else(|| anyhow!("unknown --config {}", args.config))?;
     config.episodes = args.episodes;
-    config.schedule = hil::learner::ScheduleKind::parse(&args.schedule)?;
+    config.schedule = hil::learn::ScheduleKind::parse(&args.schedule)?;
     config.tau = args.tau.or(config.tau);
     // The scene sends the sensor word the running state reads: --config's (learning) or the
     // table's (greedy; its own scene has it, a --scene file may not).

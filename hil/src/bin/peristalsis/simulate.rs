@@ -6,7 +6,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use hil::output::dump::{Dump, Failure, StopOnFailure, Stopped};
 use hil::picture::{animate_tube, draw_tube, Snapshot};
-use hil::policy::{WindowReplay, POLICY_SYNTAX};
+use hil::sil::policy::{WindowReplay, POLICY_SYNTAX};
 use hil::{run_episode, FixedPolicy};
 use plant::lammps::{Coupling, LammpsPlant};
 use plant::{BlowUp, Oesophagus, Plant, Scene};
@@ -121,14 +121,14 @@ pub struct LammpsArgs {
 /// What `simulate` runs: a fixed policy or a trained table acting greedily.
 enum SimPolicy {
     Fixed(FixedPolicy, u32),
-    Table(String, controller::StateSpace, Box<hil::learner::FixedTable>),
+    Table(String, controller::StateSpace, Box<hil::learn::FixedTable>),
     Replay(String, WindowReplay, u32),
 }
 
 enum SimController {
-    Fixed(hil::policy::FixedController),
-    Table(hil::learner::Greedy<controller::DefaultFixed>),
-    Replay(hil::policy::ReplayController),
+    Fixed(hil::sil::policy::FixedController),
+    Table(hil::learn::Greedy<controller::DefaultFixed>),
+    Replay(hil::sil::policy::ReplayController),
 }
 
 impl hil::BusController for SimController {
@@ -183,7 +183,7 @@ impl SimPolicy {
         match self {
             SimPolicy::Fixed(p, rings) => SimController::Fixed(p.on(*rings)),
             SimPolicy::Replay(_, replay, rings) => SimController::Replay(replay.on(*rings)),
-            SimPolicy::Table(_, space, table) => match hil::learner::Greedy::new(*space, table) {
+            SimPolicy::Table(_, space, table) => match hil::learn::Greedy::new(*space, table) {
                 Some(g) => SimController::Table(g),
                 None => SimController::Fixed(
                     FixedPolicy::Rings(controller::ActuatorWord::RELAXED).on(space.rings()),
@@ -335,7 +335,7 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
     let (residual_membrane, residual_bolus) = start.residual_forces();
     // The plant's own scene: with unsafe_step = "substep" it runs more substeps than asked.
     let scene = start.scene().clone();
-    if let Some(seconds) = hil::budget::check("simulate", &scene, f64::from(args.repeat), args.force)? {
+    if let Some(seconds) = hil::sil::budget::check("simulate", &scene, f64::from(args.repeat), args.force)? {
         eprintln!("simulate: about {seconds:.0} s of plant on one core");
     }
 

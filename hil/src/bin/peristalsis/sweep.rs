@@ -2,7 +2,7 @@
 
 use anyhow::{bail, Result};
 use clap::{Args, Subcommand};
-use hil::progress::{bar, Style};
+use hil::sil::progress::{bar, Style};
 use hil::sweep::{LearnerSettings, Shard, Sweep};
 use std::path::PathBuf;
 
@@ -106,16 +106,16 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
     }
     let work: f64 = cells
         .iter()
-        .map(|c| hil::budget::work(c.point.family.base(), f64::from(sweep.config.episodes)))
+        .map(|c| hil::sil::budget::work(c.point.family.base(), f64::from(sweep.config.episodes)))
         .sum();
-    if work > hil::budget::BUDGET && !args.force {
+    if work > hil::sil::budget::BUDGET && !args.force {
         bail!(
             "sweep: {work:.3e} particle substeps in this shard ({} cells x {} episodes, about {:.1} core-hours) \
              is above the budget of {:.0e}; pass --force, or split it with --shard I/N",
             cells.len(),
             sweep.config.episodes,
-            work * hil::budget::SECONDS_PER_PARTICLE_SUBSTEP / 3600.0,
-            hil::budget::BUDGET
+            work * hil::sil::budget::SECONDS_PER_PARTICLE_SUBSTEP / 3600.0,
+            hil::sil::budget::BUDGET
         );
     }
     let slurm_cpus = std::env::var("SLURM_CPUS_PER_TASK").ok().and_then(|v| v.parse::<usize>().ok());

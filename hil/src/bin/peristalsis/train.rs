@@ -4,8 +4,8 @@ use crate::learner_args::LearnerArgs;
 use crate::scene::SceneArgs;
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use hil::learner::{Protocol, Run, Score};
-use hil::progress::{bar, Style};
+use hil::learn::{Protocol, Run, Score};
+use hil::sil::progress::{bar, Style};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -82,7 +82,7 @@ fn print_test(run: &Run) {
     println!(
         "test set          {} episodes (seed {:#x})",
         run.test.shipped.episodes,
-        hil::learner::eval::TEST_SEED
+        hil::learn::eval::TEST_SEED
     );
     println!("{}", score_line("  shipped table", &run.test.shipped));
     if run.kept_episode != run.config.episodes {
@@ -107,7 +107,7 @@ pub fn train(args: TrainArgs) -> Result<()> {
         Protocol { test: args.test_episodes as usize, validation: args.validation_episodes as usize };
     let evaluation = config.evaluation(&family, protocol)?;
     let runs = f64::from(config.episodes) * f64::from(args.seeds.unwrap_or(1));
-    if let Some(seconds) = hil::budget::check("train", &scene, runs, args.force)? {
+    if let Some(seconds) = hil::sil::budget::check("train", &scene, runs, args.force)? {
         eprintln!("train: about {seconds:.0} s of plant on one core");
     }
     let lammps = args.plant.kind == crate::simulate::PlantKind::Lammps;
@@ -132,7 +132,7 @@ pub fn train(args: TrainArgs) -> Result<()> {
             };
             let init = init.as_ref().map(|(fixed, float)| (fixed.as_ref(), float.as_ref()));
             let run = if lammps {
-                let run = hil::learner::train_on(
+                let run = hil::learn::train_on(
                     &family,
                     &evaluation,
                     &config,
@@ -141,7 +141,7 @@ pub fn train(args: TrainArgs) -> Result<()> {
                     progress,
                     |start| {
                         let (plant, dir) = args.plant.open_lammps(&start).map_err(|e| {
-                            hil::learner::TrainError::Lammps(plant::lammps::LammpsError::Invalid(format!(
+                            hil::learn::TrainError::Lammps(plant::lammps::LammpsError::Invalid(format!(
                                 "{e:#}"
                             )))
                         })?;
@@ -152,11 +152,12 @@ pub fn train(args: TrainArgs) -> Result<()> {
                 plant::lammps::finalize_mpi();
                 run?
             } else {
-                hil::learner::train_from(&family, &evaluation, &config, args.learner.seed, init, progress)?
+                hil::learn::train_from(&family, &evaluation, &config, args.learner.seed, init, progress)?
             };
             bar.finish_and_clear();
             let Some(mut results) = results.take() else { return Ok(()) };
-            let summary = hil::train::write_run(&mut results, std::path::Path::new(""), &run, scene.rings)?;
+            let summary =
+                hil::learn::files::write_run(&mut results, std::path::Path::new(""), &run, scene.rings)?;
             results.commit()?;
             if args.json {
                 println!("{}", serde_json::to_string_pretty(&summary)?);
@@ -195,14 +196,15 @@ pub fn train(args: TrainArgs) -> Result<()> {
             let bar = bar(u64::from(config.episodes) * u64::from(n), Style::Episodes, !args.json);
             bar.set_message(format!("{} seeds of {}", n, config.name));
             let clock = Instant::now();
-            let runs = hil::study::run_seeds(&family, &evaluation, &config, &seeds, threads, &|done| {
-                if done % 64 == 0 {
-                    bar.set_position(done);
-                }
-            })?;
+            let runs =
+                hil::learn::study::run_seeds(&family, &evaluation, &config, &seeds, threads, &|done| {
+                    if done % 64 == 0 {
+                        bar.set_position(done);
+                    }
+                })?;
             bar.finish_and_clear();
-            let study = hil::study::Study::of(&runs, clock.elapsed().as_secs_f64(), threads);
-            hil::train::write_study(&mut results, &runs, scene.rings, &study)?;
+            let study = hil::learn::study::Study::of(&runs, clock.elapsed().as_secs_f64(), threads);
+            hil::learn::files::write_study(&mut results, &runs, scene.rings, &study)?;
             if !args.json {
                 println!("scenes: {}", describe(&family));
             }
@@ -221,10 +223,10 @@ pub fn train(args: TrainArgs) -> Result<()> {
 /// The tables of `--init-table FILE`, checked against the config's state space.
 fn warm_start(
     path: &std::path::Path,
-    config: &hil::learner::Config,
+    config: &hil::learn::Config,
     space: controller::StateSpace,
     rings: u32,
-) -> Result<(Box<hil::learner::FixedTable>, Box<hil::learner::FloatTable>)> {
+) -> Result<(Box<hil::learn::FixedTable>, Box<hil::learn::FloatTable>)> {
     let table = hil::export::TableFile::read(path).map_err(|e| anyhow::anyhow!("--init-table {e}"))?;
     if table.state != config.state {
         bail!(
@@ -298,7 +300,7 @@ pub fn verify(args: VerifyArgs) -> Result<()> {
     let evaluation = config.evaluation(&family, Protocol::default())?;
     let bar = bar(u64::from(config.episodes), Style::Episodes, !args.json);
     bar.set_message(format!("lockstep {} seed {seed}", config.name));
-    let run = hil::learner::train(&family, &evaluation, &config, seed, |done| {
+    let run = hil::learn::train(&family, &evaluation, &config, seed, |done| {
         if done % 16 == 0 {
             bar.set_position(u64::from(done));
         }
@@ -309,7 +311,7 @@ pub fn verify(args: VerifyArgs) -> Result<()> {
         Some((space, fixed, float)) => (*space, fixed.as_ref(), float.as_ref()),
         None => (run.space, run.fixed.as_ref(), run.float.as_ref()),
     };
-    let check = hil::verify::check_tables(space, fixed, float);
+    let check = hil::learn::verify::check_tables(space, fixed, float);
     let names = hil::export::state_names(space);
     let visited_disagreeing: Vec<String> = check
         .disagreeing
@@ -359,7 +361,7 @@ pub fn verify(args: VerifyArgs) -> Result<()> {
                 if same { "the identical" } else { "a DIFFERENT" }
             );
         }
-        print!("{}", hil::verify::report(&check, &run.lockstep));
+        print!("{}", hil::learn::verify::report(&check, &run.lockstep));
         println!("{}", if failures.is_empty() { "PASSED" } else { "FAILED" });
     }
     if !failures.is_empty() {

@@ -503,7 +503,7 @@ impl Config {
 
     /// `family` with the sensor this configuration's state reads ([`StateKind::sensor`]) in its
     /// base scene, so in every scene drawn from it; the ranges kept. A family that already has it
-    /// is returned as it is. Training applies it itself ([`crate::learner::train_on`]), and so do
+    /// is returned as it is. Training applies it itself ([`crate::learn::train_on`]), and so do
     /// [`Config::evaluation`] and [`Config::episode_set`]: callers pass the scenes as they are.
     pub fn sensing(&self, family: &plant::Family) -> Result<plant::Family, plant::SceneError> {
         let base = self.sensed(family.base().clone());
@@ -524,24 +524,24 @@ impl Config {
     }
 
     /// The validation and test sets this configuration is judged on: [`Evaluation::new`] on `family`
-    /// with the sensor the configuration's state reads, as [`crate::learner::train`] gives its scenes.
+    /// with the sensor the configuration's state reads, as [`crate::learn::train`] gives its scenes.
     pub fn evaluation(
         &self,
         family: &plant::Family,
-        protocol: crate::learner::Protocol,
-    ) -> Result<crate::learner::Evaluation, crate::learner::TrainError> {
-        crate::learner::Evaluation::new(&self.sensing(family)?, protocol)
+        protocol: crate::learn::Protocol,
+    ) -> Result<crate::learn::Evaluation, crate::learn::TrainError> {
+        crate::learn::Evaluation::new(&self.sensing(family)?, protocol)
     }
 
-    /// [`EpisodeSet::draw`](crate::learner::EpisodeSet::draw) on `family` with this configuration's
+    /// [`EpisodeSet::draw`](crate::learn::EpisodeSet::draw) on `family` with this configuration's
     /// sensor: a set of other seeds or size than [`Config::evaluation`]'s.
     pub fn episode_set(
         &self,
         family: &plant::Family,
         seed: u64,
         count: usize,
-    ) -> Result<crate::learner::EpisodeSet, crate::learner::TrainError> {
-        crate::learner::EpisodeSet::draw(&self.sensing(family)?, seed, count)
+    ) -> Result<crate::learn::EpisodeSet, crate::learn::TrainError> {
+        crate::learn::EpisodeSet::draw(&self.sensing(family)?, seed, count)
     }
 
     /// The default configuration (the one that works best).
@@ -1002,15 +1002,15 @@ mod tests {
     #[test]
     fn training_senses_the_scenes_and_refuses_sets_without_the_sensor() {
         let family = Family::fixed(Scene::default());
-        let protocol = crate::learner::Protocol { test: 1, validation: 1 };
+        let protocol = crate::learn::Protocol { test: 1, validation: 1 };
         let mut side = Config::named("segment-sarsa-visits-side").unwrap();
         side.episodes = 2;
-        let unsensed = crate::learner::Evaluation::new(&family, protocol).unwrap();
-        let err = crate::learner::train(&family, &unsensed, &side, 1, |_| {}).err().unwrap().to_string();
+        let unsensed = crate::learn::Evaluation::new(&family, protocol).unwrap();
+        let err = crate::learn::train(&family, &unsensed, &side, 1, |_| {}).err().unwrap().to_string();
         assert!(err.contains("sensor = \"side\"") && err.contains("Config::evaluation"), "{err}");
         let evaluation = side.evaluation(&family, protocol).unwrap();
         assert_eq!(evaluation.test.starts[0].scene().sensor, Sensor::Side);
-        let run = crate::learner::train(&family, &evaluation, &side, 1, |_| {}).unwrap();
+        let run = crate::learn::train(&family, &evaluation, &side, 1, |_| {}).unwrap();
         assert_eq!(run.family.base().sensor, Sensor::Side, "the provenance has the sensor");
         let set = side.episode_set(&family, 5, 1).unwrap();
         assert_eq!(set.starts[0].scene().sensor, Sensor::Side);

@@ -1,7 +1,7 @@
 //! The seed study: one configuration trained from several seeds in parallel,
 //! judged on the test set by the mean ratio to the human window.
 
-use crate::learner::{train, Config, Evaluation, Run, TrainError};
+use crate::learn::{train, Config, Evaluation, Run, TrainError};
 use plant::Family;
 use rayon::prelude::*;
 use serde::Serialize;

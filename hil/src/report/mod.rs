@@ -34,7 +34,7 @@ pub struct Written {
 
 /// A progress bar for `total` units, hidden unless asked for and on a terminal.
 pub fn bar(options: &Options, total: u64, message: &str) -> indicatif::ProgressBar {
-    let bar = crate::progress::bar(total, crate::progress::Style::Sweep, options.progress);
+    let bar = crate::sil::progress::bar(total, crate::sil::progress::Style::Sweep, options.progress);
     bar.set_message(message.to_string());
     bar
 }
@@ -74,7 +74,7 @@ pub enum ReportError {
     BlowUp(#[from] plant::BlowUp),
     /// A learner configuration that does not fit.
     #[error(transparent)]
-    Config(#[from] crate::learner::ConfigError),
+    Config(#[from] crate::learn::ConfigError),
     /// A state space larger than a table.
     #[error("the state space ({rows} rows) does not fit a table")]
     SpaceTooLarge {

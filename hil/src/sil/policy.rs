@@ -1,6 +1,6 @@
 //! Fixed (non-learning) policies: the baselines a learned policy is judged by.
 
-use crate::harness::BusController;
+use crate::sil::BusController;
 use controller::{ActuatorWord, SensorWord, Step, Window};
 use plant::BlowUp;
 use std::str::FromStr;

@@ -1,10 +1,10 @@
 //! What `peristalsis train` writes: one run's files, or a seed study's.
 
 use crate::export::{policy_map, TableFile};
-use crate::learner::Run;
+use crate::learn::study::Study;
+use crate::learn::Run;
 use crate::output::{json, OutputError, Results};
 use crate::plots::{bin_size, binned, curve_rows, draw_learning, Band, GreedyCurves};
-use crate::study::Study;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -14,7 +14,7 @@ use std::path::Path;
 pub struct Summary {
     /// The shipped and the final table on the test set (mean ratio to the
     /// human window, worst episode, propelled share).
-    pub test: crate::learner::TestReport,
+    pub test: crate::learn::TestReport,
     /// The test set: episodes and the seed they are drawn from.
     pub test_set: SetInfo,
     /// The validation set (learning curve; snapshot choice if any).
@@ -40,7 +40,7 @@ pub struct Summary {
     /// The configuration's name.
     pub config: String,
     /// The configuration in full.
-    pub settings: crate::learner::Config,
+    pub settings: crate::learn::Config,
     /// The exploration seed.
     pub seed: u64,
     /// The greedy window per state name.
@@ -50,9 +50,9 @@ pub struct Summary {
     /// Visits per state over training.
     pub visits: BTreeMap<String, u64>,
     /// Greedy ratio at checkpoints over training.
-    pub checkpoints: Vec<crate::learner::Checkpoint>,
+    pub checkpoints: Vec<crate::learn::Checkpoint>,
     /// Fixed vs f64 lockstep learner at the end of training.
-    pub lockstep: Option<crate::learner::Lockstep>,
+    pub lockstep: Option<crate::learn::Lockstep>,
     /// Seconds of training.
     pub train_seconds: f64,
     /// Training episodes per second (one core).
@@ -132,8 +132,8 @@ pub fn write_run(results: &mut Results, dir: &Path, run: &Run, rings: u32) -> Re
     let set = |episodes, seed| SetInfo { episodes, seed: format!("{seed:#x}") };
     let mut summary = Summary {
         test: run.test,
-        test_set: set(run.test.shipped.episodes, crate::learner::eval::TEST_SEED),
-        validation_set: set(run.validation_episodes, crate::learner::eval::VALIDATION_SEED),
+        test_set: set(run.test.shipped.episodes, crate::learn::eval::TEST_SEED),
+        validation_set: set(run.validation_episodes, crate::learn::eval::VALIDATION_SEED),
         selection: run.selection.clone(),
         provenance: crate::export::Provenance::of(&run.family),
         machine_dz: run.machine_dz,

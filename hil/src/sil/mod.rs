@@ -3,6 +3,10 @@
 //! only closed loop in hil: simulation, training, the SIL twin of `pil`, and
 //! the reports all run their episodes through [`run_episode`].
 
+pub mod budget;
+pub mod policy;
+pub mod progress;
+
 use controller::{ActuatorWord, SensorWord, Step};
 use plant::{BlowUp, Oesophagus, Plant};
 

@@ -8,7 +8,10 @@
 
 pub mod config;
 pub mod eval;
+pub mod files;
 pub mod pair;
+pub mod study;
+pub mod verify;
 
 pub use config::Config;
 pub use config::{
@@ -17,8 +20,8 @@ pub use config::{
 pub use eval::{EpisodeSet, Evaluation, Protocol, Score};
 pub use pair::Pair;
 
-use crate::harness::{run_episode, BusController};
-use crate::policy::FixedPolicy;
+use crate::sil::policy::FixedPolicy;
+use crate::sil::{run_episode, BusController};
 use controller::rand_core::SeedableRng;
 use controller::{
     Controller, DefaultFixed, QTable, QValue, SensorWord, StateSpace, Step, Window, MAX_STATES,

@@ -9,7 +9,7 @@
 //! the share of states whose greedy windows agree, over training.
 
 use crate::export::state_names;
-use crate::learner::{FixedTable, FloatTable, Lockstep};
+use crate::learn::{FixedTable, FloatTable, Lockstep};
 use controller::{StateSpace, Window};
 use serde::Serialize;
 

@@ -5,7 +5,7 @@
 
 use super::config::EpisodePlan;
 use super::{FixedTable, FloatTable};
-use crate::harness::BusController;
+use crate::sil::BusController;
 use controller::rand_core::SeedableRng;
 use controller::{
     Controller, DefaultFixed, Params, QTable, QValue, SensorWord, Session, StateSpace, Step, MAX_STATES,
