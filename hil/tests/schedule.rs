@@ -99,11 +99,13 @@ fn bad_schedule_settings_are_clear_errors() {
     let mut c = Config::default_config();
     c.schedule = ScheduleKind::OnTargetExp;
     let missing = c.validate(20).unwrap_err();
-    assert_eq!(missing, ConfigError::Tau(None));
+    assert_eq!(missing, ConfigError::NoTau);
     assert!(missing.to_string().contains("needs tau, finite and > 0"), "{missing}");
-    for tau in [0.0, -3.0, f64::NAN] {
+    for tau in [0.0, -3.0, f64::NAN, 1e300] {
         c.tau = Some(tau);
-        assert!(matches!(c.validate(20), Err(ConfigError::Tau(Some(_)))), "tau {tau}");
+        let err = c.validate(20).unwrap_err();
+        assert!(matches!(err, ConfigError::Range { key: "tau", .. }), "tau {tau}: {err:?}");
+        assert!(err.to_string().ends_with("must be finite and > 0"), "{err}");
     }
     let syntax = ScheduleKind::parse("target").unwrap_err();
     assert!(syntax.to_string().contains("host | on_target | on_target_exp"), "{syntax}");

@@ -67,19 +67,19 @@ fn schedules_and_state_spellings() {
     assert!(err.to_string().contains("not a valid state space"));
     bad.state = StateKind::Paper;
     bad.alpha = 0.0;
-    assert!(matches!(bad.validate(20), Err(ConfigError::Alpha { .. })));
+    assert!(matches!(bad.validate(20), Err(ConfigError::Range { key: "alpha", .. })));
     bad.alpha = 0.5;
     bad.decay = 1.5;
     let err = bad.validate(20).unwrap_err();
-    assert!(matches!(err, ConfigError::Unit { field: "decay", .. }), "{err:?}");
+    assert!(matches!(err, ConfigError::Range { key: "decay", .. }), "{err:?}");
     assert!(err.to_string().contains("decay 1.5: must be in [0, 1]"), "{err}");
-    assert_eq!(Config::default_config().name, hil::learn::CONFIG_NAMES[0]);
+    assert_eq!(Config::default_config().name, hil::learn::config_names()[0]);
     assert!(CONFIG_NAMES_KNOWN());
 }
 
 #[allow(non_snake_case)]
 fn CONFIG_NAMES_KNOWN() -> bool {
-    hil::learn::CONFIG_NAMES.iter().all(|n| Config::named(n).is_some_and(|c| c.validate(20).is_ok()))
+    hil::learn::config_names().iter().all(|n| Config::named(n).is_some_and(|c| c.validate(20).is_ok()))
 }
 
 /// Trains through the CLI into `dir` and returns the summary.

@@ -13,9 +13,9 @@ pub mod pair;
 pub mod study;
 pub mod verify;
 
-pub use config::Config;
 pub use config::{
-    ConfigError, ConfigFileError, EpisodePlan, Overrides, ScheduleKind, StateKind, Update, CONFIG_NAMES,
+    config_names, Config, ConfigError, ConfigFileError, EpisodePlan, Overrides, ScheduleKind, StateKind,
+    Update,
 };
 pub use eval::{EpisodeSet, Evaluation, Protocol, Score};
 pub use pair::Pair;

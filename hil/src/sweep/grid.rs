@@ -17,7 +17,7 @@
 
 use super::SweepError;
 use crate::learn::config::override_keys;
-use crate::learn::{Config, ConfigError, Overrides, Protocol, CONFIG_NAMES};
+use crate::learn::{config_names, Config, ConfigError, Overrides, Protocol};
 use plant::{Family, Scene, SCENE_KEYS};
 use serde::Deserialize;
 use std::path::Path;
@@ -38,24 +38,19 @@ const SWEEP_KEYS: [&str; 4] = ["config", "test_episodes", "validation_episodes",
 
 /// Learner settings of a sweep: a named configuration with overrides (as `train`'s flags), and
 /// the evaluation sets. Unset fields keep the configuration's or `train`'s defaults.
-#[derive(Clone, Debug, Default, PartialEq, Deserialize, clap::Args)]
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LearnerSettings {
     /// Named learner configuration (default: the default configuration).
-    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(CONFIG_NAMES))]
     pub config: Option<String>,
     /// The configuration's settings changed (read from the table by [`Overrides::from_table`]).
-    #[command(flatten)]
     #[serde(skip)]
     pub overrides: Overrides,
     /// Test episodes per cell (default 64).
-    #[arg(long)]
     pub test_episodes: Option<u32>,
     /// Validation episodes per cell (default 16).
-    #[arg(long)]
     pub validation_episodes: Option<u32>,
     /// Train from each scene's own start only (default: starts drawn over the tube).
-    #[arg(skip)]
     pub fixed_start: Option<bool>,
 }
 
@@ -98,10 +93,10 @@ impl LearnerSettings {
     /// with the overrides applied; named `NAME+custom` when anything but the
     /// episodes changed, as `train` names it.
     pub fn config(&self) -> Result<Config, SweepError> {
-        let name = self.config.as_deref().unwrap_or(CONFIG_NAMES[0]);
+        let name = self.config.as_deref().unwrap_or(config_names()[0]);
         let c = Config::named(name).ok_or_else(|| SweepError::Learner {
             key: "config".into(),
-            reason: format!("unknown configuration `{name}`; one of {}", CONFIG_NAMES.join(", ")),
+            reason: format!("unknown configuration `{name}`; one of {}", config_names().join(", ")),
         })?;
         Ok(self.overrides.apply(c))
     }

@@ -1,21 +1,25 @@
-//! Which learner configuration, by name, with overrides.
+//! Which learner configuration, by name, with overrides. The override flags are written from
+//! the settings' one declaration (`hil::learn::config::SETTINGS`): one `--key` per setting,
+//! read by the same reader as a TOML table, so a flag takes what the file takes.
 
 use anyhow::{Context, Result};
-use clap::Args;
+use clap::{Arg, ArgMatches, Args, Command, FromArgMatches};
+use hil::learn::config::SETTINGS;
+use hil::learn::{config_names, Config, ConfigError, Overrides};
 
 /// Which learner configuration, with optional overrides.
 #[derive(Args, Clone)]
 pub struct LearnerArgs {
     /// Named learner configuration (the first is the default).
-    #[arg(long, default_value = hil::learn::CONFIG_NAMES[0], value_parser = clap::builder::PossibleValuesParser::new(hil::learn::CONFIG_NAMES))]
+    #[arg(long, default_value = config_names()[0], value_parser = clap::builder::PossibleValuesParser::new(config_names()))]
     pub config: String,
-    /// Learner settings from a file instead of --config: TOML (name, state, alpha, alpha_end,
-    /// gamma, episodes, epsilon_start, decay, hold, update, evaluations, schedule, tau; the ones left out come
-    /// from the configuration `name`) or a `train` summary.json (its `settings`). Flags apply on top.
+    /// Learner settings from a file instead of --config: TOML (`name` and the settings below, by
+    /// their keys with underscores; the ones left out come from the configuration `name`) or a
+    /// `train` summary.json (its `settings`). Flags apply on top.
     #[arg(long, value_name = "FILE", conflicts_with = "config")]
     pub config_file: Option<std::path::PathBuf>,
     #[command(flatten)]
-    pub overrides: hil::learn::Overrides,
+    pub overrides: OverrideFlags,
     /// Exploration seed (a seed fully determines a run).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -23,11 +27,53 @@ pub struct LearnerArgs {
 
 impl LearnerArgs {
     /// The configuration: the named one with the overrides applied.
-    pub fn config(&self) -> Result<hil::learn::Config> {
+    pub fn config(&self) -> Result<Config> {
         let c = match &self.config_file {
-            Some(path) => hil::learn::Config::from_file(path)?,
-            None => hil::learn::Config::named(&self.config).context("unknown --config")?,
+            Some(path) => Config::from_file(path)?,
+            None => Config::named(&self.config).context("unknown --config")?,
         };
-        Ok(self.overrides.apply(c))
+        Ok(self.overrides.0.apply(c))
+    }
+}
+
+/// One flag per declared learner setting (`--alpha-end` for `alpha_end`), as [`Overrides`].
+#[derive(Clone, Debug, Default)]
+pub struct OverrideFlags(pub Overrides);
+
+impl FromArgMatches for OverrideFlags {
+    fn from_arg_matches(matches: &ArgMatches) -> Result<Self, clap::Error> {
+        let given: Vec<String> = SETTINGS
+            .iter()
+            .filter_map(|s| matches.get_one::<String>(s.key).map(|v| format!("{}={v}", s.key)))
+            .collect();
+        Overrides::from_assignments(&given).map(OverrideFlags).map_err(|e| {
+            let message = match e {
+                ConfigError::Setting { key, why } => format!("--{}: {why}", key.replace('_', "-")),
+                other => other.to_string(),
+            };
+            clap::Error::raw(clap::error::ErrorKind::ValueValidation, message)
+        })
+    }
+
+    fn update_from_arg_matches(&mut self, matches: &ArgMatches) -> Result<(), clap::Error> {
+        *self = Self::from_arg_matches(matches)?;
+        Ok(())
+    }
+}
+
+impl Args for OverrideFlags {
+    fn augment_args(command: Command) -> Command {
+        SETTINGS.iter().fold(command, |command, s| {
+            command.arg(
+                Arg::new(s.key)
+                    .long(s.key.replace('_', "-"))
+                    .value_name(s.key.to_uppercase())
+                    .help(format!("Override: {}", s.expected())),
+            )
+        })
+    }
+
+    fn augment_args_for_update(command: Command) -> Command {
+        Self::augment_args(command)
     }
 }

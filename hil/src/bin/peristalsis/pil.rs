@@ -3,7 +3,7 @@
 use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, ValueEnum};
 use hil::export::TableFile;
-use hil::learn::{Config, CONFIG_NAMES};
+use hil::learn::{config_names, Config};
 use hil::pil::{self, Fault, Mode, Options, Via, TARGET_NAMES};
 use plant::Oesophagus;
 use std::path::PathBuf;
@@ -33,7 +33,7 @@ pub struct PilArgs {
     #[arg(long, value_name = "FILE")]
     pub table: Option<PathBuf>,
     /// Learn: the learner configuration (its episodes are replaced by --episodes).
-    #[arg(long, default_value = CONFIG_NAMES[0], value_parser = clap::builder::PossibleValuesParser::new(CONFIG_NAMES))]
+    #[arg(long, default_value = config_names()[0], value_parser = clap::builder::PossibleValuesParser::new(config_names()))]
     pub config: String,
     /// Learn: where each episode's epsilon and alpha are computed: host (f64, sent as bits in
     /// each Start) | on_target (a Schedule frame once, then the controller computes them itself,

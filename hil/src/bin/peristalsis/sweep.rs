@@ -1,5 +1,6 @@
 //! `peristalsis sweep` and `peristalsis sweep merge`.
 
+use crate::learner_args::OverrideFlags;
 use anyhow::{bail, Result};
 use clap::{Args, Subcommand};
 use hil::sil::progress::{bar, Style};
@@ -52,8 +53,17 @@ pub struct SweepArgs {
 /// The learner settings on the command line (each wins over the grid file's [learner]).
 #[derive(Args)]
 pub struct LearnerFlags {
+    /// Named learner configuration (default: the default configuration).
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(hil::learn::config_names()))]
+    pub config: Option<String>,
     #[command(flatten)]
-    pub settings: LearnerSettings,
+    pub overrides: OverrideFlags,
+    /// Test episodes per cell (default 64).
+    #[arg(long)]
+    pub test_episodes: Option<u32>,
+    /// Validation episodes per cell (default 16).
+    #[arg(long)]
+    pub validation_episodes: Option<u32>,
     /// Train from each scene's own start only.
     #[arg(long)]
     pub fixed_start: bool,
@@ -70,7 +80,13 @@ pub enum SweepCommand {
 
 impl LearnerFlags {
     fn settings(&self) -> LearnerSettings {
-        LearnerSettings { fixed_start: self.fixed_start.then_some(true), ..self.settings.clone() }
+        LearnerSettings {
+            config: self.config.clone(),
+            overrides: self.overrides.0.clone(),
+            test_episodes: self.test_episodes,
+            validation_episodes: self.validation_episodes,
+            fixed_start: self.fixed_start.then_some(true),
+        }
     }
 }
 

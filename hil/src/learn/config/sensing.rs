@@ -1,0 +1,43 @@
+//! The scenes a configuration runs on get the sensor its state reads (the side sensor for a
+//! side state): training, its evaluation sets, and `simulate`/`pil` on a table.
+
+use super::Config;
+use crate::learn::{EpisodeSet, Evaluation, Protocol, TrainError};
+use plant::{Family, Scene, SceneError};
+
+impl Config {
+    /// `family` with the sensor this configuration's state reads ([`super::StateKind::sensor`])
+    /// in its base scene, so in every scene drawn from it; the ranges kept. A family that already
+    /// has it is returned as it is. Training applies it itself ([`crate::learn::train_on`]), and
+    /// so do [`Config::evaluation`] and [`Config::episode_set`]: callers pass the scenes as they are.
+    pub fn sensing(&self, family: &Family) -> Result<Family, SceneError> {
+        let base = self.sensed(family.base().clone());
+        if base == *family.base() {
+            return Ok(family.clone());
+        }
+        let ranges: Vec<(&str, f64, f64)> = family.ranges().iter().map(|r| (r.key, r.lo, r.hi)).collect();
+        Ok(if family.is_fixed() { Family::fixed(base) } else { Family::new(base, &ranges)? })
+    }
+
+    /// `scene` with the sensor this configuration's state reads (a state of the one-bit word leaves
+    /// the scene's own): the one scene of `simulate` or `pil` on a table of this configuration.
+    pub fn sensed(&self, scene: Scene) -> Scene {
+        match self.state.sensor() {
+            sensor if sensor.is_firing() => scene,
+            sensor => Scene { sensor, ..scene },
+        }
+    }
+
+    /// The validation and test sets this configuration is judged on: [`Evaluation::new`] on
+    /// `family` with the sensor the configuration's state reads, as [`crate::learn::train`]
+    /// gives its scenes.
+    pub fn evaluation(&self, family: &Family, protocol: Protocol) -> Result<Evaluation, TrainError> {
+        Evaluation::new(&self.sensing(family)?, protocol)
+    }
+
+    /// [`EpisodeSet::draw`] on `family` with this configuration's sensor: a set of other seeds
+    /// or size than [`Config::evaluation`]'s.
+    pub fn episode_set(&self, family: &Family, seed: u64, count: usize) -> Result<EpisodeSet, TrainError> {
+        EpisodeSet::draw(&self.sensing(family)?, seed, count)
+    }
+}
