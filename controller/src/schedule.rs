@@ -60,6 +60,8 @@ impl core::fmt::Display for ScheduleError {
     }
 }
 
+impl core::error::Error for ScheduleError {}
+
 /// A whole learning run's settings, from which every episode's
 /// [`Epsilon`] and [`Params`] follow: what a `Schedule` frame carries.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -25,6 +25,8 @@ impl core::fmt::Display for WindowParseError {
     }
 }
 
+impl core::error::Error for WindowParseError {}
+
 impl Window {
     /// Number of distinct windows, 2^M.
     pub const COUNT: usize = 1 << WINDOW_LEN;

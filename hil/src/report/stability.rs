@@ -5,8 +5,10 @@ use super::chart::{color, loglog, Series};
 use super::work_precision::{run_from, trajectory};
 use super::ReportError;
 use super::{bar, cell, sci, time_per_call, write_csv, Options};
-use controller::{ActuatorWord, Window};
-use plant::{Oesophagus, Scene, StepEstimate, UnsafeStep};
+use crate::sil::policy::{FixedController, FixedPolicy};
+use crate::sil::{run_episode, BusController};
+use controller::{ActuatorWord, SensorWord, Step, Window};
+use plant::{BlowUp, Oesophagus, Scene, StepEstimate, UnsafeStep};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -84,38 +86,59 @@ pub fn outcome(scene: &Scene) -> Outcome {
         Err(e @ plant::PlantError::UnsafeStep { .. }) => return Outcome::Refused(e.to_string()),
         Err(e) => return Outcome::Invalid(e.to_string()),
     };
-    let steps = scene.steps;
-    let z0 = plant.bolus_position().z;
-    let mut sensor = plant.sense();
-    let (mut lo, mut hi, mut sum, mut count, mut silent) =
-        (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0u32, 0u32);
-    for k in 0..steps {
-        if sensor == controller::SensorWord::NONE {
-            silent += 1;
+    let half = scene.steps / 2;
+    let mut controller = HumanThenRelaxed {
+        human: FixedPolicy::Window(Window::HUMAN).on(scene.rings),
+        relaxed: FixedPolicy::Rings(ActuatorWord::RELAXED).on(scene.rings),
+        left: half,
+    };
+    let (mut lo, mut hi, mut sum, mut count, mut done) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0u32, 0u32);
+    let summary = run_episode(&mut plant, &mut controller, |moment| {
+        if moment.step.is_none() {
+            return;
         }
-        let word =
-            if k < steps / 2 { Window::HUMAN.actuate(sensor, scene.rings) } else { ActuatorWord::RELAXED };
-        match plant.step(word) {
-            Ok(o) => sensor = o.sensor,
-            Err(e) => return Outcome::Stopped(e.to_string()),
-        }
-        if k >= steps / 2 {
-            let e = plant.energy().total();
+        // The energy of the relaxed half: a tube left alone keeps it.
+        if done >= half {
+            let e = moment.plant.energy().total();
             lo = lo.min(e);
             hi = hi.max(e);
             sum += e;
             count += 1;
         }
-    }
+        done += 1;
+    });
+    let summary = match summary {
+        Ok(summary) => summary,
+        Err(e) => return Outcome::Stopped(e.to_string()),
+    };
     let mean = sum / f64::from(count.max(1));
-    let final_dz = plant.bolus_position().z - z0;
     let spread = if mean > 0.0 { (hi - lo) / mean } else { 0.0 };
+    let final_dz = summary.final_dz;
     assert!(final_dz.is_finite() && spread.is_finite(), "a finite result is guaranteed by blow-up detection");
     Outcome::Stable {
         substeps: plant.scene().substeps,
         energy_spread: spread,
         final_dz,
-        silent_steps: silent,
+        silent_steps: summary.steps_without_firing,
+    }
+}
+
+/// The human window for the first `left` steps, nothing after.
+struct HumanThenRelaxed {
+    human: FixedController,
+    relaxed: FixedController,
+    left: u32,
+}
+
+impl BusController for HumanThenRelaxed {
+    type Error = BlowUp;
+
+    fn step(&mut self, sensor: SensorWord, reward: f64) -> Result<Step, BlowUp> {
+        if self.left == 0 {
+            return self.relaxed.step(sensor, reward);
+        }
+        self.left -= 1;
+        self.human.step(sensor, reward)
     }
 }
 

@@ -25,35 +25,62 @@ impl FixedPolicy {
 pub const POLICY_SYNTAX: &str =
     "none | human | window:BBBBB (a(i-2)..a(i+2), e.g. window:11100) | rings:LIST (absolute rings, e.g. rings:8,9)";
 
-impl FromStr for FixedPolicy {
-    type Err = String;
+/// A `--policy` spelling that names no fixed policy.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("--policy `{text}`: {why}; expected {POLICY_SYNTAX}")]
+pub struct PolicyError {
+    /// The spelling given.
+    pub text: String,
+    /// What is wrong with it.
+    pub why: PolicyFault,
+}
 
-    fn from_str(text: &str) -> Result<FixedPolicy, String> {
-        let bad = |why: &str| format!("--policy `{text}`: {why}; expected {POLICY_SYNTAX}");
+/// What is wrong with a policy spelling.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum PolicyFault {
+    /// A window that is no five bits.
+    #[error(transparent)]
+    Window(#[from] controller::WindowParseError),
+    /// `rings:` with no ring.
+    #[error("name at least one ring (for no contraction use `none`)")]
+    NoRing,
+    /// A ring that is no whole number.
+    #[error("a ring is a whole number")]
+    RingSyntax,
+    /// A ring past the bus.
+    #[error("ring {0} is beyond the bus (0..{max})", max = controller::MAX_RINGS)]
+    BeyondBus(u32),
+    /// No policy of that name.
+    #[error("unknown policy")]
+    Unknown,
+}
+
+impl FromStr for FixedPolicy {
+    type Err = PolicyError;
+
+    fn from_str(text: &str) -> Result<FixedPolicy, PolicyError> {
+        let bad = |why: PolicyFault| PolicyError { text: text.into(), why };
         match text {
             "none" => Ok(FixedPolicy::Rings(ActuatorWord::RELAXED)),
             "human" => Ok(FixedPolicy::Window(Window::HUMAN)),
             _ => {
                 if let Some(bits) = text.strip_prefix("window:") {
-                    Window::parse(bits).map(FixedPolicy::Window).map_err(|e| bad(&e.to_string()))
+                    Window::parse(bits).map(FixedPolicy::Window).map_err(|e| bad(e.into()))
                 } else if let Some(list) = text.strip_prefix("rings:") {
                     if list.trim().is_empty() {
-                        return Err(bad("name at least one ring (for no contraction use `none`)"));
+                        return Err(bad(PolicyFault::NoRing));
                     }
                     let mut word = ActuatorWord::RELAXED;
                     for item in list.split(',').filter(|s| !s.trim().is_empty()) {
-                        let ring: u32 = item.trim().parse().map_err(|_| bad("a ring is a whole number"))?;
+                        let ring: u32 = item.trim().parse().map_err(|_| bad(PolicyFault::RingSyntax))?;
                         if ring >= controller::MAX_RINGS {
-                            return Err(bad(&format!(
-                                "ring {ring} is beyond the bus (0..{})",
-                                controller::MAX_RINGS
-                            )));
+                            return Err(bad(PolicyFault::BeyondBus(ring)));
                         }
                         word = word.with(ring);
                     }
                     Ok(FixedPolicy::Rings(word))
                 } else {
-                    Err(bad("unknown policy"))
+                    Err(bad(PolicyFault::Unknown))
                 }
             }
         }
@@ -116,17 +143,67 @@ pub const REPLAY_SYNTAX: &str =
 /// The largest replay file read: 64 MiB, about ten million windows.
 pub const MAX_REPLAY_BYTES: u64 = 64 << 20;
 
+/// A replay that cannot be read.
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    /// A line that is no window.
+    #[error("line {number}: `{content}`: {cause}")]
+    Line {
+        /// The line's number, from 1.
+        number: u64,
+        /// What it holds.
+        content: String,
+        /// Why it is no window.
+        #[source]
+        cause: controller::WindowParseError,
+    },
+    /// The file system refused.
+    #[error("{}: {cause}", path.display())]
+    Read {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Why.
+        #[source]
+        cause: std::io::Error,
+    },
+    /// Larger than any replay.
+    #[error("{}: larger than {MAX_REPLAY_BYTES} bytes: not a replay", path.display())]
+    TooLarge {
+        /// The file.
+        path: std::path::PathBuf,
+    },
+    /// Not text.
+    #[error("{}: not UTF-8 text", path.display())]
+    NotText {
+        /// The file.
+        path: std::path::PathBuf,
+    },
+    /// A bad line of a file.
+    #[error("{}: {cause}; expected {REPLAY_SYNTAX}", path.display())]
+    InFile {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The bad line.
+        #[source]
+        cause: Box<ReplayError>,
+    },
+}
+
 impl WindowReplay {
     /// Parses a replay: one window per line in the paper's notation. A bad
     /// line is an error naming its number (from 1).
-    pub fn parse(text: &str) -> Result<WindowReplay, String> {
+    pub fn parse(text: &str) -> Result<WindowReplay, ReplayError> {
         let mut windows = Vec::new();
         for (number, line) in (1u64..).zip(text.lines()) {
             let content = line.split('#').next().unwrap_or("").trim();
             if content.is_empty() {
                 continue;
             }
-            let window = Window::parse(content).map_err(|e| format!("line {number}: `{content}`: {e}"))?;
+            let window = Window::parse(content).map_err(|cause| ReplayError::Line {
+                number,
+                content: content.into(),
+                cause,
+            })?;
             windows.push(window);
         }
         Ok(WindowReplay { windows })
@@ -134,17 +211,19 @@ impl WindowReplay {
 
     /// Reads a replay file (see [`Self::parse`]); errors name the file. Files
     /// over [`MAX_REPLAY_BYTES`] are refused (`/dev/zero` must not read forever).
-    pub fn read(path: &std::path::Path) -> Result<WindowReplay, String> {
+    pub fn read(path: &std::path::Path) -> Result<WindowReplay, ReplayError> {
         use std::io::Read;
-        let fail = |why: String| format!("{}: {why}", path.display());
-        let file = std::fs::File::open(path).map_err(|e| fail(e.to_string()))?;
+        let path_buf = || path.to_path_buf();
         let mut bytes = Vec::new();
-        file.take(MAX_REPLAY_BYTES + 1).read_to_end(&mut bytes).map_err(|e| fail(e.to_string()))?;
+        std::fs::File::open(path)
+            .and_then(|file| file.take(MAX_REPLAY_BYTES + 1).read_to_end(&mut bytes))
+            .map_err(|cause| ReplayError::Read { path: path_buf(), cause })?;
         if bytes.len() as u64 > MAX_REPLAY_BYTES {
-            return Err(fail(format!("larger than {MAX_REPLAY_BYTES} bytes: not a replay")));
+            return Err(ReplayError::TooLarge { path: path_buf() });
         }
-        let text = String::from_utf8(bytes).map_err(|_| fail("not UTF-8 text".to_string()))?;
-        WindowReplay::parse(&text).map_err(|e| format!("{}: {e}; expected {REPLAY_SYNTAX}", path.display()))
+        let text = String::from_utf8(bytes).map_err(|_| ReplayError::NotText { path: path_buf() })?;
+        WindowReplay::parse(&text)
+            .map_err(|cause| ReplayError::InFile { path: path_buf(), cause: Box::new(cause) })
     }
 
     /// Windows in the replay, one per control step.
@@ -197,11 +276,12 @@ mod tests {
         for text in ["none", "human", "window:11100", "rings:8,9"] {
             assert_eq!(text.parse::<FixedPolicy>().unwrap().to_string(), text);
         }
-        assert!("window:1100".parse::<FixedPolicy>().unwrap_err().contains("window:BBBBB"));
+        let bad = |text: &str| text.parse::<FixedPolicy>().unwrap_err().to_string();
+        assert!(bad("window:1100").contains("window:BBBBB"));
         assert!("rings:8,x".parse::<FixedPolicy>().is_err());
-        assert!("rings:".parse::<FixedPolicy>().unwrap_err().contains("at least one ring"));
-        assert!("rings:40".parse::<FixedPolicy>().unwrap_err().contains("beyond the bus"));
-        assert!("greedy".parse::<FixedPolicy>().unwrap_err().contains("unknown policy"));
+        assert!(bad("rings:").contains("at least one ring"));
+        assert!(bad("rings:40").contains("beyond the bus"));
+        assert!(bad("greedy").contains("unknown policy"));
     }
 
     #[test]
@@ -214,8 +294,8 @@ mod tests {
         assert_eq!(c.step(fire(0), 0.0).unwrap().actuator, ActuatorWord::from_bits((0b11 << 18) | 1));
         assert_eq!(c.step(fire(5), 0.0).unwrap().actuator, ActuatorWord::RELAXED);
         assert_eq!(c.step(fire(5), 0.0).unwrap().actuator, ActuatorWord::RELAXED);
-        let e = WindowReplay::parse("11000\n1100\n").unwrap_err();
+        let e = WindowReplay::parse("11000\n1100\n").unwrap_err().to_string();
         assert!(e.starts_with("line 2: `1100`"), "{e}");
-        assert!(WindowReplay::parse("11000\n11002").unwrap_err().contains("line 2"));
+        assert!(WindowReplay::parse("11000\n11002").unwrap_err().to_string().contains("line 2"));
     }
 }

@@ -49,7 +49,7 @@ pub enum ConfigError {
     NoTau,
     /// Settings the controller's schedule refuses.
     #[error("schedule: {0}")]
-    Schedule(ScheduleError),
+    Schedule(#[source] ScheduleError),
     /// An override of no known setting.
     #[error("unknown setting `{key}`; the settings are {keys}")]
     UnknownSetting {
