@@ -182,15 +182,19 @@ fn file_safe(text: &str) -> String {
 impl Sweep {
     /// Reads a grid file; `cli` learner settings win over the file's.
     pub fn from_file(path: &Path, cli: LearnerSettings, seeds: Vec<u64>) -> Result<Sweep, SweepError> {
-        let file = |reason: String| SweepError::File { path: path.display().to_string(), reason };
-        let size = std::fs::metadata(path).map_err(|e| file(e.to_string()))?.len();
+        use std::io::Read;
+        let read = |cause| SweepError::FileRead { path: path.to_path_buf(), cause };
+        let mut text = String::new();
+        std::fs::File::open(path)
+            .and_then(|file| file.take(MAX_FILE_BYTES + 1).read_to_string(&mut text))
+            .map_err(read)?;
+        let size = text.len() as u64;
         if size > MAX_FILE_BYTES {
-            return Err(file(format!("{size} bytes: a grid file is at most {MAX_FILE_BYTES} bytes")));
+            return Err(SweepError::FileSize { path: path.to_path_buf(), size, max: MAX_FILE_BYTES });
         }
-        let text = std::fs::read_to_string(path).map_err(|e| file(e.to_string()))?;
         Sweep::from_toml_str(&text, cli, seeds).map_err(|e| match e {
-            SweepError::File { .. } | SweepError::Seeds(_) => e,
-            other => file(other.to_string()),
+            SweepError::Seeds(_) => e,
+            other => SweepError::File { path: path.to_path_buf(), cause: Box::new(other) },
         })
     }
 
@@ -198,7 +202,7 @@ impl Sweep {
     pub fn from_toml_str(text: &str, cli: LearnerSettings, seeds: Vec<u64>) -> Result<Sweep, SweepError> {
         let toml_error = |e: toml::de::Error| {
             let line = e.span().and_then(|s| text.get(..s.start)).map_or(1, |t| t.matches('\n').count() + 1);
-            SweepError::Toml(format!("line {line}: {}", e.message().trim().replace('\n', "; ")))
+            SweepError::Toml { line, message: e.message().trim().replace('\n', "; ") }
         };
         let mut table: toml::Table = text.parse().map_err(toml_error)?;
         let learner = match table.remove(LEARNER_TABLE) {
@@ -211,21 +215,17 @@ impl Sweep {
         table.remove(GRID_TABLE);
         let grid = toml::from_str::<GridOnly>(text).map_err(toml_error)?.grid.unwrap_or_default();
         if grid.is_empty() {
-            return Err(SweepError::Toml(
-                "the file needs a [grid] table of scene keys and their values, e.g. k_s = [60, 100]".into(),
-            ));
+            return Err(SweepError::NoGrid);
         }
-        let base =
-            Family::from_toml_str(&toml::to_string(&table).map_err(|e| SweepError::Toml(e.to_string()))?)
-                .map_err(|e| SweepError::Base(e.to_string()))?;
+        // The table was read from TOML, so it writes back as TOML.
+        let base_text = toml::to_string(&table).unwrap_or_default();
+        let base = Family::from_toml_str(&base_text).map_err(SweepError::Base)?;
         let settings = cli.over(learner);
         let config = settings.config()?;
-        config
-            .validate(base.base().rings)
-            .map_err(|e| SweepError::Learner { key: "config".into(), reason: e.to_string() })?;
+        config.validate(base.base().rings).map_err(SweepError::Config)?;
         // Training gives the scenes the configuration's sensor itself; the points hold them with it
         // too, so the plan and each cell.json record the scenes trained on.
-        let base = config.sensing(&base).map_err(|e| SweepError::Base(e.to_string()))?;
+        let base = config.sensing(&base).map_err(SweepError::Base)?;
         let protocol = settings.protocol()?;
         let fixed_start = settings.fixed_start.unwrap_or(false);
         if seeds.is_empty() {
@@ -339,10 +339,8 @@ fn point_family(
 ) -> Result<Family, SweepError> {
     let assignments: Vec<String> = keys.iter().zip(values).map(|(k, v)| format!("{k}={v}")).collect();
     let cell = || assignments.join(", ");
-    let scene: Scene = base
-        .base()
-        .with_overrides(&assignments)
-        .map_err(|e| SweepError::Cell { cell: cell(), reason: e.to_string() })?;
+    let scene: Scene =
+        base.base().with_overrides(&assignments).map_err(|cause| SweepError::Cell { cell: cell(), cause })?;
     let has_ranges = !base.ranges().is_empty();
     let mut ranges: Vec<(&str, f64, f64)> = base
         .ranges()
@@ -355,5 +353,5 @@ fn point_family(
     } else if !has_ranges && !keys.iter().any(|k| k == "bolus_z0") {
         ranges = vec![("bolus_z0", 0.0, scene.length)];
     }
-    Family::new(scene, &ranges).map_err(|e| SweepError::Cell { cell: cell(), reason: e.to_string() })
+    Family::new(scene, &ranges).map_err(|cause| SweepError::Cell { cell: cell(), cause })
 }

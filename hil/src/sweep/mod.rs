@@ -30,17 +30,45 @@ pub const CELL_FILE: &str = "cell.json";
 /// Why a sweep could not be read, run or merged. Each names the file, key or cell at fault.
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
-    /// The grid file could not be read, or is wrong.
-    #[error("grid file {path}: {reason}")]
+    /// The grid file could not be read.
+    #[error("grid file {}: {cause}", path.display())]
+    FileRead {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        cause: std::io::Error,
+    },
+    /// The grid file is larger than any grid file.
+    #[error("grid file {}: {size} bytes: a grid file is at most {max} bytes", path.display())]
+    FileSize {
+        /// The file.
+        path: PathBuf,
+        /// Its size.
+        size: u64,
+        /// The cap.
+        max: u64,
+    },
+    /// What is wrong inside the grid file.
+    #[error("grid file {}: {cause}", path.display())]
     File {
         /// The file.
-        path: String,
-        /// Why.
-        reason: String,
+        path: PathBuf,
+        /// What is wrong.
+        #[source]
+        cause: Box<SweepError>,
     },
     /// Not TOML.
-    #[error("{0}")]
-    Toml(String),
+    #[error("line {line}: {message}")]
+    Toml {
+        /// The line (from 1).
+        line: usize,
+        /// The parser's message.
+        message: String,
+    },
+    /// No `[grid]` table.
+    #[error("the file needs a [grid] table of scene keys and their values, e.g. k_s = [60, 100]")]
+    NoGrid,
     /// A key of the `[grid]` table.
     #[error("[grid] {key}: {reason}")]
     Grid {
@@ -51,15 +79,19 @@ pub enum SweepError {
     },
     /// The base scene (the file's keys outside `[grid]` and `[learner]`).
     #[error("base scene: {0}")]
-    Base(String),
+    Base(#[source] plant::SceneError),
     /// A grid point whose scene is not valid.
-    #[error("grid cell {cell}: {reason}")]
+    #[error("grid cell {cell}: {cause}")]
     Cell {
         /// The point's values.
         cell: String,
         /// Why (the scene's error, naming the key and its range).
-        reason: String,
+        #[source]
+        cause: plant::SceneError,
     },
+    /// The learner configuration does not fit the base scene or is out of range.
+    #[error("[learner] config: {0}")]
+    Config(#[source] crate::learn::ConfigError),
     /// A learner setting.
     #[error("[learner] {key}: {reason}")]
     Learner {
@@ -106,12 +138,15 @@ pub enum SweepError {
         /// The first one missing.
         first: String,
     },
-    /// A cell's training or evaluation failed.
+    /// A cell's evaluation sets could not be drawn.
+    #[error("training: drawing the evaluation sets: {0}")]
+    Evaluation(#[source] crate::learn::TrainError),
+    /// A cell's training failed.
     #[error("training: {0}")]
-    Train(String),
+    Train(#[source] crate::learn::TrainError),
     /// The worker threads could not be started.
     #[error("cannot start the worker threads: {0}")]
-    Threads(String),
+    Threads(#[source] rayon::ThreadPoolBuildError),
     /// Cells whose training failed (the others were written).
     #[error("{} cell(s) failed: {}", failures.len(), failures.join("; "))]
     Failed {
@@ -295,7 +330,7 @@ pub fn run(
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.clamp(1, cells.len().max(1)))
         .build()
-        .map_err(|e| SweepError::Threads(e.to_string()))?;
+        .map_err(SweepError::Threads)?;
     let done: Vec<(String, Result<Done, SweepError>)> = pool.install(|| {
         cells
             .par_iter()
@@ -375,12 +410,9 @@ fn run_cell(
         return Ok(Done::Skipped);
     }
     let family = &cell.point.family;
-    let evaluation = sweep
-        .config
-        .evaluation(family, sweep.protocol)
-        .map_err(|e| SweepError::Train(format!("drawing the evaluation sets: {e}")))?;
+    let evaluation = sweep.config.evaluation(family, sweep.protocol).map_err(SweepError::Evaluation)?;
     let run = train(family, &evaluation, &sweep.config, cell.seed, |_| report(Event::Episode))
-        .map_err(|e| SweepError::Train(e.to_string()))?;
+        .map_err(SweepError::Train)?;
     crate::learn::files::write_run(&mut results, Path::new(""), &run, family.base().rings)?;
     // The record goes last: a cell with its record has every file of its run.
     results.write(Path::new(CELL_FILE), json(&record_path, &record)?.as_bytes())?;
