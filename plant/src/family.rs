@@ -2,54 +2,12 @@
 //! keys, so training and test episodes can be drawn from a distribution
 //! (random starts, a range of tissues) instead of one fixed scene.
 
-use crate::scene::{Scene, SceneError, UnsafeStep, SCENE_KEYS};
+use crate::scene::{self, FamilyError, Scene, SceneError, UnsafeStep, FAMILY_KEYS, FAMILY_TABLE};
 use controller::rand_core::RngCore;
 use std::path::Path;
 
-/// The name of the table of ranges in a scene file.
-pub const FAMILY_TABLE: &str = "family";
-
-/// The keys a family may vary: the real-valued ones (counts and words stay fixed).
-pub const FAMILY_KEYS: [&str; 13] = [
-    "length",
-    "radius",
-    "thickness",
-    "particle_mass",
-    "k_s",
-    "bolus_diameter",
-    "bolus_mass",
-    "bolus_z0",
-    "k_n",
-    "gamma_n",
-    "f_c",
-    "dt",
-    "sensor_threshold",
-];
-
 /// The most ranges a family holds (one per key), so checking every corner stays cheap.
 const MAX_RANGES: usize = FAMILY_KEYS.len();
-
-impl Scene {
-    /// The real-valued field named `key` (one of [`FAMILY_KEYS`]).
-    pub(crate) fn float_mut(&mut self, key: &str) -> Option<&mut f64> {
-        Some(match key {
-            "length" => &mut self.length,
-            "radius" => &mut self.radius,
-            "thickness" => &mut self.thickness,
-            "particle_mass" => &mut self.particle_mass,
-            "k_s" => &mut self.k_s,
-            "bolus_diameter" => &mut self.bolus_diameter,
-            "bolus_mass" => &mut self.bolus_mass,
-            "bolus_z0" => &mut self.bolus_z0,
-            "k_n" => &mut self.k_n,
-            "gamma_n" => &mut self.gamma_n,
-            "f_c" => &mut self.f_c,
-            "dt" => &mut self.dt,
-            "sensor_threshold" => &mut self.sensor_threshold,
-            _ => return None,
-        })
-    }
-}
 
 /// One key of a [`Family`], drawn uniformly from `lo ..= hi`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -118,29 +76,29 @@ impl Family {
     /// Parses a scene file with an optional `[family]` table (without one,
     /// the family of that single scene).
     pub fn from_toml_str(text: &str) -> Result<Family, SceneError> {
-        let mut table: toml::Table =
-            text.parse().map_err(|e: toml::de::Error| SceneError::Toml(e.message().to_string()))?;
+        let mut table = scene::parse_table(text)?;
         let ranges = match table.remove(FAMILY_TABLE) {
             None => toml::Table::new(),
             Some(toml::Value::Table(t)) => t,
             Some(other) => {
                 return Err(SceneError::Family {
                     key: FAMILY_TABLE.to_string(),
-                    reason: format!("must be a table of key = [lo, hi], got {other}"),
+                    reason: FamilyError::NotATable(other),
                 })
             }
         };
         let base = Scene::default().with_table(table)?;
         let mut parsed = Vec::with_capacity(ranges.len());
         for (key, value) in &ranges {
-            let bad = |reason: String| SceneError::Family { key: key.clone(), reason };
+            let bad = |reason: FamilyError| SceneError::Family { key: key.clone(), reason };
             let ends = match value {
                 toml::Value::Array(a) if a.len() == 2 => {
-                    a.iter().map(number).collect::<Option<Vec<f64>>>().ok_or_else(|| {
-                        bad(format!("`{value}`: both ends must be numbers, as in {key} = [lo, hi]"))
-                    })?
+                    a.iter()
+                        .map(number)
+                        .collect::<Option<Vec<f64>>>()
+                        .ok_or_else(|| bad(FamilyError::NotNumbers(value.clone(), key.clone())))?
                 }
-                _ => return Err(bad(format!("`{value}`: must be a range [lo, hi]"))),
+                _ => return Err(bad(FamilyError::NotARange(value.clone()))),
             };
             if let [lo, hi] = ends[..] {
                 parsed.push((key.as_str(), lo, hi));
@@ -151,9 +109,8 @@ impl Family {
 
     /// Reads a scene file with an optional `[family]` table.
     pub fn from_file(path: &Path) -> Result<Family, SceneError> {
-        let text = crate::scene::read_capped(path)?;
-        Family::from_toml_str(&text)
-            .map_err(|e| SceneError::File { path: path.display().to_string(), reason: e.to_string() })
+        let text = scene::read_capped(path)?;
+        Family::from_toml_str(&text).map_err(|e| scene::in_file(path, e))
     }
 
     /// The scene every draw starts from (its keys outside the ranges are every draw's).
@@ -179,7 +136,7 @@ impl Family {
             // 53 random bits: u uniform in [0, 1).
             let u = (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
             let v = (range.lo + u * (range.hi - range.lo)).clamp(range.lo, range.hi);
-            if let Some(field) = scene.float_mut(range.key) {
+            if let Some(field) = scene.real_mut(range.key) {
                 *field = v;
             }
         }
@@ -205,7 +162,7 @@ impl Family {
         for corner in 0u32..(1 << n) {
             let mut scene = self.base.clone();
             for (i, r) in self.ranges.iter().enumerate() {
-                if let Some(field) = scene.float_mut(r.key) {
+                if let Some(field) = scene.real_mut(r.key) {
                     *field = if corner >> i & 1 == 1 { r.hi } else { r.lo };
                 }
             }
@@ -220,7 +177,7 @@ impl Family {
             if scene.bolus_z0 > scene.length {
                 return Err(SceneError::Family {
                     key: "bolus_z0".to_string(),
-                    reason: format!("must stay in [0, length] (the tube is periodic); at {}", at()),
+                    reason: FamilyError::StartPastEnd(at()),
                 });
             }
             let mut check = scene.clone();
@@ -230,20 +187,19 @@ impl Family {
                     SceneError::OutOfRange { key, .. } => key.to_string(),
                     _ => "family".to_string(),
                 };
-                return Err(SceneError::Family { key, reason: format!("{e}, at the range ends {}", at()) });
+                let reason = FamilyError::Corner { error: Box::new(e), at: at() };
+                return Err(SceneError::Family { key, reason });
             }
             if check.unsafe_step == UnsafeStep::Refuse {
                 let estimate = crate::stability::StepEstimate::of(&check);
                 if estimate.substeps_needed(check.dt) > u64::from(check.substeps) {
                     return Err(SceneError::Family {
                         key: "family".to_string(),
-                        reason: format!(
-                            "at the range ends {} the physics step {} is above the safe step {} \
-                             (raise substeps, or set unsafe_step = \"substep\")",
-                            at(),
-                            check.physics_dt(),
-                            estimate.safe_step
-                        ),
+                        reason: FamilyError::UnsafeCorner {
+                            at: at(),
+                            step: check.physics_dt(),
+                            safe: estimate.safe_step,
+                        },
                     });
                 }
             }
@@ -255,19 +211,17 @@ impl Family {
 impl KeyRange {
     /// A range of a known key with finite ends, `lo <= hi`.
     fn checked(name: &str, lo: f64, hi: f64) -> Result<KeyRange, SceneError> {
-        let bad = |reason: String| SceneError::Family { key: name.to_string(), reason };
-        let key = FAMILY_KEYS.iter().find(|k| **k == name).copied().ok_or_else(|| {
-            if SCENE_KEYS.contains(&name) {
-                bad(format!("cannot vary in a family; the keys that can: {}", FAMILY_KEYS.join(", ")))
-            } else {
-                bad(format!("unknown; the keys that can vary: {}", FAMILY_KEYS.join(", ")))
-            }
-        })?;
+        let bad = |reason: FamilyError| SceneError::Family { key: name.to_string(), reason };
+        let key = match scene::key(name) {
+            Some(key) if key.family => key.name,
+            Some(_) => return Err(bad(FamilyError::Fixed)),
+            None => return Err(bad(FamilyError::Unknown)),
+        };
         if !(lo.is_finite() && hi.is_finite()) {
-            return Err(bad(format!("[{lo}, {hi}]: both ends must be finite")));
+            return Err(bad(FamilyError::NotFinite(lo, hi)));
         }
         if lo > hi {
-            return Err(bad(format!("[{lo}, {hi}]: needs lo <= hi")));
+            return Err(bad(FamilyError::Reversed(lo, hi)));
         }
         Ok(KeyRange { key, lo, hi })
     }

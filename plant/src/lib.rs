@@ -15,7 +15,7 @@ mod plant;
 mod scene;
 pub mod stability;
 
-pub use family::{Family, KeyRange, FAMILY_KEYS};
+pub use family::{Family, KeyRange};
 /// The vector type of the plant's API (positions, velocities), so callers need no nalgebra.
 pub use nalgebra::Vector3;
 pub use oesophagus::{
@@ -23,5 +23,8 @@ pub use oesophagus::{
     ENERGY_CHECK_EVERY,
 };
 pub use plant::Plant;
-pub use scene::{Integrator, Scene, SceneError, Sensor, UnsafeStep, MAX_OPEN_LOOP_RINGS, SCENE_KEYS};
+pub use scene::{
+    key_table, readme_table, FamilyError, FileError, Fuzz, Integrator, Key, Range, Scene, SceneError, Sensor,
+    UnsafeStep, Value, ValueError, FAMILY_KEYS, KEYS, MAX_OPEN_LOOP_RINGS, SCENE_KEYS,
+};
 pub use stability::{StepCheck, StepEstimate};

@@ -1,0 +1,124 @@
+//! The scene as text: a TOML file (keys exactly as the field names, the
+//! missing ones at their defaults) and the command line's `--set key=value`.
+
+use super::error::{FileError, SceneError, ValueError, FAMILY_TABLE};
+use super::keys::{key, Scene};
+use std::path::Path;
+
+/// The largest scene file read (a scene is a few hundred bytes).
+const MAX_FILE_BYTES: u64 = 1 << 20;
+
+impl Scene {
+    /// Parses and validates a scene from TOML text. Missing keys take the
+    /// default scene's value, so a file only needs what it changes.
+    pub fn from_toml_str(text: &str) -> Result<Scene, SceneError> {
+        let table = parse_table(text)?;
+        if table.contains_key(FAMILY_TABLE) {
+            return Err(SceneError::FamilyFile);
+        }
+        Scene::default().with_table(table)
+    }
+
+    /// Reads a scene file (see [`Scene::from_toml_str`]).
+    pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
+        let text = read_capped(path)?;
+        Scene::from_toml_str(&text).map_err(|e| in_file(path, e))
+    }
+
+    /// Applies one `key=value` override (the CLI's `--set`).
+    pub fn with_override(&self, assignment: &str) -> Result<Scene, SceneError> {
+        self.with_overrides(&[assignment])
+    }
+
+    /// Applies `key=value` overrides (the CLI's `--set`, in order; a later
+    /// one of the same key wins), then validates the result once, so the
+    /// order of keys that constrain each other does not matter. Each value
+    /// is exactly one TOML value: a line break cannot smuggle in other keys.
+    pub fn with_overrides<S: AsRef<str>>(&self, assignments: &[S]) -> Result<Scene, SceneError> {
+        let mut table = toml::Table::new();
+        for assignment in assignments {
+            let (key, value) = override_value(assignment.as_ref())?;
+            table.insert(key, value);
+        }
+        self.with_table(table)
+    }
+
+    /// This scene with the keys of `table` replaced, then validated.
+    pub(crate) fn with_table(&self, table: toml::Table) -> Result<Scene, SceneError> {
+        if let Some(bad) = table.keys().find(|k| key(k).is_none()) {
+            return Err(SceneError::UnknownKey(bad.clone()));
+        }
+        let mut merged = toml::Table::try_from(self).unwrap_or_default();
+        for (key, value) in table {
+            // Integers are fine where a float is expected (`k_s = 100`).
+            let value = match (merged.get(&key), value) {
+                (Some(toml::Value::Float(_)), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
+                (_, v) => v,
+            };
+            let check = value.clone();
+            merged.insert(key.clone(), value);
+            if let Err(e) = toml::Value::Table(merged.clone()).try_into::<Scene>() {
+                return Err(SceneError::BadValue {
+                    key,
+                    value: check.to_string(),
+                    reason: ValueError::Type(e),
+                });
+            }
+        }
+        let scene: Scene = toml::Value::Table(merged).try_into().map_err(SceneError::Toml)?;
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    /// The scene as TOML, every key, in file order (what `peristalsis scene` prints).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_default()
+    }
+}
+
+/// A scene file's text as a TOML table.
+pub(crate) fn parse_table(text: &str) -> Result<toml::Table, SceneError> {
+    text.parse().map_err(SceneError::Toml)
+}
+
+/// `error`, found in the file at `path`.
+pub(crate) fn in_file(path: &Path, error: SceneError) -> SceneError {
+    SceneError::File { path: path.display().to_string(), source: FileError::Scene(Box::new(error)) }
+}
+
+/// One `--set key=value`: a known key and one TOML value of one line.
+fn override_value(assignment: &str) -> Result<(String, toml::Value), SceneError> {
+    let (name, value) = assignment
+        .split_once('=')
+        .map(|(k, v)| (k.trim(), v.trim()))
+        .ok_or_else(|| SceneError::BadOverride(assignment.to_string()))?;
+    let declared = key(name).ok_or_else(|| SceneError::UnknownKey(name.to_string()))?;
+    let is_word = declared.range.is_word();
+    let bad =
+        |reason: ValueError| SceneError::BadValue { key: name.to_string(), value: value.to_string(), reason };
+    if value.contains(['\n', '\r']) {
+        return Err(bad(ValueError::MultiLine));
+    }
+    // Word keys may be given bare on a command line: `--set integrator=verlet`.
+    let quoted = if is_word && !value.starts_with('"') { format!("{value:?}") } else { value.to_string() };
+    let kind = || if is_word { ValueError::NotAWord } else { ValueError::NotANumber };
+    let mut parsed: toml::Table = format!("{name} = {quoted}").parse().map_err(|_| bad(kind()))?;
+    match (parsed.len(), parsed.remove(name)) {
+        (1, Some(v)) => Ok((name.to_string(), v)),
+        _ => Err(bad(kind())),
+    }
+}
+
+/// A scene (or family) file's text, refusing files over [`MAX_FILE_BYTES`]
+/// (`--scene /dev/zero` must not read forever).
+pub(crate) fn read_capped(path: &Path) -> Result<String, SceneError> {
+    use std::io::Read;
+    let fail = |source: FileError| SceneError::File { path: path.display().to_string(), source };
+    let file = std::fs::File::open(path).map_err(|e| fail(e.into()))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_FILE_BYTES + 1).read_to_end(&mut bytes).map_err(|e| fail(e.into()))?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(fail(FileError::TooLarge(MAX_FILE_BYTES)));
+    }
+    String::from_utf8(bytes).map_err(|_| fail(FileError::NotUtf8))
+}

@@ -1,0 +1,27 @@
+//! The scene: every physical and numerical parameter of one oesophagus model.
+//!
+//! Each key is declared once (`keys.rs`): its field, default, range, whether
+//! a family may vary it and its help. The key lists, the defaults,
+//! validation, the access by name, the fuzz's ranges and the README's key
+//! table ([`key_table`]) derive from [`KEYS`]. Loaded from TOML (keys exactly
+//! as the field names), with the paper's Table 1 as the default. Every way in
+//! goes through [`Scene::validate`], so a `Scene` a caller holds is always
+//! one the plant can run.
+
+mod check;
+mod declare;
+mod error;
+mod file;
+mod keys;
+mod table;
+mod words;
+
+pub use declare::{Fuzz, Key, Range, Value, MAX_OPEN_LOOP_RINGS};
+pub use error::{FamilyError, FileError, SceneError, ValueError, FAMILY_TABLE};
+pub(crate) use file::{in_file, parse_table, read_capped};
+pub use keys::{key, Scene, FAMILY_KEYS, KEYS, SCENE_KEYS};
+pub use table::{key_table, readme_table};
+pub use words::{Integrator, Sensor, UnsafeStep};
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,144 @@
+//! The scene's own tests: defaults, the file format, validation's messages,
+//! and the declarations against the struct.
+
+use super::*;
+use std::path::Path;
+
+#[test]
+fn default_is_the_papers_table_and_valid() {
+    let s = Scene::default();
+    s.validate().unwrap();
+    assert_eq!((s.rings, s.particles_per_ring, s.steps), (20, 24, 400));
+    assert!((s.bolus_z0 - 4.2).abs() < 1e-12);
+    assert!((s.ring_z(10) - s.bolus_z0).abs() < 1e-12);
+}
+
+#[test]
+fn toml_round_trips_and_partial_files_fill_defaults() {
+    let s = Scene::default();
+    assert_eq!(Scene::from_toml_str(&s.to_toml()).unwrap(), s);
+    let t = Scene::from_toml_str("k_s = 200\nsubsteps = 4").unwrap();
+    assert_eq!((t.k_s, t.substeps, t.rings), (200.0, 4, 20));
+}
+
+fn err(r: Result<Scene, SceneError>) -> String {
+    r.unwrap_err().to_string()
+}
+
+#[test]
+fn bad_scenes_name_the_key_and_range() {
+    let s = Scene::default();
+    assert!(err(s.with_override("particle_mass=-1")).contains("`particle_mass`"));
+    assert!(err(s.with_override("rings=40")).contains("5 to 32"));
+    let long = Scene { rings: 40, ..s.clone() };
+    assert!(long.validate_open_loop().is_ok());
+    let too_long = Scene { rings: MAX_OPEN_LOOP_RINGS + 1, ..s.clone() };
+    assert!(too_long.validate_open_loop().unwrap_err().to_string().contains("5 to 65536"));
+    assert!(err(s.with_override("bolus_diameter=7.8")).contains("`bolus_diameter`"));
+    assert!(err(s.with_override("bolus_z0=8")).contains("[0, length)"));
+    assert!(err(s.with_override("k_n=nan")).contains("`k_n`"));
+    assert!(err(s.with_override("dt=inf")).contains("`dt`"));
+    assert!(err(s.with_override("thickness=1.5")).contains("`thickness`"));
+    assert!(err(s.with_override("rings=2.5")).contains("`rings`"));
+    assert!(err(s.with_override("rings=-3")).contains("`rings`"));
+    assert!(err(s.with_override("springs=3")).contains("unknown scene key `springs`"));
+    assert!(err(s.with_override("k_s")).contains("key=value"));
+    assert!(err(s.with_override("k_s=abc")).contains("`k_s`"));
+    assert!(err(Scene::from_toml_str("k_s = [")).starts_with("scene:"));
+    assert!(err(Scene::from_toml_str("mass = 3")).contains("unknown scene key `mass`"));
+    assert!(err(Scene::from_toml_str("k_s = \"stiff\"")).contains("`k_s`"));
+    assert!(err(s.with_override("k_s=200\nunsafe_step=\"allow\"")).contains("one line"));
+    assert!(err(s.with_override("k_s=200 unsafe_step=3")).contains("`k_s`"));
+    assert!(err(s.with_override("length=1e308")).contains("`length`"));
+    assert!(err(s.with_override("radius=1e308")).contains("`radius`"));
+    assert!(err(s.with_override("thickness=1e-300")).contains("`thickness`"));
+    assert!(err(s.with_override("particle_mass=1e308")).contains("`particle_mass`"));
+}
+
+#[test]
+fn overrides_are_validated_together_in_any_order() {
+    let s = Scene::default();
+    // length 4 alone is too short for the default start (4.2); with the start moved it is fine.
+    assert!(s.with_overrides(&["length=4"]).is_err());
+    let a = s.with_overrides(&["length=4", "bolus_z0=2"]).unwrap();
+    let b = s.with_overrides(&["bolus_z0=2", "length=4"]).unwrap();
+    assert_eq!(a, b);
+    assert_eq!((a.length, a.bolus_z0), (4.0, 2.0));
+    // A later value of the same key wins.
+    assert_eq!(s.with_overrides(&["k_s=50", "k_s=60"]).unwrap().k_s, 60.0);
+}
+
+#[test]
+fn the_sensor_key_is_optional_and_named_when_bad() {
+    let s = Scene::default();
+    assert!(!s.to_toml().contains("sensor ="), "the default scene prints as before");
+    let side = s.with_override("sensor=side").unwrap();
+    assert_eq!(side.sensor, Sensor::Side);
+    assert!(side.to_toml().contains("sensor = \"side\""));
+    assert_eq!(Scene::from_toml_str(&side.to_toml()).unwrap(), side);
+    assert_eq!(Scene::from_toml_str("sensor = \"firing\"").unwrap(), s);
+    assert!(err(s.with_override("sensor=mask")).contains("`sensor`"));
+}
+
+#[test]
+fn scene_files_are_read_with_a_size_cap() {
+    let e = Scene::from_file(Path::new("/dev/zero")).unwrap_err();
+    let cause = std::error::Error::source(&e).map(ToString::to_string).unwrap_or_default();
+    assert!(matches!(e, SceneError::File { source: FileError::TooLarge(_), .. }), "{e:?}");
+    assert_eq!(cause, "larger than 1048576 bytes: not a scene file");
+}
+
+#[test]
+fn the_default_start_is_the_centre_of_ring_n_over_2_to_the_bit() {
+    let s = Scene::default();
+    assert_eq!(s.bolus_z0.to_bits(), s.ring_z(s.rings / 2).to_bits());
+}
+
+#[test]
+fn the_declarations_are_the_fields_in_file_order() {
+    // Every field serialises (sensor only when not the default), in declaration order.
+    let side = Scene { sensor: Sensor::Side, ..Scene::default() };
+    let table = toml::Table::try_from(&side).unwrap();
+    let fields: Vec<&str> = table.keys().map(String::as_str).collect();
+    let text = side.to_toml();
+    let printed: Vec<&str> = text.lines().filter_map(|l| l.split(" = ").next()).collect();
+    assert_eq!(printed, SCENE_KEYS);
+    let mut sorted = SCENE_KEYS.to_vec();
+    sorted.sort_unstable();
+    assert_eq!(fields, sorted);
+    for key in KEYS {
+        let value = side.value(key.name).unwrap();
+        assert_eq!(key.range.is_word(), matches!(value, Value::Word(_)), "{}", key.name);
+        // Only real keys vary in a family, and every real one may.
+        assert_eq!(key.family, matches!(value, Value::Real(_)), "{}", key.name);
+        assert!(!key.help.is_empty() && !key.help.contains('\n'), "{}", key.name);
+    }
+    assert_eq!(FAMILY_KEYS.len(), 13);
+    assert!(side.clone().real_mut("rings").is_none());
+    assert_eq!(side.clone().real_mut("k_s").map(|v| *v), Some(100.0));
+}
+
+#[test]
+fn every_word_of_a_word_key_reads() {
+    for key in KEYS {
+        if let Range::Word(words) = key.range {
+            for word in words {
+                let scene = Scene::default().with_override(&format!("{}={word}", key.name)).unwrap();
+                assert_eq!(scene.value(key.name), Some(Value::Word(word)));
+            }
+        }
+    }
+}
+
+#[test]
+fn a_file_error_keeps_its_cause_as_the_source() {
+    let dir = std::env::temp_dir().join(format!("plant-scene-file-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, "k_s = -1\n").unwrap();
+    let e = Scene::from_file(&path).unwrap_err();
+    assert_eq!(e.to_string(), format!("scene file {}", path.display()));
+    let cause = std::error::Error::source(&e).unwrap().to_string();
+    assert!(cause.starts_with("scene key `k_s` = -1: must be"), "{cause}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
