@@ -28,7 +28,7 @@ fn main() {
         clock.elapsed().as_secs_f64()
     );
     print!("{}", tally.markdown());
-    for mode in hil::fuzz::MODES {
+    for &mode in hil::fuzz::MODES {
         println!("\n{mode}: {} scenes ran (to the end or stopped by the guards)", tally.ran(mode));
     }
     println!("\nviolations (exit 0 with a non-physical result): {}", tally.violations.len());

@@ -12,11 +12,16 @@
 use crate::policy::FixedPolicy;
 use controller::rand_core::{RngCore as _, SeedableRng as _};
 use controller::Window;
-use plant::{Oesophagus, PlantError, Scene};
+use plant::{Fuzz, Oesophagus, PlantError, Scene, Value, KEYS};
 use std::collections::BTreeMap;
 
-/// The `unsafe_step` modes, as a scene spells them.
-pub const MODES: [&str; 3] = ["refuse", "substep", "allow"];
+/// The `unsafe_step` modes, as a scene spells them: every scene runs under each
+/// (the key the declarations mark [`Fuzz::EachRun`]).
+pub const MODES: &[&str] = plant::UnsafeStep::SPELLINGS;
+
+/// The keys the coherent geometry of [`random_overrides`] draws (the ones
+/// declared [`Fuzz::Geometry`]), in the order it writes them.
+const GEOMETRY: [&str; 5] = ["radius", "thickness", "length", "bolus_diameter", "bolus_z0"];
 
 /// The oracle's energy bound: this times (the start's energy plus every
 /// particle moved a ring radius against its tether and its share of the
@@ -95,41 +100,37 @@ pub fn random_overrides(rng: &mut rand_pcg::Pcg32) -> Vec<String> {
         base.bolus_diameter
     };
     let z0 = if length != base.length || unit() < 0.4 { length * unit() } else { base.bolus_z0 };
-    let geometry = [
-        ("radius", radius),
-        ("thickness", thickness),
-        ("length", length),
-        ("bolus_diameter", bolus),
-        ("bolus_z0", z0),
-    ];
-    for (key, value) in geometry {
+    for (key, value) in GEOMETRY.into_iter().zip([radius, thickness, length, bolus, z0]) {
         out.push(format!("{key}={value:e}"));
     }
-    let reals = [
-        ("particle_mass", base.particle_mass, 1.5),
-        ("k_s", base.k_s, 1.5),
-        ("bolus_mass", base.bolus_mass, 1.5),
-        ("k_n", base.k_n, 2.0),
-        ("gamma_n", base.gamma_n, 2.0),
-        ("f_c", base.f_c, 1.5),
-        ("dt", base.dt, 1.0),
-        ("sensor_threshold", base.sensor_threshold, 1.0),
-    ];
-    for (key, default, spread) in reals {
-        if unit() < 0.5 {
-            let value = decades(&mut unit, default, spread);
-            out.push(format!("{key}={value:e}"));
+    // The other keys as declared, one kind of draw after the other, each in file order.
+    for key in KEYS {
+        if let (Fuzz::Decades(spread), Some(Value::Real(default))) = (key.fuzz, base.value(key.name)) {
+            if unit() < 0.5 {
+                let value = decades(&mut unit, default, spread);
+                out.push(format!("{}={value:e}", key.name));
+            }
         }
     }
-    let ints = [("rings", 5.0, 32.0), ("particles_per_ring", 3.0, 48.0), ("substeps", 1.0, 8.0)];
-    for (key, lo, hi) in ints {
-        if unit() < 0.5 {
-            out.push(format!("{key}={}", (lo + unit() * (hi - lo + 1.0)).floor()));
+    for key in KEYS {
+        if let Fuzz::Count(lo, hi) = key.fuzz {
+            if unit() < 0.5 {
+                let (lo, hi) = (f64::from(lo), f64::from(hi));
+                out.push(format!("{}={}", key.name, (lo + unit() * (hi - lo + 1.0)).floor()));
+            }
         }
     }
-    out.push(format!("steps={}", 1 + (unit() * 200.0) as u32));
-    if unit() < 0.2 {
-        out.push("integrator=\"tether_exact\"".into());
+    for key in KEYS {
+        if let Fuzz::Short(most) = key.fuzz {
+            out.push(format!("{}={}", key.name, 1 + (unit() * f64::from(most)) as u32));
+        }
+    }
+    for key in KEYS {
+        if let Fuzz::Word(word) = key.fuzz {
+            if unit() < 0.2 {
+                out.push(format!("{}=\"{word}\"", key.name));
+            }
+        }
     }
     // Now and then one key far out of its range.
     if unit() < 0.1 {
@@ -302,6 +303,16 @@ mod tests {
         assert_eq!(run_scene(&stiff, "refuse", 1e9), Outcome::Refused);
         assert!(matches!(run_scene(&stiff, "substep", 1e9), Outcome::Completed { raised: true, .. }));
         assert_eq!(run_scene(&["rings=0".into()], "allow", 1e9), Outcome::Invalid("rings".into()));
+    }
+
+    #[test]
+    fn the_geometry_drawn_is_the_geometry_declared_and_the_modes_are_unsafe_steps() {
+        let declared: Vec<&str> = KEYS.iter().filter(|k| k.fuzz == Fuzz::Geometry).map(|k| k.name).collect();
+        let mut drawn = GEOMETRY.to_vec();
+        drawn.sort_by_key(|name| KEYS.iter().position(|k| k.name == *name));
+        assert_eq!(drawn, declared);
+        let each: Vec<&str> = KEYS.iter().filter(|k| k.fuzz == Fuzz::EachRun).map(|k| k.name).collect();
+        assert_eq!(each, ["unsafe_step"]);
     }
 
     #[test]
