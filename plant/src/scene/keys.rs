@@ -54,17 +54,17 @@ declare_scene! {
         steps: u32 = 400, Range::Count(1, 100_000_000), family: false, fuzz: Fuzz::Short(200);
         /// Mean outward radial displacement above which a ring's neuron may fire.
         sensor_threshold: f64 = 0.05, Range::NonNegative, family: true, fuzz: Fuzz::Decades(1.0);
-        /// The time integrator of the physics substeps.
+        /// The integrator of the physics substeps: velocity Verlet, or the tethers solved exactly (Numerics).
         ///
         /// See [`Integrator`].
         integrator: Integrator = Integrator::Verlet, Range::Word(Integrator::SPELLINGS),
             family: false, fuzz: Fuzz::Word("tether_exact");
-        /// What to do when the physics step is above the scene's safe step.
+        /// What to do when the physics step is above the safe step: refuse the scene, raise substeps, or run it.
         ///
         /// See [`UnsafeStep`].
         unsafe_step: UnsafeStep = UnsafeStep::Refuse, Range::Word(UnsafeStep::SPELLINGS),
             family: false, fuzz: Fuzz::EachRun;
-        /// What the sensor word tells: the firing ring, or with its side.
+        /// What the sensor word tells: the firing ring's bit, or with the next ring's when the bolus is ahead.
         ///
         /// See [`Sensor`]. Left out of a scene's TOML when it is the paper's
         /// `firing`, so older files and outputs read and print as before.
