@@ -133,3 +133,82 @@ fn the_c_reference_plant_agrees_with_the_rust_plant() {
     }
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// The `s.KEY = VALUE;` lines of `cref_default_scene` in plant.c: the C's scene, key by key.
+fn c_default_scene() -> std::collections::BTreeMap<String, String> {
+    let path = repo_root().join("bench/c-reference/plant.c");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let body =
+        text.split("cref_scene cref_default_scene(void) {").nth(1).expect("cref_default_scene in plant.c");
+    let body = body.split("return s;").next().unwrap_or_default();
+    body.lines()
+        .filter_map(|line| line.trim().strip_prefix("s.")?.strip_suffix(';')?.split_once(" = "))
+        .map(|(key, value)| (key.to_string(), value.to_string()))
+        .collect()
+}
+
+/// The C reference is written for the default scene: every scene key is either a field of its
+/// `cref_default_scene` (plant.c) holding the Rust default's value, or one the C does not have,
+/// whose default is what the C's code does. The destructuring is exhaustive: a new scene key does
+/// not compile here until it is sorted into one of the two (no C compiler needed).
+#[test]
+fn the_c_reference_holds_every_scene_key_or_does_what_its_default_says() {
+    let Scene {
+        rings,
+        particles_per_ring,
+        length,
+        radius,
+        thickness,
+        particle_mass,
+        k_s,
+        bolus_diameter,
+        bolus_mass,
+        bolus_z0,
+        k_n,
+        gamma_n,
+        f_c,
+        dt,
+        substeps,
+        steps,
+        sensor_threshold,
+        integrator,
+        unsafe_step,
+        sensor,
+    } = Scene::default();
+    let in_c = [
+        ("rings", f64::from(rings)),
+        ("particles_per_ring", f64::from(particles_per_ring)),
+        ("length", length),
+        ("radius", radius),
+        ("thickness", thickness),
+        ("particle_mass", particle_mass),
+        ("k_s", k_s),
+        ("bolus_diameter", bolus_diameter),
+        ("bolus_mass", bolus_mass),
+        ("k_n", k_n),
+        ("gamma_n", gamma_n),
+        ("f_c", f_c),
+        ("dt", dt),
+        ("steps", f64::from(steps)),
+        ("sensor_threshold", sensor_threshold),
+    ];
+    let c = c_default_scene();
+    for (key, value) in in_c {
+        let text = c.get(key).unwrap_or_else(|| panic!("plant.c's default scene has no `{key}`"));
+        assert_eq!(text.parse::<f64>().ok(), Some(value), "`{key}`: C {text}, Rust {value}");
+    }
+    // The start: the centre of ring N/2, computed alike.
+    assert_eq!(
+        c.get("bolus_z0").map(String::as_str),
+        Some("((double)(s.rings / 2) + 0.5) * s.length / (double)s.rings")
+    );
+    assert_eq!(bolus_z0.to_bits(), ((f64::from(rings / 2) + 0.5) * length / f64::from(rings)).to_bits());
+    assert_eq!(c.len(), in_c.len() + 1, "plant.c's default scene has keys this test does not know: {c:?}");
+    // Not in the C: what its code does.
+    assert_eq!(substeps, 1, "the C takes one physics step per control period");
+    assert_eq!(integrator, plant::Integrator::Verlet, "the C integrates with velocity Verlet");
+    assert_eq!(sensor, plant::Sensor::Firing, "the C's sensor word is the firing ring's bit");
+    // The step check is the Rust plant's; the default scene's step is safe, so any mode runs it.
+    let _ = unsafe_step;
+    assert!(plant::Oesophagus::new(&Scene::default()).is_ok_and(|p| p.step_check().safe));
+}

@@ -2,11 +2,47 @@
 //! points), the start state, the input deck, and the window driver's
 //! parameters. They must agree atom by atom, so they are written here together.
 
-use super::{num, Actuation, Options, DRIVER_PARAMS, DRIVER_TEMPLATE};
+use super::{num, Actuation, LammpsError, Options, DRIVER_PARAMS, DRIVER_TEMPLATE};
 use crate::oesophagus::Oesophagus;
-use crate::scene::Scene;
+use crate::scene::{Integrator, Scene};
 use controller::{Window, WINDOW_LEN};
 use std::fmt::Write as _;
+
+/// Where each scene key goes in the files, or why it needs none; refuses
+/// what LAMMPS cannot run. The destructuring is exhaustive: a new scene key
+/// does not compile until it is sorted here (and plant/tests/lammps_export.rs
+/// checks that a key said to be written changes the files).
+pub(super) fn exportable(scene: &Scene) -> Result<(), LammpsError> {
+    let Scene {
+        rings: _,              // atoms and groups (data, deck, coupling), RINGS (driver)
+        particles_per_ring: _, // the same; PER_RING
+        length: _,             // the box's z period; LENGTH
+        radius: _,             // the anchors (data); RADIUS, the coupling's radius
+        thickness: _,          // the membrane atoms' diameter, the neighbour skin
+        particle_mass: _,      // set type 1 mass
+        k_s: _,                // fix spring/self
+        bolus_diameter: _,     // the bolus atom's diameter
+        bolus_mass: _,         // set type 2 mass
+        bolus_z0: _,           // the start state (start.lammps)
+        k_n: _,                // pair_style gran/hertz/history
+        gamma_n: _,            // the same
+        f_c: _,                // the contraction's atom variables; F_C
+        dt: _,                 // timestep dt / substeps
+        substeps: _,           // the same, and the runs' lengths; SUBSTEPS
+        steps: _,              // the runs' lengths; STEPS, the coupling's steps
+        sensor_threshold: _,   // THRESHOLD, the coupling's threshold
+        integrator,            // LAMMPS's fix nve is velocity Verlet: anything else is refused
+        unsafe_step: _,        // applied by the plant when built: its substeps are exported
+        sensor: _,             // the coupling's sensor (a window acts on the firing ring alone)
+    } = scene;
+    if *integrator != Integrator::Verlet {
+        return Err(LammpsError::Invalid(
+            "LAMMPS integrates with velocity Verlet (fix nve); set integrator = \"verlet\" to export or run it"
+                .into(),
+        ));
+    }
+    Ok(())
+}
 
 /// Atom IDs of ring `k`'s particles, as a LAMMPS range `a:b`.
 pub(super) fn ring_ids(scene: &Scene, k: u32) -> String {

@@ -45,7 +45,7 @@ mod files;
 mod in_process;
 mod library;
 pub use coupling::{Coupling, RingGroups};
-use files::{data_file, deck, driver, start_file};
+use files::{data_file, deck, driver, exportable, start_file};
 pub use in_process::{launcher_rank, LammpsPlant, Timing};
 pub use library::{finalize_mpi, library_available};
 
@@ -147,12 +147,7 @@ fn deck_writer<'a>(
     dir: &'a Path,
 ) -> Result<impl Fn(&str, &str) -> Result<PathBuf, LammpsError> + 'a, LammpsError> {
     let scene = start.scene();
-    if scene.integrator != crate::Integrator::Verlet {
-        return Err(LammpsError::Invalid(
-            "LAMMPS integrates with velocity Verlet (fix nve); set integrator = \"verlet\" to export or run it"
-                .into(),
-        ));
-    }
+    exportable(scene)?;
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let write = move |name: &str, text: &str| -> Result<PathBuf, LammpsError> {
         let path = dir.join(name);
