@@ -13,6 +13,17 @@
 use crate::contact::Hertz;
 use nalgebra::Vector3;
 
+/// Why a membrane particle has no balance point around the bolus.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum EquilibriumError {
+    /// The ray from the bolus through the anchor has no direction.
+    #[error("a tether point sits at the bolus centre; move bolus_z0")]
+    AnchorAtBolusCentre,
+    /// The balance along the ray did not converge.
+    #[error("no balance point found for a particle at distance {distance} from the bolus")]
+    NoBalancePoint { distance: f64 },
+}
+
 /// The membrane's balance around the bolus held at one position: where
 /// each particle rests, one particle at a time (so a caller can write the
 /// start into buffers it already has).
@@ -46,7 +57,7 @@ impl<'a> Balance<'a> {
     /// image nearest the bolus): on the ray from the bolus through the
     /// anchor, or the anchor itself out of contact.
     #[inline]
-    pub fn rest_position(&mut self, anchor: Vector3<f64>) -> Result<Vector3<f64>, String> {
+    pub fn rest_position(&mut self, anchor: Vector3<f64>) -> Result<Vector3<f64>, EquilibriumError> {
         let hertz = self.hertz;
         let mut d = anchor - self.bolus;
         d.z -= self.length * (d.z / self.length).round();
@@ -55,7 +66,7 @@ impl<'a> Balance<'a> {
             return Ok(anchor);
         }
         if r0 == 0.0 {
-            return Err("a tether point sits at the bolus centre; move bolus_z0".to_string());
+            return Err(EquilibriumError::AnchorAtBolusCentre);
         }
         let s = match self.solved.iter().find(|(bits, _)| *bits == r0.to_bits()) {
             Some(&(_, s)) => s,
@@ -73,7 +84,7 @@ impl<'a> Balance<'a> {
 }
 
 /// The root in s of g(s) = F_hertz(r_sum - s r0) - k_s (s - 1) r0 on [1, r_sum / r0].
-fn solve_ray(r0: f64, k_s: f64, hertz: &Hertz) -> Result<f64, String> {
+fn solve_ray(r0: f64, k_s: f64, hertz: &Hertz) -> Result<f64, EquilibriumError> {
     let g = |s: f64| hertz.elastic_force(hertz.r_sum - s * r0) - k_s * (s - 1.0) * r0;
     let (mut lo, mut hi) = (1.0, hertz.r_sum / r0);
     let mut s = 0.5 * (lo + hi);
@@ -97,7 +108,7 @@ fn solve_ray(r0: f64, k_s: f64, hertz: &Hertz) -> Result<f64, String> {
     if s.is_finite() {
         Ok(s)
     } else {
-        Err(format!("no balance point found for a particle at distance {r0} from the bolus"))
+        Err(EquilibriumError::NoBalancePoint { distance: r0 })
     }
 }
 

@@ -15,6 +15,7 @@ mod plant;
 mod scene;
 pub mod stability;
 
+pub use equilibrium::EquilibriumError;
 pub use family::{Family, KeyRange};
 /// The vector type of the plant's API (positions, velocities), so callers need no nalgebra.
 pub use nalgebra::Vector3;

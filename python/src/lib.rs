@@ -51,7 +51,7 @@ impl PyPlant {
         };
         let scene = base
             .and_then(|s| s.with_overrides(&overrides))
-            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+            .map_err(|e| PyValueError::new_err(with_causes(&e)))?;
         let start = Oesophagus::new(&scene).map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok(PyPlant { now: start.clone(), start })
     }
@@ -153,6 +153,17 @@ impl PyPlant {
         let outcome = self.now.step(actuator).map_err(|e| BlowUpError::new_err(e.to_string()))?;
         Ok((outcome.sensor.bits(), outcome.dz, actuator.bits()))
     }
+}
+
+/// An error and its causes, as the CLI prints them (`scene file F: why`).
+fn with_causes(error: &dyn std::error::Error) -> String {
+    let mut text = error.to_string();
+    let mut cause = error.source();
+    while let Some(e) = cause {
+        text += &format!(": {e}");
+        cause = e.source();
+    }
+    text
 }
 
 /// A window's paper notation, a(i-2) first: `window_notation(3) == "11000"`.

@@ -74,52 +74,94 @@ fn valid_id(id: &str) -> bool {
     !id.is_empty() && id.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
 }
 
+/// A coupling field out of its range (named, with the range).
+#[derive(Debug, thiserror::Error)]
+pub enum FieldError {
+    #[error("ring: {0} rings, allowed 1..={MAX_RINGS} (the sensor word's width)")]
+    Rings(usize),
+    #[error("steps = 0, allowed 1..")]
+    NoSteps,
+    #[error("substeps = 0, allowed 1..")]
+    NoSubsteps,
+    #[error("threshold = {0}, allowed: a finite number")]
+    Threshold(f64),
+    #[error("radius = {0}, allowed: finite and >= 0")]
+    Radius(f64),
+    #[error("ring {ring}: {field} = {id:?}, allowed: a LAMMPS group name ([A-Za-z0-9_]+)")]
+    RingGroup { ring: usize, field: &'static str, id: String },
+    #[error("{field} = {id:?}, allowed: a LAMMPS group name ([A-Za-z0-9_]+)")]
+    Group { field: &'static str, id: String },
+    #[error("force ({axis}) = {id:?}, allowed: an atom variable name or \"\"")]
+    Force { axis: &'static str, id: String },
+}
+
+/// Why a coupling file was refused.
+#[derive(Debug, thiserror::Error)]
+#[error("coupling file {}", path.display())]
+pub struct CouplingError {
+    /// The file.
+    pub path: PathBuf,
+    /// Why.
+    #[source]
+    pub source: CouplingFault,
+}
+
+/// What was wrong with a coupling file.
+#[derive(Debug, thiserror::Error)]
+pub enum CouplingFault {
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+    #[error(transparent)]
+    Toml(#[from] toml::de::Error),
+    #[error(transparent)]
+    Field(#[from] FieldError),
+}
+
 impl Coupling {
     /// Reads and checks a coupling file; `deck` becomes absolute (beside the file).
-    pub fn read(path: &Path) -> Result<Coupling, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let mut coupling: Coupling = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    pub fn read(path: &Path) -> Result<Coupling, CouplingError> {
+        let fail = |source: CouplingFault| CouplingError { path: path.to_path_buf(), source };
+        let text = std::fs::read_to_string(path).map_err(|e| fail(e.into()))?;
+        let mut coupling: Coupling = toml::from_str(&text).map_err(|e| fail(CouplingFault::Toml(e)))?;
         let dir = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
         coupling.deck = dir.join(&coupling.deck);
-        coupling.validate().map_err(|e| format!("{}: {e}", path.display()))?;
+        coupling.validate().map_err(|e| fail(e.into()))?;
         Ok(coupling)
     }
 
     /// The field that is out of range, named with its allowed range.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), FieldError> {
         let rings = self.ring.len();
         if rings == 0 || rings > MAX_RINGS as usize {
-            return Err(format!("ring: {rings} rings, allowed 1..={MAX_RINGS} (the sensor word's width)"));
+            return Err(FieldError::Rings(rings));
         }
         if self.steps == 0 {
-            return Err("steps = 0, allowed 1..".into());
+            return Err(FieldError::NoSteps);
         }
         if self.substeps == 0 {
-            return Err("substeps = 0, allowed 1..".into());
+            return Err(FieldError::NoSubsteps);
         }
         if !self.threshold.is_finite() {
-            return Err(format!("threshold = {}, allowed: a finite number", self.threshold));
+            return Err(FieldError::Threshold(self.threshold));
         }
         if !(self.radius.is_finite() && self.radius >= 0.0) {
-            return Err(format!("radius = {}, allowed: finite and >= 0", self.radius));
+            return Err(FieldError::Radius(self.radius));
         }
         for (k, r) in self.ring.iter().enumerate() {
             for (field, id) in [("sense", &r.sense), ("contract", &r.contract)] {
                 if !valid_id(id) {
-                    return Err(format!(
-                        "ring {k}: {field} = {id:?}, allowed: a LAMMPS group name ([A-Za-z0-9_]+)"
-                    ));
+                    return Err(FieldError::RingGroup { ring: k, field, id: id.clone() });
                 }
             }
         }
         for (field, id) in [("bolus", &self.bolus), ("contract", &self.contract)] {
             if !valid_id(id) {
-                return Err(format!("{field} = {id:?}, allowed: a LAMMPS group name ([A-Za-z0-9_]+)"));
+                return Err(FieldError::Group { field, id: id.clone() });
             }
         }
-        for (axis, v) in ["x", "y", "z"].iter().zip(&self.force) {
+        for (axis, v) in ["x", "y", "z"].into_iter().zip(&self.force) {
             if !v.is_empty() && !valid_id(v) {
-                return Err(format!("force ({axis}) = {v:?}, allowed: an atom variable name or \"\""));
+                return Err(FieldError::Force { axis, id: v.clone() });
             }
         }
         Ok(())
@@ -171,11 +213,11 @@ mod tests {
         assert_eq!(back, c);
         assert!(c.validate().is_ok());
         let bad = Coupling { ring: Vec::new(), ..c.clone() };
-        assert!(bad.validate().unwrap_err().contains("allowed 1..=32"));
+        assert!(bad.validate().unwrap_err().to_string().contains("allowed 1..=32"));
         let mut bad = c.clone();
         bad.ring[3].sense = "ring 3".into();
-        assert!(bad.validate().unwrap_err().starts_with("ring 3: sense"));
+        assert!(bad.validate().unwrap_err().to_string().starts_with("ring 3: sense"));
         let bad = Coupling { threshold: f64::NAN, ..c };
-        assert!(bad.validate().unwrap_err().starts_with("threshold"));
+        assert!(bad.validate().unwrap_err().to_string().starts_with("threshold"));
     }
 }

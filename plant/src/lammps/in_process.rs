@@ -101,9 +101,8 @@ impl LammpsPlant {
     /// with the message in the log. The groups and variables the coupling names are checked
     /// first, so a wrong name is an error here instead.
     pub fn open(coupling: &Coupling, log: Option<&Path>) -> Result<LammpsPlant, LammpsError> {
-        coupling.validate().map_err(invalid)?;
-        let api =
-            api().map_err(|reason| LammpsError::NotInstalled { program: "liblammps".into(), reason })?;
+        coupling.validate()?;
+        let api = api().map_err(LammpsError::Library)?;
         let deck = coupling
             .deck
             .canonicalize()
@@ -112,8 +111,7 @@ impl LammpsPlant {
         let args: Vec<std::ffi::CString> = ["peristalsis", "-log", &log, "-screen", "none", "-nocite"]
             .iter()
             .map(|a| c_string(a))
-            .collect::<Result<_, _>>()
-            .map_err(invalid)?;
+            .collect::<Result<_, _>>()?;
         let mut argv: Vec<*mut c_char> = args.iter().map(|a| a.as_ptr().cast_mut()).collect();
         // SAFETY: argv holds argc valid C strings that outlive the call; LAMMPS copies them.
         let handle =
@@ -146,7 +144,7 @@ impl LammpsPlant {
     /// Runs the deck from its own folder.
     fn load(&mut self, deck: &Path) -> Result<(), LammpsError> {
         let dir = deck.parent().unwrap_or(Path::new("/"));
-        let path = c_string(&deck.display().to_string()).map_err(invalid)?;
+        let path = c_string(&deck.display().to_string())?;
         let _guard = CWD.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
         let back = std::env::current_dir().map_err(|source| LammpsError::Io { path: ".".into(), source })?;
         std::env::set_current_dir(dir)
@@ -237,13 +235,13 @@ impl LammpsPlant {
     }
 
     fn has_id(&self, category: &str, name: &str) -> Result<bool, LammpsError> {
-        let (c, n) = (c_string(category).map_err(invalid)?, c_string(name).map_err(invalid)?);
+        let (c, n) = (c_string(category)?, c_string(name)?);
         // SAFETY: a live handle and valid C strings.
         Ok(unsafe { (self.api.has_id)(self.handle, c.as_ptr(), n.as_ptr()) } == 1)
     }
 
     fn global_f64(&self, name: &str) -> Result<f64, LammpsError> {
-        let c = c_string(name).map_err(invalid)?;
+        let c = c_string(name)?;
         // SAFETY: a live handle; "dt" is a double in LAMMPS (extract_global's documented type).
         let p = unsafe { (self.api.extract_global)(self.handle, c.as_ptr()) }.cast::<f64>();
         // SAFETY: null or a pointer to LAMMPS's double.
@@ -251,7 +249,7 @@ impl LammpsPlant {
     }
 
     fn equal_variable(&self, name: &str) -> Result<f64, LammpsError> {
-        let c = c_string(name).map_err(invalid)?;
+        let c = c_string(name)?;
         // SAFETY: a live handle; for an equal-style variable LAMMPS returns a malloc'ed double.
         let p = unsafe { (self.api.extract_variable)(self.handle, c.as_ptr(), std::ptr::null()) };
         // SAFETY: null or a double LAMMPS allocated, which we free once.
@@ -264,7 +262,7 @@ impl LammpsPlant {
     }
 
     fn compute_ptr(&self, name: &str, kind: c_int) -> Result<*mut std::ffi::c_void, LammpsError> {
-        let c = c_string(name).map_err(invalid)?;
+        let c = c_string(name)?;
         // SAFETY: a live handle and a valid C string.
         let p = unsafe { (self.api.extract_compute)(self.handle, c.as_ptr(), STYLE_GLOBAL, kind) };
         if p.is_null() {
@@ -282,7 +280,7 @@ impl LammpsPlant {
     }
 
     fn command(&mut self, text: &str) -> Result<(), LammpsError> {
-        let c = c_string(text).map_err(invalid)?;
+        let c = c_string(text)?;
         // SAFETY: a live handle and a valid C string.
         let done = unsafe { (self.api.command)(self.handle, c.as_ptr()) };
         if done.is_null() && !text.trim().is_empty() && !text.trim_start().starts_with('#') {
@@ -296,7 +294,7 @@ impl LammpsPlant {
     }
 
     fn commands(&mut self, lines: &[String]) -> Result<(), LammpsError> {
-        let c = c_string(&lines.join("\n")).map_err(invalid)?;
+        let c = c_string(&lines.join("\n"))?;
         // SAFETY: a live handle and a valid C string.
         unsafe { (self.api.commands_string)(self.handle, c.as_ptr()) };
         Ok(())

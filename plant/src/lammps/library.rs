@@ -68,16 +68,45 @@ fn open_library(path: &std::path::Path) -> Result<libloading::Library, libloadin
     unsafe { libloading::Library::new(path) }
 }
 
+/// Why the LAMMPS library could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum LibraryError {
+    /// No candidate opened: each path tried, with why (several, so listed, not one source).
+    #[error(
+        "no LAMMPS library could be opened (tried {})",
+        tried.iter().map(|(path, e)| format!("{}: {e}", path.display())).collect::<Vec<_>>().join("; ")
+    )]
+    NotFound { tried: Vec<(PathBuf, libloading::Error)> },
+    /// A library opened, but a function the plant calls is missing from it.
+    #[error("{}: not LAMMPS's C library as the plant declares it", path.display())]
+    Symbol {
+        path: PathBuf,
+        #[source]
+        source: libloading::Error,
+    },
+}
+
+/// A text for LAMMPS that holds a NUL byte (LAMMPS commands never do).
+#[derive(Debug, thiserror::Error)]
+#[error("a NUL byte in `{}`", text.escape_debug())]
+pub struct NulInText {
+    text: String,
+    #[source]
+    source: std::ffi::NulError,
+}
+
 impl Api {
-    fn load() -> Result<Api, String> {
+    fn load() -> Result<Api, LibraryError> {
         let mut tried = Vec::new();
         for path in candidates() {
             match open_library(&path) {
-                Ok(library) => return Api::resolve(library).map_err(|e| format!("{}: {e}", path.display())),
-                Err(e) => tried.push(format!("{}: {e}", path.display())),
+                Ok(library) => {
+                    return Api::resolve(library).map_err(|source| LibraryError::Symbol { path, source })
+                }
+                Err(e) => tried.push((path, e)),
             }
         }
-        Err(format!("{} (tried {})", super::INSTALL_HINT, tried.join("; ")))
+        Err(LibraryError::NotFound { tried })
     }
 
     fn resolve(library: libloading::Library) -> Result<Api, libloading::Error> {
@@ -104,9 +133,9 @@ impl Api {
 }
 
 /// The process's LAMMPS library, loaded on first use.
-pub(crate) fn api() -> Result<&'static Api, String> {
-    static API: OnceLock<Result<Api, String>> = OnceLock::new();
-    API.get_or_init(Api::load).as_ref().map_err(Clone::clone)
+pub(crate) fn api() -> Result<&'static Api, &'static LibraryError> {
+    static API: OnceLock<Result<Api, LibraryError>> = OnceLock::new();
+    API.get_or_init(Api::load).as_ref()
 }
 
 /// Whether the LAMMPS library can be loaded (for tests that skip without it).
@@ -115,8 +144,8 @@ pub fn library_available() -> bool {
 }
 
 /// A C string of `text`; LAMMPS commands never hold NUL, so one is an error naming the text.
-pub(crate) fn c_string(text: &str) -> Result<CString, String> {
-    CString::new(text).map_err(|_| format!("a NUL byte in `{}`", text.escape_debug()))
+pub(crate) fn c_string(text: &str) -> Result<CString, NulInText> {
+    CString::new(text).map_err(|source| NulInText { text: text.to_string(), source })
 }
 
 /// Set once an instance was opened, so [`finalize_mpi`] knows MPI was started.

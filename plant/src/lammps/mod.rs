@@ -44,10 +44,10 @@ mod coupling;
 mod files;
 mod in_process;
 mod library;
-pub use coupling::{Coupling, RingGroups};
+pub use coupling::{Coupling, CouplingError, CouplingFault, FieldError, RingGroups};
 use files::{data_file, deck, driver, exportable, start_file};
 pub use in_process::{launcher_rank, LammpsPlant, Timing};
-pub use library::{finalize_mpi, library_available};
+pub use library::{finalize_mpi, library_available, LibraryError, NulInText};
 
 /// The Python driver for window policies; [`export`] fills in its parameters.
 const DRIVER_TEMPLATE: &str = include_str!("../../lammps/driver.py");
@@ -116,6 +116,16 @@ pub enum LammpsError {
     Invalid(String),
     #[error("{INSTALL_HINT} (cannot start `{program}`: {reason})")]
     NotInstalled { program: String, reason: String },
+    /// The LAMMPS library did not load (the same for the whole process).
+    #[error("{INSTALL_HINT}")]
+    Library(#[source] &'static LibraryError),
+    #[error(transparent)]
+    Coupling(#[from] CouplingError),
+    /// The coupling given to [`LammpsPlant::open`] is out of range.
+    #[error("coupling")]
+    CouplingField(#[from] FieldError),
+    #[error(transparent)]
+    Nul(#[from] NulInText),
     #[error("`{command}` failed ({status}): {message}")]
     Failed { command: String, status: String, message: String },
     #[error("trajectory {path}, line {line}: {reason}")]
@@ -205,7 +215,7 @@ pub fn export_coupled(start: &Oesophagus, dir: &Path) -> Result<PathBuf, LammpsE
 /// log there too).
 pub fn open_export(start: &Oesophagus, dir: &Path) -> Result<LammpsPlant, LammpsError> {
     let path = export_coupled(start, dir)?;
-    let coupling = Coupling::read(&path).map_err(LammpsError::Invalid)?;
+    let coupling = Coupling::read(&path)?;
     LammpsPlant::open(&coupling, Some(&dir.join("log.lammps")))
 }
 

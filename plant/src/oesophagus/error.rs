@@ -7,8 +7,9 @@ use crate::stability::{StepEstimate, SAFETY, STEPS_PER_CONTACT};
 pub enum PlantError {
     #[error(transparent)]
     Scene(#[from] crate::scene::SceneError),
+    /// A membrane particle has no balance point (its reason shown inline).
     #[error("static equilibrium: {0}")]
-    Equilibrium(String),
+    Equilibrium(crate::equilibrium::EquilibriumError),
     /// The physics step is above the safe step and the scene says `unsafe_step = "refuse"`.
     #[error(
         "unsafe time step: dt / substeps = {step:.4e} is above the safe step {:.4e}, set by the {} \

@@ -26,7 +26,7 @@ pub enum SceneError {
     },
     /// The text is not TOML (the parser's message, without its excerpt).
     #[error("scene: {}", .0.message())]
-    Toml(toml::de::Error),
+    Toml(Box<toml::de::Error>),
     #[error("scene: the file has a [{FAMILY_TABLE}] table, so it describes a family of scenes: read it with Family")]
     FamilyFile,
     #[error("family key `{key}`: {reason}")]
@@ -44,7 +44,7 @@ pub enum ValueError {
     NotAWord,
     /// The reader's message (wrong type, unknown word).
     #[error("{}", .0.message())]
-    Type(toml::de::Error),
+    Type(Box<toml::de::Error>),
 }
 
 /// Why a scene file could not be read.

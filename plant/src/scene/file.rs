@@ -61,11 +61,12 @@ impl Scene {
                 return Err(SceneError::BadValue {
                     key,
                     value: check.to_string(),
-                    reason: ValueError::Type(e),
+                    reason: ValueError::Type(Box::new(e)),
                 });
             }
         }
-        let scene: Scene = toml::Value::Table(merged).try_into().map_err(SceneError::Toml)?;
+        let scene: Scene =
+            toml::Value::Table(merged).try_into().map_err(|e| SceneError::Toml(Box::new(e)))?;
         scene.validate()?;
         Ok(scene)
     }
@@ -78,7 +79,7 @@ impl Scene {
 
 /// A scene file's text as a TOML table.
 pub(crate) fn parse_table(text: &str) -> Result<toml::Table, SceneError> {
-    text.parse().map_err(SceneError::Toml)
+    text.parse().map_err(|e| SceneError::Toml(Box::new(e)))
 }
 
 /// `error`, found in the file at `path`.

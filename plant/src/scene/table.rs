@@ -5,7 +5,8 @@ use super::declare::{Range, Value};
 use super::keys::{Scene, KEYS};
 
 /// The line before the README's generated table.
-pub const TABLE_START: &str = "<!-- scene keys: generated from plant/src/scene/keys.rs (plant::key_table); a test fails on drift -->";
+pub const TABLE_START: &str =
+    "<!-- scene keys: generated from plant/src/scene/keys.rs (plant::key_table); a test fails on drift -->";
 /// The line after it.
 pub const TABLE_END: &str = "<!-- end of scene keys -->";
 

@@ -81,7 +81,7 @@ impl PlantArgs {
         let dir = std::env::temp_dir().join(format!("peristalsis-lammps-{}", std::process::id()));
         let plant = match &self.coupling {
             Some(path) => {
-                let coupling = Coupling::read(path).map_err(|e| anyhow::anyhow!("--coupling {e}"))?;
+                let coupling = Coupling::read(path).context("--coupling")?;
                 let rings = start.scene().rings as usize;
                 if coupling.ring.len() != rings {
                     bail!(
