@@ -28,13 +28,14 @@ fn exported(scene: &Scene, dir: &Path) -> Result<String, String> {
     Ok(text)
 }
 
-/// `key` moved off the default by a little (a number), or each other word.
+/// `key` moved off the default by a little (a number; 0.01 from 0), or each other word.
 fn moved(key: &str, range: &Range, default: Value) -> Vec<String> {
     match (range, default) {
         (Range::Word(words), Value::Word(w)) => {
             words.iter().filter(|o| **o != w).map(|o| format!("{key}={o}")).collect()
         }
         (Range::Start, Value::Real(v)) => vec![format!("{key}={:?}", v + 0.01)],
+        (_, Value::Real(v)) if v == 0.0 => vec![format!("{key}=0.01")],
         (_, Value::Real(v)) => vec![format!("{key}={:?}", v * 1.01)],
         (_, Value::Count(n)) => vec![format!("{key}={}", n + 1)],
         _ => panic!("{key}: a value of another kind than its range"),
