@@ -55,9 +55,9 @@ fn every_scene_key_reaches_the_lammps_export_or_says_why_not() {
             match (exported(&scene, &dir.join(key.name)), why_not) {
                 // Refused (a word the export cannot run, e.g. another integrator): handled.
                 (Err(e), _) => assert!(e.contains(key.name), "{assignment}: refused without naming it: {e}"),
-                (Ok(text), None) => assert_ne!(text, reference, "{assignment}: the export does not carry it"),
+                (Ok(text), None) => assert!(text != reference, "{assignment}: the export does not carry it"),
                 (Ok(text), Some(why)) => {
-                    assert_eq!(text, reference, "{assignment} is written after all ({why})")
+                    assert!(text == reference, "{assignment} is written after all ({why})")
                 }
             }
         }
