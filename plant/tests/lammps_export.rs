@@ -35,7 +35,7 @@ fn moved(key: &str, range: &Range, default: Value) -> Vec<String> {
             words.iter().filter(|o| **o != w).map(|o| format!("{key}={o}")).collect()
         }
         (Range::Start, Value::Real(v)) => vec![format!("{key}={:?}", v + 0.01)],
-        (_, Value::Real(v)) if v == 0.0 => vec![format!("{key}=0.01")],
+        (_, Value::Real(0.0)) => vec![format!("{key}=0.01")],
         (_, Value::Real(v)) => vec![format!("{key}={:?}", v * 1.01)],
         (_, Value::Count(n)) => vec![format!("{key}={}", n + 1)],
         _ => panic!("{key}: a value of another kind than its range"),

@@ -114,8 +114,16 @@ pub enum LammpsError {
     Io { path: PathBuf, source: std::io::Error },
     #[error("export: {0}")]
     Invalid(String),
+    /// The program ran, and said LAMMPS is missing (`reason`: its words).
     #[error("{INSTALL_HINT} (cannot start `{program}`: {reason})")]
     NotInstalled { program: String, reason: String },
+    /// The program is not there.
+    #[error("{INSTALL_HINT} (cannot start `{program}`)")]
+    NotStarted {
+        program: String,
+        #[source]
+        source: std::io::Error,
+    },
     /// The LAMMPS library did not load (the same for the whole process).
     #[error("{INSTALL_HINT}")]
     Library(#[source] &'static LibraryError),
@@ -305,7 +313,7 @@ pub fn run(export: &Export) -> Result<Run, LammpsError> {
     let output = command.output().map_err(|e| {
         let program = command.get_program().to_string_lossy().into_owned();
         if e.kind() == std::io::ErrorKind::NotFound {
-            LammpsError::NotInstalled { program, reason: e.to_string() }
+            LammpsError::NotStarted { program, source: e }
         } else {
             LammpsError::Io { path: PathBuf::from(program), source: e }
         }
