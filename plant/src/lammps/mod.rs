@@ -44,10 +44,10 @@ mod coupling;
 mod files;
 mod in_process;
 mod library;
-pub use coupling::{Coupling, RingGroups};
-use files::{data_file, deck, driver, start_file};
+pub use coupling::{Coupling, CouplingError, CouplingFault, FieldError, RingGroups};
+use files::{data_file, deck, driver, exportable, start_file};
 pub use in_process::{launcher_rank, LammpsPlant, Timing};
-pub use library::{finalize_mpi, library_available};
+pub use library::{finalize_mpi, library_available, LibraryError, NulInText};
 
 /// The Python driver for window policies; [`export`] fills in its parameters.
 const DRIVER_TEMPLATE: &str = include_str!("../../lammps/driver.py");
@@ -114,8 +114,26 @@ pub enum LammpsError {
     Io { path: PathBuf, source: std::io::Error },
     #[error("export: {0}")]
     Invalid(String),
+    /// The program ran, and said LAMMPS is missing (`reason`: its words).
     #[error("{INSTALL_HINT} (cannot start `{program}`: {reason})")]
     NotInstalled { program: String, reason: String },
+    /// The program is not there.
+    #[error("{INSTALL_HINT} (cannot start `{program}`)")]
+    NotStarted {
+        program: String,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The LAMMPS library did not load (the same for the whole process).
+    #[error("{INSTALL_HINT}")]
+    Library(#[source] &'static LibraryError),
+    #[error(transparent)]
+    Coupling(#[from] CouplingError),
+    /// The coupling given to [`LammpsPlant::open`] is out of range.
+    #[error("coupling")]
+    CouplingField(#[from] FieldError),
+    #[error(transparent)]
+    Nul(#[from] NulInText),
     #[error("`{command}` failed ({status}): {message}")]
     Failed { command: String, status: String, message: String },
     #[error("trajectory {path}, line {line}: {reason}")]
@@ -147,12 +165,7 @@ fn deck_writer<'a>(
     dir: &'a Path,
 ) -> Result<impl Fn(&str, &str) -> Result<PathBuf, LammpsError> + 'a, LammpsError> {
     let scene = start.scene();
-    if scene.integrator != crate::Integrator::Verlet {
-        return Err(LammpsError::Invalid(
-            "LAMMPS integrates with velocity Verlet (fix nve); set integrator = \"verlet\" to export or run it"
-                .into(),
-        ));
-    }
+    exportable(scene)?;
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let write = move |name: &str, text: &str| -> Result<PathBuf, LammpsError> {
         let path = dir.join(name);
@@ -210,7 +223,7 @@ pub fn export_coupled(start: &Oesophagus, dir: &Path) -> Result<PathBuf, LammpsE
 /// log there too).
 pub fn open_export(start: &Oesophagus, dir: &Path) -> Result<LammpsPlant, LammpsError> {
     let path = export_coupled(start, dir)?;
-    let coupling = Coupling::read(&path).map_err(LammpsError::Invalid)?;
+    let coupling = Coupling::read(&path)?;
     LammpsPlant::open(&coupling, Some(&dir.join("log.lammps")))
 }
 
@@ -300,7 +313,7 @@ pub fn run(export: &Export) -> Result<Run, LammpsError> {
     let output = command.output().map_err(|e| {
         let program = command.get_program().to_string_lossy().into_owned();
         if e.kind() == std::io::ErrorKind::NotFound {
-            LammpsError::NotInstalled { program, reason: e.to_string() }
+            LammpsError::NotStarted { program, source: e }
         } else {
             LammpsError::Io { path: PathBuf::from(program), source: e }
         }
