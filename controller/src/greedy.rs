@@ -3,7 +3,7 @@
 
 use crate::bus::{ActuatorWord, SensorWord, MAX_RINGS};
 use crate::controller::Step;
-use crate::state::{StateSpace, MAX_DWELL_BUCKETS};
+use crate::state::{RowRule, StateSpace, MAX_DWELL_BUCKETS};
 use crate::table::{QTable, ACTIONS};
 use crate::value::{QValue, I8F24};
 use crate::window::{Window, WINDOW_LEN};
@@ -29,10 +29,8 @@ pub struct GreedyPolicy<const S: usize> {
     windows: [Window; S],
     rings: u32,
     mask: u32,
-    /// Rows per ring: buckets, or 0 when all rings share their rows.
-    stride: u32,
-    /// Row offset of the "ahead" rows: buckets in a side space, else 0.
-    ahead: u32,
+    /// Ring, bucket and side to row: the space's rule.
+    rule: RowRule,
     /// Steps from one edge to the next: `gaps[0] = e0 - 1`, `gaps[k] =
     /// e_k - e_(k-1)`, then 0 (no further edge).
     gaps: [u16; MAX_DWELL_BUCKETS],
@@ -98,8 +96,7 @@ impl<const S: usize> GreedyPolicy<S> {
             windows,
             rings,
             mask: u32::MAX >> (MAX_RINGS - rings),
-            stride: if space.is_shared() { 0 } else { space.buckets() as u32 },
-            ahead: if space.has_side() { space.buckets() as u32 } else { 0 },
+            rule: RowRule::new(&space),
             gaps,
             ring: NO_RING,
             bucket: 0,
@@ -161,7 +158,7 @@ impl<const S: usize> GreedyPolicy<S> {
         if bits & bits.wrapping_sub(1) == 0 {
             // No bit or one bit (the paper's word): its lowest bit is the ring,
             // 32 when no ring fires, which the bound check catches as "none".
-            self.step_ring(bits.trailing_zeros(), 0)
+            self.step_ring(bits.trailing_zeros(), self.rule.offset(false))
         } else {
             self.step_two_bits(sensor)
         }
@@ -173,13 +170,13 @@ impl<const S: usize> GreedyPolicy<S> {
     #[inline(never)]
     fn step_two_bits(&mut self, sensor: SensorWord) -> Step {
         match sensor.ring_on(self.rings) {
-            Some(ring) => self.step_ring(ring, self.ahead),
+            Some(ring) => self.step_ring(ring, self.rule.offset(true)),
             None => self.step_ring(MAX_RINGS, 0),
         }
     }
 
     /// The step for firing ring `ring` (>= `rings`: none), `side` rows on
-    /// from its dwell row (`ahead` for an ahead word, else 0). While the
+    /// from its dwell row ([`RowRule::offset`] of the word's side). While the
     /// same ring fires in the same bucket and on the same side, the step is
     /// the last one (no row, window or actuator word to compute).
     #[inline(always)]
@@ -220,7 +217,7 @@ impl<const S: usize> GreedyPolicy<S> {
     /// row's window and that window placed around the ring.
     #[inline(always)]
     fn place(&self, ring: u32, side: u32) -> Step {
-        let state = (ring * self.stride + self.bucket + side) as usize;
+        let state = self.rule.row(ring, self.bucket, side);
         let window = self.row_window(state);
         let actuator = if self.rings < WINDOW_LEN {
             window.actuate_by_ring(ring, self.rings)

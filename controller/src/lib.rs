@@ -9,7 +9,8 @@
 //! - [`QValue`]: the number a [`QTable`] holds; [`DefaultFixed`] (I8F24) on
 //!   target, `f32`/`f64` as float references, all through one update rule.
 //! - [`StateSpace`]: sensor word to table row (the paper's firing ring, or
-//!   firing ring x dwell bucket), with a name per row.
+//!   firing ring x dwell bucket), with a name and a label per row; the row
+//!   rule is written once there, and [`Tracker`] follows it step by step.
 //! - [`Controller`]: one step = sensor word (+ reward) in, actuator word out.
 //! - `Session` (`learning`): a controller with its RNG and episode settings,
 //!   start / step / end; what every learner (host, stdio, firmware) runs.
@@ -58,7 +59,7 @@ pub use schedule::{Decay, Schedule, ScheduleError};
 #[cfg(feature = "learning")]
 pub use session::Session;
 pub use settings::{Bootstrap, Epsilon, Exploration, Params, Rate, VISIT_HALF_LIFE};
-pub use state::{State, StateSpace, MAX_DWELL_BUCKETS, MAX_STATES};
+pub use state::{DwellRange, Label, State, StateSpace, Tracker, MAX_DWELL_BUCKETS, MAX_STATES};
 pub use table::{QTable, ACTIONS};
 pub use value::{DefaultFixed, QValue, I16F16, I4F12, I8F24};
 pub use window::{Window, WindowParseError, WINDOW_LEN};

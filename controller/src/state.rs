@@ -260,22 +260,184 @@ impl StateSpace {
         NO_EDGE
     }
 
-    /// The dwell bucket of dwell time `dwell`.
-    /// The bucket of a dwell time, by definition (the tracker keeps it incrementally).
-    #[cfg(test)]
-    fn bucket(&self, dwell: u16) -> usize {
+    /// The dwell bucket of dwell time `dwell`: the number of edges `<= dwell`
+    /// (the definition; the trackers keep it incrementally, one step at a time).
+    pub fn bucket(&self, dwell: u16) -> usize {
         self.edges().iter().take_while(|&&edge| edge <= dwell).count()
+    }
+
+    /// The row of ring `ring` firing for the `dwell`-th step in a row (1 on
+    /// the first), the bolus on `side` of its centre (ignored by spaces
+    /// without side rows); `None` for a ring beyond the tube. The definition
+    /// the trackers ([`Tracker`], [`crate::GreedyPolicy`]) follow step by step.
+    pub fn row(&self, ring: u32, dwell: u16, side: Side) -> Option<usize> {
+        if ring >= self.rings() {
+            return None;
+        }
+        let rule = RowRule::new(self);
+        // At most 7 edges: the bucket fits a u32.
+        let bucket = self.bucket(dwell) as u32;
+        Some(rule.row(ring, bucket, rule.offset(matches!(side, Side::Ahead))))
+    }
+
+    /// The row of `sensor` after its ring has fired `dwell` steps in a row:
+    /// [`StateSpace::row`] of its ring and side, "none" for no ring or a word
+    /// that does not fit the tube ([`SensorWord::ring_on`]).
+    pub fn row_of(&self, sensor: SensorWord, dwell: u16) -> usize {
+        match (sensor.ring_on(self.rings()), sensor.side()) {
+            (Some(ring), Some(side)) => self.row(ring, dwell, side).unwrap_or(self.none_index()),
+            _ => self.none_index(),
+        }
+    }
+
+    /// The dwell times bucket `bucket` covers, `None` past the last bucket.
+    pub fn dwell_range(&self, bucket: usize) -> Option<DwellRange> {
+        if bucket >= self.buckets() {
+            return None;
+        }
+        let edges = self.edges();
+        let first = match bucket.checked_sub(1) {
+            None => 1,
+            Some(previous) => edges.get(previous).copied().unwrap_or(1),
+        };
+        // Edges are at least 2, so the step before the next edge is at least 1.
+        let last = edges.get(bucket).map(|&next| next.saturating_sub(1));
+        Some(DwellRange { first, last })
+    }
+
+    /// The name of row `index` with the dwell range it covers: "dwell 1",
+    /// "dwell 2-7", "ring 3 dwell 32+", "ring 3", "any ring", "dwell 8-31
+    /// ahead", "ahead" (a side space without edges), "none". `None` past the
+    /// last row. A [`State`]'s own name counts buckets instead ("dwell 1" is
+    /// bucket 1), the stable key.
+    pub fn label(&self, index: usize) -> Option<Label> {
+        let state = self.decode(index)?;
+        let range = |bucket: u8| self.dwell_range(usize::from(bucket));
+        let label = match state {
+            State::Dwell { bucket } => Label::Dwell { ring: None, range: range(bucket)?, side: None },
+            State::RingDwell { ring, bucket } => {
+                Label::Dwell { ring: Some(ring), range: range(bucket)?, side: None }
+            }
+            State::DwellSide { side, .. } if self.edge_count == 0 => Label::Side(side),
+            State::DwellSide { bucket, side } => {
+                Label::Dwell { ring: None, range: range(bucket)?, side: Some(side) }
+            }
+            other => Label::State(other),
+        };
+        Some(label)
+    }
+}
+
+/// The dwell times one bucket covers (consecutive steps the ring has fired,
+/// 1 on the first): `first ..= last`, or `first` and on. Shown as "1",
+/// "2-7" or "32+".
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct DwellRange {
+    /// The shortest dwell in the bucket.
+    pub first: u16,
+    /// The longest, `None` for the last bucket (no upper bound).
+    pub last: Option<u16>,
+}
+
+impl core::fmt::Display for DwellRange {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self.last {
+            None => write!(f, "{}+", self.first),
+            Some(last) if last == self.first => write!(f, "{last}"),
+            Some(last) => write!(f, "{}-{last}", self.first),
+        }
+    }
+}
+
+/// A row's name by the dwell range it covers ([`StateSpace::label`]),
+/// written out by its `Display`: no allocation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Label {
+    /// A state without dwell buckets: its own name.
+    State(State),
+    /// A side space's row without dwell edges: "behind" or "ahead".
+    Side(Side),
+    /// A dwell bucket, of one ring or of all, on one side or either.
+    Dwell {
+        /// The ring, when rows are per ring.
+        ring: Option<u8>,
+        /// The dwell times of the bucket.
+        range: DwellRange,
+        /// The side, in a side space.
+        side: Option<Side>,
+    },
+}
+
+impl core::fmt::Display for Label {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            Label::State(state) => state.fmt(f),
+            Label::Side(side) => f.write_str(side.name()),
+            Label::Dwell { ring, range, side } => {
+                if let Some(ring) = ring {
+                    write!(f, "ring {ring} ")?;
+                }
+                write!(f, "dwell {range}")?;
+                match side {
+                    Some(side) => write!(f, " {}", side.name()),
+                    None => Ok(()),
+                }
+            }
+        }
+    }
+}
+
+/// The row rule, written once: ring `r` in dwell bucket `b` is row `r *
+/// stride + b`, plus `ahead` for an ahead word. Stride 0 when all rings share
+/// their rows, else `buckets`; `ahead` is `buckets` in a side space, else 0.
+/// [`StateSpace::row`] applies it to a dwell time, the trackers to the bucket
+/// they keep step by step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub(crate) struct RowRule {
+    stride: u32,
+    ahead: u32,
+}
+
+impl RowRule {
+    pub(crate) const fn new(space: &StateSpace) -> RowRule {
+        let buckets = space.buckets() as u32;
+        RowRule {
+            stride: if space.shared { 0 } else { buckets },
+            ahead: if space.side { buckets } else { 0 },
+        }
+    }
+
+    /// The row offset of a word's side: `ahead` for an ahead (two-bit) word, else 0.
+    #[inline(always)]
+    pub(crate) const fn offset(self, ahead: bool) -> u32 {
+        if ahead {
+            self.ahead
+        } else {
+            0
+        }
+    }
+
+    /// The row of `ring` in `bucket`, `offset` ([`RowRule::offset`]) rows on.
+    #[inline(always)]
+    pub(crate) const fn row(self, ring: u32, bucket: u32, offset: u32) -> usize {
+        (ring * self.stride + bucket + offset) as usize
     }
 }
 
 /// No further dwell edge (above every dwell a `u16` can count).
 const NO_EDGE: u32 = u32::MAX;
 
-/// Turns the stream of sensor words into rows, remembering the dwell time.
+/// Turns the stream of sensor words into rows, remembering the dwell time:
+/// [`StateSpace::row_of`] one step at a time. What the learning controller
+/// runs, and what a host (the Python door) uses to name the rows it sees.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub(crate) struct Tracker {
+pub struct Tracker {
     space: StateSpace,
+    rule: RowRule,
     ring: Option<u32>,
     dwell: u16,
     /// `space.bucket(dwell)`, kept up to date one step at a time (the dwell
@@ -284,34 +446,35 @@ pub(crate) struct Tracker {
     bucket: u8,
     /// The edge that ends `bucket` (`NO_EDGE` past the last one).
     next_edge: u32,
-    /// The row of ring r, bucket b is `r * stride + b` (+ `ahead` for an
-    /// ahead word): stride 0 when all rings share their rows, else `buckets`.
-    stride: u32,
-    /// Row offset of the ahead rows: `buckets` in a side space, else 0.
-    ahead: u32,
 }
 
 impl Tracker {
-    pub(crate) const fn new(space: StateSpace) -> Tracker {
-        let buckets = space.buckets() as u32;
+    /// A tracker of `space`, at the start of an episode.
+    pub const fn new(space: StateSpace) -> Tracker {
         Tracker {
             space,
+            rule: RowRule::new(&space),
             ring: None,
             dwell: 0,
             bucket: 0,
             next_edge: space.edge_or_none(0),
-            stride: if space.shared { 0 } else { buckets },
-            ahead: if space.side { buckets } else { 0 },
         }
     }
 
-    pub(crate) const fn space(&self) -> &StateSpace {
+    /// The state space.
+    pub const fn space(&self) -> &StateSpace {
         &self.space
     }
 
     /// The ring of the last observed word, if it fitted the tube.
-    pub(crate) const fn ring(&self) -> Option<u32> {
+    pub const fn ring(&self) -> Option<u32> {
         self.ring
+    }
+
+    /// Consecutive steps the last observed ring has fired (1 on the first,
+    /// saturating at `u16::MAX`); 0 when no ring fired.
+    pub const fn dwell(&self) -> u16 {
+        self.dwell
     }
 
     /// Whether the last observed ring also fired the step before.
@@ -321,7 +484,7 @@ impl Tracker {
     }
 
     /// Forgets the history (start of an episode).
-    pub(crate) fn reset(&mut self) {
+    pub fn reset(&mut self) {
         self.ring = None;
         self.dwell = 0;
         self.bucket = 0;
@@ -332,7 +495,7 @@ impl Tracker {
     /// bus fault) reads as "none", whose windows contract nothing. Spaces
     /// without side rows ignore the side; the dwell counts steps of the same
     /// ring, whichever its side.
-    pub(crate) fn observe(&mut self, sensor: SensorWord) -> usize {
+    pub fn observe(&mut self, sensor: SensorWord) -> usize {
         let Some(ring) = sensor.ring_on(self.space.rings()) else {
             self.ring = None;
             self.dwell = 0;
@@ -354,8 +517,8 @@ impl Tracker {
         }
         let bits = sensor.bits();
         // A fitting word of two bits is an ahead word (`Side::Ahead`).
-        let side = if bits & bits.wrapping_sub(1) != 0 { self.ahead } else { 0 };
-        (ring * self.stride + u32::from(self.bucket) + side) as usize
+        let offset = self.rule.offset(bits & bits.wrapping_sub(1) != 0);
+        self.rule.row(ring, u32::from(self.bucket), offset)
     }
 }
 
@@ -497,8 +660,85 @@ mod tests {
                 } else {
                     next as usize * space.buckets() + space.bucket(dwell)
                 };
+                assert_eq!(space.row_of(sensor, dwell), want);
                 assert_eq!(t.observe(sensor), want, "edges {edges:?}, ring {next}, dwell {dwell}");
+                assert_eq!(t.dwell(), dwell);
             }
         }
+    }
+
+    /// The tracker's rows are the definition's ([`StateSpace::row_of`] of the
+    /// word and its dwell) on every shape of space, side words and faults included.
+    #[test]
+    fn tracker_follows_the_row_rule_on_every_shape() {
+        let mut x = 0x9E37_79B9u32;
+        for rings in [3, 5, 20, 32] {
+            for edges in [&[][..], &[2], &[2, 8, 32], &[3, 4, 5, 6, 7, 8, 65535]] {
+                for space in [
+                    StateSpace::paper(rings).filter(|_| edges.is_empty()),
+                    StateSpace::dwell(rings, edges),
+                    StateSpace::shared(rings, edges),
+                    StateSpace::shared_side(rings, edges),
+                ]
+                .into_iter()
+                .flatten()
+                {
+                    let mut t = Tracker::new(space);
+                    let (mut ring, mut dwell, mut last) = (0u32, 0u16, None);
+                    for _ in 0..3000 {
+                        x = x.wrapping_mul(1_103_515_245).wrapping_add(12_345);
+                        if (x >> 16) % 13 == 0 {
+                            ring = (x >> 8) % (rings + 2);
+                        }
+                        let side = if x & 0x40 == 0 { Side::Behind } else { Side::Ahead };
+                        let sensor = match (x >> 4) % 17 {
+                            0 => SensorWord::from_bits(0b101 << 3).unwrap_or(SensorWord::NONE),
+                            _ => SensorWord::firing_side(ring, side, rings).unwrap_or(SensorWord::NONE),
+                        };
+                        let fired = sensor.ring_on(rings);
+                        dwell = match fired {
+                            None => 0,
+                            Some(r) if Some(r) == last => dwell.saturating_add(1),
+                            Some(_) => 1,
+                        };
+                        last = fired;
+                        let row = t.observe(sensor);
+                        assert_eq!(row, space.row_of(sensor, dwell), "{space:?} {sensor:?} dwell {dwell}");
+                        assert_eq!((t.ring(), t.dwell()), (fired, dwell));
+                        let named = space.decode(row).unwrap();
+                        match fired {
+                            Some(r) => assert_eq!(space.row(r, dwell, sensor.side().unwrap()), Some(row)),
+                            None => assert_eq!(named, State::None),
+                        }
+                    }
+                }
+            }
+        }
+        let space = StateSpace::shared_side(20, &[2]).unwrap();
+        assert_eq!(space.row(20, 1, Side::Behind), None);
+        assert_eq!(space.row(19, 5, Side::Ahead), Some(3));
+    }
+
+    #[test]
+    fn labels_name_the_dwell_ranges() {
+        let labels = |space: StateSpace| -> std::vec::Vec<std::string::String> {
+            (0..=space.count()).filter_map(|s| space.label(s)).map(|l| l.to_string()).collect()
+        };
+        let shared = StateSpace::shared(20, &[2, 8, 32]).unwrap();
+        assert_eq!(labels(shared), ["dwell 1", "dwell 2-7", "dwell 8-31", "dwell 32+", "none"]);
+        let dwell = labels(StateSpace::dwell(20, &[3]).unwrap());
+        assert_eq!(dwell[..3], ["ring 0 dwell 1-2", "ring 0 dwell 3+", "ring 1 dwell 1-2"]);
+        assert_eq!(dwell.len(), 41);
+        let side = labels(StateSpace::shared_side(20, &[32]).unwrap());
+        assert_eq!(
+            side,
+            ["dwell 1-31 behind", "dwell 32+ behind", "dwell 1-31 ahead", "dwell 32+ ahead", "none"]
+        );
+        assert_eq!(labels(StateSpace::shared_side(20, &[]).unwrap()), ["behind", "ahead", "none"]);
+        assert_eq!(labels(StateSpace::shared(20, &[]).unwrap()), ["any ring", "none"]);
+        assert_eq!(labels(StateSpace::paper(3).unwrap()), ["ring 0", "ring 1", "ring 2", "none"]);
+        assert_eq!(shared.dwell_range(1), Some(DwellRange { first: 2, last: Some(7) }));
+        assert_eq!(shared.dwell_range(4), None);
+        assert_eq!(StateSpace::paper(3).unwrap().dwell_range(0), Some(DwellRange { first: 1, last: None }));
     }
 }
