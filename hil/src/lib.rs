@@ -2,7 +2,6 @@
 //! through the bus words.
 
 pub mod budget;
-pub mod export;
 pub mod fuzz;
 pub mod harness;
 pub mod learner;
@@ -16,6 +15,7 @@ pub mod report;
 pub mod stdio_controller;
 pub mod study;
 pub mod sweep;
+pub mod table;
 pub mod train;
 pub mod trajectory;
 pub mod verify;

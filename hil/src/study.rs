@@ -149,7 +149,7 @@ impl Study {
                     },
                     kept_episode: r.kept_episode,
                     seconds: r.seconds,
-                    policy: crate::export::policy_map(r.space, &r.fixed),
+                    policy: crate::table::policy_map(r.space, &r.fixed),
                 })
                 .collect(),
             median: quantile(&ratios, 0.5),

@@ -1,10 +1,10 @@
 //! What `peristalsis train` writes: one run's files, or a seed study's.
 
-use crate::export::{policy_map, TableFile};
 use crate::learner::Run;
 use crate::output::{json, OutputError, Results};
 use crate::plots::{bin_size, binned, curve_rows, draw_learning, Band, GreedyCurves};
 use crate::study::Study;
+use crate::table::{policy_map, TableFile};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -36,7 +36,7 @@ pub struct Summary {
     /// Episodes done when the kept table was taken.
     pub kept_episode: u32,
     /// The scenes trained on and the build (as in q_table.json).
-    pub provenance: crate::export::Provenance,
+    pub provenance: crate::table::Provenance,
     /// The configuration's name.
     pub config: String,
     /// The configuration in full.
@@ -116,12 +116,12 @@ pub fn write_run(results: &mut Results, dir: &Path, run: &Run, rings: u32) -> Re
     write(results, dir, "q_table.rs", &table.rust_source(), &mut files)?;
     write(results, dir, "q_policy.rs", &table.policy_source_of(run.space, &run.fixed), &mut files)?;
     let policy = policy_map(run.space, &run.fixed);
-    let names = crate::export::state_names(run.space);
+    let names = crate::table::state_names(run.space);
     let visits: BTreeMap<String, u64> = names.iter().cloned().zip(run.visits.iter().copied()).collect();
     let human_window = controller::Window::HUMAN.to_string();
     // Keyed by the row's label with its dwell range ("dwell 8-31"), for people to read.
     let labels: BTreeMap<String, String> =
-        names.iter().cloned().zip(crate::export::state_labels(run.space)).collect();
+        names.iter().cloned().zip(crate::table::state_labels(run.space)).collect();
     let differs_from_human = policy
         .iter()
         .filter(|(s, w)| {
@@ -135,7 +135,7 @@ pub fn write_run(results: &mut Results, dir: &Path, run: &Run, rings: u32) -> Re
         test_set: set(run.test.shipped.episodes, crate::learner::eval::TEST_SEED),
         validation_set: set(run.validation_episodes, crate::learner::eval::VALIDATION_SEED),
         selection: run.selection.clone(),
-        provenance: crate::export::Provenance::of(&run.family),
+        provenance: crate::table::Provenance::of(&run.family),
         machine_dz: run.machine_dz,
         human_dz: run.human_dz,
         ratio: run.machine_dz / run.human_dz,

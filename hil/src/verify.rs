@@ -8,13 +8,13 @@
 //! learner follows on the same transitions; the largest |Q difference| and
 //! the share of states whose greedy windows agree, over training.
 
-use crate::export::state_names;
 use crate::learner::{FixedTable, FloatTable, Lockstep};
+use crate::table::state_names;
 use controller::{StateSpace, Window};
 use serde::Serialize;
 
 /// One fixed-point step of the exported format (2^-24).
-pub const LSB: f64 = 1.0 / (1u64 << crate::export::FRAC_BITS) as f64;
+pub const LSB: f64 = 1.0 / (1u64 << crate::table::FRAC_BITS) as f64;
 
 /// One state of check (1).
 #[derive(Clone, Debug, Serialize)]

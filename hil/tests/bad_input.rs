@@ -126,7 +126,7 @@ fn good_table() -> String {
     let space = controller::StateSpace::paper(20).unwrap();
     let fixed = hil::learner::FixedTable::new();
     let float = hil::learner::FloatTable::new();
-    serde_json::to_string(&hil::export::TableFile::new(
+    serde_json::to_string(&hil::table::TableFile::new(
         &config,
         1,
         &plant::Family::fixed(plant::Scene::default()),
@@ -139,7 +139,7 @@ fn good_table() -> String {
 }
 
 fn parse_and_load(text: &str) -> Result<(), String> {
-    let file: hil::export::TableFile = serde_json::from_str(text).map_err(|e| e.to_string())?;
+    let file: hil::table::TableFile = serde_json::from_str(text).map_err(|e| e.to_string())?;
     file.load(20).map(|_| ()).map_err(|e| e.to_string())
 }
 
@@ -173,9 +173,9 @@ fn the_unmutated_table_loads() {
 
 #[test]
 fn a_table_for_another_tube_is_a_typed_error() {
-    let file: hil::export::TableFile = serde_json::from_str(&good_table()).unwrap();
+    let file: hil::table::TableFile = serde_json::from_str(&good_table()).unwrap();
     let err = file.load(16).map(|_| ()).unwrap_err();
-    assert!(matches!(err, hil::export::TableError::Rings { table: 20, scene: 16 }), "{err:?}");
+    assert!(matches!(err, hil::table::LoadError::Rings { table: 20, scene: 16 }), "{err:?}");
     assert_eq!(err.to_string(), "table trained on 20 rings, the scene has 16");
 }
 

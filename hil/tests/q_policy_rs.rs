@@ -1,10 +1,13 @@
 //! The dependency-free `q_policy.rs` compiles on its own (plain `rustc`, no
 //! crates, warnings denied) and its `window`/`actuator` lookup gives, for
 //! every ring and dwell time, the window and actuator word of the controller
-//! on the same table: for the reference table and for each kind of state space.
+//! on the same table: for the reference table and for each kind of state
+//! space, on several tube lengths. Its `actuator` (a restatement of
+//! `Window::actuate`) is also held to `Window::actuate` for every window and
+//! every ring, one past the tube included.
 
-use controller::{Controller, SensorWord, Side};
-use hil::export::{state_labels, TableFile, FRAC_BITS};
+use controller::{Controller, SensorWord, Side, Window};
+use hil::table::{state_labels, TableFile, FRAC_BITS};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -16,10 +19,12 @@ fn reference() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("firmware/table/q_table.json")
 }
 
-/// The reference table's file with another state encoding and made-up bits
-/// (a fixed LCG, so rows differ and some windows tie).
-fn with_state(state: Value, rows: usize) -> TableFile {
+/// The reference table's file with another state encoding on a tube of
+/// `rings` rings and made-up bits (a fixed LCG, so rows differ and some windows tie).
+fn with_state(state: Value, rings: u32) -> TableFile {
     let mut file: Value = serde_json::from_str(&std::fs::read_to_string(reference()).unwrap()).unwrap();
+    let kind: hil::learner::StateKind = serde_json::from_value(state.clone()).unwrap();
+    let rows = kind.space(rings).unwrap().count();
     let mut x: u32 = 12345;
     let bits: Vec<Vec<i32>> = (0..rows)
         .map(|_| {
@@ -36,12 +41,13 @@ fn with_state(state: Value, rows: usize) -> TableFile {
         .map(|r| r.iter().map(|&b| f64::from(b) / f64::from(1u32 << FRAC_BITS)).collect())
         .collect();
     file["state"] = state;
+    file["rings"] = json!(rings);
     file["bits"] = json!(bits);
     file["values"] = json!(values);
     file["float_values"] = json!(values);
     let mut table: TableFile = serde_json::from_value(file).unwrap();
     let space = table.state.space(table.rings).unwrap();
-    table.states = hil::export::state_names(space);
+    table.states = hil::table::state_names(space);
     table.state_labels = state_labels(space);
     table
 }
@@ -63,7 +69,9 @@ fn run_standalone(source: &str, dir: &Path, side: bool) -> Vec<String> {
         format!(
             "include!(\"q_policy.rs\");\nfn main() {{\n    for ring in 0..RINGS {{\n        for dwell in 1..={MAX_DWELL}u16 {{\n            \
              let w = window(Some(ring), dwell{ahead});\n            println!(\"{{ring}} {{dwell}} {{w}} {{}}\", actuator(ring, w));\n        \
-             }}\n    }}\n    println!(\"none {{}}\", window(None, 1{none}));\n}}\n"
+             }}\n    }}\n    println!(\"none {{}}\", window(None, 1{none}));\n    \
+             for w in 0..32u8 {{\n        for ring in 0..=RINGS {{\n            \
+             println!(\"act {{ring}} {{w}} {{}}\", actuator(ring, w));\n        }}\n    }}\n}}\n"
         ),
     )
     .unwrap();
@@ -107,6 +115,12 @@ fn controller_lines(table: &TableFile) -> Vec<String> {
     seen[step.state] = true;
     lines.push(format!("none {}", step.window.index()));
     assert!(seen.iter().all(|&s| s), "the stream reaches every row");
+    for w in (0..Window::COUNT).filter_map(Window::from_index) {
+        for ring in 0..=table.rings {
+            let sensor = SensorWord::firing(ring).unwrap_or(SensorWord::NONE);
+            lines.push(format!("act {ring} {} {}", w.index(), w.actuate(sensor, table.rings).bits()));
+        }
+    }
     lines
 }
 
@@ -135,22 +149,28 @@ fn reference_table_lookup_equals_controller() {
 
 #[test]
 fn every_kind_of_state_space_lookup_equals_controller() {
-    check(&with_state(json!({"kind": "shared", "edges": [2, 8, 32]}), 5));
-    check(&with_state(json!({"kind": "shared", "edges": []}), 2));
-    check(&with_state(json!({"kind": "dwell", "edges": [2, 8]}), 61));
-    check(&with_state(json!({"kind": "paper"}), 21));
-    check(&with_state(json!({"kind": "shared_side", "edges": [2, 8, 32]}), 9));
-    check(&with_state(json!({"kind": "shared_side", "edges": []}), 3));
+    check(&with_state(json!({"kind": "shared", "edges": [2, 8, 32]}), 20));
+    check(&with_state(json!({"kind": "shared", "edges": []}), 20));
+    check(&with_state(json!({"kind": "dwell", "edges": [2, 8]}), 20));
+    check(&with_state(json!({"kind": "paper"}), 20));
+    check(&with_state(json!({"kind": "shared_side", "edges": [2, 8, 32]}), 20));
+    check(&with_state(json!({"kind": "shared_side", "edges": []}), 20));
+    // Tubes shorter than a window (it wraps onto itself), just as long, and the longest.
+    check(&with_state(json!({"kind": "shared_side", "edges": [2]}), 3));
+    check(&with_state(json!({"kind": "dwell", "edges": [4]}), 4));
+    check(&with_state(json!({"kind": "paper"}), 5));
+    check(&with_state(json!({"kind": "shared", "edges": [2, 8]}), 32));
+    check(&with_state(json!({"kind": "paper"}), 32));
 }
 
 #[test]
 fn state_labels_say_the_dwell_ranges() {
-    let table = with_state(json!({"kind": "shared", "edges": [2, 8, 32]}), 5);
+    let table = with_state(json!({"kind": "shared", "edges": [2, 8, 32]}), 20);
     assert_eq!(table.state_labels, ["dwell 1", "dwell 2-7", "dwell 8-31", "dwell 32+", "none"]);
     let rs = table.rust_source();
     assert!(rs.contains("pub const STATE_LABELS: [&str; STATES] = [\n    \"dwell 1\",\n    \"dwell 2-7\","));
     assert!(rs.contains("], // dwell 32+\n"), "Q_BITS rows carry the labels");
-    let space = with_state(json!({"kind": "dwell", "edges": [3]}), 41).state.space(20).unwrap();
+    let space = with_state(json!({"kind": "dwell", "edges": [3]}), 20).state.space(20).unwrap();
     let labels = state_labels(space);
     assert_eq!(labels[..3], ["ring 0 dwell 1-2", "ring 0 dwell 3+", "ring 1 dwell 1-2"]);
     assert_eq!(labels.last().unwrap(), "none");

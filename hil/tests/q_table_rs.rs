@@ -2,8 +2,8 @@
 //! learning switched off, as firmware would) and its greedy window per state
 //! round-trips against `q_table.json`.
 
-use hil::export::TableFile;
 use hil::learner::{train, Config};
+use hil::table::TableFile;
 use plant::Scene;
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -1,8 +1,8 @@
 //! Training, export and verify: determinism, bad table files, the CLI.
 
 use assert_cmd::Command;
-use hil::export::TableFile;
 use hil::learner::{train, Config, ConfigError, Evaluation, Protocol, StateKind};
+use hil::table::TableFile;
 use plant::{Family, Scene};
 use serde_json::Value;
 use std::path::Path;

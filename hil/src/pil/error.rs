@@ -5,8 +5,8 @@ use super::cost::CostError;
 use super::elf::ElfError;
 use super::qemu::QemuError;
 use super::wire::WireError;
-use crate::export::TableError;
 use crate::learner::ConfigError;
+use crate::table::{LoadError, ReadError};
 use controller::MAX_STATES;
 use plant::BlowUp;
 use std::path::PathBuf;
@@ -16,14 +16,14 @@ use std::path::PathBuf;
 pub enum PilError {
     /// The greedy table cannot be read.
     #[error("--table {0}")]
-    TableRead(TableError),
+    TableRead(#[source] ReadError),
     /// The greedy table is not for this scene.
     #[error("--table {}: does not fit the scene: {why}", path.display())]
     TableFit {
         /// The table file.
         path: PathBuf,
         /// Why.
-        why: TableError,
+        why: LoadError,
     },
     /// The learner configuration does not fit the scene.
     #[error("--config {name}: {cause}")]

@@ -18,9 +18,9 @@
 //! again within one frame).
 
 use super::{start_controller, Mode, PilError, Via};
-use crate::export::TableFile;
 use crate::learner::Config;
 use crate::pil::wire::{Wire, WireError};
+use crate::table::TableFile;
 use controller::frame::{ErrorCode, Frame, Message, DELIMITER, MAX_FRAME};
 use controller::{DefaultFixed, Epsilon, Exploration, Params, QValue, SensorWord, StateSpace};
 use serde::Serialize;

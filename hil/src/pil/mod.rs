@@ -25,9 +25,9 @@ pub use faults::{sweep, SweepOptions, SweepReport};
 pub use qemu::{check_qemu, QemuError};
 pub use wire::{table_fingerprint, Wire, WireError};
 
-use crate::export::TableFile;
 use crate::harness::run_episode;
 use crate::learner::Config;
+use crate::table::TableFile;
 use elf::read_elf;
 use plant::Oesophagus;
 use qemu::QemuRun;

@@ -2,9 +2,9 @@
 
 use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, ValueEnum};
-use hil::export::TableFile;
 use hil::learner::{Config, CONFIG_NAMES};
 use hil::pil::{self, Fault, Mode, Options, Via, TARGET_NAMES};
+use hil::table::TableFile;
 use plant::Oesophagus;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -112,7 +112,7 @@ pub struct ControllerArgs {
 pub fn controller(args: ControllerArgs) -> Result<()> {
     let table = match &args.table {
         Some(path) => {
-            let file = TableFile::read(path).map_err(|e| anyhow!("--table {e}"))?;
+            let file = TableFile::read(path).map_err(|e| anyhow::Error::new(e).context("--table"))?;
             let (space, fixed, _) =
                 file.load(file.rings).map_err(|e| anyhow!("--table {}: {e}", path.display()))?;
             Some((space, fixed))

@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use clap::Args;
-use hil::export::Provenance;
+use hil::table::Provenance;
 use plant::{Family, Scene};
 use std::path::{Path, PathBuf};
 

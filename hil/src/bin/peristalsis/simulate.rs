@@ -168,8 +168,8 @@ impl SimPolicy {
         match text.strip_prefix("table:") {
             Some(file) => {
                 let path = std::path::Path::new(file);
-                let table =
-                    hil::export::TableFile::read(path).map_err(|e| anyhow::anyhow!("--policy table:{e}"))?;
+                let table = hil::table::TableFile::read(path)
+                    .map_err(|e| anyhow::Error::new(e).context("--policy table"))?;
                 let (space, fixed, _) = table.load(scene.rings).map_err(|e| {
                     anyhow::anyhow!("--policy table:{}: does not fit the scene: {e}", path.display())
                 })?;
@@ -316,8 +316,8 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
     // A trained table runs on its own scene unless --scene says otherwise; --set applies on top.
     let scene = match args.policy.strip_prefix("table:") {
         Some(file) => {
-            let table = hil::export::TableFile::read(std::path::Path::new(file))
-                .map_err(|e| anyhow::anyhow!("--policy table:{e}"))?;
+            let table = hil::table::TableFile::read(std::path::Path::new(file))
+                .map_err(|e| anyhow::Error::new(e).context("--policy table"))?;
             let scene = crate::scene::for_table(
                 args.scene.scene.as_deref(),
                 &args.scene.set,

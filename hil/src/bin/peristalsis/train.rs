@@ -225,7 +225,8 @@ fn warm_start(
     space: controller::StateSpace,
     rings: u32,
 ) -> Result<(Box<hil::learner::FixedTable>, Box<hil::learner::FloatTable>)> {
-    let table = hil::export::TableFile::read(path).map_err(|e| anyhow::anyhow!("--init-table {e}"))?;
+    let table =
+        hil::table::TableFile::read(path).map_err(|e| anyhow::Error::new(e).context("--init-table"))?;
     if table.state != config.state {
         bail!(
             "--init-table {}: state {} differs from the config's state {} (give --state {} or a table of that state)",
@@ -257,11 +258,11 @@ pub fn verify(args: VerifyArgs) -> Result<()> {
     let (config, seed, family, exported) = match &args.results {
         Some(dir) => {
             let json_path = dir.join("q_table.json");
-            let table = hil::export::TableFile::read(&json_path)?;
+            let table = hil::table::TableFile::read(&json_path)?;
             let rs_path = dir.join("q_table.rs");
             let source =
                 std::fs::read_to_string(&rs_path).with_context(|| format!("{}", rs_path.display()))?;
-            let rs_bits = hil::export::parse_rust_bits(&source)?;
+            let rs_bits = hil::table::parse_rust_bits(&source)?;
             if rs_bits != table.bits {
                 bail!("{} and {} hold different bits", rs_path.display(), json_path.display());
             }
@@ -310,7 +311,7 @@ pub fn verify(args: VerifyArgs) -> Result<()> {
         None => (run.space, run.fixed.as_ref(), run.float.as_ref()),
     };
     let check = hil::verify::check_tables(space, fixed, float);
-    let names = hil::export::state_names(space);
+    let names = hil::table::state_names(space);
     let visited_disagreeing: Vec<String> = check
         .disagreeing
         .iter()
