@@ -2,7 +2,8 @@
 
 ``OesophagusEnv`` is a ``gymnasium.Env``: observation = the sensor word (which ring fires),
 action = a 5-bit window around the firing ring, reward = the bolus's axial step dz. ``Plant`` is
-the thin Rust door under it (the ``plant`` crate's oesophagus), for agents that want the bus itself.
+the thin Rust door under it (the ``plant`` crate's oesophagus), for agents that want the bus itself;
+``Tracker`` is the controller's reading of sensor words into firing ring, dwell and table row.
 """
 
 from ._plant import (
@@ -12,6 +13,7 @@ from ._plant import (
     WINDOWS,
     BlowUpError,
     Plant,
+    Tracker,
     window_index,
     window_notation,
 )
@@ -25,6 +27,7 @@ __all__ = [
     "BlowUpError",
     "OesophagusEnv",
     "Plant",
+    "Tracker",
     "window_index",
     "window_notation",
 ]

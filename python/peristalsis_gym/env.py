@@ -17,7 +17,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ._plant import WINDOWS, Plant, window_notation
+from ._plant import WINDOWS, Plant, Tracker, window_notation
 
 #: How many plants of distinct scenes (starts) a reset keeps: each is a converged equilibrium
 #: (milliseconds to compute); a start distribution of a few dozen points stays cached.
@@ -58,13 +58,14 @@ class OesophagusEnv(gym.Env):
 
     - observation: with ``observation="ring"`` (default) the paper's state, ``Discrete(rings + 1)``:
       the firing ring, ``rings`` when no neuron fires; with ``observation="word"`` the sensor word
-      as ``MultiBinary(rings)`` (at most one bit set).
+      as ``MultiBinary(rings)`` (the firing ring's bit; a side sensor also sets the next ring's when the
+      bolus is ahead of its centre).
     - action: ``Discrete(32)``, the 5-bit window a(i-2)..a(i+2) around the firing ring, bit d =
       a(i-2+d) (``window_notation(3) == "11000"``, the human window). No ring firing: nothing contracts.
     - reward: the bolus's axial displacement over the step, dz (positive is forward).
     - episode: the scene's ``steps`` control periods; ``truncated`` at the end, never ``terminated``.
     - info: ``firing_ring`` (``None`` when none fires), ``dwell`` (consecutive steps the ring has fired,
-      1 on the first; 0 when none fires), ``sensor_word``, ``actuator_word`` (the rings held, after a
+      1 on the first, at most 65535; 0 when none fires), ``sensor_word``, ``actuator_word`` (the rings held, after a
       step), ``window`` (its notation), ``bolus_z``, ``distance`` (the displacement since the start, the
       CLI's ``final_dz`` at the end), ``steps_done``.
 
@@ -72,6 +73,11 @@ class OesophagusEnv(gym.Env):
     scene keys to values (the CLI's ``--set``); ``options={"bolus_z0": z}`` moves the start. Options
     apply to that episode only; a reset without them goes back to the constructor's scene. The ring
     count fixes the spaces, so a reset cannot change ``rings``.
+
+    The firing ring, its dwell and the ``"ring"`` observation are the controller's reading of the
+    sensor word (the extension's ``Tracker`` of the paper's state space), never decoded in Python:
+    with a side sensor (``scene={"sensor": "side"}``) a two-bit word is its lower ring's (or, wrapped,
+    the last ring's), exactly as the Rust controller reads it.
     """
 
     metadata = {"render_modes": []}
@@ -92,8 +98,8 @@ class OesophagusEnv(gym.Env):
         else:
             self.observation_space = spaces.MultiBinary(self.rings)
         self.action_space = spaces.Discrete(WINDOWS)
-        self._ring: int | None = None
-        self._dwell = 0
+        #: The paper's state space: row = firing ring, ``rings`` for "none" (the "ring" observation).
+        self._tracker = Tracker(self.rings)
         self._z0, self._steps, self._steps_done = self._plant.bolus_z, self._plant.steps, 0
 
     @property
@@ -114,18 +120,16 @@ class OesophagusEnv(gym.Env):
         return plant
 
     def _observe(self, word: int) -> Any:
-        ring = word.bit_length() - 1 if word else None
-        self._dwell = 0 if ring is None else (self._dwell + 1 if ring == self._ring else 1)
-        self._ring = ring
+        row = self._tracker.observe(word)
         if self._observation == "ring":
-            return self.rings if ring is None else ring
+            return row
         return np.array([(word >> k) & 1 for k in range(self.rings)], dtype=np.int8)
 
     def _info(self, word: int) -> dict[str, Any]:
         bolus_z = self._plant.bolus_z
         return {
-            "firing_ring": self._ring,
-            "dwell": self._dwell,
+            "firing_ring": self._tracker.ring,
+            "dwell": self._tracker.dwell,
             "sensor_word": word,
             "bolus_z": bolus_z,
             # As the CLI's final_dz: the position now less the start's (not a sum of steps).
@@ -152,7 +156,7 @@ class OesophagusEnv(gym.Env):
         self._plant = plant
         word = plant.reset()
         self._z0, self._steps, self._steps_done = plant.bolus_z, plant.steps, 0
-        self._ring, self._dwell = None, 0
+        self._tracker.reset()
         return self._observe(word), self._info(word)
 
     def step(self, action: Any):

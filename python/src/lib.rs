@@ -1,10 +1,12 @@
 //! The plant for Python: one `Plant` class (reset, sense, step) over the
 //! `plant` crate's `Oesophagus`, stepped the way `hil::run_episode` steps it
 //! (the window around the firing ring becomes the actuator word, held for the
-//! control step). The Gymnasium environment itself is Python
+//! control step), and one `Tracker` class, the controller's own reading of
+//! sensor words into firing ring, dwell and table row, so Python never
+//! decodes a word itself. The Gymnasium environment itself is Python
 //! (`peristalsis_gym/env.py`); this module stays a thin door.
 
-use controller::{ActuatorWord, Window, WINDOW_LEN};
+use controller::{ActuatorWord, SensorWord, StateSpace, Tracker, Window, WINDOW_LEN};
 use plant::{Oesophagus, Plant as _, Scene, SCENE_KEYS};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -155,6 +157,103 @@ impl PyPlant {
     }
 }
 
+/// The controller's reading of the sensor words of an episode: the firing
+/// ring, its dwell and the table row of a state space (`controller::Tracker`).
+#[pyclass(module = "peristalsis_gym._plant", name = "Tracker")]
+struct PyTracker {
+    tracker: Tracker,
+}
+
+/// The state space `kind` (the `controller::StateSpace` constructor of that
+/// name) with dwell `edges` on `rings` rings.
+fn space_of(rings: u32, kind: &str, edges: &[u16]) -> PyResult<StateSpace> {
+    let space = match kind {
+        "paper" if edges.is_empty() => StateSpace::paper(rings),
+        "paper" => return Err(PyValueError::new_err("kind = \"paper\" takes no edges")),
+        "dwell" => StateSpace::dwell(rings, edges),
+        "shared" => StateSpace::shared(rings, edges),
+        "shared_side" => StateSpace::shared_side(rings, edges),
+        _ => {
+            return Err(PyValueError::new_err(format!(
+                "kind = {kind:?}: must be one of paper, dwell, shared, shared_side"
+            )))
+        }
+    };
+    space.ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "no {kind} state space on {rings} rings with edges {edges:?} (1 to 32 rings, at least 3 for \
+             shared_side; at most 7 edges, strictly increasing from 2)"
+        ))
+    })
+}
+
+#[pymethods]
+impl PyTracker {
+    /// A tracker of the state space `kind` ("paper", the default: one row per
+    /// ring plus "none"; "dwell", "shared", "shared_side") with dwell `edges`
+    /// on a tube of `rings` rings, at the start of an episode.
+    #[new]
+    #[pyo3(signature = (rings, kind="paper", edges=Vec::new()))]
+    fn new(rings: u32, kind: &str, edges: Vec<u16>) -> PyResult<PyTracker> {
+        Ok(PyTracker { tracker: Tracker::new(space_of(rings, kind, &edges)?) })
+    }
+
+    /// Reads this step's sensor word; returns its table row. A word that
+    /// does not fit the tube (a bus fault) reads as "none", as in the controller.
+    fn observe(&mut self, word: i64) -> PyResult<usize> {
+        let sensor = u32::try_from(word)
+            .map_err(|_| PyValueError::new_err(format!("word = {word}: a sensor word is 32 bits")))?;
+        Ok(self.tracker.observe(SensorWord::from_bits(sensor).unwrap_or(SensorWord::NONE)))
+    }
+
+    /// Forgets the history (start of an episode).
+    fn reset(&mut self) {
+        self.tracker.reset();
+    }
+
+    /// The firing ring of the last word, or None (no ring fires, or a word that does not fit).
+    #[getter]
+    fn ring(&self) -> Option<u32> {
+        self.tracker.ring()
+    }
+
+    /// Consecutive steps the ring has fired (1 on the first, at most 65535); 0 when none fires.
+    #[getter]
+    fn dwell(&self) -> u16 {
+        self.tracker.dwell()
+    }
+
+    /// Table rows of the state space.
+    #[getter]
+    fn rows(&self) -> usize {
+        self.tracker.space().count()
+    }
+
+    /// The row of "none" (the last).
+    #[getter]
+    fn none_row(&self) -> usize {
+        self.tracker.space().none_index()
+    }
+
+    /// Row names in row order ("dwell 0", .., "none": the table file's `states`).
+    #[getter]
+    fn names(&self) -> Vec<String> {
+        let space = self.tracker.space();
+        (0..space.count()).filter_map(|s| space.decode(s)).map(|s| s.to_string()).collect()
+    }
+
+    /// Row labels in row order, by the dwell range each covers ("dwell 1", "dwell 2-7", "none").
+    #[getter]
+    fn labels(&self) -> Vec<String> {
+        let space = self.tracker.space();
+        (0..space.count()).filter_map(|s| space.label(s)).map(|l| l.to_string()).collect()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Tracker(rows={}, ring={:?}, dwell={})", self.rows(), self.ring(), self.dwell())
+    }
+}
+
 /// A window's paper notation, a(i-2) first: `window_notation(3) == "11000"`.
 #[pyfunction]
 fn window_notation(window: i64) -> PyResult<String> {
@@ -172,6 +271,7 @@ fn window_index(notation: &str) -> PyResult<usize> {
 #[pymodule]
 fn _plant(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyPlant>()?;
+    m.add_class::<PyTracker>()?;
     m.add_function(wrap_pyfunction!(window_notation, m)?)?;
     m.add_function(wrap_pyfunction!(window_index, m)?)?;
     m.add("BlowUpError", m.py().get_type::<BlowUpError>())?;

@@ -15,7 +15,15 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import peristalsis_gym
-from peristalsis_gym import HUMAN_WINDOW, BlowUpError, OesophagusEnv, Plant, window_index, window_notation
+from peristalsis_gym import (
+    HUMAN_WINDOW,
+    BlowUpError,
+    OesophagusEnv,
+    Plant,
+    Tracker,
+    window_index,
+    window_notation,
+)
 
 REPO = Path(__file__).resolve().parents[2]
 #: `peristalsis simulate --json` with the human window on the default scene (README, MODEL.md).
@@ -198,3 +206,58 @@ def test_a_blow_up_is_an_exception_not_a_crash():
             plant.step_actuator(0xFFFFF)
     assert issubclass(BlowUpError, RuntimeError)
     assert peristalsis_gym.SCENE_KEYS[0] == "rings"
+
+
+@pytest.mark.parametrize("sensor", ["side", "firing"])
+def test_firing_ring_is_the_rust_ring_at_every_step(sensor):
+    # A human-window episode from bolus_z0 = 4.3: on a side scene the bolus sits ahead of the
+    # firing ring's centre on many steps, whose words carry two bits; the ring is the lower one
+    # (or, wrapped, the last ring), as `SensorWord::ring` reads it, never the higher bit.
+    env = OesophagusEnv(scene={"sensor": sensor})
+    obs, info = env.reset(options={"bolus_z0": 4.3})
+    two_bits, higher_bit_differs = 0, 0
+    for step in range(env.plant.steps + 1):
+        ring = env.plant.firing_ring()
+        word = info["sensor_word"]
+        assert info["firing_ring"] == ring, (step, word)
+        assert obs == (env.rings if ring is None else ring), (step, word)
+        two_bits += bin(word).count("1") == 2
+        higher_bit_differs += word != 0 and word.bit_length() - 1 != ring
+        if step < env.plant.steps:
+            obs, _, _, _, info = env.step(HUMAN_WINDOW)
+    if sensor == "side":
+        # The check can fail: reading the higher bit would be off on these steps.
+        assert two_bits > 0 and higher_bit_differs > 0, (two_bits, higher_bit_differs)
+    else:
+        assert two_bits == 0 and higher_bit_differs == 0
+
+
+def test_the_tracker_gives_the_controllers_rows():
+    # Rows of the default learner's space (shared by side, edges [32]) on a side episode, against
+    # the definition: bucket = edges <= dwell, + buckets when the word has the next ring's bit too.
+    env = OesophagusEnv(scene={"sensor": "side"})
+    edges = [2, 8, 32]
+    tracker = Tracker(env.rings, "shared_side", edges)
+    assert tracker.rows == 9 and tracker.none_row == 8
+    assert tracker.labels[:2] == ["dwell 1 behind", "dwell 2-7 behind"] and tracker.names[-1] == "none"
+    _, info = env.reset(options={"bolus_z0": 4.3})
+    seen = set()
+    for _ in range(env.plant.steps):
+        word, dwell = info["sensor_word"], info["dwell"]
+        row = tracker.observe(word)
+        assert (tracker.ring, tracker.dwell) == (info["firing_ring"], dwell)
+        if info["firing_ring"] is None:
+            assert row == tracker.none_row
+        else:
+            bucket = sum(edge <= dwell for edge in edges)
+            assert row == bucket + (len(edges) + 1 if bin(word).count("1") == 2 else 0)
+        seen.add(row)
+        _, _, _, _, info = env.step(HUMAN_WINDOW)
+    assert len(seen) > 2
+    paper = Tracker(20)
+    assert paper.rows == 21 and paper.observe(1 << 7) == 7 and paper.observe(0) == 20
+    assert paper.observe(1 << 25) == 20 and paper.ring is None, "a ring beyond the tube reads as none"
+    with pytest.raises(ValueError, match="must be one of paper"):
+        Tracker(20, "pixels")
+    with pytest.raises(ValueError, match="no shared_side state space on 2 rings"):
+        Tracker(2, "shared_side")

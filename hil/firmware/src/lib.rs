@@ -239,22 +239,18 @@ fn defmt_panic() -> ! {
     exit(false)
 }
 
-/// The row a dwell-time state space gives ring `ring` firing for the
-/// `dwell`-th step in a row: written out from the definition (bucket = edges
-/// <= dwell), independent of the controller's incremental tracker.
-fn expected_row(space: &StateSpace, ring: u32, dwell: u16) -> usize {
-    let bucket = space.edges().iter().filter(|&&edge| edge <= dwell).count();
-    if space.is_shared() {
-        bucket
-    } else {
-        ring as usize * space.buckets() + bucket
-    }
+/// The row a state space gives ring `ring` firing for the `dwell`-th step in
+/// a row, one-bit word (behind): the controller's definition
+/// ([`StateSpace::row`]: bucket = edges <= dwell, counted afresh), independent
+/// of the incremental trackers this self-test checks on target. `None` past the tube.
+fn expected_row(space: &StateSpace, ring: u32, dwell: u16) -> Option<usize> {
+    space.row(ring, dwell, controller::Side::Behind)
 }
 
 /// The standalone check: `Setup` with `space`, `Start` greedy, then one
 /// synthetic episode of greedy steps (ring r fires for `r % 9 + 1` steps in
 /// turn, up the whole tube, then nothing fires). Every step's row must be the
-/// dwell-state definition's, its window `window_of(row)` where the build
+/// state space's definition's ([`expected_row`]), its window `window_of(row)` where the build
 /// knows it (the compiled table), and its actuator word that window placed
 /// around the firing ring. Returns the steps checked, or the first failing one.
 pub fn self_test<B: Brain>(
@@ -285,7 +281,8 @@ pub fn self_test<B: Brain>(
     for ring in 0..space.rings() {
         let Some(sensor) = SensorWord::firing(ring) else { return Err(steps) };
         for dwell in 1..=(ring % 9 + 1) as u16 {
-            check(sensor, expected_row(&space, ring, dwell))?;
+            let Some(row) = expected_row(&space, ring, dwell) else { return Err(steps) };
+            check(sensor, row)?;
         }
     }
     let Some(none) = SensorWord::from_bits(0) else { return Err(steps) };
