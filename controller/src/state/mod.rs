@@ -18,6 +18,12 @@
 //! "none". It needs a side-aware sensor; with a one-bit sensor the ahead
 //! rows are never reached.
 
+mod label;
+mod tracker;
+
+pub use label::{DwellRange, Label};
+pub use tracker::Tracker;
+
 use crate::bus::{SensorWord, Side, MAX_RINGS};
 
 /// The most dwell buckets a state space may have.
@@ -289,104 +295,6 @@ impl StateSpace {
             _ => self.none_index(),
         }
     }
-
-    /// The dwell times bucket `bucket` covers, `None` past the last bucket.
-    pub fn dwell_range(&self, bucket: usize) -> Option<DwellRange> {
-        if bucket >= self.buckets() {
-            return None;
-        }
-        let edges = self.edges();
-        let first = match bucket.checked_sub(1) {
-            None => 1,
-            Some(previous) => edges.get(previous).copied().unwrap_or(1),
-        };
-        // Edges are at least 2, so the step before the next edge is at least 1.
-        let last = edges.get(bucket).map(|&next| next.saturating_sub(1));
-        Some(DwellRange { first, last })
-    }
-
-    /// The name of row `index` with the dwell range it covers: "dwell 1",
-    /// "dwell 2-7", "ring 3 dwell 32+", "ring 3", "any ring", "dwell 8-31
-    /// ahead", "ahead" (a side space without edges), "none". `None` past the
-    /// last row. A [`State`]'s own name counts buckets instead ("dwell 1" is
-    /// bucket 1), the stable key.
-    pub fn label(&self, index: usize) -> Option<Label> {
-        let state = self.decode(index)?;
-        let range = |bucket: u8| self.dwell_range(usize::from(bucket));
-        let label = match state {
-            State::Dwell { bucket } => Label::Dwell { ring: None, range: range(bucket)?, side: None },
-            State::RingDwell { ring, bucket } => {
-                Label::Dwell { ring: Some(ring), range: range(bucket)?, side: None }
-            }
-            State::DwellSide { side, .. } if self.edge_count == 0 => Label::Side(side),
-            State::DwellSide { bucket, side } => {
-                Label::Dwell { ring: None, range: range(bucket)?, side: Some(side) }
-            }
-            other => Label::State(other),
-        };
-        Some(label)
-    }
-}
-
-/// The dwell times one bucket covers (consecutive steps the ring has fired,
-/// 1 on the first): `first ..= last`, or `first` and on. Shown as "1",
-/// "2-7" or "32+".
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub struct DwellRange {
-    /// The shortest dwell in the bucket.
-    pub first: u16,
-    /// The longest, `None` for the last bucket (no upper bound).
-    pub last: Option<u16>,
-}
-
-impl core::fmt::Display for DwellRange {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self.last {
-            None => write!(f, "{}+", self.first),
-            Some(last) if last == self.first => write!(f, "{last}"),
-            Some(last) => write!(f, "{}-{last}", self.first),
-        }
-    }
-}
-
-/// A row's name by the dwell range it covers ([`StateSpace::label`]),
-/// written out by its `Display`: no allocation.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub enum Label {
-    /// A state without dwell buckets: its own name.
-    State(State),
-    /// A side space's row without dwell edges: "behind" or "ahead".
-    Side(Side),
-    /// A dwell bucket, of one ring or of all, on one side or either.
-    Dwell {
-        /// The ring, when rows are per ring.
-        ring: Option<u8>,
-        /// The dwell times of the bucket.
-        range: DwellRange,
-        /// The side, in a side space.
-        side: Option<Side>,
-    },
-}
-
-impl core::fmt::Display for Label {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match *self {
-            Label::State(state) => state.fmt(f),
-            Label::Side(side) => f.write_str(side.name()),
-            Label::Dwell { ring, range, side } => {
-                if let Some(ring) = ring {
-                    write!(f, "ring {ring} ")?;
-                }
-                write!(f, "dwell {range}")?;
-                match side {
-                    Some(side) => write!(f, " {}", side.name()),
-                    None => Ok(()),
-                }
-            }
-        }
-    }
 }
 
 /// The row rule, written once: ring `r` in dwell bucket `b` is row `r *
@@ -429,98 +337,6 @@ impl RowRule {
 
 /// No further dwell edge (above every dwell a `u16` can count).
 const NO_EDGE: u32 = u32::MAX;
-
-/// Turns the stream of sensor words into rows, remembering the dwell time:
-/// [`StateSpace::row_of`] one step at a time. What the learning controller
-/// runs, and what a host (the Python door) uses to name the rows it sees.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub struct Tracker {
-    space: StateSpace,
-    rule: RowRule,
-    ring: Option<u32>,
-    dwell: u16,
-    /// `space.bucket(dwell)`, kept up to date one step at a time (the dwell
-    /// only ever grows by one or restarts at one), so a step costs one
-    /// comparison with `next_edge` instead of a walk over the edges.
-    bucket: u8,
-    /// The edge that ends `bucket` (`NO_EDGE` past the last one).
-    next_edge: u32,
-}
-
-impl Tracker {
-    /// A tracker of `space`, at the start of an episode.
-    pub const fn new(space: StateSpace) -> Tracker {
-        Tracker {
-            space,
-            rule: RowRule::new(&space),
-            ring: None,
-            dwell: 0,
-            bucket: 0,
-            next_edge: space.edge_or_none(0),
-        }
-    }
-
-    /// The state space.
-    pub const fn space(&self) -> &StateSpace {
-        &self.space
-    }
-
-    /// The ring of the last observed word, if it fitted the tube.
-    pub const fn ring(&self) -> Option<u32> {
-        self.ring
-    }
-
-    /// Consecutive steps the last observed ring has fired (1 on the first,
-    /// saturating at `u16::MAX`); 0 when no ring fired.
-    pub const fn dwell(&self) -> u16 {
-        self.dwell
-    }
-
-    /// Whether the last observed ring also fired the step before.
-    #[cfg(feature = "learning")]
-    pub(crate) const fn same_ring(&self) -> bool {
-        self.dwell > 1
-    }
-
-    /// Forgets the history (start of an episode).
-    pub fn reset(&mut self) {
-        self.ring = None;
-        self.dwell = 0;
-        self.bucket = 0;
-    }
-
-    /// The row for this step's sensor word. A word that does not fit the
-    /// tube (a ring beyond it, or a second bit that is not the next ring: a
-    /// bus fault) reads as "none", whose windows contract nothing. Spaces
-    /// without side rows ignore the side; the dwell counts steps of the same
-    /// ring, whichever its side.
-    pub fn observe(&mut self, sensor: SensorWord) -> usize {
-        let Some(ring) = sensor.ring_on(self.space.rings()) else {
-            self.ring = None;
-            self.dwell = 0;
-            self.bucket = 0;
-            return self.space.none_index();
-        };
-        if self.ring == Some(ring) {
-            self.dwell = self.dwell.saturating_add(1);
-            // Edges are >= 2 and strictly increasing: at most one is crossed.
-            if u32::from(self.dwell) >= self.next_edge {
-                self.bucket += 1;
-                self.next_edge = self.space.edge_or_none(usize::from(self.bucket));
-            }
-        } else {
-            self.ring = Some(ring);
-            self.dwell = 1;
-            self.bucket = 0;
-            self.next_edge = self.space.edge_or_none(0);
-        }
-        let bits = sensor.bits();
-        // A fitting word of two bits is an ahead word (`Side::Ahead`).
-        let offset = self.rule.offset(bits & bits.wrapping_sub(1) != 0);
-        self.rule.row(ring, u32::from(self.bucket), offset)
-    }
-}
 
 #[cfg(test)]
 mod tests {
@@ -636,109 +452,5 @@ mod tests {
         let mut plain = Tracker::new(StateSpace::shared(20, &[2, 8, 32]).unwrap());
         let rows: std::vec::Vec<usize> = stream.iter().map(|&(k, a)| plain.observe(side(k, a))).collect();
         assert_eq!(rows, [0, 1, 1, 1, 0, 0, 1]);
-    }
-
-    #[test]
-    fn incremental_bucket_equals_the_definition() {
-        // A deterministic pseudo-random walk of firing rings with long and short dwells.
-        for edges in [&[2u16][..], &[2, 8], &[3, 4, 5, 40], &[2, 3, 4, 5, 6, 7, 300]] {
-            let space = StateSpace::dwell(6, edges).unwrap();
-            let mut t = Tracker::new(space);
-            let (mut x, mut ring, mut dwell) = (12345u32, 0u32, 0u16);
-            for _ in 0..5000 {
-                x = x.wrapping_mul(1_103_515_245).wrapping_add(12_345);
-                let next = if (x >> 16) % 23 == 0 { (x >> 8) % 7 } else { ring }; // 6 = none
-                let sensor = if next == 6 { SensorWord::NONE } else { SensorWord::firing(next).unwrap() };
-                dwell = if next != 6 && next == ring && dwell > 0 {
-                    dwell.saturating_add(1)
-                } else {
-                    u16::from(next != 6)
-                };
-                ring = next;
-                let want = if next == 6 {
-                    space.none_index()
-                } else {
-                    next as usize * space.buckets() + space.bucket(dwell)
-                };
-                assert_eq!(space.row_of(sensor, dwell), want);
-                assert_eq!(t.observe(sensor), want, "edges {edges:?}, ring {next}, dwell {dwell}");
-                assert_eq!(t.dwell(), dwell);
-            }
-        }
-    }
-
-    /// The tracker's rows are the definition's ([`StateSpace::row_of`] of the
-    /// word and its dwell) on every shape of space, side words and faults included.
-    #[test]
-    fn tracker_follows_the_row_rule_on_every_shape() {
-        let mut x = 0x9E37_79B9u32;
-        for rings in [3, 5, 20, 32] {
-            for edges in [&[][..], &[2], &[2, 8, 32], &[3, 4, 5, 6, 7, 8, 65535]] {
-                for space in [
-                    StateSpace::paper(rings).filter(|_| edges.is_empty()),
-                    StateSpace::dwell(rings, edges),
-                    StateSpace::shared(rings, edges),
-                    StateSpace::shared_side(rings, edges),
-                ]
-                .into_iter()
-                .flatten()
-                {
-                    let mut t = Tracker::new(space);
-                    let (mut ring, mut dwell, mut last) = (0u32, 0u16, None);
-                    for _ in 0..3000 {
-                        x = x.wrapping_mul(1_103_515_245).wrapping_add(12_345);
-                        if (x >> 16) % 13 == 0 {
-                            ring = (x >> 8) % (rings + 2);
-                        }
-                        let side = if x & 0x40 == 0 { Side::Behind } else { Side::Ahead };
-                        let sensor = match (x >> 4) % 17 {
-                            0 => SensorWord::from_bits(0b101 << 3).unwrap_or(SensorWord::NONE),
-                            _ => SensorWord::firing_side(ring, side, rings).unwrap_or(SensorWord::NONE),
-                        };
-                        let fired = sensor.ring_on(rings);
-                        dwell = match fired {
-                            None => 0,
-                            Some(r) if Some(r) == last => dwell.saturating_add(1),
-                            Some(_) => 1,
-                        };
-                        last = fired;
-                        let row = t.observe(sensor);
-                        assert_eq!(row, space.row_of(sensor, dwell), "{space:?} {sensor:?} dwell {dwell}");
-                        assert_eq!((t.ring(), t.dwell()), (fired, dwell));
-                        let named = space.decode(row).unwrap();
-                        match fired {
-                            Some(r) => assert_eq!(space.row(r, dwell, sensor.side().unwrap()), Some(row)),
-                            None => assert_eq!(named, State::None),
-                        }
-                    }
-                }
-            }
-        }
-        let space = StateSpace::shared_side(20, &[2]).unwrap();
-        assert_eq!(space.row(20, 1, Side::Behind), None);
-        assert_eq!(space.row(19, 5, Side::Ahead), Some(3));
-    }
-
-    #[test]
-    fn labels_name_the_dwell_ranges() {
-        let labels = |space: StateSpace| -> std::vec::Vec<std::string::String> {
-            (0..=space.count()).filter_map(|s| space.label(s)).map(|l| l.to_string()).collect()
-        };
-        let shared = StateSpace::shared(20, &[2, 8, 32]).unwrap();
-        assert_eq!(labels(shared), ["dwell 1", "dwell 2-7", "dwell 8-31", "dwell 32+", "none"]);
-        let dwell = labels(StateSpace::dwell(20, &[3]).unwrap());
-        assert_eq!(dwell[..3], ["ring 0 dwell 1-2", "ring 0 dwell 3+", "ring 1 dwell 1-2"]);
-        assert_eq!(dwell.len(), 41);
-        let side = labels(StateSpace::shared_side(20, &[32]).unwrap());
-        assert_eq!(
-            side,
-            ["dwell 1-31 behind", "dwell 32+ behind", "dwell 1-31 ahead", "dwell 32+ ahead", "none"]
-        );
-        assert_eq!(labels(StateSpace::shared_side(20, &[]).unwrap()), ["behind", "ahead", "none"]);
-        assert_eq!(labels(StateSpace::shared(20, &[]).unwrap()), ["any ring", "none"]);
-        assert_eq!(labels(StateSpace::paper(3).unwrap()), ["ring 0", "ring 1", "ring 2", "none"]);
-        assert_eq!(shared.dwell_range(1), Some(DwellRange { first: 2, last: Some(7) }));
-        assert_eq!(shared.dwell_range(4), None);
-        assert_eq!(StateSpace::paper(3).unwrap().dwell_range(0), Some(DwellRange { first: 1, last: None }));
     }
 }
