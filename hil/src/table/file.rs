@@ -293,3 +293,23 @@ pub enum LoadError {
         at: String,
     },
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::error::Error as _;
+
+    #[test]
+    fn read_errors_keep_their_cause() {
+        let dir = tempfile::tempdir().unwrap();
+        let missing = dir.path().join("missing.json");
+        let err = TableFile::read(&missing).unwrap_err();
+        assert!(matches!(err, ReadError::Io { .. }), "{err:?}");
+        assert!(err.source().is_some_and(|cause| cause.is::<std::io::Error>()));
+        let bad = dir.path().join("bad.json");
+        std::fs::write(&bad, "{").unwrap();
+        let err = TableFile::read(&bad).unwrap_err();
+        assert_eq!(err.to_string(), format!("{}: not a q_table.json", bad.display()));
+        assert!(err.source().is_some_and(|cause| cause.is::<serde_json::Error>()));
+    }
+}

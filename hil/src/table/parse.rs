@@ -66,7 +66,9 @@ mod tests {
         let src =
             "/// doc\npub const Q_BITS: [[i32; 2]; 2] = [[-2147483648, 2147483647i32], /* x */\n [0,\n 5]];";
         assert_eq!(parse_rust_bits(src).unwrap(), vec![vec![i32::MIN, i32::MAX], vec![0, 5]]);
-        assert!(matches!(parse_rust_bits("nothing"), Err(ParseError::Syntax(_))));
+        let syntax = parse_rust_bits("nothing").unwrap_err();
+        assert!(matches!(syntax, ParseError::Syntax(_)));
+        assert!(std::error::Error::source(&syntax).is_some(), "the parser's own error is kept");
         assert!(matches!(parse_rust_bits("pub const RINGS: u32 = 3;"), Err(ParseError::NoBits)));
         for (cell, shown) in [("2147483648", "2147483648"), ("1.5", "1.5"), ("x", "x"), ("--1", "- - 1")] {
             let src = format!("pub const Q_BITS: [[i32; 1]; 1] = [[{cell}]];");
