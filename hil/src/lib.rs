@@ -1,9 +1,9 @@
 //! Software-in-the-loop harness: the plant and a controller, coupled only
 //! through the bus words. One module a stage: `sil` (the closed loop and what
-//! runs in it), `learn` (training, seed studies, verify), `export` (table
-//! files), `pil` (the firmware in QEMU), `report`, `sweep`, `output`.
+//! runs in it), `learn` (training, seed studies, verify), `table` (table
+//! files: schema, provenance, generated code, parsing it back), `pil` (the
+//! firmware in QEMU), `report`, `sweep`, `output`.
 
-pub mod export;
 pub mod fuzz;
 pub mod learn;
 pub mod output;
@@ -14,6 +14,7 @@ pub mod report;
 pub mod sil;
 pub mod stdio_controller;
 pub mod sweep;
+pub mod table;
 pub mod trajectory;
 pub mod vtk;
 

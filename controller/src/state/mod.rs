@@ -18,6 +18,12 @@
 //! "none". It needs a side-aware sensor; with a one-bit sensor the ahead
 //! rows are never reached.
 
+mod label;
+mod tracker;
+
+pub use label::{DwellRange, Label};
+pub use tracker::Tracker;
+
 use crate::bus::{SensorWord, Side, MAX_RINGS};
 
 /// The most dwell buckets a state space may have.
@@ -260,104 +266,77 @@ impl StateSpace {
         NO_EDGE
     }
 
-    /// The dwell bucket of dwell time `dwell`.
-    /// The bucket of a dwell time, by definition (the tracker keeps it incrementally).
-    #[cfg(test)]
-    fn bucket(&self, dwell: u16) -> usize {
+    /// The dwell bucket of dwell time `dwell`: the number of edges `<= dwell`
+    /// (the definition; the trackers keep it incrementally, one step at a time).
+    pub fn bucket(&self, dwell: u16) -> usize {
         self.edges().iter().take_while(|&&edge| edge <= dwell).count()
+    }
+
+    /// The row of ring `ring` firing for the `dwell`-th step in a row (1 on
+    /// the first), the bolus on `side` of its centre (ignored by spaces
+    /// without side rows); `None` for a ring beyond the tube. The definition
+    /// the trackers ([`Tracker`], [`crate::GreedyPolicy`]) follow step by step.
+    pub fn row(&self, ring: u32, dwell: u16, side: Side) -> Option<usize> {
+        if ring >= self.rings() {
+            return None;
+        }
+        let rule = RowRule::new(self);
+        // At most 7 edges: the bucket fits a u32.
+        let bucket = self.bucket(dwell) as u32;
+        Some(rule.row(ring, bucket, rule.offset(matches!(side, Side::Ahead))))
+    }
+
+    /// The row of `sensor` after its ring has fired `dwell` steps in a row:
+    /// [`StateSpace::row`] of its ring and side, "none" for no ring or a word
+    /// that does not fit the tube ([`SensorWord::ring_on`]).
+    pub fn row_of(&self, sensor: SensorWord, dwell: u16) -> usize {
+        match (sensor.ring_on(self.rings()), sensor.side()) {
+            (Some(ring), Some(side)) => self.row(ring, dwell, side).unwrap_or(self.none_index()),
+            _ => self.none_index(),
+        }
     }
 }
 
-/// No further dwell edge (above every dwell a `u16` can count).
-const NO_EDGE: u32 = u32::MAX;
-
-/// Turns the stream of sensor words into rows, remembering the dwell time.
+/// The row rule, written once: ring `r` in dwell bucket `b` is row `r *
+/// stride + b`, plus `ahead` for an ahead word. Stride 0 when all rings share
+/// their rows, else `buckets`; `ahead` is `buckets` in a side space, else 0.
+/// [`StateSpace::row`] applies it to a dwell time, the trackers to the bucket
+/// they keep step by step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub(crate) struct Tracker {
-    space: StateSpace,
-    ring: Option<u32>,
-    dwell: u16,
-    /// `space.bucket(dwell)`, kept up to date one step at a time (the dwell
-    /// only ever grows by one or restarts at one), so a step costs one
-    /// comparison with `next_edge` instead of a walk over the edges.
-    bucket: u8,
-    /// The edge that ends `bucket` (`NO_EDGE` past the last one).
-    next_edge: u32,
-    /// The row of ring r, bucket b is `r * stride + b` (+ `ahead` for an
-    /// ahead word): stride 0 when all rings share their rows, else `buckets`.
+pub(crate) struct RowRule {
     stride: u32,
-    /// Row offset of the ahead rows: `buckets` in a side space, else 0.
     ahead: u32,
 }
 
-impl Tracker {
-    pub(crate) const fn new(space: StateSpace) -> Tracker {
+impl RowRule {
+    pub(crate) const fn new(space: &StateSpace) -> RowRule {
         let buckets = space.buckets() as u32;
-        Tracker {
-            space,
-            ring: None,
-            dwell: 0,
-            bucket: 0,
-            next_edge: space.edge_or_none(0),
+        RowRule {
             stride: if space.shared { 0 } else { buckets },
             ahead: if space.side { buckets } else { 0 },
         }
     }
 
-    pub(crate) const fn space(&self) -> &StateSpace {
-        &self.space
-    }
-
-    /// The ring of the last observed word, if it fitted the tube.
-    pub(crate) const fn ring(&self) -> Option<u32> {
-        self.ring
-    }
-
-    /// Whether the last observed ring also fired the step before.
-    #[cfg(feature = "learning")]
-    pub(crate) const fn same_ring(&self) -> bool {
-        self.dwell > 1
-    }
-
-    /// Forgets the history (start of an episode).
-    pub(crate) fn reset(&mut self) {
-        self.ring = None;
-        self.dwell = 0;
-        self.bucket = 0;
-    }
-
-    /// The row for this step's sensor word. A word that does not fit the
-    /// tube (a ring beyond it, or a second bit that is not the next ring: a
-    /// bus fault) reads as "none", whose windows contract nothing. Spaces
-    /// without side rows ignore the side; the dwell counts steps of the same
-    /// ring, whichever its side.
-    pub(crate) fn observe(&mut self, sensor: SensorWord) -> usize {
-        let Some(ring) = sensor.ring_on(self.space.rings()) else {
-            self.ring = None;
-            self.dwell = 0;
-            self.bucket = 0;
-            return self.space.none_index();
-        };
-        if self.ring == Some(ring) {
-            self.dwell = self.dwell.saturating_add(1);
-            // Edges are >= 2 and strictly increasing: at most one is crossed.
-            if u32::from(self.dwell) >= self.next_edge {
-                self.bucket += 1;
-                self.next_edge = self.space.edge_or_none(usize::from(self.bucket));
-            }
+    /// The row offset of a word's side: `ahead` for an ahead (two-bit) word, else 0.
+    #[inline(always)]
+    pub(crate) const fn offset(self, ahead: bool) -> u32 {
+        if ahead {
+            self.ahead
         } else {
-            self.ring = Some(ring);
-            self.dwell = 1;
-            self.bucket = 0;
-            self.next_edge = self.space.edge_or_none(0);
+            0
         }
-        let bits = sensor.bits();
-        // A fitting word of two bits is an ahead word (`Side::Ahead`).
-        let side = if bits & bits.wrapping_sub(1) != 0 { self.ahead } else { 0 };
-        (ring * self.stride + u32::from(self.bucket) + side) as usize
+    }
+
+    /// The row of `ring` in `bucket`, `offset` ([`RowRule::offset`]) rows on.
+    #[inline(always)]
+    pub(crate) const fn row(self, ring: u32, bucket: u32, offset: u32) -> usize {
+        (ring * self.stride + bucket + offset) as usize
     }
 }
+
+/// No further dwell edge (above every dwell a `u16` can count).
+const NO_EDGE: u32 = u32::MAX;
 
 #[cfg(test)]
 mod tests {
@@ -473,32 +452,5 @@ mod tests {
         let mut plain = Tracker::new(StateSpace::shared(20, &[2, 8, 32]).unwrap());
         let rows: std::vec::Vec<usize> = stream.iter().map(|&(k, a)| plain.observe(side(k, a))).collect();
         assert_eq!(rows, [0, 1, 1, 1, 0, 0, 1]);
-    }
-
-    #[test]
-    fn incremental_bucket_equals_the_definition() {
-        // A deterministic pseudo-random walk of firing rings with long and short dwells.
-        for edges in [&[2u16][..], &[2, 8], &[3, 4, 5, 40], &[2, 3, 4, 5, 6, 7, 300]] {
-            let space = StateSpace::dwell(6, edges).unwrap();
-            let mut t = Tracker::new(space);
-            let (mut x, mut ring, mut dwell) = (12345u32, 0u32, 0u16);
-            for _ in 0..5000 {
-                x = x.wrapping_mul(1_103_515_245).wrapping_add(12_345);
-                let next = if (x >> 16) % 23 == 0 { (x >> 8) % 7 } else { ring }; // 6 = none
-                let sensor = if next == 6 { SensorWord::NONE } else { SensorWord::firing(next).unwrap() };
-                dwell = if next != 6 && next == ring && dwell > 0 {
-                    dwell.saturating_add(1)
-                } else {
-                    u16::from(next != 6)
-                };
-                ring = next;
-                let want = if next == 6 {
-                    space.none_index()
-                } else {
-                    next as usize * space.buckets() + space.bucket(dwell)
-                };
-                assert_eq!(t.observe(sensor), want, "edges {edges:?}, ring {next}, dwell {dwell}");
-            }
-        }
     }
 }
