@@ -1,21 +1,19 @@
 //! Software-in-the-loop harness: the plant and a controller, coupled only
 //! through the bus words. One module a stage: `sil` (the closed loop and what
 //! runs in it), `learn` (training, seed studies, verify), `export` (table
-//! files), `pil` (the firmware in QEMU), `report`, `sweep`, `output`.
+//! files), `pil` (the firmware in QEMU), `report`, `sweep`, `output`, `viz`
+//! (curves, pictures, ParaView and XYZ files).
 
 pub mod export;
 pub mod fuzz;
 pub mod learn;
 pub mod output;
-pub mod picture;
 pub mod pil;
-pub mod plots;
 pub mod report;
 pub mod sil;
 pub mod stdio_controller;
 pub mod sweep;
-pub mod trajectory;
-pub mod vtk;
+pub mod viz;
 
 pub use sil::policy::FixedPolicy;
 pub use sil::{run_episode, BusController, EpisodeSummary, Moment};

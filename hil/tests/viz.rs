@@ -1,10 +1,9 @@
 //! The particle researcher's outputs of `simulate`: extended XYZ (read by ASE
-//! where it is installed), the ParaView series (read back with `vtkio`) and
-//! the animated SVG.
+//! where it is installed), the ParaView series (opened by VTK's own reader in
+//! Python, from `bash scripts/vtk-reader.sh`) and the animated SVG.
 
 use assert_cmd::Command;
-use std::path::Path;
-use vtkio::model::{CellType, DataSet, IOBuffer, Piece, VertexNumbers, Vtk};
+use std::path::{Path, PathBuf};
 
 const STEPS: u64 = 12;
 const EVERY: u64 = 4;
@@ -20,13 +19,26 @@ fn simulate(extra: &[&str]) {
     assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
 }
 
-/// The scene's rings and particles per ring, from `simulate --json`.
-fn tube() -> (usize, usize) {
+/// The scene of `simulate --json`.
+fn scene() -> serde_json::Value {
     let out =
         Command::cargo_bin("peristalsis").unwrap().args(["simulate", "--json", "--set", "steps=1"]).output();
     let json: serde_json::Value = serde_json::from_slice(&out.unwrap().stdout).unwrap();
-    let n = |k: &str| json["scene"][k].as_u64().unwrap() as usize;
+    json["scene"].clone()
+}
+
+/// The scene's rings and particles per ring.
+fn tube() -> (usize, usize) {
+    let scene = scene();
+    let n = |k: &str| scene[k].as_u64().unwrap() as usize;
     (n("rings"), n("particles_per_ring"))
+}
+
+/// Notes a missing reader, or fails where the readers are required (CI).
+fn skip(what: &str) {
+    let required = std::env::var("PERISTALSIS_REQUIRE_TOOLS").is_ok_and(|v| v == "1");
+    assert!(!required, "{what} not found (PERISTALSIS_REQUIRE_TOOLS=1)");
+    eprintln!("SKIPPED: {what} not found");
 }
 
 #[test]
@@ -42,17 +54,17 @@ fn extended_xyz_frames_name_element_symbols_and_keep_the_kind() {
         let count: usize = count.trim().parse().unwrap();
         assert_eq!(count, rings * per_ring + 1);
         let header = lines.next().unwrap();
-        assert!(header.contains(&format!("Properties={}", hil::trajectory::PROPERTIES)), "{header}");
+        assert!(header.contains(&format!("Properties={}", hil::viz::trajectory::PROPERTIES)), "{header}");
         let columns = 1 + 3 + 3 + 1 + 1 + 1 + 1;
         for i in 0..count {
             let fields: Vec<&str> = lines.next().unwrap().split_whitespace().collect();
             assert_eq!(fields.len(), columns, "{fields:?}");
             let (species, kind, ring) = (fields[0], fields[8], fields[9]);
             if i + 1 < count {
-                assert_eq!((species, kind), (hil::trajectory::MEMBRANE_SPECIES, "membrane"));
+                assert_eq!((species, kind), (hil::viz::trajectory::MEMBRANE_SPECIES, "membrane"));
                 assert_eq!(ring.parse::<usize>().unwrap(), i / per_ring);
             } else {
-                assert_eq!((species, kind, ring), (hil::trajectory::BOLUS_SPECIES, "bolus", "-1"));
+                assert_eq!((species, kind, ring), (hil::viz::trajectory::BOLUS_SPECIES, "bolus", "-1"));
             }
         }
         frames += 1;
@@ -73,12 +85,7 @@ fn python_with_ase() -> Option<&'static str> {
 
 fn ase_reads(path: &Path, atoms: usize) {
     let Some(python) = python_with_ase() else {
-        let required = std::env::var("PERISTALSIS_REQUIRE_TOOLS").is_ok_and(|v| v == "1");
-        assert!(
-            !required,
-            "python3 with ASE not found (PERISTALSIS_REQUIRE_TOOLS=1; apt-get install python3-ase)"
-        );
-        eprintln!("SKIPPED the ASE read: python3 with ASE not found (apt-get install python3-ase)");
+        skip("python3 with ASE (apt-get install python3-ase)");
         return;
     };
     let script = "import sys, ase.io\n\
@@ -94,13 +101,26 @@ fn ase_reads(path: &Path, atoms: usize) {
     assert_eq!(String::from_utf8_lossy(&out.stdout).trim(), expected);
 }
 
+/// A Python with VTK: `PERISTALSIS_VTK_PYTHON`, the venv of `scripts/vtk-reader.sh`, or python3.
+fn python_with_vtk() -> Option<PathBuf> {
+    let venv = Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/vtk-venv/bin/python");
+    let chosen = std::env::var_os("PERISTALSIS_VTK_PYTHON").map(PathBuf::from);
+    chosen.into_iter().chain([venv, "python3".into()]).find(|py| {
+        std::process::Command::new(py)
+            .args(["-c", "import vtkmodules.vtkIOXML"])
+            .output()
+            .is_ok_and(|o| o.status.success())
+    })
+}
+
 #[test]
-fn vtk_series_parses_back_with_the_mesh_and_point_arrays() {
+fn vtk_series_opens_in_vtk_with_the_mesh_point_arrays_and_times() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("vtk");
     simulate(&["--vtk", out.to_str().unwrap()]);
+    let scene = scene();
     let (rings, per_ring) = tube();
-    let pvd = std::fs::read_to_string(out.join(hil::vtk::SERIES_FILE)).unwrap();
+    let pvd = std::fs::read_to_string(out.join(hil::viz::vtk::SERIES_FILE)).unwrap();
     let files: Vec<&str> =
         pvd.lines().filter_map(|l| l.split("file=\"").nth(1)).map(|f| f.trim_end_matches("\"/>")).collect();
     assert_eq!(files.len(), FRAMES, "{pvd}");
@@ -108,42 +128,28 @@ fn vtk_series_parses_back_with_the_mesh_and_point_arrays() {
     let names: Vec<_> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(names.len(), FRAMES + 1, "no temporary files left: {names:?}");
     for file in files {
-        let vtk = Vtk::import(out.join(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
-        let DataSet::UnstructuredGrid { pieces, .. } = vtk.data else {
-            panic!("{file}: not an unstructured grid")
-        };
-        let Some(Piece::Inline(piece)) = pieces.into_iter().next() else { panic!("{file}: no inline piece") };
-        let points = rings * per_ring + 1;
-        assert_eq!(piece.num_points(), points);
-        let quads = (rings - 1) * per_ring;
-        let types = &piece.cells.types;
-        assert_eq!(types.iter().filter(|t| **t == CellType::Quad).count(), quads);
-        assert_eq!(types.iter().filter(|t| **t == CellType::Vertex).count(), 1);
-        let VertexNumbers::XML { connectivity, .. } = &piece.cells.cell_verts else { panic!("legacy cells") };
-        assert_eq!(connectivity.len(), 4 * quads + 1);
-        assert_eq!(connectivity.last().copied(), Some(points as u64 - 1), "the bolus is the last point");
-        let arrays: Vec<(String, usize)> = piece
-            .data
-            .point
-            .iter()
-            .map(|a| match a {
-                vtkio::model::Attribute::DataArray(d) => (d.name.clone(), d.data.len()),
-                vtkio::model::Attribute::Field { name, .. } => (name.clone(), 0),
-            })
-            .collect();
-        for name in hil::vtk::POINT_ARRAYS {
-            let len = arrays.iter().find(|(n, _)| n == name).map(|a| a.1);
-            let per_point = if matches!(name, "displacement" | "velocity") { 3 } else { 1 };
-            assert_eq!(len, Some(per_point * points), "{file}: {name}");
-        }
-        let ring = piece.data.point.iter().find_map(|a| match a {
-            vtkio::model::Attribute::DataArray(d) if d.name == "ring" => Some(d.data.clone()),
-            _ => None,
-        });
-        let Some(IOBuffer::I32(ring)) = ring else { panic!("ring is not Int32") };
-        assert_eq!(ring.last(), Some(&-1));
-        assert_eq!(ring.get(per_ring), Some(&1));
+        let vtu = std::fs::read_to_string(out.join(file)).unwrap();
+        let piece = format!("<Piece NumberOfPoints=\"{}\"", rings * per_ring + 1);
+        assert!(vtu.starts_with("<VTKFile type=\"UnstructuredGrid\"") && vtu.contains(&piece), "{file}");
     }
+
+    let Some(python) = python_with_vtk() else {
+        skip("a Python with VTK (bash scripts/vtk-reader.sh)");
+        return;
+    };
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/vtk_reads.py");
+    let args = [
+        out.display().to_string(),
+        rings.to_string(),
+        per_ring.to_string(),
+        scene["dt"].as_f64().unwrap().to_string(),
+        EVERY.to_string(),
+        FRAMES.to_string(),
+        hil::viz::vtk::POINT_ARRAYS.join(","),
+    ];
+    let read = std::process::Command::new(&python).arg(&script).args(&args).output().unwrap();
+    assert!(read.status.success(), "VTK: {}", String::from_utf8_lossy(&read.stderr));
+    eprintln!("{}", String::from_utf8_lossy(&read.stdout).trim());
 }
 
 #[test]

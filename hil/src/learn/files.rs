@@ -4,7 +4,7 @@ use crate::export::{policy_map, TableFile};
 use crate::learn::study::Study;
 use crate::learn::Run;
 use crate::output::{json, OutputError, Results};
-use crate::plots::{bin_size, binned, curve_rows, draw_learning, Band, GreedyCurves};
+use crate::viz::plots::{bin_size, binned, curve_rows, draw_learning, Band, GreedyCurves};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::Path;

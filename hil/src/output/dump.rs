@@ -9,7 +9,7 @@
 //! device) is written in place.
 
 use super::{seam, OutputError};
-use crate::trajectory::XyzWriter;
+use crate::viz::trajectory::XyzWriter;
 use crate::BusController;
 use controller::{ActuatorWord, SensorWord, Step};
 use plant::{BlowUp, Oesophagus};

@@ -5,8 +5,8 @@ use crate::scene::SceneArgs;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use hil::output::dump::{Dump, Failure, StopOnFailure, Stopped};
-use hil::picture::{animate_tube, draw_tube, Snapshot};
 use hil::sil::policy::{WindowReplay, POLICY_SYNTAX};
+use hil::viz::picture::{animate_tube, draw_tube, Snapshot};
 use hil::{run_episode, FixedPolicy};
 use plant::lammps::{Coupling, LammpsPlant};
 use plant::{BlowUp, Oesophagus, Plant, Scene};
@@ -358,7 +358,7 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
     };
     let mut snapshots = Vec::new();
     let mut vtk = match &args.vtk {
-        Some(dir) => Some(hil::vtk::VtkSeries::create(dir).context("--vtk")?),
+        Some(dir) => Some(hil::viz::vtk::VtkSeries::create(dir).context("--vtk")?),
         None => None,
     };
     let mut frames = Vec::new();

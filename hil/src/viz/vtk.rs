@@ -1,5 +1,5 @@
 //! ParaView output: an episode as a `.pvd` time series of VTK XML
-//! unstructured grids (`.vtu`, written by `vtkio`), one per written step.
+//! unstructured grids (`.vtu`, written by [`super::vtu`]), one per written step.
 //!
 //! Each grid holds the membrane as a surface mesh and the bolus as one vertex
 //! cell. The quads join neighbouring particles of neighbouring rings; around
@@ -8,15 +8,12 @@
 //! last ring and the first would span the whole tube in the unwrapped
 //! coordinates, so it is left out. The bolus's z is wrapped into the period.
 
+use super::vtu::{Array, CellType, Grid, Values};
 use crate::output::{write_atomic, OutputError};
 use controller::ActuatorWord;
 use plant::Oesophagus;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use vtkio::model::{
-    Attribute, Attributes, ByteOrder, CellType, Cells, DataArrayBase, DataSet, ElementType, IOBuffer,
-    UnstructuredGridPiece, Version, VertexNumbers, Vtk,
-};
 
 /// The name of the collection file in the output directory.
 pub const SERIES_FILE: &str = "episode.pvd";
@@ -42,11 +39,7 @@ impl VtkSeries {
     pub fn write_frame(&mut self, plant: &Oesophagus, word: ActuatorWord) -> Result<(), OutputError> {
         let name = format!("frame_{:06}.vtu", plant.steps_done());
         let path = self.dir.join(&name);
-        let mut bytes = Vec::new();
-        grid(plant, word)
-            .write_xml(&mut bytes)
-            .map_err(|e| OutputError::io(&path, std::io::Error::other(e.to_string())))?;
-        write_atomic(&path, &bytes)?;
+        write_atomic(&path, grid(plant, word).to_xml().as_bytes())?;
         self.frames.push((plant.time(), name));
         Ok(())
     }
@@ -75,7 +68,7 @@ pub fn membrane_quads(rings: usize, per_ring: usize) -> Vec<[u64; 4]> {
 }
 
 /// The plant now as one unstructured grid: the membrane's points then the bolus.
-pub fn grid(plant: &Oesophagus, word: ActuatorWord) -> Vtk {
+pub fn grid(plant: &Oesophagus, word: ActuatorWord) -> Grid {
     let scene = plant.scene();
     let n = scene.particles_per_ring as usize;
     let x = plant.membrane_positions();
@@ -119,39 +112,19 @@ pub fn grid(plant: &Oesophagus, word: ActuatorWord) -> Vtk {
     let mut kind = vec![0i32; quads.len()];
     kind.push(1);
 
-    let scalars = |name: &str, data: IOBuffer| {
-        Attribute::DataArray(DataArrayBase {
-            name: name.to_string(),
-            elem: ElementType::Scalars { num_comp: 1, lookup_table: None },
-            data,
-        })
-    };
-    let vectors = |name: &str, data: Vec<f64>| {
-        Attribute::DataArray(DataArrayBase {
-            name: name.to_string(),
-            elem: ElementType::Vectors,
-            data: IOBuffer::F64(data),
-        })
-    };
-    Vtk {
-        version: Version::new((1, 0)),
-        title: format!("oesophagus t = {}", plant.time()),
-        byte_order: ByteOrder::LittleEndian,
-        file_path: None,
-        data: DataSet::inline(UnstructuredGridPiece {
-            points: IOBuffer::F64(points),
-            cells: Cells { cell_verts: VertexNumbers::XML { connectivity, offsets }, types },
-            data: Attributes {
-                point: vec![
-                    scalars(POINT_ARRAYS[0], IOBuffer::I32(ring)),
-                    scalars(POINT_ARRAYS[1], IOBuffer::I32(contracting)),
-                    vectors(POINT_ARRAYS[2], displacement),
-                    scalars(POINT_ARRAYS[3], IOBuffer::F64(radius)),
-                    vectors(POINT_ARRAYS[4], velocity),
-                ],
-                cell: vec![scalars("kind", IOBuffer::I32(kind))],
-            },
-        }),
+    Grid {
+        points,
+        connectivity,
+        offsets,
+        types,
+        point_data: vec![
+            Array::scalars(POINT_ARRAYS[0], Values::Int32(ring)),
+            Array::scalars(POINT_ARRAYS[1], Values::Int32(contracting)),
+            Array::vectors(POINT_ARRAYS[2], displacement),
+            Array::scalars(POINT_ARRAYS[3], Values::Float64(radius)),
+            Array::vectors(POINT_ARRAYS[4], velocity),
+        ],
+        cell_data: vec![Array::scalars("kind", Values::Int32(kind))],
     }
 }
 

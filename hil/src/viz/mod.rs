@@ -1,0 +1,10 @@
+//! What a person looks at: learning curves ([`plots`]), the tube as an SVG
+//! ([`picture`]), the ParaView series ([`vtk`], written by [`vtu`]) and
+//! extended-XYZ trajectories ([`trajectory`]). Each reads the plant or the
+//! curves and writes files; nothing here feeds back into a run.
+
+pub mod picture;
+pub mod plots;
+pub mod trajectory;
+pub mod vtk;
+pub mod vtu;
