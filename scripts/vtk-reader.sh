@@ -18,4 +18,6 @@ fi
 rm -rf "$VENV"
 "$PYTHON" -m venv "$VENV"
 "$VENV/bin/python" -m pip install -q vtk
-"$VENV/bin/python" -c 'import vtkmodules.vtkIOXML, vtk; print("vtk-reader: VTK", vtk.vtkVersion.GetVTKVersion(), "in", "'"$VENV"'")'
+"$VENV/bin/python" -c 'import vtkmodules.vtkIOXML
+from vtkmodules.vtkCommonCore import vtkVersion
+print("vtk-reader: VTK", vtkVersion.GetVTKVersion())'
