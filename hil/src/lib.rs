@@ -2,21 +2,19 @@
 //! through the bus words. One module a stage: `sil` (the closed loop and what
 //! runs in it), `learn` (training, seed studies, verify), `table` (table
 //! files: schema, provenance, generated code, parsing it back), `pil` (the
-//! firmware in QEMU), `report`, `sweep`, `output`.
+//! firmware in QEMU), `report`, `sweep`, `output`, `viz` (curves, pictures,
+//! ParaView and XYZ files).
 
 pub mod fuzz;
 pub mod learn;
 pub mod output;
-pub mod picture;
 pub mod pil;
-pub mod plots;
 pub mod report;
 pub mod sil;
 pub mod stdio_controller;
 pub mod sweep;
 pub mod table;
-pub mod trajectory;
-pub mod vtk;
+pub mod viz;
 
 pub use sil::policy::FixedPolicy;
 pub use sil::{run_episode, BusController, EpisodeSummary, Moment};
