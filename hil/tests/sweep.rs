@@ -194,7 +194,10 @@ fn walk(dir: &Path) -> Vec<String> {
 #[test]
 fn bad_grid_files_are_refused_naming_the_key_and_range() {
     let bad = |text: &str, needles: &[&str]| {
-        let e = Sweep::from_toml_str(text, LearnerSettings::default(), vec![1]).unwrap_err().to_string();
+        // The message as the CLI prints it: the error and its causes.
+        let e =
+            anyhow::Error::from(Sweep::from_toml_str(text, LearnerSettings::default(), vec![1]).unwrap_err());
+        let e = format!("{e:#}");
         for n in needles {
             assert!(e.contains(n), "{text:?}: {e:?} lacks {n:?}");
         }

@@ -136,10 +136,6 @@ pub struct WindowReplay {
     windows: Vec<Window>,
 }
 
-/// The replay file's format, for error messages.
-pub const REPLAY_SYNTAX: &str =
-    "one window per control step and line, a(i-2)..a(i+2) (e.g. 11000); blank lines and # comments are skipped";
-
 /// The largest replay file read: 64 MiB, about ten million windows.
 pub const MAX_REPLAY_BYTES: u64 = 64 << 20;
 
@@ -147,7 +143,7 @@ pub const MAX_REPLAY_BYTES: u64 = 64 << 20;
 #[derive(Debug, thiserror::Error)]
 pub enum ReplayError {
     /// A line that is no window.
-    #[error("line {number}: `{content}`: {cause}")]
+    #[error("line {number}: `{content}`")]
     Line {
         /// The line's number, from 1.
         number: u64,
@@ -158,7 +154,7 @@ pub enum ReplayError {
         cause: controller::WindowParseError,
     },
     /// The file system refused.
-    #[error("{}: {cause}", path.display())]
+    #[error("{}", path.display())]
     Read {
         /// The file.
         path: std::path::PathBuf,
@@ -179,7 +175,7 @@ pub enum ReplayError {
         path: std::path::PathBuf,
     },
     /// A bad line of a file.
-    #[error("{}: {cause}; expected {REPLAY_SYNTAX}", path.display())]
+    #[error("{}", path.display())]
     InFile {
         /// The file.
         path: std::path::PathBuf,

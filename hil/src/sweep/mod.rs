@@ -31,7 +31,7 @@ pub const CELL_FILE: &str = "cell.json";
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
     /// The grid file could not be read.
-    #[error("grid file {}: {cause}", path.display())]
+    #[error("grid file {}", path.display())]
     FileRead {
         /// The file.
         path: PathBuf,
@@ -50,7 +50,7 @@ pub enum SweepError {
         max: u64,
     },
     /// What is wrong inside the grid file.
-    #[error("grid file {}: {cause}", path.display())]
+    #[error("grid file {}", path.display())]
     File {
         /// The file.
         path: PathBuf,
@@ -78,10 +78,10 @@ pub enum SweepError {
         reason: String,
     },
     /// The base scene (the file's keys outside `[grid]` and `[learner]`).
-    #[error("base scene: {0}")]
+    #[error("base scene")]
     Base(#[source] plant::SceneError),
     /// A grid point whose scene is not valid.
-    #[error("grid cell {cell}: {cause}")]
+    #[error("grid cell {cell}")]
     Cell {
         /// The point's values.
         cell: String,
@@ -90,7 +90,7 @@ pub enum SweepError {
         cause: plant::SceneError,
     },
     /// The learner configuration does not fit the base scene or is out of range.
-    #[error("[learner] config: {0}")]
+    #[error("[learner] config")]
     Config(#[source] crate::learn::ConfigError),
     /// A learner setting.
     #[error("[learner] {key}: {reason}")]
@@ -139,13 +139,13 @@ pub enum SweepError {
         first: String,
     },
     /// A cell's evaluation sets could not be drawn.
-    #[error("training: drawing the evaluation sets: {0}")]
+    #[error("training: drawing the evaluation sets")]
     Evaluation(#[source] crate::learn::TrainError),
     /// A cell's training failed.
-    #[error("training: {0}")]
+    #[error("training")]
     Train(#[source] crate::learn::TrainError),
     /// The worker threads could not be started.
-    #[error("cannot start the worker threads: {0}")]
+    #[error("cannot start the worker threads")]
     Threads(#[source] rayon::ThreadPoolBuildError),
     /// Cells whose training failed (the others were written).
     #[error("{} cell(s) failed: {}", failures.len(), failures.join("; "))]

@@ -155,7 +155,7 @@ impl SimPolicy {
     fn parse(text: &str, scene: &Scene) -> Result<SimPolicy> {
         if let Some(file) = text.strip_prefix("windows:") {
             let replay = WindowReplay::read(std::path::Path::new(file))
-                .map_err(|e| anyhow::anyhow!("--policy windows:{e}"))?;
+                .map_err(|e| anyhow::Error::new(e).context("--policy windows"))?;
             if replay.len() != scene.steps as usize {
                 bail!(
                     "--policy windows:{file}: {} windows, but the episode has steps = {} (one window per control step)",

@@ -48,7 +48,7 @@ pub enum ConfigError {
     #[error("tau missing: schedule on_target_exp needs tau, finite and > 0 (episodes)")]
     NoTau,
     /// Settings the controller's schedule refuses.
-    #[error("schedule: {0}")]
+    #[error("schedule")]
     Schedule(#[source] ScheduleError),
     /// An override of no known setting.
     #[error("unknown setting `{key}`; the settings are {keys}")]
@@ -75,7 +75,7 @@ pub enum ConfigError {
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigFileError {
     /// The file system refused.
-    #[error("--config-file {}: {cause}", path.display())]
+    #[error("--config-file {}", path.display())]
     Read {
         /// The file.
         path: PathBuf,
