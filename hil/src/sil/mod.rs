@@ -4,6 +4,7 @@
 //! the reports all run their episodes through [`run_episode`].
 
 pub mod budget;
+pub mod choice;
 pub mod policy;
 pub mod progress;
 

@@ -5,11 +5,12 @@ use crate::scene::SceneArgs;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use hil::output::dump::{Dump, Failure, StopOnFailure, Stopped};
-use hil::sil::policy::{WindowReplay, POLICY_SYNTAX};
+use hil::sil::choice::Choice;
+use hil::sil::policy::POLICY_SYNTAX;
 use hil::viz::picture::{animate_tube, draw_tube, Snapshot};
 use hil::{run_episode, FixedPolicy};
 use plant::lammps::{Coupling, LammpsPlant};
-use plant::{BlowUp, Oesophagus, Plant, Scene};
+use plant::{Oesophagus, Plant};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -118,104 +119,6 @@ pub struct LammpsArgs {
     pub json: bool,
 }
 
-/// What `simulate` runs: a fixed policy or a trained table acting greedily.
-enum SimPolicy {
-    Fixed(FixedPolicy, u32),
-    Table(String, controller::StateSpace, Box<hil::learn::FixedTable>),
-    Replay(String, WindowReplay, u32),
-}
-
-enum SimController {
-    Fixed(hil::sil::policy::FixedController),
-    Table(hil::learn::Greedy<controller::DefaultFixed>),
-    Replay(hil::sil::policy::ReplayController),
-}
-
-impl hil::BusController for SimController {
-    type Error = BlowUp;
-
-    fn step(&mut self, sensor: controller::SensorWord, reward: f64) -> Result<controller::Step, BlowUp> {
-        match self {
-            SimController::Fixed(c) => c.step(sensor, reward),
-            SimController::Table(c) => c.step(sensor, reward),
-            SimController::Replay(c) => c.step(sensor, reward),
-        }
-    }
-
-    fn end(&mut self, sensor: controller::SensorWord, reward: f64) -> Result<(), BlowUp> {
-        match self {
-            SimController::Fixed(c) => c.end(sensor, reward),
-            SimController::Table(c) => c.end(sensor, reward),
-            SimController::Replay(c) => c.end(sensor, reward),
-        }
-    }
-}
-
-impl SimPolicy {
-    fn parse(text: &str, scene: &Scene) -> Result<SimPolicy> {
-        if let Some(file) = text.strip_prefix("windows:") {
-            let replay = WindowReplay::read(std::path::Path::new(file))
-                .map_err(|e| anyhow::Error::new(e).context("--policy windows"))?;
-            if replay.len() != scene.steps as usize {
-                bail!(
-                    "--policy windows:{file}: {} windows, but the episode has steps = {} (one window per control step)",
-                    replay.len(),
-                    scene.steps
-                );
-            }
-            return Ok(SimPolicy::Replay(text.to_string(), replay, scene.rings));
-        }
-        match text.strip_prefix("table:") {
-            Some(file) => {
-                let path = std::path::Path::new(file);
-                let table = hil::table::TableFile::read(path)
-                    .map_err(|e| anyhow::Error::new(e).context("--policy table"))?;
-                let (space, fixed, _) = table.load(scene.rings).map_err(|e| {
-                    anyhow::anyhow!("--policy table:{}: does not fit the scene: {e}", path.display())
-                })?;
-                Ok(SimPolicy::Table(text.to_string(), space, fixed))
-            }
-            None => Ok(SimPolicy::Fixed(fixed_policy(text, scene)?, scene.rings)),
-        }
-    }
-
-    fn controller(&self) -> SimController {
-        match self {
-            SimPolicy::Fixed(p, rings) => SimController::Fixed(p.on(*rings)),
-            SimPolicy::Replay(_, replay, rings) => SimController::Replay(replay.on(*rings)),
-            SimPolicy::Table(_, space, table) => match hil::learn::Greedy::new(*space, table) {
-                Some(g) => SimController::Table(g),
-                None => SimController::Fixed(
-                    FixedPolicy::Rings(controller::ActuatorWord::RELAXED).on(space.rings()),
-                ),
-            },
-        }
-    }
-}
-
-impl std::fmt::Display for SimPolicy {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            SimPolicy::Fixed(p, _) => write!(f, "{p}"),
-            SimPolicy::Table(text, _, _) | SimPolicy::Replay(text, _, _) => f.write_str(text),
-        }
-    }
-}
-
-/// Parses a fixed policy and checks its absolute rings exist in the scene.
-fn fixed_policy(text: &str, scene: &Scene) -> Result<FixedPolicy> {
-    let policy: FixedPolicy = text.parse().map_err(anyhow::Error::msg)?;
-    if let FixedPolicy::Rings(word) = policy {
-        if let Some(ring) = (scene.rings..controller::MAX_RINGS).find(|&k| word.contracts(k)) {
-            bail!(
-                "--policy {policy}: ring {ring} does not exist; the scene has rings 0..{}",
-                scene.rings - 1
-            );
-        }
-    }
-    Ok(policy)
-}
-
 /// Exports the deck into `out` as a whole: into `out`'s stage, then
 /// committed (`hil::output::Results`), so a kill or a full disk leaves the
 /// previous deck, never a data file of one scene with the input of another.
@@ -251,7 +154,7 @@ fn export_committed(
 pub fn lammps(args: LammpsArgs) -> Result<()> {
     use plant::lammps::{run, Actuation};
     let scene = args.scene.load()?;
-    let policy = fixed_policy(&args.policy, &scene)?;
+    let policy = hil::sil::choice::fixed_policy(&args.policy, &scene)?;
     let actuation = match policy {
         FixedPolicy::Rings(word) => Actuation::Fixed(word),
         FixedPolicy::Window(window) => Actuation::Window(window),
@@ -328,7 +231,7 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
         }
         None => args.scene.load()?,
     };
-    let policy = SimPolicy::parse(&args.policy, &scene)?;
+    let policy = Choice::parse(&args.policy, &scene)?;
     let setup = Instant::now();
     let start = Oesophagus::new(&scene)?;
     let setup_seconds = setup.elapsed().as_secs_f64();
@@ -458,7 +361,7 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
 }
 
 /// `simulate --plant lammps`: one episode on LAMMPS; under MPI every rank runs it, rank 0 reports.
-fn simulate_lammps(args: &SimulateArgs, policy: &SimPolicy, start: &Oesophagus) -> Result<()> {
+fn simulate_lammps(args: &SimulateArgs, policy: &Choice, start: &Oesophagus) -> Result<()> {
     if args.dump.is_some() || args.picture.is_some() || args.repeat != 1 {
         bail!(
             "--dump, --picture and --repeat need --plant native (LAMMPS writes its own dumps from the deck)"

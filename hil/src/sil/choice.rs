@@ -1,0 +1,155 @@
+//! The controller a `--policy` names for one episode: a fixed policy, a trained table acting
+//! greedily, or a replay of recorded windows. Every spelling is checked against the scene
+//! before anything runs.
+
+use super::policy::{FixedController, FixedPolicy, PolicyError, ReplayController, ReplayError, WindowReplay};
+use super::BusController;
+use crate::learn::{FixedTable, Greedy};
+use crate::table::{LoadError, ReadError, TableFile};
+use controller::{DefaultFixed, SensorWord, StateSpace, Step};
+use plant::{BlowUp, Scene};
+use std::path::PathBuf;
+
+/// What an episode runs: a fixed policy, a trained table, or a replay.
+pub enum Choice {
+    /// A fixed rule on a tube of this many rings.
+    Fixed(FixedPolicy, u32),
+    /// `table:FILE`: the table acting greedily over its space.
+    Table(String, StateSpace, Box<FixedTable>),
+    /// `windows:FILE`: one recorded window per step, on a tube of this many rings.
+    Replay(String, WindowReplay, u32),
+}
+
+/// A `--policy` that cannot run on the scene.
+#[derive(Debug, thiserror::Error)]
+pub enum ChoiceError {
+    /// A fixed policy's spelling.
+    #[error(transparent)]
+    Policy(#[from] PolicyError),
+    /// Absolute rings past the scene's tube.
+    #[error("--policy {policy}: ring {ring} does not exist; the scene has rings 0..{last}")]
+    NoRing {
+        /// The policy.
+        policy: FixedPolicy,
+        /// The first ring past the tube.
+        ring: u32,
+        /// The scene's last ring.
+        last: u32,
+    },
+    /// A replay that cannot be read.
+    #[error("--policy windows")]
+    Replay(#[source] ReplayError),
+    /// A replay of another length than the episode.
+    #[error("--policy windows:{file}: {windows} windows, but the episode has steps = {steps} (one window per control step)")]
+    ReplayLength {
+        /// The replay.
+        file: String,
+        /// Its windows.
+        windows: usize,
+        /// The episode's steps.
+        steps: u32,
+    },
+    /// A table file that cannot be read.
+    #[error("--policy table")]
+    Table(#[source] ReadError),
+    /// A table that does not fit the scene.
+    #[error("--policy table:{}: does not fit the scene", path.display())]
+    TableFit {
+        /// The table file.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        cause: LoadError,
+    },
+}
+
+impl Choice {
+    /// Reads `--policy`: `table:FILE`, `windows:FILE`, or a fixed policy ([`super::policy::POLICY_SYNTAX`]).
+    pub fn parse(text: &str, scene: &Scene) -> Result<Choice, ChoiceError> {
+        if let Some(file) = text.strip_prefix("windows:") {
+            let replay = WindowReplay::read(std::path::Path::new(file)).map_err(ChoiceError::Replay)?;
+            if replay.len() != scene.steps as usize {
+                return Err(ChoiceError::ReplayLength {
+                    file: file.into(),
+                    windows: replay.len(),
+                    steps: scene.steps,
+                });
+            }
+            return Ok(Choice::Replay(text.to_string(), replay, scene.rings));
+        }
+        if let Some(file) = text.strip_prefix("table:") {
+            let path = std::path::Path::new(file);
+            let table = TableFile::read(path).map_err(ChoiceError::Table)?;
+            let (space, fixed, _) = table
+                .load(scene.rings)
+                .map_err(|cause| ChoiceError::TableFit { path: path.into(), cause })?;
+            return Ok(Choice::Table(text.to_string(), space, fixed));
+        }
+        Ok(Choice::Fixed(fixed_policy(text, scene)?, scene.rings))
+    }
+
+    /// A controller of this choice from its first step.
+    pub fn controller(&self) -> Chosen {
+        match self {
+            Choice::Fixed(p, rings) => Chosen::Fixed(p.on(*rings)),
+            Choice::Replay(_, replay, rings) => Chosen::Replay(replay.on(*rings)),
+            Choice::Table(_, space, table) => match Greedy::new(*space, table) {
+                Some(g) => Chosen::Table(g),
+                // `load` refuses a space larger than the table, so this is not reached.
+                None => {
+                    Chosen::Fixed(FixedPolicy::Rings(controller::ActuatorWord::RELAXED).on(space.rings()))
+                }
+            },
+        }
+    }
+}
+
+impl std::fmt::Display for Choice {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Choice::Fixed(p, _) => write!(f, "{p}"),
+            Choice::Table(text, _, _) | Choice::Replay(text, _, _) => f.write_str(text),
+        }
+    }
+}
+
+/// A fixed policy whose absolute rings all exist in `scene`.
+pub fn fixed_policy(text: &str, scene: &Scene) -> Result<FixedPolicy, ChoiceError> {
+    let policy: FixedPolicy = text.parse()?;
+    if let FixedPolicy::Rings(word) = policy {
+        if let Some(ring) = (scene.rings..controller::MAX_RINGS).find(|&k| word.contracts(k)) {
+            return Err(ChoiceError::NoRing { policy, ring, last: scene.rings - 1 });
+        }
+    }
+    Ok(policy)
+}
+
+/// The controller of a [`Choice`], on the bus.
+pub enum Chosen {
+    /// A fixed policy.
+    Fixed(FixedController),
+    /// A table acting greedily.
+    Table(Greedy<DefaultFixed>),
+    /// A replay.
+    Replay(ReplayController),
+}
+
+impl BusController for Chosen {
+    type Error = BlowUp;
+
+    fn step(&mut self, sensor: SensorWord, reward: f64) -> Result<Step, BlowUp> {
+        match self {
+            Chosen::Fixed(c) => c.step(sensor, reward),
+            Chosen::Table(c) => c.step(sensor, reward),
+            Chosen::Replay(c) => c.step(sensor, reward),
+        }
+    }
+
+    fn end(&mut self, sensor: SensorWord, reward: f64) -> Result<(), BlowUp> {
+        match self {
+            Chosen::Fixed(c) => c.end(sensor, reward),
+            Chosen::Table(c) => c.end(sensor, reward),
+            Chosen::Replay(c) => c.end(sensor, reward),
+        }
+    }
+}
