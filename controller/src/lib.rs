@@ -47,6 +47,7 @@ mod settings;
 mod state;
 mod table;
 mod value;
+mod visit_rate;
 mod window;
 
 pub use bus::{ActuatorWord, SensorWord, Side, MAX_RINGS};
@@ -57,7 +58,7 @@ pub use rand_core;
 pub use schedule::{Decay, Schedule, ScheduleError};
 #[cfg(feature = "learning")]
 pub use session::Session;
-pub use settings::{Bootstrap, Epsilon, Exploration, Params, Rate, VISIT_HALF_LIFE};
+pub use settings::{Bootstrap, Epsilon, Exploration, Params, Rate, Update, VISIT_HALF_LIFE};
 pub use state::{State, StateSpace, MAX_DWELL_BUCKETS, MAX_STATES};
 pub use table::{QTable, ACTIONS};
 pub use value::{DefaultFixed, QValue, I16F16, I4F12, I8F24};

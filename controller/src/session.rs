@@ -6,6 +6,7 @@ use crate::bus::SensorWord;
 use crate::controller::{Controller, Step};
 use crate::settings::{Epsilon, Exploration, Params};
 use crate::state::StateSpace;
+use crate::table::QTable;
 use crate::value::QValue;
 use rand_core::RngCore;
 
@@ -91,6 +92,22 @@ impl<V: QValue, R: RngCore, const S: usize> Session<V, R, S> {
         true
     }
 
+    /// As [`Session::renew`], starting from `table` instead of a zero table
+    /// (what [`Session::new`] over `Controller::new(space, *table)` makes).
+    pub fn renew_from(
+        &mut self,
+        space: StateSpace,
+        table: &QTable<V, S>,
+        rng: R,
+        exploration: Exploration,
+    ) -> bool {
+        if !self.renew(space, rng, exploration) {
+            return false;
+        }
+        self.controller.table = *table;
+        true
+    }
+
     /// Starts an episode with these settings: forgets the dwell history, the
     /// held window and the pending update (the table stays).
     pub fn start(&mut self, params: Params<V>, epsilon: Epsilon) {
@@ -159,7 +176,6 @@ impl<V: QValue, R: RngCore, const S: usize> Session<V, R, S> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::table::QTable;
     use crate::value::I8F24;
     use rand_core::SeedableRng;
     use rand_pcg::Pcg32;

@@ -124,46 +124,99 @@ pub enum Rate {
     Visits,
 }
 
-/// `C` of [`Rate::Visits`]: after `C` updates an entry's rate is 1/2.
-pub const VISIT_HALF_LIFE: u16 = 100;
+pub use crate::visit_rate::VISIT_HALF_LIFE;
 
-/// The hold codes of the segment rules (the top of the `u16` range, which
-/// no count hold uses).
-const SEGMENT_SARSA_CODE: u16 = u16::MAX;
-const SEGMENT_MAX_CODE: u16 = u16::MAX - 1;
-const SEGMENT_SARSA_VISITS_CODE: u16 = u16::MAX - 2;
-const SEGMENT_MAX_VISITS_CODE: u16 = u16::MAX - 3;
+/// The update rule a decision gets, apart from how long it lasts: the
+/// `Start` and `Schedule` frames carry it in a byte of its own ([`Update::code`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Update {
+    /// The one-step rule: each decision is updated on the next step.
+    #[default]
+    OneStep,
+    /// A segment rule ([`Exploration::Segments`]).
+    Segment(Bootstrap, Rate),
+}
+
+impl Update {
+    /// Every rule, in the order of its wire code (0 ..= 4).
+    pub const ALL: [Update; 5] = [
+        Update::OneStep,
+        Update::Segment(Bootstrap::Sarsa, Rate::Schedule),
+        Update::Segment(Bootstrap::Max, Rate::Schedule),
+        Update::Segment(Bootstrap::Sarsa, Rate::Visits),
+        Update::Segment(Bootstrap::Max, Rate::Visits),
+    ];
+
+    /// The wire byte: 0 one-step, 1 segment SARSA, 2 segment Q-learning,
+    /// 3 and 4 the same with [`Rate::Visits`].
+    pub const fn code(self) -> u8 {
+        match self {
+            Update::OneStep => 0,
+            Update::Segment(Bootstrap::Sarsa, Rate::Schedule) => 1,
+            Update::Segment(Bootstrap::Max, Rate::Schedule) => 2,
+            Update::Segment(Bootstrap::Sarsa, Rate::Visits) => 3,
+            Update::Segment(Bootstrap::Max, Rate::Visits) => 4,
+        }
+    }
+
+    /// The rule of a wire byte; `None` for a byte no rule has.
+    pub const fn from_code(code: u8) -> Option<Update> {
+        let mut rest: &[Update] = &Update::ALL;
+        while let [update, more @ ..] = rest {
+            if update.code() == code {
+                return Some(*update);
+            }
+            rest = more;
+        }
+        None
+    }
+}
 
 impl Exploration {
-    /// From the one encoding of "hold" used by the CLI, the training
-    /// configuration and the bus: 0 = per step, 1 = hold while the ring
-    /// fires, n > 1 = hold for n decisions; 65535 = segment SARSA, 65534 =
-    /// segment Q-learning, 65533 and 65532 the same with [`Rate::Visits`].
+    /// The largest hold ([`Exploration::from_hold`]): the wire's hold field
+    /// is a `u16` of which every value is a hold, since the update rule has
+    /// a field of its own.
+    pub const MAX_HOLD: u16 = u16::MAX;
+
+    /// The one-step rule with the one encoding of "hold" used by the CLI,
+    /// the training configuration and the bus: 0 = per step, 1 = hold while
+    /// the ring fires, n > 1 = hold for n decisions (any n up to
+    /// [`Exploration::MAX_HOLD`]).
     pub const fn from_hold(hold: u16) -> Exploration {
         match hold {
             0 => Exploration::PerStep,
             1 => Exploration::HoldWhileRingFires,
-            SEGMENT_SARSA_CODE => Exploration::Segments(Bootstrap::Sarsa, Rate::Schedule),
-            SEGMENT_MAX_CODE => Exploration::Segments(Bootstrap::Max, Rate::Schedule),
-            SEGMENT_SARSA_VISITS_CODE => Exploration::Segments(Bootstrap::Sarsa, Rate::Visits),
-            SEGMENT_MAX_VISITS_CODE => Exploration::Segments(Bootstrap::Max, Rate::Visits),
             n => Exploration::HoldFor(n),
+        }
+    }
+
+    /// `hold` under rule `update`: [`Exploration::from_hold`] for the
+    /// one-step rule; a segment rule holds each decision for its segment,
+    /// so it takes no hold (pass 0).
+    pub const fn new(hold: u16, update: Update) -> Exploration {
+        match update {
+            Update::OneStep => Exploration::from_hold(hold),
+            Update::Segment(bootstrap, rate) => Exploration::Segments(bootstrap, rate),
         }
     }
 
     /// The "hold" number of this exploration ([`Exploration::from_hold`]'s
     /// inverse). `HoldFor(0)` and `HoldFor(1)` act as `PerStep` and give 0;
-    /// counts past 65531 are held for 65531 decisions.
+    /// a segment rule gives 0.
     pub const fn hold(self) -> u16 {
         match self {
-            Exploration::PerStep | Exploration::HoldFor(0 | 1) => 0,
+            Exploration::PerStep | Exploration::HoldFor(0 | 1) | Exploration::Segments(..) => 0,
             Exploration::HoldWhileRingFires => 1,
-            Exploration::HoldFor(n) if n >= SEGMENT_MAX_VISITS_CODE => SEGMENT_MAX_VISITS_CODE - 1,
             Exploration::HoldFor(n) => n,
-            Exploration::Segments(Bootstrap::Sarsa, Rate::Schedule) => SEGMENT_SARSA_CODE,
-            Exploration::Segments(Bootstrap::Max, Rate::Schedule) => SEGMENT_MAX_CODE,
-            Exploration::Segments(Bootstrap::Sarsa, Rate::Visits) => SEGMENT_SARSA_VISITS_CODE,
-            Exploration::Segments(Bootstrap::Max, Rate::Visits) => SEGMENT_MAX_VISITS_CODE,
+        }
+    }
+
+    /// The update rule ([`Exploration::new`]'s second half).
+    pub const fn update(self) -> Update {
+        match self {
+            Exploration::Segments(bootstrap, rate) => Update::Segment(bootstrap, rate),
+            _ => Update::OneStep,
         }
     }
 }
@@ -205,27 +258,24 @@ mod tests {
     }
 
     #[test]
-    fn hold_round_trips() {
-        for hold in [0u16, 1, 2, 7, u16::MAX - 2, u16::MAX - 1, u16::MAX] {
+    fn hold_and_update_round_trip() {
+        for hold in [0u16, 1, 2, 7, u16::MAX - 3, u16::MAX - 1, Exploration::MAX_HOLD] {
             assert_eq!(Exploration::from_hold(hold).hold(), hold);
+            assert_eq!(Exploration::from_hold(hold).update(), Update::OneStep, "a hold is never a rule");
         }
         assert_eq!(Exploration::from_hold(1), Exploration::HoldWhileRingFires);
         assert_eq!(Exploration::HoldFor(1).hold(), 0);
-        assert_eq!(Exploration::from_hold(u16::MAX), Exploration::Segments(Bootstrap::Sarsa, Rate::Schedule));
-        assert_eq!(
-            Exploration::from_hold(u16::MAX - 1),
-            Exploration::Segments(Bootstrap::Max, Rate::Schedule)
-        );
-        for b in [Bootstrap::Sarsa, Bootstrap::Max] {
-            for r in [Rate::Schedule, Rate::Visits] {
-                let e = Exploration::Segments(b, r);
-                assert_eq!(Exploration::from_hold(e.hold()), e);
-            }
+        assert_eq!(Exploration::from_hold(u16::MAX), Exploration::HoldFor(u16::MAX));
+        for (code, update) in Update::ALL.into_iter().enumerate() {
+            assert_eq!(usize::from(update.code()), code);
+            assert_eq!(Update::from_code(update.code()), Some(update));
+            let e = Exploration::new(0, update);
+            assert_eq!((Exploration::new(e.hold(), e.update()), e.update()), (e, update));
         }
+        assert_eq!(Update::from_code(5), None);
         assert_eq!(
-            Exploration::HoldFor(u16::MAX).hold(),
-            u16::MAX - 4,
-            "a count never reads as a segment rule"
+            Exploration::new(9, Update::Segment(Bootstrap::Max, Rate::Visits)),
+            Exploration::Segments(Bootstrap::Max, Rate::Visits)
         );
     }
 }

@@ -1,7 +1,7 @@
 //! The number type a Q-table holds: one trait, so one learning rule serves
 //! the fixed-point learner (target) and the float reference learners (host).
 
-use crate::settings::VISIT_HALF_LIFE;
+use crate::visit_rate::{tabulated_ratio_i16, tabulated_ratio_i32};
 use fixed::types::extra::{LeEqU16, LeEqU32};
 use fixed::{FixedI16, FixedI32};
 
@@ -220,53 +220,6 @@ fn rounded_product_i16(a: i16, b: i16, frac: u32) -> i32 {
 /// below instead. They give the same bits, so nothing else changes.
 const NO_LONG_ARITHMETIC: bool = cfg!(all(target_arch = "arm", not(target_feature = "thumb2")));
 
-/// Visit counts `n` whose learning rate `C / (C + n)` ([`VISIT_HALF_LIFE`] =
-/// C, the one ratio the learner divides for) is tabulated for cores without
-/// a divide: a division there is a shift-subtract loop of ~120 instructions,
-/// a table entry one load. 256 entries, 1 KiB of flash, only in such builds.
-const VISIT_RATE_TABLE_LEN: usize = 256;
-
-/// `ratio(C, C + n)` as I8F24-family bits (`frac` fractional bits), for
-/// `n < VISIT_RATE_TABLE_LEN`: the division done at compile time.
-const fn visit_rate_bits(frac: u32) -> [i32; VISIT_RATE_TABLE_LEN] {
-    let mut table = [0i32; VISIT_RATE_TABLE_LEN];
-    let mut rest: &mut [i32] = &mut table;
-    let mut n = 0u64;
-    while let [slot, more @ ..] = rest {
-        let q = ((VISIT_HALF_LIFE as u64) << frac) / (VISIT_HALF_LIFE as u64 + n);
-        *slot = if q > i32::MAX as u64 { i32::MAX } else { q as i32 };
-        n += 1;
-        rest = more;
-    }
-    table
-}
-
-/// The table of [`visit_rate_bits`] per fixed format.
-struct VisitRates<F>(core::marker::PhantomData<F>);
-
-impl<Frac: LeEqU32> VisitRates<FixedI32<Frac>> {
-    const BITS: [i32; VISIT_RATE_TABLE_LEN] = visit_rate_bits(Frac::U32);
-}
-
-/// `num / den` from the table when it is a tabulated visit rate (`num` = C,
-/// `den - C` below the table's length), else `None`.
-#[inline(always)]
-fn tabulated_ratio_i32<Frac: LeEqU32>(num: u16, den: u32) -> Option<i32> {
-    if num != VISIT_HALF_LIFE {
-        return None;
-    }
-    let n = usize::try_from(den.checked_sub(u32::from(num))?).ok()?;
-    VisitRates::<FixedI32<Frac>>::BITS.get(n).copied()
-}
-
-/// The 16-bit formats (host-side references only) always divide. (Generic
-/// like the 32-bit one, so the macro calls both alike.)
-#[inline(always)]
-#[allow(clippy::extra_unused_type_parameters)]
-fn tabulated_ratio_i16<Frac: LeEqU16>(_num: u16, _den: u32) -> Option<i16> {
-    None
-}
-
 /// Implements [`QValue`] for a signed fixed family on `$bits`: a product is
 /// `$small_product` where that applies, else `$rounded_product` into `$wide`
 /// (which holds any product of two `$bits` plus the rounding half), then
@@ -347,6 +300,7 @@ impl_fixed!(FixedI16, LeEqU16, i16, i32, small_product_i16, rounded_product_i16,
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::visit_rate::{VisitRates, VISIT_HALF_LIFE, VISIT_RATE_TABLE_LEN};
 
     #[test]
     fn ratio_is_the_truncated_quotient() {

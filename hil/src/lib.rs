@@ -13,7 +13,7 @@ pub mod plots;
 pub mod policy;
 pub mod progress;
 pub mod report;
-pub mod stdio_controller;
+pub mod serve;
 pub mod study;
 pub mod sweep;
 pub mod train;

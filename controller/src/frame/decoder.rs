@@ -1,8 +1,9 @@
 //! The stream decoder: bytes in as they arrive, frames (or the reason
-//! bytes were not one) out.
+//! bytes were not one) out; and one whole frame through it.
 
-use super::codec::{CRC_LEN, DELIMITER, HEADER_LEN, MAX_RAW};
-use super::schema::{payload_len, Frame, FrameError};
+use super::codes::FrameError;
+use super::framing::{CRC_LEN, DELIMITER, HEADER_LEN, MAX_RAW};
+use super::schema::{payload_len, Frame};
 use cobs::DecodeResult;
 
 /// A stream decoder: push bytes as they arrive, get frames and errors out.
@@ -50,7 +51,7 @@ impl Decoder {
         let Some(&kind) = self.raw.first() else {
             return 3 - self.encoded.min(2);
         };
-        // Raw = 3 header + payload + 2 CRC (at most 32 bytes, so COBS adds
+        // Raw = 3 header + payload + 2 CRC (at most 33 bytes, so COBS adds
         // one code byte); then the closing delimiter.
         let total = payload_len(kind).map_or(0, |n| n + HEADER_LEN + CRC_LEN + 1 + 1);
         total.saturating_sub(self.encoded).max(1)
@@ -100,5 +101,24 @@ impl Decoder {
     /// resent frame (same bytes) from a new one.
     pub const fn crc(&self) -> u16 {
         self.crc
+    }
+}
+
+impl Frame {
+    /// Decodes exactly one frame as it is on the wire: COBS bytes, with or
+    /// without its two delimiters (no bytes more or less), through the one
+    /// stream [`Decoder`].
+    pub fn decode(bytes: &[u8]) -> Result<Frame, FrameError> {
+        let body = bytes.strip_prefix(&[DELIMITER]).unwrap_or(bytes);
+        let body = body.strip_suffix(&[DELIMITER]).unwrap_or(body);
+        if body.contains(&DELIMITER) {
+            return Err(FrameError::Framing);
+        }
+        let mut decoder = Decoder::new();
+        for &b in body {
+            // No delimiter inside: nothing completes before the last one.
+            let _ = decoder.push_byte(b);
+        }
+        decoder.push_byte(DELIMITER).unwrap_or(Err(FrameError::Framing))
     }
 }

@@ -1,6 +1,6 @@
 //! Sequence checking on the receiving side of requests.
 
-use super::schema::ErrorCode;
+use super::codes::ErrorCode;
 
 /// Sequence checking on the receiving side of requests.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]

@@ -3,8 +3,9 @@
 //! controlling. The firmware and `peristalsis controller --stdio` both run
 //! it; they keep only their transport.
 
+use super::codes::{Build, ErrorCode, FrameError};
 use super::decoder::Decoder;
-use super::schema::{Build, ErrorCode, Frame, FrameError, Message};
+use super::schema::{Frame, Message};
 use super::seq::SeqCheck;
 use crate::bus::SensorWord;
 use crate::controller::Step;

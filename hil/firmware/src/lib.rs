@@ -1,7 +1,7 @@
 //! The peristalsis controller as Cortex-M firmware: what the two builds
 //! (`fw-greedy`, `fw-learn`) share beyond the controller crate's
-//! [`Server`]: the semihosting transport, the instruction-count markers and
-//! the stack high-water mark.
+//! frame serving ([`controller::frame::serve`]): the semihosting link, the
+//! instruction-count markers and the stack high-water mark.
 //!
 //! Transport: two host FIFOs opened with semihosting SYS_OPEN, `h2f`
 //! (requests, read) and `f2h` (replies, written), relative to QEMU's
@@ -18,7 +18,7 @@
 #![no_std]
 
 pub use controller::frame::Brain;
-use controller::frame::{Message, Server, MAX_FRAME};
+use controller::frame::{Ended, Frame, Link, Message};
 use controller::{DefaultFixed, Epsilon, Exploration, Params, SensorWord, StateSpace, Window};
 use core::hint::black_box;
 use core::sync::atomic::{compiler_fence, Ordering};
@@ -105,58 +105,48 @@ mod stack {
     }
 }
 
-/// A byte link to the host that frames cross: the semihosting FIFOs in QEMU, RTT on a board.
-trait Transport {
-    /// Fills `buf`; false when the host has closed the link (or on an error).
-    fn read(&mut self, buf: &mut [u8]) -> bool;
-    /// Writes all of `buf`; false on an error.
-    fn write(&mut self, buf: &[u8]) -> bool;
-}
+/// Why a link to the host failed: a reply could not be written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LinkDown;
 
-/// How a frame session ended.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Ended {
-    /// `Finish` answered with its `Report`.
-    Finished,
-    /// The host closed the link.
-    Closed,
-    /// A reply could not be sent.
-    Failed,
-}
+/// The instruction-count markers and the stack high-water mark, as the
+/// learning [`controller::frame::Learner`] measures its steps.
+pub struct Markers;
 
-/// Hands every frame from `link` to a [`Server`] over `brain` and sends its
-/// reply, until `Finish`, the end of the link, or a failed write.
-fn serve_frames<B: Brain>(brain: &mut B, link: &mut impl Transport) -> Ended {
-    // Window 0: the empty window, subtracted from every step's count by the host.
-    measured(|| ());
-    let mut server = Server::new(brain);
-    let mut buf = [0u8; MAX_FRAME];
-    let mut out = [0u8; MAX_FRAME];
-    loop {
-        let want = server.wanted().min(MAX_FRAME);
-        let Some(chunk) = buf.get_mut(..want) else { return Ended::Failed };
-        if !link.read(chunk) {
-            defmt::info!("host closed the link after {} steps", server.steps());
-            return Ended::Closed;
-        }
-        let mut rest: &[u8] = chunk;
-        while !rest.is_empty() {
-            let (used, reply) = server.receive(rest);
-            rest = rest.get(used..).unwrap_or(&[]);
-            let Some(reply) = reply else { continue };
-            if let Message::Error { code, expected } = reply.msg {
-                defmt::warn!("request seq {} not applied: {}, expected seq {}", reply.seq, code, expected);
-            }
-            let n = reply.encode(&mut out);
-            if !link.write(out.get(..n).unwrap_or(&[])) {
-                return Ended::Failed;
-            }
-            if let Message::Report { stack_bytes, steps } = reply.msg {
-                defmt::info!("finish: {} steps, stack high-water {} bytes", steps, stack_bytes);
-                return Ended::Finished;
-            }
-        }
+#[cfg(feature = "learn")]
+impl controller::frame::Meter for Markers {
+    #[inline(always)]
+    fn measure<T>(f: impl FnOnce() -> T) -> T {
+        measured(f)
     }
+    fn stack_bytes() -> u32 {
+        stack::high_water()
+    }
+}
+
+/// Logs the replies worth a line: a request not applied, the `Finish` report.
+fn log_reply(reply: &Frame) {
+    match reply.msg {
+        Message::Error { code, expected } => {
+            defmt::warn!("request seq {} not applied: {}, expected seq {}", reply.seq, code, expected)
+        }
+        Message::Report { stack_bytes, steps } => {
+            defmt::info!("finish: {} steps, stack high-water {} bytes", steps, stack_bytes)
+        }
+        _ => {}
+    }
+}
+
+/// One frame session on `link`: measures the empty window first (the marker
+/// overhead, subtracted from every step's count by the host), then
+/// [`controller::frame::serve`] until `Finish` or the end of the link.
+fn serve_frames<B: Brain, L: Link<Error = LinkDown>>(brain: &mut B, link: &mut L) -> Result<Ended, LinkDown> {
+    measured(|| ());
+    let served = controller::frame::serve(link, brain)?;
+    if served.ended == Ended::Closed {
+        defmt::info!("host closed the link after {} steps", served.steps);
+    }
+    Ok(served.ended)
 }
 
 #[cfg(not(feature = "rtt"))]
@@ -187,13 +177,15 @@ mod link {
         }
     }
 
-    impl super::Transport for Link {
-        /// Fills `buf`; false only at a real end of input (the host closed
+    impl controller::frame::Link for Link {
+        type Error = super::LinkDown;
+
+        /// Fills `buf`; 0 only at a real end of input (the host closed
         /// its end) or on an error. A FIFO may return fewer bytes than asked,
         /// or none while the host is between writes: a short read goes on
         /// reading, and only [`EMPTY_READS_AT_EOF`] empty reads in a row are
         /// taken as the end (at end of file each returns at once).
-        fn read(&mut self, buf: &mut [u8]) -> bool {
+        fn read(&mut self, buf: &mut [u8]) -> Result<usize, super::LinkDown> {
             let mut done = 0;
             let mut empty = 0;
             while let Some(rest) = buf.get_mut(done..).filter(|rest| !rest.is_empty()) {
@@ -204,17 +196,26 @@ mod link {
                 let got = want.wrapping_sub(left);
                 empty = if got == 0 { empty + 1 } else { 0 };
                 if got > want || empty >= EMPTY_READS_AT_EOF {
-                    return false;
+                    return Ok(0);
                 }
                 done += got;
             }
-            true
+            Ok(done)
         }
 
         /// Writes all of `buf`.
-        fn write(&mut self, buf: &[u8]) -> bool {
+        fn write(&mut self, buf: &[u8]) -> Result<(), super::LinkDown> {
             // SAFETY: SYS_WRITE reads `buf`; returns bytes NOT written.
-            unsafe { syscall!(WRITE, self.output, buf.as_ptr(), buf.len()) == 0 }
+            let left = unsafe { syscall!(WRITE, self.output, buf.as_ptr(), buf.len()) };
+            if left == 0 {
+                Ok(())
+            } else {
+                Err(super::LinkDown)
+            }
+        }
+
+        fn replied(&mut self, reply: &controller::frame::Frame) {
+            super::log_reply(reply);
         }
     }
 }
@@ -319,8 +320,8 @@ pub fn stack_bytes() -> u32 {
 }
 
 /// The firmware: paints the stack, opens the FIFOs, measures one empty
-/// window (the marker overhead), then hands every decoded frame to the
-/// [`Server`] and sends its reply, until `Finish` or the host closes the pipe.
+/// window (the marker overhead), then serves frames
+/// ([`controller::frame::serve`]) until `Finish` or the host closes the pipe.
 /// The brain is borrowed, not moved: it holds the table, most of the RAM.
 /// Without the FIFOs it runs [`self_test`] on `space` (see the crate doc).
 #[cfg(not(feature = "rtt"))]
@@ -328,5 +329,5 @@ pub fn serve<B: Brain>(brain: &mut B, space: StateSpace, window_of: impl Fn(usiz
     stack::paint();
     let Some(mut link) = link::Link::open() else { run_self_test(brain, space, window_of) };
     defmt::info!("peristalsis firmware {} up, {} table rows", B::BUILD, B::CAPACITY);
-    exit(serve_frames(brain, &mut link) != Ended::Failed)
+    exit(serve_frames(brain, &mut link).is_ok())
 }

@@ -12,7 +12,8 @@
 //! `panic-probe` makes `probe-rs run` exit non-zero), then serves frame
 //! sessions for as long as it runs: after `Finish` the next `Setup` starts
 //! a new one.
-use crate::{self_test, serve_frames, stack, Brain, Ended, Transport};
+use crate::{log_reply, self_test, serve_frames, stack, Brain, LinkDown};
+use controller::frame::{Frame, Link};
 use controller::{StateSpace, Window};
 use panic_probe as _;
 use rtt_target::{rtt_init, set_defmt_channel, ChannelMode, DownChannel, UpChannel};
@@ -26,19 +27,29 @@ struct Rtt {
     replies: UpChannel,
 }
 
-impl Transport for Rtt {
+impl Link for Rtt {
+    type Error = LinkDown;
+
     /// Waits for all of `buf`: RTT has no end of stream, the host is just slow or absent.
-    fn read(&mut self, buf: &mut [u8]) -> bool {
+    fn read(&mut self, buf: &mut [u8]) -> Result<usize, LinkDown> {
         let mut done = 0;
         while let Some(rest) = buf.get_mut(done..).filter(|rest| !rest.is_empty()) {
             done += self.requests.read(rest);
         }
-        true
+        Ok(done)
     }
 
-    fn write(&mut self, buf: &[u8]) -> bool {
+    fn write(&mut self, buf: &[u8]) -> Result<(), LinkDown> {
         // BlockIfFull: returns once every byte is in the channel's buffer.
-        self.replies.write(buf) == buf.len()
+        if self.replies.write(buf) == buf.len() {
+            Ok(())
+        } else {
+            Err(LinkDown)
+        }
+    }
+
+    fn replied(&mut self, reply: &Frame) {
+        log_reply(reply);
     }
 }
 
@@ -64,7 +75,7 @@ pub fn serve<B: Brain>(brain: &mut B, space: StateSpace, window_of: impl Fn(usiz
     }
     let mut link = Rtt { requests: channels.down.0, replies: channels.up.1 };
     loop {
-        if serve_frames(brain, &mut link) == Ended::Failed {
+        if serve_frames(brain, &mut link).is_err() {
             panic!("a reply could not be written to RTT up channel 1");
         }
         defmt::info!("waiting for the next Setup");

@@ -1,10 +1,10 @@
 //! Why a PIL run stops: one variant per cause, so callers branch on the
 //! kind, never on message text.
 
+use super::client::WireError;
 use super::cost::CostError;
 use super::elf::ElfError;
 use super::qemu::QemuError;
-use super::wire::WireError;
 use crate::export::TableError;
 use crate::learner::ConfigError;
 use controller::MAX_STATES;

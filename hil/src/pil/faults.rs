@@ -17,12 +17,12 @@
 //! second frame after the fault on every exchange was clean (lock-step
 //! again within one frame).
 
+use super::client::{encode, start_message, Client, WireError};
 use super::{start_controller, Mode, PilError, Via};
 use crate::export::TableFile;
 use crate::learner::Config;
-use crate::pil::wire::{Wire, WireError};
 use controller::frame::{ErrorCode, Frame, Message, DELIMITER, MAX_FRAME};
-use controller::{DefaultFixed, Epsilon, Exploration, Params, QValue, SensorWord, StateSpace};
+use controller::{DefaultFixed, QValue, SensorWord, StateSpace};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -133,11 +133,9 @@ impl Exchange {
 /// Transmissions of one request before the sender gives up.
 const MAX_TRANSMISSIONS: u32 = 3;
 
-/// The host end: a wire, the next seq, and the sender's timeouts.
+/// The host end: the client, and the sender's timeouts.
 struct Sender {
-    wire: Wire,
-    decoder: controller::frame::Decoder,
-    seq: u8,
+    client: Client,
     timeout: Duration,
     /// After a damage report, how long the link must stay quiet before the
     /// sender resends (an answer may follow: a resent frame's opening
@@ -154,8 +152,7 @@ impl Sender {
         msg: Message,
         fault: Option<(Direction, Damage, usize)>,
     ) -> Result<Exchange, WireError> {
-        let frame = Frame::new(self.seq, msg);
-        self.seq = self.seq.wrapping_add(1);
+        let frame = Frame::new(self.client.next_seq(), msg);
         self.steps += u64::from(matches!(msg, Message::Sense { .. } | Message::Learn { .. }));
         let clean = encode(&frame);
         let mut ex = Exchange::default();
@@ -172,18 +169,11 @@ impl Sender {
                 // would otherwise sit on the resend until the next one arrives.
                 bytes.extend([DELIMITER; MAX_FRAME]);
             }
-            self.wire.send_raw(&bytes)?;
+            self.client.send_bytes(&bytes)?;
             let to_host = fault.filter(|f| f.0 == Direction::ToHost);
-            let deadline = Instant::now() + self.timeout;
-            let mut quiet_until: Option<Instant> = None;
             let mut received = 0usize;
-            loop {
-                let until = quiet_until.map_or(deadline, |q| q.min(deadline));
-                let Some(chunk) = self.wire.recv_raw(until)? else {
-                    // Timed out (or quiet after damage): a partial reply is stale.
-                    self.decoder.clear();
-                    break;
-                };
+            // The bytes that arrive for each chunk sent back (damaged on the way, if so).
+            let mut arrive = |chunk: Vec<u8>| {
                 let mut arrived = Vec::with_capacity(chunk.len() + 1);
                 for b in chunk {
                     match to_host {
@@ -192,22 +182,25 @@ impl Sender {
                     }
                     received += 1;
                 }
-                for b in arrived {
-                    match self.decoder.push_byte(b) {
-                        None => {}
-                        Some(Err(_)) => {
-                            ex.damage += 1;
-                            quiet_until = Some(Instant::now() + self.settle);
-                        }
-                        Some(Ok(f)) if f.seq != frame.seq || ex.reply.is_some() => ex.stale += 1,
-                        Some(Ok(f)) if matches!(f.msg, Message::Error { code: ErrorCode::Crc, .. }) => {
-                            ex.damage += 1;
-                            quiet_until = Some(Instant::now() + self.settle);
-                        }
-                        Some(Ok(f)) => ex.reply = Some(f.msg),
-                    }
+                arrived
+            };
+            let deadline = Instant::now() + self.timeout;
+            let mut quiet_until: Option<Instant> = None;
+            loop {
+                let until = quiet_until.map_or(deadline, |q| q.min(deadline));
+                let Some(result) = self.client.next_frame(until, &mut arrive)? else {
+                    // Timed out (or quiet after damage): a partial reply is stale.
+                    self.client.forget_partial();
+                    break;
+                };
+                if ex.take(result, frame.seq) {
+                    quiet_until = Some(Instant::now() + self.settle);
                 }
                 if ex.reply.is_some() {
+                    // What else arrived with the answer counts to this exchange.
+                    while let Some(result) = self.client.buffered_frame() {
+                        ex.take(result, frame.seq);
+                    }
                     return Ok(ex);
                 }
             }
@@ -216,10 +209,29 @@ impl Sender {
     }
 }
 
-fn encode(frame: &Frame) -> Vec<u8> {
-    let mut buf = [0u8; MAX_FRAME];
-    let n = frame.encode(&mut buf);
-    buf.get(..n).unwrap_or_default().to_vec()
+impl Exchange {
+    /// Counts one decoded result for the request with `seq`; true for damage
+    /// (a frame that does not decode, or the controller's damage report).
+    fn take(&mut self, result: Result<Frame, controller::frame::FrameError>, seq: u8) -> bool {
+        match result {
+            Err(_) => {
+                self.damage += 1;
+                true
+            }
+            Ok(f) if f.seq != seq || self.reply.is_some() => {
+                self.stale += 1;
+                false
+            }
+            Ok(f) if matches!(f.msg, Message::Error { code: ErrorCode::Crc, .. }) => {
+                self.damage += 1;
+                true
+            }
+            Ok(f) => {
+                self.reply = Some(f.msg);
+                false
+            }
+        }
+    }
 }
 
 fn damaged(bytes: &[u8], damage: Damage, at: usize) -> Vec<u8> {
@@ -242,25 +254,14 @@ fn conversation(options: &SweepOptions) -> Result<Vec<Message>, PilError> {
             let (space, _, _) = file
                 .load(options.rings)
                 .map_err(|why| PilError::TableFit { path: options.table.clone(), why })?;
-            let start = Message::Start {
-                epsilon: Epsilon::ZERO,
-                params: Params { alpha: DefaultFixed::ZERO, gamma: DefaultFixed::ZERO },
-                exploration: Exploration::PerStep,
-            };
-            (space, start)
+            (space, start_message(None))
         }
         Mode::Learn => {
             let space = options
                 .config
                 .validate(options.rings)
                 .map_err(|cause| PilError::Config { name: options.config.name.clone(), cause })?;
-            let plan = options.config.episode(0);
-            let start = Message::Start {
-                epsilon: plan.epsilon,
-                params: plan.params::<DefaultFixed>(),
-                exploration: plan.exploration,
-            };
-            (space, start)
+            (space, start_message(Some(&options.config.episode(0))))
         }
     };
     let mut msgs = vec![Message::Setup { space, seed: options.seed }, start];
@@ -371,14 +372,8 @@ pub fn sweep(options: &SweepOptions) -> Result<SweepReport, PilError> {
     let clock = Instant::now();
     let msgs = conversation(options)?;
     let started = start_controller(&options.via, options.timeout)?;
-    let mut sender = Sender {
-        wire: started.wire,
-        decoder: controller::frame::Decoder::new(),
-        seq: 0,
-        timeout: options.timeout,
-        settle: options.timeout / 4,
-        steps: 0,
-    };
+    let mut sender =
+        Sender { client: started.wire, timeout: options.timeout, settle: options.timeout / 4, steps: 0 };
 
     // A warm-up case first, its resends allowed: QEMU translates the firmware's
     // code on first use, which on a loaded machine can outlast the short reply
@@ -479,7 +474,7 @@ pub fn sweep(options: &SweepOptions) -> Result<SweepReport, PilError> {
             "the controller applied other steps than sent: {sent_steps} sent, Finish answered {other:?}"
         )),
     }
-    sender.wire.close()?;
+    sender.client.close()?;
     drop(started.qemu);
     let violation_count = u32::try_from(violations.len()).unwrap_or(u32::MAX);
     violations.truncate(20);

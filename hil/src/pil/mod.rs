@@ -6,36 +6,43 @@
 //! actuator word and bolus position must be bit-identical.
 
 //!
-//! Modules: [`wire`] (the frames, the only host code that speaks them),
-//! [`qemu`] (launching the firmware), [`elf`] (its symbols and sizes),
-//! [`cost`] (instructions, flash, RAM), [`twin`] (the SIL controller) and
+//! Modules: [`link`] (the byte transport to the controller), [`client`]
+//! (the frames, the only host code that speaks them), [`on_target`] (the
+//! client as the loop's bus controller), [`qemu`] (launching the firmware),
+//! [`elf`] (its symbols and sizes), [`cost`] (instructions, flash, RAM),
+//! [`twin`] (the SIL controller), [`inject`] (one deliberate fault) and
 //! [`faults`] (the byte-fault sweep over the real link).
 
+pub mod client;
 pub mod cost;
 pub mod elf;
 pub mod error;
 pub mod faults;
+pub mod inject;
+pub mod link;
+pub mod on_target;
 pub mod qemu;
 pub mod twin;
-pub mod wire;
 
+pub use client::{table_fingerprint, Client, WireError};
 pub use cost::{Cost, CostError};
 pub use error::PilError;
 pub use faults::{sweep, SweepOptions, SweepReport};
+pub use inject::{Fault, FaultParseError};
+pub use link::{Link, LinkError};
 pub use qemu::{check_qemu, QemuError};
-pub use wire::{table_fingerprint, Wire, WireError};
 
 use crate::export::TableFile;
 use crate::harness::run_episode;
 use crate::learner::Config;
 use elf::read_elf;
+use on_target::OnTarget;
 use plant::Oesophagus;
 use qemu::QemuRun;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 use twin::Twin;
-use wire::OnTarget;
 
 /// The workspace root (for default paths).
 pub fn workspace_root() -> PathBuf {
@@ -87,31 +94,6 @@ pub fn default_plugin() -> PathBuf {
     match std::env::var_os("PERISTALSIS_QEMU_PLUGIN") {
         Some(p) => PathBuf::from(p),
         None => workspace_root().join("target/embedded/qemu-plugins/insncount.so"),
-    }
-}
-
-/// A deliberate fault on one step's request frame (for testing the error path).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Fault {
-    /// Flip one payload bit (checksum error).
-    Corrupt(u32),
-    /// Reuse the previous sequence number (a repeated frame).
-    Repeat(u32),
-    /// Skip a sequence number (a lost frame).
-    Skip(u32),
-}
-
-impl std::str::FromStr for Fault {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Fault, String> {
-        let (kind, step) = s.split_once('@').ok_or("fault: KIND@STEP, KIND = corrupt | repeat | skip")?;
-        let step: u32 = step.parse().map_err(|_| format!("fault: `{step}` is not a step number"))?;
-        match kind {
-            "corrupt" => Ok(Fault::Corrupt(step)),
-            "repeat" => Ok(Fault::Repeat(step)),
-            "skip" => Ok(Fault::Skip(step)),
-            _ => Err(format!("fault: `{kind}` is not corrupt | repeat | skip")),
-        }
     }
 }
 
@@ -220,7 +202,7 @@ pub struct Report {
 
 /// The controller side, started.
 struct Started {
-    wire: Wire,
+    wire: Client,
     qemu: Option<QemuRun>,
     elf: Option<elf::Elf>,
     name: String,
@@ -247,9 +229,9 @@ fn start_controller(via: &Via, timeout: Duration) -> Result<Started, PilError> {
                 }
                 None => None,
             };
-            let (wire, run) = QemuRun::launch(qemu, firmware, target, marks, defmt_log.as_deref(), timeout)?;
+            let (link, run) = QemuRun::launch(qemu, firmware, target, marks, defmt_log.as_deref(), timeout)?;
             Ok(Started {
-                wire,
+                wire: Client::new(link),
                 qemu: Some(run),
                 elf: Some(e),
                 name: format!("qemu {}", firmware.display()),
@@ -257,7 +239,7 @@ fn start_controller(via: &Via, timeout: Duration) -> Result<Started, PilError> {
             })
         }
         Via::Process(argv) => Ok(Started {
-            wire: Wire::process(argv, timeout)?,
+            wire: Client::new(Link::process(argv, timeout).map_err(WireError::from)?),
             qemu: None,
             elf: None,
             name: argv.join(" "),

@@ -1,7 +1,7 @@
 //! Launching QEMU on a firmware ELF and opening the FIFO pair it talks on
 //! (the firmware opens `h2f` for reading, then `f2h` for writing).
 
-use super::wire::Wire;
+use super::link::Link;
 use super::{TARGETS, TARGET_NAMES};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -137,7 +137,7 @@ impl QemuRun {
         plugin: Option<(&Path, u32, u32)>,
         defmt_log: Option<&Path>,
         timeout: Duration,
-    ) -> Result<(Wire, QemuRun), QemuError> {
+    ) -> Result<(Link, QemuRun), QemuError> {
         let board = TARGETS
             .iter()
             .find(|(t, _)| *t == target)
@@ -211,8 +211,8 @@ impl QemuRun {
             }
         };
         let what = format!("firmware {}", firmware.display());
-        let wire = Wire::new(Box::new(tx), rx_file, child, timeout, what, Some(stderr_path));
-        Ok((wire, QemuRun { dir, insn_log }))
+        let link = Link::new(Box::new(tx), rx_file, child, timeout, what, Some(stderr_path));
+        Ok((link, QemuRun { dir, insn_log }))
     }
 }
 

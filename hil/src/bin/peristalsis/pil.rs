@@ -119,7 +119,7 @@ pub fn controller(args: ControllerArgs) -> Result<()> {
         }
         None => None,
     };
-    let served = hil::stdio_controller::serve(table, std::io::stdin().lock(), std::io::stdout().lock())
+    let served = hil::serve::serve(table, std::io::stdin().lock(), std::io::stdout().lock())
         .context("controller --stdio")?;
     eprintln!("controller: {} steps answered, {} requests rejected", served.steps, served.errors);
     Ok(())

@@ -1,0 +1,313 @@
+//! The payload codec: how each field type of a message is laid out in
+//! bytes (little-endian integers), with the checks its decoding makes. The
+//! layout table in `schema` lists each message's fields; this says what a
+//! field is on the wire. Nothing here knows about framing (COBS, CRC).
+
+use super::codes::{Build, ErrorCode, FrameError};
+use crate::bus::{ActuatorWord, SensorWord};
+use crate::schedule::{Decay, Schedule};
+use crate::settings::{Epsilon, Exploration, Params, Update};
+use crate::state::{StateSpace, MAX_DWELL_BUCKETS};
+use crate::value::DefaultFixed;
+use crate::window::Window;
+
+/// Writes bytes into a buffer from its start; bytes past its end are
+/// dropped (the layout table sizes every buffer, so none are).
+pub(super) struct Writer<'a> {
+    buf: &'a mut [u8],
+    at: usize,
+}
+
+impl<'a> Writer<'a> {
+    /// A writer at the start of `buf`.
+    pub(super) fn new(buf: &'a mut [u8]) -> Self {
+        Writer { buf, at: 0 }
+    }
+
+    /// What has been written so far.
+    pub(super) fn bytes_so_far(&self) -> &[u8] {
+        self.buf.get(..self.at).unwrap_or(&[])
+    }
+
+    /// One byte.
+    pub(super) fn u8(&mut self, b: u8) {
+        if let Some(slot) = self.buf.get_mut(self.at) {
+            *slot = b;
+        }
+        self.at += 1;
+    }
+
+    /// Bytes in order.
+    pub(super) fn bytes(&mut self, bs: &[u8]) {
+        for &b in bs {
+            self.u8(b);
+        }
+    }
+
+    /// `n` zero bytes (reserved or unserved payload).
+    pub(super) fn zeros(&mut self, n: usize) {
+        (0..n).for_each(|_| self.u8(0));
+    }
+}
+
+/// Reads bytes from a buffer from its start; bytes past its end read as 0
+/// (the frame's length is checked before its payload is read).
+pub(super) struct Reader<'a> {
+    buf: &'a [u8],
+    at: usize,
+}
+
+impl<'a> Reader<'a> {
+    /// A reader at the start of `buf`.
+    pub(super) fn new(buf: &'a [u8]) -> Self {
+        Reader { buf, at: 0 }
+    }
+
+    /// The next `N` bytes.
+    pub(super) fn array<const N: usize>(&mut self) -> [u8; N] {
+        let mut out = [0u8; N];
+        for slot in out.iter_mut() {
+            *slot = self.buf.get(self.at).copied().unwrap_or(0);
+            self.at += 1;
+        }
+        out
+    }
+
+    /// Skips `n` bytes (reserved payload).
+    pub(super) fn skip(&mut self, n: usize) {
+        self.at += n;
+    }
+}
+
+/// A type as a payload field: its fixed length, its bytes, and its decoding,
+/// which refuses bytes no value has.
+pub(super) trait Field: Sized {
+    /// Bytes on the wire.
+    const LEN: usize;
+    /// Writes the field.
+    fn put(&self, w: &mut Writer<'_>);
+    /// Reads the field.
+    fn take(r: &mut Reader<'_>) -> Result<Self, FrameError>;
+}
+
+/// Little-endian integers.
+macro_rules! int_fields {
+    ($($t:ty),*) => {$(
+        impl Field for $t {
+            const LEN: usize = core::mem::size_of::<$t>();
+            fn put(&self, w: &mut Writer<'_>) {
+                w.bytes(&self.to_le_bytes());
+            }
+            fn take(r: &mut Reader<'_>) -> Result<Self, FrameError> {
+                Ok(<$t>::from_le_bytes(r.array()))
+            }
+        }
+    )*};
+}
+int_fields!(u8, u16, u32, u64);
+
+/// A fixed-point value: its `i32` bits (I8F24).
+impl Field for DefaultFixed {
+    const LEN: usize = 4;
+    fn put(&self, w: &mut Writer<'_>) {
+        w.bytes(&self.to_bits().to_le_bytes());
+    }
+    fn take(r: &mut Reader<'_>) -> Result<Self, FrameError> {
+        Ok(DefaultFixed::from_bits(i32::from_le_bytes(r.array())))
+    }
+}
+
+/// 0 or 1.
+impl Field for bool {
+    const LEN: usize = 1;
+    fn put(&self, w: &mut Writer<'_>) {
+        w.u8(u8::from(*self));
+    }
+    fn take(r: &mut Reader<'_>) -> Result<Self, FrameError> {
+        match u8::take(r)? {
+            0 => Ok(false),
+            1 => Ok(true),
+            _ => Err(FrameError::Payload),
+        }
+    }
+}
+
+/// The word's `u32` bits; a word that is not one ring (or a ring and its
+/// next) is refused.
+impl Field for SensorWord {
+    const LEN: usize = 4;
+    fn put(&self, w: &mut Writer<'_>) {
+        self.bits().put(w);
+    }
+    fn take(r: &mut Reader<'_>) -> Result<Self, FrameError> {
+        SensorWord::from_bits(u32::take(r)?).ok_or(FrameError::Payload)
+    }
+}
+
+/// The word's `u32` bits.
+impl Field for ActuatorWord {
+    const LEN: usize = 4;
+    fn put(&self, w: &mut Writer<'_>) {
+        self.bits().put(w);
+    }
+    fn take(r: &mut Reader<'_>) -> Result<Self, FrameError> {
+        Ok(ActuatorWord::from_bits(u32::take(r)?))
+    }
+}
+
+/// The window's index, `u8` (below 32).
+impl Field for Window {
+    const LEN: usize = 1;
+    fn put(&self, w: &mut Writer<'_>) {
+        // Window indices are below 32.
+        w.u8(self.index() as u8);
+    }
+    fn take(r: &mut Reader<'_>) -> Result<Self, FrameError> {
+        Window::from_index(usize::from(u8::take(r)?)).ok_or(FrameError::Payload)
+    }
+}
+
+/// `u8`: 1 greedy, 2 learn.
+impl Field for Build {
+    const LEN: usize = 1;
+    fn put(&self, w: &mut Writer<'_>) {
+        w.u8(*self as u8);
+    }
+    fn take(r: &mut Reader<'_>) -> Result<Self, FrameError> {
+        match u8::take(r)? {
+            1 => Ok(Build::Greedy),
+            2 => Ok(Build::Learn),
+            _ => Err(FrameError::Payload),
+        }
+    }
+}
+
+/// `u8`, [`ErrorCode::from_u8`].
+impl Field for ErrorCode {
+    const LEN: usize = 1;
+    fn put(&self, w: &mut Writer<'_>) {
+        w.u8(*self as u8);
+    }
+    fn take(r: &mut Reader<'_>) -> Result<Self, FrameError> {
+        ErrorCode::from_u8(u8::take(r)?).ok_or(FrameError::Payload)
+    }
+}
+
+/// `u32` in units of 2^-16; above 1 (65536) is refused.
+impl Field for Epsilon {
+    const LEN: usize = 4;
+    fn put(&self, w: &mut Writer<'_>) {
+        self.bits().put(w);
+    }
+    fn take(r: &mut Reader<'_>) -> Result<Self, FrameError> {
+        Epsilon::from_bits(u32::take(r)?).ok_or(FrameError::Payload)
+    }
+}
+
+/// alpha, then gamma (each I8F24 bits).
+impl Field for Params<DefaultFixed> {
+    const LEN: usize = 2 * DefaultFixed::LEN;
+    fn put(&self, w: &mut Writer<'_>) {
+        self.alpha.put(w);
+        self.gamma.put(w);
+    }
+    fn take(r: &mut Reader<'_>) -> Result<Self, FrameError> {
+        Ok(Params { alpha: DefaultFixed::take(r)?, gamma: DefaultFixed::take(r)? })
+    }
+}
+
+/// hold `u16` ([`Exploration::hold`], any value up to
+/// [`Exploration::MAX_HOLD`]), then the update rule `u8` ([`Update::code`]).
+/// An unknown rule is [`FrameError::Update`]; a segment rule with a hold
+/// other than 0 is refused (a segment rule takes none).
+impl Field for Exploration {
+    const LEN: usize = 3;
+    fn put(&self, w: &mut Writer<'_>) {
+        self.hold().put(w);
+        w.u8(self.update().code());
+    }
+    fn take(r: &mut Reader<'_>) -> Result<Self, FrameError> {
+        let hold = u16::take(r)?;
+        let code = u8::take(r)?;
+        let update = Update::from_code(code).ok_or(FrameError::Update(code))?;
+        if hold != 0 && update != Update::OneStep {
+            return Err(FrameError::Payload);
+        }
+        Ok(Exploration::new(hold, update))
+    }
+}
+
+/// rings `u8`, shared `u8` (0 per ring, 1 shared, 2 shared by side), edge
+/// count `u8`, 7 dwell edges `u16` (unused ones 0); a space
+/// [`StateSpace`] refuses is refused.
+impl Field for StateSpace {
+    const LEN: usize = 3 + 2 * (MAX_DWELL_BUCKETS - 1);
+    fn put(&self, w: &mut Writer<'_>) {
+        // rings <= 32 and at most 7 edges: both fit a byte.
+        w.u8(self.rings() as u8);
+        w.u8(u8::from(self.is_shared()) + u8::from(self.has_side()));
+        w.u8(self.edges().len() as u8);
+        for k in 0..MAX_DWELL_BUCKETS - 1 {
+            self.edges().get(k).copied().unwrap_or(0).put(w);
+        }
+    }
+    fn take(r: &mut Reader<'_>) -> Result<Self, FrameError> {
+        let rings = u32::from(u8::take(r)?);
+        let shared = u8::take(r)?;
+        let count = usize::from(u8::take(r)?);
+        let mut edges = [0u16; MAX_DWELL_BUCKETS - 1];
+        for e in edges.iter_mut() {
+            *e = u16::take(r)?;
+        }
+        let used = edges.get(..count).ok_or(FrameError::Payload)?;
+        if edges.get(count..).is_some_and(|unused| unused.iter().any(|&e| e != 0)) {
+            return Err(FrameError::Payload);
+        }
+        match shared {
+            0 => StateSpace::dwell(rings, used),
+            1 => StateSpace::shared(rings, used),
+            2 => StateSpace::shared_side(rings, used),
+            _ => None,
+        }
+        .ok_or(FrameError::Payload)
+    }
+}
+
+/// episodes `u32`, decay `u8` (1 linear, 2 exponential), epsilon at episode
+/// 0 (as [`Epsilon`]), shape `f32` bits (linear: share of the episodes, in
+/// [0, 1]; exponential: tau in episodes, > 0), alpha, alpha_end, gamma
+/// (I8F24 bits, alphas in [0, 1]), the exploration (as [`Exploration`]); a
+/// schedule [`Schedule::new`] refuses is refused.
+impl Field for Schedule {
+    const LEN: usize = 4 + 1 + Epsilon::LEN + 4 + 3 * DefaultFixed::LEN + Exploration::LEN;
+    fn put(&self, w: &mut Writer<'_>) {
+        let (kind, start, shape) = match self.decay() {
+            Decay::Linear { start, share } => (1, start, share),
+            Decay::Exponential { start, tau } => (2, start, tau),
+        };
+        let (alpha, alpha_end) = self.alpha_range();
+        self.episodes().put(w);
+        w.u8(kind);
+        start.put(w);
+        shape.to_bits().put(w);
+        alpha.put(w);
+        alpha_end.put(w);
+        self.gamma().put(w);
+        self.exploration().put(w);
+    }
+    fn take(r: &mut Reader<'_>) -> Result<Self, FrameError> {
+        let episodes = u32::take(r)?;
+        let kind = u8::take(r)?;
+        let start = Epsilon::take(r)?;
+        let shape = f32::from_bits(u32::take(r)?);
+        let decay = match kind {
+            1 => Decay::Linear { start, share: shape },
+            2 => Decay::Exponential { start, tau: shape },
+            _ => return Err(FrameError::Payload),
+        };
+        let (alpha, alpha_end, gamma) =
+            (DefaultFixed::take(r)?, DefaultFixed::take(r)?, DefaultFixed::take(r)?);
+        let exploration = Exploration::take(r)?;
+        Schedule::new(episodes, decay, alpha, alpha_end, gamma, exploration).map_err(|_| FrameError::Payload)
+    }
+}

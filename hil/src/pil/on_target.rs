@@ -1,0 +1,45 @@
+//! The controller on target as the closed loop's [`BusController`]: each
+//! step one request and its reply through the [`Client`].
+
+use super::client::{Client, WireError};
+use super::cost::Measured;
+use super::inject::Fault;
+use crate::harness::BusController;
+use controller::{SensorWord, Step};
+use std::time::{Duration, Instant};
+
+/// The controller on target as a [`BusController`]. Counts the steps (for
+/// faults and the cost per kind of step) and the round-trip time.
+pub struct OnTarget {
+    /// The client.
+    pub wire: Client,
+    /// This episode's steps are learning steps.
+    pub learning: bool,
+    /// The fault to inject (at its global step index).
+    pub fault: Option<Fault>,
+    /// Steps sent so far over the run.
+    pub steps: u32,
+    /// Per instruction-count window on target (each step, each self-scheduled `Begin`): what it measured.
+    pub kinds: Vec<Measured>,
+    /// Summed round-trip time of the steps.
+    pub round_trip: Duration,
+}
+
+impl BusController for OnTarget {
+    type Error = WireError;
+
+    fn step(&mut self, sensor: SensorWord, reward: f64) -> Result<Step, WireError> {
+        let index = self.steps;
+        let fault = self.fault.filter(|f| f.step() == index);
+        let t = Instant::now();
+        let step = self.wire.step(sensor, reward, self.learning, fault);
+        self.round_trip += t.elapsed();
+        self.steps += 1;
+        self.kinds.push(if self.learning { Measured::Learn } else { Measured::Greedy });
+        step
+    }
+
+    fn end(&mut self, sensor: SensorWord, reward: f64) -> Result<(), WireError> {
+        self.wire.end(sensor, reward)
+    }
+}
