@@ -311,3 +311,62 @@ impl Field for Schedule {
         Schedule::new(episodes, decay, alpha, alpha_end, gamma, exploration).map_err(|_| FrameError::Payload)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::super::*;
+    use crate::settings::{Bootstrap, Exploration, Rate, Update};
+    use crate::{DefaultFixed, Epsilon, Params};
+
+    /// A `Start` with hold and update bytes `hold`, `code` as they are on the wire, decoded.
+    fn start_with(hold: u16, code: u8) -> Result<Message, FrameError> {
+        let msg = Message::Start {
+            epsilon: Epsilon::ONE,
+            params: Params { alpha: DefaultFixed::ONE, gamma: DefaultFixed::ZERO },
+            exploration: Exploration::PerStep,
+        };
+        let mut raw = [0u8; MAX_RAW];
+        let n = Frame::new(3, msg).encode_raw(&mut raw);
+        let end = n - CRC_LEN;
+        raw[end - 3..end - 1].copy_from_slice(&hold.to_le_bytes());
+        raw[end - 1] = code;
+        let crc = crc16(&raw[..end]);
+        raw[end..n].copy_from_slice(&crc.to_le_bytes());
+        Frame::decode_raw(&raw[..n]).map(|f| f.msg)
+    }
+
+    #[test]
+    fn the_update_rule_is_a_byte_of_its_own() {
+        assert_eq!(Kind::Start.payload_len(), 15, "epsilon 4, alpha 4, gamma 4, hold 2, update 1");
+        assert_eq!(Kind::Schedule.payload_len(), 28);
+        assert_eq!(MAX_PAYLOAD, 28);
+        for update in Update::ALL {
+            let holds: &[u16] =
+                if update == Update::OneStep { &[0, 1, 2, 65532, Exploration::MAX_HOLD] } else { &[0] };
+            for &hold in holds {
+                let exploration = Exploration::new(hold, update);
+                assert!(matches!(
+                    start_with(hold, update.code()),
+                    Ok(Message::Start { exploration: e, .. }) if e == exploration
+                ));
+            }
+        }
+        assert_eq!(start_with(0, 5), Err(FrameError::Update(5)));
+        assert_eq!(start_with(0, 0xFF), Err(FrameError::Update(0xFF)));
+        assert_eq!(FrameError::Update(5).code(), ErrorCode::Payload);
+        assert_eq!(start_with(7, 1), Err(FrameError::Payload), "a segment rule takes no hold");
+        let sarsa = Exploration::Segments(Bootstrap::Sarsa, Rate::Schedule);
+        assert!(matches!(start_with(0, 1), Ok(Message::Start { exploration, .. }) if exploration == sarsa));
+    }
+
+    #[test]
+    fn kinds_lengths_are_the_fields_summed() {
+        let lens: std::vec::Vec<usize> = KINDS.iter().map(|&(_, len)| len).collect();
+        assert_eq!(lens, [27, 15, 4, 8, 8, 0, 28, 4, 5, 8, 0, 8, 2]);
+        for &(kind, len) in KINDS {
+            assert_eq!((Kind::from_u8(kind.byte()), payload_len(kind.byte())), (Some(kind), Some(len)));
+        }
+        assert_eq!(MAX_FRAME, 36, "33 raw bytes, one COBS code byte, two delimiters");
+    }
+}
