@@ -369,4 +369,17 @@ mod tests {
         }
         assert_eq!(MAX_FRAME, 36, "33 raw bytes, one COBS code byte, two delimiters");
     }
+
+    /// docs/firmware.md's table states each kind's length as the layout table has it.
+    #[test]
+    fn the_documented_lengths_are_the_tables() {
+        let doc = include_str!("../../../docs/firmware.md");
+        for &(kind, len) in KINDS {
+            let row = doc.lines().find(|l| l.starts_with(&std::format!("| {:#04x} |", kind.byte())));
+            let row = row.unwrap_or_else(|| panic!("no row for kind {kind:?}"));
+            let stated =
+                if len == 0 { row.ends_with("| none |") } else { row.contains(&std::format!("({len}")) };
+            assert!(stated, "{kind:?} is {len} bytes: {row}");
+        }
+    }
 }
