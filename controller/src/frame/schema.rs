@@ -98,7 +98,10 @@ macro_rules! messages {
                 }
             }
 
-            /// Reads a payload of kind `kind` (its length already checked).
+            /// Reads a payload of kind `kind` (its length already checked). Out of
+            /// line in a learning build: the `Schedule` decoding's temporaries then
+            /// do not sit in the serving loop's frame (fw-learn's stack, 88 B).
+            #[cfg_attr(feature = "learning", inline(never))]
             pub(super) fn take_payload(kind: Kind, r: &mut Reader<'_>) -> Result<Message, FrameError> {
                 Ok(match kind {
                     $(
