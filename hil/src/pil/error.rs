@@ -1,10 +1,10 @@
 //! Why a PIL run stops: one variant per cause, so callers branch on the
 //! kind, never on message text.
 
+use super::client::WireError;
 use super::cost::CostError;
 use super::elf::ElfError;
 use super::qemu::QemuError;
-use super::wire::WireError;
 use crate::learn::ConfigError;
 use crate::table::{LoadError, ReadError};
 use controller::MAX_STATES;
@@ -15,7 +15,7 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum PilError {
     /// The greedy table cannot be read.
-    #[error("--table {0}")]
+    #[error("--table")]
     TableRead(#[source] ReadError),
     /// The greedy table is not for this scene.
     #[error("--table {}: does not fit the scene: {why}", path.display())]

@@ -21,8 +21,8 @@ pub use schedule::EpisodePlan;
 
 use controller::{Bootstrap, Exploration, Rate, StateSpace};
 
-/// The largest exploration hold a configuration may give.
-pub const MAX_HOLD: u16 = 65531;
+/// The largest exploration hold: the bus's, stated once in the controller.
+pub const MAX_HOLD: u16 = Exploration::MAX_HOLD;
 
 declare::settings! {
     state: StateKind, Range::Spelled(STATE_SPELLINGS), optional = false,

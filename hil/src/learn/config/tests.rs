@@ -150,13 +150,14 @@ fn every_setting_is_declared_with_help_and_range_and_checked() {
     assert_eq!(bad("gamma=-0.1"), "gamma -0.1: must be in [0, 1]");
     assert_eq!(bad("decay=nan"), "decay NaN: must be in [0, 1]");
     assert_eq!(bad("episodes=0"), "episodes 0: must be 1 ..= 4294967295");
-    assert_eq!(
-        bad(&format!("hold={}", MAX_HOLD as u32 + 1)),
-        format!("hold {}: must be 0 ..= {MAX_HOLD}", MAX_HOLD as u32 + 1)
-    );
     assert_eq!(bad("tau=-1"), "tau -1: must be finite and > 0");
     let no_tau = Overrides::from_assignments(&["schedule=on_target_exp"]).unwrap().apply(base.clone());
     assert_eq!(no_tau.validate(20), Err(ConfigError::NoTau));
+    let over = Overrides::from_assignments(&[format!("hold={}", u32::from(MAX_HOLD) + 1)]).unwrap_err();
+    assert!(
+        over.to_string().starts_with("hold: ") && over.to_string().contains(&format!("0 ..= {MAX_HOLD}")),
+        "{over}"
+    );
     let hold = Overrides::from_assignments(&[format!("hold={MAX_HOLD}")]).unwrap().apply(base);
     assert!(hold.validate(20).is_ok());
 }
