@@ -50,6 +50,25 @@ declare::settings! {
     tau: Option<f64>, Range::Positive, optional = true, "epsilon decay constant of on_target_exp, in episodes";
 }
 
+/// The README's table of learner settings (between `<!-- settings -->` and `<!-- /settings -->`),
+/// as markdown rows: a test keeps the README equal to it.
+pub fn settings_table() -> String {
+    let mut table = String::from("| setting | flag | takes | what it is |\n|---|---|---|---|\n");
+    table += "| `name` | `--config NAME` | a named configuration, or any name when every setting is given | the configuration the others change |\n";
+    for s in SETTINGS {
+        let file_default = if s.optional { " (may be left out)" } else { "" };
+        // A spelling's `|` would end the cell.
+        let takes = s.range.to_string().replace('|', "\\|");
+        table += &format!(
+            "| `{}` | `--{}` | {takes}{file_default} | {} |\n",
+            s.key,
+            s.key.replace('_', "-"),
+            s.help
+        );
+    }
+    table
+}
+
 /// The keys an [`Overrides`] table takes: every setting of a settings file but `name`.
 pub fn override_keys() -> impl Iterator<Item = &'static str> {
     SETTINGS.iter().map(|s| s.key)
