@@ -7,6 +7,7 @@
 //! only see sensor words and rewards.
 
 pub mod config;
+pub mod driver;
 pub mod eval;
 pub mod files;
 pub mod pair;
@@ -341,11 +342,10 @@ fn train_with<E: EpisodePlants>(
     let mut kept: Option<(f64, u32, Box<FixedTable>, Box<FloatTable>)> = None;
     let clock = std::time::Instant::now();
     for episode in 0..config.episodes {
-        pair.begin(config.episode(episode));
         let scene = scenes.as_mut().map(|draws| draws.next().unwrap_or_else(|| family.base().clone()));
         let plant = plants.start(scene.as_ref(), start)?;
         let mut total = 0.0;
-        run_episode(plant, &mut pair, |moment| {
+        driver::run_planned(config, episode, true, plant, &mut pair, |moment| {
             if let Some(step) = moment.step {
                 if let Some(v) = visits.get_mut(step.state) {
                     *v += 1;

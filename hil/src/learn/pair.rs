@@ -76,6 +76,16 @@ impl Pair {
     }
 }
 
+impl crate::learn::driver::Learner for Pair {
+    /// A pair always learns: a greedy episode (`None`) keeps the last plan.
+    fn begin(&mut self, _episode: u32, plan: Option<EpisodePlan>) -> Result<(), BlowUp> {
+        if let Some(plan) = plan {
+            Pair::begin(self, plan);
+        }
+        Ok(())
+    }
+}
+
 impl BusController for Pair {
     type Error = BlowUp;
 

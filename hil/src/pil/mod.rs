@@ -32,8 +32,8 @@ pub use inject::{Fault, FaultParseError};
 pub use link::{Link, LinkError};
 pub use qemu::{check_qemu, QemuError};
 
+use crate::learn::driver::run_planned;
 use crate::learn::Config;
-use crate::sil::run_episode;
 use crate::table::TableFile;
 use elf::read_elf;
 use on_target::OnTarget;
@@ -325,6 +325,7 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
     let mut on_target = OnTarget {
         wire,
         learning: false,
+        scheduled: schedule.is_some(),
         fault: options.fault,
         steps: 0,
         kinds: Vec::new(),
@@ -334,20 +335,11 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
     let mut first_difference: Option<Difference> = None;
     for episode in 0..total_episodes {
         let learning = options.mode == Mode::Learn && episode < options.episodes;
-        let plan = learning.then(|| options.config.episode(episode));
-        twin.begin(plan);
-        match schedule {
-            Some(_) if learning => {
-                on_target.wire.begin(episode)?;
-                on_target.kinds.push(cost::Measured::Schedule);
-            }
-            _ => on_target.wire.start(plan.as_ref())?,
-        }
-        on_target.learning = learning;
+        let config = &options.config;
         // On target first, recording every step and bolus position ...
         let mut trace = Vec::with_capacity(start.scene().steps as usize);
         let mut explored_steps = 0;
-        let pil = run_episode(&mut start.clone(), &mut on_target, |moment| {
+        let pil = run_planned(config, episode, learning, &mut start.clone(), &mut on_target, |moment| {
             if let Some(step) = moment.step {
                 trace.push((*step, moment.plant.bolus_position().z.to_bits()));
                 explored_steps += u32::from(step.explored);
@@ -355,7 +347,7 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
         })?;
         // ... then the twin, compared with the record step by step.
         let mut step_index = 0u32;
-        let sil = run_episode(&mut start.clone(), &mut twin, |moment| {
+        let sil = run_planned(config, episode, learning, &mut start.clone(), &mut twin, |moment| {
             let Some(sil_step) = moment.step else { return };
             if let Some((pil_step, z_bits)) = trace.get(step_index as usize) {
                 let mut differ = |what: String| {

@@ -4,6 +4,8 @@
 use super::client::{Client, WireError};
 use super::cost::Measured;
 use super::inject::Fault;
+use crate::learn::driver::Learner;
+use crate::learn::EpisodePlan;
 use crate::sil::BusController;
 use controller::{SensorWord, Step};
 use std::time::{Duration, Instant};
@@ -15,6 +17,9 @@ pub struct OnTarget {
     pub wire: Client,
     /// This episode's steps are learning steps.
     pub learning: bool,
+    /// The target computes each learning episode's plan itself (it was sent the schedule):
+    /// a learning episode begins with `Begin` and its number, not `Start` and the plan.
+    pub scheduled: bool,
     /// The fault to inject (at its global step index).
     pub fault: Option<Fault>,
     /// Steps sent so far over the run.
@@ -23,6 +28,19 @@ pub struct OnTarget {
     pub kinds: Vec<Measured>,
     /// Summed round-trip time of the steps.
     pub round_trip: Duration,
+}
+
+impl Learner for OnTarget {
+    fn begin(&mut self, episode: u32, plan: Option<EpisodePlan>) -> Result<(), WireError> {
+        if self.scheduled && plan.is_some() {
+            self.wire.begin(episode)?;
+            self.kinds.push(Measured::Schedule);
+        } else {
+            self.wire.start(plan.as_ref())?;
+        }
+        self.learning = plan.is_some();
+        Ok(())
+    }
 }
 
 impl BusController for OnTarget {

@@ -51,6 +51,13 @@ impl Twin {
     }
 }
 
+impl crate::learn::driver::Learner for Twin {
+    fn begin(&mut self, _episode: u32, plan: Option<EpisodePlan>) -> Result<(), BlowUp> {
+        Twin::begin(self, plan);
+        Ok(())
+    }
+}
+
 impl BusController for Twin {
     type Error = BlowUp;
 

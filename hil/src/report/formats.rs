@@ -5,8 +5,9 @@
 use super::chart::{color, loglog, Series};
 use super::ReportError;
 use super::{bar, sci, time_per_call, write_csv, Options};
+use crate::learn::driver::{run_planned, Learner};
 use crate::learn::EpisodePlan;
-use crate::sil::{run_episode, BusController};
+use crate::sil::BusController;
 use controller::rand_core::SeedableRng;
 use controller::{
     Controller, Epsilon, Params, QTable, QValue, SensorWord, StateSpace, Step, Window, I16F16, I4F12, I8F24,
@@ -51,9 +52,14 @@ impl Recorder {
             visited: vec![false; space.count()],
         })
     }
+}
 
-    fn begin(&mut self, plan: EpisodePlan) {
-        self.plan = plan;
+impl Learner for Recorder {
+    fn begin(&mut self, _episode: u32, plan: Option<EpisodePlan>) -> Result<(), BlowUp> {
+        if let Some(plan) = plan {
+            self.plan = plan;
+        }
+        Ok(())
     }
 }
 
@@ -187,9 +193,7 @@ pub fn section(options: &Options, files: &mut Vec<PathBuf>) -> Result<String, Re
     let mut acting = Recorder::new(space).ok_or(ReportError::SpaceTooLarge { rows: space.count() })?;
     let progress = bar(options, u64::from(config.episodes), "formats: training (f64 acts)");
     for episode in 0..config.episodes {
-        acting.begin(config.episode(episode));
-        let mut plant = start.clone();
-        run_episode(&mut plant, &mut acting, |_| {})?;
+        run_planned(&config, episode, true, &mut start.clone(), &mut acting, |_| {})?;
         progress.inc(1);
     }
     progress.finish_and_clear();
