@@ -123,8 +123,9 @@ fn a_settings_file_selects_the_on_target_schedule() {
     assert_eq!(c.name, "segment-sarsa-visits-side-08+custom", "not the default any more");
     assert!(c.schedule().unwrap().is_some());
     std::fs::write(&file, "schedule = \"device\"\n").unwrap();
-    let e = Config::from_file(&file).unwrap_err().to_string();
-    assert!(e.contains("`schedule`") && e.contains("host | on_target | on_target_exp"), "{e}");
+    // As the CLI prints it: the file, then the setting and why.
+    let e = format!("{:#}", anyhow::Error::from(Config::from_file(&file).unwrap_err()));
+    assert!(e.contains("schedule `device`") && e.contains("host | on_target | on_target_exp"), "{e}");
     // The default configuration serializes as before: no schedule keys.
     let json = serde_json::to_string(&Config::default_config()).unwrap();
     assert!(!json.contains("schedule") && !json.contains("tau"), "{json}");

@@ -217,9 +217,9 @@ fn bad_grid_files_are_refused_naming_the_key_and_range() {
     bad("[grid]\nk_s = [60]\n[learner]\ntest_episodes = 0", &["test_episodes", "1 to 10000"]);
     bad("[grid]\nk_s = [60]\n[learner]\nconfig = \"nope\"", &["config", "nope", "paper"]);
     bad("[grid]\nk_s = [60]\n[learner]\ngamma = 2.0", &["gamma"]);
-    bad("[grid]\nk_s = [60]\n[learner]\nstate = \"ring\"", &["[learner] state", "ring", "side[:E1,E2..]"]);
-    bad("[grid]\nk_s = [60]\n[learner]\nepisodes = \"x\"", &["[learner] episodes", "1 ..= 4294967295"]);
-    bad("[grid]\nk_s = [60]\n[learner]\nupdate = 3", &["[learner] update", "segment_sarsa_visits"]);
+    bad("[grid]\nk_s = [60]\n[learner]\nstate = \"ring\"", &["[learner] `state`", "ring", "side[:E1,E2..]"]);
+    bad("[grid]\nk_s = [60]\n[learner]\nepisodes = \"x\"", &["[learner] `episodes`", "1 ..= 4294967295"]);
+    bad("[grid]\nk_s = [60]\n[learner]\nupdate = 3", &["[learner] `update`", "segment_sarsa_visits"]);
     bad("[grid]\nk_s = [60", &["line 2", "expected `]`"]);
     let e = Sweep::from_toml_str("[grid]\nk_s = [60]", LearnerSettings::default(), vec![3, 3]).unwrap_err();
     assert!(e.to_string().contains("seed 3 is listed twice"), "{e}");

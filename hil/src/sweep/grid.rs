@@ -17,7 +17,7 @@
 
 use super::SweepError;
 use crate::learn::config::override_keys;
-use crate::learn::{config_names, Config, ConfigError, Overrides, Protocol};
+use crate::learn::{config_names, Config, Overrides, Protocol};
 use plant::{Family, Scene, SCENE_KEYS};
 use serde::Deserialize;
 use std::path::Path;
@@ -70,10 +70,7 @@ impl LearnerSettings {
         let own: LearnerSettings = toml::Value::Table(own)
             .try_into()
             .map_err(|e: toml::de::Error| SweepError::LearnerTable(e.message().trim().to_string()))?;
-        let overrides = Overrides::from_table(&table).map_err(|e| match e {
-            ConfigError::Setting { key, why } => SweepError::Learner { key, reason: why },
-            other => SweepError::LearnerTable(other.to_string()),
-        })?;
+        let overrides = Overrides::from_table(&table).map_err(SweepError::Setting)?;
         Ok(LearnerSettings { overrides, ..own })
     }
 

@@ -100,6 +100,9 @@ pub enum SweepError {
         /// Why.
         reason: String,
     },
+    /// A learner setting of the `[learner]` table (its message names the key and what it takes).
+    #[error("[learner] {0}")]
+    Setting(crate::learn::ConfigError),
     /// The `[learner]` table itself (an unknown setting, not a table).
     #[error("[learner]: {0}")]
     LearnerTable(String),

@@ -48,7 +48,10 @@ impl FromArgMatches for OverrideFlags {
             .collect();
         Overrides::from_assignments(&given).map(OverrideFlags).map_err(|e| {
             let message = match e {
-                ConfigError::Setting { key, why } => format!("--{}: {why}", key.replace('_', "-")),
+                ConfigError::Setting { key, cause, takes } => {
+                    let takes = takes.map_or(String::new(), |t| format!(" ({t})"));
+                    format!("--{}: {cause}{takes}", key.replace('_', "-"))
+                }
                 other => other.to_string(),
             };
             clap::Error::raw(clap::error::ErrorKind::ValueValidation, message)

@@ -62,7 +62,7 @@ pub trait Setting: Sized {
     /// The value an override gives (the setting itself; `f64` for an optional `f64`).
     type Given: Clone + PartialEq + std::fmt::Debug;
     /// Reads a given value; the message says why not (the key is added by the caller).
-    fn read(value: &toml::Value) -> Result<Self::Given, String>;
+    fn read(value: &toml::Value) -> Result<Self::Given, ValueError>;
     /// The setting a given value makes.
     fn given(given: Self::Given) -> Self;
     /// Whether the value lies in `range`.
@@ -71,9 +71,23 @@ pub trait Setting: Sized {
     fn shown(&self) -> String;
 }
 
+/// Why a value given is none of its setting's.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ValueError {
+    /// Not a value of the setting's type.
+    #[error("{}", .0.message().trim())]
+    Type(toml::de::Error),
+    /// A word of no known spelling.
+    #[error(transparent)]
+    Word(Box<super::ConfigError>),
+    /// Neither a spelling nor a table.
+    #[error("expected a spelling: {0}")]
+    NotWord(String),
+}
+
 /// A value of a plain serde type.
-fn plain<T: serde::de::DeserializeOwned>(value: &toml::Value) -> Result<T, String> {
-    value.clone().try_into().map_err(|e: toml::de::Error| e.message().trim().to_string())
+fn plain<T: serde::de::DeserializeOwned>(value: &toml::Value) -> Result<T, ValueError> {
+    value.clone().try_into().map_err(ValueError::Type)
 }
 
 fn whole(value: u64, range: Range) -> bool {
@@ -85,7 +99,7 @@ fn whole(value: u64, range: Range) -> bool {
 
 impl Setting for u32 {
     type Given = u32;
-    fn read(value: &toml::Value) -> Result<u32, String> {
+    fn read(value: &toml::Value) -> Result<u32, ValueError> {
         plain(value)
     }
     fn given(given: u32) -> u32 {
@@ -101,7 +115,7 @@ impl Setting for u32 {
 
 impl Setting for u16 {
     type Given = u16;
-    fn read(value: &toml::Value) -> Result<u16, String> {
+    fn read(value: &toml::Value) -> Result<u16, ValueError> {
         plain(value)
     }
     fn given(given: u16) -> u16 {
@@ -117,7 +131,7 @@ impl Setting for u16 {
 
 impl Setting for f64 {
     type Given = f64;
-    fn read(value: &toml::Value) -> Result<f64, String> {
+    fn read(value: &toml::Value) -> Result<f64, ValueError> {
         plain(value)
     }
     fn given(given: f64) -> f64 {
@@ -140,7 +154,7 @@ impl Setting for f64 {
 /// An optional number: unset is always in range (a rule that needs it says so itself).
 impl Setting for Option<f64> {
     type Given = f64;
-    fn read(value: &toml::Value) -> Result<f64, String> {
+    fn read(value: &toml::Value) -> Result<f64, ValueError> {
         plain(value)
     }
     fn given(given: f64) -> Option<f64> {
@@ -159,17 +173,17 @@ fn word<T: serde::de::DeserializeOwned>(
     value: &toml::Value,
     parse: impl Fn(&str) -> Result<T, super::ConfigError>,
     spellings: &str,
-) -> Result<T, String> {
+) -> Result<T, ValueError> {
     match value {
-        toml::Value::String(text) => parse(text).map_err(|e| e.to_string()),
-        toml::Value::Table(_) => plain(value).map_err(|why| format!("{why} ({spellings})")),
-        _ => Err(format!("expected a spelling: {spellings}")),
+        toml::Value::String(text) => parse(text).map_err(|e| ValueError::Word(Box::new(e))),
+        toml::Value::Table(_) => plain(value),
+        _ => Err(ValueError::NotWord(spellings.into())),
     }
 }
 
 impl Setting for StateKind {
     type Given = StateKind;
-    fn read(value: &toml::Value) -> Result<StateKind, String> {
+    fn read(value: &toml::Value) -> Result<StateKind, ValueError> {
         word(value, StateKind::parse, super::kinds::STATE_SPELLINGS)
     }
     fn given(given: StateKind) -> StateKind {
@@ -185,7 +199,7 @@ impl Setting for StateKind {
 
 impl Setting for Update {
     type Given = Update;
-    fn read(value: &toml::Value) -> Result<Update, String> {
+    fn read(value: &toml::Value) -> Result<Update, ValueError> {
         word(value, Update::parse, &<Update as strum::VariantNames>::VARIANTS.join(" | "))
     }
     fn given(given: Update) -> Update {
@@ -201,7 +215,7 @@ impl Setting for Update {
 
 impl Setting for ScheduleKind {
     type Given = ScheduleKind;
-    fn read(value: &toml::Value) -> Result<ScheduleKind, String> {
+    fn read(value: &toml::Value) -> Result<ScheduleKind, ValueError> {
         word(value, ScheduleKind::parse, &<ScheduleKind as strum::VariantNames>::VARIANTS.join(" | "))
     }
     fn given(given: ScheduleKind) -> ScheduleKind {
@@ -261,7 +275,7 @@ macro_rules! settings {
 
         impl Overrides {
             /// Reads `value` as setting `key`: `None` when `key` is no setting.
-            fn read(&mut self, key: &str, value: &toml::Value) -> Option<Result<(), String>> {
+            fn read(&mut self, key: &str, value: &toml::Value) -> Option<Result<(), $crate::learn::config::ValueError>> {
                 use $crate::learn::config::declare::Setting;
                 match key {
                     $(stringify!($key) => Some(<$ty>::read(value).map(|v| self.$key = Some(v))),)*

@@ -19,12 +19,14 @@ pub enum ConfigError {
     #[error("state `{0}`: expected {spellings}", spellings = super::STATE_SPELLINGS)]
     StateSyntax(String),
     /// A word setting (update, schedule) of no known spelling.
-    #[error("{key} {why}")]
+    #[error("{key} `{word}`: expected {spellings}")]
     Spelling {
         /// The setting.
         key: &'static str,
-        /// The word and the spellings there are.
-        why: String,
+        /// The word given.
+        word: String,
+        /// The spellings there are.
+        spellings: String,
     },
     /// A state encoding the scene's tube cannot have.
     #[error("state {state}: not a valid state space on {rings} rings (edges strictly increasing, >= 2, at most 7)")]
@@ -59,12 +61,14 @@ pub enum ConfigError {
         keys: String,
     },
     /// An override of the wrong type or spelling.
-    #[error("{key}: {why}")]
+    #[error("`{key}`: {cause}{}", takes.map_or(String::new(), |t| format!(" ({t})")))]
     Setting {
         /// The key.
         key: String,
-        /// The parser's message, with what the key takes.
-        why: String,
+        /// Why the value is none of the key's.
+        cause: super::ValueError,
+        /// What the key takes, when the cause does not say it.
+        takes: Option<Range>,
     },
     /// An override that is no `key=value`.
     #[error("`{0}`: expected KEY=VALUE, one value on one line")]
@@ -108,14 +112,13 @@ pub enum ConfigFileError {
         key: String,
     },
     /// A setting of the wrong type or spelling.
-    #[error("--config-file {}: `{key}`: {why}", path.display())]
+    #[error("--config-file {}", path.display())]
     Value {
         /// The file.
         path: PathBuf,
-        /// The setting.
-        key: String,
-        /// The reader's message, with what the key takes.
-        why: String,
+        /// The setting and why.
+        #[source]
+        cause: ConfigError,
     },
     /// `name` names no configuration and the file does not give every setting.
     #[error("--config-file {}: `name` = {name:?} is no named configuration ({}), so every setting must be given", path.display(), config_names().join(" | "))]

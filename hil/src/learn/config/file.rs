@@ -41,8 +41,7 @@ impl Config {
         };
         let overrides = Overrides::from_table(&given).map_err(|cause| match cause {
             ConfigError::UnknownSetting { key, .. } => ConfigFileError::UnknownKey { path: path_buf(), key },
-            ConfigError::Setting { key, why } => ConfigFileError::Value { path: path_buf(), key, why },
-            other => syntax(other.to_string()),
+            cause => ConfigFileError::Value { path: path_buf(), cause },
         })?;
         // Settings added after files were first written may be left out.
         let every = SETTINGS.iter().all(|s| s.optional || given.contains_key(s.key));

@@ -167,20 +167,27 @@ impl ScheduleKind {
 
 /// A word setting spelled in snake_case or with hyphens (`on-target`), or an error that names
 /// the word and every spelling.
-fn spelled<T: std::str::FromStr + strum::VariantNames>(text: &str) -> Result<T, String> {
-    text.replace('-', "_").parse().map_err(|_| format!("`{text}`: expected {}", T::VARIANTS.join(" | ")))
+fn spelled<T: std::str::FromStr + strum::VariantNames>(
+    key: &'static str,
+    text: &str,
+) -> Result<T, ConfigError> {
+    text.replace('-', "_").parse().map_err(|_| ConfigError::Spelling {
+        key,
+        word: text.into(),
+        spellings: T::VARIANTS.join(" | "),
+    })
 }
 
 impl Update {
     /// Short spelling: `one_step`, `segment`, `segment_sarsa`, `segment_sarsa_visits`.
     pub fn parse(text: &str) -> Result<Update, ConfigError> {
-        spelled(text).map_err(|why| ConfigError::Spelling { key: "update", why })
+        spelled("update", text)
     }
 }
 
 impl ScheduleKind {
     /// Short spelling: `host`, `on_target`, `on_target_exp`.
     pub fn parse(text: &str) -> Result<ScheduleKind, ConfigError> {
-        spelled(text).map_err(|why| ConfigError::Spelling { key: "schedule", why })
+        spelled("schedule", text)
     }
 }

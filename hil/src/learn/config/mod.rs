@@ -13,7 +13,7 @@ mod sensing;
 #[cfg(test)]
 mod tests;
 
-pub use declare::{Declared, Range};
+pub use declare::{Declared, Range, ValueError};
 pub use error::{ConfigError, ConfigFileError};
 pub use kinds::{ScheduleKind, StateKind, Update, STATE_SPELLINGS};
 pub use named::config_names;
@@ -100,16 +100,14 @@ impl Overrides {
                     let keys = override_keys().collect::<Vec<_>>().join(", ");
                     return Err(ConfigError::UnknownSetting { key: key.clone(), keys });
                 }
-                Some(Err(why)) => {
-                    let declared = SETTINGS.iter().find(|s| s.key == key).copied();
+                Some(Err(cause)) => {
                     // A spelling's own message already lists the spellings.
-                    let why = match declared {
-                        Some(d) if !(value.is_str() && matches!(d.range, Range::Spelled(_))) => {
-                            format!("{why} ({})", d.range)
-                        }
-                        _ => why,
-                    };
-                    return Err(ConfigError::Setting { key: key.clone(), why });
+                    let takes = SETTINGS
+                        .iter()
+                        .find(|s| s.key == key)
+                        .map(|s| s.range)
+                        .filter(|range| !(value.is_str() && matches!(range, Range::Spelled(_))));
+                    return Err(ConfigError::Setting { key: key.clone(), cause, takes });
                 }
                 Some(Ok(())) => {}
             }

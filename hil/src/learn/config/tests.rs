@@ -43,11 +43,11 @@ fn overrides_read_from_toml_name_the_bad_key_and_what_it_takes() {
     assert!(unknown.contains("`episods`") && unknown.contains("episodes, epsilon_start"), "{unknown}");
     assert!(!unknown.contains("name"), "`name` is a settings file's, no override: {unknown}");
     let typed = bad("episodes = \"x\"");
-    assert!(typed.starts_with("episodes: ") && typed.contains("1 ..= 4294967295"), "{typed}");
+    assert!(typed.starts_with("`episodes`: ") && typed.contains("1 ..= 4294967295"), "{typed}");
     let spelled = bad("state = \"ring\"");
     assert_eq!(
         spelled,
-        "state: state `ring`: expected paper | dwell:E1,E2.. | shared[:E1,E2..] | side[:E1,E2..]"
+        "`state`: state `ring`: expected paper | dwell:E1,E2.. | shared[:E1,E2..] | side[:E1,E2..]"
     );
     assert!(bad("state = 3").contains("side[:E1,E2..]"));
     assert!(bad("update = \"sarsa\"").contains("segment_sarsa_visits"));
@@ -55,7 +55,7 @@ fn overrides_read_from_toml_name_the_bad_key_and_what_it_takes() {
     // Every override key of a settings file is one serde reads (a bad type, not unknown).
     for key in override_keys() {
         let e = bad(&format!("{key} = [[]]"));
-        assert!(e.starts_with(&format!("{key}: ")), "{key}: {e}");
+        assert!(e.starts_with(&format!("`{key}`: ")), "{key}: {e}");
     }
 }
 
@@ -155,7 +155,7 @@ fn every_setting_is_declared_with_help_and_range_and_checked() {
     assert_eq!(no_tau.validate(20), Err(ConfigError::NoTau));
     let over = Overrides::from_assignments(&[format!("hold={}", u32::from(MAX_HOLD) + 1)]).unwrap_err();
     assert!(
-        over.to_string().starts_with("hold: ") && over.to_string().contains(&format!("0 ..= {MAX_HOLD}")),
+        over.to_string().starts_with("`hold`: ") && over.to_string().contains(&format!("0 ..= {MAX_HOLD}")),
         "{over}"
     );
     let hold = Overrides::from_assignments(&[format!("hold={MAX_HOLD}")]).unwrap().apply(base);
