@@ -76,7 +76,7 @@ pub trait Setting: Sized {
 pub enum ValueError {
     /// Not a value of the setting's type.
     #[error("{}", .0.message().trim())]
-    Type(toml::de::Error),
+    Type(Box<toml::de::Error>),
     /// A word of no known spelling.
     #[error(transparent)]
     Word(Box<super::ConfigError>),
@@ -87,7 +87,7 @@ pub enum ValueError {
 
 /// A value of a plain serde type.
 fn plain<T: serde::de::DeserializeOwned>(value: &toml::Value) -> Result<T, ValueError> {
-    value.clone().try_into().map_err(ValueError::Type)
+    value.clone().try_into().map_err(|e| ValueError::Type(Box::new(e)))
 }
 
 fn whole(value: u64, range: Range) -> bool {
