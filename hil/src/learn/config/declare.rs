@@ -97,58 +97,49 @@ fn whole(value: u64, range: Range) -> bool {
     }
 }
 
-impl Setting for u32 {
-    type Given = u32;
-    fn read(value: &toml::Value) -> Result<u32, ValueError> {
-        plain(value)
-    }
-    fn given(given: u32) -> u32 {
-        given
-    }
-    fn within(&self, range: Range) -> bool {
-        whole(u64::from(*self), range)
-    }
-    fn shown(&self) -> String {
-        self.to_string()
-    }
-}
-
-impl Setting for u16 {
-    type Given = u16;
-    fn read(value: &toml::Value) -> Result<u16, ValueError> {
-        plain(value)
-    }
-    fn given(given: u16) -> u16 {
-        given
-    }
-    fn within(&self, range: Range) -> bool {
-        whole(u64::from(*self), range)
-    }
-    fn shown(&self) -> String {
-        self.to_string()
-    }
-}
-
-impl Setting for f64 {
-    type Given = f64;
-    fn read(value: &toml::Value) -> Result<f64, ValueError> {
-        plain(value)
-    }
-    fn given(given: f64) -> f64 {
-        given
-    }
-    fn within(&self, range: Range) -> bool {
-        let x = *self;
-        match range {
-            Range::Unit => x.is_finite() && (0.0..=1.0).contains(&x),
-            Range::OpenUnit => x.is_finite() && x > 0.0 && x <= 1.0,
-            Range::Positive => x.is_finite() && x > 0.0,
-            Range::Whole(..) | Range::Spelled(_) => true,
+/// A setting whose override is the value itself, shown as it displays: `itself!(type, |value|
+/// read, |x, range| within)`.
+macro_rules! itself {
+    ($ty:ty, |$value:ident| $read:expr, |$x:ident, $range:ident| $within:expr) => {
+        impl Setting for $ty {
+            type Given = $ty;
+            fn read($value: &toml::Value) -> Result<$ty, ValueError> {
+                $read
+            }
+            fn given(given: $ty) -> $ty {
+                given
+            }
+            fn within(&self, $range: Range) -> bool {
+                let $x = self;
+                $within
+            }
+            fn shown(&self) -> String {
+                self.to_string()
+            }
         }
-    }
-    fn shown(&self) -> String {
-        self.to_string()
-    }
+    };
+}
+
+itself!(u32, |value| plain(value), |x, range| whole(u64::from(*x), range));
+itself!(u16, |value| plain(value), |x, range| whole(u64::from(*x), range));
+itself!(f64, |value| plain(value), |x, range| match range {
+    Range::Unit => x.is_finite() && (0.0..=1.0).contains(x),
+    Range::OpenUnit => x.is_finite() && *x > 0.0 && *x <= 1.0,
+    Range::Positive => x.is_finite() && *x > 0.0,
+    Range::Whole(..) | Range::Spelled(_) => true,
+});
+// Word settings: any spelling is in range (the reader refused the others).
+itself!(StateKind, |value| word(value, StateKind::parse, super::kinds::STATE_SPELLINGS), |_x, _range| true);
+itself!(Update, |value| word(value, Update::parse, &spellings::<Update>()), |_x, _range| true);
+itself!(
+    ScheduleKind,
+    |value| word(value, ScheduleKind::parse, &spellings::<ScheduleKind>()),
+    |_x, _range| true
+);
+
+/// The spellings of a word setting, as an error lists them.
+fn spellings<T: strum::VariantNames>() -> String {
+    T::VARIANTS.join(" | ")
 }
 
 /// An optional number: unset is always in range (a rule that needs it says so itself).
@@ -178,54 +169,6 @@ fn word<T: serde::de::DeserializeOwned>(
         toml::Value::String(text) => parse(text).map_err(|e| ValueError::Word(Box::new(e))),
         toml::Value::Table(_) => plain(value),
         _ => Err(ValueError::NotWord(spellings.into())),
-    }
-}
-
-impl Setting for StateKind {
-    type Given = StateKind;
-    fn read(value: &toml::Value) -> Result<StateKind, ValueError> {
-        word(value, StateKind::parse, super::kinds::STATE_SPELLINGS)
-    }
-    fn given(given: StateKind) -> StateKind {
-        given
-    }
-    fn within(&self, _: Range) -> bool {
-        true
-    }
-    fn shown(&self) -> String {
-        self.to_string()
-    }
-}
-
-impl Setting for Update {
-    type Given = Update;
-    fn read(value: &toml::Value) -> Result<Update, ValueError> {
-        word(value, Update::parse, &<Update as strum::VariantNames>::VARIANTS.join(" | "))
-    }
-    fn given(given: Update) -> Update {
-        given
-    }
-    fn within(&self, _: Range) -> bool {
-        true
-    }
-    fn shown(&self) -> String {
-        self.to_string()
-    }
-}
-
-impl Setting for ScheduleKind {
-    type Given = ScheduleKind;
-    fn read(value: &toml::Value) -> Result<ScheduleKind, ValueError> {
-        word(value, ScheduleKind::parse, &<ScheduleKind as strum::VariantNames>::VARIANTS.join(" | "))
-    }
-    fn given(given: ScheduleKind) -> ScheduleKind {
-        given
-    }
-    fn within(&self, _: Range) -> bool {
-        true
-    }
-    fn shown(&self) -> String {
-        self.to_string()
     }
 }
 
