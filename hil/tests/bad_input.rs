@@ -14,7 +14,8 @@ fn peristalsis() -> Command {
 
 /// Runs `peristalsis ARGS`; returns (exit code, stderr).
 fn fails(args: &[&str]) -> (i32, String) {
-    let out = peristalsis().args(args).output().unwrap();
+    // A reader without a cap would never return on /dev/zero: the timeout makes that a failure.
+    let out = peristalsis().args(args).timeout(std::time::Duration::from_secs(120)).output().unwrap();
     (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
@@ -223,6 +224,34 @@ fn a_closed_pipe_ends_quietly() {
     assert!(out.status.success() || out.status.signal() == Some(13), "{:?}: {err}", out.status);
 }
 
+/// A full stdout (`> /dev/full`) ends every command with one line naming
+/// the full device and exit 2, never a panic (the standard `println!` panics).
+#[cfg(unix)]
+#[test]
+fn a_full_stdout_is_an_error_not_a_panic() {
+    let out = tempfile::tempdir().unwrap();
+    let dir = out.path().join("results");
+    let dir = dir.to_str().unwrap();
+    let commands: &[&[&str]] = &[
+        &["scene"],
+        &["simulate"],
+        &["simulate", "--json"],
+        &["train", "--episodes", "20", "--out", dir],
+        &["train", "--episodes", "20", "--out", dir, "--json"],
+        &["verify", "--episodes", "20"],
+    ];
+    for args in commands {
+        let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+        let bin = assert_cmd::cargo::cargo_bin("peristalsis");
+        let run = std::process::Command::new(bin).args(*args).stdout(full).output().unwrap();
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        let last = err.lines().last().unwrap_or_default();
+        assert!(last.starts_with("error: writing to standard output: No space left"), "{args:?}: {err}");
+    }
+}
+
 /// The command line's other bad inputs: each a clear error naming what is
 /// wrong, and a non-zero exit (docs/reliability.md counts these cases).
 #[test]
@@ -245,6 +274,17 @@ fn bad_flags_and_values_are_clear_errors() {
         (&["simulate", "--set", "steps=100000000", "--set", "substeps=100000"], &["budget", "--force"]),
         (&["train", "--episodes", "100000000"], &["budget", "--force"]),
         (&["simulate", "--dump", "/dev/full"], &["--dump", "No space left"]),
+        // Every file the tool reads is read to a cap (docs/reliability.md lists them).
+        (&["simulate", "--policy", "table:/dev/zero"], &["/dev/zero", "larger than 16777216 bytes"]),
+        (&["simulate", "--policy", "windows:/dev/zero"], &["/dev/zero", "larger than"]),
+        (&["controller", "--stdio", "--table", "/dev/zero"], &["--table", "larger than"]),
+        (
+            &["train", "--init-table", "/dev/zero", "--out", "/tmp/never-written"],
+            &["--init-table", "larger than"],
+        ),
+        (&["train", "--config-file", "/dev/zero"], &["--config-file", "larger than 1048576 bytes"]),
+        (&["verify", "--config-file", "/dev/zero"], &["--config-file", "larger than"]),
+        (&["sweep", "/dev/zero", "--out", "/tmp/never-written"], &["grid file /dev/zero", "larger than"]),
         (&["simulate", "--dump", "/tmp/x.xyz", "--dump-every", "0"], &["--dump-every"]),
     ];
     for (args, want) in cases {

@@ -6,6 +6,7 @@
 //! takes an [`ActuatorWord`](controller::ActuatorWord) and reports a
 //! [`SensorWord`](controller::SensorWord) and the bolus's axial step.
 
+pub mod capped;
 mod contact;
 mod equilibrium;
 mod family;

@@ -46,7 +46,7 @@ fn take_lock(dir: &Path) -> Result<PathBuf, OutputError> {
                 return Ok(path);
             }
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                let holder = std::fs::read_to_string(&path).unwrap_or_default();
+                let holder = plant::capped::read_to_string(&path, 4096).unwrap_or_default();
                 let pid = holder.trim().strip_prefix("pid ").and_then(|p| p.parse::<u32>().ok());
                 match pid {
                     Some(pid) if !process_alive(pid) => {
@@ -71,7 +71,7 @@ pub fn recover(dir: &Path) -> Result<(), OutputError> {
     let staging = dir.join(STAGING);
     let commit = staging.join(COMMIT);
     if commit.exists() {
-        let list = std::fs::read_to_string(&commit).map_err(io(&commit))?;
+        let list = plant::capped::read_to_string(&commit, 64 << 10).map_err(|e| io(&commit)(e.into()))?;
         for name in list.lines().filter(|l| !l.is_empty()) {
             let (from, to) = (staging.join(name), dir.join(name));
             if from.exists() {

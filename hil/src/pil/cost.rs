@@ -93,8 +93,9 @@ impl Cost {
             cost.ram_bytes = Some(e.data + e.bss + u64::from(stack_bytes));
         }
         let Some(log) = insn_log else { return Ok(cost) };
-        let text = std::fs::read_to_string(log)
-            .map_err(|cause| CostError::Read { log: log.to_path_buf(), cause })?;
+        // The plugin writes one short line per control step: 256 MiB is millions of steps.
+        let text = plant::capped::read_to_string(log, 256 << 20)
+            .map_err(|cause| CostError::Read { log: log.to_path_buf(), cause: cause.into() })?;
         let mut windows = Vec::new();
         for line in text.lines() {
             let mut words = line.split_whitespace();

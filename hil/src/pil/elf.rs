@@ -35,7 +35,9 @@ pub struct Elf {
 
 /// Reads the section sizes and the symbols of the ELF at `path`.
 pub fn read_elf(path: &Path) -> Result<Elf, ElfError> {
-    let bytes = std::fs::read(path).map_err(|cause| ElfError::Read { path: path.to_path_buf(), cause })?;
+    // The firmware images are tens of kilobytes (with debug info a few MiB).
+    let bytes = plant::capped::read(path, 64 << 20)
+        .map_err(|cause| ElfError::Read { path: path.to_path_buf(), cause: cause.into() })?;
     parse(&bytes).ok_or_else(|| ElfError::NotElf(path.to_path_buf()))
 }
 

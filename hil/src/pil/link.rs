@@ -126,7 +126,11 @@ impl Link {
             Ok(Some(s)) => format!("exited ({s})"),
             _ => "is still running".into(),
         };
-        let err = self.stderr_file.as_ref().and_then(|p| std::fs::read_to_string(p).ok()).unwrap_or_default();
+        let err = self
+            .stderr_file
+            .as_ref()
+            .and_then(|p| plant::capped::read_to_string(p, 1 << 20).ok())
+            .unwrap_or_default();
         let err =
             err.lines().filter(|l| !l.contains("Timer with period zero")).collect::<Vec<_>>().join("; ");
         if err.is_empty() {

@@ -192,7 +192,7 @@ impl QemuRun {
                 break;
             }
             if let Ok(Some(status)) = child.try_wait() {
-                let err = std::fs::read_to_string(&stderr_path).unwrap_or_default();
+                let err = plant::capped::read_to_string(&stderr_path, 1 << 20).unwrap_or_default();
                 return Err(QemuError::Exited { status: status.to_string(), stderr: err.trim().into() });
             }
             if Instant::now() > deadline {

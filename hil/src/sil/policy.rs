@@ -160,19 +160,7 @@ pub enum ReplayError {
         path: std::path::PathBuf,
         /// Why.
         #[source]
-        cause: std::io::Error,
-    },
-    /// Larger than any replay.
-    #[error("{}: larger than {MAX_REPLAY_BYTES} bytes: not a replay", path.display())]
-    TooLarge {
-        /// The file.
-        path: std::path::PathBuf,
-    },
-    /// Not text.
-    #[error("{}: not UTF-8 text", path.display())]
-    NotText {
-        /// The file.
-        path: std::path::PathBuf,
+        cause: plant::capped::CappedReadError,
     },
     /// A bad line of a file.
     #[error("{}", path.display())]
@@ -208,16 +196,9 @@ impl WindowReplay {
     /// Reads a replay file (see [`Self::parse`]); errors name the file. Files
     /// over [`MAX_REPLAY_BYTES`] are refused (`/dev/zero` must not read forever).
     pub fn read(path: &std::path::Path) -> Result<WindowReplay, ReplayError> {
-        use std::io::Read;
         let path_buf = || path.to_path_buf();
-        let mut bytes = Vec::new();
-        std::fs::File::open(path)
-            .and_then(|file| file.take(MAX_REPLAY_BYTES + 1).read_to_end(&mut bytes))
+        let text = plant::capped::read_to_string(path, MAX_REPLAY_BYTES)
             .map_err(|cause| ReplayError::Read { path: path_buf(), cause })?;
-        if bytes.len() as u64 > MAX_REPLAY_BYTES {
-            return Err(ReplayError::TooLarge { path: path_buf() });
-        }
-        let text = String::from_utf8(bytes).map_err(|_| ReplayError::NotText { path: path_buf() })?;
         WindowReplay::parse(&text)
             .map_err(|cause| ReplayError::InFile { path: path_buf(), cause: Box::new(cause) })
     }

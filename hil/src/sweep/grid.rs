@@ -179,16 +179,8 @@ fn file_safe(text: &str) -> String {
 impl Sweep {
     /// Reads a grid file; `cli` learner settings win over the file's.
     pub fn from_file(path: &Path, cli: LearnerSettings, seeds: Vec<u64>) -> Result<Sweep, SweepError> {
-        use std::io::Read;
-        let read = |cause| SweepError::FileRead { path: path.to_path_buf(), cause };
-        let mut text = String::new();
-        std::fs::File::open(path)
-            .and_then(|file| file.take(MAX_FILE_BYTES + 1).read_to_string(&mut text))
-            .map_err(read)?;
-        let size = text.len() as u64;
-        if size > MAX_FILE_BYTES {
-            return Err(SweepError::FileSize { path: path.to_path_buf(), size, max: MAX_FILE_BYTES });
-        }
+        let text = plant::capped::read_to_string(path, MAX_FILE_BYTES)
+            .map_err(|cause| SweepError::FileRead { path: path.to_path_buf(), cause })?;
         Sweep::from_toml_str(&text, cli, seeds).map_err(|e| match e {
             SweepError::Seeds(_) => e,
             other => SweepError::File { path: path.to_path_buf(), cause: Box::new(other) },

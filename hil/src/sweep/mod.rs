@@ -37,17 +37,7 @@ pub enum SweepError {
         path: PathBuf,
         /// Why.
         #[source]
-        cause: std::io::Error,
-    },
-    /// The grid file is larger than any grid file.
-    #[error("grid file {}: {size} bytes: a grid file is at most {max} bytes", path.display())]
-    FileSize {
-        /// The file.
-        path: PathBuf,
-        /// Its size.
-        size: u64,
-        /// The cap.
-        max: u64,
+        cause: plant::capped::CappedReadError,
     },
     /// What is wrong inside the grid file.
     #[error("grid file {}", path.display())]
@@ -287,7 +277,8 @@ pub enum Event<'a> {
 
 fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, SweepError> {
     let read = |reason: String| SweepError::Read { path: path.to_path_buf(), reason };
-    let text = std::fs::read_to_string(path).map_err(|e| read(e.to_string()))?;
+    // The plan and the cells' summaries: a few KiB each.
+    let text = plant::capped::read_to_string(path, 16 << 20).map_err(|e| read(e.to_string()))?;
     serde_json::from_str(&text).map_err(|e| read(e.to_string()))
 }
 

@@ -54,6 +54,10 @@ pub struct TableFile {
     pub provenance: Option<Provenance>,
 }
 
+/// The largest `q_table.json` (or `q_table.rs`) read: a table of today's largest state space is
+/// well under 1 MiB.
+pub const MAX_TABLE_BYTES: u64 = 16 << 20;
+
 impl TableFile {
     /// The file for a trained pair of tables.
     pub fn new(
@@ -89,8 +93,8 @@ impl TableFile {
 
     /// Reads a `q_table.json`.
     pub fn read(path: &Path) -> Result<TableFile, ReadError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|cause| ReadError::Io { path: path.to_path_buf(), cause })?;
+        let text = plant::capped::read_to_string(path, MAX_TABLE_BYTES)
+            .map_err(|cause| ReadError::Io { path: path.to_path_buf(), cause: cause.into() })?;
         serde_json::from_str(&text).map_err(|cause| ReadError::Json { path: path.to_path_buf(), cause })
     }
 

@@ -17,7 +17,7 @@ mod file;
 mod parse;
 mod provenance;
 
-pub use file::{LoadError, ReadError, TableFile, FORMAT, FRAC_BITS};
+pub use file::{LoadError, ReadError, TableFile, FORMAT, FRAC_BITS, MAX_TABLE_BYTES};
 pub use parse::{parse_rust_bits, ParseError};
 pub use provenance::Provenance;
 

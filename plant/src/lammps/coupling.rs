@@ -121,7 +121,8 @@ impl Coupling {
     /// Reads and checks a coupling file; `deck` becomes absolute (beside the file).
     pub fn read(path: &Path) -> Result<Coupling, CouplingError> {
         let fail = |source: CouplingFault| CouplingError { path: path.to_path_buf(), source };
-        let text = std::fs::read_to_string(path).map_err(|e| fail(e.into()))?;
+        let text =
+            crate::capped::read_to_string(path, 1 << 20).map_err(|e| fail(CouplingFault::Io(e.into())))?;
         let mut coupling: Coupling = toml::from_str(&text).map_err(|e| fail(CouplingFault::Toml(e)))?;
         let dir = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
         coupling.deck = dir.join(&coupling.deck);

@@ -229,7 +229,8 @@ pub fn open_export(start: &Oesophagus, dir: &Path) -> Result<LammpsPlant, Lammps
 
 /// Reads a trajectory file ("step z" lines, `#` comments): the bolus z per control step.
 pub fn read_trajectory(path: &Path) -> Result<Vec<f64>, LammpsError> {
-    let text = std::fs::read_to_string(path).map_err(io(path))?;
+    // One short line per control step: 4 GiB holds the longest episode (10^8 steps).
+    let text = crate::capped::read_to_string(path, 4 << 30).map_err(|e| io(path)(e.into()))?;
     let bad =
         |line: usize, reason: String| LammpsError::Trajectory { path: path.to_path_buf(), line, reason };
     let mut out = Vec::new();
@@ -319,7 +320,7 @@ pub fn run(export: &Export) -> Result<Run, LammpsError> {
         }
     })?;
     let wall_seconds = started.elapsed().as_secs_f64();
-    let log = std::fs::read_to_string(&export.log).unwrap_or_default();
+    let log = crate::capped::read_to_string(&export.log, 256 << 20).unwrap_or_default();
     if !output.status.success() || !export.trajectory.exists() {
         let mut message: Vec<&str> = log.lines().filter(|l| l.contains("ERROR")).collect();
         let stderr = String::from_utf8_lossy(&output.stderr);

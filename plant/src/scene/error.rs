@@ -52,10 +52,9 @@ pub enum ValueError {
 pub enum FileError {
     #[error(transparent)]
     Io(#[from] std::io::Error),
-    #[error("larger than {0} bytes: not a scene file")]
-    TooLarge(u64),
-    #[error("not UTF-8 text")]
-    NotUtf8,
+    /// Too large, or not text (the capped reader's refusal).
+    #[error(transparent)]
+    Read(#[from] crate::capped::CappedReadError),
     /// The text is read, but it is not a valid scene (or family).
     #[error(transparent)]
     Scene(Box<SceneError>),

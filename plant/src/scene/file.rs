@@ -113,13 +113,6 @@ fn override_value(assignment: &str) -> Result<(String, toml::Value), SceneError>
 /// A scene (or family) file's text, refusing files over [`MAX_FILE_BYTES`]
 /// (`--scene /dev/zero` must not read forever).
 pub(crate) fn read_capped(path: &Path) -> Result<String, SceneError> {
-    use std::io::Read;
     let fail = |source: FileError| SceneError::File { path: path.display().to_string(), source };
-    let file = std::fs::File::open(path).map_err(|e| fail(e.into()))?;
-    let mut bytes = Vec::new();
-    file.take(MAX_FILE_BYTES + 1).read_to_end(&mut bytes).map_err(|e| fail(e.into()))?;
-    if bytes.len() as u64 > MAX_FILE_BYTES {
-        return Err(fail(FileError::TooLarge(MAX_FILE_BYTES)));
-    }
-    String::from_utf8(bytes).map_err(|_| fail(FileError::NotUtf8))
+    crate::capped::read_to_string(path, MAX_FILE_BYTES).map_err(|e| fail(e.into()))
 }

@@ -84,8 +84,14 @@ fn the_sensor_key_is_optional_and_named_when_bad() {
 fn scene_files_are_read_with_a_size_cap() {
     let e = Scene::from_file(Path::new("/dev/zero")).unwrap_err();
     let cause = std::error::Error::source(&e).map(ToString::to_string).unwrap_or_default();
-    assert!(matches!(e, SceneError::File { source: FileError::TooLarge(_), .. }), "{e:?}");
-    assert_eq!(cause, "larger than 1048576 bytes: not a scene file");
+    assert!(
+        matches!(
+            e,
+            SceneError::File { source: FileError::Read(crate::capped::CappedReadError::TooLarge { .. }), .. }
+        ),
+        "{e:?}"
+    );
+    assert_eq!(cause, "larger than 1048576 bytes, the most this file may hold");
 }
 
 #[test]

@@ -3,6 +3,28 @@
 //! The command line lives here, in the binary; the `hil` library it calls
 //! knows nothing of clap.
 
+/// The commands' output to stdout: `println!` and `print!` as the standard
+/// ones, except that a failed write (`> /dev/full`: ENOSPC) ends the run with
+/// one line and exit 2 instead of a panic. Defined before the modules, so
+/// they shadow the standard macros in all of them. Result files are written
+/// atomically apart from stdout, so ending here leaves none half-written; a
+/// closed pipe ends the run by SIGPIPE first (`quiet_on_closed_pipe`).
+macro_rules! println {
+    () => {
+        $crate::write_stdout(format_args!(""), true)
+    };
+    ($($arg:tt)*) => {
+        $crate::write_stdout(format_args!($($arg)*), true)
+    };
+}
+
+/// See [`println!`].
+macro_rules! print {
+    ($($arg:tt)*) => {
+        $crate::write_stdout(format_args!($($arg)*), false)
+    };
+}
+
 mod learner_args;
 mod pil;
 mod report;
@@ -64,6 +86,26 @@ fn main() {
         eprintln!("error: {e:#}");
         std::process::exit(2);
     }
+    // What is still buffered (a last line without its newline) is written now, not dropped at exit.
+    if let Err(e) = std::io::Write::flush(&mut std::io::stdout()) {
+        stdout_failed(&e);
+    }
+}
+
+/// Writes the output of [`println!`] / [`print!`]; a failed write ends the run.
+fn write_stdout(args: std::fmt::Arguments, newline: bool) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let written = out.write_fmt(args).and_then(|()| if newline { out.write_all(b"\n") } else { Ok(()) });
+    if let Err(e) = written {
+        stdout_failed(&e);
+    }
+}
+
+/// One line on stderr and exit 2, as any other error of a command.
+fn stdout_failed(e: &std::io::Error) -> ! {
+    eprintln!("error: writing to standard output: {e}");
+    std::process::exit(2);
 }
 
 /// `peristalsis simulate | head`: when the reader closes the pipe, end as

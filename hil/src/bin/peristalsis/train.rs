@@ -262,8 +262,8 @@ pub fn verify(args: VerifyArgs) -> Result<()> {
             let json_path = dir.join("q_table.json");
             let table = hil::table::TableFile::read(&json_path)?;
             let rs_path = dir.join("q_table.rs");
-            let source =
-                std::fs::read_to_string(&rs_path).with_context(|| format!("{}", rs_path.display()))?;
+            let source = plant::capped::read_to_string(&rs_path, hil::table::MAX_TABLE_BYTES)
+                .with_context(|| format!("{}", rs_path.display()))?;
             let rs_bits = hil::table::parse_rust_bits(&source)?;
             if rs_bits != table.bits {
                 bail!("{} and {} hold different bits", rs_path.display(), json_path.display());

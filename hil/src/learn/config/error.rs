@@ -78,22 +78,14 @@ pub enum ConfigError {
 /// A learner settings file that cannot be read.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigFileError {
-    /// The file system refused.
+    /// The file system refused, or the file is over its cap or not text.
     #[error("--config-file {}", path.display())]
     Read {
         /// The file.
         path: PathBuf,
         /// Why.
         #[source]
-        cause: std::io::Error,
-    },
-    /// Larger than any settings file.
-    #[error("--config-file {}: larger than {max} bytes, no settings file", path.display())]
-    TooLarge {
-        /// The file.
-        path: PathBuf,
-        /// The cap.
-        max: u64,
+        cause: plant::capped::CappedReadError,
     },
     /// Not TOML, or not JSON for a `.json` file.
     #[error("--config-file {}: {why}", path.display())]

@@ -1,7 +1,6 @@
 //! Learner settings files: TOML, or the `settings` of a `train` summary.json.
 
 use super::{Config, ConfigError, ConfigFileError, Overrides, SETTINGS};
-use std::io::Read;
 use std::path::Path;
 
 /// The largest settings file read.
@@ -16,13 +15,8 @@ impl Config {
     pub fn from_file(path: &Path) -> Result<Config, ConfigFileError> {
         let path_buf = || path.to_path_buf();
         let syntax = |why: String| ConfigFileError::Syntax { path: path_buf(), why };
-        let mut text = String::new();
-        std::fs::File::open(path)
-            .and_then(|file| file.take(MAX_FILE_BYTES + 1).read_to_string(&mut text))
+        let text = plant::capped::read_to_string(path, MAX_FILE_BYTES)
             .map_err(|cause| ConfigFileError::Read { path: path_buf(), cause })?;
-        if text.len() as u64 > MAX_FILE_BYTES {
-            return Err(ConfigFileError::TooLarge { path: path_buf(), max: MAX_FILE_BYTES });
-        }
         let mut given: toml::Table = if path.extension().is_some_and(|e| e == "json") {
             let mut value: serde_json::Value =
                 serde_json::from_str(&text).map_err(|e| syntax(e.to_string()))?;
