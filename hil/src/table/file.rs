@@ -69,6 +69,22 @@ impl TableFile {
         fixed: &FixedTable,
         float: &FloatTable,
     ) -> TableFile {
+        let provenance = Some(Provenance::of(family));
+        TableFile::derived(config.clone(), seed, provenance, rings, space, fixed, float)
+    }
+
+    /// The file whose every derived field (names, values, policy) comes from
+    /// the tables: what [`TableFile::new`] writes, and what a shipped file
+    /// must equal (`verify --results`).
+    pub(super) fn derived(
+        config: Config,
+        seed: u64,
+        provenance: Option<Provenance>,
+        rings: u32,
+        space: StateSpace,
+        fixed: &FixedTable,
+        float: &FloatTable,
+    ) -> TableFile {
         let rows = 0..space.count();
         let windows = || (0..Window::COUNT).filter_map(Window::from_index);
         TableFile {
@@ -85,9 +101,9 @@ impl TableFile {
             values: rows.clone().map(|s| windows().map(|w| fixed.value_f64(s, w)).collect()).collect(),
             float_values: rows.map(|s| windows().map(|w| float.value_f64(s, w)).collect()).collect(),
             policy: policy_map(space, fixed),
-            config: config.clone(),
+            config,
             seed,
-            provenance: Some(Provenance::of(family)),
+            provenance,
         }
     }
 

@@ -8,6 +8,7 @@
 //! - `provenance`: where a table comes from (scenes, build).
 //! - `codegen`: the two Rust files generated from a table file.
 //! - `parse`: the bits read back from a `q_table.rs`.
+//! - `shipped`: the shipped set checked against its table (`verify --results`).
 //!
 //! Row names and labels are the state space's ([`StateSpace::decode`],
 //! [`StateSpace::label`]); this module only collects them.
@@ -16,10 +17,12 @@ mod codegen;
 mod file;
 mod parse;
 mod provenance;
+mod shipped;
 
 pub use file::{LoadError, ReadError, TableFile, FORMAT, FRAC_BITS, MAX_TABLE_BYTES};
 pub use parse::{parse_rust_bits, ParseError};
 pub use provenance::Provenance;
+pub use shipped::{check_shipped, Shipped, ShippedError};
 
 use crate::learn::FixedTable;
 use controller::StateSpace;

@@ -2,7 +2,7 @@
 
 use crate::learner_args::LearnerArgs;
 use crate::scene::SceneArgs;
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use clap::Args;
 use hil::learn::{Protocol, Run, Score};
 use hil::sil::progress::{bar, Style};
@@ -257,17 +257,13 @@ fn describe(family: &plant::Family) -> String {
 }
 
 pub fn verify(args: VerifyArgs) -> Result<()> {
+    let mut shipped_mismatches = Vec::new();
     let (config, seed, family, exported) = match &args.results {
         Some(dir) => {
             let json_path = dir.join("q_table.json");
-            let table = hil::table::TableFile::read(&json_path)?;
-            let rs_path = dir.join("q_table.rs");
-            let source = plant::capped::read_to_string(&rs_path, hil::table::MAX_TABLE_BYTES)
-                .with_context(|| format!("{}", rs_path.display()))?;
-            let rs_bits = hil::table::parse_rust_bits(&source)?;
-            if rs_bits != table.bits {
-                bail!("{} and {} hold different bits", rs_path.display(), json_path.display());
-            }
+            let shipped = hil::table::check_shipped(dir)?;
+            shipped_mismatches = shipped.mismatches;
+            let table = shipped.table;
             let family = match &table.provenance {
                 Some(p) if args.scene.scene.is_none() => {
                     let trained = p
@@ -322,7 +318,7 @@ pub fn verify(args: VerifyArgs) -> Result<()> {
         })
         .cloned()
         .collect();
-    let mut failures = Vec::new();
+    let mut failures = shipped_mismatches;
     if reproduced == Some(false) {
         failures
             .push("retraining with the table's config, seed and scenes gives a different table".to_string());
