@@ -141,7 +141,19 @@ struct Outcome {
 
 /// Runs the conversation through `faults` with a lock-step sender.
 fn run(requests: &[Frame], faults: &[Fault]) -> Outcome {
+    run_after(&[], requests, faults)
+}
+
+/// [`run`] after `strays` reached the server intact first (a sender of an
+/// earlier session, or the conversation's frames reordered): their replies
+/// are not the conversation's.
+fn run_after(strays: &[Frame], requests: &[Frame], faults: &[Fault]) -> Outcome {
     let mut server = Server::new(Recorder::default());
+    for stray in strays {
+        let bytes = wire(stray);
+        let (used, _) = server.receive(&bytes);
+        assert_eq!(used, bytes.len());
+    }
     let mut to_host = Decoder::new();
     let mut replies = Vec::new();
     let mut transmissions = 0;
@@ -207,7 +219,12 @@ fn is_damage_report(frame: &Frame) -> bool {
 
 /// Checks one fault schedule against the fault-free run.
 fn check(requests: &[Frame], clean: &Outcome, faults: &[Fault]) {
-    let out = run(requests, faults);
+    check_after(&[], requests, clean, faults);
+}
+
+/// [`check`] with `strays` before the conversation.
+fn check_after(strays: &[Frame], requests: &[Frame], clean: &Outcome, faults: &[Fault]) {
+    let out = run_after(strays, requests, faults);
     assert_eq!(out.applied, clean.applied, "applied differs under {faults:?}");
     assert_eq!(out.replies, clean.replies, "replies differ under {faults:?}");
     assert!(
@@ -236,22 +253,31 @@ fn every_single_byte_fault_at_every_position() {
     damages.extend((0..8).map(|bit| Damage::Flip(1 << bit)));
     damages.extend([Damage::Flip(0xFF), Damage::Insert(0x00), Damage::Insert(0x01), Damage::Insert(0xA5)]);
     let mut checked = 0;
-    for to_server in [true, false] {
-        for (t, request) in requests.iter().enumerate() {
-            // The bytes that transmission carries in the fault-free run.
-            let len = if to_server { wire(request).len() } else { wire(&clean.replies[t]).len() };
-            for at in 0..=len {
-                for &damage in &damages {
-                    if at == len && !matches!(damage, Damage::Insert(_)) {
-                        continue;
+    // Also after a stray intact `Start` (seq 1) before `Setup` (seq 0): the
+    // session stuck for good before the fix, whatever the faults.
+    for strays in [&[][..], &requests[1..2]] {
+        for to_server in [true, false] {
+            for (t, request) in requests.iter().enumerate() {
+                // The bytes that transmission carries in the fault-free run.
+                let len = if to_server { wire(request).len() } else { wire(&clean.replies[t]).len() };
+                for at in 0..=len {
+                    for &damage in &damages {
+                        if at == len && !matches!(damage, Damage::Insert(_)) {
+                            continue;
+                        }
+                        check_after(
+                            strays,
+                            &requests,
+                            &clean,
+                            &[Fault { to_server, transmission: t, at, damage }],
+                        );
+                        checked += 1;
                     }
-                    check(&requests, &clean, &[Fault { to_server, transmission: t, at, damage }]);
-                    checked += 1;
                 }
             }
         }
     }
-    assert!(checked > 2000, "{checked} faults");
+    assert!(checked > 4000, "{checked} faults");
 }
 
 fn damage() -> impl Strategy<Value = Damage> {
@@ -275,5 +301,19 @@ proptest! {
         let requests = conversation();
         let clean = run(&requests, &[]);
         check(&requests, &clean, &faults);
+    }
+
+    /// Any frames but `Setup` arriving first (reordered, or left from an
+    /// earlier session), then the conversation with faults: the same outcome.
+    #[test]
+    fn strays_before_setup_then_faults(
+        picks in proptest::collection::vec(1usize..10, 0..4),
+        faults in proptest::collection::vec(fault(), 0..4),
+    ) {
+        let requests = conversation();
+        let clean = run(&requests, &[]);
+        // Any request but the first, `Setup` (a stray `Setup` is a session of its own).
+        let strays: Vec<Frame> = picks.iter().map(|&i| requests[1 + i % (requests.len() - 1)]).collect();
+        check_after(&strays, &requests, &clean, &faults);
     }
 }

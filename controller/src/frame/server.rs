@@ -180,7 +180,19 @@ impl<B: Brain> Server<B> {
                 return Some(reply);
             }
         }
-        if let Err(code) = self.seq.check(frame.seq) {
+        // Any `Setup` starts a session at its own seq. Before the first one
+        // only `Finish` moves the sequence: a frame refused then must not fix
+        // the start, or no later `Setup` could be accepted.
+        let in_sequence = match frame.msg {
+            Message::Setup { .. } => {
+                self.seq = SeqCheck::new();
+                self.seq.check(frame.seq)
+            }
+            Message::Finish => self.seq.check(frame.seq),
+            _ if self.rings.is_none() => Err(ErrorCode::Unexpected),
+            _ => self.seq.check(frame.seq),
+        };
+        if let Err(code) = in_sequence {
             return Some(self.refuse(frame.seq, code));
         }
         let reply = match self.apply(frame.msg) {

@@ -312,7 +312,7 @@ fn server_answers_every_request_once_and_rejects_rings_beyond_the_tube() {
         |seq, ring| bytes(&Frame::new(seq, Message::Sense { sensor: SensorWord::firing(ring).unwrap() }));
     let msg = |r: Option<Frame>| r.unwrap().msg;
     let r = send(&mut s, &sense(0, 3)).unwrap();
-    assert_eq!(r.msg, Message::Error { code: ErrorCode::Unexpected, expected: 1 }, "step before Setup");
+    assert_eq!(r.msg, Message::Error { code: ErrorCode::Unexpected, expected: 0 }, "step before Setup");
     let setup = Frame::new(1, Message::Setup { space: StateSpace::paper(20).unwrap(), seed: 1 });
     assert!(matches!(msg(send(&mut s, &bytes(&setup))), Message::Ready { .. }));
     let act = send(&mut s, &sense(2, 19));
