@@ -1,6 +1,7 @@
 //! `train --out`: checked and locked before training, and committed as a
 //! whole: a run killed at any write leaves the previous results intact (or,
-//! once past the commit point, the new ones complete after recovery).
+//! once past the commit point, the new ones complete after recovery), and a
+//! reader right after the kill sees one whole set.
 
 use assert_cmd::Command;
 use std::collections::BTreeMap;
@@ -60,10 +61,18 @@ fn a_run_killed_at_any_write_leaves_one_whole_set() {
         if k <= 7 {
             assert_same_run(&files(&out), &old, &format!("killed at write {k}, before the commit point"));
         }
-        hil::output::results::recover(&out).unwrap();
+        // A reader comes first, before any writer opens the directory again:
+        // `verify --results` reads the shipped set as one, rolling a commit
+        // the kill left half-done forward, so it passes (a mixed set fails it).
+        let read =
+            Command::cargo_bin("peristalsis").unwrap().args(["verify", "--results"]).arg(&out).output();
+        let read = read.unwrap();
+        assert!(read.status.success(), "write {k}: the reader saw {}", String::from_utf8_lossy(&read.stderr));
         let expected = if k <= 7 { &old } else { &new };
-        assert_same_run(&files(&out), expected, &format!("killed at write {k}, recovered"));
-        assert!(!out.join(".staging").exists(), "write {k}: recovery leaves no stage");
+        assert_same_run(&files(&out), expected, &format!("killed at write {k}, then read"));
+        // A committed stage is rolled forward by the reader; an uncommitted one is
+        // the next writer's to discard (the files in place are the old set).
+        assert!(k <= 7 || !out.join(".staging").exists(), "write {k}: the reader left a committed stage");
         // The next run takes over the dead run's lock and writes normally.
         assert!(train(&out, "20", None).status.success(), "write {k}: stale lock not taken over");
         assert_eq!(files(&out)["q_table.json"], old["q_table.json"]);

@@ -89,6 +89,64 @@ pub fn recover(dir: &Path) -> Result<(), OutputError> {
     Ok(())
 }
 
+/// Rolls forward a stage that a writer committed but did not finish moving
+/// into place (killed after its commit point), so that a reader never sees
+/// the new files of one run beside the old files of another. A writer still
+/// moving its files holds the lock: the reader waits for it (up to
+/// `PATIENCE`). A directory without a committed stage is left alone (no lock
+/// taken, no write needed).
+pub fn settle(dir: &Path) -> Result<(), OutputError> {
+    const PATIENCE: std::time::Duration = std::time::Duration::from_secs(10);
+    let started = std::time::Instant::now();
+    while dir.join(STAGING).join(COMMIT).exists() {
+        match take_lock(dir) {
+            Ok(lock) => {
+                let rolled = recover(dir);
+                let _ = std::fs::remove_file(&lock);
+                return rolled;
+            }
+            Err(OutputError::Locked { .. }) if started.elapsed() < PATIENCE => {
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(())
+}
+
+/// Reads several files of a results directory as one set: `read` runs on a
+/// settled directory ([`settle`]) and again if any of `names` was replaced
+/// while it read (a commit between its reads), so what it returns comes
+/// from one run's files.
+pub fn read_set<T>(dir: &Path, names: &[&str], mut read: impl FnMut() -> T) -> Result<T, OutputError> {
+    let identity = || -> Vec<Option<(u64, u64)>> {
+        names
+            .iter()
+            .map(|n| {
+                let meta = std::fs::metadata(dir.join(n)).ok()?;
+                #[cfg(unix)]
+                let id = std::os::unix::fs::MetadataExt::ino(&meta);
+                #[cfg(not(unix))]
+                let id = 0;
+                let modified = meta.modified().ok()?.duration_since(std::time::UNIX_EPOCH).ok()?;
+                Some((id, modified.as_nanos() as u64))
+            })
+            .collect()
+    };
+    for _ in 0..100 {
+        settle(dir)?;
+        let before = identity();
+        let value = read();
+        if identity() == before && !dir.join(STAGING).join(COMMIT).exists() {
+            return Ok(value);
+        }
+    }
+    Err(OutputError::Locked {
+        dir: dir.to_path_buf(),
+        holder: "writers that keep replacing its files".into(),
+    })
+}
+
 impl Results {
     /// Creates (if needed) and locks `dir`, and recovers what a killed run
     /// left there. Call it before the work whose results go there, so a bad

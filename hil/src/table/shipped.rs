@@ -13,6 +13,9 @@ use std::path::{Path, PathBuf};
 pub enum ShippedError {
     #[error(transparent)]
     Table(#[from] ReadError),
+    /// The directory could not be settled (a writer's commit rolled forward) before reading.
+    #[error(transparent)]
+    Settle(#[from] crate::output::OutputError),
     /// `q_table.json` is not a table for its own tube.
     #[error("{}", path.display())]
     Load {
@@ -33,8 +36,17 @@ pub struct Shipped {
     pub mismatches: Vec<String>,
 }
 
-/// Reads `dir/q_table.json` and checks every shipped file against it.
+/// The files of the shipped set, `q_table.json` first.
+const SHIPPED: [&str; 4] = ["q_table.json", "q_table.rs", "q_policy.rs", "summary.json"];
+
+/// Reads `dir/q_table.json` and checks every shipped file against it, all
+/// read as one set ([`crate::output::results::read_set`]: a commit killed
+/// half-way is rolled forward first, one under way is waited for).
 pub fn check_shipped(dir: &Path) -> Result<Shipped, ShippedError> {
+    crate::output::results::read_set(dir, &SHIPPED, || check_files(dir))?
+}
+
+fn check_files(dir: &Path) -> Result<Shipped, ShippedError> {
     let json_path = dir.join("q_table.json");
     let table = TableFile::read(&json_path)?;
     let (space, fixed, float) =
@@ -50,9 +62,9 @@ pub fn check_shipped(dir: &Path) -> Result<Shipped, ShippedError> {
     );
     let generated = serde_json::to_string_pretty(&expected).unwrap_or_default();
     let mut mismatches: Vec<String> = [
-        ("q_table.json", generated),
-        ("q_table.rs", expected.rust_source()),
-        ("q_policy.rs", expected.policy_source_of(space, &fixed)),
+        (SHIPPED[0], generated),
+        (SHIPPED[1], expected.rust_source()),
+        (SHIPPED[2], expected.policy_source_of(space, &fixed)),
     ]
     .into_iter()
     .filter_map(|(name, want)| match plant::capped::read_to_string(&dir.join(name), MAX_TABLE_BYTES) {
@@ -61,7 +73,7 @@ pub fn check_shipped(dir: &Path) -> Result<Shipped, ShippedError> {
         Err(e) => Some(format!("{name}: {e}")),
     })
     .collect();
-    mismatches.extend(summary_mismatch(&dir.join("summary.json"), &expected));
+    mismatches.extend(summary_mismatch(&dir.join(SHIPPED[3]), &expected));
     Ok(Shipped { table, mismatches })
 }
 
