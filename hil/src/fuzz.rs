@@ -214,7 +214,7 @@ pub fn run_scene(overrides: &[String], mode: &str, max_work: f64) -> Outcome {
     };
     let start = match Oesophagus::new(&scene) {
         Ok(p) => p,
-        Err(PlantError::UnsafeStep { .. }) => return Outcome::Refused,
+        Err(PlantError::UnsafeStep { .. } | PlantError::SubstepsBeyondCap { .. }) => return Outcome::Refused,
         Err(PlantError::Scene(e)) => return Outcome::Invalid(named_key(&e.to_string())),
         Err(_) => return Outcome::NoStart,
     };

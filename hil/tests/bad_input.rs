@@ -252,6 +252,18 @@ fn a_full_stdout_is_an_error_not_a_panic() {
     }
 }
 
+/// `pil --process` with a controller that holds another table: the advice is
+/// to start it with the table, not to rebuild firmware it does not run.
+#[test]
+fn a_process_controller_without_the_table_is_told_to_take_it() {
+    let bin = assert_cmd::cargo::cargo_bin("peristalsis");
+    let process = format!("{} controller --stdio", bin.display());
+    let (code, err) = fails(&["pil", "--process", &process]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("start it with the same table (`--table"), "{err}");
+    assert!(!err.contains("firmware-build"), "{err}");
+}
+
 /// The command line's other bad inputs: each a clear error naming what is
 /// wrong, and a non-zero exit (docs/reliability.md counts these cases).
 #[test]
@@ -265,6 +277,30 @@ fn bad_flags_and_values_are_clear_errors() {
         (&["scene", "--scene", "/dev/zero"], &["larger than"]),
         (&["simulate", "--policy", "rings:"], &["at least one ring"]),
         (&["simulate", "--policy", "rings:40"], &["beyond the bus"]),
+        (&["simulate", "--policy", "rings:1,,2"], &["--policy", "single commas"]),
+        (&["simulate", "--policy", "rings:8,9,"], &["--policy", "single commas"]),
+        // Already in substep mode: the advice is the cap, not "set substeps" or "substep".
+        (
+            &[
+                "simulate",
+                "--set",
+                "unsafe_step=substep",
+                "--set",
+                "k_n=1e6",
+                "--set",
+                "bolus_mass=1e-5",
+                "--set",
+                "dt=0.5",
+                "--set",
+                "steps=20",
+            ],
+            &["146320 substeps", "more than the 100000", "lower `dt`"],
+        ),
+        (&["scene", "--set", "k_s=1e308"], &["`k_s` = 1e308", "1e-9 to 1e9"]),
+        (
+            &["pil", "--fault", "corrupt@9999"],
+            &["--fault", "step 9999", "beyond the run's 1200 control steps"],
+        ),
         (&["simulate", "--policy", "window:1100"], &["--policy"]),
         (&["simulate", "--policy", "table:/nonexistent/q_table.json"], &["/nonexistent/q_table.json"]),
         (&["train", "--seeds", "2", "--threads", "0"], &["--threads"]),

@@ -98,10 +98,19 @@ fn parent_of(path: &Path) -> &Path {
 }
 
 /// A temporary name beside `path`: `.NAME.tmp-PID` in the same directory
-/// (so a rename over `path` stays on one file system).
+/// (so a rename over `path` stays on one file system), NAME cut short where
+/// the whole would pass 255 bytes.
 pub(crate) fn temp_beside(path: &Path) -> PathBuf {
+    /// The longest file name most file systems take (bytes).
+    const NAME_MAX: usize = 255;
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    parent_of(path).join(format!(".{name}.tmp-{}", std::process::id()))
+    let suffix = format!(".tmp-{}", std::process::id());
+    // A legal long name must leave a legal temporary name: keep as much of it as fits.
+    let mut keep = name.len().min(NAME_MAX - 1 - suffix.len());
+    while !name.is_char_boundary(keep) {
+        keep -= 1;
+    }
+    parent_of(path).join(format!(".{}{suffix}", &name[..keep]))
 }
 
 /// Syncs the directory of `path`, which makes a rename into it durable
@@ -159,6 +168,19 @@ pub fn csv<R: serde::Serialize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A 250-byte name (legal) is written atomically: its temporary name fits too.
+    #[test]
+    fn a_long_legal_name_is_written_atomically() {
+        let dir = std::env::temp_dir().join(format!("long-name-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(format!("{}.svg", "é".repeat(123)));
+        assert_eq!(path.file_name().unwrap().len(), 250);
+        assert!(temp_beside(&path).file_name().unwrap().len() <= 255);
+        write_atomic(&path, b"picture").unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"picture");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn csv_quotes_text_and_leaves_missing_values_empty() {

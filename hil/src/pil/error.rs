@@ -14,6 +14,14 @@ use std::path::PathBuf;
 /// Why a PIL run could not run to its end.
 #[derive(Debug, thiserror::Error)]
 pub enum PilError {
+    /// `--fault KIND@STEP` names a step the run does not have.
+    #[error("--fault: step {step} is beyond the run's {steps} control steps (0-based), so nothing would be injected")]
+    FaultBeyondRun {
+        /// The step asked for.
+        step: u32,
+        /// Control steps in the run.
+        steps: u64,
+    },
     /// The greedy table cannot be read.
     #[error("--table")]
     TableRead(#[source] ReadError),
@@ -71,10 +79,12 @@ pub enum PilError {
         build: String,
     },
     /// The controller holds another table than the one SIL runs.
-    #[error("the {what} holds a different table than {} (policy fingerprint {got:#06x}, the table's {want:#06x}): rebuild it with `bash scripts/firmware-build.sh --table {}`", table.display(), table.display())]
+    #[error("the {what} holds a different table than {} (policy fingerprint {got:#06x}, the table's {want:#06x}): {fix}", table.display())]
     Fingerprint {
         /// The controller side.
         what: String,
+        /// How to give it the table (rebuild the firmware, or start the process with it).
+        fix: String,
         /// The table SIL runs.
         table: PathBuf,
         /// The controller's fingerprint.

@@ -254,6 +254,16 @@ fn start_controller(via: &Via, timeout: Duration) -> Result<Started, PilError> {
 pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
     let clock = Instant::now();
     let rings = start.scene().rings;
+    let total_episodes = match options.mode {
+        Mode::Greedy => options.episodes,
+        Mode::Learn => options.episodes + 1,
+    };
+    if let Some(fault) = options.fault {
+        let steps = u64::from(total_episodes) * u64::from(start.scene().steps);
+        if u64::from(fault.step()) >= steps {
+            return Err(PilError::FaultBeyondRun { step: fault.step(), steps });
+        }
+    }
     // What the controller must hold: the table (greedy) or the configuration's space (learn).
     let (space, mut twin, table_name, fixed) = match options.mode {
         Mode::Greedy => {
@@ -289,8 +299,16 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
     if let Some(fixed) = &fixed {
         let want = table_fingerprint(space, fixed);
         if ready.fingerprint != want {
+            let table = options.table.display();
+            let fix = match &options.via {
+                Via::Qemu { .. } => {
+                    format!("rebuild it with `bash scripts/firmware-build.sh --table {table}`")
+                }
+                Via::Process(_) => format!("start it with the same table (`--table {table}`)"),
+            };
             return Err(PilError::Fingerprint {
                 what: wire.what().into(),
+                fix,
                 table: options.table.clone(),
                 got: ready.fingerprint,
                 want,
@@ -318,10 +336,6 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
     if let Some(schedule) = schedule {
         wire.schedule(schedule)?;
     }
-    let total_episodes = match options.mode {
-        Mode::Greedy => options.episodes,
-        Mode::Learn => options.episodes + 1,
-    };
     let mut on_target = OnTarget {
         wire,
         learning: false,

@@ -83,7 +83,9 @@ impl Outcome {
 pub fn outcome(scene: &Scene) -> Outcome {
     let mut plant = match Oesophagus::new(scene) {
         Ok(p) => p,
-        Err(e @ plant::PlantError::UnsafeStep { .. }) => return Outcome::Refused(e.to_string()),
+        Err(e @ (plant::PlantError::UnsafeStep { .. } | plant::PlantError::SubstepsBeyondCap { .. })) => {
+            return Outcome::Refused(e.to_string())
+        }
         Err(e) => return Outcome::Invalid(e.to_string()),
     };
     let half = scene.steps / 2;

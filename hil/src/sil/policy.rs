@@ -44,8 +44,8 @@ pub enum PolicyFault {
     /// `rings:` with no ring.
     #[error("name at least one ring (for no contraction use `none`)")]
     NoRing,
-    /// A ring that is no whole number.
-    #[error("a ring is a whole number")]
+    /// A ring that is no whole number (or an empty place in the list).
+    #[error("a ring is a whole number, rings separated by single commas (e.g. rings:8,9)")]
     RingSyntax,
     /// A ring past the bus.
     #[error("ring {0} is beyond the bus (0..{max})", max = controller::MAX_RINGS)]
@@ -71,7 +71,7 @@ impl FromStr for FixedPolicy {
                         return Err(bad(PolicyFault::NoRing));
                     }
                     let mut word = ActuatorWord::RELAXED;
-                    for item in list.split(',').filter(|s| !s.trim().is_empty()) {
+                    for item in list.split(',') {
                         let ring: u32 = item.trim().parse().map_err(|_| bad(PolicyFault::RingSyntax))?;
                         if ring >= controller::MAX_RINGS {
                             return Err(bad(PolicyFault::BeyondBus(ring)));

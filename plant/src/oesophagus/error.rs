@@ -34,6 +34,20 @@ pub enum PlantError {
         /// The fewest substeps that make the step safe.
         needed: u64,
     },
+    /// `unsafe_step = "substep"`, but the safe step needs more substeps than it may choose.
+    #[error(
+        "unsafe time step: the safe step needs {needed} substeps per control period, more than the \
+         {cap} that `unsafe_step = \"substep\"` may choose; lower `dt` to at most {largest_dt:.4e}, \
+         or soften what sets the step (`k_n`, a light bolus), or `unsafe_step = \"allow\"` to run it anyway"
+    )]
+    SubstepsBeyondCap {
+        /// The fewest substeps that make the step safe.
+        needed: u64,
+        /// The most substeps a scene may have.
+        cap: u32,
+        /// The longest control period the cap makes safe.
+        largest_dt: f64,
+    },
     #[error(transparent)]
     BlowUp(#[from] BlowUp),
     /// An open-loop step was given a ring set of another tube.

@@ -24,7 +24,7 @@ pub use rings::RingSet;
 pub use sensing::{firing_ring, sensor_word};
 
 use crate::contact::Hertz;
-use crate::scene::{Scene, UnsafeStep};
+use crate::scene::{Scene, UnsafeStep, MAX_SUBSTEPS};
 use crate::stability::{StepCheck, StepEstimate};
 use controller::{ActuatorWord, SensorWord};
 use forces::Tethers;
@@ -160,8 +160,9 @@ impl Oesophagus {
         let substeps = match scene.unsafe_step {
             UnsafeStep::Refuse if !safe => return Err(refuse()),
             UnsafeStep::Substep if !safe => {
-                if needed > 100_000 {
-                    return Err(refuse());
+                if needed > u64::from(MAX_SUBSTEPS) {
+                    let largest_dt = estimate.safe_step * f64::from(MAX_SUBSTEPS);
+                    return Err(PlantError::SubstepsBeyondCap { needed, cap: MAX_SUBSTEPS, largest_dt });
                 }
                 needed as u32
             }

@@ -17,6 +17,16 @@ fn out(key: &'static str, value: impl ToString, allowed: impl ToString) -> Scene
     SceneError::OutOfRange { key, value: value.to_string(), allowed: allowed.to_string() }
 }
 
+/// A real value as a person reads it: `1e308`, not its 309 digits.
+fn shown(v: f64) -> String {
+    let plain = v.to_string();
+    if plain.len() > 20 {
+        format!("{v:e}")
+    } else {
+        plain
+    }
+}
+
 impl Scene {
     /// Checks every key against its allowed range, and the keys against each other.
     pub fn validate(&self) -> Result<(), SceneError> {
@@ -58,10 +68,10 @@ impl Scene {
         let (lo, hi) = MAGNITUDE;
         match (range, value) {
             (Range::Positive, Value::Real(v)) if !(v.is_finite() && (lo..=hi).contains(&v)) => {
-                Err(out(key, v, format!("{lo:e} to {hi:e} (reduced units)")))
+                Err(out(key, shown(v), format!("{lo:e} to {hi:e} (reduced units)")))
             }
             (Range::NonNegative, Value::Real(v)) if !(v.is_finite() && (0.0..=hi).contains(&v)) => {
-                Err(out(key, v, format!("0 to {hi:e} (reduced units)")))
+                Err(out(key, shown(v), format!("0 to {hi:e} (reduced units)")))
             }
             (Range::Rings, Value::Count(v)) => {
                 let min = controller::WINDOW_LEN;
@@ -75,7 +85,7 @@ impl Scene {
                 Err(out(key, v, format!("{lo} to {hi}")))
             }
             (Range::Start, Value::Real(v)) if !(v.is_finite() && (0.0..self.length).contains(&v)) => {
-                Err(out(key, v, format!("in [0, length) = [0, {})", self.length)))
+                Err(out(key, shown(v), format!("in [0, length) = [0, {})", shown(self.length))))
             }
             _ => Ok(()),
         }

@@ -49,7 +49,7 @@ declare_scene! {
         /// Control period dt.
         dt: f64 = 0.025, Range::Positive, family: true, fuzz: Fuzz::Decades(1.0);
         /// Velocity-Verlet substeps per control period.
-        substeps: u32 = 1, Range::Count(1, 100_000), family: false, fuzz: Fuzz::Count(1, 8);
+        substeps: u32 = 1, Range::Count(1, MAX_SUBSTEPS), family: false, fuzz: Fuzz::Count(1, 8);
         /// Control steps per episode, N_t.
         steps: u32 = 400, Range::Count(1, 100_000_000), family: false, fuzz: Fuzz::Short(200);
         /// Mean outward radial displacement above which a ring's neuron may fire.
@@ -72,6 +72,10 @@ declare_scene! {
         sensor: Sensor = Sensor::Firing, Range::Word(Sensor::SPELLINGS), family: false, fuzz: Fuzz::Default;
     }
 }
+
+/// The most velocity-Verlet substeps a control period may have (also the
+/// most that `unsafe_step = "substep"` may choose).
+pub const MAX_SUBSTEPS: u32 = 100_000;
 
 /// The keys a scene file may hold, in file order.
 pub const SCENE_KEYS: [&str; KEYS.len()] = {
