@@ -206,24 +206,56 @@ fn cause_name(blow_up: &plant::BlowUp) -> String {
 /// Runs the scene of `overrides` under `mode`, as `simulate` would, when
 /// its work (particle substeps) is at most `max_work`.
 pub fn run_scene(overrides: &[String], mode: &str, max_work: f64) -> Outcome {
+    run_with(overrides, mode, max_work).0
+}
+
+/// The scene of `overrides` under `"substep"` (`substeps: None`: the step
+/// check chooses them) or with exactly `substeps` under `"allow"`: the
+/// outcome, the substeps run and the control step the run ended at. `None`
+/// if it did not reach the plant or is above `max_work`.
+pub fn run_scene_with_substeps(
+    overrides: &[String],
+    substeps: Option<u32>,
+    max_work: f64,
+) -> Option<(Outcome, u32, u64)> {
+    let mut overrides = overrides.to_vec();
+    let mode = match substeps {
+        Some(n) => {
+            overrides.push(format!("substeps={n}"));
+            "allow"
+        }
+        None => "substep",
+    };
+    match run_with(&overrides, mode, max_work) {
+        (outcome @ (Outcome::Stopped(_) | Outcome::Completed { .. } | Outcome::Violation(_)), Some(ran)) => {
+            Some((outcome, ran.0, ran.1))
+        }
+        _ => None,
+    }
+}
+
+/// [`run_scene`], with the substeps run and the control step it ended at.
+fn run_with(overrides: &[String], mode: &str, max_work: f64) -> (Outcome, Option<(u32, u64)>) {
     let mut assignments = overrides.to_vec();
     assignments.push(format!("unsafe_step=\"{mode}\""));
     let scene = match Scene::default().with_overrides(&assignments) {
         Ok(scene) => scene,
-        Err(e) => return Outcome::Invalid(named_key(&e.to_string())),
+        Err(e) => return (Outcome::Invalid(named_key(&e.to_string())), None),
     };
     let start = match Oesophagus::new(&scene) {
         Ok(p) => p,
-        Err(PlantError::UnsafeStep { .. } | PlantError::SubstepsBeyondCap { .. }) => return Outcome::Refused,
-        Err(PlantError::Scene(e)) => return Outcome::Invalid(named_key(&e.to_string())),
-        Err(_) => return Outcome::NoStart,
+        Err(PlantError::UnsafeStep { .. } | PlantError::SubstepsBeyondCap { .. }) => {
+            return (Outcome::Refused, None)
+        }
+        Err(PlantError::Scene(e)) => return (Outcome::Invalid(named_key(&e.to_string())), None),
+        Err(_) => return (Outcome::NoStart, None),
     };
     let run = start.scene().clone();
     let work = f64::from(run.steps)
         * f64::from(run.substeps)
         * (f64::from(run.rings * run.particles_per_ring) + 1.0);
     if work > max_work {
-        return Outcome::TooBig;
+        return (Outcome::TooBig, None);
     }
     let check = *start.step_check();
     let oracle = Oracle::of(&start);
@@ -235,14 +267,16 @@ pub fn run_scene(overrides: &[String], mode: &str, max_work: f64) -> Outcome {
             seen = oracle.check(moment.plant, moment.reward);
         }
     });
-    match (ended, seen) {
+    let ran = Some((check.substeps, plant.steps_done()));
+    let outcome = match (ended, seen) {
         (Err(blow_up), _) => Outcome::Stopped(cause_name(&blow_up)),
         (Ok(summary), None) if summary.final_dz.is_finite() && summary.mean_reward.is_finite() => {
             Outcome::Completed { raised: check.substeps > check.requested_substeps, safe: check.safe }
         }
         (Ok(summary), None) => Outcome::Violation(format!("final_dz {}", summary.final_dz)),
         (Ok(_), Some(why)) => Outcome::Violation(why),
-    }
+    };
+    (outcome, ran)
 }
 
 /// Draws `scenes` random scenes from `seed` and runs each under every mode.

@@ -28,6 +28,6 @@ pub use plant::Plant;
 pub use scene::{
     key_table, readme_table, FamilyError, FileError, Fuzz, Integrator, Key, Range, Scene, SceneError, Sensor,
     UnsafeStep, Value, ValueError, FAMILY_KEYS, KEYS, KEY_TABLE_END, KEY_TABLE_START, MAX_OPEN_LOOP_RINGS,
-    SCENE_KEYS,
+    MAX_SUBSTEPS, SCENE_KEYS,
 };
 pub use stability::{StepCheck, StepEstimate};

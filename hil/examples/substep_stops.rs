@@ -1,0 +1,75 @@
+//! Why scenes under `unsafe_step = "substep"` are stopped by the guards
+//! (issue 25 item 8): the scene fuzz's scenes (same draws as `fuzz_scenes`)
+//! under "substep"; each one the guards stop is run again with 4 and 16
+//! times the substeps the step check chose (capped at the scene maximum).
+//! If the finer steps stop it too, at about the same time and for the same
+//! cause, the physics leaves the model (the step is not the cause); if a
+//! finer step runs it to the end, the step check was too weak for it.
+//!
+//! `nice cargo run --release -p hil --example substep_stops -- [SCENES] [SEED] [MAX_WORK]`
+//! (defaults 2000, 1, 5e7 particle substeps per run; the finer runs may take 16 times that).
+
+use controller::rand_core::SeedableRng as _;
+use hil::fuzz::{random_overrides, run_scene_with_substeps, Outcome};
+use std::collections::BTreeMap;
+
+fn main() {
+    let arg = |i: usize, default: f64| -> f64 {
+        std::env::args().nth(i).map_or(default, |text| {
+            text.parse().unwrap_or_else(|_| {
+                eprintln!("argument {i} `{text}`: expected a number (SCENES SEED MAX_WORK)");
+                std::process::exit(2)
+            })
+        })
+    };
+    let (scenes, seed, max_work) = (arg(1, 2000.0) as u64, arg(2, 1.0) as u64, arg(3, 5e7));
+    let mut rng = rand_pcg::Pcg32::seed_from_u64(seed);
+    let clock = std::time::Instant::now();
+    // class -> (scenes, an example)
+    let mut classes: BTreeMap<String, (u64, String)> = BTreeMap::new();
+    let mut stopped = 0;
+    for done in 0..scenes {
+        let overrides = random_overrides(&mut rng);
+        let Some((Outcome::Stopped(cause), chosen, step)) =
+            run_scene_with_substeps(&overrides, None, max_work)
+        else {
+            continue;
+        };
+        stopped += 1;
+        let finer: Vec<String> = [4, 16]
+            .into_iter()
+            .map(|k| {
+                let substeps = chosen.saturating_mul(k).min(plant::MAX_SUBSTEPS);
+                match run_scene_with_substeps(&overrides, Some(substeps), max_work * 16.0) {
+                    Some((Outcome::Stopped(c), _, s)) if c == cause => {
+                        let early = s.abs_diff(step) as f64 <= 0.1 * step.max(1) as f64 + 1.0;
+                        if early {
+                            "same stop".to_string()
+                        } else {
+                            "same cause, later stop".to_string()
+                        }
+                    }
+                    Some((Outcome::Stopped(c), _, _)) => format!("stopped: {c}"),
+                    Some((Outcome::Completed { .. }, _, _)) => "ran to the end".into(),
+                    Some((other, _, _)) => other.to_string(),
+                    None => "not run (work cap)".into(),
+                }
+            })
+            .collect();
+        let class = format!("{cause}: x4 {} / x16 {}", finer[0], finer[1]);
+        let entry = classes.entry(class).or_insert((0, overrides.join(" ")));
+        entry.0 += 1;
+        if done % 200 == 199 {
+            eprintln!("{} scenes, {stopped} stopped, {:.0} s", done + 1, clock.elapsed().as_secs_f64());
+        }
+    }
+    println!(
+        "{scenes} fuzz scenes (seed {seed}) under unsafe_step = \"substep\": {stopped} stopped by the guards; \
+         each run again with 4 and 16 times the chosen substeps ({:.0} s)\n",
+        clock.elapsed().as_secs_f64()
+    );
+    println!("| cause: finer x4 / x16 | scenes | example |\n|---|---:|---|");
+    for (class, (n, example)) in &classes {
+        println!("| {class} | {n} | `{example}` |");
+    }
+}
