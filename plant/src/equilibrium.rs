@@ -112,6 +112,89 @@ fn solve_ray(r0: f64, k_s: f64, hertz: &Hertz) -> Result<f64, EquilibriumError> 
     }
 }
 
+/// Where the particle tethered at `anchor` rests among several beads held
+/// at `beads` (centre, contact constants), each seen through the particle's
+/// periodic image nearest it: the point where the tether balances the sum
+/// of the contacts, k_s (x - a) = sum_b F_b(x) n_b. With several beads in
+/// contact the balance is no longer on one ray, so it is found by Newton's
+/// method on the energy k_s |x - a|^2 / 2 + sum_b E_b(x) (backtracking while
+/// it does not fall), started from the single-ray root of the bead that
+/// overlaps most, to a residual force near round-off. A particle out of
+/// every bead's reach rests on its anchor, exactly.
+pub(crate) fn rest_among(
+    anchor: Vector3<f64>,
+    beads: &[(Vector3<f64>, Hertz)],
+    length: f64,
+    k_s: f64,
+) -> Result<Vector3<f64>, EquilibriumError> {
+    let image = |x: Vector3<f64>, b: Vector3<f64>| {
+        let mut d = x - b;
+        d.z -= length * (d.z / length).round();
+        d
+    };
+    let touching = |x: Vector3<f64>| beads.iter().filter(|(b, h)| image(x, *b).norm() < h.r_sum).count();
+    let deepest = beads
+        .iter()
+        .map(|(b, h)| (h.r_sum - image(anchor, *b).norm(), b, h))
+        .filter(|(overlap, _, h)| *overlap > 0.0 && h.k_n > 0.0)
+        .max_by(|a, b| a.0.total_cmp(&b.0));
+    let Some((_, &centre, hertz)) = deepest else {
+        return Ok(anchor);
+    };
+    let mut x = Balance::new(centre, length, k_s, hertz).rest_position(anchor)?;
+    if touching(x) <= 1 {
+        return Ok(x);
+    }
+    // Energy, gradient and Hessian of the particle at `x`.
+    let terms = |x: Vector3<f64>| {
+        let u = x - anchor;
+        let (mut e, mut g, mut h) =
+            (0.5 * k_s * u.norm_squared(), u * k_s, nalgebra::Matrix3::identity() * k_s);
+        for (b, hz) in beads {
+            let d = image(x, *b);
+            let r = d.norm();
+            let delta = hz.r_sum - r;
+            if delta <= 0.0 || r == 0.0 {
+                continue;
+            }
+            let n = d / r;
+            let force = hz.elastic_force(delta);
+            let stiffness = 1.5 * hz.elastic * delta.sqrt();
+            e += hz.energy(delta);
+            g -= n * force;
+            h += n * n.transpose() * stiffness
+                - (nalgebra::Matrix3::identity() - n * n.transpose()) * (force / r);
+        }
+        (e, g, h)
+    };
+    let scale = k_s * (1.0 + anchor.norm());
+    for _ in 0..200 {
+        let (e, g, h) = terms(x);
+        if g.norm() <= 1e-14 * scale {
+            return Ok(x);
+        }
+        let step = match h.cholesky() {
+            Some(c) => -c.solve(&g),
+            None => -g / (k_s + h.norm()),
+        };
+        let mut t = 1.0;
+        let mut next = x + step * t;
+        while terms(next).0 > e && t > 1e-12 {
+            t *= 0.5;
+            next = x + step * t;
+        }
+        if next == x {
+            return Ok(x);
+        }
+        x = next;
+    }
+    if x.iter().all(|c| c.is_finite()) {
+        Ok(x)
+    } else {
+        Err(EquilibriumError::NoBalancePoint { distance: (x - anchor).norm() })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -20,7 +20,7 @@ pub use family::{Family, KeyRange};
 /// The vector type of the plant's API (positions, velocities), so callers need no nalgebra.
 pub use nalgebra::Vector3;
 pub use oesophagus::{
-    firing_ring, sensor_word, BlowUp, Cause, Energy, Oesophagus, PlantError, RingSet, StepOutcome,
+    firing_ring, sensor_word, BeadState, BlowUp, Cause, Energy, Oesophagus, PlantError, RingSet, StepOutcome,
     ENERGY_CHECK_EVERY,
 };
 pub use plant::Plant;
@@ -29,4 +29,5 @@ pub use scene::{
     UnsafeStep, Value, ValueError, FAMILY_KEYS, KEYS, KEY_TABLE_END, KEY_TABLE_START, MAX_OPEN_LOOP_RINGS,
     SCENE_KEYS,
 };
+pub use scene::{BolusKey, BolusSpec, BolusTable, BOLUS_KEYS, BOLUS_TABLE, MAX_BEADS};
 pub use stability::{StepCheck, StepEstimate};

@@ -24,8 +24,23 @@ pub trait Plant {
     /// hold: a new word acts from the period's first half-kick on).
     fn step(&mut self, actuator: ActuatorWord) -> Result<StepOutcome, BlowUp>;
 
-    /// The bolus centre's axial position, unwrapped (it keeps counting past the period).
+    /// The bolus centre's axial position, unwrapped (it keeps counting past
+    /// the period); with several boluses, the mean of their centres.
     fn bolus_z(&self) -> f64;
+
+    /// Boluses in the plant (one unless the scene lists several `[[bolus]]` tables).
+    fn bolus_count(&self) -> usize {
+        1
+    }
+
+    /// Bolus `i`'s centre (the mean of its beads'), axial and unwrapped; NaN past the last.
+    fn bolus_z_of(&self, i: usize) -> f64 {
+        if i == 0 {
+            self.bolus_z()
+        } else {
+            f64::NAN
+        }
+    }
 }
 
 impl Plant for Oesophagus {
@@ -50,6 +65,17 @@ impl Plant for Oesophagus {
     }
 
     fn bolus_z(&self) -> f64 {
-        self.bolus_position().z
+        match Oesophagus::bolus_count(self) {
+            1 => self.bolus_position().z,
+            n => (0..n).map(|i| self.bolus_z_of(i)).sum::<f64>() / n as f64,
+        }
+    }
+
+    fn bolus_count(&self) -> usize {
+        Oesophagus::bolus_count(self)
+    }
+
+    fn bolus_z_of(&self, i: usize) -> f64 {
+        Oesophagus::bolus_z_of(self, i)
     }
 }

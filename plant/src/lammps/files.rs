@@ -34,7 +34,16 @@ pub(super) fn exportable(scene: &Scene) -> Result<(), LammpsError> {
         integrator,            // LAMMPS's fix nve is velocity Verlet: anything else is refused
         unsafe_step: _,        // applied by the plant when built: its substeps are exported
         sensor: _,             // the coupling's sensor (a window acts on the firing ring alone)
+        bolus,                 // not yet: refused
     } = scene;
+    if !bolus.is_empty() {
+        let boluses = scene.boluses();
+        return Err(LammpsError::BolusTables {
+            tables: bolus.len(),
+            boluses: boluses.len(),
+            beads: boluses.iter().map(|b| b.beads).sum(),
+        });
+    }
     if *integrator != Integrator::Verlet {
         return Err(LammpsError::Invalid(
             "LAMMPS integrates with velocity Verlet (fix nve); set integrator = \"verlet\" to export or run it"

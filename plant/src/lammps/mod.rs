@@ -114,6 +114,13 @@ pub enum LammpsError {
     Io { path: PathBuf, source: std::io::Error },
     #[error("export: {0}")]
     Invalid(String),
+    /// The scene has `[[bolus]]` tables: the deck holds the shorthand's one
+    /// rigid bolus only, for now.
+    #[error(
+        "export: the scene has {tables} [[bolus]] table(s) ({boluses} bolus(es), {beads} bead(s)): \
+         LAMMPS runs the one bolus of bolus_diameter, bolus_mass and bolus_z0 only, not yet [[bolus]] tables"
+    )]
+    BolusTables { tables: usize, boluses: usize, beads: u32 },
     /// The program ran, and said LAMMPS is missing (`reason`: its words).
     #[error("{INSTALL_HINT} (cannot start `{program}`: {reason})")]
     NotInstalled { program: String, reason: String },

@@ -20,7 +20,8 @@ impl Energy {
 
 impl Oesophagus {
     /// Kinetic, spring and contact energy at the current time (contraction
-    /// work is not counted). The membrane's sums run in lanes (one
+    /// work is not counted; the bonds of soft boluses are springs, their
+    /// beads' contact with each other is contact). The membrane's sums run in lanes (one
     /// vectorized pass); contact takes each ring's periodic image nearest
     /// the bolus, as the contact force does.
     pub fn energy(&self) -> Energy {
@@ -51,12 +52,17 @@ impl Oesophagus {
             kinetic += k.value();
             springs += s.value();
         });
-        let vb = self.bolus_velocity();
-        Energy {
-            kinetic: 0.5 * self.scene.particle_mass * kinetic
-                + 0.5 * self.scene.bolus_mass * vb.norm_squared(),
-            springs: 0.5 * self.scene.k_s * springs,
-            contact: self.contact_energy(),
+        let mut kinetic = 0.5 * self.scene.particle_mass * kinetic;
+        for bead in &self.bodies.beads {
+            let vb = bead.body.v + bead.body.f * self.pending_kick(bead.mass);
+            kinetic += 0.5 * bead.mass * vb.norm_squared();
         }
+        let (mut springs, mut contact) = (0.5 * self.scene.k_s * springs, self.contact_energy());
+        if self.bodies.interact() {
+            let (beads, bonds) = self.bodies.energy(self.scene.length);
+            contact += beads;
+            springs += bonds;
+        }
+        Energy { kinetic, springs, contact }
     }
 }

@@ -35,12 +35,17 @@ pub(super) struct Guards {
 }
 
 impl Guards {
+    /// The limits of `scene`, for the smallest bead (the tube's radius
+    /// limit) and the largest (the runaway distance).
     pub fn new(scene: &Scene) -> Guards {
         let n = f64::from(scene.particles_per_ring);
+        let diameters = scene.boluses().iter().map(|b| b.diameter).collect::<Vec<_>>();
+        let smallest = diameters.iter().copied().fold(f64::INFINITY, f64::min);
+        let largest = diameters.iter().copied().fold(0.0, f64::max);
         Guards {
             offset_trigger_sq: scene.radius * scene.radius,
-            bolus_radial_limit_sq: (scene.radius + 0.5 * scene.bolus_diameter).powi(2),
-            runaway: 2.0 * (scene.radius + scene.bolus_diameter) + 4.0 * scene.f_c / n / scene.k_s,
+            bolus_radial_limit_sq: (scene.radius + 0.5 * smallest).powi(2),
+            runaway: 2.0 * (scene.radius + largest) + 4.0 * scene.f_c / n / scene.k_s,
             energy_bound: f64::INFINITY,
             bolus_speed_sq_limit: f64::INFINITY,
             fault: None,
@@ -52,16 +57,22 @@ impl Guards {
         let n = f64::from(scene.particles_per_ring);
         let per_particle = 0.5 * scene.k_s * scene.radius * scene.radius + scene.f_c / n * scene.radius;
         self.energy_bound = ENERGY_MARGIN * (e0 + count as f64 * per_particle);
-        self.bolus_speed_sq_limit = 2.0 * self.energy_bound / scene.bolus_mass;
+        let lightest = scene.boluses().iter().map(|b| b.bead_mass()).fold(f64::INFINITY, f64::min);
+        self.bolus_speed_sq_limit = 2.0 * self.energy_bound / lightest;
     }
 
-    /// Whether the fast checks pass: the largest measured offset `worst`
-    /// below the trigger (NaN fails), the bolus at `bolus` finite and inside
-    /// the tube, and its velocity `speed` within the energy bound.
+    /// Whether the membrane's fast check passes: the largest measured
+    /// offset `worst` below the trigger (NaN fails).
     #[inline(always)]
-    pub fn pass(&self, worst: f64, bolus: Vector3<f64>, speed: Vector3<f64>) -> bool {
+    pub fn offsets_pass(&self, worst: f64) -> bool {
         worst <= self.offset_trigger_sq
-            && bolus.x * bolus.x + bolus.y * bolus.y < self.bolus_radial_limit_sq
+    }
+
+    /// Whether a bead's fast checks pass: at `bolus` finite and inside the
+    /// tube, and its velocity `speed` within the energy bound.
+    #[inline(always)]
+    pub fn pass(&self, bolus: Vector3<f64>, speed: Vector3<f64>) -> bool {
+        bolus.x * bolus.x + bolus.y * bolus.y < self.bolus_radial_limit_sq
             && bolus.z.abs() < f64::MAX
             && speed.norm_squared() <= self.bolus_speed_sq_limit
     }
@@ -96,17 +107,19 @@ impl Oesophagus {
     /// The first thing wrong with the state, if anything.
     fn find_fault(&self) -> Option<Cause> {
         let limits = &self.guards;
-        let (b, vb) = (self.bolus.x, self.bolus.v);
-        if !(b.iter().chain(vb.iter()).all(|c| c.is_finite())) {
-            return Some(Cause::BolusNotFinite);
-        }
-        if vb.norm_squared() > limits.bolus_speed_sq_limit {
-            let bound = limits.bolus_speed_sq_limit.sqrt();
-            return Some(Cause::BolusTooFast { speed: vb.norm(), bound });
-        }
-        let radial = (b.x * b.x + b.y * b.y).sqrt();
-        if radial * radial >= limits.bolus_radial_limit_sq {
-            return Some(Cause::BolusLeftTube { radial, limit: limits.bolus_radial_limit_sq.sqrt() });
+        for bead in &self.bodies.beads {
+            let (b, vb) = (bead.body.x, bead.body.v);
+            if !(b.iter().chain(vb.iter()).all(|c| c.is_finite())) {
+                return Some(Cause::BolusNotFinite);
+            }
+            if vb.norm_squared() > limits.bolus_speed_sq_limit {
+                let bound = limits.bolus_speed_sq_limit.sqrt();
+                return Some(Cause::BolusTooFast { speed: vb.norm(), bound });
+            }
+            let radial = (b.x * b.x + b.y * b.y).sqrt();
+            if radial * radial >= limits.bolus_radial_limit_sq {
+                return Some(Cause::BolusLeftTube { radial, limit: limits.bolus_radial_limit_sq.sqrt() });
+            }
         }
         let n = self.scene.particles_per_ring as usize;
         for i in 0..self.x.len() {

@@ -250,22 +250,26 @@ impl Oesophagus {
         self.finish_step(h)
     }
 
-    /// What both integrators do after their pass over the membrane: the
-    /// bolus's (pending and first) half-kicks and drift, then the forces at
+    /// What both integrators do after their pass over the membrane: each
+    /// bead's (pending and first) half-kicks and drift, then the forces at
     /// the new positions, their second half-kick left pending. Returns
     /// whether the cheap blow-up checks passed.
     #[inline(always)]
     fn finish_step(&mut self, h: f64) -> bool {
-        let cb = 0.5 * h / self.scene.bolus_mass;
-        if self.kick_pending {
-            self.bolus.v += self.bolus.f * cb;
+        for bead in &mut self.bodies.beads {
+            let cb = 0.5 * h / bead.mass;
+            let b = &mut bead.body;
+            if self.kick_pending {
+                b.v += b.f * cb;
+            }
+            b.v += b.f * cb;
+            b.x += b.v * h;
         }
-        self.bolus.v += self.bolus.f * cb;
-        self.bolus.x += self.bolus.v * h;
         self.kick_pending = true;
         let worst = self.measure_offsets();
         self.add_active_forces();
-        self.guards.pass(worst, self.bolus.x, self.bolus.v)
+        let guards = &self.guards;
+        guards.offsets_pass(worst) && self.bodies.beads.iter().all(|b| guards.pass(b.body.x, b.body.v))
     }
 
     /// The pending second half-kick, now (before forces change under it).
@@ -280,7 +284,9 @@ impl Oesophagus {
                 let p = run.start as usize * n..run.end as usize * n;
                 per_axis(|i| kick(&mut v[i][p.clone()], &f[i][p.clone()], c));
             }
-            self.bolus.v += self.bolus.f * (0.5 * h / self.scene.bolus_mass);
+            for bead in &mut self.bodies.beads {
+                bead.body.v += bead.body.f * (0.5 * h / bead.mass);
+            }
             self.kick_pending = false;
         }
     }
@@ -325,7 +331,7 @@ mod tests {
                         .flat_map(|p| p.iter().map(|c| c.to_bits()).collect::<Vec<_>>())
                         .collect::<Vec<_>>()
                 };
-                let b = plant.bolus_position();
+                let b = plant.bodies.beads[0].body.x;
                 (
                     bits(plant.membrane_positions()),
                     bits(plant.membrane_velocities()),

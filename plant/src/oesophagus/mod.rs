@@ -6,6 +6,7 @@
 //! detection ([`guards`]), the mechanical energy ([`energy`]) and the error
 //! types ([`error`]).
 
+mod bodies;
 mod energy;
 mod error;
 mod forces;
@@ -17,32 +18,35 @@ mod sensing;
 mod start;
 mod state;
 
+pub use bodies::BeadState;
 pub use energy::Energy;
 pub use error::{BlowUp, Cause, PlantError};
 pub use guards::ENERGY_CHECK_EVERY;
 pub use rings::RingSet;
 pub use sensing::{firing_ring, sensor_word};
 
-use crate::contact::Hertz;
 use crate::scene::{Scene, UnsafeStep};
 use crate::stability::{StepCheck, StepEstimate};
+use bodies::Bodies;
 use controller::{ActuatorWord, SensorWord};
 use forces::Tethers;
 use guards::Guards;
 use nalgebra::Vector3;
-use state::{Body, Columns};
+use state::Columns;
 
 /// What one control step returns: exactly what crosses the bus from the plant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepOutcome {
     /// Which ring fires after the step.
     pub sensor: SensorWord,
-    /// The bolus's axial displacement over the step (the reward while learning).
+    /// The bolus's axial displacement over the step (the reward while
+    /// learning); with several boluses, the mean of theirs.
     pub dz: f64,
 }
 
-/// The discrete-multiphysics oesophagus: tethered membrane particles, one
-/// bolus, Hertzian contact between them, contracting rings.
+/// The discrete-multiphysics oesophagus: tethered membrane particles, the
+/// boluses (beads, see [`bodies`]), Hertzian contact between them,
+/// contracting rings.
 ///
 /// Membrane particles stay near their tether points and are stored
 /// unwrapped; the bolus's z is stored unwrapped too (so its displacement is
@@ -52,7 +56,6 @@ pub struct StepOutcome {
 #[derive(Clone, Debug)]
 pub struct Oesophagus {
     scene: Scene,
-    hertz: Hertz,
     /// Tether points.
     anchor: Columns,
     x: Columns,
@@ -62,7 +65,8 @@ pub struct Oesophagus {
     f: Columns,
     /// Where the tether forces are, which depends on the integrator.
     tethers: Tethers,
-    bolus: Body,
+    /// The beads of every bolus (one for the paper's rigid bolus).
+    bodies: Bodies,
     /// The word held during the last bus step (relaxed in open loop).
     actuator: ActuatorWord,
     /// The rings contracting now: the held word's rings, or the open-loop set.
@@ -126,13 +130,12 @@ impl Oesophagus {
         // The tethers at rest; the start puts them where the relaxed tube is.
         let (tethers, f) = Tethers::start(&scene, &anchor, &anchor);
         let mut plant = Oesophagus {
-            hertz: Hertz::of(&scene),
             anchor,
             x: Columns::zeros(count),
             v: Columns::zeros(count),
             f,
             tethers,
-            bolus: Body { x: Vector3::zeros(), v: Vector3::zeros(), f: Vector3::zeros() },
+            bodies: Bodies::of(&scene),
             actuator: ActuatorWord::RELAXED,
             contracting: RingSet::new(scene.rings),
             awake: RingSet::all(scene.rings),
@@ -240,9 +243,14 @@ impl Oesophagus {
         }
     }
 
-    /// The physics of one control period and its checks; the bolus's axial step.
+    /// The physics of one control period and its checks; the bolus's axial
+    /// step (several boluses: the mean of theirs).
     fn advance(&mut self) -> Result<f64, BlowUp> {
-        let z0 = self.bolus.x.z;
+        let single = self.bodies.beads.len() == 1;
+        let z0 = self.bodies.beads[0].body.x.z;
+        if !single {
+            self.note_bolus_z();
+        }
         integrator::advance(self);
         self.steps_done += 1;
         // Also at the episode's last step (a short run must not end unchecked),
@@ -256,7 +264,11 @@ impl Oesophagus {
         if let Some(fault) = self.guards.fault {
             return Err(fault);
         }
-        Ok(self.bolus.x.z - z0)
+        if single {
+            Ok(self.bodies.beads[0].body.x.z - z0)
+        } else {
+            Ok(self.mean_bolus_step())
+        }
     }
 
     /// What the step check estimated and decided (substeps may have been raised).
@@ -273,13 +285,27 @@ impl Oesophagus {
         &self.scene
     }
 
-    /// The bolus centre; z unwrapped (it keeps counting past the period).
+    /// The (first) bolus's centre, the mean of its beads'; z unwrapped (it
+    /// keeps counting past the period).
     pub fn bolus_position(&self) -> Vector3<f64> {
-        self.bolus.x
+        match self.bodies.beads.as_slice() {
+            [one] => one.body.x,
+            _ => self.mean_of_first_bolus(|b| b.position),
+        }
     }
 
+    /// The (first) bolus's velocity, the mean of its beads'.
     pub fn bolus_velocity(&self) -> Vector3<f64> {
-        self.bolus.v + self.bolus.f * self.pending_kick(self.scene.bolus_mass)
+        match self.bodies.beads.as_slice() {
+            [one] => one.body.v + one.body.f * self.pending_kick(one.mass),
+            _ => self.mean_of_first_bolus(|b| b.velocity),
+        }
+    }
+
+    /// The mean of `of` over the first bolus's beads.
+    fn mean_of_first_bolus(&self, of: impl Fn(&BeadState) -> Vector3<f64>) -> Vector3<f64> {
+        let beads: Vec<_> = self.beads().into_iter().filter(|b| b.bolus == 0).collect();
+        beads.iter().map(of).sum::<Vector3<f64>>() / beads.len().max(1) as f64
     }
 
     /// Velocity of membrane particle `i` at the current time.
@@ -324,7 +350,8 @@ impl Oesophagus {
     /// Largest force on any membrane particle and the force on the bolus, now.
     pub fn residual_forces(&self) -> (f64, f64) {
         let membrane = (0..self.f.len()).map(|i| self.total_force(i).norm()).fold(0.0, f64::max);
-        (membrane, self.bolus.f.norm())
+        let bolus = self.bodies.beads.iter().map(|b| b.body.f.norm()).fold(0.0, f64::max);
+        (membrane, bolus)
     }
 }
 

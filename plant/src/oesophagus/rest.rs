@@ -65,7 +65,7 @@ mod tests {
             .flat_map(|c| c.x.iter().chain(&c.y).chain(&c.z).map(|v| v.to_bits()))
             .chain(plant.offset_sq.iter().chain(&plant.ring_offset_sq).map(|v| v.to_bits()))
             .collect();
-        let b = &plant.bolus;
+        let b = &plant.bodies.beads[0].body;
         out.extend(b.x.iter().chain(b.v.iter()).chain(b.f.iter()).map(|v| v.to_bits()));
         out.push(plant.max_axial_offset.to_bits());
         out

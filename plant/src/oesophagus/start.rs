@@ -10,10 +10,11 @@
 //! start per episode and restarts one plant instead of building one each
 //! time (no allocation of the buffers, no tether points, no step check).
 
+use super::bodies::Bodies;
 use super::forces::Tethers;
-use super::state::{per_axis, Body};
+use super::state::per_axis;
 use super::{Oesophagus, RingSet};
-use crate::equilibrium::Balance;
+use crate::equilibrium::{rest_among, Balance};
 use crate::scene::Scene;
 use crate::PlantError;
 use controller::ActuatorWord;
@@ -23,7 +24,8 @@ impl Oesophagus {
     /// Restarts the plant for `scene`: afterwards it is exactly the plant
     /// [`Oesophagus::new`] (or [`Oesophagus::open_loop`], for a plant built
     /// so) builds for `scene`, with the same errors. When `scene` differs
-    /// from the plant's own only in what the start reads (`bolus_z0`) or what
+    /// from the plant's own only in what the start reads (`bolus_z0`, each
+    /// `[[bolus]]` table's `z0`) or what
     /// is read live (`steps`, `sensor_threshold`, `sensor`), only the start is
     /// set again, in the plant's buffers; otherwise the plant is built anew.
     /// On an error the plant is left as it was.
@@ -51,11 +53,12 @@ impl Oesophagus {
     /// The one place a plant's start is set, for built and restarted plants.
     /// Fails, changing nothing, only when a particle has no balance point.
     pub(super) fn start_episode(&mut self) -> Result<(), PlantError> {
-        let bolus = Vector3::new(0.0, 0.0, self.scene.bolus_z0);
-        self.relax_membrane(bolus)?;
+        let mut bodies = self.bodies.clone();
+        bodies.place(&self.scene.boluses());
+        self.relax_membrane(&bodies)?;
         (self.tethers, self.f) = Tethers::start(&self.scene, &self.x, &self.anchor);
         per_axis(|axis| self.v[axis].fill(0.0));
-        self.bolus = Body { x: bolus, v: Vector3::zeros(), f: Vector3::zeros() };
+        self.bodies = bodies;
         self.actuator = ActuatorWord::RELAXED;
         self.contracting.clear();
         // Every ring measured and offered to contact; then those exactly at rest are found.
@@ -73,17 +76,26 @@ impl Oesophagus {
         Ok(())
     }
 
-    /// Moves the membrane to its static balance with the bolus held at
-    /// `bolus` ([`Balance`], particle by particle). The
-    /// positions are written into the contact scratch columns and swapped
-    /// in once all are found, so a failure leaves the membrane as it was.
-    fn relax_membrane(&mut self, bolus: Vector3<f64>) -> Result<(), PlantError> {
-        let mut balance = Balance::new(bolus, self.scene.length, self.scene.k_s, &self.hertz);
+    /// Moves the membrane to its static balance with the beads of `bodies`
+    /// held ([`Balance`] for one bead, [`rest_among`] for several; particle
+    /// by particle). The positions are written into the contact scratch
+    /// columns and swapped in once all are found, so a failure leaves the
+    /// membrane as it was.
+    fn relax_membrane(&mut self, bodies: &Bodies) -> Result<(), PlantError> {
+        let (length, k_s) = (self.scene.length, self.scene.k_s);
+        let held: Vec<_> = bodies.beads.iter().map(|b| (b.body.x, b.hertz)).collect();
+        let mut balance = Balance::new(held[0].0, length, k_s, &held[0].1);
         let rest = &mut self.pair_force;
         let slots = rest.x.iter_mut().zip(rest.y.iter_mut()).zip(rest.z.iter_mut());
         let anchors = self.anchor.x.iter().zip(&self.anchor.y).zip(&self.anchor.z);
         for (((x, y), z), ((&ax, &ay), &az)) in slots.zip(anchors) {
-            let p = balance.rest_position(Vector3::new(ax, ay, az)).map_err(PlantError::Equilibrium)?;
+            let anchor = Vector3::new(ax, ay, az);
+            let p = if held.len() == 1 {
+                balance.rest_position(anchor)
+            } else {
+                rest_among(anchor, &held, length, k_s)
+            };
+            let p = p.map_err(PlantError::Equilibrium)?;
             (*x, *y, *z) = (p.x, p.y, p.z);
         }
         std::mem::swap(&mut self.x, &mut self.pair_force);
@@ -118,6 +130,7 @@ fn same_set_up(a: &Scene, b: &Scene) -> bool {
         steps: _,
         sensor_threshold: _,
         sensor: _,
+        bolus,
     } = a;
     let reals = [
         (length, b.length),
@@ -138,6 +151,17 @@ fn same_set_up(a: &Scene, b: &Scene) -> bool {
         && *integrator == b.integrator
         && *unsafe_step == b.unsafe_step
         && reals.iter().all(|(x, y)| x.to_bits() == y.to_bits())
+        && same_bodies(bolus, &b.bolus)
+}
+
+/// Whether two scenes' `[[bolus]]` tables build the same bodies: equal but
+/// for each bolus's `z0` (which only the start reads), reals bit for bit.
+fn same_bodies(a: &[crate::scene::BolusTable], b: &[crate::scene::BolusTable]) -> bool {
+    let set_up = |t: &crate::scene::BolusTable| {
+        let real = |v: Option<f64>| v.map(f64::to_bits);
+        (real(t.diameter), real(t.mass), t.beads, real(t.bond_k), real(t.spacing))
+    };
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| set_up(x) == set_up(y))
 }
 
 #[cfg(test)]

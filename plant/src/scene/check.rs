@@ -43,7 +43,7 @@ impl Scene {
                 }
             }
         }
-        Ok(())
+        self.check_boluses()
     }
 
     /// One key against its own range.

@@ -156,8 +156,9 @@ impl KeyValue for u32 {
 
 /// Declares the scene: for each key its field (doc comment first line = the
 /// key's help), type, default, [`Range`], whether a family may vary it, and
-/// its [`Fuzz`]. Generates the struct, `Default`, `KEYS`, `Scene::value` and
-/// `Scene::real_mut`.
+/// its [`Fuzz`]; then its `tables` (fields that are TOML tables, not keys:
+/// the `[[bolus]]` tables, declared in `bolus.rs`). Generates the struct,
+/// `Default`, `KEYS`, `Scene::value` and `Scene::real_mut`.
 macro_rules! declare_scene {
     (
         $(#[$meta:meta])*
@@ -167,6 +168,12 @@ macro_rules! declare_scene {
                 $(#[$field_meta:meta])*
                 $field:ident: $ty:ty = $default:expr, $range:expr, family: $family:literal, fuzz: $fuzz:expr;
             )*
+            tables {
+                $(
+                    $(#[$table_meta:meta])*
+                    $table:ident: $table_ty:ty = $table_default:expr;
+                )*
+            }
         }
     ) => {
         $(#[$meta])*
@@ -176,11 +183,15 @@ macro_rules! declare_scene {
                 $(#[$field_meta])*
                 pub $field: $ty,
             )*
+            $(
+                $(#[$table_meta])*
+                pub $table: $table_ty,
+            )*
         }
 
         impl Default for Scene {
             fn default() -> Self {
-                Scene { $($field: $default,)* }
+                Scene { $($field: $default,)* $($table: $table_default,)* }
             }
         }
 

@@ -12,6 +12,16 @@ pub const FAMILY_TABLE: &str = "family";
 pub enum SceneError {
     #[error("scene key `{key}` = {value}: must be {allowed}")]
     OutOfRange { key: &'static str, value: String, allowed: String },
+    /// A key of a `[[bolus]]` table out of its range (`index`: the table's, from 0).
+    #[error("bolus {index} ([[bolus]] table {n}) key `{key}` = {value}: must be {allowed}", n = index + 1)]
+    BolusOutOfRange { index: usize, key: &'static str, value: String, allowed: String },
+    #[error("bolus {index} ([[bolus]] table {n}): key `{key}` is missing ({why})", n = index + 1)]
+    BolusMissing { index: usize, key: &'static str, why: &'static str },
+    #[error(
+        "bolus {first} and bolus {second} overlap: beads of the two are {distance} apart along the tube, \
+         closer than their radii's sum {contact}; move a z0"
+    )]
+    BolusOverlap { first: usize, second: usize, distance: f64, contact: f64 },
     #[error("unknown scene key `{0}`; the keys are: {keys}", keys = SCENE_KEYS.join(", "))]
     UnknownKey(String),
     #[error("--set expects key=value, got `{0}`")]

@@ -1,6 +1,7 @@
 //! The scene as text: a TOML file (keys exactly as the field names, the
 //! missing ones at their defaults) and the command line's `--set key=value`.
 
+use super::bolus::BOLUS_TABLE;
 use super::error::{FileError, SceneError, ValueError, FAMILY_TABLE};
 use super::keys::{key, Scene};
 use std::path::Path;
@@ -45,7 +46,7 @@ impl Scene {
 
     /// This scene with the keys of `table` replaced, then validated.
     pub(crate) fn with_table(&self, table: toml::Table) -> Result<Scene, SceneError> {
-        if let Some(bad) = table.keys().find(|k| key(k).is_none()) {
+        if let Some(bad) = table.keys().find(|k| key(k).is_none() && *k != BOLUS_TABLE) {
             return Err(SceneError::UnknownKey(bad.clone()));
         }
         let mut merged = toml::Table::try_from(self).unwrap_or_default();

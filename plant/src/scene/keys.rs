@@ -3,6 +3,7 @@
 //! is its help (the README's key table). A new key is one more entry here
 //! plus the code that uses its value.
 
+use super::bolus::{BolusSpec, BolusTable};
 use super::declare::{declare_scene, Fuzz, Key, KeyValue, Range, Value};
 use super::words::{Integrator, Sensor, UnsafeStep};
 use serde::{Deserialize, Serialize};
@@ -70,6 +71,13 @@ declare_scene! {
         /// `firing`, so older files and outputs read and print as before.
         #[serde(default, skip_serializing_if = "Sensor::is_firing")]
         sensor: Sensor = Sensor::Firing, Range::Word(Sensor::SPELLINGS), family: false, fuzz: Fuzz::Default;
+        tables {
+            /// The `[[bolus]]` tables (see [`BolusTable`]); none: one bolus from
+            /// `bolus_diameter`, `bolus_mass` and `bolus_z0`. Left out of a
+            /// scene's TOML when empty, so older files and outputs read and print as before.
+            #[serde(default, skip_serializing_if = "Vec::is_empty")]
+            bolus: Vec<BolusTable> = Vec::new();
+        }
     }
 }
 
@@ -122,6 +130,34 @@ impl Scene {
     /// Axial position of ring `k`'s centre, (k + 1/2) L / N.
     pub fn ring_z(&self, k: u32) -> f64 {
         (f64::from(k) + 0.5) * self.ring_spacing()
+    }
+
+    /// The boluses the plant builds, in table order: one per `[[bolus]]`
+    /// table, or without tables the one bolus of the shorthand keys
+    /// (`bolus_diameter`, `bolus_mass`, `bolus_z0`; one bead). A table
+    /// missing a required key is left out (validation refuses such a scene).
+    pub fn boluses(&self) -> Vec<BolusSpec> {
+        if self.bolus.is_empty() {
+            return vec![BolusSpec {
+                diameter: self.bolus_diameter,
+                mass: self.bolus_mass,
+                z0: self.bolus_z0,
+                beads: 1,
+                bond_k: 0.0,
+                spacing: 0.5 * self.bolus_diameter,
+            }];
+        }
+        self.bolus.iter().filter_map(BolusTable::spec).collect()
+    }
+
+    /// Whether the scene is the paper's one rigid bolus: no tables, or one
+    /// table of one bead (the shorthand's physics).
+    pub fn is_one_sphere(&self) -> bool {
+        match self.bolus.as_slice() {
+            [] => true,
+            [one] => one.beads.unwrap_or(1) == 1,
+            _ => false,
+        }
     }
 
     /// Physics time step, dt / substeps.

@@ -8,6 +8,7 @@
 //! goes through [`Scene::validate`], so a `Scene` a caller holds is always
 //! one the plant can run.
 
+mod bolus;
 mod check;
 mod declare;
 mod error;
@@ -16,6 +17,7 @@ mod keys;
 mod table;
 mod words;
 
+pub use bolus::{BolusKey, BolusSpec, BolusTable, BOLUS_KEYS, BOLUS_TABLE, MAX_BEADS};
 pub use declare::{Fuzz, Key, Range, Value, MAX_OPEN_LOOP_RINGS};
 pub use error::{FamilyError, FileError, SceneError, ValueError, FAMILY_TABLE};
 pub(crate) use file::{in_file, parse_table, read_capped};

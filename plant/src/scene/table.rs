@@ -1,6 +1,7 @@
 //! The key table of the README, written from the declarations (a test
 //! compares the README's copy with it).
 
+use super::bolus::BOLUS_KEYS;
 use super::declare::{Range, Value};
 use super::keys::{Scene, KEYS};
 
@@ -11,18 +12,15 @@ pub const TABLE_START: &str =
 pub const TABLE_END: &str = "<!-- end of scene keys -->";
 
 /// The scene keys as a Markdown table: key, type, allowed values, default,
-/// whether a family may vary it, help. One row per declaration, in file order.
+/// whether a family may vary it, help. One row per declaration, in file
+/// order; then the keys of a `[[bolus]]` table (its own declarations).
 pub fn key_table() -> String {
     let defaults = Scene::default();
     let mut md = String::from(
         "| key | type | allowed | default | in a family | what it is |\n|---|---|---|---|---|---|\n",
     );
     for key in KEYS {
-        let kind = match key.range {
-            Range::Positive | Range::NonNegative | Range::Start => "real",
-            Range::Rings | Range::Count(..) => "count",
-            Range::Word(_) => "word",
-        };
+        let kind = kind(&key.range);
         let default = match defaults.value(key.name) {
             Some(Value::Real(v)) => format!("`{v:?}`"),
             Some(Value::Count(v)) => format!("`{v}`"),
@@ -37,7 +35,28 @@ pub fn key_table() -> String {
             key.help
         );
     }
+    for key in BOLUS_KEYS {
+        // A family draws every bolus's start (`bolus_z0 = [0, length]`), each in its own cell.
+        let family = if key.name == "z0" { "yes (each in its cell)" } else { "no" };
+        md += &format!(
+            "| `[[bolus]] {}` | {} | {} | {} | {family} | {} |\n",
+            key.name,
+            kind(&key.range),
+            key.range.describe(),
+            key.default,
+            key.help
+        );
+    }
     md
+}
+
+/// The type column of a key of this range.
+fn kind(range: &Range) -> &'static str {
+    match range {
+        Range::Positive | Range::NonNegative | Range::Start => "real",
+        Range::Rings | Range::Count(..) => "count",
+        Range::Word(_) => "word",
+    }
 }
 
 /// The README's table: the lines between [`TABLE_START`] and [`TABLE_END`]

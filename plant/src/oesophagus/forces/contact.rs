@@ -1,5 +1,7 @@
 //! Hertz contact of the bolus with the membrane particles in its reach
-//! (the pair law itself is [`crate::contact::Hertz`]).
+//! (the pair law itself is [`crate::contact::Hertz`]), bead by bead: every
+//! bead of every bolus is a sphere seen by the membrane as the paper's
+//! bolus is (one bead: exactly the paper's loop).
 //!
 //! Only the rings the bolus can reach are visited: those within
 //! `r_bolus + r_particle` plus a bound on the membrane's current axial
@@ -9,6 +11,7 @@
 //! nearest the bolus: the one convention of the contact force and the
 //! contact energy.
 
+use super::super::bodies::Bead;
 use super::super::state::{LaneSum, LANES};
 use super::super::Oesophagus;
 use crate::contact::Hertz;
@@ -33,15 +36,16 @@ struct Run {
 }
 
 impl Oesophagus {
-    /// The rings the bolus can reach now, each once, as unwrapped ring
+    /// The rings bead `bead` can reach now, each once, as unwrapped ring
     /// indices: ring `k` of the tube seen through periodic image
     /// `k.div_euclid(N)`. Only these enter the contact loop.
     #[inline(always)]
-    pub(in crate::oesophagus) fn rings_in_reach(&self) -> std::ops::RangeInclusive<i64> {
+    pub(in crate::oesophagus) fn rings_in_reach(&self, bead: usize) -> std::ops::RangeInclusive<i64> {
         let rings = i64::from(self.scene.rings);
         let spacing = self.scene.ring_spacing();
-        let reach = self.hertz.r_sum + self.max_axial_offset;
-        let zb = self.bolus.x.z;
+        let b = &self.bodies.beads[bead];
+        let reach = b.hertz.r_sum + self.max_axial_offset;
+        let zb = b.body.x.z;
         if !(zb.is_finite() && reach.is_finite()) {
             // A state that is blowing up (the step's checks report it): no
             // ring is in reach, rather than a range of 2^64 rings.
@@ -62,12 +66,12 @@ impl Oesophagus {
     /// index and the image are stepped along the range (one division for
     /// the first ring, not two a ring: this runs every substep).
     #[inline(always)]
-    pub(in crate::oesophagus) fn ring_images(&self) -> impl Iterator<Item = RingImage> + use<> {
+    pub(in crate::oesophagus) fn ring_images(&self, bead: usize) -> impl Iterator<Item = RingImage> + use<> {
         let n = self.scene.particles_per_ring as usize;
         let rings = i64::from(self.scene.rings);
         let length = self.scene.length;
         let spacing = self.scene.ring_spacing();
-        let reach = self.rings_in_reach();
+        let reach = self.rings_in_reach(bead);
         let first = *reach.start();
         // At most one period (rings_in_reach's bound); i128 cannot wrap.
         let count = (i128::from(*reach.end()) - i128::from(first) + 1).clamp(0, i128::from(rings)) as i64;
@@ -88,47 +92,45 @@ impl Oesophagus {
     }
 
     /// Whether no particle of ring `ring`, seen through the image whose
-    /// tether circle is at z = `centre`, can touch the bolus now: a lower
+    /// tether circle is at z = `centre`, can touch bead `bead` now: a lower
     /// bound on every such distance, from the ring's largest offset from its
     /// tether points (radially) and the membrane's axial bound, is beyond
     /// contact by a margin far above round-off. Such a ring's contact force
     /// is exactly zero, so skipping it changes no result.
     #[inline(always)]
-    fn out_of_reach(&self, ring: usize, centre: f64) -> bool {
+    fn out_of_reach(&self, ring: usize, centre: f64, bead: &Bead) -> bool {
         let Some(&offset_sq) = self.ring_offset_sq.get(ring) else {
             return false;
         };
-        let b = self.bolus.x;
+        let b = bead.body.x;
         let radial_gap = self.scene.radius - offset_sq.sqrt() - (b.x * b.x + b.y * b.y).sqrt();
         let axial_gap = (centre - b.z).abs() - self.max_axial_offset;
         let (radial_gap, axial_gap) = (radial_gap.max(0.0), axial_gap.max(0.0));
-        let r_sum = self.hertz.r_sum;
+        let r_sum = bead.hertz.r_sum;
         radial_gap * radial_gap + axial_gap * axial_gap > r_sum * r_sum * (1.0 + 1e-9)
     }
 
     /// How many rings the contact loop visits at the current state (those in
     /// reach and not provably out of contact), and how many it skips of
-    /// those in reach: what the force evaluation that ended the last step
-    /// paid for. A diagnostic for benchmarks; the loop itself keeps no count.
+    /// those in reach, summed over the beads: what the force evaluation that
+    /// ended the last step paid for. A diagnostic for benchmarks; the loop
+    /// itself keeps no count.
     pub fn contact_rings(&self) -> (usize, usize) {
         let (mut visited, mut skipped) = (0, 0);
-        for RingImage { ring, centre, .. } in self.ring_images() {
-            if self.out_of_reach(ring, centre) {
-                skipped += 1;
-            } else {
-                visited += 1;
+        for (b, bead) in self.bodies.beads.iter().enumerate() {
+            for RingImage { ring, centre, .. } in self.ring_images(b) {
+                if self.out_of_reach(ring, centre, bead) {
+                    skipped += 1;
+                } else {
+                    visited += 1;
+                }
             }
         }
         (visited, skipped)
     }
 
-    /// Hertz contact of the bolus with the particles of the rings in reach.
-    ///
-    /// Neighbouring rings visited through the same image are one run of
-    /// particles, and each run is one pass of the pair loop (the rings'
-    /// set-up paid once a run, not once a ring); the bolus's force is still
-    /// summed ring by ring, in ring order, so its rounding is that of a
-    /// loop over the rings.
+    /// Hertz contact of every bead with the particles of the rings in its
+    /// reach, bead after bead ([`Self::add_bead_contact`]).
     #[inline(always)]
     pub(in crate::oesophagus) fn add_contact<const DAMPED: bool>(&mut self) {
         #[cfg(test)]
@@ -137,11 +139,30 @@ impl Oesophagus {
         } else {
             &super::counters::CONTACT_UNDAMPED
         });
+        for bead in 0..self.bodies.beads.len() {
+            self.add_bead_contact::<DAMPED>(bead);
+        }
+    }
+
+    /// Hertz contact of bead `bead` with the particles of the rings in reach.
+    ///
+    /// Neighbouring rings visited through the same image are one run of
+    /// particles, and each run is one pass of the pair loop (the rings'
+    /// set-up paid once a run, not once a ring); the bead's force is still
+    /// summed ring by ring, in ring order, so its rounding is that of a
+    /// loop over the rings.
+    #[inline(always)]
+    fn add_bead_contact<const DAMPED: bool>(&mut self, b: usize) {
         let n = self.scene.particles_per_ring as usize;
         let mut fb = Vector3::zeros();
         let mut run: Option<Run> = None;
-        for RingImage { ring, start, image, centre } in self.ring_images() {
-            if self.out_of_reach(ring, centre) {
+        // A copy: the loops below see locals only (a reference into the
+        // beads costs the pair loop its vectorization).
+        let Some(&bead) = self.bodies.beads.get(b) else {
+            return;
+        };
+        for RingImage { ring, start, image, centre } in self.ring_images(b) {
+            if self.out_of_reach(ring, centre, &bead) {
                 continue;
             }
             // A ring the contact may push is moved by the next membrane pass (rest.rs).
@@ -150,32 +171,38 @@ impl Oesophagus {
                 Some(r) if r.end == start && r.image == image => r.end += n,
                 _ => {
                     if let Some(done) = run.take() {
-                        self.contact_run::<DAMPED>(done, &mut fb);
+                        self.contact_run::<DAMPED>(done, &bead, &mut fb);
                     }
                     run = Some(Run { start, end: start + n, image });
                 }
             }
         }
         if let Some(done) = run {
-            self.contact_run::<DAMPED>(done, &mut fb);
+            self.contact_run::<DAMPED>(done, &bead, &mut fb);
         }
-        self.bolus.f += fb;
+        self.bodies.beads[b].body.f += fb;
     }
 
     /// The contact forces on the particles of `run`, added to the force
     /// columns; the force on the bolus is added to `fb` ring by ring (not
     /// summed over the run first: that would round differently).
     #[inline(always)]
-    fn contact_run<const DAMPED: bool>(&mut self, Run { start, end, image }: Run, fb: &mut Vector3<f64>) {
+    fn contact_run<const DAMPED: bool>(
+        &mut self,
+        Run { start, end, image }: Run,
+        bead: &Bead,
+        fb: &mut Vector3<f64>,
+    ) {
         let n = self.scene.particles_per_ring as usize;
         let (x, v, f, p) = (&self.x, &self.v, &mut self.f, &mut self.pair_force);
+        let Bead { body, hertz, .. } = *bead;
         let (Some(px), Some(py), Some(pz)) =
             (p.x.get_mut(..end - start), p.y.get_mut(..end - start), p.z.get_mut(..end - start))
         else {
             return;
         };
         contact_pairs::<DAMPED>(
-            &self.hertz,
+            &hertz,
             &mut f.x[start..end],
             &mut f.y[start..end],
             &mut f.z[start..end],
@@ -185,8 +212,8 @@ impl Oesophagus {
             &v.x[start..end],
             &v.y[start..end],
             &v.z[start..end],
-            self.bolus.x,
-            self.bolus.v,
+            body.x,
+            body.v,
             image,
             px,
             py,
@@ -199,15 +226,18 @@ impl Oesophagus {
         }
     }
 
-    /// Elastic energy of the contacts now.
+    /// Elastic energy of the membrane contacts now, bead after bead.
     pub(in crate::oesophagus) fn contact_energy(&self) -> f64 {
         let n = self.scene.particles_per_ring as usize;
-        let xb = self.bolus.x;
         let mut energy = 0.0;
-        for RingImage { start, image, .. } in self.ring_images() {
-            for i in start..start + n {
-                let d = Vector3::new(self.x.x[i] - xb.x, self.x.y[i] - xb.y, (self.x.z[i] + image) - xb.z);
-                energy += self.hertz.energy(self.hertz.r_sum - d.norm());
+        for (b, bead) in self.bodies.beads.iter().enumerate() {
+            let (xb, hertz) = (bead.body.x, &bead.hertz);
+            for RingImage { start, image, .. } in self.ring_images(b) {
+                for i in start..start + n {
+                    let d =
+                        Vector3::new(self.x.x[i] - xb.x, self.x.y[i] - xb.y, (self.x.z[i] + image) - xb.z);
+                    energy += hertz.energy(hertz.r_sum - d.norm());
+                }
             }
         }
         energy
@@ -290,10 +320,11 @@ mod tests {
     /// added one after the other.
     fn bolus_force_ring_by_ring(plant: &Oesophagus) -> nalgebra::Vector3<f64> {
         let n = plant.scene.particles_per_ring as usize;
-        let (xb, vb) = (plant.bolus.x, plant.bolus.v);
+        let bead = &plant.bodies.beads[0];
+        let (xb, vb) = (bead.body.x, bead.body.v);
         let mut fb = nalgebra::Vector3::zeros();
-        for RingImage { ring, start, image, centre } in plant.ring_images() {
-            if plant.out_of_reach(ring, centre) {
+        for RingImage { ring, start, image, centre } in plant.ring_images(0) {
+            if plant.out_of_reach(ring, centre, bead) {
                 continue;
             }
             let mut lanes = [nalgebra::Vector3::zeros(); LANES];
@@ -301,7 +332,7 @@ mod tests {
                 let i = start + j;
                 let mut d = plant.x.get(i) - xb;
                 d.z = (plant.x.z[i] + image) - xb.z;
-                let s = plant.hertz.scale::<true>(d.norm_squared(), (plant.v.get(i) - vb).dot(&d));
+                let s = bead.hertz.scale::<true>(d.norm_squared(), (plant.v.get(i) - vb).dot(&d));
                 let lane = if j < n - n % LANES { j % LANES } else { 0 };
                 lanes[lane] -= d * s;
             }
@@ -327,7 +358,7 @@ mod tests {
             let mut sensor = plant.sense();
             for _ in 0..100 {
                 sensor = plant.step(Window::HUMAN.actuate(sensor, scene.rings)).unwrap().sensor;
-                let (got, want) = (plant.bolus.f, bolus_force_ring_by_ring(&plant));
+                let (got, want) = (plant.bodies.beads[0].body.f, bolus_force_ring_by_ring(&plant));
                 assert!(got.iter().zip(want.iter()).all(|(a, b)| a.to_bits() == b.to_bits()), "{got} {want}");
                 compared += usize::from(want.norm() > 0.0);
             }
@@ -346,17 +377,18 @@ mod tests {
             let (mut skipped, mut visited) = (0, 0);
             let mut sensor = plant.sense();
             for _ in 0..scene.steps {
-                for RingImage { ring, start, image, centre } in plant.ring_images() {
-                    if !plant.out_of_reach(ring, centre) {
+                for RingImage { ring, start, image, centre } in plant.ring_images(0) {
+                    if !plant.out_of_reach(ring, centre, &plant.bodies.beads[0]) {
                         visited += 1;
                         continue;
                     }
                     skipped += 1;
                     for i in start..start + n {
-                        let mut d = plant.x.get(i) - plant.bolus.x;
+                        let bead = &plant.bodies.beads[0];
+                        let mut d = plant.x.get(i) - bead.body.x;
                         d.z += image;
                         assert!(
-                            d.norm() >= plant.hertz.r_sum,
+                            d.norm() >= bead.hertz.r_sum,
                             "{overrides:?}: ring {ring} skipped in contact"
                         );
                     }

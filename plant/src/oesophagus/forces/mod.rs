@@ -17,15 +17,25 @@ impl Oesophagus {
     /// [`Tethers`]); each term only where the scene has it.
     #[inline(always)]
     pub(super) fn add_active_forces(&mut self) {
-        self.bolus.f = Vector3::zeros();
+        for bead in &mut self.bodies.beads {
+            bead.body.f = Vector3::zeros();
+        }
         if self.scene.f_c > 0.0 {
             self.add_held_contraction();
         }
         if self.scene.k_n > 0.0 {
-            if self.hertz.damping > 0.0 {
+            // Every bead's damping is m_eff gamma_n: zero for all or for none.
+            if self.bodies.beads[0].hertz.damping > 0.0 {
                 self.add_contact::<true>();
             } else {
                 self.add_contact::<false>();
+            }
+        }
+        if self.bodies.interact() {
+            if self.scene.gamma_n > 0.0 {
+                self.bodies.add_forces::<true>(self.scene.length);
+            } else {
+                self.bodies.add_forces::<false>(self.scene.length);
             }
         }
     }
@@ -79,17 +89,17 @@ mod tests {
             |r: std::ops::RangeInclusive<i64>| (i128::from(*r.end()) - i128::from(*r.start()) + 1).max(0);
         let mut plant = Oesophagus::new(&Scene::default()).unwrap();
         let rings = i128::from(plant.scene.rings);
-        let normal = len(plant.rings_in_reach());
+        let normal = len(plant.rings_in_reach(0));
         assert!((5..20).contains(&normal), "{normal} rings in reach");
         plant.max_axial_offset = f64::INFINITY;
-        assert_eq!(len(plant.rings_in_reach()), 0);
+        assert_eq!(len(plant.rings_in_reach(0)), 0);
         plant.max_axial_offset = 1e300;
-        assert_eq!(len(plant.rings_in_reach()), rings);
+        assert_eq!(len(plant.rings_in_reach(0)), rings);
         plant.max_axial_offset = 0.0;
-        plant.bolus.x.z = f64::NAN;
-        assert_eq!(len(plant.rings_in_reach()), 0);
-        plant.bolus.x.z = 1e17;
-        assert!(len(plant.rings_in_reach()) <= rings);
+        plant.bodies.beads[0].body.x.z = f64::NAN;
+        assert_eq!(len(plant.rings_in_reach(0)), 0);
+        plant.bodies.beads[0].body.x.z = 1e17;
+        assert!(len(plant.rings_in_reach(0)) <= rings);
     }
 
     /// A scene without contraction, damping or contact never evaluates that
