@@ -21,6 +21,12 @@
 //! t_c / [`STEPS_PER_CONTACT`]. With [`Integrator::TetherExact`] the tether
 //! is integrated exactly and drops out of the frequency bound, but a split
 //! (impulse) step resonates at omega_t h = pi, which bounds its step instead.
+//!
+//! With `[[bolus]]` tables each bolus is estimated as the shorthand's bolus
+//! would be with its bead's diameter and mass, and a bonded bead's bonds add
+//! 4 k_b / m_bead to its squared frequency (the highest mode of a chain);
+//! the smallest safe step wins. Bead-bead contact is not in the estimate
+//! (beads touch with overlaps far below the membrane's).
 
 use crate::contact::Hertz;
 use crate::scene::{Integrator, Scene};
@@ -85,8 +91,31 @@ pub struct StepEstimate {
 }
 
 impl StepEstimate {
-    /// The estimate for `scene` (assumed valid).
+    /// The estimate for `scene` (assumed valid): the shorthand's one bolus,
+    /// or the most restrictive of the `[[bolus]]` tables' (module doc).
     pub fn of(scene: &Scene) -> StepEstimate {
+        if scene.bolus.is_empty() {
+            return Self::of_one(scene);
+        }
+        let each = scene.boluses().into_iter().map(|b| {
+            let m = b.bead_mass();
+            let one = Scene { bolus_diameter: b.diameter, bolus_mass: m, bolus: Vec::new(), ..scene.clone() };
+            let mut e = Self::of_one(&one);
+            if b.beads > 1 && b.bond_k > 0.0 {
+                let omega = (e.omega_bolus * e.omega_bolus + 4.0 * b.bond_k / m).sqrt();
+                let critical = 2.0 / (omega * omega + e.omega_membrane * e.omega_membrane).sqrt();
+                if SAFETY * critical < e.safe_step {
+                    (e.safe_step, e.limit) = (SAFETY * critical, Limit::Bolus);
+                }
+                (e.omega_bolus, e.critical_step) = (omega, e.critical_step.min(critical));
+            }
+            e
+        });
+        each.min_by(|a, b| a.safe_step.total_cmp(&b.safe_step)).unwrap_or_else(|| Self::of_one(scene))
+    }
+
+    /// The estimate for the shorthand's one bolus of `scene`.
+    fn of_one(scene: &Scene) -> StepEstimate {
         let m = scene.particle_mass;
         let n = f64::from(scene.particles_per_ring);
         let k_s = scene.k_s;

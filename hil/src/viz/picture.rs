@@ -13,7 +13,10 @@ pub struct Snapshot {
     time: f64,
     /// (z wrapped, x, ring contracts) of the particles in the x-z section.
     wall: Vec<(f64, f64, bool)>,
+    /// The first bolus's centre, wrapped (what the animation moves).
     bolus_z: f64,
+    /// (z wrapped, radius) of every bead of every bolus (what the picture draws).
+    beads: Vec<(f64, f64)>,
 }
 
 impl Snapshot {
@@ -29,7 +32,9 @@ impl Snapshot {
             .filter(|(i, _)| i % n == 0 || (n.is_multiple_of(2) && i % n == n / 2))
             .map(|(i, p)| (p.z.rem_euclid(length), p.x, word.contracts((i / n) as u32)))
             .collect();
-        Snapshot { time: plant.time(), wall, bolus_z: plant.bolus_position().z.rem_euclid(length) }
+        let beads =
+            plant.beads().iter().map(|b| (b.position.z.rem_euclid(length), 0.5 * b.diameter)).collect();
+        Snapshot { time: plant.time(), wall, bolus_z: plant.bolus_position().z.rem_euclid(length), beads }
     }
 }
 
@@ -50,7 +55,7 @@ fn draw_tube_into(
 ) -> Result<(), OutputError> {
     let scene = plant.scene();
     let rows = snapshots.len().max(1);
-    let half = (scene.radius + scene.thickness).max(0.5 * scene.bolus_diameter) + 0.2;
+    let half = (scene.radius + scene.thickness).max(0.5 * widest(plant)) + 0.2;
     // Rows as tall as it takes for one length unit to span the same pixels
     // along z and x, so that circles are drawn to scale.
     // The x label area holds the tick labels and, below them, the axis name "z".
@@ -75,16 +80,18 @@ fn draw_tube_into(
             .map_err(|e| err(&e))?;
         chart.configure_mesh().disable_mesh().x_desc("z").y_desc("x").draw().map_err(|e| err(&e))?;
         let radius_px = |r: f64| (r * px_per_unit).round().max(1.0) as i32;
-        for shift in [-scene.length, 0.0, scene.length] {
-            let z = snap.bolus_z + shift;
-            if (z + 0.5 * scene.bolus_diameter) > 0.0 && (z - 0.5 * scene.bolus_diameter) < scene.length {
-                chart
-                    .draw_series(std::iter::once(Circle::new(
-                        (z, 0.0),
-                        radius_px(0.5 * scene.bolus_diameter),
-                        RGBColor(70, 130, 180).mix(0.6).filled(),
-                    )))
-                    .map_err(|e| err(&e))?;
+        for &(bead_z, r) in &snap.beads {
+            for shift in [-scene.length, 0.0, scene.length] {
+                let z = bead_z + shift;
+                if (z + r) > 0.0 && (z - r) < scene.length {
+                    chart
+                        .draw_series(std::iter::once(Circle::new(
+                            (z, 0.0),
+                            radius_px(r),
+                            RGBColor(70, 130, 180).mix(0.6).filled(),
+                        )))
+                        .map_err(|e| err(&e))?;
+                }
             }
         }
         chart
@@ -95,6 +102,11 @@ fn draw_tube_into(
             .map_err(|e| err(&e))?;
     }
     root.present().map_err(|e| err(&e))
+}
+
+/// The largest bead diameter of the plant's boluses (the shorthand's bolus_diameter for one).
+fn widest(plant: &Oesophagus) -> f64 {
+    plant.beads().iter().map(|b| b.diameter).fold(0.0, f64::max)
 }
 
 /// Seconds of animation per frame.

@@ -28,7 +28,7 @@ impl<W: Write> XyzWriter<W> {
     }
 
     /// One frame: every membrane particle ([`MEMBRANE_SPECIES`], kind
-    /// `membrane`) then the bolus ([`BOLUS_SPECIES`], kind `bolus`), with velocity, radius, ring index (-1 for the bolus) and
+    /// `membrane`) then every bead of every bolus ([`BOLUS_SPECIES`], kind `bolus`), with velocity, radius, ring index (-1 for the bolus) and
     /// whether the ring contracts. Positions are wrapped into the periodic
     /// cell along z, as a viewer expects.
     pub fn write_frame(&mut self, plant: &Oesophagus, word: ActuatorWord) -> io::Result<()> {
@@ -36,9 +36,11 @@ impl<W: Write> XyzWriter<W> {
         let n = scene.particles_per_ring as usize;
         let x = plant.membrane_positions();
         let v = plant.membrane_velocities();
-        let half = scene.radius + scene.bolus_diameter + scene.thickness;
+        let widest = plant.beads().iter().map(|b| b.diameter).fold(0.0, f64::max);
+        let half = scene.radius + widest + scene.thickness;
         let side = 2.0 * half;
-        writeln!(self.out, "{}", x.len() + 1)?;
+        let beads = plant.beads();
+        writeln!(self.out, "{}", x.len() + beads.len())?;
         writeln!(
             self.out,
             "Lattice=\"{side} 0 0 0 {side} 0 0 0 {l}\" Origin=\"{o} {o} 0\" pbc=\"F F T\" \
@@ -64,19 +66,21 @@ impl<W: Write> XyzWriter<W> {
                 u8::from(word.contracts(ring))
             )?;
         }
-        let b = plant.bolus_position();
-        let u = plant.bolus_velocity();
-        writeln!(
-            self.out,
-            "{BOLUS_SPECIES} {:.10} {:.10} {:.10} {:.8e} {:.8e} {:.8e} {} bolus -1 0",
-            b.x,
-            b.y,
-            wrap(b.z),
-            u.x,
-            u.y,
-            u.z,
-            0.5 * scene.bolus_diameter
-        )
+        for bead in beads {
+            let (b, u) = (bead.position, bead.velocity);
+            writeln!(
+                self.out,
+                "{BOLUS_SPECIES} {:.10} {:.10} {:.10} {:.8e} {:.8e} {:.8e} {} bolus -1 0",
+                b.x,
+                b.y,
+                wrap(b.z),
+                u.x,
+                u.y,
+                u.z,
+                0.5 * bead.diameter
+            )?;
+        }
+        Ok(())
     }
 
     pub fn finish(mut self) -> io::Result<W> {

@@ -67,17 +67,19 @@ pub fn membrane_quads(rings: usize, per_ring: usize) -> Vec<[u64; 4]> {
         .collect()
 }
 
-/// The plant now as one unstructured grid: the membrane's points then the bolus.
+/// The plant now as one unstructured grid: the membrane's points then every
+/// bead of every bolus (one vertex cell each; one for the paper's bolus).
 pub fn grid(plant: &Oesophagus, word: ActuatorWord) -> Grid {
     let scene = plant.scene();
     let n = scene.particles_per_ring as usize;
     let x = plant.membrane_positions();
     let v = plant.membrane_velocities();
     let rest = plant.anchors();
-    let bolus = plant.bolus_position();
-    let bolus_v = plant.bolus_velocity();
-    let bolus_start = Vector::new(bolus.x, bolus.y, scene.bolus_z0);
-    let count = x.len() + 1;
+    let beads = plant.beads();
+    // Where each bead started on the axis (its displacement is from there).
+    let starts: Vec<f64> =
+        scene.boluses().iter().flat_map(|b| (0..b.beads).map(move |j| b.bead_z0(j))).collect();
+    let count = x.len() + beads.len();
 
     let mut points = Vec::with_capacity(3 * count);
     let (mut ring, mut contracting) = (Vec::with_capacity(count), Vec::with_capacity(count));
@@ -93,24 +95,30 @@ pub fn grid(plant: &Oesophagus, word: ActuatorWord) -> Grid {
         radius.push(0.5 * scene.thickness);
         velocity.extend([u.x, u.y, u.z]);
     }
-    points.extend([bolus.x, bolus.y, bolus.z.rem_euclid(scene.length)]);
-    ring.push(-1);
-    contracting.push(0);
-    let d = bolus - bolus_start;
-    displacement.extend([d.x, d.y, d.z]);
-    radius.push(0.5 * scene.bolus_diameter);
-    velocity.extend([bolus_v.x, bolus_v.y, bolus_v.z]);
+    for (bead, &z0) in beads.iter().zip(&starts) {
+        let (b, u) = (bead.position, bead.velocity);
+        points.extend([b.x, b.y, b.z.rem_euclid(scene.length)]);
+        ring.push(-1);
+        contracting.push(0);
+        let d = b - Vector::new(b.x, b.y, z0);
+        displacement.extend([d.x, d.y, d.z]);
+        radius.push(0.5 * bead.diameter);
+        velocity.extend([u.x, u.y, u.z]);
+    }
 
     let quads = membrane_quads(scene.rings as usize, n);
     let mut connectivity: Vec<u64> = quads.iter().flatten().copied().collect();
-    connectivity.push(x.len() as u64);
-    let offsets: Vec<u64> =
-        (1..=quads.len() as u64).map(|c| 4 * c).chain([connectivity.len() as u64]).collect();
+    let quad_ends = connectivity.len() as u64;
+    connectivity.extend((0..beads.len() as u64).map(|b| x.len() as u64 + b));
+    let offsets: Vec<u64> = (1..=quads.len() as u64)
+        .map(|c| 4 * c)
+        .chain((1..=beads.len() as u64).map(|b| quad_ends + b))
+        .collect();
     let mut types = vec![CellType::Quad; quads.len()];
-    types.push(CellType::Vertex);
-    // 0 = membrane quad, 1 = the bolus, so a threshold filter shows either.
+    types.extend(std::iter::repeat_n(CellType::Vertex, beads.len()));
+    // 0 = membrane quad, 1 = a bead of a bolus, so a threshold filter shows either.
     let mut kind = vec![0i32; quads.len()];
-    kind.push(1);
+    kind.extend(std::iter::repeat_n(1, beads.len()));
 
     Grid {
         points,

@@ -309,10 +309,14 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
     }
 
     let episode_seconds = wall_seconds / f64::from(args.repeat);
+    // Each bolus's axial distance (final_dz is their mean).
+    let bolus_dz: Vec<f64> =
+        (0..plant.bolus_count()).map(|i| plant.bolus_z_of(i) - start.bolus_z_of(i)).collect();
     if args.json {
         let report = serde_json::json!({
             "policy": policy.to_string(),
             "final_dz": summary.final_dz,
+            "bolus_dz": bolus_dz,
             "steps": summary.steps,
             "steps_without_firing": summary.steps_without_firing,
             "mean_reward": summary.mean_reward,
@@ -331,9 +335,13 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
         println!(
             "final_dz          {:.9}  (bolus z {:.6} -> {:.6})",
             summary.final_dz,
-            scene.bolus_z0,
+            start.bolus_position().z,
             plant.bolus_position().z
         );
+        if bolus_dz.len() > 1 {
+            let each: Vec<String> = bolus_dz.iter().map(|dz| format!("{dz:.9}")).collect();
+            println!("bolus_dz          {} (final_dz is their mean)", each.join(" "));
+        }
         println!("steps             {} x dt {} ({} substeps)", summary.steps, scene.dt, scene.substeps);
         println!("no neuron fired   {} steps", summary.steps_without_firing);
         println!("start residual    {residual_membrane:.2e} (membrane, max) {residual_bolus:.2e} (bolus)");
@@ -391,6 +399,7 @@ fn simulate_lammps(args: &SimulateArgs, policy: &Choice, start: &Oesophagus) -> 
             "ranks": ranks,
             "coupling": args.plant.coupling,
             "final_dz": summary.final_dz,
+            "bolus_dz": [summary.final_dz],
             "steps": summary.steps,
             "steps_without_firing": summary.steps_without_firing,
             "mean_reward": summary.mean_reward,
