@@ -177,11 +177,16 @@ pub(crate) fn rest_among(
             Some(c) => -c.solve(&g),
             None => -g / (k_s + h.norm()),
         };
+        // The full step when it lowers the residual (near the root, where
+        // the energy's changes are below its round-off), else halved while
+        // the energy rises.
         let mut t = 1.0;
-        let mut next = x + step * t;
-        while terms(next).0 > e && t > 1e-12 {
-            t *= 0.5;
-            next = x + step * t;
+        let mut next = x + step;
+        if terms(next).1.norm() >= g.norm() {
+            while terms(next).0 > e && t > 1e-12 {
+                t *= 0.5;
+                next = x + step * t;
+            }
         }
         if next == x {
             return Ok(x);

@@ -37,6 +37,12 @@ pub struct KeyRange {
 /// corners (each key at either end, the others at theirs), and every scene
 /// constraint is monotone in each key, so every draw is a valid scene; with
 /// `unsafe_step = "refuse"` each corner must also pass the step check.
+///
+/// On a scene with `[[bolus]]` tables, `bolus_z0 = [0, length]` (the only
+/// range it takes there) draws every bolus's start, each uniformly over its
+/// own cell: the tube between the middles of the gaps to its neighbours
+/// (shrunk by [`CELL_SHARE`]), so boluses never overlap; one bolus alone
+/// starts anywhere. One `u64` a bolus, in table order, after the ranges.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Family {
     base: Scene,
@@ -141,6 +147,9 @@ impl Family {
             }
         }
         scene.bolus_z0 = wrap_start(scene.bolus_z0, scene.length);
+        if !scene.bolus.is_empty() && self.ranges.iter().any(|r| r.key == "bolus_z0") {
+            draw_cells(&mut scene, rng);
+        }
         scene
     }
 
@@ -156,8 +165,17 @@ impl Family {
         text
     }
 
-    /// Every corner of the ranges is a valid scene (see the type's doc).
+    /// Every corner of the ranges is a valid scene (see the type's doc);
+    /// with `[[bolus]]` tables a start range covers the tube.
     fn check_corners(&self) -> Result<(), SceneError> {
+        if let Some(r) = self.ranges.iter().find(|r| r.key == "bolus_z0" && !self.base.bolus.is_empty()) {
+            if r.lo != 0.0 || r.hi != self.base.length {
+                return Err(SceneError::Family {
+                    key: "bolus_z0".to_string(),
+                    reason: FamilyError::BolusCells { lo: r.lo, hi: r.hi, length: self.base.length },
+                });
+            }
+        }
         let n = self.ranges.len().min(MAX_RANGES);
         for corner in 0u32..(1 << n) {
             let mut scene = self.base.clone();
@@ -224,6 +242,43 @@ impl KeyRange {
             return Err(bad(FamilyError::Reversed(lo, hi)));
         }
         Ok(KeyRange { key, lo, hi })
+    }
+}
+
+/// The share of the half-gap to a neighbour a bolus's cell spans (below 1:
+/// the round-off of a draw at the cell's edge cannot make two boluses touch).
+pub const CELL_SHARE: f64 = 0.999;
+
+/// Draws every bolus's `z0` of `scene` over its cell (see [`Family`]).
+fn draw_cells<R: RngCore + ?Sized>(scene: &mut Scene, rng: &mut R) {
+    let length = scene.length;
+    let specs = scene.boluses();
+    let count = specs.len();
+    // Around the tube in z0 order: each bolus's neighbour ahead.
+    let mut order: Vec<usize> = (0..count).collect();
+    order.sort_by(|&a, &b| specs[a].z0.total_cmp(&specs[b].z0));
+    let mut gap_ahead = vec![0.0; count];
+    for (k, &i) in order.iter().enumerate() {
+        let j = order[(k + 1) % count];
+        let ahead = (specs[j].z0 - specs[i].z0).rem_euclid(length);
+        let ahead = if count == 1 { length } else { ahead };
+        gap_ahead[i] = ahead - 0.5 * (specs[i].span() + specs[j].span());
+    }
+    // One draw per bolus, in table order.
+    for i in 0..count {
+        let k = order.iter().position(|&o| o == i).unwrap_or(0);
+        let behind = gap_ahead[order[(k + count - 1) % count]];
+        let (lo, hi) = if count == 1 {
+            (0.0, length)
+        } else {
+            (specs[i].z0 - 0.5 * CELL_SHARE * behind, specs[i].z0 + 0.5 * CELL_SHARE * gap_ahead[i])
+        };
+        let u = (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+        let z = (lo + u * (hi - lo)).rem_euclid(length);
+        if let Some(table) = scene.bolus.get_mut(i) {
+            // rem_euclid may round up to `length` itself: that is the start at 0.
+            table.z0 = Some(if z >= length { 0.0 } else { z });
+        }
     }
 }
 

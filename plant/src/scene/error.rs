@@ -88,6 +88,11 @@ pub enum FamilyError {
     NotFinite(f64, f64),
     #[error("[{0}, {1}]: needs lo <= hi")]
     Reversed(f64, f64),
+    #[error(
+        "[{lo}, {hi}]: on a scene with [[bolus]] tables the start range is [0, length] = [0, {length}], \
+         which draws every bolus's start over its own cell"
+    )]
+    BolusCells { lo: f64, hi: f64, length: f64 },
     #[error("must stay in [0, length] (the tube is periodic); at {0}")]
     StartPastEnd(String),
     /// A corner of the ranges is not a valid scene (shown inline: the
