@@ -174,6 +174,7 @@ fn the_c_reference_holds_every_scene_key_or_does_what_its_default_says() {
         integrator,
         unsafe_step,
         sensor,
+        bolus,
     } = Scene::default();
     let in_c = [
         ("rings", f64::from(rings)),
@@ -208,6 +209,7 @@ fn the_c_reference_holds_every_scene_key_or_does_what_its_default_says() {
     assert_eq!(substeps, 1, "the C takes one physics step per control period");
     assert_eq!(integrator, plant::Integrator::Verlet, "the C integrates with velocity Verlet");
     assert_eq!(sensor, plant::Sensor::Firing, "the C's sensor word is the firing ring's bit");
+    assert!(bolus.is_empty(), "the C has the shorthand's one bolus, no [[bolus]] tables");
     // The step check is the Rust plant's; the default scene's step is safe, so any mode runs it.
     let _ = unsafe_step;
     assert!(plant::Oesophagus::new(&Scene::default()).is_ok_and(|p| p.step_check().safe));
