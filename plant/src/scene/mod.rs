@@ -9,6 +9,7 @@
 //! one the plant can run.
 
 mod bolus;
+mod bolus_check;
 mod check;
 mod declare;
 mod error;
