@@ -126,6 +126,20 @@ impl PyPlant {
         self.now.bolus_z() - self.start.bolus_z()
     }
 
+    /// Each bolus's axial displacement since the start, in `[[bolus]]` table
+    /// order (one for a scene without tables; `distance` is their mean).
+    #[getter]
+    fn bolus_dz(&self) -> Vec<f64> {
+        (0..self.now.bolus_count()).map(|i| self.now.bolus_z_of(i) - self.start.bolus_z_of(i)).collect()
+    }
+
+    /// Every bead of every bolus now, as (bolus, diameter, x, y, z), z unwrapped.
+    #[getter]
+    fn beads(&self) -> Vec<(usize, f64, f64, f64, f64)> {
+        let beads = self.now.beads();
+        beads.iter().map(|b| (b.bolus, b.diameter, b.position.x, b.position.y, b.position.z)).collect()
+    }
+
     /// The control period dt.
     #[getter]
     fn dt(&self) -> f64 {

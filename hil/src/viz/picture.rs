@@ -13,9 +13,7 @@ pub struct Snapshot {
     time: f64,
     /// (z wrapped, x, ring contracts) of the particles in the x-z section.
     wall: Vec<(f64, f64, bool)>,
-    /// The first bolus's centre, wrapped (what the animation moves).
-    bolus_z: f64,
-    /// (z wrapped, radius) of every bead of every bolus (what the picture draws).
+    /// (z wrapped, radius) of every bead of every bolus.
     beads: Vec<(f64, f64)>,
 }
 
@@ -34,7 +32,7 @@ impl Snapshot {
             .collect();
         let beads =
             plant.beads().iter().map(|b| (b.position.z.rem_euclid(length), 0.5 * b.diameter)).collect();
-        Snapshot { time: plant.time(), wall, bolus_z: plant.bolus_position().z.rem_euclid(length), beads }
+        Snapshot { time: plant.time(), wall, beads }
     }
 }
 
@@ -124,7 +122,7 @@ pub fn animate_tube(path: &Path, frames: &[Snapshot], plant: &Oesophagus) -> Res
 pub fn animation_svg(frames: &[Snapshot], plant: &Oesophagus) -> String {
     use std::fmt::Write as _;
     let scene = plant.scene();
-    let half = (scene.radius + scene.thickness).max(0.5 * scene.bolus_diameter) + 0.2;
+    let half = (scene.radius + scene.thickness).max(0.5 * widest(plant)) + 0.2;
     let (width, margin, top) = (900.0, 20.0, 50.0);
     let scale = (width - 2.0 * margin) / scene.length;
     let height = top + 2.0 * half * scale + 2.0 * margin;
@@ -176,16 +174,23 @@ pub fn animation_svg(frames: &[Snapshot], plant: &Oesophagus) -> String {
         scene.length * scale,
         2.0 * half * scale
     );
-    let bolus_r = 0.5 * scene.bolus_diameter * scale;
-    let _ = write!(
-        out,
-        "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"{bolus_r:.1}\" fill=\"rgb(70,130,180)\" fill-opacity=\"0.6\" \
-         id=\"bolus\">",
-        px(frames.first().map_or(0.0, |f| f.bolus_z)),
-        py(0.0)
-    );
-    animate(&mut out, "cx", &mut frames.iter().map(|f| format!("{:.1}", px(f.bolus_z))));
-    let _ = writeln!(out, "</circle>");
+    // Every bead of every bolus: the first is `bolus`, the others `bolus-bead-K`.
+    let beads = frames.iter().map(|f| f.beads.len()).min().unwrap_or(0);
+    for k in 0..beads {
+        let at = |f: &Snapshot| f.beads.get(k).copied().unwrap_or((0.0, 0.0));
+        let (z, r) = frames.first().map_or((0.0, 0.0), at);
+        let id = if k == 0 { "bolus".to_string() } else { format!("bolus-bead-{k}") };
+        let _ = write!(
+            out,
+            "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"{:.1}\" fill=\"rgb(70,130,180)\" fill-opacity=\"0.6\" \
+             id=\"{id}\">",
+            px(z),
+            py(0.0),
+            r * scale
+        );
+        animate(&mut out, "cx", &mut frames.iter().map(|f| format!("{:.1}", px(at(f).0))));
+        let _ = writeln!(out, "</circle>");
+    }
     let particles = frames.iter().map(|f| f.wall.len()).min().unwrap_or(0);
     let wall_r = (0.5 * scene.thickness * scale).max(1.0);
     for i in 0..particles {
