@@ -104,8 +104,9 @@ impl Bodies {
     }
 
     /// Puts every bead at its start for `specs` (the scene's boluses, with
-    /// the beads this set-up has), at rest.
+    /// the beads this set-up has), at rest; the scratch cleared as built.
     pub fn place(&mut self, specs: &[BolusSpec]) {
+        self.z_before.fill(0.0);
         for (spec, range) in specs.iter().zip(&self.boluses) {
             for (j, bead) in self.beads[range.clone()].iter_mut().enumerate() {
                 let x = Vector3::new(0.0, 0.0, spec.bead_z0(j as u32));

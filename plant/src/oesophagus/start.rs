@@ -249,6 +249,26 @@ mod tests {
         }
     }
 
+    /// A plant of several boluses (a soft one among them) restarted for new
+    /// starts of its boluses is the plant built for them, through an
+    /// episode; other bodies build it anew.
+    #[test]
+    fn a_restarted_plant_of_several_boluses_is_the_plant_new_builds() {
+        let tables = |z0: [f64; 2], beads: u32| {
+            Scene::from_toml_str(&format!(
+                "rings = 32\nlength = 12.8\nsteps = 120\nunsafe_step = \"substep\"\n\
+                 [[bolus]]\ndiameter = 2.5\nmass = 12\nz0 = {}\n\
+                 [[bolus]]\ndiameter = 2\nmass = 9\nz0 = {}\nbeads = {beads}\nbond_k = 100\n",
+                z0[0], z0[1]
+            ))
+            .unwrap()
+        };
+        let mut plant = new(&tables([3.4, 10.2], 3));
+        for (z0, beads) in [([1.0, 7.0], 3), ([12.5, 5.3], 3), ([3.4, 10.2], 2)] {
+            restarted_is_built(&mut plant, &tables(z0, beads), new);
+        }
+    }
+
     /// A plant that blew up (an unsafe step allowed) restarts as a new one:
     /// the fault is cleared, and the next episode blows up as the new plant's does.
     #[test]

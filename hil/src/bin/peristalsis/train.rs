@@ -168,9 +168,14 @@ pub fn train(args: TrainArgs) -> Result<()> {
             println!("scenes            {}", describe(&family));
             println!("seed              {}", run.seed);
             print_test(&run);
+            // Each bolus's start (the shorthand's bolus_z0 without [[bolus]] tables).
+            let starts: Vec<String> = scene.boluses().iter().map(|b| b.z0.to_string()).collect();
             println!(
                 "base scene start  z0 = {}: machine_dz {:.6}, human_dz {:.6}, ratio {:.4}",
-                scene.bolus_z0, summary.machine_dz, summary.human_dz, summary.ratio
+                starts.join(", "),
+                summary.machine_dz,
+                summary.human_dz,
+                summary.ratio
             );
             println!(
                 "training          {:.2} s, {:.0} episodes/s (one core)",
