@@ -150,16 +150,6 @@ impl Scene {
         self.bolus.iter().filter_map(BolusTable::spec).collect()
     }
 
-    /// Whether the scene is the paper's one rigid bolus: no tables, or one
-    /// table of one bead (the shorthand's physics).
-    pub fn is_one_sphere(&self) -> bool {
-        match self.bolus.as_slice() {
-            [] => true,
-            [one] => one.beads.unwrap_or(1) == 1,
-            _ => false,
-        }
-    }
-
     /// Physics time step, dt / substeps.
     pub fn physics_dt(&self) -> f64 {
         self.dt / f64::from(self.substeps)
