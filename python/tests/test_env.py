@@ -87,6 +87,23 @@ def test_the_human_window_reproduces_simulate():
     assert abs(info["distance"] - HUMAN_FINAL_DZ) > 1.0
 
 
+def test_every_bolus_and_bead_crosses_the_door():
+    """A scene of several boluses: `bolus_dz` per bolus and every bead, as the CLI reports them."""
+    scene = REPO / "plant" / "scenes" / "two-boluses.toml"
+    plant = Plant(str(scene))
+    beads = plant.beads
+    assert [b[0] for b in beads] == [0, 1, 1, 1]
+    assert [b[1] for b in beads] == [2.5, 2.0, 2.0, 2.0]
+    for _ in range(plant.steps):
+        plant.step(HUMAN_WINDOW)
+    each = plant.bolus_dz
+    assert len(each) == 2 and all(dz > 0.5 for dz in each), each
+    assert abs(plant.distance - sum(each) / 2) <= 1e-9
+    report = simulate("--scene", str(scene), "--policy", "human")
+    assert report["bolus_dz"] == pytest.approx(each, abs=1e-12)
+    assert abs(Plant().bolus_dz[0]) == 0.0
+
+
 def test_a_seeded_random_agent_matches_the_cli_replay(tmp_path):
     env = OesophagusEnv()
     env.action_space.seed(2026)
