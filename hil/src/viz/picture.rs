@@ -13,7 +13,8 @@ pub struct Snapshot {
     time: f64,
     /// (z wrapped, x, ring contracts) of the particles in the x-z section.
     wall: Vec<(f64, f64, bool)>,
-    bolus_z: f64,
+    /// (z wrapped, radius) of every bead of every bolus.
+    beads: Vec<(f64, f64)>,
 }
 
 impl Snapshot {
@@ -29,7 +30,9 @@ impl Snapshot {
             .filter(|(i, _)| i % n == 0 || (n.is_multiple_of(2) && i % n == n / 2))
             .map(|(i, p)| (p.z.rem_euclid(length), p.x, word.contracts((i / n) as u32)))
             .collect();
-        Snapshot { time: plant.time(), wall, bolus_z: plant.bolus_position().z.rem_euclid(length) }
+        let beads =
+            plant.beads().iter().map(|b| (b.position.z.rem_euclid(length), 0.5 * b.diameter)).collect();
+        Snapshot { time: plant.time(), wall, beads }
     }
 }
 
@@ -50,7 +53,7 @@ fn draw_tube_into(
 ) -> Result<(), OutputError> {
     let scene = plant.scene();
     let rows = snapshots.len().max(1);
-    let half = (scene.radius + scene.thickness).max(0.5 * scene.bolus_diameter) + 0.2;
+    let half = (scene.radius + scene.thickness).max(0.5 * widest(plant)) + 0.2;
     // Rows as tall as it takes for one length unit to span the same pixels
     // along z and x, so that circles are drawn to scale.
     // The x label area holds the tick labels and, below them, the axis name "z".
@@ -75,16 +78,18 @@ fn draw_tube_into(
             .map_err(|e| err(&e))?;
         chart.configure_mesh().disable_mesh().x_desc("z").y_desc("x").draw().map_err(|e| err(&e))?;
         let radius_px = |r: f64| (r * px_per_unit).round().max(1.0) as i32;
-        for shift in [-scene.length, 0.0, scene.length] {
-            let z = snap.bolus_z + shift;
-            if (z + 0.5 * scene.bolus_diameter) > 0.0 && (z - 0.5 * scene.bolus_diameter) < scene.length {
-                chart
-                    .draw_series(std::iter::once(Circle::new(
-                        (z, 0.0),
-                        radius_px(0.5 * scene.bolus_diameter),
-                        RGBColor(70, 130, 180).mix(0.6).filled(),
-                    )))
-                    .map_err(|e| err(&e))?;
+        for &(bead_z, r) in &snap.beads {
+            for shift in [-scene.length, 0.0, scene.length] {
+                let z = bead_z + shift;
+                if (z + r) > 0.0 && (z - r) < scene.length {
+                    chart
+                        .draw_series(std::iter::once(Circle::new(
+                            (z, 0.0),
+                            radius_px(r),
+                            RGBColor(70, 130, 180).mix(0.6).filled(),
+                        )))
+                        .map_err(|e| err(&e))?;
+                }
             }
         }
         chart
@@ -95,6 +100,11 @@ fn draw_tube_into(
             .map_err(|e| err(&e))?;
     }
     root.present().map_err(|e| err(&e))
+}
+
+/// The largest bead diameter of the plant's boluses (the shorthand's bolus_diameter for one).
+fn widest(plant: &Oesophagus) -> f64 {
+    plant.beads().iter().map(|b| b.diameter).fold(0.0, f64::max)
 }
 
 /// Seconds of animation per frame.
@@ -112,7 +122,7 @@ pub fn animate_tube(path: &Path, frames: &[Snapshot], plant: &Oesophagus) -> Res
 pub fn animation_svg(frames: &[Snapshot], plant: &Oesophagus) -> String {
     use std::fmt::Write as _;
     let scene = plant.scene();
-    let half = (scene.radius + scene.thickness).max(0.5 * scene.bolus_diameter) + 0.2;
+    let half = (scene.radius + scene.thickness).max(0.5 * widest(plant)) + 0.2;
     let (width, margin, top) = (900.0, 20.0, 50.0);
     let scale = (width - 2.0 * margin) / scene.length;
     let height = top + 2.0 * half * scale + 2.0 * margin;
@@ -164,16 +174,23 @@ pub fn animation_svg(frames: &[Snapshot], plant: &Oesophagus) -> String {
         scene.length * scale,
         2.0 * half * scale
     );
-    let bolus_r = 0.5 * scene.bolus_diameter * scale;
-    let _ = write!(
-        out,
-        "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"{bolus_r:.1}\" fill=\"rgb(70,130,180)\" fill-opacity=\"0.6\" \
-         id=\"bolus\">",
-        px(frames.first().map_or(0.0, |f| f.bolus_z)),
-        py(0.0)
-    );
-    animate(&mut out, "cx", &mut frames.iter().map(|f| format!("{:.1}", px(f.bolus_z))));
-    let _ = writeln!(out, "</circle>");
+    // Every bead of every bolus: the first is `bolus`, the others `bolus-bead-K`.
+    let beads = frames.iter().map(|f| f.beads.len()).min().unwrap_or(0);
+    for k in 0..beads {
+        let at = |f: &Snapshot| f.beads.get(k).copied().unwrap_or((0.0, 0.0));
+        let (z, r) = frames.first().map_or((0.0, 0.0), at);
+        let id = if k == 0 { "bolus".to_string() } else { format!("bolus-bead-{k}") };
+        let _ = write!(
+            out,
+            "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"{:.1}\" fill=\"rgb(70,130,180)\" fill-opacity=\"0.6\" \
+             id=\"{id}\">",
+            px(z),
+            py(0.0),
+            r * scale
+        );
+        animate(&mut out, "cx", &mut frames.iter().map(|f| format!("{:.1}", px(at(f).0))));
+        let _ = writeln!(out, "</circle>");
+    }
     let particles = frames.iter().map(|f| f.wall.len()).min().unwrap_or(0);
     let wall_r = (0.5 * scene.thickness * scale).max(1.0);
     for i in 0..particles {
