@@ -298,6 +298,10 @@ fn bad_flags_and_values_are_clear_errors() {
         ),
         (&["scene", "--set", "k_s=1e308"], &["`k_s` = 1e308", "1e-9 to 1e9"]),
         (
+            &["scene", "--set", "radius=1e9", "--set", "thickness=1e8"],
+            &["`thickness` = 100000000", "< length (8)"],
+        ),
+        (
             &["pil", "--fault", "corrupt@9999"],
             &["--fault", "step 9999", "beyond the run's 1200 control steps"],
         ),

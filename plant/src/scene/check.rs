@@ -111,6 +111,17 @@ impl Scene {
                 format!("< radius ({}), so the membrane has an inside", self.radius),
             ));
         }
+        if self.thickness >= self.length {
+            // No bolus diameter could pass the next check: the thickness is at fault, not the bolus.
+            return Err(out(
+                "thickness",
+                shown(self.thickness),
+                format!(
+                    "< length ({}), so a bolus fits between a ring and its periodic image",
+                    shown(self.length)
+                ),
+            ));
+        }
         let reach = self.bolus_diameter + self.thickness;
         if reach >= self.length {
             return Err(out(
