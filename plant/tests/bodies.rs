@@ -85,10 +85,9 @@ fn the_shorthand_is_one_bolus_and_tables_round_trip() {
 fn a_one_bead_table_is_the_shorthand_bit_for_bit() {
     for (z0, extra) in [("4.2", ""), ("4.05", "gamma_n = 0\n"), ("0.0", "integrator = \"tether_exact\"\n")] {
         let shorthand = Scene::from_toml_str(&format!("bolus_z0 = {z0}\n{extra}")).unwrap();
-        let table = Scene::from_toml_str(&format!(
-            "bolus_diameter = 1.0\nbolus_mass = 3.0\n{extra}[[bolus]]\ndiameter = 2.5\nmass = 12.0\nz0 = {z0}\n"
-        ))
-        .unwrap();
+        let table =
+            Scene::from_toml_str(&format!("{extra}[[bolus]]\ndiameter = 2.5\nmass = 12.0\nz0 = {z0}\n"))
+                .unwrap();
         let run = |scene: &Scene| {
             let mut plant = Oesophagus::new(scene).unwrap();
             let mut sensor = plant.sense();

@@ -37,6 +37,9 @@ pub enum SceneError {
     /// The text is not TOML (the parser's message, without its excerpt).
     #[error("scene: {}", .0.message())]
     Toml(Box<toml::de::Error>),
+    /// A shorthand bolus key given to a scene with `[[bolus]]` tables, which replace it.
+    #[error("scene key `{key}`: the scene has [[bolus]] tables, which replace the bolus_diameter, bolus_mass and bolus_z0 shorthand; set the tables' diameter, mass and z0 instead")]
+    ShorthandWithTables { key: &'static str },
     #[error("scene: the file has a [{FAMILY_TABLE}] table, so it describes a family of scenes: read it with Family")]
     FamilyFile,
     #[error("family key `{key}`: {reason}")]

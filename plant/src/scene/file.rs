@@ -49,6 +49,7 @@ impl Scene {
         if let Some(bad) = table.keys().find(|k| key(k).is_none() && *k != BOLUS_TABLE) {
             return Err(SceneError::UnknownKey(bad.clone()));
         }
+        let table_keys: Vec<String> = table.keys().cloned().collect();
         let mut merged = toml::Table::try_from(self).unwrap_or_default();
         for (key, value) in table {
             // Integers are fine where a float is expected (`k_s = 100`).
@@ -68,13 +69,35 @@ impl Scene {
         }
         let scene: Scene =
             toml::Value::Table(merged).try_into().map_err(|e| SceneError::Toml(Box::new(e)))?;
+        // With tables the shorthand is not read: a value given for it would be silently dropped.
+        if !scene.bolus.is_empty() {
+            if let Some(key) = SHORTHAND.iter().find(|k| table_keys.iter().any(|t| t == *k)) {
+                return Err(SceneError::ShorthandWithTables { key });
+            }
+        }
         scene.validate()?;
         Ok(scene)
     }
 
     /// The scene as TOML, every key, in file order (what `peristalsis scene` prints).
     pub fn to_toml(&self) -> String {
-        toml::to_string(self).unwrap_or_default()
+        let text = toml::to_string(self).unwrap_or_default();
+        if self.bolus.is_empty() {
+            return text;
+        }
+        // With tables the shorthand is not read, so it is not written either
+        // (and the file reads back: a shorthand key beside tables is refused).
+        let mut top = true;
+        let mut kept = String::with_capacity(text.len());
+        for line in text.lines() {
+            top &= !line.starts_with('[');
+            let key = line.split('=').next().unwrap_or_default().trim();
+            if !(top && SHORTHAND.contains(&key)) {
+                kept.push_str(line);
+                kept.push('\n');
+            }
+        }
+        kept
     }
 }
 
@@ -82,6 +105,9 @@ impl Scene {
 pub(crate) fn parse_table(text: &str) -> Result<toml::Table, SceneError> {
     text.parse().map_err(|e| SceneError::Toml(Box::new(e)))
 }
+
+/// The one-bolus shorthand keys, which `[[bolus]]` tables replace.
+const SHORTHAND: [&str; 3] = ["bolus_diameter", "bolus_mass", "bolus_z0"];
 
 /// `error`, found in the file at `path`.
 pub(crate) fn in_file(path: &Path, error: SceneError) -> SceneError {

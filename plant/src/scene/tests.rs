@@ -148,3 +148,19 @@ fn a_file_error_keeps_its_cause_as_the_source() {
     assert!(cause.starts_with("scene key `k_s` = -1: must be"), "{cause}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A scene with `[[bolus]]` tables prints without the shorthand it does not
+/// read, reads back equal, and refuses a shorthand value that would be dropped.
+#[test]
+fn tables_replace_the_shorthand_in_and_out() {
+    let text = "rings = 32\nlength = 12.8\n[[bolus]]\ndiameter = 2.5\nmass = 12.0\nz0 = 3.4\n";
+    let s = Scene::from_toml_str(text).unwrap();
+    let printed = s.to_toml();
+    assert!(!printed.contains("bolus_z0") && printed.contains("[[bolus]]"), "{printed}");
+    assert_eq!(Scene::from_toml_str(&printed).unwrap(), s);
+    for key in ["bolus_z0=3.0", "bolus_mass=2.0", "bolus_diameter=2.0"] {
+        let e = s.with_override(key).unwrap_err().to_string();
+        assert!(e.contains("[[bolus]] tables") && e.contains(key.split('=').next().unwrap()), "{e}");
+    }
+    assert!(Scene::from_toml_str(&format!("bolus_z0 = 3.0\n{text}")).is_err());
+}
