@@ -206,16 +206,50 @@ fn family_draws_never_overlap() {
     assert!(Family::from_toml_str(&narrow).unwrap_err().to_string().contains("its own cell"));
 }
 
-/// The LAMMPS export refuses `[[bolus]]` tables with its typed error (for now).
+/// The LAMMPS export holds one atom per bead, a type per bolus and a
+/// harmonic bond per neighbouring pair (K = k_b / 2, r0 = spacing); the
+/// window driver refuses bonded beads with its typed error (for now).
 #[test]
-fn lammps_refuses_bolus_tables_for_now() {
-    let plant = Oesophagus::new(&tube(TWO).unwrap()).unwrap();
+fn lammps_export_has_every_bead_and_bond() {
+    use plant::lammps::{export, Actuation, LammpsError};
+    let scene = tube(&format!("{SOFT}[[bolus]]\ndiameter = 2.0\nmass = 8.0\nz0 = 11.0\n")).unwrap();
+    let plant = Oesophagus::new(&scene).unwrap();
     let dir = std::env::temp_dir().join(format!("bodies-lammps-{}", std::process::id()));
-    let err = plant::lammps::export(&plant, &plant::lammps::Actuation::Fixed(ActuatorWord::RELAXED), &dir)
-        .unwrap_err();
-    assert!(
-        matches!(err, plant::lammps::LammpsError::BolusTables { tables: 2, boluses: 2, beads: 2 }),
-        "{err}"
-    );
+    let e = export(&plant, &Actuation::Fixed(ActuatorWord::RELAXED), &dir).unwrap();
+    let data = std::fs::read_to_string(dir.join("data.lammps")).unwrap();
+    let membrane = (scene.rings * scene.particles_per_ring) as usize;
+    assert!(data.contains(&format!("{} atoms\n5 atom types\n", membrane + 4)), "{data:.300}");
+    assert!(data.contains("2 bonds\n1 bond types\n"));
+    assert!(data.contains(&format!(
+        "\nBonds\n\n1 1 {} {}\n2 1 {} {}\n",
+        membrane + 1,
+        membrane + 2,
+        membrane + 2,
+        membrane + 3
+    )));
+    let bead_types: Vec<&str> = data
+        .lines()
+        .filter(|l| l.split_whitespace().count() == 8)
+        .filter_map(|l| l.split_whitespace().nth(1))
+        .skip(membrane)
+        .collect();
+    assert_eq!(bead_types, ["2", "3", "4", "5"], "a type per bead");
+    let deck = std::fs::read_to_string(&e.input).unwrap();
+    for line in [
+        "atom_style hybrid sphere bond",
+        "bond_style harmonic",
+        "bond_coeff 1 100.0 1.25",
+        "set type 4 mass 4.0",
+        "set type 5 mass 8.0",
+        "group bolus type 2:5",
+        "group bolus1 type 2:4",
+        "group bolus2 type 5",
+        "neigh_modify exclude type 2 3\nneigh_modify exclude type 3 4\n",
+        "special_bonds lj/coul 0.0 1.0 1.0",
+    ] {
+        assert!(deck.contains(line), "deck lacks `{line}`");
+    }
+    let err = export(&plant, &Actuation::Window(controller::Window::HUMAN), &dir).unwrap_err();
+    assert!(matches!(err, LammpsError::Bodies { boluses: 2, beads: 4, .. }), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }

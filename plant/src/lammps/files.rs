@@ -8,6 +8,15 @@ use crate::scene::{Integrator, Scene};
 use controller::{Window, WINDOW_LEN};
 use std::fmt::Write as _;
 
+/// The deck's lines for bonded beads, before the data file is read: bonded
+/// pairs do not touch (their pair force is left out, as the plant leaves
+/// out their contact); second neighbours do. LAMMPS 20210929's granular
+/// (size) neighbour lists ignore `special_bonds` (measured: a bonded pair
+/// still pushed), so every bead has its own atom type and the deck excludes
+/// the type pair of each bond; `special_bonds` says the same for a LAMMPS
+/// that honours it.
+const BONDED: &str = "special_bonds lj/coul 0.0 1.0 1.0\nbond_style harmonic\n";
+
 /// Where each scene key goes in the files, or why it needs none; refuses
 /// what LAMMPS cannot run. The destructuring is exhaustive: a new scene key
 /// does not compile until it is sorted here (and plant/tests/lammps_export.rs
@@ -34,16 +43,8 @@ pub(super) fn exportable(scene: &Scene) -> Result<(), LammpsError> {
         integrator,            // LAMMPS's fix nve is velocity Verlet: anything else is refused
         unsafe_step: _,        // applied by the plant when built: its substeps are exported
         sensor: _,             // the coupling's sensor (a window acts on the firing ring alone)
-        bolus,                 // not yet: refused
+        bolus: _,              // one atom type per bolus, one atom per bead, a bond type per bonded bolus
     } = scene;
-    if !bolus.is_empty() {
-        let boluses = scene.boluses();
-        return Err(LammpsError::BolusTables {
-            tables: bolus.len(),
-            boluses: boluses.len(),
-            beads: boluses.iter().map(|b| b.beads).sum(),
-        });
-    }
     if *integrator != Integrator::Verlet {
         return Err(LammpsError::Invalid(
             "LAMMPS integrates with velocity Verlet (fix nve); set integrator = \"verlet\" to export or run it"
@@ -59,21 +60,54 @@ pub(super) fn ring_ids(scene: &Scene, k: u32) -> String {
     format!("{}:{}", k * n + 1, (k + 1) * n)
 }
 
-/// Half-width of the box in x and y: the tube, bulged by the bolus, with room to spare.
+/// Half-width of the box in x and y: the tube, bulged by the widest bolus, with room to spare.
 fn half_width(scene: &Scene) -> f64 {
-    2.0 * (scene.radius + scene.bolus_diameter + scene.thickness)
+    let widest = scene.boluses().iter().map(|b| b.diameter).fold(0.0, f64::max);
+    2.0 * (scene.radius + widest + scene.thickness)
+}
+
+/// The bonds of the export: (bond type, first atom ID, second atom ID), the
+/// beads' IDs following the membrane's; bolus `i`'s bonds have the type of
+/// its place among the boluses with bonds. Empty: the deck has no bonds at all.
+pub(super) fn bonds(scene: &Scene) -> Vec<(usize, usize, usize)> {
+    let mut id = (scene.rings * scene.particles_per_ring) as usize;
+    let mut out = Vec::new();
+    let mut kind = 0;
+    for spec in scene.boluses() {
+        if spec.beads > 1 {
+            kind += 1;
+            for j in 1..spec.beads as usize {
+                out.push((kind, id + j, id + j + 1));
+            }
+        }
+        id += spec.beads as usize;
+    }
+    out
+}
+
+/// Atom types `first` to `last` as a LAMMPS type list (`2`, `2:4`).
+fn types(first: usize, last: usize) -> String {
+    if first == last {
+        first.to_string()
+    } else {
+        format!("{first}:{last}")
+    }
 }
 
 pub(super) fn data_file(scene: &Scene, start: &Oesophagus) -> String {
     let anchors = start.anchors();
-    let bolus = start.bolus_position();
+    let beads = start.beads();
+    let bonds = bonds(scene);
     let b = half_width(scene);
     let mut s = String::new();
     let _ = writeln!(
         s,
         "LAMMPS data file: peristalsis scene (membrane at its anchors), written by plant::lammps\n"
     );
-    let _ = writeln!(s, "{} atoms\n2 atom types\n", anchors.len() + 1);
+    let _ = writeln!(s, "{} atoms\n{} atom types\n", anchors.len() + beads.len(), 1 + beads.len());
+    if let Some(&(kinds, _, _)) = bonds.last() {
+        let _ = writeln!(s, "{} bonds\n{kinds} bond types\n", bonds.len());
+    }
     let _ = writeln!(
         s,
         "{} {} xlo xhi\n{} {} ylo yhi\n0 {} zlo zhi\n",
@@ -83,21 +117,32 @@ pub(super) fn data_file(scene: &Scene, start: &Oesophagus) -> String {
         num(b),
         num(scene.length)
     );
-    let _ = writeln!(s, "Atoms # sphere\n");
+    // Without bonds `atom_style sphere` (id type diameter density x y z); with bonds
+    // `hybrid sphere bond` (id type x y z diameter density molecule, the molecule the bolus).
+    let hybrid = !bonds.is_empty();
+    let _ = writeln!(s, "Atoms # {}\n", if hybrid { "hybrid" } else { "sphere" });
     // Density 1: the masses are set exactly with `set type T mass` in the deck.
+    let mut atom = |id: usize, kind: usize, d: f64, x: f64, y: f64, z: f64, molecule: usize| {
+        let _ = if hybrid {
+            writeln!(s, "{id} {kind} {} {} {} {} 1 {molecule}", num(x), num(y), num(z), num(d))
+        } else {
+            writeln!(s, "{id} {kind} {} 1 {} {} {}", num(d), num(x), num(y), num(z))
+        };
+    };
     for (i, a) in anchors.iter().enumerate() {
-        let _ = writeln!(s, "{} 1 {} 1 {} {} {}", i + 1, num(scene.thickness), num(a.x), num(a.y), num(a.z));
+        atom(i + 1, 1, scene.thickness, a.x, a.y, a.z, 0);
     }
-    let zb = bolus.z.rem_euclid(scene.length);
-    let _ = writeln!(
-        s,
-        "{} 2 {} 1 {} {} {}",
-        anchors.len() + 1,
-        num(scene.bolus_diameter),
-        num(bolus.x),
-        num(bolus.y),
-        num(zb)
-    );
+    for (i, bead) in beads.iter().enumerate() {
+        let p = bead.position;
+        let z = p.z.rem_euclid(scene.length);
+        atom(anchors.len() + i + 1, i + 2, bead.diameter, p.x, p.y, z, bead.bolus + 1);
+    }
+    if !bonds.is_empty() {
+        let _ = writeln!(s, "\nBonds\n");
+        for (i, (kind, a, b)) in bonds.iter().enumerate() {
+            let _ = writeln!(s, "{} {kind} {a} {b}", i + 1);
+        }
+    }
     s
 }
 
@@ -128,7 +173,10 @@ pub(super) fn start_file(scene: &Scene, start: &Oesophagus) -> String {
     for (i, (x, v)) in start.membrane_positions().iter().zip(start.membrane_velocities().iter()).enumerate() {
         line(i + 1, *x, *v);
     }
-    line(start.membrane_positions().len() + 1, start.bolus_position(), start.bolus_velocity());
+    let first = start.membrane_positions().len() + 1;
+    for (i, bead) in start.beads().iter().enumerate() {
+        line(first + i, bead.position, bead.velocity);
+    }
     s
 }
 
@@ -138,6 +186,33 @@ pub(super) fn deck(scene: &Scene, actuation: &Actuation) -> String {
     // Skin: membrane particles move a small fraction of the ring spacing per step; the lists are
     // rebuilt whenever anything moved half of it (`check yes`), so this only affects speed.
     let skin = 0.5 * scene.thickness;
+    let boluses = scene.boluses();
+    let bonded = boluses.iter().any(|b| b.beads > 1);
+    // Bead k (in bolus order) is atom type k + 2; every bead is in the group
+    // `bolus`, and (several boluses) bolus i's in `bolus<i+1>`.
+    let mut masses = String::new();
+    let mut groups = String::new();
+    let mut first = 2;
+    for (i, spec) in boluses.iter().enumerate() {
+        let last = first + spec.beads as usize - 1;
+        for t in first..=last {
+            let _ = writeln!(masses, "set type {t} mass {}", num(spec.bead_mass()));
+        }
+        if boluses.len() > 1 {
+            let _ = writeln!(groups, "group bolus{} type {}", i + 1, types(first, last));
+        }
+        first = last + 1;
+    }
+    // Bond type k: the k-th bolus with bonds; LAMMPS's harmonic energy is K (r - r0)^2.
+    for (k, spec) in boluses.iter().filter(|b| b.beads > 1).enumerate() {
+        let _ = writeln!(masses, "bond_coeff {} {} {}", k + 1, num(0.5 * spec.bond_k), num(spec.spacing));
+    }
+    groups.insert_str(0, &format!("group bolus type {}\n", types(2, first - 1)));
+    let membrane = (scene.rings * n) as usize;
+    let mut unbonded = String::new();
+    for (_, a, b) in bonds(scene) {
+        let _ = writeln!(unbonded, "neigh_modify exclude type {} {}", a - membrane + 1, b - membrane + 1);
+    }
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -156,21 +231,22 @@ pub(super) fn deck(scene: &Scene, actuation: &Actuation) -> String {
         "units lj\n\
          dimension 3\n\
          boundary f f p\n\
-         atom_style sphere\n\
+         atom_style {style}\n\
          atom_modify map array\n\
          comm_modify vel yes\n\
          newton on\n\
-         read_data data.lammps\n\
+         {bonded}read_data data.lammps\n\
          set type 1 mass {m}\n\
-         set type 2 mass {mb}\n\
+         {masses}\
          group membrane type 1\n\
-         group bolus type 2\n\
+         {groups}\
          \n\
          # Hertz normal contact only: kt = 0, gammat = 0, xmu = 0, dampflag 0\n\
          pair_style gran/hertz/history {kn} 0.0 {gn} 0.0 0.0 0\n\
          pair_coeff * *\n\
          neighbor {skin} bin\n\
          neigh_modify every 1 delay 0 check yes exclude type 1 1\n\
+         {unbonded}\
          \n\
          # tethers: rest positions = the atoms' positions now (the anchors), then the start state\n\
          fix tether membrane spring/self {ks} xyz\n\
@@ -183,7 +259,11 @@ pub(super) fn deck(scene: &Scene, actuation: &Actuation) -> String {
          variable cfx atom -{c}/sqrt(x*x+y*y)*x\n\
          variable cfy atom -{c}/sqrt(x*x+y*y)*y\n",
         m = num(scene.particle_mass),
-        mb = num(scene.bolus_mass),
+        style = if bonded { "hybrid sphere bond" } else { "sphere" },
+        bonded = if bonded { BONDED } else { "" },
+        masses = masses,
+        groups = groups,
+        unbonded = unbonded,
         kn = num(scene.k_n),
         gn = num(scene.gamma_n),
         skin = num(skin),
@@ -193,7 +273,8 @@ pub(super) fn deck(scene: &Scene, actuation: &Actuation) -> String {
     );
     // The bolus neighbours every membrane particle in reach: above LAMMPS's default of 2000
     // neighbours per atom (a finer tube) the lists must be allowed to hold them all.
-    let atoms = u64::from(scene.rings) * u64::from(n) + 1;
+    let beads: u64 = boluses.iter().map(|b| u64::from(b.beads)).sum();
+    let atoms = u64::from(scene.rings) * u64::from(n) + beads;
     if atoms > 2000 {
         let _ = writeln!(s, "neigh_modify one {atoms} page {}", (20 * atoms).max(100_000));
     }
@@ -216,20 +297,41 @@ pub(super) fn deck(scene: &Scene, actuation: &Actuation) -> String {
         "fix contraction contract addforce v_cfx v_cfy 0.0\n\
          \n\
          thermo 0\n\
-         thermo_style custom step pe ke\n\
-         # bolus centre, unwrapped\n\
-         compute bzu bolus property/atom zu\n\
-         compute bz bolus reduce sum c_bzu\n\
-         variable bz equal c_bz\n\
-         variable bzs format bz %.17g\n\
-         variable st equal step"
+         thermo_style custom step pe ke"
     );
+    let printed = if beads == 1 {
+        let _ = writeln!(
+            s,
+            "# bolus centre, unwrapped\n\
+             compute bzu bolus property/atom zu\n\
+             compute bz bolus reduce sum c_bzu\n\
+             variable bz equal c_bz\n\
+             variable bzs format bz %.17g"
+        );
+        "${bzs}".to_string()
+    } else {
+        let _ = writeln!(
+            s,
+            "# every bolus's centre (the mean of its beads'), unwrapped\ncompute bzu bolus property/atom zu"
+        );
+        let mut printed = Vec::new();
+        for i in 1..=boluses.len() {
+            let group = if boluses.len() > 1 { format!("bolus{i}") } else { "bolus".into() };
+            let _ = writeln!(
+                s,
+                "compute bz{i} {group} reduce ave c_bzu\nvariable bz{i} equal c_bz{i}\nvariable bzs{i} format bz{i} %.17g"
+            );
+            printed.push(format!("${{bzs{i}}}"));
+        }
+        printed.join(" ")
+    };
+    let _ = writeln!(s, "variable st equal step");
     match actuation {
         Actuation::Fixed(_) => {
             let _ = writeln!(
                 s,
                 "\n# one control period = {sub} steps; the bolus z every period, step 0 first\n\
-                 fix trajectory all print {sub} \"${{st}} ${{bzs}}\" file trajectory.txt screen no title \"# step zu (bolus, unwrapped)\"\n\
+                 fix trajectory all print {sub} \"${{st}} {printed}\" file trajectory.txt screen no title \"# step zu (bolus, unwrapped)\"\n\
                  run {total}",
                 sub = scene.substeps,
                 total = u64::from(scene.steps) * u64::from(scene.substeps),

@@ -99,8 +99,10 @@ pub struct Export {
 /// What one LAMMPS run gave.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Run {
-    /// The bolus's unwrapped z at the start and after every control step (`steps + 1` values).
+    /// The (first) bolus's unwrapped z at the start and after every control step (`steps + 1` values).
     pub trajectory: Vec<f64>,
+    /// Every bolus's centre (the mean of its beads'), unwrapped z, as `trajectory`; bolus by bolus.
+    pub boluses: Vec<Vec<f64>>,
     /// Wall time of the whole process (LAMMPS start-up, reading, runs; Python too for a driver).
     pub wall_seconds: f64,
     /// Sum of LAMMPS's own "Loop time" over the runs in the log (the time stepping alone).
@@ -114,13 +116,10 @@ pub enum LammpsError {
     Io { path: PathBuf, source: std::io::Error },
     #[error("export: {0}")]
     Invalid(String),
-    /// The scene has `[[bolus]]` tables: the deck holds the shorthand's one
-    /// rigid bolus only, for now.
-    #[error(
-        "export: the scene has {tables} [[bolus]] table(s) ({boluses} bolus(es), {beads} bead(s)): \
-         LAMMPS runs the one bolus of bolus_diameter, bolus_mass and bolus_z0 only, not yet [[bolus]] tables"
-    )]
-    BolusTables { tables: usize, boluses: usize, beads: u32 },
+    /// The scene has several boluses or bonded beads, which the window driver
+    /// and the in-process plant do not run yet (the fixed-word deck does).
+    #[error("{what}: the scene has {boluses} bolus(es) of {beads} bead(s) in all: it runs one rigid bolus only, for now (a fixed word's deck runs them all)")]
+    Bodies { what: &'static str, boluses: usize, beads: u32 },
     /// The program ran, and said LAMMPS is missing (`reason`: its words).
     #[error("{INSTALL_HINT} (cannot start `{program}`: {reason})")]
     NotInstalled { program: String, reason: String },
@@ -184,6 +183,16 @@ fn deck_writer<'a>(
     Ok(write)
 }
 
+/// Refuses several boluses or bonded beads for `what` (not yet coupled).
+fn one_body(scene: &crate::Scene, what: &'static str) -> Result<(), LammpsError> {
+    let boluses = scene.boluses();
+    let beads: u32 = boluses.iter().map(|b| b.beads).sum();
+    if beads > 1 {
+        return Err(LammpsError::Bodies { what, boluses: boluses.len(), beads });
+    }
+    Ok(())
+}
+
 /// [`export`] with non-default [`Options`].
 pub fn export_with(
     start: &Oesophagus,
@@ -197,6 +206,7 @@ pub fn export_with(
     let driver = match actuation {
         Actuation::Fixed(_) => None,
         Actuation::Window(window) => {
+            one_body(scene, "the window driver")?;
             let path = write("driver.py", &driver(scene, *window, options))?;
             #[cfg(unix)]
             {
@@ -221,6 +231,7 @@ pub fn export_with(
 /// through [`Coupling::read`]. Only exact from a fresh `Oesophagus::new`.
 pub fn export_coupled(start: &Oesophagus, dir: &Path) -> Result<PathBuf, LammpsError> {
     let scene = start.scene();
+    one_body(scene, "the in-process LAMMPS plant")?;
     let write = deck_writer(start, dir)?;
     write("in.lammps", &deck(scene, &Actuation::Window(Window::HUMAN)))?;
     write("coupling.toml", &Coupling::for_export(scene).to_toml())
@@ -234,12 +245,13 @@ pub fn open_export(start: &Oesophagus, dir: &Path) -> Result<LammpsPlant, Lammps
     LammpsPlant::open(&coupling, Some(&dir.join("log.lammps")))
 }
 
-/// Reads a trajectory file ("step z" lines, `#` comments): the bolus z per control step.
-pub fn read_trajectory(path: &Path) -> Result<Vec<f64>, LammpsError> {
+/// Reads a trajectory file ("step z.." lines, one z per bolus, `#` comments): per control
+/// step, every bolus's z.
+pub fn read_trajectory(path: &Path) -> Result<Vec<Vec<f64>>, LammpsError> {
     let text = std::fs::read_to_string(path).map_err(io(path))?;
     let bad =
         |line: usize, reason: String| LammpsError::Trajectory { path: path.to_path_buf(), line, reason };
-    let mut out = Vec::new();
+    let mut out: Vec<Vec<f64>> = Vec::new();
     let mut last_step: Option<u64> = None;
     for (i, line) in text.lines().enumerate() {
         let line = line.trim();
@@ -247,19 +259,26 @@ pub fn read_trajectory(path: &Path) -> Result<Vec<f64>, LammpsError> {
             continue;
         }
         let mut fields = line.split_whitespace();
-        let (Some(step), Some(z), None) = (fields.next(), fields.next(), fields.next()) else {
-            return Err(bad(i + 1, format!("expected `step z`, got `{line}`")));
-        };
+        let step = fields.next().unwrap_or_default();
+        let zs: Vec<&str> = fields.collect();
+        if zs.is_empty() || out.first().is_some_and(|first| first.len() != zs.len()) {
+            let want = out.first().map_or("one or more".into(), |f| f.len().to_string());
+            return Err(bad(i + 1, format!("expected `step` and {want} z, got `{line}`")));
+        }
         let step: u64 = step.parse().map_err(|e| bad(i + 1, format!("step `{step}`: {e}")))?;
-        let z: f64 = z.parse().map_err(|e| bad(i + 1, format!("z `{z}`: {e}")))?;
         if last_step.is_some_and(|s| step <= s) {
             return Err(bad(i + 1, format!("step {step} does not follow step {}", last_step.unwrap_or(0))));
         }
-        if !z.is_finite() {
-            return Err(bad(i + 1, format!("z = {z}: the run blew up")));
+        let mut row = Vec::with_capacity(zs.len());
+        for z in zs {
+            let z: f64 = z.parse().map_err(|e| bad(i + 1, format!("z `{z}`: {e}")))?;
+            if !z.is_finite() {
+                return Err(bad(i + 1, format!("z = {z}: the run blew up")));
+            }
+            row.push(z);
         }
         last_step = Some(step);
-        out.push(z);
+        out.push(row);
     }
     Ok(out)
 }
@@ -342,15 +361,18 @@ pub fn run(export: &Export) -> Result<Run, LammpsError> {
             message: message.join(" | "),
         });
     }
-    let trajectory = read_trajectory(&export.trajectory)?;
-    if trajectory.len() != export.steps as usize + 1 {
+    let rows = read_trajectory(&export.trajectory)?;
+    if rows.len() != export.steps as usize + 1 {
         return Err(LammpsError::Trajectory {
             path: export.trajectory.clone(),
             line: 0,
-            reason: format!("{} entries, expected steps + 1 = {}", trajectory.len(), export.steps + 1),
+            reason: format!("{} entries, expected steps + 1 = {}", rows.len(), export.steps + 1),
         });
     }
-    Ok(Run { trajectory, wall_seconds, loop_seconds: loop_seconds(&log) })
+    let count = rows.first().map_or(0, Vec::len);
+    let boluses: Vec<Vec<f64>> = (0..count).map(|i| rows.iter().map(|r| r[i]).collect()).collect();
+    let trajectory = boluses.first().cloned().unwrap_or_default();
+    Ok(Run { trajectory, boluses, wall_seconds, loop_seconds: loop_seconds(&log) })
 }
 
 /// Sum of "Loop time of T on P procs for N steps" over a LAMMPS log.
@@ -387,8 +409,10 @@ mod tests {
         let py = std::fs::read_to_string(w.driver.unwrap()).unwrap();
         assert!(py.contains("WINDOW_BITS = (0, 1)") && !py.contains(DRIVER_PARAMS));
         std::fs::write(&e.trajectory, "# step zu\n0 4.2\n1 4.25\n").unwrap();
-        assert_eq!(read_trajectory(&e.trajectory).unwrap(), vec![4.2, 4.25]);
+        assert_eq!(read_trajectory(&e.trajectory).unwrap(), vec![vec![4.2], vec![4.25]]);
         std::fs::write(&e.trajectory, "0 4.2\n0 4.3\n").unwrap();
+        assert!(read_trajectory(&e.trajectory).is_err());
+        std::fs::write(&e.trajectory, "0 4.2 7.5\n1 4.3\n").unwrap();
         assert!(read_trajectory(&e.trajectory).is_err());
         assert_eq!(
             loop_seconds("x\nLoop time of 0.5 on 1 procs for 4 steps\nLoop time of 0.25 on 1 procs"),
