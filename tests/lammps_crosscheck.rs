@@ -145,3 +145,52 @@ fn window_setup_every_step_is_a_different_convention() {
         case.agreement
     );
 }
+
+/// Three rigid boluses of two sizes on the paper's tube, pushed by rings
+/// behind each: every bolus's centre agrees per step (relative to its travel).
+fn three_boluses() -> Scene {
+    Scene::from_toml_str(
+        "rings = 32\nlength = 12.8\nsteps = 120\n\
+         [[bolus]]\ndiameter = 2.5\nmass = 12.0\nz0 = 2.2\n\
+         [[bolus]]\ndiameter = 2.0\nmass = 8.0\nz0 = 6.6\n\
+         [[bolus]]\ndiameter = 2.5\nmass = 12.0\nz0 = 10.6\n",
+    )
+    .unwrap()
+}
+
+/// The soft bolus of plant/scenes/two-boluses.toml alone: three beads on harmonic bonds.
+fn soft_bolus() -> Scene {
+    Scene::from_toml_str(
+        "rings = 32\nlength = 12.8\nsteps = 120\nunsafe_step = \"substep\"\n\
+         [[bolus]]\ndiameter = 2.0\nmass = 9.0\nz0 = 6.4\nbeads = 3\nbond_k = 100.0\n",
+    )
+    .unwrap()
+}
+
+/// Per-step agreement relative to the travel, for the bodies' scenes.
+const MAX_STEP_REL: f64 = 1e-9;
+
+fn check_bodies(name: &str, scene: &Scene, actuation: Actuation) -> Case {
+    let case = check(name, scene, actuation);
+    assert!(case.agreement.max_step_rel <= MAX_STEP_REL, "{name}: {:?}", case.agreement);
+    assert_eq!(case.lammps.boluses.len(), scene.boluses().len(), "{name}: a trajectory per bolus");
+    case
+}
+
+#[test]
+fn three_rigid_boluses() {
+    if !lammps_or_skip() {
+        return;
+    }
+    let case = check_bodies("3 boluses, rings 3,4,14,15,25", &three_boluses(), rings(&[3, 4, 14, 15, 25]));
+    assert!(case.plant.boluses.iter().all(|z| z[z.len() - 1] - z[0] > 0.1), "every bolus moves forward");
+}
+
+#[test]
+fn three_bead_bonded_bolus() {
+    if !lammps_or_skip() {
+        return;
+    }
+    let case = check_bodies("3-bead bolus, rings 11,12,13", &soft_bolus(), rings(&[11, 12, 13]));
+    assert!(case.agreement.final_dz_plant > 0.1, "the soft bolus moves forward: {:?}", case.agreement);
+}

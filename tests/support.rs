@@ -8,7 +8,10 @@ use std::time::Instant;
 
 /// One plant episode: the bolus's z at the start and after every control step.
 pub struct PlantRun {
+    /// The (first) bolus's z.
     pub trajectory: Vec<f64>,
+    /// Every bolus's centre z (the mean of its beads'), bolus by bolus.
+    pub boluses: Vec<Vec<f64>>,
     /// Wall time of the stepping alone (not the start-up relaxation).
     pub seconds: f64,
 }
@@ -20,6 +23,8 @@ pub fn plant_episode(start: &Oesophagus, actuation: &Actuation) -> PlantRun {
     let steps = plant.scene().steps as usize;
     let mut trajectory = Vec::with_capacity(steps + 1);
     trajectory.push(plant.bolus_position().z);
+    let count = plant.bolus_count();
+    let mut boluses: Vec<Vec<f64>> = (0..count).map(|i| vec![plant.bolus_z_of(i)]).collect();
     let started = Instant::now();
     let mut sensor = plant.sense();
     for _ in 0..steps {
@@ -29,8 +34,11 @@ pub fn plant_episode(start: &Oesophagus, actuation: &Actuation) -> PlantRun {
         };
         sensor = plant.step(word).expect("the cross-check scenes are stable").sensor;
         trajectory.push(plant.bolus_position().z);
+        for (i, z) in boluses.iter_mut().enumerate() {
+            z.push(plant.bolus_z_of(i));
+        }
     }
-    PlantRun { trajectory, seconds: started.elapsed().as_secs_f64() }
+    PlantRun { trajectory, boluses, seconds: started.elapsed().as_secs_f64() }
 }
 
 /// How two bolus trajectories agree.
@@ -42,6 +50,25 @@ pub struct Agreement {
     pub final_dz_rel: f64,
     /// Largest |z_lammps - z_plant| over the control steps.
     pub max_step_abs: f64,
+    /// `max_step_abs` over the bolus's largest travel from its start (the
+    /// per-step difference relative to how far the bolus went).
+    pub max_step_rel: f64,
+}
+
+/// [`compare`] for every bolus: the worst of each measure (the final dz
+/// are the means over the boluses, as the plant's `final_dz`).
+pub fn compare_boluses(plant: &[Vec<f64>], lammps: &[Vec<f64>]) -> Agreement {
+    assert_eq!(plant.len(), lammps.len(), "bolus counts differ");
+    let each: Vec<Agreement> = plant.iter().zip(lammps).map(|(p, l)| compare(p, l)).collect();
+    let mean = |f: fn(&Agreement) -> f64| each.iter().map(f).sum::<f64>() / each.len() as f64;
+    let worst = |f: fn(&Agreement) -> f64| each.iter().map(f).fold(0.0, f64::max);
+    Agreement {
+        final_dz_plant: mean(|a| a.final_dz_plant),
+        final_dz_lammps: mean(|a| a.final_dz_lammps),
+        final_dz_rel: worst(|a| a.final_dz_rel),
+        max_step_abs: worst(|a| a.max_step_abs),
+        max_step_rel: worst(|a| a.max_step_rel),
+    }
 }
 
 pub fn compare(plant: &[f64], lammps: &[f64]) -> Agreement {
@@ -50,7 +77,9 @@ pub fn compare(plant: &[f64], lammps: &[f64]) -> Agreement {
     let final_dz_lammps = lammps[lammps.len() - 1] - lammps[0];
     let final_dz_rel = (final_dz_lammps - final_dz_plant).abs() / final_dz_plant.abs();
     let max_step_abs = plant.iter().zip(lammps).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    Agreement { final_dz_plant, final_dz_lammps, final_dz_rel, max_step_abs }
+    let travel = plant.iter().map(|z| (z - plant[0]).abs()).fold(0.0, f64::max);
+    let max_step_rel = max_step_abs / travel;
+    Agreement { final_dz_plant, final_dz_lammps, final_dz_rel, max_step_abs, max_step_rel }
 }
 
 /// Set (to 1) where the external tools must be present: CI sets it, so a
@@ -94,14 +123,15 @@ pub fn crosscheck(name: &str, scene: &Scene, actuation: Actuation, options: lamm
     let dir = scratch_dir(name);
     let export = lammps::export_with(&start, &actuation, &dir, &options).expect("export");
     let run = lammps::run(&export).unwrap_or_else(|e| panic!("{name}: {e}"));
-    let agreement = compare(&plant.trajectory, &run.trajectory);
+    let agreement = compare_boluses(&plant.boluses, &run.boluses);
     println!(
-        "{name:<28} final_dz plant {:+.12} lammps {:+.12}  rel {:.2e}  max|dz_step| {:.2e}  \
+        "{name:<28} final_dz plant {:+.12} lammps {:+.12}  rel {:.2e}  max|dz_step| {:.2e} ({:.2e} rel)  \
          | LAMMPS wall {:.3} s (loop {:.3} s)  plant {:.4} s",
         agreement.final_dz_plant,
         agreement.final_dz_lammps,
         agreement.final_dz_rel,
         agreement.max_step_abs,
+        agreement.max_step_rel,
         run.wall_seconds,
         run.loop_seconds.unwrap_or(f64::NAN),
         plant.seconds,
