@@ -61,6 +61,10 @@ pub struct Coupling {
     pub radius: f64,
     /// The bolus group (its centre of mass's unwrapped z is the bolus position).
     pub bolus: String,
+    /// Several boluses: each one's group, in order (its centre of mass is its
+    /// position; the plant's position is their mean). Empty: `bolus` is the one.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub boluses: Vec<String>,
     /// The group the deck's contraction `fix addforce` acts on.
     pub contract: String,
     /// The atom variables of that fix's force (x, y, z; "" for none).
@@ -154,7 +158,8 @@ impl Coupling {
                 }
             }
         }
-        for (field, id) in [("bolus", &self.bolus), ("contract", &self.contract)] {
+        let boluses = self.boluses.iter().map(|b| ("boluses", b));
+        for (field, id) in [("bolus", &self.bolus), ("contract", &self.contract)].into_iter().chain(boluses) {
             if !valid_id(id) {
                 return Err(FieldError::Group { field, id: id.clone() });
             }
@@ -186,6 +191,10 @@ impl Coupling {
             sensor: scene.sensor,
             radius: scene.radius,
             bolus: "bolus".into(),
+            boluses: match scene.boluses().len() {
+                1 => Vec::new(),
+                n => (1..=n).map(|i| format!("bolus{i}")).collect(),
+            },
             contract: "contract".into(),
             force: ["cfx".into(), "cfy".into(), String::new()],
             ring,
@@ -217,6 +226,8 @@ mod tests {
         let mut bad = c.clone();
         bad.ring[3].sense = "ring 3".into();
         assert!(bad.validate().unwrap_err().to_string().starts_with("ring 3: sense"));
+        let bad = Coupling { boluses: vec!["b 1".into()], ..c.clone() };
+        assert!(bad.validate().unwrap_err().to_string().starts_with("boluses"));
         let bad = Coupling { threshold: f64::NAN, ..c };
         assert!(bad.validate().unwrap_err().to_string().starts_with("threshold"));
     }

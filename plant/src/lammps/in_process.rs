@@ -61,6 +61,8 @@ pub struct LammpsPlant {
     held: Option<ActuatorWord>,
     sensor: SensorWord,
     bolus_z: f64,
+    /// Every bolus's z (one: `[bolus_z]`).
+    boluses_z: Vec<f64>,
     steps_done: u64,
     /// LAMMPS's time step (one substep).
     dt: f64,
@@ -128,6 +130,7 @@ impl LammpsPlant {
             held: None,
             sensor: SensorWord::NONE,
             bolus_z: 0.0,
+            boluses_z: Vec::new(),
             steps_done: 0,
             dt: 0.0,
             rank: 0,
@@ -163,6 +166,7 @@ impl LammpsPlant {
         }
         let rings = &coupling.ring;
         let mut groups = vec![("bolus", coupling.bolus.as_str()), ("contract", coupling.contract.as_str())];
+        groups.extend(coupling.boluses.iter().map(|b| ("boluses", b.as_str())));
         groups.extend(
             rings
                 .iter()
@@ -190,6 +194,9 @@ impl LammpsPlant {
             format!("compute {PREFIX}_bolus {} com", coupling.bolus),
             format!("group {PREFIX}_kick empty"),
         ];
+        for (i, group) in coupling.boluses.iter().enumerate() {
+            setup.push(format!("compute {PREFIX}_bolus{i} {group} com"));
+        }
         for (sign, name) in [(1.0, "on"), (-1.0, "off")] {
             for (axis, force) in ["x", "y", "z"].iter().zip(&coupling.force) {
                 if !force.is_empty() {
@@ -306,9 +313,21 @@ impl LammpsPlant {
         let rings = self.counts.len();
         let sums = self.compute_vector(&format!("{PREFIX}_sense"), rings)?;
         let displacements: Vec<f64> = sums.iter().zip(&self.counts).map(|(s, n)| s / n).collect();
-        let z = self.compute_vector(&format!("{PREFIX}_bolus"), 3)?[2];
+        self.boluses_z.clear();
+        if self.coupling.boluses.is_empty() {
+            let z = self.compute_vector(&format!("{PREFIX}_bolus"), 3)?[2];
+            self.boluses_z.push(z);
+        }
+        for i in 0..self.coupling.boluses.len() {
+            let z = self.compute_vector(&format!("{PREFIX}_bolus{i}"), 3)?[2];
+            self.boluses_z.push(z);
+        }
         self.sensor = crate::sensor_word(&displacements, self.coupling.threshold, self.coupling.sensor);
-        self.bolus_z = z;
+        // The mean as the native plant takes it (one bolus: its z, exactly).
+        self.bolus_z = match self.boluses_z.as_slice() {
+            [one] => *one,
+            all => all.iter().sum::<f64>() / all.len() as f64,
+        };
         Ok(displacements.iter().position(|d| !d.is_finite()))
     }
 
@@ -424,7 +443,7 @@ impl Plant for LammpsPlant {
         let inside = Instant::now();
         self.command(&run).map_err(|_| self.blow_up(Cause::BolusNotFinite))?;
         self.timing.run_seconds += inside.elapsed().as_secs_f64();
-        let z0 = self.bolus_z;
+        let before = std::mem::take(&mut self.boluses_z);
         let measured = self.measure();
         self.timing.step_seconds += clock.elapsed().as_secs_f64();
         self.timing.steps += 1;
@@ -437,11 +456,24 @@ impl Plant for LammpsPlant {
             Ok(Some(ring)) => return Err(self.blow_up(Cause::MembraneNotFinite { ring, particle: 0 })),
             Err(_) => return Err(self.blow_up(Cause::BolusNotFinite)),
         }
-        Ok(StepOutcome { sensor: self.sensor, dz: self.bolus_z - z0 })
+        // The mean of the boluses' steps, as the native plant's (one: the bolus's step).
+        let dz = match (before.as_slice(), self.boluses_z.as_slice()) {
+            ([z0], [z]) => z - z0,
+            (z0, z) => z.iter().zip(z0).map(|(a, b)| a - b).sum::<f64>() / z.len() as f64,
+        };
+        Ok(StepOutcome { sensor: self.sensor, dz })
     }
 
     fn bolus_z(&self) -> f64 {
         self.bolus_z
+    }
+
+    fn bolus_count(&self) -> usize {
+        self.boluses_z.len()
+    }
+
+    fn bolus_z_of(&self, i: usize) -> f64 {
+        self.boluses_z.get(i).copied().unwrap_or(f64::NAN)
     }
 }
 

@@ -231,7 +231,6 @@ pub fn export_with(
 /// through [`Coupling::read`]. Only exact from a fresh `Oesophagus::new`.
 pub fn export_coupled(start: &Oesophagus, dir: &Path) -> Result<PathBuf, LammpsError> {
     let scene = start.scene();
-    one_body(scene, "the in-process LAMMPS plant")?;
     let write = deck_writer(start, dir)?;
     write("in.lammps", &deck(scene, &Actuation::Window(Window::HUMAN)))?;
     write("coupling.toml", &Coupling::for_export(scene).to_toml())

@@ -378,11 +378,14 @@ fn simulate_lammps(args: &SimulateArgs, policy: &Choice, start: &Oesophagus) -> 
     let setup = Instant::now();
     let (mut plant, dir) = args.plant.open_lammps(start)?;
     let setup_seconds = setup.elapsed().as_secs_f64();
+    let z0: Vec<f64> = (0..plant.bolus_count()).map(|i| plant.bolus_z_of(i)).collect();
     let clock = Instant::now();
     let summary = run_episode(&mut plant, &mut policy.controller(), |_| {})?;
     let wall_seconds = clock.elapsed().as_secs_f64();
     let (timing, rank, ranks, version) = (plant.timing(), plant.rank(), plant.ranks(), plant.version());
     let final_bolus_z = plant.bolus_z();
+    // Each bolus's axial distance (final_dz is their mean).
+    let bolus_dz: Vec<f64> = z0.iter().enumerate().map(|(i, z)| plant.bolus_z_of(i) - z).collect();
     drop(plant);
     let _ = std::fs::remove_dir_all(&dir);
     plant::lammps::finalize_mpi();
@@ -399,7 +402,7 @@ fn simulate_lammps(args: &SimulateArgs, policy: &Choice, start: &Oesophagus) -> 
             "ranks": ranks,
             "coupling": args.plant.coupling,
             "final_dz": summary.final_dz,
-            "bolus_dz": [summary.final_dz],
+            "bolus_dz": bolus_dz,
             "steps": summary.steps,
             "steps_without_firing": summary.steps_without_firing,
             "mean_reward": summary.mean_reward,
