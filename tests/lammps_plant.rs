@@ -3,7 +3,7 @@
 //! pattern, and window policies coupled word by word (the closed loop).
 
 use controller::{ActuatorWord, Window};
-use peristalsis_tests::{compare, scratch_dir, REQUIRE_TOOLS};
+use peristalsis_tests::{compare, compare_boluses, scratch_dir, REQUIRE_TOOLS};
 use plant::lammps;
 use plant::{Oesophagus, Plant, Scene};
 use std::sync::Mutex;
@@ -32,18 +32,30 @@ enum Policy {
 
 /// The bolus's z at the start and after every control step, on any plant.
 fn episode(plant: &mut impl Plant, policy: Policy) -> Vec<f64> {
+    episode_of_every_bolus(plant, policy).0
+}
+
+/// The plant's z (the mean over the boluses) and every bolus's, per step; and the steps' dz.
+fn episode_of_every_bolus(plant: &mut impl Plant, policy: Policy) -> (Vec<f64>, Vec<Vec<f64>>, Vec<f64>) {
     let rings = plant.rings();
     let mut z = vec![plant.bolus_z()];
+    let mut each: Vec<Vec<f64>> = (0..plant.bolus_count()).map(|i| vec![plant.bolus_z_of(i)]).collect();
+    let mut dz = Vec::new();
     let mut sensor = plant.sense();
     for _ in 0..plant.steps() {
         let word = match policy {
             Policy::Fixed(word) => word,
             Policy::Window(window) => window.actuate(sensor, rings),
         };
-        sensor = plant.step(word).expect("the scene is stable").sensor;
+        let outcome = plant.step(word).expect("the scene is stable");
+        sensor = outcome.sensor;
+        dz.push(outcome.dz);
         z.push(plant.bolus_z());
+        for (i, z) in each.iter_mut().enumerate() {
+            z.push(plant.bolus_z_of(i));
+        }
     }
-    z
+    (z, each, dz)
 }
 
 fn check(name: &str, scene: &Scene, policy: Policy) {
@@ -82,4 +94,47 @@ fn lammps_plant_matches_the_native_plant() {
     check("window 11100", &scene, Policy::Window(Window::parse("11100").unwrap()));
     let sub4 = scene.with_override("substeps=4").unwrap();
     check("window 11000, substeps 4", &sub4, Policy::Window(Window::HUMAN));
+}
+
+/// Three rigid boluses, and one bolus of three bonded beads, on the 20-ring
+/// tube (LAMMPS allows 32 groups: one per ring, and one per bolus).
+fn bodies_scene(tables: &str) -> Scene {
+    Scene::from_toml_str(&format!("steps = 150\n{tables}")).unwrap()
+}
+
+const THREE: &str = "[[bolus]]\ndiameter = 2.0\nmass = 8.0\nz0 = 1.4\n\
+                     [[bolus]]\ndiameter = 2.5\nmass = 12.0\nz0 = 4.2\n\
+                     [[bolus]]\ndiameter = 2.0\nmass = 8.0\nz0 = 6.8\n";
+const SOFT: &str =
+    "unsafe_step = \"substep\"\n[[bolus]]\ndiameter = 2.0\nmass = 9.0\nz0 = 4.2\nbeads = 3\nbond_k = 100.0\n";
+
+#[test]
+fn lammps_plant_runs_every_bolus_and_bead() {
+    if !library_or_skip() {
+        return;
+    }
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    for (name, tables) in [("3 boluses", THREE), ("3-bead bolus", SOFT)] {
+        let scene = bodies_scene(tables);
+        let start = Oesophagus::new(&scene).expect("plant start");
+        let policy = Policy::Window(Window::HUMAN);
+        let (native_z, native, native_dz) = episode_of_every_bolus(&mut start.clone(), policy);
+        let dir = scratch_dir(&format!("plant-bodies-{}", name.replace(' ', "_")));
+        let mut lmp = lammps::open_export(&start, &dir).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(lmp.bolus_count(), scene.boluses().len(), "{name}");
+        let (lammps_z, coupled, lammps_dz) = episode_of_every_bolus(&mut lmp, policy);
+        drop(lmp);
+        let a = compare_boluses(&native, &coupled);
+        let mean = compare(&native_z, &lammps_z);
+        let step_dz = native_dz.iter().zip(&lammps_dz).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        println!(
+            "{name:<14} human: final_dz native {:+.12} lammps {:+.12}  rel {:.2e}  max|z diff| {:.2e} \
+             ({:.2e} of the travel)  max|dz diff| {step_dz:.2e}",
+            a.final_dz_plant, a.final_dz_lammps, a.final_dz_rel, a.max_step_abs, a.max_step_rel
+        );
+        assert!(a.max_step_rel <= 1e-9, "{name}: {a:?}");
+        assert!(a.max_step_abs <= 1e-9 && mean.max_step_abs <= 1e-9, "{name}: {a:?} {mean:?}");
+        assert!(step_dz <= 1e-9, "{name}: a step's dz differs by {step_dz:e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -71,6 +71,48 @@ fn simulate_on_lammps_at_one_and_two_ranks_matches_the_native_plant() {
     }
 }
 
+fn bolus_dz(v: &Value) -> Vec<f64> {
+    v["bolus_dz"].as_array().map_or_else(Vec::new, |a| a.iter().filter_map(Value::as_f64).collect())
+}
+
+/// Three rigid boluses and a bolus of three bonded beads (20 rings: LAMMPS
+/// allows 32 groups, one per ring and one per bolus), on 1 and 2 ranks.
+#[test]
+fn several_boluses_and_bonded_beads_on_one_and_two_ranks_match_the_native_plant() {
+    if !lammps_and_mpi_or_skip() {
+        return;
+    }
+    let three = "steps = 150\n\
+                 [[bolus]]\ndiameter = 2.0\nmass = 8.0\nz0 = 1.4\n\
+                 [[bolus]]\ndiameter = 2.5\nmass = 12.0\nz0 = 4.2\n\
+                 [[bolus]]\ndiameter = 2.0\nmass = 8.0\nz0 = 6.8\n";
+    let soft = "steps = 150\nunsafe_step = \"substep\"\n\
+                [[bolus]]\ndiameter = 2.0\nmass = 9.0\nz0 = 4.2\nbeads = 3\nbond_k = 100.0\n";
+    let tmp = tempfile::tempdir().unwrap();
+    for (name, text, boluses) in [("three-boluses", three, 3), ("soft-bolus", soft, 1)] {
+        let path = tmp.path().join(format!("{name}.toml"));
+        std::fs::write(&path, text).unwrap();
+        let path = path.display().to_string();
+        let args = ["simulate", "--scene", &path, "--policy", "human", "--json"];
+        let native = bolus_dz(&run(0, &args));
+        let lammps_args = [&args[..], &["--plant", "lammps"]].concat();
+        let (one, two) = (run(0, &lammps_args), run(2, &lammps_args));
+        assert_eq!(two["ranks"], 2, "mpirun -np 2: LAMMPS should run on two ranks");
+        let (one, two) = (bolus_dz(&one), bolus_dz(&two));
+        println!("{name}: bolus_dz native {native:?}\n  lammps 1 rank {one:?}\n  2 ranks {two:?}");
+        assert_eq!(native.len(), boluses, "{name}: a distance per bolus");
+        for (ranks, lammps) in [(1, &one), (2, &two)] {
+            assert_eq!(lammps.len(), boluses, "{name}, {ranks} rank(s)");
+            for (i, (n, l)) in native.iter().zip(lammps).enumerate() {
+                assert!(
+                    (n - l).abs() <= 1e-9 * n.abs(),
+                    "{name}, {ranks} rank(s), bolus {i}: {l} vs native {n}"
+                );
+            }
+        }
+    }
+}
+
 /// The Q table's bits, row after row.
 fn bits(dir: &Path) -> (Vec<i64>, Value) {
     let table: Value =
