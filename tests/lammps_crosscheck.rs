@@ -184,6 +184,7 @@ fn three_rigid_boluses() {
     }
     let case = check_bodies("3 boluses, rings 3,4,14,15,25", &three_boluses(), rings(&[3, 4, 14, 15, 25]));
     assert!(case.plant.boluses.iter().all(|z| z[z.len() - 1] - z[0] > 0.1), "every bolus moves forward");
+    check_bodies("3 boluses, window 11000", &three_boluses(), window("11000"));
 }
 
 #[test]
@@ -193,4 +194,5 @@ fn three_bead_bonded_bolus() {
     }
     let case = check_bodies("3-bead bolus, rings 11,12,13", &soft_bolus(), rings(&[11, 12, 13]));
     assert!(case.agreement.final_dz_plant > 0.1, "the soft bolus moves forward: {:?}", case.agreement);
+    check_bodies("3-bead bolus, window 11000", &soft_bolus(), window("11000"));
 }

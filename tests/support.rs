@@ -55,19 +55,24 @@ pub struct Agreement {
     pub max_step_rel: f64,
 }
 
-/// [`compare`] for every bolus: the worst of each measure (the final dz
-/// are the means over the boluses, as the plant's `final_dz`).
+/// [`compare`] for every bolus: the final dz are the means over the
+/// boluses (as the plant's `final_dz`); the relative measures are the worst
+/// bolus's difference over the largest bolus's distance and travel (a bolus
+/// that barely moves is not divided by its own near-zero distance).
 pub fn compare_boluses(plant: &[Vec<f64>], lammps: &[Vec<f64>]) -> Agreement {
     assert_eq!(plant.len(), lammps.len(), "bolus counts differ");
     let each: Vec<Agreement> = plant.iter().zip(lammps).map(|(p, l)| compare(p, l)).collect();
     let mean = |f: fn(&Agreement) -> f64| each.iter().map(f).sum::<f64>() / each.len() as f64;
     let worst = |f: fn(&Agreement) -> f64| each.iter().map(f).fold(0.0, f64::max);
+    let travel =
+        plant.iter().map(|z| z.iter().map(|v| (v - z[0]).abs()).fold(0.0, f64::max)).fold(0.0, f64::max);
     Agreement {
         final_dz_plant: mean(|a| a.final_dz_plant),
         final_dz_lammps: mean(|a| a.final_dz_lammps),
-        final_dz_rel: worst(|a| a.final_dz_rel),
+        final_dz_rel: worst(|a| (a.final_dz_lammps - a.final_dz_plant).abs())
+            / worst(|a| a.final_dz_plant.abs()),
         max_step_abs: worst(|a| a.max_step_abs),
-        max_step_rel: worst(|a| a.max_step_rel),
+        max_step_rel: worst(|a| a.max_step_abs) / travel,
     }
 }
 

@@ -17,8 +17,8 @@ sets up from scratch (`pre yes`, all at rest). SETUP_EVERY_STEP = True instead r
 force before every period (`pre yes`), which re-evaluates the damping at v(t): a different
 convention, kept as a diagnostic.
 
-It writes one line per control step, "step z", z the bolus's unwrapped axial position at
-%.17g-equivalent precision (Python repr), step 0 first. Run it from anywhere: it works in its
+It writes one line per control step, "step z..", z each bolus's unwrapped axial position (the
+mean of its beads') at %.17g-equivalent precision (Python repr), step 0 first. Run it from anywhere: it works in its
 own folder. It needs Debian's python3-lammps (scripts/install-lammps.sh).
 """
 import math
@@ -107,16 +107,23 @@ def main():
     lmp = lammps(cmdargs=["-log", LOG, "-screen", "none", "-nocite"])
     lmp.file(INPUT)
     natoms = lmp.get_natoms()
-    assert natoms == RINGS * PER_RING + 1, natoms
-    b = natoms - 1  # the bolus has the last ID
+    first_bead = RINGS * PER_RING  # the beads follow the membrane, bolus by bolus
+    assert natoms == first_bead + sum(BEADS), natoms
 
     def bolus_z():
+        """The positions, and every bolus's centre: the mean of its beads' unwrapped z
+        (one bead: its z), as the plant's bolus_z_of."""
         x = lmp.gather_atoms("x", 1, 3)
         image = lmp.gather_atoms("image", 0, 3)
-        return x, x[3 * b + 2] + image[3 * b + 2] * LENGTH
+        zs, b = [], first_bead
+        for n in BEADS:
+            z = [x[3 * i + 2] + image[3 * i + 2] * LENGTH for i in range(b, b + n)]
+            zs.append(z[0] if n == 1 else sum(z) / n)
+            b += n
+        return x, " ".join("%r" % z for z in zs)
 
     x, z = bolus_z()
-    lines = ["# step zu (bolus, unwrapped)", "0 %r" % z]
+    lines = ["# step zu (bolus, unwrapped)", "0 %s" % z]
     held = None
     for step in range(1, STEPS + 1):
         rings = actuate(firing_ring(x))
@@ -135,7 +142,7 @@ def main():
         held = rings
         lmp.command("run %d pre %s post no" % (SUBSTEPS, pre))
         x, z = bolus_z()
-        lines.append("%d %r" % (step * SUBSTEPS, z))
+        lines.append("%d %s" % (step * SUBSTEPS, z))
     wall = time.perf_counter() - start
     lmp.close()
     lines.append("# driver_seconds %r" % wall)

@@ -208,10 +208,10 @@ fn family_draws_never_overlap() {
 
 /// The LAMMPS export holds one atom per bead, a type per bolus and a
 /// harmonic bond per neighbouring pair (K = k_b / 2, r0 = spacing); the
-/// window driver refuses bonded beads with its typed error (for now).
+/// window driver knows every bolus's beads.
 #[test]
 fn lammps_export_has_every_bead_and_bond() {
-    use plant::lammps::{export, Actuation, LammpsError};
+    use plant::lammps::{export, Actuation};
     let scene = tube(&format!("{SOFT}[[bolus]]\ndiameter = 2.0\nmass = 8.0\nz0 = 11.0\n")).unwrap();
     let plant = Oesophagus::new(&scene).unwrap();
     let dir = std::env::temp_dir().join(format!("bodies-lammps-{}", std::process::id()));
@@ -249,7 +249,8 @@ fn lammps_export_has_every_bead_and_bond() {
     ] {
         assert!(deck.contains(line), "deck lacks `{line}`");
     }
-    let err = export(&plant, &Actuation::Window(controller::Window::HUMAN), &dir).unwrap_err();
-    assert!(matches!(err, LammpsError::Bodies { boluses: 2, beads: 4, .. }), "{err}");
+    let w = export(&plant, &Actuation::Window(controller::Window::HUMAN), &dir).unwrap();
+    let py = std::fs::read_to_string(w.driver.unwrap()).unwrap();
+    assert!(py.contains("BEADS = (3, 1,)"), "the driver knows every bolus's beads");
     let _ = std::fs::remove_dir_all(&dir);
 }

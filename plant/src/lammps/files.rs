@@ -351,7 +351,7 @@ pub(super) fn driver(scene: &Scene, window: Window, options: &Options) -> String
         "# scene parameters (written by plant::lammps::export)\n\
          RINGS = {}\nPER_RING = {}\nRADIUS = {}\nLENGTH = {}\nTHRESHOLD = {}\nF_C = {}\n\
          STEPS = {}\nSUBSTEPS = {}\nWINDOW = \"{}\"\nWINDOW_BITS = ({}{})  # d of the set a_(i-2+d)\n\
-         SETUP_EVERY_STEP = {}\nINPUT = \"in.lammps\"\nTRAJECTORY = \"trajectory.txt\"\nLOG = \"log.lammps\"",
+         SETUP_EVERY_STEP = {}\nBEADS = ({},)  # per bolus, its beads (atoms after the membrane's)\nINPUT = \"in.lammps\"\nTRAJECTORY = \"trajectory.txt\"\nLOG = \"log.lammps\"",
         scene.rings,
         scene.particles_per_ring,
         num(scene.radius),
@@ -364,6 +364,7 @@ pub(super) fn driver(scene: &Scene, window: Window, options: &Options) -> String
         bits.join(", "),
         if bits.len() == 1 { "," } else { "" },
         py_bool(options.setup_every_step),
+        scene.boluses().iter().map(|b| b.beads.to_string()).collect::<Vec<_>>().join(", "),
     );
     DRIVER_TEMPLATE.replacen(DRIVER_PARAMS, &params, 1)
 }

@@ -116,10 +116,6 @@ pub enum LammpsError {
     Io { path: PathBuf, source: std::io::Error },
     #[error("export: {0}")]
     Invalid(String),
-    /// The scene has several boluses or bonded beads, which the window driver
-    /// and the in-process plant do not run yet (the fixed-word deck does).
-    #[error("{what}: the scene has {boluses} bolus(es) of {beads} bead(s) in all: it runs one rigid bolus only, for now (a fixed word's deck runs them all)")]
-    Bodies { what: &'static str, boluses: usize, beads: u32 },
     /// The program ran, and said LAMMPS is missing (`reason`: its words).
     #[error("{INSTALL_HINT} (cannot start `{program}`: {reason})")]
     NotInstalled { program: String, reason: String },
@@ -183,16 +179,6 @@ fn deck_writer<'a>(
     Ok(write)
 }
 
-/// Refuses several boluses or bonded beads for `what` (not yet coupled).
-fn one_body(scene: &crate::Scene, what: &'static str) -> Result<(), LammpsError> {
-    let boluses = scene.boluses();
-    let beads: u32 = boluses.iter().map(|b| b.beads).sum();
-    if beads > 1 {
-        return Err(LammpsError::Bodies { what, boluses: boluses.len(), beads });
-    }
-    Ok(())
-}
-
 /// [`export`] with non-default [`Options`].
 pub fn export_with(
     start: &Oesophagus,
@@ -206,7 +192,6 @@ pub fn export_with(
     let driver = match actuation {
         Actuation::Fixed(_) => None,
         Actuation::Window(window) => {
-            one_body(scene, "the window driver")?;
             let path = write("driver.py", &driver(scene, *window, options))?;
             #[cfg(unix)]
             {

@@ -173,15 +173,25 @@ pub fn lammps(args: LammpsArgs) -> Result<()> {
         let clock = Instant::now();
         let mut plant = start.clone();
         let mut trajectory = vec![plant.bolus_position().z];
+        let count = plant.bolus_count();
+        let mut boluses: Vec<Vec<f64>> = (0..count).map(|i| vec![plant.bolus_z_of(i)]).collect();
         run_episode(&mut plant, &mut policy.on(scene.rings), |moment| {
             if moment.plant.steps_done() > 0 {
                 trajectory.push(moment.plant.bolus_position().z);
+                for (i, z) in boluses.iter_mut().enumerate() {
+                    z.push(moment.plant.bolus_z_of(i));
+                }
             }
         })?;
         let plant_seconds = clock.elapsed().as_secs_f64();
         let dz = |t: &[f64]| t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0);
         let (plant_dz, lammps_dz) = (dz(&trajectory), dz(&lmp.trajectory));
-        let max_diff = trajectory.iter().zip(&lmp.trajectory).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        // Every bolus, every step (the first bolus's trajectory is `trajectory`).
+        let max_diff = boluses
+            .iter()
+            .zip(&lmp.boluses)
+            .flat_map(|(p, l)| p.iter().zip(l).map(|(a, b)| (a - b).abs()))
+            .fold(0.0, f64::max);
         report["plant_final_dz"] = plant_dz.into();
         report["lammps_final_dz"] = lammps_dz.into();
         report["relative_difference"] =
