@@ -196,3 +196,22 @@ fn three_bead_bonded_bolus() {
     assert!(case.agreement.final_dz_plant > 0.1, "the soft bolus moves forward: {:?}", case.agreement);
     check_bodies("3-bead bolus, window 11000", &soft_bolus(), window("11000"));
 }
+
+/// Two rigid boluses of unequal sizes, 0.1 apart: rings behind the first
+/// push it into the second, which only the bead-bead Hertz law (R_eff and
+/// m_eff of unequal spheres) moves forward (alone, it drifts back).
+#[test]
+fn unequal_boluses_collide() {
+    if !lammps_or_skip() {
+        return;
+    }
+    let scene = Scene::from_toml_str(
+        "rings = 32\nlength = 12.8\nsteps = 200\n\
+         [[bolus]]\ndiameter = 2.5\nmass = 12.0\nz0 = 3.4\n\
+         [[bolus]]\ndiameter = 2.0\nmass = 8.0\nz0 = 5.75\n",
+    )
+    .unwrap();
+    let case = check_bodies("2 unequal boluses collide", &scene, rings(&[5, 6]));
+    let pushed = &case.plant.boluses[1];
+    assert!(pushed[pushed.len() - 1] - pushed[0] > 0.3, "the second bolus is pushed: {pushed:?}");
+}
