@@ -5,7 +5,7 @@
 //! Run: cargo test --release -p peristalsis-tests --test lammps_crosscheck -- --nocapture
 
 use controller::{ActuatorWord, Window};
-use peristalsis_tests::{crosscheck, lammps_or_skip, Case};
+use peristalsis_tests::{crosscheck, crosscheck_on, lammps_or_skip, mpirun_or_skip, Case};
 use plant::lammps::{Actuation, Options};
 use plant::Scene;
 
@@ -177,6 +177,17 @@ fn check_bodies(name: &str, scene: &Scene, actuation: Actuation) -> Case {
     case
 }
 
+/// A fixed word's deck under `mpirun -np 2 lmp`, against the plant like np 1.
+fn check_bodies_np2(name: &str, scene: &Scene, actuation: Actuation) {
+    if !mpirun_or_skip() {
+        return;
+    }
+    let name = format!("{name}, np 2");
+    let case = crosscheck_on(&name, scene, actuation, Options::default(), 2);
+    assert_agrees(&name, &case);
+    assert!(case.agreement.max_step_rel <= MAX_STEP_REL, "{name}: {:?}", case.agreement);
+}
+
 #[test]
 fn three_rigid_boluses() {
     if !lammps_or_skip() {
@@ -184,6 +195,7 @@ fn three_rigid_boluses() {
     }
     let case = check_bodies("3 boluses, rings 3,4,14,15,25", &three_boluses(), rings(&[3, 4, 14, 15, 25]));
     assert!(case.plant.boluses.iter().all(|z| z[z.len() - 1] - z[0] > 0.1), "every bolus moves forward");
+    check_bodies_np2("3 boluses, rings 3,4,14,15,25", &three_boluses(), rings(&[3, 4, 14, 15, 25]));
     check_bodies("3 boluses, window 11000", &three_boluses(), window("11000"));
 }
 
@@ -194,6 +206,7 @@ fn three_bead_bonded_bolus() {
     }
     let case = check_bodies("3-bead bolus, rings 11,12,13", &soft_bolus(), rings(&[11, 12, 13]));
     assert!(case.agreement.final_dz_plant > 0.1, "the soft bolus moves forward: {:?}", case.agreement);
+    check_bodies_np2("3-bead bolus, rings 11,12,13", &soft_bolus(), rings(&[11, 12, 13]));
     check_bodies("3-bead bolus, window 11000", &soft_bolus(), window("11000"));
 }
 

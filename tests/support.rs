@@ -122,12 +122,36 @@ pub struct Case {
 }
 
 pub fn crosscheck(name: &str, scene: &Scene, actuation: Actuation, options: lammps::Options) -> Case {
+    crosscheck_on(name, scene, actuation, options, 1)
+}
+
+/// Whether `mpirun` runs; without it the caller skips its `-np 2` case
+/// (saying so), unless `PERISTALSIS_REQUIRE_TOOLS=1`, where it fails.
+pub fn mpirun_or_skip() -> bool {
+    let found =
+        std::process::Command::new("mpirun").arg("--version").output().is_ok_and(|o| o.status.success());
+    let required = std::env::var(REQUIRE_TOOLS).is_ok_and(|v| v == "1");
+    assert!(found || !required, "`mpirun` not found ({REQUIRE_TOOLS}=1). {}", lammps::INSTALL_HINT);
+    if !found {
+        eprintln!("SKIPPED (np 2): `mpirun` not found. {}", lammps::INSTALL_HINT);
+    }
+    found
+}
+
+/// [`crosscheck`] with LAMMPS on `ranks` MPI ranks (a fixed word's deck).
+pub fn crosscheck_on(
+    name: &str,
+    scene: &Scene,
+    actuation: Actuation,
+    options: lammps::Options,
+    ranks: u32,
+) -> Case {
     require_lammps();
     let start = Oesophagus::new(scene).expect("plant start");
     let plant = plant_episode(&start, &actuation);
     let dir = scratch_dir(name);
     let export = lammps::export_with(&start, &actuation, &dir, &options).expect("export");
-    let run = lammps::run(&export).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let run = lammps::run_on(&export, ranks).unwrap_or_else(|e| panic!("{name}: {e}"));
     let agreement = compare_boluses(&plant.boluses, &run.boluses);
     println!(
         "{name:<28} final_dz plant {:+.12} lammps {:+.12}  rel {:.2e}  max|dz_step| {:.2e} ({:.2e} rel)  \

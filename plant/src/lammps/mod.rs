@@ -291,12 +291,30 @@ fn python_program() -> String {
 
 /// Runs an export (LAMMPS alone, or the Python driver) in its directory and reads the result.
 pub fn run(export: &Export) -> Result<Run, LammpsError> {
+    run_on(export, 1)
+}
+
+/// [`run`] on `ranks` MPI ranks: a fixed word's deck under `mpirun -np
+/// ranks lmp` (`$PERISTALSIS_MPIRUN`, else `mpirun`) when `ranks > 1`. The
+/// window driver runs on one rank (refused otherwise).
+pub fn run_on(export: &Export, ranks: u32) -> Result<Run, LammpsError> {
     let _ = std::fs::remove_file(&export.trajectory);
     let mut command = match &export.driver {
+        None if ranks > 1 => {
+            let mut c = Command::new(std::env::var("PERISTALSIS_MPIRUN").unwrap_or_else(|_| "mpirun".into()));
+            c.args(["--allow-run-as-root", "--oversubscribe", "-np", &ranks.to_string(), &lmp_program()]);
+            c.args(["-in", "in.lammps", "-log", "log.lammps", "-screen", "none", "-nocite"]);
+            c
+        }
         None => {
             let mut c = Command::new(lmp_program());
             c.args(["-in", "in.lammps", "-log", "log.lammps", "-screen", "none", "-nocite"]);
             c
+        }
+        Some(_) if ranks > 1 => {
+            return Err(LammpsError::Invalid(format!(
+                "ranks = {ranks}: the window driver runs on 1 rank (the in-process plant runs on several)"
+            )))
         }
         Some(driver) => {
             let mut c = Command::new(python_program());
