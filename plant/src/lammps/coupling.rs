@@ -16,6 +16,7 @@
 //! sensor = "firing"             # or "side": the word also tells the bulging neighbour (optional)
 //! radius = 1.0                  # displacement = sqrt(x^2 + y^2) - radius (axis x = y = 0)
 //! bolus = "bolus"
+//! boluses = ["bolus1", "bolus2"]   # several boluses: a group each (optional)
 //! contract = "contract"         # the group fix addforce acts on
 //! force = ["cfx", "cfy", ""]    # atom variables of its force per atom ("" = no component)
 //! [[ring]]

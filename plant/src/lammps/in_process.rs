@@ -5,8 +5,9 @@
 //!
 //! - **Sense**: one `compute reduce/chunk` sums sqrt(x^2 + y^2) - radius over each ring's sense
 //!   group (chunks numbered from the groups once), divided by the group's atom count; one
-//!   `compute com` of the bolus group gives its unwrapped z. Both are global values that LAMMPS
-//!   reduces over all ranks, so under MPI every rank sees the same word and the same reward.
+//!   `compute com` of the bolus group (of each group of the coupling's `boluses`, whose mean is
+//!   the plant's position) gives its unwrapped z. Both are global values that LAMMPS reduces
+//!   over all ranks, so under MPI every rank sees the same word and the same reward.
 //! - **Actuate** with the project's zero-order hold: the deck's `fix addforce` acts on the group
 //!   `contract`, redefined as the union of the contracting rings' groups when the word changes.
 //!   The control period then runs as `run substeps pre no post no`, which keeps the force array

@@ -2,10 +2,13 @@
 //!
 //! [`export`] writes, into one directory:
 //!
-//! - `data.lammps`: every atom at its tether point (the spring rest position) and the bolus,
-//!   all coordinates at full (round-trip) precision; `atom_style sphere`, type 1 = membrane
-//!   (diameter `thickness`), type 2 = bolus (diameter `bolus_diameter`), masses set with
-//!   `set type T mass` (not through a density).
+//! - `data.lammps`: every atom at its tether point (the spring rest position) and every bead
+//!   of every bolus, all coordinates at full (round-trip) precision; `atom_style sphere`, type
+//!   1 = membrane (diameter `thickness`), type k + 2 = bead k in bolus order (one rigid bolus:
+//!   type 2, diameter `bolus_diameter`), masses set with `set type T mass` (not through a
+//!   density). With bonded beads `atom_style hybrid sphere bond` and a `Bonds` section
+//!   (`bond_style harmonic`, K = k_b / 2, r0 = spacing; each bond's type pair excluded from the
+//!   pair lists, which ignore `special_bonds` in LAMMPS 20210929).
 //! - `start.lammps`: `set atom ID x .. y .. z .. vx .. vy .. vz ..` for every atom, moving
 //!   them from the anchors to the plant's start state. `fix spring/self` takes its rest
 //!   positions from the atoms when it is defined, so the deck reads the data file, defines the
@@ -17,8 +20,9 @@
 //!   `fix addforce` on the group `contract`: F = -(f_c/n) (x, y, 0)/sqrt(x^2+y^2).
 //!   - [`Actuation::Fixed`]: the group holds the word's rings all episode, one
 //!     `run steps*substeps`, and `fix print` writes the bolus's unwrapped z every control
-//!     period to `trajectory.txt`. The word acts from the first half-kick (the run's setup
-//!     computes the forces), which is the plant's zero-order hold.
+//!     period to `trajectory.txt` (a column per bolus: the mean of its beads). The word
+//!     acts from the first half-kick (the run's setup computes the forces), which is the
+//!     plant's zero-order hold.
 //!   - [`Actuation::Window`]: the deck stops before any run; `driver.py` (Debian's
 //!     `python3-lammps`) reads it, then each control step reads the positions, finds the
 //!     firing ring as the plant does, redefines `contract` from the window and runs one
