@@ -18,8 +18,8 @@ force before every period (`pre yes`), which re-evaluates the damping at v(t): a
 convention, kept as a diagnostic.
 
 It writes one line per control step, "step z..", z each bolus's unwrapped axial position (the
-mean of its beads') at %.17g-equivalent precision (Python repr), step 0 first. Run it from anywhere: it works in its
-own folder. It needs Debian's python3-lammps (scripts/install-lammps.sh).
+mean of its beads') at %.17g-equivalent precision (Python repr), step 0 first. Run it from
+anywhere: it works in its own folder. It needs Debian's python3-lammps (scripts/install-lammps.sh).
 """
 import math
 import os

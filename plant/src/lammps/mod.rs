@@ -406,6 +406,10 @@ mod tests {
         assert!(deck.find("spring/self").unwrap() < deck.find("include start.lammps").unwrap());
         assert!(deck.contains("group contract id 193:216 217:240"));
         assert!(deck.contains("pair_style gran/hertz/history 1000.0 0.0 1.0 0.0 0.0 0"));
+        // One rigid bolus: the deck of before several boluses, no bonds, one bolus type.
+        assert!(deck.contains("atom_style sphere\n") && !deck.contains("bond") && !deck.contains("bolus1"));
+        let data = std::fs::read_to_string(dir.join("data.lammps")).unwrap();
+        assert!(data.contains("481 atoms\n2 atom types\n") && !data.contains("Bonds"));
         let start = std::fs::read_to_string(dir.join("start.lammps")).unwrap();
         let first = start.lines().nth(1).unwrap();
         let x: f64 = first.split_whitespace().nth(4).unwrap().parse().unwrap();
