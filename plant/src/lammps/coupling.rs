@@ -16,6 +16,7 @@
 //! sensor = "firing"             # or "side": the word also tells the bulging neighbour (optional)
 //! radius = 1.0                  # displacement = sqrt(x^2 + y^2) - radius (axis x = y = 0)
 //! bolus = "bolus"
+//! boluses = ["bolus1", "bolus2"]   # several boluses: a group each (optional)
 //! contract = "contract"         # the group fix addforce acts on
 //! force = ["cfx", "cfy", ""]    # atom variables of its force per atom ("" = no component)
 //! [[ring]]
@@ -61,6 +62,10 @@ pub struct Coupling {
     pub radius: f64,
     /// The bolus group (its centre of mass's unwrapped z is the bolus position).
     pub bolus: String,
+    /// Several boluses: each one's group, in order (its centre of mass is its
+    /// position; the plant's position is their mean). Empty: `bolus` is the one.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub boluses: Vec<String>,
     /// The group the deck's contraction `fix addforce` acts on.
     pub contract: String,
     /// The atom variables of that fix's force (x, y, z; "" for none).
@@ -155,7 +160,8 @@ impl Coupling {
                 }
             }
         }
-        for (field, id) in [("bolus", &self.bolus), ("contract", &self.contract)] {
+        let boluses = self.boluses.iter().map(|b| ("boluses", b));
+        for (field, id) in [("bolus", &self.bolus), ("contract", &self.contract)].into_iter().chain(boluses) {
             if !valid_id(id) {
                 return Err(FieldError::Group { field, id: id.clone() });
             }
@@ -187,6 +193,10 @@ impl Coupling {
             sensor: scene.sensor,
             radius: scene.radius,
             bolus: "bolus".into(),
+            boluses: match scene.boluses().len() {
+                1 => Vec::new(),
+                n => (1..=n).map(|i| format!("bolus{i}")).collect(),
+            },
             contract: "contract".into(),
             force: ["cfx".into(), "cfy".into(), String::new()],
             ring,
@@ -218,6 +228,8 @@ mod tests {
         let mut bad = c.clone();
         bad.ring[3].sense = "ring 3".into();
         assert!(bad.validate().unwrap_err().to_string().starts_with("ring 3: sense"));
+        let bad = Coupling { boluses: vec!["b 1".into()], ..c.clone() };
+        assert!(bad.validate().unwrap_err().to_string().starts_with("boluses"));
         let bad = Coupling { threshold: f64::NAN, ..c };
         assert!(bad.validate().unwrap_err().to_string().starts_with("threshold"));
     }

@@ -2,10 +2,13 @@
 //!
 //! [`export`] writes, into one directory:
 //!
-//! - `data.lammps`: every atom at its tether point (the spring rest position) and the bolus,
-//!   all coordinates at full (round-trip) precision; `atom_style sphere`, type 1 = membrane
-//!   (diameter `thickness`), type 2 = bolus (diameter `bolus_diameter`), masses set with
-//!   `set type T mass` (not through a density).
+//! - `data.lammps`: every atom at its tether point (the spring rest position) and every bead
+//!   of every bolus, all coordinates at full (round-trip) precision; `atom_style sphere`, type
+//!   1 = membrane (diameter `thickness`), type k + 2 = bead k in bolus order (one rigid bolus:
+//!   type 2, diameter `bolus_diameter`), masses set with `set type T mass` (not through a
+//!   density). With bonded beads `atom_style hybrid sphere bond` and a `Bonds` section
+//!   (`bond_style harmonic`, K = k_b / 2, r0 = spacing; each bond's type pair excluded from the
+//!   pair lists, which ignore `special_bonds` in LAMMPS 20210929).
 //! - `start.lammps`: `set atom ID x .. y .. z .. vx .. vy .. vz ..` for every atom, moving
 //!   them from the anchors to the plant's start state. `fix spring/self` takes its rest
 //!   positions from the atoms when it is defined, so the deck reads the data file, defines the
@@ -17,8 +20,9 @@
 //!   `fix addforce` on the group `contract`: F = -(f_c/n) (x, y, 0)/sqrt(x^2+y^2).
 //!   - [`Actuation::Fixed`]: the group holds the word's rings all episode, one
 //!     `run steps*substeps`, and `fix print` writes the bolus's unwrapped z every control
-//!     period to `trajectory.txt`. The word acts from the first half-kick (the run's setup
-//!     computes the forces), which is the plant's zero-order hold.
+//!     period to `trajectory.txt` (a column per bolus: the mean of its beads). The word
+//!     acts from the first half-kick (the run's setup computes the forces), which is the
+//!     plant's zero-order hold.
 //!   - [`Actuation::Window`]: the deck stops before any run; `driver.py` (Debian's
 //!     `python3-lammps`) reads it, then each control step reads the positions, finds the
 //!     firing ring as the plant does, redefines `contract` from the window and runs one
@@ -99,8 +103,10 @@ pub struct Export {
 /// What one LAMMPS run gave.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Run {
-    /// The bolus's unwrapped z at the start and after every control step (`steps + 1` values).
+    /// The (first) bolus's unwrapped z at the start and after every control step (`steps + 1` values).
     pub trajectory: Vec<f64>,
+    /// Every bolus's centre (the mean of its beads'), unwrapped z, as `trajectory`; bolus by bolus.
+    pub boluses: Vec<Vec<f64>>,
     /// Wall time of the whole process (LAMMPS start-up, reading, runs; Python too for a driver).
     pub wall_seconds: f64,
     /// Sum of LAMMPS's own "Loop time" over the runs in the log (the time stepping alone).
@@ -114,13 +120,6 @@ pub enum LammpsError {
     Io { path: PathBuf, source: std::io::Error },
     #[error("export: {0}")]
     Invalid(String),
-    /// The scene has `[[bolus]]` tables: the deck holds the shorthand's one
-    /// rigid bolus only, for now.
-    #[error(
-        "export: the scene has {tables} [[bolus]] table(s) ({boluses} bolus(es), {beads} bead(s)): \
-         LAMMPS runs the one bolus of bolus_diameter, bolus_mass and bolus_z0 only, not yet [[bolus]] tables"
-    )]
-    BolusTables { tables: usize, boluses: usize, beads: u32 },
     /// The program ran, and said LAMMPS is missing (`reason`: its words).
     #[error("{INSTALL_HINT} (cannot start `{program}`: {reason})")]
     NotInstalled { program: String, reason: String },
@@ -234,13 +233,14 @@ pub fn open_export(start: &Oesophagus, dir: &Path) -> Result<LammpsPlant, Lammps
     LammpsPlant::open(&coupling, Some(&dir.join("log.lammps")))
 }
 
-/// Reads a trajectory file ("step z" lines, `#` comments): the bolus z per control step.
-pub fn read_trajectory(path: &Path) -> Result<Vec<f64>, LammpsError> {
+/// Reads a trajectory file ("step z.." lines, one z per bolus, `#` comments): per control
+/// step, every bolus's z.
+pub fn read_trajectory(path: &Path) -> Result<Vec<Vec<f64>>, LammpsError> {
     // One short line per control step: 4 GiB holds the longest episode (10^8 steps).
     let text = crate::capped::read_to_string(path, 4 << 30).map_err(|e| io(path)(e.into()))?;
     let bad =
         |line: usize, reason: String| LammpsError::Trajectory { path: path.to_path_buf(), line, reason };
-    let mut out = Vec::new();
+    let mut out: Vec<Vec<f64>> = Vec::new();
     let mut last_step: Option<u64> = None;
     for (i, line) in text.lines().enumerate() {
         let line = line.trim();
@@ -248,19 +248,26 @@ pub fn read_trajectory(path: &Path) -> Result<Vec<f64>, LammpsError> {
             continue;
         }
         let mut fields = line.split_whitespace();
-        let (Some(step), Some(z), None) = (fields.next(), fields.next(), fields.next()) else {
-            return Err(bad(i + 1, format!("expected `step z`, got `{line}`")));
-        };
+        let step = fields.next().unwrap_or_default();
+        let zs: Vec<&str> = fields.collect();
+        if zs.is_empty() || out.first().is_some_and(|first| first.len() != zs.len()) {
+            let want = out.first().map_or("one or more".into(), |f| f.len().to_string());
+            return Err(bad(i + 1, format!("expected `step` and {want} z, got `{line}`")));
+        }
         let step: u64 = step.parse().map_err(|e| bad(i + 1, format!("step `{step}`: {e}")))?;
-        let z: f64 = z.parse().map_err(|e| bad(i + 1, format!("z `{z}`: {e}")))?;
         if last_step.is_some_and(|s| step <= s) {
             return Err(bad(i + 1, format!("step {step} does not follow step {}", last_step.unwrap_or(0))));
         }
-        if !z.is_finite() {
-            return Err(bad(i + 1, format!("z = {z}: the run blew up")));
+        let mut row = Vec::with_capacity(zs.len());
+        for z in zs {
+            let z: f64 = z.parse().map_err(|e| bad(i + 1, format!("z `{z}`: {e}")))?;
+            if !z.is_finite() {
+                return Err(bad(i + 1, format!("z = {z}: the run blew up")));
+            }
+            row.push(z);
         }
         last_step = Some(step);
-        out.push(z);
+        out.push(row);
     }
     Ok(out)
 }
@@ -289,12 +296,30 @@ fn python_program() -> String {
 
 /// Runs an export (LAMMPS alone, or the Python driver) in its directory and reads the result.
 pub fn run(export: &Export) -> Result<Run, LammpsError> {
+    run_on(export, 1)
+}
+
+/// [`run`] on `ranks` MPI ranks: a fixed word's deck under `mpirun -np
+/// ranks lmp` (`$PERISTALSIS_MPIRUN`, else `mpirun`) when `ranks > 1`. The
+/// window driver runs on one rank (refused otherwise).
+pub fn run_on(export: &Export, ranks: u32) -> Result<Run, LammpsError> {
     let _ = std::fs::remove_file(&export.trajectory);
     let mut command = match &export.driver {
+        None if ranks > 1 => {
+            let mut c = Command::new(std::env::var("PERISTALSIS_MPIRUN").unwrap_or_else(|_| "mpirun".into()));
+            c.args(["--allow-run-as-root", "--oversubscribe", "-np", &ranks.to_string(), &lmp_program()]);
+            c.args(["-in", "in.lammps", "-log", "log.lammps", "-screen", "none", "-nocite"]);
+            c
+        }
         None => {
             let mut c = Command::new(lmp_program());
             c.args(["-in", "in.lammps", "-log", "log.lammps", "-screen", "none", "-nocite"]);
             c
+        }
+        Some(_) if ranks > 1 => {
+            return Err(LammpsError::Invalid(format!(
+                "ranks = {ranks}: the window driver runs on 1 rank (the in-process plant runs on several)"
+            )))
         }
         Some(driver) => {
             let mut c = Command::new(python_program());
@@ -343,15 +368,18 @@ pub fn run(export: &Export) -> Result<Run, LammpsError> {
             message: message.join(" | "),
         });
     }
-    let trajectory = read_trajectory(&export.trajectory)?;
-    if trajectory.len() != export.steps as usize + 1 {
+    let rows = read_trajectory(&export.trajectory)?;
+    if rows.len() != export.steps as usize + 1 {
         return Err(LammpsError::Trajectory {
             path: export.trajectory.clone(),
             line: 0,
-            reason: format!("{} entries, expected steps + 1 = {}", trajectory.len(), export.steps + 1),
+            reason: format!("{} entries, expected steps + 1 = {}", rows.len(), export.steps + 1),
         });
     }
-    Ok(Run { trajectory, wall_seconds, loop_seconds: loop_seconds(&log) })
+    let count = rows.first().map_or(0, Vec::len);
+    let boluses: Vec<Vec<f64>> = (0..count).map(|i| rows.iter().map(|r| r[i]).collect()).collect();
+    let trajectory = boluses.first().cloned().unwrap_or_default();
+    Ok(Run { trajectory, boluses, wall_seconds, loop_seconds: loop_seconds(&log) })
 }
 
 /// Sum of "Loop time of T on P procs for N steps" over a LAMMPS log.
@@ -379,6 +407,10 @@ mod tests {
         assert!(deck.find("spring/self").unwrap() < deck.find("include start.lammps").unwrap());
         assert!(deck.contains("group contract id 193:216 217:240"));
         assert!(deck.contains("pair_style gran/hertz/history 1000.0 0.0 1.0 0.0 0.0 0"));
+        // One rigid bolus: the deck of before several boluses, no bonds, one bolus type.
+        assert!(deck.contains("atom_style sphere\n") && !deck.contains("bond") && !deck.contains("bolus1"));
+        let data = std::fs::read_to_string(dir.join("data.lammps")).unwrap();
+        assert!(data.contains("481 atoms\n2 atom types\n") && !data.contains("Bonds"));
         let start = std::fs::read_to_string(dir.join("start.lammps")).unwrap();
         let first = start.lines().nth(1).unwrap();
         let x: f64 = first.split_whitespace().nth(4).unwrap().parse().unwrap();
@@ -388,8 +420,10 @@ mod tests {
         let py = std::fs::read_to_string(w.driver.unwrap()).unwrap();
         assert!(py.contains("WINDOW_BITS = (0, 1)") && !py.contains(DRIVER_PARAMS));
         std::fs::write(&e.trajectory, "# step zu\n0 4.2\n1 4.25\n").unwrap();
-        assert_eq!(read_trajectory(&e.trajectory).unwrap(), vec![4.2, 4.25]);
+        assert_eq!(read_trajectory(&e.trajectory).unwrap(), vec![vec![4.2], vec![4.25]]);
         std::fs::write(&e.trajectory, "0 4.2\n0 4.3\n").unwrap();
+        assert!(read_trajectory(&e.trajectory).is_err());
+        std::fs::write(&e.trajectory, "0 4.2 7.5\n1 4.3\n").unwrap();
         assert!(read_trajectory(&e.trajectory).is_err());
         assert_eq!(
             loop_seconds("x\nLoop time of 0.5 on 1 procs for 4 steps\nLoop time of 0.25 on 1 procs"),

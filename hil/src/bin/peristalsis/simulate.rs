@@ -173,15 +173,25 @@ pub fn lammps(args: LammpsArgs) -> Result<()> {
         let clock = Instant::now();
         let mut plant = start.clone();
         let mut trajectory = vec![plant.bolus_position().z];
+        let count = plant.bolus_count();
+        let mut boluses: Vec<Vec<f64>> = (0..count).map(|i| vec![plant.bolus_z_of(i)]).collect();
         run_episode(&mut plant, &mut policy.on(scene.rings), |moment| {
             if moment.plant.steps_done() > 0 {
                 trajectory.push(moment.plant.bolus_position().z);
+                for (i, z) in boluses.iter_mut().enumerate() {
+                    z.push(moment.plant.bolus_z_of(i));
+                }
             }
         })?;
         let plant_seconds = clock.elapsed().as_secs_f64();
         let dz = |t: &[f64]| t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0);
         let (plant_dz, lammps_dz) = (dz(&trajectory), dz(&lmp.trajectory));
-        let max_diff = trajectory.iter().zip(&lmp.trajectory).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        // Every bolus, every step (the first bolus's trajectory is `trajectory`).
+        let max_diff = boluses
+            .iter()
+            .zip(&lmp.boluses)
+            .flat_map(|(p, l)| p.iter().zip(l).map(|(a, b)| (a - b).abs()))
+            .fold(0.0, f64::max);
         report["plant_final_dz"] = plant_dz.into();
         report["lammps_final_dz"] = lammps_dz.into();
         report["relative_difference"] =
@@ -378,11 +388,14 @@ fn simulate_lammps(args: &SimulateArgs, policy: &Choice, start: &Oesophagus) -> 
     let setup = Instant::now();
     let (mut plant, dir) = args.plant.open_lammps(start)?;
     let setup_seconds = setup.elapsed().as_secs_f64();
+    let z0: Vec<f64> = (0..plant.bolus_count()).map(|i| plant.bolus_z_of(i)).collect();
     let clock = Instant::now();
     let summary = run_episode(&mut plant, &mut policy.controller(), |_| {})?;
     let wall_seconds = clock.elapsed().as_secs_f64();
     let (timing, rank, ranks, version) = (plant.timing(), plant.rank(), plant.ranks(), plant.version());
     let final_bolus_z = plant.bolus_z();
+    // Each bolus's axial distance (final_dz is their mean).
+    let bolus_dz: Vec<f64> = z0.iter().enumerate().map(|(i, z)| plant.bolus_z_of(i) - z).collect();
     drop(plant);
     let _ = std::fs::remove_dir_all(&dir);
     plant::lammps::finalize_mpi();
@@ -399,7 +412,7 @@ fn simulate_lammps(args: &SimulateArgs, policy: &Choice, start: &Oesophagus) -> 
             "ranks": ranks,
             "coupling": args.plant.coupling,
             "final_dz": summary.final_dz,
-            "bolus_dz": [summary.final_dz],
+            "bolus_dz": bolus_dz,
             "steps": summary.steps,
             "steps_without_firing": summary.steps_without_firing,
             "mean_reward": summary.mean_reward,
