@@ -1,7 +1,7 @@
 //! The inference-only controller: one greedy window per table row, no
 //! Q-values. What a flashed firmware needs to run a trained policy.
 
-use crate::bus::{ActuatorWord, SensorWord, MAX_RINGS};
+use crate::bus::{ActuatorWord, SensorWord};
 use crate::controller::Step;
 use crate::state::{RowRule, StateSpace, MAX_DWELL_BUCKETS};
 use crate::table::{QTable, ACTIONS};
@@ -95,7 +95,7 @@ impl<const S: usize> GreedyPolicy<S> {
             space,
             windows,
             rings,
-            mask: u32::MAX >> (MAX_RINGS - rings),
+            mask: if rings >= 32 { u32::MAX } else { u32::MAX >> (32 - rings) },
             rule: RowRule::new(&space),
             gaps,
             ring: NO_RING,
@@ -154,24 +154,27 @@ impl<const S: usize> GreedyPolicy<S> {
     /// One greedy step.
     #[inline(always)]
     pub fn step(&mut self, sensor: SensorWord) -> Step {
-        let bits = sensor.bits();
-        if bits & bits.wrapping_sub(1) == 0 {
-            // No bit or one bit (the paper's word): its lowest bit is the ring,
-            // 32 when no ring fires, which the bound check catches as "none".
-            self.step_ring(bits.trailing_zeros(), self.rule.offset(false))
+        let (fire, ahead) = sensor.low();
+        if sensor.len() <= 1 && fire & fire.wrapping_sub(1) == 0 {
+            // No bit or one bit among rings 0..32 (every word of the paper's
+            // tube): its lowest bit is the ring, 32 when no ring fires, which
+            // the bound check catches as "none" on a tube of up to 32 rings
+            // (a wider one needs the word count to tell).
+            let ring = if sensor.len() == 1 { fire.trailing_zeros() } else { u32::MAX };
+            self.step_ring(ring, self.rule.offset(ahead != 0))
         } else {
-            self.step_two_bits(sensor)
+            self.step_wide(&sensor)
         }
     }
 
-    /// A two-bit word: a side word that fits is its ring, "ahead"; any
-    /// other is "none". Out of line, so the one-bit path keeps its registers.
+    /// A word of several firing rings ("none" to a central space) or of
+    /// one ring past ring 31. Out of line, so the one-word path keeps its registers.
     #[cold]
     #[inline(never)]
-    fn step_two_bits(&mut self, sensor: SensorWord) -> Step {
-        match sensor.ring_on(self.rings) {
-            Some(ring) => self.step_ring(ring, self.rule.offset(true)),
-            None => self.step_ring(MAX_RINGS, 0),
+    fn step_wide(&mut self, sensor: &SensorWord) -> Step {
+        match sensor.one_on(self.rings) {
+            Some((ring, ahead)) => self.step_ring(ring, self.rule.offset(ahead)),
+            None => self.step_ring(u32::MAX, 0),
         }
     }
 
@@ -221,6 +224,8 @@ impl<const S: usize> GreedyPolicy<S> {
         let window = self.row_window(state);
         let actuator = if self.rings < WINDOW_LEN {
             window.actuate_by_ring(ring, self.rings)
+        } else if self.rings > 32 {
+            window.around(Some(ring), self.rings)
         } else {
             // a_{i-2} on ring i - 2 (mod rings); the bits past the last ring
             // wrap to ring 0 (`Window::actuate` in 32-bit shifts). The wrap
@@ -280,10 +285,11 @@ mod tests {
             x
         };
         let edge_sets: [&[u16]; 5] = [&[], &[2], &[2, 8], &[3, 4, 9], &[2, 3, 4, 5, 6, 7, 65535]];
-        for rings in [1, 2, 4, 5, 6, 19, 20, 27, 28, 31, 32] {
+        for rings in [1, 2, 4, 5, 6, 19, 20, 27, 28, 31, 32, 33, 64, 100, 1024] {
             for edges in edge_sets {
                 for kind in ["dwell", "shared", "side"] {
                     let space = match kind {
+                        "dwell" if rings > crate::MAX_TABLE_RINGS => continue,
                         "dwell" => StateSpace::dwell(rings, edges),
                         "shared" => StateSpace::shared(rings, edges),
                         _ if rings < 3 => continue,
@@ -304,18 +310,19 @@ mod tests {
                     for _ in 0..3000 {
                         let r = next();
                         if r % 5 == 0 {
-                            ring = (r >> 8) as u32 % 34; // 32, 33: none
+                            ring = (r >> 8) as u32 % (rings + 2); // rings, rings + 1: none
                         }
                         if r % 401 == 0 {
                             // A new episode now and then: the remembered step is forgotten too.
                             p.reset();
                             c.reset();
                         }
-                        // Either side of the ring's centre, and now and then a two-bit
-                        // word of another tube (a wrapped word, or a ring past this one).
+                        // Either side of the ring's centre, and now and then a word of
+                        // two firing rings, or of a ring past this tube.
                         let side = if r & 0x100 == 0 { Side::Behind } else { Side::Ahead };
                         let sensor = match r % 11 {
-                            0 => SensorWord::firing_side(ring, Side::Ahead, 32),
+                            0 => SensorWord::firing_side(ring, Side::Ahead, rings + 2),
+                            1 => SensorWord::firing(ring).and_then(|w| w.and((ring + 1) % rings.max(1), side)),
                             _ => SensorWord::firing_side(ring, side, rings.max(3)),
                         }
                         .or(SensorWord::firing(ring))

@@ -324,7 +324,7 @@ mod tests {
                 }
                 let side = if r & 0x1000 == 0 { Side::Behind } else { Side::Ahead };
                 let sensor = match r % 13 {
-                    0 => SensorWord::from_bits(0b1010), // not a sensor word: none
+                    0 => SensorWord::firing(1).and_then(|w| w.and(3, side)), // two firing rings: none
                     1 => SensorWord::firing_side(ring, Side::Ahead, 32), // another tube's word
                     _ => SensorWord::firing_side(ring, side, rings),
                 }
@@ -335,7 +335,12 @@ mod tests {
                 } else {
                     c.learn_step_with(sensor, I8F24::from_f64(0.01), &p, epsilon, exploration, &mut rng)
                 };
-                assert_eq!(step.actuator, step.window.actuate(sensor, rings), "{rings} rings, step {k}");
+                // A central controller reads one firing ring: two of them are "none".
+                let want = match sensor.ring_on(rings) {
+                    Some(_) => step.window.actuate(sensor, rings),
+                    None => crate::ActuatorWord::RELAXED,
+                };
+                assert_eq!(step.actuator, want, "{rings} rings, step {k}");
             }
         }
     }

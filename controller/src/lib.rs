@@ -51,7 +51,7 @@ mod value;
 mod visit_rate;
 mod window;
 
-pub use bus::{ActuatorWord, SensorWord, Side, MAX_RINGS};
+pub use bus::{words_for, ActuatorWord, SensorWord, Side, BUS_WORDS, MAX_RINGS};
 pub use controller::{Controller, Step};
 pub use greedy::{greedy_windows, GreedyPolicy};
 #[cfg(feature = "learning")]
@@ -60,7 +60,7 @@ pub use schedule::{Decay, Schedule, ScheduleError};
 #[cfg(feature = "learning")]
 pub use session::Session;
 pub use settings::{Bootstrap, Epsilon, Exploration, Params, Rate, Update, VISIT_HALF_LIFE};
-pub use state::{DwellRange, Label, State, StateSpace, Tracker, MAX_DWELL_BUCKETS, MAX_STATES};
+pub use state::{DwellRange, Label, State, StateSpace, Tracker, MAX_DWELL_BUCKETS, MAX_STATES, MAX_TABLE_RINGS};
 pub use table::{QTable, ACTIONS};
 pub use value::{DefaultFixed, QValue, I16F16, I4F12, I8F24};
 pub use window::{Window, WindowParseError, WINDOW_LEN};

@@ -86,16 +86,36 @@ impl Window {
         out
     }
 
-    /// The rings this window contracts around the firing ring of `sensor`, on
-    /// a periodic tube of `rings` rings (wrapping round). No firing ring, a
-    /// word that does not fit the tube ([`SensorWord::fits`]), or a ring
-    /// count the bus cannot carry, contracts nothing.
+    /// The rings this window contracts around every firing ring of
+    /// `sensor`, on a periodic tube of `rings` rings (wrapping round): the
+    /// union of the window placed around each. No firing ring, a word that
+    /// does not fit the tube ([`SensorWord::fits`]), or a ring count the bus
+    /// cannot carry, contracts nothing. One firing ring (the paper's word)
+    /// takes the one-ring path, [`Window::around`].
     #[inline(always)]
     pub fn actuate(self, sensor: SensorWord, rings: u32) -> ActuatorWord {
-        self.around(sensor.ring_on(rings), rings)
+        let (fire, _) = sensor.low();
+        if sensor.len() <= 1 && fire & fire.wrapping_sub(1) == 0 {
+            // No bit or one bit in the first word: one ring of up to 32, or none.
+            return self.around(sensor.ring_on(rings), rings);
+        }
+        self.actuate_all(&sensor, rings)
     }
 
-    /// [`Window::actuate`] for a word already decoded to its ring
+    /// [`Window::actuate`] of a word with several firing rings, or one past ring 31.
+    #[inline(never)]
+    fn actuate_all(self, sensor: &SensorWord, rings: u32) -> ActuatorWord {
+        let mut word = ActuatorWord::RELAXED;
+        if rings == 0 || rings > MAX_RINGS || !sensor.fits(rings) {
+            return word;
+        }
+        for ring in sensor.rings() {
+            self.place(&mut word, ring, rings);
+        }
+        word
+    }
+
+    /// [`Window::actuate`] for a word already decoded to its one ring
     /// ([`SensorWord::ring_on`]; `None`: contracts nothing).
     #[inline(always)]
     pub(crate) fn around(self, centre: Option<u32>, rings: u32) -> ActuatorWord {
@@ -103,8 +123,10 @@ impl Window {
         if rings == 0 || rings > MAX_RINGS || centre >= rings {
             return ActuatorWord::RELAXED;
         }
-        if rings < WINDOW_LEN {
-            return self.actuate_by_ring(centre, rings);
+        if rings < WINDOW_LEN || rings > 32 {
+            let mut word = ActuatorWord::RELAXED;
+            self.place(&mut word, centre, rings);
+            return word;
         }
         // O(1), no division (Cortex-M0 has none): shift the 5 window bits so
         // a_{i-2} lands on ring centre - 2 (mod rings), then fold the bits
@@ -121,6 +143,22 @@ impl Window {
         let below = bits.wrapping_shl(start) & mask;
         let folded = (bits >> 1).wrapping_shr(rings - start - 1);
         ActuatorWord::from_bits(below | folded)
+    }
+
+    /// Adds this window's rings around `centre` (< `rings` <= `MAX_RINGS`)
+    /// to `word`, ring by ring, wrapping without a division.
+    fn place(self, word: &mut ActuatorWord, centre: u32, rings: u32) {
+        if rings < WINDOW_LEN {
+            *word = word.union(&self.actuate_by_ring(centre, rings));
+            return;
+        }
+        let start = if centre >= 2 { centre - 2 } else { centre + rings - 2 };
+        for d in 0..WINDOW_LEN {
+            if self.bit(d) {
+                let ring = start + d;
+                word.set(if ring >= rings { ring - rings } else { ring });
+            }
+        }
     }
 
     /// The reference definition, ring by ring; used for tubes shorter than
@@ -156,22 +194,22 @@ mod tests {
         let w = Window::parse("11000").unwrap();
         assert_eq!(w, Window::HUMAN);
         let word = w.actuate(SensorWord::firing(10).unwrap(), 20);
-        assert_eq!(word.bits(), (1 << 8) | (1 << 9));
+        assert_eq!(word.low_bits(), (1 << 8) | (1 << 9));
     }
 
     #[test]
     fn window_wraps_round_the_periodic_tube() {
         let w = Window::parse("[1 0 0 0 1]").unwrap();
         let word = w.actuate(SensorWord::firing(0).unwrap(), 20);
-        assert_eq!(word.bits(), (1 << 18) | (1 << 2));
+        assert_eq!(word.low_bits(), (1 << 18) | (1 << 2));
         let word = w.actuate(SensorWord::firing(19).unwrap(), 20);
-        assert_eq!(word.bits(), (1 << 17) | (1 << 1));
+        assert_eq!(word.low_bits(), (1 << 17) | (1 << 1));
     }
 
     #[test]
     fn shift_and_fold_equals_the_ring_by_ring_definition() {
-        for rings in 1..=MAX_RINGS {
-            for centre in 0..rings {
+        for rings in (1..=70).chain([100, 1000, MAX_RINGS]) {
+            for centre in (0..rings).filter(|c| rings <= 70 || c % 37 < 3 || c + 3 > rings) {
                 let sensor = SensorWord::firing(centre).unwrap();
                 for i in 0..Window::COUNT {
                     let w = Window::from_index(i).unwrap();
@@ -184,7 +222,37 @@ mod tests {
             }
         }
         assert!(Window::HUMAN.actuate(SensorWord::firing(20).unwrap(), 20).is_relaxed());
-        assert!(Window::HUMAN.actuate(SensorWord::firing(1).unwrap(), 33).is_relaxed());
+        assert!(Window::HUMAN.actuate(SensorWord::firing(1).unwrap(), MAX_RINGS + 1).is_relaxed());
+    }
+
+    /// Around several firing rings a window contracts the union (OR) of the
+    /// single-ring windows: neighbours, far apart, across the wrap, on short
+    /// and wide tubes, for every window.
+    #[test]
+    fn window_around_several_rings_is_the_union_of_single_ring_windows() {
+        let mut x = 0x9E37_79B9u32;
+        for rings in [3, 5, 20, 32, 33, 100, 1024] {
+            for _ in 0..200 {
+                let mut sensor = SensorWord::NONE;
+                let mut want = [ActuatorWord::RELAXED; Window::COUNT];
+                for _ in 0..1 + x % 4 {
+                    x = x.wrapping_mul(1_103_515_245).wrapping_add(12_345);
+                    let ring = if x & 0x100 == 0 { (x >> 16) % rings } else { rings - 1 - (x >> 20) % 3.min(rings) };
+                    let side = if x & 0x200 == 0 { crate::Side::Behind } else { crate::Side::Ahead };
+                    sensor = sensor.and(ring, side).unwrap();
+                }
+                for (i, want) in want.iter_mut().enumerate() {
+                    let w = Window::from_index(i).unwrap();
+                    for ring in sensor.rings() {
+                        *want = want.union(&w.actuate_by_ring(ring, rings));
+                    }
+                    assert_eq!(w.actuate(sensor, rings), *want, "{rings} rings, {w}, {sensor:?}");
+                }
+            }
+        }
+        // A word with a ring off the tube contracts nothing.
+        let off = SensorWord::firing(3).unwrap().and(20, crate::Side::Behind).unwrap();
+        assert!(Window::HUMAN.actuate(off, 20).is_relaxed());
     }
 
     #[test]

@@ -33,9 +33,9 @@ fn const_table_acts_greedily() {
     assert_eq!(step.actuator, ActuatorWord::from_bits((1 << 3) | (1 << 4)));
     let step = ctl.greedy_step(ring(10));
     assert_eq!(step.window, Window::parse("11100").unwrap());
-    assert_eq!(step.actuator.bits(), (1 << 8) | (1 << 9) | (1 << 10));
+    assert_eq!(step.actuator.low_bits(), (1 << 8) | (1 << 9) | (1 << 10));
     let step = ctl.greedy_step(ring(0));
-    assert_eq!(step.actuator.bits(), (1 << 18) | (1 << 19), "window wraps round the tube");
+    assert_eq!(step.actuator.low_bits(), (1 << 18) | (1 << 19), "window wraps round the tube");
     let step = ctl.greedy_step(SensorWord::NONE);
     assert_eq!(step.state, 20);
     assert!(step.actuator.is_relaxed());

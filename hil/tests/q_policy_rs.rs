@@ -108,17 +108,17 @@ fn controller_lines(table: &TableFile) -> Vec<String> {
             let sensor = SensorWord::firing_side(ring, side, table.rings).unwrap();
             let step = ctl.greedy_step(sensor);
             seen[step.state] = true;
-            lines.push(format!("{ring} {dwell} {} {}", step.window.index(), step.actuator.bits()));
+            lines.push(format!("{ring} {dwell} {} {}", step.window.index(), step.actuator.low_bits()));
         }
     }
-    let step = ctl.greedy_step(SensorWord::from_bits(0).unwrap());
+    let step = ctl.greedy_step(SensorWord::NONE);
     seen[step.state] = true;
     lines.push(format!("none {}", step.window.index()));
     assert!(seen.iter().all(|&s| s), "the stream reaches every row");
     for w in (0..Window::COUNT).filter_map(Window::from_index) {
         for ring in 0..=table.rings {
             let sensor = SensorWord::firing(ring).unwrap_or(SensorWord::NONE);
-            lines.push(format!("act {ring} {} {}", w.index(), w.actuate(sensor, table.rings).bits()));
+            lines.push(format!("act {ring} {} {}", w.index(), w.actuate(sensor, table.rings).low_bits()));
         }
     }
     lines

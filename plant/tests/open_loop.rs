@@ -38,23 +38,30 @@ fn wave(rings: u32, step: u32) -> RingSet {
     set
 }
 
-/// A tube of 80 rings (past the bus's 32), the same ring spacing, driven by
-/// a wave that repeats every 20 rings: the bolus sees what it sees in the
-/// paper's 20-ring tube (the membrane particles do not interact), so its
-/// path is the same up to the round-off of the periodic image.
+/// A tube of 80 rings, the same ring spacing, driven by a wave that repeats
+/// every 20 rings: the bolus sees what it sees in the paper's 20-ring tube
+/// (the membrane particles do not interact), so its path is the same up to
+/// the round-off of the periodic image. The same wave as a wide bus word
+/// (rings 32 and on in its second word, 64 and on in its third) is the same
+/// physics bit for bit.
 #[test]
 fn a_longer_tube_runs_open_loop_and_is_the_same_physics() {
     let short = Scene { steps: 300, ..Scene::default() };
     let long = Scene { rings: 80, length: 32.0, ..short.clone() };
-    assert!(matches!(Oesophagus::new(&long), Err(PlantError::Scene(_))), "the bus refuses 80 rings");
     let mut a = Oesophagus::open_loop(&short).unwrap();
     let mut b = Oesophagus::open_loop(&long).unwrap();
+    let mut bus = Oesophagus::new(&long).unwrap();
     for t in 0..short.steps {
         a.step_rings(&wave(short.rings, t)).unwrap();
         b.step_rings(&wave(long.rings, t)).unwrap();
+        let word = wave(long.rings, t).iter().fold(ActuatorWord::RELAXED, ActuatorWord::with);
+        bus.step(word).unwrap();
         let (za, zb) = (a.bolus_position().z, b.bolus_position().z);
         assert!((za - zb).abs() < 1e-9, "step {t}: {za} vs {zb}");
+        assert_eq!(bus.bolus_position().z.to_bits(), zb.to_bits(), "step {t}: the bus word");
     }
+    let past = Scene { rings: controller::MAX_RINGS + 1, length: 410.0, ..short.clone() };
+    assert!(matches!(Oesophagus::new(&past), Err(PlantError::Scene(_))), "the bus refuses 1025 rings");
     assert!(a.bolus_position().z - short.bolus_z0 > 0.5, "the wave moved the bolus");
     // The contact loop visits only rings near the bolus: the same few in both tubes.
     let (visited_a, _) = a.contact_rings();

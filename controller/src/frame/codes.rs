@@ -21,7 +21,7 @@ pub enum ErrorCode {
     /// The frame did not arrive intact: its checksum does not match, or
     /// its bytes are not a COBS encoding.
     Crc = 2,
-    /// The length byte is not the kind's length (or exceeds [`super::MAX_PAYLOAD`]).
+    /// The length field is not one of the kind's lengths (or exceeds [`super::MAX_PAYLOAD`]).
     Length = 3,
     /// Unknown kind.
     Kind = 4,
@@ -80,8 +80,8 @@ pub enum FrameError {
     Framing,
     /// Unknown kind byte.
     Kind(u8),
-    /// Length byte is not the kind's, or the buffer is not one whole frame.
-    Length(u8),
+    /// Length field is not one of the kind's, or the buffer is not one whole frame.
+    Length(u16),
     /// Checksum mismatch.
     Crc {
         /// What the frame carried.

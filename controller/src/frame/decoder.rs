@@ -3,7 +3,7 @@
 
 use super::codes::FrameError;
 use super::framing::{CRC_LEN, DELIMITER, HEADER_LEN, MAX_RAW};
-use super::schema::{payload_len, Frame};
+use super::schema::{min_payload_len, Frame};
 use cobs::DecodeResult;
 
 /// A stream decoder: push bytes as they arrive, get frames and errors out.
@@ -44,16 +44,23 @@ impl Decoder {
     }
 
     /// Bytes to read next that cannot run past the end of a well-formed
-    /// frame (at least 1), so a firmware reads a frame in two calls: the
-    /// opening delimiter, COBS code and kind, then the rest with the closing
-    /// delimiter. Every frame is at least 8 bytes on the wire.
+    /// frame (at least 1), so a firmware reads a frame in two calls (three
+    /// for a kind with a bus word): the opening delimiter, COBS code and
+    /// kind; the kind's shortest frame (with the header's length); then the
+    /// rest with the closing delimiter. Every frame is at least 9 bytes on
+    /// the wire. COBS adds at least one code byte (one per 254 bytes without
+    /// a zero), so counting one never reads past the end.
     pub fn wanted(&self) -> usize {
         let Some(&kind) = self.raw.first() else {
             return 3 - self.encoded.min(2);
         };
-        // Raw = 3 header + payload + 2 CRC (at most 33 bytes, so COBS adds
-        // one code byte); then the closing delimiter.
-        let total = payload_len(kind).map_or(0, |n| n + HEADER_LEN + CRC_LEN + 1 + 1);
+        // Raw = 4 header + payload + 2 CRC; one COBS code byte at least;
+        // then the closing delimiter.
+        let payload = match self.raw.get(2..HEADER_LEN) {
+            Some(&[lo, hi]) => usize::from(u16::from_le_bytes([lo, hi])),
+            _ => min_payload_len(kind).unwrap_or(0),
+        };
+        let total = (payload + HEADER_LEN + CRC_LEN + 1 + 1).min(MAX_RAW + 2);
         total.saturating_sub(self.encoded).max(1)
     }
 

@@ -4,7 +4,7 @@
 //! field is on the wire. Nothing here knows about framing (COBS, CRC).
 
 use super::codes::{Build, ErrorCode, FrameError};
-use crate::bus::{ActuatorWord, SensorWord};
+use crate::bus::{ActuatorWord, SensorWord, BUS_WORDS};
 use crate::schedule::{Decay, Schedule};
 use crate::settings::{Epsilon, Exploration, Params, Update};
 use crate::state::{StateSpace, MAX_DWELL_BUCKETS};
@@ -77,13 +77,26 @@ impl<'a> Reader<'a> {
     pub(super) fn skip(&mut self, n: usize) {
         self.at += n;
     }
+
+    /// Whether every byte was read, and none past the end: a payload of a
+    /// kind with a variable length must be exactly its fields.
+    pub(super) fn at_end(&self) -> bool {
+        self.at == self.buf.len()
+    }
 }
 
-/// A type as a payload field: its fixed length, its bytes, and its decoding,
-/// which refuses bytes no value has.
+/// A type as a payload field: its length, its bytes, and its decoding,
+/// which refuses bytes no value has. Most fields have one length; a bus
+/// word's depends on its value (`MIN ..= LEN`).
 pub(super) trait Field: Sized {
-    /// Bytes on the wire.
+    /// Bytes on the wire (at most, for a field of variable length).
     const LEN: usize;
+    /// The fewest bytes on the wire.
+    const MIN: usize = Self::LEN;
+    /// Bytes on the wire of this value.
+    fn len(&self) -> usize {
+        Self::LEN
+    }
     /// Writes the field.
     fn put(&self, w: &mut Writer<'_>);
     /// Reads the field.
@@ -132,26 +145,86 @@ impl Field for bool {
     }
 }
 
-/// The word's `u32` bits; a word that is not one ring (or a ring and its
-/// next) is refused.
-impl Field for SensorWord {
-    const LEN: usize = 4;
-    fn put(&self, w: &mut Writer<'_>) {
-        self.bits().put(w);
-    }
-    fn take(r: &mut Reader<'_>) -> Result<Self, FrameError> {
-        SensorWord::from_bits(u32::take(r)?).ok_or(FrameError::Payload)
+// The word count goes in a byte.
+const _: () = assert!(BUS_WORDS <= 255);
+
+/// A bus word's wire form: a word count `n` (`u8`, at most
+/// [`BUS_WORDS`]), then its `n` words of 32 rings each, lowest rings first,
+/// each a little-endian `u32`. `n` is the word's own (the highest word with a
+/// bit, plus one: 0 for no ring, 1 on a tube of up to 32 rings), so each word
+/// has one encoding: a count past it (a zero top word) is refused.
+fn put_plane(words: &[u32], w: &mut Writer<'_>) {
+    for word in words {
+        word.put(w);
     }
 }
 
-/// The word's `u32` bits.
-impl Field for ActuatorWord {
-    const LEN: usize = 4;
+/// Reads `n` words of a plane into the front of `out`.
+fn take_plane(n: usize, out: &mut [u32; BUS_WORDS], r: &mut Reader<'_>) -> Result<(), FrameError> {
+    for slot in out.get_mut(..n).ok_or(FrameError::Payload)? {
+        *slot = u32::take(r)?;
+    }
+    Ok(())
+}
+
+/// The count byte, refused past [`BUS_WORDS`].
+fn take_count(r: &mut Reader<'_>) -> Result<usize, FrameError> {
+    let n = usize::from(u8::take(r)?);
+    if n > BUS_WORDS {
+        return Err(FrameError::Payload);
+    }
+    Ok(n)
+}
+
+/// The count, then the fire plane's `n` words, then the ahead plane's `n`
+/// words ([`SensorWord`]); an ahead bit without its fire bit, or a zero top
+/// word, is refused.
+impl Field for SensorWord {
+    const LEN: usize = 1 + 2 * 4 * BUS_WORDS;
+    const MIN: usize = 1;
+    fn len(&self) -> usize {
+        1 + 2 * 4 * self.len()
+    }
     fn put(&self, w: &mut Writer<'_>) {
-        self.bits().put(w);
+        // At most BUS_WORDS <= 255 words.
+        w.u8(self.len() as u8);
+        put_plane(self.fire_words(), w);
+        put_plane(self.ahead_words(), w);
     }
     fn take(r: &mut Reader<'_>) -> Result<Self, FrameError> {
-        Ok(ActuatorWord::from_bits(u32::take(r)?))
+        let n = take_count(r)?;
+        let (mut fire, mut ahead) = ([0u32; BUS_WORDS], [0u32; BUS_WORDS]);
+        take_plane(n, &mut fire, r)?;
+        take_plane(n, &mut ahead, r)?;
+        let word = SensorWord::from_planes(&fire, &ahead).ok_or(FrameError::Payload)?;
+        if word.len() != n {
+            return Err(FrameError::Payload);
+        }
+        Ok(word)
+    }
+}
+
+/// The count, then the `n` words ([`ActuatorWord`]); a zero top word is refused.
+impl Field for ActuatorWord {
+    const LEN: usize = 1 + 4 * BUS_WORDS;
+    const MIN: usize = 1;
+    fn len(&self) -> usize {
+        1 + 4 * self.words().len()
+    }
+    fn put(&self, w: &mut Writer<'_>) {
+        // At most BUS_WORDS <= 255 words.
+        w.u8(self.words().len() as u8);
+        put_plane(self.words(), w);
+    }
+    fn take(r: &mut Reader<'_>) -> Result<Self, FrameError> {
+        let n = take_count(r)?;
+        let mut bits = [0u32; BUS_WORDS];
+        take_plane(n, &mut bits, r)?;
+        let word = ActuatorWord::from_words(&bits).ok_or(FrameError::Payload)?;
+        if word.words().len() != n {
+            return Err(FrameError::Payload);
+        }
+        Ok(word)
     }
 }
 
@@ -241,10 +314,10 @@ impl Field for Exploration {
 /// count `u8`, 7 dwell edges `u16` (unused ones 0); a space
 /// [`StateSpace`] refuses is refused.
 impl Field for StateSpace {
-    const LEN: usize = 3 + 2 * (MAX_DWELL_BUCKETS - 1);
+    const LEN: usize = 4 + 2 * (MAX_DWELL_BUCKETS - 1);
     fn put(&self, w: &mut Writer<'_>) {
-        // rings <= 32 and at most 7 edges: both fit a byte.
-        w.u8(self.rings() as u8);
+        // rings <= MAX_RINGS fit a u16; at most 7 edges a byte.
+        (self.rings() as u16).put(w);
         w.u8(u8::from(self.is_shared()) + u8::from(self.has_side()));
         w.u8(self.edges().len() as u8);
         for k in 0..MAX_DWELL_BUCKETS - 1 {
@@ -252,7 +325,7 @@ impl Field for StateSpace {
         }
     }
     fn take(r: &mut Reader<'_>) -> Result<Self, FrameError> {
-        let rings = u32::from(u8::take(r)?);
+        let rings = u32::from(u16::take(r)?);
         let shared = u8::take(r)?;
         let count = usize::from(u8::take(r)?);
         let mut edges = [0u16; MAX_DWELL_BUCKETS - 1];
@@ -317,7 +390,7 @@ mod tests {
     extern crate std;
     use super::super::*;
     use crate::settings::{Bootstrap, Exploration, Rate, Update};
-    use crate::{DefaultFixed, Epsilon, Params};
+    use crate::{DefaultFixed, Epsilon, Params, BUS_WORDS};
 
     /// A `Start` with hold and update bytes `hold`, `code` as they are on the wire, decoded.
     fn start_with(hold: u16, code: u8) -> Result<Message, FrameError> {
@@ -340,7 +413,7 @@ mod tests {
     fn the_update_rule_is_a_byte_of_its_own() {
         assert_eq!(Kind::Start.payload_len(), 15, "epsilon 4, alpha 4, gamma 4, hold 2, update 1");
         assert_eq!(Kind::Schedule.payload_len(), 28);
-        assert_eq!(MAX_PAYLOAD, 28);
+        assert_eq!(MAX_PAYLOAD, Kind::Learn.payload_len());
         for update in Update::ALL {
             let holds: &[u16] =
                 if update == Update::OneStep { &[0, 1, 2, 65532, Exploration::MAX_HOLD] } else { &[0] };
@@ -363,11 +436,16 @@ mod tests {
     #[test]
     fn kinds_lengths_are_the_fields_summed() {
         let lens: std::vec::Vec<usize> = KINDS.iter().map(|&(_, len)| len).collect();
-        assert_eq!(lens, [27, 15, 4, 8, 8, 0, 28, 4, 5, 8, 0, 8, 2]);
+        // A sensor word: its count byte and two planes of 32-ring words; an actuator word one plane.
+        let (sensor, actuator) = (1 + 8 * BUS_WORDS, 1 + 4 * BUS_WORDS);
+        assert_eq!(lens, [27, 15, sensor, sensor + 4, sensor + 4, 0, 28, 4, 5, actuator + 4, 0, 8, 2]);
+        let shortest: std::vec::Vec<usize> = KINDS.iter().map(|&(kind, _)| kind.min_payload_len()).collect();
+        assert_eq!(shortest, [27, 15, 1, 5, 5, 0, 28, 4, 5, 5, 0, 8, 2]);
         for &(kind, len) in KINDS {
             assert_eq!((Kind::from_u8(kind.byte()), payload_len(kind.byte())), (Some(kind), Some(len)));
         }
-        assert_eq!(MAX_FRAME, 36, "33 raw bytes, one COBS code byte, two delimiters");
+        let raw = HEADER_LEN + sensor + 4 + CRC_LEN;
+        assert_eq!(MAX_FRAME, raw + raw.div_ceil(254) + 2, "raw bytes, COBS code bytes, two delimiters");
     }
 
     /// docs/firmware.md's table states each kind's length as the layout table has it.
@@ -377,8 +455,14 @@ mod tests {
         for &(kind, len) in KINDS {
             let row = doc.lines().find(|l| l.starts_with(&std::format!("| {:#04x} |", kind.byte())));
             let row = row.unwrap_or_else(|| panic!("no row for kind {kind:?}"));
-            let stated =
-                if len == 0 { row.ends_with("| none |") } else { row.contains(&std::format!("({len}")) };
+            let min = kind.min_payload_len();
+            let stated = if len == 0 {
+                row.ends_with("| none |")
+            } else if min < len {
+                row.contains(&std::format!("({min} to {len}"))
+            } else {
+                row.contains(&std::format!("({len}"))
+            };
             assert!(stated, "{kind:?} is {len} bytes: {row}");
         }
     }

@@ -17,7 +17,9 @@ use crate::window::Window;
 /// (unit when it has no payload), `+ n` for `n` reserved zero bytes at the
 /// end, and `#[cfg(..)]` for a message only some builds serve (the others
 /// read it as [`Message::Unserved`]). Payload length = the fields'
-/// [`Field::LEN`] summed, plus the reserved bytes.
+/// lengths summed, plus the reserved bytes: fixed, except for a message
+/// with a bus word, whose length follows the word's (`field`), between the
+/// kind's [`Kind::min_payload_len`] and [`Kind::payload_len`].
 macro_rules! messages {
     ($(
         $(#[doc = $doc:expr])*
@@ -33,7 +35,7 @@ macro_rules! messages {
             $( #[doc = concat!("`Message::", stringify!($name), "`.")] $name = $byte, )*
         }
 
-        /// Every kind with its payload length in bytes, from the layout table.
+        /// Every kind with its (longest) payload length in bytes, from the layout table.
         pub const KINDS: &[(Kind, usize)] = &[ $( (Kind::$name, Kind::$name.payload_len()), )* ];
 
         impl Kind {
@@ -45,10 +47,17 @@ macro_rules! messages {
                 }
             }
 
-            /// The payload length of this kind.
+            /// The longest payload of this kind (the only one, for a kind without a bus word).
             pub const fn payload_len(self) -> usize {
                 match self {
                     $( Kind::$name => 0 $($( + <$ty as Field>::LEN )*)? $( + $pad )?, )*
+                }
+            }
+
+            /// The shortest payload of this kind.
+            pub const fn min_payload_len(self) -> usize {
+                match self {
+                    $( Kind::$name => 0 $($( + <$ty as Field>::MIN )*)? $( + $pad )?, )*
                 }
             }
         }
@@ -83,7 +92,21 @@ macro_rules! messages {
                 }
             }
 
-            /// Writes the payload (the kind's [`Kind::payload_len`] bytes).
+            /// The payload's length: its fields' and the reserved bytes.
+            pub fn payload_len(&self) -> usize {
+                match *self {
+                    $(
+                        $(#[cfg($cfg)])?
+                        Message::$name $({ $(ref $field),* })? => {
+                            0 $($( + Field::len($field) )*)? $( + $pad )?
+                        }
+                    )*
+                    #[cfg(not(feature = "learning"))]
+                    Message::Unserved(kind) => kind.payload_len(),
+                }
+            }
+
+            /// Writes the payload ([`Message::payload_len`] bytes).
             pub(super) fn put_payload(&self, w: &mut Writer<'_>) {
                 match *self {
                     $(
@@ -129,7 +152,7 @@ messages! {
         space: StateSpace,
         /// Seed of the exploration RNG (learning builds; `Pcg32::seed_from_u64`).
         seed: u64,
-    } + 2,
+    } + 1,
     /// Request: an episode starts; resets the dwell history.
     Start = 0x02 {
         /// The episode's exploration probability.
@@ -246,7 +269,15 @@ impl core::fmt::LowerHex for Kind {
     }
 }
 
-/// The payload length of kind byte `kind`; `None` for an unknown kind.
+/// The shortest payload of kind byte `kind`; `None` for an unknown kind.
+pub const fn min_payload_len(kind: u8) -> Option<usize> {
+    match Kind::from_u8(kind) {
+        Some(k) => Some(k.min_payload_len()),
+        None => None,
+    }
+}
+
+/// The (longest) payload length of kind byte `kind`; `None` for an unknown kind.
 pub const fn payload_len(kind: u8) -> Option<usize> {
     match Kind::from_u8(kind) {
         Some(k) => Some(k.payload_len()),

@@ -101,7 +101,7 @@ fn every_kind_round_trips() {
     for f in samples() {
         let b = bytes(&f);
         // Raw frame + one COBS code byte + the two delimiters.
-        assert_eq!(b.len(), HEADER_LEN + f.msg.kind().payload_len() + CRC_LEN + 3);
+        assert_eq!(b.len(), HEADER_LEN + f.msg.payload_len() + CRC_LEN + 3);
         assert!(b.len() <= MAX_FRAME);
         assert_eq!((b[0], b[b.len() - 1]), (DELIMITER, DELIMITER));
         assert!(!b[1..b.len() - 1].contains(&DELIMITER), "no delimiter inside a frame");
@@ -190,19 +190,19 @@ fn wire_of_raw(raw: &mut [u8]) -> Vec<u8> {
 
 #[test]
 fn bad_payloads_are_rejected() {
-    // Sensor word with two bits set that are not a ring and its next ring, with a valid checksum.
+    // A sensor word whose ahead bit has no fire bit, with a valid checksum.
     let mut raw = [0u8; MAX_RAW];
-    let n = Frame::new(1, Message::Sense { sensor: SensorWord::NONE }).encode_raw(&mut raw);
+    let n = Frame::new(1, Message::Sense { sensor: SensorWord::firing(1).unwrap() }).encode_raw(&mut raw);
     let mut raw = raw[..n].to_vec();
-    raw[HEADER_LEN] = 0b1010;
+    raw[HEADER_LEN + 5] = 0b1;
     let wire = wire_of_raw(&mut raw);
     assert_eq!(Frame::decode_raw(&raw), Err(FrameError::Payload));
     assert_eq!(Frame::decode(&wire), Err(FrameError::Payload));
     assert_eq!(Frame::decode(&[]), Err(FrameError::Framing));
     assert_eq!(Frame::decode(&[0, 0, 0]), Err(FrameError::Framing));
-    let mut unknown = std::vec![0x7F, 0, 0, 0, 0];
+    let mut unknown = std::vec![0x7F, 0, 0, 0, 0, 0];
     assert_eq!(Frame::decode(&wire_of_raw(&mut unknown)), Err(FrameError::Kind(0x7F)));
-    let mut short = std::vec![0x06, 0, 1, 0, 0, 0]; // Finish with a stated length of 1
+    let mut short = std::vec![0x06, 0, 1, 0, 0, 0, 0]; // Finish with a stated length of 1
     assert_eq!(Frame::decode(&wire_of_raw(&mut short)), Err(FrameError::Length(1)));
     for code in 2..=9 {
         assert_eq!(ErrorCode::from_u8(code).map(|c| c as u8), Some(code));
@@ -249,7 +249,7 @@ proptest! {
     #[test]
     fn valid_frames_in_noise_are_found(seq in any::<u8>(), bits in any::<u32>(), reward in any::<i32>(),
                                         noise in proptest::collection::vec(any::<u8>(), 0..40)) {
-        let f = Frame::new(seq, Message::Learn { sensor: SensorWord::from_bits(bits & 0x8000_0000).unwrap(), reward: DefaultFixed::from_bits(reward) });
+        let f = Frame::new(seq, Message::Learn { sensor: SensorWord::firing(bits % crate::MAX_RINGS).unwrap(), reward: DefaultFixed::from_bits(reward) });
         let mut stream = noise.clone();
         stream.extend(bytes(&f));
         let mut d = Decoder::new();

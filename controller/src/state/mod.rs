@@ -28,8 +28,12 @@ use crate::bus::{SensorWord, Side, MAX_RINGS};
 
 /// The most dwell buckets a state space may have.
 pub const MAX_DWELL_BUCKETS: usize = 8;
+/// The most rings of a space with rows per ring (the paper's and the dwell
+/// space): their tables grow with the tube. A shared space's rows do not, so
+/// it takes any tube the bus carries ([`MAX_RINGS`]).
+pub const MAX_TABLE_RINGS: u32 = 32;
 /// The most rows any state space needs: 32 rings x 8 buckets + "none".
-pub const MAX_STATES: usize = MAX_RINGS as usize * MAX_DWELL_BUCKETS + 1;
+pub const MAX_STATES: usize = MAX_TABLE_RINGS as usize * MAX_DWELL_BUCKETS + 1;
 
 /// How sensor words map to table rows: the ring count and the dwell buckets.
 ///
@@ -39,7 +43,7 @@ pub const MAX_STATES: usize = MAX_RINGS as usize * MAX_DWELL_BUCKETS + 1;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct StateSpace {
-    rings: u8,
+    rings: u16,
     edge_count: u8,
     edges: [u16; MAX_DWELL_BUCKETS - 1],
     shared: bool,
@@ -134,7 +138,8 @@ impl StateSpace {
     }
 
     const fn with_edges(rings: u32, edges: &[u16], shared: bool) -> Option<StateSpace> {
-        if rings == 0 || rings > MAX_RINGS || edges.len() >= MAX_DWELL_BUCKETS {
+        let cap = if shared { MAX_RINGS } else { MAX_TABLE_RINGS };
+        if rings == 0 || rings > cap || edges.len() >= MAX_DWELL_BUCKETS {
             return None;
         }
         let mut stored = [0u16; MAX_DWELL_BUCKETS - 1];
@@ -151,7 +156,7 @@ impl StateSpace {
             out = rest_out;
         }
         Some(StateSpace {
-            rings: rings as u8,
+            rings: rings as u16,
             edge_count: edges.len() as u8,
             edges: stored,
             shared,
@@ -287,12 +292,15 @@ impl StateSpace {
     }
 
     /// The row of `sensor` after its ring has fired `dwell` steps in a row:
-    /// [`StateSpace::row`] of its ring and side, "none" for no ring or a word
-    /// that does not fit the tube ([`SensorWord::ring_on`]).
+    /// [`StateSpace::row`] of its ring and side, "none" for no ring, several
+    /// rings, or a word that does not fit the tube ([`SensorWord::one_on`]).
     pub fn row_of(&self, sensor: SensorWord, dwell: u16) -> usize {
-        match (sensor.ring_on(self.rings()), sensor.side()) {
-            (Some(ring), Some(side)) => self.row(ring, dwell, side).unwrap_or(self.none_index()),
-            _ => self.none_index(),
+        match sensor.one_on(self.rings()) {
+            Some((ring, ahead)) => {
+                let side = if ahead { Side::Ahead } else { Side::Behind };
+                self.row(ring, dwell, side).unwrap_or(self.none_index())
+            }
+            None => self.none_index(),
         }
     }
 }
@@ -361,6 +369,10 @@ mod tests {
         assert_eq!(space.decode(20).unwrap().to_string(), "none");
         assert_eq!(space.decode(21), None);
         assert!(StateSpace::paper(0).is_none() && StateSpace::paper(33).is_none());
+        // Rows per ring stop at 32 rings; shared rows take any tube the bus carries.
+        assert!(StateSpace::dwell(MAX_TABLE_RINGS + 1, &[2]).is_none());
+        assert_eq!(StateSpace::shared_side(MAX_RINGS, &[2]).map(|s| s.count()), Some(5));
+        assert!(StateSpace::shared(MAX_RINGS + 1, &[2]).is_none());
         assert_eq!(StateSpace::paper(32).unwrap().count(), 33);
     }
 
@@ -430,9 +442,9 @@ mod tests {
         let rows: std::vec::Vec<usize> = stream.iter().map(|&(k, a)| t.observe(side(k, a))).collect();
         assert_eq!(rows, [0, 5, 5, 1, 4, 4, 1]);
         assert_eq!(t.observe(SensorWord::NONE), 8);
-        // A wrapped word of a longer tube, or a second bit that is not the next ring: a fault, "none".
+        // A ring of a longer tube (a fault), or two firing neurons (a central space reads one): "none".
         assert_eq!(t.observe(SensorWord::firing_side(20, Side::Ahead, 21).unwrap()), 8);
-        assert_eq!(t.observe(SensorWord::from_bits(1 | 1 << 5).unwrap()), 8);
+        assert_eq!(t.observe(SensorWord::firing(1).unwrap().and(5, Side::Ahead).unwrap()), 8);
         let names: std::vec::Vec<std::string::String> =
             (0..9).map(|i| space.decode(i).unwrap().to_string()).collect();
         assert_eq!(names[..2], ["dwell 0 behind", "dwell 1 behind"]);

@@ -65,12 +65,12 @@ impl Tracker {
     }
 
     /// The row for this step's sensor word. A word that does not fit the
-    /// tube (a ring beyond it, or a second bit that is not the next ring: a
-    /// bus fault) reads as "none", whose windows contract nothing. Spaces
+    /// tube (a ring beyond it: a bus fault) or with several firing neurons
+    /// (a central space reads one) reads as "none", whose windows contract nothing. Spaces
     /// without side rows ignore the side; the dwell counts steps of the same
     /// ring, whichever its side.
     pub fn observe(&mut self, sensor: SensorWord) -> usize {
-        let Some(ring) = sensor.ring_on(self.space.rings()) else {
+        let Some((ring, ahead)) = sensor.one_on(self.space.rings()) else {
             self.ring = None;
             self.dwell = 0;
             self.bucket = 0;
@@ -89,10 +89,7 @@ impl Tracker {
             self.bucket = 0;
             self.next_edge = self.space.edge_or_none(0);
         }
-        let bits = sensor.bits();
-        // A fitting word of two bits is an ahead word (`Side::Ahead`).
-        let offset = self.rule.offset(bits & bits.wrapping_sub(1) != 0);
-        self.rule.row(ring, u32::from(self.bucket), offset)
+        self.rule.row(ring, u32::from(self.bucket), self.rule.offset(ahead))
     }
 }
 
@@ -156,7 +153,7 @@ mod tests {
                         }
                         let side = if x & 0x40 == 0 { Side::Behind } else { Side::Ahead };
                         let sensor = match (x >> 4) % 17 {
-                            0 => SensorWord::from_bits(0b101 << 3).unwrap_or(SensorWord::NONE),
+                            0 => SensorWord::firing(3).and_then(|w| w.and(5, side)).unwrap_or(SensorWord::NONE),
                             _ => SensorWord::firing_side(ring, side, rings).unwrap_or(SensorWord::NONE),
                         };
                         let fired = sensor.ring_on(rings);

@@ -14,6 +14,7 @@
 //! substeps = 1                  # LAMMPS steps per control step
 //! threshold = 0.05              # a neuron fires above this mean displacement
 //! sensor = "firing"             # or "side": the word also tells the bulging neighbour (optional)
+//! sensing = "max"               # or "peaks", "threshold": which neurons fire (optional)
 //! radius = 1.0                  # displacement = sqrt(x^2 + y^2) - radius (axis x = y = 0)
 //! bolus = "bolus"
 //! contract = "contract"         # the group fix addforce acts on
@@ -57,6 +58,9 @@ pub struct Coupling {
     /// The sensor word's kind (the scene's `sensor`): the firing ring alone, or with its side.
     #[serde(default)]
     pub sensor: crate::Sensor,
+    /// Which neurons fire (the scene's `sensing`); left out when the paper's `max`.
+    #[serde(default, skip_serializing_if = "crate::Sensing::is_max")]
+    pub sensing: crate::Sensing,
     /// Radius the displacement is measured from.
     pub radius: f64,
     /// The bolus group (its centre of mass's unwrapped z is the bolus position).
@@ -184,6 +188,7 @@ impl Coupling {
             substeps: scene.substeps,
             threshold: scene.sensor_threshold,
             sensor: scene.sensor,
+            sensing: scene.sensing,
             radius: scene.radius,
             bolus: "bolus".into(),
             contract: "contract".into(),
@@ -213,7 +218,7 @@ mod tests {
         assert_eq!(back, c);
         assert!(c.validate().is_ok());
         let bad = Coupling { ring: Vec::new(), ..c.clone() };
-        assert!(bad.validate().unwrap_err().to_string().contains("allowed 1..=32"));
+        assert!(bad.validate().unwrap_err().to_string().contains(&format!("allowed 1..={MAX_RINGS}")));
         let mut bad = c.clone();
         bad.ring[3].sense = "ring 3".into();
         assert!(bad.validate().unwrap_err().to_string().starts_with("ring 3: sense"));

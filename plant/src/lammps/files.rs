@@ -34,6 +34,7 @@ pub(super) fn exportable(scene: &Scene) -> Result<(), LammpsError> {
         integrator,            // LAMMPS's fix nve is velocity Verlet: anything else is refused
         unsafe_step: _,        // applied by the plant when built: its substeps are exported
         sensor: _,             // the coupling's sensor (a window acts on the firing ring alone)
+        sensing: _,            // the coupling's sensing (the in-process plant's sensor_word follows it)
     } = scene;
     if *integrator != Integrator::Verlet {
         return Err(LammpsError::Invalid(
@@ -193,9 +194,9 @@ pub(super) fn deck(scene: &Scene, actuation: &Actuation) -> String {
             let rings: Vec<String> =
                 (0..scene.rings).filter(|&k| word.contracts(k)).map(|k| ring_ids(scene, k)).collect();
             if rings.is_empty() {
-                let _ = writeln!(s, "group contract empty   # word {:#x}: nothing contracts", word.bits());
+                let _ = writeln!(s, "group contract empty   # word {}: nothing contracts", word_hex(word));
             } else {
-                let _ = writeln!(s, "group contract id {}   # word {:#x}", rings.join(" "), word.bits());
+                let _ = writeln!(s, "group contract id {}   # word {}", rings.join(" "), word_hex(word));
             }
         }
         Actuation::Window(_) => {
@@ -255,4 +256,17 @@ pub(super) fn driver(scene: &Scene, window: Window, options: &Options) -> String
         py_bool(options.setup_every_step),
     );
     DRIVER_TEMPLATE.replacen(DRIVER_PARAMS, &params, 1)
+}
+
+/// An actuator word in hex for a deck's comment: rings 0..32 as one number
+/// (the whole word on a tube of up to 32 rings), a wider word's 32-ring
+/// words highest first, joined by `_`.
+fn word_hex(word: &controller::ActuatorWord) -> String {
+    match word.words() {
+        [] | [_] => format!("{:#x}", word.low_bits()),
+        words => {
+            let parts: Vec<String> = words.iter().rev().map(|w| format!("{w:08x}")).collect();
+            format!("0x{}", parts.join("_"))
+        }
+    }
 }

@@ -307,7 +307,7 @@ impl LammpsPlant {
         let sums = self.compute_vector(&format!("{PREFIX}_sense"), rings)?;
         let displacements: Vec<f64> = sums.iter().zip(&self.counts).map(|(s, n)| s / n).collect();
         let z = self.compute_vector(&format!("{PREFIX}_bolus"), 3)?[2];
-        self.sensor = crate::sensor_word(&displacements, self.coupling.threshold, self.coupling.sensor);
+        self.sensor = crate::sensor_word(&displacements, self.coupling.threshold, self.coupling.sensor, self.coupling.sensing);
         self.bolus_z = z;
         Ok(displacements.iter().position(|d| !d.is_finite()))
     }
@@ -404,8 +404,8 @@ impl Plant for LammpsPlant {
                 "yes"
             }
             Some(held) if held != actuator => {
-                let on = ActuatorWord::from_bits(actuator.bits() & !held.bits());
-                let off = ActuatorWord::from_bits(held.bits() & !actuator.bits());
+                let on = actuator.minus(&held);
+                let off = held.minus(&actuator);
                 self.kick_commands(on, "on", &mut lines);
                 self.kick_commands(off, "off", &mut lines);
                 self.group_commands(&self.coupling.contract, actuator, &mut lines);

@@ -187,9 +187,9 @@ impl Oesophagus {
             return Err(fault);
         }
         // Bits beyond the tube contract nothing.
-        let bits = u64::from(actuator.bits()) & rings::low_bits(self.scene.rings);
+        let rings = self.scene.rings;
         self.actuator = actuator;
-        self.hold(|word| if word == 0 { bits } else { 0 });
+        self.hold(|word| actuator.word64(word) & rings::low_bits(rings.saturating_sub(word as u32 * 64)));
         let dz = self.advance()?;
         Ok(StepOutcome { sensor: self.sense(), dz })
     }

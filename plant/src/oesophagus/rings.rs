@@ -30,8 +30,8 @@ impl RingSet {
     /// The rings of `word` on a tube of `rings` rings (bits beyond the tube dropped).
     pub fn from_word(word: ActuatorWord, rings: u32) -> RingSet {
         let mut set = RingSet::new(rings);
-        if let Some(first) = set.words.first_mut() {
-            *first = u64::from(word.bits()) & low_bits(rings);
+        for (k, slot) in set.words.iter_mut().enumerate() {
+            *slot = word.word64(k) & low_bits(rings.saturating_sub(k as u32 * 64));
         }
         set
     }

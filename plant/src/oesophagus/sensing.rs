@@ -1,9 +1,10 @@
 //! The neuron layer on the plant side: each ring's mean outward radial
-//! displacement, and the sensor word of the ring that fires (with the side
-//! of its bulging neighbour, for a scene with `sensor = "side"`).
+//! displacement, and the sensor word of the rings that fire (by the scene's
+//! `sensing`), each with the side of its bulging neighbour for a scene with
+//! `sensor = "side"`.
 
 use super::Oesophagus;
-use crate::scene::Sensor;
+use crate::scene::{Sensing, Sensor};
 use controller::{SensorWord, Side};
 
 /// The ring with the largest mean outward displacement fires, if that
@@ -48,22 +49,57 @@ impl Firing {
 /// `ring + 1` bulges more than ring `ring - 1` (mod `rings`), behind when it
 /// bulges at most as much. The one rule of every plant's side sensor.
 pub fn side_word(ring: usize, rings: u32, displacement: impl Fn(usize) -> f64) -> SensorWord {
-    let n = rings as usize;
-    let (behind, ahead) = (displacement((ring + n - 1) % n.max(1)), displacement((ring + 1) % n.max(1)));
-    let side = if ahead > behind { Side::Ahead } else { Side::Behind };
+    let side = side_of(ring, rings, displacement);
     SensorWord::firing_side(ring as u32, side, rings).unwrap_or(SensorWord::NONE)
 }
 
-/// The sensor word of `sensor` kind from every ring's mean displacement
-/// (a plant that measures them all, as the LAMMPS plant does).
-pub fn sensor_word(displacements: &[f64], threshold: f64, sensor: crate::Sensor) -> SensorWord {
-    let word = firing_ring(displacements.iter().copied(), threshold);
-    match (sensor, word.ring()) {
-        (crate::Sensor::Side, Some(ring)) => side_word(ring as usize, displacements.len() as u32, |k| {
-            displacements.get(k).copied().unwrap_or(0.0)
-        }),
-        _ => word,
+/// The side of firing ring `ring` ([`side_word`]'s rule).
+fn side_of(ring: usize, rings: u32, displacement: impl Fn(usize) -> f64) -> Side {
+    let n = (rings as usize).max(1);
+    let (behind, ahead) = (displacement((ring + n - 1) % n), displacement((ring + 1) % n));
+    if ahead > behind {
+        Side::Ahead
+    } else {
+        Side::Behind
     }
+}
+
+/// Whether ring `k`, displaced by `d`, fires under `"peaks"` or
+/// `"threshold"` sensing with neighbours displaced `behind` (ring k - 1) and
+/// `ahead` (k + 1). A peak is more displaced than the ring behind and at
+/// least as much as the ring ahead, so a plateau of equal rings fires its
+/// first ring only (ties to the lowest ring, as `"max"`). A neighbour within
+/// the threshold may be passed as `-inf`: it cannot decide the comparison.
+#[inline(always)]
+fn fires(sensing: Sensing, behind: f64, d: f64, ahead: f64, threshold: f64) -> bool {
+    d > threshold && (sensing != Sensing::Peaks || (d > behind && d >= ahead))
+}
+
+/// The sensor word of `sensor` kind and `sensing` rule from every ring's
+/// mean displacement (a plant that measures them all, as the LAMMPS plant does).
+pub fn sensor_word(displacements: &[f64], threshold: f64, sensor: Sensor, sensing: Sensing) -> SensorWord {
+    let rings = displacements.len() as u32;
+    let at = |k: usize| displacements.get(k).copied().unwrap_or(0.0);
+    let side = |ring: usize| match sensor {
+        Sensor::Side if rings >= 3 => side_of(ring, rings, at),
+        _ => Side::Behind,
+    };
+    if sensing == Sensing::Max {
+        let word = firing_ring(displacements.iter().copied(), threshold);
+        return match (sensor, word.ring()) {
+            (Sensor::Side, Some(ring)) => side_word(ring as usize, rings, at),
+            _ => word,
+        };
+    }
+    let n = displacements.len();
+    let mut word = SensorWord::NONE;
+    for (k, &d) in displacements.iter().enumerate() {
+        let (behind, ahead) = (at((k + n - 1) % n), at((k + 1) % n));
+        if fires(sensing, behind, d, ahead, threshold) {
+            word = word.and(k as u32, side(k)).unwrap_or(word);
+        }
+    }
+    word
 }
 
 impl Oesophagus {
@@ -78,6 +114,14 @@ impl Oesophagus {
     /// neither win nor tie: neither is measured, and the firing ring is the
     /// one measuring every ring would find.
     pub fn sense(&self) -> SensorWord {
+        match self.scene.sensing {
+            Sensing::Max => self.sense_max(),
+            sensing => self.sense_each(sensing),
+        }
+    }
+
+    /// `"max"` sensing: the pruned search for the one firing ring ([`Self::sense`]).
+    fn sense_max(&self) -> SensorWord {
         let threshold = self.scene.sensor_threshold;
         let floor = threshold * threshold;
         // One plain pass a question, over the rings' bounds (no iterator
@@ -111,6 +155,45 @@ impl Oesophagus {
             (Sensor::Side, Some(ring)) => self.with_side(ring as usize),
             _ => word,
         }
+    }
+
+    /// `"peaks"` and `"threshold"` sensing, pruned as `"max"` is: a ring
+    /// whose bound is within the threshold cannot fire, and as a neighbour it
+    /// is less displaced than any ring that can, so only the rings above the
+    /// threshold by their bound are measured (and, for a side sensor, the
+    /// neighbours of the firing ones): the rule [`sensor_word`] applies to every ring.
+    fn sense_each(&self, sensing: Sensing) -> SensorWord {
+        let threshold = self.scene.sensor_threshold;
+        let floor = threshold * threshold;
+        let n = self.ring_offset_sq.len();
+        let particles = self.scene.particles_per_ring as usize;
+        let exact = |k: usize| self.mean_radial_displacement(k * particles..(k + 1) * particles);
+        let bounded = |k: usize| {
+            if self.ring_offset_sq.get(k).is_some_and(|&b| b > floor) {
+                exact(k)
+            } else {
+                f64::NEG_INFINITY
+            }
+        };
+        let mut word = SensorWord::NONE;
+        for (k, &offset_sq) in self.ring_offset_sq.iter().enumerate() {
+            if offset_sq <= floor {
+                continue;
+            }
+            let (behind, ahead) = ((k + n - 1) % n, (k + 1) % n);
+            let fired = match sensing {
+                Sensing::Peaks => fires(sensing, bounded(behind), exact(k), bounded(ahead), threshold),
+                _ => fires(sensing, 0.0, exact(k), 0.0, threshold),
+            };
+            if fired {
+                let side = match self.scene.sensor {
+                    Sensor::Side if n >= 3 => side_of(k, self.scene.rings, exact),
+                    _ => Side::Behind,
+                };
+                word = word.and(k as u32, side).unwrap_or(word);
+            }
+        }
+        word
     }
 
     /// The side-aware word of firing ring `ring`: ahead when ring `ring + 1`
@@ -189,6 +272,55 @@ mod tests {
             }
             assert!(fired > 0, "{overrides:?}: no ring ever fired");
         }
+    }
+
+    /// `"peaks"` and `"threshold"` sensing, pruned, fire the rings (with
+    /// their sides) that the rule over every ring's displacement fires
+    /// ([`sensor_word`], the LAMMPS plant's), at every step of episodes with
+    /// and without contraction, of one- and side sensors; `"threshold"` fires
+    /// several neighbours at once, `"peaks"` one per bulge.
+    #[test]
+    fn pruned_peaks_and_threshold_fire_as_measuring_every_ring() {
+        for sensing in ["peaks", "threshold"] {
+            let (mut most, mut most_default) = (0, 0);
+            for overrides in [&[][..], &["f_c=0"], &["sensor_threshold=0.001"], &["sensor=side", "bolus_diameter=3"]] {
+                let scene = overrides
+                    .iter()
+                    .chain(&[&*format!("sensing={sensing}")])
+                    .fold(crate::Scene::default(), |s, o| s.with_override(o).unwrap());
+                let mut plant = Oesophagus::new(&scene).unwrap();
+                for _ in 0..scene.steps {
+                    let sensor = plant.sense();
+                    let d = plant.ring_displacements();
+                    let every = sensor_word(&d, scene.sensor_threshold, scene.sensor, scene.sensing);
+                    assert_eq!(sensor, every, "{sensing} {overrides:?} at step {}", plant.steps_done());
+                    for ring in sensor.rings() {
+                        assert!(d[ring as usize] > scene.sensor_threshold);
+                    }
+                    most = most.max(sensor.count());
+                    if overrides.is_empty() {
+                        most_default = most_default.max(sensor.count());
+                    }
+                    plant.step(controller::Window::HUMAN.actuate(sensor, scene.rings)).unwrap();
+                }
+            }
+            let want = if sensing == "threshold" { 3 } else { 1 };
+            assert!(most >= want, "{sensing}: at most {most} neurons fired at once");
+            // (Under the human window around every firing ring, released rings of the
+            // undamped membrane swing out past the threshold too: "peaks" then fires
+            // up to 6 at once on the paper's scene, not just the bolus's ring.)
+            assert!(most_default >= want, "{sensing}: {most_default} on the paper's scene");
+        }
+        // Every rule on hand-made displacements: a plateau fires its first ring, peaks wrap round.
+        let d = [0.3, 0.0, 0.2, 0.2, 0.1, 0.0, 0.4];
+        let fired = |sensing| sensor_word(&d, 0.05, Sensor::Firing, sensing).rings().collect::<Vec<_>>();
+        assert_eq!(fired(Sensing::Max), [6]);
+        assert_eq!(fired(Sensing::Peaks), [2, 6]);
+        assert_eq!(fired(Sensing::Threshold), [0, 2, 3, 4, 6]);
+        let sides = sensor_word(&d, 0.05, Sensor::Side, Sensing::Threshold);
+        assert_eq!(sides.side_of(0), Some(Side::Behind), "ring 6 behind bulges more than ring 1 ahead");
+        assert_eq!(sides.side_of(2), Some(Side::Ahead));
+        assert_eq!(sides.side_of(3), Some(Side::Behind));
     }
 
     /// A side sensor reports the firing ring of the one-bit sensor, with the

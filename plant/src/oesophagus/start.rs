@@ -118,6 +118,7 @@ fn same_set_up(a: &Scene, b: &Scene) -> bool {
         steps: _,
         sensor_threshold: _,
         sensor: _,
+        sensing: _,
     } = a;
     let reals = [
         (length, b.length),
@@ -261,8 +262,8 @@ mod tests {
     #[test]
     fn an_open_loop_plant_restarts_as_open_loop_builds() {
         let open = |s: &Scene| Oesophagus::open_loop(s).unwrap();
-        // By hand: `with_override` validates for the bus.
-        let long = Scene { rings: 40, length: 16.0, steps: 60, ..Scene::default() };
+        // By hand, past the bus words: `with_override` validates for the bus.
+        let long = Scene { rings: controller::MAX_RINGS + 16, length: 416.0, steps: 60, ..Scene::default() };
         let mut plant = open(&long);
         for bolus_z0 in [3.1, 15.9] {
             restarted_is_built(&mut plant, &Scene { bolus_z0, ..long.clone() }, open);

@@ -40,8 +40,8 @@ pub enum Range {
     Positive,
     /// A real in 0 ..= 1e9.
     NonNegative,
-    /// The ring count: a window's span up to the sensor word's 32 bits (an
-    /// open-loop plant: up to [`MAX_OPEN_LOOP_RINGS`]).
+    /// The ring count: a window's span up to the bus words' capacity,
+    /// [`controller::MAX_RINGS`] (an open-loop plant: up to [`MAX_OPEN_LOOP_RINGS`]).
     Rings,
     /// A whole number in `lo ..= hi`.
     Count(u32, u32),

@@ -4,7 +4,7 @@
 //! plus the code that uses its value.
 
 use super::declare::{declare_scene, Fuzz, Key, KeyValue, Range, Value};
-use super::words::{Integrator, Sensor, UnsafeStep};
+use super::words::{Integrator, Sensing, Sensor, UnsafeStep};
 use serde::{Deserialize, Serialize};
 
 declare_scene! {
@@ -64,12 +64,18 @@ declare_scene! {
         /// See [`UnsafeStep`].
         unsafe_step: UnsafeStep = UnsafeStep::Refuse, Range::Word(UnsafeStep::SPELLINGS),
             family: false, fuzz: Fuzz::EachRun;
-        /// What the sensor word tells: the firing ring's bit, or with the next ring's when the bolus is ahead.
+        /// What the sensor word tells: which rings fire, or also on which side of each firing ring the bolus is.
         ///
         /// See [`Sensor`]. Left out of a scene's TOML when it is the paper's
         /// `firing`, so older files and outputs read and print as before.
         #[serde(default, skip_serializing_if = "Sensor::is_firing")]
         sensor: Sensor = Sensor::Firing, Range::Word(Sensor::SPELLINGS), family: false, fuzz: Fuzz::Default;
+        /// Which neurons fire: the most displaced one, every one more displaced than both neighbours, or every one above the threshold.
+        ///
+        /// See [`Sensing`]. Left out of a scene's TOML when it is the paper's
+        /// `max`, so older files and outputs read and print as before.
+        #[serde(default, skip_serializing_if = "Sensing::is_max")]
+        sensing: Sensing = Sensing::Max, Range::Word(Sensing::SPELLINGS), family: false, fuzz: Fuzz::Word("threshold");
     }
 }
 

@@ -21,7 +21,7 @@ pub use error::{FamilyError, FileError, SceneError, ValueError, FAMILY_TABLE};
 pub(crate) use file::{in_file, parse_table, read_capped};
 pub use keys::{key, Scene, FAMILY_KEYS, KEYS, SCENE_KEYS};
 pub use table::{key_table, readme_table, TABLE_END as KEY_TABLE_END, TABLE_START as KEY_TABLE_START};
-pub use words::{Integrator, Sensor, UnsafeStep};
+pub use words::{Integrator, Sensing, Sensor, UnsafeStep};
 
 #[cfg(test)]
 mod tests;

@@ -29,8 +29,10 @@ fn err(r: Result<Scene, SceneError>) -> String {
 fn bad_scenes_name_the_key_and_range() {
     let s = Scene::default();
     assert!(err(s.with_override("particle_mass=-1")).contains("`particle_mass`"));
-    assert!(err(s.with_override("rings=40")).contains("5 to 32"));
-    let long = Scene { rings: 40, ..s.clone() };
+    let wide = err(s.with_override("rings=1025"));
+    assert!(wide.contains("`rings`") && wide.contains("5 to 1024") && wide.contains("bus words"), "{wide}");
+    assert!(s.with_override("rings=1024").is_ok() && s.with_override("rings=40").is_ok());
+    let long = Scene { rings: 1025, ..s.clone() };
     assert!(long.validate_open_loop().is_ok());
     let too_long = Scene { rings: MAX_OPEN_LOOP_RINGS + 1, ..s.clone() };
     assert!(too_long.validate_open_loop().unwrap_err().to_string().contains("5 to 65536"));
@@ -96,8 +98,9 @@ fn the_default_start_is_the_centre_of_ring_n_over_2_to_the_bit() {
 
 #[test]
 fn the_declarations_are_the_fields_in_file_order() {
-    // Every field serialises (sensor only when not the default), in declaration order.
-    let side = Scene { sensor: Sensor::Side, ..Scene::default() };
+    // Every field serialises (sensor and sensing only when not the default), in declaration order.
+    let side = Scene { sensor: Sensor::Side, sensing: crate::Sensing::Peaks, ..Scene::default() };
+    assert!(!Scene::default().to_toml().contains("sensing"), "the default is left out");
     let table = toml::Table::try_from(&side).unwrap();
     let fields: Vec<&str> = table.keys().map(String::as_str).collect();
     let text = side.to_toml();

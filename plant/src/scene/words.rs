@@ -1,5 +1,5 @@
 //! The scene keys whose values are words: the integrator, what to do with
-//! an unsafe step, and what the sensor word tells.
+//! an unsafe step, what the sensor word tells and which neurons fire.
 
 use super::declare::{KeyValue, Value};
 use serde::{Deserialize, Serialize};
@@ -11,10 +11,28 @@ pub enum Sensor {
     /// The paper's: the firing ring's bit alone (the default).
     #[default]
     Firing,
-    /// The firing ring's bit, plus the next ring's bit when that ring bulges
+    /// Each firing ring's bit, and its ahead bit when the next ring bulges
     /// more than the previous one (the bolus is ahead of the firing ring's
     /// centre): [`controller::SensorWord::firing_side`].
     Side,
+}
+
+/// Which neurons fire each step (each fires only above `sensor_threshold`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Sensing {
+    /// The paper's: only the most displaced neuron fires (ties to the lowest
+    /// ring), so at most one does (the default).
+    #[default]
+    Max,
+    /// Every neuron more displaced than both its neighbours (mod the ring
+    /// count): the paper's rule applied to each bulge. On a plateau of equal
+    /// displacements none of them is a strict peak, so a tie fires the
+    /// plateau's first ring, as `max` would.
+    Peaks,
+    /// Every neuron above the threshold (a bolus of the paper's size fires
+    /// about three neighbours).
+    Threshold,
 }
 
 /// How the physics advances one substep.
@@ -72,6 +90,7 @@ macro_rules! spellings {
 }
 
 spellings!(Sensor { Firing => "firing", Side => "side" });
+spellings!(Sensing { Max => "max", Peaks => "peaks", Threshold => "threshold" });
 spellings!(Integrator { Verlet => "verlet", TetherExact => "tether_exact" });
 spellings!(UnsafeStep { Refuse => "refuse", Substep => "substep", Allow => "allow" });
 
@@ -79,6 +98,13 @@ impl Sensor {
     /// Whether this is the paper's one-bit sensor.
     pub fn is_firing(&self) -> bool {
         *self == Sensor::Firing
+    }
+}
+
+impl Sensing {
+    /// Whether this is the paper's rule (at most one neuron fires).
+    pub fn is_max(&self) -> bool {
+        *self == Sensing::Max
     }
 }
 
@@ -98,6 +124,7 @@ mod tests {
     #[test]
     fn the_spellings_are_serdes() {
         check::<Sensor>(Sensor::SPELLINGS);
+        check::<Sensing>(Sensing::SPELLINGS);
         check::<Integrator>(Integrator::SPELLINGS);
         check::<UnsafeStep>(UnsafeStep::SPELLINGS);
     }
