@@ -30,7 +30,7 @@ fn assert_error(args: &[&str], want: &[&str]) {
 /// A value out of range for each key (and the range the message must give).
 fn out_of_range(key: &str) -> (&'static str, &'static str) {
     match key {
-        "rings" => ("40", "5 to 32"),
+        "rings" => ("1025", "5 to 1024"),
         "particles_per_ring" => ("2", "3 to 4096"),
         "length" => ("-8", "1e-9 to 1e9"),
         "radius" => ("0", "1e-9 to 1e9"),
@@ -50,6 +50,7 @@ fn out_of_range(key: &str) -> (&'static str, &'static str) {
         "integrator" => ("rk4", "tether_exact"),
         "unsafe_step" => ("never", "substep"),
         "sensor" => ("eyes", "`firing` or `side`"),
+        "sensing" => ("all", "`threshold`"),
         other => panic!("no bad value for new key `{other}`: add one"),
     }
 }
@@ -63,7 +64,7 @@ fn every_scene_key_out_of_range_is_refused_naming_key_and_range() {
         // The same from a file.
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("bad.toml");
-        let quoted = if matches!(key, "integrator" | "unsafe_step" | "sensor") {
+        let quoted = if matches!(key, "integrator" | "unsafe_step" | "sensor" | "sensing") {
             format!("\"{value}\"")
         } else {
             value.to_string()
@@ -235,7 +236,8 @@ fn bad_flags_and_values_are_clear_errors() {
         (&["scene", "--set", "particle_mass=1e308"], &["`particle_mass`"]),
         (&["scene", "--scene", "/dev/zero"], &["larger than"]),
         (&["simulate", "--policy", "rings:"], &["at least one ring"]),
-        (&["simulate", "--policy", "rings:40"], &["beyond the bus"]),
+        (&["simulate", "--policy", "rings:1024"], &["beyond the bus"]),
+        (&["simulate", "--policy", "rings:40"], &["ring 40 does not exist"]),
         (&["simulate", "--policy", "window:1100"], &["--policy"]),
         (&["simulate", "--policy", "table:/nonexistent/q_table.json"], &["/nonexistent/q_table.json"]),
         (&["train", "--seeds", "2", "--threads", "0"], &["--threads"]),

@@ -15,8 +15,8 @@ pub mod study;
 pub mod verify;
 
 pub use config::{
-    config_names, Config, ConfigError, ConfigFileError, EpisodePlan, Overrides, ScheduleKind, StateKind,
-    Update,
+    config_names, one_firing, Config, ConfigError, ConfigFileError, EpisodePlan, Overrides, ScheduleKind,
+    SeveralFiring, StateKind, Update,
 };
 pub use eval::{EpisodeSet, Evaluation, Protocol, Score};
 pub use pair::Pair;
@@ -59,6 +59,9 @@ pub enum TrainError {
     /// The scenes cannot take the configuration's sensor.
     #[error(transparent)]
     Scene(#[from] plant::SceneError),
+    /// The scenes fire several neurons at once; a central table reads one.
+    #[error(transparent)]
+    SeveralFiring(#[from] SeveralFiring),
     /// The plant blew up.
     #[error(transparent)]
     BlowUp(#[from] BlowUp),
@@ -314,6 +317,7 @@ fn train_with<E: EpisodePlants>(
 ) -> Result<Run, TrainError> {
     // The one place the scenes get the sensor the state reads (training, and so the provenance).
     let family = &config.sensing(family)?;
+    one_firing(family.base())?;
     let sensor = family.base().sensor;
     let sets = [&evaluation.validation, &evaluation.test];
     if sets.iter().flat_map(|set| set.starts.first()).any(|start| start.scene().sensor != sensor) {

@@ -14,6 +14,9 @@ use std::path::PathBuf;
 /// Why a PIL run could not run to its end.
 #[derive(Debug, thiserror::Error)]
 pub enum PilError {
+    /// The scene fires several neurons at once; a central table reads one.
+    #[error("pil")]
+    SeveralFiring(#[source] crate::learn::SeveralFiring),
     /// The greedy table cannot be read.
     #[error("--table")]
     TableRead(#[source] ReadError),

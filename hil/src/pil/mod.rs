@@ -253,6 +253,7 @@ fn start_controller(via: &Via, timeout: Duration) -> Result<Started, PilError> {
 /// loop, and every step and bolus position is compared bit for bit.
 pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
     let clock = Instant::now();
+    crate::learn::one_firing(start.scene()).map_err(PilError::SeveralFiring)?;
     let rings = start.scene().rings;
     // What the controller must hold: the table (greedy) or the configuration's space (learn).
     let (space, mut twin, table_name, fixed) = match options.mode {

@@ -26,6 +26,15 @@ pub enum ChoiceError {
     /// A fixed policy's spelling.
     #[error(transparent)]
     Policy(#[from] PolicyError),
+    /// A table on a scene that fires several neurons at once.
+    #[error("--policy {policy}")]
+    SeveralFiring {
+        /// The `--policy` given.
+        policy: String,
+        /// Why.
+        #[source]
+        cause: crate::learn::SeveralFiring,
+    },
     /// Absolute rings past the scene's tube.
     #[error("--policy {policy}: ring {ring} does not exist; the scene has rings 0..{last}")]
     NoRing {
@@ -79,6 +88,8 @@ impl Choice {
         }
         if let Some(file) = text.strip_prefix("table:") {
             let path = std::path::Path::new(file);
+            crate::learn::one_firing(scene)
+                .map_err(|cause| ChoiceError::SeveralFiring { policy: text.into(), cause })?;
             let table = TableFile::read(path).map_err(ChoiceError::Table)?;
             let (space, fixed, _) = table
                 .load(scene.rings)
@@ -117,7 +128,7 @@ impl std::fmt::Display for Choice {
 pub fn fixed_policy(text: &str, scene: &Scene) -> Result<FixedPolicy, ChoiceError> {
     let policy: FixedPolicy = text.parse()?;
     if let FixedPolicy::Rings(word) = policy {
-        if let Some(ring) = (scene.rings..controller::MAX_RINGS).find(|&k| word.contracts(k)) {
+        if let Some(ring) = word.rings().find(|&k| k >= scene.rings) {
             return Err(ChoiceError::NoRing { policy, ring, last: scene.rings - 1 });
         }
     }

@@ -39,6 +39,9 @@ pub struct EpisodeSummary {
     pub steps: u32,
     /// Steps at whose start no neuron fired.
     pub steps_without_firing: u32,
+    /// The most neurons that fired at once in the episode (1 at most under
+    /// the paper's `"max"` sensing; 0 if none ever fired).
+    pub max_firing: u32,
     /// Mean reward per step (final_dz / steps).
     pub mean_reward: f64,
 }
@@ -75,12 +78,13 @@ pub fn run_episode<P: Plant, C: BusController>(
     let z0 = plant.bolus_z();
     let mut sensor = plant.sense();
     let mut reward = 0.0;
-    let mut steps_without_firing = 0;
+    let (mut steps_without_firing, mut max_firing) = (0, 0);
     observe(Moment { plant, step: None, reward });
     for _ in 0..steps {
-        if sensor == SensorWord::NONE {
+        if sensor.is_none() {
             steps_without_firing += 1;
         }
+        max_firing = max_firing.max(firing(&sensor));
         let step = controller.step(sensor, reward)?;
         let outcome = plant.step(step.actuator)?;
         sensor = outcome.sensor;
@@ -89,5 +93,19 @@ pub fn run_episode<P: Plant, C: BusController>(
     }
     controller.end(sensor, reward)?;
     let final_dz = plant.bolus_z() - z0;
-    Ok(EpisodeSummary { final_dz, steps, steps_without_firing, mean_reward: final_dz / f64::from(steps) })
+    let mean_reward = final_dz / f64::from(steps);
+    Ok(EpisodeSummary { final_dz, steps, steps_without_firing, max_firing, mean_reward })
+}
+
+/// How many neurons fire in `sensor`: a compare and a bit test for a word
+/// of at most one ring among the first 32 (every `"max"` word of the paper's
+/// tube), a count over the words in use otherwise.
+#[inline(always)]
+fn firing(sensor: &SensorWord) -> u32 {
+    let (fire, _) = sensor.low();
+    match sensor.len() {
+        0 => 0,
+        1 if fire & fire.wrapping_sub(1) == 0 => 1,
+        _ => sensor.count(),
+    }
 }

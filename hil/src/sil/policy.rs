@@ -94,10 +94,7 @@ impl std::fmt::Display for FixedPolicy {
             FixedPolicy::Window(w) => write!(f, "window:{w}"),
             FixedPolicy::Rings(word) if word.is_relaxed() => write!(f, "none"),
             FixedPolicy::Rings(word) => {
-                let rings: Vec<String> = (0..controller::MAX_RINGS)
-                    .filter(|&k| word.contracts(k))
-                    .map(|k| k.to_string())
-                    .collect();
+                let rings: Vec<String> = word.rings().map(|k| k.to_string()).collect();
                 write!(f, "rings:{}", rings.join(","))
             }
         }
@@ -269,14 +266,14 @@ mod tests {
 
     #[test]
     fn policies_parse_and_print_back() {
-        for text in ["none", "human", "window:11100", "rings:8,9"] {
+        for text in ["none", "human", "window:11100", "rings:8,9", "rings:8,40,1023"] {
             assert_eq!(text.parse::<FixedPolicy>().unwrap().to_string(), text);
         }
         let bad = |text: &str| text.parse::<FixedPolicy>().unwrap_err().to_string();
         assert!(bad("window:1100").contains("window:BBBBB"));
         assert!("rings:8,x".parse::<FixedPolicy>().is_err());
         assert!(bad("rings:").contains("at least one ring"));
-        assert!(bad("rings:40").contains("beyond the bus"));
+        assert!(bad("rings:1024").contains("beyond the bus (0..1024)"));
         assert!(bad("greedy").contains("unknown policy"));
     }
 

@@ -315,6 +315,7 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
             "final_dz": summary.final_dz,
             "steps": summary.steps,
             "steps_without_firing": summary.steps_without_firing,
+            "max_firing": summary.max_firing,
             "mean_reward": summary.mean_reward,
             "final_bolus_z": plant.bolus_position().z,
             "wall_seconds": wall_seconds,
@@ -336,6 +337,9 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
         );
         println!("steps             {} x dt {} ({} substeps)", summary.steps, scene.dt, scene.substeps);
         println!("no neuron fired   {} steps", summary.steps_without_firing);
+        if summary.max_firing > 1 {
+            println!("most firing       {} at once", summary.max_firing);
+        }
         println!("start residual    {residual_membrane:.2e} (membrane, max) {residual_bolus:.2e} (bolus)");
         println!("step check        {}", start.step_check());
         println!(
@@ -393,6 +397,7 @@ fn simulate_lammps(args: &SimulateArgs, policy: &Choice, start: &Oesophagus) -> 
             "final_dz": summary.final_dz,
             "steps": summary.steps,
             "steps_without_firing": summary.steps_without_firing,
+            "max_firing": summary.max_firing,
             "mean_reward": summary.mean_reward,
             "final_bolus_z": final_bolus_z,
             "wall_seconds": wall_seconds,
@@ -409,6 +414,9 @@ fn simulate_lammps(args: &SimulateArgs, policy: &Choice, start: &Oesophagus) -> 
         println!("final_dz          {:.9}  (bolus z -> {:.6})", summary.final_dz, final_bolus_z);
         println!("steps             {}", summary.steps);
         println!("no neuron fired   {} steps", summary.steps_without_firing);
+        if summary.max_firing > 1 {
+            println!("most firing       {} at once", summary.max_firing);
+        }
         println!(
             "time              {:.1} us per control step: {:.1} us in LAMMPS `run`, {:.1} us coupling ({:.1}%); set-up {:.1} ms",
             1e6 * per_step(timing.step_seconds),

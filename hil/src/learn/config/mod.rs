@@ -18,6 +18,7 @@ pub use error::{ConfigError, ConfigFileError};
 pub use kinds::{ScheduleKind, StateKind, Update, STATE_SPELLINGS};
 pub use named::config_names;
 pub use schedule::EpisodePlan;
+pub use sensing::{one_firing, SeveralFiring};
 
 use controller::{Bootstrap, Exploration, Rate, StateSpace};
 

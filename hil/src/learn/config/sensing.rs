@@ -1,9 +1,33 @@
 //! The scenes a configuration runs on get the sensor its state reads (the side sensor for a
-//! side state): training, its evaluation sets, and `simulate`/`pil` on a table.
+//! side state): training, its evaluation sets, and `simulate`/`pil` on a table. And they fire
+//! one neuron at a time: a central table reads one ([`one_firing`]).
 
 use super::Config;
 use crate::learn::{EpisodeSet, Evaluation, Protocol, TrainError};
-use plant::{Family, Scene, SceneError};
+use plant::{Family, Scene, SceneError, Sensing};
+
+/// A scene whose sensing can fire several neurons at once, for a central table, which reads one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "scene `sensing = \"{}\"` fires several neurons at once, and a central table reads one firing neuron \
+     (`sensing = \"max\"`): such a scene is for the local controller (`controller = \"local\"`, the next issue) \
+     or a fixed window (`--policy human`, `window:BBBBB`, placed around every firing neuron)",
+    sensing.spelling()
+)]
+pub struct SeveralFiring {
+    /// The scene's sensing.
+    pub sensing: Sensing,
+}
+
+/// Refuses a scene that can fire several neurons at once for a central table (every state space
+/// of today's: the firing ring, its dwell and side), before anything runs: such a table would read
+/// every step of several firing neurons as "none".
+pub fn one_firing(scene: &Scene) -> Result<(), SeveralFiring> {
+    match scene.sensing {
+        Sensing::Max => Ok(()),
+        sensing => Err(SeveralFiring { sensing }),
+    }
+}
 
 impl Config {
     /// `family` with the sensor this configuration's state reads ([`super::StateKind::sensor`])

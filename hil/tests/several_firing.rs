@@ -1,0 +1,73 @@
+//! Several neurons firing at once (issue 21): `max_firing` in the loop, fixed windows around
+//! every firing neuron, and central tables refused on such scenes.
+//!
+//! With one bolus (the several-bolus scenes come with `[[bolus]]`): a bolus wide enough fires
+//! neighbouring neurons together under `"threshold"`; the 2-bolus version of this test (`"peaks"`
+//! firing one neuron per bolus, `max_firing >= 2`) belongs with the several-bolus scenes.
+
+use controller::{ActuatorWord, Window};
+use hil::learn::{Config, Evaluation, Protocol, TrainError};
+use hil::sil::choice::{Choice, ChoiceError};
+use hil::{run_episode, FixedPolicy};
+use plant::{Family, Oesophagus, Scene};
+
+fn scene(sensing: &str) -> Scene {
+    Scene::default().with_override("bolus_diameter=3").unwrap().with_override(&format!("sensing={sensing}")).unwrap()
+}
+
+/// `max_firing` is 1 under `"max"`, at least 2 (neighbours) under `"threshold"`; the human
+/// window around every firing ring contracts the union of the single-ring windows.
+#[test]
+fn threshold_sensing_fires_neighbours_together_and_max_one() {
+    let mut neighbours = 0;
+    for (sensing, at_least, at_most) in [("max", 1, 1), ("threshold", 2, u32::MAX), ("peaks", 1, u32::MAX)] {
+        let scene = scene(sensing);
+        let mut plant = Oesophagus::new(&scene).unwrap();
+        let mut policy = FixedPolicy::Window(Window::HUMAN).on(scene.rings);
+        let summary = run_episode(&mut plant, &mut policy, |_| {}).unwrap();
+        assert!(
+            (at_least..=at_most).contains(&summary.max_firing),
+            "{sensing}: max_firing {} not in {at_least}..={at_most}",
+            summary.max_firing
+        );
+        // The same episode again, checking each word: the union of single-ring windows, and
+        // whether two neighbouring rings fired together.
+        let mut plant = Oesophagus::new(&scene).unwrap();
+        let mut sensor = plant.sense();
+        for _ in 0..scene.steps {
+            let rings: Vec<u32> = sensor.rings().collect();
+            let mut union = ActuatorWord::RELAXED;
+            for &ring in &rings {
+                union = union.union(&Window::HUMAN.actuate(controller::SensorWord::firing(ring).unwrap(), scene.rings));
+            }
+            let word = Window::HUMAN.actuate(sensor, scene.rings);
+            assert_eq!(word, union, "{sensing}: {rings:?}");
+            if sensing == "threshold" && rings.windows(2).any(|p| p[1] == p[0] + 1) {
+                neighbours += 1;
+            }
+            sensor = plant.step(word).unwrap().sensor;
+        }
+    }
+    assert!(neighbours > 0, "\"threshold\" never fired two neighbouring neurons");
+}
+
+/// A central table on a `"threshold"` scene is refused before anything runs, in training and as
+/// `--policy table:`, with the message that central tables read one firing neuron and that the
+/// local controller is the way.
+#[test]
+fn a_central_table_on_a_threshold_scene_is_refused() {
+    let family = Family::fixed(scene("threshold"));
+    let evaluation = Evaluation::new(&family, Protocol::default()).unwrap();
+    let config = Config::default_config();
+    let err = hil::learn::train(&family, &evaluation, &config, 1, |_| {}).err().unwrap();
+    assert!(matches!(err, TrainError::SeveralFiring(_)), "{err}");
+    let text = err.to_string();
+    for words in ["a central table reads one firing neuron", "controller = \"local\"", "sensing = \"threshold\""] {
+        assert!(text.contains(words), "{text}");
+    }
+    // Before the file is even read.
+    let err = Choice::parse("table:/nonexistent/q_table.json", &scene("peaks")).err().unwrap();
+    let ChoiceError::SeveralFiring { cause, .. } = &err else { panic!("{err}") };
+    assert!(cause.to_string().contains("local controller"), "{cause}");
+    assert!(Choice::parse("human", &scene("peaks")).is_ok());
+}
