@@ -57,16 +57,17 @@ class OesophagusEnv(gym.Env):
     """The particle oesophagus of the ``plant`` crate as a Gymnasium environment.
 
     - observation: with ``observation="ring"`` (default) the paper's state, ``Discrete(rings + 1)``:
-      the firing ring, ``rings`` when no neuron fires; with ``observation="word"`` the sensor word
-      as ``MultiBinary(rings)`` (the firing ring's bit; a side sensor also sets the next ring's when the
-      bolus is ahead of its centre).
+      the firing ring, ``rings`` when no neuron fires; with ``observation="word"`` the sensor word's
+      fire plane as ``MultiBinary(rings)`` (every firing ring's bit: one under the paper's
+      ``sensing = "max"``, several under ``"peaks"`` or ``"threshold"``).
     - action: ``Discrete(32)``, the 5-bit window a(i-2)..a(i+2) around the firing ring, bit d =
       a(i-2+d) (``window_notation(3) == "11000"``, the human window). No ring firing: nothing contracts.
     - reward: the bolus's axial displacement over the step, dz (positive is forward).
     - episode: the scene's ``steps`` control periods; ``truncated`` at the end, never ``terminated``.
     - info: ``firing_ring`` (``None`` when none fires), ``dwell`` (consecutive steps the ring has fired,
-      1 on the first, at most 65535; 0 when none fires), ``sensor_word``, ``actuator_word`` (the rings held, after a
-      step), ``window`` (its notation), ``bolus_z``, ``distance`` (the displacement since the start, the
+      1 on the first, at most 65535; 0 when none fires), ``sensor_word`` (the fire plane as an int, bit k
+      = ring k), ``ahead_word`` (the firing rings with the bolus ahead of their centre, a side sensor's),
+      ``actuator_word`` (the rings held, after a step), ``window`` (its notation), ``bolus_z``, ``distance`` (the displacement since the start, the
       CLI's ``final_dz`` at the end), ``steps_done``.
 
     ``scene`` (constructor, or ``reset(options={"scene": ...})``) is a TOML scene file or a dict of
@@ -75,9 +76,9 @@ class OesophagusEnv(gym.Env):
     count fixes the spaces, so a reset cannot change ``rings``.
 
     The firing ring, its dwell and the ``"ring"`` observation are the controller's reading of the
-    sensor word (the extension's ``Tracker`` of the paper's state space), never decoded in Python:
-    with a side sensor (``scene={"sensor": "side"}``) a two-bit word is its lower ring's (or, wrapped,
-    the last ring's), exactly as the Rust controller reads it.
+    sensor word (the extension's ``Tracker`` of the paper's state space), never decoded in Python,
+    exactly as the Rust controller reads it: a word of several firing rings is "none" to it (a
+    central state space reads one firing neuron).
     """
 
     metadata = {"render_modes": []}
@@ -120,7 +121,7 @@ class OesophagusEnv(gym.Env):
         return plant
 
     def _observe(self, word: int) -> Any:
-        row = self._tracker.observe(word)
+        row = self._tracker.observe(word, self._plant.ahead())
         if self._observation == "ring":
             return row
         return np.array([(word >> k) & 1 for k in range(self.rings)], dtype=np.int8)
@@ -131,6 +132,7 @@ class OesophagusEnv(gym.Env):
             "firing_ring": self._tracker.ring,
             "dwell": self._tracker.dwell,
             "sensor_word": word,
+            "ahead_word": self._plant.ahead(),
             "bolus_z": bolus_z,
             # As the CLI's final_dz: the position now less the start's (not a sum of steps).
             "distance": bolus_z - self._z0,

@@ -5,8 +5,14 @@
 //! sensor words into firing ring, dwell and table row, so Python never
 //! decodes a word itself. The Gymnasium environment itself is Python
 //! (`peristalsis_gym/env.py`); this module stays a thin door.
+//!
+//! Words in Python are plain ints of any width (bit k = ring k): a sensor
+//! word is its fire plane (`sense`, the first item of `step`: every firing
+//! ring's bit, several under `sensing = "peaks"` or `"threshold"`) and its
+//! ahead plane (`ahead`: the firing rings with the bolus ahead of their
+//! centre, for `sensor = "side"`); `Tracker.observe` takes both.
 
-use controller::{ActuatorWord, SensorWord, StateSpace, Tracker, Window, WINDOW_LEN};
+use controller::{words_for, ActuatorWord, SensorWord, StateSpace, Tracker, Window, WINDOW_LEN};
 use plant::{Oesophagus, Plant as _, Scene, SCENE_KEYS};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -30,6 +36,32 @@ fn bad_window(window: i64) -> PyErr {
 
 fn window_of(index: i64) -> PyResult<Window> {
     usize::try_from(index).ok().and_then(Window::from_index).ok_or_else(|| bad_window(index))
+}
+
+/// A bit plane (32-ring words, ring 0 first) as a Python int: bit k = ring k.
+fn int_of<'py>(py: Python<'py>, words: &[u32]) -> PyResult<Bound<'py, PyAny>> {
+    let mut acc = 0u32.into_pyobject(py)?.into_any();
+    for &w in words.iter().rev() {
+        acc = acc.lshift(32)?.bitor(w)?;
+    }
+    Ok(acc)
+}
+
+/// A Python int as the 32-ring words of a tube of `rings` rings; an error
+/// naming `what` for a negative int or one with a bit past the tube.
+fn words_of(value: &Bound<'_, PyAny>, rings: u32, what: &str) -> PyResult<Vec<u32>> {
+    let bad = || PyValueError::new_err(format!("{what} = {value}: must be 0 to 2**{rings} - 1 (one bit per ring)"));
+    if value.lt(0).map_err(|_| bad())? {
+        return Err(bad());
+    }
+    let bits: u64 = value.call_method0("bit_length").and_then(|b| b.extract()).map_err(|_| bad())?;
+    if bits > u64::from(rings) {
+        return Err(bad());
+    }
+    (0..words_for(rings))
+        .map(|i| value.rshift(32 * i)?.bitand(u32::MAX)?.extract::<u32>())
+        .collect::<PyResult<Vec<u32>>>()
+        .map_err(|_| bad())
 }
 
 /// One oesophagus: the converged start of its scene and the plant now.
@@ -58,42 +90,57 @@ impl PyPlant {
         Ok(PyPlant { now: start.clone(), start })
     }
 
-    /// Back to the start of the episode; returns the sensor word there.
-    fn reset(&mut self) -> u32 {
+    /// Back to the start of the episode; returns the sensor word's fire plane there.
+    fn reset<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         self.now = self.start.clone();
-        self.now.sense().bits()
+        self.sense(py)
     }
 
-    /// The sensor word now: bit k set when ring k fires (at most one bit).
-    fn sense(&self) -> u32 {
-        self.now.sense().bits()
+    /// The sensor word's fire plane now: bit k set when ring k fires (at most
+    /// one bit under the paper's `sensing = "max"`, several under `"peaks"`
+    /// or `"threshold"`).
+    fn sense<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        int_of(py, self.now.sense().fire_words())
     }
 
-    /// The firing ring now, or None when no neuron fires.
+    /// The sensor word's ahead plane now: bit k set when ring k fires with
+    /// the bolus ahead of its centre (ring k + 1 bulges more than ring k - 1;
+    /// a side sensor only, `sensor = "side"`).
+    fn ahead<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        int_of(py, self.now.sense().ahead_words())
+    }
+
+    /// The lowest firing ring now (the firing ring under `"max"`), or None when no neuron fires.
     fn firing_ring(&self) -> Option<u32> {
         self.now.sense().ring()
     }
 
-    /// One control step under `window` (0..32, bit d = a(i-2+d)) around the
-    /// ring firing now. Returns (sensor word after the step, the bolus's axial
-    /// step dz, the actuator word that was held).
-    fn step(&mut self, window: i64) -> PyResult<(u32, f64, u32)> {
+    /// Every firing ring now, ascending.
+    fn firing_rings(&self) -> Vec<u32> {
+        self.now.sense().rings().collect()
+    }
+
+    /// One control step under `window` (0..32, bit d = a(i-2+d)) around
+    /// every ring firing now (the union of the windows). Returns (the sensor
+    /// word's fire plane after the step, the bolus's axial step dz, the
+    /// actuator word that was held).
+    fn step<'py>(&mut self, py: Python<'py>, window: i64) -> PyResult<(Bound<'py, PyAny>, f64, Bound<'py, PyAny>)> {
         let window = window_of(window)?;
         let actuator = window.actuate(self.now.sense(), self.now.scene().rings);
-        self.step_word(actuator)
+        self.step_word(py, actuator)
     }
 
     /// One control step with the absolute rings of `actuator` contracting
     /// (bit k = ring k). Returns what [`Self::step`] returns.
-    fn step_actuator(&mut self, actuator: i64) -> PyResult<(u32, f64, u32)> {
-        let rings = self.now.scene().rings;
-        let top = (1u64 << rings) - 1;
-        match u64::try_from(actuator).ok().filter(|&a| a <= top).and_then(|a| u32::try_from(a).ok()) {
-            Some(bits) => self.step_word(ActuatorWord::from_bits(bits)),
-            None => Err(PyValueError::new_err(format!(
-                "actuator = {actuator}: must be 0 to {top} (one bit per ring of {rings})"
-            ))),
-        }
+    fn step_actuator<'py>(
+        &mut self,
+        py: Python<'py>,
+        actuator: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyAny>, f64, Bound<'py, PyAny>)> {
+        let words = words_of(actuator, self.now.scene().rings, "actuator")?;
+        let word = ActuatorWord::from_words(&words)
+            .ok_or_else(|| PyValueError::new_err(format!("actuator = {actuator}: wider than the bus")))?;
+        self.step_word(py, word)
     }
 
     /// Rings of the tube (sensor and actuator bits).
@@ -151,9 +198,13 @@ impl PyPlant {
 }
 
 impl PyPlant {
-    fn step_word(&mut self, actuator: ActuatorWord) -> PyResult<(u32, f64, u32)> {
+    fn step_word<'py>(
+        &mut self,
+        py: Python<'py>,
+        actuator: ActuatorWord,
+    ) -> PyResult<(Bound<'py, PyAny>, f64, Bound<'py, PyAny>)> {
         let outcome = self.now.step(actuator).map_err(|e| BlowUpError::new_err(e.to_string()))?;
-        Ok((outcome.sensor.bits(), outcome.dz, actuator.bits()))
+        Ok((int_of(py, outcome.sensor.fire_words())?, outcome.dz, int_of(py, actuator.words())?))
     }
 }
 
@@ -192,8 +243,10 @@ fn space_of(rings: u32, kind: &str, edges: &[u16]) -> PyResult<StateSpace> {
     };
     space.ok_or_else(|| {
         PyValueError::new_err(format!(
-            "no {kind} state space on {rings} rings with edges {edges:?} (1 to 32 rings, at least 3 for \
-             shared_side; at most 7 edges, strictly increasing from 2)"
+            "no {kind} state space on {rings} rings with edges {edges:?} (1 to 32 rings for paper and \
+             dwell, to {} for shared and shared_side, at least 3 for shared_side; at most 7 edges, strictly \
+             increasing from 2)",
+            controller::MAX_RINGS
         ))
     })
 }
@@ -209,12 +262,22 @@ impl PyTracker {
         Ok(PyTracker { tracker: Tracker::new(space_of(rings, kind, &edges)?) })
     }
 
-    /// Reads this step's sensor word; returns its table row. A word that
-    /// does not fit the tube (a bus fault) reads as "none", as in the controller.
-    fn observe(&mut self, word: i64) -> PyResult<usize> {
-        let sensor = u32::try_from(word)
-            .map_err(|_| PyValueError::new_err(format!("word = {word}: a sensor word is 32 bits")))?;
-        Ok(self.tracker.observe(SensorWord::from_bits(sensor).unwrap_or(SensorWord::NONE)))
+    /// Reads this step's sensor word, its fire plane `word` and ahead plane
+    /// `ahead` (`Plant.sense`, `Plant.ahead`); returns its table row. A word
+    /// that does not fit the tube (a bus fault), an ahead bit without its
+    /// fire bit, or several firing rings (a central state space reads one)
+    /// reads as "none", as in the controller.
+    #[pyo3(signature = (word, ahead=None))]
+    fn observe(&mut self, word: &Bound<'_, PyAny>, ahead: Option<&Bound<'_, PyAny>>) -> PyResult<usize> {
+        let rings = self.tracker.space().rings();
+        let wide = rings.max(controller::MAX_RINGS);
+        let fire = words_of(word, wide, "word")?;
+        let ahead = match ahead {
+            Some(a) => words_of(a, wide, "ahead")?,
+            None => vec![0; fire.len()],
+        };
+        let sensor = SensorWord::from_planes(&fire, &ahead).unwrap_or(SensorWord::NONE);
+        Ok(self.tracker.observe(sensor))
     }
 
     /// Forgets the history (start of an episode).

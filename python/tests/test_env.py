@@ -195,7 +195,7 @@ def test_bad_input_is_a_clear_error():
     env.reset()
     with pytest.raises(ValueError, match="action = 40"):
         env.step(40)
-    with pytest.raises(ValueError, match="actuator = .*: must be 0 to 1048575"):
+    with pytest.raises(ValueError, match="actuator = .*: must be 0 to 2\\*\\*20 - 1"):
         env.plant.step_actuator(1 << 20)
 
 
@@ -211,30 +211,55 @@ def test_a_blow_up_is_an_exception_not_a_crash():
 @pytest.mark.parametrize("sensor", ["side", "firing"])
 def test_firing_ring_is_the_rust_ring_at_every_step(sensor):
     # A human-window episode from bolus_z0 = 4.3: on a side scene the bolus sits ahead of the
-    # firing ring's centre on many steps, whose words carry two bits; the ring is the lower one
-    # (or, wrapped, the last ring), as `SensorWord::ring` reads it, never the higher bit.
+    # firing ring's centre on many steps, which set that ring's ahead bit (its own plane); the
+    # fire plane keeps the one firing ring's bit.
     env = OesophagusEnv(scene={"sensor": sensor})
     obs, info = env.reset(options={"bolus_z0": 4.3})
-    two_bits, higher_bit_differs = 0, 0
+    ahead = 0
     for step in range(env.plant.steps + 1):
         ring = env.plant.firing_ring()
         word = info["sensor_word"]
         assert info["firing_ring"] == ring, (step, word)
         assert obs == (env.rings if ring is None else ring), (step, word)
-        two_bits += bin(word).count("1") == 2
-        higher_bit_differs += word != 0 and word.bit_length() - 1 != ring
+        assert word == (0 if ring is None else 1 << ring), (step, word)
+        assert info["ahead_word"] & ~word == 0, "an ahead bit only with its fire bit"
+        ahead += info["ahead_word"] != 0
         if step < env.plant.steps:
             obs, _, _, _, info = env.step(HUMAN_WINDOW)
     if sensor == "side":
-        # The check can fail: reading the higher bit would be off on these steps.
-        assert two_bits > 0 and higher_bit_differs > 0, (two_bits, higher_bit_differs)
+        assert ahead > 0, ahead
     else:
-        assert two_bits == 0 and higher_bit_differs == 0
+        assert ahead == 0
+
+
+def test_several_rings_fire_under_threshold_sensing():
+    # A wide bolus under "threshold" fires neighbouring rings together: the "word" observation
+    # and the sensor word hold them all; the "ring" observation (the paper's space) reads "none".
+    env = OesophagusEnv(scene={"sensing": "threshold", "bolus_diameter": 3.0}, observation="word")
+    obs, info = env.reset()
+    most = 0
+    for _ in range(env.plant.steps):
+        rings = env.plant.firing_rings()
+        assert info["sensor_word"] == sum(1 << r for r in rings)
+        assert [k for k in range(env.rings) if obs[k]] == rings
+        if len(rings) > 1:
+            assert info["firing_ring"] is None
+        most = max(most, len(rings))
+        obs, _, _, _, info = env.step(HUMAN_WINDOW)
+    assert most >= 2, most
+    # A tube past 32 rings: words are Python ints of any width.
+    wide = Plant(None, ["rings=100", "length=40", "bolus_z0=20.2"])
+    assert wide.sense() == 1 << 50 and wide.firing_rings() == [50]
+    _, _, actuator = wide.step(HUMAN_WINDOW)
+    assert actuator == (1 << 48) | (1 << 49)
+    wide.step_actuator((1 << 99) | 1)
+    with pytest.raises(ValueError, match="actuator = .*: must be 0 to 2\\*\\*100 - 1"):
+        wide.step_actuator(1 << 100)
 
 
 def test_the_tracker_gives_the_controllers_rows():
     # Rows of the default learner's space (shared by side, edges [32]) on a side episode, against
-    # the definition: bucket = edges <= dwell, + buckets when the word has the next ring's bit too.
+    # the definition: bucket = edges <= dwell, + buckets when the firing ring's ahead bit is set.
     env = OesophagusEnv(scene={"sensor": "side"})
     edges = [2, 8, 32]
     tracker = Tracker(env.rings, "shared_side", edges)
@@ -244,19 +269,21 @@ def test_the_tracker_gives_the_controllers_rows():
     seen = set()
     for _ in range(env.plant.steps):
         word, dwell = info["sensor_word"], info["dwell"]
-        row = tracker.observe(word)
+        row = tracker.observe(word, info["ahead_word"])
         assert (tracker.ring, tracker.dwell) == (info["firing_ring"], dwell)
         if info["firing_ring"] is None:
             assert row == tracker.none_row
         else:
             bucket = sum(edge <= dwell for edge in edges)
-            assert row == bucket + (len(edges) + 1 if bin(word).count("1") == 2 else 0)
+            assert row == bucket + (len(edges) + 1 if info["ahead_word"] else 0)
         seen.add(row)
         _, _, _, _, info = env.step(HUMAN_WINDOW)
     assert len(seen) > 2
     paper = Tracker(20)
     assert paper.rows == 21 and paper.observe(1 << 7) == 7 and paper.observe(0) == 20
     assert paper.observe(1 << 25) == 20 and paper.ring is None, "a ring beyond the tube reads as none"
+    assert paper.observe(0b11 << 4) == 20, "two firing rings read as none"
+    assert paper.observe(1 << 7, 1 << 3) == 20, "an ahead bit without its fire bit reads as none"
     with pytest.raises(ValueError, match="must be one of paper"):
         Tracker(20, "pixels")
     with pytest.raises(ValueError, match="no shared_side state space on 2 rings"):

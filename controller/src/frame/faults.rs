@@ -12,7 +12,7 @@
 //!   one frame).
 
 use super::*;
-use crate::bus::SensorWord;
+use crate::bus::{SensorWord, Side};
 use crate::settings::{Epsilon, Exploration, Params};
 use crate::state::StateSpace;
 use crate::value::DefaultFixed;
@@ -23,9 +23,15 @@ use std::vec::Vec;
 
 /// A brain that records every request that reached it; its replies depend
 /// on how many steps it has taken, so a step applied twice shows.
-#[derive(Default)]
 struct Recorder {
     applied: Vec<Message>,
+    rings: u32,
+}
+
+impl Default for Recorder {
+    fn default() -> Self {
+        Recorder { applied: Vec::new(), rings: 20 }
+    }
 }
 
 impl Recorder {
@@ -35,7 +41,7 @@ impl Recorder {
         Ok(crate::Step {
             state: self.applied.len(),
             window,
-            actuator: window.actuate(sensor, 20),
+            actuator: window.actuate(sensor, self.rings),
             explored: false,
         })
     }
@@ -46,6 +52,7 @@ impl Brain for Recorder {
     const CAPACITY: u16 = 8;
     fn setup(&mut self, space: StateSpace, seed: u64) -> Result<u16, ErrorCode> {
         self.applied.push(Message::Setup { space, seed });
+        self.rings = space.rings();
         Ok(7)
     }
     fn start(
@@ -90,6 +97,30 @@ fn conversation() -> Vec<Frame> {
     msgs.push(Message::End { sensor: SensorWord::firing(3).unwrap(), reward: DefaultFixed::ZERO });
     msgs.push(Message::Finish);
     msgs.into_iter().enumerate().map(|(i, m)| Frame::new(i as u8, m)).collect()
+}
+
+/// The conversation on a tube of 1000 rings: wide frames (sensor words of up to 32 words of 32
+/// rings, several firing rings with their sides, actuator words as wide), the same contract.
+fn wide_conversation() -> Vec<Frame> {
+    let rings = 1000;
+    let mut frames = conversation();
+    let several = [(1, Side::Ahead), (2, Side::Behind), (64, Side::Ahead), (999, Side::Behind)]
+        .iter()
+        .try_fold(SensorWord::NONE, |w, &(ring, side)| w.and(ring, side))
+        .unwrap();
+    for frame in frames.iter_mut() {
+        frame.msg = match frame.msg {
+            Message::Setup { seed, .. } => Message::Setup { space: StateSpace::shared(rings, &[2, 8]).unwrap(), seed },
+            Message::Learn { sensor, reward } => {
+                let ring = sensor.ring().unwrap_or(0) * 52 % rings;
+                Message::Learn { sensor: SensorWord::firing_side(ring, Side::Ahead, rings).unwrap(), reward }
+            }
+            Message::Sense { .. } => Message::Sense { sensor: several },
+            Message::End { reward, .. } => Message::End { sensor: SensorWord::firing(998).unwrap(), reward },
+            msg => msg,
+        };
+    }
+    frames
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -254,6 +285,32 @@ fn every_single_byte_fault_at_every_position() {
     assert!(checked > 2000, "{checked} faults");
 }
 
+/// Every single-byte fault at every byte of every frame of the wide conversation, both ways:
+/// its longest frames are over ten times the paper's, past one COBS block of 254 bytes.
+#[test]
+fn every_single_byte_fault_on_wide_frames() {
+    let requests = wide_conversation();
+    let clean = run(&requests, &[]);
+    assert_eq!(clean.transmissions, requests.len());
+    assert!(clean.replies.iter().all(|r| !matches!(r.msg, Message::Error { .. })), "{:?}", clean.replies);
+    let longest = requests.iter().chain(&clean.replies).map(|f| wire(f).len()).max().unwrap_or(0);
+    assert!(longest > 254, "the wide words make frames of several COBS blocks: {longest} bytes");
+    let damages = [Damage::Drop, Damage::Duplicate, Damage::Flip(0x01), Damage::Flip(0x80), Damage::Insert(0x00)];
+    let mut checked = 0;
+    for to_server in [true, false] {
+        for (t, request) in requests.iter().enumerate() {
+            let len = if to_server { wire(request).len() } else { wire(&clean.replies[t]).len() };
+            for at in 0..len {
+                for &damage in &damages {
+                    check(&requests, &clean, &[Fault { to_server, transmission: t, at, damage }]);
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked > 2000, "{checked} faults");
+}
+
 fn damage() -> impl Strategy<Value = Damage> {
     prop_oneof![
         Just(Damage::Drop),
@@ -273,6 +330,13 @@ proptest! {
     #[test]
     fn random_fault_sequences(faults in proptest::collection::vec(fault(), 1..6)) {
         let requests = conversation();
+        let clean = run(&requests, &[]);
+        check(&requests, &clean, &faults);
+    }
+
+    #[test]
+    fn random_fault_sequences_on_wide_frames(faults in proptest::collection::vec(fault(), 1..6)) {
+        let requests = wide_conversation();
         let clean = run(&requests, &[]);
         check(&requests, &clean, &faults);
     }

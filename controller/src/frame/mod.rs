@@ -40,6 +40,8 @@ pub mod serve;
 pub mod server;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod wide;
 
 pub use codes::{Build, ErrorCode, FrameError};
 pub use decoder::Decoder;
