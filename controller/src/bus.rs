@@ -53,12 +53,20 @@ pub(crate) const fn used(plane: &[u32; BUS_WORDS]) -> u16 {
 }
 
 /// The muscles that contract during the next control step: bit `k` = ring `k`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+/// Equality compares the words in use only (the rest are zero in both).
+#[derive(Clone, Copy, Debug, Eq, Hash)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct ActuatorWord {
     /// Words in use: every word from `len` on is zero, word `len - 1` is not.
     len: u16,
     bits: [u32; BUS_WORDS],
+}
+
+impl PartialEq for ActuatorWord {
+    #[inline]
+    fn eq(&self, other: &Self) -> bool {
+        self.len == other.len && self.words() == other.words()
+    }
 }
 
 impl Default for ActuatorWord {
@@ -128,6 +136,15 @@ impl ActuatorWord {
             if w as u16 >= self.len {
                 self.len = w as u16 + 1;
             }
+        }
+    }
+
+    /// Rings 0..32 of `bits` contract too.
+    #[inline(always)]
+    pub fn or_low(&mut self, bits: u32) {
+        self.bits[0] |= bits;
+        if self.len == 0 && bits != 0 {
+            self.len = 1;
         }
     }
 

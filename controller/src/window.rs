@@ -94,25 +94,36 @@ impl Window {
     /// takes the one-ring path, [`Window::around`].
     #[inline(always)]
     pub fn actuate(self, sensor: SensorWord, rings: u32) -> ActuatorWord {
-        let (fire, _) = sensor.low();
-        if sensor.len() <= 1 && fire & fire.wrapping_sub(1) == 0 {
-            // No bit or one bit in the first word: one ring of up to 32, or none.
-            return self.around(sensor.ring_on(rings), rings);
-        }
-        self.actuate_all(&sensor, rings)
+        let mut word = ActuatorWord::RELAXED;
+        self.actuate_into(&sensor, rings, &mut word);
+        word
     }
 
-    /// [`Window::actuate`] of a word with several firing rings, or one past ring 31.
+    /// [`Window::actuate`] ORed into `word` in place (a word is a few
+    /// hundred bytes: a caller that holds one saves the copies).
+    #[inline(always)]
+    pub fn actuate_into(self, sensor: &SensorWord, rings: u32, word: &mut ActuatorWord) {
+        let (fire, _) = sensor.low();
+        if sensor.len() <= 1 && fire & fire.wrapping_sub(1) == 0 && (WINDOW_LEN..=32).contains(&rings) {
+            // No bit or one bit in the first word, on a tube of 5 to 32 rings (the paper's case).
+            if sensor.len() == 1 {
+                word.or_low(self.low_bits(fire.trailing_zeros(), rings));
+            }
+            return;
+        }
+        self.actuate_all(sensor, rings, word);
+    }
+
+    /// [`Window::actuate_into`] of a word with several firing rings, one past ring 31, or a
+    /// tube of under 5 or over 32 rings.
     #[inline(never)]
-    fn actuate_all(self, sensor: &SensorWord, rings: u32) -> ActuatorWord {
-        let mut word = ActuatorWord::RELAXED;
+    fn actuate_all(self, sensor: &SensorWord, rings: u32, word: &mut ActuatorWord) {
         if rings == 0 || rings > MAX_RINGS || !sensor.fits(rings) {
-            return word;
+            return;
         }
         for ring in sensor.rings() {
-            self.place(&mut word, ring, rings);
+            self.place(word, ring, rings);
         }
-        word
     }
 
     /// [`Window::actuate`] for a word already decoded to its one ring
@@ -128,6 +139,15 @@ impl Window {
             self.place(&mut word, centre, rings);
             return word;
         }
+        ActuatorWord::from_bits(self.low_bits(centre, rings))
+    }
+
+    /// The window's rings around ring `centre` (< `rings`, 5 <= `rings` <= 32) as bits.
+    #[inline(always)]
+    fn low_bits(self, centre: u32, rings: u32) -> u32 {
+        if centre >= rings {
+            return 0;
+        }
         // O(1), no division (Cortex-M0 has none): shift the 5 window bits so
         // a_{i-2} lands on ring centre - 2 (mod rings), then fold the bits
         // that ran past the last ring back to ring 0. With rings >= 5 the
@@ -142,7 +162,7 @@ impl Window {
         let bits = u32::from(self.0);
         let below = bits.wrapping_shl(start) & mask;
         let folded = (bits >> 1).wrapping_shr(rings - start - 1);
-        ActuatorWord::from_bits(below | folded)
+        below | folded
     }
 
     /// Adds this window's rings around `centre` (< `rings` <= `MAX_RINGS`)

@@ -22,7 +22,15 @@ pub trait Plant {
 
     /// Advances one control period with `actuator` held throughout (zero-order
     /// hold: a new word acts from the period's first half-kick on).
-    fn step(&mut self, actuator: ActuatorWord) -> Result<StepOutcome, BlowUp>;
+    /// (By reference: a word is a few hundred bytes, held for the step, not moved.)
+    fn step(&mut self, actuator: &ActuatorWord) -> Result<StepOutcome, BlowUp>;
+
+    /// [`Plant::step`] writing the outcome into `now` in place; a plant that
+    /// can fill the sensor word where it lies saves the closed loop a copy of it.
+    fn step_into(&mut self, actuator: &ActuatorWord, now: &mut StepOutcome) -> Result<(), BlowUp> {
+        *now = self.step(actuator)?;
+        Ok(())
+    }
 
     /// The bolus centre's axial position, unwrapped (it keeps counting past the period).
     fn bolus_z(&self) -> f64;
@@ -45,8 +53,12 @@ impl Plant for Oesophagus {
         Oesophagus::sense(self)
     }
 
-    fn step(&mut self, actuator: ActuatorWord) -> Result<StepOutcome, BlowUp> {
+    fn step(&mut self, actuator: &ActuatorWord) -> Result<StepOutcome, BlowUp> {
         Oesophagus::step(self, actuator)
+    }
+
+    fn step_into(&mut self, actuator: &ActuatorWord, now: &mut StepOutcome) -> Result<(), BlowUp> {
+        Oesophagus::step_into(self, actuator, now)
     }
 
     fn bolus_z(&self) -> f64 {

@@ -19,7 +19,8 @@ use super::{set_bits, tube_mask, used, words_for, BUS_WORDS, MAX_RINGS};
 /// a word with several reads as "none" there; a scene whose sensing can
 /// fire several is for fixed windows ([`crate::Window::actuate`] contracts
 /// the union) and the local controller.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+/// Equality compares the words in use only (the rest are zero in both).
+#[derive(Clone, Copy, Debug, Eq, Hash)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct SensorWord {
     /// Words in use: from `len` on both planes are zero, and the fire
@@ -39,6 +40,13 @@ pub enum Side {
     Behind,
     /// Ring `k + 1` bulges more: the bolus is ahead of the centre.
     Ahead,
+}
+
+impl PartialEq for SensorWord {
+    #[inline]
+    fn eq(&self, other: &Self) -> bool {
+        self.len == other.len && self.fire_words() == other.fire_words() && self.ahead_words() == other.ahead_words()
+    }
 }
 
 impl Default for SensorWord {
@@ -69,8 +77,20 @@ impl SensorWord {
     /// This word with ring `ring` firing too, on `side` (replacing its side
     /// if it fired already); `None` if the ring does not fit in the word.
     pub const fn and(mut self, ring: u32, side: Side) -> Option<SensorWord> {
+        if self.set(ring, side) {
+            Some(self)
+        } else {
+            None
+        }
+    }
+
+    /// Ring `ring` fires too, on `side` (in place: what a plant building
+    /// its word each step uses); false, and nothing changed, if the ring
+    /// does not fit in the word.
+    #[inline(always)]
+    pub const fn set(&mut self, ring: u32, side: Side) -> bool {
         if ring >= MAX_RINGS {
-            return None;
+            return false;
         }
         let (w, bit) = ((ring / 32) as usize, 1u32 << (ring % 32));
         self.fire[w] |= bit;
@@ -81,7 +101,22 @@ impl SensorWord {
         if w as u16 >= self.len {
             self.len = w as u16 + 1;
         }
-        Some(self)
+        true
+    }
+
+    /// No neuron fires, in place: only the words in use are cleared.
+    #[inline(always)]
+    pub fn clear(&mut self) {
+        let n = usize::from(self.len);
+        if n <= 1 {
+            // One word at most (any word of a tube of up to 32 rings): two stores, no memset call.
+            self.fire[0] = 0;
+            self.ahead[0] = 0;
+        } else if let (Some(fire), Some(ahead)) = (self.fire.get_mut(..n), self.ahead.get_mut(..n)) {
+            fire.fill(0);
+            ahead.fill(0);
+        }
+        self.len = 0;
     }
 
     /// Reads a word off the bus from its two planes (equal lengths, at
@@ -125,8 +160,14 @@ impl SensorWord {
 
     /// The lowest firing ring (the firing ring of a one-neuron word), or
     /// `None` when no neuron fires.
+    #[inline]
     pub fn ring(&self) -> Option<u32> {
-        self.rings().next()
+        match (self.len, self.fire[0]) {
+            (0, _) => None,
+            // Ring 0..32 fires (every word of a tube of up to 32 rings): one trailing-zero count.
+            (_, low) if low != 0 => Some(low.trailing_zeros()),
+            _ => self.rings().next(),
+        }
     }
 
     /// The side of the lowest firing ring, `None` when no neuron fires.

@@ -88,8 +88,8 @@ impl<V: QValue> Greedy<V> {
 impl<V: QValue> BusController for Greedy<V> {
     type Error = BlowUp;
 
-    fn step(&mut self, sensor: SensorWord, _reward: f64) -> Result<Step, BlowUp> {
-        Ok(self.controller.greedy_step(sensor))
+    fn step(&mut self, sensor: &SensorWord, _reward: f64) -> Result<Step, BlowUp> {
+        Ok(self.controller.greedy_step(*sensor))
     }
 
     fn end(&mut self, _sensor: SensorWord, _reward: f64) -> Result<(), BlowUp> {

@@ -89,9 +89,9 @@ impl crate::learn::driver::Learner for Pair {
 impl BusController for Pair {
     type Error = BlowUp;
 
-    fn step(&mut self, sensor: SensorWord, reward: f64) -> Result<Step, BlowUp> {
-        let step = self.fixed.step(sensor, DefaultFixed::from_f64(reward));
-        self.float.follow_step_with(sensor, reward, &self.float_params, step.window, self.plan.exploration);
+    fn step(&mut self, sensor: &SensorWord, reward: f64) -> Result<Step, BlowUp> {
+        let step = self.fixed.step(*sensor, DefaultFixed::from_f64(reward));
+        self.float.follow_step_with(*sensor, reward, &self.float_params, step.window, self.plan.exploration);
         Ok(step)
     }
 

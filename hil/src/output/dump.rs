@@ -157,7 +157,7 @@ where
 {
     type Error = Stopped<C::Error>;
 
-    fn step(&mut self, sensor: SensorWord, reward: f64) -> Result<Step, Self::Error> {
+    fn step(&mut self, sensor: &SensorWord, reward: f64) -> Result<Step, Self::Error> {
         self.check()?;
         self.steps = self.steps.saturating_add(1);
         self.inner.step(sensor, reward).map_err(Stopped::Controller)

@@ -46,11 +46,11 @@ impl Learner for OnTarget {
 impl BusController for OnTarget {
     type Error = WireError;
 
-    fn step(&mut self, sensor: SensorWord, reward: f64) -> Result<Step, WireError> {
+    fn step(&mut self, sensor: &SensorWord, reward: f64) -> Result<Step, WireError> {
         let index = self.steps;
         let fault = self.fault.filter(|f| f.step() == index);
         let t = Instant::now();
-        let step = self.wire.step(sensor, reward, self.learning, fault);
+        let step = self.wire.step(*sensor, reward, self.learning, fault);
         self.round_trip += t.elapsed();
         self.steps += 1;
         self.kinds.push(if self.learning { Measured::Learn } else { Measured::Greedy });

@@ -61,11 +61,11 @@ impl crate::learn::driver::Learner for Twin {
 impl BusController for Twin {
     type Error = BlowUp;
 
-    fn step(&mut self, sensor: SensorWord, reward: f64) -> Result<Step, BlowUp> {
+    fn step(&mut self, sensor: &SensorWord, reward: f64) -> Result<Step, BlowUp> {
         Ok(if self.learning {
-            self.session.step(sensor, DefaultFixed::from_f64(reward))
+            self.session.step(*sensor, DefaultFixed::from_f64(reward))
         } else {
-            self.session.greedy_step(sensor)
+            self.session.greedy_step(*sensor)
         })
     }
 

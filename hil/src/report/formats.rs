@@ -66,10 +66,10 @@ impl Learner for Recorder {
 impl BusController for Recorder {
     type Error = BlowUp;
 
-    fn step(&mut self, sensor: SensorWord, reward: f64) -> Result<Step, BlowUp> {
+    fn step(&mut self, sensor: &SensorWord, reward: f64) -> Result<Step, BlowUp> {
         let params = self.plan.params::<f64>();
         let step = self.controller.learn_step_with(
-            sensor,
+            *sensor,
             reward,
             &params,
             self.plan.epsilon,
@@ -80,7 +80,7 @@ impl BusController for Recorder {
             *v = true;
         }
         let alpha = self.plan.alpha;
-        self.transitions.push(Transition { sensor, reward, window: step.window, end: false, alpha });
+        self.transitions.push(Transition { sensor: *sensor, reward, window: step.window, end: false, alpha });
         Ok(step)
     }
 

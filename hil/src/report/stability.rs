@@ -133,7 +133,7 @@ struct HumanThenRelaxed {
 impl BusController for HumanThenRelaxed {
     type Error = BlowUp;
 
-    fn step(&mut self, sensor: SensorWord, reward: f64) -> Result<Step, BlowUp> {
+    fn step(&mut self, sensor: &SensorWord, reward: f64) -> Result<Step, BlowUp> {
         if self.left == 0 {
             return self.relaxed.step(sensor, reward);
         }

@@ -148,11 +148,19 @@ pub enum Chosen {
 impl BusController for Chosen {
     type Error = BlowUp;
 
-    fn step(&mut self, sensor: SensorWord, reward: f64) -> Result<Step, BlowUp> {
+    fn step(&mut self, sensor: &SensorWord, reward: f64) -> Result<Step, BlowUp> {
         match self {
             Chosen::Fixed(c) => c.step(sensor, reward),
             Chosen::Table(c) => c.step(sensor, reward),
             Chosen::Replay(c) => c.step(sensor, reward),
+        }
+    }
+
+    fn step_into(&mut self, sensor: &SensorWord, reward: f64, step: &mut Step) -> Result<(), BlowUp> {
+        match self {
+            Chosen::Fixed(c) => c.step_into(sensor, reward, step),
+            Chosen::Table(c) => c.step_into(sensor, reward, step),
+            Chosen::Replay(c) => c.step_into(sensor, reward, step),
         }
     }
 

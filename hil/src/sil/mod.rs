@@ -8,8 +8,8 @@ pub mod choice;
 pub mod policy;
 pub mod progress;
 
-use controller::{ActuatorWord, SensorWord, Step};
-use plant::{BlowUp, Oesophagus, Plant};
+use controller::{ActuatorWord, SensorWord, Step, Window};
+use plant::{BlowUp, Oesophagus, Plant, StepOutcome};
 
 /// Anything that can sit on the controller side of the bus.
 pub trait BusController {
@@ -20,7 +20,15 @@ pub trait BusController {
     /// what the plant gets), given the sensor word now and the reward (the
     /// bolus's axial step) earned by the last word. At the first step of an
     /// episode the reward is 0.
-    fn step(&mut self, sensor: SensorWord, reward: f64) -> Result<Step, Self::Error>;
+    fn step(&mut self, sensor: &SensorWord, reward: f64) -> Result<Step, Self::Error>;
+
+    /// [`BusController::step`] written into `step` in place (what the loop calls: a step's
+    /// actuator word is a few hundred bytes; a controller that can place it where it lies saves a
+    /// copy). `step` is unchanged on an error.
+    fn step_into(&mut self, sensor: &SensorWord, reward: f64, step: &mut Step) -> Result<(), Self::Error> {
+        *step = self.step(sensor, reward)?;
+        Ok(())
+    }
 
     /// The episode is over: `sensor` and `reward` are what the last word
     /// led to (a learner credits its last decision with them). Default: nothing.
@@ -76,22 +84,22 @@ pub fn run_episode<P: Plant, C: BusController>(
 ) -> Result<EpisodeSummary, C::Error> {
     let steps = plant.steps();
     let z0 = plant.bolus_z();
-    let mut sensor = plant.sense();
-    let mut reward = 0.0;
+    // The sensor word and the reward it came with, as the plant returned them: held in place, and
+    // the step read where the controller wrote it (a word is a few hundred bytes: no copies).
+    let mut now = StepOutcome { sensor: plant.sense(), dz: 0.0 };
+    let mut step = Step { state: 0, window: Window::default(), actuator: ActuatorWord::RELAXED, explored: false };
     let (mut steps_without_firing, mut max_firing) = (0, 0);
-    observe(Moment { plant, step: None, reward });
+    observe(Moment { plant, step: None, reward: now.dz });
     for _ in 0..steps {
-        if sensor.is_none() {
+        if now.sensor.is_none() {
             steps_without_firing += 1;
         }
-        max_firing = max_firing.max(firing(&sensor));
-        let step = controller.step(sensor, reward)?;
-        let outcome = plant.step(step.actuator)?;
-        sensor = outcome.sensor;
-        reward = outcome.dz;
-        observe(Moment { plant, step: Some(&step), reward });
+        max_firing = max_firing.max(firing(&now.sensor));
+        controller.step_into(&now.sensor, now.dz, &mut step)?;
+        plant.step_into(&step.actuator, &mut now)?;
+        observe(Moment { plant, step: Some(&step), reward: now.dz });
     }
-    controller.end(sensor, reward)?;
+    controller.end(now.sensor, now.dz)?;
     let final_dz = plant.bolus_z() - z0;
     let mean_reward = final_dz / f64::from(steps);
     Ok(EpisodeSummary { final_dz, steps, steps_without_firing, max_firing, mean_reward })

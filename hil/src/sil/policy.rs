@@ -114,13 +114,28 @@ impl BusController for FixedController {
     /// A fixed policy has no table: its step's `state` is the paper's (the
     /// firing ring, `rings` when none fires), its `window` the rule's own
     /// (the empty window for absolute rings), and it never explores.
-    fn step(&mut self, sensor: SensorWord, _reward: f64) -> Result<Step, BlowUp> {
-        let (window, actuator) = match self.policy {
-            FixedPolicy::Window(w) => (w, w.actuate(sensor, self.rings)),
-            FixedPolicy::Rings(word) => (Window::default(), word),
-        };
-        let state = sensor.ring().unwrap_or(self.rings) as usize;
-        Ok(Step { state, window, actuator, explored: false })
+    fn step(&mut self, sensor: &SensorWord, reward: f64) -> Result<Step, BlowUp> {
+        let mut step = Step { state: 0, window: Window::default(), actuator: ActuatorWord::RELAXED, explored: false };
+        self.step_into(sensor, reward, &mut step)?;
+        Ok(step)
+    }
+
+    /// The step placed where the loop keeps it (the actuator word in place).
+    fn step_into(&mut self, sensor: &SensorWord, _reward: f64, step: &mut Step) -> Result<(), BlowUp> {
+        step.state = sensor.ring().unwrap_or(self.rings) as usize;
+        step.explored = false;
+        match &self.policy {
+            &FixedPolicy::Window(window) => {
+                step.window = window;
+                step.actuator = ActuatorWord::RELAXED;
+                window.actuate_into(sensor, self.rings, &mut step.actuator);
+            }
+            FixedPolicy::Rings(word) => {
+                step.window = Window::default();
+                step.actuator = *word;
+            }
+        }
+        Ok(())
     }
 }
 
@@ -249,9 +264,9 @@ impl BusController for ReplayController {
     /// The next recorded window around the firing ring (the state is the
     /// paper's, as for a fixed policy). Past the end of the recording the
     /// tube relaxes: callers check the length against the episode first.
-    fn step(&mut self, sensor: SensorWord, _reward: f64) -> Result<Step, BlowUp> {
+    fn step(&mut self, sensor: &SensorWord, _reward: f64) -> Result<Step, BlowUp> {
         let (window, actuator) = match self.windows.get(self.next) {
-            Some(&w) => (w, w.actuate(sensor, self.rings)),
+            Some(&w) => (w, w.actuate(*sensor, self.rings)),
             None => (Window::default(), ActuatorWord::RELAXED),
         };
         self.next = self.next.saturating_add(1);

@@ -395,7 +395,8 @@ impl Plant for LammpsPlant {
         self.sensor
     }
 
-    fn step(&mut self, actuator: ActuatorWord) -> Result<StepOutcome, BlowUp> {
+    fn step(&mut self, actuator: &ActuatorWord) -> Result<StepOutcome, BlowUp> {
+        let actuator = *actuator;
         let clock = Instant::now();
         let mut lines = Vec::new();
         let pre = match self.held {

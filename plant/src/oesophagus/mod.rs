@@ -177,21 +177,34 @@ impl Oesophagus {
     }
 
     /// Advances one control period with `actuator` held throughout (zero-order
-    /// hold: a new word acts from the period's first half-kick on).
+    /// hold: a new word acts from the period's first half-kick on). The word
+    /// by value or by reference (it is a few hundred bytes).
     ///
     /// A detected blow-up (here or at an earlier step) is an error naming the
     /// step and the cause: a run never goes on with non-finite or exploded
     /// values, and a plant that blew up stays stopped.
-    pub fn step(&mut self, actuator: ActuatorWord) -> Result<StepOutcome, BlowUp> {
+    pub fn step(&mut self, actuator: impl std::borrow::Borrow<ActuatorWord>) -> Result<StepOutcome, BlowUp> {
+        let mut now = StepOutcome { sensor: SensorWord::NONE, dz: 0.0 };
+        self.step_into(actuator.borrow(), &mut now)?;
+        Ok(now)
+    }
+
+    /// [`Self::step`] writing the outcome into `now` in place (the closed
+    /// loop's: a sensor word is a few hundred bytes, and only its words in
+    /// use are rewritten). `now` is unchanged on an error.
+    pub fn step_into(&mut self, actuator: &ActuatorWord, now: &mut StepOutcome) -> Result<(), BlowUp> {
         if let Some(fault) = self.guards.fault {
             return Err(fault);
         }
         // Bits beyond the tube contract nothing.
         let rings = self.scene.rings;
-        self.actuator = actuator;
+        if self.actuator != *actuator {
+            self.actuator = *actuator;
+        }
         self.hold(|word| actuator.word64(word) & rings::low_bits(rings.saturating_sub(word as u32 * 64)));
-        let dz = self.advance()?;
-        Ok(StepOutcome { sensor: self.sense(), dz })
+        now.dz = self.advance()?;
+        self.sense_into(&mut now.sensor);
+        Ok(())
     }
 
     /// Advances one control period with the rings of `contracting` held

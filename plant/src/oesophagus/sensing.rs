@@ -96,7 +96,7 @@ pub fn sensor_word(displacements: &[f64], threshold: f64, sensor: Sensor, sensin
     for (k, &d) in displacements.iter().enumerate() {
         let (behind, ahead) = (at((k + n - 1) % n), at((k + 1) % n));
         if fires(sensing, behind, d, ahead, threshold) {
-            word = word.and(k as u32, side(k)).unwrap_or(word);
+            word.set(k as u32, side(k));
         }
     }
     word
@@ -114,14 +114,22 @@ impl Oesophagus {
     /// neither win nor tie: neither is measured, and the firing ring is the
     /// one measuring every ring would find.
     pub fn sense(&self) -> SensorWord {
+        let mut word = SensorWord::NONE;
+        self.sense_into(&mut word);
+        word
+    }
+
+    /// [`Self::sense`] into `word` in place: only its words in use are cleared and rewritten.
+    pub fn sense_into(&self, word: &mut SensorWord) {
+        word.clear();
         match self.scene.sensing {
-            Sensing::Max => self.sense_max(),
-            sensing => self.sense_each(sensing),
+            Sensing::Max => self.sense_max(word),
+            sensing => self.sense_each(sensing, word),
         }
     }
 
     /// `"max"` sensing: the pruned search for the one firing ring ([`Self::sense`]).
-    fn sense_max(&self) -> SensorWord {
+    fn sense_max(&self, word: &mut SensorWord) {
         let threshold = self.scene.sensor_threshold;
         let floor = threshold * threshold;
         // One plain pass a question, over the rings' bounds (no iterator
@@ -133,7 +141,7 @@ impl Oesophagus {
             }
         }
         let Some((widest, _)) = widest else {
-            return SensorWord::NONE;
+            return;
         };
         let n = self.scene.particles_per_ring as usize;
         let ring = |k: usize| k * n..(k + 1) * n;
@@ -150,10 +158,15 @@ impl Oesophagus {
                 firing.offer(k, 0.0);
             }
         }
-        let word = firing.word();
-        match (self.scene.sensor, word.ring()) {
-            (Sensor::Side, Some(ring)) => self.with_side(ring as usize),
-            _ => word,
+        // The word is built in place (it is a few hundred bytes: no copies on this path).
+        if let Some((ring, _)) = firing.best {
+            let side = match self.scene.sensor {
+                Sensor::Side => self.side(ring),
+                Sensor::Firing => Some(Side::Behind),
+            };
+            if let Some(side) = side {
+                word.set(ring as u32, side);
+            }
         }
     }
 
@@ -162,7 +175,7 @@ impl Oesophagus {
     /// is less displaced than any ring that can, so only the rings above the
     /// threshold by their bound are measured (and, for a side sensor, the
     /// neighbours of the firing ones): the rule [`sensor_word`] applies to every ring.
-    fn sense_each(&self, sensing: Sensing) -> SensorWord {
+    fn sense_each(&self, sensing: Sensing, word: &mut SensorWord) {
         let threshold = self.scene.sensor_threshold;
         let floor = threshold * threshold;
         let n = self.ring_offset_sq.len();
@@ -175,7 +188,6 @@ impl Oesophagus {
                 f64::NEG_INFINITY
             }
         };
-        let mut word = SensorWord::NONE;
         for (k, &offset_sq) in self.ring_offset_sq.iter().enumerate() {
             if offset_sq <= floor {
                 continue;
@@ -190,19 +202,20 @@ impl Oesophagus {
                     Sensor::Side if n >= 3 => side_of(k, self.scene.rings, exact),
                     _ => Side::Behind,
                 };
-                word = word.and(k as u32, side).unwrap_or(word);
+                word.set(k as u32, side);
             }
         }
-        word
     }
 
-    /// The side-aware word of firing ring `ring`: ahead when ring `ring + 1`
-    /// bulges more than ring `ring - 1` (mod the ring count), behind when it
-    /// bulges at most as much (so the word is one-bit on a tie, as when
-    /// measured exactly symmetric).
-    fn with_side(&self, ring: usize) -> SensorWord {
+    /// The side of firing ring `ring` ([`side_word`]'s rule): ahead when
+    /// ring `ring + 1` bulges more than ring `ring - 1` (mod the ring count),
+    /// behind when it bulges at most as much (as when measured exactly
+    /// symmetric); `None` on a tube too short for sides, where a side
+    /// sensor's word says nothing ([`SensorWord::firing_side`]).
+    fn side(&self, ring: usize) -> Option<Side> {
         let n = self.scene.particles_per_ring as usize;
-        side_word(ring, self.scene.rings, |k| self.mean_radial_displacement(k * n..(k + 1) * n))
+        (self.scene.rings >= 3)
+            .then(|| side_of(ring, self.scene.rings, |k| self.mean_radial_displacement(k * n..(k + 1) * n)))
     }
 
     /// Mean outward radial displacement of each ring's particles.
