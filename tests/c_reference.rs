@@ -56,7 +56,7 @@ fn rust_episode(window: Window) -> Episode {
     for _ in 0..scene.steps {
         let word = window.actuate(sensor, scene.rings);
         let outcome = plant.step(word).expect("the default episode is stable");
-        words.push(word.bits());
+        words.push(word.low_bits());
         dz.push(outcome.dz);
         sensor = outcome.sensor;
     }
@@ -174,6 +174,7 @@ fn the_c_reference_holds_every_scene_key_or_does_what_its_default_says() {
         integrator,
         unsafe_step,
         sensor,
+        sensing,
     } = Scene::default();
     let in_c = [
         ("rings", f64::from(rings)),
@@ -208,6 +209,7 @@ fn the_c_reference_holds_every_scene_key_or_does_what_its_default_says() {
     assert_eq!(substeps, 1, "the C takes one physics step per control period");
     assert_eq!(integrator, plant::Integrator::Verlet, "the C integrates with velocity Verlet");
     assert_eq!(sensor, plant::Sensor::Firing, "the C's sensor word is the firing ring's bit");
+    assert_eq!(sensing, plant::Sensing::Max, "the C fires the most displaced ring only");
     // The step check is the Rust plant's; the default scene's step is safe, so any mode runs it.
     let _ = unsafe_step;
     assert!(plant::Oesophagus::new(&Scene::default()).is_ok_and(|p| p.step_check().safe));

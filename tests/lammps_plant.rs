@@ -40,7 +40,7 @@ fn episode(plant: &mut impl Plant, policy: Policy) -> Vec<f64> {
             Policy::Fixed(word) => word,
             Policy::Window(window) => window.actuate(sensor, rings),
         };
-        sensor = plant.step(word).expect("the scene is stable").sensor;
+        sensor = plant.step(&word).expect("the scene is stable").sensor;
         z.push(plant.bolus_z());
     }
     z

@@ -108,7 +108,7 @@ fn exported_q_table_rs_compiles_into_the_controller_and_round_trips() {
         .map(|&k| {
             let sensor =
                 controller::SensorWord::firing(k).filter(|_| k < 20).unwrap_or(controller::SensorWord::NONE);
-            hil::BusController::step(&mut host, sensor, 0.0).unwrap().actuator.low_bits().to_string()
+            hil::BusController::step(&mut host, &sensor, 0.0).unwrap().actuator.low_bits().to_string()
         })
         .collect();
     let words: Vec<String> = rows.iter().filter(|r| r[0] == "step").map(|r| r[1].to_string()).collect();

@@ -286,8 +286,7 @@ pub fn self_test<B: Brain>(
             check(sensor, row)?;
         }
     }
-    let Some(none) = SensorWord::from_bits(0) else { return Err(steps) };
-    check(none, space.none_index())?;
+    check(SensorWord::NONE, space.none_index())?;
     Ok(steps)
 }
 

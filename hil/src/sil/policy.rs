@@ -298,10 +298,10 @@ mod tests {
         assert_eq!(replay.len(), 3);
         let mut c = replay.on(20);
         let fire = |ring| SensorWord::firing(ring).unwrap();
-        assert_eq!(c.step(fire(10), 0.0).unwrap().actuator, Window::HUMAN.actuate(fire(10), 20));
-        assert_eq!(c.step(fire(0), 0.0).unwrap().actuator, ActuatorWord::from_bits((0b11 << 18) | 1));
-        assert_eq!(c.step(fire(5), 0.0).unwrap().actuator, ActuatorWord::RELAXED);
-        assert_eq!(c.step(fire(5), 0.0).unwrap().actuator, ActuatorWord::RELAXED);
+        assert_eq!(c.step(&fire(10), 0.0).unwrap().actuator, Window::HUMAN.actuate(fire(10), 20));
+        assert_eq!(c.step(&fire(0), 0.0).unwrap().actuator, ActuatorWord::from_bits((0b11 << 18) | 1));
+        assert_eq!(c.step(&fire(5), 0.0).unwrap().actuator, ActuatorWord::RELAXED);
+        assert_eq!(c.step(&fire(5), 0.0).unwrap().actuator, ActuatorWord::RELAXED);
         let e = WindowReplay::parse("11000\n1100\n").unwrap_err().to_string();
         assert!(e.starts_with("line 2: `1100`"), "{e}");
         assert!(WindowReplay::parse("11000\n11002").unwrap_err().to_string().contains("line 2"));
