@@ -322,7 +322,9 @@ mod tests {
                         let side = if r & 0x100 == 0 { Side::Behind } else { Side::Ahead };
                         let sensor = match r % 11 {
                             0 => SensorWord::firing_side(ring, Side::Ahead, rings + 2),
-                            1 => SensorWord::firing(ring).and_then(|w| w.and((ring + 1) % rings.max(1), side)),
+                            1 => {
+                                SensorWord::firing(ring).and_then(|w| w.and((ring + 1) % rings.max(1), side))
+                            }
                             _ => SensorWord::firing_side(ring, side, rings.max(3)),
                         }
                         .or(SensorWord::firing(ring))

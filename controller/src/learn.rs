@@ -325,7 +325,7 @@ mod tests {
                 let side = if r & 0x1000 == 0 { Side::Behind } else { Side::Ahead };
                 let sensor = match r % 13 {
                     0 => SensorWord::firing(1).and_then(|w| w.and(3, side)), // two firing rings: none
-                    1 => SensorWord::firing_side(ring, Side::Ahead, 32), // another tube's word
+                    1 => SensorWord::firing_side(ring, Side::Ahead, 32),     // another tube's word
                     _ => SensorWord::firing_side(ring, side, rings),
                 }
                 .unwrap_or(SensorWord::NONE);

@@ -60,7 +60,9 @@ pub use schedule::{Decay, Schedule, ScheduleError};
 #[cfg(feature = "learning")]
 pub use session::Session;
 pub use settings::{Bootstrap, Epsilon, Exploration, Params, Rate, Update, VISIT_HALF_LIFE};
-pub use state::{DwellRange, Label, State, StateSpace, Tracker, MAX_DWELL_BUCKETS, MAX_STATES, MAX_TABLE_RINGS};
+pub use state::{
+    DwellRange, Label, State, StateSpace, Tracker, MAX_DWELL_BUCKETS, MAX_STATES, MAX_TABLE_RINGS,
+};
 pub use table::{QTable, ACTIONS};
 pub use value::{DefaultFixed, QValue, I16F16, I4F12, I8F24};
 pub use window::{Window, WindowParseError, WINDOW_LEN};

@@ -257,7 +257,8 @@ mod tests {
                 let mut want = [ActuatorWord::RELAXED; Window::COUNT];
                 for _ in 0..1 + x % 4 {
                     x = x.wrapping_mul(1_103_515_245).wrapping_add(12_345);
-                    let ring = if x & 0x100 == 0 { (x >> 16) % rings } else { rings - 1 - (x >> 20) % 3.min(rings) };
+                    let ring =
+                        if x & 0x100 == 0 { (x >> 16) % rings } else { rings - 1 - (x >> 20) % 3.min(rings) };
                     let side = if x & 0x200 == 0 { crate::Side::Behind } else { crate::Side::Ahead };
                     sensor = sensor.and(ring, side).unwrap();
                 }

@@ -12,7 +12,11 @@ use hil::{run_episode, FixedPolicy};
 use plant::{Family, Oesophagus, Scene};
 
 fn scene(sensing: &str) -> Scene {
-    Scene::default().with_override("bolus_diameter=3").unwrap().with_override(&format!("sensing={sensing}")).unwrap()
+    Scene::default()
+        .with_override("bolus_diameter=3")
+        .unwrap()
+        .with_override(&format!("sensing={sensing}"))
+        .unwrap()
 }
 
 /// `max_firing` is 1 under `"max"`, at least 2 (neighbours) under `"threshold"`; the human
@@ -38,7 +42,9 @@ fn threshold_sensing_fires_neighbours_together_and_max_one() {
             let rings: Vec<u32> = sensor.rings().collect();
             let mut union = ActuatorWord::RELAXED;
             for &ring in &rings {
-                union = union.union(&Window::HUMAN.actuate(controller::SensorWord::firing(ring).unwrap(), scene.rings));
+                union = union.union(
+                    &Window::HUMAN.actuate(controller::SensorWord::firing(ring).unwrap(), scene.rings),
+                );
             }
             let word = Window::HUMAN.actuate(sensor, scene.rings);
             assert_eq!(word, union, "{sensing}: {rings:?}");
@@ -62,7 +68,9 @@ fn a_central_table_on_a_threshold_scene_is_refused() {
     let err = hil::learn::train(&family, &evaluation, &config, 1, |_| {}).err().unwrap();
     assert!(matches!(err, TrainError::SeveralFiring(_)), "{err}");
     let text = err.to_string();
-    for words in ["a central table reads one firing neuron", "controller = \"local\"", "sensing = \"threshold\""] {
+    for words in
+        ["a central table reads one firing neuron", "controller = \"local\"", "sensing = \"threshold\""]
+    {
         assert!(text.contains(words), "{text}");
     }
     // Before the file is even read.

@@ -25,8 +25,8 @@ pub use oesophagus::{
 };
 pub use plant::Plant;
 pub use scene::{
-    key_table, readme_table, FamilyError, FileError, Fuzz, Integrator, Key, Range, Scene, SceneError, Sensing, Sensor,
-    UnsafeStep, Value, ValueError, FAMILY_KEYS, KEYS, KEY_TABLE_END, KEY_TABLE_START, MAX_OPEN_LOOP_RINGS,
-    SCENE_KEYS,
+    key_table, readme_table, FamilyError, FileError, Fuzz, Integrator, Key, Range, Scene, SceneError,
+    Sensing, Sensor, UnsafeStep, Value, ValueError, FAMILY_KEYS, KEYS, KEY_TABLE_END, KEY_TABLE_START,
+    MAX_OPEN_LOOP_RINGS, SCENE_KEYS,
 };
 pub use stability::{StepCheck, StepEstimate};

@@ -50,7 +50,8 @@ fn int_of<'py>(py: Python<'py>, words: &[u32]) -> PyResult<Bound<'py, PyAny>> {
 /// A Python int as the 32-ring words of a tube of `rings` rings; an error
 /// naming `what` for a negative int or one with a bit past the tube.
 fn words_of(value: &Bound<'_, PyAny>, rings: u32, what: &str) -> PyResult<Vec<u32>> {
-    let bad = || PyValueError::new_err(format!("{what} = {value}: must be 0 to 2**{rings} - 1 (one bit per ring)"));
+    let bad =
+        || PyValueError::new_err(format!("{what} = {value}: must be 0 to 2**{rings} - 1 (one bit per ring)"));
     if value.lt(0).map_err(|_| bad())? {
         return Err(bad());
     }
@@ -124,7 +125,11 @@ impl PyPlant {
     /// every ring firing now (the union of the windows). Returns (the sensor
     /// word's fire plane after the step, the bolus's axial step dz, the
     /// actuator word that was held).
-    fn step<'py>(&mut self, py: Python<'py>, window: i64) -> PyResult<(Bound<'py, PyAny>, f64, Bound<'py, PyAny>)> {
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        window: i64,
+    ) -> PyResult<(Bound<'py, PyAny>, f64, Bound<'py, PyAny>)> {
         let window = window_of(window)?;
         let actuator = window.actuate(self.now.sense(), self.now.scene().rings);
         self.step_word(py, actuator)

@@ -45,7 +45,9 @@ pub enum Side {
 impl PartialEq for SensorWord {
     #[inline]
     fn eq(&self, other: &Self) -> bool {
-        self.len == other.len && self.fire_words() == other.fire_words() && self.ahead_words() == other.ahead_words()
+        self.len == other.len
+            && self.fire_words() == other.fire_words()
+            && self.ahead_words() == other.ahead_words()
     }
 }
 

@@ -73,5 +73,8 @@ fn actuator_word_sets_and_reads_rings() {
     assert_eq!(w.minus(&low).union(&low), w);
     assert_eq!(w.minus(&w), ActuatorWord::RELAXED);
     assert_eq!(ActuatorWord::from_words(w.words()), Some(w));
-    assert_eq!((tube_mask(0, 20), tube_mask(1, 20), tube_mask(1, 64), tube_mask(1, 40)), (0xF_FFFF, 0, !0, 0xFF));
+    assert_eq!(
+        (tube_mask(0, 20), tube_mask(1, 20), tube_mask(1, 64), tube_mask(1, 40)),
+        (0xF_FFFF, 0, !0, 0xFF)
+    );
 }

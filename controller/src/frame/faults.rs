@@ -110,7 +110,9 @@ fn wide_conversation() -> Vec<Frame> {
         .unwrap();
     for frame in frames.iter_mut() {
         frame.msg = match frame.msg {
-            Message::Setup { seed, .. } => Message::Setup { space: StateSpace::shared(rings, &[2, 8]).unwrap(), seed },
+            Message::Setup { seed, .. } => {
+                Message::Setup { space: StateSpace::shared(rings, &[2, 8]).unwrap(), seed }
+            }
             Message::Learn { sensor, reward } => {
                 let ring = sensor.ring().unwrap_or(0) * 52 % rings;
                 Message::Learn { sensor: SensorWord::firing_side(ring, Side::Ahead, rings).unwrap(), reward }
@@ -295,7 +297,8 @@ fn every_single_byte_fault_on_wide_frames() {
     assert!(clean.replies.iter().all(|r| !matches!(r.msg, Message::Error { .. })), "{:?}", clean.replies);
     let longest = requests.iter().chain(&clean.replies).map(|f| wire(f).len()).max().unwrap_or(0);
     assert!(longest > 254, "the wide words make frames of several COBS blocks: {longest} bytes");
-    let damages = [Damage::Drop, Damage::Duplicate, Damage::Flip(0x01), Damage::Flip(0x80), Damage::Insert(0x00)];
+    let damages =
+        [Damage::Drop, Damage::Duplicate, Damage::Flip(0x01), Damage::Flip(0x80), Damage::Insert(0x00)];
     let mut checked = 0;
     for to_server in [true, false] {
         for (t, request) in requests.iter().enumerate() {

@@ -16,9 +16,8 @@ fn bytes(f: &Frame) -> Vec<u8> {
 
 /// A tube of 1..=1024 rings and up to 40 of its rings (with sides).
 fn tube_and_rings() -> impl Strategy<Value = (u32, Vec<(u32, bool)>)> {
-    (1..=MAX_RINGS).prop_flat_map(|rings| {
-        (Just(rings), proptest::collection::vec((0..rings, any::<bool>()), 0..40))
-    })
+    (1..=MAX_RINGS)
+        .prop_flat_map(|rings| (Just(rings), proptest::collection::vec((0..rings, any::<bool>()), 0..40)))
 }
 
 proptest! {

@@ -153,7 +153,9 @@ mod tests {
                         }
                         let side = if x & 0x40 == 0 { Side::Behind } else { Side::Ahead };
                         let sensor = match (x >> 4) % 17 {
-                            0 => SensorWord::firing(3).and_then(|w| w.and(5, side)).unwrap_or(SensorWord::NONE),
+                            0 => {
+                                SensorWord::firing(3).and_then(|w| w.and(5, side)).unwrap_or(SensorWord::NONE)
+                            }
                             _ => SensorWord::firing_side(ring, side, rings).unwrap_or(SensorWord::NONE),
                         };
                         let fired = sensor.ring_on(rings);

@@ -87,7 +87,8 @@ pub fn run_episode<P: Plant, C: BusController>(
     // The sensor word and the reward it came with, as the plant returned them: held in place, and
     // the step read where the controller wrote it (a word is a few hundred bytes: no copies).
     let mut now = StepOutcome { sensor: plant.sense(), dz: 0.0 };
-    let mut step = Step { state: 0, window: Window::default(), actuator: ActuatorWord::RELAXED, explored: false };
+    let mut step =
+        Step { state: 0, window: Window::default(), actuator: ActuatorWord::RELAXED, explored: false };
     let (mut steps_without_firing, mut max_firing) = (0, 0);
     observe(Moment { plant, step: None, reward: now.dz });
     for _ in 0..steps {

@@ -115,7 +115,8 @@ impl BusController for FixedController {
     /// firing ring, `rings` when none fires), its `window` the rule's own
     /// (the empty window for absolute rings), and it never explores.
     fn step(&mut self, sensor: &SensorWord, reward: f64) -> Result<Step, BlowUp> {
-        let mut step = Step { state: 0, window: Window::default(), actuator: ActuatorWord::RELAXED, explored: false };
+        let mut step =
+            Step { state: 0, window: Window::default(), actuator: ActuatorWord::RELAXED, explored: false };
         self.step_into(sensor, reward, &mut step)?;
         Ok(step)
     }

@@ -307,7 +307,12 @@ impl LammpsPlant {
         let sums = self.compute_vector(&format!("{PREFIX}_sense"), rings)?;
         let displacements: Vec<f64> = sums.iter().zip(&self.counts).map(|(s, n)| s / n).collect();
         let z = self.compute_vector(&format!("{PREFIX}_bolus"), 3)?[2];
-        self.sensor = crate::sensor_word(&displacements, self.coupling.threshold, self.coupling.sensor, self.coupling.sensing);
+        self.sensor = crate::sensor_word(
+            &displacements,
+            self.coupling.threshold,
+            self.coupling.sensor,
+            self.coupling.sensing,
+        );
         self.bolus_z = z;
         Ok(displacements.iter().position(|d| !d.is_finite()))
     }

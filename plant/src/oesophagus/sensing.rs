@@ -296,7 +296,9 @@ mod tests {
     fn pruned_peaks_and_threshold_fire_as_measuring_every_ring() {
         for sensing in ["peaks", "threshold"] {
             let (mut most, mut most_default) = (0, 0);
-            for overrides in [&[][..], &["f_c=0"], &["sensor_threshold=0.001"], &["sensor=side", "bolus_diameter=3"]] {
+            for overrides in
+                [&[][..], &["f_c=0"], &["sensor_threshold=0.001"], &["sensor=side", "bolus_diameter=3"]]
+            {
                 let scene = overrides
                     .iter()
                     .chain(&[&*format!("sensing={sensing}")])

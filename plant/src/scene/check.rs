@@ -20,7 +20,10 @@ fn out(key: &'static str, value: impl ToString, allowed: impl ToString) -> Scene
 impl Scene {
     /// Checks every key against its allowed range, and the keys against each other.
     pub fn validate(&self) -> Result<(), SceneError> {
-        self.validate_up_to(controller::MAX_RINGS, &format!("the bus words carry up to {}", controller::MAX_RINGS))
+        self.validate_up_to(
+            controller::MAX_RINGS,
+            &format!("the bus words carry up to {}", controller::MAX_RINGS),
+        )
     }
 
     /// [`Self::validate`] for a plant driven open loop (no bus, see
