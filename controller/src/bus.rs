@@ -41,20 +41,14 @@ pub(crate) const fn tube_mask(word: usize, rings: u32) -> u32 {
 }
 
 /// The number of words in use of `planes`: the highest nonzero one, plus one.
-pub(crate) const fn used(plane: &[u32; BUS_WORDS]) -> u16 {
-    let mut n = BUS_WORDS;
-    while n > 0 {
-        if plane[n - 1] != 0 {
-            break;
-        }
-        n -= 1;
-    }
-    n as u16
+pub(crate) fn used(plane: &[u32; BUS_WORDS]) -> u16 {
+    // At most BUS_WORDS <= 255 words.
+    plane.iter().rposition(|&w| w != 0).map_or(0, |i| i as u16 + 1)
 }
 
 /// The muscles that contract during the next control step: bit `k` = ring `k`.
 /// Equality compares the words in use only (the rest are zero in both).
-#[derive(Clone, Copy, Debug, Eq, Hash)]
+#[derive(Clone, Copy, Debug, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct ActuatorWord {
     /// Words in use: every word from `len` on is zero, word `len - 1` is not.
@@ -108,31 +102,28 @@ impl ActuatorWord {
 
     /// Rings `64 k .. 64 k + 64` as bits (0 past the word's end).
     #[inline(always)]
-    pub const fn word64(&self, k: usize) -> u64 {
-        let (lo, hi) = (2 * k, 2 * k + 1);
-        let lo = if lo < BUS_WORDS { self.bits[lo] } else { 0 };
-        let hi = if hi < BUS_WORDS { self.bits[hi] } else { 0 };
-        lo as u64 | (hi as u64) << 32
+    pub fn word64(&self, k: usize) -> u64 {
+        let word = |i: usize| u64::from(self.bits.get(i).copied().unwrap_or(0));
+        word(2 * k) | word(2 * k + 1) << 32
     }
 
     /// Whether ring `ring` contracts (false for rings beyond the word).
-    pub const fn contracts(&self, ring: u32) -> bool {
-        let w = (ring / 32) as usize;
-        w < BUS_WORDS && (self.bits[w] >> (ring % 32)) & 1 == 1
+    pub fn contracts(&self, ring: u32) -> bool {
+        self.bits.get((ring / 32) as usize).is_some_and(|w| (w >> (ring % 32)) & 1 == 1)
     }
 
     /// This word with ring `ring` contracting too (unchanged if out of range).
-    pub const fn with(mut self, ring: u32) -> ActuatorWord {
+    pub fn with(mut self, ring: u32) -> ActuatorWord {
         self.set(ring);
         self
     }
 
     /// Ring `ring` contracts too (nothing changes if it is out of range).
     #[inline(always)]
-    pub const fn set(&mut self, ring: u32) {
+    pub fn set(&mut self, ring: u32) {
         let w = (ring / 32) as usize;
-        if w < BUS_WORDS {
-            self.bits[w] |= 1 << (ring % 32);
+        if let Some(bits) = self.bits.get_mut(w) {
+            *bits |= 1 << (ring % 32);
             if w as u16 >= self.len {
                 self.len = w as u16 + 1;
             }

@@ -155,12 +155,12 @@ impl<const S: usize> GreedyPolicy<S> {
     #[inline(always)]
     pub fn step(&mut self, sensor: SensorWord) -> Step {
         let (fire, ahead) = sensor.low();
-        if sensor.len() <= 1 && fire & fire.wrapping_sub(1) == 0 {
+        if sensor.used_words() <= 1 && fire & fire.wrapping_sub(1) == 0 {
             // No bit or one bit among rings 0..32 (every word of the paper's
             // tube): its lowest bit is the ring, 32 when no ring fires, which
             // the bound check catches as "none" on a tube of up to 32 rings
             // (a wider one needs the word count to tell).
-            let ring = if sensor.len() == 1 { fire.trailing_zeros() } else { u32::MAX };
+            let ring = if sensor.used_words() == 1 { fire.trailing_zeros() } else { u32::MAX };
             self.step_ring(ring, self.rule.offset(ahead != 0))
         } else {
             self.step_wide(&sensor)

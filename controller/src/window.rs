@@ -104,9 +104,10 @@ impl Window {
     #[inline(always)]
     pub fn actuate_into(self, sensor: &SensorWord, rings: u32, word: &mut ActuatorWord) {
         let (fire, _) = sensor.low();
-        if sensor.len() <= 1 && fire & fire.wrapping_sub(1) == 0 && (WINDOW_LEN..=32).contains(&rings) {
+        if sensor.used_words() <= 1 && fire & fire.wrapping_sub(1) == 0 && (WINDOW_LEN..=32).contains(&rings)
+        {
             // No bit or one bit in the first word, on a tube of 5 to 32 rings (the paper's case).
-            if sensor.len() == 1 {
+            if sensor.used_words() == 1 {
                 word.or_low(self.low_bits(fire.trailing_zeros(), rings));
             }
             return;
@@ -134,7 +135,7 @@ impl Window {
         if rings == 0 || rings > MAX_RINGS || centre >= rings {
             return ActuatorWord::RELAXED;
         }
-        if rings < WINDOW_LEN || rings > 32 {
+        if !(WINDOW_LEN..=32).contains(&rings) {
             let mut word = ActuatorWord::RELAXED;
             self.place(&mut word, centre, rings);
             return word;

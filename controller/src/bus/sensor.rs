@@ -20,7 +20,7 @@ use super::{set_bits, tube_mask, used, words_for, BUS_WORDS, MAX_RINGS};
 /// fire several is for fixed windows ([`crate::Window::actuate`] contracts
 /// the union) and the local controller.
 /// Equality compares the words in use only (the rest are zero in both).
-#[derive(Clone, Copy, Debug, Eq, Hash)]
+#[derive(Clone, Copy, Debug, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct SensorWord {
     /// Words in use: from `len` on both planes are zero, and the fire
@@ -62,15 +62,15 @@ impl SensorWord {
     pub const NONE: SensorWord = SensorWord { len: 0, fire: [0; BUS_WORDS], ahead: [0; BUS_WORDS] };
 
     /// Ring `ring` fires (behind); `None` if the ring does not fit in the word.
-    pub const fn firing(ring: u32) -> Option<SensorWord> {
+    pub fn firing(ring: u32) -> Option<SensorWord> {
         SensorWord::NONE.and(ring, Side::Behind)
     }
 
     /// Ring `ring` of a tube of `rings` fires, with the bolus on `side` of
     /// its centre; `None` unless `3 <= rings <= MAX_RINGS` and `ring < rings`
     /// (a side needs two distinct neighbours).
-    pub const fn firing_side(ring: u32, side: Side, rings: u32) -> Option<SensorWord> {
-        if rings < 3 || rings > MAX_RINGS || ring >= rings {
+    pub fn firing_side(ring: u32, side: Side, rings: u32) -> Option<SensorWord> {
+        if !(3..=MAX_RINGS).contains(&rings) || ring >= rings {
             return None;
         }
         SensorWord::NONE.and(ring, side)
@@ -78,7 +78,7 @@ impl SensorWord {
 
     /// This word with ring `ring` firing too, on `side` (replacing its side
     /// if it fired already); `None` if the ring does not fit in the word.
-    pub const fn and(mut self, ring: u32, side: Side) -> Option<SensorWord> {
+    pub fn and(mut self, ring: u32, side: Side) -> Option<SensorWord> {
         if self.set(ring, side) {
             Some(self)
         } else {
@@ -90,15 +90,15 @@ impl SensorWord {
     /// its word each step uses); false, and nothing changed, if the ring
     /// does not fit in the word.
     #[inline(always)]
-    pub const fn set(&mut self, ring: u32, side: Side) -> bool {
-        if ring >= MAX_RINGS {
-            return false;
-        }
+    pub fn set(&mut self, ring: u32, side: Side) -> bool {
         let (w, bit) = ((ring / 32) as usize, 1u32 << (ring % 32));
-        self.fire[w] |= bit;
+        let (Some(fire), Some(ahead)) = (self.fire.get_mut(w), self.ahead.get_mut(w)) else {
+            return false;
+        };
+        *fire |= bit;
         match side {
-            Side::Ahead => self.ahead[w] |= bit,
-            Side::Behind => self.ahead[w] &= !bit,
+            Side::Ahead => *ahead |= bit,
+            Side::Behind => *ahead &= !bit,
         }
         if w as u16 >= self.len {
             self.len = w as u16 + 1;
@@ -178,11 +178,12 @@ impl SensorWord {
     }
 
     /// The side of ring `ring`, `None` if it does not fire.
-    pub const fn side_of(&self, ring: u32) -> Option<Side> {
+    pub fn side_of(&self, ring: u32) -> Option<Side> {
         let w = (ring / 32) as usize;
-        if w >= BUS_WORDS || (self.fire[w] >> (ring % 32)) & 1 == 0 {
+        let (&fire, &ahead) = (self.fire.get(w)?, self.ahead.get(w)?);
+        if (fire >> (ring % 32)) & 1 == 0 {
             None
-        } else if (self.ahead[w] >> (ring % 32)) & 1 == 1 {
+        } else if (ahead >> (ring % 32)) & 1 == 1 {
             Some(Side::Ahead)
         } else {
             Some(Side::Behind)
@@ -190,7 +191,7 @@ impl SensorWord {
     }
 
     /// Rings 0..32 of the fire and ahead planes: the whole word when
-    /// [`SensorWord::len`] is at most 1 (a tube of up to 32 rings).
+    /// [`SensorWord::used_words`] is at most 1 (a tube of up to 32 rings).
     #[inline(always)]
     pub const fn low(&self) -> (u32, u32) {
         (self.fire[0], self.ahead[0])
@@ -198,7 +199,7 @@ impl SensorWord {
 
     /// Words in use (0 when no neuron fires; 1 for any word of a tube of up to 32 rings).
     #[inline(always)]
-    pub const fn len(&self) -> usize {
+    pub const fn used_words(&self) -> usize {
         self.len as usize
     }
 
@@ -208,51 +209,30 @@ impl SensorWord {
     /// every control step of a central controller: on a tube of up to 32
     /// rings one word, one trailing-zero count.
     #[inline(always)]
-    pub const fn one_on(&self, rings: u32) -> Option<(u32, bool)> {
-        let len = self.len as usize;
-        if len == 0 || len > BUS_WORDS {
-            return None;
-        }
-        let top = len - 1;
-        let bits = self.fire[top];
+    pub fn one_on(&self, rings: u32) -> Option<(u32, bool)> {
+        let top = usize::from(self.len).checked_sub(1)?;
+        let (&bits, &ahead) = (self.fire.get(top)?, self.ahead.get(top)?);
         if bits & bits.wrapping_sub(1) != 0 {
             return None;
         }
         // Exactly one bit in the top word; the words below must be empty.
-        let mut w = 0;
-        while w < top {
-            if self.fire[w] != 0 {
-                return None;
-            }
-            w += 1;
+        if top > 0 && self.fire.get(..top)?.iter().any(|&w| w != 0) {
+            return None;
         }
         let ring = top as u32 * 32 + bits.trailing_zeros();
-        if ring < rings {
-            Some((ring, self.ahead[top] != 0))
-        } else {
-            None
-        }
+        (ring < rings).then_some((ring, ahead != 0))
     }
 
     /// The firing ring if exactly one neuron fires and the word fits a tube
     /// of `rings` rings ([`SensorWord::one_on`] without the side).
     #[inline(always)]
-    pub const fn ring_on(&self, rings: u32) -> Option<u32> {
-        match self.one_on(rings) {
-            Some((ring, _)) => Some(ring),
-            None => None,
-        }
+    pub fn ring_on(&self, rings: u32) -> Option<u32> {
+        self.one_on(rings).map(|(ring, _)| ring)
     }
 
     /// Whether every firing ring is on a tube of `rings` rings (touches one word).
-    pub const fn fits(&self, rings: u32) -> bool {
-        let len = self.len as usize;
-        if len == 0 {
-            return true;
-        }
-        if len > words_for(rings) || len > BUS_WORDS {
-            return false;
-        }
-        self.fire[len - 1] & !tube_mask(len - 1, rings) == 0
+    pub fn fits(&self, rings: u32) -> bool {
+        let Some(top) = usize::from(self.len).checked_sub(1) else { return true };
+        top < words_for(rings) && self.fire.get(top).is_some_and(|&w| w & !tube_mask(top, rings) == 0)
     }
 }

@@ -30,7 +30,7 @@ fn side_words_decode_to_their_ring_and_side() {
                 assert_eq!(read, word);
                 assert_eq!(read.one_on(rings), Some((ring, side == Side::Ahead)), "{rings} {ring}");
                 assert!(read.fits(rings) && read.fits(ring + 1) && !read.fits(ring), "{rings} {ring}");
-                assert_eq!(read.len(), words_for(ring + 1));
+                assert_eq!(read.used_words(), words_for(ring + 1));
             }
         }
     }

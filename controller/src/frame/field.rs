@@ -183,11 +183,11 @@ impl Field for SensorWord {
     const LEN: usize = 1 + 2 * 4 * BUS_WORDS;
     const MIN: usize = 1;
     fn len(&self) -> usize {
-        1 + 2 * 4 * self.len()
+        1 + 2 * 4 * self.used_words()
     }
     fn put(&self, w: &mut Writer<'_>) {
         // At most BUS_WORDS <= 255 words.
-        w.u8(self.len() as u8);
+        w.u8(self.used_words() as u8);
         put_plane(self.fire_words(), w);
         put_plane(self.ahead_words(), w);
     }
@@ -197,7 +197,7 @@ impl Field for SensorWord {
         take_plane(n, &mut fire, r)?;
         take_plane(n, &mut ahead, r)?;
         let word = SensorWord::from_planes(&fire, &ahead).ok_or(FrameError::Payload)?;
-        if word.len() != n {
+        if word.used_words() != n {
             return Err(FrameError::Payload);
         }
         Ok(word)

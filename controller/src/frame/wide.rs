@@ -32,7 +32,7 @@ proptest! {
             actuator = actuator.with(ring);
         }
         prop_assert!(sensor.fits(rings));
-        prop_assert!(sensor.len() <= words_for(rings));
+        prop_assert!(sensor.used_words() <= words_for(rings));
         let window = Window::from_index(window).unwrap();
         let msgs = [
             Message::Sense { sensor },

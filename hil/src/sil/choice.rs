@@ -38,8 +38,8 @@ pub enum ChoiceError {
     /// Absolute rings past the scene's tube.
     #[error("--policy {policy}: ring {ring} does not exist; the scene has rings 0..{last}")]
     NoRing {
-        /// The policy.
-        policy: FixedPolicy,
+        /// The policy, as given.
+        policy: String,
         /// The first ring past the tube.
         ring: u32,
         /// The scene's last ring.
@@ -129,7 +129,7 @@ pub fn fixed_policy(text: &str, scene: &Scene) -> Result<FixedPolicy, ChoiceErro
     let policy: FixedPolicy = text.parse()?;
     if let FixedPolicy::Rings(word) = policy {
         if let Some(ring) = word.rings().find(|&k| k >= scene.rings) {
-            return Err(ChoiceError::NoRing { policy, ring, last: scene.rings - 1 });
+            return Err(ChoiceError::NoRing { policy: policy.to_string(), ring, last: scene.rings - 1 });
         }
     }
     Ok(policy)

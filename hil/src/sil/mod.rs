@@ -112,7 +112,7 @@ pub fn run_episode<P: Plant, C: BusController>(
 #[inline(always)]
 fn firing(sensor: &SensorWord) -> u32 {
     let (fire, _) = sensor.low();
-    match sensor.len() {
+    match sensor.used_words() {
         0 => 0,
         1 if fire & fire.wrapping_sub(1) == 0 => 1,
         _ => sensor.count(),
