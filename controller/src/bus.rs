@@ -130,6 +130,17 @@ impl ActuatorWord {
         }
     }
 
+    /// Only rings 0..32 of `bits` contract, in place (the words in use
+    /// before are cleared: one store on a tube of up to 32 rings).
+    #[inline(always)]
+    pub fn set_low(&mut self, bits: u32) {
+        for w in self.bits.iter_mut().take(usize::from(self.len)).skip(1) {
+            *w = 0;
+        }
+        self.bits[0] = bits;
+        self.len = u16::from(bits != 0);
+    }
+
     /// Rings 0..32 of `bits` contract too.
     #[inline(always)]
     pub fn or_low(&mut self, bits: u32) {

@@ -151,9 +151,10 @@ impl<const S: usize> GreedyPolicy<S> {
         self.windows.get(index).copied().unwrap_or_default()
     }
 
-    /// One greedy step.
+    /// One greedy step: the step, held in the policy (a step's actuator word
+    /// is a few hundred bytes: it is placed where it lies, not returned by value).
     #[inline(always)]
-    pub fn step(&mut self, sensor: SensorWord) -> Step {
+    pub fn step(&mut self, sensor: &SensorWord) -> &Step {
         let (fire, ahead) = sensor.low();
         if sensor.used_words() <= 1 && fire & fire.wrapping_sub(1) == 0 {
             // No bit or one bit among rings 0..32 (every word of the paper's
@@ -163,7 +164,7 @@ impl<const S: usize> GreedyPolicy<S> {
             let ring = if sensor.used_words() == 1 { fire.trailing_zeros() } else { u32::MAX };
             self.step_ring(ring, self.rule.offset(ahead != 0))
         } else {
-            self.step_wide(&sensor)
+            self.step_wide(sensor)
         }
     }
 
@@ -171,7 +172,7 @@ impl<const S: usize> GreedyPolicy<S> {
     /// one ring past ring 31. Out of line, so the one-word path keeps its registers.
     #[cold]
     #[inline(never)]
-    fn step_wide(&mut self, sensor: &SensorWord) -> Step {
+    fn step_wide(&mut self, sensor: &SensorWord) -> &Step {
         match sensor.one_on(self.rings) {
             Some((ring, ahead)) => self.step_ring(ring, self.rule.offset(ahead)),
             None => self.step_ring(u32::MAX, 0),
@@ -183,11 +184,11 @@ impl<const S: usize> GreedyPolicy<S> {
     /// same ring fires in the same bucket and on the same side, the step is
     /// the last one (no row, window or actuator word to compute).
     #[inline(always)]
-    fn step_ring(&mut self, ring: u32, side: u32) -> Step {
+    fn step_ring(&mut self, ring: u32, side: u32) -> &Step {
         if ring >= self.rings {
             // No ring, or a word that does not fit the tube (a bus fault): "none".
             self.ring = NO_RING;
-            return self.none;
+            return &self.none;
         }
         if ring != self.ring {
             // Dwell 1: bucket 0 (every edge is at least 2).
@@ -197,7 +198,7 @@ impl<const S: usize> GreedyPolicy<S> {
         } else if self.countdown == 0 || self.count_down() {
             // Same ring, same bucket: the same step, unless the side changed.
             if side == self.last_side {
-                return self.last;
+                return &self.last;
             }
         } else {
             self.bucket += 1;
@@ -205,8 +206,17 @@ impl<const S: usize> GreedyPolicy<S> {
             self.countdown = self.gaps.get(self.bucket as usize & 7).map_or(0, |&g| u32::from(g));
         }
         self.last_side = side;
-        self.last = self.place(ring, side);
-        self.last
+        self.place(ring, side);
+        &self.last
+    }
+
+    /// The actuator word of `window` around `ring` on a tube of under 5 or
+    /// over 32 rings, out of line: its word on the stack stays out of the
+    /// one-word path's frame.
+    #[cold]
+    #[inline(never)]
+    fn place_wide(&mut self, ring: u32, window: Window) {
+        self.last.actuator = window.around(Some(ring), self.rings);
     }
 
     /// One step nearer the next edge; false when it is reached.
@@ -216,16 +226,17 @@ impl<const S: usize> GreedyPolicy<S> {
         self.countdown != 0
     }
 
-    /// The step of ring `ring` firing in the current bucket: its row, the
-    /// row's window and that window placed around the ring.
+    /// The step of ring `ring` firing in the current bucket, placed into
+    /// `last`: its row, the row's window and that window placed around the
+    /// ring (only the actuator word's words in use are rewritten).
     #[inline(always)]
-    fn place(&self, ring: u32, side: u32) -> Step {
+    fn place(&mut self, ring: u32, side: u32) {
         let state = self.rule.row(ring, self.bucket, side);
         let window = self.row_window(state);
-        let actuator = if self.rings < WINDOW_LEN {
-            window.actuate_by_ring(ring, self.rings)
-        } else if self.rings > 32 {
-            window.around(Some(ring), self.rings)
+        self.last.state = state;
+        self.last.window = window;
+        if self.rings < WINDOW_LEN || self.rings > 32 {
+            self.place_wide(ring, window);
         } else {
             // a_{i-2} on ring i - 2 (mod rings); the bits past the last ring
             // wrap to ring 0 (`Window::actuate` in 32-bit shifts). The wrap
@@ -233,9 +244,8 @@ impl<const S: usize> GreedyPolicy<S> {
             // to a shift of 0 and ORs the word onto itself: still exact.
             let start = if ring >= 2 { ring - 2 } else { ring + self.rings - 2 };
             let w = window.index() as u32;
-            ActuatorWord::from_bits(((w << start) | w.wrapping_shr(self.rings - start)) & self.mask)
-        };
-        Step { state, window, actuator, explored: false }
+            self.last.actuator.set_low(((w << start) | w.wrapping_shr(self.rings - start)) & self.mask);
+        }
     }
 }
 
@@ -267,7 +277,7 @@ mod tests {
             x = x.wrapping_mul(1_103_515_245).wrapping_add(12345);
             let r = (x >> 16) % 23;
             let sensor = SensorWord::firing(r).unwrap_or(SensorWord::NONE);
-            assert_eq!(p.step(sensor), c.greedy_step(sensor));
+            assert_eq!(*p.step(&sensor), c.greedy_step(sensor));
         }
         assert_eq!(p.windows().len(), 4);
         assert!(GreedyPolicy::<3>::from_bits(space, &[[0; ACTIONS]; 3]).is_none());
@@ -330,7 +340,7 @@ mod tests {
                         .or(SensorWord::firing(ring))
                         .unwrap_or(SensorWord::NONE);
                         assert_eq!(
-                            p.step(sensor),
+                            *p.step(&sensor),
                             c.greedy_step(sensor),
                             "rings {rings} edges {edges:?} {kind} {sensor:?}"
                         );
@@ -343,7 +353,7 @@ mod tests {
                     c.reset();
                     let sensor = SensorWord::firing(0).unwrap();
                     for _ in 0..70_000 {
-                        assert_eq!(p.step(sensor), c.greedy_step(sensor));
+                        assert_eq!(*p.step(&sensor), c.greedy_step(sensor));
                     }
                 }
             }

@@ -12,7 +12,7 @@
 //!   one frame).
 
 use super::*;
-use crate::bus::{SensorWord, Side};
+use crate::bus::{ActuatorWord, SensorWord, Side};
 use crate::settings::{Epsilon, Exploration, Params};
 use crate::state::StateSpace;
 use crate::value::DefaultFixed;
@@ -26,24 +26,27 @@ use std::vec::Vec;
 struct Recorder {
     applied: Vec<Message>,
     rings: u32,
+    step: crate::Step,
 }
 
 impl Default for Recorder {
     fn default() -> Self {
-        Recorder { applied: Vec::new(), rings: 20 }
+        let step = crate::Step { state: 0, window: Window::HUMAN, actuator: ActuatorWord::RELAXED, explored: false };
+        Recorder { applied: Vec::new(), rings: 20, step }
     }
 }
 
 impl Recorder {
-    fn step(&mut self, msg: Message, sensor: SensorWord) -> Result<crate::Step, ErrorCode> {
+    fn step(&mut self, msg: Message, sensor: &SensorWord) -> Result<&crate::Step, ErrorCode> {
         self.applied.push(msg);
         let window = Window::from_index(self.applied.len() % Window::COUNT).unwrap_or_default();
-        Ok(crate::Step {
+        self.step = crate::Step {
             state: self.applied.len(),
             window,
-            actuator: window.actuate(sensor, self.rings),
+            actuator: window.actuate(*sensor, self.rings),
             explored: false,
-        })
+        };
+        Ok(&self.step)
     }
 }
 
@@ -64,11 +67,11 @@ impl Brain for Recorder {
         self.applied.push(Message::Start { epsilon, params, exploration });
         Ok(())
     }
-    fn sense(&mut self, sensor: SensorWord) -> Result<crate::Step, ErrorCode> {
-        self.step(Message::Sense { sensor }, sensor)
+    fn sense(&mut self, sensor: &SensorWord) -> Result<&crate::Step, ErrorCode> {
+        self.step(Message::Sense { sensor: *sensor }, sensor)
     }
-    fn learn(&mut self, sensor: SensorWord, reward: DefaultFixed) -> Result<crate::Step, ErrorCode> {
-        self.step(Message::Learn { sensor, reward }, sensor)
+    fn learn(&mut self, sensor: &SensorWord, reward: DefaultFixed) -> Result<&crate::Step, ErrorCode> {
+        self.step(Message::Learn { sensor: *sensor, reward }, sensor)
     }
     fn end(&mut self, sensor: SensorWord, reward: DefaultFixed) -> Result<(), ErrorCode> {
         self.applied.push(Message::End { sensor, reward });

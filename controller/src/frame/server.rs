@@ -41,10 +41,11 @@ pub trait Brain {
         let (epsilon, params) = (schedule.epsilon(episode), schedule.params(episode));
         self.start(epsilon, params, schedule.exploration())
     }
-    /// `Sense`: one greedy step.
-    fn sense(&mut self, sensor: SensorWord) -> Result<Step, ErrorCode>;
+    /// `Sense`: one greedy step (held by the brain: a step's actuator word is
+    /// a few hundred bytes, read where it lies).
+    fn sense(&mut self, sensor: &SensorWord) -> Result<&Step, ErrorCode>;
     /// `Learn`: one learning step.
-    fn learn(&mut self, sensor: SensorWord, reward: DefaultFixed) -> Result<Step, ErrorCode>;
+    fn learn(&mut self, sensor: &SensorWord, reward: DefaultFixed) -> Result<&Step, ErrorCode>;
     /// `End`: the episode's last reward.
     fn end(&mut self, sensor: SensorWord, reward: DefaultFixed) -> Result<(), ErrorCode>;
     /// Deepest stack use so far, for the `Report` (0 where not measured).
@@ -73,10 +74,10 @@ impl<B: Brain> Brain for &mut B {
     fn begin(&mut self, schedule: &Schedule, episode: u32) -> Result<(), ErrorCode> {
         (**self).begin(schedule, episode)
     }
-    fn sense(&mut self, sensor: SensorWord) -> Result<Step, ErrorCode> {
+    fn sense(&mut self, sensor: &SensorWord) -> Result<&Step, ErrorCode> {
         (**self).sense(sensor)
     }
-    fn learn(&mut self, sensor: SensorWord, reward: DefaultFixed) -> Result<Step, ErrorCode> {
+    fn learn(&mut self, sensor: &SensorWord, reward: DefaultFixed) -> Result<&Step, ErrorCode> {
         (**self).learn(sensor, reward)
     }
     fn end(&mut self, sensor: SensorWord, reward: DefaultFixed) -> Result<(), ErrorCode> {
@@ -85,6 +86,11 @@ impl<B: Brain> Brain for &mut B {
     fn stack_bytes(&self) -> u32 {
         (**self).stack_bytes()
     }
+}
+
+/// The `Act` reply of a step. Rows are below MAX_STATES = 257, so they fit a u16.
+fn act(step: &Step) -> Message {
+    Message::Act { actuator: step.actuator, state: step.state as u16, window: step.window, explored: step.explored }
 }
 
 /// The controller side of the bus: the [`Decoder`] of requests and their
@@ -215,8 +221,7 @@ impl<B: Brain> Server<B> {
         }
         let rings = self.rings.ok_or(ErrorCode::Unexpected)?;
         // A ring beyond the tube (or a second bit that is not its next ring) is a corrupt payload, not "none".
-        let on_tube =
-            |sensor: SensorWord| if sensor.fits(rings) { Ok(sensor) } else { Err(ErrorCode::Payload) };
+        let on_tube = |sensor: &SensorWord| if sensor.fits(rings) { Ok(()) } else { Err(ErrorCode::Payload) };
         match msg {
             Message::Start { epsilon, params, exploration } => {
                 self.brain.start(epsilon, params, exploration).map(|()| Message::Ack)
@@ -231,25 +236,23 @@ impl<B: Brain> Server<B> {
                 let schedule = self.schedule.ok_or(ErrorCode::Unexpected)?;
                 self.brain.begin(&schedule, episode).map(|()| Message::Ack)
             }
-            Message::Sense { sensor } => self.brain.sense(on_tube(sensor)?).map(|s| self.act(s)),
+            Message::Sense { sensor } => {
+                on_tube(&sensor)?;
+                let step = self.brain.sense(&sensor)?;
+                self.steps = self.steps.saturating_add(1);
+                Ok(act(step))
+            }
             Message::Learn { sensor, reward } => {
-                self.brain.learn(on_tube(sensor)?, reward).map(|s| self.act(s))
+                on_tube(&sensor)?;
+                let step = self.brain.learn(&sensor, reward)?;
+                self.steps = self.steps.saturating_add(1);
+                Ok(act(step))
             }
             Message::End { sensor, reward } => {
-                self.brain.end(on_tube(sensor)?, reward).map(|()| Message::Ack)
+                on_tube(&sensor)?;
+                self.brain.end(sensor, reward).map(|()| Message::Ack)
             }
             _ => Err(ErrorCode::Unexpected),
-        }
-    }
-
-    fn act(&mut self, step: Step) -> Message {
-        self.steps = self.steps.saturating_add(1);
-        // Rows are below MAX_STATES = 257, so they fit a u16.
-        Message::Act {
-            actuator: step.actuator,
-            state: step.state as u16,
-            window: step.window,
-            explored: step.explored,
         }
     }
 

@@ -275,6 +275,7 @@ proptest! {
 /// A brain that records what reached it.
 struct Echo {
     applied: u32,
+    step: crate::Step,
 }
 
 impl server::Brain for Echo {
@@ -286,12 +287,13 @@ impl server::Brain for Echo {
     fn start(&mut self, _: Epsilon, _: Params<DefaultFixed>, _: Exploration) -> Result<(), ErrorCode> {
         Ok(())
     }
-    fn sense(&mut self, sensor: SensorWord) -> Result<crate::Step, ErrorCode> {
+    fn sense(&mut self, sensor: &SensorWord) -> Result<&crate::Step, ErrorCode> {
         self.applied += 1;
         let window = Window::HUMAN;
-        Ok(crate::Step { state: 0, window, actuator: window.actuate(sensor, 20), explored: false })
+        self.step = crate::Step { state: 0, window, actuator: window.actuate(*sensor, 20), explored: false };
+        Ok(&self.step)
     }
-    fn learn(&mut self, sensor: SensorWord, _: DefaultFixed) -> Result<crate::Step, ErrorCode> {
+    fn learn(&mut self, sensor: &SensorWord, _: DefaultFixed) -> Result<&crate::Step, ErrorCode> {
         self.sense(sensor)
     }
     fn end(&mut self, _: SensorWord, _: DefaultFixed) -> Result<(), ErrorCode> {
@@ -301,7 +303,7 @@ impl server::Brain for Echo {
 
 #[test]
 fn server_answers_every_request_once_and_rejects_rings_beyond_the_tube() {
-    let mut s = Server::new(Echo { applied: 0 });
+    let mut s = Server::new(Echo { applied: 0, step: crate::Step { state: 0, window: Window::HUMAN, actuator: ActuatorWord::RELAXED, explored: false } });
     // Whole byte strings in; the one reply due, if any, out.
     let send = |s: &mut Server<Echo>, b: &[u8]| {
         let (used, reply) = s.receive(b);
@@ -354,10 +356,10 @@ impl<const GREEDY: bool> server::Brain for Starts<GREEDY> {
         self.last = Some((e, p, x));
         Ok(())
     }
-    fn sense(&mut self, _: SensorWord) -> Result<crate::Step, ErrorCode> {
+    fn sense(&mut self, _: &SensorWord) -> Result<&crate::Step, ErrorCode> {
         Err(ErrorCode::Unexpected)
     }
-    fn learn(&mut self, _: SensorWord, _: DefaultFixed) -> Result<crate::Step, ErrorCode> {
+    fn learn(&mut self, _: &SensorWord, _: DefaultFixed) -> Result<&crate::Step, ErrorCode> {
         Err(ErrorCode::Unexpected)
     }
     fn end(&mut self, _: SensorWord, _: DefaultFixed) -> Result<(), ErrorCode> {
@@ -471,7 +473,7 @@ fn a_greedy_build_refuses_a_schedule() {
 #[test]
 fn a_greedy_build_answers_schedule_and_begin_unexpected() {
     use crate::frame::schema::Kind;
-    let mut s = Server::new(Echo { applied: 0 });
+    let mut s = Server::new(Echo { applied: 0, step: crate::Step { state: 0, window: Window::HUMAN, actuator: ActuatorWord::RELAXED, explored: false } });
     let setup = Frame::new(0, Message::Setup { space: StateSpace::paper(20).unwrap(), seed: 1 });
     assert!(matches!(s.receive(&bytes(&setup)).1.unwrap().msg, Message::Ready { .. }));
     // Kind, seq, length, the payload (zeros: never read), the CRC.

@@ -269,7 +269,7 @@ pub fn self_test<B: Brain>(
     let mut steps = 0u32;
     let mut check = |sensor: SensorWord, row: usize| {
         steps += 1;
-        let Ok(step) = brain.sense(sensor) else { return Err(steps) };
+        let Ok(step) = brain.sense(&sensor) else { return Err(steps) };
         let window_ok = window_of(row).is_none_or(|w| w == step.window);
         let actuator_ok = step.actuator == step.window.actuate(sensor, space.rings());
         if step.state == row && window_ok && actuator_ok {

@@ -28,7 +28,7 @@ const WINDOWS: [Window; table::STATES] = greedy_windows(&table::Q_BITS);
 /// The controller step, kept out of line so its registers are its own
 /// (inlined into the frame loop it spills to the stack).
 #[inline(never)]
-fn step(policy: &mut GreedyPolicy<{ table::STATES }>, sensor: SensorWord) -> Step {
+fn step<'p>(policy: &'p mut GreedyPolicy<{ table::STATES }>, sensor: &SensorWord) -> &'p Step {
     policy.step(sensor)
 }
 
@@ -36,7 +36,7 @@ fn step(policy: &mut GreedyPolicy<{ table::STATES }>, sensor: SensorWord) -> Ste
 /// holds (argument moves, the call) then does not depend on how the frame
 /// loop around it happens to allocate registers.
 #[inline(never)]
-fn measured_step(policy: &mut GreedyPolicy<{ table::STATES }>, sensor: SensorWord) -> Step {
+fn measured_step<'p>(policy: &'p mut GreedyPolicy<{ table::STATES }>, sensor: &SensorWord) -> &'p Step {
     let step = measured(|| step(policy, sensor));
     // Keeps the stop marker from becoming a tail call, which would pull
     // this function's epilogue into the window.
@@ -71,11 +71,11 @@ impl Brain for Greedy {
         Ok(())
     }
 
-    fn sense(&mut self, sensor: SensorWord) -> Result<Step, ErrorCode> {
+    fn sense(&mut self, sensor: &SensorWord) -> Result<&Step, ErrorCode> {
         Ok(measured_step(&mut self.policy, sensor))
     }
 
-    fn learn(&mut self, _sensor: SensorWord, _reward: DefaultFixed) -> Result<Step, ErrorCode> {
+    fn learn(&mut self, _sensor: &SensorWord, _reward: DefaultFixed) -> Result<&Step, ErrorCode> {
         Err(ErrorCode::Unexpected)
     }
 
