@@ -43,24 +43,28 @@ pub struct Controller<V, const S: usize> {
     /// Updates so far of each (row, window), for `Rate::Visits` (saturating;
     /// kept across episodes, cleared with the table).
     pub(crate) visits: [[u16; ACTIONS]; S],
-    /// The last actuator word and what it was placed from, the tracker's
-    /// ring and the window: a decision held on the same ring (most steps)
-    /// places the same word again.
+    /// The last step, and what its actuator word was placed from, the
+    /// tracker's ring and the window: a decision held on the same ring (most
+    /// steps) keeps the same word.
     placed: Placed,
 }
 
-/// An actuator word with the ring and window it was placed from.
+/// The last step, with the ring and window its actuator word was placed from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 struct Placed {
     ring: Option<u32>,
     window: Window,
-    actuator: ActuatorWord,
+    step: Step,
 }
 
 impl Placed {
     /// What [`Window::around`] gives for no ring: nothing contracts.
-    const NONE: Placed = Placed { ring: None, window: Window::HUMAN, actuator: ActuatorWord::RELAXED };
+    const NONE: Placed = Placed {
+        ring: None,
+        window: Window::HUMAN,
+        step: Step { state: 0, window: Window::HUMAN, actuator: ActuatorWord::RELAXED, explored: false },
+    };
 }
 
 /// A decision held while its table row stays the same, with the discounted
@@ -137,11 +141,23 @@ impl<V: QValue, const S: usize> Controller<V, S> {
     /// Learns nothing; the step is still remembered, so a following
     /// learning step (`learning` feature) credits it.
     pub fn greedy_step(&mut self, sensor: SensorWord) -> Step {
+        *self.greedy_step_in(&sensor)
+    }
+
+    /// [`Controller::greedy_step`], the step held here (a step's actuator
+    /// word is a few hundred bytes: a firmware reads it where it lies).
+    pub fn greedy_step_in(&mut self, sensor: &SensorWord) -> &Step {
         let state = self.tracker.observe(sensor);
         let window = self.table.greedy(state).unwrap_or_default();
         self.held = None;
         self.segment = None;
-        self.act(state, window, false)
+        self.act(state, window, false);
+        &self.placed.step
+    }
+
+    /// The last step taken.
+    pub(crate) fn last(&self) -> &Step {
+        &self.placed.step
     }
 
     /// The step that acts on `window` in row `state`, for the sensor word the
@@ -149,13 +165,14 @@ impl<V: QValue, const S: usize> Controller<V, S> {
     /// tracker's decode, so the word is not decoded twice), or the last
     /// word again when ring and window are the last ones (the tube, and so
     /// the placing, changes only with `renew`, which forgets it).
-    pub(crate) fn act(&mut self, state: usize, window: Window, explored: bool) -> Step {
+    pub(crate) fn act(&mut self, state: usize, window: Window, explored: bool) {
         self.previous = Some((state, window));
         let ring = self.tracker.ring();
         if self.placed.ring != ring || self.placed.window != window {
-            let actuator = window.around(ring, self.tracker.space().rings());
-            self.placed = Placed { ring, window, actuator };
+            self.placed.step.actuator = window.around(ring, self.tracker.space().rings());
+            (self.placed.ring, self.placed.window) = (ring, window);
         }
-        Step { state, window, actuator: self.placed.actuator, explored }
+        let step = &mut self.placed.step;
+        (step.state, step.window, step.explored) = (state, window, explored);
     }
 }

@@ -71,14 +71,28 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         exploration: Exploration,
         rng: &mut R,
     ) -> Step {
+        *self.learn_step_in(&sensor, reward, params, epsilon, exploration, rng)
+    }
+
+    /// [`Controller::learn_step_with`], the step held here (a step's
+    /// actuator word is a few hundred bytes: a firmware reads it where it lies).
+    pub fn learn_step_in<R: RngCore + ?Sized>(
+        &mut self,
+        sensor: &SensorWord,
+        reward: V,
+        params: &Params<V>,
+        epsilon: Epsilon,
+        exploration: Exploration,
+        rng: &mut R,
+    ) -> &Step {
         if let Exploration::Segments(bootstrap, rate) = exploration {
             let state = self.tracker.observe(sensor);
-            if let Some(held) = self.hold_segment(state, reward, params) {
-                return held;
+            if !self.hold_segment(state, reward, params) {
+                let greedy = self.table.greedy(state).unwrap_or_default();
+                let choice = explore::choose(greedy, epsilon, rng);
+                self.segment_step(state, params, (bootstrap, rate), choice);
             }
-            let greedy = self.table.greedy(state).unwrap_or_default();
-            let choice = explore::choose(greedy, epsilon, rng);
-            return self.segment_step(state, params, (bootstrap, rate), choice);
+            return self.last();
         }
         let state = self.learn(sensor, reward, params);
         let greedy = self.table.greedy(state).unwrap_or_default();
@@ -98,15 +112,17 @@ impl<V: QValue, const S: usize> Controller<V, S> {
             Exploration::HoldFor(_) if held.is_some() && left > 0 => Some((window, left)),
             _ => None,
         };
-        self.act(state, window, explored)
+        self.act(state, window, explored);
+        self.last()
     }
 
     /// A learning step that takes `window` instead of choosing one: a shadow
     /// learner (e.g. the f64 reference beside the fixed-point one) fed the
     /// very transitions the acting learner produced. Draws no random number.
     pub fn follow_step(&mut self, sensor: SensorWord, reward: V, params: &Params<V>, window: Window) -> Step {
-        let state = self.learn(sensor, reward, params);
-        self.act(state, window, false)
+        let state = self.learn(&sensor, reward, params);
+        self.act(state, window, false);
+        *self.last()
     }
 
     /// [`Controller::follow_step`] under the update rule of `exploration`:
@@ -124,10 +140,10 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         match exploration {
             Exploration::Segments(bootstrap, rate) => {
                 let state = self.tracker.observe(sensor);
-                match self.hold_segment(state, reward, params) {
-                    Some(held) => held,
-                    None => self.segment_step(state, params, (bootstrap, rate), (window, false)),
+                if !self.hold_segment(state, reward, params) {
+                    self.segment_step(state, params, (bootstrap, rate), (window, false));
                 }
+                *self.last()
             }
             _ => self.follow_step(sensor, reward, params, window),
         }
@@ -151,7 +167,7 @@ impl<V: QValue, const S: usize> Controller<V, S> {
                 }
             }
             None => {
-                self.learn(sensor, reward, params);
+                self.learn(&sensor, reward, params);
             }
         }
         self.reset();
@@ -180,12 +196,15 @@ impl<V: QValue, const S: usize> Controller<V, S> {
     /// The segment rules' step while the row holds: `reward` joins the open
     /// segment's discounted sum; if `state` is still its row, its window is
     /// repeated (no table access, no draw). `None` when a new segment starts.
-    fn hold_segment(&mut self, state: usize, reward: V, params: &Params<V>) -> Option<Step> {
-        let segment = self.segment.as_mut()?;
+    fn hold_segment(&mut self, state: usize, reward: V, params: &Params<V>) -> bool {
+        let Some(segment) = self.segment.as_mut() else { return false };
         segment.sum = segment.sum.add(segment.discount.mul(reward));
         segment.discount = segment.discount.mul(params.gamma);
         let (row, window, explored) = (segment.row, segment.window, segment.explored);
-        (row == state).then(|| self.act(state, window, explored))
+        if row == state {
+            self.act(state, window, explored);
+        }
+        row == state
     }
 
     /// The row changed (or the episode began): the open segment, its reward
@@ -197,7 +216,7 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         params: &Params<V>,
         (bootstrap, rate): (Bootstrap, Rate),
         (window, explored): (Window, bool),
-    ) -> Step {
+    ) {
         if let Some(segment) = self.segment.take() {
             let next = match bootstrap {
                 Bootstrap::Sarsa => self.table.value(state, window),
@@ -211,11 +230,11 @@ impl<V: QValue, const S: usize> Controller<V, S> {
             }
         }
         self.segment = Some(Segment { row: state, window, explored, sum: V::ZERO, discount: V::ONE, rate });
-        self.act(state, window, explored)
+        self.act(state, window, explored);
     }
 
     /// Maps `sensor` to its row and applies the pending update into it.
-    fn learn(&mut self, sensor: SensorWord, reward: V, params: &Params<V>) -> usize {
+    fn learn(&mut self, sensor: &SensorWord, reward: V, params: &Params<V>) -> usize {
         let state = self.tracker.observe(sensor);
         if let Some((previous, window)) = self.previous.take() {
             // Rows come from the tracker, which stays below count() <= S.

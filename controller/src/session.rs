@@ -136,6 +136,23 @@ impl<V: QValue, R: RngCore, const S: usize> Session<V, R, S> {
         self.controller.greedy_step(sensor)
     }
 
+    /// [`Session::step`], the step held here (read where it lies: a firmware's).
+    pub fn step_in(&mut self, sensor: &SensorWord, reward: V) -> &Step {
+        self.controller.learn_step_in(
+            sensor,
+            reward,
+            &self.params,
+            self.epsilon,
+            self.exploration,
+            &mut self.rng,
+        )
+    }
+
+    /// [`Session::greedy_step`], the step held here.
+    pub fn greedy_step_in(&mut self, sensor: &SensorWord) -> &Step {
+        self.controller.greedy_step_in(sensor)
+    }
+
     /// Ends the episode: the last reward updates the last decision
     /// (bootstrapping from `sensor`'s row: the time limit is not terminal).
     pub fn end(&mut self, sensor: SensorWord, reward: V) {

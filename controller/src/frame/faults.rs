@@ -31,7 +31,8 @@ struct Recorder {
 
 impl Default for Recorder {
     fn default() -> Self {
-        let step = crate::Step { state: 0, window: Window::HUMAN, actuator: ActuatorWord::RELAXED, explored: false };
+        let step =
+            crate::Step { state: 0, window: Window::HUMAN, actuator: ActuatorWord::RELAXED, explored: false };
         Recorder { applied: Vec::new(), rings: 20, step }
     }
 }

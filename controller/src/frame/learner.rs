@@ -6,7 +6,7 @@
 use super::codes::{Build, ErrorCode};
 use super::fingerprint::fingerprint;
 use super::server::Brain;
-use crate::bus::{ActuatorWord, SensorWord};
+use crate::bus::SensorWord;
 use crate::controller::{Controller, Step};
 use crate::schedule::Schedule;
 use crate::session::Session;
@@ -14,7 +14,6 @@ use crate::settings::{Epsilon, Exploration, Params};
 use crate::state::StateSpace;
 use crate::table::QTable;
 use crate::value::DefaultFixed;
-use crate::window::Window;
 use core::marker::PhantomData;
 use rand_core::{RngCore, SeedableRng};
 
@@ -62,8 +61,6 @@ pub struct Learner<'t, R, M, const S: usize> {
     session: Session<DefaultFixed, R, S>,
     /// A `Setup` fitted.
     ready: bool,
-    /// The last step, where the server reads it.
-    step: Step,
     /// Where each `Setup` starts; `None`: a zero table.
     trained: Option<Trained<'t, S>>,
     meter: PhantomData<M>,
@@ -75,8 +72,7 @@ impl<'t, R: RngCore + SeedableRng, M: Meter, const S: usize> Learner<'t, R, M, S
     pub fn new(idle: StateSpace, trained: Option<Trained<'t, S>>) -> Option<Self> {
         let controller = Controller::new(idle, QTable::new())?;
         let session = Session::new(controller, R::seed_from_u64(0), Exploration::PerStep);
-        let step = Step { state: 0, window: Window::HUMAN, actuator: ActuatorWord::RELAXED, explored: false };
-        Some(Learner { session, ready: false, step, trained, meter: PhantomData })
+        Some(Learner { session, ready: false, trained, meter: PhantomData })
     }
 
     fn session(&mut self) -> Result<&mut Session<DefaultFixed, R, S>, ErrorCode> {
@@ -133,14 +129,12 @@ impl<R: RngCore + SeedableRng, M: Meter, const S: usize> Brain for Learner<'_, R
 
     fn sense(&mut self, sensor: &SensorWord) -> Result<&Step, ErrorCode> {
         let session = self.session()?;
-        self.step = M::measure(|| session.greedy_step(*sensor));
-        Ok(&self.step)
+        Ok(M::measure(|| session.greedy_step_in(sensor)))
     }
 
     fn learn(&mut self, sensor: &SensorWord, reward: DefaultFixed) -> Result<&Step, ErrorCode> {
         let session = self.session()?;
-        self.step = M::measure(|| session.step(*sensor, reward));
-        Ok(&self.step)
+        Ok(M::measure(|| session.step_in(sensor, reward)))
     }
 
     fn end(&mut self, sensor: SensorWord, reward: DefaultFixed) -> Result<(), ErrorCode> {

@@ -90,7 +90,12 @@ impl<B: Brain> Brain for &mut B {
 
 /// The `Act` reply of a step. Rows are below MAX_STATES = 257, so they fit a u16.
 fn act(step: &Step) -> Message {
-    Message::Act { actuator: step.actuator, state: step.state as u16, window: step.window, explored: step.explored }
+    Message::Act {
+        actuator: step.actuator,
+        state: step.state as u16,
+        window: step.window,
+        explored: step.explored,
+    }
 }
 
 /// The controller side of the bus: the [`Decoder`] of requests and their

@@ -69,8 +69,9 @@ impl Tracker {
     /// (a central space reads one) reads as "none", whose windows contract nothing. Spaces
     /// without side rows ignore the side; the dwell counts steps of the same
     /// ring, whichever its side.
-    pub fn observe(&mut self, sensor: SensorWord) -> usize {
-        let Some((ring, ahead)) = sensor.one_on(self.space.rings()) else {
+    /// The word by value or by reference (it is a few hundred bytes).
+    pub fn observe(&mut self, sensor: impl core::borrow::Borrow<SensorWord>) -> usize {
+        let Some((ring, ahead)) = sensor.borrow().one_on(self.space.rings()) else {
             self.ring = None;
             self.dwell = 0;
             self.bucket = 0;
