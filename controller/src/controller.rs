@@ -7,7 +7,7 @@ use crate::value::QValue;
 use crate::window::Window;
 
 /// What one control step decided.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Step {
     /// The table row of this step's sensor word.

@@ -303,15 +303,7 @@ impl server::Brain for Echo {
 
 #[test]
 fn server_answers_every_request_once_and_rejects_rings_beyond_the_tube() {
-    let mut s = Server::new(Echo {
-        applied: 0,
-        step: crate::Step {
-            state: 0,
-            window: Window::HUMAN,
-            actuator: ActuatorWord::RELAXED,
-            explored: false,
-        },
-    });
+    let mut s = Server::new(Echo { applied: 0, step: crate::Step::default() });
     // Whole byte strings in; the one reply due, if any, out.
     let send = |s: &mut Server<Echo>, b: &[u8]| {
         let (used, reply) = s.receive(b);
@@ -481,15 +473,7 @@ fn a_greedy_build_refuses_a_schedule() {
 #[test]
 fn a_greedy_build_answers_schedule_and_begin_unexpected() {
     use crate::frame::schema::Kind;
-    let mut s = Server::new(Echo {
-        applied: 0,
-        step: crate::Step {
-            state: 0,
-            window: Window::HUMAN,
-            actuator: ActuatorWord::RELAXED,
-            explored: false,
-        },
-    });
+    let mut s = Server::new(Echo { applied: 0, step: crate::Step::default() });
     let setup = Frame::new(0, Message::Setup { space: StateSpace::paper(20).unwrap(), seed: 1 });
     assert!(matches!(s.receive(&bytes(&setup)).1.unwrap().msg, Message::Ready { .. }));
     // Kind, seq, length, the payload (zeros: never read), the CRC.
