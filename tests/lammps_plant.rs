@@ -47,7 +47,7 @@ fn episode_of_every_bolus(plant: &mut impl Plant, policy: Policy) -> (Vec<f64>, 
             Policy::Fixed(word) => word,
             Policy::Window(window) => window.actuate(sensor, rings),
         };
-        let outcome = plant.step(word).expect("the scene is stable");
+        let outcome = plant.step(&word).expect("the scene is stable");
         sensor = outcome.sensor;
         dz.push(outcome.dz);
         z.push(plant.bolus_z());

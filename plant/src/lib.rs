@@ -26,9 +26,9 @@ pub use oesophagus::{
 };
 pub use plant::Plant;
 pub use scene::{
-    key_table, readme_table, FamilyError, FileError, Fuzz, Integrator, Key, Range, Scene, SceneError, Sensor,
-    UnsafeStep, Value, ValueError, FAMILY_KEYS, KEYS, KEY_TABLE_END, KEY_TABLE_START, MAX_OPEN_LOOP_RINGS,
-    MAX_SUBSTEPS, SCENE_KEYS,
+    key_table, readme_table, FamilyError, FileError, Fuzz, Integrator, Key, Range, Scene, SceneError,
+    Sensing, Sensor, UnsafeStep, Value, ValueError, FAMILY_KEYS, KEYS, KEY_TABLE_END, KEY_TABLE_START,
+    MAX_OPEN_LOOP_RINGS, MAX_SUBSTEPS, SCENE_KEYS,
 };
 pub use scene::{BolusKey, BolusSpec, BolusTable, BOLUS_KEYS, BOLUS_TABLE, MAX_BEADS};
 pub use stability::{StepCheck, StepEstimate};

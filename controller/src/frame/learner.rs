@@ -127,14 +127,14 @@ impl<R: RngCore + SeedableRng, M: Meter, const S: usize> Brain for Learner<'_, R
         self.start(epsilon, params, schedule.exploration())
     }
 
-    fn sense(&mut self, sensor: SensorWord) -> Result<Step, ErrorCode> {
+    fn sense(&mut self, sensor: &SensorWord) -> Result<&Step, ErrorCode> {
         let session = self.session()?;
-        Ok(M::measure(|| session.greedy_step(sensor)))
+        Ok(M::measure(|| session.greedy_step_in(sensor)))
     }
 
-    fn learn(&mut self, sensor: SensorWord, reward: DefaultFixed) -> Result<Step, ErrorCode> {
+    fn learn(&mut self, sensor: &SensorWord, reward: DefaultFixed) -> Result<&Step, ErrorCode> {
         let session = self.session()?;
-        Ok(M::measure(|| session.step(sensor, reward)))
+        Ok(M::measure(|| session.step_in(sensor, reward)))
     }
 
     fn end(&mut self, sensor: SensorWord, reward: DefaultFixed) -> Result<(), ErrorCode> {

@@ -101,7 +101,7 @@ fn every_kind_round_trips() {
     for f in samples() {
         let b = bytes(&f);
         // Raw frame + one COBS code byte + the two delimiters.
-        assert_eq!(b.len(), HEADER_LEN + f.msg.kind().payload_len() + CRC_LEN + 3);
+        assert_eq!(b.len(), HEADER_LEN + f.msg.payload_len() + CRC_LEN + 3);
         assert!(b.len() <= MAX_FRAME);
         assert_eq!((b[0], b[b.len() - 1]), (DELIMITER, DELIMITER));
         assert!(!b[1..b.len() - 1].contains(&DELIMITER), "no delimiter inside a frame");
@@ -190,19 +190,19 @@ fn wire_of_raw(raw: &mut [u8]) -> Vec<u8> {
 
 #[test]
 fn bad_payloads_are_rejected() {
-    // Sensor word with two bits set that are not a ring and its next ring, with a valid checksum.
+    // A sensor word whose ahead bit has no fire bit, with a valid checksum.
     let mut raw = [0u8; MAX_RAW];
-    let n = Frame::new(1, Message::Sense { sensor: SensorWord::NONE }).encode_raw(&mut raw);
+    let n = Frame::new(1, Message::Sense { sensor: SensorWord::firing(1).unwrap() }).encode_raw(&mut raw);
     let mut raw = raw[..n].to_vec();
-    raw[HEADER_LEN] = 0b1010;
+    raw[HEADER_LEN + 5] = 0b1;
     let wire = wire_of_raw(&mut raw);
     assert_eq!(Frame::decode_raw(&raw), Err(FrameError::Payload));
     assert_eq!(Frame::decode(&wire), Err(FrameError::Payload));
     assert_eq!(Frame::decode(&[]), Err(FrameError::Framing));
     assert_eq!(Frame::decode(&[0, 0, 0]), Err(FrameError::Framing));
-    let mut unknown = std::vec![0x7F, 0, 0, 0, 0];
+    let mut unknown = std::vec![0x7F, 0, 0, 0, 0, 0];
     assert_eq!(Frame::decode(&wire_of_raw(&mut unknown)), Err(FrameError::Kind(0x7F)));
-    let mut short = std::vec![0x06, 0, 1, 0, 0, 0]; // Finish with a stated length of 1
+    let mut short = std::vec![0x06, 0, 1, 0, 0, 0, 0]; // Finish with a stated length of 1
     assert_eq!(Frame::decode(&wire_of_raw(&mut short)), Err(FrameError::Length(1)));
     for code in 2..=9 {
         assert_eq!(ErrorCode::from_u8(code).map(|c| c as u8), Some(code));
@@ -249,7 +249,7 @@ proptest! {
     #[test]
     fn valid_frames_in_noise_are_found(seq in any::<u8>(), bits in any::<u32>(), reward in any::<i32>(),
                                         noise in proptest::collection::vec(any::<u8>(), 0..40)) {
-        let f = Frame::new(seq, Message::Learn { sensor: SensorWord::from_bits(bits & 0x8000_0000).unwrap(), reward: DefaultFixed::from_bits(reward) });
+        let f = Frame::new(seq, Message::Learn { sensor: SensorWord::firing(bits % crate::MAX_RINGS).unwrap(), reward: DefaultFixed::from_bits(reward) });
         let mut stream = noise.clone();
         stream.extend(bytes(&f));
         let mut d = Decoder::new();
@@ -275,6 +275,7 @@ proptest! {
 /// A brain that records what reached it.
 struct Echo {
     applied: u32,
+    step: crate::Step,
 }
 
 impl server::Brain for Echo {
@@ -286,12 +287,13 @@ impl server::Brain for Echo {
     fn start(&mut self, _: Epsilon, _: Params<DefaultFixed>, _: Exploration) -> Result<(), ErrorCode> {
         Ok(())
     }
-    fn sense(&mut self, sensor: SensorWord) -> Result<crate::Step, ErrorCode> {
+    fn sense(&mut self, sensor: &SensorWord) -> Result<&crate::Step, ErrorCode> {
         self.applied += 1;
         let window = Window::HUMAN;
-        Ok(crate::Step { state: 0, window, actuator: window.actuate(sensor, 20), explored: false })
+        self.step = crate::Step { state: 0, window, actuator: window.actuate(*sensor, 20), explored: false };
+        Ok(&self.step)
     }
-    fn learn(&mut self, sensor: SensorWord, _: DefaultFixed) -> Result<crate::Step, ErrorCode> {
+    fn learn(&mut self, sensor: &SensorWord, _: DefaultFixed) -> Result<&crate::Step, ErrorCode> {
         self.sense(sensor)
     }
     fn end(&mut self, _: SensorWord, _: DefaultFixed) -> Result<(), ErrorCode> {
@@ -301,7 +303,7 @@ impl server::Brain for Echo {
 
 #[test]
 fn server_answers_every_request_once_and_rejects_rings_beyond_the_tube() {
-    let mut s = Server::new(Echo { applied: 0 });
+    let mut s = Server::new(Echo { applied: 0, step: crate::Step::default() });
     // Whole byte strings in; the one reply due, if any, out.
     let send = |s: &mut Server<Echo>, b: &[u8]| {
         let (used, reply) = s.receive(b);
@@ -354,10 +356,10 @@ impl<const GREEDY: bool> server::Brain for Starts<GREEDY> {
         self.last = Some((e, p, x));
         Ok(())
     }
-    fn sense(&mut self, _: SensorWord) -> Result<crate::Step, ErrorCode> {
+    fn sense(&mut self, _: &SensorWord) -> Result<&crate::Step, ErrorCode> {
         Err(ErrorCode::Unexpected)
     }
-    fn learn(&mut self, _: SensorWord, _: DefaultFixed) -> Result<crate::Step, ErrorCode> {
+    fn learn(&mut self, _: &SensorWord, _: DefaultFixed) -> Result<&crate::Step, ErrorCode> {
         Err(ErrorCode::Unexpected)
     }
     fn end(&mut self, _: SensorWord, _: DefaultFixed) -> Result<(), ErrorCode> {
@@ -471,7 +473,7 @@ fn a_greedy_build_refuses_a_schedule() {
 #[test]
 fn a_greedy_build_answers_schedule_and_begin_unexpected() {
     use crate::frame::schema::Kind;
-    let mut s = Server::new(Echo { applied: 0 });
+    let mut s = Server::new(Echo { applied: 0, step: crate::Step::default() });
     let setup = Frame::new(0, Message::Setup { space: StateSpace::paper(20).unwrap(), seed: 1 });
     assert!(matches!(s.receive(&bytes(&setup)).1.unwrap().msg, Message::Ready { .. }));
     // Kind, seq, length, the payload (zeros: never read), the CRC.

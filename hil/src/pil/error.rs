@@ -22,6 +22,9 @@ pub enum PilError {
         /// Control steps in the run.
         steps: u64,
     },
+    /// The scene fires several neurons at once; a central table reads one.
+    #[error("pil")]
+    SeveralFiring(#[source] crate::learn::SeveralFiring),
     /// The greedy table cannot be read.
     #[error("--table")]
     TableRead(#[source] ReadError),

@@ -94,10 +94,7 @@ impl std::fmt::Display for FixedPolicy {
             FixedPolicy::Window(w) => write!(f, "window:{w}"),
             FixedPolicy::Rings(word) if word.is_relaxed() => write!(f, "none"),
             FixedPolicy::Rings(word) => {
-                let rings: Vec<String> = (0..controller::MAX_RINGS)
-                    .filter(|&k| word.contracts(k))
-                    .map(|k| k.to_string())
-                    .collect();
+                let rings: Vec<String> = word.rings().map(|k| k.to_string()).collect();
                 write!(f, "rings:{}", rings.join(","))
             }
         }
@@ -117,13 +114,29 @@ impl BusController for FixedController {
     /// A fixed policy has no table: its step's `state` is the paper's (the
     /// firing ring, `rings` when none fires), its `window` the rule's own
     /// (the empty window for absolute rings), and it never explores.
-    fn step(&mut self, sensor: SensorWord, _reward: f64) -> Result<Step, BlowUp> {
-        let (window, actuator) = match self.policy {
-            FixedPolicy::Window(w) => (w, w.actuate(sensor, self.rings)),
-            FixedPolicy::Rings(word) => (Window::default(), word),
-        };
-        let state = sensor.ring().unwrap_or(self.rings) as usize;
-        Ok(Step { state, window, actuator, explored: false })
+    fn step(&mut self, sensor: &SensorWord, reward: f64) -> Result<Step, BlowUp> {
+        let mut step =
+            Step { state: 0, window: Window::default(), actuator: ActuatorWord::RELAXED, explored: false };
+        self.step_into(sensor, reward, &mut step)?;
+        Ok(step)
+    }
+
+    /// The step placed where the loop keeps it (the actuator word in place).
+    fn step_into(&mut self, sensor: &SensorWord, _reward: f64, step: &mut Step) -> Result<(), BlowUp> {
+        step.state = sensor.ring().unwrap_or(self.rings) as usize;
+        step.explored = false;
+        match &self.policy {
+            &FixedPolicy::Window(window) => {
+                step.window = window;
+                step.actuator = ActuatorWord::RELAXED;
+                window.actuate_into(sensor, self.rings, &mut step.actuator);
+            }
+            FixedPolicy::Rings(word) => {
+                step.window = Window::default();
+                step.actuator = *word;
+            }
+        }
+        Ok(())
     }
 }
 
@@ -233,9 +246,9 @@ impl BusController for ReplayController {
     /// The next recorded window around the firing ring (the state is the
     /// paper's, as for a fixed policy). Past the end of the recording the
     /// tube relaxes: callers check the length against the episode first.
-    fn step(&mut self, sensor: SensorWord, _reward: f64) -> Result<Step, BlowUp> {
+    fn step(&mut self, sensor: &SensorWord, _reward: f64) -> Result<Step, BlowUp> {
         let (window, actuator) = match self.windows.get(self.next) {
-            Some(&w) => (w, w.actuate(sensor, self.rings)),
+            Some(&w) => (w, w.actuate(*sensor, self.rings)),
             None => (Window::default(), ActuatorWord::RELAXED),
         };
         self.next = self.next.saturating_add(1);
@@ -250,14 +263,14 @@ mod tests {
 
     #[test]
     fn policies_parse_and_print_back() {
-        for text in ["none", "human", "window:11100", "rings:8,9"] {
+        for text in ["none", "human", "window:11100", "rings:8,9", "rings:8,40,1023"] {
             assert_eq!(text.parse::<FixedPolicy>().unwrap().to_string(), text);
         }
         let bad = |text: &str| text.parse::<FixedPolicy>().unwrap_err().to_string();
         assert!(bad("window:1100").contains("window:BBBBB"));
         assert!("rings:8,x".parse::<FixedPolicy>().is_err());
         assert!(bad("rings:").contains("at least one ring"));
-        assert!(bad("rings:40").contains("beyond the bus"));
+        assert!(bad("rings:1024").contains("beyond the bus (0..1024)"));
         assert!(bad("greedy").contains("unknown policy"));
     }
 
@@ -267,10 +280,10 @@ mod tests {
         assert_eq!(replay.len(), 3);
         let mut c = replay.on(20);
         let fire = |ring| SensorWord::firing(ring).unwrap();
-        assert_eq!(c.step(fire(10), 0.0).unwrap().actuator, Window::HUMAN.actuate(fire(10), 20));
-        assert_eq!(c.step(fire(0), 0.0).unwrap().actuator, ActuatorWord::from_bits((0b11 << 18) | 1));
-        assert_eq!(c.step(fire(5), 0.0).unwrap().actuator, ActuatorWord::RELAXED);
-        assert_eq!(c.step(fire(5), 0.0).unwrap().actuator, ActuatorWord::RELAXED);
+        assert_eq!(c.step(&fire(10), 0.0).unwrap().actuator, Window::HUMAN.actuate(fire(10), 20));
+        assert_eq!(c.step(&fire(0), 0.0).unwrap().actuator, ActuatorWord::from_bits((0b11 << 18) | 1));
+        assert_eq!(c.step(&fire(5), 0.0).unwrap().actuator, ActuatorWord::RELAXED);
+        assert_eq!(c.step(&fire(5), 0.0).unwrap().actuator, ActuatorWord::RELAXED);
         let e = WindowReplay::parse("11000\n1100\n").unwrap_err().to_string();
         assert!(e.starts_with("line 2: `1100`"), "{e}");
         assert!(WindowReplay::parse("11000\n11002").unwrap_err().to_string().contains("line 2"));

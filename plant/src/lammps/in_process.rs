@@ -323,7 +323,12 @@ impl LammpsPlant {
             let z = self.compute_vector(&format!("{PREFIX}_bolus{i}"), 3)?[2];
             self.boluses_z.push(z);
         }
-        self.sensor = crate::sensor_word(&displacements, self.coupling.threshold, self.coupling.sensor);
+        self.sensor = crate::sensor_word(
+            &displacements,
+            self.coupling.threshold,
+            self.coupling.sensor,
+            self.coupling.sensing,
+        );
         // The mean as the native plant takes it (one bolus: its z, exactly).
         self.bolus_z = match self.boluses_z.as_slice() {
             [one] => *one,
@@ -415,7 +420,8 @@ impl Plant for LammpsPlant {
         self.sensor
     }
 
-    fn step(&mut self, actuator: ActuatorWord) -> Result<StepOutcome, BlowUp> {
+    fn step(&mut self, actuator: &ActuatorWord) -> Result<StepOutcome, BlowUp> {
+        let actuator = *actuator;
         let clock = Instant::now();
         let mut lines = Vec::new();
         let pre = match self.held {
@@ -424,8 +430,8 @@ impl Plant for LammpsPlant {
                 "yes"
             }
             Some(held) if held != actuator => {
-                let on = ActuatorWord::from_bits(actuator.bits() & !held.bits());
-                let off = ActuatorWord::from_bits(held.bits() & !actuator.bits());
+                let on = actuator.minus(&held);
+                let off = held.minus(&actuator);
                 self.kick_commands(on, "on", &mut lines);
                 self.kick_commands(off, "off", &mut lines);
                 self.group_commands(&self.coupling.contract, actuator, &mut lines);
