@@ -1,9 +1,9 @@
 //! Several neurons firing at once (issue 21): `max_firing` in the loop, fixed windows around
 //! every firing neuron, and central tables refused on such scenes.
 //!
-//! With one bolus (the several-bolus scenes come with `[[bolus]]`): a bolus wide enough fires
-//! neighbouring neurons together under `"threshold"`; the 2-bolus version of this test (`"peaks"`
-//! firing one neuron per bolus, `max_firing >= 2`) belongs with the several-bolus scenes.
+//! With one bolus: a bolus wide enough fires neighbouring neurons together under `"threshold"`;
+//! with two boluses (`[[bolus]]` tables) `"peaks"` and `"threshold"` fire one neuron per bolus
+//! at least, `max_firing >= 2`, and `"max"` still one.
 
 use controller::{ActuatorWord, Window};
 use hil::learn::{Config, Evaluation, Protocol, TrainError};
@@ -55,6 +55,37 @@ fn threshold_sensing_fires_neighbours_together_and_max_one() {
         }
     }
     assert!(neighbours > 0, "\"threshold\" never fired two neighbouring neurons");
+}
+
+/// Two boluses on a 32-ring tube: `"peaks"` and `"threshold"` fire at least one neuron under
+/// each at once (`max_firing >= 2`, and both rings' neighbourhoods seen firing at the start),
+/// `"max"` fires one.
+#[test]
+fn two_boluses_fire_two_neurons_under_peaks_and_threshold() {
+    let two = |sensing: &str| {
+        Scene::from_toml_str(&format!(
+            "rings = 32\nlength = 12.8\nsensing = \"{sensing}\"\n\
+             [[bolus]]\ndiameter = 2.5\nmass = 12.0\nz0 = 3.4\n\
+             [[bolus]]\ndiameter = 2.5\nmass = 12.0\nz0 = 9.8\n"
+        ))
+        .unwrap()
+    };
+    for (sensing, at_least, at_most) in [("max", 1, 1), ("peaks", 2, u32::MAX), ("threshold", 2, u32::MAX)] {
+        let scene = two(sensing);
+        let mut plant = Oesophagus::new(&scene).unwrap();
+        // At the start each bolus presses on its own ring (3.4 and 9.8 are ring 8's and 24's centres).
+        let first: Vec<u32> = plant.sense().rings().collect();
+        if sensing != "max" {
+            assert!(first.contains(&8) && first.contains(&24), "{sensing}: {first:?} at the start");
+        }
+        let mut policy = FixedPolicy::Window(Window::HUMAN).on(scene.rings);
+        let summary = run_episode(&mut plant, &mut policy, |_| {}).unwrap();
+        assert!(
+            (at_least..=at_most).contains(&summary.max_firing),
+            "{sensing}: max_firing {} not in {at_least}..={at_most}",
+            summary.max_firing
+        );
+    }
 }
 
 /// A central table on a `"threshold"` scene is refused before anything runs, in training and as
