@@ -19,6 +19,28 @@ fn scene(sensing: &str) -> Scene {
         .unwrap()
 }
 
+/// A human-window episode of `scene` from its start fires at most `range` neurons at once, and
+/// at least its start.
+fn assert_max_firing(scene: &Scene, sensing: &str, range: std::ops::RangeInclusive<u32>) {
+    assert_max_firing_from(Oesophagus::new(scene).unwrap(), scene, sensing, range);
+}
+
+/// [`assert_max_firing`] from `plant`.
+fn assert_max_firing_from(
+    mut plant: Oesophagus,
+    scene: &Scene,
+    sensing: &str,
+    range: std::ops::RangeInclusive<u32>,
+) {
+    let mut policy = FixedPolicy::Window(Window::HUMAN).on(scene.rings);
+    let summary = run_episode(&mut plant, &mut policy, |_| {}).unwrap();
+    assert!(
+        range.contains(&summary.max_firing),
+        "{sensing}: max_firing {} not in {range:?}",
+        summary.max_firing
+    );
+}
+
 /// `max_firing` is 1 under `"max"`, at least 2 (neighbours) under `"threshold"`; the human
 /// window around every firing ring contracts the union of the single-ring windows.
 #[test]
@@ -26,14 +48,7 @@ fn threshold_sensing_fires_neighbours_together_and_max_one() {
     let mut neighbours = 0;
     for (sensing, at_least, at_most) in [("max", 1, 1), ("threshold", 2, u32::MAX), ("peaks", 1, u32::MAX)] {
         let scene = scene(sensing);
-        let mut plant = Oesophagus::new(&scene).unwrap();
-        let mut policy = FixedPolicy::Window(Window::HUMAN).on(scene.rings);
-        let summary = run_episode(&mut plant, &mut policy, |_| {}).unwrap();
-        assert!(
-            (at_least..=at_most).contains(&summary.max_firing),
-            "{sensing}: max_firing {} not in {at_least}..={at_most}",
-            summary.max_firing
-        );
+        assert_max_firing(&scene, sensing, at_least..=at_most);
         // The same episode again, checking each word: the union of single-ring windows, and
         // whether two neighbouring rings fired together.
         let mut plant = Oesophagus::new(&scene).unwrap();
@@ -72,19 +87,13 @@ fn two_boluses_fire_two_neurons_under_peaks_and_threshold() {
     };
     for (sensing, at_least, at_most) in [("max", 1, 1), ("peaks", 2, u32::MAX), ("threshold", 2, u32::MAX)] {
         let scene = two(sensing);
-        let mut plant = Oesophagus::new(&scene).unwrap();
+        let plant = Oesophagus::new(&scene).unwrap();
         // At the start each bolus presses on its own ring (3.4 and 9.8 are ring 8's and 24's centres).
         let first: Vec<u32> = plant.sense().rings().collect();
         if sensing != "max" {
             assert!(first.contains(&8) && first.contains(&24), "{sensing}: {first:?} at the start");
         }
-        let mut policy = FixedPolicy::Window(Window::HUMAN).on(scene.rings);
-        let summary = run_episode(&mut plant, &mut policy, |_| {}).unwrap();
-        assert!(
-            (at_least..=at_most).contains(&summary.max_firing),
-            "{sensing}: max_firing {} not in {at_least}..={at_most}",
-            summary.max_firing
-        );
+        assert_max_firing_from(plant, &scene, sensing, at_least..=at_most);
     }
 }
 
