@@ -155,7 +155,8 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         &self.placed.step
     }
 
-    /// The last step taken.
+    /// The last step taken (the learning steps' answer).
+    #[cfg(feature = "learning")]
     pub(crate) fn last(&self) -> &Step {
         &self.placed.step
     }
