@@ -136,7 +136,11 @@ macro_rules! messages {
                         }
                         $(
                             #[cfg(not($cfg))]
-                            Kind::$name => Message::Unserved(Kind::$name),
+                            Kind::$name => {
+                                // Not read, but the whole payload is the message's (its length checked).
+                                r.skip(Kind::$name.payload_len());
+                                Message::Unserved(Kind::$name)
+                            }
                         )?
                     )*
                 })

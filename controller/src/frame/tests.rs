@@ -479,7 +479,8 @@ fn a_greedy_build_answers_schedule_and_begin_unexpected() {
     // Kind, seq, length, the payload (zeros: never read), the CRC.
     for (seq, unserved) in [(1u8, Kind::Schedule), (2, Kind::Begin)] {
         let len = unserved.payload_len();
-        let mut raw = std::vec![unserved as u8, seq, len as u8];
+        let [lo, hi] = (len as u16).to_le_bytes();
+        let mut raw = std::vec![unserved as u8, seq, lo, hi];
         raw.resize(HEADER_LEN + len + CRC_LEN, 0);
         let wire = wire_of_raw(&mut raw);
         assert_eq!(Frame::decode(&wire).map(|f| f.msg), Ok(Message::Unserved(unserved)));
