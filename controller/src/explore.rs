@@ -8,11 +8,20 @@ use rand_core::RngCore;
 /// its low 5 bits pick the random window. One draw per decision, explore or
 /// not, keeps two learners on one seed in step.
 pub(crate) fn choose<R: RngCore + ?Sized>(greedy: Window, epsilon: Epsilon, rng: &mut R) -> (Window, bool) {
-    let draw = rng.next_u32();
-    if (draw >> 16) < epsilon.bits() {
-        let index = (draw as usize) % Window::COUNT;
-        (Window::from_index(index).unwrap_or(greedy), true)
-    } else {
-        (greedy, false)
+    match choose_index(epsilon, Window::COUNT, rng) {
+        Some(index) => (Window::from_index(index).unwrap_or(greedy), true),
+        None => (greedy, false),
     }
+}
+
+/// The epsilon-greedy draw of [`choose`] for a row of `count` actions: the
+/// random action's index when exploring (the draw's low bits modulo
+/// `count`), `None` to act greedily. One draw, either way.
+pub(crate) fn choose_index<R: RngCore + ?Sized>(
+    epsilon: Epsilon,
+    count: usize,
+    rng: &mut R,
+) -> Option<usize> {
+    let draw = rng.next_u32();
+    ((draw >> 16) < epsilon.bits()).then(|| (draw as usize) % count.max(1))
 }

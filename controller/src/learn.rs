@@ -5,7 +5,7 @@
 use crate::bus::SensorWord;
 use crate::controller::{Controller, Segment, Step};
 use crate::explore;
-use crate::settings::{Bootstrap, Epsilon, Exploration, Params, Rate, VISIT_HALF_LIFE};
+use crate::settings::{Bootstrap, Epsilon, Exploration, Params, Rate};
 use crate::value::QValue;
 use crate::window::Window;
 use rand_core::RngCore;
@@ -185,12 +185,7 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         };
         let visited = *n;
         *n = n.saturating_add(1);
-        let own = V::ratio(VISIT_HALF_LIFE, u32::from(VISIT_HALF_LIFE) + u32::from(visited));
-        if own > params.alpha {
-            own
-        } else {
-            params.alpha
-        }
+        crate::rule::visit_rate(params.alpha, visited)
     }
 
     /// The segment rules' step while the row holds: `reward` joins the open

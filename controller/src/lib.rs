@@ -39,6 +39,7 @@ pub mod frame;
 mod greedy;
 #[cfg(feature = "learning")]
 mod learn;
+mod local;
 #[cfg(feature = "learning")]
 mod rule;
 mod schedule;
@@ -55,6 +56,9 @@ pub use bus::{words_for, ActuatorWord, SensorWord, Side, BUS_WORDS, MAX_RINGS};
 pub use controller::{Controller, Step};
 pub use greedy::{greedy_windows, GreedyPolicy};
 #[cfg(feature = "learning")]
+pub use local::NodeLearner;
+pub use local::{Muscle, NodePolicy, NodeSpace, NodeState, MAX_NODE_ROWS, REACH};
+#[cfg(feature = "learning")]
 pub use rand_core;
 pub use schedule::{Decay, Schedule, ScheduleError};
 #[cfg(feature = "learning")]
@@ -63,7 +67,7 @@ pub use settings::{Bootstrap, Epsilon, Exploration, Params, Rate, Update, VISIT_
 pub use state::{
     DwellRange, Label, State, StateSpace, Tracker, MAX_DWELL_BUCKETS, MAX_STATES, MAX_TABLE_RINGS,
 };
-pub use table::{QTable, ACTIONS};
+pub use table::{Action, QTable, ACTIONS};
 pub use value::{DefaultFixed, QValue, I16F16, I4F12, I8F24};
 pub use window::{Window, WindowParseError, WINDOW_LEN};
 

@@ -2,11 +2,10 @@
 //! `Q(s,a) += alpha [r + gamma max_a' Q(s',a') - Q(s,a)]`.
 
 use crate::settings::Params;
-use crate::table::QTable;
+use crate::table::{Action, QTable};
 use crate::value::QValue;
-use crate::window::Window;
 
-impl<V: QValue, const S: usize> QTable<V, S> {
+impl<V: QValue, const S: usize, const N: usize> QTable<V, S, N> {
     /// One Bellman update of `Q(state, action)` after reward `reward` led to
     /// `next`. The max over `next` is read before the write, so `next ==
     /// state` is the textbook update. Fixed types saturate at every
@@ -16,7 +15,7 @@ impl<V: QValue, const S: usize> QTable<V, S> {
     pub fn update(
         &mut self,
         state: usize,
-        action: Window,
+        action: impl Action,
         reward: V,
         next: usize,
         params: &Params<V>,
@@ -30,7 +29,7 @@ impl<V: QValue, const S: usize> QTable<V, S> {
     /// rule's target is `r + gamma max Q(next)`, a segment's its discounted
     /// sum plus the discounted next value). Returns the new value, `None`
     /// (table unchanged) if the row is out of range.
-    pub fn update_toward(&mut self, state: usize, action: Window, target: V, alpha: V) -> Option<V> {
+    pub fn update_toward(&mut self, state: usize, action: impl Action, target: V, alpha: V) -> Option<V> {
         let old = self.value(state, action)?;
         let new = old.add(alpha.mul(target.sub(old)));
         self.set(state, action, new)?;
@@ -38,10 +37,25 @@ impl<V: QValue, const S: usize> QTable<V, S> {
     }
 }
 
+/// The learning rate of [`crate::Rate::Visits`] for an entry updated
+/// `visited` times before: `max(alpha, C/(C+n))` (one 32-bit division on
+/// target; on the M0, a table for n < 256). The central and the local
+/// learner count their entries, this is their one rate.
+pub(crate) fn visit_rate<V: QValue>(alpha: V, visited: u16) -> V {
+    let c = crate::settings::VISIT_HALF_LIFE;
+    let own = V::ratio(c, u32::from(c) + u32::from(visited));
+    if own > alpha {
+        own
+    } else {
+        alpha
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::value::{I4F12, I8F24};
+    use crate::window::Window;
 
     fn w(i: usize) -> Window {
         Window::from_index(i).unwrap()

@@ -1,8 +1,9 @@
 //! The Q-table and its greedy cache.
 //!
-//! Besides the `S x 32` values, the table keeps the greedy action of every
+//! Besides the `S x N` values (N = 32 windows for the central controller, 2
+//! muscle states for a local node), the table keeps the greedy action of every
 //! row, so a greedy step and the `max_a' Q(s', a')` of an update are one
-//! lookup instead of an argmax over 32 values. The cache is kept exact: it
+//! lookup instead of an argmax over the row. The cache is kept exact: it
 //! always equals the full argmax, ties going to the lowest action index.
 
 use crate::value::QValue;
@@ -10,26 +11,46 @@ use crate::window::Window;
 use fixed::types::extra::{LeEqU16, LeEqU32};
 use fixed::{FixedI16, FixedI32};
 
-/// Actions per row: the 2^M windows.
+/// Actions per row of a central table: the 2^M windows.
 pub const ACTIONS: usize = Window::COUNT;
 
-/// Q-values for `S` rows (states) of 32 actions each, plus the greedy
-/// action of every row.
+/// An action a table row holds a value for: its column. The central
+/// controller's [`Window`], a local node's [`crate::Muscle`].
+pub trait Action: Copy {
+    /// The column, `0 .. N`.
+    fn index(self) -> usize;
+}
+
+impl Action for Window {
+    fn index(self) -> usize {
+        Window::index(self)
+    }
+}
+
+/// Q-values for `S` rows (states) of `N` actions each (32 windows unless
+/// said), plus the greedy action of every row.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub struct QTable<V, const S: usize> {
-    q: [[V; ACTIONS]; S],
+pub struct QTable<V, const S: usize, const N: usize = ACTIONS> {
+    q: [[V; N]; S],
     best: [u8; S],
 }
 
 impl<V: QValue, const S: usize> QTable<V, S> {
+    /// The greedy window of row `state` (lowest index among equal maxima).
+    pub fn greedy(&self, state: usize) -> Option<Window> {
+        self.greedy_index(state).and_then(Window::from_index)
+    }
+}
+
+impl<V: QValue, const S: usize, const N: usize> QTable<V, S, N> {
     /// All values zero (so every row's greedy window is index 0, "00000").
     pub const fn new() -> Self {
-        QTable { q: [[V::ZERO; ACTIONS]; S], best: [0; S] }
+        QTable { q: [[V::ZERO; N]; S], best: [0; S] }
     }
 
     /// A table holding `values`, with its greedy cache computed.
-    pub fn from_values(values: [[V; ACTIONS]; S]) -> Self {
+    pub fn from_values(values: [[V; N]; S]) -> Self {
         let mut table = QTable { q: values, best: [0; S] };
         for state in 0..S {
             table.rescan(state);
@@ -46,9 +67,9 @@ impl<V: QValue, const S: usize> QTable<V, S> {
         self.best.fill(0);
     }
 
-    /// The greedy window of row `state` (lowest index among equal maxima).
-    pub fn greedy(&self, state: usize) -> Option<Window> {
-        self.best.get(state).and_then(|&a| Window::from_index(usize::from(a)))
+    /// The greedy action's column of row `state` (lowest among equal maxima).
+    pub fn greedy_index(&self, state: usize) -> Option<usize> {
+        self.best.get(state).map(|&a| usize::from(a))
     }
 
     /// The greedy action index of every row (for const code that cannot
@@ -64,29 +85,29 @@ impl<V: QValue, const S: usize> QTable<V, S> {
     }
 
     /// `Q(state, action)`.
-    pub fn value(&self, state: usize, action: Window) -> Option<V> {
+    pub fn value(&self, state: usize, action: impl Action) -> Option<V> {
         self.q.get(state)?.get(action.index()).copied()
     }
 
-    /// All 32 values of row `state`, by action index.
-    pub fn row(&self, state: usize) -> Option<&[V; ACTIONS]> {
+    /// All `N` values of row `state`, by action index.
+    pub fn row(&self, state: usize) -> Option<&[V; N]> {
         self.q.get(state)
     }
 
     /// The raw bits of `Q(state, action)`, as an exported table stores them.
-    pub fn bits(&self, state: usize, action: Window) -> Option<V::Bits> {
+    pub fn bits(&self, state: usize, action: impl Action) -> Option<V::Bits> {
         self.value(state, action).map(QValue::to_bits)
     }
 
     /// `Q(state, action)` as `f64`, for JSON export and comparisons.
-    pub fn value_f64(&self, state: usize, action: Window) -> Option<f64> {
+    pub fn value_f64(&self, state: usize, action: impl Action) -> Option<f64> {
         self.value(state, action).map(QValue::to_f64)
     }
 
     /// Stores `Q(state, action) = value` and keeps the greedy cache exact.
     /// Only a drop of the current best's value costs a rescan of the row.
     #[cfg(any(feature = "learning", test))]
-    pub(crate) fn set(&mut self, state: usize, action: Window, value: V) -> Option<()> {
+    pub(crate) fn set(&mut self, state: usize, action: impl Action, value: V) -> Option<()> {
         let row = self.q.get_mut(state)?;
         let best = self.best.get_mut(state)?;
         let a = action.index();
@@ -101,8 +122,8 @@ impl<V: QValue, const S: usize> QTable<V, S> {
         } else {
             let best_value = *row.get(b)?;
             if value > best_value || (value == best_value && a < b) {
-                // `a` < 32, so it fits the cache byte.
-                *best = action.index() as u8;
+                // `a` < N <= 256 (a row's columns are counted in a byte).
+                *best = a as u8;
             }
         }
         Some(())
@@ -116,7 +137,7 @@ impl<V: QValue, const S: usize> QTable<V, S> {
     }
 }
 
-impl<V: QValue, const S: usize> Default for QTable<V, S> {
+impl<V: QValue, const S: usize, const N: usize> Default for QTable<V, S, N> {
     fn default() -> Self {
         Self::new()
     }
@@ -124,9 +145,10 @@ impl<V: QValue, const S: usize> Default for QTable<V, S> {
 
 /// The lowest index of the largest value: the runtime argmax of every
 /// table (the `const` constructors below apply the same rule to raw bits).
-fn argmax<V: QValue>(row: &[V; ACTIONS]) -> u8 {
+fn argmax<V: QValue, const N: usize>(row: &[V; N]) -> u8 {
+    let Some(&first) = row.first() else { return 0 };
     let mut best = 0u8;
-    let mut best_value = row[0];
+    let mut best_value = first;
     for (a, &v) in (0u8..).zip(row.iter()) {
         if v > best_value {
             (best, best_value) = raise(a, v);
@@ -149,16 +171,16 @@ fn raise<V>(a: u8, v: V) -> (u8, V) {
 /// (`pub const Q_BITS: [[i32; 32]; 21]`) compiled into firmware.
 macro_rules! impl_from_bits {
     ($Fixed:ident, $Le:ident, $bits:ty, $name:ident) => {
-        impl<Frac: $Le, const S: usize> QTable<$Fixed<Frac>, S> {
+        impl<Frac: $Le, const S: usize, const N: usize> QTable<$Fixed<Frac>, S, N> {
             /// The table with these raw values, greedy cache included,
             /// evaluable at compile time: `const T: QTable<I8F24, 21> =
             /// QTable::from_bits(&Q_BITS);` (`from_bits_i16` for the
             /// 16-bit formats, e.g. I4F12).
-            pub const fn $name(bits: &[[$bits; ACTIONS]; S]) -> Self {
-                let mut q = [[$Fixed::<Frac>::ZERO; ACTIONS]; S];
+            pub const fn $name(bits: &[[$bits; N]; S]) -> Self {
+                let mut q = [[$Fixed::<Frac>::ZERO; N]; S];
                 let mut best = [0u8; S];
-                let mut rows_in: &[[$bits; ACTIONS]] = bits;
-                let mut rows_out: &mut [[$Fixed<Frac>; ACTIONS]] = &mut q;
+                let mut rows_in: &[[$bits; N]] = bits;
+                let mut rows_out: &mut [[$Fixed<Frac>; N]] = &mut q;
                 let mut best_out: &mut [u8] = &mut best;
                 while let ([row_in, rest_in @ ..], [row_out, rest_out @ ..], [b, rest_b @ ..]) =
                     (rows_in, rows_out, best_out)

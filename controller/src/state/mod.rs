@@ -164,6 +164,15 @@ impl StateSpace {
         })
     }
 
+    /// The same rows on a tube of `rings` rings: `None` for a space with rows
+    /// per ring (its rows would change) or a ring count it cannot take.
+    pub const fn on(&self, rings: u32) -> Option<StateSpace> {
+        if !self.shared || rings == 0 || rings > MAX_RINGS || (self.side && rings < 3) {
+            return None;
+        }
+        Some(StateSpace { rings: rings as u16, ..*self })
+    }
+
     /// Rings on the tube.
     pub const fn rings(&self) -> u32 {
         self.rings as u32

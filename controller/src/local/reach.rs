@@ -1,0 +1,138 @@
+//! What the nodes see: which rings fire, how long each has fired, and which
+//! nodes have a firing neuron in reach. Kept sparse: a step touches the
+//! firing rings, the rings that stopped firing and the nodes around them.
+
+use super::{nearest_of, NodeSpace, REACH};
+use crate::bus::{set_bits, words_for, SensorWord, Side, BUS_WORDS};
+
+/// Per-ring dwell and the nodes in reach, for a tube of at most `R` rings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub(crate) struct Reach<const R: usize> {
+    space: NodeSpace,
+    /// Consecutive steps each ring has fired (0: not firing), saturating.
+    dwell: [u16; R],
+    /// The fire and ahead planes of the last word observed (empty for a word
+    /// that does not fit the tube).
+    fire: [u32; BUS_WORDS],
+    ahead: [u32; BUS_WORDS],
+    /// Words in use of `fire`.
+    fire_words: usize,
+    /// Nodes with a firing neuron within [`REACH`] rings.
+    near: [u32; BUS_WORDS],
+    near_words: usize,
+}
+
+impl<const R: usize> Reach<R> {
+    /// Nothing fired yet on `space`'s tube; `None` if it has more than `R` rings.
+    pub(crate) const fn new(space: NodeSpace) -> Option<Self> {
+        if space.rings() as usize > R {
+            return None;
+        }
+        Some(Reach {
+            space,
+            dwell: [0; R],
+            fire: [0; BUS_WORDS],
+            ahead: [0; BUS_WORDS],
+            fire_words: 0,
+            near: [0; BUS_WORDS],
+            near_words: 0,
+        })
+    }
+
+    pub(crate) const fn space(&self) -> &NodeSpace {
+        &self.space
+    }
+
+    /// Forgets the history (start of an episode).
+    pub(crate) fn reset(&mut self) {
+        self.observe(&SensorWord::NONE);
+    }
+
+    /// Takes this step's word: every firing ring's dwell grows by one (or
+    /// starts at one), every ring that stopped firing drops to 0, and the
+    /// nodes in reach are marked. A word that does not fit the tube (a bus
+    /// fault) reads as no neuron firing.
+    pub(crate) fn observe(&mut self, sensor: &SensorWord) {
+        let rings = self.space.rings();
+        let fits = sensor.fits(rings);
+        let (fire, ahead) =
+            if fits { (sensor.fire_words(), sensor.ahead_words()) } else { (&[][..], &[][..]) };
+        let words = self.fire_words.max(fire.len());
+        for w in 0..words {
+            let now = fire.get(w).copied().unwrap_or(0);
+            let Some(before) = self.fire.get_mut(w) else { break };
+            let base = (w as u32) * 32;
+            for bit in set_bits(core::slice::from_ref(&(*before & !now))) {
+                if let Some(d) = self.dwell.get_mut((base + bit) as usize) {
+                    *d = 0;
+                }
+            }
+            for bit in set_bits(core::slice::from_ref(&now)) {
+                if let Some(d) = self.dwell.get_mut((base + bit) as usize) {
+                    *d = if (*before >> bit) & 1 == 1 { d.saturating_add(1) } else { 1 };
+                }
+            }
+            *before = now;
+            if let Some(a) = self.ahead.get_mut(w) {
+                *a = ahead.get(w).copied().unwrap_or(0);
+            }
+        }
+        self.fire_words = fire.len();
+        for w in self.near.iter_mut().take(self.near_words) {
+            *w = 0;
+        }
+        self.near_words = 0;
+        let used = self.fire_words;
+        for ring in set_bits(self.fire.get(..used).unwrap_or(&[])) {
+            for d in 0..=2 * REACH {
+                // Node ring - REACH + d, wrapping round the periodic tube.
+                let node = (ring + rings + d - REACH) % rings;
+                if let Some(w) = self.near.get_mut((node / 32) as usize) {
+                    *w |= 1 << (node % 32);
+                }
+            }
+        }
+        if used > 0 {
+            self.near_words = words_for(rings);
+        }
+    }
+
+    /// The nodes in reach of a firing neuron this step, a plane of
+    /// [`crate::bus::words_for`] the tube's rings (empty when none fires).
+    pub(crate) fn near(&self) -> &[u32] {
+        self.near.get(..self.near_words).unwrap_or(&[])
+    }
+
+    fn fires(&self, ring: u32) -> bool {
+        self.fire.get((ring / 32) as usize).is_some_and(|w| (w >> (ring % 32)) & 1 == 1)
+    }
+
+    /// Ring `node + offset` on the periodic tube.
+    fn ring_at(&self, node: u32, offset: i32) -> u32 {
+        let rings = self.space.rings();
+        // rings >= 5 > |offset|, node < rings: no wrap below 0.
+        (node + rings).wrapping_add_signed(offset) % rings
+    }
+
+    /// The row of node `node` for the last word observed ("none" when no
+    /// neuron fires in its reach).
+    pub(crate) fn row(&self, node: u32) -> usize {
+        let mut pattern = 0u32;
+        for k in 0..=2 * REACH {
+            if self.fires(self.ring_at(node, k as i32 - REACH as i32)) {
+                pattern |= 1 << k;
+            }
+        }
+        if pattern == 0 {
+            return self.space.none_index();
+        }
+        let offset = nearest_of(pattern);
+        let ring = self.ring_at(node, offset);
+        let dwell = self.dwell.get(ring as usize).copied().unwrap_or(0);
+        let ahead = self.ahead.get((ring / 32) as usize).is_some_and(|w| (w >> (ring % 32)) & 1 == 1);
+        let side = if ahead { Side::Ahead } else { Side::Behind };
+        let bucket = self.space.central().bucket(dwell);
+        self.space.row(pattern, bucket, side).unwrap_or(self.space.none_index())
+    }
+}
