@@ -126,16 +126,14 @@ fn an_unsafe_step_is_refused_or_substepped_as_the_scene_says() {
 fn good_table() -> String {
     let config = hil::learn::Config::named("paper").unwrap();
     let space = controller::StateSpace::paper(20).unwrap();
-    let fixed = hil::learn::FixedTable::new();
-    let float = hil::learn::FloatTable::new();
+    let fixed = Box::new(hil::learn::FixedTable::new());
+    let float = Box::new(hil::learn::FloatTable::new());
     serde_json::to_string(&hil::table::TableFile::new(
         &config,
         1,
         &plant::Family::fixed(plant::Scene::default()),
         20,
-        space,
-        &fixed,
-        &float,
+        &hil::learn::Tables::Central(hil::learn::Central { space, fixed, float }),
     ))
     .unwrap()
 }

@@ -45,7 +45,7 @@ fn the_draws_are_determined_by_the_seed() {
     let evaluation = config.evaluation(&family, Protocol { test: 4, validation: 2 }).unwrap();
     let r1 = train(&family, &evaluation, &config, 9, |_| {}).unwrap();
     let r2 = train(&family, &evaluation, &config, 9, |_| {}).unwrap();
-    assert_eq!((r1.fixed, r1.float, &r1.curve), (r2.fixed, r2.float, &r2.curve));
+    assert_eq!((&r1.tables, &r1.curve), (&r2.tables, &r2.curve));
     assert_eq!(r1.test, r2.test);
 }
 
@@ -82,7 +82,8 @@ fn a_short_training_beats_the_untrained_table_on_the_test_set() {
     let family = random_start();
     let evaluation = config.evaluation(&family, Protocol { test: 16, validation: 4 }).unwrap();
     let run = train(&family, &evaluation, &config, 1, |_| {}).unwrap();
-    let untrained = evaluation.test.score(run.space, &hil::learn::FixedTable::new()).unwrap();
+    let untrained =
+        evaluation.test.score(run.central().unwrap().space, &hil::learn::FixedTable::new()).unwrap();
     let trained = run.test.shipped;
     assert_eq!(trained.episodes, 16);
     assert!(

@@ -101,7 +101,7 @@ fn exported_q_table_rs_compiles_into_the_controller_and_round_trips() {
     }
     // The compiled controller steps as the host's greedy controller on the JSON table does.
     let (space, fixed, _) = json.load(20).unwrap();
-    assert_eq!(*fixed, *run.fixed);
+    assert_eq!(*fixed, *run.central().unwrap().fixed);
     let mut host = hil::learn::Greedy::new(space, &fixed).unwrap();
     let host_words: Vec<String> = SENSORS
         .iter()

@@ -98,7 +98,7 @@ fn two_boluses_fire_two_neurons_under_peaks_and_threshold() {
 }
 
 /// A central table on a `"threshold"` scene is refused before anything runs, in training and as
-/// `--policy table:`, with the message that central tables read one firing neuron and that the
+/// `--policy table:FILE` of a central table, with the message that central tables read one firing neuron and that the
 /// local controller is the way.
 #[test]
 fn a_central_table_on_a_threshold_scene_is_refused() {
@@ -113,8 +113,10 @@ fn a_central_table_on_a_threshold_scene_is_refused() {
     {
         assert!(text.contains(words), "{text}");
     }
-    // Before the file is even read.
-    let err = Choice::parse("table:/nonexistent/q_table.json", &scene("peaks")).err().unwrap();
+    // A central table file (the shipped firmware table) as `--policy table:` (a local one runs:
+    // hil/tests/local.rs).
+    let shipped = concat!(env!("CARGO_MANIFEST_DIR"), "/firmware/table/q_table.json");
+    let err = Choice::parse(&format!("table:{shipped}"), &scene("peaks")).err().unwrap();
     let ChoiceError::SeveralFiring { cause, .. } = &err else { panic!("{err}") };
     assert!(cause.to_string().contains("local controller"), "{cause}");
     assert!(Choice::parse("human", &scene("peaks")).is_ok());

@@ -8,9 +8,8 @@ use plant::{Family, Scene};
 fn learned(run: &Run) -> String {
     let curve: Vec<u64> = run.curve.iter().map(|r| r.to_bits()).collect();
     format!(
-        "{curve:?} {:?} {:?} {:?} {} {}",
-        run.fixed,
-        run.float,
+        "{curve:?} {:?} {:?} {} {}",
+        run.tables,
         run.visits,
         run.machine_dz.to_bits(),
         run.final_dz.to_bits()
@@ -37,7 +36,7 @@ fn a_restarted_plant_trains_as_a_plant_built_every_episode() {
         let built = train_on(family, &evaluation, &config, 3, None, |_| {}, Ok).unwrap();
         assert_eq!(learned(&restarted), learned(&built), "{:?}", family.ranges());
         assert!(restarted.curve.iter().any(|&r| r != restarted.curve[0]), "the episodes differ");
-        let init = Some((restarted.fixed.as_ref(), restarted.float.as_ref()));
+        let init = Some(&restarted.tables);
         let warm = train_from(family, &evaluation, &config, 4, init, |_| {}).unwrap();
         let warm_built = train_on(family, &evaluation, &config, 4, init, |_| {}, Ok).unwrap();
         assert_eq!(learned(&warm), learned(&warm_built), "warm, {:?}", family.ranges());

@@ -37,11 +37,16 @@ fn a_seed_fully_determines_a_training_run() {
         let b = train(&family, &evaluation, &config, 7, |_| {}).unwrap();
         let c = train(&family, &evaluation, &config, 8, |_| {}).unwrap();
         assert_eq!(a.curve, b.curve, "{}: same seed, same curve", config.name);
-        assert_eq!(a.fixed, b.fixed, "{}: same seed, same fixed table", config.name);
-        assert_eq!(a.float, b.float);
+        assert_eq!(
+            a.central().unwrap().fixed,
+            b.central().unwrap().fixed,
+            "{}: same seed, same fixed table",
+            config.name
+        );
+        assert_eq!(a.central().unwrap().float, b.central().unwrap().float);
         assert_eq!(a.machine_dz.to_bits(), b.machine_dz.to_bits());
         assert_ne!(a.curve, c.curve, "{}: another seed explores differently", config.name);
-        assert_ne!(a.fixed, c.fixed);
+        assert_ne!(a.central().unwrap().fixed, c.central().unwrap().fixed);
         assert_eq!(a.curve.len(), 12);
         assert!(a.human_dz > 9.0, "human window moves the bolus over a period: {}", a.human_dz);
     }
@@ -205,7 +210,7 @@ fn a_table_that_does_not_fit_is_a_clear_error() {
     let dir = tempfile::tempdir().unwrap();
     let (family, evaluation) = paper();
     let run = train(&family, &evaluation, &short("paper", 3), 1, |_| {}).unwrap();
-    let file = TableFile::new(&run.config, run.seed, &family, 20, run.space, &run.fixed, &run.float);
+    let file = TableFile::new(&run.config, run.seed, &family, 20, &run.tables);
     let good = serde_json::to_value(&file).unwrap();
     assert!(simulate_table(dir.path(), &good, &[]).0);
     type Edit = Box<dyn Fn(&mut Value)>;

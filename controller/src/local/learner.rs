@@ -8,8 +8,11 @@
 //! touches. A node decides when a neuron fires in its reach; under the
 //! segment rules it holds its decision while its row stays and is updated
 //! once when the row changes (its reward summed with the discount meanwhile),
-//! under the one-step rule every step. A node whose reach empties closes its
-//! decision into "none", whose value stays 0 (no node decides there).
+//! under the one-step rule every step. A node whose reach empties (the bolus
+//! moved on) bootstraps from a neighbour that still sees a firing neuron: the
+//! reward is the tube's, so every node's values estimate the same return, and
+//! the node that pushed the bolus away is not credited with a tube at rest.
+//! No node decides in "none", whose values stay 0.
 
 use super::reach::Reach;
 use super::{Muscle, NodeSpace};
@@ -51,10 +54,12 @@ pub struct NodeLearner<V, const S: usize, const R: usize> {
     reach: Reach<R>,
     rule: NodeRule,
     decisions: [Decision<V>; R],
+    /// The decisions that end this step, while the next ones are taken.
+    closing: [Decision<V>; R],
     /// Nodes with an open decision.
     open: [u32; BUS_WORDS],
     open_words: usize,
-    /// Updates so far of each (row, muscle), for `Rate::Visits`.
+    /// Updates so far of each (row, muscle), saturating: `Rate::Visits`'s counts.
     visits: [[u16; 2]; S],
     actuator: ActuatorWord,
 }
@@ -87,6 +92,7 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
             reach: Reach::new(space)?,
             rule,
             decisions: [closed; R],
+            closing: [closed; R],
             open: [0; BUS_WORDS],
             open_words: 0,
             visits: [[0; 2]; S],
@@ -102,6 +108,11 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
     /// The node space.
     pub const fn space(&self) -> &NodeSpace {
         self.reach.space()
+    }
+
+    /// Updates so far of row `row`'s decisions (both muscles, each count saturating at `u16::MAX`).
+    pub fn updates(&self, row: usize) -> u32 {
+        self.visits.get(row).map_or(0, |&[relax, contract]| u32::from(relax) + u32::from(contract))
     }
 
     /// Starts an episode: forgets every dwell and every open decision (the table stays).
@@ -163,10 +174,9 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
         let words = self.open_words;
         let open = self.open;
         for node in set_bits(open.get(..words).unwrap_or(&[])) {
-            let row = self.reach.row(node);
             if let Some(mut d) = self.decisions.get(node as usize).copied() {
                 accrue(&mut d, reward, params);
-                let next = self.table.max_value(row).unwrap_or(V::ZERO);
+                let next = self.next_value(node, Bootstrap::Max);
                 self.close(d, next, params);
             }
         }
@@ -181,17 +191,14 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
     fn close(&mut self, d: Decision<V>, next: V, params: &Params<V>) {
         let row = usize::from(d.row);
         let target = d.sum.add(d.discount.mul(next));
+        let slot = self.visits.get_mut(row).and_then(|r| r.get_mut(d.muscle as usize));
+        let visited = slot.map_or(0, |n| {
+            let before = *n;
+            *n = n.saturating_add(1);
+            before
+        });
         let alpha = match self.rule {
-            NodeRule::Segments(_, Rate::Visits) => {
-                match self.visits.get_mut(row).and_then(|r| r.get_mut(d.muscle as usize)) {
-                    Some(n) => {
-                        let visited = *n;
-                        *n = n.saturating_add(1);
-                        crate::rule::visit_rate(params.alpha, visited)
-                    }
-                    None => params.alpha,
-                }
-            }
+            NodeRule::Segments(_, Rate::Visits) => crate::rule::visit_rate(params.alpha, visited),
             _ => params.alpha,
         };
         // Rows come from the reach, which stays below count() <= S.
@@ -217,49 +224,90 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
         self.open = [0; BUS_WORDS];
         self.open_words = 0;
         self.actuator.set_low(0);
+        // The step's decisions are taken together: first every node's reward and hold, then (the
+        // one-step rule) the updates, the new decisions, and (the segment rules, whose SARSA
+        // target is the next decision) the updates.
+        let (mut closing, mut deciding) = ([0u32; BUS_WORDS], [0u32; BUS_WORDS]);
         for node in set_bits(visit.get(..words).unwrap_or(&[])) {
             let row = self.reach.row(node);
-            let was_open = previous.get((node / 32) as usize).is_some_and(|w| (w >> (node % 32)) & 1 == 1);
-            let mut held = None;
-            if was_open {
+            if has(&previous, node) {
                 if let Some(d) = self.decisions.get_mut(node as usize) {
                     accrue(d, reward, params);
-                    held = Some(*d);
+                    let d = *d;
+                    if matches!(self.rule, NodeRule::Segments(..)) && usize::from(d.row) == row {
+                        self.keep(node, d);
+                        continue;
+                    }
+                    if let Some(slot) = self.closing.get_mut(node as usize) {
+                        *slot = d;
+                    }
+                    mark(&mut closing, node);
                 }
             }
-            let muscle = match (self.rule, held) {
-                (NodeRule::Segments(..), Some(d)) if usize::from(d.row) == row => {
-                    self.keep(node, d);
-                    d.muscle
-                }
-                (rule, held) => {
-                    if let (NodeRule::OneStep, Some(d)) = (rule, held) {
-                        // The one-step rule: updated before this step's choice, as the central one.
-                        let next = self.table.max_value(row).unwrap_or(V::ZERO);
-                        self.close(d, next, params);
-                    }
-                    let muscle =
-                        if row == none { Muscle::Relax } else { self.decide(node, row, &mut choice) };
-                    if let (NodeRule::Segments(bootstrap, _), Some(d)) = (rule, held) {
-                        let next = match bootstrap {
-                            Bootstrap::Sarsa => self.table.value(row, muscle),
-                            Bootstrap::Max => self.table.max_value(row),
-                        };
-                        self.close(d, next.unwrap_or(V::ZERO), params);
-                    }
-                    if row != none {
-                        // Rows are below count() <= MAX_NODE_ROWS (241): they fit a u16.
-                        let d = Decision { row: row as u16, muscle, sum: V::ZERO, discount: V::ONE };
-                        self.keep(node, d);
-                    }
-                    muscle
-                }
-            };
-            if muscle.contracts() {
+            if row != none {
+                mark(&mut deciding, node);
+            }
+        }
+        if self.rule == NodeRule::OneStep {
+            self.close_all(&closing, words, params);
+        }
+        for node in set_bits(deciding.get(..words).unwrap_or(&[])) {
+            let row = self.reach.row(node);
+            let muscle = self.decide(node, row, &mut choice);
+            // Rows are below count() <= MAX_NODE_ROWS (241): they fit a u16.
+            self.keep(node, Decision { row: row as u16, muscle, sum: V::ZERO, discount: V::ONE });
+        }
+        if self.rule != NodeRule::OneStep {
+            self.close_all(&closing, words, params);
+        }
+        for node in set_bits(self.open.get(..self.open_words).unwrap_or(&[])) {
+            if self.decisions.get(node as usize).is_some_and(|d| d.muscle.contracts()) {
                 self.actuator.set(node);
             }
         }
         &self.actuator
+    }
+
+    /// Updates every decision of `closing` (a plane of `words` words) from what its node sees now.
+    fn close_all(&mut self, closing: &[u32; BUS_WORDS], words: usize, params: &Params<V>) {
+        for node in set_bits(closing.get(..words).unwrap_or(&[])) {
+            if let Some(d) = self.closing.get(node as usize).copied() {
+                let next = self.next_value(node, self.bootstrap());
+                self.close(d, next, params);
+            }
+        }
+    }
+
+    /// What the segment rules bootstrap from (the one-step rule: the best value).
+    fn bootstrap(&self) -> Bootstrap {
+        match self.rule {
+            NodeRule::Segments(bootstrap, _) => bootstrap,
+            NodeRule::OneStep => Bootstrap::Max,
+        }
+    }
+
+    /// The value a closing decision of node `node` bootstraps from: its row's (SARSA: its open
+    /// decision's) value now. A node whose reach has emptied hands over to a neighbour that still
+    /// sees a firing neuron (ring + 1, else ring - 1): the reward is the tube's, so any node's
+    /// value estimates the same return, and a node that leaves the bolus behind it is not
+    /// credited with the return of a tube at rest (0) for having moved it. Nothing firing near
+    /// either: 0.
+    fn next_value(&self, node: u32, bootstrap: Bootstrap) -> V {
+        let rings = self.space().rings();
+        let none = self.space().none_index();
+        for m in [node, (node + 1) % rings, (node + rings - 1) % rings] {
+            let row = self.reach.row(m);
+            if row == none {
+                continue;
+            }
+            let open = self.decisions.get(m as usize).filter(|_| has(&self.open, m));
+            let value = match (bootstrap, open) {
+                (Bootstrap::Sarsa, Some(d)) => self.table.value(row, d.muscle),
+                _ => self.table.max_value(row),
+            };
+            return value.unwrap_or(V::ZERO);
+        }
+        V::ZERO
     }
 
     /// Node `node`'s decision in row `row`.
@@ -283,6 +331,18 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
             *bits |= 1 << (node % 32);
             self.open_words = self.open_words.max(w + 1);
         }
+    }
+}
+
+/// Whether node `node` is in `plane`.
+fn has(plane: &[u32; BUS_WORDS], node: u32) -> bool {
+    plane.get((node / 32) as usize).is_some_and(|w| (w >> (node % 32)) & 1 == 1)
+}
+
+/// Puts node `node` in `plane`.
+fn mark(plane: &mut [u32; BUS_WORDS], node: u32) {
+    if let Some(w) = plane.get_mut((node / 32) as usize) {
+        *w |= 1 << (node % 32);
     }
 }
 

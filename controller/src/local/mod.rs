@@ -31,7 +31,7 @@ pub use policy::NodePolicy;
 use crate::bus::Side;
 use crate::state::{StateSpace, MAX_DWELL_BUCKETS};
 use crate::table::Action;
-use crate::window::WINDOW_LEN;
+use crate::window::{Window, WINDOW_LEN};
 
 /// A node's action: its own ring's muscle.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
@@ -47,6 +47,8 @@ pub enum Muscle {
 impl Muscle {
     /// Actions per node row.
     pub const COUNT: usize = 2;
+    /// Both, in column order.
+    pub const ALL: [Muscle; Muscle::COUNT] = [Muscle::Relax, Muscle::Contract];
 
     /// The action of column `index`, `None` past the last.
     pub const fn from_index(index: usize) -> Option<Muscle> {
@@ -260,6 +262,22 @@ impl NodeSpace {
             }
             _ => None,
         }
+    }
+}
+
+impl NodeSpace {
+    /// What node row `row` does under the central policy `windows` (the window of each row of
+    /// [`NodeSpace::central`]): contract iff the window of its nearest neuron's row, placed
+    /// around any neuron of its reach, covers the node (bit `2 - d` for the neuron at offset
+    /// d). "none" relaxes. `None` if `windows` is short of the row.
+    pub fn central_muscle(&self, row: usize, windows: &[Window]) -> Option<Muscle> {
+        let Some((central, pattern)) = self.central_row(row) else {
+            return Some(Muscle::Relax);
+        };
+        let window = windows.get(central)?;
+        // Bit k of the pattern is offset k - 2, answered by window bit 4 - k.
+        let answered = (0..WINDOW_LEN).any(|k| (pattern >> k) & 1 == 1 && window.bit(WINDOW_LEN - 1 - k));
+        Some(Muscle::from_bool(answered))
     }
 }
 

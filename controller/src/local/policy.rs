@@ -6,7 +6,7 @@ use super::{Muscle, NodeSpace};
 use crate::bus::{set_bits, ActuatorWord, SensorWord};
 use crate::table::QTable;
 use crate::value::QValue;
-use crate::window::{Window, WINDOW_LEN};
+use crate::window::Window;
 
 /// A greedy node policy over `S` rows for a tube of at most `R` rings.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -46,14 +46,8 @@ impl<const S: usize, const R: usize> NodePolicy<S, R> {
     /// exactly the central union). `None` if `windows` is short of a row.
     pub fn from_central(space: NodeSpace, windows: &[Window]) -> Option<Self> {
         let mut actions = [Muscle::Relax; S];
-        for (row, action) in actions.iter_mut().enumerate().take(space.none_index()) {
-            if let Some((central, pattern)) = space.central_row(row) {
-                let window = windows.get(central)?;
-                // Bit k of the pattern is offset k - 2, answered by window bit 4 - k.
-                let answered =
-                    (0..WINDOW_LEN).any(|k| (pattern >> k) & 1 == 1 && window.bit(WINDOW_LEN - 1 - k));
-                *action = Muscle::from_bool(answered);
-            }
+        for (row, action) in actions.iter_mut().enumerate().take(space.count()) {
+            *action = space.central_muscle(row, windows)?;
         }
         NodePolicy::from_actions(space, actions)
     }

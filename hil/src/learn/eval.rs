@@ -87,6 +87,12 @@ impl EpisodeSet {
         Ok(Score::of(&self.greedy_dz(space, table)?, &self.human_dz))
     }
 
+    /// The score of either controller's fixed-point table: [`EpisodeSet::score`] of a central one.
+    pub fn score_of(&self, tables: &super::Tables) -> Result<Score, TrainError> {
+        let dz = self.starts.iter().map(|s| tables.greedy_dz(s)).collect::<Result<Vec<_>, _>>()?;
+        Ok(Score::of(&dz, &self.human_dz))
+    }
+
     /// Mean human dz.
     pub fn human_mean(&self) -> f64 {
         mean(&self.human_dz)

@@ -2,8 +2,9 @@
 
 use crate::learn::study::Study;
 use crate::learn::Run;
+use crate::learn::Tables;
 use crate::output::{json, OutputError, Results};
-use crate::table::{policy_map, TableFile};
+use crate::table::TableFile;
 use crate::viz::plots::{bin_size, binned, curve_rows, draw_learning, Band, GreedyCurves};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -111,23 +112,28 @@ pub fn write_run(results: &mut Results, dir: &Path, run: &Run, rings: u32) -> Re
     );
     draw_learning(&svg, &title, &greedy, bin, &binned(&run.curve, bin), None)?;
     files.push(results.dir().join(dir).join("learning_curve.svg").display().to_string());
-    let table = TableFile::new(&run.config, run.seed, &run.family, rings, run.space, &run.fixed, &run.float);
+    let table = TableFile::new(&run.config, run.seed, &run.family, rings, &run.tables);
     write(results, dir, "q_table.json", &json(&dir.join("q_table.json"), &table)?, &mut files)?;
     write(results, dir, "q_table.rs", &table.rust_source(), &mut files)?;
-    write(results, dir, "q_policy.rs", &table.policy_source_of(run.space, &run.fixed), &mut files)?;
-    let policy = policy_map(run.space, &run.fixed);
-    let names = crate::table::state_names(run.space);
+    let policy_source = match &run.tables {
+        Tables::Central(c) => table.policy_source_of(c.space, &c.fixed),
+        Tables::Local(l) => table.node_policy_source(l),
+    };
+    write(results, dir, "q_policy.rs", &policy_source, &mut files)?;
+    let policy = run.tables.policy_map();
+    let names = run.tables.state_names();
     let visits: BTreeMap<String, u64> = names.iter().cloned().zip(run.visits.iter().copied()).collect();
-    let human_window = controller::Window::HUMAN.to_string();
+    let human = run.tables.human_policy();
     // Keyed by the row's label with its dwell range ("dwell 8-31"), for people to read.
-    let labels: BTreeMap<String, String> =
-        names.iter().cloned().zip(crate::table::state_labels(run.space)).collect();
-    let differs_from_human = policy
+    let labels: BTreeMap<String, String> = names.iter().cloned().zip(run.tables.state_labels()).collect();
+    let differs_from_human = names
         .iter()
-        .filter(|(s, w)| {
-            **w != human_window && s.as_str() != "none" && visits.get(*s).copied().unwrap_or(0) > 0
+        .zip(&human)
+        .filter_map(|(s, h)| {
+            let w = policy.get(s)?;
+            (w != h && s.as_str() != "none" && visits.get(s).copied().unwrap_or(0) > 0)
+                .then(|| (labels.get(s).unwrap_or(s).clone(), w.clone()))
         })
-        .map(|(s, w)| (labels.get(s).unwrap_or(s).clone(), w.clone()))
         .collect();
     let set = |episodes, seed| SetInfo { episodes, seed: format!("{seed:#x}") };
     let mut summary = Summary {

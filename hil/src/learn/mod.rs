@@ -12,14 +12,17 @@ pub mod eval;
 pub mod files;
 pub mod pair;
 pub mod study;
+pub mod tables;
+mod training;
 pub mod verify;
 
 pub use config::{
-    config_names, one_firing, Config, ConfigError, ConfigFileError, EpisodePlan, Overrides, ScheduleKind,
-    SeveralFiring, StateKind, Update,
+    config_names, one_firing, Config, ConfigError, ConfigFileError, ControllerKind, EpisodePlan, Overrides,
+    ScheduleKind, SeveralFiring, StateKind, Update,
 };
 pub use eval::{EpisodeSet, Evaluation, Protocol, Score};
-pub use pair::Pair;
+pub use pair::{LocalPair, Pair};
+pub use tables::{Central, Local, NodeFixed, NodeFloat, NodeGreedy, Tables};
 
 use crate::sil::policy::FixedPolicy;
 use crate::sil::{run_episode, BusController};
@@ -71,6 +74,20 @@ pub enum TrainError {
     /// The LAMMPS plant could not be set up.
     #[error(transparent)]
     Lammps(#[from] plant::lammps::LammpsError),
+    /// A local table on a tube it cannot run on.
+    #[error("a local table runs on a tube of 5 to {} rings; the scene has {rings}", controller::MAX_RINGS)]
+    LocalRings {
+        /// The scene's rings.
+        rings: u32,
+    },
+    /// A starting table of the other controller.
+    #[error("the starting table is a {table} table; the configuration trains a {config} controller (controller = \"{config}\")")]
+    InitKind {
+        /// The starting table's controller.
+        table: ControllerKind,
+        /// The configuration's.
+        config: ControllerKind,
+    },
 }
 
 /// A fixed table on the controller side of the bus, acting greedily.
@@ -158,14 +175,11 @@ pub struct Run {
     pub config: Config,
     /// The seed of the exploration RNG.
     pub seed: u64,
-    /// The state space.
-    pub space: StateSpace,
     /// Mean reward per step of each training episode (the learning curve).
     pub curve: Vec<f64>,
-    /// The trained fixed-point table.
-    pub fixed: Box<FixedTable>,
-    /// The f64 table trained in lockstep on the same transitions.
-    pub float: Box<FloatTable>,
+    /// The trained fixed-point table (the kept one) and the f64 table trained in lockstep on the
+    /// same transitions, with their rows.
+    pub tables: Tables,
     /// Fixed vs float over training.
     pub lockstep: Vec<Lockstep>,
     /// Greedy ratio over training.
@@ -204,6 +218,11 @@ impl Run {
     pub fn ratio(&self) -> f64 {
         self.test.shipped.ratio
     }
+
+    /// The central tables, if the run trained the central controller.
+    pub fn central(&self) -> Option<&Central> {
+        self.tables.central()
+    }
 }
 
 /// How many lockstep/greedy checkpoints a run records.
@@ -232,10 +251,10 @@ pub fn train_from(
     evaluation: &Evaluation,
     config: &Config,
     seed: u64,
-    init: Option<(&FixedTable, &FloatTable)>,
+    init: Option<&Tables>,
     progress: impl FnMut(u32),
 ) -> Result<Run, TrainError> {
-    train_with(family, evaluation, config, seed, init, progress, Restarted(None))
+    training::train_with(family, evaluation, config, seed, init, progress, Restarted(None))
 }
 
 /// [`train_from`] with the training episodes run on the plant `episode_plant` makes from each
@@ -247,16 +266,16 @@ pub fn train_on<P: Plant>(
     evaluation: &Evaluation,
     config: &Config,
     seed: u64,
-    init: Option<(&FixedTable, &FloatTable)>,
+    init: Option<&Tables>,
     progress: impl FnMut(u32),
     episode_plant: impl FnMut(Oesophagus) -> Result<P, TrainError>,
 ) -> Result<Run, TrainError> {
     let plants = Mapped { make: episode_plant, plant: None };
-    train_with(family, evaluation, config, seed, init, progress, plants)
+    training::train_with(family, evaluation, config, seed, init, progress, plants)
 }
 
 /// Where the training episodes' plants come from.
-trait EpisodePlants {
+pub(crate) trait EpisodePlants {
     type Plant: Plant;
 
     /// The plant of the next episode, at the start of `scene` (`None`: a
@@ -305,120 +324,6 @@ impl<P: Plant, F: FnMut(Oesophagus) -> Result<P, TrainError>> EpisodePlants for 
     }
 }
 
-/// The training run of [`train_from`] and [`train_on`], on the episode plants `plants`.
-fn train_with<E: EpisodePlants>(
-    family: &Family,
-    evaluation: &Evaluation,
-    config: &Config,
-    seed: u64,
-    init: Option<(&FixedTable, &FloatTable)>,
-    mut progress: impl FnMut(u32),
-    mut plants: E,
-) -> Result<Run, TrainError> {
-    // The one place the scenes get the sensor the state reads (training, and so the provenance).
-    let family = &config.sensing(family)?;
-    one_firing(family.base())?;
-    let sensor = family.base().sensor;
-    let sets = [&evaluation.validation, &evaluation.test];
-    if sets.iter().flat_map(|set| set.starts.first()).any(|start| start.scene().sensor != sensor) {
-        return Err(TrainError::Sensor { state: config.state.clone() });
-    }
-    let base = Oesophagus::new(family.base())?;
-    let start = &base;
-    let rings = start.scene().rings;
-    let space = config.validate(rings)?;
-    let human = human_dz(start)?;
-    let validation = &evaluation.validation;
-    let validation_human = validation.human_mean();
-    let mut scenes = training_scenes(family, seed);
-    let pair = match init {
-        Some((fixed, float)) => Pair::warm(space, seed, config.episode(0), fixed, float),
-        None => Pair::new(space, seed, config.episode(0)),
-    };
-    let mut pair = pair.ok_or(TrainError::SpaceTooLarge { rows: space.count() })?;
-    let steps = start.scene().steps;
-    let mut curve = Vec::with_capacity(config.episodes as usize);
-    let mut lockstep = Vec::new();
-    let mut checkpoints = Vec::new();
-    let mut visits = vec![0u64; space.count()];
-    let every = (config.episodes / CHECKPOINTS).max(1);
-    let evaluate_every = config.episodes.checked_div(config.evaluations).map(|e| e.max(1));
-    let mut kept: Option<(f64, u32, Box<FixedTable>, Box<FloatTable>)> = None;
-    let clock = std::time::Instant::now();
-    for episode in 0..config.episodes {
-        let scene = scenes.as_mut().map(|draws| draws.next().unwrap_or_else(|| family.base().clone()));
-        let plant = plants.start(scene.as_ref(), start)?;
-        let mut total = 0.0;
-        driver::run_planned(config, episode, true, plant, &mut pair, |moment| {
-            if let Some(step) = moment.step {
-                if let Some(v) = visits.get_mut(step.state) {
-                    *v += 1;
-                }
-                total += moment.reward;
-            }
-        })?;
-        curve.push(total / f64::from(steps.max(1)));
-        let done = episode + 1;
-        if done % every == 0 || done == config.episodes {
-            lockstep.push(compare(done, space, pair.fixed(), pair.float(), &visits));
-            let mean_dz = validation.score(space, pair.fixed())?.mean_dz;
-            checkpoints.push(Checkpoint { episode: done, ratio: mean_dz / validation_human, mean_dz });
-        }
-        if evaluate_every.is_some_and(|e| done % e == 0) && done < config.episodes {
-            let dz = validation.score(space, pair.fixed())?.mean_dz;
-            if kept.as_ref().is_none_or(|(best, ..)| dz > *best) {
-                kept = Some((dz, done, Box::new(*pair.fixed()), Box::new(*pair.float())));
-            }
-        }
-        progress(done);
-    }
-    let seconds = clock.elapsed().as_secs_f64();
-    // The last episode's plant goes before the evaluations (a LAMMPS plant holds a process).
-    drop(plants);
-    let final_dz = greedy_dz(start, space, pair.fixed())?;
-    let final_validation = if kept.is_some() { validation.score(space, pair.fixed())?.mean_dz } else { 0.0 };
-    let (kept_episode, kept_fixed, kept_float) = match kept {
-        Some((dz, episode, f, d)) if dz > final_validation => (episode, f, d),
-        _ => (config.episodes, Box::new(*pair.fixed()), Box::new(*pair.float())),
-    };
-    let machine_dz = greedy_dz(start, space, &kept_fixed)?;
-    let selection = if config.evaluations == 0 {
-        "the final table (no snapshot chosen)".to_string()
-    } else {
-        format!(
-            "the best of {} greedy evaluations on the validation set ({} episodes, seed {:#x}) and the \
-             final table, by mean dz: episode {kept_episode}",
-            config.evaluations,
-            validation.starts.len(),
-            eval::VALIDATION_SEED
-        )
-    };
-    let shipped = evaluation.test.score(space, &kept_fixed)?;
-    let final_table =
-        if kept_episode == config.episodes { shipped } else { evaluation.test.score(space, pair.fixed())? };
-    Ok(Run {
-        config: config.clone(),
-        seed,
-        space,
-        curve,
-        fixed: kept_fixed,
-        float: kept_float,
-        lockstep,
-        checkpoints,
-        visits,
-        family: family.clone(),
-        machine_dz,
-        final_dz,
-        kept_episode,
-        human_dz: human,
-        selection,
-        test: TestReport { shipped, final_table },
-        validation_episodes: validation.starts.len(),
-        seconds,
-        steps,
-    })
-}
-
 /// The scenes of run `seed`'s training episodes, one per episode, drawn from
 /// an RNG seeded with `seed ^ TRAIN_SCENE_SALT` (so they do not depend on
 /// the exploration); `None` for a fixed family (every episode is its scene).
@@ -435,28 +340,37 @@ pub fn compare(
     float: &FloatTable,
     visits: &[u64],
 ) -> Lockstep {
-    let mut max_q_difference = 0.0f64;
-    let (mut agree, mut visited, mut visited_agree) = (0usize, 0usize, 0usize);
-    for s in 0..space.count() {
-        for a in 0..Window::COUNT {
-            if let Some(w) = Window::from_index(a) {
-                let d = (fixed.value_f64(s, w).unwrap_or(0.0) - float.value_f64(s, w).unwrap_or(0.0)).abs();
-                max_q_difference = max_q_difference.max(d);
+    let rows = (0..space.count()).map(|s| {
+        let d = (0..Window::COUNT).filter_map(Window::from_index).fold(0.0f64, |d, w| {
+            d.max((fixed.value_f64(s, w).unwrap_or(0.0) - float.value_f64(s, w).unwrap_or(0.0)).abs())
+        });
+        (d, fixed.greedy(s) == float.greedy(s))
+    });
+    Lockstep::of(episode, rows, visits)
+}
+
+impl Lockstep {
+    /// The lockstep of rows given as (largest |Q_fixed - Q_float|, greedy actions agree), in row
+    /// order, with `visits` per row.
+    pub fn of(episode: u32, rows: impl Iterator<Item = (f64, bool)>, visits: &[u64]) -> Lockstep {
+        let mut max_q_difference = 0.0f64;
+        let (mut count, mut agree, mut visited, mut visited_agree) = (0usize, 0usize, 0usize, 0usize);
+        for (s, (d, same)) in rows.enumerate() {
+            max_q_difference = max_q_difference.max(d);
+            count += 1;
+            agree += usize::from(same);
+            if visits.get(s).copied().unwrap_or(0) > 0 {
+                visited += 1;
+                visited_agree += usize::from(same);
             }
         }
-        let same = fixed.greedy(s) == float.greedy(s);
-        agree += usize::from(same);
-        if visits.get(s).copied().unwrap_or(0) > 0 {
-            visited += 1;
-            visited_agree += usize::from(same);
+        let share = |n: usize, d: usize| if d == 0 { 1.0 } else { n as f64 / d as f64 };
+        Lockstep {
+            episode,
+            max_q_difference,
+            greedy_agreement: share(agree, count),
+            visited_states: visited,
+            visited_agreement: share(visited_agree, visited),
         }
-    }
-    let share = |n: usize, d: usize| if d == 0 { 1.0 } else { n as f64 / d as f64 };
-    Lockstep {
-        episode,
-        max_q_difference,
-        greedy_agreement: share(agree, space.count()),
-        visited_states: visited,
-        visited_agreement: share(visited_agree, visited),
     }
 }

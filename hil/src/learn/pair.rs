@@ -4,11 +4,13 @@
 //! one closed loop ([`crate::run_episode`]).
 
 use super::config::EpisodePlan;
+use super::tables::{node_step, Local, NodeFixed, NodeFloat};
 use super::{FixedTable, FloatTable};
 use crate::sil::BusController;
 use controller::rand_core::SeedableRng;
 use controller::{
-    Controller, DefaultFixed, Params, QTable, QValue, SensorWord, Session, StateSpace, Step, MAX_STATES,
+    Controller, DefaultFixed, NodeLearner, NodeSpace, Params, QTable, QValue, SensorWord, Session,
+    StateSpace, Step, MAX_NODE_ROWS, MAX_RINGS, MAX_STATES,
 };
 use plant::BlowUp;
 use rand_pcg::Pcg32;
@@ -65,6 +67,11 @@ impl Pair {
         self.float_params = plan.params();
     }
 
+    /// The state space.
+    pub fn space(&self) -> StateSpace {
+        *self.fixed.controller().space()
+    }
+
     /// The fixed-point table (the one exported and run on target).
     pub fn fixed(&self) -> &FixedTable {
         self.fixed.controller().table()
@@ -98,6 +105,84 @@ impl BusController for Pair {
     fn end(&mut self, sensor: SensorWord, reward: f64) -> Result<(), BlowUp> {
         self.fixed.end(sensor, DefaultFixed::from_f64(reward));
         self.float.end_episode(sensor, reward, &self.float_params);
+        Ok(())
+    }
+}
+
+/// The local learner on the bus: the fixed-point node learner decides every node's muscle
+/// (epsilon-greedy), the f64 one follows on the very same transitions, as [`Pair`] does.
+pub struct LocalPair {
+    fixed: Box<NodeLearner<DefaultFixed, MAX_NODE_ROWS, { MAX_RINGS as usize }>>,
+    float: Box<NodeLearner<f64, MAX_NODE_ROWS, { MAX_RINGS as usize }>>,
+    rng: Pcg32,
+    plan: EpisodePlan,
+}
+
+impl LocalPair {
+    /// Node tables over `space` starting from `init` (zeros when `None`), the exploration RNG
+    /// seeded with `seed`, updated by `plan`'s rule; `None` if that rule holds central windows.
+    pub fn new(
+        space: NodeSpace,
+        seed: u64,
+        plan: EpisodePlan,
+        init: Option<(&NodeFixed, &NodeFloat)>,
+    ) -> Option<LocalPair> {
+        let (fixed, float) = init.map_or((QTable::new(), QTable::new()), |(f, d)| (*f, *d));
+        Some(LocalPair {
+            fixed: Box::new(NodeLearner::new(space, fixed, plan.exploration)?),
+            float: Box::new(NodeLearner::new(space, float, plan.exploration)?),
+            rng: Pcg32::seed_from_u64(seed),
+            plan,
+        })
+    }
+
+    /// The tables now.
+    pub fn tables(&self) -> Local {
+        Local {
+            space: *self.fixed.space(),
+            fixed: Box::new(*self.fixed.table()),
+            float: Box::new(*self.float.table()),
+        }
+    }
+
+    /// Updates so far per node row.
+    pub fn visits(&self) -> Vec<u64> {
+        (0..self.fixed.space().count()).map(|row| u64::from(self.fixed.updates(row))).collect()
+    }
+}
+
+impl crate::learn::driver::Learner for LocalPair {
+    /// A greedy episode (`None`) keeps the last plan.
+    fn begin(&mut self, _episode: u32, plan: Option<EpisodePlan>) -> Result<(), BlowUp> {
+        if let Some(plan) = plan {
+            self.plan = plan;
+        }
+        self.fixed.reset();
+        self.float.reset();
+        Ok(())
+    }
+}
+
+impl BusController for LocalPair {
+    type Error = BlowUp;
+
+    fn step(&mut self, sensor: &SensorWord, reward: f64) -> Result<Step, BlowUp> {
+        let (pf, pd) = (self.plan.params(), self.plan.params());
+        let act = *self.fixed.learn_step(
+            sensor,
+            DefaultFixed::from_f64(reward),
+            &pf,
+            self.plan.epsilon,
+            &mut self.rng,
+        );
+        self.float.follow_step(sensor, reward, &pd, &act);
+        Ok(node_step(act))
+    }
+
+    fn end(&mut self, sensor: SensorWord, reward: f64) -> Result<(), BlowUp> {
+        let (pf, pd) = (self.plan.params(), self.plan.params());
+        self.fixed.end_episode(&sensor, DefaultFixed::from_f64(reward), &pf);
+        self.float.end_episode(&sensor, reward, &pd);
         Ok(())
     }
 }

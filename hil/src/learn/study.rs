@@ -149,7 +149,7 @@ impl Study {
                     },
                     kept_episode: r.kept_episode,
                     seconds: r.seconds,
-                    policy: crate::table::policy_map(r.space, &r.fixed),
+                    policy: r.tables.policy_map(),
                 })
                 .collect(),
             median: quantile(&ratios, 0.5),

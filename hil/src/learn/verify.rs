@@ -8,9 +8,9 @@
 //! learner follows on the same transitions; the largest |Q difference| and
 //! the share of states whose greedy windows agree, over training.
 
-use crate::learn::{FixedTable, FloatTable, Lockstep};
+use crate::learn::{Lockstep, Tables};
 use crate::table::state_names;
-use controller::{StateSpace, Window};
+use controller::{Muscle, Window};
 use serde::Serialize;
 
 /// One fixed-point step of the exported format (2^-24).
@@ -48,32 +48,60 @@ pub struct TableCheck {
     pub lsb: f64,
 }
 
-/// Compares the greedy windows of `fixed` and `float` in every state of `space`.
-pub fn check_tables(space: StateSpace, fixed: &FixedTable, float: &FloatTable) -> TableCheck {
-    let names = state_names(space);
+/// The exported fixed-point table against its f64 twin, row by row (either controller).
+pub fn check_tables(tables: &Tables) -> TableCheck {
+    match tables {
+        Tables::Central(c) => {
+            let windows: Vec<Window> = (0..Window::COUNT).filter_map(Window::from_index).collect();
+            let rows = (0..c.space.count()).map(|s| Row {
+                fixed: windows.iter().map(|&w| c.fixed.value_f64(s, w).unwrap_or(0.0)).collect(),
+                float: windows.iter().map(|&w| c.float.value_f64(s, w).unwrap_or(0.0)).collect(),
+                fixed_best: c.fixed.greedy(s).map(|w| w.to_string()).unwrap_or_default(),
+                float_best: c.float.greedy(s).map(|w| w.to_string()).unwrap_or_default(),
+            });
+            check_rows(state_names(c.space), rows)
+        }
+        Tables::Local(l) => {
+            let muscle =
+                |i: Option<usize>| i.and_then(Muscle::from_index).unwrap_or_default().name().to_string();
+            let rows = (0..l.space.count()).map(|s| Row {
+                fixed: Muscle::ALL.iter().map(|&m| l.fixed.value_f64(s, m).unwrap_or(0.0)).collect(),
+                float: Muscle::ALL.iter().map(|&m| l.float.value_f64(s, m).unwrap_or(0.0)).collect(),
+                fixed_best: muscle(l.fixed.greedy_index(s)),
+                float_best: muscle(l.float.greedy_index(s)),
+            });
+            check_rows(crate::learn::tables::node_names(l.space), rows)
+        }
+    }
+}
+
+/// One row of both tables: values by action and the greedy action's name.
+struct Row {
+    fixed: Vec<f64>,
+    float: Vec<f64>,
+    fixed_best: String,
+    float_best: String,
+}
+
+fn check_rows(names: Vec<String>, rows: impl Iterator<Item = Row>) -> TableCheck {
     let mut states = Vec::new();
     let mut max_q_difference = 0.0f64;
-    for (s, name) in names.iter().enumerate() {
-        let mut values: Vec<f64> =
-            (0..Window::COUNT).filter_map(|a| float.value_f64(s, Window::from_index(a)?)).collect();
-        for a in 0..Window::COUNT {
-            if let Some(w) = Window::from_index(a) {
-                let d = (fixed.value_f64(s, w).unwrap_or(0.0) - float.value_f64(s, w).unwrap_or(0.0)).abs();
-                max_q_difference = max_q_difference.max(d);
-            }
+    for (name, row) in names.iter().zip(rows) {
+        for (a, b) in row.fixed.iter().zip(&row.float) {
+            max_q_difference = max_q_difference.max((a - b).abs());
         }
+        let mut values = row.float.clone();
         values.sort_by(|a, b| b.total_cmp(a));
         let float_gap = match values.as_slice() {
             [a, b, ..] => a - b,
             _ => f64::INFINITY,
         };
-        let (fw, dw) = (fixed.greedy(s), float.greedy(s));
         states.push(StateCheck {
             state: name.clone(),
-            fixed: fw.map(|w| w.to_string()).unwrap_or_default(),
-            float: dw.map(|w| w.to_string()).unwrap_or_default(),
+            agree: row.fixed_best == row.float_best,
+            fixed: row.fixed_best,
+            float: row.float_best,
             float_gap,
-            agree: fw == dw,
         });
     }
     TableCheck {

@@ -251,8 +251,7 @@ fn conversation(options: &SweepOptions) -> Result<Vec<Message>, PilError> {
     let (space, start): (StateSpace, Message) = match options.mode {
         Mode::Greedy => {
             let file = TableFile::read(&options.table).map_err(PilError::TableRead)?;
-            let (space, _, _) = file
-                .load(options.rings)
+            let (space, _, _) = super::fitting(&file, options.rings)
                 .map_err(|why| PilError::TableFit { path: options.table.clone(), why })?;
             (space, start_message(None))
         }

@@ -269,8 +269,8 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
     let (space, mut twin, table_name, fixed) = match options.mode {
         Mode::Greedy => {
             let file = TableFile::read(&options.table).map_err(PilError::TableRead)?;
-            let (space, fixed, _) =
-                file.load(rings).map_err(|why| PilError::TableFit { path: options.table.clone(), why })?;
+            let (space, fixed, _) = fitting(&file, rings)
+                .map_err(|why| PilError::TableFit { path: options.table.clone(), why })?;
             let twin = Twin::greedy(space, &fixed).ok_or(PilError::SpaceTooLarge { rows: space.count() })?;
             (space, twin, Some(options.table.display().to_string()), Some(fixed))
         }
@@ -413,4 +413,20 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
         wall_seconds: clock.elapsed().as_secs_f64(),
         cost,
     })
+}
+
+/// The central table of `file` for a tube of `rings` rings, as the greedy firmware holds it: its
+/// table is compiled for the tube it was trained on (`Setup` refuses another), so even a shared
+/// state, whose rows fit any tube, must have been trained on this one.
+pub(crate) fn fitting(
+    file: &TableFile,
+    rings: u32,
+) -> Result<
+    (controller::StateSpace, Box<crate::learn::FixedTable>, Box<crate::learn::FloatTable>),
+    crate::table::LoadError,
+> {
+    if file.rings != rings && file.controller.is_central() {
+        return Err(crate::table::LoadError::Rings { table: file.rings, scene: rings });
+    }
+    file.load(rings)
 }

@@ -4,7 +4,7 @@
 
 use super::policy::{FixedController, FixedPolicy, PolicyError, ReplayController, ReplayError, WindowReplay};
 use super::BusController;
-use crate::learn::{FixedTable, Greedy};
+use crate::learn::{FixedTable, Greedy, Local, NodeGreedy, Tables};
 use crate::table::{LoadError, ReadError, TableFile};
 use controller::{DefaultFixed, SensorWord, StateSpace, Step};
 use plant::{BlowUp, Scene};
@@ -16,6 +16,8 @@ pub enum Choice {
     Fixed(FixedPolicy, u32),
     /// `table:FILE`: the table acting greedily over its space.
     Table(String, StateSpace, Box<FixedTable>),
+    /// A local node table (its text, the tables, the rings it was trained on).
+    Nodes(String, Box<Local>, u32),
     /// `windows:FILE`: one recorded window per step, on a tube of this many rings.
     Replay(String, WindowReplay, u32),
 }
@@ -88,13 +90,16 @@ impl Choice {
         }
         if let Some(file) = text.strip_prefix("table:") {
             let path = std::path::Path::new(file);
-            crate::learn::one_firing(scene)
-                .map_err(|cause| ChoiceError::SeveralFiring { policy: text.into(), cause })?;
             let table = TableFile::read(path).map_err(ChoiceError::Table)?;
-            let (space, fixed, _) = table
-                .load(scene.rings)
-                .map_err(|cause| ChoiceError::TableFit { path: path.into(), cause })?;
-            return Ok(Choice::Table(text.to_string(), space, fixed));
+            let fit = |cause| ChoiceError::TableFit { path: path.into(), cause };
+            return match table.load_tables(scene.rings).map_err(fit)? {
+                Tables::Local(local) => Ok(Choice::Nodes(text.to_string(), Box::new(local), table.rings)),
+                Tables::Central(c) => {
+                    crate::learn::one_firing(scene)
+                        .map_err(|cause| ChoiceError::SeveralFiring { policy: text.into(), cause })?;
+                    Ok(Choice::Table(text.to_string(), c.space, c.fixed))
+                }
+            };
         }
         Ok(Choice::Fixed(fixed_policy(text, scene)?, scene.rings))
     }
@@ -104,6 +109,15 @@ impl Choice {
         match self {
             Choice::Fixed(p, rings) => Chosen::Fixed(p.on(*rings)),
             Choice::Replay(_, replay, rings) => Chosen::Replay(replay.on(*rings)),
+            Choice::Nodes(_, local, _) => {
+                match NodeGreedy::new(local.space, &local.fixed, local.space.rings()) {
+                    Ok(g) => Chosen::Nodes(g),
+                    // `load_local` gave a node space on this tube, so this is not reached.
+                    Err(_) => Chosen::Fixed(
+                        FixedPolicy::Rings(controller::ActuatorWord::RELAXED).on(local.space.rings()),
+                    ),
+                }
+            }
             Choice::Table(_, space, table) => match Greedy::new(*space, table) {
                 Some(g) => Chosen::Table(g),
                 // `load` refuses a space larger than the table, so this is not reached.
@@ -120,6 +134,10 @@ impl std::fmt::Display for Choice {
         match self {
             Choice::Fixed(p, _) => write!(f, "{p}"),
             Choice::Table(text, _, _) | Choice::Replay(text, _, _) => f.write_str(text),
+            Choice::Nodes(text, local, trained) if *trained != local.space.rings() => {
+                write!(f, "{text} (local, trained on {trained} rings, run on {})", local.space.rings())
+            }
+            Choice::Nodes(text, _, _) => write!(f, "{text} (local)"),
         }
     }
 }
@@ -141,6 +159,8 @@ pub enum Chosen {
     Fixed(FixedController),
     /// A table acting greedily.
     Table(Greedy<DefaultFixed>),
+    /// A node table, every ring acting greedily.
+    Nodes(NodeGreedy),
     /// A replay.
     Replay(ReplayController),
 }
@@ -152,6 +172,7 @@ impl BusController for Chosen {
         match self {
             Chosen::Fixed(c) => c.step(sensor, reward),
             Chosen::Table(c) => c.step(sensor, reward),
+            Chosen::Nodes(c) => c.step(sensor, reward),
             Chosen::Replay(c) => c.step(sensor, reward),
         }
     }
@@ -160,6 +181,7 @@ impl BusController for Chosen {
         match self {
             Chosen::Fixed(c) => c.step_into(sensor, reward, step),
             Chosen::Table(c) => c.step_into(sensor, reward, step),
+            Chosen::Nodes(c) => c.step_into(sensor, reward, step),
             Chosen::Replay(c) => c.step_into(sensor, reward, step),
         }
     }
@@ -168,6 +190,7 @@ impl BusController for Chosen {
         match self {
             Chosen::Fixed(c) => c.end(sensor, reward),
             Chosen::Table(c) => c.end(sensor, reward),
+            Chosen::Nodes(c) => c.end(sensor, reward),
             Chosen::Replay(c) => c.end(sensor, reward),
         }
     }

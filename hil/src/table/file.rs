@@ -3,7 +3,7 @@
 
 use super::provenance::Provenance;
 use super::{policy_map, state_labels, state_names};
-use crate::learn::{Config, FixedTable, FloatTable, StateKind};
+use crate::learn::{Central, Config, ControllerKind, FixedTable, FloatTable, StateKind, Tables};
 use controller::{DefaultFixed, QTable, StateSpace, Window, MAX_STATES, WINDOW_LEN};
 use plant::Family;
 use serde::{Deserialize, Serialize};
@@ -30,6 +30,9 @@ pub struct TableFile {
     pub window_notation: String,
     /// The state encoding.
     pub state: StateKind,
+    /// Which controller runs the table: absent for the central one (older files read unchanged).
+    #[serde(default, skip_serializing_if = "ControllerKind::is_central")]
+    pub controller: ControllerKind,
     /// Row names, in row order (stable keys: "dwell 0" is dwell bucket 0).
     pub states: Vec<String>,
     /// The same rows named by the dwell range they cover ("dwell 1", "dwell 2-7", "dwell 8+", "none").
@@ -60,17 +63,9 @@ pub const MAX_TABLE_BYTES: u64 = 16 << 20;
 
 impl TableFile {
     /// The file for a trained pair of tables.
-    pub fn new(
-        config: &Config,
-        seed: u64,
-        family: &Family,
-        rings: u32,
-        space: StateSpace,
-        fixed: &FixedTable,
-        float: &FloatTable,
-    ) -> TableFile {
+    pub fn new(config: &Config, seed: u64, family: &Family, rings: u32, tables: &Tables) -> TableFile {
         let provenance = Some(Provenance::of(family));
-        TableFile::derived(config.clone(), seed, provenance, rings, space, fixed, float)
+        TableFile::derived(config.clone(), seed, provenance, rings, tables)
     }
 
     /// The file whose every derived field (names, values, policy) comes from
@@ -81,10 +76,13 @@ impl TableFile {
         seed: u64,
         provenance: Option<Provenance>,
         rings: u32,
-        space: StateSpace,
-        fixed: &FixedTable,
-        float: &FloatTable,
+        tables: &Tables,
     ) -> TableFile {
+        let Central { space, fixed, float } = match tables {
+            Tables::Central(c) => c,
+            Tables::Local(l) => return TableFile::derived_local(config, seed, provenance, rings, l),
+        };
+        let space = *space;
         let rows = 0..space.count();
         let windows = || (0..Window::COUNT).filter_map(Window::from_index);
         TableFile {
@@ -94,6 +92,7 @@ impl TableFile {
             window_len: WINDOW_LEN,
             window_notation: "a(i-2) a(i-1) a(i) a(i+1) a(i+2) around the firing ring i; 1 = contract".into(),
             state: config.state.clone(),
+            controller: ControllerKind::Central,
             states: state_names(space),
             state_labels: state_labels(space),
             actions: windows().map(|w| w.to_string()).collect(),
@@ -114,17 +113,34 @@ impl TableFile {
         serde_json::from_str(&text).map_err(|cause| ReadError::Json { path: path.to_path_buf(), cause })
     }
 
+    /// The tables of either controller for a tube of `rings` rings: [`TableFile::load`] of a
+    /// central table, the node table of a local one (on any tube of at least 5 rings).
+    pub fn load_tables(&self, rings: u32) -> Result<Tables, LoadError> {
+        match self.controller {
+            ControllerKind::Local => self.load_local(rings).map(Tables::Local),
+            ControllerKind::Central => {
+                let (space, fixed, float) = self.load(rings)?;
+                Ok(Tables::Central(Central { space, fixed, float }))
+            }
+        }
+    }
+
     /// Checks the file against a scene of `rings` rings and rebuilds the
     /// space, the fixed table and the float reference table. Every mismatch
     /// is an error naming what is wrong.
     pub fn load(&self, rings: u32) -> Result<(StateSpace, Box<FixedTable>, Box<FloatTable>), LoadError> {
+        if self.controller != ControllerKind::Central {
+            return Err(LoadError::Controller { table: self.controller, wanted: ControllerKind::Central });
+        }
         if self.format != FORMAT || self.frac_bits != FRAC_BITS {
             return Err(LoadError::Format { format: self.format.clone(), frac_bits: self.frac_bits });
         }
         if self.window_len != WINDOW_LEN {
             return Err(LoadError::WindowLen(self.window_len));
         }
-        if self.rings != rings {
+        // A shared state's rows do not depend on the ring count: it runs on any tube.
+        let shared = matches!(self.state, StateKind::Shared { .. } | StateKind::SharedSide { .. });
+        if self.rings != rings && !shared {
             return Err(LoadError::Rings { table: self.rings, scene: rings });
         }
         let space = self.state.space(rings).ok_or_else(|| LoadError::State(self.state.clone()))?;
@@ -151,7 +167,7 @@ impl TableFile {
                 return Err(LoadError::Rows { name, rows, expected: space.count() });
             }
             if let Some((row, values)) = cols.enumerate().find(|&(_, n)| n != Window::COUNT) {
-                return Err(LoadError::Columns { name, row, values });
+                return Err(LoadError::Columns { name, row, values, expected: Window::COUNT });
             }
             Ok(())
         };
@@ -172,15 +188,7 @@ impl TableFile {
                         actions.get(a).map_or("?", String::as_str)
                     )
                 };
-                let exact = f64::from(b) / f64::from(1u32 << FRAC_BITS);
-                match v {
-                    Some(v) if v.is_finite() && (v - exact).abs() <= 1e-12 => {}
-                    Some(v) => return Err(LoadError::Value { at: here(), value: *v, bits: b, exact }),
-                    None => return Err(LoadError::Missing { name: "values", at: here() }),
-                }
-                let f = f
-                    .filter(|f| f.is_finite())
-                    .ok_or_else(|| LoadError::Missing { name: "float_values", at: here() })?;
+                let f = checked_cell(b, *v, *f, here)?;
                 if let (Some(row), Some(frow)) = (fixed.get_mut(s), float.get_mut(s)) {
                     if let (Some(slot), Some(fslot)) = (row.get_mut(a), frow.get_mut(a)) {
                         *slot = DefaultFixed::from_bits(b);
@@ -202,6 +210,23 @@ impl TableFile {
             _ => self.states.clone(),
         }
     }
+}
+
+/// One cell of a table file: `value` must be `bits` exactly (within 1e-12) and the f64 twin
+/// finite; the f64 value, or the error at `here()`.
+pub(super) fn checked_cell(
+    bits: i32,
+    value: Option<f64>,
+    float: Option<f64>,
+    here: impl Fn() -> String,
+) -> Result<f64, LoadError> {
+    let exact = f64::from(bits) / f64::from(1u32 << FRAC_BITS);
+    match value {
+        Some(v) if v.is_finite() && (v - exact).abs() <= 1e-12 => {}
+        Some(v) => return Err(LoadError::Value { at: here(), value: v, bits, exact }),
+        None => return Err(LoadError::Missing { name: "values", at: here() }),
+    }
+    float.filter(|f| f.is_finite()).ok_or_else(|| LoadError::Missing { name: "float_values", at: here() })
 }
 
 /// A `q_table.json` that cannot be read.
@@ -282,8 +307,8 @@ pub enum LoadError {
         /// States.
         expected: usize,
     },
-    /// A row with another number of values than windows.
-    #[error("{name}: row {row} has {values} values, expected {}", Window::COUNT)]
+    /// A row with another number of values than actions.
+    #[error("{name}: row {row} has {values} values, expected {expected}")]
     Columns {
         /// `bits`, `values` or `float_values`.
         name: &'static str,
@@ -291,7 +316,30 @@ pub enum LoadError {
         row: usize,
         /// Its values.
         values: usize,
+        /// Actions per row.
+        expected: usize,
     },
+    /// A table of the other controller.
+    #[error("a {table} table (controller = \"{table}\"); this takes a {wanted} one")]
+    Controller {
+        /// The table's controller.
+        table: ControllerKind,
+        /// The one wanted here.
+        wanted: ControllerKind,
+    },
+    /// A local table whose state gives no node space on the tube.
+    #[error(
+        "local table of state {state}: no node space on {rings} rings (a shared state on at least 5 rings)"
+    )]
+    Nodes {
+        /// The state.
+        state: StateKind,
+        /// The tube's rings.
+        rings: u32,
+    },
+    /// A local table's actions are not the two muscle states.
+    #[error("actions: a local table's are [\"relax\", \"contract\"]")]
+    Muscles,
     /// A value that is not its bits.
     #[error("values at {at}: {value} is not bits {bits} / 2^{FRAC_BITS} = {exact}")]
     Value {

@@ -5,6 +5,7 @@
 //! that does not use the controller crate).
 //!
 //! - `file`: the `q_table.json` schema, written, read and checked.
+//! - `nodes`: the same for a local controller's node table.
 //! - `provenance`: where a table comes from (scenes, build).
 //! - `codegen`: the two Rust files generated from a table file.
 //! - `parse`: the bits read back from a `q_table.rs`.
@@ -15,11 +16,13 @@
 
 mod codegen;
 mod file;
+mod nodes;
 mod parse;
 mod provenance;
 mod shipped;
 
 pub use file::{LoadError, ReadError, TableFile, FORMAT, FRAC_BITS, MAX_TABLE_BYTES};
+pub use nodes::node_labels;
 pub use parse::{parse_rust_bits, ParseError};
 pub use provenance::Provenance;
 pub use shipped::{check_shipped, Shipped, ShippedError};

@@ -6,6 +6,7 @@
 //! JSON `policy` entry) or a truncated summary is a mismatch, not a pass.
 
 use super::{LoadError, ReadError, TableFile, MAX_TABLE_BYTES};
+use crate::learn::Tables;
 use std::path::{Path, PathBuf};
 
 /// Why the shipped set could not be checked at all (a mismatch is not an error: see [`Shipped`]).
@@ -49,30 +50,27 @@ pub fn check_shipped(dir: &Path) -> Result<Shipped, ShippedError> {
 fn check_files(dir: &Path) -> Result<Shipped, ShippedError> {
     let json_path = dir.join("q_table.json");
     let table = TableFile::read(&json_path)?;
-    let (space, fixed, float) =
-        table.load(table.rings).map_err(|cause| ShippedError::Load { path: json_path.clone(), cause })?;
-    let expected = TableFile::derived(
-        table.config.clone(),
-        table.seed,
-        table.provenance.clone(),
-        table.rings,
-        space,
-        &fixed,
-        &float,
-    );
+    let tables = table
+        .load_tables(table.rings)
+        .map_err(|cause| ShippedError::Load { path: json_path.clone(), cause })?;
+    let expected =
+        TableFile::derived(table.config.clone(), table.seed, table.provenance.clone(), table.rings, &tables);
     let generated = serde_json::to_string_pretty(&expected).unwrap_or_default();
-    let mut mismatches: Vec<String> = [
-        (SHIPPED[0], generated),
-        (SHIPPED[1], expected.rust_source()),
-        (SHIPPED[2], expected.policy_source_of(space, &fixed)),
-    ]
-    .into_iter()
-    .filter_map(|(name, want)| match plant::capped::read_to_string(&dir.join(name), MAX_TABLE_BYTES) {
-        Ok(text) if text == want => None,
-        Ok(_) => Some(format!("{name} is not what the table's bits generate (edited?)")),
-        Err(e) => Some(format!("{name}: {e}")),
-    })
-    .collect();
+    let policy = match &tables {
+        Tables::Central(c) => expected.policy_source_of(c.space, &c.fixed),
+        Tables::Local(l) => expected.node_policy_source(l),
+    };
+    let mut mismatches: Vec<String> =
+        [(SHIPPED[0], generated), (SHIPPED[1], expected.rust_source()), (SHIPPED[2], policy)]
+            .into_iter()
+            .filter_map(|(name, want)| {
+                match plant::capped::read_to_string(&dir.join(name), MAX_TABLE_BYTES) {
+                    Ok(text) if text == want => None,
+                    Ok(_) => Some(format!("{name} is not what the table's bits generate (edited?)")),
+                    Err(e) => Some(format!("{name}: {e}")),
+                }
+            })
+            .collect();
     mismatches.extend(summary_mismatch(&dir.join(SHIPPED[3]), &expected));
     Ok(Shipped { table, mismatches })
 }

@@ -130,7 +130,7 @@ pub fn train(args: TrainArgs) -> Result<()> {
                     bar.set_position(u64::from(done));
                 }
             };
-            let init = init.as_ref().map(|(fixed, float)| (fixed.as_ref(), float.as_ref()));
+            let init = init.as_ref();
             let run = if lammps {
                 let run = hil::learn::train_on(
                     &family,
@@ -181,12 +181,19 @@ pub fn train(args: TrainArgs) -> Result<()> {
                 "training          {:.2} s, {:.0} episodes/s (one core)",
                 summary.train_seconds, summary.episodes_per_second
             );
+            let human = match run.tables {
+                hil::learn::Tables::Central(_) => controller::Window::HUMAN.to_string(),
+                hil::learn::Tables::Local(_) => {
+                    format!("the human rule ({} around every neuron)", controller::Window::HUMAN)
+                }
+            };
             if summary.differs_from_human.is_empty() {
-                println!("policy            {} in every visited state", controller::Window::HUMAN);
+                println!("policy            {human} in every visited state");
             } else {
-                println!("policy            {} except:", controller::Window::HUMAN);
+                println!("policy            {human} except:");
+                let width = summary.differs_from_human.keys().map(String::len).max().unwrap_or(0).max(16);
                 for (state, window) in &summary.differs_from_human {
-                    println!("                  {state:<16} {window}");
+                    println!("                  {state:<width$} {window}");
                 }
             }
             println!("written           {}", args.out.display());
@@ -231,7 +238,7 @@ fn warm_start(
     config: &hil::learn::Config,
     space: controller::StateSpace,
     rings: u32,
-) -> Result<(Box<hil::learn::FixedTable>, Box<hil::learn::FloatTable>)> {
+) -> Result<hil::learn::Tables> {
     let table =
         hil::table::TableFile::read(path).map_err(|e| anyhow::Error::new(e).context("--init-table"))?;
     if table.state != config.state {
@@ -243,12 +250,12 @@ fn warm_start(
             table.state
         );
     }
-    let (table_space, fixed, float) =
-        table.load(rings).map_err(|e| anyhow::anyhow!("--init-table {}: {e}", path.display()))?;
-    if table_space != space {
+    let tables =
+        table.load_tables(rings).map_err(|e| anyhow::anyhow!("--init-table {}: {e}", path.display()))?;
+    if tables.central().is_some_and(|c| c.space != space) {
         bail!("--init-table {}: its state space does not match the config's", path.display());
     }
-    Ok((fixed, float))
+    Ok(tables)
 }
 
 /// The scenes of a family in one line.
@@ -287,10 +294,10 @@ pub fn verify(args: VerifyArgs) -> Result<()> {
                 }
                 _ => crate::scene::family(args.scene.scene.as_deref(), &args.scene.set, true)?,
             };
-            let (space, fixed, float) = table
-                .load(family.base().rings)
+            let tables = table
+                .load_tables(family.base().rings)
                 .map_err(|e| anyhow::anyhow!("{}: {e}", json_path.display()))?;
-            (table.config.clone(), table.seed, family, Some((space, fixed, float)))
+            (table.config.clone(), table.seed, family, Some(tables))
         }
         None => (
             args.learner.config()?,
@@ -308,13 +315,10 @@ pub fn verify(args: VerifyArgs) -> Result<()> {
         }
     })?;
     bar.finish_and_clear();
-    let reproduced = exported.as_ref().map(|(_, fixed, _)| **fixed == *run.fixed);
-    let (space, fixed, float) = match &exported {
-        Some((space, fixed, float)) => (*space, fixed.as_ref(), float.as_ref()),
-        None => (run.space, run.fixed.as_ref(), run.float.as_ref()),
-    };
-    let check = hil::learn::verify::check_tables(space, fixed, float);
-    let names = hil::table::state_names(space);
+    let reproduced = exported.as_ref().map(|tables| tables.same_fixed(&run.tables));
+    let tables = exported.as_ref().unwrap_or(&run.tables);
+    let check = hil::learn::verify::check_tables(tables);
+    let names = tables.state_names();
     let visited_disagreeing: Vec<String> = check
         .disagreeing
         .iter()

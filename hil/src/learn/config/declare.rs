@@ -3,7 +3,7 @@
 //! whether it lies in its declared [`Range`]; the macro writes `Config`, `Overrides`, the
 //! help table and the per-key reader from the list.
 
-use super::kinds::{ScheduleKind, StateKind, Update};
+use super::kinds::{ControllerKind, ScheduleKind, StateKind, Update};
 
 /// The values a setting may take, checked by [`super::Config::validate`] and shown in its help
 /// and its errors.
@@ -131,6 +131,11 @@ itself!(f64, |value| plain(value), |x, range| match range {
 // Word settings: any spelling is in range (the reader refused the others).
 itself!(StateKind, |value| word(value, StateKind::parse, super::kinds::STATE_SPELLINGS), |_x, _range| true);
 itself!(Update, |value| word(value, Update::parse, &spellings::<Update>()), |_x, _range| true);
+itself!(
+    ControllerKind,
+    |value| word(value, ControllerKind::parse, &spellings::<ControllerKind>()),
+    |_x, _range| true
+);
 itself!(
     ScheduleKind,
     |value| word(value, ScheduleKind::parse, &spellings::<ScheduleKind>()),

@@ -36,6 +36,22 @@ pub enum ConfigError {
         /// The scene's rings.
         rings: u32,
     },
+    /// A local controller on a state whose rows are per ring, or on a tube shorter than a window.
+    #[error(
+        "controller local: state {state} on {rings} rings has no node space (the nodes read a shared state, shared:EDGES or side:EDGES, on a tube of at least 5 rings)"
+    )]
+    LocalState {
+        /// The encoding.
+        state: StateKind,
+        /// The scene's rings.
+        rings: u32,
+    },
+    /// A local controller with an exploration hold (a central window held while its ring fires).
+    #[error("controller local: hold {hold} holds a central window; the nodes take hold 0 (per step, or a segment rule's own hold)")]
+    LocalHold {
+        /// The hold given.
+        hold: u16,
+    },
     /// A setting outside its declared range.
     #[error("{key} {value}: must be {range}")]
     Range {

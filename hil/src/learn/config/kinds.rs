@@ -130,6 +130,43 @@ pub enum Update {
     SegmentSarsaVisits,
 }
 
+/// Which controller learns: the paper's central table, or a node in every ring.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    Serialize,
+    Deserialize,
+    strum::Display,
+    strum::EnumString,
+    strum::VariantNames,
+)]
+#[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
+pub enum ControllerKind {
+    /// One table reads the firing neuron and answers with a window around it.
+    #[default]
+    Central,
+    /// A node in every ring, all on one table (`controller::NodeLearner`): each sees the neurons
+    /// within two rings and decides its own muscle.
+    Local,
+}
+
+impl ControllerKind {
+    /// Whether this is the central controller (left out of files, so older results read unchanged).
+    pub fn is_central(&self) -> bool {
+        *self == ControllerKind::Central
+    }
+
+    /// Short spelling: `central`, `local`.
+    pub fn parse(text: &str) -> Result<ControllerKind, ConfigError> {
+        spelled("controller", text)
+    }
+}
+
 /// Where each episode's epsilon and alpha are computed.
 #[derive(
     Clone,

@@ -15,12 +15,12 @@ mod tests;
 
 pub use declare::{Declared, Range, ValueError};
 pub use error::{ConfigError, ConfigFileError};
-pub use kinds::{ScheduleKind, StateKind, Update, STATE_SPELLINGS};
+pub use kinds::{ControllerKind, ScheduleKind, StateKind, Update, STATE_SPELLINGS};
 pub use named::config_names;
 pub use schedule::EpisodePlan;
 pub use sensing::{one_firing, SeveralFiring};
 
-use controller::{Bootstrap, Exploration, Rate, StateSpace};
+use controller::{Bootstrap, Exploration, NodeSpace, Rate, StateSpace};
 
 /// The largest exploration hold: the bus's, stated once in the controller.
 pub const MAX_HOLD: u16 = Exploration::MAX_HOLD;
@@ -49,6 +49,9 @@ declare::settings! {
         "where epsilon and alpha are computed (host: in f64; on_target: the controller's f32 schedule, as a self-scheduled device runs it; on_target_exp: epsilon epsilon_start * exp(-episode / tau))";
     #[serde(default, skip_serializing_if = "Option::is_none")]
     tau: Option<f64>, Range::Positive, optional = true, "epsilon decay constant of on_target_exp, in episodes";
+    #[serde(default, skip_serializing_if = "ControllerKind::is_central")]
+    controller: ControllerKind, Range::Spelled("central | local"), optional = true,
+        "central: one table answers the firing neuron with a window; local: a node in every ring on one shared table, each deciding its own muscle (shared states only, hold 0)";
 }
 
 /// The README's table of learner settings (between `<!-- settings -->` and `<!-- /settings -->`),
@@ -161,6 +164,18 @@ impl Config {
         }
         self.schedule()?;
         Ok(space)
+    }
+
+    /// The node space of a local controller on a tube of `rings` rings ([`Config::validate`]
+    /// first): the shared state's rows seen from a node, with hold 0.
+    pub fn nodes(&self, rings: u32) -> Result<NodeSpace, ConfigError> {
+        let space = self.validate(rings)?;
+        let nodes = NodeSpace::new(space)
+            .ok_or_else(|| ConfigError::LocalState { state: self.state.clone(), rings })?;
+        if self.update == Update::OneStep && self.hold != 0 {
+            return Err(ConfigError::LocalHold { hold: self.hold });
+        }
+        Ok(nodes)
     }
 
     /// The exploration and update rule, as the controller takes it.

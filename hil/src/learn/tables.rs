@@ -1,0 +1,206 @@
+//! What a training run trains and ships: the central window table or the
+//! local node table, each the fixed-point table with its f64 twin, and what
+//! the evaluations ask of either (a greedy episode, the lockstep, the names).
+
+use super::{greedy_dz, FixedTable, FloatTable, Lockstep, TrainError};
+use crate::sil::{run_episode, BusController};
+use controller::{
+    ActuatorWord, DefaultFixed, Muscle, NodePolicy, NodeSpace, QTable, SensorWord, StateSpace, Step, Window,
+    MAX_NODE_ROWS, MAX_RINGS,
+};
+use plant::{BlowUp, Oesophagus};
+use std::collections::BTreeMap;
+
+/// The fixed-point node table (every node of a local controller runs it).
+pub type NodeFixed = QTable<DefaultFixed, MAX_NODE_ROWS, { Muscle::COUNT }>;
+/// Its f64 twin.
+pub type NodeFloat = QTable<f64, MAX_NODE_ROWS, { Muscle::COUNT }>;
+
+/// The central controller's tables.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Central {
+    /// The rows.
+    pub space: StateSpace,
+    /// The fixed-point table (exported, run on target).
+    pub fixed: Box<FixedTable>,
+    /// The f64 reference trained in lockstep.
+    pub float: Box<FloatTable>,
+}
+
+/// The local controller's tables: one node table for every ring.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Local {
+    /// The node rows (on the tube trained on; rows do not depend on it).
+    pub space: NodeSpace,
+    /// The fixed-point node table.
+    pub fixed: Box<NodeFixed>,
+    /// The f64 reference trained in lockstep.
+    pub float: Box<NodeFloat>,
+}
+
+/// The tables of either controller.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Tables {
+    /// One table, a window around the firing neuron.
+    Central(Central),
+    /// A node in every ring.
+    Local(Local),
+}
+
+impl Tables {
+    /// The central tables, if these are.
+    pub fn central(&self) -> Option<&Central> {
+        match self {
+            Tables::Central(c) => Some(c),
+            Tables::Local(_) => None,
+        }
+    }
+
+    /// The local tables, if these are.
+    pub fn local(&self) -> Option<&Local> {
+        match self {
+            Tables::Local(l) => Some(l),
+            Tables::Central(_) => None,
+        }
+    }
+
+    /// Whether the fixed-point tables (what ships) are the same, rows and values.
+    pub fn same_fixed(&self, other: &Tables) -> bool {
+        match (self, other) {
+            (Tables::Central(a), Tables::Central(b)) => a.space == b.space && a.fixed == b.fixed,
+            (Tables::Local(a), Tables::Local(b)) => a.space == b.space && a.fixed == b.fixed,
+            _ => false,
+        }
+    }
+
+    /// Rows in use.
+    pub fn rows(&self) -> usize {
+        match self {
+            Tables::Central(c) => c.space.count(),
+            Tables::Local(l) => l.space.count(),
+        }
+    }
+
+    /// Final dz of one greedy episode of the fixed-point table from `start` (a local table on
+    /// whatever tube `start` has).
+    pub fn greedy_dz(&self, start: &Oesophagus) -> Result<f64, TrainError> {
+        match self {
+            Tables::Central(c) => greedy_dz(start, c.space, &c.fixed),
+            Tables::Local(l) => {
+                let mut plant = start.clone();
+                let mut nodes = NodeGreedy::new(l.space, &l.fixed, start.scene().rings)?;
+                Ok(run_episode(&mut plant, &mut nodes, |_| {})?.final_dz)
+            }
+        }
+    }
+
+    /// The row names, in row order.
+    pub fn state_names(&self) -> Vec<String> {
+        match self {
+            Tables::Central(c) => crate::table::state_names(c.space),
+            Tables::Local(l) => node_names(l.space),
+        }
+    }
+
+    /// The greedy action per row name: a window ("11000") or a muscle ("contract").
+    pub fn policy_map(&self) -> BTreeMap<String, String> {
+        match self {
+            Tables::Central(c) => crate::table::policy_map(c.space, &c.fixed),
+            Tables::Local(l) => node_names(l.space)
+                .into_iter()
+                .enumerate()
+                .map(|(row, name)| (name, node_action(&l.fixed, row).name().to_string()))
+                .collect(),
+        }
+    }
+
+    /// The human rule's action in every row, as [`Tables::policy_map`] names them: the human
+    /// window, or for a node whether the human window around a neuron of its reach covers it.
+    pub fn human_policy(&self) -> Vec<String> {
+        match self {
+            Tables::Central(c) => vec![Window::HUMAN.to_string(); c.space.count()],
+            Tables::Local(l) => {
+                let human = [Window::HUMAN; controller::MAX_STATES];
+                (0..l.space.count())
+                    .map(|row| l.space.central_muscle(row, &human).unwrap_or_default().name().to_string())
+                    .collect()
+            }
+        }
+    }
+
+    /// The row labels (the dwell range each covers), in row order.
+    pub fn state_labels(&self) -> Vec<String> {
+        match self {
+            Tables::Central(c) => crate::table::state_labels(c.space),
+            Tables::Local(l) => crate::table::node_labels(l.space),
+        }
+    }
+
+    /// Largest Q difference and greedy agreement of the fixed and the f64 table (`visits`: per
+    /// row, for the visited share).
+    pub fn lockstep(&self, episode: u32, visits: &[u64]) -> Lockstep {
+        match self {
+            Tables::Central(c) => super::compare(episode, c.space, &c.fixed, &c.float, visits),
+            Tables::Local(l) => {
+                let pairs = (0..l.space.count()).map(|s| {
+                    let d = Muscle::ALL.iter().fold(0.0f64, |d, &m| {
+                        d.max(
+                            (l.fixed.value_f64(s, m).unwrap_or(0.0) - l.float.value_f64(s, m).unwrap_or(0.0))
+                                .abs(),
+                        )
+                    });
+                    (d, l.fixed.greedy_index(s) == l.float.greedy_index(s))
+                });
+                Lockstep::of(episode, pairs, visits)
+            }
+        }
+    }
+}
+
+/// The greedy muscle of node row `row`.
+pub(crate) fn node_action(table: &NodeFixed, row: usize) -> Muscle {
+    table.greedy_index(row).and_then(Muscle::from_index).unwrap_or_default()
+}
+
+/// The names of a node space's rows, in row order.
+pub fn node_names(space: NodeSpace) -> Vec<String> {
+    (0..space.count()).filter_map(|s| space.decode(s).map(|d| d.to_string())).collect()
+}
+
+/// A node table on the controller side of the bus, every node acting greedily.
+pub struct NodeGreedy {
+    policy: Box<NodePolicy<MAX_NODE_ROWS, { MAX_RINGS as usize }>>,
+}
+
+impl NodeGreedy {
+    /// The greedy nodes of `table` (rows of `space`) on a tube of `rings` rings.
+    pub fn new(space: NodeSpace, table: &NodeFixed, rings: u32) -> Result<NodeGreedy, TrainError> {
+        let space = space.on(rings).ok_or(TrainError::LocalRings { rings })?;
+        let policy = NodePolicy::from_table(space, table).ok_or(TrainError::LocalRings { rings })?;
+        Ok(NodeGreedy { policy: Box::new(policy) })
+    }
+
+    /// The greedy nodes acting as the central `windows` would ([`NodePolicy::from_central`]).
+    pub fn from_central(space: NodeSpace, windows: &[Window]) -> Option<NodeGreedy> {
+        NodePolicy::from_central(space, windows).map(|p| NodeGreedy { policy: Box::new(p) })
+    }
+}
+
+impl BusController for NodeGreedy {
+    type Error = BlowUp;
+
+    fn step(&mut self, sensor: &SensorWord, _reward: f64) -> Result<Step, BlowUp> {
+        Ok(node_step(*self.policy.step(sensor)))
+    }
+
+    fn end(&mut self, _sensor: SensorWord, _reward: f64) -> Result<(), BlowUp> {
+        self.policy.reset();
+        Ok(())
+    }
+}
+
+/// The bus's step of a local controller: its actuator word. No one row or window decided it
+/// (each node has its own), so the row is `usize::MAX` and the window empty.
+pub(crate) fn node_step(actuator: ActuatorWord) -> Step {
+    Step { state: usize::MAX, window: Window::default(), actuator, explored: false }
+}
