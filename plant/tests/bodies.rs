@@ -6,6 +6,8 @@ use controller::{ActuatorWord, Window};
 use plant::{Family, Oesophagus, Plant, RingSet, Scene, SceneError};
 use rand_pcg::Pcg32;
 
+mod common;
+
 /// A 32-ring tube (ring spacing 0.4) with the given `[[bolus]]` tables.
 fn tube(tables: &str) -> Result<Scene, SceneError> {
     Scene::from_toml_str(&format!("rings = 32\nlength = 12.8\n{tables}"))
@@ -158,20 +160,8 @@ fn both_boluses_move_under_contraction() {
 fn bead_bonds_conserve_energy_without_damping() {
     let scene = tube(SOFT).unwrap().with_overrides(&["gamma_n=0", "substeps=4"]).unwrap();
     let mut plant = Oesophagus::new(&scene).unwrap();
-    let mut sensor = plant.sense();
-    for _ in 0..100 {
-        sensor = plant.step(Window::HUMAN.actuate(sensor, scene.rings)).unwrap().sensor;
-    }
-    let e0 = plant.energy();
+    let (spread, e0) = common::released_energy_spread(&mut plant, 100, 300);
     assert!(e0.kinetic > 1.0, "nothing moves: {e0:?}");
-    let (mut lo, mut hi) = (f64::MAX, f64::MIN);
-    for _ in 0..300 {
-        plant.step(ActuatorWord::RELAXED).unwrap();
-        let e = plant.energy().total();
-        lo = lo.min(e);
-        hi = hi.max(e);
-    }
-    let spread = (hi - lo) / e0.total();
     eprintln!("soft bolus: energy spread {spread:e} of {} over 300 released steps", e0.total());
     assert!(spread < 2e-4, "energy spread {spread:e} of {}", e0.total());
     // The beads did move relative to each other (the bonds were loaded).

@@ -4,6 +4,8 @@
 use controller::{ActuatorWord, SensorWord, Window};
 use plant::{Oesophagus, Scene};
 
+mod common;
+
 fn scene(overrides: &[&str]) -> Scene {
     overrides.iter().fold(Scene::default(), |s, o| s.with_override(o).unwrap())
 }
@@ -89,20 +91,8 @@ fn a_free_tethered_ring_oscillates_at_sqrt_ks_over_m() {
 fn energy_is_conserved_with_contact_and_no_damping() {
     let s = scene(&["gamma_n=0", "substeps=4"]);
     let mut plant = Oesophagus::new(&s).unwrap();
-    let mut sensor = plant.sense();
-    for _ in 0..100 {
-        sensor = plant.step(Window::HUMAN.actuate(sensor, s.rings)).unwrap().sensor;
-    }
-    let e0 = plant.energy();
+    let (spread, e0) = common::released_energy_spread(&mut plant, 100, 300);
     assert!(e0.kinetic > 1.0, "nothing moves: {e0:?}");
-    let (mut lo, mut hi) = (f64::MAX, f64::MIN);
-    for _ in 0..300 {
-        plant.step(ActuatorWord::RELAXED).unwrap();
-        let e = plant.energy().total();
-        lo = lo.min(e);
-        hi = hi.max(e);
-    }
-    let spread = (hi - lo) / e0.total();
     eprintln!("energy spread {spread:e} of {} over 300 released steps", e0.total());
     // Verlet's energy error oscillates with amplitude O(h^2); it does not grow.
     assert!(spread < 2e-4, "energy spread {spread:e} of {}", e0.total());
