@@ -120,20 +120,13 @@ impl<V: QValue, R: RngCore, const S: usize> Session<V, R, S> {
     /// call) updates the previous decision, then an epsilon-greedy window is
     /// chosen for `sensor`. Draws exactly one `u32`.
     pub fn step(&mut self, sensor: SensorWord, reward: V) -> Step {
-        self.controller.learn_step_with(
-            sensor,
-            reward,
-            &self.params,
-            self.epsilon,
-            self.exploration,
-            &mut self.rng,
-        )
+        *self.step_in(&sensor, reward)
     }
 
     /// A greedy step inside a session (an evaluation episode): learns
     /// nothing, draws nothing.
     pub fn greedy_step(&mut self, sensor: SensorWord) -> Step {
-        self.controller.greedy_step(sensor)
+        *self.greedy_step_in(&sensor)
     }
 
     /// [`Session::step`], the step held here (read where it lies: a firmware's).
