@@ -4,6 +4,8 @@
 use super::bolus::BOLUS_TABLE;
 use super::error::{FileError, SceneError, ValueError, FAMILY_TABLE};
 use super::keys::{key, Scene};
+use super::skip::Without;
+use serde::Serialize;
 use std::path::Path;
 
 /// The largest scene file read (a scene is a few hundred bytes).
@@ -81,23 +83,14 @@ impl Scene {
 
     /// The scene as TOML, every key, in file order (what `peristalsis scene` prints).
     pub fn to_toml(&self) -> String {
-        let text = toml::to_string(self).unwrap_or_default();
-        if self.bolus.is_empty() {
-            return text;
-        }
         // With tables the shorthand is not read, so it is not written either
         // (and the file reads back: a shorthand key beside tables is refused).
-        let mut top = true;
-        let mut kept = String::with_capacity(text.len());
-        for line in text.lines() {
-            top &= !line.starts_with('[');
-            let key = line.split('=').next().unwrap_or_default().trim();
-            if !(top && SHORTHAND.contains(&key)) {
-                kept.push_str(line);
-                kept.push('\n');
-            }
+        let skip: &'static [&'static str] = if self.bolus.is_empty() { &[] } else { &SHORTHAND };
+        let mut text = String::new();
+        match self.serialize(Without { inner: toml::Serializer::new(&mut text), skip }) {
+            Ok(()) => text,
+            Err(_) => String::new(),
         }
-        kept
     }
 }
 

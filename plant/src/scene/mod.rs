@@ -15,6 +15,7 @@ mod declare;
 mod error;
 mod file;
 mod keys;
+mod skip;
 mod table;
 mod words;
 

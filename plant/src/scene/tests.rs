@@ -167,3 +167,48 @@ fn tables_replace_the_shorthand_in_and_out() {
     }
     assert!(Scene::from_toml_str(&format!("bolus_z0 = 3.0\n{text}")).is_err());
 }
+
+/// `to_toml` leaves the shorthand out in the serializer; its text is the one
+/// the earlier text filter gave (the derived TOML less the shorthand's
+/// top-level lines when there are tables), for the default, every scene (and
+/// family base) in plant/scenes, and tables with the optional words set.
+#[test]
+fn to_toml_is_the_derived_text_less_the_shorthand_lines() {
+    fn filtered(s: &Scene) -> String {
+        let text = toml::to_string(s).unwrap();
+        if s.bolus.is_empty() {
+            return text;
+        }
+        let mut top = true;
+        let mut kept = String::new();
+        for line in text.lines() {
+            top &= !line.starts_with('[');
+            if !(top
+                && ["bolus_diameter", "bolus_mass", "bolus_z0"]
+                    .contains(&line.split('=').next().unwrap().trim()))
+            {
+                kept.push_str(line);
+                kept.push('\n');
+            }
+        }
+        kept
+    }
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let mut scenes = vec![Scene::default()];
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        scenes.push(match Scene::from_file(&path) {
+            Err(SceneError::File { .. }) => crate::Family::from_file(&path).unwrap().base().clone(),
+            read => read.unwrap(),
+        });
+    }
+    let tables = scenes.iter().filter(|s| s.bolus.len() > 1).count();
+    assert!(scenes.len() >= 5 && tables >= 1, "{} scenes, {tables} with several boluses", scenes.len());
+    let last = scenes.last().unwrap().clone();
+    scenes.push(Scene { sensor: Sensor::Side, sensing: crate::Sensing::Peaks, ..last });
+    for s in &scenes {
+        let text = s.to_toml();
+        assert_eq!(text, filtered(s));
+        assert_eq!(text.contains("bolus_z0"), s.bolus.is_empty(), "{text}");
+    }
+}
