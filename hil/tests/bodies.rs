@@ -37,17 +37,21 @@ fn simulate_reports_every_bolus() {
 }
 
 /// The XYZ dump writes every bead (kind `bolus`, its own radius); the
-/// animation has a circle per bead.
+/// animation has a circle per bead; the picture's and the animation's titles
+/// count the boluses.
 #[test]
 fn dumps_show_every_bead() {
     let dir = tempfile::tempdir().unwrap();
     let (xyz, svg) = (dir.path().join("two.xyz"), dir.path().join("two.svg"));
+    let picture = dir.path().join("tube.svg");
     let out = Command::cargo_bin("peristalsis")
         .unwrap()
         .args(["simulate", "--scene", &two_boluses(), "--set", "steps=4", "--dump"])
         .arg(&xyz)
         .arg("--animate")
         .arg(&svg)
+        .arg("--picture")
+        .arg(&picture)
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -68,6 +72,11 @@ fn dumps_show_every_bead() {
     assert_eq!(radii, ["1.25", "1", "1", "1"]);
     let svg = std::fs::read_to_string(&svg).unwrap();
     assert!(svg.contains("id=\"bolus\"") && svg.contains(&format!("id=\"bolus-bead-{}\"", beads - 1)));
+    let title = format!("{} boluses in the tube", scene.boluses().len());
+    assert!(svg.contains(&format!(">{title}, t = ")), "the animation's title: {title}");
+    let picture = std::fs::read_to_string(&picture).unwrap();
+    assert!(picture.contains(&format!("{title} (x-z section")), "the picture's title: {title}");
+    assert!(!picture.contains("Bolus in the tube") && !svg.contains("Bolus in the tube"));
 }
 
 /// The VTK grid has one vertex cell per bead after the membrane's quads.

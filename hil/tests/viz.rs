@@ -159,6 +159,7 @@ fn animation_has_one_frame_per_stride() {
     simulate(&["--animate", path.to_str().unwrap()]);
     let svg = std::fs::read_to_string(&path).unwrap();
     assert!(svg.contains(&format!("data-frames=\"{FRAMES}\"")));
+    assert!(svg.contains(">Bolus in the tube, t = "), "one bolus: the title's singular");
     let bolus = svg.split("id=\"bolus\">").nth(1).unwrap();
     let values = bolus.split("values=\"").nth(1).unwrap().split('"').next().unwrap();
     assert_eq!(values.split(';').count(), FRAMES, "{values}");

@@ -65,9 +65,8 @@ fn draw_tube_into(
     let err = |e: &dyn std::fmt::Display| OutputError::plot(path, e);
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let (title, body) = root.split_vertically(40);
-    title
-        .titled("Bolus in the tube (x-z section; red = contracting ring)", ("sans-serif", 20).into_font())
-        .map_err(|e| err(&e))?;
+    let heading = format!("{} (x-z section; red = contracting ring)", in_the_tube(plant));
+    title.titled(&heading, ("sans-serif", 20).into_font()).map_err(|e| err(&e))?;
     for (area, snap) in body.split_evenly((rows, 1)).iter().zip(snapshots) {
         let mut chart = ChartBuilder::on(area)
             .margin(margin)
@@ -100,6 +99,15 @@ fn draw_tube_into(
             .map_err(|e| err(&e))?;
     }
     root.present().map_err(|e| err(&e))
+}
+
+/// What the pictures' titles call the boluses: "Bolus in the tube" for one
+/// (of however many beads), "2 boluses in the tube" for two.
+fn in_the_tube(plant: &Oesophagus) -> String {
+    match plant.bolus_count() {
+        1 => "Bolus in the tube".to_string(),
+        n => format!("{n} boluses in the tube"),
+    }
 }
 
 /// The largest bead diameter of the plant's boluses (the shorthand's bolus_diameter for one).
@@ -153,8 +161,9 @@ pub fn animation_svg(frames: &[Snapshot], plant: &Oesophagus) -> String {
     };
     let _ = writeln!(
         out,
-        "<text x=\"{margin}\" y=\"24\" font-family=\"sans-serif\" font-size=\"18\">Bolus in the tube, \
+        "<text x=\"{margin}\" y=\"24\" font-family=\"sans-serif\" font-size=\"18\">{}, \
          t = {t0:.2} .. {t1:.2} in {} frames (x-z section; red = contracting ring)</text>",
+        in_the_tube(plant),
         frames.len()
     );
     // The time as a bar under the title.
