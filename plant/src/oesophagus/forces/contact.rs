@@ -139,8 +139,15 @@ impl Oesophagus {
         } else {
             &super::counters::CONTACT_UNDAMPED
         });
-        for bead in 0..self.bodies.beads.len() {
-            self.add_bead_contact::<DAMPED>(bead);
+        match self.bodies.beads.len() {
+            // The paper's one bolus: no loop over the beads is live across
+            // the pair loop (its state cost the pair loop registers).
+            1 => self.add_bead_contact::<DAMPED>(0),
+            beads => {
+                for bead in 0..beads {
+                    self.add_bead_contact::<DAMPED>(bead);
+                }
+            }
         }
     }
 
