@@ -128,7 +128,8 @@ impl BusController for FixedController {
         match &self.policy {
             &FixedPolicy::Window(window) => {
                 step.window = window;
-                step.actuator = ActuatorWord::RELAXED;
+                // Relaxed in place: only the words in use are cleared (one store on the paper's tube).
+                step.actuator.set_low(0);
                 window.actuate_into(sensor, self.rings, &mut step.actuator);
             }
             FixedPolicy::Rings(word) => {

@@ -202,7 +202,10 @@ impl Oesophagus {
         }
         // Bits beyond the tube contract nothing.
         let rings = self.scene.rings;
-        if self.actuator != *actuator {
+        // Copied only when it changed (a word is a few hundred bytes), and
+        // compared word by word in use: no memcmp call for the paper's one word.
+        let (held, new) = (self.actuator.words(), actuator.words());
+        if held.len() != new.len() || held.iter().zip(new).any(|(a, b)| a != b) {
             self.actuator = *actuator;
         }
         self.hold(|word| actuator.word64(word) & rings::low_bits(rings.saturating_sub(word as u32 * 64)));
