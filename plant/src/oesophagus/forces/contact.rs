@@ -75,7 +75,10 @@ impl Oesophagus {
         let first = *reach.start();
         // At most one period (rings_in_reach's bound); i128 cannot wrap.
         let count = (i128::from(*reach.end()) - i128::from(first) + 1).clamp(0, i128::from(rings)) as i64;
-        let (mut ring, mut wraps) = (first.rem_euclid(rings), first.div_euclid(rings));
+        // One division for both (rem_euclid beside div_euclid is a second
+        // one): the remainder, in 0..rings, is exact in wrapping arithmetic.
+        let mut wraps = first.div_euclid(rings);
+        let mut ring = first.wrapping_sub(wraps.wrapping_mul(rings));
         (0..count).map(move |i| {
             let image = RingImage {
                 ring: ring as usize,
