@@ -156,6 +156,8 @@ impl BusController for Chosen {
         }
     }
 
+    // Inline: a dispatch, not worth a call (and its register saves) every control step.
+    #[inline]
     fn step_into(&mut self, sensor: &SensorWord, reward: f64, step: &mut Step) -> Result<(), BlowUp> {
         match self {
             Chosen::Fixed(c) => c.step_into(sensor, reward, step),

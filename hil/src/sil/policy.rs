@@ -122,6 +122,8 @@ impl BusController for FixedController {
     }
 
     /// The step placed where the loop keeps it (the actuator word in place).
+    /// Inline: a few instructions on the paper's tube, run every control step.
+    #[inline]
     fn step_into(&mut self, sensor: &SensorWord, _reward: f64, step: &mut Step) -> Result<(), BlowUp> {
         step.state = sensor.ring().unwrap_or(self.rings) as usize;
         step.explored = false;
