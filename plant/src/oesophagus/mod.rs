@@ -261,7 +261,9 @@ impl Oesophagus {
     }
 
     /// The physics of one control period and its checks; the bolus's axial
-    /// step (several boluses: the mean of theirs).
+    /// step (several boluses: the mean of theirs). Inline: its one caller a
+    /// control step is the bus step (or the open-loop step).
+    #[inline(always)]
     fn advance(&mut self) -> Result<f64, BlowUp> {
         let single = self.bodies.beads.len() == 1;
         let z0 = self.bodies.beads[0].body.x.z;
