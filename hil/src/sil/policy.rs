@@ -122,13 +122,16 @@ impl BusController for FixedController {
     }
 
     /// The step placed where the loop keeps it (the actuator word in place).
+    /// Inline: a few instructions on the paper's tube, run every control step.
+    #[inline]
     fn step_into(&mut self, sensor: &SensorWord, _reward: f64, step: &mut Step) -> Result<(), BlowUp> {
         step.state = sensor.ring().unwrap_or(self.rings) as usize;
         step.explored = false;
         match &self.policy {
             &FixedPolicy::Window(window) => {
                 step.window = window;
-                step.actuator = ActuatorWord::RELAXED;
+                // Relaxed in place: only the words in use are cleared (one store on the paper's tube).
+                step.actuator.set_low(0);
                 window.actuate_into(sensor, self.rings, &mut step.actuator);
             }
             FixedPolicy::Rings(word) => {

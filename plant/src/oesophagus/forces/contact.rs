@@ -75,7 +75,10 @@ impl Oesophagus {
         let first = *reach.start();
         // At most one period (rings_in_reach's bound); i128 cannot wrap.
         let count = (i128::from(*reach.end()) - i128::from(first) + 1).clamp(0, i128::from(rings)) as i64;
-        let (mut ring, mut wraps) = (first.rem_euclid(rings), first.div_euclid(rings));
+        // One division for both (rem_euclid beside div_euclid is a second
+        // one): the remainder, in 0..rings, is exact in wrapping arithmetic.
+        let mut wraps = first.div_euclid(rings);
+        let mut ring = first.wrapping_sub(wraps.wrapping_mul(rings));
         (0..count).map(move |i| {
             let image = RingImage {
                 ring: ring as usize,
@@ -139,8 +142,15 @@ impl Oesophagus {
         } else {
             &super::counters::CONTACT_UNDAMPED
         });
-        for bead in 0..self.bodies.beads.len() {
-            self.add_bead_contact::<DAMPED>(bead);
+        match self.bodies.beads.len() {
+            // The paper's one bolus: no loop over the beads is live across
+            // the pair loop (its state cost the pair loop registers).
+            1 => self.add_bead_contact::<DAMPED>(0),
+            beads => {
+                for bead in 0..beads {
+                    self.add_bead_contact::<DAMPED>(bead);
+                }
+            }
         }
     }
 
