@@ -251,9 +251,17 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
         if self.rule == NodeRule::OneStep {
             self.close_all(&closing, words, params);
         }
+        // One draw per step that takes decisions says whether they explore: the nodes explore
+        // together, as one window does (a node alone trying its muscle among greedy neighbours
+        // learns what the others' noise hides).
+        let deciding_any = deciding.iter().take(words).any(|&w| w != 0);
+        let exploring = match &mut choice {
+            Choice::Explore(epsilon, rng) if deciding_any => choose_index(*epsilon, 1, *rng).is_some(),
+            _ => false,
+        };
         for node in set_bits(deciding.get(..words).unwrap_or(&[])) {
             let row = self.reach.row(node);
-            let muscle = self.decide(node, row, &mut choice);
+            let muscle = self.decide(node, row, exploring, &mut choice);
             // Rows are below count() <= MAX_NODE_ROWS (241): they fit a u16.
             self.keep(node, Decision { row: row as u16, muscle, sum: V::ZERO, discount: V::ONE });
         }
@@ -310,14 +318,19 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
         V::ZERO
     }
 
-    /// Node `node`'s decision in row `row`.
-    fn decide<G: RngCore + ?Sized>(&mut self, node: u32, row: usize, choice: &mut Choice<'_, G>) -> Muscle {
+    /// Node `node`'s decision in row `row`: its own random muscle (one draw) on an exploring
+    /// step, else its greedy one; a follower's from the acting learner's word.
+    fn decide<G: RngCore + ?Sized>(
+        &mut self,
+        node: u32,
+        row: usize,
+        exploring: bool,
+        choice: &mut Choice<'_, G>,
+    ) -> Muscle {
         match choice {
             Choice::Follow(actuator) => Muscle::from_bool(actuator.contracts(node)),
-            Choice::Explore(epsilon, rng) => match choose_index(*epsilon, Muscle::COUNT, *rng) {
-                Some(index) => Muscle::from_index(index).unwrap_or_default(),
-                None => self.greedy(row),
-            },
+            Choice::Explore(_, rng) if exploring => Muscle::from_bool(rng.next_u32() & 1 == 1),
+            Choice::Explore(..) => self.greedy(row),
         }
     }
 
