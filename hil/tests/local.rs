@@ -209,3 +209,83 @@ fn local_settings_that_cannot_work_are_refused() {
     assert!(c.nodes(20).unwrap_err().to_string().starts_with("controller local: hold 1"));
     assert!(local_config(10).nodes(4).is_err());
 }
+
+/// `q_policy.rs` of a local table compiles alone and gives the controller's node rows and the
+/// table's greedy muscles for every pattern, dwell and side.
+#[test]
+fn the_local_q_policy_rs_is_the_node_rule() {
+    let run = short_run(3, 300);
+    let Tables::Local(local) = &run.tables else { panic!("a local run") };
+    let file =
+        TableFile::new(&run.config, run.seed, &Family::random_start(Scene::default()), 20, &run.tables);
+    let source = file.node_policy_source(local);
+    assert!(!source.contains("controller::"), "q_policy.rs names no crate");
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("q_policy.rs"), &source).unwrap();
+    std::fs::write(
+        dir.path().join("main.rs"),
+        "include!(\"q_policy.rs\");\nfn main() {\n    for pattern in 0..32u32 {\n        for dwell in 1..=40u16 {\n            \
+         for ahead in [false, true] {\n                let row = row(pattern, dwell, ahead);\n                \
+         println!(\"{pattern} {dwell} {ahead} {row} {} {}\", CONTRACT[row], if pattern == 0 { 0 } else { nearest(pattern) });\n            \
+         }\n        }\n    }\n}\n",
+    )
+    .unwrap();
+    let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
+    let bin = dir.path().join("policy");
+    let out = std::process::Command::new(&rustc)
+        .args(["--edition", "2021", "-D", "warnings", "-o"])
+        .arg(&bin)
+        .arg(dir.path().join("main.rs"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "q_policy.rs does not compile alone:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines = String::from_utf8(std::process::Command::new(&bin).output().unwrap().stdout).unwrap();
+    let space = local.space;
+    let mut count = 0;
+    for line in lines.lines() {
+        let f: Vec<&str> = line.split(' ').collect();
+        let (pattern, dwell, ahead): (u32, u16, bool) =
+            (f[0].parse().unwrap(), f[1].parse().unwrap(), f[2] == "true");
+        let side = if ahead { controller::Side::Ahead } else { controller::Side::Behind };
+        let want = space.row(pattern, space.central().bucket(dwell), side).unwrap();
+        assert_eq!(f[3].parse::<usize>().unwrap(), want, "{line}");
+        let greedy = local.fixed.greedy_index(want).unwrap() == 1;
+        assert_eq!(f[4] == "true", greedy, "{line}");
+        if pattern != 0 {
+            let nearest = space.decode(want).unwrap().nearest();
+            assert_eq!(f[5].parse::<i32>().unwrap(), nearest, "{line}");
+        }
+        count += 1;
+    }
+    assert_eq!(count, 32 * 40 * 2);
+}
+
+/// A node table that contracts as the human window reads back as the human window in every
+/// central row (the study's policy column).
+#[test]
+fn a_local_table_reads_back_as_windows() {
+    let central = StateSpace::shared_side(20, &[32]).unwrap();
+    let space = NodeSpace::new(central).unwrap();
+    let mut values = [[controller::DefaultFixed::ZERO; 2]; controller::MAX_NODE_ROWS];
+    let human = [Window::HUMAN; 5];
+    for (row, v) in values.iter_mut().enumerate().take(space.count()) {
+        if space.central_muscle(row, &human).unwrap().contracts() {
+            v[1] = controller::DefaultFixed::from_num(1);
+        }
+    }
+    let fixed = Box::new(controller::QTable::from_values(values));
+    let float = Box::new(controller::QTable::new());
+    let tables = Tables::Local(hil::learn::Local { space, fixed, float });
+    let windows = tables.window_policy();
+    assert_eq!(windows.len(), 4);
+    assert!(windows.values().all(|w| w == "11000"), "{windows:?}");
+    // Every node row does what the human rule does there.
+    let policy = tables.policy_map();
+    for (name, human) in tables.state_names().iter().zip(tables.human_policy()) {
+        assert_eq!(policy[name], human, "{name}");
+    }
+}

@@ -149,7 +149,7 @@ impl Study {
                     },
                     kept_episode: r.kept_episode,
                     seconds: r.seconds,
-                    policy: r.tables.policy_map(),
+                    policy: r.tables.window_policy(),
                 })
                 .collect(),
             median: quantile(&ratios, 0.5),

@@ -114,6 +114,37 @@ impl Tables {
         }
     }
 
+    /// The greedy policy as windows per central row name: a central table's own, or the five
+    /// muscles of a local table's nodes around one firing neuron (the node with it at offset d
+    /// gives window bit 2 - d), the central policy the nodes act as under `"max"` sensing.
+    pub fn window_policy(&self) -> BTreeMap<String, String> {
+        let Tables::Local(l) = self else { return self.policy_map() };
+        let central = l.space.central();
+        (0..central.none_index())
+            .filter_map(|row| {
+                let name = central.decode(row)?.to_string();
+                let window: String = (0..controller::WINDOW_LEN)
+                    .map(|bit| {
+                        // Window bit `bit` is the node at offset d = 2 - bit: pattern bit 4 - bit.
+                        let pattern = 1u32 << (controller::WINDOW_LEN - 1 - bit);
+                        let side = if central.has_side() && row >= central.buckets() {
+                            controller::Side::Ahead
+                        } else {
+                            controller::Side::Behind
+                        };
+                        let node = l.space.row(pattern, row % central.buckets(), side);
+                        if node.is_some_and(|r| node_action(&l.fixed, r).contracts()) {
+                            '1'
+                        } else {
+                            '0'
+                        }
+                    })
+                    .collect();
+                Some((name, window))
+            })
+            .collect()
+    }
+
     /// The human rule's action in every row, as [`Tables::policy_map`] names them: the human
     /// window, or for a node whether the human window around a neuron of its reach covers it.
     pub fn human_policy(&self) -> Vec<String> {

@@ -7,7 +7,7 @@
 
 use super::file::{LoadError, TableFile};
 use super::state_labels;
-use crate::learn::{FixedTable, StateKind};
+use crate::learn::{ControllerKind, FixedTable, StateKind};
 use controller::{StateSpace, Window};
 use std::fmt::Write as _;
 
@@ -34,7 +34,15 @@ impl TableFile {
         );
         let _ = writeln!(out, "// Include it in a crate that depends on `controller`:");
         let _ = writeln!(out, "//     include!(\"q_table.rs\");");
-        let _ = writeln!(out, "//     let ctl = controller::Controller::new(space().unwrap(), TABLE);");
+        let _ = writeln!(
+            out,
+            "{}",
+            if self.controller == ControllerKind::Local {
+                "//     let nodes = controller::NodePolicy::<STATES, 128>::from_table(nodes().unwrap(), &TABLE);"
+            } else {
+                "//     let ctl = controller::Controller::new(space().unwrap(), TABLE);"
+            }
+        );
         let _ = writeln!(out, "\n/// Rings on the tube.\npub const RINGS: u32 = {};", self.rings);
         let _ = writeln!(
             out,
@@ -58,28 +66,47 @@ impl TableFile {
             let _ = writeln!(out, "    {label:?},");
         }
         let _ = writeln!(out, "];");
-        let _ = writeln!(out, "/// The greedy window of each row in the paper's notation (a(i-2)..a(i+2)).");
+        let local = self.controller == ControllerKind::Local;
+        let _ = writeln!(
+            out,
+            "{}",
+            if local {
+                "/// The greedy muscle of each node row (every ring runs this table)."
+            } else {
+                "/// The greedy window of each row in the paper's notation (a(i-2)..a(i+2))."
+            }
+        );
         let _ = writeln!(out, "pub const POLICY: [&str; STATES] = [");
         for (name, label) in self.states.iter().zip(&labels) {
             let _ = writeln!(out, "    {:?}, // {label}", self.policy.get(name).map_or("", String::as_str));
         }
         let _ = writeln!(out, "];");
+        let columns = if local { controller::Muscle::COUNT } else { Window::COUNT };
         let _ = writeln!(
             out,
-            "/// The fixed-point values, raw {} bits, `Q_BITS[state][window index]`.",
-            self.format
+            "/// The fixed-point values, raw {} bits, `Q_BITS[state][{}]`.",
+            self.format,
+            if local { "0 relax, 1 contract" } else { "window index" }
         );
-        let _ = writeln!(out, "pub const Q_BITS: [[i32; {}]; STATES] = [", Window::COUNT);
+        let _ = writeln!(out, "pub const Q_BITS: [[i32; {columns}]; STATES] = [");
         for (row, label) in self.bits.iter().zip(&labels) {
             let cells: Vec<String> = row.iter().map(i32::to_string).collect();
             let _ = writeln!(out, "    [{}], // {label}", cells.join(", "));
         }
         let _ = writeln!(out, "];");
         let _ = writeln!(out, "/// The table, greedy cache computed at compile time.");
-        let _ = writeln!(out, "pub const TABLE: controller::QTable<controller::I8F24, STATES> = controller::QTable::from_bits(&Q_BITS);");
+        let shape = if local { ", 2" } else { "" };
+        let _ = writeln!(out, "pub const TABLE: controller::QTable<controller::I8F24, STATES{shape}> = controller::QTable::from_bits(&Q_BITS);");
         let _ = writeln!(out, "/// The state space the table was trained on.");
         let _ = writeln!(out, "pub const fn space() -> Option<controller::StateSpace> {{\n    controller::StateSpace::{ctor}(RINGS{})\n}}",
             if ctor == "paper" { String::new() } else { ", &DWELL_EDGES".to_string() });
+        if local {
+            let _ = writeln!(
+                out,
+                "/// The node space: every ring of any tube of at least 5 rings runs the table."
+            );
+            let _ = writeln!(out, "pub const fn nodes() -> Option<controller::NodeSpace> {{\n    match space() {{\n        Some(space) => controller::NodeSpace::new(space),\n        None => None,\n    }}\n}}");
+        }
         out
     }
 
