@@ -289,3 +289,24 @@ fn a_local_table_reads_back_as_windows() {
         assert_eq!(policy[name], human, "{name}");
     }
 }
+
+/// A central table of a shared state (rows that do not depend on the ring count) runs on a longer
+/// tube too, and `simulate` says so; a table with rows per ring is still refused there.
+#[test]
+fn a_shared_central_table_runs_on_another_tube() {
+    let shipped = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("firmware/table/q_table.json");
+    let out = assert_cmd::Command::cargo_bin("peristalsis")
+        .unwrap()
+        .args(["simulate", "--set", "rings=40", "--set", "length=16", "--policy"])
+        .arg(format!("table:{}", shipped.display()))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(text.contains("(trained on 20 rings, run on 40)"), "{text}");
+    let file = TableFile::read(&shipped).unwrap();
+    assert!(file.load(40).is_ok());
+    let mut paper = file.clone();
+    paper.state = hil::learn::StateKind::parse("paper").unwrap();
+    assert_eq!(paper.load(40).unwrap_err().to_string(), "table trained on 20 rings, the scene has 40");
+}

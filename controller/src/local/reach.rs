@@ -87,7 +87,7 @@ impl<const R: usize> Reach<R> {
         for ring in set_bits(self.fire.get(..used).unwrap_or(&[])) {
             for d in 0..=2 * REACH {
                 // Node ring - REACH + d, wrapping round the periodic tube.
-                let node = (ring + rings + d - REACH) % rings;
+                let node = wrap(ring, d as i32 - REACH as i32, rings);
                 if let Some(w) = self.near.get_mut((node / 32) as usize) {
                     *w |= 1 << (node % 32);
                 }
@@ -109,10 +109,9 @@ impl<const R: usize> Reach<R> {
     }
 
     /// Ring `node + offset` on the periodic tube.
+    #[inline(always)]
     fn ring_at(&self, node: u32, offset: i32) -> u32 {
-        let rings = self.space.rings();
-        // rings >= 5 > |offset|, node < rings: no wrap below 0.
-        (node + rings).wrapping_add_signed(offset) % rings
+        wrap(node, offset, self.space.rings())
     }
 
     /// The row of node `node` for the last word observed ("none" when no
@@ -134,5 +133,19 @@ impl<const R: usize> Reach<R> {
         let side = if ahead { Side::Ahead } else { Side::Behind };
         let bucket = self.space.central().bucket(dwell);
         self.space.row(pattern, bucket, side).unwrap_or(self.space.none_index())
+    }
+}
+
+/// Ring `ring + offset` on a periodic tube of `rings` rings, for `ring < rings` and `|offset| <
+/// rings` (a reach of 2 on a tube of at least 5): one compare instead of a division.
+#[inline(always)]
+fn wrap(ring: u32, offset: i32, rings: u32) -> u32 {
+    let r = ring.wrapping_add_signed(offset);
+    if offset < 0 && r > ring {
+        r.wrapping_add(rings)
+    } else if r >= rings {
+        r - rings
+    } else {
+        r
     }
 }

@@ -14,8 +14,8 @@ use std::path::PathBuf;
 pub enum Choice {
     /// A fixed rule on a tube of this many rings.
     Fixed(FixedPolicy, u32),
-    /// `table:FILE`: the table acting greedily over its space.
-    Table(String, StateSpace, Box<FixedTable>),
+    /// `table:FILE`: the table acting greedily over its space, and the rings it was trained on.
+    Table(String, StateSpace, Box<FixedTable>, u32),
     /// A local node table (its text, the tables, the rings it was trained on).
     Nodes(String, Box<Local>, u32),
     /// `windows:FILE`: one recorded window per step, on a tube of this many rings.
@@ -97,7 +97,7 @@ impl Choice {
                 Tables::Central(c) => {
                     crate::learn::one_firing(scene)
                         .map_err(|cause| ChoiceError::SeveralFiring { policy: text.into(), cause })?;
-                    Ok(Choice::Table(text.to_string(), c.space, c.fixed))
+                    Ok(Choice::Table(text.to_string(), c.space, c.fixed, table.rings))
                 }
             };
         }
@@ -118,7 +118,7 @@ impl Choice {
                     ),
                 }
             }
-            Choice::Table(_, space, table) => match Greedy::new(*space, table) {
+            Choice::Table(_, space, table, _) => match Greedy::new(*space, table) {
                 Some(g) => Chosen::Table(g),
                 // `load` refuses a space larger than the table, so this is not reached.
                 None => {
@@ -133,7 +133,10 @@ impl std::fmt::Display for Choice {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Choice::Fixed(p, _) => write!(f, "{p}"),
-            Choice::Table(text, _, _) | Choice::Replay(text, _, _) => f.write_str(text),
+            Choice::Table(text, space, _, trained) if *trained != space.rings() => {
+                write!(f, "{text} (trained on {trained} rings, run on {})", space.rings())
+            }
+            Choice::Table(text, _, _, _) | Choice::Replay(text, _, _) => f.write_str(text),
             Choice::Nodes(text, local, trained) if *trained != local.space.rings() => {
                 write!(f, "{text} (local, trained on {trained} rings, run on {})", local.space.rings())
             }
