@@ -113,6 +113,31 @@ impl TableFile {
         serde_json::from_str(&text).map_err(|cause| ReadError::Json { path: path.to_path_buf(), cause })
     }
 
+    /// The value format and the window are this controller's.
+    pub(super) fn check_format(&self) -> Result<(), LoadError> {
+        if self.format != FORMAT || self.frac_bits != FRAC_BITS {
+            return Err(LoadError::Format { format: self.format.clone(), frac_bits: self.frac_bits });
+        }
+        if self.window_len != WINDOW_LEN {
+            return Err(LoadError::WindowLen(self.window_len));
+        }
+        Ok(())
+    }
+
+    /// The listed row names are `names`, the rows of the state on `rings` rings.
+    pub(super) fn check_states(&self, names: &[String], rings: u32) -> Result<(), LoadError> {
+        if self.states == names {
+            return Ok(());
+        }
+        Err(LoadError::States {
+            listed: self.states.len(),
+            state: self.state.clone(),
+            rings,
+            expected: names.len(),
+            first: names.iter().take(3).cloned().collect::<Vec<_>>().join(", ") + ", ...",
+        })
+    }
+
     /// The tables of either controller for a tube of `rings` rings: [`TableFile::load`] of a
     /// central table, the node table of a local one (on any tube of at least 5 rings).
     pub fn load_tables(&self, rings: u32) -> Result<Tables, LoadError> {
@@ -132,12 +157,7 @@ impl TableFile {
         if self.controller != ControllerKind::Central {
             return Err(LoadError::Controller { table: self.controller, wanted: ControllerKind::Central });
         }
-        if self.format != FORMAT || self.frac_bits != FRAC_BITS {
-            return Err(LoadError::Format { format: self.format.clone(), frac_bits: self.frac_bits });
-        }
-        if self.window_len != WINDOW_LEN {
-            return Err(LoadError::WindowLen(self.window_len));
-        }
+        self.check_format()?;
         // A shared state's rows do not depend on the ring count: it runs on any tube.
         let shared = matches!(self.state, StateKind::Shared { .. } | StateKind::SharedSide { .. });
         if self.rings != rings && !shared {
@@ -145,15 +165,7 @@ impl TableFile {
         }
         let space = self.state.space(rings).ok_or_else(|| LoadError::State(self.state.clone()))?;
         let names = state_names(space);
-        if self.states != names {
-            return Err(LoadError::States {
-                listed: self.states.len(),
-                state: self.state.clone(),
-                rings,
-                expected: names.len(),
-                first: names.iter().take(3).cloned().collect::<Vec<_>>().join(", ") + ", ...",
-            });
-        }
+        self.check_states(&names, rings)?;
         let actions: Vec<String> =
             (0..Window::COUNT).filter_map(Window::from_index).map(|w| w.to_string()).collect();
         if self.actions != actions {

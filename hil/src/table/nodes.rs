@@ -64,24 +64,11 @@ impl TableFile {
     /// The node table of a local file, on a tube of `rings` rings (its rows do not depend on
     /// the ring count; any tube of at least 5 rings takes it).
     pub(super) fn load_local(&self, rings: u32) -> Result<Local, LoadError> {
-        if self.format != FORMAT || self.frac_bits != FRAC_BITS {
-            return Err(LoadError::Format { format: self.format.clone(), frac_bits: self.frac_bits });
-        }
-        if self.window_len != WINDOW_LEN {
-            return Err(LoadError::WindowLen(self.window_len));
-        }
+        self.check_format()?;
         let nodes = || LoadError::Nodes { state: self.state.clone(), rings };
         let space = self.state.space(rings).and_then(NodeSpace::new).ok_or_else(nodes)?;
         let names = node_names(space);
-        if self.states != names {
-            return Err(LoadError::States {
-                listed: self.states.len(),
-                state: self.state.clone(),
-                rings,
-                expected: names.len(),
-                first: names.iter().take(3).cloned().collect::<Vec<_>>().join(", ") + ", ...",
-            });
-        }
+        self.check_states(&names, rings)?;
         if self.actions.iter().map(String::as_str).ne(Muscle::ALL.iter().map(|m| m.name())) {
             return Err(LoadError::Muscles);
         }
