@@ -139,7 +139,7 @@ impl<const R: usize> Reach<R> {
 /// Ring `ring + offset` on a periodic tube of `rings` rings, for `ring < rings` and `|offset| <
 /// rings` (a reach of 2 on a tube of at least 5): one compare instead of a division.
 #[inline(always)]
-fn wrap(ring: u32, offset: i32, rings: u32) -> u32 {
+pub(super) fn wrap(ring: u32, offset: i32, rings: u32) -> u32 {
     let r = ring.wrapping_add_signed(offset);
     if offset < 0 && r > ring {
         r.wrapping_add(rings)

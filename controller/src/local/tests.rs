@@ -252,3 +252,20 @@ impl rand_core::RngCore for Greedy {
         dest.fill(0);
     }
 }
+
+/// Ring wrap at both ends of the tube, against the modulo it replaces.
+#[test]
+fn rings_wrap_round_the_tube() {
+    for rings in [5u32, 6, 31, 32, 33, 1024] {
+        for ring in 0..rings {
+            for offset in -2i32..=2 {
+                let want = ((ring as i64 + offset as i64).rem_euclid(rings as i64)) as u32;
+                assert_eq!(
+                    reach::wrap(ring, offset, rings),
+                    want,
+                    "{rings} rings, ring {ring}, offset {offset}"
+                );
+            }
+        }
+    }
+}

@@ -117,7 +117,7 @@ fn check_rows(names: Vec<String>, rows: impl Iterator<Item = Row>) -> TableCheck
 /// Text report of both checks.
 pub fn report(check: &TableCheck, lockstep: &[Lockstep]) -> String {
     let mut out = format!(
-        "(1) exported const table (I8F24 bits) vs f64 table: greedy window agrees in {}/{} states; largest |Q difference| {:.3e} ({:.1} LSB)\n",
+        "(1) exported const table (I8F24 bits) vs f64 table: greedy action (window, or node muscle) agrees in {}/{} states; largest |Q difference| {:.3e} ({:.1} LSB)\n",
         check.agreeing,
         check.states.len(),
         check.max_q_difference,
