@@ -122,12 +122,15 @@ fn training_senses_the_scenes_and_refuses_sets_without_the_sensor() {
 #[test]
 fn named_configurations_read_validate_and_are_unique() {
     let names = config_names();
-    assert_eq!(names.len(), 13);
+    assert_eq!(names.len(), 14);
     assert_eq!(Config::default_config().name, names[0]);
     for (i, name) in names.iter().enumerate() {
         let config = Config::named(name).unwrap();
         assert_eq!(config.name, *name);
         config.validate(20).unwrap();
+        if !config.controller.is_central() {
+            config.nodes(20).unwrap();
+        }
         assert!(!names[..i].contains(name), "{name} twice");
     }
     assert_eq!(Config::named("no-such"), None);
