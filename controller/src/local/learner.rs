@@ -1,6 +1,8 @@
 //! The learning local controller (`learning` feature): every node's
 //! decisions update the one shared table through the one rule
-//! ([`QTable::update_toward`]), in ring order, one after another.
+//! ([`QTable::update_toward`]). A step's decisions are taken together: every
+//! node's reward first, then the new decisions (one draw says whether the
+//! step explores, then one per exploring node), then the updates, in ring order.
 //!
 //! The reward is the one the bus carries (the scene's bolus step), the same
 //! for every node, as a neuromodulator reaches every ring: the controller
@@ -66,7 +68,7 @@ pub struct NodeLearner<V, const S: usize, const R: usize> {
 
 /// Where a step's decisions come from.
 enum Choice<'a, R: ?Sized> {
-    /// Epsilon-greedy, one draw per decision.
+    /// Epsilon-greedy for the whole step (one draw), then one draw per exploring decision.
     Explore(Epsilon, &'a mut R),
     /// The muscles of another learner's actuator word (a shadow learner).
     Follow(&'a ActuatorWord),
@@ -125,8 +127,9 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
 
     /// One learning step: `reward` (the bus's, for the step since the last
     /// call; ignored on an episode's first) reaches every open decision,
-    /// then every node in reach decides (epsilon-greedy, one `u32` per new
-    /// decision) and the decisions that end are updated.
+    /// then every node whose row changed decides (one `u32` says whether the
+    /// step explores, then one per exploring node) and the decisions that
+    /// end are updated.
     pub fn learn_step<G: RngCore + ?Sized>(
         &mut self,
         sensor: &SensorWord,
