@@ -2,7 +2,8 @@
 # firmware-check.sh - the CI check of the controller firmware: set up (idempotent), build fw-greedy
 # and fw-learn for the three Cortex-M targets, and run in QEMU on each a few greedy episodes, one
 # short learning run and one self-scheduled one (Schedule + Begin frames), each checked bit for bit
-# against SIL (`peristalsis pil` exits non-zero otherwise). Prints the cost table (instructions per
+# against SIL (`peristalsis pil` exits non-zero otherwise); checks that no controller function
+# calls a panic in either firmware (scripts/firmware-panics.sh). Prints the cost table (instructions per
 # step and per self-scheduled episode, flash, RAM) as markdown rows. Also builds and size-checks
 # the real-board firmware (scripts/firmware-board.sh: STM32F411, RTT; not flashed).
 # CI builds with Debian's toolchain (FIRMWARE_TOOLCHAIN=debian: offline, and the toolchain the cost
@@ -16,6 +17,9 @@ TARGETS=${TARGETS:-thumbv7m-none-eabi thumbv6m-none-eabi thumbv7em-none-eabihf}
 bash scripts/firmware-setup.sh >/dev/null
 # shellcheck disable=SC2086
 bash scripts/firmware-build.sh --run $TARGETS
+# The controller links no panic path into either firmware (fails on a call into core::panicking).
+# shellcheck disable=SC2086
+bash scripts/firmware-panics.sh $TARGETS
 bash scripts/firmware-board.sh
 cargo build --release --quiet -p hil
 PER="$ROOT/target/release/peristalsis"

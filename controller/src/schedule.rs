@@ -165,7 +165,9 @@ impl Schedule {
         let span = self.episodes.saturating_sub(1).max(1) as f32;
         let t = (episode as f32 / span).min(1.0);
         let (a, b) = (self.alpha.to_num::<f32>(), self.alpha_end.to_num::<f32>());
-        DefaultFixed::saturating_from_num(a + (b - a) * t)
+        // Between a and b, so in range; `checked_` rather than `saturating_`, whose NaN check
+        // links a panic into the firmware.
+        DefaultFixed::checked_from_num(a + (b - a) * t).unwrap_or(self.alpha_end)
     }
 
     /// The Bellman parameters of `episode`.

@@ -188,9 +188,11 @@ impl Window {
         let mut word = ActuatorWord::RELAXED;
         for d in 0..WINDOW_LEN {
             if self.bit(d) {
-                // ring = centre + d - 2 (mod rings), without going negative.
-                let ring = (centre + d + 2 * rings - 2) % rings;
-                word = word.with(ring);
+                // ring = centre + d - 2 (mod rings), without going negative; `checked_rem`, so
+                // no division-by-zero panic is linked (a tube of 0 rings places nothing).
+                if let Some(ring) = (centre + d + 2 * rings - 2).checked_rem(rings) {
+                    word = word.with(ring);
+                }
             }
         }
         word
