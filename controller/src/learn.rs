@@ -250,19 +250,7 @@ mod tests {
         Window::from_index(0).unwrap()
     }
 
-    /// An RNG whose every draw is greedy at epsilon 0.
-    struct Zero;
-    impl RngCore for Zero {
-        fn next_u32(&mut self) -> u32 {
-            0x8000_0000
-        }
-        fn next_u64(&mut self) -> u64 {
-            0x8000_0000
-        }
-        fn fill_bytes(&mut self, dest: &mut [u8]) {
-            dest.fill(0);
-        }
-    }
+    use crate::test_rng::{Greedy as Zero, Lcg};
 
     /// Ring 10 fires for three steps (one row of the ring-invariant space),
     /// then none: one segment, one update, by hand:
@@ -308,20 +296,6 @@ mod tests {
     fn every_actuator_word_is_the_window_around_the_ring() {
         use crate::bus::Side;
         use crate::settings::Rate;
-        struct Lcg(u64);
-        impl RngCore for Lcg {
-            fn next_u32(&mut self) -> u32 {
-                self.0 =
-                    self.0.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-                (self.0 >> 32) as u32
-            }
-            fn next_u64(&mut self) -> u64 {
-                u64::from(self.next_u32()) << 32 | u64::from(self.next_u32())
-            }
-            fn fill_bytes(&mut self, dest: &mut [u8]) {
-                dest.iter_mut().for_each(|b| *b = self.next_u32() as u8);
-            }
-        }
         let mut rng = Lcg(7);
         let mut c =
             Controller::<I8F24, 9>::new(StateSpace::shared_side(20, &[2, 8, 32]).unwrap(), QTable::new())

@@ -48,6 +48,8 @@ mod session;
 mod settings;
 mod state;
 mod table;
+#[cfg(all(test, feature = "learning"))]
+mod test_rng;
 mod value;
 mod visit_rate;
 mod window;

@@ -64,28 +64,25 @@ fn main() -> Result<()> {
                     }
                 });
             }
-            let mean =
-                |x: &[Vec<f64>]| x.iter().flatten().sum::<f64>() / x.iter().flatten().count().max(1) as f64;
-            let share = |x: &[Vec<f64>]| {
-                x.iter().flatten().filter(|&&d| d >= eval::PROPELLED_DZ).count() as f64
-                    / x.iter().flatten().count().max(1) as f64
-            };
+            // Every (start, bolus) pair is one entry of the score, as one episode is in `train`'s.
+            let flat = |x: &[Vec<f64>]| x.iter().flatten().copied().collect::<Vec<f64>>();
+            let score = eval::Score::of(&flat(&dz), &flat(&human));
             let every = |x: &[Vec<f64>]| {
                 x.iter().filter(|b| b.iter().all(|&d| d >= eval::PROPELLED_DZ)).count() as f64
                     / x.len().max(1) as f64
             };
-            let worst = dz.iter().flatten().copied().fold(f64::INFINITY, f64::min);
-            let ratio = mean(&dz) / mean(&human);
-            ratios.push(ratio);
+            ratios.push(score.ratio);
             println!(
-                "{} ratio {ratio:.4} propelled {:.3} (human {:.3}) every-bolus starts {:.3} (human {:.3}) worst {worst:.2} mean dz {:.3} human {:.3}",
+                "{} ratio {:.4} propelled {:.3} (human {:.3}) every-bolus starts {:.3} (human {:.3}) worst {:.2} mean dz {:.3} human {:.3}",
                 path.display(),
-                share(&dz),
-                share(&human),
+                score.ratio,
+                score.propelled_share,
+                score.human_propelled_share,
                 every(&dz),
                 every(&human),
-                mean(&dz),
-                mean(&human)
+                score.worst_dz,
+                score.mean_dz,
+                score.human_mean_dz
             );
         }
     }

@@ -187,7 +187,7 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
     }
 
     fn greedy(&self, row: usize) -> Muscle {
-        self.table.greedy_index(row).and_then(Muscle::from_index).unwrap_or_default()
+        self.table.greedy_muscle(row).unwrap_or_default()
     }
 
     /// Updates decision `d` toward `sum + discount * next`.

@@ -265,6 +265,14 @@ impl NodeSpace {
     }
 }
 
+impl<V: crate::value::QValue, const S: usize> crate::table::QTable<V, S, { Muscle::COUNT }> {
+    /// The greedy muscle of node row `state` (ties relax), as [`crate::QTable::greedy`] gives a
+    /// central row's window; `None` past the last row.
+    pub fn greedy_muscle(&self, state: usize) -> Option<Muscle> {
+        self.greedy_index(state).and_then(Muscle::from_index)
+    }
+}
+
 impl NodeSpace {
     /// What node row `row` does under the central policy `windows` (the window of each row of
     /// [`NodeSpace::central`]): contract iff the window of its nearest neuron's row, placed

@@ -31,7 +31,7 @@ impl<const S: usize, const R: usize> NodePolicy<S, R> {
     pub fn from_table<V: QValue, const T: usize>(space: NodeSpace, table: &QTable<V, T, 2>) -> Option<Self> {
         let mut actions = [Muscle::Relax; S];
         for (row, action) in actions.iter_mut().enumerate() {
-            *action = table.greedy_index(row).and_then(Muscle::from_index).unwrap_or_default();
+            *action = table.greedy_muscle(row).unwrap_or_default();
         }
         NodePolicy::from_actions(space, actions)
     }

@@ -148,20 +148,8 @@ fn several_firing_neurons_each_get_their_nodes() {
 /// a visited row agrees.
 #[test]
 fn fixed_and_f64_node_learners_stay_in_step() {
-    struct Lcg(u64);
-    impl rand_core::RngCore for Lcg {
-        fn next_u32(&mut self) -> u32 {
-            self.0 = self.0.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-            (self.0 >> 32) as u32
-        }
-        fn next_u64(&mut self) -> u64 {
-            u64::from(self.next_u32()) << 32 | u64::from(self.next_u32())
-        }
-        fn fill_bytes(&mut self, dest: &mut [u8]) {
-            dest.iter_mut().for_each(|b| *b = self.next_u32() as u8);
-        }
-    }
     use crate::settings::{Bootstrap, Epsilon, Exploration, Params, Rate};
+    use crate::test_rng::Lcg;
     let central = StateSpace::shared_side(30, &[8]).unwrap();
     let space = NodeSpace::new(central).unwrap();
     for exploration in [
@@ -225,7 +213,7 @@ fn one_step_node_updates_by_hand() {
         NodeLearner::<f64, MAX_NODE_ROWS, 32>::new(space, QTable::new(), Exploration::PerStep).unwrap();
     let p = Params::from_f64(0.5, 0.9);
     let ring = SensorWord::firing(10).unwrap();
-    let mut rng = crate::local::tests::Greedy;
+    let mut rng = crate::test_rng::Greedy;
     l.learn_step(&ring, 0.0, &p, Epsilon::ZERO, &mut rng);
     l.learn_step(&ring, 0.2, &p, Epsilon::ZERO, &mut rng);
     l.learn_step(&SensorWord::NONE, 0.4, &p, Epsilon::ZERO, &mut rng);
@@ -235,22 +223,6 @@ fn one_step_node_updates_by_hand() {
     // Every node relaxes (ties); dwell 1 -> bucket 0, dwell 2 -> bucket 1.
     assert_eq!(l.table().value(r0, Muscle::Relax), Some(0.5 * 0.2));
     assert_eq!(l.table().value(r1, Muscle::Relax), Some(0.5 * 0.4));
-}
-
-/// An RNG whose every draw is greedy at epsilon 0.
-#[cfg(feature = "learning")]
-struct Greedy;
-#[cfg(feature = "learning")]
-impl rand_core::RngCore for Greedy {
-    fn next_u32(&mut self) -> u32 {
-        0x8000_0000
-    }
-    fn next_u64(&mut self) -> u64 {
-        0x8000_0000
-    }
-    fn fill_bytes(&mut self, dest: &mut [u8]) {
-        dest.fill(0);
-    }
 }
 
 /// Ring wrap at both ends of the tube, against the modulo it replaces.

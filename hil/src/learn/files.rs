@@ -2,7 +2,6 @@
 
 use crate::learn::study::Study;
 use crate::learn::Run;
-use crate::learn::Tables;
 use crate::output::{json, OutputError, Results};
 use crate::table::TableFile;
 use crate::viz::plots::{bin_size, binned, curve_rows, draw_learning, Band, GreedyCurves};
@@ -115,11 +114,7 @@ pub fn write_run(results: &mut Results, dir: &Path, run: &Run, rings: u32) -> Re
     let table = TableFile::new(&run.config, run.seed, &run.family, rings, &run.tables);
     write(results, dir, "q_table.json", &json(&dir.join("q_table.json"), &table)?, &mut files)?;
     write(results, dir, "q_table.rs", &table.rust_source(), &mut files)?;
-    let policy_source = match &run.tables {
-        Tables::Central(c) => table.policy_source_of(c.space, &c.fixed),
-        Tables::Local(l) => table.node_policy_source(l),
-    };
-    write(results, dir, "q_policy.rs", &policy_source, &mut files)?;
+    write(results, dir, "q_policy.rs", &table.policy_source_for(&run.tables), &mut files)?;
     let policy = run.tables.policy_map();
     let names = run.tables.state_names();
     let visits: BTreeMap<String, u64> = names.iter().cloned().zip(run.visits.iter().copied()).collect();

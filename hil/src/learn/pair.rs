@@ -116,6 +116,8 @@ pub struct LocalPair {
     float: Box<NodeLearner<f64, MAX_NODE_ROWS, { MAX_RINGS as usize }>>,
     rng: Pcg32,
     plan: EpisodePlan,
+    /// The plan's Bellman parameters in both formats (converted once an episode).
+    params: (Params<DefaultFixed>, Params<f64>),
 }
 
 impl LocalPair {
@@ -133,6 +135,7 @@ impl LocalPair {
             float: Box::new(NodeLearner::new(space, float, plan.exploration)?),
             rng: Pcg32::seed_from_u64(seed),
             plan,
+            params: (plan.params(), plan.params()),
         })
     }
 
@@ -156,6 +159,7 @@ impl crate::learn::driver::Learner for LocalPair {
     fn begin(&mut self, _episode: u32, plan: Option<EpisodePlan>) -> Result<(), BlowUp> {
         if let Some(plan) = plan {
             self.plan = plan;
+            self.params = (plan.params(), plan.params());
         }
         self.fixed.reset();
         self.float.reset();
@@ -167,22 +171,22 @@ impl BusController for LocalPair {
     type Error = BlowUp;
 
     fn step(&mut self, sensor: &SensorWord, reward: f64) -> Result<Step, BlowUp> {
-        let (pf, pd) = (self.plan.params(), self.plan.params());
+        let (pf, pd) = &self.params;
         let act = *self.fixed.learn_step(
             sensor,
             DefaultFixed::from_f64(reward),
-            &pf,
+            pf,
             self.plan.epsilon,
             &mut self.rng,
         );
-        self.float.follow_step(sensor, reward, &pd, &act);
+        self.float.follow_step(sensor, reward, pd, &act);
         Ok(node_step(act))
     }
 
     fn end(&mut self, sensor: SensorWord, reward: f64) -> Result<(), BlowUp> {
-        let (pf, pd) = (self.plan.params(), self.plan.params());
-        self.fixed.end_episode(&sensor, DefaultFixed::from_f64(reward), &pf);
-        self.float.end_episode(&sensor, reward, &pd);
+        let (pf, pd) = &self.params;
+        self.fixed.end_episode(&sensor, DefaultFixed::from_f64(reward), pf);
+        self.float.end_episode(&sensor, reward, pd);
         Ok(())
     }
 }

@@ -48,6 +48,14 @@ pub enum Tables {
 }
 
 impl Tables {
+    /// Which controller runs these tables.
+    pub fn kind(&self) -> super::ControllerKind {
+        match self {
+            Tables::Central(_) => super::ControllerKind::Central,
+            Tables::Local(_) => super::ControllerKind::Local,
+        }
+    }
+
     /// The central tables, if these are.
     pub fn central(&self) -> Option<&Central> {
         match self {
@@ -98,7 +106,7 @@ impl Tables {
     pub fn state_names(&self) -> Vec<String> {
         match self {
             Tables::Central(c) => crate::table::state_names(c.space),
-            Tables::Local(l) => node_names(l.space),
+            Tables::Local(l) => crate::table::node_names(l.space),
         }
     }
 
@@ -106,10 +114,10 @@ impl Tables {
     pub fn policy_map(&self) -> BTreeMap<String, String> {
         match self {
             Tables::Central(c) => crate::table::policy_map(c.space, &c.fixed),
-            Tables::Local(l) => node_names(l.space)
+            Tables::Local(l) => crate::table::node_names(l.space)
                 .into_iter()
                 .enumerate()
-                .map(|(row, name)| (name, node_action(&l.fixed, row).name().to_string()))
+                .map(|(row, name)| (name, l.fixed.greedy_muscle(row).unwrap_or_default().name().to_string()))
                 .collect(),
         }
     }
@@ -133,7 +141,7 @@ impl Tables {
                             controller::Side::Behind
                         };
                         let node = l.space.row(pattern, row % central.buckets(), side);
-                        if node.is_some_and(|r| node_action(&l.fixed, r).contracts()) {
+                        if node.and_then(|r| l.fixed.greedy_muscle(r)).is_some_and(Muscle::contracts) {
                             '1'
                         } else {
                             '0'
@@ -186,16 +194,6 @@ impl Tables {
             }
         }
     }
-}
-
-/// The greedy muscle of node row `row`.
-pub(crate) fn node_action(table: &NodeFixed, row: usize) -> Muscle {
-    table.greedy_index(row).and_then(Muscle::from_index).unwrap_or_default()
-}
-
-/// The names of a node space's rows, in row order.
-pub fn node_names(space: NodeSpace) -> Vec<String> {
-    (0..space.count()).filter_map(|s| space.decode(s).map(|d| d.to_string())).collect()
 }
 
 /// A node table on the controller side of the bus, every node acting greedily.

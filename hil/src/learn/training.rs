@@ -32,10 +32,8 @@ pub(super) fn train_with<E: EpisodePlants>(
     let base = Oesophagus::new(family.base())?;
     let rings = base.scene().rings;
     let space = config.validate(rings)?;
-    let kind =
-        |t: &Tables| if t.central().is_some() { ControllerKind::Central } else { ControllerKind::Local };
-    if let Some(t) = init.filter(|t| kind(t) != config.controller) {
-        return Err(TrainError::InitKind { table: kind(t), config: config.controller });
+    if let Some(t) = init.filter(|t| t.kind() != config.controller) {
+        return Err(TrainError::InitKind { table: t.kind(), config: config.controller });
     }
     let run = Training { family, evaluation, config, seed, base: &base };
     match config.controller {

@@ -62,15 +62,14 @@ pub fn check_tables(tables: &Tables) -> TableCheck {
             check_rows(state_names(c.space), rows)
         }
         Tables::Local(l) => {
-            let muscle =
-                |i: Option<usize>| i.and_then(Muscle::from_index).unwrap_or_default().name().to_string();
+            let muscle = |m: Option<Muscle>| m.unwrap_or_default().name().to_string();
             let rows = (0..l.space.count()).map(|s| Row {
                 fixed: Muscle::ALL.iter().map(|&m| l.fixed.value_f64(s, m).unwrap_or(0.0)).collect(),
                 float: Muscle::ALL.iter().map(|&m| l.float.value_f64(s, m).unwrap_or(0.0)).collect(),
-                fixed_best: muscle(l.fixed.greedy_index(s)),
-                float_best: muscle(l.float.greedy_index(s)),
+                fixed_best: muscle(l.fixed.greedy_muscle(s)),
+                float_best: muscle(l.float.greedy_muscle(s)),
             });
-            check_rows(crate::learn::tables::node_names(l.space), rows)
+            check_rows(crate::table::node_names(l.space), rows)
         }
     }
 }

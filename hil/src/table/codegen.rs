@@ -113,10 +113,9 @@ impl TableFile {
     /// `q_policy.rs`: the greedy window of every row as a `const` array, the
     /// dwell edges and a lookup function, with no dependencies (not even the
     /// controller crate), for a firmware developer to paste. Checks the file
-    /// first ([`TableFile::load`]); the windows are the fixed table's greedy ones.
+    /// first ([`TableFile::load_tables`]); a central table gives its windows, a local one its muscles.
     pub fn policy_source(&self) -> Result<String, LoadError> {
-        let (space, fixed, _) = self.load(self.rings)?;
-        Ok(self.policy_source_of(space, &fixed))
+        Ok(self.policy_source_for(&self.load_tables(self.rings)?))
     }
 
     /// [`TableFile::policy_source`] of the table this file was made from (no check).

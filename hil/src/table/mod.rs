@@ -22,7 +22,7 @@ mod provenance;
 mod shipped;
 
 pub use file::{LoadError, ReadError, TableFile, FORMAT, FRAC_BITS, MAX_TABLE_BYTES};
-pub use nodes::node_labels;
+pub use nodes::{node_labels, node_names};
 pub use parse::{parse_rust_bits, ParseError};
 pub use provenance::Provenance;
 pub use shipped::{check_shipped, Shipped, ShippedError};

@@ -3,9 +3,13 @@
 
 use super::file::{checked_cell, LoadError, TableFile, FORMAT, FRAC_BITS};
 use super::provenance::Provenance;
-use crate::learn::tables::{node_action, node_names};
-use crate::learn::{Config, ControllerKind, Local, NodeFixed, NodeFloat};
+use crate::learn::{Config, ControllerKind, Local, NodeFixed, NodeFloat, Tables};
 use controller::{DefaultFixed, Muscle, NodeSpace, QTable, MAX_NODE_ROWS, WINDOW_LEN};
+
+/// The names of a node space's rows ([`controller::NodeState`]'s), in row order.
+pub fn node_names(space: NodeSpace) -> Vec<String> {
+    (0..space.count()).filter_map(|s| space.decode(s).map(|d| d.to_string())).collect()
+}
 
 /// The labels of a node space's rows: the reach pattern with the nearest one's dwell range and
 /// side (its central row's label), in row order.
@@ -53,7 +57,7 @@ impl TableFile {
             policy: names
                 .into_iter()
                 .zip(rows)
-                .map(|(name, row)| (name, node_action(&local.fixed, row).name().to_string()))
+                .map(|(name, row)| (name, local.fixed.greedy_muscle(row).unwrap_or_default().name().to_string()))
                 .collect(),
             config,
             seed,
@@ -117,6 +121,15 @@ impl TableFile {
 }
 
 impl TableFile {
+    /// `q_policy.rs` of either table: [`TableFile::policy_source_of`] of a central one,
+    /// [`TableFile::node_policy_source`] of a local one.
+    pub fn policy_source_for(&self, tables: &Tables) -> String {
+        match tables {
+            Tables::Central(c) => self.policy_source_of(c.space, &c.fixed),
+            Tables::Local(l) => self.node_policy_source(l),
+        }
+    }
+
     /// `q_policy.rs` of a local table: the greedy muscle of every node row and the node's row
     /// rule, with no dependencies (`hil/tests/local.rs` compiles it and holds it to the
     /// controller's rows).
@@ -153,7 +166,11 @@ impl TableFile {
         );
         let _ = writeln!(out, "pub const CONTRACT: [bool; {}] = [", space.count());
         for (row, label) in node_labels(space).iter().enumerate() {
-            let _ = writeln!(out, "    {}, // {label}", node_action(&local.fixed, row).contracts());
+            let _ = writeln!(
+                out,
+                "    {}, // {label}",
+                local.fixed.greedy_muscle(row).is_some_and(Muscle::contracts)
+            );
         }
         let _ = writeln!(out, "];");
         out.push_str(NODE_ROW);

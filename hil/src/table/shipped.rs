@@ -6,7 +6,6 @@
 //! JSON `policy` entry) or a truncated summary is a mismatch, not a pass.
 
 use super::{LoadError, ReadError, TableFile, MAX_TABLE_BYTES};
-use crate::learn::Tables;
 use std::path::{Path, PathBuf};
 
 /// Why the shipped set could not be checked at all (a mismatch is not an error: see [`Shipped`]).
@@ -56,10 +55,7 @@ fn check_files(dir: &Path) -> Result<Shipped, ShippedError> {
     let expected =
         TableFile::derived(table.config.clone(), table.seed, table.provenance.clone(), table.rings, &tables);
     let generated = serde_json::to_string_pretty(&expected).unwrap_or_default();
-    let policy = match &tables {
-        Tables::Central(c) => expected.policy_source_of(c.space, &c.fixed),
-        Tables::Local(l) => expected.node_policy_source(l),
-    };
+    let policy = expected.policy_source_for(&tables);
     let mut mismatches: Vec<String> =
         [(SHIPPED[0], generated), (SHIPPED[1], expected.rust_source()), (SHIPPED[2], policy)]
             .into_iter()
