@@ -14,7 +14,7 @@ FLASH_ORIGIN=0x08000000 FLASH_BYTES=$((512 * 1024)) RAM_ORIGIN=0x20000000 RAM_BY
 export CARGO_TARGET_DIR=${BOARD_TARGET_DIR:-$ROOT/target/embedded-stm32f4}
 bash "$ROOT/scripts/firmware-build.sh" --features board-stm32f4 "$TARGET" >&2
 fail=0
-for b in fw-greedy fw-learn; do
+for b in fw-greedy fw-learn fw-greedy-local fw-learn-local; do
   elf=$CARGO_TARGET_DIR/$TARGET/release/$b
   read -r text data bss _ < <(llvm-size-16 "$elf" | awk 'NR==2')
   flash=$((text + data)) ram=$((data + bss))

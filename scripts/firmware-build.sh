@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # firmware-build.sh - build the controller firmware (hil/firmware) for Cortex-M.
 #
-# Two builds per target: fw-greedy (inference only: the greedy windows of an exported table,
-# compiled in) and fw-learn (the fixed-point learner with its RNG). Output:
+# Four builds per target: fw-greedy (inference only: the greedy windows of an exported central table,
+# compiled in), fw-learn (the fixed-point learner with its RNG), and their local twins, a node in
+# every ring: fw-greedy-local (the greedy muscles of an exported node table) and fw-learn-local (the
+# node learner); the local builds run tubes of up to $PERISTALSIS_RINGS rings (default 128). Output:
 # target/embedded/<target>/release/fw-*. Toolchain (FIRMWARE_TOOLCHAIN=auto|rustup|debian):
 #   rustup  rustup's cargo/rustc with the target's prebuilt `core` (`rustup target add TARGET`,
 #           tried here when missing) and rustc's own rust-lld: the usual embedded Rust path.
@@ -13,8 +15,9 @@
 #   usage: bash scripts/firmware-build.sh [--table FILE|DIR] [--features F] [--run] [TARGET...]
 #     --run      then `cargo run` each build: QEMU, no host link, so the firmware's self-test
 #                (exit status 0 = passed; docs/firmware.md)
-#     --table    q_table.json / q_table.rs / results dir of `peristalsis train` for fw-greedy
-#                (default: hil/firmware/table/q_table.rs, the project's reference table)
+#     --table    q_table.json / q_table.rs / results dir of `peristalsis train`: a central table for
+#                fw-greedy, a local one for fw-greedy-local (repeatable; defaults: the project's
+#                reference tables hil/firmware/table/q_table.rs and table/local/q_table.rs)
 #     --features extra cargo features for both builds, e.g. board-stm32f4 (give it its own
 #                CARGO_TARGET_DIR: the ELF paths are the same; scripts/firmware-board.sh does); not with --run
 #     TARGET     thumbv7m-none-eabi (default), thumbv6m-none-eabi, thumbv7em-none-eabihf, or "all"
@@ -25,7 +28,14 @@ run=0
 extra=""
 while (($#)); do
   case "$1" in
-    --table) export PERISTALSIS_Q_TABLE; PERISTALSIS_Q_TABLE=$(realpath "${2:?--table needs a file}"); shift 2 ;;
+    --table)
+      table=$(realpath "${2:?--table needs a file}"); shift 2
+      rs=$table; [ -d "$rs" ] && rs=$rs/q_table.rs; rs=${rs%.json}; rs=${rs%.rs}.rs
+      if grep -qs 'pub const fn nodes()' "$rs"; then
+        export PERISTALSIS_NODE_TABLE=$table
+      else
+        export PERISTALSIS_Q_TABLE=$table
+      fi ;;
     --run) run=1; shift ;;
     --features) extra="${2:?--features needs a list}"; shift 2 ;;
     all) targets+=(thumbv7m-none-eabi thumbv6m-none-eabi thumbv7em-none-eabihf); shift ;;
@@ -73,15 +83,15 @@ export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$ROOT/target/embedded}
 cd "$ROOT/hil/firmware"
 for t in "${targets[@]}"; do
   greedy_features=(); [ -n "$extra" ] && greedy_features=(--features "$extra")
-  "$CARGO" "${cargo_args[@]}" build --quiet --release --target "$t" --bin fw-greedy "${greedy_features[@]}"
-  "$CARGO" "${cargo_args[@]}" build --quiet --release --target "$t" --bin fw-learn --features "learn${extra:+,$extra}"
-  for b in fw-greedy fw-learn; do
+  "$CARGO" "${cargo_args[@]}" build --quiet --release --target "$t" --bin fw-greedy --bin fw-greedy-local "${greedy_features[@]}"
+  "$CARGO" "${cargo_args[@]}" build --quiet --release --target "$t" --bin fw-learn --bin fw-learn-local --features "learn${extra:+,$extra}"
+  for b in fw-greedy fw-learn fw-greedy-local fw-learn-local; do
     elf=$CARGO_TARGET_DIR/$t/release/$b
     echo "firmware-build: $elf ($(llvm-size-16 "$elf" | awk 'NR==2{print "text " $1 ", data " $2 ", bss " $3}'))"
   done
   if ((run)); then
-    for b in fw-greedy fw-learn; do
-      features=(); [ "$b" = fw-learn ] && features=(--features learn)
+    for b in fw-greedy fw-learn fw-greedy-local fw-learn-local; do
+      features=(); [[ $b == fw-learn* ]] && features=(--features learn)
       # The runner (.cargo/config.toml) is QEMU; stdout is the binary defmt log, not kept here.
       if timeout 60 "$CARGO" "${cargo_args[@]}" run --quiet --release --target "$t" --bin "$b" "${features[@]}" \
            >/dev/null 2>&1; then

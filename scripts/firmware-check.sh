@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
-# firmware-check.sh - the CI check of the controller firmware: set up (idempotent), build fw-greedy
-# and fw-learn for the three Cortex-M targets, and run in QEMU on each a few greedy episodes, one
+# firmware-check.sh - the CI check of the controller firmware: set up (idempotent), build fw-greedy,
+# fw-learn and their local twins for the three Cortex-M targets, and run in QEMU on each a few greedy episodes, one
 # short learning run and one self-scheduled one (Schedule + Begin frames), each checked bit for bit
 # against SIL (`peristalsis pil` exits non-zero otherwise); checks that no controller function
 # calls a panic in either firmware (scripts/firmware-panics.sh). Prints the cost table (instructions per
-# step and per self-scheduled episode, flash, RAM) as markdown rows. Also builds and size-checks
+# step and per self-scheduled episode, flash, RAM) as markdown rows; the same for the local builds
+# (fw-greedy-local, fw-learn-local: a node in every ring), greedy on 20 and 100 rings. Also builds and size-checks
 # the real-board firmware (scripts/firmware-board.sh: STM32F411, RTT; not flashed).
 # CI builds with Debian's toolchain (FIRMWARE_TOOLCHAIN=debian: offline, and the toolchain the cost
 # table in docs/firmware.md is measured with); FIRMWARE_TOOLCHAIN=rustup or auto to check the other.
@@ -29,8 +30,13 @@ fail=0
 for t in $TARGETS; do
   # name:arguments; sched = a self-scheduled run (the firmware computes epsilon with micromath's
   # exp, and alpha 0.1 -> 0.001, itself from one Schedule frame).
+  # The local builds (a node in every ring): the reference node table on the paper's tube and on the
+  # 100-ring, three-bolus long tube, and local learning.
   for run in "greedy:greedy --episodes 3" "learn:learn --episodes 2 --seed 3" \
-             "sched:learn --config segment-sarsa --episodes 3 --seed 7 --schedule on_target_exp --tau 1.5"; do
+             "sched:learn --config segment-sarsa --episodes 3 --seed 7 --schedule on_target_exp --tau 1.5" \
+             "greedy-local:greedy --table hil/firmware/table/local/q_table.json --episodes 2" \
+             "long-local:greedy --table hil/firmware/table/local/q_table.json --scene plant/scenes/long-tube.toml --episodes 1" \
+             "learn-local:learn --config local --episodes 2 --seed 3"; do
     name=${run%%:*}
     # shellcheck disable=SC2086
     if "$PER" pil --target "$t" --mode ${run#*:} --json > "$OUT/$t-$name.json"; then
@@ -57,6 +63,20 @@ for t in targets:
           f"| {sc['schedule_instructions_mean']:.0f} / {sc['schedule_instructions_max']} "
           f"| {gc['flash_bytes']} / {gc['ram_bytes']} B | {lc['flash_bytes']} / {lc['ram_bytes']} B "
           f"| {g['round_trip_us_per_step']:.0f} us/step |")
+print()
+print("| target | local greedy step, 20 rings (mean / max) | 100 rings, 3 boluses (mean / max; per ring) | local learning step, 20 rings (mean / max) | fw-greedy-local flash / RAM | fw-learn-local flash / RAM |")
+print("| --- | --- | --- | --- | --- | --- |")
+for t in targets:
+    try:
+        g = json.load(open(f"{out}/{t}-greedy-local.json")); n = json.load(open(f"{out}/{t}-long-local.json"))
+        l = json.load(open(f"{out}/{t}-learn-local.json"))
+    except Exception as e:
+        print(f"| {t} | {e} | | | | |"); continue
+    gc, nc, lc = g["cost"], n["cost"], l["cost"]
+    print(f"| {t} | {gc['greedy_instructions_mean']:.0f} / {gc['greedy_instructions_max']} "
+          f"| {nc['greedy_instructions_mean']:.0f} / {nc['greedy_instructions_max']}; {nc['greedy_instructions_mean'] / 100:.1f} "
+          f"| {lc['learn_instructions_mean']:.0f} / {lc['learn_instructions_max']} "
+          f"| {gc['flash_bytes']} / {gc['ram_bytes']} B | {lc['flash_bytes']} / {lc['ram_bytes']} B |")
 PY
-echo "firmware-check: $((${#TARGETS} > 0 ? $(echo $TARGETS | wc -w) * 3 - fail : 0)) passed, $fail failed"
+echo "firmware-check: $((${#TARGETS} > 0 ? $(echo $TARGETS | wc -w) * 6 - fail : 0)) passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -15,7 +15,7 @@ if [ -z "$OBJDUMP" ]; then
 fi
 fail=0
 for t in $TARGETS; do
-  for fw in fw-greedy fw-learn; do
+  for fw in fw-greedy fw-learn fw-greedy-local fw-learn-local; do
     elf="$ROOT/target/embedded/$t/release/$fw"
     if [ ! -f "$elf" ]; then
       echo "firmware-panics: $elf not built (bash scripts/firmware-build.sh)" >&2

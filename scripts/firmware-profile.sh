@@ -6,19 +6,24 @@
 # Build the firmware first (scripts/firmware-build.sh TARGET); PIL arguments after the target.
 #   usage: bash scripts/firmware-profile.sh [TARGET] [pil arguments...]
 #   e.g.   bash scripts/firmware-profile.sh thumbv6m-none-eabi --mode learn --episodes 2 --seed 3
+#          (a local build: --firmware target/embedded/TARGET/release/fw-greedy-local --table ...)
 #          TOP=40 (functions shown, default 25); LINES=1 sums by source line instead of function
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$ROOT"
 target=${1:-thumbv7m-none-eabi}; (($#)) && shift
 (($#)) || set -- --mode greedy --episodes 3
-mode=greedy
-for ((i = 1; i <= $#; i++)); do [ "${!i}" = --mode ] && { j=$((i + 1)); mode=${!j}; }; done
-elf=$ROOT/target/embedded/$target/release/fw-$mode
+mode=greedy elf=
+for ((i = 1; i <= $#; i++)); do
+  j=$((i + 1))
+  [ "${!i}" = --mode ] && mode=${!j}
+  [ "${!i}" = --firmware ] && elf=${!j}
+done
+elf=${elf:-$ROOT/target/embedded/$target/release/fw-$mode}
 [ -f "$elf" ] || { echo "firmware-profile: $elf missing: bash scripts/firmware-build.sh $target" >&2; exit 1; }
 bash scripts/firmware-setup.sh >/dev/null
 cargo build --release --quiet -p hil
-out=$ROOT/target/embedded/profile/$target-$mode.txt
+out=$ROOT/target/embedded/profile/$target-$(basename "$elf").txt
 mkdir -p "$(dirname "$out")"
 PERISTALSIS_QEMU_PLUGIN=$ROOT/target/embedded/qemu-plugins/insnprofile.so INSN_PROFILE=$out \
   "$ROOT/target/release/peristalsis" pil --target "$target" "$@" --json > "${out%.txt}.json"

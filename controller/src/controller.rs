@@ -20,6 +20,17 @@ pub struct Step {
     pub explored: bool,
 }
 
+impl Step {
+    /// The `state` of a local controller's step: no one row decided it (each
+    /// node has its own), so it names none (`u16::MAX`, as `Act` carries it).
+    pub const NODES: usize = u16::MAX as usize;
+
+    /// A local controller's step: its actuator word, whether it explored.
+    pub const fn nodes(actuator: ActuatorWord, explored: bool) -> Step {
+        Step { state: Step::NODES, window: Window::EMPTY, actuator, explored }
+    }
+}
+
 /// A Q-table controller with `S` rows, of which its [`StateSpace`] uses
 /// `space.count() <= S`.
 ///

@@ -59,7 +59,7 @@ pub use controller::{Controller, Step};
 pub use greedy::{greedy_windows, GreedyPolicy};
 #[cfg(feature = "learning")]
 pub use local::NodeLearner;
-pub use local::{Muscle, NodePolicy, NodeSpace, NodeState, MAX_NODE_ROWS, REACH};
+pub use local::{greedy_muscles, Muscle, NodePolicy, NodeSpace, NodeState, Topology, MAX_NODE_ROWS, REACH};
 #[cfg(feature = "learning")]
 pub use rand_core;
 pub use schedule::{Decay, Schedule, ScheduleError};

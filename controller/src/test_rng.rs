@@ -6,6 +6,13 @@ use rand_core::RngCore;
 /// Knuth's MMIX LCG, the high 32 bits per draw.
 pub(crate) struct Lcg(pub(crate) u64);
 
+impl rand_core::SeedableRng for Lcg {
+    type Seed = [u8; 8];
+    fn from_seed(seed: [u8; 8]) -> Self {
+        Lcg(u64::from_le_bytes(seed))
+    }
+}
+
 impl RngCore for Lcg {
     fn next_u32(&mut self) -> u32 {
         self.0 = self.0.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);

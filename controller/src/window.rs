@@ -32,6 +32,8 @@ impl Window {
     pub const COUNT: usize = 1 << WINDOW_LEN;
     /// The paper's human policy `[1 1 0 0 0]`: contract the two rings behind the bolus.
     pub const HUMAN: Window = Window(0b00011);
+    /// Nothing contracts (also what a local controller's step names: no one window decided it).
+    pub const EMPTY: Window = Window(0);
 
     /// The window with action index `index` (its bits), `None` if `index >= 2^M`.
     pub const fn from_index(index: usize) -> Option<Window> {

@@ -54,8 +54,8 @@ impl Recorder {
 impl Brain for Recorder {
     const BUILD: Build = Build::Learn;
     const CAPACITY: u16 = 8;
-    fn setup(&mut self, space: StateSpace, seed: u64) -> Result<u16, ErrorCode> {
-        self.applied.push(Message::Setup { space, seed });
+    fn setup(&mut self, space: StateSpace, topology: crate::Topology, seed: u64) -> Result<u16, ErrorCode> {
+        self.applied.push(Message::Setup { space, seed, topology });
         self.rings = space.rings();
         Ok(7)
     }
@@ -85,7 +85,7 @@ impl Brain for Recorder {
 fn conversation() -> Vec<Frame> {
     let space = StateSpace::shared(20, &[2, 8, 32]).unwrap();
     let mut msgs = std::vec![
-        Message::Setup { space, seed: 0x00FF_0001_0000_0A00 },
+        Message::Setup { space, seed: 0x00FF_0001_0000_0A00, topology: crate::Topology::Central },
         Message::Start {
             epsilon: Epsilon::from_f64(0.5),
             params: Params::from_f64(0.1, 0.99),
@@ -114,9 +114,11 @@ fn wide_conversation() -> Vec<Frame> {
         .unwrap();
     for frame in frames.iter_mut() {
         frame.msg = match frame.msg {
-            Message::Setup { seed, .. } => {
-                Message::Setup { space: StateSpace::shared(rings, &[2, 8]).unwrap(), seed }
-            }
+            Message::Setup { seed, .. } => Message::Setup {
+                space: StateSpace::shared(rings, &[2, 8]).unwrap(),
+                seed,
+                topology: crate::Topology::Central,
+            },
             Message::Learn { sensor, reward } => {
                 let ring = sensor.ring().unwrap_or(0) * 52 % rings;
                 Message::Learn { sensor: SensorWord::firing_side(ring, Side::Ahead, rings).unwrap(), reward }

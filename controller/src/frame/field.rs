@@ -45,6 +45,7 @@ impl<'a> Writer<'a> {
     }
 
     /// `n` zero bytes (reserved or unserved payload).
+    #[cfg(not(feature = "learning"))]
     pub(super) fn zeros(&mut self, n: usize) {
         (0..n).for_each(|_| self.u8(0));
     }
@@ -74,6 +75,7 @@ impl<'a> Reader<'a> {
     }
 
     /// Skips `n` bytes (reserved payload).
+    #[cfg(not(feature = "learning"))]
     pub(super) fn skip(&mut self, n: usize) {
         self.at += n;
     }
@@ -131,6 +133,17 @@ impl Field for DefaultFixed {
 }
 
 /// 0 or 1.
+/// 0 central, 1 local (the byte `Setup` reserved before: older hosts send 0).
+impl Field for crate::local::Topology {
+    const LEN: usize = 1;
+    fn put(&self, w: &mut Writer<'_>) {
+        w.u8(*self as u8);
+    }
+    fn take(r: &mut Reader<'_>) -> Result<Self, FrameError> {
+        crate::local::Topology::from_u8(u8::take(r)?).ok_or(FrameError::Payload)
+    }
+}
+
 impl Field for bool {
     const LEN: usize = 1;
     fn put(&self, w: &mut Writer<'_>) {

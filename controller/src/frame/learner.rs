@@ -8,6 +8,7 @@ use super::fingerprint::fingerprint;
 use super::server::Brain;
 use crate::bus::SensorWord;
 use crate::controller::{Controller, Step};
+use crate::local::Topology;
 use crate::schedule::Schedule;
 use crate::session::Session;
 use crate::settings::{Epsilon, Exploration, Params};
@@ -94,8 +95,11 @@ impl<R: RngCore + SeedableRng, M: Meter, const S: usize> Brain for Learner<'_, R
     // Tables hold at most MAX_STATES = 257 rows.
     const CAPACITY: u16 = S as u16;
 
-    fn setup(&mut self, space: StateSpace, seed: u64) -> Result<u16, ErrorCode> {
+    fn setup(&mut self, space: StateSpace, topology: Topology, seed: u64) -> Result<u16, ErrorCode> {
         self.ready = false;
+        if topology != Topology::Central {
+            return Err(ErrorCode::DoesNotFit);
+        }
         let rng = R::seed_from_u64(seed);
         let fitted = match &self.trained {
             Some(trained) if trained.space != space => false,

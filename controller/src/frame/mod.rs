@@ -34,6 +34,8 @@ mod fingerprint;
 pub mod framing;
 #[cfg(feature = "learning")]
 pub mod learner;
+#[cfg(feature = "learning")]
+pub mod local;
 pub mod schema;
 pub mod seq;
 pub mod serve;
@@ -45,10 +47,12 @@ mod wide;
 
 pub use codes::{Build, ErrorCode, FrameError};
 pub use decoder::Decoder;
-pub use fingerprint::fingerprint;
+pub use fingerprint::{fingerprint, node_fingerprint};
 pub use framing::{crc16, CRC_LEN, DELIMITER, HEADER_LEN, MAX_ENCODED, MAX_FRAME, MAX_RAW};
 #[cfg(feature = "learning")]
 pub use learner::{Learner, Meter, Trained};
+#[cfg(feature = "learning")]
+pub use local::{LocalLearner, TrainedNodes};
 pub use schema::{payload_len, Frame, Kind, Message, KINDS, MAX_PAYLOAD};
 pub use seq::SeqCheck;
 pub use serve::{serve, Ended, Link, Served};

@@ -7,6 +7,7 @@
 use super::codes::{Build, ErrorCode, FrameError};
 use super::field::{Field, Reader, Writer};
 use crate::bus::{ActuatorWord, SensorWord};
+use crate::local::Topology;
 use crate::schedule::Schedule;
 use crate::settings::{Epsilon, Exploration, Params};
 use crate::state::StateSpace;
@@ -150,13 +151,15 @@ macro_rules! messages {
 }
 
 messages! {
-    /// Request: the state space and the RNG seed; (re)starts the controller.
+    /// Request: the state space, the RNG seed and the topology; (re)starts the controller.
     Setup = 0x01 {
-        /// The state space of the scene.
+        /// The state space of the scene (a local controller's node rows come from it).
         space: StateSpace,
         /// Seed of the exploration RNG (learning builds; `Pcg32::seed_from_u64`).
         seed: u64,
-    } + 1,
+        /// Central or local (a node in every ring).
+        topology: Topology,
+    },
     /// Request: an episode starts; resets the dwell history.
     Start = 0x02 {
         /// The episode's exploration probability.
@@ -217,11 +220,11 @@ messages! {
     Act = 0x82 {
         /// The rings that contract during the next plant step.
         actuator: ActuatorWord,
-        /// The table row of the sensor word.
+        /// The table row of the sensor word (a local controller: `u16::MAX`, [`crate::Step::NODES`]).
         state: u16,
-        /// The window acted on.
+        /// The window acted on (a local controller: [`Window::EMPTY`]).
         window: Window,
-        /// Whether the window was an exploring draw.
+        /// Whether the window (a local controller: the step's decisions) was an exploring draw.
         explored: bool,
     },
     /// Reply to `Start`, `Schedule`, `Begin` and `End`.

@@ -9,6 +9,7 @@ use super::schema::{Frame, Message};
 use super::seq::SeqCheck;
 use crate::bus::SensorWord;
 use crate::controller::Step;
+use crate::local::Topology;
 #[cfg(feature = "learning")]
 use crate::schedule::Schedule;
 use crate::settings::{Epsilon, Exploration, Params};
@@ -23,9 +24,10 @@ pub trait Brain {
     const BUILD: Build;
     /// Table rows the build holds.
     const CAPACITY: u16;
-    /// `Setup`: the scene's state space and seed. Returns the fingerprint
-    /// of the compiled-in policy (0 for a learner).
-    fn setup(&mut self, space: StateSpace, seed: u64) -> Result<u16, ErrorCode>;
+    /// `Setup`: the scene's state space, seed and topology. Returns the
+    /// fingerprint of the compiled-in policy (0 for a learner); a topology
+    /// the build does not run is [`ErrorCode::DoesNotFit`].
+    fn setup(&mut self, space: StateSpace, topology: Topology, seed: u64) -> Result<u16, ErrorCode>;
     /// `Start`: a new episode with these learning settings.
     fn start(
         &mut self,
@@ -59,8 +61,8 @@ pub trait Brain {
 impl<B: Brain> Brain for &mut B {
     const BUILD: Build = B::BUILD;
     const CAPACITY: u16 = B::CAPACITY;
-    fn setup(&mut self, space: StateSpace, seed: u64) -> Result<u16, ErrorCode> {
-        (**self).setup(space, seed)
+    fn setup(&mut self, space: StateSpace, topology: Topology, seed: u64) -> Result<u16, ErrorCode> {
+        (**self).setup(space, topology, seed)
     }
     fn start(
         &mut self,
@@ -223,13 +225,13 @@ impl<B: Brain> Server<B> {
     }
 
     fn apply(&mut self, msg: Message) -> Result<Message, ErrorCode> {
-        if let Message::Setup { space, seed } = msg {
+        if let Message::Setup { space, seed, topology } = msg {
             self.rings = None;
             #[cfg(feature = "learning")]
             {
                 self.schedule = None;
             }
-            let fingerprint = self.brain.setup(space, seed)?;
+            let fingerprint = self.brain.setup(space, topology, seed)?;
             self.rings = Some(space.rings());
             return Ok(Message::Ready { build: B::BUILD, capacity: B::CAPACITY, fingerprint });
         }

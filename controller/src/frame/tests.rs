@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::bus::{ActuatorWord, SensorWord};
+use crate::local::Topology;
 #[cfg(feature = "learning")]
 use crate::schedule::{Decay, Schedule};
 #[cfg(feature = "learning")]
@@ -14,13 +15,19 @@ extern crate std;
 use proptest::prelude::*;
 use std::vec::Vec;
 
+/// A central `Setup`.
+fn setup(space: StateSpace, seed: u64) -> Message {
+    Message::Setup { space, seed, topology: Topology::Central }
+}
+
 fn samples() -> Vec<Frame> {
-    let space = StateSpace::shared(20, &[2, 8]).unwrap();
+    let (space, side) =
+        (StateSpace::shared(20, &[2, 8]).unwrap(), StateSpace::shared_side(20, &[2, 8, 32]).unwrap());
     let msgs = [
-        Message::Setup { space, seed: 0x0123_4567_89AB_CDEF },
-        Message::Setup { space: StateSpace::paper(32).unwrap(), seed: 1 },
-        Message::Setup { space: StateSpace::dwell(5, &[2, 3, 4, 5, 6, 7, 8]).unwrap(), seed: u64::MAX },
-        Message::Setup { space: StateSpace::shared_side(20, &[2, 8, 32]).unwrap(), seed: 7 },
+        setup(space, 0x0123_4567_89AB_CDEF),
+        setup(StateSpace::paper(32).unwrap(), 1),
+        setup(StateSpace::dwell(5, &[2, 3, 4, 5, 6, 7, 8]).unwrap(), u64::MAX),
+        Message::Setup { space: side, seed: 7, topology: Topology::Local },
         Message::Start {
             epsilon: Epsilon::ONE,
             params: Params { alpha: DefaultFixed::from_bits(-5), gamma: DefaultFixed::MAX },
@@ -223,15 +230,6 @@ fn overlong_garbage_is_one_error() {
     assert_eq!((used, out), (b.len(), Some(Ok(f))));
 }
 
-#[test]
-fn fingerprint_tells_policies_apart() {
-    let space = StateSpace::paper(20).unwrap();
-    let a = fingerprint(&space, (0..21).map(|_| Window::HUMAN));
-    let b = fingerprint(&space, (0..21).map(|i| if i == 7 { Window::default() } else { Window::HUMAN }));
-    let c = fingerprint(&StateSpace::paper(19).unwrap(), (0..21).map(|_| Window::HUMAN));
-    assert!(a != b && a != c);
-}
-
 proptest! {
     #[test]
     fn random_bytes_never_panic(data in proptest::collection::vec(any::<u8>(), 0..200)) {
@@ -281,7 +279,7 @@ struct Echo {
 impl server::Brain for Echo {
     const BUILD: Build = Build::Learn;
     const CAPACITY: u16 = 21;
-    fn setup(&mut self, _: StateSpace, _: u64) -> Result<u16, ErrorCode> {
+    fn setup(&mut self, _: StateSpace, _: Topology, _: u64) -> Result<u16, ErrorCode> {
         Ok(0)
     }
     fn start(&mut self, _: Epsilon, _: Params<DefaultFixed>, _: Exploration) -> Result<(), ErrorCode> {
@@ -315,7 +313,7 @@ fn server_answers_every_request_once_and_rejects_rings_beyond_the_tube() {
     let msg = |r: Option<Frame>| r.unwrap().msg;
     let r = send(&mut s, &sense(0, 3)).unwrap();
     assert_eq!(r.msg, Message::Error { code: ErrorCode::Unexpected, expected: 0 }, "step before Setup");
-    let setup = Frame::new(1, Message::Setup { space: StateSpace::paper(20).unwrap(), seed: 1 });
+    let setup = Frame::new(1, setup(StateSpace::paper(20).unwrap(), 1));
     assert!(matches!(msg(send(&mut s, &bytes(&setup))), Message::Ready { .. }));
     let act = send(&mut s, &sense(2, 19));
     assert!(matches!(msg(act), Message::Act { .. }));
@@ -349,7 +347,7 @@ struct Starts<const GREEDY: bool = false> {
 impl<const GREEDY: bool> server::Brain for Starts<GREEDY> {
     const BUILD: Build = if GREEDY { Build::Greedy } else { Build::Learn };
     const CAPACITY: u16 = 8;
-    fn setup(&mut self, _: StateSpace, _: u64) -> Result<u16, ErrorCode> {
+    fn setup(&mut self, _: StateSpace, _: Topology, _: u64) -> Result<u16, ErrorCode> {
         Ok(0)
     }
     fn start(&mut self, e: Epsilon, p: Params<DefaultFixed>, x: Exploration) -> Result<(), ErrorCode> {
@@ -386,7 +384,7 @@ fn begin_starts_the_episode_the_schedule_computes() {
         seq += 1;
         reply
     };
-    let setup = Message::Setup { space: StateSpace::shared(20, &[2, 8]).unwrap(), seed: 3 };
+    let setup = setup(StateSpace::shared(20, &[2, 8]).unwrap(), 3);
     assert!(matches!(ask(&mut s, setup), Message::Ready { .. }));
     let unexpected = Message::Error { code: ErrorCode::Unexpected, expected: 2 };
     assert_eq!(ask(&mut s, Message::Begin { episode: 0 }), unexpected, "Begin before Schedule");
@@ -451,7 +449,7 @@ fn schedule_payloads_out_of_range_are_refused() {
 #[test]
 fn a_greedy_build_refuses_a_schedule() {
     let mut s = Server::new(Starts::<true>::default());
-    let setup = Message::Setup { space: StateSpace::shared(20, &[2, 8]).unwrap(), seed: 3 };
+    let setup = setup(StateSpace::shared(20, &[2, 8]).unwrap(), 3);
     assert!(matches!(s.receive(&bytes(&Frame::new(0, setup))).1.unwrap().msg, Message::Ready { .. }));
     let schedule = Schedule::new(
         1,
@@ -474,7 +472,7 @@ fn a_greedy_build_refuses_a_schedule() {
 fn a_greedy_build_answers_schedule_and_begin_unexpected() {
     use crate::frame::schema::Kind;
     let mut s = Server::new(Echo { applied: 0, step: crate::Step::default() });
-    let setup = Frame::new(0, Message::Setup { space: StateSpace::paper(20).unwrap(), seed: 1 });
+    let setup = Frame::new(0, setup(StateSpace::paper(20).unwrap(), 1));
     assert!(matches!(s.receive(&bytes(&setup)).1.unwrap().msg, Message::Ready { .. }));
     // Kind, seq, length, the payload (zeros: never read), the CRC.
     for (seq, unserved) in [(1u8, Kind::Schedule), (2, Kind::Begin)] {

@@ -16,7 +16,7 @@
 //! the node that pushed the bolus away is not credited with a tube at rest.
 //! No node decides in "none", whose values stay 0.
 
-use super::reach::Reach;
+use super::reach::{wrap, Reach};
 use super::{Muscle, NodeSpace};
 use crate::bus::{set_bits, ActuatorWord, SensorWord, BUS_WORDS};
 use crate::explore::choose_index;
@@ -47,6 +47,17 @@ enum NodeRule {
     Segments(Bootstrap, Rate),
 }
 
+impl NodeRule {
+    /// The rule of `exploration`; `None` for one that holds random windows (a central notion).
+    const fn of(exploration: Exploration) -> Option<NodeRule> {
+        match exploration {
+            Exploration::PerStep => Some(NodeRule::OneStep),
+            Exploration::Segments(bootstrap, rate) => Some(NodeRule::Segments(bootstrap, rate)),
+            Exploration::HoldWhileRingFires | Exploration::HoldFor(_) => None,
+        }
+    }
+}
+
 /// The one shared node table with every node's open decision, for a tube
 /// of at most `R` rings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -64,6 +75,8 @@ pub struct NodeLearner<V, const S: usize, const R: usize> {
     /// Updates so far of each (row, muscle), saturating: `Rate::Visits`'s counts.
     visits: [[u16; 2]; S],
     actuator: ActuatorWord,
+    /// Whether the last step's decisions explored.
+    explored: bool,
 }
 
 /// Where a step's decisions come from.
@@ -80,11 +93,7 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
     /// `None` if the space has more rows than `S`, the tube more rings than
     /// `R`, or the exploration holds random windows (a central notion).
     pub fn new(space: NodeSpace, table: QTable<V, S, 2>, exploration: Exploration) -> Option<Self> {
-        let rule = match exploration {
-            Exploration::PerStep => NodeRule::OneStep,
-            Exploration::Segments(bootstrap, rate) => NodeRule::Segments(bootstrap, rate),
-            Exploration::HoldWhileRingFires | Exploration::HoldFor(_) => return None,
-        };
+        let rule = NodeRule::of(exploration)?;
         if space.count() > S {
             return None;
         }
@@ -99,7 +108,37 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
             open_words: 0,
             visits: [[0; 2]; S],
             actuator: ActuatorWord::RELAXED,
+            explored: false,
         })
+    }
+
+    /// Starts afresh, in place (a firmware's `Setup`: the learner is most of
+    /// its RAM): `space`'s tube, `table`, no visits, the rule of
+    /// `exploration`. `false` (nothing changed) where [`NodeLearner::new`]
+    /// gives `None`.
+    pub fn renew(&mut self, space: NodeSpace, table: &QTable<V, S, 2>, exploration: Exploration) -> bool {
+        let Some(rule) = NodeRule::of(exploration) else { return false };
+        if space.count() > S || !self.reach.retube(space) {
+            return false;
+        }
+        self.table = *table;
+        self.rule = rule;
+        self.visits = [[0; 2]; S];
+        self.reset();
+        true
+    }
+
+    /// Updates from now on by the rule of `exploration`; `false` (nothing
+    /// changed) for one that holds random windows.
+    pub fn set_exploration(&mut self, exploration: Exploration) -> bool {
+        let Some(rule) = NodeRule::of(exploration) else { return false };
+        self.rule = rule;
+        true
+    }
+
+    /// Whether the last step's decisions were exploring draws.
+    pub const fn explored(&self) -> bool {
+        self.explored
     }
 
     /// The shared table.
@@ -120,6 +159,7 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
     /// Starts an episode: forgets every dwell and every open decision (the table stays).
     pub fn reset(&mut self) {
         self.reach.reset();
+        self.explored = false;
         self.open = [0; BUS_WORDS];
         self.open_words = 0;
         self.actuator = ActuatorWord::RELAXED;
@@ -156,6 +196,7 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
 
     /// A greedy step: learns nothing, closes every open decision unscored.
     pub fn greedy_step(&mut self, sensor: &SensorWord) -> &ActuatorWord {
+        self.explored = false;
         self.open_words = 0;
         self.open = [0; BUS_WORDS];
         self.reach.observe(sensor);
@@ -262,6 +303,7 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
             Choice::Explore(epsilon, rng) if deciding_any => choose_index(*epsilon, 1, *rng).is_some(),
             _ => false,
         };
+        self.explored = exploring;
         for node in set_bits(deciding.get(..words).unwrap_or(&[])) {
             let row = self.reach.row(node);
             let muscle = self.decide(node, row, exploring, &mut choice);
@@ -306,7 +348,7 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
     fn next_value(&self, node: u32, bootstrap: Bootstrap) -> V {
         let rings = self.space().rings();
         let none = self.space().none_index();
-        for m in [node, (node + 1) % rings, (node + rings - 1) % rings] {
+        for m in [node, wrap(node, 1, rings), wrap(node, -1, rings)] {
             let row = self.reach.row(m);
             if row == none {
                 continue;

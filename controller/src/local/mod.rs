@@ -26,7 +26,7 @@ mod reach;
 
 #[cfg(feature = "learning")]
 pub use learner::NodeLearner;
-pub use policy::NodePolicy;
+pub use policy::{greedy_muscles, NodePolicy};
 
 use crate::bus::Side;
 use crate::state::{StateSpace, MAX_DWELL_BUCKETS};
@@ -88,6 +88,30 @@ impl Action for Muscle {
     }
 }
 
+/// Where a controller decides, as `Setup` names it: one table for the whole
+/// tube (a window around the firing neuron), or a node in every ring.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[repr(u8)]
+pub enum Topology {
+    /// One table, one window (wire byte 0: the byte `Setup` reserved before).
+    #[default]
+    Central = 0,
+    /// A node in every ring on one node table (wire byte 1).
+    Local = 1,
+}
+
+impl Topology {
+    /// From the wire byte; `None` for another.
+    pub const fn from_u8(byte: u8) -> Option<Topology> {
+        match byte {
+            0 => Some(Topology::Central),
+            1 => Some(Topology::Local),
+            _ => None,
+        }
+    }
+}
+
 /// Rings a node sees each way: the window's half-width.
 pub const REACH: u32 = WINDOW_LEN / 2;
 /// Offsets a firing neuron can have from a node: `-REACH ..= REACH`.
@@ -134,6 +158,24 @@ pub(crate) const fn nearest_of(pattern: u32) -> i32 {
         rest = tail;
     }
     0
+}
+
+/// [`nearest_of`] of every 5-bit pattern, computed at compile time: a step
+/// looks the nearest up instead of scanning the reach.
+const NEAREST: [i8; 1 << OFFSETS] = {
+    let mut table = [0i8; 1 << OFFSETS];
+    let (mut slots, mut pattern): (&mut [i8], u32) = (&mut table, 0);
+    while let [slot, rest @ ..] = slots {
+        *slot = nearest_of(pattern) as i8;
+        (slots, pattern) = (rest, pattern + 1);
+    }
+    table
+};
+
+/// [`nearest_of`] by lookup (a pattern's bits past the reach are ignored).
+#[inline(always)]
+pub(crate) fn nearest_in(pattern: u32) -> i32 {
+    NEAREST.get((pattern & PATTERNS as u32) as usize).map_or(0, |&o| i32::from(o))
 }
 
 /// The offsets from the nearest on: the order a node looks at its reach in.

@@ -5,8 +5,24 @@ use super::reach::Reach;
 use super::{Muscle, NodeSpace};
 use crate::bus::{set_bits, ActuatorWord, SensorWord};
 use crate::table::QTable;
-use crate::value::QValue;
+use crate::value::{QValue, I8F24};
 use crate::window::Window;
+
+/// The greedy muscle of every row of a node table of raw I8F24 bits (an
+/// exported `Q_BITS`), at compile time: as [`QTable::greedy_muscle`] picks
+/// it (ties relax). A `const` of the result keeps none of the bits in flash.
+pub const fn greedy_muscles<const S: usize>(bits: &[[i32; Muscle::COUNT]; S]) -> [Muscle; S] {
+    let table = QTable::<I8F24, S, { Muscle::COUNT }>::from_bits(bits);
+    let mut muscles = [Muscle::Relax; S];
+    let mut best: &[u8] = table.greedy_indices();
+    let mut out: &mut [Muscle] = &mut muscles;
+    while let ([a, rest_best @ ..], [slot, rest_out @ ..]) = (best, out) {
+        *slot = Muscle::from_bool(*a == 1);
+        best = rest_best;
+        out = rest_out;
+    }
+    muscles
+}
 
 /// A greedy node policy over `S` rows for a tube of at most `R` rings.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -56,6 +72,15 @@ impl<const S: usize, const R: usize> NodePolicy<S, R> {
     /// ring count); `None` below 5 rings or past `R`.
     pub fn on(&self, rings: u32) -> Option<Self> {
         NodePolicy::from_actions(self.reach.space().on(rings)?, self.actions)
+    }
+
+    /// Moves the policy, in place, to a tube of `rings` rings and resets it;
+    /// `false` (nothing changed) below 5 rings or past `R`.
+    pub fn retube(&mut self, rings: u32) -> bool {
+        let Some(space) = self.reach.space().on(rings) else { return false };
+        let moved = self.reach.retube(space);
+        self.actuator = ActuatorWord::RELAXED;
+        moved
     }
 
     /// The node space.

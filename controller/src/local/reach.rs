@@ -2,7 +2,7 @@
 //! nodes have a firing neuron in reach. Kept sparse: a step touches the
 //! firing rings, the rings that stopped firing and the nodes around them.
 
-use super::{nearest_of, NodeSpace, REACH};
+use super::{nearest_in, NodeSpace, REACH};
 use crate::bus::{set_bits, words_for, SensorWord, Side, BUS_WORDS};
 
 /// Per-ring dwell and the nodes in reach, for a tube of at most `R` rings.
@@ -42,6 +42,17 @@ impl<const R: usize> Reach<R> {
 
     pub(crate) const fn space(&self) -> &NodeSpace {
         &self.space
+    }
+
+    /// The same reach on `space` (another tube), history forgotten; `false`
+    /// (nothing changed) if it has more than `R` rings.
+    pub(crate) fn retube(&mut self, space: NodeSpace) -> bool {
+        if space.rings() as usize > R {
+            return false;
+        }
+        self.reset();
+        self.space = space;
+        true
     }
 
     /// Forgets the history (start of an episode).
@@ -108,6 +119,34 @@ impl<const R: usize> Reach<R> {
         self.fire.get((ring / 32) as usize).is_some_and(|w| (w >> (ring % 32)) & 1 == 1)
     }
 
+    /// Which neurons of node `node`'s reach fire: bit `k` is ring `node - 2 + k`.
+    /// Away from the tube's ends, five bits of the fire plane read at once
+    /// (from one word or two); near them, ring by ring round the tube.
+    fn pattern(&self, node: u32) -> u32 {
+        let rings = self.space.rings();
+        if node >= REACH && node + REACH < rings {
+            let first = node - REACH;
+            let (w, b) = ((first / 32) as usize, first % 32);
+            let low = self.fire.get(w).copied().unwrap_or(0) >> b;
+            // Bits of the next word when the reach crosses into it (b > 27: a shift of 1 ..= 4).
+            let high =
+                if b + 2 * REACH >= 32 { self.fire.get(w + 1).copied().unwrap_or(0) << (32 - b) } else { 0 };
+            return (low | high) & ((1 << (2 * REACH + 1)) - 1);
+        }
+        self.pattern_by_ring(node)
+    }
+
+    /// [`Reach::pattern`] by its definition, ring by ring round the tube.
+    fn pattern_by_ring(&self, node: u32) -> u32 {
+        let mut pattern = 0u32;
+        for k in 0..=2 * REACH {
+            if self.fires(self.ring_at(node, k as i32 - REACH as i32)) {
+                pattern |= 1 << k;
+            }
+        }
+        pattern
+    }
+
     /// Ring `node + offset` on the periodic tube.
     #[inline(always)]
     fn ring_at(&self, node: u32, offset: i32) -> u32 {
@@ -117,16 +156,11 @@ impl<const R: usize> Reach<R> {
     /// The row of node `node` for the last word observed ("none" when no
     /// neuron fires in its reach).
     pub(crate) fn row(&self, node: u32) -> usize {
-        let mut pattern = 0u32;
-        for k in 0..=2 * REACH {
-            if self.fires(self.ring_at(node, k as i32 - REACH as i32)) {
-                pattern |= 1 << k;
-            }
-        }
+        let pattern = self.pattern(node);
         if pattern == 0 {
             return self.space.none_index();
         }
-        let offset = nearest_of(pattern);
+        let offset = nearest_in(pattern);
         let ring = self.ring_at(node, offset);
         let dwell = self.dwell.get(ring as usize).copied().unwrap_or(0);
         let ahead = self.ahead.get((ring / 32) as usize).is_some_and(|w| (w >> (ring % 32)) & 1 == 1);
@@ -147,5 +181,31 @@ pub(super) fn wrap(ring: u32, offset: i32, rings: u32) -> u32 {
         r - rings
     } else {
         r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::state::StateSpace;
+    extern crate std;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The five-bits-at-once read of a reach is the ring-by-ring definition, at every node of
+        /// tubes of 5 ..= 200 rings (words crossed, both ends wrapped).
+        #[test]
+        fn a_reach_read_at_once_is_the_ring_by_ring_one(rings in 5u32..=200, fired in proptest::collection::vec(0u32..200, 0..30)) {
+            let space = NodeSpace::new(StateSpace::shared_side(rings, &[32]).unwrap()).unwrap();
+            let mut reach = Reach::<256>::new(space).unwrap();
+            let mut sensor = SensorWord::NONE;
+            for ring in fired.iter().map(|r| r % rings) {
+                sensor = sensor.and(ring, Side::Behind).unwrap();
+            }
+            reach.observe(&sensor);
+            for node in 0..rings {
+                prop_assert_eq!(reach.pattern(node), reach.pattern_by_ring(node), "node {}", node);
+            }
+        }
     }
 }

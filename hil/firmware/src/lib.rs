@@ -19,7 +19,10 @@
 
 pub use controller::frame::Brain;
 use controller::frame::{Ended, Frame, Link, Message};
-use controller::{DefaultFixed, Epsilon, Exploration, Params, SensorWord, StateSpace, Window};
+use controller::{
+    ActuatorWord, DefaultFixed, Epsilon, Exploration, Muscle, NodeSpace, Params, SensorWord, Side,
+    StateSpace, Topology, Window, REACH,
+};
 use core::hint::black_box;
 use core::sync::atomic::{compiler_fence, Ordering};
 #[cfg(not(feature = "rtt"))]
@@ -31,6 +34,11 @@ use defmt_semihosting as _;
 mod rtt;
 #[cfg(feature = "rtt")]
 pub use rtt::serve;
+
+/// The build's ring capacity (the local builds' tube length limit: `PERISTALSIS_RINGS`, build.rs).
+pub mod capacity {
+    include!(concat!(env!("OUT_DIR"), "/capacity.rs"));
+}
 
 static mut MARK: u32 = 0;
 
@@ -259,13 +267,7 @@ pub fn self_test<B: Brain>(
     space: StateSpace,
     window_of: impl Fn(usize) -> Option<Window>,
 ) -> Result<u32, u32> {
-    if brain.setup(space, 1).is_err() {
-        return Err(0);
-    }
-    let params = Params { alpha: DefaultFixed::ZERO, gamma: DefaultFixed::ZERO };
-    if brain.start(Epsilon::ZERO, params, Exploration::PerStep).is_err() {
-        return Err(0);
-    }
+    start_greedy(brain, space, Topology::Central)?;
     let mut steps = 0u32;
     let mut check = |sensor: SensorWord, row: usize| {
         steps += 1;
@@ -290,15 +292,65 @@ pub fn self_test<B: Brain>(
     Ok(steps)
 }
 
-/// [`self_test`], logged, then exit with its result.
-#[cfg(not(feature = "rtt"))]
-fn run_self_test<B: Brain>(
+/// `Setup` of `space` with `topology`, then a greedy `Start`; `Err(0)` if either is refused.
+fn start_greedy<B: Brain>(brain: &mut B, space: StateSpace, topology: Topology) -> Result<(), u32> {
+    brain.setup(space, topology, 1).map_err(|_| 0u32)?;
+    let params = Params { alpha: DefaultFixed::ZERO, gamma: DefaultFixed::ZERO };
+    brain.start(Epsilon::ZERO, params, Exploration::PerStep).map_err(|_| 0u32)
+}
+
+/// The standalone check of a local build: `Setup` (local) with `nodes`'s
+/// space, `Start` greedy, then the synthetic episode of [`self_test`]. Every
+/// step's actuator word must be the definition's: ring r firing alone for
+/// the `dwell`-th step, the node at offset k (-2..=2, round the tube) sees
+/// pattern bit `2 - k` ([`NodeSpace::row`] with the dwell's bucket, behind)
+/// and contracts iff `muscle_of(row)` does; every other node relaxes.
+/// Returns the steps checked, or the first failing one.
+pub fn self_test_nodes<B: Brain>(
     brain: &mut B,
-    space: StateSpace,
-    window_of: impl Fn(usize) -> Option<Window>,
-) -> ! {
-    defmt::info!("no host link (FIFOs h2f/f2h): self-test of {} rows", space.count());
-    match self_test(brain, space, window_of) {
+    nodes: NodeSpace,
+    muscle_of: impl Fn(usize) -> Muscle,
+) -> Result<u32, u32> {
+    let central = *nodes.central();
+    start_greedy(brain, central, Topology::Local)?;
+    let rings = nodes.rings();
+    let mut steps = 0u32;
+    for ring in 0..rings {
+        let Some(sensor) = SensorWord::firing(ring) else { return Err(steps) };
+        for dwell in 1..=(ring % 9 + 1) as u16 {
+            steps += 1;
+            let mut want = ActuatorWord::RELAXED;
+            for bit in 0..=2 * REACH {
+                // The node `REACH - bit` rings past the firing one sees it at pattern bit `bit`.
+                let node = (ring + rings + REACH - bit) % rings;
+                let row = nodes.row(1 << bit, central.bucket(dwell), Side::Behind).ok_or(steps)?;
+                if muscle_of(row).contracts() {
+                    want = want.with(node);
+                }
+            }
+            let Ok(step) = brain.sense(&sensor) else { return Err(steps) };
+            if step.actuator != want {
+                defmt::error!(
+                    "self-test step {}: ring {} dwell {}: not the node rows' word",
+                    steps,
+                    ring,
+                    dwell
+                );
+                return Err(steps);
+            }
+        }
+    }
+    steps += 1;
+    match brain.sense(&SensorWord::NONE) {
+        Ok(step) if step.actuator == ActuatorWord::RELAXED => Ok(steps),
+        _ => Err(steps),
+    }
+}
+
+/// A self-test's result, logged, then exit with it.
+#[cfg(not(feature = "rtt"))]
+fn run_self_test(result: Result<u32, u32>) -> ! {
+    match result {
         Ok(steps) => {
             defmt::info!("self-test passed: {} steps", steps);
             exit(true)
@@ -319,11 +371,15 @@ pub fn stack_bytes() -> u32 {
 /// window (the marker overhead), then serves frames
 /// ([`controller::frame::serve`]) until `Finish` or the host closes the pipe.
 /// The brain is borrowed, not moved: it holds the table, most of the RAM.
-/// Without the FIFOs it runs [`self_test`] on `space` (see the crate doc).
+/// Without the FIFOs it runs `self_test` ([`self_test`] or
+/// [`self_test_nodes`] on the build's space; see the crate doc).
 #[cfg(not(feature = "rtt"))]
-pub fn serve<B: Brain>(brain: &mut B, space: StateSpace, window_of: impl Fn(usize) -> Option<Window>) -> ! {
+pub fn serve<B: Brain>(brain: &mut B, self_test: impl FnOnce(&mut B) -> Result<u32, u32>) -> ! {
     stack::paint();
-    let Some(mut link) = link::Link::open() else { run_self_test(brain, space, window_of) };
+    let Some(mut link) = link::Link::open() else {
+        defmt::info!("no host link (FIFOs h2f/f2h): self-test");
+        run_self_test(self_test(brain))
+    };
     defmt::info!("peristalsis firmware {} up, {} table rows", B::BUILD, B::CAPACITY);
     exit(serve_frames(brain, &mut link).is_ok())
 }

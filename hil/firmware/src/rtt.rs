@@ -8,13 +8,12 @@
 //! | up 1 | `frames` | replies, blocking while full (lock-step: the host reads each) |
 //! | down 0 | `frames` | requests |
 //!
-//! At boot the firmware runs [`self_test`] (a failure panics, and
+//! At boot the firmware runs its self-test (a failure panics, and
 //! `panic-probe` makes `probe-rs run` exit non-zero), then serves frame
 //! sessions for as long as it runs: after `Finish` the next `Setup` starts
 //! a new one.
-use crate::{log_reply, self_test, serve_frames, stack, Brain, LinkDown};
+use crate::{log_reply, serve_frames, stack, Brain, LinkDown};
 use controller::frame::{Frame, Link};
-use controller::{StateSpace, Window};
 use panic_probe as _;
 use rtt_target::{rtt_init, set_defmt_channel, ChannelMode, DownChannel, UpChannel};
 
@@ -54,9 +53,9 @@ impl Link for Rtt {
 }
 
 /// The firmware on a board: sets up RTT, paints the stack, runs
-/// [`self_test`] on `space` (panics if it fails), then serves frames over
+/// `self_test` (the build's [`crate::self_test`] or [`crate::self_test_nodes`]; panics if it fails), then serves frames over
 /// RTT forever. The brain is borrowed, not moved (see `serve` for QEMU).
-pub fn serve<B: Brain>(brain: &mut B, space: StateSpace, window_of: impl Fn(usize) -> Option<Window>) -> ! {
+pub fn serve<B: Brain>(brain: &mut B, self_test: impl FnOnce(&mut B) -> Result<u32, u32>) -> ! {
     let channels = rtt_init! {
         up: {
             0: { size: LOG_BYTES, mode: ChannelMode::NoBlockSkip, name: "defmt" }
@@ -69,7 +68,7 @@ pub fn serve<B: Brain>(brain: &mut B, space: StateSpace, window_of: impl Fn(usiz
     set_defmt_channel(channels.up.0);
     stack::paint();
     defmt::info!("peristalsis firmware {} on RTT, {} table rows", B::BUILD, B::CAPACITY);
-    match self_test(brain, space, window_of) {
+    match self_test(brain) {
         Ok(steps) => defmt::info!("self-test passed: {} steps", steps),
         Err(step) => panic!("self-test FAILED at step {}", step),
     }

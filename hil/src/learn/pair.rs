@@ -4,7 +4,7 @@
 //! one closed loop ([`crate::run_episode`]).
 
 use super::config::EpisodePlan;
-use super::tables::{node_step, Local, NodeFixed, NodeFloat};
+use super::tables::{Local, NodeFixed, NodeFloat};
 use super::{FixedTable, FloatTable};
 use crate::sil::BusController;
 use controller::rand_core::SeedableRng;
@@ -180,7 +180,7 @@ impl BusController for LocalPair {
             &mut self.rng,
         );
         self.float.follow_step(sensor, reward, pd, &act);
-        Ok(node_step(act))
+        Ok(Step::nodes(act, self.fixed.explored()))
     }
 
     fn end(&mut self, sensor: SensorWord, reward: f64) -> Result<(), BlowUp> {

@@ -5,8 +5,8 @@
 use super::{greedy_dz, FixedTable, FloatTable, Lockstep, TrainError};
 use crate::sil::{run_episode, BusController};
 use controller::{
-    ActuatorWord, DefaultFixed, Muscle, NodePolicy, NodeSpace, QTable, SensorWord, StateSpace, Step, Window,
-    MAX_NODE_ROWS, MAX_RINGS,
+    DefaultFixed, Muscle, NodePolicy, NodeSpace, QTable, SensorWord, StateSpace, Step, Window, MAX_NODE_ROWS,
+    MAX_RINGS,
 };
 use plant::{BlowUp, Oesophagus};
 use std::collections::BTreeMap;
@@ -53,6 +53,15 @@ impl Tables {
         match self {
             Tables::Central(_) => super::ControllerKind::Central,
             Tables::Local(_) => super::ControllerKind::Local,
+        }
+    }
+
+    /// What a `Setup` names for these tables: the state space (a local table's: the one its node
+    /// rows come from) and the topology.
+    pub fn setup(&self) -> (StateSpace, controller::Topology) {
+        match self {
+            Tables::Central(c) => (c.space, controller::Topology::Central),
+            Tables::Local(l) => (*l.space.central(), controller::Topology::Local),
         }
     }
 
@@ -219,17 +228,11 @@ impl BusController for NodeGreedy {
     type Error = BlowUp;
 
     fn step(&mut self, sensor: &SensorWord, _reward: f64) -> Result<Step, BlowUp> {
-        Ok(node_step(*self.policy.step(sensor)))
+        Ok(Step::nodes(*self.policy.step(sensor), false))
     }
 
     fn end(&mut self, _sensor: SensorWord, _reward: f64) -> Result<(), BlowUp> {
         self.policy.reset();
         Ok(())
     }
-}
-
-/// The bus's step of a local controller: its actuator word. No one row or window decided it
-/// (each node has its own), so the row is `usize::MAX` and the window empty.
-pub(crate) fn node_step(actuator: ActuatorWord) -> Step {
-    Step { state: usize::MAX, window: Window::default(), actuator, explored: false }
 }

@@ -7,7 +7,9 @@ use super::inject::Fault;
 use super::link::{Link, LinkError};
 use crate::learn::{EpisodePlan, FixedTable};
 use controller::frame::{fingerprint, Build, Decoder, ErrorCode, Frame, FrameError, Message, MAX_FRAME};
-use controller::{DefaultFixed, Epsilon, Exploration, Params, QValue, SensorWord, StateSpace, Step};
+use controller::{
+    DefaultFixed, Epsilon, Exploration, Params, QValue, SensorWord, StateSpace, Step, Topology,
+};
 use plant::BlowUp;
 use std::time::{Duration, Instant};
 
@@ -209,9 +211,9 @@ impl Client {
         }
     }
 
-    /// `Setup`: the state space and the seed; the controller says what it is.
-    pub fn setup(&mut self, space: StateSpace, seed: u64) -> Result<Ready, WireError> {
-        match self.request(Message::Setup { space, seed }, None)? {
+    /// `Setup`: the state space, the topology and the seed; the controller says what it is.
+    pub fn setup(&mut self, space: StateSpace, topology: Topology, seed: u64) -> Result<Ready, WireError> {
+        match self.request(Message::Setup { space, seed, topology }, None)? {
             Message::Ready { build, capacity, fingerprint } => Ok(Ready {
                 learns: build == Build::Learn,
                 build: format!("{build:?}"),

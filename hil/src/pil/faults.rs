@@ -22,7 +22,7 @@ use super::{start_controller, Mode, PilError, Via};
 use crate::learn::Config;
 use crate::table::TableFile;
 use controller::frame::{ErrorCode, Frame, Message, DELIMITER, MAX_FRAME};
-use controller::{DefaultFixed, QValue, SensorWord, StateSpace};
+use controller::{DefaultFixed, QValue, SensorWord, StateSpace, Topology};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -248,22 +248,23 @@ fn damaged(bytes: &[u8], damage: Damage, at: usize) -> Vec<u8> {
 
 /// The requests of one case.
 fn conversation(options: &SweepOptions) -> Result<Vec<Message>, PilError> {
-    let (space, start): (StateSpace, Message) = match options.mode {
+    let (space, topology, start): (StateSpace, Topology, Message) = match options.mode {
         Mode::Greedy => {
             let file = TableFile::read(&options.table).map_err(PilError::TableRead)?;
-            let (space, _, _) = super::fitting(&file, options.rings)
+            let tables = super::tables_for(&file, options.rings)
                 .map_err(|why| PilError::TableFit { path: options.table.clone(), why })?;
-            (space, start_message(None))
+            let (space, topology) = tables.setup();
+            (space, topology, start_message(None))
         }
         Mode::Learn => {
             let space = options
                 .config
                 .validate(options.rings)
                 .map_err(|cause| PilError::Config { name: options.config.name.clone(), cause })?;
-            (space, start_message(Some(&options.config.episode(0))))
+            (space, options.config.controller.topology(), start_message(Some(&options.config.episode(0))))
         }
     };
-    let mut msgs = vec![Message::Setup { space, seed: options.seed }, start];
+    let mut msgs = vec![Message::Setup { space, seed: options.seed, topology }, start];
     for i in 0..options.steps {
         // One ring fires for the first 8 steps (its dwell crosses the reference table's edges
         // at 2 and 8, so a step applied twice or left out moves a later step's row), then none,

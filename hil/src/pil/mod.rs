@@ -33,8 +33,10 @@ pub use link::{Link, LinkError};
 pub use qemu::{check_qemu, QemuError};
 
 use crate::learn::driver::run_planned;
-use crate::learn::Config;
+use crate::learn::{Central, Config, Tables};
 use crate::table::TableFile;
+use controller::frame::node_fingerprint;
+use controller::{NodeSpace, Topology};
 use elf::read_elf;
 use on_target::OnTarget;
 use plant::Oesophagus;
@@ -70,18 +72,20 @@ pub enum Mode {
 }
 
 impl Mode {
-    /// The firmware binary of this mode.
-    pub fn firmware_name(self) -> &'static str {
-        match self {
-            Mode::Greedy => "fw-greedy",
-            Mode::Learn => "fw-learn",
+    /// The firmware binary of this mode for a controller of `topology`.
+    pub fn firmware_name(self, topology: Topology) -> &'static str {
+        match (self, topology) {
+            (Mode::Greedy, Topology::Central) => "fw-greedy",
+            (Mode::Learn, Topology::Central) => "fw-learn",
+            (Mode::Greedy, Topology::Local) => "fw-greedy-local",
+            (Mode::Learn, Topology::Local) => "fw-learn-local",
         }
     }
 }
 
-/// The default firmware ELF for a mode and target (where scripts/firmware-build.sh puts it).
-pub fn default_firmware(mode: Mode, target: &str) -> PathBuf {
-    workspace_root().join("target/embedded").join(target).join("release").join(mode.firmware_name())
+/// The default firmware ELF for a mode, topology and target (where scripts/firmware-build.sh puts it).
+pub fn default_firmware(mode: Mode, topology: Topology, target: &str) -> PathBuf {
+    workspace_root().join("target/embedded").join(target).join("release").join(mode.firmware_name(topology))
 }
 
 /// The default greedy table: the project's reference table the firmware is built with.
@@ -253,7 +257,6 @@ fn start_controller(via: &Via, timeout: Duration) -> Result<Started, PilError> {
 /// loop, and every step and bolus position is compared bit for bit.
 pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
     let clock = Instant::now();
-    crate::learn::one_firing(start.scene()).map_err(PilError::SeveralFiring)?;
     let rings = start.scene().rings;
     let total_episodes = match options.mode {
         Mode::Greedy => options.episodes,
@@ -265,31 +268,17 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
             return Err(PilError::FaultBeyondRun { step: fault.step(), steps });
         }
     }
-    // What the controller must hold: the table (greedy) or the configuration's space (learn).
-    let (space, mut twin, table_name, fixed) = match options.mode {
-        Mode::Greedy => {
-            let file = TableFile::read(&options.table).map_err(PilError::TableRead)?;
-            let (space, fixed, _) = fitting(&file, rings)
-                .map_err(|why| PilError::TableFit { path: options.table.clone(), why })?;
-            let twin = Twin::greedy(space, &fixed).ok_or(PilError::SpaceTooLarge { rows: space.count() })?;
-            (space, twin, Some(options.table.display().to_string()), Some(fixed))
-        }
-        Mode::Learn => {
-            let space = options
-                .config
-                .validate(rings)
-                .map_err(|cause| PilError::Config { name: options.config.name.clone(), cause })?;
-            let twin =
-                Twin::learner(space, options.seed).ok_or(PilError::SpaceTooLarge { rows: space.count() })?;
-            (space, twin, None, None)
-        }
-    };
+    let Holds { space, topology, rows, fingerprint, mut twin, table_name } = holds(options, rings)?;
+    if topology == Topology::Central {
+        // A central table reads one firing neuron; a local one any number.
+        crate::learn::one_firing(start.scene()).map_err(PilError::SeveralFiring)?;
+    }
 
     let Started { mut wire, qemu: qemu_run, elf, name: controller_name, target } =
         start_controller(&options.via, options.timeout)?;
-    let ready = wire.setup(space, options.seed).map_err(|e| {
+    let ready = wire.setup(space, topology, options.seed).map_err(|e| {
         if e.is_does_not_fit() {
-            PilError::SceneDoesNotFit { cause: e, space: format!("{space:?}") }
+            PilError::SceneDoesNotFit { cause: e, space: format!("{topology:?} {space:?}") }
         } else {
             PilError::Wire(e)
         }
@@ -297,8 +286,7 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
     if options.mode == Mode::Learn && !ready.learns {
         return Err(PilError::WrongBuild { what: wire.what().into(), build: ready.build });
     }
-    if let Some(fixed) = &fixed {
-        let want = table_fingerprint(space, fixed);
+    if let Some(want) = fingerprint {
         if ready.fingerprint != want {
             let table = options.table.display();
             let fix = match &options.via {
@@ -316,12 +304,8 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
             });
         }
     }
-    if ready.capacity < space.count() {
-        return Err(PilError::Capacity {
-            what: wire.what().into(),
-            capacity: ready.capacity,
-            rows: space.count(),
-        });
+    if ready.capacity < rows {
+        return Err(PilError::Capacity { what: wire.what().into(), capacity: ready.capacity, rows });
     }
 
     // A self-scheduled run (`schedule = on_target*`): the controller gets the schedule once and
@@ -415,18 +399,86 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
     })
 }
 
-/// The central table of `file` for a tube of `rings` rings, as the greedy firmware holds it: its
+/// What the controller must hold for a run, and its SIL twin.
+struct Holds {
+    /// The space `Setup` names (on the scene's tube).
+    space: controller::StateSpace,
+    topology: Topology,
+    /// Rows of the table (central rows, or node rows).
+    rows: usize,
+    /// Greedy: the compiled-in policy's fingerprint the target must report.
+    fingerprint: Option<u16>,
+    twin: Twin,
+    table_name: Option<String>,
+}
+
+/// The table (greedy) or the configuration's space (learn), central or local, on `rings` rings.
+fn holds(options: &Options, rings: u32) -> Result<Holds, PilError> {
+    let too_large = |rows| PilError::SpaceTooLarge { rows };
+    match options.mode {
+        Mode::Greedy => {
+            let file = TableFile::read(&options.table).map_err(PilError::TableRead)?;
+            let fit = |why| PilError::TableFit { path: options.table.clone(), why };
+            let table_name = Some(options.table.display().to_string());
+            let tables = tables_for(&file, rings).map_err(fit)?;
+            let (space, topology) = tables.setup();
+            let (rows, fingerprint, twin) = match &tables {
+                Tables::Central(c) => {
+                    let twin = Twin::greedy(space, &c.fixed).ok_or(too_large(space.count()))?;
+                    (space.count(), table_fingerprint(space, &c.fixed), twin)
+                }
+                Tables::Local(l) => {
+                    // A local table runs on any tube; its fingerprint is of the tube it was trained on.
+                    let trained = l.space.on(file.rings).ok_or(too_large(l.space.count()))?;
+                    let muscles =
+                        (0..trained.count()).map(|row| l.fixed.greedy_muscle(row).unwrap_or_default());
+                    let twin = Twin::nodes(l.space, Some(&l.fixed), 0).ok_or(too_large(l.space.count()))?;
+                    (l.space.count(), node_fingerprint(trained.central(), muscles), twin)
+                }
+            };
+            Ok(Holds { space, topology, rows, fingerprint: Some(fingerprint), twin, table_name })
+        }
+        Mode::Learn => {
+            let space = options
+                .config
+                .validate(rings)
+                .map_err(|cause| PilError::Config { name: options.config.name.clone(), cause })?;
+            if options.config.controller.is_central() {
+                let twin = Twin::learner(space, options.seed).ok_or(too_large(space.count()))?;
+                return Ok(Holds {
+                    space,
+                    topology: Topology::Central,
+                    rows: space.count(),
+                    fingerprint: None,
+                    twin,
+                    table_name: None,
+                });
+            }
+            let nodes = NodeSpace::new(space).ok_or(too_large(space.count()))?;
+            let twin = Twin::nodes(nodes, None, options.seed).ok_or(too_large(nodes.count()))?;
+            Ok(Holds {
+                space,
+                topology: Topology::Local,
+                rows: nodes.count(),
+                fingerprint: None,
+                twin,
+                table_name: None,
+            })
+        }
+    }
+}
+
+/// The tables of `file` for a tube of `rings` rings as a greedy firmware holds them: a central
 /// table is compiled for the tube it was trained on (`Setup` refuses another), so even a shared
-/// state, whose rows fit any tube, must have been trained on this one.
-pub(crate) fn fitting(
-    file: &TableFile,
-    rings: u32,
-) -> Result<
-    (controller::StateSpace, Box<crate::learn::FixedTable>, Box<crate::learn::FloatTable>),
-    crate::table::LoadError,
-> {
-    if file.rings != rings && file.controller.is_central() {
+/// state, whose rows fit any tube, must have been trained on this one; a local table runs on any
+/// tube of at least 5 rings.
+pub(crate) fn tables_for(file: &TableFile, rings: u32) -> Result<Tables, crate::table::LoadError> {
+    if !file.controller.is_central() {
+        return file.load_tables(rings);
+    }
+    if file.rings != rings {
         return Err(crate::table::LoadError::Rings { table: file.rings, scene: rings });
     }
-    file.load(rings)
+    let (space, fixed, float) = file.load(rings)?;
+    Ok(Tables::Central(Central { space, fixed, float }))
 }

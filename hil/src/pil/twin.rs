@@ -2,21 +2,34 @@
 //! SIL (same table, or the same learner and seed), on the bus of the one
 //! closed loop, so PIL can be checked against it bit for bit.
 
-use crate::learn::{EpisodePlan, FixedTable};
+use crate::learn::{EpisodePlan, FixedTable, NodeFixed};
 use crate::sil::BusController;
 use controller::rand_core::SeedableRng;
 use controller::{
-    Controller, DefaultFixed, Exploration, QTable, QValue, SensorWord, Session, StateSpace, Step, MAX_STATES,
+    Controller, DefaultFixed, Epsilon, Exploration, NodeLearner, NodeSpace, Params, QTable, QValue,
+    SensorWord, Session, StateSpace, Step, MAX_NODE_ROWS, MAX_RINGS, MAX_STATES,
 };
 use plant::BlowUp;
 use rand_pcg::Pcg32;
 
 /// The SIL controller: greedy on a table, or learning from a zero table, in
-/// the same [`Session`] as the firmware's learner.
+/// the same [`Session`] (central) or [`NodeLearner`] (local) as the
+/// firmware's learner, with the same RNG.
 pub struct Twin {
-    session: Box<Session<DefaultFixed, Pcg32, MAX_STATES>>,
+    brain: Brain,
     /// Whether this episode learns (`false`: a greedy episode).
     learning: bool,
+}
+
+enum Brain {
+    Central(Box<Session<DefaultFixed, Pcg32, MAX_STATES>>),
+    Local {
+        learner: Box<NodeLearner<DefaultFixed, MAX_NODE_ROWS, { MAX_RINGS as usize }>>,
+        rng: Pcg32,
+        /// The episode's settings.
+        params: Params<DefaultFixed>,
+        epsilon: Epsilon,
+    },
 }
 
 impl Twin {
@@ -30,23 +43,44 @@ impl Twin {
         Twin::over(Controller::new(space, QTable::new())?, seed)
     }
 
-    fn over(controller: Controller<DefaultFixed, MAX_STATES>, seed: u64) -> Option<Twin> {
-        let session = Session::new(controller, Pcg32::seed_from_u64(seed), Exploration::PerStep);
-        Some(Twin { session: Box::new(session), learning: false })
+    /// The local controller over `space` (on the scene's tube) from `table` (a zero table when
+    /// `None`), the RNG seeded `seed`; `None` if it does not fit.
+    pub fn nodes(space: NodeSpace, table: Option<&NodeFixed>, seed: u64) -> Option<Twin> {
+        let table = table.copied().unwrap_or_else(QTable::new);
+        let learner = Box::new(NodeLearner::new(space, table, Exploration::PerStep)?);
+        let params = Params { alpha: DefaultFixed::ZERO, gamma: DefaultFixed::ZERO };
+        let brain = Brain::Local { learner, rng: Pcg32::seed_from_u64(seed), params, epsilon: Epsilon::ZERO };
+        Some(Twin { brain, learning: false })
     }
 
-    /// The next episode: learning with `plan`, or greedy (`None`).
+    fn over(controller: Controller<DefaultFixed, MAX_STATES>, seed: u64) -> Option<Twin> {
+        let session = Session::new(controller, Pcg32::seed_from_u64(seed), Exploration::PerStep);
+        Some(Twin { brain: Brain::Central(Box::new(session)), learning: false })
+    }
+
+    /// The next episode: learning with `plan`, or greedy (`None`), as the
+    /// `Start` the target gets (greedy: every setting 0, per-step rule).
     pub fn begin(&mut self, plan: Option<EpisodePlan>) {
         self.learning = plan.is_some();
-        match plan {
-            Some(plan) => {
-                self.session.set_exploration(plan.exploration);
-                self.session.start(plan.params(), plan.epsilon);
+        let (params, epsilon, exploration) = match plan {
+            Some(plan) => (plan.params(), plan.epsilon, plan.exploration),
+            None => {
+                (Params { alpha: QValue::ZERO, gamma: QValue::ZERO }, Epsilon::ZERO, Exploration::PerStep)
             }
-            None => self.session.start(
-                controller::Params { alpha: QValue::ZERO, gamma: QValue::ZERO },
-                controller::Epsilon::ZERO,
-            ),
+        };
+        match &mut self.brain {
+            Brain::Central(session) => {
+                if plan.is_some() {
+                    session.set_exploration(exploration);
+                }
+                session.start(params, epsilon);
+            }
+            Brain::Local { learner, params: p, epsilon: e, .. } => {
+                // As the target's `Start`: a central rule is refused before the run (Config).
+                learner.set_exploration(exploration);
+                learner.reset();
+                (*p, *e) = (params, epsilon);
+            }
         }
     }
 }
@@ -62,16 +96,24 @@ impl BusController for Twin {
     type Error = BlowUp;
 
     fn step(&mut self, sensor: &SensorWord, reward: f64) -> Result<Step, BlowUp> {
-        Ok(if self.learning {
-            self.session.step(*sensor, DefaultFixed::from_f64(reward))
-        } else {
-            self.session.greedy_step(*sensor)
+        let reward = DefaultFixed::from_f64(reward);
+        Ok(match (&mut self.brain, self.learning) {
+            (Brain::Central(session), true) => session.step(*sensor, reward),
+            (Brain::Central(session), false) => session.greedy_step(*sensor),
+            (Brain::Local { learner, rng, params, epsilon }, true) => {
+                let actuator = *learner.learn_step(sensor, reward, params, *epsilon, rng);
+                Step::nodes(actuator, learner.explored())
+            }
+            (Brain::Local { learner, .. }, false) => Step::nodes(*learner.greedy_step(sensor), false),
         })
     }
 
     fn end(&mut self, sensor: SensorWord, reward: f64) -> Result<(), BlowUp> {
-        if self.learning {
-            self.session.end(sensor, DefaultFixed::from_f64(reward));
+        let reward = DefaultFixed::from_f64(reward);
+        match (&mut self.brain, self.learning) {
+            (Brain::Central(session), true) => session.end(sensor, reward),
+            (Brain::Local { learner, params, .. }, true) => learner.end_episode(&sensor, reward, params),
+            (_, false) => {}
         }
         Ok(())
     }

@@ -6,11 +6,11 @@
 use controller::frame::{fingerprint, Build, ErrorCode};
 use controller::{
     greedy_windows, DefaultFixed, Epsilon, Exploration, GreedyPolicy, Params, SensorWord, StateSpace, Step,
-    Window,
+    Topology, Window,
 };
 use core::sync::atomic::{compiler_fence, Ordering};
 use cortex_m_rt::entry;
-use peristalsis_firmware::{measured, serve, stack_bytes, Brain};
+use peristalsis_firmware::{measured, self_test, serve, stack_bytes, Brain};
 
 /// The table exported by `peristalsis train` (`q_table.rs`, chosen by build.rs).
 #[allow(dead_code)]
@@ -52,7 +52,11 @@ impl Brain for Greedy {
     const BUILD: Build = Build::Greedy;
     const CAPACITY: u16 = table::STATES as u16;
 
-    fn setup(&mut self, space: StateSpace, _seed: u64) -> Result<u16, ErrorCode> {
+    fn setup(&mut self, space: StateSpace, topology: Topology, _seed: u64) -> Result<u16, ErrorCode> {
+        if topology != Topology::Central {
+            defmt::warn!("setup: a local controller asked of the central greedy build");
+            return Err(ErrorCode::DoesNotFit);
+        }
         if space != SPACE {
             defmt::warn!("setup: the scene's state space {} is not the compiled table's {}", space, SPACE);
             return Err(ErrorCode::DoesNotFit);
@@ -95,5 +99,5 @@ fn main() -> ! {
         panic!("q_table.rs: more states than rows")
     };
     // The self-test (no host link) checks every step against the compiled windows.
-    serve(&mut Greedy { policy }, SPACE, |row| WINDOWS.get(row).copied())
+    serve(&mut Greedy { policy }, |brain| self_test(brain, SPACE, |row| WINDOWS.get(row).copied()))
 }

@@ -7,7 +7,7 @@
 
 use controller::StateSpace;
 use cortex_m_rt::entry;
-use peristalsis_firmware::{serve, Markers};
+use peristalsis_firmware::{self_test, serve, Markers};
 use rand_pcg::Pcg32;
 
 /// Table rows this build holds: a shared-dwell state space of up to 7
@@ -49,5 +49,5 @@ fn main() -> ! {
     let mut learner = learner();
     // The self-test (no host link) runs the zero table of the default scene's space
     // (20 rings, dwell edges 2, 8): every window ties, so only rows and actuator words are checked.
-    serve(&mut learner, SELF_TEST_SPACE, |_| None)
+    serve(&mut learner, |brain| self_test(brain, SELF_TEST_SPACE, |_| None))
 }

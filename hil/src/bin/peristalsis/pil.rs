@@ -49,7 +49,8 @@ pub struct PilArgs {
     /// Cortex-M target (picks the QEMU board and the default firmware).
     #[arg(long, default_value = TARGET_NAMES[0], value_parser = clap::builder::PossibleValuesParser::new(TARGET_NAMES))]
     pub target: String,
-    /// Firmware ELF (default: target/embedded/TARGET/release/fw-greedy or fw-learn).
+    /// Firmware ELF (default: target/embedded/TARGET/release/fw-greedy or fw-learn, or for a local
+    /// table or configuration fw-greedy-local or fw-learn-local).
     #[arg(long, value_name = "ELF")]
     pub firmware: Option<PathBuf>,
     /// The QEMU executable.
@@ -113,13 +114,11 @@ pub fn controller(args: ControllerArgs) -> Result<()> {
     let table = match &args.table {
         Some(path) => {
             let file = TableFile::read(path).map_err(|e| anyhow::Error::new(e).context("--table"))?;
-            let (space, fixed, _) =
-                file.load(file.rings).map_err(|e| anyhow!("--table {}: {e}", path.display()))?;
-            Some((space, fixed))
+            Some(file.load_tables(file.rings).map_err(|e| anyhow!("--table {}: {e}", path.display()))?)
         }
         None => None,
     };
-    let served = hil::serve::serve(table, std::io::stdin().lock(), std::io::stdout().lock())
+    let served = hil::serve::serve(table.as_ref(), std::io::stdin().lock(), std::io::stdout().lock())
         .context("controller --stdio")?;
     eprintln!("controller: {} steps answered, {} requests rejected", served.steps, served.errors);
     Ok(())
@@ -154,6 +153,11 @@ pub fn pil(args: PilArgs) -> Result<()> {
         (Mode::Greedy, None) => scene,
     };
     let start = Oesophagus::new(&scene)?;
+    let topology = match (mode, &trained) {
+        (Mode::Learn, _) => config.controller.topology(),
+        (Mode::Greedy, Some(table)) => table.controller.topology(),
+        (Mode::Greedy, None) => controller::Topology::Central,
+    };
     let mut defmt_temp = None;
     let via = match &args.process {
         Some(cmd) => Via::Process(cmd.split_whitespace().map(String::from).collect()),
@@ -170,7 +174,10 @@ pub fn pil(args: PilArgs) -> Result<()> {
             };
             Via::Qemu {
                 qemu: args.qemu.clone(),
-                firmware: args.firmware.clone().unwrap_or_else(|| pil::default_firmware(mode, &args.target)),
+                firmware: args
+                    .firmware
+                    .clone()
+                    .unwrap_or_else(|| pil::default_firmware(mode, topology, &args.target)),
                 target: args.target.clone(),
                 plugin: if args.no_cost || args.fault_sweep {
                     None

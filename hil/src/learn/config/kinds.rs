@@ -161,6 +161,14 @@ impl ControllerKind {
         *self == ControllerKind::Central
     }
 
+    /// What `Setup` calls it on the wire.
+    pub fn topology(self) -> controller::Topology {
+        match self {
+            ControllerKind::Central => controller::Topology::Central,
+            ControllerKind::Local => controller::Topology::Local,
+        }
+    }
+
     /// Short spelling: `central`, `local`.
     pub fn parse(text: &str) -> Result<ControllerKind, ConfigError> {
         spelled("controller", text)

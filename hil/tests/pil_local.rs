@@ -1,0 +1,140 @@
+//! Processor-in-the-loop with the local controller (a node in every ring): `fw-greedy-local`
+//! and `fw-learn-local` in QEMU, and `controller --stdio`, each bit for bit against SIL, on the
+//! paper's tube and on the 100-ring, three-bolus long tube.
+//!
+//! Needs QEMU and the firmware, as `pil.rs` says (skipped without them, unless
+//! `PERISTALSIS_REQUIRE_TOOLS=1`).
+
+use assert_cmd::Command;
+use serde_json::Value;
+use std::path::PathBuf;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
+}
+
+fn pil(args: &[&str]) -> std::process::Output {
+    Command::cargo_bin("peristalsis").unwrap().arg("pil").args(args).output().unwrap()
+}
+
+fn json(out: &std::process::Output) -> Value {
+    assert!(out.status.success(), "pil failed: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// The project's reference node table (`train --config local`, seed 1, on the paper's tube).
+fn local_table() -> String {
+    root().join("hil/firmware/table/local/q_table.json").display().to_string()
+}
+
+fn long_tube() -> String {
+    root().join("plant/scenes/long-tube.toml").display().to_string()
+}
+
+fn firmware_or_skip(name: &str) -> bool {
+    let elf = root().join("target/embedded/thumbv7m-none-eabi/release").join(name);
+    let qemu = std::process::Command::new("qemu-system-arm").arg("--version").output().is_ok();
+    let missing = match (elf.exists(), qemu) {
+        (true, true) => return true,
+        (false, _) => format!("{} missing: run bash scripts/firmware-check.sh", elf.display()),
+        (true, false) => "qemu-system-arm not found: run bash scripts/firmware-setup.sh".to_string(),
+    };
+    let required = std::env::var("PERISTALSIS_REQUIRE_TOOLS").is_ok_and(|v| v == "1");
+    assert!(!required, "{missing} (PERISTALSIS_REQUIRE_TOOLS=1)");
+    eprintln!("SKIPPED: {missing}");
+    false
+}
+
+#[test]
+fn local_greedy_on_target_equals_sil_on_any_tube() {
+    if !firmware_or_skip("fw-greedy-local") {
+        return;
+    }
+    let table = local_table();
+    let r = json(&pil(&["--table", &table, "--episodes", "1", "--json"]));
+    assert_eq!(r["identical_to_sil"], true, "{}", r["first_difference"]);
+    assert!(
+        r["final_dz"][0].as_f64().unwrap() > 4.7,
+        "the node table propels the paper's bolus: {}",
+        r["final_dz"]
+    );
+    assert!(r["controller"].as_str().unwrap().ends_with("fw-greedy-local"), "{}", r["controller"]);
+    // The table trained on 20 rings, on 100 rings with three boluses and several neurons firing.
+    let r = json(&pil(&["--table", &table, "--scene", &long_tube(), "--episodes", "1", "--json"]));
+    assert_eq!(r["identical_to_sil"], true, "{}", r["first_difference"]);
+    let mean = r["cost"]["greedy_instructions_mean"].as_f64().unwrap();
+    eprintln!(
+        "local greedy step on the M3, 100 rings: mean {mean} max {}",
+        r["cost"]["greedy_instructions_max"]
+    );
+    assert!(mean > 0.0);
+}
+
+#[test]
+fn local_learning_on_target_equals_sil() {
+    if !firmware_or_skip("fw-learn-local") {
+        return;
+    }
+    let r = json(&pil(&["--mode", "learn", "--config", "local", "--episodes", "2", "--seed", "5", "--json"]));
+    assert_eq!(r["identical_to_sil"], true, "{}", r["first_difference"]);
+    assert!(r["controller"].as_str().unwrap().ends_with("fw-learn-local"), "{}", r["controller"]);
+    let explored: Vec<u64> =
+        r["episodes"].as_array().unwrap().iter().map(|e| e["explored_steps"].as_u64().unwrap()).collect();
+    assert_eq!(explored.len(), 3, "2 learning episodes + 1 greedy");
+    assert!(explored[0] > 0 && explored[2] == 0, "epsilon > 0 while learning, greedy last: {explored:?}");
+    // Self-scheduled: the M3 computes epsilon and alpha itself.
+    let args =
+        ["--mode", "learn", "--config", "local", "--episodes", "2", "--schedule", "on_target", "--json"];
+    let r = json(&pil(&args));
+    assert_eq!(r["identical_to_sil"], true, "{}", r["first_difference"]);
+}
+
+#[test]
+fn local_stdio_controller_equals_sil() {
+    let exe = assert_cmd::cargo::cargo_bin("peristalsis");
+    let table = local_table();
+    let process = format!("{} controller --stdio --table {table}", exe.display());
+    let r = json(&pil(&[
+        "--process",
+        &process,
+        "--table",
+        &table,
+        "--scene",
+        &long_tube(),
+        "--episodes",
+        "1",
+        "--json",
+    ]));
+    assert_eq!(r["identical_to_sil"], true, "{}", r["first_difference"]);
+    let process = format!("{} controller --stdio", exe.display());
+    let r = json(&pil(&[
+        "--process",
+        &process,
+        "--mode",
+        "learn",
+        "--config",
+        "local",
+        "--episodes",
+        "2",
+        "--json",
+    ]));
+    assert_eq!(r["identical_to_sil"], true, "{}", r["first_difference"]);
+}
+
+#[test]
+fn a_table_of_the_other_topology_is_refused_by_the_firmware() {
+    if !firmware_or_skip("fw-greedy-local") || !firmware_or_skip("fw-greedy") {
+        return;
+    }
+    let elf = |name: &str| {
+        root().join("target/embedded/thumbv7m-none-eabi/release").join(name).display().to_string()
+    };
+    // The central reference table asked of the local build, and the local table of the central one.
+    let central = root().join("hil/firmware/table/q_table.json").display().to_string();
+    for (table, firmware) in [(central, elf("fw-greedy-local")), (local_table(), elf("fw-greedy"))] {
+        let out = pil(&["--table", &table, "--firmware", &firmware, "--episodes", "1", "--no-cost"]);
+        assert!(!out.status.success(), "{table} on {firmware} must be refused");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("does not fit"), "{table} on {firmware}: {err}");
+    }
+}
