@@ -130,6 +130,18 @@ impl ActuatorWord {
         }
     }
 
+    /// Rings `32 w + b` for each set bit `b` of `bits` contract too (a word
+    /// at a time); nothing past the bus.
+    #[inline(always)]
+    pub(crate) fn or_word(&mut self, w: usize, bits: u32) {
+        if let Some(word) = self.bits.get_mut(w) {
+            *word |= bits;
+            if bits != 0 && w as u16 >= self.len {
+                self.len = w as u16 + 1;
+            }
+        }
+    }
+
     /// Only rings 0..32 of `bits` contract, in place (the words in use
     /// before are cleared: one store on a tube of up to 32 rings).
     #[inline(always)]

@@ -3,7 +3,7 @@
 
 use super::reach::Reach;
 use super::{Muscle, NodeSpace};
-use crate::bus::{set_bits, ActuatorWord, SensorWord};
+use crate::bus::{ActuatorWord, SensorWord};
 use crate::table::QTable;
 use crate::value::{QValue, I8F24};
 use crate::window::Window;
@@ -104,11 +104,19 @@ impl<const S: usize, const R: usize> NodePolicy<S, R> {
     pub fn step(&mut self, sensor: &SensorWord) -> &ActuatorWord {
         self.reach.observe(sensor);
         self.actuator.set_low(0);
-        for node in set_bits(self.reach.near()) {
-            let row = self.reach.row(node);
-            if self.actions.get(row).is_some_and(|a| a.contracts()) {
-                self.actuator.set(node);
+        // A word of nodes at a time: its contracting nodes gathered, then stored once.
+        for (w, &near) in (0u32..).zip(self.reach.near()) {
+            let (mut rest, mut contract) = (near, 0u32);
+            let span = if near != 0 { self.reach.span(w as usize) } else { 0 };
+            while rest != 0 {
+                let bit = rest.trailing_zeros();
+                rest &= rest - 1;
+                let row = self.reach.row_in(span, w * 32 + bit);
+                if self.actions.get(row).is_some_and(|a| a.contracts()) {
+                    contract |= 1 << bit;
+                }
             }
+            self.actuator.or_word(w as usize, contract);
         }
         &self.actuator
     }

@@ -3,7 +3,7 @@
 //! firing rings, the rings that stopped firing and the nodes around them.
 
 use super::{nearest_in, NodeSpace, REACH};
-use crate::bus::{set_bits, words_for, SensorWord, Side, BUS_WORDS};
+use crate::bus::{set_bits, words_for, SensorWord, BUS_WORDS};
 
 /// Per-ring dwell and the nodes in reach, for a tube of at most `R` rings.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -12,10 +12,16 @@ pub(crate) struct Reach<const R: usize> {
     space: NodeSpace,
     /// Consecutive steps each ring has fired (0: not firing), saturating.
     dwell: [u16; R],
-    /// The fire and ahead planes of the last word observed (empty for a word
-    /// that does not fit the tube).
+    /// Of each firing ring, what its dwell bucket and side add to the row of
+    /// a node it is the nearest firing neuron of: row = (pattern - 1) x
+    /// `stride` + tail ([`NodeSpace::row`]'s order), set once a step per
+    /// firing ring instead of once per node.
+    tail: [u8; R],
+    /// Rows per firing pattern: sides x dwell buckets.
+    stride: usize,
+    /// The fire plane of the last word observed (empty for a word that does
+    /// not fit the tube).
     fire: [u32; BUS_WORDS],
-    ahead: [u32; BUS_WORDS],
     /// Words in use of `fire`.
     fire_words: usize,
     /// Nodes with a firing neuron within [`REACH`] rings.
@@ -32,8 +38,9 @@ impl<const R: usize> Reach<R> {
         Some(Reach {
             space,
             dwell: [0; R],
+            tail: [0; R],
+            stride: stride(&space),
             fire: [0; BUS_WORDS],
-            ahead: [0; BUS_WORDS],
             fire_words: 0,
             near: [0; BUS_WORDS],
             near_words: 0,
@@ -52,6 +59,7 @@ impl<const R: usize> Reach<R> {
         }
         self.reset();
         self.space = space;
+        self.stride = stride(&space);
         true
     }
 
@@ -61,17 +69,21 @@ impl<const R: usize> Reach<R> {
     }
 
     /// Takes this step's word: every firing ring's dwell grows by one (or
-    /// starts at one), every ring that stopped firing drops to 0, and the
-    /// nodes in reach are marked. A word that does not fit the tube (a bus
-    /// fault) reads as no neuron firing.
+    /// starts at one) and its tail is set, every ring that stopped firing
+    /// drops to 0, and the nodes in reach are marked. A word that does not
+    /// fit the tube (a bus fault) reads as no neuron firing.
     pub(crate) fn observe(&mut self, sensor: &SensorWord) {
-        let rings = self.space.rings();
+        let space = self.space;
+        let rings = space.rings();
         let fits = sensor.fits(rings);
         let (fire, ahead) =
             if fits { (sensor.fire_words(), sensor.ahead_words()) } else { (&[][..], &[][..]) };
         let words = self.fire_words.max(fire.len());
+        let central = space.central();
+        let side_rows = if central.has_side() { central.buckets() } else { 0 };
         for w in 0..words {
             let now = fire.get(w).copied().unwrap_or(0);
+            let ahead_now = ahead.get(w).copied().unwrap_or(0);
             let Some(before) = self.fire.get_mut(w) else { break };
             let base = (w as u32) * 32;
             for bit in set_bits(core::slice::from_ref(&(*before & !now))) {
@@ -80,33 +92,68 @@ impl<const R: usize> Reach<R> {
                 }
             }
             for bit in set_bits(core::slice::from_ref(&now)) {
-                if let Some(d) = self.dwell.get_mut((base + bit) as usize) {
-                    *d = if (*before >> bit) & 1 == 1 { d.saturating_add(1) } else { 1 };
-                }
+                let ring = (base + bit) as usize;
+                let (Some(d), Some(t)) = (self.dwell.get_mut(ring), self.tail.get_mut(ring)) else {
+                    continue;
+                };
+                *d = if (*before >> bit) & 1 == 1 { d.saturating_add(1) } else { 1 };
+                let side = if (ahead_now >> bit) & 1 == 1 { side_rows } else { 0 };
+                // At most 2 x 8 rows a pattern: fits a byte.
+                *t = (side + central.bucket(*d)) as u8;
             }
             *before = now;
-            if let Some(a) = self.ahead.get_mut(w) {
-                *a = ahead.get(w).copied().unwrap_or(0);
-            }
         }
         self.fire_words = fire.len();
         for w in self.near.iter_mut().take(self.near_words) {
             *w = 0;
         }
         self.near_words = 0;
-        let used = self.fire_words;
-        for ring in set_bits(self.fire.get(..used).unwrap_or(&[])) {
+        if self.fire_words > 0 {
+            self.mark_near(rings);
+        }
+    }
+
+    /// Marks the nodes within [`REACH`] of a firing ring: a word at a time
+    /// (each word's firing rings shifted both ways, with the neighbouring
+    /// words' carries), then round the tube's ends ring by ring.
+    fn mark_near(&mut self, rings: u32) {
+        let n = words_for(rings);
+        let fire = &self.fire;
+        for (w, slot) in self.near.iter_mut().enumerate().take(n) {
+            let f = fire.get(w).copied().unwrap_or(0);
+            let before = w.checked_sub(1).and_then(|v| fire.get(v)).copied().unwrap_or(0);
+            let after = fire.get(w + 1).copied().unwrap_or(0);
+            // REACH = 2: two rings each way.
+            *slot = f
+                | f << 1
+                | f << 2
+                | f >> 1
+                | f >> 2
+                | before >> 31
+                | before >> 30
+                | after << 31
+                | after << 30;
+        }
+        // Rings past the tube's last are no nodes: the reach wraps round instead.
+        let top = n.saturating_sub(1);
+        let last_bits = rings - (top as u32) * 32;
+        if let Some(slot) = self.near.get_mut(top) {
+            if last_bits < 32 {
+                *slot &= (1u32 << last_bits) - 1;
+            }
+        }
+        for ring in [0, 1, rings.saturating_sub(2), rings.saturating_sub(1)] {
+            if !self.fires(ring) {
+                continue;
+            }
             for d in 0..=2 * REACH {
-                // Node ring - REACH + d, wrapping round the periodic tube.
                 let node = wrap(ring, d as i32 - REACH as i32, rings);
                 if let Some(w) = self.near.get_mut((node / 32) as usize) {
                     *w |= 1 << (node % 32);
                 }
             }
         }
-        if used > 0 {
-            self.near_words = words_for(rings);
-        }
+        self.near_words = n;
     }
 
     /// The nodes in reach of a firing neuron this step, a plane of
@@ -119,55 +166,82 @@ impl<const R: usize> Reach<R> {
         self.fire.get((ring / 32) as usize).is_some_and(|w| (w >> (ring % 32)) & 1 == 1)
     }
 
-    /// Which neurons of node `node`'s reach fire: bit `k` is ring `node - 2 + k`.
-    /// Away from the tube's ends, five bits of the fire plane read at once
-    /// (from one word or two); near them, ring by ring round the tube.
-    fn pattern(&self, node: u32) -> u32 {
+    /// The fire bits word `w`'s nodes see, round the tube: bit `k` is ring
+    /// `32 w - 2 + k` (wrapped), so node `32 w + b`'s pattern is bits
+    /// `b ..= b + 4`. The word's own rings shifted in, the two rings before it
+    /// and the two after its last ring looked up round the tube.
+    pub(crate) fn span(&self, w: usize) -> u64 {
         let rings = self.space.rings();
-        if node >= REACH && node + REACH < rings {
-            let first = node - REACH;
-            let (w, b) = ((first / 32) as usize, first % 32);
-            let low = self.fire.get(w).copied().unwrap_or(0) >> b;
-            // Bits of the next word when the reach crosses into it (b > 27: a shift of 1 ..= 4).
-            let high =
-                if b + 2 * REACH >= 32 { self.fire.get(w + 1).copied().unwrap_or(0) << (32 - b) } else { 0 };
-            return (low | high) & ((1 << (2 * REACH + 1)) - 1);
+        let first = (w as u32).saturating_mul(32);
+        let own = rings.saturating_sub(first).min(32);
+        let Some(last) = (first + own).checked_sub(1) else { return 0 };
+        let word = |v: usize| u64::from(self.fire.get(v).copied().unwrap_or(0));
+        let bit = |ring: u32, offset: i32| u64::from(self.fires(wrap(ring, offset, rings)));
+        // Inside the tube the neighbouring words' bits; at its ends, round it.
+        let before = match w.checked_sub(1) {
+            Some(v) => word(v) >> 30,
+            None => bit(first, -2) | bit(first, -1) << 1,
+        };
+        let after = if last + REACH < rings { word(w + 1) & 0b11 } else { bit(last, 1) | bit(last, 2) << 1 };
+        word(w) << REACH | before | after << (own + REACH)
+    }
+
+    /// Node `node`'s row from its word's [`Reach::span`]: [`Reach::row`] without the reads.
+    #[inline(always)]
+    pub(crate) fn row_in(&self, span: u64, node: u32) -> usize {
+        let b = node % 32;
+        // A 32-bit shift where the five bits lie in the low word (a Cortex-M has no 64-bit one).
+        let pattern =
+            if b + 2 * REACH < 32 { (span as u32) >> b } else { (span >> b) as u32 } & PATTERN_MASK as u32;
+        if pattern == 0 {
+            return self.space.none_index();
         }
-        self.pattern_by_ring(node)
+        let offset = nearest_in(pattern);
+        let rings = self.space.rings();
+        // Away from the tube's ends the nearest ring needs no wrap.
+        let ring = if node >= REACH && node + REACH < rings {
+            node.wrapping_add_signed(offset)
+        } else {
+            wrap(node, offset, rings)
+        };
+        let tail = self.tail.get(ring as usize).copied().unwrap_or(0);
+        (pattern as usize - 1) * self.stride + usize::from(tail)
+    }
+
+    /// Which neurons of node `node`'s reach fire: bit `k` is ring `node - 2 + k`.
+    #[cfg(test)]
+    fn pattern(&self, node: u32) -> u32 {
+        ((self.span((node / 32) as usize) >> (node % 32)) & PATTERN_MASK) as u32
     }
 
     /// [`Reach::pattern`] by its definition, ring by ring round the tube.
+    #[cfg(test)]
     fn pattern_by_ring(&self, node: u32) -> u32 {
         let mut pattern = 0u32;
         for k in 0..=2 * REACH {
-            if self.fires(self.ring_at(node, k as i32 - REACH as i32)) {
+            if self.fires(wrap(node, k as i32 - REACH as i32, self.space.rings())) {
                 pattern |= 1 << k;
             }
         }
         pattern
     }
 
-    /// Ring `node + offset` on the periodic tube.
-    #[inline(always)]
-    fn ring_at(&self, node: u32, offset: i32) -> u32 {
-        wrap(node, offset, self.space.rings())
-    }
-
     /// The row of node `node` for the last word observed ("none" when no
-    /// neuron fires in its reach).
+    /// neuron fires in its reach): [`NodeSpace::row`] of its pattern with the
+    /// nearest firing neuron's bucket and side, by that neuron's tail.
+    #[cfg(any(feature = "learning", test))]
     pub(crate) fn row(&self, node: u32) -> usize {
-        let pattern = self.pattern(node);
-        if pattern == 0 {
-            return self.space.none_index();
-        }
-        let offset = nearest_in(pattern);
-        let ring = self.ring_at(node, offset);
-        let dwell = self.dwell.get(ring as usize).copied().unwrap_or(0);
-        let ahead = self.ahead.get((ring / 32) as usize).is_some_and(|w| (w >> (ring % 32)) & 1 == 1);
-        let side = if ahead { Side::Ahead } else { Side::Behind };
-        let bucket = self.space.central().bucket(dwell);
-        self.space.row(pattern, bucket, side).unwrap_or(self.space.none_index())
+        self.row_in(self.span((node / 32) as usize), node)
     }
+}
+
+/// A node's five reach bits.
+const PATTERN_MASK: u64 = (1 << (2 * REACH + 1)) - 1;
+
+/// Rows per firing pattern of `space`: sides x dwell buckets.
+const fn stride(space: &NodeSpace) -> usize {
+    let sides = if space.central().has_side() { 2 } else { 1 };
+    sides * space.central().buckets()
 }
 
 /// Ring `ring + offset` on a periodic tube of `rings` rings, for `ring < rings` and `|offset| <
@@ -187,24 +261,59 @@ pub(super) fn wrap(ring: u32, offset: i32, rings: u32) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::bus::Side;
+    use crate::local::nearest_of;
     use crate::state::StateSpace;
     extern crate std;
     use proptest::prelude::*;
+    use std::vec::Vec;
+
+    /// A word of the rings `fired` picks (mod the tube), each ahead or behind.
+    fn word(rings: u32, fired: &[(u32, bool)]) -> SensorWord {
+        let mut sensor = SensorWord::NONE;
+        for &(ring, ahead) in fired {
+            sensor = sensor.and(ring % rings, if ahead { Side::Ahead } else { Side::Behind }).unwrap();
+        }
+        sensor
+    }
 
     proptest! {
-        /// The five-bits-at-once read of a reach is the ring-by-ring definition, at every node of
-        /// tubes of 5 ..= 200 rings (words crossed, both ends wrapped).
+        /// Over a few steps of random words on tubes of 5 ..= 200 rings (words crossed, both ends
+        /// wrapped), at every node: the reach read five bits at once is the ring-by-ring one, a
+        /// node is near iff its pattern is not empty, and its row (by the nearest one's tail) is
+        /// the node space's definition of its pattern, the nearest one's dwell bucket and side.
         #[test]
-        fn a_reach_read_at_once_is_the_ring_by_ring_one(rings in 5u32..=200, fired in proptest::collection::vec(0u32..200, 0..30)) {
-            let space = NodeSpace::new(StateSpace::shared_side(rings, &[32]).unwrap()).unwrap();
+        fn rows_and_reach_are_the_definitions(
+            rings in 5u32..=200,
+            side in any::<bool>(),
+            steps in proptest::collection::vec(proptest::collection::vec((0u32..200, any::<bool>()), 0..12), 1..6),
+        ) {
+            let central = if side { StateSpace::shared_side(rings, &[2, 4]) } else { StateSpace::shared(rings, &[3]) };
+            let space = NodeSpace::new(central.unwrap()).unwrap();
             let mut reach = Reach::<256>::new(space).unwrap();
-            let mut sensor = SensorWord::NONE;
-            for ring in fired.iter().map(|r| r % rings) {
-                sensor = sensor.and(ring, Side::Behind).unwrap();
-            }
-            reach.observe(&sensor);
-            for node in 0..rings {
-                prop_assert_eq!(reach.pattern(node), reach.pattern_by_ring(node), "node {}", node);
+            let mut dwell = std::vec![0u16; rings as usize];
+            for fired in &steps {
+                let sensor = word(rings, fired);
+                reach.observe(&sensor);
+                let fires: Vec<bool> = (0..rings).map(|r| sensor.fire_words().get((r / 32) as usize).is_some_and(|w| w >> (r % 32) & 1 == 1)).collect();
+                for r in 0..rings as usize {
+                    dwell[r] = if fires[r] { dwell[r] + 1 } else { 0 };
+                }
+                let near: Vec<u32> = set_bits(reach.near()).collect();
+                for node in 0..rings {
+                    let pattern = reach.pattern_by_ring(node);
+                    prop_assert_eq!(reach.pattern(node), pattern, "node {}", node);
+                    prop_assert_eq!(near.contains(&node), pattern != 0, "node {} near", node);
+                    let want = if pattern == 0 {
+                        space.none_index()
+                    } else {
+                        let ring = wrap(node, nearest_of(pattern), rings);
+                        let ahead = sensor.ahead_words().get((ring / 32) as usize).is_some_and(|w| w >> (ring % 32) & 1 == 1);
+                        let side = if ahead { Side::Ahead } else { Side::Behind };
+                        space.row(pattern, space.central().bucket(dwell[ring as usize]), side).unwrap()
+                    };
+                    prop_assert_eq!(reach.row(node), want, "node {} row", node);
+                }
             }
         }
     }
