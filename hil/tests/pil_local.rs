@@ -138,3 +138,22 @@ fn a_table_of_the_other_topology_is_refused_by_the_firmware() {
         assert!(err.contains("does not fit"), "{table} on {firmware}: {err}");
     }
 }
+
+#[test]
+fn every_single_byte_fault_on_the_local_learner_is_applied_once() {
+    if !firmware_or_skip("fw-learn-local") {
+        return;
+    }
+    // Dwell edges 2 and 8 (shared:2,8, 94 node rows): a step applied twice or left out moves a later
+    // decision, so the negative controls can see it (the `local` configuration's edge 32 is beyond
+    // a short conversation). The full 8-step sweeps are in docs/firmware.md.
+    let args = ["--fault-sweep", "--mode", "learn", "--config", "local", "--state", "shared:2,8"];
+    let r = json(&pil(&[&args[..], &["--sweep-steps", "4", "--json"]].concat()));
+    assert_eq!(r["violation_count"], 0, "{}", r["violations"]);
+    assert!(r["cases"].as_u64().unwrap() > 500, "{}", r["cases"]);
+    let control = &r["negative_control"];
+    assert!(
+        control["doubled_detected"].as_u64().unwrap() >= 1
+            && control["skipped_detected"].as_u64().unwrap() >= 1
+    );
+}

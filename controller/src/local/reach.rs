@@ -189,10 +189,7 @@ impl<const R: usize> Reach<R> {
     /// Node `node`'s row from its word's [`Reach::span`]: [`Reach::row`] without the reads.
     #[inline(always)]
     pub(crate) fn row_in(&self, span: u64, node: u32) -> usize {
-        let b = node % 32;
-        // A 32-bit shift where the five bits lie in the low word (a Cortex-M has no 64-bit one).
-        let pattern =
-            if b + 2 * REACH < 32 { (span as u32) >> b } else { (span >> b) as u32 } & PATTERN_MASK as u32;
+        let pattern = ((span >> (node % 32)) & PATTERN_MASK) as u32;
         if pattern == 0 {
             return self.space.none_index();
         }

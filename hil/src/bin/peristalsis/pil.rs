@@ -35,6 +35,9 @@ pub struct PilArgs {
     /// Learn: the learner configuration (its episodes are replaced by --episodes).
     #[arg(long, default_value = config_names()[0], value_parser = clap::builder::PossibleValuesParser::new(config_names()))]
     pub config: String,
+    /// Learn: override the configuration's state encoding (as `train --state`), e.g. shared:2,8.
+    #[arg(long, value_name = "STATE")]
+    pub state: Option<String>,
     /// Learn: where each episode's epsilon and alpha are computed: host (f64, sent as bits in
     /// each Start) | on_target (a Schedule frame once, then the controller computes them itself,
     /// linear) | on_target_exp (the same, epsilon exponential with --tau).
@@ -143,6 +146,9 @@ pub fn pil(args: PilArgs) -> Result<()> {
     let mut config =
         Config::named(&args.config).ok_or_else(|| anyhow!("unknown --config {}", args.config))?;
     config.episodes = args.episodes;
+    if let Some(state) = &args.state {
+        config.state = hil::learn::StateKind::parse(state).context("--state")?;
+    }
     config.schedule = hil::learn::ScheduleKind::parse(&args.schedule)?;
     config.tau = args.tau.or(config.tau);
     // The scene sends the sensor word the running state reads: --config's (learning) or the
