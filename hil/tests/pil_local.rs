@@ -5,22 +5,9 @@
 //! Needs QEMU and the firmware, as `pil.rs` says (skipped without them, unless
 //! `PERISTALSIS_REQUIRE_TOOLS=1`).
 
-use assert_cmd::Command;
-use serde_json::Value;
-use std::path::PathBuf;
+mod on_target;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
-}
-
-fn pil(args: &[&str]) -> std::process::Output {
-    Command::cargo_bin("peristalsis").unwrap().arg("pil").args(args).output().unwrap()
-}
-
-fn json(out: &std::process::Output) -> Value {
-    assert!(out.status.success(), "pil failed: {}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).unwrap()
-}
+use on_target::{firmware_or_skip, json, pil, root};
 
 /// The project's reference node table (`train --config local`, seed 1, on the paper's tube).
 fn local_table() -> String {
@@ -29,20 +16,6 @@ fn local_table() -> String {
 
 fn long_tube() -> String {
     root().join("plant/scenes/long-tube.toml").display().to_string()
-}
-
-fn firmware_or_skip(name: &str) -> bool {
-    let elf = root().join("target/embedded/thumbv7m-none-eabi/release").join(name);
-    let qemu = std::process::Command::new("qemu-system-arm").arg("--version").output().is_ok();
-    let missing = match (elf.exists(), qemu) {
-        (true, true) => return true,
-        (false, _) => format!("{} missing: run bash scripts/firmware-check.sh", elf.display()),
-        (true, false) => "qemu-system-arm not found: run bash scripts/firmware-setup.sh".to_string(),
-    };
-    let required = std::env::var("PERISTALSIS_REQUIRE_TOOLS").is_ok_and(|v| v == "1");
-    assert!(!required, "{missing} (PERISTALSIS_REQUIRE_TOOLS=1)");
-    eprintln!("SKIPPED: {missing}");
-    false
 }
 
 #[test]
@@ -106,6 +79,11 @@ fn local_stdio_controller_equals_sil() {
         "--json",
     ]));
     assert_eq!(r["identical_to_sil"], true, "{}", r["first_difference"]);
+    // Started with a central table, the process refuses a local Setup (no silent zero table).
+    let central = root().join("hil/firmware/table/q_table.json");
+    let process = format!("{} controller --stdio --table {}", exe.display(), central.display());
+    let out = pil(&["--process", &process, "--table", &table, "--episodes", "1"]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("does not fit"));
     let process = format!("{} controller --stdio", exe.display());
     let r = json(&pil(&[
         "--process",

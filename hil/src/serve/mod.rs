@@ -73,6 +73,8 @@ struct Either<'t> {
     central: Box<Central<'t>>,
     local: Box<Local<'t>>,
     topology: Topology,
+    /// With a trained table, the one topology it runs on (the other is `DoesNotFit`).
+    only: Option<Topology>,
 }
 
 /// One call on the brain of the session's topology.
@@ -96,6 +98,9 @@ impl Brain for Either<'_> {
     const CAPACITY: u16 = MAX_NODE_ROWS as u16;
 
     fn setup(&mut self, space: StateSpace, topology: Topology, seed: u64) -> Result<u16, ErrorCode> {
+        if self.only.is_some_and(|only| only != topology) {
+            return Err(ErrorCode::DoesNotFit);
+        }
         self.topology = topology;
         on_brain!(self, b => b.setup(space, topology, seed))
     }
@@ -124,7 +129,8 @@ impl Brain for Either<'_> {
 /// Serves frames from `input` to `output` until `Finish` or end of input.
 /// `table`: the trained table to start from (a central one: `Setup` must
 /// name its space; a local one: its rows, on any tube); without it, a zero
-/// table of `Setup`'s space and topology.
+/// table of `Setup`'s space and topology. With a table, a `Setup` of the
+/// other topology is refused (`DoesNotFit`).
 pub fn serve(table: Option<&Tables>, input: impl Read, output: impl Write) -> std::io::Result<Served> {
     let idle = || std::io::Error::other("the idle space does not fit");
     let trained = table.and_then(Tables::central).map(|c| Trained::new(c.space, &c.fixed));
@@ -134,6 +140,7 @@ pub fn serve(table: Option<&Tables>, input: impl Read, output: impl Write) -> st
         central: Box::new(Central::new(IDLE, trained).ok_or_else(idle)?),
         local: Box::new(Local::new(idle_nodes, nodes).ok_or_else(idle)?),
         topology: Topology::Central,
+        only: table.map(|t| t.setup().1),
     };
     controller::frame::serve(&mut Stdio { input, output }, &mut either)
 }
