@@ -67,8 +67,6 @@ pub struct NodeLearner<V, const S: usize, const R: usize> {
     reach: Reach<R>,
     rule: NodeRule,
     decisions: [Decision<V>; R],
-    /// The decisions that end this step, while the next ones are taken.
-    closing: [Decision<V>; R],
     /// Nodes with an open decision.
     open: [u32; BUS_WORDS],
     open_words: usize,
@@ -103,7 +101,6 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
             reach: Reach::new(space)?,
             rule,
             decisions: [closed; R],
-            closing: [closed; R],
             open: [0; BUS_WORDS],
             open_words: 0,
             visits: [[0; 2]; S],
@@ -220,7 +217,7 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
         for node in set_bits(open.get(..words).unwrap_or(&[])) {
             if let Some(mut d) = self.decisions.get(node as usize).copied() {
                 accrue(&mut d, reward, params);
-                let next = self.next_value(node, Bootstrap::Max);
+                let next = self.next_value(node, Bootstrap::Max, (&[0; BUS_WORDS], &[0; BUS_WORDS]));
                 self.close(d, next, params);
             }
         }
@@ -282,9 +279,7 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
                         self.keep(node, d);
                         continue;
                     }
-                    if let Some(slot) = self.closing.get_mut(node as usize) {
-                        *slot = d;
-                    }
+                    // It stays in `decisions` until it is updated, before the new one is kept.
                     mark(&mut closing, node);
                 }
             }
@@ -292,8 +287,9 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
                 mark(&mut deciding, node);
             }
         }
+        let mut chosen = [0u32; BUS_WORDS];
         if self.rule == NodeRule::OneStep {
-            self.close_all(&closing, words, params);
+            self.close_all(&closing, words, params, (&[0; BUS_WORDS], &chosen));
         }
         // One draw per step that takes decisions says whether they explore: the nodes explore
         // together, as one window does (a node alone trying its muscle among greedy neighbours
@@ -306,12 +302,18 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
         self.explored = exploring;
         for node in set_bits(deciding.get(..words).unwrap_or(&[])) {
             let row = self.reach.row(node);
-            let muscle = self.decide(node, row, exploring, &mut choice);
-            // Rows are below count() <= MAX_NODE_ROWS (241): they fit a u16.
-            self.keep(node, Decision { row: row as u16, muscle, sum: V::ZERO, discount: V::ONE });
+            if self.decide(node, row, exploring, &mut choice).contracts() {
+                mark(&mut chosen, node);
+            }
         }
         if self.rule != NodeRule::OneStep {
-            self.close_all(&closing, words, params);
+            self.close_all(&closing, words, params, (&deciding, &chosen));
+        }
+        for node in set_bits(deciding.get(..words).unwrap_or(&[])) {
+            // Rows are below count() <= MAX_NODE_ROWS (497): they fit a u16.
+            let row = self.reach.row(node) as u16;
+            let muscle = Muscle::from_bool(has(&chosen, node));
+            self.keep(node, Decision { row, muscle, sum: V::ZERO, discount: V::ONE });
         }
         for node in set_bits(self.open.get(..self.open_words).unwrap_or(&[])) {
             if self.decisions.get(node as usize).is_some_and(|d| d.muscle.contracts()) {
@@ -321,14 +323,25 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
         &self.actuator
     }
 
-    /// Updates every decision of `closing` (a plane of `words` words) from what its node sees now.
-    fn close_all(&mut self, closing: &[u32; BUS_WORDS], words: usize, params: &Params<V>) {
+    /// Updates every decision of `closing` (a plane of `words` words; each still in `decisions`)
+    /// from what its node sees now; `taken` are this step's new decisions, not yet kept: the
+    /// nodes that decided and, of those, the ones that contract.
+    fn close_all(&mut self, closing: &[u32; BUS_WORDS], words: usize, params: &Params<V>, taken: Taken<'_>) {
         for node in set_bits(closing.get(..words).unwrap_or(&[])) {
-            if let Some(d) = self.closing.get(node as usize).copied() {
-                let next = self.next_value(node, self.bootstrap());
+            if let Some(d) = self.decisions.get(node as usize).copied() {
+                let next = self.next_value(node, self.bootstrap(), taken);
                 self.close(d, next, params);
             }
         }
+    }
+
+    /// Node `m`'s open decision's muscle: this step's new one if it decided (`taken`), else the
+    /// one it keeps; `None` without one.
+    fn open_muscle(&self, m: u32, (decided, contract): Taken<'_>) -> Option<Muscle> {
+        if has(decided, m) {
+            return Some(Muscle::from_bool(has(contract, m)));
+        }
+        self.decisions.get(m as usize).filter(|_| has(&self.open, m)).map(|d| d.muscle)
     }
 
     /// What the segment rules bootstrap from (the one-step rule: the best value).
@@ -345,7 +358,7 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
     /// value estimates the same return, and a node that leaves the bolus behind it is not
     /// credited with the return of a tube at rest (0) for having moved it. Nothing firing near
     /// either: 0.
-    fn next_value(&self, node: u32, bootstrap: Bootstrap) -> V {
+    fn next_value(&self, node: u32, bootstrap: Bootstrap, taken: Taken<'_>) -> V {
         let rings = self.space().rings();
         let none = self.space().none_index();
         for m in [node, wrap(node, 1, rings), wrap(node, -1, rings)] {
@@ -353,9 +366,8 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
             if row == none {
                 continue;
             }
-            let open = self.decisions.get(m as usize).filter(|_| has(&self.open, m));
-            let value = match (bootstrap, open) {
-                (Bootstrap::Sarsa, Some(d)) => self.table.value(row, d.muscle),
+            let value = match (bootstrap, self.open_muscle(m, taken)) {
+                (Bootstrap::Sarsa, Some(muscle)) => self.table.value(row, muscle),
                 _ => self.table.max_value(row),
             };
             return value.unwrap_or(V::ZERO);
@@ -391,6 +403,9 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
         }
     }
 }
+
+/// A step's new decisions before they are kept: the nodes that decided, and those that contract.
+type Taken<'a> = (&'a [u32; BUS_WORDS], &'a [u32; BUS_WORDS]);
 
 /// Whether node `node` is in `plane`.
 fn has(plane: &[u32; BUS_WORDS], node: u32) -> bool {
