@@ -1,8 +1,9 @@
 //! What a person looks at: learning curves ([`plots`]), the tube as an SVG
-//! ([`picture`]), the ParaView series ([`vtk`], written by [`vtu`]) and
+//! ([`picture`]), the spatiotemporal map of an episode ([`map`]), the ParaView series ([`vtk`], written by [`vtu`]) and
 //! extended-XYZ trajectories ([`trajectory`]). Each reads the plant or the
 //! curves and writes files; nothing here feeds back into a run.
 
+pub mod map;
 pub mod picture;
 pub mod plots;
 pub mod trajectory;

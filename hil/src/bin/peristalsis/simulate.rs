@@ -43,6 +43,10 @@ pub struct SimulateArgs {
     /// Draw the tube and bolus at a few moments as SVG.
     #[arg(long, value_name = "FILE.svg")]
     pub picture: Option<PathBuf>,
+    /// Draw the episode as a spatiotemporal map: time across, ring down, colour the wall load,
+    /// a red band where rings contract, each bolus's path as a line.
+    #[arg(long, value_name = "FILE.svg")]
+    pub map: Option<PathBuf>,
     /// Moments in the picture (evenly spaced from start to end).
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=20))]
     pub snapshots: u32,
@@ -275,6 +279,7 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
         None => None,
     };
     let mut frames = Vec::new();
+    let mut map = args.map.as_ref().map(|_| hil::viz::map::MapRecord::new(&start));
     // A failed dump or VTK write stops the episode at the next control step.
     let failure = Failure::default();
 
@@ -285,6 +290,9 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
         let (p, word) = (moment.plant, moment.actuator());
         if let Some(dump) = dump.as_mut().filter(|_| !failure.failed()) {
             failure.record(dump.frame(p, word));
+        }
+        if let Some(map) = map.as_mut() {
+            map.record(p, word);
         }
         if moments.contains(&p.steps_done()) {
             snapshots.push(Snapshot::of(p, word));
@@ -312,6 +320,9 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
     }
     if let Some(path) = &args.picture {
         draw_tube(path, &snapshots, &plant)?;
+    }
+    if let (Some(path), Some(map)) = (&args.map, &map) {
+        hil::viz::map::draw_map(path, map).context("--map")?;
     }
     let vtk_series = vtk.map(|series| series.finish().context("--vtk")).transpose()?;
     if let Some(path) = &args.animate {
@@ -372,6 +383,9 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
         if let Some(path) = &args.picture {
             println!("picture           {}", path.display());
         }
+        if let Some(path) = &args.map {
+            println!("map               {}", path.display());
+        }
         if let Some(path) = &vtk_series {
             println!("ParaView series   {}", path.display());
         }
@@ -384,9 +398,9 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
 
 /// `simulate --plant lammps`: one episode on LAMMPS; under MPI every rank runs it, rank 0 reports.
 fn simulate_lammps(args: &SimulateArgs, policy: &Choice, start: &Oesophagus) -> Result<()> {
-    if args.dump.is_some() || args.picture.is_some() || args.repeat != 1 {
+    if args.dump.is_some() || args.picture.is_some() || args.map.is_some() || args.repeat != 1 {
         bail!(
-            "--dump, --picture and --repeat need --plant native (LAMMPS writes its own dumps from the deck)"
+            "--dump, --picture, --map and --repeat need --plant native (LAMMPS writes its own dumps from the deck)"
         );
     }
     let setup = Instant::now();

@@ -1,0 +1,282 @@
+//! The spatiotemporal map of an episode, as motility research reads
+//! manometry: time across, ring down the side, colour the wall's load (the
+//! ring's mean outward radial displacement, the bulge a bolus pushes and the
+//! sensor reads), the contracting rings as a red band over it (contraction
+//! told from passive load) and every bolus's path as a line.
+
+use crate::output::OutputError;
+use controller::ActuatorWord;
+use plant::Oesophagus;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// The colour of the contraction band (not on the load scale, nor a bolus's).
+pub const CONTRACTING: RGBColor = RGBColor(220, 20, 60);
+
+/// One colour per bolus, in table order (repeating past the fifth).
+pub const BOLUS_COLOURS: [RGBColor; 5] = [
+    RGBColor(255, 140, 0),
+    RGBColor(0, 170, 0),
+    RGBColor(148, 0, 211),
+    RGBColor(139, 69, 19),
+    RGBColor(0, 0, 0),
+];
+
+/// The load scale's stops, light (least outward) to dark (most outward): ColorBrewer "Blues".
+const SCALE: [(u8, u8, u8); 5] =
+    [(247, 251, 255), (198, 219, 239), (107, 174, 214), (33, 113, 181), (8, 48, 107)];
+
+/// What the map shows of an episode, copied out of the plant step by step.
+#[derive(Clone, Debug)]
+pub struct MapRecord {
+    dt: f64,
+    rings: usize,
+    spacing: f64,
+    length: f64,
+    /// Per applied step, each ring's mean outward radial displacement after it.
+    load: Vec<Vec<f64>>,
+    /// Per applied step, each ring's actuator bit.
+    contracting: Vec<Vec<bool>>,
+    /// Per moment (the start, then every step), each bolus's centre z, unwrapped.
+    bolus_z: Vec<Vec<f64>>,
+}
+
+impl MapRecord {
+    /// An empty record of `plant`'s scene; [`MapRecord::record`] every moment.
+    pub fn new(plant: &Oesophagus) -> MapRecord {
+        let scene = plant.scene();
+        MapRecord {
+            dt: scene.dt,
+            rings: scene.rings as usize,
+            spacing: scene.ring_spacing(),
+            length: scene.length,
+            load: Vec::new(),
+            contracting: Vec::new(),
+            bolus_z: Vec::new(),
+        }
+    }
+
+    /// The moment `plant` is at: the start (no step yet) or after a step of `word`.
+    pub fn record(&mut self, plant: &Oesophagus, word: ActuatorWord) {
+        if plant.steps_done() > 0 {
+            self.load.push(plant.ring_displacements());
+            self.contracting.push((0..self.rings).map(|k| word.contracts(k as u32)).collect());
+        }
+        self.bolus_z.push((0..plant.bolus_count()).map(|i| plant.bolus_z_of(i)).collect());
+    }
+
+    /// Steps recorded.
+    pub fn steps(&self) -> usize {
+        self.load.len()
+    }
+}
+
+/// Where the map's cells lie in the picture, in pixels (for readers of the picture, such as tests).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frame {
+    /// The picture's size.
+    pub width: u32,
+    pub height: u32,
+    /// The cells' area: left, top, right, bottom.
+    pub area: (i32, i32, i32, i32),
+}
+
+const WIDTH: u32 = 1200;
+const TITLE: u32 = 50;
+const MARGIN: u32 = 10;
+const Y_LABELS: u32 = 60;
+const X_LABELS: u32 = 50;
+const BAR: u32 = 200;
+
+impl Frame {
+    /// The layout of `record`'s map: rows of 20 px for a short tube, at least 2 px a ring.
+    pub fn of(record: &MapRecord) -> Frame {
+        let rows = (20 * record.rings as u32).clamp(200, 800).max(2 * record.rings as u32);
+        let height = TITLE + 2 * MARGIN + rows + X_LABELS;
+        let left = (MARGIN + Y_LABELS) as i32;
+        let top = (TITLE + MARGIN) as i32;
+        Frame { width: WIDTH, height, area: (left, top, (WIDTH - BAR - MARGIN) as i32, top + rows as i32) }
+    }
+}
+
+/// The load scale's colour at `f` in 0..=1.
+fn scale(f: f64) -> RGBColor {
+    let f = if f.is_finite() { f.clamp(0.0, 1.0) } else { 0.0 } * (SCALE.len() - 1) as f64;
+    let i = (f.floor() as usize).min(SCALE.len() - 2);
+    let (a, b, w) = (SCALE[i], SCALE[i + 1], f - i as f64);
+    let mix = |a: u8, b: u8| (f64::from(a) + w * (f64::from(b) - f64::from(a))).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+/// Levels the load is quantised to, so equal neighbours along time merge into one rectangle.
+const LEVELS: f64 = 48.0;
+
+/// Draws `record` as an SVG file, written atomically.
+pub fn draw_map(path: &Path, record: &MapRecord) -> Result<(), OutputError> {
+    let svg = map_svg(path, record)?;
+    crate::output::write_atomic(path, svg.as_bytes())
+}
+
+/// The text of [`draw_map`]'s file (`path` only names it in errors).
+pub fn map_svg(path: &Path, record: &MapRecord) -> Result<String, OutputError> {
+    let frame = Frame::of(record);
+    let err = |e: &dyn std::fmt::Display| OutputError::plot(path, e);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (frame.width, frame.height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        let (title, body) = root.split_vertically(TITLE);
+        let bolus = if record.bolus_z.first().is_some_and(|b| b.len() > 1) { "boluses" } else { "bolus" };
+        title
+            .titled(
+                &format!("Spatiotemporal map: colour = wall load (ring's mean outward radial displacement), red band = contracting ring, lines = {bolus}"),
+                ("sans-serif", 15).into_font(),
+            )
+            .map_err(|e| err(&e))?;
+        let (main, bar) = body.split_horizontally(WIDTH - BAR);
+        let steps = record.steps().max(1);
+        let t_end = steps as f64 * record.dt;
+        let rings = record.rings.max(1) as f64;
+        let mut chart = ChartBuilder::on(&main)
+            .margin(MARGIN)
+            .x_label_area_size(X_LABELS)
+            .y_label_area_size(Y_LABELS)
+            .build_cartesian_2d(0.0..t_end, rings..0.0)
+            .map_err(|e| err(&e))?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(format!("time (reduced time units; one control step = dt = {})", record.dt))
+            .y_desc("ring index (z / ring spacing)")
+            .draw()
+            .map_err(|e| err(&e))?;
+        let (lo, hi) = load_range(record);
+        let level = |v: f64| ((v - lo) / (hi - lo) * LEVELS).round();
+        let cell = |k: usize, from: usize, to: usize, inset: f64| {
+            let y = k as f64;
+            ((from as f64 * record.dt, y + inset), (to as f64 * record.dt, y + 1.0 - inset))
+        };
+        for k in 0..record.rings {
+            let levels: Vec<f64> = record.load.iter().map(|l| level(l[k])).collect();
+            let runs = runs(&levels, |a, b| a == b);
+            chart
+                .draw_series(runs.iter().map(|&(from, to)| {
+                    let (a, b) = cell(k, from, to, 0.0);
+                    Rectangle::new([a, b], scale(levels[from] / LEVELS).filled())
+                }))
+                .map_err(|e| err(&e))?;
+        }
+        // The band: the middle third of a contracting ring's row, the load left visible above and below.
+        for k in 0..record.rings {
+            let on: Vec<bool> = record.contracting.iter().map(|c| c[k]).collect();
+            let runs = runs(&on, |a, b| a == b);
+            chart
+                .draw_series(runs.iter().filter(|&&(from, _)| on[from]).map(|&(from, to)| {
+                    let (a, b) = cell(k, from, to, 1.0 / 3.0);
+                    Rectangle::new([a, b], CONTRACTING.filled())
+                }))
+                .map_err(|e| err(&e))?;
+        }
+        let count = record.bolus_z.first().map_or(0, Vec::len);
+        for i in 0..count {
+            let colour = BOLUS_COLOURS[i % BOLUS_COLOURS.len()];
+            let points: Vec<(f64, f64)> = record
+                .bolus_z
+                .iter()
+                .enumerate()
+                .map(|(s, z)| (s as f64 * record.dt, z[i].rem_euclid(record.length) / record.spacing))
+                .collect();
+            // Broken where the bolus wraps around the periodic tube.
+            let segments = runs(&points, |a, b| (a.1 - b.1).abs() < 0.5 * rings);
+            for &(from, to) in &segments {
+                let line = LineSeries::new(points[from..to].iter().copied(), colour.stroke_width(2));
+                chart.draw_series(line).map_err(|e| err(&e))?;
+            }
+        }
+        // The legend beside the map, so that it hides no cell.
+        let (legend, scale_area) = bar.split_vertically(LEGEND_ROW * (count as u32 + 2));
+        legend_into(&legend, count).map_err(|e| err(&e))?;
+        colour_bar(&scale_area, (lo, hi)).map_err(|e| err(&e))?;
+        root.present().map_err(|e| err(&e))?;
+    }
+    Ok(svg)
+}
+
+/// Pixels per legend entry.
+const LEGEND_ROW: u32 = 22;
+
+/// The legend: the contraction band's colour, then each bolus's line.
+fn legend_into<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    boluses: usize,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let font = ("sans-serif", 12).into_font();
+    let row = |n: usize| (n as u32 * LEGEND_ROW + LEGEND_ROW) as i32;
+    let y = row(0);
+    area.draw(&Rectangle::new([(4, y - 5), (24, y + 5)], CONTRACTING.filled()))?;
+    area.draw(&Text::new("contracting (actuator bit)", (30, y - 6), font.clone()))?;
+    for i in 0..boluses {
+        let (y, colour) = (row(i + 1), BOLUS_COLOURS[i % BOLUS_COLOURS.len()]);
+        area.draw(&PathElement::new([(4, y), (24, y)], colour.stroke_width(2)))?;
+        area.draw(&Text::new(format!("bolus {} centre", i + 1), (30, y - 6), font.clone()))?;
+    }
+    Ok(())
+}
+
+/// The load scale beside the map, labelled in length units.
+fn colour_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    (lo, hi): (f64, f64),
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let mut chart = ChartBuilder::on(area)
+        .margin(MARGIN)
+        .margin_left(4)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..1.0, lo..hi)?;
+    chart.configure_mesh().disable_mesh().disable_x_axis().y_desc("outward radial displacement").draw()?;
+    let n = 64;
+    chart.draw_series((0..n).map(|i| {
+        let (a, b) = (i as f64 / n as f64, (i + 1) as f64 / n as f64);
+        Rectangle::new([(0.0, lo + a * (hi - lo)), (1.0, lo + b * (hi - lo))], scale(a).filled())
+    }))?;
+    Ok(())
+}
+
+/// The load scale's span: the smallest and largest load of `record`, and the rest (0) within it
+/// (a unit span around it for an episode at rest).
+fn load_range(record: &MapRecord) -> (f64, f64) {
+    let values = record.load.iter().flatten().copied().filter(|v| v.is_finite());
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let (lo, hi) = (lo.min(0.0), hi.max(0.0));
+    if hi > lo {
+        (lo, hi)
+    } else {
+        (-0.5, 0.5)
+    }
+}
+
+/// The maximal runs `from..to` of `items` whose neighbours are `same`.
+fn runs<T>(items: &[T], same: impl Fn(&T, &T) -> bool) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    let mut from = 0;
+    for i in 1..=items.len() {
+        if i == items.len() || !same(&items[i - 1], &items[i]) {
+            if i > from {
+                out.push((from, i));
+            }
+            from = i;
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::runs;
+
+    #[test]
+    fn runs_split_where_neighbours_differ() {
+        assert_eq!(runs(&[1, 1, 2, 2, 2, 1], |a, b| a == b), vec![(0, 2), (2, 5), (5, 6)]);
+        assert!(runs::<u8>(&[], |a, b| a == b).is_empty());
+    }
+}
