@@ -87,8 +87,8 @@ fn train_with_the_disk_full_at_each_write_keeps_the_previous_results() {
     let new_dir = root.path().join("new");
     assert!(train(&new_dir, "30", None).status.success());
     let new = all_files(&new_dir);
-    // 6 staged files, the commit point, 6 renames into place.
-    for k in 1..=13 {
+    // 8 staged files (the 6 of the run, map.svg, map_human.svg), the commit point, 8 renames into place.
+    for k in 1..=17 {
         let out = root.path().join(format!("full-{k}"));
         assert!(train(&out, "20", None).status.success());
         let old = all_files(&out);
@@ -96,7 +96,7 @@ fn train_with_the_disk_full_at_each_write_keeps_the_previous_results() {
         let what = format!("disk full from write {k}");
         assert_clear_failure(&failed, &what);
         let err = stderr(&failed);
-        if k <= 7 {
+        if k <= 9 {
             assert!(err.contains("nothing committed: the previous results"), "{what}: {err}");
             assert_untouched(&out, &old, &what);
         } else {
@@ -290,6 +290,8 @@ fn train_onto_a_real_full_tmpfs_keeps_the_previous_results() {
         "q_table.rs",
         "q_policy.rs",
         "summary.json",
+        "map.svg",
+        "map_human.svg",
         "COMMIT",
     ];
     assert_eq!(failed_on, every, "the sweep missed a write");

@@ -51,14 +51,14 @@ fn a_run_killed_at_any_write_leaves_one_whole_set() {
     let old_dir = root.path().join("old");
     assert!(train(&old_dir, "20", None).status.success());
     let old = files(&old_dir);
-    assert_eq!(old.len(), 6);
-    // 6 staged files, the commit point, 6 renames.
-    for k in 1..=13 {
+    assert_eq!(old.len(), 8);
+    // 8 staged files (the 6 of the run, map.svg, map_human.svg), the commit point, 8 renames.
+    for k in 1..=17 {
         let out = root.path().join(format!("killed-{k}"));
         assert!(train(&out, "20", None).status.success());
         let killed = train(&out, "30", Some(k));
         assert!(!killed.status.success(), "write {k}: the run must have been killed");
-        if k <= 7 {
+        if k <= 9 {
             assert_same_run(&files(&out), &old, &format!("killed at write {k}, before the commit point"));
         }
         // A reader comes first, before any writer opens the directory again:
@@ -68,11 +68,11 @@ fn a_run_killed_at_any_write_leaves_one_whole_set() {
             Command::cargo_bin("peristalsis").unwrap().args(["verify", "--results"]).arg(&out).output();
         let read = read.unwrap();
         assert!(read.status.success(), "write {k}: the reader saw {}", String::from_utf8_lossy(&read.stderr));
-        let expected = if k <= 7 { &old } else { &new };
+        let expected = if k <= 9 { &old } else { &new };
         assert_same_run(&files(&out), expected, &format!("killed at write {k}, then read"));
         // A committed stage is rolled forward by the reader; an uncommitted one is
         // the next writer's to discard (the files in place are the old set).
-        assert!(k <= 7 || !out.join(".staging").exists(), "write {k}: the reader left a committed stage");
+        assert!(k <= 9 || !out.join(".staging").exists(), "write {k}: the reader left a committed stage");
         // The next run takes over the dead run's lock and writes normally.
         assert!(train(&out, "20", None).status.success(), "write {k}: stale lock not taken over");
         assert_eq!(files(&out)["q_table.json"], old["q_table.json"]);

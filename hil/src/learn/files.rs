@@ -94,6 +94,35 @@ fn write_csv<R: serde::Serialize>(
     write(results, dir, name, &text, files)
 }
 
+/// A map file of `train`: its name, the episode, the policy that ran it.
+pub type Map = (&'static str, crate::viz::map::MapRecord, String);
+
+/// `map.svg` (the shipped table, greedy) and `map_human.svg` (the human window): one episode of
+/// each from `start` (a test start).
+pub fn episode_maps(run: &Run, start: &plant::Oesophagus) -> Result<[Map; 2], crate::learn::TrainError> {
+    use crate::viz::map::MapRecord;
+    let mut shipped = MapRecord::new(start);
+    run.tables.greedy_watched(start, |m| shipped.record(m.plant, m.actuator()))?;
+    let mut human = MapRecord::new(start);
+    let mut window = crate::FixedPolicy::Window(controller::Window::HUMAN).on(start.scene().rings);
+    crate::run_episode(&mut start.clone(), &mut window, |m| human.record(m.plant, m.actuator()))?;
+    Ok([
+        ("map.svg", shipped, format!("the shipped table ({} seed {})", run.config.name, run.seed)),
+        ("map_human.svg", human, format!("human {}", controller::Window::HUMAN)),
+    ])
+}
+
+/// Stages `maps` into `dir` with the run's other files; listed in no other file, so those stay
+/// as they were without them.
+pub fn write_maps(results: &mut Results, dir: &Path, maps: &[Map]) -> Result<(), OutputError> {
+    for (name, record, policy) in maps {
+        // Named in errors by its place in the stage, as the other files are.
+        let svg = crate::viz::map::map_svg(&results.staging().join(dir).join(name), record, policy)?;
+        results.write(&dir.join(name), svg.as_bytes())?;
+    }
+    Ok(())
+}
+
 /// Stages a run's learning curve, table and summary in `results`, under
 /// `dir` (relative to it; empty: at its top).
 pub fn write_run(results: &mut Results, dir: &Path, run: &Run, rings: u32) -> Result<Summary, OutputError> {

@@ -111,6 +111,28 @@ impl Tables {
         }
     }
 
+    /// One greedy episode of the fixed-point table from `start`, `observe` seeing every moment
+    /// (the map `train` draws).
+    pub fn greedy_watched(
+        &self,
+        start: &Oesophagus,
+        observe: impl FnMut(crate::sil::Moment<'_>),
+    ) -> Result<(), TrainError> {
+        let mut plant = start.clone();
+        match self {
+            Tables::Central(c) => {
+                let mut greedy = super::Greedy::new(c.space, &c.fixed)
+                    .ok_or(TrainError::SpaceTooLarge { rows: c.space.count() })?;
+                run_episode(&mut plant, &mut greedy, observe)?;
+            }
+            Tables::Local(l) => {
+                let mut nodes = NodeGreedy::new(l.space, &l.fixed, start.scene().rings)?;
+                run_episode(&mut plant, &mut nodes, observe)?;
+            }
+        }
+        Ok(())
+    }
+
     /// The row names, in row order.
     pub fn state_names(&self) -> Vec<String> {
         match self {

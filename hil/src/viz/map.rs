@@ -111,14 +111,14 @@ fn scale(f: f64) -> RGBColor {
 /// Levels the load is quantised to, so equal neighbours along time merge into one rectangle.
 const LEVELS: f64 = 48.0;
 
-/// Draws `record` as an SVG file, written atomically.
-pub fn draw_map(path: &Path, record: &MapRecord) -> Result<(), OutputError> {
-    let svg = map_svg(path, record)?;
+/// Draws `record` of an episode under `policy` (named in the title) as an SVG file, written atomically.
+pub fn draw_map(path: &Path, record: &MapRecord, policy: &str) -> Result<(), OutputError> {
+    let svg = map_svg(path, record, policy)?;
     crate::output::write_atomic(path, svg.as_bytes())
 }
 
 /// The text of [`draw_map`]'s file (`path` only names it in errors).
-pub fn map_svg(path: &Path, record: &MapRecord) -> Result<String, OutputError> {
+pub fn map_svg(path: &Path, record: &MapRecord, policy: &str) -> Result<String, OutputError> {
     let frame = Frame::of(record);
     let err = |e: &dyn std::fmt::Display| OutputError::plot(path, e);
     let mut svg = String::new();
@@ -127,12 +127,16 @@ pub fn map_svg(path: &Path, record: &MapRecord) -> Result<String, OutputError> {
         root.fill(&WHITE).map_err(|e| err(&e))?;
         let (title, body) = root.split_vertically(TITLE);
         let bolus = if record.bolus_z.first().is_some_and(|b| b.len() > 1) { "boluses" } else { "bolus" };
-        title
-            .titled(
-                &format!("Spatiotemporal map: colour = wall load (ring's mean outward radial displacement), red band = contracting ring, lines = {bolus}"),
-                ("sans-serif", 15).into_font(),
-            )
-            .map_err(|e| err(&e))?;
+        let lines = [
+            (format!("Spatiotemporal map, policy {policy}"), 16),
+            (format!("colour = wall load (ring's mean outward radial displacement); red band = contracting ring (actuator bit); lines = {bolus} centre"), 12),
+        ];
+        for (n, (text, size)) in lines.iter().enumerate() {
+            let at = (MARGIN as i32, 6 + 22 * n as i32);
+            title
+                .draw(&Text::new(text.as_str(), at, ("sans-serif", *size).into_font()))
+                .map_err(|e| err(&e))?;
+        }
         let (main, bar) = body.split_horizontally(WIDTH - BAR);
         let steps = record.steps().max(1);
         let t_end = steps as f64 * record.dt;

@@ -322,7 +322,7 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
         draw_tube(path, &snapshots, &plant)?;
     }
     if let (Some(path), Some(map)) = (&args.map, &map) {
-        hil::viz::map::draw_map(path, map).context("--map")?;
+        hil::viz::map::draw_map(path, map, &policy.to_string()).context("--map")?;
     }
     let vtk_series = vtk.map(|series| series.finish().context("--vtk")).transpose()?;
     if let Some(path) = &args.animate {

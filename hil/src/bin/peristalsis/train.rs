@@ -158,6 +158,10 @@ pub fn train(args: TrainArgs) -> Result<()> {
             let Some(mut results) = results.take() else { return Ok(()) };
             let summary =
                 hil::learn::files::write_run(&mut results, std::path::Path::new(""), &run, scene.rings)?;
+            if let Some(start) = evaluation.test.starts.first() {
+                let maps = hil::learn::files::episode_maps(&run, start)?;
+                hil::learn::files::write_maps(&mut results, std::path::Path::new(""), &maps)?;
+            }
             results.commit()?;
             if args.json {
                 println!("{}", serde_json::to_string_pretty(&summary)?);
