@@ -68,6 +68,8 @@ def firing_ring(x):
             px, py = x[i], x[i + 1]
             total += math.sqrt(px * px + py * py) - RADIUS
         d = total / PER_RING
+        # A faulty neuron's reading is pinned (plant::NeuronFaults::pin).
+        d = -math.inf if k in SILENT else math.inf if k in STUCK else d
         if d > THRESHOLD and (best is None or d > best_d):
             best, best_d = k, d
     return best
@@ -84,11 +86,12 @@ def add_contraction(f, x, rings, sign):
     """plant::Oesophagus::add_contraction: f_c/n towards the axis for each particle of `rings`."""
     per_particle = sign * F_C / PER_RING
     for k in rings:
+        share = per_particle * MUSCLE[k] if k in MUSCLE else per_particle
         for j in range(PER_RING):
             i = 3 * (k * PER_RING + j)
             px, py = x[i], x[i + 1]
             rho = math.sqrt(px * px + py * py)
-            s = per_particle / rho if rho > 0.0 else 0.0
+            s = share / rho if rho > 0.0 else 0.0
             f[i] -= s * px
             f[i + 1] -= s * py
 

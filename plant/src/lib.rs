@@ -21,8 +21,8 @@ pub use family::{Family, KeyRange};
 /// The vector type of the plant's API (positions, velocities), so callers need no nalgebra.
 pub use nalgebra::Vector3;
 pub use oesophagus::{
-    firing_ring, sensor_word, BeadState, BlowUp, Cause, Energy, Oesophagus, PlantError, RingSet, StepOutcome,
-    ENERGY_CHECK_EVERY,
+    firing_ring, sensor_word, BeadState, BlowUp, Cause, Energy, NeuronFaults, Oesophagus, PlantError,
+    RingSet, StepOutcome, ENERGY_CHECK_EVERY,
 };
 pub use plant::Plant;
 pub use scene::{
@@ -31,4 +31,5 @@ pub use scene::{
     MAX_OPEN_LOOP_RINGS, MAX_SUBSTEPS, SCENE_KEYS,
 };
 pub use scene::{BolusKey, BolusSpec, BolusTable, BOLUS_KEYS, BOLUS_TABLE, MAX_BEADS};
+pub use scene::{Fault, FaultError, FaultKey, Neuron, FAULTS_KEY, FAULT_KEYS};
 pub use stability::{StepCheck, StepEstimate};

@@ -15,6 +15,8 @@
 //! threshold = 0.05              # a neuron fires above this mean displacement
 //! sensor = "firing"             # or "side": the word also tells the bulging neighbour (optional)
 //! sensing = "max"               # or "peaks", "threshold": which neurons fire (optional)
+//! silent = [7]                  # rings whose neuron never fires (optional)
+//! stuck = [3]                   # rings whose neuron fires every step (optional)
 //! radius = 1.0                  # displacement = sqrt(x^2 + y^2) - radius (axis x = y = 0)
 //! bolus = "bolus"
 //! boluses = ["bolus1", "bolus2"]   # several boluses: a group each (optional)
@@ -62,6 +64,12 @@ pub struct Coupling {
     /// Which neurons fire (the scene's `sensing`); left out when the paper's `max`.
     #[serde(default, skip_serializing_if = "crate::Sensing::is_max")]
     pub sensing: crate::Sensing,
+    /// Rings whose neuron never fires (the scene's silent neurons).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub silent: Vec<u32>,
+    /// Rings whose neuron fires every step (the scene's stuck neurons).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub stuck: Vec<u32>,
     /// Radius the displacement is measured from.
     pub radius: f64,
     /// The bolus group (its centre of mass's unwrapped z is the bolus position).
@@ -102,6 +110,8 @@ pub enum FieldError {
     Group { field: &'static str, id: String },
     #[error("force ({axis}) = {id:?}, allowed: an atom variable name or \"\"")]
     Force { axis: &'static str, id: String },
+    #[error("{field} = [.., {ring}, ..], allowed: rings 0..={last}", last = .rings - 1)]
+    FaultRing { field: &'static str, ring: u32, rings: usize },
 }
 
 /// Why a coupling file was refused.
@@ -170,12 +180,22 @@ impl Coupling {
                 return Err(FieldError::Group { field, id: id.clone() });
             }
         }
+        for (field, faulty) in [("silent", &self.silent), ("stuck", &self.stuck)] {
+            if let Some(&ring) = faulty.iter().find(|&&k| k as usize >= rings) {
+                return Err(FieldError::FaultRing { field, ring, rings });
+            }
+        }
         for (axis, v) in ["x", "y", "z"].into_iter().zip(&self.force) {
             if !v.is_empty() && !valid_id(v) {
                 return Err(FieldError::Force { axis, id: v.clone() });
             }
         }
         Ok(())
+    }
+
+    /// The faulty neurons, as the sensing rule takes them.
+    pub fn neurons(&self) -> crate::NeuronFaults {
+        crate::NeuronFaults::new(self.silent.clone(), self.stuck.clone())
     }
 
     /// The coupling of the project's own export of `scene` (deck `in.lammps` of an
@@ -196,6 +216,8 @@ impl Coupling {
             threshold: scene.sensor_threshold,
             sensor: scene.sensor,
             sensing: scene.sensing,
+            silent: crate::NeuronFaults::of(scene).silent().to_vec(),
+            stuck: crate::NeuronFaults::of(scene).stuck().to_vec(),
             radius: scene.radius,
             bolus: "bolus".into(),
             boluses: match scene.boluses().len() {
@@ -235,6 +257,8 @@ mod tests {
         assert!(bad.validate().unwrap_err().to_string().starts_with("ring 3: sense"));
         let bad = Coupling { boluses: vec!["b 1".into()], ..c.clone() };
         assert!(bad.validate().unwrap_err().to_string().starts_with("boluses"));
+        let bad = Coupling { stuck: vec![20], ..c.clone() };
+        assert_eq!(bad.validate().unwrap_err().to_string(), "stuck = [.., 20, ..], allowed: rings 0..=19");
         let bad = Coupling { threshold: f64::NAN, ..c };
         assert!(bad.validate().unwrap_err().to_string().starts_with("threshold"));
     }

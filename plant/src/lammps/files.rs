@@ -45,6 +45,7 @@ pub(super) fn exportable(scene: &Scene) -> Result<(), LammpsError> {
         sensor: _,             // the coupling's sensor (a window acts on the firing ring alone)
         bolus: _,              // one atom type per bolus, one atom per bead, a bond type per bonded bolus
         sensing: _,            // the coupling's sensing (the in-process plant's sensor_word follows it)
+        faults: _, // muscles: the contraction's atom variable `share`; neurons: the coupling, driver.py
     } = scene;
     if *integrator != Integrator::Verlet {
         return Err(LammpsError::Invalid(
@@ -214,6 +215,7 @@ pub(super) fn deck(scene: &Scene, actuation: &Actuation) -> String {
     for (_, a, b) in bonds(scene) {
         let _ = writeln!(unbonded, "neigh_modify exclude type {} {}", a - membrane + 1, b - membrane + 1);
     }
+    let muscles = muscle_variable(scene);
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -257,8 +259,9 @@ pub(super) fn deck(scene: &Scene, actuation: &Actuation) -> String {
          timestep {h}\n\
          \n\
          # contraction: f_c/n per particle of a contracting ring, towards the axis\n\
-         variable cfx atom -{c}/sqrt(x*x+y*y)*x\n\
-         variable cfy atom -{c}/sqrt(x*x+y*y)*y\n",
+         {muscles}\
+         variable cfx atom -{c}{share}/sqrt(x*x+y*y)*x\n\
+         variable cfy atom -{c}{share}/sqrt(x*x+y*y)*y\n",
         m = num(scene.particle_mass),
         style = if bonded { "hybrid sphere bond" } else { "sphere" },
         bonded = if bonded { BONDED } else { "" },
@@ -271,6 +274,8 @@ pub(super) fn deck(scene: &Scene, actuation: &Actuation) -> String {
         ks = num(scene.k_s),
         h = num(scene.physics_dt()),
         c = num(per_particle),
+        muscles = muscles,
+        share = if muscles.is_empty() { "" } else { "*v_share" },
     );
     // The bolus neighbours every membrane particle in reach: above LAMMPS's default of 2000
     // neighbours per atom (a finer tube) the lists must be allowed to hold them all.
@@ -345,14 +350,45 @@ pub(super) fn deck(scene: &Scene, actuation: &Actuation) -> String {
     s
 }
 
+/// The deck's atom variable `share` of a scene with muscle faults (empty
+/// without): each particle's ring's share of `f_c`, written as
+/// `1 - in_a - in_b + in_a*s_a + in_b*s_b` so that it is exactly 1 on a
+/// healthy ring and exactly `s` on a faulty one (the plant's factor).
+fn muscle_variable(scene: &Scene) -> String {
+    let Some(shares) = crate::oesophagus::muscle_shares(scene) else {
+        return String::new();
+    };
+    let n = scene.particles_per_ring;
+    let faulty: Vec<(String, f64)> = (0..scene.rings)
+        .zip(shares)
+        .filter(|&(_, share)| share != 1.0)
+        .map(|(k, share)| (format!("(id>={}&&id<={})", k * n + 1, (k + 1) * n), share))
+        .collect();
+    let mut formula = String::from("1");
+    for (ring, _) in &faulty {
+        let _ = write!(formula, "-{ring}");
+    }
+    for (ring, share) in &faulty {
+        let _ = write!(formula, "+{ring}*{}", num(*share));
+    }
+    format!("# muscle faults: each particle's ring's share of f_c\nvariable share atom {formula}\n")
+}
+
 pub(super) fn driver(scene: &Scene, window: Window, options: &Options) -> String {
     let bits: Vec<String> = (0..WINDOW_LEN).filter(|&d| window.bit(d)).map(|d| d.to_string()).collect();
     let py_bool = |b: bool| if b { "True" } else { "False" };
+    fn join(items: impl Iterator<Item = String>) -> String {
+        items.collect::<Vec<_>>().join(", ")
+    }
+    let neurons = crate::NeuronFaults::of(scene);
+    let muscles = crate::oesophagus::muscle_shares(scene).unwrap_or_default();
     let params = format!(
         "# scene parameters (written by plant::lammps::export)\n\
          RINGS = {}\nPER_RING = {}\nRADIUS = {}\nLENGTH = {}\nTHRESHOLD = {}\nF_C = {}\n\
          STEPS = {}\nSUBSTEPS = {}\nWINDOW = \"{}\"\nWINDOW_BITS = ({}{})  # d of the set a_(i-2+d)\n\
-         SETUP_EVERY_STEP = {}\nBEADS = ({},)  # per bolus, its beads (atoms after the membrane's)\nINPUT = \"in.lammps\"\nTRAJECTORY = \"trajectory.txt\"\nLOG = \"log.lammps\"",
+         SETUP_EVERY_STEP = {}\nBEADS = ({},)  # per bolus, its beads (atoms after the membrane's)\n\
+         SILENT = {{{}}}  # rings whose neuron never fires\nSTUCK = {{{}}}  # rings whose neuron fires every step\n\
+         MUSCLE = {{{}}}  # ring: its muscle's share of F_C (faulty rings only)\nINPUT = \"in.lammps\"\nTRAJECTORY = \"trajectory.txt\"\nLOG = \"log.lammps\"",
         scene.rings,
         scene.particles_per_ring,
         num(scene.radius),
@@ -366,6 +402,9 @@ pub(super) fn driver(scene: &Scene, window: Window, options: &Options) -> String
         if bits.len() == 1 { "," } else { "" },
         py_bool(options.setup_every_step),
         scene.boluses().iter().map(|b| b.beads.to_string()).collect::<Vec<_>>().join(", "),
+        join(neurons.silent().iter().map(u32::to_string)),
+        join(neurons.stuck().iter().map(u32::to_string)),
+        join(muscles.iter().enumerate().filter(|(_, &s)| s != 1.0).map(|(k, &s)| format!("{k}: {}", num(s)))),
     );
     DRIVER_TEMPLATE.replacen(DRIVER_PARAMS, &params, 1)
 }

@@ -56,6 +56,8 @@ pub struct LammpsPlant {
     api: &'static Api,
     handle: Handle,
     coupling: Coupling,
+    /// The coupling's faulty neurons, as the sensing rule takes them.
+    neurons: crate::NeuronFaults,
     /// Atoms in each ring's sense group.
     counts: Vec<f64>,
     /// The word of the last period; `None` before the first.
@@ -127,6 +129,7 @@ impl LammpsPlant {
             api,
             handle,
             coupling: coupling.clone(),
+            neurons: coupling.neurons(),
             counts: Vec::new(),
             held: None,
             sensor: SensorWord::NONE,
@@ -328,6 +331,7 @@ impl LammpsPlant {
             self.coupling.threshold,
             self.coupling.sensor,
             self.coupling.sensing,
+            &self.neurons,
         );
         // The mean as the native plant takes it (one bolus: its z, exactly).
         self.bolus_z = match self.boluses_z.as_slice() {

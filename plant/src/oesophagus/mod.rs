@@ -9,6 +9,7 @@
 mod bodies;
 mod energy;
 mod error;
+mod faults;
 mod forces;
 mod guards;
 mod integrator;
@@ -21,6 +22,8 @@ mod state;
 pub use bodies::BeadState;
 pub use energy::Energy;
 pub use error::{BlowUp, Cause, PlantError};
+pub(crate) use faults::muscle_shares;
+pub use faults::NeuronFaults;
 pub use guards::ENERGY_CHECK_EVERY;
 pub use rings::RingSet;
 pub use sensing::{firing_ring, sensor_word};
@@ -101,6 +104,10 @@ pub struct Oesophagus {
     /// Built by [`Self::open_loop`] (validated for any ring count, not only a
     /// bus word's): [`Self::restart`] validates as the plant's constructor did.
     open_loop: bool,
+    /// The scene's faulty neurons (none: the pruned sensing of a healthy tube).
+    neurons: NeuronFaults,
+    /// Per ring, its muscle's share of `f_c`; `None` when every muscle is healthy.
+    muscle: Option<Vec<f64>>,
 }
 
 impl Oesophagus {
@@ -148,6 +155,8 @@ impl Oesophagus {
             step_check,
             guards: Guards::new(&scene),
             open_loop,
+            neurons: NeuronFaults::NONE,
+            muscle: None,
             scene,
         };
         plant.start_episode()?;

@@ -1,9 +1,10 @@
 //! The neuron layer on the plant side: each ring's mean outward radial
 //! displacement, and the sensor word of the rings that fire (by the scene's
 //! `sensing`), each with the side of its bulging neighbour for a scene with
-//! `sensor = "side"`.
+//! `sensor = "side"`. Faulty neurons ([`NeuronFaults`]) have their
+//! readings pinned before the rule reads them.
 
-use super::Oesophagus;
+use super::{NeuronFaults, Oesophagus};
 use crate::scene::{Sensing, Sensor};
 use controller::{SensorWord, Side};
 
@@ -76,8 +77,20 @@ fn fires(sensing: Sensing, behind: f64, d: f64, ahead: f64, threshold: f64) -> b
 }
 
 /// The sensor word of `sensor` kind and `sensing` rule from every ring's
-/// mean displacement (a plant that measures them all, as the LAMMPS plant does).
-pub fn sensor_word(displacements: &[f64], threshold: f64, sensor: Sensor, sensing: Sensing) -> SensorWord {
+/// mean displacement (a plant that measures them all, as the LAMMPS plant
+/// does), the readings of the faulty `neurons` pinned first.
+pub fn sensor_word(
+    displacements: &[f64],
+    threshold: f64,
+    sensor: Sensor,
+    sensing: Sensing,
+    neurons: &NeuronFaults,
+) -> SensorWord {
+    if !neurons.is_empty() {
+        let mut pinned = displacements.to_vec();
+        neurons.pin(&mut pinned);
+        return sensor_word(&pinned, threshold, sensor, sensing, &NeuronFaults::NONE);
+    }
     let rings = displacements.len() as u32;
     let at = |k: usize| displacements.get(k).copied().unwrap_or(0.0);
     let side = |ring: usize| match sensor {
@@ -121,6 +134,13 @@ impl Oesophagus {
 
     /// [`Self::sense`] into `word` in place: only its words in use are cleared and rewritten.
     pub fn sense_into(&self, word: &mut SensorWord) {
+        if !self.neurons.is_empty() {
+            // A faulty tube measures every ring: a pinned reading breaks the bounds' pruning.
+            let (threshold, sensor, sensing) =
+                (self.scene.sensor_threshold, self.scene.sensor, self.scene.sensing);
+            *word = sensor_word(&self.ring_displacements(), threshold, sensor, sensing, &self.neurons);
+            return;
+        }
         word.clear();
         match self.scene.sensing {
             Sensing::Max => self.sense_max(word),
@@ -307,7 +327,13 @@ mod tests {
                 for _ in 0..scene.steps {
                     let sensor = plant.sense();
                     let d = plant.ring_displacements();
-                    let every = sensor_word(&d, scene.sensor_threshold, scene.sensor, scene.sensing);
+                    let every = sensor_word(
+                        &d,
+                        scene.sensor_threshold,
+                        scene.sensor,
+                        scene.sensing,
+                        &NeuronFaults::NONE,
+                    );
                     assert_eq!(sensor, every, "{sensing} {overrides:?} at step {}", plant.steps_done());
                     for ring in sensor.rings() {
                         assert!(d[ring as usize] > scene.sensor_threshold);
@@ -328,11 +354,13 @@ mod tests {
         }
         // Every rule on hand-made displacements: a plateau fires its first ring, peaks wrap round.
         let d = [0.3, 0.0, 0.2, 0.2, 0.1, 0.0, 0.4];
-        let fired = |sensing| sensor_word(&d, 0.05, Sensor::Firing, sensing).rings().collect::<Vec<_>>();
+        let fired = |sensing| {
+            sensor_word(&d, 0.05, Sensor::Firing, sensing, &NeuronFaults::NONE).rings().collect::<Vec<_>>()
+        };
         assert_eq!(fired(Sensing::Max), [6]);
         assert_eq!(fired(Sensing::Peaks), [2, 6]);
         assert_eq!(fired(Sensing::Threshold), [0, 2, 3, 4, 6]);
-        let sides = sensor_word(&d, 0.05, Sensor::Side, Sensing::Threshold);
+        let sides = sensor_word(&d, 0.05, Sensor::Side, Sensing::Threshold, &NeuronFaults::NONE);
         assert_eq!(sides.side_of(0), Some(Side::Behind), "ring 6 behind bulges more than ring 1 ahead");
         assert_eq!(sides.side_of(2), Some(Side::Ahead));
         assert_eq!(sides.side_of(3), Some(Side::Behind));

@@ -25,7 +25,7 @@ impl Oesophagus {
     /// [`Oesophagus::new`] (or [`Oesophagus::open_loop`], for a plant built
     /// so) builds for `scene`, with the same errors. When `scene` differs
     /// from the plant's own only in what the start reads (`bolus_z0`, each
-    /// `[[bolus]]` table's `z0`) or what
+    /// `[[bolus]]` table's `z0`, the `faults`) or what
     /// is read live (`steps`, `sensor_threshold`, `sensor`), only the start is
     /// set again, in the plant's buffers; otherwise the plant is built anew.
     /// On an error the plant is left as it was.
@@ -56,6 +56,8 @@ impl Oesophagus {
         let mut bodies = self.bodies.clone();
         bodies.place(&self.scene.boluses());
         self.relax_membrane(&bodies)?;
+        self.neurons = super::NeuronFaults::of(&self.scene);
+        self.muscle = super::faults::muscle_shares(&self.scene);
         (self.tethers, self.f) = Tethers::start(&self.scene, &self.x, &self.anchor);
         per_axis(|axis| self.v[axis].fill(0.0));
         self.bodies = bodies;
@@ -104,7 +106,7 @@ impl Oesophagus {
 }
 
 /// Whether scenes `a` and `b` have the same set-up: every key but those only
-/// the start reads (`bolus_z0`) or the plant reads live each step
+/// the start reads (`bolus_z0`, `faults`) or the plant reads live each step
 /// (`steps`, `sensor_threshold`, `sensor`) equal, reals bit for bit (so
 /// -0.0 is not 0.0). The destructuring is exhaustive: a new key of
 /// [`Scene`] does not compile until it is sorted into one of the two.
@@ -132,6 +134,7 @@ fn same_set_up(a: &Scene, b: &Scene) -> bool {
         sensor: _,
         bolus,
         sensing: _,
+        faults: _,
     } = a;
     let reals = [
         (length, b.length),
@@ -245,6 +248,10 @@ mod tests {
             &["steps=37", "sensor_threshold=0.001", "bolus_z0=6.1"],
             &["unsafe_step=substep", "k_n=3000", "bolus_z0=6.1"],
             &["unsafe_step=substep", "k_n=3000", "bolus_z0=0.7"],
+            // A family's faults drawn per episode: the set-up stays, the start compiles them.
+            &["faults=[{ ring = 9, neuron = \"silent\" }, { ring = 11, muscle = 0.5 }]", "bolus_z0=4.3"],
+            &["faults=[{ ring = 3, neuron = \"stuck\" }]", "bolus_z0=4.3"],
+            &["bolus_z0=4.3"],
         ] {
             restarted_is_built(&mut plant, &scene(other), new);
         }

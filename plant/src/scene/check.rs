@@ -4,6 +4,7 @@
 
 use super::declare::{Range, Value, MAGNITUDE, MAX_OPEN_LOOP_RINGS};
 use super::error::SceneError;
+use super::fault::{Fault, FaultError, Neuron};
 use super::keys::{Scene, KEYS};
 
 /// The thinnest membrane, as a share of the radius: thinner particles make a
@@ -56,7 +57,8 @@ impl Scene {
                 }
             }
         }
-        self.check_boluses()
+        self.check_boluses()?;
+        self.check_faults()
     }
 
     /// One key against its own range.
@@ -135,6 +137,23 @@ impl Scene {
                     self.length - self.thickness
                 ),
             ));
+        }
+        Ok(())
+    }
+}
+
+impl Scene {
+    /// The `faults` entries: each on its own, then no neuron both silent and stuck.
+    pub(super) fn check_faults(&self) -> Result<(), SceneError> {
+        for (index, fault) in self.faults.iter().enumerate() {
+            let refuse = |reason| SceneError::Fault { index, ring: fault.ring, reason };
+            fault.check(self.rings).map_err(refuse)?;
+            if fault.neuron == Some(Neuron::Silent) {
+                let stuck = |f: &Fault| f.ring == fault.ring && f.neuron == Some(Neuron::Stuck);
+                if let Some(other) = self.faults.iter().position(stuck) {
+                    return Err(refuse(FaultError::SilentAndStuck(other)));
+                }
+            }
         }
         Ok(())
     }

@@ -22,6 +22,9 @@ pub enum SceneError {
          closer than their radii's sum {contact}; move a z0"
     )]
     BolusOverlap { first: usize, second: usize, distance: f64, contact: f64 },
+    /// A `faults` entry refused (`index`: the entry's, from 0).
+    #[error("scene key `faults` entry {n} (ring {ring}): {reason}", n = index + 1)]
+    Fault { index: usize, ring: u32, reason: super::fault::FaultError },
     #[error("unknown scene key `{0}`; the keys are: {keys}", keys = SCENE_KEYS.join(", "))]
     UnknownKey(String),
     #[error("--set expects key=value, got `{0}`")]
@@ -55,6 +58,8 @@ pub enum ValueError {
     NotANumber,
     #[error("not a word")]
     NotAWord,
+    #[error("must be an array of fault tables, as in faults=[{{ ring = 7, neuron = \"silent\" }}]")]
+    NotFaults,
     /// The reader's message (wrong type, unknown word).
     #[error("{}", .0.message())]
     Type(Box<toml::de::Error>),

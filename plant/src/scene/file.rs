@@ -3,6 +3,7 @@
 
 use super::bolus::BOLUS_TABLE;
 use super::error::{FileError, SceneError, ValueError, FAMILY_TABLE};
+use super::fault::FAULTS_KEY;
 use super::keys::{key, Scene};
 use super::skip::Without;
 use serde::Serialize;
@@ -48,7 +49,7 @@ impl Scene {
 
     /// This scene with the keys of `table` replaced, then validated.
     pub(crate) fn with_table(&self, table: toml::Table) -> Result<Scene, SceneError> {
-        if let Some(bad) = table.keys().find(|k| key(k).is_none() && *k != BOLUS_TABLE) {
+        if let Some(bad) = table.keys().find(|k| key(k).is_none() && *k != BOLUS_TABLE && *k != FAULTS_KEY) {
             return Err(SceneError::UnknownKey(bad.clone()));
         }
         let table_keys: Vec<String> = table.keys().cloned().collect();
@@ -113,13 +114,22 @@ fn override_value(assignment: &str) -> Result<(String, toml::Value), SceneError>
         .split_once('=')
         .map(|(k, v)| (k.trim(), v.trim()))
         .ok_or_else(|| SceneError::BadOverride(assignment.to_string()))?;
-    let declared = key(name).ok_or_else(|| SceneError::UnknownKey(name.to_string()))?;
-    let is_word = declared.range.is_word();
     let bad =
         |reason: ValueError| SceneError::BadValue { key: name.to_string(), value: value.to_string(), reason };
     if value.contains(['\n', '\r']) {
         return Err(bad(ValueError::MultiLine));
     }
+    // The faults are an array of inline tables: one TOML value, read as it is.
+    if name == FAULTS_KEY {
+        let mut parsed: toml::Table =
+            format!("{name} = {value}").parse().map_err(|e| bad(ValueError::Type(Box::new(e))))?;
+        return match (parsed.len(), parsed.remove(name)) {
+            (1, Some(v @ toml::Value::Array(_))) => Ok((name.to_string(), v)),
+            _ => Err(bad(ValueError::NotFaults)),
+        };
+    }
+    let declared = key(name).ok_or_else(|| SceneError::UnknownKey(name.to_string()))?;
+    let is_word = declared.range.is_word();
     // Word keys may be given bare on a command line: `--set integrator=verlet`.
     let quoted = if is_word && !value.starts_with('"') { format!("{value:?}") } else { value.to_string() };
     let kind = || if is_word { ValueError::NotAWord } else { ValueError::NotANumber };

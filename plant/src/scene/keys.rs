@@ -5,6 +5,7 @@
 
 use super::bolus::{BolusSpec, BolusTable};
 use super::declare::{declare_scene, Fuzz, Key, KeyValue, Range, Value};
+use super::fault::Fault;
 use super::words::{Integrator, Sensing, Sensor, UnsafeStep};
 use serde::{Deserialize, Serialize};
 
@@ -83,6 +84,11 @@ declare_scene! {
             /// scene's TOML when empty, so older files and outputs read and print as before.
             #[serde(default, skip_serializing_if = "Vec::is_empty")]
             bolus: Vec<BolusTable> = Vec::new();
+            /// The faults of a sick oesophagus (see [`Fault`]): a neuron
+            /// silent or stuck, a muscle at a share of `f_c`. Left out of a
+            /// scene's TOML when empty, so older files and outputs read and print as before.
+            #[serde(default, skip_serializing_if = "Vec::is_empty")]
+            faults: Vec<Fault> = Vec::new();
         }
     }
 }
