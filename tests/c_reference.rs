@@ -176,6 +176,7 @@ fn the_c_reference_holds_every_scene_key_or_does_what_its_default_says() {
         sensor,
         bolus,
         sensing,
+        faults,
     } = Scene::default();
     let in_c = [
         ("rings", f64::from(rings)),
@@ -212,6 +213,7 @@ fn the_c_reference_holds_every_scene_key_or_does_what_its_default_says() {
     assert_eq!(sensor, plant::Sensor::Firing, "the C's sensor word is the firing ring's bit");
     assert!(bolus.is_empty(), "the C has the shorthand's one bolus, no [[bolus]] tables");
     assert_eq!(sensing, plant::Sensing::Max, "the C fires the most displaced ring only");
+    assert!(faults.is_empty(), "the C's tube is healthy");
     // The step check is the Rust plant's; the default scene's step is safe, so any mode runs it.
     let _ = unsafe_step;
     assert!(plant::Oesophagus::new(&Scene::default()).is_ok_and(|p| p.step_check().safe));

@@ -118,6 +118,29 @@ fn window_11100_coupled() {
     check("window 11100", &Scene::default(), window("11100"));
 }
 
+/// A sick tube: a silent neuron (the driver's pinned reading), a ring at
+/// half force and a paralysed one (the deck's `share` variable, and the
+/// driver's share when it switches the word), under the human window; and
+/// the weak rings held fixed (the deck alone).
+#[test]
+fn faults_silent_neuron_and_weak_muscles() {
+    if !lammps_or_skip() {
+        return;
+    }
+    let faults = "faults=[{ ring = 11, neuron = \"silent\" }, { ring = 9, muscle = 0.5 }, { ring = 12, muscle = 0.0 }]";
+    let scene = Scene::default().with_override(faults).unwrap();
+    let case = check("faults, window 11000 (human)", &scene, window("11000"));
+    assert!(case.agreement.final_dz_plant > 1.0, "the human window still propels");
+    let weak = check("faults, fixed rings 8,9", &scene, rings(&[8, 9]));
+    let strong = check("fixed rings 8,9 (healthy)", &Scene::default(), rings(&[8, 9]));
+    assert!(
+        weak.agreement.final_dz_plant < strong.agreement.final_dz_plant,
+        "ring 9 at half force pushes less: {} vs {}",
+        weak.agreement.final_dz_plant,
+        strong.agreement.final_dz_plant
+    );
+}
+
 #[test]
 fn substeps_4() {
     if !lammps_or_skip() {

@@ -75,8 +75,8 @@ fn bolus_dz(v: &Value) -> Vec<f64> {
     v["bolus_dz"].as_array().map_or_else(Vec::new, |a| a.iter().filter_map(Value::as_f64).collect())
 }
 
-/// Three rigid boluses and a bolus of three bonded beads (20 rings: LAMMPS
-/// allows 32 groups, one per ring and one per bolus), on 1 and 2 ranks.
+/// Three rigid boluses, a bolus of three bonded beads (20 rings: LAMMPS
+/// allows 32 groups, one per ring and one per bolus) and a faulty tube, on 1 and 2 ranks.
 #[test]
 fn several_boluses_and_bonded_beads_on_one_and_two_ranks_match_the_native_plant() {
     if !lammps_and_mpi_or_skip() {
@@ -89,7 +89,11 @@ fn several_boluses_and_bonded_beads_on_one_and_two_ranks_match_the_native_plant(
     let soft = "steps = 150\nunsafe_step = \"substep\"\n\
                 [[bolus]]\ndiameter = 2.0\nmass = 9.0\nz0 = 4.2\nbeads = 3\nbond_k = 100.0\n";
     let tmp = tempfile::tempdir().unwrap();
-    for (name, text, boluses) in [("three-boluses", three, 3), ("soft-bolus", soft, 1)] {
+    // A sick tube: the coupling's silent neuron, the deck's weak and paralysed muscles.
+    let faulty = "steps = 150\nfaults = [{ ring = 11, neuron = \"silent\" }, { ring = 9, muscle = 0.5 }, \
+                  { ring = 12, muscle = 0.0 }]\n";
+    for (name, text, boluses) in [("three-boluses", three, 3), ("soft-bolus", soft, 1), ("faulty", faulty, 1)]
+    {
         let path = tmp.path().join(format!("{name}.toml"));
         std::fs::write(&path, text).unwrap();
         let path = path.display().to_string();

@@ -2,7 +2,9 @@
 //! keys, so training and test episodes can be drawn from a distribution
 //! (random starts, a range of tissues) instead of one fixed scene.
 
-use crate::scene::{self, FamilyError, Scene, SceneError, UnsafeStep, FAMILY_KEYS, FAMILY_TABLE};
+use crate::scene::{
+    self, FamilyError, FaultDraw, Scene, SceneError, UnsafeStep, FAMILY_KEYS, FAMILY_TABLE, FAULTS_KEY,
+};
 use controller::rand_core::RngCore;
 use std::path::Path;
 
@@ -43,23 +45,29 @@ pub struct KeyRange {
 /// own cell: the tube between the middles of the gaps to its neighbours
 /// (shrunk by [`CELL_SHARE`]), so boluses never overlap; one bolus alone
 /// starts anywhere. One `u64` a bolus, in table order, after the ranges.
+///
+/// A family may draw faults per episode: `faults = [{ ring = [0, 19],
+/// neuron = "silent" }, { ring = [0, 19], muscle = 0.5 }]` in `[family]`
+/// adds to each draw's `faults` one fault of each entry's kind on a ring
+/// uniform over its range (one `u64` an entry, in order, after the boluses').
 #[derive(Clone, Debug, PartialEq)]
 pub struct Family {
     base: Scene,
     ranges: Vec<KeyRange>,
+    faults: Vec<FaultDraw>,
 }
 
 impl Family {
     /// A family of one scene (no ranges).
     pub fn fixed(base: Scene) -> Family {
-        Family { base, ranges: Vec::new() }
+        Family { base, ranges: Vec::new(), faults: Vec::new() }
     }
 
     /// `base` with the bolus starting anywhere on the tube: `bolus_z0` over `[0, length]`.
     pub fn random_start(base: Scene) -> Family {
         let length = base.length;
         let ranges = vec![KeyRange { key: "bolus_z0", lo: 0.0, hi: length }];
-        Family { base, ranges }
+        Family { base, ranges, faults: Vec::new() }
     }
 
     /// `base` with `ranges` (key, lo, hi), checked as the file's are. A key
@@ -74,7 +82,7 @@ impl Family {
         }
         // File order, so a family's draws do not depend on how its ranges were listed.
         kept.sort_by_key(|r| FAMILY_KEYS.iter().position(|k| *k == r.key));
-        let family = Family { base, ranges: kept };
+        let family = Family { base, ranges: kept, faults: Vec::new() };
         family.check_corners()?;
         Ok(family)
     }
@@ -83,7 +91,7 @@ impl Family {
     /// the family of that single scene).
     pub fn from_toml_str(text: &str) -> Result<Family, SceneError> {
         let mut table = scene::parse_table(text)?;
-        let ranges = match table.remove(FAMILY_TABLE) {
+        let mut ranges = match table.remove(FAMILY_TABLE) {
             None => toml::Table::new(),
             Some(toml::Value::Table(t)) => t,
             Some(other) => {
@@ -93,6 +101,7 @@ impl Family {
                 })
             }
         };
+        let draws = ranges.remove(FAULTS_KEY).map(fault_draws).transpose()?.unwrap_or_default();
         let base = Scene::default().with_table(table)?;
         let mut parsed = Vec::with_capacity(ranges.len());
         for (key, value) in &ranges {
@@ -110,7 +119,27 @@ impl Family {
                 parsed.push((key.as_str(), lo, hi));
             }
         }
-        Family::new(base, &parsed)
+        Family::new(base, &parsed)?.with_faults(draws)
+    }
+
+    /// This family drawing `draws` too, each checked against the tube and the other faults.
+    pub fn with_faults(mut self, draws: Vec<FaultDraw>) -> Result<Family, SceneError> {
+        for (index, draw) in draws.iter().enumerate() {
+            let [lo, hi] = draw.ring;
+            let refuse = |reason| SceneError::Family {
+                key: FAULTS_KEY.to_string(),
+                reason: FamilyError::Fault { index, lo, hi, reason },
+            };
+            draw.check(self.base.rings).map_err(refuse)?;
+            FaultDraw::check_apart(&draws, &self.base.faults, index).map_err(refuse)?;
+        }
+        self.faults = draws;
+        Ok(self)
+    }
+
+    /// The faults each draw adds.
+    pub fn fault_draws(&self) -> &[FaultDraw] {
+        &self.faults
     }
 
     /// Reads a scene file with an optional `[family]` table.
@@ -131,7 +160,7 @@ impl Family {
 
     /// Whether every draw is the base scene.
     pub fn is_fixed(&self) -> bool {
-        self.ranges.iter().all(|r| r.lo == r.hi)
+        self.ranges.iter().all(|r| r.lo == r.hi) && self.faults.iter().all(|d| d.ring[0] == d.ring[1])
     }
 
     /// One scene: each range in file order takes one `u64` from `rng`, so
@@ -150,17 +179,27 @@ impl Family {
         if !scene.bolus.is_empty() && self.ranges.iter().any(|r| r.key == "bolus_z0") {
             draw_cells(&mut scene, rng);
         }
+        for draw in &self.faults {
+            let [lo, hi] = draw.ring;
+            let u = (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+            let ring = (f64::from(lo) + (u * f64::from(hi - lo + 1)).floor()) as u32;
+            scene.faults.push(draw.at(ring.min(hi)));
+        }
         scene
     }
 
     /// The family as a scene file: every base key, then the `[family]` table.
     pub fn to_toml(&self) -> String {
         let mut text = self.base.to_toml();
-        if !self.ranges.is_empty() {
+        if !self.ranges.is_empty() || !self.faults.is_empty() {
             text.push_str(&format!("\n[{FAMILY_TABLE}]\n"));
             for r in &self.ranges {
                 text.push_str(&format!("{} = [{:?}, {:?}]\n", r.key, r.lo, r.hi));
             }
+        }
+        if !self.faults.is_empty() {
+            let value = toml::Value::try_from(&self.faults).map(|v| v.to_string()).unwrap_or_default();
+            text.push_str(&format!("{FAULTS_KEY} = {value}\n"));
         }
         text
     }
@@ -298,4 +337,12 @@ fn number(value: &toml::Value) -> Option<f64> {
         toml::Value::Integer(i) => Some(*i as f64),
         _ => None,
     }
+}
+
+/// The `[family]` table's `faults`: an array of fault tables with ring ranges.
+fn fault_draws(value: toml::Value) -> Result<Vec<FaultDraw>, SceneError> {
+    value.try_into().map_err(|e: toml::de::Error| SceneError::Family {
+        key: FAULTS_KEY.to_string(),
+        reason: FamilyError::FaultTables(e.message().to_string()),
+    })
 }

@@ -31,5 +31,5 @@ pub use scene::{
     MAX_OPEN_LOOP_RINGS, MAX_SUBSTEPS, SCENE_KEYS,
 };
 pub use scene::{BolusKey, BolusSpec, BolusTable, BOLUS_KEYS, BOLUS_TABLE, MAX_BEADS};
-pub use scene::{Fault, FaultError, FaultKey, Neuron, FAULTS_KEY, FAULT_KEYS};
+pub use scene::{Fault, FaultDraw, FaultError, FaultKey, Neuron, FAULTS_KEY, FAULT_KEYS};
 pub use stability::{StepCheck, StepEstimate};

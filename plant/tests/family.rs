@@ -124,3 +124,67 @@ fn bad_ranges_name_the_key() {
     let e = Scene::from_toml_str("[family]\nk_s = [60.0, 150.0]").unwrap_err().to_string();
     assert!(e.contains("Family"), "{e}");
 }
+
+/// The shipped sick family: each draw has one silent neuron and one ring at
+/// half force, their rings spread over the whole tube, fixed by the seed;
+/// its TOML reads back as the same family.
+#[test]
+fn the_faulty_family_draws_one_silent_neuron_and_one_weak_ring() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/faulty.toml");
+    let family = Family::from_file(&path).unwrap();
+    assert_eq!(family.base(), &Scene::default());
+    let a = draws(&family, 3, 400);
+    assert_eq!(a, draws(&family, 3, 400), "same seed, same faults");
+    let (mut silent, mut weak) = (vec![0; 20], vec![0; 20]);
+    for scene in &a {
+        scene.validate().unwrap();
+        match &scene.faults[..] {
+            [s, w] => {
+                assert_eq!((s.neuron, s.muscle), (Some(plant::Neuron::Silent), None));
+                assert_eq!((w.neuron, w.muscle), (None, Some(0.5)));
+                silent[s.ring as usize] += 1;
+                weak[w.ring as usize] += 1;
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+    for (k, (s, w)) in silent.iter().zip(&weak).enumerate() {
+        assert!(*s > 5 && *w > 5, "ring {k}: silent {s}, weak {w} of 400 draws");
+    }
+    assert_eq!(Family::from_toml_str(&family.to_toml()).unwrap(), family);
+    assert!(!family.is_fixed());
+}
+
+/// Drawn faults are checked as the scene's are, naming the family's entry
+/// and its range; silent and stuck neurons that may meet are refused.
+#[test]
+fn bad_drawn_faults_name_the_entry_and_the_range() {
+    let refused = |text: &str| Family::from_toml_str(text).unwrap_err().to_string();
+    let beyond = refused("[family]\nfaults = [{ ring = [0, 20], neuron = \"silent\" }]");
+    assert_eq!(
+        beyond,
+        "family key `faults`: entry 1 (ring [0, 20]): key `ring` = 20: must be 0 to 19 (the tube's rings)"
+    );
+    assert!(refused("[family]\nfaults = [{ ring = [5, 2], muscle = 0.5 }]").contains("needs lo <= hi"));
+    assert!(refused("[family]\nfaults = [{ ring = [0, 3], muscle = 2 }]").contains("must be 0 to 1"));
+    let meet = refused(
+        "[family]\nfaults = [{ ring = [0, 9], neuron = \"silent\" }, { ring = [9, 19], neuron = \"stuck\" }]",
+    );
+    assert!(
+        meet.contains("entry 1 (ring [0, 9]): may fall on a ring of the family's `faults` entry 2"),
+        "{meet}"
+    );
+    let fixed = refused(
+        "faults = [{ ring = 4, neuron = \"stuck\" }]\n[family]\nfaults = [{ ring = [0, 9], neuron = \"silent\" }]",
+    );
+    assert!(fixed.contains("the scene's `faults` entry 1"), "{fixed}");
+    assert!(refused("[family]\nfaults = 3").contains("give an array of fault tables"));
+    // Apart rings are fine, and a fixed fault stays in every draw.
+    let apart = "faults = [{ ring = 12, neuron = \"stuck\" }]\n[family]\n\
+                 faults = [{ ring = [0, 9], neuron = \"silent\" }]";
+    let family = Family::from_toml_str(apart).unwrap();
+    for scene in draws(&family, 1, 50) {
+        assert_eq!(scene.faults.len(), 2);
+        assert!(scene.faults[1].ring <= 9);
+    }
+}

@@ -111,4 +111,10 @@ pub enum FamilyError {
          (raise substeps, or set unsafe_step = \"substep\")"
     )]
     UnsafeCorner { at: String, step: f64, safe: f64 },
+    #[error("entry {n} (ring [{lo}, {hi}]): {reason}", n = index + 1)]
+    Fault { index: usize, lo: u32, hi: u32, reason: super::fault::FaultError },
+    #[error(
+        "{0}; give an array of fault tables, as in faults = [{{ ring = [0, 19], neuron = \"silent\" }}]"
+    )]
+    FaultTables(String),
 }

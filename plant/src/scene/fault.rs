@@ -82,6 +82,70 @@ pub enum FaultError {
     Kinds(&'static str),
     #[error("neuron silent here, stuck in entry {other}: a neuron is one or the other", other = .0 + 1)]
     SilentAndStuck(usize),
+    #[error("key `ring` = [{0}, {1}]: needs lo <= hi")]
+    Reversed(u32, u32),
+    #[error(
+        "may fall on a ring of the {list}'s `faults` entry {n}, a neuron of the other kind \
+         (a neuron is silent or stuck): give the two apart rings",
+        list = if *.fixed { "scene" } else { "family" },
+        n = .entry + 1
+    )]
+    MayMeet { entry: usize, fixed: bool },
+}
+
+/// A fault a family draws per episode ([`crate::Family`]): its kind fixed,
+/// its ring uniform over `ring = [lo, hi]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaultDraw {
+    /// The rings it may fall on, both ends included.
+    pub ring: [u32; 2],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub neuron: Option<Neuron>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub muscle: Option<f64>,
+}
+
+impl FaultDraw {
+    /// This fault on ring `ring`.
+    pub fn at(&self, ring: u32) -> Fault {
+        Fault { ring, neuron: self.neuron, muscle: self.muscle }
+    }
+
+    /// The entry on its own (its kind, its share, both ends on the tube).
+    pub(crate) fn check(&self, rings: u32) -> Result<(), FaultError> {
+        let [lo, hi] = self.ring;
+        if lo > hi {
+            return Err(FaultError::Reversed(lo, hi));
+        }
+        self.at(lo).check(rings)?;
+        self.at(hi).check(rings)
+    }
+
+    /// The rings its neuron may fall on, when it is a neuron fault of `kind`.
+    fn neurons(&self, kind: Neuron) -> Option<std::ops::RangeInclusive<u32>> {
+        (self.neuron == Some(kind)).then(|| self.ring[0]..=self.ring[1])
+    }
+
+    /// Entry `index` of `draws`: no ring of it may be drawn silent by one
+    /// entry and stuck by another, nor meet a fixed fault of the other kind.
+    pub(crate) fn check_apart(draws: &[FaultDraw], fixed: &[Fault], index: usize) -> Result<(), FaultError> {
+        let Some(this) = draws.get(index) else { return Ok(()) };
+        let other = match this.neuron {
+            Some(Neuron::Silent) => Neuron::Stuck,
+            Some(Neuron::Stuck) => Neuron::Silent,
+            None => return Ok(()),
+        };
+        let rings = this.ring[0]..=this.ring[1];
+        let meets = |r: std::ops::RangeInclusive<u32>| r.start() <= rings.end() && rings.start() <= r.end();
+        if let Some(entry) = draws.iter().position(|d| d.neurons(other).is_some_and(meets)) {
+            return Err(FaultError::MayMeet { entry, fixed: false });
+        }
+        match fixed.iter().position(|f| f.neuron == Some(other) && rings.contains(&f.ring)) {
+            Some(entry) => Err(FaultError::MayMeet { entry, fixed: true }),
+            None => Ok(()),
+        }
+    }
 }
 
 impl Fault {
@@ -96,7 +160,7 @@ impl Fault {
     }
 
     /// This entry on its own, on a tube of `rings` rings.
-    pub(super) fn check(&self, rings: u32) -> Result<(), FaultError> {
+    pub(crate) fn check(&self, rings: u32) -> Result<(), FaultError> {
         match (self.neuron, self.muscle) {
             (None, None) => return Err(FaultError::Kinds("neither")),
             (Some(_), Some(_)) => return Err(FaultError::Kinds("both")),

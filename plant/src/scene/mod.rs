@@ -23,7 +23,7 @@ mod words;
 pub use bolus::{BolusKey, BolusSpec, BolusTable, BOLUS_KEYS, BOLUS_TABLE, MAX_BEADS};
 pub use declare::{Fuzz, Key, Range, Value, MAX_OPEN_LOOP_RINGS};
 pub use error::{FamilyError, FileError, SceneError, ValueError, FAMILY_TABLE};
-pub use fault::{Fault, FaultError, FaultKey, Neuron, FAULTS_KEY, FAULT_KEYS};
+pub use fault::{Fault, FaultDraw, FaultError, FaultKey, Neuron, FAULTS_KEY, FAULT_KEYS};
 pub(crate) use file::{in_file, parse_table, read_capped};
 pub use keys::{key, Scene, FAMILY_KEYS, KEYS, MAX_SUBSTEPS, SCENE_KEYS};
 pub use table::{key_table, readme_table, TABLE_END as KEY_TABLE_END, TABLE_START as KEY_TABLE_START};

@@ -3,6 +3,7 @@
 
 use super::bolus::BOLUS_KEYS;
 use super::declare::{Range, Value};
+use super::fault::{FAULTS_KEY, FAULT_KEYS};
 use super::keys::{Scene, KEYS};
 
 /// The line before the README's generated table.
@@ -13,7 +14,8 @@ pub const TABLE_END: &str = "<!-- end of scene keys -->";
 
 /// The scene keys as a Markdown table: key, type, allowed values, default,
 /// whether a family may vary it, help. One row per declaration, in file
-/// order; then the keys of a `[[bolus]]` table (its own declarations).
+/// order; then the keys of a `[[bolus]]` table and of a `faults` entry
+/// (their own declarations).
 pub fn key_table() -> String {
     let defaults = Scene::default();
     let mut md = String::from(
@@ -45,6 +47,18 @@ pub fn key_table() -> String {
             key.range.describe(),
             key.default,
             key.help
+        );
+    }
+    for key in FAULT_KEYS {
+        // A family draws a fault's ring over a range: `faults = [{ ring = [lo, hi], .. }]` in `[family]`.
+        let (kind, family) = match key.name {
+            "ring" => ("count", "yes (`ring = [lo, hi]`)"),
+            "neuron" => ("word", "no"),
+            _ => ("real", "no"),
+        };
+        md += &format!(
+            "| `{FAULTS_KEY} = [{{ {} }}]` | {kind} | {} | none | {family} | {} |\n",
+            key.name, key.allowed, key.help
         );
     }
     md
