@@ -132,6 +132,42 @@ impl Oesophagus {
         (visited, skipped)
     }
 
+    /// Per ring, the normal contact force the boluses press on its particles
+    /// now (summed over its particles and every bead; positive pushes the
+    /// wall outward), recomputed from the current positions and velocities
+    /// with the pair law the step uses. What a manometry sensor on the ring
+    /// integrates; read by `hil`'s wave metrics for the wall pressure. Zero
+    /// for a ring out of contact. Not used by the step itself.
+    pub fn ring_contact_forces(&self) -> Vec<f64> {
+        let n = self.scene.particles_per_ring as usize;
+        let mut forces = vec![0.0; self.scene.rings as usize];
+        if self.scene.k_n <= 0.0 {
+            return forces;
+        }
+        for (b, bead) in self.bodies.beads.iter().enumerate() {
+            let (xb, vb, hertz) = (bead.body.x, bead.body.v, &bead.hertz);
+            for RingImage { ring, start, image, .. } in self.ring_images(b) {
+                let mut sum = 0.0;
+                for i in start..start + n {
+                    let mut d = self.x.get(i) - xb;
+                    d.z = (self.x.z[i] + image) - xb.z;
+                    let r2 = d.norm_squared();
+                    let s = if hertz.damping > 0.0 {
+                        hertz.scale::<true>(r2, (self.v.get(i) - vb).dot(&d))
+                    } else {
+                        hertz.scale::<false>(r2, 0.0)
+                    };
+                    // The pair force s d, along the line of centres: s |d| outward.
+                    sum += s * r2.sqrt();
+                }
+                if let Some(f) = forces.get_mut(ring) {
+                    *f += sum;
+                }
+            }
+        }
+        forces
+    }
+
     /// Hertz contact of every bead with the particles of the rings in its
     /// reach, bead after bead ([`Self::add_bead_contact`]).
     #[inline(always)]
@@ -374,6 +410,32 @@ mod tests {
             }
         }
         assert!(compared > 300, "the bolus was in contact at only {compared} steps");
+    }
+
+    /// Each ring's contact force adds up to at least the force on the bolus
+    /// (undamped, every pair pushes: the sum of magnitudes bounds the
+    /// magnitude of the sum), is nonzero on some ring exactly when the bolus
+    /// is pushed, and is zero far from the bolus.
+    #[test]
+    fn ring_contact_forces_bound_the_bolus_force() {
+        let scene = Scene::default().with_override("gamma_n=0").unwrap();
+        let mut plant = Oesophagus::new(&scene).unwrap();
+        let mut sensor = plant.sense();
+        let mut touching = 0;
+        for _ in 0..100 {
+            sensor = plant.step(Window::HUMAN.actuate(sensor, scene.rings)).unwrap().sensor;
+            let rings = plant.ring_contact_forces();
+            let bolus = plant.bodies.beads[0].body.f.norm();
+            let sum: f64 = rings.iter().sum();
+            assert!(rings.iter().all(|&f| f >= 0.0), "{rings:?}");
+            assert!(sum >= bolus * (1.0 - 1e-12), "rings {sum}, bolus {bolus}");
+            assert_eq!(sum > 0.0, bolus > 0.0);
+            let z = plant.bolus_position().z.rem_euclid(scene.length) / scene.ring_spacing();
+            let far = (z.floor() as usize + scene.rings as usize / 2) % scene.rings as usize;
+            assert_eq!(rings[far], 0.0, "ring {far}, bolus at ring {z}");
+            touching += usize::from(bolus > 0.0);
+        }
+        assert!(touching > 50, "the bolus touched the wall at {touching} steps");
     }
 
     /// A ring the contact loop skips has no particle in contact, over whole
