@@ -3,10 +3,11 @@
 //! runs in it), `learn` (training, seed studies, verify), `table` (table
 //! files: schema, provenance, generated code, parsing it back), `pil` (the
 //! firmware in QEMU), `report`, `sweep`, `output`, `viz` (curves, pictures,
-//! ParaView and XYZ files).
+//! ParaView and XYZ files), `motility` (an episode's record and its wave metrics).
 
 pub mod fuzz;
 pub mod learn;
+pub mod motility;
 pub mod output;
 pub mod pil;
 pub mod report;

@@ -3,8 +3,9 @@
 //! contracted and nowhere else, the bolus's line where the bolus was.
 
 use assert_cmd::Command;
+use hil::motility::EpisodeRecord;
 use hil::sil::choice::Choice;
-use hil::viz::map::{Frame, MapRecord, BOLUS_COLOURS, CONTRACTING};
+use hil::viz::map::{Frame, BOLUS_COLOURS, CONTRACTING};
 use plant::{Oesophagus, Scene};
 use plotters::style::RGBColor;
 
@@ -25,7 +26,7 @@ fn truth() -> Truth {
     let scene = Scene::default().with_override(&format!("steps={STEPS}")).unwrap();
     let policy = Choice::parse("human", &scene).unwrap();
     let mut plant = Oesophagus::new(&scene).unwrap();
-    let mut record = MapRecord::new(&plant);
+    let mut record = EpisodeRecord::new(&plant);
     let (mut contracting, mut bolus) = (Vec::new(), Vec::new());
     let rings = scene.rings as usize;
     hil::run_episode(&mut plant, &mut policy.controller(), |m| {

@@ -189,7 +189,17 @@ fn seed_study_through_the_cli() {
         .arg(one.path())
         .output()
         .unwrap();
-    assert_eq!(json(&out.stdout)["test"]["shipped"]["ratio"], seeds[1]["ratio"]);
+    let alone = json(&out.stdout);
+    assert_eq!(alone["test"]["shipped"]["ratio"], seeds[1]["ratio"]);
+    // The wave metrics: per policy in the study, per run in each summary, the same run alike.
+    let waves = &study["motility"];
+    assert_eq!(waves["learned"]["episodes"], 3);
+    assert_eq!(waves["human"]["episodes"], 1);
+    assert!(waves["human"]["front_velocity"].as_f64().unwrap() > 0.0, "{waves}");
+    let seed_2 = json(&std::fs::read(dir.path().join("seed-2/summary.json")).unwrap());
+    assert_eq!(seed_2["motility"], alone["motility"]);
+    assert_eq!(alone["motility"]["human"]["front_velocity"], waves["human"]["front_velocity"]);
+    assert!(md.contains("wave metrics on the first test start"), "{md}");
 }
 
 /// Writes a variant of a trained `q_table.json` and runs `simulate` on it.

@@ -7,6 +7,7 @@
 //! fixed family every set is the one scene.
 
 use super::{greedy_dz, human_dz, TrainError};
+use crate::motility::{EpisodeRecord, Motility};
 use controller::{QTable, QValue, StateSpace, MAX_STATES};
 use plant::{Family, Oesophagus};
 use rand_pcg::Pcg32;
@@ -159,4 +160,29 @@ impl Score {
             episodes: dz.len(),
         }
     }
+}
+
+/// One greedy episode of `tables` from `start`, recorded (for the map and the wave metrics).
+pub fn recorded_greedy(tables: &super::Tables, start: &Oesophagus) -> Result<EpisodeRecord, TrainError> {
+    let mut record = EpisodeRecord::new(start);
+    tables.greedy_watched(start, |m| record.record(m.plant, m.actuator()))?;
+    Ok(record)
+}
+
+/// One episode of the human window from `start`, recorded.
+pub fn recorded_human(start: &Oesophagus) -> Result<EpisodeRecord, TrainError> {
+    let mut record = EpisodeRecord::new(start);
+    let mut window = crate::FixedPolicy::Window(controller::Window::HUMAN).on(start.scene().rings);
+    crate::run_episode(&mut start.clone(), &mut window, |m| record.record(m.plant, m.actuator()))?;
+    Ok(record)
+}
+
+/// The wave metrics ([`Motility`]) of a learned table and of the human window from one start:
+/// the test set's first, the one `train`'s maps show.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Waves {
+    /// The shipped table, greedy.
+    pub learned: Motility,
+    /// The human window.
+    pub human: Motility,
 }

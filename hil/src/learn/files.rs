@@ -1,7 +1,9 @@
 //! What `peristalsis train` writes: one run's files, or a seed study's.
 
+use crate::learn::eval::Waves;
 use crate::learn::study::Study;
 use crate::learn::Run;
+use crate::motility::Motility;
 use crate::output::{json, OutputError, Results};
 use crate::table::TableFile;
 use crate::viz::plots::{bin_size, binned, curve_rows, draw_learning, Band, GreedyCurves};
@@ -59,6 +61,10 @@ pub struct Summary {
     pub episodes_per_second: f64,
     /// Files written.
     pub files: Vec<String>,
+    /// The wave metrics of the shipped table and the human window on the test set's first start
+    /// (the maps'); left out where no maps are drawn (a sweep's runs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub motility: Option<Waves>,
 }
 
 /// An evaluation set: how many episodes, drawn from which seed.
@@ -95,21 +101,22 @@ fn write_csv<R: serde::Serialize>(
 }
 
 /// A map file of `train`: its name, the episode, the policy that ran it.
-pub type Map = (&'static str, crate::viz::map::MapRecord, String);
+pub type Map = (&'static str, crate::motility::EpisodeRecord, String);
 
 /// `map.svg` (the shipped table, greedy) and `map_human.svg` (the human window): one episode of
 /// each from `start` (a test start).
 pub fn episode_maps(run: &Run, start: &plant::Oesophagus) -> Result<[Map; 2], crate::learn::TrainError> {
-    use crate::viz::map::MapRecord;
-    let mut shipped = MapRecord::new(start);
-    run.tables.greedy_watched(start, |m| shipped.record(m.plant, m.actuator()))?;
-    let mut human = MapRecord::new(start);
-    let mut window = crate::FixedPolicy::Window(controller::Window::HUMAN).on(start.scene().rings);
-    crate::run_episode(&mut start.clone(), &mut window, |m| human.record(m.plant, m.actuator()))?;
+    let shipped = crate::learn::eval::recorded_greedy(&run.tables, start)?;
+    let human = crate::learn::eval::recorded_human(start)?;
     Ok([
         ("map.svg", shipped, format!("the shipped table ({} seed {})", run.config.name, run.seed)),
         ("map_human.svg", human, format!("human {}", controller::Window::HUMAN)),
     ])
+}
+
+/// The wave metrics of `maps`' two episodes (from [`episode_maps`]).
+pub fn waves(maps: &[Map; 2]) -> Waves {
+    Waves { learned: Motility::of(&maps[0].1), human: Motility::of(&maps[1].1) }
 }
 
 /// Stages `maps` into `dir` with the run's other files; listed in no other file, so those stay
@@ -123,9 +130,15 @@ pub fn write_maps(results: &mut Results, dir: &Path, maps: &[Map]) -> Result<(),
     Ok(())
 }
 
-/// Stages a run's learning curve, table and summary in `results`, under
-/// `dir` (relative to it; empty: at its top).
-pub fn write_run(results: &mut Results, dir: &Path, run: &Run, rings: u32) -> Result<Summary, OutputError> {
+/// Stages a run's learning curve, table and summary (with `motility`, if measured) in
+/// `results`, under `dir` (relative to it; empty: at its top).
+pub fn write_run(
+    results: &mut Results,
+    dir: &Path,
+    run: &Run,
+    rings: u32,
+    motility: Option<&Waves>,
+) -> Result<Summary, OutputError> {
     let mut files = Vec::new();
     write_csv(results, dir, "learning_curve.csv", curve_rows(&run.curve), &mut files)?;
     let bin = bin_size(run.curve.len(), 200);
@@ -183,6 +196,7 @@ pub fn write_run(results: &mut Results, dir: &Path, run: &Run, rings: u32) -> Re
         train_seconds: run.seconds,
         episodes_per_second: f64::from(run.config.episodes) / run.seconds.max(1e-12),
         files,
+        motility: motility.cloned(),
     };
     summary.files.push(results.dir().join(dir).join("summary.json").display().to_string());
     write(results, dir, "summary.json", &json(&dir.join("summary.json"), &summary)?, &mut Vec::new())?;
@@ -191,17 +205,18 @@ pub fn write_run(results: &mut Results, dir: &Path, run: &Run, rings: u32) -> Re
 
 /// Stages the seed study in `results`: `seed_study.json`, `seed_study.md`,
 /// the curve band (`learning_curve_seeds.csv`, `.svg`) and each seed's run
-/// under `seed-N/`.
+/// under `seed-N/` (with its `waves`, one per run in order, if given).
 pub fn write_study(
     results: &mut Results,
     runs: &[Run],
     rings: u32,
     study: &Study,
+    waves: &[Waves],
 ) -> Result<Vec<String>, OutputError> {
     let dir = Path::new("");
     let mut files = Vec::new();
-    for run in runs {
-        write_run(results, Path::new(&format!("seed-{}", run.seed)), run, rings)?;
+    for (i, run) in runs.iter().enumerate() {
+        write_run(results, Path::new(&format!("seed-{}", run.seed)), run, rings, waves.get(i))?;
     }
     let curves: Vec<&[f64]> = runs.iter().map(|r| r.curve.as_slice()).collect();
     let episodes = curves.iter().map(|c| c.len()).min().unwrap_or(0);

@@ -1,8 +1,10 @@
 //! The seed study: one configuration trained from several seeds in parallel,
 //! judged on the test set by the mean ratio to the human window.
 
+use crate::learn::eval::{recorded_greedy, recorded_human, Waves};
 use crate::learn::{train, Config, Evaluation, Run, TrainError};
-use plant::Family;
+use crate::motility::{Motility, MotilityMeans};
+use plant::{Family, Oesophagus};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -106,6 +108,30 @@ pub struct Study {
     pub wall_seconds: f64,
     /// Threads used.
     pub threads: usize,
+    /// The mean wave metrics of the seeds' shipped tables and of the human window, one episode
+    /// each from the test set's first start ([`Study::with_waves`]); left out if not measured.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub motility: Option<StudyWaves>,
+}
+
+/// A seed study's wave metrics per policy.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StudyWaves {
+    /// The shipped tables, greedy: the mean over seeds.
+    pub learned: MotilityMeans,
+    /// The human window (one episode: the same for every seed).
+    pub human: MotilityMeans,
+}
+
+/// Each run's shipped table (greedy) and the human window, one recorded episode each from
+/// `start`, measured: for every seed's `summary.json` and [`Study::with_waves`].
+pub fn seed_waves(runs: &[Run], start: &Oesophagus) -> Result<Vec<Waves>, TrainError> {
+    let human = Motility::of(&recorded_human(start)?);
+    runs.iter()
+        .map(|run| {
+            Ok(Waves { learned: Motility::of(&recorded_greedy(&run.tables, start)?), human: human.clone() })
+        })
+        .collect()
 }
 
 /// The `q`-quantile of sorted `x` (linear interpolation).
@@ -162,7 +188,19 @@ impl Study {
             episodes_per_second: if seconds > 0.0 { episodes / seconds } else { f64::NAN },
             wall_seconds,
             threads,
+            motility: None,
         }
+    }
+
+    /// The study with the means of `waves` (from [`seed_waves`]; none: left as it was).
+    pub fn with_waves(mut self, waves: &[Waves]) -> Study {
+        if let Some(first) = waves.first() {
+            self.motility = Some(StudyWaves {
+                learned: MotilityMeans::of(waves.iter().map(|w| &w.learned)),
+                human: MotilityMeans::of([&first.human]),
+            });
+        }
+        self
     }
 
     /// The study as a Markdown table with its statistics.
@@ -207,6 +245,12 @@ impl Study {
             self.wall_seconds,
             self.threads
         );
+        if let Some(m) = &self.motility {
+            out += &format!(
+                "\nwave metrics on the first test start: learned {}; human {}\n",
+                m.learned, m.human
+            );
+        }
         out
     }
 }

@@ -4,9 +4,8 @@
 //! sensor reads), the contracting rings as a red band over it (contraction
 //! told from passive load) and every bolus's path as a line.
 
+use crate::motility::EpisodeRecord;
 use crate::output::OutputError;
-use controller::ActuatorWord;
-use plant::Oesophagus;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -25,51 +24,6 @@ pub const BOLUS_COLOURS: [RGBColor; 5] = [
 /// The load scale's stops, light (least outward) to dark (most outward): ColorBrewer "Blues".
 const SCALE: [(u8, u8, u8); 5] =
     [(247, 251, 255), (198, 219, 239), (107, 174, 214), (33, 113, 181), (8, 48, 107)];
-
-/// What the map shows of an episode, copied out of the plant step by step.
-#[derive(Clone, Debug)]
-pub struct MapRecord {
-    dt: f64,
-    rings: usize,
-    spacing: f64,
-    length: f64,
-    /// Per applied step, each ring's mean outward radial displacement after it.
-    load: Vec<Vec<f64>>,
-    /// Per applied step, each ring's actuator bit.
-    contracting: Vec<Vec<bool>>,
-    /// Per moment (the start, then every step), each bolus's centre z, unwrapped.
-    bolus_z: Vec<Vec<f64>>,
-}
-
-impl MapRecord {
-    /// An empty record of `plant`'s scene; [`MapRecord::record`] every moment.
-    pub fn new(plant: &Oesophagus) -> MapRecord {
-        let scene = plant.scene();
-        MapRecord {
-            dt: scene.dt,
-            rings: scene.rings as usize,
-            spacing: scene.ring_spacing(),
-            length: scene.length,
-            load: Vec::new(),
-            contracting: Vec::new(),
-            bolus_z: Vec::new(),
-        }
-    }
-
-    /// The moment `plant` is at: the start (no step yet) or after a step of `word`.
-    pub fn record(&mut self, plant: &Oesophagus, word: ActuatorWord) {
-        if plant.steps_done() > 0 {
-            self.load.push(plant.ring_displacements());
-            self.contracting.push((0..self.rings).map(|k| word.contracts(k as u32)).collect());
-        }
-        self.bolus_z.push((0..plant.bolus_count()).map(|i| plant.bolus_z_of(i)).collect());
-    }
-
-    /// Steps recorded.
-    pub fn steps(&self) -> usize {
-        self.load.len()
-    }
-}
 
 /// Where the map's cells lie in the picture, in pixels (for readers of the picture, such as tests).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -90,7 +44,7 @@ const BAR: u32 = 200;
 
 impl Frame {
     /// The layout of `record`'s map: rows of 20 px for a short tube, at least 2 px a ring.
-    pub fn of(record: &MapRecord) -> Frame {
+    pub fn of(record: &EpisodeRecord) -> Frame {
         let rows = (20 * record.rings as u32).clamp(200, 800).max(2 * record.rings as u32);
         let height = TITLE + 2 * MARGIN + rows + X_LABELS;
         let left = (MARGIN + Y_LABELS) as i32;
@@ -112,13 +66,13 @@ fn scale(f: f64) -> RGBColor {
 const LEVELS: f64 = 48.0;
 
 /// Draws `record` of an episode under `policy` (named in the title) as an SVG file, written atomically.
-pub fn draw_map(path: &Path, record: &MapRecord, policy: &str) -> Result<(), OutputError> {
+pub fn draw_map(path: &Path, record: &EpisodeRecord, policy: &str) -> Result<(), OutputError> {
     let svg = map_svg(path, record, policy)?;
     crate::output::write_atomic(path, svg.as_bytes())
 }
 
 /// The text of [`draw_map`]'s file (`path` only names it in errors).
-pub fn map_svg(path: &Path, record: &MapRecord, policy: &str) -> Result<String, OutputError> {
+pub fn map_svg(path: &Path, record: &EpisodeRecord, policy: &str) -> Result<String, OutputError> {
     let frame = Frame::of(record);
     let err = |e: &dyn std::fmt::Display| OutputError::plot(path, e);
     let mut svg = String::new();
@@ -248,7 +202,7 @@ fn colour_bar<DB: DrawingBackend>(
 
 /// The load scale's span: the smallest and largest load of `record`, and the rest (0) within it
 /// (a unit span around it for an episode at rest).
-fn load_range(record: &MapRecord) -> (f64, f64) {
+fn load_range(record: &EpisodeRecord) -> (f64, f64) {
     let values = record.load.iter().flatten().copied().filter(|v| v.is_finite());
     let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
     let (lo, hi) = (lo.min(0.0), hi.max(0.0));

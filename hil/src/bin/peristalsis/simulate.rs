@@ -279,7 +279,8 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
         None => None,
     };
     let mut frames = Vec::new();
-    let mut map = args.map.as_ref().map(|_| hil::viz::map::MapRecord::new(&start));
+    // Always recorded: the wave metrics (JSON and text) and --map read it.
+    let mut record = hil::motility::EpisodeRecord::new(&start);
     // A failed dump or VTK write stops the episode at the next control step.
     let failure = Failure::default();
 
@@ -291,9 +292,7 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
         if let Some(dump) = dump.as_mut().filter(|_| !failure.failed()) {
             failure.record(dump.frame(p, word));
         }
-        if let Some(map) = map.as_mut() {
-            map.record(p, word);
-        }
+        record.record(p, word);
         if moments.contains(&p.steps_done()) {
             snapshots.push(Snapshot::of(p, word));
         }
@@ -321,9 +320,10 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
     if let Some(path) = &args.picture {
         draw_tube(path, &snapshots, &plant)?;
     }
-    if let (Some(path), Some(map)) = (&args.map, &map) {
-        hil::viz::map::draw_map(path, map, &policy.to_string()).context("--map")?;
+    if let Some(path) = &args.map {
+        hil::viz::map::draw_map(path, &record, &policy.to_string()).context("--map")?;
     }
+    let motility = hil::motility::Motility::of(&record);
     let vtk_series = vtk.map(|series| series.finish().context("--vtk")).transpose()?;
     if let Some(path) = &args.animate {
         animate_tube(path, &frames, &plant).map_err(|e| anyhow::anyhow!("--animate: {e}"))?;
@@ -349,6 +349,7 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
             "setup_seconds": setup_seconds,
             "start_residual_force": { "membrane_max": residual_membrane, "bolus": residual_bolus },
             "step_check": start.step_check().to_string(),
+            "motility": motility,
             "scene": scene,
         });
         println!("{}", serde_json::to_string_pretty(&report)?);
@@ -371,6 +372,7 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
         }
         println!("start residual    {residual_membrane:.2e} (membrane, max) {residual_bolus:.2e} (bolus)");
         println!("step check        {}", start.step_check());
+        println!("motility          {motility}");
         println!(
             "wall time         {:.3} ms per episode ({} run(s)), setup {:.3} ms",
             episode_seconds * 1e3,

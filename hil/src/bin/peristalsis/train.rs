@@ -156,11 +156,16 @@ pub fn train(args: TrainArgs) -> Result<()> {
             };
             bar.finish_and_clear();
             let Some(mut results) = results.take() else { return Ok(()) };
+            // The maps' two episodes (the first test start) give the summary its wave metrics.
+            let maps =
+                evaluation.test.starts.first().map(|start| hil::learn::files::episode_maps(&run, start));
+            let maps = maps.transpose()?;
+            let waves = maps.as_ref().map(hil::learn::files::waves);
+            let here = std::path::Path::new("");
             let summary =
-                hil::learn::files::write_run(&mut results, std::path::Path::new(""), &run, scene.rings)?;
-            if let Some(start) = evaluation.test.starts.first() {
-                let maps = hil::learn::files::episode_maps(&run, start)?;
-                hil::learn::files::write_maps(&mut results, std::path::Path::new(""), &maps)?;
+                hil::learn::files::write_run(&mut results, here, &run, scene.rings, waves.as_ref())?;
+            if let Some(maps) = &maps {
+                hil::learn::files::write_maps(&mut results, here, maps)?;
             }
             results.commit()?;
             if args.json {
@@ -185,6 +190,10 @@ pub fn train(args: TrainArgs) -> Result<()> {
                 "training          {:.2} s, {:.0} episodes/s (one core)",
                 summary.train_seconds, summary.episodes_per_second
             );
+            if let Some(waves) = &summary.motility {
+                println!("waves, learned    {}", waves.learned);
+                println!("waves, human      {}", waves.human);
+            }
             let human = match run.tables {
                 hil::learn::Tables::Central(_) => controller::Window::HUMAN.to_string(),
                 hil::learn::Tables::Local(_) => {
@@ -220,7 +229,13 @@ pub fn train(args: TrainArgs) -> Result<()> {
                 })?;
             bar.finish_and_clear();
             let study = hil::learn::study::Study::of(&runs, clock.elapsed().as_secs_f64(), threads);
-            hil::learn::files::write_study(&mut results, &runs, scene.rings, &study)?;
+            // The wave metrics of every seed's table and the human window on the first test start.
+            let waves = match evaluation.test.starts.first() {
+                Some(start) => hil::learn::study::seed_waves(&runs, start)?,
+                None => Vec::new(),
+            };
+            let study = study.with_waves(&waves);
+            hil::learn::files::write_study(&mut results, &runs, scene.rings, &study, &waves)?;
             if !args.json {
                 println!("scenes: {}", describe(&family));
             }
