@@ -41,15 +41,20 @@ fn truth() -> Truth {
     Truth { contracting, bolus, frame: Frame::of(&record), rings }
 }
 
-/// `simulate --map` of the same episode, rendered: width, height, RGBA.
-fn rendered() -> (u32, u32, Vec<u8>) {
+/// `simulate --map`'s file of the same episode.
+fn svg() -> Vec<u8> {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("map.svg");
     let steps = format!("steps={STEPS}");
     let args = ["simulate", "--set", &steps, "--policy", "human", "--map", path.to_str().unwrap()];
     let out = Command::cargo_bin("peristalsis").unwrap().args(args).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let svg = std::fs::read(&path).unwrap();
+    std::fs::read(&path).unwrap()
+}
+
+/// `simulate --map` of the same episode, rendered: width, height, RGBA.
+fn rendered() -> (u32, u32, Vec<u8>) {
+    let svg = svg();
     let tree = resvg::usvg::Tree::from_data(&svg, &Default::default(), &Default::default()).unwrap();
     let size = tree.size().to_int_size();
     let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height()).unwrap();
@@ -143,4 +148,31 @@ fn an_unwritable_map_is_an_error_naming_the_flag() {
     assert!(!out.status.success());
     assert!(stderr.contains("--map") && stderr.contains("map.svg"), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
+/// The colour bar spans the cells' rows exactly (darkest at the top row, lightest at the bottom
+/// one, white just outside), so its end labels lie inside the picture.
+#[test]
+fn the_colour_bar_spans_the_cells_rows_and_every_label_shows() {
+    let truth = truth();
+    let (width, height, rgba) = rendered();
+    let picture = Picture { width, height, rgba };
+    let (area, bar) = (truth.frame.area, truth.frame.bar);
+    assert_eq!((bar.1, bar.3), (area.1, area.3), "the bar's rows are the cells'");
+    let x = (bar.0 + bar.2) / 2;
+    let (darkest, lightest) = (RGBColor(8, 48, 107), RGBColor(247, 251, 255));
+    let white = RGBColor(255, 255, 255);
+    assert!(picture.near((x, bar.1 + 2), darkest, 16), "no darkest colour at the bar's top");
+    assert!(picture.near((x, bar.3 - 2), lightest, 4), "no lightest colour at the bar's bottom");
+    assert!(picture.near((x, bar.1 - 3), white, 2) && picture.near((x, bar.3 + 3), white, 2));
+    // Every text's baseline lies inside the picture, with room for its descent.
+    let svg = String::from_utf8(svg()).unwrap();
+    let mut texts = 0;
+    for tag in svg.split("<text").skip(1) {
+        let y = tag.split(" y=\"").nth(1).and_then(|r| r.split('"').next()).unwrap();
+        let y: f64 = y.parse().unwrap();
+        assert!(y > 0.0 && y < f64::from(height) - 2.0, "a label at y {y}, the picture {height} high");
+        texts += 1;
+    }
+    assert!(texts > 10, "{texts} labels");
 }

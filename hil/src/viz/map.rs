@@ -33,6 +33,8 @@ pub struct Frame {
     pub height: u32,
     /// The cells' area: left, top, right, bottom.
     pub area: (i32, i32, i32, i32),
+    /// The colour bar's: left, top, right, bottom (the cells' rows, so the scale reads against them).
+    pub bar: (i32, i32, i32, i32),
 }
 
 const WIDTH: u32 = 1200;
@@ -40,7 +42,12 @@ const TITLE: u32 = 50;
 const MARGIN: u32 = 10;
 const Y_LABELS: u32 = 60;
 const X_LABELS: u32 = 50;
-const BAR: u32 = 200;
+/// The column right of the cells: the colour bar with its labels, then the legend.
+const BAR: u32 = 330;
+/// The colour bar's part of that column (its labels and the bar).
+const SCALE_COLUMN: u32 = 120;
+/// The colour bar's left margin.
+const SCALE_LEFT: u32 = 4;
 
 impl Frame {
     /// The layout of `record`'s map: rows of 20 px for a short tube, at least 2 px a ring.
@@ -48,8 +55,11 @@ impl Frame {
         let rows = (20 * record.rings as u32).clamp(200, 800).max(2 * record.rings as u32);
         let height = TITLE + 2 * MARGIN + rows + X_LABELS;
         let left = (MARGIN + Y_LABELS) as i32;
-        let top = (TITLE + MARGIN) as i32;
-        Frame { width: WIDTH, height, area: (left, top, (WIDTH - BAR - MARGIN) as i32, top + rows as i32) }
+        let (top, bottom) = ((TITLE + MARGIN) as i32, (TITLE + MARGIN + rows) as i32);
+        let column = WIDTH - BAR;
+        let bar =
+            ((column + SCALE_LEFT + Y_LABELS) as i32, top, (column + SCALE_COLUMN - MARGIN) as i32, bottom);
+        Frame { width: WIDTH, height, area: (left, top, (column - MARGIN) as i32, bottom), bar }
     }
 }
 
@@ -151,10 +161,10 @@ pub fn map_svg(path: &Path, record: &EpisodeRecord, policy: &str) -> Result<Stri
                 chart.draw_series(line).map_err(|e| err(&e))?;
             }
         }
-        // The legend beside the map, so that it hides no cell.
-        let (legend, scale_area) = bar.split_vertically(LEGEND_ROW * (count as u32 + 2));
-        legend_into(&legend, count).map_err(|e| err(&e))?;
+        // The colour bar beside the cells, over their rows; the legend right of it, so it hides no cell.
+        let (scale_area, legend) = bar.split_horizontally(SCALE_COLUMN);
         colour_bar(&scale_area, (lo, hi)).map_err(|e| err(&e))?;
+        legend_into(&legend.margin(MARGIN, 0, 0, 0), count).map_err(|e| err(&e))?;
         root.present().map_err(|e| err(&e))?;
     }
     Ok(svg)
@@ -186,12 +196,25 @@ fn colour_bar<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     (lo, hi): (f64, f64),
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    // The margins of the cells' chart above and below (it has its time labels below), so the
+    // bar spans exactly the cells' rows and its end labels have room in the picture.
     let mut chart = ChartBuilder::on(area)
-        .margin(MARGIN)
-        .margin_left(4)
-        .y_label_area_size(60)
+        .margin_top(MARGIN)
+        .margin_bottom(MARGIN + X_LABELS)
+        .margin_left(SCALE_LEFT)
+        .margin_right(MARGIN)
+        .y_label_area_size(Y_LABELS)
         .build_cartesian_2d(0.0..1.0, lo..hi)?;
-    chart.configure_mesh().disable_mesh().disable_x_axis().y_desc("outward radial displacement").draw()?;
+    // The cells' chart's label size (plotters' default scales with the narrow column).
+    let font = ("sans-serif", 12).into_font();
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .label_style(font.clone())
+        .axis_desc_style(font)
+        .y_desc("outward radial displacement")
+        .draw()?;
     let n = 64;
     chart.draw_series((0..n).map(|i| {
         let (a, b) = (i as f64 / n as f64, (i + 1) as f64 / n as f64);
