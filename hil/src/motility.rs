@@ -3,7 +3,9 @@
 //! stays contracted, the highest wall pressure, and whether and how steadily
 //! each bolus is carried along. One record of the episode ([`EpisodeRecord`])
 //! feeds both these figures and the spatiotemporal map (`viz::map`), so the
-//! two cannot disagree about what happened.
+//! two cannot disagree about what happened; a [`Meter`] takes the same
+//! moments without keeping them, for episodes of any length, and
+//! [`Motility::of`] a record is that meter fed from the record.
 
 use controller::ActuatorWord;
 use plant::Oesophagus;
@@ -99,36 +101,157 @@ pub struct Motility {
 }
 
 impl Motility {
-    /// The metrics of the episode `record`.
+    /// The metrics of the episode `record` (fed to a [`Meter`] moment by moment).
     pub fn of(record: &EpisodeRecord) -> Motility {
-        let count = record.bolus_z.first().map_or(0, Vec::len);
-        let path = |i: usize| record.bolus_z.iter().filter_map(move |z| z.get(i).copied());
-        Motility {
-            front_velocity: front_velocity(record),
-            contraction_duration: contraction_duration(record),
-            max_wall_pressure: max_wall_pressure(record),
-            transit_time: (0..count).map(|i| transit_time(path(i), record.length, record.dt)).collect(),
-            forward_share: (0..count).map(|i| forward_share(path(i))).collect(),
+        let mut meter = Meter::empty(record.dt, record.rings, record.length, record.radius);
+        let steps = record.contracting.len().max(record.contact.len());
+        for s in 0..=steps {
+            if s > 0 {
+                let on = record.contracting.get(s - 1).map_or(&[][..], Vec::as_slice);
+                let contact = record.contact.get(s - 1).map_or(&[][..], Vec::as_slice);
+                meter.step(|k| on.get(k).copied().unwrap_or(false), contact);
+            }
+            if let Some(z) = record.bolus_z.get(s) {
+                meter.moment(z);
+            }
         }
+        meter.motility()
     }
 }
 
-fn front_velocity(record: &EpisodeRecord) -> Option<f64> {
-    let mut onsets: Vec<(usize, usize)> = (0..record.rings)
-        .filter_map(|k| {
-            record.contracting.iter().position(|c| c.get(k).copied().unwrap_or(false)).map(|s| (s, k))
-        })
-        .collect();
-    onsets.sort_unstable();
-    let mut points: Vec<(f64, f64)> = Vec::with_capacity(onsets.len());
-    for &(s, k) in &onsets {
-        let mut z = (k as f64 + 0.5) * record.spacing;
-        if let Some(&(_, previous)) = points.last() {
-            z += record.length * ((previous - z) / record.length).round();
-        }
-        points.push((s as f64 * record.dt, z));
+/// The metrics measured as the episode runs, in memory of the tube's size (not the episode's
+/// length): `simulate` meters episodes of any length without keeping them.
+#[derive(Clone, Debug)]
+pub struct Meter {
+    dt: f64,
+    spacing: f64,
+    length: f64,
+    radius: f64,
+    /// Steps applied so far; whether the first moment (the boluses' start) was seen.
+    steps: usize,
+    started: bool,
+    /// Per ring: the step of its first onset, its runs, its steps on, its bit at the last step.
+    first_onset: Vec<Option<usize>>,
+    runs: Vec<usize>,
+    on: Vec<usize>,
+    was: Vec<bool>,
+    /// The largest ring contact force so far.
+    max_force: f64,
+    /// Per bolus: its first and latest centre z, the moment it was one length ahead, its
+    /// forward moves; and the moves (moment to moment) seen.
+    start_z: Vec<f64>,
+    last_z: Vec<f64>,
+    transit: Vec<Option<usize>>,
+    forward: Vec<usize>,
+    moves: usize,
+}
+
+impl Meter {
+    /// A meter of `plant`'s scene; [`Meter::record`] every moment.
+    pub fn new(plant: &Oesophagus) -> Meter {
+        let scene = plant.scene();
+        Meter::empty(scene.dt, scene.rings as usize, scene.length, scene.radius)
     }
-    slope(&points)
+
+    fn empty(dt: f64, rings: usize, length: f64, radius: f64) -> Meter {
+        Meter {
+            dt,
+            spacing: length / rings.max(1) as f64,
+            length,
+            radius,
+            steps: 0,
+            started: false,
+            first_onset: vec![None; rings],
+            runs: vec![0; rings],
+            on: vec![0; rings],
+            was: vec![false; rings],
+            max_force: 0.0,
+            start_z: Vec::new(),
+            last_z: Vec::new(),
+            transit: Vec::new(),
+            forward: Vec::new(),
+            moves: 0,
+        }
+    }
+
+    /// The moment `plant` is at: the start (no step yet) or after a step of `word`
+    /// (as [`EpisodeRecord::record`]).
+    pub fn record(&mut self, plant: &Oesophagus, word: ActuatorWord) {
+        if plant.steps_done() > 0 {
+            self.step(|k| word.contracts(k as u32), &plant.ring_contact_forces());
+        }
+        let z: Vec<f64> = (0..plant.bolus_count()).map(|i| plant.bolus_z_of(i)).collect();
+        self.moment(&z);
+    }
+
+    /// One applied step: which rings it contracted, each ring's contact force after it.
+    fn step(&mut self, contracts: impl Fn(usize) -> bool, contact: &[f64]) {
+        for k in 0..self.was.len() {
+            let now = contracts(k);
+            if now && !self.was[k] {
+                self.runs[k] += 1;
+                self.first_onset[k].get_or_insert(self.steps);
+            }
+            self.on[k] += usize::from(now);
+            self.was[k] = now;
+        }
+        let force = contact.iter().copied().filter(|f| f.is_finite()).fold(0.0, f64::max);
+        self.max_force = self.max_force.max(force);
+        self.steps += 1;
+    }
+
+    /// A moment's bolus centres (unwrapped z); the first moment fixes the boluses.
+    fn moment(&mut self, z: &[f64]) {
+        if !self.started {
+            self.started = true;
+            self.start_z = z.to_vec();
+            self.last_z = z.to_vec();
+            self.transit = vec![None; z.len()];
+            self.forward = vec![0; z.len()];
+            return;
+        }
+        self.moves += 1;
+        for (i, &z) in z.iter().enumerate().take(self.last_z.len()) {
+            self.forward[i] += usize::from(z > self.last_z[i]);
+            if self.transit[i].is_none() && z - self.start_z[i] >= self.length {
+                self.transit[i] = Some(self.moves);
+            }
+            self.last_z[i] = z;
+        }
+    }
+
+    /// The metrics of the moments seen so far.
+    pub fn motility(&self) -> Motility {
+        let mut onsets: Vec<(usize, usize)> =
+            self.first_onset.iter().enumerate().filter_map(|(k, s)| s.map(|s| (s, k))).collect();
+        onsets.sort_unstable();
+        // Each onset moved by whole lengths to the image nearest the previous one's.
+        let mut points: Vec<(f64, f64)> = Vec::with_capacity(onsets.len());
+        for &(s, k) in &onsets {
+            let mut z = (k as f64 + 0.5) * self.spacing;
+            if let Some(&(_, previous)) = points.last() {
+                z += self.length * ((previous - z) / self.length).round();
+            }
+            points.push((s as f64 * self.dt, z));
+        }
+        let per_ring: Vec<f64> = (self.runs.iter().zip(&self.on))
+            .filter(|(&runs, _)| runs > 0)
+            .map(|(&runs, &on)| on as f64 / runs as f64 * self.dt)
+            .collect();
+        let area = 2.0 * std::f64::consts::PI * self.radius * self.spacing;
+        Motility {
+            front_velocity: slope(&points),
+            contraction_duration: (!per_ring.is_empty())
+                .then(|| per_ring.iter().sum::<f64>() / per_ring.len() as f64),
+            max_wall_pressure: if area > 0.0 { self.max_force / area } else { 0.0 },
+            transit_time: self.transit.iter().map(|m| m.map(|m| m as f64 * self.dt)).collect(),
+            forward_share: self
+                .forward
+                .iter()
+                .map(|&f| (self.moves > 0).then(|| f as f64 / self.moves as f64))
+                .collect(),
+        }
+    }
 }
 
 /// The least-squares slope of `points` (x, y); `None` unless two x differ.
@@ -144,43 +267,6 @@ fn slope(points: &[(f64, f64)]) -> Option<f64> {
         .iter()
         .fold((0.0, 0.0), |(sxy, sxx), (x, y)| (sxy + (x - mx) * (y - my), sxx + (x - mx) * (x - mx)));
     Some(sxy / sxx)
-}
-
-fn contraction_duration(record: &EpisodeRecord) -> Option<f64> {
-    let per_ring: Vec<f64> = (0..record.rings)
-        .filter_map(|k| {
-            let (mut runs, mut on, mut was) = (0usize, 0usize, false);
-            for c in &record.contracting {
-                let now = c.get(k).copied().unwrap_or(false);
-                runs += usize::from(now && !was);
-                on += usize::from(now);
-                was = now;
-            }
-            (runs > 0).then(|| on as f64 / runs as f64 * record.dt)
-        })
-        .collect();
-    (!per_ring.is_empty()).then(|| per_ring.iter().sum::<f64>() / per_ring.len() as f64)
-}
-
-fn max_wall_pressure(record: &EpisodeRecord) -> f64 {
-    let area = 2.0 * std::f64::consts::PI * record.radius * record.spacing;
-    let force = record.contact.iter().flatten().copied().filter(|f| f.is_finite()).fold(0.0, f64::max);
-    if area > 0.0 {
-        force / area
-    } else {
-        0.0
-    }
-}
-
-fn transit_time(mut path: impl Iterator<Item = f64>, length: f64, dt: f64) -> Option<f64> {
-    let z0 = path.next()?;
-    path.position(|z| z - z0 >= length).map(|m| (m + 1) as f64 * dt)
-}
-
-fn forward_share(path: impl Iterator<Item = f64>) -> Option<f64> {
-    let z: Vec<f64> = path.collect();
-    let steps = z.len().checked_sub(1).filter(|&s| s > 0)?;
-    Some(z.windows(2).filter(|w| w[1] > w[0]).count() as f64 / steps as f64)
 }
 
 /// Means of [`Motility`] over episodes of one policy (a seed study's seeds): each figure over
@@ -237,7 +323,7 @@ impl std::fmt::Display for Motility {
             |x: Option<f64>, precision: usize| x.map_or("none".into(), |v| format!("{v:.precision$}"));
         let transit: Vec<String> = self.transit_time.iter().map(|t| or_none(*t, 2)).collect();
         let forward: Vec<String> =
-            self.forward_share.iter().map(|s| or_none(s.map(|s| 100.0 * s), 0)).collect();
+            self.forward_share.iter().map(|s| or_none(s.map(|s| 100.0 * s), 1)).collect();
         write!(
             f,
             "front velocity {}, contraction {}, max wall pressure {:.4}, transit {}, forward {}%",

@@ -45,3 +45,31 @@ fn no_contraction_has_no_front_and_no_transit() {
     assert!(m["front_velocity"].is_null() && m["contraction_duration"].is_null(), "{m}");
     assert!(m["transit_time"][0].is_null(), "{m}");
 }
+
+/// The metrics `simulate` measures as the episode runs ([`hil::motility::Meter`]) are those of
+/// the episode's record (what `train` measures), on several boluses too.
+#[test]
+fn the_meter_and_the_record_agree() {
+    use hil::motility::{EpisodeRecord, Meter, Motility};
+    let two = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../plant/scenes/two-boluses.toml");
+    for (file, set) in [(None, "steps=120"), (Some(two.to_str().unwrap()), "steps=200")] {
+        let base = file.map_or_else(plant::Scene::default, |f| plant::Scene::from_file(f.as_ref()).unwrap());
+        let scene = base.with_override(set).unwrap();
+        let policy = hil::sil::choice::Choice::parse("human", &scene).unwrap();
+        let start = plant::Oesophagus::new(&scene).unwrap();
+        let (mut meter, mut record) = (Meter::new(&start), EpisodeRecord::new(&start));
+        hil::run_episode(&mut start.clone(), &mut policy.controller(), |m| {
+            meter.record(m.plant, m.actuator());
+            record.record(m.plant, m.actuator());
+        })
+        .unwrap();
+        let metered = meter.motility();
+        assert_eq!(metered, Motility::of(&record), "{set}");
+        let cli = match file {
+            Some(f) => simulate(&["--scene", f, "--set", set]),
+            None => simulate(&["--set", set]),
+        };
+        assert_eq!(metered.transit_time.len(), if file.is_some() { 2 } else { 1 });
+        assert_eq!(cli["motility"], serde_json::to_value(&metered).unwrap(), "{set}");
+    }
+}

@@ -279,8 +279,10 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
         None => None,
     };
     let mut frames = Vec::new();
-    // Always recorded: the wave metrics (JSON and text) and --map read it.
-    let mut record = hil::motility::EpisodeRecord::new(&start);
+    // The wave metrics are always measured (in memory of the tube's size); the map's record
+    // (of the episode's length) only for --map.
+    let mut meter = hil::motility::Meter::new(&start);
+    let mut map = args.map.as_ref().map(|_| hil::motility::EpisodeRecord::new(&start));
     // A failed dump or VTK write stops the episode at the next control step.
     let failure = Failure::default();
 
@@ -292,7 +294,10 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
         if let Some(dump) = dump.as_mut().filter(|_| !failure.failed()) {
             failure.record(dump.frame(p, word));
         }
-        record.record(p, word);
+        meter.record(p, word);
+        if let Some(map) = map.as_mut() {
+            map.record(p, word);
+        }
         if moments.contains(&p.steps_done()) {
             snapshots.push(Snapshot::of(p, word));
         }
@@ -320,10 +325,10 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
     if let Some(path) = &args.picture {
         draw_tube(path, &snapshots, &plant)?;
     }
-    if let Some(path) = &args.map {
-        hil::viz::map::draw_map(path, &record, &policy.to_string()).context("--map")?;
+    if let (Some(path), Some(map)) = (&args.map, &map) {
+        hil::viz::map::draw_map(path, map, &policy.to_string()).context("--map")?;
     }
-    let motility = hil::motility::Motility::of(&record);
+    let motility = meter.motility();
     let vtk_series = vtk.map(|series| series.finish().context("--vtk")).transpose()?;
     if let Some(path) = &args.animate {
         animate_tube(path, &frames, &plant).map_err(|e| anyhow::anyhow!("--animate: {e}"))?;
