@@ -375,6 +375,12 @@ mod tests {
         // A later second wave (ring 0 again) changes no onset.
         on(&mut r, 0, 15..16);
         close(Motility::of(&r).front_velocity, 1.6);
+        // Every ring in turn, one every 10 steps, each on for 4: spacing / (10 dt).
+        let mut r = record(100, &[]);
+        (0..10).for_each(|k| on(&mut r, k, 10 * k..10 * k + 4));
+        let m = Motility::of(&r);
+        close(m.front_velocity, 0.8 / (10.0 * DT));
+        close(m.contraction_duration, 4.0 * DT);
     }
 
     #[test]
