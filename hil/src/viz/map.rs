@@ -4,9 +4,8 @@
 //! sensor reads), the contracting rings as a red band over it (contraction
 //! told from passive load) and every bolus's path as a line.
 
+use crate::motility::EpisodeRecord;
 use crate::output::OutputError;
-use controller::ActuatorWord;
-use plant::Oesophagus;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -26,51 +25,6 @@ pub const BOLUS_COLOURS: [RGBColor; 5] = [
 const SCALE: [(u8, u8, u8); 5] =
     [(247, 251, 255), (198, 219, 239), (107, 174, 214), (33, 113, 181), (8, 48, 107)];
 
-/// What the map shows of an episode, copied out of the plant step by step.
-#[derive(Clone, Debug)]
-pub struct MapRecord {
-    dt: f64,
-    rings: usize,
-    spacing: f64,
-    length: f64,
-    /// Per applied step, each ring's mean outward radial displacement after it.
-    load: Vec<Vec<f64>>,
-    /// Per applied step, each ring's actuator bit.
-    contracting: Vec<Vec<bool>>,
-    /// Per moment (the start, then every step), each bolus's centre z, unwrapped.
-    bolus_z: Vec<Vec<f64>>,
-}
-
-impl MapRecord {
-    /// An empty record of `plant`'s scene; [`MapRecord::record`] every moment.
-    pub fn new(plant: &Oesophagus) -> MapRecord {
-        let scene = plant.scene();
-        MapRecord {
-            dt: scene.dt,
-            rings: scene.rings as usize,
-            spacing: scene.ring_spacing(),
-            length: scene.length,
-            load: Vec::new(),
-            contracting: Vec::new(),
-            bolus_z: Vec::new(),
-        }
-    }
-
-    /// The moment `plant` is at: the start (no step yet) or after a step of `word`.
-    pub fn record(&mut self, plant: &Oesophagus, word: ActuatorWord) {
-        if plant.steps_done() > 0 {
-            self.load.push(plant.ring_displacements());
-            self.contracting.push((0..self.rings).map(|k| word.contracts(k as u32)).collect());
-        }
-        self.bolus_z.push((0..plant.bolus_count()).map(|i| plant.bolus_z_of(i)).collect());
-    }
-
-    /// Steps recorded.
-    pub fn steps(&self) -> usize {
-        self.load.len()
-    }
-}
-
 /// Where the map's cells lie in the picture, in pixels (for readers of the picture, such as tests).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Frame {
@@ -79,6 +33,8 @@ pub struct Frame {
     pub height: u32,
     /// The cells' area: left, top, right, bottom.
     pub area: (i32, i32, i32, i32),
+    /// The colour bar's: left, top, right, bottom (the cells' rows, so the scale reads against them).
+    pub bar: (i32, i32, i32, i32),
 }
 
 const WIDTH: u32 = 1200;
@@ -86,16 +42,24 @@ const TITLE: u32 = 50;
 const MARGIN: u32 = 10;
 const Y_LABELS: u32 = 60;
 const X_LABELS: u32 = 50;
-const BAR: u32 = 200;
+/// The column right of the cells: the colour bar with its labels, then the legend.
+const BAR: u32 = 330;
+/// The colour bar's part of that column (its labels and the bar).
+const SCALE_COLUMN: u32 = 120;
+/// The colour bar's left margin.
+const SCALE_LEFT: u32 = 4;
 
 impl Frame {
     /// The layout of `record`'s map: rows of 20 px for a short tube, at least 2 px a ring.
-    pub fn of(record: &MapRecord) -> Frame {
+    pub fn of(record: &EpisodeRecord) -> Frame {
         let rows = (20 * record.rings as u32).clamp(200, 800).max(2 * record.rings as u32);
         let height = TITLE + 2 * MARGIN + rows + X_LABELS;
         let left = (MARGIN + Y_LABELS) as i32;
-        let top = (TITLE + MARGIN) as i32;
-        Frame { width: WIDTH, height, area: (left, top, (WIDTH - BAR - MARGIN) as i32, top + rows as i32) }
+        let (top, bottom) = ((TITLE + MARGIN) as i32, (TITLE + MARGIN + rows) as i32);
+        let column = WIDTH - BAR;
+        let bar =
+            ((column + SCALE_LEFT + Y_LABELS) as i32, top, (column + SCALE_COLUMN - MARGIN) as i32, bottom);
+        Frame { width: WIDTH, height, area: (left, top, (column - MARGIN) as i32, bottom), bar }
     }
 }
 
@@ -112,13 +76,13 @@ fn scale(f: f64) -> RGBColor {
 const LEVELS: f64 = 48.0;
 
 /// Draws `record` of an episode under `policy` (named in the title) as an SVG file, written atomically.
-pub fn draw_map(path: &Path, record: &MapRecord, policy: &str) -> Result<(), OutputError> {
+pub fn draw_map(path: &Path, record: &EpisodeRecord, policy: &str) -> Result<(), OutputError> {
     let svg = map_svg(path, record, policy)?;
     crate::output::write_atomic(path, svg.as_bytes())
 }
 
 /// The text of [`draw_map`]'s file (`path` only names it in errors).
-pub fn map_svg(path: &Path, record: &MapRecord, policy: &str) -> Result<String, OutputError> {
+pub fn map_svg(path: &Path, record: &EpisodeRecord, policy: &str) -> Result<String, OutputError> {
     let frame = Frame::of(record);
     let err = |e: &dyn std::fmt::Display| OutputError::plot(path, e);
     let mut svg = String::new();
@@ -197,10 +161,10 @@ pub fn map_svg(path: &Path, record: &MapRecord, policy: &str) -> Result<String, 
                 chart.draw_series(line).map_err(|e| err(&e))?;
             }
         }
-        // The legend beside the map, so that it hides no cell.
-        let (legend, scale_area) = bar.split_vertically(LEGEND_ROW * (count as u32 + 2));
-        legend_into(&legend, count).map_err(|e| err(&e))?;
+        // The colour bar beside the cells, over their rows; the legend right of it, so it hides no cell.
+        let (scale_area, legend) = bar.split_horizontally(SCALE_COLUMN);
         colour_bar(&scale_area, (lo, hi)).map_err(|e| err(&e))?;
+        legend_into(&legend.margin(MARGIN, 0, 0, 0), count).map_err(|e| err(&e))?;
         root.present().map_err(|e| err(&e))?;
     }
     Ok(svg)
@@ -232,12 +196,25 @@ fn colour_bar<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     (lo, hi): (f64, f64),
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    // The margins of the cells' chart above and below (it has its time labels below), so the
+    // bar spans exactly the cells' rows and its end labels have room in the picture.
     let mut chart = ChartBuilder::on(area)
-        .margin(MARGIN)
-        .margin_left(4)
-        .y_label_area_size(60)
+        .margin_top(MARGIN)
+        .margin_bottom(MARGIN + X_LABELS)
+        .margin_left(SCALE_LEFT)
+        .margin_right(MARGIN)
+        .y_label_area_size(Y_LABELS)
         .build_cartesian_2d(0.0..1.0, lo..hi)?;
-    chart.configure_mesh().disable_mesh().disable_x_axis().y_desc("outward radial displacement").draw()?;
+    // The cells' chart's label size (plotters' default scales with the narrow column).
+    let font = ("sans-serif", 12).into_font();
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .label_style(font.clone())
+        .axis_desc_style(font)
+        .y_desc("outward radial displacement")
+        .draw()?;
     let n = 64;
     chart.draw_series((0..n).map(|i| {
         let (a, b) = (i as f64 / n as f64, (i + 1) as f64 / n as f64);
@@ -248,7 +225,7 @@ fn colour_bar<DB: DrawingBackend>(
 
 /// The load scale's span: the smallest and largest load of `record`, and the rest (0) within it
 /// (a unit span around it for an episode at rest).
-fn load_range(record: &MapRecord) -> (f64, f64) {
+fn load_range(record: &EpisodeRecord) -> (f64, f64) {
     let values = record.load.iter().flatten().copied().filter(|v| v.is_finite());
     let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
     let (lo, hi) = (lo.min(0.0), hi.max(0.0));
