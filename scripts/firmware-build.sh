@@ -80,6 +80,9 @@ case "$toolchain" in
 esac
 echo "firmware-build: toolchain $toolchain ($("$RUSTC" --version))"
 export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$ROOT/target/embedded}
+# The firmware's profile is its own (hil/firmware/Cargo.toml: symbols for the markers), whatever
+# a caller set for the host's (CI turns the host's debug info off).
+unset CARGO_PROFILE_RELEASE_DEBUG
 cd "$ROOT/hil/firmware"
 for t in "${targets[@]}"; do
   greedy_features=(); [ -n "$extra" ] && greedy_features=(--features "$extra")
