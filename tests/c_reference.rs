@@ -177,6 +177,7 @@ fn the_c_reference_holds_every_scene_key_or_does_what_its_default_says() {
         bolus,
         sensing,
         faults,
+        units,
     } = Scene::default();
     let in_c = [
         ("rings", f64::from(rings)),
@@ -214,6 +215,7 @@ fn the_c_reference_holds_every_scene_key_or_does_what_its_default_says() {
     assert!(bolus.is_empty(), "the C has the shorthand's one bolus, no [[bolus]] tables");
     assert_eq!(sensing, plant::Sensing::Max, "the C fires the most displaced ring only");
     assert!(faults.is_empty(), "the C's tube is healthy");
+    assert!(units.is_none(), "the C runs in reduced units");
     // The step check is the Rust plant's; the default scene's step is safe, so any mode runs it.
     let _ = unsafe_step;
     assert!(plant::Oesophagus::new(&Scene::default()).is_ok_and(|p| p.step_check().safe));

@@ -29,13 +29,18 @@ pub struct EpisodeRecord {
     pub(crate) contact: Vec<Vec<f64>>,
     /// Per moment (the start, then every step), each bolus's centre z, unwrapped.
     pub(crate) bolus_z: Vec<Vec<f64>>,
+    /// The scene's faults (the map frames their rings).
+    pub(crate) faults: Vec<plant::Fault>,
+    /// The scene's units (the map's axes then read in SI).
+    pub(crate) units: Option<plant::Units>,
 }
 
 impl EpisodeRecord {
     /// An empty record of `plant`'s scene; [`EpisodeRecord::record`] every moment.
     pub fn new(plant: &Oesophagus) -> EpisodeRecord {
         let scene = plant.scene();
-        EpisodeRecord::empty(scene.dt, scene.rings as usize, scene.length, scene.radius)
+        let empty = EpisodeRecord::empty(scene.dt, scene.rings as usize, scene.length, scene.radius);
+        EpisodeRecord { faults: scene.faults.clone(), units: scene.units, ..empty }
     }
 
     /// An empty record of a tube of `rings` rings, `length` long, of wall radius `radius`.
@@ -50,6 +55,8 @@ impl EpisodeRecord {
             contracting: Vec::new(),
             contact: Vec::new(),
             bolus_z: Vec::new(),
+            faults: Vec::new(),
+            units: None,
         }
     }
 
@@ -101,6 +108,19 @@ pub struct Motility {
 }
 
 impl Motility {
+    /// The same metrics in SI, by the scene's `units`: velocity in m/s,
+    /// times in s, pressure in Pa (the shares are pure numbers).
+    pub fn in_si(&self, units: &plant::Units) -> Motility {
+        let time = |t: Option<f64>| t.map(|t| t * units.time);
+        Motility {
+            front_velocity: self.front_velocity.map(|v| v * units.velocity()),
+            contraction_duration: time(self.contraction_duration),
+            max_wall_pressure: self.max_wall_pressure * units.pressure(),
+            transit_time: self.transit_time.iter().map(|&t| time(t)).collect(),
+            forward_share: self.forward_share.clone(),
+        }
+    }
+
     /// The metrics of the episode `record` (fed to a [`Meter`] moment by moment).
     pub fn of(record: &EpisodeRecord) -> Motility {
         let mut meter = Meter::empty(record.dt, record.rings, record.length, record.radius);

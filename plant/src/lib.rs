@@ -32,4 +32,5 @@ pub use scene::{
 };
 pub use scene::{BolusKey, BolusSpec, BolusTable, BOLUS_KEYS, BOLUS_TABLE, MAX_BEADS};
 pub use scene::{Fault, FaultDraw, FaultError, FaultKey, Neuron, FAULTS_KEY, FAULT_KEYS};
+pub use scene::{UnitKey, Units, UnitsError, UNITS_TABLE, UNIT_KEYS};
 pub use stability::{StepCheck, StepEstimate};

@@ -46,6 +46,7 @@ pub(super) fn exportable(scene: &Scene) -> Result<(), LammpsError> {
         bolus: _,              // one atom type per bolus, one atom per bead, a bond type per bonded bolus
         sensing: _,            // the coupling's sensing (the in-process plant's sensor_word follows it)
         faults: _, // muscles: the contraction's atom variable `share`; neurons: the coupling, driver.py
+        units: _,  // not physics: LAMMPS runs in reduced units (units lj), as the plant
     } = scene;
     if *integrator != Integrator::Verlet {
         return Err(LammpsError::Invalid(

@@ -135,6 +135,7 @@ fn same_set_up(a: &Scene, b: &Scene) -> bool {
         bolus,
         sensing: _,
         faults: _,
+        units: _,
     } = a;
     let reals = [
         (length, b.length),

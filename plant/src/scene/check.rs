@@ -58,7 +58,11 @@ impl Scene {
             }
         }
         self.check_boluses()?;
-        self.check_faults()
+        self.check_faults()?;
+        if let Some(units) = &self.units {
+            units.check()?;
+        }
+        Ok(())
     }
 
     /// One key against its own range.

@@ -25,6 +25,8 @@ pub enum SceneError {
     /// A `faults` entry refused (`index`: the entry's, from 0).
     #[error("scene key `faults` entry {n} (ring {ring}): {reason}", n = index + 1)]
     Fault { index: usize, ring: u32, reason: super::fault::FaultError },
+    #[error(transparent)]
+    Units(#[from] super::units::UnitsError),
     #[error("unknown scene key `{0}`; the keys are: {keys}", keys = SCENE_KEYS.join(", "))]
     UnknownKey(String),
     #[error("--set expects key=value, got `{0}`")]
@@ -60,6 +62,8 @@ pub enum ValueError {
     NotAWord,
     #[error("must be an array of fault tables, as in faults=[{{ ring = 7, neuron = \"silent\" }}]")]
     NotFaults,
+    #[error("must be a table, as in units={{ length = 0.01, time = 0.25, mass = 0.0004 }}")]
+    NotUnits,
     /// The reader's message (wrong type, unknown word).
     #[error("{}", .0.message())]
     Type(Box<toml::de::Error>),

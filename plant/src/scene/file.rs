@@ -6,6 +6,7 @@ use super::error::{FileError, SceneError, ValueError, FAMILY_TABLE};
 use super::fault::FAULTS_KEY;
 use super::keys::{key, Scene};
 use super::skip::Without;
+use super::units::UNITS_TABLE;
 use serde::Serialize;
 use std::path::Path;
 
@@ -49,7 +50,8 @@ impl Scene {
 
     /// This scene with the keys of `table` replaced, then validated.
     pub(crate) fn with_table(&self, table: toml::Table) -> Result<Scene, SceneError> {
-        if let Some(bad) = table.keys().find(|k| key(k).is_none() && *k != BOLUS_TABLE && *k != FAULTS_KEY) {
+        let whole = |k: &str| [BOLUS_TABLE, FAULTS_KEY, UNITS_TABLE].contains(&k);
+        if let Some(bad) = table.keys().find(|k| key(k).is_none() && !whole(k)) {
             return Err(SceneError::UnknownKey(bad.clone()));
         }
         let table_keys: Vec<String> = table.keys().cloned().collect();
@@ -119,13 +121,15 @@ fn override_value(assignment: &str) -> Result<(String, toml::Value), SceneError>
     if value.contains(['\n', '\r']) {
         return Err(bad(ValueError::MultiLine));
     }
-    // The faults are an array of inline tables: one TOML value, read as it is.
-    if name == FAULTS_KEY {
+    // The faults (an array of inline tables) and the units (an inline table): one TOML value, read as it is.
+    if name == FAULTS_KEY || name == UNITS_TABLE {
         let mut parsed: toml::Table =
             format!("{name} = {value}").parse().map_err(|e| bad(ValueError::Type(Box::new(e))))?;
         return match (parsed.len(), parsed.remove(name)) {
-            (1, Some(v @ toml::Value::Array(_))) => Ok((name.to_string(), v)),
-            _ => Err(bad(ValueError::NotFaults)),
+            (1, Some(v @ toml::Value::Array(_))) if name == FAULTS_KEY => Ok((name.to_string(), v)),
+            (1, Some(v @ toml::Value::Table(_))) if name == UNITS_TABLE => Ok((name.to_string(), v)),
+            _ if name == FAULTS_KEY => Err(bad(ValueError::NotFaults)),
+            _ => Err(bad(ValueError::NotUnits)),
         };
     }
     let declared = key(name).ok_or_else(|| SceneError::UnknownKey(name.to_string()))?;

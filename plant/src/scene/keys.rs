@@ -6,6 +6,7 @@
 use super::bolus::{BolusSpec, BolusTable};
 use super::declare::{declare_scene, Fuzz, Key, KeyValue, Range, Value};
 use super::fault::Fault;
+use super::units::Units;
 use super::words::{Integrator, Sensing, Sensor, UnsafeStep};
 use serde::{Deserialize, Serialize};
 
@@ -89,6 +90,10 @@ declare_scene! {
             /// scene's TOML when empty, so older files and outputs read and print as before.
             #[serde(default, skip_serializing_if = "Vec::is_empty")]
             faults: Vec<Fault> = Vec::new();
+            /// What a reduced unit is in SI (see [`Units`]); none: outputs
+            /// stay in reduced units. The plant never reads it.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            units: Option<Units> = None;
         }
     }
 }

@@ -18,6 +18,7 @@ mod file;
 mod keys;
 mod skip;
 mod table;
+mod units;
 mod words;
 
 pub use bolus::{BolusKey, BolusSpec, BolusTable, BOLUS_KEYS, BOLUS_TABLE, MAX_BEADS};
@@ -27,6 +28,7 @@ pub use fault::{Fault, FaultDraw, FaultError, FaultKey, Neuron, FAULTS_KEY, FAUL
 pub(crate) use file::{in_file, parse_table, read_capped};
 pub use keys::{key, Scene, FAMILY_KEYS, KEYS, MAX_SUBSTEPS, SCENE_KEYS};
 pub use table::{key_table, readme_table, TABLE_END as KEY_TABLE_END, TABLE_START as KEY_TABLE_START};
+pub use units::{UnitKey, Units, UnitsError, UNITS_TABLE, UNIT_KEYS};
 pub use words::{Integrator, Sensing, Sensor, UnsafeStep};
 
 #[cfg(test)]

@@ -5,6 +5,7 @@ use super::bolus::BOLUS_KEYS;
 use super::declare::{Range, Value};
 use super::fault::{FAULTS_KEY, FAULT_KEYS};
 use super::keys::{Scene, KEYS};
+use super::units::{UNITS_TABLE, UNIT_KEYS};
 
 /// The line before the README's generated table.
 pub const TABLE_START: &str =
@@ -14,8 +15,8 @@ pub const TABLE_END: &str = "<!-- end of scene keys -->";
 
 /// The scene keys as a Markdown table: key, type, allowed values, default,
 /// whether a family may vary it, help. One row per declaration, in file
-/// order; then the keys of a `[[bolus]]` table and of a `faults` entry
-/// (their own declarations).
+/// order; then the keys of a `[[bolus]]` table, of a `faults` entry and of
+/// the `[units]` table (their own declarations).
 pub fn key_table() -> String {
     let defaults = Scene::default();
     let mut md = String::from(
@@ -59,6 +60,12 @@ pub fn key_table() -> String {
         md += &format!(
             "| `{FAULTS_KEY} = [{{ {} }}]` | {kind} | {} | none | {family} | {} |\n",
             key.name, key.allowed, key.help
+        );
+    }
+    for key in UNIT_KEYS {
+        md += &format!(
+            "| `[{UNITS_TABLE}] {}` | real | above 0 ({} per reduced unit) | none (no SI) | no | {} |\n",
+            key.name, key.si, key.help
         );
     }
     md

@@ -212,3 +212,25 @@ fn to_toml_is_the_derived_text_less_the_shorthand_lines() {
         assert_eq!(text.contains("bolus_z0"), s.bolus.is_empty(), "{text}");
     }
 }
+
+/// `[units]` reads from a file and from `--set` alike, round-trips through
+/// the scene's TOML (a scene without it has none), and is refused naming the
+/// key when a value is not a positive finite number.
+#[test]
+fn units_round_trip_and_bad_ones_are_named() {
+    let text = "[units]\nlength = 0.01\ntime = 0.25\nmass = 0.0004\n";
+    let from_file = Scene::from_toml_str(text).unwrap();
+    let from_set =
+        Scene::default().with_override("units={ length = 0.01, time = 0.25, mass = 0.0004 }").unwrap();
+    assert_eq!(from_file, from_set);
+    assert_eq!(Scene::from_toml_str(&from_file.to_toml()).unwrap(), from_file);
+    assert!(!Scene::default().to_toml().contains("units"));
+    let units = from_file.units.unwrap();
+    assert_eq!(units.velocity(), 0.01 / 0.25);
+    assert_eq!(units.pressure(), 0.0004 * 0.01 / (0.25 * 0.25) / (0.01 * 0.01));
+    let bad =
+        Scene::from_toml_str("[units]\nlength = 0.01\ntime = 0.25\nmass = inf\n").unwrap_err().to_string();
+    assert_eq!(bad, "scene key `[units] mass` = inf: must be a positive finite number (kg per reduced unit)");
+    let unknown = Scene::from_toml_str("[units]\nlength = 1\ntime = 1\nmass = 1\ncharge = 1\n").unwrap_err();
+    assert!(unknown.to_string().contains("unknown field `charge`"), "{unknown}");
+}

@@ -339,7 +339,7 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
     let bolus_dz: Vec<f64> =
         (0..plant.bolus_count()).map(|i| plant.bolus_z_of(i) - start.bolus_z_of(i)).collect();
     if args.json {
-        let report = serde_json::json!({
+        let mut report = serde_json::json!({
             "policy": policy.to_string(),
             "final_dz": summary.final_dz,
             "bolus_dz": bolus_dz,
@@ -357,6 +357,14 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
             "motility": motility,
             "scene": scene,
         });
+        if let Some(units) = &scene.units {
+            report["si"] = serde_json::json!({
+                "final_dz_m": summary.final_dz * units.length,
+                "bolus_dz_m": bolus_dz.iter().map(|dz| dz * units.length).collect::<Vec<_>>(),
+                "episode_time_s": f64::from(summary.steps) * scene.dt * units.time,
+                "motility": motility.in_si(units),
+            });
+        }
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         println!("policy            {policy}");
@@ -378,6 +386,11 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
         println!("start residual    {residual_membrane:.2e} (membrane, max) {residual_bolus:.2e} (bolus)");
         println!("step check        {}", start.step_check());
         println!("motility          {motility}");
+        if let Some(units) = &scene.units {
+            let time = f64::from(summary.steps) * scene.dt * units.time;
+            println!("in SI             final_dz {:.4} m over {time:.3} s", summary.final_dz * units.length);
+            println!("motility (SI)     {} (m/s, s, Pa)", motility.in_si(units));
+        }
         println!(
             "wall time         {:.3} ms per episode ({} run(s)), setup {:.3} ms",
             episode_seconds * 1e3,
