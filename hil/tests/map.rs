@@ -41,21 +41,25 @@ fn truth() -> Truth {
     Truth { contracting, bolus, frame: Frame::of(&record), rings }
 }
 
-/// `simulate --map`'s file of the same episode.
-fn svg() -> Vec<u8> {
+/// `simulate --map`'s file of the same episode (of a scene changed by `extra` flags).
+fn svg(extra: &[&str]) -> Vec<u8> {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("map.svg");
     let steps = format!("steps={STEPS}");
     let args = ["simulate", "--set", &steps, "--policy", "human", "--map", path.to_str().unwrap()];
-    let out = Command::cargo_bin("peristalsis").unwrap().args(args).output().unwrap();
+    let out = Command::cargo_bin("peristalsis").unwrap().args(args).args(extra).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     std::fs::read(&path).unwrap()
 }
 
 /// `simulate --map` of the same episode, rendered: width, height, RGBA.
 fn rendered() -> (u32, u32, Vec<u8>) {
-    let svg = svg();
-    let tree = resvg::usvg::Tree::from_data(&svg, &Default::default(), &Default::default()).unwrap();
+    render(&svg(&[]))
+}
+
+/// An SVG's pixels: width, height, RGBA.
+fn render(svg: &[u8]) -> (u32, u32, Vec<u8>) {
+    let tree = resvg::usvg::Tree::from_data(svg, &Default::default(), &Default::default()).unwrap();
     let size = tree.size().to_int_size();
     let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height()).unwrap();
     resvg::render(&tree, Default::default(), &mut pixmap.as_mut());
@@ -166,7 +170,7 @@ fn the_colour_bar_spans_the_cells_rows_and_every_label_shows() {
     assert!(picture.near((x, bar.3 - 2), lightest, 4), "no lightest colour at the bar's bottom");
     assert!(picture.near((x, bar.1 - 3), white, 2) && picture.near((x, bar.3 + 3), white, 2));
     // Every text's baseline lies inside the picture, with room for its descent.
-    let svg = String::from_utf8(svg()).unwrap();
+    let svg = String::from_utf8(svg(&[])).unwrap();
     let mut texts = 0;
     for tag in svg.split("<text").skip(1) {
         let y = tag.split(" y=\"").nth(1).and_then(|r| r.split('"').next()).unwrap();
@@ -175,4 +179,33 @@ fn the_colour_bar_spans_the_cells_rows_and_every_label_shows() {
         texts += 1;
     }
     assert!(texts > 10, "{texts} labels");
+}
+
+/// A faulty ring's row is framed in black, top and bottom edge across the
+/// whole episode, and the title names the fault; a healthy ring's edge is not.
+#[test]
+fn a_faulty_rings_row_is_framed_and_named() {
+    let faults = r#"faults=[{ ring = 15, neuron = "stuck" }, { ring = 4, muscle = 0.5 }]"#;
+    let svg = svg(&["--set", faults]);
+    let text = String::from_utf8_lossy(&svg);
+    assert!(text.contains("faults (black frames): ring 15 neuron"), "the title names the faults");
+    assert!(text.contains("ring 4 muscle 0.5"));
+    let (width, height, rgba) = render(&svg);
+    let picture = Picture { width, height, rgba };
+    let scene = Scene::default().with_overrides(&[&format!("steps={STEPS}"), faults]).unwrap();
+    let record = EpisodeRecord::new(&Oesophagus::new(&scene).unwrap());
+    let truth = Truth { frame: Frame::of(&record), ..truth() };
+    let black = RGBColor(0, 0, 0);
+    // Within two pixels of the edge: the 3-px stroke is centred on it (the load's lightest
+    // blues, where these frames lie, are ~700 away from black).
+    let dark = |x: i32, ring: f64| (-2..=2).any(|dy| picture.near((x, truth.y(ring) + dy), black, 150));
+    for step in [3.0, 12.5, 20.0, 31.0, 38.0] {
+        let x = truth.x(step);
+        for edge in [15.0, 16.0, 4.0, 5.0] {
+            assert!(dark(x, edge), "no black edge of ring {} at step {step}", edge as i32);
+        }
+        for edge in [8.0, 11.0, 18.0] {
+            assert!(!dark(x, edge), "a black edge at healthy ring boundary {edge} at step {step}");
+        }
+    }
 }

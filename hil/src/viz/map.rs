@@ -37,8 +37,13 @@ pub struct Frame {
     pub bar: (i32, i32, i32, i32),
 }
 
+/// The colour of a faulty ring's frame.
+pub const FAULTY: RGBColor = RGBColor(0, 0, 0);
+
 const WIDTH: u32 = 1200;
 const TITLE: u32 = 50;
+/// A title line's height (a faulty tube's map has a third, naming the faults).
+const TITLE_LINE: u32 = 22;
 const MARGIN: u32 = 10;
 const Y_LABELS: u32 = 60;
 const X_LABELS: u32 = 50;
@@ -53,14 +58,30 @@ impl Frame {
     /// The layout of `record`'s map: rows of 20 px for a short tube, at least 2 px a ring.
     pub fn of(record: &EpisodeRecord) -> Frame {
         let rows = (20 * record.rings as u32).clamp(200, 800).max(2 * record.rings as u32);
-        let height = TITLE + 2 * MARGIN + rows + X_LABELS;
+        let title = title_height(record);
+        let height = title + 2 * MARGIN + rows + X_LABELS;
         let left = (MARGIN + Y_LABELS) as i32;
-        let (top, bottom) = ((TITLE + MARGIN) as i32, (TITLE + MARGIN + rows) as i32);
+        let (top, bottom) = ((title + MARGIN) as i32, (title + MARGIN + rows) as i32);
         let column = WIDTH - BAR;
         let bar =
             ((column + SCALE_LEFT + Y_LABELS) as i32, top, (column + SCALE_COLUMN - MARGIN) as i32, bottom);
         Frame { width: WIDTH, height, area: (left, top, (column - MARGIN) as i32, bottom), bar }
     }
+}
+
+/// The title's height: two lines, and a third naming a faulty tube's faults.
+fn title_height(record: &EpisodeRecord) -> u32 {
+    if record.faults.is_empty() {
+        TITLE
+    } else {
+        TITLE + TITLE_LINE
+    }
+}
+
+/// The faults, as the title names them: `ring 11 neuron "silent", ring 12 muscle 0.5`.
+fn faults_line(record: &EpisodeRecord) -> String {
+    let each: Vec<String> = record.faults.iter().map(|f| format!("ring {} {}", f.ring, f.kind())).collect();
+    format!("faults (black frames): {}", each.join(", "))
 }
 
 /// The load scale's colour at `f` in 0..=1.
@@ -89,21 +110,35 @@ pub fn map_svg(path: &Path, record: &EpisodeRecord, policy: &str) -> Result<Stri
     {
         let root = SVGBackend::with_string(&mut svg, (frame.width, frame.height)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(&e))?;
-        let (title, body) = root.split_vertically(TITLE);
+        let (title, body) = root.split_vertically(title_height(record));
         let bolus = if record.bolus_z.first().is_some_and(|b| b.len() > 1) { "boluses" } else { "bolus" };
-        let lines = [
+        let mut lines = vec![
             (format!("Spatiotemporal map, policy {policy}"), 16),
             (format!("colour = wall load (ring's mean outward radial displacement); red band = contracting ring (actuator bit); lines = {bolus} centre"), 12),
         ];
+        if !record.faults.is_empty() {
+            lines.push((faults_line(record), 12));
+        }
         for (n, (text, size)) in lines.iter().enumerate() {
-            let at = (MARGIN as i32, 6 + 22 * n as i32);
+            let at = (MARGIN as i32, 6 + TITLE_LINE as i32 * n as i32);
             title
                 .draw(&Text::new(text.as_str(), at, ("sans-serif", *size).into_font()))
                 .map_err(|e| err(&e))?;
         }
         let (main, bar) = body.split_horizontally(WIDTH - BAR);
         let steps = record.steps().max(1);
-        let t_end = steps as f64 * record.dt;
+        // Time in seconds when the scene says what a reduced unit is.
+        let (step, time_axis) = match &record.units {
+            Some(u) => {
+                (record.dt * u.time, format!("time (s; one control step = {:.4} s)", record.dt * u.time))
+            }
+            None => (record.dt, format!("time (reduced time units; one control step = dt = {})", record.dt)),
+        };
+        let ring_axis = match &record.units {
+            Some(u) => format!("ring index (ring spacing {:.2} cm)", record.spacing * u.length * 100.0),
+            None => "ring index (z / ring spacing)".to_string(),
+        };
+        let t_end = steps as f64 * step;
         let rings = record.rings.max(1) as f64;
         let mut chart = ChartBuilder::on(&main)
             .margin(MARGIN)
@@ -114,15 +149,15 @@ pub fn map_svg(path: &Path, record: &EpisodeRecord, policy: &str) -> Result<Stri
         chart
             .configure_mesh()
             .disable_mesh()
-            .x_desc(format!("time (reduced time units; one control step = dt = {})", record.dt))
-            .y_desc("ring index (z / ring spacing)")
+            .x_desc(time_axis)
+            .y_desc(ring_axis)
             .draw()
             .map_err(|e| err(&e))?;
         let (lo, hi) = load_range(record);
         let level = |v: f64| ((v - lo) / (hi - lo) * LEVELS).round();
         let cell = |k: usize, from: usize, to: usize, inset: f64| {
             let y = k as f64;
-            ((from as f64 * record.dt, y + inset), (to as f64 * record.dt, y + 1.0 - inset))
+            ((from as f64 * step, y + inset), (to as f64 * step, y + 1.0 - inset))
         };
         for k in 0..record.rings {
             let levels: Vec<f64> = record.load.iter().map(|l| level(l[k])).collect();
@@ -145,6 +180,15 @@ pub fn map_svg(path: &Path, record: &EpisodeRecord, policy: &str) -> Result<Stri
                 }))
                 .map_err(|e| err(&e))?;
         }
+        // A faulty ring's row framed above and below, over the load and the band (so a silent or
+        // stuck neuron shows): filled bars 3 px high (the SVG backend strokes rectangles 1 px wide).
+        let (_, top, _, bottom) = Frame::of(record).area;
+        let half = 1.5 * rings / f64::from((bottom - top).max(1));
+        let framed = record.faults.iter().map(|f| f.ring as usize).filter(|&k| k < record.rings);
+        let edges = framed.flat_map(|k| [k as f64, k as f64 + 1.0]);
+        chart
+            .draw_series(edges.map(|y| Rectangle::new([(0.0, y - half), (t_end, y + half)], FAULTY.filled())))
+            .map_err(|e| err(&e))?;
         let count = record.bolus_z.first().map_or(0, Vec::len);
         for i in 0..count {
             let colour = BOLUS_COLOURS[i % BOLUS_COLOURS.len()];
@@ -152,7 +196,7 @@ pub fn map_svg(path: &Path, record: &EpisodeRecord, policy: &str) -> Result<Stri
                 .bolus_z
                 .iter()
                 .enumerate()
-                .map(|(s, z)| (s as f64 * record.dt, z[i].rem_euclid(record.length) / record.spacing))
+                .map(|(s, z)| (s as f64 * step, z[i].rem_euclid(record.length) / record.spacing))
                 .collect();
             // Broken where the bolus wraps around the periodic tube.
             let segments = runs(&points, |a, b| (a.1 - b.1).abs() < 0.5 * rings);
