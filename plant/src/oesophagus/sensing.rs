@@ -138,7 +138,9 @@ impl Oesophagus {
             // A faulty tube measures every ring: a pinned reading breaks the bounds' pruning.
             let (threshold, sensor, sensing) =
                 (self.scene.sensor_threshold, self.scene.sensor, self.scene.sensing);
-            *word = sensor_word(&self.ring_displacements(), threshold, sensor, sensing, &self.neurons);
+            let mut readings = self.ring_displacements();
+            self.neurons.pin(&mut readings);
+            *word = sensor_word(&readings, threshold, sensor, sensing, &NeuronFaults::NONE);
             return;
         }
         word.clear();
