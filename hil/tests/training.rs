@@ -283,3 +283,34 @@ fn a_table_that_does_not_fit_is_a_clear_error() {
         .unwrap();
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("not a q_table.json"));
 }
+
+/// A family's fault draws reach training, its test set and the table's
+/// provenance: every path that rebuilds the family (the learner's sensor,
+/// `--set`) keeps them, so the faulty family's human window is not the
+/// healthy one's on the same starts.
+#[test]
+fn a_faulty_family_trains_and_tests_with_its_faults() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let faulty = format!("{root}/../plant/scenes/faulty.toml");
+    let run = |scene: &[&str], dir: &Path| {
+        let out = peristalsis()
+            .args(["train", "--episodes", "20", "--json", "--out", dir.to_str().unwrap()])
+            .args(scene)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        json(&out.stdout)
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let sick = run(&["--scene", &faulty, "--set", "k_s=100"], &tmp.path().join("sick"));
+    let healthy = run(&[], &tmp.path().join("healthy"));
+    assert_ne!(
+        sick["test"]["shipped"]["human_mean_dz"], healthy["test"]["shipped"]["human_mean_dz"],
+        "the faults reach the test set"
+    );
+    assert!(sick["test"]["shipped"]["human_mean_dz"].is_f64());
+    let table = TableFile::read(&tmp.path().join("sick/q_table.json")).unwrap();
+    let provenance = table.provenance.unwrap();
+    assert_eq!(provenance.faults.len(), 2, "the provenance keeps the fault draws");
+    assert_eq!(provenance.family().unwrap().fault_draws(), provenance.faults.as_slice());
+}

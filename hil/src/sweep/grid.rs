@@ -342,5 +342,7 @@ fn point_family(
     } else if !has_ranges && !keys.iter().any(|k| k == "bolus_z0") {
         ranges = vec![("bolus_z0", 0.0, scene.length)];
     }
-    Family::new(scene, &ranges).map_err(|cause| SweepError::Cell { cell: cell(), cause })
+    Family::new(scene, &ranges)
+        .and_then(|family| family.with_faults(base.fault_draws().to_vec()))
+        .map_err(|cause| SweepError::Cell { cell: cell(), cause })
 }

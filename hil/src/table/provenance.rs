@@ -2,7 +2,7 @@
 //! in `q_table.json` so a later run can say whether a scene lies in what
 //! the table was trained on.
 
-use plant::{Family, Scene};
+use plant::{Family, FaultDraw, Scene};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -13,6 +13,9 @@ pub struct Provenance {
     pub scene: Scene,
     /// The family's uniform ranges, key -> [lo, hi] (empty: the one scene).
     pub family: BTreeMap<String, [f64; 2]>,
+    /// The faults the family drew per episode (none: left out, as in older tables).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<FaultDraw>,
     /// The `hil` crate version that trained it.
     pub crate_version: String,
     /// The git commit it was built from (`-dirty` with uncommitted changes; "unknown" outside git).
@@ -25,6 +28,7 @@ impl Provenance {
         Provenance {
             scene: family.base().clone(),
             family: family.ranges().iter().map(|r| (r.key.to_string(), [r.lo, r.hi])).collect(),
+            faults: family.fault_draws().to_vec(),
             crate_version: env!("CARGO_PKG_VERSION").to_string(),
             git_commit: env!("PERISTALSIS_GIT_COMMIT").to_string(),
         }
@@ -34,7 +38,7 @@ impl Provenance {
     pub fn family(&self) -> Result<Family, plant::SceneError> {
         let ranges: Vec<(&str, f64, f64)> =
             self.family.iter().map(|(k, [lo, hi])| (k.as_str(), *lo, *hi)).collect();
-        Family::new(self.scene.clone(), &ranges)
+        Family::new(self.scene.clone(), &ranges)?.with_faults(self.faults.clone())
     }
 
     /// Whether `scene` lies in the trained family: every key equal to the

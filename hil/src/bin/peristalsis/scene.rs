@@ -55,7 +55,7 @@ pub fn family(file: Option<&Path>, set: &[String], fixed_start: bool) -> Result<
     } else if !has_ranges {
         ranges = vec![("bolus_z0", 0.0, base.length)];
     }
-    Ok(Family::new(base, &ranges)?)
+    Ok(Family::new(base, &ranges)?.with_faults(family.fault_draws().to_vec())?)
 }
 
 /// The scene a command on a trained table runs on: `file` if given, else the

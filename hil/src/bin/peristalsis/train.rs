@@ -282,9 +282,10 @@ fn describe(family: &plant::Family) -> String {
     if family.ranges().is_empty() {
         return format!("one scene (bolus_z0 = {})", family.base().bolus_z0);
     }
-    let ranges: Vec<String> =
-        family.ranges().iter().map(|r| format!("{} in [{}, {}]", r.key, r.lo, r.hi)).collect();
-    format!("drawn per episode: {}", ranges.join(", "))
+    let ranges = family.ranges().iter().map(|r| format!("{} in [{}, {}]", r.key, r.lo, r.hi));
+    let faults =
+        family.fault_draws().iter().map(|d| format!("{} on a ring in {:?}", d.at(d.ring[0]).kind(), d.ring));
+    format!("drawn per episode: {}", ranges.chain(faults).collect::<Vec<_>>().join(", "))
 }
 
 pub fn verify(args: VerifyArgs) -> Result<()> {
@@ -309,7 +310,7 @@ pub fn verify(args: VerifyArgs) -> Result<()> {
                         })
                         .map(|r| (r.key, r.lo, r.hi))
                         .collect();
-                    plant::Family::new(base, &ranges)?
+                    plant::Family::new(base, &ranges)?.with_faults(trained.fault_draws().to_vec())?
                 }
                 _ => crate::scene::family(args.scene.scene.as_deref(), &args.scene.set, true)?,
             };

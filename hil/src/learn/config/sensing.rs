@@ -40,7 +40,12 @@ impl Config {
             return Ok(family.clone());
         }
         let ranges: Vec<(&str, f64, f64)> = family.ranges().iter().map(|r| (r.key, r.lo, r.hi)).collect();
-        Ok(if family.is_fixed() { Family::fixed(base) } else { Family::new(base, &ranges)? })
+        let draws = family.fault_draws().to_vec();
+        Ok(if family.is_fixed() && draws.is_empty() {
+            Family::fixed(base)
+        } else {
+            Family::new(base, &ranges)?.with_faults(draws)?
+        })
     }
 
     /// `scene` with the sensor this configuration's state reads (a state of the one-bit word leaves
