@@ -11,6 +11,7 @@ pub mod driver;
 pub mod eval;
 pub mod files;
 pub mod pair;
+pub mod stats;
 pub mod study;
 pub mod tables;
 mod training;

@@ -1,0 +1,80 @@
+//! The robustness study of issue 23 (docs/learning.md, "A sick oesophagus"):
+//! tables scored on held-out test sets of a faulty family, one set per
+//! fault kind, against the human window on the same episodes.
+//!
+//! usage: cargo run --release -p hil --example robustness -- FAMILY.toml NAME=DIR...
+//! FAMILY.toml draws faults per episode (plant/scenes/faulty.toml: one silent
+//! neuron and one ring at half force). The test sets are drawn from the test
+//! seed (64 episodes each, the sensor each table's state reads), from the
+//! family with its fault draws as they are ("both") and with each draw alone
+//! ("silent", "weak"); nothing trained or chose anything on them. Each DIR
+//! holds `seed-*/q_table.json` (a `train --seeds N` output). Per name and
+//! set: the IQM over seeds of the test ratio with its 95% bootstrap interval,
+//! how many seeds propel from every test start, the propelled share's range
+//! and the worst episode; the human window's share beside it.
+
+use anyhow::{Context, Result};
+use hil::learn::{eval, stats};
+use hil::table::TableFile;
+use plant::{Family, FaultDraw};
+use std::path::{Path, PathBuf};
+
+fn seed_tables(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut found: Vec<(u64, PathBuf)> = std::fs::read_dir(dir)
+        .with_context(|| dir.display().to_string())?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter_map(|p| {
+            let seed = p.file_name()?.to_str()?.strip_prefix("seed-")?.parse().ok()?;
+            Some((seed, p.join("q_table.json")))
+        })
+        .filter(|(_, p)| p.exists())
+        .collect();
+    found.sort();
+    Ok(found.into_iter().map(|(_, p)| p).collect())
+}
+
+fn main() -> Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let usage = "usage: robustness FAMILY.toml NAME=DIR...";
+    let family = Family::from_file(Path::new(args.first().context(usage)?))?;
+    let draws = family.fault_draws().to_vec();
+    let only = |keep: fn(&FaultDraw) -> bool| -> Result<Family> {
+        Ok(family.clone().with_faults(draws.iter().filter(|d| keep(d)).cloned().collect())?)
+    };
+    let sets = [
+        ("silent", only(|d| d.neuron.is_some())?),
+        ("weak", only(|d| d.muscle.is_some())?),
+        ("both", family.clone()),
+    ];
+    println!("| tables | test set | IQM ratio [95% CI] | seeds propelling from every start | propelled share (min-max) | worst dz | human propelled |");
+    println!("|---|---|---|---|---|---|---|");
+    for named in args.get(1..).unwrap_or_default() {
+        let (name, dir) = named.split_once('=').context(usage)?;
+        let paths = seed_tables(Path::new(dir))?;
+        let files: Vec<TableFile> = paths.iter().map(|p| TableFile::read(p)).collect::<Result<_, _>>()?;
+        for (kind, set_family) in &sets {
+            let (mut ratios, mut shares, mut every, mut worst, mut human) =
+                (vec![], vec![], 0, f64::INFINITY, 0.0);
+            for file in &files {
+                let tables = file.load_tables(set_family.base().rings)?;
+                let set = file.config.episode_set(set_family, eval::TEST_SEED, 64)?;
+                let score = set.score_of(&tables)?;
+                ratios.push(score.ratio);
+                shares.push(score.propelled_share);
+                every += usize::from(score.propelled_share == 1.0);
+                worst = worst.min(score.worst_dz);
+                human = score.human_propelled_share;
+            }
+            let iqm = stats::iqm(&ratios).unwrap_or(f64::NAN);
+            let (lo, hi) = stats::iqm_interval(&ratios, 2000).unwrap_or((f64::NAN, f64::NAN));
+            let (smin, smax) =
+                shares.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &s| (a.min(s), b.max(s)));
+            println!(
+                "| {name} ({} seeds) | {kind} | {iqm:.3} [{lo:.3}, {hi:.3}] | {every}/{} | {smin:.3}-{smax:.3} | {worst:.2} | {human:.3} |",
+                files.len(),
+                files.len()
+            );
+        }
+    }
+    Ok(())
+}
