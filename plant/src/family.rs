@@ -158,9 +158,9 @@ impl Family {
         &self.ranges
     }
 
-    /// Whether every draw is the base scene.
+    /// Whether every draw is the base scene (a fault draw adds to it, even on a fixed ring).
     pub fn is_fixed(&self) -> bool {
-        self.ranges.iter().all(|r| r.lo == r.hi) && self.faults.iter().all(|d| d.ring[0] == d.ring[1])
+        self.ranges.iter().all(|r| r.lo == r.hi) && self.faults.is_empty()
     }
 
     /// One scene: each range in file order takes one `u64` from `rng`, so

@@ -183,6 +183,9 @@ fn bad_drawn_faults_name_the_entry_and_the_range() {
     let apart = "faults = [{ ring = 12, neuron = \"stuck\" }]\n[family]\n\
                  faults = [{ ring = [0, 9], neuron = \"silent\" }]";
     let family = Family::from_toml_str(apart).unwrap();
+    let one_ring = Family::from_toml_str("[family]\nfaults = [{ ring = [3, 3], muscle = 0.5 }]").unwrap();
+    assert!(!one_ring.is_fixed(), "a draw on one ring still adds its fault to the base");
+    assert_eq!(draws(&one_ring, 1, 1)[0].faults[0].ring, 3);
     for scene in draws(&family, 1, 50) {
         assert_eq!(scene.faults.len(), 2);
         assert!(scene.faults[1].ring <= 9);

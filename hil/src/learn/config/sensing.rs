@@ -41,7 +41,7 @@ impl Config {
         }
         let ranges: Vec<(&str, f64, f64)> = family.ranges().iter().map(|r| (r.key, r.lo, r.hi)).collect();
         let draws = family.fault_draws().to_vec();
-        Ok(if family.is_fixed() && draws.is_empty() {
+        Ok(if family.is_fixed() {
             Family::fixed(base)
         } else {
             Family::new(base, &ranges)?.with_faults(draws)?
