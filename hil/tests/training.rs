@@ -170,6 +170,11 @@ fn seed_study_through_the_cli() {
     let mut ratios: Vec<f64> = seeds.iter().map(|s| s["ratio"].as_f64().unwrap()).collect();
     ratios.sort_by(f64::total_cmp);
     assert_eq!(study["median"].as_f64().unwrap(), ratios[1]);
+    // Three seeds: floor(3 / 4) = 0 dropped each side, the IQM is their mean, inside its interval.
+    let iqm = study["iqm"].as_f64().unwrap();
+    assert!((iqm - ratios.iter().sum::<f64>() / 3.0).abs() < 1e-12);
+    let (lo, hi) = (study["iqm_interval"][0].as_f64().unwrap(), study["iqm_interval"][1].as_f64().unwrap());
+    assert!(ratios[0] <= lo && lo <= iqm && iqm <= hi && hi <= ratios[2], "[{lo}, {hi}] around {iqm}");
     assert_eq!(study["config"]["name"], "paper");
     for file in [
         "seed_study.json",
@@ -182,6 +187,7 @@ fn seed_study_through_the_cli() {
     }
     let md = std::fs::read_to_string(dir.path().join("seed_study.md")).unwrap();
     assert!(md.contains("| seed | test ratio | mean dz | worst dz | propelled |") && md.contains("median"));
+    assert!(md.contains("IQM ") && md.contains("95% bootstrap interval over seeds"));
     // A study's seed is the same run as training that seed alone.
     let one = tempfile::tempdir().unwrap();
     let out = peristalsis()

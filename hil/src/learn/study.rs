@@ -75,6 +75,9 @@ pub struct SeedRow {
     pub policy: std::collections::BTreeMap<String, String>,
 }
 
+/// Bootstrap resamples of the seeds for the IQM's interval.
+const BOOTSTRAP_RESAMPLES: usize = 2000;
+
 /// The study's statistics.
 #[derive(Clone, Debug, Serialize)]
 pub struct Study {
@@ -88,6 +91,10 @@ pub struct Study {
     pub test_episodes: usize,
     /// One row per seed.
     pub seeds: Vec<SeedRow>,
+    /// Interquartile mean of the ratios over the seeds ([`super::stats::iqm`]).
+    pub iqm: f64,
+    /// Its 95% percentile bootstrap interval over the seeds, [lo, hi] ([`super::stats::iqm_interval`]).
+    pub iqm_interval: [f64; 2],
     /// Median ratio.
     pub median: f64,
     /// Smallest ratio.
@@ -178,6 +185,9 @@ impl Study {
                     policy: r.tables.window_policy(),
                 })
                 .collect(),
+            iqm: super::stats::iqm(&ratios).unwrap_or(f64::NAN),
+            iqm_interval: super::stats::iqm_interval(&ratios, BOOTSTRAP_RESAMPLES)
+                .map_or([f64::NAN; 2], |(lo, hi)| [lo, hi]),
             median: quantile(&ratios, 0.5),
             min: ratios.first().copied().unwrap_or(f64::NAN),
             max: ratios.last().copied().unwrap_or(f64::NAN),
@@ -230,9 +240,12 @@ impl Study {
             );
         }
         out += &format!(
-            "\nmedian {:.4}, min {:.4}, max {:.4}, IQR {:.4}; {} of {} seeds >= 0.95, {} >= 1.00; \
+            "\nIQM {:.4} (95% bootstrap interval over seeds {:.4} - {:.4}); median {:.4}, min {:.4}, max {:.4}, IQR {:.4}; {} of {} seeds >= 0.95, {} >= 1.00; \
              {} propel from every test episode\n\n\
              {:.0} episodes/s per core, {:.1} s wall on {} threads\n",
+            self.iqm,
+            self.iqm_interval[0],
+            self.iqm_interval[1],
             self.median,
             self.min,
             self.max,
