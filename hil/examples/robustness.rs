@@ -7,7 +7,8 @@
 //! neuron and one ring at half force). The test sets are drawn from the test
 //! seed (64 episodes each, the sensor each table's state reads), from the
 //! family with its fault draws as they are ("both") and with each draw alone
-//! ("silent", "weak"); nothing trained or chose anything on them. Each DIR
+//! ("silent", "weak"), with the `sensing` each table was trained with;
+//! nothing trained or chose anything on them. Each DIR
 //! holds `seed-*/q_table.json` (a `train --seeds N` output). Per name and
 //! set: the IQM over seeds of the test ratio with its 95% bootstrap interval,
 //! how many seeds propel from every test start, the propelled share's range
@@ -16,7 +17,7 @@
 use anyhow::{Context, Result};
 use hil::learn::{eval, stats};
 use hil::table::TableFile;
-use plant::{Family, FaultDraw};
+use plant::{Family, FaultDraw, Scene};
 use std::path::{Path, PathBuf};
 
 fn seed_tables(dir: &Path) -> Result<Vec<PathBuf>> {
@@ -31,6 +32,20 @@ fn seed_tables(dir: &Path) -> Result<Vec<PathBuf>> {
         .collect();
     found.sort();
     Ok(found.into_iter().map(|(_, p)| p).collect())
+}
+
+/// `family` with the `sensing` the table was trained with (its provenance's scene): a table
+/// trained with `--set sensing=threshold` reads the episodes as it learned to.
+fn sensed_as_trained(family: &Family, file: &TableFile) -> Result<Family> {
+    let Some(trained) = file.provenance.as_ref().map(|p| p.scene.sensing) else {
+        return Ok(family.clone());
+    };
+    if trained == family.base().sensing {
+        return Ok(family.clone());
+    }
+    let base = Scene { sensing: trained, ..family.base().clone() };
+    let ranges: Vec<(&str, f64, f64)> = family.ranges().iter().map(|r| (r.key, r.lo, r.hi)).collect();
+    Ok(Family::new(base, &ranges)?.with_faults(family.fault_draws().to_vec())?)
 }
 
 fn main() -> Result<()> {
@@ -57,7 +72,8 @@ fn main() -> Result<()> {
                 (vec![], vec![], 0, f64::INFINITY, 0.0);
             for file in &files {
                 let tables = file.load_tables(set_family.base().rings)?;
-                let set = file.config.episode_set(set_family, eval::TEST_SEED, 64)?;
+                let set =
+                    file.config.episode_set(&sensed_as_trained(set_family, file)?, eval::TEST_SEED, 64)?;
                 let score = set.score_of(&tables)?;
                 ratios.push(score.ratio);
                 shares.push(score.propelled_share);
