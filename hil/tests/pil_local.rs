@@ -110,18 +110,9 @@ fn a_table_of_the_other_topology_is_refused_by_the_firmware() {
     // The central reference table asked of the local build, and the local table of the central one.
     let central = root().join("hil/firmware/table/q_table.json").display().to_string();
     for (table, firmware) in [(central, elf("fw-greedy-local")), (local_table(), elf("fw-greedy"))] {
-        // Known race (noted for issue 25): now and then the refusal is lost and the host sees
-        // "no reply: the firmware ... exited (exit status: 0)" (once in four CI runs on
-        // 2026-12-24). Up to three tries, so the test checks the refusal, not the race.
-        let mut err = String::new();
-        for _ in 0..3 {
-            let out = pil(&["--table", &table, "--firmware", &firmware, "--episodes", "1", "--no-cost"]);
-            assert!(!out.status.success(), "{table} on {firmware} must be refused");
-            err = String::from_utf8_lossy(&out.stderr).into_owned();
-            if !(err.contains("no reply") && err.contains("exited (exit status: 0)")) {
-                break;
-            }
-        }
+        let out = pil(&["--table", &table, "--firmware", &firmware, "--episodes", "1", "--no-cost"]);
+        assert!(!out.status.success(), "{table} on {firmware} must be refused");
+        let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains("does not fit"), "{table} on {firmware}: {err}");
     }
 }
