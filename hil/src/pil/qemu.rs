@@ -171,9 +171,7 @@ impl QemuRun {
             .stdout(stdout)
             .stderr(stderr);
         let mut child = cmd.spawn().map_err(|cause| QemuError::Start { qemu: qemu.into(), cause })?;
-        // The firmware opens h2f for reading, then f2h for writing. Opening
-        // h2f without blocking until QEMU has it open tells a dead QEMU from
-        // a slow one; then it is reopened blocking.
+        // The firmware opens h2f for reading, then f2h for writing.
         let rx_path = f2h.clone();
         let (open_tx, open_rx) = mpsc::channel();
         std::thread::spawn(move || {
@@ -185,12 +183,7 @@ impl QemuRun {
         // still seen at once (try_wait below).
         let open_timeout = timeout.max(LINK_OPEN_TIMEOUT);
         let deadline = Instant::now() + open_timeout;
-        loop {
-            use std::os::unix::fs::OpenOptionsExt;
-            const O_NONBLOCK: i32 = 0o4000;
-            if std::fs::OpenOptions::new().write(true).custom_flags(O_NONBLOCK).open(&h2f).is_ok() {
-                break;
-            }
+        let tx = open_requests(&h2f, || {
             if let Ok(Some(status)) = child.try_wait() {
                 let err = plant::capped::read_to_string(&stderr_path, 1 << 20).unwrap_or_default();
                 return Err(QemuError::Exited { status: status.to_string(), stderr: err.trim().into() });
@@ -200,8 +193,8 @@ impl QemuRun {
                 return Err(QemuError::NoLink { firmware: firmware.to_path_buf(), timeout: open_timeout });
             }
             std::thread::sleep(Duration::from_millis(2));
-        }
-        let tx = std::fs::OpenOptions::new().write(true).open(&h2f).map_err(|e| QemuError::io(&h2f, e))?;
+            Ok(())
+        })?;
         let rx_file = match open_rx.recv_timeout(open_timeout) {
             Ok(Ok(f)) => f,
             Ok(Err(e)) => return Err(QemuError::io(&f2h, e)),
@@ -216,8 +209,77 @@ impl QemuRun {
     }
 }
 
+/// Opens the request FIFO for writing once the firmware has it open for
+/// reading, and keeps that very descriptor (made blocking) as the link.
+///
+/// Opening without blocking tells a dead QEMU from a slow one (`wait` runs
+/// between tries and may give up). The descriptor must not be closed and
+/// reopened: the firmware's open returns as soon as a writer appears, and a
+/// read while no writer is open is an end of file, so in the gap the
+/// firmware took its empty reads for the host's close and exited with
+/// success before its first reply (the startup race of issue 25).
+fn open_requests(
+    h2f: &Path,
+    mut wait: impl FnMut() -> Result<(), QemuError>,
+) -> Result<std::fs::File, QemuError> {
+    use std::os::unix::fs::OpenOptionsExt;
+    use std::os::unix::io::AsRawFd;
+    let file = loop {
+        match std::fs::OpenOptions::new().write(true).custom_flags(libc::O_NONBLOCK).open(h2f) {
+            Ok(file) => break file,
+            // No reader yet (ENXIO): the firmware has not opened it.
+            Err(_) => wait()?,
+        }
+    };
+    let fd = file.as_raw_fd();
+    // SAFETY: F_GETFL/F_SETFL on a descriptor this function owns.
+    let blocking = unsafe {
+        let flags = libc::fcntl(fd, libc::F_GETFL);
+        flags >= 0 && libc::fcntl(fd, libc::F_SETFL, flags & !libc::O_NONBLOCK) == 0
+    };
+    if blocking {
+        Ok(file)
+    } else {
+        Err(QemuError::io(h2f, std::io::Error::last_os_error()))
+    }
+}
+
 impl Drop for QemuRun {
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::{Read, Write};
+
+    /// A reader that opens the FIFO as the firmware does and reads at once
+    /// gets the host's first byte, however late the host writes it: it never
+    /// sees an end of file between the host's open and its first write.
+    #[test]
+    fn the_firmware_never_sees_the_request_fifo_closed_at_start() {
+        let dir = run_dir().unwrap();
+        for round in 0..20 {
+            let h2f = dir.join(format!("h2f-{round}"));
+            mkfifo(&h2f).unwrap();
+            let path = h2f.clone();
+            let firmware = std::thread::spawn(move || {
+                let mut input = std::fs::File::open(&path).unwrap();
+                let mut byte = [0u8; 1];
+                input.read(&mut byte).unwrap()
+            });
+            let mut tx = open_requests(&h2f, || {
+                std::thread::sleep(Duration::from_millis(1));
+                Ok(())
+            })
+            .unwrap();
+            // A host slow to send its first frame.
+            std::thread::sleep(Duration::from_millis(20));
+            tx.write_all(b"x").unwrap();
+            assert_eq!(firmware.join().unwrap(), 1, "round {round}: the reader saw the FIFO closed");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

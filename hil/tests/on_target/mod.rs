@@ -10,24 +10,9 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
 }
 
-/// `peristalsis pil ARGS`. A known startup race (noted for issue 25): now and then QEMU's
-/// firmware exits with success before it answers (`no reply: the firmware ... exited (exit
-/// status: 0)`, two in five CI runs on 2026-12-24). Such a run is tried again, up to three
-/// times, so each test checks what it names, not the race; any other failure is returned as is.
+/// `peristalsis pil ARGS`.
 pub fn pil(args: &[&str]) -> std::process::Output {
-    let run = || Command::cargo_bin("peristalsis").unwrap().arg("pil").args(args).output().unwrap();
-    let raced = |out: &std::process::Output| {
-        let err = String::from_utf8_lossy(&out.stderr);
-        !out.status.success() && err.contains("no reply") && err.contains("exited (exit status: 0)")
-    };
-    let mut out = run();
-    for _ in 0..2 {
-        if !raced(&out) {
-            break;
-        }
-        out = run();
-    }
-    out
+    Command::cargo_bin("peristalsis").unwrap().arg("pil").args(args).output().unwrap()
 }
 
 pub fn json(out: &std::process::Output) -> Value {
