@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# firmware-panics.sh - the controller links no panic path into the firmware: disassembles each built
-# fw-greedy and fw-learn and fails if any function of the `controller` crate calls into
-# `core::panicking` (a division by zero, an unwrap, an index, a float-to-fixed conversion that
-# checks NaN by panicking). The support crates' own panic paths (defmt's re-entrance check,
-# semihosting's write) are listed, not failed: they are not the controller's arithmetic.
+# firmware-panics.sh - the QEMU firmware links no panic path at all: fails if any built fw-* ELF has a
+# `core::panicking` symbol (a division by zero, an unwrap, an index, a float-to-fixed conversion that
+# checks NaN by panicking, defmt-semihosting's re-entrance check), naming each function that calls
+# one (disassembled). The firmware's own defmt logger (hil/firmware/src/log.rs) drops a nested frame
+# instead of panicking. The real-board build (feature rtt) is not checked here: it panics on purpose
+# through panic-probe when its boot self-test fails, so that `probe-rs run` exits non-zero.
 #   usage: bash scripts/firmware-panics.sh [TARGET...]   (after scripts/firmware-build.sh)
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -13,6 +14,7 @@ if [ -z "$OBJDUMP" ]; then
   echo "firmware-panics: llvm-objdump not found (Debian: apt-get install llvm)" >&2
   exit 1
 fi
+NM=${OBJDUMP/objdump/nm}
 fail=0
 for t in $TARGETS; do
   for fw in fw-greedy fw-learn fw-greedy-local fw-learn-local; do
@@ -21,17 +23,17 @@ for t in $TARGETS; do
       echo "firmware-panics: $elf not built (bash scripts/firmware-build.sh)" >&2
       exit 1
     fi
-    # Each function that contains a call to core::panicking, by name.
+    # Each function that contains a call to core::panicking, by name, and every panicking symbol.
     callers=$("$OBJDUMP" -d --demangle "$elf" | awk '
       /^[0-9a-f]+ <.*>:$/ { f = $0; sub(/^[0-9a-f]+ </, "", f); sub(/>:$/, "", f) }
       /bl[ \t].*<core::panicking::/ { print f }' | sort -u)
-    own=$(printf '%s\n' "$callers" | grep -E '^<*controller::' || true)
-    others=$(printf '%s\n' "$callers" | grep -vE '^<*controller::' | grep -v '^$' | tr '\n' ';' || true)
-    if [ -n "$own" ]; then
-      echo "firmware-panics: FAIL $t $fw: the controller calls a panic from:"; printf '    %s\n' $own
+    symbols=$("$NM" -C "$elf" | grep -c 'core::panicking' || true)
+    if [ -n "$callers" ] || [ "$symbols" -ne 0 ]; then
+      echo "firmware-panics: FAIL $t $fw: $symbols core::panicking symbols; called from:"
+      printf '%s\n' "$callers" | sed 's/^/    /'
       fail=$((fail + 1))
     else
-      echo "firmware-panics: ok   $t $fw (support crates' panic paths: ${others:-none})"
+      echo "firmware-panics: ok   $t $fw (no core::panicking symbol)"
     fi
   done
 done

@@ -28,7 +28,7 @@ use core::sync::atomic::{compiler_fence, Ordering};
 #[cfg(not(feature = "rtt"))]
 use cortex_m_semihosting::debug;
 #[cfg(not(feature = "rtt"))]
-use defmt_semihosting as _;
+mod log;
 
 #[cfg(feature = "rtt")]
 mod rtt;
