@@ -126,26 +126,28 @@ fn bad_input_is_a_clear_error() {
     assert!(String::from_utf8_lossy(&one_step.stderr).contains("--sweep-steps"));
 }
 
-#[test]
-fn every_single_byte_fault_on_the_firmware_is_applied_once() {
+/// The byte-fault sweep on fw-greedy, damaging the frames that go `way`: each half runs in its own
+/// test, side by side (the sweep mostly waits on reply timeouts).
+fn sweep_on_the_firmware(way: &str, direction: &str) {
     if !firmware_or_skip("fw-greedy") {
         return;
     }
     let t = std::time::Instant::now();
-    let r = json(&pil(&["--fault-sweep", "--json"]));
+    let r = json(&pil(&["--fault-sweep", "--sweep-only", way, "--json"]));
     eprintln!(
-        "fault sweep on fw-greedy: {} cases in {:.1} s, negative control {}",
+        "fault sweep ({way}) on fw-greedy: {} cases in {:.1} s, negative control {}",
         r["cases"],
         t.elapsed().as_secs_f64(),
         r["negative_control"]
     );
     assert_eq!(r["violation_count"], 0, "{}", r["violations"]);
     let rows = r["rows"].as_array().unwrap();
-    assert_eq!(rows.len(), 8, "2 directions x 4 kinds of damage");
+    assert_eq!(rows.len(), 4, "4 kinds of damage, one direction");
     let mut cases = 0;
     for row in rows {
         let n = row["cases"].as_u64().unwrap();
         cases += n;
+        assert_eq!(row["direction"], direction, "{row}");
         assert!(n > 100, "every byte of every frame: {row}");
         assert_eq!(row["mismatches"], 0, "{row}");
         assert_eq!(row["over_one_resend"], 0, "{row}");
@@ -161,4 +163,14 @@ fn every_single_byte_fault_on_the_firmware_is_applied_once() {
         control["doubled_detected"].as_u64().unwrap() >= 1
             && control["skipped_detected"].as_u64().unwrap() >= 1
     );
+}
+
+#[test]
+fn every_single_byte_fault_of_a_request_on_the_firmware_is_applied_once() {
+    sweep_on_the_firmware("requests", "host->controller");
+}
+
+#[test]
+fn every_single_byte_fault_of_a_reply_from_the_firmware_is_applied_once() {
+    sweep_on_the_firmware("replies", "controller->host");
 }

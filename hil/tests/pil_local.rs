@@ -117,8 +117,9 @@ fn a_table_of_the_other_topology_is_refused_by_the_firmware() {
     }
 }
 
-#[test]
-fn every_single_byte_fault_on_the_local_learner_is_applied_once() {
+/// The byte-fault sweep on fw-learn-local, damaging the frames that go `way` (each half its own
+/// test, side by side).
+fn sweep_on_the_local_learner(way: &str) {
     if !firmware_or_skip("fw-learn-local") {
         return;
     }
@@ -126,12 +127,22 @@ fn every_single_byte_fault_on_the_local_learner_is_applied_once() {
     // decision, so the negative controls can see it (the `local` configuration's edge 32 is beyond
     // a short conversation). The full 8-step sweeps are in docs/firmware.md.
     let args = ["--fault-sweep", "--mode", "learn", "--config", "local", "--state", "shared:2,8"];
-    let r = json(&pil(&[&args[..], &["--sweep-steps", "4", "--json"]].concat()));
+    let r = json(&pil(&[&args[..], &["--sweep-steps", "4", "--sweep-only", way, "--json"]].concat()));
     assert_eq!(r["violation_count"], 0, "{}", r["violations"]);
-    assert!(r["cases"].as_u64().unwrap() > 500, "{}", r["cases"]);
+    assert!(r["cases"].as_u64().unwrap() > 250, "{}", r["cases"]);
     let control = &r["negative_control"];
     assert!(
         control["doubled_detected"].as_u64().unwrap() >= 1
             && control["skipped_detected"].as_u64().unwrap() >= 1
     );
+}
+
+#[test]
+fn every_single_byte_fault_of_a_request_on_the_local_learner_is_applied_once() {
+    sweep_on_the_local_learner("requests");
+}
+
+#[test]
+fn every_single_byte_fault_of_a_reply_from_the_local_learner_is_applied_once() {
+    sweep_on_the_local_learner("replies");
 }

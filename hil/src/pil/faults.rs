@@ -46,6 +46,9 @@ pub struct SweepOptions {
     pub steps: usize,
     /// How long the sender waits for a reply before it resends.
     pub timeout: Duration,
+    /// Damage only the frames going this way (`None`: both). The two halves
+    /// share nothing, so they may run side by side (the sweep mostly waits).
+    pub only: Option<Direction>,
 }
 
 /// The ways one byte is damaged.
@@ -86,7 +89,7 @@ impl Damage {
 
 /// Which way the damaged bytes travel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Direction {
+pub enum Direction {
     /// A request, host to controller.
     ToController,
     /// A reply, controller to host.
@@ -396,7 +399,8 @@ pub fn sweep(options: &SweepOptions) -> Result<SweepReport, PilError> {
     let mut violations = Vec::new();
     let mut rows = Vec::new();
     let mut cases = 0;
-    for direction in [Direction::ToController, Direction::ToHost] {
+    let directions = [Direction::ToController, Direction::ToHost];
+    for direction in directions.into_iter().filter(|d| options.only.is_none_or(|only| only == *d)) {
         for damage in DAMAGES {
             let mut row = SweepRow {
                 direction: direction.name(),

@@ -27,7 +27,7 @@ pub mod twin;
 pub use client::{table_fingerprint, Client, WireError};
 pub use cost::{Cost, CostError};
 pub use error::PilError;
-pub use faults::{sweep, SweepOptions, SweepReport};
+pub use faults::{sweep, Direction, SweepOptions, SweepReport};
 pub use inject::{Fault, FaultParseError};
 pub use link::{Link, LinkError};
 pub use qemu::{check_qemu, QemuError};

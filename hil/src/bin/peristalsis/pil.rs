@@ -87,6 +87,10 @@ pub struct PilArgs {
     /// --fault-sweep: control steps of a case (after Setup and Start).
     #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u16).range(2..=64))]
     pub sweep_steps: u16,
+    /// --fault-sweep: damage only the requests (host to controller) or only the replies; both
+    /// by default. The halves can run side by side: the sweep mostly waits on reply timeouts.
+    #[arg(long, value_name = "WAY", value_parser = ["requests", "replies"])]
+    pub sweep_only: Option<String>,
     /// Inject a fault into one step's request: corrupt@STEP | repeat@STEP | skip@STEP.
     #[arg(long, value_name = "KIND@STEP", hide = true)]
     pub fault: Option<Fault>,
@@ -263,6 +267,10 @@ fn fault_sweep(
         rings,
         steps: usize::from(args.sweep_steps),
         timeout,
+        only: args.sweep_only.as_deref().map(|way| match way {
+            "requests" => pil::Direction::ToController,
+            _ => pil::Direction::ToHost,
+        }),
     };
     let report = pil::sweep(&options)?;
     if args.json {
