@@ -96,8 +96,48 @@ fn lammps_plant_matches_the_native_plant() {
     check("window 11000, substeps 4", &sub4, Policy::Window(Window::HUMAN));
 }
 
-/// Three rigid boluses, and one bolus of three bonded beads, on the 20-ring
-/// tube (LAMMPS allows 32 groups: one per ring, and one per bolus).
+/// A hand-written coupling that names each ring by groups (as any deck may) runs the same episode
+/// as the export's rings by atom IDs.
+#[test]
+fn a_coupling_by_ring_groups_equals_one_by_atom_ids() {
+    if !library_or_skip() {
+        return;
+    }
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let start = Oesophagus::new(&Scene::default().with_override("steps=120").unwrap()).unwrap();
+    let dir = scratch_dir("plant-ring-groups");
+    let mut by_ids = lammps::open_export(&start, &dir).unwrap();
+    let ids = episode(&mut by_ids, Policy::Window(Window::HUMAN));
+    drop(by_ids);
+    let mut coupling = lammps::Coupling::read(&dir.join("coupling.toml")).unwrap();
+    for (k, ring) in coupling.ring.iter_mut().enumerate() {
+        coupling.commands.push(format!("group ring_{k} id {}", ring.ids));
+        *ring = lammps::RingGroups {
+            sense: format!("ring_{k}"),
+            contract: format!("ring_{k}"),
+            ids: String::new(),
+        };
+    }
+    let mut by_groups = lammps::LammpsPlant::open(&coupling, Some(&dir.join("log-groups.lammps"))).unwrap();
+    let groups = episode(&mut by_groups, Policy::Window(Window::HUMAN));
+    drop(by_groups);
+    assert_eq!(ids.len(), 121);
+    assert_eq!(ids, groups, "the same sums in the same order: bit for bit");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A tube past LAMMPS's 32 groups: the export couples each ring by its atom IDs, not a group.
+#[test]
+fn lammps_plant_runs_a_tube_past_32_rings() {
+    if !library_or_skip() {
+        return;
+    }
+    let scene = Scene::default().with_override("rings=40").unwrap().with_override("length=16").unwrap();
+    let scene = scene.with_override("steps=150").unwrap();
+    check("40 rings, window 11000", &scene, Policy::Window(Window::HUMAN));
+}
+
+/// Three rigid boluses, and one bolus of three bonded beads, on the 20-ring tube.
 fn bodies_scene(tables: &str) -> Scene {
     Scene::from_toml_str(&format!("steps = 150\n{tables}")).unwrap()
 }

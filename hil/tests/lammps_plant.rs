@@ -75,8 +75,7 @@ fn bolus_dz(v: &Value) -> Vec<f64> {
     v["bolus_dz"].as_array().map_or_else(Vec::new, |a| a.iter().filter_map(Value::as_f64).collect())
 }
 
-/// Three rigid boluses, a bolus of three bonded beads (20 rings: LAMMPS
-/// allows 32 groups, one per ring and one per bolus) and a faulty tube, on 1 and 2 ranks.
+/// Three rigid boluses, a bolus of three bonded beads (20 rings) and a faulty tube, on 1 and 2 ranks.
 #[test]
 fn several_boluses_and_bonded_beads_on_one_and_two_ranks_match_the_native_plant() {
     if !lammps_and_mpi_or_skip() {

@@ -22,10 +22,15 @@
 //! boluses = ["bolus1", "bolus2"]   # several boluses: a group each (optional)
 //! contract = "contract"         # the group fix addforce acts on
 //! force = ["cfx", "cfy", ""]    # atom variables of its force per atom ("" = no component)
-//! [[ring]]
+//! [[ring]]                      # ring 0, then ring 1, ...: each by two groups
 //! sense = "ring_0"
 //! contract = "ring_0"
 //! ```
+//!
+//! or every ring by its atoms' IDs, neuron and muscle alike (`[[ring]]` then `ids = "1:24"`,
+//! LAMMPS's range syntax). A ring named by atom IDs needs no group of its own: LAMMPS allows
+//! 32 groups in all, so a tube of more than about 25 rings must be coupled this way (the
+//! project's export is).
 
 use super::files::ring_ids;
 use crate::scene::Scene;
@@ -33,14 +38,29 @@ use controller::MAX_RINGS;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-/// One ring: its neuron and its muscle.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+/// One ring: its neuron and its muscle, as two groups or as one range of atom IDs.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RingGroups {
     /// The group whose mean outward radial displacement is the ring's neuron.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
     pub sense: String,
     /// The group the ring's contraction acts on.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
     pub contract: String,
+    /// Instead of the two groups: the ring's atoms by ID, `"lo:hi"` or `"id"` (LAMMPS's
+    /// range syntax), its neuron and its muscle alike.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub ids: String,
+}
+
+impl RingGroups {
+    /// The ring's atom IDs `(lo, hi)`, when it is given by IDs and they parse (`lo <= hi`, from 1).
+    pub fn id_range(&self) -> Option<(u64, u64)> {
+        let (lo, hi) = self.ids.split_once(':').unwrap_or((&self.ids, &self.ids));
+        let (lo, hi) = (lo.trim().parse::<u64>().ok()?, hi.trim().parse::<u64>().ok()?);
+        (1 <= lo && lo <= hi).then_some((lo, hi))
+    }
 }
 
 /// A coupling file (see the module docs).
@@ -106,6 +126,12 @@ pub enum FieldError {
     Radius(f64),
     #[error("ring {ring}: {field} = {id:?}, allowed: a LAMMPS group name ([A-Za-z0-9_]+)")]
     RingGroup { ring: usize, field: &'static str, id: String },
+    #[error("ring {ring}: ids = {ids:?}, allowed: \"lo:hi\" or \"id\", atom IDs 1 <= lo <= hi, and then no sense or contract group")]
+    RingIds { ring: usize, ids: String },
+    #[error(
+        "ring {ring}: the rings are given {first} (ring 0) and {this} here, allowed: one form for every ring"
+    )]
+    RingForms { ring: usize, first: &'static str, this: &'static str },
     #[error("{field} = {id:?}, allowed: a LAMMPS group name ([A-Za-z0-9_]+)")]
     Group { field: &'static str, id: String },
     #[error("force ({axis}) = {id:?}, allowed: an atom variable name or \"\"")]
@@ -167,7 +193,18 @@ impl Coupling {
         if !(self.radius.is_finite() && self.radius >= 0.0) {
             return Err(FieldError::Radius(self.radius));
         }
+        let form = |r: &RingGroups| if r.ids.is_empty() { "by groups" } else { "by atom IDs" };
+        let first = form(&self.ring[0]);
         for (k, r) in self.ring.iter().enumerate() {
+            if form(r) != first {
+                return Err(FieldError::RingForms { ring: k, first, this: form(r) });
+            }
+            if !r.ids.is_empty() {
+                if r.id_range().is_none() || !r.sense.is_empty() || !r.contract.is_empty() {
+                    return Err(FieldError::RingIds { ring: k, ids: r.ids.clone() });
+                }
+                continue;
+            }
             for (field, id) in [("sense", &r.sense), ("contract", &r.contract)] {
                 if !valid_id(id) {
                     return Err(FieldError::RingGroup { ring: k, field, id: id.clone() });
@@ -199,15 +236,14 @@ impl Coupling {
     }
 
     /// The coupling of the project's own export of `scene` (deck `in.lammps` of an
-    /// [`Actuation::Window`](super::Actuation::Window) export): one group per ring, by atom IDs.
+    /// [`Actuation::Window`](super::Actuation::Window) export): each ring by its atom IDs, so
+    /// a tube of any length fits LAMMPS's 32 groups.
     pub fn for_export(scene: &Scene) -> Coupling {
         let ring = (0..scene.rings)
-            .map(|k| RingGroups { sense: format!("ring_{k}"), contract: format!("ring_{k}") })
+            .map(|k| RingGroups { ids: ring_ids(scene, k), ..RingGroups::default() })
             .collect();
         // The deck's thermo line (pe, ke) would be computed at every control step's `run`.
-        let quiet = std::iter::once("thermo_style custom step".to_string());
-        let groups = (0..scene.rings).map(|k| format!("group ring_{k} id {}", ring_ids(scene, k)));
-        let commands = quiet.chain(groups).collect();
+        let commands = vec!["thermo_style custom step".to_string()];
         Coupling {
             deck: PathBuf::from("in.lammps"),
             commands,
@@ -246,15 +282,33 @@ mod tests {
         let scene = Scene::default();
         let c = Coupling::for_export(&scene);
         assert_eq!(c.ring.len(), 20);
-        assert_eq!(c.commands[9], "group ring_8 id 193:216");
+        assert_eq!(c.ring[8].ids, "193:216");
+        assert_eq!(c.ring[8].id_range(), Some((193, 216)));
         let back: Coupling = toml::from_str(&c.to_toml()).unwrap();
         assert_eq!(back, c);
         assert!(c.validate().is_ok());
         let bad = Coupling { ring: Vec::new(), ..c.clone() };
         assert!(bad.validate().unwrap_err().to_string().contains(&format!("allowed 1..={MAX_RINGS}")));
         let mut bad = c.clone();
-        bad.ring[3].sense = "ring 3".into();
-        assert!(bad.validate().unwrap_err().to_string().starts_with("ring 3: sense"));
+        bad.ring[3].ids = "9:2".into();
+        assert!(bad.validate().unwrap_err().to_string().starts_with("ring 3: ids = \"9:2\", allowed"));
+        let mut bad = c.clone();
+        bad.ring[4].sense = "ring_4".into();
+        assert!(bad.validate().unwrap_err().to_string().starts_with("ring 4: ids"));
+        let mut groups = c.clone();
+        for (k, r) in groups.ring.iter_mut().enumerate() {
+            *r = RingGroups { sense: format!("ring_{k}"), contract: format!("ring_{k}"), ids: String::new() };
+        }
+        assert!(groups.validate().is_ok());
+        groups.ring[3].sense = "ring 3".into();
+        assert!(groups.validate().unwrap_err().to_string().starts_with("ring 3: sense"));
+        groups.ring[5] = c.ring[5].clone();
+        groups.ring[3].sense = "ring_3".into();
+        assert!(groups
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .starts_with("ring 5: the rings are given by groups"));
         let bad = Coupling { boluses: vec!["b 1".into()], ..c.clone() };
         assert!(bad.validate().unwrap_err().to_string().starts_with("boluses"));
         let bad = Coupling { stuck: vec![20], ..c.clone() };

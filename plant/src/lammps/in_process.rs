@@ -4,12 +4,12 @@
 //! What it does each control step is what `driver.py` does from Python, word by word:
 //!
 //! - **Sense**: one `compute reduce/chunk` sums sqrt(x^2 + y^2) - radius over each ring's sense
-//!   group (chunks numbered from the groups once), divided by the group's atom count; one
+//!   group or atom IDs (chunks numbered once), divided by its atom count; one
 //!   `compute com` of the bolus group (of each group of the coupling's `boluses`, whose mean is
 //!   the plant's position) gives its unwrapped z. Both are global values that LAMMPS reduces
 //!   over all ranks, so under MPI every rank sees the same word and the same reward.
 //! - **Actuate** with the project's zero-order hold: the deck's `fix addforce` acts on the group
-//!   `contract`, redefined as the union of the contracting rings' groups when the word changes.
+//!   `contract`, redefined as the union of the contracting rings' muscles when the word changes.
 //!   The control period then runs as `run substeps pre no post no`, which keeps the force array
 //!   of the last step (tethers and contact keep their values, as in the native plant). Only the
 //!   contraction changes, before the period's first half-kick: that half-kick's share of the
@@ -174,6 +174,7 @@ impl LammpsPlant {
         groups.extend(
             rings
                 .iter()
+                .filter(|r| r.ids.is_empty())
                 .flat_map(|r| [("ring sense", r.sense.as_str()), ("ring contract", r.contract.as_str())]),
         );
         for (field, group) in groups {
@@ -188,13 +189,20 @@ impl LammpsPlant {
         }
         let dt = self.global_f64("dt")?;
         self.dt = dt;
+        // Each atom's chunk: its ring's number from 1 (0: in no ring).
+        let member = |r: &super::coupling::RingGroups| match r.id_range() {
+            Some((lo, hi)) => format!("(id>={lo})*(id<={hi})"),
+            None => format!("gmask({})", r.sense),
+        };
         let chunk: Vec<String> =
-            rings.iter().enumerate().map(|(k, r)| format!("{}*gmask({})", k + 1, r.sense)).collect();
+            rings.iter().enumerate().map(|(k, r)| format!("{}*{}", k + 1, member(r))).collect();
         let mut setup = vec![
             format!("variable {PREFIX}_radial atom sqrt(x*x+y*y)-{:?}", coupling.radius),
             format!("variable {PREFIX}_ring atom {}", chunk.join("+")),
             format!("compute {PREFIX}_rings all chunk/atom v_{PREFIX}_ring nchunk once ids once compress no"),
             format!("compute {PREFIX}_sense all reduce/chunk {PREFIX}_rings sum v_{PREFIX}_radial"),
+            format!("variable {PREFIX}_one atom 1"),
+            format!("compute {PREFIX}_counts all reduce/chunk {PREFIX}_rings sum v_{PREFIX}_one"),
             format!("compute {PREFIX}_bolus {} com", coupling.bolus),
             format!("group {PREFIX}_kick empty"),
         ];
@@ -209,21 +217,9 @@ impl LammpsPlant {
                 }
             }
         }
-        for (k, r) in rings.iter().enumerate() {
-            setup.push(format!("variable {PREFIX}_n{k} equal count({})", r.sense));
-        }
         setup.push(format!("group {} clear", coupling.contract));
         setup.push("run 0 post no".into());
         self.commands(&setup)?;
-        self.counts = (0..rings.len())
-            .map(|k| self.equal_variable(&format!("{PREFIX}_n{k}")))
-            .collect::<Result<_, _>>()?;
-        if let Some(k) = self.counts.iter().position(|&n| n < 1.0) {
-            return Err(invalid(format!(
-                "coupling ring {k}: sense group {:?} holds no atoms",
-                rings[k].sense
-            )));
-        }
         let size = self.compute_ptr(&format!("{PREFIX}_sense"), SIZE_VECTOR)?.cast::<c_int>();
         // SAFETY: LAMMPS returns a pointer to the compute's vector length (an int) or null.
         let size = unsafe { size.as_ref() }.copied().unwrap_or(0);
@@ -232,6 +228,16 @@ impl LammpsPlant {
                 "coupling: the sense groups make {size} chunks, expected one per ring ({}); a sense group must not overlap another",
                 rings.len()
             )));
+        }
+        self.counts = self.compute_vector(&format!("{PREFIX}_counts"), rings.len())?.to_vec();
+        if let Some(k) = self.counts.iter().position(|&n| n < 1.0) {
+            let r = &rings[k];
+            let what = if r.ids.is_empty() {
+                format!("sense group {:?}", r.sense)
+            } else {
+                format!("ids {:?}", r.ids)
+            };
+            return Err(invalid(format!("coupling ring {k}: {what} holds no atoms")));
         }
         if let Some(ring) = self.measure()? {
             return Err(invalid(format!("ring {ring}: the displacement at the start is not finite")));
@@ -257,19 +263,6 @@ impl LammpsPlant {
         let p = unsafe { (self.api.extract_global)(self.handle, c.as_ptr()) }.cast::<f64>();
         // SAFETY: null or a pointer to LAMMPS's double.
         unsafe { p.as_ref() }.copied().ok_or_else(|| invalid(format!("LAMMPS has no global {name}")))
-    }
-
-    fn equal_variable(&self, name: &str) -> Result<f64, LammpsError> {
-        let c = c_string(name)?;
-        // SAFETY: a live handle; for an equal-style variable LAMMPS returns a malloc'ed double.
-        let p = unsafe { (self.api.extract_variable)(self.handle, c.as_ptr(), std::ptr::null()) };
-        // SAFETY: null or a double LAMMPS allocated, which we free once.
-        let value = unsafe { p.cast::<f64>().as_ref() }.copied();
-        if !p.is_null() {
-            // SAFETY: allocated by LAMMPS for the caller to free.
-            unsafe { (self.api.free)(p) };
-        }
-        value.ok_or_else(|| invalid(format!("LAMMPS variable {name} cannot be evaluated")))
     }
 
     fn compute_ptr(&self, name: &str, kind: c_int) -> Result<*mut std::ffi::c_void, LammpsError> {
@@ -341,17 +334,21 @@ impl LammpsPlant {
         Ok(displacements.iter().position(|d| !d.is_finite()))
     }
 
-    /// The union of the contraction groups of `word`'s rings, as group commands on `group`.
+    /// The union of the muscles of `word`'s rings (their groups, or their atom IDs), as group
+    /// commands on `group`.
     fn group_commands(&self, group: &str, word: ActuatorWord, out: &mut Vec<String>) {
         let mut members: Vec<&str> = Vec::new();
         for (k, r) in self.coupling.ring.iter().enumerate() {
-            if word.contracts(k as u32) && !members.contains(&r.contract.as_str()) {
-                members.push(&r.contract);
+            let muscle = if r.ids.is_empty() { r.contract.as_str() } else { r.ids.as_str() };
+            if word.contracts(k as u32) && !members.contains(&muscle) {
+                members.push(muscle);
             }
         }
         out.push(format!("group {group} clear"));
         if !members.is_empty() {
-            out.push(format!("group {group} union {}", members.join(" ")));
+            // Every ring has the same form (Coupling::validate).
+            let how = if self.coupling.ring[0].ids.is_empty() { "union" } else { "id" };
+            out.push(format!("group {group} {how} {}", members.join(" ")));
         }
     }
 

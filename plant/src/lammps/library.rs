@@ -30,9 +30,7 @@ pub(crate) struct Api {
     pub extract_setting: unsafe extern "C" fn(Handle, *const c_char) -> c_int,
     pub extract_global: unsafe extern "C" fn(Handle, *const c_char) -> *mut c_void,
     pub extract_compute: unsafe extern "C" fn(Handle, *const c_char, c_int, c_int) -> *mut c_void,
-    pub extract_variable: unsafe extern "C" fn(Handle, *const c_char, *const c_char) -> *mut c_void,
     pub has_id: unsafe extern "C" fn(Handle, *const c_char, *const c_char) -> c_int,
-    pub free: unsafe extern "C" fn(*mut c_void),
     pub version: unsafe extern "C" fn(Handle) -> c_int,
     /// Kept open for the life of the process: the function pointers above point into it.
     _library: libloading::Library,
@@ -122,9 +120,7 @@ impl Api {
                 extract_setting: *library.get(b"lammps_extract_setting\0")?,
                 extract_global: *library.get(b"lammps_extract_global\0")?,
                 extract_compute: *library.get(b"lammps_extract_compute\0")?,
-                extract_variable: *library.get(b"lammps_extract_variable\0")?,
                 has_id: *library.get(b"lammps_has_id\0")?,
-                free: *library.get(b"lammps_free\0")?,
                 version: *library.get(b"lammps_version\0")?,
                 _library: library,
             })
