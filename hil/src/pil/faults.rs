@@ -272,9 +272,8 @@ fn conversation(options: &SweepOptions) -> Result<Vec<Message>, PilError> {
         // One ring fires for the first 8 steps, or up to the space's first dwell edge if later (its
         // dwell crosses the reference table's edges at 2 and 8, a local table's at 32, so a step
         // applied twice or left out moves a later step's row), then none, then a ring three on
-        // every two steps. On a tube wider than the paper's the rings spread out by rings / 20 and,
-        // past one bus word (32 rings), count from the far end, so the words' top bits are set and
-        // every frame is wide (a word is sent up to its highest ring); up to 32 rings: as ever.
+        // every two steps. On a wider tube the rings spread out by rings / 20 and, past 32 rings,
+        // count from the far end, so every frame is wide (a word goes up to its highest ring).
         let spread = (options.rings / 20).max(1);
         let first = usize::from(space.edges().first().copied().unwrap_or(0).max(8));
         let ring = if i < first { 3 } else { u32::try_from(i / 2 * 3).unwrap_or(0) }.saturating_mul(spread)
