@@ -13,6 +13,10 @@ use controller::rand_core::SeedableRng as _;
 use hil::fuzz::{random_overrides, run_scene_with_substeps, Outcome};
 use std::collections::BTreeMap;
 
+/// The multiples of the chosen substeps a scene that runs to the end with 16 times them is run
+/// with again: the step check is too weak for it if it runs to the end at every one.
+const SCAN: [u32; 8] = [2, 3, 4, 6, 8, 12, 24, 32];
+
 fn main() {
     let arg = |i: usize, default: f64| -> f64 {
         std::env::args().nth(i).map_or(default, |text| {
@@ -28,6 +32,8 @@ fn main() {
     // class -> (scenes, an example)
     let mut classes: BTreeMap<String, (u64, String)> = BTreeMap::new();
     let mut stopped = 0;
+    // The scenes a 16 times finer step runs to the end: the step check is too weak for them.
+    let mut too_weak: Vec<String> = Vec::new();
     for done in 0..scenes {
         let overrides = random_overrides(&mut rng);
         let Some((Outcome::Stopped(cause), chosen, step)) =
@@ -57,6 +63,30 @@ fn main() {
             })
             .collect();
         let class = format!("{cause}: x4 {} / x16 {}", finer[0], finer[1]);
+        if finer[1] == "ran to the end" {
+            // More multiples: a step check too weak runs to the end at every one past the
+            // threshold; a run on the edge of a guard (chaotic) runs at some and stops at others.
+            let scan: Vec<String> = SCAN
+                .into_iter()
+                .map(|k| {
+                    let substeps = chosen.saturating_mul(k).min(plant::MAX_SUBSTEPS);
+                    let mark = match run_scene_with_substeps(&overrides, Some(substeps), max_work * 32.0) {
+                        Some((Outcome::Completed { .. }, _, _)) => "end".to_string(),
+                        Some((Outcome::Stopped(c), _, _)) => c,
+                        Some((other, _, _)) => other.to_string(),
+                        None => "not run".into(),
+                    };
+                    format!("x{k} {mark}")
+                })
+                .collect();
+            let every = scan.iter().all(|s| s.ends_with(" end"));
+            too_weak.push(format!(
+                "{} {cause} at step {step} with {chosen} substeps; {}: `{}`",
+                if every { "step check too weak:" } else { "chaotic (stops at some finer steps):" },
+                scan.join(", "),
+                overrides.join(" ")
+            ));
+        }
         let entry = classes.entry(class).or_insert((0, overrides.join(" ")));
         entry.0 += 1;
         if done % 200 == 199 {
@@ -71,5 +101,14 @@ fn main() {
     println!("| cause: finer x4 / x16 | scenes | example |\n|---|---:|---|");
     for (class, (n, example)) in &classes {
         println!("| {class} | {n} | `{example}` |");
+    }
+    too_weak.sort();
+    println!(
+        "\n{} scenes run to the end with 16 times the substeps; each run again with {}:",
+        too_weak.len(),
+        SCAN.map(|k| format!("x{k}")).join(", ")
+    );
+    for scene in &too_weak {
+        println!("- {scene}");
     }
 }
