@@ -13,9 +13,12 @@ use controller::rand_core::SeedableRng as _;
 use hil::fuzz::{random_overrides, run_scene_with_substeps, Outcome};
 use std::collections::BTreeMap;
 
-/// The multiples of the chosen substeps a scene that runs to the end with 16 times them is run
-/// with again: the step check is too weak for it if it runs to the end at every one.
-const SCAN: [u32; 8] = [2, 3, 4, 6, 8, 12, 24, 32];
+/// The shares of the chosen substeps (numerator, denominator) a scene that runs to the end with 16
+/// times them is run with again: the step check is too weak for it if it stops at the coarser two
+/// and runs to the end at every finer one; otherwise its run is on the edge of a guard (chaotic:
+/// whether it stops does not follow the step).
+const SCAN: [(u32, u32); 10] =
+    [(1, 2), (3, 4), (2, 1), (3, 1), (4, 1), (6, 1), (8, 1), (12, 1), (24, 1), (32, 1)];
 
 fn main() {
     let arg = |i: usize, default: f64| -> f64 {
@@ -66,24 +69,26 @@ fn main() {
         if finer[1] == "ran to the end" {
             // More multiples: a step check too weak runs to the end at every one past the
             // threshold; a run on the edge of a guard (chaotic) runs at some and stops at others.
-            let scan: Vec<String> = SCAN
+            let scan: Vec<(bool, String)> = SCAN
                 .into_iter()
-                .map(|k| {
-                    let substeps = chosen.saturating_mul(k).min(plant::MAX_SUBSTEPS);
-                    let mark = match run_scene_with_substeps(&overrides, Some(substeps), max_work * 32.0) {
-                        Some((Outcome::Completed { .. }, _, _)) => "end".to_string(),
-                        Some((Outcome::Stopped(c), _, _)) => c,
-                        Some((other, _, _)) => other.to_string(),
-                        None => "not run".into(),
-                    };
-                    format!("x{k} {mark}")
+                .map(|(num, den)| {
+                    let substeps = (chosen.saturating_mul(num).div_ceil(den)).clamp(1, plant::MAX_SUBSTEPS);
+                    let (end, mark) =
+                        match run_scene_with_substeps(&overrides, Some(substeps), max_work * 32.0) {
+                            Some((Outcome::Completed { .. }, _, _)) => (true, "end".to_string()),
+                            Some((Outcome::Stopped(c), _, _)) => (false, c),
+                            Some((other, _, _)) => (false, other.to_string()),
+                            None => (false, "not run".into()),
+                        };
+                    (end, format!("{substeps} {mark}"))
                 })
                 .collect();
-            let every = scan.iter().all(|s| s.ends_with(" end"));
+            let weak = scan.iter().enumerate().all(|(i, (end, _))| *end == (SCAN[i].1 == 1));
+            let marks: Vec<&str> = scan.iter().map(|(_, m)| m.as_str()).collect();
             too_weak.push(format!(
-                "{} {cause} at step {step} with {chosen} substeps; {}: `{}`",
-                if every { "step check too weak:" } else { "chaotic (stops at some finer steps):" },
-                scan.join(", "),
+                "{} {cause} at step {step} with {chosen} substeps; with {}: `{}`",
+                if weak { "step check too weak:" } else { "chaotic:" },
+                marks.join(", "),
                 overrides.join(" ")
             ));
         }
@@ -104,9 +109,10 @@ fn main() {
     }
     too_weak.sort();
     println!(
-        "\n{} scenes run to the end with 16 times the substeps; each run again with {}:",
+        "\n{} scenes run to the end with 16 times the substeps; each run again with {} times the substeps \
+         (too weak: stops at the coarser two, runs to the end at every finer one; chaotic: else):",
         too_weak.len(),
-        SCAN.map(|k| format!("x{k}")).join(", ")
+        SCAN.map(|(num, den)| if den == 1 { num.to_string() } else { format!("{num}/{den}") }).join(", ")
     );
     for scene in &too_weak {
         println!("- {scene}");
