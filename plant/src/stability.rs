@@ -2,7 +2,7 @@
 //!
 //! An explicit integrator is stable while omega h stays below a bound
 //! (2 for velocity Verlet on an undamped oscillator), where omega is the
-//! highest frequency the scene can reach. Three things set it:
+//! highest frequency the scene can reach. These things set it:
 //!
 //! - tether springs: omega_t = sqrt(k_s / m);
 //! - Hertz contact: its stiffness dF/d delta = 1.5 k_n sqrt(R_eff) sqrt(delta)
@@ -10,8 +10,24 @@
 //!   can reach: each ring's static balance with the bolus centred on it, the
 //!   contraction's push doubled (a step force overshoots its balance by its
 //!   own size). A membrane particle feels k_s + k_c; the bolus feels the
-//!   contacts of all rings in reach, (n/2) sum k_c per transverse direction,
-//!   and the highest mode of the pair is bounded by the sum of the two;
+//!   contacts of all rings in reach, and the highest mode of the pair is
+//!   bounded by the sum of the two;
+//! - the bolus's stiffness K_b (and the same sums of the dashpots
+//!   c_k = m_eff gamma_n sqrt(R_eff delta_k) its damping) is the larger of
+//!   two directions: across the axis (n/2) sum_k k_c(delta_k) (each contact
+//!   counted whole, an upper bound), and along the axis, where every
+//!   particle of ring k pushes along the contact normal, whose axial share
+//!   is dz_k / r_k (r_k^2 = R^2 + dz_k^2, dz_k the ring's distance from the
+//!   bolus centre): n sum_k k_c(delta_k) dz_k^2 / r_k^2. Then
+//!   omega_b = sqrt(K_b / M). The axial sum is the larger only for a bolus
+//!   several tube radii long, whose contacts lie mostly off its ring plane
+//!   (dz_k > R: up to twice the transverse sum, omega_b up to sqrt 2
+//!   higher; issue 25 item 8: boluses of diameter 17 to 47 in a tube of
+//!   radius 1, heavily damped, needed 10 to 25% more substeps than the
+//!   transverse sum alone chose). For the paper's bolus the largest
+//!   overlaps are near the ring plane and the axial sum is at most 0.54 of
+//!   the transverse one over every shipped scene and family, so their
+//!   steps do not change;
 //! - contact damping shrinks the bound to 2 (sqrt(1 + zeta^2) - zeta);
 //! - the Hertz contact duration t_c = 3.21 (m_eff / K)^(2/5) v^(-1/5) for an
 //!   approach speed v (the contraction's, 2 F / sqrt(k_s m)) must span
@@ -152,6 +168,7 @@ impl StepEstimate {
         let (mut k_bolus, mut c_bolus) = (0.0f64, 0.0f64);
         for shift in [0.0, 0.5] {
             let (mut k, mut c) = (0.0, 0.0);
+            let (mut k_axial, mut c_axial) = (0.0, 0.0);
             let half = (reach / spacing).ceil() as i64 + 1;
             let mut counted = 0;
             for i in -half..=half {
@@ -163,12 +180,17 @@ impl StepEstimate {
                     continue;
                 }
                 counted += 1;
-                let d = overlap((radius * radius + dz * dz).sqrt());
+                let r0_sq = radius * radius + dz * dz;
+                let d = overlap(r0_sq.sqrt());
                 k += 0.5 * n * stiffness(d);
                 c += 0.5 * n * damping(d);
+                // Along the axis every particle of the ring pushes with the normal's share dz / r0.
+                let axial = dz * dz / r0_sq;
+                k_axial += n * axial * stiffness(d);
+                c_axial += n * axial * damping(d);
             }
-            k_bolus = k_bolus.max(k);
-            c_bolus = c_bolus.max(c);
+            k_bolus = k_bolus.max(k).max(k_axial);
+            c_bolus = c_bolus.max(c).max(c_axial);
         }
         let tether = match scene.integrator {
             Integrator::Verlet => k_s,
