@@ -235,3 +235,28 @@ fn scene_prints_and_reads_the_new_keys() {
     assert_eq!((check.requested_substeps, check.substeps, check.safe), (1, 6, true));
     assert!(check.to_string().contains("raised from 1"), "{check}");
 }
+
+/// Issue 25 item 8: a heavily damped bolus several tube radii long (diameter 37.8 in a tube of
+/// radius 1) touches rings mostly off its own ring plane, so its contacts hold it hardest along
+/// the axis. Counted across the axis only, the check asked for 11 substeps, with which the run
+/// stops (the bolus too fast) within a few steps; it runs from 13 on. The axial sum asks for more.
+#[test]
+fn a_long_bolus_is_checked_against_its_contacts_along_the_axis() {
+    let s = scene(&[
+        "length=6.1292037600803916e1",
+        "bolus_diameter=3.782183304688455e1",
+        "bolus_z0=1.7088383462232088e1",
+        "k_s=6.276561007311911e1",
+        "bolus_mass=1.1530504367088863e1",
+        "k_n=3.4707487364671266e1",
+        "gamma_n=2.4977759976099847e1",
+        "sensor_threshold=7.491607930745457e-3",
+        "particles_per_ring=47",
+        "sensing=threshold",
+        "unsafe_step=allow",
+    ]);
+    let needed = StepEstimate::of(&s).substeps_needed(s.dt) as u32;
+    assert!(needed >= 13, "the check asks for {needed} substeps");
+    assert_eq!(run(&Scene { substeps: needed, ..s.clone() }).0, Kind::Stable { substeps: needed });
+    assert_eq!(run(&Scene { substeps: 11, ..s }).0, Kind::Stopped);
+}
