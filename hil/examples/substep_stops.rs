@@ -3,8 +3,9 @@
 //! under "substep"; each one the guards stop is run again with 4 and 16
 //! times the substeps the step check chose (capped at the scene maximum).
 //! If the finer steps stop it too, at about the same time and for the same
-//! cause, the physics leaves the model (the step is not the cause); if a
-//! finer step runs it to the end, the step check was too weak for it.
+//! cause, the physics leaves the model (the step is not the cause); if the
+//! 16 times finer step runs it to the end, it is run at more steps ([`SCAN`])
+//! to tell a step check too weak for it from a chaotic run.
 //!
 //! `nice cargo run --release -p hil --example substep_stops -- [SCENES] [SEED] [MAX_WORK]`
 //! (defaults 2000, 1, 5e7 particle substeps per run; the finer runs may take 16 times that).
