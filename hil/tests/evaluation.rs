@@ -192,3 +192,38 @@ fn a_table_trained_on_k_s_150_simulates_on_k_s_150() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success() && !err.contains("warning"), "{err}");
 }
+
+/// `peristalsis optimum` (issue 24): the ceiling is the best policy found on validation, no start
+/// ends below where it began, it is scored on the test set, and a table's share is its test ratio
+/// over the ceiling's. Small sets, one pass: the command, not the study.
+#[test]
+fn optimum_searches_on_validation_and_reports_on_test() {
+    let dir = std::env::temp_dir().join(format!("peristalsis-optimum-{}", std::process::id()));
+    let train =
+        peristalsis().args(["train", "--episodes", "300", "--json", "--out"]).arg(&dir).output().unwrap();
+    assert!(train.status.success(), "{}", String::from_utf8_lossy(&train.stderr));
+    let args = ["optimum", "--validation-episodes", "6", "--test-episodes", "5", "--random-starts", "1"];
+    let out = peristalsis()
+        .args(args)
+        .args(["--passes", "1", "--json", "--table"])
+        .arg(dir.join("q_table.json"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r = json(&out.stdout);
+    assert_eq!((r["validation_episodes"].as_u64(), r["test_episodes"].as_u64()), (Some(6), Some(5)));
+    let climbs = r["optimum"]["climbs"].as_array().unwrap();
+    let names: Vec<&str> = climbs.iter().map(|c| c["start"].as_str().unwrap()).collect();
+    assert_eq!(names, ["table", "human", "random 1"]);
+    let best = climbs.iter().map(|c| c["validation_ratio"].as_f64().unwrap()).fold(f64::MIN, f64::max);
+    for c in climbs {
+        assert!(c["validation_ratio"].as_f64() >= c["start_validation_ratio"].as_f64(), "{c}");
+    }
+    let chosen = climbs.iter().find(|c| c["validation_ratio"].as_f64() == Some(best)).unwrap();
+    assert_eq!(r["optimum"]["windows"], chosen["windows"], "the ceiling is the best on validation");
+    assert_eq!(r["optimum"]["test"]["episodes"], 5);
+    let share = r["share_of_ceiling"].as_f64().unwrap();
+    let ratio = r["table_test"]["ratio"].as_f64().unwrap() / r["optimum"]["test"]["ratio"].as_f64().unwrap();
+    assert_eq!(share, ratio);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -10,6 +10,7 @@ pub mod config;
 pub mod driver;
 pub mod eval;
 pub mod files;
+pub mod optimum;
 pub mod pair;
 pub mod stats;
 pub mod study;

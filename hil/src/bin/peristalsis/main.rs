@@ -26,6 +26,7 @@ macro_rules! print {
 }
 
 mod learner_args;
+mod optimum;
 mod pil;
 mod report;
 mod scene;
@@ -78,6 +79,9 @@ enum Command {
     /// Train every cell of a grid of scenes x seeds (resumable; --shard I/N for a Slurm array
     /// task); `sweep merge DIR` gathers the cells into one CSV and a plot.
     Sweep(sweep::SweepArgs),
+    /// The ceiling of a state space: the best greedy policy it can express (a window a row),
+    /// searched on the validation set, scored on the test set, beside a table's (--table).
+    Optimum(optimum::OptimumArgs),
 }
 
 fn main() {
@@ -133,5 +137,6 @@ fn run(cli: Cli) -> Result<()> {
         Command::Pil(args) => pil::pil(args),
         Command::Report(args) => report::cli(&args),
         Command::Sweep(args) => sweep::sweep(args),
+        Command::Optimum(args) => optimum::optimum(args),
     }
 }
