@@ -112,6 +112,16 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         })
     }
 
+    /// The same controller with every (row, window) entry counted as updated
+    /// `n` times already: the prior of a warm start's table, so that under
+    /// [`crate::Rate::Visits`] an entry's first update takes the rate
+    /// `max(alpha, C/(C+n))` instead of the whole target (`n = 0`: a fresh
+    /// controller's counts).
+    pub fn with_prior_visits(mut self, n: u16) -> Self {
+        self.visits = [[n; ACTIONS]; S];
+        self
+    }
+
     /// Starts over in place on `space` with a zero table: what
     /// [`Controller::new`] with [`QTable::new`] makes, without building (and
     /// moving) a second table. False, and nothing changed, if the space has

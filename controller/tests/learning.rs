@@ -401,3 +401,33 @@ fn visit_rate_by_hand() {
     let q = c.table().value_f64(0, w).unwrap();
     assert!((q - (1.0 - 100.0 / 102.0)).abs() < 1e-12, "{q}");
 }
+
+/// A prior visit count is the count an entry's first update is taken at: with 100 prior
+/// visits the first update of a warm table moves 100/200 of the gap (not all of it, as
+/// `visit_rate_by_hand`'s fresh entry does), the second 100/201; 0 is a fresh controller.
+#[test]
+fn prior_visits_set_the_first_update_rate() {
+    use controller::{Bootstrap, Rate};
+    let exploration = Exploration::Segments(Bootstrap::Sarsa, Rate::Visits);
+    let space = StateSpace::shared(20, &[]).unwrap();
+    let params = Params::<f64>::from_f64(0.005, 0.5);
+    let mut rng = Pcg32::seed_from_u64(1);
+    // One segment on ring 3 (greedy, epsilon 0, window 00000: every value ties at 0), then
+    // the episode ends on no ring with reward `r`: the target is r.
+    let episode = |c: &mut Controller<f64, 2>, r: f64, rng: &mut Pcg32| {
+        c.learn_step_with(ring(3), 0.0, &params, Epsilon::ZERO, exploration, rng);
+        c.end_episode(SensorWord::NONE, r, &params);
+        let w = c.table().greedy(0).unwrap();
+        c.table().value_f64(0, w).unwrap()
+    };
+    let mut warm = Controller::<f64, 2>::new(space, QTable::new()).unwrap().with_prior_visits(100);
+    let q = episode(&mut warm, 1.0, &mut rng);
+    assert!((q - 0.5).abs() < 1e-12, "first update at 100/200: {q}");
+    let q2 = episode(&mut warm, 1.0, &mut rng);
+    assert!((q2 - (0.5 + 0.5 * 100.0 / 201.0)).abs() < 1e-12, "second at 100/201: {q2}");
+    let mut fresh = Controller::<f64, 2>::new(space, QTable::new()).unwrap().with_prior_visits(0);
+    assert!((episode(&mut fresh, 1.0, &mut rng) - 1.0).abs() < 1e-12, "0: the whole target");
+    // Past the rate's floor (C/(C+n) < alpha) the episode's alpha is the rate.
+    let mut old = Controller::<f64, 2>::new(space, QTable::new()).unwrap().with_prior_visits(u16::MAX);
+    assert!((episode(&mut old, 1.0, &mut rng) - 0.005).abs() < 1e-12, "the floor alpha");
+}

@@ -42,3 +42,33 @@ fn a_restarted_plant_trains_as_a_plant_built_every_episode() {
         assert_eq!(learned(&warm), learned(&warm_built), "warm, {:?}", family.ranges());
     }
 }
+
+/// `prior_visits`: every entry counted as updated that often before the run. So many that
+/// `C/(C+n)` is below alpha make the visits rate the constant alpha from the first update on: a
+/// warm run under `segment_sarsa_visits` with 65535 prior visits learns exactly what
+/// `segment_sarsa` at the same alpha learns, and without them (every first update takes the
+/// whole target) something else; for the central and the local learner.
+#[test]
+fn prior_visits_make_a_warm_start_take_the_floor_rate() {
+    let family = Family::random_start(Scene::default());
+    for name in ["segment-sarsa-visits-side-08", "local"] {
+        let mut config = Config::named(name).unwrap();
+        config.episodes = 24;
+        let protocol = Protocol { test: 2, validation: 2 };
+        let evaluation = config.evaluation(&family, protocol).unwrap();
+        let frozen = train_from(&family, &evaluation, &config, 3, None, |_| {}).unwrap();
+        let warm = |update: &str, prior: &str| {
+            let set =
+                [format!("update={update}"), format!("prior_visits={prior}"), "epsilon_start=0.2".into()];
+            let config = hil::learn::Overrides::from_assignments(&set).unwrap().apply(config.clone());
+            assert_eq!(config.prior_visits.to_string(), prior);
+            train_from(&family, &evaluation, &config, 4, Some(&frozen.tables), |_| {}).unwrap()
+        };
+        let constant = warm("segment_sarsa", "0");
+        let floor = warm("segment_sarsa_visits", "65535");
+        let fresh = warm("segment_sarsa_visits", "0");
+        assert_eq!(format!("{:?}", floor.tables), format!("{:?}", constant.tables), "{name}");
+        assert_ne!(format!("{:?}", fresh.tables), format!("{:?}", constant.tables), "{name}");
+        assert_ne!(format!("{:?}", floor.tables), format!("{:?}", frozen.tables), "{name}: it learnt");
+    }
+}

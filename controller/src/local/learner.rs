@@ -109,6 +109,14 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
         })
     }
 
+    /// The same learner with every (row, muscle) entry counted as updated `n`
+    /// times already: a warm start's prior for [`crate::Rate::Visits`], as
+    /// [`crate::Controller::with_prior_visits`].
+    pub fn with_prior_visits(mut self, n: u16) -> Self {
+        self.visits = [[n; 2]; S];
+        self
+    }
+
     /// Starts afresh, in place (a firmware's `Setup`: the learner is most of
     /// its RAM): `space`'s tube, `table`, no visits, the rule of
     /// `exploration`. `false` (nothing changed) where [`NodeLearner::new`]

@@ -28,30 +28,25 @@ impl Pair {
     /// ready for an episode run with `plan`. `None` if the space has more
     /// rows than a table holds.
     pub fn new(space: StateSpace, seed: u64, plan: EpisodePlan) -> Option<Pair> {
-        let controller = Controller::new(space, QTable::new())?;
-        let mut pair = Pair {
-            fixed: Box::new(Session::new(controller, Pcg32::seed_from_u64(seed), plan.exploration)),
-            float: Box::new(Controller::new(space, QTable::new())?),
-            plan,
-            float_params: plan.params(),
-        };
-        pair.begin(plan);
-        Some(pair)
+        Pair::warm(space, seed, plan, &QTable::new(), &QTable::new(), 0)
     }
 
     /// As [`Pair::new`], both learners starting from the given tables
-    /// (warm start) instead of zeros.
+    /// (warm start) instead of zeros, every (row, window) entry counted as
+    /// updated `prior_visits` times already ([`Controller::with_prior_visits`]:
+    /// the visits rate of an entry's first update).
     pub fn warm(
         space: StateSpace,
         seed: u64,
         plan: EpisodePlan,
         fixed: &FixedTable,
         float: &FloatTable,
+        prior_visits: u16,
     ) -> Option<Pair> {
-        let controller = Controller::new(space, *fixed)?;
+        let controller = Controller::new(space, *fixed)?.with_prior_visits(prior_visits);
         let mut pair = Pair {
             fixed: Box::new(Session::new(controller, Pcg32::seed_from_u64(seed), plan.exploration)),
-            float: Box::new(Controller::new(space, *float)?),
+            float: Box::new(Controller::new(space, *float)?.with_prior_visits(prior_visits)),
             plan,
             float_params: plan.params(),
         };
@@ -128,11 +123,14 @@ impl LocalPair {
         seed: u64,
         plan: EpisodePlan,
         init: Option<(&NodeFixed, &NodeFloat)>,
+        prior_visits: u16,
     ) -> Option<LocalPair> {
         let (fixed, float) = init.map_or((QTable::new(), QTable::new()), |(f, d)| (*f, *d));
+        let fixed = NodeLearner::new(space, fixed, plan.exploration)?.with_prior_visits(prior_visits);
+        let float = NodeLearner::new(space, float, plan.exploration)?.with_prior_visits(prior_visits);
         Some(LocalPair {
-            fixed: Box::new(NodeLearner::new(space, fixed, plan.exploration)?),
-            float: Box::new(NodeLearner::new(space, float, plan.exploration)?),
+            fixed: Box::new(fixed),
+            float: Box::new(float),
             rng: Pcg32::seed_from_u64(seed),
             plan,
             params: (plan.params(), plan.params()),

@@ -7,6 +7,7 @@ use super::{
     ControllerKind, EpisodePlants, Evaluation, LocalPair, Pair, Run, Tables, TestReport, TrainError,
     CHECKPOINTS,
 };
+use controller::QTable;
 use plant::{BlowUp, Family, Oesophagus};
 
 /// The training run of [`train_from`] and [`train_on`], on the episode plants `plants`.
@@ -36,11 +37,12 @@ pub(super) fn train_with<E: EpisodePlants>(
         return Err(TrainError::InitKind { table: t.kind(), config: config.controller });
     }
     let run = Training { family, evaluation, config, seed, base: &base };
+    let prior = config.prior_visits;
     match config.controller {
         ControllerKind::Central => {
             let pair = match init.and_then(Tables::central) {
-                Some(c) => Pair::warm(space, seed, config.episode(0), &c.fixed, &c.float),
-                None => Pair::new(space, seed, config.episode(0)),
+                Some(c) => Pair::warm(space, seed, config.episode(0), &c.fixed, &c.float, prior),
+                None => Pair::warm(space, seed, config.episode(0), &QTable::new(), &QTable::new(), prior),
             };
             let pair = pair.ok_or(TrainError::SpaceTooLarge { rows: space.count() })?;
             run.train(pair, progress, plants)
@@ -48,7 +50,7 @@ pub(super) fn train_with<E: EpisodePlants>(
         ControllerKind::Local => {
             let nodes = config.nodes(rings)?;
             let init = init.and_then(Tables::local).map(|l| (&*l.fixed, &*l.float));
-            let pair = LocalPair::new(nodes, seed, config.episode(0), init)
+            let pair = LocalPair::new(nodes, seed, config.episode(0), init, prior)
                 .ok_or(ConfigError::LocalHold { hold: config.hold })?;
             run.train(pair, progress, plants)
         }
