@@ -122,6 +122,20 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         self
     }
 
+    /// The update count of every (row, window) entry so far (saturating at
+    /// `u16::MAX`): what [`Rate::Visits`](crate::Rate::Visits) reads, for a
+    /// run that continues this one ([`Controller::with_visits`]).
+    pub fn visits(&self) -> &[[u16; ACTIONS]; S] {
+        &self.visits
+    }
+
+    /// The same controller with these update counts (a continued run's: its
+    /// entries keep the rates they had reached).
+    pub fn with_visits(mut self, visits: &[[u16; ACTIONS]; S]) -> Self {
+        self.visits = *visits;
+        self
+    }
+
     /// Starts over in place on `space` with a zero table: what
     /// [`Controller::new`] with [`QTable::new`] makes, without building (and
     /// moving) a second table. False, and nothing changed, if the space has

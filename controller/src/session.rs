@@ -152,6 +152,12 @@ impl<V: QValue, R: RngCore, const S: usize> Session<V, R, S> {
         self.controller.end_episode(sensor, reward, &self.params);
     }
 
+    /// Sets the controller's update counts (a continued run's:
+    /// [`Controller::with_visits`]).
+    pub fn set_visits(&mut self, visits: &[[u16; crate::table::ACTIONS]; S]) {
+        self.controller.visits = *visits;
+    }
+
     /// The controller (its table, state space).
     pub fn controller(&self) -> &Controller<V, S> {
         &self.controller

@@ -5,9 +5,11 @@
 //! (`train --scene FAMILY --seeds N`) on the same episodes.
 //!
 //! usage: cargo run --release -p hil --example adaptation -- FAMILY.toml FROZEN_DIR FAULTY_DIR
-//!        validation|test [KEY=VALUE ...]
+//!        validation|test [carried] [KEY=VALUE ...]
 //! KEY=VALUE: the learner settings of `train`'s flags on top of each frozen table's own
-//! configuration (e.g. epsilon_start=0.1 prior_visits=1000). `validation` scores on 64
+//! configuration (e.g. epsilon_start=0.1 prior_visits=1000). `carried`: each warm start also
+//! carries the visit counts the frozen table's run ended with (`train_continued`; the frozen
+//! run is retrained from its provenance, and must reproduce the file's table). `validation` scores on 64
 //! episodes of the validation seed (the set settings are chosen on), `test` on 64 of the test
 //! seed (reported, never used to choose). Each seed's run uses the frozen table's seed. Per
 //! seed: the ratio after 0 (frozen), 100, 200, 500 and 1000 episodes and the fault-trained
@@ -15,7 +17,9 @@
 //! of the fault-trained ratio recovered (same seed) and how many seeds recover at least 90%.
 
 use anyhow::{bail, Context, Result};
-use hil::learn::{eval, stats, Config, EpisodeSet, Evaluation, Overrides, Protocol, Score, Tables};
+use hil::learn::{
+    eval, stats, Config, EntryVisits, EpisodeSet, Evaluation, Overrides, Protocol, Score, Tables,
+};
 use hil::table::TableFile;
 use plant::Family;
 use std::path::{Path, PathBuf};
@@ -44,16 +48,29 @@ struct Curve {
     faulty: Score,
 }
 
+/// The update counts the run of `frozen` ended with: that run retrained from its provenance
+/// (its config, seed and scenes), which must give the file's table.
+fn frozen_visits(frozen: &TableFile, init: &Tables) -> Result<Box<EntryVisits>> {
+    let family = frozen.provenance.as_ref().context("a frozen table with its provenance")?.family()?;
+    let evaluation = frozen.config.evaluation(&family, Protocol { test: 1, validation: 1 })?;
+    let run = hil::learn::train(&family, &evaluation, &frozen.config, frozen.seed, |_| {})?;
+    if !run.tables.same_fixed(init) {
+        bail!("retraining seed {} does not give its q_table.json", frozen.seed);
+    }
+    run.entry_visits.context("a central table")
+}
+
 /// The scores of `frozen` trained on for each of [`EPISODES`] on `family` (scored on `set`).
 fn curve(
     family: &Family,
     set: &EpisodeSet,
-    config: &Config,
+    (config, carried): (&Config, bool),
     frozen: &TableFile,
     faulty: &TableFile,
 ) -> Result<Curve> {
     let rings = family.base().rings;
     let init: Tables = frozen.load_tables(rings)?;
+    let visits = if carried { Some(frozen_visits(frozen, &init)?) } else { None };
     let protocol = Protocol { test: set.starts.len(), validation: 4 };
     // The set takes the test set's slot, so a run's `test` score is a score on `set`; the
     // learning curve's few episodes come from a seed of their own.
@@ -62,7 +79,12 @@ fn curve(
     let mut points = vec![set.score_of(&init)?];
     for &episodes in EPISODES.iter().skip(1) {
         let config = Config { episodes, ..config.clone() };
-        let run = hil::learn::train_from(family, &evaluation, &config, frozen.seed, Some(&init), |_| {})?;
+        let run = match &visits {
+            Some(v) => {
+                hil::learn::train_continued(family, &evaluation, &config, frozen.seed, (&init, v), |_| {})?
+            }
+            None => hil::learn::train_from(family, &evaluation, &config, frozen.seed, Some(&init), |_| {})?,
+        };
         points.push(run.test.final_table);
     }
     let faulty = set.score_of(&faulty.load_tables(rings)?)?;
@@ -71,7 +93,8 @@ fn curve(
 
 fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let usage = "usage: adaptation FAMILY.toml FROZEN_DIR FAULTY_DIR validation|test [KEY=VALUE ...]";
+    let usage =
+        "usage: adaptation FAMILY.toml FROZEN_DIR FAULTY_DIR validation|test [carried] [KEY=VALUE ...]";
     let [family, frozen, faulty, which] = args.get(..4).context(usage)? else { bail!(usage) };
     let family = Family::from_file(Path::new(family))?;
     let seed = match which.as_str() {
@@ -79,7 +102,9 @@ fn main() -> Result<()> {
         "test" => eval::TEST_SEED,
         _ => bail!(usage),
     };
-    let overrides = Overrides::from_assignments(args.get(4..).unwrap_or_default())?;
+    let carried = args.get(4).is_some_and(|a| a == "carried");
+    let settings = args.get(4 + usize::from(carried)..).unwrap_or_default();
+    let overrides = Overrides::from_assignments(settings)?;
     let frozen = seed_tables(Path::new(frozen))?;
     let faulty = seed_tables(Path::new(faulty))?;
     if frozen.is_empty() || frozen.iter().map(|f| f.0).ne(faulty.iter().map(|f| f.0)) {
@@ -102,7 +127,9 @@ fn main() -> Result<()> {
                     jobs.iter()
                         .skip(t)
                         .step_by(2)
-                        .map(|(frozen, faulty, config, set)| curve(family, set, config, frozen, faulty))
+                        .map(|(frozen, faulty, config, set)| {
+                            curve(family, set, (config, carried), frozen, faulty)
+                        })
                         .collect::<Vec<_>>()
                 })
             })
@@ -112,8 +139,9 @@ fn main() -> Result<()> {
     let mut curves = curves.into_iter().collect::<Result<Vec<_>>>()?;
     curves.sort_by_key(|c| c.seed);
     println!(
-        "set: {which} seed {seed:#x}, 64 episodes; settings on top of each frozen table's: {}",
-        args.get(4..).unwrap_or_default().join(" ")
+        "set: {which} seed {seed:#x}, 64 episodes; visit counts {}; settings on top of each frozen table's: {}",
+        if carried { "carried" } else { "not carried" },
+        settings.join(" ")
     );
     let header: Vec<String> = EPISODES.iter().map(|e| format!("{e}")).collect();
     println!("| seed | {} | fault-trained |", header.join(" | "));

@@ -110,3 +110,31 @@ fn init_table_warm_starts_both_learners() {
     let err = train(&dir.path().join("y"), &["--init-table", "/nonexistent/q_table.json"]).unwrap_err();
     assert!(err.contains("/nonexistent/q_table.json"), "{err}");
 }
+
+/// `--write-visits` / `--init-visits`: a warm start with the counts its run ended with goes on
+/// as that run would have (one scene off a ring centre, so the bolus moves; greedy; constant
+/// alpha: 6 + 6 episodes are 12), and
+/// `visits.json` is written only when asked for; counts of other rows are refused.
+#[test]
+fn init_visits_continue_a_run_through_the_cli() {
+    let dir = tempfile::tempdir().unwrap();
+    let greedy = ["--fixed-start", "--epsilon-start", "0", "--set", "bolus_z0=4.3"];
+    let first = dir.path().join("first");
+    train(&first, &[&greedy[..], &["--episodes", "6", "--write-visits"]].concat()).unwrap();
+    let whole = dir.path().join("whole");
+    train(&whole, &[&greedy[..], &["--episodes", "12"]].concat()).unwrap();
+    assert!(!whole.join("visits.json").exists(), "written only with --write-visits");
+    let (table, visits) = (first.join("q_table.json"), first.join("visits.json"));
+    let warm = ["--episodes", "6", "--init-table", table.to_str().unwrap()];
+    let continued = dir.path().join("continued");
+    train(&continued, &[&greedy[..], &warm, &["--init-visits", visits.to_str().unwrap()]].concat()).unwrap();
+    assert_eq!(bits(&continued), bits(&whole));
+    let restarted = dir.path().join("restarted");
+    train(&restarted, &[&greedy[..], &warm].concat()).unwrap();
+    assert_ne!(bits(&restarted), bits(&whole), "without the counts every first update takes all");
+    let other = dir.path().join("other.json");
+    std::fs::write(&other, r#"{"states": ["none"], "visits": [[0]]}"#).unwrap();
+    let err =
+        train(&dir.path().join("x"), &[&warm[..], &["--init-visits", other.to_str().unwrap()]].concat());
+    assert!(err.unwrap_err().contains("rows are not the --init-table's"));
+}

@@ -72,3 +72,37 @@ fn prior_visits_make_a_warm_start_take_the_floor_rate() {
         assert_ne!(format!("{:?}", floor.tables), format!("{:?}", frozen.tables), "{name}: it learnt");
     }
 }
+
+/// A warm start with the visit counts its run ended with (`train_continued`) goes on as that
+/// run would have: on one scene, greedy (epsilon 0, so the exploration RNG decides nothing)
+/// at a constant alpha, 6 episodes then 6 more from the 6's tables and counts learn exactly
+/// what 12 episodes learn; the same warm start without the counts (every entry's first
+/// update taking the whole target again) learns something else.
+#[test]
+fn a_warm_start_with_its_visit_counts_continues_the_run() {
+    let family = Family::fixed(Scene::default());
+    let mut config = Config::default_config();
+    config.epsilon_start = 0.0;
+    let protocol = Protocol { test: 1, validation: 1 };
+    let evaluation = config.evaluation(&family, protocol).unwrap();
+    let run = |episodes: u32, init: Option<&Run>, carried: bool| {
+        let config = Config { episodes, ..config.clone() };
+        match init {
+            Some(first) if carried => {
+                let visits = first.entry_visits.as_deref().unwrap();
+                hil::learn::train_continued(&family, &evaluation, &config, 5, (&first.tables, visits), |_| {})
+            }
+            Some(first) => train_from(&family, &evaluation, &config, 5, Some(&first.tables), |_| {}),
+            None => train_from(&family, &evaluation, &config, 5, None, |_| {}),
+        }
+        .unwrap()
+    };
+    let (whole, first) = (run(12, None, false), run(6, None, false));
+    let continued = run(6, Some(&first), true);
+    assert_eq!(format!("{:?}", continued.tables), format!("{:?}", whole.tables));
+    assert_eq!(continued.entry_visits, whole.entry_visits);
+    let bits = |c: &[f64]| c.iter().map(|r| r.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&continued.curve), bits(&whole.curve[6..]));
+    let restarted = run(6, Some(&first), false);
+    assert_ne!(format!("{:?}", restarted.tables), format!("{:?}", whole.tables), "the counts matter");
+}

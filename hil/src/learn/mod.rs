@@ -187,6 +187,9 @@ pub struct Run {
     pub checkpoints: Vec<Checkpoint>,
     /// Visits per row.
     pub visits: Vec<u64>,
+    /// The central learner's update count of every (row, window) entry at the end (the
+    /// visits rate's counts; `None` for the local learner): what [`train_continued`] takes.
+    pub entry_visits: Option<Box<EntryVisits>>,
     /// The scenes trained on (a fixed family: one scene).
     pub family: Family,
     /// Greedy final dz of the kept fixed table from the family's base scene.
@@ -255,7 +258,33 @@ pub fn train_from(
     init: Option<&Tables>,
     progress: impl FnMut(u32),
 ) -> Result<Run, TrainError> {
-    training::train_with(family, evaluation, config, seed, init, progress, Restarted(None))
+    training::train_with(family, evaluation, config, seed, (init, None), progress, Restarted(None))
+}
+
+/// The update counts of a central table's entries, `[row][window]`, saturating at `u16::MAX`.
+pub type EntryVisits = [[u16; controller::ACTIONS]; MAX_STATES];
+
+/// [`train_from`] from `init` with its entries' update counts `visits` too (a central run's
+/// [`Run::entry_visits`]): the visits rate goes on where that run left it, as if the run had
+/// gone on (the exploration RNG and the schedules start afresh). The local learner ignores
+/// `visits`.
+pub fn train_continued(
+    family: &Family,
+    evaluation: &Evaluation,
+    config: &Config,
+    seed: u64,
+    (init, visits): (&Tables, &EntryVisits),
+    progress: impl FnMut(u32),
+) -> Result<Run, TrainError> {
+    training::train_with(
+        family,
+        evaluation,
+        config,
+        seed,
+        (Some(init), Some(visits)),
+        progress,
+        Restarted(None),
+    )
 }
 
 /// [`train_from`] with the training episodes run on the plant `episode_plant` makes from each
@@ -272,7 +301,7 @@ pub fn train_on<P: Plant>(
     episode_plant: impl FnMut(Oesophagus) -> Result<P, TrainError>,
 ) -> Result<Run, TrainError> {
     let plants = Mapped { make: episode_plant, plant: None };
-    training::train_with(family, evaluation, config, seed, init, progress, plants)
+    training::train_with(family, evaluation, config, seed, (init, None), progress, plants)
 }
 
 /// Where the training episodes' plants come from.

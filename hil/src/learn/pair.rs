@@ -10,7 +10,7 @@ use crate::sil::BusController;
 use controller::rand_core::SeedableRng;
 use controller::{
     Controller, DefaultFixed, NodeLearner, NodeSpace, Params, QTable, QValue, SensorWord, Session,
-    StateSpace, Step, MAX_NODE_ROWS, MAX_RINGS, MAX_STATES,
+    StateSpace, Step, ACTIONS, MAX_NODE_ROWS, MAX_RINGS, MAX_STATES,
 };
 use plant::BlowUp;
 use rand_pcg::Pcg32;
@@ -52,6 +52,19 @@ impl Pair {
         };
         pair.begin(plan);
         Some(pair)
+    }
+
+    /// Both learners with the update counts `visits` (a continued run's, e.g. [`Pair::visits`]
+    /// of the run whose tables this pair started from).
+    pub fn with_visits(mut self, visits: &[[u16; ACTIONS]; MAX_STATES]) -> Pair {
+        self.fixed.set_visits(visits);
+        *self.float = self.float.with_visits(visits);
+        self
+    }
+
+    /// The fixed-point learner's update count of every (row, window) entry.
+    pub fn visits(&self) -> &[[u16; ACTIONS]; MAX_STATES] {
+        self.fixed.controller().visits()
     }
 
     /// The next episode runs with `plan`.

@@ -4,8 +4,8 @@
 
 use super::{
     driver, eval, human_dz, one_firing, training_scenes, Central, Checkpoint, Config, ConfigError,
-    ControllerKind, EpisodePlants, Evaluation, LocalPair, Pair, Run, Tables, TestReport, TrainError,
-    CHECKPOINTS,
+    ControllerKind, EntryVisits, EpisodePlants, Evaluation, LocalPair, Pair, Run, Tables, TestReport,
+    TrainError, CHECKPOINTS,
 };
 use controller::QTable;
 use plant::{BlowUp, Family, Oesophagus};
@@ -16,7 +16,7 @@ pub(super) fn train_with<E: EpisodePlants>(
     evaluation: &Evaluation,
     config: &Config,
     seed: u64,
-    init: Option<&Tables>,
+    (init, visits): (Option<&Tables>, Option<&EntryVisits>),
     progress: impl FnMut(u32),
     plants: E,
 ) -> Result<Run, TrainError> {
@@ -45,6 +45,10 @@ pub(super) fn train_with<E: EpisodePlants>(
                 None => Pair::warm(space, seed, config.episode(0), &QTable::new(), &QTable::new(), prior),
             };
             let pair = pair.ok_or(TrainError::SpaceTooLarge { rows: space.count() })?;
+            let pair = match visits {
+                Some(visits) => pair.with_visits(visits),
+                None => pair,
+            };
             run.train(pair, progress, plants)
         }
         ControllerKind::Local => {
@@ -63,6 +67,10 @@ trait Trainee: driver::Learner<Error = BlowUp> {
     fn tables(&self) -> Tables;
     /// Visits per row, given the loop's count by each step's row.
     fn visits(&self, counted: &[u64]) -> Vec<u64>;
+    /// The update count of every (row, window) entry (the central learner's; `None` for others).
+    fn entry_visits(&self) -> Option<Box<EntryVisits>> {
+        None
+    }
 }
 
 impl Trainee for Pair {
@@ -75,6 +83,9 @@ impl Trainee for Pair {
     }
     fn visits(&self, counted: &[u64]) -> Vec<u64> {
         counted.to_vec()
+    }
+    fn entry_visits(&self) -> Option<Box<EntryVisits>> {
+        Some(Box::new(*Pair::visits(self)))
     }
 }
 
@@ -182,6 +193,7 @@ impl Training<'_> {
             lockstep,
             checkpoints,
             visits: pair.visits(&visits),
+            entry_visits: pair.entry_visits(),
             family: family.clone(),
             machine_dz,
             final_dz,

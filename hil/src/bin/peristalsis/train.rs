@@ -46,6 +46,55 @@ pub struct TrainArgs {
     /// must be the config's and the scene's) instead of zeros. One seed only.
     #[arg(long, value_name = "FILE", conflicts_with = "seeds")]
     pub init_table: Option<PathBuf>,
+    /// With --init-table: the update counts its run ended with (a `visits.json` of `train
+    /// --write-visits`), so the visits rate goes on where that run left it, as if it went on.
+    #[arg(long, value_name = "FILE", requires = "init_table")]
+    pub init_visits: Option<PathBuf>,
+    /// Also write `visits.json`: every (row, window) entry's update count at the end (what
+    /// --init-visits reads). Central tables, one seed.
+    #[arg(long, conflicts_with = "seeds")]
+    pub write_visits: bool,
+}
+
+/// `visits.json`: a central run's update count of every (row, window) entry.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct VisitsFile {
+    /// The rows, in table order (the q_table.json's `states`).
+    states: Vec<String>,
+    /// Per row, the update count of each window (the q_table.json's `actions` order).
+    visits: Vec<Vec<u16>>,
+}
+
+impl VisitsFile {
+    fn of(run: &hil::learn::Run) -> Result<VisitsFile> {
+        let Some(counts) = &run.entry_visits else { bail!("--write-visits: a central table only") };
+        let states = run.tables.state_names();
+        let visits = counts.iter().take(states.len()).map(|row| row.to_vec()).collect();
+        Ok(VisitsFile { states, visits })
+    }
+
+    /// The counts of `path` for a table of rows `states`.
+    fn read(path: &std::path::Path, states: &[String]) -> Result<Box<hil::learn::EntryVisits>> {
+        let text = plant::capped::read_to_string(path, hil::table::MAX_TABLE_BYTES)
+            .map_err(|e| anyhow::anyhow!("--init-visits {}: {e}", path.display()))?;
+        let file: VisitsFile = serde_json::from_str(&text)
+            .map_err(|e| anyhow::anyhow!("--init-visits {}: {e}", path.display()))?;
+        if file.states != states || file.visits.len() != states.len() {
+            bail!("--init-visits {}: its rows are not the --init-table's", path.display());
+        }
+        let mut counts = Box::new([[0u16; controller::ACTIONS]; controller::MAX_STATES]);
+        for (slot, row) in counts.iter_mut().zip(&file.visits) {
+            *slot = row.as_slice().try_into().map_err(|_| {
+                anyhow::anyhow!(
+                    "--init-visits {}: a row of {} windows, not {}",
+                    path.display(),
+                    row.len(),
+                    controller::ACTIONS
+                )
+            })?;
+        }
+        Ok(counts)
+    }
 }
 
 #[derive(Args)]
@@ -103,6 +152,10 @@ pub fn train(args: TrainArgs) -> Result<()> {
         Some(path) => Some(warm_start(path, &config, space, scene.rings)?),
         None => None,
     };
+    let init_visits = match (&args.init_visits, &init) {
+        (Some(path), Some(tables)) => Some(VisitsFile::read(path, &tables.state_names())?),
+        _ => None,
+    };
     let protocol =
         Protocol { test: args.test_episodes as usize, validation: args.validation_episodes as usize };
     let evaluation = config.evaluation(&family, protocol)?;
@@ -131,7 +184,20 @@ pub fn train(args: TrainArgs) -> Result<()> {
                 }
             };
             let init = init.as_ref();
-            let run = if lammps {
+            if lammps && init_visits.is_some() {
+                bail!("--init-visits trains on the native plant");
+            }
+            let run = if let (Some(tables), Some(visits)) = (init, &init_visits) {
+                let progress = progress;
+                hil::learn::train_continued(
+                    &family,
+                    &evaluation,
+                    &config,
+                    args.learner.seed,
+                    (tables, visits),
+                    progress,
+                )?
+            } else if lammps {
                 let run = hil::learn::train_on(
                     &family,
                     &evaluation,
@@ -166,6 +232,10 @@ pub fn train(args: TrainArgs) -> Result<()> {
                 hil::learn::files::write_run(&mut results, here, &run, scene.rings, waves.as_ref())?;
             if let Some(maps) = &maps {
                 hil::learn::files::write_maps(&mut results, here, maps)?;
+            }
+            if args.write_visits {
+                let visits = VisitsFile::of(&run)?;
+                results.write(std::path::Path::new("visits.json"), &serde_json::to_vec_pretty(&visits)?)?;
             }
             results.commit()?;
             if args.json {
