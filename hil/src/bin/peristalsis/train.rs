@@ -188,7 +188,6 @@ pub fn train(args: TrainArgs) -> Result<()> {
                 bail!("--init-visits trains on the native plant");
             }
             let run = if let (Some(tables), Some(visits)) = (init, &init_visits) {
-                let progress = progress;
                 hil::learn::train_continued(
                     &family,
                     &evaluation,
