@@ -138,3 +138,11 @@ fn init_visits_continue_a_run_through_the_cli() {
         train(&dir.path().join("x"), &[&warm[..], &["--init-visits", other.to_str().unwrap()]].concat());
     assert!(err.unwrap_err().contains("rows are not the --init-table's"));
 }
+
+/// The visit counts are the central learner's: the local one refuses both flags before training.
+#[test]
+fn visit_counts_are_refused_for_the_local_controller() {
+    let dir = tempfile::tempdir().unwrap();
+    let err = train(&dir.path().join("local"), &["--config", "local", "--episodes", "2", "--write-visits"]);
+    assert!(err.unwrap_err().contains("the central learner's counts only"));
+}

@@ -152,6 +152,9 @@ pub fn train(args: TrainArgs) -> Result<()> {
         Some(path) => Some(warm_start(path, &config, space, scene.rings)?),
         None => None,
     };
+    if (args.write_visits || args.init_visits.is_some()) && !config.controller.is_central() {
+        bail!("--write-visits and --init-visits: the central learner's counts only");
+    }
     let init_visits = match (&args.init_visits, &init) {
         (Some(path), Some(tables)) => Some(VisitsFile::read(path, &tables.state_names())?),
         _ => None,

@@ -54,7 +54,7 @@ declare::settings! {
         "central: one table answers the firing neuron with a window; local: a node in every ring on one shared table, each deciding its own muscle (shared states only, hold 0)";
     #[serde(default, skip_serializing_if = "is_zero")]
     prior_visits: u16, Range::Whole(0, u16::MAX as u64), optional = true,
-        "updates counted at episode 0 for every table entry, as behind a warm start's (--init-table) values: under update = segment_sarsa_visits an entry's first update takes max(alpha, 100/(100 + prior_visits)) of the gap, not all of it (0 = none)";
+        "updates counted at episode 0 for every table entry, as behind a warm start's (--init-table) values: under update = segment_sarsa_visits an entry's first update takes max(alpha, 100/(100 + prior_visits)) of the gap, not all of it (0 = none; --init-visits replaces them with a run's own counts)";
 }
 
 /// Whether a count is 0 (a setting left at its default is not written).
