@@ -4,9 +4,10 @@
 
 use super::{
     driver, eval, human_dz, one_firing, training_scenes, Central, Checkpoint, Config, ConfigError,
-    ControllerKind, EpisodePlants, Evaluation, LocalPair, Pair, Run, Tables, TestReport, TrainError,
-    CHECKPOINTS,
+    ControllerKind, EntryVisits, EpisodePlants, Evaluation, LocalPair, Pair, Run, Tables, TestReport,
+    TrainError, CHECKPOINTS,
 };
+use controller::QTable;
 use plant::{BlowUp, Family, Oesophagus};
 
 /// The training run of [`train_from`] and [`train_on`], on the episode plants `plants`.
@@ -15,7 +16,7 @@ pub(super) fn train_with<E: EpisodePlants>(
     evaluation: &Evaluation,
     config: &Config,
     seed: u64,
-    init: Option<&Tables>,
+    (init, visits): (Option<&Tables>, Option<&EntryVisits>),
     progress: impl FnMut(u32),
     plants: E,
 ) -> Result<Run, TrainError> {
@@ -36,19 +37,24 @@ pub(super) fn train_with<E: EpisodePlants>(
         return Err(TrainError::InitKind { table: t.kind(), config: config.controller });
     }
     let run = Training { family, evaluation, config, seed, base: &base };
+    let prior = config.prior_visits;
     match config.controller {
         ControllerKind::Central => {
             let pair = match init.and_then(Tables::central) {
-                Some(c) => Pair::warm(space, seed, config.episode(0), &c.fixed, &c.float),
-                None => Pair::new(space, seed, config.episode(0)),
+                Some(c) => Pair::warm(space, seed, config.episode(0), &c.fixed, &c.float, prior),
+                None => Pair::warm(space, seed, config.episode(0), &QTable::new(), &QTable::new(), prior),
             };
             let pair = pair.ok_or(TrainError::SpaceTooLarge { rows: space.count() })?;
+            let pair = match visits {
+                Some(visits) => pair.with_visits(visits),
+                None => pair,
+            };
             run.train(pair, progress, plants)
         }
         ControllerKind::Local => {
             let nodes = config.nodes(rings)?;
             let init = init.and_then(Tables::local).map(|l| (&*l.fixed, &*l.float));
-            let pair = LocalPair::new(nodes, seed, config.episode(0), init)
+            let pair = LocalPair::new(nodes, seed, config.episode(0), init, prior)
                 .ok_or(ConfigError::LocalHold { hold: config.hold })?;
             run.train(pair, progress, plants)
         }
@@ -61,6 +67,10 @@ trait Trainee: driver::Learner<Error = BlowUp> {
     fn tables(&self) -> Tables;
     /// Visits per row, given the loop's count by each step's row.
     fn visits(&self, counted: &[u64]) -> Vec<u64>;
+    /// The update count of every (row, window) entry (the central learner's; `None` for others).
+    fn entry_visits(&self) -> Option<Box<EntryVisits>> {
+        None
+    }
 }
 
 impl Trainee for Pair {
@@ -73,6 +83,9 @@ impl Trainee for Pair {
     }
     fn visits(&self, counted: &[u64]) -> Vec<u64> {
         counted.to_vec()
+    }
+    fn entry_visits(&self) -> Option<Box<EntryVisits>> {
+        Some(Box::new(*Pair::visits(self)))
     }
 }
 
@@ -180,6 +193,7 @@ impl Training<'_> {
             lockstep,
             checkpoints,
             visits: pair.visits(&visits),
+            entry_visits: pair.entry_visits(),
             family: family.clone(),
             machine_dz,
             final_dz,
