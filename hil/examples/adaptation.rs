@@ -28,17 +28,7 @@ use std::path::{Path, PathBuf};
 const EPISODES: [u32; 5] = [0, 100, 200, 500, 1000];
 
 fn seed_tables(dir: &Path) -> Result<Vec<(u64, PathBuf)>> {
-    let mut found: Vec<(u64, PathBuf)> = std::fs::read_dir(dir)
-        .with_context(|| dir.display().to_string())?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter_map(|p| {
-            let seed = p.file_name()?.to_str()?.strip_prefix("seed-")?.parse().ok()?;
-            Some((seed, p.join("q_table.json")))
-        })
-        .filter(|(_, p)| p.exists())
-        .collect();
-    found.sort();
-    Ok(found)
+    hil::learn::files::seed_tables(dir).with_context(|| dir.display().to_string())
 }
 
 /// One seed's curve: the scores after each of [`EPISODES`], and the fault-trained table's.

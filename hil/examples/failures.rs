@@ -73,11 +73,10 @@ fn main() -> Result<()> {
         let (name, dir) = named.split_once('=').context(usage)?;
         let mut by_offset: BTreeMap<i64, (usize, usize)> = BTreeMap::new();
         let mut failed_starts: BTreeMap<usize, Vec<u64>> = BTreeMap::new();
-        let mut seeds = std::fs::read_dir(dir)?
-            .filter_map(|e| e.ok().map(|e| e.path().join("q_table.json")))
-            .filter(|p| p.exists())
-            .collect::<Vec<_>>();
-        seeds.sort();
+        let seeds: Vec<_> = hil::learn::files::seed_tables(std::path::Path::new(dir))?
+            .into_iter()
+            .map(|(_, path)| path)
+            .collect();
         let mut starts = Vec::new();
         for path in &seeds {
             let file = TableFile::read(path)?;

@@ -21,16 +21,7 @@ use plant::{Family, FaultDraw, Scene};
 use std::path::{Path, PathBuf};
 
 fn seed_tables(dir: &Path) -> Result<Vec<PathBuf>> {
-    let mut found: Vec<(u64, PathBuf)> = std::fs::read_dir(dir)
-        .with_context(|| dir.display().to_string())?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter_map(|p| {
-            let seed = p.file_name()?.to_str()?.strip_prefix("seed-")?.parse().ok()?;
-            Some((seed, p.join("q_table.json")))
-        })
-        .filter(|(_, p)| p.exists())
-        .collect();
-    found.sort();
+    let found = hil::learn::files::seed_tables(dir).with_context(|| dir.display().to_string())?;
     Ok(found.into_iter().map(|(_, p)| p).collect())
 }
 

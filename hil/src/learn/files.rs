@@ -203,6 +203,20 @@ pub fn write_run(
     Ok(summary)
 }
 
+/// The `q_table.json` of every `seed-N/` run of a seed study in `dir` ([`write_study`]), by seed.
+pub fn seed_tables(dir: &Path) -> std::io::Result<Vec<(u64, std::path::PathBuf)>> {
+    let mut found: Vec<(u64, std::path::PathBuf)> = std::fs::read_dir(dir)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter_map(|p| {
+            let seed = p.file_name()?.to_str()?.strip_prefix("seed-")?.parse().ok()?;
+            Some((seed, p.join("q_table.json")))
+        })
+        .filter(|(_, p)| p.exists())
+        .collect();
+    found.sort();
+    Ok(found)
+}
+
 /// Stages the seed study in `results`: `seed_study.json`, `seed_study.md`,
 /// the curve band (`learning_curve_seeds.csv`, `.svg`) and each seed's run
 /// under `seed-N/` (with its `waves`, one per run in order, if given).
