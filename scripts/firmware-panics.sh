@@ -3,8 +3,9 @@
 # `core::panicking` symbol (a division by zero, an unwrap, an index, a float-to-fixed conversion that
 # checks NaN by panicking, defmt-semihosting's re-entrance check), naming each function that calls
 # one (disassembled). The firmware's own defmt logger (hil/firmware/src/log.rs) drops a nested frame
-# instead of panicking. The real-board build (feature rtt) is not checked here: it panics on purpose
-# through panic-probe when its boot self-test fails, so that `probe-rs run` exits non-zero.
+# instead of panicking. The real-board build (feature rtt) is not checked here: its own code has no
+# panic (a failed self-test halts on `udf`), but rtt-target links two (an unwrap in `rtt_init!`, its
+# defmt logger's re-entrance check), which on a board go to panic-probe and halt.
 #   usage: bash scripts/firmware-panics.sh [TARGET...]   (after scripts/firmware-build.sh)
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)

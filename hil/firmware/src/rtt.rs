@@ -8,8 +8,8 @@
 //! | up 1 | `frames` | replies, blocking while full (lock-step: the host reads each) |
 //! | down 0 | `frames` | requests |
 //!
-//! At boot the firmware runs its self-test (a failure panics, and
-//! `panic-probe` makes `probe-rs run` exit non-zero), then serves frame
+//! At boot the firmware runs its self-test (a failure is logged and halts on
+//! `udf`, as `panic-probe` does, so `probe-rs run` exits non-zero), then serves frame
 //! sessions for as long as it runs: after `Finish` the next `Setup` starts
 //! a new one.
 use crate::{log_reply, serve_frames, stack, Brain, LinkDown};
@@ -53,7 +53,7 @@ impl Link for Rtt {
 }
 
 /// The firmware on a board: sets up RTT, paints the stack, runs
-/// `self_test` (the build's [`crate::self_test`] or [`crate::self_test_nodes`]; panics if it fails), then serves frames over
+/// `self_test` (the build's [`crate::self_test`] or [`crate::self_test_nodes`]; [`halt`]s if it fails), then serves frames over
 /// RTT forever. The brain is borrowed, not moved (see `serve` for QEMU).
 pub fn serve<B: Brain>(brain: &mut B, self_test: impl FnOnce(&mut B) -> Result<u32, u32>) -> ! {
     let channels = rtt_init! {
@@ -70,13 +70,23 @@ pub fn serve<B: Brain>(brain: &mut B, self_test: impl FnOnce(&mut B) -> Result<u
     defmt::info!("peristalsis firmware {} on RTT, {} table rows", B::BUILD, B::CAPACITY);
     match self_test(brain) {
         Ok(steps) => defmt::info!("self-test passed: {} steps", steps),
-        Err(step) => panic!("self-test FAILED at step {}", step),
+        Err(step) => {
+            defmt::error!("self-test FAILED at step {}", step);
+            halt()
+        }
     }
     let mut link = Rtt { requests: channels.down.0, replies: channels.up.1 };
     loop {
         if serve_frames(brain, &mut link).is_err() {
-            panic!("a reply could not be written to RTT up channel 1");
+            defmt::error!("a reply could not be written to RTT up channel 1");
+            halt()
         }
         defmt::info!("waiting for the next Setup");
     }
+}
+
+/// Stops on a permanently undefined instruction: a HardFault, which `probe-rs run` reports and
+/// exits non-zero on (what `panic-probe` ends with), with no panic path linked.
+fn halt() -> ! {
+    cortex_m::asm::udf()
 }
