@@ -225,5 +225,13 @@ fn optimum_searches_on_validation_and_reports_on_test() {
     let share = r["share_of_ceiling"].as_f64().unwrap();
     let ratio = r["table_test"]["ratio"].as_f64().unwrap() / r["optimum"]["test"]["ratio"].as_f64().unwrap();
     assert_eq!(share, ratio);
+    // `train` prints the ceiling near its table (a climb from the shipped table on its validation set).
+    let text =
+        peristalsis().args(["train", "--episodes", "300", "--out"]).arg(dir.join("text")).output().unwrap();
+    assert!(text.status.success(), "{}", String::from_utf8_lossy(&text.stderr));
+    let stdout = String::from_utf8_lossy(&text.stdout);
+    let line = stdout.lines().find(|l| l.starts_with("ceiling ")).unwrap_or_else(|| panic!("{stdout}"));
+    let ceiling: f64 = line.split_whitespace().nth(2).unwrap().parse().unwrap();
+    assert!(ceiling > 0.5 && line.contains("of it"), "{line}");
     let _ = std::fs::remove_dir_all(&dir);
 }
