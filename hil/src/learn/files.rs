@@ -65,10 +65,6 @@ pub struct Summary {
     /// (the maps'); left out where no maps are drawn (a sweep's runs).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub motility: Option<Waves>,
-    /// The state space's ceiling near the shipped table (`train`, one central run); left out
-    /// elsewhere.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub ceiling: Option<crate::learn::optimum::Ceiling>,
 }
 
 /// An evaluation set: how many episodes, drawn from which seed.
@@ -142,7 +138,6 @@ pub fn write_run(
     run: &Run,
     rings: u32,
     motility: Option<&Waves>,
-    ceiling: Option<&crate::learn::optimum::Ceiling>,
 ) -> Result<Summary, OutputError> {
     let mut files = Vec::new();
     write_csv(results, dir, "learning_curve.csv", curve_rows(&run.curve), &mut files)?;
@@ -202,7 +197,6 @@ pub fn write_run(
         episodes_per_second: f64::from(run.config.episodes) / run.seconds.max(1e-12),
         files,
         motility: motility.cloned(),
-        ceiling: ceiling.cloned(),
     };
     summary.files.push(results.dir().join(dir).join("summary.json").display().to_string());
     write(results, dir, "summary.json", &json(&dir.join("summary.json"), &summary)?, &mut Vec::new())?;
@@ -236,7 +230,7 @@ pub fn write_study(
     let dir = Path::new("");
     let mut files = Vec::new();
     for (i, run) in runs.iter().enumerate() {
-        write_run(results, Path::new(&format!("seed-{}", run.seed)), run, rings, waves.get(i), None)?;
+        write_run(results, Path::new(&format!("seed-{}", run.seed)), run, rings, waves.get(i))?;
     }
     let curves: Vec<&[f64]> = runs.iter().map(|r| r.curve.as_slice()).collect();
     let episodes = curves.iter().map(|c| c.len()).min().unwrap_or(0);

@@ -154,38 +154,6 @@ pub struct Optimum {
     pub test: Score,
 }
 
-/// The ceiling near a table, as `train` reports it (`summary.json` `ceiling`).
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Ceiling {
-    /// The best policy found on the validation set from the table's: its window per row.
-    pub windows: Vec<String>,
-    /// Its ratio on the validation set.
-    pub validation_ratio: f64,
-    /// Its scores on the test set.
-    pub test: Score,
-    /// The table's test ratio over the ceiling's.
-    pub share: f64,
-}
-
-/// The ceiling near `table`: coordinate ascent from its greedy policy alone on `evaluation`'s
-/// validation set, scored on its test set (`peristalsis optimum` searches from more starts).
-pub fn near_table<V: QValue>(
-    space: StateSpace,
-    table: &QTable<V, MAX_STATES>,
-    evaluation: &super::Evaluation,
-) -> Result<Ceiling, TrainError> {
-    let start = Start { name: "table".into(), windows: greedy_windows(space, table) };
-    let search = Search { random_starts: 0, ..Search::default() };
-    let found = optimum(space, &evaluation.validation, &evaluation.test, vec![start], search, |_| {})?;
-    let own = evaluation.test.score(space, table)?;
-    Ok(Ceiling {
-        windows: found.windows,
-        validation_ratio: found.climbs.first().map_or(f64::NAN, |c| c.validation_ratio),
-        share: own.ratio / found.test.ratio,
-        test: found.test,
-    })
-}
-
 /// A table whose greedy window in row `r` is `windows[r]` (value one there, zero elsewhere).
 pub fn table_of(windows: &[Window]) -> QTable<DefaultFixed, MAX_STATES> {
     let mut values = [[DefaultFixed::ZERO; ACTIONS]; MAX_STATES];

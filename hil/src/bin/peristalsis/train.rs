@@ -140,17 +140,30 @@ fn print_test(run: &Run) {
     println!("shipped           {}", run.selection);
 }
 
-/// The ceiling line (issue 24), when the summary has one.
-fn print_ceiling(run: &Run, ceiling: Option<&hil::learn::optimum::Ceiling>) {
-    if let Some(c) = ceiling {
-        println!(
-            "ceiling           ratio {:.4} on the test set: state {}'s best policy found on validation, from the shipped table ({}); shipped at {:.3} of it",
-            c.test.ratio,
-            run.config.state,
-            c.windows.join(" "),
-            c.share
-        );
-    }
+/// The state space's ceiling near the shipped table (issue 24): coordinate ascent from its policy
+/// on the validation set, scored on the test set; `peristalsis optimum` searches from more starts.
+fn print_ceiling(run: &Run, evaluation: &hil::learn::Evaluation) -> Result<()> {
+    use hil::learn::optimum::{self, Search, Start};
+    let hil::learn::Tables::Central(central) = &run.tables else { return Ok(()) };
+    let windows = optimum::greedy_windows(central.space, &central.fixed);
+    let start = Start { name: "shipped table".into(), windows };
+    let search = Search { random_starts: 0, ..Search::default() };
+    let found = optimum::optimum(
+        central.space,
+        &evaluation.validation,
+        &evaluation.test,
+        vec![start],
+        search,
+        |_| {},
+    )?;
+    println!(
+        "ceiling           ratio {:.4} on the test set: state {}'s best policy found on validation, from the shipped table ({}); shipped at {:.3} of it",
+        found.test.ratio,
+        run.config.state,
+        found.windows.join(" "),
+        run.test.shipped.ratio / found.test.ratio
+    );
+    Ok(())
 }
 
 pub fn train(args: TrainArgs) -> Result<()> {
@@ -243,21 +256,8 @@ pub fn train(args: TrainArgs) -> Result<()> {
             let maps = maps.transpose()?;
             let waves = maps.as_ref().map(hil::learn::files::waves);
             let here = std::path::Path::new("");
-            // The state space's ceiling near the shipped table (issue 24; a central table only).
-            let ceiling = match &run.tables {
-                hil::learn::Tables::Central(c) => {
-                    Some(hil::learn::optimum::near_table(c.space, &c.fixed, &evaluation)?)
-                }
-                hil::learn::Tables::Local(_) => None,
-            };
-            let summary = hil::learn::files::write_run(
-                &mut results,
-                here,
-                &run,
-                scene.rings,
-                waves.as_ref(),
-                ceiling.as_ref(),
-            )?;
+            let summary =
+                hil::learn::files::write_run(&mut results, here, &run, scene.rings, waves.as_ref())?;
             if let Some(maps) = &maps {
                 hil::learn::files::write_maps(&mut results, here, maps)?;
             }
@@ -275,7 +275,7 @@ pub fn train(args: TrainArgs) -> Result<()> {
             println!("scenes            {}", describe(&family));
             println!("seed              {}", run.seed);
             print_test(&run);
-            print_ceiling(&run, summary.ceiling.as_ref());
+            print_ceiling(&run, &evaluation)?;
             // Each bolus's start (the shorthand's bolus_z0 without [[bolus]] tables).
             let starts: Vec<String> = scene.boluses().iter().map(|b| b.z0.to_string()).collect();
             println!(
