@@ -173,3 +173,32 @@ fn training_on_lammps_learns_the_native_table() {
         assert!(lsb <= 16, "{ranks} rank(s): Q tables differ by {lsb} LSB");
     }
 }
+
+/// `peristalsis lammps --run` is a check: it agrees with LAMMPS within the default tolerance,
+/// and a tolerance below the round-off it finds fails the command (exit 2) with the verdict in
+/// the JSON and the reason on stderr.
+#[test]
+fn the_lammps_command_fails_on_a_disagreement() {
+    if !plant::lammps::lmp_available() {
+        let required = std::env::var(REQUIRE_TOOLS).is_ok_and(|v| v == "1");
+        assert!(!required, "`lmp` not found ({REQUIRE_TOOLS}=1). {}", plant::lammps::INSTALL_HINT);
+        eprintln!("SKIPPED: `lmp` not found. {}", plant::lammps::INSTALL_HINT);
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("deck");
+    let args = ["lammps", "--run", "--json", "--set", "steps=60", "--policy", "window:11000", "--out"];
+    let agreed = run(0, &[&args[..], &[out.to_str().unwrap()]].concat());
+    assert_eq!(agreed["agrees"], true, "{agreed}");
+    let found = agreed["crosscheck"]["agreement"]["max_step_abs"].as_f64().unwrap();
+    assert!(found > 0.0 && found < 1e-12, "{agreed}");
+    assert!(agreed["crosscheck"]["agreement"]["final_dz_plant"].as_f64().unwrap() > 0.1, "{agreed}");
+
+    let strict = format!("{:e}", found / 2.0);
+    let failed =
+        Command::new(binary()).args(&args[..]).arg(&out).args(["--tolerance", &strict]).output().unwrap();
+    assert_eq!(failed.status.code(), Some(2), "{}", String::from_utf8_lossy(&failed.stderr));
+    assert_eq!(json(&failed.stdout)["agrees"], false);
+    let stderr = String::from_utf8_lossy(&failed.stderr);
+    assert!(stderr.contains("disagree") && stderr.contains("--tolerance"), "{stderr}");
+}

@@ -44,10 +44,12 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
+mod agreement;
 mod coupling;
 mod files;
 mod in_process;
 mod library;
+pub use agreement::{Agreement, AgreementError, PlantRun};
 pub use coupling::{Coupling, CouplingError, CouplingFault, FieldError, RingGroups};
 use files::{data_file, deck, driver, exportable, start_file};
 pub use in_process::{launcher_rank, LammpsPlant, Timing};

@@ -1,16 +1,16 @@
-//! `peristalsis simulate` and `peristalsis lammps`: one episode under a
-//! fixed policy or a trained table.
+//! `peristalsis simulate` and `peristalsis lammps`: their flags and printing
+//! (the episode, its report and the cross-check are `hil::simulate` and `hil::lammps`).
 
 use crate::scene::SceneArgs;
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use clap::Args;
-use hil::output::dump::{Dump, Failure, StopOnFailure, Stopped};
+use hil::lammps::CrossCheck;
 use hil::sil::choice::Choice;
 use hil::sil::policy::POLICY_SYNTAX;
-use hil::viz::picture::{animate_tube, draw_tube, Snapshot};
-use hil::{run_episode, FixedPolicy};
-use plant::lammps::{Coupling, LammpsPlant};
-use plant::{Oesophagus, Plant};
+use hil::simulate::Watch;
+use hil::FixedPolicy;
+use plant::lammps::LammpsPlant;
+use plant::Oesophagus;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -83,25 +83,7 @@ impl PlantArgs {
     /// The LAMMPS plant of `start` (its export, in a scratch folder of this process), or of the
     /// coupling file; the folder to remove afterwards.
     pub fn open_lammps(&self, start: &Oesophagus) -> Result<(LammpsPlant, PathBuf)> {
-        let dir = std::env::temp_dir().join(format!("peristalsis-lammps-{}", std::process::id()));
-        let plant = match &self.coupling {
-            Some(path) => {
-                let coupling = Coupling::read(path).context("--coupling")?;
-                let rings = start.scene().rings as usize;
-                if coupling.ring.len() != rings {
-                    bail!(
-                        "--coupling {}: {} rings, but the scene (and the controller) has {rings}; set --set rings={}",
-                        path.display(),
-                        coupling.ring.len(),
-                        coupling.ring.len()
-                    );
-                }
-                std::fs::create_dir_all(&dir).with_context(|| format!("{}", dir.display()))?;
-                LammpsPlant::open(&coupling, Some(&dir.join("log.lammps")))?
-            }
-            None => plant::lammps::open_export(start, &dir)?,
-        };
-        Ok((plant, dir))
+        Ok(hil::lammps::open_plant(start, self.coupling.as_deref())?)
     }
 }
 
@@ -115,48 +97,21 @@ pub struct LammpsArgs {
     /// The fixed policy; `rings:LIST` needs no coupling, a window is driven step by step from Python.
     #[arg(long, default_value = "human", value_name = "POLICY", help = format!("The fixed policy: {POLICY_SYNTAX}"))]
     pub policy: String,
-    /// Also run LAMMPS (Debian's `lammps`, see scripts/install-lammps.sh) and compare with the plant.
+    /// Also run LAMMPS (Debian's `lammps`, see scripts/install-lammps.sh) and compare with the
+    /// plant: every bolus at every control step; exits 1 past --tolerance.
     #[arg(long)]
     pub run: bool,
+    /// With --run: the largest per-step |z| difference allowed (reduced length). Round-off grows
+    /// fast from an unstable rest (a bolus held by its own ring); such a run needs about 1e-6.
+    #[arg(long, default_value_t = hil::lammps::DEFAULT_TOLERANCE, value_name = "DZ")]
+    pub tolerance: f64,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
 }
 
-/// Exports the deck into `out` as a whole: into `out`'s stage, then
-/// committed (`hil::output::Results`), so a kill or a full disk leaves the
-/// previous deck, never a data file of one scene with the input of another.
-fn export_committed(
-    start: &Oesophagus,
-    actuation: &plant::lammps::Actuation,
-    out: &std::path::Path,
-) -> Result<plant::lammps::Export> {
-    let mut results = hil::output::Results::open(out).with_context(|| format!("--out {}", out.display()))?;
-    let staged = plant::lammps::export(start, actuation, &results.staging())?;
-    let stage = results.staging();
-    let mut names: Vec<PathBuf> = std::fs::read_dir(&stage)
-        .with_context(|| format!("--out {}", out.display()))?
-        .map(|entry| entry.map(|e| PathBuf::from(e.file_name())))
-        .collect::<std::io::Result<_>>()
-        .with_context(|| format!("--out {}", out.display()))?;
-    names.sort();
-    for name in &names {
-        results.adopt(name)?;
-    }
-    results.commit()?;
-    let moved = |p: &std::path::Path| out.join(p.strip_prefix(&stage).unwrap_or(p));
-    Ok(plant::lammps::Export {
-        dir: out.to_path_buf(),
-        input: moved(&staged.input),
-        driver: staged.driver.as_deref().map(moved),
-        trajectory: moved(&staged.trajectory),
-        log: moved(&staged.log),
-        steps: staged.steps,
-    })
-}
-
 pub fn lammps(args: LammpsArgs) -> Result<()> {
-    use plant::lammps::{run, Actuation};
+    use plant::lammps::Actuation;
     let scene = args.scene.load()?;
     let policy = hil::sil::choice::fixed_policy(&args.policy, &scene)?;
     let actuation = match policy {
@@ -164,69 +119,58 @@ pub fn lammps(args: LammpsArgs) -> Result<()> {
         FixedPolicy::Window(window) => Actuation::Window(window),
     };
     let start = Oesophagus::new(&scene)?;
-    let files = export_committed(&start, &actuation, &args.out)?;
-    let mut report = serde_json::json!({
-        "policy": policy.to_string(),
-        "dir": files.dir,
-        "input": files.input,
-        "driver": files.driver,
-        "trajectory": files.trajectory,
-    });
-    if args.run {
-        let lmp = run(&files)?;
-        let clock = Instant::now();
-        let mut plant = start.clone();
-        let mut trajectory = vec![plant.bolus_position().z];
-        let count = plant.bolus_count();
-        let mut boluses: Vec<Vec<f64>> = (0..count).map(|i| vec![plant.bolus_z_of(i)]).collect();
-        run_episode(&mut plant, &mut policy.on(scene.rings), |moment| {
-            if moment.plant.steps_done() > 0 {
-                trajectory.push(moment.plant.bolus_position().z);
-                for (i, z) in boluses.iter_mut().enumerate() {
-                    z.push(moment.plant.bolus_z_of(i));
-                }
-            }
-        })?;
-        let plant_seconds = clock.elapsed().as_secs_f64();
-        let dz = |t: &[f64]| t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0);
-        let (plant_dz, lammps_dz) = (dz(&trajectory), dz(&lmp.trajectory));
-        // Every bolus, every step (the first bolus's trajectory is `trajectory`).
-        let max_diff = boluses
-            .iter()
-            .zip(&lmp.boluses)
-            .flat_map(|(p, l)| p.iter().zip(l).map(|(a, b)| (a - b).abs()))
-            .fold(0.0, f64::max);
-        report["plant_final_dz"] = plant_dz.into();
-        report["lammps_final_dz"] = lammps_dz.into();
-        report["relative_difference"] =
-            ((plant_dz - lammps_dz).abs() / plant_dz.abs().max(f64::MIN_POSITIVE)).into();
-        report["max_z_difference"] = max_diff.into();
-        report["plant_seconds"] = plant_seconds.into();
-        report["lammps_wall_seconds"] = lmp.wall_seconds.into();
-        report["lammps_loop_seconds"] = lmp.loop_seconds.into();
-    }
+    let files = hil::lammps::export_committed(&start, &actuation, &args.out)?;
+    let check =
+        if args.run { Some(CrossCheck::run(&start, &actuation, &files, args.tolerance)?) } else { None };
     if args.json {
+        let mut report = serde_json::json!({
+            "policy": policy.to_string(),
+            "dir": files.dir,
+            "input": files.input,
+            "driver": files.driver,
+            "trajectory": files.trajectory,
+        });
+        if let Some(check) = &check {
+            report["crosscheck"] = serde_json::to_value(check)?;
+            report["agrees"] = check.agrees().into();
+        }
         println!("{}", serde_json::to_string_pretty(&report)?);
-        return Ok(());
+    } else {
+        println!("LAMMPS export of policy {policy} in {}", files.dir.display());
+        println!("  input deck   {}", files.input.display());
+        match &files.driver {
+            Some(d) => println!("  driver       {} (run: /usr/bin/python3 {})", d.display(), d.display()),
+            None => println!("  run with     cd {} && lmp -in in.lammps", files.dir.display()),
+        }
+        if let Some(check) = &check {
+            let a = check.agreement;
+            println!(
+                "  final_dz     plant {:.12}  LAMMPS {:.12}  (relative difference {:.2e})",
+                a.final_dz_plant, a.final_dz_lammps, a.final_dz_rel
+            );
+            println!(
+                "  per step     largest |z| difference {:.2e} ({:.2e} of the travel), tolerance {:.1e}: {}",
+                a.max_step_abs,
+                a.max_step_rel,
+                check.tolerance,
+                if check.agrees() { "agree" } else { "DISAGREE" }
+            );
+            println!(
+                "  time         plant {:.2} ms, LAMMPS {:.1} ms loop / {:.0} ms process",
+                check.plant_seconds * 1e3,
+                check.lammps_loop_seconds.unwrap_or(f64::NAN) * 1e3,
+                check.lammps_wall_seconds * 1e3
+            );
+        }
     }
-    println!("LAMMPS export of policy {policy} in {}", files.dir.display());
-    println!("  input deck   {}", files.input.display());
-    match &files.driver {
-        Some(d) => println!("  driver       {} (run: /usr/bin/python3 {})", d.display(), d.display()),
-        None => println!("  run with     cd {} && lmp -in in.lammps", files.dir.display()),
+    match check {
+        Some(check) if !check.agrees() => bail!(
+            "the plant and LAMMPS disagree: largest per-step |z| difference {:.3e} > --tolerance {:.1e}",
+            check.agreement.max_step_abs,
+            check.tolerance
+        ),
+        _ => Ok(()),
     }
-    if args.run {
-        println!("  final_dz     plant {:.12}  LAMMPS {:.12}  (relative difference {:.2e}, largest |z| difference {:.2e})",
-            report["plant_final_dz"], report["lammps_final_dz"], report["relative_difference"].as_f64().unwrap_or(f64::NAN),
-            report["max_z_difference"].as_f64().unwrap_or(f64::NAN));
-        println!(
-            "  time         plant {:.2} ms, LAMMPS {:.1} ms loop / {:.0} ms process",
-            report["plant_seconds"].as_f64().unwrap_or(0.0) * 1e3,
-            report["lammps_loop_seconds"].as_f64().unwrap_or(f64::NAN) * 1e3,
-            report["lammps_wall_seconds"].as_f64().unwrap_or(0.0) * 1e3
-        );
-    }
-    Ok(())
 }
 
 pub fn simulate(args: SimulateArgs) -> Result<()> {
@@ -249,238 +193,39 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
     let setup = Instant::now();
     let start = Oesophagus::new(&scene)?;
     let setup_seconds = setup.elapsed().as_secs_f64();
-    let (residual_membrane, residual_bolus) = start.residual_forces();
     // The plant's own scene: with unsafe_step = "substep" it runs more substeps than asked.
     let scene = start.scene().clone();
     if let Some(seconds) = hil::sil::budget::check("simulate", &scene, f64::from(args.repeat), args.force)? {
         eprintln!("simulate: about {seconds:.0} s of plant on one core");
     }
 
+    let watch = Watch {
+        dump: args.dump.clone(),
+        vtk: args.vtk.clone(),
+        animate: args.animate.clone(),
+        every: args.dump_every,
+        picture: args.picture.clone(),
+        snapshots: args.snapshots,
+        map: args.map.clone(),
+        repeat: args.repeat,
+    };
     if args.plant.kind == PlantKind::Lammps {
-        return simulate_lammps(&args, &policy, &start);
-    }
-
-    // Only what was asked for is watched: no frames are copied otherwise.
-    let mut dump = match &args.dump {
-        Some(path) => Some(Dump::create(path, args.dump_every).context("--dump")?),
-        None => None,
-    };
-    let moments: Vec<u64> = match args.picture {
-        Some(_) => {
-            let last = u64::from(scene.steps);
-            let k = u64::from(args.snapshots);
-            (0..k).map(|i| if k == 1 { last } else { i * last / (k - 1) }).collect()
+        let report = hil::simulate::run_lammps(&policy, &start, args.plant.coupling.as_deref(), &watch)?;
+        if report.rank == 0 {
+            print_report(&report, args.json)?;
         }
-        None => Vec::new(),
-    };
-    let mut snapshots = Vec::new();
-    let mut vtk = match &args.vtk {
-        Some(dir) => Some(hil::viz::vtk::VtkSeries::create(dir).context("--vtk")?),
-        None => None,
-    };
-    let mut frames = Vec::new();
-    // The wave metrics are always measured (in memory of the tube's size); the map's record
-    // (of the episode's length) only for --map.
-    let mut meter = hil::motility::Meter::new(&start);
-    let mut map = args.map.as_ref().map(|_| hil::motility::EpisodeRecord::new(&start));
-    // A failed dump or VTK write stops the episode at the next control step.
-    let failure = Failure::default();
-
-    let clock = Instant::now();
-    let mut plant = start.clone();
-    let mut controller = StopOnFailure::new(policy.controller(), &failure);
-    let mut summary = run_episode(&mut plant, &mut controller, |moment| {
-        let (p, word) = (moment.plant, moment.actuator());
-        if let Some(dump) = dump.as_mut().filter(|_| !failure.failed()) {
-            failure.record(dump.frame(p, word));
-        }
-        meter.record(p, word);
-        if let Some(map) = map.as_mut() {
-            map.record(p, word);
-        }
-        if moments.contains(&p.steps_done()) {
-            snapshots.push(Snapshot::of(p, word));
-        }
-        if p.steps_done() % args.dump_every == 0 {
-            if let Some(series) = vtk.as_mut().filter(|_| !failure.failed()) {
-                failure.record(series.write_frame(p, word));
-            }
-            if args.animate.is_some() {
-                frames.push(Snapshot::of(p, word));
-            }
-        }
-    })
-    .map_err(|e| match e {
-        Stopped::Controller(blow_up) => anyhow::Error::from(blow_up),
-        output => anyhow::Error::from(output).context(if args.dump.is_some() { "--dump" } else { "--vtk" }),
-    })?;
-    for _ in 1..args.repeat {
-        plant = start.clone();
-        summary = run_episode(&mut plant, &mut policy.controller(), |_| {})?;
-    }
-    let wall_seconds = clock.elapsed().as_secs_f64();
-    if let Some(dump) = dump {
-        dump.finish().context("--dump")?;
-    }
-    if let Some(path) = &args.picture {
-        draw_tube(path, &snapshots, &plant)?;
-    }
-    if let (Some(path), Some(map)) = (&args.map, &map) {
-        hil::viz::map::draw_map(path, map, &policy.to_string()).context("--map")?;
-    }
-    let motility = meter.motility();
-    let vtk_series = vtk.map(|series| series.finish().context("--vtk")).transpose()?;
-    if let Some(path) = &args.animate {
-        animate_tube(path, &frames, &plant).map_err(|e| anyhow::anyhow!("--animate: {e}"))?;
-    }
-
-    let episode_seconds = wall_seconds / f64::from(args.repeat);
-    // Each bolus's axial distance (final_dz is their mean).
-    let bolus_dz: Vec<f64> =
-        (0..plant.bolus_count()).map(|i| plant.bolus_z_of(i) - start.bolus_z_of(i)).collect();
-    if args.json {
-        let mut report = serde_json::json!({
-            "policy": policy.to_string(),
-            "final_dz": summary.final_dz,
-            "bolus_dz": bolus_dz,
-            "steps": summary.steps,
-            "steps_without_firing": summary.steps_without_firing,
-            "max_firing": summary.max_firing,
-            "mean_reward": summary.mean_reward,
-            "final_bolus_z": plant.bolus_position().z,
-            "wall_seconds": wall_seconds,
-            "episode_seconds": episode_seconds,
-            "repeat": args.repeat,
-            "setup_seconds": setup_seconds,
-            "start_residual_force": { "membrane_max": residual_membrane, "bolus": residual_bolus },
-            "step_check": start.step_check().to_string(),
-            "motility": motility,
-            "scene": scene,
-        });
-        if let Some(units) = &scene.units {
-            report["si"] = serde_json::json!({
-                "final_dz_m": summary.final_dz * units.length,
-                "bolus_dz_m": bolus_dz.iter().map(|dz| dz * units.length).collect::<Vec<_>>(),
-                "episode_time_s": f64::from(summary.steps) * scene.dt * units.time,
-                "motility": motility.in_si(units),
-            });
-        }
-        println!("{}", serde_json::to_string_pretty(&report)?);
-    } else {
-        println!("policy            {policy}");
-        println!(
-            "final_dz          {:.9}  (bolus z {:.6} -> {:.6})",
-            summary.final_dz,
-            start.bolus_position().z,
-            plant.bolus_position().z
-        );
-        if bolus_dz.len() > 1 {
-            let each: Vec<String> = bolus_dz.iter().map(|dz| format!("{dz:.9}")).collect();
-            println!("bolus_dz          {} (final_dz is their mean)", each.join(" "));
-        }
-        println!("steps             {} x dt {} ({} substeps)", summary.steps, scene.dt, scene.substeps);
-        println!("no neuron fired   {} steps", summary.steps_without_firing);
-        if summary.max_firing > 1 {
-            println!("most firing       {} at once", summary.max_firing);
-        }
-        println!("start residual    {residual_membrane:.2e} (membrane, max) {residual_bolus:.2e} (bolus)");
-        println!("step check        {}", start.step_check());
-        println!("motility          {motility}");
-        if let Some(units) = &scene.units {
-            let time = f64::from(summary.steps) * scene.dt * units.time;
-            println!("in SI             final_dz {:.4} m over {time:.3} s", summary.final_dz * units.length);
-            println!("motility (SI)     {} (m/s, s, Pa)", motility.in_si(units));
-        }
-        println!(
-            "wall time         {:.3} ms per episode ({} run(s)), setup {:.3} ms",
-            episode_seconds * 1e3,
-            args.repeat,
-            setup_seconds * 1e3
-        );
-        if let Some(path) = &args.dump {
-            println!("trajectory        {}", path.display());
-        }
-        if let Some(path) = &args.picture {
-            println!("picture           {}", path.display());
-        }
-        if let Some(path) = &args.map {
-            println!("map               {}", path.display());
-        }
-        if let Some(path) = &vtk_series {
-            println!("ParaView series   {}", path.display());
-        }
-        if let Some(path) = &args.animate {
-            println!("animation         {} ({} frames)", path.display(), frames.len());
-        }
-    }
-    Ok(())
-}
-
-/// `simulate --plant lammps`: one episode on LAMMPS; under MPI every rank runs it, rank 0 reports.
-fn simulate_lammps(args: &SimulateArgs, policy: &Choice, start: &Oesophagus) -> Result<()> {
-    if args.dump.is_some() || args.picture.is_some() || args.map.is_some() || args.repeat != 1 {
-        bail!(
-            "--dump, --picture, --map and --repeat need --plant native (LAMMPS writes its own dumps from the deck)"
-        );
-    }
-    let setup = Instant::now();
-    let (mut plant, dir) = args.plant.open_lammps(start)?;
-    let setup_seconds = setup.elapsed().as_secs_f64();
-    let z0: Vec<f64> = (0..plant.bolus_count()).map(|i| plant.bolus_z_of(i)).collect();
-    let clock = Instant::now();
-    let summary = run_episode(&mut plant, &mut policy.controller(), |_| {})?;
-    let wall_seconds = clock.elapsed().as_secs_f64();
-    let (timing, rank, ranks, version) = (plant.timing(), plant.rank(), plant.ranks(), plant.version());
-    let final_bolus_z = plant.bolus_z();
-    // Each bolus's axial distance (final_dz is their mean).
-    let bolus_dz: Vec<f64> = z0.iter().enumerate().map(|(i, z)| plant.bolus_z_of(i) - z).collect();
-    drop(plant);
-    let _ = std::fs::remove_dir_all(&dir);
-    plant::lammps::finalize_mpi();
-    if rank != 0 {
         return Ok(());
     }
-    let per_step = |s: f64| s / timing.steps.max(1) as f64;
-    let outside = timing.step_seconds - timing.run_seconds;
-    if args.json {
-        let report = serde_json::json!({
-            "policy": policy.to_string(),
-            "plant": "lammps",
-            "lammps_version": version,
-            "ranks": ranks,
-            "coupling": args.plant.coupling,
-            "final_dz": summary.final_dz,
-            "bolus_dz": bolus_dz,
-            "steps": summary.steps,
-            "steps_without_firing": summary.steps_without_firing,
-            "max_firing": summary.max_firing,
-            "mean_reward": summary.mean_reward,
-            "final_bolus_z": final_bolus_z,
-            "wall_seconds": wall_seconds,
-            "setup_seconds": setup_seconds,
-            "step_seconds": per_step(timing.step_seconds),
-            "run_seconds_per_step": per_step(timing.run_seconds),
-            "coupling_seconds_per_step": per_step(outside),
-            "coupling_share": outside / timing.step_seconds.max(f64::MIN_POSITIVE),
-        });
-        println!("{}", serde_json::to_string_pretty(&report)?);
+    let report = hil::simulate::run(&policy, &start, setup_seconds, &watch)?;
+    print_report(&report, args.json)
+}
+
+/// `report` as JSON or as its text.
+fn print_report(report: &(impl serde::Serialize + std::fmt::Display), json: bool) -> Result<()> {
+    if json {
+        println!("{}", serde_json::to_string_pretty(report)?);
     } else {
-        println!("policy            {policy}");
-        println!("plant             LAMMPS {version} in process, {ranks} rank(s)");
-        println!("final_dz          {:.9}  (bolus z -> {:.6})", summary.final_dz, final_bolus_z);
-        println!("steps             {}", summary.steps);
-        println!("no neuron fired   {} steps", summary.steps_without_firing);
-        if summary.max_firing > 1 {
-            println!("most firing       {} at once", summary.max_firing);
-        }
-        println!(
-            "time              {:.1} us per control step: {:.1} us in LAMMPS `run`, {:.1} us coupling ({:.1}%); set-up {:.1} ms",
-            1e6 * per_step(timing.step_seconds),
-            1e6 * per_step(timing.run_seconds),
-            1e6 * per_step(outside),
-            100.0 * outside / timing.step_seconds.max(f64::MIN_POSITIVE),
-            1e3 * setup_seconds
-        );
+        println!("{report}");
     }
     Ok(())
 }
