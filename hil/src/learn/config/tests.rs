@@ -164,3 +164,86 @@ fn every_setting_is_declared_with_help_and_range_and_checked() {
     let hold = Overrides::from_assignments(&[format!("hold={MAX_HOLD}")]).unwrap().apply(base);
     assert!(hold.validate(20).is_ok());
 }
+
+/// Where each learner setting goes: into the frames a learning run sends the controller
+/// (`Setup`, and a `Start` a training episode or one `Schedule`), or nowhere on target.
+/// The frames are written from the controller's own types (`Params`, `Exploration`, `Schedule`,
+/// by the layout table in `controller::frame::schema`), not from this declaration: the
+/// controller cannot see the host's settings. This table is the link, and the test below keeps
+/// it true: a new setting fails it until it is placed, and a setting placed on the wire must
+/// change the frames (one placed off it must not).
+#[derive(Debug, PartialEq)]
+enum Reaches {
+    /// Changes the frames of a learning run.
+    Wire,
+    /// Read by the host alone (why).
+    Host(&'static str),
+}
+
+/// Per setting: the assignments it is varied in (so that it has an effect), and its variation.
+const PLACED: &[(&str, &[&str], &str, Reaches)] = &[
+    ("state", &[], "side:8", Reaches::Wire),
+    ("alpha", &[], "0.3", Reaches::Wire),
+    ("alpha_end", &[], "0.01", Reaches::Wire),
+    ("gamma", &[], "0.5", Reaches::Wire),
+    ("episodes", &[], "30", Reaches::Wire),
+    ("epsilon_start", &[], "0.5", Reaches::Wire),
+    ("decay", &[], "0.5", Reaches::Wire),
+    ("hold", &["update=one_step"], "3", Reaches::Wire),
+    ("update", &[], "segment", Reaches::Wire),
+    ("evaluations", &[], "4", Reaches::Host("greedy evaluations on the host's validation set")),
+    ("schedule", &[], "on_target", Reaches::Wire),
+    ("tau", &["schedule=on_target_exp", "tau=100"], "50", Reaches::Wire),
+    ("controller", &[], "local", Reaches::Wire),
+    (
+        "prior_visits",
+        &[],
+        "100",
+        Reaches::Host("the host learner's starting visit counts; no frame loads counts into a target (pil runs named configurations, none sets it)"),
+    ),
+];
+
+/// The requests of a learning run of `config` on 20 rings, encoded, as `pil` sends them.
+fn learning_frames(config: &Config) -> Vec<Vec<u8>> {
+    use controller::frame::{Frame, Message, MAX_FRAME};
+    let space = config.validate(20).unwrap();
+    let mut messages = vec![Message::Setup { space, seed: 3, topology: config.controller.topology() }];
+    match config.schedule().unwrap() {
+        Some(schedule) => messages.push(Message::Schedule { schedule }),
+        None => messages.extend(
+            (0..config.episodes).map(|e| crate::pil::client::start_message(Some(&config.episode(e)))),
+        ),
+    }
+    messages
+        .into_iter()
+        .map(|msg| {
+            let mut out = [0u8; MAX_FRAME];
+            let n = Frame::new(0, msg).encode(&mut out);
+            out[..n].to_vec()
+        })
+        .collect()
+}
+
+#[test]
+fn every_learner_setting_is_placed_on_the_wire_or_on_the_host_and_is_where_it_says() {
+    let placed: Vec<&str> = PLACED.iter().map(|p| p.0).collect();
+    assert_eq!(placed, override_keys().collect::<Vec<_>>(), "place every setting in PLACED");
+    for (key, context, value, reaches) in PLACED {
+        let with = |more: &[String]| {
+            let assignments: Vec<String> = ["episodes=60".to_string()]
+                .into_iter()
+                .chain(context.iter().map(|s| s.to_string()))
+                .chain(more.iter().cloned())
+                .collect();
+            Overrides::from_assignments(&assignments).unwrap().apply(Config::default_config())
+        };
+        let (base, varied) = (with(&[]), with(&[format!("{key}={value}")]));
+        assert_ne!(base, varied, "{key}={value} changes nothing in the configuration");
+        let moved = learning_frames(&base) != learning_frames(&varied);
+        assert_eq!(
+            moved,
+            *reaches == Reaches::Wire,
+            "{key}={value}: placed {reaches:?}, but the frames moved: {moved}"
+        );
+    }
+}
