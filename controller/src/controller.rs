@@ -136,6 +136,15 @@ impl<V: QValue, const S: usize> Controller<V, S> {
         self
     }
 
+    /// Sets `Q(row, action) = value` and the entry's update count; `None`,
+    /// nothing changed, for an entry outside the space.
+    #[cfg(feature = "learning")]
+    pub fn load(&mut self, row: usize, action: usize, value: V, visits: u16) -> Option<()> {
+        let window = Window::from_index(action).filter(|_| row < self.tracker.space().count())?;
+        *self.visits.get_mut(row)?.get_mut(action)? = visits;
+        self.table.set(row, window, value)
+    }
+
     /// Starts over in place on `space` with a zero table: what
     /// [`Controller::new`] with [`QTable::new`] makes, without building (and
     /// moving) a second table. False, and nothing changed, if the space has

@@ -158,6 +158,12 @@ impl<V: QValue, R: RngCore, const S: usize> Session<V, R, S> {
         self.controller.visits = *visits;
     }
 
+    /// Sets one entry of the table and its update count (a warm start
+    /// loaded entry by entry); `None`, nothing changed, outside the space.
+    pub fn load(&mut self, row: usize, action: usize, value: V, visits: u16) -> Option<()> {
+        self.controller.load(row, action, value, visits)
+    }
+
     /// The controller (its table, state space).
     pub fn controller(&self) -> &Controller<V, S> {
         &self.controller

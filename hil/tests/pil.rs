@@ -71,6 +71,54 @@ fn self_scheduled_learning_on_target_equals_sil() {
     }
 }
 
+/// A warm start on target (issue 23's adaptation): `--init-table` and `--init-visits` reach
+/// fw-learn entry by entry (`Load` frames) and the run on a faulty tube stays bit-identical to its
+/// SIL twin started the same way; the table and the counts each change what it learns.
+#[test]
+fn a_warm_start_on_target_equals_sil() {
+    if !firmware_or_skip("fw-learn") {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let warm = tmp.path().join("warm");
+    let reference = root().join("hil/firmware/table/q_table.json");
+    let state = ["--state", "shared:2,8"];
+    let train = assert_cmd::Command::cargo_bin("peristalsis")
+        .unwrap()
+        .args(["train", "--init-table", reference.to_str().unwrap(), "--write-visits", "--episodes", "6"])
+        .args(["--test-episodes", "4", "--validation-episodes", "4", "--out", warm.to_str().unwrap()])
+        .args(state)
+        .output()
+        .unwrap();
+    assert!(train.status.success(), "{}", String::from_utf8_lossy(&train.stderr));
+    // The same rows with every entry counted 60000 times: the visits rate at its floor.
+    let mut visits: Value =
+        serde_json::from_slice(&std::fs::read(warm.join("visits.json")).unwrap()).unwrap();
+    for row in visits["visits"].as_array_mut().unwrap() {
+        row.as_array_mut().unwrap().iter_mut().for_each(|n| *n = Value::from(60000));
+    }
+    let many = tmp.path().join("many.json");
+    std::fs::write(&many, visits.to_string()).unwrap();
+
+    let table = warm.join("q_table.json");
+    let (table, many) = (table.to_str().unwrap(), many.to_str().unwrap());
+    let faults = r#"faults=[{ ring = 11, neuron = "silent" }, { ring = 9, muscle = 0.5 }]"#;
+    let learn = ["--mode", "learn", "--episodes", "2", "--seed", "5", "--set", faults, "--json", "--no-cost"];
+    let run = |more: &[&str]| {
+        let r = json(&pil(&[&learn[..], &state[..], more].concat()));
+        assert_eq!(r["identical_to_sil"], true, "{more:?}: {}", r["first_difference"]);
+        r["final_dz"].clone()
+    };
+    let zero = run(&[]);
+    let from_table = run(&["--init-table", table]);
+    let with_counts = run(&["--init-table", table, "--init-visits", many]);
+    assert_ne!(zero, from_table, "the table reached the target");
+    assert_ne!(from_table, with_counts, "the counts reached the target");
+    // A greedy run has no warm start.
+    let out = pil(&["--init-table", table]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--mode learn"), "{out:?}");
+}
+
 #[test]
 fn stdio_controller_equals_sil() {
     let exe = assert_cmd::cargo::cargo_bin("peristalsis");

@@ -451,9 +451,9 @@ mod tests {
         let lens: std::vec::Vec<usize> = KINDS.iter().map(|&(_, len)| len).collect();
         // A sensor word: its count byte and two planes of 32-ring words; an actuator word one plane.
         let (sensor, actuator) = (1 + 8 * BUS_WORDS, 1 + 4 * BUS_WORDS);
-        assert_eq!(lens, [27, 15, sensor, sensor + 4, sensor + 4, 0, 28, 4, 5, actuator + 4, 0, 8, 2]);
+        assert_eq!(lens, [27, 15, sensor, sensor + 4, sensor + 4, 0, 28, 4, 9, 5, actuator + 4, 0, 8, 2]);
         let shortest: std::vec::Vec<usize> = KINDS.iter().map(|&(kind, _)| kind.min_payload_len()).collect();
-        assert_eq!(shortest, [27, 15, 1, 5, 5, 0, 28, 4, 5, 5, 0, 8, 2]);
+        assert_eq!(shortest, [27, 15, 1, 5, 5, 0, 28, 4, 9, 5, 5, 0, 8, 2]);
         for &(kind, len) in KINDS {
             assert_eq!((Kind::from_u8(kind.byte()), payload_len(kind.byte())), (Some(kind), Some(len)));
         }

@@ -131,6 +131,11 @@ impl<R: RngCore + SeedableRng, M: Meter, const S: usize> Brain for Learner<'_, R
         self.start(epsilon, params, schedule.exploration())
     }
 
+    fn load(&mut self, row: u16, action: u8, value: DefaultFixed, visits: u16) -> Result<(), ErrorCode> {
+        let loaded = self.session()?.load(usize::from(row), usize::from(action), value, visits);
+        loaded.ok_or(ErrorCode::DoesNotFit)
+    }
+
     fn sense(&mut self, sensor: &SensorWord) -> Result<&Step, ErrorCode> {
         let session = self.session()?;
         Ok(M::measure(|| session.greedy_step_in(sensor)))

@@ -129,6 +129,11 @@ impl<G: RngCore + SeedableRng, M: Meter, const S: usize, const R: usize> Brain
         self.start(epsilon, params, schedule.exploration())
     }
 
+    fn load(&mut self, row: u16, action: u8, value: DefaultFixed, visits: u16) -> Result<(), ErrorCode> {
+        let loaded = self.learner()?.load(usize::from(row), usize::from(action), value, visits);
+        loaded.ok_or(ErrorCode::DoesNotFit)
+    }
+
     fn sense(&mut self, sensor: &SensorWord) -> Result<&Step, ErrorCode> {
         let learner = self.learner()?;
         let actuator = M::measure(|| *learner.greedy_step(sensor));
@@ -209,5 +214,62 @@ mod tests {
         let params = Params { alpha: DefaultFixed::ZERO, gamma: DefaultFixed::ZERO };
         assert_eq!(local.start(Epsilon::ZERO, params, Exploration::HoldFor(3)), Err(ErrorCode::Payload));
         assert_eq!(local.sense(&SensorWord::firing(3).unwrap()).map(|s| s.state), Ok(crate::Step::NODES));
+    }
+
+    /// `Load` sets one entry and its update count in either learner, through the server: after
+    /// `Setup` only, inside the space only, and the next `Setup` starts over.
+    #[test]
+    fn load_sets_one_entry_after_setup_and_inside_the_space() {
+        use super::super::server::Server;
+        use crate::local::NodeSpace;
+        use crate::test_rng::Lcg;
+        let space = StateSpace::shared_side(20, &[32]).unwrap();
+        let value = DefaultFixed::from_num(0.375);
+        let mut central = Learner::<Lcg, (), 8>::new(StateSpace::paper(1).unwrap(), None).unwrap();
+        assert_eq!(central.load(0, 3, value, 7), Err(ErrorCode::Unexpected), "before Setup");
+        assert_eq!(central.setup(space, crate::Topology::Central, 1), Ok(0));
+        assert_eq!(central.load(4, 3, value, 7), Ok(()));
+        assert_eq!(central.load(5, 0, value, 7), Err(ErrorCode::DoesNotFit), "row 5 of 5");
+        assert_eq!(central.load(0, 32, value, 7), Err(ErrorCode::DoesNotFit), "window 32 of 32");
+        let controller = central.learning().controller();
+        assert_eq!((controller.table().row(4).unwrap()[3], controller.visits()[4][3]), (value, 7));
+        assert_eq!(controller.table().greedy(4).map(|w| w.index()), Some(3), "the greedy cache follows");
+        assert_eq!(central.setup(space, crate::Topology::Central, 1), Ok(0));
+        let controller = central.learning().controller();
+        assert_eq!(
+            (controller.table().row(4).unwrap()[3], controller.visits()[4][3]),
+            (DefaultFixed::ZERO, 0)
+        );
+
+        let nodes = NodeSpace::new(space).unwrap();
+        let mut local = LocalLearner::<Lcg, (), 125, 32>::new(nodes, None).unwrap();
+        assert_eq!(local.setup(space, crate::Topology::Local, 1), Ok(0));
+        assert_eq!(local.load(124, 1, value, 9), Ok(()));
+        assert_eq!(local.load(125, 1, value, 9), Err(ErrorCode::DoesNotFit), "row 125 of 125");
+        assert_eq!(local.load(0, 2, value, 9), Err(ErrorCode::DoesNotFit), "two actions");
+
+        // Through the server: acknowledged, and in sequence.
+        let mut server = Server::new(central);
+        let frame = |seq, msg| {
+            let mut out = [0u8; super::super::MAX_FRAME];
+            let n = Frame::new(seq, msg).encode(&mut out);
+            out[..n].to_vec()
+        };
+        let load = Message::Load { row: 2, action: 1, value, visits: 3 };
+        let reply = |s: &mut Server<_>, seq, msg| s.receive(&frame(seq, msg)).1.map(|f| f.msg);
+        assert_eq!(
+            reply(&mut server, 0, load),
+            Some(Message::Error { code: ErrorCode::Unexpected, expected: 0 }),
+            "before Setup"
+        );
+        let setup = Message::Setup { space, seed: 1, topology: crate::Topology::Central };
+        assert!(matches!(reply(&mut server, 0, setup), Some(Message::Ready { .. })));
+        assert_eq!(reply(&mut server, 1, load), Some(Message::Ack));
+        let far = Message::Load { row: 9, action: 1, value, visits: 3 };
+        assert_eq!(
+            reply(&mut server, 2, far),
+            Some(Message::Error { code: ErrorCode::DoesNotFit, expected: 3 })
+        );
+        assert_eq!(server.brain().learning().controller().visits()[2][1], 3);
     }
 }

@@ -207,6 +207,21 @@ messages! {
         /// The episode's index in the run.
         episode: u32,
     },
+    /// Request: one table entry and its update count, for a learning run
+    /// that starts from a trained table (a warm start: `pil --init-table`);
+    /// the table `Setup` made is changed entry by entry before the first
+    /// episode. The next `Setup` starts over.
+    #[cfg(feature = "learning")]
+    Load = 0x09 {
+        /// The row (a local controller: the node row).
+        row: u16,
+        /// The action: a window's index (a local controller: 0 relax, 1 contract).
+        action: u8,
+        /// Q(row, action).
+        value: DefaultFixed,
+        /// Updates counted for the entry (what the visits rate reads).
+        visits: u16,
+    },
     /// Reply to `Setup`.
     Ready = 0x81 {
         /// Which build answered.
@@ -227,7 +242,7 @@ messages! {
         /// Whether the window (a local controller: the step's decisions) was an exploring draw.
         explored: bool,
     },
-    /// Reply to `Start`, `Schedule`, `Begin` and `End`.
+    /// Reply to `Start`, `Schedule`, `Begin`, `Load` and `End`.
     Ack = 0x83,
     /// Reply to `Finish`.
     Report = 0x84 {

@@ -43,6 +43,14 @@ pub trait Brain {
         let (epsilon, params) = (schedule.epsilon(episode), schedule.params(episode));
         self.start(epsilon, params, schedule.exploration())
     }
+    /// `Load`: one entry of the table a learning run starts from, with its
+    /// update count; an entry outside the space `Setup` named is
+    /// [`ErrorCode::DoesNotFit`]. A build that does not learn refuses it.
+    #[cfg(feature = "learning")]
+    fn load(&mut self, row: u16, action: u8, value: DefaultFixed, visits: u16) -> Result<(), ErrorCode> {
+        let _ = (row, action, value, visits);
+        Err(ErrorCode::Unexpected)
+    }
     /// `Sense`: one greedy step (held by the brain: a step's actuator word is
     /// a few hundred bytes, read where it lies).
     fn sense(&mut self, sensor: &SensorWord) -> Result<&Step, ErrorCode>;
@@ -75,6 +83,10 @@ impl<B: Brain> Brain for &mut B {
     #[cfg(feature = "learning")]
     fn begin(&mut self, schedule: &Schedule, episode: u32) -> Result<(), ErrorCode> {
         (**self).begin(schedule, episode)
+    }
+    #[cfg(feature = "learning")]
+    fn load(&mut self, row: u16, action: u8, value: DefaultFixed, visits: u16) -> Result<(), ErrorCode> {
+        (**self).load(row, action, value, visits)
     }
     fn sense(&mut self, sensor: &SensorWord) -> Result<&Step, ErrorCode> {
         (**self).sense(sensor)
@@ -254,6 +266,10 @@ impl<B: Brain> Server<B> {
             Message::Begin { episode } => {
                 let schedule = self.schedule.ok_or(ErrorCode::Unexpected)?;
                 self.brain.begin(&schedule, episode).map(|()| Message::Ack)
+            }
+            #[cfg(feature = "learning")]
+            Message::Load { row, action, value, visits } => {
+                self.brain.load(row, action, value, visits).map(|()| Message::Ack)
             }
             Message::Sense { sensor } => {
                 on_tube(&sensor)?;

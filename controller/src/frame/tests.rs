@@ -62,7 +62,7 @@ fn samples() -> Vec<Frame> {
 
 /// The frames only a learning build decodes.
 #[cfg(feature = "learning")]
-fn learning_samples() -> [Message; 4] {
+fn learning_samples() -> [Message; 5] {
     [
         Message::Schedule {
             schedule: Schedule::new(
@@ -88,6 +88,7 @@ fn learning_samples() -> [Message; 4] {
         },
         Message::Begin { episode: 0 },
         Message::Begin { episode: u32::MAX },
+        Message::Load { row: 256, action: 31, value: DefaultFixed::from_bits(-7), visits: u16::MAX },
     ]
 }
 
@@ -464,7 +465,7 @@ fn a_greedy_build_refuses_a_schedule() {
     assert_eq!(reply, Message::Error { code: ErrorCode::Unexpected, expected: 2 });
 }
 
-/// A greedy build (no `learning`) does not decode `Schedule` or `Begin`: they
+/// A greedy build (no `learning`) does not decode `Schedule`, `Begin` or `Load`: they
 /// arrive as [`Message::Unserved`], are answered with `Unexpected` and still
 /// use their sequence number, so the link stays in step.
 #[cfg(not(feature = "learning"))]
@@ -475,7 +476,7 @@ fn a_greedy_build_answers_schedule_and_begin_unexpected() {
     let setup = Frame::new(0, setup(StateSpace::paper(20).unwrap(), 1));
     assert!(matches!(s.receive(&bytes(&setup)).1.unwrap().msg, Message::Ready { .. }));
     // Kind, seq, length, the payload (zeros: never read), the CRC.
-    for (seq, unserved) in [(1u8, Kind::Schedule), (2, Kind::Begin)] {
+    for (seq, unserved) in [(1u8, Kind::Schedule), (2, Kind::Begin), (3, Kind::Load)] {
         let len = unserved.payload_len();
         let [lo, hi] = (len as u16).to_le_bytes();
         let mut raw = std::vec![unserved as u8, seq, lo, hi];
@@ -489,7 +490,7 @@ fn a_greedy_build_answers_schedule_and_begin_unexpected() {
             "{unserved:?}"
         );
     }
-    let sense = Frame::new(3, Message::Sense { sensor: SensorWord::firing(5).unwrap() });
+    let sense = Frame::new(4, Message::Sense { sensor: SensorWord::firing(5).unwrap() });
     assert!(matches!(s.receive(&bytes(&sense)).1.unwrap().msg, Message::Act { .. }), "in step after them");
     assert_eq!(s.brain().applied, 1);
 }

@@ -133,6 +133,14 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
         true
     }
 
+    /// Sets `Q(row, action) = value` (action 0 relax, 1 contract) and the
+    /// entry's update count; `None`, nothing changed, outside the space.
+    pub fn load(&mut self, row: usize, action: usize, value: V, visits: u16) -> Option<()> {
+        let muscle = Muscle::from_index(action).filter(|_| row < self.space().count())?;
+        *self.visits.get_mut(row)?.get_mut(action)? = visits;
+        self.table.set(row, muscle, value)
+    }
+
     /// Updates from now on by the rule of `exploration`; `false` (nothing
     /// changed) for one that holds random windows.
     pub fn set_exploration(&mut self, exploration: Exploration) -> bool {

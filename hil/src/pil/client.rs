@@ -5,7 +5,7 @@
 
 use super::inject::Fault;
 use super::link::{Link, LinkError};
-use crate::learn::{EpisodePlan, FixedTable};
+use crate::learn::{EntryVisits, EpisodePlan, FixedTable, Tables};
 use controller::frame::{fingerprint, Build, Decoder, ErrorCode, Frame, FrameError, Message, MAX_FRAME};
 use controller::{
     DefaultFixed, Epsilon, Exploration, Params, QValue, SensorWord, StateSpace, Step, Topology,
@@ -230,6 +230,27 @@ impl Client {
         self.expect_ack(start_message(plan), "Start")
     }
 
+    /// `Load` of every entry of `tables` (the first `rows` rows) with its update count (0
+    /// without `visits`): a warm start, after `Setup` and before the first episode.
+    pub fn load(
+        &mut self,
+        tables: &Tables,
+        visits: Option<&EntryVisits>,
+        rows: usize,
+    ) -> Result<(), WireError> {
+        let entries = match tables {
+            Tables::Central(c) => entries((0..rows).filter_map(|r| c.fixed.row(r))),
+            Tables::Local(l) => entries((0..rows).filter_map(|r| l.fixed.row(r))),
+        };
+        for (row, action, value) in entries {
+            let count = visits.and_then(|v| v.get(row)?.get(action).copied()).unwrap_or(0);
+            // Rows and actions of a table fit the frame's u16 and u8 (at most 497 rows, 32 actions).
+            let (row, action) = (row as u16, action as u8);
+            self.expect_ack(Message::Load { row, action, value, visits: count }, "Load")?;
+        }
+        Ok(())
+    }
+
     /// `Schedule`: a self-scheduled learning run; each [`Client::begin`] then
     /// starts an episode whose settings the controller computes itself.
     pub fn schedule(&mut self, schedule: controller::Schedule) -> Result<(), WireError> {
@@ -302,4 +323,11 @@ pub fn start_message(plan: Option<&EpisodePlan>) -> Message {
             exploration: Exploration::PerStep,
         },
     }
+}
+
+/// Every (row, action, value) of `rows`, in order.
+fn entries<'t, const N: usize>(
+    rows: impl Iterator<Item = &'t [DefaultFixed; N]>,
+) -> Vec<(usize, usize, DefaultFixed)> {
+    rows.enumerate().flat_map(|(r, q)| q.iter().enumerate().map(move |(a, &v)| (r, a, v))).collect()
 }

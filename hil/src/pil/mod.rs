@@ -140,6 +140,9 @@ pub struct Options {
     pub timeout: Duration,
     /// A fault to inject.
     pub fault: Option<Fault>,
+    /// Learning: the table (and counts) to start from instead of zeros, loaded into the
+    /// target entry by entry (`Load` frames) and into the twin.
+    pub warm: Option<crate::table::WarmStart>,
 }
 
 /// One episode in the loop.
@@ -308,6 +311,9 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
         return Err(PilError::Capacity { what: wire.what().into(), capacity: ready.capacity, rows });
     }
 
+    if let (Mode::Learn, Some(warm)) = (options.mode, &options.warm) {
+        wire.load(&warm.tables, warm.visits.as_deref(), rows)?;
+    }
     // A self-scheduled run (`schedule = on_target*`): the controller gets the schedule once and
     // computes every learning episode's epsilon and alpha itself; the twin computes them with the
     // same code on the host (`Config::episode`).
@@ -443,8 +449,10 @@ fn holds(options: &Options, rings: u32) -> Result<Holds, PilError> {
                 .config
                 .validate(rings)
                 .map_err(|cause| PilError::Config { name: options.config.name.clone(), cause })?;
+            let warm = options.warm.as_ref();
             if options.config.controller.is_central() {
-                let twin = Twin::learner(space, options.seed).ok_or(too_large(space.count()))?;
+                let from = warm.and_then(|w| Some((&*w.tables.central()?.fixed, w.visits.as_deref())));
+                let twin = Twin::learner(space, options.seed, from).ok_or(too_large(space.count()))?;
                 return Ok(Holds {
                     space,
                     topology: Topology::Central,
@@ -455,7 +463,8 @@ fn holds(options: &Options, rings: u32) -> Result<Holds, PilError> {
                 });
             }
             let nodes = NodeSpace::new(space).ok_or(too_large(space.count()))?;
-            let twin = Twin::nodes(nodes, None, options.seed).ok_or(too_large(nodes.count()))?;
+            let from = warm.and_then(|w| w.tables.local()).map(|l| &*l.fixed);
+            let twin = Twin::nodes(nodes, from, options.seed).ok_or(too_large(nodes.count()))?;
             Ok(Holds {
                 space,
                 topology: Topology::Local,

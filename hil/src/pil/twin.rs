@@ -2,7 +2,7 @@
 //! SIL (same table, or the same learner and seed), on the bus of the one
 //! closed loop, so PIL can be checked against it bit for bit.
 
-use crate::learn::{EpisodePlan, FixedTable, NodeFixed};
+use crate::learn::{EntryVisits, EpisodePlan, FixedTable, NodeFixed};
 use crate::sil::BusController;
 use controller::rand_core::SeedableRng;
 use controller::{
@@ -38,9 +38,19 @@ impl Twin {
         Twin::over(Controller::new(space, *table)?, 0)
     }
 
-    /// Learning over `space` from a zero table with the RNG seeded `seed`.
-    pub fn learner(space: StateSpace, seed: u64) -> Option<Twin> {
-        Twin::over(Controller::new(space, QTable::new())?, seed)
+    /// Learning over `space` with the RNG seeded `seed`, from a zero table or from `from`'s
+    /// table and update counts (a warm start, as the target is loaded).
+    pub fn learner(
+        space: StateSpace,
+        seed: u64,
+        from: Option<(&FixedTable, Option<&EntryVisits>)>,
+    ) -> Option<Twin> {
+        let controller = match from {
+            None => Controller::new(space, QTable::new())?,
+            Some((table, None)) => Controller::new(space, *table)?,
+            Some((table, Some(visits))) => Controller::new(space, *table)?.with_visits(visits),
+        };
+        Twin::over(controller, seed)
     }
 
     /// The local controller over `space` (on the scene's tube) from `table` (a zero table when

@@ -115,6 +115,9 @@ impl Brain for Either<'_> {
     fn begin(&mut self, schedule: &controller::Schedule, episode: u32) -> Result<(), ErrorCode> {
         on_brain!(self, b => b.begin(schedule, episode))
     }
+    fn load(&mut self, row: u16, action: u8, value: DefaultFixed, visits: u16) -> Result<(), ErrorCode> {
+        on_brain!(self, b => b.load(row, action, value, visits))
+    }
     fn sense(&mut self, sensor: &SensorWord) -> Result<&Step, ErrorCode> {
         on_brain!(self, b => b.sense(sensor))
     }

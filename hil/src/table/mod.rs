@@ -10,6 +10,7 @@
 //! - `codegen`: the two Rust files generated from a table file.
 //! - `parse`: the bits read back from a `q_table.rs`.
 //! - `shipped`: the shipped set checked against its table (`verify --results`).
+//! - `warm`: a warm start (`--init-table`, `--init-visits`: the table and counts a run goes on from).
 //!
 //! Row names and labels are the state space's ([`StateSpace::decode`],
 //! [`StateSpace::label`]); this module only collects them.
@@ -20,12 +21,14 @@ mod nodes;
 mod parse;
 mod provenance;
 mod shipped;
+mod warm;
 
 pub use file::{LoadError, ReadError, TableFile, FORMAT, FRAC_BITS, MAX_TABLE_BYTES};
 pub use nodes::{node_labels, node_names};
 pub use parse::{parse_rust_bits, ParseError};
 pub use provenance::Provenance;
 pub use shipped::{check_shipped, Shipped, ShippedError};
+pub use warm::{VisitsFile, WarmError, WarmStart};
 
 use crate::learn::FixedTable;
 use controller::StateSpace;

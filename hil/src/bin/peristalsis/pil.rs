@@ -4,7 +4,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, ValueEnum};
 use hil::learn::{config_names, Config};
 use hil::pil::{self, Fault, Mode, Options, Via, TARGET_NAMES};
-use hil::table::TableFile;
+use hil::table::{TableFile, WarmStart};
 use plant::Oesophagus;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -32,6 +32,15 @@ pub struct PilArgs {
     /// hil/firmware/table/q_table.json.
     #[arg(long, value_name = "FILE")]
     pub table: Option<PathBuf>,
+    /// Learn: start from this q_table.json (its state, controller and rings the config's and
+    /// the scene's) instead of zeros: loaded into the target entry by entry (`Load` frames), and
+    /// into the SIL twin. Default: a zero table.
+    #[arg(long, value_name = "FILE")]
+    pub init_table: Option<PathBuf>,
+    /// With --init-table: the update counts its run ended with (`visits.json` of `train
+    /// --write-visits`; central tables), so the visits rate goes on from there.
+    #[arg(long, value_name = "FILE", requires = "init_table")]
+    pub init_visits: Option<PathBuf>,
     /// Learn: the learner configuration (its episodes are replaced by --episodes).
     #[arg(long, default_value = config_names()[0], value_parser = clap::builder::PossibleValuesParser::new(config_names()))]
     pub config: String,
@@ -162,6 +171,14 @@ pub fn pil(args: PilArgs) -> Result<()> {
         (Mode::Greedy, Some(table)) => table.config.sensed(scene),
         (Mode::Greedy, None) => scene,
     };
+    let warm = match (&args.init_table, mode) {
+        (None, _) => None,
+        (Some(_), Mode::Greedy) => bail!("--init-table: a warm start of a learning run (--mode learn)"),
+        (Some(table), Mode::Learn) => {
+            let space = config.validate(scene.rings)?;
+            Some(WarmStart::read(table, args.init_visits.as_deref(), &config, space, scene.rings)?)
+        }
+    };
     let start = Oesophagus::new(&scene)?;
     let topology = match (mode, &trained) {
         (Mode::Learn, _) => config.controller.topology(),
@@ -214,6 +231,7 @@ pub fn pil(args: PilArgs) -> Result<()> {
         via: via.clone(),
         timeout: Duration::from_secs_f64(timeout),
         fault: args.fault,
+        warm,
     };
     let result = pil::run(&start, &options);
     if let (Via::Qemu { firmware, defmt_log: Some(log), .. }, true) = (&via, args.log) {

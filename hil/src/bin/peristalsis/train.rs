@@ -6,6 +6,7 @@ use anyhow::{bail, Result};
 use clap::Args;
 use hil::learn::{Protocol, Run, Score};
 use hil::sil::progress::{bar, Style};
+use hil::table::WarmStart;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -54,47 +55,6 @@ pub struct TrainArgs {
     /// --init-visits reads). Central tables, one seed.
     #[arg(long, conflicts_with = "seeds")]
     pub write_visits: bool,
-}
-
-/// `visits.json`: a central run's update count of every (row, window) entry.
-#[derive(serde::Serialize, serde::Deserialize)]
-struct VisitsFile {
-    /// The rows, in table order (the q_table.json's `states`).
-    states: Vec<String>,
-    /// Per row, the update count of each window (the q_table.json's `actions` order).
-    visits: Vec<Vec<u16>>,
-}
-
-impl VisitsFile {
-    fn of(run: &hil::learn::Run) -> Result<VisitsFile> {
-        let Some(counts) = &run.entry_visits else { bail!("--write-visits: a central table only") };
-        let states = run.tables.state_names();
-        let visits = counts.iter().take(states.len()).map(|row| row.to_vec()).collect();
-        Ok(VisitsFile { states, visits })
-    }
-
-    /// The counts of `path` for a table of rows `states`.
-    fn read(path: &std::path::Path, states: &[String]) -> Result<Box<hil::learn::EntryVisits>> {
-        let text = plant::capped::read_to_string(path, hil::table::MAX_TABLE_BYTES)
-            .map_err(|e| anyhow::anyhow!("--init-visits {}: {e}", path.display()))?;
-        let file: VisitsFile = serde_json::from_str(&text)
-            .map_err(|e| anyhow::anyhow!("--init-visits {}: {e}", path.display()))?;
-        if file.states != states || file.visits.len() != states.len() {
-            bail!("--init-visits {}: its rows are not the --init-table's", path.display());
-        }
-        let mut counts = Box::new([[0u16; controller::ACTIONS]; controller::MAX_STATES]);
-        for (slot, row) in counts.iter_mut().zip(&file.visits) {
-            *slot = row.as_slice().try_into().map_err(|_| {
-                anyhow::anyhow!(
-                    "--init-visits {}: a row of {} windows, not {}",
-                    path.display(),
-                    row.len(),
-                    controller::ACTIONS
-                )
-            })?;
-        }
-        Ok(counts)
-    }
 }
 
 #[derive(Args)]
@@ -174,16 +134,16 @@ pub fn train(args: TrainArgs) -> Result<()> {
         Some(path) => anyhow::anyhow!("--config-file {}: {e}", path.display()),
         None => e.into(),
     })?;
-    let init = match &args.init_table {
-        Some(path) => Some(warm_start(path, &config, space, scene.rings)?),
+    let warm = match &args.init_table {
+        Some(path) => Some(WarmStart::read(path, args.init_visits.as_deref(), &config, space, scene.rings)?),
         None => None,
     };
-    if (args.write_visits || args.init_visits.is_some()) && !config.controller.is_central() {
-        bail!("--write-visits and --init-visits: the central learner's counts only");
+    if args.write_visits && !config.controller.is_central() {
+        bail!("--write-visits: the central learner's counts only");
     }
-    let init_visits = match (&args.init_visits, &init) {
-        (Some(path), Some(tables)) => Some(VisitsFile::read(path, &tables.state_names())?),
-        _ => None,
+    let (init, init_visits) = match warm {
+        Some(WarmStart { tables, visits }) => (Some(tables), visits),
+        None => (None, None),
     };
     let protocol =
         Protocol { test: args.test_episodes as usize, validation: args.validation_episodes as usize };
@@ -262,7 +222,7 @@ pub fn train(args: TrainArgs) -> Result<()> {
                 hil::learn::files::write_maps(&mut results, here, maps)?;
             }
             if args.write_visits {
-                let visits = VisitsFile::of(&run)?;
+                let visits = hil::table::VisitsFile::of(&run)?;
                 results.write(std::path::Path::new("visits.json"), &serde_json::to_vec_pretty(&visits)?)?;
             }
             results.commit()?;
@@ -348,32 +308,6 @@ pub fn train(args: TrainArgs) -> Result<()> {
             Ok(())
         }
     }
-}
-
-/// The tables of `--init-table FILE`, checked against the config's state space.
-fn warm_start(
-    path: &std::path::Path,
-    config: &hil::learn::Config,
-    space: controller::StateSpace,
-    rings: u32,
-) -> Result<hil::learn::Tables> {
-    let table =
-        hil::table::TableFile::read(path).map_err(|e| anyhow::Error::new(e).context("--init-table"))?;
-    if table.state != config.state {
-        bail!(
-            "--init-table {}: state {} differs from the config's state {} (give --state {} or a table of that state)",
-            path.display(),
-            table.state,
-            config.state,
-            table.state
-        );
-    }
-    let tables =
-        table.load_tables(rings).map_err(|e| anyhow::anyhow!("--init-table {}: {e}", path.display()))?;
-    if tables.central().is_some_and(|c| c.space != space) {
-        bail!("--init-table {}: its state space does not match the config's", path.display());
-    }
-    Ok(tables)
 }
 
 /// The scenes of a family in one line.
