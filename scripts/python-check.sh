@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# python-check.sh - the Python door, as a new user gets it: a fresh venv, `pip install ./python
-# gymnasium pytest` (maturin builds the pyo3 extension from source), then python/tests: the
+# python-check.sh - the Python door, as a new user gets it: maturin builds the wheel (abi3, one for
+# CPython 3.9+), a fresh venv installs it with only the venv on PATH (no cargo: binaries only), then
+# python/tests: the
 # Gymnasium env checker, the human window's final_dz, and a seeded random agent's episode replayed
 # by `peristalsis simulate --policy windows:FILE`, final_dz equal to 1e-12. Then one episode timed
 # in Python and in the CLI.
@@ -19,12 +20,22 @@ VENV=$ROOT/target/python-venv
 if ! "$PYTHON" -c 'import venv, ensurepip' 2>/dev/null; then
   apt-get update -q && apt-get install -y -q --no-install-recommends python3-venv
 fi
+# The wheel, built once by maturin in a build venv (the extension's Rust build is cached in
+# target/python between runs; the CLI below is the workspace's own).
+BUILD_VENV=$ROOT/target/python-build-venv
+WHEELS=$ROOT/target/wheels
+[ -x "$BUILD_VENV/bin/maturin" ] || { "$PYTHON" -m venv "$BUILD_VENV" && "$BUILD_VENV/bin/python" -m pip install -q "maturin>=1.7,<2"; }
+rm -rf "$WHEELS"
+CARGO_TARGET_DIR=$ROOT/target/python "$BUILD_VENV/bin/maturin" build -q --release -m python/Cargo.toml -o "$WHEELS"
+WHEEL=$(ls "$WHEELS"/peristalsis_gym-*.whl)
+echo "python-check: built $(basename "$WHEEL")"
+
+# A user's install: a fresh venv, the wheel and its dependencies as binaries only, with nothing but
+# the venv on PATH (no cargo, no rustc, no compiler: a source build would fail here).
 rm -rf "$VENV"
 "$PYTHON" -m venv "$VENV"
-"$VENV/bin/python" -m pip install -q --upgrade pip
-# The extension's Rust build is cached in target/python between runs (only for this build: the CLI
-# below is the workspace's own).
-CARGO_TARGET_DIR=$ROOT/target/python "$VENV/bin/python" -m pip install -q ./python gymnasium pytest
+env -u CARGO -u RUSTC PATH="$VENV/bin" "$VENV/bin/python" -m pip install -q --upgrade pip
+env -u CARGO -u RUSTC PATH="$VENV/bin" "$VENV/bin/python" -m pip install -q --only-binary=:all: "$WHEEL" gymnasium pytest
 
 # The CLI the tests compare with (a no-op after `cargo test --workspace --release`).
 cargo build -q --release -p hil --bin peristalsis
