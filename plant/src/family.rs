@@ -137,6 +137,18 @@ impl Family {
         Ok(self)
     }
 
+    /// This family with `set` ("key=value", as `--set`) applied to its base:
+    /// a key given a value is no longer drawn (its range is dropped); the
+    /// other ranges and the fault draws stay.
+    pub fn with_overrides<S: AsRef<str>>(self, set: &[S]) -> Result<Family, SceneError> {
+        let base = self.base.with_overrides(set)?;
+        let given: Vec<&str> =
+            set.iter().map(|a| a.as_ref().split('=').next().unwrap_or("").trim()).collect();
+        let ranges: Vec<(&str, f64, f64)> =
+            self.ranges.iter().filter(|r| !given.contains(&r.key)).map(|r| (r.key, r.lo, r.hi)).collect();
+        Family::new(base, &ranges)?.with_faults(self.faults)
+    }
+
     /// The faults each draw adds.
     pub fn fault_draws(&self) -> &[FaultDraw] {
         &self.faults

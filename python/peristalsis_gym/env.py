@@ -75,6 +75,12 @@ class OesophagusEnv(gym.Env):
     apply to that episode only; a reset without them goes back to the constructor's scene. The ring
     count fixes the spaces, so a reset cannot change ``rings``.
 
+    Seeding: a scene file with a ``[family]`` table (its ranges and fault draws), or
+    ``random_start=True`` (the bolus anywhere on the tube, as ``train`` draws starts), makes each
+    reset draw the episode's scene from the env's ``np_random``: ``reset(seed=s)`` fixes the draw,
+    and the resets after it follow from ``s`` (Gymnasium's rule). A fixed scene starts the same way
+    at every reset, whatever the seed.
+
     The firing ring, its dwell and the ``"ring"`` observation are the controller's reading of the
     sensor word (the extension's ``Tracker`` of the paper's state space), never decoded in Python,
     exactly as the Rust controller reads it: a word of several firing rings is "none" to it (a
@@ -83,7 +89,13 @@ class OesophagusEnv(gym.Env):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, scene: Any = None, observation: str = "ring", render_mode: str | None = None):
+    def __init__(
+        self,
+        scene: Any = None,
+        observation: str = "ring",
+        render_mode: str | None = None,
+        random_start: bool = False,
+    ):
         if observation not in OBSERVATIONS:
             raise ValueError(f"observation = {observation!r}: must be one of {', '.join(OBSERVATIONS)}")
         if render_mode is not None:
@@ -91,8 +103,11 @@ class OesophagusEnv(gym.Env):
         self.render_mode = render_mode
         self._observation = observation
         self._base = _scene_source(scene)
+        self._random_start = bool(random_start)
         self._plants: OrderedDict[tuple, Plant] = OrderedDict()
-        self._plant = self._plant_of(self._base)
+        #: Per scene source: whether its resets draw (a family, or a random start).
+        self._draws: dict[tuple, bool] = {}
+        self._plant = self._plant_of(self._base, seed=0)
         self.rings = self._plant.rings
         if observation == "ring":
             self.observation_space = spaces.Discrete(self.rings + 1)
@@ -108,10 +123,16 @@ class OesophagusEnv(gym.Env):
         """The Rust plant of the current episode."""
         return self._plant
 
-    def _plant_of(self, source: tuple[str | None, tuple[str, ...]]) -> Plant:
+    def _plant_of(self, source: tuple[str | None, tuple[str, ...]], seed: int) -> Plant:
+        """The plant of ``source``: drawn by ``seed`` when the source draws, else the one cached."""
+        path, overrides = source
+        draws = self._draws.get(source)
+        if draws is None:
+            draws = self._draws[source] = Plant.draws(path, list(overrides), self._random_start)
+        if draws:
+            return Plant.drawn(path, list(overrides), seed, self._random_start)
         plant = self._plants.get(source)
         if plant is None:
-            path, overrides = source
             plant = Plant(path, list(overrides))
             self._plants[source] = plant
             while len(self._plants) > PLANT_CACHE:
@@ -150,7 +171,8 @@ class OesophagusEnv(gym.Env):
             path, overrides = _scene_source(options["scene"])
         if options.get("bolus_z0") is not None:
             overrides = overrides + (_override_value("bolus_z0", options["bolus_z0"]),)
-        plant = self._plant_of((path, overrides))
+        # One draw from the env's generator every reset (seeded by `seed`, else continuing).
+        plant = self._plant_of((path, overrides), seed=int(self.np_random.integers(0, 2**63)))
         if plant.rings != self.rings:
             raise ValueError(
                 f"scene key `rings` = {plant.rings}: must stay {self.rings}, the spaces were made for it"

@@ -13,7 +13,7 @@
 //! centre, for `sensor = "side"`); `Tracker.observe` takes both.
 
 use controller::{words_for, ActuatorWord, SensorWord, StateSpace, Tracker, Window, WINDOW_LEN};
-use plant::{Oesophagus, Plant as _, Scene, SCENE_KEYS};
+use plant::{Family, Oesophagus, Plant as _, Scene, SCENE_KEYS};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use std::path::PathBuf;
@@ -65,6 +65,11 @@ fn words_of(value: &Bound<'_, PyAny>, rings: u32, what: &str) -> PyResult<Vec<u3
         .map_err(|_| bad())
 }
 
+/// Whether `overrides` set the bolus's start (then a random start does not draw it).
+fn gives_start(overrides: &[String]) -> bool {
+    overrides.iter().any(|o| o.split('=').next().is_some_and(|k| k.trim() == "bolus_z0"))
+}
+
 /// One oesophagus: the converged start of its scene and the plant now.
 #[pyclass(module = "peristalsis_gym._plant", name = "Plant")]
 struct PyPlant {
@@ -89,6 +94,53 @@ impl PyPlant {
             .map_err(|e| PyValueError::new_err(with_causes(&e)))?;
         let start = Oesophagus::new(&scene).map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok(PyPlant { now: start.clone(), start })
+    }
+
+    /// The plant of one scene drawn from a family: the scene file's `[family]`
+    /// ranges (and fault draws), with `overrides` applied to its base (a key
+    /// given a value is not drawn); with `random_start` and no ranges of its
+    /// own, the bolus anywhere on the tube (as `train` draws starts) unless
+    /// `overrides` give `bolus_z0`. The
+    /// draw is `Family::draw` with a Pcg32 seeded by `seed`, so a seed
+    /// fully determines the scene.
+    #[staticmethod]
+    #[pyo3(signature = (scene, overrides, seed, random_start=false))]
+    fn drawn(
+        scene: Option<PathBuf>,
+        overrides: Vec<String>,
+        seed: u64,
+        random_start: bool,
+    ) -> PyResult<PyPlant> {
+        use rand_pcg::rand_core::SeedableRng;
+        let family = match &scene {
+            Some(path) => Family::from_file(path),
+            None => Ok(Family::fixed(Scene::default())),
+        };
+        let bad = |e: plant::SceneError| PyValueError::new_err(with_causes(&e));
+        let mut family = family.and_then(|f| f.with_overrides(&overrides)).map_err(bad)?;
+        if random_start && family.ranges().is_empty() {
+            family = Family::random_start(family.base().clone())
+                .with_faults(family.fault_draws().to_vec())
+                .map_err(bad)?;
+        }
+        let scene = family.draw(&mut rand_pcg::Pcg32::seed_from_u64(seed));
+        let start = Oesophagus::new(&scene).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok(PyPlant { now: start.clone(), start })
+    }
+
+    /// Whether [`Self::drawn`] draws (the family has ranges or fault draws):
+    /// `False` when every seed gives the same scene.
+    #[staticmethod]
+    #[pyo3(signature = (scene, overrides, random_start=false))]
+    fn draws(scene: Option<PathBuf>, overrides: Vec<String>, random_start: bool) -> PyResult<bool> {
+        let family = match &scene {
+            Some(path) => Family::from_file(path),
+            None => Ok(Family::fixed(Scene::default())),
+        };
+        let family = family
+            .and_then(|f| f.with_overrides(&overrides))
+            .map_err(|e| PyValueError::new_err(with_causes(&e)))?;
+        Ok(!family.is_fixed() || (random_start && family.ranges().is_empty() && !gives_start(&overrides)))
     }
 
     /// Back to the start of the episode; returns the sensor word's fire plane there.

@@ -305,3 +305,41 @@ def test_the_tracker_gives_the_controllers_rows():
         Tracker(20, "pixels")
     with pytest.raises(ValueError, match="no shared_side state space on 2 rings"):
         Tracker(2, "shared_side")
+
+
+def _start(env, **reset):
+    """The bolus's start and the first observation of a reset."""
+    observation, info = env.reset(**reset)
+    return info["bolus_z"], observation
+
+
+def test_seeding_rules_same_seed_same_episode_different_seeds_different_starts():
+    # Gymnasium's rules: a seed fixes the episode; different seeds draw different starts; the
+    # resets after reset(seed=s) follow from s. `random_start` draws the bolus on the whole tube.
+    a, b = OesophagusEnv(random_start=True), OesophagusEnv(random_start=True)
+    assert _start(a, seed=3) == _start(b, seed=3)
+    starts = {_start(a, seed=s)[0] for s in range(8)}
+    assert len(starts) == 8, starts
+    assert all(0.0 <= z <= 8.0 for z in starts), starts
+    a.reset(seed=11)
+    b.reset(seed=11)
+    follow_a, follow_b = [_start(a)[0] for _ in range(3)], [_start(b)[0] for _ in range(3)]
+    assert follow_a == follow_b and len(set(follow_a)) == 3, (follow_a, follow_b)
+    # The same seed gives the same whole episode, step by step.
+    def episode(env, seed):
+        env.reset(seed=seed)
+        env.action_space.seed(seed)
+        return [env.step(env.action_space.sample())[1] for _ in range(50)]
+    assert episode(a, 5) == episode(b, 5)
+    assert episode(a, 5) != episode(a, 6)
+
+
+def test_a_fixed_scene_starts_the_same_whatever_the_seed_and_a_family_file_draws():
+    fixed = OesophagusEnv()
+    assert len({_start(fixed, seed=s)[0] for s in range(4)}) == 1
+    # A scene file's [family] table is drawn from (faulty.toml: random starts and faults).
+    family = OesophagusEnv(scene=REPO / "plant" / "scenes" / "faulty.toml")
+    assert len({_start(family, seed=s)[0] for s in range(4)}) == 4
+    # A key given a value is not drawn.
+    pinned = OesophagusEnv(scene={"bolus_z0": 4.3}, random_start=True)
+    assert {_start(pinned, seed=s)[0] for s in range(3)} == {4.3}

@@ -43,13 +43,9 @@ pub fn family(file: Option<&Path>, set: &[String], fixed_start: bool) -> Result<
         None => Family::fixed(Scene::default()),
     };
     let has_ranges = !family.ranges().is_empty();
-    let mut base = family.base().clone();
+    let family = family.with_overrides(set)?;
+    let base = family.base().clone();
     let mut ranges: Vec<(&str, f64, f64)> = family.ranges().iter().map(|r| (r.key, r.lo, r.hi)).collect();
-    for assignment in set {
-        base = base.with_override(assignment)?;
-        let key = assignment.split('=').next().unwrap_or("").trim();
-        ranges.retain(|r| r.0 != key);
-    }
     if fixed_start {
         ranges.retain(|r| r.0 != "bolus_z0");
     } else if !has_ranges {
