@@ -199,9 +199,36 @@ fn a_table_trained_on_k_s_150_simulates_on_k_s_150() {
 #[test]
 fn optimum_searches_on_validation_and_reports_on_test() {
     let dir = std::env::temp_dir().join(format!("peristalsis-optimum-{}", std::process::id()));
-    let train =
-        peristalsis().args(["train", "--episodes", "300", "--json", "--out"]).arg(&dir).output().unwrap();
+    // `train` (text) prints the ceiling near its table (a climb from the shipped table on its
+    // validation set, 4 episodes here) and writes it into summary.json.
+    let train = peristalsis()
+        .args(["train", "--episodes", "300", "--validation-episodes", "4", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
     assert!(train.status.success(), "{}", String::from_utf8_lossy(&train.stderr));
+    let stdout = String::from_utf8_lossy(&train.stdout);
+    let line = stdout.lines().find(|l| l.starts_with("ceiling ")).unwrap_or_else(|| panic!("{stdout}"));
+    let ceiling: f64 = line.split_whitespace().nth(2).unwrap().parse().unwrap();
+    assert!(ceiling > 0.5 && line.contains("of it"), "{line}");
+    let summary = json(&std::fs::read(dir.join("summary.json")).unwrap());
+    let c = &summary["ceiling"];
+    let top = c["test"]["ratio"].as_f64().unwrap();
+    assert!(c["status"] == "found" && (top - ceiling).abs() < 1e-4, "{c}");
+    let shipped = summary["test"]["shipped"]["ratio"].as_f64().unwrap();
+    assert_eq!(c["share"].as_f64(), Some(shipped / top));
+    let verify = peristalsis().args(["verify", "--results"]).arg(&dir).output().unwrap();
+    assert!(
+        verify.status.success(),
+        "verify --results reads it: {}",
+        String::from_utf8_lossy(&verify.stderr)
+    );
+    // An older summary.json, from before the ceiling, still passes.
+    let mut older = summary.clone();
+    older.as_object_mut().unwrap().remove("ceiling");
+    std::fs::write(dir.join("summary.json"), serde_json::to_vec_pretty(&older).unwrap()).unwrap();
+    let verify = peristalsis().args(["verify", "--results"]).arg(&dir).output().unwrap();
+    assert!(verify.status.success(), "an older summary: {}", String::from_utf8_lossy(&verify.stderr));
     let args = ["optimum", "--validation-episodes", "6", "--test-episodes", "5", "--random-starts", "1"];
     let out = peristalsis()
         .args(args)
@@ -225,13 +252,41 @@ fn optimum_searches_on_validation_and_reports_on_test() {
     let share = r["share_of_ceiling"].as_f64().unwrap();
     let ratio = r["table_test"]["ratio"].as_f64().unwrap() / r["optimum"]["test"]["ratio"].as_f64().unwrap();
     assert_eq!(share, ratio);
-    // `train` prints the ceiling near its table (a climb from the shipped table on its validation set).
-    let text =
-        peristalsis().args(["train", "--episodes", "300", "--out"]).arg(dir.join("text")).output().unwrap();
-    assert!(text.status.success(), "{}", String::from_utf8_lossy(&text.stderr));
+    // The exhaustive search (one searched row) runs one start whatever the starts: the bar counts 1.
+    let small = peristalsis()
+        .args(["optimum", "--state", "shared", "--validation-episodes", "2", "--test-episodes", "2"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&small.stdout);
+    assert!(small.status.success() && text.contains("every policy tried"), "{text}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The guard (issue 24): a space past `NEAR_TABLE_MAX_ROWS` searched rows (the paper's, 20) gets
+/// no climb in `train`; its summary, `--json` and text say so and name the command. Fast: no
+/// search runs.
+#[test]
+fn train_skips_the_ceiling_of_a_large_space_and_names_the_command() {
+    let dir = std::env::temp_dir().join(format!("peristalsis-guard-{}", std::process::id()));
+    let args = ["train", "--config", "paper", "--episodes", "20", "--set", "k_s=200"];
+    let out = peristalsis().args(args).args(["--json", "--out"]).arg(&dir).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let c = json(&out.stdout)["ceiling"].clone();
+    assert_eq!(
+        (c["status"].as_str(), c["rows"].as_u64(), c["limit"].as_u64()),
+        (Some("skipped"), Some(20), Some(8))
+    );
+    let command = c["command"].as_str().unwrap();
+    let table = dir.join("q_table.json");
+    let want = format!("peristalsis optimum --table {} --set k_s=200 --validation-episodes 16 --test-episodes 64 --random-starts 0", table.display());
+    assert_eq!(command, want);
+    assert_eq!(json(&std::fs::read(dir.join("summary.json")).unwrap())["ceiling"], c);
+    let text = peristalsis().args(args).arg("--out").arg(&dir).output().unwrap();
     let stdout = String::from_utf8_lossy(&text.stdout);
     let line = stdout.lines().find(|l| l.starts_with("ceiling ")).unwrap_or_else(|| panic!("{stdout}"));
-    let ceiling: f64 = line.split_whitespace().nth(2).unwrap().parse().unwrap();
-    assert!(ceiling > 0.5 && line.contains("of it"), "{line}");
+    assert!(
+        line.contains("not searched") && line.contains("20 searched rows") && line.contains(command),
+        "{line}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -73,7 +73,7 @@ fn exported_q_table_rs_compiles_into_the_controller_and_round_trips() {
     let run = train(&family, &evaluation, &config, 5, |_| {}).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let mut results = hil::output::Results::open(dir.path()).unwrap();
-    hil::learn::files::write_run(&mut results, std::path::Path::new(""), &run, 20, None).unwrap();
+    hil::learn::files::write_run(&mut results, std::path::Path::new(""), &run, 20, None, None).unwrap();
     results.commit().unwrap();
     write_crate(dir.path());
     let json = TableFile::read(&dir.path().join("q_table.json")).unwrap();

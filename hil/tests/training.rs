@@ -206,6 +206,58 @@ fn seed_study_through_the_cli() {
     assert_eq!(seed_2["motility"], alone["motility"]);
     assert_eq!(alone["motility"]["human"]["front_velocity"], waves["human"]["front_velocity"]);
     assert!(md.contains("wave metrics on the first test start"), "{md}");
+    // The paper's space has 20 searched rows: the study's ceiling is skipped, saying how to get it.
+    let ceiling = &study["ceiling"];
+    assert_eq!(
+        (ceiling["status"].as_str(), ceiling["rows"].as_u64()),
+        (Some("skipped"), Some(20)),
+        "{ceiling}"
+    );
+    let command = ceiling["command"].as_str().unwrap();
+    assert!(command.starts_with("peristalsis optimum --table ") && command.contains("seed-"), "{command}");
+    assert!(md.contains("not searched") && md.contains(command), "{md}");
+    // The IQM over (seed, episode) pairs, in its interval; the per-episode ratios average to
+    // each seed's ratio; the profile is drawn.
+    let file = json(&std::fs::read(dir.path().join("seed_study.json")).unwrap());
+    let episodes = file["episode_ratios"].as_array().unwrap();
+    assert_eq!(episodes.len(), 3);
+    for (e, s) in episodes.iter().zip(seeds) {
+        let e: Vec<f64> = e.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        assert_eq!(e.len() as u64, study["test_episodes"].as_u64().unwrap());
+        let mean = e.iter().sum::<f64>() / e.len() as f64;
+        assert!((mean - s["ratio"].as_f64().unwrap()).abs() < 1e-9, "{mean} vs {}", s["ratio"]);
+    }
+    let pairs = study["iqm_pairs"].as_f64().unwrap();
+    let (lo, hi) =
+        (study["iqm_pairs_interval"][0].as_f64().unwrap(), study["iqm_pairs_interval"][1].as_f64().unwrap());
+    assert!(lo <= pairs && pairs <= hi, "[{lo}, {hi}] around {pairs}");
+    assert!(md.contains("stratified bootstrap") && dir.path().join("profile.svg").is_file());
+}
+
+/// A study of a small space (`invariant`: one searched row) searches its ceiling once, from the
+/// seed table best on validation, and gives every seed its share of it.
+#[test]
+fn a_small_space_study_reports_its_ceiling_and_each_seeds_share() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = ["train", "--config", "invariant", "--episodes", "6", "--seeds", "2", "--threads", "2"];
+    let out = peristalsis()
+        .args(args)
+        .args(["--validation-episodes", "4", "--test-episodes", "4", "--json", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let study = json(&out.stdout);
+    let ceiling = &study["ceiling"];
+    assert_eq!(ceiling["status"], "found", "{ceiling}");
+    assert_eq!(ceiling["test"]["episodes"], 4);
+    assert!([1, 2].contains(&study["ceiling_start_seed"].as_u64().unwrap()));
+    let top = ceiling["test"]["ratio"].as_f64().unwrap();
+    for s in study["seeds"].as_array().unwrap() {
+        assert_eq!(s["share_of_ceiling"].as_f64().unwrap(), s["ratio"].as_f64().unwrap() / top);
+    }
+    let md = std::fs::read_to_string(dir.path().join("seed_study.md")).unwrap();
+    assert!(md.contains("share of the ceiling per seed: 1 "), "{md}");
 }
 
 /// Writes a variant of a trained `q_table.json` and runs `simulate` on it.

@@ -65,6 +65,11 @@ pub struct Summary {
     /// (the maps'); left out where no maps are drawn (a sweep's runs).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub motility: Option<Waves>,
+    /// The state space's ceiling near the shipped table (`train`, one central run: `status`
+    /// `found` with its figures, or `skipped` past [`crate::learn::optimum::NEAR_TABLE_MAX_ROWS`]
+    /// searched rows, with the command that searches it); left out elsewhere and in older files.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ceiling: Option<crate::learn::optimum::Ceiling>,
 }
 
 /// An evaluation set: how many episodes, drawn from which seed.
@@ -138,6 +143,7 @@ pub fn write_run(
     run: &Run,
     rings: u32,
     motility: Option<&Waves>,
+    ceiling: Option<&crate::learn::optimum::Ceiling>,
 ) -> Result<Summary, OutputError> {
     let mut files = Vec::new();
     write_csv(results, dir, "learning_curve.csv", curve_rows(&run.curve), &mut files)?;
@@ -197,6 +203,7 @@ pub fn write_run(
         episodes_per_second: f64::from(run.config.episodes) / run.seconds.max(1e-12),
         files,
         motility: motility.cloned(),
+        ceiling: ceiling.cloned(),
     };
     summary.files.push(results.dir().join(dir).join("summary.json").display().to_string());
     write(results, dir, "summary.json", &json(&dir.join("summary.json"), &summary)?, &mut Vec::new())?;
@@ -217,20 +224,25 @@ pub fn seed_tables(dir: &Path) -> std::io::Result<Vec<(u64, std::path::PathBuf)>
     Ok(found)
 }
 
+/// Stratified resamples of the performance profile's band.
+const PROFILE_RESAMPLES: usize = 1000;
+
 /// Stages the seed study in `results`: `seed_study.json`, `seed_study.md`,
-/// the curve band (`learning_curve_seeds.csv`, `.svg`) and each seed's run
-/// under `seed-N/` (with its `waves`, one per run in order, if given).
+/// the curve band (`learning_curve_seeds.csv`, `.svg`), the performance profile of
+/// `ratios` (each run's per-episode test ratios, [`crate::learn::study::episode_ratios`]; none:
+/// not drawn) as `profile.svg`, and each seed's run under `seed-N/` (with its `waves`, one per
+/// run in order, if given).
 pub fn write_study(
     results: &mut Results,
     runs: &[Run],
     rings: u32,
     study: &Study,
-    waves: &[Waves],
+    (waves, ratios): (&[Waves], &[Vec<f64>]),
 ) -> Result<Vec<String>, OutputError> {
     let dir = Path::new("");
     let mut files = Vec::new();
     for (i, run) in runs.iter().enumerate() {
-        write_run(results, Path::new(&format!("seed-{}", run.seed)), run, rings, waves.get(i))?;
+        write_run(results, Path::new(&format!("seed-{}", run.seed)), run, rings, waves.get(i), None)?;
     }
     let curves: Vec<&[f64]> = runs.iter().map(|r| r.curve.as_slice()).collect();
     let episodes = curves.iter().map(|c| c.len()).min().unwrap_or(0);
@@ -259,6 +271,22 @@ pub fn write_study(
         .map(|r| r.checkpoints.iter().map(|c| [f64::from(c.episode), c.ratio]).collect::<Vec<_>>())
         .collect::<Vec<_>>()
         .into();
+    if !ratios.is_empty() {
+        value["episode_ratios"] = ratios.to_vec().into();
+        let ceiling = study.ceiling.as_ref().and_then(crate::learn::optimum::Ceiling::test_ratio);
+        let profile = crate::viz::profile::Profile::of(ratios, ceiling, PROFILE_RESAMPLES);
+        let title = format!(
+            "{}, {} seeds x {} test episodes: IQM {:.3} [{:.3}, {:.3}]",
+            study.config.name,
+            runs.len(),
+            study.test_episodes,
+            study.iqm_pairs,
+            study.iqm_pairs_interval[0],
+            study.iqm_pairs_interval[1]
+        );
+        let svg = profile.svg(&results.staging().join("profile.svg"), &title)?;
+        write(results, dir, "profile.svg", &svg, &mut files)?;
+    }
     write(results, dir, "seed_study.json", &json(&json_path, &value)?, &mut files)?;
     write(results, dir, "seed_study.md", &study.markdown(), &mut files)?;
     Ok(files)

@@ -154,6 +154,104 @@ pub struct Optimum {
     pub test: Score,
 }
 
+/// The most searched rows (every row but "none") [`near_table`] climbs: a pass costs 31
+/// evaluations of the validation set a row, and a space past this is left to `peristalsis
+/// optimum` (the default `side:32` has 4; the paper's firing-ring space on 20 rings has 20).
+pub const NEAR_TABLE_MAX_ROWS: usize = 8;
+
+/// The ceiling near a table, as `train` reports it (`summary.json` `ceiling`), or why it was not
+/// searched.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "status", rename_all = "snake_case")]
+pub enum Ceiling {
+    /// Searched: coordinate ascent from the table's policy.
+    Found {
+        /// The best policy found on the validation set: its window per row.
+        windows: Vec<String>,
+        /// Its ratio on the validation set.
+        validation_ratio: f64,
+        /// Its scores on the test set.
+        test: Score,
+        /// The table's test ratio over the ceiling's.
+        share: f64,
+    },
+    /// Not searched: the space has more than [`NEAR_TABLE_MAX_ROWS`] searched rows.
+    Skipped {
+        /// Searched rows of the space.
+        rows: usize,
+        /// The most that are searched here.
+        limit: usize,
+        /// The command that searches it (the table beside this summary, the same sets).
+        command: String,
+    },
+}
+
+impl Ceiling {
+    /// The ceiling's test ratio, if searched.
+    pub fn test_ratio(&self) -> Option<f64> {
+        match self {
+            Ceiling::Found { test, .. } => Some(test.ratio),
+            Ceiling::Skipped { .. } => None,
+        }
+    }
+
+    /// One line for people: the ceiling and the table's share, or why it was skipped.
+    pub fn line(&self, state: &str) -> String {
+        match self {
+            Ceiling::Found { windows, test, share, .. } => format!(
+                "ratio {:.4} on the test set: state {state}'s best policy found on validation, from the shipped table ({}); shipped at {share:.3} of it",
+                test.ratio,
+                windows.join(" ")
+            ),
+            Ceiling::Skipped { rows, limit, command, .. } => format!(
+                "not searched: state {state} has {rows} searched rows, more than the {limit} searched here (it would take a long climb); run `{command}`"
+            ),
+        }
+    }
+}
+
+/// The rows [`optimum`] searches: every row but "none" (its window places nothing).
+pub fn searched_rows(space: StateSpace) -> usize {
+    space.count().saturating_sub(1)
+}
+
+/// `peristalsis optimum --table TABLE` with `evaluation`'s sets, one start (the table's);
+/// `table` is what follows `--table`: the file, then the scene's flags if any.
+pub fn command(table: &str, evaluation: &super::Evaluation) -> String {
+    format!(
+        "peristalsis optimum --table {table} --validation-episodes {} --test-episodes {} --random-starts 0",
+        evaluation.validation.starts.len(),
+        evaluation.test.starts.len()
+    )
+}
+
+/// The ceiling near `table`: coordinate ascent from its greedy policy alone on `evaluation`'s
+/// validation set, scored on its test set (`peristalsis optimum` searches from more starts);
+/// skipped past [`NEAR_TABLE_MAX_ROWS`] searched rows, naming the [`command`] that searches it
+/// (`flags`: the table's file and the scene's flags).
+pub fn near_table<V: QValue>(
+    space: StateSpace,
+    table: &QTable<V, MAX_STATES>,
+    evaluation: &super::Evaluation,
+    flags: &str,
+) -> Result<Ceiling, TrainError> {
+    let rows = searched_rows(space);
+    if rows > NEAR_TABLE_MAX_ROWS {
+        let command = command(flags, evaluation);
+        return Ok(Ceiling::Skipped { rows, limit: NEAR_TABLE_MAX_ROWS, command });
+    }
+    let start = Start { name: "table".into(), windows: greedy_windows(space, table) };
+    let search = Search { random_starts: 0, ..Search::default() };
+    let found = optimum(space, &evaluation.validation, &evaluation.test, vec![start], search, |_, _| {})?;
+    let own = evaluation.test.score(space, table)?;
+    Ok(Ceiling::Found {
+        windows: found.windows,
+        validation_ratio: found.climbs.first().map_or(f64::NAN, |c| c.validation_ratio),
+        share: own.ratio / found.test.ratio,
+        test: found.test,
+    })
+}
+
 /// A table whose greedy window in row `r` is `windows[r]` (value one there, zero elsewhere).
 pub fn table_of(windows: &[Window]) -> QTable<DefaultFixed, MAX_STATES> {
     let mut values = [[DefaultFixed::ZERO; ACTIONS]; MAX_STATES];
@@ -173,14 +271,16 @@ pub fn greedy_windows<V: QValue>(space: StateSpace, table: &QTable<V, MAX_STATES
 }
 
 /// The ceiling of `space`: searched from `starts` (and [`Search::random_starts`] random policies)
-/// on `validation`, the best there scored on `test`. `progress` is told each start's end.
+/// on `validation`, the best there scored on `test`. `progress` is told each start's end: the
+/// starts done and the starts that run (one when the search is exhaustive: every start ends at
+/// the same policy).
 pub fn optimum(
     space: StateSpace,
     validation: &EpisodeSet,
     test: &EpisodeSet,
     mut starts: Vec<Start>,
     search: Search,
-    progress: impl Fn(usize),
+    progress: impl Fn(usize, usize),
 ) -> Result<Optimum, TrainError> {
     let rows = space.count();
     // The "none" row's window places nothing (no neuron fires): only the others are searched.
@@ -203,6 +303,8 @@ pub fn optimum(
     };
     let policies = (ACTIONS as u64).checked_pow(searched.len() as u32);
     let every = policies.is_some_and(|n| n <= search.exhaustive_limit);
+    let runs = if every { starts.len().min(1) } else { starts.len() };
+    progress(0, runs);
     let mut climbs = Vec::new();
     let mut best: Option<(Vec<usize>, f64)> = None;
     for (k, start) in starts.iter().enumerate() {
@@ -223,7 +325,7 @@ pub fn optimum(
             validation_ratio: found.value,
             evaluations: found.evaluations,
         });
-        progress(k + 1);
+        progress(k + 1, runs);
         if every {
             break; // every start ends at the same policy
         }

@@ -2,7 +2,7 @@
 //! judged on the test set by the mean ratio to the human window.
 
 use crate::learn::eval::{recorded_greedy, recorded_human, Waves};
-use crate::learn::{train, Config, Evaluation, Run, TrainError};
+use crate::learn::{train, Config, EpisodeSet, Evaluation, Run, TrainError};
 use crate::motility::{Motility, MotilityMeans};
 use plant::{Family, Oesophagus};
 use rayon::prelude::*;
@@ -73,6 +73,9 @@ pub struct SeedRow {
     pub seconds: f64,
     /// The greedy window per state name.
     pub policy: std::collections::BTreeMap<String, String>,
+    /// Its test ratio over the study's ceiling ([`Study::with_ceiling`]), if searched.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub share_of_ceiling: Option<f64>,
 }
 
 /// Bootstrap resamples of the seeds for the IQM's interval.
@@ -119,6 +122,52 @@ pub struct Study {
     /// each from the test set's first start ([`Study::with_waves`]); left out if not measured.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub motility: Option<StudyWaves>,
+    /// The IQM over every (seed, test episode) pair of the per-episode ratios (an episode's dz
+    /// over the human window's mean dz on the test set), as rliable pools runs
+    /// ([`Study::with_episodes`]; NaN if not measured).
+    pub iqm_pairs: f64,
+    /// Its 95% stratified-bootstrap interval (seeds, then episodes within each seed;
+    /// [`super::stats::iqm_pooled_interval`], seeded).
+    pub iqm_pairs_interval: [f64; 2],
+    /// The state space's ceiling on the test set, near the seed table best on validation
+    /// ([`study_ceiling`]), or why it was skipped; left out if not asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ceiling: Option<super::optimum::Ceiling>,
+    /// The seed whose table the ceiling's climb started from.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ceiling_start_seed: Option<u64>,
+}
+
+/// Each run's per-episode ratios on `test`: its shipped table's greedy dz from every start over
+/// the human window's mean dz there (their mean is the run's test ratio).
+pub fn episode_ratios(runs: &[Run], test: &EpisodeSet) -> Result<Vec<Vec<f64>>, TrainError> {
+    let human = test.human_mean();
+    runs.par_iter()
+        .map(|run| test.starts.iter().map(|s| Ok(run.tables.greedy_dz(s)? / human)).collect())
+        .collect()
+}
+
+/// The study's ceiling (issue 24), searched once: [`super::optimum::near_table`] from the
+/// central seed table with the best validation ratio (the first among equals) on
+/// `evaluation`'s sets, and that seed; `None` for local tables. `flags` names the table in the
+/// skipped command (`{seed}` stands for the seed).
+pub fn study_ceiling(
+    runs: &[Run],
+    evaluation: &Evaluation,
+    flags: &str,
+) -> Result<Option<(u64, super::optimum::Ceiling)>, TrainError> {
+    let mut best: Option<(&Run, f64)> = None;
+    for run in runs {
+        let super::Tables::Central(c) = &run.tables else { return Ok(None) };
+        let ratio = evaluation.validation.score(c.space, &c.fixed)?.ratio;
+        if best.is_none_or(|(_, b)| ratio > b) {
+            best = Some((run, ratio));
+        }
+    }
+    let Some((run, _)) = best else { return Ok(None) };
+    let super::Tables::Central(c) = &run.tables else { return Ok(None) };
+    let flags = flags.replace("{seed}", &run.seed.to_string());
+    Ok(Some((run.seed, super::optimum::near_table(c.space, &c.fixed, evaluation, &flags)?)))
 }
 
 /// A seed study's wave metrics per policy.
@@ -183,6 +232,7 @@ impl Study {
                     kept_episode: r.kept_episode,
                     seconds: r.seconds,
                     policy: r.tables.window_policy(),
+                    share_of_ceiling: None,
                 })
                 .collect(),
             iqm: super::stats::iqm(&ratios).unwrap_or(f64::NAN),
@@ -199,7 +249,33 @@ impl Study {
             wall_seconds,
             threads,
             motility: None,
+            iqm_pairs: f64::NAN,
+            iqm_pairs_interval: [f64::NAN; 2],
+            ceiling: None,
+            ceiling_start_seed: None,
         }
+    }
+
+    /// The study with the IQM over (seed, episode) pairs of `ratios` (from [`episode_ratios`])
+    /// and its stratified-bootstrap interval.
+    pub fn with_episodes(mut self, ratios: &[Vec<f64>]) -> Study {
+        self.iqm_pairs = super::stats::iqm_pooled(ratios).unwrap_or(f64::NAN);
+        self.iqm_pairs_interval =
+            super::stats::iqm_pooled_interval(ratios, BOOTSTRAP_RESAMPLES, super::stats::BOOTSTRAP_SEED)
+                .map_or([f64::NAN; 2], |(lo, hi)| [lo, hi]);
+        self
+    }
+
+    /// The study with its ceiling (from [`study_ceiling`]) and every seed's share of it.
+    pub fn with_ceiling(mut self, ceiling: Option<(u64, super::optimum::Ceiling)>) -> Study {
+        if let Some((seed, ceiling)) = ceiling {
+            let top = ceiling.test_ratio();
+            for s in &mut self.seeds {
+                s.share_of_ceiling = top.map(|t| s.ratio / t);
+            }
+            (self.ceiling, self.ceiling_start_seed) = (Some(ceiling), Some(seed));
+        }
+        self
     }
 
     /// The study with the means of `waves` (from [`seed_waves`]; none: left as it was).
@@ -258,6 +334,30 @@ impl Study {
             self.wall_seconds,
             self.threads
         );
+        if self.iqm_pairs.is_finite() {
+            out += &format!(
+                "\nIQM over the {} (seed, test episode) pairs {:.4} (95% stratified bootstrap over seeds and episodes {:.4} - {:.4}); performance profile: profile.svg\n",
+                self.seeds.len() * self.test_episodes,
+                self.iqm_pairs,
+                self.iqm_pairs_interval[0],
+                self.iqm_pairs_interval[1]
+            );
+        }
+        if let Some(c) = &self.ceiling {
+            let state = c.line(&self.config.state.to_string());
+            let from = self.ceiling_start_seed.map_or(String::new(), |s| {
+                format!(" (climbed from seed {s}'s table, the best on validation)")
+            });
+            out += &format!("\nceiling {state}{from}\n");
+            let shares: Vec<String> = self
+                .seeds
+                .iter()
+                .filter_map(|s| Some(format!("{} {:.3}", s.seed, s.share_of_ceiling?)))
+                .collect();
+            if !shares.is_empty() {
+                out += &format!("share of the ceiling per seed: {}\n", shares.join(", "));
+            }
+        }
         if let Some(m) = &self.motility {
             out += &format!(
                 "\nwave metrics on the first test start: learned {}; human {}\n",

@@ -407,7 +407,7 @@ fn run_cell(
     let evaluation = sweep.config.evaluation(family, sweep.protocol).map_err(SweepError::Evaluation)?;
     let run = train(family, &evaluation, &sweep.config, cell.seed, |_| report(Event::Episode))
         .map_err(SweepError::Train)?;
-    crate::learn::files::write_run(&mut results, Path::new(""), &run, family.base().rings, None)?;
+    crate::learn::files::write_run(&mut results, Path::new(""), &run, family.base().rings, None, None)?;
     // The record goes last: a cell with its record has every file of its run.
     results.write(Path::new(CELL_FILE), json(&record_path, &record)?.as_bytes())?;
     results.commit()?;

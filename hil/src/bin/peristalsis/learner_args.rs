@@ -80,3 +80,26 @@ impl Args for OverrideFlags {
         Self::augment_args(command)
     }
 }
+
+/// The evaluation sets' sizes, shared by `train` and `optimum` (seeds: `hil::learn::eval`).
+#[derive(Args, Clone, Copy)]
+pub struct ProtocolArgs {
+    /// Test episodes (seed 0xa54ff53a; drawn from a seed nothing else uses; reported, never used
+    /// to choose).
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..=10000))]
+    pub test_episodes: u32,
+    /// Validation episodes (seed 0x7e575e7): train's learning curve and snapshot choice
+    /// (--evaluations), optimum's search objective. Default: 16 for train, 64 for optimum.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=10000))]
+    pub validation_episodes: Option<u32>,
+}
+
+impl ProtocolArgs {
+    /// The protocol, `validation` episodes unless --validation-episodes says otherwise.
+    pub fn protocol(&self, validation: u32) -> hil::learn::Protocol {
+        hil::learn::Protocol {
+            test: self.test_episodes as usize,
+            validation: self.validation_episodes.unwrap_or(validation) as usize,
+        }
+    }
+}

@@ -62,7 +62,10 @@ enum Command {
     Lammps(LammpsArgs),
     /// Train the Q-learning controller in the loop (fixed-point learner, f64 reference in
     /// lockstep) and write the learning curve, the table (JSON and Rust) and a summary;
-    /// with --seeds N, run a seed study on all cores.
+    /// with --seeds N, run a seed study on all cores. A central table's summary holds the state
+    /// space's ceiling near it (a climb on the validation set, scored on the test set; a study:
+    /// once, from the seed best on validation) when the space has at most 8 searched rows;
+    /// past that it is skipped and the summary names the `peristalsis optimum` command.
     Train(TrainArgs),
     /// Show that the fixed-point controller reproduces the f64 learner's policy: the exported
     /// table against the f64 table, and the two learners in lockstep over training.

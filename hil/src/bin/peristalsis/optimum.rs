@@ -8,7 +8,7 @@ use controller::Window;
 use hil::learn::eval::{TEST_SEED, VALIDATION_SEED};
 use hil::learn::optimum::{self, Optimum, Search, Start};
 use hil::sil::progress::{bar, Style};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Args)]
 pub struct OptimumArgs {
@@ -24,12 +24,9 @@ pub struct OptimumArgs {
     /// ratio beside the ceiling.
     #[arg(long, value_name = "FILE")]
     pub table: Option<PathBuf>,
-    /// Validation episodes: the search's objective (seed 0x7e575e7, the learner's validation seed).
-    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..=10000))]
-    pub validation_episodes: u32,
-    /// Test episodes: only report the ceiling (seed 0xa54ff53a, train's test set).
-    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..=10000))]
-    pub test_episodes: u32,
+    /// The search's objective is the validation set; the test set only reports the ceiling.
+    #[command(flatten)]
+    pub protocol: crate::learner_args::ProtocolArgs,
     /// Random starting policies besides the table's and the human window's.
     #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(0..=1000))]
     pub random_starts: u32,
@@ -39,6 +36,29 @@ pub struct OptimumArgs {
     /// Print one JSON object (no progress bar).
     #[arg(long)]
     pub json: bool,
+}
+
+/// What follows `--table` in the `peristalsis optimum` command that searches `table` on the
+/// scenes `scene` and `fixed_start` name (hil::learn::optimum::command).
+pub fn flags(table: &Path, scene: &SceneArgs, fixed_start: bool) -> String {
+    let quote = |s: &str| {
+        if s.contains([' ', '\'', '"']) {
+            format!("'{}'", s.replace('\'', "'\\''"))
+        } else {
+            s.into()
+        }
+    };
+    let mut out = quote(&table.display().to_string());
+    if let Some(file) = &scene.scene {
+        out += &format!(" --scene {}", quote(&file.display().to_string()));
+    }
+    for set in &scene.set {
+        out += &format!(" --set {}", quote(set));
+    }
+    if fixed_start {
+        out += " --fixed-start";
+    }
+    out
 }
 
 pub fn optimum(args: OptimumArgs) -> Result<()> {
@@ -57,8 +77,9 @@ pub fn optimum(args: OptimumArgs) -> Result<()> {
         None => (args.learner.config()?, None),
     };
     let space = config.validate(rings)?;
-    let validation = config.episode_set(&family, VALIDATION_SEED, args.validation_episodes as usize)?;
-    let test = config.episode_set(&family, TEST_SEED, args.test_episodes as usize)?;
+    let protocol = args.protocol.protocol(64);
+    let validation = config.episode_set(&family, VALIDATION_SEED, protocol.validation)?;
+    let test = config.episode_set(&family, TEST_SEED, protocol.test)?;
     let mut starts = Vec::new();
     if let Some(t) = &table {
         starts.push(Start { name: "table".into(), windows: optimum::greedy_windows(space, &t.fixed) });
@@ -72,8 +93,12 @@ pub fn optimum(args: OptimumArgs) -> Result<()> {
     };
     let bar = bar(starts.len() as u64 + u64::from(args.random_starts), Style::Sweep, !args.json);
     bar.set_message(format!("optimum of {} ({} rows)", config.state, space.count()));
-    let found =
-        optimum::optimum(space, &validation, &test, starts, search, |done| bar.set_position(done as u64))?;
+    // Counts the starts that run: one when the search is exhaustive.
+    let progress = |done: usize, runs: usize| {
+        bar.set_length(runs as u64);
+        bar.set_position(done as u64);
+    };
+    let found = optimum::optimum(space, &validation, &test, starts, search, progress)?;
     bar.finish_and_clear();
     let table_test = match &table {
         Some(t) => Some(test.score(space, &t.fixed)?),

@@ -18,12 +18,8 @@ pub struct TrainArgs {
     /// Train from the scene's own start only (the paper's setting) instead of starts drawn over the tube.
     #[arg(long)]
     pub fixed_start: bool,
-    /// Test episodes (drawn from a seed nothing else uses; reported, never used to choose).
-    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..=10000))]
-    pub test_episodes: u32,
-    /// Validation episodes (the learning curve; choosing a snapshot with --evaluations).
-    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..=10000))]
-    pub validation_episodes: u32,
+    #[command(flatten)]
+    pub protocol: crate::learner_args::ProtocolArgs,
     /// Directory to write into (created if missing).
     #[arg(long, default_value = "results", value_name = "DIR")]
     pub out: PathBuf,
@@ -140,32 +136,6 @@ fn print_test(run: &Run) {
     println!("shipped           {}", run.selection);
 }
 
-/// The state space's ceiling near the shipped table (issue 24): coordinate ascent from its policy
-/// on the validation set, scored on the test set; `peristalsis optimum` searches from more starts.
-fn print_ceiling(run: &Run, evaluation: &hil::learn::Evaluation) -> Result<()> {
-    use hil::learn::optimum::{self, Search, Start};
-    let hil::learn::Tables::Central(central) = &run.tables else { return Ok(()) };
-    let windows = optimum::greedy_windows(central.space, &central.fixed);
-    let start = Start { name: "shipped table".into(), windows };
-    let search = Search { random_starts: 0, ..Search::default() };
-    let found = optimum::optimum(
-        central.space,
-        &evaluation.validation,
-        &evaluation.test,
-        vec![start],
-        search,
-        |_| {},
-    )?;
-    println!(
-        "ceiling           ratio {:.4} on the test set: state {}'s best policy found on validation, from the shipped table ({}); shipped at {:.3} of it",
-        found.test.ratio,
-        run.config.state,
-        found.windows.join(" "),
-        run.test.shipped.ratio / found.test.ratio
-    );
-    Ok(())
-}
-
 pub fn train(args: TrainArgs) -> Result<()> {
     let family = crate::scene::family(args.scene.scene.as_deref(), &args.scene.set, args.fixed_start)?;
     let config = args.learner.config()?;
@@ -185,8 +155,7 @@ pub fn train(args: TrainArgs) -> Result<()> {
         (Some(path), Some(tables)) => Some(VisitsFile::read(path, &tables.state_names())?),
         _ => None,
     };
-    let protocol =
-        Protocol { test: args.test_episodes as usize, validation: args.validation_episodes as usize };
+    let protocol = args.protocol.protocol(Protocol::default().validation as u32);
     let evaluation = config.evaluation(&family, protocol)?;
     let runs = f64::from(config.episodes) * f64::from(args.seeds.unwrap_or(1));
     if let Some(seconds) = hil::sil::budget::check("train", &scene, runs, args.force)? {
@@ -256,8 +225,18 @@ pub fn train(args: TrainArgs) -> Result<()> {
             let maps = maps.transpose()?;
             let waves = maps.as_ref().map(hil::learn::files::waves);
             let here = std::path::Path::new("");
+            // The ceiling near the shipped table (issue 24; a central table, a small space).
+            let ceiling = match &run.tables {
+                hil::learn::Tables::Central(c) => {
+                    let flags =
+                        crate::optimum::flags(&args.out.join("q_table.json"), &args.scene, args.fixed_start);
+                    Some(hil::learn::optimum::near_table(c.space, &c.fixed, &evaluation, &flags)?)
+                }
+                hil::learn::Tables::Local(_) => None,
+            };
+            let ceiling = ceiling.as_ref();
             let summary =
-                hil::learn::files::write_run(&mut results, here, &run, scene.rings, waves.as_ref())?;
+                hil::learn::files::write_run(&mut results, here, &run, scene.rings, waves.as_ref(), ceiling)?;
             if let Some(maps) = &maps {
                 hil::learn::files::write_maps(&mut results, here, maps)?;
             }
@@ -275,7 +254,9 @@ pub fn train(args: TrainArgs) -> Result<()> {
             println!("scenes            {}", describe(&family));
             println!("seed              {}", run.seed);
             print_test(&run);
-            print_ceiling(&run, &evaluation)?;
+            if let Some(c) = &summary.ceiling {
+                println!("ceiling           {}", c.line(&run.config.state.to_string()));
+            }
             // Each bolus's start (the shorthand's bolus_z0 without [[bolus]] tables).
             let starts: Vec<String> = scene.boluses().iter().map(|b| b.z0.to_string()).collect();
             println!(
@@ -333,8 +314,16 @@ pub fn train(args: TrainArgs) -> Result<()> {
                 Some(start) => hil::learn::study::seed_waves(&runs, start)?,
                 None => Vec::new(),
             };
-            let study = study.with_waves(&waves);
-            hil::learn::files::write_study(&mut results, &runs, scene.rings, &study, &waves)?;
+            let ratios = hil::learn::study::episode_ratios(&runs, &evaluation.test)?;
+            // One ceiling for the study's space and sets (issue 24), when the space is small.
+            let flags = crate::optimum::flags(
+                &args.out.join("seed-{seed}/q_table.json"),
+                &args.scene,
+                args.fixed_start,
+            );
+            let ceiling = hil::learn::study::study_ceiling(&runs, &evaluation, &flags)?;
+            let study = study.with_waves(&waves).with_episodes(&ratios).with_ceiling(ceiling);
+            hil::learn::files::write_study(&mut results, &runs, scene.rings, &study, (&waves, &ratios))?;
             if !args.json {
                 println!("scenes: {}", describe(&family));
             }
