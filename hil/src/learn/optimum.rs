@@ -371,6 +371,22 @@ mod tests {
         assert_eq!(found.evaluations, 64);
     }
 
+    /// The exhaustive search runs one start whatever the starts, and `progress` counts that one.
+    #[test]
+    fn progress_counts_the_starts_that_run() {
+        let set = EpisodeSet::draw(&plant::Family::fixed(plant::Scene::default()), 1, 1).unwrap();
+        let space = StateSpace::shared(20, &[]).unwrap();
+        let starts = vec![Start { name: "human".into(), windows: vec![Window::HUMAN; space.count()] }];
+        let search = Search { random_starts: 2, ..Search::default() };
+        let calls = std::sync::Mutex::new(Vec::new());
+        let found = optimum(space, &set, &set, starts, search, |done, runs| {
+            calls.lock().unwrap().push((done, runs));
+        })
+        .unwrap();
+        assert!(found.exhaustive && found.climbs.len() == 1, "{found:?}");
+        assert_eq!(*calls.lock().unwrap(), [(0, 1), (1, 1)]);
+    }
+
     #[test]
     fn a_policy_table_is_greedy_on_its_windows() {
         let windows: Vec<Window> =
