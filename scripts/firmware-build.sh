@@ -4,7 +4,8 @@
 # Four builds per target: fw-greedy (inference only: the greedy windows of an exported central table,
 # compiled in), fw-learn (the fixed-point learner with its RNG), and their local twins, a node in
 # every ring: fw-greedy-local (the greedy muscles of an exported node table) and fw-learn-local (the
-# node learner); the local builds run tubes of up to $PERISTALSIS_RINGS rings (default 128). Output:
+# node learner); the local builds run tubes of up to $PERISTALSIS_RINGS rings (default 128), and every
+# build's bus words are that wide, rounded up to 32 rings (PERISTALSIS_BUS_RINGS; the host's are 1024). Output:
 # target/embedded/<target>/release/fw-*. Toolchain (FIRMWARE_TOOLCHAIN=auto|rustup|debian):
 #   rustup  rustup's cargo/rustc with the target's prebuilt `core` (`rustup target add TARGET`,
 #           tried here when missing) and rustc's own rust-lld: the usual embedded Rust path.
@@ -39,7 +40,7 @@ while (($#)); do
     --run) run=1; shift ;;
     --features) extra="${2:?--features needs a list}"; shift 2 ;;
     all) targets+=(thumbv7m-none-eabi thumbv6m-none-eabi thumbv7em-none-eabihf); shift ;;
-    -h|--help) sed -n 2,21p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,22p "$0"; exit 0 ;;
     *) targets+=("$1"); shift ;;
   esac
 done
@@ -80,6 +81,13 @@ case "$toolchain" in
 esac
 echo "firmware-build: toolchain $toolchain ($("$RUSTC" --version))"
 export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$ROOT/target/embedded}
+# The controller's bus words, frame buffers and messages are sized for PERISTALSIS_BUS_RINGS rings
+# (controller/src/bus.rs; the host's default is 1024): every build here, central ones too, takes the
+# local builds' capacity PERISTALSIS_RINGS (default 128, as build.rs) rounded up to whole 32-ring words.
+rings=${PERISTALSIS_RINGS:-128}
+[[ $rings =~ ^[0-9]+$ ]] || { echo "firmware-build: PERISTALSIS_RINGS=$rings: a ring count, 5 ..= 1024" >&2; exit 1; }
+export PERISTALSIS_BUS_RINGS=$(( (10#$rings + 31) / 32 * 32 ))
+echo "firmware-build: bus words of $PERISTALSIS_BUS_RINGS rings (PERISTALSIS_RINGS=$rings)"
 # The firmware's profile is its own (hil/firmware/Cargo.toml: symbols for the markers), whatever
 # a caller set for the host's (CI turns the host's debug info off).
 unset CARGO_PROFILE_RELEASE_DEBUG

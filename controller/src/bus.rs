@@ -5,10 +5,15 @@
 //! bit per ring, ring `k` in bit `k % 32` of word `k / 32`. Each also keeps
 //! how many of its words are in use (the highest word with a bit, plus one),
 //! so every operation touches only those: one word on the paper's 20-ring
-//! tube, whatever the capacity. To change the capacity, change
-//! [`MAX_RINGS`] (a multiple of 32, at most 8160: the frame protocol sends
-//! the word count in a byte); RAM grows by `MAX_RINGS / 4` bytes per sensor
-//! word and `MAX_RINGS / 8` per actuator word.
+//! tube, whatever the capacity. The capacity is set at build time by
+//! `PERISTALSIS_BUS_RINGS` (a multiple of 32, from 32 to [`WIRE_RINGS`];
+//! default [`DEFAULT_BUS_RINGS`] = 1024, what the host, the plant and the tests
+//! use): the firmware builds set it to their tube capacity
+//! (`scripts/firmware-build.sh`), since RAM grows by `MAX_RINGS / 4` bytes per
+//! sensor word and `MAX_RINGS / 8` per actuator word, frame buffers included.
+//! Words on the wire carry their own word count, so builds of different widths
+//! talk to each other; a `Setup` of a tube past [`MAX_RINGS`] is refused as
+//! not fitting.
 
 mod sensor;
 #[cfg(test)]
@@ -16,8 +21,44 @@ mod tests;
 
 pub use sensor::{SensorWord, Side};
 
-/// The most rings a bus word can address (a multiple of 32).
-pub const MAX_RINGS: u32 = 1024;
+/// The bus width when `PERISTALSIS_BUS_RINGS` is not set: the host's, the plant's, every test's.
+pub const DEFAULT_BUS_RINGS: u32 = 1024;
+
+/// The widest bus the frame protocol can carry: 255 words of 32 rings (the
+/// word count is a byte).
+pub const WIRE_RINGS: u32 = 255 * 32;
+
+/// The most rings a bus word can address (a multiple of 32): `PERISTALSIS_BUS_RINGS`
+/// at build time, else [`DEFAULT_BUS_RINGS`]. Anything else is a compile error.
+pub const MAX_RINGS: u32 = bus_rings(option_env!("PERISTALSIS_BUS_RINGS"));
+
+/// The most rings a state space (and so a `Setup` frame) names: [`MAX_RINGS`],
+/// and at least the default bus's 1024, so a narrower build still reads a wide
+/// tube's `Setup` and refuses it as not fitting.
+pub const SPACE_RINGS: u32 = if MAX_RINGS > DEFAULT_BUS_RINGS { MAX_RINGS } else { DEFAULT_BUS_RINGS };
+
+/// The bus width `text` names (decimal), checked at compile time: a multiple of
+/// 32 from 32 to [`WIRE_RINGS`]; `None`: [`DEFAULT_BUS_RINGS`].
+const fn bus_rings(text: Option<&str>) -> u32 {
+    let Some(text) = text else { return DEFAULT_BUS_RINGS };
+    let bytes = text.as_bytes();
+    assert!(!bytes.is_empty(), "PERISTALSIS_BUS_RINGS is empty: a multiple of 32 rings, 32 ..= 8160");
+    let mut rings = 0u32;
+    let mut i = 0;
+    while i < bytes.len() {
+        let digit = bytes[i];
+        assert!(
+            digit.is_ascii_digit(),
+            "PERISTALSIS_BUS_RINGS: decimal digits only (a multiple of 32 rings)"
+        );
+        assert!(rings <= WIRE_RINGS, "PERISTALSIS_BUS_RINGS: at most 8160 rings (255 words of 32)");
+        rings = rings * 10 + (digit - b'0') as u32;
+        i += 1;
+    }
+    assert!(rings % 32 == 0, "PERISTALSIS_BUS_RINGS: a multiple of 32 rings (whole bus words)");
+    assert!(rings >= 32 && rings <= WIRE_RINGS, "PERISTALSIS_BUS_RINGS: 32 ..= 8160 rings");
+    rings
+}
 
 /// `u32` words of one bit plane at capacity: `MAX_RINGS / 32`.
 pub const BUS_WORDS: usize = (MAX_RINGS / 32) as usize;

@@ -54,7 +54,10 @@ mod value;
 mod visit_rate;
 mod window;
 
-pub use bus::{words_for, ActuatorWord, SensorWord, Side, BUS_WORDS, MAX_RINGS};
+pub use bus::{
+    words_for, ActuatorWord, SensorWord, Side, BUS_WORDS, DEFAULT_BUS_RINGS, MAX_RINGS, SPACE_RINGS,
+    WIRE_RINGS,
+};
 pub use controller::{Controller, Step};
 pub use greedy::{greedy_windows, GreedyPolicy};
 #[cfg(feature = "learning")]

@@ -117,6 +117,29 @@ fn a_table_of_the_other_topology_is_refused_by_the_firmware() {
     }
 }
 
+/// A tube past the build's capacity (128 rings by default: its nodes, and since issue 22 every
+/// build's bus words, `PERISTALSIS_BUS_RINGS`) is refused at `Setup` as not fitting, by the local
+/// builds and by a central one, although the host's words are 1024 rings wide.
+#[test]
+fn a_tube_longer_than_the_build_holds_is_refused() {
+    if !firmware_or_skip("fw-greedy-local")
+        || !firmware_or_skip("fw-learn-local")
+        || !firmware_or_skip("fw-learn")
+    {
+        return;
+    }
+    let table = local_table();
+    let long = ["--set", "rings=200", "--set", "length=80", "--episodes", "1", "--no-cost"];
+    let runs: [&[&str]; 3] =
+        [&["--table", &table], &["--mode", "learn", "--config", "local"], &["--mode", "learn"]];
+    for run in runs {
+        let out = pil(&[run, &long[..]].concat());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{run:?} on 200 rings must be refused");
+        assert!(err.contains("does not fit") && err.contains("tube length"), "{run:?}: {err}");
+    }
+}
+
 /// The byte-fault sweep on fw-learn-local, damaging the frames that go `way` (each half its own
 /// test, side by side).
 fn sweep_on_the_local_learner(way: &str) {

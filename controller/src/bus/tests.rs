@@ -78,3 +78,23 @@ fn actuator_word_sets_and_reads_rings() {
         (0xF_FFFF, 0, !0, 0xFF)
     );
 }
+
+/// `PERISTALSIS_BUS_RINGS`: unset is the default 1024; a multiple of 32 up to 255 words is a width.
+#[test]
+fn the_bus_width_comes_from_the_build() {
+    assert_eq!(bus_rings(None), DEFAULT_BUS_RINGS);
+    for (text, rings) in [("32", 32), ("128", 128), ("0128", 128), ("1024", 1024), ("8160", WIRE_RINGS)] {
+        assert_eq!(bus_rings(Some(text)), rings, "{text}");
+    }
+    assert_eq!(BUS_WORDS as u32 * 32, MAX_RINGS);
+    assert!(SPACE_RINGS >= MAX_RINGS && SPACE_RINGS >= DEFAULT_BUS_RINGS);
+}
+
+/// Anything else fails (at compile time, where `MAX_RINGS` is evaluated).
+#[test]
+fn a_bus_width_that_is_not_whole_words_within_the_protocol_is_refused() {
+    for text in ["", "0", "100", "8192", "99999999999", "12a", "-32", " 32"] {
+        let refused = std::panic::catch_unwind(|| bus_rings(Some(text))).is_err();
+        assert!(refused, "PERISTALSIS_BUS_RINGS={text:?} must be refused");
+    }
+}

@@ -36,7 +36,8 @@ pub enum ErrorCode {
     /// before `Setup`, a learning step on a greedy-only build).
     Unexpected = 8,
     /// The scene does not fit this controller: state space differs from the
-    /// compiled-in table's, or has more rows than the build holds.
+    /// compiled-in table's, has more rows than the build holds, or a tube
+    /// longer than the build's (its bus words, `PERISTALSIS_BUS_RINGS`, or its node capacity).
     DoesNotFit = 9,
 }
 
@@ -66,7 +67,9 @@ impl ErrorCode {
             ErrorCode::Lost => "sequence number skipped (lost frame)",
             ErrorCode::Repeated => "sequence number repeated with other content (repeated frame)",
             ErrorCode::Unexpected => "frame not valid in this state or build",
-            ErrorCode::DoesNotFit => "the scene does not fit this controller (state space / table size)",
+            ErrorCode::DoesNotFit => {
+                "the scene does not fit this controller (state space / table size / tube length)"
+            }
         }
     }
 }

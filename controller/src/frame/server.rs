@@ -7,7 +7,7 @@ use super::codes::{Build, ErrorCode, FrameError};
 use super::decoder::Decoder;
 use super::schema::{Frame, Message};
 use super::seq::SeqCheck;
-use crate::bus::SensorWord;
+use crate::bus::{SensorWord, MAX_RINGS};
 use crate::controller::Step;
 use crate::local::Topology;
 #[cfg(feature = "learning")]
@@ -230,6 +230,10 @@ impl<B: Brain> Server<B> {
             #[cfg(feature = "learning")]
             {
                 self.schedule = None;
+            }
+            // A tube past this build's bus (`PERISTALSIS_BUS_RINGS`): its words would not fit.
+            if space.rings() > MAX_RINGS {
+                return Err(ErrorCode::DoesNotFit);
             }
             let fingerprint = self.brain.setup(space, topology, seed)?;
             self.rings = Some(space.rings());

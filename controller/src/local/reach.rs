@@ -3,7 +3,7 @@
 //! firing rings, the rings that stopped firing and the nodes around them.
 
 use super::{nearest_in, NodeSpace, REACH};
-use crate::bus::{set_bits, words_for, SensorWord, BUS_WORDS};
+use crate::bus::{set_bits, words_for, SensorWord, BUS_WORDS, MAX_RINGS};
 
 /// Per-ring dwell and the nodes in reach, for a tube of at most `R` rings.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -30,9 +30,10 @@ pub(crate) struct Reach<const R: usize> {
 }
 
 impl<const R: usize> Reach<R> {
-    /// Nothing fired yet on `space`'s tube; `None` if it has more than `R` rings.
+    /// Nothing fired yet on `space`'s tube; `None` if it has more than `R`
+    /// rings or more than the bus carries.
     pub(crate) const fn new(space: NodeSpace) -> Option<Self> {
-        if space.rings() as usize > R {
+        if space.rings() as usize > R || space.rings() > MAX_RINGS {
             return None;
         }
         Some(Reach {
@@ -52,9 +53,9 @@ impl<const R: usize> Reach<R> {
     }
 
     /// The same reach on `space` (another tube), history forgotten; `false`
-    /// (nothing changed) if it has more than `R` rings.
+    /// (nothing changed) if it has more than `R` rings or more than the bus carries.
     pub(crate) fn retube(&mut self, space: NodeSpace) -> bool {
-        if space.rings() as usize > R {
+        if space.rings() as usize > R || space.rings() > MAX_RINGS {
             return false;
         }
         self.reset();

@@ -24,13 +24,15 @@ mod tracker;
 pub use label::{DwellRange, Label};
 pub use tracker::Tracker;
 
-use crate::bus::{SensorWord, Side, MAX_RINGS};
+use crate::bus::{SensorWord, Side, SPACE_RINGS};
 
 /// The most dwell buckets a state space may have.
 pub const MAX_DWELL_BUCKETS: usize = 8;
 /// The most rings of a space with rows per ring (the paper's and the dwell
 /// space): their tables grow with the tube. A shared space's rows do not, so
-/// it takes any tube the bus carries ([`MAX_RINGS`]).
+/// it takes any tube a `Setup` can name ([`SPACE_RINGS`]: the bus's
+/// [`crate::MAX_RINGS`], at least 1024; a build with a narrower bus refuses
+/// the longer tubes when they are set up).
 pub const MAX_TABLE_RINGS: u32 = 32;
 /// The most rows any state space needs: 32 rings x 8 buckets + "none".
 pub const MAX_STATES: usize = MAX_TABLE_RINGS as usize * MAX_DWELL_BUCKETS + 1;
@@ -138,7 +140,7 @@ impl StateSpace {
     }
 
     const fn with_edges(rings: u32, edges: &[u16], shared: bool) -> Option<StateSpace> {
-        let cap = if shared { MAX_RINGS } else { MAX_TABLE_RINGS };
+        let cap = if shared { SPACE_RINGS } else { MAX_TABLE_RINGS };
         if rings == 0 || rings > cap || edges.len() >= MAX_DWELL_BUCKETS {
             return None;
         }
@@ -167,7 +169,7 @@ impl StateSpace {
     /// The same rows on a tube of `rings` rings: `None` for a space with rows
     /// per ring (its rows would change) or a ring count it cannot take.
     pub const fn on(&self, rings: u32) -> Option<StateSpace> {
-        if !self.shared || rings == 0 || rings > MAX_RINGS || (self.side && rings < 3) {
+        if !self.shared || rings == 0 || rings > SPACE_RINGS || (self.side && rings < 3) {
             return None;
         }
         Some(StateSpace { rings: rings as u16, ..*self })
@@ -380,8 +382,8 @@ mod tests {
         assert!(StateSpace::paper(0).is_none() && StateSpace::paper(33).is_none());
         // Rows per ring stop at 32 rings; shared rows take any tube the bus carries.
         assert!(StateSpace::dwell(MAX_TABLE_RINGS + 1, &[2]).is_none());
-        assert_eq!(StateSpace::shared_side(MAX_RINGS, &[2]).map(|s| s.count()), Some(5));
-        assert!(StateSpace::shared(MAX_RINGS + 1, &[2]).is_none());
+        assert_eq!(StateSpace::shared_side(SPACE_RINGS, &[2]).map(|s| s.count()), Some(5));
+        assert!(StateSpace::shared(SPACE_RINGS + 1, &[2]).is_none());
         assert_eq!(StateSpace::paper(32).unwrap().count(), 33);
     }
 

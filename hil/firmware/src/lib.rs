@@ -38,6 +38,13 @@ pub use rtt::serve;
 /// The build's ring capacity (the local builds' tube length limit: `PERISTALSIS_RINGS`, build.rs).
 pub mod capacity {
     include!(concat!(env!("OUT_DIR"), "/capacity.rs"));
+
+    // The controller's bus words are `PERISTALSIS_BUS_RINGS` wide (scripts/firmware-build.sh sets
+    // it from `PERISTALSIS_RINGS`, rounded up to whole words; default 1024).
+    const _: () = assert!(
+        RINGS <= controller::MAX_RINGS as usize,
+        "PERISTALSIS_RINGS is past the bus: build with PERISTALSIS_BUS_RINGS >= it (scripts/firmware-build.sh)"
+    );
 }
 
 static mut MARK: u32 = 0;

@@ -105,8 +105,8 @@ pub enum PilError {
         /// The state space's.
         rows: usize,
     },
-    /// The controller refused `Setup`: the scene's state space is not its own.
-    #[error("{cause}: the scene's state space {space} is not the one this controller was built for")]
+    /// The controller refused `Setup`: the scene's state space (or its tube's length) is not its own.
+    #[error("{cause}: the scene's state space {space} is not one this controller was built for (space, rows, tube length)")]
     SceneDoesNotFit {
         /// The refusal.
         cause: WireError,
