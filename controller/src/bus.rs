@@ -44,18 +44,17 @@ const fn bus_rings(text: Option<&str>) -> u32 {
     let bytes = text.as_bytes();
     assert!(!bytes.is_empty(), "PERISTALSIS_BUS_RINGS is empty: a multiple of 32 rings, 32 ..= 8160");
     let mut rings = 0u32;
-    let mut i = 0;
-    while i < bytes.len() {
-        let digit = bytes[i];
+    let mut rest = bytes;
+    while let [digit, tail @ ..] = rest {
         assert!(
             digit.is_ascii_digit(),
             "PERISTALSIS_BUS_RINGS: decimal digits only (a multiple of 32 rings)"
         );
         assert!(rings <= WIRE_RINGS, "PERISTALSIS_BUS_RINGS: at most 8160 rings (255 words of 32)");
-        rings = rings * 10 + (digit - b'0') as u32;
-        i += 1;
+        rings = rings * 10 + (*digit - b'0') as u32;
+        rest = tail;
     }
-    assert!(rings % 32 == 0, "PERISTALSIS_BUS_RINGS: a multiple of 32 rings (whole bus words)");
+    assert!(rings.is_multiple_of(32), "PERISTALSIS_BUS_RINGS: a multiple of 32 rings (whole bus words)");
     assert!(rings >= 32 && rings <= WIRE_RINGS, "PERISTALSIS_BUS_RINGS: 32 ..= 8160 rings");
     rings
 }

@@ -87,7 +87,7 @@ fn the_bus_width_comes_from_the_build() {
         assert_eq!(bus_rings(Some(text)), rings, "{text}");
     }
     assert_eq!(BUS_WORDS as u32 * 32, MAX_RINGS);
-    assert!(SPACE_RINGS >= MAX_RINGS && SPACE_RINGS >= DEFAULT_BUS_RINGS);
+    const { assert!(SPACE_RINGS >= MAX_RINGS && SPACE_RINGS >= DEFAULT_BUS_RINGS) };
 }
 
 /// Anything else fails (at compile time, where `MAX_RINGS` is evaluated).
