@@ -25,41 +25,12 @@ use crate::table::QTable;
 use crate::value::QValue;
 use rand_core::RngCore;
 
-/// A node's open decision: where it is kept, its [`Head`] and its [`Tally`].
+/// A node's open decision.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 struct Decision<V> {
     row: u16,
     muscle: Muscle,
-    tally: Tally<V>,
-}
-
-/// A decision's row and muscle in one `u16`: the row (below `MAX_NODE_ROWS` = 497 < 2^15), bit 15
-/// set when it contracts. Kept apart from the tallies, so a node's decision is 2 + 8 bytes, not 12
-/// with a `u32`'s padding.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-struct Head(u16);
-
-impl Head {
-    const CONTRACT: u16 = 1 << 15;
-
-    const fn new(row: u16, muscle: Muscle) -> Head {
-        Head((row & !Head::CONTRACT) | if muscle.contracts() { Head::CONTRACT } else { 0 })
-    }
-
-    const fn row(self) -> u16 {
-        self.0 & !Head::CONTRACT
-    }
-
-    const fn muscle(self) -> Muscle {
-        Muscle::from_bool(self.0 & Head::CONTRACT != 0)
-    }
-}
-
-/// A decision's rewards so far.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-struct Tally<V> {
     /// Sum of gamma^k r_k since it was taken.
     sum: V,
     /// gamma^k for the next reward.
@@ -95,9 +66,7 @@ pub struct NodeLearner<V, const S: usize, const R: usize> {
     table: QTable<V, S, 2>,
     reach: Reach<R>,
     rule: NodeRule,
-    /// Each node's open decision: row and muscle, and its rewards ([`Decision`]).
-    heads: [Head; R],
-    tallies: [Tally<V>; R],
+    decisions: [Decision<V>; R],
     /// Nodes with an open decision.
     open: [u32; BUS_WORDS],
     open_words: usize,
@@ -126,13 +95,12 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
         if space.count() > S {
             return None;
         }
-        let fresh = Tally { sum: V::ZERO, discount: V::ONE };
+        let closed = Decision { row: 0, muscle: Muscle::Relax, sum: V::ZERO, discount: V::ONE };
         Some(NodeLearner {
             table,
             reach: Reach::new(space)?,
             rule,
-            heads: [Head::new(0, Muscle::Relax); R],
-            tallies: [fresh; R],
+            decisions: [closed; R],
             open: [0; BUS_WORDS],
             open_words: 0,
             visits: [[0; 2]; S],
@@ -255,8 +223,8 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
         let words = self.open_words;
         let open = self.open;
         for node in set_bits(open.get(..words).unwrap_or(&[])) {
-            if let Some(mut d) = self.decision(node) {
-                accrue(&mut d.tally, reward, params);
+            if let Some(mut d) = self.decisions.get(node as usize).copied() {
+                accrue(&mut d, reward, params);
                 let next = self.next_value(node, Bootstrap::Max, (&[0; BUS_WORDS], &[0; BUS_WORDS]));
                 self.close(d, next, params);
             }
@@ -271,7 +239,7 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
     /// Updates decision `d` toward `sum + discount * next`.
     fn close(&mut self, d: Decision<V>, next: V, params: &Params<V>) {
         let row = usize::from(d.row);
-        let target = d.tally.sum.add(d.tally.discount.mul(next));
+        let target = d.sum.add(d.discount.mul(next));
         let slot = self.visits.get_mut(row).and_then(|r| r.get_mut(d.muscle as usize));
         let visited = slot.map_or(0, |n| {
             let before = *n;
@@ -312,12 +280,14 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
         for node in set_bits(visit.get(..words).unwrap_or(&[])) {
             let row = self.reach.row(node);
             if has(&previous, node) {
-                if let Some(d) = self.accrue(node, reward, params) {
+                if let Some(d) = self.decisions.get_mut(node as usize) {
+                    accrue(d, reward, params);
+                    let d = *d;
                     if matches!(self.rule, NodeRule::Segments(..)) && usize::from(d.row) == row {
                         self.keep(node, d);
                         continue;
                     }
-                    // It stays kept until it is updated, before the new one is kept.
+                    // It stays in `decisions` until it is updated, before the new one is kept.
                     mark(&mut closing, node);
                 }
             }
@@ -351,22 +321,22 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
             // Rows are below count() <= MAX_NODE_ROWS (497): they fit a u16.
             let row = self.reach.row(node) as u16;
             let muscle = Muscle::from_bool(has(&chosen, node));
-            self.keep(node, Decision { row, muscle, tally: Tally { sum: V::ZERO, discount: V::ONE } });
+            self.keep(node, Decision { row, muscle, sum: V::ZERO, discount: V::ONE });
         }
         for node in set_bits(self.open.get(..self.open_words).unwrap_or(&[])) {
-            if self.heads.get(node as usize).is_some_and(|h| h.muscle().contracts()) {
+            if self.decisions.get(node as usize).is_some_and(|d| d.muscle.contracts()) {
                 self.actuator.set(node);
             }
         }
         &self.actuator
     }
 
-    /// Updates every decision of `closing` (a plane of `words` words; each still kept)
+    /// Updates every decision of `closing` (a plane of `words` words; each still in `decisions`)
     /// from what its node sees now; `taken` are this step's new decisions, not yet kept: the
     /// nodes that decided and, of those, the ones that contract.
     fn close_all(&mut self, closing: &[u32; BUS_WORDS], words: usize, params: &Params<V>, taken: Taken<'_>) {
         for node in set_bits(closing.get(..words).unwrap_or(&[])) {
-            if let Some(d) = self.decision(node) {
+            if let Some(d) = self.decisions.get(node as usize).copied() {
                 let next = self.next_value(node, self.bootstrap(), taken);
                 self.close(d, next, params);
             }
@@ -379,7 +349,7 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
         if has(decided, m) {
             return Some(Muscle::from_bool(has(contract, m)));
         }
-        self.heads.get(m as usize).filter(|_| has(&self.open, m)).map(|h| h.muscle())
+        self.decisions.get(m as usize).filter(|_| has(&self.open, m)).map(|d| d.muscle)
     }
 
     /// What the segment rules bootstrap from (the one-step rule: the best value).
@@ -429,27 +399,10 @@ impl<V: QValue, const S: usize, const R: usize> NodeLearner<V, S, R> {
         }
     }
 
-    /// Node `node`'s decision as kept (open or not).
-    fn decision(&self, node: u32) -> Option<Decision<V>> {
-        let i = node as usize;
-        let (head, tally) = (self.heads.get(i)?, self.tallies.get(i)?);
-        Some(Decision { row: head.row(), muscle: head.muscle(), tally: *tally })
-    }
-
-    /// The reward of the step just ended joins node `node`'s decision, in place; the decision.
-    fn accrue(&mut self, node: u32, reward: V, params: &Params<V>) -> Option<Decision<V>> {
-        let i = node as usize;
-        let (head, tally) = (self.heads.get(i)?, self.tallies.get_mut(i)?);
-        accrue(tally, reward, params);
-        Some(Decision { row: head.row(), muscle: head.muscle(), tally: *tally })
-    }
-
     /// `d` is node `node`'s open decision.
     fn keep(&mut self, node: u32, d: Decision<V>) {
-        let i = node as usize;
-        if let (Some(head), Some(tally)) = (self.heads.get_mut(i), self.tallies.get_mut(i)) {
-            *head = Head::new(d.row, d.muscle);
-            *tally = d.tally;
+        if let Some(slot) = self.decisions.get_mut(node as usize) {
+            *slot = d;
         }
         let w = (node / 32) as usize;
         if let Some(bits) = self.open.get_mut(w) {
@@ -474,10 +427,10 @@ fn mark(plane: &mut [u32; BUS_WORDS], node: u32) {
     }
 }
 
-/// The reward of the step just ended joins a decision's discounted sum.
-fn accrue<V: QValue>(t: &mut Tally<V>, reward: V, params: &Params<V>) {
-    t.sum = t.sum.add(t.discount.mul(reward));
-    t.discount = t.discount.mul(params.gamma);
+/// The reward of the step just ended joins decision `d`'s discounted sum.
+fn accrue<V: QValue>(d: &mut Decision<V>, reward: V, params: &Params<V>) {
+    d.sum = d.sum.add(d.discount.mul(reward));
+    d.discount = d.discount.mul(params.gamma);
 }
 
 /// The follower draws nothing: a type for its unused RNG.
