@@ -182,9 +182,15 @@ fn seed_study_through_the_cli() {
         "learning_curve_seeds.csv",
         "learning_curve_seeds.svg",
         "seed-2/q_table.json",
+        "seed-1/map.svg",
+        "seed-3/map.svg",
+        "map_human.svg",
     ] {
         assert!(dir.path().join(file).is_file(), "{file} written");
     }
+    // Each seed's map is of its own table (named in the title), the human window's once.
+    let map = std::fs::read_to_string(dir.path().join("seed-3/map.svg")).unwrap();
+    assert!(map.contains("seed 3") && !map.contains("seed 1"), "seed 3's map");
     let md = std::fs::read_to_string(dir.path().join("seed_study.md")).unwrap();
     assert!(md.contains("| seed | test ratio | mean dz | worst dz | propelled |") && md.contains("median"));
     assert!(md.contains("IQM ") && md.contains("95% bootstrap interval over seeds"));

@@ -2,6 +2,7 @@
 //! judged on the test set by the mean ratio to the human window.
 
 use crate::learn::eval::{recorded_greedy, recorded_human, Waves};
+use crate::learn::files::Map;
 use crate::learn::{train, Config, EpisodeSet, Evaluation, Run, TrainError};
 use crate::motility::{Motility, MotilityMeans};
 use plant::{Family, Oesophagus};
@@ -179,15 +180,33 @@ pub struct StudyWaves {
     pub human: MotilityMeans,
 }
 
-/// Each run's shipped table (greedy) and the human window, one recorded episode each from
-/// `start`, measured: for every seed's `summary.json` and [`Study::with_waves`].
-pub fn seed_waves(runs: &[Run], start: &Oesophagus) -> Result<Vec<Waves>, TrainError> {
-    let human = Motility::of(&recorded_human(start)?);
-    runs.iter()
-        .map(|run| {
-            Ok(Waves { learned: Motility::of(&recorded_greedy(&run.tables, start)?), human: human.clone() })
-        })
-        .collect()
+/// Each run's shipped table (greedy) and the human window, one recorded episode each from the
+/// first test start: every seed's map (`seed-N/map.svg`), the study's map of the human window
+/// (`map_human.svg`), and their wave metrics (every seed's `summary.json`, [`Study::with_waves`]).
+pub struct SeedMaps {
+    /// Per run, in run order.
+    pub learned: Vec<Map>,
+    pub human: Map,
+    pub waves: Vec<Waves>,
+}
+
+/// [`SeedMaps`] of `runs` from `start`.
+pub fn seed_maps(runs: &[Run], start: &Oesophagus) -> Result<SeedMaps, TrainError> {
+    let human_record = recorded_human(start)?;
+    let human = Motility::of(&human_record);
+    let mut learned = Vec::with_capacity(runs.len());
+    let mut waves = Vec::with_capacity(runs.len());
+    for run in runs {
+        let record = recorded_greedy(&run.tables, start)?;
+        waves.push(Waves { learned: Motility::of(&record), human: human.clone() });
+        learned.push((
+            "map.svg",
+            record,
+            format!("the shipped table ({} seed {})", run.config.name, run.seed),
+        ));
+    }
+    let human = ("map_human.svg", human_record, format!("human {}", controller::Window::HUMAN));
+    Ok(SeedMaps { learned, human, waves })
 }
 
 /// The `q`-quantile of sorted `x` (linear interpolation).
@@ -278,7 +297,7 @@ impl Study {
         self
     }
 
-    /// The study with the means of `waves` (from [`seed_waves`]; none: left as it was).
+    /// The study with the means of `waves` (from [`seed_maps`]; none: left as it was).
     pub fn with_waves(mut self, waves: &[Waves]) -> Study {
         if let Some(first) = waves.first() {
             self.motility = Some(StudyWaves {

@@ -270,10 +270,9 @@ pub fn train(args: TrainArgs) -> Result<()> {
             bar.finish_and_clear();
             let study = hil::learn::study::Study::of(&runs, clock.elapsed().as_secs_f64(), threads);
             // The wave metrics of every seed's table and the human window on the first test start.
-            let waves = match evaluation.test.starts.first() {
-                Some(start) => hil::learn::study::seed_waves(&runs, start)?,
-                None => Vec::new(),
-            };
+            let maps = evaluation.test.starts.first().map(|start| hil::learn::study::seed_maps(&runs, start));
+            let maps = maps.transpose()?;
+            let waves = maps.as_ref().map(|m| m.waves.clone()).unwrap_or_default();
             let ratios = hil::learn::study::episode_ratios(&runs, &evaluation.test)?;
             // One ceiling for the study's space and sets (issue 24), when the space is small.
             let flags = crate::optimum::flags(
@@ -284,6 +283,13 @@ pub fn train(args: TrainArgs) -> Result<()> {
             let ceiling = hil::learn::study::study_ceiling(&runs, &evaluation, &flags)?;
             let study = study.with_waves(&waves).with_episodes(&ratios).with_ceiling(ceiling);
             hil::learn::files::write_study(&mut results, &runs, scene.rings, &study, (&waves, &ratios))?;
+            if let Some(maps) = maps {
+                for (run, map) in runs.iter().zip(maps.learned) {
+                    let dir = std::path::PathBuf::from(format!("seed-{}", run.seed));
+                    hil::learn::files::write_maps(&mut results, &dir, &[map])?;
+                }
+                hil::learn::files::write_maps(&mut results, std::path::Path::new(""), &[maps.human])?;
+            }
             if !args.json {
                 println!("scenes: {}", describe(&family));
             }
