@@ -106,9 +106,9 @@ pub struct Written {
     pub animation: Option<(PathBuf, usize)>,
 }
 
-/// One native episode: what `simulate --json` prints.
+/// What any plant's episode gives, native or LAMMPS.
 #[derive(Clone, Debug, Serialize)]
-pub struct Report {
+pub struct Outcome {
     pub policy: String,
     /// The boluses' mean axial distance.
     pub final_dz: f64,
@@ -118,8 +118,57 @@ pub struct Report {
     pub steps_without_firing: u32,
     pub max_firing: u32,
     pub mean_reward: f64,
-    /// The first bolus's z at the end (and, not printed in JSON, at the start).
+    /// The first bolus's z at the end.
     pub final_bolus_z: f64,
+}
+
+impl Outcome {
+    fn of(
+        policy: &Choice,
+        summary: &crate::EpisodeSummary,
+        bolus_dz: Vec<f64>,
+        final_bolus_z: f64,
+    ) -> Outcome {
+        Outcome {
+            policy: policy.to_string(),
+            final_dz: summary.final_dz,
+            bolus_dz,
+            steps: summary.steps,
+            steps_without_firing: summary.steps_without_firing,
+            max_firing: summary.max_firing,
+            mean_reward: summary.mean_reward,
+            final_bolus_z,
+        }
+    }
+
+    /// The lines both reports print: the policy, then (after `final_dz`'s own line) the steps.
+    fn lines(
+        &self,
+        f: &mut std::fmt::Formatter<'_>,
+        final_dz: std::fmt::Arguments<'_>,
+        steps: std::fmt::Arguments<'_>,
+    ) -> std::fmt::Result {
+        writeln!(f, "policy            {}", self.policy)?;
+        writeln!(f, "final_dz          {:.9}  {final_dz}", self.final_dz)?;
+        if self.bolus_dz.len() > 1 {
+            let each: Vec<String> = self.bolus_dz.iter().map(|dz| format!("{dz:.9}")).collect();
+            writeln!(f, "bolus_dz          {} (final_dz is their mean)", each.join(" "))?;
+        }
+        writeln!(f, "steps             {} {steps}", self.steps)?;
+        writeln!(f, "no neuron fired   {} steps", self.steps_without_firing)?;
+        if self.max_firing > 1 {
+            writeln!(f, "most firing       {} at once", self.max_firing)?;
+        }
+        Ok(())
+    }
+}
+
+/// One native episode: what `simulate --json` prints.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    #[serde(flatten)]
+    pub episode: Outcome,
+    /// The first bolus's z at the start (not printed in JSON).
     #[serde(skip)]
     pub start_bolus_z: f64,
     pub wall_seconds: f64,
@@ -233,14 +282,7 @@ pub fn run(
     });
     let (membrane_max, bolus) = start.residual_forces();
     Ok(Report {
-        policy: policy.to_string(),
-        final_dz: summary.final_dz,
-        bolus_dz,
-        steps: summary.steps,
-        steps_without_firing: summary.steps_without_firing,
-        max_firing: summary.max_firing,
-        mean_reward: summary.mean_reward,
-        final_bolus_z: plant.bolus_position().z,
+        episode: Outcome::of(policy, &summary, bolus_dz, plant.bolus_position().z),
         start_bolus_z: start.bolus_position().z,
         wall_seconds,
         episode_seconds: wall_seconds / f64::from(watch.repeat.max(1)),
@@ -257,22 +299,9 @@ pub fn run(
 
 impl std::fmt::Display for Report {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let scene = &self.scene;
-        writeln!(f, "policy            {}", self.policy)?;
-        writeln!(
-            f,
-            "final_dz          {:.9}  (bolus z {:.6} -> {:.6})",
-            self.final_dz, self.start_bolus_z, self.final_bolus_z
-        )?;
-        if self.bolus_dz.len() > 1 {
-            let each: Vec<String> = self.bolus_dz.iter().map(|dz| format!("{dz:.9}")).collect();
-            writeln!(f, "bolus_dz          {} (final_dz is their mean)", each.join(" "))?;
-        }
-        writeln!(f, "steps             {} x dt {} ({} substeps)", self.steps, scene.dt, scene.substeps)?;
-        writeln!(f, "no neuron fired   {} steps", self.steps_without_firing)?;
-        if self.max_firing > 1 {
-            writeln!(f, "most firing       {} at once", self.max_firing)?;
-        }
+        let (scene, e) = (&self.scene, &self.episode);
+        let moved = format_args!("(bolus z {:.6} -> {:.6})", self.start_bolus_z, e.final_bolus_z);
+        e.lines(f, moved, format_args!("x dt {} ({} substeps)", scene.dt, scene.substeps))?;
         let r = self.start_residual_force;
         writeln!(f, "start residual    {:.2e} (membrane, max) {:.2e} (bolus)", r.membrane_max, r.bolus)?;
         writeln!(f, "step check        {}", self.step_check)?;
@@ -306,18 +335,12 @@ impl std::fmt::Display for Report {
 /// One episode on LAMMPS in process: what `simulate --plant lammps --json` prints.
 #[derive(Clone, Debug, Serialize)]
 pub struct LammpsReport {
-    pub policy: String,
+    #[serde(flatten)]
+    pub episode: Outcome,
     pub plant: &'static str,
     pub lammps_version: i32,
     pub ranks: i32,
     pub coupling: Option<PathBuf>,
-    pub final_dz: f64,
-    pub bolus_dz: Vec<f64>,
-    pub steps: u32,
-    pub steps_without_firing: u32,
-    pub max_firing: u32,
-    pub mean_reward: f64,
-    pub final_bolus_z: f64,
     pub wall_seconds: f64,
     pub setup_seconds: f64,
     pub step_seconds: f64,
@@ -357,18 +380,11 @@ pub fn run_lammps(
     let per_step = |s: f64| s / timing.steps.max(1) as f64;
     let outside = timing.step_seconds - timing.run_seconds;
     Ok(LammpsReport {
-        policy: policy.to_string(),
+        episode: Outcome::of(policy, &summary, bolus_dz, final_bolus_z),
         plant: "lammps",
         lammps_version: version,
         ranks,
         coupling: coupling.map(Path::to_path_buf),
-        final_dz: summary.final_dz,
-        bolus_dz,
-        steps: summary.steps,
-        steps_without_firing: summary.steps_without_firing,
-        max_firing: summary.max_firing,
-        mean_reward: summary.mean_reward,
-        final_bolus_z,
         wall_seconds,
         setup_seconds,
         step_seconds: per_step(timing.step_seconds),
@@ -381,14 +397,9 @@ pub fn run_lammps(
 
 impl std::fmt::Display for LammpsReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        writeln!(f, "policy            {}", self.policy)?;
+        let e = &self.episode;
         writeln!(f, "plant             LAMMPS {} in process, {} rank(s)", self.lammps_version, self.ranks)?;
-        writeln!(f, "final_dz          {:.9}  (bolus z -> {:.6})", self.final_dz, self.final_bolus_z)?;
-        writeln!(f, "steps             {}", self.steps)?;
-        writeln!(f, "no neuron fired   {} steps", self.steps_without_firing)?;
-        if self.max_firing > 1 {
-            writeln!(f, "most firing       {} at once", self.max_firing)?;
-        }
+        e.lines(f, format_args!("(bolus z -> {:.6})", e.final_bolus_z), format_args!("control steps"))?;
         write!(
             f,
             "time              {:.1} us per control step: {:.1} us in LAMMPS `run`, {:.1} us coupling ({:.1}%); set-up {:.1} ms",
