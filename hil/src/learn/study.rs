@@ -2,8 +2,8 @@
 //! judged on the test set by the mean ratio to the human window.
 
 use crate::learn::eval::{recorded_greedy, recorded_human, Waves};
-use crate::learn::files::Map;
 use crate::learn::{train, Config, EpisodeSet, Evaluation, Run, TrainError};
+use crate::motility::EpisodeRecord;
 use crate::motility::{Motility, MotilityMeans};
 use plant::{Family, Oesophagus};
 use rayon::prelude::*;
@@ -184,9 +184,9 @@ pub struct StudyWaves {
 /// first test start: every seed's map (`seed-N/map.svg`), the study's map of the human window
 /// (`map_human.svg`), and their wave metrics (every seed's `summary.json`, [`Study::with_waves`]).
 pub struct SeedMaps {
-    /// Per run, in run order.
-    pub learned: Vec<Map>,
-    pub human: Map,
+    /// Per run, in run order: a map's file name, its episode and its title (`files::Map`).
+    pub learned: Vec<(&'static str, EpisodeRecord, String)>,
+    pub human: (&'static str, EpisodeRecord, String),
     pub waves: Vec<Waves>,
 }
 
