@@ -4,6 +4,7 @@
 action = a 5-bit window around the firing ring, reward = the bolus's axial step dz. ``Plant`` is
 the thin Rust door under it (the ``plant`` crate's oesophagus), for agents that want the bus itself;
 ``Tracker`` is the controller's reading of sensor words into firing ring, dwell and table row.
+``OesophagusVecEnv`` is a ``gymnasium.vector.VectorEnv`` of N of them stepped in one call (``VecPlant``).
 """
 
 from ._plant import (
@@ -14,10 +15,12 @@ from ._plant import (
     BlowUpError,
     Plant,
     Tracker,
+    VecPlant,
     window_index,
     window_notation,
 )
 from .env import OesophagusEnv
+from .vector import OesophagusVecEnv
 
 __all__ = [
     "HUMAN_WINDOW",
@@ -26,8 +29,10 @@ __all__ = [
     "WINDOWS",
     "BlowUpError",
     "OesophagusEnv",
+    "OesophagusVecEnv",
     "Plant",
     "Tracker",
+    "VecPlant",
     "window_index",
     "window_notation",
 ]
@@ -35,6 +40,11 @@ __all__ = [
 try:
     from gymnasium.envs.registration import register
 
-    register(id="peristalsis_gym/Oesophagus-v0", entry_point="peristalsis_gym.env:OesophagusEnv")
+    register(
+        id="peristalsis_gym/Oesophagus-v0",
+        entry_point="peristalsis_gym.env:OesophagusEnv",
+        # gymnasium.make_vec(..., vectorization_mode="vector_entry_point"): the plants stepped in Rust.
+        vector_entry_point="peristalsis_gym.vector:OesophagusVecEnv",
+    )
 except Exception:  # registered already (a reload), or an old gymnasium: the class still works
     pass

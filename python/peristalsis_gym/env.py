@@ -18,6 +18,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ._plant import WINDOWS, Plant, Tracker, window_notation
+from .render import image
 
 #: How many plants of distinct scenes (starts) a reset keeps: each is a converged equilibrium
 #: (milliseconds to compute); a start distribution of a few dozen points stays cached.
@@ -51,6 +52,54 @@ def _scene_source(scene: Any) -> tuple[str | None, tuple[str, ...]]:
     raise ValueError(
         f"scene = {scene!r}: must be a path to a TOML scene file or a dict of scene keys to values"
     )
+
+
+def draw_seed(np_random: np.random.Generator) -> int:
+    """The one draw a reset takes from an env's generator: the seed of its scene's draw."""
+    return int(np_random.integers(0, 2**63))
+
+
+def reset_source(base: tuple, options: Mapping[str, Any] | None) -> tuple:
+    """The scene source of a reset: ``base`` (the constructor's), or ``options``' scene and start."""
+    options = dict(options or {})
+    unknown = set(options) - {"scene", "bolus_z0"}
+    if unknown:
+        raise ValueError(f"reset options {sorted(unknown)}: the options are scene, bolus_z0")
+    path, overrides = base
+    if "scene" in options:
+        path, overrides = _scene_source(options["scene"])
+    if options.get("bolus_z0") is not None:
+        overrides = overrides + (_override_value("bolus_z0", options["bolus_z0"]),)
+    return path, overrides
+
+
+class PlantSource:
+    """The plants of scene sources: drawn by a seed when the source draws (a ``[family]`` table,
+    or ``random_start``), else built once and cached (``PLANT_CACHE`` of them)."""
+
+    def __init__(self, random_start: bool):
+        self.random_start = bool(random_start)
+        self._plants: OrderedDict[tuple, Plant] = OrderedDict()
+        #: Per scene source: whether its resets draw (a family, or a random start).
+        self._draws: dict[tuple, bool] = {}
+
+    def plant(self, source: tuple[str | None, tuple[str, ...]], seed: int) -> Plant:
+        """The plant of ``source``: drawn by ``seed`` when the source draws, else the one cached."""
+        path, overrides = source
+        draws = self._draws.get(source)
+        if draws is None:
+            draws = self._draws[source] = Plant.draws(path, list(overrides), self.random_start)
+        if draws:
+            return Plant.drawn(path, list(overrides), seed, self.random_start)
+        plant = self._plants.get(source)
+        if plant is None:
+            plant = Plant(path, list(overrides))
+            self._plants[source] = plant
+            while len(self._plants) > PLANT_CACHE:
+                self._plants.popitem(last=False)
+        else:
+            self._plants.move_to_end(source)
+        return plant
 
 
 class OesophagusEnv(gym.Env):
@@ -87,7 +136,8 @@ class OesophagusEnv(gym.Env):
     central state space reads one firing neuron).
     """
 
-    metadata = {"render_modes": []}
+    #: ``render_fps``: one frame per control step at the default dt = 0.025, in real time.
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 40}
 
     def __init__(
         self,
@@ -98,16 +148,14 @@ class OesophagusEnv(gym.Env):
     ):
         if observation not in OBSERVATIONS:
             raise ValueError(f"observation = {observation!r}: must be one of {', '.join(OBSERVATIONS)}")
-        if render_mode is not None:
-            raise ValueError(f"render_mode = {render_mode!r}: this environment does not render (None)")
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode = {render_mode!r}: must be None or 'rgb_array'")
         self.render_mode = render_mode
         self._observation = observation
         self._base = _scene_source(scene)
         self._random_start = bool(random_start)
-        self._plants: OrderedDict[tuple, Plant] = OrderedDict()
-        #: Per scene source: whether its resets draw (a family, or a random start).
-        self._draws: dict[tuple, bool] = {}
-        self._plant = self._plant_of(self._base, seed=0)
+        self._source = PlantSource(random_start)
+        self._plant = self._source.plant(self._base, seed=0)
         self.rings = self._plant.rings
         if observation == "ring":
             self.observation_space = spaces.Discrete(self.rings + 1)
@@ -122,24 +170,6 @@ class OesophagusEnv(gym.Env):
     def plant(self) -> Plant:
         """The Rust plant of the current episode."""
         return self._plant
-
-    def _plant_of(self, source: tuple[str | None, tuple[str, ...]], seed: int) -> Plant:
-        """The plant of ``source``: drawn by ``seed`` when the source draws, else the one cached."""
-        path, overrides = source
-        draws = self._draws.get(source)
-        if draws is None:
-            draws = self._draws[source] = Plant.draws(path, list(overrides), self._random_start)
-        if draws:
-            return Plant.drawn(path, list(overrides), seed, self._random_start)
-        plant = self._plants.get(source)
-        if plant is None:
-            plant = Plant(path, list(overrides))
-            self._plants[source] = plant
-            while len(self._plants) > PLANT_CACHE:
-                self._plants.popitem(last=False)
-        else:
-            self._plants.move_to_end(source)
-        return plant
 
     def _observe(self, word: int) -> Any:
         row = self._tracker.observe(word, self._plant.ahead())
@@ -162,17 +192,9 @@ class OesophagusEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = set(options) - {"scene", "bolus_z0"}
-        if unknown:
-            raise ValueError(f"reset options {sorted(unknown)}: the options are scene, bolus_z0")
-        path, overrides = self._base
-        if "scene" in options:
-            path, overrides = _scene_source(options["scene"])
-        if options.get("bolus_z0") is not None:
-            overrides = overrides + (_override_value("bolus_z0", options["bolus_z0"]),)
+        source = reset_source(self._base, options)
         # One draw from the env's generator every reset (seeded by `seed`, else continuing).
-        plant = self._plant_of((path, overrides), seed=int(self.np_random.integers(0, 2**63)))
+        plant = self._source.plant(source, seed=draw_seed(self.np_random))
         if plant.rings != self.rings:
             raise ValueError(
                 f"scene key `rings` = {plant.rings}: must stay {self.rings}, the spaces were made for it"
@@ -182,6 +204,14 @@ class OesophagusEnv(gym.Env):
         self._z0, self._steps, self._steps_done = plant.bolus_z, plant.steps, 0
         self._tracker.reset()
         return self._observe(word), self._info(word)
+
+    def render(self):
+        """With ``render_mode="rgb_array"``, the tube now as an (H, W, 3) uint8 image (a side view:
+        membrane particles, the contracting rings red, the bolus amber; ``peristalsis_gym.render``);
+        else None."""
+        if self.render_mode == "rgb_array":
+            return image(self._plant)
+        return None
 
     def step(self, action: Any):
         if self._steps_done >= self._steps:

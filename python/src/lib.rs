@@ -18,6 +18,8 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use std::path::PathBuf;
 
+mod vec;
+
 pyo3::create_exception!(
     _plant,
     BlowUpError,
@@ -26,7 +28,7 @@ pyo3::create_exception!(
 );
 
 /// The message for an action index outside the 2^M windows.
-fn bad_window(window: i64) -> PyErr {
+pub(crate) fn bad_window(window: i64) -> PyErr {
     PyValueError::new_err(format!(
         "window = {window}: must be 0 to {} (bit d is a(i-2+d): [1 1 0 0 0] is {})",
         Window::COUNT - 1,
@@ -34,12 +36,12 @@ fn bad_window(window: i64) -> PyErr {
     ))
 }
 
-fn window_of(index: i64) -> PyResult<Window> {
+pub(crate) fn window_of(index: i64) -> PyResult<Window> {
     usize::try_from(index).ok().and_then(Window::from_index).ok_or_else(|| bad_window(index))
 }
 
 /// A bit plane (32-ring words, ring 0 first) as a Python int: bit k = ring k.
-fn int_of<'py>(py: Python<'py>, words: &[u32]) -> PyResult<Bound<'py, PyAny>> {
+pub(crate) fn int_of<'py>(py: Python<'py>, words: &[u32]) -> PyResult<Bound<'py, PyAny>> {
     let mut acc = 0u32.into_pyobject(py)?.into_any();
     for &w in words.iter().rev() {
         acc = acc.lshift(32)?.bitor(w)?;
@@ -72,9 +74,9 @@ fn gives_start(overrides: &[String]) -> bool {
 
 /// One oesophagus: the converged start of its scene and the plant now.
 #[pyclass(module = "peristalsis_gym._plant", name = "Plant")]
-struct PyPlant {
-    start: Oesophagus,
-    now: Oesophagus,
+pub(crate) struct PyPlant {
+    pub(crate) start: Oesophagus,
+    pub(crate) now: Oesophagus,
 }
 
 #[pymethods]
@@ -242,6 +244,27 @@ impl PyPlant {
     fn beads(&self) -> Vec<(usize, f64, f64, f64, f64)> {
         let beads = self.now.beads();
         beads.iter().map(|b| (b.bolus, b.diameter, b.position.x, b.position.y, b.position.z)).collect()
+    }
+
+    /// Membrane particle positions now, ring-major (ring k's are rows `k * particles_per_ring` on),
+    /// as an (N, 3) float64 array of x, y, z.
+    #[getter]
+    fn membrane<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        let flat: Vec<f64> = self.now.membrane_positions().iter().flat_map(|p| [p.x, p.y, p.z]).collect();
+        let n = flat.len() / 3;
+        numpy::PyArrayMethods::reshape(&numpy::IntoPyArray::into_pyarray(flat, py), [n, 3])
+    }
+
+    /// The rings contracting over the last step, ascending.
+    #[getter]
+    fn contracting(&self) -> Vec<u32> {
+        self.now.contracting().iter().collect()
+    }
+
+    /// The tube's length L (periodic in z) and its rest radius R.
+    #[getter]
+    fn geometry(&self) -> (f64, f64) {
+        (self.now.scene().length, self.now.scene().radius)
     }
 
     /// The control period dt.
@@ -417,6 +440,7 @@ fn window_index(notation: &str) -> PyResult<usize> {
 fn _plant(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyPlant>()?;
     m.add_class::<PyTracker>()?;
+    m.add_class::<vec::VecPlant>()?;
     m.add_function(wrap_pyfunction!(window_notation, m)?)?;
     m.add_function(wrap_pyfunction!(window_index, m)?)?;
     m.add("BlowUpError", m.py().get_type::<BlowUpError>())?;
