@@ -62,7 +62,8 @@ def test_the_gymnasium_checker_passes_for_both_observations():
     check_env(OesophagusEnv(), skip_render_check=True)
     check_env(OesophagusEnv(observation="word"), skip_render_check=True)
     env = gym.make("peristalsis_gym/Oesophagus-v0")
-    check_env(env.unwrapped, skip_render_check=True)
+    check_env(env.unwrapped)  # with the render check: every declared render mode
+    check_env(gym.make("peristalsis_gym/Oesophagus-v0", render_mode="rgb_array").unwrapped)
 
 
 def test_window_bit_order_is_the_controllers():
@@ -343,3 +344,43 @@ def test_a_fixed_scene_starts_the_same_whatever_the_seed_and_a_family_file_draws
     # A key given a value is not drawn.
     pinned = OesophagusEnv(scene={"bolus_z0": 4.3}, random_start=True)
     assert {_start(pinned, seed=s)[0] for s in range(3)} == {4.3}
+
+
+def _columns(image, colour):
+    """The columns of ``image`` holding a pixel of ``colour``."""
+    return set(np.flatnonzero(np.all(image == colour, axis=2).any(axis=0)))
+
+
+def test_the_rgb_array_shows_the_bolus_where_it_is_and_the_contracting_rings_red():
+    from peristalsis_gym import render
+
+    env = OesophagusEnv(render_mode="rgb_array")
+    assert env.metadata["render_modes"] == ["rgb_array"] and env.metadata["render_fps"] > 0
+    assert OesophagusEnv().render() is None
+    env.reset(options={"bolus_z0": 2.0})
+    scale, height, width, _ = render.frame(env.plant)
+    image = env.render()
+    assert image.shape == (height, width, 3) == (205, 512, 3) and image.dtype == np.uint8
+    assert not _columns(image, render.CONTRACTING), "nothing contracts before the first step"
+    for _ in range(25):
+        env.step(HUMAN_WINDOW)
+        image = env.render()
+        # The bolus: amber pixels centred on its z (wrapped), as wide as its diameter.
+        bolus = _columns(image, render.BOLUS)
+        z = env.plant.bolus_z % 8.0
+        assert abs((min(bolus) + max(bolus)) / 2 - z * scale) <= 2.0, (sorted(bolus), z)
+        assert abs(max(bolus) - min(bolus) + 1 - 2.5 * scale) <= 3.0
+        # Contracting rings: red particles within their rings' spans, and every one of them shown.
+        contracting = env.plant.contracting
+        red = _columns(image, render.CONTRACTING)
+        spans = [range(int(k * 0.4 * scale) - 2, int((k + 1) * 0.4 * scale) + 2) for k in contracting]
+        assert contracting and red and all(any(c in s for s in spans) for c in red), (contracting, red)
+        assert all(red & set(s) for s in spans), (contracting, sorted(red))
+    # The tube's wall: dark particles at x = +-R (rows 0.6 and 2.6 radii down) away from the bolus,
+    # bulged out to hold it (the 2.5-wide bolus) over it.
+    dark = np.all(image == render.PARTICLE, axis=2)
+    far = int(((env.plant.bolus_z % 8.0) + 4.0) % 8.0 * scale)
+    rows = np.flatnonzero(dark[:, max(far - 20, 0) : far + 20].any(axis=1))
+    assert abs(rows.min() - 0.6 * scale) <= 4 and abs(rows.max() - 2.6 * scale) <= 4, (rows.min(), rows.max())
+    near = np.flatnonzero(dark[:, int(z * scale) - 14 : int(z * scale) + 14].any(axis=1))
+    assert near.min() < rows.min() - 10 and near.max() > rows.max() + 10, (near.min(), near.max())
