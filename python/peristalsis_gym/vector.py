@@ -25,16 +25,6 @@ from .render import image
 _WINDOWS = np.array(list(_NOTATIONS) + [None], dtype=object)
 
 
-def _words(words: Any) -> np.ndarray:
-    """Words of ``VecPlant.arrays``: an int64 array, or (a tube of 64 rings or more) a list of ints
-    as an object array."""
-    if isinstance(words, list):
-        array = np.empty(len(words), dtype=object)
-        array[:] = words
-        return array
-    return words
-
-
 class OesophagusVecEnv(VectorEnv):
     """``num_envs`` copies of ``OesophagusEnv(scene, observation, render_mode, random_start)``.
 
@@ -50,8 +40,8 @@ class OesophagusVecEnv(VectorEnv):
       ``reset_mask`` (a bool array: reset only those).
     - info: arrays, each with its ``_key`` mask, Gymnasium's vector info: ``firing_ring`` (int64,
       -1 when none fires: the single env's ``None``), ``dwell``, ``bolus_z``, ``distance``,
-      ``steps_done``, ``sensor_word`` and ``ahead_word`` (int64 on a tube of fewer than 64 rings, else
-      object arrays of ints), and after a step ``actuator_word`` and ``window`` (an object array
+      ``steps_done``, ``sensor_word`` and ``ahead_word`` (int64: the paper's state space, so the env, has at most
+      32 rings), and after a step ``actuator_word`` and ``window`` (an object array
       of notations), masked off for a sub-env that was reset instead.
     - ``threads``: 1 (default) steps the sub-envs on the caller's thread; n > 1 on a rayon pool of n
       threads; 0 one per core.
@@ -98,6 +88,9 @@ class OesophagusVecEnv(VectorEnv):
         #: Each sub-env's generator (None until seeded or first used, as ``Env.np_random``).
         self._rngs: list[np.random.Generator | None] = [None] * self.num_envs
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        #: Whether any sub-env autoresets at the next step.
+        self._pending = False
+        self._shape = (self.num_envs,)
         self._started = False
 
     @property
@@ -150,57 +143,81 @@ class OesophagusVecEnv(VectorEnv):
             self._reset_one(int(i), source, seeds[i])
         self._started = True
         self._autoreset[mask] = False
-        obs, info = self._unpack(self._vec.arrays(self._word), mask)
-        return obs, info
+        self._pending = bool(self._autoreset.any())
+        out = self._vec.arrays(self._word)
+        return self._unpack(out, mask)
 
     def step(self, actions: Any):
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        n = self.num_envs
-        a = np.asarray(actions)
-        if a.shape != (n,) or not (np.issubdtype(a.dtype, np.integer) or a.dtype == np.bool_):
-            raise ValueError(
-                f"actions: an array of shape {a.shape} and dtype {a.dtype}; must be {n} window indices "
-                f"(integers 0 to {WINDOWS - 1}, shape ({n},))"
-            )
-        if a.dtype != np.int64:
+        a = actions
+        if type(a) is not np.ndarray or a.dtype != np.int64 or a.shape != self._shape:  # the fast path
+            a = np.asarray(actions)
+            if a.shape != self._shape or not (np.issubdtype(a.dtype, np.integer) or a.dtype == np.bool_):
+                raise ValueError(
+                    f"actions: an array of shape {a.shape} and dtype {a.dtype}; must be {self.num_envs} "
+                    f"window indices (integers 0 to {WINDOWS - 1}, shape ({self.num_envs},))"
+                )
             a = a.astype(np.int64)
-        skip = self._autoreset
-        out = self._vec.step(a, skip, self._word)
-        if skip.any():  # NEXT_STEP: these sub-envs reset now instead (their actions ignored)
+        if self._pending:
+            # NEXT_STEP: the sub-envs truncated last step reset now instead (their actions ignored).
+            skip = self._autoreset
+            self._vec.step(a, skip, self._word)
             for i in np.flatnonzero(skip):
                 self._reset_one(int(i), self._base, None)
             out = self._vec.arrays(self._word)
-        obs, info = self._unpack(out, None)
-        stepped = ~skip
-        info["actuator_word"], info["_actuator_word"] = _words(out[11]), stepped
-        windows = _WINDOWS[np.where(stepped, a, WINDOWS)]
-        info["window"], info["_window"] = windows, stepped
-        truncated = out[2]
-        self._autoreset = truncated.copy()
-        return obs, out[1], np.zeros(n, dtype=bool), truncated, info
+            windows = _WINDOWS[np.where(skip, WINDOWS, a)]
+        else:
+            out = self._vec.step(a, None, self._word)
+            windows = _WINDOWS[a]
+        # Row views of the packed arrays (one allocation each on the Rust side); the fast path.
+        word, floats, ints, flags, self._pending = out
+        truncated, stepped, every = flags[0], flags[1], flags[2]
+        info = {
+            "firing_ring": ints[1],
+            "_firing_ring": every,
+            "dwell": ints[2],
+            "_dwell": every,
+            "sensor_word": ints[4],
+            "_sensor_word": every,
+            "ahead_word": ints[5],
+            "_ahead_word": every,
+            "bolus_z": floats[1],
+            "_bolus_z": every,
+            "distance": floats[2],
+            "_distance": every,
+            "steps_done": ints[3],
+            "_steps_done": every,
+            "actuator_word": ints[6],
+            "_actuator_word": stepped,
+            "window": windows,
+            "_window": stepped,
+        }
+        if self._pending:
+            self._autoreset = truncated.copy()
+        return ints[0] if word is None else word, floats[0], flags[3], truncated, info
 
     def _unpack(self, out: tuple, mask: np.ndarray | None) -> tuple[np.ndarray, dict[str, Any]]:
-        """The observations and base info of ``VecPlant.arrays``' tuple; info masked by ``mask``
-        (None: every sub-env)."""
+        """The observations and base info of ``VecPlant.arrays``' tuple (row views of its arrays);
+        info masked by ``mask`` (None: every sub-env)."""
+        floats, ints, flags = out[1], out[2], out[3]
         if mask is None:
-            mask = np.ones(self.num_envs, dtype=bool)
-        obs = out[0]
-        sensor, ahead = _words(out[9]), _words(out[10])
+            mask = flags[2]
+        obs = ints[0] if out[0] is None else out[0]
         info = {
-            "firing_ring": out[3],
+            "firing_ring": ints[1],
             "_firing_ring": mask,
-            "dwell": out[4],
+            "dwell": ints[2],
             "_dwell": mask,
-            "sensor_word": sensor,
+            "sensor_word": ints[4],
             "_sensor_word": mask,
-            "ahead_word": ahead,
+            "ahead_word": ints[5],
             "_ahead_word": mask,
-            "bolus_z": out[5],
+            "bolus_z": floats[1],
             "_bolus_z": mask,
-            "distance": out[6],
+            "distance": floats[2],
             "_distance": mask,
-            "steps_done": out[7],
+            "steps_done": ints[3],
             "_steps_done": mask,
         }
         return obs, info

@@ -322,7 +322,7 @@ struct PyTracker {
 
 /// The state space `kind` (the `controller::StateSpace` constructor of that
 /// name) with dwell `edges` on `rings` rings.
-fn space_of(rings: u32, kind: &str, edges: &[u16]) -> PyResult<StateSpace> {
+pub(crate) fn space_of(rings: u32, kind: &str, edges: &[u16]) -> PyResult<StateSpace> {
     let space = match kind {
         "paper" if edges.is_empty() => StateSpace::paper(rings),
         "paper" => return Err(PyValueError::new_err("kind = \"paper\" takes no edges")),

@@ -7,9 +7,9 @@
 //! bit for bit. With several threads the slots are stepped on rayon's pool,
 //! the GIL released.
 
-use crate::{bad_window, int_of, window_of, BlowUpError, PyPlant};
-use controller::{SensorWord, StateSpace, Tracker, Window};
-use numpy::{IntoPyArray, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods};
+use crate::{bad_window, space_of, window_of, BlowUpError, PyPlant};
+use controller::{SensorWord, Tracker, Window};
+use numpy::PyArrayMethods;
 use plant::{Oesophagus, Plant as _};
 use pyo3::exceptions::{PyIndexError, PyValueError};
 use pyo3::prelude::*;
@@ -33,8 +33,9 @@ struct Slot {
 }
 
 impl Slot {
-    fn of(plant: &PyPlant, rings: u32) -> Slot {
-        let tracker = Tracker::new(StateSpace::paper(rings).expect("a plant's ring count has a paper space"));
+    fn of(plant: &PyPlant, rings: u32) -> PyResult<Slot> {
+        // The paper's space (at most 32 rings): a longer tube is refused as `Tracker(rings)` refuses it.
+        let tracker = Tracker::new(space_of(rings, "paper", &[])?);
         let mut slot = Slot {
             start: plant.start.clone(),
             now: plant.start.clone(),
@@ -46,7 +47,7 @@ impl Slot {
             error: None,
         };
         slot.reset();
-        slot
+        Ok(slot)
     }
 
     /// Back to the start, as `OesophagusEnv.reset` after its plant is chosen.
@@ -92,9 +93,41 @@ pub(crate) struct VecPlant {
     pool: Option<rayon::ThreadPool>,
 }
 
-/// A bit plane as a u64 (a tube of at most 64 rings; below 64, an i64 too).
+/// A bit plane's first 64 rings as a u64 (all of a tube of the paper's state space, at most 32).
 fn low64(words: &[u32]) -> u64 {
     words.iter().take(2).enumerate().fold(0, |acc, (i, &w)| acc | u64::from(w) << (32 * i))
+}
+
+/// The `n` items of a 1-d numpy array of `T`, copied; an error naming `what` otherwise. (No
+/// `PyReadonlyArray`: its borrow tracking costs a microsecond a call, a twentieth of a step of 16.)
+fn items<T: numpy::Element + Copy>(array: &Bound<'_, PyAny>, what: &str, n: usize) -> PyResult<Vec<T>> {
+    let bad = |why: &str| PyValueError::new_err(format!("{what}: {why}"));
+    let array = array
+        .cast::<numpy::PyArray1<T>>()
+        .map_err(|_| bad(&format!("must be a 1-d numpy array of {}", std::any::type_name::<T>())))?;
+    // SAFETY: the GIL is held from here until the items are copied, so no Python code changes the
+    // array meanwhile, and no other Rust reference to its data exists.
+    let slice = unsafe { array.as_slice() }.map_err(|_| bad("must be contiguous"))?;
+    if slice.len() != n {
+        return Err(bad(&format!("{} of them for num_envs = {n} (one per sub-env)", slice.len())));
+    }
+    Ok(slice.to_vec())
+}
+
+/// `data` as a (rows, columns) numpy array.
+fn shaped<'py, T: numpy::Element + Copy>(
+    py: Python<'py>,
+    data: Vec<T>,
+    rows: usize,
+    columns: usize,
+) -> PyResult<Bound<'py, PyAny>> {
+    // A numpy-owned array, filled: cheaper than handing numpy the Vec (a capsule object more).
+    // SAFETY: the new array is C-contiguous, uninitialised and ours alone until every item is written.
+    let array = unsafe { numpy::PyArray2::<T>::new(py, [rows, columns], false) };
+    unsafe { array.as_slice_mut() }
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?
+        .copy_from_slice(&data);
+    Ok(array.into_any())
 }
 
 #[pymethods]
@@ -121,7 +154,7 @@ impl VecPlant {
         let mut vec = VecPlant { slots: Vec::with_capacity(plants.len()), rings, pool };
         for (i, plant) in plants.iter().enumerate() {
             vec.check_rings(i, plant)?;
-            vec.slots.push(Slot::of(plant, rings));
+            vec.slots.push(Slot::of(plant, rings)?);
         }
         Ok(vec)
     }
@@ -130,34 +163,28 @@ impl VecPlant {
     fn set(&mut self, i: usize, plant: PyRef<'_, PyPlant>) -> PyResult<()> {
         self.check_rings(i, &plant)?;
         let rings = self.rings;
-        *self.slot(i)? = Slot::of(&plant, rings);
+        *self.slot(i)? = Slot::of(&plant, rings)?;
         Ok(())
     }
 
-    /// One control step of every slot not in `skip` (a bool per slot: a slot
-    /// just reset keeps its start), slot i under window `actions[i]`. Returns
+    /// One control step of every slot not in `skip` (None, or a bool array, one per slot: a
+    /// slot just reset keeps its start), slot i under window `actions[i]` (an int64 array). Returns
     /// what [`Self::arrays`] returns (with `word`). A blow-up raises `BlowUpError` naming the slot.
-    #[pyo3(signature = (actions, skip, word=false))]
+    #[pyo3(signature = (actions, skip=None, word=false))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
-        actions: PyReadonlyArray1<'py, i64>,
-        skip: PyReadonlyArray1<'py, bool>,
+        actions: &Bound<'py, PyAny>,
+        skip: Option<&Bound<'py, PyAny>>,
         word: bool,
     ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
         let n = self.slots.len();
-        if actions.len() != n {
-            return Err(PyValueError::new_err(format!(
-                "actions: {} of them for num_envs = {n} (one window index per sub-env)",
-                actions.len()
-            )));
-        }
-        let (actions, skip) = (actions.as_slice()?, skip.as_slice()?);
-        if skip.len() != n {
-            return Err(PyValueError::new_err(format!("skip: {} flags for num_envs = {n}", skip.len())));
-        }
+        let skip = match skip {
+            Some(s) => items::<bool>(s, "skip", n)?,
+            None => vec![false; n],
+        };
         let mut windows = Vec::with_capacity(n);
-        for (i, &a) in actions.iter().enumerate() {
+        for (i, a) in items::<i64>(actions, "actions", n)?.into_iter().enumerate() {
             let w = window_of(a).map_err(|_| {
                 PyValueError::new_err(format!("actions[{i}] = {a}: {}", bad_window(a).value(py)))
             })?;
@@ -177,9 +204,9 @@ impl VecPlant {
                 }
             };
             match pool {
-                None => slots.iter_mut().zip(windows.iter().zip(skip)).for_each(each),
+                None => slots.iter_mut().zip(windows.iter().zip(&skip)).for_each(each),
                 Some(pool) => {
-                    pool.install(|| slots.par_iter_mut().zip(windows.par_iter().zip(skip)).for_each(each))
+                    pool.install(|| slots.par_iter_mut().zip(windows.par_iter().zip(&skip)).for_each(each))
                 }
             }
         });
@@ -191,51 +218,57 @@ impl VecPlant {
         self.arrays(py, word)
     }
 
-    /// Every slot now: (the observation, `word` for the fire planes as an
-    /// (N, rings) int8 array, else the rows; rewards; truncated; firing ring
-    /// (-1 for none); dwell; bolus_z; distance; steps_done; whether an
-    /// actuator word was held (not right after a reset); then the sensor,
-    /// ahead and actuator words, int64 arrays on a tube of fewer than 64 rings,
-    /// else lists of ints).
+    /// Every slot now, packed in few arrays (one allocation each, the Python side takes row views):
+    /// `(obs, floats, ints, flags, any_truncated)`. `obs` is the fire planes as an (N, rings)
+    /// int8 array with `word`, else None (the rows are `ints[0]`); `floats` (3, N) float64: reward,
+    /// bolus_z, distance; `ints` (7, N) int64: the tracker's row, firing ring (-1 for none), dwell,
+    /// steps_done, then the sensor, ahead and actuator words (a tube of at most 32 rings, the paper's
+    /// state space's); `flags` (4, N) bool:
+    /// truncated, stepped (an actuator word was held: not right after a reset), all True, all False.
     #[pyo3(signature = (word=false))]
     fn arrays<'py>(&self, py: Python<'py>, word: bool) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
         let s = &self.slots;
+        let n = s.len();
         let obs = if word {
             let rings = self.rings as usize;
-            let mut bits = vec![0i8; s.len() * rings];
+            let mut bits = vec![0i8; n * rings];
             for (slot, row) in s.iter().zip(bits.chunks_mut(rings.max(1))) {
                 for ring in slot.sensor.rings().filter(|&r| (r as usize) < rings) {
                     row[ring as usize] = 1;
                 }
             }
-            bits.into_pyarray(py).reshape([s.len(), rings])?.into_any()
+            shaped(py, bits, n, rings)?
         } else {
-            s.iter().map(|x| x.row as i64).collect::<Vec<_>>().into_pyarray(py).into_any()
+            py.None().into_bound(py)
         };
-        let f64s = |f: &dyn Fn(&Slot) -> f64| s.iter().map(f).collect::<Vec<_>>().into_pyarray(py);
-        let i64s = |f: &dyn Fn(&Slot) -> i64| s.iter().map(f).collect::<Vec<_>>().into_pyarray(py);
-        let bools = |f: &dyn Fn(&Slot) -> bool| s.iter().map(f).collect::<Vec<_>>().into_pyarray(py);
-        let words = |f: &dyn Fn(&Slot) -> Vec<u32>| -> PyResult<Bound<'py, PyAny>> {
-            if self.rings < 64 {
-                Ok(s.iter().map(|x| low64(&f(x)) as i64).collect::<Vec<_>>().into_pyarray(py).into_any())
-            } else {
-                let ints = s.iter().map(|x| int_of(py, &f(x))).collect::<PyResult<Vec<_>>>()?;
-                Ok(pyo3::types::PyList::new(py, ints)?.into_any())
-            }
-        };
-        let items: Vec<Bound<'py, PyAny>> = vec![
+        let mut floats = vec![0.0f64; 3 * n];
+        let mut ints = vec![0i64; 7 * n];
+        let mut flags = vec![false; 4 * n];
+        let mut any_truncated = false;
+        for (i, x) in s.iter().enumerate() {
+            let z = x.now.bolus_z();
+            floats[i] = x.reward;
+            floats[n + i] = z;
+            floats[2 * n + i] = z - x.start.bolus_z();
+            ints[i] = x.row as i64;
+            ints[n + i] = x.tracker.ring().map_or(-1, i64::from);
+            ints[2 * n + i] = i64::from(x.tracker.dwell());
+            ints[3 * n + i] = x.now.steps_done() as i64;
+            ints[4 * n + i] = low64(x.sensor.fire_words()) as i64;
+            ints[5 * n + i] = low64(x.sensor.ahead_words()) as i64;
+            ints[6 * n + i] = x.actuator.map_or(0, |a| low64(a.words()) as i64);
+            let over = x.over();
+            any_truncated |= over;
+            flags[i] = over;
+            flags[n + i] = x.actuator.is_some();
+            flags[2 * n + i] = true;
+        }
+        let items: [Bound<'py, PyAny>; 5] = [
             obs,
-            f64s(&|x| x.reward).into_any(),
-            bools(&|x| x.over()).into_any(),
-            i64s(&|x| x.tracker.ring().map_or(-1, i64::from)).into_any(),
-            i64s(&|x| i64::from(x.tracker.dwell())).into_any(),
-            f64s(&|x| x.now.bolus_z()).into_any(),
-            f64s(&|x| x.now.bolus_z() - x.start.bolus_z()).into_any(),
-            i64s(&|x| x.now.steps_done() as i64).into_any(),
-            bools(&|x| x.actuator.is_some()).into_any(),
-            words(&|x| x.sensor.fire_words().to_vec())?,
-            words(&|x| x.sensor.ahead_words().to_vec())?,
-            words(&|x| x.actuator.map_or_else(Vec::new, |a| a.words().to_vec()))?,
+            shaped(py, floats, 3, n)?,
+            shaped(py, ints, 7, n)?,
+            shaped(py, flags, 4, n)?,
+            pyo3::types::PyBool::new(py, any_truncated).to_owned().into_any(),
         ];
         pyo3::types::PyTuple::new(py, items)
     }

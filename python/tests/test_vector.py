@@ -157,7 +157,7 @@ def test_seeding_is_sync_vector_envs_seed_seed_plus_one():
     mask = np.array([False, True, False, False])
     obs2, info = a.reset(seed=20, options={"reset_mask": mask})
     assert list(info["_bolus_z"]) == list(mask) and info["bolus_z"][1] == starts_of(20, n)[1]
-    assert list(info["steps_done"][mask]) == [0] and a.vec_plant.arrays()[7].tolist() == [1, 0, 1, 1]
+    assert list(info["steps_done"][mask]) == [0] and a.vec_plant.arrays()[2][3].tolist() == [1, 0, 1, 1]
 
 
 def starts_of(seed, n):
@@ -183,7 +183,7 @@ def test_bad_input_is_a_clear_error_naming_the_argument():
         vec.step(np.full(3, 3.0))
     with pytest.raises(ValueError, match="actions\\[1\\] = 40: window = 40: must be 0 to 31"):
         vec.step([3, 40, 3])
-    assert vec.vec_plant.arrays()[7].tolist() == [0, 0, 0], "a refused step steps no sub-env"
+    assert vec.vec_plant.arrays()[2][3].tolist() == [0, 0, 0], "a refused step steps no sub-env"
     with pytest.raises(ValueError, match="seed: a list of 2 seeds for num_envs = 3"):
         vec.reset(seed=[1, 2])
     with pytest.raises(ValueError, match="reset_mask"):
@@ -206,3 +206,11 @@ def test_the_vector_env_renders_each_sub_env_as_the_single_env():
         single.step(HUMAN_WINDOW)
     images = vec.render()
     assert len(images) == 2 and np.array_equal(images[1], single.render())
+
+
+def test_a_tube_past_32_rings_is_refused_as_the_single_env_refuses_it():
+    # The "ring" observation is the paper's state space, of at most 32 rings.
+    scene = {"rings": 100, "length": 40, "bolus_z0": 20.2}
+    for make in (OesophagusEnv, lambda **kw: OesophagusVecEnv(2, **kw)):
+        with pytest.raises(ValueError, match="no paper state space on 100 rings"):
+            make(scene=scene)
