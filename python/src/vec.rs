@@ -8,9 +8,9 @@
 //! the GIL released.
 
 use crate::{bad_window, space_of, window_of, BlowUpError, PyPlant};
-use controller::{SensorWord, Tracker, Window};
+use controller::{ActuatorWord, SensorWord, Tracker, Window};
 use numpy::PyArrayMethods;
-use plant::{Oesophagus, Plant as _};
+use plant::{Oesophagus, Plant as _, StepOutcome};
 use pyo3::exceptions::{PyIndexError, PyValueError};
 use pyo3::prelude::*;
 use rayon::prelude::*;
@@ -22,12 +22,12 @@ struct Slot {
     tracker: Tracker,
     /// The tracker's row of the last sensor word (the "ring" observation).
     row: usize,
-    /// The last sensor word.
-    sensor: SensorWord,
-    /// The last step's dz (0 after a reset).
-    reward: f64,
-    /// The actuator word held over the last step; None right after a reset.
-    actuator: Option<controller::ActuatorWord>,
+    /// The last sensor word (the plant's `sense()` now) and the last step's dz (0 after a
+    /// reset), written in place by `step_into` (a word is a few hundred bytes: no copies).
+    outcome: StepOutcome,
+    /// The actuator word held over the last step, and whether there was one (not right after a reset).
+    actuator: ActuatorWord,
+    stepped: bool,
     /// A blow-up of the last step.
     error: Option<String>,
 }
@@ -41,39 +41,33 @@ impl Slot {
             now: plant.start.clone(),
             tracker,
             row: 0,
-            sensor: SensorWord::NONE,
-            reward: 0.0,
-            actuator: None,
+            outcome: StepOutcome { sensor: SensorWord::NONE, dz: 0.0 },
+            actuator: ActuatorWord::RELAXED,
+            stepped: false,
             error: None,
         };
-        slot.reset();
+        slot.started();
         Ok(slot)
     }
 
-    /// Back to the start, as `OesophagusEnv.reset` after its plant is chosen.
-    fn reset(&mut self) {
-        self.now = self.start.clone();
+    /// The reading at the start, as `OesophagusEnv.reset` after its plant is chosen.
+    fn started(&mut self) {
         self.tracker.reset();
-        self.observe(self.now.sense());
-        self.reward = 0.0;
-        self.actuator = None;
+        self.outcome = StepOutcome { sensor: self.now.sense(), dz: 0.0 };
+        self.row = self.tracker.observe(&self.outcome.sensor);
+        self.stepped = false;
         self.error = None;
     }
 
-    fn observe(&mut self, sensor: SensorWord) {
-        self.row = self.tracker.observe(sensor);
-        self.sensor = sensor;
-    }
-
     /// One control step under `window`, as `Plant.step` then `OesophagusEnv._observe` (the
-    /// word kept is the plant's `sense()` now, which the step's outcome is).
+    /// word read is the plant's `sense()` now, which the step's outcome is).
     fn step(&mut self, window: Window) {
-        let actuator = window.actuate(self.sensor, self.now.scene().rings);
-        match self.now.step(actuator) {
-            Ok(outcome) => {
-                self.observe(outcome.sensor);
-                self.reward = outcome.dz;
-                self.actuator = Some(actuator);
+        self.actuator = ActuatorWord::RELAXED;
+        window.actuate_into(&self.outcome.sensor, self.now.scene().rings, &mut self.actuator);
+        match self.now.step_into(&self.actuator, &mut self.outcome) {
+            Ok(()) => {
+                self.row = self.tracker.observe(&self.outcome.sensor);
+                self.stepped = true;
             }
             Err(e) => self.error = Some(e.to_string()),
         }
@@ -233,7 +227,7 @@ impl VecPlant {
             let rings = self.rings as usize;
             let mut bits = vec![0i8; n * rings];
             for (slot, row) in s.iter().zip(bits.chunks_mut(rings.max(1))) {
-                for ring in slot.sensor.rings().filter(|&r| (r as usize) < rings) {
+                for ring in slot.outcome.sensor.rings().filter(|&r| (r as usize) < rings) {
                     row[ring as usize] = 1;
                 }
             }
@@ -247,20 +241,20 @@ impl VecPlant {
         let mut any_truncated = false;
         for (i, x) in s.iter().enumerate() {
             let z = x.now.bolus_z();
-            floats[i] = x.reward;
+            floats[i] = x.outcome.dz;
             floats[n + i] = z;
             floats[2 * n + i] = z - x.start.bolus_z();
             ints[i] = x.row as i64;
             ints[n + i] = x.tracker.ring().map_or(-1, i64::from);
             ints[2 * n + i] = i64::from(x.tracker.dwell());
             ints[3 * n + i] = x.now.steps_done() as i64;
-            ints[4 * n + i] = low64(x.sensor.fire_words()) as i64;
-            ints[5 * n + i] = low64(x.sensor.ahead_words()) as i64;
-            ints[6 * n + i] = x.actuator.map_or(0, |a| low64(a.words()) as i64);
+            ints[4 * n + i] = low64(x.outcome.sensor.fire_words()) as i64;
+            ints[5 * n + i] = low64(x.outcome.sensor.ahead_words()) as i64;
+            ints[6 * n + i] = if x.stepped { low64(x.actuator.words()) as i64 } else { 0 };
             let over = x.over();
             any_truncated |= over;
             flags[i] = over;
-            flags[n + i] = x.actuator.is_some();
+            flags[n + i] = x.stepped;
             flags[2 * n + i] = true;
         }
         let items: [Bound<'py, PyAny>; 5] = [
