@@ -3,8 +3,10 @@
 //! (the window around the firing ring becomes the actuator word, held for the
 //! control step), and one `Tracker` class, the controller's own reading of
 //! sensor words into firing ring, dwell and table row, so Python never
-//! decodes a word itself. The Gymnasium environment itself is Python
-//! (`peristalsis_gym/env.py`); this module stays a thin door.
+//! decodes a word itself; `VecPlant` (`vec.rs`) is N of both stepped in one
+//! call, under the vector environment. The Gymnasium environments themselves
+//! are Python (`peristalsis_gym/env.py`, `vector.py`); this module stays a
+//! thin door.
 //!
 //! Words in Python are plain ints of any width (bit k = ring k): a sensor
 //! word is its fire plane (`sense`, the first item of `step`: every firing
