@@ -200,7 +200,15 @@ impl VecPlant {
             match pool {
                 None => slots.iter_mut().zip(windows.iter().zip(&skip)).for_each(each),
                 Some(pool) => {
-                    pool.install(|| slots.par_iter_mut().zip(windows.par_iter().zip(&skip)).for_each(each))
+                    // One contiguous share of the slots a thread (a task a slot costs more than it gains).
+                    let share = n.div_ceil(pool.current_num_threads());
+                    pool.install(|| {
+                        slots
+                            .par_iter_mut()
+                            .zip(windows.par_iter().zip(&skip))
+                            .with_min_len(share)
+                            .for_each(each)
+                    })
                 }
             }
         });
