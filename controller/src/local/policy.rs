@@ -1,9 +1,12 @@
 //! The greedy local controller: one action per node row, every node of the
 //! tube reading the same rows. What a flashed firmware runs in local mode.
 
-use super::reach::Reach;
-use super::{Muscle, NodeSpace};
+use super::reach::{wrap, Reach};
+#[cfg(test)]
+use super::MAX_NODE_ROWS;
+use super::{Muscle, NodeSpace, REACH};
 use crate::bus::{ActuatorWord, SensorWord};
+use crate::state::MAX_DWELL_BUCKETS;
 use crate::table::QTable;
 use crate::value::{QValue, I8F24};
 use crate::window::Window;
@@ -29,6 +32,11 @@ pub const fn greedy_muscles<const S: usize>(bits: &[[i32; Muscle::COUNT]; S]) ->
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct NodePolicy<const S: usize, const R: usize> {
     actions: [Muscle; S],
+    /// Of each tail ([`Reach::tail_of`]: a dwell bucket and side), what the
+    /// five nodes around a firing ring do when it is the only one in their
+    /// reach: bit `j` is node `ring - 2 + j`, which sees it alone at pattern
+    /// bit `4 - j` (set once per table, from `actions`).
+    around: [u8; AROUND],
     reach: Reach<R>,
     actuator: ActuatorWord,
 }
@@ -40,7 +48,13 @@ impl<const S: usize, const R: usize> NodePolicy<S, R> {
         if space.count() > S {
             return None;
         }
-        Some(NodePolicy { actions, reach: Reach::new(space)?, actuator: ActuatorWord::RELAXED })
+        let reach = Reach::new(space)?;
+        Some(NodePolicy {
+            actions,
+            around: around(&actions, reach.stride()),
+            reach,
+            actuator: ActuatorWord::RELAXED,
+        })
     }
 
     /// The greedy policy of a node table (ties relax).
@@ -101,10 +115,41 @@ impl<const S: usize, const R: usize> NodePolicy<S, R> {
 
     /// One greedy step: every node in reach of a firing neuron looks up its
     /// row; the others relax. The word is held here (a few hundred bytes).
+    /// A firing ring with no other within `2 x REACH` rings, away from the
+    /// tube's ends, is the only one its five nodes see: their muscles are
+    /// [`NodePolicy::around`] of its tail, placed in one go; the nodes of the
+    /// others look their rows up one by one ([`NodePolicy::step_by_rows`]'s
+    /// result either way).
     pub fn step(&mut self, sensor: &SensorWord) -> &ActuatorWord {
-        self.reach.observe(sensor);
+        self.reach.observe_fire(sensor);
         self.actuator.set_low(0);
-        // A word of nodes at a time: its contracting nodes gathered, then stored once.
+        let Self { actions, around, reach, actuator } = self;
+        let mut place = |ring, prev, next| place(actions, around, reach, actuator, ring, prev, next);
+        // Each firing ring is placed once the next is known: (before it, it).
+        let (mut prev, mut pending) = (u32::MAX, u32::MAX);
+        for (w, &word) in (0u32..).zip(reach.fire()) {
+            let mut rest = word;
+            while rest != 0 {
+                let ring = w * 32 + rest.trailing_zeros();
+                rest &= rest - 1;
+                if pending != u32::MAX {
+                    place(pending, prev, ring);
+                }
+                (prev, pending) = (pending, ring);
+            }
+        }
+        if pending != u32::MAX {
+            place(pending, prev, u32::MAX);
+        }
+        &self.actuator
+    }
+
+    /// The step by its definition: every node in reach of a firing neuron
+    /// looks its row up ([`Reach::row_in`]); the others relax.
+    #[cfg(test)]
+    pub(crate) fn step_by_rows(&mut self, sensor: &SensorWord) -> ActuatorWord {
+        self.reach.observe(sensor);
+        let mut out = ActuatorWord::RELAXED;
         for (w, &near) in (0u32..).zip(self.reach.near()) {
             let (mut rest, mut contract) = (near, 0u32);
             let span = if near != 0 { self.reach.span(w as usize) } else { 0 };
@@ -116,8 +161,103 @@ impl<const S: usize, const R: usize> NodePolicy<S, R> {
                     contract |= 1 << bit;
                 }
             }
-            self.actuator.or_word(w as usize, contract);
+            out.or_word(w as usize, contract);
         }
-        &self.actuator
+        out
+    }
+}
+
+/// The five nodes around firing ring `ring`, its firing neighbours
+/// `prev` before and `next` after it (`u32::MAX`: none).
+#[inline(always)]
+fn place<const R: usize>(
+    actions: &[Muscle],
+    around: &[u8; AROUND],
+    reach: &Reach<R>,
+    actuator: &mut ActuatorWord,
+    ring: u32,
+    prev: u32,
+    next: u32,
+) {
+    let rings = reach.space().rings();
+    let gap = 2 * REACH;
+    // Away from the ends the neighbours' distance is the ring difference (none round the seam).
+    let alone =
+        ring >= gap && ring + gap < rings && ring.wrapping_sub(prev) > gap && next.wrapping_sub(ring) > gap;
+    if alone {
+        let tail = usize::from(reach.tail_of(ring));
+        let mask = u32::from(around.get(tail).copied().unwrap_or(0));
+        let first = ring - REACH;
+        let (w, s) = ((first / 32) as usize, first % 32);
+        actuator.or_word(w, mask << s);
+        // The bits past the word (none when s < 28): two shifts, as a shift by 32 is none.
+        actuator.or_word(w + 1, (mask >> 1) >> (31 - s));
+    } else {
+        for k in 0..=2 * REACH {
+            let node = wrap(ring, k as i32 - REACH as i32, rings);
+            if actions.get(reach.row(node)).is_some_and(|a| a.contracts()) {
+                actuator.or_word((node / 32) as usize, 1 << (node % 32));
+            }
+        }
+    }
+}
+
+/// Tails a node space has at most: 2 sides x the dwell buckets.
+const AROUND: usize = 2 * MAX_DWELL_BUCKETS;
+
+/// [`NodePolicy::around`] of `actions` with `stride` rows a pattern.
+fn around<const S: usize>(actions: &[Muscle; S], stride: usize) -> [u8; AROUND] {
+    let mut out = [0u8; AROUND];
+    for (tail, slot) in out.iter_mut().enumerate().take(stride) {
+        for j in 0..=2 * REACH {
+            // Pattern 1 << (4 - j): row (pattern - 1) x stride + tail.
+            let row = ((1usize << (2 * REACH - j)) - 1) * stride + tail;
+            if actions.get(row).is_some_and(|a| a.contracts()) {
+                *slot |= 1 << j;
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bus::Side;
+    use crate::state::StateSpace;
+    extern crate std;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The greedy step (a lone firing ring's nodes placed from its tail, the others row by row)
+        /// is the step by its definition, every node looking its row up: random tables, tubes of
+        /// 5 ..= 200 rings (both ends wrapped, neurons crowded and alone), words held a few steps.
+        #[test]
+        fn the_step_is_the_step_by_rows(
+            rings in 5u32..=200,
+            side in any::<bool>(),
+            muscles in proptest::collection::vec(any::<bool>(), MAX_NODE_ROWS),
+            steps in proptest::collection::vec(
+                (proptest::collection::vec((0u32..200, any::<bool>()), 0..10), 1usize..5), 1..8),
+        ) {
+            let central = if side { StateSpace::shared_side(rings, &[2, 4]) } else { StateSpace::shared(rings, &[3]) };
+            let space = NodeSpace::new(central.unwrap()).unwrap();
+            let mut actions = [Muscle::Relax; MAX_NODE_ROWS];
+            for (a, &m) in actions.iter_mut().zip(&muscles) {
+                *a = Muscle::from_bool(m);
+            }
+            let mut fast = NodePolicy::<MAX_NODE_ROWS, 256>::from_actions(space, actions).unwrap();
+            let mut rows = fast;
+            for (k, (fired, hold)) in steps.iter().enumerate() {
+                let mut sensor = SensorWord::NONE;
+                for &(ring, ahead) in fired {
+                    sensor = sensor.and(ring % rings, if ahead { Side::Ahead } else { Side::Behind }).unwrap();
+                }
+                for _ in 0..*hold {
+                    let want = rows.step_by_rows(&sensor);
+                    prop_assert_eq!(*fast.step(&sensor), want, "step {} {:?}", k, fired);
+                }
+            }
+        }
     }
 }

@@ -3,7 +3,9 @@
 //! firing rings, the rings that stopped firing and the nodes around them.
 
 use super::{nearest_in, NodeSpace, REACH};
-use crate::bus::{set_bits, words_for, SensorWord, BUS_WORDS, MAX_RINGS};
+#[cfg(any(feature = "learning", test))]
+use crate::bus::words_for;
+use crate::bus::{set_bits, SensorWord, BUS_WORDS, MAX_RINGS};
 
 /// Per-ring dwell and the nodes in reach, for a tube of at most `R` rings.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -24,8 +26,11 @@ pub(crate) struct Reach<const R: usize> {
     fire: [u32; BUS_WORDS],
     /// Words in use of `fire`.
     fire_words: usize,
-    /// Nodes with a firing neuron within [`REACH`] rings.
+    /// Nodes with a firing neuron within [`REACH`] rings (the learner's; the
+    /// greedy step places the nodes per firing ring).
+    #[cfg(any(feature = "learning", test))]
     near: [u32; BUS_WORDS],
+    #[cfg(any(feature = "learning", test))]
     near_words: usize,
 }
 
@@ -43,7 +48,9 @@ impl<const R: usize> Reach<R> {
             stride: stride(&space),
             fire: [0; BUS_WORDS],
             fire_words: 0,
+            #[cfg(any(feature = "learning", test))]
             near: [0; BUS_WORDS],
+            #[cfg(any(feature = "learning", test))]
             near_words: 0,
         })
     }
@@ -66,14 +73,31 @@ impl<const R: usize> Reach<R> {
 
     /// Forgets the history (start of an episode).
     pub(crate) fn reset(&mut self) {
+        #[cfg(any(feature = "learning", test))]
         self.observe(&SensorWord::NONE);
+        #[cfg(not(any(feature = "learning", test)))]
+        self.observe_fire(&SensorWord::NONE);
     }
 
     /// Takes this step's word: every firing ring's dwell grows by one (or
     /// starts at one) and its tail is set, every ring that stopped firing
     /// drops to 0, and the nodes in reach are marked. A word that does not
     /// fit the tube (a bus fault) reads as no neuron firing.
+    #[cfg(any(feature = "learning", test))]
     pub(crate) fn observe(&mut self, sensor: &SensorWord) {
+        self.observe_fire(sensor);
+        for w in self.near.iter_mut().take(self.near_words) {
+            *w = 0;
+        }
+        self.near_words = 0;
+        if self.fire_words > 0 {
+            self.mark_near(self.space.rings());
+        }
+    }
+
+    /// [`Reach::observe`] without marking the nodes in reach (the greedy step
+    /// places them per firing ring): the dwell, tail and fire plane only.
+    pub(crate) fn observe_fire(&mut self, sensor: &SensorWord) {
         let space = self.space;
         let rings = space.rings();
         let fits = sensor.fits(rings);
@@ -105,18 +129,28 @@ impl<const R: usize> Reach<R> {
             *before = now;
         }
         self.fire_words = fire.len();
-        for w in self.near.iter_mut().take(self.near_words) {
-            *w = 0;
-        }
-        self.near_words = 0;
-        if self.fire_words > 0 {
-            self.mark_near(rings);
-        }
+    }
+
+    /// The fire plane of the last word observed (empty when none fires).
+    pub(crate) fn fire(&self) -> &[u32] {
+        self.fire.get(..self.fire_words).unwrap_or(&[])
+    }
+
+    /// Ring `ring`'s tail: its dwell bucket and side's part of a row ([`Reach::tail`]).
+    #[inline(always)]
+    pub(crate) fn tail_of(&self, ring: u32) -> u8 {
+        self.tail.get(ring as usize).copied().unwrap_or(0)
+    }
+
+    /// Rows per firing pattern: sides x dwell buckets.
+    pub(crate) const fn stride(&self) -> usize {
+        self.stride
     }
 
     /// Marks the nodes within [`REACH`] of a firing ring: a word at a time
     /// (each word's firing rings shifted both ways, with the neighbouring
     /// words' carries), then round the tube's ends ring by ring.
+    #[cfg(any(feature = "learning", test))]
     fn mark_near(&mut self, rings: u32) {
         let n = words_for(rings);
         let fire = &self.fire;
@@ -159,6 +193,7 @@ impl<const R: usize> Reach<R> {
 
     /// The nodes in reach of a firing neuron this step, a plane of
     /// [`crate::bus::words_for`] the tube's rings (empty when none fires).
+    #[cfg(any(feature = "learning", test))]
     pub(crate) fn near(&self) -> &[u32] {
         self.near.get(..self.near_words).unwrap_or(&[])
     }
@@ -227,7 +262,6 @@ impl<const R: usize> Reach<R> {
     /// The row of node `node` for the last word observed ("none" when no
     /// neuron fires in its reach): [`NodeSpace::row`] of its pattern with the
     /// nearest firing neuron's bucket and side, by that neuron's tail.
-    #[cfg(any(feature = "learning", test))]
     pub(crate) fn row(&self, node: u32) -> usize {
         self.row_in(self.span((node / 32) as usize), node)
     }
