@@ -111,12 +111,19 @@ impl<const R: usize> Reach<R> {
             let ahead_now = ahead.get(w).copied().unwrap_or(0);
             let Some(before) = self.fire.get_mut(w) else { break };
             let base = (w as u32) * 32;
-            for bit in set_bits(core::slice::from_ref(&(*before & !now))) {
+            // The set bits by hand (the iterators cost several times as much on target).
+            let mut stopped = *before & !now;
+            while stopped != 0 {
+                let bit = stopped.trailing_zeros();
+                stopped &= stopped - 1;
                 if let Some(d) = self.dwell.get_mut((base + bit) as usize) {
                     *d = 0;
                 }
             }
-            for bit in set_bits(core::slice::from_ref(&now)) {
+            let mut rest = now;
+            while rest != 0 {
+                let bit = rest.trailing_zeros();
+                rest &= rest - 1;
                 let ring = (base + bit) as usize;
                 let (Some(d), Some(t)) = (self.dwell.get_mut(ring), self.tail.get_mut(ring)) else {
                     continue;
