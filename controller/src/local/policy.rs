@@ -4,7 +4,7 @@
 use super::reach::{wrap, Reach};
 #[cfg(test)]
 use super::MAX_NODE_ROWS;
-use super::{Muscle, NodeSpace, REACH};
+use super::{nearest_in, Muscle, NodeSpace, REACH};
 use crate::bus::{ActuatorWord, SensorWord};
 use crate::state::MAX_DWELL_BUCKETS;
 use crate::table::QTable;
@@ -182,11 +182,13 @@ fn place<const R: usize>(
     let rings = reach.space().rings();
     let gap = 2 * REACH;
     // Away from the ends the neighbours' distance is the ring difference (none round the seam).
-    let alone =
-        ring >= gap && ring + gap < rings && ring.wrapping_sub(prev) > gap && next.wrapping_sub(ring) > gap;
-    if alone {
-        let tail = usize::from(reach.tail_of(ring));
-        let mask = u32::from(around.get(tail).copied().unwrap_or(0));
+    if ring >= gap && ring + gap < rings {
+        let alone = ring.wrapping_sub(prev) > gap && next.wrapping_sub(ring) > gap;
+        let mask = if alone {
+            u32::from(around.get(usize::from(reach.tail_of(ring))).copied().unwrap_or(0))
+        } else {
+            crowded(actions, reach, ring)
+        };
         let first = ring - REACH;
         let (w, s) = ((first / 32) as usize, first % 32);
         actuator.or_word(w, mask << s);
@@ -201,6 +203,34 @@ fn place<const R: usize>(
         }
     }
 }
+
+/// The muscles of the five nodes around firing ring `ring` (bit `j`: node
+/// `ring - 2 + j`), `2 x REACH` rings or more from the tube's ends, by their
+/// rows ([`Reach::row_in`] without the wrap): the fire bits of rings
+/// `ring - 4 ..= ring + 4` read once, node `ring - 2 + j`'s pattern their bits `j ..= j + 4`.
+#[inline(always)]
+fn crowded<const R: usize>(actions: &[Muscle], reach: &Reach<R>, ring: u32) -> u32 {
+    let first = ring - 2 * REACH;
+    let (w, s) = ((first / 32) as usize, first % 32);
+    let fire = reach.fire();
+    let word = |v: usize| fire.get(v).copied().unwrap_or(0);
+    let bits = (word(w) >> s) | ((word(w + 1) << 1) << (31 - s));
+    let stride = reach.stride();
+    let mut mask = 0u32;
+    for j in 0..=2 * REACH {
+        let pattern = (bits >> j) & PATTERN;
+        // Ring `ring` is in every one of these reaches: the pattern is not empty.
+        let nearest = (ring - REACH + j).wrapping_add_signed(nearest_in(pattern));
+        let row = (pattern as usize).wrapping_sub(1) * stride + usize::from(reach.tail_of(nearest));
+        if actions.get(row).is_some_and(|a| a.contracts()) {
+            mask |= 1 << j;
+        }
+    }
+    mask
+}
+
+/// A node's five reach bits.
+const PATTERN: u32 = (1 << (2 * REACH + 1)) - 1;
 
 /// Tails a node space has at most: 2 sides x the dwell buckets.
 const AROUND: usize = 2 * MAX_DWELL_BUCKETS;
