@@ -5,7 +5,7 @@
 use super::{nearest_in, NodeSpace, REACH};
 #[cfg(any(feature = "learning", test))]
 use crate::bus::words_for;
-use crate::bus::{set_bits, SensorWord, BUS_WORDS, MAX_RINGS};
+use crate::bus::{SensorWord, BUS_WORDS, MAX_RINGS};
 
 /// Per-ring dwell and the nodes in reach, for a tube of at most `R` rings.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -300,7 +300,7 @@ pub(super) fn wrap(ring: u32, offset: i32, rings: u32) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bus::Side;
+    use crate::bus::{set_bits, Side};
     use crate::local::nearest_of;
     use crate::state::StateSpace;
     extern crate std;
