@@ -76,6 +76,9 @@ pub enum TrainError {
     /// The LAMMPS plant could not be set up.
     #[error(transparent)]
     Lammps(#[from] plant::lammps::LammpsError),
+    /// An episode's LAMMPS plant could not be opened (its export, or the coupling file's deck).
+    #[error(transparent)]
+    LammpsPlant(#[from] Box<crate::lammps::LammpsRunError>),
     /// A local table on a tube it cannot run on.
     #[error("a local table runs on a tube of 5 to {} rings; the scene has {rings}", controller::MAX_RINGS)]
     LocalRings {

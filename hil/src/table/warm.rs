@@ -5,8 +5,8 @@
 //! and into its SIL twin.
 
 use super::{LoadError, ReadError, TableFile, MAX_TABLE_BYTES};
-use crate::learn::{Config, ControllerKind, EntryVisits, Run, StateKind, Tables};
-use controller::{StateSpace, ACTIONS, MAX_STATES};
+use crate::learn::{Config, ConfigError, ControllerKind, EntryVisits, Run, StateKind, Tables};
+use controller::{ACTIONS, MAX_STATES};
 use plant::capped::CappedReadError;
 use std::path::{Path, PathBuf};
 
@@ -22,6 +22,8 @@ pub struct WarmStart {
 pub enum WarmError {
     #[error("--init-table")]
     Read(#[source] ReadError),
+    #[error("--init-table: the config")]
+    Config(#[from] ConfigError),
     #[error("--init-table {}: state {table} differs from the config's state {config} (give --state {table} or a table of that state)", path.display())]
     State { path: PathBuf, table: StateKind, config: StateKind },
     #[error("--init-table {}: a {table} table, but the config's controller is {config} (give --controller {table} or a {config} table)", path.display())]
@@ -45,15 +47,15 @@ pub enum WarmError {
 }
 
 impl WarmStart {
-    /// The table of `table` (and the counts of `visits`) for `config`, whose
-    /// space on the scene's `rings` is `space`.
+    /// The table of `table` (and the counts of `visits`) for `config` on a
+    /// tube of `rings` rings.
     pub fn read(
         table: &Path,
         visits: Option<&Path>,
         config: &Config,
-        space: StateSpace,
         rings: u32,
     ) -> Result<WarmStart, WarmError> {
+        let space = config.validate(rings)?;
         let path = table.to_path_buf();
         let file = TableFile::read(table).map_err(WarmError::Read)?;
         if file.state != config.state {

@@ -175,8 +175,7 @@ pub fn pil(args: PilArgs) -> Result<()> {
         (None, _) => None,
         (Some(_), Mode::Greedy) => bail!("--init-table: a warm start of a learning run (--mode learn)"),
         (Some(table), Mode::Learn) => {
-            let space = config.validate(scene.rings)?;
-            Some(WarmStart::read(table, args.init_visits.as_deref(), &config, space, scene.rings)?)
+            Some(WarmStart::read(table, args.init_visits.as_deref(), &config, scene.rings)?)
         }
     };
     let start = Oesophagus::new(&scene)?;

@@ -9,7 +9,6 @@ use hil::sil::choice::Choice;
 use hil::sil::policy::POLICY_SYNTAX;
 use hil::simulate::Watch;
 use hil::FixedPolicy;
-use plant::lammps::LammpsPlant;
 use plant::Oesophagus;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -77,14 +76,6 @@ pub struct PlantArgs {
     /// ring, bolus and contraction groups; default: the scene's own export and its coupling.
     #[arg(long, value_name = "FILE.toml")]
     pub coupling: Option<PathBuf>,
-}
-
-impl PlantArgs {
-    /// The LAMMPS plant of `start` (its export, in a scratch folder of this process), or of the
-    /// coupling file; the folder to remove afterwards.
-    pub fn open_lammps(&self, start: &Oesophagus) -> Result<(LammpsPlant, PathBuf)> {
-        Ok(hil::lammps::open_plant(start, self.coupling.as_deref())?)
-    }
 }
 
 #[derive(Args)]

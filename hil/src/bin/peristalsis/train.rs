@@ -100,12 +100,12 @@ pub fn train(args: TrainArgs) -> Result<()> {
     let family = crate::scene::family(args.scene.scene.as_deref(), &args.scene.set, args.fixed_start)?;
     let config = args.learner.config()?;
     let scene = family.base().clone();
-    let space = config.validate(scene.rings).map_err(|e| match &args.learner.config_file {
+    config.validate(scene.rings).map_err(|e| match &args.learner.config_file {
         Some(path) => anyhow::anyhow!("--config-file {}: {e}", path.display()),
         None => e.into(),
     })?;
     let warm = match &args.init_table {
-        Some(path) => Some(WarmStart::read(path, args.init_visits.as_deref(), &config, space, scene.rings)?),
+        Some(path) => Some(WarmStart::read(path, args.init_visits.as_deref(), &config, scene.rings)?),
         None => None,
     };
     if args.write_visits && !config.controller.is_central() {
@@ -163,11 +163,8 @@ pub fn train(args: TrainArgs) -> Result<()> {
                     init,
                     progress,
                     |start| {
-                        let (plant, dir) = args.plant.open_lammps(&start).map_err(|e| {
-                            hil::learn::TrainError::Lammps(plant::lammps::LammpsError::Invalid(format!(
-                                "{e:#}"
-                            )))
-                        })?;
+                        let (plant, dir) = hil::lammps::open_plant(&start, args.plant.coupling.as_deref())
+                            .map_err(Box::new)?;
                         let _ = std::fs::remove_dir_all(&dir);
                         Ok(plant)
                     },
