@@ -7,6 +7,7 @@
 //! usage: cargo run --release -p hil --example failures -- FAMILY.toml both|silent NAME=DIR...
 //! Each DIR holds `seed-*/q_table.json`. The episodes are the robustness study's (test seed,
 //! 64 episodes, drawn with the sensor each table's state reads); nothing is chosen on them.
+//! `--validation` first: the validation seed's episodes instead, for screening.
 //!
 //! usage: ... failures -- trace TABLE.json Z0 SILENT_RING: one greedy episode of the table from
 //! `bolus_z0 = Z0` with that ring's neuron silent (the table's own scene otherwise), step by
@@ -59,7 +60,11 @@ fn main() -> Result<()> {
     if args.first().map(String::as_str) == Some("trace") {
         return trace(&args[1..]);
     }
-    let usage = "usage: failures FAMILY.toml both|silent NAME=DIR...";
+    let usage = "usage: failures [--validation] FAMILY.toml both|silent NAME=DIR...";
+    let (seed, args) = match args.split_first() {
+        Some((flag, rest)) if flag == "--validation" => (eval::VALIDATION_SEED, rest),
+        _ => (eval::TEST_SEED, &args[..]),
+    };
     let family = Family::from_file(Path::new(args.first().context(usage)?))?;
     let family = match args.get(1).map(String::as_str) {
         Some("both") => family,
@@ -81,7 +86,7 @@ fn main() -> Result<()> {
         for path in &seeds {
             let file = TableFile::read(path)?;
             let tables = file.load_tables(family.base().rings)?;
-            let set = file.config.episode_set(&family, eval::TEST_SEED, 64)?;
+            let set = file.config.episode_set(&family, seed, 64)?;
             for (i, (start, human)) in set.starts.iter().zip(&set.human_dz).enumerate() {
                 let scene = start.scene();
                 let rings = i64::from(scene.rings);

@@ -2,7 +2,7 @@
 //! tables scored on held-out test sets of a faulty family, one set per
 //! fault kind, against the human window on the same episodes.
 //!
-//! usage: cargo run --release -p hil --example robustness -- FAMILY.toml NAME=DIR...
+//! usage: cargo run --release -p hil --example robustness -- [--validation] FAMILY.toml NAME=DIR...
 //! FAMILY.toml draws faults per episode (plant/scenes/faulty.toml: one silent
 //! neuron and one ring at half force). The test sets are drawn from the test
 //! seed (64 episodes each, the sensor each table's state reads), from the
@@ -12,7 +12,9 @@
 //! holds `seed-*/q_table.json` (a `train --seeds N` output). Per name and
 //! set: the IQM over seeds of the test ratio with its 95% bootstrap interval,
 //! how many seeds propel from every test start, the propelled share's range
-//! and the worst episode; the human window's share beside it.
+//! and the worst episode; the human window's share beside it. `--validation`
+//! draws the sets from the validation seed instead, for screening settings
+//! before the test sets are scored.
 
 use anyhow::{Context, Result};
 use hil::learn::{eval, stats};
@@ -40,8 +42,15 @@ fn sensed_as_trained(family: &Family, file: &TableFile) -> Result<Family> {
 }
 
 fn main() -> Result<()> {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let usage = "usage: robustness FAMILY.toml NAME=DIR...";
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let usage = "usage: robustness [--validation] FAMILY.toml NAME=DIR...";
+    let seed = match args.first().map(String::as_str) {
+        Some("--validation") => {
+            args.remove(0);
+            eval::VALIDATION_SEED
+        }
+        _ => eval::TEST_SEED,
+    };
     let family = Family::from_file(Path::new(args.first().context(usage)?))?;
     let draws = family.fault_draws().to_vec();
     let only = |keep: fn(&FaultDraw) -> bool| -> Result<Family> {
@@ -63,8 +72,7 @@ fn main() -> Result<()> {
                 (vec![], vec![], 0, f64::INFINITY, 0.0);
             for file in &files {
                 let tables = file.load_tables(set_family.base().rings)?;
-                let set =
-                    file.config.episode_set(&sensed_as_trained(set_family, file)?, eval::TEST_SEED, 64)?;
+                let set = file.config.episode_set(&sensed_as_trained(set_family, file)?, seed, 64)?;
                 let score = set.score_of(&tables)?;
                 ratios.push(score.ratio);
                 shares.push(score.propelled_share);
