@@ -26,7 +26,7 @@ fn trace(args: &[String]) -> Result<()> {
     let z0: f64 = args.get(1).context(usage)?.parse()?;
     let silent: u32 = args.get(2).context(usage)?.parse()?;
     let provenance = file.provenance.as_ref().context("a table with its provenance")?;
-    let fault = plant::Fault { ring: silent, neuron: Some(Neuron::Silent), muscle: None };
+    let fault = plant::Fault { ring: silent, neuron: Some(Neuron::Silent), muscle: None, k_s: None };
     let scene = plant::Scene { bolus_z0: z0, faults: vec![fault], ..provenance.scene.clone() };
     let Tables::Central(central) = file.load_tables(scene.rings)? else { anyhow::bail!("a central table") };
     let names = hil::table::state_names(central.space);

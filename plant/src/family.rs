@@ -3,7 +3,7 @@
 //! (random starts, a range of tissues) instead of one fixed scene.
 
 use crate::scene::{
-    self, FamilyError, FaultDraw, Scene, SceneError, UnsafeStep, FAMILY_KEYS, FAMILY_TABLE, FAULTS_KEY,
+    self, FamilyError, Fault, FaultDraw, Scene, SceneError, UnsafeStep, FAMILY_KEYS, FAMILY_TABLE, FAULTS_KEY,
 };
 use controller::rand_core::RngCore;
 use std::path::Path;
@@ -50,6 +50,10 @@ pub struct KeyRange {
 /// neuron = "silent" }, { ring = [0, 19], muscle = 0.5 }]` in `[family]`
 /// adds to each draw's `faults` one fault of each entry's kind on a ring
 /// uniform over its range (one `u64` an entry, in order, after the boluses').
+/// With `k_s` draws (`{ ring = [0, 19], k_s = 3.0 }`, a stiff segment
+/// anywhere) the step check of every corner is made with the draws at the
+/// stiffest ring they can make (every stiffening draw that may meet a ring
+/// on it, times its fixed `k_s` faults) and again at the softest.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Family {
     base: Scene,
@@ -134,7 +138,39 @@ impl Family {
             FaultDraw::check_apart(&draws, &self.base.faults, index).map_err(refuse)?;
         }
         self.faults = draws;
+        if self.faults.iter().any(|d| d.k_s.is_some()) {
+            // The draws change the tethers: every corner again, at the stiffest and softest draw.
+            self.check_corners()?;
+        }
         Ok(self)
+    }
+
+    /// The draws' `k_s` faults placed where they make one ring the stiffest
+    /// (`stiff`) or the softest the family can draw: on the ring whose
+    /// fixed `k_s` faults and the draws that may fall on it and stiffen it
+    /// (soften it) multiply to the extreme; the ring, and those draws there.
+    fn extreme_stiffness(&self, stiff: bool) -> (u32, Vec<Fault>) {
+        let counts = |f: f64| if stiff { f > 1.0 } else { f < 1.0 };
+        let on = |ring: u32| {
+            let draws: Vec<Fault> = self
+                .faults
+                .iter()
+                .filter(|d| d.k_s.is_some_and(counts) && (d.ring[0]..=d.ring[1]).contains(&ring))
+                .map(|d| d.at(ring))
+                .collect();
+            let fixed = self.base.faults.iter().filter(|f| f.ring == ring).filter_map(|f| f.k_s);
+            let factor = fixed.chain(draws.iter().filter_map(|d| d.k_s)).product::<f64>();
+            (factor, ring, draws)
+        };
+        let extreme = (0..self.base.rings).map(on).reduce(|best, this| {
+            let better = if stiff { this.0 > best.0 } else { this.0 < best.0 };
+            if better {
+                this
+            } else {
+                best
+            }
+        });
+        extreme.map_or((0, Vec::new()), |(_, ring, draws)| (ring, draws))
     }
 
     /// This family with `set` ("key=value", as `--set`) applied to its base:
@@ -227,6 +263,17 @@ impl Family {
                 });
             }
         }
+        // The step check of each corner, and with `k_s` draws of each at the
+        // stiffest and at the softest ring the draws can make.
+        let mut draws = vec![(String::new(), Vec::new())];
+        if self.faults.iter().any(|d| d.k_s.is_some()) {
+            draws.clear();
+            for (stiff, name) in [(true, "stiffest"), (false, "softest")] {
+                let (ring, faults) = self.extreme_stiffness(stiff);
+                let drawn = format!(" (the `faults` k_s draws at their {name}, all on ring {ring})");
+                draws.push((drawn, faults));
+            }
+        }
         let n = self.ranges.len().min(MAX_RANGES);
         for corner in 0u32..(1 << n) {
             let mut scene = self.base.clone();
@@ -260,16 +307,20 @@ impl Family {
                 return Err(SceneError::Family { key, reason });
             }
             if check.unsafe_step == UnsafeStep::Refuse {
-                let estimate = crate::stability::StepEstimate::of(&check);
-                if estimate.substeps_needed(check.dt) > u64::from(check.substeps) {
-                    return Err(SceneError::Family {
-                        key: "family".to_string(),
-                        reason: FamilyError::UnsafeCorner {
-                            at: at(),
-                            step: check.physics_dt(),
-                            safe: estimate.safe_step,
-                        },
-                    });
+                for (drawn, faults) in &draws {
+                    let mut check = check.clone();
+                    check.faults.extend(faults.iter().cloned());
+                    let estimate = crate::stability::StepEstimate::of(&check);
+                    if estimate.substeps_needed(check.dt) > u64::from(check.substeps) {
+                        return Err(SceneError::Family {
+                            key: "family".to_string(),
+                            reason: FamilyError::UnsafeCorner {
+                                at: format!("{}{drawn}", at()),
+                                step: check.physics_dt(),
+                                safe: estimate.safe_step,
+                            },
+                        });
+                    }
                 }
             }
         }

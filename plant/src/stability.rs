@@ -106,10 +106,45 @@ pub struct StepEstimate {
     pub limit: Limit,
 }
 
+/// With `k_s` faults that make a ring stiffer than the scene's `k_s`: the
+/// stiffest ring (the first of equals).
+pub fn stiffest_ring(scene: &Scene) -> Option<u32> {
+    let per_ring = crate::scene::tether_stiffness(scene)?;
+    let (ring, k) =
+        per_ring.iter().enumerate().fold(
+            (0, f64::NEG_INFINITY),
+            |best, (i, &k)| {
+                if k > best.1 {
+                    (i, k)
+                } else {
+                    best
+                }
+            },
+        );
+    (k > scene.k_s).then_some(ring as u32)
+}
+
 impl StepEstimate {
     /// The estimate for `scene` (assumed valid): the shorthand's one bolus,
-    /// or the most restrictive of the `[[bolus]]` tables' (module doc).
+    /// or the most restrictive of the `[[bolus]]` tables' (module doc); with
+    /// `k_s` faults, the more restrictive of the stiffest and the softest
+    /// ring's k_s (module doc).
     pub fn of(scene: &Scene) -> StepEstimate {
+        if !scene.faults.iter().any(|f| f.k_s.is_some()) {
+            return Self::of_tube(scene);
+        }
+        let (softest, stiffest) = crate::scene::stiffness_range(scene);
+        let at = |k_s: f64| Self::of_tube(&Scene { k_s, faults: Vec::new(), ..scene.clone() });
+        let (stiff, soft) = (at(stiffest), at(softest));
+        if soft.safe_step < stiff.safe_step {
+            soft
+        } else {
+            stiff
+        }
+    }
+
+    /// The estimate for `scene` with one k_s on every ring.
+    fn of_tube(scene: &Scene) -> StepEstimate {
         if scene.bolus.is_empty() {
             return Self::of_one(scene);
         }

@@ -57,12 +57,38 @@ impl Oesophagus {
             let vb = bead.body.v + bead.body.f * self.pending_kick(bead.mass);
             kinetic += 0.5 * bead.mass * vb.norm_squared();
         }
-        let (mut springs, mut contact) = (0.5 * self.scene.k_s * springs, self.contact_energy());
+        let springs = match self.stiffness.as_deref() {
+            None => 0.5 * self.scene.k_s * springs,
+            Some(per_ring) => 0.5 * self.stiff_tether_energy(per_ring),
+        };
+        let (mut springs, mut contact) = (springs, self.contact_energy());
         if self.bodies.interact() {
             let (beads, bonds) = self.bodies.energy(self.scene.length);
             contact += beads;
             springs += bonds;
         }
         Energy { kinetic, springs, contact }
+    }
+}
+
+impl Oesophagus {
+    /// Twice the tethers' energy when the rings' stiffnesses differ (`k_s`
+    /// faults): each ring's k times its particles' squared offsets.
+    #[inline(never)]
+    fn stiff_tether_energy(&self, per_ring: &[f64]) -> f64 {
+        let n = (self.scene.particles_per_ring as usize).max(1);
+        let mut sum = 0.0;
+        for (ring, &k) in per_ring.iter().enumerate() {
+            let mut ring_sum = 0.0;
+            per_axis(|axis| {
+                let (x, a) = (&self.x[axis], &self.anchor[axis]);
+                for i in ring * n..((ring + 1) * n).min(x.len()) {
+                    let u = x[i] - a[i];
+                    ring_sum += u * u;
+                }
+            });
+            sum += k * ring_sum;
+        }
+        sum
     }
 }

@@ -16,7 +16,7 @@ pub enum PlantError {
          (stability limit {:.4e} x safety {SAFETY}; omega_tether = sqrt(k_s/m) = {:.4e}, \
          Hertz stiffness {:.4e} at the largest overlap {:.4e}, bolus omega {:.4e}; \
          contact duration {:.4e} / {STEPS_PER_CONTACT}); set `substeps` to at least {needed}, \
-         or `unsafe_step = \"substep\"` to have it chosen (or \"allow\" to run it anyway)",
+         or `unsafe_step = \"substep\"` to have it chosen (or \"allow\" to run it anyway){}",
         .estimate.safe_step,
         .estimate.limit,
         .estimate.critical_step,
@@ -24,7 +24,11 @@ pub enum PlantError {
         .estimate.contact_stiffness,
         .estimate.max_overlap,
         .estimate.omega_bolus,
-        .estimate.contact_duration
+        .estimate.contact_duration,
+        .stiffest.map_or_else(String::new, |ring| format!(
+            "; omega_tether is the stiffest ring's, ring {ring} (the scene's k_s times its `faults` k_s factors): \
+             a `k_s` fault that stiff needs the finer step, or a smaller factor"
+        ))
     )]
     UnsafeStep {
         /// The physics step the scene asked for.
@@ -33,6 +37,9 @@ pub enum PlantError {
         estimate: StepEstimate,
         /// The fewest substeps that make the step safe.
         needed: u64,
+        /// With `k_s` faults that stiffen a ring, the stiffest ring (the
+        /// estimate's tether frequency is its); `None` on a tube without.
+        stiffest: Option<u32>,
     },
     /// `unsafe_step = "substep"`, but the safe step needs more substeps than it may choose.
     #[error(

@@ -1,8 +1,11 @@
 //! The scene's `faults` as the step applies them, compiled at each
 //! episode's start (a family may draw them per episode). A healthy tube
-//! has none of it: no pinned readings, no per-ring muscle shares, and the
-//! sensing and contraction run as without faults.
+//! has none of it: no pinned readings, no per-ring muscle shares or tether
+//! stiffnesses, and the sensing, contraction and tethers run as without
+//! faults.
 
+#[cfg(test)]
+use crate::scene::{stiffness_range, tether_stiffness};
 use crate::scene::{Neuron, Scene};
 
 /// The rings whose neuron is faulty. A fault pins the neuron's reading
@@ -79,6 +82,7 @@ pub(crate) fn muscle_shares(scene: &Scene) -> Option<Vec<f64>> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::state::Axis;
     use super::*;
 
     #[test]
@@ -100,5 +104,104 @@ mod tests {
         assert!(shares.iter().enumerate().all(|(k, &s)| k == 2 || s == 1.0));
         assert!(muscle_shares(&Scene::default()).is_none());
         assert!(NeuronFaults::of(&Scene::default()).is_empty());
+    }
+
+    /// The plant of `overrides` (no contact, no contraction, one substep)
+    /// with every particle offset from its tether point by the same `d`,
+    /// at rest, after one step: its force columns hold the tether forces at
+    /// that offset (Verlet), and the step measured the offsets.
+    fn offset_by(overrides: &[&str], d: [f64; 3]) -> super::super::Oesophagus {
+        let scene = Scene::default()
+            .with_overrides(&[&["k_n=0", "f_c=0", "substeps=1"][..], overrides].concat())
+            .unwrap();
+        let mut plant = super::super::Oesophagus::new(&scene).unwrap();
+        for (c, axis) in [Axis::X, Axis::Y, Axis::Z].into_iter().enumerate() {
+            let (x, a) = (&mut plant.x[axis], &plant.anchor[axis]);
+            for (x, a) in x.iter_mut().zip(a) {
+                *x = a + d[c];
+            }
+            plant.v[axis].fill(0.0);
+            plant.f[axis].fill(0.0);
+        }
+        plant.kick_pending = false;
+        plant.awake = super::super::RingSet::all(scene.rings);
+        super::super::integrator::advance(&mut plant);
+        plant
+    }
+
+    /// A `k_s = 3` fault on ring 12: its particles' tether forces are three
+    /// times the healthy tube's at the same offset, every other ring's are
+    /// the healthy ones bit for bit; the offsets measured for sensing are
+    /// the same on every ring (the force is stiffer, the offset is not); the
+    /// tether energy counts ring 12 three times. The exact-tether split's
+    /// total force too.
+    #[test]
+    fn a_stiff_ring_pulls_with_its_factor_and_the_others_are_unchanged() {
+        let d = [0.01, -0.02, 0.03];
+        let stiff = ["faults=[{ ring = 12, k_s = 3.0 }]"];
+        let (healthy, faulty) = (offset_by(&[], d), offset_by(&stiff, d));
+        let n = healthy.scene.particles_per_ring as usize;
+        for i in 0..healthy.f.len() {
+            let (h, f) = (healthy.f.get(i), faulty.f.get(i));
+            if i / n == 12 {
+                assert!((f - 3.0 * h).norm() <= 1e-13 * h.norm(), "particle {i}: {f:?} vs 3 x {h:?}");
+                assert!(h.norm() > 1.0, "a real force: {h:?}");
+            } else {
+                assert_eq!(f.map(f64::to_bits), h.map(f64::to_bits), "particle {i}");
+            }
+        }
+        let (ho, fo) = (&healthy.ring_offset_sq, &faulty.ring_offset_sq);
+        let d_sq = d.iter().map(|c| c * c).sum::<f64>();
+        for (k, (&h, &f)) in ho.iter().zip(fo).enumerate() {
+            assert!((f - d_sq).abs() <= 1e-9 * d_sq && (h - d_sq).abs() <= 1e-9 * d_sq, "ring {k}: {f} {h}");
+        }
+        assert!((faulty.max_axial_offset - healthy.max_axial_offset).abs() <= 1e-12);
+        let (he, fe) = (healthy.energy().springs, faulty.energy().springs);
+        let expected = he * (19.0 + 3.0) / 20.0;
+        assert!((fe - expected).abs() <= 1e-12 * expected, "{fe} vs {expected}");
+        // The split: the tether is the rotation's, and the total force its ring's k_s.
+        let exact = |o: &[&str]| {
+            let scene =
+                Scene::default().with_overrides(&[&["integrator=tether_exact"][..], o].concat()).unwrap();
+            super::super::Oesophagus::new(&scene).unwrap()
+        };
+        let mut plant = exact(&stiff);
+        let offset = nalgebra::Vector3::from(d);
+        for i in [0, 12 * n + 5] {
+            let a = plant.anchor.get(i);
+            for (c, axis) in [Axis::X, Axis::Y, Axis::Z].into_iter().enumerate() {
+                plant.x[axis][i] = a[c] + d[c];
+                plant.f[axis][i] = 0.0;
+            }
+            let k = if i / n == 12 { 300.0 } else { 100.0 };
+            assert!((plant.total_force(i) + offset * k).norm() <= 1e-12, "particle {i}");
+        }
+        // Its flows: ring 12's is the stiffer tether's.
+        if let super::super::forces::Tethers::Exact { per_ring: Some(flows), rotation, .. } = &plant.tethers {
+            assert_eq!(flows[0].cos.to_bits(), rotation.cos.to_bits());
+            let h = plant.scene.physics_dt();
+            assert_eq!(flows[12].cos.to_bits(), (300.0f64.sqrt() * h).cos().to_bits());
+        } else {
+            panic!("exact tethers with per-ring flows");
+        }
+        assert!(matches!(exact(&[]).tethers, super::super::forces::Tethers::Exact { per_ring: None, .. }));
+        assert!(healthy.stiffness.is_none() && faulty.stiffness.is_some());
+    }
+
+    #[test]
+    fn stiffness_factors_multiply_per_ring() {
+        let scene = Scene::default()
+            .with_override(
+                "faults=[{ ring = 12, k_s = 3.0 }, { ring = 12, k_s = 2.0 }, { ring = 4, k_s = 0.5 }]",
+            )
+            .unwrap();
+        let k = tether_stiffness(&scene).unwrap();
+        assert_eq!((k[12], k[4], k[0]), (600.0, 50.0, 100.0));
+        assert_eq!(stiffness_range(&scene), (50.0, 600.0));
+        assert!(tether_stiffness(&Scene::default()).is_none());
+        assert_eq!(stiffness_range(&Scene::default()), (100.0, 100.0));
+        // Muscle and neuron faults leave the tethers alone.
+        let muscle = Scene::default().with_override("faults=[{ ring = 2, muscle = 0.5 }]").unwrap();
+        assert!(tether_stiffness(&muscle).is_none());
     }
 }

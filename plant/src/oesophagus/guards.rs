@@ -45,7 +45,9 @@ impl Guards {
         Guards {
             offset_trigger_sq: scene.radius * scene.radius,
             bolus_radial_limit_sq: (scene.radius + 0.5 * smallest).powi(2),
-            runaway: 2.0 * (scene.radius + largest) + 4.0 * scene.f_c / n / scene.k_s,
+            // The softest ring (`k_s` faults) gives the contraction the farthest reach.
+            runaway: 2.0 * (scene.radius + largest)
+                + 4.0 * scene.f_c / n / crate::scene::stiffness_range(scene).0,
             energy_bound: f64::INFINITY,
             bolus_speed_sq_limit: f64::INFINITY,
             fault: None,
@@ -55,7 +57,9 @@ impl Guards {
     /// The energy bound from the start's energy `e0` for `count` particles.
     pub fn bound_energy(&mut self, scene: &Scene, e0: f64, count: usize) {
         let n = f64::from(scene.particles_per_ring);
-        let per_particle = 0.5 * scene.k_s * scene.radius * scene.radius + scene.f_c / n * scene.radius;
+        // The stiffest ring's tether (`k_s` faults) bounds every particle's.
+        let k_s = crate::scene::stiffness_range(scene).1;
+        let per_particle = 0.5 * k_s * scene.radius * scene.radius + scene.f_c / n * scene.radius;
         self.energy_bound = ENERGY_MARGIN * (e0 + count as f64 * per_particle);
         let lightest = scene.boluses().iter().map(|b| b.bead_mass()).fold(f64::INFINITY, f64::min);
         self.bolus_speed_sq_limit = 2.0 * self.energy_bound / lightest;

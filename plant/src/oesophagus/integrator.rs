@@ -190,11 +190,12 @@ impl Oesophagus {
         let n = self.scene.particles_per_ring as usize;
         let (x, v, f, a, sq) = (&mut self.x, &mut self.v, &mut self.f, &self.anchor, &mut self.offset_sq);
         // The awake rings only (rest.rs), one pass a run of them; one call a
-        // variant, each with its own loop (no branch inside it).
+        // variant, each with its own loop (no branch inside it). With `k_s`
+        // faults, one pass a piece of the run whose rings have one stiffness.
         for run in self.awake.runs() {
-            let p = run.start as usize * n..run.end as usize * n;
             macro_rules! pass {
-                ($pending:literal) => {
+                ($pending:literal, $p:expr, $k_s:expr) => {{
+                    let (p, k_s) = ($p, $k_s);
                     kick_drift_tether::<$pending>(
                         &mut x.x[p.clone()],
                         &mut x.y[p.clone()],
@@ -213,12 +214,26 @@ impl Oesophagus {
                         h,
                         k_s,
                     )
-                };
+                }};
             }
-            if self.kick_pending {
-                pass!(true);
-            } else {
-                pass!(false);
+            match self.stiffness.as_deref() {
+                None => {
+                    let p = run.start as usize * n..run.end as usize * n;
+                    if self.kick_pending {
+                        pass!(true, p, k_s);
+                    } else {
+                        pass!(false, p, k_s);
+                    }
+                }
+                Some(per_ring) => {
+                    for (p, k_s) in super::same_stiffness(per_ring, run, n) {
+                        if self.kick_pending {
+                            pass!(true, p, k_s);
+                        } else {
+                            pass!(false, p, k_s);
+                        }
+                    }
+                }
             }
         }
         self.finish_step(h)
@@ -232,7 +247,7 @@ impl Oesophagus {
     fn split(&mut self, h: f64, rotation: &Rotation) -> bool {
         let c = 0.5 * h / self.scene.particle_mass;
         let (x, v, f, a, sq) = (&mut self.x, &mut self.v, &mut self.f, &self.anchor, &mut self.offset_sq);
-        if let Tethers::Exact { disp: d, .. } = &mut self.tethers {
+        if let Tethers::Exact { disp: d, per_ring, .. } = &mut self.tethers {
             macro_rules! pass {
                 ($pending:literal) => {
                     kick_rotate::<$pending>(
@@ -240,11 +255,50 @@ impl Oesophagus {
                         &mut f.z, &a.x, &a.y, &a.z, &mut d.x, &mut d.y, &mut d.z, sq, c, rotation,
                     )
                 };
+                // With `k_s` faults: the pieces of rings of one stiffness, each with its ring's flow.
+                ($pending:literal, $p:expr, $rotation:expr) => {{
+                    let p = $p;
+                    kick_rotate::<$pending>(
+                        &mut x.x[p.clone()],
+                        &mut x.y[p.clone()],
+                        &mut x.z[p.clone()],
+                        &mut v.x[p.clone()],
+                        &mut v.y[p.clone()],
+                        &mut v.z[p.clone()],
+                        &mut f.x[p.clone()],
+                        &mut f.y[p.clone()],
+                        &mut f.z[p.clone()],
+                        &a.x[p.clone()],
+                        &a.y[p.clone()],
+                        &a.z[p.clone()],
+                        &mut d.x[p.clone()],
+                        &mut d.y[p.clone()],
+                        &mut d.z[p.clone()],
+                        &mut sq[p.clone()],
+                        c,
+                        $rotation,
+                    )
+                }};
             }
-            if self.kick_pending {
-                pass!(true);
-            } else {
-                pass!(false);
+            match (per_ring.as_deref(), self.stiffness.as_deref()) {
+                (Some(flows), Some(stiffness)) => {
+                    let n = self.scene.particles_per_ring as usize;
+                    for (p, _) in super::same_stiffness(stiffness, 0..self.scene.rings, n) {
+                        let Some(flow) = flows.get(p.start / n.max(1)) else { continue };
+                        if self.kick_pending {
+                            pass!(true, p, flow);
+                        } else {
+                            pass!(false, p, flow);
+                        }
+                    }
+                }
+                _ => {
+                    if self.kick_pending {
+                        pass!(true);
+                    } else {
+                        pass!(false);
+                    }
+                }
             }
         }
         self.finish_step(h)

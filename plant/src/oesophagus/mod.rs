@@ -108,6 +108,10 @@ pub struct Oesophagus {
     neurons: NeuronFaults,
     /// Per ring, its muscle's share of `f_c`; `None` when every muscle is healthy.
     muscle: Option<Vec<f64>>,
+    /// Per ring, its tether stiffness (the scene's `k_s` times the ring's
+    /// `k_s` faults); `None` when no ring has one, and every tether pulls
+    /// with the scene's `k_s` as on a healthy tube.
+    stiffness: Option<Vec<f64>>,
 }
 
 impl Oesophagus {
@@ -135,7 +139,7 @@ impl Oesophagus {
         let anchor = tether_points(&scene);
         let count = anchor.len();
         // The tethers at rest; the start puts them where the relaxed tube is.
-        let (tethers, f) = Tethers::start(&scene, &anchor, &anchor);
+        let (tethers, f) = Tethers::start(&scene, None, &anchor, &anchor);
         let mut plant = Oesophagus {
             anchor,
             x: Columns::zeros(count),
@@ -157,6 +161,7 @@ impl Oesophagus {
             open_loop,
             neurons: NeuronFaults::NONE,
             muscle: None,
+            stiffness: None,
             scene,
         };
         plant.start_episode()?;
@@ -168,7 +173,12 @@ impl Oesophagus {
         let estimate = StepEstimate::of(scene);
         let needed = estimate.substeps_needed(scene.dt);
         let safe = needed <= u64::from(scene.substeps);
-        let refuse = || PlantError::UnsafeStep { step: scene.physics_dt(), estimate, needed };
+        let refuse = || PlantError::UnsafeStep {
+            step: scene.physics_dt(),
+            estimate,
+            needed,
+            stiffest: crate::stability::stiffest_ring(scene),
+        };
         let substeps = match scene.unsafe_step {
             UnsafeStep::Refuse if !safe => return Err(refuse()),
             UnsafeStep::Substep if !safe => {
@@ -381,6 +391,25 @@ impl Oesophagus {
         let bolus = self.bodies.beads.iter().map(|b| b.body.f.norm()).fold(0.0, f64::max);
         (membrane, bolus)
     }
+}
+
+/// Consecutive rings of `run` (ring indices) whose tethers have the same
+/// stiffness in `per_ring`: each piece's particle range (`n` a ring) and
+/// its stiffness. The kernels run once a piece, as over a healthy run.
+fn same_stiffness(
+    per_ring: &[f64],
+    run: std::ops::Range<u32>,
+    n: usize,
+) -> impl Iterator<Item = (std::ops::Range<usize>, f64)> + '_ {
+    let (mut ring, end) = (run.start as usize, (run.end as usize).min(per_ring.len()));
+    std::iter::from_fn(move || {
+        let k = *per_ring.get(ring).filter(|_| ring < end)?;
+        let first = ring;
+        while ring < end && per_ring[ring].to_bits() == k.to_bits() {
+            ring += 1;
+        }
+        Some((first * n..ring * n, k))
+    })
 }
 
 /// The tether points of `scene`'s rings: ring k at z_k, particle j at angle

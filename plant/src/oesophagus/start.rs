@@ -55,10 +55,13 @@ impl Oesophagus {
     pub(super) fn start_episode(&mut self) -> Result<(), PlantError> {
         let mut bodies = self.bodies.clone();
         bodies.place(&self.scene.boluses());
-        self.relax_membrane(&bodies)?;
+        let stiffness = crate::scene::tether_stiffness(&self.scene);
+        self.relax_membrane(&bodies, stiffness.as_deref())?;
         self.neurons = super::NeuronFaults::of(&self.scene);
         self.muscle = super::faults::muscle_shares(&self.scene);
-        (self.tethers, self.f) = Tethers::start(&self.scene, &self.x, &self.anchor);
+        self.stiffness = stiffness;
+        (self.tethers, self.f) =
+            Tethers::start(&self.scene, self.stiffness.as_deref(), &self.x, &self.anchor);
         per_axis(|axis| self.v[axis].fill(0.0));
         self.bodies = bodies;
         self.actuator = ActuatorWord::RELAXED;
@@ -80,17 +83,26 @@ impl Oesophagus {
 
     /// Moves the membrane to its static balance with the beads of `bodies`
     /// held ([`Balance`] for one bead, [`rest_among`] for several; particle
-    /// by particle). The positions are written into the contact scratch
-    /// columns and swapped in once all are found, so a failure leaves the
-    /// membrane as it was.
-    fn relax_membrane(&mut self, bodies: &Bodies) -> Result<(), PlantError> {
-        let (length, k_s) = (self.scene.length, self.scene.k_s);
+    /// by particle), each particle against its ring's tether (`stiffness`
+    /// per ring, or the scene's `k_s` on every ring). The positions are
+    /// written into the contact scratch columns and swapped in once all are
+    /// found, so a failure leaves the membrane as it was.
+    fn relax_membrane(&mut self, bodies: &Bodies, stiffness: Option<&[f64]>) -> Result<(), PlantError> {
+        let (length, mut k_s) = (self.scene.length, self.scene.k_s);
+        let n = self.scene.particles_per_ring as usize;
         let held: Vec<_> = bodies.beads.iter().map(|b| (b.body.x, b.hertz)).collect();
         let mut balance = Balance::new(held[0].0, length, k_s, &held[0].1);
         let rest = &mut self.pair_force;
         let slots = rest.x.iter_mut().zip(rest.y.iter_mut()).zip(rest.z.iter_mut());
         let anchors = self.anchor.x.iter().zip(&self.anchor.y).zip(&self.anchor.z);
-        for (((x, y), z), ((&ax, &ay), &az)) in slots.zip(anchors) {
+        for (i, (((x, y), z), ((&ax, &ay), &az))) in slots.zip(anchors).enumerate() {
+            // A ring of another stiffness balances on its own tether (a new solver: its memo is k_s's).
+            if let Some(ring_k) = stiffness.and_then(|k| k.get(i / n.max(1))) {
+                if ring_k.to_bits() != k_s.to_bits() {
+                    k_s = *ring_k;
+                    balance = Balance::new(held[0].0, length, k_s, &held[0].1);
+                }
+            }
             let anchor = Vector3::new(ax, ay, az);
             let p = if held.len() == 1 {
                 balance.rest_position(anchor)
@@ -109,8 +121,20 @@ impl Oesophagus {
 /// the start reads (`bolus_z0`, `faults`) or the plant reads live each step
 /// (`steps`, `sensor_threshold`, `sensor`) equal, reals bit for bit (so
 /// -0.0 is not 0.0). The destructuring is exhaustive: a new key of
-/// [`Scene`] does not compile until it is sorted into one of the two.
+/// [`Scene`] does not compile until it is sorted into one of the two. Of
+/// the faults, the step check and the guards read the softest and the
+/// stiffest ring's tether stiffness: those must be equal too (a family
+/// drawing a `k_s` fault's ring keeps the set-up, the start places it).
 fn same_set_up(a: &Scene, b: &Scene) -> bool {
+    let stiffness = |s: &Scene| {
+        let (lo, hi) = crate::scene::stiffness_range(s);
+        (lo.to_bits(), hi.to_bits())
+    };
+    same_keys(a, b) && stiffness(a) == stiffness(b)
+}
+
+/// [`same_set_up`]'s keys.
+fn same_keys(a: &Scene, b: &Scene) -> bool {
     let Scene {
         rings,
         particles_per_ring,
@@ -252,10 +276,24 @@ mod tests {
             // A family's faults drawn per episode: the set-up stays, the start compiles them.
             &["faults=[{ ring = 9, neuron = \"silent\" }, { ring = 11, muscle = 0.5 }]", "bolus_z0=4.3"],
             &["faults=[{ ring = 3, neuron = \"stuck\" }]", "bolus_z0=4.3"],
+            // Stiff rings: a family drawing a k_s fault's ring keeps the set-up (the
+            // same stiffest ring's k_s); another factor changes it (the step check).
+            &["faults=[{ ring = 11, k_s = 3.0 }]", "bolus_z0=4.3"],
+            &["faults=[{ ring = 12, k_s = 3.0 }]", "bolus_z0=4.5"],
+            &["faults=[{ ring = 12, k_s = 1.5 }, { ring = 12, k_s = 2.0 }, { ring = 2, k_s = 0.5 }]"],
+            &["integrator=tether_exact", "faults=[{ ring = 10, k_s = 4.0 }]", "bolus_z0=4.1"],
+            &["integrator=tether_exact", "faults=[{ ring = 9, k_s = 4.0 }]", "bolus_z0=4.1"],
             &["bolus_z0=4.3"],
         ] {
             restarted_is_built(&mut plant, &scene(other), new);
         }
+        // The ring of a k_s fault moved: the set-up (the tether points' buffer) is kept.
+        let mut plant = new(&scene(&["faults=[{ ring = 11, k_s = 3.0 }]"]));
+        let first = plant.anchor.x.as_ptr();
+        plant.restart(&scene(&["faults=[{ ring = 14, k_s = 3.0 }]"])).unwrap();
+        assert_eq!(plant.anchor.x.as_ptr(), first, "a drawn ring keeps the set-up");
+        plant.restart(&scene(&["faults=[{ ring = 14, k_s = 5.0 }]"])).unwrap();
+        assert_ne!(plant.anchor.x.as_ptr(), first, "another stiffest k_s: built anew");
     }
 
     /// A plant of several boluses (a soft one among them) restarted for new

@@ -2,7 +2,8 @@
 //! (so `--set` takes it on one line), each one fault of one ring.
 //!
 //! ```toml
-//! faults = [{ ring = 7, neuron = "silent" }, { ring = 9, muscle = 0.5 }, { ring = 3, neuron = "stuck" }]
+//! faults = [{ ring = 7, neuron = "silent" }, { ring = 9, muscle = 0.5 }, { ring = 3, neuron = "stuck" },
+//!           { ring = 12, k_s = 3.0 }]
 //! ```
 //!
 //! A fault pins the neuron's reading before the sensing rule reads it: a
@@ -11,9 +12,15 @@
 //! `"max"` sensing it is the one that fires, masking the bolus; of two stuck
 //! neurons, the rule's ties decide as for any reading). A muscle at
 //! `muscle = s` contracts with `s f_c`; two muscle faults of one ring
-//! multiply. Validation refuses a fault on a ring beyond the tube, a table
-//! with no fault or two, and one neuron both silent and stuck.
+//! multiply. A segment at `k_s = s` is stiffer (s > 1, a fibrotic or
+//! sclerotic wall) or softer (s < 1) by that factor: its membrane
+//! particles' tethers pull with `s k_s`; two stiffness faults of one ring
+//! multiply, and the step check takes the stiffest ring (and the softest,
+//! whose contact overlaps are the deepest). Validation refuses a fault on
+//! a ring beyond the tube, a table with no fault or two, a factor outside
+//! [`STIFFNESS_FACTOR`], and one neuron both silent and stuck.
 
+use super::Scene;
 use serde::{Deserialize, Serialize};
 
 /// The name of the array in a scene file (and `--set faults=[...]`).
@@ -30,7 +37,7 @@ pub enum Neuron {
 }
 
 /// One fault, as the scene file gives it: the ring, and exactly one of
-/// `neuron` and `muscle`.
+/// `neuron`, `muscle` and `k_s`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Fault {
@@ -42,6 +49,10 @@ pub struct Fault {
     /// Its muscle's force as a share of `f_c` (0: paralysed, 1: healthy).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub muscle: Option<f64>,
+    /// Its membrane's tether stiffness as a factor of the scene's `k_s`
+    /// (1: healthy; within [`STIFFNESS_FACTOR`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k_s: Option<f64>,
 }
 
 /// One key of a fault table (for the README's key table).
@@ -56,18 +67,34 @@ pub struct FaultKey {
 /// The range of `muscle`: a share of `f_c`.
 pub const MUSCLE_SHARE: (f64, f64) = (0.0, 1.0);
 
+/// The range of a `k_s` fault's factor. Two decades either way: wall
+/// stiffness in oesophageal disease (fibrosis, scleroderma, achalasia)
+/// differs from the healthy wall's by up to about tenfold, so this leaves
+/// room around it. Stiffer than 100 the ring's tether frequency is ten
+/// times the healthy one and its period is far below a control step (the
+/// step check then asks for ten times the substeps); softer than 0.01 the
+/// contraction alone pushes a particle of the paper's tube f_c / (n 0.01
+/// k_s) = 0.83 tube radii inward, so the ring no longer holds its shape.
+pub const STIFFNESS_FACTOR: (f64, f64) = (0.01, 100.0);
+
 /// Every key of a fault table, in table order.
 pub const FAULT_KEYS: &[FaultKey] = &[
     FaultKey { name: "ring", allowed: "0 to rings - 1", help: "The ring at fault (required)." },
     FaultKey {
         name: "neuron",
         allowed: "`silent`, `stuck`",
-        help: "Its neuron never fires, or fires every step (one of neuron and muscle).",
+        help: "Its neuron never fires, or fires every step (one of neuron, muscle and k_s).",
     },
     FaultKey {
         name: "muscle",
         allowed: "0 to 1",
         help: "Its muscle's force as a share of f_c (muscle faults of one ring multiply).",
+    },
+    FaultKey {
+        name: "k_s",
+        allowed: "0.01 to 100",
+        help: "Its membrane's tether stiffness as a factor of k_s: a stiffer or softer segment \
+               (k_s faults of one ring multiply; the step check takes the stiffest ring).",
     },
 ];
 
@@ -78,7 +105,13 @@ pub enum FaultError {
     Ring { ring: u32, rings: u32 },
     #[error("key `muscle` = {0}: must be 0 to 1 (a share of f_c)")]
     Muscle(f64),
-    #[error("gives {0}: give exactly one of `neuron` and `muscle`")]
+    #[error(
+        "key `k_s` = {0}: must be {lo} to {hi} (a factor of the scene's k_s)",
+        lo = STIFFNESS_FACTOR.0,
+        hi = STIFFNESS_FACTOR.1
+    )]
+    Stiffness(f64),
+    #[error("gives {0}: give exactly one of `neuron`, `muscle` and `k_s`")]
     Kinds(&'static str),
     #[error("neuron silent here, stuck in entry {other}: a neuron is one or the other", other = .0 + 1)]
     SilentAndStuck(usize),
@@ -104,12 +137,14 @@ pub struct FaultDraw {
     pub neuron: Option<Neuron>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub muscle: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k_s: Option<f64>,
 }
 
 impl FaultDraw {
     /// This fault on ring `ring`.
     pub fn at(&self, ring: u32) -> Fault {
-        Fault { ring, neuron: self.neuron, muscle: self.muscle }
+        Fault { ring, neuron: self.neuron, muscle: self.muscle, k_s: self.k_s }
     }
 
     /// The entry on its own (its kind, its share, both ends on the tube).
@@ -149,31 +184,64 @@ impl FaultDraw {
 }
 
 impl Fault {
-    /// The kind of fault, for messages: `neuron "silent"`, `muscle 0.5`.
+    /// The kind of fault, for messages: `neuron "silent"`, `muscle 0.5`, `k_s 3`.
     pub fn kind(&self) -> String {
-        match (self.neuron, self.muscle) {
-            (Some(Neuron::Silent), _) => "neuron \"silent\"".into(),
-            (Some(Neuron::Stuck), _) => "neuron \"stuck\"".into(),
-            (None, Some(share)) => format!("muscle {share}"),
-            (None, None) => "nothing".into(),
+        match (self.neuron, self.muscle, self.k_s) {
+            (Some(Neuron::Silent), _, _) => "neuron \"silent\"".into(),
+            (Some(Neuron::Stuck), _, _) => "neuron \"stuck\"".into(),
+            (None, Some(share), _) => format!("muscle {share}"),
+            (None, None, Some(factor)) => format!("k_s {factor}"),
+            (None, None, None) => "nothing".into(),
         }
     }
 
     /// This entry on its own, on a tube of `rings` rings.
     pub(crate) fn check(&self, rings: u32) -> Result<(), FaultError> {
-        match (self.neuron, self.muscle) {
-            (None, None) => return Err(FaultError::Kinds("neither")),
-            (Some(_), Some(_)) => return Err(FaultError::Kinds("both")),
-            _ => {}
+        let kinds = usize::from(self.neuron.is_some())
+            + usize::from(self.muscle.is_some())
+            + usize::from(self.k_s.is_some());
+        match kinds {
+            0 => return Err(FaultError::Kinds("neither")),
+            1 => {}
+            2 => return Err(FaultError::Kinds("two")),
+            _ => return Err(FaultError::Kinds("all three")),
         }
         if self.ring >= rings {
             return Err(FaultError::Ring { ring: self.ring, rings });
         }
-        match self.muscle {
-            Some(share) if !(share.is_finite() && (MUSCLE_SHARE.0..=MUSCLE_SHARE.1).contains(&share)) => {
-                Err(FaultError::Muscle(share))
-            }
+        let within = |v: f64, (lo, hi): (f64, f64)| v.is_finite() && (lo..=hi).contains(&v);
+        match (self.muscle, self.k_s) {
+            (Some(share), _) if !within(share, MUSCLE_SHARE) => Err(FaultError::Muscle(share)),
+            (_, Some(factor)) if !within(factor, STIFFNESS_FACTOR) => Err(FaultError::Stiffness(factor)),
             _ => Ok(()),
         }
+    }
+}
+
+/// Per ring, its tether stiffness: the scene's `k_s` times the ring's
+/// `k_s` factors (faults of one ring multiply); `None` when no ring has a
+/// stiffness fault, so a healthy tube takes the one `k_s` of the scene.
+/// A factor of 1 still gives the vector: its rings are `k_s * 1.0 = k_s`
+/// exactly, so the results are the healthy tube's anyway.
+pub(crate) fn tether_stiffness(scene: &Scene) -> Option<Vec<f64>> {
+    let mut factors: Option<Vec<f64>> = None;
+    for fault in &scene.faults {
+        if let Some(factor) = fault.k_s {
+            let all = factors.get_or_insert_with(|| vec![1.0; scene.rings as usize]);
+            if let Some(ring) = all.get_mut(fault.ring as usize) {
+                *ring *= factor;
+            }
+        }
+    }
+    factors.map(|f| f.into_iter().map(|factor| scene.k_s * factor).collect())
+}
+
+/// The smallest and the largest tether stiffness of any ring of `scene`
+/// (both `k_s` on a healthy tube): what the step check, the guards and the
+/// equilibrium's bounds take.
+pub(crate) fn stiffness_range(scene: &Scene) -> (f64, f64) {
+    match tether_stiffness(scene) {
+        None => (scene.k_s, scene.k_s),
+        Some(k) => k.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &k| (lo.min(k), hi.max(k))),
     }
 }

@@ -23,17 +23,35 @@ pub(in crate::oesophagus) enum Tethers {
         disp: Columns,
         /// The exact tether flow over one physics step.
         rotation: Rotation,
+        /// With `k_s` faults, each ring's own flow; `None`: `rotation` on every ring.
+        per_ring: Option<Vec<Rotation>>,
     },
 }
 
 impl Tethers {
     /// The tether forces' home for `scene`, and the force columns at positions `x`
-    /// (before contact and contraction are added).
-    pub fn start(scene: &Scene, x: &Columns, anchor: &Columns) -> (Tethers, Columns) {
+    /// (before contact and contraction are added); `stiffness`, the rings'
+    /// tether stiffnesses when they differ (`k_s` faults), or `None`.
+    pub fn start(
+        scene: &Scene,
+        stiffness: Option<&[f64]>,
+        x: &Columns,
+        anchor: &Columns,
+    ) -> (Tethers, Columns) {
         let mut f = Columns::zeros(x.len());
+        let n = scene.particles_per_ring as usize;
         match scene.integrator {
             crate::Integrator::Verlet => {
-                per_axis(|a| tether(&mut f[a], &x[a], &anchor[a], scene.k_s));
+                match stiffness {
+                    None => per_axis(|a| tether(&mut f[a], &x[a], &anchor[a], scene.k_s)),
+                    Some(per_ring) => {
+                        for (p, k_s) in super::super::same_stiffness(per_ring, 0..scene.rings, n) {
+                            per_axis(|a| {
+                                tether(&mut f[a][p.clone()], &x[a][p.clone()], &anchor[a][p.clone()], k_s)
+                            });
+                        }
+                    }
+                }
                 (Tethers::InForces, f)
             }
             crate::Integrator::TetherExact => {
@@ -43,8 +61,9 @@ impl Tethers {
                         *d = x - a;
                     }
                 });
-                let rotation = Rotation::new(scene.k_s / scene.particle_mass, scene.physics_dt());
-                (Tethers::Exact { disp, rotation }, f)
+                let flow = |k_s: f64| Rotation::new(k_s / scene.particle_mass, scene.physics_dt());
+                let per_ring = stiffness.map(|k| k.iter().map(|&k_s| flow(k_s)).collect());
+                (Tethers::Exact { disp, rotation: flow(scene.k_s), per_ring }, f)
             }
         }
     }
@@ -84,6 +103,9 @@ impl Oesophagus {
     #[inline(always)]
     pub(in crate::oesophagus) fn measure_offsets(&mut self) -> f64 {
         let n = self.scene.particles_per_ring as usize;
+        if let (Tethers::InForces, Some(_)) = (&self.tethers, &self.stiffness) {
+            return self.measure_stiff_offsets();
+        }
         // Rounded up a little: these are bounds, never underestimates.
         let (axial, inverse_sq) = match &self.tethers {
             Tethers::InForces => (&self.f.z, (1.0 + 1e-12) / (self.scene.k_s * self.scene.k_s)),
@@ -108,6 +130,33 @@ impl Oesophagus {
         largest(&self.ring_offset_sq)
     }
 
+    /// [`Self::measure_offsets`] of Verlet's tether forces when the rings'
+    /// stiffnesses differ (`k_s` faults): each piece of rings of one
+    /// stiffness scaled by its own, as a healthy run is by the scene's.
+    #[inline(never)]
+    fn measure_stiff_offsets(&mut self) -> f64 {
+        let n = self.scene.particles_per_ring as usize;
+        let Some(per_ring) = self.stiffness.as_deref() else { return largest(&self.ring_offset_sq) };
+        let mut axial_bound = 0.0f64;
+        for run in self.awake.runs() {
+            for (particles, k_s) in super::super::same_stiffness(per_ring, run, n) {
+                let inverse_sq = (1.0 + 1e-12) / (k_s * k_s);
+                let rings = particles.start / n..particles.end / n;
+                let (Some(ring_offset_sq), Some(sq), Some(axial)) = (
+                    self.ring_offset_sq.get_mut(rings),
+                    self.offset_sq.get(particles.clone()),
+                    self.f.z.get(particles),
+                ) else {
+                    continue;
+                };
+                let piece = measure(ring_offset_sq, sq, axial, n, inverse_sq) * inverse_sq;
+                axial_bound = if piece > axial_bound { piece } else { axial_bound };
+            }
+        }
+        self.max_axial_offset = axial_bound.sqrt() * (1.0 + 1e-12);
+        largest(&self.ring_offset_sq)
+    }
+
     /// The particles' squared offsets in `offset_sq` as the membrane pass
     /// leaves them, from the columns alone (at the start, before any pass).
     pub(in crate::oesophagus) fn square_offsets(&mut self) {
@@ -125,7 +174,12 @@ impl Oesophagus {
     pub(in crate::oesophagus) fn total_force(&self, i: usize) -> Vector3<f64> {
         match self.tethers {
             Tethers::InForces => self.f.get(i),
-            Tethers::Exact { .. } => self.f.get(i) + (self.anchor.get(i) - self.x.get(i)) * self.scene.k_s,
+            Tethers::Exact { .. } => {
+                let n = (self.scene.particles_per_ring as usize).max(1);
+                let k_s =
+                    self.stiffness.as_ref().and_then(|k| k.get(i / n)).copied().unwrap_or(self.scene.k_s);
+                self.f.get(i) + (self.anchor.get(i) - self.x.get(i)) * k_s
+            }
         }
     }
 }
