@@ -116,6 +116,38 @@ fn several_boluses_and_bonded_beads_on_one_and_two_ranks_match_the_native_plant(
     }
 }
 
+/// A tube with stiff and soft segments (`k_s` faults: a stiffness group and `fix spring/self`
+/// each in the deck): the in-process LAMMPS plant on 1 and 2 ranks, and the exported deck run
+/// by `peristalsis lammps --run` (the window driver), agree with the native plant within the
+/// same tolerance as the healthy tube's.
+#[test]
+fn stiff_rings_on_lammps_match_the_native_plant() {
+    if !lammps_and_mpi_or_skip() {
+        return;
+    }
+    let faults = "faults=[{ ring = 12, k_s = 3.0 }, { ring = 9, k_s = 0.5 }, { ring = 11, muscle = 0.5 }]";
+    let args = ["simulate", "--set", faults, "--set", "steps=150", "--policy", "human", "--json"];
+    let native = final_dz(&run(0, &args));
+    let healthy = final_dz(&run(0, &["simulate", "--set", "steps=150", "--policy", "human", "--json"]));
+    assert!((native - healthy).abs() > 1e-6, "the stiff rings change the episode: {native} vs {healthy}");
+    let lammps_args = [&args[..], &["--plant", "lammps"]].concat();
+    let (one, two) = (final_dz(&run(0, &lammps_args)), final_dz(&run(2, &lammps_args)));
+    println!("stiff rings: final_dz native {native:.15} lammps 1 rank {one:.15} 2 ranks {two:.15}");
+    assert!((one - native).abs() <= 1e-9 * native.abs(), "1 rank {one} vs native {native}");
+    assert!((two - native).abs() <= 1e-9 * native.abs(), "2 ranks {two} vs native {native}");
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("deck");
+    let checked = run(
+        0,
+        &["lammps", "--run", "--json", "--set", faults, "--set", "steps=150", "--out", out.to_str().unwrap()],
+    );
+    assert_eq!(checked["agrees"], true, "{checked}");
+    let deck = std::fs::read_to_string(out.join("in.lammps")).unwrap();
+    assert!(deck.contains("fix tether2 stiff2 spring/self 300.0 xyz"), "{deck}");
+    let plant_dz = checked["crosscheck"]["agreement"]["final_dz_plant"].as_f64().unwrap_or(f64::NAN);
+    assert!((plant_dz - native).abs() <= 1e-12 * native.abs(), "{plant_dz} vs simulate's {native}");
+}
+
 /// The Q table's bits, row after row.
 fn bits(dir: &Path) -> (Vec<i64>, Value) {
     let table: Value =

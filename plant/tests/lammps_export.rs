@@ -64,3 +64,45 @@ fn every_scene_key_reaches_the_lammps_export_or_says_why_not() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `k_s` faults reach the deck: each stiffness other than the scene's has a group of its rings
+/// and a `fix spring/self` of its own, the other rings keep the scene's `k_s` (each atom one
+/// tether); a healthy deck has the one fix on the membrane, and no group more. Too many
+/// distinct stiffnesses for LAMMPS's groups are refused naming `faults`.
+#[test]
+fn stiff_rings_have_their_own_tethers_in_the_deck() {
+    let dir = std::env::temp_dir().join(format!("plant-lammps-stiff-{}", std::process::id()));
+    let deck = |faults: &str| {
+        let scene = Scene::default().with_override(&format!("faults=[{faults}]")).unwrap();
+        let text = exported(&scene, &dir).unwrap();
+        text.lines()
+            .filter(|l| l.contains("spring/self") || l.starts_with("group"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let healthy = deck("");
+    assert!(healthy.contains("fix tether membrane spring/self 100.0 xyz"), "{healthy}");
+    assert!(!healthy.contains("stiff") && !healthy.contains("tethered"), "{healthy}");
+    let stiff = deck("{ ring = 12, k_s = 3.0 }, { ring = 2, k_s = 0.5 }, { ring = 14, k_s = 3.0 }, { ring = 5, k_s = 1.0 }");
+    for line in [
+        "group stiff1 id 49:72",
+        "fix tether1 stiff1 spring/self 50.0 xyz",
+        "group stiff2 id 289:312 337:360",
+        "fix tether2 stiff2 spring/self 300.0 xyz",
+        "group tethered subtract membrane stiff1 stiff2",
+        "fix tether tethered spring/self 100.0 xyz",
+    ] {
+        assert!(stiff.lines().any(|l| l == line), "missing {line:?} in\n{stiff}");
+    }
+    assert!(!stiff.contains("fix tether membrane"), "{stiff}");
+    // Every ring stiff: no healthy tether is left.
+    let all: Vec<String> = (0..20).map(|k| format!("{{ ring = {k}, k_s = 2.0 }}")).collect();
+    let every = deck(&all.join(", "));
+    assert!(every.contains("group stiff1 id 1:24 25:48") && !every.contains("tethered"), "{every}");
+    let many: Vec<String> =
+        (0..14).map(|k| format!("{{ ring = {k}, k_s = {} }}", 1.0 + 0.1 * f64::from(k + 1))).collect();
+    let scene = Scene::default().with_override(&format!("faults=[{}]", many.join(", "))).unwrap();
+    let err = exported(&scene, &dir).unwrap_err();
+    assert!(err.contains("faults") && err.contains("14 distinct tether stiffnesses"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

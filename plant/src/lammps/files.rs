@@ -45,9 +45,16 @@ pub(super) fn exportable(scene: &Scene) -> Result<(), LammpsError> {
         sensor: _,             // the coupling's sensor (a window acts on the firing ring alone)
         bolus: _,              // one atom type per bolus, one atom per bead, a bond type per bonded bolus
         sensing: _,            // the coupling's sensing (the in-process plant's sensor_word follows it)
-        faults: _, // muscles: the contraction's atom variable `share`; neurons: the coupling, driver.py
+        faults: _, // muscles: the contraction's atom variable `share`; k_s: a spring/self a stiffness; neurons: the coupling, driver.py
         units: _,  // not physics: LAMMPS runs in reduced units (units lj), as the plant
     } = scene;
+    let stiffnesses = stiff_groups(scene).len();
+    if stiffnesses > MAX_STIFFNESSES {
+        return Err(LammpsError::Invalid(format!(
+            "faults: the `k_s` faults give {stiffnesses} distinct tether stiffnesses, and the deck \
+             needs a LAMMPS group for each (LAMMPS allows 32 groups in all): give at most {MAX_STIFFNESSES}"
+        )));
+    }
     if *integrator != Integrator::Verlet {
         return Err(LammpsError::Invalid(
             "LAMMPS integrates with velocity Verlet (fix nve); set integrator = \"verlet\" to export or run it"
@@ -55,6 +62,63 @@ pub(super) fn exportable(scene: &Scene) -> Result<(), LammpsError> {
         ));
     }
     Ok(())
+}
+
+/// The most distinct tether stiffnesses of `k_s` faults a deck takes: a
+/// group each, besides the deck's own few, the coupling's and the
+/// in-process plant's, within LAMMPS's 32.
+pub(super) const MAX_STIFFNESSES: usize = 12;
+
+/// The rings of `k_s` faults grouped by their tether stiffness (rings at
+/// the scene's `k_s`, a factor 1, left out): each stiffness, in order of its
+/// first ring, and its rings. Empty on a tube without `k_s` faults.
+fn stiff_groups(scene: &Scene) -> Vec<(f64, Vec<u32>)> {
+    let Some(per_ring) = crate::scene::tether_stiffness(scene) else {
+        return Vec::new();
+    };
+    let mut groups: Vec<(f64, Vec<u32>)> = Vec::new();
+    for (ring, &k) in (0u32..).zip(&per_ring) {
+        if k.to_bits() == scene.k_s.to_bits() {
+            continue;
+        }
+        match groups.iter_mut().find(|(g, _)| g.to_bits() == k.to_bits()) {
+            Some((_, rings)) => rings.push(ring),
+            None => groups.push((k, vec![ring])),
+        }
+    }
+    groups
+}
+
+/// The deck's tether fixes: `fix spring/self` with the scene's `k_s` on the
+/// membrane; with `k_s` faults, a group `stiff<i>` of the rings of each
+/// other stiffness with a `fix spring/self` of its own, and the scene's
+/// `k_s` on the rest (`tethered`), so each atom has exactly one tether.
+fn tether_fixes(scene: &Scene) -> String {
+    let groups = stiff_groups(scene);
+    if groups.is_empty() {
+        return format!(
+            "fix tether membrane spring/self {} xyz
+",
+            num(scene.k_s)
+        );
+    }
+    let mut s = String::from(
+        "# k_s faults: each stiffness its rings' group and spring/self
+",
+    );
+    let mut names = Vec::new();
+    for (i, (k, rings)) in groups.iter().enumerate() {
+        let ids: Vec<String> = rings.iter().map(|&ring| ring_ids(scene, ring)).collect();
+        let _ = writeln!(s, "group stiff{} id {}", i + 1, ids.join(" "));
+        let _ = writeln!(s, "fix tether{} stiff{} spring/self {} xyz", i + 1, i + 1, num(*k));
+        names.push(format!("stiff{}", i + 1));
+    }
+    let faulty: usize = groups.iter().map(|(_, rings)| rings.len()).sum();
+    if faulty < scene.rings as usize {
+        let _ = writeln!(s, "group tethered subtract membrane {}", names.join(" "));
+        let _ = writeln!(s, "fix tether tethered spring/self {} xyz", num(scene.k_s));
+    }
+    s
 }
 
 /// Atom IDs of ring `k`'s particles, as a LAMMPS range `a:b`.
@@ -253,7 +317,7 @@ pub(super) fn deck(scene: &Scene, actuation: &Actuation) -> String {
          {unbonded}\
          \n\
          # tethers: rest positions = the atoms' positions now (the anchors), then the start state\n\
-         fix tether membrane spring/self {ks} xyz\n\
+         {tethers}\
          include start.lammps\n\
          \n\
          fix integrate all nve\n\
@@ -272,7 +336,7 @@ pub(super) fn deck(scene: &Scene, actuation: &Actuation) -> String {
         kn = num(scene.k_n),
         gn = num(scene.gamma_n),
         skin = num(skin),
-        ks = num(scene.k_s),
+        tethers = tether_fixes(scene),
         h = num(scene.physics_dt()),
         c = num(per_particle),
         muscles = muscles,
