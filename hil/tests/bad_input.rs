@@ -122,6 +122,38 @@ fn an_unsafe_step_is_refused_or_substepped_as_the_scene_says() {
     );
 }
 
+/// A stiff segment through `--set` (issue 23 item 4): `simulate` runs it, and reports another
+/// episode than the healthy tube's; a factor out of range, or one too stiff for the step, is
+/// refused naming `k_s` and the range, or the stiffest ring.
+#[test]
+fn a_stiff_ring_through_set_runs_and_bad_ones_are_refused() {
+    let final_dz = |set: &[&str]| {
+        let out =
+            peristalsis().args(["simulate", "--json", "--set", "steps=120"]).args(set).output().unwrap();
+        assert!(out.status.success(), "{set:?}: {}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        v["final_dz"].as_f64().unwrap_or(f64::NAN)
+    };
+    let stiff = final_dz(&["--set", "faults=[{ ring = 12, k_s = 3.0 }]"]);
+    let healthy = final_dz(&[]);
+    assert!(stiff.is_finite() && (stiff - healthy).abs() > 1e-6, "stiff {stiff}, healthy {healthy}");
+    for factor in ["0", "-1", "nan", "1e3"] {
+        let set = format!("faults=[{{ ring = 12, k_s = {factor} }}]");
+        assert_error(
+            &["simulate", "--set", &set],
+            &["`faults` entry 1 (ring 12)", "key `k_s`", "0.01 to 100"],
+        );
+    }
+    assert_error(
+        &["simulate", "--set", "faults=[{ ring = 20, k_s = 3.0 }]"],
+        &["key `ring` = 20: must be 0 to 19"],
+    );
+    assert_error(
+        &["simulate", "--set", "faults=[{ ring = 12, k_s = 100.0 }]"],
+        &["unsafe time step", "stiffest ring's, ring 12", "at least 2"],
+    );
+}
+
 /// A valid `q_table.json` to mutate.
 fn good_table() -> String {
     let config = hil::learn::Config::named("paper").unwrap();

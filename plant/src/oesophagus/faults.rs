@@ -1,8 +1,9 @@
 //! The scene's `faults` as the step applies them, compiled at each
 //! episode's start (a family may draw them per episode). A healthy tube
 //! has none of it: no pinned readings, no per-ring muscle shares or tether
-//! stiffnesses, and the sensing, contraction and tethers run as without
-//! faults.
+//! stiffnesses (those of `k_s` faults, [`crate::scene::tether_stiffness`],
+//! compiled by the start), and the sensing, contraction and tethers run as
+//! without faults.
 
 #[cfg(test)]
 use crate::scene::{stiffness_range, tether_stiffness};
