@@ -115,11 +115,15 @@ fn bad_faults_name_the_entry_the_ring_and_the_range() {
 /// carries them (a healthy scene's TOML has no `faults` key).
 #[test]
 fn faults_round_trip_through_toml() {
-    let text = "faults = [{ ring = 7, neuron = \"silent\" }, { ring = 9, muscle = 0.5 }]\n";
+    let text = "faults = [{ ring = 7, neuron = \"silent\" }, { ring = 9, muscle = 0.5 }, { ring = 12, k_s = 3.0 }]\n";
     let from_file = Scene::from_toml_str(text).unwrap();
-    let from_set = faulty(&Scene::default(), "{ ring = 7, neuron = \"silent\" }, { ring = 9, muscle = 0.5 }");
+    let from_set = faulty(
+        &Scene::default(),
+        "{ ring = 7, neuron = \"silent\" }, { ring = 9, muscle = 0.5 }, { ring = 12, k_s = 3.0 }",
+    );
     assert_eq!(from_file, from_set);
-    assert_eq!(from_file.faults.len(), 2);
+    assert_eq!(from_file.faults.len(), 3);
+    assert_eq!(from_file.faults[2].kind(), "k_s 3");
     let back = Scene::from_toml_str(&from_file.to_toml()).unwrap();
     assert_eq!(back, from_file);
     assert!(!Scene::default().to_toml().contains("faults"));
@@ -167,6 +171,19 @@ fn a_stiff_ring_changes_the_episode_and_a_factor_of_one_does_not() {
     assert!(x1.iter().zip(&x).all(|(a, b)| a.map(f64::to_bits) == b.map(f64::to_bits)));
     let (z3, _) = travel(&faulty(&healthy, "{ ring = 12, k_s = 3.0 }"));
     assert!((z3 - z).abs() > 1e-6, "a stiff ring in the bolus's way: {z3} vs {z}");
+    // The start is the static balance of each ring on its own tethers, converged, under both
+    // integrators. The bolus is held there: a stiff ring 10 (the bolus's own) is symmetric about
+    // it and leaves it balanced, a soft ring 11 beside it pushes it on.
+    for integrator in ["verlet", "tether_exact"] {
+        let residual = |faults: &str| {
+            let scene = faulty(&healthy, faults).with_override(&format!("integrator={integrator}")).unwrap();
+            Oesophagus::new(&scene).unwrap().residual_forces()
+        };
+        let (membrane, bolus) = residual("{ ring = 10, k_s = 3.0 }");
+        assert!(membrane < 1e-9 && bolus < 1e-9, "{integrator}: residual {membrane:e} {bolus:e}");
+        let (membrane, bolus) = residual("{ ring = 10, k_s = 3.0 }, { ring = 11, k_s = 0.2 }");
+        assert!(membrane < 1e-9 && bolus > 1.0, "{integrator}: residual {membrane:e} {bolus:e}");
+    }
 }
 
 /// The step check takes the stiffest ring: the paper's tube is stable at

@@ -46,16 +46,42 @@ pub(super) mod baseline {
 fn advance_kernel(plant: &mut Oesophagus) {
     let h = plant.scene.physics_dt();
     match plant.tethers {
+        // Rings of their own stiffness (`k_s` faults): the passes of their own, outside
+        // this kernel, so a healthy tube runs the code it ran before there were any.
+        _ if plant.stiffness.is_some() => advance_stiff(plant, h),
         Tethers::InForces => {
             for i in 0..plant.scene.substeps {
-                if !plant.verlet(h) && plant.diagnose(i) {
+                if !plant.verlet::<false>(h) && plant.diagnose(i) {
                     return;
                 }
             }
         }
         Tethers::Exact { rotation, .. } => {
             for i in 0..plant.scene.substeps {
-                if !plant.split(h, &rotation) && plant.diagnose(i) {
+                if !plant.split::<false>(h, &rotation) && plant.diagnose(i) {
+                    return;
+                }
+            }
+        }
+    }
+}
+
+/// [`advance_kernel`] of a tube with `k_s` faults: the passes run a piece of
+/// rings of one stiffness at a time, each with its tethers' k_s (Verlet) or
+/// flow (the split). The same arithmetic per particle as a healthy tube's.
+#[inline(never)]
+fn advance_stiff(plant: &mut Oesophagus, h: f64) {
+    match plant.tethers {
+        Tethers::InForces => {
+            for i in 0..plant.scene.substeps {
+                if !plant.verlet::<true>(h) && plant.diagnose(i) {
+                    return;
+                }
+            }
+        }
+        Tethers::Exact { rotation, .. } => {
+            for i in 0..plant.scene.substeps {
+                if !plant.split::<true>(h, &rotation) && plant.diagnose(i) {
                     return;
                 }
             }
@@ -183,8 +209,10 @@ impl Oesophagus {
     /// One velocity-Verlet step of length `h`. The second half-kick is left
     /// pending and done in the next step's first pass over the membrane
     /// (or by [`Self::finish_kick`] when something needs the velocities).
+    /// `STIFF`: the rings' tethers have their own stiffness (`k_s` faults,
+    /// `self.stiffness`), each piece of a run of one stiffness its own call.
     #[inline(always)]
-    fn verlet(&mut self, h: f64) -> bool {
+    fn verlet<const STIFF: bool>(&mut self, h: f64) -> bool {
         let c = 0.5 * h / self.scene.particle_mass;
         let k_s = self.scene.k_s;
         let n = self.scene.particles_per_ring as usize;
@@ -216,35 +244,34 @@ impl Oesophagus {
                     )
                 }};
             }
-            match self.stiffness.as_deref() {
-                None => {
-                    let p = run.start as usize * n..run.end as usize * n;
+            if !STIFF {
+                let p = run.start as usize * n..run.end as usize * n;
+                if self.kick_pending {
+                    pass!(true, p, k_s);
+                } else {
+                    pass!(false, p, k_s);
+                }
+            } else if let Some(per_ring) = self.stiffness.as_deref() {
+                for (p, k_s) in super::same_stiffness(per_ring, run, n) {
                     if self.kick_pending {
                         pass!(true, p, k_s);
                     } else {
                         pass!(false, p, k_s);
                     }
                 }
-                Some(per_ring) => {
-                    for (p, k_s) in super::same_stiffness(per_ring, run, n) {
-                        if self.kick_pending {
-                            pass!(true, p, k_s);
-                        } else {
-                            pass!(false, p, k_s);
-                        }
-                    }
-                }
             }
         }
-        self.finish_step(h)
+        self.finish_step::<STIFF>(h)
     }
 
     /// One exact-tether split step of length `h`: half-kick with the
     /// non-tether forces, the exact tether flow (the bolus drifts), the
     /// non-tether forces at the new positions, and their second half-kick
     /// left pending as in [`Self::verlet`].
+    /// `STIFF`: each ring's own flow (`k_s` faults), a piece of rings of one
+    /// stiffness at a time.
     #[inline(always)]
-    fn split(&mut self, h: f64, rotation: &Rotation) -> bool {
+    fn split<const STIFF: bool>(&mut self, h: f64, rotation: &Rotation) -> bool {
         let c = 0.5 * h / self.scene.particle_mass;
         let (x, v, f, a, sq) = (&mut self.x, &mut self.v, &mut self.f, &self.anchor, &mut self.offset_sq);
         if let Tethers::Exact { disp: d, per_ring, .. } = &mut self.tethers {
@@ -280,36 +307,35 @@ impl Oesophagus {
                     )
                 }};
             }
-            match (per_ring.as_deref(), self.stiffness.as_deref()) {
-                (Some(flows), Some(stiffness)) => {
-                    let n = self.scene.particles_per_ring as usize;
-                    for (p, _) in super::same_stiffness(stiffness, 0..self.scene.rings, n) {
-                        let Some(flow) = flows.get(p.start / n.max(1)) else { continue };
-                        if self.kick_pending {
-                            pass!(true, p, flow);
-                        } else {
-                            pass!(false, p, flow);
-                        }
-                    }
+            if !STIFF {
+                if self.kick_pending {
+                    pass!(true);
+                } else {
+                    pass!(false);
                 }
-                _ => {
+            } else if let (Some(flows), Some(stiffness)) = (per_ring.as_deref(), self.stiffness.as_deref()) {
+                let n = self.scene.particles_per_ring as usize;
+                for (p, _) in super::same_stiffness(stiffness, 0..self.scene.rings, n) {
+                    let Some(flow) = flows.get(p.start / n.max(1)) else { continue };
                     if self.kick_pending {
-                        pass!(true);
+                        pass!(true, p, flow);
                     } else {
-                        pass!(false);
+                        pass!(false, p, flow);
                     }
                 }
             }
         }
-        self.finish_step(h)
+        // The split's offsets are its displacements, whatever the stiffness.
+        self.finish_step::<false>(h)
     }
 
     /// What both integrators do after their pass over the membrane: each
     /// bead's (pending and first) half-kicks and drift, then the forces at
     /// the new positions, their second half-kick left pending. Returns
-    /// whether the cheap blow-up checks passed.
+    /// whether the cheap blow-up checks passed. `STIFF`: Verlet's tether
+    /// forces of rings of their own stiffness, measured piece by piece.
     #[inline(always)]
-    fn finish_step(&mut self, h: f64) -> bool {
+    fn finish_step<const STIFF: bool>(&mut self, h: f64) -> bool {
         for bead in &mut self.bodies.beads {
             let cb = 0.5 * h / bead.mass;
             let b = &mut bead.body;
@@ -320,7 +346,7 @@ impl Oesophagus {
             b.x += b.v * h;
         }
         self.kick_pending = true;
-        let worst = self.measure_offsets();
+        let worst = if STIFF { self.measure_stiff_offsets() } else { self.measure_uniform_offsets() };
         self.add_active_forces();
         let guards = &self.guards;
         guards.offsets_pass(worst) && self.bodies.beads.iter().all(|b| guards.pass(b.body.x, b.body.v))

@@ -95,11 +95,13 @@ impl Oesophagus {
         let rest = &mut self.pair_force;
         let slots = rest.x.iter_mut().zip(rest.y.iter_mut()).zip(rest.z.iter_mut());
         let anchors = self.anchor.x.iter().zip(&self.anchor.y).zip(&self.anchor.z);
-        for (i, (((x, y), z), ((&ax, &ay), &az))) in slots.zip(anchors).enumerate() {
+        // Each particle's ring's stiffness (`k_s` faults), or the scene's on every ring.
+        let mut ring_k = stiffness.map(|k| k.iter().flat_map(|&k| std::iter::repeat_n(k, n)));
+        for (((x, y), z), ((&ax, &ay), &az)) in slots.zip(anchors) {
             // A ring of another stiffness balances on its own tether (a new solver: its memo is k_s's).
-            if let Some(ring_k) = stiffness.and_then(|k| k.get(i / n.max(1))) {
-                if ring_k.to_bits() != k_s.to_bits() {
-                    k_s = *ring_k;
+            if let Some(k) = ring_k.as_mut().and_then(Iterator::next) {
+                if k.to_bits() != k_s.to_bits() {
+                    k_s = k;
                     balance = Balance::new(held[0].0, length, k_s, &held[0].1);
                 }
             }

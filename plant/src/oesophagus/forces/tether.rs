@@ -100,12 +100,20 @@ impl Oesophagus {
     /// membrane pass) and the axial column of the tether forces (Verlet,
     /// right after the drift) or of the displacements (exact tethers).
     /// Returns the largest squared value measured (blow-up detection).
-    #[inline(always)]
+    /// The step calls the one of [`Self::measure_uniform_offsets`] and
+    /// [`Self::measure_stiff_offsets`] its tethers need directly.
     pub(in crate::oesophagus) fn measure_offsets(&mut self) -> f64 {
-        let n = self.scene.particles_per_ring as usize;
-        if let (Tethers::InForces, Some(_)) = (&self.tethers, &self.stiffness) {
-            return self.measure_stiff_offsets();
+        match (&self.tethers, &self.stiffness) {
+            (Tethers::InForces, Some(_)) => self.measure_stiff_offsets(),
+            _ => self.measure_uniform_offsets(),
         }
+    }
+
+    /// [`Self::measure_offsets`] where one scaling serves every ring: the
+    /// exact tethers' displacements, or Verlet's tether forces of one `k_s`.
+    #[inline(always)]
+    pub(in crate::oesophagus) fn measure_uniform_offsets(&mut self) -> f64 {
+        let n = self.scene.particles_per_ring as usize;
         // Rounded up a little: these are bounds, never underestimates.
         let (axial, inverse_sq) = match &self.tethers {
             Tethers::InForces => (&self.f.z, (1.0 + 1e-12) / (self.scene.k_s * self.scene.k_s)),
@@ -134,7 +142,7 @@ impl Oesophagus {
     /// stiffnesses differ (`k_s` faults): each piece of rings of one
     /// stiffness scaled by its own, as a healthy run is by the scene's.
     #[inline(never)]
-    fn measure_stiff_offsets(&mut self) -> f64 {
+    pub(in crate::oesophagus) fn measure_stiff_offsets(&mut self) -> f64 {
         let n = self.scene.particles_per_ring as usize;
         let Some(per_ring) = self.stiffness.as_deref() else { return largest(&self.ring_offset_sq) };
         let mut axial_bound = 0.0f64;
