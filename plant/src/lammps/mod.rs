@@ -15,7 +15,9 @@
 //!   fix, and only then includes this file.
 //! - `in.lammps`: the deck. `units lj`, box `f f p` (periodic in z with period `length`),
 //!   `pair_style gran/hertz/history k_n 0 gamma_n 0 0 0` (Hertz normal force, no tangential
-//!   part), membrane-membrane pairs excluded, `fix spring/self k_s xyz` on the membrane,
+//!   part), membrane-membrane pairs excluded, `fix spring/self k_s xyz` on the membrane
+//!   (with `k_s` faults: a group `stiff<i>` of the rings of each other stiffness and its own
+//!   `fix spring/self`, the scene's `k_s` on the rest, group `tethered`),
 //!   `fix nve` (velocity Verlet), timestep = `scene.physics_dt()`, and the contraction as
 //!   `fix addforce` on the group `contract`: F = -(f_c/n) (x, y, 0)/sqrt(x^2+y^2).
 //!   - [`Actuation::Fixed`]: the group holds the word's rings all episode, one
