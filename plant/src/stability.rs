@@ -110,17 +110,8 @@ pub struct StepEstimate {
 /// stiffest ring (the first of equals).
 pub fn stiffest_ring(scene: &Scene) -> Option<u32> {
     let per_ring = crate::scene::tether_stiffness(scene)?;
-    let (ring, k) =
-        per_ring.iter().enumerate().fold(
-            (0, f64::NEG_INFINITY),
-            |best, (i, &k)| {
-                if k > best.1 {
-                    (i, k)
-                } else {
-                    best
-                }
-            },
-        );
+    let k = per_ring.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let ring = per_ring.iter().position(|&r| r == k)?;
     (k > scene.k_s).then_some(ring as u32)
 }
 
