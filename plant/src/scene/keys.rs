@@ -86,7 +86,8 @@ declare_scene! {
             #[serde(default, skip_serializing_if = "Vec::is_empty")]
             bolus: Vec<BolusTable> = Vec::new();
             /// The faults of a sick oesophagus (see [`Fault`]): a neuron
-            /// silent or stuck, a muscle at a share of `f_c`. Left out of a
+            /// silent or stuck, a muscle at a share of `f_c`, a segment's
+            /// tethers at a factor of `k_s` (stiffer or softer). Left out of a
             /// scene's TOML when empty, so older files and outputs read and print as before.
             #[serde(default, skip_serializing_if = "Vec::is_empty")]
             faults: Vec<Fault> = Vec::new();
