@@ -134,6 +134,9 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--episodes", type=int, default=10000, help="training episodes (x 400 steps)")
     parser.add_argument("--envs", type=int, default=8, help="envs stepped together (one network batch)")
+    parser.add_argument(
+        "--seconds", type=float, default=None, help="stop training after this much wall time (equal-time runs)"
+    )
     parser.add_argument("--test", required=True, help="the test set, from the episode_set example")
     parser.add_argument("--out", required=True)
     args = parser.parse_args()
@@ -141,6 +144,8 @@ def main() -> None:
         parser.error(f"--episodes {args.episodes}: must be at least 1")
     if not 1 <= args.envs <= 256:
         parser.error(f"--envs {args.envs}: must be 1 to 256")
+    if args.seconds is not None and not args.seconds > 0:
+        parser.error(f"--seconds {args.seconds}: must be a positive number")
 
     import torch
     import stable_baselines3 as sb3
@@ -159,8 +164,16 @@ def main() -> None:
     # PPO's rollout stays 2048 steps whatever N (SB3's default with one env).
     extra = {"n_steps": max(1, 2048 // args.envs)} if args.algo == "ppo" else {}
     model = algo("MlpPolicy", env, seed=args.seed, device="cpu", verbose=0, **extra)
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class Deadline(BaseCallback):
+        """Stops learning once ``--seconds`` of wall time have passed (checked every step)."""
+
+        def _on_step(self) -> bool:
+            return args.seconds is None or time.perf_counter() - started < args.seconds
+
     started = time.perf_counter()
-    model.learn(total_timesteps=args.episodes * STEPS)
+    model.learn(total_timesteps=args.episodes * STEPS, callback=Deadline())
     wall = time.perf_counter() - started
 
     scorer = make_env(args.obs, random_start=False)
@@ -174,7 +187,8 @@ def main() -> None:
         "obs": args.obs,
         "seed": args.seed,
         "episodes": args.episodes,
-        "steps": args.episodes * STEPS,
+        "steps": int(model.num_timesteps),
+        "seconds_budget": args.seconds,
         "envs": args.envs,
         "train_wall_s": wall,
         "test_seed": test["seed"],

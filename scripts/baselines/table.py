@@ -49,8 +49,10 @@ def main() -> None:
         if name.startswith("tabular-"):
             continue
         r = read(path)
-        rows.setdefault((r["algo"], r["obs"]), []).append(
-            {"ratio": r["ratio"], "share": r["propelled_share"], "wall": r["train_wall_s"], "episodes": r["episodes"]}
+        label = r["algo"] if r.get("seconds_budget") is None else f"{r['algo']} ({r['seconds_budget']:g} s)"
+        rows.setdefault((label, r["obs"]), []).append(
+            {"ratio": r["ratio"], "share": r["propelled_share"], "wall": r["train_wall_s"],
+             "episodes": r["steps"] // 400}
         )
     for path in sorted(glob.glob(os.path.join(out, "tabular-seed-*.stdout"))):
         r = read(path)
