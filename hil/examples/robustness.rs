@@ -6,8 +6,9 @@
 //! FAMILY.toml draws faults per episode (plant/scenes/faulty.toml: one silent
 //! neuron and one ring at half force). The test sets are drawn from the test
 //! seed (64 episodes each, the sensor each table's state reads), from the
-//! family with its fault draws as they are ("both") and with each draw alone
-//! ("silent", "weak"), with the `sensing` each table was trained with;
+//! family with its fault draws as they are ("both" of two kinds, else "all") and with each kind of draw
+//! alone ("silent", "weak", "stiff": the kinds it draws), with the `sensing`
+//! each table was trained with;
 //! nothing trained or chose anything on them. Each DIR
 //! holds `seed-*/q_table.json` (a `train --seeds N` output). Per name and
 //! set: the IQM over seeds of the test ratio with its 95% bootstrap interval,
@@ -56,11 +57,24 @@ fn main() -> Result<()> {
     let only = |keep: fn(&FaultDraw) -> bool| -> Result<Family> {
         Ok(family.clone().with_faults(draws.iter().filter(|d| keep(d)).cloned().collect())?)
     };
-    let sets = [
-        ("silent", only(|d| d.neuron.is_some())?),
-        ("weak", only(|d| d.muscle.is_some())?),
-        ("both", family.clone()),
+    // One set per fault kind the family draws, then the family as it is.
+    let kinds: [(&str, fn(&FaultDraw) -> bool); 3] = [
+        ("silent", |d| d.neuron.is_some()),
+        ("weak", |d| d.muscle.is_some()),
+        ("stiff", |d| d.k_s.is_some()),
     ];
+    let mut sets = Vec::new();
+    for (name, keep) in kinds {
+        if draws.iter().any(keep) {
+            sets.push((name, only(keep)?));
+        }
+    }
+    // "both" for two kinds (faulty.toml's silent and weak, as docs/learning.md names it).
+    match sets.len() {
+        1 => {} // the one kind's set is the family
+        2 => sets.push(("both", family.clone())),
+        _ => sets.push(("all", family.clone())),
+    }
     println!("| tables | test set | IQM ratio [95% CI] | seeds propelling from every start | propelled share (min-max) | worst dz | human propelled |");
     println!("|---|---|---|---|---|---|---|");
     for named in args.get(1..).unwrap_or_default() {
