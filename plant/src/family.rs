@@ -3,7 +3,8 @@
 //! (random starts, a range of tissues) instead of one fixed scene.
 
 use crate::scene::{
-    self, FamilyError, FaultDraw, Scene, SceneError, UnsafeStep, FAMILY_KEYS, FAMILY_TABLE, FAULTS_KEY,
+    self, BolusSpec, FamilyError, FaultDraw, Scene, SceneError, UnsafeStep, FAMILY_KEYS, FAMILY_TABLE,
+    FAULTS_KEY,
 };
 use controller::rand_core::RngCore;
 use std::path::Path;
@@ -179,6 +180,13 @@ impl Family {
     /// the draws are determined by the RNG's seed.
     pub fn draw<R: RngCore + ?Sized>(&self, rng: &mut R) -> Scene {
         let mut scene = self.base.clone();
+        self.draw_into(rng, &mut scene);
+        scene
+    }
+
+    /// [`Self::draw`] into `scene`, in its buffers (training draws every episode's scene into one).
+    pub fn draw_into<R: RngCore + ?Sized>(&self, rng: &mut R, scene: &mut Scene) {
+        scene.clone_from(&self.base);
         for range in &self.ranges {
             // 53 random bits: u uniform in [0, 1).
             let u = (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
@@ -189,7 +197,7 @@ impl Family {
         }
         scene.bolus_z0 = wrap_start(scene.bolus_z0, scene.length);
         if !scene.bolus.is_empty() && self.ranges.iter().any(|r| r.key == "bolus_z0") {
-            draw_cells(&mut scene, rng);
+            draw_cells(scene, self.base.bolus_specs(), rng);
         }
         for draw in &self.faults {
             let [lo, hi] = draw.ring;
@@ -197,7 +205,6 @@ impl Family {
             let ring = (f64::from(lo) + (u * f64::from(hi - lo + 1)).floor()) as u32;
             scene.faults.push(draw.at(ring.min(hi)));
         }
-        scene
     }
 
     /// The family as a scene file: every base key, then the `[family]` table.
@@ -300,29 +307,49 @@ impl KeyRange {
 /// the round-off of a draw at the cell's edge cannot make two boluses touch).
 pub const CELL_SHARE: f64 = 0.999;
 
-/// Draws every bolus's `z0` of `scene` over its cell (see [`Family`]).
-fn draw_cells<R: RngCore + ?Sized>(scene: &mut Scene, rng: &mut R) {
+/// Draws every bolus's `z0` of `scene` over its cell (see [`Family`]); `specs` are the
+/// boluses as they were before the draw (the base scene's). Without allocating: the
+/// neighbours are found by scanning (a scene has a few boluses).
+fn draw_cells<R: RngCore + ?Sized>(
+    scene: &mut Scene,
+    specs: impl Iterator<Item = BolusSpec> + Clone,
+    rng: &mut R,
+) {
     let length = scene.length;
-    let specs = scene.boluses();
-    let count = specs.len();
-    // Around the tube in z0 order: each bolus's neighbour ahead.
-    let mut order: Vec<usize> = (0..count).collect();
-    order.sort_by(|&a, &b| specs[a].z0.total_cmp(&specs[b].z0));
-    let mut gap_ahead = vec![0.0; count];
-    for (k, &i) in order.iter().enumerate() {
-        let j = order[(k + 1) % count];
-        let ahead = (specs[j].z0 - specs[i].z0).rem_euclid(length);
-        let ahead = if count == 1 { length } else { ahead };
-        gap_ahead[i] = ahead - 0.5 * (specs[i].span() + specs[j].span());
-    }
+    let count = specs.clone().count();
+    let boluses = || specs.clone().enumerate();
+    // Around the tube in z0 order, ties in table order: a bolus's neighbours behind and ahead.
+    let before = |(i, a): &(usize, BolusSpec), (j, b): &(usize, BolusSpec)| {
+        a.z0.total_cmp(&b.z0).then(i.cmp(j)).is_lt()
+    };
+    let first = |bolus: Option<(usize, BolusSpec)>, b| match bolus {
+        Some(a) if before(&a, &b) => Some(a),
+        _ => Some(b),
+    };
+    let last = |bolus: Option<(usize, BolusSpec)>, b| match bolus {
+        Some(a) if before(&b, &a) => Some(a),
+        _ => Some(b),
+    };
+    let ahead_of = |a: &(usize, BolusSpec)| {
+        let next = boluses().filter(|b| before(a, b)).fold(None, first);
+        next.or_else(|| boluses().fold(None, first)).unwrap_or(*a)
+    };
+    let behind_of = |a: &(usize, BolusSpec)| {
+        let previous = boluses().filter(|b| before(b, a)).fold(None, last);
+        previous.or_else(|| boluses().fold(None, last)).unwrap_or(*a)
+    };
+    // The free length from bolus `a` to its neighbour ahead `b`.
+    let gap = |(_, a): &(usize, BolusSpec), (_, b): &(usize, BolusSpec)| {
+        (b.z0 - a.z0).rem_euclid(length) - 0.5 * (a.span() + b.span())
+    };
     // One draw per bolus, in table order.
-    for i in 0..count {
-        let k = order.iter().position(|&o| o == i).unwrap_or(0);
-        let behind = gap_ahead[order[(k + count - 1) % count]];
+    for bolus in boluses() {
+        let (i, spec) = bolus;
         let (lo, hi) = if count == 1 {
             (0.0, length)
         } else {
-            (specs[i].z0 - 0.5 * CELL_SHARE * behind, specs[i].z0 + 0.5 * CELL_SHARE * gap_ahead[i])
+            let (behind, ahead) = (gap(&behind_of(&bolus), &bolus), gap(&bolus, &ahead_of(&bolus)));
+            (spec.z0 - 0.5 * CELL_SHARE * behind, spec.z0 + 0.5 * CELL_SHARE * ahead)
         };
         let u = (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
         let z = (lo + u * (hi - lo)).rem_euclid(length);

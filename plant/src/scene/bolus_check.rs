@@ -31,10 +31,10 @@ impl Scene {
             };
             self.check_chain(index, &spec)?;
         }
-        let boluses = self.boluses();
-        for (first, a) in boluses.iter().enumerate() {
-            for (second, b) in boluses.iter().enumerate().skip(first + 1) {
-                self.check_apart((first, a), (second, b))?;
+        let boluses = self.bolus_specs();
+        for (first, a) in boluses.clone().enumerate() {
+            for (second, b) in boluses.clone().enumerate().skip(first + 1) {
+                self.check_apart((first, &a), (second, &b))?;
             }
         }
         Ok(())

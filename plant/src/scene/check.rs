@@ -31,20 +31,18 @@ fn shown(v: f64) -> String {
 impl Scene {
     /// Checks every key against its allowed range, and the keys against each other.
     pub fn validate(&self) -> Result<(), SceneError> {
-        self.validate_up_to(
-            controller::MAX_RINGS,
-            &format!("the bus words carry up to {}", controller::MAX_RINGS),
-        )
+        self.validate_up_to(controller::MAX_RINGS, "the bus words carry up to")
     }
 
     /// [`Self::validate`] for a plant driven open loop (no bus, see
     /// [`crate::Oesophagus::open_loop`]): rings up to [`MAX_OPEN_LOOP_RINGS`].
     pub fn validate_open_loop(&self) -> Result<(), SceneError> {
-        self.validate_up_to(MAX_OPEN_LOOP_RINGS, "the open-loop plant takes up to 65536")
+        self.validate_up_to(MAX_OPEN_LOOP_RINGS, "the open-loop plant takes up to")
     }
 
-    /// The checks, with the largest ring count allowed and why (for the message).
-    fn validate_up_to(&self, max_rings: u32, why_max: &str) -> Result<(), SceneError> {
+    /// The checks, with the largest ring count allowed and why (for the message: `why_max`
+    /// followed by the count).
+    fn validate_up_to(&self, max_rings: u32, why_max: &'static str) -> Result<(), SceneError> {
         let values = self.values();
         for pass in 0..=Range::Start.pass().unwrap_or(0) {
             if pass == GEOMETRY_PASS {
@@ -72,7 +70,7 @@ impl Scene {
         range: &Range,
         value: Value,
         max_rings: u32,
-        why_max: &str,
+        why_max: &'static str,
     ) -> Result<(), SceneError> {
         let (lo, hi) = MAGNITUDE;
         match (range, value) {
@@ -87,7 +85,11 @@ impl Scene {
                 if (min..=max_rings).contains(&v) {
                     Ok(())
                 } else {
-                    Err(out(key, v, format!("{min} to {max_rings} (a window spans {min} rings; {why_max})")))
+                    Err(out(
+                        key,
+                        v,
+                        format!("{min} to {max_rings} (a window spans {min} rings; {why_max} {max_rings})"),
+                    ))
                 }
             }
             (Range::Count(lo, hi), Value::Count(v)) if !(*lo..=*hi).contains(&v) => {

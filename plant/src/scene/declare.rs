@@ -189,6 +189,19 @@ macro_rules! declare_scene {
             )*
         }
 
+        // By hand, for `clone_from`: field by field, so a scene's tables keep their buffers
+        // (training draws a scene per episode into one, without allocating).
+        impl Clone for Scene {
+            fn clone(&self) -> Self {
+                Scene { $($field: self.$field.clone(),)* $($table: self.$table.clone(),)* }
+            }
+
+            fn clone_from(&mut self, source: &Self) {
+                $(self.$field.clone_from(&source.$field);)*
+                $(self.$table.clone_from(&source.$table);)*
+            }
+        }
+
         impl Default for Scene {
             fn default() -> Self {
                 Scene { $($field: $default,)* $($table: $table_default,)* }

@@ -18,7 +18,7 @@ declare_scene! {
     /// `dt` is the control period: one sensor word in, one actuator word out.
     /// The physics advances `substeps` velocity-Verlet steps of `dt / substeps`
     /// inside it. An episode is `steps` control periods.
-    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    #[derive(Debug, PartialEq, Serialize, Deserialize)]
     #[serde(deny_unknown_fields)]
     pub struct Scene {
         /// Rings along the tube, N (each ring is one neuron and one muscle).
@@ -158,17 +158,20 @@ impl Scene {
     /// (`bolus_diameter`, `bolus_mass`, `bolus_z0`; one bead). A table
     /// missing a required key is left out (validation refuses such a scene).
     pub fn boluses(&self) -> Vec<BolusSpec> {
-        if self.bolus.is_empty() {
-            return vec![BolusSpec {
-                diameter: self.bolus_diameter,
-                mass: self.bolus_mass,
-                z0: self.bolus_z0,
-                beads: 1,
-                bond_k: 0.0,
-                spacing: 0.5 * self.bolus_diameter,
-            }];
-        }
-        self.bolus.iter().filter_map(BolusTable::spec).collect()
+        self.bolus_specs().collect()
+    }
+
+    /// [`Self::boluses`] one by one, without collecting them (an episode's start reads them).
+    pub fn bolus_specs(&self) -> impl Iterator<Item = BolusSpec> + Clone + '_ {
+        let shorthand = self.bolus.is_empty().then_some(BolusSpec {
+            diameter: self.bolus_diameter,
+            mass: self.bolus_mass,
+            z0: self.bolus_z0,
+            beads: 1,
+            bond_k: 0.0,
+            spacing: 0.5 * self.bolus_diameter,
+        });
+        shorthand.into_iter().chain(self.bolus.iter().filter_map(BolusTable::spec))
     }
 
     /// Physics time step, dt / substeps.
