@@ -48,7 +48,7 @@ struct Pair {
 
 /// Every bead of the scene, which bolus each belongs to, and the pair
 /// terms between them (none for one rigid bolus: its step is the paper's).
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub(super) struct Bodies {
     pub beads: Vec<Bead>,
     /// Per bolus, its beads' indices in `beads`.
@@ -57,7 +57,12 @@ pub(super) struct Bodies {
     pairs: Vec<Pair>,
     /// Per bolus, its centre's z before the step (scratch of the step's dz).
     pub z_before: Vec<f64>,
+    /// Every bead's position at an episode's start, with its contact constants: what the
+    /// start relaxes the membrane around before the beads are put there (scratch).
+    pub held: Vec<(Vector3<f64>, Hertz)>,
 }
+
+clone_by_field!(Bodies { beads, boluses, bonds, pairs, z_before, held });
 
 impl Bodies {
     /// The bodies of `scene`, at their start (at rest on the axis).
@@ -100,18 +105,25 @@ impl Bodies {
             }
         }
         let z_before = vec![0.0; boluses.len()];
-        Bodies { beads, boluses, bonds, pairs, z_before }
+        Bodies { beads, boluses, bonds, pairs, z_before, held: Vec::new() }
     }
 
-    /// Puts every bead at its start for `specs` (the scene's boluses, with
-    /// the beads this set-up has), at rest; the scratch cleared as built.
-    pub fn place(&mut self, specs: &[BolusSpec]) {
-        self.z_before.fill(0.0);
-        for (spec, range) in specs.iter().zip(&self.boluses) {
-            for (j, bead) in self.beads[range.clone()].iter_mut().enumerate() {
-                let x = Vector3::new(0.0, 0.0, spec.bead_z0(j as u32));
-                bead.body = Body { x, v: Vector3::zeros(), f: Vector3::zeros() };
+    /// Sets `held` to every bead's start for `specs` (the scene's boluses, with the beads this
+    /// set-up has), on the axis; the beads stay as they are.
+    pub fn hold_start(&mut self, specs: impl Iterator<Item = BolusSpec>) {
+        self.held.clear();
+        for (spec, range) in specs.zip(&self.boluses) {
+            for (j, bead) in self.beads[range.clone()].iter().enumerate() {
+                self.held.push((Vector3::new(0.0, 0.0, spec.bead_z0(j as u32)), bead.hertz));
             }
+        }
+    }
+
+    /// Puts every bead where `held` has it, at rest; the scratch cleared as built.
+    pub fn place_held(&mut self) {
+        self.z_before.fill(0.0);
+        for (bead, &(x, _)) in self.beads.iter_mut().zip(&self.held) {
+            bead.body = Body { x, v: Vector3::zeros(), f: Vector3::zeros() };
         }
     }
 

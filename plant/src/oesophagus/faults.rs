@@ -11,11 +11,13 @@ use crate::scene::{Neuron, Scene};
 /// `+inf` (it fires every step, and under `"max"` sensing it is the one
 /// that fires). One rule for the native plant, the LAMMPS plant and the
 /// window driver.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Debug, Default, PartialEq, Eq)]
 pub struct NeuronFaults {
     silent: Vec<u32>,
     stuck: Vec<u32>,
 }
+
+clone_by_field!(NeuronFaults { silent, stuck });
 
 impl NeuronFaults {
     /// A tube whose neurons are all healthy.
@@ -32,8 +34,19 @@ impl NeuronFaults {
 
     /// The neuron faults of `scene`'s `faults`.
     pub fn of(scene: &Scene) -> NeuronFaults {
-        let rings = |kind| scene.faults.iter().filter(|f| f.neuron == Some(kind)).map(|f| f.ring).collect();
-        NeuronFaults::new(rings(Neuron::Silent), rings(Neuron::Stuck))
+        let mut faults = NeuronFaults::NONE;
+        faults.set_of(scene);
+        faults
+    }
+
+    /// Becomes [`Self::of`] `scene`, in its own buffers (an episode's start).
+    pub fn set_of(&mut self, scene: &Scene) {
+        for (rings, kind) in [(&mut self.silent, Neuron::Silent), (&mut self.stuck, Neuron::Stuck)] {
+            rings.clear();
+            rings.extend(scene.faults.iter().filter(|f| f.neuron == Some(kind)).map(|f| f.ring));
+            rings.sort_unstable();
+            rings.dedup();
+        }
     }
 
     /// No neuron is faulty.
@@ -51,6 +64,19 @@ impl NeuronFaults {
         &self.stuck
     }
 
+    /// Ring `ring`'s pinned reading, if its neuron is faulty (stuck wins over silent, as in
+    /// [`Self::pin`]).
+    #[inline]
+    pub fn pinned(&self, ring: u32) -> Option<f64> {
+        if self.stuck.contains(&ring) {
+            Some(f64::INFINITY)
+        } else if self.silent.contains(&ring) {
+            Some(f64::NEG_INFINITY)
+        } else {
+            None
+        }
+    }
+
     /// Pins the faulty neurons' readings in `displacements` (ring k's at index k).
     pub fn pin(&self, displacements: &mut [f64]) {
         let pinned = self.silent.iter().map(|&k| (k, f64::NEG_INFINITY));
@@ -65,16 +91,26 @@ impl NeuronFaults {
 /// Per ring, its muscle's share of `f_c` (muscle faults of one ring
 /// multiply); `None` when every muscle is healthy.
 pub(crate) fn muscle_shares(scene: &Scene) -> Option<Vec<f64>> {
-    let mut shares: Option<Vec<f64>> = None;
-    for fault in &scene.faults {
-        if let Some(share) = fault.muscle {
-            let all = shares.get_or_insert_with(|| vec![1.0; scene.rings as usize]);
-            if let Some(ring) = all.get_mut(fault.ring as usize) {
-                *ring *= share;
-            }
+    let mut shares = None;
+    set_muscle_shares(scene, &mut shares);
+    shares
+}
+
+/// [`muscle_shares`] of `scene` into `shares`, in its buffer when it has one (an episode's start).
+pub(crate) fn set_muscle_shares(scene: &Scene, shares: &mut Option<Vec<f64>>) {
+    let mut faults = scene.faults.iter().filter_map(|f| Some((f.ring, f.muscle?))).peekable();
+    if faults.peek().is_none() {
+        *shares = None;
+        return;
+    }
+    let all = shares.get_or_insert_with(Vec::new);
+    all.clear();
+    all.resize(scene.rings as usize, 1.0);
+    for (ring, share) in faults {
+        if let Some(ring) = all.get_mut(ring as usize) {
+            *ring *= share;
         }
     }
-    shares
 }
 
 #[cfg(test)]

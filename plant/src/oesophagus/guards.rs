@@ -57,7 +57,7 @@ impl Guards {
         let n = f64::from(scene.particles_per_ring);
         let per_particle = 0.5 * scene.k_s * scene.radius * scene.radius + scene.f_c / n * scene.radius;
         self.energy_bound = ENERGY_MARGIN * (e0 + count as f64 * per_particle);
-        let lightest = scene.boluses().iter().map(|b| b.bead_mass()).fold(f64::INFINITY, f64::min);
+        let lightest = scene.bolus_specs().map(|b| b.bead_mass()).fold(f64::INFINITY, f64::min);
         self.bolus_speed_sq_limit = 2.0 * self.energy_bound / lightest;
     }
 

@@ -6,6 +6,25 @@
 //! detection ([`guards`]), the mechanical energy ([`energy`]) and the error
 //! types ([`error`]).
 
+/// `Clone` for a struct of named fields, field by field: `clone_from` clones each field into the
+/// one it replaces, so vectors keep their buffers (training resets its plant to the start without
+/// allocating). The list must name every field: the destructuring does not compile otherwise.
+macro_rules! clone_by_field {
+    ($ty:ident { $($field:ident),* $(,)? }) => {
+        impl Clone for $ty {
+            fn clone(&self) -> Self {
+                let $ty { $($field),* } = self;
+                $ty { $($field: $field.clone()),* }
+            }
+
+            fn clone_from(&mut self, source: &Self) {
+                let $ty { $($field),* } = source;
+                $(self.$field.clone_from($field);)*
+            }
+        }
+    };
+}
+
 mod bodies;
 mod energy;
 mod error;
@@ -56,7 +75,7 @@ pub struct StepOutcome {
 /// plain subtraction) and every bolus-particle distance takes the periodic
 /// image of the particle's ring nearest the bolus. Particle j of ring k is
 /// index `k * n + j` in every array.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Oesophagus {
     scene: Scene,
     /// Tether points.
@@ -110,6 +129,30 @@ pub struct Oesophagus {
     muscle: Option<Vec<f64>>,
 }
 
+clone_by_field!(Oesophagus {
+    scene,
+    anchor,
+    x,
+    v,
+    f,
+    tethers,
+    bodies,
+    actuator,
+    contracting,
+    awake,
+    max_axial_offset,
+    ring_offset_sq,
+    offset_sq,
+    pair_force,
+    kick_pending,
+    steps_done,
+    step_check,
+    guards,
+    open_loop,
+    neurons,
+    muscle,
+});
+
 impl Oesophagus {
     /// The tube relaxed around the bolus at rest at `bolus_z0` on the axis.
     pub fn new(scene: &Scene) -> Result<Oesophagus, PlantError> {
@@ -134,8 +177,8 @@ impl Oesophagus {
         let scene = Scene { substeps: step_check.substeps, ..scene.clone() };
         let anchor = tether_points(&scene);
         let count = anchor.len();
-        // The tethers at rest; the start puts them where the relaxed tube is.
-        let (tethers, f) = Tethers::start(&scene, &anchor, &anchor);
+        // The start puts the tethers where the relaxed tube is.
+        let (tethers, f) = Tethers::of(&scene, count);
         let mut plant = Oesophagus {
             anchor,
             x: Columns::zeros(count),

@@ -35,14 +35,13 @@ impl Oesophagus {
                     && f[c].to_bits() == zero
             })
         };
-        let mut awake = super::RingSet::new(self.scene.rings);
+        self.awake.clear();
         for ring in 0..self.scene.rings {
             let first = ring as usize * n;
             if !(first..first + n).all(at_rest) {
-                awake.insert(ring);
+                self.awake.insert(ring);
             }
         }
-        self.awake = awake;
     }
 
     /// The rings the membrane pass moves now (the others are exactly at rest).

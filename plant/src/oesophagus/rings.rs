@@ -6,11 +6,13 @@ use controller::ActuatorWord;
 
 /// Rings of one tube, as a bitset of 64-ring words (ring k is bit k % 64 of
 /// word k / 64). Bits beyond the tube are always clear.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Debug, PartialEq, Eq)]
 pub struct RingSet {
     rings: u32,
     words: Vec<u64>,
 }
+
+clone_by_field!(RingSet { rings, words });
 
 impl RingSet {
     /// No ring of a tube of `rings` rings.
@@ -21,10 +23,15 @@ impl RingSet {
     /// Every ring of a tube of `rings` rings.
     pub fn all(rings: u32) -> RingSet {
         let mut set = RingSet::new(rings);
-        for (i, word) in set.words.iter_mut().enumerate() {
-            *word = low_bits(rings.saturating_sub(i as u32 * 64));
-        }
+        set.insert_all();
         set
+    }
+
+    /// Adds every ring of the tube (the set becomes [`Self::all`], in place).
+    pub fn insert_all(&mut self) {
+        for (i, word) in self.words.iter_mut().enumerate() {
+            *word = low_bits(self.rings.saturating_sub(i as u32 * 64));
+        }
     }
 
     /// The rings of `word` on a tube of `rings` rings (bits beyond the tube dropped).

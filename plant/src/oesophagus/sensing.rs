@@ -86,30 +86,46 @@ pub fn sensor_word(
     sensing: Sensing,
     neurons: &NeuronFaults,
 ) -> SensorWord {
-    if !neurons.is_empty() {
-        let mut pinned = displacements.to_vec();
-        neurons.pin(&mut pinned);
-        return sensor_word(&pinned, threshold, sensor, sensing, &NeuronFaults::NONE);
-    }
-    let rings = displacements.len() as u32;
-    let at = |k: usize| displacements.get(k).copied().unwrap_or(0.0);
-    let side = |ring: usize| match sensor {
-        Sensor::Side if rings >= 3 => side_of(ring, rings, at),
-        _ => Side::Behind,
+    let at = |k: usize| {
+        let d = displacements.get(k).copied().unwrap_or(0.0);
+        neurons.pinned(k as u32).unwrap_or(d)
     };
+    word_of(displacements.len(), at, threshold, sensor, sensing)
+}
+
+/// [`sensor_word`] of a tube of `rings` rings whose ring `k` reads `at(k)` (each reading taken
+/// when the rule needs it: once a ring for `"max"` and `"threshold"`, the neighbours' too for
+/// `"peaks"`, the firing ring's neighbours for a side sensor).
+fn word_of(
+    rings: usize,
+    at: impl Fn(usize) -> f64,
+    threshold: f64,
+    sensor: Sensor,
+    sensing: Sensing,
+) -> SensorWord {
+    let n = rings;
+    let rings = n as u32;
     if sensing == Sensing::Max {
-        let word = firing_ring(displacements.iter().copied(), threshold);
+        let word = firing_ring((0..n).map(&at), threshold);
         return match (sensor, word.ring()) {
-            (Sensor::Side, Some(ring)) => side_word(ring as usize, rings, at),
+            (Sensor::Side, Some(ring)) => side_word(ring as usize, rings, &at),
             _ => word,
         };
     }
-    let n = displacements.len();
     let mut word = SensorWord::NONE;
-    for (k, &d) in displacements.iter().enumerate() {
-        let (behind, ahead) = (at((k + n - 1) % n), at((k + 1) % n));
+    for k in 0..n {
+        let d = at(k);
+        // Only peaks read the neighbours (`fires`).
+        let (behind, ahead) = match sensing {
+            Sensing::Peaks => (at((k + n - 1) % n), at((k + 1) % n)),
+            _ => (0.0, 0.0),
+        };
         if fires(sensing, behind, d, ahead, threshold) {
-            word.set(k as u32, side(k));
+            let side = match sensor {
+                Sensor::Side if rings >= 3 => side_of(k, rings, &at),
+                _ => Side::Behind,
+            };
+            word.set(k as u32, side);
         }
     }
     word
@@ -138,9 +154,12 @@ impl Oesophagus {
             // A faulty tube measures every ring: a pinned reading breaks the bounds' pruning.
             let (threshold, sensor, sensing) =
                 (self.scene.sensor_threshold, self.scene.sensor, self.scene.sensing);
-            let mut readings = self.ring_displacements();
-            self.neurons.pin(&mut readings);
-            *word = sensor_word(&readings, threshold, sensor, sensing, &NeuronFaults::NONE);
+            let n = self.scene.particles_per_ring as usize;
+            let at = |k: usize| {
+                let pinned = self.neurons.pinned(k as u32);
+                pinned.unwrap_or_else(|| self.mean_radial_displacement(k * n..(k + 1) * n))
+            };
+            *word = word_of(self.scene.rings as usize, at, threshold, sensor, sensing);
             return;
         }
         word.clear();

@@ -10,10 +10,8 @@
 //! start per episode and restarts one plant instead of building one each
 //! time (no allocation of the buffers, no tether points, no step check).
 
-use super::bodies::Bodies;
-use super::forces::Tethers;
 use super::state::per_axis;
-use super::{Oesophagus, RingSet};
+use super::Oesophagus;
 use crate::equilibrium::{rest_among, Balance};
 use crate::scene::Scene;
 use crate::PlantError;
@@ -35,14 +33,17 @@ impl Oesophagus {
         } else {
             scene.validate()?;
         }
-        let built = Scene { substeps: self.step_check.requested_substeps, ..self.scene.clone() };
-        if !same_set_up(&built, scene) {
+        if !same_set_up(&self.scene, self.step_check.requested_substeps, scene) {
             *self = Self::build(scene, self.open_loop)?;
             return Ok(());
         }
-        let previous =
-            std::mem::replace(&mut self.scene, Scene { substeps: self.step_check.substeps, ..scene.clone() });
-        self.start_episode().inspect_err(|_| self.scene = previous)
+        // The one step that can fail, before anything of the plant's changes.
+        self.bodies.hold_start(scene.bolus_specs());
+        self.relax_membrane()?;
+        self.scene.clone_from(scene);
+        self.scene.substeps = self.step_check.substeps;
+        self.set_start();
+        Ok(())
     }
 
     /// Sets the episode's start state from the set-up and the scene's
@@ -50,21 +51,28 @@ impl Oesophagus {
     /// static start), at rest, nothing contracting, no step taken; the
     /// forces, offsets, resting rings and start energy (the guards' bound)
     /// at that state.
-    /// The one place a plant's start is set, for built and restarted plants.
+    /// The one place a plant's start is set, for built and restarted plants
+    /// (a restart relaxes the membrane for its scene first, then sets the rest).
     /// Fails, changing nothing, only when a particle has no balance point.
     pub(super) fn start_episode(&mut self) -> Result<(), PlantError> {
-        let mut bodies = self.bodies.clone();
-        bodies.place(&self.scene.boluses());
-        self.relax_membrane(&bodies)?;
-        self.neurons = super::NeuronFaults::of(&self.scene);
-        self.muscle = super::faults::muscle_shares(&self.scene);
-        (self.tethers, self.f) = Tethers::start(&self.scene, &self.x, &self.anchor);
+        self.bodies.hold_start(self.scene.bolus_specs());
+        self.relax_membrane()?;
+        self.set_start();
+        Ok(())
+    }
+
+    /// The start once the membrane is relaxed around the beads held at their start: the beads
+    /// put there, and everything else of the start state, in the plant's buffers.
+    fn set_start(&mut self) {
+        self.bodies.place_held();
+        self.neurons.set_of(&self.scene);
+        super::faults::set_muscle_shares(&self.scene, &mut self.muscle);
+        self.tethers.start(&mut self.f, &self.x, &self.anchor, self.scene.k_s);
         per_axis(|axis| self.v[axis].fill(0.0));
-        self.bodies = bodies;
         self.actuator = ActuatorWord::RELAXED;
         self.contracting.clear();
         // Every ring measured and offered to contact; then those exactly at rest are found.
-        self.awake = RingSet::all(self.scene.rings);
+        self.awake.insert_all();
         self.max_axial_offset = 0.0;
         self.kick_pending = false;
         self.steps_done = 0;
@@ -75,17 +83,17 @@ impl Oesophagus {
         self.find_resting_rings();
         let e0 = self.energy().total();
         self.guards.bound_energy(&self.scene, e0, self.x.len());
-        Ok(())
     }
 
-    /// Moves the membrane to its static balance with the beads of `bodies`
-    /// held ([`Balance`] for one bead, [`rest_among`] for several; particle
-    /// by particle). The positions are written into the contact scratch
-    /// columns and swapped in once all are found, so a failure leaves the
-    /// membrane as it was.
-    fn relax_membrane(&mut self, bodies: &Bodies) -> Result<(), PlantError> {
+    /// Moves the membrane to its static balance with the beads held at their
+    /// start (the bodies' `held`; [`Balance`] for one bead, [`rest_among`]
+    /// for several; particle by particle). The positions are written into the
+    /// contact scratch columns and swapped in once all are found, so a failure
+    /// leaves the membrane as it was. It reads only set-up keys of the plant's
+    /// scene (a restart calls it before taking the new scene, whose set-up is this one).
+    fn relax_membrane(&mut self) -> Result<(), PlantError> {
         let (length, k_s) = (self.scene.length, self.scene.k_s);
-        let held: Vec<_> = bodies.beads.iter().map(|b| (b.body.x, b.hertz)).collect();
+        let held = &self.bodies.held;
         let mut balance = Balance::new(held[0].0, length, k_s, &held[0].1);
         let rest = &mut self.pair_force;
         let slots = rest.x.iter_mut().zip(rest.y.iter_mut()).zip(rest.z.iter_mut());
@@ -95,7 +103,7 @@ impl Oesophagus {
             let p = if held.len() == 1 {
                 balance.rest_position(anchor)
             } else {
-                rest_among(anchor, &held, length, k_s)
+                rest_among(anchor, held, length, k_s)
             };
             let p = p.map_err(PlantError::Equilibrium)?;
             (*x, *y, *z) = (p.x, p.y, p.z);
@@ -105,12 +113,13 @@ impl Oesophagus {
     }
 }
 
-/// Whether scenes `a` and `b` have the same set-up: every key but those only
+/// Whether scene `a`, with `a_substeps` substeps asked for, and scene `b`
+/// have the same set-up: every key but those only
 /// the start reads (`bolus_z0`, `faults`) or the plant reads live each step
 /// (`steps`, `sensor_threshold`, `sensor`) equal, reals bit for bit (so
 /// -0.0 is not 0.0). The destructuring is exhaustive: a new key of
 /// [`Scene`] does not compile until it is sorted into one of the two.
-fn same_set_up(a: &Scene, b: &Scene) -> bool {
+fn same_set_up(a: &Scene, a_substeps: u32, b: &Scene) -> bool {
     let Scene {
         rings,
         particles_per_ring,
@@ -125,7 +134,7 @@ fn same_set_up(a: &Scene, b: &Scene) -> bool {
         gamma_n,
         f_c,
         dt,
-        substeps,
+        substeps: _,
         integrator,
         unsafe_step,
         bolus_z0: _,
@@ -152,7 +161,7 @@ fn same_set_up(a: &Scene, b: &Scene) -> bool {
     ];
     *rings == b.rings
         && *particles_per_ring == b.particles_per_ring
-        && *substeps == b.substeps
+        && a_substeps == b.substeps
         && *integrator == b.integrator
         && *unsafe_step == b.unsafe_step
         && reals.iter().all(|(x, y)| x.to_bits() == y.to_bits())

@@ -26,12 +26,14 @@ pub(super) fn per_axis(mut each: impl FnMut(Axis)) {
 /// Three components of a per-particle vector quantity, stored as separate
 /// arrays so the per-particle loops vectorize. Particle j of ring k is index
 /// `k * n + j`.
-#[derive(Clone, Debug, Default)]
+#[derive(Debug, Default)]
 pub(super) struct Columns {
     pub x: Vec<f64>,
     pub y: Vec<f64>,
     pub z: Vec<f64>,
 }
+
+clone_by_field!(Columns { x, y, z });
 
 impl Columns {
     pub fn from_vectors(v: &[Vector3<f64>]) -> Columns {

@@ -12,7 +12,7 @@ use crate::scene::Scene;
 use nalgebra::Vector3;
 
 /// Where the tether forces are.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub(in crate::oesophagus) enum Tethers {
     /// Velocity Verlet: the force columns hold all forces, tether included,
     /// so right after the drift they hold k_s times each offset.
@@ -26,26 +26,51 @@ pub(in crate::oesophagus) enum Tethers {
     },
 }
 
+// By hand, for `clone_from`: exact tethers keep their displacements' buffers.
+impl Clone for Tethers {
+    fn clone(&self) -> Self {
+        match self {
+            Tethers::InForces => Tethers::InForces,
+            Tethers::Exact { disp, rotation } => Tethers::Exact { disp: disp.clone(), rotation: *rotation },
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        match (self, source) {
+            (Tethers::Exact { disp, rotation }, Tethers::Exact { disp: from, rotation: r }) => {
+                disp.clone_from(from);
+                *rotation = *r;
+            }
+            (this, source) => *this = source.clone(),
+        }
+    }
+}
+
 impl Tethers {
-    /// The tether forces' home for `scene`, and the force columns at positions `x`
-    /// (before contact and contraction are added).
-    pub fn start(scene: &Scene, x: &Columns, anchor: &Columns) -> (Tethers, Columns) {
-        let mut f = Columns::zeros(x.len());
-        match scene.integrator {
-            crate::Integrator::Verlet => {
-                per_axis(|a| tether(&mut f[a], &x[a], &anchor[a], scene.k_s));
-                (Tethers::InForces, f)
-            }
-            crate::Integrator::TetherExact => {
-                let mut disp = Columns::zeros(x.len());
-                per_axis(|a| {
-                    for (d, (x, a)) in disp[a].iter_mut().zip(x[a].iter().zip(&anchor[a])) {
-                        *d = x - a;
-                    }
-                });
-                let rotation = Rotation::new(scene.k_s / scene.particle_mass, scene.physics_dt());
-                (Tethers::Exact { disp, rotation }, f)
-            }
+    /// The tether forces' home for `scene`, with zero force columns for `count` particles (the
+    /// set-up: [`Tethers::start`] sets both for each episode's start).
+    pub fn of(scene: &Scene, count: usize) -> (Tethers, Columns) {
+        let tethers = match scene.integrator {
+            crate::Integrator::Verlet => Tethers::InForces,
+            crate::Integrator::TetherExact => Tethers::Exact {
+                disp: Columns::zeros(count),
+                rotation: Rotation::new(scene.k_s / scene.particle_mass, scene.physics_dt()),
+            },
+        };
+        (tethers, Columns::zeros(count))
+    }
+
+    /// The force columns `f` at positions `x` (before contact and contraction are added), with
+    /// tethers of stiffness `k_s`, and the exact tethers' displacements there; in place.
+    pub fn start(&mut self, f: &mut Columns, x: &Columns, anchor: &Columns, k_s: f64) {
+        match self {
+            Tethers::InForces => per_axis(|a| tether(&mut f[a], &x[a], &anchor[a], k_s)),
+            Tethers::Exact { disp, .. } => per_axis(|a| {
+                f[a].fill(0.0);
+                for (d, (x, a)) in disp[a].iter_mut().zip(x[a].iter().zip(&anchor[a])) {
+                    *d = x - a;
+                }
+            }),
         }
     }
 }
