@@ -322,7 +322,12 @@ impl EpisodePlants for Restarted {
 
     fn start(&mut self, scene: Option<&Scene>, base: &Oesophagus) -> Result<&mut Oesophagus, TrainError> {
         let Some(scene) = scene else {
-            return Ok(self.0.insert(base.clone()));
+            // Back to the start in the plant's own buffers.
+            match &mut self.0 {
+                Some(plant) => plant.clone_from(base),
+                None => self.0 = Some(base.clone()),
+            }
+            return Ok(self.0.get_or_insert_with(|| base.clone()));
         };
         let plant = match self.0.take() {
             Some(mut plant) => {
@@ -361,6 +366,28 @@ impl<P: Plant, F: FnMut(Oesophagus) -> Result<P, TrainError>> EpisodePlants for 
 pub fn training_scenes(family: &Family, seed: u64) -> Option<impl Iterator<Item = plant::Scene> + '_> {
     let mut rng = Pcg32::seed_from_u64(seed ^ eval::TRAIN_SCENE_SALT);
     (!family.is_fixed()).then(move || std::iter::repeat_with(move || family.draw(&mut rng)))
+}
+
+/// The scenes of [`training_scenes`], each drawn into one scene in its buffers (a training run
+/// allocates no scene per episode).
+struct SceneDraws<'a> {
+    family: &'a Family,
+    rng: Pcg32,
+    scene: Scene,
+}
+
+impl<'a> SceneDraws<'a> {
+    /// The draws of run `seed` from `family`; `None` for a fixed family.
+    fn new(family: &'a Family, seed: u64) -> Option<SceneDraws<'a>> {
+        let rng = Pcg32::seed_from_u64(seed ^ eval::TRAIN_SCENE_SALT);
+        (!family.is_fixed()).then(|| SceneDraws { family, rng, scene: family.base().clone() })
+    }
+
+    /// The next episode's scene.
+    fn next(&mut self) -> &Scene {
+        self.family.draw_into(&mut self.rng, &mut self.scene);
+        &self.scene
+    }
 }
 
 /// Largest Q difference and greedy agreement of two tables over `space`.

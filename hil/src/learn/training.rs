@@ -3,9 +3,9 @@
 //! kept table and test scores.
 
 use super::{
-    driver, eval, human_dz, one_firing, training_scenes, Central, Checkpoint, Config, ConfigError,
-    ControllerKind, EntryVisits, EpisodePlants, Evaluation, LocalPair, Pair, Run, Tables, TestReport,
-    TrainError, CHECKPOINTS,
+    driver, eval, human_dz, one_firing, Central, Checkpoint, Config, ConfigError, ControllerKind,
+    EntryVisits, EpisodePlants, Evaluation, LocalPair, Pair, Run, SceneDraws, Tables, TestReport, TrainError,
+    CHECKPOINTS,
 };
 use controller::QTable;
 use plant::{BlowUp, Family, Oesophagus};
@@ -121,7 +121,7 @@ impl Training<'_> {
         let human = human_dz(start)?;
         let validation = &evaluation.validation;
         let validation_human = validation.human_mean();
-        let mut scenes = training_scenes(family, seed);
+        let mut scenes = SceneDraws::new(family, seed);
         let steps = start.scene().steps;
         let mut curve = Vec::with_capacity(config.episodes as usize);
         let mut lockstep = Vec::new();
@@ -132,8 +132,7 @@ impl Training<'_> {
         let mut kept: Option<(f64, u32, Tables)> = None;
         let clock = std::time::Instant::now();
         for episode in 0..config.episodes {
-            let scene = scenes.as_mut().map(|draws| draws.next().unwrap_or_else(|| family.base().clone()));
-            let plant = plants.start(scene.as_ref(), start)?;
+            let plant = plants.start(scenes.as_mut().map(SceneDraws::next), start)?;
             let mut total = 0.0;
             driver::run_planned(config, episode, true, plant, &mut pair, |moment| {
                 if let Some(step) = moment.step {
