@@ -24,30 +24,54 @@ impl Oesophagus {
     /// beads' contact with each other is contact). The membrane's sums run in lanes (one
     /// vectorized pass); contact takes each ring's periodic image nearest
     /// the bolus, as the contact force does.
+    ///
+    /// The pass visits the awake rings only, exactly: a ring at rest (rest.rs) adds +0.0 to
+    /// both sums (each particle on its tether point, velocity and force +0.0), and a sum of
+    /// squares, never -0.0, stays the same bits under +0.0. Every particle visited goes into
+    /// the lane a pass over all of them gives it (lane i % LANES, the remainder lane 0), in
+    /// the same order.
     pub fn energy(&self) -> Energy {
         let c = self.pending_kick(self.scene.particle_mass);
+        let n = self.scene.particles_per_ring as usize;
         let (mut kinetic, mut springs) = (0.0, 0.0);
         per_axis(|axis| {
             let (x, v, f, a) = (&self.x[axis], &self.v[axis], &self.f[axis], &self.anchor[axis]);
             let (mut k, mut s) = (LaneSum::new(), LaneSum::new());
-            let chunks = x
-                .chunks_exact(LANES)
-                .zip(v.chunks_exact(LANES))
-                .zip(f.chunks_exact(LANES))
-                .zip(a.chunks_exact(LANES));
-            for (((x, v), f), a) in chunks {
-                for l in 0..LANES {
-                    let vi = v[l] + f[l] * c;
-                    let u = x[l] - a[l];
-                    k.add(l, vi * vi);
-                    s.add(l, u * u);
-                }
-            }
-            for i in x.len() - x.len() % LANES..x.len() {
+            let one = |k: &mut LaneSum, s: &mut LaneSum, lane: usize, i: usize| {
                 let vi = v[i] + f[i] * c;
                 let u = x[i] - a[i];
-                k.add(0, vi * vi);
-                s.add(0, u * u);
+                k.add(lane, vi * vi);
+                s.add(lane, u * u);
+            };
+            // The particles past the last whole chunk of lanes: lane 0, after every chunk.
+            let tail = x.len() - x.len() % LANES;
+            for run in self.awake.runs() {
+                let (first, end) = (run.start as usize * n, run.end as usize * n);
+                let body_end = end.min(tail);
+                let chunks_from = first.next_multiple_of(LANES).min(body_end);
+                let chunks_to = (body_end - body_end % LANES).max(chunks_from);
+                for i in first..chunks_from {
+                    one(&mut k, &mut s, i % LANES, i);
+                }
+                let chunks = x[chunks_from..chunks_to]
+                    .chunks_exact(LANES)
+                    .zip(v[chunks_from..chunks_to].chunks_exact(LANES))
+                    .zip(f[chunks_from..chunks_to].chunks_exact(LANES))
+                    .zip(a[chunks_from..chunks_to].chunks_exact(LANES));
+                for (((x, v), f), a) in chunks {
+                    for l in 0..LANES {
+                        let vi = v[l] + f[l] * c;
+                        let u = x[l] - a[l];
+                        k.add(l, vi * vi);
+                        s.add(l, u * u);
+                    }
+                }
+                for i in chunks_to..body_end {
+                    one(&mut k, &mut s, i % LANES, i);
+                }
+                for i in first.max(tail)..end {
+                    one(&mut k, &mut s, 0, i);
+                }
             }
             kinetic += k.value();
             springs += s.value();

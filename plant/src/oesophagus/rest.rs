@@ -70,8 +70,8 @@ mod tests {
         out
     }
 
-    /// Skipping the resting rings changes no bit of the state, at any step,
-    /// against the same plant with every ring awake; the skip does happen
+    /// Skipping the resting rings changes no bit of the state or of the
+    /// energy, at any step, against the same plant with every ring awake; the skip does happen
     /// (rings rest at the start and some still rest late in the episode);
     /// and a ring marked resting is exactly on its tether points at rest.
     #[test]
@@ -103,12 +103,23 @@ mod tests {
                     "{overrides:?} step {step}"
                 );
                 assert!(bits(&skipping) == bits(&every), "{overrides:?}: the states differ at step {step}");
+                let energy = |p: &Oesophagus| {
+                    let e = p.energy();
+                    [e.kinetic, e.springs, e.contact].map(f64::to_bits)
+                };
+                assert_eq!(
+                    energy(&skipping),
+                    energy(&every),
+                    "{overrides:?}: the energy differs at step {step}"
+                );
                 sensor = a.sensor;
                 for ring in (0..scene.rings).filter(|&r| !skipping.awake.contains(r)) {
                     resting_ring_steps += 1;
                     for i in ring as usize * n..(ring as usize + 1) * n {
                         assert!(
-                            skipping.x.get(i) == skipping.anchor.get(i) && skipping.v.get(i).norm() == 0.0
+                            skipping.x.get(i) == skipping.anchor.get(i)
+                                && skipping.v.get(i).norm() == 0.0
+                                && skipping.f.get(i).norm() == 0.0
                         );
                     }
                 }
