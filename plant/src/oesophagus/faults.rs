@@ -77,6 +77,31 @@ impl NeuronFaults {
         }
     }
 
+    /// Every ring's reading from ring 0 on, of a tube of `rings` rings: its pinned one (as
+    /// [`Self::pinned`]) or `measure(k)` for ring k; one walk along the sorted faults.
+    pub fn readings<'a>(
+        &'a self,
+        rings: usize,
+        measure: impl Fn(usize) -> f64 + 'a,
+    ) -> impl Iterator<Item = f64> + 'a {
+        let (mut silent, mut stuck) = (self.silent.iter().peekable(), self.stuck.iter().peekable());
+        (0..rings).map(move |k| {
+            let ring = k as u32;
+            // Whether `ring` is in a list, each list's walk left at its first ring from `ring` on.
+            let on = |list: &mut std::iter::Peekable<std::slice::Iter<'a, u32>>| {
+                while list.next_if(|&&r| r < ring).is_some() {}
+                list.peek() == Some(&&ring)
+            };
+            if on(&mut stuck) {
+                f64::INFINITY
+            } else if on(&mut silent) {
+                f64::NEG_INFINITY
+            } else {
+                measure(k)
+            }
+        })
+    }
+
     /// Pins the faulty neurons' readings in `displacements` (ring k's at index k).
     pub fn pin(&self, displacements: &mut [f64]) {
         let pinned = self.silent.iter().map(|&k| (k, f64::NEG_INFINITY));
@@ -131,6 +156,14 @@ mod tests {
         assert_eq!(d[3], f64::NEG_INFINITY);
         assert_eq!(d[5], f64::INFINITY);
         assert_eq!(d[4], 0.1);
+        // Ring by ring, as pinned in place; a ring both silent and stuck reads as stuck.
+        let both = NeuronFaults::new(vec![1, 3, 6, 7], vec![0, 3, 7]);
+        let measured = [0.5, 0.1, 0.2, 0.3, 0.4, 0.6, 0.7, 0.8, 0.9];
+        let mut pinned = measured.to_vec();
+        both.pin(&mut pinned);
+        let read: Vec<f64> = both.readings(measured.len(), |k| measured[k]).collect();
+        assert_eq!(read, pinned);
+        assert!((0..9).all(|k| both.pinned(k).unwrap_or(measured[k as usize]) == pinned[k as usize]));
         let shares = muscle_shares(&scene).unwrap();
         assert_eq!(shares[2], 0.25);
         assert!(shares.iter().enumerate().all(|(k, &s)| k == 2 || s == 1.0));

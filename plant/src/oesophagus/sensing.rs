@@ -86,35 +86,34 @@ pub fn sensor_word(
     sensing: Sensing,
     neurons: &NeuronFaults,
 ) -> SensorWord {
-    let at = |k: usize| {
-        let d = displacements.get(k).copied().unwrap_or(0.0);
-        neurons.pinned(k as u32).unwrap_or(d)
-    };
-    word_of(displacements.len(), at, threshold, sensor, sensing)
+    let measured = |k: usize| displacements.get(k).copied().unwrap_or(0.0);
+    word_of(displacements.len(), measured, neurons, threshold, sensor, sensing)
 }
 
-/// [`sensor_word`] of a tube of `rings` rings whose ring `k` reads `at(k)` (each reading taken
-/// when the rule needs it: once a ring for `"max"` and `"threshold"`, the neighbours' too for
-/// `"peaks"`, the firing ring's neighbours for a side sensor).
+/// [`sensor_word`] of a tube of `rings` rings whose ring `k` measures `measure(k)`, the faulty
+/// `neurons` pinned: each reading taken when the rule needs it (once a ring for `"max"` and
+/// `"threshold"`, the neighbours' too for `"peaks"`, the firing ring's neighbours for a side
+/// sensor).
 fn word_of(
     rings: usize,
-    at: impl Fn(usize) -> f64,
+    measure: impl Fn(usize) -> f64,
+    neurons: &NeuronFaults,
     threshold: f64,
     sensor: Sensor,
     sensing: Sensing,
 ) -> SensorWord {
+    let at = |k: usize| neurons.pinned(k as u32).unwrap_or_else(|| measure(k));
     let n = rings;
     let rings = n as u32;
     if sensing == Sensing::Max {
-        let word = firing_ring((0..n).map(&at), threshold);
+        let word = firing_ring(neurons.readings(n, &measure), threshold);
         return match (sensor, word.ring()) {
-            (Sensor::Side, Some(ring)) => side_word(ring as usize, rings, &at),
+            (Sensor::Side, Some(ring)) => side_word(ring as usize, rings, at),
             _ => word,
         };
     }
     let mut word = SensorWord::NONE;
-    for k in 0..n {
-        let d = at(k);
+    for (k, d) in neurons.readings(n, &measure).enumerate() {
         // Only peaks read the neighbours (`fires`).
         let (behind, ahead) = match sensing {
             Sensing::Peaks => (at((k + n - 1) % n), at((k + 1) % n)),
@@ -122,7 +121,7 @@ fn word_of(
         };
         if fires(sensing, behind, d, ahead, threshold) {
             let side = match sensor {
-                Sensor::Side if rings >= 3 => side_of(k, rings, &at),
+                Sensor::Side if rings >= 3 => side_of(k, rings, at),
                 _ => Side::Behind,
             };
             word.set(k as u32, side);
@@ -155,11 +154,8 @@ impl Oesophagus {
             let (threshold, sensor, sensing) =
                 (self.scene.sensor_threshold, self.scene.sensor, self.scene.sensing);
             let n = self.scene.particles_per_ring as usize;
-            let at = |k: usize| {
-                let pinned = self.neurons.pinned(k as u32);
-                pinned.unwrap_or_else(|| self.mean_radial_displacement(k * n..(k + 1) * n))
-            };
-            *word = word_of(self.scene.rings as usize, at, threshold, sensor, sensing);
+            let measure = |k: usize| self.mean_radial_displacement(k * n..(k + 1) * n);
+            *word = word_of(self.scene.rings as usize, measure, &self.neurons, threshold, sensor, sensing);
             return;
         }
         word.clear();
