@@ -42,6 +42,9 @@ fn sensed_as_trained(family: &Family, file: &TableFile) -> Result<Family> {
     Ok(Family::new(base, &ranges)?.with_faults(family.fault_draws().to_vec())?)
 }
 
+/// Which fault draws a set keeps.
+type Keep = fn(&FaultDraw) -> bool;
+
 fn main() -> Result<()> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let usage = "usage: robustness [--validation] FAMILY.toml NAME=DIR...";
@@ -58,7 +61,7 @@ fn main() -> Result<()> {
         Ok(family.clone().with_faults(draws.iter().filter(|d| keep(d)).cloned().collect())?)
     };
     // One set per fault kind the family draws, then the family as it is.
-    let kinds: [(&str, fn(&FaultDraw) -> bool); 3] = [
+    let kinds: [(&str, Keep); 3] = [
         ("silent", |d| d.neuron.is_some()),
         ("weak", |d| d.muscle.is_some()),
         ("stiff", |d| d.k_s.is_some()),

@@ -15,11 +15,13 @@ use crate::scene::{Neuron, Scene};
 /// `+inf` (it fires every step, and under `"max"` sensing it is the one
 /// that fires). One rule for the native plant, the LAMMPS plant and the
 /// window driver.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Debug, Default, PartialEq, Eq)]
 pub struct NeuronFaults {
     silent: Vec<u32>,
     stuck: Vec<u32>,
 }
+
+clone_by_field!(NeuronFaults { silent, stuck });
 
 impl NeuronFaults {
     /// A tube whose neurons are all healthy.
@@ -36,8 +38,19 @@ impl NeuronFaults {
 
     /// The neuron faults of `scene`'s `faults`.
     pub fn of(scene: &Scene) -> NeuronFaults {
-        let rings = |kind| scene.faults.iter().filter(|f| f.neuron == Some(kind)).map(|f| f.ring).collect();
-        NeuronFaults::new(rings(Neuron::Silent), rings(Neuron::Stuck))
+        let mut faults = NeuronFaults::NONE;
+        faults.set_of(scene);
+        faults
+    }
+
+    /// Becomes [`Self::of`] `scene`, in its own buffers (an episode's start).
+    pub fn set_of(&mut self, scene: &Scene) {
+        for (rings, kind) in [(&mut self.silent, Neuron::Silent), (&mut self.stuck, Neuron::Stuck)] {
+            rings.clear();
+            rings.extend(scene.faults.iter().filter(|f| f.neuron == Some(kind)).map(|f| f.ring));
+            rings.sort_unstable();
+            rings.dedup();
+        }
     }
 
     /// No neuron is faulty.
@@ -55,6 +68,44 @@ impl NeuronFaults {
         &self.stuck
     }
 
+    /// Ring `ring`'s pinned reading, if its neuron is faulty (stuck wins over silent, as in
+    /// [`Self::pin`]).
+    #[inline]
+    pub fn pinned(&self, ring: u32) -> Option<f64> {
+        if self.stuck.contains(&ring) {
+            Some(f64::INFINITY)
+        } else if self.silent.contains(&ring) {
+            Some(f64::NEG_INFINITY)
+        } else {
+            None
+        }
+    }
+
+    /// Every ring's reading from ring 0 on, of a tube of `rings` rings: its pinned one (as
+    /// [`Self::pinned`]) or `measure(k)` for ring k; one walk along the sorted faults.
+    pub fn readings<'a>(
+        &'a self,
+        rings: usize,
+        measure: impl Fn(usize) -> f64 + 'a,
+    ) -> impl Iterator<Item = f64> + 'a {
+        let (mut silent, mut stuck) = (self.silent.iter().peekable(), self.stuck.iter().peekable());
+        (0..rings).map(move |k| {
+            let ring = k as u32;
+            // Whether `ring` is in a list, each list's walk left at its first ring from `ring` on.
+            let on = |list: &mut std::iter::Peekable<std::slice::Iter<'a, u32>>| {
+                while list.next_if(|&&r| r < ring).is_some() {}
+                list.peek() == Some(&&ring)
+            };
+            if on(&mut stuck) {
+                f64::INFINITY
+            } else if on(&mut silent) {
+                f64::NEG_INFINITY
+            } else {
+                measure(k)
+            }
+        })
+    }
+
     /// Pins the faulty neurons' readings in `displacements` (ring k's at index k).
     pub fn pin(&self, displacements: &mut [f64]) {
         let pinned = self.silent.iter().map(|&k| (k, f64::NEG_INFINITY));
@@ -69,16 +120,26 @@ impl NeuronFaults {
 /// Per ring, its muscle's share of `f_c` (muscle faults of one ring
 /// multiply); `None` when every muscle is healthy.
 pub(crate) fn muscle_shares(scene: &Scene) -> Option<Vec<f64>> {
-    let mut shares: Option<Vec<f64>> = None;
-    for fault in &scene.faults {
-        if let Some(share) = fault.muscle {
-            let all = shares.get_or_insert_with(|| vec![1.0; scene.rings as usize]);
-            if let Some(ring) = all.get_mut(fault.ring as usize) {
-                *ring *= share;
-            }
+    let mut shares = None;
+    set_muscle_shares(scene, &mut shares);
+    shares
+}
+
+/// [`muscle_shares`] of `scene` into `shares`, in its buffer when it has one (an episode's start).
+pub(crate) fn set_muscle_shares(scene: &Scene, shares: &mut Option<Vec<f64>>) {
+    let mut faults = scene.faults.iter().filter_map(|f| Some((f.ring, f.muscle?))).peekable();
+    if faults.peek().is_none() {
+        *shares = None;
+        return;
+    }
+    let all = shares.get_or_insert_with(Vec::new);
+    all.clear();
+    all.resize(scene.rings as usize, 1.0);
+    for (ring, share) in faults {
+        if let Some(ring) = all.get_mut(ring as usize) {
+            *ring *= share;
         }
     }
-    shares
 }
 
 #[cfg(test)]
@@ -100,6 +161,14 @@ mod tests {
         assert_eq!(d[3], f64::NEG_INFINITY);
         assert_eq!(d[5], f64::INFINITY);
         assert_eq!(d[4], 0.1);
+        // Ring by ring, as pinned in place; a ring both silent and stuck reads as stuck.
+        let both = NeuronFaults::new(vec![1, 3, 6, 7], vec![0, 3, 7]);
+        let measured = [0.5, 0.1, 0.2, 0.3, 0.4, 0.6, 0.7, 0.8, 0.9];
+        let mut pinned = measured.to_vec();
+        both.pin(&mut pinned);
+        let read: Vec<f64> = both.readings(measured.len(), |k| measured[k]).collect();
+        assert_eq!(read, pinned);
+        assert!((0..9).all(|k| both.pinned(k).unwrap_or(measured[k as usize]) == pinned[k as usize]));
         let shares = muscle_shares(&scene).unwrap();
         assert_eq!(shares[2], 0.25);
         assert!(shares.iter().enumerate().all(|(k, &s)| k == 2 || s == 1.0));

@@ -86,30 +86,45 @@ pub fn sensor_word(
     sensing: Sensing,
     neurons: &NeuronFaults,
 ) -> SensorWord {
-    if !neurons.is_empty() {
-        let mut pinned = displacements.to_vec();
-        neurons.pin(&mut pinned);
-        return sensor_word(&pinned, threshold, sensor, sensing, &NeuronFaults::NONE);
-    }
-    let rings = displacements.len() as u32;
-    let at = |k: usize| displacements.get(k).copied().unwrap_or(0.0);
-    let side = |ring: usize| match sensor {
-        Sensor::Side if rings >= 3 => side_of(ring, rings, at),
-        _ => Side::Behind,
-    };
+    let measured = |k: usize| displacements.get(k).copied().unwrap_or(0.0);
+    word_of(displacements.len(), measured, neurons, threshold, sensor, sensing)
+}
+
+/// [`sensor_word`] of a tube of `rings` rings whose ring `k` measures `measure(k)`, the faulty
+/// `neurons` pinned: each reading taken when the rule needs it (once a ring for `"max"` and
+/// `"threshold"`, the neighbours' too for `"peaks"`, the firing ring's neighbours for a side
+/// sensor).
+fn word_of(
+    rings: usize,
+    measure: impl Fn(usize) -> f64,
+    neurons: &NeuronFaults,
+    threshold: f64,
+    sensor: Sensor,
+    sensing: Sensing,
+) -> SensorWord {
+    let at = |k: usize| neurons.pinned(k as u32).unwrap_or_else(|| measure(k));
+    let n = rings;
+    let rings = n as u32;
     if sensing == Sensing::Max {
-        let word = firing_ring(displacements.iter().copied(), threshold);
+        let word = firing_ring(neurons.readings(n, &measure), threshold);
         return match (sensor, word.ring()) {
             (Sensor::Side, Some(ring)) => side_word(ring as usize, rings, at),
             _ => word,
         };
     }
-    let n = displacements.len();
     let mut word = SensorWord::NONE;
-    for (k, &d) in displacements.iter().enumerate() {
-        let (behind, ahead) = (at((k + n - 1) % n), at((k + 1) % n));
+    for (k, d) in neurons.readings(n, &measure).enumerate() {
+        // Only peaks read the neighbours (`fires`).
+        let (behind, ahead) = match sensing {
+            Sensing::Peaks => (at((k + n - 1) % n), at((k + 1) % n)),
+            _ => (0.0, 0.0),
+        };
         if fires(sensing, behind, d, ahead, threshold) {
-            word.set(k as u32, side(k));
+            let side = match sensor {
+                Sensor::Side if rings >= 3 => side_of(k, rings, at),
+                _ => Side::Behind,
+            };
+            word.set(k as u32, side);
         }
     }
     word
@@ -138,9 +153,9 @@ impl Oesophagus {
             // A faulty tube measures every ring: a pinned reading breaks the bounds' pruning.
             let (threshold, sensor, sensing) =
                 (self.scene.sensor_threshold, self.scene.sensor, self.scene.sensing);
-            let mut readings = self.ring_displacements();
-            self.neurons.pin(&mut readings);
-            *word = sensor_word(&readings, threshold, sensor, sensing, &NeuronFaults::NONE);
+            let n = self.scene.particles_per_ring as usize;
+            let measure = |k: usize| self.mean_radial_displacement(k * n..(k + 1) * n);
+            *word = word_of(self.scene.rings as usize, measure, &self.neurons, threshold, sensor, sensing);
             return;
         }
         word.clear();

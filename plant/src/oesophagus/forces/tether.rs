@@ -12,7 +12,7 @@ use crate::scene::Scene;
 use nalgebra::Vector3;
 
 /// Where the tether forces are.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub(in crate::oesophagus) enum Tethers {
     /// Velocity Verlet: the force columns hold all forces, tether included,
     /// so right after the drift they hold k_s times each offset.
@@ -28,42 +28,85 @@ pub(in crate::oesophagus) enum Tethers {
     },
 }
 
+// By hand, for `clone_from`: exact tethers keep their displacements' buffers.
+impl Clone for Tethers {
+    fn clone(&self) -> Self {
+        match self {
+            Tethers::InForces => Tethers::InForces,
+            Tethers::Exact { disp, rotation, per_ring } => {
+                Tethers::Exact { disp: disp.clone(), rotation: *rotation, per_ring: per_ring.clone() }
+            }
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        match (self, source) {
+            (
+                Tethers::Exact { disp, rotation, per_ring },
+                Tethers::Exact { disp: from, rotation: r, per_ring: p },
+            ) => {
+                disp.clone_from(from);
+                *rotation = *r;
+                per_ring.clone_from(p);
+            }
+            (this, source) => *this = source.clone(),
+        }
+    }
+}
+
 impl Tethers {
-    /// The tether forces' home for `scene`, and the force columns at positions `x`
-    /// (before contact and contraction are added); `stiffness`, the rings'
-    /// tether stiffnesses when they differ (`k_s` faults), or `None`.
+    /// The tether forces' home for `scene`, with zero force columns for `count` particles (the
+    /// set-up: [`Tethers::start`] sets both for each episode's start).
+    pub fn of(scene: &Scene, count: usize) -> (Tethers, Columns) {
+        let tethers = match scene.integrator {
+            crate::Integrator::Verlet => Tethers::InForces,
+            crate::Integrator::TetherExact => Tethers::Exact {
+                disp: Columns::zeros(count),
+                rotation: flow(scene, scene.k_s),
+                per_ring: None,
+            },
+        };
+        (tethers, Columns::zeros(count))
+    }
+
+    /// The force columns `f` at positions `x` (before contact and contraction are added), and
+    /// the exact tethers' displacements there, in place; `stiffness`, the rings' tether
+    /// stiffnesses when they differ (`k_s` faults), or `None` (the scene's `k_s` on every ring).
     pub fn start(
-        scene: &Scene,
-        stiffness: Option<&[f64]>,
+        &mut self,
+        f: &mut Columns,
         x: &Columns,
         anchor: &Columns,
-    ) -> (Tethers, Columns) {
-        let mut f = Columns::zeros(x.len());
+        scene: &Scene,
+        stiffness: Option<&[f64]>,
+    ) {
         let n = scene.particles_per_ring as usize;
-        match scene.integrator {
-            crate::Integrator::Verlet => {
-                match stiffness {
-                    None => per_axis(|a| tether(&mut f[a], &x[a], &anchor[a], scene.k_s)),
-                    Some(per_ring) => {
-                        for (p, k_s) in super::super::same_stiffness(per_ring, 0..scene.rings, n) {
-                            per_axis(|a| {
-                                tether(&mut f[a][p.clone()], &x[a][p.clone()], &anchor[a][p.clone()], k_s)
-                            });
-                        }
+        match self {
+            Tethers::InForces => match stiffness {
+                None => per_axis(|a| tether(&mut f[a], &x[a], &anchor[a], scene.k_s)),
+                Some(per_ring) => {
+                    for (p, k_s) in super::super::same_stiffness(per_ring, 0..scene.rings, n) {
+                        per_axis(|a| {
+                            tether(&mut f[a][p.clone()], &x[a][p.clone()], &anchor[a][p.clone()], k_s)
+                        });
                     }
                 }
-                (Tethers::InForces, f)
-            }
-            crate::Integrator::TetherExact => {
-                let mut disp = Columns::zeros(x.len());
+            },
+            Tethers::Exact { disp, per_ring, .. } => {
                 per_axis(|a| {
+                    f[a].fill(0.0);
                     for (d, (x, a)) in disp[a].iter_mut().zip(x[a].iter().zip(&anchor[a])) {
                         *d = x - a;
                     }
                 });
-                let flow = |k_s: f64| Rotation::new(k_s / scene.particle_mass, scene.physics_dt());
-                let per_ring = stiffness.map(|k| k.iter().map(|&k_s| flow(k_s)).collect());
-                (Tethers::Exact { disp, rotation: flow(scene.k_s), per_ring }, f)
+                match stiffness {
+                    None => *per_ring = None,
+                    Some(k) => {
+                        let flows = per_ring.get_or_insert_with(Vec::new);
+                        flows.clear();
+                        flows.extend(k.iter().map(|&k_s| flow(scene, k_s)));
+                    }
+                }
             }
         }
     }
@@ -75,6 +118,11 @@ fn tether(f: &mut [f64], x: &[f64], anchor: &[f64], k_s: f64) {
     for ((f, x), a) in f.iter_mut().zip(x).zip(anchor) {
         *f = (a - x) * k_s;
     }
+}
+
+/// The exact tether flow of stiffness `k_s` over one physics step of `scene`.
+fn flow(scene: &Scene, k_s: f64) -> Rotation {
+    Rotation::new(k_s / scene.particle_mass, scene.physics_dt())
 }
 
 /// The exact flow of u'' = -omega^2 u over one step h.
