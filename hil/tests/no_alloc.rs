@@ -124,6 +124,18 @@ fn local_training_allocates_only_in_its_first_episode() {
     assert_no_allocation("local, faulty.toml", &scene_file("faulty.toml"), local);
 }
 
+/// A ring of another tether stiffness drawn per episode (`k_s` faults: the per-ring stiffness
+/// and, under `tether_exact`, the per-ring flows), on both integrators.
+#[test]
+fn stiff_ring_training_allocates_only_in_its_first_episode() {
+    for integrator in ["verlet", "tether_exact"] {
+        let base = Scene::default().with_override(&format!("integrator = \"{integrator}\"")).unwrap();
+        let stiff = plant::FaultDraw { ring: [0, 19], neuron: None, muscle: None, k_s: Some(1.5) };
+        let family = random_starts_of(base).with_faults(vec![stiff]).unwrap();
+        assert_no_allocation(&format!("a stiff ring, {integrator}"), &family, Config::default_config());
+    }
+}
+
 /// Several boluses (`[[bolus]]` tables: a scene with vectors), from their own start and from
 /// starts drawn over the tube (each bolus in its cell).
 #[test]

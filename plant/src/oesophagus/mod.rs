@@ -131,6 +131,9 @@ pub struct Oesophagus {
     /// `k_s` faults); `None` when no ring has one, and every tether pulls
     /// with the scene's `k_s` as on a healthy tube.
     stiffness: Option<Vec<f64>>,
+    /// The next start's `stiffness`, found before a restart takes its scene
+    /// (a scratch swapped with `stiffness`, so restarts keep both buffers).
+    next_stiffness: Option<Vec<f64>>,
 }
 
 clone_by_field!(Oesophagus {
@@ -156,6 +159,7 @@ clone_by_field!(Oesophagus {
     neurons,
     muscle,
     stiffness,
+    next_stiffness,
 });
 
 impl Oesophagus {
@@ -206,6 +210,7 @@ impl Oesophagus {
             neurons: NeuronFaults::NONE,
             muscle: None,
             stiffness: None,
+            next_stiffness: None,
             scene,
         };
         plant.start_episode()?;

@@ -39,9 +39,8 @@ impl Oesophagus {
         }
         // The one step that can fail, before anything of the plant's changes.
         self.bodies.hold_start(scene.bolus_specs());
-        let stiffness = crate::scene::tether_stiffness(scene);
-        self.relax_membrane(stiffness.as_deref())?;
-        self.stiffness = stiffness;
+        crate::scene::set_tether_stiffness(scene, &mut self.next_stiffness);
+        self.relax_to_next()?;
         self.scene.clone_from(scene);
         self.scene.substeps = self.step_check.substeps;
         self.set_start();
@@ -58,11 +57,25 @@ impl Oesophagus {
     /// Fails, changing nothing, only when a particle has no balance point.
     pub(super) fn start_episode(&mut self) -> Result<(), PlantError> {
         self.bodies.hold_start(self.scene.bolus_specs());
-        let stiffness = crate::scene::tether_stiffness(&self.scene);
-        self.relax_membrane(stiffness.as_deref())?;
-        self.stiffness = stiffness;
+        crate::scene::set_tether_stiffness(&self.scene, &mut self.next_stiffness);
+        self.relax_to_next()?;
         self.set_start();
         Ok(())
+    }
+
+    /// The membrane relaxed on the tethers of `next_stiffness` (the start's
+    /// scene's rings), which become the plant's only if relaxing succeeds:
+    /// the one step of a start that can fail, so on an error the plant is as
+    /// it was.
+    fn relax_to_next(&mut self) -> Result<(), PlantError> {
+        let next = self.next_stiffness.take();
+        let relaxed = self.relax_membrane(next.as_deref());
+        self.next_stiffness = match relaxed {
+            // The first start with stiff rings gives the scratch its buffer.
+            Ok(()) => std::mem::replace(&mut self.stiffness, next).or_else(|| self.stiffness.clone()),
+            Err(_) => next,
+        };
+        relaxed
     }
 
     /// The start once the membrane is relaxed around the beads held at their start: the beads
@@ -219,10 +232,12 @@ mod tests {
 
     /// Every field of the plant, reals exactly (Debug prints the shortest
     /// digits that read back to the same bits, and -0.0 as such); the
-    /// contact scratch columns left out (written before every read).
+    /// contact scratch columns and the next start's stiffness left out
+    /// (scratches, written before every read).
     fn state(plant: &Oesophagus) -> String {
         let mut plant = plant.clone();
         plant.pair_force = Columns::default();
+        plant.next_stiffness = None;
         format!("{plant:?}")
     }
 

@@ -224,24 +224,52 @@ impl Fault {
 /// A factor of 1 still gives the vector: its rings are `k_s * 1.0 = k_s`
 /// exactly, so the results are the healthy tube's anyway.
 pub(crate) fn tether_stiffness(scene: &Scene) -> Option<Vec<f64>> {
-    let mut factors: Option<Vec<f64>> = None;
+    let mut per_ring = None;
+    set_tether_stiffness(scene, &mut per_ring);
+    per_ring
+}
+
+/// [`tether_stiffness`] written into `per_ring`, its buffer kept (a training run's
+/// restarts allocate nothing once it has held a tube's rings).
+pub(crate) fn set_tether_stiffness(scene: &Scene, per_ring: &mut Option<Vec<f64>>) {
+    if !scene.faults.iter().any(|f| f.k_s.is_some()) {
+        *per_ring = None;
+        return;
+    }
+    let k = per_ring.get_or_insert_with(Vec::new);
+    k.clear();
+    k.resize(scene.rings as usize, 1.0);
     for fault in &scene.faults {
-        if let Some(factor) = fault.k_s {
-            let all = factors.get_or_insert_with(|| vec![1.0; scene.rings as usize]);
-            if let Some(ring) = all.get_mut(fault.ring as usize) {
-                *ring *= factor;
-            }
+        if let (Some(factor), Some(ring)) = (fault.k_s, k.get_mut(fault.ring as usize)) {
+            *ring *= factor;
         }
     }
-    factors.map(|f| f.into_iter().map(|factor| scene.k_s * factor).collect())
+    for ring in k.iter_mut() {
+        *ring *= scene.k_s; // k_s * factor: IEEE products commute, bit for bit
+    }
 }
 
 /// The smallest and the largest tether stiffness of any ring of `scene`
 /// (both `k_s` on a healthy tube): what the step check, the guards and the
 /// equilibrium's bounds take.
 pub(crate) fn stiffness_range(scene: &Scene) -> (f64, f64) {
-    match tether_stiffness(scene) {
-        None => (scene.k_s, scene.k_s),
-        Some(k) => k.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &k| (lo.min(k), hi.max(k))),
+    // Without a vector (the guards take it at every start): each faulty ring once, at its
+    // first fault, its factors multiplied in fault order as [`tether_stiffness`] does.
+    let faults = &scene.faults;
+    let stiff = |f: &Fault| f.k_s.is_some() && f.ring < scene.rings;
+    let (mut range, mut faulty_rings) = ((f64::INFINITY, f64::NEG_INFINITY), 0u32);
+    for (i, fault) in faults.iter().enumerate() {
+        if !stiff(fault) || faults[..i].iter().any(|g| stiff(g) && g.ring == fault.ring) {
+            continue;
+        }
+        faulty_rings += 1;
+        let factor =
+            faults.iter().filter(|g| g.ring == fault.ring).filter_map(|g| g.k_s).fold(1.0, |p, x| p * x);
+        let k = scene.k_s * factor;
+        range = (range.0.min(k), range.1.max(k));
     }
+    if faulty_rings < scene.rings {
+        range = (range.0.min(scene.k_s), range.1.max(scene.k_s));
+    }
+    range
 }

@@ -24,7 +24,7 @@ mod words;
 pub use bolus::{BolusKey, BolusSpec, BolusTable, BOLUS_KEYS, BOLUS_TABLE, MAX_BEADS};
 pub use declare::{Fuzz, Key, Range, Value, MAX_OPEN_LOOP_RINGS};
 pub use error::{FamilyError, FileError, SceneError, ValueError, FAMILY_TABLE};
-pub(crate) use fault::{stiffness_range, tether_stiffness};
+pub(crate) use fault::{set_tether_stiffness, stiffness_range, tether_stiffness};
 pub use fault::{Fault, FaultDraw, FaultError, FaultKey, Neuron, FAULTS_KEY, FAULT_KEYS};
 pub(crate) use file::{in_file, parse_table, read_capped};
 pub use keys::{key, Scene, FAMILY_KEYS, KEYS, MAX_SUBSTEPS, SCENE_KEYS};
