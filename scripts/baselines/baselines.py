@@ -41,57 +41,43 @@ HUMAN = 3
 PROPELLED_DZ = 4.7
 
 
-class StateObservation(gym.ObservationWrapper):
-    """The default's table row (``side:32``) as the observation: the controller's ``Tracker``
-    over the sensor word's fire and ahead planes, exactly the row the Rust table reads."""
+class InfoObservation(gym.Wrapper):
+    """An observation read from each step's info (the sensor word's fire and ahead planes)
+    instead of the env's own: ``read(info)`` gives it, ``restart()`` runs at every reset."""
 
-    def __init__(self, env: OesophagusEnv):
+    def __init__(self, env: OesophagusEnv, space: gym.Space, read, restart=lambda: None):
         super().__init__(env)
-        self._tracker = Tracker(env.rings, "shared_side", [32])
-        self.observation_space = gym.spaces.Discrete(5)
-        self._info = {}
+        self.observation_space = space
+        self._read, self._restart = read, restart
 
     def reset(self, **kwargs):
-        self._tracker.reset()
-        obs, info = self.env.reset(**kwargs)
-        return self._row(info), info
+        self._restart()
+        _, info = self.env.reset(**kwargs)
+        return self._read(info), info
 
     def step(self, action):
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        return self._row(info), reward, terminated, truncated, info
-
-    def _row(self, info) -> int:
-        return self._tracker.observe(info["sensor_word"], info["ahead_word"])
-
-    def observation(self, observation):  # every path goes through reset/step above
-        return observation
+        _, reward, terminated, truncated, info = self.env.step(action)
+        return self._read(info), reward, terminated, truncated, info
 
 
-class WordObservation(gym.ObservationWrapper):
+def state_observation(env: OesophagusEnv) -> gym.Env:
+    """The default's table row (``side:32``): the controller's ``Tracker`` over the fire and ahead
+    planes, exactly the row the Rust table reads."""
+    tracker = Tracker(env.rings, "shared_side", [32])
+    read = lambda info: tracker.observe(info["sensor_word"], info["ahead_word"])  # noqa: E731
+    return InfoObservation(env, gym.spaces.Discrete(5), read, tracker.reset)
+
+
+def word_observation(env: OesophagusEnv) -> gym.Env:
     """The raw sensor word: fire plane and ahead plane, one bit per ring each."""
+    rings = env.rings
 
-    def __init__(self, env: OesophagusEnv):
-        super().__init__(env)
-        self.rings = env.rings
-        self.observation_space = gym.spaces.MultiBinary(2 * env.rings)
-
-    def reset(self, **kwargs):
-        obs, info = self.env.reset(**kwargs)
-        return self._bits(info), info
-
-    def step(self, action):
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        return self._bits(info), reward, terminated, truncated, info
-
-    def _bits(self, info) -> np.ndarray:
+    def read(info) -> np.ndarray:
         fire, ahead = info["sensor_word"], info["ahead_word"]
-        return np.array(
-            [(fire >> k) & 1 for k in range(self.rings)] + [(ahead >> k) & 1 for k in range(self.rings)],
-            dtype=np.int8,
-        )
+        bits = [(fire >> k) & 1 for k in range(rings)] + [(ahead >> k) & 1 for k in range(rings)]
+        return np.array(bits, dtype=np.int8)
 
-    def observation(self, observation):
-        return observation
+    return InfoObservation(env, gym.spaces.MultiBinary(2 * rings), read)
 
 
 def make_env(obs: str, random_start: bool) -> gym.Env:
@@ -99,9 +85,9 @@ def make_env(obs: str, random_start: bool) -> gym.Env:
     its ahead plane; the paper's ring state is the same either way)."""
     env = OesophagusEnv(scene={"sensor": "side"}, observation="ring", random_start=random_start)
     if obs == "state":
-        return StateObservation(env)
+        return state_observation(env)
     if obs == "word":
-        return WordObservation(env)
+        return word_observation(env)
     return env
 
 
