@@ -169,3 +169,61 @@ fn every_single_byte_fault_of_a_request_on_the_local_learner_is_applied_once() {
 fn every_single_byte_fault_of_a_reply_from_the_local_learner_is_applied_once() {
     sweep_on_the_local_learner("replies");
 }
+
+/// The local controller distributed over a chain of targets (`--chain N`): each QEMU instance owns
+/// a segment of rings and gets only its neighbours' boundary neurons (a node's reach, 2 a side);
+/// together they act as one controller on the whole tube, bit for bit. With fewer boundary
+/// neurons (the negative control) the nodes at the segments' ends see a wrong neighbourhood, and
+/// the command says so and fails.
+#[test]
+fn a_chain_of_targets_equals_one_controller() {
+    if !firmware_or_skip("fw-greedy-local") {
+        return;
+    }
+    let table = local_table();
+    let r = json(&pil(&["--table", &table, "--episodes", "1", "--chain", "3", "--json"]));
+    assert_eq!(r["identical_to_sil"], true, "{}", r["first_difference"]);
+    let segments = r["segments"].as_array().unwrap();
+    let owned: Vec<(u64, u64, u64)> = segments
+        .iter()
+        .map(|s| {
+            (
+                s["first_ring"].as_u64().unwrap(),
+                s["rings"].as_u64().unwrap(),
+                s["tube_rings"].as_u64().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        owned,
+        [(0, 6, 10), (6, 7, 11), (13, 7, 11)],
+        "3 targets on 20 rings, 2 boundary rings a side"
+    );
+    assert!(r["final_dz"][0].as_f64().unwrap() > 4.7, "{}", r["final_dz"]);
+    // The 100-ring tube with three boluses, on four targets.
+    let r = json(&pil(&[
+        "--table",
+        &table,
+        "--scene",
+        &long_tube(),
+        "--episodes",
+        "1",
+        "--chain",
+        "4",
+        "--json",
+    ]));
+    assert_eq!(r["identical_to_sil"], true, "{}", r["first_difference"]);
+    assert_eq!(r["segments"].as_array().unwrap().len(), 4);
+    // One boundary neuron a side instead of two: the chain is not the controller.
+    for boundary in ["1", "0"] {
+        let out = pil(&["--table", &table, "--episodes", "1", "--chain", "3", "--chain-boundary", boundary]);
+        assert!(!out.status.success(), "boundary {boundary}: must differ from SIL");
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(text.contains("identical_to_sil false"), "boundary {boundary}: {text}");
+    }
+    // Bad input names the flag and its range.
+    let out = pil(&["--table", &table, "--episodes", "1", "--chain", "21"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--chain 21: must be 1 to 20"));
+    let out = pil(&["--episodes", "1", "--chain", "2"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("needs a local table in greedy mode"));
+}

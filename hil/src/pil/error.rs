@@ -130,4 +130,7 @@ pub enum PilError {
     /// The SIL plant blew up.
     #[error(transparent)]
     BlowUp(#[from] BlowUp),
+    /// A chain of targets (`--chain`) that cannot run.
+    #[error(transparent)]
+    Chain(#[from] super::chain::ChainError),
 }

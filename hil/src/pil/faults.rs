@@ -18,7 +18,7 @@
 //! again within one frame).
 
 use super::client::{encode, start_message, Client, WireError};
-use super::{start_controller, Mode, PilError, Via};
+use super::{setup::start_controller, Mode, PilError, Via};
 use crate::learn::Config;
 use crate::table::TableFile;
 use controller::frame::{ErrorCode, Frame, Message, DELIMITER, MAX_FRAME};
@@ -254,7 +254,7 @@ fn conversation(options: &SweepOptions) -> Result<Vec<Message>, PilError> {
     let (space, topology, start): (StateSpace, Topology, Message) = match options.mode {
         Mode::Greedy => {
             let file = TableFile::read(&options.table).map_err(PilError::TableRead)?;
-            let tables = super::tables_for(&file, options.rings)
+            let tables = super::setup::tables_for(&file, options.rings)
                 .map_err(|why| PilError::TableFit { path: options.table.clone(), why })?;
             let (space, topology) = tables.setup();
             (space, topology, start_message(None))

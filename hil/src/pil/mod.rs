@@ -10,9 +10,11 @@
 //! (the frames, the only host code that speaks them), [`on_target`] (the
 //! client as the loop's bus controller), [`qemu`] (launching the firmware),
 //! [`elf`] (its symbols and sizes), [`cost`] (instructions, flash, RAM),
-//! [`twin`] (the SIL controller), [`inject`] (one deliberate fault) and
-//! [`faults`] (the byte-fault sweep over the real link).
+//! [`twin`] (the SIL controller), [`inject`] (one deliberate fault),
+//! [`faults`] (the byte-fault sweep over the real link) and [`chain`] (the
+//! local controller distributed over a chain of targets).
 
+pub mod chain;
 pub mod client;
 pub mod cost;
 pub mod elf;
@@ -22,6 +24,7 @@ pub mod inject;
 pub mod link;
 pub mod on_target;
 pub mod qemu;
+mod setup;
 pub mod twin;
 
 pub use client::{table_fingerprint, Client, WireError};
@@ -33,15 +36,12 @@ pub use link::{Link, LinkError};
 pub use qemu::{check_qemu, QemuError};
 
 use crate::learn::driver::run_planned;
-use crate::learn::{Central, Config, Tables};
-use crate::table::TableFile;
-use controller::frame::node_fingerprint;
-use controller::{NodeSpace, Topology};
-use elf::read_elf;
+use crate::learn::Config;
+use controller::Topology;
 use on_target::OnTarget;
 use plant::Oesophagus;
-use qemu::QemuRun;
 use serde::Serialize;
+use setup::{connect, holds, Holds, Started};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 use twin::Twin;
@@ -207,54 +207,6 @@ pub struct Report {
     pub cost: Cost,
 }
 
-/// The controller side, started.
-struct Started {
-    wire: Client,
-    qemu: Option<QemuRun>,
-    elf: Option<elf::Elf>,
-    name: String,
-    target: Option<String>,
-}
-
-fn start_controller(via: &Via, timeout: Duration) -> Result<Started, PilError> {
-    match via {
-        Via::Qemu { qemu, firmware, target, plugin, defmt_log } => {
-            check_qemu(qemu)?;
-            if !firmware.exists() {
-                let build_args = if target == TARGETS[0].0 { String::new() } else { format!(" {target}") };
-                return Err(PilError::FirmwareMissing { firmware: firmware.clone(), build_args });
-            }
-            let e = read_elf(firmware)?;
-            let marks = match plugin {
-                Some(p) => {
-                    if !p.exists() {
-                        return Err(PilError::PluginMissing(p.clone()));
-                    }
-                    let s = e.symbol("insn_mark_start").ok_or(PilError::NoSymbol("insn_mark_start"))?;
-                    let t = e.symbol("insn_mark_stop").ok_or(PilError::NoSymbol("insn_mark_stop"))?;
-                    Some((p.as_path(), s, t))
-                }
-                None => None,
-            };
-            let (link, run) = QemuRun::launch(qemu, firmware, target, marks, defmt_log.as_deref(), timeout)?;
-            Ok(Started {
-                wire: Client::new(link),
-                qemu: Some(run),
-                elf: Some(e),
-                name: format!("qemu {}", firmware.display()),
-                target: Some(target.clone()),
-            })
-        }
-        Via::Process(argv) => Ok(Started {
-            wire: Client::new(Link::process(argv, timeout).map_err(WireError::from)?),
-            qemu: None,
-            elf: None,
-            name: argv.join(" "),
-            target: None,
-        }),
-    }
-}
-
 /// One PIL run against `start` (the scene's episode start): every episode
 /// runs on target, then in SIL (the [`Twin`]), both through the one closed
 /// loop, and every step and bolus position is compared bit for bit.
@@ -278,38 +230,7 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
     }
 
     let Started { mut wire, qemu: qemu_run, elf, name: controller_name, target } =
-        start_controller(&options.via, options.timeout)?;
-    let ready = wire.setup(space, topology, options.seed).map_err(|e| {
-        if e.is_does_not_fit() {
-            PilError::SceneDoesNotFit { cause: e, space: format!("{topology:?} {space:?}") }
-        } else {
-            PilError::Wire(e)
-        }
-    })?;
-    if options.mode == Mode::Learn && !ready.learns {
-        return Err(PilError::WrongBuild { what: wire.what().into(), build: ready.build });
-    }
-    if let Some(want) = fingerprint {
-        if ready.fingerprint != want {
-            let table = options.table.display();
-            let fix = match &options.via {
-                Via::Qemu { .. } => {
-                    format!("rebuild it with `bash scripts/firmware-build.sh --table {table}`")
-                }
-                Via::Process(_) => format!("start it with the same table (`--table {table}`)"),
-            };
-            return Err(PilError::Fingerprint {
-                what: wire.what().into(),
-                fix,
-                table: options.table.clone(),
-                got: ready.fingerprint,
-                want,
-            });
-        }
-    }
-    if ready.capacity < rows {
-        return Err(PilError::Capacity { what: wire.what().into(), capacity: ready.capacity, rows });
-    }
+        connect(options, space, topology, fingerprint, rows)?;
 
     if let (Mode::Learn, Some(warm)) = (options.mode, &options.warm) {
         wire.load(&warm.tables, warm.visits.as_deref(), rows)?;
@@ -336,45 +257,9 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
         kinds: Vec::new(),
         round_trip: Duration::ZERO,
     };
-    let mut episodes = Vec::new();
-    let mut first_difference: Option<Difference> = None;
-    for episode in 0..total_episodes {
-        let learning = options.mode == Mode::Learn && episode < options.episodes;
-        let config = &options.config;
-        // On target first, recording every step and bolus position ...
-        let mut trace = Vec::with_capacity(start.scene().steps as usize);
-        let mut explored_steps = 0;
-        let pil = run_planned(config, episode, learning, &mut start.clone(), &mut on_target, |moment| {
-            if let Some(step) = moment.step {
-                trace.push((*step, moment.plant.bolus_position().z.to_bits()));
-                explored_steps += u32::from(step.explored);
-            }
-        })?;
-        // ... then the twin, compared with the record step by step.
-        let mut step_index = 0u32;
-        let sil = run_planned(config, episode, learning, &mut start.clone(), &mut twin, |moment| {
-            let Some(sil_step) = moment.step else { return };
-            if let Some((pil_step, z_bits)) = trace.get(step_index as usize) {
-                let mut differ = |what: String| {
-                    first_difference.get_or_insert(Difference { episode, step: step_index, what });
-                };
-                if pil_step != sil_step {
-                    differ(format!("target {pil_step:?}, SIL {sil_step:?}"));
-                }
-                if *z_bits != moment.plant.bolus_position().z.to_bits() {
-                    differ("bolus position".into());
-                }
-            }
-            step_index += 1;
-        })?;
-        episodes.push(EpisodeReport {
-            episode,
-            kind: if learning { "learn" } else { "greedy" },
-            final_dz: pil.final_dz,
-            sil_final_dz: sil.final_dz,
-            explored_steps,
-        });
-    }
+    let learning = |episode| options.mode == Mode::Learn && episode < options.episodes;
+    let (episodes, first_difference) =
+        against_sil(start, &options.config, total_episodes, learning, &mut on_target, &mut twin)?;
     let OnTarget { mut wire, steps, kinds, round_trip, .. } = on_target;
     let (stack_bytes, answered) = wire.finish_run()?;
     if answered != steps {
@@ -405,89 +290,58 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
     })
 }
 
-/// What the controller must hold for a run, and its SIL twin.
-struct Holds {
-    /// The space `Setup` names (on the scene's tube).
-    space: controller::StateSpace,
-    topology: Topology,
-    /// Rows of the table (central rows, or node rows).
-    rows: usize,
-    /// Greedy: the compiled-in policy's fingerprint the target must report.
-    fingerprint: Option<u16>,
-    twin: Twin,
-    table_name: Option<String>,
-}
-
-/// The table (greedy) or the configuration's space (learn), central or local, on `rings` rings.
-fn holds(options: &Options, rings: u32) -> Result<Holds, PilError> {
-    let too_large = |rows| PilError::SpaceTooLarge { rows };
-    match options.mode {
-        Mode::Greedy => {
-            let file = TableFile::read(&options.table).map_err(PilError::TableRead)?;
-            let fit = |why| PilError::TableFit { path: options.table.clone(), why };
-            let table_name = Some(options.table.display().to_string());
-            let tables = tables_for(&file, rings).map_err(fit)?;
-            let (space, topology) = tables.setup();
-            let (rows, fingerprint, twin) = match &tables {
-                Tables::Central(c) => {
-                    let twin = Twin::greedy(space, &c.fixed).ok_or(too_large(space.count()))?;
-                    (space.count(), table_fingerprint(space, &c.fixed), twin)
-                }
-                Tables::Local(l) => {
-                    // A local table runs on any tube; its fingerprint is of the tube it was trained on.
-                    let trained = l.space.on(file.rings).ok_or(too_large(l.space.count()))?;
-                    let muscles =
-                        (0..trained.count()).map(|row| l.fixed.greedy_muscle(row).unwrap_or_default());
-                    let twin = Twin::nodes(l.space, Some(&l.fixed), 0).ok_or(too_large(l.space.count()))?;
-                    (l.space.count(), node_fingerprint(trained.central(), muscles), twin)
-                }
-            };
-            Ok(Holds { space, topology, rows, fingerprint: Some(fingerprint), twin, table_name })
-        }
-        Mode::Learn => {
-            let space = options
-                .config
-                .validate(rings)
-                .map_err(|cause| PilError::Config { name: options.config.name.clone(), cause })?;
-            let warm = options.warm.as_ref();
-            if options.config.controller.is_central() {
-                let from = warm.and_then(|w| Some((&*w.tables.central()?.fixed, w.visits.as_deref())));
-                let twin = Twin::learner(space, options.seed, from).ok_or(too_large(space.count()))?;
-                return Ok(Holds {
-                    space,
-                    topology: Topology::Central,
-                    rows: space.count(),
-                    fingerprint: None,
-                    twin,
-                    table_name: None,
-                });
+/// Episodes `0..total` on the controller side (every step and bolus position recorded), each then
+/// in SIL (`twin`) through the one closed loop, compared step by step: the episodes and the first
+/// difference. `learning(episode)`: a learning episode.
+fn against_sil<C>(
+    start: &Oesophagus,
+    config: &Config,
+    total: u32,
+    learning: impl Fn(u32) -> bool,
+    on_target: &mut C,
+    twin: &mut Twin,
+) -> Result<(Vec<EpisodeReport>, Option<Difference>), PilError>
+where
+    C: crate::learn::driver::Learner,
+    PilError: From<C::Error>,
+{
+    let mut episodes = Vec::new();
+    let mut first_difference: Option<Difference> = None;
+    for episode in 0..total {
+        let learning = learning(episode);
+        // On target first, recording every step and bolus position ...
+        let mut trace = Vec::with_capacity(start.scene().steps as usize);
+        let mut explored_steps = 0;
+        let pil = run_planned(config, episode, learning, &mut start.clone(), on_target, |moment| {
+            if let Some(step) = moment.step {
+                trace.push((*step, moment.plant.bolus_position().z.to_bits()));
+                explored_steps += u32::from(step.explored);
             }
-            let nodes = NodeSpace::new(space).ok_or(too_large(space.count()))?;
-            let from = warm.and_then(|w| w.tables.local()).map(|l| &*l.fixed);
-            let twin = Twin::nodes(nodes, from, options.seed).ok_or(too_large(nodes.count()))?;
-            Ok(Holds {
-                space,
-                topology: Topology::Local,
-                rows: nodes.count(),
-                fingerprint: None,
-                twin,
-                table_name: None,
-            })
-        }
+        })?;
+        // ... then the twin, compared with the record step by step.
+        let mut step_index = 0u32;
+        let sil = run_planned(config, episode, learning, &mut start.clone(), twin, |moment| {
+            let Some(sil_step) = moment.step else { return };
+            if let Some((pil_step, z_bits)) = trace.get(step_index as usize) {
+                let mut differ = |what: String| {
+                    first_difference.get_or_insert(Difference { episode, step: step_index, what });
+                };
+                if pil_step != sil_step {
+                    differ(format!("target {pil_step:?}, SIL {sil_step:?}"));
+                }
+                if *z_bits != moment.plant.bolus_position().z.to_bits() {
+                    differ("bolus position".into());
+                }
+            }
+            step_index += 1;
+        })?;
+        episodes.push(EpisodeReport {
+            episode,
+            kind: if learning { "learn" } else { "greedy" },
+            final_dz: pil.final_dz,
+            sil_final_dz: sil.final_dz,
+            explored_steps,
+        });
     }
-}
-
-/// The tables of `file` for a tube of `rings` rings as a greedy firmware holds them: a central
-/// table is compiled for the tube it was trained on (`Setup` refuses another), so even a shared
-/// state, whose rows fit any tube, must have been trained on this one; a local table runs on any
-/// tube of at least 5 rings.
-pub(crate) fn tables_for(file: &TableFile, rings: u32) -> Result<Tables, crate::table::LoadError> {
-    if !file.controller.is_central() {
-        return file.load_tables(rings);
-    }
-    if file.rings != rings {
-        return Err(crate::table::LoadError::Rings { table: file.rings, scene: rings });
-    }
-    let (space, fixed, float) = file.load(rings)?;
-    Ok(Tables::Central(Central { space, fixed, float }))
+    Ok((episodes, first_difference))
 }

@@ -100,6 +100,16 @@ pub struct PilArgs {
     /// by default. The halves can run side by side: the sweep mostly waits on reply timeouts.
     #[arg(long, value_name = "WAY", value_parser = ["requests", "replies"])]
     pub sweep_only: Option<String>,
+    /// Greedy, a local table: the controller distributed over a chain of N targets (N QEMU
+    /// instances, or N of --process), each owning a segment of consecutive rings and getting
+    /// only its neighbours' boundary neurons besides its own; compared with one SIL controller on
+    /// the whole tube, bit for bit. No instruction counts.
+    #[arg(long, value_name = "N", conflicts_with_all = ["fault_sweep", "fault"], value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub chain: Option<u32>,
+    /// --chain's negative control: the boundary neurons each target gets from each neighbour
+    /// (default: a node's reach, 2); fewer must make the chain differ from SIL.
+    #[arg(long, value_name = "K", requires = "chain", hide = true)]
+    pub chain_boundary: Option<u32>,
     /// Inject a fault into one step's request: corrupt@STEP | repeat@STEP | skip@STEP.
     #[arg(long, value_name = "KIND@STEP", hide = true)]
     pub fault: Option<Fault>,
@@ -205,7 +215,7 @@ pub fn pil(args: PilArgs) -> Result<()> {
                     .clone()
                     .unwrap_or_else(|| pil::default_firmware(mode, topology, &args.target)),
                 target: args.target.clone(),
-                plugin: if args.no_cost || args.fault_sweep {
+                plugin: if args.no_cost || args.fault_sweep || args.chain.is_some() {
                     None
                 } else {
                     Some(args.plugin.clone().unwrap_or_else(pil::default_plugin))
@@ -232,6 +242,10 @@ pub fn pil(args: PilArgs) -> Result<()> {
         fault: args.fault,
         warm,
     };
+    if let Some(segments) = args.chain {
+        let boundary = args.chain_boundary.unwrap_or(controller::REACH);
+        return chain(&start, &options, segments, boundary, args.json);
+    }
     let result = pil::run(&start, &options);
     if let (Via::Qemu { firmware, defmt_log: Some(log), .. }, true) = (&via, args.log) {
         decode_defmt(firmware, log);
@@ -262,6 +276,43 @@ pub fn pil(args: PilArgs) -> Result<()> {
     }
     if !report.identical_to_sil {
         bail!("the controller on target differs from SIL (see first_difference)");
+    }
+    Ok(())
+}
+
+/// `peristalsis pil --chain N`: the report; an error if the chain differs from SIL.
+fn chain(start: &Oesophagus, options: &Options, segments: u32, boundary: u32, json: bool) -> Result<()> {
+    let report = pil::chain::run_chain(start, options, segments, boundary)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!(
+            "PIL chain of {} targets, {} boundary neurons from each neighbour a step",
+            report.segments.len(),
+            report.boundary_neurons
+        );
+        for s in &report.segments {
+            println!(
+                "  rings {:>4}..{:<4} (a tube of {} with the boundary) via {}",
+                s.first_ring,
+                s.first_ring + s.rings,
+                s.tube_rings,
+                s.controller
+            );
+        }
+        for e in &report.episodes {
+            println!("  episode {:>3} final_dz {:.9} (SIL {:.9})", e.episode, e.final_dz, e.sil_final_dz);
+        }
+        println!(
+            "  identical_to_sil {}, {} steps, {:.2} s",
+            report.identical_to_sil, report.steps, report.wall_seconds
+        );
+        if let Some(d) = &report.first_difference {
+            println!("  first difference: episode {} step {}: {}", d.episode, d.step, d.what);
+        }
+    }
+    if !report.identical_to_sil {
+        bail!("the chain of targets differs from SIL (see first_difference)");
     }
     Ok(())
 }
