@@ -2,7 +2,8 @@
 //! allocator (this test binary's own) counts the allocations of this thread while armed, and
 //! `train`'s progress call after every episode reads the count. An episode that ends without a
 //! checkpoint (the lockstep and validation scores every `episodes / CHECKPOINTS` episodes, which
-//! do allocate: their tables, their rows) must allocate nothing, from the second episode on.
+//! do allocate: their tables, their rows; so do the greedy evaluations of a configuration that
+//! keeps the best of them) must allocate nothing, from the second episode on.
 
 use hil::learn::{train, Config, Protocol, CHECKPOINTS};
 use plant::{Family, Scene};
@@ -71,13 +72,19 @@ fn allocations_per_episode(family: &Family, mut config: Config) -> Vec<u64> {
 
 /// Every episode after the first that ends without a checkpoint allocates nothing.
 fn assert_no_allocation(what: &str, family: &Family, config: Config) {
-    let per_episode = allocations_per_episode(family, config);
+    // A configuration that keeps the best of greedy evaluations (`evaluations`) scores its table
+    // on the validation set every `episodes / evaluations` episodes, which allocates as a
+    // checkpoint does.
+    let evaluated = |done: usize| {
+        EPISODES.checked_div(config.evaluations).is_some_and(|e| done.is_multiple_of(e.max(1) as usize))
+    };
+    let per_episode = allocations_per_episode(family, config.clone());
     let every = (EPISODES / CHECKPOINTS) as usize;
     let allocating: Vec<(usize, u64)> = per_episode
         .iter()
         .enumerate()
         .skip(1)
-        .filter(|&(k, &n)| (k + 1) % every != 0 && n > 0)
+        .filter(|&(k, &n)| (k + 1) % every != 0 && !evaluated(k + 1) && n > 0)
         .map(|(k, &n)| (k + 1, n))
         .collect();
     assert!(
