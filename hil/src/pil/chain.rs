@@ -83,7 +83,7 @@ struct Chain {
     rings: u32,
     /// Boundary rings each side of a segment.
     boundary: u32,
-    steps: u64,
+    steps: u32,
 }
 
 impl Chain {
@@ -171,8 +171,8 @@ pub fn run_chain(
     let mut report_segments = Vec::new();
     for (mut wire, segment) in links {
         let (_, answered) = wire.finish_run()?;
-        if u64::from(answered) != steps {
-            return Err(PilError::StepCount { answered, sent: steps as u32 });
+        if answered != steps {
+            return Err(PilError::StepCount { answered, sent: steps });
         }
         wire.close()?;
         report_segments.push(segment);
@@ -185,7 +185,7 @@ pub fn run_chain(
         identical_to_sil: first_difference.is_none(),
         episodes,
         first_difference,
-        steps,
+        steps: u64::from(steps),
         wall_seconds: clock.elapsed().as_secs_f64(),
     })
 }
