@@ -157,9 +157,7 @@ pub fn run_chain(
     for i in 0..segments {
         let (first, end) = (i * rings / segments, (i + 1) * rings / segments);
         let tube_rings = end - first + 2 * boundary;
-        let part = holds(options, tube_rings)?;
-        let Started { wire, qemu, name, .. } =
-            connect(options, part.space, part.topology, part.fingerprint, part.rows)?;
+        let Started { wire, qemu, name, .. } = connect(options, &holds(options, tube_rings)?)?;
         processes.push(qemu);
         let segment = Segment { first_ring: first, rings: end - first, tube_rings, controller: name };
         links.push((wire, segment));

@@ -223,14 +223,13 @@ pub fn run(start: &Oesophagus, options: &Options) -> Result<Report, PilError> {
             return Err(PilError::FaultBeyondRun { step: fault.step(), steps });
         }
     }
-    let Holds { space, topology, rows, fingerprint, mut twin, table_name } = holds(options, rings)?;
-    if topology == Topology::Central {
+    let held = holds(options, rings)?;
+    if held.topology == Topology::Central {
         // A central table reads one firing neuron; a local one any number.
         crate::learn::one_firing(start.scene()).map_err(PilError::SeveralFiring)?;
     }
-
-    let Started { mut wire, qemu: qemu_run, elf, name: controller_name, target } =
-        connect(options, space, topology, fingerprint, rows)?;
+    let Started { mut wire, qemu: qemu_run, elf, name: controller_name, target } = connect(options, &held)?;
+    let Holds { rows, mut twin, table_name, .. } = held;
 
     if let (Mode::Learn, Some(warm)) = (options.mode, &options.warm) {
         wire.load(&warm.tables, warm.visits.as_deref(), rows)?;

@@ -65,13 +65,8 @@ pub(super) fn start_controller(via: &Via, timeout: Duration) -> Result<Started, 
 /// Starts the controller side and sets it up for `space` (central or local, `topology`): it must be
 /// a learning build for a learning run, hold the greedy table whose `fingerprint` is given, and
 /// have room for `rows` rows.
-pub(super) fn connect(
-    options: &Options,
-    space: controller::StateSpace,
-    topology: Topology,
-    fingerprint: Option<u16>,
-    rows: usize,
-) -> Result<Started, PilError> {
+pub(super) fn connect(options: &Options, holds: &Holds) -> Result<Started, PilError> {
+    let Holds { space, topology, rows, fingerprint, .. } = *holds;
     let mut started = start_controller(&options.via, options.timeout)?;
     let wire = &mut started.wire;
     let ready = wire.setup(space, topology, options.seed).map_err(|e| {
