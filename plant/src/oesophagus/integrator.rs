@@ -4,7 +4,9 @@
 //! fuse it into the next substep's first pass over the membrane.
 
 use super::forces::{Rotation, Tethers};
-use super::state::per_axis;
+use super::lanes::{Lanes, Scalar};
+use super::membrane::{kick, kick_drift_tether, kick_rotate};
+use super::state::{largest, per_axis};
 use super::Oesophagus;
 
 /// One control period of physics: `substeps` steps. Compiled for AVX2 as
@@ -22,7 +24,10 @@ pub(super) fn advance(plant: &mut Oesophagus) {
 
 #[multiversion::multiversion(targets("x86_64+avx2"))]
 fn advance_dispatched(plant: &mut Oesophagus) {
-    advance_kernel(plant)
+    multiversion::target::match_target! {
+        "x86_64+avx2" => advance_kernel::<super::lanes::Avx2>(plant),
+        _ => advance_kernel::<Scalar>(plant),
+    }
 }
 
 /// The unit tests' way to run the baseline x86-64 build of [`advance`] on a
@@ -37,28 +42,29 @@ pub(super) mod baseline {
     /// Compiled without any target feature beyond the crate's (baseline x86-64).
     #[inline(never)]
     pub fn advance(plant: &mut Oesophagus) {
-        super::advance_kernel(plant)
+        super::advance_kernel::<super::Scalar>(plant)
     }
 }
 
-/// The body of [`advance`], inlined into each build of it.
+/// The body of [`advance`], inlined into each build of it with that build's
+/// [`Lanes`].
 #[inline(always)]
-fn advance_kernel(plant: &mut Oesophagus) {
+fn advance_kernel<V: Lanes>(plant: &mut Oesophagus) {
     let h = plant.scene.physics_dt();
     match plant.tethers {
         // Rings of their own stiffness (`k_s` faults): the passes of their own, outside
         // this kernel, so a healthy tube runs the code it ran before there were any.
-        _ if plant.stiffness.is_some() => advance_stiff(plant, h),
+        _ if plant.stiffness.is_some() => advance_stiff::<V>(plant, h),
         Tethers::InForces => {
             for i in 0..plant.scene.substeps {
-                if !plant.verlet::<false>(h) && plant.diagnose(i) {
+                if !plant.verlet::<false, V>(h) && plant.diagnose(i) {
                     return;
                 }
             }
         }
         Tethers::Exact { rotation, .. } => {
             for i in 0..plant.scene.substeps {
-                if !plant.split::<false>(h, &rotation) && plant.diagnose(i) {
+                if !plant.split::<false, V>(h, &rotation) && plant.diagnose(i) {
                     return;
                 }
             }
@@ -70,138 +76,22 @@ fn advance_kernel(plant: &mut Oesophagus) {
 /// rings of one stiffness at a time, each with its tethers' k_s (Verlet) or
 /// flow (the split). The same arithmetic per particle as a healthy tube's.
 #[inline(never)]
-fn advance_stiff(plant: &mut Oesophagus, h: f64) {
+fn advance_stiff<V: Lanes>(plant: &mut Oesophagus, h: f64) {
     match plant.tethers {
         Tethers::InForces => {
             for i in 0..plant.scene.substeps {
-                if !plant.verlet::<true>(h) && plant.diagnose(i) {
+                if !plant.verlet::<true, V>(h) && plant.diagnose(i) {
                     return;
                 }
             }
         }
         Tethers::Exact { rotation, .. } => {
             for i in 0..plant.scene.substeps {
-                if !plant.split::<true>(h, &rotation) && plant.diagnose(i) {
+                if !plant.split::<true, V>(h, &rotation) && plant.diagnose(i) {
                     return;
                 }
             }
         }
-    }
-}
-
-/// A velocity-Verlet step's first pass over the membrane, all three axes in
-/// one loop: the previous step's second half-kick if it is still pending,
-/// this step's first half-kick, the drift, the tether force at the new
-/// position, and its squared length in `sq` (for the offsets the step
-/// measures, without a second pass over the force columns). `(v + c f) + c f`
-/// rounds exactly as two separate half-kicks do, so fusing them changes no
-/// result; each axis's arithmetic is what a pass of its own would do.
-///
-/// Every column is its own argument, for the no-alias guarantee (see
-/// `contact_ring`).
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn kick_drift_tether<const PENDING: bool>(
-    x: &mut [f64],
-    y: &mut [f64],
-    z: &mut [f64],
-    vx: &mut [f64],
-    vy: &mut [f64],
-    vz: &mut [f64],
-    fx: &mut [f64],
-    fy: &mut [f64],
-    fz: &mut [f64],
-    ax: &[f64],
-    ay: &[f64],
-    az: &[f64],
-    sq: &mut [f64],
-    c: f64,
-    h: f64,
-    k_s: f64,
-) {
-    let n = x.len();
-    let (y, z, vx, vy, vz) = (&mut y[..n], &mut z[..n], &mut vx[..n], &mut vy[..n], &mut vz[..n]);
-    let (fx, fy, fz, ax, ay, az) = (&mut fx[..n], &mut fy[..n], &mut fz[..n], &ax[..n], &ay[..n], &az[..n]);
-    let sq = &mut sq[..n];
-    let axis = |x: &mut f64, v: &mut f64, f: &mut f64, anchor: f64| {
-        let mut vi = *v;
-        if PENDING {
-            vi += *f * c;
-        }
-        vi += *f * c;
-        *v = vi;
-        let xi = *x + vi * h;
-        *x = xi;
-        let fi = (anchor - xi) * k_s;
-        *f = fi;
-        fi
-    };
-    for i in 0..n {
-        let gx = axis(&mut x[i], &mut vx[i], &mut fx[i], ax[i]);
-        let gy = axis(&mut y[i], &mut vy[i], &mut fy[i], ay[i]);
-        let gz = axis(&mut z[i], &mut vz[i], &mut fz[i], az[i]);
-        sq[i] = gx * gx + gy * gy + gz * gz;
-    }
-}
-
-/// The split step's pass over the membrane, all three axes in one loop: the
-/// pending and the first half-kick of the non-tether forces `f`, then the
-/// exact tether flow of the displacement from the anchor; `f` is cleared for
-/// the next evaluation, `disp` keeps the new displacement and `sq` its
-/// squared length. Columns as separate arguments, as [`kick_drift_tether`].
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn kick_rotate<const PENDING: bool>(
-    x: &mut [f64],
-    y: &mut [f64],
-    z: &mut [f64],
-    vx: &mut [f64],
-    vy: &mut [f64],
-    vz: &mut [f64],
-    fx: &mut [f64],
-    fy: &mut [f64],
-    fz: &mut [f64],
-    ax: &[f64],
-    ay: &[f64],
-    az: &[f64],
-    dx: &mut [f64],
-    dy: &mut [f64],
-    dz: &mut [f64],
-    sq: &mut [f64],
-    c: f64,
-    r: &Rotation,
-) {
-    let n = x.len();
-    let (y, z, vx, vy, vz) = (&mut y[..n], &mut z[..n], &mut vx[..n], &mut vy[..n], &mut vz[..n]);
-    let (fx, fy, fz, ax, ay, az) = (&mut fx[..n], &mut fy[..n], &mut fz[..n], &ax[..n], &ay[..n], &az[..n]);
-    let (dx, dy, dz, sq) = (&mut dx[..n], &mut dy[..n], &mut dz[..n], &mut sq[..n]);
-    let axis = |x: &mut f64, v: &mut f64, f: &mut f64, anchor: f64, disp: &mut f64| {
-        let mut vi = *v;
-        if PENDING {
-            vi += *f * c;
-        }
-        vi += *f * c;
-        let u = *x - anchor;
-        let u_new = u * r.cos + vi * r.sin_over_omega;
-        *v = vi * r.cos - u * r.omega_sin;
-        *x = anchor + u_new;
-        *disp = u_new;
-        *f = 0.0;
-        u_new
-    };
-    for i in 0..n {
-        let ux = axis(&mut x[i], &mut vx[i], &mut fx[i], ax[i], &mut dx[i]);
-        let uy = axis(&mut y[i], &mut vy[i], &mut fy[i], ay[i], &mut dy[i]);
-        let uz = axis(&mut z[i], &mut vz[i], &mut fz[i], az[i], &mut dz[i]);
-        sq[i] = ux * ux + uy * uy + uz * uz;
-    }
-}
-
-/// v += c f, one component.
-#[inline(always)]
-fn kick(v: &mut [f64], f: &[f64], c: f64) {
-    for (v, f) in v.iter_mut().zip(f) {
-        *v += f * c;
     }
 }
 
@@ -211,20 +101,31 @@ impl Oesophagus {
     /// (or by [`Self::finish_kick`] when something needs the velocities).
     /// `STIFF`: the rings' tethers have their own stiffness (`k_s` faults,
     /// `self.stiffness`), each piece of a run of one stiffness its own call.
+    /// The pass measures the offsets ([`kick_drift_tether`]) as
+    /// [`Self::measure_offsets`] would from the stored squares.
     #[inline(always)]
-    fn verlet<const STIFF: bool>(&mut self, h: f64) -> bool {
+    fn verlet<const STIFF: bool, V: Lanes>(&mut self, h: f64) -> bool {
         let c = 0.5 * h / self.scene.particle_mass;
         let k_s = self.scene.k_s;
         let n = self.scene.particles_per_ring as usize;
-        let (x, v, f, a, sq) = (&mut self.x, &mut self.v, &mut self.f, &self.anchor, &mut self.offset_sq);
+        let (x, v, f, a) = (&mut self.x, &mut self.v, &mut self.f, &self.anchor);
+        // Rounded up a little: these are bounds, never underestimates.
+        let bound = |k_s: f64| (1.0 + 1e-12) / (k_s * k_s);
+        let inverse_sq = bound(k_s);
+        // The largest squared axial force (a healthy tube), or scaled offset (`k_s` faults).
+        let mut axial_sq = 0.0f64;
         // The awake rings only (rest.rs), one pass a run of them; one call a
         // variant, each with its own loop (no branch inside it). With `k_s`
         // faults, one pass a piece of the run whose rings have one stiffness.
         for run in self.awake.runs() {
             macro_rules! pass {
-                ($pending:literal, $p:expr, $k_s:expr) => {{
+                ($pending:literal, $p:expr, $k_s:expr, $inverse_sq:expr) => {{
                     let (p, k_s) = ($p, $k_s);
-                    kick_drift_tether::<$pending>(
+                    let Some(ring_sq) = self.ring_offset_sq.get_mut(p.start / n.max(1)..p.end / n.max(1))
+                    else {
+                        continue;
+                    };
+                    kick_drift_tether::<$pending, V>(
                         &mut x.x[p.clone()],
                         &mut x.y[p.clone()],
                         &mut x.z[p.clone()],
@@ -237,31 +138,39 @@ impl Oesophagus {
                         &a.x[p.clone()],
                         &a.y[p.clone()],
                         &a.z[p.clone()],
-                        &mut sq[p.clone()],
+                        ring_sq,
+                        n,
                         c,
                         h,
                         k_s,
+                        $inverse_sq,
                     )
                 }};
             }
             if !STIFF {
                 let p = run.start as usize * n..run.end as usize * n;
-                if self.kick_pending {
-                    pass!(true, p, k_s);
+                let run_axial = if self.kick_pending {
+                    pass!(true, p, k_s, inverse_sq)
                 } else {
-                    pass!(false, p, k_s);
-                }
+                    pass!(false, p, k_s, inverse_sq)
+                };
+                axial_sq = if run_axial > axial_sq { run_axial } else { axial_sq };
             } else if let Some(per_ring) = self.stiffness.as_deref() {
                 for (p, k_s) in super::same_stiffness(per_ring, run, n) {
-                    if self.kick_pending {
-                        pass!(true, p, k_s);
+                    let inverse_sq = bound(k_s);
+                    let piece = if self.kick_pending {
+                        pass!(true, p, k_s, inverse_sq)
                     } else {
-                        pass!(false, p, k_s);
-                    }
+                        pass!(false, p, k_s, inverse_sq)
+                    } * inverse_sq;
+                    axial_sq = if piece > axial_sq { piece } else { axial_sq };
                 }
             }
         }
-        self.finish_step::<STIFF>(h)
+        let axial_bound = if STIFF { axial_sq } else { axial_sq * inverse_sq };
+        self.max_axial_offset = axial_bound.sqrt() * (1.0 + 1e-12);
+        let worst = largest(&self.ring_offset_sq);
+        self.finish_step::<V>(h, worst)
     }
 
     /// One exact-tether split step of length `h`: half-kick with the
@@ -271,7 +180,7 @@ impl Oesophagus {
     /// `STIFF`: each ring's own flow (`k_s` faults), a piece of rings of one
     /// stiffness at a time.
     #[inline(always)]
-    fn split<const STIFF: bool>(&mut self, h: f64, rotation: &Rotation) -> bool {
+    fn split<const STIFF: bool, V: Lanes>(&mut self, h: f64, rotation: &Rotation) -> bool {
         let c = 0.5 * h / self.scene.particle_mass;
         let (x, v, f, a, sq) = (&mut self.x, &mut self.v, &mut self.f, &self.anchor, &mut self.offset_sq);
         if let Tethers::Exact { disp: d, per_ring, .. } = &mut self.tethers {
@@ -326,16 +235,17 @@ impl Oesophagus {
             }
         }
         // The split's offsets are its displacements, whatever the stiffness.
-        self.finish_step::<false>(h)
+        let worst = self.measure_uniform_offsets();
+        self.finish_step::<V>(h, worst)
     }
 
-    /// What both integrators do after their pass over the membrane: each
+    /// What both integrators do after their pass over the membrane and its
+    /// offsets' measure (`worst`, the largest squared ring offset): each
     /// bead's (pending and first) half-kicks and drift, then the forces at
     /// the new positions, their second half-kick left pending. Returns
-    /// whether the cheap blow-up checks passed. `STIFF`: Verlet's tether
-    /// forces of rings of their own stiffness, measured piece by piece.
+    /// whether the cheap blow-up checks passed.
     #[inline(always)]
-    fn finish_step<const STIFF: bool>(&mut self, h: f64) -> bool {
+    fn finish_step<V: Lanes>(&mut self, h: f64, worst: f64) -> bool {
         for bead in &mut self.bodies.beads {
             let cb = 0.5 * h / bead.mass;
             let b = &mut bead.body;
@@ -346,8 +256,7 @@ impl Oesophagus {
             b.x += b.v * h;
         }
         self.kick_pending = true;
-        let worst = if STIFF { self.measure_stiff_offsets() } else { self.measure_uniform_offsets() };
-        self.add_active_forces();
+        self.add_active_forces::<V>();
         let guards = &self.guards;
         guards.offsets_pass(worst) && self.bodies.beads.iter().all(|b| guards.pass(b.body.x, b.body.v))
     }

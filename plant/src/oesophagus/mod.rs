@@ -1,8 +1,10 @@
 //! The oesophagus: its state, and the control step that advances it.
 //!
 //! The pieces, each in its own file: the membrane and bolus state
-//! ([`state`]), the time integrators ([`integrator`]), the force terms
-//! ([`forces`], one file a term), the neuron layer ([`sensing`]), blow-up
+//! ([`state`]), the time integrators ([`integrator`]) and their passes over
+//! the membrane ([`membrane`]), the four-lane vectors those and the contact
+//! pairs are written in ([`lanes`]), the force terms ([`forces`], one file a
+//! term), the neuron layer ([`sensing`]), blow-up
 //! detection ([`guards`]), the mechanical energy ([`energy`]) and the error
 //! types ([`error`]).
 
@@ -32,6 +34,8 @@ mod faults;
 mod forces;
 mod guards;
 mod integrator;
+mod lanes;
+mod membrane;
 mod rest;
 mod rings;
 mod sensing;
@@ -103,15 +107,15 @@ pub struct Oesophagus {
     /// positions: widens the contact search just enough to stay exact.
     max_axial_offset: f64,
     /// Per ring, the largest squared distance of a particle from its tether
-    /// point at the current positions (kept by the tether loop, for sensing).
+    /// point at the current positions (measured by the Verlet pass itself,
+    /// or from `offset_sq`; for sensing and the contact search).
     ring_offset_sq: Vec<f64>,
     /// Per particle, its squared offset from its tether point, unscaled
     /// (|f|^2 of the tether force, or |displacement|^2): written by the
-    /// membrane pass, measured per ring by [`Self::measure_offsets`].
+    /// exact-tether pass and at the start, measured per ring by
+    /// [`Self::measure_offsets`] (the Verlet pass measures its own).
     offset_sq: Vec<f64>,
-    /// Scratch for the contact pair forces on the particles of one run of
-    /// rings, for the bolus's sum (no allocation per step), and for the
-    /// start's relaxed positions.
+    /// Scratch for the start's relaxed positions (no allocation per start).
     pair_force: Columns,
     /// The last step's second half-kick is not yet applied to `v`.
     kick_pending: bool,

@@ -96,7 +96,8 @@ impl Oesophagus {
         self.guards.fault = None;
         self.square_offsets();
         self.measure_offsets();
-        self.add_active_forces();
+        // The start is no hot path: the baseline build's lanes (the same bits).
+        self.add_active_forces::<super::lanes::Scalar>();
         self.find_resting_rings();
         let e0 = self.energy().total();
         self.guards.bound_energy(&self.scene, e0, self.x.len());
@@ -106,7 +107,7 @@ impl Oesophagus {
     /// start (the bodies' `held`; [`Balance`] for one bead, [`rest_among`]
     /// for several; particle by particle), each particle against its ring's
     /// tether (`stiffness` per ring, or the scene's `k_s` on every ring). The
-    /// positions are written into the contact scratch columns and swapped in
+    /// positions are written into the scratch columns and swapped in
     /// once all are found, so a failure leaves the membrane as it was. Of the
     /// plant's scene it reads only set-up keys (a restart calls it before
     /// taking the new scene, whose set-up is this one, with the new scene's `stiffness`).
@@ -232,7 +233,7 @@ mod tests {
 
     /// Every field of the plant, reals exactly (Debug prints the shortest
     /// digits that read back to the same bits, and -0.0 as such); the
-    /// contact scratch columns and the next start's stiffness left out
+    /// scratch columns and the next start's stiffness left out
     /// (scratches, written before every read).
     fn state(plant: &Oesophagus) -> String {
         let mut plant = plant.clone();

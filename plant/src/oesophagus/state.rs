@@ -127,14 +127,15 @@ impl LaneSum {
         LaneSum([0.0; LANES])
     }
 
+    /// The sums of lanes already summed elsewhere (a kernel's vector).
     #[inline(always)]
-    pub fn add(&mut self, lane: usize, value: f64) {
-        self.0[lane] += value;
+    pub fn of(lanes: [f64; LANES]) -> LaneSum {
+        LaneSum(lanes)
     }
 
     #[inline(always)]
-    pub fn sub(&mut self, lane: usize, value: f64) {
-        self.0[lane] -= value;
+    pub fn add(&mut self, lane: usize, value: f64) {
+        self.0[lane] += value;
     }
 
     #[inline(always)]

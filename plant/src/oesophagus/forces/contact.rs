@@ -12,9 +12,9 @@
 //! contact energy.
 
 use super::super::bodies::Bead;
-use super::super::state::{LaneSum, LANES};
+use super::super::lanes::Lanes;
 use super::super::Oesophagus;
-use crate::contact::Hertz;
+use super::pairs::contact_pairs;
 use nalgebra::Vector3;
 
 /// One ring in reach of the bolus: its index, its particles' first index,
@@ -171,7 +171,7 @@ impl Oesophagus {
     /// Hertz contact of every bead with the particles of the rings in its
     /// reach, bead after bead ([`Self::add_bead_contact`]).
     #[inline(always)]
-    pub(in crate::oesophagus) fn add_contact<const DAMPED: bool>(&mut self) {
+    pub(in crate::oesophagus) fn add_contact<const DAMPED: bool, V: Lanes>(&mut self) {
         #[cfg(test)]
         super::counters::bump(if DAMPED {
             &super::counters::CONTACT_DAMPED
@@ -181,10 +181,10 @@ impl Oesophagus {
         match self.bodies.beads.len() {
             // The paper's one bolus: no loop over the beads is live across
             // the pair loop (its state cost the pair loop registers).
-            1 => self.add_bead_contact::<DAMPED>(0),
+            1 => self.add_bead_contact::<DAMPED, V>(0),
             beads => {
                 for bead in 0..beads {
-                    self.add_bead_contact::<DAMPED>(bead);
+                    self.add_bead_contact::<DAMPED, V>(bead);
                 }
             }
         }
@@ -198,7 +198,7 @@ impl Oesophagus {
     /// summed ring by ring, in ring order, so its rounding is that of a
     /// loop over the rings.
     #[inline(always)]
-    fn add_bead_contact<const DAMPED: bool>(&mut self, b: usize) {
+    fn add_bead_contact<const DAMPED: bool, V: Lanes>(&mut self, b: usize) {
         let n = self.scene.particles_per_ring as usize;
         let mut fb = Vector3::zeros();
         let mut run: Option<Run> = None;
@@ -217,14 +217,14 @@ impl Oesophagus {
                 Some(r) if r.end == start && r.image == image => r.end += n,
                 _ => {
                     if let Some(done) = run.take() {
-                        self.contact_run::<DAMPED>(done, &bead, &mut fb);
+                        self.contact_run::<DAMPED, V>(done, &bead, &mut fb);
                     }
                     run = Some(Run { start, end: start + n, image });
                 }
             }
         }
         if let Some(done) = run {
-            self.contact_run::<DAMPED>(done, &bead, &mut fb);
+            self.contact_run::<DAMPED, V>(done, &bead, &mut fb);
         }
         self.bodies.beads[b].body.f += fb;
     }
@@ -233,21 +233,16 @@ impl Oesophagus {
     /// columns; the force on the bolus is added to `fb` ring by ring (not
     /// summed over the run first: that would round differently).
     #[inline(always)]
-    fn contact_run<const DAMPED: bool>(
+    fn contact_run<const DAMPED: bool, V: Lanes>(
         &mut self,
         Run { start, end, image }: Run,
         bead: &Bead,
         fb: &mut Vector3<f64>,
     ) {
         let n = self.scene.particles_per_ring as usize;
-        let (x, v, f, p) = (&self.x, &self.v, &mut self.f, &mut self.pair_force);
+        let (x, v, f) = (&self.x, &self.v, &mut self.f);
         let Bead { body, hertz, .. } = *bead;
-        let (Some(px), Some(py), Some(pz)) =
-            (p.x.get_mut(..end - start), p.y.get_mut(..end - start), p.z.get_mut(..end - start))
-        else {
-            return;
-        };
-        contact_pairs::<DAMPED>(
+        contact_pairs::<DAMPED, V>(
             &hertz,
             &mut f.x[start..end],
             &mut f.y[start..end],
@@ -261,15 +256,9 @@ impl Oesophagus {
             body.x,
             body.v,
             image,
-            px,
-            py,
-            pz,
+            n,
+            fb,
         );
-        // The bolus feels the sum of the opposite forces, a ring at a time.
-        let rings = px.chunks_exact(n).zip(py.chunks_exact(n)).zip(pz.chunks_exact(n));
-        for ((rx, ry), rz) in rings {
-            *fb += Vector3::new(lane_negated_sum(rx), lane_negated_sum(ry), lane_negated_sum(rz));
-        }
     }
 
     /// Elastic energy of the membrane contacts now, bead after bead.
@@ -288,69 +277,6 @@ impl Oesophagus {
         }
         energy
     }
-}
-
-/// Contact forces of the bolus on a run of particles `f` (x, y, z), at
-/// positions `x` and velocities `v`, seen through the periodic image
-/// shifted by `image` along z; the forces on the particles are kept in `p`
-/// too (for the bolus's sum).
-///
-/// Every column is its own argument: only a reference passed as a function
-/// argument carries the no-alias guarantee into the inlined loop. Grouped in
-/// tuples they lose it, and the loop pays a run-time overlap check of all
-/// the columns per call (about 190 instructions).
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn contact_pairs<const DAMPED: bool>(
-    hertz: &Hertz,
-    fx: &mut [f64],
-    fy: &mut [f64],
-    fz: &mut [f64],
-    x: &[f64],
-    y: &[f64],
-    z: &[f64],
-    vx: &[f64],
-    vy: &[f64],
-    vz: &[f64],
-    xb: Vector3<f64>,
-    vb: Vector3<f64>,
-    image: f64,
-    px: &mut [f64],
-    py: &mut [f64],
-    pz: &mut [f64],
-) {
-    let n = fx.len();
-    let (fy, fz, x, y, z, vx, vy, vz) =
-        (&mut fy[..n], &mut fz[..n], &x[..n], &y[..n], &z[..n], &vx[..n], &vy[..n], &vz[..n]);
-    let (px, py, pz) = (&mut px[..n], &mut py[..n], &mut pz[..n]);
-    for i in 0..n {
-        let (dx, dy, dz) = (x[i] - xb.x, y[i] - xb.y, (z[i] + image) - xb.z);
-        let r2 = dx * dx + dy * dy + dz * dz;
-        let dv_dot_d =
-            if DAMPED { (vx[i] - vb.x) * dx + (vy[i] - vb.y) * dy + (vz[i] - vb.z) * dz } else { 0.0 };
-        let s = hertz.scale::<DAMPED>(r2, dv_dot_d);
-        let (gx, gy, gz) = (s * dx, s * dy, s * dz);
-        fx[i] += gx;
-        fy[i] += gy;
-        fz[i] += gz;
-        (px[i], py[i], pz[i]) = (gx, gy, gz);
-    }
-}
-
-/// -(sum of `values`), subtracted from 0 in [`LaneSum`] lanes.
-#[inline(always)]
-fn lane_negated_sum(values: &[f64]) -> f64 {
-    let mut sum = LaneSum::new();
-    let (chunks, rest) = values.as_chunks::<LANES>();
-    for c in chunks {
-        for (l, &v) in c.iter().enumerate() {
-            sum.sub(l, v);
-        }
-    }
-    for &v in rest {
-        sum.sub(0, v);
-    }
-    sum.value()
 }
 
 #[cfg(test)]

@@ -4,6 +4,7 @@
 
 mod contact;
 mod contraction;
+mod pairs;
 mod tether;
 
 pub(super) use tether::{Rotation, Tethers};
@@ -15,8 +16,9 @@ impl Oesophagus {
     /// Contraction of the rings in the actuator word and contact, added to
     /// the force columns (which hold the tether forces or nothing, see
     /// [`Tethers`]); each term only where the scene has it.
+    /// `V`: the lanes of the step's build ([`super::lanes`]).
     #[inline(always)]
-    pub(super) fn add_active_forces(&mut self) {
+    pub(super) fn add_active_forces<V: super::lanes::Lanes>(&mut self) {
         for bead in &mut self.bodies.beads {
             bead.body.f = Vector3::zeros();
         }
@@ -26,9 +28,9 @@ impl Oesophagus {
         if self.scene.k_n > 0.0 {
             // Every bead's damping is m_eff gamma_n: zero for all or for none.
             if self.bodies.beads[0].hertz.damping > 0.0 {
-                self.add_contact::<true>();
+                self.add_contact::<true, V>();
             } else {
-                self.add_contact::<false>();
+                self.add_contact::<false, V>();
             }
         }
         if self.bodies.interact() {

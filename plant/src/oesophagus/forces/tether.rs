@@ -145,11 +145,12 @@ impl Oesophagus {
     /// How far each ring's particles are from their tether points, for
     /// sensing, and a bound on the axial offset, for the contact search:
     /// from the particles' squared offsets in `offset_sq` (kept by the
-    /// membrane pass) and the axial column of the tether forces (Verlet,
-    /// right after the drift) or of the displacements (exact tethers).
-    /// Returns the largest squared value measured (blow-up detection).
-    /// The step calls the one of [`Self::measure_uniform_offsets`] and
-    /// [`Self::measure_stiff_offsets`] its tethers need directly.
+    /// exact-tether pass, and at the start) and the axial column of the
+    /// tether forces (Verlet, right after the drift) or of the displacements
+    /// (exact tethers). Returns the largest squared value measured (blow-up
+    /// detection). The split step calls [`Self::measure_uniform_offsets`]
+    /// directly; the Verlet pass measures the same values as it goes
+    /// (`kick_drift_tether`).
     pub(in crate::oesophagus) fn measure_offsets(&mut self) -> f64 {
         match (&self.tethers, &self.stiffness) {
             (Tethers::InForces, Some(_)) => self.measure_stiff_offsets(),
