@@ -27,6 +27,9 @@ pub(super) trait Lanes: Copy {
     fn lt(self, o: Self) -> Self;
     /// Bitwise and (with a mask of [`Lanes::lt`]: the lanes it keeps, +0.0 elsewhere).
     fn and(self, o: Self) -> Self;
+    /// The largest lane, of lanes none of which is NaN (as running maxima
+    /// from [`Lanes::max_of`] are): any order gives it.
+    fn max_lane(self) -> f64;
 }
 
 /// The baseline build's lanes: a plain array, one scalar operation a lane.
@@ -84,6 +87,16 @@ impl Lanes for Scalar {
     #[inline(always)]
     fn and(self, o: Self) -> Self {
         self.map(o, |a, b| f64::from_bits(a.to_bits() & b.to_bits()))
+    }
+    #[inline(always)]
+    fn max_lane(self) -> f64 {
+        let [a, b, c, d] = self.0;
+        let (ab, cd) = (if a > b { a } else { b }, if c > d { c } else { d });
+        if ab > cd {
+            ab
+        } else {
+            cd
+        }
     }
 }
 
@@ -158,6 +171,14 @@ mod avx2 {
             // SAFETY: AVX is available (the type's doc).
             Avx2(unsafe { _mm256_and_pd(self.0, o.0) })
         }
+        #[inline(always)]
+        fn max_lane(self) -> f64 {
+            // SAFETY: AVX is available (the type's doc); the rest is SSE2.
+            unsafe {
+                let halves = _mm_max_pd(_mm256_castpd256_pd128(self.0), _mm256_extractf128_pd::<1>(self.0));
+                _mm_cvtsd_f64(_mm_max_sd(halves, _mm_unpackhi_pd(halves, halves)))
+            }
+        }
     }
 }
 
@@ -197,6 +218,10 @@ mod tests {
                             .zip(&q)
                             .all(|(p, q)| p.to_bits() == q.to_bits() || (p.is_nan() && q.is_nan()));
                         assert!(nan_or_same, "{x:?} {y:?}: {:?} vs {:?}", bits(p), bits(q));
+                    }
+                    if x.iter().all(|v| !v.is_nan()) {
+                        let (p, q) = (Scalar::load(&x).max_lane(), Avx2::load(&x).max_lane());
+                        assert_eq!(p.to_bits(), q.to_bits(), "{x:?}");
                     }
                 }
             }

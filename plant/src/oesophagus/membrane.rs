@@ -5,7 +5,6 @@
 
 use super::forces::Rotation;
 use super::lanes::Lanes;
-use super::state::LaneMax;
 
 /// A velocity-Verlet step's first pass over the membrane, ring by ring and
 /// all three axes in one loop: the previous step's second half-kick if it is
@@ -20,7 +19,7 @@ use super::state::LaneMax;
 /// particles), and the largest squared axial force, returned. Maxima that
 /// skip NaN and start at 0 (the squares are never -0.0) do not depend on the
 /// order they are taken in: the values a pass over the stored squares with
-/// [`LaneMax`] lanes gave.
+/// [`LaneMax`](super::state::LaneMax) lanes gave.
 ///
 /// Written in [`Lanes`] `V` (one vector of four particles, AVX2 or the
 /// baseline's scalar lanes); a ring's particles beyond its whole chunks of
@@ -134,17 +133,17 @@ pub(super) fn kick_drift_tether<const PENDING: bool, V: Lanes>(
     lane_max(axial, axial_rest)
 }
 
-/// The largest of the four lanes of `v` and of `rest`, skipping NaN (as [`LaneMax`]).
+/// The largest of the four lanes of `v` and of `rest`: running maxima from 0
+/// that skipped NaN, so none is NaN or -0.0, and the largest is the one
+/// [`LaneMax`](super::state::LaneMax) finds, whatever the order.
 #[inline(always)]
 fn lane_max<V: Lanes>(v: V, rest: f64) -> f64 {
-    let mut lanes = [0.0; 4];
-    v.store(&mut lanes);
-    let mut max = LaneMax::new();
-    max.put(0, rest);
-    for (l, &value) in lanes.iter().enumerate() {
-        max.put(l, value);
+    let lanes = v.max_lane();
+    if rest > lanes {
+        rest
+    } else {
+        lanes
     }
-    max.value()
 }
 
 /// One axis of one particle in [`kick_drift_tether`]: the half-kicks, the
