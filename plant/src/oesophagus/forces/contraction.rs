@@ -1,6 +1,7 @@
 //! Ring contraction: f_c spread equally over a ring's particles, pointing
 //! at the axis from each particle's current position.
 
+use super::super::lanes::{Lanes, Scalar};
 use super::super::rings::set_bits;
 use super::super::Oesophagus;
 
@@ -8,13 +9,22 @@ impl Oesophagus {
     /// f_c spread over each ring of `bits`, the rings `64 * word ..` of the
     /// tube (bit b is ring `64 * word + b`), pointing at the axis from each
     /// particle (a faulty muscle: its share of it); `sign` -1 takes a
-    /// contraction off again.
+    /// contraction off again. The baseline build's lanes (see
+    /// [`Self::add_contraction_in`]).
     #[inline(always)]
     pub(in crate::oesophagus) fn add_contraction(&mut self, word: usize, bits: u64, sign: f64) {
+        self.add_contraction_in::<Scalar>(word, bits, sign);
+    }
+
+    /// [`Self::add_contraction`] in [`Lanes`] `V`, four particles a vector
+    /// (the ring's rest one by one, the same arithmetic).
+    #[inline(always)]
+    fn add_contraction_in<V: Lanes>(&mut self, word: usize, bits: u64, sign: f64) {
         #[cfg(test)]
         super::counters::bump(&super::counters::CONTRACTION);
         let n = self.scene.particles_per_ring as usize;
         let per_particle = sign * self.scene.f_c / n as f64;
+        let zero = V::splat(0.0);
         for bit in set_bits(bits) {
             let ring = word * 64 + bit as usize;
             let per_particle = match &self.muscle {
@@ -25,23 +35,42 @@ impl Oesophagus {
             let (Some(x), Some(y)) = (self.x.x.get(start..start + n), self.x.y.get(start..start + n)) else {
                 continue;
             };
-            let (fx, fy) = (&mut self.f.x[start..][..n], &mut self.f.y[start..][..n]);
-            for i in 0..n {
-                let rho = (x[i] * x[i] + y[i] * y[i]).sqrt();
+            let (Some(fx), Some(fy)) =
+                (self.f.x.get_mut(start..start + n), self.f.y.get_mut(start..start + n))
+            else {
+                continue;
+            };
+            let (x, x_rest) = x.as_chunks::<4>();
+            let (y, y_rest) = y.as_chunks::<4>();
+            let (fx, fx_rest) = fx.as_chunks_mut::<4>();
+            let (fy, fy_rest) = fy.as_chunks_mut::<4>();
+            let pp = V::splat(per_particle);
+            for (((x, y), fx), fy) in x.iter().zip(y).zip(fx.iter_mut()).zip(fy.iter_mut()) {
+                let (xv, yv) = (V::load(x), V::load(y));
+                let rho = xv.mul(xv).add(yv.mul(yv)).sqrt();
+                // rho > 0: per_particle / rho, else +0.0.
+                let s = pp.div(rho).and(zero.lt(rho));
+                V::load(fx).sub(s.mul(xv)).store(fx);
+                V::load(fy).sub(s.mul(yv)).store(fy);
+            }
+            for (((&x, &y), fx), fy) in
+                x_rest.iter().zip(y_rest).zip(fx_rest.iter_mut()).zip(fy_rest.iter_mut())
+            {
+                let rho = (x * x + y * y).sqrt();
                 let s = if rho > 0.0 { per_particle / rho } else { 0.0 };
-                fx[i] -= s * x[i];
-                fy[i] -= s * y[i];
+                *fx -= s * x;
+                *fy -= s * y;
             }
         }
     }
 
-    /// Contraction of every ring in the held set.
+    /// Contraction of every ring in the held set, in the step's [`Lanes`].
     #[inline(always)]
-    pub(in crate::oesophagus) fn add_held_contraction(&mut self) {
+    pub(in crate::oesophagus) fn add_held_contraction<V: Lanes>(&mut self) {
         for word in 0..self.contracting.words().len() {
             let bits = self.contracting.words()[word];
             if bits != 0 {
-                self.add_contraction(word, bits, 1.0);
+                self.add_contraction_in::<V>(word, bits, 1.0);
             }
         }
     }

@@ -23,7 +23,7 @@ impl Oesophagus {
             bead.body.f = Vector3::zeros();
         }
         if self.scene.f_c > 0.0 {
-            self.add_held_contraction();
+            self.add_held_contraction::<V>();
         }
         if self.scene.k_n > 0.0 {
             // Every bead's damping is m_eff gamma_n: zero for all or for none.
