@@ -1,5 +1,6 @@
-//! Four f64 lanes: the unit the membrane pass and the contact pairs are
-//! written in, a ring being whole chunks of them (24 particles: 6).
+//! Four f64 lanes: the unit the membrane pass, the contact pairs and the
+//! contraction are written in, a ring being whole chunks of them (24
+//! particles: 6).
 //!
 //! Two builds of one interface, picked with the step's build
 //! ([`super::integrator`]'s `multiversion` dispatch): [`Avx2`], one
