@@ -1,6 +1,9 @@
 //! The screening study that chose the default learner's settings: trains a
-//! configuration for seeds 1..=N and scores the FINAL tables on 64 episodes
+//! configuration for seeds 1..=N and scores the SHIPPED tables on 64 episodes
 //! drawn from the VALIDATION seed (never the test seed, which only reports).
+//! The shipped table is the final one, or with `evaluations` the best snapshot
+//! on 16 episodes of a selection seed of its own (`VALIDATION_SEED ^ 0xFEED`,
+//! the learning curve's), so that nothing the screen scores on chose it.
 //!
 //! usage: cargo run --release -p hil --example screen -- [FAMILY.toml|-] [SEEDS] [KEY=VALUE ...]
 //! keys: those of `train`'s overrides (`peristalsis train --help`): episodes, alpha, alpha_end,
@@ -25,18 +28,19 @@ fn main() -> Result<()> {
     // The screening set takes the test set's slot in the evaluation, so a run's
     // `test` score below is a score on validation-seed episodes.
     let screen = config.episode_set(&family, eval::VALIDATION_SEED, 64)?;
-    let curve = config.episode_set(&family, eval::VALIDATION_SEED ^ 0xFEED, 4)?;
+    // The learning curve's and the snapshots' set: as many episodes as `train`'s validation set.
+    let curve = config.episode_set(&family, eval::VALIDATION_SEED ^ 0xFEED, 16)?;
     let evaluation =
-        Evaluation { protocol: Protocol { test: 64, validation: 4 }, validation: curve, test: screen };
+        Evaluation { protocol: Protocol { test: 64, validation: 16 }, validation: curve, test: screen };
     let list: Vec<u64> = (1..=seeds).collect();
     let runs = hil::learn::study::run_seeds(&family, &evaluation, &config, &list, 2, &|_| {})?;
     let mut ratios = Vec::new();
     let (mut above, mut everywhere) = (0, 0);
     for run in &runs {
-        let s = run.test.final_table;
+        let s = run.test.shipped;
         println!(
-            "seed {:2} ratio {:.4} worst {:6.2} propelled {:.3}",
-            run.seed, s.ratio, s.worst_dz, s.propelled_share
+            "seed {:2} ratio {:.4} worst {:6.2} propelled {:.3} (table of episode {})",
+            run.seed, s.ratio, s.worst_dz, s.propelled_share, run.kept_episode
         );
         ratios.push(s.ratio);
         above += usize::from(s.ratio >= 1.0);
