@@ -96,34 +96,13 @@ pub(super) fn kick_drift_tether<const PENDING: bool, V: Lanes>(
             axial = gz2.max_of(axial);
         }
         let mut sq_rest = 0.0f64;
+        let one = |x: &mut f64, v: &mut f64, f: &mut f64, anchor: f64| {
+            verlet_axis::<PENDING>(x, v, f, anchor, c, h, k_s)
+        };
         for i in 0..x_rest.len() {
-            let gx = verlet_axis::<PENDING>(
-                &mut x_rest[i],
-                &mut vx_rest[i],
-                &mut fx_rest[i],
-                ax_rest[i],
-                c,
-                h,
-                k_s,
-            );
-            let gy = verlet_axis::<PENDING>(
-                &mut y_rest[i],
-                &mut vy_rest[i],
-                &mut fy_rest[i],
-                ay_rest[i],
-                c,
-                h,
-                k_s,
-            );
-            let gz = verlet_axis::<PENDING>(
-                &mut z_rest[i],
-                &mut vz_rest[i],
-                &mut fz_rest[i],
-                az_rest[i],
-                c,
-                h,
-                k_s,
-            );
+            let gx = one(&mut x_rest[i], &mut vx_rest[i], &mut fx_rest[i], ax_rest[i]);
+            let gy = one(&mut y_rest[i], &mut vy_rest[i], &mut fy_rest[i], ay_rest[i]);
+            let gz = one(&mut z_rest[i], &mut vz_rest[i], &mut fz_rest[i], az_rest[i]);
             let (s, a) = (gx * gx + gy * gy + gz * gz, gz * gz);
             sq_rest = if s > sq_rest { s } else { sq_rest };
             axial_rest = if a > axial_rest { a } else { axial_rest };
