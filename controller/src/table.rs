@@ -27,6 +27,16 @@ impl Action for Window {
     }
 }
 
+/// A bare column, for code that walks a row by index.
+#[derive(Clone, Copy)]
+struct Column(usize);
+
+impl Action for Column {
+    fn index(self) -> usize {
+        self.0
+    }
+}
+
 /// Q-values for `S` rows (states) of `N` actions each (32 windows unless
 /// said), plus the greedy action of every row.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -127,6 +137,29 @@ impl<V: QValue, const S: usize, const N: usize> QTable<V, S, N> {
             }
         }
         Some(())
+    }
+
+    /// Makes `action` the greedy action of `state`: its value and the greedy one's change places,
+    /// and a tie with a lower column is broken one step up ([`QValue::next_up`]). The row keeps
+    /// its values otherwise. `false` (the row unchanged after the swap) if `action` cannot lead:
+    /// past the row's columns, or tied with a lower column at the top of the range.
+    #[cfg(any(feature = "learning", test))]
+    pub fn promote(&mut self, state: usize, column: usize) -> bool {
+        let (Some(greedy), a) = (self.greedy_index(state), column) else { return false };
+        let (Some(best), Some(value)) = (self.value(state, Column(greedy)), self.value(state, Column(a)))
+        else {
+            return false;
+        };
+        if a == greedy {
+            return true;
+        }
+        // The old greedy takes the lower value first, so the row's best is never lowered.
+        let _ = self.set(state, Column(greedy), value);
+        let _ = self.set(state, Column(a), best);
+        if self.greedy_index(state) != Some(a) {
+            let _ = self.set(state, Column(a), best.next_up());
+        }
+        self.greedy_index(state) == Some(a)
     }
 
     /// Recomputes the greedy action of `state` by a full argmax.
@@ -239,6 +272,32 @@ mod tests {
         assert_eq!(T.bits(1, w(9)), Some(5));
         assert_eq!(T.value_f64(0, Window::HUMAN), Some(100.0 / 16_777_216.0));
         assert_eq!(T, QTable::from_values(T.q));
+    }
+
+    /// Promoting swaps the two values (the row's others untouched), breaks a tie with a lower
+    /// column one LSB up, and refuses a column past the row or a tie it cannot break.
+    #[test]
+    fn promote_swaps_and_breaks_ties() {
+        let v = I8F24::from_f64;
+        let mut t: QTable<I8F24, 2> = QTable::new();
+        for (a, x) in [(3, 2.0), (5, 1.0), (9, 0.5)] {
+            t.set(0, w(a), v(x));
+        }
+        assert!(t.promote(0, 9));
+        assert_eq!(
+            (t.greedy(0), t.value(0, w(9)), t.value(0, w(3))),
+            (Some(w(9)), Some(v(2.0)), Some(v(0.5)))
+        );
+        assert_eq!(t.value(0, w(5)), Some(v(1.0)));
+        assert!(t.promote(0, 9), "already greedy");
+        // Row 1: all zero, so column 4 ties column 0 and is lifted one LSB.
+        assert!(t.promote(1, 4));
+        assert_eq!((t.greedy(1), t.bits(1, w(4)), t.bits(1, w(0))), (Some(w(4)), Some(1), Some(0)));
+        assert!(!t.promote(1, ACTIONS) && !t.promote(2, 0));
+        let mut top: QTable<I8F24, 1> = QTable::from_values([[I8F24::MAX; ACTIONS]]);
+        assert!(!top.promote(0, 1), "a tie at the top of the range cannot be broken");
+        let mut f: QTable<f64, 1> = QTable::new();
+        assert!(f.promote(0, 31) && f.greedy(0) == Some(w(31)) && f.value(0, w(31)) > Some(0.0));
     }
 
     #[test]

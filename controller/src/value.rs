@@ -58,6 +58,9 @@ pub trait QValue: Copy + PartialOrd {
     /// saturating for fixed types: integer division only, so a learning rate
     /// needs no float on target.
     fn ratio(num: u16, den: u32) -> Self;
+    /// The next representable value above (one LSB for fixed types, saturating at the top; the
+    /// next float): what breaks a tie when a row's greedy action is set ([`crate::QTable::promote`]).
+    fn next_up(self) -> Self;
 }
 
 /// The float types: plain IEEE arithmetic (the reference learners).
@@ -89,6 +92,9 @@ macro_rules! float_value {
             #[allow(clippy::cast_possible_truncation)]
             fn ratio(num: u16, den: u32) -> Self {
                 (f64::from(num) / f64::from(den.max(1))) as $t
+            }
+            fn next_up(self) -> Self {
+                <$t>::next_up(self)
             }
         }
     };
@@ -289,6 +295,9 @@ macro_rules! impl_fixed {
                     (u64::from(num) << frac) / u64::from(den)
                 };
                 Self::from_bits(<$bits>::try_from(bits).unwrap_or(<$bits>::MAX))
+            }
+            fn next_up(self) -> Self {
+                Self::from_bits(self.to_bits().saturating_add(1))
             }
         }
     };
