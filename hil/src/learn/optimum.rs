@@ -60,7 +60,10 @@ fn best_of(
     best.and_then(|(i, v)| candidates.into_iter().nth(i).map(|p| (p, v)))
 }
 
-/// Coordinate ascent over `rows` (the others keep `start`'s choice), `choices` per row.
+/// Coordinate ascent over `rows` (the others keep `start`'s choice), `choices` per row. A row is
+/// tried again only after another row has changed: it ends once every row has been tried, in
+/// turn, against the others' present choices without a change (a full pass that would change
+/// nothing is not run), or after `max_passes` passes.
 pub fn coordinate_ascent(
     rows: &[usize],
     choices: usize,
@@ -70,9 +73,14 @@ pub fn coordinate_ascent(
 ) -> Found {
     let mut value_now = value(&start);
     let (mut policy, mut evaluations) = (start, 1u64);
-    for _ in 0..max_passes {
-        let mut changed = false;
+    // Rows tried in a row, cyclically, since the last change (the changed row counts: it is
+    // the best choice against the others as they are).
+    let mut settled = 0;
+    'passes: for _ in 0..max_passes {
         for &row in rows {
+            if settled >= rows.len() {
+                break 'passes;
+            }
             let others: Vec<Vec<usize>> = (0..choices)
                 .filter(|&c| c != policy[row])
                 .map(|c| {
@@ -82,12 +90,10 @@ pub fn coordinate_ascent(
                 })
                 .collect();
             evaluations += others.len() as u64;
-            if let Some((p, v)) = best_of(others, value).filter(|(_, v)| *v > value_now) {
-                (policy, value_now, changed) = (p, v, true);
+            match best_of(others, value).filter(|(_, v)| *v > value_now) {
+                Some((p, v)) => (policy, value_now, settled) = (p, v, 1),
+                None => settled += 1,
             }
-        }
-        if !changed {
-            break;
         }
     }
     Found { policy, value: value_now, evaluations }
@@ -361,6 +367,12 @@ mod tests {
         let found = coordinate_ascent(&[0, 1, 2, 3], 8, vec![0; 4], 10, &toy(&planted));
         assert_eq!(found.policy, planted);
         assert!(found.evaluations > 4 * 7, "at least one full pass");
+        // Every row changes once in the first pass, then rows 0-2 are tried once more against
+        // row 3's new choice (row 3 is settled by its own change): 1 + 7 x (4 + 3).
+        assert_eq!(found.evaluations, 1 + 7 * 7, "no pass that changes nothing");
+        // From the planted policy nothing changes: one try of every row.
+        let still = coordinate_ascent(&[0, 1, 2, 3], 8, planted.to_vec(), 10, &toy(&planted));
+        assert_eq!((still.policy, still.evaluations), (planted.to_vec(), 1 + 7 * 4));
     }
 
     #[test]
