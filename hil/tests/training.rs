@@ -378,3 +378,44 @@ fn a_faulty_family_trains_and_tests_with_its_faults() {
     assert_eq!(provenance.faults.len(), 2, "the provenance keeps the fault draws");
     assert_eq!(provenance.family().unwrap().fault_draws(), provenance.faults.as_slice());
 }
+
+/// The rollout pass (setting `rollouts`) runs after the same learning episodes, writes its
+/// choice into the fixed table and its f64 twin alike (each row keeps its values, at most two of
+/// them swapped, and both agree on every greedy window), scores its choice at least as well as
+/// the learned policy on its own starts, and is determined by the seed.
+#[test]
+fn a_rollout_pass_keeps_the_learning_and_writes_its_choice_into_both_tables() {
+    let family = Family::random_start(Scene::default());
+    let plain = short("segment-sarsa-visits-side-08", 150);
+    let evaluation = plain.evaluation(&family, Protocol { test: 2, validation: 2 }).unwrap();
+    let mut config = plain.clone();
+    config.rollouts = 4;
+    let a = train(&family, &evaluation, &config, 5, |_| {}).unwrap();
+    let b = train(&family, &evaluation, &config, 5, |_| {}).unwrap();
+    let learned = train(&family, &evaluation, &plain, 5, |_| {}).unwrap();
+    assert_eq!(a.tables, b.tables, "a seed determines the pass");
+    assert_eq!(a.curve, learned.curve, "the same learning episodes");
+    let rollout = a.rollout.as_ref().expect("a rollout report");
+    assert!(learned.rollout.is_none() && rollout.starts == 4 && rollout.evaluations > 31, "{rollout:?}");
+    assert!(rollout.ratio.1 >= rollout.ratio.0, "never worse on its starts: {rollout:?}");
+    assert!(a.selection.contains("a rollout pass on 4 training starts"), "{}", a.selection);
+    let (c, l) = (a.central().unwrap(), learned.central().unwrap());
+    let mut changed = 0;
+    for row in 0..c.space.count() {
+        assert_eq!(c.fixed.greedy(row), c.float.greedy(row), "row {row}: fixed and f64 agree");
+        let values = |t: &controller::QTable<f64, { controller::MAX_STATES }>| {
+            let mut v: Vec<u64> = t.row(row).unwrap().iter().map(|x| x.to_bits()).collect();
+            v.sort_unstable();
+            v
+        };
+        let differ = (0..controller::ACTIONS)
+            .filter(|&w| c.float.row(row).unwrap()[w] != l.float.row(row).unwrap()[w])
+            .count();
+        assert!(differ == 0 || differ == 2, "row {row}: {differ} values moved");
+        if differ == 2 {
+            assert_eq!(values(&c.float), values(&l.float), "row {row}: a swap, no new value");
+            changed += 1;
+        }
+    }
+    assert_eq!(changed, rollout.changed.len(), "{rollout:?}");
+}

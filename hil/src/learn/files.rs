@@ -70,6 +70,9 @@ pub struct Summary {
     /// searched rows, with the command that searches it); left out elsewhere and in older files.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ceiling: Option<crate::learn::optimum::Ceiling>,
+    /// The rollout pass after the last episode (setting `rollouts`); left out without one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rollout: Option<crate::learn::rollout::Rollout>,
 }
 
 /// An evaluation set: how many episodes, drawn from which seed.
@@ -204,6 +207,7 @@ pub fn write_run(
         files,
         motility: motility.cloned(),
         ceiling: ceiling.cloned(),
+        rollout: run.rollout.clone(),
     };
     summary.files.push(results.dir().join(dir).join("summary.json").display().to_string());
     write(results, dir, "summary.json", &json(&dir.join("summary.json"), &summary)?, &mut Vec::new())?;

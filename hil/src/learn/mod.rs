@@ -12,6 +12,7 @@ pub mod eval;
 pub mod files;
 pub mod optimum;
 pub mod pair;
+pub mod rollout;
 pub mod stats;
 pub mod study;
 pub mod tables;
@@ -206,6 +207,8 @@ pub struct Run {
     pub human_dz: f64,
     /// How the shipped table was chosen (never with the test set).
     pub selection: String,
+    /// What the rollout pass did, if the configuration asks for one (`rollouts`).
+    pub rollout: Option<rollout::Rollout>,
     /// The shipped and the final table on the test set.
     pub test: TestReport,
     /// Episodes of the validation set.

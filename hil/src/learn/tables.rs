@@ -98,6 +98,61 @@ impl Tables {
         }
     }
 
+    /// Columns per row: the 32 windows, or a node's two muscles.
+    pub fn actions(&self) -> usize {
+        match self {
+            Tables::Central(_) => Window::COUNT,
+            Tables::Local(_) => Muscle::COUNT,
+        }
+    }
+
+    /// The greedy column of every row in use, in the fixed-point table (what ships).
+    pub fn greedy_columns(&self) -> Vec<usize> {
+        let greedy = |row| match self {
+            Tables::Central(c) => c.fixed.greedy_index(row),
+            Tables::Local(l) => l.fixed.greedy_index(row),
+        };
+        (0..self.rows()).map(|row| greedy(row).unwrap_or_default()).collect()
+    }
+
+    /// Makes `column` the greedy action of `row` in the fixed-point table and its f64 twin alike
+    /// ([`QTable::promote`]); `false` if either cannot.
+    pub fn promote(&mut self, row: usize, column: usize) -> bool {
+        match self {
+            Tables::Central(c) => c.fixed.promote(row, column) & c.float.promote(row, column),
+            Tables::Local(l) => l.fixed.promote(row, column) & l.float.promote(row, column),
+        }
+    }
+
+    /// The dwell bucket of row `row` (0: the neuron has just started firing), `None` for a row
+    /// without one ("none", or a space without dwell edges).
+    pub fn dwell_bucket(&self, row: usize) -> Option<usize> {
+        use controller::{NodeState, State};
+        match self {
+            Tables::Central(c) => match c.space.decode(row)? {
+                State::RingDwell { bucket, .. }
+                | State::Dwell { bucket }
+                | State::DwellSide { bucket, .. } => Some(usize::from(bucket)),
+                State::None | State::Ring(_) | State::AnyRing => None,
+            },
+            Tables::Local(l) => match l.space.decode(row)? {
+                NodeState::Near { bucket, .. } if l.space.central().buckets() > 1 => {
+                    Some(usize::from(bucket))
+                }
+                _ => None,
+            },
+        }
+    }
+
+    /// The name of column `column`: a window ("11000") or a muscle ("contract").
+    pub fn action_name(&self, column: usize) -> String {
+        match self {
+            Tables::Central(_) => Window::from_index(column).map(|w| w.to_string()),
+            Tables::Local(_) => Muscle::from_index(column).map(|m| m.name().to_string()),
+        }
+        .unwrap_or_default()
+    }
+
     /// Final dz of one greedy episode of the fixed-point table from `start` (a local table on
     /// whatever tube `start` has).
     pub fn greedy_dz(&self, start: &Oesophagus) -> Result<f64, TrainError> {

@@ -3,7 +3,7 @@
 //! kept table and test scores.
 
 use super::{
-    driver, eval, human_dz, one_firing, Central, Checkpoint, Config, ConfigError, ControllerKind,
+    driver, eval, human_dz, one_firing, rollout, Central, Checkpoint, Config, ConfigError, ControllerKind,
     EntryVisits, EpisodePlants, Evaluation, LocalPair, Pair, Run, SceneDraws, Tables, TestReport, TrainError,
     CHECKPOINTS,
 };
@@ -162,7 +162,13 @@ impl Training<'_> {
         let seconds = clock.elapsed().as_secs_f64();
         // The last episode's plant goes before the evaluations (a LAMMPS plant holds a process).
         drop(plants);
-        let last = pair.tables();
+        let (last, rollout) = match config.rollouts {
+            0 => (pair.tables(), None),
+            n => {
+                let (t, r) = rollout::improve(&pair.tables(), family, seed, n, &pair.visits(&visits))?;
+                (t, Some(r))
+            }
+        };
         let final_dz = last.greedy_dz(start)?;
         let final_validation = if kept.is_some() { validation.score_of(&last)?.mean_dz } else { 0.0 };
         let (kept_episode, tables) = match kept {
@@ -170,7 +176,9 @@ impl Training<'_> {
             _ => (config.episodes, last.clone()),
         };
         let machine_dz = tables.greedy_dz(start)?;
-        let selection = if config.evaluations == 0 {
+        let mut selection = if let (0, Some(r)) = (config.evaluations, &rollout) {
+            format!("the final table (no snapshot chosen): the learner's after {}", r.line())
+        } else if config.evaluations == 0 {
             "the final table (no snapshot chosen)".to_string()
         } else {
             format!(
@@ -181,6 +189,9 @@ impl Training<'_> {
                 eval::VALIDATION_SEED
             )
         };
+        if let (1.., Some(r)) = (config.evaluations, &rollout) {
+            selection += &format!("; the final table is the learner's after {}", r.line());
+        }
         let shipped = evaluation.test.score_of(&tables)?;
         let final_table =
             if kept_episode == config.episodes { shipped } else { evaluation.test.score_of(&last)? };
@@ -199,6 +210,7 @@ impl Training<'_> {
             kept_episode,
             human_dz: human,
             selection,
+            rollout,
             test: TestReport { shipped, final_table },
             validation_episodes: validation.starts.len(),
             seconds,

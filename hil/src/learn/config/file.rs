@@ -42,7 +42,14 @@ impl Config {
         let base = match name.as_deref().map(Config::named) {
             None => Config::default_config(),
             Some(Some(base)) => base,
-            Some(None) if every => Config::default_config(),
+            // A complete file (a summary's settings) of a configuration of its own: a setting it
+            // leaves out was added after it was written, and takes its own default, not the
+            // default configuration's.
+            Some(None) if every => {
+                let mut table = given.clone();
+                table.insert("name".into(), toml::Value::String(name.clone().unwrap_or_default()));
+                toml::Value::Table(table).try_into::<Config>().map_err(|e| syntax(e.to_string()))?
+            }
             Some(None) => {
                 return Err(ConfigFileError::UnknownBase { path: path_buf(), name: name.unwrap_or_default() })
             }

@@ -52,6 +52,9 @@ declare::settings! {
     #[serde(default, skip_serializing_if = "ControllerKind::is_central")]
     controller: ControllerKind, Range::Spelled("central | local"), optional = true,
         "central: one table answers the firing neuron with a window; local: a node in every ring on one shared table, each deciding its own muscle (shared states only, hold 0)";
+    #[serde(default, skip_serializing_if = "is_none")]
+    rollouts: u32, Range::Whole(0, MAX_ROLLOUTS as u64), optional = true,
+        "starts of the rollout pass after the last episode: coordinate ascent on the greedy action of every visited row past the first dwell bucket (the rows a stall reaches), each policy scored by greedy episodes from these starts (fresh draws of the training scenes, never the validation or test set), the best written into both tables (0 = none)";
     #[serde(default, skip_serializing_if = "is_zero")]
     prior_visits: u16, Range::Whole(0, u16::MAX as u64), optional = true,
         "updates counted at episode 0 for every table entry, as behind a warm start's (--init-table) values: under update = segment_sarsa_visits an entry's first update takes max(alpha, 100/(100 + prior_visits)) of the gap, not all of it (0 = none; --init-visits replaces them with a run's own counts)";
@@ -61,6 +64,14 @@ declare::settings! {
 fn is_zero(n: &u16) -> bool {
     *n == 0
 }
+
+/// Whether no rollout pass is asked for (left out of files, as before the setting existed).
+fn is_none(n: &u32) -> bool {
+    *n == 0
+}
+
+/// The most starts a rollout pass takes: each pass scores up to 31 policies a row on every one.
+pub const MAX_ROLLOUTS: u32 = 4096;
 
 /// The README's table of learner settings (between `<!-- settings -->` and `<!-- /settings -->`),
 /// as markdown rows: a test keeps the README equal to it.

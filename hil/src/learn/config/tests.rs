@@ -122,7 +122,7 @@ fn training_senses_the_scenes_and_refuses_sets_without_the_sensor() {
 #[test]
 fn named_configurations_read_validate_and_are_unique() {
     let names = config_names();
-    assert_eq!(names.len(), 14);
+    assert_eq!(names.len(), 15);
     assert_eq!(Config::default_config().name, names[0]);
     for (i, name) in names.iter().enumerate() {
         let config = Config::named(name).unwrap();
@@ -195,6 +195,7 @@ const PLACED: &[(&str, &[&str], &str, Reaches)] = &[
     ("schedule", &[], "on_target", Reaches::Wire),
     ("tau", &["schedule=on_target_exp", "tau=100"], "50", Reaches::Wire),
     ("controller", &[], "local", Reaches::Wire),
+    ("rollouts", &[], "16", Reaches::Host("greedy episodes after the learning ones, run by the host")),
     (
         "prior_visits",
         &[],
