@@ -94,7 +94,13 @@ fn a_short_training_beats_the_untrained_table_on_the_test_set() {
     );
     assert!(trained.ratio > 0.5, "trained ratio {}", trained.ratio);
     assert!(untrained.propelled_share < trained.propelled_share);
-    assert_eq!(run.selection, "the final table (no snapshot chosen)");
+    assert!(
+        run.selection.starts_with(
+            "the final table (no snapshot chosen): the learner's after a rollout pass on 64 training starts"
+        ),
+        "{}",
+        run.selection
+    );
     assert_eq!(run.test.final_table, run.test.shipped, "the final table is shipped");
 }
 

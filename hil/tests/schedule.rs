@@ -120,7 +120,7 @@ fn a_settings_file_selects_the_on_target_schedule() {
     std::fs::write(&file, "schedule = \"on_target_exp\"\ntau = 2000\n").unwrap();
     let c = Config::from_file(&file).unwrap();
     assert_eq!((c.schedule, c.tau), (ScheduleKind::OnTargetExp, Some(2000.0)));
-    assert_eq!(c.name, "segment-sarsa-visits-side-08+custom", "not the default any more");
+    assert_eq!(c.name, "segment-sarsa-visits-side-08-rollout+custom", "not the default any more");
     assert!(c.schedule().unwrap().is_some());
     std::fs::write(&file, "schedule = \"device\"\n").unwrap();
     // As the CLI prints it: the file, then the setting and why.

@@ -83,6 +83,8 @@ fn a_warm_start_with_its_visit_counts_continues_the_run() {
     let family = Family::fixed(Scene::default());
     let mut config = Config::default_config();
     config.epsilon_start = 0.0;
+    // The learning continues; a rollout pass ends a run (its choice would sit between the halves).
+    config.rollouts = 0;
     let protocol = Protocol { test: 1, validation: 1 };
     let evaluation = config.evaluation(&family, protocol).unwrap();
     let run = |episodes: u32, init: Option<&Run>, carried: bool| {
