@@ -1,8 +1,10 @@
 //! Scores trained tables on a scene's held-out test set bolus by bolus: the study of issue 22
 //! (docs/learning.md) runs tables trained on one tube on another (100 rings, three boluses).
 //!
-//! usage: cargo run --release -p hil --example per_bolus -- SCENE.toml DIR...
-//! Each DIR holds a `q_table.json` or `seed-*/q_table.json` (a `train --seeds N` output). The
+//! usage: cargo run --release -p hil --example per_bolus -- [--validation] [--failures] SCENE.toml DIR...
+//! `--validation` draws the starts from the validation seed instead (for screens: the test seed
+//! only reports); `--failures` lists each start where some bolus moved less than 4.7, with every
+//! bolus's start position and dz. Each DIR holds a `q_table.json` or `seed-*/q_table.json` (a `train --seeds N` output). The
 //! test set is the scene with random starts drawn from the test seed (64 episodes, every bolus
 //! in its own cell), with the sensor each table's state reads; the baseline on the same episodes
 //! is the human window around every firing neuron. Per table: the ratio of mean dz (the mean over
@@ -43,7 +45,14 @@ fn tables_in(dir: &Path) -> Result<Vec<PathBuf>> {
 }
 
 fn main() -> Result<()> {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let mut flag = |name: &str| {
+        let found = args.iter().any(|a| a == name);
+        args.retain(|a| a != name);
+        found
+    };
+    let (validation, failures) = (flag("--validation"), flag("--failures"));
+    let seed = if validation { eval::VALIDATION_SEED } else { eval::TEST_SEED };
     let scene_path = args.first().context("usage: per_bolus SCENE.toml DIR...")?;
     let scene = Scene::from_file(Path::new(scene_path))?;
     let mut ratios = Vec::new();
@@ -51,7 +60,7 @@ fn main() -> Result<()> {
         for path in tables_in(Path::new(dir))? {
             let file = TableFile::read(&path)?;
             let tables = file.load_tables(scene.rings)?;
-            let set = file.config.episode_set(&Family::random_start(scene.clone()), eval::TEST_SEED, 64)?;
+            let set = file.config.episode_set(&Family::random_start(scene.clone()), seed, 64)?;
             let (mut dz, mut human) = (Vec::new(), Vec::new());
             for start in &set.starts {
                 human.push(bolus_dz(start, &mut FixedPolicy::Window(Window::HUMAN).on(scene.rings))?);
@@ -63,6 +72,16 @@ fn main() -> Result<()> {
                         bolus_dz(start, &mut hil::learn::Greedy::new(c.space, &c.fixed).context("table")?)?
                     }
                 });
+            }
+            if failures {
+                for (k, (start, d)) in set.starts.iter().zip(&dz).enumerate() {
+                    if d.iter().any(|&d| d < eval::PROPELLED_DZ) {
+                        let z: Vec<String> =
+                            (0..start.bolus_count()).map(|i| format!("{:.2}", start.bolus_z_of(i))).collect();
+                        let d: Vec<String> = d.iter().map(|d| format!("{d:.2}")).collect();
+                        println!("  start {k}: bolus z {} dz {}", z.join(" "), d.join(" "));
+                    }
+                }
             }
             // Every (start, bolus) pair is one entry of the score, as one episode is in `train`'s.
             let flat = |x: &[Vec<f64>]| x.iter().flatten().copied().collect::<Vec<f64>>();
