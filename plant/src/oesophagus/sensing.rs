@@ -169,15 +169,18 @@ impl Oesophagus {
     fn sense_max(&self, word: &mut SensorWord) {
         let threshold = self.scene.sensor_threshold;
         let floor = threshold * threshold;
-        // One plain pass a question, over the rings' bounds (no iterator
-        // chain: this runs every control step).
-        let mut widest: Option<(usize, f64)> = None;
+        // One plain pass over the rings' bounds (no iterator chain: this runs
+        // every control step): the widest ring (the first of the largest
+        // bounds above the floor), and the largest bound of the others.
+        let (mut widest, mut best, mut second) = (None, floor, floor);
         for (k, &offset_sq) in self.ring_offset_sq.iter().enumerate() {
-            if offset_sq > floor && widest.is_none_or(|(_, b)| offset_sq > b) {
-                widest = Some((k, offset_sq));
+            if offset_sq > best {
+                (widest, best, second) = (Some(k), offset_sq, best);
+            } else if offset_sq > second {
+                second = offset_sq;
             }
         }
-        let Some((widest, _)) = widest else {
+        let Some(widest) = widest else {
             return;
         };
         let n = self.scene.particles_per_ring as usize;
@@ -186,14 +189,21 @@ impl Oesophagus {
         // A ring not measured is offered as displacement 0: its bound says it
         // can neither pass the threshold nor beat the widest ring.
         let mut firing = Firing::new(threshold);
-        for (k, &offset_sq) in self.ring_offset_sq.iter().enumerate() {
-            if k == widest {
-                firing.offer(k, to_beat);
-            } else if offset_sq > floor && offset_sq.sqrt() + 1e-9 >= to_beat {
-                firing.offer(k, self.mean_radial_displacement(ring(k)));
-            } else {
-                firing.offer(k, 0.0);
+        // The test below is monotone in the bound: when the second largest
+        // fails it, every other ring does, and only the widest is offered
+        // (the others' 0 is within the threshold, which is not negative).
+        if second > floor && second.sqrt() + 1e-9 >= to_beat {
+            for (k, &offset_sq) in self.ring_offset_sq.iter().enumerate() {
+                if k == widest {
+                    firing.offer(k, to_beat);
+                } else if offset_sq > floor && offset_sq.sqrt() + 1e-9 >= to_beat {
+                    firing.offer(k, self.mean_radial_displacement(ring(k)));
+                } else {
+                    firing.offer(k, 0.0);
+                }
             }
+        } else {
+            firing.offer(widest, to_beat);
         }
         // The word is built in place (it is a few hundred bytes: no copies on this path).
         if let Some((ring, _)) = firing.best {
