@@ -6,6 +6,7 @@
 use super::forces::{Rotation, Tethers};
 use super::lanes::{Lanes, Scalar};
 use super::membrane::{kick, kick_drift_tether, kick_rotate};
+use super::rings::set_bits;
 use super::state::{largest, per_axis};
 use super::Oesophagus;
 
@@ -114,6 +115,7 @@ impl Oesophagus {
         let inverse_sq = bound(k_s);
         // The largest squared axial force (a healthy tube), or scaled offset (`k_s` faults).
         let mut axial_sq = 0.0f64;
+        let partly_kicked = !STIFF && !self.kicked.is_empty();
         // The awake rings only (rest.rs), one pass a run of them; one call a
         // variant, each with its own loop (no branch inside it). With `k_s`
         // faults, one pass a piece of the run whose rings have one stiffness.
@@ -147,7 +149,7 @@ impl Oesophagus {
                     )
                 }};
             }
-            if !STIFF {
+            if !STIFF && !partly_kicked {
                 let p = run.start as usize * n..run.end as usize * n;
                 let run_axial = if self.kick_pending {
                     pass!(true, p, k_s, inverse_sq)
@@ -155,6 +157,22 @@ impl Oesophagus {
                     pass!(false, p, k_s, inverse_sq)
                 };
                 axial_sq = if run_axial > axial_sq { run_axial } else { axial_sq };
+            } else if !STIFF {
+                // The pieces of the run whose pending kick is done already or not
+                // (a loop of its own: the common step's above stays as it was).
+                let mut from = run.start;
+                while from < run.end {
+                    let kicked = self.kicked.contains(from);
+                    let to = self.kicked.next_from(from, kicked).map_or(run.end, |e| e.min(run.end));
+                    let p = from as usize * n..to as usize * n;
+                    let run_axial = if self.kick_pending && !kicked {
+                        pass!(true, p, k_s, inverse_sq)
+                    } else {
+                        pass!(false, p, k_s, inverse_sq)
+                    };
+                    axial_sq = if run_axial > axial_sq { run_axial } else { axial_sq };
+                    from = to;
+                }
             } else if let Some(per_ring) = self.stiffness.as_deref() {
                 for (p, k_s) in super::same_stiffness(per_ring, run, n) {
                     let inverse_sq = bound(k_s);
@@ -166,6 +184,9 @@ impl Oesophagus {
                     axial_sq = if piece > axial_sq { piece } else { axial_sq };
                 }
             }
+        }
+        if partly_kicked {
+            self.kicked.clear();
         }
         let axial_bound = if STIFF { axial_sq } else { axial_sq * inverse_sq };
         self.max_axial_offset = axial_bound.sqrt() * (1.0 + 1e-12);
@@ -261,6 +282,33 @@ impl Oesophagus {
         guards.offsets_pass(worst) && self.bodies.beads.iter().all(|b| guards.pass(b.body.x, b.body.v))
     }
 
+    /// Before the contraction of the rings that `new` (their 64-ring words)
+    /// turns on or off changes their forces: the pending half-kick of those
+    /// rings only, when the Verlet pass of a healthy tube (`kicked`) can leave
+    /// out theirs and do the others' as it does every step (`(v + c f) + c f`,
+    /// the same bits as a kick now and one in the pass); else of every
+    /// particle ([`Self::finish_kick`]). Without contraction no force changes.
+    pub(super) fn kick_changing(&mut self, new: impl Fn(usize) -> u64) {
+        if !(self.kick_pending && matches!(self.tethers, Tethers::InForces) && self.stiffness.is_none()) {
+            return self.finish_kick();
+        }
+        let contracts = self.scene.f_c > 0.0;
+        if !contracts {
+            return;
+        }
+        let c = 0.5 * self.scene.physics_dt() / self.scene.particle_mass;
+        let n = self.scene.particles_per_ring as usize;
+        let (v, f) = (&mut self.v, &self.f);
+        for (word, kicked) in self.kicked.words_mut().iter_mut().enumerate() {
+            let changed = new(word) ^ self.contracting.words().get(word).copied().unwrap_or(0);
+            for bit in set_bits(changed & !*kicked) {
+                let p = (word * 64 + bit as usize) * n..(word * 64 + bit as usize + 1) * n;
+                per_axis(|i| kick(&mut v[i][p.clone()], &f[i][p.clone()], c));
+            }
+            *kicked |= changed;
+        }
+    }
+
     /// The pending second half-kick, now (before forces change under it).
     pub(super) fn finish_kick(&mut self) {
         if self.kick_pending {
@@ -268,11 +316,21 @@ impl Oesophagus {
             let c = 0.5 * h / self.scene.particle_mass;
             let n = self.scene.particles_per_ring as usize;
             let (v, f) = (&mut self.v, &self.f);
-            // A resting ring's v and f are +0.0: its kick would change no bit (rest.rs).
+            // A resting ring's v and f are +0.0: its kick would change no bit (rest.rs);
+            // nor is a ring kicked twice (`kicked`).
             for run in self.awake.runs() {
-                let p = run.start as usize * n..run.end as usize * n;
-                per_axis(|i| kick(&mut v[i][p.clone()], &f[i][p.clone()], c));
+                let mut from = run.start;
+                while from < run.end {
+                    let kicked = self.kicked.contains(from);
+                    let to = self.kicked.next_from(from, kicked).map_or(run.end, |e| e.min(run.end));
+                    let p = from as usize * n..to as usize * n;
+                    if !kicked {
+                        per_axis(|i| kick(&mut v[i][p.clone()], &f[i][p.clone()], c));
+                    }
+                    from = to;
+                }
             }
+            self.kicked.clear();
             for bead in &mut self.bodies.beads {
                 bead.body.v += bead.body.f * (0.5 * h / bead.mass);
             }

@@ -119,6 +119,9 @@ pub struct Oesophagus {
     pair_force: Columns,
     /// The last step's second half-kick is not yet applied to `v`.
     kick_pending: bool,
+    /// The rings whose pending half-kick is applied already, if it is pending:
+    /// those whose contraction just changed; empty but between a hold and the next pass.
+    kicked: RingSet,
     steps_done: u64,
     /// What the step check decided.
     step_check: StepCheck,
@@ -156,6 +159,7 @@ clone_by_field!(Oesophagus {
     offset_sq,
     pair_force,
     kick_pending,
+    kicked,
     steps_done,
     step_check,
     guards,
@@ -207,6 +211,7 @@ impl Oesophagus {
             offset_sq: vec![0.0; count],
             pair_force: Columns::zeros(count),
             kick_pending: false,
+            kicked: RingSet::new(scene.rings),
             steps_done: 0,
             step_check,
             guards: Guards::new(&scene),
@@ -305,7 +310,8 @@ impl Oesophagus {
     }
 
     /// Zero-order hold of the rings whose 64-ring words `word_of` gives: if
-    /// they differ from the rings held, the pending half-kick is done and
+    /// they differ from the rings held, the pending half-kick is done (of the
+    /// rings that change only, where it can: [`Self::kick_changing`]) and
     /// only the contraction forces change, at the current positions;
     /// tethers and contact keep the values of the last force evaluation, as
     /// in any other Verlet step.
@@ -315,7 +321,7 @@ impl Oesophagus {
         if (0..words).all(|w| self.contracting.words()[w] == word_of(w)) {
             return;
         }
-        self.finish_kick();
+        self.kick_changing(&word_of);
         for word in 0..words {
             let (new, old) = (word_of(word), self.contracting.words()[word]);
             let (turned_on, turned_off) = (new & !old, old & !new);

@@ -96,7 +96,7 @@ impl RingSet {
     /// The first ring at or after `from` that is in the set (`absent`:
     /// that is not, below the tube's end).
     #[inline(always)]
-    fn next_from(&self, from: u32, absent: bool) -> Option<u32> {
+    pub(super) fn next_from(&self, from: u32, absent: bool) -> Option<u32> {
         let mut word = from as usize / 64;
         let mut bits = self.words.get(word)?;
         let mut w = if absent { !bits } else { *bits } & (u64::MAX << (from % 64));

@@ -92,6 +92,7 @@ impl Oesophagus {
         self.awake.insert_all();
         self.max_axial_offset = 0.0;
         self.kick_pending = false;
+        self.kicked.clear();
         self.steps_done = 0;
         self.guards.fault = None;
         self.square_offsets();
