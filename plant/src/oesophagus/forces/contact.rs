@@ -242,23 +242,35 @@ impl Oesophagus {
         let n = self.scene.particles_per_ring as usize;
         let (x, v, f) = (&self.x, &self.v, &mut self.f);
         let Bead { body, hertz, .. } = *bead;
-        contact_pairs::<DAMPED, V>(
-            &hertz,
-            &mut f.x[start..end],
-            &mut f.y[start..end],
-            &mut f.z[start..end],
-            &x.x[start..end],
-            &x.y[start..end],
-            &x.z[start..end],
-            &v.x[start..end],
-            &v.y[start..end],
-            &v.z[start..end],
-            body.x,
-            body.v,
-            image,
-            n,
-            fb,
-        );
+        // Through the image at +0.0 (the tube's own period) the kernel leaves the shift out:
+        // (z + 0.0) - zb is z - zb for every z unless zb is +0.0 (z = -0.0 then gives +0.0
+        // against -0.0), and one vector fewer live in the pair loop spares it moves.
+        macro_rules! pairs {
+            ($imaged:literal) => {
+                contact_pairs::<DAMPED, $imaged, V>(
+                    &hertz,
+                    &mut f.x[start..end],
+                    &mut f.y[start..end],
+                    &mut f.z[start..end],
+                    &x.x[start..end],
+                    &x.y[start..end],
+                    &x.z[start..end],
+                    &v.x[start..end],
+                    &v.y[start..end],
+                    &v.z[start..end],
+                    body.x,
+                    body.v,
+                    image,
+                    n,
+                    fb,
+                )
+            };
+        }
+        if image.to_bits() == 0 && body.x.z.to_bits() != 0 {
+            pairs!(false);
+        } else {
+            pairs!(true);
+        }
     }
 
     /// Elastic energy of the membrane contacts now, bead after bead.

@@ -9,7 +9,8 @@ use nalgebra::Vector3;
 
 /// Contact forces of the bolus on a run of rings of `n` particles, added to
 /// `f` (x, y, z), at positions `x` and velocities `v`, seen through the
-/// periodic image shifted by `image` along z; the bolus feels the sum of the
+/// periodic image shifted by `image` along z (`IMAGED`: else the caller
+/// knows leaving the shift out changes no bit); the bolus feels the sum of the
 /// opposite forces, added to `fb` a ring at a time. A ring's sum is taken in
 /// [`LaneSum`] lanes (particle j in lane j % LANES of its chunk, the rest of
 /// the ring in lane 0) as the pair forces come, so the forces are never
@@ -21,7 +22,7 @@ use nalgebra::Vector3;
 /// a function argument carries the no-alias guarantee into the inlined loop.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub(super) fn contact_pairs<const DAMPED: bool, V: Lanes>(
+pub(super) fn contact_pairs<const DAMPED: bool, const IMAGED: bool, V: Lanes>(
     hertz: &Hertz,
     fx: &mut [f64],
     fy: &mut [f64],
@@ -60,7 +61,7 @@ pub(super) fn contact_pairs<const DAMPED: bool, V: Lanes>(
         let chunks = fx.iter_mut().zip(fy.iter_mut()).zip(fz.iter_mut()).zip(x).zip(y).zip(z);
         for ((((((fx, fy), fz), x), y), z), ((vx, vy), vz)) in chunks.zip(vx.iter().zip(vy).zip(vz)) {
             let (dx, dy) = (V::load(x).sub(xbv), V::load(y).sub(ybv));
-            let dz = V::load(z).add(imagev).sub(zbv);
+            let dz = if IMAGED { V::load(z).add(imagev) } else { V::load(z) }.sub(zbv);
             let r2 = dx.mul(dx).add(dy.mul(dy)).add(dz.mul(dz));
             let dv_dot_d = if DAMPED {
                 let (ux, uy, uz) = (V::load(vx).sub(vxb), V::load(vy).sub(vyb), V::load(vz).sub(vzb));
