@@ -49,20 +49,12 @@ pub(super) fn kick_drift_tether<const PENDING: bool, V: Lanes>(
 ) -> f64 {
     let n = n.max(1);
     let (cv, hv, kv) = (V::splat(c), V::splat(h), V::splat(k_s));
-    let axis = |x: &mut [f64; 4], v: &mut [f64; 4], f: &mut [f64; 4], anchor: &[f64; 4]| {
-        let fc = V::load(f).mul(cv);
-        let mut vi = V::load(v);
-        if PENDING {
-            vi = vi.add(fc);
-        }
-        vi = vi.add(fc);
-        vi.store(v);
-        let xi = V::load(x).add(vi.mul(hv));
-        xi.store(x);
-        let fi = V::load(anchor).sub(xi).mul(kv);
-        fi.store(f);
-        fi
-    };
+    if n == 24 {
+        // The paper's ring: its six vectors a ring as one straight stretch of code.
+        let columns = (x, y, z, vx, vy, vz, fx, fy, fz, ax, ay, az);
+        return whole_rings::<PENDING, V>(columns, ring_sq, (cv, hv, kv), inverse_sq);
+    }
+    let axis = verlet_lanes::<PENDING, V>;
     let (mut axial, mut axial_rest) = (V::splat(0.0), 0.0f64);
     let rings = x.chunks_exact_mut(n).zip(y.chunks_exact_mut(n)).zip(z.chunks_exact_mut(n));
     let rings = rings.zip(vx.chunks_exact_mut(n)).zip(vy.chunks_exact_mut(n)).zip(vz.chunks_exact_mut(n));
@@ -88,9 +80,9 @@ pub(super) fn kick_drift_tether<const PENDING: bool, V: Lanes>(
         for ((((((((((x, y), z), vx), vy), vz), fx), fy), fz), ax), (ay, az)) in
             chunks.zip(ax).zip(ay.iter().zip(az))
         {
-            let gx = axis(x, vx, fx, ax);
-            let gy = axis(y, vy, fy, ay);
-            let gz = axis(z, vz, fz, az);
+            let gx = axis(x, vx, fx, ax, cv, hv, kv);
+            let gy = axis(y, vy, fy, ay, cv, hv, kv);
+            let gz = axis(z, vz, fz, az, cv, hv, kv);
             let gz2 = gz.mul(gz);
             sq = gx.mul(gx).add(gy.mul(gy)).add(gz2).max_of(sq);
             axial = gz2.max_of(axial);
@@ -110,6 +102,98 @@ pub(super) fn kick_drift_tether<const PENDING: bool, V: Lanes>(
         *out = lane_max(sq, sq_rest) * inverse_sq;
     }
     lane_max(axial, axial_rest)
+}
+
+/// The twelve columns of [`kick_drift_tether`], in its argument order.
+type Columns<'a> = (
+    &'a mut [f64],
+    &'a mut [f64],
+    &'a mut [f64],
+    &'a mut [f64],
+    &'a mut [f64],
+    &'a mut [f64],
+    &'a mut [f64],
+    &'a mut [f64],
+    &'a mut [f64],
+    &'a [f64],
+    &'a [f64],
+    &'a [f64],
+);
+
+/// [`kick_drift_tether`] of rings of 24 particles (the paper's), a ring's six
+/// vectors one straight stretch of code (no loop count and step a vector).
+/// The same arithmetic in the same order, vector by vector, so the same bits.
+#[inline(always)]
+fn whole_rings<const PENDING: bool, V: Lanes>(
+    (x, y, z, vx, vy, vz, fx, fy, fz, ax, ay, az): Columns<'_>,
+    ring_sq: &mut [f64],
+    (cv, hv, kv): (V, V, V),
+    inverse_sq: f64,
+) -> f64 {
+    let axis = verlet_lanes::<PENDING, V>;
+    let mut axial = V::splat(0.0);
+    let (x, y, z) = (x.as_chunks_mut::<24>().0, y.as_chunks_mut::<24>().0, z.as_chunks_mut::<24>().0);
+    let (vx, vy, vz) = (vx.as_chunks_mut::<24>().0, vy.as_chunks_mut::<24>().0, vz.as_chunks_mut::<24>().0);
+    let (fx, fy, fz) = (fx.as_chunks_mut::<24>().0, fy.as_chunks_mut::<24>().0, fz.as_chunks_mut::<24>().0);
+    let (ax, ay, az) = (ax.as_chunks::<24>().0, ay.as_chunks::<24>().0, az.as_chunks::<24>().0);
+    let rings = x.iter_mut().zip(y.iter_mut()).zip(z.iter_mut());
+    let rings = rings.zip(vx.iter_mut()).zip(vy.iter_mut()).zip(vz.iter_mut());
+    let rings = rings.zip(fx.iter_mut()).zip(fy.iter_mut()).zip(fz.iter_mut());
+    let rings = rings.zip(ax).zip(ay).zip(az);
+    for ((((((((((((x, y), z), vx), vy), vz), fx), fy), fz), ax), ay), az), out) in rings.zip(ring_sq) {
+        let (x, y, z) = (x.as_chunks_mut::<4>().0, y.as_chunks_mut::<4>().0, z.as_chunks_mut::<4>().0);
+        let (vx, vy, vz) = (vx.as_chunks_mut::<4>().0, vy.as_chunks_mut::<4>().0, vz.as_chunks_mut::<4>().0);
+        let (fx, fy, fz) = (fx.as_chunks_mut::<4>().0, fy.as_chunks_mut::<4>().0, fz.as_chunks_mut::<4>().0);
+        let (ax, ay, az) = (ax.as_chunks::<4>().0, ay.as_chunks::<4>().0, az.as_chunks::<4>().0);
+        let mut sq = V::splat(0.0);
+        // Written out: the compiler keeps a loop over them, with its count and steps.
+        macro_rules! vector {
+            ($i:literal) => {
+                let gx = axis(&mut x[$i], &mut vx[$i], &mut fx[$i], &ax[$i], cv, hv, kv);
+                let gy = axis(&mut y[$i], &mut vy[$i], &mut fy[$i], &ay[$i], cv, hv, kv);
+                let gz = axis(&mut z[$i], &mut vz[$i], &mut fz[$i], &az[$i], cv, hv, kv);
+                let gz2 = gz.mul(gz);
+                sq = gx.mul(gx).add(gy.mul(gy)).add(gz2).max_of(sq);
+                axial = gz2.max_of(axial);
+            };
+        }
+        vector!(0);
+        vector!(1);
+        vector!(2);
+        vector!(3);
+        vector!(4);
+        vector!(5);
+        // No particle past the vectors: the rest's maximum is 0, as in the general loop.
+        *out = lane_max(sq, 0.0) * inverse_sq;
+    }
+    lane_max(axial, 0.0)
+}
+
+/// One axis of four particles in [`kick_drift_tether`]: the half-kicks, the
+/// drift, and the tether force at the new position (returned). A function,
+/// not a closure: both of the pass's loops inline it.
+#[inline(always)]
+fn verlet_lanes<const PENDING: bool, V: Lanes>(
+    x: &mut [f64; 4],
+    v: &mut [f64; 4],
+    f: &mut [f64; 4],
+    anchor: &[f64; 4],
+    cv: V,
+    hv: V,
+    kv: V,
+) -> V {
+    let fc = V::load(f).mul(cv);
+    let mut vi = V::load(v);
+    if PENDING {
+        vi = vi.add(fc);
+    }
+    vi = vi.add(fc);
+    vi.store(v);
+    let xi = V::load(x).add(vi.mul(hv));
+    xi.store(x);
+    let fi = V::load(anchor).sub(xi).mul(kv);
+    fi.store(f);
+    fi
 }
 
 /// The largest of the four lanes of `v` and of `rest`: running maxima from 0
