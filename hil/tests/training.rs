@@ -419,3 +419,20 @@ fn a_rollout_pass_keeps_the_learning_and_writes_its_choice_into_both_tables() {
     }
     assert_eq!(changed, rollout.changed.len(), "{rollout:?}");
 }
+
+/// A local table's pass over every visited node row (`rollout_rows = visited`): fixed and f64
+/// agree on every node's greedy muscle, and the pass scores no worse on its starts.
+#[test]
+fn a_rollout_pass_over_every_visited_node_row_keeps_both_tables_agreeing() {
+    let family = Family::random_start(Scene::default());
+    let mut config = short("local", 100);
+    (config.evaluations, config.rollouts, config.rollout_rows) = (0, 4, hil::learn::RolloutRows::Visited);
+    let evaluation = config.evaluation(&family, Protocol { test: 2, validation: 2 }).unwrap();
+    let run = train(&family, &evaluation, &config, 2, |_| {}).unwrap();
+    let rollout = run.rollout.as_ref().expect("a rollout report");
+    assert!(rollout.ratio.1 >= rollout.ratio.0 && rollout.evaluations > 4, "{rollout:?}");
+    let hil::learn::Tables::Local(l) = &run.tables else { panic!("a local table") };
+    for row in 0..l.space.count() {
+        assert_eq!(l.fixed.greedy_index(row), l.float.greedy_index(row), "row {row}");
+    }
+}

@@ -21,7 +21,7 @@ pub mod verify;
 
 pub use config::{
     config_names, one_firing, Config, ConfigError, ConfigFileError, ControllerKind, EpisodePlan, Overrides,
-    ScheduleKind, SeveralFiring, StateKind, Update,
+    RolloutRows, ScheduleKind, SeveralFiring, StateKind, Update,
 };
 pub use eval::{EpisodeSet, Evaluation, Protocol, Score};
 pub use pair::{LocalPair, Pair};

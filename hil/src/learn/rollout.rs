@@ -14,7 +14,7 @@
 //! fixed-point table and its f64 twin alike by swapping two values ([`Tables::promote`]), so
 //! the shipped table is still the final one, and the two still agree.
 
-use super::{optimum, EpisodeSet, Tables, TrainError};
+use super::{optimum, EpisodeSet, RolloutRows, Tables, TrainError};
 use plant::Family;
 use serde::Serialize;
 
@@ -52,19 +52,24 @@ impl Rollout {
 }
 
 /// `tables` after a rollout pass on `starts` fresh draws of `family` (run `seed`), over the rows
-/// past the first dwell bucket with a visit in `visits` (a space without dwell edges has none).
+/// of `which` with a visit in `visits` (past the first dwell bucket: a space without dwell edges
+/// has none; or every row but "none").
 pub fn improve(
     tables: &Tables,
     family: &Family,
     seed: u64,
-    starts: u32,
+    (starts, which): (u32, RolloutRows),
     visits: &[u64],
 ) -> Result<(Tables, Rollout), TrainError> {
     let clock = std::time::Instant::now();
     let set = EpisodeSet::draw(family, seed ^ super::eval::TRAIN_SCENE_SALT ^ ROLLOUT_SALT, starts as usize)?;
-    let rows: Vec<usize> = (0..tables.rows())
-        .filter(|&r| tables.dwell_bucket(r).is_some_and(|b| b > 0) && visits.get(r).is_some_and(|&v| v > 0))
-        .collect();
+    let none = tables.rows().saturating_sub(1);
+    let searched = |r: usize| match which {
+        RolloutRows::Stall => tables.dwell_bucket(r).is_some_and(|b| b > 0),
+        RolloutRows::Visited => r != none,
+    };
+    let rows: Vec<usize> =
+        (0..tables.rows()).filter(|&r| searched(r) && visits.get(r).is_some_and(|&v| v > 0)).collect();
     let learned = tables.greedy_columns();
     let with = |policy: &[usize]| -> Option<Tables> {
         let mut t = tables.clone();

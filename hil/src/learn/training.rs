@@ -165,7 +165,13 @@ impl Training<'_> {
         let (last, rollout) = match config.rollouts {
             0 => (pair.tables(), None),
             n => {
-                let (t, r) = rollout::improve(&pair.tables(), family, seed, n, &pair.visits(&visits))?;
+                let (t, r) = rollout::improve(
+                    &pair.tables(),
+                    family,
+                    seed,
+                    (n, config.rollout_rows),
+                    &pair.visits(&visits),
+                )?;
                 (t, Some(r))
             }
         };

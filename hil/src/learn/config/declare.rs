@@ -3,7 +3,7 @@
 //! whether it lies in its declared [`Range`]; the macro writes `Config`, `Overrides`, the
 //! help table and the per-key reader from the list.
 
-use super::kinds::{ControllerKind, ScheduleKind, StateKind, Update};
+use super::kinds::{ControllerKind, RolloutRows, ScheduleKind, StateKind, Update};
 
 /// The values a setting may take, checked by [`super::Config::validate`] and shown in its help
 /// and its errors.
@@ -136,6 +136,7 @@ itself!(
     |value| word(value, ControllerKind::parse, &spellings::<ControllerKind>()),
     |_x, _range| true
 );
+itself!(RolloutRows, |value| word(value, RolloutRows::parse, &spellings::<RolloutRows>()), |_x, _range| true);
 itself!(
     ScheduleKind,
     |value| word(value, ScheduleKind::parse, &spellings::<ScheduleKind>()),

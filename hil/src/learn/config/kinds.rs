@@ -175,6 +175,43 @@ impl ControllerKind {
     }
 }
 
+/// Which rows a rollout pass (setting `rollouts`) searches.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    Serialize,
+    Deserialize,
+    strum::Display,
+    strum::EnumString,
+    strum::VariantNames,
+)]
+#[serde(rename_all = "snake_case")]
+#[strum(serialize_all = "snake_case")]
+pub enum RolloutRows {
+    /// The visited rows past the first dwell bucket: the rows a stall reaches, whose windows the
+    /// learner values on different sets of starts.
+    #[default]
+    Stall,
+    /// Every visited row but "none" (a local node's rows have two actions, so every one is cheap).
+    Visited,
+}
+
+impl RolloutRows {
+    /// Whether this is the default (left out of files).
+    pub(super) fn is_stall(&self) -> bool {
+        *self == RolloutRows::Stall
+    }
+
+    /// Short spelling: `stall`, `visited`.
+    pub fn parse(text: &str) -> Result<RolloutRows, ConfigError> {
+        spelled("rollout_rows", text)
+    }
+}
+
 /// Where each episode's epsilon and alpha are computed.
 #[derive(
     Clone,

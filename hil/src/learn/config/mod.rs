@@ -15,7 +15,7 @@ mod tests;
 
 pub use declare::{Declared, Range, ValueError};
 pub use error::{ConfigError, ConfigFileError};
-pub use kinds::{ControllerKind, ScheduleKind, StateKind, Update, STATE_SPELLINGS};
+pub use kinds::{ControllerKind, RolloutRows, ScheduleKind, StateKind, Update, STATE_SPELLINGS};
 pub use named::config_names;
 pub use schedule::EpisodePlan;
 pub use sensing::{one_firing, SeveralFiring};
@@ -54,7 +54,10 @@ declare::settings! {
         "central: one table answers the firing neuron with a window; local: a node in every ring on one shared table, each deciding its own muscle (shared states only, hold 0)";
     #[serde(default, skip_serializing_if = "is_none")]
     rollouts: u32, Range::Whole(0, MAX_ROLLOUTS as u64), optional = true,
-        "starts of the rollout pass after the last episode: coordinate ascent on the greedy action of every visited row past the first dwell bucket (the rows a stall reaches), each policy scored by greedy episodes from these starts (fresh draws of the training scenes, never the validation or test set), the best written into both tables (0 = none)";
+        "starts of the rollout pass after the last episode: coordinate ascent on the greedy action of the rows of rollout_rows, each policy scored by greedy episodes from these starts (fresh draws of the training scenes, never the validation or test set), the best written into both tables (0 = none)";
+    #[serde(default, skip_serializing_if = "RolloutRows::is_stall")]
+    rollout_rows: RolloutRows, Range::Spelled("stall | visited"), optional = true,
+        "the rows the rollout pass searches: stall (visited rows past the first dwell bucket) or visited (every visited row but none)";
     #[serde(default, skip_serializing_if = "is_zero")]
     prior_visits: u16, Range::Whole(0, u16::MAX as u64), optional = true,
         "updates counted at episode 0 for every table entry, as behind a warm start's (--init-table) values: under update = segment_sarsa_visits an entry's first update takes max(alpha, 100/(100 + prior_visits)) of the gap, not all of it (0 = none; --init-visits replaces them with a run's own counts)";

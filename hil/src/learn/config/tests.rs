@@ -196,6 +196,7 @@ const PLACED: &[(&str, &[&str], &str, Reaches)] = &[
     ("tau", &["schedule=on_target_exp", "tau=100"], "50", Reaches::Wire),
     ("controller", &[], "local", Reaches::Wire),
     ("rollouts", &[], "16", Reaches::Host("greedy episodes after the learning ones, run by the host")),
+    ("rollout_rows", &["rollouts=4"], "visited", Reaches::Host("the rows of the host's rollout pass")),
     (
         "prior_visits",
         &[],
