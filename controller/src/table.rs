@@ -28,9 +28,11 @@ impl Action for Window {
 }
 
 /// A bare column, for code that walks a row by index.
+#[cfg(any(feature = "learning", test))]
 #[derive(Clone, Copy)]
 struct Column(usize);
 
+#[cfg(any(feature = "learning", test))]
 impl Action for Column {
     fn index(self) -> usize {
         self.0

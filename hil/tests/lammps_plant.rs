@@ -166,6 +166,8 @@ fn training_on_lammps_learns_the_native_table() {
     let args = |out: &Path| -> Vec<String> {
         [
             "train",
+            "--rollouts",
+            "0",
             "--episodes",
             "100",
             "--test-episodes",

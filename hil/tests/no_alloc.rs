@@ -57,6 +57,8 @@ const EPISODES: u32 = 2 * CHECKPOINTS;
 /// they end.
 fn allocations_per_episode(family: &Family, mut config: Config) -> Vec<u64> {
     config.episodes = EPISODES;
+    // The rollout pass runs after the last episode's count, outside what is measured here.
+    config.rollouts = 0;
     let evaluation = config.evaluation(family, Protocol { test: 1, validation: 1 }).unwrap();
     // Room for every count up front: pushing within capacity does not allocate.
     let mut counts = Vec::with_capacity(EPISODES as usize + 1);

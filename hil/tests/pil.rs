@@ -85,7 +85,16 @@ fn a_warm_start_on_target_equals_sil() {
     let state = ["--state", "shared:2,8"];
     let train = assert_cmd::Command::cargo_bin("peristalsis")
         .unwrap()
-        .args(["train", "--init-table", reference.to_str().unwrap(), "--write-visits", "--episodes", "6"])
+        .args([
+            "train",
+            "--init-table",
+            reference.to_str().unwrap(),
+            "--write-visits",
+            "--episodes",
+            "6",
+            "--rollouts",
+            "0",
+        ])
         .args(["--test-episodes", "4", "--validation-episodes", "4", "--out", warm.to_str().unwrap()])
         .args(state)
         .output()

@@ -6,7 +6,8 @@ use hil::learn::{Overrides, ScheduleKind, StateKind, Update};
 use hil::sweep::{merge, run, LearnerSettings, Outcome, Shard, Sweep, SweepError};
 use std::path::Path;
 
-/// 3 grid points x 2 seeds, few episodes (these tests check the plumbing, not learning).
+/// 3 grid points x 2 seeds, few episodes (these tests check the plumbing, not learning; no
+/// rollout pass, which would add 64 greedy starts to every cell).
 const GRID: &str = r#"
 [grid]
 k_s = [60, 150]
@@ -16,6 +17,7 @@ bolus_mass = [12]
 episodes = 30
 test_episodes = 3
 validation_episodes = 2
+rollouts = 0
 "#;
 
 /// The same cells as `GRID`'s, for a second point on the first key.
@@ -26,6 +28,7 @@ k_s = [60, 100, 150]
 episodes = 30
 test_episodes = 3
 validation_episodes = 2
+rollouts = 0
 "#;
 
 fn sweep(text: &str) -> Sweep {
